@@ -1,0 +1,87 @@
+//! Articulated-Body Algorithm: forward dynamics `q̈ = A⁻¹(Γ − b − g)` in O(n)
+//! (Featherstone 2008, §7.3), with articulated inertias accumulated in world
+//! coordinates so that no transform is applied between bodies.
+
+use nalgebra::{DVector, Vector6};
+
+use crate::data::Data;
+use crate::error::{check_vector, Error, Result};
+use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::model::{Model, NO_PARENT};
+use crate::spatial::{Force, Motion};
+
+/// Forward dynamics: the joint accelerations under torques `tau` at `(q, q̇)`, into
+/// `data.qdd`. Returns [`Error::Singular`] naming the joint when an articulated inertia
+/// about a joint axis is not positive (a massless subtree). No dynamic memory allocation.
+pub fn aba<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+) -> Result<&'a DVector<f64>> {
+    let n = model.dof();
+    check_vector("q", q, n)?;
+    check_vector("v", v, n)?;
+    check_vector("tau", tau, n)?;
+    fk_unchecked(model, data, q);
+    update_inertias(model, data);
+    // Pass 1: velocities, velocity-product accelerations, rigid-body bias forces.
+    for (k, b) in model.bodies.iter().enumerate() {
+        let sv = data.s[k].scale(v[k]);
+        let vel = if b.parent == NO_PARENT {
+            sv
+        } else {
+            data.v[b.parent].add(&sv)
+        };
+        data.v[k] = vel;
+        data.c[k] = vel.cross_motion(&sv);
+        let y = &data.y[k];
+        data.ia[k] = y.to_matrix6();
+        data.pa[k] = vel.cross_force(&y.mul_motion(&vel)).to_vector6();
+    }
+    // Pass 2: articulated inertias, leaves to root.
+    for k in (0..n).rev() {
+        let s = data.s[k].to_vector6();
+        let u = data.ia[k] * s;
+        let d = s.dot(&u);
+        if !(d > 0.0) {
+            return Err(Error::Singular {
+                what: format!(
+                    "articulated inertia about joint '{}' is {d:e} (a massless subtree?)",
+                    model.joints[k].name
+                ),
+            });
+        }
+        let uk = tau[k] - s.dot(&data.pa[k]);
+        data.uu[k] = u;
+        data.dd[k] = d;
+        data.u[k] = uk;
+        let p = model.bodies[k].parent;
+        if p != NO_PARENT {
+            let inv_d = 1.0 / d;
+            let mut ia = data.ia[k];
+            ia.ger(-inv_d, &u, &u, 1.0);
+            let c = data.c[k].to_vector6();
+            let pa = data.pa[k] + ia * c + u * (uk * inv_d);
+            data.ia[p] += ia;
+            data.pa[p] += pa;
+        }
+    }
+    // Pass 3: accelerations, root to leaves.
+    let base = Motion {
+        w: nalgebra::Vector3::zeros(),
+        v: -model.gravity,
+    }
+    .to_vector6();
+    for k in 0..n {
+        let p = model.bodies[k].parent;
+        let ap: Vector6<f64> = if p == NO_PARENT { base } else { data.a[p].to_vector6() };
+        let a1 = ap + data.c[k].to_vector6();
+        let qdd = (data.u[k] - data.uu[k].dot(&a1)) / data.dd[k];
+        data.qdd[k] = qdd;
+        data.a[k] = Motion::from_vector6(&(a1 + data.s[k].to_vector6() * qdd));
+    }
+    let _ = Force::zero();
+    Ok(&data.qdd)
+}

@@ -1,0 +1,112 @@
+//! The preallocated workspace of every algorithm.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
+
+use crate::model::Model;
+use crate::spatial::{Force, Motion, SpatialInertia};
+
+/// Every output and scratch buffer of the algorithms, allocated once by
+/// [`Data::new`]. No algorithm allocates afterwards.
+///
+/// Per-body quantities are expressed in the world frame at the world origin (see
+/// [`crate::spatial`]). Fields named `out`-style (`mass_matrix`, `tau`, `qdd`, ...) are
+/// what the algorithms return references to.
+#[derive(Debug, Clone)]
+pub struct Data {
+    /// Body rotations in the world frame (`n` entries).
+    pub(crate) rot: Vec<Matrix3<f64>>,
+    /// Body origins in the world frame.
+    pub(crate) pos: Vec<Vector3<f64>>,
+    /// Joint motion subspace of each body in the world frame.
+    pub(crate) s: Vec<Motion>,
+    /// Body inertias in the world frame.
+    pub(crate) y: Vec<SpatialInertia>,
+    /// Composite (subtree) inertias.
+    pub(crate) yc: Vec<SpatialInertia>,
+    /// Body twists.
+    pub(crate) v: Vec<Motion>,
+    /// Body spatial accelerations.
+    pub(crate) a: Vec<Motion>,
+    /// Velocity-product accelerations `vₖ ×ₘ Sₖ q̇ₖ`.
+    pub(crate) c: Vec<Motion>,
+    /// Body forces.
+    pub(crate) f: Vec<Force>,
+    /// Articulated-body inertias (ABA).
+    pub(crate) ia: Vec<Matrix6<f64>>,
+    /// Articulated bias forces (ABA).
+    pub(crate) pa: Vec<Vector6<f64>>,
+    /// `U = Iᴬ S` (ABA).
+    pub(crate) uu: Vec<Vector6<f64>>,
+    /// `D = Sᵀ Iᴬ S` (ABA).
+    pub(crate) dd: Vec<f64>,
+    /// `u = τ − Sᵀ pᴬ` (ABA).
+    pub(crate) u: Vec<f64>,
+    /// World rotation of every frame (after [`crate::update_frame_placements`]).
+    pub frame_rot: Vec<Matrix3<f64>>,
+    /// World position of every frame origin.
+    pub frame_pos: Vec<Vector3<f64>>,
+    /// The joint-space kinetic energy matrix `A(q)` (n×n, both triangles filled).
+    pub mass_matrix: DMatrix<f64>,
+    /// The sparse factor `L` of `A = Lᵀ L` in the lower triangle (see [`crate::cholesky`]).
+    pub(crate) chol: DMatrix<f64>,
+    /// `true` once `chol` holds the factor of the current `mass_matrix`.
+    pub(crate) chol_valid: bool,
+    /// Joint torques (RNEA output), length n.
+    pub tau: DVector<f64>,
+    /// Joint accelerations (ABA output), length n.
+    pub qdd: DVector<f64>,
+    /// A 6×n Jacobian buffer for callers who do not keep their own.
+    pub jacobian: DMatrix<f64>,
+}
+
+impl Data {
+    /// Allocates the workspace of `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        let nf = model.frames().len();
+        Self {
+            rot: vec![Matrix3::identity(); n],
+            pos: vec![Vector3::zeros(); n],
+            s: vec![Motion::zero(); n],
+            y: vec![SpatialInertia::zero(); n],
+            yc: vec![SpatialInertia::zero(); n],
+            v: vec![Motion::zero(); n],
+            a: vec![Motion::zero(); n],
+            c: vec![Motion::zero(); n],
+            f: vec![Force::zero(); n],
+            ia: vec![Matrix6::zeros(); n],
+            pa: vec![Vector6::zeros(); n],
+            uu: vec![Vector6::zeros(); n],
+            dd: vec![0.0; n],
+            u: vec![0.0; n],
+            frame_rot: vec![Matrix3::identity(); nf],
+            frame_pos: vec![Vector3::zeros(); nf],
+            mass_matrix: DMatrix::zeros(n, n),
+            chol: DMatrix::zeros(n, n),
+            chol_valid: false,
+            tau: DVector::zeros(n),
+            qdd: DVector::zeros(n),
+            jacobian: DMatrix::zeros(6, n),
+        }
+    }
+
+    /// World rotation of body `k` after forward kinematics.
+    pub fn body_rotation(&self, k: usize) -> &Matrix3<f64> {
+        &self.rot[k]
+    }
+
+    /// World position of body `k`'s origin after forward kinematics.
+    pub fn body_position(&self, k: usize) -> &Vector3<f64> {
+        &self.pos[k]
+    }
+
+    /// Twist `(ω, v₀)` of body `k` after an algorithm that takes `q̇`.
+    pub fn body_velocity(&self, k: usize) -> &Motion {
+        &self.v[k]
+    }
+
+    /// Joint motion subspace of joint `k` in the world frame, `(ω, v₀)` per unit rate.
+    pub fn joint_subspace(&self, k: usize) -> &Motion {
+        &self.s[k]
+    }
+}

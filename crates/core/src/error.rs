@@ -1,0 +1,122 @@
+//! The one error type of the core.
+
+use std::fmt;
+
+/// Everything that can go wrong when building a model or running an algorithm.
+///
+/// Every variant names the offending element (link, joint, frame or argument) so that
+/// the message alone tells the user what to fix.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// The URDF text is not well-formed XML or does not follow the URDF schema.
+    UrdfParse {
+        /// The message of the XML/URDF parser.
+        message: String,
+    },
+    /// A URDF file could not be read.
+    Io {
+        /// The path that was asked for.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// A link, joint or frame is described inconsistently.
+    InvalidElement {
+        /// `"link"`, `"joint"` or `"frame"`.
+        kind: &'static str,
+        /// The element's name.
+        name: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The links and joints do not form a single tree.
+    InvalidTree {
+        /// What is wrong with the structure.
+        reason: String,
+    },
+    /// A URDF feature this library does not model (floating or planar joints, ...).
+    Unsupported {
+        /// The joint (or link) that uses it.
+        name: String,
+        /// What is not supported, and what to do instead.
+        reason: String,
+    },
+    /// A name that does not exist in the model.
+    UnknownName {
+        /// `"frame"`, `"joint"` or `"link"`.
+        kind: &'static str,
+        /// The name that was asked for.
+        name: String,
+    },
+    /// A vector or matrix argument has the wrong size.
+    Dimension {
+        /// The argument's name (`"q"`, `"v"`, `"tau"`, ...).
+        argument: &'static str,
+        /// Expected size, e.g. `"7"` or `"6×7"`.
+        expected: String,
+        /// Actual size.
+        actual: String,
+    },
+    /// An argument holds NaN or an infinity.
+    NonFinite {
+        /// The argument's name.
+        argument: &'static str,
+        /// The index of the first bad entry.
+        index: usize,
+    },
+    /// A matrix that must be positive definite is not (e.g. `A(q)` of a robot whose
+    /// leaf link has no mass, or a singular operational-space task).
+    Singular {
+        /// What is singular, naming the joint or task.
+        what: String,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::UrdfParse { message } => write!(f, "malformed URDF: {message}"),
+            Error::Io { path, message } => write!(f, "cannot read '{path}': {message}"),
+            Error::InvalidElement { kind, name, reason } => write!(f, "{kind} '{name}': {reason}"),
+            Error::InvalidTree { reason } => write!(f, "invalid kinematic tree: {reason}"),
+            Error::Unsupported { name, reason } => write!(f, "joint '{name}': {reason}"),
+            Error::UnknownName { kind, name } => write!(f, "unknown {kind} '{name}'"),
+            Error::Dimension {
+                argument,
+                expected,
+                actual,
+            } => write!(
+                f,
+                "argument '{argument}' has size {actual}, expected {expected}"
+            ),
+            Error::NonFinite { argument, index } => write!(
+                f,
+                "argument '{argument}' has a non-finite entry (NaN or inf) at index {index}"
+            ),
+            Error::Singular { what } => write!(f, "singular: {what}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// The result type of the core.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that a slice has length `n` and only finite entries.
+#[inline]
+pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Result<()> {
+    if x.len() != n {
+        return Err(Error::Dimension {
+            argument,
+            expected: n.to_string(),
+            actual: x.len().to_string(),
+        });
+    }
+    for (index, v) in x.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(Error::NonFinite { argument, index });
+        }
+    }
+    Ok(())
+}

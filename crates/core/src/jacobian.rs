@@ -1,0 +1,203 @@
+//! The basic Jacobian `J_O` of an operational point and its bias acceleration `J̇ q̇`.
+//!
+//! `J_O` maps joint rates to `[v; ω]`: the linear velocity of the operational point
+//! and the angular velocity of its body (paper §2; Pinocchio's `LOCAL_WORLD_ALIGNED`).
+
+use nalgebra::{DMatrix, Vector3, Vector6};
+
+use crate::data::Data;
+use crate::error::{check_vector, Error, Result};
+use crate::kinematics::{fk_unchecked, frame_rotation_position, velocities_unchecked};
+use crate::model::{Model, NO_PARENT};
+use crate::spatial::Motion;
+
+/// An operational point: a frame plus an offset expressed in that frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OpPoint {
+    /// Frame index ([`Model::frame_id`]).
+    pub frame: usize,
+    /// Offset of the point from the frame origin, in the frame's axes.
+    pub offset: Vector3<f64>,
+}
+
+impl OpPoint {
+    /// The origin of frame `frame`.
+    pub fn frame_origin(frame: usize) -> Self {
+        Self {
+            frame,
+            offset: Vector3::zeros(),
+        }
+    }
+}
+
+impl Model {
+    /// The operational point at `offset` (in the frame's axes) from frame `name`.
+    pub fn op_point(&self, name: &str, offset: [f64; 3]) -> Result<OpPoint> {
+        Ok(OpPoint {
+            frame: self.frame_id(name)?,
+            offset: Vector3::from(offset),
+        })
+    }
+}
+
+/// The frame in which a Jacobian's rows are expressed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReferenceFrame {
+    /// `[v; ω]` of the point in world axes: the basic Jacobian `J_O` of the paper
+    /// (Pinocchio's `LOCAL_WORLD_ALIGNED`).
+    #[default]
+    LocalWorldAligned,
+    /// `[Rᵀ v; Rᵀ ω]`, `R` the rotation of the point's frame (Pinocchio's `LOCAL`).
+    Local,
+    /// The spatial twist `[v₀; ω]` at the world origin (Pinocchio's `WORLD`).
+    World,
+}
+
+/// World position of the operational point and the frame's world rotation.
+#[inline]
+pub fn op_point_position(
+    model: &Model,
+    data: &Data,
+    point: &OpPoint,
+) -> (nalgebra::Matrix3<f64>, Vector3<f64>) {
+    let (r, p) = frame_rotation_position(model, data, point.frame);
+    (r, p + r * point.offset)
+}
+
+fn check_out(model: &Model, out: &DMatrix<f64>) -> Result<()> {
+    if out.nrows() != 6 || out.ncols() != model.dof() {
+        return Err(Error::Dimension {
+            argument: "out",
+            expected: format!("6×{}", model.dof()),
+            actual: format!("{}×{}", out.nrows(), out.ncols()),
+        });
+    }
+    Ok(())
+}
+
+fn check_point(model: &Model, point: &OpPoint) -> Result<()> {
+    if point.frame >= model.frames.len() {
+        return Err(Error::UnknownName {
+            kind: "frame",
+            name: format!("#{}", point.frame),
+        });
+    }
+    if point.offset.iter().any(|x| !x.is_finite()) {
+        return Err(Error::NonFinite {
+            argument: "offset",
+            index: point.offset.iter().position(|x| !x.is_finite()).unwrap_or(0),
+        });
+    }
+    Ok(())
+}
+
+/// Computes forward kinematics at `q` and writes the 6×n Jacobian of `point` in
+/// `reference` into `out`. Columns of joints that do not move the point are zero.
+/// No dynamic memory allocation.
+pub fn frame_jacobian(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    point: &OpPoint,
+    reference: ReferenceFrame,
+    out: &mut DMatrix<f64>,
+) -> Result<()> {
+    check_vector("q", q, model.dof())?;
+    check_point(model, point)?;
+    check_out(model, out)?;
+    fk_unchecked(model, data, q);
+    jacobian_unchecked(model, data, point, reference, out);
+    Ok(())
+}
+
+/// The Jacobian from the kinematics already in `data` (call
+/// [`crate::forward_kinematics`] first). No dynamic memory allocation.
+pub fn get_frame_jacobian(
+    model: &Model,
+    data: &Data,
+    point: &OpPoint,
+    reference: ReferenceFrame,
+    out: &mut DMatrix<f64>,
+) -> Result<()> {
+    check_point(model, point)?;
+    check_out(model, out)?;
+    jacobian_unchecked(model, data, point, reference, out);
+    Ok(())
+}
+
+#[inline]
+pub(crate) fn jacobian_unchecked(
+    model: &Model,
+    data: &Data,
+    point: &OpPoint,
+    reference: ReferenceFrame,
+    out: &mut DMatrix<f64>,
+) {
+    out.fill(0.0);
+    let (r, p) = op_point_position(model, data, point);
+    let mut k = match model.frames[point.frame].body {
+        None => return,
+        Some(b) => b,
+    };
+    loop {
+        let s = &data.s[k];
+        let (lin, ang) = match reference {
+            ReferenceFrame::World => (s.v, s.w),
+            ReferenceFrame::LocalWorldAligned => (s.linear_at(&p), s.w),
+            ReferenceFrame::Local => (r.tr_mul(&s.linear_at(&p)), r.tr_mul(&s.w)),
+        };
+        let mut col = out.column_mut(k);
+        col[0] = lin.x;
+        col[1] = lin.y;
+        col[2] = lin.z;
+        col[3] = ang.x;
+        col[4] = ang.y;
+        col[5] = ang.z;
+        k = model.bodies[k].parent;
+        if k == NO_PARENT {
+            break;
+        }
+    }
+}
+
+/// `J̇ q̇` of `point` in world axes: the classical acceleration `[p̈; ω̇]` of the point
+/// when `q̈ = 0`, so that `[p̈; ω̇] = J_O q̈ + J̇_O q̇`. Computes kinematics at `(q, q̇)`.
+/// No dynamic memory allocation.
+pub fn frame_bias_acceleration(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    point: &OpPoint,
+) -> Result<Vector6<f64>> {
+    check_vector("q", q, model.dof())?;
+    check_vector("v", v, model.dof())?;
+    check_point(model, point)?;
+    fk_unchecked(model, data, q);
+    velocities_unchecked(model, data, v);
+    Ok(bias_acceleration_unchecked(model, data, v, point))
+}
+
+/// `J̇ q̇` from the kinematics and velocities already in `data`.
+pub(crate) fn bias_acceleration_unchecked(
+    model: &Model,
+    data: &Data,
+    v: &[f64],
+    point: &OpPoint,
+) -> Vector6<f64> {
+    let (_, p) = op_point_position(model, data, point);
+    let Some(body) = model.frames[point.frame].body else {
+        return Vector6::zeros();
+    };
+    // Spatial acceleration with q̈ = 0: sum of vₖ ×ₘ Sₖ q̇ₖ along the support.
+    let mut acc = Motion::zero();
+    let mut k = body;
+    while k != NO_PARENT {
+        acc = acc.add(&data.v[k].cross_motion(&data.s[k].scale(v[k])));
+        k = model.bodies[k].parent;
+    }
+    let tw = &data.v[body];
+    let vp = tw.linear_at(&p);
+    let lin = acc.linear_at(&p) + tw.w.cross(&vp);
+    Vector6::new(lin.x, lin.y, lin.z, acc.w.x, acc.w.y, acc.w.z)
+}

@@ -1,0 +1,127 @@
+//! Forward kinematics: the pose of every body and frame, and body velocities.
+//!
+//! Each joint moves its body by `Rz(qₖ)` (revolute, continuous) or a translation
+//! `qₖ ẑ` (prismatic) in the body's own frame, whose `z` is the joint axis.
+
+use nalgebra::{Isometry3, Matrix3, Vector3};
+
+use crate::data::Data;
+use crate::error::{check_vector, Result};
+use crate::model::{iso, Model, NO_PARENT};
+use crate::spatial::{Motion, SpatialInertia};
+
+/// Computes the world pose of every body and the world motion subspace of every joint
+/// at configuration `q` (length n). No dynamic memory allocation.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+    check_vector("q", q, model.dof())?;
+    fk_unchecked(model, data, q);
+    Ok(())
+}
+
+#[inline]
+pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    for (k, b) in model.bodies.iter().enumerate() {
+        let (m, p0) = if b.parent == NO_PARENT {
+            (b.tree_rot, b.tree_pos)
+        } else {
+            let rp = data.rot[b.parent];
+            let m = if b.tree_rot_identity {
+                rp
+            } else {
+                rp * b.tree_rot
+            };
+            (m, data.pos[b.parent] + rp * b.tree_pos)
+        };
+        let axis: Vector3<f64> = m.column(2).into();
+        if b.prismatic {
+            data.rot[k] = m;
+            let p = p0 + axis * q[k];
+            data.pos[k] = p;
+            data.s[k] = Motion {
+                w: Vector3::zeros(),
+                v: axis,
+            };
+        } else {
+            let (s, c) = q[k].sin_cos();
+            let m0: Vector3<f64> = m.column(0).into();
+            let m1: Vector3<f64> = m.column(1).into();
+            data.rot[k] = Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]);
+            data.pos[k] = p0;
+            data.s[k] = Motion {
+                w: axis,
+                v: p0.cross(&axis),
+            };
+        }
+    }
+}
+
+/// World inertias of all bodies from the current body poses.
+#[inline]
+pub(crate) fn update_inertias(model: &Model, data: &mut Data) {
+    for (k, b) in model.bodies.iter().enumerate() {
+        let r = &data.rot[k];
+        let c = data.pos[k] + r * b.com;
+        let ic = r * b.inertia * r.transpose();
+        data.y[k] = SpatialInertia::from_com(b.mass, &c, &ic);
+    }
+}
+
+/// Body twists from `v` (after forward kinematics).
+#[inline]
+pub(crate) fn velocities_unchecked(model: &Model, data: &mut Data, v: &[f64]) {
+    for (k, b) in model.bodies.iter().enumerate() {
+        let sv = data.s[k].scale(v[k]);
+        data.v[k] = if b.parent == NO_PARENT {
+            sv
+        } else {
+            data.v[b.parent].add(&sv)
+        };
+    }
+}
+
+/// Forward kinematics plus body twists at `(q, q̇)`.
+pub fn forward_kinematics_velocity(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<()> {
+    check_vector("q", q, model.dof())?;
+    check_vector("v", v, model.dof())?;
+    fk_unchecked(model, data, q);
+    velocities_unchecked(model, data, v);
+    Ok(())
+}
+
+/// World rotation and position of frame `frame` from the current body poses.
+#[inline]
+pub fn frame_rotation_position(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+) -> (Matrix3<f64>, Vector3<f64>) {
+    let f = &model.frames[frame];
+    match f.body {
+        None => (f.rot, f.pos),
+        Some(b) => {
+            let r = &data.rot[b];
+            (r * f.rot, data.pos[b] + r * f.pos)
+        }
+    }
+}
+
+/// World pose of frame `frame` after [`forward_kinematics`].
+pub fn frame_pose(model: &Model, data: &Data, frame: usize) -> Isometry3<f64> {
+    let (r, p) = frame_rotation_position(model, data, frame);
+    iso(&r, &p)
+}
+
+/// Fills `data.frame_rot` / `data.frame_pos` for every frame (after
+/// [`forward_kinematics`]). No dynamic memory allocation.
+pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    for i in 0..model.frames.len() {
+        let (r, p) = frame_rotation_position(model, data, i);
+        data.frame_rot[i] = r;
+        data.frame_pos[i] = p;
+    }
+}

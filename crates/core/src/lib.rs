@@ -1,0 +1,66 @@
+//! # opspace-core
+//!
+//! Rigid-body dynamics of fixed-base kinematic trees loaded from URDF, for the
+//! operational-space analysis of O. Khatib, *Reduced Effective Inertia in
+//! Macro-/Mini-Manipulator Systems*:
+//!
+//! * [`Model`]: the immutable tree (revolute, continuous, prismatic joints; fixed links
+//!   merged; every link a named [`Frame`]), from URDF or [`ModelBuilder`].
+//! * [`Data`]: every buffer, allocated once; no algorithm allocates afterwards.
+//! * Algorithms, each in its own module, all `algo(model, data, q, ...)`:
+//!   [`forward_kinematics`], [`frame_jacobian`] (the basic Jacobian `J_O`, `[v; ω]` in
+//!   world axes), [`frame_bias_acceleration`] (`J̇ q̇`), [`crba`] (`A(q)`), [`rnea`] /
+//!   [`bias_forces`] / [`gravity_forces`] / [`nonlinear_effects`], [`aba`], and the
+//!   tree-sparse factorization of `A` in [`cholesky`].
+//!
+//! ```
+//! use opspace_core::*;
+//! let urdf = r#"<robot name="r"><link name="base"/>
+//!   <link name="l1"><inertial><origin xyz="0.5 0 0"/><mass value="2"/>
+//!     <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+//!   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+//!     <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="10" velocity="2"/></joint>
+//! </robot>"#;
+//! let model = Model::from_urdf_str(urdf).unwrap();
+//! let mut data = Data::new(&model);
+//! let a = crba(&model, &mut data, &[0.3]).unwrap();
+//! assert!((a[(0, 0)] - (0.01 + 2.0 * 0.25)).abs() < 1e-12);
+//! ```
+
+#![deny(missing_docs)]
+
+pub mod aba;
+pub mod cholesky;
+pub mod crba;
+pub mod data;
+pub mod error;
+pub mod jacobian;
+pub mod kinematics;
+pub mod model;
+pub mod rnea;
+pub mod spatial;
+mod urdf;
+
+pub use aba::aba;
+pub use cholesky::{factorize, solve_in_place};
+pub use crba::{crba, crba_from_kinematics};
+pub use data::Data;
+pub use error::{Error, Result};
+pub use jacobian::{
+    frame_bias_acceleration, frame_jacobian, get_frame_jacobian, op_point_position, OpPoint,
+    ReferenceFrame,
+};
+pub use kinematics::{
+    forward_kinematics, forward_kinematics_velocity, frame_pose, frame_rotation_position,
+    update_frame_placements,
+};
+pub use model::{
+    Frame, InertiaPolicy, Joint, JointKind, JointSpec, JointSpecKind, Limits, LinkInertia, Mimic,
+    MimicPolicy, Model, ModelBuilder,
+};
+pub use rnea::{
+    bias_forces, gravity_forces, kinetic_energy, nonlinear_effects, potential_energy, rnea,
+};
+
+/// Re-export of the linear-algebra crate used in the public API.
+pub use nalgebra;

@@ -1,0 +1,157 @@
+//! Recursive Newton–Euler inverse dynamics (Featherstone 2008, §5.3), in world
+//! coordinates, and the split of the joint-space equation of motion
+//! `A(q) q̈ + b(q, q̇) + g(q) = Γ` (paper §2).
+
+use nalgebra::DVector;
+
+use crate::data::Data;
+use crate::error::{check_vector, Result};
+use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::model::{Model, NO_PARENT};
+use crate::spatial::Motion;
+
+/// The inner RNEA sweep on kinematics already in `data`; `v`/`a` of `None` are zero.
+pub(crate) fn rnea_sweep(
+    model: &Model,
+    data: &mut Data,
+    v: Option<&[f64]>,
+    a: Option<&[f64]>,
+    with_gravity: bool,
+) {
+    let base_acc = Motion {
+        w: nalgebra::Vector3::zeros(),
+        v: if with_gravity {
+            -model.gravity
+        } else {
+            nalgebra::Vector3::zeros()
+        },
+    };
+    for (k, b) in model.bodies.iter().enumerate() {
+        let (vp, ap) = if b.parent == NO_PARENT {
+            (Motion::zero(), base_acc)
+        } else {
+            (data.v[b.parent], data.a[b.parent])
+        };
+        let s = data.s[k];
+        let (vel, mut acc) = match v {
+            Some(v) => {
+                let sv = s.scale(v[k]);
+                let vel = vp.add(&sv);
+                (vel, ap.add(&vel.cross_motion(&sv)))
+            }
+            None => (vp, ap),
+        };
+        if let Some(a) = a {
+            acc = acc.add(&s.scale(a[k]));
+        }
+        data.v[k] = vel;
+        data.a[k] = acc;
+        let y = &data.y[k];
+        let mut f = y.mul_motion(&acc);
+        if v.is_some() {
+            f = f.add(&vel.cross_force(&y.mul_motion(&vel)));
+        }
+        data.f[k] = f;
+    }
+    for k in (0..model.dof()).rev() {
+        let f = data.f[k];
+        data.tau[k] = data.s[k].dot(&f);
+        let p = model.bodies[k].parent;
+        if p != NO_PARENT {
+            data.f[p] = data.f[p].add(&f);
+        }
+    }
+}
+
+/// Inverse dynamics `τ = A(q) q̈ + b(q, q̇) + g(q)` into `data.tau`.
+/// No dynamic memory allocation.
+pub fn rnea<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<&'a DVector<f64>> {
+    let n = model.dof();
+    check_vector("q", q, n)?;
+    check_vector("v", v, n)?;
+    check_vector("a", a, n)?;
+    fk_unchecked(model, data, q);
+    update_inertias(model, data);
+    rnea_sweep(model, data, Some(v), Some(a), true);
+    Ok(&data.tau)
+}
+
+/// `b(q, q̇) + g(q)`: Coriolis, centrifugal and gravity forces (RNEA with `q̈ = 0`).
+pub fn nonlinear_effects<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<&'a DVector<f64>> {
+    let n = model.dof();
+    check_vector("q", q, n)?;
+    check_vector("v", v, n)?;
+    fk_unchecked(model, data, q);
+    update_inertias(model, data);
+    rnea_sweep(model, data, Some(v), None, true);
+    Ok(&data.tau)
+}
+
+/// `b(q, q̇)`: Coriolis and centrifugal forces alone (RNEA with `q̈ = 0`, no gravity).
+pub fn bias_forces<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<&'a DVector<f64>> {
+    let n = model.dof();
+    check_vector("q", q, n)?;
+    check_vector("v", v, n)?;
+    fk_unchecked(model, data, q);
+    update_inertias(model, data);
+    rnea_sweep(model, data, Some(v), None, false);
+    Ok(&data.tau)
+}
+
+/// `g(q)`: gravity forces (RNEA with `q̇ = q̈ = 0`); equals `∂U/∂q`, `U` the potential
+/// energy.
+pub fn gravity_forces<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> Result<&'a DVector<f64>> {
+    check_vector("q", q, model.dof())?;
+    fk_unchecked(model, data, q);
+    update_inertias(model, data);
+    rnea_sweep(model, data, None, None, true);
+    Ok(&data.tau)
+}
+
+/// Kinetic energy `Σₖ ½ mₖ |ṗ_cₖ|² + ½ ωₖᵀ I_cₖ ωₖ`, summed body by body from the
+/// centre-of-mass velocities (an independent check of `½ q̇ᵀ A q̇`).
+pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
+    crate::kinematics::forward_kinematics_velocity(model, data, q, v)?;
+    let mut t = 0.0;
+    for (k, b) in model.bodies.iter().enumerate() {
+        let r = &data.rot[k];
+        let c = data.pos[k] + r * b.com;
+        let tw = &data.v[k];
+        let vc = tw.linear_at(&c);
+        let wl = r.tr_mul(&tw.w);
+        t += 0.5 * b.mass * vc.norm_squared() + 0.5 * wl.dot(&(b.inertia * wl));
+    }
+    Ok(t)
+}
+
+/// Potential energy `U = −Σₖ mₖ gᵀ p_cₖ` in the gravity field of the model.
+pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
+    check_vector("q", q, model.dof())?;
+    fk_unchecked(model, data, q);
+    let mut u = 0.0;
+    for (k, b) in model.bodies.iter().enumerate() {
+        let c = data.pos[k] + data.rot[k] * b.com;
+        u -= b.mass * model.gravity.dot(&c);
+    }
+    Ok(u)
+}

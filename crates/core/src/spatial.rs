@@ -1,0 +1,256 @@
+//! Spatial (6-D) vectors and rigid-body inertia, in the convention of Featherstone,
+//! *Rigid Body Dynamics Algorithms* (2008), ch. 2.
+//!
+//! The algorithms of this crate work in the **world frame at the world origin**: a
+//! motion vector `(ω, v₀)` holds the angular velocity and the velocity of the body-fixed
+//! point that momentarily coincides with the world origin; a force vector `(n₀, f)` holds
+//! the moment about the world origin and the resultant force. Joint motion subspaces,
+//! inertias and velocities then need no frame transformation between bodies.
+//!
+//! This internal ordering (angular first) is Featherstone's; public Jacobians are
+//! returned as `[v; ω]` (linear first), the convention of the paper.
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+/// A spatial motion vector (twist or spatial acceleration), `(ω, v₀)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Angular part `ω`.
+    pub w: Vector3<f64>,
+    /// Linear part `v₀`: velocity of the body point at the world origin.
+    pub v: Vector3<f64>,
+}
+
+/// A spatial force vector (wrench or momentum), `(n₀, f)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Force {
+    /// Moment about the world origin.
+    pub n: Vector3<f64>,
+    /// Resultant force.
+    pub f: Vector3<f64>,
+}
+
+impl Motion {
+    /// The zero motion.
+    #[inline]
+    pub fn zero() -> Self {
+        Self {
+            w: Vector3::zeros(),
+            v: Vector3::zeros(),
+        }
+    }
+
+    /// Spatial cross product for motions, `self ×ₘ m = (ω×ω', ω×v' + v×ω')`.
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            w: self.w.cross(&m.w),
+            v: self.w.cross(&m.v) + self.v.cross(&m.w),
+        }
+    }
+
+    /// Spatial cross product for forces, `self ×* f = (ω×n + v×f, ω×f)`.
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            n: self.w.cross(&f.n) + self.v.cross(&f.f),
+            f: self.w.cross(&f.f),
+        }
+    }
+
+    /// The power pairing `m · f = ω·n + v·f`.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.w.dot(&f.n) + self.v.dot(&f.f)
+    }
+
+    /// `self * s` for a scalar `s`.
+    #[inline]
+    pub fn scale(&self, s: f64) -> Motion {
+        Motion {
+            w: self.w * s,
+            v: self.v * s,
+        }
+    }
+
+    /// `self + o`.
+    #[inline]
+    pub fn add(&self, o: &Motion) -> Motion {
+        Motion {
+            w: self.w + o.w,
+            v: self.v + o.v,
+        }
+    }
+
+    /// Velocity (or acceleration field value) of the world point `p`: `v₀ + ω × p`.
+    #[inline]
+    pub fn linear_at(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.v + self.w.cross(p)
+    }
+
+    /// As a 6-vector `[ω; v₀]`.
+    #[inline]
+    pub fn to_vector6(&self) -> Vector6<f64> {
+        Vector6::new(self.w.x, self.w.y, self.w.z, self.v.x, self.v.y, self.v.z)
+    }
+
+    /// From a 6-vector `[ω; v₀]`.
+    #[inline]
+    pub fn from_vector6(x: &Vector6<f64>) -> Self {
+        Self {
+            w: Vector3::new(x[0], x[1], x[2]),
+            v: Vector3::new(x[3], x[4], x[5]),
+        }
+    }
+}
+
+impl Force {
+    /// The zero force.
+    #[inline]
+    pub fn zero() -> Self {
+        Self {
+            n: Vector3::zeros(),
+            f: Vector3::zeros(),
+        }
+    }
+
+    /// `self + o`.
+    #[inline]
+    pub fn add(&self, o: &Force) -> Force {
+        Force {
+            n: self.n + o.n,
+            f: self.f + o.f,
+        }
+    }
+
+    /// As a 6-vector `[n₀; f]`.
+    #[inline]
+    pub fn to_vector6(&self) -> Vector6<f64> {
+        Vector6::new(self.n.x, self.n.y, self.n.z, self.f.x, self.f.y, self.f.z)
+    }
+
+    /// From a 6-vector `[n₀; f]`.
+    #[inline]
+    pub fn from_vector6(x: &Vector6<f64>) -> Self {
+        Self {
+            n: Vector3::new(x[0], x[1], x[2]),
+            f: Vector3::new(x[3], x[4], x[5]),
+        }
+    }
+}
+
+/// Rigid-body inertia about the world origin: mass `m`, first moment `h = m c`
+/// (`c` the centre of mass) and rotational inertia `I₀ = I_c + m [c]×ᵀ[c]×` about
+/// the origin. Ten numbers; composite inertias are plain sums.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialInertia {
+    /// Mass.
+    pub m: f64,
+    /// First mass moment `m c`.
+    pub h: Vector3<f64>,
+    /// Rotational inertia about the origin (symmetric).
+    pub i: Matrix3<f64>,
+}
+
+impl Default for SpatialInertia {
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+impl SpatialInertia {
+    /// The zero inertia.
+    #[inline]
+    pub fn zero() -> Self {
+        Self {
+            m: 0.0,
+            h: Vector3::zeros(),
+            i: Matrix3::zeros(),
+        }
+    }
+
+    /// From mass, centre of mass `c` and rotational inertia `ic` about the centre of
+    /// mass, all in the frame the result is expressed in.
+    #[inline]
+    pub fn from_com(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
+        let cc = c.dot(c);
+        let mut i = *ic;
+        for r in 0..3 {
+            for s in 0..3 {
+                i[(r, s)] -= m * c[r] * c[s];
+            }
+            i[(r, r)] += m * cc;
+        }
+        Self { m, h: c * m, i }
+    }
+
+    /// Momentum of a body with this inertia moving with twist `v`:
+    /// `(I₀ ω + h × v₀, m v₀ − h × ω)`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            n: self.i * v.w + self.h.cross(&v.v),
+            f: v.v * self.m - self.h.cross(&v.w),
+        }
+    }
+
+    /// `self + o` (composite inertia).
+    #[inline]
+    pub fn add_assign(&mut self, o: &SpatialInertia) {
+        self.m += o.m;
+        self.h += o.h;
+        self.i += o.i;
+    }
+
+    /// The 6×6 matrix acting on `[ω; v₀]`: `[[I₀, [h]×], [−[h]×, m 1]]`.
+    #[inline]
+    pub fn to_matrix6(&self) -> Matrix6<f64> {
+        let hx = skew(&self.h);
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.i);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-hx));
+        out[(3, 3)] = self.m;
+        out[(4, 4)] = self.m;
+        out[(5, 5)] = self.m;
+        out
+    }
+}
+
+/// Cross-product matrix: `skew(a) b = a × b`.
+#[inline]
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Rotation matrix of URDF roll–pitch–yaw angles: `Rz(yaw) Ry(pitch) Rx(roll)`.
+pub fn rpy_to_matrix(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
+    let (sr, cr) = roll.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// Rotation of angle `theta` about the unit `axis` (Rodrigues).
+pub fn axis_angle(axis: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
+    let (s, c) = theta.sin_cos();
+    let k = skew(axis);
+    Matrix3::identity() + k * s + k * k * (1.0 - c)
+}
+
+/// The rotation vector (axis × angle) of a rotation matrix — the logarithm map of SO(3),
+/// accurate near 0 and π.
+pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(*r);
+    rot.scaled_axis()
+}

@@ -1,0 +1,169 @@
+//! Agreement with Pinocchio, an independent implementation, on real robots of
+//! example-robot-data (Panda with fingers locked, UR5, Kinova Jaco with continuous
+//! joints, xArm7, and the trees Baxter and Talos).
+//!
+//! The fixtures in `tests/fixtures/pinocchio/` were computed by Pinocchio from the URDF
+//! copies in `tests/fixtures/robots/`. Regenerate them with
+//! `.venv/bin/python tools/pinocchio_reference.py`; the README's test command re-runs
+//! it with `--check` against the installed Pinocchio.
+
+mod common;
+
+use common::*;
+use opspace::nalgebra::DMatrix;
+use opspace::*;
+use serde_json::Value;
+
+const TOL: f64 = 1e-9;
+
+fn vecf(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn matf(v: &Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = v.as_array().unwrap().iter().map(vecf).collect();
+    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+}
+
+/// max |a − b| / max(1, max |b|): relative to the size of the reference quantity.
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+fn check_robot(name: &str) {
+    let text =
+        std::fs::read_to_string(root().join(format!("tests/fixtures/pinocchio/{name}.json")))
+            .unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let model = fixture_model(name);
+    let names: Vec<String> = fx["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
+    // Map the fixture's joint order to ours by name.
+    assert_eq!(names.len(), model.dof(), "{name}: DoF");
+    let perm: Vec<usize> = names
+        .iter()
+        .map(|n| model.joint_index(n).unwrap())
+        .collect();
+    let to_ours = |x: &[f64]| {
+        let mut y = vec![0.0; x.len()];
+        for (i, &p) in perm.iter().enumerate() {
+            y[p] = x[i];
+        }
+        y
+    };
+    let point = model.op_point(fx["frame"].as_str().unwrap(), [0.0; 3]).unwrap();
+    let mut data = Data::new(&model);
+    let n = model.dof();
+    let mut jac = DMatrix::zeros(6, n);
+    let mut worst = [0.0f64; 9];
+    for s in fx["samples"].as_array().unwrap() {
+        let q = to_ours(&vecf(&s["q"]));
+        let v = to_ours(&vecf(&s["v"]));
+        let a = to_ours(&vecf(&s["a"]));
+        let tau = to_ours(&vecf(&s["tau"]));
+        let reorder = |m: &DMatrix<f64>| {
+            let mut out = DMatrix::zeros(m.nrows(), n);
+            for (i, &p) in perm.iter().enumerate() {
+                out.set_column(p, &m.column(i));
+            }
+            out
+        };
+        let reorder_sq = |m: &DMatrix<f64>| {
+            let mut out = DMatrix::zeros(n, n);
+            for (i, &p) in perm.iter().enumerate() {
+                for (j, &r) in perm.iter().enumerate() {
+                    out[(p, r)] = m[(i, j)];
+                }
+            }
+            out
+        };
+        let a_ref = reorder_sq(&matf(&s["mass_matrix"]));
+        let a_ours = crba(&model, &mut data, &q).unwrap().clone();
+        worst[0] = worst[0].max(rel(a_ours.as_slice(), a_ref.as_slice()));
+
+        frame_jacobian(&model, &mut data, &q, &point, ReferenceFrame::LocalWorldAligned, &mut jac)
+            .unwrap();
+        let j_ref = reorder(&matf(&s["jacobian_lwa"]));
+        worst[1] = worst[1].max(rel(jac.as_slice(), j_ref.as_slice()));
+        frame_jacobian(&model, &mut data, &q, &point, ReferenceFrame::Local, &mut jac).unwrap();
+        let j_ref = reorder(&matf(&s["jacobian_local"]));
+        worst[2] = worst[2].max(rel(jac.as_slice(), j_ref.as_slice()));
+
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let pose = frame_pose(&model, &data, point.frame);
+        let r_ref = matf(&s["frame_rotation"]);
+        let t_ref = vecf(&s["frame_translation"]);
+        let r = pose.rotation.to_rotation_matrix();
+        worst[3] = worst[3].max(rel(r.matrix().as_slice(), r_ref.as_slice()));
+        worst[3] = worst[3].max(rel(pose.translation.vector.as_slice(), &t_ref));
+
+        let t = rnea(&model, &mut data, &q, &v, &a).unwrap();
+        worst[4] = worst[4].max(rel(t.as_slice(), &to_ours(&vecf(&s["rnea"]))));
+        let g = gravity_forces(&model, &mut data, &q).unwrap();
+        worst[5] = worst[5].max(rel(g.as_slice(), &to_ours(&vecf(&s["gravity"]))));
+        let nle = nonlinear_effects(&model, &mut data, &q, &v).unwrap();
+        worst[6] = worst[6].max(rel(nle.as_slice(), &to_ours(&vecf(&s["nle"]))));
+        let qdd = aba(&model, &mut data, &q, &v, &tau).unwrap();
+        worst[7] = worst[7].max(rel(qdd.as_slice(), &to_ours(&vecf(&s["aba"]))));
+        let jd = frame_bias_acceleration(&model, &mut data, &q, &v, &point).unwrap();
+        worst[8] = worst[8].max(rel(jd.as_slice(), &vecf(&s["jdot_qdot"])));
+    }
+    let labels = [
+        "mass matrix",
+        "jacobian LWA",
+        "jacobian LOCAL",
+        "frame pose",
+        "rnea",
+        "gravity",
+        "nle",
+        "aba",
+        "jdot_qdot",
+    ];
+    for (l, w) in labels.iter().zip(worst) {
+        println!("{name:8} {l:15} max rel. error {w:.2e}");
+        assert!(w < TOL, "{name}: {l} differs from Pinocchio by {w:e}");
+    }
+}
+
+#[test]
+fn panda_matches_pinocchio() {
+    check_robot("panda");
+}
+
+#[test]
+fn ur5_matches_pinocchio() {
+    check_robot("ur5");
+}
+
+#[test]
+fn kinova_with_continuous_joints_matches_pinocchio() {
+    check_robot("kinova");
+}
+
+#[test]
+fn xarm7_matches_pinocchio() {
+    check_robot("xarm7");
+}
+
+#[test]
+fn baxter_tree_matches_pinocchio() {
+    check_robot("baxter");
+}
+
+#[test]
+fn talos_tree_44_dof_matches_pinocchio() {
+    check_robot("talos");
+}
