@@ -62,3 +62,95 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
         .map(|(x, y)| (x - y).abs() / (1.0 + y.abs()))
         .fold(0.0, f64::max)
 }
+
+/// A random tree of `n` moving joints (revolute, continuous, prismatic; random axes,
+/// origins and physically valid inertias) with fixed links sprinkled in: exercises what
+/// the URDF robots do not (prismatic joints, off-axis axes, deep merges).
+pub fn random_tree(n: usize, seed: u64) -> Model {
+    use opspace::nalgebra::{Matrix3, Vector3};
+    use opspace::{JointSpec, LinkInertia, Limits};
+    let mut rng = rng(seed);
+    let mut b = ModelBuilder::new("random_tree").link("base", None);
+    let mut links = vec!["base".to_string()];
+    let mut count = 0;
+    let mut fixed = 0;
+    while count < n {
+        let parent = links[rng.random_range(0..links.len())].clone();
+        let is_fixed = rng.random_bool(0.25);
+        let name = if is_fixed {
+            fixed += 1;
+            format!("fixed_link{fixed}")
+        } else {
+            count += 1;
+            format!("link{count}")
+        };
+        let mass = rng.random_range(0.2..3.0);
+        let d = Vector3::new(
+            rng.random_range(0.01..0.2),
+            rng.random_range(0.01..0.2),
+            rng.random_range(0.01..0.2),
+        );
+        // Principal moments of a box (triangle inequality holds), rotated at random.
+        let rot = opspace::spatial::rpy_to_matrix(
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-3.0..3.0),
+        );
+        let li = LinkInertia::solid_box(mass, Vector3::zeros(), d);
+        let inertia: Matrix3<f64> = rot * li.inertia * rot.transpose();
+        let com = Vector3::new(
+            rng.random_range(-0.2..0.2),
+            rng.random_range(-0.2..0.2),
+            rng.random_range(-0.2..0.2),
+        );
+        b = b.link(&name, Some(LinkInertia::new(mass, com, inertia)));
+        let xyz = [
+            rng.random_range(-0.4..0.4),
+            rng.random_range(-0.4..0.4),
+            rng.random_range(-0.4..0.4),
+        ];
+        let rpy = [
+            rng.random_range(-3.0..3.0),
+            rng.random_range(-1.5..1.5),
+            rng.random_range(-3.0..3.0),
+        ];
+        let axis = if rng.random_bool(0.5) {
+            [
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ]
+        } else {
+            let mut a = [0.0; 3];
+            a[rng.random_range(0..3)] = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            a
+        };
+        let jname = format!("joint_{name}");
+        let spec = if is_fixed {
+            JointSpec::fixed(&jname, &parent, &name)
+        } else {
+            match rng.random_range(0..3) {
+                0 => JointSpec::revolute(&jname, &parent, &name)
+                    .limits(Limits::position(-2.5, 2.5)),
+                1 => JointSpec::continuous(&jname, &parent, &name),
+                _ => JointSpec::prismatic(&jname, &parent, &name)
+                    .limits(Limits::position(-0.5, 0.5)),
+            }
+        };
+        b = b.joint(spec.origin(xyz, rpy).axis(axis));
+        links.push(name);
+    }
+    b.build().unwrap()
+}
+
+/// The robots the identity tests sweep over.
+pub fn identity_models() -> Vec<(String, Model)> {
+    let mut v: Vec<(String, Model)> = ["panda", "ur5", "kinova", "baxter", "talos"]
+        .iter()
+        .map(|n| (n.to_string(), fixture_model(n)))
+        .collect();
+    for (i, n) in [(1u64, 5usize), (2, 12), (3, 20)] {
+        v.push((format!("random_tree_{n}"), random_tree(n, i)));
+    }
+    v
+}

@@ -249,8 +249,34 @@ pub fn axis_angle(axis: &Vector3<f64>, theta: f64) -> Matrix3<f64> {
 }
 
 /// The rotation vector (axis × angle) of a rotation matrix — the logarithm map of SO(3),
-/// accurate near 0 and π.
+/// accurate near 0 (no `acos` of a number close to 1) and near π.
 pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let rot = nalgebra::Rotation3::from_matrix_unchecked(*r);
-    rot.scaled_axis()
+    let w = 0.5
+        * Vector3::new(
+            r[(2, 1)] - r[(1, 2)],
+            r[(0, 2)] - r[(2, 0)],
+            r[(1, 0)] - r[(0, 1)],
+        );
+    let s = w.norm();
+    let c = 0.5 * (r.trace() - 1.0);
+    let theta = s.atan2(c);
+    if c > -0.99 {
+        // θ/sin θ is well conditioned away from π.
+        if s < 1e-300 {
+            return w;
+        }
+        return w * (theta / s);
+    }
+    // Near π: the symmetric part of R is c·1 + (1 − c) a aᵀ; take the best-conditioned
+    // column of a aᵀ, and the sign from the antisymmetric part.
+    let b = ((r + r.transpose()) * 0.5 - Matrix3::identity() * c) / (1.0 - c);
+    let k = (0..3)
+        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+        .unwrap_or(0);
+    let mut a: Vector3<f64> = b.column(k).into();
+    a /= a.norm();
+    if a.dot(&w) < 0.0 {
+        a = -a;
+    }
+    a * theta
 }

@@ -1,0 +1,192 @@
+//! Closed-form dynamics of small robots derived by hand, against the algorithms.
+
+mod common;
+
+use common::*;
+use opspace::nalgebra::{DMatrix, Vector3};
+use opspace::*;
+
+const G: f64 = 9.81;
+
+/// Planar 2R arm in the x–z plane, both joints about `y`; link 1 of length `l1`, centres
+/// of mass at `lc1`, `lc2` along each link's `x`, inertias `i1`, `i2` about `y`.
+fn planar_2r(m1: f64, m2: f64, l1: f64, lc1: f64, lc2: f64, i1: f64, i2: f64) -> Model {
+    let inertia = |m: f64, c: f64, iy: f64| {
+        LinkInertia::new(
+            m,
+            Vector3::new(c, 0.0, 0.0),
+            opspace::nalgebra::Matrix3::from_diagonal(&Vector3::new(0.001, iy, 0.002)),
+        )
+    };
+    ModelBuilder::new("planar_2r")
+        .link("base", None)
+        .link("link1", Some(inertia(m1, lc1, i1)))
+        .link("link2", Some(inertia(m2, lc2, i2)))
+        .joint(JointSpec::revolute("j1", "base", "link1").axis([0.0, 1.0, 0.0]))
+        .joint(
+            JointSpec::revolute("j2", "link1", "link2")
+                .axis([0.0, 1.0, 0.0])
+                .origin([l1, 0.0, 0.0], [0.0; 3]),
+        )
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn planar_2r_matches_closed_form() {
+    let (m1, m2, l1, lc1, lc2, i1, i2) = (2.0, 1.5, 0.7, 0.3, 0.25, 0.04, 0.02);
+    let model = planar_2r(m1, m2, l1, lc1, lc2, i1, i2);
+    let mut data = Data::new(&model);
+    let mut r = rng(5);
+    for _ in 0..20 {
+        let q = random_vec(2, 3.0, &mut r);
+        let v = random_vec(2, 2.0, &mut r);
+        let (c2, s2) = (q[1].cos(), q[1].sin());
+        let a11 = i1 + i2 + m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
+        let a12 = i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
+        let a22 = i2 + m2 * lc2 * lc2;
+        let expected = DMatrix::from_row_slice(2, 2, &[a11, a12, a12, a22]);
+        let a = crba(&model, &mut data, &q).unwrap();
+        assert!((a - &expected).amax() < 1e-13, "A = {a} expected {expected}");
+
+        let h = m2 * l1 * lc2 * s2;
+        let b_expected = [-h * (2.0 * v[0] * v[1] + v[1] * v[1]), h * v[0] * v[0]];
+        let b = bias_forces(&model, &mut data, &q, &v).unwrap();
+        assert!(rel_err(b.as_slice(), &b_expected) < 1e-13, "b = {b}");
+
+        // Rotation about +y by q lowers +x: height z = −l sin q, U = Σ m g z.
+        let c1 = q[0].cos();
+        let c12 = (q[0] + q[1]).cos();
+        let g_expected = [
+            -G * (m1 * lc1 + m2 * l1) * c1 - m2 * G * lc2 * c12,
+            -m2 * G * lc2 * c12,
+        ];
+        let g = gravity_forces(&model, &mut data, &q).unwrap();
+        assert!(rel_err(g.as_slice(), &g_expected) < 1e-13, "g = {g}");
+    }
+}
+
+#[test]
+fn planar_2r_end_point_jacobian_matches_closed_form() {
+    let l1 = 0.7;
+    let l2 = 0.5;
+    let model = planar_2r(1.0, 1.0, l1, 0.3, 0.2, 0.01, 0.01);
+    let mut data = Data::new(&model);
+    let point = model.op_point("link2", [l2, 0.0, 0.0]).unwrap();
+    let mut j = DMatrix::zeros(6, 2);
+    for &(q1, q2) in &[(0.0, 0.0), (0.3, -1.2), (2.0, 0.7)] {
+        frame_jacobian(&model, &mut data, &[q1, q2], &point, ReferenceFrame::LocalWorldAligned, &mut j)
+            .unwrap();
+        // x = l1 cos q1 + l2 cos(q1+q2), z = −l1 sin q1 − l2 sin(q1+q2).
+        let (s1, c1, s12, c12) = (f64::sin(q1), f64::cos(q1), f64::sin(q1 + q2), f64::cos(q1 + q2));
+        let expected = DMatrix::from_row_slice(
+            6,
+            2,
+            &[
+                -l1 * s1 - l2 * s12,
+                -l2 * s12,
+                0.0,
+                0.0,
+                -l1 * c1 - l2 * c12,
+                -l2 * c12,
+                0.0,
+                0.0,
+                1.0,
+                1.0,
+                0.0,
+                0.0,
+            ],
+        );
+        assert!((&j - &expected).amax() < 1e-14, "J = {j}");
+    }
+}
+
+/// A cart on a prismatic joint along `x` carrying a pendulum about `y` whose centre of
+/// mass hangs at distance `l` below the pivot.
+#[test]
+fn prismatic_revolute_chain_matches_closed_form() {
+    let (m1, m2, l, i2) = (3.0, 0.8, 0.6, 0.05);
+    let model = ModelBuilder::new("cart_pole")
+        .link("base", None)
+        .link("cart", Some(LinkInertia::point_mass(m1, Vector3::zeros())))
+        .link(
+            "pole",
+            Some(LinkInertia::new(
+                m2,
+                Vector3::new(0.0, 0.0, -l),
+                opspace::nalgebra::Matrix3::from_diagonal(&Vector3::new(0.03, i2, 0.01)),
+            )),
+        )
+        .joint(JointSpec::prismatic("slide", "base", "cart").axis([1.0, 0.0, 0.0]))
+        .joint(JointSpec::revolute("hinge", "cart", "pole").axis([0.0, 1.0, 0.0]))
+        .build()
+        .unwrap();
+    let mut data = Data::new(&model);
+    let mut r = rng(9);
+    for _ in 0..20 {
+        let q = random_vec(2, 2.0, &mut r);
+        let v = random_vec(2, 2.0, &mut r);
+        let (s, c) = q[1].sin_cos();
+        let expected = DMatrix::from_row_slice(
+            2,
+            2,
+            &[m1 + m2, -m2 * l * c, -m2 * l * c, m2 * l * l + i2],
+        );
+        let a = crba(&model, &mut data, &q).unwrap();
+        assert!((a - &expected).amax() < 1e-13, "A = {a}");
+        let b = bias_forces(&model, &mut data, &q, &v).unwrap();
+        assert!(rel_err(b.as_slice(), &[m2 * l * s * v[1] * v[1], 0.0]) < 1e-13, "b = {b}");
+        let g = gravity_forces(&model, &mut data, &q).unwrap();
+        assert!(rel_err(g.as_slice(), &[0.0, m2 * G * l * s]) < 1e-13, "g = {g}");
+    }
+}
+
+#[test]
+fn inertial_rpy_rotates_the_tensor_and_fixed_links_merge_exactly() {
+    // A link whose inertial frame is yawed by 90°: ixx and iyy swap in the link frame.
+    let urdf = |rpy: &str, ixx: f64, iyy: f64| {
+        format!(
+            r#"<robot name="r"><link name="base"/>
+            <link name="l1"><inertial><origin xyz="0.1 0.2 0" rpy="{rpy}"/><mass value="2"/>
+            <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="0.3"/></inertial></link>
+            <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+            <axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#
+        )
+    };
+    let yawed = Model::from_urdf_str(&urdf("0 0 1.5707963267948966", 0.1, 0.2)).unwrap();
+    let plain = Model::from_urdf_str(&urdf("0 0 0", 0.2, 0.1)).unwrap();
+    let (mut d1, mut d2) = (Data::new(&yawed), Data::new(&plain));
+    let a1 = crba(&yawed, &mut d1, &[0.4]).unwrap()[(0, 0)];
+    let a2 = crba(&plain, &mut d2, &[0.4]).unwrap()[(0, 0)];
+    // About x: ixx(link) + m (y² + z²) = 0.2 + 2·0.04.
+    assert!((a1 - 0.28).abs() < 1e-12 && (a2 - 0.28).abs() < 1e-12, "{a1} {a2}");
+
+    // The same body split over a fixed joint: two point masses.
+    let split = ModelBuilder::new("split")
+        .link("base", None)
+        .link("a", Some(LinkInertia::point_mass(1.0, Vector3::new(0.5, 0.0, 0.0))))
+        .link("b", Some(LinkInertia::point_mass(2.0, Vector3::new(0.0, 0.0, 0.0))))
+        .joint(JointSpec::revolute("j", "base", "a"))
+        .joint(JointSpec::fixed("f", "a", "b").origin([0.0, 1.0, 0.0], [0.3, 0.2, 0.1]))
+        .build()
+        .unwrap();
+    let mut d = Data::new(&split);
+    let a = crba(&split, &mut d, &[0.0]).unwrap()[(0, 0)];
+    assert!((a - (0.25 + 2.0)).abs() < 1e-12, "{a}");
+    assert_eq!(split.frame_names(), vec!["base", "a", "b"]);
+    forward_kinematics(&split, &mut d, &[std::f64::consts::FRAC_PI_2]).unwrap();
+    let pb = frame_pose(&split, &d, split.frame_id("b").unwrap());
+    assert!((pb.translation.vector - Vector3::new(-1.0, 0.0, 0.0)).amax() < 1e-12);
+}
+
+#[test]
+fn rotation_log_is_accurate_near_zero_and_pi() {
+    use opspace::spatial::{axis_angle, rotation_log};
+    let mut r = rng(3);
+    for &theta in &[1e-9, 1e-5, 0.3, 2.0, 3.1, std::f64::consts::PI - 1e-7, std::f64::consts::PI] {
+        let a = Vector3::from_column_slice(&random_vec(3, 1.0, &mut r)).normalize();
+        let w = rotation_log(&axis_angle(&a, theta));
+        let err = (w - a * theta).amax().min(if theta > 3.14 { (w + a * theta).amax() } else { 1.0 });
+        assert!(err < 1e-9, "θ = {theta}: {w} vs {}", a * theta);
+    }
+}
