@@ -1,1 +1,136 @@
-fn main(){}
+//! Criterion benchmarks of the core algorithms on pre-generated random states, for the
+//! Panda (7 DoF, fingers locked), the UR5 (6) and the Talos humanoid tree (44).
+//!
+//! `cargo bench --bench dynamics`; `tools/bench_compare.py` runs the same set with
+//! Pinocchio and prints both medians side by side.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use opspace::nalgebra::DMatrix;
+use opspace::*;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+const STATES: usize = 256;
+
+pub fn load(name: &str) -> Model {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/robots")
+        .join(format!("{name}.urdf"));
+    let mut b = ModelBuilder::from_urdf_file(path).unwrap();
+    if name == "panda" {
+        b = b
+            .lock_joint("panda_finger_joint1", 0.0)
+            .lock_joint("panda_finger_joint2", 0.0);
+    }
+    b.build().unwrap()
+}
+
+pub fn end_frame(name: &str) -> &'static str {
+    match name {
+        "panda" => "panda_hand",
+        "ur5" => "tool0",
+        _ => "gripper_left_base_link",
+    }
+}
+
+struct States {
+    q: Vec<Vec<f64>>,
+    v: Vec<Vec<f64>>,
+    a: Vec<Vec<f64>>,
+}
+
+fn states(model: &Model, seed: u64) -> States {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let n = model.dof();
+    let mut s = States {
+        q: vec![],
+        v: vec![],
+        a: vec![],
+    };
+    for _ in 0..STATES {
+        s.q.push(
+            model
+                .joints()
+                .iter()
+                .map(|j| {
+                    if j.limits.is_bounded() {
+                        rng.random_range(j.limits.lower..=j.limits.upper)
+                    } else {
+                        rng.random_range(-3.14..3.14)
+                    }
+                })
+                .collect(),
+        );
+        s.v.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
+        s.a.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
+    }
+    s
+}
+
+fn bench_robot(c: &mut Criterion, name: &str) {
+    let model = load(name);
+    let mut data = Data::new(&model);
+    let s = states(&model, 7);
+    let point = model.op_point(end_frame(name), [0.0; 3]).unwrap();
+    let mut jac = DMatrix::zeros(6, model.dof());
+    let mut g = c.benchmark_group(name);
+    g.warm_up_time(Duration::from_millis(700))
+        .measurement_time(Duration::from_secs(2));
+    let mut i = 0usize;
+    let mut next = move || {
+        i = (i + 1) % STATES;
+        i
+    };
+    g.bench_function("fk", |b| {
+        b.iter(|| {
+            let k = next();
+            forward_kinematics(&model, &mut data, black_box(&s.q[k])).unwrap();
+        })
+    });
+    g.bench_function("jacobian", |b| {
+        b.iter(|| {
+            let k = next();
+            frame_jacobian(
+                &model,
+                &mut data,
+                black_box(&s.q[k]),
+                &point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut jac,
+            )
+            .unwrap();
+        })
+    });
+    g.bench_function("crba", |b| {
+        b.iter(|| {
+            let k = next();
+            black_box(crba(&model, &mut data, black_box(&s.q[k])).unwrap());
+        })
+    });
+    g.bench_function("rnea", |b| {
+        b.iter(|| {
+            let k = next();
+            black_box(rnea(&model, &mut data, &s.q[k], &s.v[k], &s.a[k]).unwrap());
+        })
+    });
+    g.bench_function("aba", |b| {
+        b.iter(|| {
+            let k = next();
+            black_box(aba(&model, &mut data, &s.q[k], &s.v[k], &s.a[k]).unwrap());
+        })
+    });
+    g.finish();
+}
+
+fn benches(c: &mut Criterion) {
+    for name in ["panda", "ur5", "talos"] {
+        bench_robot(c, name);
+    }
+}
+
+criterion_group!(dynamics, benches);
+criterion_main!(dynamics);

@@ -5,8 +5,9 @@ use nalgebra::DMatrix;
 
 use crate::data::Data;
 use crate::error::{check_vector, Result};
-use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::kinematics::fk_unchecked;
 use crate::model::{Model, NO_PARENT};
+use crate::spatial::SpatialInertia;
 
 /// Computes `A(q)`, the n×n joint-space kinetic energy matrix (`T = ½ q̇ᵀ A q̇`), into
 /// `data.mass_matrix` with **both** triangles filled, and returns it. Also leaves the
@@ -19,37 +20,47 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
 }
 
 /// `A(q)` from the kinematics already in `data` (after [`crate::forward_kinematics`]).
+///
+/// Entries between joints on different branches are structural zeros: set once by
+/// [`Data::new`] and never written, which is why the matrix is read-only
+/// ([`Data::mass_matrix`]).
 pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
-    update_inertias(model, data);
     let n = model.dof();
-    data.yc.copy_from_slice(&data.y);
-    for k in (0..n).rev() {
-        let p = model.bodies[k].parent;
-        if p != NO_PARENT {
-            let yk = data.yc[k];
-            data.yc[p].add_assign(&yk);
-        }
-    }
     data.chol_valid = false;
+    // One sweep from the leaves: body k's composite inertia is its own world inertia
+    // plus what its children (all of index > k) left in yc[k]; the child k+1, visited
+    // just before, hands its composite over in registers when k is its parent.
+    for y in data.yc.iter_mut() {
+        *y = SpatialInertia::zero();
+    }
+    let mut carry = SpatialInertia::zero();
+    let mut carry_to = NO_PARENT;
     let a = &mut data.mass_matrix;
-    for i in 0..n {
-        // Composite-inertia force of a unit rate of joint i: F = Iᶜᵢ Sᵢ.
-        let f = data.yc[i].mul_motion(&data.s[i]);
-        a[(i, i)] = data.s[i].dot(&f);
-        let mut j = model.bodies[i].parent;
+    for k in (0..n).rev() {
+        let b = &model.bodies[k];
+        let mut yc = SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
+        yc.add_assign(&data.yc[k]);
+        if carry_to == k {
+            yc.add_assign(&carry);
+        }
+        // Composite-inertia force of a unit rate of joint k: F = Iᶜₖ Sₖ.
+        let f = yc.mul_motion(&data.s[k]);
+        a[(k, k)] = data.s[k].dot(&f);
+        let mut j = b.parent;
         while j != NO_PARENT {
             let x = data.s[j].dot(&f);
-            a[(i, j)] = x;
-            a[(j, i)] = x;
+            a[(k, j)] = x;
+            a[(j, k)] = x;
             j = model.bodies[j].parent;
         }
-    }
-    // Entries between joints on different branches are structurally zero.
-    for i in 0..n {
-        for j in 0..i {
-            if !model.is_ancestor(j, i) {
-                a[(i, j)] = 0.0;
-                a[(j, i)] = 0.0;
+        let p = b.parent;
+        if p != NO_PARENT && p + 1 == k {
+            carry = yc;
+            carry_to = p;
+        } else {
+            carry_to = NO_PARENT;
+            if p != NO_PARENT {
+                data.yc[p].add_assign(&yc);
             }
         }
     }

@@ -46,7 +46,7 @@ pub struct Data {
     /// World position of every frame origin.
     pub frame_pos: Vec<Vector3<f64>>,
     /// The joint-space kinetic energy matrix `A(q)` (n×n, both triangles filled).
-    pub mass_matrix: DMatrix<f64>,
+    pub(crate) mass_matrix: DMatrix<f64>,
     /// The sparse factor `L` of `A = Lᵀ L` in the lower triangle (see [`crate::cholesky`]).
     pub(crate) chol: DMatrix<f64>,
     /// `true` once `chol` holds the factor of the current `mass_matrix`.
@@ -88,6 +88,11 @@ impl Data {
             qdd: DVector::zeros(n),
             jacobian: DMatrix::zeros(6, n),
         }
+    }
+
+    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::crba`] call.
+    pub fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.mass_matrix
     }
 
     /// World rotation of body `k` after forward kinematics.

@@ -7,7 +7,9 @@ use nalgebra::{DMatrix, Vector3, Vector6};
 
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
-use crate::kinematics::{fk_unchecked, frame_rotation_position, velocities_unchecked};
+use crate::kinematics::{
+    fk_support_unchecked, fk_unchecked, frame_rotation_position, velocities_unchecked,
+};
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::Motion;
 
@@ -91,9 +93,10 @@ fn check_point(model: &Model, point: &OpPoint) -> Result<()> {
     Ok(())
 }
 
-/// Computes forward kinematics at `q` and writes the 6×n Jacobian of `point` in
-/// `reference` into `out`. Columns of joints that do not move the point are zero.
-/// No dynamic memory allocation.
+/// Computes the kinematics of the point's support chain at `q` and writes the 6×n
+/// Jacobian of `point` in `reference` into `out`. Columns of joints that do not move the
+/// point are zero. Only the bodies between the base and the point get their poses
+/// updated in `data`. No dynamic memory allocation.
 pub fn frame_jacobian(
     model: &Model,
     data: &mut Data,
@@ -105,7 +108,9 @@ pub fn frame_jacobian(
     check_vector("q", q, model.dof())?;
     check_point(model, point)?;
     check_out(model, out)?;
-    fk_unchecked(model, data, q);
+    if let Some(b) = model.frames[point.frame].body {
+        fk_support_unchecked(model, data, q, b);
+    }
     jacobian_unchecked(model, data, point, reference, out);
     Ok(())
 }

@@ -18,40 +18,87 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
-#[inline]
-pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    for (k, b) in model.bodies.iter().enumerate() {
-        let (m, p0) = if b.parent == NO_PARENT {
-            (b.tree_rot, b.tree_pos)
-        } else {
-            let rp = data.rot[b.parent];
+/// Pose and motion subspace of body `k` from its parent's, which must be current.
+#[inline(always)]
+fn body_pose(
+    model: &Model,
+    k: usize,
+    q: f64,
+    parent_pose: Option<(&Matrix3<f64>, &Vector3<f64>)>,
+) -> (Matrix3<f64>, Vector3<f64>, Motion) {
+    let b = &model.bodies[k];
+    let (m, p0) = match parent_pose {
+        None => (b.tree_rot, b.tree_pos),
+        Some((rp, pp)) => {
             let m = if b.tree_rot_identity {
-                rp
+                *rp
             } else {
                 rp * b.tree_rot
             };
-            (m, data.pos[b.parent] + rp * b.tree_pos)
-        };
-        let axis: Vector3<f64> = m.column(2).into();
-        if b.prismatic {
-            data.rot[k] = m;
-            let p = p0 + axis * q[k];
-            data.pos[k] = p;
-            data.s[k] = Motion {
+            (m, pp + rp * b.tree_pos)
+        }
+    };
+    let axis: Vector3<f64> = m.column(2).into();
+    if b.prismatic {
+        let p = p0 + axis * q;
+        (
+            m,
+            p,
+            Motion {
                 w: Vector3::zeros(),
                 v: axis,
-            };
-        } else {
-            let (s, c) = q[k].sin_cos();
-            let m0: Vector3<f64> = m.column(0).into();
-            let m1: Vector3<f64> = m.column(1).into();
-            data.rot[k] = Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]);
-            data.pos[k] = p0;
-            data.s[k] = Motion {
+            },
+        )
+    } else {
+        let (s, c) = crate::sincos::sin_cos(q);
+        let m0: Vector3<f64> = m.column(0).into();
+        let m1: Vector3<f64> = m.column(1).into();
+        (
+            Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]),
+            p0,
+            Motion {
                 w: axis,
                 v: p0.cross(&axis),
-            };
-        }
+            },
+        )
+    }
+}
+
+/// Forward kinematics of the support chain of body `body` only (root first): what a
+/// single operational point needs. Other bodies keep their previous poses.
+#[inline]
+pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], body: usize) {
+    let mut prev: Option<(Matrix3<f64>, Vector3<f64>)> = None;
+    for &k in &model.supports[body] {
+        let (rot, pos, s) = body_pose(model, k, q[k], prev.as_ref().map(|(r, p)| (r, p)));
+        data.rot[k] = rot;
+        data.pos[k] = pos;
+        data.s[k] = s;
+        prev = Some((rot, pos));
+    }
+}
+
+#[inline]
+pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    // The previous body's pose is kept in registers: in a chain it is the parent, and
+    // reading it back from memory right after writing it stalls store forwarding.
+    let mut prev_rot = Matrix3::identity();
+    let mut prev_pos = Vector3::zeros();
+    for k in 0..model.bodies.len() {
+        let p = model.bodies[k].parent;
+        let (rot, pos, s) = if p == NO_PARENT {
+            body_pose(model, k, q[k], None)
+        } else if p + 1 == k {
+            body_pose(model, k, q[k], Some((&prev_rot, &prev_pos)))
+        } else {
+            let (rp, pp) = (data.rot[p], data.pos[p]);
+            body_pose(model, k, q[k], Some((&rp, &pp)))
+        };
+        data.rot[k] = rot;
+        data.pos[k] = pos;
+        data.s[k] = s;
+        prev_rot = rot;
+        prev_pos = pos;
     }
 }
 
@@ -59,10 +106,7 @@ pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
 #[inline]
 pub(crate) fn update_inertias(model: &Model, data: &mut Data) {
     for (k, b) in model.bodies.iter().enumerate() {
-        let r = &data.rot[k];
-        let c = data.pos[k] + r * b.com;
-        let ic = r * b.inertia * r.transpose();
-        data.y[k] = SpatialInertia::from_com(b.mass, &c, &ic);
+        data.y[k] = SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
     }
 }
 

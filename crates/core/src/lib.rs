@@ -39,6 +39,7 @@ pub mod kinematics;
 pub mod model;
 pub mod rnea;
 pub mod spatial;
+mod sincos;
 mod urdf;
 
 pub use aba::aba;

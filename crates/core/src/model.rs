@@ -262,6 +262,8 @@ pub struct Model {
     pub(crate) joint_index: HashMap<String, usize>,
     /// Last body of each body's subtree (pre-order makes subtrees contiguous).
     pub(crate) subtree_end: Vec<usize>,
+    /// Support chain of each body, root first, inclusive.
+    pub(crate) supports: Vec<Vec<usize>>,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) warnings: Vec<String>,
     pub(crate) base_mass: f64,
@@ -335,15 +337,8 @@ impl Model {
     }
 
     /// The chain of joints from the base to joint `k`, inclusive, root first.
-    pub fn support(&self, k: usize) -> Vec<usize> {
-        let mut out = Vec::new();
-        let mut i = k;
-        while i != NO_PARENT {
-            out.push(i);
-            i = self.bodies[i].parent;
-        }
-        out.reverse();
-        out
+    pub fn support(&self, k: usize) -> &[usize] {
+        &self.supports[k]
     }
 
     /// `true` when joint `a` is joint `b` or one of its ancestors.
@@ -993,6 +988,18 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
             subtree_end[p] = subtree_end[k];
         }
     }
+    let supports: Vec<Vec<usize>> = (0..n)
+        .map(|k| {
+            let mut chain = vec![k];
+            let mut i = bodies[k].parent;
+            while i != NO_PARENT {
+                chain.push(i);
+                i = bodies[i].parent;
+            }
+            chain.reverse();
+            chain
+        })
+        .collect();
     let frame_index = frames
         .iter()
         .enumerate()
@@ -1011,6 +1018,7 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
         frame_index,
         joint_index,
         subtree_end,
+        supports,
         gravity: b.gravity.unwrap_or(Vector3::new(0.0, 0.0, -9.81)),
         warnings,
         base_mass,

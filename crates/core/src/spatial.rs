@@ -171,22 +171,50 @@ impl SpatialInertia {
 
     /// From mass, centre of mass `c` and rotational inertia `ic` about the centre of
     /// mass, all in the frame the result is expressed in.
-    #[inline]
+    #[inline(always)]
     pub fn from_com(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
-        let cc = c.dot(c);
-        let mut i = *ic;
-        for r in 0..3 {
-            for s in 0..3 {
-                i[(r, s)] -= m * c[r] * c[s];
-            }
-            i[(r, r)] += m * cc;
+        // I₀ = I_c + m (|c|² 1 − c cᵀ), written out on the symmetric entries.
+        let (x, y, z) = (c.x, c.y, c.z);
+        let (mx, my, mz) = (m * x, m * y, m * z);
+        let i00 = ic[(0, 0)] + my * y + mz * z;
+        let i11 = ic[(1, 1)] + mx * x + mz * z;
+        let i22 = ic[(2, 2)] + mx * x + my * y;
+        let i01 = ic[(0, 1)] - mx * y;
+        let i02 = ic[(0, 2)] - mx * z;
+        let i12 = ic[(1, 2)] - my * z;
+        Self {
+            m,
+            h: Vector3::new(mx, my, mz),
+            i: Matrix3::new(i00, i01, i02, i01, i11, i12, i02, i12, i22),
         }
-        Self { m, h: c * m, i }
+    }
+
+    /// The world-frame inertia of a body with mass `m`, centre of mass `com` and
+    /// rotational inertia `ic` (about the centre of mass), both in a body frame at
+    /// rotation `r` and position `p`: `c = p + R c_b`, `I_c = R I_b Rᵀ`.
+    #[inline(always)]
+    pub fn from_body(
+        m: f64,
+        com: &Vector3<f64>,
+        ic: &Matrix3<f64>,
+        r: &Matrix3<f64>,
+        p: &Vector3<f64>,
+    ) -> Self {
+        let c = p + r * com;
+        let t = r * ic;
+        // Only the symmetric entries of T Rᵀ.
+        let row = |i: usize, j: usize| {
+            t[(i, 0)] * r[(j, 0)] + t[(i, 1)] * r[(j, 1)] + t[(i, 2)] * r[(j, 2)]
+        };
+        let (a00, a01, a02, a11, a12, a22) =
+            (row(0, 0), row(0, 1), row(0, 2), row(1, 1), row(1, 2), row(2, 2));
+        let rot = Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22);
+        Self::from_com(m, &c, &rot)
     }
 
     /// Momentum of a body with this inertia moving with twist `v`:
     /// `(I₀ ω + h × v₀, m v₀ − h × ω)`.
-    #[inline]
+    #[inline(always)]
     pub fn mul_motion(&self, v: &Motion) -> Force {
         Force {
             n: self.i * v.w + self.h.cross(&v.v),

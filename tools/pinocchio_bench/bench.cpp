@@ -1,0 +1,79 @@
+// Times Pinocchio's algorithms the way benches/dynamics.rs times opspace's: on 256
+// pre-generated random states, median over batches of per-call time, one core.
+// Built and run by tools/bench_compare.py (header-only algorithms, -O3).
+//
+// usage: bench MODEL.bin END_FRAME   (MODEL.bin: pinocchio.Model.saveToBinary, written by
+// tools/bench_compare.py from the same URDF and locked joints as the Rust benchmark)
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/cholesky.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/model.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/serialization.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+using namespace pinocchio;
+
+static double median_ns(const std::function<void(int)>& f, int states) {
+  const int batch = 2000, batches = 41;
+  for (int i = 0; i < 20000; ++i) f(i % states);  // warm-up
+  std::vector<double> t;
+  int k = 0;
+  for (int b = 0; b < batches; ++b) {
+    auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < batch; ++i) f((k++) % states);
+    auto t1 = std::chrono::steady_clock::now();
+    t.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / batch);
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+int main(int argc, char** argv) {
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: %s MODEL.bin END_FRAME\n", argv[0]);
+    return 2;
+  }
+  Model model;
+  model.loadFromBinary(argv[1]);
+  Data data(model);
+  const FrameIndex fid = model.getFrameId(argv[2]);
+  const int S = 256;
+  std::srand(7);
+  std::vector<Eigen::VectorXd> q(S), v(S), a(S);
+  for (int i = 0; i < S; ++i) {
+    Eigen::VectorXd lo = model.lowerPositionLimit.cwiseMax(-3.14);
+    Eigen::VectorXd hi = model.upperPositionLimit.cwiseMin(3.14);
+    q[i] = randomConfiguration(model, lo, hi);
+    v[i] = Eigen::VectorXd::Random(model.nv);
+    a[i] = Eigen::VectorXd::Random(model.nv);
+  }
+  Data::Matrix6x J(6, model.nv);
+  J.setZero();
+  auto report = [&](const char* name, double ns) {
+    std::printf("{\"algorithm\": \"%s\", \"median_ns\": %.2f, \"nv\": %d}\n", name, ns, (int)model.nv);
+  };
+  report("fk", median_ns([&](int i) { forwardKinematics(model, data, q[i]); }, S));
+  report("jacobian", median_ns([&](int i) {
+           computeFrameJacobian(model, data, q[i], fid, LOCAL_WORLD_ALIGNED, J);
+         }, S));
+  double crba_local = median_ns([&](int i) { crba(model, data, q[i], Convention::LOCAL); }, S);
+  double crba_world = median_ns([&](int i) { crba(model, data, q[i], Convention::WORLD); }, S);
+  report("crba", std::min(crba_local, crba_world));
+  report("rnea", median_ns([&](int i) { rnea(model, data, q[i], v[i], a[i]); }, S));
+  double aba_local = median_ns([&](int i) { aba(model, data, q[i], v[i], a[i], Convention::LOCAL); }, S);
+  double aba_world = median_ns([&](int i) { aba(model, data, q[i], v[i], a[i], Convention::WORLD); }, S);
+  report("aba", std::min(aba_local, aba_world));
+  return 0;
+}
