@@ -16,9 +16,9 @@ use rand::{Rng, SeedableRng};
 
 const STATES: usize = 256;
 
-pub fn load(name: &str) -> Model {
+fn load(name: &str) -> Model {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/fixtures/robots")
+        .join("robots")
         .join(format!("{name}.urdf"));
     let mut b = ModelBuilder::from_urdf_file(path).unwrap();
     if name == "panda" {
@@ -29,7 +29,7 @@ pub fn load(name: &str) -> Model {
     b.build().unwrap()
 }
 
-pub fn end_frame(name: &str) -> &'static str {
+fn end_frame(name: &str) -> &'static str {
     match name {
         "panda" => "panda_hand",
         "ur5" => "tool0",
@@ -60,7 +60,7 @@ fn states(model: &Model, seed: u64) -> States {
                     if j.limits.is_bounded() {
                         rng.random_range(j.limits.lower..=j.limits.upper)
                     } else {
-                        rng.random_range(-3.14..3.14)
+                        rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
                     }
                 })
                 .collect(),

@@ -51,13 +51,26 @@ fn algorithms_allocate_nothing_after_setup() {
         let v = random_vec(n, 1.0, &mut r);
         let a = random_vec(n, 1.0, &mut r);
         let mut x = random_vec(n, 1.0, &mut r);
-        let point = model.op_point(model.frames().last().unwrap().name.as_str(), [0.1, 0.0, 0.0]).unwrap();
+        let point = model
+            .op_point(
+                model.frames().last().unwrap().name.as_str(),
+                [0.1, 0.0, 0.0],
+            )
+            .unwrap();
         let mut j = DMatrix::zeros(6, n);
         let count = allocations(|| {
             forward_kinematics(&model, &mut data, &q).unwrap();
             update_frame_placements(&model, &mut data);
             let _ = frame_pose(&model, &data, point.frame);
-            frame_jacobian(&model, &mut data, &q, &point, ReferenceFrame::LocalWorldAligned, &mut j).unwrap();
+            frame_jacobian(
+                &model,
+                &mut data,
+                &q,
+                &point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j,
+            )
+            .unwrap();
             frame_jacobian(&model, &mut data, &q, &point, ReferenceFrame::Local, &mut j).unwrap();
             get_frame_jacobian(&model, &data, &point, ReferenceFrame::World, &mut j).unwrap();
             frame_bias_acceleration(&model, &mut data, &q, &v, &point).unwrap();

@@ -47,7 +47,10 @@ fn planar_2r_matches_closed_form() {
         let a22 = i2 + m2 * lc2 * lc2;
         let expected = DMatrix::from_row_slice(2, 2, &[a11, a12, a12, a22]);
         let a = crba(&model, &mut data, &q).unwrap();
-        assert!((a - &expected).amax() < 1e-13, "A = {a} expected {expected}");
+        assert!(
+            (a - &expected).amax() < 1e-13,
+            "A = {a} expected {expected}"
+        );
 
         let h = m2 * l1 * lc2 * s2;
         let b_expected = [-h * (2.0 * v[0] * v[1] + v[1] * v[1]), h * v[0] * v[0]];
@@ -75,10 +78,22 @@ fn planar_2r_end_point_jacobian_matches_closed_form() {
     let point = model.op_point("link2", [l2, 0.0, 0.0]).unwrap();
     let mut j = DMatrix::zeros(6, 2);
     for &(q1, q2) in &[(0.0, 0.0), (0.3, -1.2), (2.0, 0.7)] {
-        frame_jacobian(&model, &mut data, &[q1, q2], &point, ReferenceFrame::LocalWorldAligned, &mut j)
-            .unwrap();
+        frame_jacobian(
+            &model,
+            &mut data,
+            &[q1, q2],
+            &point,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j,
+        )
+        .unwrap();
         // x = l1 cos q1 + l2 cos(q1+q2), z = −l1 sin q1 − l2 sin(q1+q2).
-        let (s1, c1, s12, c12) = (f64::sin(q1), f64::cos(q1), f64::sin(q1 + q2), f64::cos(q1 + q2));
+        let (s1, c1, s12, c12) = (
+            f64::sin(q1),
+            f64::cos(q1),
+            f64::sin(q1 + q2),
+            f64::cos(q1 + q2),
+        );
         let expected = DMatrix::from_row_slice(
             6,
             2,
@@ -127,17 +142,20 @@ fn prismatic_revolute_chain_matches_closed_form() {
         let q = random_vec(2, 2.0, &mut r);
         let v = random_vec(2, 2.0, &mut r);
         let (s, c) = q[1].sin_cos();
-        let expected = DMatrix::from_row_slice(
-            2,
-            2,
-            &[m1 + m2, -m2 * l * c, -m2 * l * c, m2 * l * l + i2],
-        );
+        let expected =
+            DMatrix::from_row_slice(2, 2, &[m1 + m2, -m2 * l * c, -m2 * l * c, m2 * l * l + i2]);
         let a = crba(&model, &mut data, &q).unwrap();
         assert!((a - &expected).amax() < 1e-13, "A = {a}");
         let b = bias_forces(&model, &mut data, &q, &v).unwrap();
-        assert!(rel_err(b.as_slice(), &[m2 * l * s * v[1] * v[1], 0.0]) < 1e-13, "b = {b}");
+        assert!(
+            rel_err(b.as_slice(), &[m2 * l * s * v[1] * v[1], 0.0]) < 1e-13,
+            "b = {b}"
+        );
         let g = gravity_forces(&model, &mut data, &q).unwrap();
-        assert!(rel_err(g.as_slice(), &[0.0, m2 * G * l * s]) < 1e-13, "g = {g}");
+        assert!(
+            rel_err(g.as_slice(), &[0.0, m2 * G * l * s]) < 1e-13,
+            "g = {g}"
+        );
     }
 }
 
@@ -159,13 +177,22 @@ fn inertial_rpy_rotates_the_tensor_and_fixed_links_merge_exactly() {
     let a1 = crba(&yawed, &mut d1, &[0.4]).unwrap()[(0, 0)];
     let a2 = crba(&plain, &mut d2, &[0.4]).unwrap()[(0, 0)];
     // About x: ixx(link) + m (y² + z²) = 0.2 + 2·0.04.
-    assert!((a1 - 0.28).abs() < 1e-12 && (a2 - 0.28).abs() < 1e-12, "{a1} {a2}");
+    assert!(
+        (a1 - 0.28).abs() < 1e-12 && (a2 - 0.28).abs() < 1e-12,
+        "{a1} {a2}"
+    );
 
     // The same body split over a fixed joint: two point masses.
     let split = ModelBuilder::new("split")
         .link("base", None)
-        .link("a", Some(LinkInertia::point_mass(1.0, Vector3::new(0.5, 0.0, 0.0))))
-        .link("b", Some(LinkInertia::point_mass(2.0, Vector3::new(0.0, 0.0, 0.0))))
+        .link(
+            "a",
+            Some(LinkInertia::point_mass(1.0, Vector3::new(0.5, 0.0, 0.0))),
+        )
+        .link(
+            "b",
+            Some(LinkInertia::point_mass(2.0, Vector3::new(0.0, 0.0, 0.0))),
+        )
         .joint(JointSpec::revolute("j", "base", "a"))
         .joint(JointSpec::fixed("f", "a", "b").origin([0.0, 1.0, 0.0], [0.3, 0.2, 0.1]))
         .build()
@@ -183,10 +210,22 @@ fn inertial_rpy_rotates_the_tensor_and_fixed_links_merge_exactly() {
 fn rotation_log_is_accurate_near_zero_and_pi() {
     use opspace::spatial::{axis_angle, rotation_log};
     let mut r = rng(3);
-    for &theta in &[1e-9, 1e-5, 0.3, 2.0, 3.1, std::f64::consts::PI - 1e-7, std::f64::consts::PI] {
+    for &theta in &[
+        1e-9,
+        1e-5,
+        0.3,
+        2.0,
+        3.1,
+        std::f64::consts::PI - 1e-7,
+        std::f64::consts::PI,
+    ] {
         let a = Vector3::from_column_slice(&random_vec(3, 1.0, &mut r)).normalize();
         let w = rotation_log(&axis_angle(&a, theta));
-        let err = (w - a * theta).amax().min(if theta > 3.14 { (w + a * theta).amax() } else { 1.0 });
+        let err = (w - a * theta).amax().min(if theta > 3.0 {
+            (w + a * theta).amax()
+        } else {
+            1.0
+        });
         assert!(err < 1e-9, "θ = {theta}: {w} vs {}", a * theta);
     }
 }

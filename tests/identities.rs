@@ -33,11 +33,17 @@ fn crba_columns_equal_rnea_with_unit_accelerations() {
             e[i] = 1.0;
             let col = rnea(model, data, q, v, &e).unwrap() - &bias;
             let err = (col - a_mat.column(i)).amax();
-            assert!(err < 1e-10 * (1.0 + a_mat.amax()), "{name}: column {i} off by {err}");
+            assert!(
+                err < 1e-10 * (1.0 + a_mat.amax()),
+                "{name}: column {i} off by {err}"
+            );
         }
         let asym = (&a_mat - a_mat.transpose()).amax();
         assert_eq!(asym, 0.0, "{name}: A not symmetric");
-        assert!(a_mat.clone().cholesky().is_some(), "{name}: A not positive definite");
+        assert!(
+            a_mat.clone().cholesky().is_some(),
+            "{name}: A not positive definite"
+        );
     });
 }
 
@@ -56,7 +62,12 @@ fn half_vav_equals_kinetic_energy_of_bodies() {
 }
 
 /// Position and rotation of an operational point at `q`.
-fn point_pose(model: &Model, data: &mut Data, q: &[f64], p: &OpPoint) -> (opspace::nalgebra::Matrix3<f64>, Vector3<f64>) {
+fn point_pose(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    p: &OpPoint,
+) -> (opspace::nalgebra::Matrix3<f64>, Vector3<f64>) {
     forward_kinematics(model, data, q).unwrap();
     op_point_position(model, data, p)
 }
@@ -71,7 +82,15 @@ fn jacobian_equals_finite_differences_of_kinematics() {
             offset: Vector3::new(0.05, -0.03, 0.1),
         };
         let mut j = DMatrix::zeros(6, n);
-        frame_jacobian(model, data, q, &point, ReferenceFrame::LocalWorldAligned, &mut j).unwrap();
+        frame_jacobian(
+            model,
+            data,
+            q,
+            &point,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j,
+        )
+        .unwrap();
         let mut jl = DMatrix::zeros(6, n);
         frame_jacobian(model, data, q, &point, ReferenceFrame::Local, &mut jl).unwrap();
         let (r0, _) = point_pose(model, data, q, &point);
@@ -114,11 +133,32 @@ fn jdot_qdot_equals_finite_difference_of_jacobian_along_qdot() {
         let qm: Vec<f64> = q.iter().zip(v).map(|(a, b)| a - h * b).collect();
         let mut jp = DMatrix::zeros(6, n);
         let mut jm = DMatrix::zeros(6, n);
-        frame_jacobian(model, data, &qp, &point, ReferenceFrame::LocalWorldAligned, &mut jp).unwrap();
-        frame_jacobian(model, data, &qm, &point, ReferenceFrame::LocalWorldAligned, &mut jm).unwrap();
+        frame_jacobian(
+            model,
+            data,
+            &qp,
+            &point,
+            ReferenceFrame::LocalWorldAligned,
+            &mut jp,
+        )
+        .unwrap();
+        frame_jacobian(
+            model,
+            data,
+            &qm,
+            &point,
+            ReferenceFrame::LocalWorldAligned,
+            &mut jm,
+        )
+        .unwrap();
         let fd = (jp - jm) / (2.0 * h) * DVector::from_column_slice(v);
         for k in 0..6 {
-            assert!((jd[k] - fd[k]).abs() < 1e-6 * (1.0 + fd[k].abs()), "{name}: J̇q̇[{k}] {} vs {}", jd[k], fd[k]);
+            assert!(
+                (jd[k] - fd[k]).abs() < 1e-6 * (1.0 + fd[k].abs()),
+                "{name}: J̇q̇[{k}] {} vs {}",
+                jd[k],
+                fd[k]
+            );
         }
     });
 }
@@ -133,14 +173,29 @@ fn aba_equals_mass_matrix_solve_and_inverts_rnea() {
         let nle = nonlinear_effects(model, data, q, v).unwrap().clone();
         let a_mat = crba(model, data, q).unwrap().clone();
         factorize(model, data).unwrap();
-        let mut x = (DVector::from_column_slice(&tau) - &nle).as_slice().to_vec();
+        let mut x = (DVector::from_column_slice(&tau) - &nle)
+            .as_slice()
+            .to_vec();
         solve_in_place(model, data, &mut x).unwrap();
-        let dense = a_mat.clone().cholesky().unwrap().solve(&(DVector::from_column_slice(&tau) - &nle));
+        let dense = a_mat
+            .clone()
+            .cholesky()
+            .unwrap()
+            .solve(&(DVector::from_column_slice(&tau) - &nle));
         let scale = 1.0 + dense.amax();
-        assert!(rel_err(qdd.as_slice(), dense.as_slice()) < 1e-9 * scale, "{name}: ABA vs dense solve");
-        assert!(rel_err(&x, dense.as_slice()) < 1e-9 * scale, "{name}: sparse LTL solve vs dense");
+        assert!(
+            rel_err(qdd.as_slice(), dense.as_slice()) < 1e-9 * scale,
+            "{name}: ABA vs dense solve"
+        );
+        assert!(
+            rel_err(&x, dense.as_slice()) < 1e-9 * scale,
+            "{name}: sparse LTL solve vs dense"
+        );
         let back = rnea(model, data, q, v, qdd.as_slice()).unwrap();
-        assert!(rel_err(back.as_slice(), &tau) < 1e-8, "{name}: RNEA(ABA(τ)) ≠ τ");
+        assert!(
+            rel_err(back.as_slice(), &tau) < 1e-8,
+            "{name}: RNEA(ABA(τ)) ≠ τ"
+        );
     });
 }
 
@@ -151,7 +206,10 @@ fn sparse_factor_reproduces_mass_matrix() {
         factorize(model, data).unwrap();
         let l = cholesky::factor_l(model, data).unwrap();
         let err = (l.transpose() * &l - &a_mat).amax();
-        assert!(err < 1e-12 * (1.0 + a_mat.amax()), "{name}: LᵀL − A = {err}");
+        assert!(
+            err < 1e-12 * (1.0 + a_mat.amax()),
+            "{name}: LᵀL − A = {err}"
+        );
         let inv = cholesky::mass_matrix_inverse(model, data).unwrap();
         let id = &a_mat * inv;
         let err = (id - DMatrix::identity(model.dof(), model.dof())).amax();
@@ -172,7 +230,12 @@ fn gravity_equals_gradient_of_potential_energy() {
             let fd = (potential_energy(model, data, &qp).unwrap()
                 - potential_energy(model, data, &qm).unwrap())
                 / (2.0 * h);
-            assert!((g[i] - fd).abs() < 1e-6 * (1.0 + fd.abs()), "{name}: g[{i}] {} vs ∂U/∂q {}", g[i], fd);
+            assert!(
+                (g[i] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                "{name}: g[{i}] {} vs ∂U/∂q {}",
+                g[i],
+                fd
+            );
         }
     });
 }
@@ -199,7 +262,12 @@ fn bias_forces_follow_from_the_lagrangian() {
             let tp = vv.dot(&(crba(model, data, &qp).unwrap() * &vv));
             let tm = vv.dot(&(crba(model, data, &qm).unwrap() * &vv));
             let expected = adot_v[i] - 0.5 * (tp - tm) / (2.0 * h);
-            assert!((b[i] - expected).abs() < 1e-5 * (1.0 + expected.abs()), "{name}: b[{i}] {} vs {}", b[i], expected);
+            assert!(
+                (b[i] - expected).abs() < 1e-5 * (1.0 + expected.abs()),
+                "{name}: b[{i}] {} vs {}",
+                b[i],
+                expected
+            );
         }
     });
 }
@@ -210,7 +278,10 @@ fn equation_of_motion_splits_into_bias_and_gravity() {
         let b = bias_forces(model, data, q, v).unwrap().clone();
         let g = gravity_forces(model, data, q).unwrap().clone();
         let nle = nonlinear_effects(model, data, q, v).unwrap().clone();
-        assert!(rel_err((b + g).as_slice(), nle.as_slice()) < 1e-12, "{name}");
+        assert!(
+            rel_err((b + g).as_slice(), nle.as_slice()) < 1e-12,
+            "{name}"
+        );
     });
 }
 
@@ -220,7 +291,10 @@ fn frames_of_fixed_links_move_with_their_body() {
     let mut data = Data::new(&model);
     // panda_hand hangs on link8 / joint7 through fixed joints.
     let hand = model.frame_id("panda_hand").unwrap();
-    assert_eq!(model.frames()[hand].body, Some(model.joint_index("panda_joint7").unwrap()));
+    assert_eq!(
+        model.frames()[hand].body,
+        Some(model.joint_index("panda_joint7").unwrap())
+    );
     let q = model.neutral();
     forward_kinematics(&model, &mut data, &q).unwrap();
     update_frame_placements(&model, &mut data);

@@ -3,7 +3,7 @@
 //! joints, xArm7, and the trees Baxter and Talos).
 //!
 //! The fixtures in `tests/fixtures/pinocchio/` were computed by Pinocchio from the URDF
-//! copies in `tests/fixtures/robots/`. Regenerate them with
+//! copies in `robots/`. Regenerate them with
 //! `.venv/bin/python tools/pinocchio_reference.py`; the README's test command re-runs
 //! it with `--check` against the installed Pinocchio.
 
@@ -64,7 +64,9 @@ fn check_robot(name: &str) {
         }
         y
     };
-    let point = model.op_point(fx["frame"].as_str().unwrap(), [0.0; 3]).unwrap();
+    let point = model
+        .op_point(fx["frame"].as_str().unwrap(), [0.0; 3])
+        .unwrap();
     let mut data = Data::new(&model);
     let n = model.dof();
     let mut jac = DMatrix::zeros(6, n);
@@ -94,11 +96,26 @@ fn check_robot(name: &str) {
         let a_ours = crba(&model, &mut data, &q).unwrap().clone();
         worst[0] = worst[0].max(rel(a_ours.as_slice(), a_ref.as_slice()));
 
-        frame_jacobian(&model, &mut data, &q, &point, ReferenceFrame::LocalWorldAligned, &mut jac)
-            .unwrap();
+        frame_jacobian(
+            &model,
+            &mut data,
+            &q,
+            &point,
+            ReferenceFrame::LocalWorldAligned,
+            &mut jac,
+        )
+        .unwrap();
         let j_ref = reorder(&matf(&s["jacobian_lwa"]));
         worst[1] = worst[1].max(rel(jac.as_slice(), j_ref.as_slice()));
-        frame_jacobian(&model, &mut data, &q, &point, ReferenceFrame::Local, &mut jac).unwrap();
+        frame_jacobian(
+            &model,
+            &mut data,
+            &q,
+            &point,
+            ReferenceFrame::Local,
+            &mut jac,
+        )
+        .unwrap();
         let j_ref = reorder(&matf(&s["jacobian_local"]));
         worst[2] = worst[2].max(rel(jac.as_slice(), j_ref.as_slice()));
 

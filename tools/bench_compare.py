@@ -59,7 +59,7 @@ def build_pinocchio_bench(src: pathlib.Path, exe: pathlib.Path) -> None:
 
 def pinocchio_model(name: str) -> pathlib.Path:
     frame, locked = ROBOTS[name]
-    model = pin.buildModelFromUrdf(str(ROOT / "tests" / "fixtures" / "robots" / f"{name}.urdf"))
+    model = pin.buildModelFromUrdf(str(ROOT / "robots" / f"{name}.urdf"))
     if locked:
         model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], pin.neutral(model))
     out = BUILD / f"{name}.bin"

@@ -2,7 +2,7 @@
 """Generate (or check) the Pinocchio reference fixtures used by `tests/pinocchio.rs`.
 
 For each robot of example-robot-data listed in ROBOTS, this copies the URDF verbatim to
-`tests/fixtures/robots/` and writes `tests/fixtures/pinocchio/<name>.json` holding, for
+`robots/` and writes `tests/fixtures/pinocchio/<name>.json` holding, for
 seeded random states, what Pinocchio computes: the mass matrix (CRBA), the frame Jacobian
 of the end frame (LOCAL_WORLD_ALIGNED and LOCAL), the frame pose, RNEA, gravity, the
 nonlinear effects, ABA and the classical bias acceleration J̇q̇ of the end frame.
@@ -84,7 +84,7 @@ def generate(name: str, robots_dir: pathlib.Path) -> dict:
     names = [t[0] for t in table]
     out = {
         "robot": name,
-        "urdf": f"robots/{name}.urdf",
+        "urdf": f"robots/{name}.urdf",  # relative to the repository root
         "locked": locked,
         "frame": frame,
         "pinocchio_version": pin.__version__,
@@ -154,20 +154,23 @@ def generate(name: str, robots_dir: pathlib.Path) -> dict:
 
 
 def compare(a, b, path="") -> float:
+    """Max relative difference between two fixtures; structure and names must match."""
     if isinstance(a, dict):
+        if set(a) != set(b):
+            raise SystemExit(f"{path}: keys {sorted(a)} != {sorted(b)}")
         return max([compare(a[k], b[k], f"{path}.{k}") for k in a if k != "pinocchio_version"] or [0.0])
-    if isinstance(a, list) and a and isinstance(a[0], str):
+    if isinstance(a, list) and a and isinstance(a[0], dict):
+        if len(a) != len(b):
+            raise SystemExit(f"{path}: {len(a)} samples != {len(b)}")
+        return max(compare(x, y, f"{path}[{i}]") for i, (x, y) in enumerate(zip(a, b)))
+    if isinstance(a, str) or (isinstance(a, list) and a and isinstance(a[0], str)):
         if a != b:
-            raise SystemExit(f"{path}: {a} != {b}")
+            raise SystemExit(f"{path}: {a!r} != {b!r}")
         return 0.0
-    if isinstance(a, (list, float, int)):
-        x, y = np.asarray(a, float), np.asarray(b, float)
-        if x.shape != y.shape:
-            raise SystemExit(f"{path}: shape {x.shape} != {y.shape}")
-        return float(np.max(np.abs(x - y) / (1.0 + np.abs(y)))) if x.size else 0.0
-    if a != b:
-        raise SystemExit(f"{path}: {a!r} != {b!r}")
-    return 0.0
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    if x.shape != y.shape:
+        raise SystemExit(f"{path}: shape {x.shape} != {y.shape}")
+    return float(np.max(np.abs(x - y) / (1.0 + np.abs(y)))) if x.size else 0.0
 
 
 def main() -> None:
@@ -182,13 +185,13 @@ def main() -> None:
         src = robots_dir / ROBOTS[name][0]
         if args.check:
             committed = json.loads((FIX / "pinocchio" / f"{name}.json").read_text())
-            if (FIX / "robots" / f"{name}.urdf").read_bytes() != src.read_bytes():
+            if (ROOT / "robots" / f"{name}.urdf").read_bytes() != src.read_bytes():
                 raise SystemExit(f"{name}: committed URDF differs from example-robot-data's")
             err = compare(ref, committed)
             worst = max(worst, err)
             print(f"{name}: fixture reproduced by Pinocchio {pin.__version__}, max rel. diff {err:.2e}")
         else:
-            shutil.copyfile(src, FIX / "robots" / f"{name}.urdf")
+            shutil.copyfile(src, ROOT / "robots" / f"{name}.urdf")
             (FIX / "pinocchio" / f"{name}.json").write_text(json.dumps(ref, indent=None))
             print(f"{name}: {len(ROBOTS[name][2]) and 'reduced ' or ''}nv={len(ref['joint_names'])}, {len(ref['samples'])} samples")
     if args.check and worst > 1e-9:

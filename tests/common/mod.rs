@@ -12,10 +12,10 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The reference robots of `tests/fixtures/robots/` (copies of example-robot-data's
+/// The reference robots of `robots/` (copies of example-robot-data's
 /// URDFs), with the joints the Pinocchio fixtures lock.
 pub fn fixture_model(name: &str) -> Model {
-    let path = root().join("tests/fixtures/robots").join(format!("{name}.urdf"));
+    let path = root().join("robots").join(format!("{name}.urdf"));
     let mut b = ModelBuilder::from_urdf_file(&path).unwrap();
     if name == "panda" {
         b = b
@@ -47,7 +47,9 @@ pub fn random_q(model: &Model, rng: &mut SmallRng) -> Vec<f64> {
 }
 
 pub fn random_vec(n: usize, scale: f64, rng: &mut SmallRng) -> Vec<f64> {
-    (0..n).map(|_| scale * rng.random_range(-1.0..1.0)).collect()
+    (0..n)
+        .map(|_| scale * rng.random_range(-1.0..1.0))
+        .collect()
 }
 
 pub fn max_abs(m: &DMatrix<f64>) -> f64 {
@@ -68,7 +70,7 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 /// the URDF robots do not (prismatic joints, off-axis axes, deep merges).
 pub fn random_tree(n: usize, seed: u64) -> Model {
     use opspace::nalgebra::{Matrix3, Vector3};
-    use opspace::{JointSpec, LinkInertia, Limits};
+    use opspace::{JointSpec, Limits, LinkInertia};
     let mut rng = rng(seed);
     let mut b = ModelBuilder::new("random_tree").link("base", None);
     let mut links = vec!["base".to_string()];
@@ -126,17 +128,18 @@ pub fn random_tree(n: usize, seed: u64) -> Model {
             a
         };
         let jname = format!("joint_{name}");
-        let spec = if is_fixed {
-            JointSpec::fixed(&jname, &parent, &name)
-        } else {
-            match rng.random_range(0..3) {
-                0 => JointSpec::revolute(&jname, &parent, &name)
-                    .limits(Limits::position(-2.5, 2.5)),
-                1 => JointSpec::continuous(&jname, &parent, &name),
-                _ => JointSpec::prismatic(&jname, &parent, &name)
-                    .limits(Limits::position(-0.5, 0.5)),
-            }
-        };
+        let spec =
+            if is_fixed {
+                JointSpec::fixed(&jname, &parent, &name)
+            } else {
+                match rng.random_range(0..3) {
+                    0 => JointSpec::revolute(&jname, &parent, &name)
+                        .limits(Limits::position(-2.5, 2.5)),
+                    1 => JointSpec::continuous(&jname, &parent, &name),
+                    _ => JointSpec::prismatic(&jname, &parent, &name)
+                        .limits(Limits::position(-0.5, 0.5)),
+                }
+            };
         b = b.joint(spec.origin(xyz, rpy).axis(axis));
         links.push(name);
     }

@@ -45,7 +45,7 @@ pub fn aba<'a>(
         let s = data.s[k].to_vector6();
         let u = data.ia[k] * s;
         let d = s.dot(&u);
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(Error::Singular {
                 what: format!(
                     "articulated inertia about joint '{}' is {d:e} (a massless subtree?)",
@@ -76,7 +76,11 @@ pub fn aba<'a>(
     .to_vector6();
     for k in 0..n {
         let p = model.bodies[k].parent;
-        let ap: Vector6<f64> = if p == NO_PARENT { base } else { data.a[p].to_vector6() };
+        let ap: Vector6<f64> = if p == NO_PARENT {
+            base
+        } else {
+            data.a[p].to_vector6()
+        };
         let a1 = ap + data.c[k].to_vector6();
         let qdd = (data.u[k] - data.uu[k].dot(&a1)) / data.dd[k];
         data.qdd[k] = qdd;

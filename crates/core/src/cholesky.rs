@@ -11,18 +11,21 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::model::{Model, NO_PARENT};
+use crate::model::Model;
 
 /// Factors `data.mass_matrix` (computed by [`crate::crba`]) as `Lᵀ L`. Returns
 /// [`Error::Singular`] naming the joint where a pivot is not positive.
 /// No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
     let n = model.dof();
-    data.chol.copy_from(&data.mass_matrix);
-    let h = &mut data.chol;
+    data.chol
+        .as_mut_slice()
+        .copy_from_slice(data.mass_matrix.as_slice());
+    let h = data.chol.as_mut_slice();
+    // Column-major: entry (r, c) at r + c n.
     for k in (0..n).rev() {
-        let d = h[(k, k)];
-        if !(d > 0.0) || !d.is_finite() {
+        let d = h[k + k * n];
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
             data.chol_valid = false;
             return Err(Error::Singular {
                 what: format!(
@@ -32,21 +35,18 @@ pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
             });
         }
         let lkk = d.sqrt();
-        h[(k, k)] = lkk;
-        let mut i = model.bodies[k].parent;
-        while i != NO_PARENT {
-            h[(k, i)] /= lkk;
-            i = model.bodies[i].parent;
+        h[k + k * n] = lkk;
+        let support = &model.supports[k];
+        let ancestors = &support[..support.len() - 1];
+        for &i in ancestors {
+            h[k + i * n] /= lkk;
         }
-        let mut i = model.bodies[k].parent;
-        while i != NO_PARENT {
-            let lki = h[(k, i)];
-            let mut j = i;
-            while j != NO_PARENT {
-                h[(i, j)] -= lki * h[(k, j)];
-                j = model.bodies[j].parent;
+        // Update the ancestors' block: H[i, j] −= L[k, i] L[k, j] for j ⪯ i ≺ k.
+        for (ii, &i) in ancestors.iter().enumerate() {
+            let lki = h[k + i * n];
+            for &j in &ancestors[..=ii] {
+                h[i + j * n] -= lki * h[k + j * n];
             }
-            i = model.bodies[i].parent;
         }
     }
     data.chol_valid = true;
@@ -72,13 +72,14 @@ fn check_factor(model: &Model, data: &Data, len: usize, argument: &'static str) 
 /// `x ← L⁻ᵀ x` (solves `Lᵀ y = x`), unchecked.
 #[inline]
 pub(crate) fn solve_lt_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) {
-    for k in (0..model.dof()).rev() {
-        let xk = x[k] / l[(k, k)];
+    let n = model.dof();
+    let l = l.as_slice();
+    for k in (0..n).rev() {
+        let xk = x[k] / l[k + k * n];
         x[k] = xk;
-        let mut i = model.bodies[k].parent;
-        while i != NO_PARENT {
-            x[i] -= l[(k, i)] * xk;
-            i = model.bodies[i].parent;
+        let support = &model.supports[k];
+        for &i in &support[..support.len() - 1] {
+            x[i] -= l[k + i * n] * xk;
         }
     }
 }
@@ -86,14 +87,15 @@ pub(crate) fn solve_lt_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64])
 /// `x ← L⁻¹ x` (solves `L y = x`), unchecked.
 #[inline]
 pub(crate) fn solve_l_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) {
-    for k in 0..model.dof() {
+    let n = model.dof();
+    let l = l.as_slice();
+    for k in 0..n {
         let mut xk = x[k];
-        let mut i = model.bodies[k].parent;
-        while i != NO_PARENT {
-            xk -= l[(k, i)] * x[i];
-            i = model.bodies[i].parent;
+        let support = &model.supports[k];
+        for &i in &support[..support.len() - 1] {
+            xk -= l[k + i * n] * x[i];
         }
-        x[k] = xk / l[(k, k)];
+        x[k] = xk / l[k + k * n];
     }
 }
 

@@ -35,23 +35,24 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
     }
     let mut carry = SpatialInertia::zero();
     let mut carry_to = NO_PARENT;
-    let a = &mut data.mass_matrix;
+    let a = data.mass_matrix.as_mut_slice();
     for k in (0..n).rev() {
         let b = &model.bodies[k];
-        let mut yc = SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
+        let mut yc =
+            SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
         yc.add_assign(&data.yc[k]);
         if carry_to == k {
             yc.add_assign(&carry);
         }
-        // Composite-inertia force of a unit rate of joint k: F = Iᶜₖ Sₖ.
+        // Composite-inertia force of a unit rate of joint k: F = Iᶜₖ Sₖ, and
+        // A[k, j] = Sⱼ · F for every joint j that supports k (column-major storage).
         let f = yc.mul_motion(&data.s[k]);
-        a[(k, k)] = data.s[k].dot(&f);
-        let mut j = b.parent;
-        while j != NO_PARENT {
+        a[k * n + k] = data.s[k].dot(&f);
+        let support = &model.supports[k];
+        for &j in &support[..support.len() - 1] {
             let x = data.s[j].dot(&f);
-            a[(k, j)] = x;
-            a[(j, k)] = x;
-            j = model.bodies[j].parent;
+            a[j * n + k] = x;
+            a[k * n + j] = x;
         }
         let p = b.parent;
         if p != NO_PARENT && p + 1 == k {

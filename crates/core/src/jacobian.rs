@@ -87,7 +87,11 @@ fn check_point(model: &Model, point: &OpPoint) -> Result<()> {
     if point.offset.iter().any(|x| !x.is_finite()) {
         return Err(Error::NonFinite {
             argument: "offset",
-            index: point.offset.iter().position(|x| !x.is_finite()).unwrap_or(0),
+            index: point
+                .offset
+                .iter()
+                .position(|x| !x.is_finite())
+                .unwrap_or(0),
         });
     }
     Ok(())
@@ -138,30 +142,20 @@ pub(crate) fn jacobian_unchecked(
     reference: ReferenceFrame,
     out: &mut DMatrix<f64>,
 ) {
-    out.fill(0.0);
+    out.as_mut_slice().fill(0.0);
     let (r, p) = op_point_position(model, data, point);
-    let mut k = match model.frames[point.frame].body {
-        None => return,
-        Some(b) => b,
+    let Some(body) = model.frames[point.frame].body else {
+        return;
     };
-    loop {
+    let out = out.as_mut_slice();
+    for &k in &model.supports[body] {
         let s = &data.s[k];
         let (lin, ang) = match reference {
             ReferenceFrame::World => (s.v, s.w),
             ReferenceFrame::LocalWorldAligned => (s.linear_at(&p), s.w),
             ReferenceFrame::Local => (r.tr_mul(&s.linear_at(&p)), r.tr_mul(&s.w)),
         };
-        let mut col = out.column_mut(k);
-        col[0] = lin.x;
-        col[1] = lin.y;
-        col[2] = lin.z;
-        col[3] = ang.x;
-        col[4] = ang.y;
-        col[5] = ang.z;
-        k = model.bodies[k].parent;
-        if k == NO_PARENT {
-            break;
-        }
+        out[6 * k..6 * k + 6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
     }
 }
 

@@ -106,7 +106,8 @@ pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
 #[inline]
 pub(crate) fn update_inertias(model: &Model, data: &mut Data) {
     for (k, b) in model.bodies.iter().enumerate() {
-        data.y[k] = SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
+        data.y[k] =
+            SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
     }
 }
 

@@ -38,8 +38,8 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod model;
 pub mod rnea;
-pub mod spatial;
 mod sincos;
+pub mod spatial;
 mod urdf;
 
 pub use aba::aba;

@@ -468,7 +468,12 @@ impl JointSpec {
 
     /// A revolute joint about `z` with no limits (set them with [`JointSpec::limits`]).
     pub fn revolute(name: &str, parent: &str, child: &str) -> Self {
-        Self::new(name, JointSpecKind::Moving(JointKind::Revolute), parent, child)
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Revolute),
+            parent,
+            child,
+        )
     }
 
     /// A continuous joint about `z`.
@@ -619,7 +624,11 @@ fn check_inertia(
     warnings: &mut Vec<String>,
 ) -> Result<()> {
     if !li.mass.is_finite() || li.com.iter().any(|x| !x.is_finite()) {
-        return Err(invalid("link", name, "mass or centre of mass is not finite"));
+        return Err(invalid(
+            "link",
+            name,
+            "mass or centre of mass is not finite",
+        ));
     }
     if li.mass < 0.0 {
         return Err(invalid("link", name, format!("negative mass {}", li.mass)));
@@ -672,7 +681,10 @@ fn align_z_to(a: &Vector3<f64>) -> (Matrix3<f64>, bool) {
         return (Matrix3::identity(), true);
     }
     if d < -1.0 + 1e-15 {
-        return (Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0)), false);
+        return (
+            Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0)),
+            false,
+        );
     }
     let axis = z.cross(a).normalize();
     (axis_angle(&axis, d.clamp(-1.0, 1.0).acos()), false)
@@ -758,7 +770,11 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
             )
         })?;
         if p == c {
-            return Err(invalid("joint", &j.name, "parent and child are the same link"));
+            return Err(invalid(
+                "joint",
+                &j.name,
+                "parent and child are the same link",
+            ));
         }
         if let Some(other) = parent_joint[c] {
             return Err(Error::InvalidTree {
@@ -826,7 +842,8 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
         limits: Limits,
     }
     type Entry = (usize, usize, Matrix3<f64>, Vector3<f64>, Option<Pending>);
-    let mut stack: Vec<Entry> = vec![(root, NO_PARENT, Matrix3::identity(), Vector3::zeros(), None)];
+    let mut stack: Vec<Entry> =
+        vec![(root, NO_PARENT, Matrix3::identity(), Vector3::zeros(), None)];
     while let Some((link, parent_body, lrot, lpos, moving)) = stack.pop() {
         visited[link] = true;
         let (body, rot, pos) = match moving {

@@ -4,8 +4,10 @@
 //! result; arguments beyond `2²⁰·π/2` fall back to the standard library.
 //! Forward kinematics spends most of its time here, so it matters.
 
+#![allow(clippy::excessive_precision)] // fdlibm's constants, kept digit for digit
+
 const TOINT: f64 = 1.5 / f64::EPSILON;
-const INVPIO2: f64 = 6.366_197_723_675_813_824_33e-01;
+const INVPIO2: f64 = std::f64::consts::FRAC_2_PI;
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
 const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
@@ -61,7 +63,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         }
         return (k_sin(x, 0.0), k_cos(x, 0.0));
     }
-    if !(ax < 1_647_099.0) {
+    if ax.is_nan() || ax >= 1_647_099.0 {
         return x.sin_cos();
     }
     // Cody–Waite reduction x = n π/2 + (y0 + y1), with a second and third step when

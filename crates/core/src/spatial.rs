@@ -206,8 +206,14 @@ impl SpatialInertia {
         let row = |i: usize, j: usize| {
             t[(i, 0)] * r[(j, 0)] + t[(i, 1)] * r[(j, 1)] + t[(i, 2)] * r[(j, 2)]
         };
-        let (a00, a01, a02, a11, a12, a22) =
-            (row(0, 0), row(0, 1), row(0, 2), row(1, 1), row(1, 2), row(2, 2));
+        let (a00, a01, a02, a11, a12, a22) = (
+            row(0, 0),
+            row(0, 1),
+            row(0, 2),
+            row(1, 1),
+            row(1, 2),
+            row(2, 2),
+        );
         let rot = Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22);
         Self::from_com(m, &c, &rot)
     }

@@ -135,7 +135,11 @@ fn from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder> {
             .as_ref()
             .is_some_and(|m| !robot.joints.iter().any(|o| o.name == m.joint))
     }) {
-        let m = j.mimic.as_ref().map(|m| m.joint.clone()).unwrap_or_default();
+        let m = j
+            .mimic
+            .as_ref()
+            .map(|m| m.joint.clone())
+            .unwrap_or_default();
         b.warn(format!(
             "joint '{}': mimics '{}', which does not exist",
             j.name, m
