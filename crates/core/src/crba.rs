@@ -30,8 +30,10 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
     // One sweep from the leaves: body k's composite inertia is its own world inertia
     // plus what its children (all of index > k) left in yc[k]; the child k+1, visited
     // just before, hands its composite over in registers when k is its parent.
-    for y in data.yc.iter_mut() {
-        *y = SpatialInertia::zero();
+    for (y, &branch) in data.yc.iter_mut().zip(&model.branches) {
+        if branch {
+            *y = SpatialInertia::zero();
+        }
     }
     let mut carry = SpatialInertia::zero();
     let mut carry_to = NO_PARENT;
@@ -40,7 +42,9 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
         let b = &model.bodies[k];
         let mut yc =
             SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
-        yc.add_assign(&data.yc[k]);
+        if model.branches[k] {
+            yc.add_assign(&data.yc[k]);
+        }
         if carry_to == k {
             yc.add_assign(&carry);
         }

@@ -264,6 +264,8 @@ pub struct Model {
     pub(crate) subtree_end: Vec<usize>,
     /// Support chain of each body, root first, inclusive.
     pub(crate) supports: Vec<Vec<usize>>,
+    /// `true` for bodies with a child other than the next body (branch points).
+    pub(crate) branches: Vec<bool>,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) warnings: Vec<String>,
     pub(crate) base_mass: f64,
@@ -1017,6 +1019,12 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
             chain
         })
         .collect();
+    let mut branches = vec![false; n];
+    for (k, b) in bodies.iter().enumerate() {
+        if b.parent != NO_PARENT && b.parent + 1 != k {
+            branches[b.parent] = true;
+        }
+    }
     let frame_index = frames
         .iter()
         .enumerate()
@@ -1036,6 +1044,7 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
         joint_index,
         subtree_end,
         supports,
+        branches,
         gravity: b.gravity.unwrap_or(Vector3::new(0.0, 0.0, -9.81)),
         warnings,
         base_mass,
