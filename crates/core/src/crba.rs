@@ -25,6 +25,16 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
 /// [`Data::new`] and never written, which is why the matrix is read-only
 /// ([`Data::mass_matrix`]).
 pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
+    crba_impl(model, data, false);
+}
+
+/// `A(q)` reusing the world inertias `data.y` (already updated by the caller).
+pub(crate) fn crba_from_inertias(model: &Model, data: &mut Data) {
+    crba_impl(model, data, true);
+}
+
+#[inline(always)]
+fn crba_impl(model: &Model, data: &mut Data, cached_inertias: bool) {
     let n = model.dof();
     data.chol_valid = false;
     // One sweep from the leaves: body k's composite inertia is its own world inertia
@@ -40,8 +50,11 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
     let a = data.mass_matrix.as_mut_slice();
     for k in (0..n).rev() {
         let b = &model.bodies[k];
-        let mut yc =
-            SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k]);
+        let mut yc = if cached_inertias {
+            data.y[k]
+        } else {
+            SpatialInertia::from_body(b.mass, &b.com, &b.inertia, &data.rot[k], &data.pos[k])
+        };
         if model.branches[k] {
             yc.add_assign(&data.yc[k]);
         }

@@ -31,6 +31,8 @@ pub struct Data {
     pub(crate) c: Vec<Motion>,
     /// Body forces.
     pub(crate) f: Vec<Force>,
+    /// Body gravity forces (fused bias/gravity sweep).
+    pub(crate) fg: Vec<Force>,
     /// Articulated-body inertias (ABA).
     pub(crate) ia: Vec<Matrix6<f64>>,
     /// Articulated bias forces (ABA).
@@ -74,6 +76,7 @@ impl Data {
             a: vec![Motion::zero(); n],
             c: vec![Motion::zero(); n],
             f: vec![Force::zero(); n],
+            fg: vec![Force::zero(); n],
             ia: vec![Matrix6::zeros(); n],
             pa: vec![Vector6::zeros(); n],
             uu: vec![Vector6::zeros(); n],

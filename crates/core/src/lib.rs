@@ -32,6 +32,7 @@
 pub mod aba;
 pub mod cholesky;
 pub mod crba;
+pub mod control;
 pub mod data;
 pub mod error;
 pub mod jacobian;

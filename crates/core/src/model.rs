@@ -999,6 +999,29 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
             body.inertia = a.i;
         }
     }
+    Ok(assemble(
+        b.name,
+        joints,
+        bodies,
+        frames,
+        b.gravity.unwrap_or(Vector3::new(0.0, 0.0, -9.81)),
+        warnings,
+        base_mass,
+        b.links[root].0.clone(),
+    ))
+}
+
+/// Derives the lookup tables of a model from its bodies, joints and frames.
+fn assemble(
+    name: String,
+    joints: Vec<Joint>,
+    bodies: Vec<Body>,
+    frames: Vec<Frame>,
+    gravity: Vector3<f64>,
+    warnings: Vec<String>,
+    base_mass: f64,
+    root_link: String,
+) -> Model {
     let n = bodies.len();
     let mut subtree_end: Vec<usize> = (0..n).collect();
     for k in (0..n).rev() {
@@ -1035,8 +1058,8 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
         .enumerate()
         .map(|(i, j)| (j.name.clone(), i))
         .collect();
-    Ok(Model {
-        name: b.name,
+    Model {
+        name,
         joints,
         bodies,
         frames,
@@ -1045,9 +1068,73 @@ fn build(mut b: ModelBuilder) -> Result<Model> {
         subtree_end,
         supports,
         branches,
-        gravity: b.gravity.unwrap_or(Vector3::new(0.0, 0.0, -9.81)),
+        gravity,
         warnings,
         base_mass,
-        root_link: b.links[root].0.clone(),
-    })
+        root_link,
+    }
+}
+
+impl Model {
+    /// The subtree rooted at joint `k` as a robot of its own, its base held fixed: the
+    /// parent link of joint `k` becomes the fixed base and its frame the world frame
+    /// (for the macro/mini analysis, the mini-manipulator alone, paper §3). Joints
+    /// `k..=subtree_end(k)` become joints `0..`, in the same order; frames carried by
+    /// those bodies keep their names, and the base link is frame 0. Gravity keeps its
+    /// world vector.
+    pub fn subtree_model(&self, k: usize) -> Result<Model> {
+        if k >= self.dof() {
+            return Err(Error::UnknownName {
+                kind: "joint",
+                name: format!("#{k}"),
+            });
+        }
+        let end = self.subtree_end[k];
+        let base_link = self.joints[k].parent_link.clone();
+        let base_frame = &self.frames[self.frame_index[&base_link]];
+        // Placement of the old parent body frame in the base link frame: the inverse of
+        // the base link's placement in its body.
+        let (inv_rot, inv_pos) = (
+            base_frame.rot.transpose(),
+            -(base_frame.rot.transpose() * base_frame.pos),
+        );
+        let mut bodies = Vec::with_capacity(end + 1 - k);
+        for i in k..=end {
+            let mut b = self.bodies[i].clone();
+            if i == k {
+                b.parent = NO_PARENT;
+                b.tree_pos = inv_pos + inv_rot * b.tree_pos;
+                b.tree_rot = inv_rot * b.tree_rot;
+                b.tree_rot_identity = (b.tree_rot - Matrix3::identity()).abs().max() == 0.0;
+            } else {
+                b.parent -= k;
+            }
+            bodies.push(b);
+        }
+        let mut frames = vec![Frame {
+            name: base_link.clone(),
+            body: None,
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+        }];
+        for f in &self.frames {
+            if let Some(b) = f.body {
+                if (k..=end).contains(&b) {
+                    let mut f = f.clone();
+                    f.body = Some(b - k);
+                    frames.push(f);
+                }
+            }
+        }
+        Ok(assemble(
+            format!("{}[{}..]", self.name, self.joints[k].name),
+            self.joints[k..=end].to_vec(),
+            bodies,
+            frames,
+            self.gravity,
+            Vec::new(),
+            0.0,
+            base_link,
+        ))
+    }
 }

@@ -63,6 +63,46 @@ pub(crate) fn rnea_sweep(
     }
 }
 
+/// One sweep giving `b(q, q̇)` and `g(q)` separately, on kinematics and world inertias
+/// already in `data`. Gravity acts on every body as the same spatial acceleration
+/// `(0, −g)` when `q̇ = q̈ = 0`, so its body forces need no recursion of their own.
+pub(crate) fn bias_gravity_sweep(
+    model: &Model,
+    data: &mut Data,
+    v: &[f64],
+    b_out: &mut [f64],
+    g_out: &mut [f64],
+) {
+    let ag = Motion {
+        w: nalgebra::Vector3::zeros(),
+        v: -model.gravity,
+    };
+    for (k, b) in model.bodies.iter().enumerate() {
+        let sv = data.s[k].scale(v[k]);
+        let (vel, acc) = if b.parent == NO_PARENT {
+            (sv, Motion::zero())
+        } else {
+            let vel = data.v[b.parent].add(&sv);
+            (vel, data.a[b.parent].add(&vel.cross_motion(&sv)))
+        };
+        data.v[k] = vel;
+        data.a[k] = acc;
+        let y = &data.y[k];
+        data.f[k] = y.mul_motion(&acc).add(&vel.cross_force(&y.mul_motion(&vel)));
+        data.fg[k] = y.mul_motion(&ag);
+    }
+    for k in (0..model.dof()).rev() {
+        let (f, fg) = (data.f[k], data.fg[k]);
+        b_out[k] = data.s[k].dot(&f);
+        g_out[k] = data.s[k].dot(&fg);
+        let p = model.bodies[k].parent;
+        if p != NO_PARENT {
+            data.f[p] = data.f[p].add(&f);
+            data.fg[p] = data.fg[p].add(&fg);
+        }
+    }
+}
+
 /// Inverse dynamics `τ = A(q) q̈ + b(q, q̇) + g(q)` into `data.tau`.
 /// No dynamic memory allocation.
 pub fn rnea<'a>(

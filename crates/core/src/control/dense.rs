@@ -1,0 +1,156 @@
+//! Small dense kernels for the m×m operational-space matrices (m ≤ 6), stored in the
+//! top-left corner of a stack `Matrix6`: no allocation, no dynamic dispatch.
+
+use nalgebra::{Matrix6, Vector6};
+
+/// Cholesky `a = L Lᵀ` of the leading m×m block, `L` into the lower triangle of `l`.
+/// Returns the ratio `min(Lᵢᵢ)² / max(Lᵢᵢ)²` (a cheap reciprocal-condition estimate),
+/// or `None` when a pivot is not positive.
+pub(crate) fn cholesky(a: &Matrix6<f64>, m: usize, l: &mut Matrix6<f64>) -> Option<f64> {
+    *l = Matrix6::zeros();
+    let (mut dmin, mut dmax) = (f64::INFINITY, 0.0f64);
+    for j in 0..m {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let ljj = d.sqrt();
+        l[(j, j)] = ljj;
+        dmin = dmin.min(d);
+        dmax = dmax.max(d);
+        for i in j + 1..m {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / ljj;
+        }
+    }
+    Some(if m == 0 { 1.0 } else { dmin / dmax })
+}
+
+/// `out = (L Lᵀ)⁻¹` on the leading m×m block.
+pub(crate) fn cholesky_inverse(l: &Matrix6<f64>, m: usize, out: &mut Matrix6<f64>) {
+    *out = Matrix6::zeros();
+    for c in 0..m {
+        let mut x = Vector6::zeros();
+        x[c] = 1.0;
+        for i in 0..m {
+            let mut s = x[i];
+            for k in 0..i {
+                s -= l[(i, k)] * x[k];
+            }
+            x[i] = s / l[(i, i)];
+        }
+        for i in (0..m).rev() {
+            let mut s = x[i];
+            for k in i + 1..m {
+                s -= l[(k, i)] * x[k];
+            }
+            x[i] = s / l[(i, i)];
+        }
+        for r in 0..m {
+            out[(r, c)] = x[r];
+        }
+    }
+}
+
+/// Eigen-decomposition of the symmetric leading m×m block by cyclic Jacobi rotations:
+/// eigenvalues sorted from largest to smallest in `vals[..m]`, unit eigenvectors in the
+/// matching columns of `vecs`.
+pub(crate) fn sym_eigen(a: &Matrix6<f64>, m: usize, vals: &mut [f64; 6], vecs: &mut Matrix6<f64>) {
+    let mut w = *a;
+    *vecs = Matrix6::identity();
+    for _sweep in 0..60 {
+        let mut off = 0.0;
+        let mut diag = 0.0;
+        for i in 0..m {
+            diag += w[(i, i)] * w[(i, i)];
+            for j in i + 1..m {
+                off += w[(i, j)] * w[(i, j)];
+            }
+        }
+        if off <= 1e-32 * diag || off == 0.0 {
+            break;
+        }
+        for p in 0..m {
+            for q in p + 1..m {
+                let apq = w[(p, q)];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (w[(q, q)] - w[(p, p)]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..m {
+                    let (wkp, wkq) = (w[(k, p)], w[(k, q)]);
+                    w[(k, p)] = c * wkp - s * wkq;
+                    w[(k, q)] = s * wkp + c * wkq;
+                }
+                for k in 0..m {
+                    let (wpk, wqk) = (w[(p, k)], w[(q, k)]);
+                    w[(p, k)] = c * wpk - s * wqk;
+                    w[(q, k)] = s * wpk + c * wqk;
+                }
+                for k in 0..m {
+                    let (vkp, vkq) = (vecs[(k, p)], vecs[(k, q)]);
+                    vecs[(k, p)] = c * vkp - s * vkq;
+                    vecs[(k, q)] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    let mut order = [0usize, 1, 2, 3, 4, 5];
+    order[..m].sort_by(|&i, &j| w[(j, j)].total_cmp(&w[(i, i)]));
+    let v0 = *vecs;
+    for (dst, &src) in order[..m].iter().enumerate() {
+        vals[dst] = w[(src, src)];
+        for k in 0..6 {
+            vecs[(k, dst)] = v0[(k, src)];
+        }
+    }
+    for v in vals.iter_mut().skip(m) {
+        *v = 0.0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernels_agree_with_nalgebra() {
+        let mut a = Matrix6::<f64>::zeros();
+        for i in 0..6 {
+            for j in 0..6 {
+                a[(i, j)] = ((i * 7 + j * 3) % 5) as f64 * 0.1 + if i == j { 3.0 } else { 0.0 };
+            }
+        }
+        let a = (a + a.transpose()) * 0.5;
+        for m in 1..=6 {
+            let am = a.view((0, 0), (m, m)).clone_owned();
+            let mut l = Matrix6::zeros();
+            assert!(cholesky(&a, m, &mut l).is_some());
+            let mut inv = Matrix6::zeros();
+            cholesky_inverse(&l, m, &mut inv);
+            let prod = &am * inv.view((0, 0), (m, m));
+            assert!((prod - nalgebra::DMatrix::<f64>::identity(m, m)).amax() < 1e-12);
+            let mut vals = [0.0; 6];
+            let mut vecs = Matrix6::zeros();
+            sym_eigen(&a, m, &mut vals, &mut vecs);
+            let reference = nalgebra::SymmetricEigen::new(am.clone()).eigenvalues;
+            let mut r: Vec<f64> = reference.iter().copied().collect();
+            r.sort_by(|x, y| y.total_cmp(x));
+            for k in 0..m {
+                assert!((vals[k] - r[k]).abs() < 1e-12, "m={m} k={k}");
+                let v = vecs.view((0, k), (m, 1)).clone_owned();
+                assert!((&am * &v - &v * vals[k]).amax() < 1e-11);
+            }
+        }
+    }
+}

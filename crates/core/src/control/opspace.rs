@@ -1,0 +1,468 @@
+//! Operational-space quantities of a task (paper §2; Khatib 1987):
+//!
+//! * `Λ = (J A⁻¹ Jᵀ)⁻¹`, formed through the sparse factor `A = LᵀL`:
+//!   `Y = L⁻ᵀ Jᵀ`, `Λ⁻¹ = Yᵀ Y` (no `A⁻¹` is ever formed);
+//! * `J̄ = A⁻¹ Jᵀ Λ` (Eq. 13), the dynamically consistent generalized inverse;
+//! * `Nᵀ = I − Jᵀ J̄ᵀ` (Eq. 11–12, with the text's `Jᵀ J^#` read as `Jᵀ J^#ᵀ`);
+//! * `μ = J̄ᵀ b − Λ J̇ q̇` and `p = J̄ᵀ g`.
+//!
+//! Matrices are `m×m` (m ≤ 6 task rows) on the stack, `n×m` / `n×n` preallocated.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
+
+use super::dense::{cholesky, cholesky_inverse, sym_eigen};
+use super::task::{Regularization, Task};
+use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
+use crate::crba::crba_from_inertias;
+use crate::data::Data;
+use crate::error::{check_vector, Error, Result};
+use crate::jacobian::{bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame};
+use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::model::Model;
+use crate::rnea::bias_gravity_sweep;
+
+/// Eigenvalues (largest first) and unit axes (matching columns) of a 3×3 inertia block.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ellipsoid {
+    /// Principal values, largest first (kg for the translational block, kg·m² for the
+    /// rotational one).
+    pub values: Vector3<f64>,
+    /// Principal axes in world coordinates, one per column.
+    pub axes: Matrix3<f64>,
+}
+
+/// The workspace and results of the operational-space quantities of one [`Task`].
+/// Made once; every `compute*` call allocates nothing.
+#[derive(Debug, Clone)]
+pub struct OpSpace {
+    task: Task,
+    m: usize,
+    n: usize,
+    regularization: Regularization,
+    j6: DMatrix<f64>,
+    j: DMatrix<f64>,
+    y: DMatrix<f64>,
+    jbar: DMatrix<f64>,
+    nt: DMatrix<f64>,
+    lambda_inv: Matrix6<f64>,
+    lambda: Matrix6<f64>,
+    chol: Matrix6<f64>,
+    rcond: f64,
+    b: DVector<f64>,
+    g: DVector<f64>,
+    jdot_qdot: Vector6<f64>,
+    mu: Vector6<f64>,
+    p: Vector6<f64>,
+    rot: Matrix3<f64>,
+    pos: Vector3<f64>,
+    xdot: Vector6<f64>,
+}
+
+impl OpSpace {
+    /// A workspace for `task` on `model`, with [`Regularization::default`] (exact inverse,
+    /// singular tasks refused).
+    pub fn new(model: &Model, task: Task) -> Result<Self> {
+        task.validate(model)?;
+        let (m, n) = (task.dim(), model.dof());
+        Ok(Self {
+            task,
+            m,
+            n,
+            regularization: Regularization::default(),
+            j6: DMatrix::zeros(6, n),
+            j: DMatrix::zeros(m, n),
+            y: DMatrix::zeros(n, m),
+            jbar: DMatrix::zeros(n, m),
+            nt: DMatrix::zeros(n, n),
+            lambda_inv: Matrix6::zeros(),
+            lambda: Matrix6::zeros(),
+            chol: Matrix6::zeros(),
+            rcond: 0.0,
+            b: DVector::zeros(n),
+            g: DVector::zeros(n),
+            jdot_qdot: Vector6::zeros(),
+            mu: Vector6::zeros(),
+            p: Vector6::zeros(),
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+            xdot: Vector6::zeros(),
+        })
+    }
+
+    /// Sets how `Λ` is formed near singularities.
+    pub fn with_regularization(mut self, r: Regularization) -> Self {
+        self.regularization = r;
+        self
+    }
+
+    /// The task.
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// Kinematics, `A`, its factor, `J` and `Λ` at `q` (no velocity terms, no `J̄`).
+    /// No dynamic memory allocation.
+    pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        check_vector("q", q, self.n)?;
+        fk_unchecked(model, data, q);
+        update_inertias(model, data);
+        self.lambda_from_kinematics(model, data)
+    }
+
+    /// `Λ` and `J̄` at `q`. No dynamic memory allocation.
+    pub fn compute_lambda_jbar(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        self.compute_lambda(model, data, q)?;
+        self.jbar_from_lambda(model, data);
+        Ok(())
+    }
+
+    /// Everything at `(q, q̇)`: `A`, `J`, `Λ`, `J̄`, `Nᵀ`, `b`, `g`, `J̇q̇`, `μ`, `p`, the
+    /// point's pose and velocity. No dynamic memory allocation.
+    pub fn compute(&mut self, model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<()> {
+        self.compute_without_null_space(model, data, q, v)?;
+        self.null_space_from_jbar();
+        Ok(())
+    }
+
+    /// Like [`OpSpace::compute`] but without forming the n×n `Nᵀ` (use
+    /// [`OpSpace::project_null_space`] to apply it in O(nm)). No dynamic memory allocation.
+    pub fn compute_without_null_space(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<()> {
+        check_vector("q", q, self.n)?;
+        check_vector("v", v, self.n)?;
+        fk_unchecked(model, data, q);
+        update_inertias(model, data);
+        self.lambda_from_kinematics(model, data)?;
+        self.jbar_from_lambda(model, data);
+        // Also leaves the body twists in data.v for J̇q̇.
+        bias_gravity_sweep(model, data, v, self.b.as_mut_slice(), self.g.as_mut_slice());
+        let jd = bias_acceleration_unchecked(model, data, v, self.task.point());
+        let (m, n) = (self.m, self.n);
+        for (i, &r) in self.task.selected_rows().iter().enumerate() {
+            self.jdot_qdot[i] = jd[r];
+        }
+        // ẋ = J q̇, μ = J̄ᵀ b − Λ J̇q̇, p = J̄ᵀ g.
+        for i in 0..m {
+            let (mut xd, mut mu, mut p) = (0.0, 0.0, 0.0);
+            for k in 0..n {
+                xd += self.j[(i, k)] * v[k];
+                mu += self.jbar[(k, i)] * self.b[k];
+                p += self.jbar[(k, i)] * self.g[k];
+            }
+            for c in 0..m {
+                mu -= self.lambda[(i, c)] * self.jdot_qdot[c];
+            }
+            self.xdot[i] = xd;
+            self.mu[i] = mu;
+            self.p[i] = p;
+        }
+        Ok(())
+    }
+
+    fn lambda_from_kinematics(&mut self, model: &Model, data: &mut Data) -> Result<()> {
+        crba_from_inertias(model, data);
+        factorize(model, data)?;
+        let (m, n) = (self.m, self.n);
+        jacobian_unchecked(model, data, self.task.point(), ReferenceFrame::LocalWorldAligned, &mut self.j6);
+        let (rot, pos) = op_point_position(model, data, self.task.point());
+        self.rot = rot;
+        self.pos = pos;
+        for (i, &r) in self.task.selected_rows().iter().enumerate() {
+            for k in 0..n {
+                let x = self.j6[(r, k)];
+                self.j[(i, k)] = x;
+                self.y[(k, i)] = x;
+            }
+        }
+        // Y = L⁻ᵀ Jᵀ, column by column; Λ⁻¹ = Yᵀ Y.
+        for mut col in self.y.column_iter_mut() {
+            solve_lt_unchecked(model, &data.chol, col.as_mut_slice());
+        }
+        for i in 0..m {
+            for c in 0..=i {
+                let x = self.y.column(i).dot(&self.y.column(c));
+                self.lambda_inv[(i, c)] = x;
+                self.lambda_inv[(c, i)] = x;
+            }
+        }
+        self.invert_lambda(model)
+    }
+
+    fn invert_lambda(&mut self, model: &Model) -> Result<()> {
+        let m = self.m;
+        match self.regularization {
+            Regularization::None { rcond_min } => {
+                match cholesky(&self.lambda_inv, m, &mut self.chol) {
+                    Some(rc) if rc >= rcond_min => {
+                        self.rcond = rc;
+                        cholesky_inverse(&self.chol, m, &mut self.lambda);
+                    }
+                    other => {
+                        self.rcond = other.unwrap_or(0.0);
+                        return Err(Error::Singular {
+                            what: format!(
+                                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped or Truncated",
+                                model.frames()[self.task.point().frame].name, self.rcond
+                            ),
+                        });
+                    }
+                }
+            }
+            Regularization::Damped { delta } => {
+                let mut damped = self.lambda_inv;
+                for i in 0..m {
+                    damped[(i, i)] += delta * delta;
+                }
+                self.rcond = cholesky(&self.lambda_inv, m, &mut self.chol).unwrap_or(0.0);
+                match cholesky(&damped, m, &mut self.chol) {
+                    Some(_) => cholesky_inverse(&self.chol, m, &mut self.lambda),
+                    None => {
+                        return Err(Error::Singular {
+                            what: "damped Λ⁻¹ is not positive definite (δ = 0?)".into(),
+                        })
+                    }
+                }
+            }
+            Regularization::Truncated { rel_tol } => {
+                let mut vals = [0.0; 6];
+                let mut vecs = Matrix6::zeros();
+                sym_eigen(&self.lambda_inv, m, &mut vals, &mut vecs);
+                let smax = vals[0].max(0.0);
+                self.rcond = if smax > 0.0 { vals[m - 1].max(0.0) / smax } else { 0.0 };
+                self.lambda = Matrix6::zeros();
+                for k in 0..m {
+                    if vals[k] > rel_tol * smax && vals[k] > 0.0 {
+                        for r in 0..m {
+                            for c in 0..m {
+                                self.lambda[(r, c)] += vecs[(r, k)] * vecs[(c, k)] / vals[k];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn jbar_from_lambda(&mut self, model: &Model, data: &Data) {
+        // Z = A⁻¹ Jᵀ = L⁻¹ Y (in place in jbar), then J̄ = Z Λ.
+        let (m, n) = (self.m, self.n);
+        self.jbar.copy_from(&self.y);
+        for mut col in self.jbar.column_iter_mut() {
+            solve_l_unchecked(model, &data.chol, col.as_mut_slice());
+        }
+        let mut row = [0.0; 6];
+        for k in 0..n {
+            for (c, x) in row.iter_mut().enumerate().take(m) {
+                *x = self.jbar[(k, c)];
+            }
+            for c in 0..m {
+                let mut s = 0.0;
+                for r in 0..m {
+                    s += row[r] * self.lambda[(r, c)];
+                }
+                self.jbar[(k, c)] = s;
+            }
+        }
+    }
+
+    fn null_space_from_jbar(&mut self) {
+        // Nᵀ = I − Jᵀ J̄ᵀ: Nᵀ[i, j] = δᵢⱼ − Σ_r J[r, i] J̄[j, r].
+        let (m, n) = (self.m, self.n);
+        for j in 0..n {
+            for i in 0..n {
+                let mut s = if i == j { 1.0 } else { 0.0 };
+                for r in 0..m {
+                    s -= self.j[(r, i)] * self.jbar[(j, r)];
+                }
+                self.nt[(i, j)] = s;
+            }
+        }
+    }
+
+    /// `out = Nᵀ γ = γ − Jᵀ (J̄ᵀ γ)`, in O(nm) without forming `Nᵀ` (after `J̄`).
+    pub fn project_null_space(&self, gamma: &[f64], out: &mut [f64]) -> Result<()> {
+        check_vector("gamma", gamma, self.n)?;
+        if out.len() != self.n {
+            return Err(Error::Dimension { argument: "out", expected: self.n.to_string(), actual: out.len().to_string() });
+        }
+        let mut f = [0.0; 6];
+        for (r, fr) in f.iter_mut().enumerate().take(self.m) {
+            *fr = (0..self.n).map(|k| self.jbar[(k, r)] * gamma[k]).sum();
+        }
+        for i in 0..self.n {
+            let mut s = gamma[i];
+            for (r, fr) in f.iter().enumerate().take(self.m) {
+                s -= self.j[(r, i)] * fr;
+            }
+            out[i] = s;
+        }
+        Ok(())
+    }
+
+    /// Task dimension `m`.
+    pub fn dim(&self) -> usize {
+        self.m
+    }
+
+    /// The task Jacobian `J` (m×n: the selected rows of `J_O`).
+    pub fn jacobian(&self) -> &DMatrix<f64> {
+        &self.j
+    }
+
+    /// The full basic Jacobian `J_O` (6×n) at the operational point.
+    pub fn full_jacobian(&self) -> &DMatrix<f64> {
+        &self.j6
+    }
+
+    /// `Λ` (m×m).
+    pub fn lambda(&self) -> nalgebra::DMatrix<f64> {
+        self.lambda.view((0, 0), (self.m, self.m)).clone_owned()
+    }
+
+    /// `Λ` as the leading m×m block of a stack 6×6 matrix (no allocation).
+    pub fn lambda6(&self) -> &Matrix6<f64> {
+        &self.lambda
+    }
+
+    /// `Λ⁻¹ = J A⁻¹ Jᵀ` (m×m).
+    pub fn lambda_inv(&self) -> nalgebra::DMatrix<f64> {
+        self.lambda_inv.view((0, 0), (self.m, self.m)).clone_owned()
+    }
+
+    /// `Λ⁻¹` as the leading m×m block of a stack 6×6 matrix.
+    pub fn lambda_inv6(&self) -> &Matrix6<f64> {
+        &self.lambda_inv
+    }
+
+    /// `J̄ = A⁻¹ Jᵀ Λ` (n×m).
+    pub fn jbar(&self) -> &DMatrix<f64> {
+        &self.jbar
+    }
+
+    /// `Nᵀ = I − Jᵀ J̄ᵀ` (n×n), after [`OpSpace::compute`].
+    pub fn null_space_transpose(&self) -> &DMatrix<f64> {
+        &self.nt
+    }
+
+    /// `b(q, q̇)`, Coriolis and centrifugal joint forces (n).
+    pub fn bias(&self) -> &DVector<f64> {
+        &self.b
+    }
+
+    /// `g(q)` (n).
+    pub fn gravity(&self) -> &DVector<f64> {
+        &self.g
+    }
+
+    /// `μ = J̄ᵀ b − Λ J̇ q̇` (first m entries).
+    pub fn mu(&self) -> &[f64] {
+        &self.mu.as_slice()[..self.m]
+    }
+
+    /// `p = J̄ᵀ g` (first m entries).
+    pub fn p(&self) -> &[f64] {
+        &self.p.as_slice()[..self.m]
+    }
+
+    /// `J̇ q̇` on the task rows.
+    pub fn jdot_qdot(&self) -> &[f64] {
+        &self.jdot_qdot.as_slice()[..self.m]
+    }
+
+    /// Task velocity `ẋ = J q̇`.
+    pub fn task_velocity(&self) -> &[f64] {
+        &self.xdot.as_slice()[..self.m]
+    }
+
+    /// World rotation of the operational point's frame and the point's position.
+    pub fn point_pose(&self) -> (&Matrix3<f64>, &Vector3<f64>) {
+        (&self.rot, &self.pos)
+    }
+
+    /// The cheap reciprocal-condition estimate of `Λ⁻¹` from its Cholesky pivots.
+    pub fn rcond_estimate(&self) -> f64 {
+        self.rcond
+    }
+
+    /// The 2-norm condition number `σ_max/σ_min` of `Λ⁻¹` (equal to that of `Λ`), from
+    /// an eigen-decomposition; `inf` at a singularity.
+    pub fn condition_number(&self) -> f64 {
+        let mut vals = [0.0; 6];
+        let mut vecs = Matrix6::zeros();
+        sym_eigen(&self.lambda_inv, self.m, &mut vals, &mut vecs);
+        let smin = vals[self.m - 1];
+        if smin <= 0.0 {
+            f64::INFINITY
+        } else {
+            vals[0] / smin
+        }
+    }
+
+    fn check_direction(&self, u: &[f64]) -> Result<()> {
+        check_vector("u", u, self.m)?;
+        if u.iter().map(|x| x * x).sum::<f64>() == 0.0 {
+            return Err(Error::Dimension { argument: "u", expected: "a nonzero direction".into(), actual: "zero".into() });
+        }
+        Ok(())
+    }
+
+    /// `uᵀ Λ u / uᵀu`: the effective mass of the paper's Figure 1 — the inertia felt
+    /// when the point is **made to move along `u`** with the other task coordinates held
+    /// (u in task coordinates, normalized here).
+    pub fn effective_mass_moving_along(&self, u: &[f64]) -> Result<f64> {
+        self.check_direction(u)?;
+        Ok(quad(&self.lambda, u, self.m) / u.iter().map(|x| x * x).sum::<f64>())
+    }
+
+    /// `uᵀu / (uᵀ Λ⁻¹ u)`: the mass met by a **force applied along `u`**, the other task
+    /// directions left free. Never larger than [`OpSpace::effective_mass_moving_along`].
+    pub fn effective_mass_pushed_along(&self, u: &[f64]) -> Result<f64> {
+        self.check_direction(u)?;
+        Ok(u.iter().map(|x| x * x).sum::<f64>() / quad(&self.lambda_inv, u, self.m))
+    }
+
+    /// Principal values and axes of the translational (`rotational = false`) or
+    /// rotational block of `Λ`; the task must hold those three rows.
+    pub fn inertia_ellipsoid(&self, rotational: bool) -> Result<Ellipsoid> {
+        let off = if rotational {
+            if !self.task.has_orientation() {
+                return Err(Error::Dimension { argument: "task", expected: "angular rows 3, 4, 5".into(), actual: format!("{:?}", self.task.selected_rows()) });
+            }
+            self.m - 3
+        } else {
+            if !self.task.has_position() {
+                return Err(Error::Dimension { argument: "task", expected: "linear rows 0, 1, 2".into(), actual: format!("{:?}", self.task.selected_rows()) });
+            }
+            0
+        };
+        let mut block = Matrix6::zeros();
+        for r in 0..3 {
+            for c in 0..3 {
+                block[(r, c)] = self.lambda[(off + r, off + c)];
+            }
+        }
+        let mut vals = [0.0; 6];
+        let mut vecs = Matrix6::zeros();
+        sym_eigen(&block, 3, &mut vals, &mut vecs);
+        Ok(Ellipsoid {
+            values: Vector3::new(vals[0], vals[1], vals[2]),
+            axes: vecs.fixed_view::<3, 3>(0, 0).into_owned(),
+        })
+    }
+}
+
+fn quad(a: &Matrix6<f64>, u: &[f64], m: usize) -> f64 {
+    let mut s = 0.0;
+    for i in 0..m {
+        for j in 0..m {
+            s += u[i] * a[(i, j)] * u[j];
+        }
+    }
+    s
+}

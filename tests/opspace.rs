@@ -1,0 +1,190 @@
+//! Operational-space quantities against dense formulas, and the paper's §4 claims:
+//! dynamic consistency (Eq. 12), `J̄` of Eq. 13 and its least-kinetic-energy property.
+
+mod common;
+
+use common::*;
+use opspace::control::{OpSpace, Regularization, Task};
+use opspace::nalgebra::{DMatrix, DVector};
+use opspace::*;
+
+fn arms() -> Vec<(&'static str, Model, &'static str)> {
+    vec![
+        ("panda", fixture_model("panda"), "panda_hand"),
+        ("ur5", fixture_model("ur5"), "tool0"),
+        ("kinova", fixture_model("kinova"), "j2s6s200_end_effector"),
+        ("xarm7", fixture_model("xarm7"), "link7"),
+        ("talos", fixture_model("talos"), "gripper_left_base_link"),
+    ]
+}
+
+struct Dense {
+    a: DMatrix<f64>,
+    a_inv: DMatrix<f64>,
+    j: DMatrix<f64>,
+}
+
+fn dense(model: &Model, data: &mut Data, os: &OpSpace, q: &[f64]) -> Dense {
+    let a = crba(model, data, q).unwrap().clone();
+    let a_inv = a.clone().cholesky().unwrap().inverse();
+    Dense { a, a_inv, j: os.jacobian().clone() }
+}
+
+fn for_each(mut f: impl FnMut(&str, &Model, &mut Data, &mut OpSpace, &[f64], &[f64])) {
+    for (name, model, frame) in arms() {
+        let point = model.op_point(frame, [0.0, 0.0, 0.05]).unwrap();
+        for task in [Task::pose(point), Task::position(point), Task::rows(point, &[0, 2, 4]).unwrap()] {
+            let mut os = OpSpace::new(&model, task).unwrap();
+            let mut data = Data::new(&model);
+            let mut r = rng(11);
+            let mut done = 0;
+            while done < 6 {
+                let q = random_q(&model, &mut r);
+                let v = random_vec(model.dof(), 1.0, &mut r);
+                if os.compute(&model, &mut data, &q, &v).is_err() {
+                    continue; // a rare near-singular draw
+                }
+                f(name, &model, &mut data, &mut os, &q, &v);
+                done += 1;
+            }
+        }
+    }
+}
+
+#[test]
+fn lambda_jbar_mu_p_match_dense_formulas() {
+    for_each(|name, model, data, os, q, v| {
+        let lam = os.lambda();
+        let jbar = os.jbar().clone();
+        let nt = os.null_space_transpose().clone();
+        let (mu, p) = (os.mu().to_vec(), os.p().to_vec());
+        let jd = DVector::from_column_slice(os.jdot_qdot());
+        let d = dense(model, data, os, q);
+        let lam_ref = (&d.j * &d.a_inv * d.j.transpose()).try_inverse().unwrap();
+        let scale = lam_ref.amax();
+        assert!((&lam - &lam_ref).amax() < 1e-9 * scale, "{name}: Λ");
+        let jbar_ref = &d.a_inv * d.j.transpose() * &lam_ref;
+        assert!((&jbar - &jbar_ref).amax() < 1e-8 * (1.0 + jbar_ref.amax()), "{name}: J̄");
+        let n = model.dof();
+        let nt_ref = DMatrix::identity(n, n) - d.j.transpose() * jbar_ref.transpose();
+        assert!((&nt - &nt_ref).amax() < 1e-8 * (1.0 + nt_ref.amax()), "{name}: Nᵀ");
+        let b = bias_forces(model, data, q, v).unwrap().clone();
+        let g = gravity_forces(model, data, q).unwrap().clone();
+        let mu_ref = jbar_ref.transpose() * &b - &lam_ref * &jd;
+        let p_ref = jbar_ref.transpose() * &g;
+        assert!(rel_err(&mu, mu_ref.as_slice()) < 1e-8, "{name}: μ");
+        assert!(rel_err(&p, p_ref.as_slice()) < 1e-8, "{name}: p");
+    });
+}
+
+#[test]
+fn dynamic_consistency_and_generalized_inverse_identities() {
+    for_each(|name, model, data, os, q, _| {
+        let (m, n) = (os.dim(), model.dof());
+        let jbar = os.jbar().clone();
+        let nt = os.null_space_transpose().clone();
+        let lam = os.lambda();
+        let d = dense(model, data, os, q);
+        // Eq. 12: J A⁻¹ Nᵀ = 0 (the text's "Jᵀ A⁻¹" is a typo).
+        let c = &d.j * &d.a_inv * &nt;
+        assert!(c.amax() < 1e-9 * (1.0 + (&d.j * &d.a_inv).amax()), "{name}: J A⁻¹ Nᵀ = {}", c.amax());
+        // J J̄ = I, Nᵀ idempotent, J̄ᵀ A J̄ = Λ.
+        assert!((&d.j * &jbar - DMatrix::identity(m, m)).amax() < 1e-9, "{name}: J J̄");
+        assert!((&nt * &nt - &nt).amax() < 1e-9 * (1.0 + nt.amax()), "{name}: Nᵀ²");
+        assert!((jbar.transpose() * &d.a * &jbar - &lam).amax() < 1e-9 * lam.amax(), "{name}: J̄ᵀAJ̄");
+        // The Moore–Penrose inverse is a generalized inverse too, but not dynamically
+        // consistent: J A⁻¹ (I − Jᵀ J⁺ᵀ) ≠ 0 (Theorem "3": J̄ is the unique one).
+        let jp = d.j.transpose() * (&d.j * d.j.transpose()).try_inverse().unwrap();
+        let ntp = DMatrix::identity(n, n) - d.j.transpose() * jp.transpose();
+        let cp = &d.j * &d.a_inv * &ntp;
+        if m < n {
+            assert!(cp.amax() > 1e-3 * (&d.j * &d.a_inv).amax(), "{name}: pseudo-inverse unexpectedly consistent");
+        } else {
+            // Square J: the null space is empty and both inverses are J⁻¹.
+            assert!(cp.amax() < 1e-9 * (1.0 + (&d.j * &d.a_inv).amax()) && nt.amax() < 1e-8);
+        }
+        // Nᵀ γ without forming Nᵀ.
+        let mut r = rng(3);
+        let gamma = random_vec(n, 5.0, &mut r);
+        let mut out = vec![0.0; n];
+        os.project_null_space(&gamma, &mut out).unwrap();
+        let expected = &nt * DVector::from_column_slice(&gamma);
+        assert!(rel_err(&out, expected.as_slice()) < 1e-10, "{name}: project_null_space");
+    });
+}
+
+/// `q̇ = J̄ ẋ` has the least kinetic energy among all joint velocities with `J q̇ = ẋ`.
+#[test]
+fn jbar_solution_minimizes_kinetic_energy() {
+    for_each(|name, model, data, os, q, _| {
+        let (m, n) = (os.dim(), model.dof());
+        let jbar = os.jbar().clone();
+        let d = dense(model, data, os, q);
+        let mut r = rng(5);
+        let xd = DVector::from_vec(random_vec(m, 1.0, &mut r));
+        let best = &jbar * &xd;
+        let t = |qd: &DVector<f64>| 0.5 * qd.dot(&(&d.a * qd));
+        let t_best = t(&best);
+        // Null-space motions of J: (I − J⁺J) z.
+        let jp = d.j.transpose() * (&d.j * d.j.transpose()).try_inverse().unwrap();
+        let p = DMatrix::identity(n, n) - &jp * &d.j;
+        for _ in 0..10 {
+            let z = DVector::from_vec(random_vec(n, 1.0, &mut r));
+            let other = &best + &p * z;
+            assert!((&d.j * &other - &xd).amax() < 1e-9);
+            assert!(t(&other) >= t_best - 1e-12 * t_best, "{name}: {} < {}", t(&other), t_best);
+        }
+        let pinv_solution = &jp * &xd;
+        assert!(t(&pinv_solution) >= t_best - 1e-12 * t_best, "{name}");
+    });
+}
+
+#[test]
+fn pushed_mass_never_exceeds_moving_mass() {
+    for_each(|name, _model, _data, os, _q, _| {
+        let m = os.dim();
+        let mut r = rng(8);
+        for _ in 0..10 {
+            let u = random_vec(m, 1.0, &mut r);
+            let moving = os.effective_mass_moving_along(&u).unwrap();
+            let pushed = os.effective_mass_pushed_along(&u).unwrap();
+            assert!(pushed <= moving * (1.0 + 1e-12) && pushed > 0.0, "{name}: {pushed} > {moving}");
+        }
+        if os.task().has_position() {
+            let e = os.inertia_ellipsoid(false).unwrap();
+            assert!(e.values[0] >= e.values[1] && e.values[1] >= e.values[2] && e.values[2] > 0.0);
+            let u = e.axes.column(0);
+            let mut dir = vec![0.0; m];
+            dir[..3].copy_from_slice(u.as_slice());
+            let along = os.effective_mass_moving_along(&dir).unwrap();
+            assert!((along - e.values[0]).abs() < 1e-9 * along, "{name}: ellipsoid axis");
+        }
+    });
+}
+
+#[test]
+fn singular_tasks_are_refused_or_regularized() {
+    let model = fixture_model("ur5");
+    let point = model.op_point("tool0", [0.0; 3]).unwrap();
+    let mut data = Data::new(&model);
+    // Elbow straight and wrist aligned: the UR5's elbow and wrist singularities.
+    let q = [0.3, -1.0, 0.0, 0.4, 0.0, 0.2];
+    let v = [0.0; 6];
+    let mut exact = OpSpace::new(&model, Task::pose(point)).unwrap();
+    let e = exact.compute(&model, &mut data, &q, &v).unwrap_err();
+    assert!(matches!(e, Error::Singular { .. }) && e.to_string().contains("tool0"), "{e}");
+    for reg in [Regularization::Damped { delta: 0.05 }, Regularization::Truncated { rel_tol: 1e-8 }] {
+        let mut os = OpSpace::new(&model, Task::pose(point)).unwrap().with_regularization(reg);
+        os.compute(&model, &mut data, &q, &v).unwrap();
+        assert!(os.lambda().iter().all(|x| x.is_finite()), "{reg:?}");
+        assert!(os.condition_number() > 1e8, "{reg:?}: cond {}", os.condition_number());
+        assert!(os.jbar().iter().all(|x| x.is_finite()));
+    }
+    // Away from the singularity, damping only perturbs Λ slightly.
+    let q = [0.3, -1.0, 1.2, 0.4, 0.9, 0.2];
+    exact.compute(&model, &mut data, &q, &v).unwrap();
+    let mut damped = OpSpace::new(&model, Task::pose(point)).unwrap().with_regularization(Regularization::Damped { delta: 1e-4 });
+    damped.compute(&model, &mut data, &q, &v).unwrap();
+    assert!((exact.lambda() - damped.lambda()).amax() < 1e-3 * exact.lambda().amax());
+    assert!(exact.condition_number() < 1e6);
+}
