@@ -27,13 +27,21 @@ struct Dense {
 fn dense(model: &Model, data: &mut Data, os: &OpSpace, q: &[f64]) -> Dense {
     let a = crba(model, data, q).unwrap().clone();
     let a_inv = a.clone().cholesky().unwrap().inverse();
-    Dense { a, a_inv, j: os.jacobian().clone() }
+    Dense {
+        a,
+        a_inv,
+        j: os.jacobian().clone(),
+    }
 }
 
 fn for_each(mut f: impl FnMut(&str, &Model, &mut Data, &mut OpSpace, &[f64], &[f64])) {
     for (name, model, frame) in arms() {
         let point = model.op_point(frame, [0.0, 0.0, 0.05]).unwrap();
-        for task in [Task::pose(point), Task::position(point), Task::rows(point, &[0, 2, 4]).unwrap()] {
+        for task in [
+            Task::pose(point),
+            Task::position(point),
+            Task::rows(point, &[0, 2, 4]).unwrap(),
+        ] {
             let mut os = OpSpace::new(&model, task).unwrap();
             let mut data = Data::new(&model);
             let mut r = rng(11);
@@ -64,10 +72,16 @@ fn lambda_jbar_mu_p_match_dense_formulas() {
         let scale = lam_ref.amax();
         assert!((&lam - &lam_ref).amax() < 1e-9 * scale, "{name}: Λ");
         let jbar_ref = &d.a_inv * d.j.transpose() * &lam_ref;
-        assert!((&jbar - &jbar_ref).amax() < 1e-8 * (1.0 + jbar_ref.amax()), "{name}: J̄");
+        assert!(
+            (&jbar - &jbar_ref).amax() < 1e-8 * (1.0 + jbar_ref.amax()),
+            "{name}: J̄"
+        );
         let n = model.dof();
         let nt_ref = DMatrix::identity(n, n) - d.j.transpose() * jbar_ref.transpose();
-        assert!((&nt - &nt_ref).amax() < 1e-8 * (1.0 + nt_ref.amax()), "{name}: Nᵀ");
+        assert!(
+            (&nt - &nt_ref).amax() < 1e-8 * (1.0 + nt_ref.amax()),
+            "{name}: Nᵀ"
+        );
         let b = bias_forces(model, data, q, v).unwrap().clone();
         let g = gravity_forces(model, data, q).unwrap().clone();
         let mu_ref = jbar_ref.transpose() * &b - &lam_ref * &jd;
@@ -87,18 +101,34 @@ fn dynamic_consistency_and_generalized_inverse_identities() {
         let d = dense(model, data, os, q);
         // Eq. 12: J A⁻¹ Nᵀ = 0 (the text's "Jᵀ A⁻¹" is a typo).
         let c = &d.j * &d.a_inv * &nt;
-        assert!(c.amax() < 1e-9 * (1.0 + (&d.j * &d.a_inv).amax()), "{name}: J A⁻¹ Nᵀ = {}", c.amax());
+        assert!(
+            c.amax() < 1e-9 * (1.0 + (&d.j * &d.a_inv).amax()),
+            "{name}: J A⁻¹ Nᵀ = {}",
+            c.amax()
+        );
         // J J̄ = I, Nᵀ idempotent, J̄ᵀ A J̄ = Λ.
-        assert!((&d.j * &jbar - DMatrix::identity(m, m)).amax() < 1e-9, "{name}: J J̄");
-        assert!((&nt * &nt - &nt).amax() < 1e-9 * (1.0 + nt.amax()), "{name}: Nᵀ²");
-        assert!((jbar.transpose() * &d.a * &jbar - &lam).amax() < 1e-9 * lam.amax(), "{name}: J̄ᵀAJ̄");
+        assert!(
+            (&d.j * &jbar - DMatrix::identity(m, m)).amax() < 1e-9,
+            "{name}: J J̄"
+        );
+        assert!(
+            (&nt * &nt - &nt).amax() < 1e-9 * (1.0 + nt.amax()),
+            "{name}: Nᵀ²"
+        );
+        assert!(
+            (jbar.transpose() * &d.a * &jbar - &lam).amax() < 1e-9 * lam.amax(),
+            "{name}: J̄ᵀAJ̄"
+        );
         // The Moore–Penrose inverse is a generalized inverse too, but not dynamically
         // consistent: J A⁻¹ (I − Jᵀ J⁺ᵀ) ≠ 0 (Theorem "3": J̄ is the unique one).
         let jp = d.j.transpose() * (&d.j * d.j.transpose()).try_inverse().unwrap();
         let ntp = DMatrix::identity(n, n) - d.j.transpose() * jp.transpose();
         let cp = &d.j * &d.a_inv * &ntp;
         if m < n {
-            assert!(cp.amax() > 1e-3 * (&d.j * &d.a_inv).amax(), "{name}: pseudo-inverse unexpectedly consistent");
+            assert!(
+                cp.amax() > 1e-3 * (&d.j * &d.a_inv).amax(),
+                "{name}: pseudo-inverse unexpectedly consistent"
+            );
         } else {
             // Square J: the null space is empty and both inverses are J⁻¹.
             assert!(cp.amax() < 1e-9 * (1.0 + (&d.j * &d.a_inv).amax()) && nt.amax() < 1e-8);
@@ -109,7 +139,10 @@ fn dynamic_consistency_and_generalized_inverse_identities() {
         let mut out = vec![0.0; n];
         os.project_null_space(&gamma, &mut out).unwrap();
         let expected = &nt * DVector::from_column_slice(&gamma);
-        assert!(rel_err(&out, expected.as_slice()) < 1e-10, "{name}: project_null_space");
+        assert!(
+            rel_err(&out, expected.as_slice()) < 1e-10,
+            "{name}: project_null_space"
+        );
     });
 }
 
@@ -132,7 +165,12 @@ fn jbar_solution_minimizes_kinetic_energy() {
             let z = DVector::from_vec(random_vec(n, 1.0, &mut r));
             let other = &best + &p * z;
             assert!((&d.j * &other - &xd).amax() < 1e-9);
-            assert!(t(&other) >= t_best - 1e-12 * t_best, "{name}: {} < {}", t(&other), t_best);
+            assert!(
+                t(&other) >= t_best - 1e-12 * t_best,
+                "{name}: {} < {}",
+                t(&other),
+                t_best
+            );
         }
         let pinv_solution = &jp * &xd;
         assert!(t(&pinv_solution) >= t_best - 1e-12 * t_best, "{name}");
@@ -148,7 +186,10 @@ fn pushed_mass_never_exceeds_moving_mass() {
             let u = random_vec(m, 1.0, &mut r);
             let moving = os.effective_mass_moving_along(&u).unwrap();
             let pushed = os.effective_mass_pushed_along(&u).unwrap();
-            assert!(pushed <= moving * (1.0 + 1e-12) && pushed > 0.0, "{name}: {pushed} > {moving}");
+            assert!(
+                pushed <= moving * (1.0 + 1e-12) && pushed > 0.0,
+                "{name}: {pushed} > {moving}"
+            );
         }
         if os.task().has_position() {
             let e = os.inertia_ellipsoid(false).unwrap();
@@ -157,7 +198,10 @@ fn pushed_mass_never_exceeds_moving_mass() {
             let mut dir = vec![0.0; m];
             dir[..3].copy_from_slice(u.as_slice());
             let along = os.effective_mass_moving_along(&dir).unwrap();
-            assert!((along - e.values[0]).abs() < 1e-9 * along, "{name}: ellipsoid axis");
+            assert!(
+                (along - e.values[0]).abs() < 1e-9 * along,
+                "{name}: ellipsoid axis"
+            );
         }
     });
 }
@@ -172,18 +216,32 @@ fn singular_tasks_are_refused_or_regularized() {
     let v = [0.0; 6];
     let mut exact = OpSpace::new(&model, Task::pose(point)).unwrap();
     let e = exact.compute(&model, &mut data, &q, &v).unwrap_err();
-    assert!(matches!(e, Error::Singular { .. }) && e.to_string().contains("tool0"), "{e}");
-    for reg in [Regularization::Damped { delta: 0.05 }, Regularization::Truncated { rel_tol: 1e-8 }] {
-        let mut os = OpSpace::new(&model, Task::pose(point)).unwrap().with_regularization(reg);
+    assert!(
+        matches!(e, Error::Singular { .. }) && e.to_string().contains("tool0"),
+        "{e}"
+    );
+    for reg in [
+        Regularization::Damped { delta: 0.05 },
+        Regularization::Truncated { rel_tol: 1e-8 },
+    ] {
+        let mut os = OpSpace::new(&model, Task::pose(point))
+            .unwrap()
+            .with_regularization(reg);
         os.compute(&model, &mut data, &q, &v).unwrap();
         assert!(os.lambda().iter().all(|x| x.is_finite()), "{reg:?}");
-        assert!(os.condition_number() > 1e8, "{reg:?}: cond {}", os.condition_number());
+        assert!(
+            os.condition_number() > 1e8,
+            "{reg:?}: cond {}",
+            os.condition_number()
+        );
         assert!(os.jbar().iter().all(|x| x.is_finite()));
     }
     // Away from the singularity, damping only perturbs Λ slightly.
     let q = [0.3, -1.0, 1.2, 0.4, 0.9, 0.2];
     exact.compute(&model, &mut data, &q, &v).unwrap();
-    let mut damped = OpSpace::new(&model, Task::pose(point)).unwrap().with_regularization(Regularization::Damped { delta: 1e-4 });
+    let mut damped = OpSpace::new(&model, Task::pose(point))
+        .unwrap()
+        .with_regularization(Regularization::Damped { delta: 1e-4 });
     damped.compute(&model, &mut data, &q, &v).unwrap();
     assert!((exact.lambda() - damped.lambda()).amax() < 1e-3 * exact.lambda().amax());
     assert!(exact.condition_number() < 1e6);

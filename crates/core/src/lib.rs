@@ -31,8 +31,8 @@
 
 pub mod aba;
 pub mod cholesky;
-pub mod crba;
 pub mod control;
+pub mod crba;
 pub mod data;
 pub mod error;
 pub mod jacobian;

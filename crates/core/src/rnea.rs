@@ -88,7 +88,9 @@ pub(crate) fn bias_gravity_sweep(
         data.v[k] = vel;
         data.a[k] = acc;
         let y = &data.y[k];
-        data.f[k] = y.mul_motion(&acc).add(&vel.cross_force(&y.mul_motion(&vel)));
+        data.f[k] = y
+            .mul_motion(&acc)
+            .add(&vel.cross_force(&y.mul_motion(&vel)));
         data.fg[k] = y.mul_motion(&ag);
     }
     for k in (0..model.dof()).rev() {

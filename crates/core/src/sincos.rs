@@ -126,9 +126,20 @@ mod tests {
             x += 1e-3 * ((k >> 11) as f64 / (1u64 << 53) as f64);
         }
         assert!(worst <= 2.0, "worst error {worst} ulp");
-        for &y in &[0.0, -0.0, 1e-300, std::f64::consts::PI, -std::f64::consts::FRAC_PI_2, 1e7, -3e9] {
+        for &y in &[
+            0.0,
+            -0.0,
+            1e-300,
+            std::f64::consts::PI,
+            -std::f64::consts::FRAC_PI_2,
+            1e7,
+            -3e9,
+        ] {
             let (s, c) = sin_cos(y);
-            assert!((s - y.sin()).abs() <= 2e-16 && (c - y.cos()).abs() <= 2e-16, "{y}");
+            assert!(
+                (s - y.sin()).abs() <= 2e-16 && (c - y.cos()).abs() <= 2e-16,
+                "{y}"
+            );
         }
         assert!(sin_cos(f64::NAN).0.is_nan());
     }

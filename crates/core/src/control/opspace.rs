@@ -16,7 +16,9 @@ use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
 use crate::crba::crba_from_inertias;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
-use crate::jacobian::{bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame};
+use crate::jacobian::{
+    bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
+};
 use crate::kinematics::{fk_unchecked, update_inertias};
 use crate::model::Model;
 use crate::rnea::bias_gravity_sweep;
@@ -168,7 +170,13 @@ impl OpSpace {
         crba_from_inertias(model, data);
         factorize(model, data)?;
         let (m, n) = (self.m, self.n);
-        jacobian_unchecked(model, data, self.task.point(), ReferenceFrame::LocalWorldAligned, &mut self.j6);
+        jacobian_unchecked(
+            model,
+            data,
+            self.task.point(),
+            ReferenceFrame::LocalWorldAligned,
+            &mut self.j6,
+        );
         let (rot, pos) = op_point_position(model, data, self.task.point());
         self.rot = rot;
         self.pos = pos;
@@ -233,7 +241,11 @@ impl OpSpace {
                 let mut vecs = Matrix6::zeros();
                 sym_eigen(&self.lambda_inv, m, &mut vals, &mut vecs);
                 let smax = vals[0].max(0.0);
-                self.rcond = if smax > 0.0 { vals[m - 1].max(0.0) / smax } else { 0.0 };
+                self.rcond = if smax > 0.0 {
+                    vals[m - 1].max(0.0) / smax
+                } else {
+                    0.0
+                };
                 self.lambda = Matrix6::zeros();
                 for k in 0..m {
                     if vals[k] > rel_tol * smax && vals[k] > 0.0 {
@@ -289,7 +301,11 @@ impl OpSpace {
     pub fn project_null_space(&self, gamma: &[f64], out: &mut [f64]) -> Result<()> {
         check_vector("gamma", gamma, self.n)?;
         if out.len() != self.n {
-            return Err(Error::Dimension { argument: "out", expected: self.n.to_string(), actual: out.len().to_string() });
+            return Err(Error::Dimension {
+                argument: "out",
+                expected: self.n.to_string(),
+                actual: out.len().to_string(),
+            });
         }
         let mut f = [0.0; 6];
         for (r, fr) in f.iter_mut().enumerate().take(self.m) {
@@ -407,7 +423,11 @@ impl OpSpace {
     fn check_direction(&self, u: &[f64]) -> Result<()> {
         check_vector("u", u, self.m)?;
         if u.iter().map(|x| x * x).sum::<f64>() == 0.0 {
-            return Err(Error::Dimension { argument: "u", expected: "a nonzero direction".into(), actual: "zero".into() });
+            return Err(Error::Dimension {
+                argument: "u",
+                expected: "a nonzero direction".into(),
+                actual: "zero".into(),
+            });
         }
         Ok(())
     }
@@ -432,12 +452,20 @@ impl OpSpace {
     pub fn inertia_ellipsoid(&self, rotational: bool) -> Result<Ellipsoid> {
         let off = if rotational {
             if !self.task.has_orientation() {
-                return Err(Error::Dimension { argument: "task", expected: "angular rows 3, 4, 5".into(), actual: format!("{:?}", self.task.selected_rows()) });
+                return Err(Error::Dimension {
+                    argument: "task",
+                    expected: "angular rows 3, 4, 5".into(),
+                    actual: format!("{:?}", self.task.selected_rows()),
+                });
             }
             self.m - 3
         } else {
             if !self.task.has_position() {
-                return Err(Error::Dimension { argument: "task", expected: "linear rows 0, 1, 2".into(), actual: format!("{:?}", self.task.selected_rows()) });
+                return Err(Error::Dimension {
+                    argument: "task",
+                    expected: "linear rows 0, 1, 2".into(),
+                    actual: format!("{:?}", self.task.selected_rows()),
+                });
             }
             0
         };

@@ -34,7 +34,11 @@ impl Task {
 
     /// Any selection of distinct rows of `J_O`, in increasing order (`0..6`).
     pub fn rows(point: OpPoint, rows: &[usize]) -> Result<Self> {
-        if rows.is_empty() || rows.len() > 6 || rows.windows(2).any(|w| w[0] >= w[1]) || rows.iter().any(|&r| r > 5) {
+        if rows.is_empty()
+            || rows.len() > 6
+            || rows.windows(2).any(|w| w[0] >= w[1])
+            || rows.iter().any(|&r| r > 5)
+        {
             return Err(Error::Dimension {
                 argument: "rows",
                 expected: "1 to 6 increasing indices in 0..6".into(),

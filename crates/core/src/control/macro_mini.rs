@@ -1,0 +1,416 @@
+//! The macro/mini decomposition of paper §3.
+//!
+//! A serial robot `q = [q_M; q_m]` is split at the first mini joint. With `O` the
+//! operational point and `m` the task dimension (6 for pose, 3 for position):
+//!
+//! * Eq. 1: `J_O = [V J_M(E)   Ω J_m(O)]`, `E` the origin of the mini's base link,
+//!   `V = [[1, −[r]×], [0, 1]]` with `r = O − E`, `Ω = diag(S_M, S_M)` (`S_M` the mini
+//!   base's rotation), `J_m(O)` the mini's own Jacobian in its base frame;
+//! * Eq. 3: `A₂₂ = A_m(q_m)`, the mini's mass matrix with its base held fixed;
+//! * Eq. 5–7: `Λ_O⁻¹ = Ω Λ_m(O)⁻¹ Ωᵀ + Λ̄_C`, `Λ̄_C = J_O Ā_C J_Oᵀ`,
+//!   `Ā_C = A⁻¹ − diag(0, A_m⁻¹)` (positive semidefinite, rank `n_M`);
+//! * Theorem 1: `1/(1 + ‖Λ̄_C‖ λ_k(Λ_m(O))) ≤ λ_k(Λ_O)/λ_k(Λ_m(O)) ≤ 1` (the text's
+//!   Eq. 8 prints `λ_k(Λ_O L)` where `λ_k(Λ_m(O))` is meant).
+//!
+//! `A⁻¹` and `A_m⁻¹` are formed explicitly here because `Ā_C` *is* their difference;
+//! the control path never forms them.
+
+use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
+
+use super::dense::sym_eigen;
+use super::opspace::OpSpace;
+use super::task::Task;
+use crate::cholesky::{factorize, solve_matrix_in_place};
+use crate::data::Data;
+use crate::error::{check_vector, Error, Result};
+use crate::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
+use crate::kinematics::frame_rotation_position;
+use crate::model::Model;
+use crate::spatial::skew;
+
+/// Where the mini-manipulator starts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Split {
+    /// The first mini joint, by name.
+    Joint(String),
+    /// The mini's base link (the macro's last link), by name: the moving joint whose
+    /// parent it is starts the mini.
+    BaseLink(String),
+}
+
+/// The results of [`MacroMini::analyze`] at one configuration. Eigenvalues are sorted
+/// largest first; matrices are in world axes unless named otherwise.
+#[derive(Debug, Clone)]
+pub struct MacroMiniAnalysis {
+    /// `Λ_O` of the whole system (m×m).
+    pub lambda_o: DMatrix<f64>,
+    /// `Λ_m(O)` of the mini alone with its base fixed, in the mini base's axes (m×m).
+    pub lambda_m: DMatrix<f64>,
+    /// `Ω Λ_m(O) Ωᵀ`: the same in world axes.
+    pub lambda_m_world: DMatrix<f64>,
+    /// `Ω` (m×m).
+    pub omega: DMatrix<f64>,
+    /// `V` (6×6).
+    pub v_shift: DMatrix<f64>,
+    /// `A(q)` (n×n).
+    pub mass_matrix: DMatrix<f64>,
+    /// `A_m(q_m)` (n_m×n_m), computed on the mini alone.
+    pub mass_matrix_mini: DMatrix<f64>,
+    /// `Ā_C = A⁻¹ − diag(0, A_m⁻¹)` (n×n), as `W S⁻¹ Wᵀ` (Schur complement).
+    pub a_bar_c: DMatrix<f64>,
+    /// `A⁻¹ − diag(0, A_m⁻¹)` as a plain difference of the two inverses (for comparison
+    /// with `a_bar_c`; it carries the rounding of the cancellation).
+    pub a_bar_c_difference: DMatrix<f64>,
+    /// `Λ̄_C = J_O Ā_C J_Oᵀ` (m×m).
+    pub lambda_bar_c: DMatrix<f64>,
+    /// `‖Λ̄_C‖ = λ₁(Λ̄_C)`.
+    pub lambda_bar_c_norm: f64,
+    /// `λ_k(Λ_O)`.
+    pub eig_o: Vec<f64>,
+    /// `λ_k(Λ_m(O))`.
+    pub eig_m: Vec<f64>,
+    /// `λ_k(Λ_O) / λ_k(Λ_m(O))`.
+    pub ratios: Vec<f64>,
+    /// Theorem 1's lower bounds `1 / (1 + ‖Λ̄_C‖ λ_k(Λ_m(O)))`.
+    pub lower_bounds: Vec<f64>,
+    /// `‖Λ_O⁻¹ − (Ω Λ_m⁻¹ Ωᵀ + Λ̄_C)‖ / ‖Λ_O⁻¹‖` (max-norm): Eq. 5 to rounding.
+    pub eq5_residual: f64,
+    /// `‖A₂₂ − A_m‖ / ‖A_m‖` (Eq. 3).
+    pub a22_residual: f64,
+    /// `‖J_O − [V J_M(E)  Ω J_m(O)]‖ / ‖J_O‖` on the 6 rows (Eq. 1).
+    pub eq1_residual: f64,
+}
+
+/// A macro/mini system: the whole model, the mini alone, and the workspaces of both.
+#[derive(Debug, Clone)]
+pub struct MacroMini {
+    model: Model,
+    mini: Model,
+    data: Data,
+    mini_data: Data,
+    whole: OpSpace,
+    mini_os: OpSpace,
+    split: usize,
+    n_macro: usize,
+    base_frame: usize,
+    position_only: bool,
+    result: MacroMiniAnalysis,
+    a_inv: DMatrix<f64>,
+    am_inv: DMatrix<f64>,
+    jm_base: DMatrix<f64>,
+}
+
+impl MacroMini {
+    /// Sets up the analysis of `model` at `point` (a frame of the mini plus an offset),
+    /// split at `split`, for a pose task (`m = 6`) or a position task (`m = 3`).
+    ///
+    /// Checks the paper's assumptions and says which one fails: `n_M ≥ 1`, `n_m = m`,
+    /// the macro joints are exactly the ancestors of the mini's first joint, and every
+    /// joint of the model is either a macro joint or a mini joint on the chain to `O`.
+    pub fn new(model: &Model, point: OpPoint, split: Split, position_only: bool) -> Result<Self> {
+        let s = match &split {
+            Split::Joint(name) => model.joint_index(name)?,
+            Split::BaseLink(link) => {
+                model.frame_id(link)?;
+                let starts: Vec<usize> = (0..model.dof())
+                    .filter(|&k| model.joints()[k].parent_link == *link)
+                    .collect();
+                match starts.as_slice() {
+                    [k] => *k,
+                    [] => return Err(Error::InvalidElement {
+                        kind: "link",
+                        name: link.clone(),
+                        reason:
+                            "no moving joint has this link as its parent, so no mini starts here"
+                                .into(),
+                    }),
+                    _ => return Err(Error::InvalidElement {
+                        kind: "link",
+                        name: link.clone(),
+                        reason:
+                            "several moving joints start here; name the first mini joint instead"
+                                .into(),
+                    }),
+                }
+            }
+        };
+        let m = if position_only { 3 } else { 6 };
+        let split_name = model.joints()[s].name.clone();
+        let frame = model
+            .frames()
+            .get(point.frame)
+            .ok_or_else(|| Error::UnknownName {
+                kind: "frame",
+                name: format!("#{}", point.frame),
+            })?;
+        let body = match frame.body {
+            Some(b) if (s..=model.subtree_end(s)).contains(&b) => b,
+            _ => {
+                return Err(Error::InvalidElement {
+                    kind: "frame",
+                    name: frame.name.clone(),
+                    reason: format!("the operational point is not carried by the mini-manipulator starting at joint '{split_name}'"),
+                })
+            }
+        };
+        let n_macro = model.support(s).len() - 1;
+        if n_macro == 0 {
+            return Err(Error::InvalidElement {
+                kind: "joint",
+                name: split_name,
+                reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
+            });
+        }
+        let chain = model.support(body);
+        let n_mini = chain.len() - n_macro;
+        if n_mini != m {
+            return Err(Error::InvalidElement {
+                kind: "joint",
+                name: split_name,
+                reason: format!(
+                    "the mini has n_m = {n_mini} joints on the chain to '{}' but the task has m = {m}; the paper assumes n_m = m",
+                    frame.name
+                ),
+            });
+        }
+        if let Some(k) = (0..model.dof()).find(|k| !chain.contains(k)) {
+            return Err(Error::InvalidElement {
+                kind: "joint",
+                name: model.joints()[k].name.clone(),
+                reason: format!(
+                    "neither a macro joint (an ancestor of '{split_name}') nor a mini joint on the chain to '{}': the analysis needs a serial macro/mini chain",
+                    frame.name
+                ),
+            });
+        }
+        let mini = model.subtree_model(s)?;
+        let mini_point = OpPoint {
+            frame: mini.frame_id(&frame.name)?,
+            offset: point.offset,
+        };
+        let task = |p: OpPoint| {
+            if position_only {
+                Task::position(p)
+            } else {
+                Task::pose(p)
+            }
+        };
+        let whole = OpSpace::new(model, task(point))?;
+        let mini_os = OpSpace::new(&mini, task(mini_point))?;
+        let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
+        let n = model.dof();
+        let z = |r, c| DMatrix::zeros(r, c);
+        Ok(Self {
+            data: Data::new(model),
+            mini_data: Data::new(&mini),
+            whole,
+            mini_os,
+            split: s,
+            n_macro,
+            base_frame,
+            position_only,
+            result: MacroMiniAnalysis {
+                lambda_o: z(m, m),
+                lambda_m: z(m, m),
+                lambda_m_world: z(m, m),
+                omega: z(m, m),
+                v_shift: z(6, 6),
+                mass_matrix: z(n, n),
+                mass_matrix_mini: z(n_mini, n_mini),
+                a_bar_c: z(n, n),
+                a_bar_c_difference: z(n, n),
+                lambda_bar_c: z(m, m),
+                lambda_bar_c_norm: 0.0,
+                eig_o: vec![0.0; m],
+                eig_m: vec![0.0; m],
+                ratios: vec![0.0; m],
+                lower_bounds: vec![0.0; m],
+                eq5_residual: 0.0,
+                a22_residual: 0.0,
+                eq1_residual: 0.0,
+            },
+            a_inv: z(n, n),
+            am_inv: z(n_mini, n_mini),
+            jm_base: z(6, n),
+            model: model.clone(),
+            mini,
+        })
+    }
+
+    /// `n_M`.
+    pub fn n_macro(&self) -> usize {
+        self.n_macro
+    }
+
+    /// `n_m` (= m).
+    pub fn n_mini(&self) -> usize {
+        self.model.dof() - self.n_macro
+    }
+
+    /// The task dimension m.
+    pub fn dim(&self) -> usize {
+        if self.position_only {
+            3
+        } else {
+            6
+        }
+    }
+
+    /// Index of the first mini joint.
+    pub fn split(&self) -> usize {
+        self.split
+    }
+
+    /// The mini-manipulator alone, base fixed.
+    pub fn mini_model(&self) -> &Model {
+        &self.mini
+    }
+
+    /// The whole model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Computes every quantity of §3 at `q` (length n).
+    pub fn analyze(&mut self, q: &[f64]) -> Result<&MacroMiniAnalysis> {
+        let n = self.model.dof();
+        check_vector("q", q, n)?;
+        let (m, s, nm) = (self.dim(), self.split, self.n_mini());
+        let r = &mut self.result;
+        // The whole system: Λ_O (and A, its factor, J_O).
+        self.whole.compute_lambda(&self.model, &mut self.data, q)?;
+        // The mini alone at q_m.
+        self.mini_os
+            .compute_lambda(&self.mini, &mut self.mini_data, &q[s..])?;
+        let lam_o = self.whole.lambda6();
+        let lam_m = self.mini_os.lambda6();
+        for i in 0..m {
+            for j in 0..m {
+                r.lambda_o[(i, j)] = lam_o[(i, j)];
+                r.lambda_m[(i, j)] = lam_m[(i, j)];
+            }
+        }
+        r.mass_matrix.copy_from(self.data.mass_matrix());
+        r.mass_matrix_mini.copy_from(self.mini_data.mass_matrix());
+        // Ω and V.
+        let (sm, e) = frame_rotation_position(&self.model, &self.data, self.base_frame);
+        let o = *self.whole.point_pose().1;
+        let mut omega6 = Matrix6::zeros();
+        omega6.fixed_view_mut::<3, 3>(0, 0).copy_from(&sm);
+        omega6.fixed_view_mut::<3, 3>(3, 3).copy_from(&sm);
+        r.omega.copy_from(&omega6.view((0, 0), (m, m)));
+        let mut v6 = Matrix6::identity();
+        v6.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-skew(&(o - e))));
+        r.v_shift.copy_from(&v6);
+        r.lambda_m_world
+            .copy_from(&(&r.omega * &r.lambda_m * r.omega.transpose()));
+        // Eq. 3: A₂₂ = A_m.
+        let a22 = r.mass_matrix.view((s, s), (nm, nm));
+        r.a22_residual = (a22 - &r.mass_matrix_mini).amax() / r.mass_matrix_mini.amax();
+        // Eq. 1 on the six rows.
+        let j_o = self.whole.full_jacobian();
+        let j_m = self.mini_os.full_jacobian();
+        get_frame_jacobian(
+            &self.model,
+            &self.data,
+            &OpPoint::frame_origin(self.base_frame),
+            ReferenceFrame::LocalWorldAligned,
+            &mut self.jm_base,
+        )?;
+        let mut err: f64 = 0.0;
+        for c in 0..n {
+            let col: nalgebra::Vector6<f64> = if c < s {
+                v6 * nalgebra::Vector6::from_iterator(self.jm_base.column(c).iter().copied())
+            } else {
+                omega6 * nalgebra::Vector6::from_iterator(j_m.column(c - s).iter().copied())
+            };
+            for k in 0..6 {
+                err = err.max((j_o[(k, c)] - col[k]).abs());
+            }
+        }
+        r.eq1_residual = err / j_o.amax();
+        // Ā_C = A⁻¹ − diag(0, A_m⁻¹), formed as the Schur-complement product
+        // W S⁻¹ Wᵀ with W = [1; −A_m⁻¹A₂₁] and S = A₁₁ − A₁₂ A_m⁻¹ A₂₁: positive
+        // semidefinite of rank n_M by construction, without the cancellation of the
+        // difference (A is ill-conditioned when the mini is light). `a_bar_c_difference`
+        // keeps the plain difference for comparison.
+        let nmac = self.n_macro;
+        factorize(&self.mini, &mut self.mini_data)?;
+        let a = &r.mass_matrix;
+        let mut x = a.view((s, 0), (nm, nmac)).clone_owned();
+        solve_matrix_in_place(&self.mini, &self.mini_data, &mut x)?;
+        let schur = a.view((0, 0), (nmac, nmac)) - a.view((0, s), (nmac, nm)) * &x;
+        let schur_inv = schur
+            .clone()
+            .cholesky()
+            .ok_or_else(|| Error::Singular {
+                what: "the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ is not positive definite".into(),
+            })?
+            .inverse();
+        let mut w = DMatrix::zeros(n, nmac);
+        w.view_mut((0, 0), (nmac, nmac)).fill_with_identity();
+        w.view_mut((s, 0), (nm, nmac)).copy_from(&(-&x));
+        r.a_bar_c.copy_from(&(&w * &schur_inv * w.transpose()));
+        let jw = self.whole.jacobian() * &w;
+        r.lambda_bar_c
+            .copy_from(&(&jw * &schur_inv * jw.transpose()));
+        self.a_inv.fill_with_identity();
+        solve_matrix_in_place(&self.model, &self.data, &mut self.a_inv)?;
+        self.am_inv.fill_with_identity();
+        solve_matrix_in_place(&self.mini, &self.mini_data, &mut self.am_inv)?;
+        r.a_bar_c_difference.copy_from(&self.a_inv);
+        let mut blk = r.a_bar_c_difference.view_mut((s, s), (nm, nm));
+        blk -= &self.am_inv;
+        // Eq. 5 residual.
+        let lam_inv_o = self.whole.lambda_inv();
+        let lam_inv_m = self.mini_os.lambda_inv();
+        let rhs = &r.omega * lam_inv_m * r.omega.transpose() + &r.lambda_bar_c;
+        r.eq5_residual = (&lam_inv_o - rhs).amax() / lam_inv_o.amax();
+        // Eigenvalues and Theorem 1.
+        let eig = |x: &DMatrix<f64>| {
+            let mut a = Matrix6::zeros();
+            a.view_mut((0, 0), (m, m)).copy_from(x);
+            let mut vals = [0.0; 6];
+            let mut vecs = Matrix6::zeros();
+            sym_eigen(&a, m, &mut vals, &mut vecs);
+            vals
+        };
+        let (eo, em, ec) = (eig(&r.lambda_o), eig(&r.lambda_m), eig(&r.lambda_bar_c));
+        r.lambda_bar_c_norm = ec[0].max(0.0);
+        for k in 0..m {
+            r.eig_o[k] = eo[k];
+            r.eig_m[k] = em[k];
+            r.ratios[k] = eo[k] / em[k];
+            r.lower_bounds[k] = 1.0 / (1.0 + r.lambda_bar_c_norm * em[k]);
+        }
+        Ok(&self.result)
+    }
+
+    /// Effective masses at `O` along the world unit direction `u` (translational):
+    /// `(whole, mini alone)`, each as `uᵀΛu` (moving along `u`, paper Figure 1) and
+    /// `1/(uᵀΛ⁻¹u)` (pushed along `u`), after [`MacroMini::analyze`]. The mini's are
+    /// taken with `u` expressed in its base axes.
+    pub fn effective_masses(&self, u: &Vector3<f64>) -> Result<[f64; 4]> {
+        let (sm, _) = frame_rotation_position(&self.model, &self.data, self.base_frame);
+        let ul: Vector3<f64> = sm.transpose() * u;
+        let pad = |x: &Vector3<f64>| {
+            let mut d = [0.0; 6];
+            d[..3].copy_from_slice(x.as_slice());
+            d
+        };
+        let m = self.dim();
+        let (dw, dl) = (pad(u), pad(&ul));
+        Ok([
+            self.whole.effective_mass_moving_along(&dw[..m])?,
+            self.whole.effective_mass_pushed_along(&dw[..m])?,
+            self.mini_os.effective_mass_moving_along(&dl[..m])?,
+            self.mini_os.effective_mass_pushed_along(&dl[..m])?,
+        ])
+    }
+
+    /// Rotation `S_M` of the mini's base in the world at the last analyzed configuration.
+    pub fn mini_base_rotation(&self) -> Matrix3<f64> {
+        frame_rotation_position(&self.model, &self.data, self.base_frame).0
+    }
+}

@@ -1,0 +1,384 @@
+//! The claims of paper §3 on the bundled macro/mini structures and on real arms, over
+//! random configurations and random link masses (PAPER-NOTES "claims" 1–4).
+
+mod common;
+
+use common::*;
+use opspace::control::{MacroMini, Split};
+use opspace::nalgebra::{DMatrix, SymmetricEigen, Vector3};
+use opspace::*;
+use rand::rngs::SmallRng;
+use rand::Rng;
+
+/// Scales each link's mass and inertia tensor by a random factor in `[lo, hi]`
+/// (log-uniform), keeping every tensor physical.
+fn randomize_masses(urdf: &str, lo: f64, hi: f64, rng: &mut SmallRng) -> String {
+    let mut out = String::new();
+    let mut rest = urdf;
+    while let Some(i) = rest.find("<mass value=\"") {
+        let (head, tail) = rest.split_at(i + "<mass value=\"".len());
+        out.push_str(head);
+        let end = tail.find('"').unwrap();
+        let mass: f64 = tail[..end].parse().unwrap();
+        let f = (lo.ln() + rng.random::<f64>() * (hi.ln() - lo.ln())).exp();
+        out.push_str(&format!("{}", mass * f));
+        let tail = &tail[end..];
+        let j = tail.find("<inertia ").unwrap();
+        let k = j + tail[j..].find("/>").unwrap();
+        out.push_str(&tail[..j]);
+        let mut elem = String::from("<inertia");
+        for attr in tail[j + "<inertia ".len()..k].split_whitespace() {
+            let (name, val) = attr.split_once('=').unwrap();
+            let v: f64 = val.trim_matches('"').parse().unwrap();
+            elem.push_str(&format!(" {name}=\"{}\"", v * f));
+        }
+        out.push_str(&elem);
+        rest = &tail[k..];
+    }
+    out.push_str(rest);
+    out
+}
+
+fn bundled(name: &str) -> String {
+    std::fs::read_to_string(root().join(format!("robots/{name}.urdf"))).unwrap()
+}
+
+struct Case {
+    name: &'static str,
+    urdf: String,
+    frame: &'static str,
+    split: &'static str,
+    position_only: bool,
+    lock: &'static [&'static str],
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "spatial_9dof",
+            urdf: bundled("spatial_9dof"),
+            frame: "tool",
+            split: "mini_joint1",
+            position_only: false,
+            lock: &[],
+        },
+        Case {
+            name: "artisan_10dof",
+            urdf: bundled("artisan_10dof"),
+            frame: "tool",
+            split: "mini_joint1",
+            position_only: false,
+            lock: &[],
+        },
+        Case {
+            name: "cartesian",
+            urdf: bundled("cartesian_macro_mini"),
+            frame: "tool",
+            split: "mini_x_joint",
+            position_only: true,
+            lock: &[],
+        },
+        Case {
+            name: "panda",
+            urdf: bundled("panda"),
+            frame: "panda_hand",
+            split: "panda_joint2",
+            position_only: false,
+            lock: &["panda_finger_joint1", "panda_finger_joint2"],
+        },
+        Case {
+            name: "xarm7",
+            urdf: bundled("xarm7"),
+            frame: "link7",
+            split: "joint2",
+            position_only: false,
+            lock: &[],
+        },
+        Case {
+            name: "ur5_position",
+            urdf: bundled("ur5"),
+            frame: "tool0",
+            split: "wrist_1_joint",
+            position_only: true,
+            lock: &[],
+        },
+    ]
+}
+
+fn build(urdf: &str, lock: &[&str]) -> Model {
+    let mut b = ModelBuilder::from_urdf_str(urdf).unwrap();
+    for j in lock {
+        b = b.lock_joint(j, 0.0);
+    }
+    b.build().unwrap()
+}
+
+fn eigen_desc(m: &DMatrix<f64>) -> Vec<f64> {
+    let mut e: Vec<f64> = SymmetricEigen::new(m.clone())
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    e.sort_by(|a, b| b.total_cmp(a));
+    e
+}
+
+#[test]
+fn paper_section_3_claims_hold_on_random_states_and_masses() {
+    let mut r = rng(2024);
+    for case in cases() {
+        let mut worst = [0.0f64; 4];
+        let mut tightest = f64::INFINITY;
+        let mut analyzed = 0;
+        for trial in 0..4 {
+            let urdf = if trial == 0 {
+                case.urdf.clone()
+            } else {
+                randomize_masses(&case.urdf, 0.2, 5.0, &mut r)
+            };
+            let model = build(&urdf, case.lock);
+            let point = model.op_point(case.frame, [0.03, 0.0, 0.02]).unwrap();
+            let mut mm = MacroMini::new(
+                &model,
+                point,
+                Split::Joint(case.split.into()),
+                case.position_only,
+            )
+            .unwrap();
+            let n_macro = mm.n_macro();
+            let dim = mm.dim();
+            for _ in 0..5 {
+                let q = random_q(&model, &mut r);
+                let Ok(a) = mm.analyze(&q) else { continue }; // a singular draw
+                analyzed += 1;
+                let name = case.name;
+                // Claim 1: A₂₂ = A_m (Eq. 3); Eq. 1.
+                worst[0] = worst[0].max(a.a22_residual);
+                worst[1] = worst[1].max(a.eq1_residual);
+                assert!(
+                    a.a22_residual < 1e-12,
+                    "{name}: A22 − A_m = {}",
+                    a.a22_residual
+                );
+                assert!(
+                    a.eq1_residual < 1e-12,
+                    "{name}: Eq. 1 residual {}",
+                    a.eq1_residual
+                );
+                // Claim 2: Eq. 5 to rounding; Λ̄_C ⪰ 0; Ā_C ⪰ 0 of rank n_M.
+                worst[2] = worst[2].max(a.eq5_residual);
+                assert!(
+                    a.eq5_residual < 1e-9,
+                    "{name}: Eq. 5 residual {}",
+                    a.eq5_residual
+                );
+                let ec = eigen_desc(&a.lambda_bar_c);
+                assert!(
+                    *ec.last().unwrap() > -1e-9 * ec[0].abs().max(1e-12),
+                    "{name}: Λ̄_C not PSD: {ec:?}"
+                );
+                let inv_scale = a.a_bar_c_difference.amax().max(a.a_bar_c.amax());
+                let diff = (&a.a_bar_c - &a.a_bar_c_difference).amax() / inv_scale;
+                // The plain difference carries the rounding of A⁻¹: about cond(A)·ε.
+                let ev = eigen_desc(&a.mass_matrix);
+                let cond = ev[0] / ev[ev.len() - 1];
+                assert!(diff < 100.0 * f64::EPSILON * cond, "{name}: Schur form of Ā_C differs from A⁻¹ − diag(0, A_m⁻¹) by {diff} (cond A = {cond:.1e})");
+                let ea = eigen_desc(&a.a_bar_c);
+                assert!(*ea.last().unwrap() > -1e-9 * ea[0], "{name}: Ā_C not PSD");
+                let rank = ea.iter().filter(|&&x| x > 1e-9 * ea[0]).count();
+                assert_eq!(
+                    rank, n_macro,
+                    "{name}: rank Ā_C = {rank}, n_M = {n_macro}: {ea:?}"
+                );
+                // Claim 3: Theorem 1.
+                for k in 0..dim {
+                    assert!(
+                        a.ratios[k] <= 1.0 + 1e-9,
+                        "{name}: ratio {k} = {}",
+                        a.ratios[k]
+                    );
+                    assert!(
+                        a.ratios[k] >= a.lower_bounds[k] * (1.0 - 1e-9),
+                        "{name}: ratio {k} {} below bound {}",
+                        a.ratios[k],
+                        a.lower_bounds[k]
+                    );
+                    tightest = tightest.min(a.ratios[k] - a.lower_bounds[k]);
+                }
+                worst[3] = worst[3].max(a.ratios.iter().fold(0.0f64, |m, x| m.max(*x)));
+            }
+        }
+        assert!(
+            analyzed >= 15,
+            "{}: only {analyzed} of 20 states were regular",
+            case.name
+        );
+        println!(
+            "{:14} max |A22−A_m| {:.1e}, Eq.1 {:.1e}, Eq.5 {:.1e}, largest ratio {:.4}, smallest margin over the bound {:.2e}",
+            case.name, worst[0], worst[1], worst[2], worst[3], tightest
+        );
+    }
+}
+
+/// Corollary 2: for the six-prismatic structure with aligned axes, `Λ_O = Λ_m(O)`
+/// whatever the masses — the macro's inertia is invisible at the end effector.
+#[test]
+fn prismatic_structure_has_exactly_the_mini_inertia_for_any_masses() {
+    let mut r = rng(77);
+    let text = bundled("cartesian_macro_mini");
+    for trial in 0..10 {
+        // Macro masses over four orders of magnitude.
+        let urdf = if trial == 0 {
+            text.clone()
+        } else {
+            randomize_masses(&text, 0.01, 100.0, &mut r)
+        };
+        let model = build(&urdf, &[]);
+        let point = model.op_point("tool", [0.01, -0.02, 0.0]).unwrap();
+        let mut mm =
+            MacroMini::new(&model, point, Split::Joint("mini_x_joint".into()), true).unwrap();
+        for _ in 0..5 {
+            let q = random_q(&model, &mut r);
+            let a = mm.analyze(&q).unwrap();
+            let diff = (&a.lambda_o - &a.lambda_m).amax() / a.lambda_m.amax();
+            assert!(diff < 1e-12, "Λ_O − Λ_m = {diff}");
+            assert!(
+                a.lambda_bar_c.amax() < 1e-12 * a.lambda_o.amax(),
+                "Λ̄_C = {}",
+                a.lambda_bar_c
+            );
+            for k in 0..3 {
+                assert!((a.ratios[k] - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+}
+
+/// A prismatic macro carrying a *revolute* mini: only the Theorem 1 bounds hold, not
+/// equality (PAPER-NOTES: Corollaries 1–2 need the fully Cartesian structure).
+#[test]
+fn prismatic_macro_with_revolute_mini_is_not_equal_but_bounded() {
+    let lnk = |m: f64, c: [f64; 3], s: [f64; 3]| {
+        Some(LinkInertia::solid_box(
+            m,
+            Vector3::from(c),
+            Vector3::from(s),
+        ))
+    };
+    let model = ModelBuilder::new("prismatic_revolute")
+        .link("base", None)
+        .link("mx", lnk(40.0, [0.0; 3], [0.4, 0.4, 0.2]))
+        .link("my", lnk(25.0, [0.0; 3], [0.3, 0.3, 0.3]))
+        .link("mz", lnk(15.0, [0.0, 0.0, -0.2], [0.1, 0.1, 0.5]))
+        .link("r1", lnk(0.5, [0.0, 0.0, 0.05], [0.04, 0.04, 0.1]))
+        .link("r2", lnk(0.4, [0.1, 0.0, 0.0], [0.2, 0.04, 0.04]))
+        .link("r3", lnk(0.3, [0.08, 0.0, 0.0], [0.16, 0.03, 0.03]))
+        .link("tool", None)
+        .joint(
+            JointSpec::prismatic("px", "base", "mx")
+                .axis([1.0, 0.0, 0.0])
+                .limits(Limits::position(-1.0, 1.0)),
+        )
+        .joint(
+            JointSpec::prismatic("py", "mx", "my")
+                .axis([0.0, 1.0, 0.0])
+                .limits(Limits::position(-1.0, 1.0)),
+        )
+        .joint(
+            JointSpec::prismatic("pz", "my", "mz")
+                .axis([0.0, 0.0, 1.0])
+                .limits(Limits::position(-0.5, 0.5)),
+        )
+        .joint(
+            JointSpec::revolute("r1", "mz", "r1")
+                .origin([0.0, 0.0, -0.5], [0.0; 3])
+                .limits(Limits::position(-1.0, 1.0)),
+        )
+        .joint(
+            JointSpec::revolute("r2", "r1", "r2")
+                .origin([0.0, 0.0, 0.1], [0.0; 3])
+                .axis([0.0, 1.0, 0.0])
+                .limits(Limits::position(-1.0, 0.2)),
+        )
+        .joint(
+            JointSpec::revolute("r3", "r2", "r3")
+                .origin([0.2, 0.0, 0.0], [0.0; 3])
+                .axis([0.0, 1.0, 0.0])
+                .limits(Limits::position(0.4, 1.6)),
+        )
+        .joint(JointSpec::fixed("t", "r3", "tool").origin([0.16, 0.0, 0.0], [0.0; 3]))
+        .build()
+        .unwrap();
+    let point = model.op_point("tool", [0.0; 3]).unwrap();
+    let mut mm = MacroMini::new(&model, point, Split::Joint("r1".into()), true).unwrap();
+    let mut r = rng(4);
+    let mut largest_gap: f64 = 0.0;
+    for _ in 0..20 {
+        let q = random_q(&model, &mut r);
+        let a = mm.analyze(&q).unwrap();
+        let gap = (&a.lambda_o - &a.lambda_m_world).amax() / a.lambda_m_world.amax();
+        largest_gap = largest_gap.max(gap);
+        for k in 0..3 {
+            assert!(a.ratios[k] <= 1.0 + 1e-9 && a.ratios[k] >= a.lower_bounds[k] * (1.0 - 1e-9));
+        }
+    }
+    println!("prismatic macro + revolute mini: largest relative |Λ_O − ΩΛ_mΩᵀ| = {largest_gap:.3}");
+    assert!(
+        largest_gap > 1e-3,
+        "equality held unexpectedly: {largest_gap}"
+    );
+}
+
+#[test]
+fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
+    let model = build(&bundled("spatial_9dof"), &[]);
+    let point = model.op_point("tool", [0.0; 3]).unwrap();
+    let mut mm = MacroMini::new(&model, point, Split::Joint("mini_joint1".into()), false).unwrap();
+    mm.analyze(&model.neutral()).unwrap();
+    for u in [Vector3::x(), Vector3::y(), Vector3::z()] {
+        let [whole_moving, whole_pushed, mini_moving, mini_pushed] =
+            mm.effective_masses(&u).unwrap();
+        assert!(
+            whole_pushed <= mini_pushed * (1.0 + 1e-9),
+            "{u}: {whole_pushed} > {mini_pushed}"
+        );
+        assert!(whole_pushed <= whole_moving && mini_pushed <= mini_moving);
+        // Tens of kilograms of macro, yet the end effector feels a few kilograms at most.
+        assert!(whole_pushed < 5.0, "{u}: {whole_pushed}");
+    }
+}
+
+#[test]
+fn violated_assumptions_are_explained() {
+    let model = build(&bundled("spatial_9dof"), &[]);
+    let tool = model.op_point("tool", [0.0; 3]).unwrap();
+    let e = MacroMini::new(&model, tool, Split::Joint("macro_waist".into()), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n_M ≥ 1"), "{e}");
+    let e = MacroMini::new(&model, tool, Split::Joint("mini_joint2".into()), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n_m = 5") && e.contains("m = 6"), "{e}");
+    let e = MacroMini::new(&model, tool, Split::Joint("mini_joint1".into()), true)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n_m = 6") && e.contains("m = 3"), "{e}");
+    let fore = model.op_point("macro_forearm", [0.0; 3]).unwrap();
+    let e = MacroMini::new(&model, fore, Split::Joint("mini_joint1".into()), false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("'macro_forearm'") && e.contains("not carried by the mini"),
+        "{e}"
+    );
+    let by_link =
+        MacroMini::new(&model, tool, Split::BaseLink("macro_forearm".into()), false).unwrap();
+    assert_eq!(by_link.split(), model.joint_index("mini_joint1").unwrap());
+    let talos = fixture_model("talos");
+    let p = talos.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+    let e = MacroMini::new(&talos, p, Split::Joint("arm_left_2_joint".into()), false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("neither a macro joint"), "{e}");
+}
