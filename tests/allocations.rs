@@ -90,3 +90,42 @@ fn algorithms_allocate_nothing_after_setup() {
         assert!(allocations(|| drop(vec![1u8; 16])) > 0);
     }
 }
+
+#[test]
+fn control_step_allocates_nothing_after_setup() {
+    use opspace::control::{Controller, NullSpaceObjective, OpSpace, Projector, Target, Task};
+    use opspace::nalgebra::{Matrix3, Vector3};
+    for (name, frame) in [("panda", "panda_hand"), ("talos", "gripper_left_base_link")] {
+        let model = fixture_model(name);
+        let n = model.dof();
+        let mut data = Data::new(&model);
+        let point = model.op_point(frame, [0.0, 0.0, 0.05]).unwrap();
+        let mut os = OpSpace::new(&model, Task::pose(point)).unwrap();
+        let joints: Vec<usize> = (0..n)
+            .filter(|&k| model.joints()[k].limits.is_bounded())
+            .collect();
+        let mut ctl = Controller::new(&model, Task::pose(point))
+            .unwrap()
+            .with_objective(NullSpaceObjective::dextrous(&model, &joints, 1.0).unwrap())
+            .with_objective(NullSpaceObjective::joint_limits(&model, 0.1, 0.2).unwrap())
+            .with_objective(NullSpaceObjective::damping(2.0).mass_weighted())
+            .with_objective(NullSpaceObjective::posture(&model, &model.neutral(), 1.0).unwrap())
+            .monitor_joints(&model, &joints)
+            .unwrap();
+        let mut pinv = Controller::new(&model, Task::pose(point))
+            .unwrap()
+            .with_projector(Projector::Pseudoinverse);
+        let mut r = rng(2);
+        let q: Vec<f64> = model.neutral().iter().map(|x| x + 0.05).collect();
+        let v = random_vec(n, 0.5, &mut r);
+        let target = Target::at_rest(Vector3::new(0.3, 0.2, 0.5), Matrix3::identity());
+        let mut out = vec![0.0; n];
+        let count = allocations(|| {
+            os.compute(&model, &mut data, &q, &v).unwrap();
+            os.project_null_space(&v, &mut out).unwrap();
+            ctl.step(&model, &mut data, &q, &v, &target).unwrap();
+            pinv.step(&model, &mut data, &q, &v, &target).unwrap();
+        });
+        assert_eq!(count, 0, "{name}: {count} allocations in the control step");
+    }
+}

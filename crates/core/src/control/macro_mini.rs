@@ -18,7 +18,7 @@
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
 use super::dense::sym_eigen;
-use super::opspace::OpSpace;
+use super::quantities::OpSpace;
 use super::task::Task;
 use crate::cholesky::{factorize, solve_matrix_in_place};
 use crate::data::Data;

@@ -1,11 +1,15 @@
 //! Operational-space control (paper §2–4): task quantities, the macro/mini analysis,
 //! null-space objectives and the dextrous dynamic coordination controller.
 
+pub mod controller;
 mod dense;
 pub mod macro_mini;
-pub mod opspace;
+pub mod potentials;
+pub mod quantities;
 pub mod task;
 
+pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
-pub use opspace::{Ellipsoid, OpSpace};
+pub use potentials::{NullSpaceObjective, ObjectiveKind};
+pub use quantities::{Ellipsoid, OpSpace};
 pub use task::{Regularization, Task};

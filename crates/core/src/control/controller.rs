@@ -1,0 +1,382 @@
+//! The operational-space controller with dextrous dynamic coordination (paper §4;
+//! Khatib 1987):
+//!
+//! `Γ = Jᵀ F + Nᵀ Γ₀`, `F = Λ F* + μ + p`,
+//! `F* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e`, with `e = [x_d − x; log(R_d Rᵀ)]` (the
+//! orientation error is the rotation vector of `R_d Rᵀ`, world axes — no Euler angles),
+//! and `Γ₀` the sum of the [`NullSpaceObjective`]s, projected through the dynamically
+//! consistent `Nᵀ = I − Jᵀ J̄ᵀ` (Eq. 16) — or, for contrast, through `I − Jᵀ J⁺ᵀ`.
+
+use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
+
+use super::dense::{cholesky, cholesky_inverse};
+use super::potentials::NullSpaceObjective;
+use super::quantities::OpSpace;
+use super::task::{Regularization, Task};
+use crate::data::Data;
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::spatial::rotation_log;
+
+/// PD gains of the task (scalar per block).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    /// Position stiffness `K_p` (1/s²).
+    pub kp_position: f64,
+    /// Position damping `K_v` (1/s).
+    pub kv_position: f64,
+    /// Orientation stiffness (1/s²).
+    pub kp_orientation: f64,
+    /// Orientation damping (1/s).
+    pub kv_orientation: f64,
+}
+
+impl Gains {
+    /// Critically damped gains of natural frequencies `wn_position`, `wn_orientation`
+    /// (rad/s): `K_p = ω²`, `K_v = 2ω` — the unit-mass decoupled system `F*` commands.
+    pub fn critically_damped(wn_position: f64, wn_orientation: f64) -> Self {
+        Self {
+            kp_position: wn_position * wn_position,
+            kv_position: 2.0 * wn_position,
+            kp_orientation: wn_orientation * wn_orientation,
+            kv_orientation: 2.0 * wn_orientation,
+        }
+    }
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        Self::critically_damped(20.0, 20.0)
+    }
+}
+
+/// Which projector selects the null-space torques.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Projector {
+    /// `Nᵀ = I − Jᵀ J̄ᵀ`: null-space torques cause no task acceleration (Eq. 12).
+    #[default]
+    DynamicallyConsistent,
+    /// `I − Jᵀ J⁺ᵀ` with the Moore–Penrose `J⁺ = Jᵀ(JJᵀ)⁻¹`: static null space only; its
+    /// torques do disturb the task (for comparison).
+    Pseudoinverse,
+}
+
+/// A task-space reference: pose, twist `[v; ω]` and acceleration `[v̇; ω̇]`, world axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Target {
+    /// Desired position of the operational point.
+    pub position: Vector3<f64>,
+    /// Desired rotation of its frame.
+    pub rotation: Matrix3<f64>,
+    /// Desired `[v; ω]`.
+    pub velocity: Vector6<f64>,
+    /// Desired `[v̇; ω̇]` (feed-forward).
+    pub acceleration: Vector6<f64>,
+}
+
+impl Target {
+    /// A pose to hold still.
+    pub fn at_rest(position: Vector3<f64>, rotation: Matrix3<f64>) -> Self {
+        Self {
+            position,
+            rotation,
+            velocity: Vector6::zeros(),
+            acceleration: Vector6::zeros(),
+        }
+    }
+}
+
+/// Quantities of the last step, for monitoring.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Diagnostics {
+    /// `|x_d − x|` (m), over the task's linear rows.
+    pub position_error: f64,
+    /// `|log(R_d Rᵀ)|` (rad), over the task's angular rows.
+    pub orientation_error: f64,
+    /// Reciprocal-condition estimate of `Λ⁻¹` (1 is perfect, 0 singular).
+    pub lambda_rcond: f64,
+    /// Largest normalized distance of the monitored joints from mid-range:
+    /// `max |qᵢ − midᵢ| / (half range)` (0 at mid-range, 1 at a limit).
+    pub max_mid_range_distance: f64,
+    /// Mean of the same over the monitored joints.
+    pub mean_mid_range_distance: f64,
+}
+
+/// The controller: build once, then [`Controller::step`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    os: OpSpace,
+    gains: Gains,
+    projector: Projector,
+    objectives: Vec<NullSpaceObjective>,
+    monitored: Vec<(usize, f64, f64)>,
+    tau: DVector<f64>,
+    tau_task: DVector<f64>,
+    gamma0: DVector<f64>,
+    weighted: DVector<f64>,
+    gamma_ns: DVector<f64>,
+    error6: Vector6<f64>,
+    fstar: Vector6<f64>,
+    force: Vector6<f64>,
+    jjt: Matrix6<f64>,
+    jjt_l: Matrix6<f64>,
+    jjt_inv: Matrix6<f64>,
+    diag: Diagnostics,
+}
+
+impl Controller {
+    /// A controller of `task` with default gains, no null-space objective and the
+    /// dynamically consistent projector.
+    pub fn new(model: &Model, task: Task) -> Result<Self> {
+        let n = model.dof();
+        Ok(Self {
+            os: OpSpace::new(model, task)?,
+            gains: Gains::default(),
+            projector: Projector::default(),
+            objectives: Vec::new(),
+            monitored: Vec::new(),
+            tau: DVector::zeros(n),
+            tau_task: DVector::zeros(n),
+            gamma0: DVector::zeros(n),
+            weighted: DVector::zeros(n),
+            gamma_ns: DVector::zeros(n),
+            error6: Vector6::zeros(),
+            fstar: Vector6::zeros(),
+            force: Vector6::zeros(),
+            jjt: Matrix6::zeros(),
+            jjt_l: Matrix6::zeros(),
+            jjt_inv: Matrix6::zeros(),
+            diag: Diagnostics::default(),
+        })
+    }
+
+    /// Sets the gains.
+    pub fn with_gains(mut self, gains: Gains) -> Self {
+        self.gains = gains;
+        self
+    }
+
+    /// Sets the null-space projector.
+    pub fn with_projector(mut self, projector: Projector) -> Self {
+        self.projector = projector;
+        self
+    }
+
+    /// Sets the regularization of `Λ`.
+    pub fn with_regularization(mut self, r: Regularization) -> Self {
+        self.os = self.os.with_regularization(r);
+        self
+    }
+
+    /// Adds a null-space objective.
+    pub fn with_objective(mut self, objective: NullSpaceObjective) -> Self {
+        self.objectives.push(objective);
+        self
+    }
+
+    /// Joints whose distance to mid-range the diagnostics report (e.g. the mini's).
+    pub fn monitor_joints(mut self, model: &Model, joints: &[usize]) -> Result<Self> {
+        self.monitored.clear();
+        for &k in joints {
+            let j = model.joints().get(k).ok_or_else(|| Error::UnknownName {
+                kind: "joint",
+                name: format!("#{k}"),
+            })?;
+            if !j.limits.is_bounded() {
+                return Err(Error::InvalidElement {
+                    kind: "joint",
+                    name: j.name.clone(),
+                    reason: "has no finite limits to measure a mid-range distance".into(),
+                });
+            }
+            self.monitored.push((
+                k,
+                0.5 * (j.limits.lower + j.limits.upper),
+                0.5 * (j.limits.upper - j.limits.lower),
+            ));
+        }
+        Ok(self)
+    }
+
+    /// The operational-space quantities of the last step.
+    pub fn opspace(&self) -> &OpSpace {
+        &self.os
+    }
+
+    /// Diagnostics of the last step.
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diag
+    }
+
+    /// `F*` of the last step (task rows).
+    pub fn commanded_acceleration(&self) -> &[f64] {
+        &self.fstar.as_slice()[..self.os.dim()]
+    }
+
+    /// The task part `Jᵀ F` of the last torque.
+    pub fn task_torque(&self) -> &DVector<f64> {
+        &self.tau_task
+    }
+
+    /// The projected null-space part of the last torque.
+    pub fn null_space_torque(&self) -> &DVector<f64> {
+        &self.gamma_ns
+    }
+
+    /// One control step at `(q, q̇)` toward `target`: returns `Γ` (length n).
+    /// No dynamic memory allocation.
+    pub fn step(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        target: &Target,
+    ) -> Result<&DVector<f64>> {
+        self.step_with(model, data, q, v, target, None)
+    }
+
+    /// Like [`Controller::step`] with an extra joint torque `gamma_extra` added to `Γ₀`
+    /// before projection (e.g. a disturbance to be hidden in the null space).
+    pub fn step_with(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        target: &Target,
+        gamma_extra: Option<&[f64]>,
+    ) -> Result<&DVector<f64>> {
+        if let Some(g) = gamma_extra {
+            crate::error::check_vector("gamma_extra", g, model.dof())?;
+        }
+        for (argument, x) in [
+            ("target.position", target.position.as_slice()),
+            ("target.rotation", target.rotation.as_slice()),
+            ("target.velocity", target.velocity.as_slice()),
+            ("target.acceleration", target.acceleration.as_slice()),
+        ] {
+            if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+                return Err(Error::NonFinite { argument, index });
+            }
+        }
+        self.os.compute_without_null_space(model, data, q, v)?;
+        let (m, n) = (self.os.dim(), model.dof());
+        // Task error e = [x_d − x; log(R_d Rᵀ)].
+        let (rot, pos) = self.os.point_pose();
+        let ep = target.position - pos;
+        let eo = rotation_log(&(target.rotation * rot.transpose()));
+        self.error6 = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        let rows = self.os.task().selected_rows();
+        let xdot = self.os.task_velocity();
+        let (mut pe, mut oe) = (0.0, 0.0);
+        for (i, &r) in rows.iter().enumerate() {
+            let (kp, kv) = if r < 3 {
+                pe += self.error6[r] * self.error6[r];
+                (self.gains.kp_position, self.gains.kv_position)
+            } else {
+                oe += self.error6[r] * self.error6[r];
+                (self.gains.kp_orientation, self.gains.kv_orientation)
+            };
+            self.fstar[i] =
+                target.acceleration[r] + kv * (target.velocity[r] - xdot[i]) + kp * self.error6[r];
+        }
+        // F = Λ F* + μ + p, Γ_task = Jᵀ F.
+        let lam = self.os.lambda6();
+        let (mu, p) = (self.os.mu(), self.os.p());
+        for i in 0..m {
+            let mut f = mu[i] + p[i];
+            for c in 0..m {
+                f += lam[(i, c)] * self.fstar[c];
+            }
+            self.force[i] = f;
+        }
+        let j = self.os.jacobian();
+        for k in 0..n {
+            let mut t = 0.0;
+            for i in 0..m {
+                t += j[(i, k)] * self.force[i];
+            }
+            self.tau_task[k] = t;
+        }
+        // Γ₀ = Σ plain objectives + A Σ mass-weighted ones, then its projection.
+        self.gamma0.fill(0.0);
+        self.weighted.fill(0.0);
+        let mut any_weighted = false;
+        for o in &self.objectives {
+            if o.mass_weighted {
+                any_weighted = true;
+                o.add_torque(q, v, self.weighted.as_mut_slice());
+            } else {
+                o.add_torque(q, v, self.gamma0.as_mut_slice());
+            }
+        }
+        if any_weighted {
+            self.gamma0
+                .gemv(1.0, data.mass_matrix(), &self.weighted, 1.0);
+        }
+        if let Some(g) = gamma_extra {
+            for (a, b) in self.gamma0.iter_mut().zip(g) {
+                *a += b;
+            }
+        }
+        match self.projector {
+            Projector::DynamicallyConsistent => {
+                self.os
+                    .project_null_space(self.gamma0.as_slice(), self.gamma_ns.as_mut_slice())?;
+            }
+            Projector::Pseudoinverse => {
+                // (I − Jᵀ (JJᵀ)⁻¹ J) Γ₀.
+                for a in 0..m {
+                    for b in 0..=a {
+                        let s = (0..n).map(|k| j[(a, k)] * j[(b, k)]).sum::<f64>();
+                        self.jjt[(a, b)] = s;
+                        self.jjt[(b, a)] = s;
+                    }
+                }
+                if cholesky(&self.jjt, m, &mut self.jjt_l).is_none() {
+                    return Err(Error::Singular {
+                        what: "J Jᵀ is singular (pseudoinverse projector)".into(),
+                    });
+                }
+                cholesky_inverse(&self.jjt_l, m, &mut self.jjt_inv);
+                let mut jg = [0.0; 6];
+                for (a, x) in jg.iter_mut().enumerate().take(m) {
+                    *x = (0..n).map(|k| j[(a, k)] * self.gamma0[k]).sum();
+                }
+                let mut y = [0.0; 6];
+                for a in 0..m {
+                    y[a] = (0..m).map(|b| self.jjt_inv[(a, b)] * jg[b]).sum();
+                }
+                for k in 0..n {
+                    let mut s = self.gamma0[k];
+                    for (a, ya) in y.iter().enumerate().take(m) {
+                        s -= j[(a, k)] * ya;
+                    }
+                    self.gamma_ns[k] = s;
+                }
+            }
+        }
+        self.tau.copy_from(&self.tau_task);
+        self.tau += &self.gamma_ns;
+        // Diagnostics.
+        let (mut dmax, mut dsum) = (0.0f64, 0.0);
+        for &(k, mid, half) in &self.monitored {
+            let d = (q[k] - mid).abs() / half;
+            dmax = dmax.max(d);
+            dsum += d;
+        }
+        self.diag = Diagnostics {
+            position_error: pe.sqrt(),
+            orientation_error: oe.sqrt(),
+            lambda_rcond: self.os.rcond_estimate(),
+            max_mid_range_distance: dmax,
+            mean_mid_range_distance: if self.monitored.is_empty() {
+                0.0
+            } else {
+                dsum / self.monitored.len() as f64
+            },
+        };
+        Ok(&self.tau)
+    }
+}

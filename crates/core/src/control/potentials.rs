@@ -1,0 +1,246 @@
+//! Null-space objectives `Γ₀` of the dextrous dynamic coordination (paper §4), each a
+//! joint torque added before projection through `Nᵀ`:
+//!
+//! * **Dextrous** (Eq. 14–15): `V = k_d Σ_{i mini} (qᵢ − (q̄ᵢ + q̲ᵢ)/2)²`, `Γ = −∇V`;
+//! * **Joint limits**: an artificial potential acting only within `ρ₀` of a limit,
+//!   `V = ½ η (1/ρ − 1/ρ₀)²` with `ρ` the distance to the limit (Khatib 1986);
+//! * **Damping**: the dissipative `Γ = −k_v q̇`, for asymptotic stability of the
+//!   internal motions;
+//! * **Posture**: `V = ½ k_p |q − q_ref|²` over chosen joints.
+//!
+//! Any objective can be made **mass-weighted** ([`NullSpaceObjective::mass_weighted`]):
+//! its torque becomes `A(q)·(−∇V)` (or `−k_v A q̇`), so that its gain reads as an
+//! acceleration gain whatever the links' inertias — needed when a light wrist and a
+//! heavy arm share one gain, and for stable discrete-time damping.
+
+use crate::error::{check_vector, Error, Result};
+use crate::model::Model;
+
+/// A null-space objective and whether its torque is weighted by `A(q)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NullSpaceObjective {
+    /// The objective.
+    pub kind: ObjectiveKind,
+    /// `true`: the torque is `A(q)` times the plain one.
+    pub mass_weighted: bool,
+}
+
+/// The objectives. Build with [`NullSpaceObjective`]'s constructors; evaluation
+/// allocates nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ObjectiveKind {
+    /// Eq. 14: attraction of the listed joints to their mid-range.
+    Dextrous {
+        /// `k_d`.
+        gain: f64,
+        /// Joint indices (the mini's).
+        joints: Vec<usize>,
+        /// Mid-range `(q̄ + q̲)/2` of each.
+        mid: Vec<f64>,
+    },
+    /// Repulsion from the position limits of the listed joints.
+    JointLimits {
+        /// `η`.
+        gain: f64,
+        /// Distance of influence `ρ₀` (rad or m).
+        influence: f64,
+        /// Joint indices.
+        joints: Vec<usize>,
+        /// Their lower limits.
+        lower: Vec<f64>,
+        /// Their upper limits.
+        upper: Vec<f64>,
+    },
+    /// `Γ = −k_v q̇`.
+    Damping {
+        /// `k_v`.
+        gain: f64,
+    },
+    /// Attraction to a reference posture.
+    Posture {
+        /// `k_p`.
+        gain: f64,
+        /// Reference configuration (length n).
+        reference: Vec<f64>,
+    },
+}
+
+fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
+    let j = &model.joints()[k];
+    if !j.limits.is_bounded() {
+        return Err(Error::InvalidElement {
+            kind: "joint",
+            name: j.name.clone(),
+            reason: "has no finite position limits, so no mid-range".into(),
+        });
+    }
+    Ok((j.limits.lower, j.limits.upper))
+}
+
+impl NullSpaceObjective {
+    fn plain(kind: ObjectiveKind) -> Self {
+        Self {
+            kind,
+            mass_weighted: false,
+        }
+    }
+
+    /// The same objective with its torque weighted by `A(q)`.
+    pub fn mass_weighted(mut self) -> Self {
+        self.mass_weighted = true;
+        self
+    }
+
+    /// Eq. 14 over `joints` (indices), mid-ranges from the model's limits.
+    pub fn dextrous(model: &Model, joints: &[usize], gain: f64) -> Result<Self> {
+        let mut mid = Vec::with_capacity(joints.len());
+        for &k in joints {
+            check_index(model, k)?;
+            let (lo, hi) = bounded(model, k)?;
+            mid.push(0.5 * (lo + hi));
+        }
+        Ok(Self::plain(ObjectiveKind::Dextrous {
+            gain,
+            joints: joints.to_vec(),
+            mid,
+        }))
+    }
+
+    /// Joint-limit avoidance on every bounded joint of the model.
+    pub fn joint_limits(model: &Model, gain: f64, influence: f64) -> Result<Self> {
+        if influence.is_nan() || influence <= 0.0 {
+            return Err(Error::Dimension {
+                argument: "influence",
+                expected: "a positive distance".into(),
+                actual: influence.to_string(),
+            });
+        }
+        let joints: Vec<usize> = (0..model.dof())
+            .filter(|&k| model.joints()[k].limits.is_bounded())
+            .collect();
+        let lower = joints
+            .iter()
+            .map(|&k| model.joints()[k].limits.lower)
+            .collect();
+        let upper = joints
+            .iter()
+            .map(|&k| model.joints()[k].limits.upper)
+            .collect();
+        Ok(Self::plain(ObjectiveKind::JointLimits {
+            gain,
+            influence,
+            joints,
+            lower,
+            upper,
+        }))
+    }
+
+    /// Joint damping `−k_v q̇`.
+    pub fn damping(gain: f64) -> Self {
+        Self::plain(ObjectiveKind::Damping { gain })
+    }
+
+    /// Posture attraction to `reference` (length n).
+    pub fn posture(model: &Model, reference: &[f64], gain: f64) -> Result<Self> {
+        check_vector("reference", reference, model.dof())?;
+        Ok(Self::plain(ObjectiveKind::Posture {
+            gain,
+            reference: reference.to_vec(),
+        }))
+    }
+
+    /// The potential `V(q)` (0 for damping).
+    pub fn potential(&self, q: &[f64]) -> f64 {
+        match &self.kind {
+            ObjectiveKind::Dextrous { gain, joints, mid } => {
+                gain * joints
+                    .iter()
+                    .zip(mid)
+                    .map(|(&k, m)| (q[k] - m) * (q[k] - m))
+                    .sum::<f64>()
+            }
+            ObjectiveKind::JointLimits {
+                gain,
+                influence,
+                joints,
+                lower,
+                upper,
+            } => {
+                let mut v = 0.0;
+                for ((&k, lo), hi) in joints.iter().zip(lower).zip(upper) {
+                    for rho in [q[k] - lo, hi - q[k]] {
+                        if rho < *influence {
+                            let rho = rho.max(1e-9 * influence);
+                            let d = 1.0 / rho - 1.0 / influence;
+                            v += 0.5 * gain * d * d;
+                        }
+                    }
+                }
+                v
+            }
+            ObjectiveKind::Damping { .. } => 0.0,
+            ObjectiveKind::Posture { gain, reference } => {
+                0.5 * gain
+                    * q.iter()
+                        .zip(reference)
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum::<f64>()
+            }
+        }
+    }
+
+    /// Adds this objective's plain torque to `out`: `−∇V(q)` (Eq. 15), or `−k_v q̇` for
+    /// damping — before any mass weighting, which the controller applies.
+    /// No dynamic memory allocation.
+    pub fn add_torque(&self, q: &[f64], v: &[f64], out: &mut [f64]) {
+        match &self.kind {
+            ObjectiveKind::Dextrous { gain, joints, mid } => {
+                for (&k, m) in joints.iter().zip(mid) {
+                    out[k] -= 2.0 * gain * (q[k] - m);
+                }
+            }
+            ObjectiveKind::JointLimits {
+                gain,
+                influence,
+                joints,
+                lower,
+                upper,
+            } => {
+                for ((&k, lo), hi) in joints.iter().zip(lower).zip(upper) {
+                    // dV/dρ = −η (1/ρ − 1/ρ₀)/ρ²; ρ_lo = q − lo (dρ/dq = 1),
+                    // ρ_hi = hi − q (dρ/dq = −1).
+                    let rho_lo = q[k] - lo;
+                    if rho_lo < *influence {
+                        let r = rho_lo.max(1e-9 * influence);
+                        out[k] += gain * (1.0 / r - 1.0 / influence) / (r * r);
+                    }
+                    let rho_hi = hi - q[k];
+                    if rho_hi < *influence {
+                        let r = rho_hi.max(1e-9 * influence);
+                        out[k] -= gain * (1.0 / r - 1.0 / influence) / (r * r);
+                    }
+                }
+            }
+            ObjectiveKind::Damping { gain } => {
+                for (o, x) in out.iter_mut().zip(v) {
+                    *o -= gain * x;
+                }
+            }
+            ObjectiveKind::Posture { gain, reference } => {
+                for ((o, x), r) in out.iter_mut().zip(q).zip(reference) {
+                    *o -= gain * (x - r);
+                }
+            }
+        }
+    }
+}
+
+fn check_index(model: &Model, k: usize) -> Result<()> {
+    if k >= model.dof() {
+        return Err(Error::UnknownName {
+            kind: "joint",
+            name: format!("#{k}"),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,243 @@
+//! The dextrous dynamic coordination controller (paper §4): potentials against finite
+//! differences, dynamic consistency of the null-space torques in task space, and a
+//! closed-loop run (integrated with our ABA) showing the mini kept near mid-range.
+
+mod common;
+
+use common::*;
+use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Target, Task};
+use opspace::nalgebra::{DMatrix, DVector, Vector3, Vector6};
+use opspace::*;
+
+fn nine_dof() -> Model {
+    Model::from_urdf_file(root().join("robots/spatial_9dof.urdf")).unwrap()
+}
+
+fn mini_joints(model: &Model) -> Vec<usize> {
+    let s = model.joint_index("mini_joint1").unwrap();
+    (s..model.dof()).collect()
+}
+
+#[test]
+fn potential_gradients_match_finite_differences() {
+    let model = nine_dof();
+    let mini = mini_joints(&model);
+    let objectives = [
+        NullSpaceObjective::dextrous(&model, &mini, 3.0).unwrap(),
+        NullSpaceObjective::joint_limits(&model, 0.5, 0.3).unwrap(),
+        NullSpaceObjective::posture(&model, &model.neutral(), 2.0).unwrap(),
+    ];
+    let mut r = rng(6);
+    let n = model.dof();
+    for o in &objectives {
+        for _ in 0..20 {
+            // Stay 0.02 away from the limits, where the barrier's curvature swamps
+            // finite differences.
+            let q: Vec<f64> = random_q(&model, &mut r)
+                .iter()
+                .zip(model.joints())
+                .map(|(x, j)| x.clamp(j.limits.lower + 0.02, j.limits.upper - 0.02))
+                .collect();
+            let mut grad = vec![0.0; n];
+            o.add_torque(&q, &vec![0.0; n], &mut grad);
+            for k in 0..n {
+                let h = 1e-7;
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[k] += h;
+                qm[k] -= h;
+                let fd = -(o.potential(&qp) - o.potential(&qm)) / (2.0 * h);
+                assert!(
+                    (grad[k] - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "{o:?}: joint {k}: {} vs {fd}",
+                    grad[k]
+                );
+            }
+        }
+    }
+    // Limits act only near the limits.
+    let lim = &objectives[1];
+    let mid = model.neutral();
+    assert_eq!(lim.potential(&mid), 0.0);
+    let mut near = mid.clone();
+    let k = mini[0];
+    near[k] = model.joints()[k].limits.upper - 0.05;
+    let mut t = vec![0.0; n];
+    lim.add_torque(&near, &vec![0.0; n], &mut t);
+    assert!(
+        lim.potential(&near) > 0.0 && t[k] < 0.0,
+        "pushes away from the upper limit"
+    );
+    let mut d = vec![0.0; n];
+    NullSpaceObjective::damping(2.0).add_torque(&mid, &vec![1.0; n], &mut d);
+    assert!(d.iter().all(|&x| x == -2.0));
+}
+
+/// With `Nᵀ`, any null-space torque leaves the task acceleration at `F*`
+/// (`ẍ = J q̈ + J̇ q̇` with `q̈` from ABA); with `I − Jᵀ J⁺ᵀ` it does not.
+#[test]
+fn null_space_torques_do_not_disturb_the_task_only_when_dynamically_consistent() {
+    for (name, model, frame) in [
+        ("spatial_9dof", nine_dof(), "tool"),
+        ("panda", fixture_model("panda"), "panda_hand"),
+        ("talos", fixture_model("talos"), "gripper_left_base_link"),
+    ] {
+        let point = model.op_point(frame, [0.0, 0.0, 0.03]).unwrap();
+        let mut data = Data::new(&model);
+        let n = model.dof();
+        let mut r = rng(10);
+        let q = model.neutral().iter().map(|x| x + 0.1).collect::<Vec<_>>();
+        let v = random_vec(n, 0.5, &mut r);
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let (rot, pos) = op_point_position(&model, &data, &point);
+        let target = Target {
+            position: pos + Vector3::new(0.05, -0.02, 0.03),
+            rotation: opspace::spatial::axis_angle(&Vector3::new(0.0, 0.6, 0.8), 0.2) * rot,
+            velocity: Vector6::new(0.1, 0.0, 0.0, 0.0, 0.1, 0.0),
+            acceleration: Vector6::new(0.0, 0.2, 0.0, 0.1, 0.0, 0.0),
+        };
+        let disturbance = random_vec(n, 50.0, &mut r);
+        let mut worst = [0.0f64; 2];
+        for (p, projector) in [Projector::DynamicallyConsistent, Projector::Pseudoinverse]
+            .into_iter()
+            .enumerate()
+        {
+            let mut ctl = Controller::new(&model, Task::pose(point))
+                .unwrap()
+                .with_projector(projector);
+            let tau = ctl
+                .step_with(&model, &mut data, &q, &v, &target, Some(&disturbance))
+                .unwrap()
+                .clone();
+            let fstar = DVector::from_column_slice(ctl.commanded_acceleration());
+            let qdd = aba(&model, &mut data, &q, &v, tau.as_slice())
+                .unwrap()
+                .clone();
+            let mut j = DMatrix::zeros(6, n);
+            frame_jacobian(
+                &model,
+                &mut data,
+                &q,
+                &point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j,
+            )
+            .unwrap();
+            let jd = frame_bias_acceleration(&model, &mut data, &q, &v, &point).unwrap();
+            let xdd = &j * &qdd + DVector::from_column_slice(jd.as_slice());
+            worst[p] = (xdd - &fstar).amax() / fstar.amax();
+        }
+        println!("{name}: task acceleration error under a 50 N·m null-space disturbance: consistent {:.1e}, pseudoinverse {:.1e}", worst[0], worst[1]);
+        assert!(
+            worst[0] < 1e-7,
+            "{name}: dynamically consistent projector disturbed the task by {}",
+            worst[0]
+        );
+        assert!(
+            worst[1] > 1e-2,
+            "{name}: pseudoinverse projector left the task undisturbed ({})",
+            worst[1]
+        );
+    }
+}
+
+struct Run {
+    max_distance: f64,
+    final_mean_distance: f64,
+    max_tracking_error: f64,
+    diverged: bool,
+}
+
+/// Semi-implicit Euler on ABA, 1 ms steps, following a 0.6 m path in 3 s then holding.
+fn run(model: &Model, dextrous: Option<f64>) -> Run {
+    let point = model.op_point("tool", [0.0; 3]).unwrap();
+    let mut data = Data::new(model);
+    let n = model.dof();
+    let mini = mini_joints(model);
+    let mut ctl = Controller::new(model, Task::pose(point))
+        .unwrap()
+        .with_gains(Gains::critically_damped(15.0, 15.0))
+        .with_regularization(opspace::control::Regularization::Damped { delta: 1e-3 })
+        .with_objective(NullSpaceObjective::damping(10.0).mass_weighted())
+        .monitor_joints(model, &mini)
+        .unwrap();
+    if let Some(k_d) = dextrous {
+        ctl = ctl.with_objective(NullSpaceObjective::dextrous(model, &mini, k_d).unwrap());
+    }
+    let mut q = model.neutral();
+    let mut v = vec![0.0; n];
+    forward_kinematics(model, &mut data, &q).unwrap();
+    let (rot0, pos0) = op_point_position(model, &data, &point);
+    let dir = Vector3::new(0.5, 0.3, -0.2);
+    let (dt, t_move, t_end) = (1e-3, 3.0, 4.0);
+    let mut out = Run {
+        max_distance: 0.0,
+        final_mean_distance: 0.0,
+        max_tracking_error: 0.0,
+        diverged: false,
+    };
+    let steps = (t_end / dt) as usize;
+    for i in 0..steps {
+        let t = i as f64 * dt;
+        // Minimum-jerk profile s(t) ∈ [0, 1].
+        let tau = (t / t_move).min(1.0);
+        let s = 10.0 * tau.powi(3) - 15.0 * tau.powi(4) + 6.0 * tau.powi(5);
+        let sd = if t < t_move {
+            (30.0 * tau.powi(2) - 60.0 * tau.powi(3) + 30.0 * tau.powi(4)) / t_move
+        } else {
+            0.0
+        };
+        let sdd = if t < t_move {
+            (60.0 * tau - 180.0 * tau.powi(2) + 120.0 * tau.powi(3)) / (t_move * t_move)
+        } else {
+            0.0
+        };
+        let target = Target {
+            position: pos0 + dir * s,
+            rotation: rot0,
+            velocity: Vector6::new(dir.x * sd, dir.y * sd, dir.z * sd, 0.0, 0.0, 0.0),
+            acceleration: Vector6::new(dir.x * sdd, dir.y * sdd, dir.z * sdd, 0.0, 0.0, 0.0),
+        };
+        let Ok(tau_cmd) = ctl.step(model, &mut data, &q, &v, &target).cloned() else {
+            out.diverged = true;
+            break;
+        };
+        let d = *ctl.diagnostics();
+        out.max_distance = out.max_distance.max(d.max_mid_range_distance);
+        out.final_mean_distance = d.mean_mid_range_distance;
+        out.max_tracking_error = out.max_tracking_error.max(d.position_error);
+        let Ok(qdd) = aba(model, &mut data, &q, &v, tau_cmd.as_slice()) else {
+            out.diverged = true;
+            break;
+        };
+        for k in 0..n {
+            v[k] += dt * qdd[k];
+            q[k] += dt * v[k];
+        }
+    }
+    out
+}
+
+#[test]
+fn dextrous_coordination_keeps_the_mini_near_mid_range() {
+    let model = nine_dof();
+    let without = run(&model, None);
+    let with = run(&model, Some(100.0));
+    println!(
+        "mini distance to mid-range (0 = mid, 1 = limit): without V_dextrous max {:.2}, final mean {:.2} (diverged: {}); with: max {:.2}, final mean {:.2}; tracking error max {:.1} mm / {:.1} mm",
+        without.max_distance, without.final_mean_distance, without.diverged, with.max_distance, with.final_mean_distance,
+        1e3 * without.max_tracking_error, 1e3 * with.max_tracking_error
+    );
+    assert!(
+        without.max_distance > 1.0,
+        "without the potential the mini should run past its limits: {}",
+        without.max_distance
+    );
+    assert!(!with.diverged);
+    assert!(with.max_distance < 0.8 * without.max_distance);
+    assert!(with.final_mean_distance < 0.5 * without.final_mean_distance);
+    assert!(
+        with.max_tracking_error < 0.01,
+        "tracking error {}",
+        with.max_tracking_error
+    );
+}
