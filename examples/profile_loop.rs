@@ -26,12 +26,14 @@ fn main() {
     let point = model.op_point(frame, [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
     let n = model.dof();
-    let mut q = vec![0.3; n];
+    let mut q: Vec<f64> = model.neutral().iter().map(|x| x + 0.1).collect();
     let mut j = DMatrix::zeros(6, n);
+    let mut os =
+        opspace::control::OpSpace::new(&model, opspace::control::Task::pose(point)).unwrap();
     let iters = 2_000_000;
     let t = std::time::Instant::now();
     for i in 0..iters {
-        q[i % n] += 1e-7;
+        q[i % n] += if i % 2 == 0 { 1e-7 } else { -1e-7 };
         match which.as_str() {
             "fk" => forward_kinematics(&model, &mut data, &q).unwrap(),
             "jacobian" => frame_jacobian(
@@ -44,6 +46,17 @@ fn main() {
             )
             .unwrap(),
             "crba" => drop(crba(&model, &mut data, &q).unwrap()),
+            "opspace" => os.compute(&model, &mut data, &q, &q).unwrap(),
+            "lambda" => os.compute_lambda(&model, &mut data, &q).unwrap(),
+            "lambda_jbar" => os.compute_lambda_jbar(&model, &mut data, &q).unwrap(),
+            "no_nt" => os
+                .compute_without_null_space(&model, &mut data, &q, &q)
+                .unwrap(),
+            "crba_factor" => {
+                crba(&model, &mut data, &q).unwrap();
+                factorize(&model, &mut data).unwrap();
+            }
+            "nle" => drop(nonlinear_effects(&model, &mut data, &q, &q).unwrap()),
             "rnea" => drop(rnea(&model, &mut data, &q, &q, &q).unwrap()),
             _ => drop(aba(&model, &mut data, &q, &q, &q).unwrap()),
         }

@@ -5,6 +5,7 @@
 // usage: bench MODEL.bin END_FRAME   (MODEL.bin: pinocchio.Model.saveToBinary, written by
 // tools/bench_compare.py from the same URDF and locked joints as the Rust benchmark)
 #include <pinocchio/algorithm/aba.hpp>
+#include <Eigen/Cholesky>
 #include <pinocchio/algorithm/cholesky.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -75,5 +76,29 @@ int main(int argc, char** argv) {
   double aba_local = median_ns([&](int i) { aba(model, data, q[i], v[i], a[i], Convention::LOCAL); }, S);
   double aba_world = median_ns([&](int i) { aba(model, data, q[i], v[i], a[i], Convention::WORLD); }, S);
   report("aba", std::min(aba_local, aba_world));
+  // The operational-space set of a pose task at END_FRAME from Pinocchio's building
+  // blocks: A (CRBA), J, A⁻¹ (computeMinverse), Λ = (J A⁻¹ Jᵀ)⁻¹ (Eigen LLT),
+  // J̄ = A⁻¹ Jᵀ Λ, Nᵀ = I − Jᵀ J̄ᵀ, and b + g (nonLinearEffects).
+  {
+    const int n = model.nv;
+    Eigen::MatrixXd Minv(n, n), MinvJt(n, 6), Jbar(n, 6), Nt(n, n);
+    Eigen::Matrix<double, 6, 6> Linv, L;
+    Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt;
+    report("opspace_set", median_ns([&](int i) {
+             crba(model, data, q[i], Convention::WORLD);
+             computeFrameJacobian(model, data, q[i], fid, LOCAL_WORLD_ALIGNED, J);
+             computeMinverse(model, data, q[i]);
+             data.Minv.triangularView<Eigen::StrictlyLower>() = data.Minv.transpose().triangularView<Eigen::StrictlyLower>();
+             MinvJt.noalias() = data.Minv * J.transpose();
+             Linv.noalias() = J * MinvJt;
+             llt.compute(Linv);
+             L.setIdentity();
+             llt.solveInPlace(L);
+             Jbar.noalias() = MinvJt * L;
+             Nt.setIdentity();
+             Nt.noalias() -= J.transpose() * Jbar.transpose();
+             nonLinearEffects(model, data, q[i], v[i]);
+           }, S));
+  }
   return 0;
 }

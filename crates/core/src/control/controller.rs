@@ -261,7 +261,7 @@ impl Controller {
             }
         }
         self.os.compute_without_null_space(model, data, q, v)?;
-        let (m, n) = (self.os.dim(), model.dof());
+        let m = self.os.dim();
         // Task error e = [x_d − x; log(R_d Rᵀ)].
         let (rot, pos) = self.os.point_pose();
         let ep = target.position - pos;
@@ -291,13 +291,11 @@ impl Controller {
             }
             self.force[i] = f;
         }
-        let j = self.os.jacobian();
-        for k in 0..n {
-            let mut t = 0.0;
-            for i in 0..m {
-                t += j[(i, k)] * self.force[i];
-            }
-            self.tau_task[k] = t;
+        let jcols = self.os.jacobian_columns();
+        let chain = self.os.support_chain();
+        self.tau_task.fill(0.0);
+        for &k in chain {
+            self.tau_task[k] = jcols[k].dot(&self.force);
         }
         // Γ₀ = Σ plain objectives + A Σ mass-weighted ones, then its projection.
         self.gamma0.fill(0.0);
@@ -327,33 +325,23 @@ impl Controller {
             }
             Projector::Pseudoinverse => {
                 // (I − Jᵀ (JJᵀ)⁻¹ J) Γ₀.
-                for a in 0..m {
-                    for b in 0..=a {
-                        let s = (0..n).map(|k| j[(a, k)] * j[(b, k)]).sum::<f64>();
-                        self.jjt[(a, b)] = s;
-                        self.jjt[(b, a)] = s;
-                    }
+                let mut jjt = Matrix6::zeros();
+                let mut jg = Vector6::zeros();
+                for &k in chain {
+                    jjt.ger(1.0, &jcols[k], &jcols[k], 1.0);
+                    jg += jcols[k] * self.gamma0[k];
                 }
+                self.jjt = jjt;
                 if cholesky(&self.jjt, m, &mut self.jjt_l).is_none() {
                     return Err(Error::Singular {
                         what: "J Jᵀ is singular (pseudoinverse projector)".into(),
                     });
                 }
                 cholesky_inverse(&self.jjt_l, m, &mut self.jjt_inv);
-                let mut jg = [0.0; 6];
-                for (a, x) in jg.iter_mut().enumerate().take(m) {
-                    *x = (0..n).map(|k| j[(a, k)] * self.gamma0[k]).sum();
-                }
-                let mut y = [0.0; 6];
-                for a in 0..m {
-                    y[a] = (0..m).map(|b| self.jjt_inv[(a, b)] * jg[b]).sum();
-                }
-                for k in 0..n {
-                    let mut s = self.gamma0[k];
-                    for (a, ya) in y.iter().enumerate().take(m) {
-                        s -= j[(a, k)] * ya;
-                    }
-                    self.gamma_ns[k] = s;
+                let y = self.jjt_inv * jg;
+                self.gamma_ns.copy_from(&self.gamma0);
+                for &k in chain {
+                    self.gamma_ns[k] -= jcols[k].dot(&y);
                 }
             }
         }

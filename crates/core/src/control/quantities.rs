@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use super::dense::{cholesky, cholesky_inverse, sym_eigen};
 use super::task::{Regularization, Task};
-use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
+use crate::cholesky::factorize;
 use crate::crba::crba_from_inertias;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
@@ -43,8 +43,14 @@ pub struct OpSpace {
     regularization: Regularization,
     j6: DMatrix<f64>,
     j: DMatrix<f64>,
-    y: DMatrix<f64>,
     jbar: DMatrix<f64>,
+    chain: Vec<usize>,
+    /// Columns of `J` (task rows, zero-padded to 6).
+    jcols: Vec<Vector6<f64>>,
+    /// Rows of `Y = L⁻ᵀ Jᵀ`, then of `Z = A⁻¹ Jᵀ` (n entries of 6, zero-padded).
+    rows: Vec<Vector6<f64>>,
+    /// Rows of `J̄`.
+    jbar_rows: Vec<Vector6<f64>>,
     nt: DMatrix<f64>,
     lambda_inv: Matrix6<f64>,
     lambda: Matrix6<f64>,
@@ -66,6 +72,10 @@ impl OpSpace {
     pub fn new(model: &Model, task: Task) -> Result<Self> {
         task.validate(model)?;
         let (m, n) = (task.dim(), model.dof());
+        let chain = match model.frames()[task.point().frame].body {
+            Some(b) => model.support(b).to_vec(),
+            None => Vec::new(),
+        };
         Ok(Self {
             task,
             m,
@@ -73,9 +83,12 @@ impl OpSpace {
             regularization: Regularization::default(),
             j6: DMatrix::zeros(6, n),
             j: DMatrix::zeros(m, n),
-            y: DMatrix::zeros(n, m),
             jbar: DMatrix::zeros(n, m),
-            nt: DMatrix::zeros(n, n),
+            chain,
+            jcols: vec![Vector6::zeros(); n],
+            rows: vec![Vector6::zeros(); n],
+            jbar_rows: vec![Vector6::zeros(); n],
+            nt: DMatrix::identity(n, n),
             lambda_inv: Matrix6::zeros(),
             lambda: Matrix6::zeros(),
             chol: Matrix6::zeros(),
@@ -148,21 +161,20 @@ impl OpSpace {
         for (i, &r) in self.task.selected_rows().iter().enumerate() {
             self.jdot_qdot[i] = jd[r];
         }
-        // ẋ = J q̇, μ = J̄ᵀ b − Λ J̇q̇, p = J̄ᵀ g.
-        for i in 0..m {
-            let (mut xd, mut mu, mut p) = (0.0, 0.0, 0.0);
-            for k in 0..n {
-                xd += self.j[(i, k)] * v[k];
-                mu += self.jbar[(k, i)] * self.b[k];
-                p += self.jbar[(k, i)] * self.g[k];
-            }
-            for c in 0..m {
-                mu -= self.lambda[(i, c)] * self.jdot_qdot[c];
-            }
-            self.xdot[i] = xd;
-            self.mu[i] = mu;
-            self.p[i] = p;
+        // ẋ = J q̇, μ = J̄ᵀ b − Λ J̇q̇, p = J̄ᵀ g, six task rows at a time.
+        let mut xd = Vector6::zeros();
+        for &k in &self.chain {
+            xd += self.jcols[k] * v[k];
         }
+        let (mut mu, mut p) = (Vector6::zeros(), Vector6::zeros());
+        for k in 0..n {
+            mu += self.jbar_rows[k] * self.b[k];
+            p += self.jbar_rows[k] * self.g[k];
+        }
+        self.xdot = xd;
+        self.mu = mu - self.lambda * self.jdot_qdot;
+        self.p = p;
+        let _ = m;
         Ok(())
     }
 
@@ -180,22 +192,36 @@ impl OpSpace {
         let (rot, pos) = op_point_position(model, data, self.task.point());
         self.rot = rot;
         self.pos = pos;
-        for (i, &r) in self.task.selected_rows().iter().enumerate() {
-            for k in 0..n {
-                let x = self.j6[(r, k)];
-                self.j[(i, k)] = x;
-                self.y[(k, i)] = x;
+        let j6 = self.j6.as_slice();
+        let rows_sel = self.task.selected_rows();
+        for k in 0..n {
+            let mut c = Vector6::zeros();
+            for (i, &r) in rows_sel.iter().enumerate() {
+                c[i] = j6[r + 6 * k];
+            }
+            self.jcols[k] = c;
+            self.rows[k] = c;
+        }
+        // Y = L⁻ᵀ Jᵀ, all task columns at once (row k of Y is a 6-vector), on the
+        // point's support chain only — Jᵀ and Y vanish elsewhere; Λ⁻¹ = Yᵀ Y.
+        let l = data.chol.as_slice();
+        let chain = &self.chain;
+        for (pos, &k) in chain.iter().enumerate().rev() {
+            let yk = self.rows[k] / l[k + k * n];
+            self.rows[k] = yk;
+            for &i in &chain[..pos] {
+                self.rows[i] -= yk * l[k + i * n];
             }
         }
-        // Y = L⁻ᵀ Jᵀ, column by column; Λ⁻¹ = Yᵀ Y.
-        for mut col in self.y.column_iter_mut() {
-            solve_lt_unchecked(model, &data.chol, col.as_mut_slice());
+        let mut li = Matrix6::zeros();
+        for &k in chain {
+            let y = &self.rows[k];
+            li.ger(1.0, y, y, 1.0);
         }
+        self.lambda_inv = li;
         for i in 0..m {
-            for c in 0..=i {
-                let x = self.y.column(i).dot(&self.y.column(c));
-                self.lambda_inv[(i, c)] = x;
-                self.lambda_inv[(c, i)] = x;
+            for k in 0..n {
+                self.j[(i, k)] = self.jcols[k][i];
             }
         }
         self.invert_lambda(model)
@@ -204,6 +230,25 @@ impl OpSpace {
     fn invert_lambda(&mut self, model: &Model) -> Result<()> {
         let m = self.m;
         match self.regularization {
+            Regularization::None { rcond_min } if m == 6 => {
+                // Fixed-size fast path (unrolled by the compiler).
+                let ch = nalgebra::Cholesky::new(self.lambda_inv);
+                let rc = ch.as_ref().map(|c| {
+                    let d = c.l_dirty().diagonal();
+                    let (lo, hi) = (d.min(), d.max());
+                    (lo * lo) / (hi * hi)
+                });
+                match (ch, rc) {
+                    (Some(c), Some(rc)) if rc >= rcond_min => {
+                        self.rcond = rc;
+                        self.lambda = c.inverse();
+                    }
+                    (_, rc) => {
+                        self.rcond = rc.unwrap_or(0.0);
+                        return Err(self.singular(model));
+                    }
+                }
+            }
             Regularization::None { rcond_min } => {
                 match cholesky(&self.lambda_inv, m, &mut self.chol) {
                     Some(rc) if rc >= rcond_min => {
@@ -212,12 +257,7 @@ impl OpSpace {
                     }
                     other => {
                         self.rcond = other.unwrap_or(0.0);
-                        return Err(Error::Singular {
-                            what: format!(
-                                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped or Truncated",
-                                model.frames()[self.task.point().frame].name, self.rcond
-                            ),
-                        });
+                        return Err(self.singular(model));
                     }
                 }
             }
@@ -261,38 +301,48 @@ impl OpSpace {
         Ok(())
     }
 
-    fn jbar_from_lambda(&mut self, model: &Model, data: &Data) {
-        // Z = A⁻¹ Jᵀ = L⁻¹ Y (in place in jbar), then J̄ = Z Λ.
-        let (m, n) = (self.m, self.n);
-        self.jbar.copy_from(&self.y);
-        for mut col in self.jbar.column_iter_mut() {
-            solve_l_unchecked(model, &data.chol, col.as_mut_slice());
+    fn singular(&self, model: &Model) -> Error {
+        Error::Singular {
+            what: format!(
+                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped or Truncated",
+                model.frames()[self.task.point().frame].name,
+                self.rcond
+            ),
         }
-        let mut row = [0.0; 6];
+    }
+
+    fn jbar_from_lambda(&mut self, model: &Model, data: &Data) {
+        // Z = A⁻¹ Jᵀ = L⁻¹ Y (forward solve, six columns at once), then J̄ = Z Λ:
+        // row k of J̄ is Λ z_k (Λ symmetric).
+        let (m, n) = (self.m, self.n);
+        let l = data.chol.as_slice();
         for k in 0..n {
-            for (c, x) in row.iter_mut().enumerate().take(m) {
-                *x = self.jbar[(k, c)];
+            let mut zk = self.rows[k];
+            for &i in &model.support(k)[..model.support(k).len() - 1] {
+                zk -= self.rows[i] * l[k + i * n];
             }
+            self.rows[k] = zk / l[k + k * n];
+        }
+        for k in 0..n {
+            let r = self.lambda * self.rows[k];
+            self.jbar_rows[k] = r;
             for c in 0..m {
-                let mut s = 0.0;
-                for r in 0..m {
-                    s += row[r] * self.lambda[(r, c)];
-                }
-                self.jbar[(k, c)] = s;
+                self.jbar[(k, c)] = r[c];
             }
         }
     }
 
     fn null_space_from_jbar(&mut self) {
-        // Nᵀ = I − Jᵀ J̄ᵀ: Nᵀ[i, j] = δᵢⱼ − Σ_r J[r, i] J̄[j, r].
-        let (m, n) = (self.m, self.n);
+        // Nᵀ = I − Jᵀ J̄ᵀ: Nᵀ[i, j] = δᵢⱼ − J_colᵢ · J̄_rowⱼ. Rows of joints off the
+        // point's support chain are rows of the identity (J's columns vanish there),
+        // set once at construction.
+        let n = self.n;
+        let nt = self.nt.as_mut_slice();
         for j in 0..n {
-            for i in 0..n {
-                let mut s = if i == j { 1.0 } else { 0.0 };
-                for r in 0..m {
-                    s -= self.j[(r, i)] * self.jbar[(j, r)];
-                }
-                self.nt[(i, j)] = s;
+            let b = &self.jbar_rows[j];
+            for &i in &self.chain {
+                let d = if i == j { 1.0 } else { 0.0 };
+                nt[i + n * j] = d - self.jcols[i].dot(b);
             }
         }
     }
@@ -307,16 +357,13 @@ impl OpSpace {
                 actual: out.len().to_string(),
             });
         }
-        let mut f = [0.0; 6];
-        for (r, fr) in f.iter_mut().enumerate().take(self.m) {
-            *fr = (0..self.n).map(|k| self.jbar[(k, r)] * gamma[k]).sum();
+        let mut f = Vector6::zeros();
+        for k in 0..self.n {
+            f += self.jbar_rows[k] * gamma[k];
         }
-        for i in 0..self.n {
-            let mut s = gamma[i];
-            for (r, fr) in f.iter().enumerate().take(self.m) {
-                s -= self.j[(r, i)] * fr;
-            }
-            out[i] = s;
+        out.copy_from_slice(gamma);
+        for &i in &self.chain {
+            out[i] -= self.jcols[i].dot(&f);
         }
         Ok(())
     }
@@ -329,6 +376,16 @@ impl OpSpace {
     /// The task Jacobian `J` (m×n: the selected rows of `J_O`).
     pub fn jacobian(&self) -> &DMatrix<f64> {
         &self.j
+    }
+
+    /// Columns of the task Jacobian as 6-vectors (task rows first, zero-padded).
+    pub fn jacobian_columns(&self) -> &[Vector6<f64>] {
+        &self.jcols
+    }
+
+    /// The joints whose columns of `J` may be nonzero (the point's support chain).
+    pub fn support_chain(&self) -> &[usize] {
+        &self.chain
     }
 
     /// The full basic Jacobian `J_O` (6×n) at the operational point.

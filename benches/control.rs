@@ -1,0 +1,131 @@
+//! Criterion benchmarks of the operational-space layer: the full set of quantities
+//! (`A, J, Λ, J̄, Nᵀ, b, g, J̇q̇, μ, p`), one whole control step with dextrous
+//! coordination, and the macro/mini analysis at one configuration.
+//!
+//! `cargo bench --bench control`; `tools/bench_compare.py` prints them beside
+//! Pinocchio's building blocks.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use opspace::control::{Controller, MacroMini, NullSpaceObjective, OpSpace, Split, Target, Task};
+use opspace::nalgebra::{Matrix3, Vector3};
+use opspace::*;
+use rand::rngs::SmallRng;
+use rand::{Rng, SeedableRng};
+
+const STATES: usize = 256;
+
+fn load(name: &str) -> Model {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("robots")
+        .join(format!("{name}.urdf"));
+    let mut b = ModelBuilder::from_urdf_file(path).unwrap();
+    if name == "panda" {
+        b = b
+            .lock_joint("panda_finger_joint1", 0.0)
+            .lock_joint("panda_finger_joint2", 0.0);
+    }
+    b.build().unwrap()
+}
+
+fn end_frame(name: &str) -> &'static str {
+    match name {
+        "panda" => "panda_hand",
+        "spatial_9dof" => "tool",
+        _ => "gripper_left_base_link",
+    }
+}
+
+/// Random states within the limits, kept away from them so that no draw is singular.
+fn states(model: &Model, seed: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let n = model.dof();
+    let mut qs = Vec::new();
+    let mut vs = Vec::new();
+    for _ in 0..STATES {
+        qs.push(
+            model
+                .joints()
+                .iter()
+                .map(|j| {
+                    if j.limits.is_bounded() {
+                        let (lo, hi) = (j.limits.lower, j.limits.upper);
+                        let m = 0.1 * (hi - lo);
+                        rng.random_range(lo + m..=hi - m)
+                    } else {
+                        rng.random_range(-3.0..3.0)
+                    }
+                })
+                .collect(),
+        );
+        vs.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
+    }
+    (qs, vs)
+}
+
+fn bench_robot(c: &mut Criterion, name: &str) {
+    let model = load(name);
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let (qs, vs) = states(&model, 3);
+    let point = model.op_point(end_frame(name), [0.0; 3]).unwrap();
+    let mut os = OpSpace::new(&model, Task::pose(point))
+        .unwrap()
+        .with_regularization(control::Regularization::Damped { delta: 1e-6 });
+    let joints: Vec<usize> = (0..n)
+        .filter(|&k| model.joints()[k].limits.is_bounded())
+        .collect();
+    let mut ctl = Controller::new(&model, Task::pose(point))
+        .unwrap()
+        .with_regularization(control::Regularization::Damped { delta: 1e-6 })
+        .with_objective(NullSpaceObjective::dextrous(&model, &joints, 1.0).unwrap())
+        .with_objective(NullSpaceObjective::damping(2.0).mass_weighted());
+    let target = Target::at_rest(Vector3::new(0.4, 0.1, 0.6), Matrix3::identity());
+    let mut g = c.benchmark_group(name);
+    g.warm_up_time(Duration::from_millis(700))
+        .measurement_time(Duration::from_secs(2));
+    let mut i = 0usize;
+    let mut next = move || {
+        i = (i + 1) % STATES;
+        i
+    };
+    g.bench_function("opspace_set", |b| {
+        b.iter(|| {
+            let k = next();
+            os.compute(&model, &mut data, black_box(&qs[k]), &vs[k])
+                .unwrap();
+        })
+    });
+    g.bench_function("control_step", |b| {
+        b.iter(|| {
+            let k = next();
+            black_box(
+                ctl.step(&model, &mut data, black_box(&qs[k]), &vs[k], &target)
+                    .unwrap(),
+            );
+        })
+    });
+    if name == "spatial_9dof" {
+        let mut mm =
+            MacroMini::new(&model, point, Split::Joint("mini_joint1".into()), false).unwrap();
+        g.bench_function("macro_mini_analysis", |b| {
+            b.iter(|| {
+                let k = next();
+                black_box(mm.analyze(black_box(&qs[k])).unwrap());
+            })
+        });
+    }
+    g.finish();
+}
+
+fn benches(c: &mut Criterion) {
+    for name in ["panda", "spatial_9dof", "talos"] {
+        bench_robot(c, name);
+    }
+}
+
+criterion_group!(control, benches);
+criterion_main!(control);
