@@ -1,38 +1,35 @@
-//! Loads a robot (the bundled Panda by default), and prints at one configuration its
-//! joint-space kinetic energy matrix `A(q)`, the basic Jacobian `J_O` of the end
-//! effector, and the effective mass felt at the end effector along the base axes.
+//! The bundled nine-DoF macro/mini system of the paper's Figure 2 (a heavy 3-DoF arm
+//! carrying a light 6-DoF arm) at mid-range: `A(q)`, the basic Jacobian `J_O` of the
+//! tool, the effective mass felt at the tool, and the macro/mini analysis of §3
+//! (Theorem 1: the whole feels no heavier than the mini alone).
 //!
-//! `cargo run --release --example quickstart [-- ROBOT.urdf FRAME]`
+//! `cargo run --release --example quickstart [-- ROBOT.urdf FRAME [FIRST_MINI_JOINT]]`
 
-use opspace::nalgebra::{DMatrix, Matrix3, Vector3};
+use opspace::control::{MacroMini, OpSpace, Split, Task};
 use opspace::*;
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (path, frame) = match args.as_slice() {
-        [p, f] => (p.clone(), f.clone()),
+    let root = env!("CARGO_MANIFEST_DIR");
+    let (path, frame, split) = match args.as_slice() {
         [] => (
-            concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda.urdf").to_string(),
-            "panda_hand".to_string(),
+            format!("{root}/robots/spatial_9dof.urdf"),
+            "tool".to_string(),
+            Some("mini_joint1".to_string()),
         ),
+        [p, f] => (p.clone(), f.clone(), None),
+        [p, f, s] => (p.clone(), f.clone(), Some(s.clone())),
         _ => {
-            eprintln!("usage: quickstart [ROBOT.urdf FRAME]");
+            eprintln!("usage: quickstart [ROBOT.urdf FRAME [FIRST_MINI_JOINT]]");
             std::process::exit(2);
         }
     };
-    let mut builder = ModelBuilder::from_urdf_file(&path)?;
-    if args.is_empty() {
-        // The arm alone: the two finger joints held closed.
-        builder = builder
-            .lock_joint("panda_finger_joint1", 0.0)
-            .lock_joint("panda_finger_joint2", 0.0);
-    }
-    let model = builder.build()?;
+    let model = Model::from_urdf_file(&path)?;
     let mut data = Data::new(&model);
-    let n = model.dof();
     println!(
-        "robot '{}': {n} joints {:?}",
+        "robot '{}': {} joints {:?}",
         model.name(),
+        model.dof(),
         model.joint_names()
     );
     for w in model.warnings() {
@@ -40,44 +37,48 @@ fn main() -> Result<()> {
     }
     let q = model.neutral();
     println!("q = {q:.3?} (mid-range)");
-
-    let a = crba(&model, &mut data, &q)?.clone();
-    println!("A(q) ={a:.4}");
+    println!("A(q) ={:.4}", crba(&model, &mut data, &q)?);
 
     let point = model.op_point(&frame, [0.0; 3])?;
-    let mut j = DMatrix::zeros(6, n);
-    frame_jacobian(
-        &model,
-        &mut data,
-        &q,
-        &point,
-        ReferenceFrame::LocalWorldAligned,
-        &mut j,
-    )?;
-    println!("J_O at '{frame}' ([v; ω] in base axes) ={j:.4}");
-
-    // Position task: Λ⁻¹ = J_v A⁻¹ J_vᵀ = Yᵀ Y with Y = L⁻ᵀ J_vᵀ (A = LᵀL).
-    crba(&model, &mut data, &q)?;
-    factorize(&model, &mut data)?;
-    let mut y = DMatrix::zeros(n, 3);
-    for r in 0..3 {
-        let mut col: Vec<f64> = (0..n).map(|c| j[(r, c)]).collect();
-        cholesky::half_solve_in_place(&model, &data, &mut col)?;
-        y.set_column(r, &opspace::nalgebra::DVector::from_vec(col));
-    }
-    let lambda_inv: Matrix3<f64> = Matrix3::from_iterator((y.transpose() * &y).iter().copied());
-    let lambda = lambda_inv.try_inverse().ok_or(Error::Singular {
-        what: format!("position task at '{frame}'"),
-    })?;
-    println!("effective mass at '{frame}' (kg):");
+    let mut os = OpSpace::new(&model, Task::pose(point))?;
+    os.compute_lambda(&model, &mut data, &q)?;
+    println!(
+        "J_O at '{frame}' ([v; ω] in base axes) ={:.4}",
+        os.full_jacobian()
+    );
+    println!("Λ_O (pose task) ={:.4}", os.lambda());
+    println!("effective mass at '{frame}' (kg), pose task:");
     for (name, u) in [
-        ("x", Vector3::x()),
-        ("y", Vector3::y()),
-        ("z", Vector3::z()),
+        ("x", [1.0, 0.0, 0.0]),
+        ("y", [0.0, 1.0, 0.0]),
+        ("z", [0.0, 0.0, 1.0]),
     ] {
-        let along = u.dot(&(lambda * u));
-        let felt = 1.0 / u.dot(&(lambda_inv * u));
-        println!("  along {name}: uᵀΛu = {along:8.4}   1/(uᵀΛ⁻¹u) = {felt:8.4}");
+        let dir = [u[0], u[1], u[2], 0.0, 0.0, 0.0];
+        println!(
+            "  along {name}: moving along it uᵀΛu = {:8.4}   pushed along it 1/(uᵀΛ⁻¹u) = {:8.4}",
+            os.effective_mass_moving_along(&dir)?,
+            os.effective_mass_pushed_along(&dir)?
+        );
+    }
+    if let Some(split) = split {
+        let mut mm = MacroMini::new(&model, point, Split::Joint(split.clone()), false)?;
+        let (n_macro, n_mini) = (mm.n_macro(), mm.n_mini());
+        let mini_mass = mm.mini_model().moving_mass();
+        let a = mm.analyze(&q)?;
+        println!("macro/mini split at '{split}' (n_M = {n_macro}, n_m = {n_mini}):");
+        println!("  λ_k(Λ_O)      {:.4?}", a.eig_o);
+        println!("  λ_k(Λ_m(O))   {:.4?}", a.eig_m);
+        println!("  ratio         {:.4?}", a.ratios);
+        println!("  Theorem 1 ≥   {:.4?}", a.lower_bounds);
+        println!(
+            "  Eq. 5 residual {:.1e}, A₂₂ − A_m {:.1e}",
+            a.eq5_residual, a.a22_residual
+        );
+        println!(
+            "  macro mass {:.1} kg, mini mass {:.1} kg",
+            model.moving_mass() - mini_mass,
+            mini_mass
+        );
     }
     Ok(())
 }

@@ -25,9 +25,13 @@ BUILD = ROOT / "target" / "pinbench"
 ROBOTS = {
     "panda": ("panda_hand", ["panda_finger_joint1", "panda_finger_joint2"]),
     "ur5": ("tool0", []),
+    "spatial_9dof": ("tool", []),
     "talos": ("gripper_left_base_link", []),
 }
+DYNAMICS = ["panda", "ur5", "talos"]
+CONTROL = ["panda", "spatial_9dof", "talos"]
 ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
+DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44}
 
 
 def prefix() -> pathlib.Path:
@@ -92,19 +96,31 @@ def main() -> None:
     exe = BUILD / "bench"
     build_pinocchio_bench(ROOT / "tools" / "pinocchio_bench" / "bench.cpp", exe)
     if not args.skip_rust:
-        subprocess.run(["cargo", "bench", "--bench", "dynamics"], cwd=ROOT, check=True,
-                       stdout=subprocess.DEVNULL)
+        for bench in ["dynamics", "control"]:
+            subprocess.run(["cargo", "bench", "--bench", bench], cwd=ROOT, check=True,
+                           stdout=subprocess.DEVNULL)
     pin_res = {name: run_pinocchio(exe, name) for name in ROBOTS}
     lines = [
         f"| robot (DoF) | algorithm | opspace | Pinocchio {pin.__version__} | speed-up |",
         "|---|---|---:|---:|---:|",
     ]
-    dof = {"panda": 7, "ur5": 6, "talos": 44}
-    for name in ROBOTS:
+    for name in DYNAMICS:
         for algo in ALGOS:
             ours = criterion_median(name, algo)
             theirs = pin_res[name][algo]
-            lines.append(f"| {name} ({dof[name]}) | {algo} | {fmt(ours)} | {fmt(theirs)} | {theirs / ours:.2f}× |")
+            lines.append(f"| {name} ({DOF[name]}) | {algo} | {fmt(ours)} | {fmt(theirs)} | {theirs / ours:.2f}× |")
+    lines += [
+        "",
+        f"| robot (DoF) | operational-space work | opspace | Pinocchio {pin.__version__} building blocks | speed-up |",
+        "|---|---|---:|---:|---:|",
+    ]
+    for name in CONTROL:
+        ours = criterion_median(name, "opspace_set")
+        theirs = pin_res[name]["opspace_set"]
+        lines.append(f"| {name} ({DOF[name]}) | A, J, Λ, J̄, Nᵀ, b (+ g, J̇q̇, μ, p for opspace) | {fmt(ours)} | {fmt(theirs)} | {theirs / ours:.2f}× |")
+        lines.append(f"| {name} ({DOF[name]}) | one control step (all of it + F*, Γ, null-space objectives) | {fmt(criterion_median(name, 'control_step'))} | — | |")
+        if name == "spatial_9dof":
+            lines.append(f"| {name} ({DOF[name]}) | macro/mini analysis (Eq. 1, 3, 5, Theorem 1) | {fmt(criterion_median(name, 'macro_mini_analysis'))} | — | |")
     table = "\n".join(lines)
     print(table)
     if args.out:
