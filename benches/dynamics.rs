@@ -5,7 +5,6 @@
 //! Pinocchio and prints both medians side by side.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -14,28 +13,8 @@ use opspace::*;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 
-const STATES: usize = 256;
-
-fn load(name: &str) -> Model {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("robots")
-        .join(format!("{name}.urdf"));
-    let mut b = ModelBuilder::from_urdf_file(path).unwrap();
-    if name == "panda" {
-        b = b
-            .lock_joint("panda_finger_joint1", 0.0)
-            .lock_joint("panda_finger_joint2", 0.0);
-    }
-    b.build().unwrap()
-}
-
-fn end_frame(name: &str) -> &'static str {
-    match name {
-        "panda" => "panda_hand",
-        "ur5" => "tool0",
-        _ => "gripper_left_base_link",
-    }
-}
+mod common;
+use common::{end_frame, load, STATES};
 
 struct States {
     q: Vec<Vec<f64>>,
