@@ -338,6 +338,14 @@ impl Model {
         (p != NO_PARENT).then_some(p)
     }
 
+    /// Fixed placement of body `k`'s frame in its parent body's frame (or in the world
+    /// for a root body) at `q = 0`: rotation and position. Body frames have their joint
+    /// axis along local `z`.
+    pub fn body_tree_placement(&self, k: usize) -> (Matrix3<f64>, Vector3<f64>) {
+        let b = &self.bodies[k];
+        (b.tree_rot, b.tree_pos)
+    }
+
     /// The chain of joints from the base to joint `k`, inclusive, root first.
     pub fn support(&self, k: usize) -> &[usize] {
         &self.supports[k]

@@ -1,0 +1,364 @@
+//! The bridge from a [`Model`] to a rapier multibody.
+//!
+//! * One rapier rigid body per model body (a moving joint's child link with every link
+//!   fixed to it), with exactly the model's mass, centre of mass and inertia tensor (no
+//!   colliders, so no mass from shapes and no contacts), placed in the model's internal
+//!   body frame (joint axis along local `z`).
+//! * One multibody joint per moving joint, in rapier's reduced coordinates
+//!   (`MultibodyJointSet`): frame 1 is the model's fixed placement of the joint in the
+//!   parent body, both frames rotated so that rapier's free `x` axis is the body `z`
+//!   axis. Rapier's default angular joint damping (0.1) is switched off.
+//! * Joint torques are applied as equal and opposite body torques on child and parent
+//!   (revolute) or forces, the reaction at the child's centre of mass (prismatic): the
+//!   generalized force of such a pair is exactly the joint torque.
+//! * One solver iteration per step: the step is then semi-implicit Euler on rapier's
+//!   own forward dynamics.
+
+use nalgebra::{Matrix3, Vector3};
+use opspace_core::kinematics::forward_kinematics;
+use opspace_core::{Data, Model};
+use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
+use rapier3d_f64::prelude::*;
+
+/// Errors of the testbed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// An error of the model side.
+    Model(opspace_core::Error),
+    /// A vector of the wrong length.
+    Dimension {
+        /// The argument.
+        argument: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Actual length.
+        actual: usize,
+    },
+    /// Rapier refused the structure.
+    Build(String),
+}
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SimError::Model(e) => write!(f, "{e}"),
+            SimError::Dimension {
+                argument,
+                expected,
+                actual,
+            } => {
+                write!(
+                    f,
+                    "argument '{argument}' has length {actual}, expected {expected}"
+                )
+            }
+            SimError::Build(m) => write!(f, "cannot build the rapier multibody: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<opspace_core::Error> for SimError {
+    fn from(e: opspace_core::Error) -> Self {
+        SimError::Model(e)
+    }
+}
+
+fn v3(v: &Vector3<f64>) -> DVec3 {
+    DVec3::new(v.x, v.y, v.z)
+}
+
+fn m3(m: &Matrix3<f64>) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(m[(0, 0)], m[(1, 0)], m[(2, 0)]),
+        DVec3::new(m[(0, 1)], m[(1, 1)], m[(2, 1)]),
+        DVec3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]),
+    )
+}
+
+fn quat(m: &Matrix3<f64>) -> DQuat {
+    DQuat::from_mat3(&m3(m)).normalize()
+}
+
+/// Rapier mass properties from a centre of mass and an inertia tensor about it (body
+/// frame). The tensor is diagonalized here with nalgebra's symmetric eigensolver and the
+/// principal frame made a proper rotation: parry's own `with_inertia_matrix` loses
+/// accuracy on tensors with repeated principal moments (a box with two equal sides),
+/// which showed as percent-level errors in the accelerations of such links.
+fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> MassProperties {
+    let eig = nalgebra::SymmetricEigen::new(*inertia);
+    let mut vecs = eig.eigenvectors;
+    // Orthonormalize (Gram–Schmidt) and make the frame right-handed.
+    let c0 = vecs.column(0).normalize();
+    let mut c1 = vecs.column(1) - c0 * c0.dot(&vecs.column(1));
+    c1 = c1.normalize();
+    let c2 = c0.cross(&c1);
+    vecs = Matrix3::from_columns(&[c0, c1, c2]);
+    let principal = Vector3::new(
+        (vecs.column(0).transpose() * inertia * vecs.column(0))[0].max(0.0),
+        (vecs.column(1).transpose() * inertia * vecs.column(1))[0].max(0.0),
+        (vecs.column(2).transpose() * inertia * vecs.column(2))[0].max(0.0),
+    );
+    MassProperties::with_principal_inertia_frame(v3(com), mass, v3(&principal), quat(&vecs))
+}
+
+/// The rapier world of one model.
+pub struct Testbed {
+    world: PhysicsWorld,
+    n: usize,
+    base: RigidBodyHandle,
+    bodies: Vec<RigidBodyHandle>,
+    parents: Vec<Option<usize>>,
+    prismatic: Vec<bool>,
+    /// Rapier generalized index of each model joint.
+    dof: Vec<usize>,
+    handle0: MultibodyJointHandle,
+    time: f64,
+    scratch: Vec<f64>,
+}
+
+impl Testbed {
+    /// Builds the rapier multibody of `model` at `q = 0` with time step `dt`, without
+    /// joint limits (free joints: what the agreement tests compare with ABA).
+    pub fn new(model: &Model, dt: f64) -> Result<Self, SimError> {
+        Self::build(model, dt, false)
+    }
+
+    /// Like [`Testbed::new`] with the model's position limits enforced by rapier.
+    pub fn with_limits(model: &Model, dt: f64) -> Result<Self, SimError> {
+        Self::build(model, dt, true)
+    }
+
+    fn build(model: &Model, dt: f64, with_limits: bool) -> Result<Self, SimError> {
+        let n = model.dof();
+        let mut world = PhysicsWorld::default();
+        let g = model.gravity();
+        world.gravity = v3(&g);
+        world.integration_parameters.dt = dt;
+        world.integration_parameters.num_solver_iterations = 1;
+        let base = world.bodies.insert(RigidBodyBuilder::fixed().build());
+        let mut data = Data::new(model);
+        forward_kinematics(model, &mut data, &vec![0.0; n])?;
+        // Rapier's free axis is x; the model's joint axis is the body z.
+        let q_xz = DQuat::from_rotation_y(-std::f64::consts::FRAC_PI_2);
+        let mut bodies = Vec::with_capacity(n);
+        let mut parents = Vec::with_capacity(n);
+        let mut prismatic = Vec::with_capacity(n);
+        let mut joints = Vec::with_capacity(n);
+        for k in 0..n {
+            let li = model.body_inertia(k);
+            let mprops = mass_properties(&li.com, li.mass, &li.inertia);
+            let pose = Pose::from_parts(v3(data.body_position(k)), quat(data.body_rotation(k)));
+            let rb = RigidBodyBuilder::dynamic()
+                .pose(pose)
+                .additional_mass_properties(mprops)
+                .can_sleep(false)
+                .build();
+            let h = world.bodies.insert(rb);
+            let parent = model.parent(k);
+            let (tree_rot, tree_pos) = model.body_tree_placement(k);
+            let frame1 = Pose::from_parts(v3(&tree_pos), quat(&tree_rot) * q_xz);
+            let frame2 = Pose::from_parts(DVec3::ZERO, q_xz);
+            let mask = if model.joints()[k].kind.is_prismatic() {
+                JointAxesMask::LOCKED_PRISMATIC_AXES
+            } else {
+                JointAxesMask::LOCKED_REVOLUTE_AXES
+            };
+            let mut builder = GenericJointBuilder::new(mask)
+                .local_frame1(frame1)
+                .local_frame2(frame2);
+            let lim = model.joints()[k].limits;
+            if with_limits && lim.is_bounded() {
+                let axis = if model.joints()[k].kind.is_prismatic() {
+                    JointAxis::LinX
+                } else {
+                    JointAxis::AngX
+                };
+                builder = builder.limits(axis, [lim.lower, lim.upper]);
+            }
+            let joint = builder.build();
+            let parent_handle = parent.map(|p| bodies[p]).unwrap_or(base);
+            let jh = world
+                .multibody_joints
+                .insert(parent_handle, h, joint, true)
+                .ok_or_else(|| {
+                    SimError::Build(format!("joint '{}' was refused", model.joints()[k].name))
+                })?;
+            bodies.push(h);
+            parents.push(parent);
+            prismatic.push(model.joints()[k].kind.is_prismatic());
+            joints.push(jh);
+        }
+        if n == 0 {
+            return Err(SimError::Build("the model has no moving joint".into()));
+        }
+        let mut dof = vec![0; n];
+        {
+            let (mb, _) = world
+                .multibody_joints
+                .get_mut(joints[0])
+                .ok_or_else(|| SimError::Build("no multibody".into()))?;
+            // Settles the root type (the fixed base: no root degrees of freedom).
+            mb.forward_kinematics(&world.bodies, true);
+            mb.damping_mut().fill(0.0);
+            if mb.ndofs() != n {
+                return Err(SimError::Build(format!(
+                    "the multibody has {} degrees of freedom, the model {n}",
+                    mb.ndofs()
+                )));
+            }
+            for (k, jh) in joints.iter().enumerate() {
+                let link_id = world
+                    .multibody_joints
+                    .get(*jh)
+                    .map(|(_, id)| id)
+                    .ok_or_else(|| SimError::Build("lost a link".into()))?;
+                let (mb, _) = world.multibody_joints.get(joints[0]).unwrap();
+                dof[k] = mb.link(link_id).map(|l| l.assembly_id()).unwrap_or(0);
+            }
+        }
+        Ok(Self {
+            world,
+            n,
+            base,
+            bodies,
+            parents,
+            prismatic,
+            dof,
+            handle0: joints[0],
+            time: 0.0,
+            scratch: vec![0.0; n],
+        })
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The time step.
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    fn check(argument: &'static str, x: &[f64], n: usize) -> Result<(), SimError> {
+        if x.len() != n {
+            return Err(SimError::Dimension {
+                argument,
+                expected: n,
+                actual: x.len(),
+            });
+        }
+        Ok(())
+    }
+
+    fn free_axis(&self, k: usize) -> usize {
+        if self.prismatic[k] {
+            0
+        } else {
+            3
+        }
+    }
+
+    /// Joint positions in the model's coordinate order.
+    pub fn q(&self) -> Vec<f64> {
+        let (mb, _) = self.world.multibody_joints.get(self.handle0).unwrap();
+        (0..self.n)
+            .map(|k| {
+                let link = mb
+                    .links()
+                    .find(|l| l.rigid_body_handle() == self.bodies[k])
+                    .unwrap();
+                link.joint().coords()[self.free_axis(k)]
+            })
+            .collect()
+    }
+
+    /// Joint velocities in the model's coordinate order (the multibody's generalized
+    /// velocity; rigid-body velocities after a step are not used).
+    pub fn qd(&self) -> Vec<f64> {
+        let (mb, _) = self.world.multibody_joints.get(self.handle0).unwrap();
+        let gv = mb.generalized_velocity();
+        (0..self.n).map(|k| gv[self.dof[k]]).collect()
+    }
+
+    /// Sets the joint positions and velocities (model order).
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
+        Self::check("q", q, self.n)?;
+        Self::check("qd", qd, self.n)?;
+        let current = self.q();
+        let (mb, _) = self.world.multibody_joints.get_mut(self.handle0).unwrap();
+        let mut disp = vec![0.0; mb.ndofs()];
+        for k in 0..self.n {
+            disp[self.dof[k]] = q[k] - current[k];
+        }
+        mb.apply_displacements(&disp);
+        {
+            let mut gv = mb.generalized_velocity_mut();
+            for k in 0..self.n {
+                gv[self.dof[k]] = qd[k];
+            }
+        }
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        Ok(())
+    }
+
+    /// Advances one step under joint torques `tau` (model order).
+    pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
+        self.step_with_force(tau, None)
+    }
+
+    /// Advances one step under joint torques `tau` and an external force
+    /// `(body, force, world point)` on one body.
+    pub fn step_with_force(
+        &mut self,
+        tau: &[f64],
+        external: Option<(usize, Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<(), SimError> {
+        Self::check("tau", tau, self.n)?;
+        self.scratch.copy_from_slice(tau);
+        for h in self.bodies.iter().chain(std::iter::once(&self.base)) {
+            if let Some(rb) = self.world.bodies.get_mut(*h) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
+        for k in 0..self.n {
+            let rb = &self.world.bodies[self.bodies[k]];
+            let axis = rb.position().rotation * DVec3::Z;
+            let com = rb.center_of_mass();
+            let t = self.scratch[k];
+            if self.prismatic[k] {
+                self.world.bodies[self.bodies[k]].add_force(axis * t, true);
+                if let Some(p) = self.parents[k] {
+                    self.world.bodies[self.bodies[p]].add_force_at_point(-axis * t, com, true);
+                }
+            } else {
+                self.world.bodies[self.bodies[k]].add_torque(axis * t, true);
+                if let Some(p) = self.parents[k] {
+                    self.world.bodies[self.bodies[p]].add_torque(-axis * t, true);
+                }
+            }
+        }
+        if let Some((body, f, p)) = external {
+            if body >= self.n {
+                return Err(SimError::Dimension {
+                    argument: "body",
+                    expected: self.n,
+                    actual: body,
+                });
+            }
+            self.world.bodies[self.bodies[body]].add_force_at_point(v3(&f), v3(&p), true);
+        }
+        self.world.step();
+        self.time += self.dt();
+        Ok(())
+    }
+}
