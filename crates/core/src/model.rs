@@ -270,6 +270,8 @@ pub struct Model {
     pub(crate) warnings: Vec<String>,
     pub(crate) base_mass: f64,
     pub(crate) root_link: String,
+    /// The description the model was built from (`None` for derived sub-models).
+    pub(crate) source: Option<Box<ModelBuilder>>,
 }
 
 impl Model {
@@ -344,6 +346,21 @@ impl Model {
     pub fn body_tree_placement(&self, k: usize) -> (Matrix3<f64>, Vector3<f64>) {
         let b = &self.bodies[k];
         (b.tree_rot, b.tree_pos)
+    }
+
+    /// The description this model was built from, to derive variants (another gravity,
+    /// more joints locked, ...): `model.to_builder()?.lock_joint("j", 0.3).build()`.
+    /// Sub-models made by [`Model::subtree_model`] have none.
+    pub fn to_builder(&self) -> Result<ModelBuilder> {
+        self.source
+            .as_deref()
+            .cloned()
+            .ok_or_else(|| Error::InvalidTree {
+                reason: format!(
+                    "model '{}' is derived and keeps no description to rebuild from",
+                    self.name
+                ),
+            })
     }
 
     /// The chain of joints from the base to joint `k`, inclusive, root first.
@@ -740,7 +757,14 @@ fn checked_limits(j: &JointSpec, k: JointKind, warnings: &mut Vec<String>) -> Re
     Ok(limits)
 }
 
-fn build(mut b: ModelBuilder) -> Result<Model> {
+fn build(b: ModelBuilder) -> Result<Model> {
+    let source = Box::new(b.clone());
+    let mut model = build_from(b)?;
+    model.source = Some(source);
+    Ok(model)
+}
+
+fn build_from(mut b: ModelBuilder) -> Result<Model> {
     if b.links.is_empty() {
         return Err(Error::InvalidTree {
             reason: "the robot has no links".into(),
@@ -1080,6 +1104,7 @@ fn assemble(
         warnings,
         base_mass,
         root_link,
+        source: None,
     }
 }
 

@@ -116,6 +116,10 @@ pub struct Testbed {
     handle0: MultibodyJointHandle,
     time: f64,
     scratch: Vec<f64>,
+    model: Model,
+    data: Data,
+    /// Centre of mass of each body in its frame (the reaction point of prismatic joints).
+    com: Vec<DVec3>,
 }
 
 impl Testbed {
@@ -229,6 +233,9 @@ impl Testbed {
             handle0: joints[0],
             time: 0.0,
             scratch: vec![0.0; n],
+            com: (0..n).map(|k| v3(&model.body_inertia(k).com)).collect(),
+            model: model.clone(),
+            data,
         })
     }
 
@@ -316,7 +323,8 @@ impl Testbed {
     }
 
     /// Advances one step under joint torques `tau` and an external force
-    /// `(body, force, world point)` on one body.
+    /// `(body, force, world point)` on one body, applied as its generalized force
+    /// `Jᵀ f` through the same torque pairs as the joint torques.
     pub fn step_with_force(
         &mut self,
         tau: &[f64],
@@ -333,7 +341,7 @@ impl Testbed {
         for k in 0..self.n {
             let rb = &self.world.bodies[self.bodies[k]];
             let axis = rb.position().rotation * DVec3::Z;
-            let com = rb.center_of_mass();
+            let com = rb.position() * self.com[k];
             let t = self.scratch[k];
             if self.prismatic[k] {
                 self.world.bodies[self.bodies[k]].add_force(axis * t, true);
@@ -355,7 +363,34 @@ impl Testbed {
                     actual: body,
                 });
             }
-            self.world.bodies[self.bodies[body]].add_force_at_point(v3(&f), v3(&p), true);
+            // Enters as its generalized force Jᵀ f (J the point's Jacobian at the current
+            // configuration): rapier's own point forces on multibody links did not
+            // reproduce that mapping here (see the crate documentation).
+            let q = self.q();
+            forward_kinematics(&self.model, &mut self.data, &q)?;
+            let mut k = body;
+            loop {
+                let s = self.data.joint_subspace(k);
+                let t = s.linear_at(&p).dot(&f);
+                let rb_k = &self.world.bodies[self.bodies[k]];
+                let axis = rb_k.position().rotation * DVec3::Z;
+                let com = rb_k.position() * self.com[k];
+                if self.prismatic[k] {
+                    self.world.bodies[self.bodies[k]].add_force(axis * t, true);
+                    if let Some(pp) = self.parents[k] {
+                        self.world.bodies[self.bodies[pp]].add_force_at_point(-axis * t, com, true);
+                    }
+                } else {
+                    self.world.bodies[self.bodies[k]].add_torque(axis * t, true);
+                    if let Some(pp) = self.parents[k] {
+                        self.world.bodies[self.bodies[pp]].add_torque(-axis * t, true);
+                    }
+                }
+                match self.parents[k] {
+                    Some(pp) => k = pp,
+                    None => break,
+                }
+            }
         }
         self.world.step();
         self.time += self.dt();

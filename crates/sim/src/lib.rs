@@ -9,5 +9,7 @@
 #![deny(missing_docs)]
 
 mod bridge;
+pub mod scenarios;
 
 pub use bridge::{SimError, Testbed};
+pub use scenarios::{ScenarioResult, Series};
