@@ -78,6 +78,17 @@ fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
         r.get("with_dextrous.max_tracking_error_m").unwrap()
             < r.get("without_dextrous.max_tracking_error_m").unwrap()
     );
+    // The time series as CSV: a header and one row per step.
+    let dir = std::env::temp_dir().join(format!("opspace-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (label, series) in &r.runs {
+        let path = dir.join(format!("{label}.csv"));
+        series.write_csv(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), series.t.len() + 1);
+        assert!(text.lines().next().unwrap().starts_with("t,q0,"));
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
