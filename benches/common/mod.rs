@@ -1,4 +1,5 @@
 //! Shared set-up of the benchmarks: the bundled robots and their end frames.
+#![allow(dead_code)] // shared by several benchmarks, each using a part
 
 use std::path::PathBuf;
 
