@@ -1,0 +1,582 @@
+//! Python bindings of opspace: conversions and error mapping only; the mathematics is
+//! in `opspace-core`. Built by maturin into `opspace._native`.
+//!
+//! Arrays: inputs are 1-D/2-D float arrays or sequences (converted to contiguous
+//! float64 once); outputs are new NumPy float64 arrays in C order (copies — nalgebra is
+//! column-major, NumPy row-major).
+#![allow(unsafe_code)] // pyo3's generated glue
+
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
+use opspace_core::control::{MacroMini as CoreMacroMini, MacroMiniAnalysis, OpSpace, Split, Task};
+use opspace_core::nalgebra::{DMatrix, Vector3};
+use opspace_core::{self as core, Data, MimicPolicy, ModelBuilder, OpPoint, ReferenceFrame};
+use pyo3::exceptions::{PyException, PyLookupError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
+use rayon::prelude::*;
+
+pyo3::create_exception!(opspace, Error, PyException, "Base class of every opspace error.");
+pyo3::create_exception!(opspace, UrdfError, Error, "A URDF or model description problem; the message names the element.");
+pyo3::create_exception!(opspace, SingularError, Error, "A singular mass matrix or operational-space task.");
+
+static DIMENSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static UNKNOWN_NAME_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn derived(py: Python<'_>, name: &str, doc: &str, extra: Bound<'_, PyType>) -> PyResult<Py<PyType>> {
+    let builtins = py.import("builtins")?;
+    let dict = PyDict::new(py);
+    dict.set_item("__doc__", doc)?;
+    dict.set_item("__module__", "opspace")?;
+    let bases = PyTuple::new(py, [py.get_type::<Error>().into_any(), extra.into_any()])?;
+    let t = builtins.getattr("type")?.call1((name, bases, dict))?;
+    Ok(t.cast_into::<PyType>()?.unbind())
+}
+
+fn raise(py: Python<'_>, cell: &PyOnceLock<Py<PyType>>, msg: String) -> PyErr {
+    match cell.get(py) {
+        Some(t) => PyErr::from_type(t.bind(py).clone(), msg),
+        None => PyValueError::new_err(msg),
+    }
+}
+
+fn map_err(e: core::Error) -> PyErr {
+    Python::attach(|py| {
+        let msg = e.to_string();
+        match e {
+            core::Error::Dimension { .. } | core::Error::NonFinite { .. } => raise(py, &DIMENSION_ERROR, msg),
+            core::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
+            core::Error::Singular { .. } => SingularError::new_err(msg),
+            _ => UrdfError::new_err(msg),
+        }
+    })
+}
+
+fn dim_err(msg: String) -> PyErr {
+    Python::attach(|py| raise(py, &DIMENSION_ERROR, msg))
+}
+
+/// A 1-D float64 vector from any array-like of numbers, length-checked.
+fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
+        a.readonly().as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| a.readonly().as_array().to_vec())
+    } else {
+        let np = x.py().import("numpy")?;
+        let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+        let arr = arr.cast_into::<PyArray1<f64>>().map_err(|_| {
+            let shape: String = np.call_method1("shape", (x,)).map(|s| s.to_string()).unwrap_or_default();
+            dim_err(format!("argument '{name}' must be 1-D of length {n}, got shape {shape}"))
+        })?;
+        arr.readonly().as_array().to_vec()
+    };
+    if v.len() != n {
+        return Err(dim_err(format!("argument '{name}' has length {}, expected {n}", v.len())));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(dim_err(format!("argument '{name}' has a non-finite entry (NaN or inf) at index {i}")));
+    }
+    Ok(v)
+}
+
+/// An (N, n) float64 array from any array-like, shape-checked.
+fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
+    let np = x.py().import("numpy")?;
+    let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    if shape.len() != 2 || shape[1] != n {
+        return Err(dim_err(format!("argument '{name}' must have shape (N, {n}), got {shape:?}")));
+    }
+    let arr: PyReadonlyArray2<f64> = arr.extract()?;
+    let a = arr.as_array().to_owned();
+    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+        return Err(dim_err(format!("argument '{name}' has a non-finite entry (NaN or inf) at flat index {i}")));
+    }
+    Ok(a)
+}
+
+fn to_np2<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+fn to_np1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}
+
+fn reference(name: &str) -> PyResult<ReferenceFrame> {
+    match name {
+        "world_aligned" | "local_world_aligned" => Ok(ReferenceFrame::LocalWorldAligned),
+        "local" => Ok(ReferenceFrame::Local),
+        "world" => Ok(ReferenceFrame::World),
+        other => Err(PyValueError::new_err(format!("reference must be 'world_aligned', 'local' or 'world', got '{other}'"))),
+    }
+}
+
+/// A robot model (immutable description plus its workspace).
+///
+/// >>> import opspace
+/// >>> m = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
+/// >>> m.dof
+/// 9
+#[pyclass(name = "Model", module = "opspace")]
+pub struct PyModel {
+    model: core::Model,
+    data: Data,
+}
+
+fn point(model: &core::Model, frame: &str, offset: Option<&Bound<'_, PyAny>>) -> PyResult<OpPoint> {
+    let o = match offset {
+        Some(o) => vec1(o, "offset", 3)?,
+        None => vec![0.0; 3],
+    };
+    model.op_point(frame, [o[0], o[1], o[2]]).map_err(map_err)
+}
+
+#[pymethods]
+impl PyModel {
+    /// Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
+    /// `mimic`: "independent" (default), "lock" or "refuse".
+    #[staticmethod]
+    #[pyo3(signature = (path, locked_joints=None, mimic="independent"))]
+    fn from_urdf(path: std::path::PathBuf, locked_joints: Option<&Bound<'_, PyAny>>, mimic: &str) -> PyResult<Self> {
+        let b = ModelBuilder::from_urdf_file(&path).map_err(map_err)?;
+        Self::finish(b, locked_joints, mimic)
+    }
+
+    /// Loads a URDF from its text (same options as `from_urdf`).
+    #[staticmethod]
+    #[pyo3(signature = (text, locked_joints=None, mimic="independent"))]
+    fn from_urdf_string(text: &str, locked_joints: Option<&Bound<'_, PyAny>>, mimic: &str) -> PyResult<Self> {
+        let b = ModelBuilder::from_urdf_str(text).map_err(map_err)?;
+        Self::finish(b, locked_joints, mimic)
+    }
+
+    /// Number of degrees of freedom.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    /// Robot name.
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name().to_string()
+    }
+
+    /// Joint names in coordinate order.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joint_names().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Frame (link) names.
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frame_names().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Lower position limits (-inf for continuous joints).
+    #[getter]
+    fn lower_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.lower_limits())
+    }
+
+    /// Upper position limits (+inf for continuous joints).
+    #[getter]
+    fn upper_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.upper_limits())
+    }
+
+    /// Problems found while loading that did not prevent it.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings().to_vec()
+    }
+
+    /// Mid-range configuration (0 for unbounded joints).
+    fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.neutral())
+    }
+
+    /// Index of a joint in the coordinate vector.
+    fn joint_index(&self, name: &str) -> PyResult<usize> {
+        self.model.joint_index(name).map_err(map_err)
+    }
+
+    /// (4, 4) homogeneous pose of `frame` in the base frame at `q`.
+    fn frame_pose<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let id = self.model.frame_id(frame).map_err(map_err)?;
+        core::forward_kinematics(&self.model, &mut self.data, &q).map_err(map_err)?;
+        let (r, p) = core::frame_rotation_position(&self.model, &self.data, id);
+        let mut t = Array2::<f64>::eye(4);
+        for i in 0..3 {
+            for j in 0..3 {
+                t[(i, j)] = r[(i, j)];
+            }
+            t[(i, 3)] = p[i];
+        }
+        Ok(t.into_pyarray(py))
+    }
+
+    /// (6, dof) Jacobian `[v; ω]` of the point at `offset` (frame axes) from `frame`;
+    /// `reference`: "world_aligned" (the basic Jacobian J_O, default), "local", "world".
+    #[pyo3(signature = (q, frame, offset=None, reference="world_aligned"))]
+    fn jacobian<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, offset: Option<&Bound<'py, PyAny>>, reference: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let p = point(&self.model, frame, offset)?;
+        let mut j = DMatrix::zeros(6, self.model.dof());
+        core::frame_jacobian(&self.model, &mut self.data, &q, &p, self::reference(reference)?, &mut j).map_err(map_err)?;
+        Ok(to_np2(py, &j))
+    }
+
+    /// (6,) `J̇ q̇` of the point, world axes: its classical acceleration at q̈ = 0.
+    #[pyo3(signature = (q, v, frame, offset=None))]
+    fn jdot_qdot<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, frame: &str, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let p = point(&self.model, frame, offset)?;
+        let a = core::frame_bias_acceleration(&self.model, &mut self.data, &q, &v, &p).map_err(map_err)?;
+        Ok(to_np1(py, a.as_slice()))
+    }
+
+    /// (dof, dof) joint-space kinetic energy matrix A(q) (CRBA).
+    fn mass_matrix<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let a = core::crba(&self.model, &mut self.data, &q).map_err(map_err)?;
+        Ok(to_np2(py, a))
+    }
+
+    /// Inverse dynamics τ = A q̈ + b + g (RNEA).
+    fn rnea<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v, a) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(a, "a", n)?);
+        let t = core::rnea(&self.model, &mut self.data, &q, &v, &a).map_err(map_err)?;
+        Ok(to_np1(py, t.as_slice()))
+    }
+
+    /// Gravity forces g(q).
+    fn gravity<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let t = core::gravity_forces(&self.model, &mut self.data, &q).map_err(map_err)?;
+        Ok(to_np1(py, t.as_slice()))
+    }
+
+    /// b(q, q̇) + g(q).
+    fn nonlinear_effects<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let t = core::nonlinear_effects(&self.model, &mut self.data, &q, &v).map_err(map_err)?;
+        Ok(to_np1(py, t.as_slice()))
+    }
+
+    /// Coriolis and centrifugal forces b(q, q̇).
+    fn bias_forces<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let t = core::bias_forces(&self.model, &mut self.data, &q, &v).map_err(map_err)?;
+        Ok(to_np1(py, t.as_slice()))
+    }
+
+    /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA).
+    fn aba<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v, tau) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(tau, "tau", n)?);
+        let t = core::aba(&self.model, &mut self.data, &q, &v, &tau).map_err(map_err)?;
+        Ok(to_np1(py, t.as_slice()))
+    }
+
+    /// Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame`: (6, 6), or (3, 3) with position_only=True.
+    #[pyo3(signature = (q, frame, position_only=false, offset=None))]
+    fn task_inertia<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let mut os = self.opspace(frame, position_only, offset)?;
+        os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err)?;
+        Ok(to_np2(py, &os.lambda()))
+    }
+
+    /// Every operational-space quantity at `frame` in one call: a dict of arrays
+    /// `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p`.
+    #[pyo3(signature = (q, v, frame, position_only=false, offset=None))]
+    fn operational_space<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let mut os = self.opspace(frame, position_only, offset)?;
+        os.compute(&self.model, &mut self.data, &q, &v).map_err(map_err)?;
+        let d = PyDict::new(py);
+        d.set_item("A", to_np2(py, self.data.mass_matrix()))?;
+        d.set_item("J", to_np2(py, os.jacobian()))?;
+        d.set_item("Lambda", to_np2(py, &os.lambda()))?;
+        d.set_item("Jbar", to_np2(py, os.jbar()))?;
+        d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
+        d.set_item("b", to_np1(py, os.bias().as_slice()))?;
+        d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
+        d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot()))?;
+        d.set_item("mu", to_np1(py, os.mu()))?;
+        d.set_item("p", to_np1(py, os.p()))?;
+        Ok(d)
+    }
+
+    /// Effective masses at the point along `direction` (world, translational):
+    /// `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task.
+    #[pyo3(signature = (q, frame, direction, offset=None))]
+    fn effective_mass(&mut self, q: &Bound<'_, PyAny>, frame: &str, direction: &Bound<'_, PyAny>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<(f64, f64)> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let u = vec1(direction, "direction", 3)?;
+        let mut os = self.opspace(frame, true, offset)?;
+        os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err)?;
+        Ok((
+            os.effective_mass_moving_along(&u).map_err(map_err)?,
+            os.effective_mass_pushed_along(&u).map_err(map_err)?,
+        ))
+    }
+
+    /// A(q) for each row of `qs` (N, dof) → (N, dof, dof); the GIL is released and the
+    /// rows are spread over all cores.
+    fn mass_matrix_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let n = self.model.dof();
+        let qs = mat2(qs, "qs", n)?;
+        let model = &self.model;
+        let rows: Vec<Vec<f64>> = qs.outer_iter().map(|r| r.to_vec()).collect();
+        let out: Result<Vec<Vec<f64>>, core::Error> = py.detach(|| {
+            rows.par_iter()
+                .map_init(|| Data::new(model), |data, q| {
+                    let a = core::crba(model, data, q)?;
+                    Ok((0..n * n).map(|k| a[(k / n, k % n)]).collect())
+                })
+                .collect()
+        });
+        let out = out.map_err(map_err)?;
+        let flat: Vec<f64> = out.into_iter().flatten().collect();
+        Ok(Array3::from_shape_vec((rows.len(), n, n), flat).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+    }
+
+    /// The `operational_space` dict for each row of `qs`, `vs` (N, dof): stacked arrays
+    /// with a leading N axis. GIL released, rows spread over all cores.
+    #[pyo3(signature = (qs, vs, frame, position_only=false, offset=None))]
+    fn operational_space_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>, vs: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.model.dof();
+        let qs = mat2(qs, "qs", n)?;
+        let vs = mat2(vs, "vs", n)?;
+        if qs.nrows() != vs.nrows() {
+            return Err(dim_err(format!("qs has {} rows but vs has {}", qs.nrows(), vs.nrows())));
+        }
+        let p = point(&self.model, frame, offset)?;
+        let task = if position_only { Task::position(p) } else { Task::pose(p) };
+        let proto = OpSpace::new(&self.model, task).map_err(map_err)?;
+        let m = proto.dim();
+        let model = &self.model;
+        let pairs: Vec<(Vec<f64>, Vec<f64>)> = qs.outer_iter().zip(vs.outer_iter()).map(|(a, b)| (a.to_vec(), b.to_vec())).collect();
+        let out: Result<Vec<Vec<f64>>, core::Error> = py.detach(|| {
+            pairs.par_iter()
+                .map_init(|| (Data::new(model), proto.clone()), |(data, os), (q, v)| {
+                    os.compute(model, data, q, v)?;
+                    let mut row = Vec::with_capacity(n * n * 2 + 3 * m * n + m * m + 2 * n + 3 * m);
+                    let push = |row: &mut Vec<f64>, mtx: &DMatrix<f64>| {
+                        for i in 0..mtx.nrows() {
+                            for j in 0..mtx.ncols() {
+                                row.push(mtx[(i, j)]);
+                            }
+                        }
+                    };
+                    push(&mut row, data.mass_matrix());
+                    push(&mut row, os.jacobian());
+                    push(&mut row, &os.lambda());
+                    push(&mut row, os.jbar());
+                    push(&mut row, os.null_space_transpose());
+                    row.extend_from_slice(os.bias().as_slice());
+                    row.extend_from_slice(os.gravity().as_slice());
+                    row.extend_from_slice(os.mu());
+                    row.extend_from_slice(os.p());
+                    Ok(row)
+                })
+                .collect()
+        });
+        let out = out.map_err(map_err)?;
+        let count = out.len();
+        let d = PyDict::new(py);
+        let shapes: [(&str, Vec<usize>); 9] = [
+            ("A", vec![n, n]),
+            ("J", vec![m, n]),
+            ("Lambda", vec![m, m]),
+            ("Jbar", vec![n, m]),
+            ("NT", vec![n, n]),
+            ("b", vec![n]),
+            ("g", vec![n]),
+            ("mu", vec![m]),
+            ("p", vec![m]),
+        ];
+        let mut offset_in_row = 0;
+        for (name, shape) in shapes {
+            let size: usize = shape.iter().product();
+            let mut flat = Vec::with_capacity(count * size);
+            for row in &out {
+                flat.extend_from_slice(&row[offset_in_row..offset_in_row + size]);
+            }
+            offset_in_row += size;
+            let mut full = vec![count];
+            full.extend(shape);
+            let arr = numpy::ndarray::ArrayD::from_shape_vec(full, flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            d.set_item(name, arr.into_pyarray(py))?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Model('{}', dof={})", self.model.name(), self.model.dof())
+    }
+}
+
+impl PyModel {
+    fn finish(mut b: ModelBuilder, locked: Option<&Bound<'_, PyAny>>, mimic: &str) -> PyResult<Self> {
+        b = b.mimic_policy(match mimic {
+            "independent" => MimicPolicy::Independent,
+            "lock" => MimicPolicy::Lock,
+            "refuse" => MimicPolicy::Refuse,
+            other => return Err(PyValueError::new_err(format!("mimic must be 'independent', 'lock' or 'refuse', got '{other}'"))),
+        });
+        if let Some(l) = locked {
+            if let Ok(d) = l.cast::<PyDict>() {
+                for (k, v) in d.iter() {
+                    b = b.lock_joint(&k.extract::<String>()?, v.extract::<f64>()?);
+                }
+            } else {
+                for name in l.extract::<Vec<String>>()? {
+                    b = b.lock_joint(&name, 0.0);
+                }
+            }
+        }
+        let model = b.build().map_err(map_err)?;
+        let data = Data::new(&model);
+        Ok(Self { model, data })
+    }
+
+    fn opspace(&self, frame: &str, position_only: bool, offset: Option<&Bound<'_, PyAny>>) -> PyResult<OpSpace> {
+        let p = point(&self.model, frame, offset)?;
+        let task = if position_only { Task::position(p) } else { Task::pose(p) };
+        OpSpace::new(&self.model, task).map_err(map_err)
+    }
+}
+
+/// The macro/mini analysis of the paper's §3.
+///
+/// >>> mm = opspace.MacroMini(model, frame="tool", split="mini_joint1")
+/// >>> r = mm.analyze(model.neutral())
+/// >>> bool((r.ratios <= 1 + 1e-9).all())
+/// True
+#[pyclass(name = "MacroMini", module = "opspace")]
+pub struct PyMacroMini {
+    inner: CoreMacroMini,
+}
+
+/// The result of `MacroMini.analyze` (eigenvalues sorted largest first).
+#[pyclass(name = "MacroMiniResult", module = "opspace", get_all)]
+pub struct PyMacroMiniResult {
+    /// Λ_O of the whole (m×m).
+    lambda_o: Py<PyArray2<f64>>,
+    /// Λ_m(O) of the mini alone, in its base axes.
+    lambda_m: Py<PyArray2<f64>>,
+    /// Ω Λ_m(O) Ωᵀ (world axes).
+    lambda_m_world: Py<PyArray2<f64>>,
+    /// Ω (m×m).
+    omega: Py<PyArray2<f64>>,
+    /// V (6×6).
+    v_shift: Py<PyArray2<f64>>,
+    /// Ā_C (n×n).
+    a_bar_c: Py<PyArray2<f64>>,
+    /// Λ̄_C (m×m).
+    lambda_bar_c: Py<PyArray2<f64>>,
+    /// ‖Λ̄_C‖.
+    lambda_bar_c_norm: f64,
+    /// λ_k(Λ_O).
+    eig_o: Py<PyArray1<f64>>,
+    /// λ_k(Λ_m(O)).
+    eig_m: Py<PyArray1<f64>>,
+    /// λ_k(Λ_O)/λ_k(Λ_m(O)).
+    ratios: Py<PyArray1<f64>>,
+    /// Theorem 1's lower bounds.
+    lower_bounds: Py<PyArray1<f64>>,
+    /// Eq. 5 residual.
+    eq5_residual: f64,
+    /// ‖A₂₂ − A_m‖/‖A_m‖.
+    a22_residual: f64,
+    /// Eq. 1 residual.
+    eq1_residual: f64,
+}
+
+fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
+    PyMacroMiniResult {
+        lambda_o: to_np2(py, &a.lambda_o).unbind(),
+        lambda_m: to_np2(py, &a.lambda_m).unbind(),
+        lambda_m_world: to_np2(py, &a.lambda_m_world).unbind(),
+        omega: to_np2(py, &a.omega).unbind(),
+        v_shift: to_np2(py, &a.v_shift).unbind(),
+        a_bar_c: to_np2(py, &a.a_bar_c).unbind(),
+        lambda_bar_c: to_np2(py, &a.lambda_bar_c).unbind(),
+        lambda_bar_c_norm: a.lambda_bar_c_norm,
+        eig_o: to_np1(py, &a.eig_o).unbind(),
+        eig_m: to_np1(py, &a.eig_m).unbind(),
+        ratios: to_np1(py, &a.ratios).unbind(),
+        lower_bounds: to_np1(py, &a.lower_bounds).unbind(),
+        eq5_residual: a.eq5_residual,
+        a22_residual: a.a22_residual,
+        eq1_residual: a.eq1_residual,
+    }
+}
+
+#[pymethods]
+impl PyMacroMini {
+    /// `split`: the name of the first mini joint; `frame`: the operational point's link.
+    #[new]
+    #[pyo3(signature = (model, frame, split, position_only=false, offset=None))]
+    fn new(model: &PyModel, frame: &str, split: &str, position_only: bool, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let p = point(&model.model, frame, offset)?;
+        let inner = CoreMacroMini::new(&model.model, p, Split::Joint(split.to_string()), position_only).map_err(map_err)?;
+        Ok(Self { inner })
+    }
+
+    /// n_M.
+    #[getter]
+    fn n_macro(&self) -> usize {
+        self.inner.n_macro()
+    }
+
+    /// n_m.
+    #[getter]
+    fn n_mini(&self) -> usize {
+        self.inner.n_mini()
+    }
+
+    /// Every quantity of §3 at `q`.
+    fn analyze(&mut self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
+        let q = vec1(q, "q", self.inner.model().dof())?;
+        let a = self.inner.analyze(&q).map_err(map_err)?;
+        Ok(result(py, a))
+    }
+
+    /// After `analyze`: `(whole_moving, whole_pushed, mini_moving, mini_pushed)` effective
+    /// masses along the world direction.
+    fn effective_masses(&self, direction: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64, f64)> {
+        let u = vec1(direction, "direction", 3)?;
+        let m = self.inner.effective_masses(&Vector3::new(u[0], u[1], u[2])).map_err(map_err)?;
+        Ok((m[0], m[1], m[2], m[3]))
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("Error", py.get_type::<Error>())?;
+    m.add("UrdfError", py.get_type::<UrdfError>())?;
+    m.add("SingularError", py.get_type::<SingularError>())?;
+    let dim = derived(py, "DimensionError", "A wrong shape or length, or a NaN/inf input.", py.get_type::<PyValueError>())?;
+    let unk = derived(py, "UnknownNameError", "A frame, joint or link name that the model does not have.", py.get_type::<PyLookupError>())?;
+    m.add("DimensionError", dim.bind(py))?;
+    m.add("UnknownNameError", unk.bind(py))?;
+    let _ = DIMENSION_ERROR.set(py, dim);
+    let _ = UNKNOWN_NAME_ERROR.set(py, unk);
+    m.add_class::<PyModel>()?;
+    m.add_class::<PyMacroMini>()?;
+    m.add_class::<PyMacroMiniResult>()?;
+    Ok(())
+}

@@ -1,0 +1,35 @@
+"""opspace: rigid-body dynamics and operational-space control, with the macro/mini
+analysis of O. Khatib's *Reduced Effective Inertia in Macro-/Mini-Manipulator Systems*.
+
+>>> import opspace
+>>> model = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
+>>> model.mass_matrix(model.neutral()).shape
+(9, 9)
+
+Arrays in are any float array-likes (converted once to contiguous float64); arrays out
+are new float64 NumPy arrays (copies). ``q``, ``v``, ``a``, ``tau`` follow
+``model.joint_names``: one coordinate per joint, a continuous joint's angle included.
+"""
+
+from ._native import (
+    DimensionError,
+    Error,
+    MacroMini,
+    MacroMiniResult,
+    Model,
+    SingularError,
+    UnknownNameError,
+    UrdfError,
+)
+
+__all__ = [
+    "DimensionError",
+    "Error",
+    "MacroMini",
+    "MacroMiniResult",
+    "Model",
+    "SingularError",
+    "UnknownNameError",
+    "UrdfError",
+]
+__version__ = "0.1.0"
