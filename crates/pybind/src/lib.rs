@@ -122,6 +122,8 @@ fn reference(name: &str) -> PyResult<ReferenceFrame> {
 pub struct PyModel {
     model: core::Model,
     data: Data,
+    /// Operational-space workspaces by (frame, position_only, offset bits), made once.
+    tasks: std::collections::HashMap<(usize, bool, [u64; 3]), OpSpace>,
 }
 
 fn point(model: &core::Model, frame: &str, offset: Option<&Bound<'_, PyAny>>) -> PyResult<OpPoint> {
@@ -290,9 +292,10 @@ impl PyModel {
     #[pyo3(signature = (q, frame, position_only=false, offset=None))]
     fn task_inertia<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec1(q, "q", self.model.dof())?;
-        let mut os = self.opspace(frame, position_only, offset)?;
-        os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err)?;
-        Ok(to_np2(py, &os.lambda()))
+        let (mut os, key) = self.opspace(frame, position_only, offset)?;
+        let r = os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err).map(|_| to_np2(py, &os.lambda()));
+        self.keep(key, os);
+        r
     }
 
     /// Every operational-space quantity at `frame` in one call: a dict of arrays
@@ -301,20 +304,14 @@ impl PyModel {
     fn operational_space<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
         let n = self.model.dof();
         let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-        let mut os = self.opspace(frame, position_only, offset)?;
-        os.compute(&self.model, &mut self.data, &q, &v).map_err(map_err)?;
-        let d = PyDict::new(py);
-        d.set_item("A", to_np2(py, self.data.mass_matrix()))?;
-        d.set_item("J", to_np2(py, os.jacobian()))?;
-        d.set_item("Lambda", to_np2(py, &os.lambda()))?;
-        d.set_item("Jbar", to_np2(py, os.jbar()))?;
-        d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
-        d.set_item("b", to_np1(py, os.bias().as_slice()))?;
-        d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
-        d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot()))?;
-        d.set_item("mu", to_np1(py, os.mu()))?;
-        d.set_item("p", to_np1(py, os.p()))?;
-        Ok(d)
+        let (mut os, key) = self.opspace(frame, position_only, offset)?;
+        if let Err(e) = os.compute(&self.model, &mut self.data, &q, &v) {
+            self.keep(key, os);
+            return Err(map_err(e));
+        }
+        let d = self.set_dict(py, &os);
+        self.keep(key, os);
+        d
     }
 
     /// Effective masses at the point along `direction` (world, translational):
@@ -323,32 +320,38 @@ impl PyModel {
     fn effective_mass(&mut self, q: &Bound<'_, PyAny>, frame: &str, direction: &Bound<'_, PyAny>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<(f64, f64)> {
         let q = vec1(q, "q", self.model.dof())?;
         let u = vec1(direction, "direction", 3)?;
-        let mut os = self.opspace(frame, true, offset)?;
-        os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err)?;
-        Ok((
-            os.effective_mass_moving_along(&u).map_err(map_err)?,
-            os.effective_mass_pushed_along(&u).map_err(map_err)?,
-        ))
+        let (mut os, key) = self.opspace(frame, true, offset)?;
+        let r = os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err).and_then(|_| {
+            Ok((
+                os.effective_mass_moving_along(&u).map_err(map_err)?,
+                os.effective_mass_pushed_along(&u).map_err(map_err)?,
+            ))
+        });
+        self.keep(key, os);
+        r
     }
-
     /// A(q) for each row of `qs` (N, dof) → (N, dof, dof); the GIL is released and the
     /// rows are spread over all cores.
     fn mass_matrix_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let n = self.model.dof();
         let qs = mat2(qs, "qs", n)?;
+        let count = qs.nrows();
+        let flat_q: Vec<f64> = qs.iter().copied().collect();
         let model = &self.model;
-        let rows: Vec<Vec<f64>> = qs.outer_iter().map(|r| r.to_vec()).collect();
-        let out: Result<Vec<Vec<f64>>, core::Error> = py.detach(|| {
-            rows.par_iter()
-                .map_init(|| Data::new(model), |data, q| {
+        let mut out = vec![0.0; count * n * n];
+        let res: Result<(), core::Error> = py.detach(|| {
+            out.par_chunks_mut(n * n)
+                .zip(flat_q.par_chunks(n))
+                .with_min_len(64)
+                .try_for_each_init(|| Data::new(model), |data, (dst, q)| {
                     let a = core::crba(model, data, q)?;
-                    Ok((0..n * n).map(|k| a[(k / n, k % n)]).collect())
+                    // A is symmetric: its column-major storage is its row-major one.
+                    dst.copy_from_slice(a.as_slice());
+                    Ok(())
                 })
-                .collect()
         });
-        let out = out.map_err(map_err)?;
-        let flat: Vec<f64> = out.into_iter().flatten().collect();
-        Ok(Array3::from_shape_vec((rows.len(), n, n), flat).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+        res.map_err(map_err)?;
+        Ok(Array3::from_shape_vec((count, n, n), out).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
     }
 
     /// The `operational_space` dict for each row of `qs`, `vs` (N, dof): stacked arrays
@@ -448,13 +451,39 @@ impl PyModel {
         }
         let model = b.build().map_err(map_err)?;
         let data = Data::new(&model);
-        Ok(Self { model, data })
+        Ok(Self { model, data, tasks: Default::default() })
     }
 
-    fn opspace(&self, frame: &str, position_only: bool, offset: Option<&Bound<'_, PyAny>>) -> PyResult<OpSpace> {
+    /// The cached workspace of a task (taken out of the cache; put back with `keep`).
+    fn opspace(&mut self, frame: &str, position_only: bool, offset: Option<&Bound<'_, PyAny>>) -> PyResult<(OpSpace, (usize, bool, [u64; 3]))> {
         let p = point(&self.model, frame, offset)?;
+        let key = (p.frame, position_only, [p.offset.x.to_bits(), p.offset.y.to_bits(), p.offset.z.to_bits()]);
+        if let Some(os) = self.tasks.remove(&key) {
+            return Ok((os, key));
+        }
         let task = if position_only { Task::position(p) } else { Task::pose(p) };
-        OpSpace::new(&self.model, task).map_err(map_err)
+        Ok((OpSpace::new(&self.model, task).map_err(map_err)?, key))
+    }
+
+    fn set_dict<'py>(&self, py: Python<'py>, os: &OpSpace) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("A", to_np2(py, self.data.mass_matrix()))?;
+        d.set_item("J", to_np2(py, os.jacobian()))?;
+        d.set_item("Lambda", to_np2(py, &os.lambda()))?;
+        d.set_item("Jbar", to_np2(py, os.jbar()))?;
+        d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
+        d.set_item("b", to_np1(py, os.bias().as_slice()))?;
+        d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
+        d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot()))?;
+        d.set_item("mu", to_np1(py, os.mu()))?;
+        d.set_item("p", to_np1(py, os.p()))?;
+        Ok(d)
+    }
+
+    fn keep(&mut self, key: (usize, bool, [u64; 3]), os: OpSpace) {
+        if self.tasks.len() < 64 {
+            self.tasks.insert(key, os);
+        }
     }
 }
 

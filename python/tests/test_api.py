@@ -1,0 +1,131 @@
+"""The Python API: agreement with the Rust side's fixtures, the paper's claims through
+the bindings, batch calls, and the exceptions of bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import opspace
+from conftest import ROBOTS, ROOT, random_q
+
+
+def nine() -> opspace.Model:
+    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+
+
+def test_basic_names_and_shapes() -> None:
+    m = nine()
+    assert m.dof == 9 and len(m.joint_names) == 9 and "tool" in m.frame_names
+    q = m.neutral()
+    assert m.frame_pose(q, "tool").shape == (4, 4)
+    assert m.jacobian(q, "tool").shape == (6, 9)
+    assert m.jacobian(q, "tool", reference="local").shape == (6, 9)
+    assert m.mass_matrix(q).shape == (9, 9)
+    assert m.task_inertia(q, "tool").shape == (6, 6)
+    assert m.task_inertia(q, "tool", position_only=True).shape == (3, 3)
+    assert np.all(m.lower_limits < m.upper_limits)
+    # Sequences and other float dtypes are accepted.
+    assert np.allclose(m.mass_matrix(list(q)), m.mass_matrix(q.astype(np.float32).astype(np.float64)))
+
+
+def test_same_numbers_as_the_rust_side() -> None:
+    """The fixture the Rust tests compare with (tests/fixtures/pinocchio) is met here too."""
+    fx = json.loads((ROOT / "tests/fixtures/pinocchio/ur5.json").read_text())
+    m = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
+    perm = [m.joint_index(n) for n in fx["joint_names"]]
+    for s in fx["samples"][:5]:
+        q = np.zeros(m.dof)
+        q[perm] = s["q"]
+        A = np.zeros((m.dof, m.dof))
+        A[np.ix_(perm, perm)] = np.array(s["mass_matrix"])
+        assert np.max(np.abs(m.mass_matrix(q) - A)) < 1e-12
+
+
+def test_dynamics_identities(rng) -> None:
+    m = nine()
+    for _ in range(5):
+        q, v, tau = random_q(m, rng), rng.normal(size=9), rng.normal(size=9)
+        A = m.mass_matrix(q)
+        qdd = m.aba(q, v, tau)
+        assert np.allclose(A @ qdd + m.nonlinear_effects(q, v), tau, atol=1e-9)
+        assert np.allclose(m.bias_forces(q, v) + m.gravity(q), m.nonlinear_effects(q, v))
+        assert np.allclose(m.rnea(q, v, qdd), tau, atol=1e-9)
+
+
+def test_operational_space_set(rng) -> None:
+    m = nine()
+    q, v = m.neutral(), rng.normal(size=9) * 0.3
+    d = m.operational_space(q, v, "tool")
+    A, J, L, Jb, NT = d["A"], d["J"], d["Lambda"], d["Jbar"], d["NT"]
+    assert np.allclose(L, np.linalg.inv(J @ np.linalg.solve(A, J.T)))
+    assert np.allclose(J @ Jb, np.eye(6), atol=1e-9)
+    assert np.max(np.abs(J @ np.linalg.solve(A, NT))) < 1e-9  # Eq. 12
+    assert np.allclose(d["p"], Jb.T @ d["g"])
+    assert np.allclose(d["mu"], Jb.T @ d["b"] - L @ d["jdot_qdot"])
+    moving, pushed = m.effective_mass(q, "tool", [1.0, 0.0, 0.0])
+    assert 0 < pushed <= moving
+
+
+def test_macro_mini_theorem_1(rng) -> None:
+    m = nine()
+    mm = opspace.MacroMini(m, frame="tool", split="mini_joint1")
+    assert (mm.n_macro, mm.n_mini) == (3, 6)
+    for _ in range(5):
+        r = mm.analyze(random_q(m, rng))
+        assert np.all(r.ratios <= 1 + 1e-9) and np.all(r.ratios >= r.lower_bounds * (1 - 1e-9))
+        assert r.eq5_residual < 1e-9 and r.a22_residual < 1e-12
+        assert list(r.eig_o) == sorted(r.eig_o, reverse=True)
+    whole_moving, whole_pushed, mini_moving, mini_pushed = mm.effective_masses([0, 0, 1])
+    assert whole_pushed <= mini_pushed * (1 + 1e-9)
+    cart = opspace.Model.from_urdf(ROBOTS / "cartesian_macro_mini.urdf")
+    r = opspace.MacroMini(cart, "tool", "mini_x_joint", position_only=True).analyze(cart.neutral())
+    assert np.allclose(r.lambda_o, r.lambda_m, rtol=1e-12)  # Corollary 2
+
+
+def test_batch_equals_one_at_a_time(rng) -> None:
+    m = opspace.Model.from_urdf(ROBOTS / "panda.urdf", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
+    qs = np.array([random_q(m, rng) for _ in range(64)])
+    vs = rng.normal(size=qs.shape)
+    batch = m.mass_matrix_batch(qs)
+    assert batch.shape == (64, 7, 7)
+    for i in (0, 17, 63):
+        assert np.array_equal(batch[i], m.mass_matrix(qs[i]))
+    ob = m.operational_space_batch(qs, vs, "panda_hand")
+    assert ob["Lambda"].shape == (64, 6, 6) and ob["NT"].shape == (64, 7, 7)
+    for i in (0, 31):
+        one = m.operational_space(qs[i], vs[i], "panda_hand")
+        for k in ("A", "J", "Lambda", "Jbar", "NT", "b", "g", "mu", "p"):
+            assert np.array_equal(ob[k][i], one[k]), k
+
+
+def test_bad_inputs_raise_the_documented_exceptions() -> None:
+    m = nine()
+    q = m.neutral()
+    with pytest.raises(opspace.DimensionError, match="length 3, expected 9"):
+        m.mass_matrix([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError):  # DimensionError is a ValueError
+        m.mass_matrix(np.zeros((3, 3)))
+    bad = q.copy()
+    bad[4] = np.nan
+    with pytest.raises(opspace.DimensionError, match="non-finite entry .* index 4"):
+        m.gravity(bad)
+    with pytest.raises(opspace.UnknownNameError, match="unknown frame 'nope'"):
+        m.jacobian(q, "nope")
+    with pytest.raises(opspace.DimensionError, match=r"shape \(N, 9\)"):
+        m.mass_matrix_batch(np.zeros((4, 8)))
+    with pytest.raises(opspace.UrdfError, match="malformed URDF"):
+        opspace.Model.from_urdf_string("<robot name='r'><link name='a'></robot>")
+    with pytest.raises(opspace.UrdfError, match="'free'.*not supported"):
+        opspace.Model.from_urdf_string(
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            "<joint name='free' type='floating'><parent link='a'/><child link='b'/></joint></robot>"
+        )
+    with pytest.raises(opspace.UrdfError, match="n_M"):
+        opspace.MacroMini(m, "tool", "macro_waist")
+    ur5 = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
+    with pytest.raises(opspace.SingularError, match="tool0"):
+        ur5.task_inertia([0.3, -1.0, 0.0, 0.4, 0.0, 0.2], "tool0")
+    assert issubclass(opspace.SingularError, opspace.Error)

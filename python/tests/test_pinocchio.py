@@ -1,0 +1,69 @@
+"""The Python API against Pinocchio (`pin`) on robots of example-robot-data: A, J, RNEA,
+ABA, and Λ built from Pinocchio's own A and J, to 1e-9 relative."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import opspace
+from conftest import ROBOTS, random_q
+
+CASES = [
+    ("panda", "panda_hand", ["panda_finger_joint1", "panda_finger_joint2"]),
+    ("ur5", "tool0", []),
+    ("kinova", "j2s6s200_end_effector", []),
+    ("baxter", "left_gripper", []),
+    ("talos", "gripper_left_base_link", []),
+]
+
+
+def load_pin(path: str, locked: list[str]):
+    m = pin.buildModelFromUrdf(path)
+    if locked:
+        m = pin.buildReducedModel(m, [m.getJointId(j) for j in locked], pin.neutral(m))
+    return m
+
+
+def rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
+
+
+@pytest.mark.parametrize("name,frame,locked", CASES)
+def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> None:
+    path = str(ROBOTS / f"{name}.urdf")
+    ours = opspace.Model.from_urdf(path, locked_joints=locked)
+    pm = load_pin(path, locked)
+    pd = pm.createData()
+    # Our joint order -> Pinocchio's q (cos, sin for continuous joints) and v indices.
+    joints = [pm.joints[pm.getJointId(n)] for n in ours.joint_names]
+    fid = pm.getFrameId(frame)
+    worst = {"A": 0.0, "J": 0.0, "rnea": 0.0, "aba": 0.0, "Lambda": 0.0}
+    for _ in range(10):
+        q = random_q(ours, rng)
+        v = rng.normal(size=ours.dof)
+        a = rng.normal(size=ours.dof)
+        tau = 5 * rng.normal(size=ours.dof)
+        qp = np.zeros(pm.nq)
+        vi = np.array([j.idx_v for j in joints])
+        for j, t in zip(joints, q):
+            if j.nq == 2:
+                qp[j.idx_q : j.idx_q + 2] = np.cos(t), np.sin(t)
+            else:
+                qp[j.idx_q] = t
+        vp, ap, tp = np.zeros(pm.nv), np.zeros(pm.nv), np.zeros(pm.nv)
+        vp[vi], ap[vi], tp[vi] = v, a, tau
+        M = pin.crba(pm, pd, qp)
+        M = np.triu(M) + np.triu(M, 1).T
+        A = M[np.ix_(vi, vi)]
+        J = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED)[:, vi]
+        worst["A"] = max(worst["A"], rel(ours.mass_matrix(q), A))
+        worst["J"] = max(worst["J"], rel(ours.jacobian(q, frame), J))
+        worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, qp, vp, ap)[vi]))
+        worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, tau), pin.aba(pm, pd, qp, vp, tp)[vi]))
+        lam_ref = np.linalg.inv(J @ np.linalg.solve(A, J.T))
+        worst["Lambda"] = max(worst["Lambda"], rel(ours.task_inertia(q, frame), lam_ref))
+    print(name, {k: f"{v:.1e}" for k, v in worst.items()})
+    for k, w in worst.items():
+        assert w < 1e-9, f"{name}: {k} differs from Pinocchio by {w:.2e}"
