@@ -2,7 +2,8 @@
 # Runs every test of the project on a fresh machine: sets up the Python virtual
 # environment with the test-only references (Pinocchio, example-robot-data), checks that
 # the committed Pinocchio fixtures are reproduced by the installed Pinocchio, checks
-# formatting and lints, and runs the whole Cargo workspace's tests.
+# formatting and lints, runs the whole Cargo workspace's tests, then builds the Python
+# package into the environment and runs its type-stub check and pytest suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,5 +20,13 @@ cargo fmt --all --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 echo "== cargo test"
-cargo test --workspace --all-targets
-cargo test --workspace --doc
+# The Python extension crate has no Rust tests and links against the interpreter only
+# when built by maturin; the Python suite below tests it.
+cargo test --workspace --all-targets --exclude opspace-pybind
+cargo test --workspace --doc --exclude opspace-pybind
+
+echo "== Python package (maturin) and its tests"
+VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --release --quiet
+.venv/bin/python -m mypy.stubtest opspace._native
+.venv/bin/python -m mypy python/opspace python/tests --ignore-missing-imports
+.venv/bin/python -m pytest -q python/tests

@@ -17,14 +17,34 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
 use rayon::prelude::*;
 
-pyo3::create_exception!(opspace, Error, PyException, "Base class of every opspace error.");
-pyo3::create_exception!(opspace, UrdfError, Error, "A URDF or model description problem; the message names the element.");
-pyo3::create_exception!(opspace, SingularError, Error, "A singular mass matrix or operational-space task.");
+pyo3::create_exception!(
+    opspace,
+    Error,
+    PyException,
+    "Base class of every opspace error."
+);
+pyo3::create_exception!(
+    opspace,
+    UrdfError,
+    Error,
+    "A URDF or model description problem; the message names the element."
+);
+pyo3::create_exception!(
+    opspace,
+    SingularError,
+    Error,
+    "A singular mass matrix or operational-space task."
+);
 
 static DIMENSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static UNKNOWN_NAME_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
-fn derived(py: Python<'_>, name: &str, doc: &str, extra: Bound<'_, PyType>) -> PyResult<Py<PyType>> {
+fn derived(
+    py: Python<'_>,
+    name: &str,
+    doc: &str,
+    extra: Bound<'_, PyType>,
+) -> PyResult<Py<PyType>> {
     let builtins = py.import("builtins")?;
     let dict = PyDict::new(py);
     dict.set_item("__doc__", doc)?;
@@ -45,7 +65,9 @@ fn map_err(e: core::Error) -> PyErr {
     Python::attach(|py| {
         let msg = e.to_string();
         match e {
-            core::Error::Dimension { .. } | core::Error::NonFinite { .. } => raise(py, &DIMENSION_ERROR, msg),
+            core::Error::Dimension { .. } | core::Error::NonFinite { .. } => {
+                raise(py, &DIMENSION_ERROR, msg)
+            }
             core::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
             core::Error::Singular { .. } => SingularError::new_err(msg),
             _ => UrdfError::new_err(msg),
@@ -60,21 +82,35 @@ fn dim_err(msg: String) -> PyErr {
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
 fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
-        a.readonly().as_slice().map(|s| s.to_vec()).unwrap_or_else(|_| a.readonly().as_array().to_vec())
+        let r = a.readonly();
+        match r.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => r.as_array().to_vec(),
+        }
     } else {
         let np = x.py().import("numpy")?;
         let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
         let arr = arr.cast_into::<PyArray1<f64>>().map_err(|_| {
-            let shape: String = np.call_method1("shape", (x,)).map(|s| s.to_string()).unwrap_or_default();
-            dim_err(format!("argument '{name}' must be 1-D of length {n}, got shape {shape}"))
+            let shape: String = np
+                .call_method1("shape", (x,))
+                .map(|s| s.to_string())
+                .unwrap_or_default();
+            dim_err(format!(
+                "argument '{name}' must be 1-D of length {n}, got shape {shape}"
+            ))
         })?;
         arr.readonly().as_array().to_vec()
     };
     if v.len() != n {
-        return Err(dim_err(format!("argument '{name}' has length {}, expected {n}", v.len())));
+        return Err(dim_err(format!(
+            "argument '{name}' has length {}, expected {n}",
+            v.len()
+        )));
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(dim_err(format!("argument '{name}' has a non-finite entry (NaN or inf) at index {i}")));
+        return Err(dim_err(format!(
+            "argument '{name}' has a non-finite entry (NaN or inf) at index {i}"
+        )));
     }
     Ok(v)
 }
@@ -85,18 +121,33 @@ fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
     let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     if shape.len() != 2 || shape[1] != n {
-        return Err(dim_err(format!("argument '{name}' must have shape (N, {n}), got {shape:?}")));
+        return Err(dim_err(format!(
+            "argument '{name}' must have shape (N, {n}), got {shape:?}"
+        )));
     }
     let arr: PyReadonlyArray2<f64> = arr.extract()?;
     let a = arr.as_array().to_owned();
     if let Some(i) = a.iter().position(|x| !x.is_finite()) {
-        return Err(dim_err(format!("argument '{name}' has a non-finite entry (NaN or inf) at flat index {i}")));
+        return Err(dim_err(format!(
+            "argument '{name}' has a non-finite entry (NaN or inf) at flat index {i}"
+        )));
     }
     Ok(a)
 }
 
 fn to_np2<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+    // NumPy allocates; the column-major matrix is written in C order.
+    let (r, c) = (m.nrows(), m.ncols());
+    let arr = PyArray2::<f64>::zeros(py, [r, c], false);
+    // SAFETY: the array was just created here, is contiguous and not shared yet.
+    let dst = unsafe { arr.as_slice_mut() }.expect("a new array is contiguous");
+    let src = m.as_slice();
+    for j in 0..c {
+        for i in 0..r {
+            dst[i * c + j] = src[j * r + i];
+        }
+    }
+    arr
 }
 
 fn to_np1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
@@ -108,9 +159,14 @@ fn reference(name: &str) -> PyResult<ReferenceFrame> {
         "world_aligned" | "local_world_aligned" => Ok(ReferenceFrame::LocalWorldAligned),
         "local" => Ok(ReferenceFrame::Local),
         "world" => Ok(ReferenceFrame::World),
-        other => Err(PyValueError::new_err(format!("reference must be 'world_aligned', 'local' or 'world', got '{other}'"))),
+        other => Err(PyValueError::new_err(format!(
+            "reference must be 'world_aligned', 'local' or 'world', got '{other}'"
+        ))),
     }
 }
+
+/// Cache key of an operational-space workspace: frame, position-only, offset bits.
+type TaskKey = (usize, bool, [u64; 3]);
 
 /// A robot model (immutable description plus its workspace).
 ///
@@ -123,7 +179,7 @@ pub struct PyModel {
     model: core::Model,
     data: Data,
     /// Operational-space workspaces by (frame, position_only, offset bits), made once.
-    tasks: std::collections::HashMap<(usize, bool, [u64; 3]), OpSpace>,
+    tasks: std::collections::HashMap<TaskKey, OpSpace>,
 }
 
 fn point(model: &core::Model, frame: &str, offset: Option<&Bound<'_, PyAny>>) -> PyResult<OpPoint> {
@@ -140,7 +196,11 @@ impl PyModel {
     /// `mimic`: "independent" (default), "lock" or "refuse".
     #[staticmethod]
     #[pyo3(signature = (path, locked_joints=None, mimic="independent"))]
-    fn from_urdf(path: std::path::PathBuf, locked_joints: Option<&Bound<'_, PyAny>>, mimic: &str) -> PyResult<Self> {
+    fn from_urdf(
+        path: std::path::PathBuf,
+        locked_joints: Option<&Bound<'_, PyAny>>,
+        mimic: &str,
+    ) -> PyResult<Self> {
         let b = ModelBuilder::from_urdf_file(&path).map_err(map_err)?;
         Self::finish(b, locked_joints, mimic)
     }
@@ -148,7 +208,11 @@ impl PyModel {
     /// Loads a URDF from its text (same options as `from_urdf`).
     #[staticmethod]
     #[pyo3(signature = (text, locked_joints=None, mimic="independent"))]
-    fn from_urdf_string(text: &str, locked_joints: Option<&Bound<'_, PyAny>>, mimic: &str) -> PyResult<Self> {
+    fn from_urdf_string(
+        text: &str,
+        locked_joints: Option<&Bound<'_, PyAny>>,
+        mimic: &str,
+    ) -> PyResult<Self> {
         let b = ModelBuilder::from_urdf_str(text).map_err(map_err)?;
         Self::finish(b, locked_joints, mimic)
     }
@@ -168,13 +232,21 @@ impl PyModel {
     /// Joint names in coordinate order.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
-        self.model.joint_names().iter().map(|s| s.to_string()).collect()
+        self.model
+            .joint_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// Frame (link) names.
     #[getter]
     fn frame_names(&self) -> Vec<String> {
-        self.model.frame_names().iter().map(|s| s.to_string()).collect()
+        self.model
+            .frame_names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
     }
 
     /// Lower position limits (-inf for continuous joints).
@@ -206,7 +278,12 @@ impl PyModel {
     }
 
     /// (4, 4) homogeneous pose of `frame` in the base frame at `q`.
-    fn frame_pose<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn frame_pose<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec1(q, "q", self.model.dof())?;
         let id = self.model.frame_id(frame).map_err(map_err)?;
         core::forward_kinematics(&self.model, &mut self.data, &q).map_err(map_err)?;
@@ -224,33 +301,66 @@ impl PyModel {
     /// (6, dof) Jacobian `[v; ω]` of the point at `offset` (frame axes) from `frame`;
     /// `reference`: "world_aligned" (the basic Jacobian J_O, default), "local", "world".
     #[pyo3(signature = (q, frame, offset=None, reference="world_aligned"))]
-    fn jacobian<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, offset: Option<&Bound<'py, PyAny>>, reference: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        offset: Option<&Bound<'py, PyAny>>,
+        reference: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec1(q, "q", self.model.dof())?;
         let p = point(&self.model, frame, offset)?;
         let mut j = DMatrix::zeros(6, self.model.dof());
-        core::frame_jacobian(&self.model, &mut self.data, &q, &p, self::reference(reference)?, &mut j).map_err(map_err)?;
+        core::frame_jacobian(
+            &self.model,
+            &mut self.data,
+            &q,
+            &p,
+            self::reference(reference)?,
+            &mut j,
+        )
+        .map_err(map_err)?;
         Ok(to_np2(py, &j))
     }
 
     /// (6,) `J̇ q̇` of the point, world axes: its classical acceleration at q̈ = 0.
     #[pyo3(signature = (q, v, frame, offset=None))]
-    fn jdot_qdot<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, frame: &str, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn jdot_qdot<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        frame: &str,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.dof();
         let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
         let p = point(&self.model, frame, offset)?;
-        let a = core::frame_bias_acceleration(&self.model, &mut self.data, &q, &v, &p).map_err(map_err)?;
+        let a = core::frame_bias_acceleration(&self.model, &mut self.data, &q, &v, &p)
+            .map_err(map_err)?;
         Ok(to_np1(py, a.as_slice()))
     }
 
     /// (dof, dof) joint-space kinetic energy matrix A(q) (CRBA).
-    fn mass_matrix<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec1(q, "q", self.model.dof())?;
         let a = core::crba(&self.model, &mut self.data, &q).map_err(map_err)?;
         Ok(to_np2(py, a))
     }
 
     /// Inverse dynamics τ = A q̈ + b + g (RNEA).
-    fn rnea<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn rnea<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        a: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.dof();
         let (q, v, a) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(a, "a", n)?);
         let t = core::rnea(&self.model, &mut self.data, &q, &v, &a).map_err(map_err)?;
@@ -258,14 +368,23 @@ impl PyModel {
     }
 
     /// Gravity forces g(q).
-    fn gravity<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn gravity<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = vec1(q, "q", self.model.dof())?;
         let t = core::gravity_forces(&self.model, &mut self.data, &q).map_err(map_err)?;
         Ok(to_np1(py, t.as_slice()))
     }
 
     /// b(q, q̇) + g(q).
-    fn nonlinear_effects<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn nonlinear_effects<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.dof();
         let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
         let t = core::nonlinear_effects(&self.model, &mut self.data, &q, &v).map_err(map_err)?;
@@ -273,7 +392,12 @@ impl PyModel {
     }
 
     /// Coriolis and centrifugal forces b(q, q̇).
-    fn bias_forces<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn bias_forces<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.dof();
         let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
         let t = core::bias_forces(&self.model, &mut self.data, &q, &v).map_err(map_err)?;
@@ -281,7 +405,13 @@ impl PyModel {
     }
 
     /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA).
-    fn aba<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn aba<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.dof();
         let (q, v, tau) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(tau, "tau", n)?);
         let t = core::aba(&self.model, &mut self.data, &q, &v, &tau).map_err(map_err)?;
@@ -290,10 +420,20 @@ impl PyModel {
 
     /// Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame`: (6, 6), or (3, 3) with position_only=True.
     #[pyo3(signature = (q, frame, position_only=false, offset=None))]
-    fn task_inertia<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn task_inertia<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = vec1(q, "q", self.model.dof())?;
         let (mut os, key) = self.opspace(frame, position_only, offset)?;
-        let r = os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err).map(|_| to_np2(py, &os.lambda()));
+        let r = os
+            .compute_lambda(&self.model, &mut self.data, &q)
+            .map_err(map_err)
+            .map(|_| to_np2(py, &os.lambda()));
         self.keep(key, os);
         r
     }
@@ -301,7 +441,15 @@ impl PyModel {
     /// Every operational-space quantity at `frame` in one call: a dict of arrays
     /// `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p`.
     #[pyo3(signature = (q, v, frame, position_only=false, offset=None))]
-    fn operational_space<'py>(&mut self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    fn operational_space<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.model.dof();
         let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
         let (mut os, key) = self.opspace(frame, position_only, offset)?;
@@ -317,22 +465,35 @@ impl PyModel {
     /// Effective masses at the point along `direction` (world, translational):
     /// `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task.
     #[pyo3(signature = (q, frame, direction, offset=None))]
-    fn effective_mass(&mut self, q: &Bound<'_, PyAny>, frame: &str, direction: &Bound<'_, PyAny>, offset: Option<&Bound<'_, PyAny>>) -> PyResult<(f64, f64)> {
+    fn effective_mass(
+        &mut self,
+        q: &Bound<'_, PyAny>,
+        frame: &str,
+        direction: &Bound<'_, PyAny>,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(f64, f64)> {
         let q = vec1(q, "q", self.model.dof())?;
         let u = vec1(direction, "direction", 3)?;
         let (mut os, key) = self.opspace(frame, true, offset)?;
-        let r = os.compute_lambda(&self.model, &mut self.data, &q).map_err(map_err).and_then(|_| {
-            Ok((
-                os.effective_mass_moving_along(&u).map_err(map_err)?,
-                os.effective_mass_pushed_along(&u).map_err(map_err)?,
-            ))
-        });
+        let r = os
+            .compute_lambda(&self.model, &mut self.data, &q)
+            .map_err(map_err)
+            .and_then(|_| {
+                Ok((
+                    os.effective_mass_moving_along(&u).map_err(map_err)?,
+                    os.effective_mass_pushed_along(&u).map_err(map_err)?,
+                ))
+            });
         self.keep(key, os);
         r
     }
     /// A(q) for each row of `qs` (N, dof) → (N, dof, dof); the GIL is released and the
     /// rows are spread over all cores.
-    fn mass_matrix_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn mass_matrix_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let n = self.model.dof();
         let qs = mat2(qs, "qs", n)?;
         let count = qs.nrows();
@@ -343,56 +504,86 @@ impl PyModel {
             out.par_chunks_mut(n * n)
                 .zip(flat_q.par_chunks(n))
                 .with_min_len(64)
-                .try_for_each_init(|| Data::new(model), |data, (dst, q)| {
-                    let a = core::crba(model, data, q)?;
-                    // A is symmetric: its column-major storage is its row-major one.
-                    dst.copy_from_slice(a.as_slice());
-                    Ok(())
-                })
+                .try_for_each_init(
+                    || Data::new(model),
+                    |data, (dst, q)| {
+                        let a = core::crba(model, data, q)?;
+                        // A is symmetric: its column-major storage is its row-major one.
+                        dst.copy_from_slice(a.as_slice());
+                        Ok(())
+                    },
+                )
         });
         res.map_err(map_err)?;
-        Ok(Array3::from_shape_vec((count, n, n), out).map_err(|e| PyValueError::new_err(e.to_string()))?.into_pyarray(py))
+        Ok(Array3::from_shape_vec((count, n, n), out)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?
+            .into_pyarray(py))
     }
 
     /// The `operational_space` dict for each row of `qs`, `vs` (N, dof): stacked arrays
     /// with a leading N axis. GIL released, rows spread over all cores.
     #[pyo3(signature = (qs, vs, frame, position_only=false, offset=None))]
-    fn operational_space_batch<'py>(&self, py: Python<'py>, qs: &Bound<'py, PyAny>, vs: &Bound<'py, PyAny>, frame: &str, position_only: bool, offset: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    fn operational_space_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        vs: &Bound<'py, PyAny>,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let n = self.model.dof();
         let qs = mat2(qs, "qs", n)?;
         let vs = mat2(vs, "vs", n)?;
         if qs.nrows() != vs.nrows() {
-            return Err(dim_err(format!("qs has {} rows but vs has {}", qs.nrows(), vs.nrows())));
+            return Err(dim_err(format!(
+                "qs has {} rows but vs has {}",
+                qs.nrows(),
+                vs.nrows()
+            )));
         }
         let p = point(&self.model, frame, offset)?;
-        let task = if position_only { Task::position(p) } else { Task::pose(p) };
+        let task = if position_only {
+            Task::position(p)
+        } else {
+            Task::pose(p)
+        };
         let proto = OpSpace::new(&self.model, task).map_err(map_err)?;
         let m = proto.dim();
         let model = &self.model;
-        let pairs: Vec<(Vec<f64>, Vec<f64>)> = qs.outer_iter().zip(vs.outer_iter()).map(|(a, b)| (a.to_vec(), b.to_vec())).collect();
+        let pairs: Vec<(Vec<f64>, Vec<f64>)> = qs
+            .outer_iter()
+            .zip(vs.outer_iter())
+            .map(|(a, b)| (a.to_vec(), b.to_vec()))
+            .collect();
         let out: Result<Vec<Vec<f64>>, core::Error> = py.detach(|| {
-            pairs.par_iter()
-                .map_init(|| (Data::new(model), proto.clone()), |(data, os), (q, v)| {
-                    os.compute(model, data, q, v)?;
-                    let mut row = Vec::with_capacity(n * n * 2 + 3 * m * n + m * m + 2 * n + 3 * m);
-                    let push = |row: &mut Vec<f64>, mtx: &DMatrix<f64>| {
-                        for i in 0..mtx.nrows() {
-                            for j in 0..mtx.ncols() {
-                                row.push(mtx[(i, j)]);
+            pairs
+                .par_iter()
+                .map_init(
+                    || (Data::new(model), proto.clone()),
+                    |(data, os), (q, v)| {
+                        os.compute(model, data, q, v)?;
+                        let mut row =
+                            Vec::with_capacity(n * n * 2 + 3 * m * n + m * m + 2 * n + 3 * m);
+                        let push = |row: &mut Vec<f64>, mtx: &DMatrix<f64>| {
+                            for i in 0..mtx.nrows() {
+                                for j in 0..mtx.ncols() {
+                                    row.push(mtx[(i, j)]);
+                                }
                             }
-                        }
-                    };
-                    push(&mut row, data.mass_matrix());
-                    push(&mut row, os.jacobian());
-                    push(&mut row, &os.lambda());
-                    push(&mut row, os.jbar());
-                    push(&mut row, os.null_space_transpose());
-                    row.extend_from_slice(os.bias().as_slice());
-                    row.extend_from_slice(os.gravity().as_slice());
-                    row.extend_from_slice(os.mu());
-                    row.extend_from_slice(os.p());
-                    Ok(row)
-                })
+                        };
+                        push(&mut row, data.mass_matrix());
+                        push(&mut row, os.jacobian());
+                        push(&mut row, &os.lambda());
+                        push(&mut row, os.jbar());
+                        push(&mut row, os.null_space_transpose());
+                        row.extend_from_slice(os.bias().as_slice());
+                        row.extend_from_slice(os.gravity().as_slice());
+                        row.extend_from_slice(os.mu());
+                        row.extend_from_slice(os.p());
+                        Ok(row)
+                    },
+                )
                 .collect()
         });
         let out = out.map_err(map_err)?;
@@ -419,7 +610,8 @@ impl PyModel {
             offset_in_row += size;
             let mut full = vec![count];
             full.extend(shape);
-            let arr = numpy::ndarray::ArrayD::from_shape_vec(full, flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let arr = numpy::ndarray::ArrayD::from_shape_vec(full, flat)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
             d.set_item(name, arr.into_pyarray(py))?;
         }
         Ok(d)
@@ -431,12 +623,20 @@ impl PyModel {
 }
 
 impl PyModel {
-    fn finish(mut b: ModelBuilder, locked: Option<&Bound<'_, PyAny>>, mimic: &str) -> PyResult<Self> {
+    fn finish(
+        mut b: ModelBuilder,
+        locked: Option<&Bound<'_, PyAny>>,
+        mimic: &str,
+    ) -> PyResult<Self> {
         b = b.mimic_policy(match mimic {
             "independent" => MimicPolicy::Independent,
             "lock" => MimicPolicy::Lock,
             "refuse" => MimicPolicy::Refuse,
-            other => return Err(PyValueError::new_err(format!("mimic must be 'independent', 'lock' or 'refuse', got '{other}'"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "mimic must be 'independent', 'lock' or 'refuse', got '{other}'"
+                )))
+            }
         });
         if let Some(l) = locked {
             if let Ok(d) = l.cast::<PyDict>() {
@@ -451,17 +651,38 @@ impl PyModel {
         }
         let model = b.build().map_err(map_err)?;
         let data = Data::new(&model);
-        Ok(Self { model, data, tasks: Default::default() })
+        Ok(Self {
+            model,
+            data,
+            tasks: Default::default(),
+        })
     }
 
     /// The cached workspace of a task (taken out of the cache; put back with `keep`).
-    fn opspace(&mut self, frame: &str, position_only: bool, offset: Option<&Bound<'_, PyAny>>) -> PyResult<(OpSpace, (usize, bool, [u64; 3]))> {
+    fn opspace(
+        &mut self,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(OpSpace, TaskKey)> {
         let p = point(&self.model, frame, offset)?;
-        let key = (p.frame, position_only, [p.offset.x.to_bits(), p.offset.y.to_bits(), p.offset.z.to_bits()]);
+        let key = (
+            p.frame,
+            position_only,
+            [
+                p.offset.x.to_bits(),
+                p.offset.y.to_bits(),
+                p.offset.z.to_bits(),
+            ],
+        );
         if let Some(os) = self.tasks.remove(&key) {
             return Ok((os, key));
         }
-        let task = if position_only { Task::position(p) } else { Task::pose(p) };
+        let task = if position_only {
+            Task::position(p)
+        } else {
+            Task::pose(p)
+        };
         Ok((OpSpace::new(&self.model, task).map_err(map_err)?, key))
     }
 
@@ -480,7 +701,7 @@ impl PyModel {
         Ok(d)
     }
 
-    fn keep(&mut self, key: (usize, bool, [u64; 3]), os: OpSpace) {
+    fn keep(&mut self, key: TaskKey, os: OpSpace) {
         if self.tasks.len() < 64 {
             self.tasks.insert(key, os);
         }
@@ -558,9 +779,21 @@ impl PyMacroMini {
     /// `split`: the name of the first mini joint; `frame`: the operational point's link.
     #[new]
     #[pyo3(signature = (model, frame, split, position_only=false, offset=None))]
-    fn new(model: &PyModel, frame: &str, split: &str, position_only: bool, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(
+        model: &PyModel,
+        frame: &str,
+        split: &str,
+        position_only: bool,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let p = point(&model.model, frame, offset)?;
-        let inner = CoreMacroMini::new(&model.model, p, Split::Joint(split.to_string()), position_only).map_err(map_err)?;
+        let inner = CoreMacroMini::new(
+            &model.model,
+            p,
+            Split::Joint(split.to_string()),
+            position_only,
+        )
+        .map_err(map_err)?;
         Ok(Self { inner })
     }
 
@@ -587,7 +820,10 @@ impl PyMacroMini {
     /// masses along the world direction.
     fn effective_masses(&self, direction: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64, f64)> {
         let u = vec1(direction, "direction", 3)?;
-        let m = self.inner.effective_masses(&Vector3::new(u[0], u[1], u[2])).map_err(map_err)?;
+        let m = self
+            .inner
+            .effective_masses(&Vector3::new(u[0], u[1], u[2]))
+            .map_err(map_err)?;
         Ok((m[0], m[1], m[2], m[3]))
     }
 }
@@ -598,8 +834,18 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", py.get_type::<Error>())?;
     m.add("UrdfError", py.get_type::<UrdfError>())?;
     m.add("SingularError", py.get_type::<SingularError>())?;
-    let dim = derived(py, "DimensionError", "A wrong shape or length, or a NaN/inf input.", py.get_type::<PyValueError>())?;
-    let unk = derived(py, "UnknownNameError", "A frame, joint or link name that the model does not have.", py.get_type::<PyLookupError>())?;
+    let dim = derived(
+        py,
+        "DimensionError",
+        "A wrong shape or length, or a NaN/inf input.",
+        py.get_type::<PyValueError>(),
+    )?;
+    let unk = derived(
+        py,
+        "UnknownNameError",
+        "A frame, joint or link name that the model does not have.",
+        py.get_type::<PyLookupError>(),
+    )?;
     m.add("DimensionError", dim.bind(py))?;
     m.add("UnknownNameError", unk.bind(py))?;
     let _ = DIMENSION_ERROR.set(py, dim);
