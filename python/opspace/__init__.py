@@ -12,24 +12,34 @@ are new float64 NumPy arrays (copies). ``q``, ``v``, ``a``, ``tau`` follow
 """
 
 from ._native import (
+    Controller,
     DimensionError,
     Error,
     MacroMini,
     MacroMiniResult,
     Model,
     SingularError,
+    Testbed,
     UnknownNameError,
     UrdfError,
+    scenario_dextrous_coordination,
+    scenario_dynamic_consistency,
+    scenario_effective_mass,
 )
 
 __all__ = [
+    "Controller",
     "DimensionError",
     "Error",
     "MacroMini",
     "MacroMiniResult",
     "Model",
     "SingularError",
+    "Testbed",
     "UnknownNameError",
     "UrdfError",
+    "scenario_dextrous_coordination",
+    "scenario_dynamic_consistency",
+    "scenario_effective_mass",
 ]
 __version__ = "0.1.0"

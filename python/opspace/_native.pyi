@@ -1,7 +1,7 @@
 """Type stubs of the native module (kept by hand, checked by mypy.stubtest)."""
 
 from os import PathLike
-from typing import Mapping, Sequence, Union
+from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -11,6 +11,11 @@ _ArrayLike = npt.ArrayLike
 _F64 = npt.NDArray[np.float64]
 
 __all__ = [
+    "Controller",
+    "Testbed",
+    "scenario_dextrous_coordination",
+    "scenario_dynamic_consistency",
+    "scenario_effective_mass",
     "DimensionError",
     "Error",
     "MacroMini",
@@ -131,3 +136,53 @@ class MacroMini:
     def n_mini(self) -> int: ...
     def analyze(self, q: _ArrayLike) -> MacroMiniResult: ...
     def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]: ...
+
+@final
+class Controller:
+    def __new__(
+        cls,
+        model: Model,
+        frame: str,
+        position_only: bool = False,
+        offset: _ArrayLike | None = None,
+        gains: tuple[float, float] = ...,
+        projector: str = "consistent",
+        damping: float | None = None,
+    ) -> Controller: ...
+    def add_dextrous(self, joints: Sequence[int], gain: float, mass_weighted: bool = False) -> None: ...
+    def add_joint_limits(self, gain: float, influence: float) -> None: ...
+    def add_damping(self, gain: float, mass_weighted: bool = True) -> None: ...
+    def add_posture(self, reference: _ArrayLike, gain: float) -> None: ...
+    def monitor_joints(self, joints: Sequence[int]) -> None: ...
+    def step(
+        self,
+        q: _ArrayLike,
+        v: _ArrayLike,
+        position: _ArrayLike,
+        rotation: _ArrayLike,
+        velocity: _ArrayLike | None = None,
+        acceleration: _ArrayLike | None = None,
+        extra: _ArrayLike | None = None,
+    ) -> _F64: ...
+    @property
+    def diagnostics(self) -> dict[str, float]: ...
+
+@final
+class Testbed:
+    def __new__(cls, model: Model, dt: float = 1e-3, limits: bool = False) -> Testbed: ...
+    def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None: ...
+    def step(self, tau: _ArrayLike) -> None: ...
+    @property
+    def q(self) -> _F64: ...
+    @property
+    def qd(self) -> _F64: ...
+    @property
+    def time(self) -> float: ...
+
+def scenario_dynamic_consistency(
+    model: Model, frame: str, duration: float = 2.0, amplitude: float = 20.0, dt: float = 1e-3
+) -> dict[str, Any]: ...
+def scenario_dextrous_coordination(
+    model: Model, frame: str, first_mini_joint: str, displacement: _ArrayLike, duration: float = 3.0, k_d: float = 100.0
+) -> dict[str, Any]: ...
+def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: _ArrayLike) -> dict[str, Any]: ...

@@ -8,8 +8,11 @@
 
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2};
-use opspace_core::control::{MacroMini as CoreMacroMini, MacroMiniAnalysis, OpSpace, Split, Task};
-use opspace_core::nalgebra::{DMatrix, Vector3};
+use opspace_core::control::{
+    Controller, Gains, MacroMini as CoreMacroMini, MacroMiniAnalysis, NullSpaceObjective, OpSpace,
+    Projector, Regularization, Split, Target, Task,
+};
+use opspace_core::nalgebra::{DMatrix, Matrix3, Vector3, Vector6};
 use opspace_core::{self as core, Data, MimicPolicy, ModelBuilder, OpPoint, ReferenceFrame};
 use pyo3::exceptions::{PyException, PyLookupError, PyValueError};
 use pyo3::prelude::*;
@@ -828,6 +831,366 @@ impl PyMacroMini {
     }
 }
 
+/// The operational-space controller with dextrous dynamic coordination (paper §4).
+///
+/// >>> ctl = opspace.Controller(model, "tool", gains=(15.0, 15.0))
+/// >>> ctl.add_dextrous(list(range(3, 9)), 100.0)
+/// >>> tau = ctl.step(q, v, position, rotation)
+#[pyclass(name = "Controller", module = "opspace")]
+pub struct PyController {
+    model: core::Model,
+    data: Data,
+    ctl: Option<Controller>,
+}
+
+fn target(
+    position: &Bound<'_, PyAny>,
+    rotation: &Bound<'_, PyAny>,
+    velocity: Option<&Bound<'_, PyAny>>,
+    acceleration: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Target> {
+    let p = vec1(position, "position", 3)?;
+    let np = rotation.py().import("numpy")?;
+    let r = np.call_method1("ascontiguousarray", (rotation, "float64"))?;
+    let shape: Vec<usize> = r.getattr("shape")?.extract()?;
+    if shape != [3, 3] {
+        return Err(dim_err(format!(
+            "argument 'rotation' must have shape (3, 3), got {shape:?}"
+        )));
+    }
+    let r: PyReadonlyArray2<f64> = r.extract()?;
+    let r = r.as_array();
+    let rot = Matrix3::from_fn(|i, j| r[(i, j)]);
+    let six = |x: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Vector6<f64>> {
+        match x {
+            Some(x) => Ok(Vector6::from_column_slice(&vec1(x, name, 6)?)),
+            None => Ok(Vector6::zeros()),
+        }
+    };
+    Ok(Target {
+        position: Vector3::new(p[0], p[1], p[2]),
+        rotation: rot,
+        velocity: six(velocity, "velocity")?,
+        acceleration: six(acceleration, "acceleration")?,
+    })
+}
+
+impl PyController {
+    fn with(&mut self, f: impl FnOnce(Controller) -> PyResult<Controller>) -> PyResult<()> {
+        let c = self
+            .ctl
+            .take()
+            .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+        match f(c) {
+            Ok(c) => {
+                self.ctl = Some(c);
+                Ok(())
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+#[pymethods]
+impl PyController {
+    /// `gains`: natural frequencies (position, orientation) in rad/s, critically damped;
+    /// `projector`: "consistent" (Nᵀ, default) or "pseudoinverse" (I − JᵀJ⁺ᵀ);
+    /// `damping`: δ of a damped Λ near singularities (None: singular tasks raise).
+    #[new]
+    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", damping=None))]
+    fn new(
+        model: &PyModel,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'_, PyAny>>,
+        gains: (f64, f64),
+        projector: &str,
+        damping: Option<f64>,
+    ) -> PyResult<Self> {
+        let p = point(&model.model, frame, offset)?;
+        let task = if position_only {
+            Task::position(p)
+        } else {
+            Task::pose(p)
+        };
+        let proj = match projector {
+            "consistent" => Projector::DynamicallyConsistent,
+            "pseudoinverse" => Projector::Pseudoinverse,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "projector must be 'consistent' or 'pseudoinverse', got '{other}'"
+                )))
+            }
+        };
+        let mut ctl = Controller::new(&model.model, task)
+            .map_err(map_err)?
+            .with_gains(Gains::critically_damped(gains.0, gains.1))
+            .with_projector(proj);
+        if let Some(delta) = damping {
+            ctl = ctl.with_regularization(Regularization::Damped { delta });
+        }
+        Ok(Self {
+            model: model.model.clone(),
+            data: Data::new(&model.model),
+            ctl: Some(ctl),
+        })
+    }
+
+    /// Adds the dextrous potential of Eq. 14 over `joints` (indices).
+    #[pyo3(signature = (joints, gain, mass_weighted=false))]
+    fn add_dextrous(&mut self, joints: Vec<usize>, gain: f64, mass_weighted: bool) -> PyResult<()> {
+        let o = NullSpaceObjective::dextrous(&self.model, &joints, gain).map_err(map_err)?;
+        let o = if mass_weighted { o.mass_weighted() } else { o };
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Adds joint-limit avoidance (acting within `influence` of a limit).
+    fn add_joint_limits(&mut self, gain: f64, influence: f64) -> PyResult<()> {
+        let o = NullSpaceObjective::joint_limits(&self.model, gain, influence).map_err(map_err)?;
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
+    #[pyo3(signature = (gain, mass_weighted=true))]
+    fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
+        let o = NullSpaceObjective::damping(gain);
+        let o = if mass_weighted { o.mass_weighted() } else { o };
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Adds attraction to a posture.
+    fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
+        let r = vec1(reference, "reference", self.model.dof())?;
+        let o = NullSpaceObjective::posture(&self.model, &r, gain).map_err(map_err)?;
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Joints whose distance to mid-range the diagnostics report.
+    fn monitor_joints(&mut self, joints: Vec<usize>) -> PyResult<()> {
+        let model = self.model.clone();
+        self.with(|c| c.monitor_joints(&model, &joints).map_err(map_err))
+    }
+
+    /// One control step: the joint torques Γ toward the target pose (and twist,
+    /// acceleration `[v; ω]`, world axes); `extra` is added to Γ₀ before projection.
+    #[pyo3(signature = (q, v, position, rotation, velocity=None, acceleration=None, extra=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        position: &Bound<'py, PyAny>,
+        rotation: &Bound<'py, PyAny>,
+        velocity: Option<&Bound<'py, PyAny>>,
+        acceleration: Option<&Bound<'py, PyAny>>,
+        extra: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let t = target(position, rotation, velocity, acceleration)?;
+        let extra = match extra {
+            Some(e) => Some(vec1(e, "extra", n)?),
+            None => None,
+        };
+        let ctl = self
+            .ctl
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+        let tau = ctl
+            .step_with(&self.model, &mut self.data, &q, &v, &t, extra.as_deref())
+            .map_err(map_err)?;
+        Ok(to_np1(py, tau.as_slice()))
+    }
+
+    /// Diagnostics of the last step.
+    #[getter]
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        if let Some(c) = &self.ctl {
+            let g = c.diagnostics();
+            d.set_item("position_error", g.position_error)?;
+            d.set_item("orientation_error", g.orientation_error)?;
+            d.set_item("lambda_rcond", g.lambda_rcond)?;
+            d.set_item("max_mid_range_distance", g.max_mid_range_distance)?;
+            d.set_item("mean_mid_range_distance", g.mean_mid_range_distance)?;
+        }
+        Ok(d)
+    }
+}
+
+/// The rapier testbed: the same model simulated under joint torques.
+#[pyclass(name = "Testbed", module = "opspace", unsendable)]
+pub struct PyTestbed {
+    tb: opspace_sim::Testbed,
+}
+
+fn sim_err(e: opspace_sim::SimError) -> PyErr {
+    match e {
+        opspace_sim::SimError::Model(e) => map_err(e),
+        opspace_sim::SimError::Dimension { .. } => dim_err(e.to_string()),
+        opspace_sim::SimError::Build(m) => Error::new_err(m),
+    }
+}
+
+#[pymethods]
+impl PyTestbed {
+    /// `limits`: enforce the model's joint limits in rapier.
+    #[new]
+    #[pyo3(signature = (model, dt=1e-3, limits=false))]
+    fn new(model: &PyModel, dt: f64, limits: bool) -> PyResult<Self> {
+        let tb = if limits {
+            opspace_sim::Testbed::with_limits(&model.model, dt)
+        } else {
+            opspace_sim::Testbed::new(&model.model, dt)
+        };
+        Ok(Self {
+            tb: tb.map_err(sim_err)?,
+        })
+    }
+
+    /// Sets joint positions and velocities.
+    fn set_state(&mut self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n = self.tb.dof();
+        self.tb
+            .set_state(&vec1(q, "q", n)?, &vec1(v, "v", n)?)
+            .map_err(sim_err)
+    }
+
+    /// One step under joint torques.
+    fn step(&mut self, tau: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n = self.tb.dof();
+        self.tb.step(&vec1(tau, "tau", n)?).map_err(sim_err)
+    }
+
+    /// Joint positions.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.tb.q())
+    }
+
+    /// Joint velocities.
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.tb.qd())
+    }
+
+    /// Simulated time.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.tb.time()
+    }
+}
+
+fn scenario_dict<'py>(
+    py: Python<'py>,
+    r: &opspace_sim::ScenarioResult,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", &r.name)?;
+    let summary = PyDict::new(py);
+    for (k, v) in &r.summary {
+        summary.set_item(k, v)?;
+    }
+    d.set_item("summary", summary)?;
+    let runs = PyDict::new(py);
+    for (label, s) in &r.runs {
+        let run = PyDict::new(py);
+        let rows = |x: &Vec<Vec<f64>>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let cols = x.first().map(|r| r.len()).unwrap_or(0);
+            let flat: Vec<f64> = x.iter().flatten().copied().collect();
+            Ok(Array2::from_shape_vec((x.len(), cols), flat)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?
+                .into_pyarray(py))
+        };
+        run.set_item("t", to_np1(py, &s.t))?;
+        run.set_item("q", rows(&s.q)?)?;
+        run.set_item("qd", rows(&s.qd)?)?;
+        run.set_item("tau", rows(&s.tau)?)?;
+        run.set_item(
+            "ee_position",
+            rows(&s.ee_position.iter().map(|x| x.to_vec()).collect())?,
+        )?;
+        run.set_item(
+            "ee_velocity",
+            rows(&s.ee_velocity.iter().map(|x| x.to_vec()).collect())?,
+        )?;
+        run.set_item("task_error", to_np1(py, &s.task_error))?;
+        run.set_item("mid_range", to_np1(py, &s.mid_range))?;
+        runs.set_item(label, run)?;
+    }
+    d.set_item("runs", runs)?;
+    Ok(d)
+}
+
+/// Testbed scenario 1 (see the Rust `opspace_sim::scenarios` docs): a dict with
+/// `name`, `summary` and `runs` (time series as arrays).
+#[pyfunction]
+#[pyo3(signature = (model, frame, duration=2.0, amplitude=20.0, dt=1e-3))]
+fn scenario_dynamic_consistency<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    duration: f64,
+    amplitude: f64,
+    dt: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = py
+        .detach(|| {
+            opspace_sim::scenarios::dynamic_consistency(
+                &model.model,
+                frame,
+                duration,
+                amplitude,
+                dt,
+            )
+        })
+        .map_err(sim_err)?;
+    scenario_dict(py, &r)
+}
+
+/// Testbed scenario 2: dextrous coordination along a line, with and without V_dextrous.
+#[pyfunction]
+#[pyo3(signature = (model, frame, first_mini_joint, displacement, duration=3.0, k_d=100.0))]
+fn scenario_dextrous_coordination<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: &str,
+    displacement: &Bound<'py, PyAny>,
+    duration: f64,
+    k_d: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = vec1(displacement, "displacement", 3)?;
+    let r = py
+        .detach(|| {
+            opspace_sim::scenarios::dextrous_coordination(
+                &model.model,
+                frame,
+                first_mini_joint,
+                Vector3::new(d[0], d[1], d[2]),
+                duration,
+                k_d,
+            )
+        })
+        .map_err(sim_err)?;
+    scenario_dict(py, &r)
+}
+
+/// Testbed scenario 3: effective mass measured by pushing, against the predictions.
+#[pyfunction]
+fn scenario_effective_mass<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: &str,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = vec1(q, "q", model.model.dof())?;
+    let r = opspace_sim::scenarios::effective_mass(&model.model, frame, first_mini_joint, &q)
+        .map_err(sim_err)?;
+    scenario_dict(py, &r)
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -853,5 +1216,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_class::<PyMacroMini>()?;
     m.add_class::<PyMacroMiniResult>()?;
+    m.add_class::<PyController>()?;
+    m.add_class::<PyTestbed>()?;
+    m.add_function(wrap_pyfunction!(scenario_dynamic_consistency, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_dextrous_coordination, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_effective_mass, m)?)?;
     Ok(())
 }

@@ -1,0 +1,59 @@
+"""The controller and the rapier testbed through Python."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import opspace
+from conftest import ROBOTS
+
+
+def nine() -> opspace.Model:
+    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+
+
+def test_controller_tracks_in_the_testbed() -> None:
+    m = nine()
+    ctl = opspace.Controller(m, "tool", gains=(15.0, 15.0), damping=1e-3)
+    mini = list(range(m.joint_index("mini_joint1"), m.dof))
+    ctl.add_dextrous(mini, 100.0)
+    ctl.add_damping(10.0)
+    ctl.monitor_joints(mini)
+    q0 = m.neutral()
+    pose = m.frame_pose(q0, "tool")
+    tb = opspace.Testbed(m, dt=1e-3, limits=True)
+    tb.set_state(q0, np.zeros(m.dof))
+    goal = pose[:3, 3] + np.array([0.05, 0.02, -0.03])
+    for _ in range(1500):
+        tau = ctl.step(tb.q, tb.qd, goal, pose[:3, :3])
+        tb.step(tau)
+    d = ctl.diagnostics
+    assert d["position_error"] < 1e-3, d
+    assert d["max_mid_range_distance"] < 1.0
+    assert abs(tb.time - 1.5) < 1e-9
+
+
+def test_controller_rejects_bad_targets() -> None:
+    m = nine()
+    ctl = opspace.Controller(m, "tool")
+    q = m.neutral()
+    with pytest.raises(opspace.DimensionError, match=r"rotation.*\(3, 3\)"):
+        ctl.step(q, np.zeros(9), [0, 0, 1], np.eye(2))
+    with pytest.raises(opspace.DimensionError, match="non-finite"):
+        ctl.step(q, np.zeros(9), [0, np.nan, 1], np.eye(3))
+    with pytest.raises(ValueError, match="projector"):
+        opspace.Controller(m, "tool", projector="other")
+
+
+def test_scenarios_return_summaries_and_time_series() -> None:
+    m = nine()
+    r = opspace.scenario_effective_mass(m, "tool", "mini_joint1", m.neutral())
+    s = r["summary"]
+    assert abs(s["x.measured_kg"] - s["x.predicted_whole_kg"]) < 1e-3 * s["x.predicted_whole_kg"]
+    assert s["x.macro_with_rigid_mini_kg"] > 10 * s["x.measured_kg"]
+    d = opspace.scenario_dynamic_consistency(m, "tool", duration=0.5, amplitude=2.0)
+    runs = d["runs"]
+    assert set(runs) == {"undisturbed", "null_space_consistent", "null_space_pseudoinverse"}
+    assert runs["undisturbed"]["q"].shape == (500, 9) and runs["undisturbed"]["ee_position"].shape == (500, 3)
+    assert d["summary"]["deviation_consistent_m"] < 0.1 * d["summary"]["deviation_pseudoinverse_m"]
