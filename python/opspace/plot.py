@@ -1,0 +1,69 @@
+"""Optional plotting helpers (``pip install opspace[plot]`` for matplotlib).
+
+>>> import opspace, opspace.plot
+>>> m = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
+>>> r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.neutral())
+>>> fig = opspace.plot.inertia_ellipsoids(r)          # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from typing import Any, Iterable
+
+import numpy as np
+
+
+def _plt() -> Any:
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as e:  # pragma: no cover - exercised only without matplotlib
+        raise ImportError("opspace.plot needs matplotlib: pip install 'opspace[plot]'") from e
+    return plt
+
+
+def ellipsoid_points(block: np.ndarray, n: int = 24) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Surface of the inertia ellipsoid ``{x : xᵀ Λ⁻¹ x = 1}`` of a 3×3 block: its semi-axes
+    are the eigenvectors of Λ scaled by the square roots of the eigenvalues (the radius
+    along ``u`` is the square root of the mass felt moving along ``u``)."""
+    vals, vecs = np.linalg.eigh(np.asarray(block, dtype=float))
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n))
+    sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
+    pts = np.einsum("ij,j,jkl->ikl", vecs, np.sqrt(np.maximum(vals, 0.0)), sphere)
+    return pts[0], pts[1], pts[2]
+
+
+def inertia_ellipsoids(result: Any, ax: Any = None) -> Any:
+    """The translational inertia ellipsoid of the whole system (Λ_O) against the mini's
+    alone (ΩΛ_m(O)Ωᵀ), from a ``MacroMiniResult``. Returns the figure."""
+    plt = _plt()
+    if ax is None:
+        fig = plt.figure()
+        ax = fig.add_subplot(projection="3d")
+    else:
+        fig = ax.figure
+    for block, label, color in [
+        (result.lambda_m_world[:3, :3], "mini alone", "tab:orange"),
+        (result.lambda_o[:3, :3], "macro + mini", "tab:blue"),
+    ]:
+        x, y, z = ellipsoid_points(block)
+        ax.plot_wireframe(x, y, z, color=color, linewidth=0.5, label=label)
+    ax.set_xlabel("x (√kg)")
+    ax.set_ylabel("y (√kg)")
+    ax.set_zlabel("z (√kg)")
+    ax.legend()
+    return fig
+
+
+def scenario(result: dict[str, Any], keys: Iterable[str] = ("task_error", "mid_range")) -> Any:
+    """The time series of a testbed scenario's runs, one panel per key. Returns the figure."""
+    plt = _plt()
+    keys = list(keys)
+    fig, axes = plt.subplots(len(keys), 1, sharex=True, squeeze=False)
+    for ax, key in zip(axes[:, 0], keys):
+        for label, run in result["runs"].items():
+            ax.plot(run["t"], run[key], label=label)
+        ax.set_ylabel(key)
+        ax.legend()
+    axes[-1, 0].set_xlabel("t (s)")
+    fig.suptitle(result.get("name", ""))
+    return fig
