@@ -1,0 +1,156 @@
+//! The command line on the bundled robots and on a real URDF: exit codes, --json output
+//! that parses, one-line errors, and the demo (the README's first command).
+
+use std::process::Command;
+
+fn opspace(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_opspace"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn inspect_lists_the_tree_and_the_problems() {
+    let (code, out, _) = opspace(&["inspect", "robots/panda.urdf"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("9 DoF") && out.contains("panda_joint4") && out.contains("mimics"),
+        "{out}"
+    );
+    let (code, out, _) = opspace(&["inspect", "robots/talos.urdf", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["dof"], 44);
+    assert_eq!(v["joints"].as_array().unwrap().len(), 44);
+}
+
+#[test]
+fn inertia_reports_theorem_1_and_parses_as_json() {
+    let (code, out, _) = opspace(&[
+        "inertia",
+        "robots/spatial_9dof.urdf",
+        "--frame",
+        "tool",
+        "--split",
+        "mini_joint1",
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ratios = v["analysis"]["ratios"].as_array().unwrap();
+    let bounds = v["analysis"]["lower_bounds"].as_array().unwrap();
+    for (r, b) in ratios.iter().zip(bounds) {
+        let (r, b) = (r.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!(r <= 1.0 + 1e-9 && r >= b * (1.0 - 1e-9));
+    }
+    assert!(v["effective_masses"]["x"]["whole_pushed"].as_f64().unwrap() > 0.0);
+    let (code, out, _) = opspace(&[
+        "inertia",
+        "robots/spatial_9dof.urdf",
+        "--frame",
+        "tool",
+        "--split",
+        "mini_joint1",
+        "--samples",
+        "50",
+        "--seed",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["ratio_stats"].as_array().unwrap().len(), 6);
+    let (code, out, _) = opspace(&[
+        "inertia",
+        "robots/xarm7.urdf",
+        "--frame",
+        "link7",
+        "--split",
+        "joint2",
+        "--q",
+        "0,0.3,0.1,0.8,0.2,1.0,0.3",
+    ]);
+    assert_eq!(code, 0, "{out}");
+}
+
+#[test]
+fn errors_are_one_line_with_a_non_zero_exit() {
+    let dir = std::env::temp_dir().join(format!("opspace-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.urdf");
+    std::fs::write(&bad, "<robot name='x'><link name='a'></robot>").unwrap();
+    let (code, _, err) = opspace(&["inspect", bad.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.starts_with("opspace: error: malformed URDF"), "{err}");
+    let (code, _, err) = opspace(&[
+        "inertia",
+        "robots/spatial_9dof.urdf",
+        "--frame",
+        "tool",
+        "--split",
+        "macro_waist",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("n_M ≥ 1"), "{err}");
+    let (code, _, err) = opspace(&[
+        "inertia",
+        "robots/spatial_9dof.urdf",
+        "--frame",
+        "nope",
+        "--split",
+        "mini_joint1",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("unknown frame 'nope'"), "{err}");
+    let (code, _, _) = opspace(&["inertia", "robots/spatial_9dof.urdf"]);
+    assert_eq!(code, 2, "a usage error");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn simulate_writes_csv_and_the_demo_runs() {
+    let dir = std::env::temp_dir().join(format!("opspace-cli-sim-{}", std::process::id()));
+    let (code, out, _) = opspace(&["simulate", "effective-mass", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("x.measured_kg"));
+    assert!(dir.join("effective_mass_summary.json").exists());
+    let (code, out, _) = opspace(&[
+        "simulate",
+        "dynamic-consistency",
+        "--duration",
+        "0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}");
+    let csv = std::fs::read_to_string(dir.join("dynamic_consistency_undisturbed.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 501);
+    let demo = dir.join("demo");
+    let (code, out, _) = opspace(&["demo", "--out", demo.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    for claim in [
+        "[Theorem 1]",
+        "[Corollary 2]",
+        "[Reduced effective inertia",
+        "[Prismatic",
+        "[Dynamic consistency",
+        "[Dextrous coordination",
+    ] {
+        assert!(out.contains(claim), "{claim} missing from the demo report");
+    }
+    assert!(
+        demo.join("report.txt").exists()
+            && demo
+                .join("dextrous_coordination_with_dextrous.csv")
+                .exists()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
