@@ -25,6 +25,7 @@ from ._native import (
     scenario_dextrous_coordination,
     scenario_dynamic_consistency,
     scenario_effective_mass,
+    scenario_prismatic_sweep,
 )
 
 __all__ = [
@@ -41,5 +42,6 @@ __all__ = [
     "scenario_dextrous_coordination",
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
+    "scenario_prismatic_sweep",
 ]
 __version__ = "0.1.0"

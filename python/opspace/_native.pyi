@@ -16,6 +16,7 @@ __all__ = [
     "scenario_dextrous_coordination",
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
+    "scenario_prismatic_sweep",
     "DimensionError",
     "Error",
     "MacroMini",
@@ -82,6 +83,9 @@ class Model:
     def effective_mass(
         self, q: _ArrayLike, frame: str, direction: _ArrayLike, offset: _ArrayLike | None = None
     ) -> tuple[float, float]: ...
+    def inertia_ellipsoid(
+        self, q: _ArrayLike, frame: str, rotational: bool = False, offset: _ArrayLike | None = None
+    ) -> tuple[_F64, _F64]: ...
     def mass_matrix_batch(self, qs: _ArrayLike) -> _F64: ...
     def operational_space_batch(
         self,
@@ -186,3 +190,6 @@ def scenario_dextrous_coordination(
     model: Model, frame: str, first_mini_joint: str, displacement: _ArrayLike, duration: float = 3.0, k_d: float = 100.0
 ) -> dict[str, Any]: ...
 def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: _ArrayLike) -> dict[str, Any]: ...
+def scenario_prismatic_sweep(
+    urdf_text: str, frame: str, first_mini_joint: str, factors: Sequence[float]
+) -> dict[str, Any]: ...

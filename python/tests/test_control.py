@@ -57,3 +57,19 @@ def test_scenarios_return_summaries_and_time_series() -> None:
     assert set(runs) == {"undisturbed", "null_space_consistent", "null_space_pseudoinverse"}
     assert runs["undisturbed"]["q"].shape == (500, 9) and runs["undisturbed"]["ee_position"].shape == (500, 3)
     assert d["summary"]["deviation_consistent_m"] < 0.1 * d["summary"]["deviation_pseudoinverse_m"]
+
+
+def test_prismatic_sweep_and_ellipsoid() -> None:
+    text = (ROBOTS / "cartesian_macro_mini.urdf").read_text()
+    r = opspace.scenario_prismatic_sweep(text, "tool", "mini_x_joint", [0.1, 10.0])
+    s = r["summary"]
+    for f in ("0.1", "10"):
+        assert abs(s[f"factor_{f}.x.measured_kg"] - s[f"factor_{f}.x.mini_alone_kg"]) < 1e-6
+    m = nine()
+    values, axes = m.inertia_ellipsoid(m.neutral(), "tool")
+    lam = m.task_inertia(m.neutral(), "tool")[:3, :3]
+    assert np.allclose(lam @ axes, axes * values, atol=1e-9)
+    assert values[0] >= values[1] >= values[2] > 0
+    d = opspace.scenario_dynamic_consistency(m, "tool", duration=0.1, amplitude=1.0)
+    quat = d["runs"]["undisturbed"]["ee_orientation"]
+    assert quat.shape == (100, 4) and np.allclose(np.linalg.norm(quat, axis=1), 1.0)

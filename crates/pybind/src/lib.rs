@@ -490,6 +490,29 @@ impl PyModel {
         self.keep(key, os);
         r
     }
+    /// Principal values (largest first) and axes (columns) of the translational or
+    /// rotational block of Λ at `frame` (pose task): `(values (3,), axes (3, 3))`.
+    #[pyo3(signature = (q, frame, rotational=false, offset=None))]
+    fn inertia_ellipsoid<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        rotational: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let (mut os, key) = self.opspace(frame, false, offset)?;
+        let r = os
+            .compute_lambda(&self.model, &mut self.data, &q)
+            .map_err(map_err)
+            .and_then(|_| os.inertia_ellipsoid(rotational).map_err(map_err));
+        self.keep(key, os);
+        let e = r?;
+        let axes = DMatrix::from_fn(3, 3, |i, j| e.axes[(i, j)]);
+        Ok((to_np1(py, e.values.as_slice()), to_np2(py, &axes)))
+    }
+
     /// A(q) for each row of `qs` (N, dof) → (N, dof, dof); the GIL is released and the
     /// rows are spread over all cores.
     fn mass_matrix_batch<'py>(
@@ -1176,6 +1199,22 @@ fn scenario_dextrous_coordination<'py>(
     scenario_dict(py, &r)
 }
 
+/// Testbed scenario 4: the six-prismatic structure with its macro masses scaled by
+/// each factor (the URDF text is rescaled): measured effective masses against the mini's.
+#[pyfunction]
+#[pyo3(signature = (urdf_text, frame, first_mini_joint, factors))]
+fn scenario_prismatic_sweep<'py>(
+    py: Python<'py>,
+    urdf_text: &str,
+    frame: &str,
+    first_mini_joint: &str,
+    factors: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = opspace_sim::scenarios::prismatic_sweep(urdf_text, frame, first_mini_joint, &factors)
+        .map_err(sim_err)?;
+    scenario_dict(py, &r)
+}
+
 /// Testbed scenario 3: effective mass measured by pushing, against the predictions.
 #[pyfunction]
 fn scenario_effective_mass<'py>(
@@ -1221,5 +1260,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_dynamic_consistency, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_dextrous_coordination, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_effective_mass, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_prismatic_sweep, m)?)?;
     Ok(())
 }

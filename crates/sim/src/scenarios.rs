@@ -36,6 +36,8 @@ pub struct Series {
     pub tau: Vec<Vec<f64>>,
     /// End-effector position (world).
     pub ee_position: Vec<[f64; 3]>,
+    /// End-effector orientation as a unit quaternion `[w, x, y, z]` (world).
+    pub ee_orientation: Vec<[f64; 4]>,
     /// End-effector twist `[v; ω]` (world).
     pub ee_velocity: Vec<[f64; 6]>,
     /// Position error |x_d − x| (m).
@@ -76,6 +78,7 @@ impl Series {
             row.extend(&self.qd[i]);
             row.extend(&self.tau[i]);
             row.extend(self.ee_position[i]);
+            row.extend(self.ee_orientation[i]);
             row.extend(self.ee_velocity[i]);
             row.push(self.task_error[i]);
             row.push(self.mid_range[i]);
@@ -182,10 +185,14 @@ impl<'a> Loop<'a> {
                 .map_err(err)?
                 .clone();
             let os = self.ctl.opspace();
-            let (_, p) = os.point_pose();
+            let (r, p) = os.point_pose();
+            let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
+                &nalgebra::Rotation3::from_matrix_unchecked(*r),
+            );
             let jq = os.full_jacobian() * nalgebra::DVector::from_column_slice(&qd);
             s.t.push(t);
             s.ee_position.push([p.x, p.y, p.z]);
+            s.ee_orientation.push([quat.w, quat.i, quat.j, quat.k]);
             s.ee_velocity
                 .push([jq[0], jq[1], jq[2], jq[3], jq[4], jq[5]]);
             s.task_error.push(self.ctl.diagnostics().position_error);

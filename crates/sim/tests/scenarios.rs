@@ -48,6 +48,33 @@ fn null_space_torques_through_n_transpose_leave_the_path_unchanged() {
 }
 
 #[test]
+fn dextrous_potential_keeps_the_ten_dof_mini_away_from_its_limits_too() {
+    let model = robot("artisan_10dof");
+    let r = scenarios::dextrous_coordination(
+        &model,
+        "tool",
+        "mini_joint1",
+        Vector3::new(0.5, 0.3, -0.2),
+        3.0,
+        100.0,
+    )
+    .unwrap();
+    print(&r);
+    let without = r.get("without_dextrous.time_share_at_a_limit").unwrap();
+    let with = r.get("with_dextrous.time_share_at_a_limit").unwrap();
+    assert!(
+        with < 0.5 * without.max(1e-9) || (with == 0.0 && without == 0.0),
+        "with {with} vs without {without}"
+    );
+    assert!(
+        r.get("with_dextrous.final_mean_mid_range_distance")
+            .unwrap()
+            < r.get("without_dextrous.final_mean_mid_range_distance")
+                .unwrap()
+    );
+}
+
+#[test]
 fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
     let model = robot("spatial_9dof");
     let r = scenarios::dextrous_coordination(
