@@ -168,6 +168,9 @@ fn reference(name: &str) -> PyResult<ReferenceFrame> {
     }
 }
 
+/// Principal values and axes of an inertia block, as NumPy arrays.
+type Ellipsoid<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// Cache key of an operational-space workspace: frame, position-only, offset bits.
 type TaskKey = (usize, bool, [u64; 3]);
 
@@ -500,7 +503,7 @@ impl PyModel {
         frame: &str,
         rotational: bool,
         offset: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<Ellipsoid<'py>> {
         let q = vec1(q, "q", self.model.dof())?;
         let (mut os, key) = self.opspace(frame, false, offset)?;
         let r = os
@@ -1132,6 +1135,10 @@ fn scenario_dict<'py>(
         run.set_item(
             "ee_position",
             rows(&s.ee_position.iter().map(|x| x.to_vec()).collect())?,
+        )?;
+        run.set_item(
+            "ee_orientation",
+            rows(&s.ee_orientation.iter().map(|x| x.to_vec()).collect())?,
         )?;
         run.set_item(
             "ee_velocity",
