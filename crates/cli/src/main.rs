@@ -515,7 +515,7 @@ fn simulate(
         },
     );
     let t0 = Instant::now();
-    eprintln!("running {} ...", scenario_name(which));
+    eprintln!("running {} (rapier, 1 kHz) ...", scenario_name(which));
     let r = run_scenario(which, &text, frame, split, duration)?;
     eprintln!("done in {:.1} s", t0.elapsed().as_secs_f64());
     for (k, v) in &r.summary {
@@ -524,8 +524,57 @@ fn simulate(
     if let Some(out) = out {
         write_result(&r, out)?;
         println!("wrote {} run(s) to {}", r.runs.len(), out.display());
+        if !r.runs.is_empty() {
+            plots(out);
+        }
     }
     Ok(())
+}
+
+/// Renders PNG plots of every CSV in `out` with matplotlib when a Python with it is
+/// available (`OPSPACE_PYTHON`, then `.venv/bin/python`, then `python3`); says so if not.
+fn plots(out: &Path) {
+    const SCRIPT: &str = r#"
+import glob, os, sys
+import numpy as np
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+out = sys.argv[1]
+for path in sorted(glob.glob(os.path.join(out, "*.csv"))):
+    with open(path) as f:
+        head = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    col = {name: i for i, name in enumerate(head)}
+    fig, axes = plt.subplots(2, 1, sharex=True)
+    axes[0].plot(data[:, 0], 1e3 * data[:, col["task_error"]])
+    axes[0].set_ylabel("position error (mm)")
+    axes[1].plot(data[:, 0], data[:, col["mid_range"]])
+    axes[1].axhline(1.0, color="k", lw=0.5)
+    axes[1].set_ylabel("mini distance to mid-range")
+    axes[1].set_xlabel("t (s)")
+    fig.suptitle(os.path.basename(path)[:-4])
+    fig.savefig(path[:-4] + ".png", dpi=90)
+    plt.close(fig)
+"#;
+    let candidates: Vec<String> = std::env::var("OPSPACE_PYTHON")
+        .into_iter()
+        .chain([".venv/bin/python".to_string(), "python3".to_string()])
+        .collect();
+    for py in candidates {
+        let ok = std::process::Command::new(&py)
+            .args(["-c", SCRIPT, &out.display().to_string()])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false);
+        if ok {
+            println!("PNG plots written next to the CSV files (with {py})");
+            return;
+        }
+    }
+    println!("PNG plots skipped: no Python with numpy and matplotlib found (pip install 'opspace[plot]', or set OPSPACE_PYTHON)");
 }
 
 fn scenario_name(s: ScenarioName) -> &'static str {
@@ -672,5 +721,6 @@ fn demo(out: &Path) -> Res<()> {
         t0.elapsed().as_secs_f64()
     ));
     std::fs::write(out.join("report.txt"), &report).map_err(|e| e.to_string())?;
+    plots(out);
     Ok(())
 }

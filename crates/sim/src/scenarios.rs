@@ -60,6 +60,10 @@ impl Series {
                 "x",
                 "y",
                 "z",
+                "qw",
+                "qx",
+                "qy",
+                "qz",
                 "vx",
                 "vy",
                 "vz",
@@ -166,9 +170,13 @@ impl<'a> Loop<'a> {
         steps: usize,
         target: impl Fn(f64) -> Target,
         extra: impl Fn(f64) -> Option<Vec<f64>>,
+        progress: &mut dyn FnMut(f64),
     ) -> Result<Series, SimError> {
         let mut s = Series::default();
-        for _ in 0..steps {
+        for i in 0..steps {
+            if i % 100 == 0 {
+                progress(i as f64 / steps as f64);
+            }
             let t = self.tb.time();
             let (q, qd) = (self.tb.q(), self.tb.qd());
             let x = extra(t);
@@ -231,6 +239,18 @@ pub fn dynamic_consistency(
     amplitude: f64,
     dt: f64,
 ) -> Result<ScenarioResult, SimError> {
+    dynamic_consistency_with_progress(model, frame, duration, amplitude, dt, &mut |_| {})
+}
+
+/// [`dynamic_consistency`] reporting its progress (0 to 1) to `progress`.
+pub fn dynamic_consistency_with_progress(
+    model: &Model,
+    frame: &str,
+    duration: f64,
+    amplitude: f64,
+    dt: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ScenarioResult, SimError> {
     let point = model.op_point(frame, [0.0; 3]).map_err(err)?;
     let q0 = model.neutral();
     let (r0, p0) = pose_at(model, &point, &q0)?;
@@ -265,7 +285,7 @@ pub fn dynamic_consistency(
     };
     let steps = (duration / dt) as usize;
     let mut runs = Vec::new();
-    for (label, projector, disturbed) in [
+    for (run_index, (label, projector, disturbed)) in [
         ("undisturbed", Projector::DynamicallyConsistent, false),
         (
             "null_space_consistent",
@@ -273,7 +293,10 @@ pub fn dynamic_consistency(
             true,
         ),
         ("null_space_pseudoinverse", Projector::Pseudoinverse, true),
-    ] {
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let ctl = Controller::new(model, Task::pose(point))
             .map_err(err)?
             .with_gains(Gains::critically_damped(20.0, 20.0))
@@ -284,6 +307,7 @@ pub fn dynamic_consistency(
             steps,
             target,
             |t| if disturbed { disturbance(t) } else { None },
+            &mut |f| progress((run_index as f64 + f) / 3.0),
         )?;
         runs.push((label.to_string(), s));
     }
@@ -331,6 +355,27 @@ pub fn dextrous_coordination(
     duration: f64,
     k_d: f64,
 ) -> Result<ScenarioResult, SimError> {
+    dextrous_coordination_with_progress(
+        model,
+        frame,
+        first_mini_joint,
+        displacement,
+        duration,
+        k_d,
+        &mut |_| {},
+    )
+}
+
+/// [`dextrous_coordination`] reporting its progress (0 to 1) to `progress`.
+pub fn dextrous_coordination_with_progress(
+    model: &Model,
+    frame: &str,
+    first_mini_joint: &str,
+    displacement: Vector3<f64>,
+    duration: f64,
+    k_d: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<ScenarioResult, SimError> {
     let dt = 1e-3;
     let point = model.op_point(frame, [0.0; 3]).map_err(err)?;
     let s0 = model.joint_index(first_mini_joint).map_err(err)?;
@@ -350,7 +395,10 @@ pub fn dextrous_coordination(
     let steps = ((duration + 1.0) / dt) as usize;
     let mut runs = Vec::new();
     let mut summary = Vec::new();
-    for (label, dextrous) in [("without_dextrous", false), ("with_dextrous", true)] {
+    for (run_index, (label, dextrous)) in [("without_dextrous", false), ("with_dextrous", true)]
+        .into_iter()
+        .enumerate()
+    {
         let mut ctl = Controller::new(model, Task::pose(point))
             .map_err(err)?
             .with_gains(Gains::critically_damped(15.0, 15.0))
@@ -362,7 +410,9 @@ pub fn dextrous_coordination(
             ctl = ctl.with_objective(NullSpaceObjective::dextrous(model, &mini, k_d).map_err(err)?);
         }
         let mut lp = Loop::new(model, ctl, dt, true, &q0)?;
-        let s = lp.run(steps, target, |_| None)?;
+        let s = lp.run(steps, target, |_| None, &mut |f| {
+            progress((run_index as f64 + f) / 2.0)
+        })?;
         let max = s.mid_range.iter().cloned().fold(0.0, f64::max);
         let at_limit = s.mid_range.iter().filter(|&&d| d > 0.98).count() as f64 / s.t.len() as f64;
         let final_mean = {

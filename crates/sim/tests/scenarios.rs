@@ -113,7 +113,13 @@ fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
         series.write_csv(&path).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(text.lines().count(), series.t.len() + 1);
-        assert!(text.lines().next().unwrap().starts_with("t,q0,"));
+        let head = text.lines().next().unwrap();
+        assert!(head.starts_with("t,q0,"));
+        let width = head.split(',').count();
+        assert!(
+            text.lines().skip(1).all(|l| l.split(',').count() == width),
+            "rows and header differ in width"
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }
