@@ -25,6 +25,11 @@ echo "== cargo test"
 cargo test --workspace --all-targets --exclude opspace-pybind
 cargo test --workspace --doc --exclude opspace-pybind
 
+echo "== the README's commands: the demo and the examples"
+cargo run --release --quiet -p opspace-cli -- demo --out target/demo-output
+cargo run --release --quiet --example quickstart > /dev/null
+cargo run --release --quiet --example control_loop > /dev/null
+
 echo "== Python package (maturin) and its tests"
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --release --quiet
 .venv/bin/python -m mypy.stubtest opspace._native
