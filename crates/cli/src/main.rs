@@ -659,13 +659,7 @@ fn demo(out: &Path) -> Res<()> {
         None,
     )?;
     write_result(&r, out)?;
-    let g = |k: &str| {
-        r.summary
-            .iter()
-            .find(|(n, _)| n == k)
-            .map(|x| x.1)
-            .unwrap_or(f64::NAN)
-    };
+    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
     line(format!("[Reduced effective inertia, rapier] pushing the tool along x: measured {:.4} kg = 1/(uᵀΛ_O⁻¹u) {:.4} kg; mini alone {:.4} kg; the macro carrying the mini locked rigid {:.2} kg", g("x.measured_kg"), g("x.predicted_whole_kg"), g("x.mini_alone_kg"), g("x.macro_with_rigid_mini_kg")));
     let r = run_scenario(
         ScenarioName::Prismatic,
@@ -675,13 +669,7 @@ fn demo(out: &Path) -> Res<()> {
         None,
     )?;
     write_result(&r, out)?;
-    let g = |k: &str| {
-        r.summary
-            .iter()
-            .find(|(n, _)| n == k)
-            .map(|x| x.1)
-            .unwrap_or(f64::NAN)
-    };
+    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
     line(format!("[Prismatic, rapier] measured effective mass along x with the macro at {:.1} kg, {:.0} kg, {:.0} kg: {:.4}, {:.4}, {:.4} kg; the mini's: {:.4} kg", g("factor_0.01.macro_mass_kg"), g("factor_1.macro_mass_kg"), g("factor_100.macro_mass_kg"), g("factor_0.01.x.measured_kg"), g("factor_1.x.measured_kg"), g("factor_100.x.measured_kg"), g("factor_1.x.mini_alone_kg")));
     let r = run_scenario(
         ScenarioName::DynamicConsistency,
@@ -691,13 +679,7 @@ fn demo(out: &Path) -> Res<()> {
         None,
     )?;
     write_result(&r, out)?;
-    let g = |k: &str| {
-        r.summary
-            .iter()
-            .find(|(n, _)| n == k)
-            .map(|x| x.1)
-            .unwrap_or(f64::NAN)
-    };
+    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
     line(format!("[Dynamic consistency, rapier] tool path change under large null-space torques: {:.2} mm through Nᵀ, {:.0} mm through I − JᵀJ⁺ᵀ", 1e3 * g("deviation_consistent_m"), 1e3 * g("deviation_pseudoinverse_m")));
     let r = run_scenario(
         ScenarioName::Dextrous,
@@ -707,13 +689,7 @@ fn demo(out: &Path) -> Res<()> {
         None,
     )?;
     write_result(&r, out)?;
-    let g = |k: &str| {
-        r.summary
-            .iter()
-            .find(|(n, _)| n == k)
-            .map(|x| x.1)
-            .unwrap_or(f64::NAN)
-    };
+    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
     line(format!("[Dextrous coordination, rapier] 0.62 m path: without V_dextrous the mini sits at a limit {:.0} % of the time and the tool strays {:.0} mm; with it {:.0} % and {:.0} mm", 100.0 * g("without_dextrous.time_share_at_a_limit"), 1e3 * g("without_dextrous.max_tracking_error_m"), 100.0 * g("with_dextrous.time_share_at_a_limit"), 1e3 * g("with_dextrous.max_tracking_error_m")));
     line(format!(
         "CSV time series and summaries in '{}' ({:.1} s)",
