@@ -40,12 +40,14 @@ class Model:
         path: Union[str, PathLike[str]],
         locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
         mimic: str = "independent",
+        floating_base: bool = False,
     ) -> Model: ...
     @staticmethod
     def from_urdf_string(
         text: str,
         locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
         mimic: str = "independent",
+        floating_base: bool = False,
     ) -> Model: ...
     @property
     def dof(self) -> int: ...

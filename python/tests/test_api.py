@@ -129,3 +129,11 @@ def test_bad_inputs_raise_the_documented_exceptions() -> None:
     with pytest.raises(opspace.SingularError, match="tool0"):
         ur5.task_inertia([0.3, -1.0, 0.0, 0.4, 0.0, 0.2], "tool0")
     assert issubclass(opspace.SingularError, opspace.Error)
+
+
+def test_floating_base_keeps_the_root_inertia() -> None:
+    fixed = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
+    m = opspace.Model.from_urdf(ROBOTS / "ur5.urdf", floating_base=True)
+    assert m.dof == fixed.dof + 6 and m.joint_names[0] == "floating_base_x"
+    A = m.mass_matrix(np.zeros(m.dof))
+    assert np.allclose(np.diag(A)[:3], A[0, 0]) and A[0, 0] > 0

@@ -199,28 +199,31 @@ fn point(model: &core::Model, frame: &str, offset: Option<&Bound<'_, PyAny>>) ->
 #[pymethods]
 impl PyModel {
     /// Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
-    /// `mimic`: "independent" (default), "lock" or "refuse".
+    /// `mimic`: "independent" (default), "lock" or "refuse"; `floating_base`: carry the
+    /// root link on six joints (x, y, z, yaw, pitch, roll) instead of fixing it.
     #[staticmethod]
-    #[pyo3(signature = (path, locked_joints=None, mimic="independent"))]
+    #[pyo3(signature = (path, locked_joints=None, mimic="independent", floating_base=false))]
     fn from_urdf(
         path: std::path::PathBuf,
         locked_joints: Option<&Bound<'_, PyAny>>,
         mimic: &str,
+        floating_base: bool,
     ) -> PyResult<Self> {
         let b = ModelBuilder::from_urdf_file(&path).map_err(map_err)?;
-        Self::finish(b, locked_joints, mimic)
+        Self::finish(b.floating_base(floating_base), locked_joints, mimic)
     }
 
     /// Loads a URDF from its text (same options as `from_urdf`).
     #[staticmethod]
-    #[pyo3(signature = (text, locked_joints=None, mimic="independent"))]
+    #[pyo3(signature = (text, locked_joints=None, mimic="independent", floating_base=false))]
     fn from_urdf_string(
         text: &str,
         locked_joints: Option<&Bound<'_, PyAny>>,
         mimic: &str,
+        floating_base: bool,
     ) -> PyResult<Self> {
         let b = ModelBuilder::from_urdf_str(text).map_err(map_err)?;
-        Self::finish(b, locked_joints, mimic)
+        Self::finish(b.floating_base(floating_base), locked_joints, mimic)
     }
 
     /// Number of degrees of freedom.

@@ -1,0 +1,183 @@
+//! The floating base: six joints (x, y, z, yaw, pitch, roll) carry the root link, whose
+//! inertia then enters the dynamics. Checked by the identities (coordinate-free) and by
+//! what a free body must satisfy.
+
+mod common;
+
+use common::*;
+use opspace::nalgebra::{DMatrix, DVector, Vector3};
+use opspace::*;
+
+fn floating(name: &str) -> Model {
+    let path = root().join(format!("robots/{name}.urdf"));
+    ModelBuilder::from_urdf_file(path)
+        .unwrap()
+        .floating_base(true)
+        .build()
+        .unwrap()
+}
+
+/// A configuration away from the gimbal lock (|pitch| < 1.2).
+fn q_of(model: &Model, r: &mut rand::rngs::SmallRng) -> Vec<f64> {
+    let mut q = random_q(model, r);
+    q[4] = q[4].clamp(-1.2, 1.2);
+    q
+}
+
+#[test]
+fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
+    let fixed = fixture_model("talos");
+    let m = floating("talos");
+    assert_eq!(m.dof(), fixed.dof() + 6);
+    assert_eq!(
+        m.joint_names()[..6],
+        [
+            "floating_base_x",
+            "floating_base_y",
+            "floating_base_z",
+            "floating_base_yaw",
+            "floating_base_pitch",
+            "floating_base_roll"
+        ]
+    );
+    assert_eq!(m.root_link(), "world");
+    let total = fixed.moving_mass() + fixed.base_mass();
+    assert!(
+        (m.moving_mass() - total).abs() < 1e-12,
+        "{} vs {total}",
+        m.moving_mass()
+    );
+    let mut data = Data::new(&m);
+    let mut r = rng(3);
+    for _ in 0..5 {
+        let q = q_of(&m, &mut r);
+        // The translational block of A is the total mass; gravity's vertical force the weight.
+        let a = crba(&m, &mut data, &q).unwrap().clone();
+        for i in 0..3 {
+            for j in 0..3 {
+                let expected = if i == j { total } else { 0.0 };
+                assert!(
+                    (a[(i, j)] - expected).abs() < 1e-9 * total,
+                    "A[{i},{j}] = {}",
+                    a[(i, j)]
+                );
+            }
+        }
+        let g = gravity_forces(&m, &mut data, &q).unwrap();
+        assert!(
+            (g[2] - total * 9.81).abs() < 1e-9 * total && g[0].abs() < 1e-9 && g[1].abs() < 1e-9
+        );
+    }
+}
+
+#[test]
+fn a_free_robot_falls_with_gravity_whatever_its_posture() {
+    for name in ["panda", "talos"] {
+        let m = floating(name);
+        let mut data = Data::new(&m);
+        let mut r = rng(9);
+        let q = q_of(&m, &mut r);
+        let zero = vec![0.0; m.dof()];
+        let qdd = aba(&m, &mut data, &q, &zero, &zero).unwrap().clone();
+        // The centre of mass accelerates at g: Σ mᵢ p̈_cᵢ / M from the base's translation
+        // rows of A q̈ (A₀₀ = M 1 and the other columns couple only through the COM).
+        let a = crba(&m, &mut data, &q).unwrap().clone();
+        let f = (&a * &qdd).rows(0, 3).into_owned() / m.moving_mass();
+        let err = (f[0].abs()).max(f[1].abs()).max((f[2] + 9.81).abs());
+        assert!(err < 1e-9, "{name}: {f}");
+        // And the joints themselves do not accelerate relative to each other when the
+        // robot falls freely from rest (no internal forces).
+        assert!(
+            qdd.rows(6, m.dof() - 6).amax() < 1e-8,
+            "{name}: {}",
+            qdd.rows(6, m.dof() - 6).amax()
+        );
+    }
+}
+
+#[test]
+fn identities_hold_on_floating_robots() {
+    for name in ["panda", "talos"] {
+        let m = floating(name);
+        let n = m.dof();
+        let mut data = Data::new(&m);
+        let mut r = rng(21);
+        for _ in 0..4 {
+            let q = q_of(&m, &mut r);
+            let v = random_vec(n, 1.0, &mut r);
+            let a_mat = crba(&m, &mut data, &q).unwrap().clone();
+            let bias = rnea(&m, &mut data, &q, &v, &vec![0.0; n]).unwrap().clone();
+            for i in 0..n {
+                let mut e = vec![0.0; n];
+                e[i] = 1.0;
+                let col = rnea(&m, &mut data, &q, &v, &e).unwrap() - &bias;
+                assert!(
+                    (col - a_mat.column(i)).amax() < 1e-9 * (1.0 + a_mat.amax()),
+                    "{name}: column {i}"
+                );
+            }
+            let vv = DVector::from_column_slice(&v);
+            let t = kinetic_energy(&m, &mut data, &q, &v).unwrap();
+            assert!(
+                (0.5 * vv.dot(&(&a_mat * &vv)) - t).abs() < 1e-10 * (1.0 + t),
+                "{name}: energy"
+            );
+            let tau = random_vec(n, 5.0, &mut r);
+            let qdd = aba(&m, &mut data, &q, &v, &tau).unwrap().clone();
+            let nle = nonlinear_effects(&m, &mut data, &q, &v).unwrap().clone();
+            let dense = a_mat
+                .clone()
+                .cholesky()
+                .unwrap()
+                .solve(&(DVector::from_column_slice(&tau) - nle));
+            assert!(
+                (qdd - &dense).amax() < 1e-8 * (1.0 + dense.amax()),
+                "{name}: ABA"
+            );
+            // The Jacobian of a frame against finite differences of its position.
+            let point = OpPoint {
+                frame: m.frames().len() - 1,
+                offset: Vector3::new(0.02, 0.0, 0.0),
+            };
+            let mut j = DMatrix::zeros(6, n);
+            frame_jacobian(
+                &m,
+                &mut data,
+                &q,
+                &point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j,
+            )
+            .unwrap();
+            let h = 1e-6;
+            for k in 0..n {
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[k] += h;
+                qm[k] -= h;
+                forward_kinematics(&m, &mut data, &qp).unwrap();
+                let pp = op_point_position(&m, &data, &point).1;
+                forward_kinematics(&m, &mut data, &qm).unwrap();
+                let pm = op_point_position(&m, &data, &point).1;
+                let fd = (pp - pm) / (2.0 * h);
+                for c in 0..3 {
+                    assert!((j[(c, k)] - fd[c]).abs() < 1e-6, "{name}: J[{c},{k}]");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn reserved_names_are_refused() {
+    let urdf = r#"<robot name="r"><link name="world"/><link name="a"/>
+        <joint name="j" type="fixed"><parent link="world"/><child link="a"/></joint></robot>"#;
+    let e = ModelBuilder::from_urdf_str(urdf)
+        .unwrap()
+        .floating_base(true)
+        .build()
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("'world'") && e.to_string().contains("reserved"),
+        "{e}"
+    );
+}
