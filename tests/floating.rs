@@ -40,7 +40,7 @@ fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
             "floating_base_roll"
         ]
     );
-    assert_eq!(m.root_link(), "world");
+    assert_eq!(m.root_link(), "floating_base_origin");
     let total = fixed.moving_mass() + fixed.base_mass();
     assert!(
         (m.moving_mass() - total).abs() < 1e-12,
@@ -169,15 +169,15 @@ fn identities_hold_on_floating_robots() {
 
 #[test]
 fn reserved_names_are_refused() {
-    let urdf = r#"<robot name="r"><link name="world"/><link name="a"/>
-        <joint name="j" type="fixed"><parent link="world"/><child link="a"/></joint></robot>"#;
+    let urdf = r#"<robot name="r"><link name="floating_base_origin"/><link name="a"/>
+        <joint name="j" type="fixed"><parent link="floating_base_origin"/><child link="a"/></joint></robot>"#;
     let e = ModelBuilder::from_urdf_str(urdf)
         .unwrap()
         .floating_base(true)
         .build()
         .unwrap_err();
     assert!(
-        e.to_string().contains("'world'") && e.to_string().contains("reserved"),
+        e.to_string().contains("'floating_base_origin'") && e.to_string().contains("reserved"),
         "{e}"
     );
 }

@@ -625,7 +625,8 @@ impl ModelBuilder {
     /// six joints in front of all others, in this order: `floating_base_x`, `_y`, `_z`
     /// (prismatic along the world axes) and `floating_base_yaw`, `_pitch`, `_roll`
     /// (continuous, about z, y′, x″: ZYX Euler angles of the root in the world), through
-    /// five massless links `floating_base_link_1..5` from a new fixed link `world`. The
+    /// five massless links `floating_base_link_1..5` from a new fixed link
+    /// `floating_base_origin` (the world frame). The
     /// root link's own inertia then enters the dynamics. Minimal coordinates: the
     /// representation is singular at pitch = ±π/2 (gimbal lock), where `A(q)` loses rank.
     pub fn floating_base(mut self, floating: bool) -> Self {
@@ -801,7 +802,7 @@ fn with_floating_root(mut b: ModelBuilder) -> Result<ModelBuilder> {
         });
     };
     let names = [
-        "world",
+        "floating_base_origin",
         "floating_base_link_1",
         "floating_base_link_2",
         "floating_base_link_3",
