@@ -8,7 +8,7 @@ use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
 use crate::kinematics::{fk_unchecked, update_inertias};
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::{Force, Motion};
+use crate::spatial::Motion;
 
 /// Forward dynamics: the joint accelerations under torques `tau` at `(q, q̇)`, into
 /// `data.qdd`. Returns [`Error::Singular`] naming the joint when an articulated inertia
@@ -86,6 +86,5 @@ pub fn aba<'a>(
         data.qdd[k] = qdd;
         data.a[k] = Motion::from_vector6(&(a1 + data.s[k].to_vector6() * qdd));
     }
-    let _ = Force::zero();
     Ok(&data.qdd)
 }

@@ -715,20 +715,17 @@ fn check_inertia(
 }
 
 /// Rotation `C` with `C ẑ = a` for a unit `a`.
-fn align_z_to(a: &Vector3<f64>) -> (Matrix3<f64>, bool) {
+fn align_z_to(a: &Vector3<f64>) -> Matrix3<f64> {
     let z = Vector3::z();
     let d = a.dot(&z);
     if d > 1.0 - 1e-15 {
-        return (Matrix3::identity(), true);
+        return Matrix3::identity();
     }
     if d < -1.0 + 1e-15 {
-        return (
-            Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0)),
-            false,
-        );
+        return Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
     }
     let axis = z.cross(a).normalize();
-    (axis_angle(&axis, d.clamp(-1.0, 1.0).acos()), false)
+    axis_angle(&axis, d.clamp(-1.0, 1.0).acos())
 }
 
 #[derive(Clone, Default)]
@@ -975,7 +972,7 @@ fn build_from(mut b: ModelBuilder) -> Result<Model> {
             None => (parent_body, lrot, lpos),
             Some(p) => {
                 let j = &b.joints[p.joint];
-                let (c, _) = align_z_to(&p.axis);
+                let c = align_z_to(&p.axis);
                 let tree_rot = lrot * c;
                 let id = bodies.len();
                 joints.push(Joint {

@@ -20,7 +20,7 @@ use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 use super::dense::sym_eigen;
 use super::quantities::OpSpace;
 use super::task::Task;
-use crate::cholesky::{factorize, solve_matrix_in_place};
+use crate::cholesky::solve_matrix_in_place;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
 use crate::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
@@ -336,7 +336,6 @@ impl MacroMini {
         // difference (A is ill-conditioned when the mini is light). `a_bar_c_difference`
         // keeps the plain difference for comparison.
         let nmac = self.n_macro;
-        factorize(&self.mini, &mut self.mini_data)?;
         let a = &r.mass_matrix;
         let mut x = a.view((s, 0), (nm, nmac)).clone_owned();
         solve_matrix_in_place(&self.mini, &self.mini_data, &mut x)?;

@@ -157,7 +157,7 @@ impl OpSpace {
         // Also leaves the body twists in data.v for J̇q̇.
         bias_gravity_sweep(model, data, v, self.b.as_mut_slice(), self.g.as_mut_slice());
         let jd = bias_acceleration_unchecked(model, data, v, self.task.point());
-        let (m, n) = (self.m, self.n);
+        let n = self.n;
         for (i, &r) in self.task.selected_rows().iter().enumerate() {
             self.jdot_qdot[i] = jd[r];
         }
@@ -174,7 +174,6 @@ impl OpSpace {
         self.xdot = xd;
         self.mu = mu - self.lambda * self.jdot_qdot;
         self.p = p;
-        let _ = m;
         Ok(())
     }
 
