@@ -111,11 +111,12 @@ pub struct Testbed {
     bodies: Vec<RigidBodyHandle>,
     parents: Vec<Option<usize>>,
     prismatic: Vec<bool>,
-    /// Rapier generalized index of each model joint.
-    dof: Vec<usize>,
+    /// Multibody link id of each model joint's body.
+    links: Vec<usize>,
     handle0: MultibodyJointHandle,
     time: f64,
-    scratch: Vec<f64>,
+    /// The joint torques of the current step, external forces included.
+    tau: Vec<f64>,
     model: Model,
     data: Data,
     /// Centre of mass of each body in its frame (the reaction point of prismatic joints).
@@ -197,7 +198,7 @@ impl Testbed {
         if n == 0 {
             return Err(SimError::Build("the model has no moving joint".into()));
         }
-        let mut dof = vec![0; n];
+        let mut links = vec![0; n];
         {
             let (mb, _) = world
                 .multibody_joints
@@ -213,13 +214,11 @@ impl Testbed {
                 )));
             }
             for (k, jh) in joints.iter().enumerate() {
-                let link_id = world
+                links[k] = world
                     .multibody_joints
                     .get(*jh)
                     .map(|(_, id)| id)
                     .ok_or_else(|| SimError::Build("lost a link".into()))?;
-                let (mb, _) = world.multibody_joints.get(joints[0]).unwrap();
-                dof[k] = mb.link(link_id).map(|l| l.assembly_id()).unwrap_or(0);
             }
         }
         Ok(Self {
@@ -229,10 +228,10 @@ impl Testbed {
             bodies,
             parents,
             prismatic,
-            dof,
+            links,
             handle0: joints[0],
             time: 0.0,
-            scratch: vec![0.0; n],
+            tau: vec![0.0; n],
             com: (0..n).map(|k| v3(&model.body_inertia(k).com)).collect(),
             model: model.clone(),
             data,
@@ -273,16 +272,30 @@ impl Testbed {
         }
     }
 
+    fn multibody(&self) -> &Multibody {
+        self.world
+            .multibody_joints
+            .get(self.handle0)
+            .expect("the testbed's multibody")
+            .0
+    }
+
+    /// Rapier's generalized index of the joint moving multibody link `link`.
+    fn dof_index(mb: &Multibody, link: usize) -> usize {
+        mb.link(link)
+            .map(|l| l.assembly_id())
+            .expect("a link of the multibody")
+    }
+
     /// Joint positions in the model's coordinate order.
     pub fn q(&self) -> Vec<f64> {
-        let (mb, _) = self.world.multibody_joints.get(self.handle0).unwrap();
+        let mb = self.multibody();
         (0..self.n)
             .map(|k| {
-                let link = mb
-                    .links()
-                    .find(|l| l.rigid_body_handle() == self.bodies[k])
-                    .unwrap();
-                link.joint().coords()[self.free_axis(k)]
+                mb.link(self.links[k])
+                    .expect("a link of the multibody")
+                    .joint()
+                    .coords()[self.free_axis(k)]
             })
             .collect()
     }
@@ -290,9 +303,11 @@ impl Testbed {
     /// Joint velocities in the model's coordinate order (the multibody's generalized
     /// velocity; rigid-body velocities after a step are not used).
     pub fn qd(&self) -> Vec<f64> {
-        let (mb, _) = self.world.multibody_joints.get(self.handle0).unwrap();
+        let mb = self.multibody();
         let gv = mb.generalized_velocity();
-        (0..self.n).map(|k| gv[self.dof[k]]).collect()
+        (0..self.n)
+            .map(|k| gv[Self::dof_index(mb, self.links[k])])
+            .collect()
     }
 
     /// Sets the joint positions and velocities (model order).
@@ -300,16 +315,21 @@ impl Testbed {
         Self::check("q", q, self.n)?;
         Self::check("qd", qd, self.n)?;
         let current = self.q();
-        let (mb, _) = self.world.multibody_joints.get_mut(self.handle0).unwrap();
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get_mut(self.handle0)
+            .expect("the testbed's multibody");
+        let index: Vec<usize> = self.links.iter().map(|&l| Self::dof_index(mb, l)).collect();
         let mut disp = vec![0.0; mb.ndofs()];
         for k in 0..self.n {
-            disp[self.dof[k]] = q[k] - current[k];
+            disp[index[k]] = q[k] - current[k];
         }
         mb.apply_displacements(&disp);
         {
             let mut gv = mb.generalized_velocity_mut();
             for k in 0..self.n {
-                gv[self.dof[k]] = qd[k];
+                gv[index[k]] = qd[k];
             }
         }
         mb.forward_kinematics(&self.world.bodies, false);
@@ -331,7 +351,24 @@ impl Testbed {
         external: Option<(usize, Vector3<f64>, Vector3<f64>)>,
     ) -> Result<(), SimError> {
         Self::check("tau", tau, self.n)?;
-        self.scratch.copy_from_slice(tau);
+        self.tau.copy_from_slice(tau);
+        if let Some((body, f, p)) = external {
+            if body >= self.n {
+                return Err(SimError::Dimension {
+                    argument: "body",
+                    expected: self.n,
+                    actual: body,
+                });
+            }
+            // The force enters as its generalized force Jᵀ f (J the point's Jacobian at
+            // the current configuration): rapier's own point forces on multibody links did
+            // not reproduce that mapping here (see the crate documentation).
+            let q = self.q();
+            forward_kinematics(&self.model, &mut self.data, &q)?;
+            for &k in self.model.support(body) {
+                self.tau[k] += self.data.joint_subspace(k).linear_at(&p).dot(&f);
+            }
+        }
         for h in self.bodies.iter().chain(std::iter::once(&self.base)) {
             if let Some(rb) = self.world.bodies.get_mut(*h) {
                 rb.reset_forces(false);
@@ -342,7 +379,7 @@ impl Testbed {
             let rb = &self.world.bodies[self.bodies[k]];
             let axis = rb.position().rotation * DVec3::Z;
             let com = rb.position() * self.com[k];
-            let t = self.scratch[k];
+            let t = self.tau[k];
             if self.prismatic[k] {
                 self.world.bodies[self.bodies[k]].add_force(axis * t, true);
                 if let Some(p) = self.parents[k] {
@@ -352,43 +389,6 @@ impl Testbed {
                 self.world.bodies[self.bodies[k]].add_torque(axis * t, true);
                 if let Some(p) = self.parents[k] {
                     self.world.bodies[self.bodies[p]].add_torque(-axis * t, true);
-                }
-            }
-        }
-        if let Some((body, f, p)) = external {
-            if body >= self.n {
-                return Err(SimError::Dimension {
-                    argument: "body",
-                    expected: self.n,
-                    actual: body,
-                });
-            }
-            // Enters as its generalized force Jᵀ f (J the point's Jacobian at the current
-            // configuration): rapier's own point forces on multibody links did not
-            // reproduce that mapping here (see the crate documentation).
-            let q = self.q();
-            forward_kinematics(&self.model, &mut self.data, &q)?;
-            let mut k = body;
-            loop {
-                let s = self.data.joint_subspace(k);
-                let t = s.linear_at(&p).dot(&f);
-                let rb_k = &self.world.bodies[self.bodies[k]];
-                let axis = rb_k.position().rotation * DVec3::Z;
-                let com = rb_k.position() * self.com[k];
-                if self.prismatic[k] {
-                    self.world.bodies[self.bodies[k]].add_force(axis * t, true);
-                    if let Some(pp) = self.parents[k] {
-                        self.world.bodies[self.bodies[pp]].add_force_at_point(-axis * t, com, true);
-                    }
-                } else {
-                    self.world.bodies[self.bodies[k]].add_torque(axis * t, true);
-                    if let Some(pp) = self.parents[k] {
-                        self.world.bodies[self.bodies[pp]].add_torque(-axis * t, true);
-                    }
-                }
-                match self.parents[k] {
-                    Some(pp) => k = pp,
-                    None => break,
                 }
             }
         }

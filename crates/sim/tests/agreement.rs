@@ -5,16 +5,8 @@
 use opspace_core::*;
 use opspace_sim::Testbed;
 
-fn robot(name: &str) -> Model {
-    let path = format!("{}/../../robots/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
-    let mut b = ModelBuilder::from_urdf_file(path).unwrap();
-    if name == "panda" {
-        b = b
-            .lock_joint("panda_finger_joint1", 0.0)
-            .lock_joint("panda_finger_joint2", 0.0);
-    }
-    b.build().unwrap()
-}
+mod common;
+use common::robot;
 
 fn state(model: &Model, seed: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = model.dof();

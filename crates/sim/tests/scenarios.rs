@@ -4,16 +4,8 @@ use nalgebra::Vector3;
 use opspace_core::*;
 use opspace_sim::scenarios;
 
-fn robot(name: &str) -> Model {
-    let path = format!("{}/../../robots/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
-    let mut b = ModelBuilder::from_urdf_file(path).unwrap();
-    if name == "panda" {
-        b = b
-            .lock_joint("panda_finger_joint1", 0.0)
-            .lock_joint("panda_finger_joint2", 0.0);
-    }
-    b.build().unwrap()
-}
+mod common;
+use common::robot;
 
 fn print(r: &scenarios::ScenarioResult) {
     for (k, v) in &r.summary {
