@@ -163,6 +163,14 @@ fn load(path: &Path) -> Res<Model> {
     Model::from_urdf_file(path).map_err(|e| e.to_string())
 }
 
+fn print_json(v: &Value) -> Res<()> {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(v).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
 fn fmt_limit(x: f64) -> String {
     if x.is_finite() {
         format!("{x:.4}")
@@ -202,10 +210,7 @@ fn inspect(path: &Path, as_json: bool) -> Res<()> {
             "moving_mass": model.moving_mass(), "base_mass": model.base_mass(),
             "joints": joints, "frames": frames, "warnings": model.warnings(),
         });
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        print_json(&v)?;
         return Ok(());
     }
     println!(
@@ -368,10 +373,7 @@ fn inertia(
             .collect();
         let v = json!({"robot": model.name(), "frame": frame, "split": split, "n_macro": n_macro, "n_mini": n_mini, "m": m, "samples": count, "singular_samples": singular, "seed": seed, "ratio_stats": stats});
         if as_json {
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-            );
+            print_json(&v)?;
         } else {
             println!("macro/mini '{}' at '{frame}', split at '{split}': n_M = {n_macro}, n_m = {n_mini}, m = {m}; {count} samples (seed {seed}), {singular} singular", model.name());
             println!("  λ_k(Λ_O)/λ_k(Λ_m(O))   min      median   max      share within 1 % of Theorem 1's bound");
@@ -396,10 +398,7 @@ fn inertia(
     let masses = masses_json(&mm, &a)?;
     if as_json {
         let v = json!({"robot": model.name(), "frame": frame, "split": split, "n_macro": n_macro, "n_mini": n_mini, "q": q, "analysis": analysis_json(&a), "effective_masses": masses});
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        print_json(&v)?;
         return Ok(());
     }
     println!(
@@ -586,6 +585,19 @@ fn scenario_name(s: ScenarioName) -> &'static str {
     }
 }
 
+/// Runs a scenario for the demo on the bundled robot `urdf`, writes its files, and
+/// returns a look-up of its summary (NaN for a missing key).
+fn demo_scenario(
+    which: ScenarioName,
+    urdf: &str,
+    split: &str,
+    out: &Path,
+) -> Res<impl Fn(&str) -> f64> {
+    let r = run_scenario(which, urdf, "tool", split, None)?;
+    write_result(&r, out)?;
+    Ok(move |k: &str| r.get(k).unwrap_or(f64::NAN))
+}
+
 fn demo(out: &Path) -> Res<()> {
     let t0 = Instant::now();
     let mut report = String::new();
@@ -651,45 +663,23 @@ fn demo(out: &Path) -> Res<()> {
     ));
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create '{}': {e}", out.display()))?;
     // The four scenarios.
-    let r = run_scenario(
+    let g = demo_scenario(
         ScenarioName::EffectiveMass,
         SPATIAL_9DOF,
-        "tool",
         "mini_joint1",
-        None,
+        out,
     )?;
-    write_result(&r, out)?;
-    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
     line(format!("[Reduced effective inertia, rapier] pushing the tool along x: measured {:.4} kg = 1/(uᵀΛ_O⁻¹u) {:.4} kg; mini alone {:.4} kg; the macro carrying the mini locked rigid {:.2} kg", g("x.measured_kg"), g("x.predicted_whole_kg"), g("x.mini_alone_kg"), g("x.macro_with_rigid_mini_kg")));
-    let r = run_scenario(
-        ScenarioName::Prismatic,
-        CARTESIAN,
-        "tool",
-        "mini_x_joint",
-        None,
-    )?;
-    write_result(&r, out)?;
-    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
+    let g = demo_scenario(ScenarioName::Prismatic, CARTESIAN, "mini_x_joint", out)?;
     line(format!("[Prismatic, rapier] measured effective mass along x with the macro at {:.1} kg, {:.0} kg, {:.0} kg: {:.4}, {:.4}, {:.4} kg; the mini's: {:.4} kg", g("factor_0.01.macro_mass_kg"), g("factor_1.macro_mass_kg"), g("factor_100.macro_mass_kg"), g("factor_0.01.x.measured_kg"), g("factor_1.x.measured_kg"), g("factor_100.x.measured_kg"), g("factor_1.x.mini_alone_kg")));
-    let r = run_scenario(
+    let g = demo_scenario(
         ScenarioName::DynamicConsistency,
         SPATIAL_9DOF,
-        "tool",
         "mini_joint1",
-        None,
+        out,
     )?;
-    write_result(&r, out)?;
-    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
     line(format!("[Dynamic consistency, rapier] tool path change under large null-space torques: {:.2} mm through Nᵀ, {:.0} mm through I − JᵀJ⁺ᵀ", 1e3 * g("deviation_consistent_m"), 1e3 * g("deviation_pseudoinverse_m")));
-    let r = run_scenario(
-        ScenarioName::Dextrous,
-        SPATIAL_9DOF,
-        "tool",
-        "mini_joint1",
-        None,
-    )?;
-    write_result(&r, out)?;
-    let g = |k: &str| r.get(k).unwrap_or(f64::NAN);
+    let g = demo_scenario(ScenarioName::Dextrous, SPATIAL_9DOF, "mini_joint1", out)?;
     line(format!("[Dextrous coordination, rapier] 0.62 m path: without V_dextrous the mini sits at a limit {:.0} % of the time and the tool strays {:.0} mm; with it {:.0} % and {:.0} mm", 100.0 * g("without_dextrous.time_share_at_a_limit"), 1e3 * g("without_dextrous.max_tracking_error_m"), 100.0 * g("with_dextrous.time_share_at_a_limit"), 1e3 * g("with_dextrous.max_tracking_error_m")));
     line(format!(
         "CSV time series and summaries in '{}' ({:.1} s)",
