@@ -88,12 +88,13 @@ fn bench_robot(c: &mut Criterion, name: &str) {
         })
     });
     if name == "spatial_9dof" {
+        let mut data = Data::new(&model);
         let mut mm =
-            MacroMini::new(&model, point, Split::Joint("mini_joint1".into()), false).unwrap();
+            MacroMini::new(&model, Task::pose(point), Split::Joint("mini_joint1".into())).unwrap();
         g.bench_function("macro_mini_analysis", |b| {
             b.iter(|| {
                 let k = next();
-                black_box(mm.analyze(black_box(&qs[k])).unwrap());
+                black_box(mm.analyze(&model, &mut data, black_box(&qs[k])).unwrap());
             })
         });
     }

@@ -30,7 +30,7 @@ fn main() -> Result<()> {
         "robot '{}': {} joints {:?}",
         model.name(),
         model.dof(),
-        model.joint_names()
+        model.joint_names().collect::<Vec<_>>()
     );
     for w in model.warnings() {
         println!("  warning: {w}");
@@ -61,10 +61,11 @@ fn main() -> Result<()> {
         );
     }
     if let Some(split) = split {
-        let mut mm = MacroMini::new(&model, point, Split::Joint(split.clone()), false)?;
+        let mut data = Data::new(&model);
+        let mut mm = MacroMini::new(&model, Task::pose(point), Split::Joint(split.clone()))?;
         let (n_macro, n_mini) = (mm.n_macro(), mm.n_mini());
         let mini_mass = mm.mini_model().moving_mass();
-        let a = mm.analyze(&q)?;
+        let a = mm.analyze(&model, &mut data, &q)?;
         println!("macro/mini split at '{split}' (n_M = {n_macro}, n_m = {n_mini}):");
         println!("  λ_k(Λ_O)      {:.4?}", a.eig_o);
         println!("  λ_k(Λ_m(O))   {:.4?}", a.eig_m);

@@ -43,11 +43,11 @@ fn allocations(f: impl FnOnce()) -> usize {
 #[test]
 fn algorithms_allocate_nothing_after_setup() {
     for name in ["panda", "talos"] {
-        let model = fixture_model(name);
+        let model = robot(name);
         let mut data = Data::new(&model);
         let n = model.dof();
         let mut r = rng(1);
-        let q = random_q(&model, &mut r);
+        let q = model.random_configuration(&mut r);
         let v = random_vec(n, 1.0, &mut r);
         let a = random_vec(n, 1.0, &mut r);
         let mut x = random_vec(n, 1.0, &mut r);
@@ -96,7 +96,7 @@ fn control_step_allocates_nothing_after_setup() {
     use opspace::control::{Controller, NullSpaceObjective, OpSpace, Projector, Target, Task};
     use opspace::nalgebra::{Matrix3, Vector3};
     for (name, frame) in [("panda", "panda_hand"), ("talos", "gripper_left_base_link")] {
-        let model = fixture_model(name);
+        let model = robot(name);
         let n = model.dof();
         let mut data = Data::new(&model);
         let point = model.op_point(frame, [0.0, 0.0, 0.05]).unwrap();

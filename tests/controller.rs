@@ -33,7 +33,7 @@ fn potential_gradients_match_finite_differences() {
         for _ in 0..20 {
             // Stay 0.02 away from the limits, where the barrier's curvature swamps
             // finite differences.
-            let q: Vec<f64> = random_q(&model, &mut r)
+            let q: Vec<f64> = model.random_configuration(&mut r)
                 .iter()
                 .zip(model.joints())
                 .map(|(x, j)| x.clamp(j.limits.lower + 0.02, j.limits.upper - 0.02))
@@ -78,8 +78,8 @@ fn potential_gradients_match_finite_differences() {
 fn null_space_torques_do_not_disturb_the_task_only_when_dynamically_consistent() {
     for (name, model, frame) in [
         ("spatial_9dof", nine_dof(), "tool"),
-        ("panda", fixture_model("panda"), "panda_hand"),
-        ("talos", fixture_model("talos"), "gripper_left_base_link"),
+        ("panda", robot("panda"), "panda_hand"),
+        ("talos", robot("talos"), "gripper_left_base_link"),
     ] {
         let point = model.op_point(frame, [0.0, 0.0, 0.03]).unwrap();
         let mut data = Data::new(&model);

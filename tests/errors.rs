@@ -155,7 +155,7 @@ fn mimic_joints_follow_the_chosen_policy() {
 
 #[test]
 fn arguments_of_wrong_size_or_non_finite_are_refused() {
-    let model = fixture_model("panda");
+    let model = robot("panda");
     let mut data = Data::new(&model);
     let e = crba(&model, &mut data, &[0.0; 6]).unwrap_err();
     assert_eq!(e.to_string(), "argument 'q' has size 6, expected 7");

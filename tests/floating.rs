@@ -12,25 +12,25 @@ fn floating(name: &str) -> Model {
     let path = root().join(format!("robots/{name}.urdf"));
     ModelBuilder::from_urdf_file(path)
         .unwrap()
-        .floating_base(true)
+        .base(Base::Floating)
         .build()
         .unwrap()
 }
 
 /// A configuration away from the gimbal lock (|pitch| < 1.2).
 fn q_of(model: &Model, r: &mut rand::rngs::SmallRng) -> Vec<f64> {
-    let mut q = random_q(model, r);
+    let mut q = model.random_configuration(r);
     q[4] = q[4].clamp(-1.2, 1.2);
     q
 }
 
 #[test]
 fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
-    let fixed = fixture_model("talos");
+    let fixed = robot("talos");
     let m = floating("talos");
     assert_eq!(m.dof(), fixed.dof() + 6);
     assert_eq!(
-        m.joint_names()[..6],
+        m.joint_names().take(6).collect::<Vec<_>>(),
         [
             "floating_base_x",
             "floating_base_y",
@@ -173,7 +173,7 @@ fn reserved_names_are_refused() {
         <joint name="j" type="fixed"><parent link="floating_base_origin"/><child link="a"/></joint></robot>"#;
     let e = ModelBuilder::from_urdf_str(urdf)
         .unwrap()
-        .floating_base(true)
+        .base(Base::Floating)
         .build()
         .unwrap_err();
     assert!(

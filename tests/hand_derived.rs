@@ -200,7 +200,7 @@ fn inertial_rpy_rotates_the_tensor_and_fixed_links_merge_exactly() {
     let mut d = Data::new(&split);
     let a = crba(&split, &mut d, &[0.0]).unwrap()[(0, 0)];
     assert!((a - (0.25 + 2.0)).abs() < 1e-12, "{a}");
-    assert_eq!(split.frame_names(), vec!["base", "a", "b"]);
+    assert_eq!(split.frame_names().collect::<Vec<_>>(), ["base", "a", "b"]);
     forward_kinematics(&split, &mut d, &[std::f64::consts::FRAC_PI_2]).unwrap();
     let pb = frame_pose(&split, &d, split.frame_id("b").unwrap());
     assert!((pb.translation.vector - Vector3::new(-1.0, 0.0, 0.0)).amax() < 1e-12);

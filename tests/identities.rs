@@ -15,7 +15,7 @@ fn for_each_state(mut f: impl FnMut(&str, &Model, &mut Data, &[f64], &[f64])) {
         let mut data = Data::new(&model);
         let mut r = rng(42);
         for _ in 0..SAMPLES {
-            let q = random_q(&model, &mut r);
+            let q = model.random_configuration(&mut r);
             let v = random_vec(model.dof(), 2.0, &mut r);
             f(&name, &model, &mut data, &q, &v);
         }
@@ -287,7 +287,7 @@ fn equation_of_motion_splits_into_bias_and_gravity() {
 
 #[test]
 fn frames_of_fixed_links_move_with_their_body() {
-    let model = fixture_model("panda");
+    let model = robot("panda");
     let mut data = Data::new(&model);
     // panda_hand hangs on link8 / joint7 through fixed joints.
     let hand = model.frame_id("panda_hand").unwrap();

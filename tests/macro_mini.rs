@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use opspace::control::{MacroMini, Split};
+use opspace::control::{MacroMini, Split, Task};
 use opspace::nalgebra::{DMatrix, SymmetricEigen, Vector3};
 use opspace::*;
 use rand::rngs::SmallRng;
@@ -138,18 +138,18 @@ fn paper_section_3_claims_hold_on_random_states_and_masses() {
             };
             let model = build(&urdf, case.lock);
             let point = model.op_point(case.frame, [0.03, 0.0, 0.02]).unwrap();
-            let mut mm = MacroMini::new(
-                &model,
-                point,
-                Split::Joint(case.split.into()),
-                case.position_only,
-            )
-            .unwrap();
+            let mut data = Data::new(&model);
+            let task = if case.position_only {
+                Task::position(point)
+            } else {
+                Task::pose(point)
+            };
+            let mut mm = MacroMini::new(&model, task, Split::Joint(case.split.into())).unwrap();
             let n_macro = mm.n_macro();
             let dim = mm.dim();
             for _ in 0..5 {
-                let q = random_q(&model, &mut r);
-                let Ok(a) = mm.analyze(&q) else { continue }; // a singular draw
+                let q = model.random_configuration(&mut r);
+                let Ok(a) = mm.analyze(&model, &mut data, &q) else { continue }; // a singular draw
                 analyzed += 1;
                 let name = case.name;
                 // Claim 1: A₂₂ = A_m (Eq. 3); Eq. 1.
@@ -235,11 +235,12 @@ fn prismatic_structure_has_exactly_the_mini_inertia_for_any_masses() {
         };
         let model = build(&urdf, &[]);
         let point = model.op_point("tool", [0.01, -0.02, 0.0]).unwrap();
+        let mut data = Data::new(&model);
         let mut mm =
-            MacroMini::new(&model, point, Split::Joint("mini_x_joint".into()), true).unwrap();
+            MacroMini::new(&model, Task::position(point), Split::Joint("mini_x_joint".into())).unwrap();
         for _ in 0..5 {
-            let q = random_q(&model, &mut r);
-            let a = mm.analyze(&q).unwrap();
+            let q = model.random_configuration(&mut r);
+            let a = mm.analyze(&model, &mut data, &q).unwrap();
             let diff = (&a.lambda_o - &a.lambda_m).amax() / a.lambda_m.amax();
             assert!(diff < 1e-12, "Λ_O − Λ_m = {diff}");
             assert!(
@@ -310,12 +311,13 @@ fn prismatic_macro_with_revolute_mini_is_not_equal_but_bounded() {
         .build()
         .unwrap();
     let point = model.op_point("tool", [0.0; 3]).unwrap();
-    let mut mm = MacroMini::new(&model, point, Split::Joint("r1".into()), true).unwrap();
+    let mut data = Data::new(&model);
+    let mut mm = MacroMini::new(&model, Task::position(point), Split::Joint("r1".into())).unwrap();
     let mut r = rng(4);
     let mut largest_gap: f64 = 0.0;
     for _ in 0..20 {
-        let q = random_q(&model, &mut r);
-        let a = mm.analyze(&q).unwrap();
+        let q = model.random_configuration(&mut r);
+        let a = mm.analyze(&model, &mut data, &q).unwrap();
         let gap = (&a.lambda_o - &a.lambda_m_world).amax() / a.lambda_m_world.amax();
         largest_gap = largest_gap.max(gap);
         for k in 0..3 {
@@ -333,8 +335,9 @@ fn prismatic_macro_with_revolute_mini_is_not_equal_but_bounded() {
 fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
     let model = build(&bundled("spatial_9dof"), &[]);
     let point = model.op_point("tool", [0.0; 3]).unwrap();
-    let mut mm = MacroMini::new(&model, point, Split::Joint("mini_joint1".into()), false).unwrap();
-    mm.analyze(&model.neutral()).unwrap();
+    let mut data = Data::new(&model);
+    let mut mm = MacroMini::new(&model, Task::pose(point), Split::Joint("mini_joint1".into())).unwrap();
+    mm.analyze(&model, &mut data, &model.neutral()).unwrap();
     for u in [Vector3::x(), Vector3::y(), Vector3::z()] {
         let [whole_moving, whole_pushed, mini_moving, mini_pushed] =
             mm.effective_masses(&u).unwrap();
@@ -352,20 +355,20 @@ fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
 fn violated_assumptions_are_explained() {
     let model = build(&bundled("spatial_9dof"), &[]);
     let tool = model.op_point("tool", [0.0; 3]).unwrap();
-    let e = MacroMini::new(&model, tool, Split::Joint("macro_waist".into()), false)
+    let e = MacroMini::new(&model, Task::pose(tool), Split::Joint("macro_waist".into()))
         .unwrap_err()
         .to_string();
     assert!(e.contains("n_M ≥ 1"), "{e}");
-    let e = MacroMini::new(&model, tool, Split::Joint("mini_joint2".into()), false)
+    let e = MacroMini::new(&model, Task::pose(tool), Split::Joint("mini_joint2".into()))
         .unwrap_err()
         .to_string();
     assert!(e.contains("n_m = 5") && e.contains("m = 6"), "{e}");
-    let e = MacroMini::new(&model, tool, Split::Joint("mini_joint1".into()), true)
+    let e = MacroMini::new(&model, Task::position(tool), Split::Joint("mini_joint1".into()))
         .unwrap_err()
         .to_string();
     assert!(e.contains("n_m = 6") && e.contains("m = 3"), "{e}");
     let fore = model.op_point("macro_forearm", [0.0; 3]).unwrap();
-    let e = MacroMini::new(&model, fore, Split::Joint("mini_joint1".into()), false)
+    let e = MacroMini::new(&model, Task::pose(fore), Split::Joint("mini_joint1".into()))
         .unwrap_err()
         .to_string();
     assert!(
@@ -373,11 +376,11 @@ fn violated_assumptions_are_explained() {
         "{e}"
     );
     let by_link =
-        MacroMini::new(&model, tool, Split::BaseLink("macro_forearm".into()), false).unwrap();
+        MacroMini::new(&model, Task::pose(tool), Split::BaseLink("macro_forearm".into())).unwrap();
     assert_eq!(by_link.split(), model.joint_index("mini_joint1").unwrap());
-    let talos = fixture_model("talos");
+    let talos = robot("talos");
     let p = talos.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
-    let e = MacroMini::new(&talos, p, Split::Joint("arm_left_2_joint".into()), false)
+    let e = MacroMini::new(&talos, Task::pose(p), Split::Joint("arm_left_2_joint".into()))
         .unwrap_err()
         .to_string();
     assert!(e.contains("neither a macro joint"), "{e}");

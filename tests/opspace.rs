@@ -4,17 +4,17 @@
 mod common;
 
 use common::*;
-use opspace::control::{OpSpace, Regularization, Task};
+use opspace::control::{InertiaBlock, OpSpace, Regularization, Task};
 use opspace::nalgebra::{DMatrix, DVector};
 use opspace::*;
 
 fn arms() -> Vec<(&'static str, Model, &'static str)> {
     vec![
-        ("panda", fixture_model("panda"), "panda_hand"),
-        ("ur5", fixture_model("ur5"), "tool0"),
-        ("kinova", fixture_model("kinova"), "j2s6s200_end_effector"),
-        ("xarm7", fixture_model("xarm7"), "link7"),
-        ("talos", fixture_model("talos"), "gripper_left_base_link"),
+        ("panda", robot("panda"), "panda_hand"),
+        ("ur5", robot("ur5"), "tool0"),
+        ("kinova", robot("kinova"), "j2s6s200_end_effector"),
+        ("xarm7", robot("xarm7"), "link7"),
+        ("talos", robot("talos"), "gripper_left_base_link"),
     ]
 }
 
@@ -47,7 +47,7 @@ fn for_each(mut f: impl FnMut(&str, &Model, &mut Data, &mut OpSpace, &[f64], &[f
             let mut r = rng(11);
             let mut done = 0;
             while done < 6 {
-                let q = random_q(&model, &mut r);
+                let q = model.random_configuration(&mut r);
                 let v = random_vec(model.dof(), 1.0, &mut r);
                 if os.compute(&model, &mut data, &q, &v).is_err() {
                     continue; // a rare near-singular draw
@@ -192,7 +192,7 @@ fn pushed_mass_never_exceeds_moving_mass() {
             );
         }
         if os.task().has_position() {
-            let e = os.inertia_ellipsoid(false).unwrap();
+            let e = os.inertia_ellipsoid(InertiaBlock::Translational).unwrap();
             assert!(e.values[0] >= e.values[1] && e.values[1] >= e.values[2] && e.values[2] > 0.0);
             let u = e.axes.column(0);
             let mut dir = vec![0.0; m];
@@ -208,7 +208,7 @@ fn pushed_mass_never_exceeds_moving_mass() {
 
 #[test]
 fn singular_tasks_are_refused_or_regularized() {
-    let model = fixture_model("ur5");
+    let model = robot("ur5");
     let point = model.op_point("tool0", [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
     // Elbow straight and wrist aligned: the UR5's elbow and wrist singularities.

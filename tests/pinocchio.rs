@@ -44,7 +44,7 @@ fn check_robot(name: &str) {
         std::fs::read_to_string(root().join(format!("tests/fixtures/pinocchio/{name}.json")))
             .unwrap();
     let fx: Value = serde_json::from_str(&text).unwrap();
-    let model = fixture_model(name);
+    let model = robot(name);
     let names: Vec<String> = fx["joint_names"]
         .as_array()
         .unwrap()

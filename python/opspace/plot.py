@@ -4,11 +4,20 @@
 >>> m = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
 >>> r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.neutral())
 >>> fig = opspace.plot.inertia_ellipsoids(r)          # doctest: +SKIP
+
+The module also renders the CSV time series that ``opspace simulate`` and ``opspace
+demo`` write: ``python -m opspace.plot DIR`` writes ``NAME.png`` next to every
+``NAME.csv`` in ``DIR``. It needs only numpy and matplotlib (the command line runs this
+file's source with whichever Python has them), so nothing here imports the compiled
+extension.
 """
 
 from __future__ import annotations
 
-from typing import Any, Iterable
+import glob
+import os
+import sys
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
@@ -67,3 +76,43 @@ def scenario(result: dict[str, Any], keys: Iterable[str] = ("task_error", "mid_r
     axes[-1, 0].set_xlabel("t (s)")
     fig.suptitle(result.get("name", ""))
     return fig
+
+
+def scenario_csv(path: str) -> Any:
+    """The position error and the mini's distance to mid-range of one CSV time series
+    written by the command line (columns ``t, …, task_error, mid_range``). Returns the
+    figure."""
+    plt = _plt()
+    with open(path) as f:
+        head = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    col = {name: i for i, name in enumerate(head)}
+    fig, axes = plt.subplots(2, 1, sharex=True)
+    axes[0].plot(data[:, 0], 1e3 * data[:, col["task_error"]])
+    axes[0].set_ylabel("position error (mm)")
+    axes[1].plot(data[:, 0], data[:, col["mid_range"]])
+    axes[1].axhline(1.0, color="k", lw=0.5)
+    axes[1].set_ylabel("mini distance to mid-range")
+    axes[1].set_xlabel("t (s)")
+    fig.suptitle(os.path.basename(path)[:-4])
+    return fig
+
+
+def main(argv: Sequence[str]) -> int:
+    """``python -m opspace.plot DIR``: a PNG next to every CSV time series in ``DIR``."""
+    if len(argv) != 1:
+        print("usage: python -m opspace.plot DIR", file=sys.stderr)
+        return 2
+    import matplotlib
+
+    matplotlib.use("Agg")
+    plt = _plt()
+    for path in sorted(glob.glob(os.path.join(argv[0], "*.csv"))):
+        fig = scenario_csv(path)
+        fig.savefig(path[:-4] + ".png", dpi=90)
+        plt.close(fig)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

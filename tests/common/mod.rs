@@ -1,4 +1,6 @@
-//! Shared helpers of the integration tests: bundled robots and seeded random states.
+//! Shared helpers of the integration tests (every `tests/*.rs` has `mod common;`): the
+//! bundled robots, seeded random numbers, random trees and error measures. Random
+//! configurations come from the library itself (`Model::random_configuration`).
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -12,9 +14,10 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The reference robots of `robots/` (copies of example-robot-data's
-/// URDFs), with the joints the Pinocchio fixtures lock.
-pub fn fixture_model(name: &str) -> Model {
+/// A robot of `robots/` (the Pinocchio fixtures' copies of example-robot-data's URDFs
+/// and the macro/mini structures); the Panda with its fingers locked (7 DoF), as the
+/// fixtures and the benchmarks have it.
+pub fn robot(name: &str) -> Model {
     let path = root().join("robots").join(format!("{name}.urdf"));
     let mut b = ModelBuilder::from_urdf_file(&path).unwrap();
     if name == "panda" {
@@ -29,21 +32,6 @@ pub const FIXTURE_ROBOTS: [&str; 6] = ["panda", "ur5", "kinova", "xarm7", "baxte
 
 pub fn rng(seed: u64) -> SmallRng {
     SmallRng::seed_from_u64(seed)
-}
-
-/// A configuration inside the limits (uniform in [−π, π] for unbounded joints).
-pub fn random_q(model: &Model, rng: &mut SmallRng) -> Vec<f64> {
-    model
-        .joints()
-        .iter()
-        .map(|j| {
-            if j.limits.is_bounded() && j.limits.upper - j.limits.lower < 1e3 {
-                rng.random_range(j.limits.lower..=j.limits.upper)
-            } else {
-                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
-            }
-        })
-        .collect()
 }
 
 pub fn random_vec(n: usize, scale: f64, rng: &mut SmallRng) -> Vec<f64> {
@@ -150,7 +138,7 @@ pub fn random_tree(n: usize, seed: u64) -> Model {
 pub fn identity_models() -> Vec<(String, Model)> {
     let mut v: Vec<(String, Model)> = ["panda", "ur5", "kinova", "baxter", "talos"]
         .iter()
-        .map(|n| (n.to_string(), fixture_model(n)))
+        .map(|n| (n.to_string(), robot(n)))
         .collect();
     for (i, n) in [(1u64, 5usize), (2, 12), (3, 20)] {
         v.push((format!("random_tree_{n}"), random_tree(n, i)));

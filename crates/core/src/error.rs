@@ -7,6 +7,7 @@ use std::fmt;
 /// Every variant names the offending element (link, joint, frame or argument) so that
 /// the message alone tells the user what to fix.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// The URDF text is not well-formed XML or does not follow the URDF schema.
     UrdfParse {
@@ -70,6 +71,12 @@ pub enum Error {
         /// What is singular, naming the joint or task.
         what: String,
     },
+    /// A call made in the wrong order (a result asked for before it was computed) or an
+    /// option out of its range.
+    InvalidState {
+        /// What is wrong and what to call first.
+        what: String,
+    },
 }
 
 impl fmt::Display for Error {
@@ -94,6 +101,7 @@ impl fmt::Display for Error {
                 "argument '{argument}' has a non-finite entry (NaN or inf) at index {index}"
             ),
             Error::Singular { what } => write!(f, "singular: {what}"),
+            Error::InvalidState { what } => write!(f, "{what}"),
         }
     }
 }

@@ -1,30 +1,33 @@
 //! # opspace-core
 //!
-//! Rigid-body dynamics of fixed-base kinematic trees loaded from URDF, for the
-//! operational-space analysis of O. Khatib, *Reduced Effective Inertia in
-//! Macro-/Mini-Manipulator Systems*:
+//! The core of opspace (pure Rust): rigid-body dynamics of kinematic trees loaded from
+//! URDF, for the operational-space analysis of O. Khatib, *Reduced Effective Inertia in
+//! Macro-/Mini-Manipulator Systems*. Users depend on the `opspace` crate, which
+//! re-exports this crate's whole API; the examples here are written with its paths.
 //!
 //! * [`Model`]: the immutable tree (revolute, continuous, prismatic joints; fixed links
 //!   merged; every link a named [`Frame`]), from URDF or [`ModelBuilder`].
 //! * [`Data`]: every buffer, allocated once; no algorithm allocates afterwards.
 //! * Algorithms, each in its own module, all `algo(model, data, q, ...)`:
 //!   [`forward_kinematics`], [`frame_jacobian`] (the basic Jacobian `J_O`, `[v; ω]` in
-//!   world axes), [`frame_bias_acceleration`] (`J̇ q̇`), [`crba`] (`A(q)`), [`rnea`] /
-//!   [`bias_forces`] / [`gravity_forces`] / [`nonlinear_effects`], [`aba`], and the
+//!   world axes), [`frame_bias_acceleration`] (`J̇ q̇`), [`crba()`] (`A(q)`), [`rnea()`] /
+//!   [`bias_forces`] / [`gravity_forces`] / [`nonlinear_effects`], [`aba()`], and the
 //!   tree-sparse factorization of `A` in [`cholesky`].
 //!
 //! ```
-//! use opspace_core::*;
+//! # use opspace_core as opspace;
+//! use opspace::*;
 //! let urdf = r#"<robot name="r"><link name="base"/>
 //!   <link name="l1"><inertial><origin xyz="0.5 0 0"/><mass value="2"/>
 //!     <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
 //!   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
 //!     <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="10" velocity="2"/></joint>
 //! </robot>"#;
-//! let model = Model::from_urdf_str(urdf).unwrap();
+//! let model = Model::from_urdf_str(urdf)?;
 //! let mut data = Data::new(&model);
-//! let a = crba(&model, &mut data, &[0.3]).unwrap();
+//! let a = crba(&model, &mut data, &[0.3])?;
 //! assert!((a[(0, 0)] - (0.01 + 2.0 * 0.25)).abs() < 1e-12);
+//! # Ok::<(), opspace::Error>(())
 //! ```
 
 #![deny(missing_docs)]
@@ -41,7 +44,6 @@ pub mod model;
 pub mod rnea;
 mod sincos;
 pub mod spatial;
-mod urdf;
 
 pub use aba::aba;
 pub use cholesky::{factorize, solve_in_place};
@@ -57,8 +59,8 @@ pub use kinematics::{
     update_frame_placements,
 };
 pub use model::{
-    Frame, InertiaPolicy, Joint, JointKind, JointSpec, JointSpecKind, Limits, LinkInertia, Mimic,
-    MimicPolicy, Model, ModelBuilder,
+    Base, Frame, InertiaPolicy, Joint, JointKind, JointSpec, JointSpecKind, Limits, LinkInertia,
+    Mimic, MimicPolicy, Model, ModelBuilder,
 };
 pub use rnea::{
     bias_forces, gravity_forces, kinetic_energy, nonlinear_effects, potential_energy, rnea,
@@ -66,3 +68,5 @@ pub use rnea::{
 
 /// Re-export of the linear-algebra crate used in the public API.
 pub use nalgebra;
+/// Re-export of the random-number crate of [`Model::random_configuration`].
+pub use rand;

@@ -15,8 +15,7 @@
 //!   own forward dynamics.
 
 use nalgebra::{Matrix3, Vector3};
-use opspace_core::kinematics::forward_kinematics;
-use opspace_core::{Data, Model};
+use opspace::{forward_kinematics, Data, Model};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 
@@ -24,7 +23,7 @@ use rapier3d_f64::prelude::*;
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
     /// An error of the model side.
-    Model(opspace_core::Error),
+    Model(opspace::Error),
     /// A vector of the wrong length.
     Dimension {
         /// The argument.
@@ -36,6 +35,13 @@ pub enum SimError {
     },
     /// Rapier refused the structure.
     Build(String),
+    /// An option out of its range (a time step, a duration, ...).
+    Option {
+        /// The option's name.
+        name: &'static str,
+        /// What is wrong with its value.
+        reason: String,
+    },
 }
 
 impl std::fmt::Display for SimError {
@@ -53,15 +59,74 @@ impl std::fmt::Display for SimError {
                 )
             }
             SimError::Build(m) => write!(f, "cannot build the rapier multibody: {m}"),
+            SimError::Option { name, reason } => write!(f, "option '{name}': {reason}"),
         }
     }
 }
 
 impl std::error::Error for SimError {}
 
-impl From<opspace_core::Error> for SimError {
-    fn from(e: opspace_core::Error) -> Self {
+impl From<opspace::Error> for SimError {
+    fn from(e: opspace::Error) -> Self {
         SimError::Model(e)
+    }
+}
+
+/// Whether rapier enforces the model's position limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JointLimits {
+    /// Free joints: what the agreement tests compare with ABA.
+    #[default]
+    Free,
+    /// The model's finite position limits enforced by rapier's joint limits.
+    Enforced,
+}
+
+/// How a [`Testbed`] is set up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TestbedOptions {
+    /// The time step (s), finite and positive; default 1 ms.
+    pub dt: f64,
+    /// Joint limits (default [`JointLimits::Free`]).
+    pub limits: JointLimits,
+}
+
+impl Default for TestbedOptions {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            limits: JointLimits::Free,
+        }
+    }
+}
+
+impl TestbedOptions {
+    /// Free joints with time step `dt`.
+    pub fn free(dt: f64) -> Self {
+        Self {
+            dt,
+            limits: JointLimits::Free,
+        }
+    }
+
+    /// Enforced joint limits with time step `dt`.
+    pub fn with_limits(dt: f64) -> Self {
+        Self {
+            dt,
+            limits: JointLimits::Enforced,
+        }
+    }
+}
+
+/// `dt` as a time step: finite and positive.
+pub(crate) fn check_time_step(dt: f64) -> Result<(), SimError> {
+    if dt.is_finite() && dt > 0.0 && dt <= 1.0 {
+        Ok(())
+    } else {
+        Err(SimError::Option {
+            name: "dt",
+            reason: format!("the time step must be in (0, 1] s, got {dt}"),
+        })
     }
 }
 
@@ -117,25 +182,21 @@ pub struct Testbed {
     time: f64,
     /// The joint torques of the current step, external forces included.
     tau: Vec<f64>,
-    model: Model,
+    /// The joint positions and velocities read back after the last step.
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// The workspace of the model this testbed was built from (for `Jᵀ f`).
     data: Data,
     /// Centre of mass of each body in its frame (the reaction point of prismatic joints).
     com: Vec<DVec3>,
 }
 
 impl Testbed {
-    /// Builds the rapier multibody of `model` at `q = 0` with time step `dt`, without
-    /// joint limits (free joints: what the agreement tests compare with ABA).
-    pub fn new(model: &Model, dt: f64) -> Result<Self, SimError> {
-        Self::build(model, dt, false)
-    }
-
-    /// Like [`Testbed::new`] with the model's position limits enforced by rapier.
-    pub fn with_limits(model: &Model, dt: f64) -> Result<Self, SimError> {
-        Self::build(model, dt, true)
-    }
-
-    fn build(model: &Model, dt: f64, with_limits: bool) -> Result<Self, SimError> {
+    /// Builds the rapier multibody of `model` at `q = 0`.
+    pub fn new(model: &Model, options: TestbedOptions) -> Result<Self, SimError> {
+        let TestbedOptions { dt, limits } = options;
+        check_time_step(dt)?;
+        let with_limits = limits == JointLimits::Enforced;
         let n = model.dof();
         let mut world = PhysicsWorld::default();
         let g = model.gravity();
@@ -221,7 +282,7 @@ impl Testbed {
                     .ok_or_else(|| SimError::Build("lost a link".into()))?;
             }
         }
-        Ok(Self {
+        let mut tb = Self {
             world,
             n,
             base,
@@ -232,10 +293,13 @@ impl Testbed {
             handle0: joints[0],
             time: 0.0,
             tau: vec![0.0; n],
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
             com: (0..n).map(|k| v3(&model.body_inertia(k).com)).collect(),
-            model: model.clone(),
             data,
-        })
+        };
+        tb.read_back();
+        Ok(tb)
     }
 
     /// Number of joints.
@@ -264,22 +328,6 @@ impl Testbed {
         Ok(())
     }
 
-    fn free_axis(&self, k: usize) -> usize {
-        if self.prismatic[k] {
-            0
-        } else {
-            3
-        }
-    }
-
-    fn multibody(&self) -> &Multibody {
-        self.world
-            .multibody_joints
-            .get(self.handle0)
-            .expect("the testbed's multibody")
-            .0
-    }
-
     /// Rapier's generalized index of the joint moving multibody link `link`.
     fn dof_index(mb: &Multibody, link: usize) -> usize {
         mb.link(link)
@@ -287,34 +335,40 @@ impl Testbed {
             .expect("a link of the multibody")
     }
 
-    /// Joint positions in the model's coordinate order.
-    pub fn q(&self) -> Vec<f64> {
-        let mb = self.multibody();
-        (0..self.n)
-            .map(|k| {
-                mb.link(self.links[k])
-                    .expect("a link of the multibody")
-                    .joint()
-                    .coords()[self.free_axis(k)]
-            })
-            .collect()
+    /// Reads the joint positions and velocities back from the multibody, in the model's
+    /// coordinate order (velocities: the multibody's generalized velocity; rigid-body
+    /// velocities after a step are not used).
+    fn read_back(&mut self) {
+        let mb = self
+            .world
+            .multibody_joints
+            .get(self.handle0)
+            .expect("the testbed's multibody")
+            .0;
+        let gv = mb.generalized_velocity();
+        for k in 0..self.n {
+            let link = mb.link(self.links[k]).expect("a link of the multibody");
+            let axis = if self.prismatic[k] { 0 } else { 3 };
+            self.q[k] = link.joint().coords()[axis];
+            self.qd[k] = gv[link.assembly_id()];
+        }
     }
 
-    /// Joint velocities in the model's coordinate order (the multibody's generalized
-    /// velocity; rigid-body velocities after a step are not used).
-    pub fn qd(&self) -> Vec<f64> {
-        let mb = self.multibody();
-        let gv = mb.generalized_velocity();
-        (0..self.n)
-            .map(|k| gv[Self::dof_index(mb, self.links[k])])
-            .collect()
+    /// Joint positions in the model's coordinate order, as of the last step.
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Joint velocities in the model's coordinate order, as of the last step.
+    pub fn qd(&self) -> &[f64] {
+        &self.qd
     }
 
     /// Sets the joint positions and velocities (model order).
     pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
         Self::check("q", q, self.n)?;
         Self::check("qd", qd, self.n)?;
-        let current = self.q();
+        let current = self.q.clone();
         let (mb, _) = self
             .world
             .multibody_joints
@@ -334,41 +388,55 @@ impl Testbed {
         }
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
+        self.read_back();
         Ok(())
     }
 
     /// Advances one step under joint torques `tau` (model order).
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
-        self.step_with_force(tau, None)
-    }
-
-    /// Advances one step under joint torques `tau` and an external force
-    /// `(body, force, world point)` on one body, applied as its generalized force
-    /// `Jᵀ f` through the same torque pairs as the joint torques.
-    pub fn step_with_force(
-        &mut self,
-        tau: &[f64],
-        external: Option<(usize, Vector3<f64>, Vector3<f64>)>,
-    ) -> Result<(), SimError> {
         Self::check("tau", tau, self.n)?;
         self.tau.copy_from_slice(tau);
-        if let Some((body, f, p)) = external {
-            if body >= self.n {
-                return Err(SimError::Dimension {
-                    argument: "body",
-                    expected: self.n,
-                    actual: body,
-                });
-            }
-            // The force enters as its generalized force Jᵀ f (J the point's Jacobian at
-            // the current configuration): rapier's own point forces on multibody links did
-            // not reproduce that mapping here (see the crate documentation).
-            let q = self.q();
-            forward_kinematics(&self.model, &mut self.data, &q)?;
-            for &k in self.model.support(body) {
-                self.tau[k] += self.data.joint_subspace(k).linear_at(&p).dot(&f);
-            }
+        self.advance()
+    }
+
+    /// Advances one step under joint torques `tau` and an external force `f` at the
+    /// world point `p` of body `body` of `model` (the model this testbed was built
+    /// from), applied as its generalized force `Jᵀ f` through the same torque pairs as
+    /// the joint torques: rapier's own point forces on multibody links did not
+    /// reproduce that mapping (see the crate documentation).
+    pub fn step_with_force(
+        &mut self,
+        model: &Model,
+        tau: &[f64],
+        body: usize,
+        f: Vector3<f64>,
+        p: Vector3<f64>,
+    ) -> Result<(), SimError> {
+        Self::check("tau", tau, self.n)?;
+        if model.dof() != self.n {
+            return Err(SimError::Dimension {
+                argument: "model",
+                expected: self.n,
+                actual: model.dof(),
+            });
         }
+        if body >= self.n {
+            return Err(SimError::Dimension {
+                argument: "body",
+                expected: self.n,
+                actual: body,
+            });
+        }
+        self.tau.copy_from_slice(tau);
+        forward_kinematics(model, &mut self.data, &self.q)?;
+        for &k in model.support(body) {
+            self.tau[k] += self.data.joint_subspace(k).linear_at(&p).dot(&f);
+        }
+        self.advance()
+    }
+
+    /// One rapier step under `self.tau`.
+    fn advance(&mut self) -> Result<(), SimError> {
         for h in self.bodies.iter().chain(std::iter::once(&self.base)) {
             if let Some(rb) = self.world.bodies.get_mut(*h) {
                 rb.reset_forces(false);
@@ -394,6 +462,7 @@ impl Testbed {
         }
         self.world.step();
         self.time += self.dt();
+        self.read_back();
         Ok(())
     }
 }

@@ -81,19 +81,23 @@ pub struct MacroMiniAnalysis {
     pub eq1_residual: f64,
 }
 
-/// A macro/mini system: the whole model, the mini alone, and the workspaces of both.
+/// A macro/mini system: the workspaces of the whole system's task and of the mini
+/// alone. Made once per model, task and split ([`MacroMini::new`]); each
+/// [`MacroMini::analyze`] takes the whole model and its [`Data`] (the mini, a sub-model
+/// derived from it, is held here with its own workspace).
 #[derive(Debug, Clone)]
 pub struct MacroMini {
-    model: Model,
     mini: Model,
-    data: Data,
     mini_data: Data,
     whole: OpSpace,
     mini_os: OpSpace,
+    dof: usize,
     split: usize,
     n_macro: usize,
     base_frame: usize,
-    position_only: bool,
+    m: usize,
+    /// `S_M` at the last analyzed configuration (`None` before the first).
+    base_rotation: Option<Matrix3<f64>>,
     result: MacroMiniAnalysis,
     a_inv: DMatrix<f64>,
     am_inv: DMatrix<f64>,
@@ -101,13 +105,26 @@ pub struct MacroMini {
 }
 
 impl MacroMini {
-    /// Sets up the analysis of `model` at `point` (a frame of the mini plus an offset),
-    /// split at `split`, for a pose task (`m = 6`) or a position task (`m = 3`).
+    /// Sets up the analysis of `model` for `task` — [`Task::pose`] (`m = 6`) or
+    /// [`Task::position`] (`m = 3`) at a point carried by the mini — split at `split`.
     ///
     /// Checks the paper's assumptions and says which one fails: `n_M ≥ 1`, `n_m = m`,
     /// the macro joints are exactly the ancestors of the mini's first joint, and every
     /// joint of the model is either a macro joint or a mini joint on the chain to `O`.
-    pub fn new(model: &Model, point: OpPoint, split: Split, position_only: bool) -> Result<Self> {
+    pub fn new(model: &Model, task: Task, split: Split) -> Result<Self> {
+        let point = *task.point();
+        task.validate(model)?;
+        let m = if task.has_position() && task.dim() == 3 {
+            3
+        } else if task.dim() == 6 {
+            6
+        } else {
+            return Err(Error::Dimension {
+                argument: "task",
+                expected: "a pose task (m = 6) or a position task (m = 3)".into(),
+                actual: format!("rows {:?}", task.selected_rows()),
+            });
+        };
         let s = match &split {
             Split::Joint(name) => model.joint_index(name)?,
             Split::BaseLink(link) => {
@@ -134,7 +151,6 @@ impl MacroMini {
                 }
             }
         };
-        let m = if position_only { 3 } else { 6 };
         let split_name = model.joints()[s].name.clone();
         let frame = model
             .frames()
@@ -188,27 +204,22 @@ impl MacroMini {
             frame: mini.frame_id(&frame.name)?,
             offset: point.offset,
         };
-        let task = |p: OpPoint| {
-            if position_only {
-                Task::position(p)
-            } else {
-                Task::pose(p)
-            }
-        };
+        let task = |p: OpPoint| if m == 3 { Task::position(p) } else { Task::pose(p) };
         let whole = OpSpace::new(model, task(point))?;
         let mini_os = OpSpace::new(&mini, task(mini_point))?;
         let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
         let n = model.dof();
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
-            data: Data::new(model),
             mini_data: Data::new(&mini),
             whole,
             mini_os,
+            dof: n,
             split: s,
             n_macro,
             base_frame,
-            position_only,
+            m,
+            base_rotation: None,
             result: MacroMiniAnalysis {
                 lambda_o: z(m, m),
                 lambda_m: z(m, m),
@@ -232,7 +243,6 @@ impl MacroMini {
             a_inv: z(n, n),
             am_inv: z(n_mini, n_mini),
             jm_base: z(6, n),
-            model: model.clone(),
             mini,
         })
     }
@@ -244,16 +254,12 @@ impl MacroMini {
 
     /// `n_m` (= m).
     pub fn n_mini(&self) -> usize {
-        self.model.dof() - self.n_macro
+        self.dof - self.n_macro
     }
 
     /// The task dimension m.
     pub fn dim(&self) -> usize {
-        if self.position_only {
-            3
-        } else {
-            6
-        }
+        self.m
     }
 
     /// Index of the first mini joint.
@@ -266,19 +272,33 @@ impl MacroMini {
         &self.mini
     }
 
-    /// The whole model.
-    pub fn model(&self) -> &Model {
-        &self.model
+    /// The last analysis (`None` before the first [`MacroMini::analyze`]).
+    pub fn last(&self) -> Option<&MacroMiniAnalysis> {
+        self.base_rotation.map(|_| &self.result)
     }
 
-    /// Computes every quantity of §3 at `q` (length n).
-    pub fn analyze(&mut self, q: &[f64]) -> Result<&MacroMiniAnalysis> {
-        let n = self.model.dof();
+    /// Computes every quantity of §3 at `q` (length n) of `model` — the model this
+    /// analysis was made for — with `data` its workspace.
+    pub fn analyze(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+    ) -> Result<&MacroMiniAnalysis> {
+        let n = self.dof;
+        if model.dof() != n {
+            return Err(Error::Dimension {
+                argument: "model",
+                expected: format!("the model of {n} joints this analysis was made for"),
+                actual: format!("a model of {} joints", model.dof()),
+            });
+        }
         check_vector("q", q, n)?;
+        self.base_rotation = None;
         let (m, s, nm) = (self.dim(), self.split, self.n_mini());
         let r = &mut self.result;
         // The whole system: Λ_O (and A, its factor, J_O).
-        self.whole.compute_lambda(&self.model, &mut self.data, q)?;
+        self.whole.compute_lambda(model, data, q)?;
         // The mini alone at q_m.
         self.mini_os
             .compute_lambda(&self.mini, &mut self.mini_data, &q[s..])?;
@@ -290,10 +310,10 @@ impl MacroMini {
                 r.lambda_m[(i, j)] = lam_m[(i, j)];
             }
         }
-        r.mass_matrix.copy_from(self.data.mass_matrix());
+        r.mass_matrix.copy_from(data.mass_matrix());
         r.mass_matrix_mini.copy_from(self.mini_data.mass_matrix());
         // Ω and V.
-        let (sm, e) = frame_rotation_position(&self.model, &self.data, self.base_frame);
+        let (sm, e) = frame_rotation_position(model, data, self.base_frame);
         let o = *self.whole.point_pose().1;
         let mut omega6 = Matrix6::zeros();
         omega6.fixed_view_mut::<3, 3>(0, 0).copy_from(&sm);
@@ -312,8 +332,8 @@ impl MacroMini {
         let j_o = self.whole.full_jacobian();
         let j_m = self.mini_os.full_jacobian();
         get_frame_jacobian(
-            &self.model,
-            &self.data,
+            model,
+            data,
             &OpPoint::frame_origin(self.base_frame),
             ReferenceFrame::LocalWorldAligned,
             &mut self.jm_base,
@@ -355,7 +375,7 @@ impl MacroMini {
         r.lambda_bar_c
             .copy_from(&(&jw * &schur_inv * jw.transpose()));
         self.a_inv.fill_with_identity();
-        solve_matrix_in_place(&self.model, &self.data, &mut self.a_inv)?;
+        solve_matrix_in_place(model, data, &mut self.a_inv)?;
         self.am_inv.fill_with_identity();
         solve_matrix_in_place(&self.mini, &self.mini_data, &mut self.am_inv)?;
         r.a_bar_c_difference.copy_from(&self.a_inv);
@@ -383,15 +403,17 @@ impl MacroMini {
             r.ratios[k] = eo[k] / em[k];
             r.lower_bounds[k] = 1.0 / (1.0 + r.lambda_bar_c_norm * em[k]);
         }
+        self.base_rotation = Some(sm);
         Ok(&self.result)
     }
 
     /// Effective masses at `O` along the world unit direction `u` (translational):
     /// `(whole, mini alone)`, each as `uᵀΛu` (moving along `u`, paper Figure 1) and
-    /// `1/(uᵀΛ⁻¹u)` (pushed along `u`), after [`MacroMini::analyze`]. The mini's are
-    /// taken with `u` expressed in its base axes.
+    /// `1/(uᵀΛ⁻¹u)` (pushed along `u`), at the configuration of the last
+    /// [`MacroMini::analyze`] (an error before the first). The mini's are taken with `u`
+    /// expressed in its base axes.
     pub fn effective_masses(&self, u: &Vector3<f64>) -> Result<[f64; 4]> {
-        let (sm, _) = frame_rotation_position(&self.model, &self.data, self.base_frame);
+        let sm = self.mini_base_rotation()?;
         let ul: Vector3<f64> = sm.transpose() * u;
         let pad = |x: &Vector3<f64>| {
             let mut d = [0.0; 6];
@@ -408,8 +430,11 @@ impl MacroMini {
         ])
     }
 
-    /// Rotation `S_M` of the mini's base in the world at the last analyzed configuration.
-    pub fn mini_base_rotation(&self) -> Matrix3<f64> {
-        frame_rotation_position(&self.model, &self.data, self.base_frame).0
+    /// Rotation `S_M` of the mini's base in the world at the last analyzed configuration
+    /// (an error before the first [`MacroMini::analyze`]).
+    pub fn mini_base_rotation(&self) -> Result<Matrix3<f64>> {
+        self.base_rotation.ok_or_else(|| Error::InvalidState {
+            what: "no configuration analyzed yet: call MacroMini::analyze first".into(),
+        })
     }
 }

@@ -6,10 +6,12 @@ mod dense;
 pub mod macro_mini;
 pub mod potentials;
 pub mod quantities;
+pub mod sampling;
 pub mod task;
 
 pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
 pub use potentials::{NullSpaceObjective, ObjectiveKind};
-pub use quantities::{Ellipsoid, OpSpace};
+pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
+pub use sampling::{RatioStatistics, Theorem1Statistics};
 pub use task::{Regularization, Task};

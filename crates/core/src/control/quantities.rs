@@ -33,6 +33,18 @@ pub struct Ellipsoid {
     pub axes: Matrix3<f64>,
 }
 
+/// Which 3×3 block of a pose task's `Λ` an [`Ellipsoid`] describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InertiaBlock {
+    /// Rows 0–2: the mass felt by the point (kg).
+    Translational,
+    /// Rows 3–5: the rotational inertia felt by the frame (kg·m²).
+    Rotational,
+}
+
+/// A borrowed m×m block of a 6×6 matrix (see [`OpSpace::lambda`]).
+pub type BlockView<'a> = nalgebra::MatrixView<'a, f64, nalgebra::Dyn, nalgebra::Dyn, nalgebra::U1, nalgebra::U6>;
+
 /// The workspace and results of the operational-space quantities of one [`Task`].
 /// Made once; every `compute*` call allocates nothing.
 #[derive(Debug, Clone)]
@@ -392,9 +404,10 @@ impl OpSpace {
         &self.j6
     }
 
-    /// `Λ` (m×m).
-    pub fn lambda(&self) -> nalgebra::DMatrix<f64> {
-        self.lambda.view((0, 0), (self.m, self.m)).clone_owned()
+    /// `Λ` (m×m), a view of the leading block of [`OpSpace::lambda6`] (no allocation;
+    /// `.clone_owned()` makes a matrix of it).
+    pub fn lambda(&self) -> BlockView<'_> {
+        self.lambda.view((0, 0), (self.m, self.m))
     }
 
     /// `Λ` as the leading m×m block of a stack 6×6 matrix (no allocation).
@@ -402,9 +415,9 @@ impl OpSpace {
         &self.lambda
     }
 
-    /// `Λ⁻¹ = J A⁻¹ Jᵀ` (m×m).
-    pub fn lambda_inv(&self) -> nalgebra::DMatrix<f64> {
-        self.lambda_inv.view((0, 0), (self.m, self.m)).clone_owned()
+    /// `Λ⁻¹ = J A⁻¹ Jᵀ` (m×m), a view like [`OpSpace::lambda`].
+    pub fn lambda_inv(&self) -> BlockView<'_> {
+        self.lambda_inv.view((0, 0), (self.m, self.m))
     }
 
     /// `Λ⁻¹` as the leading m×m block of a stack 6×6 matrix.
@@ -503,10 +516,10 @@ impl OpSpace {
         Ok(u.iter().map(|x| x * x).sum::<f64>() / quad(&self.lambda_inv, u, self.m))
     }
 
-    /// Principal values and axes of the translational (`rotational = false`) or
-    /// rotational block of `Λ`; the task must hold those three rows.
-    pub fn inertia_ellipsoid(&self, rotational: bool) -> Result<Ellipsoid> {
-        let off = if rotational {
+    /// Principal values and axes of the translational or rotational block of `Λ`; the
+    /// task must hold those three rows.
+    pub fn inertia_ellipsoid(&self, block: InertiaBlock) -> Result<Ellipsoid> {
+        let off = if block == InertiaBlock::Rotational {
             if !self.task.has_orientation() {
                 return Err(Error::Dimension {
                     argument: "task",

@@ -2,8 +2,8 @@
 //! against ABA (machine precision from rest, first order in `dt` with velocity), and the
 //! energy drift of a free swing.
 
-use opspace_core::*;
-use opspace_sim::Testbed;
+use opspace::sim::{Testbed, TestbedOptions};
+use opspace::*;
 
 mod common;
 use common::robot;
@@ -32,7 +32,7 @@ fn step_error(model: &Model, q: &[f64], v: &[f64], tau_extra: &[f64], dt: f64) -
     let mut data = Data::new(model);
     let g = gravity_forces(model, &mut data, q).unwrap().clone();
     let tau: Vec<f64> = (0..n).map(|k| g[k] + tau_extra[k]).collect();
-    let mut tb = Testbed::new(model, dt).unwrap();
+    let mut tb = Testbed::new(model, TestbedOptions::free(dt)).unwrap();
     tb.set_state(q, v).unwrap();
     let back = tb.q();
     assert!(
@@ -102,7 +102,7 @@ fn energy_drift_of_a_free_swing_shrinks_with_dt() {
     let e0 = energy(&mut data, &q0, &vec![0.0; n]);
     let mut drifts = Vec::new();
     for dt in [4e-3, 1e-3, 2.5e-4] {
-        let mut tb = Testbed::new(&model, dt).unwrap();
+        let mut tb = Testbed::new(&model, TestbedOptions::free(dt)).unwrap();
         tb.set_state(&q0, &vec![0.0; n]).unwrap();
         let steps = (1.0 / dt) as usize;
         let mut worst: f64 = 0.0;

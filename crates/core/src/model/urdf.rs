@@ -5,15 +5,14 @@
 //!   tensor into the link frame (`R I Rᵀ`); a link without `<inertial>` is massless.
 //! * `<axis>` is normalized (default `1 0 0`); a zero axis is an error.
 //! * `<limit>` gives position, velocity and effort limits; continuous joints are unbounded.
-//! * `<mimic>` follows [`MimicPolicy`]; `floating`, `planar` and `spherical` joints are
-//!   refused with an error naming the joint (the base is always fixed).
+//! * `<mimic>` follows [`MimicPolicy`](super::MimicPolicy); `floating`, `planar` and
+//!   `spherical` joints are refused with an error naming the joint (a floating root is
+//!   asked for with [`Base::Floating`](super::Base::Floating) instead).
 
 use nalgebra::Vector3;
 
 use crate::error::{Error, Result};
-use crate::model::{
-    JointKind, JointSpec, JointSpecKind, Limits, LinkInertia, Mimic, Model, ModelBuilder,
-};
+use super::{JointKind, JointSpec, JointSpecKind, Limits, LinkInertia, Mimic, Model, ModelBuilder};
 use crate::spatial::rpy_to_matrix;
 
 impl ModelBuilder {
@@ -45,8 +44,10 @@ impl Model {
     ///   <inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
     ///   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
     ///   <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="2"/></joint></robot>"#;
-    /// let model = opspace_core::Model::from_urdf_str(urdf).unwrap();
-    /// assert_eq!(model.joint_names(), vec!["j1"]);
+    /// # use opspace_core as opspace;
+    /// let model = opspace::Model::from_urdf_str(urdf)?;
+    /// assert_eq!(model.joint_names().collect::<Vec<_>>(), ["j1"]);
+    /// # Ok::<(), opspace::Error>(())
     /// ```
     pub fn from_urdf_str(text: &str) -> Result<Model> {
         ModelBuilder::from_urdf_str(text)?.build()
@@ -91,7 +92,7 @@ fn from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder> {
                 return Err(Error::Unsupported {
                     name: j.name.clone(),
                     reason: format!(
-                        "joint type '{}' is not supported (only revolute, continuous, prismatic and fixed; the base is fixed)",
+                        "joint type '{}' is not supported (only revolute, continuous, prismatic and fixed; for a floating root use Base::Floating)",
                         format!("{other:?}").to_lowercase()
                     ),
                 })

@@ -1,16 +1,13 @@
 //! The paper's claims in motion, in rapier.
 
-use nalgebra::Vector3;
-use opspace_core::*;
-use opspace_sim::scenarios;
+use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, prismatic};
+use opspace::sim::Outcome;
 
 mod common;
 use common::robot;
 
-fn print(r: &scenarios::ScenarioResult) {
-    for (k, v) in &r.summary {
-        println!("{}: {k} = {v:.6e}", r.name);
-    }
+fn print<S: serde::Serialize>(r: &Outcome<S>) {
+    println!("{}: {}", r.name, r.summary_json());
 }
 
 #[test]
@@ -19,16 +16,17 @@ fn null_space_torques_through_n_transpose_leave_the_path_unchanged() {
         let model = robot(name);
         let mut dev = Vec::new();
         for dt in [1e-3, 2.5e-4] {
-            let r = scenarios::dynamic_consistency(&model, frame, 2.0, amplitude, dt).unwrap();
+            let options = dynamic_consistency::Options {
+                frame: frame.into(),
+                duration: 2.0,
+                amplitude,
+                dt,
+            };
+            let r = dynamic_consistency::run(&model, &options).unwrap();
             print(&r);
-            dev.push((
-                r.get("deviation_consistent_m").unwrap(),
-                r.get("deviation_pseudoinverse_m").unwrap(),
-            ));
-            assert!(
-                r.get("max_tracking_error_m").unwrap() < 1e-2,
-                "{name}: tracking"
-            );
+            let s = &r.summary;
+            dev.push((s.deviation_consistent_m, s.deviation_pseudoinverse_m));
+            assert!(s.max_tracking_error_m < 1e-2, "{name}: tracking");
         }
         println!("{name}: deviation under null-space torques, Nᵀ: {:.2e} m (1 ms) → {:.2e} m (0.25 ms); I − JᵀJ⁺ᵀ: {:.2e} → {:.2e} m", dev[0].0, dev[1].0, dev[0].1, dev[1].1);
         // Through Nᵀ what remains is discretization: it shrinks with dt. Through the
@@ -42,60 +40,40 @@ fn null_space_torques_through_n_transpose_leave_the_path_unchanged() {
 #[test]
 fn dextrous_potential_keeps_the_ten_dof_mini_away_from_its_limits_too() {
     let model = robot("artisan_10dof");
-    let r = scenarios::dextrous_coordination(
-        &model,
-        "tool",
-        "mini_joint1",
-        Vector3::new(0.5, 0.3, -0.2),
-        3.0,
-        100.0,
-    )
-    .unwrap();
+    let r = dextrous::run(&model, &dextrous::Options::default()).unwrap();
     print(&r);
-    let without = r.get("without_dextrous.time_share_at_a_limit").unwrap();
-    let with = r.get("with_dextrous.time_share_at_a_limit").unwrap();
+    let without = r.summary.without_dextrous.time_share_at_a_limit;
+    let with = r.summary.with_dextrous.time_share_at_a_limit;
     assert!(
         with < 0.5 * without.max(1e-9) || (with == 0.0 && without == 0.0),
         "with {with} vs without {without}"
     );
     assert!(
-        r.get("with_dextrous.final_mean_mid_range_distance")
-            .unwrap()
-            < r.get("without_dextrous.final_mean_mid_range_distance")
-                .unwrap()
+        r.summary.with_dextrous.final_mean_mid_range_distance
+            < r.summary.without_dextrous.final_mean_mid_range_distance
     );
 }
 
 #[test]
 fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
     let model = robot("spatial_9dof");
-    let r = scenarios::dextrous_coordination(
-        &model,
-        "tool",
-        "mini_joint1",
-        Vector3::new(0.5, 0.3, -0.2),
-        3.0,
-        100.0,
-    )
-    .unwrap();
+    let r = dextrous::run(&model, &dextrous::Options::default()).unwrap();
     print(&r);
-    let without = r.get("without_dextrous.time_share_at_a_limit").unwrap();
-    let with = r.get("with_dextrous.time_share_at_a_limit").unwrap();
+    let without = r.summary.without_dextrous.time_share_at_a_limit;
+    let with = r.summary.with_dextrous.time_share_at_a_limit;
     assert!(
         without > 0.2,
         "without the potential the mini should sit on its limits: {without}"
     );
     assert!(with < 0.5 * without, "with {with} vs without {without}");
     assert!(
-        r.get("with_dextrous.final_mean_mid_range_distance")
-            .unwrap()
+        r.summary.with_dextrous.final_mean_mid_range_distance
             < 0.7
-                * r.get("without_dextrous.final_mean_mid_range_distance")
-                    .unwrap()
+                * r.summary.without_dextrous.final_mean_mid_range_distance
     );
     assert!(
-        r.get("with_dextrous.max_tracking_error_m").unwrap()
-            < r.get("without_dextrous.max_tracking_error_m").unwrap()
+        r.summary.with_dextrous.max_tracking_error_m
+            < r.summary.without_dextrous.max_tracking_error_m
     );
     // The time series as CSV: a header and one row per step.
     let dir = std::env::temp_dir().join(format!("opspace-sim-{}", std::process::id()));
@@ -120,13 +98,18 @@ fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
 fn the_end_effector_feels_the_light_mini_not_the_heavy_macro() {
     let model = robot("spatial_9dof");
     let q = model.neutral();
-    let r = scenarios::effective_mass(&model, "tool", "mini_joint1", &q).unwrap();
+    let options = effective_mass::Options {
+        q: Some(q),
+        ..Default::default()
+    };
+    let r = effective_mass::run(&model, &options).unwrap();
     print(&r);
-    for axis in ["x", "y", "z"] {
-        let measured = r.get(&format!("{axis}.measured_kg")).unwrap();
-        let whole = r.get(&format!("{axis}.predicted_whole_kg")).unwrap();
-        let mini = r.get(&format!("{axis}.mini_alone_kg")).unwrap();
-        let macro_rigid = r.get(&format!("{axis}.macro_with_rigid_mini_kg")).unwrap();
+    let s = &r.summary;
+    for (axis, m) in [("x", &s.x), ("y", &s.y), ("z", &s.z)] {
+        let measured = m.measured_kg;
+        let whole = m.predicted_whole_kg;
+        let mini = m.mini_alone_kg;
+        let macro_rigid = m.macro_with_rigid_mini_kg;
         assert!(
             (measured - whole).abs() < 1e-3 * whole,
             "{axis}: measured {measured} vs 1/(uᵀΛ⁻¹u) {whole}"
@@ -144,25 +127,22 @@ fn the_end_effector_feels_the_light_mini_not_the_heavy_macro() {
 
 #[test]
 fn prismatic_structure_feels_exactly_the_mini_for_any_macro_mass() {
-    let urdf = std::fs::read_to_string(format!(
-        "{}/../../robots/cartesian_macro_mini.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let factors = [0.01, 1.0, 100.0];
-    let r = scenarios::prismatic_sweep(&urdf, "tool", "mini_x_joint", &factors).unwrap();
+    let model = robot("cartesian_macro_mini");
+    let options = prismatic::Options::default();
+    assert_eq!(options.factors, [0.01, 1.0, 100.0]);
+    let r = prismatic::run(&model, &options).unwrap();
     print(&r);
-    for f in factors {
-        for axis in ["x", "y", "z"] {
-            let measured = r.get(&format!("factor_{f}.{axis}.measured_kg")).unwrap();
-            let mini = r.get(&format!("factor_{f}.{axis}.mini_alone_kg")).unwrap();
+    for f in &r.summary.factors {
+        for (axis, m) in [("x", &f.x), ("y", &f.y), ("z", &f.z)] {
+            let (measured, mini) = (m.measured_kg, m.mini_alone_kg);
             assert!(
                 (measured - mini).abs() < 1e-6 * mini,
-                "factor {f} {axis}: {measured} vs {mini}"
+                "factor {} {axis}: {measured} vs {mini}",
+                f.factor
             );
         }
     }
-    let light = r.get("factor_0.01.macro_mass_kg").unwrap();
-    let heavy = r.get("factor_100.macro_mass_kg").unwrap();
+    let light = r.summary.factors[0].macro_mass_kg;
+    let heavy = r.summary.factors[2].macro_mass_kg;
     assert!(heavy / light > 9e3);
 }

@@ -1,0 +1,145 @@
+//! `opspace demo`: the paper's claims on the two bundled macro/mini systems, each line
+//! with the number that shows it; the scenarios' CSV files, summaries and plots, and
+//! the printed report (`report.txt`), in `--out`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use opspace::control::{MacroMini, Split, Task};
+use opspace::rand::{rngs::SmallRng, SeedableRng};
+use opspace::{Data, Model};
+use serde_json::Value;
+
+use super::simulate::{run_scenario, Report, Scenario};
+use crate::error::CliResult;
+use crate::output::{create_dir, write_file, Out};
+use crate::{plots, robots};
+
+/// Arguments of `demo`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Directory for the CSV files and the report.
+    #[arg(long, default_value = "demo-output")]
+    pub out: PathBuf,
+}
+
+/// The printed lines, kept for `report.txt`.
+struct Lines {
+    out: Out,
+    text: String,
+}
+
+impl Lines {
+    fn line(&mut self, s: String) -> CliResult {
+        self.out.line(&s)?;
+        self.text.push_str(&s);
+        self.text.push('\n');
+        Ok(())
+    }
+}
+
+/// Runs a scenario on a bundled robot, writes its files into `dir` and returns its
+/// summary as JSON.
+fn scenario(which: Scenario, model: &Model, split: &str, dir: &Path) -> CliResult<Value> {
+    let r: Report = run_scenario(which, model, "tool", split, None)?;
+    r.write(dir)?;
+    Ok(r.outcome.summary)
+}
+
+/// A number of a summary by its path (`["x", "measured_kg"]`); NaN when absent.
+fn at(v: &Value, path: &[&str]) -> f64 {
+    path.iter()
+        .try_fold(v, |v, k| match k.parse::<usize>() {
+            Ok(i) => v.get(i),
+            Err(_) => v.get(k),
+        })
+        .and_then(Value::as_f64)
+        .unwrap_or(f64::NAN)
+}
+
+/// Runs `demo`.
+pub fn run(args: Args) -> CliResult {
+    let t0 = Instant::now();
+    let out_dir = &args.out;
+    let mut r = Lines {
+        out: Out::stdout(),
+        text: String::new(),
+    };
+    let nine = robots::from_text(robots::SPATIAL_9DOF)?;
+    let cart = robots::from_text(robots::CARTESIAN)?;
+    let split9 = nine.joint_index("mini_joint1")?;
+    let mini_mass = nine.subtree_model(split9)?.moving_mass();
+    r.line(
+        "opspace demo — Khatib, Reduced Effective Inertia in Macro-/Mini-Manipulator Systems"
+            .to_string(),
+    )?;
+    r.line(format!(
+        "robots: '{}' ({} DoF, macro {:.0} kg + mini {:.1} kg), '{}' ({} DoF)",
+        nine.name(),
+        nine.dof(),
+        nine.moving_mass() - mini_mass,
+        mini_mass,
+        cart.name(),
+        cart.dof()
+    ))?;
+    // Theorem 1 over samples.
+    let tool = nine.op_point("tool", [0.0; 3])?;
+    let mut mm = MacroMini::new(&nine, Task::pose(tool), Split::Joint("mini_joint1".into()))?;
+    let mut data = Data::new(&nine);
+    let stats = mm.sample_theorem1(&nine, &mut data, 200, &mut SmallRng::seed_from_u64(1))?;
+    let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
+    r.line(format!(
+        "[Theorem 1] λ_k(Λ_O)/λ_k(Λ_m(O)) over {} random configurations of the 9-DoF system: {:.4} … {:.6} (≤ 1: the whole is no heavier than the mini); every ratio above its lower bound (smallest margin {:.2e}); Eq. 5 residual ≤ {:.1e}",
+        stats.analyzed, f(stats.min_ratio), f(stats.max_ratio), f(stats.min_margin), f(stats.max_eq5_residual)
+    ))?;
+    // Corollary 2.
+    let ctool = cart.op_point("tool", [0.0; 3])?;
+    let mut cm = MacroMini::new(
+        &cart,
+        Task::position(ctool),
+        Split::Joint("mini_x_joint".into()),
+    )?;
+    let mut cdata = Data::new(&cart);
+    let a = cm.analyze(&cart, &mut cdata, &cart.neutral())?;
+    let diff = (&a.lambda_o - &a.lambda_m).amax() / a.lambda_m.amax();
+    r.line(format!(
+        "[Corollary 2] six-prismatic structure: |Λ_O − Λ_m(O)| / |Λ_m(O)| = {diff:.1e} (identical)"
+    ))?;
+    create_dir(out_dir)?;
+    // The four scenarios.
+    let s = scenario(Scenario::EffectiveMass, &nine, "mini_joint1", out_dir)?;
+    r.line(format!(
+        "[Reduced effective inertia, rapier] pushing the tool along x: measured {:.4} kg = 1/(uᵀΛ_O⁻¹u) {:.4} kg; mini alone {:.4} kg; the macro carrying the mini locked rigid {:.2} kg",
+        at(&s, &["x", "measured_kg"]), at(&s, &["x", "predicted_whole_kg"]),
+        at(&s, &["x", "mini_alone_kg"]), at(&s, &["x", "macro_with_rigid_mini_kg"])
+    ))?;
+    let s = scenario(Scenario::Prismatic, &cart, "mini_x_joint", out_dir)?;
+    let fx = |i: &str, k: &str| at(&s, &["factors", i, "x", k]);
+    r.line(format!(
+        "[Prismatic, rapier] measured effective mass along x with the macro at {:.1} kg, {:.0} kg, {:.0} kg: {:.4}, {:.4}, {:.4} kg; the mini's: {:.4} kg",
+        at(&s, &["factors", "0", "macro_mass_kg"]), at(&s, &["factors", "1", "macro_mass_kg"]),
+        at(&s, &["factors", "2", "macro_mass_kg"]), fx("0", "measured_kg"), fx("1", "measured_kg"),
+        fx("2", "measured_kg"), fx("1", "mini_alone_kg")
+    ))?;
+    let s = scenario(Scenario::DynamicConsistency, &nine, "mini_joint1", out_dir)?;
+    r.line(format!(
+        "[Dynamic consistency, rapier] tool path change under large null-space torques: {:.2} mm through Nᵀ, {:.0} mm through I − JᵀJ⁺ᵀ",
+        1e3 * at(&s, &["deviation_consistent_m"]), 1e3 * at(&s, &["deviation_pseudoinverse_m"])
+    ))?;
+    let s = scenario(Scenario::Dextrous, &nine, "mini_joint1", out_dir)?;
+    r.line(format!(
+        "[Dextrous coordination, rapier] 0.62 m path: without V_dextrous the mini sits at a limit {:.0} % of the time and the tool strays {:.0} mm; with it {:.0} % and {:.0} mm",
+        100.0 * at(&s, &["without_dextrous", "time_share_at_a_limit"]),
+        1e3 * at(&s, &["without_dextrous", "max_tracking_error_m"]),
+        100.0 * at(&s, &["with_dextrous", "time_share_at_a_limit"]),
+        1e3 * at(&s, &["with_dextrous", "max_tracking_error_m"])
+    ))?;
+    r.line(format!(
+        "CSV time series and summaries in '{}' ({:.1} s)",
+        out_dir.display(),
+        t0.elapsed().as_secs_f64()
+    ))?;
+    write_file(&out_dir.join("report.txt"), &r.text)?;
+    r.out.line(plots::render(out_dir))?;
+    r.out.finish()
+}

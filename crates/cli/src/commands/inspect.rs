@@ -1,0 +1,111 @@
+//! `opspace inspect ROBOT.urdf [--json]`: the kinematic tree, the joints with their
+//! limits, the frames, the masses and every problem found while loading.
+
+use std::path::PathBuf;
+
+use opspace::Model;
+use serde_json::{json, Value};
+
+use crate::error::CliResult;
+use crate::output::Out;
+use crate::robots;
+
+/// Arguments of `inspect`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The URDF file.
+    pub urdf: PathBuf,
+    /// Machine-readable output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn fmt_limit(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        "∞".into()
+    }
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+fn as_json(model: &Model) -> Value {
+    let joints: Vec<Value> = model
+        .joints()
+        .iter()
+        .enumerate()
+        .map(|(k, j)| {
+            json!({
+                "index": k, "name": j.name, "type": j.kind.as_str(),
+                "parent_link": j.parent_link, "child_link": j.child_link,
+                "parent_joint": model.parent(k).map(|p| model.joints()[p].name.clone()),
+                "axis": [j.axis.x, j.axis.y, j.axis.z],
+                "lower": finite(j.limits.lower), "upper": finite(j.limits.upper),
+                "velocity": finite(j.limits.velocity), "effort": finite(j.limits.effort),
+                "mimic": j.mimic.as_ref().map(|m| m.joint.clone()),
+            })
+        })
+        .collect();
+    let frames: Vec<Value> = model
+        .frames()
+        .iter()
+        .map(|f| json!({"name": f.name, "joint": f.body.map(|b| model.joints()[b].name.clone())}))
+        .collect();
+    json!({
+        "name": model.name(), "root": model.root_link(), "dof": model.dof(),
+        "moving_mass": model.moving_mass(), "base_mass": model.base_mass(),
+        "joints": joints, "frames": frames, "warnings": model.warnings(),
+    })
+}
+
+/// Runs `inspect`.
+pub fn run(args: Args) -> CliResult {
+    let model = robots::load(&args.urdf)?;
+    let mut out = Out::stdout();
+    if args.json {
+        out.json(&as_json(&model))?;
+        return out.finish();
+    }
+    out.line(format!(
+        "robot '{}': {} DoF, root '{}'",
+        model.name(),
+        model.dof(),
+        model.root_link()
+    ))?;
+    out.line(format!(
+        "mass: {:.4} kg moving, {:.4} kg on the base",
+        model.moving_mass(),
+        model.base_mass()
+    ))?;
+    out.line("joints (coordinate order):")?;
+    for (k, j) in model.joints().iter().enumerate() {
+        let depth = model.support(k).len() - 1;
+        out.line(format!(
+            "  {k:3} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}",
+            "  ".repeat(depth), j.name, j.kind.as_str(), j.parent_link, j.child_link,
+            j.axis.x, j.axis.y, j.axis.z, fmt_limit(j.limits.lower), fmt_limit(j.limits.upper),
+            fmt_limit(j.limits.velocity), fmt_limit(j.limits.effort),
+            j.mimic.as_ref().map(|m| format!("  (mimics {})", m.joint)).unwrap_or_default()
+        ))?;
+    }
+    out.line(format!("frames ({}):", model.frames().len()))?;
+    for f in model.frames() {
+        let on = f
+            .body
+            .map(|b| format!("moves with '{}'", model.joints()[b].name))
+            .unwrap_or_else(|| "on the base".into());
+        out.line(format!("  {} ({on})", f.name))?;
+    }
+    if model.warnings().is_empty() {
+        out.line("problems: none")?;
+    } else {
+        out.line(format!("problems ({}):", model.warnings().len()))?;
+        for w in model.warnings() {
+            out.line(format!("  warning: {w}"))?;
+        }
+    }
+    out.finish()
+}

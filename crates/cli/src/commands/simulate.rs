@@ -1,0 +1,214 @@
+//! `opspace simulate SCENARIO`: one testbed scenario in rapier — its summary printed,
+//! its time series written as CSV with a `*_summary.json`, and PNG plots.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::ValueEnum;
+use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, prismatic};
+use opspace::sim::Outcome;
+use opspace::Model;
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::error::CliResult;
+use crate::output::Out;
+use crate::progress::Progress;
+use crate::{plots, robots};
+
+/// The scenarios.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Scenario {
+    /// Null-space torques through Nᵀ vs I − JᵀJ⁺ᵀ.
+    DynamicConsistency,
+    /// A long path with and without the dextrous potential.
+    Dextrous,
+    /// Effective mass measured by pushing the end effector.
+    EffectiveMass,
+    /// The six-prismatic structure over macro masses.
+    Prismatic,
+}
+
+impl Scenario {
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::DynamicConsistency => "dynamic-consistency",
+            Scenario::Dextrous => "dextrous",
+            Scenario::EffectiveMass => "effective-mass",
+            Scenario::Prismatic => "prismatic",
+        }
+    }
+
+    /// The default first mini joint of the bundled robot the scenario runs on.
+    fn default_split(self) -> &'static str {
+        match self {
+            Scenario::Prismatic => "mini_x_joint",
+            _ => "mini_joint1",
+        }
+    }
+}
+
+/// Arguments of `simulate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Which scenario.
+    pub scenario: Scenario,
+    /// The robot's URDF (default: the bundled nine-DoF system; the six-prismatic one
+    /// for `prismatic`). Needs a frame `tool` and a joint `mini_joint1` (or pass
+    /// --frame / --split).
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// Operational frame.
+    #[arg(long, default_value = "tool")]
+    pub frame: String,
+    /// First mini joint.
+    #[arg(long)]
+    pub split: Option<String>,
+    /// Duration in seconds (dynamic-consistency, dextrous; at most 600 s).
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Directory for the CSV files and summary.json.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// A scenario's outcome with its summary as JSON: what the CLI prints and writes.
+pub struct Report {
+    /// The runs and the name.
+    pub outcome: Outcome<Value>,
+}
+
+impl Report {
+    fn from<S: Serialize>(o: Outcome<S>) -> Self {
+        let summary = o.summary_json();
+        Self {
+            outcome: Outcome {
+                name: o.name,
+                runs: o.runs,
+                summary,
+            },
+        }
+    }
+
+    /// Writes the CSV files and the summary into `dir`.
+    pub fn write(&self, dir: &Path) -> CliResult {
+        self.outcome
+            .write_files(dir)
+            .map(|_| ())
+            .map_err(crate::error::CliError::io(format!("cannot write into '{}'", dir.display())))
+    }
+
+    /// The summary flattened to `key = value` pairs (`x.measured_kg`,
+    /// `factors.0.macro_mass_kg`, ...).
+    pub fn flat(&self) -> Vec<(String, f64)> {
+        fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+            let key = |k: &str| {
+                if prefix.is_empty() {
+                    k.to_string()
+                } else {
+                    format!("{prefix}.{k}")
+                }
+            };
+            match v {
+                Value::Object(m) => m.iter().for_each(|(k, v)| walk(&key(k), v, out)),
+                Value::Array(a) => a
+                    .iter()
+                    .enumerate()
+                    .for_each(|(i, v)| walk(&key(&i.to_string()), v, out)),
+                Value::Number(x) => out.push((prefix.to_string(), x.as_f64().unwrap_or(f64::NAN))),
+                Value::Null => out.push((prefix.to_string(), f64::NAN)),
+                _ => {}
+            }
+        }
+        let mut out = Vec::new();
+        walk("", &self.outcome.summary, &mut out);
+        out
+    }
+}
+
+/// Runs `which` on `model` with the scenario's default options, `frame`, `split` and
+/// `duration` (where the scenario has one), drawing a progress bar.
+pub fn run_scenario(
+    which: Scenario,
+    model: &Model,
+    frame: &str,
+    split: &str,
+    duration: Option<f64>,
+) -> CliResult<Report> {
+    let mut bar = Progress::new(which.name());
+    let mut progress = |f: f64| bar.update(f);
+    let report = match which {
+        Scenario::DynamicConsistency => {
+            let options = dynamic_consistency::Options {
+                frame: frame.into(),
+                duration: duration.unwrap_or(2.0),
+                amplitude: 2.0,
+                dt: 1e-3,
+            };
+            Report::from(dynamic_consistency::run_with_progress(model, &options, &mut progress)?)
+        }
+        Scenario::Dextrous => {
+            let options = dextrous::Options {
+                frame: frame.into(),
+                first_mini_joint: split.into(),
+                duration: duration.unwrap_or(3.0),
+                ..Default::default()
+            };
+            Report::from(dextrous::run_with_progress(model, &options, &mut progress)?)
+        }
+        Scenario::EffectiveMass => {
+            let options = effective_mass::Options {
+                frame: frame.into(),
+                first_mini_joint: split.into(),
+                q: None,
+            };
+            Report::from(effective_mass::run(model, &options)?)
+        }
+        Scenario::Prismatic => {
+            let options = prismatic::Options {
+                frame: frame.into(),
+                first_mini_joint: split.into(),
+                ..Default::default()
+            };
+            Report::from(prismatic::run(model, &options)?)
+        }
+    };
+    bar.finish();
+    Ok(report)
+}
+
+/// Runs `simulate`.
+pub fn run(args: Args) -> CliResult {
+    let which = args.scenario;
+    let model = match &args.robot {
+        Some(p) => robots::load(p)?,
+        None if matches!(which, Scenario::Prismatic) => robots::from_text(robots::CARTESIAN)?,
+        None => robots::from_text(robots::SPATIAL_9DOF)?,
+    };
+    let split = args.split.as_deref().unwrap_or(if args.robot.is_none() {
+        which.default_split()
+    } else {
+        "mini_joint1"
+    });
+    let t0 = Instant::now();
+    eprintln!("running {} (rapier, 1 kHz) ...", which.name());
+    let report = run_scenario(which, &model, &args.frame, split, args.duration)?;
+    eprintln!("done in {:.1} s", t0.elapsed().as_secs_f64());
+    let mut out = Out::stdout();
+    for (k, v) in report.flat() {
+        out.line(format!("{k} = {v:.6e}"))?;
+    }
+    if let Some(dir) = &args.out {
+        report.write(dir)?;
+        out.line(format!(
+            "wrote {} run(s) to {}",
+            report.outcome.runs.len(),
+            dir.display()
+        ))?;
+        if !report.outcome.runs.is_empty() {
+            out.line(plots::render(dir))?;
+        }
+    }
+    out.finish()
+}

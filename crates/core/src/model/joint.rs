@@ -1,0 +1,231 @@
+//! Joints: the kinds of moving joint, their limits and `<mimic>` relations, the joints
+//! of a built [`Model`](super::Model) and the joint descriptions given to the
+//! [`ModelBuilder`](super::ModelBuilder).
+
+use nalgebra::{Isometry3, Matrix3, Vector3};
+
+/// The kind of a moving joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JointKind {
+    /// Rotation about the axis, with position limits.
+    Revolute,
+    /// Rotation about the axis without position limits (one angle coordinate).
+    Continuous,
+    /// Translation along the axis.
+    Prismatic,
+}
+
+impl JointKind {
+    /// `true` for prismatic joints.
+    pub fn is_prismatic(self) -> bool {
+        matches!(self, JointKind::Prismatic)
+    }
+
+    /// The URDF spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+}
+
+/// Joint limits, in SI units (rad, m, rad/s, m/s, N·m, N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Lower position limit (`-inf` when unbounded).
+    pub lower: f64,
+    /// Upper position limit (`+inf` when unbounded).
+    pub upper: f64,
+    /// Velocity limit (`+inf` when not given).
+    pub velocity: f64,
+    /// Effort limit (`+inf` when not given).
+    pub effort: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self::unbounded()
+    }
+}
+
+impl Limits {
+    /// No limit of any kind.
+    pub fn unbounded() -> Self {
+        Self {
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            velocity: f64::INFINITY,
+            effort: f64::INFINITY,
+        }
+    }
+
+    /// Position limits only.
+    pub fn position(lower: f64, upper: f64) -> Self {
+        Self {
+            lower,
+            upper,
+            ..Self::unbounded()
+        }
+    }
+
+    /// `true` when both position limits are finite.
+    pub fn is_bounded(&self) -> bool {
+        self.lower.is_finite() && self.upper.is_finite()
+    }
+}
+
+/// A URDF `<mimic>` relation: `q = multiplier · q_master + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mimic {
+    /// The name of the joint mimicked.
+    pub joint: String,
+    /// Multiplier (URDF default 1).
+    pub multiplier: f64,
+    /// Offset (URDF default 0).
+    pub offset: f64,
+}
+
+/// What to do with joints that carry a `<mimic>` tag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MimicPolicy {
+    /// Give the mimic joint its own coordinate, ignoring the coupling (as Pinocchio does
+    /// by default). A warning naming the joint is recorded in [`Model::warnings`].
+    #[default]
+    Independent,
+    /// Treat the mimic joint as fixed at `offset` (its value when the master is at 0).
+    Lock,
+    /// Refuse the model with an error naming the joint.
+    Refuse,
+}
+
+
+/// A moving joint of the model, as declared in the URDF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Joint name.
+    pub name: String,
+    /// Joint kind.
+    pub kind: JointKind,
+    /// Unit axis in the child link's frame.
+    pub axis: Vector3<f64>,
+    /// Limits.
+    pub limits: Limits,
+    /// Parent link name.
+    pub parent_link: String,
+    /// Child link name.
+    pub child_link: String,
+    /// Placement of the child link frame in the parent link frame at `q = 0`.
+    pub origin: Isometry3<f64>,
+    /// The `<mimic>` relation, when the URDF gives one (see [`MimicPolicy`]).
+    pub mimic: Option<Mimic>,
+}
+
+/// The kind of a joint given to the builder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointSpecKind {
+    /// A moving joint.
+    Moving(JointKind),
+    /// A rigid connection.
+    Fixed,
+}
+
+/// A joint as given to [`ModelBuilder::joint`].
+#[derive(Debug, Clone)]
+pub struct JointSpec {
+    /// Joint name.
+    pub name: String,
+    /// Moving kind or fixed.
+    pub kind: JointSpecKind,
+    /// Parent link.
+    pub parent: String,
+    /// Child link.
+    pub child: String,
+    /// Rotation of the child link frame in the parent link frame at `q = 0`.
+    pub origin_rot: Matrix3<f64>,
+    /// Position of the child link frame in the parent link frame.
+    pub origin_pos: Vector3<f64>,
+    /// Axis in the child frame (normalized at build time; zero is an error).
+    pub axis: Vector3<f64>,
+    /// Limits (ignored for fixed joints; position limits ignored for continuous ones).
+    pub limits: Limits,
+    /// Mimic relation.
+    pub mimic: Option<Mimic>,
+}
+
+impl JointSpec {
+    fn new(name: &str, kind: JointSpecKind, parent: &str, child: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            kind,
+            parent: parent.to_string(),
+            child: child.to_string(),
+            origin_rot: Matrix3::identity(),
+            origin_pos: Vector3::zeros(),
+            axis: Vector3::z(),
+            limits: Limits::unbounded(),
+            mimic: None,
+        }
+    }
+
+    /// A revolute joint about `z` with no limits (set them with [`JointSpec::limits`]).
+    pub fn revolute(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Revolute),
+            parent,
+            child,
+        )
+    }
+
+    /// A continuous joint about `z`.
+    pub fn continuous(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Continuous),
+            parent,
+            child,
+        )
+    }
+
+    /// A prismatic joint along `z`.
+    pub fn prismatic(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Prismatic),
+            parent,
+            child,
+        )
+    }
+
+    /// A fixed joint.
+    pub fn fixed(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(name, JointSpecKind::Fixed, parent, child)
+    }
+
+    /// Sets the origin from a translation and URDF roll–pitch–yaw angles.
+    pub fn origin(mut self, xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        self.origin_pos = Vector3::from(xyz);
+        self.origin_rot = crate::spatial::rpy_to_matrix(rpy[0], rpy[1], rpy[2]);
+        self
+    }
+
+    /// Sets the joint axis (in the child frame).
+    pub fn axis(mut self, axis: [f64; 3]) -> Self {
+        self.axis = Vector3::from(axis);
+        self
+    }
+
+    /// Sets the limits.
+    pub fn limits(mut self, limits: Limits) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    /// Sets the mimic relation.
+    pub fn mimic(mut self, mimic: Mimic) -> Self {
+        self.mimic = Some(mimic);
+        self
+    }
+}

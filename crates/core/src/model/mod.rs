@@ -1,0 +1,244 @@
+//! The immutable robot description: a kinematic tree of one-degree-of-freedom joints
+//! (revolute, continuous, prismatic) with fixed links merged into their moving parent.
+//!
+//! * **Coordinates.** One coordinate per moving joint. The order is a depth-first
+//!   pre-order walk of the tree from the root link, children taken in the order their
+//!   joints are declared (in the URDF file or to the builder). A parent joint therefore
+//!   always comes before its children, and each subtree is a contiguous index range.
+//! * **Bodies.** Body `k` is the rigid body moved by joint `k`: its child link plus every
+//!   link attached to it through fixed joints, with their inertias merged exactly
+//!   (parallel-axis theorem, rotated tensors).
+//! * **Frames.** Every link keeps a named frame, placed rigidly on its body (or on the
+//!   base). Operational points are frames plus an optional offset.
+//! * **Base.** By default the root link is fixed and defines the world frame; its own
+//!   inertia does not enter the dynamics (it is reported by [`Model::base_mass`]). With
+//!   [`Base::Floating`] the root is carried by six joints instead and its inertia enters
+//!   the dynamics (see [`ModelBuilder::base`]).
+//!
+//! One concept per file: [`joint`](self::joint) (joint kinds, limits, mimic relations,
+//! builder joint descriptions), [`frame`](self::frame), [`inertia`](self::inertia) (link
+//! inertias, their checks, merging), `topology` (bodies and the tables derived from the
+//! parent array), [`builder`](self::builder) (validation and the tree walk, step by
+//! step), `floating` (the floating base), `submodel` (a subtree as a robot of its own),
+//! `configuration` (neutral and random configurations) and `urdf` (the URDF mapping).
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::error::{Error, Result};
+
+pub mod builder;
+mod configuration;
+mod floating;
+pub mod frame;
+pub mod inertia;
+pub mod joint;
+mod submodel;
+pub(crate) mod topology;
+mod urdf;
+
+pub use builder::{Base, ModelBuilder};
+pub use frame::Frame;
+pub use inertia::{InertiaPolicy, LinkInertia};
+pub use joint::{Joint, JointKind, JointSpec, JointSpecKind, Limits, Mimic, MimicPolicy};
+pub(crate) use topology::{Body, NO_PARENT};
+
+/// The immutable model. Build it with [`Model::from_urdf_file`],
+/// [`Model::from_urdf_str`] or [`ModelBuilder`], then make a
+/// [`Data`](crate::Data) workspace from it.
+///
+/// Internally each body frame has its joint axis along its local `z`; joint motion is
+/// `Rz(q)` or a translation along `z`. Link frames keep the URDF orientation.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub(crate) name: String,
+    pub(crate) joints: Vec<Joint>,
+    pub(crate) bodies: Vec<Body>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) frame_index: HashMap<String, usize>,
+    pub(crate) joint_index: HashMap<String, usize>,
+    /// Last body of each body's subtree (pre-order makes subtrees contiguous).
+    pub(crate) subtree_end: Vec<usize>,
+    /// Support chain of each body, root first, inclusive.
+    pub(crate) supports: Vec<Vec<usize>>,
+    /// `true` for bodies with a child other than the next body (branch points).
+    pub(crate) branches: Vec<bool>,
+    /// Position limits in coordinate order (`∓inf` where unbounded).
+    pub(crate) lower: Vec<f64>,
+    pub(crate) upper: Vec<f64>,
+    pub(crate) gravity: Vector3<f64>,
+    pub(crate) warnings: Vec<String>,
+    pub(crate) base_mass: f64,
+    pub(crate) root_link: String,
+    /// The description the model was built from (`None` for derived sub-models).
+    pub(crate) source: Option<Box<ModelBuilder>>,
+}
+
+
+impl Model {
+    /// The robot's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Number of degrees of freedom `n` (one coordinate per moving joint).
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The moving joints in coordinate order.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// Joint names in coordinate order.
+    pub fn joint_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// The coordinate index of a moving joint.
+    pub fn joint_index(&self, name: &str) -> Result<usize> {
+        self.joint_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| Error::UnknownName {
+                kind: "joint",
+                name: name.to_string(),
+            })
+    }
+
+    /// All frames (one per URDF link), in declaration order of the tree walk.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// Frame names, in the order of [`Model::frames`].
+    pub fn frame_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.frames.iter().map(|f| f.name.as_str())
+    }
+
+    /// The index of a frame (link) by name.
+    pub fn frame_id(&self, name: &str) -> Result<usize> {
+        self.frame_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| Error::UnknownName {
+                kind: "frame",
+                name: name.to_string(),
+            })
+    }
+
+    /// Placement of frame `id` in its body's frame (identity-free: includes the
+    /// internal axis alignment).
+    pub fn frame_placement(&self, id: usize) -> Isometry3<f64> {
+        let f = &self.frames[id];
+        iso(&f.rot, &f.pos)
+    }
+
+    /// Parent body of body `k` (`None` for the base). Body `k` is moved by joint `k`.
+    pub fn parent(&self, k: usize) -> Option<usize> {
+        let p = self.bodies[k].parent;
+        (p != NO_PARENT).then_some(p)
+    }
+
+    /// Fixed placement of body `k`'s frame in its parent body's frame (or in the world
+    /// for a root body) at `q = 0`: rotation and position. Body frames have their joint
+    /// axis along local `z`.
+    pub fn body_tree_placement(&self, k: usize) -> (Matrix3<f64>, Vector3<f64>) {
+        let b = &self.bodies[k];
+        (b.tree_rot, b.tree_pos)
+    }
+
+    /// The description this model was built from, to derive variants (another gravity,
+    /// more joints locked, ...): `model.to_builder()?.lock_joint("j", 0.3).build()`.
+    /// Sub-models made by [`Model::subtree_model`] have none.
+    pub fn to_builder(&self) -> Result<ModelBuilder> {
+        self.source
+            .as_deref()
+            .cloned()
+            .ok_or_else(|| Error::InvalidTree {
+                reason: format!(
+                    "model '{}' is derived and keeps no description to rebuild from",
+                    self.name
+                ),
+            })
+    }
+
+    /// The chain of joints from the base to joint `k`, inclusive, root first.
+    pub fn support(&self, k: usize) -> &[usize] {
+        &self.supports[k]
+    }
+
+    /// `true` when joint `a` is joint `b` or one of its ancestors.
+    pub fn is_ancestor(&self, a: usize, b: usize) -> bool {
+        a <= b && b <= self.subtree_end[a]
+    }
+
+    /// Last joint index of the subtree rooted at joint `k` (subtrees are contiguous).
+    pub fn subtree_end(&self, k: usize) -> usize {
+        self.subtree_end[k]
+    }
+
+    /// Gravity acceleration in the world frame (default `(0, 0, −9.81)`).
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// A copy of the model with another gravity vector.
+    pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
+        self.gravity = g;
+        self
+    }
+
+    /// Lower position limits in coordinate order (`-inf` for continuous joints).
+    pub fn lower_limits(&self) -> &[f64] {
+        &self.lower
+    }
+
+    /// Upper position limits in coordinate order (`+inf` for continuous joints).
+    pub fn upper_limits(&self) -> &[f64] {
+        &self.upper
+    }
+
+    /// Mass and centre-of-mass position (body frame) of body `k`, and its rotational
+    /// inertia about the centre of mass in the body frame.
+    pub fn body_inertia(&self, k: usize) -> LinkInertia {
+        let b = &self.bodies[k];
+        LinkInertia::new(b.mass, b.com, b.inertia)
+    }
+
+    /// Total mass of the moving bodies.
+    pub fn moving_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| b.mass).sum()
+    }
+
+    /// Mass of the links rigidly attached to the fixed base (not in the dynamics).
+    pub fn base_mass(&self) -> f64 {
+        self.base_mass
+    }
+
+    /// Name of the root link (the fixed base, which defines the world frame).
+    pub fn root_link(&self) -> &str {
+        &self.root_link
+    }
+
+    /// Problems found while loading that did not prevent it (each names the element).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+}
+
+pub(crate) fn iso(r: &Matrix3<f64>, p: &Vector3<f64>) -> Isometry3<f64> {
+    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    Isometry3::from_parts(Translation3::from(*p), rot)
+}
+
+/// The error of a link, joint or frame described inconsistently.
+pub(crate) fn invalid(kind: &'static str, name: &str, reason: impl Into<String>) -> Error {
+    Error::InvalidElement {
+        kind,
+        name: name.to_string(),
+        reason: reason.into(),
+    }
+}

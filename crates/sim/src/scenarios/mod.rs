@@ -1,0 +1,271 @@
+//! The testbed scenarios: the paper's claims in motion. One module per scenario, each
+//! with an `Options` struct (`Default` gives the documented set-up), a typed `Summary`
+//! (serialized by serde for the CLI's `*_summary.json` and for Python) and
+//! `run(&model, &options)` returning an [`Outcome`] (labelled time series and the
+//! summary); `run_with_progress` reports progress from 0 to 1.
+//!
+//! 1. [`dynamic_consistency`]: large random null-space torques leave the end-effector
+//!    path unchanged through `Nᵀ` and disturb it through `I − Jᵀ J⁺ᵀ`.
+//! 2. [`dextrous`]: a path longer than the mini's range, with and without the dextrous
+//!    potential (Eq. 14–16), joint limits enforced by rapier.
+//! 3. [`effective_mass`]: a known force pushes the end effector; the measured
+//!    acceleration gives the effective mass, against `1/(uᵀΛ⁻¹u)` of the whole, of the
+//!    mini alone and of the macro carrying a rigid mini.
+//! 4. [`prismatic`]: for the six-prismatic structure, the measured effective mass
+//!    equals the mini's whatever the macro's masses.
+
+pub mod dextrous;
+pub mod dynamic_consistency;
+pub mod effective_mass;
+pub mod prismatic;
+
+use std::io::Write;
+
+use nalgebra::{Matrix3, Vector3};
+use opspace::control::{Controller, Target};
+use opspace::{forward_kinematics, op_point_position, Data, Model, OpPoint};
+
+use crate::bridge::{SimError, Testbed, TestbedOptions};
+
+/// A recorded run: one row per control step.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Joint positions.
+    pub q: Vec<Vec<f64>>,
+    /// Joint velocities.
+    pub qd: Vec<Vec<f64>>,
+    /// Applied joint torques.
+    pub tau: Vec<Vec<f64>>,
+    /// End-effector position (world).
+    pub ee_position: Vec<[f64; 3]>,
+    /// End-effector orientation as a unit quaternion `[w, x, y, z]` (world).
+    pub ee_orientation: Vec<[f64; 4]>,
+    /// End-effector twist `[v; ω]` (world).
+    pub ee_velocity: Vec<[f64; 6]>,
+    /// Position error |x_d − x| (m).
+    pub task_error: Vec<f64>,
+    /// Largest normalized distance of the monitored joints from mid-range (1 = limit).
+    pub mid_range: Vec<f64>,
+}
+
+impl Series {
+    /// Writes the series as CSV (one column per scalar).
+    pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+        let n = self.q.first().map(|x| x.len()).unwrap_or(0);
+        let mut head = vec!["t".to_string()];
+        for p in ["q", "qd", "tau"] {
+            head.extend((0..n).map(|k| format!("{p}{k}")));
+        }
+        head.extend(
+            [
+                "x",
+                "y",
+                "z",
+                "qw",
+                "qx",
+                "qy",
+                "qz",
+                "vx",
+                "vy",
+                "vz",
+                "wx",
+                "wy",
+                "wz",
+                "task_error",
+                "mid_range",
+            ]
+            .map(String::from),
+        );
+        writeln!(f, "{}", head.join(","))?;
+        for i in 0..self.t.len() {
+            let mut row = vec![self.t[i]];
+            row.extend(&self.q[i]);
+            row.extend(&self.qd[i]);
+            row.extend(&self.tau[i]);
+            row.extend(self.ee_position[i]);
+            row.extend(self.ee_orientation[i]);
+            row.extend(self.ee_velocity[i]);
+            row.push(self.task_error[i]);
+            row.push(self.mid_range[i]);
+            writeln!(
+                f,
+                "{}",
+                row.iter()
+                    .map(|x| format!("{x:.9e}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// What a scenario returns: its name, its labelled runs and its typed summary.
+#[derive(Debug, Clone)]
+pub struct Outcome<S> {
+    /// Scenario name (the prefix of its files: `NAME_LABEL.csv`, `NAME_summary.json`).
+    pub name: &'static str,
+    /// Labelled runs (empty for the scenarios that measure single steps).
+    pub runs: Vec<(String, Series)>,
+    /// The numbers the scenario shows.
+    pub summary: S,
+}
+
+impl<S: serde::Serialize> Outcome<S> {
+    /// The summary as JSON (what `NAME_summary.json` holds).
+    pub fn summary_json(&self) -> serde_json::Value {
+        serde_json::to_value(&self.summary).unwrap_or(serde_json::Value::Null)
+    }
+
+    /// Writes each run as `DIR/NAME_LABEL.csv` and the summary as
+    /// `DIR/NAME_summary.json`, creating `dir`; returns the paths written.
+    pub fn write_files(&self, dir: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+        std::fs::create_dir_all(dir)?;
+        let mut written = Vec::new();
+        for (label, s) in &self.runs {
+            let p = dir.join(format!("{}_{label}.csv", self.name));
+            s.write_csv(&p)?;
+            written.push(p);
+        }
+        let p = dir.join(format!("{}_summary.json", self.name));
+        let text = serde_json::to_string_pretty(&self.summary)?;
+        std::fs::write(&p, text + "\n")?;
+        written.push(p);
+        Ok(written)
+    }
+}
+
+/// The number of control steps of a run of `duration` seconds at period `dt`, checked:
+/// both finite and positive, and at most [`MAX_STEPS`] steps.
+pub(crate) fn step_count(duration: f64, dt: f64) -> Result<usize, SimError> {
+    crate::bridge::check_time_step(dt)?;
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(SimError::Option {
+            name: "duration",
+            reason: format!("must be finite and positive, got {duration} s"),
+        });
+    }
+    let steps = (duration / dt).ceil();
+    if steps > MAX_STEPS as f64 {
+        return Err(SimError::Option {
+            name: "duration",
+            reason: format!(
+                "{duration} s at dt = {dt} s is {steps:.0} steps, more than the {MAX_STEPS} a run may take"
+            ),
+        });
+    }
+    Ok((duration / dt) as usize)
+}
+
+/// The longest run a scenario accepts, in control steps (10 minutes of simulated
+/// time at 1 kHz; the time series of such a run take about 1 GB for a 9-DoF robot).
+pub const MAX_STEPS: usize = 600_000;
+
+pub(crate) fn err(e: opspace::Error) -> SimError {
+    SimError::Model(e)
+}
+
+/// A smooth (minimum-jerk) profile `s(t)` from 0 to 1 over `duration`, and its rates.
+pub(crate) fn min_jerk(t: f64, duration: f64) -> (f64, f64, f64) {
+    if t >= duration {
+        return (1.0, 0.0, 0.0);
+    }
+    let s = t / duration;
+    (
+        10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+        (30.0 * s.powi(2) - 60.0 * s.powi(3) + 30.0 * s.powi(4)) / duration,
+        (60.0 * s - 180.0 * s.powi(2) + 120.0 * s.powi(3)) / (duration * duration),
+    )
+}
+
+/// A control loop on the testbed: the controller's torques applied step by step.
+pub(crate) struct Loop<'a> {
+    model: &'a Model,
+    data: Data,
+    tb: Testbed,
+    ctl: Controller,
+}
+
+impl<'a> Loop<'a> {
+    pub(crate) fn new(
+        model: &'a Model,
+        ctl: Controller,
+        options: TestbedOptions,
+        q0: &[f64],
+    ) -> Result<Self, SimError> {
+        let mut tb = Testbed::new(model, options)?;
+        tb.set_state(q0, &vec![0.0; model.dof()])?;
+        Ok(Self {
+            model,
+            data: Data::new(model),
+            tb,
+            ctl,
+        })
+    }
+
+    /// Runs `steps` control steps; `target(t)` gives the reference, `extra(t)` a joint
+    /// torque added to Γ₀ before projection.
+    pub(crate) fn run(
+        &mut self,
+        steps: usize,
+        target: impl Fn(f64) -> Target,
+        extra: impl Fn(f64) -> Option<Vec<f64>>,
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<Series, SimError> {
+        let mut s = Series::default();
+        for i in 0..steps {
+            if i % 100 == 0 {
+                progress(i as f64 / steps as f64);
+            }
+            let t = self.tb.time();
+            let (q, qd) = (self.tb.q().to_vec(), self.tb.qd().to_vec());
+            let x = extra(t);
+            let tau = self
+                .ctl
+                .step_with(
+                    self.model,
+                    &mut self.data,
+                    &q,
+                    &qd,
+                    &target(t),
+                    x.as_deref(),
+                )
+                .map_err(err)?
+                .clone();
+            let os = self.ctl.opspace();
+            let (r, p) = os.point_pose();
+            let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
+                &nalgebra::Rotation3::from_matrix_unchecked(*r),
+            );
+            let jq = os.full_jacobian() * nalgebra::DVector::from_column_slice(&qd);
+            s.t.push(t);
+            s.ee_position.push([p.x, p.y, p.z]);
+            s.ee_orientation.push([quat.w, quat.i, quat.j, quat.k]);
+            s.ee_velocity
+                .push([jq[0], jq[1], jq[2], jq[3], jq[4], jq[5]]);
+            s.task_error.push(self.ctl.diagnostics().position_error);
+            s.mid_range
+                .push(self.ctl.diagnostics().max_mid_range_distance);
+            s.q.push(q);
+            s.qd.push(qd);
+            s.tau.push(tau.as_slice().to_vec());
+            self.tb.step(tau.as_slice())?;
+        }
+        Ok(s)
+    }
+}
+
+/// The operational point's rotation and position at `q`.
+pub(crate) fn pose_at(
+    model: &Model,
+    point: &OpPoint,
+    q: &[f64],
+) -> Result<(Matrix3<f64>, Vector3<f64>), SimError> {
+    let mut data = Data::new(model);
+    forward_kinematics(model, &mut data, q).map_err(err)?;
+    Ok(op_point_position(model, &data, point))
+}
+
