@@ -12,37 +12,16 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use opspace::control::{Controller, MacroMini, NullSpaceObjective, OpSpace, Split, Target, Task};
 use opspace::nalgebra::{Matrix3, Vector3};
 use opspace::*;
-use rand::rngs::SmallRng;
-use rand::{Rng, SeedableRng};
 
 mod common;
 use common::{end_frame, load, STATES};
 
 /// Random states within the limits, kept away from them so that no draw is singular.
 fn states(model: &Model, seed: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-    let mut rng = SmallRng::seed_from_u64(seed);
-    let n = model.dof();
-    let mut qs = Vec::new();
-    let mut vs = Vec::new();
-    for _ in 0..STATES {
-        qs.push(
-            model
-                .joints()
-                .iter()
-                .map(|j| {
-                    if j.limits.is_bounded() {
-                        let (lo, hi) = (j.limits.lower, j.limits.upper);
-                        let m = 0.1 * (hi - lo);
-                        rng.random_range(lo + m..=hi - m)
-                    } else {
-                        rng.random_range(-3.0..3.0)
-                    }
-                })
-                .collect(),
-        );
-        vs.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
-    }
-    (qs, vs)
+    common::states(model, seed, 0.2)
+        .into_iter()
+        .map(|(q, v, _)| (q, v))
+        .unzip()
 }
 
 fn bench_robot(c: &mut Criterion, name: &str) {
@@ -89,8 +68,12 @@ fn bench_robot(c: &mut Criterion, name: &str) {
     });
     if name == "spatial_9dof" {
         let mut data = Data::new(&model);
-        let mut mm =
-            MacroMini::new(&model, Task::pose(point), Split::Joint("mini_joint1".into())).unwrap();
+        let mut mm = MacroMini::new(
+            &model,
+            Task::pose(point),
+            Split::Joint("mini_joint1".into()),
+        )
+        .unwrap();
         g.bench_function("macro_mini_analysis", |b| {
             b.iter(|| {
                 let k = next();

@@ -10,8 +10,6 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use opspace::nalgebra::DMatrix;
 use opspace::*;
-use rand::rngs::SmallRng;
-use rand::{Rng, SeedableRng};
 
 mod common;
 use common::{end_frame, load, STATES};
@@ -23,29 +21,15 @@ struct States {
 }
 
 fn states(model: &Model, seed: u64) -> States {
-    let mut rng = SmallRng::seed_from_u64(seed);
-    let n = model.dof();
     let mut s = States {
         q: vec![],
         v: vec![],
         a: vec![],
     };
-    for _ in 0..STATES {
-        s.q.push(
-            model
-                .joints()
-                .iter()
-                .map(|j| {
-                    if j.limits.is_bounded() {
-                        rng.random_range(j.limits.lower..=j.limits.upper)
-                    } else {
-                        rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
-                    }
-                })
-                .collect(),
-        );
-        s.v.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
-        s.a.push((0..n).map(|_| rng.random_range(-1.0..1.0)).collect());
+    for (q, v, a) in common::states(model, seed, 0.0) {
+        s.q.push(q);
+        s.v.push(v);
+        s.a.push(a);
     }
     s
 }

@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use opspace::control::{Controller, Gains, NullSpaceObjective, Target, Task};
+use opspace::sim::{Testbed, TestbedOptions};
 use opspace::*;
-use opspace_sim::Testbed;
 
 mod common;
 use common::load;
@@ -29,14 +29,14 @@ fn bench(c: &mut Criterion) {
     forward_kinematics(&model, &mut data, &q0).unwrap();
     let (r0, p0) = op_point_position(&model, &data, &tool);
     let target = Target::at_rest(p0, r0);
-    let mut tb = Testbed::with_limits(&model, 1e-3).unwrap();
+    let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3)).unwrap();
     tb.set_state(&q0, &vec![0.0; n]).unwrap();
     let mut g = c.benchmark_group("spatial_9dof");
     g.warm_up_time(Duration::from_millis(700))
         .measurement_time(Duration::from_secs(2));
     g.bench_function("rapier_step_plus_control_step", |b| {
         b.iter(|| {
-            let (q, v) = (tb.q(), tb.qd());
+            let (q, v) = (tb.q().to_vec(), tb.qd().to_vec());
             let tau = ctl.step(&model, &mut data, &q, &v, &target).unwrap();
             tb.step(black_box(tau.as_slice())).unwrap();
         })

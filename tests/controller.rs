@@ -33,7 +33,8 @@ fn potential_gradients_match_finite_differences() {
         for _ in 0..20 {
             // Stay 0.02 away from the limits, where the barrier's curvature swamps
             // finite differences.
-            let q: Vec<f64> = model.random_configuration(&mut r)
+            let q: Vec<f64> = model
+                .random_configuration(&mut r)
                 .iter()
                 .zip(model.joints())
                 .map(|(x, j)| x.clamp(j.limits.lower + 0.02, j.limits.upper - 0.02))

@@ -1,5 +1,5 @@
 //! The claims of paper §3 on the bundled macro/mini structures and on real arms, over
-//! random configurations and random link masses (PAPER-NOTES "claims" 1–4).
+//! random configurations and random link masses (docs/paper-notes.md, "Claims checked", 1–4).
 
 mod common;
 
@@ -10,33 +10,18 @@ use opspace::*;
 use rand::rngs::SmallRng;
 use rand::Rng;
 
-/// Scales each link's mass and inertia tensor by a random factor in `[lo, hi]`
-/// (log-uniform), keeping every tensor physical.
-fn randomize_masses(urdf: &str, lo: f64, hi: f64, rng: &mut SmallRng) -> String {
-    let mut out = String::new();
-    let mut rest = urdf;
-    while let Some(i) = rest.find("<mass value=\"") {
-        let (head, tail) = rest.split_at(i + "<mass value=\"".len());
-        out.push_str(head);
-        let end = tail.find('"').unwrap();
-        let mass: f64 = tail[..end].parse().unwrap();
-        let f = (lo.ln() + rng.random::<f64>() * (hi.ln() - lo.ln())).exp();
-        out.push_str(&format!("{}", mass * f));
-        let tail = &tail[end..];
-        let j = tail.find("<inertia ").unwrap();
-        let k = j + tail[j..].find("/>").unwrap();
-        out.push_str(&tail[..j]);
-        let mut elem = String::from("<inertia");
-        for attr in tail[j + "<inertia ".len()..k].split_whitespace() {
-            let (name, val) = attr.split_once('=').unwrap();
-            let v: f64 = val.trim_matches('"').parse().unwrap();
-            elem.push_str(&format!(" {name}=\"{}\"", v * f));
+/// The model with each link's mass and inertia tensor scaled by a random factor in
+/// `[lo, hi]` (log-uniform), through the builder — every tensor stays physical.
+fn randomize_masses(model: &Model, lo: f64, hi: f64, rng: &mut SmallRng) -> Model {
+    let mut b = model.to_builder().unwrap();
+    let links: Vec<String> = b.link_names().map(String::from).collect();
+    for l in links {
+        if b.link_inertia(&l).is_some() {
+            let f = (lo.ln() + rng.random::<f64>() * (hi.ln() - lo.ln())).exp();
+            b = b.scale_link_inertia(&l, f);
         }
-        out.push_str(&elem);
-        rest = &tail[k..];
     }
-    out.push_str(rest);
-    out
+    b.build().unwrap()
 }
 
 fn bundled(name: &str) -> String {
@@ -131,12 +116,12 @@ fn paper_section_3_claims_hold_on_random_states_and_masses() {
         let mut tightest = f64::INFINITY;
         let mut analyzed = 0;
         for trial in 0..4 {
-            let urdf = if trial == 0 {
-                case.urdf.clone()
+            let base = build(&case.urdf, case.lock);
+            let model = if trial == 0 {
+                base
             } else {
-                randomize_masses(&case.urdf, 0.2, 5.0, &mut r)
+                randomize_masses(&base, 0.2, 5.0, &mut r)
             };
-            let model = build(&urdf, case.lock);
             let point = model.op_point(case.frame, [0.03, 0.0, 0.02]).unwrap();
             let mut data = Data::new(&model);
             let task = if case.position_only {
@@ -149,7 +134,9 @@ fn paper_section_3_claims_hold_on_random_states_and_masses() {
             let dim = mm.dim();
             for _ in 0..5 {
                 let q = model.random_configuration(&mut r);
-                let Ok(a) = mm.analyze(&model, &mut data, &q) else { continue }; // a singular draw
+                let Ok(a) = mm.analyze(&model, &mut data, &q) else {
+                    continue;
+                }; // a singular draw
                 analyzed += 1;
                 let name = case.name;
                 // Claim 1: A₂₂ = A_m (Eq. 3); Eq. 1.
@@ -228,16 +215,20 @@ fn prismatic_structure_has_exactly_the_mini_inertia_for_any_masses() {
     let text = bundled("cartesian_macro_mini");
     for trial in 0..10 {
         // Macro masses over four orders of magnitude.
-        let urdf = if trial == 0 {
-            text.clone()
+        let base = build(&text, &[]);
+        let model = if trial == 0 {
+            base
         } else {
-            randomize_masses(&text, 0.01, 100.0, &mut r)
+            randomize_masses(&base, 0.01, 100.0, &mut r)
         };
-        let model = build(&urdf, &[]);
         let point = model.op_point("tool", [0.01, -0.02, 0.0]).unwrap();
         let mut data = Data::new(&model);
-        let mut mm =
-            MacroMini::new(&model, Task::position(point), Split::Joint("mini_x_joint".into())).unwrap();
+        let mut mm = MacroMini::new(
+            &model,
+            Task::position(point),
+            Split::Joint("mini_x_joint".into()),
+        )
+        .unwrap();
         for _ in 0..5 {
             let q = model.random_configuration(&mut r);
             let a = mm.analyze(&model, &mut data, &q).unwrap();
@@ -256,7 +247,7 @@ fn prismatic_structure_has_exactly_the_mini_inertia_for_any_masses() {
 }
 
 /// A prismatic macro carrying a *revolute* mini: only the Theorem 1 bounds hold, not
-/// equality (PAPER-NOTES: Corollaries 1–2 need the fully Cartesian structure).
+/// equality (docs/paper-notes.md: Corollaries 1–2 need the fully Cartesian structure).
 #[test]
 fn prismatic_macro_with_revolute_mini_is_not_equal_but_bounded() {
     let lnk = |m: f64, c: [f64; 3], s: [f64; 3]| {
@@ -336,7 +327,12 @@ fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
     let model = build(&bundled("spatial_9dof"), &[]);
     let point = model.op_point("tool", [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
-    let mut mm = MacroMini::new(&model, Task::pose(point), Split::Joint("mini_joint1".into())).unwrap();
+    let mut mm = MacroMini::new(
+        &model,
+        Task::pose(point),
+        Split::Joint("mini_joint1".into()),
+    )
+    .unwrap();
     mm.analyze(&model, &mut data, &model.neutral()).unwrap();
     for u in [Vector3::x(), Vector3::y(), Vector3::z()] {
         let [whole_moving, whole_pushed, mini_moving, mini_pushed] =
@@ -363,9 +359,13 @@ fn violated_assumptions_are_explained() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("n_m = 5") && e.contains("m = 6"), "{e}");
-    let e = MacroMini::new(&model, Task::position(tool), Split::Joint("mini_joint1".into()))
-        .unwrap_err()
-        .to_string();
+    let e = MacroMini::new(
+        &model,
+        Task::position(tool),
+        Split::Joint("mini_joint1".into()),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("n_m = 6") && e.contains("m = 3"), "{e}");
     let fore = model.op_point("macro_forearm", [0.0; 3]).unwrap();
     let e = MacroMini::new(&model, Task::pose(fore), Split::Joint("mini_joint1".into()))
@@ -375,13 +375,21 @@ fn violated_assumptions_are_explained() {
         e.contains("'macro_forearm'") && e.contains("not carried by the mini"),
         "{e}"
     );
-    let by_link =
-        MacroMini::new(&model, Task::pose(tool), Split::BaseLink("macro_forearm".into())).unwrap();
+    let by_link = MacroMini::new(
+        &model,
+        Task::pose(tool),
+        Split::BaseLink("macro_forearm".into()),
+    )
+    .unwrap();
     assert_eq!(by_link.split(), model.joint_index("mini_joint1").unwrap());
     let talos = robot("talos");
     let p = talos.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
-    let e = MacroMini::new(&talos, Task::pose(p), Split::Joint("arm_left_2_joint".into()))
-        .unwrap_err()
-        .to_string();
+    let e = MacroMini::new(
+        &talos,
+        Task::pose(p),
+        Split::Joint("arm_left_2_joint".into()),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("neither a macro joint"), "{e}");
 }

@@ -62,7 +62,7 @@ fn for_each(mut f: impl FnMut(&str, &Model, &mut Data, &mut OpSpace, &[f64], &[f
 #[test]
 fn lambda_jbar_mu_p_match_dense_formulas() {
     for_each(|name, model, data, os, q, v| {
-        let lam = os.lambda();
+        let lam = os.lambda().clone_owned();
         let jbar = os.jbar().clone();
         let nt = os.null_space_transpose().clone();
         let (mu, p) = (os.mu().to_vec(), os.p().to_vec());
@@ -97,7 +97,7 @@ fn dynamic_consistency_and_generalized_inverse_identities() {
         let (m, n) = (os.dim(), model.dof());
         let jbar = os.jbar().clone();
         let nt = os.null_space_transpose().clone();
-        let lam = os.lambda();
+        let lam = os.lambda().clone_owned();
         let d = dense(model, data, os, q);
         // Eq. 12: J A⁻¹ Nᵀ = 0 (the text's "Jᵀ A⁻¹" is a typo).
         let c = &d.j * &d.a_inv * &nt;

@@ -108,7 +108,7 @@ fn energy_drift_of_a_free_swing_shrinks_with_dt() {
         let mut worst: f64 = 0.0;
         for _ in 0..steps {
             tb.step(&vec![0.0; n]).unwrap();
-            let e = energy(&mut data, &tb.q(), &tb.qd());
+            let e = energy(&mut data, tb.q(), tb.qd());
             worst = worst.max((e - e0).abs());
         }
         println!("free swing of the Panda over 1 s: dt = {dt:e} s, max |ΔE| = {worst:.3e} J (E₀ = {e0:.3} J)");

@@ -68,8 +68,7 @@ fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
     assert!(with < 0.5 * without, "with {with} vs without {without}");
     assert!(
         r.summary.with_dextrous.final_mean_mid_range_distance
-            < 0.7
-                * r.summary.without_dextrous.final_mean_mid_range_distance
+            < 0.7 * r.summary.without_dextrous.final_mean_mid_range_distance
     );
     assert!(
         r.summary.with_dextrous.max_tracking_error_m

@@ -17,13 +17,16 @@ echo "== Pinocchio reference fixtures"
 
 echo "== cargo fmt / clippy"
 cargo fmt --all --check
-cargo clippy --workspace --all-targets --quiet -- -D warnings
+cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings
+
+echo "== cargo doc (no warnings)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --quiet
 
 echo "== cargo test"
 # The Python extension crate has no Rust tests and links against the interpreter only
 # when built by maturin; the Python suite below tests it.
-cargo test --workspace --all-targets --exclude opspace-pybind
-cargo test --workspace --doc --exclude opspace-pybind
+cargo test --workspace --all-targets --all-features --exclude opspace-pybind
+cargo test --workspace --doc --all-features --exclude opspace-pybind
 
 echo "== the README's commands: the demo and the examples"
 cargo run --release --quiet -p opspace-cli -- demo --out target/demo-output

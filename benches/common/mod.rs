@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use opspace::rand::rngs::SmallRng;
+use opspace::rand::{Rng, SeedableRng};
 use opspace::{Model, ModelBuilder};
 
 /// Pre-generated random states per benchmark.
@@ -30,4 +32,26 @@ pub fn end_frame(name: &str) -> &'static str {
         "spatial_9dof" => "tool",
         _ => "gripper_left_base_link",
     }
+}
+
+/// `STATES` random states `(q, v, a)`: `q` from `Model::random_configuration`, pulled
+/// towards mid-range by `1 − margin` (so that `margin = 0.2` keeps 10 % of each range
+/// clear of either limit, where no draw is singular), `v` and `a` uniform in `[−1, 1]`.
+pub fn states(model: &Model, seed: u64, margin: f64) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    let n = model.dof();
+    let mid = model.neutral();
+    (0..STATES)
+        .map(|_| {
+            let mut q = model.random_configuration(&mut rng);
+            for (k, j) in model.joints().iter().enumerate() {
+                if j.limits.is_bounded() {
+                    q[k] = mid[k] + (1.0 - margin) * (q[k] - mid[k]);
+                }
+            }
+            let v = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let a = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            (q, v, a)
+        })
+        .collect()
 }

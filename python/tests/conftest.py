@@ -12,10 +12,8 @@ ROBOTS = ROOT / "robots"
 
 
 def random_q(model, rng: np.random.Generator) -> np.ndarray:
-    lo, hi = model.lower_limits, model.upper_limits
-    bounded = np.isfinite(lo) & np.isfinite(hi)
-    q = rng.uniform(-np.pi, np.pi, model.dof)
-    q[bounded] = rng.uniform(lo[bounded], hi[bounded])
+    """A configuration within the limits: the library's own generator, seeded from `rng`."""
+    q: np.ndarray = model.random_configuration(int(rng.integers(0, 2**63)))
     return q
 
 

@@ -137,3 +137,56 @@ def test_floating_base_keeps_the_root_inertia() -> None:
     assert m.dof == fixed.dof + 6 and m.joint_names[0] == "floating_base_x"
     A = m.mass_matrix(np.zeros(m.dof))
     assert np.allclose(np.diag(A)[:3], A[0, 0]) and A[0, 0] > 0
+
+
+def test_macro_mini_state_and_sampled_statistics() -> None:
+    m = nine()
+    mm = opspace.MacroMini(m, "tool", "mini_joint1")
+    with pytest.raises(opspace.Error, match="analyze"):
+        mm.effective_masses([1, 0, 0])
+    s = mm.sample_theorem1(40, seed=2)
+    assert s["samples"] == 40 and s["analyzed"] + s["singular"] == 40
+    assert len(s["ratio_stats"]) == 6
+    assert s["max_ratio"] <= 1 + 1e-9 and s["min_margin"] >= -1e-9
+    assert s == mm.sample_theorem1(40, seed=2)  # seeded
+    with pytest.raises(opspace.Error, match="at least 1"):
+        mm.sample_theorem1(0)
+
+
+def test_objects_share_the_model_and_single_calls_run_beside_a_batch() -> None:
+    """A batch call on one thread (GIL released) never locks the model against single
+    calls from another: the model is immutable and shared, each call has its own
+    workspace."""
+    import threading
+
+    m = nine()
+    q = m.neutral()
+    qs = np.tile(q, (4000, 1))
+    errors: list[BaseException] = []
+    done = threading.Event()
+
+    def batches() -> None:
+        try:
+            while not done.is_set():
+                m.mass_matrix_batch(qs)
+        except BaseException as e:  # pragma: no cover - a failure is reported below
+            errors.append(e)
+
+    t = threading.Thread(target=batches)
+    t.start()
+    try:
+        a = m.mass_matrix(q)
+        for _ in range(2000):
+            assert np.array_equal(m.mass_matrix(q), a)
+            m.task_inertia(q, "tool")
+    finally:
+        done.set()
+        t.join()
+    assert not errors, errors
+    # Objects made from a model keep working after the Python model is gone.
+    mm = opspace.MacroMini(m, "tool", "mini_joint1")
+    ctl = opspace.Controller(m, "tool")
+    del m
+    assert mm.analyze(q).ratios.shape == (6,)
+    pose = np.eye(3)
+    assert ctl.step(q, np.zeros(9), [0.5, 0.0, 0.5], pose).shape == (9,)

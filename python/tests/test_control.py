@@ -49,9 +49,9 @@ def test_controller_rejects_bad_targets() -> None:
 def test_scenarios_return_summaries_and_time_series() -> None:
     m = nine()
     r = opspace.scenario_effective_mass(m, "tool", "mini_joint1", m.neutral())
-    s = r["summary"]
-    assert abs(s["x.measured_kg"] - s["x.predicted_whole_kg"]) < 1e-3 * s["x.predicted_whole_kg"]
-    assert s["x.macro_with_rigid_mini_kg"] > 10 * s["x.measured_kg"]
+    s = r["summary"]["x"]
+    assert abs(s["measured_kg"] - s["predicted_whole_kg"]) < 1e-3 * s["predicted_whole_kg"]
+    assert s["macro_with_rigid_mini_kg"] > 10 * s["measured_kg"]
     d = opspace.scenario_dynamic_consistency(m, "tool", duration=0.5, amplitude=2.0)
     runs = d["runs"]
     assert set(runs) == {"undisturbed", "null_space_consistent", "null_space_pseudoinverse"}
@@ -60,11 +60,12 @@ def test_scenarios_return_summaries_and_time_series() -> None:
 
 
 def test_prismatic_sweep_and_ellipsoid() -> None:
-    text = (ROBOTS / "cartesian_macro_mini.urdf").read_text()
-    r = opspace.scenario_prismatic_sweep(text, "tool", "mini_x_joint", [0.1, 10.0])
-    s = r["summary"]
-    for f in ("0.1", "10"):
-        assert abs(s[f"factor_{f}.x.measured_kg"] - s[f"factor_{f}.x.mini_alone_kg"]) < 1e-6
+    cart = opspace.Model.from_urdf(ROBOTS / "cartesian_macro_mini.urdf")
+    r = opspace.scenario_prismatic_sweep(cart, "tool", "mini_x_joint", [0.1, 10.0])
+    factors = r["summary"]["factors"]
+    assert [f["factor"] for f in factors] == [0.1, 10.0]
+    for f in factors:
+        assert abs(f["x"]["measured_kg"] - f["x"]["mini_alone_kg"]) < 1e-6
     m = nine()
     values, axes = m.inertia_ellipsoid(m.neutral(), "tool")
     lam = m.task_inertia(m.neutral(), "tool")[:3, :3]

@@ -50,6 +50,5 @@ pub fn write_file(path: &Path, text: &str) -> CliResult {
 
 /// Creates directory `dir` and its parents.
 pub fn create_dir(dir: &Path) -> CliResult {
-    std::fs::create_dir_all(dir)
-        .map_err(CliError::io(format!("cannot create '{}'", dir.display())))
+    std::fs::create_dir_all(dir).map_err(CliError::io(format!("cannot create '{}'", dir.display())))
 }

@@ -1,7 +1,10 @@
 //! The command line on the bundled robots and on a real URDF: exit codes, --json output
 //! that parses, one-line errors, and the demo (the README's first command).
 
-use std::process::Command;
+use std::process::{Command, Stdio};
+
+use opspace::control::{MacroMini, Split, Task};
+use opspace::rand::{rngs::SmallRng, SeedableRng};
 
 fn opspace(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_opspace"))
@@ -67,6 +70,31 @@ fn inertia_reports_theorem_1_and_parses_as_json() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["ratio_stats"].as_array().unwrap().len(), 6);
+    // The statistics are the library's own (`MacroMini::sample_theorem1`; the test and the
+    // binary are compiled separately, so to rounding).
+    let model = opspace::Model::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/spatial_9dof.urdf"
+    ))
+    .unwrap();
+    let tool = model.op_point("tool", [0.0; 3]).unwrap();
+    let mut mm =
+        MacroMini::new(&model, Task::pose(tool), Split::Joint("mini_joint1".into())).unwrap();
+    let mut data = opspace::Data::new(&model);
+    let stats = mm
+        .sample_theorem1(&model, &mut data, 50, &mut SmallRng::seed_from_u64(3))
+        .unwrap();
+    for (s, j) in stats
+        .ratio_stats
+        .iter()
+        .zip(v["ratio_stats"].as_array().unwrap())
+    {
+        let close = |a: Option<f64>, b: Option<f64>| (a.unwrap() - b.unwrap()).abs() < 1e-12;
+        assert!(close(j["median"].as_f64(), s.median), "{j} vs {s:?}");
+        assert!(close(j["min"].as_f64(), s.min), "{j} vs {s:?}");
+        assert_eq!(j["share_bound_tight"].as_f64(), Some(s.share_bound_tight));
+    }
+    assert!((v["min_margin"].as_f64().unwrap() - stats.min_margin.unwrap()).abs() < 1e-12);
     let (code, out, _) = opspace(&[
         "inertia",
         "robots/xarm7.urdf",
@@ -153,4 +181,88 @@ fn simulate_writes_csv_and_the_demo_runs() {
                 .exists()
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_a_full_disk_is_an_error_line() {
+    // `opspace inspect … | head -1`: the reader goes away after one line.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_opspace"))
+        .args(["inspect", "robots/talos.urdf"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.code() == Some(141) || out.status.success(),
+        "status {:?}",
+        out.status
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // `> /dev/full`.
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let out = Command::new(env!("CARGO_BIN_EXE_opspace"))
+            .args(["inspect", "robots/talos.urdf"])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.starts_with("opspace: error: writing the output"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn bad_options_are_errors_not_panics_or_endless_runs() {
+    for (args, code, needle) in [
+        (
+            &["simulate", "dextrous", "--duration=-1.5"][..],
+            1,
+            "duration",
+        ),
+        (
+            &["simulate", "dynamic-consistency", "--duration", "nan"],
+            1,
+            "duration",
+        ),
+        (
+            &["simulate", "dynamic-consistency", "--duration", "inf"],
+            1,
+            "duration",
+        ),
+        (
+            &["simulate", "dynamic-consistency", "--duration", "1e9"],
+            1,
+            "steps",
+        ),
+        (
+            &[
+                "inertia",
+                "robots/spatial_9dof.urdf",
+                "--frame",
+                "tool",
+                "--split",
+                "mini_joint1",
+                "--samples",
+                "0",
+            ],
+            2,
+            "--samples",
+        ),
+    ] {
+        let (c, _, err) = opspace(args);
+        assert_eq!(c, code, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    }
 }

@@ -13,7 +13,7 @@ use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
 
-/// Factors `data.mass_matrix` (computed by [`crate::crba`]) as `Lᵀ L`. Returns
+/// Factors `data.mass_matrix` (computed by [`crate::crba()`]) as `Lᵀ L`. Returns
 /// [`Error::Singular`] naming the joint where a pivot is not positive.
 /// No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {

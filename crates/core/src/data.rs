@@ -93,7 +93,7 @@ impl Data {
         }
     }
 
-    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::crba`] call.
+    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::crba()`] call.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }

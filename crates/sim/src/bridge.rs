@@ -21,6 +21,7 @@ use rapier3d_f64::prelude::*;
 
 /// Errors of the testbed.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SimError {
     /// An error of the model side.
     Model(opspace::Error),

@@ -55,7 +55,10 @@ fn parse_q(text: &str, n: usize) -> CliResult<Vec<f64>> {
         )));
     }
     if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-        return Err(CliError::Usage(format!("--q: value {} is not finite", i + 1)));
+        return Err(CliError::Usage(format!(
+            "--q: value {} is not finite",
+            i + 1
+        )));
     }
     Ok(q)
 }
@@ -84,7 +87,10 @@ fn effective_masses(mm: &MacroMini, a: &MacroMiniAnalysis) -> CliResult<Vec<(Str
     let block = Matrix3::from_fn(|i, j| a.lambda_o[(i, j)]);
     let eig = SymmetricEigen::new(block);
     for k in 0..3 {
-        dirs.push((format!("principal_{k}"), eig.eigenvectors.column(k).into_owned()));
+        dirs.push((
+            format!("principal_{k}"),
+            eig.eigenvectors.column(k).into_owned(),
+        ));
     }
     dirs.into_iter()
         .map(|(name, u)| {
@@ -145,7 +151,9 @@ fn sampled(
         "macro/mini '{}' at '{}', split at '{}': n_M = {n_macro}, n_m = {n_mini}, m = {m}; {count} samples (seed {}), {} singular",
         model.name(), args.frame, args.split, args.seed, stats.singular
     ))?;
-    out.line("  λ_k(Λ_O)/λ_k(Λ_m(O))   min      median   max      share within 1 % of Theorem 1's bound")?;
+    out.line(
+        "  λ_k(Λ_O)/λ_k(Λ_m(O))   min      median   max      share within 1 % of Theorem 1's bound",
+    )?;
     let f = |x: Option<f64>| x.unwrap_or(f64::NAN);
     for s in &stats.ratio_stats {
         out.line(format!(

@@ -1,6 +1,7 @@
 //! `opspace simulate SCENARIO`: one testbed scenario in rapier — its summary printed,
 //! its time series written as CSV with a `*_summary.json`, and PNG plots.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -96,7 +97,10 @@ impl Report {
         self.outcome
             .write_files(dir)
             .map(|_| ())
-            .map_err(crate::error::CliError::io(format!("cannot write into '{}'", dir.display())))
+            .map_err(crate::error::CliError::io(format!(
+                "cannot write into '{}'",
+                dir.display()
+            )))
     }
 
     /// The summary flattened to `key = value` pairs (`x.measured_kg`,
@@ -146,7 +150,11 @@ pub fn run_scenario(
                 amplitude: 2.0,
                 dt: 1e-3,
             };
-            Report::from(dynamic_consistency::run_with_progress(model, &options, &mut progress)?)
+            Report::from(dynamic_consistency::run_with_progress(
+                model,
+                &options,
+                &mut progress,
+            )?)
         }
         Scenario::Dextrous => {
             let options = dextrous::Options {
@@ -192,9 +200,14 @@ pub fn run(args: Args) -> CliResult {
         "mini_joint1"
     });
     let t0 = Instant::now();
-    eprintln!("running {} (rapier, 1 kHz) ...", which.name());
     let report = run_scenario(which, &model, &args.frame, split, args.duration)?;
-    eprintln!("done in {:.1} s", t0.elapsed().as_secs_f64());
+    if std::io::stderr().is_terminal() {
+        eprintln!(
+            "{} (rapier, 1 kHz): {:.1} s",
+            which.name(),
+            t0.elapsed().as_secs_f64()
+        );
+    }
     let mut out = Out::stdout();
     for (k, v) in report.flat() {
         out.line(format!("{k} = {v:.6e}"))?;

@@ -204,7 +204,13 @@ impl MacroMini {
             frame: mini.frame_id(&frame.name)?,
             offset: point.offset,
         };
-        let task = |p: OpPoint| if m == 3 { Task::position(p) } else { Task::pose(p) };
+        let task = |p: OpPoint| {
+            if m == 3 {
+                Task::position(p)
+            } else {
+                Task::pose(p)
+            }
+        };
         let whole = OpSpace::new(model, task(point))?;
         let mini_os = OpSpace::new(&mini, task(mini_point))?;
         let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
@@ -385,7 +391,7 @@ impl MacroMini {
         let lam_inv_o = self.whole.lambda_inv();
         let lam_inv_m = self.mini_os.lambda_inv();
         let rhs = &r.omega * lam_inv_m * r.omega.transpose() + &r.lambda_bar_c;
-        r.eq5_residual = (&lam_inv_o - rhs).amax() / lam_inv_o.amax();
+        r.eq5_residual = (lam_inv_o - rhs).amax() / lam_inv_o.amax();
         // Eigenvalues and Theorem 1.
         let eig = |x: &DMatrix<f64>| {
             let mut a = Matrix6::zeros();

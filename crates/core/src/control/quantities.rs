@@ -43,7 +43,8 @@ pub enum InertiaBlock {
 }
 
 /// A borrowed m×m block of a 6×6 matrix (see [`OpSpace::lambda`]).
-pub type BlockView<'a> = nalgebra::MatrixView<'a, f64, nalgebra::Dyn, nalgebra::Dyn, nalgebra::U1, nalgebra::U6>;
+pub type BlockView<'a> =
+    nalgebra::MatrixView<'a, f64, nalgebra::Dyn, nalgebra::Dyn, nalgebra::U1, nalgebra::U6>;
 
 /// The workspace and results of the operational-space quantities of one [`Task`].
 /// Made once; every `compute*` call allocates nothing.

@@ -1,14 +1,14 @@
 //! [`ModelBuilder`]: a robot described link by link and joint by joint (by hand or by
 //! the URDF loader), validated and turned into a [`Model`] in named steps:
 //!
-//! 1. [`index_links`]: unique link names, each inertia checked ([`check_inertia`]);
-//! 2. [`connect_joints`]: unique joint names, existing parent and child links, one
+//! 1. `index_links`: unique link names, each inertia checked (`check_inertia`);
+//! 2. `connect_joints`: unique joint names, existing parent and child links, one
 //!    parent per link, finite origins; locked joints exist and move;
-//! 3. [`find_root`]: exactly one link that is no joint's child;
-//! 4. [`TreeWalk`]: a depth-first pre-order walk from the root that numbers the bodies,
+//! 3. `find_root`: exactly one link that is no joint's child;
+//! 4. `TreeWalk`: a depth-first pre-order walk from the root that numbers the bodies,
 //!    welds fixed (and locked) joints into their parent body, aligns each body frame
 //!    with its joint axis, places every link's frame and sums the inertias;
-//! 5. [`Model::assemble`]: the derived tables.
+//! 5. `Model::assemble`: the derived tables.
 
 use std::collections::HashMap;
 
@@ -565,4 +565,3 @@ fn checked_limits(j: &JointSpec, k: JointKind, warnings: &mut Vec<String>) -> Re
     }
     Ok(limits)
 }
-

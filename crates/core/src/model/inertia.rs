@@ -12,7 +12,7 @@ use super::invalid;
 /// has but many published URDFs do. Tensors with a negative eigenvalue are always refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum InertiaPolicy {
-    /// Accept, and record a warning naming the link in [`Model::warnings`].
+    /// Accept, and record a warning naming the link in [`Model::warnings`](super::Model::warnings).
     #[default]
     Warn,
     /// Refuse the model with an error naming the link.

@@ -91,7 +91,7 @@ pub struct Mimic {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MimicPolicy {
     /// Give the mimic joint its own coordinate, ignoring the coupling (as Pinocchio does
-    /// by default). A warning naming the joint is recorded in [`Model::warnings`].
+    /// by default). A warning naming the joint is recorded in [`Model::warnings`](super::Model::warnings).
     #[default]
     Independent,
     /// Treat the mimic joint as fixed at `offset` (its value when the master is at 0).
@@ -99,7 +99,6 @@ pub enum MimicPolicy {
     /// Refuse the model with an error naming the joint.
     Refuse,
 }
-
 
 /// A moving joint of the model, as declared in the URDF.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,7 +130,7 @@ pub enum JointSpecKind {
     Fixed,
 }
 
-/// A joint as given to [`ModelBuilder::joint`].
+/// A joint as given to [`ModelBuilder::joint`](super::ModelBuilder::joint).
 #[derive(Debug, Clone)]
 pub struct JointSpec {
     /// Joint name.

@@ -15,10 +15,10 @@
 //!   [`Base::Floating`] the root is carried by six joints instead and its inertia enters
 //!   the dynamics (see [`ModelBuilder::base`]).
 //!
-//! One concept per file: [`joint`](self::joint) (joint kinds, limits, mimic relations,
-//! builder joint descriptions), [`frame`](self::frame), [`inertia`](self::inertia) (link
+//! One concept per file: [`joint`] (joint kinds, limits, mimic relations,
+//! builder joint descriptions), [`frame`], [`inertia`] (link
 //! inertias, their checks, merging), `topology` (bodies and the tables derived from the
-//! parent array), [`builder`](self::builder) (validation and the tree walk, step by
+//! parent array), [`builder`] (validation and the tree walk, step by
 //! step), `floating` (the floating base), `submodel` (a subtree as a robot of its own),
 //! `configuration` (neutral and random configurations) and `urdf` (the URDF mapping).
 
@@ -74,7 +74,6 @@ pub struct Model {
     /// The description the model was built from (`None` for derived sub-models).
     pub(crate) source: Option<Box<ModelBuilder>>,
 }
-
 
 impl Model {
     /// The robot's name.

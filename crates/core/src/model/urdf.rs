@@ -11,8 +11,8 @@
 
 use nalgebra::Vector3;
 
-use crate::error::{Error, Result};
 use super::{JointKind, JointSpec, JointSpecKind, Limits, LinkInertia, Mimic, Model, ModelBuilder};
+use crate::error::{Error, Result};
 use crate::spatial::rpy_to_matrix;
 
 impl ModelBuilder {

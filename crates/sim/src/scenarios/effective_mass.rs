@@ -130,7 +130,12 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
         Ok(AxisMasses {
             measured_kg: measured_effective_mass(model, &point, &q, &u, 1.0, 1e-5)?,
             predicted_whole_kg: predicted_pushed(model, &point, &q, &u)?,
-            mini_alone_kg: predicted_pushed(&mini, &mini_point, &q[s..], &(base_rot.transpose() * u))?,
+            mini_alone_kg: predicted_pushed(
+                &mini,
+                &mini_point,
+                &q[s..],
+                &(base_rot.transpose() * u),
+            )?,
             macro_with_rigid_mini_kg: predicted_pushed(&rigid, &rigid_point, &q[..s], &u)?,
         })
     };

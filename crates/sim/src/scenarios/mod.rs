@@ -268,4 +268,3 @@ pub(crate) fn pose_at(
     forward_kinematics(model, &mut data, q).map_err(err)?;
     Ok(op_point_position(model, &data, point))
 }
-

@@ -1,0 +1,189 @@
+//! `opspace.Controller`: the operational-space controller with dextrous dynamic
+//! coordination (paper §4), sharing the model of the `Model` it was made from.
+
+use std::sync::Arc;
+
+use numpy::PyArray1;
+use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Regularization, Target};
+use opspace::nalgebra::{Vector3, Vector6};
+use opspace::{Data, Model};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{mat3, point, to_np1, vec1};
+use crate::errors::map_err;
+use crate::model::PyModel;
+use crate::opspace::task;
+
+/// The operational-space controller with dextrous dynamic coordination (paper §4).
+///
+/// >>> ctl = opspace.Controller(model, "tool", gains=(15.0, 15.0))
+/// >>> ctl.add_dextrous(list(range(3, 9)), 100.0)
+/// >>> tau = ctl.step(q, v, position, rotation)
+#[pyclass(name = "Controller", module = "opspace")]
+pub struct PyController {
+    model: Arc<Model>,
+    data: Data,
+    ctl: Option<Controller>,
+}
+
+fn target(
+    position: &Bound<'_, PyAny>,
+    rotation: &Bound<'_, PyAny>,
+    velocity: Option<&Bound<'_, PyAny>>,
+    acceleration: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Target> {
+    let p = vec1(position, "position", 3)?;
+    let rot = mat3(rotation, "rotation")?;
+    let six = |x: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Vector6<f64>> {
+        match x {
+            Some(x) => Ok(Vector6::from_column_slice(&vec1(x, name, 6)?)),
+            None => Ok(Vector6::zeros()),
+        }
+    };
+    Ok(Target {
+        position: Vector3::new(p[0], p[1], p[2]),
+        rotation: rot,
+        velocity: six(velocity, "velocity")?,
+        acceleration: six(acceleration, "acceleration")?,
+    })
+}
+
+impl PyController {
+    fn with(&mut self, f: impl FnOnce(Controller) -> PyResult<Controller>) -> PyResult<()> {
+        let c = self
+            .ctl
+            .take()
+            .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+        match f(c) {
+            Ok(c) => {
+                self.ctl = Some(c);
+                Ok(())
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
+#[pymethods]
+impl PyController {
+    /// `gains`: natural frequencies (position, orientation) in rad/s, critically damped;
+    /// `projector`: "consistent" (Nᵀ, default) or "pseudoinverse" (I − JᵀJ⁺ᵀ);
+    /// `damping`: δ of a damped Λ near singularities (None: singular tasks raise).
+    #[new]
+    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", damping=None))]
+    fn new(
+        model: &PyModel,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'_, PyAny>>,
+        gains: (f64, f64),
+        projector: &str,
+        damping: Option<f64>,
+    ) -> PyResult<Self> {
+        let p = point(&model.model, frame, offset)?;
+        let proj = match projector {
+            "consistent" => Projector::DynamicallyConsistent,
+            "pseudoinverse" => Projector::Pseudoinverse,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "projector must be 'consistent' or 'pseudoinverse', got '{other}'"
+                )))
+            }
+        };
+        let mut ctl = Controller::new(&model.model, task(p, position_only))
+            .map_err(map_err)?
+            .with_gains(Gains::critically_damped(gains.0, gains.1))
+            .with_projector(proj);
+        if let Some(delta) = damping {
+            ctl = ctl.with_regularization(Regularization::Damped { delta });
+        }
+        Ok(Self {
+            model: Arc::clone(&model.model),
+            data: Data::new(&model.model),
+            ctl: Some(ctl),
+        })
+    }
+
+    /// Adds the dextrous potential of Eq. 14 over `joints` (indices).
+    #[pyo3(signature = (joints, gain, mass_weighted=false))]
+    fn add_dextrous(&mut self, joints: Vec<usize>, gain: f64, mass_weighted: bool) -> PyResult<()> {
+        let o = NullSpaceObjective::dextrous(&self.model, &joints, gain).map_err(map_err)?;
+        let o = if mass_weighted { o.mass_weighted() } else { o };
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Adds joint-limit avoidance (acting within `influence` of a limit).
+    fn add_joint_limits(&mut self, gain: f64, influence: f64) -> PyResult<()> {
+        let o = NullSpaceObjective::joint_limits(&self.model, gain, influence).map_err(map_err)?;
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
+    #[pyo3(signature = (gain, mass_weighted=true))]
+    fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
+        let o = NullSpaceObjective::damping(gain);
+        let o = if mass_weighted { o.mass_weighted() } else { o };
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Adds attraction to a posture.
+    fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
+        let r = vec1(reference, "reference", self.model.dof())?;
+        let o = NullSpaceObjective::posture(&self.model, &r, gain).map_err(map_err)?;
+        self.with(|c| Ok(c.with_objective(o)))
+    }
+
+    /// Joints whose distance to mid-range the diagnostics report.
+    fn monitor_joints(&mut self, joints: Vec<usize>) -> PyResult<()> {
+        let model = Arc::clone(&self.model);
+        self.with(|c| c.monitor_joints(&model, &joints).map_err(map_err))
+    }
+
+    /// One control step: the joint torques Γ toward the target pose (and twist,
+    /// acceleration `[v; ω]`, world axes); `extra` is added to Γ₀ before projection.
+    #[pyo3(signature = (q, v, position, rotation, velocity=None, acceleration=None, extra=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        position: &Bound<'py, PyAny>,
+        rotation: &Bound<'py, PyAny>,
+        velocity: Option<&Bound<'py, PyAny>>,
+        acceleration: Option<&Bound<'py, PyAny>>,
+        extra: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let t = target(position, rotation, velocity, acceleration)?;
+        let extra = match extra {
+            Some(e) => Some(vec1(e, "extra", n)?),
+            None => None,
+        };
+        let ctl = self
+            .ctl
+            .as_mut()
+            .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+        let tau = ctl
+            .step_with(&self.model, &mut self.data, &q, &v, &t, extra.as_deref())
+            .map_err(map_err)?;
+        Ok(to_np1(py, tau.as_slice()))
+    }
+
+    /// Diagnostics of the last step.
+    #[getter]
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        if let Some(c) = &self.ctl {
+            let g = c.diagnostics();
+            d.set_item("position_error", g.position_error)?;
+            d.set_item("orientation_error", g.orientation_error)?;
+            d.set_item("lambda_rcond", g.lambda_rcond)?;
+            d.set_item("max_mid_range_distance", g.max_mid_range_distance)?;
+            d.set_item("mean_mid_range_distance", g.mean_mid_range_distance)?;
+        }
+        Ok(d)
+    }
+}

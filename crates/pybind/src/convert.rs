@@ -1,0 +1,165 @@
+//! Conversions between Python objects and the library's slices and matrices: inputs are
+//! any float array-like, converted once to contiguous float64 and checked (shape, NaN,
+//! inf); outputs are new NumPy float64 arrays in C order (copies — nalgebra is
+//! column-major, NumPy row-major).
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use opspace::nalgebra::{Dim, Matrix, Matrix3, RawStorage};
+use opspace::{Model, OpPoint, ReferenceFrame};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::errors::{dim_err, map_err};
+
+/// A 1-D float64 vector from any array-like of numbers, length-checked.
+pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
+    let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
+        let r = a.readonly();
+        match r.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => r.as_array().to_vec(),
+        }
+    } else {
+        let np = x.py().import("numpy")?;
+        let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+        let arr = arr.cast_into::<PyArray1<f64>>().map_err(|_| {
+            let shape: String = np
+                .call_method1("shape", (x,))
+                .map(|s| s.to_string())
+                .unwrap_or_default();
+            dim_err(format!(
+                "argument '{name}' must be 1-D of length {n}, got shape {shape}"
+            ))
+        })?;
+        arr.readonly().as_array().to_vec()
+    };
+    if v.len() != n {
+        return Err(dim_err(format!(
+            "argument '{name}' has length {}, expected {n}",
+            v.len()
+        )));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(dim_err(format!(
+            "argument '{name}' has a non-finite entry (NaN or inf) at index {i}"
+        )));
+    }
+    Ok(v)
+}
+
+/// An (N, n) float64 array from any array-like, shape-checked.
+pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
+    let np = x.py().import("numpy")?;
+    let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+    let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
+    if shape.len() != 2 || shape[1] != n {
+        return Err(dim_err(format!(
+            "argument '{name}' must have shape (N, {n}), got {shape:?}"
+        )));
+    }
+    let arr: PyReadonlyArray2<f64> = arr.extract()?;
+    let a = arr.as_array().to_owned();
+    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+        return Err(dim_err(format!(
+            "argument '{name}' has a non-finite entry (NaN or inf) at row {}, column {}",
+            i / n.max(1),
+            i % n.max(1)
+        )));
+    }
+    Ok(a)
+}
+
+/// A (3, 3) float64 matrix from any array-like.
+pub fn mat3(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
+    let np = x.py().import("numpy")?;
+    let r = np.call_method1("ascontiguousarray", (x, "float64"))?;
+    let shape: Vec<usize> = r.getattr("shape")?.extract()?;
+    if shape != [3, 3] {
+        return Err(dim_err(format!(
+            "argument '{name}' must have shape (3, 3), got {shape:?}"
+        )));
+    }
+    let r: PyReadonlyArray2<f64> = r.extract()?;
+    let r = r.as_array();
+    let m = Matrix3::from_fn(|i, j| r[(i, j)]);
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(dim_err(format!(
+            "argument '{name}' has a non-finite entry (NaN or inf)"
+        )));
+    }
+    Ok(m)
+}
+
+/// A new C-order NumPy array holding any nalgebra matrix (or view).
+pub fn to_np2<'py, R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    py: Python<'py>,
+    m: &Matrix<f64, R, C, S>,
+) -> Bound<'py, PyArray2<f64>> {
+    let (r, c) = m.shape();
+    let arr = PyArray2::<f64>::zeros(py, [r, c], false);
+    // SAFETY: the array was just created here, is contiguous and not shared yet.
+    let dst = unsafe { arr.as_slice_mut() }.expect("a new array is contiguous");
+    for i in 0..r {
+        for j in 0..c {
+            dst[i * c + j] = m[(i, j)];
+        }
+    }
+    arr
+}
+
+/// A new NumPy vector.
+pub fn to_np1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}
+
+/// The `reference` keyword.
+pub fn reference(name: &str) -> PyResult<ReferenceFrame> {
+    match name {
+        "world_aligned" | "local_world_aligned" => Ok(ReferenceFrame::LocalWorldAligned),
+        "local" => Ok(ReferenceFrame::Local),
+        "world" => Ok(ReferenceFrame::World),
+        other => Err(PyValueError::new_err(format!(
+            "reference must be 'world_aligned', 'local' or 'world', got '{other}'"
+        ))),
+    }
+}
+
+/// An operational point: a frame by name plus an optional offset in its axes.
+pub fn point(model: &Model, frame: &str, offset: Option<&Bound<'_, PyAny>>) -> PyResult<OpPoint> {
+    let o = match offset {
+        Some(o) => vec1(o, "offset", 3)?,
+        None => vec![0.0; 3],
+    };
+    model.op_point(frame, [o[0], o[1], o[2]]).map_err(map_err)
+}
+
+/// A JSON value (a typed summary serialized by serde) as Python objects: objects as
+/// dicts, arrays as lists, numbers as floats or ints, `null` as `None`.
+pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value;
+    Ok(match v {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Number(n) => match n.as_i64() {
+            Some(i) if n.is_i64() => i.into_pyobject(py)?.into_any(),
+            _ => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any(),
+        },
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(json_to_py(py, x)?)?;
+            }
+            l.into_any()
+        }
+        Value::Object(m) => {
+            let d = PyDict::new(py);
+            for (k, x) in m {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}

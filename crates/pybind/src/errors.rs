@@ -1,0 +1,111 @@
+//! The exception hierarchy (`opspace.Error` and its subclasses) and the mapping of
+//! every Rust error onto it: no Rust error reaches Python as anything else.
+
+use opspace::sim::SimError;
+use pyo3::exceptions::{PyException, PyLookupError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyTuple, PyType};
+
+pyo3::create_exception!(
+    opspace,
+    Error,
+    PyException,
+    "Base class of every opspace error."
+);
+pyo3::create_exception!(
+    opspace,
+    UrdfError,
+    Error,
+    "A URDF or model description problem; the message names the element."
+);
+pyo3::create_exception!(
+    opspace,
+    SingularError,
+    Error,
+    "A singular mass matrix or operational-space task."
+);
+
+/// `DimensionError(Error, ValueError)` and `UnknownNameError(Error, LookupError)`, made
+/// at import (two bases, which `create_exception!` cannot express).
+static DIMENSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static UNKNOWN_NAME_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn derived(
+    py: Python<'_>,
+    name: &str,
+    doc: &str,
+    extra: Bound<'_, PyType>,
+) -> PyResult<Py<PyType>> {
+    let builtins = py.import("builtins")?;
+    let dict = PyDict::new(py);
+    dict.set_item("__doc__", doc)?;
+    dict.set_item("__module__", "opspace")?;
+    let bases = PyTuple::new(py, [py.get_type::<Error>().into_any(), extra.into_any()])?;
+    let t = builtins.getattr("type")?.call1((name, bases, dict))?;
+    Ok(t.cast_into::<PyType>()?.unbind())
+}
+
+/// Adds the exception types to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("Error", py.get_type::<Error>())?;
+    m.add("UrdfError", py.get_type::<UrdfError>())?;
+    m.add("SingularError", py.get_type::<SingularError>())?;
+    let dim = derived(
+        py,
+        "DimensionError",
+        "A wrong shape or length, or a NaN/inf input.",
+        py.get_type::<PyValueError>(),
+    )?;
+    let unk = derived(
+        py,
+        "UnknownNameError",
+        "A frame, joint or link name that the model does not have.",
+        py.get_type::<PyLookupError>(),
+    )?;
+    m.add("DimensionError", dim.bind(py))?;
+    m.add("UnknownNameError", unk.bind(py))?;
+    let _ = DIMENSION_ERROR.set(py, dim);
+    let _ = UNKNOWN_NAME_ERROR.set(py, unk);
+    Ok(())
+}
+
+fn raise(py: Python<'_>, cell: &PyOnceLock<Py<PyType>>, msg: String) -> PyErr {
+    match cell.get(py) {
+        Some(t) => PyErr::from_type(t.bind(py).clone(), msg),
+        None => PyValueError::new_err(msg),
+    }
+}
+
+/// A library error as the matching Python exception.
+pub fn map_err(e: opspace::Error) -> PyErr {
+    Python::attach(|py| {
+        let msg = e.to_string();
+        match e {
+            opspace::Error::Dimension { .. } | opspace::Error::NonFinite { .. } => {
+                raise(py, &DIMENSION_ERROR, msg)
+            }
+            opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
+            opspace::Error::Singular { .. } => SingularError::new_err(msg),
+            opspace::Error::InvalidState { .. } => Error::new_err(msg),
+            _ => UrdfError::new_err(msg),
+        }
+    })
+}
+
+/// A testbed error as the matching Python exception.
+pub fn sim_err(e: SimError) -> PyErr {
+    match e {
+        SimError::Model(e) => map_err(e),
+        SimError::Dimension { .. } => dim_err(e.to_string()),
+        SimError::Option { .. } => PyValueError::new_err(e.to_string()),
+        SimError::Build(_) => Error::new_err(e.to_string()),
+        _ => Error::new_err(e.to_string()),
+    }
+}
+
+/// `DimensionError(msg)`.
+pub fn dim_err(msg: String) -> PyErr {
+    Python::attach(|py| raise(py, &DIMENSION_ERROR, msg))
+}

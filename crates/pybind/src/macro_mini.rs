@@ -1,0 +1,185 @@
+//! `opspace.MacroMini` and its result `opspace.MacroMiniResult` (paper §3).
+
+use std::sync::Arc;
+
+use numpy::{PyArray1, PyArray2};
+use opspace::control::{MacroMini, MacroMiniAnalysis, Split};
+use opspace::nalgebra::Vector3;
+use opspace::rand::{rngs::SmallRng, SeedableRng};
+use opspace::{Data, Model};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{point, to_np1, to_np2, vec1};
+use crate::errors::map_err;
+use crate::model::PyModel;
+use crate::opspace::task;
+
+/// The macro/mini analysis of the paper's §3.
+///
+/// >>> mm = opspace.MacroMini(model, frame="tool", split="mini_joint1")
+/// >>> r = mm.analyze(model.neutral())
+/// >>> bool((r.ratios <= 1 + 1e-9).all())
+/// True
+#[pyclass(name = "MacroMini", module = "opspace")]
+pub struct PyMacroMini {
+    model: Arc<Model>,
+    data: Data,
+    inner: MacroMini,
+}
+
+/// The result of `MacroMini.analyze` (eigenvalues sorted largest first).
+#[pyclass(name = "MacroMiniResult", module = "opspace", get_all)]
+pub struct PyMacroMiniResult {
+    /// Λ_O of the whole (m×m).
+    lambda_o: Py<PyArray2<f64>>,
+    /// Λ_m(O) of the mini alone, in its base axes.
+    lambda_m: Py<PyArray2<f64>>,
+    /// Ω Λ_m(O) Ωᵀ (world axes).
+    lambda_m_world: Py<PyArray2<f64>>,
+    /// Ω (m×m).
+    omega: Py<PyArray2<f64>>,
+    /// V (6×6).
+    v_shift: Py<PyArray2<f64>>,
+    /// Ā_C (n×n).
+    a_bar_c: Py<PyArray2<f64>>,
+    /// Λ̄_C (m×m).
+    lambda_bar_c: Py<PyArray2<f64>>,
+    /// ‖Λ̄_C‖.
+    lambda_bar_c_norm: f64,
+    /// λ_k(Λ_O).
+    eig_o: Py<PyArray1<f64>>,
+    /// λ_k(Λ_m(O)).
+    eig_m: Py<PyArray1<f64>>,
+    /// λ_k(Λ_O)/λ_k(Λ_m(O)).
+    ratios: Py<PyArray1<f64>>,
+    /// Theorem 1's lower bounds.
+    lower_bounds: Py<PyArray1<f64>>,
+    /// Eq. 5 residual.
+    eq5_residual: f64,
+    /// ‖A₂₂ − A_m‖/‖A_m‖.
+    a22_residual: f64,
+    /// Eq. 1 residual.
+    eq1_residual: f64,
+}
+
+fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
+    PyMacroMiniResult {
+        lambda_o: to_np2(py, &a.lambda_o).unbind(),
+        lambda_m: to_np2(py, &a.lambda_m).unbind(),
+        lambda_m_world: to_np2(py, &a.lambda_m_world).unbind(),
+        omega: to_np2(py, &a.omega).unbind(),
+        v_shift: to_np2(py, &a.v_shift).unbind(),
+        a_bar_c: to_np2(py, &a.a_bar_c).unbind(),
+        lambda_bar_c: to_np2(py, &a.lambda_bar_c).unbind(),
+        lambda_bar_c_norm: a.lambda_bar_c_norm,
+        eig_o: to_np1(py, &a.eig_o).unbind(),
+        eig_m: to_np1(py, &a.eig_m).unbind(),
+        ratios: to_np1(py, &a.ratios).unbind(),
+        lower_bounds: to_np1(py, &a.lower_bounds).unbind(),
+        eq5_residual: a.eq5_residual,
+        a22_residual: a.a22_residual,
+        eq1_residual: a.eq1_residual,
+    }
+}
+
+#[pymethods]
+impl PyMacroMini {
+    /// `split`: the name of the first mini joint; `frame`: the operational point's link.
+    #[new]
+    #[pyo3(signature = (model, frame, split, position_only=false, offset=None))]
+    fn new(
+        model: &PyModel,
+        frame: &str,
+        split: &str,
+        position_only: bool,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let p = point(&model.model, frame, offset)?;
+        let inner = MacroMini::new(
+            &model.model,
+            task(p, position_only),
+            Split::Joint(split.to_string()),
+        )
+        .map_err(map_err)?;
+        Ok(Self {
+            model: Arc::clone(&model.model),
+            data: Data::new(&model.model),
+            inner,
+        })
+    }
+
+    /// n_M.
+    #[getter]
+    fn n_macro(&self) -> usize {
+        self.inner.n_macro()
+    }
+
+    /// n_m.
+    #[getter]
+    fn n_mini(&self) -> usize {
+        self.inner.n_mini()
+    }
+
+    /// Every quantity of §3 at `q`.
+    fn analyze(&mut self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let a = self
+            .inner
+            .analyze(&self.model, &mut self.data, &q)
+            .map_err(map_err)?;
+        Ok(result(py, a))
+    }
+
+    /// After `analyze`: `(whole_moving, whole_pushed, mini_moving, mini_pushed)` effective
+    /// masses along the world direction.
+    fn effective_masses(&self, direction: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64, f64)> {
+        let u = vec1(direction, "direction", 3)?;
+        let m = self
+            .inner
+            .effective_masses(&Vector3::new(u[0], u[1], u[2]))
+            .map_err(map_err)?;
+        Ok((m[0], m[1], m[2], m[3]))
+    }
+
+    /// Theorem 1 over `samples` random configurations within the limits (seeded): a
+    /// dict with `samples, analyzed, singular, min_ratio, max_ratio, min_margin,
+    /// max_eq5_residual` and `ratio_stats` (per direction `k`: `min, median, max,
+    /// share_bound_tight`). The same numbers as `opspace inertia --samples`.
+    #[pyo3(signature = (samples, seed=1))]
+    fn sample_theorem1<'py>(
+        &mut self,
+        py: Python<'py>,
+        samples: usize,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut rng = SmallRng::seed_from_u64(seed);
+        let s = self
+            .inner
+            .sample_theorem1(&self.model, &mut self.data, samples, &mut rng)
+            .map_err(map_err)?;
+        let d = PyDict::new(py);
+        d.set_item("samples", s.samples)?;
+        d.set_item("analyzed", s.analyzed)?;
+        d.set_item("singular", s.singular)?;
+        d.set_item("min_ratio", s.min_ratio)?;
+        d.set_item("max_ratio", s.max_ratio)?;
+        d.set_item("min_margin", s.min_margin)?;
+        d.set_item("max_eq5_residual", s.max_eq5_residual)?;
+        let per = s
+            .ratio_stats
+            .iter()
+            .map(|r| {
+                let e = PyDict::new(py);
+                e.set_item("k", r.k)?;
+                e.set_item("min", r.min)?;
+                e.set_item("median", r.median)?;
+                e.set_item("max", r.max)?;
+                e.set_item("share_bound_tight", r.share_bound_tight)?;
+                Ok(e)
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        d.set_item("ratio_stats", per)?;
+        Ok(d)
+    }
+}

@@ -1,0 +1,179 @@
+//! The operational-space methods of `opspace.Model` (`task_inertia`,
+//! `operational_space`, `effective_mass`, `inertia_ellipsoid`) and the cache of task
+//! workspaces they share: a task's `OpSpace` is made on first use and kept, so repeated
+//! calls at the same frame allocate nothing on the Rust side.
+
+use std::collections::HashMap;
+
+use numpy::{PyArray1, PyArray2};
+use opspace::control::{InertiaBlock, OpSpace, Task};
+use opspace::{Data, Model, OpPoint};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{point, to_np1, to_np2, vec1};
+use crate::errors::map_err;
+use crate::model::PyModel;
+
+/// The key of a cached task: frame, position-only, the offset's bits.
+type TaskKey = (usize, bool, [u64; 3]);
+
+/// Task workspaces by [`TaskKey`], at most [`TaskCache::CAPACITY`] of them.
+#[derive(Default)]
+pub struct TaskCache {
+    tasks: HashMap<TaskKey, OpSpace>,
+}
+
+impl TaskCache {
+    /// Beyond this many tasks, new ones are made per call and not kept.
+    const CAPACITY: usize = 64;
+
+    /// The workspace of the task at `p` (position or pose), made on first use.
+    pub fn get(
+        &mut self,
+        model: &Model,
+        p: OpPoint,
+        position_only: bool,
+    ) -> PyResult<&mut OpSpace> {
+        let key = (
+            p.frame,
+            position_only,
+            [
+                p.offset.x.to_bits(),
+                p.offset.y.to_bits(),
+                p.offset.z.to_bits(),
+            ],
+        );
+        if !self.tasks.contains_key(&key) && self.tasks.len() >= Self::CAPACITY {
+            self.tasks.clear();
+        }
+        match self.tasks.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                let os = OpSpace::new(model, task(p, position_only)).map_err(map_err)?;
+                Ok(e.insert(os))
+            }
+        }
+    }
+}
+
+/// `Task::position` or `Task::pose` at `p`.
+pub fn task(p: OpPoint, position_only: bool) -> Task {
+    if position_only {
+        Task::position(p)
+    } else {
+        Task::pose(p)
+    }
+}
+
+/// Principal values and axes of an inertia block, as NumPy arrays.
+type Ellipsoid<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// The `operational_space` dict of a computed task.
+pub fn set_dict<'py>(py: Python<'py>, data: &Data, os: &OpSpace) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("A", to_np2(py, data.mass_matrix()))?;
+    d.set_item("J", to_np2(py, os.jacobian()))?;
+    d.set_item("Lambda", to_np2(py, &os.lambda()))?;
+    d.set_item("Jbar", to_np2(py, os.jbar()))?;
+    d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
+    d.set_item("b", to_np1(py, os.bias().as_slice()))?;
+    d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
+    d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot()))?;
+    d.set_item("mu", to_np1(py, os.mu()))?;
+    d.set_item("p", to_np1(py, os.p()))?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyModel {
+    /// Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame`: (6, 6), or (3, 3) with position_only=True.
+    #[pyo3(signature = (q, frame, position_only=false, offset=None))]
+    fn task_inertia<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let p = point(&self.model, frame, offset)?;
+        let ws = &mut *self.workspace();
+        let os = ws.tasks.get(&self.model, p, position_only)?;
+        os.compute_lambda(&self.model, &mut ws.data, &q)
+            .map_err(map_err)?;
+        Ok(to_np2(py, &os.lambda()))
+    }
+
+    /// Every operational-space quantity at `frame` in one call: a dict of arrays
+    /// `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p`.
+    #[pyo3(signature = (q, v, frame, position_only=false, offset=None))]
+    fn operational_space<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.model.dof();
+        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+        let p = point(&self.model, frame, offset)?;
+        let ws = &mut *self.workspace();
+        let os = ws.tasks.get(&self.model, p, position_only)?;
+        os.compute(&self.model, &mut ws.data, &q, &v)
+            .map_err(map_err)?;
+        set_dict(py, &ws.data, os)
+    }
+
+    /// Effective masses at the point along `direction` (world, translational):
+    /// `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task.
+    #[pyo3(signature = (q, frame, direction, offset=None))]
+    fn effective_mass(
+        &self,
+        q: &Bound<'_, PyAny>,
+        frame: &str,
+        direction: &Bound<'_, PyAny>,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<(f64, f64)> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let u = vec1(direction, "direction", 3)?;
+        let p = point(&self.model, frame, offset)?;
+        let ws = &mut *self.workspace();
+        let os = ws.tasks.get(&self.model, p, true)?;
+        os.compute_lambda(&self.model, &mut ws.data, &q)
+            .map_err(map_err)?;
+        Ok((
+            os.effective_mass_moving_along(&u).map_err(map_err)?,
+            os.effective_mass_pushed_along(&u).map_err(map_err)?,
+        ))
+    }
+
+    /// Principal values (largest first) and axes (columns) of the translational or
+    /// rotational block of Λ at `frame` (pose task): `(values (3,), axes (3, 3))`.
+    #[pyo3(signature = (q, frame, rotational=false, offset=None))]
+    fn inertia_ellipsoid<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        frame: &str,
+        rotational: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Ellipsoid<'py>> {
+        let q = vec1(q, "q", self.model.dof())?;
+        let p = point(&self.model, frame, offset)?;
+        let block = if rotational {
+            InertiaBlock::Rotational
+        } else {
+            InertiaBlock::Translational
+        };
+        let ws = &mut *self.workspace();
+        let os = ws.tasks.get(&self.model, p, false)?;
+        os.compute_lambda(&self.model, &mut ws.data, &q)
+            .map_err(map_err)?;
+        let e = os.inertia_ellipsoid(block).map_err(map_err)?;
+        Ok((to_np1(py, e.values.as_slice()), to_np2(py, &e.axes)))
+    }
+}

@@ -1,0 +1,153 @@
+//! The testbed scenarios as Python functions: each runs the Rust scenario with the GIL
+//! released and returns a dict `{"name", "summary", "runs"}` — the typed summary as
+//! nested dicts (the same fields as the CLI's `*_summary.json`), each run's time series
+//! as arrays.
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray2};
+use opspace::nalgebra::Vector3;
+use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, prismatic};
+use opspace::sim::Outcome;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde::Serialize;
+
+use crate::convert::{json_to_py, to_np1, vec1};
+use crate::errors::sim_err;
+use crate::model::PyModel;
+
+fn rows<'py, const N: usize>(py: Python<'py>, x: &[[f64; N]]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = x.iter().flatten().copied().collect();
+    Array2::from_shape_vec((x.len(), N), flat)
+        .expect("rows of equal length")
+        .into_pyarray(py)
+}
+
+fn rows_dyn<'py>(py: Python<'py>, x: &[Vec<f64>]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let cols = x.first().map(|r| r.len()).unwrap_or(0);
+    let flat: Vec<f64> = x.iter().flatten().copied().collect();
+    Ok(Array2::from_shape_vec((x.len(), cols), flat)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?
+        .into_pyarray(py))
+}
+
+fn outcome_dict<'py, S: Serialize>(
+    py: Python<'py>,
+    r: &Outcome<S>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", r.name)?;
+    d.set_item("summary", json_to_py(py, &r.summary_json())?)?;
+    let runs = PyDict::new(py);
+    for (label, s) in &r.runs {
+        let run = PyDict::new(py);
+        run.set_item("t", to_np1(py, &s.t))?;
+        run.set_item("q", rows_dyn(py, &s.q)?)?;
+        run.set_item("qd", rows_dyn(py, &s.qd)?)?;
+        run.set_item("tau", rows_dyn(py, &s.tau)?)?;
+        run.set_item("ee_position", rows(py, &s.ee_position))?;
+        run.set_item("ee_orientation", rows(py, &s.ee_orientation))?;
+        run.set_item("ee_velocity", rows(py, &s.ee_velocity))?;
+        run.set_item("task_error", to_np1(py, &s.task_error))?;
+        run.set_item("mid_range", to_np1(py, &s.mid_range))?;
+        runs.set_item(label, run)?;
+    }
+    d.set_item("runs", runs)?;
+    Ok(d)
+}
+
+/// Testbed scenario 1: null-space torques through Nᵀ against I − JᵀJ⁺ᵀ while the end
+/// effector follows a circle (see `opspace::sim::scenarios::dynamic_consistency`).
+#[pyfunction]
+#[pyo3(signature = (model, frame, duration=2.0, amplitude=20.0, dt=1e-3))]
+pub fn scenario_dynamic_consistency<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    duration: f64,
+    amplitude: f64,
+    dt: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let options = dynamic_consistency::Options {
+        frame: frame.into(),
+        duration,
+        amplitude,
+        dt,
+    };
+    let m = &*model.model;
+    let r = py
+        .detach(|| dynamic_consistency::run(m, &options))
+        .map_err(sim_err)?;
+    outcome_dict(py, &r)
+}
+
+/// Testbed scenario 2: dextrous coordination along a line, with and without V_dextrous.
+#[pyfunction]
+#[pyo3(signature = (model, frame, first_mini_joint, displacement, duration=3.0, k_d=100.0))]
+pub fn scenario_dextrous_coordination<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: &str,
+    displacement: &Bound<'py, PyAny>,
+    duration: f64,
+    k_d: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = vec1(displacement, "displacement", 3)?;
+    let options = dextrous::Options {
+        frame: frame.into(),
+        first_mini_joint: first_mini_joint.into(),
+        displacement: Vector3::new(d[0], d[1], d[2]),
+        duration,
+        k_d,
+    };
+    let m = &*model.model;
+    let r = py.detach(|| dextrous::run(m, &options)).map_err(sim_err)?;
+    outcome_dict(py, &r)
+}
+
+/// Testbed scenario 3: effective mass measured by pushing, against the predictions.
+#[pyfunction]
+pub fn scenario_effective_mass<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: &str,
+    q: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let options = effective_mass::Options {
+        frame: frame.into(),
+        first_mini_joint: first_mini_joint.into(),
+        q: Some(vec1(q, "q", model.model.dof())?),
+    };
+    let m = &*model.model;
+    let r = py
+        .detach(|| effective_mass::run(m, &options))
+        .map_err(sim_err)?;
+    outcome_dict(py, &r)
+}
+
+/// Testbed scenario 4: the six-prismatic structure with its macro links' masses and
+/// inertias (links named `macro_prefix…`) scaled by each factor: measured effective
+/// masses against the mini's.
+#[pyfunction]
+#[pyo3(signature = (model, frame, first_mini_joint, factors, macro_prefix="macro_"))]
+pub fn scenario_prismatic_sweep<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: &str,
+    factors: Vec<f64>,
+    macro_prefix: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let options = prismatic::Options {
+        frame: frame.into(),
+        first_mini_joint: first_mini_joint.into(),
+        macro_prefix: macro_prefix.into(),
+        factors,
+    };
+    let m = &*model.model;
+    let r = py.detach(|| prismatic::run(m, &options)).map_err(sim_err)?;
+    outcome_dict(py, &r)
+}
