@@ -54,7 +54,7 @@ fn unknown_links_cycles_and_several_roots_are_named() {
 }
 
 #[test]
-fn negative_mass_and_indefinite_inertia_are_refused() {
+fn negative_mass_is_refused_and_bad_inertia_follows_the_policy() {
     let text = |mass: &str, ixx: &str| {
         format!(
             r#"<robot name="r"><link name="base"/><link name="arm"><inertial><mass value="{mass}"/>
@@ -64,7 +64,23 @@ fn negative_mass_and_indefinite_inertia_are_refused() {
     };
     let e = err(&text("-1", "0.1"));
     assert!(e.contains("'arm'") && e.contains("negative mass"), "{e}");
-    let e = err(&text("1", "-0.1"));
+    // A negative principal moment (TIAGo's antenna links have −3.5e-8): loaded with a
+    // warning naming the link and the moments, as Pinocchio loads it; refused under
+    // InertiaPolicy::Refuse.
+    let m = Model::from_urdf_str(&text("1", "-0.1")).unwrap();
+    assert!(
+        m.warnings().iter().any(|w| w.contains("'arm'")
+            && w.contains("positive semidefinite")
+            && w.contains("-1.0")),
+        "{:?}",
+        m.warnings()
+    );
+    let e = ModelBuilder::from_urdf_str(&text("1", "-0.1"))
+        .unwrap()
+        .inertia_policy(InertiaPolicy::Refuse)
+        .build()
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("'arm'") && e.contains("positive semidefinite"),
         "{e}"
@@ -219,4 +235,146 @@ fn massless_leaf_gives_a_singular_error_not_nan() {
     crba(&model, &mut data, &[0.1, 0.2]).unwrap();
     let e = factorize(&model, &mut data).unwrap_err();
     assert!(e.to_string().contains("'j2'"), "{e}");
+}
+
+/// A chain `base → l1 → l2` of revolute joints about z, with `tail` spliced into `l2`.
+fn chain(mass: &str, origin: &str, inertial_extra: &str) -> String {
+    format!(
+        r#"<robot name="r"><link name="base"/>
+        <link name="l1"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+        <link name="l2"><inertial><origin xyz="{inertial_extra}"/><mass value="{mass}"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+        <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+        <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="{origin}"/><axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+        </robot>"#
+    )
+}
+
+#[test]
+fn xml_errors_say_where_and_nesting_is_bounded_and_fast() {
+    let e = err("<robot name='r'>\n  <link name='a'>\n</robot>");
+    assert!(e.contains("line 3, column 1"), "{e}");
+    // 12,000 nested elements overflowed the stack of the recursive reader; a million
+    // unclosed tags took minutes. Both are refused at once now.
+    for depth in [12_000usize, 1_000_000] {
+        let deep = format!("<robot name='r'><link name='a'>{}", "<x>".repeat(depth));
+        let t0 = std::time::Instant::now();
+        let e = err(&deep);
+        assert!(e.contains("nested more than 64"), "{e}");
+        assert!(t0.elapsed().as_secs_f64() < 2.0, "{:?}", t0.elapsed());
+    }
+}
+
+#[test]
+fn what_the_dynamics_does_not_read_never_fails_a_load() {
+    // iCub and Romeo of example-robot-data: a <texture/> without a file name.
+    let text = two_links(
+        r#"<joint name="j1" type="continuous"><parent link="base"/><child link="l1"/></joint>"#,
+        r#"<material name="m"><texture/></material><gazebo reference="l1"><anything><deep/></anything></gazebo>
+        <transmission name="t"><type>x</type></transmission>"#,
+    )
+    .replace(
+        "<link name=\"l1\">",
+        "<link name=\"l1\"><visual><geometry><mesh/></geometry><material name='v'><texture/></material></visual><collision><geometry><box/></geometry></collision>",
+    );
+    let m = Model::from_urdf_str(&text).unwrap();
+    assert_eq!(m.dof(), 1);
+}
+
+#[test]
+fn magnitudes_that_break_the_dynamics_are_refused_at_load() {
+    for (mass, origin, com, needle) in [
+        ("1e308", "0.3 0 0", "0 0 0", "mass"),
+        ("1e20", "0.3 0 0", "0 0 0", "mass"),
+        ("1", "1e308 0 0", "0 0 0", "origin"),
+        ("1", "0.3 0 0", "0 2e4 0", "centre of mass"),
+    ] {
+        let e = err(&chain(mass, origin, com));
+        assert!(
+            e.contains(needle) && (e.contains("'l2'") || e.contains("'j2'")),
+            "{e}"
+        );
+    }
+    let ok = Model::from_urdf_str(&chain("1e5", "10 0 0", "0 0 0")).unwrap();
+    let mut data = Data::new(&ok);
+    let a = crba(&ok, &mut data, &[0.3, -0.2]).unwrap();
+    assert!(a.iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn lock_and_mimic_values_must_be_finite() {
+    let text = chain("1", "0.3 0 0", "0 0 0");
+    for v in [f64::NAN, f64::INFINITY, 1e300] {
+        let e = ModelBuilder::from_urdf_str(&text)
+            .unwrap()
+            .lock_joint("j2", v)
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'j2'") && e.contains("locked at"), "{e}");
+    }
+    for offset in ["inf", "nan"] {
+        let mimic = text.replace(
+            "<joint name=\"j2\" type=\"revolute\">",
+            &format!(
+                "<joint name=\"j2\" type=\"revolute\"><mimic joint=\"j1\" offset=\"{offset}\"/>"
+            ),
+        );
+        let e = ModelBuilder::from_urdf_str(&mimic)
+            .unwrap()
+            .mimic_policy(MimicPolicy::Lock)
+            .build()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'j2'") && e.contains("mimic"), "{e}");
+    }
+}
+
+#[test]
+fn a_data_of_another_model_and_absurd_inputs_are_errors() {
+    let a = robot("panda");
+    let b = robot("ur5");
+    let mut data_b = Data::new(&b);
+    let q = a.neutral();
+    let e = crba(&a, &mut data_b, &q).unwrap_err().to_string();
+    assert!(e.contains("another model"), "{e}");
+    let e = aba(&a, &mut data_b, &q, &q, &q).unwrap_err().to_string();
+    assert!(e.contains("another model"), "{e}");
+    // A clone is the same model.
+    let mut data_a = Data::new(&a.clone());
+    assert!(crba(&a, &mut data_a, &q).is_ok());
+    let mut huge = q.clone();
+    huge[2] = 1e231;
+    let e = rnea(&a, &mut data_a, &huge, &q, &q).unwrap_err();
+    assert!(matches!(e, Error::NonFinite { index: 2, .. }), "{e}");
+}
+
+#[test]
+fn controller_refuses_bad_gains_and_non_rotations() {
+    use opspace::control::{Controller, Gains, Target, Task};
+    let model = robot("panda");
+    let hand = model.op_point("panda_hand", [0.0; 3]).unwrap();
+    let mut data = Data::new(&model);
+    let q = model.neutral();
+    let v = vec![0.0; model.dof()];
+    forward_kinematics(&model, &mut data, &q).unwrap();
+    let (r, p) = op_point_position(&model, &data, &hand);
+    let mut ctl = Controller::new(&model, Task::pose(hand))
+        .unwrap()
+        .with_gains(Gains::critically_damped(f64::NAN, 10.0));
+    let e = ctl
+        .step(&model, &mut data, &q, &v, &Target::at_rest(p, r))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gain"), "{e}");
+    let mut ctl = Controller::new(&model, Task::pose(hand)).unwrap();
+    for bad in [r * 2.0, Matrix3::from_element(1.0), -r] {
+        let e = ctl
+            .step(&model, &mut data, &q, &v, &Target::at_rest(p, bad))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a rotation"), "{e}");
+    }
+    assert!(ctl
+        .step(&model, &mut data, &q, &v, &Target::at_rest(p, r))
+        .is_ok());
 }

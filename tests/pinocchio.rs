@@ -1,6 +1,7 @@
 //! Agreement with Pinocchio, an independent implementation, on real robots of
 //! example-robot-data (Panda with fingers locked, UR5, Kinova Jaco with continuous
-//! joints, xArm7, and the trees Baxter and Talos).
+//! joints, xArm7, the trees Baxter and Talos, the humanoids iCub and Romeo, and the
+//! mobile manipulators TIAGo, TIAGo without hand and TIAGo dual).
 //!
 //! The fixtures in `tests/fixtures/pinocchio/` were computed by Pinocchio from the URDF
 //! copies in `robots/`. Regenerate them with
@@ -70,7 +71,7 @@ fn check_robot(name: &str) {
     let mut data = Data::new(&model);
     let n = model.dof();
     let mut jac = DMatrix::zeros(6, n);
-    let mut worst = [0.0f64; 9];
+    let mut worst = [0.0f64; 10];
     for s in fx["samples"].as_array().unwrap() {
         let q = to_ours(&vecf(&s["q"]));
         let v = to_ours(&vecf(&s["v"]));
@@ -133,8 +134,28 @@ fn check_robot(name: &str) {
         worst[5] = worst[5].max(rel(g.as_slice(), &to_ours(&vecf(&s["gravity"]))));
         let nle = nonlinear_effects(&model, &mut data, &q, &v).unwrap();
         worst[6] = worst[6].max(rel(nle.as_slice(), &to_ours(&vecf(&s["nle"]))));
-        let qdd = aba(&model, &mut data, &q, &v, &tau).unwrap();
-        worst[7] = worst[7].max(rel(qdd.as_slice(), &to_ours(&vecf(&s["aba"]))));
+        if s["aba"].is_null() {
+            // Pinocchio's ABA is NaN here (a massless leaf): ours must say so.
+            let e = aba(&model, &mut data, &q, &v, &tau).unwrap_err();
+            assert!(matches!(e, Error::Singular { .. }), "{name}: {e}");
+        } else {
+            // Forward dynamics is a solve with A: its forward error carries cond(A) (iCub's
+            // light hands make it 1e8), so the check is on the residuals
+            // ‖A q̈ + b + g − τ‖ / ‖τ‖: ours is never worse than Pinocchio's (by 1e-9).
+            let qdd = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
+            let qdd_ref = to_ours(&vecf(&s["aba"]));
+            let scale = tau.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let nle_q = nonlinear_effects(&model, &mut data, &q, &v)
+                .unwrap()
+                .clone();
+            let resid = |x: &[f64]| {
+                let r = &a_ours * opspace::nalgebra::DVector::from_column_slice(x) + &nle_q
+                    - opspace::nalgebra::DVector::from_column_slice(&tau);
+                r.amax() / scale
+            };
+            worst[7] = worst[7].max(resid(qdd.as_slice()) - resid(&qdd_ref));
+            worst[9] = worst[9].max(rel(qdd.as_slice(), &qdd_ref));
+        }
         let jd = frame_bias_acceleration(&model, &mut data, &q, &v, &point).unwrap();
         worst[8] = worst[8].max(rel(jd.as_slice(), &vecf(&s["jdot_qdot"])));
     }
@@ -146,12 +167,15 @@ fn check_robot(name: &str) {
         "rnea",
         "gravity",
         "nle",
-        "aba",
+        "aba residual beyond Pinocchio's",
         "jdot_qdot",
+        "aba (forward)",
     ];
     for (l, w) in labels.iter().zip(worst) {
         println!("{name:8} {l:15} max rel. error {w:.2e}");
-        assert!(w < TOL, "{name}: {l} differs from Pinocchio by {w:e}");
+        if l != &"aba (forward)" {
+            assert!(w < TOL, "{name}: {l} differs from Pinocchio by {w:e}");
+        }
     }
 }
 
@@ -183,4 +207,32 @@ fn baxter_tree_matches_pinocchio() {
 #[test]
 fn talos_tree_44_dof_matches_pinocchio() {
     check_robot("talos");
+}
+
+// Real robots that the loader once refused, though Pinocchio loads them.
+
+#[test]
+fn icub_with_a_texture_without_file_matches_pinocchio() {
+    check_robot("icub");
+    check_robot("icub_reduced");
+}
+
+#[test]
+fn romeo_matches_pinocchio() {
+    check_robot("romeo_laas_small");
+}
+
+#[test]
+fn tiago_mobile_manipulators_with_negative_antenna_inertias_match_pinocchio() {
+    for name in ["tiago", "tiago_no_hand", "tiago_dual"] {
+        let m = robot(name);
+        assert!(
+            m.warnings()
+                .iter()
+                .any(|w| w.contains("base_antenna_left_link") && w.contains("-3.534856e-8")),
+            "{name}: {:?}",
+            m.warnings()
+        );
+        check_robot(name);
+    }
 }

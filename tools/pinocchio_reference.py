@@ -35,6 +35,14 @@ ROBOTS = {
     "xarm7": ("xarm_description/urdf/xarm7.urdf", "link7", [], 20),
     "baxter": ("baxter_description/urdf/baxter.urdf", "left_gripper", [], 20),
     "talos": ("talos_data/robots/talos_full_v2.urdf", "gripper_left_base_link", [], 12),
+    # Loaded since the XML pre-pass ignores <material>/<texture> (iCub, Romeo) and the
+    # default inertia policy warns on negative principal moments (TIAGo's antennas).
+    "icub": ("icub_description/robots/icub.urdf", "r_hand", [], 8),
+    "icub_reduced": ("icub_description/robots/icub_reduced.urdf", "l_hand", [], 8),
+    "romeo_laas_small": ("romeo_description/urdf/romeo_laas_small.urdf", "r_wrist", [], 8),
+    "tiago": ("tiago_description/robots/tiago.urdf", "arm_tool_link", [], 8),
+    "tiago_dual": ("tiago_description/robots/tiago_dual.urdf", "arm_left_tool_link", [], 4),
+    "tiago_no_hand": ("tiago_description/robots/tiago_no_hand.urdf", "arm_tool_link", [], 12),
 }
 
 
@@ -146,7 +154,9 @@ def generate(name: str, robots_dir: pathlib.Path) -> dict:
                 "rnea": rnea.tolist(),
                 "gravity": grav.tolist(),
                 "nle": nle.tolist(),
-                "aba": aba.tolist(),
+                # Pinocchio's ABA divides by zero on a massless leaf (Romeo's grippers):
+                # null there, where opspace reports Error::Singular instead.
+                "aba": aba.tolist() if np.all(np.isfinite(aba)) else None,
                 "jdot_qdot": np.concatenate([acc.linear, acc.angular]).tolist(),
             }
         )
@@ -163,6 +173,10 @@ def compare(a, b, path="") -> float:
         if len(a) != len(b):
             raise SystemExit(f"{path}: {len(a)} samples != {len(b)}")
         return max(compare(x, y, f"{path}[{i}]") for i, (x, y) in enumerate(zip(a, b)))
+    if a is None or b is None:
+        if (a is None) != (b is None):
+            raise SystemExit(f"{path}: {a!r} != {b!r}")
+        return 0.0
     if isinstance(a, str) or (isinstance(a, list) and a and isinstance(a[0], str)):
         if a != b:
             raise SystemExit(f"{path}: {a!r} != {b!r}")

@@ -9,6 +9,7 @@
 //! Exit codes: 0 success; 1 a model, URDF, analysis or file error (one line on stderr
 //! naming the element); 2 a usage error; 141 when the output pipe is closed early.
 
+use std::io::Write;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -54,7 +55,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             if !e.is_broken_pipe() {
-                eprintln!("opspace: error: {e}");
+                // Not eprintln!: a closed standard error must not turn into a panic.
+                let _ = writeln!(std::io::stderr(), "opspace: error: {e}");
             }
             ExitCode::from(e.exit_code())
         }

@@ -20,6 +20,7 @@ pub fn aba<'a>(
     v: &[f64],
     tau: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check(model)?;
     let n = model.dof();
     check_vector("q", q, n)?;
     check_vector("v", v, n)?;

@@ -17,6 +17,7 @@ use crate::model::Model;
 /// [`Error::Singular`] naming the joint where a pivot is not positive.
 /// No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
+    data.check(model)?;
     let n = model.dof();
     data.chol
         .as_mut_slice()
@@ -102,6 +103,7 @@ pub(crate) fn solve_l_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) 
 /// `x ← A⁻¹ x` with the factor in `data` (after [`factorize`]).
 /// No dynamic memory allocation.
 pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<()> {
+    data.check(model)?;
     check_factor(model, data, x.len(), "x")?;
     solve_lt_unchecked(model, &data.chol, x);
     solve_l_unchecked(model, &data.chol, x);
@@ -110,6 +112,7 @@ pub fn solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<()> {
 
 /// `X ← A⁻¹ X` column by column (X has n rows). No dynamic memory allocation.
 pub fn solve_matrix_in_place(model: &Model, data: &Data, x: &mut DMatrix<f64>) -> Result<()> {
+    data.check(model)?;
     check_factor(model, data, x.nrows(), "X")?;
     for mut col in x.column_iter_mut() {
         let s = col.as_mut_slice();
@@ -121,6 +124,7 @@ pub fn solve_matrix_in_place(model: &Model, data: &Data, x: &mut DMatrix<f64>) -
 
 /// `x ← L⁻ᵀ x`, the half-solve used to form `J A⁻¹ Jᵀ = Yᵀ Y` with `Y = L⁻ᵀ Jᵀ`.
 pub fn half_solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<()> {
+    data.check(model)?;
     check_factor(model, data, x.len(), "x")?;
     solve_lt_unchecked(model, &data.chol, x);
     Ok(())
@@ -128,6 +132,7 @@ pub fn half_solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<
 
 /// The factor `L` (lower triangular, `A = Lᵀ L`) as a new matrix.
 pub fn factor_l(model: &Model, data: &Data) -> Result<DMatrix<f64>> {
+    data.check(model)?;
     check_factor(model, data, model.dof(), "L")?;
     let n = model.dof();
     Ok(DMatrix::from_fn(n, n, |i, j| {
@@ -141,6 +146,7 @@ pub fn factor_l(model: &Model, data: &Data) -> Result<DMatrix<f64>> {
 
 /// The explicit inverse `A⁻¹` (allocates; prefer [`solve_in_place`]).
 pub fn mass_matrix_inverse(model: &Model, data: &Data) -> Result<DMatrix<f64>> {
+    data.check(model)?;
     let mut x = DMatrix::identity(model.dof(), model.dof());
     solve_matrix_in_place(model, data, &mut x)?;
     Ok(x)
@@ -148,6 +154,7 @@ pub fn mass_matrix_inverse(model: &Model, data: &Data) -> Result<DMatrix<f64>> {
 
 /// `A⁻¹ b` as a new vector (allocates).
 pub fn solve(model: &Model, data: &Data, b: &DVector<f64>) -> Result<DVector<f64>> {
+    data.check(model)?;
     let mut x = b.clone();
     solve_in_place(model, data, x.as_mut_slice())?;
     Ok(x)

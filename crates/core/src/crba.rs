@@ -13,6 +13,7 @@ use crate::spatial::SpatialInertia;
 /// `data.mass_matrix` with **both** triangles filled, and returns it. Also leaves the
 /// forward kinematics of `q` in `data`. No dynamic memory allocation.
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     fk_unchecked(model, data, q);
     crba_from_kinematics(model, data);

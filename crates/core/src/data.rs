@@ -2,6 +2,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
+use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, SpatialInertia};
 
@@ -13,6 +14,8 @@ use crate::spatial::{Force, Motion, SpatialInertia};
 /// what the algorithms return references to.
 #[derive(Debug, Clone)]
 pub struct Data {
+    /// The identity of the model this workspace was made for ([`Data::check`]).
+    model_id: u64,
     /// Body rotations in the world frame (`n` entries).
     pub(crate) rot: Vec<Matrix3<f64>>,
     /// Body origins in the world frame.
@@ -67,6 +70,7 @@ impl Data {
         let n = model.dof();
         let nf = model.frames().len();
         Self {
+            model_id: model.id,
             rot: vec![Matrix3::identity(); n],
             pos: vec![Vector3::zeros(); n],
             s: vec![Motion::zero(); n],
@@ -90,6 +94,23 @@ impl Data {
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
             jacobian: DMatrix::zeros(6, n),
+        }
+    }
+
+    /// `Ok` when this workspace was made for `model` (or a clone of it): every algorithm
+    /// calls this first, so a `Data` of another model is an error, never a wrong result
+    /// or a panic (Pinocchio's `checkData`).
+    #[inline]
+    pub fn check(&self, model: &Model) -> Result<()> {
+        if self.model_id == model.id {
+            Ok(())
+        } else {
+            Err(Error::InvalidState {
+                what: format!(
+                    "this Data was made for another model; make one for '{}' with Data::new(&model)",
+                    model.name()
+                ),
+            })
         }
     }
 

@@ -58,7 +58,7 @@ pub enum Error {
         /// Actual size.
         actual: String,
     },
-    /// An argument holds NaN or an infinity.
+    /// An argument holds NaN, an infinity, or a value beyond ±[`MAX_INPUT`].
     NonFinite {
         /// The argument's name.
         argument: &'static str,
@@ -98,7 +98,7 @@ impl fmt::Display for Error {
             ),
             Error::NonFinite { argument, index } => write!(
                 f,
-                "argument '{argument}' has a non-finite entry (NaN or inf) at index {index}"
+                "argument '{argument}' has a non-finite or out-of-range entry (NaN, inf or beyond ±{MAX_INPUT:e}) at index {index}"
             ),
             Error::Singular { what } => write!(f, "singular: {what}"),
             Error::InvalidState { what } => write!(f, "{what}"),
@@ -111,7 +111,11 @@ impl std::error::Error for Error {}
 /// The result type of the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Checks that a slice has length `n` and only finite entries.
+/// The largest magnitude accepted in an input vector (`q`, `v`, `a`, `τ`, …): within it,
+/// every algorithm on a model that loaded returns finite numbers.
+pub const MAX_INPUT: f64 = 1e9;
+
+/// Checks that a slice has length `n` and only finite entries within ±[`MAX_INPUT`].
 #[inline]
 pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Result<()> {
     if x.len() != n {
@@ -122,7 +126,8 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
         });
     }
     for (index, v) in x.iter().enumerate() {
-        if !v.is_finite() {
+        // NaN, ±inf and out-of-range values alike.
+        if v.is_nan() || v.abs() > MAX_INPUT {
             return Err(Error::NonFinite { argument, index });
         }
     }

@@ -109,6 +109,7 @@ pub fn frame_jacobian(
     reference: ReferenceFrame,
     out: &mut DMatrix<f64>,
 ) -> Result<()> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     check_point(model, point)?;
     check_out(model, out)?;
@@ -128,6 +129,7 @@ pub fn get_frame_jacobian(
     reference: ReferenceFrame,
     out: &mut DMatrix<f64>,
 ) -> Result<()> {
+    data.check(model)?;
     check_point(model, point)?;
     check_out(model, out)?;
     jacobian_unchecked(model, data, point, reference, out);
@@ -169,6 +171,7 @@ pub fn frame_bias_acceleration(
     v: &[f64],
     point: &OpPoint,
 ) -> Result<Vector6<f64>> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     check_vector("v", v, model.dof())?;
     check_point(model, point)?;

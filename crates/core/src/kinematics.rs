@@ -13,6 +13,7 @@ use crate::spatial::{Motion, SpatialInertia};
 /// Computes the world pose of every body and the world motion subspace of every joint
 /// at configuration `q` (length n). No dynamic memory allocation.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     fk_unchecked(model, data, q);
     Ok(())
@@ -131,6 +132,7 @@ pub fn forward_kinematics_velocity(
     q: &[f64],
     v: &[f64],
 ) -> Result<()> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     check_vector("v", v, model.dof())?;
     fk_unchecked(model, data, q);

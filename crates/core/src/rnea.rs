@@ -114,6 +114,7 @@ pub fn rnea<'a>(
     v: &[f64],
     a: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check(model)?;
     let n = model.dof();
     check_vector("q", q, n)?;
     check_vector("v", v, n)?;
@@ -131,6 +132,7 @@ pub fn nonlinear_effects<'a>(
     q: &[f64],
     v: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check(model)?;
     let n = model.dof();
     check_vector("q", q, n)?;
     check_vector("v", v, n)?;
@@ -147,6 +149,7 @@ pub fn bias_forces<'a>(
     q: &[f64],
     v: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check(model)?;
     let n = model.dof();
     check_vector("q", q, n)?;
     check_vector("v", v, n)?;
@@ -163,6 +166,7 @@ pub fn gravity_forces<'a>(
     data: &'a mut Data,
     q: &[f64],
 ) -> Result<&'a DVector<f64>> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     fk_unchecked(model, data, q);
     update_inertias(model, data);
@@ -173,6 +177,7 @@ pub fn gravity_forces<'a>(
 /// Kinetic energy `Σₖ ½ mₖ |ṗ_cₖ|² + ½ ωₖᵀ I_cₖ ωₖ`, summed body by body from the
 /// centre-of-mass velocities (an independent check of `½ q̇ᵀ A q̇`).
 pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
+    data.check(model)?;
     crate::kinematics::forward_kinematics_velocity(model, data, q, v)?;
     let mut t = 0.0;
     for (k, b) in model.bodies.iter().enumerate() {
@@ -188,6 +193,7 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> R
 
 /// Potential energy `U = −Σₖ mₖ gᵀ p_cₖ` in the gravity field of the model.
 pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
+    data.check(model)?;
     check_vector("q", q, model.dof())?;
     fk_unchecked(model, data, q);
     let mut u = 0.0;

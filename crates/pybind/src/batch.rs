@@ -17,6 +17,7 @@ use crate::errors::dim_err;
 use crate::errors::map_err;
 use crate::model::PyModel;
 use crate::opspace::task;
+use crate::pool;
 
 #[pymethods]
 impl PyModel {
@@ -35,18 +36,20 @@ impl PyModel {
         let mut out = vec![0.0; count * n * n];
         if n > 0 {
             let res: Result<(), Error> = py.detach(|| {
-                out.par_chunks_mut(n * n)
-                    .zip(flat_q.par_chunks(n))
-                    .with_min_len(64)
-                    .try_for_each_init(
-                        || Data::new(model),
-                        |data, (dst, q)| {
-                            let a = ops::crba(model, data, q)?;
-                            // A is symmetric: its column-major storage is its row-major one.
-                            dst.copy_from_slice(a.as_slice());
-                            Ok(())
-                        },
-                    )
+                pool::install(|| {
+                    out.par_chunks_mut(n * n)
+                        .zip(flat_q.par_chunks(n))
+                        .with_min_len(64)
+                        .try_for_each_init(
+                            || Data::new(model),
+                            |data, (dst, q)| {
+                                let a = ops::crba(model, data, q)?;
+                                // A is symmetric: its column-major storage is its row-major one.
+                                dst.copy_from_slice(a.as_slice());
+                                Ok(())
+                            },
+                        )
+                })
             });
             res.map_err(map_err)?;
         }
@@ -102,27 +105,29 @@ impl PyModel {
         let (flat_q, flat_v): (Vec<f64>, Vec<f64>) =
             (qs.iter().copied().collect(), vs.iter().copied().collect());
         let res: Result<(), Error> = py.detach(|| {
-            rows.par_chunks_mut(row_len.max(1))
-                .zip(flat_q.par_chunks(n.max(1)).zip(flat_v.par_chunks(n.max(1))))
-                .with_min_len(16)
-                .try_for_each_init(
-                    || (Data::new(model), proto.clone()),
-                    |(data, os), (dst, (q, v))| {
-                        os.compute(model, data, q, v)?;
-                        let mut w = RowWriter { dst, at: 0 };
-                        w.matrix(data.mass_matrix());
-                        w.matrix(os.jacobian());
-                        w.matrix(&os.lambda());
-                        w.matrix(os.jbar());
-                        w.matrix(os.null_space_transpose());
-                        w.slice(os.bias().as_slice());
-                        w.slice(os.gravity().as_slice());
-                        w.slice(os.jdot_qdot());
-                        w.slice(os.mu());
-                        w.slice(os.p());
-                        Ok(())
-                    },
-                )
+            pool::install(|| {
+                rows.par_chunks_mut(row_len.max(1))
+                    .zip(flat_q.par_chunks(n.max(1)).zip(flat_v.par_chunks(n.max(1))))
+                    .with_min_len(16)
+                    .try_for_each_init(
+                        || (Data::new(model), proto.clone()),
+                        |(data, os), (dst, (q, v))| {
+                            os.compute(model, data, q, v)?;
+                            let mut w = RowWriter { dst, at: 0 };
+                            w.matrix(data.mass_matrix());
+                            w.matrix(os.jacobian());
+                            w.matrix(&os.lambda());
+                            w.matrix(os.jbar());
+                            w.matrix(os.null_space_transpose());
+                            w.slice(os.bias().as_slice());
+                            w.slice(os.gravity().as_slice());
+                            w.slice(os.jdot_qdot());
+                            w.slice(os.mu());
+                            w.slice(os.p());
+                            Ok(())
+                        },
+                    )
+            })
         });
         res.map_err(map_err)?;
         let d = PyDict::new(py);

@@ -83,6 +83,18 @@ impl PyController {
         damping: Option<f64>,
     ) -> PyResult<Self> {
         let p = point(&model.model, frame, offset)?;
+        if !(gains.0.is_finite() && gains.1.is_finite() && gains.0 >= 0.0 && gains.1 >= 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "gains must be finite and non-negative natural frequencies (rad/s), got {gains:?}"
+            )));
+        }
+        if let Some(d) = damping {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "damping must be finite and positive, got {d}"
+                )));
+            }
+        }
         let proj = match projector {
             "consistent" => Projector::DynamicallyConsistent,
             "pseudoinverse" => Projector::Pseudoinverse,

@@ -87,7 +87,10 @@ pub fn map_err(e: opspace::Error) -> PyErr {
                 raise(py, &DIMENSION_ERROR, msg)
             }
             opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
-            opspace::Error::Singular { .. } => SingularError::new_err(msg),
+            opspace::Error::Singular { .. } => SingularError::new_err(msg.replace(
+                "use Regularization::Damped or Truncated",
+                "pass damping=δ to Controller (a damped Λ), or choose another frame or position_only=True",
+            )),
             opspace::Error::InvalidState { .. } => Error::new_err(msg),
             _ => UrdfError::new_err(msg),
         }

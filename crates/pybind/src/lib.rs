@@ -23,6 +23,7 @@ mod errors;
 mod macro_mini;
 mod model;
 mod opspace;
+mod pool;
 mod scenarios;
 mod testbed;
 

@@ -86,7 +86,8 @@ impl PyModel {
                 }
             }
         }
-        Ok(Self::wrap(Arc::new(b.build().map_err(map_err)?)))
+        let model = Python::attach(|py| py.detach(|| b.build())).map_err(map_err)?;
+        Ok(Self::wrap(Arc::new(model)))
     }
 }
 
@@ -98,12 +99,16 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (path, locked_joints=None, mimic="independent", floating_base=false))]
     fn from_urdf(
+        py: Python<'_>,
         path: std::path::PathBuf,
         locked_joints: Option<&Bound<'_, PyAny>>,
         mimic: &str,
         floating_base: bool,
     ) -> PyResult<Self> {
-        let b = ModelBuilder::from_urdf_file(&path).map_err(map_err)?;
+        // Parsing a large file takes a while: other Python threads run meanwhile.
+        let b = py
+            .detach(|| ModelBuilder::from_urdf_file(&path))
+            .map_err(map_err)?;
         Self::finish(b, locked_joints, mimic, floating_base)
     }
 
@@ -111,12 +116,15 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (text, locked_joints=None, mimic="independent", floating_base=false))]
     fn from_urdf_string(
+        py: Python<'_>,
         text: &str,
         locked_joints: Option<&Bound<'_, PyAny>>,
         mimic: &str,
         floating_base: bool,
     ) -> PyResult<Self> {
-        let b = ModelBuilder::from_urdf_str(text).map_err(map_err)?;
+        let b = py
+            .detach(|| ModelBuilder::from_urdf_str(text))
+            .map_err(map_err)?;
         Self::finish(b, locked_joints, mimic, floating_base)
     }
 

@@ -236,6 +236,24 @@ impl Controller {
         self.step_with(model, data, q, v, target, None)
     }
 
+    /// `Ok` when every gain is finite and non-negative.
+    fn check_gains(&self) -> Result<()> {
+        let g = &self.gains;
+        for (name, x) in [
+            ("kp_position", g.kp_position),
+            ("kv_position", g.kv_position),
+            ("kp_orientation", g.kp_orientation),
+            ("kv_orientation", g.kv_orientation),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(Error::InvalidState {
+                    what: format!("gain {name} = {x}: gains must be finite and non-negative"),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Like [`Controller::step`] with an extra joint torque `gamma_extra` added to `Γ₀`
     /// before projection (e.g. a disturbance to be hidden in the null space).
     pub fn step_with(
@@ -250,6 +268,8 @@ impl Controller {
         if let Some(g) = gamma_extra {
             crate::error::check_vector("gamma_extra", g, model.dof())?;
         }
+        self.check_gains()?;
+        check_rotation(&target.rotation)?;
         for (argument, x) in [
             ("target.position", target.position.as_slice()),
             ("target.rotation", target.rotation.as_slice()),
@@ -347,6 +367,14 @@ impl Controller {
         }
         self.tau.copy_from(&self.tau_task);
         self.tau += &self.gamma_ns;
+        if let Some(k) = self.tau.iter().position(|t| !t.is_finite()) {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "the joint torque of '{}' is not finite: the state or the target is out of the range the model can represent",
+                    model.joints()[k].name
+                ),
+            });
+        }
         // Diagnostics.
         let (mut dmax, mut dsum) = (0.0f64, 0.0);
         for &(k, mid, half) in &self.monitored {
@@ -367,4 +395,21 @@ impl Controller {
         };
         Ok(&self.tau)
     }
+}
+
+/// `Ok` when `r` is a rotation: orthonormal to 1e-6 and of determinant +1.
+fn check_rotation(r: &Matrix3<f64>) -> Result<()> {
+    if r.iter().any(|x| !x.is_finite()) {
+        return Ok(()); // reported as a non-finite argument by the caller
+    }
+    let off = (r.transpose() * r - Matrix3::identity()).amax();
+    if off > 1e-6 || r.determinant() < 0.0 {
+        return Err(Error::InvalidState {
+            what: format!(
+                "target.rotation is not a rotation matrix (‖RᵀR − 1‖ = {off:.2e}, det = {:.3})",
+                r.determinant()
+            ),
+        });
+    }
+    Ok(())
 }

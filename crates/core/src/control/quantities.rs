@@ -50,6 +50,8 @@ pub type BlockView<'a> =
 /// Made once; every `compute*` call allocates nothing.
 #[derive(Debug, Clone)]
 pub struct OpSpace {
+    /// The model this workspace was made for.
+    model_id: u64,
     task: Task,
     m: usize,
     n: usize,
@@ -90,6 +92,7 @@ impl OpSpace {
             None => Vec::new(),
         };
         Ok(Self {
+            model_id: model.id,
             task,
             m,
             n,
@@ -117,6 +120,20 @@ impl OpSpace {
         })
     }
 
+    /// `Ok` when `model` is the model this workspace was made for and `data` its
+    /// workspace.
+    fn check(&self, model: &Model, data: &Data) -> Result<()> {
+        if model.id != self.model_id {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "this OpSpace was made for another model than '{}'",
+                    model.name()
+                ),
+            });
+        }
+        data.check(model)
+    }
+
     /// Sets how `Λ` is formed near singularities.
     pub fn with_regularization(mut self, r: Regularization) -> Self {
         self.regularization = r;
@@ -131,6 +148,7 @@ impl OpSpace {
     /// Kinematics, `A`, its factor, `J` and `Λ` at `q` (no velocity terms, no `J̄`).
     /// No dynamic memory allocation.
     pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        self.check(model, data)?;
         check_vector("q", q, self.n)?;
         fk_unchecked(model, data, q);
         update_inertias(model, data);
@@ -161,6 +179,7 @@ impl OpSpace {
         q: &[f64],
         v: &[f64],
     ) -> Result<()> {
+        self.check(model, data)?;
         check_vector("q", q, self.n)?;
         check_vector("v", v, self.n)?;
         fk_unchecked(model, data, q);

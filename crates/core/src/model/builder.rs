@@ -15,7 +15,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Vector3};
 
 use super::floating::with_floating_root;
-use super::inertia::{check_inertia, BodyInertiaSum};
+use super::inertia::{check_inertia, BodyInertiaSum, MAX_LENGTH};
 use super::topology::{align_z_to, Body, ModelParts, NO_PARENT};
 use super::{
     invalid, iso, Frame, InertiaPolicy, Joint, JointKind, JointSpec, JointSpecKind, Limits,
@@ -277,8 +277,31 @@ fn connect_joints(b: &ModelBuilder, link_index: &HashMap<String, usize>) -> Resu
         {
             return Err(invalid("joint", &j.name, "origin is not finite"));
         }
+        if j.origin_pos.abs().max() > MAX_LENGTH {
+            return Err(invalid(
+                "joint",
+                &j.name,
+                format!("origin farther than {MAX_LENGTH:e} m from the parent link's frame"),
+            ));
+        }
+        if let Some(m) = &j.mimic {
+            if !(m.multiplier.is_finite() && m.offset.is_finite()) {
+                return Err(invalid(
+                    "joint",
+                    &j.name,
+                    "mimic multiplier or offset is not finite",
+                ));
+            }
+        }
     }
-    for (name, _) in &b.locked {
+    for (name, value) in &b.locked {
+        if !value.is_finite() || value.abs() > MAX_LENGTH {
+            return Err(invalid(
+                "joint",
+                name,
+                format!("locked at {value}, which is not a finite position within ±{MAX_LENGTH:e}"),
+            ));
+        }
         match seen_joint.get(name.as_str()) {
             None => {
                 return Err(Error::UnknownName {
@@ -446,6 +469,13 @@ impl TreeWalk {
                     (walk.bodies.len() - 1, c.transpose(), Vector3::zeros())
                 }
             };
+            if pos.abs().max() > MAX_LENGTH {
+                return Err(invalid(
+                    "link",
+                    &b.links[p.link].0,
+                    format!("frame farther than {MAX_LENGTH:e} m from the frame of the body it is welded to"),
+                ));
+            }
             let (lname, li) = &b.links[p.link];
             walk.frames.push(Frame {
                 name: lname.clone(),

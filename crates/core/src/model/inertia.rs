@@ -7,9 +7,19 @@ use crate::error::Result;
 
 use super::invalid;
 
+/// The largest mass of a link (kg): a thousand tonnes, far beyond any robot link, and
+/// small enough that `A(q)` keeps its precision when light links ride on heavy ones.
+pub const MAX_MASS: f64 = 1e6;
+/// The largest entry of a link's inertia tensor (kg·m²).
+pub const MAX_INERTIA: f64 = 1e6;
+/// The largest distance (m) of a joint origin from its parent link's frame, of a centre
+/// of mass from its link's frame, and of any link frame from the root.
+pub const MAX_LENGTH: f64 = 1e4;
+
 /// What to do with inertia tensors that are positive semidefinite but violate the
-/// triangle inequality of principal moments (`I₁ + I₂ ≥ I₃`), which no physical body
-/// has but many published URDFs do. Tensors with a negative eigenvalue are always refused.
+/// triangle inequality of principal moments (`I₁ + I₂ ≥ I₃`), or that have a negative
+/// principal moment, which no physical body has but published URDFs do (Pinocchio
+/// loads them). Negative masses and non-finite or out-of-range numbers are always refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum InertiaPolicy {
     /// Accept, and record a warning naming the link in [`Model::warnings`](super::Model::warnings).
@@ -108,6 +118,30 @@ pub(crate) fn check_inertia(
     if li.inertia.iter().any(|x| !x.is_finite()) {
         return Err(invalid("link", name, "inertia tensor is not finite"));
     }
+    if li.mass > MAX_MASS {
+        return Err(invalid(
+            "link",
+            name,
+            format!(
+                "mass {:e} kg is above the {MAX_MASS:e} kg a model may hold",
+                li.mass
+            ),
+        ));
+    }
+    if li.inertia.abs().max() > MAX_INERTIA {
+        return Err(invalid(
+            "link",
+            name,
+            format!("an inertia entry is above the {MAX_INERTIA:e} kg·m² a model may hold"),
+        ));
+    }
+    if li.com.abs().max() > MAX_LENGTH {
+        return Err(invalid(
+            "link",
+            name,
+            format!("centre of mass farther than {MAX_LENGTH:e} m from the link frame"),
+        ));
+    }
     let sym = (li.inertia - li.inertia.transpose()).abs().max();
     let scale = li.inertia.abs().max();
     if sym > 1e-9 * scale.max(1e-300) {
@@ -117,14 +151,17 @@ pub(crate) fn check_inertia(
     let tol = 1e-12 + 1e-9 * scale;
     let (emin, emax) = (eig.min(), eig.max());
     if emin < -tol {
-        return Err(invalid(
-            "link",
-            name,
-            format!(
-                "inertia tensor is not positive semidefinite (principal moments {:.6e}, {:.6e}, {:.6e})",
-                eig[0], eig[1], eig[2]
-            ),
-        ));
+        // Published URDFs have these (TIAGo's antenna links: −3.5e-8 kg·m²) and Pinocchio
+        // loads them; the link is kept as given, which can make `A(q)` indefinite (then
+        // factorizing it reports `Error::Singular`).
+        let msg = format!(
+            "inertia tensor is not positive semidefinite (principal moments {:.6e}, {:.6e}, {:.6e}); kept as given",
+            eig[0], eig[1], eig[2]
+        );
+        match policy {
+            InertiaPolicy::Refuse => return Err(invalid("link", name, msg)),
+            InertiaPolicy::Warn => warnings.push(format!("link '{name}': {msg}")),
+        }
     }
     let sum = eig[0] + eig[1] + eig[2];
     if emax > 0.5 * sum + tol {

@@ -37,6 +37,7 @@ pub mod joint;
 mod submodel;
 pub(crate) mod topology;
 mod urdf;
+pub mod xml;
 
 pub use builder::{Base, ModelBuilder};
 pub use frame::Frame;
@@ -53,6 +54,9 @@ pub(crate) use topology::{Body, NO_PARENT};
 #[derive(Debug, Clone)]
 pub struct Model {
     pub(crate) name: String,
+    /// A process-unique identity, given at assembly and kept by clones (what
+    /// [`Data::check`](crate::Data::check) compares).
+    pub(crate) id: u64,
     pub(crate) joints: Vec<Joint>,
     pub(crate) bodies: Vec<Body>,
     pub(crate) frames: Vec<Frame>,

@@ -122,8 +122,10 @@ impl Model {
             .collect::<HashMap<_, _>>();
         let lower = joints.iter().map(|j| j.limits.lower).collect();
         let upper = joints.iter().map(|j| j.limits.upper).collect();
+        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         Model {
             name,
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             joints,
             bodies,
             frames,

@@ -19,7 +19,8 @@ impl ModelBuilder {
     /// A builder holding the robot described by URDF `text`; set options (locked joints,
     /// policies, gravity) on it, then [`ModelBuilder::build`].
     pub fn from_urdf_str(text: &str) -> Result<ModelBuilder> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| Error::UrdfParse {
+        let text = super::xml::prepare(text)?;
+        let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::UrdfParse {
             message: e.to_string(),
         })?;
         from_robot(&robot)
