@@ -15,6 +15,7 @@ fn null_space_torques_through_n_transpose_leave_the_path_unchanged() {
     for (name, frame, amplitude) in [("panda", "panda_hand", 20.0), ("spatial_9dof", "tool", 2.0)] {
         let model = robot(name);
         let mut dev = Vec::new();
+        let mut diverged = Vec::new();
         for dt in [1e-3, 2.5e-4] {
             let options = dynamic_consistency::Options {
                 frame: frame.into(),
@@ -27,13 +28,21 @@ fn null_space_torques_through_n_transpose_leave_the_path_unchanged() {
             let s = &r.summary;
             dev.push((s.deviation_consistent_m, s.deviation_pseudoinverse_m));
             assert!(s.max_tracking_error_m < 1e-2, "{name}: tracking");
+            // Through Nᵀ the run never diverges; through the pseudoinverse projector it
+            // may (the nine-DoF system's light mini does within 16–25 ms at either dt).
+            assert_eq!(s.consistent_diverged_at_s, None, "{name}");
+            diverged.push(s.pseudoinverse_diverged_at_s.is_some());
         }
         println!("{name}: deviation under null-space torques, Nᵀ: {:.2e} m (1 ms) → {:.2e} m (0.25 ms); I − JᵀJ⁺ᵀ: {:.2e} → {:.2e} m", dev[0].0, dev[1].0, dev[0].1, dev[1].1);
         // Through Nᵀ what remains is discretization: it shrinks with dt. Through the
         // pseudoinverse projector it is a dynamic effect: it does not.
         assert!(dev[1].0 < 0.5 * dev[0].0, "{name}: {dev:?}");
         assert!(dev[1].1 > 10.0 * dev[1].0, "{name}: {dev:?}");
-        assert!((dev[1].1 / dev[0].1 - 1.0).abs() < 0.5, "{name}: {dev:?}");
+        if !diverged.contains(&true) {
+            assert!((dev[1].1 / dev[0].1 - 1.0).abs() < 0.5, "{name}: {dev:?}");
+        } else {
+            assert_eq!(diverged, [true, true], "{name}: diverges at one dt only");
+        }
     }
 }
 

@@ -190,3 +190,88 @@ def test_objects_share_the_model_and_single_calls_run_beside_a_batch() -> None:
     assert mm.analyze(q).ratios.shape == (6,)
     pose = np.eye(3)
     assert ctl.step(q, np.zeros(9), [0.5, 0.0, 0.5], pose).shape == (9,)
+
+
+def test_batch_calls_survive_fork_and_zero_dof_models() -> None:
+    """A child started by fork after a batch call in the parent runs its own batch calls
+    (the pool is made per process), and a model without joints gives empty batches."""
+    import os
+    import signal
+    import sys
+
+    m = nine()
+    qs = np.tile(m.neutral(), (2000, 1))
+    a = m.mass_matrix_batch(qs)
+    if not hasattr(os, "fork"):  # pragma: no cover - not on this platform
+        return
+    pid = os.fork()
+    if pid == 0:  # the child: a batch, then leave without running the parent's cleanup
+        try:
+            ok = np.array_equal(m.mass_matrix_batch(qs), a)
+            os._exit(0 if ok else 3)
+        except BaseException:
+            os._exit(4)
+    deadline = 60.0
+    import time
+
+    t0 = time.monotonic()
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        if time.monotonic() - t0 > deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            raise AssertionError("the forked child hangs in its batch call")
+        time.sleep(0.02)
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, status
+    sys.stdout.flush()
+    fixed = opspace.Model.from_urdf_string("<robot name='r'><link name='base'/></robot>")
+    assert fixed.dof == 0
+    assert fixed.mass_matrix_batch(np.zeros((5, 0))).shape == (5, 0, 0)
+
+
+def test_bad_options_are_refused_with_clear_errors() -> None:
+    m = nine()
+    q = m.neutral()
+    for dt in (float("nan"), float("inf"), 0.0, -1e-3):
+        with pytest.raises(ValueError, match="time step"):
+            opspace.Testbed(m, dt=dt)
+    with pytest.raises(ValueError, match="gains"):
+        opspace.Controller(m, "tool", gains=(float("nan"), 10.0))
+    ctl = opspace.Controller(m, "tool")
+    pose = m.frame_pose(q, "tool")
+    for bad in (2 * pose[:3, :3], np.ones((3, 3))):
+        with pytest.raises(opspace.Error, match="not a rotation"):
+            ctl.step(q, np.zeros(9), pose[:3, 3], bad)
+    with pytest.raises(ValueError, match="duration"):
+        opspace.scenario_dynamic_consistency(m, "tool", duration=-1.0)
+    with pytest.raises(opspace.UrdfError, match="locked at"):
+        opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf", locked_joints={"mini_joint1": float("nan")})
+    with pytest.raises(opspace.UrdfError, match="nested more than 64"):
+        opspace.Model.from_urdf_string("<robot name='r'><link name='a'>" + "<x>" * 20000)
+
+
+def test_singular_error_suggests_the_python_remedy() -> None:
+    # One joint cannot carry a six-dimensional task: Λ⁻¹ has rank 1.
+    m = opspace.Model.from_urdf_string(
+        "<robot name='r'><link name='base'/><link name='l1'><inertial><origin xyz='0.5 0 0'/>"
+        "<mass value='1'/><inertia ixx='0.1' ixy='0' ixz='0' iyy='0.1' iyz='0' izz='0.1'/></inertial></link>"
+        "<joint name='j1' type='continuous'><parent link='base'/><child link='l1'/><axis xyz='0 0 1'/></joint></robot>"
+    )
+    with pytest.raises(opspace.SingularError) as e:
+        m.task_inertia([0.3], "l1")
+    assert "damping=" in str(e.value) and "Regularization" not in str(e.value), str(e.value)
+
+
+def test_batch_errors_name_the_row() -> None:
+    m = nine()
+    qs = np.tile(m.neutral(), (500, 1))
+    qs[317, 2] = 1e12  # finite, but beyond the accepted range
+    with pytest.raises(opspace.DimensionError, match=r"row 317: .*'q'.*index 2"):
+        m.mass_matrix_batch(qs)
+    with pytest.raises(opspace.DimensionError, match=r"row 317: "):
+        m.operational_space_batch(qs, np.zeros_like(qs), "tool")
+    qs[317, 2] = np.nan
+    with pytest.raises(opspace.DimensionError, match=r"row 317, column 2"):
+        m.mass_matrix_batch(qs)

@@ -23,6 +23,7 @@ pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
         .as_mut_slice()
         .copy_from_slice(data.mass_matrix.as_slice());
     let h = data.chol.as_mut_slice();
+    let supports = model.supports();
     // Column-major: entry (r, c) at r + c n.
     for k in (0..n).rev() {
         let d = h[k + k * n];
@@ -37,7 +38,7 @@ pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
         }
         let lkk = d.sqrt();
         h[k + k * n] = lkk;
-        let support = &model.supports[k];
+        let support = &supports[k];
         let ancestors = &support[..support.len() - 1];
         for &i in ancestors {
             h[k + i * n] /= lkk;
@@ -75,10 +76,11 @@ fn check_factor(model: &Model, data: &Data, len: usize, argument: &'static str) 
 pub(crate) fn solve_lt_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) {
     let n = model.dof();
     let l = l.as_slice();
+    let supports = model.supports();
     for k in (0..n).rev() {
         let xk = x[k] / l[k + k * n];
         x[k] = xk;
-        let support = &model.supports[k];
+        let support = &supports[k];
         for &i in &support[..support.len() - 1] {
             x[i] -= l[k + i * n] * xk;
         }
@@ -90,9 +92,10 @@ pub(crate) fn solve_lt_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64])
 pub(crate) fn solve_l_unchecked(model: &Model, l: &DMatrix<f64>, x: &mut [f64]) {
     let n = model.dof();
     let l = l.as_slice();
+    let supports = model.supports();
     for k in 0..n {
         let mut xk = x[k];
-        let support = &model.supports[k];
+        let support = &supports[k];
         for &i in &support[..support.len() - 1] {
             xk -= l[k + i * n] * x[i];
         }

@@ -49,6 +49,7 @@ fn crba_impl(model: &Model, data: &mut Data, cached_inertias: bool) {
     let mut carry = SpatialInertia::zero();
     let mut carry_to = NO_PARENT;
     let a = data.mass_matrix.as_mut_slice();
+    let supports = model.supports();
     for k in (0..n).rev() {
         let b = &model.bodies[k];
         let mut yc = if cached_inertias {
@@ -66,7 +67,7 @@ fn crba_impl(model: &Model, data: &mut Data, cached_inertias: bool) {
         // A[k, j] = Sⱼ · F for every joint j that supports k (column-major storage).
         let f = yc.mul_motion(&data.s[k]);
         a[k * n + k] = data.s[k].dot(&f);
-        let support = &model.supports[k];
+        let support = &supports[k];
         for &j in &support[..support.len() - 1] {
             let x = data.s[j].dot(&f);
             a[j * n + k] = x;

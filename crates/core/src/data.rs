@@ -67,6 +67,8 @@ pub struct Data {
 impl Data {
     /// Allocates the workspace of `model`.
     pub fn new(model: &Model) -> Self {
+        // The support chains, built here once so that no algorithm call allocates them.
+        let _ = model.supports();
         let n = model.dof();
         let nf = model.frames().len();
         Self {

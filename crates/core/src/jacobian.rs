@@ -150,7 +150,7 @@ pub(crate) fn jacobian_unchecked(
         return;
     };
     let out = out.as_mut_slice();
-    for &k in &model.supports[body] {
+    for &k in &model.supports()[body] {
         let s = &data.s[k];
         let (lin, ang) = match reference {
             ReferenceFrame::World => (s.v, s.w),

@@ -70,7 +70,7 @@ fn body_pose(
 #[inline]
 pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     let mut prev: Option<(Matrix3<f64>, Vector3<f64>)> = None;
-    for &k in &model.supports[body] {
+    for &k in &model.supports()[body] {
         let (rot, pos, s) = body_pose(model, k, q[k], prev.as_ref().map(|(r, p)| (r, p)));
         data.rot[k] = rot;
         data.pos[k] = pos;

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::convert::{mat2, point};
 use crate::errors::dim_err;
-use crate::errors::map_err;
+use crate::errors::{map_err, map_row_err};
 use crate::model::PyModel;
 use crate::opspace::task;
 use crate::pool;
@@ -35,15 +35,16 @@ impl PyModel {
         let model = &*self.model;
         let mut out = vec![0.0; count * n * n];
         if n > 0 {
-            let res: Result<(), Error> = py.detach(|| {
+            let res: Result<(), (usize, Error)> = py.detach(|| {
                 pool::install(|| {
                     out.par_chunks_mut(n * n)
                         .zip(flat_q.par_chunks(n))
+                        .enumerate()
                         .with_min_len(64)
                         .try_for_each_init(
                             || Data::new(model),
-                            |data, (dst, q)| {
-                                let a = ops::crba(model, data, q)?;
+                            |data, (row, (dst, q))| {
+                                let a = ops::crba(model, data, q).map_err(|e| (row, e))?;
                                 // A is symmetric: its column-major storage is its row-major one.
                                 dst.copy_from_slice(a.as_slice());
                                 Ok(())
@@ -51,7 +52,7 @@ impl PyModel {
                         )
                 })
             });
-            res.map_err(map_err)?;
+            res.map_err(map_row_err)?;
         }
         Ok(Array3::from_shape_vec((count, n, n), out)
             .map_err(|e| PyValueError::new_err(e.to_string()))?
@@ -104,15 +105,16 @@ impl PyModel {
         let mut rows = vec![0.0; count * row_len];
         let (flat_q, flat_v): (Vec<f64>, Vec<f64>) =
             (qs.iter().copied().collect(), vs.iter().copied().collect());
-        let res: Result<(), Error> = py.detach(|| {
+        let res: Result<(), (usize, Error)> = py.detach(|| {
             pool::install(|| {
                 rows.par_chunks_mut(row_len.max(1))
                     .zip(flat_q.par_chunks(n.max(1)).zip(flat_v.par_chunks(n.max(1))))
+                    .enumerate()
                     .with_min_len(16)
                     .try_for_each_init(
                         || (Data::new(model), proto.clone()),
-                        |(data, os), (dst, (q, v))| {
-                            os.compute(model, data, q, v)?;
+                        |(data, os), (row, (dst, (q, v)))| {
+                            os.compute(model, data, q, v).map_err(|e| (row, e))?;
                             let mut w = RowWriter { dst, at: 0 };
                             w.matrix(data.mass_matrix());
                             w.matrix(os.jacobian());
@@ -129,7 +131,7 @@ impl PyModel {
                     )
             })
         });
-        res.map_err(map_err)?;
+        res.map_err(map_row_err)?;
         let d = PyDict::new(py);
         let mut offset_in_row = 0;
         for (name, shape) in shapes {

@@ -80,8 +80,21 @@ fn raise(py: Python<'_>, cell: &PyOnceLock<Py<PyType>>, msg: String) -> PyErr {
 
 /// A library error as the matching Python exception.
 pub fn map_err(e: opspace::Error) -> PyErr {
+    map_err_at(e, None)
+}
+
+/// The error of row `row` of a batch call: the same exception, its message prefixed
+/// with the row.
+pub fn map_row_err((row, e): (usize, opspace::Error)) -> PyErr {
+    map_err_at(e, Some(row))
+}
+
+fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
     Python::attach(|py| {
-        let msg = e.to_string();
+        let msg = match row {
+            Some(r) => format!("row {r}: {e}"),
+            None => e.to_string(),
+        };
         match e {
             opspace::Error::Dimension { .. } | opspace::Error::NonFinite { .. } => {
                 raise(py, &DIMENSION_ERROR, msg)

@@ -4,7 +4,7 @@
 //! behind a mutex, so every method takes `&self` and a batch call running on another
 //! thread never locks the model against single calls.
 
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -34,26 +34,31 @@ pub struct Workspace {
 #[pyclass(name = "Model", module = "opspace")]
 pub struct PyModel {
     pub model: Arc<Model>,
-    ws: Mutex<Workspace>,
+    /// Made on the first single call: loading a model allocates nothing of size n².
+    ws: OnceLock<Mutex<Workspace>>,
 }
 
 impl PyModel {
     /// A Python model around `model`.
     pub fn wrap(model: Arc<Model>) -> Self {
-        let data = Data::new(&model);
         Self {
             model,
-            ws: Mutex::new(Workspace {
-                data,
-                tasks: TaskCache::default(),
-            }),
+            ws: OnceLock::new(),
         }
     }
 
     /// The workspace (single calls hold the GIL, so it is never contended; a poisoned
     /// lock only means an earlier call failed, and every call overwrites what it reads).
     pub fn workspace(&self) -> MutexGuard<'_, Workspace> {
-        self.ws.lock().unwrap_or_else(|p| p.into_inner())
+        self.ws
+            .get_or_init(|| {
+                Mutex::new(Workspace {
+                    data: Data::new(&self.model),
+                    tasks: TaskCache::default(),
+                })
+            })
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
     }
 
     fn finish(

@@ -16,4 +16,4 @@ mod bridge;
 pub mod scenarios;
 
 pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions};
-pub use scenarios::{Outcome, Series, MAX_STEPS};
+pub use scenarios::{Outcome, Series, DIVERGED, MAX_STEPS};

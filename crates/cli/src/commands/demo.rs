@@ -122,9 +122,20 @@ pub fn run(args: Args) -> CliResult {
         fx("2", "measured_kg"), fx("1", "mini_alone_kg")
     ))?;
     let s = scenario(Scenario::DynamicConsistency, &nine, "mini_joint1", out_dir)?;
+    let pseudo = match s.get("pseudoinverse_diverged_at_s").and_then(Value::as_f64) {
+        Some(t) => format!(
+            "{:.0} mm through I − JᵀJ⁺ᵀ within {:.0} ms, after which that simulation diverges",
+            1e3 * at(&s, &["deviation_pseudoinverse_m"]),
+            1e3 * t
+        ),
+        None => format!(
+            "{:.0} mm through I − JᵀJ⁺ᵀ",
+            1e3 * at(&s, &["deviation_pseudoinverse_m"])
+        ),
+    };
     r.line(format!(
-        "[Dynamic consistency, rapier] tool path change under large null-space torques: {:.2} mm through Nᵀ, {:.0} mm through I − JᵀJ⁺ᵀ",
-        1e3 * at(&s, &["deviation_consistent_m"]), 1e3 * at(&s, &["deviation_pseudoinverse_m"])
+        "[Dynamic consistency, rapier] tool path change under large null-space torques: {:.2} mm through Nᵀ, {pseudo}",
+        1e3 * at(&s, &["deviation_consistent_m"])
     ))?;
     let s = scenario(Scenario::Dextrous, &nine, "mini_joint1", out_dir)?;
     r.line(format!(

@@ -82,7 +82,8 @@ pub fn run(args: Args) -> CliResult {
     ))?;
     out.line("joints (coordinate order):")?;
     for (k, j) in model.joints().iter().enumerate() {
-        let depth = model.support(k).len() - 1;
+        // Indented by depth, up to 32 levels (a 50,000-link chain stays readable and small).
+        let depth = model.depth(k).min(32);
         out.line(format!(
             "  {k:3} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}",
             "  ".repeat(depth), j.name, j.kind.as_str(), j.parent_link, j.child_link,

@@ -104,9 +104,10 @@ impl Report {
     }
 
     /// The summary flattened to `key = value` pairs (`x.measured_kg`,
-    /// `factors.0.macro_mass_kg`, ...).
-    pub fn flat(&self) -> Vec<(String, f64)> {
-        fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, f64)>) {
+    /// `factors.0.macro_mass_kg`, ...); `None` for an absent value (a run that did not
+    /// diverge has no divergence time).
+    pub fn flat(&self) -> Vec<(String, Option<f64>)> {
+        fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, Option<f64>)>) {
             let key = |k: &str| {
                 if prefix.is_empty() {
                     k.to_string()
@@ -120,8 +121,8 @@ impl Report {
                     .iter()
                     .enumerate()
                     .for_each(|(i, v)| walk(&key(&i.to_string()), v, out)),
-                Value::Number(x) => out.push((prefix.to_string(), x.as_f64().unwrap_or(f64::NAN))),
-                Value::Null => out.push((prefix.to_string(), f64::NAN)),
+                Value::Number(x) => out.push((prefix.to_string(), x.as_f64())),
+                Value::Null => out.push((prefix.to_string(), None)),
                 _ => {}
             }
         }
@@ -210,7 +211,10 @@ pub fn run(args: Args) -> CliResult {
     }
     let mut out = Out::stdout();
     for (k, v) in report.flat() {
-        out.line(format!("{k} = {v:.6e}"))?;
+        match v {
+            Some(v) => out.line(format!("{k} = {v:.6e}"))?,
+            None => out.line(format!("{k} = none"))?,
+        }
     }
     if let Some(dir) = &args.out {
         report.write(dir)?;

@@ -587,6 +587,22 @@ fn checked_limits(j: &JointSpec, k: JointKind, warnings: &mut Vec<String>) -> Re
         limits.lower = f64::NEG_INFINITY;
         limits.upper = f64::INFINITY;
     }
+    // Limits beyond the input range (URDFs write ±1e308 for "none") are no limits: a
+    // configuration between them could not be passed to an algorithm anyway.
+    for (side, x) in [("lower", &mut limits.lower), ("upper", &mut limits.upper)] {
+        if x.is_finite() && x.abs() > crate::error::MAX_INPUT {
+            warnings.push(format!(
+                "joint '{}': {side} limit {x:e} is beyond ±{:e}; treated as unbounded",
+                j.name,
+                crate::error::MAX_INPUT
+            ));
+            *x = if *x > 0.0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
+        }
+    }
     if limits.velocity <= 0.0 || limits.velocity.is_nan() {
         limits.velocity = f64::INFINITY;
     }

@@ -65,7 +65,9 @@ pub struct Model {
     /// Last body of each body's subtree (pre-order makes subtrees contiguous).
     pub(crate) subtree_end: Vec<usize>,
     /// Support chain of each body, root first, inclusive.
-    pub(crate) supports: Vec<Vec<usize>>,
+    pub(crate) supports: std::sync::OnceLock<Vec<Vec<usize>>>,
+    /// Depth of each body (the number of its ancestors).
+    pub(crate) depth: Vec<usize>,
     /// `true` for bodies with a child other than the next body (branch points).
     pub(crate) branches: Vec<bool>,
     /// Position limits in coordinate order (`∓inf` where unbounded).
@@ -170,7 +172,32 @@ impl Model {
 
     /// The chain of joints from the base to joint `k`, inclusive, root first.
     pub fn support(&self, k: usize) -> &[usize] {
-        &self.supports[k]
+        &self.supports()[k]
+    }
+
+    /// The support chains of every body, built on first use: O(n·depth) numbers, which a
+    /// model that is only loaded and inspected never pays for (`Data::new` builds them;
+    /// the algorithms' workspace is O(n²) anyway).
+    pub(crate) fn supports(&self) -> &[Vec<usize>] {
+        self.supports.get_or_init(|| {
+            (0..self.bodies.len())
+                .map(|k| {
+                    let mut chain = Vec::with_capacity(self.depth[k] + 1);
+                    let mut i = k;
+                    while i != NO_PARENT {
+                        chain.push(i);
+                        i = self.bodies[i].parent;
+                    }
+                    chain.reverse();
+                    chain
+                })
+                .collect()
+        })
+    }
+
+    /// The number of ancestors of joint `k` (0 for a joint on the base).
+    pub fn depth(&self, k: usize) -> usize {
+        self.depth[k]
     }
 
     /// `true` when joint `a` is joint `b` or one of its ancestors.

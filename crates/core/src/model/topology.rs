@@ -1,7 +1,8 @@
 //! The tree's structure as the algorithms read it: the bodies in depth-first pre-order
 //! with their fixed placements and merged inertias, and the tables derived from the
-//! parent array once at build time (subtree ranges, support chains, branch points,
-//! name look-ups).
+//! parent array once at build time (subtree ranges, depths, branch points, name
+//! look-ups), all O(n); the support chains are derived on first use
+//! (`Model::supports`).
 
 use std::collections::HashMap;
 
@@ -92,18 +93,14 @@ impl Model {
                 subtree_end[p] = subtree_end[k];
             }
         }
-        let supports: Vec<Vec<usize>> = (0..n)
-            .map(|k| {
-                let mut chain = vec![k];
-                let mut i = bodies[k].parent;
-                while i != NO_PARENT {
-                    chain.push(i);
-                    i = bodies[i].parent;
-                }
-                chain.reverse();
-                chain
-            })
-            .collect();
+        // Parents come before children, so one forward pass gives every depth.
+        let mut depth = vec![0usize; n];
+        for k in 0..n {
+            let p = bodies[k].parent;
+            if p != NO_PARENT {
+                depth[k] = depth[p] + 1;
+            }
+        }
         let mut branches = vec![false; n];
         for (k, b) in bodies.iter().enumerate() {
             if b.parent != NO_PARENT && b.parent + 1 != k {
@@ -132,7 +129,8 @@ impl Model {
             frame_index,
             joint_index,
             subtree_end,
-            supports,
+            supports: std::sync::OnceLock::new(),
+            depth,
             branches,
             lower,
             upper,

@@ -51,6 +51,11 @@ pub struct Summary {
     pub deviation_pseudoinverse_m: f64,
     /// The disturbance amplitude used (rad/s²).
     pub disturbance_amplitude_rad_s2: f64,
+    /// When the run disturbed through `Nᵀ` diverged (s; `None`: it did not). The
+    /// deviations are taken over the steps before.
+    pub consistent_diverged_at_s: Option<f64>,
+    /// When the run disturbed through `I − Jᵀ J⁺ᵀ` diverged (s; `None`: it did not).
+    pub pseudoinverse_diverged_at_s: Option<f64>,
 }
 
 /// Runs the scenario on `model`.
@@ -148,6 +153,8 @@ pub fn run_with_progress(
         deviation_consistent_m: dev(&runs[1].1, &runs[0].1),
         deviation_pseudoinverse_m: dev(&runs[2].1, &runs[0].1),
         disturbance_amplitude_rad_s2: amplitude,
+        consistent_diverged_at_s: runs[1].1.diverged_at,
+        pseudoinverse_diverged_at_s: runs[2].1.diverged_at,
     };
     Ok(Outcome {
         name: "dynamic_consistency",

@@ -48,7 +48,14 @@ pub struct Series {
     pub task_error: Vec<f64>,
     /// Largest normalized distance of the monitored joints from mid-range (1 = limit).
     pub mid_range: Vec<f64>,
+    /// When the run was stopped because the simulation diverged (a joint position or
+    /// velocity beyond ±[`DIVERGED`]): the time of the first state not recorded.
+    pub diverged_at: Option<f64>,
 }
+
+/// A joint position (rad, m) or velocity (rad/s, m/s) beyond this means the simulated
+/// motion has diverged; the run stops there and says so (`Series::diverged_at`).
+pub const DIVERGED: f64 = 1e6;
 
 impl Series {
     /// Writes the series as CSV (one column per scalar).
@@ -222,6 +229,13 @@ impl<'a> Loop<'a> {
             }
             let t = self.tb.time();
             let (q, qd) = (self.tb.q().to_vec(), self.tb.qd().to_vec());
+            if q.iter()
+                .chain(&qd)
+                .any(|x| x.is_nan() || x.abs() > DIVERGED)
+            {
+                s.diverged_at = Some(t);
+                break;
+            }
             let x = extra(t);
             let tau = self
                 .ctl
