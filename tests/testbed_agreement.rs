@@ -116,3 +116,33 @@ fn energy_drift_of_a_free_swing_shrinks_with_dt() {
     }
     assert!(drifts[1] < drifts[0] && drifts[2] < drifts[1], "{drifts:?}");
 }
+
+#[test]
+fn non_finite_torques_and_diverging_states_are_errors() {
+    let model = robot("spatial_9dof");
+    let n = model.dof();
+    let mut tb = Testbed::new(&model, TestbedOptions::free(1e-3)).unwrap();
+    tb.set_state(&model.neutral(), &vec![0.0; n]).unwrap();
+    let mut tau = vec![0.0; n];
+    tau[4] = f64::NAN;
+    let e = tb.step(&tau).unwrap_err().to_string();
+    assert!(e.contains("'tau'") && e.contains("index 4"), "{e}");
+    // Torques of 1e300 N·m on a 1.4 kg mini: the state leaves the floating-point range.
+    let huge = vec![1e300; n];
+    let mut diverged = None;
+    for _ in 0..20 {
+        if let Err(e) = tb.step(&huge) {
+            diverged = Some(e.to_string());
+            break;
+        }
+    }
+    let e = diverged.expect("the state stayed finite under 1e300 N·m");
+    assert!(e.contains("diverged") && e.contains("joint '"), "{e}");
+    for dt in [f64::NAN, 0.0, -1e-3, f64::INFINITY, 2.0] {
+        let e = Testbed::new(&model, TestbedOptions::free(dt))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("time step"), "{dt}: {e}");
+    }
+}

@@ -36,6 +36,14 @@ pub enum SimError {
     },
     /// Rapier refused the structure.
     Build(String),
+    /// The simulated state has left the representable range after a step (a joint
+    /// position or velocity beyond ±[`DIVERGED`], or not finite).
+    Diverged {
+        /// The first such joint.
+        joint: String,
+        /// The simulated time of the step (s).
+        time: f64,
+    },
     /// An option out of its range (a time step, a duration, ...).
     Option {
         /// The option's name.
@@ -61,6 +69,10 @@ impl std::fmt::Display for SimError {
             }
             SimError::Build(m) => write!(f, "cannot build the rapier multibody: {m}"),
             SimError::Option { name, reason } => write!(f, "option '{name}': {reason}"),
+            SimError::Diverged { joint, time } => write!(
+                f,
+                "the simulation diverged at t = {time} s: joint '{joint}' is beyond ±{DIVERGED:e} or not finite"
+            ),
         }
     }
 }
@@ -72,6 +84,11 @@ impl From<opspace::Error> for SimError {
         SimError::Model(e)
     }
 }
+
+/// A joint position (rad, m) or velocity (rad/s, m/s) beyond this means the simulated
+/// motion has diverged ([`SimError::Diverged`]; a scenario's run stops there and says
+/// so, `Series::diverged_at`). Rapier itself keeps integrating such states, or freezes.
+pub const DIVERGED: f64 = 1e6;
 
 /// Whether rapier enforces the model's position limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -188,6 +205,8 @@ pub struct Testbed {
     qd: Vec<f64>,
     /// The workspace of the model this testbed was built from (for `Jᵀ f`).
     data: Data,
+    /// Joint names, for the errors.
+    names: Vec<String>,
     /// Centre of mass of each body in its frame (the reaction point of prismatic joints).
     com: Vec<DVec3>,
 }
@@ -298,6 +317,7 @@ impl Testbed {
             qd: vec![0.0; n],
             com: (0..n).map(|k| v3(&model.body_inertia(k).com)).collect(),
             data,
+            names: model.joint_names().map(String::from).collect(),
         };
         tb.read_back();
         Ok(tb)
@@ -325,6 +345,12 @@ impl Testbed {
                 expected: n,
                 actual: x.len(),
             });
+        }
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::Model(opspace::Error::NonFinite {
+                argument,
+                index,
+            }));
         }
         Ok(())
     }
@@ -393,7 +419,8 @@ impl Testbed {
         Ok(())
     }
 
-    /// Advances one step under joint torques `tau` (model order).
+    /// Advances one step under joint torques `tau` (model order); an error names the
+    /// first joint whose state has diverged after it ([`DIVERGED`]).
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
         Self::check("tau", tau, self.n)?;
         self.tau.copy_from_slice(tau);
@@ -464,6 +491,14 @@ impl Testbed {
         self.world.step();
         self.time += self.dt();
         self.read_back();
+        let out_of_range = |x: f64| x.is_nan() || x.abs() > DIVERGED;
+        if let Some(k) = (0..self.n).find(|&k| out_of_range(self.q[k]) || out_of_range(self.qd[k]))
+        {
+            return Err(SimError::Diverged {
+                joint: self.names[k].clone(),
+                time: self.time,
+            });
+        }
         Ok(())
     }
 }

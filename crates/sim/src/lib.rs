@@ -15,5 +15,5 @@
 mod bridge;
 pub mod scenarios;
 
-pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions};
-pub use scenarios::{Outcome, Series, DIVERGED, MAX_STEPS};
+pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions, DIVERGED};
+pub use scenarios::{Outcome, Series, MAX_STEPS};

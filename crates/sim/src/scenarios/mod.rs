@@ -25,7 +25,7 @@ use nalgebra::{Matrix3, Vector3};
 use opspace::control::{Controller, Target};
 use opspace::{forward_kinematics, op_point_position, Data, Model, OpPoint};
 
-use crate::bridge::{SimError, Testbed, TestbedOptions};
+use crate::bridge::{SimError, Testbed, TestbedOptions, DIVERGED};
 
 /// A recorded run: one row per control step.
 #[derive(Debug, Clone, Default)]
@@ -52,10 +52,6 @@ pub struct Series {
     /// velocity beyond ±[`DIVERGED`]): the time of the first state not recorded.
     pub diverged_at: Option<f64>,
 }
-
-/// A joint position (rad, m) or velocity (rad/s, m/s) beyond this means the simulated
-/// motion has diverged; the run stops there and says so (`Series::diverged_at`).
-pub const DIVERGED: f64 = 1e6;
 
 impl Series {
     /// Writes the series as CSV (one column per scalar).
@@ -266,7 +262,13 @@ impl<'a> Loop<'a> {
             s.q.push(q);
             s.qd.push(qd);
             s.tau.push(tau.as_slice().to_vec());
-            self.tb.step(tau.as_slice())?;
+            match self.tb.step(tau.as_slice()) {
+                Err(SimError::Diverged { time, .. }) => {
+                    s.diverged_at = Some(time);
+                    break;
+                }
+                r => r?,
+            }
         }
         Ok(s)
     }
