@@ -25,6 +25,7 @@ __all__ = [
     "SingularError",
     "UnknownNameError",
     "UrdfError",
+    "_internal_panic_for_tests",
 ]
 
 class Error(Exception): ...
@@ -197,3 +198,6 @@ def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: 
 def scenario_prismatic_sweep(
     model: Model, frame: str, first_mini_joint: str, factors: Sequence[float], macro_prefix: str = "macro_"
 ) -> dict[str, Any]: ...
+def _internal_panic_for_tests() -> None:
+    """Raises the error a Rust panic becomes (for the test that none reaches Python as
+    PanicException)."""

@@ -275,3 +275,12 @@ def test_batch_errors_name_the_row() -> None:
     qs[317, 2] = np.nan
     with pytest.raises(opspace.DimensionError, match=r"row 317, column 2"):
         m.mass_matrix_batch(qs)
+
+
+def test_a_panic_never_reaches_python_as_panic_exception() -> None:
+    """Every entry point runs under a guard: a Rust panic (a bug) becomes opspace.Error,
+    which `except Exception` catches, not pyo3's PanicException (a BaseException)."""
+    from opspace import _native
+
+    with pytest.raises(opspace.Error, match="internal error in opspace.*deliberate"):
+        _native._internal_panic_for_tests()

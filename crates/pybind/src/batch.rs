@@ -28,35 +28,37 @@ impl PyModel {
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let n = self.model.dof();
-        let qs = mat2(qs, "qs", n)?;
-        let count = qs.nrows();
-        let flat_q: Vec<f64> = qs.iter().copied().collect();
-        let model = &*self.model;
-        let mut out = vec![0.0; count * n * n];
-        if n > 0 {
-            let res: Result<(), (usize, Error)> = py.detach(|| {
-                pool::install(|| {
-                    out.par_chunks_mut(n * n)
-                        .zip(flat_q.par_chunks(n))
-                        .enumerate()
-                        .with_min_len(64)
-                        .try_for_each_init(
-                            || Data::new(model),
-                            |data, (row, (dst, q))| {
-                                let a = ops::crba(model, data, q).map_err(|e| (row, e))?;
-                                // A is symmetric: its column-major storage is its row-major one.
-                                dst.copy_from_slice(a.as_slice());
-                                Ok(())
-                            },
-                        )
-                })
-            });
-            res.map_err(map_row_err)?;
-        }
-        Ok(Array3::from_shape_vec((count, n, n), out)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?
-            .into_pyarray(py))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let qs = mat2(qs, "qs", n)?;
+            let count = qs.nrows();
+            let flat_q: Vec<f64> = qs.iter().copied().collect();
+            let model = &*self.model;
+            let mut out = vec![0.0; count * n * n];
+            if n > 0 {
+                let res: Result<(), (usize, Error)> = py.detach(|| {
+                    pool::install(|| {
+                        out.par_chunks_mut(n * n)
+                            .zip(flat_q.par_chunks(n))
+                            .enumerate()
+                            .with_min_len(64)
+                            .try_for_each_init(
+                                || Data::new(model),
+                                |data, (row, (dst, q))| {
+                                    let a = ops::crba(model, data, q).map_err(|e| (row, e))?;
+                                    // A is symmetric: its column-major storage is its row-major one.
+                                    dst.copy_from_slice(a.as_slice());
+                                    Ok(())
+                                },
+                            )
+                    })
+                });
+                res.map_err(map_row_err)?;
+            }
+            Ok(Array3::from_shape_vec((count, n, n), out)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?
+                .into_pyarray(py))
+        })
     }
 
     /// The `operational_space` dict for each row of `qs`, `vs` (N, dof): the same keys,
@@ -71,83 +73,85 @@ impl PyModel {
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let n = self.model.dof();
-        let qs = mat2(qs, "qs", n)?;
-        let vs = mat2(vs, "vs", n)?;
-        if qs.nrows() != vs.nrows() {
-            return Err(dim_err(format!(
-                "qs has {} rows but vs has {}",
-                qs.nrows(),
-                vs.nrows()
-            )));
-        }
-        let p = point(&self.model, frame, offset)?;
-        let proto = OpSpace::new(&self.model, task(p, position_only)).map_err(map_err)?;
-        let m = proto.dim();
-        let shapes: [(&str, Vec<usize>); 10] = [
-            ("A", vec![n, n]),
-            ("J", vec![m, n]),
-            ("Lambda", vec![m, m]),
-            ("Jbar", vec![n, m]),
-            ("NT", vec![n, n]),
-            ("b", vec![n]),
-            ("g", vec![n]),
-            ("jdot_qdot", vec![m]),
-            ("mu", vec![m]),
-            ("p", vec![m]),
-        ];
-        let row_len: usize = shapes
-            .iter()
-            .map(|(_, s)| s.iter().product::<usize>())
-            .sum();
-        let count = qs.nrows();
-        let model = &*self.model;
-        let mut rows = vec![0.0; count * row_len];
-        let (flat_q, flat_v): (Vec<f64>, Vec<f64>) =
-            (qs.iter().copied().collect(), vs.iter().copied().collect());
-        let res: Result<(), (usize, Error)> = py.detach(|| {
-            pool::install(|| {
-                rows.par_chunks_mut(row_len.max(1))
-                    .zip(flat_q.par_chunks(n.max(1)).zip(flat_v.par_chunks(n.max(1))))
-                    .enumerate()
-                    .with_min_len(16)
-                    .try_for_each_init(
-                        || (Data::new(model), proto.clone()),
-                        |(data, os), (row, (dst, (q, v)))| {
-                            os.compute(model, data, q, v).map_err(|e| (row, e))?;
-                            let mut w = RowWriter { dst, at: 0 };
-                            w.matrix(data.mass_matrix());
-                            w.matrix(os.jacobian());
-                            w.matrix(&os.lambda());
-                            w.matrix(os.jbar());
-                            w.matrix(os.null_space_transpose());
-                            w.slice(os.bias().as_slice());
-                            w.slice(os.gravity().as_slice());
-                            w.slice(os.jdot_qdot());
-                            w.slice(os.mu());
-                            w.slice(os.p());
-                            Ok(())
-                        },
-                    )
-            })
-        });
-        res.map_err(map_row_err)?;
-        let d = PyDict::new(py);
-        let mut offset_in_row = 0;
-        for (name, shape) in shapes {
-            let size: usize = shape.iter().product();
-            let mut flat = Vec::with_capacity(count * size);
-            for row in rows.chunks(row_len.max(1)).take(count) {
-                flat.extend_from_slice(&row[offset_in_row..offset_in_row + size]);
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let qs = mat2(qs, "qs", n)?;
+            let vs = mat2(vs, "vs", n)?;
+            if qs.nrows() != vs.nrows() {
+                return Err(dim_err(format!(
+                    "qs has {} rows but vs has {}",
+                    qs.nrows(),
+                    vs.nrows()
+                )));
             }
-            offset_in_row += size;
-            let mut full = vec![count];
-            full.extend(shape);
-            let arr = ArrayD::from_shape_vec(full, flat)
-                .map_err(|e| PyValueError::new_err(e.to_string()))?;
-            d.set_item(name, arr.into_pyarray(py))?;
-        }
-        Ok(d)
+            let p = point(&self.model, frame, offset)?;
+            let proto = OpSpace::new(&self.model, task(p, position_only)).map_err(map_err)?;
+            let m = proto.dim();
+            let shapes: [(&str, Vec<usize>); 10] = [
+                ("A", vec![n, n]),
+                ("J", vec![m, n]),
+                ("Lambda", vec![m, m]),
+                ("Jbar", vec![n, m]),
+                ("NT", vec![n, n]),
+                ("b", vec![n]),
+                ("g", vec![n]),
+                ("jdot_qdot", vec![m]),
+                ("mu", vec![m]),
+                ("p", vec![m]),
+            ];
+            let row_len: usize = shapes
+                .iter()
+                .map(|(_, s)| s.iter().product::<usize>())
+                .sum();
+            let count = qs.nrows();
+            let model = &*self.model;
+            let mut rows = vec![0.0; count * row_len];
+            let (flat_q, flat_v): (Vec<f64>, Vec<f64>) =
+                (qs.iter().copied().collect(), vs.iter().copied().collect());
+            let res: Result<(), (usize, Error)> = py.detach(|| {
+                pool::install(|| {
+                    rows.par_chunks_mut(row_len.max(1))
+                        .zip(flat_q.par_chunks(n.max(1)).zip(flat_v.par_chunks(n.max(1))))
+                        .enumerate()
+                        .with_min_len(16)
+                        .try_for_each_init(
+                            || (Data::new(model), proto.clone()),
+                            |(data, os), (row, (dst, (q, v)))| {
+                                os.compute(model, data, q, v).map_err(|e| (row, e))?;
+                                let mut w = RowWriter { dst, at: 0 };
+                                w.matrix(data.mass_matrix());
+                                w.matrix(os.jacobian());
+                                w.matrix(&os.lambda());
+                                w.matrix(os.jbar());
+                                w.matrix(os.null_space_transpose());
+                                w.slice(os.bias().as_slice());
+                                w.slice(os.gravity().as_slice());
+                                w.slice(os.jdot_qdot());
+                                w.slice(os.mu());
+                                w.slice(os.p());
+                                Ok(())
+                            },
+                        )
+                })
+            });
+            res.map_err(map_row_err)?;
+            let d = PyDict::new(py);
+            let mut offset_in_row = 0;
+            for (name, shape) in shapes {
+                let size: usize = shape.iter().product();
+                let mut flat = Vec::with_capacity(count * size);
+                for row in rows.chunks(row_len.max(1)).take(count) {
+                    flat.extend_from_slice(&row[offset_in_row..offset_in_row + size]);
+                }
+                offset_in_row += size;
+                let mut full = vec![count];
+                full.extend(shape);
+                let arr = ArrayD::from_shape_vec(full, flat)
+                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
+                d.set_item(name, arr.into_pyarray(py))?;
+            }
+            Ok(d)
+        })
     }
 }
 

@@ -34,19 +34,21 @@ fn target(
     velocity: Option<&Bound<'_, PyAny>>,
     acceleration: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Target> {
-    let p = vec1(position, "position", 3)?;
-    let rot = mat3(rotation, "rotation")?;
-    let six = |x: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Vector6<f64>> {
-        match x {
-            Some(x) => Ok(Vector6::from_column_slice(&vec1(x, name, 6)?)),
-            None => Ok(Vector6::zeros()),
-        }
-    };
-    Ok(Target {
-        position: Vector3::new(p[0], p[1], p[2]),
-        rotation: rot,
-        velocity: six(velocity, "velocity")?,
-        acceleration: six(acceleration, "acceleration")?,
+    crate::errors::guard(|| {
+        let p = vec1(position, "position", 3)?;
+        let rot = mat3(rotation, "rotation")?;
+        let six = |x: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Vector6<f64>> {
+            match x {
+                Some(x) => Ok(Vector6::from_column_slice(&vec1(x, name, 6)?)),
+                None => Ok(Vector6::zeros()),
+            }
+        };
+        Ok(Target {
+            position: Vector3::new(p[0], p[1], p[2]),
+            rotation: rot,
+            velocity: six(velocity, "velocity")?,
+            acceleration: six(acceleration, "acceleration")?,
+        })
     })
 }
 
@@ -82,75 +84,88 @@ impl PyController {
         projector: &str,
         damping: Option<f64>,
     ) -> PyResult<Self> {
-        let p = point(&model.model, frame, offset)?;
-        if !(gains.0.is_finite() && gains.1.is_finite() && gains.0 >= 0.0 && gains.1 >= 0.0) {
-            return Err(PyValueError::new_err(format!(
+        crate::errors::guard(|| {
+            let p = point(&model.model, frame, offset)?;
+            if !(gains.0.is_finite() && gains.1.is_finite() && gains.0 >= 0.0 && gains.1 >= 0.0) {
+                return Err(PyValueError::new_err(format!(
                 "gains must be finite and non-negative natural frequencies (rad/s), got {gains:?}"
             )));
-        }
-        if let Some(d) = damping {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(PyValueError::new_err(format!(
-                    "damping must be finite and positive, got {d}"
-                )));
             }
-        }
-        let proj = match projector {
-            "consistent" => Projector::DynamicallyConsistent,
-            "pseudoinverse" => Projector::Pseudoinverse,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "projector must be 'consistent' or 'pseudoinverse', got '{other}'"
-                )))
+            if let Some(d) = damping {
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(PyValueError::new_err(format!(
+                        "damping must be finite and positive, got {d}"
+                    )));
+                }
             }
-        };
-        let mut ctl = Controller::new(&model.model, task(p, position_only))
-            .map_err(map_err)?
-            .with_gains(Gains::critically_damped(gains.0, gains.1))
-            .with_projector(proj);
-        if let Some(delta) = damping {
-            ctl = ctl.with_regularization(Regularization::Damped { delta });
-        }
-        Ok(Self {
-            model: Arc::clone(&model.model),
-            data: Data::new(&model.model),
-            ctl: Some(ctl),
+            let proj = match projector {
+                "consistent" => Projector::DynamicallyConsistent,
+                "pseudoinverse" => Projector::Pseudoinverse,
+                other => {
+                    return Err(PyValueError::new_err(format!(
+                        "projector must be 'consistent' or 'pseudoinverse', got '{other}'"
+                    )))
+                }
+            };
+            let mut ctl = Controller::new(&model.model, task(p, position_only))
+                .map_err(map_err)?
+                .with_gains(Gains::critically_damped(gains.0, gains.1))
+                .with_projector(proj);
+            if let Some(delta) = damping {
+                ctl = ctl.with_regularization(Regularization::Damped { delta });
+            }
+            Ok(Self {
+                model: Arc::clone(&model.model),
+                data: Data::new(&model.model),
+                ctl: Some(ctl),
+            })
         })
     }
 
     /// Adds the dextrous potential of Eq. 14 over `joints` (indices).
     #[pyo3(signature = (joints, gain, mass_weighted=false))]
     fn add_dextrous(&mut self, joints: Vec<usize>, gain: f64, mass_weighted: bool) -> PyResult<()> {
-        let o = NullSpaceObjective::dextrous(&self.model, &joints, gain).map_err(map_err)?;
-        let o = if mass_weighted { o.mass_weighted() } else { o };
-        self.with(|c| Ok(c.with_objective(o)))
+        crate::errors::guard(|| {
+            let o = NullSpaceObjective::dextrous(&self.model, &joints, gain).map_err(map_err)?;
+            let o = if mass_weighted { o.mass_weighted() } else { o };
+            self.with(|c| Ok(c.with_objective(o)))
+        })
     }
 
     /// Adds joint-limit avoidance (acting within `influence` of a limit).
     fn add_joint_limits(&mut self, gain: f64, influence: f64) -> PyResult<()> {
-        let o = NullSpaceObjective::joint_limits(&self.model, gain, influence).map_err(map_err)?;
-        self.with(|c| Ok(c.with_objective(o)))
+        crate::errors::guard(|| {
+            let o =
+                NullSpaceObjective::joint_limits(&self.model, gain, influence).map_err(map_err)?;
+            self.with(|c| Ok(c.with_objective(o)))
+        })
     }
 
     /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
     #[pyo3(signature = (gain, mass_weighted=true))]
     fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
-        let o = NullSpaceObjective::damping(gain);
-        let o = if mass_weighted { o.mass_weighted() } else { o };
-        self.with(|c| Ok(c.with_objective(o)))
+        crate::errors::guard(|| {
+            let o = NullSpaceObjective::damping(gain);
+            let o = if mass_weighted { o.mass_weighted() } else { o };
+            self.with(|c| Ok(c.with_objective(o)))
+        })
     }
 
     /// Adds attraction to a posture.
     fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
-        let r = vec1(reference, "reference", self.model.dof())?;
-        let o = NullSpaceObjective::posture(&self.model, &r, gain).map_err(map_err)?;
-        self.with(|c| Ok(c.with_objective(o)))
+        crate::errors::guard(|| {
+            let r = vec1(reference, "reference", self.model.dof())?;
+            let o = NullSpaceObjective::posture(&self.model, &r, gain).map_err(map_err)?;
+            self.with(|c| Ok(c.with_objective(o)))
+        })
     }
 
     /// Joints whose distance to mid-range the diagnostics report.
     fn monitor_joints(&mut self, joints: Vec<usize>) -> PyResult<()> {
-        let model = Arc::clone(&self.model);
-        self.with(|c| c.monitor_joints(&model, &joints).map_err(map_err))
+        crate::errors::guard(|| {
+            let model = Arc::clone(&self.model);
+            self.with(|c| c.monitor_joints(&model, &joints).map_err(map_err))
+        })
     }
 
     /// One control step: the joint torques Γ toward the target pose (and twist,
@@ -167,35 +182,39 @@ impl PyController {
         acceleration: Option<&Bound<'py, PyAny>>,
         extra: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.dof();
-        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-        let t = target(position, rotation, velocity, acceleration)?;
-        let extra = match extra {
-            Some(e) => Some(vec1(e, "extra", n)?),
-            None => None,
-        };
-        let ctl = self
-            .ctl
-            .as_mut()
-            .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
-        let tau = ctl
-            .step_with(&self.model, &mut self.data, &q, &v, &t, extra.as_deref())
-            .map_err(map_err)?;
-        Ok(to_np1(py, tau.as_slice()))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let t = target(position, rotation, velocity, acceleration)?;
+            let extra = match extra {
+                Some(e) => Some(vec1(e, "extra", n)?),
+                None => None,
+            };
+            let ctl = self
+                .ctl
+                .as_mut()
+                .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+            let tau = ctl
+                .step_with(&self.model, &mut self.data, &q, &v, &t, extra.as_deref())
+                .map_err(map_err)?;
+            Ok(to_np1(py, tau.as_slice()))
+        })
     }
 
     /// Diagnostics of the last step.
     #[getter]
     fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        if let Some(c) = &self.ctl {
-            let g = c.diagnostics();
-            d.set_item("position_error", g.position_error)?;
-            d.set_item("orientation_error", g.orientation_error)?;
-            d.set_item("lambda_rcond", g.lambda_rcond)?;
-            d.set_item("max_mid_range_distance", g.max_mid_range_distance)?;
-            d.set_item("mean_mid_range_distance", g.mean_mid_range_distance)?;
-        }
-        Ok(d)
+        crate::errors::guard(|| {
+            let d = PyDict::new(py);
+            if let Some(c) = &self.ctl {
+                let g = c.diagnostics();
+                d.set_item("position_error", g.position_error)?;
+                d.set_item("orientation_error", g.orientation_error)?;
+                d.set_item("lambda_rcond", g.lambda_rcond)?;
+                d.set_item("max_mid_range_distance", g.max_mid_range_distance)?;
+                d.set_item("mean_mid_range_distance", g.mean_mid_range_distance)?;
+            }
+            Ok(d)
+        })
     }
 }

@@ -125,3 +125,29 @@ pub fn sim_err(e: SimError) -> PyErr {
 pub fn dim_err(msg: String) -> PyErr {
     Python::attach(|py| raise(py, &DIMENSION_ERROR, msg))
 }
+
+/// Runs the body of a Python entry point, turning a Rust panic — a bug, should one ever
+/// happen — into `opspace.Error` instead of pyo3's `PanicException` (which derives from
+/// `BaseException` and escapes `except Exception`).
+pub fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(Error::new_err(format!(
+                "internal error in opspace (please report it): {what}"
+            )))
+        }
+    }
+}
+
+/// A deliberate panic inside an entry point, for the test that no panic reaches Python
+/// as `PanicException`.
+#[pyfunction]
+pub fn _internal_panic_for_tests() -> PyResult<()> {
+    guard(|| panic!("a deliberate panic"))
+}

@@ -30,6 +30,7 @@ mod testbed;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
+    m.add_function(wrap_pyfunction!(errors::_internal_panic_for_tests, m)?)?;
     m.add_class::<model::PyModel>()?;
     m.add_class::<macro_mini::PyMacroMini>()?;
     m.add_class::<macro_mini::PyMacroMiniResult>()?;

@@ -95,17 +95,19 @@ impl PyMacroMini {
         position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let p = point(&model.model, frame, offset)?;
-        let inner = MacroMini::new(
-            &model.model,
-            task(p, position_only),
-            Split::Joint(split.to_string()),
-        )
-        .map_err(map_err)?;
-        Ok(Self {
-            model: Arc::clone(&model.model),
-            data: Data::new(&model.model),
-            inner,
+        crate::errors::guard(|| {
+            let p = point(&model.model, frame, offset)?;
+            let inner = MacroMini::new(
+                &model.model,
+                task(p, position_only),
+                Split::Joint(split.to_string()),
+            )
+            .map_err(map_err)?;
+            Ok(Self {
+                model: Arc::clone(&model.model),
+                data: Data::new(&model.model),
+                inner,
+            })
         })
     }
 
@@ -123,23 +125,27 @@ impl PyMacroMini {
 
     /// Every quantity of §3 at `q`.
     fn analyze(&mut self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let a = self
-            .inner
-            .analyze(&self.model, &mut self.data, &q)
-            .map_err(map_err)?;
-        Ok(result(py, a))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let a = self
+                .inner
+                .analyze(&self.model, &mut self.data, &q)
+                .map_err(map_err)?;
+            Ok(result(py, a))
+        })
     }
 
     /// After `analyze`: `(whole_moving, whole_pushed, mini_moving, mini_pushed)` effective
     /// masses along the world direction.
     fn effective_masses(&self, direction: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64, f64)> {
-        let u = vec1(direction, "direction", 3)?;
-        let m = self
-            .inner
-            .effective_masses(&Vector3::new(u[0], u[1], u[2]))
-            .map_err(map_err)?;
-        Ok((m[0], m[1], m[2], m[3]))
+        crate::errors::guard(|| {
+            let u = vec1(direction, "direction", 3)?;
+            let m = self
+                .inner
+                .effective_masses(&Vector3::new(u[0], u[1], u[2]))
+                .map_err(map_err)?;
+            Ok((m[0], m[1], m[2], m[3]))
+        })
     }
 
     /// Theorem 1 over `samples` random configurations within the limits (seeded): a
@@ -153,33 +159,35 @@ impl PyMacroMini {
         samples: usize,
         seed: u64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mut rng = SmallRng::seed_from_u64(seed);
-        let s = self
-            .inner
-            .sample_theorem1(&self.model, &mut self.data, samples, &mut rng)
-            .map_err(map_err)?;
-        let d = PyDict::new(py);
-        d.set_item("samples", s.samples)?;
-        d.set_item("analyzed", s.analyzed)?;
-        d.set_item("singular", s.singular)?;
-        d.set_item("min_ratio", s.min_ratio)?;
-        d.set_item("max_ratio", s.max_ratio)?;
-        d.set_item("min_margin", s.min_margin)?;
-        d.set_item("max_eq5_residual", s.max_eq5_residual)?;
-        let per = s
-            .ratio_stats
-            .iter()
-            .map(|r| {
-                let e = PyDict::new(py);
-                e.set_item("k", r.k)?;
-                e.set_item("min", r.min)?;
-                e.set_item("median", r.median)?;
-                e.set_item("max", r.max)?;
-                e.set_item("share_bound_tight", r.share_bound_tight)?;
-                Ok(e)
-            })
-            .collect::<PyResult<Vec<_>>>()?;
-        d.set_item("ratio_stats", per)?;
-        Ok(d)
+        crate::errors::guard(|| {
+            let mut rng = SmallRng::seed_from_u64(seed);
+            let s = self
+                .inner
+                .sample_theorem1(&self.model, &mut self.data, samples, &mut rng)
+                .map_err(map_err)?;
+            let d = PyDict::new(py);
+            d.set_item("samples", s.samples)?;
+            d.set_item("analyzed", s.analyzed)?;
+            d.set_item("singular", s.singular)?;
+            d.set_item("min_ratio", s.min_ratio)?;
+            d.set_item("max_ratio", s.max_ratio)?;
+            d.set_item("min_margin", s.min_margin)?;
+            d.set_item("max_eq5_residual", s.max_eq5_residual)?;
+            let per = s
+                .ratio_stats
+                .iter()
+                .map(|r| {
+                    let e = PyDict::new(py);
+                    e.set_item("k", r.k)?;
+                    e.set_item("min", r.min)?;
+                    e.set_item("median", r.median)?;
+                    e.set_item("max", r.max)?;
+                    e.set_item("share_bound_tight", r.share_bound_tight)?;
+                    Ok(e)
+                })
+                .collect::<PyResult<Vec<_>>>()?;
+            d.set_item("ratio_stats", per)?;
+            Ok(d)
+        })
     }
 }

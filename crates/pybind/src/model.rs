@@ -110,11 +110,13 @@ impl PyModel {
         mimic: &str,
         floating_base: bool,
     ) -> PyResult<Self> {
-        // Parsing a large file takes a while: other Python threads run meanwhile.
-        let b = py
-            .detach(|| ModelBuilder::from_urdf_file(&path))
-            .map_err(map_err)?;
-        Self::finish(b, locked_joints, mimic, floating_base)
+        crate::errors::guard(|| {
+            // Parsing a large file takes a while: other Python threads run meanwhile.
+            let b = py
+                .detach(|| ModelBuilder::from_urdf_file(&path))
+                .map_err(map_err)?;
+            Self::finish(b, locked_joints, mimic, floating_base)
+        })
     }
 
     /// Loads a URDF from its text (same options as `from_urdf`).
@@ -127,10 +129,12 @@ impl PyModel {
         mimic: &str,
         floating_base: bool,
     ) -> PyResult<Self> {
-        let b = py
-            .detach(|| ModelBuilder::from_urdf_str(text))
-            .map_err(map_err)?;
-        Self::finish(b, locked_joints, mimic, floating_base)
+        crate::errors::guard(|| {
+            let b = py
+                .detach(|| ModelBuilder::from_urdf_str(text))
+                .map_err(map_err)?;
+            Self::finish(b, locked_joints, mimic, floating_base)
+        })
     }
 
     /// Number of degrees of freedom.
@@ -191,7 +195,7 @@ impl PyModel {
 
     /// Index of a joint in the coordinate vector.
     fn joint_index(&self, name: &str) -> PyResult<usize> {
-        self.model.joint_index(name).map_err(map_err)
+        crate::errors::guard(|| self.model.joint_index(name).map_err(map_err))
     }
 
     /// (4, 4) homogeneous pose of `frame` in the base frame at `q`.
@@ -201,19 +205,21 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
         frame: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let id = self.model.frame_id(frame).map_err(map_err)?;
-        let ws = &mut *self.workspace();
-        ops::forward_kinematics(&self.model, &mut ws.data, &q).map_err(map_err)?;
-        let (r, p) = ops::frame_rotation_position(&self.model, &ws.data, id);
-        let mut t = Array2::<f64>::eye(4);
-        for i in 0..3 {
-            for j in 0..3 {
-                t[(i, j)] = r[(i, j)];
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let id = self.model.frame_id(frame).map_err(map_err)?;
+            let ws = &mut *self.workspace();
+            ops::forward_kinematics(&self.model, &mut ws.data, &q).map_err(map_err)?;
+            let (r, p) = ops::frame_rotation_position(&self.model, &ws.data, id);
+            let mut t = Array2::<f64>::eye(4);
+            for i in 0..3 {
+                for j in 0..3 {
+                    t[(i, j)] = r[(i, j)];
+                }
+                t[(i, 3)] = p[i];
             }
-            t[(i, 3)] = p[i];
-        }
-        Ok(t.into_pyarray(py))
+            Ok(t.into_pyarray(py))
+        })
     }
 
     /// (6, dof) Jacobian `[v; ω]` of the point at `offset` (frame axes) from `frame`;
@@ -227,13 +233,15 @@ impl PyModel {
         offset: Option<&Bound<'py, PyAny>>,
         reference: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let p = point(&self.model, frame, offset)?;
-        let rf = self::reference(reference)?;
-        let mut j = DMatrix::zeros(6, self.model.dof());
-        let ws = &mut *self.workspace();
-        ops::frame_jacobian(&self.model, &mut ws.data, &q, &p, rf, &mut j).map_err(map_err)?;
-        Ok(to_np2(py, &j))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let p = point(&self.model, frame, offset)?;
+            let rf = self::reference(reference)?;
+            let mut j = DMatrix::zeros(6, self.model.dof());
+            let ws = &mut *self.workspace();
+            ops::frame_jacobian(&self.model, &mut ws.data, &q, &p, rf, &mut j).map_err(map_err)?;
+            Ok(to_np2(py, &j))
+        })
     }
 
     /// (6,) `J̇ q̇` of the point, world axes: its classical acceleration at q̈ = 0.
@@ -246,13 +254,15 @@ impl PyModel {
         frame: &str,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.dof();
-        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-        let p = point(&self.model, frame, offset)?;
-        let ws = &mut *self.workspace();
-        let a =
-            ops::frame_bias_acceleration(&self.model, &mut ws.data, &q, &v, &p).map_err(map_err)?;
-        Ok(to_np1(py, a.as_slice()))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let p = point(&self.model, frame, offset)?;
+            let ws = &mut *self.workspace();
+            let a = ops::frame_bias_acceleration(&self.model, &mut ws.data, &q, &v, &p)
+                .map_err(map_err)?;
+            Ok(to_np1(py, a.as_slice()))
+        })
     }
 
     /// (dof, dof) joint-space kinetic energy matrix A(q) (CRBA).
@@ -261,10 +271,12 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let ws = &mut *self.workspace();
-        let a = ops::crba(&self.model, &mut ws.data, &q).map_err(map_err)?;
-        Ok(to_np2(py, a))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let ws = &mut *self.workspace();
+            let a = ops::crba(&self.model, &mut ws.data, &q).map_err(map_err)?;
+            Ok(to_np2(py, a))
+        })
     }
 
     /// Inverse dynamics τ = A q̈ + b + g (RNEA).
@@ -275,11 +287,13 @@ impl PyModel {
         v: &Bound<'py, PyAny>,
         a: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.dof();
-        let (q, v, a) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(a, "a", n)?);
-        let ws = &mut *self.workspace();
-        let t = ops::rnea(&self.model, &mut ws.data, &q, &v, &a).map_err(map_err)?;
-        Ok(to_np1(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v, a) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(a, "a", n)?);
+            let ws = &mut *self.workspace();
+            let t = ops::rnea(&self.model, &mut ws.data, &q, &v, &a).map_err(map_err)?;
+            Ok(to_np1(py, t.as_slice()))
+        })
     }
 
     /// Gravity forces g(q).
@@ -288,10 +302,12 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let ws = &mut *self.workspace();
-        let t = ops::gravity_forces(&self.model, &mut ws.data, &q).map_err(map_err)?;
-        Ok(to_np1(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let ws = &mut *self.workspace();
+            let t = ops::gravity_forces(&self.model, &mut ws.data, &q).map_err(map_err)?;
+            Ok(to_np1(py, t.as_slice()))
+        })
     }
 
     /// b(q, q̇) + g(q).
@@ -301,11 +317,13 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.dof();
-        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-        let ws = &mut *self.workspace();
-        let t = ops::nonlinear_effects(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
-        Ok(to_np1(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let ws = &mut *self.workspace();
+            let t = ops::nonlinear_effects(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
+            Ok(to_np1(py, t.as_slice()))
+        })
     }
 
     /// Coriolis and centrifugal forces b(q, q̇).
@@ -315,11 +333,13 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.dof();
-        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-        let ws = &mut *self.workspace();
-        let t = ops::bias_forces(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
-        Ok(to_np1(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let ws = &mut *self.workspace();
+            let t = ops::bias_forces(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
+            Ok(to_np1(py, t.as_slice()))
+        })
     }
 
     /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA).
@@ -330,11 +350,13 @@ impl PyModel {
         v: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.dof();
-        let (q, v, tau) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(tau, "tau", n)?);
-        let ws = &mut *self.workspace();
-        let t = ops::aba(&self.model, &mut ws.data, &q, &v, &tau).map_err(map_err)?;
-        Ok(to_np1(py, t.as_slice()))
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v, tau) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(tau, "tau", n)?);
+            let ws = &mut *self.workspace();
+            let t = ops::aba(&self.model, &mut ws.data, &q, &v, &tau).map_err(map_err)?;
+            Ok(to_np1(py, t.as_slice()))
+        })
     }
 
     fn __repr__(&self) -> String {

@@ -97,13 +97,15 @@ impl PyModel {
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let p = point(&self.model, frame, offset)?;
-        let ws = &mut *self.workspace();
-        let os = ws.tasks.get(&self.model, p, position_only)?;
-        os.compute_lambda(&self.model, &mut ws.data, &q)
-            .map_err(map_err)?;
-        Ok(to_np2(py, &os.lambda()))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let p = point(&self.model, frame, offset)?;
+            let ws = &mut *self.workspace();
+            let os = ws.tasks.get(&self.model, p, position_only)?;
+            os.compute_lambda(&self.model, &mut ws.data, &q)
+                .map_err(map_err)?;
+            Ok(to_np2(py, &os.lambda()))
+        })
     }
 
     /// Every operational-space quantity at `frame` in one call: a dict of arrays
@@ -118,14 +120,16 @@ impl PyModel {
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let n = self.model.dof();
-        let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-        let p = point(&self.model, frame, offset)?;
-        let ws = &mut *self.workspace();
-        let os = ws.tasks.get(&self.model, p, position_only)?;
-        os.compute(&self.model, &mut ws.data, &q, &v)
-            .map_err(map_err)?;
-        set_dict(py, &ws.data, os)
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let p = point(&self.model, frame, offset)?;
+            let ws = &mut *self.workspace();
+            let os = ws.tasks.get(&self.model, p, position_only)?;
+            os.compute(&self.model, &mut ws.data, &q, &v)
+                .map_err(map_err)?;
+            set_dict(py, &ws.data, os)
+        })
     }
 
     /// Effective masses at the point along `direction` (world, translational):
@@ -138,17 +142,19 @@ impl PyModel {
         direction: &Bound<'_, PyAny>,
         offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(f64, f64)> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let u = vec1(direction, "direction", 3)?;
-        let p = point(&self.model, frame, offset)?;
-        let ws = &mut *self.workspace();
-        let os = ws.tasks.get(&self.model, p, true)?;
-        os.compute_lambda(&self.model, &mut ws.data, &q)
-            .map_err(map_err)?;
-        Ok((
-            os.effective_mass_moving_along(&u).map_err(map_err)?,
-            os.effective_mass_pushed_along(&u).map_err(map_err)?,
-        ))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let u = vec1(direction, "direction", 3)?;
+            let p = point(&self.model, frame, offset)?;
+            let ws = &mut *self.workspace();
+            let os = ws.tasks.get(&self.model, p, true)?;
+            os.compute_lambda(&self.model, &mut ws.data, &q)
+                .map_err(map_err)?;
+            Ok((
+                os.effective_mass_moving_along(&u).map_err(map_err)?,
+                os.effective_mass_pushed_along(&u).map_err(map_err)?,
+            ))
+        })
     }
 
     /// Principal values (largest first) and axes (columns) of the translational or
@@ -162,18 +168,20 @@ impl PyModel {
         rotational: bool,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Ellipsoid<'py>> {
-        let q = vec1(q, "q", self.model.dof())?;
-        let p = point(&self.model, frame, offset)?;
-        let block = if rotational {
-            InertiaBlock::Rotational
-        } else {
-            InertiaBlock::Translational
-        };
-        let ws = &mut *self.workspace();
-        let os = ws.tasks.get(&self.model, p, false)?;
-        os.compute_lambda(&self.model, &mut ws.data, &q)
-            .map_err(map_err)?;
-        let e = os.inertia_ellipsoid(block).map_err(map_err)?;
-        Ok((to_np1(py, e.values.as_slice()), to_np2(py, &e.axes)))
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.dof())?;
+            let p = point(&self.model, frame, offset)?;
+            let block = if rotational {
+                InertiaBlock::Rotational
+            } else {
+                InertiaBlock::Translational
+            };
+            let ws = &mut *self.workspace();
+            let os = ws.tasks.get(&self.model, p, false)?;
+            os.compute_lambda(&self.model, &mut ws.data, &q)
+                .map_err(map_err)?;
+            let e = os.inertia_ellipsoid(block).map_err(map_err)?;
+            Ok((to_np1(py, e.values.as_slice()), to_np2(py, &e.axes)))
+        })
     }
 }

@@ -69,17 +69,19 @@ pub fn scenario_dynamic_consistency<'py>(
     amplitude: f64,
     dt: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let options = dynamic_consistency::Options {
-        frame: frame.into(),
-        duration,
-        amplitude,
-        dt,
-    };
-    let m = &*model.model;
-    let r = py
-        .detach(|| dynamic_consistency::run(m, &options))
-        .map_err(sim_err)?;
-    outcome_dict(py, &r)
+    crate::errors::guard(|| {
+        let options = dynamic_consistency::Options {
+            frame: frame.into(),
+            duration,
+            amplitude,
+            dt,
+        };
+        let m = &*model.model;
+        let r = py
+            .detach(|| dynamic_consistency::run(m, &options))
+            .map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
 }
 
 /// Testbed scenario 2: dextrous coordination along a line, with and without V_dextrous.
@@ -94,17 +96,19 @@ pub fn scenario_dextrous_coordination<'py>(
     duration: f64,
     k_d: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let d = vec1(displacement, "displacement", 3)?;
-    let options = dextrous::Options {
-        frame: frame.into(),
-        first_mini_joint: first_mini_joint.into(),
-        displacement: Vector3::new(d[0], d[1], d[2]),
-        duration,
-        k_d,
-    };
-    let m = &*model.model;
-    let r = py.detach(|| dextrous::run(m, &options)).map_err(sim_err)?;
-    outcome_dict(py, &r)
+    crate::errors::guard(|| {
+        let d = vec1(displacement, "displacement", 3)?;
+        let options = dextrous::Options {
+            frame: frame.into(),
+            first_mini_joint: first_mini_joint.into(),
+            displacement: Vector3::new(d[0], d[1], d[2]),
+            duration,
+            k_d,
+        };
+        let m = &*model.model;
+        let r = py.detach(|| dextrous::run(m, &options)).map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
 }
 
 /// Testbed scenario 3: effective mass measured by pushing, against the predictions.
@@ -116,16 +120,18 @@ pub fn scenario_effective_mass<'py>(
     first_mini_joint: &str,
     q: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let options = effective_mass::Options {
-        frame: frame.into(),
-        first_mini_joint: first_mini_joint.into(),
-        q: Some(vec1(q, "q", model.model.dof())?),
-    };
-    let m = &*model.model;
-    let r = py
-        .detach(|| effective_mass::run(m, &options))
-        .map_err(sim_err)?;
-    outcome_dict(py, &r)
+    crate::errors::guard(|| {
+        let options = effective_mass::Options {
+            frame: frame.into(),
+            first_mini_joint: first_mini_joint.into(),
+            q: Some(vec1(q, "q", model.model.dof())?),
+        };
+        let m = &*model.model;
+        let r = py
+            .detach(|| effective_mass::run(m, &options))
+            .map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
 }
 
 /// Testbed scenario 4: the six-prismatic structure with its macro links' masses and
@@ -141,13 +147,15 @@ pub fn scenario_prismatic_sweep<'py>(
     factors: Vec<f64>,
     macro_prefix: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let options = prismatic::Options {
-        frame: frame.into(),
-        first_mini_joint: first_mini_joint.into(),
-        macro_prefix: macro_prefix.into(),
-        factors,
-    };
-    let m = &*model.model;
-    let r = py.detach(|| prismatic::run(m, &options)).map_err(sim_err)?;
-    outcome_dict(py, &r)
+    crate::errors::guard(|| {
+        let options = prismatic::Options {
+            frame: frame.into(),
+            first_mini_joint: first_mini_joint.into(),
+            macro_prefix: macro_prefix.into(),
+            factors,
+        };
+        let m = &*model.model;
+        let r = py.detach(|| prismatic::run(m, &options)).map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
 }

@@ -20,28 +20,34 @@ impl PyTestbed {
     #[new]
     #[pyo3(signature = (model, dt=1e-3, limits=false))]
     fn new(model: &PyModel, dt: f64, limits: bool) -> PyResult<Self> {
-        let options = if limits {
-            TestbedOptions::with_limits(dt)
-        } else {
-            TestbedOptions::free(dt)
-        };
-        Ok(Self {
-            tb: Testbed::new(&model.model, options).map_err(sim_err)?,
+        crate::errors::guard(|| {
+            let options = if limits {
+                TestbedOptions::with_limits(dt)
+            } else {
+                TestbedOptions::free(dt)
+            };
+            Ok(Self {
+                tb: Testbed::new(&model.model, options).map_err(sim_err)?,
+            })
         })
     }
 
     /// Sets joint positions and velocities.
     fn set_state(&mut self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<()> {
-        let n = self.tb.dof();
-        self.tb
-            .set_state(&vec1(q, "q", n)?, &vec1(v, "v", n)?)
-            .map_err(sim_err)
+        crate::errors::guard(|| {
+            let n = self.tb.dof();
+            self.tb
+                .set_state(&vec1(q, "q", n)?, &vec1(v, "v", n)?)
+                .map_err(sim_err)
+        })
     }
 
     /// One step under joint torques.
     fn step(&mut self, tau: &Bound<'_, PyAny>) -> PyResult<()> {
-        let n = self.tb.dof();
-        self.tb.step(&vec1(tau, "tau", n)?).map_err(sim_err)
+        crate::errors::guard(|| {
+            let n = self.tb.dof();
+            self.tb.step(&vec1(tau, "tau", n)?).map_err(sim_err)
+        })
     }
 
     /// Joint positions.
