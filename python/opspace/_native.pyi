@@ -25,7 +25,9 @@ __all__ = [
     "SingularError",
     "UnknownNameError",
     "UrdfError",
+    "_controller",
     "_internal_panic_for_tests",
+    "_macro_mini_result",
 ]
 
 class Error(Exception): ...
@@ -66,6 +68,8 @@ class Model:
     def warnings(self) -> list[str]: ...
     def neutral(self) -> _F64: ...
     def random_configuration(self, seed: int) -> _F64: ...
+    def __copy__(self) -> Model: ...
+    def __deepcopy__(self, memo: Any) -> Model: ...
     def joint_index(self, name: str) -> int: ...
     def frame_pose(self, q: _ArrayLike, frame: str) -> _F64: ...
     def jacobian(
@@ -201,3 +205,7 @@ def scenario_prismatic_sweep(
 def _internal_panic_for_tests() -> None:
     """Raises the error a Rust panic becomes (for the test that none reaches Python as
     PanicException)."""
+def _macro_mini_result(state: Mapping[str, Any]) -> MacroMiniResult:
+    """A MacroMiniResult from the fields of its pickle."""
+def _controller(model: Model, args: tuple[Any, ...], steps: Sequence[tuple[str, Sequence[int], Sequence[float], bool]]) -> Controller:
+    """A Controller from its pickle: the constructor's arguments and the configuring calls."""

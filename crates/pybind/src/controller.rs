@@ -9,7 +9,7 @@ use opspace::nalgebra::{Vector3, Vector6};
 use opspace::{Data, Model};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{mat3, point, to_np1, vec1};
 use crate::errors::map_err;
@@ -24,8 +24,98 @@ use crate::opspace::task;
 #[pyclass(name = "Controller", module = "opspace")]
 pub struct PyController {
     model: Arc<Model>,
+    /// The model as a Python object's handle (the pickle).
+    handle: PyModel,
     data: Data,
     ctl: Option<Controller>,
+    /// The constructor's arguments and the objectives added since, in order: what a
+    /// pickle replays.
+    args: CtlArgs,
+    steps: Vec<Step>,
+}
+
+/// `Controller(model, frame, position_only, offset, gains, projector, damping)`.
+type CtlArgs = (
+    String,
+    bool,
+    Option<Vec<f64>>,
+    (f64, f64),
+    String,
+    Option<f64>,
+);
+
+/// One call that configured a controller: `(method, joints, numbers, flag)`.
+type Step = (String, Vec<usize>, Vec<f64>, bool);
+
+impl PyController {
+    /// Applies one configuring call and records it.
+    fn apply(&mut self, step: Step) -> PyResult<()> {
+        let (kind, joints, x, flag) = &step;
+        let model = Arc::clone(&self.model);
+        let objective = |o: NullSpaceObjective| if *flag { o.mass_weighted() } else { o };
+        match kind.as_str() {
+            "dextrous" => {
+                let o = NullSpaceObjective::dextrous(&model, joints, x[0]).map_err(map_err)?;
+                self.with(|c| Ok(c.with_objective(objective(o))))?;
+            }
+            "joint_limits" => {
+                let o = NullSpaceObjective::joint_limits(&model, x[0], x[1]).map_err(map_err)?;
+                self.with(|c| Ok(c.with_objective(o)))?;
+            }
+            "damping" => {
+                let o = NullSpaceObjective::damping(x[0]);
+                self.with(|c| Ok(c.with_objective(objective(o))))?;
+            }
+            "posture" => {
+                let (gain, reference) = x.split_last().expect("a posture has a gain");
+                let o = NullSpaceObjective::posture(&model, reference, *gain).map_err(map_err)?;
+                self.with(|c| Ok(c.with_objective(o)))?;
+            }
+            "monitor" => self.with(|c| c.monitor_joints(&model, joints).map_err(map_err))?,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown controller step '{other}'"
+                )))
+            }
+        }
+        self.steps.push(step);
+        Ok(())
+    }
+}
+
+/// A `Controller` from what its pickle holds: the constructor's arguments and the
+/// configuring calls, replayed in order.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn _controller(
+    model: &PyModel,
+    args: (
+        String,
+        bool,
+        Option<Vec<f64>>,
+        (f64, f64),
+        String,
+        Option<f64>,
+    ),
+    steps: Vec<(String, Vec<usize>, Vec<f64>, bool)>,
+) -> PyResult<PyController> {
+    Python::attach(|py| {
+        let (frame, position_only, offset, gains, projector, damping) = args;
+        let offset = offset.map(|o| numpy::PyArray1::from_vec(py, o).into_any());
+        let mut c = PyController::new(
+            model,
+            &frame,
+            position_only,
+            offset.as_ref(),
+            gains,
+            &projector,
+            damping,
+        )?;
+        for s in steps {
+            c.apply(s)?;
+        }
+        Ok(c)
+    })
 }
 
 fn target(
@@ -114,10 +204,21 @@ impl PyController {
             if let Some(delta) = damping {
                 ctl = ctl.with_regularization(Regularization::Damped { delta });
             }
+            let offset = offset.map(|o| vec1(o, "offset", 3)).transpose()?;
             Ok(Self {
                 model: Arc::clone(&model.model),
+                handle: model.share(),
                 data: Data::new(&model.model),
                 ctl: Some(ctl),
+                args: (
+                    frame.to_string(),
+                    position_only,
+                    offset,
+                    gains,
+                    projector.to_string(),
+                    damping,
+                ),
+                steps: Vec::new(),
             })
         })
     }
@@ -125,47 +226,49 @@ impl PyController {
     /// Adds the dextrous potential of Eq. 14 over `joints` (indices).
     #[pyo3(signature = (joints, gain, mass_weighted=false))]
     fn add_dextrous(&mut self, joints: Vec<usize>, gain: f64, mass_weighted: bool) -> PyResult<()> {
-        crate::errors::guard(|| {
-            let o = NullSpaceObjective::dextrous(&self.model, &joints, gain).map_err(map_err)?;
-            let o = if mass_weighted { o.mass_weighted() } else { o };
-            self.with(|c| Ok(c.with_objective(o)))
-        })
+        crate::errors::guard(|| self.apply(("dextrous".into(), joints, vec![gain], mass_weighted)))
     }
 
     /// Adds joint-limit avoidance (acting within `influence` of a limit).
     fn add_joint_limits(&mut self, gain: f64, influence: f64) -> PyResult<()> {
         crate::errors::guard(|| {
-            let o =
-                NullSpaceObjective::joint_limits(&self.model, gain, influence).map_err(map_err)?;
-            self.with(|c| Ok(c.with_objective(o)))
+            self.apply(("joint_limits".into(), vec![], vec![gain, influence], false))
         })
     }
 
     /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
     #[pyo3(signature = (gain, mass_weighted=true))]
     fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
-        crate::errors::guard(|| {
-            let o = NullSpaceObjective::damping(gain);
-            let o = if mass_weighted { o.mass_weighted() } else { o };
-            self.with(|c| Ok(c.with_objective(o)))
-        })
+        crate::errors::guard(|| self.apply(("damping".into(), vec![], vec![gain], mass_weighted)))
     }
 
     /// Adds attraction to a posture.
     fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
         crate::errors::guard(|| {
-            let r = vec1(reference, "reference", self.model.dof())?;
-            let o = NullSpaceObjective::posture(&self.model, &r, gain).map_err(map_err)?;
-            self.with(|c| Ok(c.with_objective(o)))
+            let mut x = vec1(reference, "reference", self.model.dof())?;
+            x.push(gain);
+            self.apply(("posture".into(), vec![], x, false))
         })
     }
 
     /// Joints whose distance to mid-range the diagnostics report.
     fn monitor_joints(&mut self, joints: Vec<usize>) -> PyResult<()> {
-        crate::errors::guard(|| {
-            let model = Arc::clone(&self.model);
-            self.with(|c| c.monitor_joints(&model, &joints).map_err(map_err))
-        })
+        crate::errors::guard(|| self.apply(("monitor".into(), joints, vec![], false)))
+    }
+
+    /// Pickling: the model, the constructor's arguments and the configuring calls.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let ctor = py.import("opspace._native")?.getattr("_controller")?;
+        let args = (
+            Py::new(py, self.handle.share())?,
+            self.args.clone(),
+            self.steps.clone(),
+        )
+            .into_pyobject(py)?;
+        Ok((ctor, args))
     }
 
     /// One control step: the joint torques Γ toward the target pose (and twist,

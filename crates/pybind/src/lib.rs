@@ -34,7 +34,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::PyModel>()?;
     m.add_class::<macro_mini::PyMacroMini>()?;
     m.add_class::<macro_mini::PyMacroMiniResult>()?;
+    m.add_function(wrap_pyfunction!(macro_mini::_macro_mini_result, m)?)?;
     m.add_class::<controller::PyController>()?;
+    m.add_function(wrap_pyfunction!(controller::_controller, m)?)?;
     m.add_class::<testbed::PyTestbed>()?;
     m.add_function(wrap_pyfunction!(
         scenarios::scenario_dynamic_consistency,

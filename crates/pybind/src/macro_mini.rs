@@ -1,14 +1,12 @@
 //! `opspace.MacroMini` and its result `opspace.MacroMiniResult` (paper §3).
 
-use std::sync::Arc;
-
 use numpy::{PyArray1, PyArray2};
 use opspace::control::{MacroMini, MacroMiniAnalysis, Split};
 use opspace::nalgebra::Vector3;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
-use opspace::{Data, Model};
+use opspace::Data;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{point, to_np1, to_np2, vec1};
 use crate::errors::map_err;
@@ -23,9 +21,12 @@ use crate::opspace::task;
 /// True
 #[pyclass(name = "MacroMini", module = "opspace")]
 pub struct PyMacroMini {
-    model: Arc<Model>,
+    /// The model, shared with the `Model` it was made from.
+    model: PyModel,
     data: Data,
     inner: MacroMini,
+    /// The constructor's arguments (the pickle).
+    args: (String, String, bool, Option<Vec<f64>>),
 }
 
 /// The result of `MacroMini.analyze` (eigenvalues sorted largest first).
@@ -61,6 +62,70 @@ pub struct PyMacroMiniResult {
     a22_residual: f64,
     /// Eq. 1 residual.
     eq1_residual: f64,
+}
+
+#[pymethods]
+impl PyMacroMiniResult {
+    /// Pickling: every field, rebuilt by `opspace._native._macro_mini_result`.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let state = PyDict::new(py);
+        for name in RESULT_FIELDS {
+            state.set_item(name, slf.getattr(name)?)?;
+        }
+        let ctor = py
+            .import("opspace._native")?
+            .getattr("_macro_mini_result")?;
+        Ok((ctor, PyTuple::new(py, [state])?))
+    }
+}
+
+/// The fields of `MacroMiniResult`, in declaration order.
+const RESULT_FIELDS: [&str; 15] = [
+    "lambda_o",
+    "lambda_m",
+    "lambda_m_world",
+    "omega",
+    "v_shift",
+    "a_bar_c",
+    "lambda_bar_c",
+    "lambda_bar_c_norm",
+    "eig_o",
+    "eig_m",
+    "ratios",
+    "lower_bounds",
+    "eq5_residual",
+    "a22_residual",
+    "eq1_residual",
+];
+
+/// A `MacroMiniResult` from the fields its pickle holds.
+#[pyfunction]
+pub fn _macro_mini_result(state: &Bound<'_, PyDict>) -> PyResult<PyMacroMiniResult> {
+    let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+        state
+            .get_item(k)?
+            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(k.to_string()))
+    };
+    Ok(PyMacroMiniResult {
+        lambda_o: get("lambda_o")?.extract()?,
+        lambda_m: get("lambda_m")?.extract()?,
+        lambda_m_world: get("lambda_m_world")?.extract()?,
+        omega: get("omega")?.extract()?,
+        v_shift: get("v_shift")?.extract()?,
+        a_bar_c: get("a_bar_c")?.extract()?,
+        lambda_bar_c: get("lambda_bar_c")?.extract()?,
+        lambda_bar_c_norm: get("lambda_bar_c_norm")?.extract()?,
+        eig_o: get("eig_o")?.extract()?,
+        eig_m: get("eig_m")?.extract()?,
+        ratios: get("ratios")?.extract()?,
+        lower_bounds: get("lower_bounds")?.extract()?,
+        eq5_residual: get("eq5_residual")?.extract()?,
+        a22_residual: get("a22_residual")?.extract()?,
+        eq1_residual: get("eq1_residual")?.extract()?,
+    })
 }
 
 fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
@@ -103,12 +168,31 @@ impl PyMacroMini {
                 Split::Joint(split.to_string()),
             )
             .map_err(map_err)?;
+            let offset = offset.map(|o| vec1(o, "offset", 3)).transpose()?;
             Ok(Self {
-                model: Arc::clone(&model.model),
+                model: model.share(),
                 data: Data::new(&model.model),
                 inner,
+                args: (frame.to_string(), split.to_string(), position_only, offset),
             })
         })
+    }
+
+    /// Pickling: the model and the constructor's arguments.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let (frame, split, position_only, offset) = &self.args;
+        let args = (
+            Py::new(py, self.model.share())?,
+            frame.as_str(),
+            split.as_str(),
+            *position_only,
+            offset.clone(),
+        )
+            .into_pyobject(py)?;
+        Ok((py.get_type::<PyMacroMini>().into_any(), args))
     }
 
     /// n_M.
@@ -126,10 +210,10 @@ impl PyMacroMini {
     /// Every quantity of §3 at `q`.
     fn analyze(&mut self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.model.dof())?;
             let a = self
                 .inner
-                .analyze(&self.model, &mut self.data, &q)
+                .analyze(&self.model.model, &mut self.data, &q)
                 .map_err(map_err)?;
             Ok(result(py, a))
         })
@@ -163,7 +247,7 @@ impl PyMacroMini {
             let mut rng = SmallRng::seed_from_u64(seed);
             let s = self
                 .inner
-                .sample_theorem1(&self.model, &mut self.data, samples, &mut rng)
+                .sample_theorem1(&self.model.model, &mut self.data, samples, &mut rng)
                 .map_err(map_err)?;
             let d = PyDict::new(py);
             d.set_item("samples", s.samples)?;

@@ -13,11 +13,20 @@ use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::{self as ops, Base, Data, MimicPolicy, Model, ModelBuilder};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{point, reference, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::opspace::TaskCache;
+
+/// The URDF text and options a model was loaded with: what a pickle carries, so that a
+/// model unpickled on another machine (a process pool, a Ray worker) needs no file.
+pub struct Origin {
+    text: String,
+    locked: Vec<(String, f64)>,
+    mimic: String,
+    floating: bool,
+}
 
 /// What a single call works in: the algorithms' buffers and the cached task workspaces.
 pub struct Workspace {
@@ -34,17 +43,25 @@ pub struct Workspace {
 #[pyclass(name = "Model", module = "opspace")]
 pub struct PyModel {
     pub model: Arc<Model>,
+    /// What the model was loaded from: the URDF text and the options (the pickle).
+    origin: Arc<Origin>,
     /// Made on the first single call: loading a model allocates nothing of size n².
     ws: OnceLock<Mutex<Workspace>>,
 }
 
 impl PyModel {
-    /// A Python model around `model`.
-    pub fn wrap(model: Arc<Model>) -> Self {
+    /// A Python model around `model`, loaded from `origin`.
+    fn wrap(model: Arc<Model>, origin: Arc<Origin>) -> Self {
         Self {
             model,
+            origin,
             ws: OnceLock::new(),
         }
+    }
+
+    /// Another Python object for the same (immutable) model, with its own workspace.
+    pub fn share(&self) -> Self {
+        Self::wrap(Arc::clone(&self.model), Arc::clone(&self.origin))
     }
 
     /// The workspace (single calls hold the GIL, so it is never contended; a poisoned
@@ -61,13 +78,14 @@ impl PyModel {
             .unwrap_or_else(|p| p.into_inner())
     }
 
-    fn finish(
-        mut b: ModelBuilder,
+    fn load(
+        py: Python<'_>,
+        text: String,
         locked: Option<&Bound<'_, PyAny>>,
         mimic: &str,
         floating_base: bool,
     ) -> PyResult<Self> {
-        b = b.mimic_policy(match mimic {
+        let policy = match mimic {
             "independent" => MimicPolicy::Independent,
             "lock" => MimicPolicy::Lock,
             "refuse" => MimicPolicy::Refuse,
@@ -76,23 +94,39 @@ impl PyModel {
                     "mimic must be 'independent', 'lock' or 'refuse', got '{other}'"
                 )))
             }
-        });
-        if floating_base {
-            b = b.base(Base::Floating);
-        }
+        };
+        let mut lock_list: Vec<(String, f64)> = Vec::new();
         if let Some(l) = locked {
             if let Ok(d) = l.cast::<PyDict>() {
                 for (k, v) in d.iter() {
-                    b = b.lock_joint(&k.extract::<String>()?, v.extract::<f64>()?);
+                    lock_list.push((k.extract::<String>()?, v.extract::<f64>()?));
                 }
             } else {
                 for name in l.extract::<Vec<String>>()? {
-                    b = b.lock_joint(&name, 0.0);
+                    lock_list.push((name, 0.0));
                 }
             }
         }
-        let model = Python::attach(|py| py.detach(|| b.build())).map_err(map_err)?;
-        Ok(Self::wrap(Arc::new(model)))
+        // Parsing and building a large model takes a while: other Python threads run.
+        let model = py
+            .detach(|| {
+                let mut b = ModelBuilder::from_urdf_str(&text)?.mimic_policy(policy);
+                if floating_base {
+                    b = b.base(Base::Floating);
+                }
+                for (name, value) in &lock_list {
+                    b = b.lock_joint(name, *value);
+                }
+                b.build()
+            })
+            .map_err(map_err)?;
+        let origin = Origin {
+            text,
+            locked: lock_list,
+            mimic: mimic.to_string(),
+            floating: floating_base,
+        };
+        Ok(Self::wrap(Arc::new(model), Arc::new(origin)))
     }
 }
 
@@ -111,11 +145,13 @@ impl PyModel {
         floating_base: bool,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            // Parsing a large file takes a while: other Python threads run meanwhile.
-            let b = py
-                .detach(|| ModelBuilder::from_urdf_file(&path))
-                .map_err(map_err)?;
-            Self::finish(b, locked_joints, mimic, floating_base)
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                map_err(opspace::Error::Io {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })
+            })?;
+            Self::load(py, text, locked_joints, mimic, floating_base)
         })
     }
 
@@ -130,10 +166,7 @@ impl PyModel {
         floating_base: bool,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            let b = py
-                .detach(|| ModelBuilder::from_urdf_str(text))
-                .map_err(map_err)?;
-            Self::finish(b, locked_joints, mimic, floating_base)
+            Self::load(py, text.to_string(), locked_joints, mimic, floating_base)
         })
     }
 
@@ -361,5 +394,40 @@ impl PyModel {
 
     fn __repr__(&self) -> String {
         format!("Model('{}', dof={})", self.model.name(), self.model.dof())
+    }
+
+    /// Pickling: the URDF text and the options (`Model.from_urdf_string(text, …)`), so a
+    /// model travels to process pools and cluster workers without its file.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let ctor = py.get_type::<PyModel>().getattr("from_urdf_string")?;
+        let locked = PyDict::new(py);
+        for (k, v) in &self.origin.locked {
+            locked.set_item(k, v)?;
+        }
+        let args = PyTuple::new(
+            py,
+            [
+                self.origin.text.as_str().into_pyobject(py)?.into_any(),
+                locked.into_any(),
+                self.origin.mimic.as_str().into_pyobject(py)?.into_any(),
+                pyo3::types::PyBool::new(py, self.origin.floating)
+                    .to_owned()
+                    .into_any(),
+            ],
+        )?;
+        Ok((ctor, args))
+    }
+
+    /// The same model (models are immutable; the copy shares it and has its own workspace).
+    fn __copy__(&self) -> Self {
+        self.share()
+    }
+
+    /// As `__copy__`: nothing of a model can change.
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.share()
     }
 }
