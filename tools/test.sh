@@ -32,6 +32,7 @@ echo "== the README's commands: the demo and the examples"
 cargo run --release --quiet -p opspace-cli -- demo --out target/demo-output
 cargo run --release --quiet --example quickstart > /dev/null
 cargo run --release --quiet --example control_loop > /dev/null
+cargo run --release --quiet --features sim --example readme > /dev/null   # the README's Rust blocks
 
 echo "== Python package (maturin) and its tests"
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --release --quiet

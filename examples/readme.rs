@@ -1,0 +1,92 @@
+//! Every Rust block of the README, verbatim and in order, as one program: the blocks
+//! between the `README block` markers below are compared with the README's by
+//! `tests/readme.rs`, and the test command runs this example, so what the README shows
+//! compiles and runs. `cargo run --release --features sim --example readme`.
+#![allow(unused_variables, clippy::no_effect)]
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // ---- README block 1
+    use opspace::nalgebra::DMatrix;
+    use opspace::*;
+
+    let model = ModelBuilder::from_urdf_file("robots/panda.urdf")?
+        .lock_joint("panda_finger_joint1", 0.0) // the arm alone
+        .lock_joint("panda_finger_joint2", 0.0)
+        .build()?;
+    let mut data = Data::new(&model); // every buffer, allocated once
+    let q = model.neutral();
+    let v = vec![0.1; model.dof()];
+
+    let a = crba(&model, &mut data, &q)?.clone(); // A(q), n×n, both triangles
+    let hand = model.op_point("panda_hand", [0.0, 0.0, 0.1])?; // frame + offset in its axes
+    let mut j = DMatrix::zeros(6, model.dof());
+    frame_jacobian(
+        &model,
+        &mut data,
+        &q,
+        &hand,
+        ReferenceFrame::LocalWorldAligned,
+        &mut j,
+    )?;
+    let jdot_qdot = frame_bias_acceleration(&model, &mut data, &q, &v, &hand)?; // [p̈; ω̇] at q̈ = 0
+    let g = gravity_forces(&model, &mut data, &q)?.clone();
+    let b = bias_forces(&model, &mut data, &q, &v)?.clone(); // Coriolis + centrifugal
+    let qdd = aba(&model, &mut data, &q, &v, g.as_slice())?; // forward dynamics
+    crba(&model, &mut data, &q)?;
+    factorize(&model, &mut data)?; // A = LᵀL, tree-sparse, reused for A⁻¹x
+    let mut x = vec![1.0; model.dof()];
+    solve_in_place(&model, &data, &mut x)?; // x ← A⁻¹ x
+                                            // ---- README block 2
+    use opspace::control::*;
+
+    let model = Model::from_urdf_file("robots/spatial_9dof.urdf")?; // the 9-DoF macro/mini system
+    let mut data = Data::new(&model);
+    let (q, v) = (model.neutral(), vec![0.0; model.dof()]);
+    let tool = model.op_point("tool", [0.0; 3])?;
+    let mut os = OpSpace::new(&model, Task::pose(tool))?; // or Task::position, Task::rows
+    os.compute(&model, &mut data, &q, &v)?; // A, J, Λ, J̄, Nᵀ, b, g, J̇q̇, μ, p
+    let lambda = os.lambda(); // m×m view (no allocation)
+    let moving = os.effective_mass_moving_along(&[1.0, 0., 0., 0., 0., 0.])?; // uᵀΛu (Figure 1)
+    let pushed = os.effective_mass_pushed_along(&[1.0, 0., 0., 0., 0., 0.])?; // 1/(uᵀΛ⁻¹u)
+    let ellipsoid = os.inertia_ellipsoid(InertiaBlock::Translational)?; // values, axes
+    let cond = os.condition_number();
+    // ---- README block 3
+    use opspace::nalgebra::Vector3;
+    use opspace::rand::{rngs::SmallRng, SeedableRng};
+
+    let mut mm = MacroMini::new(&model, Task::pose(tool), Split::Joint("mini_joint1".into()))?;
+    let a = mm.analyze(&model, &mut data, &q)?; // the model by reference, its Data
+    let (ratios, bounds) = (&a.ratios, &a.lower_bounds); // Theorem 1, k = 1..m
+    let (lambda_o, lambda_m, eq5) = (&a.lambda_o, &a.lambda_m, a.eq5_residual);
+    let [whole_moving, whole_pushed, mini_moving, mini_pushed] =
+        mm.effective_masses(&Vector3::x())?;
+    let stats = mm.sample_theorem1(&model, &mut data, 1000, &mut SmallRng::seed_from_u64(1))?;
+    let (lo, hi, margin) = (stats.min_ratio, stats.max_ratio, stats.min_margin); // over samples
+                                                                                 // ---- README block 4
+    let mini: Vec<usize> = (model.joint_index("mini_joint1")?..model.dof()).collect();
+    let mut ctl = Controller::new(&model, Task::pose(tool))?
+        .with_gains(Gains::critically_damped(15.0, 15.0))
+        .with_objective(NullSpaceObjective::dextrous(&model, &mini, 100.0)?) // Eq. 14–16
+        .with_objective(NullSpaceObjective::joint_limits(&model, 0.1, 0.2)?) // near limits only
+        .with_objective(NullSpaceObjective::damping(10.0).mass_weighted()) // −k A q̇
+        .monitor_joints(&model, &mini)?;
+    forward_kinematics(&model, &mut data, &q)?;
+    let (r_d, p_d) = op_point_position(&model, &data, &tool); // hold the current pose
+    let tau = ctl.step(&model, &mut data, &q, &v, &Target::at_rest(p_d, r_d))?; // allocates nothing
+    let tau = tau.clone(); // a copy that outlives the next call on `ctl`
+    let d = ctl.diagnostics(); // position/orientation error, Λ rcond, mini distance to mid-range
+                               // ---- README block 5
+                               // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
+    use opspace::sim::{scenarios::dextrous, Testbed, TestbedOptions};
+
+    let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3))?; // or ::free(dt)
+    tb.set_state(&q, &v)?;
+    tb.step(tau.as_slice())?; // joint torques, model order
+    let (q, v) = (tb.q(), tb.qd()); // borrowed, as of the last step
+    let r = dextrous::run(&model, &dextrous::Options::default())?; // 0.62 m path, k_d = 100
+    let share = r.summary.with_dextrous.time_share_at_a_limit; // a typed summary (Serialize)
+    r.write_files(std::path::Path::new("target/readme-output"))?; // NAME_LABEL.csv, NAME_summary.json
+                                                                  // ---- end of the README blocks
+    println!("the README's Rust blocks ran");
+    Ok(())
+}
