@@ -34,8 +34,16 @@ cargo run --release --quiet --example quickstart > /dev/null
 cargo run --release --quiet --example control_loop > /dev/null
 cargo run --release --quiet --features sim --example readme > /dev/null   # the README's Rust blocks
 
-echo "== Python package (maturin) and its tests"
-VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin develop --release --quiet
+echo "== Python wheel (maturin, abi3: one wheel for CPython >= 3.9) and its tests"
+rm -rf target/wheels
+VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --release --quiet -o target/wheels
+# The tests run against the installed wheel, not an editable build.
+.venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/opspace-*.whl
+# And the wheel installs and imports in a fresh environment (pulling only numpy).
+rm -rf target/wheel-venv
+python3 -m venv target/wheel-venv
+target/wheel-venv/bin/python -m pip install --quiet --disable-pip-version-check target/wheels/opspace-*.whl
+(cd target && wheel-venv/bin/python -c "import opspace; m = opspace.Model.from_urdf('../robots/spatial_9dof.urdf'); assert m.mass_matrix(m.neutral()).shape == (9, 9); print('wheel imports in a fresh environment:', opspace.__file__)")
 .venv/bin/python -m mypy.stubtest opspace._native
 .venv/bin/python -m mypy python/opspace python/tests --ignore-missing-imports
 .venv/bin/python -m pytest -q python/tests
