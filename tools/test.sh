@@ -15,6 +15,10 @@ fi
 echo "== Pinocchio reference fixtures"
 .venv/bin/python tools/pinocchio_reference.py --check
 
+echo "== packaging: rust-version and every crate's package"
+python3 tools/check_rust_version.py
+cargo package --workspace --no-verify --allow-dirty --quiet   # `cargo publish --workspace --dry-run` also verifies the builds
+
 echo "== cargo fmt / clippy"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings

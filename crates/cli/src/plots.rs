@@ -7,7 +7,7 @@
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-const PLOT_MODULE: &str = include_str!("../../../python/opspace/plot.py");
+const PLOT_MODULE: &str = include_str!("../assets/plot.py");
 
 /// Renders a PNG next to every CSV in `dir` with the first Python found of
 /// `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`; returns a sentence saying which one,

@@ -9,9 +9,9 @@ use crate::error::CliResult;
 
 /// The nine-DoF spatial macro/mini system (paper Figure 2): frame `tool`, split
 /// `mini_joint1`.
-pub const SPATIAL_9DOF: &str = include_str!("../../../robots/spatial_9dof.urdf");
+pub const SPATIAL_9DOF: &str = include_str!("../assets/spatial_9dof.urdf");
 /// The six-prismatic structure (paper Figure 3): frame `tool`, split `mini_x_joint`.
-pub const CARTESIAN: &str = include_str!("../../../robots/cartesian_macro_mini.urdf");
+pub const CARTESIAN: &str = include_str!("../assets/cartesian_macro_mini.urdf");
 
 /// Loads a URDF file.
 pub fn load(path: &Path) -> CliResult<Model> {

@@ -1,0 +1,1 @@
+../../../robots/cartesian_macro_mini.urdf

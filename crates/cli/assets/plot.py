@@ -1,0 +1,1 @@
+../../../python/opspace/plot.py

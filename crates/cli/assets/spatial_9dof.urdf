@@ -1,0 +1,1 @@
+../../../robots/spatial_9dof.urdf
