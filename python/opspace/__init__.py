@@ -11,6 +11,7 @@ are new float64 NumPy arrays (copies). ``q``, ``v``, ``a``, ``tau`` follow
 ``model.joint_names``: one coordinate per joint, a continuous joint's angle included.
 """
 
+from . import types
 from ._native import (
     Controller,
     DimensionError,
@@ -43,5 +44,6 @@ __all__ = [
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
+    "types",
 ]
 __version__ = "0.1.0"

@@ -7,6 +7,16 @@ import numpy as np
 import numpy.typing as npt
 from typing import final
 
+from opspace.types import (
+    Diagnostics,
+    Mimic,
+    OperationalSpace,
+    Projector,
+    Reference,
+    Scenario,
+    Theorem1Statistics,
+)
+
 _ArrayLike = npt.ArrayLike
 _F64 = npt.NDArray[np.float64]
 
@@ -42,14 +52,14 @@ class Model:
     def from_urdf(
         path: Union[str, PathLike[str]],
         locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
-        mimic: str = "independent",
+        mimic: Mimic = "independent",
         floating_base: bool = False,
     ) -> Model: ...
     @staticmethod
     def from_urdf_string(
         text: str,
         locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
-        mimic: str = "independent",
+        mimic: Mimic = "independent",
         floating_base: bool = False,
     ) -> Model: ...
     @property
@@ -73,7 +83,7 @@ class Model:
     def joint_index(self, name: str) -> int: ...
     def frame_pose(self, q: _ArrayLike, frame: str) -> _F64: ...
     def jacobian(
-        self, q: _ArrayLike, frame: str, offset: _ArrayLike | None = None, reference: str = "world_aligned"
+        self, q: _ArrayLike, frame: str, offset: _ArrayLike | None = None, reference: Reference = "world_aligned"
     ) -> _F64: ...
     def jdot_qdot(self, q: _ArrayLike, v: _ArrayLike, frame: str, offset: _ArrayLike | None = None) -> _F64: ...
     def mass_matrix(self, q: _ArrayLike) -> _F64: ...
@@ -87,7 +97,7 @@ class Model:
     ) -> _F64: ...
     def operational_space(
         self, q: _ArrayLike, v: _ArrayLike, frame: str, position_only: bool = False, offset: _ArrayLike | None = None
-    ) -> dict[str, _F64]: ...
+    ) -> OperationalSpace: ...
     def effective_mass(
         self, q: _ArrayLike, frame: str, direction: _ArrayLike, offset: _ArrayLike | None = None
     ) -> tuple[float, float]: ...
@@ -102,7 +112,7 @@ class Model:
         frame: str,
         position_only: bool = False,
         offset: _ArrayLike | None = None,
-    ) -> dict[str, _F64]: ...
+    ) -> OperationalSpace: ...
 
 @final
 class MacroMiniResult:
@@ -148,7 +158,7 @@ class MacroMini:
     def n_mini(self) -> int: ...
     def analyze(self, q: _ArrayLike) -> MacroMiniResult: ...
     def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]: ...
-    def sample_theorem1(self, samples: int, seed: int = 1) -> dict[str, Any]: ...
+    def sample_theorem1(self, samples: int, seed: int = 1) -> Theorem1Statistics: ...
 
 @final
 class Controller:
@@ -159,7 +169,7 @@ class Controller:
         position_only: bool = False,
         offset: _ArrayLike | None = None,
         gains: tuple[float, float] = ...,
-        projector: str = "consistent",
+        projector: Projector = "consistent",
         damping: float | None = None,
     ) -> Controller: ...
     def add_dextrous(self, joints: Sequence[int], gain: float, mass_weighted: bool = False) -> None: ...
@@ -178,7 +188,7 @@ class Controller:
         extra: _ArrayLike | None = None,
     ) -> _F64: ...
     @property
-    def diagnostics(self) -> dict[str, float]: ...
+    def diagnostics(self) -> Diagnostics: ...
 
 @final
 class Testbed:
@@ -194,14 +204,14 @@ class Testbed:
 
 def scenario_dynamic_consistency(
     model: Model, frame: str, duration: float = 2.0, amplitude: float = 20.0, dt: float = 1e-3
-) -> dict[str, Any]: ...
+) -> Scenario: ...
 def scenario_dextrous_coordination(
     model: Model, frame: str, first_mini_joint: str, displacement: _ArrayLike, duration: float = 3.0, k_d: float = 100.0
-) -> dict[str, Any]: ...
-def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: _ArrayLike) -> dict[str, Any]: ...
+) -> Scenario: ...
+def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: _ArrayLike) -> Scenario: ...
 def scenario_prismatic_sweep(
     model: Model, frame: str, first_mini_joint: str, factors: Sequence[float], macro_prefix: str = "macro_"
-) -> dict[str, Any]: ...
+) -> Scenario: ...
 def _internal_panic_for_tests() -> None:
     """Raises the error a Rust panic becomes (for the test that none reaches Python as
     PanicException)."""

@@ -17,9 +17,12 @@ from __future__ import annotations
 import glob
 import os
 import sys
-from typing import Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 import numpy as np
+
+if TYPE_CHECKING:  # the module runs without the package too (see above)
+    from opspace.types import Scenario
 
 
 def _plt() -> Any:
@@ -63,7 +66,7 @@ def inertia_ellipsoids(result: Any, ax: Any = None) -> Any:
     return fig
 
 
-def scenario(result: dict[str, Any], keys: Iterable[str] = ("task_error", "mid_range")) -> Any:
+def scenario(result: "Scenario", keys: Iterable[str] = ("task_error", "mid_range")) -> Any:
     """The time series of a testbed scenario's runs, one panel per key. Returns the figure."""
     plt = _plt()
     keys = list(keys)

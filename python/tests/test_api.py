@@ -147,6 +147,7 @@ def test_macro_mini_state_and_sampled_statistics() -> None:
     s = mm.sample_theorem1(40, seed=2)
     assert s["samples"] == 40 and s["analyzed"] + s["singular"] == 40
     assert len(s["ratio_stats"]) == 6
+    assert s["max_ratio"] is not None and s["min_margin"] is not None
     assert s["max_ratio"] <= 1 + 1e-9 and s["min_margin"] >= -1e-9
     assert s == mm.sample_theorem1(40, seed=2)  # seeded
     with pytest.raises(opspace.Error, match="at least 1"):

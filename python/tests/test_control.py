@@ -43,7 +43,7 @@ def test_controller_rejects_bad_targets() -> None:
     with pytest.raises(opspace.DimensionError, match="non-finite"):
         ctl.step(q, np.zeros(9), [0, np.nan, 1], np.eye(3))
     with pytest.raises(ValueError, match="projector"):
-        opspace.Controller(m, "tool", projector="other")
+        opspace.Controller(m, "tool", projector="other")  # type: ignore[arg-type]
 
 
 def test_scenarios_return_summaries_and_time_series() -> None:

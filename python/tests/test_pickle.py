@@ -61,7 +61,8 @@ def test_macro_mini_controller_and_results_round_trip() -> None:
 
 def _ratios(args: tuple[opspace.MacroMini, int]) -> float:
     mm, seed = args  # the analysis arrived by pickle, with its model
-    ratio: float = mm.sample_theorem1(20, seed=seed)["max_ratio"]
+    ratio = mm.sample_theorem1(20, seed=seed)["max_ratio"]
+    assert ratio is not None
     return ratio
 
 

@@ -1,0 +1,88 @@
+"""Types of the values the API takes and returns: the mode strings as ``Literal``s and the
+result dictionaries as ``TypedDict``s (all arrays float64; shapes in the comments, ``n``
+the model's DoF, ``m`` the task dimension, ``N`` the rows of a batch)."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any, Literal, Optional
+
+import numpy as np
+import numpy.typing as npt
+
+if sys.version_info >= (3, 11):
+    from typing import TypedDict
+else:  # pragma: no cover - older Pythons
+    from typing_extensions import TypedDict
+
+F64 = npt.NDArray[np.float64]
+
+#: The frame of a Jacobian: ``world_aligned`` (the basic Jacobian J_O, [v; ω] in world
+#: axes at the point; ``local_world_aligned`` is the same), ``local`` (the point frame's
+#: axes) or ``world`` (the spatial twist at the world origin).
+Reference = Literal["world_aligned", "local_world_aligned", "local", "world"]
+#: What a URDF ``<mimic>`` joint becomes: its own coordinate, locked at its offset, or an
+#: error.
+Mimic = Literal["independent", "lock", "refuse"]
+#: The null-space projector of the controller: ``consistent`` (Nᵀ = I − Jᵀ J̄ᵀ) or
+#: ``pseudoinverse`` (I − Jᵀ J⁺ᵀ, for comparison).
+Projector = Literal["consistent", "pseudoinverse"]
+
+
+class OperationalSpace(TypedDict):
+    """``Model.operational_space`` (and, with a leading N axis, the batch)."""
+
+    A: F64  # (n, n) joint-space kinetic energy matrix
+    J: F64  # (m, n) task Jacobian rows of J_O
+    Lambda: F64  # (m, m) Λ = (J A⁻¹ Jᵀ)⁻¹
+    Jbar: F64  # (n, m) J̄ = A⁻¹ Jᵀ Λ
+    NT: F64  # (n, n) Nᵀ = I − Jᵀ J̄ᵀ
+    b: F64  # (n,) Coriolis and centrifugal torques
+    g: F64  # (n,) gravity torques
+    jdot_qdot: F64  # (m,) J̇ q̇
+    mu: F64  # (m,) μ = J̄ᵀ b − Λ J̇ q̇
+    p: F64  # (m,) p = J̄ᵀ g
+
+
+class Diagnostics(TypedDict):
+    """``Controller.diagnostics`` after a step."""
+
+    position_error: float  # m
+    orientation_error: float  # rad
+    lambda_rcond: float  # reciprocal condition estimate of Λ⁻¹
+    max_mid_range_distance: float  # of the monitored joints; 1 = at a limit
+    mean_mid_range_distance: float
+
+
+class RatioStatistics(TypedDict):
+    """One direction k of ``MacroMini.sample_theorem1``."""
+
+    k: int
+    min: Optional[float]
+    median: Optional[float]
+    max: Optional[float]
+    share_bound_tight: float  # share of samples within 1 % of Theorem 1's lower bound
+
+
+class Theorem1Statistics(TypedDict):
+    """``MacroMini.sample_theorem1``: Theorem 1 over random configurations."""
+
+    samples: int
+    analyzed: int
+    singular: int
+    min_ratio: Optional[float]
+    max_ratio: Optional[float]
+    min_margin: Optional[float]  # smallest ratio − lower bound (≥ 0)
+    max_eq5_residual: Optional[float]
+    ratio_stats: list[RatioStatistics]
+
+
+class Scenario(TypedDict):
+    """A testbed scenario's result: its typed summary as nested dicts (the fields of the
+    CLI's ``*_summary.json``) and each run's time series (``t``, ``q``, ``qd``, ``tau``,
+    ``ee_position``, ``ee_orientation`` as unit quaternions [w, x, y, z], ``ee_velocity``
+    [v; ω], ``task_error``, ``mid_range``)."""
+
+    name: str
+    summary: dict[str, Any]
+    runs: dict[str, dict[str, F64]]
