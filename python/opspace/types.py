@@ -4,16 +4,10 @@ the model's DoF, ``m`` the task dimension, ``N`` the rows of a batch)."""
 
 from __future__ import annotations
 
-import sys
-from typing import Any, Literal, Optional
+from typing import Any, Literal, Optional, TypedDict
 
 import numpy as np
 import numpy.typing as npt
-
-if sys.version_info >= (3, 11):
-    from typing import TypedDict
-else:  # pragma: no cover - older Pythons
-    from typing_extensions import TypedDict
 
 F64 = npt.NDArray[np.float64]
 
