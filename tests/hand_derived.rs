@@ -229,3 +229,31 @@ fn rotation_log_is_accurate_near_zero_and_pi() {
         assert!(err < 1e-9, "θ = {theta}: {w} vs {}", a * theta);
     }
 }
+
+#[test]
+fn coordinates_follow_joint_names_unless_declared_order_is_asked_for() {
+    // Two branches on the base, declared "zeta" then "alpha", and a chain under zeta.
+    let link = || Some(LinkInertia::point_mass(1.0, Vector3::new(0.1, 0.0, 0.0)));
+    let b = ModelBuilder::new("tree")
+        .link("base", None)
+        .link("z1", link())
+        .link("z2", link())
+        .link("a1", link())
+        .joint(JointSpec::continuous("zeta", "base", "z1"))
+        .joint(JointSpec::continuous("zeta_2", "z1", "z2"))
+        .joint(JointSpec::continuous("alpha", "base", "a1"));
+    let by_name = b.clone().build().unwrap();
+    assert_eq!(by_name.joint_names().collect::<Vec<_>>(), ["alpha", "zeta", "zeta_2"]);
+    let declared = b.joint_order(JointOrder::Declared).build().unwrap();
+    assert_eq!(declared.joint_names().collect::<Vec<_>>(), ["zeta", "zeta_2", "alpha"]);
+    // The same robot either way: A is the same matrix up to the permutation.
+    let (mut d1, mut d2) = (Data::new(&by_name), Data::new(&declared));
+    let a1 = crba(&by_name, &mut d1, &[0.1, 0.2, 0.3]).unwrap().clone();
+    let a2 = crba(&declared, &mut d2, &[0.2, 0.3, 0.1]).unwrap().clone();
+    let perm = [2, 0, 1]; // by-name index → declared index
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((a1[(i, j)] - a2[(perm[i], perm[j])]).abs() < 1e-14);
+        }
+    }
+}

@@ -114,3 +114,29 @@ def test_floating_base_matches_pinocchio_free_flyer(rng) -> None:
         worst_g = max(worst_g, rel(ours.gravity(q), T.T @ g))
     print(f"floating Talos vs free-flyer: A {worst_a:.1e}, g {worst_g:.1e}")
     assert worst_a < 1e-9 and worst_g < 1e-9
+
+
+def _erd_robots():
+    import pathlib
+    import sys
+
+    for p in map(pathlib.Path, sys.path):
+        cand = p / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if cand.is_dir():
+            return sorted(cand.rglob("*.urdf"))
+    pytest.skip("example-robot-data not found")
+
+
+def test_joint_order_is_pinocchios_on_every_example_robot() -> None:
+    """q, v and τ pass between the two unchanged: the coordinates are Pinocchio's, on
+    every URDF of example-robot-data that both load (all that Pinocchio loads)."""
+    checked = 0
+    for path in _erd_robots():
+        try:
+            pm = pin.buildModelFromUrdf(str(path))
+        except (ValueError, RuntimeError):
+            continue  # Pinocchio refuses it (ur3.urdf has no robot name)
+        ours = opspace.Model.from_urdf(path)
+        assert ours.joint_names == list(pm.names)[1:], path.name
+        checked += 1
+    assert checked >= 60, checked

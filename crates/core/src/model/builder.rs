@@ -41,6 +41,19 @@ pub enum Base {
     Floating,
 }
 
+/// The order of the coordinates: a depth-first pre-order walk of the tree from the root,
+/// each link's children taken in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JointOrder {
+    /// Children sorted by joint name (byte-wise), as Pinocchio (through urdfdom's
+    /// name-ordered joint map) numbers them: `q`, `v` and `τ` pass between the two
+    /// unchanged.
+    #[default]
+    ByName,
+    /// Children in the order their joints are declared (in the file or to the builder).
+    Declared,
+}
+
 /// Programmatic construction of a [`Model`], also used by the URDF loader.
 ///
 /// ```
@@ -67,6 +80,7 @@ pub struct ModelBuilder {
     pub(super) inertia_policy: InertiaPolicy,
     pub(super) gravity: Option<Vector3<f64>>,
     pub(super) base: Base,
+    pub(super) order: JointOrder,
     pub(super) warnings: Vec<String>,
 }
 
@@ -135,6 +149,12 @@ impl ModelBuilder {
     /// Sets how the root link is held (default [`Base::Fixed`]).
     pub fn base(mut self, base: Base) -> Self {
         self.base = base;
+        self
+    }
+
+    /// Sets the coordinate order (default [`JointOrder::ByName`], Pinocchio's).
+    pub fn joint_order(mut self, order: JointOrder) -> Self {
+        self.order = order;
         self
     }
 
@@ -313,6 +333,11 @@ fn connect_joints(b: &ModelBuilder, link_index: &HashMap<String, usize>) -> Resu
                 return Err(invalid("joint", name, "cannot lock a fixed joint"))
             }
             _ => {}
+        }
+    }
+    if b.order == JointOrder::ByName {
+        for c in &mut children {
+            c.sort_by(|&x, &y| b.joints[x].name.cmp(&b.joints[y].name));
         }
     }
     Ok(Connections {

@@ -2,9 +2,11 @@
 //! (revolute, continuous, prismatic) with fixed links merged into their moving parent.
 //!
 //! * **Coordinates.** One coordinate per moving joint. The order is a depth-first
-//!   pre-order walk of the tree from the root link, children taken in the order their
-//!   joints are declared (in the URDF file or to the builder). A parent joint therefore
-//!   always comes before its children, and each subtree is a contiguous index range.
+//!   pre-order walk of the tree from the root link, each link's children sorted by joint
+//!   name — Pinocchio's order, so configurations pass between the two unchanged
+//!   ([`JointOrder::Declared`] keeps the declaration order instead). A parent joint
+//!   therefore always comes before its children, and each subtree is a contiguous index
+//!   range.
 //! * **Bodies.** Body `k` is the rigid body moved by joint `k`: its child link plus every
 //!   link attached to it through fixed joints, with their inertias merged exactly
 //!   (parallel-axis theorem, rotated tensors).
@@ -39,7 +41,7 @@ pub(crate) mod topology;
 mod urdf;
 pub mod xml;
 
-pub use builder::{Base, ModelBuilder};
+pub use builder::{Base, JointOrder, ModelBuilder};
 pub use frame::Frame;
 pub use inertia::{InertiaPolicy, LinkInertia};
 pub use joint::{Joint, JointKind, JointSpec, JointSpecKind, Limits, Mimic, MimicPolicy};
