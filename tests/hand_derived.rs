@@ -243,9 +243,15 @@ fn coordinates_follow_joint_names_unless_declared_order_is_asked_for() {
         .joint(JointSpec::continuous("zeta_2", "z1", "z2"))
         .joint(JointSpec::continuous("alpha", "base", "a1"));
     let by_name = b.clone().build().unwrap();
-    assert_eq!(by_name.joint_names().collect::<Vec<_>>(), ["alpha", "zeta", "zeta_2"]);
+    assert_eq!(
+        by_name.joint_names().collect::<Vec<_>>(),
+        ["alpha", "zeta", "zeta_2"]
+    );
     let declared = b.joint_order(JointOrder::Declared).build().unwrap();
-    assert_eq!(declared.joint_names().collect::<Vec<_>>(), ["zeta", "zeta_2", "alpha"]);
+    assert_eq!(
+        declared.joint_names().collect::<Vec<_>>(),
+        ["zeta", "zeta_2", "alpha"]
+    );
     // The same robot either way: A is the same matrix up to the permutation.
     let (mut d1, mut d2) = (Data::new(&by_name), Data::new(&declared));
     let a1 = crba(&by_name, &mut d1, &[0.1, 0.2, 0.3]).unwrap().clone();
