@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         .with_objective(NullSpaceObjective::dextrous(&model, &mini, 100.0).unwrap())
         .with_objective(NullSpaceObjective::damping(10.0).mass_weighted());
     let mut data = Data::new(&model);
-    let q0 = model.neutral();
+    let q0 = model.mid_range();
     forward_kinematics(&model, &mut data, &q0).unwrap();
     let (r0, p0) = op_point_position(&model, &data, &tool);
     let target = Target::at_rest(p0, r0);

@@ -21,7 +21,7 @@ fn main() -> Result<()> {
         .with_objective(NullSpaceObjective::damping(10.0).mass_weighted())
         .monitor_joints(&model, &mini)?;
     let mut data = Data::new(&model);
-    let (mut q, mut v) = (model.neutral(), vec![0.0; model.dof()]);
+    let (mut q, mut v) = (model.mid_range(), vec![0.0; model.dof()]);
     forward_kinematics(&model, &mut data, &q)?;
     let (rot0, pos0) = op_point_position(&model, &data, &tool);
     let dir = Vector3::new(0.5, 0.3, -0.2);

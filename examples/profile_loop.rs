@@ -26,7 +26,7 @@ fn main() {
     let point = model.op_point(frame, [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
     let n = model.dof();
-    let mut q: Vec<f64> = model.neutral().iter().map(|x| x + 0.1).collect();
+    let mut q: Vec<f64> = model.mid_range().iter().map(|x| x + 0.1).collect();
     let mut j = DMatrix::zeros(6, n);
     let mut os =
         opspace::control::OpSpace::new(&model, opspace::control::Task::pose(point)).unwrap();

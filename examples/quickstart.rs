@@ -35,7 +35,7 @@ fn main() -> Result<()> {
     for w in model.warnings() {
         println!("  warning: {w}");
     }
-    let q = model.neutral();
+    let q = model.mid_range();
     println!("q = {q:.3?} (mid-range)");
     println!("A(q) ={:.4}", crba(&model, &mut data, &q)?);
 

@@ -14,7 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .lock_joint("panda_finger_joint2", 0.0)
         .build()?;
     let mut data = Data::new(&model); // every buffer, allocated once
-    let q = model.neutral();
+    let q = model.mid_range();
     let v = vec![0.1; model.dof()];
 
     let a = crba(&model, &mut data, &q)?.clone(); // A(q), n×n, both triangles
@@ -41,7 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let model = Model::from_urdf_file("robots/spatial_9dof.urdf")?; // the 9-DoF macro/mini system
     let mut data = Data::new(&model);
-    let (q, v) = (model.neutral(), vec![0.0; model.dof()]);
+    let (q, v) = (model.mid_range(), vec![0.0; model.dof()]);
     let tool = model.op_point("tool", [0.0; 3])?;
     let mut os = OpSpace::new(&model, Task::pose(tool))?; // or Task::position, Task::rows
     os.compute(&model, &mut data, &q, &v)?; // A, J, Λ, J̄, Nᵀ, b, g, J̇q̇, μ, p

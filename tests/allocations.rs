@@ -109,14 +109,14 @@ fn control_step_allocates_nothing_after_setup() {
             .with_objective(NullSpaceObjective::dextrous(&model, &joints, 1.0).unwrap())
             .with_objective(NullSpaceObjective::joint_limits(&model, 0.1, 0.2).unwrap())
             .with_objective(NullSpaceObjective::damping(2.0).mass_weighted())
-            .with_objective(NullSpaceObjective::posture(&model, &model.neutral(), 1.0).unwrap())
+            .with_objective(NullSpaceObjective::posture(&model, &model.mid_range(), 1.0).unwrap())
             .monitor_joints(&model, &joints)
             .unwrap();
         let mut pinv = Controller::new(&model, Task::pose(point))
             .unwrap()
             .with_projector(Projector::Pseudoinverse);
         let mut r = rng(2);
-        let q: Vec<f64> = model.neutral().iter().map(|x| x + 0.05).collect();
+        let q: Vec<f64> = model.mid_range().iter().map(|x| x + 0.05).collect();
         let v = random_vec(n, 0.5, &mut r);
         let target = Target::at_rest(Vector3::new(0.3, 0.2, 0.5), Matrix3::identity());
         let mut out = vec![0.0; n];

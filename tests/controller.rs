@@ -25,7 +25,7 @@ fn potential_gradients_match_finite_differences() {
     let objectives = [
         NullSpaceObjective::dextrous(&model, &mini, 3.0).unwrap(),
         NullSpaceObjective::joint_limits(&model, 0.5, 0.3).unwrap(),
-        NullSpaceObjective::posture(&model, &model.neutral(), 2.0).unwrap(),
+        NullSpaceObjective::posture(&model, &model.mid_range(), 2.0).unwrap(),
     ];
     let mut r = rng(6);
     let n = model.dof();
@@ -57,7 +57,7 @@ fn potential_gradients_match_finite_differences() {
     }
     // Limits act only near the limits.
     let lim = &objectives[1];
-    let mid = model.neutral();
+    let mid = model.mid_range();
     assert_eq!(lim.potential(&mid), 0.0);
     let mut near = mid.clone();
     let k = mini[0];
@@ -86,7 +86,11 @@ fn null_space_torques_do_not_disturb_the_task_only_when_dynamically_consistent()
         let mut data = Data::new(&model);
         let n = model.dof();
         let mut r = rng(10);
-        let q = model.neutral().iter().map(|x| x + 0.1).collect::<Vec<_>>();
+        let q = model
+            .mid_range()
+            .iter()
+            .map(|x| x + 0.1)
+            .collect::<Vec<_>>();
         let v = random_vec(n, 0.5, &mut r);
         forward_kinematics(&model, &mut data, &q).unwrap();
         let (rot, pos) = op_point_position(&model, &data, &point);
@@ -164,7 +168,7 @@ fn run(model: &Model, dextrous: Option<f64>) -> Run {
     if let Some(k_d) = dextrous {
         ctl = ctl.with_objective(NullSpaceObjective::dextrous(model, &mini, k_d).unwrap());
     }
-    let mut q = model.neutral();
+    let mut q = model.mid_range();
     let mut v = vec![0.0; n];
     forward_kinematics(model, &mut data, &q).unwrap();
     let (rot0, pos0) = op_point_position(model, &data, &point);

@@ -334,7 +334,7 @@ fn a_data_of_another_model_and_absurd_inputs_are_errors() {
     let a = robot("panda");
     let b = robot("ur5");
     let mut data_b = Data::new(&b);
-    let q = a.neutral();
+    let q = a.mid_range();
     let e = crba(&a, &mut data_b, &q).unwrap_err().to_string();
     assert!(e.contains("another model"), "{e}");
     let e = aba(&a, &mut data_b, &q, &q, &q).unwrap_err().to_string();
@@ -354,7 +354,7 @@ fn controller_refuses_bad_gains_and_non_rotations() {
     let model = robot("panda");
     let hand = model.op_point("panda_hand", [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
-    let q = model.neutral();
+    let q = model.mid_range();
     let v = vec![0.0; model.dof()];
     forward_kinematics(&model, &mut data, &q).unwrap();
     let (r, p) = op_point_position(&model, &data, &hand);

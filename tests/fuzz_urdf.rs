@@ -170,7 +170,7 @@ fn load_and_check(text: &str) -> std::result::Result<bool, String> {
         return Ok(true);
     }
     let mut data = Data::new(&model);
-    let q = model.neutral();
+    let q = model.mid_range();
     let a = crba(&model, &mut data, &q).map_err(|e| format!("crba: {e}"))?;
     if a.iter().any(|x| !x.is_finite()) {
         return Err("A is not finite".into());

@@ -263,3 +263,28 @@ fn coordinates_follow_joint_names_unless_declared_order_is_asked_for() {
         }
     }
 }
+
+#[test]
+fn neutral_is_zero_and_difference_inverts_integrate() {
+    let model = robot("kinova"); // revolute and continuous joints
+    assert!(model.neutral().iter().all(|&x| x == 0.0));
+    let mid = model.mid_range();
+    assert!(mid.iter().any(|&x| x != 0.0));
+    let mut r = rng(9);
+    for _ in 0..20 {
+        let q0 = model.random_configuration(&mut r);
+        let q1 = model.random_configuration(&mut r);
+        let v = model.difference(&q0, &q1).unwrap();
+        let back = model.integrate(&q0, &v, 1.0).unwrap();
+        for (k, j) in model.joints().iter().enumerate() {
+            let d = back[k] - q1[k];
+            if j.kind == JointKind::Continuous {
+                assert!(v[k].abs() <= std::f64::consts::PI, "shortest rotation");
+                assert!((d.sin()).abs() < 1e-12 && d.cos() > 0.0, "{k}: {d}");
+            } else {
+                assert!(d.abs() < 1e-12, "{k}: {d}");
+            }
+        }
+    }
+    assert!(model.integrate(&[0.0], &[0.0], 1.0).is_err());
+}

@@ -295,7 +295,7 @@ fn frames_of_fixed_links_move_with_their_body() {
         model.frames()[hand].body,
         Some(model.joint_index("panda_joint7").unwrap())
     );
-    let q = model.neutral();
+    let q = model.mid_range();
     forward_kinematics(&model, &mut data, &q).unwrap();
     update_frame_placements(&model, &mut data);
     let p = frame_pose(&model, &data, hand);

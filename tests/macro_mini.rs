@@ -333,7 +333,7 @@ fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
         Split::Joint("mini_joint1".into()),
     )
     .unwrap();
-    mm.analyze(&model, &mut data, &model.neutral()).unwrap();
+    mm.analyze(&model, &mut data, &model.mid_range()).unwrap();
     for u in [Vector3::x(), Vector3::y(), Vector3::z()] {
         let [whole_moving, whole_pushed, mini_moving, mini_pushed] =
             mm.effective_masses(&u).unwrap();

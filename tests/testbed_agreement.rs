@@ -11,7 +11,7 @@ use common::robot;
 fn state(model: &Model, seed: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = model.dof();
     let q = model
-        .neutral()
+        .mid_range()
         .iter()
         .enumerate()
         .map(|(i, x)| x + 0.2 * ((i as f64) * 0.7 + seed).sin())
@@ -122,7 +122,7 @@ fn non_finite_torques_and_diverging_states_are_errors() {
     let model = robot("spatial_9dof");
     let n = model.dof();
     let mut tb = Testbed::new(&model, TestbedOptions::free(1e-3)).unwrap();
-    tb.set_state(&model.neutral(), &vec![0.0; n]).unwrap();
+    tb.set_state(&model.mid_range(), &vec![0.0; n]).unwrap();
     let mut tau = vec![0.0; n];
     tau[4] = f64::NAN;
     let e = tb.step(&tau).unwrap_err().to_string();

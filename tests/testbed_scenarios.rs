@@ -105,7 +105,7 @@ fn dextrous_potential_keeps_the_mini_away_from_its_limits() {
 #[test]
 fn the_end_effector_feels_the_light_mini_not_the_heavy_macro() {
     let model = robot("spatial_9dof");
-    let q = model.neutral();
+    let q = model.mid_range();
     let options = effective_mass::Options {
         q: Some(q),
         ..Default::default()

@@ -40,7 +40,7 @@ pub fn end_frame(name: &str) -> &'static str {
 pub fn states(model: &Model, seed: u64, margin: f64) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let mut rng = SmallRng::seed_from_u64(seed);
     let n = model.dof();
-    let mid = model.neutral();
+    let mid = model.mid_range();
     (0..STATES)
         .map(|_| {
             let mut q = model.random_configuration(&mut rng);

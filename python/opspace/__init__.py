@@ -3,7 +3,7 @@ analysis of O. Khatib's *Reduced Effective Inertia in Macro-/Mini-Manipulator Sy
 
 >>> import opspace
 >>> model = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
->>> model.mass_matrix(model.neutral()).shape
+>>> model.mass_matrix(model.mid_range()).shape
 (9, 9)
 
 Arrays in are any float array-likes (converted once to contiguous float64); arrays out

@@ -2,7 +2,7 @@
 
 >>> import opspace, opspace.plot
 >>> m = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
->>> r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.neutral())
+>>> r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.mid_range())
 >>> fig = opspace.plot.inertia_ellipsoids(r)          # doctest: +SKIP
 
 The module also renders the CSV time series that ``opspace simulate`` and ``opspace

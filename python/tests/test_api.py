@@ -19,7 +19,7 @@ def nine() -> opspace.Model:
 def test_basic_names_and_shapes() -> None:
     m = nine()
     assert m.dof == 9 and len(m.joint_names) == 9 and "tool" in m.frame_names
-    q = m.neutral()
+    q = m.mid_range()
     assert m.frame_pose(q, "tool").shape == (4, 4)
     assert m.jacobian(q, "tool").shape == (6, 9)
     assert m.jacobian(q, "tool", reference="local").shape == (6, 9)
@@ -57,7 +57,7 @@ def test_dynamics_identities(rng) -> None:
 
 def test_operational_space_set(rng) -> None:
     m = nine()
-    q, v = m.neutral(), rng.normal(size=9) * 0.3
+    q, v = m.mid_range(), rng.normal(size=9) * 0.3
     d = m.operational_space(q, v, "tool")
     A, J, L, Jb, NT = d["A"], d["J"], d["Lambda"], d["Jbar"], d["NT"]
     assert np.allclose(L, np.linalg.inv(J @ np.linalg.solve(A, J.T)))
@@ -81,7 +81,7 @@ def test_macro_mini_theorem_1(rng) -> None:
     whole_moving, whole_pushed, mini_moving, mini_pushed = mm.effective_masses([0, 0, 1])
     assert whole_pushed <= mini_pushed * (1 + 1e-9)
     cart = opspace.Model.from_urdf(ROBOTS / "cartesian_macro_mini.urdf")
-    r = opspace.MacroMini(cart, "tool", "mini_x_joint", position_only=True).analyze(cart.neutral())
+    r = opspace.MacroMini(cart, "tool", "mini_x_joint", position_only=True).analyze(cart.mid_range())
     assert np.allclose(r.lambda_o, r.lambda_m, rtol=1e-12)  # Corollary 2
 
 
@@ -103,7 +103,7 @@ def test_batch_equals_one_at_a_time(rng) -> None:
 
 def test_bad_inputs_raise_the_documented_exceptions() -> None:
     m = nine()
-    q = m.neutral()
+    q = m.mid_range()
     with pytest.raises(opspace.DimensionError, match="length 3, expected 9"):
         m.mass_matrix([0.0, 0.0, 0.0])
     with pytest.raises(ValueError):  # DimensionError is a ValueError
@@ -161,7 +161,7 @@ def test_objects_share_the_model_and_single_calls_run_beside_a_batch() -> None:
     import threading
 
     m = nine()
-    q = m.neutral()
+    q = m.mid_range()
     qs = np.tile(q, (4000, 1))
     errors: list[BaseException] = []
     done = threading.Event()
@@ -201,7 +201,7 @@ def test_batch_calls_survive_fork_and_zero_dof_models() -> None:
     import sys
 
     m = nine()
-    qs = np.tile(m.neutral(), (2000, 1))
+    qs = np.tile(m.mid_range(), (2000, 1))
     a = m.mass_matrix_batch(qs)
     if not hasattr(os, "fork"):  # pragma: no cover - not on this platform
         return
@@ -234,7 +234,7 @@ def test_batch_calls_survive_fork_and_zero_dof_models() -> None:
 
 def test_bad_options_are_refused_with_clear_errors() -> None:
     m = nine()
-    q = m.neutral()
+    q = m.mid_range()
     for dt in (float("nan"), float("inf"), 0.0, -1e-3):
         with pytest.raises(ValueError, match="time step"):
             opspace.Testbed(m, dt=dt)
@@ -267,7 +267,7 @@ def test_singular_error_suggests_the_python_remedy() -> None:
 
 def test_batch_errors_name_the_row() -> None:
     m = nine()
-    qs = np.tile(m.neutral(), (500, 1))
+    qs = np.tile(m.mid_range(), (500, 1))
     qs[317, 2] = 1e12  # finite, but beyond the accepted range
     with pytest.raises(opspace.DimensionError, match=r"row 317: .*'q'.*index 2"):
         m.mass_matrix_batch(qs)

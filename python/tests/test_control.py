@@ -20,7 +20,7 @@ def test_controller_tracks_in_the_testbed() -> None:
     ctl.add_dextrous(mini, 100.0)
     ctl.add_damping(10.0)
     ctl.monitor_joints(mini)
-    q0 = m.neutral()
+    q0 = m.mid_range()
     pose = m.frame_pose(q0, "tool")
     tb = opspace.Testbed(m, dt=1e-3, limits=True)
     tb.set_state(q0, np.zeros(m.dof))
@@ -37,7 +37,7 @@ def test_controller_tracks_in_the_testbed() -> None:
 def test_controller_rejects_bad_targets() -> None:
     m = nine()
     ctl = opspace.Controller(m, "tool")
-    q = m.neutral()
+    q = m.mid_range()
     with pytest.raises(opspace.DimensionError, match=r"rotation.*\(3, 3\)"):
         ctl.step(q, np.zeros(9), [0, 0, 1], np.eye(2))
     with pytest.raises(opspace.DimensionError, match="non-finite"):
@@ -48,7 +48,7 @@ def test_controller_rejects_bad_targets() -> None:
 
 def test_scenarios_return_summaries_and_time_series() -> None:
     m = nine()
-    r = opspace.scenario_effective_mass(m, "tool", "mini_joint1", m.neutral())
+    r = opspace.scenario_effective_mass(m, "tool", "mini_joint1", m.mid_range())
     s = r["summary"]["x"]
     assert abs(s["measured_kg"] - s["predicted_whole_kg"]) < 1e-3 * s["predicted_whole_kg"]
     assert s["macro_with_rigid_mini_kg"] > 10 * s["measured_kg"]
@@ -67,8 +67,8 @@ def test_prismatic_sweep_and_ellipsoid() -> None:
     for f in factors:
         assert abs(f["x"]["measured_kg"] - f["x"]["mini_alone_kg"]) < 1e-6
     m = nine()
-    values, axes = m.inertia_ellipsoid(m.neutral(), "tool")
-    lam = m.task_inertia(m.neutral(), "tool")[:3, :3]
+    values, axes = m.inertia_ellipsoid(m.mid_range(), "tool")
+    lam = m.task_inertia(m.mid_range(), "tool")[:3, :3]
     assert np.allclose(lam @ axes, axes * values, atol=1e-9)
     assert values[0] >= values[1] >= values[2] > 0
     d = opspace.scenario_dynamic_consistency(m, "tool", duration=0.1, amplitude=1.0)

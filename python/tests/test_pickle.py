@@ -49,7 +49,7 @@ def test_macro_mini_controller_and_results_round_trip() -> None:
     ctl.add_dextrous(list(range(3, 9)), 50.0, mass_weighted=True)
     ctl.add_joint_limits(0.1, 0.2)
     ctl.add_damping(10.0)
-    ctl.add_posture(m.neutral(), 2.0)
+    ctl.add_posture(m.mid_range(), 2.0)
     ctl.monitor_joints([3, 4])
     ctl2 = pickle.loads(pickle.dumps(ctl))
     pose = m.frame_pose(q, "tool")

@@ -140,3 +140,34 @@ def test_joint_order_is_pinocchios_on_every_example_robot() -> None:
         assert ours.joint_names == list(pm.names)[1:], path.name
         checked += 1
     assert checked >= 60, checked
+
+
+def test_neutral_integrate_difference_mean_what_pinocchio_means(rng) -> None:
+    """On the Kinova (three continuous joints, stored by Pinocchio as cos/sin): neutral is
+    pin.neutral, integrate is pin.integrate, difference is pin.difference."""
+    path = str(ROBOTS / "kinova.urdf")
+    ours = opspace.Model.from_urdf(path)
+    pm = pin.buildModelFromUrdf(path)
+    joints = [pm.joints[pm.getJointId(n)] for n in ours.joint_names]
+    vi = np.array([j.idx_v for j in joints])
+
+    def to_pin(q: np.ndarray) -> np.ndarray:
+        qp = np.zeros(pm.nq)
+        for j, t in zip(joints, q):
+            if j.nq == 2:
+                qp[j.idx_q : j.idx_q + 2] = np.cos(t), np.sin(t)
+            else:
+                qp[j.idx_q] = t
+        return qp
+
+    assert np.allclose(to_pin(ours.neutral()), pin.neutral(pm))
+    assert not np.allclose(ours.neutral(), ours.mid_range())  # the Kinova's limits are not centred on 0
+    for _ in range(10):
+        q0, q1 = random_q(ours, rng), random_q(ours, rng)
+        v = rng.normal(size=ours.dof)
+        vp = np.zeros(pm.nv)
+        vp[vi] = v
+        assert np.allclose(to_pin(ours.integrate(q0, v, 0.3)), pin.integrate(pm, to_pin(q0), 0.3 * vp), atol=1e-12)
+        d = pin.difference(pm, to_pin(q0), to_pin(q1))[vi]
+        assert np.allclose(ours.difference(q0, q1), d, atol=1e-12)
+        assert np.allclose(to_pin(ours.integrate(q0, ours.difference(q0, q1))), to_pin(q1), atol=1e-12)

@@ -18,7 +18,7 @@ def test_ellipsoid_radius_along_an_axis_is_the_root_of_the_mass(tmp_path) -> Non
     x, y, z = opspace.plot.ellipsoid_points(lam, n=9)
     assert np.isclose(np.max(x), 2.0) and np.isclose(np.max(y), 1.0) and np.isclose(np.max(z), 0.5)
     m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
-    r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.neutral())
+    r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.mid_range())
     fig = opspace.plot.inertia_ellipsoids(r)
     fig.savefig(tmp_path / "ellipsoids.png")
     d = opspace.scenario_dynamic_consistency(m, "tool", duration=0.2, amplitude=1.0)

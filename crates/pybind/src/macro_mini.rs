@@ -16,7 +16,7 @@ use crate::opspace::task;
 /// The macro/mini analysis of the paper's §3.
 ///
 /// >>> mm = opspace.MacroMini(model, frame="tool", split="mini_joint1")
-/// >>> r = mm.analyze(model.neutral())
+/// >>> r = mm.analyze(model.mid_range())
 /// >>> bool((r.ratios <= 1 + 1e-9).all())
 /// True
 #[pyclass(name = "MacroMini", module = "opspace")]

@@ -212,9 +212,46 @@ impl PyModel {
         self.model.warnings().to_vec()
     }
 
-    /// Mid-range configuration (0 for unbounded joints).
+    /// The zero configuration whatever the limits (Pinocchio's `neutral`).
     fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, &self.model.neutral())
+    }
+
+    /// Mid-range configuration (0 for unbounded joints).
+    fn mid_range<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.mid_range())
+    }
+
+    /// `q ⊕ v·dt` (Pinocchio's `integrate(model, q, v·dt)`).
+    #[pyo3(signature = (q, v, dt=1.0))]
+    fn integrate<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let r = self.model.integrate(&q, &v, dt).map_err(map_err)?;
+            Ok(to_np1(py, &r))
+        })
+    }
+
+    /// `q1 ⊖ q0`: the `v` with `q0 ⊕ v = q1` (shortest rotation for continuous joints).
+    fn difference<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        q1: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::guard(|| {
+            let n = self.model.dof();
+            let (a, b) = (vec1(q0, "q0", n)?, vec1(q1, "q1", n)?);
+            let r = self.model.difference(&a, &b).map_err(map_err)?;
+            Ok(to_np1(py, &r))
+        })
     }
 
     /// A configuration drawn uniformly within the position limits (joints without limits,

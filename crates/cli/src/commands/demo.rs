@@ -100,7 +100,7 @@ pub fn run(args: Args) -> CliResult {
         Split::Joint("mini_x_joint".into()),
     )?;
     let mut cdata = Data::new(&cart);
-    let a = cm.analyze(&cart, &mut cdata, &cart.neutral())?;
+    let a = cm.analyze(&cart, &mut cdata, &cart.mid_range())?;
     let diff = (&a.lambda_o - &a.lambda_m).amax() / a.lambda_m.amax();
     r.line(format!(
         "[Corollary 2] six-prismatic structure: |Λ_O − Λ_m(O)| / |Λ_m(O)| = {diff:.1e} (identical)"

@@ -177,7 +177,7 @@ fn single(
 ) -> CliResult {
     let q = match &args.q {
         Some(text) => parse_q(text, model.dof())?,
-        None => model.neutral(),
+        None => model.mid_range(),
     };
     let a = mm.analyze(model, data, &q)?.clone();
     let masses = effective_masses(mm, &a)?;

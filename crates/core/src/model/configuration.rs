@@ -1,5 +1,7 @@
-//! Configurations made from the model: the mid-range one and seeded random ones. Both
-//! build a new vector (they allocate; the algorithms never do).
+//! Configurations made from the model — the neutral (zero) one, the mid-range one,
+//! seeded random ones — and the two maps between configurations and velocities,
+//! `integrate` (`q ⊕ v`) and `difference` (`q₁ ⊖ q₀`), with Pinocchio's meanings. They
+//! build new vectors (they allocate; the algorithms never do).
 
 use rand::Rng;
 
@@ -11,8 +13,45 @@ use super::Model;
 const SAMPLED_RANGE_MAX: f64 = 1e3;
 
 impl Model {
-    /// A configuration in the middle of the joint limits (0 for unbounded joints).
+    /// The zero configuration, whatever the limits — what Pinocchio's `neutral` is (every
+    /// joint at its URDF zero; the Panda's joint 4, limited to [−3.07, −0.07], is 0 too).
     pub fn neutral(&self) -> Vec<f64> {
+        vec![0.0; self.dof()]
+    }
+
+    /// `q ⊕ v·dt`: the configuration reached from `q` moving at `v` for `dt` (every
+    /// coordinate is an angle or a length, so this is `q + v·dt`). Errors on wrong
+    /// lengths or non-finite entries.
+    pub fn integrate(&self, q: &[f64], v: &[f64], dt: f64) -> crate::Result<Vec<f64>> {
+        crate::error::check_vector("q", q, self.dof())?;
+        crate::error::check_vector("v", v, self.dof())?;
+        crate::error::check_vector("dt", &[dt], 1)?;
+        Ok(q.iter().zip(v).map(|(q, v)| q + v * dt).collect())
+    }
+
+    /// `q₁ ⊖ q₀`: the velocity `v` with `q₀ ⊕ v = q₁`; for continuous joints the shortest
+    /// rotation, in `[−π, π)` (as Pinocchio's `difference` on their cos/sin coordinates).
+    pub fn difference(&self, q0: &[f64], q1: &[f64]) -> crate::Result<Vec<f64>> {
+        crate::error::check_vector("q0", q0, self.dof())?;
+        crate::error::check_vector("q1", q1, self.dof())?;
+        Ok(self
+            .joints
+            .iter()
+            .zip(q0.iter().zip(q1))
+            .map(|(j, (a, b))| {
+                let d = b - a;
+                if j.kind == super::JointKind::Continuous {
+                    let tau = 2.0 * std::f64::consts::PI;
+                    d - tau * ((d + std::f64::consts::PI) / tau).floor()
+                } else {
+                    d
+                }
+            })
+            .collect())
+    }
+
+    /// A configuration in the middle of the joint limits (0 for unbounded joints).
+    pub fn mid_range(&self) -> Vec<f64> {
         self.joints
             .iter()
             .map(|j| {

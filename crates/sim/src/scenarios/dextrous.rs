@@ -97,7 +97,7 @@ pub fn run_with_progress(
     let point = model.op_point(frame, [0.0; 3]).map_err(err)?;
     let s0 = model.joint_index(first_mini_joint).map_err(err)?;
     let mini: Vec<usize> = (s0..model.dof()).collect();
-    let q0 = model.neutral();
+    let q0 = model.mid_range();
     let (r0, p0) = pose_at(model, &point, &q0)?;
     let target = move |t: f64| {
         let (s, sd, sdd) = min_jerk(t, duration);

@@ -83,7 +83,7 @@ pub fn run_with_progress(
         });
     }
     let point = model.op_point(frame, [0.0; 3]).map_err(err)?;
-    let q0 = model.neutral();
+    let q0 = model.mid_range();
     let (r0, p0) = pose_at(model, &point, &q0)?;
     let n = model.dof();
     let target = move |t: f64| {

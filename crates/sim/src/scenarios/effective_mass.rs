@@ -103,7 +103,7 @@ pub(crate) fn predicted_pushed(
 pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimError> {
     let point = model.op_point(&options.frame, [0.0; 3]).map_err(err)?;
     let s = model.joint_index(&options.first_mini_joint).map_err(err)?;
-    let q = options.q.clone().unwrap_or_else(|| model.neutral());
+    let q = options.q.clone().unwrap_or_else(|| model.mid_range());
     if q.len() != model.dof() {
         return Err(SimError::Dimension {
             argument: "q",

@@ -92,7 +92,7 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
         }
         let model = b.build().map_err(err)?;
         let point = model.op_point(&options.frame, [0.0; 3]).map_err(err)?;
-        let q = model.neutral();
+        let q = model.mid_range();
         let s = model.joint_index(&options.first_mini_joint).map_err(err)?;
         let mini = model.subtree_model(s).map_err(err)?;
         let mini_point = mini.op_point(&options.frame, [0.0; 3]).map_err(err)?;
