@@ -339,6 +339,20 @@ fn a_data_of_another_model_and_absurd_inputs_are_errors() {
     assert!(e.contains("another model"), "{e}");
     let e = aba(&a, &mut data_b, &q, &q, &q).unwrap_err().to_string();
     assert!(e.contains("another model"), "{e}");
+    // The workspace types check the same stamp: an analysis or a testbed given another
+    // model than theirs is an error.
+    use opspace::control::{MacroMini, Split, Task};
+    let nine = robot("spatial_9dof");
+    let tool = nine.op_point("tool", [0.0; 3]).unwrap();
+    let mut mm =
+        MacroMini::new(&nine, Task::pose(tool), Split::Joint("mini_joint1".into())).unwrap();
+    let other = robot("spatial_9dof"); // same file, another model
+    let mut data_o = Data::new(&other);
+    let e = mm
+        .analyze(&other, &mut data_o, &other.mid_range())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another model"), "{e}");
     // A clone is the same model.
     let mut data_a = Data::new(&a.clone());
     assert!(crba(&a, &mut data_a, &q).is_ok());

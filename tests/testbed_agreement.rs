@@ -2,6 +2,7 @@
 //! against ABA (machine precision from rest, first order in `dt` with velocity), and the
 //! energy drift of a free swing.
 
+use opspace::nalgebra::Vector3;
 use opspace::sim::{Testbed, TestbedOptions};
 use opspace::*;
 
@@ -138,6 +139,12 @@ fn non_finite_torques_and_diverging_states_are_errors() {
     }
     let e = diverged.expect("the state stayed finite under 1e300 N·m");
     assert!(e.contains("diverged") && e.contains("joint '"), "{e}");
+    let other = robot("spatial_9dof");
+    let e = tb
+        .step_with_force(&other, &vec![0.0; n], 5, Vector3::x(), Vector3::zeros())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("another model"), "{e}");
     for dt in [f64::NAN, 0.0, -1e-3, f64::INFINITY, 2.0] {
         let e = Testbed::new(&model, TestbedOptions::free(dt))
             .err()

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use numpy::PyArray1;
 use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Regularization, Target};
 use opspace::nalgebra::{Vector3, Vector6};
-use opspace::{Data, Model};
+use opspace::Data;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -23,8 +23,7 @@ use crate::opspace::task;
 /// >>> tau = ctl.step(q, v, position, rotation)
 #[pyclass(name = "Controller", module = "opspace")]
 pub struct PyController {
-    model: Arc<Model>,
-    /// The model as a Python object's handle (the pickle).
+    /// The model, shared with the `Model` it was made from (and what the pickle carries).
     handle: PyModel,
     data: Data,
     ctl: Option<Controller>,
@@ -51,7 +50,7 @@ impl PyController {
     /// Applies one configuring call and records it.
     fn apply(&mut self, step: Step) -> PyResult<()> {
         let (kind, joints, x, flag) = &step;
-        let model = Arc::clone(&self.model);
+        let model = Arc::clone(&self.handle.model);
         let objective = |o: NullSpaceObjective| if *flag { o.mass_weighted() } else { o };
         match kind.as_str() {
             "dextrous" => {
@@ -86,19 +85,7 @@ impl PyController {
 /// A `Controller` from what its pickle holds: the constructor's arguments and the
 /// configuring calls, replayed in order.
 #[pyfunction]
-#[allow(clippy::type_complexity)]
-pub fn _controller(
-    model: &PyModel,
-    args: (
-        String,
-        bool,
-        Option<Vec<f64>>,
-        (f64, f64),
-        String,
-        Option<f64>,
-    ),
-    steps: Vec<(String, Vec<usize>, Vec<f64>, bool)>,
-) -> PyResult<PyController> {
+pub fn _controller(model: &PyModel, args: CtlArgs, steps: Vec<Step>) -> PyResult<PyController> {
     Python::attach(|py| {
         let (frame, position_only, offset, gains, projector, damping) = args;
         let offset = offset.map(|o| numpy::PyArray1::from_vec(py, o).into_any());
@@ -206,7 +193,6 @@ impl PyController {
             }
             let offset = offset.map(|o| vec1(o, "offset", 3)).transpose()?;
             Ok(Self {
-                model: Arc::clone(&model.model),
                 handle: model.share(),
                 data: Data::new(&model.model),
                 ctl: Some(ctl),
@@ -245,7 +231,7 @@ impl PyController {
     /// Adds attraction to a posture.
     fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
         crate::errors::guard(|| {
-            let mut x = vec1(reference, "reference", self.model.dof())?;
+            let mut x = vec1(reference, "reference", self.handle.model.dof())?;
             x.push(gain);
             self.apply(("posture".into(), vec![], x, false))
         })
@@ -286,7 +272,7 @@ impl PyController {
         extra: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
-            let n = self.model.dof();
+            let n = self.handle.model.dof();
             let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
             let t = target(position, rotation, velocity, acceleration)?;
             let extra = match extra {
@@ -298,7 +284,14 @@ impl PyController {
                 .as_mut()
                 .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
             let tau = ctl
-                .step_with(&self.model, &mut self.data, &q, &v, &t, extra.as_deref())
+                .step_with(
+                    &self.handle.model,
+                    &mut self.data,
+                    &q,
+                    &v,
+                    &t,
+                    extra.as_deref(),
+                )
                 .map_err(map_err)?;
             Ok(to_np1(py, tau.as_slice()))
         })

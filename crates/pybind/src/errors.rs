@@ -116,7 +116,6 @@ pub fn sim_err(e: SimError) -> PyErr {
         SimError::Model(e) => map_err(e),
         SimError::Dimension { .. } => dim_err(e.to_string()),
         SimError::Option { .. } => PyValueError::new_err(e.to_string()),
-        SimError::Build(_) | SimError::Diverged { .. } => Error::new_err(e.to_string()),
         _ => Error::new_err(e.to_string()),
     }
 }

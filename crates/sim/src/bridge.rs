@@ -441,13 +441,6 @@ impl Testbed {
         p: Vector3<f64>,
     ) -> Result<(), SimError> {
         Self::check("tau", tau, self.n)?;
-        if model.dof() != self.n {
-            return Err(SimError::Dimension {
-                argument: "model",
-                expected: self.n,
-                actual: model.dof(),
-            });
-        }
         if body >= self.n {
             return Err(SimError::Dimension {
                 argument: "body",
@@ -455,8 +448,9 @@ impl Testbed {
                 actual: body,
             });
         }
-        self.tau.copy_from_slice(tau);
+        // Another model than this testbed was built from is refused here (the Data stamp).
         forward_kinematics(model, &mut self.data, &self.q)?;
+        self.tau.copy_from_slice(tau);
         for &k in model.support(body) {
             self.tau[k] += self.data.joint_subspace(k).linear_at(&p).dot(&f);
         }

@@ -291,14 +291,9 @@ impl MacroMini {
         data: &mut Data,
         q: &[f64],
     ) -> Result<&MacroMiniAnalysis> {
+        // Another model than this analysis was made for is refused by the whole task's
+        // `OpSpace` (its model stamp), with `data` checked there too.
         let n = self.dof;
-        if model.dof() != n {
-            return Err(Error::Dimension {
-                argument: "model",
-                expected: format!("the model of {n} joints this analysis was made for"),
-                actual: format!("a model of {} joints", model.dof()),
-            });
-        }
         check_vector("q", q, n)?;
         self.base_rotation = None;
         let (m, s, nm) = (self.dim(), self.split, self.n_mini());

@@ -25,7 +25,7 @@ use nalgebra::{Matrix3, Vector3};
 use opspace::control::{Controller, Target};
 use opspace::{forward_kinematics, op_point_position, Data, Model, OpPoint};
 
-use crate::bridge::{SimError, Testbed, TestbedOptions, DIVERGED};
+use crate::bridge::{SimError, Testbed, TestbedOptions};
 
 /// A recorded run: one row per control step.
 #[derive(Debug, Clone, Default)]
@@ -224,14 +224,8 @@ impl<'a> Loop<'a> {
                 progress(i as f64 / steps as f64);
             }
             let t = self.tb.time();
+            // A diverged state never gets here: `Testbed::step` reports it (below).
             let (q, qd) = (self.tb.q().to_vec(), self.tb.qd().to_vec());
-            if q.iter()
-                .chain(&qd)
-                .any(|x| x.is_nan() || x.abs() > DIVERGED)
-            {
-                s.diverged_at = Some(t);
-                break;
-            }
             let x = extra(t);
             let tau = self
                 .ctl
