@@ -49,7 +49,7 @@ pub struct Series {
     /// Largest normalized distance of the monitored joints from mid-range (1 = limit).
     pub mid_range: Vec<f64>,
     /// When the run was stopped because the simulation diverged (a joint position or
-    /// velocity beyond ±[`DIVERGED`]): the time of the first state not recorded.
+    /// velocity beyond ±[`DIVERGED`](crate::DIVERGED)): the time of the first state not recorded.
     pub diverged_at: Option<f64>,
 }
 
