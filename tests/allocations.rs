@@ -129,3 +129,76 @@ fn control_step_allocates_nothing_after_setup() {
         assert_eq!(count, 0, "{name}: {count} allocations in the control step");
     }
 }
+
+#[test]
+fn analysis_and_controller_settings_allocate_nothing() {
+    use opspace::control::{
+        Controller, Gains, MacroMini, NullSpaceObjective, OpSpace, Regularization, Split, Target,
+        Task,
+    };
+    use opspace::nalgebra::{Matrix3, Vector3};
+    let model = robot("spatial_9dof");
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let point = model.op_point("tool", [0.03, 0.0, 0.02]).unwrap();
+    let mut mm = MacroMini::new(
+        &model,
+        Task::pose(point),
+        Split::Joint("mini_joint1".into()),
+    )
+    .unwrap();
+    let mut os = OpSpace::new(&model, Task::pose(point)).unwrap();
+    let mut ctl = Controller::new(&model, Task::pose(point))
+        .unwrap()
+        .with_objective(NullSpaceObjective::posture(&model, &model.mid_range(), 1.0).unwrap())
+        .with_objective(NullSpaceObjective::damping(2.0));
+    let q: Vec<f64> = model.mid_range().iter().map(|x| x + 0.1).collect();
+    let q2: Vec<f64> = q.iter().map(|x| x + 0.05).collect();
+    let v = vec![0.1; n];
+    let target = Target::at_rest(Vector3::new(0.3, 0.2, 0.5), Matrix3::identity());
+    // Warm up (first calls size nothing, but keep the measurement about steady state).
+    mm.analyze(&model, &mut data, &q).unwrap();
+    let mut sink = 0.0;
+    let count = allocations(|| {
+        let r = mm.analyze(&model, &mut data, &q2).unwrap();
+        sink += r.ratios[0];
+        sink += mm.effective_masses(&Vector3::x()).unwrap()[0];
+        os.compute_lambda(&model, &mut data, &q).unwrap();
+        sink += os.lambda()[(0, 0)] + os.lambda_inv()[(1, 1)];
+        os.set_regularization(Regularization::Damped { delta: 1e-3 })
+            .unwrap();
+        ctl.set_gains(Gains::critically_damped(10.0, 12.0)).unwrap();
+        ctl.set_objective_gain(1, 3.0).unwrap();
+        ctl.set_posture_reference(0, &q2).unwrap();
+        ctl.set_regularization(Regularization::Truncated { rel_tol: 1e-6 })
+            .unwrap();
+        ctl.step(&model, &mut data, &q, &v, &target).unwrap();
+    });
+    assert_eq!(count, 0, "{count} allocations in analysis / settings");
+    assert!(sink.is_finite());
+}
+
+/// The testbed's state accessors allocate nothing; its step and `set_state` do (rapier's
+/// pipeline allocates its island and contact buffers each step, and its change tracking
+/// a small list when bodies are moved — the testbed is a simulator for checking, not a
+/// real-time path, and the README says so). Our own side of `set_state` is
+/// preallocated.
+#[cfg(feature = "sim")]
+#[test]
+fn testbed_state_allocates_nothing() {
+    use opspace::sim::{Testbed, TestbedOptions};
+    let model = robot("panda");
+    let n = model.dof();
+    let mut tb = Testbed::new(&model, TestbedOptions::free(1e-3)).unwrap();
+    let q = model.mid_range();
+    let zeros = vec![0.0; n];
+    let tau = vec![0.5; n];
+    tb.set_state(&q, &zeros).unwrap();
+    tb.step(&tau).unwrap();
+    let mut sink = 0.0;
+    let count = allocations(|| {
+        sink += tb.q()[0] + tb.qd()[1] + tb.time();
+    });
+    assert!(sink.is_finite());
+    assert_eq!(count, 0, "{count} allocations reading the testbed state");
+}

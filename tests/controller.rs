@@ -246,3 +246,86 @@ fn dextrous_coordination_keeps_the_mini_near_mid_range() {
         with.max_tracking_error
     );
 }
+
+/// Gains, objective gains, posture references and the regularization change between
+/// steps; bad values are refused with the controller unchanged.
+#[test]
+fn settings_change_between_steps_and_bad_ones_are_refused() {
+    use opspace::control::Regularization;
+    let model = robot("panda");
+    let n = model.dof();
+    let point = model.op_point("panda_hand", [0.0; 3]).unwrap();
+    let mut data = Data::new(&model);
+    let mid = model.mid_range();
+    let mut ctl = Controller::new(&model, Task::pose(point))
+        .unwrap()
+        .with_objective(NullSpaceObjective::posture(&model, &mid, 1.0).unwrap())
+        .with_objective(NullSpaceObjective::damping(2.0));
+    let q: Vec<f64> = mid.iter().map(|x| x + 0.1).collect();
+    let v = vec![0.0; n];
+    let target = Target::at_rest(
+        Vector3::new(0.4, 0.1, 0.5),
+        opspace::nalgebra::Matrix3::identity(),
+    );
+    let t0 = ctl
+        .step(&model, &mut data, &q, &v, &target)
+        .unwrap()
+        .clone();
+    // Stiffer gains: a larger task torque toward the same target.
+    ctl.set_gains(Gains::critically_damped(40.0, 40.0)).unwrap();
+    assert_eq!(ctl.gains(), Gains::critically_damped(40.0, 40.0));
+    let t1 = ctl
+        .step(&model, &mut data, &q, &v, &target)
+        .unwrap()
+        .clone();
+    assert!((t1 - &t0).norm() > 1e-3);
+    // A posture reference at q itself: the posture objective's torque vanishes, so the
+    // null-space torque is the damping's, which is zero at v = 0.
+    ctl.set_posture_reference(0, &q).unwrap();
+    ctl.step(&model, &mut data, &q, &v, &target).unwrap();
+    assert!(ctl.null_space_torque().norm() < 1e-12);
+    ctl.set_objective_gain(0, 7.0).unwrap();
+    assert_eq!(ctl.objectives()[0].gain(), 7.0);
+    ctl.set_regularization(Regularization::Damped { delta: 1e-4 })
+        .unwrap();
+    ctl.step(&model, &mut data, &q, &v, &target).unwrap();
+    for (e, needle) in [
+        (
+            ctl.set_gains(Gains {
+                kp_position: f64::NAN,
+                ..Gains::default()
+            })
+            .unwrap_err(),
+            "kp_position",
+        ),
+        (
+            ctl.set_objective_gain(5, 1.0).unwrap_err(),
+            "no objective #5",
+        ),
+        (
+            ctl.set_objective_gain(0, -1.0).unwrap_err(),
+            "objective #0 gain",
+        ),
+        (
+            ctl.set_posture_reference(1, &q).unwrap_err(),
+            "not a posture",
+        ),
+        (
+            ctl.set_posture_reference(0, &q[..3]).unwrap_err(),
+            "'reference'",
+        ),
+        (
+            ctl.set_regularization(Regularization::Damped { delta: -1.0 })
+                .unwrap_err(),
+            "delta",
+        ),
+        (
+            ctl.set_regularization(Regularization::Truncated { rel_tol: 2.0 })
+                .unwrap_err(),
+            "rel_tol",
+        ),
+    ] {
+        assert!(e.to_string().contains(needle), "{e}");
+    }
+    assert_eq!(ctl.objectives()[0].gain(), 7.0);
+}

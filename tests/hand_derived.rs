@@ -288,3 +288,61 @@ fn neutral_is_zero_and_difference_inverts_integrate() {
     }
     assert!(model.integrate(&[0.0], &[0.0], 1.0).is_err());
 }
+
+/// `set_link_inertia` gives the model the URDF would with those numbers, applied in
+/// order with scaling; `with_gravity` survives `to_builder`.
+#[test]
+fn edited_link_inertias_match_the_model_built_with_them() {
+    let a = planar_2r(1.0, 2.0, 0.5, 0.25, 0.2, 0.01, 0.02);
+    let b = planar_2r(1.0, 3.0, 0.5, 0.25, 0.3, 0.01, 0.04);
+    let new = LinkInertia::new(
+        1.5,
+        Vector3::new(0.3, 0.0, 0.0),
+        opspace::nalgebra::Matrix3::from_diagonal(&Vector3::new(0.0005, 0.02, 0.001)),
+    );
+    let edited = a
+        .to_builder()
+        .unwrap()
+        .set_link_inertia("link2", Some(new))
+        .scale_link_inertia("link2", 2.0)
+        .build()
+        .unwrap();
+    let q = [0.4, -0.7];
+    let (mut da, mut db) = (Data::new(&edited), Data::new(&b));
+    let ma = crba(&edited, &mut da, &q).unwrap().clone();
+    let mb = crba(&b, &mut db, &q).unwrap().clone();
+    assert!(max_abs(&(ma - mb)) < 1e-14);
+    // Massless, then unknown.
+    let massless = a
+        .to_builder()
+        .unwrap()
+        .set_link_inertia("link1", None)
+        .build()
+        .unwrap();
+    assert!((massless.moving_mass() - 2.0).abs() < 1e-15);
+    let e = a
+        .to_builder()
+        .unwrap()
+        .set_link_inertia("nope", None)
+        .build()
+        .unwrap_err();
+    assert!(e.to_string().contains("unknown link 'nope'"), "{e}");
+    let bad = LinkInertia::new(
+        -1.0,
+        Vector3::zeros(),
+        opspace::nalgebra::Matrix3::identity(),
+    );
+    let e = a
+        .to_builder()
+        .unwrap()
+        .set_link_inertia("link1", Some(bad))
+        .build()
+        .unwrap_err();
+    assert!(e.to_string().contains("link1"), "{e}");
+    // Gravity is kept through to_builder.
+    let g = Vector3::new(0.0, 0.0, -3.7);
+    let moon = a.clone().with_gravity(g);
+    let rebuilt = moon.to_builder().unwrap().build().unwrap();
+    assert_eq!(rebuilt.gravity(), g);
+    assert_eq!(moon.velocity_limits().len(), 2);
+}

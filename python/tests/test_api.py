@@ -123,7 +123,7 @@ def test_bad_inputs_raise_the_documented_exceptions() -> None:
             "<robot name='r'><link name='a'/><link name='b'/>"
             "<joint name='free' type='floating'><parent link='a'/><child link='b'/></joint></robot>"
         )
-    with pytest.raises(opspace.UrdfError, match="n_M"):
+    with pytest.raises(opspace.AssumptionError, match="n_M"):
         opspace.MacroMini(m, "tool", "macro_waist")
     ur5 = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
     with pytest.raises(opspace.SingularError, match="tool0"):

@@ -77,6 +77,14 @@ pub enum Error {
         /// What is wrong and what to call first.
         what: String,
     },
+    /// The model or task does not meet the assumptions of an analysis (the macro/mini
+    /// analysis: `n_M ≥ 1`, `n_m = m`, a serial macro/mini chain carrying the point).
+    Assumption {
+        /// The element concerned (a joint or frame name, or the task).
+        name: String,
+        /// Which assumption fails, and why.
+        reason: String,
+    },
 }
 
 impl fmt::Display for Error {
@@ -102,6 +110,7 @@ impl fmt::Display for Error {
             ),
             Error::Singular { what } => write!(f, "singular: {what}"),
             Error::InvalidState { what } => write!(f, "{what}"),
+            Error::Assumption { name, reason } => write!(f, "'{name}': {reason}"),
         }
     }
 }

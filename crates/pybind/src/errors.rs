@@ -30,6 +30,7 @@ pyo3::create_exception!(
 /// at import (two bases, which `create_exception!` cannot express).
 static DIMENSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static UNKNOWN_NAME_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static ASSUMPTION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 fn derived(
     py: Python<'_>,
@@ -64,10 +65,19 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "A frame, joint or link name that the model does not have.",
         py.get_type::<PyLookupError>(),
     )?;
+    let assumption = derived(
+        py,
+        "AssumptionError",
+        "The model or task does not meet an analysis's assumptions (the macro/mini \
+         analysis: n_M >= 1, n_m = m, a serial macro/mini chain carrying the point).",
+        py.get_type::<PyValueError>(),
+    )?;
     m.add("DimensionError", dim.bind(py))?;
     m.add("UnknownNameError", unk.bind(py))?;
+    m.add("AssumptionError", assumption.bind(py))?;
     let _ = DIMENSION_ERROR.set(py, dim);
     let _ = UNKNOWN_NAME_ERROR.set(py, unk);
+    let _ = ASSUMPTION_ERROR.set(py, assumption);
     Ok(())
 }
 
@@ -100,9 +110,10 @@ fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
                 raise(py, &DIMENSION_ERROR, msg)
             }
             opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
+            opspace::Error::Assumption { .. } => raise(py, &ASSUMPTION_ERROR, msg),
             opspace::Error::Singular { .. } => SingularError::new_err(msg.replace(
                 "use Regularization::Damped or Truncated",
-                "pass damping=δ to Controller (a damped Λ), or choose another frame or position_only=True",
+                "pass regularization=('damped', δ) or ('truncated', rel_tol) (damping=δ to Controller), or choose another frame or position_only=True",
             )),
             opspace::Error::InvalidState { .. } => Error::new_err(msg),
             _ => UrdfError::new_err(msg),

@@ -196,6 +196,10 @@ pub struct Testbed {
     prismatic: Vec<bool>,
     /// Multibody link id of each model joint's body.
     links: Vec<usize>,
+    /// Index of each model joint in the multibody's generalized coordinates.
+    dof_index: Vec<usize>,
+    /// A displacement of the generalized coordinates (`set_state`).
+    disp: Vec<f64>,
     handle0: MultibodyJointHandle,
     time: f64,
     /// The joint torques of the current step, external forces included.
@@ -302,7 +306,17 @@ impl Testbed {
                     .ok_or_else(|| SimError::Build("lost a link".into()))?;
             }
         }
+        let dof_index = {
+            let mb = world
+                .multibody_joints
+                .get(joints[0])
+                .ok_or_else(|| SimError::Build("lost the multibody".into()))?
+                .0;
+            links.iter().map(|&l| Self::dof_index(mb, l)).collect()
+        };
         let mut tb = Self {
+            dof_index,
+            disp: vec![0.0; n],
             world,
             n,
             base,
@@ -395,22 +409,21 @@ impl Testbed {
     pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
         Self::check("q", q, self.n)?;
         Self::check("qd", qd, self.n)?;
-        let current = self.q.clone();
         let (mb, _) = self
             .world
             .multibody_joints
             .get_mut(self.handle0)
             .expect("the testbed's multibody");
-        let index: Vec<usize> = self.links.iter().map(|&l| Self::dof_index(mb, l)).collect();
-        let mut disp = vec![0.0; mb.ndofs()];
+        // Buffers sized at construction (the multibody has exactly n degrees of
+        // freedom): no allocation.
         for k in 0..self.n {
-            disp[index[k]] = q[k] - current[k];
+            self.disp[self.dof_index[k]] = q[k] - self.q[k];
         }
-        mb.apply_displacements(&disp);
+        mb.apply_displacements(&self.disp);
         {
             let mut gv = mb.generalized_velocity_mut();
             for k in 0..self.n {
-                gv[index[k]] = qd[k];
+                gv[self.dof_index[k]] = qd[k];
             }
         }
         mb.forward_kinematics(&self.world.bodies, false);

@@ -198,6 +198,69 @@ impl Controller {
         Ok(self)
     }
 
+    /// Changes the gains between steps (no allocation); refused unless every gain is
+    /// finite and non-negative.
+    pub fn set_gains(&mut self, gains: Gains) -> Result<()> {
+        check_gains(&gains)?;
+        self.gains = gains;
+        Ok(())
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> Gains {
+        self.gains
+    }
+
+    /// Changes the regularization of `Λ` between steps (no allocation).
+    pub fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        self.os.set_regularization(r)
+    }
+
+    /// The null-space objectives, in the order they were added.
+    pub fn objectives(&self) -> &[NullSpaceObjective] {
+        &self.objectives
+    }
+
+    /// Changes the gain of objective `index` between steps (no allocation); refused
+    /// unless finite and non-negative.
+    pub fn set_objective_gain(&mut self, index: usize, gain: f64) -> Result<()> {
+        let count = self.objectives.len();
+        let o = self
+            .objectives
+            .get_mut(index)
+            .ok_or_else(|| Error::InvalidState {
+                what: format!("no objective #{index}: the controller has {count}"),
+            })?;
+        if !(gain.is_finite() && gain >= 0.0) {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "objective #{index} gain = {gain}: gains must be finite and non-negative"
+                ),
+            });
+        }
+        o.set_gain(gain);
+        Ok(())
+    }
+
+    /// Changes the reference of posture objective `index` between steps (copied in
+    /// place: no allocation).
+    pub fn set_posture_reference(&mut self, index: usize, reference: &[f64]) -> Result<()> {
+        let count = self.objectives.len();
+        match self.objectives.get_mut(index).map(|o| &mut o.kind) {
+            Some(super::potentials::ObjectiveKind::Posture { reference: r, .. }) => {
+                crate::error::check_vector("reference", reference, r.len())?;
+                r.copy_from_slice(reference);
+                Ok(())
+            }
+            Some(_) => Err(Error::InvalidState {
+                what: format!("objective #{index} is not a posture objective"),
+            }),
+            None => Err(Error::InvalidState {
+                what: format!("no objective #{index}: the controller has {count}"),
+            }),
+        }
+    }
+
     /// The operational-space quantities of the last step.
     pub fn opspace(&self) -> &OpSpace {
         &self.os
@@ -238,20 +301,7 @@ impl Controller {
 
     /// `Ok` when every gain is finite and non-negative.
     fn check_gains(&self) -> Result<()> {
-        let g = &self.gains;
-        for (name, x) in [
-            ("kp_position", g.kp_position),
-            ("kv_position", g.kv_position),
-            ("kp_orientation", g.kp_orientation),
-            ("kv_orientation", g.kv_orientation),
-        ] {
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(Error::InvalidState {
-                    what: format!("gain {name} = {x}: gains must be finite and non-negative"),
-                });
-            }
-        }
-        Ok(())
+        check_gains(&self.gains)
     }
 
     /// Like [`Controller::step`] with an extra joint torque `gamma_extra` added to `Γ₀`
@@ -410,6 +460,23 @@ fn check_rotation(r: &Matrix3<f64>) -> Result<()> {
                 r.determinant()
             ),
         });
+    }
+    Ok(())
+}
+
+/// `Ok` when every gain is finite and non-negative.
+fn check_gains(g: &Gains) -> Result<()> {
+    for (name, x) in [
+        ("kp_position", g.kp_position),
+        ("kv_position", g.kv_position),
+        ("kp_orientation", g.kp_orientation),
+        ("kv_orientation", g.kv_orientation),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(Error::InvalidState {
+                what: format!("gain {name} = {x}: gains must be finite and non-negative"),
+            });
+        }
     }
     Ok(())
 }

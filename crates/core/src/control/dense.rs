@@ -1,7 +1,7 @@
 //! Small dense kernels for the m×m operational-space matrices (m ≤ 6), stored in the
 //! top-left corner of a stack `Matrix6`: no allocation, no dynamic dispatch.
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{DMatrix, Matrix6, Vector6};
 
 /// Cholesky `a = L Lᵀ` of the leading m×m block, `L` into the lower triangle of `l`.
 /// Returns the ratio `min(Lᵢᵢ)² / max(Lᵢᵢ)²` (a cheap reciprocal-condition estimate),
@@ -151,6 +151,80 @@ mod tests {
                 let v = vecs.view((0, k), (m, 1)).clone_owned();
                 assert!((&am * &v - &v * vals[k]).amax() < 1e-11);
             }
+        }
+    }
+}
+
+/// Cholesky `a = L Lᵀ` of a square matrix of any size into the lower triangle of `l`
+/// (same size, upper triangle zeroed): `false` when a pivot is not positive. No
+/// allocation.
+pub(crate) fn cholesky_dyn(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
+    let n = a.nrows();
+    l.fill(0.0);
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let ljj = d.sqrt();
+        l[(j, j)] = ljj;
+        for i in j + 1..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / ljj;
+        }
+    }
+    true
+}
+
+/// `out = (L Lᵀ)⁻¹` for the factor of [`cholesky_dyn`], column by column in place. No
+/// allocation.
+pub(crate) fn cholesky_inverse_dyn(l: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = l.nrows();
+    out.fill_with_identity();
+    for c in 0..n {
+        let mut x = out.column_mut(c);
+        for i in 0..n {
+            let mut s = x[i];
+            for k in 0..i {
+                s -= l[(i, k)] * x[k];
+            }
+            x[i] = s / l[(i, i)];
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for k in i + 1..n {
+                s -= l[(k, i)] * x[k];
+            }
+            x[i] = s / l[(i, i)];
+        }
+    }
+}
+
+/// `out = a b + beta·out` by the plain triple loop, for the small (m ≤ 6) products where
+/// the blocked kernel behind nalgebra's `gemm` would allocate its packing buffer.
+pub(crate) fn small_gemm<SA, SB>(
+    a: &nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, SA>,
+    b: &nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, SB>,
+    beta: f64,
+    out: &mut DMatrix<f64>,
+) where
+    SA: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    SB: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
+{
+    let (r, k, c) = (a.nrows(), a.ncols(), b.ncols());
+    for i in 0..r {
+        for j in 0..c {
+            let mut s = 0.0;
+            for t in 0..k {
+                s += a[(i, t)] * b[(t, j)];
+            }
+            out[(i, j)] = s + beta * out[(i, j)];
         }
     }
 }

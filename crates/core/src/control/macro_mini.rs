@@ -17,7 +17,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
-use super::dense::sym_eigen;
+use super::dense::{cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen};
 use super::quantities::OpSpace;
 use super::task::Task;
 use crate::cholesky::solve_matrix_in_place;
@@ -102,6 +102,53 @@ pub struct MacroMini {
     a_inv: DMatrix<f64>,
     am_inv: DMatrix<f64>,
     jm_base: DMatrix<f64>,
+    scratch: Scratch,
+}
+
+/// The intermediate products of [`MacroMini::analyze`], sized once: the analysis
+/// allocates nothing.
+#[derive(Debug, Clone)]
+struct Scratch {
+    /// `A_m⁻¹ A₂₁` (n_m×n_M).
+    x: DMatrix<f64>,
+    /// `S = A₁₁ − A₁₂ A_m⁻¹ A₂₁`, its factor and inverse (n_M×n_M).
+    schur: DMatrix<f64>,
+    schur_l: DMatrix<f64>,
+    schur_inv: DMatrix<f64>,
+    /// `W = [1; −A_m⁻¹A₂₁]` (n×n_M), its transpose, and `W S⁻¹`.
+    w: DMatrix<f64>,
+    wt: DMatrix<f64>,
+    ws: DMatrix<f64>,
+    /// `J W` (m×n_M), its transpose, and `J W S⁻¹`.
+    jw: DMatrix<f64>,
+    jwt: DMatrix<f64>,
+    jws: DMatrix<f64>,
+    /// `Ωᵀ`, an m×m product, and the right-hand side of Eq. 5 (m×m).
+    omega_t: DMatrix<f64>,
+    mm: DMatrix<f64>,
+    rhs: DMatrix<f64>,
+}
+
+impl Scratch {
+    fn new(n: usize, n_macro: usize, m: usize) -> Self {
+        let z = DMatrix::zeros;
+        let nm = n - n_macro;
+        Self {
+            x: z(nm, n_macro),
+            schur: z(n_macro, n_macro),
+            schur_l: z(n_macro, n_macro),
+            schur_inv: z(n_macro, n_macro),
+            w: z(n, n_macro),
+            wt: z(n_macro, n),
+            ws: z(n, n_macro),
+            jw: z(m, n_macro),
+            jwt: z(n_macro, m),
+            jws: z(m, n_macro),
+            omega_t: z(m, m),
+            mm: z(m, m),
+            rhs: z(m, m),
+        }
+    }
 }
 
 impl MacroMini {
@@ -162,8 +209,7 @@ impl MacroMini {
         let body = match frame.body {
             Some(b) if (s..=model.subtree_end(s)).contains(&b) => b,
             _ => {
-                return Err(Error::InvalidElement {
-                    kind: "frame",
+                return Err(Error::Assumption {
                     name: frame.name.clone(),
                     reason: format!("the operational point is not carried by the mini-manipulator starting at joint '{split_name}'"),
                 })
@@ -171,8 +217,7 @@ impl MacroMini {
         };
         let n_macro = model.support(s).len() - 1;
         if n_macro == 0 {
-            return Err(Error::InvalidElement {
-                kind: "joint",
+            return Err(Error::Assumption {
                 name: split_name,
                 reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
             });
@@ -180,8 +225,7 @@ impl MacroMini {
         let chain = model.support(body);
         let n_mini = chain.len() - n_macro;
         if n_mini != m {
-            return Err(Error::InvalidElement {
-                kind: "joint",
+            return Err(Error::Assumption {
                 name: split_name,
                 reason: format!(
                     "the mini has n_m = {n_mini} joints on the chain to '{}' but the task has m = {m}; the paper assumes n_m = m",
@@ -190,8 +234,7 @@ impl MacroMini {
             });
         }
         if let Some(k) = (0..model.dof()).find(|k| !chain.contains(k)) {
-            return Err(Error::InvalidElement {
-                kind: "joint",
+            return Err(Error::Assumption {
                 name: model.joints()[k].name.clone(),
                 reason: format!(
                     "neither a macro joint (an ancestor of '{split_name}') nor a mini joint on the chain to '{}': the analysis needs a serial macro/mini chain",
@@ -249,6 +292,7 @@ impl MacroMini {
             a_inv: z(n, n),
             am_inv: z(n_mini, n_mini),
             jm_base: z(6, n),
+            scratch: Scratch::new(n, n_macro, m),
             mini,
         })
     }
@@ -324,11 +368,19 @@ impl MacroMini {
         v6.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&(-skew(&(o - e))));
         r.v_shift.copy_from(&v6);
-        r.lambda_m_world
-            .copy_from(&(&r.omega * &r.lambda_m * r.omega.transpose()));
+        let sc = &mut self.scratch;
+        r.omega.transpose_to(&mut sc.omega_t);
+        small_gemm(&r.omega, &r.lambda_m, 0.0, &mut sc.mm);
+        small_gemm(&sc.mm, &sc.omega_t, 0.0, &mut r.lambda_m_world);
         // Eq. 3: A₂₂ = A_m.
-        let a22 = r.mass_matrix.view((s, s), (nm, nm));
-        r.a22_residual = (a22 - &r.mass_matrix_mini).amax() / r.mass_matrix_mini.amax();
+        let mut a22_err: f64 = 0.0;
+        for i in 0..nm {
+            for j in 0..nm {
+                let d = r.mass_matrix[(s + i, s + j)] - r.mass_matrix_mini[(i, j)];
+                a22_err = a22_err.max(d.abs());
+            }
+        }
+        r.a22_residual = a22_err / r.mass_matrix_mini.amax();
         // Eq. 1 on the six rows.
         let j_o = self.whole.full_jacobian();
         let j_m = self.mini_os.full_jacobian();
@@ -358,23 +410,28 @@ impl MacroMini {
         // keeps the plain difference for comparison.
         let nmac = self.n_macro;
         let a = &r.mass_matrix;
-        let mut x = a.view((s, 0), (nm, nmac)).clone_owned();
-        solve_matrix_in_place(&self.mini, &self.mini_data, &mut x)?;
-        let schur = a.view((0, 0), (nmac, nmac)) - a.view((0, s), (nmac, nm)) * &x;
-        let schur_inv = schur
-            .clone()
-            .cholesky()
-            .ok_or_else(|| Error::Singular {
+        sc.x.copy_from(&a.view((s, 0), (nm, nmac)));
+        solve_matrix_in_place(&self.mini, &self.mini_data, &mut sc.x)?;
+        sc.schur.copy_from(&a.view((0, 0), (nmac, nmac)));
+        sc.schur.gemm(-1.0, &a.view((0, s), (nmac, nm)), &sc.x, 1.0);
+        if !cholesky_dyn(&sc.schur, &mut sc.schur_l) {
+            return Err(Error::Singular {
                 what: "the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ is not positive definite".into(),
-            })?
-            .inverse();
-        let mut w = DMatrix::zeros(n, nmac);
-        w.view_mut((0, 0), (nmac, nmac)).fill_with_identity();
-        w.view_mut((s, 0), (nm, nmac)).copy_from(&(-&x));
-        r.a_bar_c.copy_from(&(&w * &schur_inv * w.transpose()));
-        let jw = self.whole.jacobian() * &w;
-        r.lambda_bar_c
-            .copy_from(&(&jw * &schur_inv * jw.transpose()));
+            });
+        }
+        cholesky_inverse_dyn(&sc.schur_l, &mut sc.schur_inv);
+        sc.w.fill(0.0);
+        sc.w.view_mut((0, 0), (nmac, nmac)).fill_with_identity();
+        let mut lower = sc.w.view_mut((s, 0), (nm, nmac));
+        lower.copy_from(&sc.x);
+        lower.neg_mut();
+        sc.w.transpose_to(&mut sc.wt);
+        sc.w.mul_to(&sc.schur_inv, &mut sc.ws);
+        sc.ws.mul_to(&sc.wt, &mut r.a_bar_c);
+        self.whole.jacobian().mul_to(&sc.w, &mut sc.jw);
+        sc.jw.transpose_to(&mut sc.jwt);
+        sc.jw.mul_to(&sc.schur_inv, &mut sc.jws);
+        sc.jws.mul_to(&sc.jwt, &mut r.lambda_bar_c);
         self.a_inv.fill_with_identity();
         solve_matrix_in_place(model, data, &mut self.a_inv)?;
         self.am_inv.fill_with_identity();
@@ -385,8 +442,17 @@ impl MacroMini {
         // Eq. 5 residual.
         let lam_inv_o = self.whole.lambda_inv();
         let lam_inv_m = self.mini_os.lambda_inv();
-        let rhs = &r.omega * lam_inv_m * r.omega.transpose() + &r.lambda_bar_c;
-        r.eq5_residual = (lam_inv_o - rhs).amax() / lam_inv_o.amax();
+        let sc = &mut self.scratch;
+        small_gemm(&r.omega, &lam_inv_m, 0.0, &mut sc.mm);
+        sc.rhs.copy_from(&r.lambda_bar_c);
+        small_gemm(&sc.mm, &sc.omega_t, 1.0, &mut sc.rhs);
+        let mut eq5_err: f64 = 0.0;
+        for i in 0..m {
+            for j in 0..m {
+                eq5_err = eq5_err.max((lam_inv_o[(i, j)] - sc.rhs[(i, j)]).abs());
+            }
+        }
+        r.eq5_residual = eq5_err / lam_inv_o.amax();
         // Eigenvalues and Theorem 1.
         let eig = |x: &DMatrix<f64>| {
             let mut a = Matrix6::zeros();

@@ -91,6 +91,26 @@ impl NullSpaceObjective {
         self
     }
 
+    /// The objective's gain (`k_d`, `η`, `k_v` or `k_p`).
+    pub fn gain(&self) -> f64 {
+        match self.kind {
+            ObjectiveKind::Dextrous { gain, .. }
+            | ObjectiveKind::JointLimits { gain, .. }
+            | ObjectiveKind::Damping { gain }
+            | ObjectiveKind::Posture { gain, .. } => gain,
+        }
+    }
+
+    /// Sets the objective's gain.
+    pub(crate) fn set_gain(&mut self, g: f64) {
+        match &mut self.kind {
+            ObjectiveKind::Dextrous { gain, .. }
+            | ObjectiveKind::JointLimits { gain, .. }
+            | ObjectiveKind::Damping { gain }
+            | ObjectiveKind::Posture { gain, .. } => *gain = g,
+        }
+    }
+
     /// Eq. 14 over `joints` (indices), mid-ranges from the model's limits.
     pub fn dextrous(model: &Model, joints: &[usize], gain: f64) -> Result<Self> {
         let mut mid = Vec::with_capacity(joints.len());

@@ -131,13 +131,27 @@ impl OpSpace {
                 ),
             });
         }
+        self.regularization.check()?;
         data.check(model)
     }
 
-    /// Sets how `Λ` is formed near singularities.
+    /// Sets how `Λ` is formed near singularities (a parameter out of range is an error
+    /// of the next computation: [`Regularization::check`]).
     pub fn with_regularization(mut self, r: Regularization) -> Self {
         self.regularization = r;
         self
+    }
+
+    /// Changes the regularization in place (no allocation).
+    pub fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        r.check()?;
+        self.regularization = r;
+        Ok(())
+    }
+
+    /// The regularization of `Λ`.
+    pub fn regularization(&self) -> Regularization {
+        self.regularization
     }
 
     /// The task.

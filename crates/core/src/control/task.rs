@@ -119,3 +119,28 @@ impl Default for Regularization {
         Regularization::None { rcond_min: 1e-12 }
     }
 }
+
+impl Regularization {
+    /// `Ok` when the parameter is in range: `rcond_min` in `[0, 1)`, `delta` finite and
+    /// positive, `rel_tol` in `(0, 1)`.
+    pub fn check(&self) -> Result<()> {
+        let (name, x, ok) = match *self {
+            Regularization::None { rcond_min } => {
+                ("rcond_min", rcond_min, (0.0..1.0).contains(&rcond_min))
+            }
+            Regularization::Damped { delta } => ("delta", delta, delta.is_finite() && delta > 0.0),
+            Regularization::Truncated { rel_tol } => {
+                ("rel_tol", rel_tol, rel_tol > 0.0 && rel_tol < 1.0)
+            }
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::InvalidState {
+                what: format!(
+                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta finite and > 0, rel_tol in (0, 1))"
+                ),
+            })
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! [`ModelBuilder`]: a robot described link by link and joint by joint (by hand or by
 //! the URDF loader), validated and turned into a [`Model`] in named steps:
 //!
+//! 0. `apply_link_edits`: the scaled and replaced link inertias;
 //! 1. `index_links`: unique link names, each inertia checked (`check_inertia`);
 //! 2. `connect_joints`: unique joint names, existing parent and child links, one
 //!    parent per link, finite origins; locked joints exist and move;
@@ -75,7 +76,7 @@ pub struct ModelBuilder {
     pub(super) links: Vec<(String, Option<LinkInertia>)>,
     pub(super) joints: Vec<JointSpec>,
     pub(super) locked: Vec<(String, f64)>,
-    pub(super) scaled: Vec<(String, f64)>,
+    pub(super) link_edits: Vec<(String, LinkEdit)>,
     pub(super) mimic_policy: MimicPolicy,
     pub(super) inertia_policy: InertiaPolicy,
     pub(super) gravity: Option<Vector3<f64>>,
@@ -130,7 +131,18 @@ impl ModelBuilder {
     /// time, after any earlier scaling of the same link; an unknown link, a massless one
     /// or a negative or non-finite factor is an error then.
     pub fn scale_link_inertia(mut self, name: &str, factor: f64) -> Self {
-        self.scaled.push((name.to_string(), factor));
+        self.link_edits
+            .push((name.to_string(), LinkEdit::Scale(factor)));
+        self
+    }
+
+    /// Replaces the inertia of link `name` (`None`: massless) — another mass, centre of
+    /// mass or inertia without editing the URDF. Applied at build time in order with
+    /// [`ModelBuilder::scale_link_inertia`], and checked like a URDF inertia; an unknown
+    /// link is an error then.
+    pub fn set_link_inertia(mut self, name: &str, inertia: Option<LinkInertia>) -> Self {
+        self.link_edits
+            .push((name.to_string(), LinkEdit::Set(inertia)));
         self
     }
 
@@ -184,7 +196,7 @@ impl ModelBuilder {
 /// Steps 1–5 on a description whose base is fixed.
 fn build_tree(mut b: ModelBuilder) -> Result<Model> {
     let mut warnings = std::mem::take(&mut b.warnings);
-    apply_scaling(&mut b)?;
+    apply_link_edits(&mut b)?;
     let link_index = index_links(&b, &mut warnings)?;
     let conn = connect_joints(&b, &link_index)?;
     let root = find_root(&b, &conn.parent_joint)?;
@@ -201,25 +213,37 @@ fn build_tree(mut b: ModelBuilder) -> Result<Model> {
     }))
 }
 
-/// Applies [`ModelBuilder::scale_link_inertia`] to the link list.
-fn apply_scaling(b: &mut ModelBuilder) -> Result<()> {
-    for (name, factor) in &b.scaled {
-        if !factor.is_finite() || *factor < 0.0 {
-            return Err(invalid(
-                "link",
-                name,
-                format!("inertia scale factor {factor} is negative or not finite"),
-            ));
-        }
+/// An edit of a link's inertia, applied at build time.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum LinkEdit {
+    /// [`ModelBuilder::scale_link_inertia`].
+    Scale(f64),
+    /// [`ModelBuilder::set_link_inertia`].
+    Set(Option<LinkInertia>),
+}
+
+/// Applies the [`LinkEdit`]s to the link list, in order.
+fn apply_link_edits(b: &mut ModelBuilder) -> Result<()> {
+    for (name, edit) in &b.link_edits {
         let Some((_, li)) = b.links.iter_mut().find(|(n, _)| n == name) else {
             return Err(Error::UnknownName {
                 kind: "link",
                 name: name.clone(),
             });
         };
-        match li {
-            Some(li) => *li = li.scaled(*factor),
-            None => return Err(invalid("link", name, "is massless: nothing to scale")),
+        match (edit, li) {
+            (LinkEdit::Set(new), li) => *li = *new,
+            (LinkEdit::Scale(factor), _) if !factor.is_finite() || *factor < 0.0 => {
+                return Err(invalid(
+                    "link",
+                    name,
+                    format!("inertia scale factor {factor} is negative or not finite"),
+                ))
+            }
+            (LinkEdit::Scale(factor), Some(li)) => *li = li.scaled(*factor),
+            (LinkEdit::Scale(_), None) => {
+                return Err(invalid("link", name, "is massless: nothing to scale"))
+            }
         }
     }
     Ok(())

@@ -217,10 +217,23 @@ impl Model {
         self.gravity
     }
 
-    /// A copy of the model with another gravity vector.
+    /// A copy of the model with another gravity vector (kept by [`Model::to_builder`]).
     pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
         self.gravity = g;
+        if let Some(src) = self.source.as_deref_mut() {
+            src.gravity = Some(g);
+        }
         self
+    }
+
+    /// Velocity limits in coordinate order (`+inf` where the URDF gives none).
+    pub fn velocity_limits(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.joints.iter().map(|j| j.limits.velocity)
+    }
+
+    /// Effort (force or torque) limits in coordinate order (`+inf` where none is given).
+    pub fn effort_limits(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.joints.iter().map(|j| j.limits.effort)
     }
 
     /// Lower position limits in coordinate order (`-inf` for continuous joints).
