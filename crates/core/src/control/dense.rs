@@ -119,42 +119,6 @@ pub(crate) fn sym_eigen(a: &Matrix6<f64>, m: usize, vals: &mut [f64; 6], vecs: &
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn kernels_agree_with_nalgebra() {
-        let mut a = Matrix6::<f64>::zeros();
-        for i in 0..6 {
-            for j in 0..6 {
-                a[(i, j)] = ((i * 7 + j * 3) % 5) as f64 * 0.1 + if i == j { 3.0 } else { 0.0 };
-            }
-        }
-        let a = (a + a.transpose()) * 0.5;
-        for m in 1..=6 {
-            let am = a.view((0, 0), (m, m)).clone_owned();
-            let mut l = Matrix6::zeros();
-            assert!(cholesky(&a, m, &mut l).is_some());
-            let mut inv = Matrix6::zeros();
-            cholesky_inverse(&l, m, &mut inv);
-            let prod = &am * inv.view((0, 0), (m, m));
-            assert!((prod - nalgebra::DMatrix::<f64>::identity(m, m)).amax() < 1e-12);
-            let mut vals = [0.0; 6];
-            let mut vecs = Matrix6::zeros();
-            sym_eigen(&a, m, &mut vals, &mut vecs);
-            let reference = nalgebra::SymmetricEigen::new(am.clone()).eigenvalues;
-            let mut r: Vec<f64> = reference.iter().copied().collect();
-            r.sort_by(|x, y| y.total_cmp(x));
-            for k in 0..m {
-                assert!((vals[k] - r[k]).abs() < 1e-12, "m={m} k={k}");
-                let v = vecs.view((0, k), (m, 1)).clone_owned();
-                assert!((&am * &v - &v * vals[k]).amax() < 1e-11);
-            }
-        }
-    }
-}
-
 /// Cholesky `a = L Lᵀ` of a square matrix of any size into the lower triangle of `l`
 /// (same size, upper triangle zeroed): `false` when a pivot is not positive. No
 /// allocation.
@@ -225,6 +189,42 @@ pub(crate) fn small_gemm<SA, SB>(
                 s += a[(i, t)] * b[(t, j)];
             }
             out[(i, j)] = s + beta * out[(i, j)];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernels_agree_with_nalgebra() {
+        let mut a = Matrix6::<f64>::zeros();
+        for i in 0..6 {
+            for j in 0..6 {
+                a[(i, j)] = ((i * 7 + j * 3) % 5) as f64 * 0.1 + if i == j { 3.0 } else { 0.0 };
+            }
+        }
+        let a = (a + a.transpose()) * 0.5;
+        for m in 1..=6 {
+            let am = a.view((0, 0), (m, m)).clone_owned();
+            let mut l = Matrix6::zeros();
+            assert!(cholesky(&a, m, &mut l).is_some());
+            let mut inv = Matrix6::zeros();
+            cholesky_inverse(&l, m, &mut inv);
+            let prod = &am * inv.view((0, 0), (m, m));
+            assert!((prod - nalgebra::DMatrix::<f64>::identity(m, m)).amax() < 1e-12);
+            let mut vals = [0.0; 6];
+            let mut vecs = Matrix6::zeros();
+            sym_eigen(&a, m, &mut vals, &mut vecs);
+            let reference = nalgebra::SymmetricEigen::new(am.clone()).eigenvalues;
+            let mut r: Vec<f64> = reference.iter().copied().collect();
+            r.sort_by(|x, y| y.total_cmp(x));
+            for k in 0..m {
+                assert!((vals[k] - r[k]).abs() < 1e-12, "m={m} k={k}");
+                let v = vecs.view((0, k), (m, 1)).clone_owned();
+                assert!((&am * &v - &v * vals[k]).amax() < 1e-11);
+            }
         }
     }
 }
