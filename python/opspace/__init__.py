@@ -13,6 +13,7 @@ are new float64 NumPy arrays (copies). ``q``, ``v``, ``a``, ``tau`` follow
 
 from . import types
 from ._native import (
+    AssumptionError,
     Controller,
     DimensionError,
     Error,
@@ -30,6 +31,7 @@ from ._native import (
 )
 
 __all__ = [
+    "AssumptionError",
     "Controller",
     "DimensionError",
     "Error",

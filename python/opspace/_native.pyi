@@ -9,10 +9,13 @@ from typing import final
 
 from opspace.types import (
     Diagnostics,
+    InertiaPolicy,
+    LinkInertia,
     Mimic,
     OperationalSpace,
     Projector,
     Reference,
+    Regularization,
     Scenario,
     Theorem1Statistics,
 )
@@ -27,6 +30,7 @@ __all__ = [
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
+    "AssumptionError",
     "DimensionError",
     "Error",
     "MacroMini",
@@ -38,76 +42,242 @@ __all__ = [
     "_controller",
     "_internal_panic_for_tests",
     "_macro_mini_result",
+    "_model_from_recipe",
 ]
 
-class Error(Exception): ...
-class UrdfError(Error): ...
-class SingularError(Error): ...
-class DimensionError(Error, ValueError): ...
-class UnknownNameError(Error, LookupError): ...
+class Error(Exception):
+    """Base class of every opspace error."""
+class UrdfError(Error):
+    """A URDF or model description problem; the message names the element."""
+class SingularError(Error):
+    """A singular mass matrix or operational-space task."""
+class DimensionError(Error, ValueError):
+    """A wrong shape or length, or a NaN/inf input."""
+class UnknownNameError(Error, LookupError):
+    """A frame, joint or link name that the model does not have."""
+class AssumptionError(Error, ValueError):
+    """The model or task does not meet an analysis's assumptions (the macro/mini analysis: n_M >= 1, n_m = m, a serial macro/mini chain carrying the point)."""
 
 @final
 class Model:
+    """A robot model (immutable description plus its workspace).
+
+    >>> import opspace
+    >>> m = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
+    >>> m.dof
+    9
+    """
     @staticmethod
     def from_urdf(
         path: Union[str, PathLike[str]],
         locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
         mimic: Mimic = "independent",
         floating_base: bool = False,
-    ) -> Model: ...
+        inertia: InertiaPolicy = "warn",
+    ) -> Model:
+        """Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
+        `mimic`: "independent" (default), "lock" or "refuse"; `floating_base`: carry the
+        root link on six joints (x, y, z, yaw, pitch, roll) instead of fixing it;
+        `inertia`: "warn" (default: accept inertias that break the triangle inequality
+        or have a negative principal moment, with a warning) or "refuse".
+        """
     @staticmethod
     def from_urdf_string(
         text: str,
         locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
         mimic: Mimic = "independent",
         floating_base: bool = False,
-    ) -> Model: ...
+        inertia: InertiaPolicy = "warn",
+    ) -> Model:
+        """Loads a URDF from its text (same options as `from_urdf`)."""
     @property
-    def dof(self) -> int: ...
+    def dof(self) -> int:
+        """Number of degrees of freedom."""
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """Robot name."""
     @property
-    def joint_names(self) -> list[str]: ...
+    def joint_names(self) -> list[str]:
+        """Joint names in coordinate order."""
     @property
-    def frame_names(self) -> list[str]: ...
+    def frame_names(self) -> list[str]:
+        """Frame (link) names."""
     @property
-    def lower_limits(self) -> _F64: ...
+    def lower_limits(self) -> _F64:
+        """Lower position limits (-inf for continuous joints)."""
     @property
-    def upper_limits(self) -> _F64: ...
+    def upper_limits(self) -> _F64:
+        """Upper position limits (+inf for continuous joints)."""
     @property
-    def warnings(self) -> list[str]: ...
-    def neutral(self) -> _F64: ...
-    def mid_range(self) -> _F64: ...
-    def integrate(self, q: _ArrayLike, v: _ArrayLike, dt: float = 1.0) -> _F64: ...
-    def difference(self, q0: _ArrayLike, q1: _ArrayLike) -> _F64: ...
-    def random_configuration(self, seed: int) -> _F64: ...
+    def velocity_limits(self) -> _F64:
+        """Velocity limits (rad/s or m/s; +inf where the URDF gives none)."""
+    @property
+    def effort_limits(self) -> _F64:
+        """Effort limits (N·m or N; +inf where the URDF gives none)."""
+    @property
+    def gravity_vector(self) -> _F64:
+        """Gravity acceleration in the world frame (m/s²)."""
+    @property
+    def link_inertias(self) -> dict[str, LinkInertia]:
+        """The URDF links' mass properties as described (before fixed links are merged):
+        `{link: {"mass", "com", "inertia"}}`, massless links omitted; `com` in the link
+        frame, `inertia` about the centre of mass in link axes.
+        """
+    def body_inertias(self) -> list[LinkInertia]:
+        """The moving bodies' mass properties, one per joint in coordinate order (each the
+        links welded to that joint's child, merged): a list of `{"mass", "com",
+        "inertia"}` in the body frame (its z axis along the joint axis).
+        """
+    def with_gravity(self, g: _ArrayLike) -> Model:
+        """A new model with gravity `g` (m/s², world frame): e.g. `[0, 0, 0]` to study the
+        inertial terms alone.
+        """
+    def subtree(self, joint: str) -> Model:
+        """The sub-robot from joint `joint` on, its base (the joint's parent link) held
+        fixed and taken as the world frame: for a macro/mini system, the mini alone
+        (paper Eq. 3, `A₂₂ = A_m`). Its joints keep their names and order.
+        """
+    def with_link_inertia(
+        self, link: str, mass: float, com: _ArrayLike | None = None, inertia: _ArrayLike | None = None
+    ) -> Model:
+        """A new model with the mass properties of URDF link `link` replaced: `mass` (kg),
+        `com` (m, link frame) and `inertia` (3×3, kg·m², about the centre of mass in the
+        link frame); `mass=0` with no `com`/`inertia` makes it massless. Checked like a
+        URDF inertia. A sub-model (`subtree`) keeps no description to rebuild from: edit
+        the whole model first, then take the subtree.
+        """
+    @property
+    def warnings(self) -> list[str]:
+        """Problems found while loading that did not prevent it."""
+    def neutral(self) -> _F64:
+        """The zero configuration whatever the limits (Pinocchio's `neutral`)."""
+    def mid_range(self) -> _F64:
+        """Mid-range configuration (0 for unbounded joints)."""
+    def integrate(self, q: _ArrayLike, v: _ArrayLike, dt: float = 1.0) -> _F64:
+        """`q ⊕ v·dt` (Pinocchio's `integrate(model, q, v·dt)`)."""
+    def difference(self, q0: _ArrayLike, q1: _ArrayLike) -> _F64:
+        """`q1 ⊖ q0`: the `v` with `q0 ⊕ v = q1` (shortest rotation for continuous joints)."""
+    def random_configuration(self, seed: int) -> _F64:
+        """A configuration drawn uniformly within the position limits (joints without limits,
+        or with a range of 1000 or more, in [-π, π)), from a generator seeded by `seed`:
+        the same seed gives the same configuration, here and in Rust
+        (`Model::random_configuration` with `SmallRng::seed_from_u64(seed)`).
+        """
     def __copy__(self) -> Model: ...
     def __deepcopy__(self, memo: Any) -> Model: ...
-    def joint_index(self, name: str) -> int: ...
-    def frame_pose(self, q: _ArrayLike, frame: str) -> _F64: ...
+    def joint_index(self, name: str) -> int:
+        """Index of a joint in the coordinate vector."""
+    def frame_pose(self, q: _ArrayLike, frame: str) -> _F64:
+        """(4, 4) homogeneous pose of `frame` in the base frame at `q`."""
     def jacobian(
         self, q: _ArrayLike, frame: str, offset: _ArrayLike | None = None, reference: Reference = "world_aligned"
-    ) -> _F64: ...
-    def jdot_qdot(self, q: _ArrayLike, v: _ArrayLike, frame: str, offset: _ArrayLike | None = None) -> _F64: ...
-    def mass_matrix(self, q: _ArrayLike) -> _F64: ...
-    def rnea(self, q: _ArrayLike, v: _ArrayLike, a: _ArrayLike) -> _F64: ...
-    def gravity(self, q: _ArrayLike) -> _F64: ...
-    def nonlinear_effects(self, q: _ArrayLike, v: _ArrayLike) -> _F64: ...
-    def bias_forces(self, q: _ArrayLike, v: _ArrayLike) -> _F64: ...
-    def aba(self, q: _ArrayLike, v: _ArrayLike, tau: _ArrayLike) -> _F64: ...
+    ) -> _F64:
+        """(6, dof) Jacobian `[v; ω]` of the point at `offset` (frame axes) from `frame`;
+        `reference`: "world_aligned" (the basic Jacobian J_O, default), "local", "world".
+        """
+    def jdot_qdot(self, q: _ArrayLike, v: _ArrayLike, frame: str, offset: _ArrayLike | None = None) -> _F64:
+        """(6,) `J̇ q̇` of the point, world axes: its classical acceleration at q̈ = 0."""
+    def mass_matrix(self, q: _ArrayLike) -> _F64:
+        """(dof, dof) joint-space kinetic energy matrix A(q) (CRBA)."""
+    def rnea(self, q: _ArrayLike, v: _ArrayLike, a: _ArrayLike) -> _F64:
+        """Inverse dynamics τ = A q̈ + b + g (RNEA)."""
+    def gravity(self, q: _ArrayLike) -> _F64:
+        """Gravity forces g(q)."""
+    def nonlinear_effects(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
+        """b(q, q̇) + g(q)."""
+    def bias_forces(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
+        """Coriolis and centrifugal forces b(q, q̇)."""
+    def aba(self, q: _ArrayLike, v: _ArrayLike, tau: _ArrayLike) -> _F64:
+        """Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA)."""
+    def solve(self, q: _ArrayLike, x: _ArrayLike) -> _F64:
+        """`A(q)⁻¹ x` through the tree-sparse factor of `A` (no inverse formed): `x` of shape
+        (dof,) or (dof, k), the result the same shape.
+        """
+    def mass_matrix_inverse(self, q: _ArrayLike) -> _F64:
+        """The explicit inverse `A(q)⁻¹` (dof, dof); prefer `solve` for products."""
+    def kinetic_energy(self, q: _ArrayLike, v: _ArrayLike) -> float:
+        """Kinetic energy (J) at `(q, v)`, summed body by body (equal to `½ vᵀ A(q) v`)."""
+    def potential_energy(self, q: _ArrayLike) -> float:
+        """Potential energy (J) in the model's gravity field, `−Σ mₖ gᵀ p_cₖ` (zero at the
+        world origin), whose gradient is `gravity(q)`.
+        """
     def task_inertia(
-        self, q: _ArrayLike, frame: str, position_only: bool = False, offset: _ArrayLike | None = None
-    ) -> _F64: ...
+        self,
+        q: _ArrayLike,
+        frame: str,
+        position_only: bool = False,
+        offset: _ArrayLike | None = None,
+        regularization: Regularization | None = None,
+    ) -> _F64:
+        """Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame` (kg on linear rows, kg·m² on angular rows): (6, 6),
+        or (3, 3) with position_only=True. `offset`: the point in `frame`'s axes (m).
+        `regularization`: None (a singular task raises SingularError), ("damped", δ):
+        Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
+        below rel_tol·max get zero inertia.
+        """
     def operational_space(
-        self, q: _ArrayLike, v: _ArrayLike, frame: str, position_only: bool = False, offset: _ArrayLike | None = None
-    ) -> OperationalSpace: ...
+        self,
+        q: _ArrayLike,
+        v: _ArrayLike,
+        frame: str,
+        position_only: bool = False,
+        offset: _ArrayLike | None = None,
+        regularization: Regularization | None = None,
+    ) -> OperationalSpace:
+        """Every operational-space quantity at `frame` in one call: a dict of arrays
+        `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p` (paper Eq. 6–12: `Λ`, the
+        dynamically consistent inverse `J̄ = A⁻¹JᵀΛ`, `Nᵀ = I − JᵀJ̄ᵀ`, `μ = J̄ᵀb − ΛJ̇q̇`,
+        `p = J̄ᵀg`). `regularization` as in `task_inertia`.
+        """
     def effective_mass(
         self, q: _ArrayLike, frame: str, direction: _ArrayLike, offset: _ArrayLike | None = None
-    ) -> tuple[float, float]: ...
+    ) -> tuple[float, float]:
+        """Effective masses (kg) at the point along `direction` (world, translational):
+        `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task (m = 3): the mass
+        felt moving the point along `u` with its orientation free, and the mass a push
+        along `u` meets. `MacroMini.effective_masses` uses the pose task (m = 6), whose
+        moving mass holds the orientation too and so is at least this one; the pushed
+        masses are equal (Λ⁻¹'s translational block is the same for both tasks).
+        """
     def inertia_ellipsoid(
         self, q: _ArrayLike, frame: str, rotational: bool = False, offset: _ArrayLike | None = None
-    ) -> tuple[_F64, _F64]: ...
-    def mass_matrix_batch(self, qs: _ArrayLike) -> _F64: ...
+    ) -> tuple[_F64, _F64]:
+        """Principal values (largest first) and axes (columns) of the translational or
+        rotational block of Λ at `frame` (pose task): `(values (3,), axes (3, 3))`.
+        """
+    def mass_matrix_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """A(q) for each row of `qs` (N, dof) → (N, dof, dof)."""
+    def gravity_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """g(q) for each row of `qs` (N, dof) → (N, dof)."""
+    def rnea_batch(self, qs: _ArrayLike, vs: _ArrayLike, accs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """Inverse dynamics τ = A q̈ + b + g for each row of `qs`, `vs`, `accs` (N, dof)
+        → (N, dof).
+        """
+    def aba_batch(self, qs: _ArrayLike, vs: _ArrayLike, taus: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA) for each row of `qs`, `vs`, `taus`
+        (N, dof) → (N, dof).
+        """
+    def frame_pose_batch(self, qs: _ArrayLike, frame: str, out: _F64 | None = None) -> _F64:
+        """The (4, 4) pose of `frame` for each row of `qs` (N, dof) → (N, 4, 4)."""
+    def jacobian_batch(
+        self,
+        qs: _ArrayLike,
+        frame: str,
+        offset: _ArrayLike | None = None,
+        reference: Reference = "world_aligned",
+        out: _F64 | None = None,
+    ) -> _F64:
+        """The (6, dof) Jacobian of `Model.jacobian` for each row of `qs` → (N, 6, dof)."""
+    def task_inertia_batch(
+        self,
+        qs: _ArrayLike,
+        frame: str,
+        position_only: bool = False,
+        offset: _ArrayLike | None = None,
+        regularization: Regularization | None = None,
+        out: _F64 | None = None,
+    ) -> _F64:
+        """Λ of `Model.task_inertia` for each row of `qs` → (N, m, m)."""
     def operational_space_batch(
         self,
         qs: _ArrayLike,
@@ -115,56 +285,113 @@ class Model:
         frame: str,
         position_only: bool = False,
         offset: _ArrayLike | None = None,
-    ) -> OperationalSpace: ...
+        regularization: Regularization | None = None,
+    ) -> OperationalSpace:
+        """The `operational_space` dict for each row of `qs`, `vs` (N, dof): the same keys,
+        each array with a leading N axis.
+        """
 
 @final
 class MacroMiniResult:
+    """The result of `MacroMini.analyze` (eigenvalues sorted largest first)."""
     @property
-    def lambda_o(self) -> _F64: ...
+    def lambda_o(self) -> _F64:
+        """Λ_O of the whole (m×m)."""
     @property
-    def lambda_m(self) -> _F64: ...
+    def lambda_m(self) -> _F64:
+        """Λ_m(O) of the mini alone, in its base axes."""
     @property
-    def lambda_m_world(self) -> _F64: ...
+    def lambda_m_world(self) -> _F64:
+        """Ω Λ_m(O) Ωᵀ (world axes)."""
     @property
-    def omega(self) -> _F64: ...
+    def omega(self) -> _F64:
+        """Ω (m×m)."""
     @property
-    def v_shift(self) -> _F64: ...
+    def v_shift(self) -> _F64:
+        """V (6×6)."""
     @property
-    def a_bar_c(self) -> _F64: ...
+    def a_bar_c(self) -> _F64:
+        """Ā_C (n×n)."""
     @property
-    def lambda_bar_c(self) -> _F64: ...
+    def lambda_bar_c(self) -> _F64:
+        """Λ̄_C (m×m)."""
     @property
-    def lambda_bar_c_norm(self) -> float: ...
+    def lambda_bar_c_norm(self) -> float:
+        """‖Λ̄_C‖."""
     @property
-    def eig_o(self) -> _F64: ...
+    def eig_o(self) -> _F64:
+        """λ_k(Λ_O)."""
     @property
-    def eig_m(self) -> _F64: ...
+    def eig_m(self) -> _F64:
+        """λ_k(Λ_m(O))."""
     @property
-    def ratios(self) -> _F64: ...
+    def ratios(self) -> _F64:
+        """λ_k(Λ_O)/λ_k(Λ_m(O))."""
     @property
-    def lower_bounds(self) -> _F64: ...
+    def lower_bounds(self) -> _F64:
+        """Theorem 1's lower bounds."""
     @property
-    def eq5_residual(self) -> float: ...
+    def eq5_residual(self) -> float:
+        """Eq. 5 residual."""
     @property
-    def a22_residual(self) -> float: ...
+    def a22_residual(self) -> float:
+        """‖A₂₂ − A_m‖/‖A_m‖."""
     @property
-    def eq1_residual(self) -> float: ...
+    def eq1_residual(self) -> float:
+        """Eq. 1 residual."""
 
 @final
 class MacroMini:
+    """The macro/mini analysis of the paper's §3.
+
+    >>> mm = opspace.MacroMini(model, frame="tool", split="mini_joint1")
+    >>> r = mm.analyze(model.mid_range())
+    >>> bool((r.ratios <= 1 + 1e-9).all())
+    True
+    """
     def __new__(
         cls, model: Model, frame: str, split: str, position_only: bool = False, offset: _ArrayLike | None = None
     ) -> MacroMini: ...
     @property
-    def n_macro(self) -> int: ...
+    def n_macro(self) -> int:
+        """n_M."""
     @property
-    def n_mini(self) -> int: ...
-    def analyze(self, q: _ArrayLike) -> MacroMiniResult: ...
-    def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]: ...
-    def sample_theorem1(self, samples: int, seed: int = 1) -> Theorem1Statistics: ...
+    def n_mini(self) -> int:
+        """n_m."""
+    def analyze(self, q: _ArrayLike) -> MacroMiniResult:
+        """Every quantity of §3 at `q`."""
+    def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]:
+        """After `analyze`: `(whole_moving, whole_pushed, mini_moving, mini_pushed)` effective
+        masses along the world direction.
+        """
+    def sample_theorem1(self, samples: int, seed: int = 1) -> Theorem1Statistics:
+        """Theorem 1 over `samples` random configurations within the limits (seeded): a
+        dict with `samples, analyzed, singular, min_ratio, max_ratio, min_margin,
+        max_eq5_residual` and `ratio_stats` (per direction `k`: `min, median, max,
+        share_bound_tight`). The same numbers as `opspace inertia --samples`.
+        """
 
 @final
 class Controller:
+    """The operational-space controller with dextrous dynamic coordination (paper §4):
+    Γ = Jᵀ(Λ F* + μ + p) + Nᵀ Γ₀, with F* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e.
+
+    Units (SI): positions in m, rotations as 3×3 matrices, velocities [v (m/s); ω
+    (rad/s)] and accelerations [m/s²; rad/s²] in world axes; the orientation error e is
+    the rotation vector of R_d Rᵀ (rad). `gains` are natural frequencies ω (rad/s) of
+    the decoupled unit-mass error dynamics, critically damped: K_p = ω² (1/s²),
+    K_v = 2ω (1/s). The torques Γ are in N·m (N for prismatic joints). Null-space
+    objective gains, for revolute joints (m for rad on prismatic ones): `add_dextrous`
+    k_d of V = k_d Σ(qᵢ − midᵢ)² and `add_posture` k_p of V = ½k_p|q − q_ref|² in
+    N·m/rad² (1/s² when mass_weighted), `add_damping` k_v of Γ = −k_v q̇ in N·m·s/rad
+    (1/s when mass_weighted), `add_joint_limits` η of V = ½η(1/ρ − 1/ρ₀)² in N·m·rad²
+    with `influence` ρ₀ in rad. Every setting can be changed between steps (`set_gains`,
+    `set_objective_gain`, `set_posture_reference`, `set_regularization`).
+
+    >>> ctl = opspace.Controller(model, "tool", gains=(15.0, 15.0))
+    >>> ctl.add_dextrous(list(range(3, 9)), 100.0)
+    >>> tau = ctl.step(q, v, position, rotation)
+    """
     def __new__(
         cls,
         model: Model,
@@ -175,11 +402,29 @@ class Controller:
         projector: Projector = "consistent",
         damping: float | None = None,
     ) -> Controller: ...
-    def add_dextrous(self, joints: Sequence[int], gain: float, mass_weighted: bool = False) -> None: ...
-    def add_joint_limits(self, gain: float, influence: float) -> None: ...
-    def add_damping(self, gain: float, mass_weighted: bool = True) -> None: ...
-    def add_posture(self, reference: _ArrayLike, gain: float) -> None: ...
-    def monitor_joints(self, joints: Sequence[int]) -> None: ...
+    def add_dextrous(self, joints: Sequence[int], gain: float, mass_weighted: bool = False) -> None:
+        """Adds the dextrous potential of Eq. 14 over `joints` (indices)."""
+    def add_joint_limits(self, gain: float, influence: float) -> None:
+        """Adds joint-limit avoidance (acting within `influence` of a limit)."""
+    def add_damping(self, gain: float, mass_weighted: bool = True) -> None:
+        """Adds joint damping −k q̇ (−k A q̇ when mass_weighted)."""
+    def add_posture(self, reference: _ArrayLike, gain: float) -> None:
+        """Adds attraction to a posture."""
+    def monitor_joints(self, joints: Sequence[int]) -> None:
+        """Joints whose distance to mid-range the diagnostics report."""
+    def set_gains(self, position: float, orientation: float) -> None:
+        """Changes the task gains between steps: natural frequencies (rad/s) of the position
+        and orientation errors, critically damped (K_p = ω², K_v = 2ω). No allocation on
+        the Rust side.
+        """
+    def set_objective_gain(self, index: int, gain: float) -> None:
+        """Changes the gain of null-space objective `index` (in the order they were added)."""
+    def set_posture_reference(self, index: int, reference: _ArrayLike) -> None:
+        """Changes the reference configuration of posture objective `index`."""
+    def set_regularization(self, regularization: Regularization | None = None) -> None:
+        """Changes how Λ is formed near singularities: None, ("damped", δ) or
+        ("truncated", rel_tol), as `Model.task_inertia`'s `regularization`.
+        """
     def step(
         self,
         q: _ArrayLike,
@@ -189,36 +434,67 @@ class Controller:
         velocity: _ArrayLike | None = None,
         acceleration: _ArrayLike | None = None,
         extra: _ArrayLike | None = None,
-    ) -> _F64: ...
+    ) -> _F64:
+        """One control step: the joint torques Γ toward the target pose (and twist,
+        acceleration `[v; ω]`, world axes); `extra` is added to Γ₀ before projection.
+        """
     @property
-    def diagnostics(self) -> Diagnostics: ...
+    def diagnostics(self) -> Diagnostics:
+        """Diagnostics of the last step."""
 
 @final
 class Testbed:
+    """The rapier testbed: the same model simulated under joint torques."""
     def __new__(cls, model: Model, dt: float = 1e-3, limits: bool = False) -> Testbed: ...
-    def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None: ...
-    def step(self, tau: _ArrayLike) -> None: ...
+    def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None:
+        """Sets joint positions and velocities."""
+    def step(self, tau: _ArrayLike) -> None:
+        """One step under joint torques."""
     @property
-    def q(self) -> _F64: ...
+    def q(self) -> _F64:
+        """Joint positions."""
     @property
-    def qd(self) -> _F64: ...
+    def qd(self) -> _F64:
+        """Joint velocities."""
     @property
-    def time(self) -> float: ...
+    def time(self) -> float:
+        """Simulated time."""
 
 def scenario_dynamic_consistency(
     model: Model, frame: str, duration: float = 2.0, amplitude: float = 20.0, dt: float = 1e-3
-) -> Scenario: ...
+) -> Scenario:
+    """Testbed scenario 1: null-space torques through Nᵀ against I − JᵀJ⁺ᵀ while the end
+    effector follows a circle (see `opspace::sim::scenarios::dynamic_consistency`).
+    """
 def scenario_dextrous_coordination(
     model: Model, frame: str, first_mini_joint: str, displacement: _ArrayLike, duration: float = 3.0, k_d: float = 100.0
-) -> Scenario: ...
-def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: _ArrayLike) -> Scenario: ...
+) -> Scenario:
+    """Testbed scenario 2: dextrous coordination along a line, with and without V_dextrous."""
+def scenario_effective_mass(model: Model, frame: str, first_mini_joint: str, q: _ArrayLike) -> Scenario:
+    """Testbed scenario 3: effective mass measured by pushing, against the predictions."""
 def scenario_prismatic_sweep(
     model: Model, frame: str, first_mini_joint: str, factors: Sequence[float], macro_prefix: str = "macro_"
-) -> Scenario: ...
+) -> Scenario:
+    """Testbed scenario 4: the six-prismatic structure with its macro links' masses and
+    inertias (links named `macro_prefix…`) scaled by each factor: measured effective
+    masses against the mini's.
+    """
 def _internal_panic_for_tests() -> None:
-    """Raises the error a Rust panic becomes (for the test that none reaches Python as
-    PanicException)."""
+    """A deliberate panic inside an entry point, for the test that no panic reaches Python
+    as `PanicException`.
+    """
 def _macro_mini_result(state: Mapping[str, Any]) -> MacroMiniResult:
-    """A MacroMiniResult from the fields of its pickle."""
+    """A `MacroMiniResult` from the fields its pickle holds."""
 def _controller(model: Model, args: tuple[Any, ...], steps: Sequence[tuple[str, Sequence[int], Sequence[float], bool]]) -> Controller:
-    """A Controller from its pickle: the constructor's arguments and the configuring calls."""
+    """A `Controller` from what its pickle holds: the constructor's arguments and the
+    configuring calls, replayed in order.
+    """
+def _model_from_recipe(
+    text: str,
+    locked: Mapping[str, float],
+    mimic: str,
+    floating: bool,
+    inertia: str,
+    edits: Sequence[tuple[Any, ...]],
+) -> Model:
+    """A model from its pickle: the URDF text, the options and the edits."""

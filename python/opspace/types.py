@@ -21,6 +21,22 @@ Mimic = Literal["independent", "lock", "refuse"]
 #: The null-space projector of the controller: ``consistent`` (Nᵀ = I − Jᵀ J̄ᵀ) or
 #: ``pseudoinverse`` (I − Jᵀ J⁺ᵀ, for comparison).
 Projector = Literal["consistent", "pseudoinverse"]
+#: What the loader does with an inertia that breaks the triangle inequality or has a
+#: negative principal moment: accept it with a warning, or refuse the model.
+InertiaPolicy = Literal["warn", "refuse"]
+#: How Λ is formed near a singularity: ``("damped", δ)`` gives Λ = (Λ⁻¹ + δ²I)⁻¹
+#: (δ² in units of Λ⁻¹: 1/kg on linear rows), ``("truncated", rel_tol)`` gives zero
+#: inertia to the directions whose Λ⁻¹ eigenvalue is below rel_tol·max. ``None`` (the
+#: default where it is accepted) raises SingularError instead.
+Regularization = tuple[Literal["damped", "truncated"], float]
+
+
+class LinkInertia(TypedDict):
+    """Mass properties of a link or body (``Model.link_inertias``, ``body_inertias``)."""
+
+    mass: float  # kg
+    com: F64  # (3,) centre of mass, m, in the link (or body) frame
+    inertia: F64  # (3, 3) kg·m², about the centre of mass, link (or body) axes
 
 
 class OperationalSpace(TypedDict):

@@ -1,69 +1,369 @@
-//! The batch methods of `opspace.Model`: one call over the N rows of a configuration
-//! array, the GIL released and the rows spread over all cores (rayon), each worker with
-//! its own workspace; results are written into one buffer per output array.
+//! The batch methods of `opspace.Model`: one call over the N rows of configuration
+//! (and velocity, acceleration, torque) arrays, with the GIL released and the rows
+//! spread over all cores (rayon), each worker with its own workspace. Every result has
+//! a leading N axis on the single call's; each is written straight into its NumPy
+//! array, which may be the caller's (`out=`, reused across calls). A failing row is
+//! named in the error.
 
-use numpy::ndarray::{Array3, ArrayD};
-use numpy::{IntoPyArray, PyArray3};
+use numpy::ndarray::Array2;
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use opspace::control::OpSpace;
-use opspace::nalgebra::{Dim, Matrix, RawStorage};
+use opspace::nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use opspace::{self as ops, Data, Error};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::convert::{mat2, point};
-use crate::errors::dim_err;
-use crate::errors::{map_err, map_row_err};
+use crate::convert::{mat2, point, reference, regularization};
+use crate::errors::{dim_err, map_err, map_row_err};
 use crate::model::PyModel;
 use crate::opspace::task;
 use crate::pool;
 
+/// The result array: a new one of `shape`, or the caller's `out`, which must be a
+/// writeable, C-contiguous float64 array of exactly that shape.
+fn output<'py>(
+    py: Python<'py>,
+    out: Option<&Bound<'py, PyAny>>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let Some(o) = out.filter(|o| !o.is_none()) else {
+        return Ok(PyArrayDyn::<f64>::zeros(py, shape, false));
+    };
+    let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
+        dim_err(format!(
+            "argument 'out' must be a float64 NumPy array of shape {shape:?}"
+        ))
+    })?;
+    if a.shape() != shape {
+        return Err(dim_err(format!(
+            "argument 'out' must have shape {shape:?}, got {:?}",
+            a.shape()
+        )));
+    }
+    if !a.is_c_contiguous() {
+        return Err(dim_err("argument 'out' must be C-contiguous".into()));
+    }
+    Ok(a.clone())
+}
+
+/// Runs `f(workspace, row, dst)` for each of the `count` rows, `dst` being row `row`'s
+/// `width` numbers of `out`: GIL released, rows spread over this process's pool in
+/// chunks of at least `min_len`, one workspace per worker made by `init`.
+fn for_rows<W, I, F>(
+    py: Python<'_>,
+    out: &Bound<'_, PyArrayDyn<f64>>,
+    count: usize,
+    min_len: usize,
+    init: I,
+    f: F,
+) -> PyResult<()>
+where
+    W: Send,
+    I: Fn() -> W + Send + Sync,
+    F: Fn(&mut W, usize, &mut [f64]) -> Result<(), Error> + Send + Sync,
+{
+    let mut rw = out.try_readwrite().map_err(|e| {
+        dim_err(format!(
+            "argument 'out' cannot be written (read-only or in use): {e}"
+        ))
+    })?;
+    let buf = rw
+        .as_slice_mut()
+        .map_err(|e| dim_err(format!("argument 'out': {e}")))?;
+    if count == 0 {
+        return Ok(());
+    }
+    let width = buf.len() / count;
+    let res: Result<(), (usize, Error)> = py.detach(|| {
+        if width == 0 {
+            // A model without joints: nothing to write, but every row still checked.
+            let mut w = init();
+            return (0..count).try_for_each(|row| f(&mut w, row, &mut []).map_err(|e| (row, e)));
+        }
+        pool::install(|| {
+            buf.par_chunks_mut(width)
+                .enumerate()
+                .with_min_len(min_len)
+                .try_for_each_init(&init, |w, (row, dst)| f(w, row, dst).map_err(|e| (row, e)))
+        })
+    });
+    res.map_err(map_row_err)
+}
+
+/// Row `row` of an (N, n) input.
+fn row(a: &Array2<f64>, row: usize) -> &[f64] {
+    let n = a.ncols();
+    &a.as_slice().expect("inputs are made contiguous")[row * n..(row + 1) * n]
+}
+
+/// The inputs `(name, array)` as (N, dof) arrays with the same N.
+fn same_rows(
+    model: &ops::Model,
+    inputs: &[(&str, &Bound<'_, PyAny>)],
+) -> PyResult<Vec<Array2<f64>>> {
+    let n = model.dof();
+    let arrays = inputs
+        .iter()
+        .map(|(name, x)| mat2(x, name, n))
+        .collect::<PyResult<Vec<_>>>()?;
+    if let Some((first, rest)) = arrays.split_first() {
+        for (a, (name, _)) in rest.iter().zip(&inputs[1..]) {
+            if a.nrows() != first.nrows() {
+                return Err(dim_err(format!(
+                    "{} has {} rows but {name} has {}",
+                    inputs[0].0,
+                    first.nrows(),
+                    a.nrows()
+                )));
+            }
+        }
+    }
+    Ok(arrays)
+}
+
+/// Writes a matrix row-major into `dst` from `at`, returning the position after it.
+fn put<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    dst: &mut [f64],
+    at: usize,
+    m: &Matrix<f64, R, C, S>,
+) -> usize {
+    let (r, c) = m.shape();
+    for i in 0..r {
+        for j in 0..c {
+            dst[at + i * c + j] = m[(i, j)];
+        }
+    }
+    at + r * c
+}
+
 #[pymethods]
 impl PyModel {
-    /// A(q) for each row of `qs` (N, dof) → (N, dof, dof); the GIL is released and the
-    /// rows are spread over all cores.
+    /// A(q) for each row of `qs` (N, dof) → (N, dof, dof).
+    #[pyo3(signature = (qs, out=None))]
     fn mass_matrix_batch<'py>(
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
-            let n = self.model.dof();
-            let qs = mat2(qs, "qs", n)?;
-            let count = qs.nrows();
-            let flat_q: Vec<f64> = qs.iter().copied().collect();
             let model = &*self.model;
-            let mut out = vec![0.0; count * n * n];
-            if n > 0 {
-                let res: Result<(), (usize, Error)> = py.detach(|| {
-                    pool::install(|| {
-                        out.par_chunks_mut(n * n)
-                            .zip(flat_q.par_chunks(n))
-                            .enumerate()
-                            .with_min_len(64)
-                            .try_for_each_init(
-                                || Data::new(model),
-                                |data, (row, (dst, q))| {
-                                    let a = ops::crba(model, data, q).map_err(|e| (row, e))?;
-                                    // A is symmetric: its column-major storage is its row-major one.
-                                    dst.copy_from_slice(a.as_slice());
-                                    Ok(())
-                                },
-                            )
-                    })
-                });
-                res.map_err(map_row_err)?;
-            }
-            Ok(Array3::from_shape_vec((count, n, n), out)
-                .map_err(|e| PyValueError::new_err(e.to_string()))?
-                .into_pyarray(py))
+            let n = model.dof();
+            let qs = mat2(qs, "qs", n)?;
+            let res = output(py, out, &[qs.nrows(), n, n])?;
+            for_rows(
+                py,
+                &res,
+                qs.nrows(),
+                64,
+                || Data::new(model),
+                |data, r, dst| {
+                    let a = ops::crba(model, data, row(&qs, r))?;
+                    // A is symmetric: its column-major storage is its row-major one.
+                    dst.copy_from_slice(a.as_slice());
+                    Ok(())
+                },
+            )?;
+            Ok(res)
+        })
+    }
+
+    /// g(q) for each row of `qs` (N, dof) → (N, dof).
+    #[pyo3(signature = (qs, out=None))]
+    fn gravity_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let n = model.dof();
+            let qs = mat2(qs, "qs", n)?;
+            let res = output(py, out, &[qs.nrows(), n])?;
+            for_rows(
+                py,
+                &res,
+                qs.nrows(),
+                128,
+                || Data::new(model),
+                |data, r, dst| {
+                    let g = ops::gravity_forces(model, data, row(&qs, r))?;
+                    dst.copy_from_slice(g.as_slice());
+                    Ok(())
+                },
+            )?;
+            Ok(res)
+        })
+    }
+
+    /// Inverse dynamics τ = A q̈ + b + g for each row of `qs`, `vs`, `accs` (N, dof)
+    /// → (N, dof).
+    #[pyo3(signature = (qs, vs, accs, out=None))]
+    fn rnea_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        vs: &Bound<'py, PyAny>,
+        accs: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let x = same_rows(model, &[("qs", qs), ("vs", vs), ("accs", accs)])?;
+            let (count, n) = (x[0].nrows(), model.dof());
+            let res = output(py, out, &[count, n])?;
+            for_rows(
+                py,
+                &res,
+                count,
+                128,
+                || Data::new(model),
+                |data, r, dst| {
+                    let t = ops::rnea(model, data, row(&x[0], r), row(&x[1], r), row(&x[2], r))?;
+                    dst.copy_from_slice(t.as_slice());
+                    Ok(())
+                },
+            )?;
+            Ok(res)
+        })
+    }
+
+    /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA) for each row of `qs`, `vs`, `taus`
+    /// (N, dof) → (N, dof).
+    #[pyo3(signature = (qs, vs, taus, out=None))]
+    fn aba_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        vs: &Bound<'py, PyAny>,
+        taus: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let x = same_rows(model, &[("qs", qs), ("vs", vs), ("taus", taus)])?;
+            let (count, n) = (x[0].nrows(), model.dof());
+            let res = output(py, out, &[count, n])?;
+            for_rows(
+                py,
+                &res,
+                count,
+                128,
+                || Data::new(model),
+                |data, r, dst| {
+                    let a = ops::aba(model, data, row(&x[0], r), row(&x[1], r), row(&x[2], r))?;
+                    dst.copy_from_slice(a.as_slice());
+                    Ok(())
+                },
+            )?;
+            Ok(res)
+        })
+    }
+
+    /// The (4, 4) pose of `frame` for each row of `qs` (N, dof) → (N, 4, 4).
+    #[pyo3(signature = (qs, frame, out=None))]
+    fn frame_pose_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        frame: &str,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let qs = mat2(qs, "qs", model.dof())?;
+            let id = model.frame_id(frame).map_err(map_err)?;
+            let res = output(py, out, &[qs.nrows(), 4, 4])?;
+            for_rows(
+                py,
+                &res,
+                qs.nrows(),
+                128,
+                || Data::new(model),
+                |data, r, dst| {
+                    ops::forward_kinematics(model, data, row(&qs, r))?;
+                    let (rot, p) = ops::frame_rotation_position(model, data, id);
+                    let at = put(dst, 0, &rot.fixed_view::<3, 3>(0, 0));
+                    debug_assert_eq!(at, 9);
+                    // Rows of [R p; 0 0 0 1].
+                    for i in (0..3).rev() {
+                        dst.copy_within(3 * i..3 * i + 3, 4 * i);
+                        dst[4 * i + 3] = p[i];
+                    }
+                    dst[12..16].copy_from_slice(&[0.0, 0.0, 0.0, 1.0]);
+                    Ok(())
+                },
+            )?;
+            Ok(res)
+        })
+    }
+
+    /// The (6, dof) Jacobian of `Model.jacobian` for each row of `qs` → (N, 6, dof).
+    #[pyo3(signature = (qs, frame, offset=None, reference="world_aligned", out=None))]
+    fn jacobian_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        frame: &str,
+        offset: Option<&Bound<'py, PyAny>>,
+        reference: &str,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let n = model.dof();
+            let qs = mat2(qs, "qs", n)?;
+            let p = point(model, frame, offset)?;
+            let rf = self::reference(reference)?;
+            let res = output(py, out, &[qs.nrows(), 6, n])?;
+            let init = || (Data::new(model), DMatrix::zeros(6, n));
+            for_rows(py, &res, qs.nrows(), 64, init, |(data, j), r, dst| {
+                ops::frame_jacobian(model, data, row(&qs, r), &p, rf, j)?;
+                put(dst, 0, j);
+                Ok(())
+            })?;
+            Ok(res)
+        })
+    }
+
+    /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m).
+    #[pyo3(signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn task_inertia_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        frame: &str,
+        position_only: bool,
+        offset: Option<&Bound<'py, PyAny>>,
+        regularization: Option<&Bound<'py, PyAny>>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let qs = mat2(qs, "qs", model.dof())?;
+            let p = point(model, frame, offset)?;
+            let proto = OpSpace::new(model, task(p, position_only))
+                .map_err(map_err)?
+                .with_regularization(self::regularization(regularization)?);
+            let m = proto.dim();
+            let res = output(py, out, &[qs.nrows(), m, m])?;
+            let init = || (Data::new(model), proto.clone());
+            for_rows(py, &res, qs.nrows(), 64, init, |(data, os), r, dst| {
+                os.compute_lambda(model, data, row(&qs, r))?;
+                put(dst, 0, &os.lambda());
+                Ok(())
+            })?;
+            Ok(res)
         })
     }
 
     /// The `operational_space` dict for each row of `qs`, `vs` (N, dof): the same keys,
-    /// stacked arrays with a leading N axis. GIL released, rows spread over all cores.
-    #[pyo3(signature = (qs, vs, frame, position_only=false, offset=None))]
+    /// each array with a leading N axis.
+    #[pyo3(signature = (qs, vs, frame, position_only=false, offset=None, regularization=None))]
+    #[allow(clippy::too_many_arguments)]
     fn operational_space_batch<'py>(
         &self,
         py: Python<'py>,
@@ -72,109 +372,79 @@ impl PyModel {
         frame: &str,
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
+        regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
-            let n = self.model.dof();
-            let qs = mat2(qs, "qs", n)?;
-            let vs = mat2(vs, "vs", n)?;
-            if qs.nrows() != vs.nrows() {
-                return Err(dim_err(format!(
-                    "qs has {} rows but vs has {}",
-                    qs.nrows(),
-                    vs.nrows()
-                )));
-            }
-            let p = point(&self.model, frame, offset)?;
-            let proto = OpSpace::new(&self.model, task(p, position_only)).map_err(map_err)?;
+            let model = &*self.model;
+            let n = model.dof();
+            let x = same_rows(model, &[("qs", qs), ("vs", vs)])?;
+            let count = x[0].nrows();
+            let p = point(model, frame, offset)?;
+            let proto = OpSpace::new(model, task(p, position_only))
+                .map_err(map_err)?
+                .with_regularization(self::regularization(regularization)?);
             let m = proto.dim();
-            let shapes: [(&str, Vec<usize>); 10] = [
-                ("A", vec![n, n]),
-                ("J", vec![m, n]),
-                ("Lambda", vec![m, m]),
-                ("Jbar", vec![n, m]),
-                ("NT", vec![n, n]),
-                ("b", vec![n]),
-                ("g", vec![n]),
-                ("jdot_qdot", vec![m]),
-                ("mu", vec![m]),
-                ("p", vec![m]),
+            let shapes: [(&str, &[usize]); 10] = [
+                ("A", &[n, n]),
+                ("J", &[m, n]),
+                ("Lambda", &[m, m]),
+                ("Jbar", &[n, m]),
+                ("NT", &[n, n]),
+                ("b", &[n]),
+                ("g", &[n]),
+                ("jdot_qdot", &[m]),
+                ("mu", &[m]),
+                ("p", &[m]),
             ];
+            // One (N, row) buffer of every output side by side, computed in parallel,
+            // then split into the ten arrays (a copy, small beside the computation).
             let row_len: usize = shapes
                 .iter()
                 .map(|(_, s)| s.iter().product::<usize>())
                 .sum();
-            let count = qs.nrows();
-            let model = &*self.model;
-            let mut rows = vec![0.0; count * row_len];
-            let (flat_q, flat_v): (Vec<f64>, Vec<f64>) =
-                (qs.iter().copied().collect(), vs.iter().copied().collect());
-            let res: Result<(), (usize, Error)> = py.detach(|| {
-                pool::install(|| {
-                    rows.par_chunks_mut(row_len.max(1))
-                        .zip(flat_q.par_chunks(n.max(1)).zip(flat_v.par_chunks(n.max(1))))
-                        .enumerate()
-                        .with_min_len(16)
-                        .try_for_each_init(
-                            || (Data::new(model), proto.clone()),
-                            |(data, os), (row, (dst, (q, v)))| {
-                                os.compute(model, data, q, v).map_err(|e| (row, e))?;
-                                let mut w = RowWriter { dst, at: 0 };
-                                w.matrix(data.mass_matrix());
-                                w.matrix(os.jacobian());
-                                w.matrix(&os.lambda());
-                                w.matrix(os.jbar());
-                                w.matrix(os.null_space_transpose());
-                                w.slice(os.bias().as_slice());
-                                w.slice(os.gravity().as_slice());
-                                w.slice(os.jdot_qdot());
-                                w.slice(os.mu());
-                                w.slice(os.p());
-                                Ok(())
-                            },
-                        )
-                })
-            });
-            res.map_err(map_row_err)?;
+            let all = output(py, None, &[count, row_len])?;
+            let init = || (Data::new(model), proto.clone());
+            for_rows(py, &all, count, 16, init, |(data, os), r, dst| {
+                os.compute(model, data, row(&x[0], r), row(&x[1], r))?;
+                let mut at = put(dst, 0, data.mass_matrix());
+                at = put(dst, at, os.jacobian());
+                at = put(dst, at, &os.lambda());
+                at = put(dst, at, os.jbar());
+                at = put(dst, at, os.null_space_transpose());
+                for s in [
+                    os.bias().as_slice(),
+                    os.gravity().as_slice(),
+                    os.jdot_qdot(),
+                    os.mu(),
+                    os.p(),
+                ] {
+                    dst[at..at + s.len()].copy_from_slice(s);
+                    at += s.len();
+                }
+                Ok(())
+            })?;
+            let all = all.readonly();
+            let all = all.as_slice().map_err(|e| dim_err(e.to_string()))?;
             let d = PyDict::new(py);
-            let mut offset_in_row = 0;
+            let mut start = 0;
             for (name, shape) in shapes {
                 let size: usize = shape.iter().product();
-                let mut flat = Vec::with_capacity(count * size);
-                for row in rows.chunks(row_len.max(1)).take(count) {
-                    flat.extend_from_slice(&row[offset_in_row..offset_in_row + size]);
-                }
-                offset_in_row += size;
                 let mut full = vec![count];
-                full.extend(shape);
-                let arr = ArrayD::from_shape_vec(full, flat)
-                    .map_err(|e| PyValueError::new_err(e.to_string()))?;
-                d.set_item(name, arr.into_pyarray(py))?;
+                full.extend_from_slice(shape);
+                let arr = PyArrayDyn::<f64>::zeros(py, full, false);
+                {
+                    let mut w = arr.readwrite();
+                    let dst = w.as_slice_mut().map_err(|e| dim_err(e.to_string()))?;
+                    if size > 0 {
+                        for (d, src) in dst.chunks_mut(size).zip(all.chunks(row_len)) {
+                            d.copy_from_slice(&src[start..start + size]);
+                        }
+                    }
+                }
+                start += size;
+                d.set_item(name, arr)?;
             }
             Ok(d)
         })
-    }
-}
-
-/// Writes matrices (row-major) and vectors one after the other into a row of the batch
-/// buffer.
-struct RowWriter<'a> {
-    dst: &'a mut [f64],
-    at: usize,
-}
-
-impl RowWriter<'_> {
-    fn matrix<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(&mut self, m: &Matrix<f64, R, C, S>) {
-        let (r, c) = m.shape();
-        for i in 0..r {
-            for j in 0..c {
-                self.dst[self.at + i * c + j] = m[(i, j)];
-            }
-        }
-        self.at += r * c;
-    }
-
-    fn slice(&mut self, s: &[f64]) {
-        self.dst[self.at..self.at + s.len()].copy_from_slice(s);
-        self.at += s.len();
     }
 }

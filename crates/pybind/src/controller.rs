@@ -16,7 +16,20 @@ use crate::errors::map_err;
 use crate::model::PyModel;
 use crate::opspace::task;
 
-/// The operational-space controller with dextrous dynamic coordination (paper §4).
+/// The operational-space controller with dextrous dynamic coordination (paper §4):
+/// Γ = Jᵀ(Λ F* + μ + p) + Nᵀ Γ₀, with F* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e.
+///
+/// Units (SI): positions in m, rotations as 3×3 matrices, velocities [v (m/s); ω
+/// (rad/s)] and accelerations [m/s²; rad/s²] in world axes; the orientation error e is
+/// the rotation vector of R_d Rᵀ (rad). `gains` are natural frequencies ω (rad/s) of
+/// the decoupled unit-mass error dynamics, critically damped: K_p = ω² (1/s²),
+/// K_v = 2ω (1/s). The torques Γ are in N·m (N for prismatic joints). Null-space
+/// objective gains, for revolute joints (m for rad on prismatic ones): `add_dextrous`
+/// k_d of V = k_d Σ(qᵢ − midᵢ)² and `add_posture` k_p of V = ½k_p|q − q_ref|² in
+/// N·m/rad² (1/s² when mass_weighted), `add_damping` k_v of Γ = −k_v q̇ in N·m·s/rad
+/// (1/s when mass_weighted), `add_joint_limits` η of V = ½η(1/ρ − 1/ρ₀)² in N·m·rad²
+/// with `influence` ρ₀ in rad. Every setting can be changed between steps (`set_gains`,
+/// `set_objective_gain`, `set_posture_reference`, `set_regularization`).
 ///
 /// >>> ctl = opspace.Controller(model, "tool", gains=(15.0, 15.0))
 /// >>> ctl.add_dextrous(list(range(3, 9)), 100.0)
@@ -71,6 +84,34 @@ impl PyController {
                 self.with(|c| Ok(c.with_objective(o)))?;
             }
             "monitor" => self.with(|c| c.monitor_joints(&model, joints).map_err(map_err))?,
+            "set_gains" | "set_objective_gain" | "set_posture_reference" | "set_regularization" => {
+                let ctl = self
+                    .ctl
+                    .as_mut()
+                    .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+                let r = match kind.as_str() {
+                    "set_gains" => ctl.set_gains(Gains::critically_damped(x[0], x[1])),
+                    "set_objective_gain" => ctl.set_objective_gain(joints[0], x[0]),
+                    "set_posture_reference" => ctl.set_posture_reference(joints[0], x),
+                    _ => ctl.set_regularization(match joints[0] {
+                        1 => Regularization::Damped { delta: x[0] },
+                        2 => Regularization::Truncated { rel_tol: x[0] },
+                        _ => Regularization::default(),
+                    }),
+                };
+                r.map_err(map_err)?;
+                // A setting replaces the same setting made before (in place, so that a
+                // replay meets it where the objective it names already exists): a
+                // controller retuned at every step keeps a pickle of constant size.
+                let same = |s: &Step| {
+                    s.0 == *kind
+                        && (kind == "set_gains" || kind == "set_regularization" || s.1 == *joints)
+                };
+                if let Some(old) = self.steps.iter_mut().find(|s| same(s)) {
+                    *old = step;
+                    return Ok(());
+                }
+            }
             other => {
                 return Err(PyValueError::new_err(format!(
                     "unknown controller step '{other}'"
@@ -240,6 +281,53 @@ impl PyController {
     /// Joints whose distance to mid-range the diagnostics report.
     fn monitor_joints(&mut self, joints: Vec<usize>) -> PyResult<()> {
         crate::errors::guard(|| self.apply(("monitor".into(), joints, vec![], false)))
+    }
+
+    /// Changes the task gains between steps: natural frequencies (rad/s) of the position
+    /// and orientation errors, critically damped (K_p = ω², K_v = 2ω). No allocation on
+    /// the Rust side.
+    fn set_gains(&mut self, position: f64, orientation: f64) -> PyResult<()> {
+        crate::errors::guard(|| {
+            self.apply((
+                "set_gains".into(),
+                vec![],
+                vec![position, orientation],
+                false,
+            ))
+        })
+    }
+
+    /// Changes the gain of null-space objective `index` (in the order they were added).
+    fn set_objective_gain(&mut self, index: usize, gain: f64) -> PyResult<()> {
+        crate::errors::guard(|| {
+            self.apply(("set_objective_gain".into(), vec![index], vec![gain], false))
+        })
+    }
+
+    /// Changes the reference configuration of posture objective `index`.
+    fn set_posture_reference(
+        &mut self,
+        index: usize,
+        reference: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        crate::errors::guard(|| {
+            let x = vec1(reference, "reference", self.handle.model.dof())?;
+            self.apply(("set_posture_reference".into(), vec![index], x, false))
+        })
+    }
+
+    /// Changes how Λ is formed near singularities: None, ("damped", δ) or
+    /// ("truncated", rel_tol), as `Model.task_inertia`'s `regularization`.
+    #[pyo3(signature = (regularization=None))]
+    fn set_regularization(&mut self, regularization: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        crate::errors::guard(|| {
+            let (code, value) = match crate::convert::regularization(regularization)? {
+                Regularization::Damped { delta } => (1, delta),
+                Regularization::Truncated { rel_tol } => (2, rel_tol),
+                Regularization::None { rcond_min } => (0, rcond_min),
+            };
+            self.apply(("set_regularization".into(), vec![code], vec![value], false))
+        })
     }
 
     /// Pickling: the model, the constructor's arguments and the configuring calls.

@@ -5,6 +5,7 @@
 
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use opspace::control::Regularization;
 use opspace::nalgebra::{Dim, Matrix, Matrix3, RawStorage};
 use opspace::{Model, OpPoint, ReferenceFrame};
 use pyo3::exceptions::PyValueError;
@@ -162,4 +163,26 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
             d.into_any()
         }
     })
+}
+
+/// A `Λ` regularization from Python: `None`, `("damped", delta)` or
+/// `("truncated", rel_tol)`.
+pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> {
+    let Some(x) = x.filter(|x| !x.is_none()) else {
+        return Ok(Regularization::default());
+    };
+    let bad = || {
+        PyValueError::new_err(format!(
+            "regularization must be None, ('damped', delta) or ('truncated', rel_tol), got {x}"
+        ))
+    };
+    let (kind, value): (String, f64) = x.extract().map_err(|_| bad())?;
+    let r = match kind.as_str() {
+        "damped" => Regularization::Damped { delta: value },
+        "truncated" => Regularization::Truncated { rel_tol: value },
+        _ => return Err(bad()),
+    };
+    r.check()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(r)
 }

@@ -6,6 +6,9 @@
 //! * `convert`: array-likes in (checked), NumPy arrays out, JSON summaries as dicts;
 //! * `model`: `Model` (loading, names, limits, the rigid-body algorithms), holding the
 //!   immutable model in an `Arc` shared with every object made from it;
+//! * `dynamics`: `Model`'s kinematics and dynamics at one configuration;
+//! * `derived`: variants of a model (`with_gravity`, `subtree`, `with_link_inertia`)
+//!   recorded for its pickle, and the link and body inertias;
 //! * `opspace`: `Model`'s operational-space methods and their task cache;
 //! * `batch`: `Model`'s batch methods (GIL released, all cores);
 //! * `macro_mini`, `controller`, `testbed`, `scenarios`: the other classes and functions.
@@ -19,6 +22,8 @@ use pyo3::prelude::*;
 mod batch;
 mod controller;
 mod convert;
+mod derived;
+mod dynamics;
 mod errors;
 mod macro_mini;
 mod model;
@@ -32,6 +37,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_function(wrap_pyfunction!(errors::_internal_panic_for_tests, m)?)?;
     m.add_class::<model::PyModel>()?;
+    m.add_function(wrap_pyfunction!(model::_model_from_recipe, m)?)?;
     m.add_class::<macro_mini::PyMacroMini>()?;
     m.add_class::<macro_mini::PyMacroMiniResult>()?;
     m.add_function(wrap_pyfunction!(macro_mini::_macro_mini_result, m)?)?;

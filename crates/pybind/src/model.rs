@@ -1,31 +1,35 @@
-//! `opspace.Model`: loading, names and limits, and the rigid-body algorithms at one
-//! configuration. The model itself is immutable and shared (`Arc`) with every object
-//! made from it (`MacroMini`, `Controller`, `Testbed`); the per-call workspace sits
-//! behind a mutex, so every method takes `&self` and a batch call running on another
-//! thread never locks the model against single calls.
+//! `opspace.Model`: loading, names and limits, configurations, and pickling. The model
+//! itself is immutable and shared (`Arc`) with every object made from it (`MacroMini`,
+//! `Controller`, `Testbed`); the per-call workspace sits behind a mutex, so every method
+//! takes `&self` and a batch call running on another thread never locks the model
+//! against single calls. The algorithms are in `dynamics`, the variants of a model
+//! (`with_gravity`, `subtree`, ...) in `derived`.
 
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2};
-use opspace::nalgebra::DMatrix;
+use numpy::PyArray1;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
-use opspace::{self as ops, Base, Data, MimicPolicy, Model, ModelBuilder};
+use opspace::{Base, Data, InertiaPolicy, MimicPolicy, Model, ModelBuilder};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{point, reference, to_np1, to_np2, vec1};
+use crate::convert::{to_np1, vec1};
+use crate::derived::Edit;
 use crate::errors::map_err;
 use crate::opspace::TaskCache;
 
-/// The URDF text and options a model was loaded with: what a pickle carries, so that a
-/// model unpickled on another machine (a process pool, a Ray worker) needs no file.
+/// The URDF text and options a model was loaded with, and the edits that derived it
+/// since: what a pickle carries, so that a model unpickled on another machine (a process
+/// pool, a Ray worker) needs no file.
+#[derive(Clone)]
 pub struct Origin {
-    text: String,
-    locked: Vec<(String, f64)>,
-    mimic: String,
-    floating: bool,
+    pub text: String,
+    pub locked: Vec<(String, f64)>,
+    pub mimic: String,
+    pub floating: bool,
+    pub inertia: String,
+    pub edits: Vec<Edit>,
 }
 
 /// What a single call works in: the algorithms' buffers and the cached task workspaces.
@@ -51,7 +55,7 @@ pub struct PyModel {
 
 impl PyModel {
     /// A Python model around `model`, loaded from `origin`.
-    fn wrap(model: Arc<Model>, origin: Arc<Origin>) -> Self {
+    pub fn wrap(model: Arc<Model>, origin: Arc<Origin>) -> Self {
         Self {
             model,
             origin,
@@ -78,14 +82,10 @@ impl PyModel {
             .unwrap_or_else(|p| p.into_inner())
     }
 
-    fn load(
-        py: Python<'_>,
-        text: String,
-        locked: Option<&Bound<'_, PyAny>>,
-        mimic: &str,
-        floating_base: bool,
-    ) -> PyResult<Self> {
-        let policy = match mimic {
+    /// The model `origin` describes: its URDF loaded with its options (the GIL
+    /// released: parsing a large model takes a while), then its edits applied in order.
+    pub fn load(py: Python<'_>, origin: Origin) -> PyResult<Self> {
+        let mimic = match origin.mimic.as_str() {
             "independent" => MimicPolicy::Independent,
             "lock" => MimicPolicy::Lock,
             "refuse" => MimicPolicy::Refuse,
@@ -95,38 +95,75 @@ impl PyModel {
                 )))
             }
         };
-        let mut lock_list: Vec<(String, f64)> = Vec::new();
+        let inertia = match origin.inertia.as_str() {
+            "warn" => InertiaPolicy::Warn,
+            "refuse" => InertiaPolicy::Refuse,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "inertia must be 'warn' or 'refuse', got '{other}'"
+                )))
+            }
+        };
+        let model = py
+            .detach(|| {
+                let mut b = ModelBuilder::from_urdf_str(&origin.text)?
+                    .mimic_policy(mimic)
+                    .inertia_policy(inertia);
+                if origin.floating {
+                    b = b.base(Base::Floating);
+                }
+                for (name, value) in &origin.locked {
+                    b = b.lock_joint(name, *value);
+                }
+                let mut model = b.build()?;
+                for e in &origin.edits {
+                    model = e.apply(&model)?;
+                }
+                Ok::<_, opspace::Error>(model)
+            })
+            .map_err(map_err)?;
+        Ok(Self::wrap(Arc::new(model), Arc::new(origin)))
+    }
+
+    /// What this model was loaded from.
+    pub fn origin(&self) -> &Origin {
+        &self.origin
+    }
+
+    /// Reads `locked_joints` (names, or name → value).
+    fn locked(locked: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<(String, f64)>> {
+        let mut list: Vec<(String, f64)> = Vec::new();
         if let Some(l) = locked {
             if let Ok(d) = l.cast::<PyDict>() {
                 for (k, v) in d.iter() {
-                    lock_list.push((k.extract::<String>()?, v.extract::<f64>()?));
+                    list.push((k.extract::<String>()?, v.extract::<f64>()?));
                 }
             } else {
                 for name in l.extract::<Vec<String>>()? {
-                    lock_list.push((name, 0.0));
+                    list.push((name, 0.0));
                 }
             }
         }
-        // Parsing and building a large model takes a while: other Python threads run.
-        let model = py
-            .detach(|| {
-                let mut b = ModelBuilder::from_urdf_str(&text)?.mimic_policy(policy);
-                if floating_base {
-                    b = b.base(Base::Floating);
-                }
-                for (name, value) in &lock_list {
-                    b = b.lock_joint(name, *value);
-                }
-                b.build()
-            })
-            .map_err(map_err)?;
+        Ok(list)
+    }
+
+    fn from_text(
+        py: Python<'_>,
+        text: String,
+        locked: Option<&Bound<'_, PyAny>>,
+        mimic: &str,
+        floating_base: bool,
+        inertia: &str,
+    ) -> PyResult<Self> {
         let origin = Origin {
             text,
-            locked: lock_list,
+            locked: Self::locked(locked)?,
             mimic: mimic.to_string(),
             floating: floating_base,
+            inertia: inertia.to_string(),
+            edits: Vec::new(),
         };
-        Ok(Self::wrap(Arc::new(model), Arc::new(origin)))
+        Self::load(py, origin)
     }
 }
 
@@ -134,15 +171,18 @@ impl PyModel {
 impl PyModel {
     /// Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
     /// `mimic`: "independent" (default), "lock" or "refuse"; `floating_base`: carry the
-    /// root link on six joints (x, y, z, yaw, pitch, roll) instead of fixing it.
+    /// root link on six joints (x, y, z, yaw, pitch, roll) instead of fixing it;
+    /// `inertia`: "warn" (default: accept inertias that break the triangle inequality
+    /// or have a negative principal moment, with a warning) or "refuse".
     #[staticmethod]
-    #[pyo3(signature = (path, locked_joints=None, mimic="independent", floating_base=false))]
+    #[pyo3(signature = (path, locked_joints=None, mimic="independent", floating_base=false, inertia="warn"))]
     fn from_urdf(
         py: Python<'_>,
         path: std::path::PathBuf,
         locked_joints: Option<&Bound<'_, PyAny>>,
         mimic: &str,
         floating_base: bool,
+        inertia: &str,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let text = std::fs::read_to_string(&path).map_err(|e| {
@@ -151,22 +191,30 @@ impl PyModel {
                     message: e.to_string(),
                 })
             })?;
-            Self::load(py, text, locked_joints, mimic, floating_base)
+            Self::from_text(py, text, locked_joints, mimic, floating_base, inertia)
         })
     }
 
     /// Loads a URDF from its text (same options as `from_urdf`).
     #[staticmethod]
-    #[pyo3(signature = (text, locked_joints=None, mimic="independent", floating_base=false))]
+    #[pyo3(signature = (text, locked_joints=None, mimic="independent", floating_base=false, inertia="warn"))]
     fn from_urdf_string(
         py: Python<'_>,
         text: &str,
         locked_joints: Option<&Bound<'_, PyAny>>,
         mimic: &str,
         floating_base: bool,
+        inertia: &str,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            Self::load(py, text.to_string(), locked_joints, mimic, floating_base)
+            Self::from_text(
+                py,
+                text.to_string(),
+                locked_joints,
+                mimic,
+                floating_base,
+                inertia,
+            )
         })
     }
 
@@ -204,6 +252,18 @@ impl PyModel {
     #[getter]
     fn upper_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, self.model.upper_limits())
+    }
+
+    /// Velocity limits (rad/s or m/s; +inf where the URDF gives none).
+    #[getter]
+    fn velocity_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.velocity_limits().collect::<Vec<_>>())
+    }
+
+    /// Effort limits (N·m or N; +inf where the URDF gives none).
+    #[getter]
+    fn effort_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.effort_limits().collect::<Vec<_>>())
     }
 
     /// Problems found while loading that did not prevent it.
@@ -268,193 +328,39 @@ impl PyModel {
         crate::errors::guard(|| self.model.joint_index(name).map_err(map_err))
     }
 
-    /// (4, 4) homogeneous pose of `frame` in the base frame at `q`.
-    fn frame_pose<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        frame: &str,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
-            let id = self.model.frame_id(frame).map_err(map_err)?;
-            let ws = &mut *self.workspace();
-            ops::forward_kinematics(&self.model, &mut ws.data, &q).map_err(map_err)?;
-            let (r, p) = ops::frame_rotation_position(&self.model, &ws.data, id);
-            let mut t = Array2::<f64>::eye(4);
-            for i in 0..3 {
-                for j in 0..3 {
-                    t[(i, j)] = r[(i, j)];
-                }
-                t[(i, 3)] = p[i];
-            }
-            Ok(t.into_pyarray(py))
-        })
-    }
-
-    /// (6, dof) Jacobian `[v; ω]` of the point at `offset` (frame axes) from `frame`;
-    /// `reference`: "world_aligned" (the basic Jacobian J_O, default), "local", "world".
-    #[pyo3(signature = (q, frame, offset=None, reference="world_aligned"))]
-    fn jacobian<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        frame: &str,
-        offset: Option<&Bound<'py, PyAny>>,
-        reference: &str,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
-            let p = point(&self.model, frame, offset)?;
-            let rf = self::reference(reference)?;
-            let mut j = DMatrix::zeros(6, self.model.dof());
-            let ws = &mut *self.workspace();
-            ops::frame_jacobian(&self.model, &mut ws.data, &q, &p, rf, &mut j).map_err(map_err)?;
-            Ok(to_np2(py, &j))
-        })
-    }
-
-    /// (6,) `J̇ q̇` of the point, world axes: its classical acceleration at q̈ = 0.
-    #[pyo3(signature = (q, v, frame, offset=None))]
-    fn jdot_qdot<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        v: &Bound<'py, PyAny>,
-        frame: &str,
-        offset: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::errors::guard(|| {
-            let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-            let p = point(&self.model, frame, offset)?;
-            let ws = &mut *self.workspace();
-            let a = ops::frame_bias_acceleration(&self.model, &mut ws.data, &q, &v, &p)
-                .map_err(map_err)?;
-            Ok(to_np1(py, a.as_slice()))
-        })
-    }
-
-    /// (dof, dof) joint-space kinetic energy matrix A(q) (CRBA).
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
-            let ws = &mut *self.workspace();
-            let a = ops::crba(&self.model, &mut ws.data, &q).map_err(map_err)?;
-            Ok(to_np2(py, a))
-        })
-    }
-
-    /// Inverse dynamics τ = A q̈ + b + g (RNEA).
-    fn rnea<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        v: &Bound<'py, PyAny>,
-        a: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::errors::guard(|| {
-            let n = self.model.dof();
-            let (q, v, a) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(a, "a", n)?);
-            let ws = &mut *self.workspace();
-            let t = ops::rnea(&self.model, &mut ws.data, &q, &v, &a).map_err(map_err)?;
-            Ok(to_np1(py, t.as_slice()))
-        })
-    }
-
-    /// Gravity forces g(q).
-    fn gravity<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
-            let ws = &mut *self.workspace();
-            let t = ops::gravity_forces(&self.model, &mut ws.data, &q).map_err(map_err)?;
-            Ok(to_np1(py, t.as_slice()))
-        })
-    }
-
-    /// b(q, q̇) + g(q).
-    fn nonlinear_effects<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        v: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::errors::guard(|| {
-            let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-            let ws = &mut *self.workspace();
-            let t = ops::nonlinear_effects(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
-            Ok(to_np1(py, t.as_slice()))
-        })
-    }
-
-    /// Coriolis and centrifugal forces b(q, q̇).
-    fn bias_forces<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        v: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::errors::guard(|| {
-            let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-            let ws = &mut *self.workspace();
-            let t = ops::bias_forces(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
-            Ok(to_np1(py, t.as_slice()))
-        })
-    }
-
-    /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA).
-    fn aba<'py>(
-        &self,
-        py: Python<'py>,
-        q: &Bound<'py, PyAny>,
-        v: &Bound<'py, PyAny>,
-        tau: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::errors::guard(|| {
-            let n = self.model.dof();
-            let (q, v, tau) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(tau, "tau", n)?);
-            let ws = &mut *self.workspace();
-            let t = ops::aba(&self.model, &mut ws.data, &q, &v, &tau).map_err(map_err)?;
-            Ok(to_np1(py, t.as_slice()))
-        })
-    }
-
     fn __repr__(&self) -> String {
         format!("Model('{}', dof={})", self.model.name(), self.model.dof())
     }
 
-    /// Pickling: the URDF text and the options (`Model.from_urdf_string(text, …)`), so a
-    /// model travels to process pools and cluster workers without its file.
+    /// Pickling: the URDF text, the options and the edits since
+    /// (`opspace._native._model_from_recipe`), so a model travels to process pools and
+    /// cluster workers without its file.
     fn __reduce__<'py>(
         &self,
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
-        let ctor = py.get_type::<PyModel>().getattr("from_urdf_string")?;
+        let ctor = py
+            .import("opspace._native")?
+            .getattr("_model_from_recipe")?;
+        let o = &*self.origin;
         let locked = PyDict::new(py);
-        for (k, v) in &self.origin.locked {
+        for (k, v) in &o.locked {
             locked.set_item(k, v)?;
         }
-        let args = PyTuple::new(
-            py,
-            [
-                self.origin.text.as_str().into_pyobject(py)?.into_any(),
-                locked.into_any(),
-                self.origin.mimic.as_str().into_pyobject(py)?.into_any(),
-                pyo3::types::PyBool::new(py, self.origin.floating)
-                    .to_owned()
-                    .into_any(),
-            ],
-        )?;
+        let edits = o
+            .edits
+            .iter()
+            .map(|e| e.to_py(py))
+            .collect::<PyResult<Vec<_>>>()?;
+        let args = (
+            o.text.as_str(),
+            locked,
+            o.mimic.as_str(),
+            o.floating,
+            o.inertia.as_str(),
+            edits,
+        )
+            .into_pyobject(py)?;
         Ok((ctor, args))
     }
 
@@ -467,4 +373,31 @@ impl PyModel {
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
         self.share()
     }
+}
+
+/// A model from its pickle: the URDF text, the options and the edits.
+#[pyfunction]
+pub fn _model_from_recipe(
+    py: Python<'_>,
+    text: String,
+    locked: &Bound<'_, PyAny>,
+    mimic: String,
+    floating: bool,
+    inertia: String,
+    edits: Vec<Bound<'_, PyAny>>,
+) -> PyResult<PyModel> {
+    crate::errors::guard(|| {
+        let origin = Origin {
+            text,
+            locked: PyModel::locked(Some(locked))?,
+            mimic,
+            floating,
+            inertia,
+            edits: edits
+                .iter()
+                .map(Edit::from_py)
+                .collect::<PyResult<Vec<_>>>()?,
+        };
+        PyModel::load(py, origin)
+    })
 }

@@ -6,12 +6,12 @@
 use std::collections::HashMap;
 
 use numpy::{PyArray1, PyArray2};
-use opspace::control::{InertiaBlock, OpSpace, Task};
+use opspace::control::{InertiaBlock, OpSpace, Regularization, Task};
 use opspace::{Data, Model, OpPoint};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{point, to_np1, to_np2, vec1};
+use crate::convert::{point, regularization, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
 
@@ -28,12 +28,14 @@ impl TaskCache {
     /// Beyond this many tasks, new ones are made per call and not kept.
     const CAPACITY: usize = 64;
 
-    /// The workspace of the task at `p` (position or pose), made on first use.
+    /// The workspace of the task at `p` (position or pose), made on first use, set to
+    /// form `Λ` with `reg`.
     pub fn get(
         &mut self,
         model: &Model,
         p: OpPoint,
         position_only: bool,
+        reg: Regularization,
     ) -> PyResult<&mut OpSpace> {
         let key = (
             p.frame,
@@ -47,13 +49,14 @@ impl TaskCache {
         if !self.tasks.contains_key(&key) && self.tasks.len() >= Self::CAPACITY {
             self.tasks.clear();
         }
-        match self.tasks.entry(key) {
-            std::collections::hash_map::Entry::Occupied(e) => Ok(e.into_mut()),
+        let os = match self.tasks.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
             std::collections::hash_map::Entry::Vacant(e) => {
-                let os = OpSpace::new(model, task(p, position_only)).map_err(map_err)?;
-                Ok(e.insert(os))
+                e.insert(OpSpace::new(model, task(p, position_only)).map_err(map_err)?)
             }
-        }
+        };
+        os.set_regularization(reg).map_err(map_err)?;
+        Ok(os)
     }
 }
 
@@ -87,8 +90,12 @@ pub fn set_dict<'py>(py: Python<'py>, data: &Data, os: &OpSpace) -> PyResult<Bou
 
 #[pymethods]
 impl PyModel {
-    /// Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame`: (6, 6), or (3, 3) with position_only=True.
-    #[pyo3(signature = (q, frame, position_only=false, offset=None))]
+    /// Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame` (kg on linear rows, kg·m² on angular rows): (6, 6),
+    /// or (3, 3) with position_only=True. `offset`: the point in `frame`'s axes (m).
+    /// `regularization`: None (a singular task raises SingularError), ("damped", δ):
+    /// Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
+    /// below rel_tol·max get zero inertia.
+    #[pyo3(signature = (q, frame, position_only=false, offset=None, regularization=None))]
     fn task_inertia<'py>(
         &self,
         py: Python<'py>,
@@ -96,12 +103,14 @@ impl PyModel {
         frame: &str,
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
+        regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.dof())?;
             let p = point(&self.model, frame, offset)?;
+            let reg = self::regularization(regularization)?;
             let ws = &mut *self.workspace();
-            let os = ws.tasks.get(&self.model, p, position_only)?;
+            let os = ws.tasks.get(&self.model, p, position_only, reg)?;
             os.compute_lambda(&self.model, &mut ws.data, &q)
                 .map_err(map_err)?;
             Ok(to_np2(py, &os.lambda()))
@@ -109,8 +118,10 @@ impl PyModel {
     }
 
     /// Every operational-space quantity at `frame` in one call: a dict of arrays
-    /// `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p`.
-    #[pyo3(signature = (q, v, frame, position_only=false, offset=None))]
+    /// `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p` (paper Eq. 6–12: `Λ`, the
+    /// dynamically consistent inverse `J̄ = A⁻¹JᵀΛ`, `Nᵀ = I − JᵀJ̄ᵀ`, `μ = J̄ᵀb − ΛJ̇q̇`,
+    /// `p = J̄ᵀg`). `regularization` as in `task_inertia`.
+    #[pyo3(signature = (q, v, frame, position_only=false, offset=None, regularization=None))]
     fn operational_space<'py>(
         &self,
         py: Python<'py>,
@@ -119,21 +130,27 @@ impl PyModel {
         frame: &str,
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
+        regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
             let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
             let p = point(&self.model, frame, offset)?;
+            let reg = self::regularization(regularization)?;
             let ws = &mut *self.workspace();
-            let os = ws.tasks.get(&self.model, p, position_only)?;
+            let os = ws.tasks.get(&self.model, p, position_only, reg)?;
             os.compute(&self.model, &mut ws.data, &q, &v)
                 .map_err(map_err)?;
             set_dict(py, &ws.data, os)
         })
     }
 
-    /// Effective masses at the point along `direction` (world, translational):
-    /// `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task.
+    /// Effective masses (kg) at the point along `direction` (world, translational):
+    /// `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task (m = 3): the mass
+    /// felt moving the point along `u` with its orientation free, and the mass a push
+    /// along `u` meets. `MacroMini.effective_masses` uses the pose task (m = 6), whose
+    /// moving mass holds the orientation too and so is at least this one; the pushed
+    /// masses are equal (Λ⁻¹'s translational block is the same for both tasks).
     #[pyo3(signature = (q, frame, direction, offset=None))]
     fn effective_mass(
         &self,
@@ -147,7 +164,9 @@ impl PyModel {
             let u = vec1(direction, "direction", 3)?;
             let p = point(&self.model, frame, offset)?;
             let ws = &mut *self.workspace();
-            let os = ws.tasks.get(&self.model, p, true)?;
+            let os = ws
+                .tasks
+                .get(&self.model, p, true, Regularization::default())?;
             os.compute_lambda(&self.model, &mut ws.data, &q)
                 .map_err(map_err)?;
             Ok((
@@ -177,7 +196,9 @@ impl PyModel {
                 InertiaBlock::Translational
             };
             let ws = &mut *self.workspace();
-            let os = ws.tasks.get(&self.model, p, false)?;
+            let os = ws
+                .tasks
+                .get(&self.model, p, false, Regularization::default())?;
             os.compute_lambda(&self.model, &mut ws.data, &q)
                 .map_err(map_err)?;
             let e = os.inertia_ellipsoid(block).map_err(map_err)?;

@@ -111,7 +111,9 @@ impl ModelBuilder {
         self.links.iter().map(|(n, _)| n.as_str())
     }
 
-    /// The inertia of link `name` as given (`None` for a massless or unknown link).
+    /// The inertia of link `name` as given, before this builder's pending scalings and
+    /// replacements (a model's [`Model::to_builder`] has them applied); `None` for a
+    /// massless or unknown link.
     pub fn link_inertia(&self, name: &str) -> Option<&LinkInertia> {
         self.links
             .iter()
@@ -182,7 +184,11 @@ impl ModelBuilder {
 
     /// Validates the description and builds the model.
     pub fn build(self) -> Result<Model> {
-        let source = Box::new(self.clone());
+        // The description kept for `Model::to_builder`, its link edits applied: what
+        // `link_inertia` reads there is the model's.
+        let mut source = Box::new(self.clone());
+        apply_link_edits(&mut source)?;
+        source.link_edits.clear();
         let b = match self.base {
             Base::Floating => with_floating_root(self)?,
             Base::Fixed => self,

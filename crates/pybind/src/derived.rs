@@ -1,0 +1,206 @@
+//! Variants of a model made without re-parsing its URDF — another gravity, a link's
+//! mass properties edited, the subtree from a joint on (the mini alone) — and the link
+//! and body inertias they are read from. Each variant records its [`Edit`] in the
+//! model's origin, so a pickle replays it on the other side.
+
+use std::sync::Arc;
+
+use opspace::nalgebra::{Matrix3, Vector3};
+use opspace::{LinkInertia, Model};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::{mat3, to_np1, to_np2, vec1};
+use crate::errors::map_err;
+use crate::model::PyModel;
+
+/// One step from a loaded model to a derived one.
+#[derive(Clone, Debug)]
+pub enum Edit {
+    /// `Model::with_gravity`.
+    Gravity([f64; 3]),
+    /// `ModelBuilder::set_link_inertia` (rebuilding from the model's description).
+    LinkInertia {
+        link: String,
+        inertia: Option<LinkInertia>,
+    },
+    /// `Model::subtree_model` at the named joint.
+    Subtree(String),
+}
+
+impl Edit {
+    /// The model `model` becomes under this edit.
+    pub fn apply(&self, model: &Model) -> opspace::Result<Model> {
+        match self {
+            Edit::Gravity(g) => Ok(model.clone().with_gravity(Vector3::from(*g))),
+            Edit::LinkInertia { link, inertia } => {
+                model.to_builder()?.set_link_inertia(link, *inertia).build()
+            }
+            Edit::Subtree(joint) => model.subtree_model(model.joint_index(joint)?),
+        }
+    }
+
+    /// The edit as a tuple of plain Python values (its pickle).
+    pub fn to_py<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        match self {
+            Edit::Gravity(g) => ("gravity", g.to_vec()).into_pyobject(py),
+            Edit::LinkInertia { link, inertia } => {
+                let li = inertia.map(|li| {
+                    (
+                        li.mass,
+                        li.com.as_slice().to_vec(),
+                        li.inertia.transpose().as_slice().to_vec(),
+                    )
+                });
+                ("link_inertia", link.as_str(), li).into_pyobject(py)
+            }
+            Edit::Subtree(j) => ("subtree", j.as_str()).into_pyobject(py),
+        }
+    }
+
+    /// The edit from its pickle.
+    pub fn from_py(t: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let kind: String = t.get_item(0)?.extract()?;
+        match kind.as_str() {
+            "gravity" => {
+                let g: Vec<f64> = t.get_item(1)?.extract()?;
+                let g: [f64; 3] = g
+                    .try_into()
+                    .map_err(|_| PyValueError::new_err("gravity edit needs 3 numbers"))?;
+                Ok(Edit::Gravity(g))
+            }
+            "link_inertia" => {
+                let link: String = t.get_item(1)?.extract()?;
+                let li: Option<(f64, Vec<f64>, Vec<f64>)> = t.get_item(2)?.extract()?;
+                let inertia = match li {
+                    None => None,
+                    Some((mass, com, i)) if com.len() == 3 && i.len() == 9 => {
+                        Some(LinkInertia::new(mass, Vector3::from_column_slice(&com), {
+                            Matrix3::from_row_slice(&i)
+                        }))
+                    }
+                    Some(_) => {
+                        return Err(PyValueError::new_err(
+                            "link_inertia edit needs (mass, com[3], inertia[9])",
+                        ))
+                    }
+                };
+                Ok(Edit::LinkInertia { link, inertia })
+            }
+            "subtree" => Ok(Edit::Subtree(t.get_item(1)?.extract()?)),
+            other => Err(PyValueError::new_err(format!(
+                "unknown model edit '{other}' in a pickle"
+            ))),
+        }
+    }
+}
+
+impl PyModel {
+    /// The model under `edit`, recorded in its origin (no URDF parsing).
+    fn derive(&self, py: Python<'_>, edit: Edit) -> PyResult<PyModel> {
+        let model = py.detach(|| edit.apply(&self.model)).map_err(map_err)?;
+        let mut origin = self.origin().clone();
+        origin.edits.push(edit);
+        Ok(PyModel::wrap(Arc::new(model), Arc::new(origin)))
+    }
+}
+
+/// A `{"mass", "com", "inertia"}` dict of NumPy values.
+fn inertia_dict<'py>(py: Python<'py>, li: &LinkInertia) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("mass", li.mass)?;
+    d.set_item("com", to_np1(py, li.com.as_slice()))?;
+    d.set_item("inertia", to_np2(py, &li.inertia))?;
+    Ok(d)
+}
+
+#[pymethods]
+impl PyModel {
+    /// Gravity acceleration in the world frame (m/s²).
+    #[getter]
+    fn gravity_vector<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        to_np1(py, self.model.gravity().as_slice())
+    }
+
+    /// A new model with gravity `g` (m/s², world frame): e.g. `[0, 0, 0]` to study the
+    /// inertial terms alone.
+    fn with_gravity(&self, py: Python<'_>, g: &Bound<'_, PyAny>) -> PyResult<PyModel> {
+        crate::errors::guard(|| {
+            let g = vec1(g, "g", 3)?;
+            self.derive(py, Edit::Gravity([g[0], g[1], g[2]]))
+        })
+    }
+
+    /// The sub-robot from joint `joint` on, its base (the joint's parent link) held
+    /// fixed and taken as the world frame: for a macro/mini system, the mini alone
+    /// (paper Eq. 3, `A₂₂ = A_m`). Its joints keep their names and order.
+    fn subtree(&self, py: Python<'_>, joint: &str) -> PyResult<PyModel> {
+        crate::errors::guard(|| self.derive(py, Edit::Subtree(joint.to_string())))
+    }
+
+    /// A new model with the mass properties of URDF link `link` replaced: `mass` (kg),
+    /// `com` (m, link frame) and `inertia` (3×3, kg·m², about the centre of mass in the
+    /// link frame); `mass=0` with no `com`/`inertia` makes it massless. Checked like a
+    /// URDF inertia. A sub-model (`subtree`) keeps no description to rebuild from: edit
+    /// the whole model first, then take the subtree.
+    #[pyo3(signature = (link, mass, com=None, inertia=None))]
+    fn with_link_inertia(
+        &self,
+        py: Python<'_>,
+        link: &str,
+        mass: f64,
+        com: Option<&Bound<'_, PyAny>>,
+        inertia: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyModel> {
+        crate::errors::guard(|| {
+            let li = match (mass, com, inertia) {
+                (m, None, None) if m == 0.0 => None,
+                (m, c, i) => {
+                    let com = match c {
+                        Some(c) => Vector3::from_column_slice(&vec1(c, "com", 3)?),
+                        None => Vector3::zeros(),
+                    };
+                    let inertia = match i {
+                        Some(i) => mat3(i, "inertia")?,
+                        None => Matrix3::zeros(),
+                    };
+                    Some(LinkInertia::new(m, com, inertia))
+                }
+            };
+            self.derive(
+                py,
+                Edit::LinkInertia {
+                    link: link.to_string(),
+                    inertia: li,
+                },
+            )
+        })
+    }
+
+    /// The URDF links' mass properties as described (before fixed links are merged):
+    /// `{link: {"mass", "com", "inertia"}}`, massless links omitted; `com` in the link
+    /// frame, `inertia` about the centre of mass in link axes.
+    #[getter]
+    fn link_inertias<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        crate::errors::guard(|| {
+            let b = self.model.to_builder().map_err(map_err)?;
+            let d = PyDict::new(py);
+            for name in b.link_names() {
+                if let Some(li) = b.link_inertia(name) {
+                    d.set_item(name, inertia_dict(py, li)?)?;
+                }
+            }
+            Ok(d)
+        })
+    }
+
+    /// The moving bodies' mass properties, one per joint in coordinate order (each the
+    /// links welded to that joint's child, merged): a list of `{"mass", "com",
+    /// "inertia"}` in the body frame (its z axis along the joint axis).
+    fn body_inertias<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        (0..self.model.dof())
+            .map(|k| inertia_dict(py, &self.model.body_inertia(k)))
+            .collect()
+    }
+}
