@@ -155,7 +155,7 @@ impl PyModel {
     ) -> PyResult<PyModel> {
         crate::errors::guard(|| {
             let li = match (mass, com, inertia) {
-                (m, None, None) if m == 0.0 => None,
+                (0.0, None, None) => None,
                 (m, c, i) => {
                     let com = match c {
                         Some(c) => Vector3::from_column_slice(&vec1(c, "com", 3)?),
