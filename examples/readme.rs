@@ -74,9 +74,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (r_d, p_d) = op_point_position(&model, &data, &tool); // hold the current pose
     let tau = ctl.step(&model, &mut data, &q, &v, &Target::at_rest(p_d, r_d))?; // allocates nothing
     let tau = tau.clone(); // a copy that outlives the next call on `ctl`
-    let d = ctl.diagnostics(); // position/orientation error, Λ rcond, mini distance to mid-range
-                               // ---- README block 5
-                               // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
+    let d = *ctl.diagnostics(); // position/orientation error, Λ rcond, mini distance to mid-range
+    ctl.set_gains(Gains::critically_damped(20.0, 20.0))?; // retune between steps, no allocation
+    ctl.set_objective_gain(0, 50.0)?; // the dextrous k_d (objectives in the order added)
+                                      // ---- README block 5
+                                      // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
     use opspace::sim::{scenarios::dextrous, Testbed, TestbedOptions};
 
     let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3))?; // or ::free(dt)

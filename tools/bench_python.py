@@ -64,15 +64,51 @@ def main() -> None:
         rows.append((label, t_ours, t_pin))
     big_q = rng.uniform(lo, hi, size=(10000, m.dof))
     big_v = rng.normal(size=big_q.shape)
-    t_batch_a = min(timeit.repeat(lambda: m.mass_matrix_batch(big_q), number=1, repeat=5))
-    t_loop_a = min(timeit.repeat(lambda: [pin.crba(pm, pd, q) for q in big_q], number=1, repeat=3))
-    t_batch_s = min(timeit.repeat(lambda: m.operational_space_batch(big_q, big_v, FRAME), number=1, repeat=5))
-    t_loop_s = min(timeit.repeat(lambda: [pin_set(q, v) for q, v in zip(big_q, big_v)], number=1, repeat=3))
+    big_a = rng.normal(size=big_q.shape)
+
+    def pin_lambda(q):
+        A = pin.crba(pm, pd, q)
+        A = np.triu(A) + np.triu(A, 1).T
+        J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        return np.linalg.inv(J @ np.linalg.solve(A, J.T))
+
+    def pin_pose(q):
+        pin.framesForwardKinematics(pm, pd, q)
+        return pd.oMf[fid].homogeneous
+
+    rows3 = [q for q in big_q]
+    batches = [
+        ("mass_matrix", lambda: m.mass_matrix_batch(big_q), lambda: [m.mass_matrix(q) for q in rows3],
+         lambda: [pin.crba(pm, pd, q) for q in rows3]),
+        ("jacobian", lambda: m.jacobian_batch(big_q, FRAME), lambda: [m.jacobian(q, FRAME) for q in rows3],
+         lambda: [pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED) for q in rows3]),
+        ("frame_pose", lambda: m.frame_pose_batch(big_q, FRAME), lambda: [m.frame_pose(q, FRAME) for q in rows3],
+         lambda: [pin_pose(q) for q in rows3]),
+        ("gravity", lambda: m.gravity_batch(big_q), lambda: [m.gravity(q) for q in rows3],
+         lambda: [pin.computeGeneralizedGravity(pm, pd, q) for q in rows3]),
+        ("rnea", lambda: m.rnea_batch(big_q, big_v, big_a), lambda: [m.rnea(q, v, a) for q, v, a in zip(big_q, big_v, big_a)],
+         lambda: [pin.rnea(pm, pd, q, v, a) for q, v, a in zip(big_q, big_v, big_a)]),
+        ("aba", lambda: m.aba_batch(big_q, big_v, big_a), lambda: [m.aba(q, v, a) for q, v, a in zip(big_q, big_v, big_a)],
+         lambda: [pin.aba(pm, pd, q, v, a) for q, v, a in zip(big_q, big_v, big_a)]),
+        ("task_inertia (Λ)", lambda: m.task_inertia_batch(big_q, FRAME), lambda: [m.task_inertia(q, FRAME) for q in rows3],
+         lambda: [pin_lambda(q) for q in rows3]),
+        ("operational-space set", lambda: m.operational_space_batch(big_q, big_v, FRAME),
+         lambda: [m.operational_space(q, v, FRAME) for q, v in zip(big_q, big_v)],
+         lambda: [pin_set(q, v) for q, v in zip(big_q, big_v)]),
+    ]
     lines = ["| Panda, from Python | opspace | pin | speed-up |", "|---|---:|---:|---:|"]
     for label, a, b in rows:
         lines.append(f"| {label}, per call | {a * 1e6:.2f} µs | {b * 1e6:.2f} µs | {b / a:.1f}× |")
-    lines.append(f"| mass_matrix, batch of 10,000 (vs a loop of pin.crba) | {t_batch_a * 1e3:.2f} ms | {t_loop_a * 1e3:.2f} ms | {t_loop_a / t_batch_a:.1f}× |")
-    lines.append(f"| operational-space set, batch of 10,000 (vs a loop) | {t_batch_s * 1e3:.2f} ms | {t_loop_s * 1e3:.1f} ms | {t_loop_s / t_batch_s:.1f}× |")
+    lines += [
+        "",
+        "| batch of 10,000, Panda | opspace `*_batch` | opspace loop of single calls | pin loop | batch vs pin loop |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for label, batch, loop, pin_loop in batches:
+        t_b = min(timeit.repeat(batch, number=1, repeat=5))
+        t_l = min(timeit.repeat(loop, number=1, repeat=3))
+        t_p = min(timeit.repeat(pin_loop, number=1, repeat=3))
+        lines.append(f"| {label} | {t_b * 1e3:.2f} ms | {t_l * 1e3:.2f} ms | {t_p * 1e3:.2f} ms | {t_p / t_b:.1f}× |")
     table = "\n".join(lines)
     print(table)
     if args.out:

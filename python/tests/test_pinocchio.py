@@ -1,5 +1,6 @@
 """The Python API against Pinocchio (`pin`) on robots of example-robot-data: A, J, RNEA,
-ABA, and Λ built from Pinocchio's own A and J, to 1e-9 relative."""
+ABA, A⁻¹, the kinetic and potential energies, and Λ built from Pinocchio's own A and J,
+to 1e-9 relative."""
 
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> Non
     # Our joint order -> Pinocchio's q (cos, sin for continuous joints) and v indices.
     joints = [pm.joints[pm.getJointId(n)] for n in ours.joint_names]
     fid = pm.getFrameId(frame)
-    worst = {"A": 0.0, "J": 0.0, "rnea": 0.0, "aba": 0.0, "Lambda": 0.0}
+    worst = {"A": 0.0, "J": 0.0, "rnea": 0.0, "aba": 0.0, "Lambda": 0.0, "Minv": 0.0, "T": 0.0, "U": 0.0}
     for _ in range(10):
         q = random_q(ours, rng)
         v = rng.normal(size=ours.dof)
@@ -62,6 +63,13 @@ def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> Non
         worst["J"] = max(worst["J"], rel(ours.jacobian(q, frame), J))
         worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, qp, vp, ap)[vi]))
         worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, tau), pin.aba(pm, pd, qp, vp, tp)[vi]))
+        minv = pin.computeMinverse(pm, pd, qp)
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        worst["Minv"] = max(worst["Minv"], rel(ours.mass_matrix_inverse(q), minv[np.ix_(vi, vi)]))
+        t_ref = pin.computeKineticEnergy(pm, pd, qp, vp)
+        worst["T"] = max(worst["T"], abs(ours.kinetic_energy(q, v) - t_ref) / max(1.0, abs(t_ref)))
+        u_ref = pin.computePotentialEnergy(pm, pd, qp)
+        worst["U"] = max(worst["U"], abs(ours.potential_energy(q) - u_ref) / max(1.0, abs(u_ref)))
         lam_ref = np.linalg.inv(J @ np.linalg.solve(A, J.T))
         worst["Lambda"] = max(worst["Lambda"], rel(ours.task_inertia(q, frame), lam_ref))
     print(name, {k: f"{v:.1e}" for k, v in worst.items()})
