@@ -310,3 +310,9 @@ def test_help_shows_docs_and_units() -> None:
     # The stub's docstrings are the module's (IDEs read the stub).
     r = subprocess.run([sys.executable, str(ROOT / "tools" / "stub_docs.py"), "--check"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def test_effective_masses_before_analyze_raise() -> None:
+    mm = opspace.MacroMini(nine(), "tool", "mini_joint1")
+    with pytest.raises(opspace.Error, match="analyze first"):
+        mm.effective_masses([1.0, 0.0, 0.0])
