@@ -346,3 +346,72 @@ fn edited_link_inertias_match_the_model_built_with_them() {
     assert_eq!(rebuilt.gravity(), g);
     assert_eq!(moon.velocity_limits().len(), 2);
 }
+
+/// A pendulum with a geared motor: `A = I_O + J_a` (the armature `J_a`), so RNEA, ABA
+/// and the energy carry it; the builder refuses armature on unknown, fixed or locked
+/// joints and out-of-range values; sub-models keep it.
+#[test]
+fn armature_adds_to_the_joint_alone() {
+    let (m, l, i_c, j_a) = (2.0, 0.4, 0.01, 0.3);
+    let build = |arm: Option<(&str, f64)>| {
+        let mut b = ModelBuilder::new("geared")
+            .link("base", None)
+            .link(
+                "arm",
+                Some(LinkInertia::new(
+                    m,
+                    Vector3::new(l, 0.0, 0.0),
+                    opspace::nalgebra::Matrix3::from_diagonal(&Vector3::new(i_c, i_c, i_c)),
+                )),
+            )
+            .link("tip", None)
+            .joint(JointSpec::revolute("hinge", "base", "arm").axis([0.0, 0.0, 1.0]))
+            .joint(JointSpec::fixed("weld", "arm", "tip"));
+        if let Some((name, x)) = arm {
+            b = b.armature(name, x);
+        }
+        b.build()
+    };
+    let model = build(Some(("hinge", j_a))).unwrap();
+    let mut data = Data::new(&model);
+    let inertia = i_c + m * l * l + j_a;
+    let a = crba(&model, &mut data, &[0.7]).unwrap()[(0, 0)];
+    assert!((a - inertia).abs() < 1e-14);
+    let tau = rnea(&model, &mut data, &[0.7], &[0.0], &[2.0]).unwrap()[0];
+    assert!((tau - 2.0 * inertia).abs() < 1e-13);
+    let qdd = aba(&model, &mut data, &[0.7], &[0.0], &[3.0]).unwrap()[0];
+    assert!((qdd - 3.0 / inertia).abs() < 1e-13);
+    let t = kinetic_energy(&model, &mut data, &[0.7], &[1.5]).unwrap();
+    assert!((t - 0.5 * inertia * 2.25).abs() < 1e-13);
+    assert_eq!(model.armature().collect::<Vec<_>>(), vec![j_a]);
+    assert_eq!(model.subtree_model(0).unwrap().armature().next(), Some(j_a));
+    // Kept through to_builder; replaced by with_armature.
+    let again = model.to_builder().unwrap().build().unwrap();
+    assert_eq!(again.armature().next(), Some(j_a));
+    let bare = model.clone().with_armature(&[0.0]).unwrap();
+    assert_eq!(
+        bare.to_builder()
+            .unwrap()
+            .build()
+            .unwrap()
+            .armature()
+            .next(),
+        Some(0.0)
+    );
+    for (arm, needle) in [
+        (("nope", 1.0), "unknown joint 'nope'"),
+        (("weld", 1.0), "fixed or locked"),
+        (("hinge", -1.0), "armature -1"),
+        (("hinge", f64::NAN), "armature NaN"),
+        (("hinge", 1e7), "armature 10000000"),
+    ] {
+        let e = build(Some(arm)).unwrap_err().to_string();
+        assert!(e.contains(needle), "{e}");
+    }
+    let e = model
+        .clone()
+        .with_armature(&[1.0, 2.0])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'armature'"), "{e}");
+}

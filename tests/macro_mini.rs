@@ -393,3 +393,43 @@ fn violated_assumptions_are_explained() {
     .to_string();
     assert!(e.contains("neither a macro joint"), "{e}");
 }
+
+/// Geared macro joints: the armature is inertia the tool does not feel beyond the mini's.
+/// It raises `A₁₁`, so the Schur complement grows, `Λ̄_C` shrinks, and `Λ_O` rises toward
+/// `Λ_m(O)` — bounded by it whatever the armature (Theorem 1). Armature on the mini's own
+/// joints enters `A_m` itself: Eq. 3 and Eq. 5 hold with it.
+#[test]
+fn macro_armature_is_bounded_by_the_mini_and_the_equations_hold_with_it() {
+    let base = build(&bundled("spatial_9dof"), &[]);
+    let point = base.op_point("tool", [0.0; 3]).unwrap();
+    let mut r = rng(9);
+    let q = base.random_configuration(&mut r);
+    let mut previous_gap = f64::INFINITY;
+    for level in [0.0, 1.0, 100.0, 1e4, 1e6] {
+        let mut arm = vec![level; 3];
+        arm.extend([0.01, 0.02, 0.01, 0.005, 0.005, 0.002]); // geared mini joints too
+        let model = base.clone().with_armature(&arm).unwrap();
+        let mut data = Data::new(&model);
+        let mut mm = MacroMini::new(
+            &model,
+            Task::pose(point),
+            Split::Joint("mini_joint1".into()),
+        )
+        .unwrap();
+        let a = mm.analyze(&model, &mut data, &q).unwrap();
+        assert!(a.eq5_residual < 1e-9, "{level}: Eq. 5 {}", a.eq5_residual);
+        assert!(a.a22_residual < 1e-12, "{level}: Eq. 3 {}", a.a22_residual);
+        for k in 0..6 {
+            assert!(a.ratios[k] <= 1.0 + 1e-9, "{level}: ratio {}", a.ratios[k]);
+            assert!(a.ratios[k] >= a.lower_bounds[k] * (1.0 - 1e-9));
+        }
+        let gap = 1.0 - a.ratios.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(
+            gap <= previous_gap + 1e-12,
+            "{level}: {gap} > {previous_gap}"
+        );
+        previous_gap = gap;
+    }
+    // A macro held by a 1e6 armature leaves the tool exactly the mini's inertia.
+    assert!(previous_gap < 1e-4, "{previous_gap}");
+}

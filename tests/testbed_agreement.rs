@@ -58,9 +58,13 @@ fn one_step_from_rest_matches_aba_to_rounding() {
         "cartesian_macro_mini",
         "kinova",
     ] {
-        let model = robot(name);
-        for seed in [0.0, 1.0, 2.0] {
-            let (q, _, tau) = state(&model, seed);
+        let plain = robot(name);
+        // The same robot with geared joints: rapier's armature is the model's.
+        let arm: Vec<f64> = (0..plain.dof()).map(|k| 0.2 + 0.1 * k as f64).collect();
+        let geared = plain.clone().with_armature(&arm).unwrap();
+        for (seed, model) in [(0.0, &plain), (1.0, &plain), (2.0, &plain), (3.0, &geared)] {
+            let (q, _, tau) = state(model, seed);
+            let model = model.clone();
             let zero = vec![0.0; model.dof()];
             let e = step_error(&model, &q, &zero, &tau, 1e-3);
             println!("{name:22} from rest: relative |Δq̇/dt − ABA| = {e:.2e}");

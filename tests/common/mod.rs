@@ -143,5 +143,12 @@ pub fn identity_models() -> Vec<(String, Model)> {
     for (i, n) in [(1u64, 5usize), (2, 12), (3, 20)] {
         v.push((format!("random_tree_{n}"), random_tree(n, i)));
     }
+    // Geared actuators: every identity holds with armature on the diagonal too.
+    let panda = robot("panda");
+    let armature: Vec<f64> = (0..panda.dof()).map(|k| 0.05 * (k + 1) as f64).collect();
+    v.push((
+        "panda_with_armature".into(),
+        panda.with_armature(&armature).unwrap(),
+    ));
     v
 }

@@ -45,7 +45,8 @@ pub fn aba<'a>(
     for k in (0..n).rev() {
         let s = data.s[k].to_vector6();
         let u = data.ia[k] * s;
-        let d = s.dot(&u);
+        // The armature adds to the joint's own inertia, not to the body's.
+        let d = s.dot(&u) + model.bodies[k].armature;
         if d.is_nan() || d <= 0.0 {
             return Err(Error::Singular {
                 what: format!(

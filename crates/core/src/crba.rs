@@ -66,7 +66,7 @@ fn crba_impl(model: &Model, data: &mut Data, cached_inertias: bool) {
         // Composite-inertia force of a unit rate of joint k: F = Iᶜₖ Sₖ, and
         // A[k, j] = Sⱼ · F for every joint j that supports k (column-major storage).
         let f = yc.mul_motion(&data.s[k]);
-        a[k * n + k] = data.s[k].dot(&f);
+        a[k * n + k] = data.s[k].dot(&f) + b.armature;
         let support = &supports[k];
         for &j in &support[..support.len() - 1] {
             let x = data.s[j].dot(&f);

@@ -56,6 +56,10 @@ pub(crate) fn rnea_sweep(
     for k in (0..model.dof()).rev() {
         let f = data.f[k];
         data.tau[k] = data.s[k].dot(&f);
+        if let Some(a) = a {
+            // The rotor's reflected inertia (armature) acts on its joint alone.
+            data.tau[k] += model.bodies[k].armature * a[k];
+        }
         let p = model.bodies[k].parent;
         if p != NO_PARENT {
             data.f[p] = data.f[p].add(&f);
@@ -174,8 +178,8 @@ pub fn gravity_forces<'a>(
     Ok(&data.tau)
 }
 
-/// Kinetic energy `Σₖ ½ mₖ |ṗ_cₖ|² + ½ ωₖᵀ I_cₖ ωₖ`, summed body by body from the
-/// centre-of-mass velocities (an independent check of `½ q̇ᵀ A q̇`).
+/// Kinetic energy `Σₖ ½ mₖ |ṗ_cₖ|² + ½ ωₖᵀ I_cₖ ωₖ + ½ armatureₖ q̇ₖ²`, summed body by
+/// body from the centre-of-mass velocities (an independent check of `½ q̇ᵀ A q̇`).
 pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
     data.check(model)?;
     crate::kinematics::forward_kinematics_velocity(model, data, q, v)?;
@@ -187,6 +191,7 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> R
         let vc = tw.linear_at(&c);
         let wl = r.tr_mul(&tw.w);
         t += 0.5 * b.mass * vc.norm_squared() + 0.5 * wl.dot(&(b.inertia * wl));
+        t += 0.5 * b.armature * v[k] * v[k];
     }
     Ok(t)
 }

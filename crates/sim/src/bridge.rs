@@ -306,13 +306,19 @@ impl Testbed {
                     .ok_or_else(|| SimError::Build("lost a link".into()))?;
             }
         }
-        let dof_index = {
+        let dof_index: Vec<usize> = {
             let mb = world
                 .multibody_joints
-                .get(joints[0])
+                .get_mut(joints[0])
                 .ok_or_else(|| SimError::Build("lost the multibody".into()))?
                 .0;
-            links.iter().map(|&l| Self::dof_index(mb, l)).collect()
+            let index: Vec<usize> = links.iter().map(|&l| Self::dof_index(mb, l)).collect();
+            // The model's armature is rapier's (MuJoCo's) multibody armature: inertia
+            // added to the joint's diagonal of the mass matrix, as in `A`.
+            for (k, arm) in model.armature().enumerate() {
+                mb.armature_mut()[index[k]] = arm;
+            }
+            index
         };
         let mut tb = Self {
             dof_index,

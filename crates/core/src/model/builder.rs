@@ -16,7 +16,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Vector3};
 
 use super::floating::with_floating_root;
-use super::inertia::{check_inertia, BodyInertiaSum, MAX_LENGTH};
+use super::inertia::{check_inertia, BodyInertiaSum, MAX_INERTIA, MAX_LENGTH};
 use super::topology::{align_z_to, Body, ModelParts, NO_PARENT};
 use super::{
     invalid, iso, Frame, InertiaPolicy, Joint, JointKind, JointSpec, JointSpecKind, Limits,
@@ -76,6 +76,7 @@ pub struct ModelBuilder {
     pub(super) links: Vec<(String, Option<LinkInertia>)>,
     pub(super) joints: Vec<JointSpec>,
     pub(super) locked: Vec<(String, f64)>,
+    pub(super) armature: Vec<(String, f64)>,
     pub(super) link_edits: Vec<(String, LinkEdit)>,
     pub(super) mimic_policy: MimicPolicy,
     pub(super) inertia_policy: InertiaPolicy,
@@ -125,6 +126,18 @@ impl ModelBuilder {
     /// way to drop gripper fingers, say). Unknown names are an error at build time.
     pub fn lock_joint(mut self, name: &str, value: f64) -> Self {
         self.locked.push((name.to_string(), value));
+        self
+    }
+
+    /// Sets the armature of moving joint `name`: the reflected inertia of its actuator's
+    /// rotor, `I_rotor · ratio²` (kg·m², or kg for a prismatic joint), added to `A`'s
+    /// diagonal, to the joint's articulated inertia in ABA and to `τ` in RNEA
+    /// (Pinocchio's `model.armature`). Later calls for the same joint replace earlier
+    /// ones; an unknown, fixed or locked joint, or a negative, non-finite or larger than
+    /// 1e6 value, is an error at build time.
+    pub fn armature(mut self, name: &str, value: f64) -> Self {
+        self.armature.retain(|(n, _)| n != name);
+        self.armature.push((name.to_string(), value));
         self
     }
 
@@ -206,7 +219,8 @@ fn build_tree(mut b: ModelBuilder) -> Result<Model> {
     let link_index = index_links(&b, &mut warnings)?;
     let conn = connect_joints(&b, &link_index)?;
     let root = find_root(&b, &conn.parent_joint)?;
-    let walk = TreeWalk::run(&b, &link_index, &conn.children, root, &mut warnings)?;
+    let mut walk = TreeWalk::run(&b, &link_index, &conn.children, root, &mut warnings)?;
+    apply_armature(&b, &walk.joints, &mut walk.bodies)?;
     Ok(Model::assemble(ModelParts {
         name: b.name,
         joints: walk.joints,
@@ -217,6 +231,40 @@ fn build_tree(mut b: ModelBuilder) -> Result<Model> {
         base_mass: walk.base_mass,
         root_link: b.links[root].0.clone(),
     }))
+}
+
+/// Sets each body's armature from [`ModelBuilder::armature`].
+fn apply_armature(b: &ModelBuilder, joints: &[Joint], bodies: &mut [Body]) -> Result<()> {
+    for (name, value) in &b.armature {
+        check_armature(name, *value)?;
+        let Some(k) = joints.iter().position(|j| j.name == *name) else {
+            if b.joints.iter().any(|j| j.name == *name) {
+                return Err(invalid(
+                    "joint",
+                    name,
+                    "is fixed or locked: an armature needs a moving joint",
+                ));
+            }
+            return Err(Error::UnknownName {
+                kind: "joint",
+                name: name.clone(),
+            });
+        };
+        bodies[k].armature = *value;
+    }
+    Ok(())
+}
+
+/// `Ok` for a finite armature in `[0, MAX_INERTIA]`.
+pub(super) fn check_armature(name: &str, value: f64) -> Result<()> {
+    if !(value.is_finite() && (0.0..=MAX_INERTIA).contains(&value)) {
+        return Err(invalid(
+            "joint",
+            name,
+            format!("armature {value} is not a finite value in [0, {MAX_INERTIA:e}]"),
+        ));
+    }
+    Ok(())
 }
 
 /// An edit of a link's inertia, applied at build time.
@@ -611,6 +659,7 @@ impl TreeWalk {
             mass: 0.0,
             com: Vector3::zeros(),
             inertia: Matrix3::zeros(),
+            armature: 0.0,
         };
         body.set_tree_placement(tree_rot, p.pos);
         self.bodies.push(body);

@@ -226,6 +226,39 @@ impl Model {
         self
     }
 
+    /// The armature of each joint in coordinate order (reflected rotor inertia, kg·m² or
+    /// kg; 0 unless set by [`ModelBuilder::armature`] or [`Model::with_armature`]).
+    pub fn armature(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.bodies.iter().map(|b| b.armature)
+    }
+
+    /// A copy of the model with armature `values` (one per joint, coordinate order; kept
+    /// by [`Model::to_builder`]). Each must be finite, in `[0, 1e6]`.
+    pub fn with_armature(mut self, values: &[f64]) -> Result<Self> {
+        if values.len() != self.dof() {
+            return Err(Error::Dimension {
+                argument: "armature",
+                expected: self.dof().to_string(),
+                actual: values.len().to_string(),
+            });
+        }
+        for (k, &x) in values.iter().enumerate() {
+            builder::check_armature(&self.joints[k].name, x)?;
+        }
+        for (b, &x) in self.bodies.iter_mut().zip(values) {
+            b.armature = x;
+        }
+        if let Some(src) = self.source.as_deref_mut() {
+            src.armature = self
+                .joints
+                .iter()
+                .zip(values)
+                .map(|(j, &x)| (j.name.clone(), x))
+                .collect();
+        }
+        Ok(self)
+    }
+
     /// Velocity limits in coordinate order (`+inf` where the URDF gives none).
     pub fn velocity_limits(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
         self.joints.iter().map(|j| j.limits.velocity)

@@ -33,6 +33,8 @@ pub(crate) struct Body {
     pub com: Vector3<f64>,
     /// Rotational inertia about the centre of mass, body frame.
     pub inertia: Matrix3<f64>,
+    /// Reflected rotor inertia of the joint (kg·m² or kg), added to `A`'s diagonal.
+    pub armature: f64,
 }
 
 impl Body {
