@@ -128,6 +128,18 @@ class Model:
         links welded to that joint's child, merged): a list of `{"mass", "com",
         "inertia"}` in the body frame (its z axis along the joint axis).
         """
+    @property
+    def armature(self) -> _F64:
+        """The armature of each joint (reflected rotor inertia: kg·m², kg for prismatic
+        joints), in coordinate order.
+        """
+    def with_armature(self, values: _ArrayLike) -> Model:
+        """A new model with armature `values` (one per joint, coordinate order): the
+        reflected inertia `I_rotor · ratio²` of each actuator, added to the diagonal of
+        `A(q)`, to RNEA's `τ` and to ABA exactly as Pinocchio's `model.armature`. For a
+        macro/mini system the tool does not feel the macro's armature beyond the mini's
+        inertia (Theorem 1 bounds it).
+        """
     def with_gravity(self, g: _ArrayLike) -> Model:
         """A new model with gravity `g` (m/s², world frame): e.g. `[0, 0, 0]` to study the
         inertial terms alone.

@@ -4,6 +4,8 @@ to 1e-9 relative."""
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -179,3 +181,31 @@ def test_neutral_integrate_difference_mean_what_pinocchio_means(rng) -> None:
         d = pin.difference(pm, to_pin(q0), to_pin(q1))[vi]
         assert np.allclose(ours.difference(q0, q1), d, atol=1e-12)
         assert np.allclose(to_pin(ours.integrate(q0, ours.difference(q0, q1))), to_pin(q1), atol=1e-12)
+
+
+@pytest.mark.parametrize("name,frame,locked", CASES[:2])
+def test_armature_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> None:
+    """Pinocchio's model.armature and ours: A, RNEA, ABA and the kinetic energy."""
+    path = str(ROBOTS / f"{name}.urdf")
+    plain = opspace.Model.from_urdf(path, locked_joints=locked)
+    arm = 0.05 + 0.1 * rng.random(plain.dof)
+    ours = plain.with_armature(arm)
+    np.testing.assert_array_equal(ours.armature, arm)
+    pm = load_pin(path, locked)
+    assert list(pm.names[1:]) == ours.joint_names and pm.nq == pm.nv == ours.dof
+    pm.armature[:] = arm
+    pd = pm.createData()
+    for _ in range(5):
+        q = random_q(ours, rng)
+        v, a = rng.normal(size=ours.dof), rng.normal(size=ours.dof)
+        M = pin.crba(pm, pd, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        assert rel(ours.mass_matrix(q), M) < 1e-12
+        assert rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)) < 1e-12
+        assert rel(ours.aba(q, v, a), pin.aba(pm, pd, q, v, a)) < 1e-10
+        t = pin.computeKineticEnergy(pm, pd, q, v)
+        assert abs(ours.kinetic_energy(q, v) - t) < 1e-12 * max(1.0, t)
+        # The armature changes the answer (so the comparison means something).
+        assert rel(plain.mass_matrix(q), M) > 1e-3
+    back = pickle.loads(pickle.dumps(ours))
+    np.testing.assert_array_equal(back.armature, arm)

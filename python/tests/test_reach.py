@@ -316,3 +316,27 @@ def test_effective_masses_before_analyze_raise() -> None:
     mm = opspace.MacroMini(nine(), "tool", "mini_joint1")
     with pytest.raises(opspace.Error, match="analyze first"):
         mm.effective_masses([1.0, 0.0, 0.0])
+
+
+def test_armature_from_python() -> None:
+    m = nine()
+    q = m.mid_range()
+    arm = np.array([1e5, 1e5, 1e5, 0, 0, 0, 0, 0, 0], dtype=float)
+    geared = m.with_armature(arm)
+    np.testing.assert_array_equal(geared.mass_matrix(q) - m.mass_matrix(q), np.diag(arm))
+    # The tool does not feel the macro's armature beyond the mini's inertia.
+    r0 = opspace.MacroMini(m, "tool", "mini_joint1").analyze(q)
+    r1 = opspace.MacroMini(geared, "tool", "mini_joint1").analyze(q)
+    assert np.all(r1.ratios >= r0.ratios - 1e-12) and np.all(r1.ratios <= 1 + 1e-9)
+    assert r1.ratios.min() > 0.999
+    # The testbed carries it: one step from rest matches ABA.
+    tb = opspace.Testbed(geared, dt=1e-3)
+    tb.set_state(q, np.zeros(9))
+    tau = geared.gravity(q) + np.linspace(-1, 1, 9)
+    qdd = geared.aba(q, np.zeros(9), tau)
+    tb.step(tau)
+    np.testing.assert_allclose(tb.qd / 1e-3, qdd, rtol=0, atol=1e-9 * np.abs(qdd).max())
+    with pytest.raises(opspace.UrdfError, match="armature -1"):
+        m.with_armature(-np.ones(9))
+    with pytest.raises(opspace.DimensionError, match="'values'"):
+        m.with_armature(np.ones(3))

@@ -3,20 +3,67 @@
 
 use std::path::Path;
 
-use opspace::Model;
+use opspace::{Model, ModelBuilder};
 
 use crate::error::CliResult;
+
+/// The options that change a loaded model, shared by the commands that load one.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ModelOptions {
+    /// Armature (reflected rotor inertia, kg·m²; kg for a prismatic joint) per joint,
+    /// added to the joint-space inertia's diagonal: `--armature j1=0.5,j2=0.5`.
+    #[arg(long, value_name = "JOINT=VALUE,…", value_parser = parse_assignments)]
+    pub armature: Option<Assignments>,
+}
+
+/// `NAME=VALUE` pairs, comma-separated.
+#[derive(Clone, Debug, Default)]
+pub struct Assignments(pub Vec<(String, f64)>);
+
+fn parse_assignments(text: &str) -> Result<Assignments, String> {
+    text.split(',')
+        .filter(|p| !p.trim().is_empty())
+        .map(|pair| {
+            let (name, value) = pair
+                .split_once('=')
+                .ok_or_else(|| format!("'{pair}' is not JOINT=VALUE"))?;
+            let value: f64 = value
+                .trim()
+                .parse()
+                .map_err(|_| format!("'{value}' (for joint '{name}') is not a number"))?;
+            Ok((name.trim().to_string(), value))
+        })
+        .collect::<Result<Vec<_>, String>>()
+        .map(Assignments)
+}
+
+impl ModelOptions {
+    /// `b` with these options applied.
+    fn apply(&self, mut b: ModelBuilder) -> ModelBuilder {
+        if let Some(Assignments(list)) = &self.armature {
+            for (name, value) in list {
+                b = b.armature(name, *value);
+            }
+        }
+        b
+    }
+}
+
+/// Loads a URDF file with `options`.
+pub fn load_with(path: &Path, options: &ModelOptions) -> CliResult<Model> {
+    Ok(options.apply(ModelBuilder::from_urdf_file(path)?).build()?)
+}
+
+/// Loads a URDF text with `options`.
+pub fn from_text_with(text: &str, options: &ModelOptions) -> CliResult<Model> {
+    Ok(options.apply(ModelBuilder::from_urdf_str(text)?).build()?)
+}
 
 /// The nine-DoF spatial macro/mini system (paper Figure 2): frame `tool`, split
 /// `mini_joint1`.
 pub const SPATIAL_9DOF: &str = include_str!("../assets/spatial_9dof.urdf");
 /// The six-prismatic structure (paper Figure 3): frame `tool`, split `mini_x_joint`.
 pub const CARTESIAN: &str = include_str!("../assets/cartesian_macro_mini.urdf");
-
-/// Loads a URDF file.
-pub fn load(path: &Path) -> CliResult<Model> {
-    Ok(Model::from_urdf_file(path)?)
-}
 
 /// Loads a URDF text (a bundled robot, or a file already read).
 pub fn from_text(text: &str) -> CliResult<Model> {

@@ -266,3 +266,54 @@ fn bad_options_are_errors_not_panics_or_endless_runs() {
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
     }
 }
+
+#[test]
+fn armature_option_reaches_the_analysis_and_inspect() {
+    let ratios = |extra: &[&str]| -> Vec<f64> {
+        let mut args = vec![
+            "inertia",
+            "robots/spatial_9dof.urdf",
+            "--frame",
+            "tool",
+            "--split",
+            "mini_joint1",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let (code, out, err) = opspace(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        v["analysis"]["ratios"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r.as_f64().unwrap())
+            .collect()
+    };
+    let plain = ratios(&[]);
+    let geared = ratios(&[
+        "--armature",
+        "macro_waist=1e5,macro_shoulder=1e5,macro_elbow=1e5",
+    ]);
+    // A heavily geared macro: the tool feels the mini's inertia (ratios → 1), not more.
+    for (p, g) in plain.iter().zip(&geared) {
+        assert!(*g >= *p - 1e-12 && *g <= 1.0 + 1e-9, "{p} → {g}");
+    }
+    assert!(geared.iter().all(|g| *g > 0.999), "{geared:?}");
+    let (code, out, _) = opspace(&[
+        "inspect",
+        "robots/ur5.urdf",
+        "--json",
+        "--armature",
+        "elbow_joint=0.75",
+    ]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["joints"][2]["armature"].as_f64(), Some(0.75));
+    let (code, _, err) = opspace(&["inspect", "robots/ur5.urdf", "--armature", "nope=1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("unknown joint 'nope'"), "{err}");
+    let (code, _, err) = opspace(&["inspect", "robots/ur5.urdf", "--armature", "elbow_joint"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("JOINT=VALUE"), "{err}");
+}

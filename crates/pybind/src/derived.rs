@@ -27,6 +27,8 @@ pub enum Edit {
     },
     /// `Model::subtree_model` at the named joint.
     Subtree(String),
+    /// `Model::with_armature`.
+    Armature(Vec<f64>),
 }
 
 impl Edit {
@@ -38,6 +40,7 @@ impl Edit {
                 model.to_builder()?.set_link_inertia(link, *inertia).build()
             }
             Edit::Subtree(joint) => model.subtree_model(model.joint_index(joint)?),
+            Edit::Armature(values) => model.clone().with_armature(values),
         }
     }
 
@@ -56,6 +59,7 @@ impl Edit {
                 ("link_inertia", link.as_str(), li).into_pyobject(py)
             }
             Edit::Subtree(j) => ("subtree", j.as_str()).into_pyobject(py),
+            Edit::Armature(values) => ("armature", values.clone()).into_pyobject(py),
         }
     }
 
@@ -89,6 +93,7 @@ impl Edit {
                 Ok(Edit::LinkInertia { link, inertia })
             }
             "subtree" => Ok(Edit::Subtree(t.get_item(1)?.extract()?)),
+            "armature" => Ok(Edit::Armature(t.get_item(1)?.extract()?)),
             other => Err(PyValueError::new_err(format!(
                 "unknown model edit '{other}' in a pickle"
             ))),
@@ -129,6 +134,25 @@ impl PyModel {
         crate::errors::guard(|| {
             let g = vec1(g, "g", 3)?;
             self.derive(py, Edit::Gravity([g[0], g[1], g[2]]))
+        })
+    }
+
+    /// The armature of each joint (reflected rotor inertia: kg·m², kg for prismatic
+    /// joints), in coordinate order.
+    #[getter]
+    fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        to_np1(py, &self.model.armature().collect::<Vec<_>>())
+    }
+
+    /// A new model with armature `values` (one per joint, coordinate order): the
+    /// reflected inertia `I_rotor · ratio²` of each actuator, added to the diagonal of
+    /// `A(q)`, to RNEA's `τ` and to ABA exactly as Pinocchio's `model.armature`. For a
+    /// macro/mini system the tool does not feel the macro's armature beyond the mini's
+    /// inertia (Theorem 1 bounds it).
+    fn with_armature(&self, py: Python<'_>, values: &Bound<'_, PyAny>) -> PyResult<PyModel> {
+        crate::errors::guard(|| {
+            let v = vec1(values, "values", self.model.dof())?;
+            self.derive(py, Edit::Armature(v))
         })
     }
 

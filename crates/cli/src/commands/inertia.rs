@@ -43,6 +43,8 @@ pub struct Args {
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub model: robots::ModelOptions,
 }
 
 fn parse_q(text: &str, n: usize) -> CliResult<Vec<f64>> {
@@ -105,7 +107,7 @@ fn effective_masses(mm: &MacroMini, a: &MacroMiniAnalysis) -> CliResult<Vec<(Str
 
 /// Runs `inertia`.
 pub fn run(args: Args) -> CliResult {
-    let model = robots::load(&args.urdf)?;
+    let model = robots::load_with(&args.urdf, &args.model)?;
     let point = model.op_point(&args.frame, [0.0; 3])?;
     let task = if args.position_only {
         Task::position(point)

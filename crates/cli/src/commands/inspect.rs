@@ -18,6 +18,8 @@ pub struct Args {
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub model: robots::ModelOptions,
 }
 
 fn fmt_limit(x: f64) -> String {
@@ -33,6 +35,7 @@ fn finite(x: f64) -> Option<f64> {
 }
 
 fn as_json(model: &Model) -> Value {
+    let armature: Vec<f64> = model.armature().collect();
     let joints: Vec<Value> = model
         .joints()
         .iter()
@@ -46,6 +49,7 @@ fn as_json(model: &Model) -> Value {
                 "lower": finite(j.limits.lower), "upper": finite(j.limits.upper),
                 "velocity": finite(j.limits.velocity), "effort": finite(j.limits.effort),
                 "mimic": j.mimic.as_ref().map(|m| m.joint.clone()),
+                "armature": armature[k],
             })
         })
         .collect();
@@ -63,7 +67,7 @@ fn as_json(model: &Model) -> Value {
 
 /// Runs `inspect`.
 pub fn run(args: Args) -> CliResult {
-    let model = robots::load(&args.urdf)?;
+    let model = robots::load_with(&args.urdf, &args.model)?;
     let mut out = Out::stdout();
     if args.json {
         out.json(&as_json(&model))?;
@@ -81,14 +85,16 @@ pub fn run(args: Args) -> CliResult {
         model.base_mass()
     ))?;
     out.line("joints (coordinate order):")?;
+    let armature: Vec<f64> = model.armature().collect();
     for (k, j) in model.joints().iter().enumerate() {
         // Indented by depth, up to 32 levels (a 50,000-link chain stays readable and small).
         let depth = model.depth(k).min(32);
         out.line(format!(
-            "  {k:3} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}",
+            "  {k:3} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}{}",
             "  ".repeat(depth), j.name, j.kind.as_str(), j.parent_link, j.child_link,
             j.axis.x, j.axis.y, j.axis.z, fmt_limit(j.limits.lower), fmt_limit(j.limits.upper),
             fmt_limit(j.limits.velocity), fmt_limit(j.limits.effort),
+            if armature[k] > 0.0 { format!("  armature {}", armature[k]) } else { String::new() },
             j.mimic.as_ref().map(|m| format!("  (mimics {})", m.joint)).unwrap_or_default()
         ))?;
     }

@@ -72,6 +72,8 @@ pub struct Args {
     /// Directory for the CSV files and summary.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: robots::ModelOptions,
 }
 
 /// A scenario's outcome with its summary as JSON: what the CLI prints and writes.
@@ -191,9 +193,11 @@ pub fn run_scenario(
 pub fn run(args: Args) -> CliResult {
     let which = args.scenario;
     let model = match &args.robot {
-        Some(p) => robots::load(p)?,
-        None if matches!(which, Scenario::Prismatic) => robots::from_text(robots::CARTESIAN)?,
-        None => robots::from_text(robots::SPATIAL_9DOF)?,
+        Some(p) => robots::load_with(p, &args.model)?,
+        None if matches!(which, Scenario::Prismatic) => {
+            robots::from_text_with(robots::CARTESIAN, &args.model)?
+        }
+        None => robots::from_text_with(robots::SPATIAL_9DOF, &args.model)?,
     };
     let split = args.split.as_deref().unwrap_or(if args.robot.is_none() {
         which.default_split()
