@@ -246,3 +246,73 @@ fn singular_tasks_are_refused_or_regularized() {
     assert!((exact.lambda() - damped.lambda()).amax() < 1e-3 * exact.lambda().amax());
     assert!(exact.condition_number() < 1e6);
 }
+
+/// A point-mass payload `m` held at the operational point adds exactly `m·I₃` to the
+/// position task's `Λ` (Woodbury: `A' = A + m J_vᵀJ_v` gives
+/// `(J_v A'⁻¹ J_vᵀ)⁻¹ = Λ + m I`); detaching it gives the original model back.
+#[test]
+fn a_point_payload_at_the_point_adds_its_mass_to_lambda() {
+    use opspace::control::{OpSpace, Task};
+    use opspace::nalgebra::{Matrix3, Vector3};
+    let model = robot("panda");
+    let offset = Vector3::new(0.01, -0.02, 0.1);
+    let m = 1.7;
+    let held = model
+        .with_payload("cup", "panda_hand", LinkInertia::point_mass(m, offset))
+        .unwrap();
+    assert_eq!(held.payload_names(), vec!["cup".to_string()]);
+    assert!(held.frame_id("cup").is_ok());
+    assert!((held.moving_mass() - model.moving_mass() - m).abs() < 1e-12);
+    let mut r = rng(11);
+    let (mut d0, mut d1) = (Data::new(&model), Data::new(&held));
+    let p0 = model.op_point("panda_hand", offset.into()).unwrap();
+    let p1 = held.op_point("panda_hand", offset.into()).unwrap();
+    let mut o0 = OpSpace::new(&model, Task::position(p0)).unwrap();
+    let mut o1 = OpSpace::new(&held, Task::position(p1)).unwrap();
+    for _ in 0..10 {
+        let q = model.random_configuration(&mut r);
+        o0.compute_lambda(&model, &mut d0, &q).unwrap();
+        o1.compute_lambda(&held, &mut d1, &q).unwrap();
+        let diff = o1.lambda() - o0.lambda() - Matrix3::identity() * m;
+        let scale = o0.lambda().amax().max(1.0);
+        assert!(diff.amax() < 1e-8 * scale, "{}", diff.amax());
+    }
+    // Detached: the same A as before, to the last bit of the merge.
+    let back = held.without_payload("cup").unwrap();
+    let q = model.random_configuration(&mut r);
+    let a0 = crba(&model, &mut d0, &q).unwrap().clone();
+    let mut d2 = Data::new(&back);
+    let a2 = crba(&back, &mut d2, &q).unwrap().clone();
+    assert!((a0 - a2).amax() < 1e-15);
+    assert!(back.payload_names().is_empty());
+    // Errors name what is wrong.
+    let e = held.without_payload("mug").unwrap_err().to_string();
+    assert!(e.contains("unknown payload 'mug'"), "{e}");
+    let e = model
+        .with_payload(
+            "cup",
+            "nowhere",
+            LinkInertia::point_mass(1.0, Vector3::zeros()),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nowhere"), "{e}");
+    let e = held
+        .with_payload(
+            "cup",
+            "panda_hand",
+            LinkInertia::point_mass(1.0, Vector3::zeros()),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'cup'") && e.contains("more than once"), "{e}");
+    let e = model
+        .with_payload(
+            "lead",
+            "panda_hand",
+            LinkInertia::point_mass(-1.0, Vector3::zeros()),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'lead'"), "{e}");
+}

@@ -128,6 +128,26 @@ class Model:
         links welded to that joint's child, merged): a list of `{"mass", "com",
         "inertia"}` in the body frame (its z axis along the joint axis).
         """
+    def with_payload(
+        self,
+        frame: str,
+        mass: float,
+        com: _ArrayLike | None = None,
+        inertia: _ArrayLike | None = None,
+        name: str = "payload",
+    ) -> Model:
+        """A new model holding a payload (a grasped object, a tool) rigidly at link `frame`:
+        `mass` (kg), `com` (m) and `inertia` (3×3, kg·m², about the centre of mass) in
+        `frame`'s axes and origin; no `com`/`inertia`: a point mass at the frame's origin.
+        It becomes a frame named `name` and merges into the body carrying `frame`. For a
+        point mass m at the operational point, the position task's Λ grows by exactly
+        m·I₃. Rebuilt from the description (not for a real-time loop).
+        """
+    def without_payload(self, name: str = "payload") -> Model:
+        """A new model with payload `name` detached (the model it was attached to)."""
+    @property
+    def payloads(self) -> list[str]:
+        """The names of the attached payloads."""
     @property
     def armature(self) -> _F64:
         """The armature of each joint (reflected rotor inertia: kg·m², kg for prismatic

@@ -340,3 +340,28 @@ def test_armature_from_python() -> None:
         m.with_armature(-np.ones(9))
     with pytest.raises(opspace.DimensionError, match="'values'"):
         m.with_armature(np.ones(3))
+
+
+def test_payload_attach_and_detach(rng) -> None:
+    m = opspace.Model.from_urdf(ROBOTS / "panda.urdf", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
+    off = [0.0, 0.0, 0.1]
+    held = m.with_payload("panda_hand", 2.0, off, name="box")
+    assert held.payloads == ["box"] and "box" in held.frame_names
+    for _ in range(5):
+        q = random_q(m, rng)
+        # A point mass at the operational point adds its mass to the position task's Λ.
+        gain = held.task_inertia(q, "panda_hand", position_only=True, offset=off) - m.task_inertia(
+            q, "panda_hand", position_only=True, offset=off
+        )
+        np.testing.assert_allclose(gain, 2.0 * np.eye(3), rtol=0, atol=1e-8 * max(1.0, np.abs(gain).max()))
+    q = random_q(m, rng)
+    back = pickle.loads(pickle.dumps(held)).without_payload("box")
+    np.testing.assert_allclose(back.mass_matrix(q), m.mass_matrix(q), rtol=0, atol=1e-15)
+    assert back.payloads == []
+    # A full rigid body, and the errors.
+    tool = m.with_payload("panda_hand", 0.8, [0.0, 0.0, 0.05], np.diag([1e-3, 1e-3, 5e-4]), name="tool")
+    assert tool.link_inertias["tool"]["mass"] == 0.8
+    with pytest.raises(opspace.UnknownNameError, match="unknown payload 'box'"):
+        tool.without_payload("box")
+    with pytest.raises(opspace.UrdfError, match="nowhere"):
+        m.with_payload("nowhere", 1.0)

@@ -3,7 +3,8 @@
 
 use std::path::Path;
 
-use opspace::{Model, ModelBuilder};
+use opspace::nalgebra::Vector3;
+use opspace::{LinkInertia, Model, ModelBuilder};
 
 use crate::error::CliResult;
 
@@ -14,6 +15,10 @@ pub struct ModelOptions {
     /// added to the joint-space inertia's diagonal: `--armature j1=0.5,j2=0.5`.
     #[arg(long, value_name = "JOINT=VALUE,…", value_parser = parse_assignments)]
     pub armature: Option<Assignments>,
+    /// Point-mass payloads (kg) held at frames' origins, each a frame `payload_FRAME`:
+    /// `--payload panda_hand=1.5`.
+    #[arg(long, value_name = "FRAME=KG,…", value_parser = parse_assignments)]
+    pub payload: Option<Assignments>,
 }
 
 /// `NAME=VALUE` pairs, comma-separated.
@@ -43,6 +48,12 @@ impl ModelOptions {
         if let Some(Assignments(list)) = &self.armature {
             for (name, value) in list {
                 b = b.armature(name, *value);
+            }
+        }
+        if let Some(Assignments(list)) = &self.payload {
+            for (frame, mass) in list {
+                let inertia = LinkInertia::point_mass(*mass, Vector3::zeros());
+                b = b.attach_payload(&format!("payload_{frame}"), frame, inertia);
             }
         }
         b

@@ -310,6 +310,18 @@ fn armature_option_reaches_the_analysis_and_inspect() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["joints"][2]["armature"].as_f64(), Some(0.75));
+    let (code, out, _) = opspace(&[
+        "inspect",
+        "robots/ur5.urdf",
+        "--json",
+        "--payload",
+        "tool0=2.5",
+    ]);
+    assert_eq!(code, 0);
+    let with: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(with["payloads"][0].as_str(), Some("payload_tool0"));
+    let gained = with["moving_mass"].as_f64().unwrap() - v["moving_mass"].as_f64().unwrap();
+    assert!((gained - 2.5).abs() < 1e-12, "{gained}");
     let (code, _, err) = opspace(&["inspect", "robots/ur5.urdf", "--armature", "nope=1"]);
     assert_eq!(code, 1);
     assert!(err.contains("unknown joint 'nope'"), "{err}");

@@ -29,6 +29,14 @@ pub enum Edit {
     Subtree(String),
     /// `Model::with_armature`.
     Armature(Vec<f64>),
+    /// `Model::with_payload`.
+    Payload {
+        name: String,
+        frame: String,
+        inertia: LinkInertia,
+    },
+    /// `Model::without_payload`.
+    Detach(String),
 }
 
 impl Edit {
@@ -41,6 +49,12 @@ impl Edit {
             }
             Edit::Subtree(joint) => model.subtree_model(model.joint_index(joint)?),
             Edit::Armature(values) => model.clone().with_armature(values),
+            Edit::Payload {
+                name,
+                frame,
+                inertia,
+            } => model.with_payload(name, frame, *inertia),
+            Edit::Detach(name) => model.without_payload(name),
         }
     }
 
@@ -49,17 +63,23 @@ impl Edit {
         match self {
             Edit::Gravity(g) => ("gravity", g.to_vec()).into_pyobject(py),
             Edit::LinkInertia { link, inertia } => {
-                let li = inertia.map(|li| {
-                    (
-                        li.mass,
-                        li.com.as_slice().to_vec(),
-                        li.inertia.transpose().as_slice().to_vec(),
-                    )
-                });
+                let li = inertia.as_ref().map(inertia_tuple);
                 ("link_inertia", link.as_str(), li).into_pyobject(py)
             }
             Edit::Subtree(j) => ("subtree", j.as_str()).into_pyobject(py),
             Edit::Armature(values) => ("armature", values.clone()).into_pyobject(py),
+            Edit::Payload {
+                name,
+                frame,
+                inertia,
+            } => (
+                "payload",
+                name.as_str(),
+                frame.as_str(),
+                inertia_tuple(inertia),
+            )
+                .into_pyobject(py),
+            Edit::Detach(name) => ("detach", name.as_str()).into_pyobject(py),
         }
     }
 
@@ -76,22 +96,16 @@ impl Edit {
             }
             "link_inertia" => {
                 let link: String = t.get_item(1)?.extract()?;
-                let li: Option<(f64, Vec<f64>, Vec<f64>)> = t.get_item(2)?.extract()?;
-                let inertia = match li {
-                    None => None,
-                    Some((mass, com, i)) if com.len() == 3 && i.len() == 9 => {
-                        Some(LinkInertia::new(mass, Vector3::from_column_slice(&com), {
-                            Matrix3::from_row_slice(&i)
-                        }))
-                    }
-                    Some(_) => {
-                        return Err(PyValueError::new_err(
-                            "link_inertia edit needs (mass, com[3], inertia[9])",
-                        ))
-                    }
-                };
+                let li: Option<InertiaTuple> = t.get_item(2)?.extract()?;
+                let inertia = li.map(inertia_from_tuple).transpose()?;
                 Ok(Edit::LinkInertia { link, inertia })
             }
+            "payload" => Ok(Edit::Payload {
+                name: t.get_item(1)?.extract()?,
+                frame: t.get_item(2)?.extract()?,
+                inertia: inertia_from_tuple(t.get_item(3)?.extract()?)?,
+            }),
+            "detach" => Ok(Edit::Detach(t.get_item(1)?.extract()?)),
             "subtree" => Ok(Edit::Subtree(t.get_item(1)?.extract()?)),
             "armature" => Ok(Edit::Armature(t.get_item(1)?.extract()?)),
             other => Err(PyValueError::new_err(format!(
@@ -99,6 +113,47 @@ impl Edit {
             ))),
         }
     }
+}
+
+/// Mass properties as plain numbers: `(mass, com[3], inertia[9] row-major)`.
+type InertiaTuple = (f64, Vec<f64>, Vec<f64>);
+
+fn inertia_tuple(li: &LinkInertia) -> InertiaTuple {
+    (
+        li.mass,
+        li.com.as_slice().to_vec(),
+        li.inertia.transpose().as_slice().to_vec(),
+    )
+}
+
+fn inertia_from_tuple((mass, com, i): InertiaTuple) -> PyResult<LinkInertia> {
+    if com.len() != 3 || i.len() != 9 {
+        return Err(PyValueError::new_err(
+            "an inertia in a pickle needs (mass, com[3], inertia[9])",
+        ));
+    }
+    Ok(LinkInertia::new(
+        mass,
+        Vector3::from_column_slice(&com),
+        Matrix3::from_row_slice(&i),
+    ))
+}
+
+/// A `LinkInertia` from Python's `mass`, optional `com` (3,) and `inertia` (3, 3).
+fn link_inertia(
+    mass: f64,
+    com: Option<&Bound<'_, PyAny>>,
+    inertia: Option<&Bound<'_, PyAny>>,
+) -> PyResult<LinkInertia> {
+    let com = match com {
+        Some(c) => Vector3::from_column_slice(&vec1(c, "com", 3)?),
+        None => Vector3::zeros(),
+    };
+    let inertia = match inertia {
+        Some(i) => mat3(i, "inertia")?,
+        None => Matrix3::zeros(),
+    };
+    Ok(LinkInertia::new(mass, com, inertia))
 }
 
 impl PyModel {
@@ -180,17 +235,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let li = match (mass, com, inertia) {
                 (0.0, None, None) => None,
-                (m, c, i) => {
-                    let com = match c {
-                        Some(c) => Vector3::from_column_slice(&vec1(c, "com", 3)?),
-                        None => Vector3::zeros(),
-                    };
-                    let inertia = match i {
-                        Some(i) => mat3(i, "inertia")?,
-                        None => Matrix3::zeros(),
-                    };
-                    Some(LinkInertia::new(m, com, inertia))
-                }
+                (m, c, i) => Some(link_inertia(m, c, i)?),
             };
             self.derive(
                 py,
@@ -200,6 +245,44 @@ impl PyModel {
                 },
             )
         })
+    }
+
+    /// A new model holding a payload (a grasped object, a tool) rigidly at link `frame`:
+    /// `mass` (kg), `com` (m) and `inertia` (3×3, kg·m², about the centre of mass) in
+    /// `frame`'s axes and origin; no `com`/`inertia`: a point mass at the frame's origin.
+    /// It becomes a frame named `name` and merges into the body carrying `frame`. For a
+    /// point mass m at the operational point, the position task's Λ grows by exactly
+    /// m·I₃. Rebuilt from the description (not for a real-time loop).
+    #[pyo3(signature = (frame, mass, com=None, inertia=None, name="payload"))]
+    fn with_payload(
+        &self,
+        py: Python<'_>,
+        frame: &str,
+        mass: f64,
+        com: Option<&Bound<'_, PyAny>>,
+        inertia: Option<&Bound<'_, PyAny>>,
+        name: &str,
+    ) -> PyResult<PyModel> {
+        crate::errors::guard(|| {
+            let edit = Edit::Payload {
+                name: name.to_string(),
+                frame: frame.to_string(),
+                inertia: link_inertia(mass, com, inertia)?,
+            };
+            self.derive(py, edit)
+        })
+    }
+
+    /// A new model with payload `name` detached (the model it was attached to).
+    #[pyo3(signature = (name="payload"))]
+    fn without_payload(&self, py: Python<'_>, name: &str) -> PyResult<PyModel> {
+        crate::errors::guard(|| self.derive(py, Edit::Detach(name.to_string())))
+    }
+
+    /// The names of the attached payloads.
+    #[getter]
+    fn payloads(&self) -> Vec<String> {
+        self.model.payload_names()
     }
 
     /// The URDF links' mass properties as described (before fixed links are merged):

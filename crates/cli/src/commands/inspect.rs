@@ -62,6 +62,7 @@ fn as_json(model: &Model) -> Value {
         "name": model.name(), "root": model.root_link(), "dof": model.dof(),
         "moving_mass": model.moving_mass(), "base_mass": model.base_mass(),
         "joints": joints, "frames": frames, "warnings": model.warnings(),
+        "payloads": model.payload_names(),
     })
 }
 
@@ -97,6 +98,10 @@ pub fn run(args: Args) -> CliResult {
             if armature[k] > 0.0 { format!("  armature {}", armature[k]) } else { String::new() },
             j.mimic.as_ref().map(|m| format!("  (mimics {})", m.joint)).unwrap_or_default()
         ))?;
+    }
+    let payloads = model.payload_names();
+    if !payloads.is_empty() {
+        out.line(format!("payloads: {}", payloads.join(", ")))?;
     }
     out.line(format!("frames ({}):", model.frames().len()))?;
     for f in model.frames() {

@@ -77,6 +77,7 @@ pub struct ModelBuilder {
     pub(super) joints: Vec<JointSpec>,
     pub(super) locked: Vec<(String, f64)>,
     pub(super) armature: Vec<(String, f64)>,
+    pub(super) payloads: Vec<String>,
     pub(super) link_edits: Vec<(String, LinkEdit)>,
     pub(super) mimic_policy: MimicPolicy,
     pub(super) inertia_policy: InertiaPolicy,
@@ -139,6 +140,41 @@ impl ModelBuilder {
         self.armature.retain(|(n, _)| n != name);
         self.armature.push((name.to_string(), value));
         self
+    }
+
+    /// Attaches a payload (a held object, a tool) named `name` rigidly to link `frame`:
+    /// a new link `name` with mass properties `inertia` (centre of mass and inertia in
+    /// `frame`'s axes and origin) on a fixed joint `{name}_joint`. It merges into the
+    /// body carrying `frame` like any fixed link, becomes a frame of its own, and is
+    /// checked like a URDF inertia at build time (as are its names: unique, `frame`
+    /// existing).
+    pub fn attach_payload(mut self, name: &str, frame: &str, inertia: LinkInertia) -> Self {
+        self.links.push((name.to_string(), Some(inertia)));
+        self.joints
+            .push(JointSpec::fixed(&format!("{name}_joint"), frame, name));
+        self.payloads.push(name.to_string());
+        self
+    }
+
+    /// Detaches payload `name` (attached by [`ModelBuilder::attach_payload`]); an error
+    /// names it when no such payload is attached.
+    pub fn detach_payload(mut self, name: &str) -> Result<Self> {
+        let Some(i) = self.payloads.iter().position(|p| p == name) else {
+            return Err(Error::UnknownName {
+                kind: "payload",
+                name: name.to_string(),
+            });
+        };
+        self.payloads.remove(i);
+        self.links.retain(|(n, _)| n != name);
+        self.joints.retain(|j| j.child != name);
+        self.link_edits.retain(|(n, _)| n != name);
+        Ok(self)
+    }
+
+    /// The names of the attached payloads, in the order they were attached.
+    pub fn payload_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.payloads.iter().map(String::as_str)
     }
 
     /// Multiplies the mass and rotational inertia of link `name` by `factor` (its centre

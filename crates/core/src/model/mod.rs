@@ -259,6 +259,28 @@ impl Model {
         Ok(self)
     }
 
+    /// A new model with payload `name` attached to link `frame` (see
+    /// [`ModelBuilder::attach_payload`]): rebuilt from this model's description, so it
+    /// allocates; not for a control loop's hot path.
+    pub fn with_payload(&self, name: &str, frame: &str, inertia: LinkInertia) -> Result<Model> {
+        self.to_builder()?
+            .attach_payload(name, frame, inertia)
+            .build()
+    }
+
+    /// A new model with payload `name` detached.
+    pub fn without_payload(&self, name: &str) -> Result<Model> {
+        self.to_builder()?.detach_payload(name)?.build()
+    }
+
+    /// The attached payloads' names.
+    pub fn payload_names(&self) -> Vec<String> {
+        self.source
+            .as_deref()
+            .map(|s| s.payloads.clone())
+            .unwrap_or_default()
+    }
+
     /// Velocity limits in coordinate order (`+inf` where the URDF gives none).
     pub fn velocity_limits(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
         self.joints.iter().map(|j| j.limits.velocity)
