@@ -329,3 +329,84 @@ fn settings_change_between_steps_and_bad_ones_are_refused() {
     }
     assert_eq!(ctl.objectives()[0].gain(), 7.0);
 }
+
+/// Holds the initial tool pose for 6 s from a posture with the mini off its mid-range,
+/// with the dextrous potential on the mini: returns `V/k_d = Σ (qᵢ − midᵢ)²` over the
+/// mini at the start and at the end, the largest pose error, and the norm of the
+/// projected null-space torque `Nᵀ Γ₀` at the start and at the end (at rest, the
+/// potential's gradient in the null space: zero at its constrained minimum).
+fn hold_with_dextrous(
+    model: &Model,
+    frame: &str,
+    first_mini: &str,
+    k_d: f64,
+) -> (f64, f64, f64, f64, f64) {
+    let point = model.op_point(frame, [0.0, 0.0, 0.1]).unwrap();
+    let n = model.dof();
+    let s = model.joint_index(first_mini).unwrap();
+    let mini: Vec<usize> = (s..n).collect();
+    let mut data = Data::new(model);
+    let mut ctl = Controller::new(model, Task::pose(point))
+        .unwrap()
+        .with_gains(Gains::critically_damped(20.0, 20.0))
+        .with_objective(NullSpaceObjective::damping(8.0).mass_weighted())
+        // Not mass-weighted: `A·∇V` is no gradient, and only a gradient makes `V` fall
+        // along the self-motions (T + V is then a Lyapunov function while the tool holds).
+        .with_objective(NullSpaceObjective::dextrous(model, &mini, k_d).unwrap())
+        .monitor_joints(model, &mini)
+        .unwrap();
+    let dex = NullSpaceObjective::dextrous(model, &mini, 1.0).unwrap();
+    let mut q = model.mid_range();
+    for (i, &k) in mini.iter().enumerate() {
+        let j = &model.joints()[k];
+        q[k] += 0.3 * (j.limits.upper - j.limits.lower) * if i % 2 == 0 { 0.5 } else { -0.4 };
+    }
+    let mut v = vec![0.0; n];
+    forward_kinematics(model, &mut data, &q).unwrap();
+    let (rot0, pos0) = op_point_position(model, &data, &point);
+    let target = Target::at_rest(pos0, rot0);
+    let (mut first, mut last, mut worst) = (None, 0.0, 0.0f64);
+    let (mut g_first, mut g_last) = (None, 0.0);
+    for _ in 0..6000 {
+        let tau = ctl.step(model, &mut data, &q, &v, &target).unwrap().clone();
+        let d = *ctl.diagnostics();
+        let vd = dex.potential(&q);
+        first.get_or_insert(vd);
+        last = vd;
+        g_last = ctl.null_space_torque().norm();
+        g_first.get_or_insert(g_last);
+        worst = worst.max(d.position_error).max(d.orientation_error);
+        let qdd = aba(model, &mut data, &q, &v, tau.as_slice())
+            .unwrap()
+            .clone();
+        for k in 0..n {
+            v[k] += 1e-3 * qdd[k];
+            q[k] += 1e-3 * v[k];
+        }
+    }
+    (first.unwrap(), last, worst, g_first.unwrap(), g_last)
+}
+
+/// The dextrous potential on a redundant mini: the task's null space includes the mini's
+/// own self-motion, so the mini moves toward mid-range with the tool held — on the
+/// 7-DoF Panda alone (no macro: self-motion only) and on the Panda carried by a rail.
+#[test]
+fn dextrous_potential_works_on_a_redundant_mini() {
+    // Without gravity: the controller compensates gravity in the task (p = J̄ᵀg) but not
+    // along the self-motions, where it would compete with V.
+    let zero = opspace::nalgebra::Vector3::zeros();
+    let alone = robot("panda").with_gravity(zero);
+    let rail = panda_on_rail().with_gravity(zero);
+    for (name, model) in [("panda alone", &alone), ("panda on a rail", &rail)] {
+        let (start, end, worst, g0, g1) =
+            hold_with_dextrous(model, "panda_hand", "panda_joint1", 5.0);
+        println!(
+            "{name}: V_dextrous/k_d {start:.3} → {end:.3}, |Nᵀ Γ₀| {g0:.2e} → {g1:.2e}, largest pose error {worst:.2e}"
+        );
+        // Driven to the potential's minimum over the self-motions the task leaves (the
+        // Panda alone has one, near which it starts; the rail adds the macro's).
+        assert!(end < start, "{name}: {start} → {end}");
+        assert!(g1 < 1e-6 * g0, "{name}: |Nᵀ Γ₀| {g0} → {g1}");
+        assert!(worst < 1e-3, "{name}: pose error {worst}");
+    }
+}

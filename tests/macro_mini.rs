@@ -358,15 +358,17 @@ fn violated_assumptions_are_explained() {
     let e = MacroMini::new(&model, Task::pose(tool), Split::Joint("mini_joint2".into()))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("n_m = 5") && e.contains("m = 6"), "{e}");
-    let e = MacroMini::new(
+    assert!(
+        e.contains("n_m = 5") && e.contains("m = 6") && e.contains("n_m ≥ m"),
+        "{e}"
+    );
+    // A redundant mini (n_m = 6 > m = 3) is accepted: see the redundant-mini test.
+    assert!(MacroMini::new(
         &model,
         Task::position(tool),
         Split::Joint("mini_joint1".into()),
     )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("n_m = 6") && e.contains("m = 3"), "{e}");
+    .is_ok());
     let fore = model.op_point("macro_forearm", [0.0; 3]).unwrap();
     let e = MacroMini::new(&model, Task::pose(fore), Split::Joint("mini_joint1".into()))
         .unwrap_err()
@@ -432,4 +434,54 @@ fn macro_armature_is_bounded_by_the_mini_and_the_equations_hold_with_it() {
     }
     // A macro held by a 1e6 armature leaves the tool exactly the mini's inertia.
     assert!(previous_gap < 1e-4, "{previous_gap}");
+}
+
+/// Redundant minis (`n_m > m`): Eq. 3, Eq. 5 and Theorem 1 with its bounds hold, since
+/// they need only `A₂₂ = A_m` and `J_m` of full row rank — on the nine-DoF system with a
+/// position task (`n_m = 6`, `m = 3`) and on a 7-DoF Panda carried by a rail
+/// (`n_m = 7`, `m = 6`).
+#[test]
+fn redundant_minis_satisfy_eq5_and_theorem_1() {
+    let nine = build(&bundled("spatial_9dof"), &[]);
+    let rail = panda_on_rail();
+    assert_eq!(rail.joint_names().next(), Some("rail_joint"));
+    let cases: [(&Model, &str, &str, bool); 2] = [
+        (&nine, "tool", "mini_joint1", true),
+        (&rail, "panda_hand", "panda_joint1", false),
+    ];
+    for (model, frame, split, position_only) in cases {
+        let point = model.op_point(frame, [0.0, 0.0, 0.1]).unwrap();
+        let task = if position_only {
+            Task::position(point)
+        } else {
+            Task::pose(point)
+        };
+        let mut mm = MacroMini::new(model, task, Split::Joint(split.into())).unwrap();
+        let dim = mm.dim();
+        assert!(mm.n_mini() > dim, "{split}: not redundant");
+        let mut data = Data::new(model);
+        let mut r = rng(21);
+        let (mut worst5, mut tight) = (0.0f64, 0usize);
+        for _ in 0..40 {
+            let q = model.random_configuration(&mut r);
+            let a = match mm.analyze(model, &mut data, &q) {
+                Ok(a) => a,
+                Err(Error::Singular { .. }) => continue,
+                Err(e) => panic!("{e}"),
+            };
+            worst5 = worst5.max(a.eq5_residual);
+            assert!(a.a22_residual < 1e-12);
+            for k in 0..dim {
+                assert!(a.ratios[k] <= 1.0 + 1e-9, "{split}: {}", a.ratios[k]);
+                assert!(a.ratios[k] >= a.lower_bounds[k] * (1.0 - 1e-9));
+                if a.ratios[k] < 0.999 {
+                    tight += 1;
+                }
+            }
+        }
+        println!("{split}: redundant mini, worst Eq. 5 residual {worst5:.1e}");
+        assert!(worst5 < 1e-9, "{split}: Eq. 5 {worst5}");
+        // The whole is strictly lighter somewhere: the macro matters.
+        assert!(tight > 0, "{split}");
+    }
 }

@@ -5,8 +5,8 @@
 
 use std::path::PathBuf;
 
-use opspace::nalgebra::DMatrix;
-use opspace::{Model, ModelBuilder};
+use opspace::nalgebra::{DMatrix, Vector3};
+use opspace::{JointSpec, Limits, LinkInertia, Model, ModelBuilder};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 
@@ -151,4 +151,28 @@ pub fn identity_models() -> Vec<(String, Model)> {
         panda.with_armature(&armature).unwrap(),
     ));
     v
+}
+
+/// The Panda on a linear rail: a one-joint macro carrying a 7-DoF mini.
+pub fn panda_on_rail() -> Model {
+    let path = root().join("robots").join("panda.urdf");
+    ModelBuilder::from_urdf_file(&path)
+        .unwrap()
+        .lock_joint("panda_finger_joint1", 0.0)
+        .lock_joint("panda_finger_joint2", 0.0)
+        .link(
+            "rail",
+            Some(LinkInertia::solid_box(
+                30.0,
+                Vector3::zeros(),
+                Vector3::new(2.0, 0.2, 0.1),
+            )),
+        )
+        .joint(
+            JointSpec::prismatic("rail_joint", "rail", "panda_link0")
+                .axis([1.0, 0.0, 0.0])
+                .limits(Limits::position(-1.0, 1.0)),
+        )
+        .build()
+        .unwrap()
 }

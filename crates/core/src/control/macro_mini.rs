@@ -155,7 +155,9 @@ impl MacroMini {
     /// Sets up the analysis of `model` for `task` — [`Task::pose`] (`m = 6`) or
     /// [`Task::position`] (`m = 3`) at a point carried by the mini — split at `split`.
     ///
-    /// Checks the paper's assumptions and says which one fails: `n_M ≥ 1`, `n_m = m`,
+    /// Checks the paper's assumptions and says which one fails: `n_M ≥ 1`, `n_m ≥ m`
+    /// (the paper's `n_m = m`, or a redundant mini: Eq. 5 and Theorem 1 need only
+    /// `A₂₂ = A_m` and `J_m` of full row rank),
     /// the macro joints are exactly the ancestors of the mini's first joint, and every
     /// joint of the model is either a macro joint or a mini joint on the chain to `O`.
     pub fn new(model: &Model, task: Task, split: Split) -> Result<Self> {
@@ -224,11 +226,11 @@ impl MacroMini {
         }
         let chain = model.support(body);
         let n_mini = chain.len() - n_macro;
-        if n_mini != m {
+        if n_mini < m {
             return Err(Error::Assumption {
                 name: split_name,
                 reason: format!(
-                    "the mini has n_m = {n_mini} joints on the chain to '{}' but the task has m = {m}; the paper assumes n_m = m",
+                    "the mini has n_m = {n_mini} joints on the chain to '{}' but the task has m = {m}: the mini alone must span the operational space (n_m ≥ m)",
                     frame.name
                 ),
             });
@@ -302,7 +304,7 @@ impl MacroMini {
         self.n_macro
     }
 
-    /// `n_m` (= m).
+    /// `n_m` (≥ m; > m for a redundant mini).
     pub fn n_mini(&self) -> usize {
         self.dof - self.n_macro
     }
