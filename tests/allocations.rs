@@ -202,3 +202,27 @@ fn testbed_state_allocates_nothing() {
     assert!(sink.is_finite());
     assert_eq!(count, 0, "{count} allocations reading the testbed state");
 }
+
+#[test]
+fn stacked_tasks_allocate_nothing() {
+    use opspace::control::{Regularization, StackedOpSpace, Task};
+    let model = robot("talos");
+    let mut data = Data::new(&model);
+    let l = model.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+    let r = model.op_point("gripper_right_base_link", [0.0; 3]).unwrap();
+    let mut s = StackedOpSpace::new(&model, &[Task::pose(l), Task::pose(r)]).unwrap();
+    let q = model.mid_range();
+    let v = vec![0.1; model.dof()];
+    let mut out = vec![0.0; model.dof()];
+    let count = allocations(|| {
+        s.compute(&model, &mut data, &q, &v).unwrap();
+        s.project_null_space(&v, &mut out).unwrap();
+        s.set_regularization(Regularization::Truncated { rel_tol: 1e-9 })
+            .unwrap();
+        s.compute_lambda(&model, &mut data, &q).unwrap();
+        s.set_regularization(Regularization::Damped { delta: 1e-3 })
+            .unwrap();
+        s.compute_lambda(&model, &mut data, &q).unwrap();
+    });
+    assert_eq!(count, 0, "{count} allocations in the stacked task");
+}

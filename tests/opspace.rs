@@ -316,3 +316,88 @@ fn a_point_payload_at_the_point_adds_its_mass_to_lambda() {
         .to_string();
     assert!(e.contains("'lead'"), "{e}");
 }
+
+/// Stacked tasks: one task alone gives `OpSpace`'s numbers; Talos's two hands (m = 12)
+/// give the dense `(J A⁻¹ Jᵀ)⁻¹`, with the hands coupled; `J A⁻¹ Nᵀ = 0`; a stack whose
+/// rows repeat is refused unless regularized.
+#[test]
+fn stacked_tasks_match_the_dense_formulas() {
+    use opspace::control::{OpSpace, Regularization, StackedOpSpace, Task};
+    let panda = robot("panda");
+    let point = panda.op_point("panda_hand", [0.0, 0.0, 0.1]).unwrap();
+    let mut r = rng(31);
+    let q = panda.random_configuration(&mut r);
+    let v = random_vec(panda.dof(), 1.0, &mut r);
+    let mut data = Data::new(&panda);
+    let mut one = OpSpace::new(&panda, Task::pose(point)).unwrap();
+    let mut stack = StackedOpSpace::new(&panda, &[Task::pose(point)]).unwrap();
+    one.compute(&panda, &mut data, &q, &v).unwrap();
+    stack.compute(&panda, &mut data, &q, &v).unwrap();
+    let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() / b.amax().max(1.0);
+    assert!(close(stack.lambda(), &one.lambda().clone_owned()) < 1e-12);
+    assert!(close(stack.jbar(), one.jbar()) < 1e-12);
+    let dn = close(stack.null_space_transpose(), one.null_space_transpose());
+    assert!(dn < 1e-9, "{dn}"); // Nᵀ = I − JᵀJ̄ᵀ cancels: rounding of J̄ᵀ times ‖J‖
+    for i in 0..6 {
+        assert!((stack.mu()[i] - one.mu()[i]).abs() < 1e-10 * (1.0 + one.mu()[i].abs()));
+        assert!((stack.p()[i] - one.p()[i]).abs() < 1e-10 * (1.0 + one.p()[i].abs()));
+    }
+    // Both hands of Talos.
+    let talos = robot("talos");
+    let left = talos.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+    let right = talos.op_point("gripper_right_base_link", [0.0; 3]).unwrap();
+    let mut data = Data::new(&talos);
+    let mut hands = StackedOpSpace::new(&talos, &[Task::pose(left), Task::pose(right)]).unwrap();
+    assert_eq!(hands.dim(), 12);
+    assert_eq!(hands.rows_of(1), 6..12);
+    let n = talos.dof();
+    let mut worst_coupling: f64 = 0.0;
+    for _ in 0..5 {
+        let q = talos.random_configuration(&mut r);
+        let v = random_vec(n, 1.0, &mut r);
+        hands.compute(&talos, &mut data, &q, &v).unwrap();
+        let a = crba(&talos, &mut data, &q).unwrap().clone();
+        let a_inv = a.clone().try_inverse().unwrap();
+        let j = hands.jacobian().clone();
+        let lam = (&j * &a_inv * j.transpose()).try_inverse().unwrap();
+        assert!(
+            close(hands.lambda(), &lam) < 1e-8,
+            "{}",
+            close(hands.lambda(), &lam)
+        );
+        // Dynamic consistency of the stacked null space.
+        let leak = &j * &a_inv * hands.null_space_transpose();
+        assert!(leak.amax() < 1e-9 * (&j * &a_inv).amax(), "{}", leak.amax());
+        worst_coupling = worst_coupling.max(lam.view((0, 6), (6, 6)).amax() / lam.amax());
+    }
+    assert!(
+        worst_coupling > 1e-3,
+        "the hands look uncoupled: {worst_coupling}"
+    );
+    // The same point twice: rank 6 of 12.
+    let mut twice = StackedOpSpace::new(&talos, &[Task::pose(left), Task::pose(left)]).unwrap();
+    let q = talos.random_configuration(&mut r);
+    let e = twice
+        .compute_lambda(&talos, &mut data, &q)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("gripper_left_base_link") && e.contains("singular"),
+        "{e}"
+    );
+    twice
+        .set_regularization(Regularization::Truncated { rel_tol: 1e-9 })
+        .unwrap();
+    twice.compute_lambda(&talos, &mut data, &q).unwrap();
+    let l = twice.lambda().clone();
+    assert!(l.iter().all(|x| x.is_finite()) && (&l - l.transpose()).amax() < 1e-9 * l.amax());
+    // Its pseudo-inverse: Λ Λ⁻¹ Λ = Λ.
+    let back = &l * twice.lambda_inv() * &l;
+    assert!((back - &l).amax() < 1e-6 * l.amax());
+    twice
+        .set_regularization(Regularization::Damped { delta: 1e-3 })
+        .unwrap();
+    twice.compute_lambda(&talos, &mut data, &q).unwrap();
+    assert!(twice.lambda().iter().all(|x| x.is_finite()));
+    assert!(StackedOpSpace::new(&talos, &[]).is_err());
+}

@@ -193,6 +193,123 @@ pub(crate) fn small_gemm<SA, SB>(
     }
 }
 
+/// Eigen-decomposition of a symmetric matrix of any size by cyclic Jacobi rotations,
+/// in place: `w` (a copy of the matrix, overwritten), eigenvalues largest first into
+/// `vals`, unit eigenvectors into the matching columns of `vecs` (`order` is scratch of
+/// the same length). No allocation.
+pub(crate) fn sym_eigen_dyn(
+    w: &mut DMatrix<f64>,
+    vals: &mut [f64],
+    vecs: &mut DMatrix<f64>,
+    order: &mut [usize],
+) {
+    let m = w.nrows();
+    vecs.fill_with_identity();
+    for _sweep in 0..100 {
+        let (mut off, mut diag) = (0.0, 0.0);
+        for i in 0..m {
+            diag += w[(i, i)] * w[(i, i)];
+            for j in i + 1..m {
+                off += w[(i, j)] * w[(i, j)];
+            }
+        }
+        if off <= 1e-32 * diag || off == 0.0 {
+            break;
+        }
+        for p in 0..m {
+            for q in p + 1..m {
+                let apq = w[(p, q)];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (w[(q, q)] - w[(p, p)]) / (2.0 * apq);
+                let t = if theta == 0.0 {
+                    1.0
+                } else {
+                    theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt())
+                };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..m {
+                    let (wkp, wkq) = (w[(k, p)], w[(k, q)]);
+                    w[(k, p)] = c * wkp - s * wkq;
+                    w[(k, q)] = s * wkp + c * wkq;
+                }
+                for k in 0..m {
+                    let (wpk, wqk) = (w[(p, k)], w[(q, k)]);
+                    w[(p, k)] = c * wpk - s * wqk;
+                    w[(q, k)] = s * wpk + c * wqk;
+                }
+                for k in 0..m {
+                    let (vkp, vkq) = (vecs[(k, p)], vecs[(k, q)]);
+                    vecs[(k, p)] = c * vkp - s * vkq;
+                    vecs[(k, q)] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    for (i, o) in order.iter_mut().enumerate() {
+        *o = i;
+    }
+    order.sort_unstable_by(|&i, &j| w[(j, j)].total_cmp(&w[(i, i)]));
+    // Permute the columns of `vecs` in place through `w`'s storage (no longer needed).
+    for (dst, &src) in order.iter().enumerate() {
+        vals[dst] = w[(src, src)];
+    }
+    for (dst, &src) in order.iter().enumerate() {
+        for k in 0..m {
+            w[(k, dst)] = vecs[(k, src)];
+        }
+    }
+    vecs.copy_from(w);
+}
+
+/// `out = αaᵀb + β·out` by plain loops (no packing buffer, so no allocation).
+pub(crate) fn gemm_tn(
+    alpha: f64,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    beta: f64,
+    out: &mut DMatrix<f64>,
+) {
+    let (k, r, c) = (a.nrows(), a.ncols(), b.ncols());
+    for j in 0..c {
+        for i in 0..r {
+            let (ai, bj) = (a.column(i), b.column(j));
+            let mut s = 0.0;
+            for t in 0..k {
+                s += ai[t] * bj[t];
+            }
+            out[(i, j)] = alpha * s + if beta == 0.0 { 0.0 } else { beta * out[(i, j)] };
+        }
+    }
+}
+
+/// `out = αab + β·out` by plain loops (no allocation).
+pub(crate) fn gemm_nn(
+    alpha: f64,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    beta: f64,
+    out: &mut DMatrix<f64>,
+) {
+    let (r, k, c) = (a.nrows(), a.ncols(), b.ncols());
+    for j in 0..c {
+        for i in 0..r {
+            out[(i, j)] = if beta == 0.0 { 0.0 } else { beta * out[(i, j)] };
+        }
+        for t in 0..k {
+            let btj = alpha * b[(t, j)];
+            if btj == 0.0 {
+                continue;
+            }
+            for i in 0..r {
+                out[(i, j)] += a[(i, t)] * btj;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,5 +1,6 @@
 //! Operational-space control (paper §2–4): task quantities, the macro/mini analysis,
-//! null-space objectives and the dextrous dynamic coordination controller.
+//! null-space objectives and the dextrous dynamic coordination controller; several
+//! operational points stacked into one task ([`StackedOpSpace`]).
 
 pub mod controller;
 mod dense;
@@ -7,6 +8,7 @@ pub mod macro_mini;
 pub mod potentials;
 pub mod quantities;
 pub mod sampling;
+pub mod stacked;
 pub mod task;
 
 pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
@@ -14,4 +16,5 @@ pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
 pub use potentials::{NullSpaceObjective, ObjectiveKind};
 pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
 pub use sampling::{RatioStatistics, Theorem1Statistics};
+pub use stacked::StackedOpSpace;
 pub use task::{Regularization, Task};
