@@ -226,3 +226,34 @@ fn stacked_tasks_allocate_nothing() {
     });
     assert_eq!(count, 0, "{count} allocations in the stacked task");
 }
+
+#[test]
+fn priority_controller_allocates_nothing() {
+    use opspace::control::{Gains, NullSpaceObjective, PriorityController, Target, Task};
+    use opspace::nalgebra::{Matrix3, Vector3};
+    let model = robot("talos");
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let l = model.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+    let r = model.op_point("gripper_right_base_link", [0.0; 3]).unwrap();
+    let g = Gains::default();
+    let mut ctl = PriorityController::new(
+        &model,
+        &[(vec![Task::pose(l)], g), (vec![Task::position(r)], g)],
+    )
+    .unwrap()
+    .with_objective(NullSpaceObjective::damping(2.0).mass_weighted());
+    let q = model.mid_range();
+    let v = vec![0.1; n];
+    let t = [
+        Target::at_rest(Vector3::new(0.3, 0.3, 0.9), Matrix3::identity()),
+        Target::at_rest(Vector3::new(0.3, -0.3, 0.9), Matrix3::identity()),
+    ];
+    ctl.step(&model, &mut data, &q, &v, &t).unwrap();
+    let count = allocations(|| {
+        ctl.step(&model, &mut data, &q, &v, &t).unwrap();
+        ctl.set_gains(1, Gains::critically_damped(5.0, 5.0))
+            .unwrap();
+    });
+    assert_eq!(count, 0, "{count} allocations in the hierarchy's step");
+}

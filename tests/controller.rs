@@ -410,3 +410,128 @@ fn dextrous_potential_works_on_a_redundant_mini() {
         assert!(worst < 1e-3, "{name}: pose error {worst}");
     }
 }
+
+/// A strict hierarchy on the nine-DoF system: level 1 the tool's pose (m = 6), level 2
+/// the position of the mini's third link (m = 3, in conflict with level 1 for some
+/// directions), posture damping below. Checked with ABA on the resulting torques: level
+/// 1's acceleration is exactly its command; the torques of level 2 and the objectives
+/// cause no acceleration of level 1's coordinates (to 1e-9); level 2 gets its command in
+/// the directions level 1 leaves free.
+#[test]
+fn lower_levels_do_not_accelerate_higher_ones() {
+    use opspace::control::{PriorityController, Regularization};
+    let model = nine_dof();
+    let n = model.dof();
+    let tool = model.op_point("tool", [0.0, 0.0, 0.05]).unwrap();
+    let link = model.op_point("mini_link3", [0.0; 3]).unwrap();
+    let gains = Gains::critically_damped(15.0, 15.0);
+    let hierarchy = [
+        (vec![Task::pose(tool)], gains),
+        (
+            vec![Task::position(link)],
+            Gains::critically_damped(8.0, 8.0),
+        ),
+    ];
+    let mut ctl = PriorityController::new(&model, &hierarchy)
+        .unwrap()
+        .with_objective(NullSpaceObjective::damping(5.0).mass_weighted())
+        .with_objective(NullSpaceObjective::posture(&model, &model.mid_range(), 2.0).unwrap());
+    let mut only_first = PriorityController::new(&model, &hierarchy[..1]).unwrap();
+    let mut data = Data::new(&model);
+    let mut r = rng(41);
+    let mut worst_leak: f64 = 0.0;
+    let mut worst_track: f64 = 0.0;
+    for _ in 0..10 {
+        let q: Vec<f64> = model
+            .random_configuration(&mut r)
+            .iter()
+            .zip(model.mid_range())
+            .map(|(x, m)| 0.5 * (x + m))
+            .collect();
+        let v = random_vec(n, 0.5, &mut r);
+        forward_kinematics(&model, &mut data, &q).unwrap();
+        let (rt, pt) = op_point_position(&model, &data, &tool);
+        let (_, pl) = op_point_position(&model, &data, &link);
+        let targets = [
+            Target::at_rest(pt + Vector3::new(0.02, -0.01, 0.03), rt),
+            Target::at_rest(
+                pl + Vector3::new(0.1, 0.1, -0.1),
+                opspace::nalgebra::Matrix3::identity(),
+            ),
+        ];
+        let tau = ctl
+            .step(&model, &mut data, &q, &v, &targets)
+            .unwrap()
+            .clone();
+        let tau1 = only_first
+            .step(&model, &mut data, &q, &v, &targets[..1])
+            .unwrap()
+            .clone();
+        // The lower level's (and the objectives') torques: no acceleration of level 1.
+        let diff = &tau - &tau1;
+        let a = crba(&model, &mut data, &q).unwrap().clone();
+        let a_inv = a.try_inverse().unwrap();
+        let j1 = ctl.jacobian(0).clone();
+        let leak = &j1 * &a_inv * &diff;
+        let scale = (&j1 * &a_inv * &tau).amax().max(1.0);
+        worst_leak = worst_leak.max(leak.amax() / scale);
+        // Level 1 gets exactly its command.
+        let qdd = aba(&model, &mut data, &q, &v, tau.as_slice())
+            .unwrap()
+            .clone();
+        let acc1 = &j1 * &qdd + ctl.jdot_qdot(0);
+        let cmd1 = ctl.commanded_acceleration(0);
+        worst_track = worst_track.max((&acc1 - cmd1).amax() / cmd1.amax().max(1.0));
+    }
+    // Compatible levels (the tool's position, then its orientation: 3 + 3 ≤ 9 joints):
+    // the lower level gets exactly its command too.
+    let split = [
+        (vec![Task::position(tool)], gains),
+        (vec![Task::rows(tool, &[3, 4, 5]).unwrap()], gains),
+    ];
+    let mut both = PriorityController::new(&model, &split).unwrap();
+    let q = model.mid_range();
+    let v = random_vec(n, 0.5, &mut r);
+    forward_kinematics(&model, &mut data, &q).unwrap();
+    let (rt, pt) = op_point_position(&model, &data, &tool);
+    let tilt = opspace::spatial::axis_angle(&Vector3::new(1.0, 0.0, 0.0), 0.1) * rt;
+    let targets = [Target::at_rest(pt, rt), Target::at_rest(pt, tilt)];
+    let tau = both
+        .step(&model, &mut data, &q, &v, &targets)
+        .unwrap()
+        .clone();
+    let qdd = aba(&model, &mut data, &q, &v, tau.as_slice())
+        .unwrap()
+        .clone();
+    for k in 0..2 {
+        let acc = both.jacobian(k) * &qdd + both.jdot_qdot(k);
+        let cmd = both.commanded_acceleration(k);
+        let e = (&acc - cmd).amax() / cmd.amax().max(1.0);
+        assert!(e < 1e-9, "level {k}: {e}");
+    }
+    println!("hierarchy: level-1 acceleration from lower torques {worst_leak:.1e}, level-1 tracking {worst_track:.1e}");
+    assert!(worst_leak < 1e-9, "{worst_leak}");
+    assert!(worst_track < 1e-9, "{worst_track}");
+    // Errors: wrong target count, an empty level; the first level singular unless regularized.
+    let e = ctl
+        .step(&model, &mut data, &model.mid_range(), &vec![0.0; n], &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'targets'"), "{e}");
+    assert!(PriorityController::new(&model, &[(vec![], gains)]).is_err());
+    let twice = [(vec![Task::pose(tool), Task::pose(tool)], gains)];
+    let mut bad = PriorityController::new(&model, &twice).unwrap();
+    let q = model.mid_range();
+    forward_kinematics(&model, &mut data, &q).unwrap();
+    let (rt, pt) = op_point_position(&model, &data, &tool);
+    let tg = [Target::at_rest(pt, rt), Target::at_rest(pt, rt)];
+    let e = bad
+        .step(&model, &mut data, &q, &vec![0.0; n], &tg)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("singular") && e.contains("tool"), "{e}");
+    let mut ok = PriorityController::new(&model, &twice)
+        .unwrap()
+        .with_first_regularization(Regularization::Truncated { rel_tol: 1e-9 });
+    assert!(ok.step(&model, &mut data, &q, &vec![0.0; n], &tg).is_ok());
+}

@@ -319,17 +319,7 @@ impl Controller {
             crate::error::check_vector("gamma_extra", g, model.dof())?;
         }
         self.check_gains()?;
-        check_rotation(&target.rotation)?;
-        for (argument, x) in [
-            ("target.position", target.position.as_slice()),
-            ("target.rotation", target.rotation.as_slice()),
-            ("target.velocity", target.velocity.as_slice()),
-            ("target.acceleration", target.acceleration.as_slice()),
-        ] {
-            if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-                return Err(Error::NonFinite { argument, index });
-            }
-        }
+        check_target(target)?;
         self.os.compute_without_null_space(model, data, q, v)?;
         let m = self.os.dim();
         // Task error e = [x_d − x; log(R_d Rᵀ)].
@@ -464,8 +454,24 @@ fn check_rotation(r: &Matrix3<f64>) -> Result<()> {
     Ok(())
 }
 
+/// `Ok` for a target with finite entries and a rotation matrix.
+pub(crate) fn check_target(target: &Target) -> Result<()> {
+    check_rotation(&target.rotation)?;
+    for (argument, x) in [
+        ("target.position", target.position.as_slice()),
+        ("target.rotation", target.rotation.as_slice()),
+        ("target.velocity", target.velocity.as_slice()),
+        ("target.acceleration", target.acceleration.as_slice()),
+    ] {
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite { argument, index });
+        }
+    }
+    Ok(())
+}
+
 /// `Ok` when every gain is finite and non-negative.
-fn check_gains(g: &Gains) -> Result<()> {
+pub(crate) fn check_gains(g: &Gains) -> Result<()> {
     for (name, x) in [
         ("kp_position", g.kp_position),
         ("kv_position", g.kv_position),

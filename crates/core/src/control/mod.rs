@@ -1,11 +1,13 @@
 //! Operational-space control (paper §2–4): task quantities, the macro/mini analysis,
 //! null-space objectives and the dextrous dynamic coordination controller; several
-//! operational points stacked into one task ([`StackedOpSpace`]).
+//! operational points stacked into one task ([`StackedOpSpace`]) and tasks in a strict
+//! priority hierarchy ([`PriorityController`]).
 
 pub mod controller;
 mod dense;
 pub mod macro_mini;
 pub mod potentials;
+pub mod priority;
 pub mod quantities;
 pub mod sampling;
 pub mod stacked;
@@ -14,6 +16,7 @@ pub mod task;
 pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
 pub use potentials::{NullSpaceObjective, ObjectiveKind};
+pub use priority::PriorityController;
 pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
 pub use sampling::{RatioStatistics, Theorem1Statistics};
 pub use stacked::StackedOpSpace;
