@@ -25,6 +25,7 @@ _F64 = npt.NDArray[np.float64]
 
 __all__ = [
     "Controller",
+    "PriorityController",
     "Testbed",
     "scenario_dextrous_coordination",
     "scenario_dynamic_consistency",
@@ -43,6 +44,7 @@ __all__ = [
     "_internal_panic_for_tests",
     "_macro_mini_result",
     "_model_from_recipe",
+    "_priority_controller",
 ]
 
 class Error(Exception):
@@ -236,13 +238,15 @@ class Model:
     def task_inertia(
         self,
         q: _ArrayLike,
-        frame: str,
+        frame: str | Sequence[str],
         position_only: bool = False,
         offset: _ArrayLike | None = None,
         regularization: Regularization | None = None,
     ) -> _F64:
         """Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame` (kg on linear rows, kg·m² on angular rows): (6, 6),
         or (3, 3) with position_only=True. `offset`: the point in `frame`'s axes (m).
+        A list of frames stacks their tasks into one (m = Σ mᵢ: both hands of a humanoid
+        give (12, 12), coupled), with `offset` None or one per frame.
         `regularization`: None (a singular task raises SingularError), ("damped", δ):
         Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
         below rel_tol·max get zero inertia.
@@ -251,7 +255,7 @@ class Model:
         self,
         q: _ArrayLike,
         v: _ArrayLike,
-        frame: str,
+        frame: str | Sequence[str],
         position_only: bool = False,
         offset: _ArrayLike | None = None,
         regularization: Regularization | None = None,
@@ -259,7 +263,8 @@ class Model:
         """Every operational-space quantity at `frame` in one call: a dict of arrays
         `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p` (paper Eq. 6–12: `Λ`, the
         dynamically consistent inverse `J̄ = A⁻¹JᵀΛ`, `Nᵀ = I − JᵀJ̄ᵀ`, `μ = J̄ᵀb − ΛJ̇q̇`,
-        `p = J̄ᵀg`). `regularization` as in `task_inertia`.
+        `p = J̄ᵀg`). `regularization` as in `task_inertia`; a list of frames stacks their
+        tasks (rows in the order of the frames).
         """
     def effective_mass(
         self, q: _ArrayLike, frame: str, direction: _ArrayLike, offset: _ArrayLike | None = None
@@ -475,6 +480,58 @@ class Controller:
         """Diagnostics of the last step."""
 
 @final
+class PriorityController:
+    """Tasks in a strict priority hierarchy (Khatib; Sentis & Khatib): `levels` lists, from
+    the highest priority down, the frames of each level (stacked at equal priority).
+    Level k acts in the dynamically consistent null space of the levels above: its
+    torques cause no acceleration of their coordinates, and it gets its own commanded
+    acceleration in the directions they leave free (a blocked direction gets no force).
+    The null-space objectives (`add_damping`, `add_posture`) act below every level.
+
+    `position_only`: one flag for all, or one per level; `gains`: natural frequencies
+    (rad/s) of position and orientation, critically damped (K_p = ω², K_v = 2ω), one
+    pair for all or one per level. `step` takes one target position (m, world) and
+    rotation (3×3) per frame, levels in order, and returns Γ (N·m).
+
+    >>> ctl = opspace.PriorityController(model, [["tool"], ["mini_link3"]], position_only=[False, True])
+    >>> tau = ctl.step(q, v, [p_tool, p_link], [R_tool, np.eye(3)])
+    """
+    def __new__(
+        cls,
+        model: Model,
+        levels: Sequence[Sequence[str]],
+        position_only: bool | Sequence[bool] | None = None,
+        gains: tuple[float, float] | Sequence[tuple[float, float]] | None = None,
+    ) -> PriorityController: ...
+    def add_damping(self, gain: float, mass_weighted: bool = True) -> None:
+        """Adds joint damping −k q̇ (−k A q̇ when mass_weighted) below every level."""
+    def add_posture(self, reference: _ArrayLike, gain: float) -> None:
+        """Adds attraction to a posture (k_p in N·m/rad²) below every level."""
+    def set_lower_regularization(self, regularization: Regularization) -> None:
+        """How the lower levels' Λ is formed: ("truncated", rel_tol) (the default, 1e-9:
+        blocked directions get no force) or ("damped", δ).
+        """
+    def set_gains(self, level: int, position: float, orientation: float) -> None:
+        """Changes the gains of level `level` between steps (natural frequencies, rad/s)."""
+    @property
+    def levels(self) -> int:
+        """Number of levels."""
+    def errors(self, level: int) -> tuple[float, float]:
+        """Largest position (m) and orientation (rad) error of level `level`'s frames at the
+        last step.
+        """
+    def prioritized_jacobian(self, level: int) -> _F64:
+        """`J_{k|<k}` of the last step: level k's Jacobian restricted to what the levels
+        above leave free.
+        """
+    def step(
+        self, q: _ArrayLike, v: _ArrayLike, positions: Sequence[_ArrayLike], rotations: Sequence[_ArrayLike]
+    ) -> _F64:
+        """One step: one target `positions[i]` (m, world) and `rotations[i]` (3×3) per frame,
+        levels in order (the rotation is ignored by position-only levels); returns Γ.
+        """
+
+@final
 class Testbed:
     """The rapier testbed: the same model simulated under joint torques."""
     def __new__(cls, model: Model, dt: float = 1e-3, limits: bool = False) -> Testbed: ...
@@ -530,3 +587,12 @@ def _model_from_recipe(
     edits: Sequence[tuple[Any, ...]],
 ) -> Model:
     """A model from its pickle: the URDF text, the options and the edits."""
+def _priority_controller(
+    model: Model,
+    levels: Sequence[Sequence[str]],
+    position_only: Sequence[bool],
+    gains: Sequence[tuple[float, float]],
+    lower: tuple[str, float] | None,
+    objectives: Sequence[tuple[str, Sequence[float], bool]],
+) -> PriorityController:
+    """A `PriorityController` from its pickle."""

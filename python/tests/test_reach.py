@@ -365,3 +365,48 @@ def test_payload_attach_and_detach(rng) -> None:
         tool.without_payload("box")
     with pytest.raises(opspace.UrdfError, match="nowhere"):
         m.with_payload("nowhere", 1.0)
+
+
+def test_stacked_tasks_from_python(rng) -> None:
+    talos = opspace.Model.from_urdf(ROBOTS / "talos.urdf")
+    hands = ["gripper_left_base_link", "gripper_right_base_link"]
+    q = random_q(talos, rng)
+    lam = talos.task_inertia(q, hands)
+    assert lam.shape == (12, 12)
+    a = talos.mass_matrix(q)
+    j = np.vstack([talos.jacobian(q, f) for f in hands])
+    np.testing.assert_allclose(lam, np.linalg.inv(j @ np.linalg.solve(a, j.T)), rtol=1e-7, atol=1e-9)
+    # One hand alone is not the diagonal block of the pair: the hands are coupled.
+    assert np.abs(lam[:6, :6] - talos.task_inertia(q, hands[0])).max() > 1e-6
+    d = talos.operational_space(q, np.zeros(talos.dof), hands, position_only=True, offset=[[0, 0, 0.1], [0, 0, 0.1]])
+    assert d["Lambda"].shape == (6, 6) and d["Jbar"].shape == (talos.dof, 6)
+    with pytest.raises(opspace.DimensionError, match="one offset per frame"):
+        talos.task_inertia(q, hands, offset=[[0, 0, 0]])
+    with pytest.raises(opspace.SingularError, match="stacked"):
+        talos.task_inertia(q, [hands[0], hands[0]])
+    assert np.isfinite(talos.task_inertia(q, [hands[0], hands[0]], regularization=("truncated", 1e-9))).all()
+
+
+def test_priority_controller_from_python() -> None:
+    m = nine()
+    q, v = m.mid_range() + 0.05, np.zeros(9)
+    ctl = opspace.PriorityController(m, [["tool"], ["mini_link3"]], position_only=[False, True], gains=[(15, 15), (8, 8)])
+    ctl.add_damping(5.0)
+    assert ctl.levels == 2
+    pose = m.frame_pose(q, "tool")
+    link = m.frame_pose(q, "mini_link3")
+    targets = ([pose[:3, 3] + [0.02, 0, 0], link[:3, 3] + [0.1, 0.1, -0.1]], [pose[:3, :3], np.eye(3)])
+    tau = ctl.step(q, v, *targets)
+    # Level 1 gets its commanded acceleration; level 2's torques do not disturb it.
+    only = opspace.PriorityController(m, [["tool"]], gains=(15, 15))
+    tau1 = only.step(q, v, targets[0][:1], targets[1][:1])
+    j1 = m.jacobian(q, "tool", offset=None)
+    leak = j1 @ m.solve(q, tau - tau1)
+    assert np.abs(leak).max() < 1e-9 * max(1.0, np.abs(j1 @ m.solve(q, tau)).max())
+    assert ctl.prioritized_jacobian(1).shape == (3, 9)
+    back = pickle.loads(pickle.dumps(ctl))
+    np.testing.assert_array_equal(back.step(q, v, *targets), tau)
+    with pytest.raises(opspace.DimensionError, match="'targets'"):
+        ctl.step(q, v, targets[0][:1], targets[1][:1])
+    with pytest.raises(opspace.DimensionError, match="gains"):
+        opspace.PriorityController(m, [["tool"], ["mini_link3"]], gains=[(1, 1)])

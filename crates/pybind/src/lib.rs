@@ -11,7 +11,8 @@
 //!   recorded for its pickle, and the link and body inertias;
 //! * `opspace`: `Model`'s operational-space methods and their task cache;
 //! * `batch`: `Model`'s batch methods (GIL released, all cores);
-//! * `macro_mini`, `controller`, `testbed`, `scenarios`: the other classes and functions.
+//! * `macro_mini`, `controller`, `priority`, `testbed`, `scenarios`: the other classes and
+//!   functions.
 //!
 //! Arrays: inputs are 1-D/2-D float arrays or sequences (converted to contiguous
 //! float64 once); outputs are new NumPy float64 arrays in C order.
@@ -29,6 +30,7 @@ mod macro_mini;
 mod model;
 mod opspace;
 mod pool;
+mod priority;
 mod scenarios;
 mod testbed;
 
@@ -43,6 +45,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(macro_mini::_macro_mini_result, m)?)?;
     m.add_class::<controller::PyController>()?;
     m.add_function(wrap_pyfunction!(controller::_controller, m)?)?;
+    m.add_class::<priority::PyPriorityController>()?;
+    m.add_function(wrap_pyfunction!(priority::_priority_controller, m)?)?;
     m.add_class::<testbed::PyTestbed>()?;
     m.add_function(wrap_pyfunction!(
         scenarios::scenario_dynamic_consistency,

@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use numpy::{PyArray1, PyArray2};
-use opspace::control::{InertiaBlock, OpSpace, Regularization, Task};
+use opspace::control::{InertiaBlock, OpSpace, Regularization, StackedOpSpace, Task};
 use opspace::{Data, Model, OpPoint};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -22,6 +22,19 @@ type TaskKey = (usize, bool, [u64; 3]);
 #[derive(Default)]
 pub struct TaskCache {
     tasks: HashMap<TaskKey, OpSpace>,
+    stacked: HashMap<Vec<TaskKey>, StackedOpSpace>,
+}
+
+fn key(p: &OpPoint, position_only: bool) -> TaskKey {
+    (
+        p.frame,
+        position_only,
+        [
+            p.offset.x.to_bits(),
+            p.offset.y.to_bits(),
+            p.offset.z.to_bits(),
+        ],
+    )
 }
 
 impl TaskCache {
@@ -37,15 +50,7 @@ impl TaskCache {
         position_only: bool,
         reg: Regularization,
     ) -> PyResult<&mut OpSpace> {
-        let key = (
-            p.frame,
-            position_only,
-            [
-                p.offset.x.to_bits(),
-                p.offset.y.to_bits(),
-                p.offset.z.to_bits(),
-            ],
-        );
+        let key = key(&p, position_only);
         if !self.tasks.contains_key(&key) && self.tasks.len() >= Self::CAPACITY {
             self.tasks.clear();
         }
@@ -58,6 +63,100 @@ impl TaskCache {
         os.set_regularization(reg).map_err(map_err)?;
         Ok(os)
     }
+
+    /// The workspace of the stack of tasks at `points`, made on first use.
+    pub fn get_stacked(
+        &mut self,
+        model: &Model,
+        points: &[OpPoint],
+        position_only: bool,
+        reg: Regularization,
+    ) -> PyResult<&mut StackedOpSpace> {
+        let k: Vec<TaskKey> = points.iter().map(|p| key(p, position_only)).collect();
+        if !self.stacked.contains_key(&k) && self.stacked.len() >= Self::CAPACITY {
+            self.stacked.clear();
+        }
+        let os = match self.stacked.entry(k) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                let tasks: Vec<Task> = points.iter().map(|p| task(*p, position_only)).collect();
+                e.insert(StackedOpSpace::new(model, &tasks).map_err(map_err)?)
+            }
+        };
+        os.set_regularization(reg).map_err(map_err)?;
+        Ok(os)
+    }
+}
+
+/// A frame argument: one name, or several (a stacked task).
+pub enum Frames {
+    One(String),
+    Many(Vec<String>),
+}
+
+impl Frames {
+    pub fn from_py(x: &Bound<'_, PyAny>) -> PyResult<Self> {
+        if let Ok(s) = x.extract::<String>() {
+            return Ok(Frames::One(s));
+        }
+        let v: Vec<String> = x.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err("frame must be a name or a sequence of names")
+        })?;
+        if v.is_empty() {
+            return Err(crate::errors::dim_err(
+                "frame: a stacked task needs at least one frame".into(),
+            ));
+        }
+        Ok(Frames::Many(v))
+    }
+}
+
+/// The points of a stacked task: each frame with its offset (`offsets`: None, or one
+/// 3-vector per frame).
+pub fn stacked_points(
+    model: &Model,
+    frames: &[String],
+    offsets: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Vec<OpPoint>> {
+    let offs: Vec<Option<Bound<'_, PyAny>>> = match offsets.filter(|o| !o.is_none()) {
+        None => vec![None; frames.len()],
+        Some(o) => {
+            let list: Vec<Bound<'_, PyAny>> = o.try_iter()?.collect::<PyResult<_>>()?;
+            if list.len() != frames.len() {
+                return Err(crate::errors::dim_err(format!(
+                    "argument 'offset' must hold one offset per frame ({}), got {}",
+                    frames.len(),
+                    list.len()
+                )));
+            }
+            list.into_iter().map(Some).collect()
+        }
+    };
+    frames
+        .iter()
+        .zip(&offs)
+        .map(|(f, o)| point(model, f, o.as_ref()))
+        .collect()
+}
+
+/// The `operational_space` dict of a computed stacked task.
+pub fn stacked_dict<'py>(
+    py: Python<'py>,
+    data: &Data,
+    os: &StackedOpSpace,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("A", to_np2(py, data.mass_matrix()))?;
+    d.set_item("J", to_np2(py, os.jacobian()))?;
+    d.set_item("Lambda", to_np2(py, os.lambda()))?;
+    d.set_item("Jbar", to_np2(py, os.jbar()))?;
+    d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
+    d.set_item("b", to_np1(py, os.bias().as_slice()))?;
+    d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
+    d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot().as_slice()))?;
+    d.set_item("mu", to_np1(py, os.mu().as_slice()))?;
+    d.set_item("p", to_np1(py, os.p().as_slice()))?;
+    Ok(d)
 }
 
 /// `Task::position` or `Task::pose` at `p`.
@@ -92,6 +191,8 @@ pub fn set_dict<'py>(py: Python<'py>, data: &Data, os: &OpSpace) -> PyResult<Bou
 impl PyModel {
     /// Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame` (kg on linear rows, kg·m² on angular rows): (6, 6),
     /// or (3, 3) with position_only=True. `offset`: the point in `frame`'s axes (m).
+    /// A list of frames stacks their tasks into one (m = Σ mᵢ: both hands of a humanoid
+    /// give (12, 12), coupled), with `offset` None or one per frame.
     /// `regularization`: None (a singular task raises SingularError), ("damped", δ):
     /// Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
     /// below rel_tol·max get zero inertia.
@@ -100,15 +201,28 @@ impl PyModel {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        frame: &str,
+        frame: &Bound<'py, PyAny>,
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.dof())?;
-            let p = point(&self.model, frame, offset)?;
             let reg = self::regularization(regularization)?;
+            let frame = match Frames::from_py(frame)? {
+                Frames::One(f) => f,
+                Frames::Many(frames) => {
+                    let points = stacked_points(&self.model, &frames, offset)?;
+                    let ws = &mut *self.workspace();
+                    let os = ws
+                        .tasks
+                        .get_stacked(&self.model, &points, position_only, reg)?;
+                    os.compute_lambda(&self.model, &mut ws.data, &q)
+                        .map_err(map_err)?;
+                    return Ok(to_np2(py, os.lambda()));
+                }
+            };
+            let p = point(&self.model, &frame, offset)?;
             let ws = &mut *self.workspace();
             let os = ws.tasks.get(&self.model, p, position_only, reg)?;
             os.compute_lambda(&self.model, &mut ws.data, &q)
@@ -120,14 +234,15 @@ impl PyModel {
     /// Every operational-space quantity at `frame` in one call: a dict of arrays
     /// `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p` (paper Eq. 6–12: `Λ`, the
     /// dynamically consistent inverse `J̄ = A⁻¹JᵀΛ`, `Nᵀ = I − JᵀJ̄ᵀ`, `μ = J̄ᵀb − ΛJ̇q̇`,
-    /// `p = J̄ᵀg`). `regularization` as in `task_inertia`.
+    /// `p = J̄ᵀg`). `regularization` as in `task_inertia`; a list of frames stacks their
+    /// tasks (rows in the order of the frames).
     #[pyo3(signature = (q, v, frame, position_only=false, offset=None, regularization=None))]
     fn operational_space<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
-        frame: &str,
+        frame: &Bound<'py, PyAny>,
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
@@ -135,8 +250,21 @@ impl PyModel {
         crate::errors::guard(|| {
             let n = self.model.dof();
             let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
-            let p = point(&self.model, frame, offset)?;
             let reg = self::regularization(regularization)?;
+            let frame = match Frames::from_py(frame)? {
+                Frames::One(f) => f,
+                Frames::Many(frames) => {
+                    let points = stacked_points(&self.model, &frames, offset)?;
+                    let ws = &mut *self.workspace();
+                    let os = ws
+                        .tasks
+                        .get_stacked(&self.model, &points, position_only, reg)?;
+                    os.compute(&self.model, &mut ws.data, &q, &v)
+                        .map_err(map_err)?;
+                    return stacked_dict(py, &ws.data, os);
+                }
+            };
+            let p = point(&self.model, &frame, offset)?;
             let ws = &mut *self.workspace();
             let os = ws.tasks.get(&self.model, p, position_only, reg)?;
             os.compute(&self.model, &mut ws.data, &q, &v)

@@ -167,6 +167,18 @@ impl PriorityController {
         self
     }
 
+    /// Adds a null-space objective in place (allocates: set up, not in a loop).
+    pub fn add_objective(&mut self, objective: NullSpaceObjective) {
+        self.objectives.push(objective);
+    }
+
+    /// Changes how the lower levels' `Λ` are formed (no allocation).
+    pub fn set_lower_regularization(&mut self, r: Regularization) -> Result<()> {
+        r.check()?;
+        self.lower_regularization = r;
+        Ok(())
+    }
+
     /// How the first level's `Λ` is formed (default: exact; a singular task is an error).
     pub fn with_first_regularization(mut self, r: Regularization) -> Self {
         self.first_regularization = r;
