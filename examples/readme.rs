@@ -78,7 +78,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ctl.set_gains(Gains::critically_damped(20.0, 20.0))?; // retune between steps, no allocation
     ctl.set_objective_gain(0, 50.0)?; // the dextrous k_d (objectives in the order added)
                                       // ---- README block 5
-                                      // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
+    let link = model.op_point("mini_link3", [0.0; 3])?;
+    let mut both = StackedOpSpace::new(&model, &[Task::position(tool), Task::position(link)])?;
+    both.compute(&model, &mut data, &q, &v)?; // one task of m = 6 rows, the points coupled
+    let lambda6 = both.lambda(); // 6×6; also jbar(), null_space_transpose(), mu(), p()
+    let levels = [
+        (vec![Task::pose(tool)], Gains::critically_damped(15.0, 15.0)), // highest priority
+        (
+            vec![Task::position(link)],
+            Gains::critically_damped(6.0, 6.0),
+        ), // in its null space
+    ];
+    let mut hier = PriorityController::new(&model, &levels)?
+        .with_objective(NullSpaceObjective::damping(5.0).mass_weighted());
+    forward_kinematics(&model, &mut data, &q)?;
+    let (_, p_link) = op_point_position(&model, &data, &link);
+    let targets = [Target::at_rest(p_d, r_d), Target::at_rest(p_link, r_d)]; // one per point
+    let tau_h = hier.step(&model, &mut data, &q, &v, &targets)?; // allocates nothing
+                                                                 // ---- README block 6
+                                                                 // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
     use opspace::sim::{scenarios::dextrous, Testbed, TestbedOptions};
 
     let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3))?; // or ::free(dt)

@@ -154,3 +154,28 @@ fn prismatic_structure_feels_exactly_the_mini_for_any_macro_mass() {
     let heavy = r.summary.factors[2].macro_mass_kg;
     assert!(heavy / light > 9e3);
 }
+
+/// The hierarchy holds the tool (level 1) whatever level 2 asks; at equal priority the
+/// conflict pulls the tool off its pose.
+#[test]
+fn priority_scenario_shows_the_hierarchy() {
+    use opspace::sim::scenarios::priority;
+    let model = robot("spatial_9dof");
+    let r = priority::run(&model, &priority::Options::default()).unwrap();
+    let (h, f) = (&r.summary.hierarchy, &r.summary.flat);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&r.summary_json()).unwrap()
+    );
+    assert!(h.diverged_at_s.is_none() && f.diverged_at_s.is_none());
+    assert!(
+        h.max_tool_position_error_m < 1e-3,
+        "{}",
+        h.max_tool_position_error_m
+    );
+    assert!(h.max_tool_orientation_error_rad < 1e-2);
+    assert!(f.max_tool_position_error_m > 10.0 * h.max_tool_position_error_m);
+    // Level 2 still moves toward its target in the freedom level 1 leaves.
+    assert!(h.secondary_error_end_m < h.secondary_error_start_m);
+    assert_eq!(r.runs.len(), 2);
+}

@@ -29,6 +29,7 @@ from ._native import (
     scenario_dynamic_consistency,
     scenario_effective_mass,
     scenario_prismatic_sweep,
+    scenario_priority,
 )
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
+    "scenario_priority",
     "types",
 ]
 __version__ = "0.1.0"

@@ -31,6 +31,7 @@ __all__ = [
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
+    "scenario_priority",
     "AssumptionError",
     "DimensionError",
     "Error",
@@ -567,6 +568,12 @@ def scenario_prismatic_sweep(
     """Testbed scenario 4: the six-prismatic structure with its macro links' masses and
     inertias (links named `macro_prefix…`) scaled by each factor: measured effective
     masses against the mini's.
+    """
+def scenario_priority(
+    model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3
+) -> Scenario:
+    """Testbed scenario 5: a task hierarchy (the tool's pose, then `secondary`'s pose,
+    unreachable with the tool held) against the same two tasks at equal priority.
     """
 def _internal_panic_for_tests() -> None:
     """A deliberate panic inside an entry point, for the test that no panic reaches Python

@@ -74,3 +74,11 @@ def test_prismatic_sweep_and_ellipsoid() -> None:
     d = opspace.scenario_dynamic_consistency(m, "tool", duration=0.1, amplitude=1.0)
     quat = d["runs"]["undisturbed"]["ee_orientation"]
     assert quat.shape == (100, 4) and np.allclose(np.linalg.norm(quat, axis=1), 1.0)
+
+
+def test_priority_scenario_from_python() -> None:
+    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    r = opspace.scenario_priority(m, duration=0.5)
+    h, f = r["summary"]["hierarchy"], r["summary"]["flat"]
+    assert h["max_tool_position_error_m"] < 1e-3 < f["max_tool_position_error_m"]
+    assert r["runs"]["hierarchy"]["q"].shape == (500, 9)

@@ -6,7 +6,7 @@
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use opspace::nalgebra::Vector3;
-use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, prismatic};
+use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, priority, prismatic};
 use opspace::sim::Outcome;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -156,6 +156,31 @@ pub fn scenario_prismatic_sweep<'py>(
         };
         let m = &*model.model;
         let r = py.detach(|| prismatic::run(m, &options)).map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
+}
+
+/// Testbed scenario 5: a task hierarchy (the tool's pose, then `secondary`'s pose,
+/// unreachable with the tool held) against the same two tasks at equal priority.
+#[pyfunction]
+#[pyo3(signature = (model, frame="tool", secondary="mini_link3", duration=2.0, dt=1e-3))]
+pub fn scenario_priority<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    secondary: &str,
+    duration: f64,
+    dt: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    crate::errors::guard(|| {
+        let options = priority::Options {
+            frame: frame.into(),
+            secondary: secondary.into(),
+            duration,
+            dt,
+        };
+        let m = &*model.model;
+        let r = py.detach(|| priority::run(m, &options)).map_err(sim_err)?;
         outcome_dict(py, &r)
     })
 }

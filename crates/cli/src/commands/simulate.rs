@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
-use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, prismatic};
+use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, priority, prismatic};
 use opspace::sim::Outcome;
 use opspace::Model;
 use serde::Serialize;
@@ -28,6 +28,8 @@ pub enum Scenario {
     EffectiveMass,
     /// The six-prismatic structure over macro masses.
     Prismatic,
+    /// A task hierarchy against the same tasks at equal priority.
+    Priority,
 }
 
 impl Scenario {
@@ -38,6 +40,7 @@ impl Scenario {
             Scenario::Dextrous => "dextrous",
             Scenario::EffectiveMass => "effective-mass",
             Scenario::Prismatic => "prismatic",
+            Scenario::Priority => "priority",
         }
     }
 
@@ -183,6 +186,14 @@ pub fn run_scenario(
                 ..Default::default()
             };
             Report::from(prismatic::run(model, &options)?)
+        }
+        Scenario::Priority => {
+            let options = priority::Options {
+                frame: frame.into(),
+                duration: duration.unwrap_or(2.0),
+                ..Default::default()
+            };
+            Report::from(priority::run_with_progress(model, &options, &mut progress)?)
         }
     };
     bar.finish();

@@ -13,10 +13,13 @@
 //!    mini alone and of the macro carrying a rigid mini.
 //! 4. [`prismatic`]: for the six-prismatic structure, the measured effective mass
 //!    equals the mini's whatever the macro's masses.
+//! 5. [`priority`]: a task hierarchy holds the tool's pose while a lower level pulls
+//!    another link toward an unreachable pose; at equal priority the tool is pulled off.
 
 pub mod dextrous;
 pub mod dynamic_consistency;
 pub mod effective_mass;
+pub mod priority;
 pub mod prismatic;
 
 use std::io::Write;
