@@ -1,20 +1,27 @@
 #!/usr/bin/env python3
 """Benchmark opspace against Pinocchio on the same machine, in the same run.
 
-Builds `tools/pinocchio_bench/bench.cpp` against the Pinocchio of the virtual
-environment (the `pin` wheel's headers and its precompiled `libpinocchio_default`, plus
-`cmeel-eigen` for the Eigen headers), runs it on the Panda (fingers locked), the UR5 and
-Talos, runs `cargo bench --bench dynamics`, and prints a Markdown table of medians.
+Builds `tools/pinocchio_bench/bench.cpp` header-only against the Pinocchio headers of
+the virtual environment (the `pin` wheel, plus `cmeel-eigen` for Eigen) twice: with
+`-O3` and with `-O3 -march=native` (the strongest build). Then, for `--rounds` rounds,
+interleaves on one pinned core (`taskset -c CORE`): criterion (`cargo bench --bench
+dynamics` and `control`), the native build, the default build. Each round gives a
+ratio opspace/Pinocchio per algorithm; the table reports the median over the rounds of
+the medians and of the ratios (lower is faster), with the date and the CPU.
 
     .venv/bin/pip install pin cmeel-eigen
-    .venv/bin/python tools/bench_compare.py [--skip-rust] [--out bench.md]
+    .venv/bin/python tools/bench_compare.py [--rounds 3] [--core 1] [--out bench.md]
 """
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
 import pathlib
+import platform
+import shutil
+import statistics
 import subprocess
 import sys
 
@@ -42,23 +49,41 @@ def prefix() -> pathlib.Path:
     raise SystemExit("Pinocchio headers not found: pip install pin")
 
 
-def build_pinocchio_bench(src: pathlib.Path, exe: pathlib.Path) -> None:
+FLAGS = {"native": ["-O3", "-march=native"], "default": ["-O3"]}
+
+
+def build_pinocchio_bench(src: pathlib.Path, exe: pathlib.Path, flags: list[str]) -> None:
     if exe.exists() and exe.stat().st_mtime > src.stat().st_mtime:
         return
     p = prefix()
     if not (p / "include" / "eigen3").is_dir():
         raise SystemExit("Eigen headers not found: pip install cmeel-eigen")
     cmd = [
-        "g++", "-O3", "-DNDEBUG", "-std=c++17",
+        "g++", *flags, "-DNDEBUG", "-std=c++17", "-w",
         "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
         "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
-        "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
         f"-I{p / 'include'}", f"-I{p / 'include' / 'eigen3'}",
-        str(src), "-o", str(exe), f"-L{p / 'lib'}", "-lpinocchio_default",
+        str(src), "-o", str(exe), f"-L{p / 'lib'}",
         "-lboost_serialization", f"-Wl,-rpath,{p / 'lib'}",
     ]
-    print("building the Pinocchio benchmark (about two minutes)...", file=sys.stderr)
+    print(f"building the Pinocchio benchmark with {' '.join(flags)} (a few minutes)...", file=sys.stderr)
     subprocess.run(cmd, check=True)
+
+
+def pinned(core: int | None) -> list[str]:
+    if core is None or shutil.which("taskset") is None:
+        return []
+    return ["taskset", "-c", str(core)]
+
+
+def cpu_name() -> str:
+    try:
+        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
 
 
 def pinocchio_model(name: str) -> pathlib.Path:
@@ -71,9 +96,9 @@ def pinocchio_model(name: str) -> pathlib.Path:
     return out
 
 
-def run_pinocchio(exe: pathlib.Path, name: str, extra: list[str] | None = None) -> dict[str, float]:
+def run_pinocchio(exe: pathlib.Path, name: str, core: int | None) -> dict[str, float]:
     frame, _ = ROBOTS[name]
-    res = subprocess.run([str(exe), str(pinocchio_model(name)), frame, *(extra or [])],
+    res = subprocess.run([*pinned(core), str(exe), str(pinocchio_model(name)), frame],
                          check=True, capture_output=True, text=True)
     return {d["algorithm"]: d["median_ns"] for d in map(json.loads, res.stdout.split("\n")[:-1])}
 
@@ -89,38 +114,56 @@ def fmt(ns: float) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--skip-rust", action="store_true", help="reuse the last criterion results")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds (default 3)")
+    ap.add_argument("--core", type=int, default=1, help="the core to pin to (default 1)")
     ap.add_argument("--out", help="also write the table to this file")
     args = ap.parse_args()
     BUILD.mkdir(parents=True, exist_ok=True)
-    exe = BUILD / "bench"
-    build_pinocchio_bench(ROOT / "tools" / "pinocchio_bench" / "bench.cpp", exe)
-    if not args.skip_rust:
+    src = ROOT / "tools" / "pinocchio_bench" / "bench.cpp"
+    exes = {}
+    for label, flags in FLAGS.items():
+        exes[label] = BUILD / f"bench_{label}"
+        build_pinocchio_bench(src, exes[label], flags)
+    subprocess.run(["cargo", "build", "--release", "--benches"], cwd=ROOT, check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ours: dict[tuple[str, str], list[float]] = {}
+    theirs: dict[str, dict[tuple[str, str], list[float]]] = {k: {} for k in FLAGS}
+    keys = [(n, a) for n in DYNAMICS for a in ALGOS] + [(n, "opspace_set") for n in CONTROL]
+    for r in range(args.rounds):
+        print(f"round {r + 1}/{args.rounds}", file=sys.stderr)
         for bench in ["dynamics", "control"]:
-            subprocess.run(["cargo", "bench", "--bench", bench], cwd=ROOT, check=True,
-                           stdout=subprocess.DEVNULL)
-    pin_res = {name: run_pinocchio(exe, name) for name in ROBOTS}
+            subprocess.run([*pinned(args.core), "cargo", "bench", "--bench", bench], cwd=ROOT,
+                           check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for key in keys:
+            ours.setdefault(key, []).append(criterion_median(*key))
+        for label, exe in exes.items():
+            res = {name: run_pinocchio(exe, name, args.core) for name in ROBOTS}
+            for name, algo in keys:
+                theirs[label].setdefault((name, algo), []).append(res[name][algo])
+    med = statistics.median
+
+    def ratio(key: tuple[str, str], label: str) -> float:
+        return med([o / t for o, t in zip(ours[key], theirs[label][key])])
+
+    head = (
+        f"Measured {datetime.date.today().isoformat()} on {cpu_name()}, one core (taskset -c {args.core}), "
+        f"{args.rounds} interleaved rounds; Pinocchio {pin.__version__} header-only. "
+        "Ratio = opspace / Pinocchio (lower is faster), the median of the per-round ratios."
+    )
     lines = [
-        f"| robot (DoF) | algorithm | opspace | Pinocchio {pin.__version__} | speed-up |",
-        "|---|---|---:|---:|---:|",
-    ]
-    for name in DYNAMICS:
-        for algo in ALGOS:
-            ours = criterion_median(name, algo)
-            theirs = pin_res[name][algo]
-            lines.append(f"| {name} ({DOF[name]}) | {algo} | {fmt(ours)} | {fmt(theirs)} | {theirs / ours:.2f}× |")
-    lines += [
+        head,
         "",
-        f"| robot (DoF) | operational-space work | opspace | Pinocchio {pin.__version__} building blocks | speed-up |",
-        "|---|---|---:|---:|---:|",
+        "| robot (DoF) | algorithm | opspace | Pinocchio -O3 -march=native | ratio | Pinocchio -O3 | ratio |",
+        "|---|---|---:|---:|---:|---:|---:|",
     ]
-    for name in CONTROL:
-        ours = criterion_median(name, "opspace_set")
-        theirs = pin_res[name]["opspace_set"]
-        lines.append(f"| {name} ({DOF[name]}) | A, J, Λ, J̄, Nᵀ, b (+ g, J̇q̇, μ, p for opspace) | {fmt(ours)} | {fmt(theirs)} | {theirs / ours:.2f}× |")
-        lines.append(f"| {name} ({DOF[name]}) | one control step (all of it + F*, Γ, null-space objectives) | {fmt(criterion_median(name, 'control_step'))} | — | |")
-        if name == "spatial_9dof":
-            lines.append(f"| {name} ({DOF[name]}) | macro/mini analysis (Eq. 1, 3, 5, Theorem 1) | {fmt(criterion_median(name, 'macro_mini_analysis'))} | — | |")
+    for key in keys:
+        name, algo = key
+        label = "A, J, Λ, J̄, Nᵀ, b (+ g, J̇q̇, μ, p)" if algo == "opspace_set" else algo
+        lines.append(
+            f"| {name} ({DOF[name]}) | {label} | {fmt(med(ours[key]))} | "
+            f"{fmt(med(theirs['native'][key]))} | {ratio(key, 'native'):.2f} | "
+            f"{fmt(med(theirs['default'][key]))} | {ratio(key, 'default'):.2f} |"
+        )
     table = "\n".join(lines)
     print(table)
     if args.out:

@@ -1,6 +1,9 @@
 // Times Pinocchio's algorithms the way benches/dynamics.rs times opspace's: on 256
 // pre-generated random states, median over batches of per-call time, one core.
-// Built and run by tools/bench_compare.py (header-only algorithms, -O3).
+// Built and run by tools/bench_compare.py: header-only (every algorithm compiled here,
+// with this build's flags: -O3, and -O3 -march=native for the strongest build), each
+// algorithm called directly in the timed loop (a template over the lambda: no
+// std::function or other indirection that the Rust side does not pay).
 //
 // usage: bench MODEL.bin END_FRAME   (MODEL.bin: pinocchio.Model.saveToBinary, written by
 // tools/bench_compare.py from the same URDF and locked joints as the Rust benchmark)
@@ -20,13 +23,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <functional>
 #include <string>
 #include <vector>
 
 using namespace pinocchio;
 
-static double median_ns(const std::function<void(int)>& f, int states) {
+template <class F>
+static double median_ns(F&& f, int states) {
   const int batch = 2000, batches = 41;
   for (int i = 0; i < 20000; ++i) f(i % states);  // warm-up
   std::vector<double> t;
