@@ -392,3 +392,105 @@ fn controller_refuses_bad_gains_and_non_rotations() {
         .step(&model, &mut data, &q, &v, &Target::at_rest(p, r))
         .is_ok());
 }
+
+/// The newer entry points refuse hostile input with errors naming it, never a panic.
+#[test]
+fn stacked_priority_payload_and_armature_refuse_bad_input() {
+    use opspace::control::{Gains, PriorityController, StackedOpSpace, Target, Task};
+    use opspace::nalgebra::{Matrix3, Vector3};
+    let model = robot("spatial_9dof");
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let tool = model.op_point("tool", [0.0; 3]).unwrap();
+    let q = model.mid_range();
+    let mut bad_q = q.clone();
+    bad_q[2] = f64::NAN;
+    let mut s = StackedOpSpace::new(&model, &[Task::pose(tool)]).unwrap();
+    let e = s
+        .compute(&model, &mut data, &bad_q, &vec![0.0; n])
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("'q'") && e.to_string().contains("index 2"),
+        "{e}"
+    );
+    let e = s.compute(&model, &mut data, &q, &[0.0; 3]).unwrap_err();
+    assert!(e.to_string().contains("'v'"), "{e}");
+    let other = robot("panda");
+    let mut other_data = Data::new(&other);
+    let e = s
+        .compute_lambda(&other, &mut other_data, &other.mid_range())
+        .unwrap_err();
+    assert!(e.to_string().contains("another model"), "{e}");
+    let mut ctl =
+        PriorityController::new(&model, &[(vec![Task::pose(tool)], Gains::default())]).unwrap();
+    let good = Target::at_rest(Vector3::new(0.3, 0.2, 0.5), Matrix3::identity());
+    for (t, needle) in [
+        (
+            Target {
+                position: Vector3::new(f64::NAN, 0.0, 0.0),
+                ..good
+            },
+            "target.position",
+        ),
+        (
+            Target {
+                rotation: Matrix3::identity() * 2.0,
+                ..good
+            },
+            "rotation",
+        ),
+    ] {
+        let e = ctl
+            .step(&model, &mut data, &q, &vec![0.0; n], &[t])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{e}");
+    }
+    let e = ctl
+        .step(&model, &mut data, &bad_q, &vec![0.0; n], &[good])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'q'"), "{e}");
+    let e = ctl
+        .set_gains(
+            0,
+            Gains {
+                kv_orientation: -1.0,
+                ..Gains::default()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("kv_orientation"), "{e}");
+    assert!(ctl.set_gains(3, Gains::default()).is_err());
+    // Payloads and edited inertias: non-finite or out-of-range numbers name the link.
+    let nan_com = LinkInertia::new(1.0, Vector3::new(f64::NAN, 0.0, 0.0), Matrix3::identity());
+    let e = model
+        .with_payload("box", "tool", nan_com)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'box'"), "{e}");
+    let huge = LinkInertia::point_mass(1e12, Vector3::zeros());
+    let e = model
+        .with_payload("anvil", "tool", huge)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'anvil'"), "{e}");
+    let e = model
+        .to_builder()
+        .unwrap()
+        .set_link_inertia("mini_link2", Some(nan_com))
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mini_link2"), "{e}");
+    let e = model
+        .clone()
+        .with_armature(&[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("macro_elbow") && e.contains("armature inf"),
+        "{e}"
+    );
+}

@@ -410,3 +410,41 @@ def test_priority_controller_from_python() -> None:
         ctl.step(q, v, targets[0][:1], targets[1][:1])
     with pytest.raises(opspace.DimensionError, match="gains"):
         opspace.PriorityController(m, [["tool"], ["mini_link3"]], gains=[(1, 1)])
+
+
+def test_new_entry_points_refuse_hostile_input() -> None:
+    m = nine()
+    q = m.mid_range()
+    nan_q = q.copy()
+    nan_q[1] = np.nan
+    with pytest.raises(opspace.UrdfError, match="'box'"):
+        m.with_payload("tool", float("nan"), name="box")
+    with pytest.raises(opspace.DimensionError, match="'com'"):
+        m.with_payload("tool", 1.0, [0.0, 0.0])
+    with pytest.raises(opspace.DimensionError, match="'com' has a non-finite"):
+        m.with_link_inertia("mini_link2", 1.0, [np.inf, 0, 0], np.eye(3))
+    with pytest.raises(opspace.UrdfError, match="mini_link2"):
+        m.with_link_inertia("mini_link2", 1e12, [0, 0, 0], np.eye(3))
+    with pytest.raises(ValueError, match="delta"):
+        m.task_inertia(q, "tool", regularization=("damped", float("nan")))
+    with pytest.raises(opspace.UnknownNameError, match="nowhere"):
+        m.task_inertia(q, ["tool", "nowhere"])
+    with pytest.raises(opspace.DimensionError, match="at least one frame"):
+        m.task_inertia(q, [])
+    with pytest.raises(opspace.DimensionError, match="'q'"):
+        m.task_inertia(nan_q, ["tool"])
+    with pytest.raises(opspace.UnknownNameError, match="nowhere"):
+        opspace.PriorityController(m, [["nowhere"]])
+    ctl = opspace.PriorityController(m, [["tool"]])
+    pose = m.frame_pose(q, "tool")
+    with pytest.raises(opspace.DimensionError, match="rotation"):
+        ctl.step(q, np.zeros(9), [pose[:3, 3]], [np.eye(2)])
+    with pytest.raises(opspace.DimensionError, match="position"):
+        ctl.step(q, np.zeros(9), [[np.nan, 0, 0]], [pose[:3, :3]])
+    with pytest.raises(opspace.Error, match="rotation"):
+        ctl.step(q, np.zeros(9), [pose[:3, 3]], [2 * np.eye(3)])
+    # An `out=` that is also the input: the input is read first, so the answer is right.
+    qs = np.tile(q, (5, 1))
+    expect = m.gravity_batch(qs)
+    assert m.gravity_batch(qs, out=qs) is qs
+    np.testing.assert_array_equal(qs, expect)
