@@ -111,17 +111,25 @@ fn zero_axis_and_unsupported_joint_types_are_named() {
         "",
     ));
     assert!(e.contains("'j1'") && e.contains("axis"), "{e}");
-    for kind in ["floating", "planar"] {
-        let e = err(&two_links(
+    let e = err(&two_links(
+        r#"<joint name="ball" type="spherical"><parent link="base"/><child link="l1"/></joint>"#,
+        "",
+    ));
+    assert!(
+        e.contains("'ball'") && e.contains("spherical") && e.contains("not supported"),
+        "{e}"
+    );
+    // Floating and planar joints load, with their own coordinates.
+    for (kind, nq, nv) in [("floating", 7, 6), ("planar", 4, 3)] {
+        let m = Model::from_urdf_str(&two_links(
             &format!(
                 r#"<joint name="free" type="{kind}"><parent link="base"/><child link="l1"/></joint>"#
             ),
             "",
-        ));
-        assert!(
-            e.contains("'free'") && e.contains(kind) && e.contains("not supported"),
-            "{e}"
-        );
+        ))
+        .unwrap();
+        assert_eq!((m.nq(), m.nv()), (nq, nv), "{kind}");
+        assert_eq!(m.joint_index("free").unwrap(), 0);
     }
     let e = err(&two_links(
         r#"<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><limit lower="1" upper="-1" effort="1" velocity="1"/></joint>"#,

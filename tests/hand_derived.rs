@@ -415,3 +415,61 @@ fn armature_adds_to_the_joint_alone() {
         .to_string();
     assert!(e.contains("'armature'"), "{e}");
 }
+
+/// A free rigid body on a floating joint: `A` is its spatial inertia in its own frame,
+/// whatever `q` (`[m 1, −m[c]×; m[c]×, I_c − m[c]×²]` for `v = [v; ω]`), and from rest
+/// with no torque its centre of mass falls at `g`, without turning.
+#[test]
+fn a_free_body_has_its_spatial_inertia_and_falls_at_g() {
+    use opspace::nalgebra::{Matrix3, Quaternion, UnitQuaternion};
+    let (m, c) = (2.5, Vector3::new(0.1, -0.05, 0.2));
+    let ic = Matrix3::new(0.3, 0.01, 0.0, 0.01, 0.2, 0.02, 0.0, 0.02, 0.1);
+    let urdf = format!(
+        r#"<robot name="puck"><link name="world"/>
+        <link name="body"><inertial><origin xyz="{} {} {}"/><mass value="{m}"/>
+        <inertia ixx="0.3" ixy="0.01" ixz="0" iyy="0.2" iyz="0.02" izz="0.1"/></inertial></link>
+        <joint name="free" type="floating"><parent link="world"/><child link="body"/></joint></robot>"#,
+        c.x, c.y, c.z
+    );
+    let model = Model::from_urdf_str(&urdf).unwrap();
+    assert_eq!((model.nq(), model.nv()), (7, 6));
+    let names: Vec<&str> = model.joint_names().collect();
+    assert_eq!(
+        names,
+        ["free.vx", "free.vy", "free.vz", "free.wx", "free.wy", "free.wz"]
+    );
+    let cx = opspace::spatial::skew(&c);
+    let mut expect = DMatrix::zeros(6, 6);
+    expect
+        .view_mut((0, 0), (3, 3))
+        .copy_from(&(Matrix3::identity() * m));
+    expect.view_mut((0, 3), (3, 3)).copy_from(&(-m * cx));
+    expect.view_mut((3, 0), (3, 3)).copy_from(&(m * cx));
+    expect
+        .view_mut((3, 3), (3, 3))
+        .copy_from(&(ic - m * cx * cx));
+    let mut data = Data::new(&model);
+    let mut r = rng(5);
+    for _ in 0..5 {
+        let q = model.random_configuration(&mut r);
+        let a = crba(&model, &mut data, &q).unwrap().clone();
+        assert!(
+            max_abs(&(&a - &expect)) < 1e-12,
+            "{}",
+            max_abs(&(&a - &expect))
+        );
+        let acc = aba(&model, &mut data, &q, &[0.0; 6], &[0.0; 6])
+            .unwrap()
+            .clone();
+        let rot = UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]));
+        let w_dot = Vector3::new(acc[3], acc[4], acc[5]);
+        let com_acc = rot * (Vector3::new(acc[0], acc[1], acc[2]) + w_dot.cross(&c));
+        assert!(w_dot.norm() < 1e-12, "{w_dot}");
+        assert!((com_acc - model.gravity()).norm() < 1e-12, "{com_acc}");
+    }
+    // A quaternion far from unit norm is refused, naming the joint.
+    let mut q = model.neutral();
+    q[6] = 0.5;
+    let e = crba(&model, &mut data, &q).unwrap_err().to_string();
+    assert!(e.contains("free") && e.contains("unit norm"), "{e}");
+}

@@ -10,6 +10,13 @@ use opspace::*;
 
 const SAMPLES: usize = 8;
 
+/// `q ⊕ h·eᵢ`: a step along velocity coordinate `i` (for one-axis joints, `qᵢ + h`).
+fn along(model: &Model, q: &[f64], i: usize, h: f64) -> Vec<f64> {
+    let mut e = vec![0.0; model.dof()];
+    e[i] = 1.0;
+    model.integrate(q, &e, h).unwrap()
+}
+
 fn for_each_state(mut f: impl FnMut(&str, &Model, &mut Data, &[f64], &[f64])) {
     for (name, model) in identity_models() {
         let mut data = Data::new(&model);
@@ -96,10 +103,7 @@ fn jacobian_equals_finite_differences_of_kinematics() {
         let (r0, _) = point_pose(model, data, q, &point);
         let h = 1e-6;
         for i in 0..n {
-            let mut qp = q.to_vec();
-            let mut qm = q.to_vec();
-            qp[i] += h;
-            qm[i] -= h;
+            let (qp, qm) = (along(model, q, i, h), along(model, q, i, -h));
             let (rp, pp) = point_pose(model, data, &qp, &point);
             let (rm, pm) = point_pose(model, data, &qm, &point);
             let dv = (pp - pm) / (2.0 * h);
@@ -129,8 +133,8 @@ fn jdot_qdot_equals_finite_difference_of_jacobian_along_qdot() {
         };
         let jd = frame_bias_acceleration(model, data, q, v, &point).unwrap();
         let h = 1e-6;
-        let qp: Vec<f64> = q.iter().zip(v).map(|(a, b)| a + h * b).collect();
-        let qm: Vec<f64> = q.iter().zip(v).map(|(a, b)| a - h * b).collect();
+        let qp = model.integrate(q, v, h).unwrap();
+        let qm = model.integrate(q, v, -h).unwrap();
         let mut jp = DMatrix::zeros(6, n);
         let mut jm = DMatrix::zeros(6, n);
         frame_jacobian(
@@ -223,10 +227,7 @@ fn gravity_equals_gradient_of_potential_energy() {
         let g = gravity_forces(model, data, q).unwrap().clone();
         let h = 1e-6;
         for i in 0..model.dof() {
-            let mut qp = q.to_vec();
-            let mut qm = q.to_vec();
-            qp[i] += h;
-            qm[i] -= h;
+            let (qp, qm) = (along(model, q, i, h), along(model, q, i, -h));
             let fd = (potential_energy(model, data, &qp).unwrap()
                 - potential_energy(model, data, &qm).unwrap())
                 / (2.0 * h);
@@ -246,6 +247,11 @@ fn gravity_equals_gradient_of_potential_energy() {
 #[test]
 fn bias_forces_follow_from_the_lagrangian() {
     for_each_state(|name, model, data, q, v| {
+        // The Lagrangian form needs v = q̇: it does not hold for the child-frame
+        // (quasi-)velocities of floating and planar joints (Boltzmann–Hamel adds terms).
+        if model.nq() != model.nv() {
+            return;
+        }
         let n = model.dof();
         let b = bias_forces(model, data, q, v).unwrap().clone();
         let vv = DVector::from_column_slice(v);

@@ -8,7 +8,9 @@ analysis of O. Khatib's *Reduced Effective Inertia in Macro-/Mini-Manipulator Sy
 
 Arrays in are any float array-likes (converted once to contiguous float64); arrays out
 are new float64 NumPy arrays (copies). ``q``, ``v``, ``a``, ``tau`` follow
-``model.joint_names``: one coordinate per joint, a continuous joint's angle included.
+``model.joint_names`` (one coordinate per one-axis joint, a continuous joint's angle
+included); with floating or planar joints ``q`` has ``model.nq`` entries and ``v``,
+``a``, ``tau`` have ``model.nv`` (Pinocchio's layouts).
 """
 
 from . import types

@@ -94,8 +94,16 @@ class Model:
     ) -> Model:
         """Loads a URDF from its text (same options as `from_urdf`)."""
     @property
+    def nq(self) -> int:
+        """Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
+        per planar joint, 1 per other joint).
+        """
+    @property
+    def nv(self) -> int:
+        """Number of velocity coordinates (the length of `v`, `a`, `tau`; = `dof`)."""
+    @property
     def dof(self) -> int:
-        """Number of degrees of freedom."""
+        """Number of degrees of freedom (velocity coordinates)."""
     @property
     def name(self) -> str:
         """Robot name."""

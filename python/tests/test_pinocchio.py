@@ -4,6 +4,7 @@ to 1e-9 relative."""
 
 from __future__ import annotations
 
+import pathlib
 import pickle
 
 import numpy as np
@@ -209,3 +210,53 @@ def test_armature_matches_pinocchio(name: str, frame: str, locked: list[str], rn
         assert rel(plain.mass_matrix(q), M) > 1e-3
     back = pickle.loads(pickle.dumps(ours))
     np.testing.assert_array_equal(back.armature, arm)
+
+
+def with_root(path: pathlib.Path, kind: str, child: str, axis: str = "") -> str:
+    """The URDF at `path` with a `kind` joint from a new `world` link to `child`."""
+    text = path.read_text()
+    i = text.index("<link")
+    joint = (
+        f'<link name="world"/><joint name="root_joint" type="{kind}"><parent link="world"/>'
+        f'<child link="{child}"/>{axis}</joint>'
+    )
+    out = pathlib.Path(f"/tmp/opspace_{kind}_{path.stem}.urdf")
+    out.write_text(text[:i] + joint + text[i:])
+    return str(out)
+
+
+@pytest.mark.parametrize(
+    "name,kind,child,axis,locked",
+    [
+        ("talos", "floating", "base_link", "", []),
+        ("panda", "planar", "panda_link0", '<axis xyz="0 0 1"/>', ["panda_finger_joint1", "panda_finger_joint2"]),
+    ],
+)
+def test_floating_and_planar_joints_match_pinocchio(name, kind, child, axis, locked, rng) -> None:
+    """q and v pass unchanged between opspace and Pinocchio's free-flyer and planar joints:
+    A, J, RNEA, ABA, g, integrate and difference agree on the same vectors."""
+    path = with_root(ROBOTS / f"{name}.urdf", kind, child, axis)
+    ours = opspace.Model.from_urdf(path, locked_joints=locked)
+    pm = load_pin(path, locked)
+    pd = pm.createData()
+    assert (ours.nq, ours.dof) == (pm.nq, pm.nv)
+    frame = "gripper_left_base_link" if name == "talos" else "panda_hand"
+    fid = pm.getFrameId(frame)
+    worst = {"A": 0.0, "J": 0.0, "rnea": 0.0, "aba": 0.0, "g": 0.0, "integrate": 0.0, "difference": 0.0}
+    for _ in range(5):
+        q = random_q(ours, rng)
+        v, a = rng.normal(size=ours.dof), rng.normal(size=ours.dof)
+        M = pin.crba(pm, pd, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        worst["A"] = max(worst["A"], rel(ours.mass_matrix(q), M))
+        J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        worst["J"] = max(worst["J"], rel(ours.jacobian(q, frame), J))
+        worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)))
+        worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, a), pin.aba(pm, pd, q, v, a)))
+        worst["g"] = max(worst["g"], rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)))
+        q2 = pin.integrate(pm, q, 0.3 * v)
+        worst["integrate"] = max(worst["integrate"], rel(ours.integrate(q, v, 0.3), q2))
+        worst["difference"] = max(worst["difference"], rel(ours.difference(q, q2), pin.difference(pm, q, q2)))
+    print(name, kind, {k: f"{x:.1e}" for k, x in worst.items()})
+    for k, w in worst.items():
+        assert w < 1e-9, f"{name} on a {kind} joint: {k} differs from Pinocchio by {w:.2e}"

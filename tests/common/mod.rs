@@ -143,6 +143,10 @@ pub fn identity_models() -> Vec<(String, Model)> {
     for (i, n) in [(1u64, 5usize), (2, 12), (3, 20)] {
         v.push((format!("random_tree_{n}"), random_tree(n, i)));
     }
+    // Floating and planar joints (nq ≠ nv): Talos on a free-flyer, the Panda on a
+    // planar base.
+    v.push(("talos_floating".into(), floating_talos()));
+    v.push(("panda_planar".into(), planar_panda()));
     // Geared actuators: every identity holds with armature on the diagonal too.
     let panda = robot("panda");
     let armature: Vec<f64> = (0..panda.dof()).map(|k| 0.05 * (k + 1) as f64).collect();
@@ -173,6 +177,35 @@ pub fn panda_on_rail() -> Model {
                 .axis([1.0, 0.0, 0.0])
                 .limits(Limits::position(-1.0, 1.0)),
         )
+        .build()
+        .unwrap()
+}
+
+/// Talos with a `floating` joint `root_joint` from a `world` link to its root.
+pub fn floating_talos() -> Model {
+    let text = std::fs::read_to_string(root().join("robots/talos.urdf")).unwrap();
+    let i = text.find("<link").unwrap();
+    let text = format!(
+        "{}<link name=\"world\"/><joint name=\"root_joint\" type=\"floating\"><parent link=\"world\"/><child link=\"base_link\"/></joint>{}",
+        &text[..i],
+        &text[i..]
+    );
+    Model::from_urdf_str(&text).unwrap()
+}
+
+/// The Panda (fingers locked) on a `planar` base joint from a `world` link.
+pub fn planar_panda() -> Model {
+    let text = std::fs::read_to_string(root().join("robots/panda.urdf")).unwrap();
+    let i = text.find("<link").unwrap();
+    let text = format!(
+        "{}<link name=\"world\"/><joint name=\"base\" type=\"planar\"><parent link=\"world\"/><child link=\"panda_link0\"/><axis xyz=\"0 0 1\"/></joint>{}",
+        &text[..i],
+        &text[i..]
+    );
+    ModelBuilder::from_urdf_str(&text)
+        .unwrap()
+        .lock_joint("panda_finger_joint1", 0.0)
+        .lock_joint("panda_finger_joint2", 0.0)
         .build()
         .unwrap()
 }

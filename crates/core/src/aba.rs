@@ -22,7 +22,7 @@ pub fn aba<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check(model)?;
     let n = model.dof();
-    check_vector("q", q, n)?;
+    model.check_q(q)?;
     check_vector("v", v, n)?;
     check_vector("tau", tau, n)?;
     fk_unchecked(model, data, q);
@@ -37,6 +37,9 @@ pub fn aba<'a>(
         };
         data.v[k] = vel;
         data.c[k] = vel.cross_motion(&sv);
+        if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+            data.c[k] = data.c[k].add(&c);
+        }
         let y = &data.y[k];
         data.ia[k] = y.to_matrix6();
         data.pa[k] = vel.cross_force(&y.mul_motion(&vel)).to_vector6();

@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 
 use crate::data::Data;
-use crate::error::{check_vector, Result};
+use crate::error::Result;
 use crate::kinematics::fk_unchecked;
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::SpatialInertia;
@@ -14,7 +14,7 @@ use crate::spatial::SpatialInertia;
 /// forward kinematics of `q` in `data`. No dynamic memory allocation.
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     fk_unchecked(model, data, q);
     crba_from_kinematics(model, data);
     Ok(&data.mass_matrix)

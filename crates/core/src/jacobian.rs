@@ -110,7 +110,7 @@ pub fn frame_jacobian(
     out: &mut DMatrix<f64>,
 ) -> Result<()> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     check_point(model, point)?;
     check_out(model, out)?;
     if let Some(b) = model.frames[point.frame].body {
@@ -172,7 +172,7 @@ pub fn frame_bias_acceleration(
     point: &OpPoint,
 ) -> Result<Vector6<f64>> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     check_vector("v", v, model.dof())?;
     check_point(model, point)?;
     fk_unchecked(model, data, q);
@@ -196,6 +196,9 @@ pub(crate) fn bias_acceleration_unchecked(
     let mut k = body;
     while k != NO_PARENT {
         acc = acc.add(&data.v[k].cross_motion(&data.s[k].scale(v[k])));
+        if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+            acc = acc.add(&c);
+        }
         k = model.bodies[k].parent;
     }
     let tw = &data.v[body];

@@ -14,17 +14,18 @@ use crate::spatial::{Motion, SpatialInertia};
 /// at configuration `q` (length n). No dynamic memory allocation.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     fk_unchecked(model, data, q);
     Ok(())
 }
 
-/// Pose and motion subspace of body `k` from its parent's, which must be current.
+/// Pose and motion subspace of body `k` from its parent's, which must be current; `q`
+/// is the whole configuration.
 #[inline(always)]
 fn body_pose(
     model: &Model,
     k: usize,
-    q: f64,
+    q: &[f64],
     parent_pose: Option<(&Matrix3<f64>, &Vector3<f64>)>,
 ) -> (Matrix3<f64>, Vector3<f64>, Motion) {
     let b = &model.bodies[k];
@@ -39,6 +40,29 @@ fn body_pose(
             (m, pp + rp * b.tree_pos)
         }
     };
+    if let Some((kind, pos)) = b.multi {
+        // A multi-axis joint: its first axis body takes the whole joint transform, the
+        // others sit at the same pose; each moves along (or about) one of its axes.
+        let (rot, p) = if pos == 0 {
+            joint_transform(kind, &q[b.q_index..b.q_index + kind.nq()], &m, &p0)
+        } else {
+            (m, p0)
+        };
+        let a: Vector3<f64> = rot.column(b.axis as usize).into();
+        let s = if b.prismatic {
+            Motion {
+                w: Vector3::zeros(),
+                v: a,
+            }
+        } else {
+            Motion {
+                w: a,
+                v: p.cross(&a),
+            }
+        };
+        return (rot, p, s);
+    }
+    let q = q[b.q_index];
     let axis: Vector3<f64> = m.column(2).into();
     if b.prismatic {
         let p = p0 + axis * q;
@@ -65,13 +89,67 @@ fn body_pose(
     }
 }
 
+/// The child frame of a floating (`[x, y, z, qx, qy, qz, qw]`) or planar
+/// (`[x, y, cos θ, sin θ]`) joint whose placement frame is `(m, p0)`; the quaternion and
+/// the (cos, sin) pair are normalized (`Model::check_q` keeps them near unit length).
+#[inline]
+pub(crate) fn joint_transform(
+    kind: crate::model::JointKind,
+    q: &[f64],
+    m: &Matrix3<f64>,
+    p0: &Vector3<f64>,
+) -> (Matrix3<f64>, Vector3<f64>) {
+    if kind == crate::model::JointKind::Floating {
+        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q[6], q[3], q[4], q[5],
+        ));
+        let r = quat.to_rotation_matrix().into_inner();
+        (m * r, p0 + m * Vector3::new(q[0], q[1], q[2]))
+    } else {
+        let n = (q[2] * q[2] + q[3] * q[3]).sqrt();
+        let (c, s) = (q[2] / n, q[3] / n);
+        let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        (m * r, p0 + m * Vector3::new(q[0], q[1], 0.0))
+    }
+}
+
+/// The velocity-product term that the chain of a multi-axis joint's axis bodies misses,
+/// added at its last axis body `k` (zero for other bodies).
+///
+/// Each axis body's axis is fixed in its own (virtual) body, so the chain's recursion
+/// adds `vⱼ × Sⱼq̇ⱼ` per axis; the joint's axes are all fixed in its child frame, whose
+/// twist is `v_k`, so the true term is `v_k × Sⱼq̇ⱼ`. The difference,
+/// `Σⱼ (v_k − vⱼ) × Sⱼq̇ⱼ`, makes the chain the joint (Featherstone 2008, §4.4: `cJ = 0`
+/// for a joint whose motion subspace is constant in its child frame, as Pinocchio's
+/// free-flyer and planar joints).
+#[inline]
+pub(crate) fn multi_axis_correction(
+    model: &Model,
+    data: &Data,
+    k: usize,
+    v: &[f64],
+) -> Option<Motion> {
+    let (kind, pos) = model.bodies[k].multi?;
+    if pos as usize + 1 != kind.nv() {
+        return None;
+    }
+    let start = k - pos as usize;
+    let vk = data.v[k];
+    let mut c = Motion::zero();
+    for j in start..k {
+        let dv = vk.add(&data.v[j].scale(-1.0));
+        c = c.add(&dv.cross_motion(&data.s[j].scale(v[j])));
+    }
+    Some(c)
+}
+
 /// Forward kinematics of the support chain of body `body` only (root first): what a
 /// single operational point needs. Other bodies keep their previous poses.
 #[inline]
 pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     let mut prev: Option<(Matrix3<f64>, Vector3<f64>)> = None;
     for &k in &model.supports()[body] {
-        let (rot, pos, s) = body_pose(model, k, q[k], prev.as_ref().map(|(r, p)| (r, p)));
+        let (rot, pos, s) = body_pose(model, k, q, prev.as_ref().map(|(r, p)| (r, p)));
         data.rot[k] = rot;
         data.pos[k] = pos;
         data.s[k] = s;
@@ -88,12 +166,12 @@ pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     for k in 0..model.bodies.len() {
         let p = model.bodies[k].parent;
         let (rot, pos, s) = if p == NO_PARENT {
-            body_pose(model, k, q[k], None)
+            body_pose(model, k, q, None)
         } else if p + 1 == k {
-            body_pose(model, k, q[k], Some((&prev_rot, &prev_pos)))
+            body_pose(model, k, q, Some((&prev_rot, &prev_pos)))
         } else {
             let (rp, pp) = (data.rot[p], data.pos[p]);
-            body_pose(model, k, q[k], Some((&rp, &pp)))
+            body_pose(model, k, q, Some((&rp, &pp)))
         };
         data.rot[k] = rot;
         data.pos[k] = pos;
@@ -133,7 +211,7 @@ pub fn forward_kinematics_velocity(
     v: &[f64],
 ) -> Result<()> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     check_vector("v", v, model.dof())?;
     fk_unchecked(model, data, q);
     velocities_unchecked(model, data, v);

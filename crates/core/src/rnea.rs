@@ -41,10 +41,15 @@ pub(crate) fn rnea_sweep(
             }
             None => (vp, ap),
         };
+        data.v[k] = vel;
+        if let Some(v) = v {
+            if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+                acc = acc.add(&c);
+            }
+        }
         if let Some(a) = a {
             acc = acc.add(&s.scale(a[k]));
         }
-        data.v[k] = vel;
         data.a[k] = acc;
         let y = &data.y[k];
         let mut f = y.mul_motion(&acc);
@@ -83,13 +88,16 @@ pub(crate) fn bias_gravity_sweep(
     };
     for (k, b) in model.bodies.iter().enumerate() {
         let sv = data.s[k].scale(v[k]);
-        let (vel, acc) = if b.parent == NO_PARENT {
+        let (vel, mut acc) = if b.parent == NO_PARENT {
             (sv, Motion::zero())
         } else {
             let vel = data.v[b.parent].add(&sv);
             (vel, data.a[b.parent].add(&vel.cross_motion(&sv)))
         };
         data.v[k] = vel;
+        if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+            acc = acc.add(&c);
+        }
         data.a[k] = acc;
         let y = &data.y[k];
         data.f[k] = y
@@ -120,7 +128,7 @@ pub fn rnea<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check(model)?;
     let n = model.dof();
-    check_vector("q", q, n)?;
+    model.check_q(q)?;
     check_vector("v", v, n)?;
     check_vector("a", a, n)?;
     fk_unchecked(model, data, q);
@@ -138,7 +146,7 @@ pub fn nonlinear_effects<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check(model)?;
     let n = model.dof();
-    check_vector("q", q, n)?;
+    model.check_q(q)?;
     check_vector("v", v, n)?;
     fk_unchecked(model, data, q);
     update_inertias(model, data);
@@ -155,7 +163,7 @@ pub fn bias_forces<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check(model)?;
     let n = model.dof();
-    check_vector("q", q, n)?;
+    model.check_q(q)?;
     check_vector("v", v, n)?;
     fk_unchecked(model, data, q);
     update_inertias(model, data);
@@ -171,7 +179,7 @@ pub fn gravity_forces<'a>(
     q: &[f64],
 ) -> Result<&'a DVector<f64>> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     fk_unchecked(model, data, q);
     update_inertias(model, data);
     rnea_sweep(model, data, None, None, true);
@@ -199,7 +207,7 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> R
 /// Potential energy `U = −Σₖ mₖ gᵀ p_cₖ` in the gravity field of the model.
 pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
     data.check(model)?;
-    check_vector("q", q, model.dof())?;
+    model.check_q(q)?;
     fk_unchecked(model, data, q);
     let mut u = 0.0;
     for (k, b) in model.bodies.iter().enumerate() {

@@ -97,15 +97,16 @@ fn row(a: &Array2<f64>, row: usize) -> &[f64] {
     &a.as_slice().expect("inputs are made contiguous")[row * n..(row + 1) * n]
 }
 
-/// The inputs `(name, array)` as (N, dof) arrays with the same N.
+/// The inputs `(name, array)` with the same N: the first (N, nq) configurations, the
+/// others (N, nv).
 fn same_rows(
     model: &ops::Model,
     inputs: &[(&str, &Bound<'_, PyAny>)],
 ) -> PyResult<Vec<Array2<f64>>> {
-    let n = model.dof();
     let arrays = inputs
         .iter()
-        .map(|(name, x)| mat2(x, name, n))
+        .enumerate()
+        .map(|(i, (name, x))| mat2(x, name, if i == 0 { model.nq() } else { model.dof() }))
         .collect::<PyResult<Vec<_>>>()?;
     if let Some((first, rest)) = arrays.split_first() {
         for (a, (name, _)) in rest.iter().zip(&inputs[1..]) {
@@ -150,7 +151,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let model = &*self.model;
             let n = model.dof();
-            let qs = mat2(qs, "qs", n)?;
+            let qs = mat2(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n, n])?;
             for_rows(
                 py,
@@ -180,7 +181,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let model = &*self.model;
             let n = model.dof();
-            let qs = mat2(qs, "qs", n)?;
+            let qs = mat2(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n])?;
             for_rows(
                 py,
@@ -273,7 +274,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            let qs = mat2(qs, "qs", model.dof())?;
+            let qs = mat2(qs, "qs", model.nq())?;
             let id = model.frame_id(frame).map_err(map_err)?;
             let res = output(py, out, &[qs.nrows(), 4, 4])?;
             for_rows(
@@ -314,7 +315,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let model = &*self.model;
             let n = model.dof();
-            let qs = mat2(qs, "qs", n)?;
+            let qs = mat2(qs, "qs", model.nq())?;
             let p = point(model, frame, offset)?;
             let rf = self::reference(reference)?;
             let res = output(py, out, &[qs.nrows(), 6, n])?;
@@ -343,7 +344,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            let qs = mat2(qs, "qs", model.dof())?;
+            let qs = mat2(qs, "qs", model.nq())?;
             let p = point(model, frame, offset)?;
             let proto = OpSpace::new(model, task(p, position_only))
                 .map_err(map_err)?

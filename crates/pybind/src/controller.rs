@@ -361,7 +361,7 @@ impl PyController {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.handle.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.handle.model.nq())?, vec1(v, "v", n)?);
             let t = target(position, rotation, velocity, acceleration)?;
             let extra = match extra {
                 Some(e) => Some(vec1(e, "extra", n)?),

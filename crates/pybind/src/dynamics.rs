@@ -22,7 +22,7 @@ impl PyModel {
         frame: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let id = self.model.frame_id(frame).map_err(map_err)?;
             let ws = &mut *self.workspace();
             ops::forward_kinematics(&self.model, &mut ws.data, &q).map_err(map_err)?;
@@ -50,7 +50,7 @@ impl PyModel {
         reference: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let p = point(&self.model, frame, offset)?;
             let rf = self::reference(reference)?;
             let mut j = DMatrix::zeros(6, self.model.dof());
@@ -72,7 +72,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
             let p = point(&self.model, frame, offset)?;
             let ws = &mut *self.workspace();
             let a = ops::frame_bias_acceleration(&self.model, &mut ws.data, &q, &v, &p)
@@ -88,7 +88,7 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let ws = &mut *self.workspace();
             let a = ops::crba(&self.model, &mut ws.data, &q).map_err(map_err)?;
             Ok(to_np2(py, a))
@@ -105,7 +105,11 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v, a) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(a, "a", n)?);
+            let (q, v, a) = (
+                vec1(q, "q", self.model.nq())?,
+                vec1(v, "v", n)?,
+                vec1(a, "a", n)?,
+            );
             let ws = &mut *self.workspace();
             let t = ops::rnea(&self.model, &mut ws.data, &q, &v, &a).map_err(map_err)?;
             Ok(to_np1(py, t.as_slice()))
@@ -119,7 +123,7 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let ws = &mut *self.workspace();
             let t = ops::gravity_forces(&self.model, &mut ws.data, &q).map_err(map_err)?;
             Ok(to_np1(py, t.as_slice()))
@@ -135,7 +139,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
             let ws = &mut *self.workspace();
             let t = ops::nonlinear_effects(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
             Ok(to_np1(py, t.as_slice()))
@@ -151,7 +155,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
             let ws = &mut *self.workspace();
             let t = ops::bias_forces(&self.model, &mut ws.data, &q, &v).map_err(map_err)?;
             Ok(to_np1(py, t.as_slice()))
@@ -168,7 +172,11 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v, tau) = (vec1(q, "q", n)?, vec1(v, "v", n)?, vec1(tau, "tau", n)?);
+            let (q, v, tau) = (
+                vec1(q, "q", self.model.nq())?,
+                vec1(v, "v", n)?,
+                vec1(tau, "tau", n)?,
+            );
             let ws = &mut *self.workspace();
             let t = ops::aba(&self.model, &mut ws.data, &q, &v, &tau).map_err(map_err)?;
             Ok(to_np1(py, t.as_slice()))
@@ -185,7 +193,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let q = vec1(q, "q", n)?;
+            let q = vec1(q, "q", self.model.nq())?;
             let np = py.import("numpy")?;
             let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
             let ndim: usize = arr.getattr("ndim")?.extract()?;
@@ -213,7 +221,7 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let ws = &mut *self.workspace();
             ops::crba(&self.model, &mut ws.data, &q).map_err(map_err)?;
             ops::factorize(&self.model, &mut ws.data).map_err(map_err)?;
@@ -226,7 +234,7 @@ impl PyModel {
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<f64> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
             let ws = &mut *self.workspace();
             ops::kinetic_energy(&self.model, &mut ws.data, &q, &v).map_err(map_err)
         })
@@ -236,7 +244,7 @@ impl PyModel {
     /// world origin), whose gradient is `gravity(q)`.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let ws = &mut *self.workspace();
             ops::potential_energy(&self.model, &mut ws.data, &q).map_err(map_err)
         })

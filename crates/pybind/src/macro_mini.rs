@@ -210,7 +210,7 @@ impl PyMacroMini {
     /// Every quantity of §3 at `q`.
     fn analyze(&mut self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.model.dof())?;
+            let q = vec1(q, "q", self.model.model.nq())?;
             let a = self
                 .inner
                 .analyze(&self.model.model, &mut self.data, &q)

@@ -218,10 +218,23 @@ impl PyModel {
         })
     }
 
-    /// Number of degrees of freedom.
+    /// Number of degrees of freedom (velocity coordinates).
     #[getter]
     fn dof(&self) -> usize {
         self.model.dof()
+    }
+
+    /// Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
+    /// per planar joint, 1 per other joint).
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
+
+    /// Number of velocity coordinates (the length of `v`, `a`, `tau`; = `dof`).
+    #[getter]
+    fn nv(&self) -> usize {
+        self.model.nv()
     }
 
     /// Robot name.
@@ -293,7 +306,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
             let r = self.model.integrate(&q, &v, dt).map_err(map_err)?;
             Ok(to_np1(py, &r))
         })
@@ -307,8 +320,10 @@ impl PyModel {
         q1: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
-            let n = self.model.dof();
-            let (a, b) = (vec1(q0, "q0", n)?, vec1(q1, "q1", n)?);
+            let (a, b) = (
+                vec1(q0, "q0", self.model.nq())?,
+                vec1(q1, "q1", self.model.nq())?,
+            );
             let r = self.model.difference(&a, &b).map_err(map_err)?;
             Ok(to_np1(py, &r))
         })

@@ -207,7 +207,7 @@ impl PyModel {
         regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let reg = self::regularization(regularization)?;
             let frame = match Frames::from_py(frame)? {
                 Frames::One(f) => f,
@@ -249,7 +249,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
             let reg = self::regularization(regularization)?;
             let frame = match Frames::from_py(frame)? {
                 Frames::One(f) => f,
@@ -288,7 +288,7 @@ impl PyModel {
         offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(f64, f64)> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let u = vec1(direction, "direction", 3)?;
             let p = point(&self.model, frame, offset)?;
             let ws = &mut *self.workspace();
@@ -316,7 +316,7 @@ impl PyModel {
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Ellipsoid<'py>> {
         crate::errors::guard(|| {
-            let q = vec1(q, "q", self.model.dof())?;
+            let q = vec1(q, "q", self.model.nq())?;
             let p = point(&self.model, frame, offset)?;
             let block = if rotational {
                 InertiaBlock::Rotational

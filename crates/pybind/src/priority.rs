@@ -227,7 +227,7 @@ impl PyPriorityController {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.handle.model.dof();
-            let (q, v) = (vec1(q, "q", n)?, vec1(v, "v", n)?);
+            let (q, v) = (vec1(q, "q", self.handle.model.nq())?, vec1(v, "v", n)?);
             if positions.len() != rotations.len() {
                 return Err(dim_err(format!(
                     "{} positions but {} rotations",

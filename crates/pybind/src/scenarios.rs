@@ -124,7 +124,7 @@ pub fn scenario_effective_mass<'py>(
         let options = effective_mass::Options {
             frame: frame.into(),
             first_mini_joint: first_mini_joint.into(),
-            q: Some(vec1(q, "q", model.model.dof())?),
+            q: Some(vec1(q, "q", model.model.nq())?),
         };
         let m = &*model.model;
         let r = py

@@ -220,6 +220,13 @@ impl Testbed {
     pub fn new(model: &Model, options: TestbedOptions) -> Result<Self, SimError> {
         let TestbedOptions { dt, limits } = options;
         check_time_step(dt)?;
+        if let Some(j) = model.joints().iter().find(|j| j.kind.nv() > 1) {
+            return Err(SimError::Build(format!(
+                "joint '{}' is {}: the testbed simulates one-axis joints only",
+                j.name,
+                j.kind.as_str()
+            )));
+        }
         let with_limits = limits == JointLimits::Enforced;
         let n = model.dof();
         let mut world = PhysicsWorld::default();

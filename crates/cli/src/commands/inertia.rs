@@ -178,7 +178,7 @@ fn single(
     out: &mut Out,
 ) -> CliResult {
     let q = match &args.q {
-        Some(text) => parse_q(text, model.dof())?,
+        Some(text) => parse_q(text, model.nq())?,
         None => model.mid_range(),
     };
     let a = mm.analyze(model, data, &q)?.clone();

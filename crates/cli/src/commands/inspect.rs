@@ -60,6 +60,7 @@ fn as_json(model: &Model) -> Value {
         .collect();
     json!({
         "name": model.name(), "root": model.root_link(), "dof": model.dof(),
+        "nq": model.nq(), "nv": model.nv(),
         "moving_mass": model.moving_mass(), "base_mass": model.base_mass(),
         "joints": joints, "frames": frames, "warnings": model.warnings(),
         "payloads": model.payload_names(),
@@ -75,9 +76,11 @@ pub fn run(args: Args) -> CliResult {
         return out.finish();
     }
     out.line(format!(
-        "robot '{}': {} DoF, root '{}'",
+        "robot '{}': {} DoF (nq = {}, nv = {}), root '{}'",
         model.name(),
         model.dof(),
+        model.nq(),
+        model.nv(),
         model.root_link()
     ))?;
     out.line(format!(

@@ -418,7 +418,7 @@ impl Controller {
         // Diagnostics.
         let (mut dmax, mut dsum) = (0.0f64, 0.0);
         for &(k, mid, half) in &self.monitored {
-            let d = (q[k] - mid).abs() / half;
+            let d = (q[model.q_index(k)] - mid).abs() / half;
             dmax = dmax.max(d);
             dsum += d;
         }

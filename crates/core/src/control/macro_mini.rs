@@ -22,7 +22,7 @@ use super::quantities::OpSpace;
 use super::task::Task;
 use crate::cholesky::solve_matrix_in_place;
 use crate::data::Data;
-use crate::error::{check_vector, Error, Result};
+use crate::error::{Error, Result};
 use crate::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
 use crate::kinematics::frame_rotation_position;
 use crate::model::Model;
@@ -340,7 +340,7 @@ impl MacroMini {
         // Another model than this analysis was made for is refused by the whole task's
         // `OpSpace` (its model stamp), with `data` checked there too.
         let n = self.dof;
-        check_vector("q", q, n)?;
+        model.check_q(q)?;
         self.base_rotation = None;
         let (m, s, nm) = (self.dim(), self.split, self.n_mini());
         let r = &mut self.result;
@@ -348,7 +348,7 @@ impl MacroMini {
         self.whole.compute_lambda(model, data, q)?;
         // The mini alone at q_m.
         self.mini_os
-            .compute_lambda(&self.mini, &mut self.mini_data, &q[s..])?;
+            .compute_lambda(&self.mini, &mut self.mini_data, &q[model.q_index(s)..])?;
         let lam_o = self.whole.lambda6();
         let lam_m = self.mini_os.lambda6();
         for i in 0..m {

@@ -35,6 +35,8 @@ pub enum ObjectiveKind {
         gain: f64,
         /// Joint indices (the mini's).
         joints: Vec<usize>,
+        /// Their coordinates' indices in `q`.
+        coords: Vec<usize>,
         /// Mid-range `(q̄ + q̲)/2` of each.
         mid: Vec<f64>,
     },
@@ -46,6 +48,8 @@ pub enum ObjectiveKind {
         influence: f64,
         /// Joint indices.
         joints: Vec<usize>,
+        /// Their coordinates' indices in `q`.
+        coords: Vec<usize>,
         /// Their lower limits.
         lower: Vec<f64>,
         /// Their upper limits.
@@ -60,8 +64,10 @@ pub enum ObjectiveKind {
     Posture {
         /// `k_p`.
         gain: f64,
-        /// Reference configuration (length n).
+        /// Reference configuration (length `nq`; only one-axis joints are attracted).
         reference: Vec<f64>,
+        /// `(joint, coordinate)` indices of the one-axis joints.
+        coords: Vec<(usize, usize)>,
     },
 }
 
@@ -122,6 +128,7 @@ impl NullSpaceObjective {
         Ok(Self::plain(ObjectiveKind::Dextrous {
             gain,
             joints: joints.to_vec(),
+            coords: joints.iter().map(|&k| model.q_index(k)).collect(),
             mid,
         }))
     }
@@ -149,6 +156,7 @@ impl NullSpaceObjective {
         Ok(Self::plain(ObjectiveKind::JointLimits {
             gain,
             influence,
+            coords: joints.iter().map(|&k| model.q_index(k)).collect(),
             joints,
             lower,
             upper,
@@ -160,11 +168,16 @@ impl NullSpaceObjective {
         Self::plain(ObjectiveKind::Damping { gain })
     }
 
-    /// Posture attraction to `reference` (length n).
+    /// Posture attraction to `reference` (a configuration, length `nq`), on the one-axis
+    /// joints (a floating or planar joint is left free).
     pub fn posture(model: &Model, reference: &[f64], gain: f64) -> Result<Self> {
-        check_vector("reference", reference, model.dof())?;
+        check_vector("reference", reference, model.nq())?;
         Ok(Self::plain(ObjectiveKind::Posture {
             gain,
+            coords: (0..model.dof())
+                .filter(|&k| model.joints()[k].kind.nv() == 1)
+                .map(|k| (k, model.q_index(k)))
+                .collect(),
             reference: reference.to_vec(),
         }))
     }
@@ -172,8 +185,10 @@ impl NullSpaceObjective {
     /// The potential `V(q)` (0 for damping).
     pub fn potential(&self, q: &[f64]) -> f64 {
         match &self.kind {
-            ObjectiveKind::Dextrous { gain, joints, mid } => {
-                gain * joints
+            ObjectiveKind::Dextrous {
+                gain, coords, mid, ..
+            } => {
+                gain * coords
                     .iter()
                     .zip(mid)
                     .map(|(&k, m)| (q[k] - m) * (q[k] - m))
@@ -182,12 +197,13 @@ impl NullSpaceObjective {
             ObjectiveKind::JointLimits {
                 gain,
                 influence,
-                joints,
+                coords,
                 lower,
                 upper,
+                ..
             } => {
                 let mut v = 0.0;
-                for ((&k, lo), hi) in joints.iter().zip(lower).zip(upper) {
+                for ((&k, lo), hi) in coords.iter().zip(lower).zip(upper) {
                     for rho in [q[k] - lo, hi - q[k]] {
                         if rho < *influence {
                             let rho = rho.max(1e-9 * influence);
@@ -199,11 +215,15 @@ impl NullSpaceObjective {
                 v
             }
             ObjectiveKind::Damping { .. } => 0.0,
-            ObjectiveKind::Posture { gain, reference } => {
+            ObjectiveKind::Posture {
+                gain,
+                reference,
+                coords,
+            } => {
                 0.5 * gain
-                    * q.iter()
-                        .zip(reference)
-                        .map(|(a, b)| (a - b) * (a - b))
+                    * coords
+                        .iter()
+                        .map(|&(_, i)| (q[i] - reference[i]) * (q[i] - reference[i]))
                         .sum::<f64>()
             }
         }
@@ -214,27 +234,33 @@ impl NullSpaceObjective {
     /// No dynamic memory allocation.
     pub fn add_torque(&self, q: &[f64], v: &[f64], out: &mut [f64]) {
         match &self.kind {
-            ObjectiveKind::Dextrous { gain, joints, mid } => {
-                for (&k, m) in joints.iter().zip(mid) {
-                    out[k] -= 2.0 * gain * (q[k] - m);
+            ObjectiveKind::Dextrous {
+                gain,
+                joints,
+                coords,
+                mid,
+            } => {
+                for ((&k, &i), m) in joints.iter().zip(coords).zip(mid) {
+                    out[k] -= 2.0 * gain * (q[i] - m);
                 }
             }
             ObjectiveKind::JointLimits {
                 gain,
                 influence,
                 joints,
+                coords,
                 lower,
                 upper,
             } => {
-                for ((&k, lo), hi) in joints.iter().zip(lower).zip(upper) {
+                for (((&k, &i), lo), hi) in joints.iter().zip(coords).zip(lower).zip(upper) {
                     // dV/dρ = −η (1/ρ − 1/ρ₀)/ρ²; ρ_lo = q − lo (dρ/dq = 1),
                     // ρ_hi = hi − q (dρ/dq = −1).
-                    let rho_lo = q[k] - lo;
+                    let rho_lo = q[i] - lo;
                     if rho_lo < *influence {
                         let r = rho_lo.max(1e-9 * influence);
                         out[k] += gain * (1.0 / r - 1.0 / influence) / (r * r);
                     }
-                    let rho_hi = hi - q[k];
+                    let rho_hi = hi - q[i];
                     if rho_hi < *influence {
                         let r = rho_hi.max(1e-9 * influence);
                         out[k] -= gain * (1.0 / r - 1.0 / influence) / (r * r);
@@ -246,9 +272,13 @@ impl NullSpaceObjective {
                     *o -= gain * x;
                 }
             }
-            ObjectiveKind::Posture { gain, reference } => {
-                for ((o, x), r) in out.iter_mut().zip(q).zip(reference) {
-                    *o -= gain * (x - r);
+            ObjectiveKind::Posture {
+                gain,
+                reference,
+                coords,
+            } => {
+                for &(k, i) in coords {
+                    out[k] -= gain * (q[i] - reference[i]);
                 }
             }
         }

@@ -266,7 +266,7 @@ impl PriorityController {
         }
         data.check(model)?;
         let n = self.n;
-        check_vector("q", q, n)?;
+        model.check_q(q)?;
         check_vector("v", v, n)?;
         let expected: usize = self.levels.iter().map(|l| l.tasks.len()).sum();
         if targets.len() != expected {

@@ -163,7 +163,7 @@ impl OpSpace {
     /// No dynamic memory allocation.
     pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
         self.check(model, data)?;
-        check_vector("q", q, self.n)?;
+        model.check_q(q)?;
         fk_unchecked(model, data, q);
         update_inertias(model, data);
         self.lambda_from_kinematics(model, data)
@@ -194,7 +194,7 @@ impl OpSpace {
         v: &[f64],
     ) -> Result<()> {
         self.check(model, data)?;
-        check_vector("q", q, self.n)?;
+        model.check_q(q)?;
         check_vector("v", v, self.n)?;
         fk_unchecked(model, data, q);
         update_inertias(model, data);

@@ -134,7 +134,7 @@ impl StackedOpSpace {
     /// Kinematics, `A`, its factor, the stacked `J` and `Λ` at `q`. No allocation.
     pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
         self.check(model, data)?;
-        check_vector("q", q, self.n)?;
+        model.check_q(q)?;
         fk_unchecked(model, data, q);
         update_inertias(model, data);
         crba_from_inertias(model, data);

@@ -507,6 +507,31 @@ fn resolve_joint(b: &ModelBuilder, j: &JointSpec, warnings: &mut Vec<String>) ->
         });
     };
     let locked = b.locked.iter().find(|(n, _)| *n == j.name).map(|x| x.1);
+    if kind.nv() > 1 {
+        if locked.is_some() || j.mimic.is_some() {
+            return Err(invalid(
+                "joint",
+                &j.name,
+                format!(
+                    "a {} joint can be neither locked nor a mimic",
+                    kind.as_str()
+                ),
+            ));
+        }
+        let n = j.axis.norm();
+        let axis = if n.is_finite() && n > 1e-12 {
+            j.axis / n
+        } else if kind == JointKind::Floating {
+            Vector3::x()
+        } else {
+            return Err(invalid("joint", &j.name, "axis is zero or not finite"));
+        };
+        return Ok(Resolved::Moving {
+            kind,
+            axis,
+            limits: Limits::unbounded(),
+        });
+    }
     let mut lock_value = locked;
     if let Some(m) = &j.mimic {
         match b.mimic_policy {
@@ -604,7 +629,9 @@ impl TreeWalk {
                 None => (p.parent_body, p.rot, p.pos),
                 Some((ji, kind, axis, limits)) => {
                     let c = walk.start_body(b, &p, ji, kind, axis, limits);
-                    sums.push(BodyInertiaSum::default());
+                    for _ in 0..kind.nv() {
+                        sums.push(BodyInertiaSum::default());
+                    }
                     (walk.bodies.len() - 1, c.transpose(), Vector3::zeros())
                 }
             };
@@ -674,31 +701,54 @@ impl TreeWalk {
         limits: Limits,
     ) -> Matrix3<f64> {
         let j = &b.joints[ji];
-        let c = align_z_to(&axis);
-        let tree_rot = p.rot * c;
-        self.joints.push(Joint {
-            name: j.name.clone(),
-            kind,
-            axis,
-            limits,
-            parent_link: j.parent.clone(),
-            child_link: j.child.clone(),
-            origin: iso(&j.origin_rot, &j.origin_pos),
-            mimic: j.mimic.clone(),
-        });
-        let mut body = Body {
-            parent: p.parent_body,
-            tree_rot,
-            tree_rot_identity: false,
-            tree_pos: p.pos,
-            prismatic: kind.is_prismatic(),
-            mass: 0.0,
-            com: Vector3::zeros(),
-            inertia: Matrix3::zeros(),
-            armature: 0.0,
+        // A free-flyer's axes are its child frame's; a planar joint's plane is normal to
+        // its axis, which the body's z follows (as a revolute joint's).
+        let c = if kind == JointKind::Floating {
+            Matrix3::identity()
+        } else {
+            align_z_to(&axis)
         };
-        body.set_tree_placement(tree_rot, p.pos);
-        self.bodies.push(body);
+        let tree_rot = p.rot * c;
+        let multi = kind.nv() > 1;
+        for (i, &(prismatic, local)) in kind.axes().iter().enumerate() {
+            let name = if multi {
+                format!("{}.{}", j.name, kind.axis_names()[i])
+            } else {
+                j.name.clone()
+            };
+            self.joints.push(Joint {
+                name,
+                kind,
+                axis,
+                limits,
+                parent_link: j.parent.clone(),
+                child_link: j.child.clone(),
+                origin: iso(&j.origin_rot, &j.origin_pos),
+                mimic: j.mimic.clone(),
+            });
+            // Later axes sit on the previous axis body, at its origin and in its axes.
+            let (parent, rot, pos) = if i == 0 {
+                (p.parent_body, tree_rot, p.pos)
+            } else {
+                (self.bodies.len() - 1, Matrix3::identity(), Vector3::zeros())
+            };
+            let mut body = Body {
+                parent,
+                tree_rot: rot,
+                tree_rot_identity: false,
+                tree_pos: pos,
+                prismatic,
+                mass: 0.0,
+                com: Vector3::zeros(),
+                inertia: Matrix3::zeros(),
+                armature: 0.0,
+                axis: local,
+                multi: multi.then_some((kind, i as u8)),
+                q_index: 0,
+            };
+            body.set_tree_placement(rot, pos);
+            self.bodies.push(body);
+        }
         c
     }
 }

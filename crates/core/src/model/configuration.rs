@@ -5,7 +5,7 @@
 
 use rand::Rng;
 
-use super::Model;
+use super::{JointKind, Model};
 
 /// Ranges at least this wide are sampled as unbounded (`[−π, π]`): a joint whose URDF
 /// limits say ±1e308 is effectively continuous, and a uniform draw over such a range
@@ -14,59 +14,109 @@ const SAMPLED_RANGE_MAX: f64 = 1e3;
 
 impl Model {
     /// The zero configuration, whatever the limits — what Pinocchio's `neutral` is (every
-    /// joint at its URDF zero; the Panda's joint 4, limited to [−3.07, −0.07], is 0 too).
+    /// joint at its URDF zero; the Panda's joint 4, limited to [−3.07, −0.07], is 0 too;
+    /// a floating joint at the identity, `qw = 1`; a planar one at `cos θ = 1`).
     pub fn neutral(&self) -> Vec<f64> {
-        vec![0.0; self.dof()]
+        let mut q = vec![0.0; self.nq];
+        for b in &self.bodies {
+            match b.multi {
+                Some((JointKind::Floating, 0)) => q[b.q_index + 6] = 1.0,
+                Some((JointKind::Planar, 0)) => q[b.q_index + 2] = 1.0,
+                _ => {}
+            }
+        }
+        q
     }
 
-    /// `q ⊕ v·dt`: the configuration reached from `q` moving at `v` for `dt` (every
-    /// coordinate is an angle or a length, so this is `q + v·dt`). Errors on wrong
+    /// `q ⊕ v·dt`: the configuration reached from `q` moving at `v` for `dt` — `q + v·dt`
+    /// for one-axis joints, the exponential of the child-frame twist for floating
+    /// (SE(3)) and planar (SE(2)) joints, as Pinocchio's `integrate`. Errors on wrong
     /// lengths or non-finite entries.
     pub fn integrate(&self, q: &[f64], v: &[f64], dt: f64) -> crate::Result<Vec<f64>> {
-        crate::error::check_vector("q", q, self.dof())?;
+        self.check_q(q)?;
         crate::error::check_vector("v", v, self.dof())?;
         crate::error::check_vector("dt", &[dt], 1)?;
-        Ok(q.iter().zip(v).map(|(q, v)| q + v * dt).collect())
+        let mut out = q.to_vec();
+        let mut k = 0;
+        while k < self.bodies.len() {
+            let b = &self.bodies[k];
+            let qi = b.q_index;
+            match b.multi {
+                Some((kind, _)) => {
+                    let nv = kind.nv();
+                    let w: Vec<f64> = v[k..k + nv].iter().map(|x| x * dt).collect();
+                    lie::integrate(
+                        kind,
+                        &q[qi..qi + kind.nq()],
+                        &w,
+                        &mut out[qi..qi + kind.nq()],
+                    );
+                    k += nv;
+                }
+                None => {
+                    out[qi] = q[qi] + v[k] * dt;
+                    k += 1;
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// `q₁ ⊖ q₀`: the velocity `v` with `q₀ ⊕ v = q₁`; for continuous joints the shortest
-    /// rotation, in `[−π, π)` (as Pinocchio's `difference` on their cos/sin coordinates).
+    /// rotation, in `[−π, π)` (as Pinocchio's `difference` on their cos/sin
+    /// coordinates); for floating and planar joints the logarithm of `M₀⁻¹M₁`.
     pub fn difference(&self, q0: &[f64], q1: &[f64]) -> crate::Result<Vec<f64>> {
-        crate::error::check_vector("q0", q0, self.dof())?;
-        crate::error::check_vector("q1", q1, self.dof())?;
-        Ok(self
-            .joints
-            .iter()
-            .zip(q0.iter().zip(q1))
-            .map(|(j, (a, b))| {
-                let d = b - a;
-                if j.kind == super::JointKind::Continuous {
-                    let tau = 2.0 * std::f64::consts::PI;
-                    d - tau * ((d + std::f64::consts::PI) / tau).floor()
-                } else {
-                    d
+        self.check_q(q0).map_err(|e| rename(e, "q0"))?;
+        self.check_q(q1).map_err(|e| rename(e, "q1"))?;
+        let mut out = vec![0.0; self.dof()];
+        let mut k = 0;
+        while k < self.bodies.len() {
+            let b = &self.bodies[k];
+            let qi = b.q_index;
+            match b.multi {
+                Some((kind, _)) => {
+                    let nq = kind.nq();
+                    let nv = kind.nv();
+                    lie::difference(
+                        kind,
+                        &q0[qi..qi + nq],
+                        &q1[qi..qi + nq],
+                        &mut out[k..k + nv],
+                    );
+                    k += nv;
                 }
-            })
-            .collect())
+                None => {
+                    let d = q1[qi] - q0[qi];
+                    out[k] = if self.joints[k].kind == JointKind::Continuous {
+                        let tau = 2.0 * std::f64::consts::PI;
+                        d - tau * ((d + std::f64::consts::PI) / tau).floor()
+                    } else {
+                        d
+                    };
+                    k += 1;
+                }
+            }
+        }
+        Ok(out)
     }
 
-    /// A configuration in the middle of the joint limits (0 for unbounded joints).
+    /// A configuration in the middle of the joint limits (0 for unbounded joints; the
+    /// neutral pose for floating and planar joints).
     pub fn mid_range(&self) -> Vec<f64> {
-        self.joints
-            .iter()
-            .map(|j| {
-                if j.limits.is_bounded() {
-                    0.5 * (j.limits.lower + j.limits.upper)
-                } else {
-                    0.0
-                }
-            })
-            .collect()
+        let mut q = self.neutral();
+        for (b, j) in self.bodies.iter().zip(&self.joints) {
+            if b.multi.is_none() && j.limits.is_bounded() {
+                q[b.q_index] = 0.5 * (j.limits.lower + j.limits.upper);
+            }
+        }
+        q
     }
 
     /// A configuration drawn uniformly within the position limits, joint by joint in
     /// coordinate order; joints without limits (or with a range of 1000 or more) are
-    /// drawn in `[−π, π)`. The same `rng` state gives the same configuration:
+    /// drawn in `[−π, π)`; a floating joint's position in `[−1, 1]³` with a uniformly
+    /// random orientation, a planar joint's in `[−1, 1]²` with a uniform angle. The same
+    /// `rng` state gives the same configuration:
     ///
     /// ```
     /// # use opspace_core as opspace;
@@ -83,16 +133,199 @@ impl Model {
     /// # Ok::<(), opspace::Error>(())
     /// ```
     pub fn random_configuration<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec<f64> {
-        self.joints
-            .iter()
-            .map(|j| {
-                let l = &j.limits;
-                if l.is_bounded() && l.upper - l.lower < SAMPLED_RANGE_MAX {
-                    rng.random_range(l.lower..=l.upper)
-                } else {
-                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+        let pi = std::f64::consts::PI;
+        let mut q = vec![0.0; self.nq];
+        for (b, j) in self.bodies.iter().zip(&self.joints) {
+            let qi = b.q_index;
+            match b.multi {
+                Some((JointKind::Floating, 0)) => {
+                    for x in &mut q[qi..qi + 3] {
+                        *x = rng.random_range(-1.0..=1.0);
+                    }
+                    // A uniform rotation: a normalized 4-vector drawn in the unit ball.
+                    let quat = loop {
+                        let c: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
+                        let n2: f64 = c.iter().map(|x| x * x).sum();
+                        if n2 > 1e-6 && n2 <= 1.0 {
+                            let n = n2.sqrt();
+                            break c.map(|x| x / n);
+                        }
+                    };
+                    q[qi + 3..qi + 7].copy_from_slice(&quat);
                 }
-            })
-            .collect()
+                Some((JointKind::Planar, 0)) => {
+                    q[qi] = rng.random_range(-1.0..=1.0);
+                    q[qi + 1] = rng.random_range(-1.0..=1.0);
+                    let t: f64 = rng.random_range(-pi..pi);
+                    q[qi + 2] = t.cos();
+                    q[qi + 3] = t.sin();
+                }
+                Some(_) => {}
+                None => {
+                    let l = &j.limits;
+                    q[qi] = if l.is_bounded() && l.upper - l.lower < SAMPLED_RANGE_MAX {
+                        rng.random_range(l.lower..=l.upper)
+                    } else {
+                        rng.random_range(-pi..pi)
+                    };
+                }
+            }
+        }
+        q
+    }
+}
+
+/// An error about `q` as one about `name`.
+fn rename(e: crate::Error, name: &'static str) -> crate::Error {
+    match e {
+        crate::Error::Dimension {
+            expected, actual, ..
+        } => crate::Error::Dimension {
+            argument: name,
+            expected,
+            actual,
+        },
+        crate::Error::NonFinite { index, .. } => crate::Error::NonFinite {
+            argument: name,
+            index,
+        },
+        other => other,
+    }
+}
+
+/// The exponential and logarithm of the floating (SE(3)) and planar (SE(2)) joints, in
+/// their child frames (Pinocchio's conventions).
+mod lie {
+    use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+    use super::JointKind;
+    use crate::spatial::{rotation_log, skew};
+
+    fn se3_exp(rho: &Vector3<f64>, w: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+        let th = w.norm();
+        let wx = skew(w);
+        let (r, v) = if th < 1e-8 {
+            (Matrix3::identity() + wx, Matrix3::identity() + 0.5 * wx)
+        } else {
+            let (s, c) = th.sin_cos();
+            let r = Matrix3::identity() + (s / th) * wx + ((1.0 - c) / (th * th)) * wx * wx;
+            let v = Matrix3::identity()
+                + ((1.0 - c) / (th * th)) * wx
+                + ((th - s) / (th * th * th)) * wx * wx;
+            (r, v)
+        };
+        (r, v * rho)
+    }
+
+    fn se3_log(r: &Matrix3<f64>, t: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let w = rotation_log(r);
+        let th = w.norm();
+        let wx = skew(&w);
+        let vinv = if th < 1e-8 {
+            Matrix3::identity() - 0.5 * wx
+        } else {
+            let (s, c) = th.sin_cos();
+            Matrix3::identity() - 0.5 * wx
+                + (1.0 / (th * th)) * (1.0 - th * s / (2.0 * (1.0 - c))) * wx * wx
+        };
+        (vinv * t, w)
+    }
+
+    fn quat(q: &[f64]) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]))
+    }
+
+    /// `out = q ⊕ w` for one joint (`w` already scaled by `dt`).
+    pub(super) fn integrate(kind: JointKind, q: &[f64], w: &[f64], out: &mut [f64]) {
+        if kind == JointKind::Floating {
+            let r0 = quat(&q[3..7]);
+            let (dr, dt) = se3_exp(
+                &Vector3::new(w[0], w[1], w[2]),
+                &Vector3::new(w[3], w[4], w[5]),
+            );
+            let p = Vector3::new(q[0], q[1], q[2]) + r0 * dt;
+            let r = r0 * UnitQuaternion::from_matrix(&dr);
+            out[..3].copy_from_slice(p.as_slice());
+            let c = r.quaternion().coords; // (i, j, k, w)
+            out[3..7].copy_from_slice(&[c[0], c[1], c[2], c[3]]);
+        } else {
+            let th0 = q[3].atan2(q[2]);
+            let (vx, vy, dth) = (w[0], w[1], w[2]);
+            let (a, b) = if dth.abs() < 1e-8 {
+                (1.0 - dth * dth / 6.0, 0.5 * dth)
+            } else {
+                (dth.sin() / dth, (1.0 - dth.cos()) / dth)
+            };
+            let (tx, ty) = (a * vx - b * vy, b * vx + a * vy);
+            let (s0, c0) = th0.sin_cos();
+            out[0] = q[0] + c0 * tx - s0 * ty;
+            out[1] = q[1] + s0 * tx + c0 * ty;
+            let th = th0 + dth;
+            out[2] = th.cos();
+            out[3] = th.sin();
+        }
+    }
+
+    /// `out = q₁ ⊖ q₀` for one joint.
+    pub(super) fn difference(kind: JointKind, q0: &[f64], q1: &[f64], out: &mut [f64]) {
+        if kind == JointKind::Floating {
+            let (r0, r1) = (quat(&q0[3..7]), quat(&q1[3..7]));
+            let rel = r0.inverse() * r1;
+            let t = r0.inverse()
+                * (Vector3::new(q1[0], q1[1], q1[2]) - Vector3::new(q0[0], q0[1], q0[2]));
+            let (rho, w) = se3_log(&rel.to_rotation_matrix().into_inner(), &t);
+            out[..3].copy_from_slice(rho.as_slice());
+            out[3..6].copy_from_slice(w.as_slice());
+        } else {
+            let th0 = q0[3].atan2(q0[2]);
+            let th1 = q1[3].atan2(q1[2]);
+            let mut dth = th1 - th0;
+            let tau = 2.0 * std::f64::consts::PI;
+            dth -= tau * ((dth + std::f64::consts::PI) / tau).floor();
+            let (s0, c0) = th0.sin_cos();
+            let (dx, dy) = (q1[0] - q0[0], q1[1] - q0[1]);
+            let (tx, ty) = (c0 * dx + s0 * dy, -s0 * dx + c0 * dy);
+            let (a, b) = if dth.abs() < 1e-8 {
+                (1.0 - dth * dth / 6.0, 0.5 * dth)
+            } else {
+                (dth.sin() / dth, (1.0 - dth.cos()) / dth)
+            };
+            // Invert [[a, −b], [b, a]].
+            let d = a * a + b * b;
+            out[0] = (a * tx + b * ty) / d;
+            out[1] = (-b * tx + a * ty) / d;
+            out[2] = dth;
+        }
+    }
+}
+
+impl Model {
+    /// `Ok` when `q` has `nq` finite entries within ±[`MAX_INPUT`](crate::MAX_INPUT)
+    /// and each floating joint's quaternion (each planar joint's `(cos θ, sin θ)`) has a
+    /// norm within 1e-3 of 1 — the algorithms normalize it; farther off, it is more
+    /// likely a wrong layout than rounding.
+    pub fn check_q(&self, q: &[f64]) -> crate::Result<()> {
+        crate::error::check_vector("q", q, self.nq)?;
+        for (k, b) in self.bodies.iter().enumerate() {
+            if let Some((kind, 0)) = b.multi {
+                let (at, len) = match kind {
+                    super::JointKind::Floating => (b.q_index + 3, 4),
+                    _ => (b.q_index + 2, 2),
+                };
+                let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
+                if (norm - 1.0).abs() > 1e-3 {
+                    return Err(crate::Error::InvalidState {
+                        what: format!(
+                            "q[{at}..{}] of joint '{}' has norm {norm}; a {} joint's {} must have unit norm",
+                            at + len,
+                            self.joints[k].name,
+                            kind.as_str(),
+                            if len == 4 { "quaternion (qx, qy, qz, qw)" } else { "(cos θ, sin θ)" }
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 }

@@ -13,6 +13,15 @@ pub enum JointKind {
     Continuous,
     /// Translation along the axis.
     Prismatic,
+    /// A free-flyer (URDF `floating`; Pinocchio's `JointModelFreeFlyer`): seven
+    /// coordinates `q = [x, y, z, qx, qy, qz, qw]` (the child frame's position and unit
+    /// quaternion in the parent frame) and six velocities `v = [v; ω]` in the child frame.
+    /// It occupies six consecutive velocity indices, named `{name}.vx` … `{name}.wz`.
+    Floating,
+    /// Planar motion (URDF `planar`, the plane normal to its axis; Pinocchio's
+    /// `JointModelPlanar`): `q = [x, y, cos θ, sin θ]`, `v = [vx, vy, ω]` in the child
+    /// frame; three velocity indices `{name}.vx`, `.vy`, `.wz`.
+    Planar,
 }
 
 impl JointKind {
@@ -27,6 +36,52 @@ impl JointKind {
             JointKind::Revolute => "revolute",
             JointKind::Continuous => "continuous",
             JointKind::Prismatic => "prismatic",
+            JointKind::Floating => "floating",
+            JointKind::Planar => "planar",
+        }
+    }
+
+    /// Number of configuration coordinates (7 floating, 4 planar, 1 otherwise).
+    pub fn nq(self) -> usize {
+        match self {
+            JointKind::Floating => 7,
+            JointKind::Planar => 4,
+            _ => 1,
+        }
+    }
+
+    /// Number of velocity coordinates (6 floating, 3 planar, 1 otherwise).
+    pub fn nv(self) -> usize {
+        match self {
+            JointKind::Floating => 6,
+            JointKind::Planar => 3,
+            _ => 1,
+        }
+    }
+
+    /// The velocity axes of a multi-axis joint, in order: `(prismatic, local axis)`.
+    pub(crate) fn axes(self) -> &'static [(bool, u8)] {
+        match self {
+            JointKind::Floating => &[
+                (true, 0),
+                (true, 1),
+                (true, 2),
+                (false, 0),
+                (false, 1),
+                (false, 2),
+            ],
+            JointKind::Planar => &[(true, 0), (true, 1), (false, 2)],
+            JointKind::Prismatic => &[(true, 2)],
+            _ => &[(false, 2)],
+        }
+    }
+
+    /// The suffixes of a multi-axis joint's velocity names.
+    pub(crate) fn axis_names(self) -> &'static [&'static str] {
+        match self {
+            JointKind::Floating => &["vx", "vy", "vz", "wx", "wy", "wz"],
+            JointKind::Planar => &["vx", "vy", "wz"],
+            _ => &[],
         }
     }
 }

@@ -61,6 +61,8 @@ pub struct Model {
     pub(crate) id: u64,
     pub(crate) joints: Vec<Joint>,
     pub(crate) bodies: Vec<Body>,
+    /// Number of configuration coordinates (`≥ dof`: 7 per floating joint, 4 per planar).
+    pub(crate) nq: usize,
     pub(crate) frames: Vec<Frame>,
     pub(crate) frame_index: HashMap<String, usize>,
     pub(crate) joint_index: HashMap<String, usize>,
@@ -89,7 +91,23 @@ impl Model {
         &self.name
     }
 
-    /// Number of degrees of freedom `n` (one coordinate per moving joint).
+    /// Number of configuration coordinates (`q`; `≥ nv`).
+    pub fn nq(&self) -> usize {
+        self.nq
+    }
+
+    /// Number of velocity coordinates (`v`, `τ`; the dimension of `A`).
+    pub fn nv(&self) -> usize {
+        self.bodies.len()
+    }
+
+    /// Index in `q` of joint `k`'s (first) configuration coordinate (`k` a velocity
+    /// index; the axes of a multi-axis joint share their joint's).
+    pub fn q_index(&self, k: usize) -> usize {
+        self.bodies[k].q_index
+    }
+
+    /// Number of degrees of freedom (= [`Model::nv`]).
     pub fn dof(&self) -> usize {
         self.joints.len()
     }

@@ -8,6 +8,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::JointKind;
 use super::{Frame, Joint, Model};
 use crate::spatial::axis_angle;
 
@@ -35,6 +36,15 @@ pub(crate) struct Body {
     pub inertia: Matrix3<f64>,
     /// Reflected rotor inertia of the joint (kg·m² or kg), added to `A`'s diagonal.
     pub armature: f64,
+    /// The body frame's axis this body's velocity coordinate moves along (`z` = 2 for a
+    /// revolute or prismatic joint; any for the axes of a multi-axis joint).
+    pub axis: u8,
+    /// For the axes of a multi-axis joint: the joint's kind and this axis' position in
+    /// it (the axis bodies are consecutive; only the last carries mass and frames).
+    pub multi: Option<(JointKind, u8)>,
+    /// The index of this body's (first) configuration coordinate in `q` (set by
+    /// `Model::assemble`).
+    pub q_index: usize,
 }
 
 impl Body {
@@ -114,15 +124,36 @@ impl Model {
             .enumerate()
             .map(|(i, f)| (f.name.clone(), i))
             .collect::<HashMap<_, _>>();
-        let joint_index = joints
+        let mut joint_index = joints
             .iter()
             .enumerate()
             .map(|(i, j)| (j.name.clone(), i))
             .collect::<HashMap<_, _>>();
+        // The configuration index of every body: one per joint's first axis.
+        let mut bodies = bodies;
+        let mut nq = 0;
+        for k in 0..n {
+            match bodies[k].multi {
+                Some((kind, 0)) => {
+                    bodies[k].q_index = nq;
+                    nq += kind.nq();
+                    // The joint's own name refers to its first axis.
+                    if let Some(base) = joints[k].name.rsplit_once('.').map(|(b, _)| b) {
+                        joint_index.entry(base.to_string()).or_insert(k);
+                    }
+                }
+                Some(_) => bodies[k].q_index = bodies[k - 1].q_index,
+                None => {
+                    bodies[k].q_index = nq;
+                    nq += 1;
+                }
+            }
+        }
         let lower = joints.iter().map(|j| j.limits.lower).collect();
         let upper = joints.iter().map(|j| j.limits.upper).collect();
         static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         Model {
+            nq,
             name,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             joints,

@@ -89,11 +89,13 @@ fn from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder> {
             urdf_rs::JointType::Continuous => JointSpecKind::Moving(JointKind::Continuous),
             urdf_rs::JointType::Prismatic => JointSpecKind::Moving(JointKind::Prismatic),
             urdf_rs::JointType::Fixed => JointSpecKind::Fixed,
+            urdf_rs::JointType::Floating => JointSpecKind::Moving(JointKind::Floating),
+            urdf_rs::JointType::Planar => JointSpecKind::Moving(JointKind::Planar),
             ref other => {
                 return Err(Error::Unsupported {
                     name: j.name.clone(),
                     reason: format!(
-                        "joint type '{}' is not supported (only revolute, continuous, prismatic and fixed; for a floating root use Base::Floating)",
+                        "joint type '{}' is not supported (only revolute, continuous, prismatic, fixed, floating and planar)",
                         format!("{other:?}").to_lowercase()
                     ),
                 })
