@@ -1,6 +1,6 @@
-//! The floating base: six joints (x, y, z, yaw, pitch, roll) carry the root link, whose
-//! inertia then enters the dynamics. Checked by the identities (coordinate-free) and by
-//! what a free body must satisfy.
+//! The floating base: a free-flyer `root_joint` carries the root link, whose inertia
+//! then enters the dynamics. Checked by the identities and by what a free body must
+//! satisfy (the comparison with Pinocchio's free-flyer is in python/tests).
 
 mod common;
 
@@ -17,11 +17,17 @@ fn floating(name: &str) -> Model {
         .unwrap()
 }
 
-/// A configuration away from the gimbal lock (|pitch| < 1.2).
+/// A random configuration (any orientation: the free-flyer has no singular one).
 fn q_of(model: &Model, r: &mut rand::rngs::SmallRng) -> Vec<f64> {
-    let mut q = model.random_configuration(r);
-    q[4] = q[4].clamp(-1.2, 1.2);
-    q
+    model.random_configuration(r)
+}
+
+/// The root's rotation in the world from its quaternion `q[3..7]`.
+fn root_rotation(q: &[f64]) -> opspace::nalgebra::Matrix3<f64> {
+    use opspace::nalgebra::{Quaternion, UnitQuaternion};
+    UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
+        .to_rotation_matrix()
+        .into_inner()
 }
 
 #[test]
@@ -29,15 +35,16 @@ fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
     let fixed = robot("talos");
     let m = floating("talos");
     assert_eq!(m.dof(), fixed.dof() + 6);
+    assert_eq!(m.nq(), fixed.nq() + 7);
     assert_eq!(
         m.joint_names().take(6).collect::<Vec<_>>(),
         [
-            "floating_base_x",
-            "floating_base_y",
-            "floating_base_z",
-            "floating_base_yaw",
-            "floating_base_pitch",
-            "floating_base_roll"
+            "root_joint.vx",
+            "root_joint.vy",
+            "root_joint.vz",
+            "root_joint.wx",
+            "root_joint.wy",
+            "root_joint.wz"
         ]
     );
     assert_eq!(m.root_link(), "floating_base_origin");
@@ -51,7 +58,8 @@ fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
     let mut r = rng(3);
     for _ in 0..5 {
         let q = q_of(&m, &mut r);
-        // The translational block of A is the total mass; gravity's vertical force the weight.
+        // The translational block of A is the total mass; gravity's force on the root's
+        // linear coordinates is the weight, in the root's axes.
         let a = crba(&m, &mut data, &q).unwrap().clone();
         for i in 0..3 {
             for j in 0..3 {
@@ -64,9 +72,10 @@ fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
             }
         }
         let g = gravity_forces(&m, &mut data, &q).unwrap();
-        assert!(
-            (g[2] - total * 9.81).abs() < 1e-9 * total && g[0].abs() < 1e-9 && g[1].abs() < 1e-9
-        );
+        let weight = root_rotation(&q).transpose() * Vector3::new(0.0, 0.0, total * 9.81);
+        for i in 0..3 {
+            assert!((g[i] - weight[i]).abs() < 1e-9 * total, "g[{i}] = {}", g[i]);
+        }
     }
 }
 
@@ -79,12 +88,13 @@ fn a_free_robot_falls_with_gravity_whatever_its_posture() {
         let q = q_of(&m, &mut r);
         let zero = vec![0.0; m.dof()];
         let qdd = aba(&m, &mut data, &q, &zero, &zero).unwrap().clone();
-        // The centre of mass accelerates at g: Σ mᵢ p̈_cᵢ / M from the base's translation
-        // rows of A q̈ (A₀₀ = M 1 and the other columns couple only through the COM).
+        // The centre of mass accelerates at g: the root's linear rows of A q̈ are the
+        // total force in the root's axes, M p̈_c (from rest, no velocity terms).
         let a = crba(&m, &mut data, &q).unwrap().clone();
         let f = (&a * &qdd).rows(0, 3).into_owned() / m.moving_mass();
-        let err = (f[0].abs()).max(f[1].abs()).max((f[2] + 9.81).abs());
-        assert!(err < 1e-9, "{name}: {f}");
+        let world = root_rotation(&q) * Vector3::new(f[0], f[1], f[2]);
+        let err = (world - m.gravity()).amax();
+        assert!(err < 1e-9, "{name}: {world}");
         // And the joints themselves do not accelerate relative to each other when the
         // robot falls freely from rest (no internal forces).
         assert!(
@@ -107,6 +117,7 @@ fn identities_hold_on_floating_robots() {
             let v = random_vec(n, 1.0, &mut r);
             let a_mat = crba(&m, &mut data, &q).unwrap().clone();
             let bias = rnea(&m, &mut data, &q, &v, &vec![0.0; n]).unwrap().clone();
+            assert_eq!(q.len(), n + 1);
             for i in 0..n {
                 let mut e = vec![0.0; n];
                 e[i] = 1.0;
@@ -151,9 +162,10 @@ fn identities_hold_on_floating_robots() {
             .unwrap();
             let h = 1e-6;
             for k in 0..n {
-                let (mut qp, mut qm) = (q.clone(), q.clone());
-                qp[k] += h;
-                qm[k] -= h;
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                let qp = m.integrate(&q, &e, h).unwrap();
+                let qm = m.integrate(&q, &e, -h).unwrap();
                 forward_kinematics(&m, &mut data, &qp).unwrap();
                 let pp = op_point_position(&m, &data, &point).1;
                 forward_kinematics(&m, &mut data, &qm).unwrap();

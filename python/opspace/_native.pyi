@@ -80,7 +80,8 @@ class Model:
     ) -> Model:
         """Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
         `mimic`: "independent" (default), "lock" or "refuse"; `floating_base`: carry the
-        root link on six joints (x, y, z, yaw, pitch, roll) instead of fixing it;
+        root link on a free-flyer `root_joint` (q = [x, y, z, qx, qy, qz, qw, …],
+        v = [v; ω, …] in the root's frame, as Pinocchio's) instead of fixing it;
         `inertia`: "warn" (default: accept inertias that break the triangle inequality
         or have a negative principal moment, with a warning) or "refuse".
         """

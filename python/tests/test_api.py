@@ -134,8 +134,8 @@ def test_bad_inputs_raise_the_documented_exceptions() -> None:
 def test_floating_base_keeps_the_root_inertia() -> None:
     fixed = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
     m = opspace.Model.from_urdf(ROBOTS / "ur5.urdf", floating_base=True)
-    assert m.dof == fixed.dof + 6 and m.joint_names[0] == "floating_base_x"
-    A = m.mass_matrix(np.zeros(m.dof))
+    assert m.dof == fixed.dof + 6 and m.nq == fixed.nq + 7 and m.joint_names[0] == "root_joint.vx"
+    A = m.mass_matrix(m.neutral())
     assert np.allclose(np.diag(A)[:3], A[0, 0]) and A[0, 0] > 0
 
 

@@ -81,50 +81,26 @@ def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> Non
 
 
 def test_floating_base_matches_pinocchio_free_flyer(rng) -> None:
-    """Our floating base (x, y, z, yaw, pitch, roll) against Pinocchio's quaternion
-    free-flyer: with T the map from our velocity coordinates to Pinocchio's (base twist
-    in its local frame, then the joints), A = Tᵀ A_pin T and g = Tᵀ g_pin."""
+    """`floating_base=True` is Pinocchio's `buildModelFromUrdf(path, JointModelFreeFlyer())`:
+    the same q and v give the same A, g, RNEA and ABA."""
     path = str(ROBOTS / "talos.urdf")
     ours = opspace.Model.from_urdf(path, floating_base=True)
     pm = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
     pd = pm.createData()
-    names = ours.joint_names[6:]
-    joints = [pm.joints[pm.getJointId(n)] for n in names]
-    vi = np.array([j.idx_v for j in joints])
-    worst_a = worst_g = 0.0
+    assert (ours.nq, ours.nv) == (pm.nq, pm.nv)
+    worst = {"A": 0.0, "g": 0.0, "rnea": 0.0, "aba": 0.0}
     for _ in range(5):
         q = random_q(ours, rng)
-        q[4] = np.clip(q[4], -1.2, 1.2)
-        yaw, pitch, roll = q[3], q[4], q[5]
-
-        def rz(a):
-            return np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
-
-        def ry(a):
-            return np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
-
-        def rx(a):
-            return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-
-        R = rz(yaw) @ ry(pitch) @ rx(roll)
-        E = np.column_stack([[0, 0, 1], rz(yaw) @ [0, 1, 0], rz(yaw) @ ry(pitch) @ [1, 0, 0]])
-        qp = np.zeros(pm.nq)
-        qp[:3] = q[:3]
-        qp[3:7] = pin.Quaternion(R).coeffs()  # x, y, z, w
-        for j, t in zip(joints, q[6:]):
-            qp[j.idx_q] = t
-        T = np.zeros((pm.nv, ours.dof))
-        T[0:3, 0:3] = R.T
-        T[3:6, 3:6] = R.T @ E
-        for k, iv in enumerate(vi):
-            T[iv, 6 + k] = 1.0
-        M = pin.crba(pm, pd, qp)
+        v, a = rng.normal(size=ours.nv), rng.normal(size=ours.nv)
+        M = pin.crba(pm, pd, q)
         M = np.triu(M) + np.triu(M, 1).T
-        g = pin.computeGeneralizedGravity(pm, pd, qp)
-        worst_a = max(worst_a, rel(ours.mass_matrix(q), T.T @ M @ T))
-        worst_g = max(worst_g, rel(ours.gravity(q), T.T @ g))
-    print(f"floating Talos vs free-flyer: A {worst_a:.1e}, g {worst_g:.1e}")
-    assert worst_a < 1e-9 and worst_g < 1e-9
+        worst["A"] = max(worst["A"], rel(ours.mass_matrix(q), M))
+        worst["g"] = max(worst["g"], rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)))
+        worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)))
+        worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, a), pin.aba(pm, pd, q, v, a)))
+    print("floating Talos vs free-flyer:", {k: f"{x:.1e}" for k, x in worst.items()})
+    for k, w in worst.items():
+        assert w < 1e-9, f"{k}: {w:.2e}"
 
 
 def _erd_robots():

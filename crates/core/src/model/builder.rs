@@ -32,13 +32,10 @@ pub enum Base {
     /// [`Model::base_mass`] but does not enter the dynamics).
     #[default]
     Fixed,
-    /// The root link is carried by six joints in front of all others, in this order:
-    /// `floating_base_x`, `_y`, `_z` (prismatic along the world axes) and
-    /// `floating_base_yaw`, `_pitch`, `_roll` (continuous, about z, y′, x″: ZYX Euler
-    /// angles of the root in the world), through five massless links
-    /// `floating_base_link_1..5` from a new fixed link `floating_base_origin` (the world
-    /// frame). The root link's own inertia then enters the dynamics. Minimal
-    /// coordinates: singular at pitch = ±π/2 (gimbal lock), where `A(q)` loses rank.
+    /// The root link is carried by a free-flyer joint `root_joint` (Pinocchio's
+    /// `JointModelFreeFlyer`: `q = [x, y, z, qx, qy, qz, qw]`, `v = [v; ω]` in the root
+    /// link's frame) from a new fixed link `floating_base_origin` (the world frame); the
+    /// root link's own inertia then enters the dynamics. No orientation is singular.
     Floating,
 }
 

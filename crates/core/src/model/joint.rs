@@ -258,6 +258,27 @@ impl JointSpec {
         Self::new(name, JointSpecKind::Fixed, parent, child)
     }
 
+    /// A floating joint (a free-flyer: see [`JointKind::Floating`]).
+    pub fn floating(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Floating),
+            parent,
+            child,
+        )
+    }
+
+    /// A planar joint, its plane normal to the axis (see [`JointKind::Planar`]).
+    pub fn planar(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Planar),
+            parent,
+            child,
+        )
+        .axis([0.0, 0.0, 1.0])
+    }
+
     /// Sets the origin from a translation and URDF roll–pitch–yaw angles.
     pub fn origin(mut self, xyz: [f64; 3], rpy: [f64; 3]) -> Self {
         self.origin_pos = Vector3::from(xyz);
