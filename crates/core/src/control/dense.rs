@@ -310,6 +310,110 @@ pub(crate) fn gemm_nn(
     }
 }
 
+/// The workspace of [`regularized_inverse`] for m×m matrices.
+#[derive(Debug, Clone)]
+pub(crate) struct InverseScratch {
+    chol: DMatrix<f64>,
+    work: DMatrix<f64>,
+    vals: Vec<f64>,
+    order: Vec<usize>,
+}
+
+impl InverseScratch {
+    pub(crate) fn new(m: usize) -> Self {
+        Self {
+            chol: DMatrix::zeros(m, m),
+            work: DMatrix::zeros(m, m),
+            vals: vec![0.0; m],
+            order: vec![0; m],
+        }
+    }
+}
+
+/// Why [`regularized_inverse`] gave no inverse.
+pub(crate) enum InverseFailure {
+    /// `Regularization::None`: the reciprocal-condition estimate (0 when not positive
+    /// definite) fell below `rcond_min`.
+    Singular(f64),
+    /// `Regularization::Damped`: `Λ⁻¹ + δ²I` is not positive definite.
+    DampedNotPositive,
+}
+
+/// `out = Λ` from `Λ⁻¹` (`lambda_inv`, m×m of any size) under `reg`, returning the
+/// reciprocal-condition estimate of `Λ⁻¹` (`min(Lᵢᵢ)²/max(Lᵢᵢ)²` of its Cholesky factor,
+/// or `λ_min/λ_max` when truncating; 0 when not positive definite). No allocation.
+pub(crate) fn regularized_inverse(
+    lambda_inv: &DMatrix<f64>,
+    reg: super::task::Regularization,
+    out: &mut DMatrix<f64>,
+    s: &mut InverseScratch,
+) -> Result<f64, InverseFailure> {
+    use super::task::Regularization;
+    let m = lambda_inv.nrows();
+    let pivots = |l: &DMatrix<f64>| {
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..m {
+            let d = l[(i, i)] * l[(i, i)];
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        if m == 0 {
+            1.0
+        } else {
+            lo / hi
+        }
+    };
+    match reg {
+        Regularization::None { rcond_min } => {
+            let ok = cholesky_dyn(lambda_inv, &mut s.chol);
+            let rcond = if ok { pivots(&s.chol) } else { 0.0 };
+            if !ok || rcond < rcond_min {
+                return Err(InverseFailure::Singular(rcond));
+            }
+            cholesky_inverse_dyn(&s.chol, out);
+            Ok(rcond)
+        }
+        Regularization::Damped { delta } => {
+            let rcond = if cholesky_dyn(lambda_inv, &mut s.chol) {
+                pivots(&s.chol)
+            } else {
+                0.0
+            };
+            s.work.copy_from(lambda_inv);
+            for i in 0..m {
+                s.work[(i, i)] += delta * delta;
+            }
+            if !cholesky_dyn(&s.work, &mut s.chol) {
+                return Err(InverseFailure::DampedNotPositive);
+            }
+            cholesky_inverse_dyn(&s.chol, out);
+            Ok(rcond)
+        }
+        Regularization::Truncated { rel_tol } => {
+            s.work.copy_from(lambda_inv);
+            sym_eigen_dyn(&mut s.work, &mut s.vals, &mut s.chol, &mut s.order);
+            let smax = s.vals.first().copied().unwrap_or(0.0).max(0.0);
+            let rcond = if smax > 0.0 {
+                s.vals[m - 1].max(0.0) / smax
+            } else {
+                0.0
+            };
+            out.fill(0.0);
+            for k in 0..m {
+                let v = s.vals[k];
+                if v > rel_tol * smax && v > 0.0 {
+                    for c in 0..m {
+                        for r in 0..m {
+                            out[(r, c)] += s.chol[(r, k)] * s.chol[(c, k)] / v;
+                        }
+                    }
+                }
+            }
+            Ok(rcond)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -22,7 +22,7 @@
 use nalgebra::{DMatrix, DVector, Vector6};
 
 use super::controller::{Gains, Target};
-use super::dense::{cholesky_dyn, cholesky_inverse_dyn, gemm_nn, sym_eigen_dyn};
+use super::dense::{gemm_nn, regularized_inverse, InverseFailure, InverseScratch};
 use super::potentials::NullSpaceObjective;
 use super::task::{Regularization, Task};
 use crate::cholesky::{factorize, solve_matrix_in_place};
@@ -54,10 +54,7 @@ struct Level {
     jbar: DMatrix<f64>,
     lambda_inv: DMatrix<f64>,
     lambda: DMatrix<f64>,
-    chol: DMatrix<f64>,
-    work: DMatrix<f64>,
-    vals: Vec<f64>,
-    order: Vec<usize>,
+    scratch: InverseScratch,
     jdot_qdot: DVector<f64>,
     fstar: DVector<f64>,
     rhs: DVector<f64>,
@@ -129,10 +126,7 @@ impl PriorityController {
                 jbar: z(n, m),
                 lambda_inv: z(m, m),
                 lambda: z(m, m),
-                chol: z(m, m),
-                work: z(m, m),
-                vals: vec![0.0; m],
-                order: vec![0; m],
+                scratch: InverseScratch::new(m),
                 jdot_qdot: DVector::zeros(m),
                 fstar: DVector::zeros(m),
                 rhs: DVector::zeros(m),
@@ -422,74 +416,31 @@ impl PriorityController {
 
 /// `Λ = (Λ⁻¹)⁻¹` of a level under `reg`.
 fn invert(level: &mut Level, reg: Regularization, model: &Model) -> Result<()> {
-    let m = level.m;
-    let pivots = |l: &DMatrix<f64>| {
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-        for i in 0..m {
-            let d = l[(i, i)] * l[(i, i)];
-            lo = lo.min(d);
-            hi = hi.max(d);
+    match regularized_inverse(
+        &level.lambda_inv,
+        reg,
+        &mut level.lambda,
+        &mut level.scratch,
+    ) {
+        Ok(rcond) => {
+            level.rcond = rcond;
+            Ok(())
         }
-        lo / hi
-    };
-    match reg {
-        Regularization::None { rcond_min } => {
-            let ok = cholesky_dyn(&level.lambda_inv, &mut level.chol);
-            level.rcond = if ok { pivots(&level.chol) } else { 0.0 };
-            if !ok || level.rcond < rcond_min {
-                let names: Vec<&str> = level
-                    .tasks
-                    .iter()
-                    .map(|t| model.frames()[t.point().frame].name.as_str())
-                    .collect();
-                return Err(Error::Singular {
-                    what: format!(
-                        "the level with frames {names:?} is singular (reciprocal condition ≈ {:.1e}); use a Damped or Truncated regularization",
-                        level.rcond
-                    ),
-                });
-            }
-            cholesky_inverse_dyn(&level.chol, &mut level.lambda);
+        Err(InverseFailure::Singular(rcond)) => {
+            level.rcond = rcond;
+            let names: Vec<&str> = level
+                .tasks
+                .iter()
+                .map(|t| model.frames()[t.point().frame].name.as_str())
+                .collect();
+            Err(Error::Singular {
+                what: format!(
+                    "the level with frames {names:?} is singular (reciprocal condition ≈ {rcond:.1e}); use a Damped or Truncated regularization"
+                ),
+            })
         }
-        Regularization::Damped { delta } => {
-            level.work.copy_from(&level.lambda_inv);
-            for i in 0..m {
-                level.work[(i, i)] += delta * delta;
-            }
-            level.rcond = 0.0;
-            if !cholesky_dyn(&level.work, &mut level.chol) {
-                return Err(Error::Singular {
-                    what: "a damped level Λ⁻¹ is not positive definite".into(),
-                });
-            }
-            cholesky_inverse_dyn(&level.chol, &mut level.lambda);
-        }
-        Regularization::Truncated { rel_tol } => {
-            level.work.copy_from(&level.lambda_inv);
-            sym_eigen_dyn(
-                &mut level.work,
-                &mut level.vals,
-                &mut level.chol,
-                &mut level.order,
-            );
-            let smax = level.vals.first().copied().unwrap_or(0.0).max(0.0);
-            level.rcond = if smax > 0.0 {
-                level.vals[m - 1].max(0.0) / smax
-            } else {
-                0.0
-            };
-            level.lambda.fill(0.0);
-            for k in 0..m {
-                let s = level.vals[k];
-                if s > rel_tol * smax && s > 0.0 {
-                    for c in 0..m {
-                        for r in 0..m {
-                            level.lambda[(r, c)] += level.chol[(r, k)] * level.chol[(c, k)] / s;
-                        }
-                    }
-                }
-            }
-        }
+        Err(InverseFailure::DampedNotPositive) => Err(Error::Singular {
+            what: "a damped level Λ⁻¹ is not positive definite".into(),
+        }),
     }
-    Ok(())
 }

@@ -10,7 +10,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::dense::{cholesky_dyn, cholesky_inverse_dyn, gemm_nn, gemm_tn, sym_eigen_dyn};
+use super::dense::{gemm_nn, gemm_tn, regularized_inverse, InverseFailure, InverseScratch};
 use super::task::{Regularization, Task};
 use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
 use crate::crba::crba_from_inertias;
@@ -39,11 +39,7 @@ pub struct StackedOpSpace {
     y: DMatrix<f64>,
     lambda_inv: DMatrix<f64>,
     lambda: DMatrix<f64>,
-    /// Scratch (m×m): the factor, the damped matrix, the eigenvectors.
-    chol: DMatrix<f64>,
-    work: DMatrix<f64>,
-    vals: Vec<f64>,
-    order: Vec<usize>,
+    scratch: InverseScratch,
     rcond: f64,
     jbar: DMatrix<f64>,
     nt: DMatrix<f64>,
@@ -89,10 +85,7 @@ impl StackedOpSpace {
             y: z(n, m),
             lambda_inv: z(m, m),
             lambda: z(m, m),
-            chol: z(m, m),
-            work: z(m, m),
-            vals: vec![0.0; m],
-            order: vec![0; m],
+            scratch: InverseScratch::new(m),
             rcond: 0.0,
             jbar: z(n, m),
             nt: DMatrix::identity(n, n),
@@ -166,84 +159,33 @@ impl StackedOpSpace {
     }
 
     fn invert(&mut self, model: &Model) -> Result<()> {
-        let m = self.m;
-        let pivots = |l: &DMatrix<f64>| {
-            let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-            for i in 0..m {
-                let d = l[(i, i)] * l[(i, i)];
-                lo = lo.min(d);
-                hi = hi.max(d);
+        match regularized_inverse(
+            &self.lambda_inv,
+            self.regularization,
+            &mut self.lambda,
+            &mut self.scratch,
+        ) {
+            Ok(rcond) => {
+                self.rcond = rcond;
+                Ok(())
             }
-            if m == 0 {
-                1.0
-            } else {
-                lo / hi
+            Err(InverseFailure::Singular(rcond)) => {
+                self.rcond = rcond;
+                let names: Vec<&str> = self
+                    .tasks
+                    .iter()
+                    .map(|t| model.frames()[t.point().frame].name.as_str())
+                    .collect();
+                Err(Error::Singular {
+                    what: format!(
+                        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped or Truncated"
+                    ),
+                })
             }
-        };
-        match self.regularization {
-            Regularization::None { rcond_min } => {
-                let ok = cholesky_dyn(&self.lambda_inv, &mut self.chol);
-                self.rcond = if ok { pivots(&self.chol) } else { 0.0 };
-                if !ok || self.rcond < rcond_min {
-                    let names: Vec<&str> = self
-                        .tasks
-                        .iter()
-                        .map(|t| model.frames()[t.point().frame].name.as_str())
-                        .collect();
-                    return Err(Error::Singular {
-                        what: format!(
-                            "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped or Truncated",
-                            self.rcond
-                        ),
-                    });
-                }
-                cholesky_inverse_dyn(&self.chol, &mut self.lambda);
-            }
-            Regularization::Damped { delta } => {
-                self.rcond = if cholesky_dyn(&self.lambda_inv, &mut self.chol) {
-                    pivots(&self.chol)
-                } else {
-                    0.0
-                };
-                self.work.copy_from(&self.lambda_inv);
-                for i in 0..m {
-                    self.work[(i, i)] += delta * delta;
-                }
-                if !cholesky_dyn(&self.work, &mut self.chol) {
-                    return Err(Error::Singular {
-                        what: "damped Λ⁻¹ is not positive definite".into(),
-                    });
-                }
-                cholesky_inverse_dyn(&self.chol, &mut self.lambda);
-            }
-            Regularization::Truncated { rel_tol } => {
-                self.work.copy_from(&self.lambda_inv);
-                sym_eigen_dyn(
-                    &mut self.work,
-                    &mut self.vals,
-                    &mut self.chol,
-                    &mut self.order,
-                );
-                let smax = self.vals.first().copied().unwrap_or(0.0).max(0.0);
-                self.rcond = if smax > 0.0 {
-                    self.vals[m - 1].max(0.0) / smax
-                } else {
-                    0.0
-                };
-                self.lambda.fill(0.0);
-                for k in 0..m {
-                    let s = self.vals[k];
-                    if s > rel_tol * smax && s > 0.0 {
-                        for c in 0..m {
-                            for r in 0..m {
-                                self.lambda[(r, c)] += self.chol[(r, k)] * self.chol[(c, k)] / s;
-                            }
-                        }
-                    }
-                }
-            }
+            Err(InverseFailure::DampedNotPositive) => Err(Error::Singular {
+                what: "damped Λ⁻¹ is not positive definite".into(),
+            }),
         }
-        Ok(())
     }
 
     /// Everything at `(q, q̇)`: `A`, `J`, `Λ`, `J̄`, `Nᵀ`, `b`, `g`, `J̇q̇`, `μ`, `p`, the
