@@ -11,12 +11,12 @@ use common::robot;
 
 fn state(model: &Model, seed: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = model.dof();
-    let q = model
-        .mid_range()
-        .iter()
-        .enumerate()
-        .map(|(i, x)| x + 0.2 * ((i as f64) * 0.7 + seed).sin())
+    // Mid-range, moved along every velocity axis (a free-flyer or planar joint by its
+    // exponential map).
+    let dq: Vec<f64> = (0..n)
+        .map(|i| 0.2 * ((i as f64) * 0.7 + seed).sin())
         .collect();
+    let q = model.integrate(&model.mid_range(), &dq, 1.0).unwrap();
     let v = (0..n)
         .map(|i| 0.5 * ((i as f64) * 1.3 + seed).cos())
         .collect();
@@ -35,10 +35,12 @@ fn step_error(model: &Model, q: &[f64], v: &[f64], tau_extra: &[f64], dt: f64) -
     let tau: Vec<f64> = (0..n).map(|k| g[k] + tau_extra[k]).collect();
     let mut tb = Testbed::new(model, TestbedOptions::free(dt)).unwrap();
     tb.set_state(q, v).unwrap();
-    let back = tb.q();
+    // Read back as set (a quaternion up to its sign: compared through `difference`).
+    let back = model.difference(q, tb.q()).unwrap();
+    assert!(back.iter().all(|d| d.abs() < 1e-12), "q read-back {back:?}");
     assert!(
-        (0..n).all(|k| (back[k] - q[k]).abs() < 1e-12),
-        "state read-back"
+        (0..n).all(|k| (tb.qd()[k] - v[k]).abs() < 1e-12),
+        "v read-back"
     );
     let qdd = aba(model, &mut data, q, v, &tau).unwrap().clone();
     tb.step(&tau).unwrap();
@@ -70,6 +72,42 @@ fn one_step_from_rest_matches_aba_to_rounding() {
             println!("{name:22} from rest: relative |Δq̇/dt − ABA| = {e:.2e}");
             assert!(e < 1e-9, "{name}: {e}");
         }
+    }
+}
+
+/// Free-flyer and planar joints: rapier's generic multibody joints with the free axes of
+/// Pinocchio's conventions, one step from rest against ABA. The child-frame velocity
+/// `v = Rᵀṗ` is read with the rotation after the step, which has turned by `O(a dt²)`:
+/// the difference is `O(a² dt²)`, hence the smaller step here.
+#[test]
+fn free_flyer_and_planar_joints_step_as_aba_says() {
+    let models = [
+        ("talos_floating", common::floating_talos()),
+        ("panda_planar", common::planar_panda()),
+        ("panda_tilted_planar", common::tilted_planar_panda()),
+        ("panda_free_base", {
+            ModelBuilder::from_urdf_file(common::root().join("robots/panda.urdf"))
+                .unwrap()
+                .base(Base::Floating)
+                .build()
+                .unwrap()
+        }),
+    ];
+    for (name, model) in models {
+        assert!(model.nq() > model.dof(), "{name}");
+        for seed in [0.0, 1.0] {
+            let (q, _, tau) = state(&model, seed);
+            let zero = vec![0.0; model.dof()];
+            let e = step_error(&model, &q, &zero, &tau, 1e-5);
+            println!("{name:22} from rest: relative |Δv/dt − ABA| = {e:.2e}");
+            assert!(e < 1e-8, "{name}: {e}");
+        }
+        // With velocity: first order in dt, as for the one-axis joints.
+        let (q, v, tau) = state(&model, 0.5);
+        let e1 = step_error(&model, &q, &v, &tau, 1e-3);
+        let e2 = step_error(&model, &q, &v, &tau, 1e-4);
+        println!("{name:22} with velocity: {e1:.2e} at 1 ms, {e2:.2e} at 0.1 ms");
+        assert!(e1 < 0.1 && (5.0..20.0).contains(&(e1 / e2)), "{name}: {e1} {e2}");
     }
 }
 
@@ -156,4 +194,41 @@ fn non_finite_torques_and_diverging_states_are_errors() {
             .to_string();
         assert!(e.contains("time step"), "{dt}: {e}");
     }
+}
+
+#[test]
+fn free_flyer_states_are_checked() {
+    let model = common::floating_talos();
+    let (nq, nv) = (model.nq(), model.dof());
+    let mut tb = Testbed::new(&model, TestbedOptions::free(1e-3)).unwrap();
+    assert_eq!((tb.nq(), tb.dof()), (nq, nv));
+    let mut q = model.neutral();
+    // A velocity vector where a configuration belongs, and the other way round.
+    let e = tb.set_state(&vec![0.0; nv], &vec![0.0; nv]).unwrap_err().to_string();
+    assert!(e.contains("'q'") && e.contains(&nq.to_string()), "{e}");
+    let e = tb.set_state(&q, &vec![0.0; nq]).unwrap_err().to_string();
+    assert!(e.contains("'qd'"), "{e}");
+    // A quaternion far from unit norm is refused, as the model refuses it.
+    q[6] = 2.0;
+    let e = tb.set_state(&q, &vec![0.0; nv]).unwrap_err().to_string();
+    assert!(e.contains("root_joint") && e.contains("quaternion"), "{e}");
+    // A quaternion and its negative are the same orientation.
+    let mut q = model.neutral();
+    q[6] = -1.0;
+    tb.set_state(&q, &vec![0.0; nv]).unwrap();
+    assert!(model.difference(&q, tb.q()).unwrap().iter().all(|d| d.abs() < 1e-15));
+    // Rapier's armature acts in the parent's axes: the model's child-frame armature
+    // maps onto it only when equal on axes that rotate into each other.
+    let mut arm = vec![0.0; nv];
+    arm[0] = 1.0;
+    let uneven = model.clone().with_armature(&arm).unwrap();
+    let e = Testbed::new(&uneven, TestbedOptions::free(1e-3))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("root_joint") && e.contains("armature"), "{e}");
+    arm[1] = 1.0;
+    arm[2] = 1.0;
+    let even = model.with_armature(&arm).unwrap();
+    Testbed::new(&even, TestbedOptions::free(1e-3)).unwrap();
 }

@@ -546,12 +546,13 @@ class Testbed:
     """The rapier testbed: the same model simulated under joint torques."""
     def __new__(cls, model: Model, dt: float = 1e-3, limits: bool = False) -> Testbed: ...
     def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None:
-        """Sets joint positions and velocities."""
+        """Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
+        twists for free-flyer and planar joints, as everywhere)."""
     def step(self, tau: _ArrayLike) -> None:
         """One step under joint torques."""
     @property
     def q(self) -> _F64:
-        """Joint positions."""
+        """Joint positions (length `nq`)."""
     @property
     def qd(self) -> _F64:
         """Joint velocities."""

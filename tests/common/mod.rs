@@ -147,6 +147,7 @@ pub fn identity_models() -> Vec<(String, Model)> {
     // planar base.
     v.push(("talos_floating".into(), floating_talos()));
     v.push(("panda_planar".into(), planar_panda()));
+    v.push(("panda_tilted_planar".into(), tilted_planar_panda()));
     // Geared actuators: every identity holds with armature on the diagonal too.
     let panda = robot("panda");
     let armature: Vec<f64> = (0..panda.dof()).map(|k| 0.05 * (k + 1) as f64).collect();
@@ -201,6 +202,28 @@ pub fn planar_panda() -> Model {
         "{}<link name=\"world\"/><joint name=\"base\" type=\"planar\"><parent link=\"world\"/><child link=\"panda_link0\"/><axis xyz=\"0 0 1\"/></joint>{}",
         &text[..i],
         &text[i..]
+    );
+    ModelBuilder::from_urdf_str(&text)
+        .unwrap()
+        .lock_joint("panda_finger_joint1", 0.0)
+        .lock_joint("panda_finger_joint2", 0.0)
+        .build()
+        .unwrap()
+}
+
+/// The Panda (fingers locked) with its fourth joint made `planar`, the plane normal to a
+/// tilted axis: a planar joint in the middle of a chain, in a rotated frame.
+pub fn tilted_planar_panda() -> Model {
+    let text = std::fs::read_to_string(root().join("robots/panda.urdf")).unwrap();
+    let from = "name=\"panda_joint4\" type=\"revolute\"";
+    let i = text.find(from).unwrap();
+    let a = i + text[i..].find("<axis xyz=\"").unwrap() + "<axis xyz=\"".len();
+    let b = a + text[a..].find('"').unwrap();
+    let text = format!(
+        "{}name=\"panda_joint4\" type=\"planar\"{}0.3 -0.5 0.8{}",
+        &text[..i],
+        &text[i + from.len()..a],
+        &text[b..]
     );
     ModelBuilder::from_urdf_str(&text)
         .unwrap()

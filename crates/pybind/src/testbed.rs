@@ -32,12 +32,13 @@ impl PyTestbed {
         })
     }
 
-    /// Sets joint positions and velocities.
+    /// Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
+    /// twists for free-flyer and planar joints, as everywhere).
     fn set_state(&mut self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<()> {
         crate::errors::guard(|| {
-            let n = self.tb.dof();
+            let (nq, n) = (self.tb.nq(), self.tb.dof());
             self.tb
-                .set_state(&vec1(q, "q", n)?, &vec1(v, "v", n)?)
+                .set_state(&vec1(q, "q", nq)?, &vec1(v, "v", n)?)
                 .map_err(sim_err)
         })
     }
@@ -50,7 +51,7 @@ impl PyTestbed {
         })
     }
 
-    /// Joint positions.
+    /// Joint positions (length `nq`).
     #[getter]
     fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, self.tb.q())

@@ -15,7 +15,7 @@
 //!   own forward dynamics.
 
 use nalgebra::{Matrix3, Vector3};
-use opspace::{forward_kinematics, Data, Model};
+use opspace::{forward_kinematics, Data, JointKind, Model};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 
@@ -186,49 +186,87 @@ fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> Mas
     MassProperties::with_principal_inertia_frame(v3(com), mass, v3(&principal), quat(&vecs))
 }
 
+/// How one rapier multibody joint moves its child.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum UnitKind {
+    /// About the body `z` (rapier's `AngX` in frames rotated `x → z`).
+    Revolute,
+    /// Along the body `z` (rapier's `LinX` likewise).
+    Prismatic,
+    /// A free-flyer: all six axes of a generic joint free, frames not rotated.
+    Floating,
+    /// A planar joint: `LinX`, `LinY` and `AngZ` free in the body frame (whose `z` is the
+    /// plane normal).
+    Planar,
+}
+
+/// One moving joint of the model as one rapier multibody joint. A free-flyer or planar
+/// joint is several model axes (velocity indices `v0..v0 + nv`) and one rapier joint.
+#[derive(Debug, Clone)]
+struct Unit {
+    kind: UnitKind,
+    /// The model's first velocity index and first configuration index of the joint.
+    v0: usize,
+    q0: usize,
+    /// The rapier body it moves (the model's last axis body of the joint).
+    body: RigidBodyHandle,
+    /// The unit moving the parent body (`None`: the fixed base).
+    parent: Option<usize>,
+    /// Multibody link id and rapier's generalized index of the joint's first velocity.
+    link: usize,
+    dof: usize,
+    /// Centre of mass of the body in its frame.
+    com: DVec3,
+}
+
+impl UnitKind {
+    fn nv(self) -> usize {
+        match self {
+            UnitKind::Revolute | UnitKind::Prismatic => 1,
+            UnitKind::Floating => 6,
+            UnitKind::Planar => 3,
+        }
+    }
+}
+
 /// The rapier world of one model.
+///
+/// Free-flyer and planar joints are rapier generic multibody joints with the free axes
+/// of Pinocchio's conventions; rapier's coordinates are the child frame's translation
+/// and rotation in the parent joint frame with velocities in the *parent* joint frame's
+/// axes, converted here to the model's `q` (`[x y z qx qy qz qw]`, `[x y cos sin]`) and
+/// child-frame velocities `v = [Rᵀṗ; Rᵀω]` on every read and write.
 pub struct Testbed {
     world: PhysicsWorld,
+    /// The model this testbed was built from (for `check_q` and the errors).
+    model: Model,
     n: usize,
+    nq: usize,
     base: RigidBodyHandle,
-    bodies: Vec<RigidBodyHandle>,
-    parents: Vec<Option<usize>>,
-    prismatic: Vec<bool>,
-    /// Multibody link id of each model joint's body.
-    links: Vec<usize>,
-    /// Index of each model joint in the multibody's generalized coordinates.
-    dof_index: Vec<usize>,
+    units: Vec<Unit>,
     /// A displacement of the generalized coordinates (`set_state`).
     disp: Vec<f64>,
     handle0: MultibodyJointHandle,
     time: f64,
     /// The joint torques of the current step, external forces included.
     tau: Vec<f64>,
-    /// The joint positions and velocities read back after the last step.
+    /// The joint positions (nq) and velocities (nv) read back after the last step.
     q: Vec<f64>,
     qd: Vec<f64>,
     /// The workspace of the model this testbed was built from (for `Jᵀ f`).
     data: Data,
-    /// Joint names, for the errors.
-    names: Vec<String>,
-    /// Centre of mass of each body in its frame (the reaction point of prismatic joints).
-    com: Vec<DVec3>,
 }
 
 impl Testbed {
-    /// Builds the rapier multibody of `model` at `q = 0`.
+    /// Builds the rapier multibody of `model` at its neutral configuration.
     pub fn new(model: &Model, options: TestbedOptions) -> Result<Self, SimError> {
         let TestbedOptions { dt, limits } = options;
         check_time_step(dt)?;
-        if let Some(j) = model.joints().iter().find(|j| j.kind.nv() > 1) {
-            return Err(SimError::Build(format!(
-                "joint '{}' is {}: the testbed simulates one-axis joints only",
-                j.name,
-                j.kind.as_str()
-            )));
-        }
         let with_limits = limits == JointLimits::Enforced;
         let n = model.dof();
+        if n == 0 {
+            return Err(SimError::Build("the model has no moving joint".into()));
+        }
         let mut world = PhysicsWorld::default();
         let g = model.gravity();
         world.gravity = v3(&g);
@@ -236,61 +274,112 @@ impl Testbed {
         world.integration_parameters.num_solver_iterations = 1;
         let base = world.bodies.insert(RigidBodyBuilder::fixed().build());
         let mut data = Data::new(model);
-        forward_kinematics(model, &mut data, &vec![0.0; n])?;
-        // Rapier's free axis is x; the model's joint axis is the body z.
+        forward_kinematics(model, &mut data, &model.neutral())?;
+        // Rapier's free axis is x; the model's one-axis joints move along the body z.
         let q_xz = DQuat::from_rotation_y(-std::f64::consts::FRAC_PI_2);
-        let mut bodies = Vec::with_capacity(n);
-        let mut parents = Vec::with_capacity(n);
-        let mut prismatic = Vec::with_capacity(n);
-        let mut joints = Vec::with_capacity(n);
-        for k in 0..n {
-            let li = model.body_inertia(k);
+        let armature: Vec<f64> = model.armature().collect();
+        // The unit moving each model body (the axes of a multi-axis joint share one).
+        let mut unit_of = vec![0usize; n];
+        let mut units: Vec<Unit> = Vec::new();
+        let mut joints = Vec::new();
+        let mut k = 0;
+        while k < n {
+            let j = &model.joints()[k];
+            let kind = match j.kind {
+                JointKind::Floating => UnitKind::Floating,
+                JointKind::Planar => UnitKind::Planar,
+                JointKind::Prismatic => UnitKind::Prismatic,
+                _ => UnitKind::Revolute,
+            };
+            let nv = kind.nv();
+            let last = k + nv - 1;
+            if nv > 1 {
+                // Rapier's armature acts on its own velocity axes (the parent frame's):
+                // the same as the model's child-frame one only when equal on the axes
+                // that rotate into each other.
+                let groups: &[&[usize]] = if kind == UnitKind::Floating {
+                    &[&[0, 1, 2], &[3, 4, 5]]
+                } else {
+                    &[&[0, 1]]
+                };
+                for grp in groups {
+                    let a0 = armature[k + grp[0]];
+                    if grp.iter().any(|&i| armature[k + i] != a0) {
+                        return Err(SimError::Build(format!(
+                            "joint '{}' has different armatures on axes that rotate into each other; the testbed needs them equal",
+                            model.joints()[k + grp[0]].name
+                        )));
+                    }
+                }
+            }
+            let li = model.body_inertia(last);
             let mprops = mass_properties(&li.com, li.mass, &li.inertia);
-            let pose = Pose::from_parts(v3(data.body_position(k)), quat(data.body_rotation(k)));
+            let pose = Pose::from_parts(
+                v3(data.body_position(last)),
+                quat(data.body_rotation(last)),
+            );
             let rb = RigidBodyBuilder::dynamic()
                 .pose(pose)
                 .additional_mass_properties(mprops)
                 .can_sleep(false)
                 .build();
             let h = world.bodies.insert(rb);
-            let parent = model.parent(k);
+            let parent = model.parent(k).map(|p| unit_of[p]);
             let (tree_rot, tree_pos) = model.body_tree_placement(k);
-            let frame1 = Pose::from_parts(v3(&tree_pos), quat(&tree_rot) * q_xz);
-            let frame2 = Pose::from_parts(DVec3::ZERO, q_xz);
-            let mask = if model.joints()[k].kind.is_prismatic() {
-                JointAxesMask::LOCKED_PRISMATIC_AXES
-            } else {
-                JointAxesMask::LOCKED_REVOLUTE_AXES
+            let (mask, frame1, frame2) = match kind {
+                UnitKind::Revolute | UnitKind::Prismatic => (
+                    if kind == UnitKind::Prismatic {
+                        JointAxesMask::LOCKED_PRISMATIC_AXES
+                    } else {
+                        JointAxesMask::LOCKED_REVOLUTE_AXES
+                    },
+                    Pose::from_parts(v3(&tree_pos), quat(&tree_rot) * q_xz),
+                    Pose::from_parts(DVec3::ZERO, q_xz),
+                ),
+                UnitKind::Floating => (
+                    JointAxesMask::empty(),
+                    Pose::from_parts(v3(&tree_pos), quat(&tree_rot)),
+                    Pose::IDENTITY,
+                ),
+                UnitKind::Planar => (
+                    JointAxesMask::LIN_Z | JointAxesMask::ANG_X | JointAxesMask::ANG_Y,
+                    Pose::from_parts(v3(&tree_pos), quat(&tree_rot)),
+                    Pose::IDENTITY,
+                ),
             };
             let mut builder = GenericJointBuilder::new(mask)
                 .local_frame1(frame1)
                 .local_frame2(frame2);
-            let lim = model.joints()[k].limits;
-            if with_limits && lim.is_bounded() {
-                let axis = if model.joints()[k].kind.is_prismatic() {
+            let lim = j.limits;
+            if with_limits && nv == 1 && lim.is_bounded() {
+                let axis = if kind == UnitKind::Prismatic {
                     JointAxis::LinX
                 } else {
                     JointAxis::AngX
                 };
                 builder = builder.limits(axis, [lim.lower, lim.upper]);
             }
-            let joint = builder.build();
-            let parent_handle = parent.map(|p| bodies[p]).unwrap_or(base);
+            let parent_handle = parent.map(|p| units[p].body).unwrap_or(base);
             let jh = world
                 .multibody_joints
-                .insert(parent_handle, h, joint, true)
-                .ok_or_else(|| {
-                    SimError::Build(format!("joint '{}' was refused", model.joints()[k].name))
-                })?;
-            bodies.push(h);
-            parents.push(parent);
-            prismatic.push(model.joints()[k].kind.is_prismatic());
+                .insert(parent_handle, h, builder.build(), true)
+                .ok_or_else(|| SimError::Build(format!("joint '{}' was refused", j.name)))?;
+            for u in unit_of.iter_mut().take(last + 1).skip(k) {
+                *u = units.len();
+            }
+            units.push(Unit {
+                kind,
+                v0: k,
+                q0: model.q_index(k),
+                body: h,
+                parent,
+                link: 0,
+                dof: 0,
+                com: v3(&li.com),
+            });
             joints.push(jh);
+            k += nv;
         }
-        if n == 0 {
-            return Err(SimError::Build("the model has no moving joint".into()));
-        }
-        let mut links = vec![0; n];
         {
             let (mb, _) = world
                 .multibody_joints
@@ -305,54 +394,57 @@ impl Testbed {
                     mb.ndofs()
                 )));
             }
-            for (k, jh) in joints.iter().enumerate() {
-                links[k] = world
-                    .multibody_joints
-                    .get(*jh)
-                    .map(|(_, id)| id)
-                    .ok_or_else(|| SimError::Build("lost a link".into()))?;
-            }
         }
-        let dof_index: Vec<usize> = {
+        for (u, jh) in units.iter_mut().zip(&joints) {
+            u.link = world
+                .multibody_joints
+                .get(*jh)
+                .map(|(_, id)| id)
+                .ok_or_else(|| SimError::Build("lost a link".into()))?;
+        }
+        {
             let mb = world
                 .multibody_joints
                 .get_mut(joints[0])
                 .ok_or_else(|| SimError::Build("lost the multibody".into()))?
                 .0;
-            let index: Vec<usize> = links.iter().map(|&l| Self::dof_index(mb, l)).collect();
-            // The model's armature is rapier's (MuJoCo's) multibody armature: inertia
-            // added to the joint's diagonal of the mass matrix, as in `A`.
-            for (k, arm) in model.armature().enumerate() {
-                mb.armature_mut()[index[k]] = arm;
+            for u in units.iter_mut() {
+                u.dof = Self::dof_index(mb, u.link);
+                // The model's armature is rapier's (MuJoCo's) multibody armature:
+                // inertia added to the joint's diagonal of the mass matrix, as in `A`.
+                for i in 0..u.kind.nv() {
+                    mb.armature_mut()[u.dof + i] = armature[u.v0 + i];
+                }
             }
-            index
-        };
+        }
+        let nq = model.nq();
         let mut tb = Self {
-            dof_index,
             disp: vec![0.0; n],
             world,
+            model: model.clone(),
             n,
+            nq,
             base,
-            bodies,
-            parents,
-            prismatic,
-            links,
+            units,
             handle0: joints[0],
             time: 0.0,
             tau: vec![0.0; n],
-            q: vec![0.0; n],
+            q: vec![0.0; nq],
             qd: vec![0.0; n],
-            com: (0..n).map(|k| v3(&model.body_inertia(k).com)).collect(),
             data,
-            names: model.joint_names().map(String::from).collect(),
         };
         tb.read_back();
         Ok(tb)
     }
 
-    /// Number of joints.
+    /// Number of velocity coordinates (`nv`, the length of `qd` and of the torques).
     pub fn dof(&self) -> usize {
         self.n
+    }
+
+    /// Number of configuration coordinates (`nq`, the length of `q`).
+    pub fn nq(&self) -> usize {
+        self.nq
     }
 
     /// Simulated time (s).
@@ -390,8 +482,9 @@ impl Testbed {
     }
 
     /// Reads the joint positions and velocities back from the multibody, in the model's
-    /// coordinate order (velocities: the multibody's generalized velocity; rigid-body
-    /// velocities after a step are not used).
+    /// coordinates (velocities: the multibody's generalized velocity, rotated into the
+    /// child frame for multi-axis joints; rigid-body velocities after a step are not
+    /// used).
     fn read_back(&mut self) {
         let mb = self
             .world
@@ -400,28 +493,55 @@ impl Testbed {
             .expect("the testbed's multibody")
             .0;
         let gv = mb.generalized_velocity();
-        for k in 0..self.n {
-            let link = mb.link(self.links[k]).expect("a link of the multibody");
-            let axis = if self.prismatic[k] { 0 } else { 3 };
-            self.q[k] = link.joint().coords()[axis];
-            self.qd[k] = gv[link.assembly_id()];
+        for u in &self.units {
+            let joint = mb.link(u.link).expect("a link of the multibody").joint();
+            let c = joint.coords();
+            let (q, v, d) = (u.q0, u.v0, u.dof);
+            match u.kind {
+                UnitKind::Revolute => {
+                    self.q[q] = c[3];
+                    self.qd[v] = gv[d];
+                }
+                UnitKind::Prismatic => {
+                    self.q[q] = c[0];
+                    self.qd[v] = gv[d];
+                }
+                UnitKind::Floating => {
+                    let r = joint.joint_rot().normalize();
+                    self.q[q..q + 3].copy_from_slice(&[c[0], c[1], c[2]]);
+                    self.q[q + 3..q + 7].copy_from_slice(&[r.x, r.y, r.z, r.w]);
+                    let lin = r.inverse() * DVec3::new(gv[d], gv[d + 1], gv[d + 2]);
+                    let ang = r.inverse() * DVec3::new(gv[d + 3], gv[d + 4], gv[d + 5]);
+                    self.qd[v..v + 6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
+                }
+                UnitKind::Planar => {
+                    let (s, co) = c[5].sin_cos();
+                    self.q[q..q + 4].copy_from_slice(&[c[0], c[1], co, s]);
+                    // Rz(θ)ᵀ [ẋ, ẏ].
+                    let (xd, yd) = (gv[d], gv[d + 1]);
+                    self.qd[v..v + 3].copy_from_slice(&[co * xd + s * yd, -s * xd + co * yd, gv[d + 2]]);
+                }
+            }
         }
     }
 
-    /// Joint positions in the model's coordinate order, as of the last step.
+    /// Joint positions (`nq`), as of the last step.
     pub fn q(&self) -> &[f64] {
         &self.q
     }
 
-    /// Joint velocities in the model's coordinate order, as of the last step.
+    /// Joint velocities (`nv`; child-frame twists for free-flyer and planar joints), as
+    /// of the last step.
     pub fn qd(&self) -> &[f64] {
         &self.qd
     }
 
-    /// Sets the joint positions and velocities (model order).
+    /// Sets the joint positions (`nq`, checked as [`Model::check_q`] does) and
+    /// velocities (`nv`).
     pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
-        Self::check("q", q, self.n)?;
+        Self::check("q", q, self.nq)?;
         Self::check("qd", qd, self.n)?;
+        self.model.check_q(q)?;
         let (mb, _) = self
             .world
             .multibody_joints
@@ -429,14 +549,56 @@ impl Testbed {
             .expect("the testbed's multibody");
         // Buffers sized at construction (the multibody has exactly n degrees of
         // freedom): no allocation.
-        for k in 0..self.n {
-            self.disp[self.dof_index[k]] = q[k] - self.q[k];
+        for u in &self.units {
+            let joint = mb.link(u.link).expect("a link of the multibody").joint();
+            let c = joint.coords();
+            let (i, d) = (u.q0, u.dof);
+            match u.kind {
+                UnitKind::Revolute => self.disp[d] = q[i] - c[3],
+                UnitKind::Prismatic => self.disp[d] = q[i] - c[0],
+                UnitKind::Floating => {
+                    for a in 0..3 {
+                        self.disp[d + a] = q[i + a] - c[a];
+                    }
+                    // Rapier turns the joint by `exp(disp) · R`: disp = log(R_new Rᵀ).
+                    let r_new = DQuat::from_xyzw(q[i + 3], q[i + 4], q[i + 5], q[i + 6]).normalize();
+                    let rot = (r_new * joint.joint_rot().inverse()).to_scaled_axis();
+                    self.disp[d + 3..d + 6].copy_from_slice(&[rot.x, rot.y, rot.z]);
+                }
+                UnitKind::Planar => {
+                    self.disp[d] = q[i] - c[0];
+                    self.disp[d + 1] = q[i + 1] - c[1];
+                    let theta = q[i + 3].atan2(q[i + 2]);
+                    let dt = theta - c[5];
+                    // The same angle, without letting rapier's coordinate wind up.
+                    self.disp[d + 2] = dt.sin().atan2(dt.cos());
+                }
+            }
         }
         mb.apply_displacements(&self.disp);
         {
             let mut gv = mb.generalized_velocity_mut();
-            for k in 0..self.n {
-                gv[self.dof_index[k]] = qd[k];
+            for u in &self.units {
+                let (v, d) = (u.v0, u.dof);
+                match u.kind {
+                    UnitKind::Revolute | UnitKind::Prismatic => gv[d] = qd[v],
+                    UnitKind::Floating => {
+                        let r = DQuat::from_xyzw(q[u.q0 + 3], q[u.q0 + 4], q[u.q0 + 5], q[u.q0 + 6])
+                            .normalize();
+                        let lin = r * DVec3::new(qd[v], qd[v + 1], qd[v + 2]);
+                        let ang = r * DVec3::new(qd[v + 3], qd[v + 4], qd[v + 5]);
+                        for (a, x) in [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z].into_iter().enumerate() {
+                            gv[d + a] = x;
+                        }
+                    }
+                    UnitKind::Planar => {
+                        let th = q[u.q0 + 3].atan2(q[u.q0 + 2]);
+                        let (s, c) = th.sin_cos();
+                        gv[d] = c * qd[v] - s * qd[v + 1];
+                        gv[d + 1] = s * qd[v] + c * qd[v + 1];
+                        gv[d + 2] = qd[v + 2];
+                    }
+                }
             }
         }
         mb.forward_kinematics(&self.world.bodies, false);
@@ -483,39 +645,69 @@ impl Testbed {
         self.advance()
     }
 
-    /// One rapier step under `self.tau`.
+    /// One rapier step under `self.tau`. Each joint's generalized force is applied as a
+    /// wrench on its child — force `R f` at the child frame's origin `o`, moment `R t`
+    /// (`f`, `t` in the child frame: the joint axis' component for one-axis joints, the
+    /// free-flyer's or planar joint's `τ` itself) — and the opposite wrench on its
+    /// parent: the pair's generalized force is `τ` on the joint and zero on every other.
     fn advance(&mut self) -> Result<(), SimError> {
-        for h in self.bodies.iter().chain(std::iter::once(&self.base)) {
+        for h in self
+            .units
+            .iter()
+            .map(|u| &u.body)
+            .chain(std::iter::once(&self.base))
+        {
             if let Some(rb) = self.world.bodies.get_mut(*h) {
                 rb.reset_forces(false);
                 rb.reset_torques(false);
             }
         }
-        for k in 0..self.n {
-            let rb = &self.world.bodies[self.bodies[k]];
-            let axis = rb.position().rotation * DVec3::Z;
-            let com = rb.position() * self.com[k];
-            let t = self.tau[k];
-            if self.prismatic[k] {
-                self.world.bodies[self.bodies[k]].add_force(axis * t, true);
-                if let Some(p) = self.parents[k] {
-                    self.world.bodies[self.bodies[p]].add_force_at_point(-axis * t, com, true);
-                }
-            } else {
-                self.world.bodies[self.bodies[k]].add_torque(axis * t, true);
-                if let Some(p) = self.parents[k] {
-                    self.world.bodies[self.bodies[p]].add_torque(-axis * t, true);
-                }
+        for u in &self.units {
+            let t = &self.tau[u.v0..u.v0 + u.kind.nv()];
+            let (f, m) = match u.kind {
+                UnitKind::Revolute => (DVec3::ZERO, DVec3::new(0.0, 0.0, t[0])),
+                UnitKind::Prismatic => (DVec3::new(0.0, 0.0, t[0]), DVec3::ZERO),
+                UnitKind::Floating => (DVec3::new(t[0], t[1], t[2]), DVec3::new(t[3], t[4], t[5])),
+                UnitKind::Planar => (DVec3::new(t[0], t[1], 0.0), DVec3::new(0.0, 0.0, t[2])),
+            };
+            let rb = &self.world.bodies[u.body];
+            let pose = *rb.position();
+            let (f, m) = (pose.rotation * f, pose.rotation * m);
+            let com = pose * u.com;
+            // The wrench (f at o, m) as a force at the centre of mass and a moment.
+            let m_c = m + (pose.translation - com).cross(f);
+            let child = &mut self.world.bodies[u.body];
+            child.add_force(f, true);
+            child.add_torque(m_c, true);
+            if let Some(p) = u.parent {
+                // (−f at o, −m) as a force at the parent's centre of mass and a moment.
+                // The centres of mass are the model's: rapier's own `center_of_mass()`
+                // is the body origin until its first step has applied the additional
+                // mass properties.
+                let parent = &mut self.world.bodies[self.units[p].body];
+                let c_p = *parent.position() * self.units[p].com;
+                parent.add_force(-f, true);
+                parent.add_torque(-m - (pose.translation - c_p).cross(f), true);
             }
         }
         self.world.step();
         self.time += self.dt();
         self.read_back();
         let out_of_range = |x: f64| x.is_nan() || x.abs() > DIVERGED;
-        if let Some(k) = (0..self.n).find(|&k| out_of_range(self.q[k]) || out_of_range(self.qd[k]))
-        {
+        let bad = self.units.iter().find(|u| {
+            let nq = match u.kind {
+                UnitKind::Floating => 7,
+                UnitKind::Planar => 4,
+                _ => 1,
+            };
+            self.q[u.q0..u.q0 + nq].iter().any(|&x| out_of_range(x))
+                || self.qd[u.v0..u.v0 + u.kind.nv()]
+                    .iter()
+                    .any(|&x| out_of_range(x))
+        });
+        if let Some(u) = bad {
             return Err(SimError::Diverged {
-                joint: self.names[k].clone(),
+                joint: self.model.joints()[u.v0].name.clone(),
                 time: self.time,
             });
         }
