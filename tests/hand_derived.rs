@@ -408,6 +408,18 @@ fn armature_adds_to_the_joint_alone() {
         let e = build(Some(arm)).unwrap_err().to_string();
         assert!(e.contains(needle), "{e}");
     }
+    // Locking a geared joint drops its armature (the rotor is locked with it).
+    let locked = model
+        .clone()
+        .with_armature(&vec![0.5; model.dof()])
+        .unwrap()
+        .to_builder()
+        .unwrap()
+        .lock_joint(&model.joints()[0].name, 0.1)
+        .build()
+        .unwrap();
+    assert_eq!(locked.dof(), model.dof() - 1);
+    assert!(locked.armature().all(|a| a == 0.5));
     let e = model
         .clone()
         .with_armature(&[1.0, 2.0])

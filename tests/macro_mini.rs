@@ -445,9 +445,14 @@ fn redundant_minis_satisfy_eq5_and_theorem_1() {
     let nine = build(&bundled("spatial_9dof"), &[]);
     let rail = panda_on_rail();
     assert_eq!(rail.joint_names().next(), Some("rail_joint"));
-    let cases: [(&Model, &str, &str, bool); 2] = [
+    // Mobile manipulators: a planar base (nq ≠ nv) and a lifting torso as the macro.
+    let (tiago, mobile) = (planar_tiago(), mobile_panda());
+    assert_eq!((tiago.nq(), tiago.dof()), (12, 11));
+    let cases: [(&Model, &str, &str, bool); 4] = [
         (&nine, "tool", "mini_joint1", true),
         (&rail, "panda_hand", "panda_joint1", false),
+        (&tiago, "arm_tool_link", "arm_1_joint", false),
+        (&mobile, "tool", "panda_joint1", false),
     ];
     for (model, frame, split, position_only) in cases {
         let point = model.op_point(frame, [0.0, 0.0, 0.1]).unwrap();

@@ -107,7 +107,10 @@ fn free_flyer_and_planar_joints_step_as_aba_says() {
         let e1 = step_error(&model, &q, &v, &tau, 1e-3);
         let e2 = step_error(&model, &q, &v, &tau, 1e-4);
         println!("{name:22} with velocity: {e1:.2e} at 1 ms, {e2:.2e} at 0.1 ms");
-        assert!(e1 < 0.1 && (5.0..20.0).contains(&(e1 / e2)), "{name}: {e1} {e2}");
+        assert!(
+            e1 < 0.1 && (5.0..20.0).contains(&(e1 / e2)),
+            "{name}: {e1} {e2}"
+        );
     }
 }
 
@@ -204,7 +207,10 @@ fn free_flyer_states_are_checked() {
     assert_eq!((tb.nq(), tb.dof()), (nq, nv));
     let mut q = model.neutral();
     // A velocity vector where a configuration belongs, and the other way round.
-    let e = tb.set_state(&vec![0.0; nv], &vec![0.0; nv]).unwrap_err().to_string();
+    let e = tb
+        .set_state(&vec![0.0; nv], &vec![0.0; nv])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("'q'") && e.contains(&nq.to_string()), "{e}");
     let e = tb.set_state(&q, &vec![0.0; nq]).unwrap_err().to_string();
     assert!(e.contains("'qd'"), "{e}");
@@ -216,7 +222,11 @@ fn free_flyer_states_are_checked() {
     let mut q = model.neutral();
     q[6] = -1.0;
     tb.set_state(&q, &vec![0.0; nv]).unwrap();
-    assert!(model.difference(&q, tb.q()).unwrap().iter().all(|d| d.abs() < 1e-15));
+    assert!(model
+        .difference(&q, tb.q())
+        .unwrap()
+        .iter()
+        .all(|d| d.abs() < 1e-15));
     // Rapier's armature acts in the parent's axes: the model's child-frame armature
     // maps onto it only when equal on axes that rotate into each other.
     let mut arm = vec![0.0; nv];

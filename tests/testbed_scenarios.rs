@@ -1,7 +1,8 @@
 //! The paper's claims in motion, in rapier.
 
-use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, prismatic};
+use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, mobile, prismatic};
 use opspace::sim::Outcome;
+use opspace::Model;
 
 mod common;
 use common::robot;
@@ -178,4 +179,68 @@ fn priority_scenario_shows_the_hierarchy() {
     // Level 2 still moves toward its target in the freedom level 1 leaves.
     assert!(h.secondary_error_end_m < h.secondary_error_start_m);
     assert_eq!(r.runs.len(), 2);
+}
+
+#[test]
+fn mobile_manipulator_tool_feels_the_arm_not_the_base_or_its_gears() {
+    let model = Model::from_urdf_file(common::root().join("robots/mobile_panda.urdf")).unwrap();
+    assert_eq!((model.nq(), model.dof()), (12, 11));
+    let r = mobile::run(&model, &mobile::Options::default()).unwrap();
+    print(&r);
+    let s = &r.summary;
+    for (label, run) in [("plain", &s.plain), ("geared", &s.geared)] {
+        let e = &run.effective_mass;
+        for (axis, m) in [("x", &e.x), ("y", &e.y), ("z", &e.z)] {
+            // Rapier's push measures what 1/(uᵀΛ_O⁻¹u) predicts ...
+            let rel = (m.measured_kg - m.predicted_whole_kg).abs() / m.predicted_whole_kg;
+            assert!(
+                rel < 1e-6,
+                "{label} {axis}: measured {} vs {}",
+                m.measured_kg,
+                m.predicted_whole_kg
+            );
+            // ... no more than the arm alone (Theorem 1 along one direction: the
+            // pushed effective mass of the whole is at most the mini's) ...
+            assert!(
+                m.predicted_whole_kg <= m.mini_alone_kg * (1.0 + 1e-9),
+                "{label} {axis}"
+            );
+            // ... and far less than the base pushed with the arm locked.
+            assert!(
+                m.macro_with_rigid_mini_kg > 5.0 * m.predicted_whole_kg,
+                "{label} {axis}"
+            );
+        }
+        for (r, lb) in run.theorem1_ratios.iter().zip(&run.theorem1_lower_bounds) {
+            assert!(
+                *r <= 1.0 + 1e-9 && *r >= lb - 1e-9,
+                "{label}: {r} vs bound {lb}"
+            );
+        }
+    }
+    // The armature: the base pushed with the arm locked gets heavier by about the
+    // armature (x, y: the base's translations carry it directly) ...
+    assert!(
+        s.geared.effective_mass.x.macro_with_rigid_mini_kg
+            > s.plain.effective_mass.x.macro_with_rigid_mini_kg + 0.5 * s.macro_armature
+    );
+    // ... the tool's effective mass rises only toward the arm's, never past it, and the
+    // arm alone is unchanged.
+    for (g, p) in [
+        (&s.geared.effective_mass.x, &s.plain.effective_mass.x),
+        (&s.geared.effective_mass.y, &s.plain.effective_mass.y),
+        (&s.geared.effective_mass.z, &s.plain.effective_mass.z),
+    ] {
+        assert!(g.predicted_whole_kg >= p.predicted_whole_kg * (1.0 - 1e-9));
+        assert!(g.predicted_whole_kg <= g.mini_alone_kg * (1.0 + 1e-9));
+        assert!((g.mini_alone_kg - p.mini_alone_kg).abs() < 1e-12 * p.mini_alone_kg);
+    }
+    let bad = mobile::Options {
+        macro_armature: f64::NAN,
+        ..Default::default()
+    };
+    assert!(mobile::run(&model, &bad)
+        .unwrap_err()
+        .to_string()
+        .contains("macro_armature"));
 }

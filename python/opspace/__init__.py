@@ -32,6 +32,7 @@ from ._native import (
     scenario_effective_mass,
     scenario_prismatic_sweep,
     scenario_priority,
+    scenario_mobile,
 )
 
 __all__ = [
@@ -52,6 +53,7 @@ __all__ = [
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
     "scenario_priority",
+    "scenario_mobile",
     "types",
 ]
 __version__ = "0.1.0"

@@ -32,6 +32,7 @@ __all__ = [
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
     "scenario_priority",
+    "scenario_mobile",
     "AssumptionError",
     "DimensionError",
     "Error",
@@ -579,6 +580,13 @@ def scenario_prismatic_sweep(
     inertias (links named `macro_prefix…`) scaled by each factor: measured effective
     masses against the mini's.
     """
+def scenario_mobile(
+    model: Model,
+    frame: str = "tool",
+    first_mini_joint: str = "panda_joint1",
+    q: _ArrayLike | None = None,
+    macro_armature: float = 100.0,
+) -> Scenario: ...
 def scenario_priority(
     model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3
 ) -> Scenario:

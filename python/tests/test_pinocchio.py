@@ -80,15 +80,44 @@ def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> Non
         assert w < 1e-9, f"{name}: {k} differs from Pinocchio by {w:.2e}"
 
 
-def test_floating_base_matches_pinocchio_free_flyer(rng) -> None:
-    """`floating_base=True` is Pinocchio's `buildModelFromUrdf(path, JointModelFreeFlyer())`:
-    the same q and v give the same A, g, RNEA and ABA."""
-    path = str(ROBOTS / "talos.urdf")
+# Floating humanoids and quadrupeds of example-robot-data (a legged mobile manipulator
+# among them): robot, a frame for the Jacobian.
+FLOATING = [
+    ("talos_data/robots/talos_full_v2.urdf", "gripper_left_base_link"),
+    ("solo_description/robots/solo12.urdf", "FL_FOOT"),
+    ("anymal_b_simple_description/robots/anymal.urdf", "LF_FOOT"),
+    ("anymal_b_simple_description/robots/anymal-kinova.urdf", "j2s6s200_end_effector"),
+    ("hyq_description/robots/hyq_no_sensors.urdf", "lf_foot"),
+    ("a1_description/urdf/a1.urdf", "FL_foot"),
+    ("go1_description/urdf/go1.urdf", "FL_foot"),
+    ("go2_description/urdf/go2.urdf", "FL_foot"),
+]
+
+
+def _erd_dir() -> pathlib.Path:
+    import sys
+
+    for p in map(pathlib.Path, sys.path):
+        cand = p / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if cand.is_dir():
+            return cand
+    pytest.skip("example-robot-data not found")
+
+
+@pytest.mark.parametrize("rel_path,frame", FLOATING)
+def test_floating_base_matches_pinocchio_free_flyer(rel_path: str, frame: str, rng) -> None:
+    """`floating_base=True` is Pinocchio's `buildModelFromUrdf(path, JointModelFreeFlyer())`
+    on floating humanoids and quadrupeds: the same q and v give the same A, J, g, RNEA and
+    ABA."""
+    path = str(_erd_dir() / rel_path)
     ours = opspace.Model.from_urdf(path, floating_base=True)
     pm = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
     pd = pm.createData()
     assert (ours.nq, ours.nv) == (pm.nq, pm.nv)
-    worst = {"A": 0.0, "g": 0.0, "rnea": 0.0, "aba": 0.0}
+    assert ours.joint_names[6:] == list(pm.names)[2:], rel_path
+    fid = pm.getFrameId(frame)
+    assert fid < len(pm.frames), f"{rel_path}: no frame {frame}"
+    worst = {"A": 0.0, "J": 0.0, "g": 0.0, "rnea": 0.0, "aba": 0.0}
     for _ in range(5):
         q = random_q(ours, rng)
         v, a = rng.normal(size=ours.nv), rng.normal(size=ours.nv)
@@ -98,7 +127,9 @@ def test_floating_base_matches_pinocchio_free_flyer(rng) -> None:
         worst["g"] = max(worst["g"], rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)))
         worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)))
         worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, a), pin.aba(pm, pd, q, v, a)))
-    print("floating Talos vs free-flyer:", {k: f"{x:.1e}" for k, x in worst.items()})
+        J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        worst["J"] = max(worst["J"], rel(ours.jacobian(q, frame), J))
+    print(pathlib.Path(rel_path).stem, "on a free-flyer:", {k: f"{x:.1e}" for k, x in worst.items()})
     for k, w in worst.items():
         assert w < 1e-9, f"{k}: {w:.2e}"
 
@@ -206,6 +237,8 @@ def with_root(path: pathlib.Path, kind: str, child: str, axis: str = "") -> str:
     [
         ("talos", "floating", "base_link", "", []),
         ("panda", "planar", "panda_link0", '<axis xyz="0 0 1"/>', ["panda_finger_joint1", "panda_finger_joint2"]),
+        # TIAGo as the mobile manipulator it is: its base on the floor plane.
+        ("tiago_no_hand", "planar", "base_footprint", '<axis xyz="0 0 1"/>', ["wheel_right_joint", "wheel_left_joint"]),
     ],
 )
 def test_floating_and_planar_joints_match_pinocchio(name, kind, child, axis, locked, rng) -> None:
@@ -216,7 +249,7 @@ def test_floating_and_planar_joints_match_pinocchio(name, kind, child, axis, loc
     pm = load_pin(path, locked)
     pd = pm.createData()
     assert (ours.nq, ours.dof) == (pm.nq, pm.nv)
-    frame = "gripper_left_base_link" if name == "talos" else "panda_hand"
+    frame = {"talos": "gripper_left_base_link", "panda": "panda_hand", "tiago_no_hand": "arm_tool_link"}[name]
     fid = pm.getFrameId(frame)
     worst = {"A": 0.0, "J": 0.0, "rnea": 0.0, "aba": 0.0, "g": 0.0, "integrate": 0.0, "difference": 0.0}
     for _ in range(5):

@@ -232,3 +232,32 @@ pub fn tilted_planar_panda() -> Model {
         .build()
         .unwrap()
 }
+
+/// TIAGo (example-robot-data's `tiago_no_hand`) as the mobile manipulator it is: a
+/// `planar` joint from a `world` link to its `base_footprint`, the wheels (a velocity
+/// constraint on that joint) and the head locked. Macro: the base and the torso lift;
+/// mini: the 7-DoF arm.
+pub fn planar_tiago() -> Model {
+    let text = std::fs::read_to_string(root().join("robots/tiago_no_hand.urdf")).unwrap();
+    let i = text.find("<link").unwrap();
+    let text = format!(
+        "{}<link name=\"world\"/><joint name=\"base_joint\" type=\"planar\"><parent link=\"world\"/><child link=\"base_footprint\"/><axis xyz=\"0 0 1\"/></joint>{}",
+        &text[..i],
+        &text[i..]
+    );
+    let mut b = ModelBuilder::from_urdf_str(&text).unwrap();
+    for j in [
+        "wheel_right_joint",
+        "wheel_left_joint",
+        "head_1_joint",
+        "head_2_joint",
+    ] {
+        b = b.lock_joint(j, 0.0);
+    }
+    b.build().unwrap()
+}
+
+/// The bundled mobile manipulator (`robots/mobile_panda.urdf`).
+pub fn mobile_panda() -> Model {
+    Model::from_urdf_file(root().join("robots/mobile_panda.urdf")).unwrap()
+}

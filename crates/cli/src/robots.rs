@@ -76,6 +76,10 @@ pub const SPATIAL_9DOF: &str = include_str!("../assets/spatial_9dof.urdf");
 /// The six-prismatic structure (paper Figure 3): frame `tool`, split `mini_x_joint`.
 pub const CARTESIAN: &str = include_str!("../assets/cartesian_macro_mini.urdf");
 
+/// The mobile manipulator (a planar base, a lifting torso, the Panda): frame `tool`,
+/// split `panda_joint1`.
+pub const MOBILE_PANDA: &str = include_str!("../assets/mobile_panda.urdf");
+
 /// Loads a URDF text (a bundled robot, or a file already read).
 pub fn from_text(text: &str) -> CliResult<Model> {
     Ok(Model::from_urdf_str(text)?)

@@ -160,6 +160,11 @@ fn simulate_writes_csv_and_the_demo_runs() {
     ]);
     assert_eq!(code, 0, "{out}");
     let csv = std::fs::read_to_string(dir.join("dynamic_consistency_undisturbed.csv")).unwrap();
+    // The mobile manipulator runs on its bundled robot (a planar base: nq ≠ nv).
+    let (code, out, _) = opspace(&["simulate", "mobile", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("geared.effective_mass.x.measured_kg"), "{out}");
+    assert!(dir.join("mobile_summary.json").exists());
     assert_eq!(csv.lines().count(), 501);
     let demo = dir.join("demo");
     let (code, out, _) = opspace(&["demo", "--out", demo.to_str().unwrap()]);
@@ -168,6 +173,7 @@ fn simulate_writes_csv_and_the_demo_runs() {
         "[Theorem 1]",
         "[Corollary 2]",
         "[Reduced effective inertia",
+        "[Mobile manipulator",
         "[Prismatic",
         "[Dynamic consistency",
         "[Dextrous coordination",

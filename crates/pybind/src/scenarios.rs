@@ -6,7 +6,9 @@
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use opspace::nalgebra::Vector3;
-use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, priority, prismatic};
+use opspace::sim::scenarios::{
+    dextrous, dynamic_consistency, effective_mass, mobile, priority, prismatic,
+};
 use opspace::sim::Outcome;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -181,6 +183,34 @@ pub fn scenario_priority<'py>(
         };
         let m = &*model.model;
         let r = py.detach(|| priority::run(m, &options)).map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
+}
+
+/// Testbed scenario 6: a mobile manipulator (`robots/mobile_panda.urdf`: a planar base,
+/// a lifting torso, the Panda). The tool's effective mass measured by pushing in rapier
+/// against the arm alone and the base pushed with the arm locked, without and with
+/// `macro_armature` (kg, kg·m²) on every macro axis; Theorem 1's ratios of the pose task.
+/// `q` of length `nq` (default: the mid-range configuration).
+#[pyfunction]
+#[pyo3(signature = (model, frame="tool", first_mini_joint="panda_joint1", q=None, macro_armature=100.0))]
+pub fn scenario_mobile<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: &str,
+    q: Option<&Bound<'py, PyAny>>,
+    macro_armature: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    crate::errors::guard(|| {
+        let options = mobile::Options {
+            frame: frame.into(),
+            first_mini_joint: first_mini_joint.into(),
+            q: q.map(|q| vec1(q, "q", model.model.nq())).transpose()?,
+            macro_armature,
+        };
+        let m = &*model.model;
+        let r = py.detach(|| mobile::run(m, &options)).map_err(sim_err)?;
         outcome_dict(py, &r)
     })
 }

@@ -1,16 +1,18 @@
 //! The bridge from a [`Model`] to a rapier multibody.
 //!
-//! * One rapier rigid body per model body (a moving joint's child link with every link
-//!   fixed to it), with exactly the model's mass, centre of mass and inertia tensor (no
+//! * One rapier rigid body per moving joint's child (a link with every link fixed to
+//!   it), with exactly the model's mass, centre of mass and inertia tensor (no
 //!   colliders, so no mass from shapes and no contacts), placed in the model's internal
-//!   body frame (joint axis along local `z`).
+//!   body frame (a one-axis joint's axis along local `z`).
 //! * One multibody joint per moving joint, in rapier's reduced coordinates
 //!   (`MultibodyJointSet`): frame 1 is the model's fixed placement of the joint in the
-//!   parent body, both frames rotated so that rapier's free `x` axis is the body `z`
-//!   axis. Rapier's default angular joint damping (0.1) is switched off.
-//! * Joint torques are applied as equal and opposite body torques on child and parent
-//!   (revolute) or forces, the reaction at the child's centre of mass (prismatic): the
-//!   generalized force of such a pair is exactly the joint torque.
+//!   parent body. One-axis joints: both frames rotated so that rapier's free `x` axis is
+//!   the body `z` axis. Free-flyer and planar joints: a generic joint with Pinocchio's
+//!   free axes, their coordinates converted to the model's (see [`Testbed`]). Rapier's
+//!   default angular joint damping (0.1) is switched off.
+//! * Joint torques are applied as a wrench on the child and the opposite wrench on the
+//!   parent, at the child frame's origin: the generalized force of such a pair is
+//!   exactly the joint's.
 //! * One solver iteration per step: the step is then semi-implicit Euler on rapier's
 //!   own forward dynamics.
 
@@ -314,10 +316,8 @@ impl Testbed {
             }
             let li = model.body_inertia(last);
             let mprops = mass_properties(&li.com, li.mass, &li.inertia);
-            let pose = Pose::from_parts(
-                v3(data.body_position(last)),
-                quat(data.body_rotation(last)),
-            );
+            let pose =
+                Pose::from_parts(v3(data.body_position(last)), quat(data.body_rotation(last)));
             let rb = RigidBodyBuilder::dynamic()
                 .pose(pose)
                 .additional_mass_properties(mprops)
@@ -519,7 +519,11 @@ impl Testbed {
                     self.q[q..q + 4].copy_from_slice(&[c[0], c[1], co, s]);
                     // Rz(θ)ᵀ [ẋ, ẏ].
                     let (xd, yd) = (gv[d], gv[d + 1]);
-                    self.qd[v..v + 3].copy_from_slice(&[co * xd + s * yd, -s * xd + co * yd, gv[d + 2]]);
+                    self.qd[v..v + 3].copy_from_slice(&[
+                        co * xd + s * yd,
+                        -s * xd + co * yd,
+                        gv[d + 2],
+                    ]);
                 }
             }
         }
@@ -561,7 +565,8 @@ impl Testbed {
                         self.disp[d + a] = q[i + a] - c[a];
                     }
                     // Rapier turns the joint by `exp(disp) · R`: disp = log(R_new Rᵀ).
-                    let r_new = DQuat::from_xyzw(q[i + 3], q[i + 4], q[i + 5], q[i + 6]).normalize();
+                    let r_new =
+                        DQuat::from_xyzw(q[i + 3], q[i + 4], q[i + 5], q[i + 6]).normalize();
                     let rot = (r_new * joint.joint_rot().inverse()).to_scaled_axis();
                     self.disp[d + 3..d + 6].copy_from_slice(&[rot.x, rot.y, rot.z]);
                 }
@@ -583,11 +588,15 @@ impl Testbed {
                 match u.kind {
                     UnitKind::Revolute | UnitKind::Prismatic => gv[d] = qd[v],
                     UnitKind::Floating => {
-                        let r = DQuat::from_xyzw(q[u.q0 + 3], q[u.q0 + 4], q[u.q0 + 5], q[u.q0 + 6])
-                            .normalize();
+                        let r =
+                            DQuat::from_xyzw(q[u.q0 + 3], q[u.q0 + 4], q[u.q0 + 5], q[u.q0 + 6])
+                                .normalize();
                         let lin = r * DVec3::new(qd[v], qd[v + 1], qd[v + 2]);
                         let ang = r * DVec3::new(qd[v + 3], qd[v + 4], qd[v + 5]);
-                        for (a, x) in [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z].into_iter().enumerate() {
+                        for (a, x) in [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]
+                            .into_iter()
+                            .enumerate()
+                        {
                             gv[d + a] = x;
                         }
                     }

@@ -113,6 +113,18 @@ pub fn run(args: Args) -> CliResult {
         at(&s, &["x", "measured_kg"]), at(&s, &["x", "predicted_whole_kg"]),
         at(&s, &["x", "mini_alone_kg"]), at(&s, &["x", "macro_with_rigid_mini_kg"])
     ))?;
+    let mobile = robots::from_text(robots::MOBILE_PANDA)?;
+    let s = scenario(Scenario::Mobile, &mobile, "panda_joint1", out_dir)?;
+    r.line(format!(
+        "[Mobile manipulator, rapier] planar base + lifting torso ({:.0} kg) carrying the Panda ({:.1} kg), pushing the tool along x: measured {:.3} kg; the arm alone {:.3} kg; the base pushed with the arm locked {:.1} kg. With {:.0} kg / kg·m² of armature on every base and torso axis: the tool {:.3} kg, the locked-arm base {:.1} kg",
+        at(&s, &["macro_mass_kg"]), at(&s, &["mini_mass_kg"]),
+        at(&s, &["plain", "effective_mass", "x", "measured_kg"]),
+        at(&s, &["plain", "effective_mass", "x", "mini_alone_kg"]),
+        at(&s, &["plain", "effective_mass", "x", "macro_with_rigid_mini_kg"]),
+        at(&s, &["macro_armature"]),
+        at(&s, &["geared", "effective_mass", "x", "measured_kg"]),
+        at(&s, &["geared", "effective_mass", "x", "macro_with_rigid_mini_kg"])
+    ))?;
     let s = scenario(Scenario::Prismatic, &cart, "mini_x_joint", out_dir)?;
     let fx = |i: &str, k: &str| at(&s, &["factors", i, "x", k]);
     r.line(format!(

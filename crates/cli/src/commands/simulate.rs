@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::ValueEnum;
-use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, priority, prismatic};
+use opspace::sim::scenarios::{
+    dextrous, dynamic_consistency, effective_mass, mobile, priority, prismatic,
+};
 use opspace::sim::Outcome;
 use opspace::Model;
 use serde::Serialize;
@@ -30,6 +32,8 @@ pub enum Scenario {
     Prismatic,
     /// A task hierarchy against the same tasks at equal priority.
     Priority,
+    /// A mobile manipulator's effective mass, without and with a geared macro.
+    Mobile,
 }
 
 impl Scenario {
@@ -41,6 +45,7 @@ impl Scenario {
             Scenario::EffectiveMass => "effective-mass",
             Scenario::Prismatic => "prismatic",
             Scenario::Priority => "priority",
+            Scenario::Mobile => "mobile",
         }
     }
 
@@ -48,6 +53,7 @@ impl Scenario {
     fn default_split(self) -> &'static str {
         match self {
             Scenario::Prismatic => "mini_x_joint",
+            Scenario::Mobile => "panda_joint1",
             _ => "mini_joint1",
         }
     }
@@ -59,8 +65,8 @@ pub struct Args {
     /// Which scenario.
     pub scenario: Scenario,
     /// The robot's URDF (default: the bundled nine-DoF system; the six-prismatic one
-    /// for `prismatic`). Needs a frame `tool` and a joint `mini_joint1` (or pass
-    /// --frame / --split).
+    /// for `prismatic`, the mobile manipulator for `mobile`). Needs a frame `tool` and a
+    /// joint `mini_joint1` (or pass --frame / --split).
     #[arg(long)]
     pub robot: Option<PathBuf>,
     /// Operational frame.
@@ -187,6 +193,14 @@ pub fn run_scenario(
             };
             Report::from(prismatic::run(model, &options)?)
         }
+        Scenario::Mobile => {
+            let options = mobile::Options {
+                frame: frame.into(),
+                first_mini_joint: split.into(),
+                ..Default::default()
+            };
+            Report::from(mobile::run(model, &options)?)
+        }
         Scenario::Priority => {
             let options = priority::Options {
                 frame: frame.into(),
@@ -207,6 +221,9 @@ pub fn run(args: Args) -> CliResult {
         Some(p) => robots::load_with(p, &args.model)?,
         None if matches!(which, Scenario::Prismatic) => {
             robots::from_text_with(robots::CARTESIAN, &args.model)?
+        }
+        None if matches!(which, Scenario::Mobile) => {
+            robots::from_text_with(robots::MOBILE_PANDA, &args.model)?
         }
         None => robots::from_text_with(robots::SPATIAL_9DOF, &args.model)?,
     };

@@ -121,8 +121,11 @@ impl ModelBuilder {
     }
 
     /// Locks a moving joint at `value`: it becomes a fixed joint at that position (the
-    /// way to drop gripper fingers, say). Unknown names are an error at build time.
+    /// way to drop gripper fingers, say). Unknown names are an error at build time. An
+    /// armature set on the joint before is dropped (a locked rotor does not move); one
+    /// set after is an error.
     pub fn lock_joint(mut self, name: &str, value: f64) -> Self {
+        self.armature.retain(|(n, _)| n != name);
         self.locked.push((name.to_string(), value));
         self
     }

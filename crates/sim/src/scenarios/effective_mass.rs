@@ -99,27 +99,57 @@ pub(crate) fn predicted_pushed(
     os.effective_mass_pushed_along(u.as_slice()).map_err(err)
 }
 
-/// Runs the scenario on `model`.
+/// The configuration coordinates of the subtree starting at body `s` (contiguous in
+/// `q`, pre-order), as `q[range]`.
+pub(crate) fn subtree_q_range(model: &Model, s: usize) -> std::ops::Range<usize> {
+    let e = model.subtree_end(s);
+    let last = &model.joints()[e];
+    // A multi-axis joint's coordinates start at its first axis' index.
+    let end = model.q_index(e)
+        + if last.kind.nv() > 1 {
+            last.kind.nq()
+        } else {
+            1
+        };
+    model.q_index(s)..end
+}
+
+/// Runs the scenario on `model` (any joints: `q` has length `nq`; the mini's must be
+/// one-axis, as they are locked one by one for the rigid-mini comparison).
 pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimError> {
     let point = model.op_point(&options.frame, [0.0; 3]).map_err(err)?;
     let s = model.joint_index(&options.first_mini_joint).map_err(err)?;
     let q = options.q.clone().unwrap_or_else(|| model.mid_range());
-    if q.len() != model.dof() {
+    if q.len() != model.nq() {
         return Err(SimError::Dimension {
             argument: "q",
-            expected: model.dof(),
+            expected: model.nq(),
             actual: q.len(),
         });
     }
+    model.check_q(&q).map_err(err)?;
     let mini = model.subtree_model(s).map_err(err)?;
     let mini_point = mini.op_point(&options.frame, [0.0; 3]).map_err(err)?;
+    let range = subtree_q_range(model, s);
     // The macro with the mini locked at q_m: lock every mini joint in a copy.
     let mut rigid = model.to_builder().map_err(err)?;
-    for (k, j) in model.joints()[s..].iter().enumerate() {
-        rigid = rigid.lock_joint(&j.name, q[s + k]);
+    for k in s..=model.subtree_end(s) {
+        let j = &model.joints()[k];
+        if j.kind.nv() > 1 {
+            return Err(SimError::Model(opspace::Error::Assumption {
+                name: j.name.clone(),
+                reason: "a mini joint with several axes cannot be locked at one value".into(),
+            }));
+        }
+        rigid = rigid.lock_joint(&j.name, q[model.q_index(k)]);
     }
     let rigid = rigid.build().map_err(err)?;
     let rigid_point = rigid.op_point(&options.frame, [0.0; 3]).map_err(err)?;
+    let q_rigid: Vec<f64> = q[..range.start]
+        .iter()
+        .chain(&q[range.end..])
+        .copied()
+        .collect();
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, &q).map_err(err)?;
     let base_frame = model
@@ -133,10 +163,10 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
             mini_alone_kg: predicted_pushed(
                 &mini,
                 &mini_point,
-                &q[s..],
+                &q[range.clone()],
                 &(base_rot.transpose() * u),
             )?,
-            macro_with_rigid_mini_kg: predicted_pushed(&rigid, &rigid_point, &q[..s], &u)?,
+            macro_with_rigid_mini_kg: predicted_pushed(&rigid, &rigid_point, &q_rigid, &u)?,
         })
     };
     Ok(Outcome {

@@ -15,10 +15,14 @@
 //!    equals the mini's whatever the macro's masses.
 //! 5. [`priority`]: a task hierarchy holds the tool's pose while a lower level pulls
 //!    another link toward an unreachable pose; at equal priority the tool is pulled off.
+//! 6. [`mobile`]: a mobile manipulator (planar base, lifting torso, the Panda): the
+//!    tool's measured effective mass against the arm alone and the base pushed with the
+//!    arm locked, without and with a heavy macro armature.
 
 pub mod dextrous;
 pub mod dynamic_consistency;
 pub mod effective_mass;
+pub mod mobile;
 pub mod priority;
 pub mod prismatic;
 

@@ -1,0 +1,1 @@
+../../../robots/mobile_panda.urdf
