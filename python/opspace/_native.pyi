@@ -548,7 +548,8 @@ class Testbed:
     def __new__(cls, model: Model, dt: float = 1e-3, limits: bool = False) -> Testbed: ...
     def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None:
         """Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
-        twists for free-flyer and planar joints, as everywhere)."""
+        twists for free-flyer and planar joints, as everywhere).
+        """
     def step(self, tau: _ArrayLike) -> None:
         """One step under joint torques."""
     @property
@@ -586,7 +587,13 @@ def scenario_mobile(
     first_mini_joint: str = "panda_joint1",
     q: _ArrayLike | None = None,
     macro_armature: float = 100.0,
-) -> Scenario: ...
+) -> Scenario:
+    """Testbed scenario 6: a mobile manipulator (`robots/mobile_panda.urdf`: a planar base,
+    a lifting torso, the Panda). The tool's effective mass measured by pushing in rapier
+    against the arm alone and the base pushed with the arm locked, without and with
+    `macro_armature` (kg, kg·m²) on every macro axis; Theorem 1's ratios of the pose task.
+    `q` of length `nq` (default: the mid-range configuration).
+    """
 def scenario_priority(
     model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3
 ) -> Scenario:

@@ -82,3 +82,39 @@ def test_priority_scenario_from_python() -> None:
     h, f = r["summary"]["hierarchy"], r["summary"]["flat"]
     assert h["max_tool_position_error_m"] < 1e-3 < f["max_tool_position_error_m"]
     assert r["runs"]["hierarchy"]["q"].shape == (500, 9)
+
+
+def test_mobile_manipulator_scenario_from_python() -> None:
+    """The bundled mobile manipulator (a planar base: nq = 12, nv = 11): the tool's
+    effective mass measured in rapier is the prediction, at most the arm's, and a geared
+    macro makes the locked-arm base heavier, not the tool."""
+    model = opspace.Model.from_urdf(ROBOTS / "mobile_panda.urdf")
+    assert (model.nq, model.nv) == (12, 11)
+    s = opspace.scenario_mobile(model, macro_armature=50.0)["summary"]
+    assert s["macro_armature"] == 50.0
+    for run in ("plain", "geared"):
+        for axis in "xyz":
+            e = s[run]["effective_mass"][axis]
+            assert abs(e["measured_kg"] - e["predicted_whole_kg"]) < 1e-6 * e["predicted_whole_kg"]
+            assert e["predicted_whole_kg"] <= e["mini_alone_kg"] * (1 + 1e-9)
+    gx, px = s["geared"]["effective_mass"]["x"], s["plain"]["effective_mass"]["x"]
+    assert gx["macro_with_rigid_mini_kg"] > px["macro_with_rigid_mini_kg"] + 25.0
+    assert abs(gx["predicted_whole_kg"] - px["predicted_whole_kg"]) < 0.01 * px["predicted_whole_kg"]
+    with pytest.raises(ValueError, match="'q'"):
+        opspace.scenario_mobile(model, q=np.zeros(model.nv))
+
+
+def test_testbed_simulates_a_free_flyer() -> None:
+    """Testbed takes q of length nq and v of length nv: one step from rest of the Panda on
+    a free-flyer equals ABA."""
+    model = opspace.Model.from_urdf(ROBOTS / "panda.urdf", floating_base=True)
+    q = model.integrate(model.neutral(), 0.3 * np.sin(np.arange(model.nv)))
+    tb = opspace.Testbed(model, dt=1e-5)
+    tb.set_state(q, np.zeros(model.nv))
+    assert tb.q.shape == (model.nq,) and tb.qd.shape == (model.nv,)
+    tau = 0.1 * np.cos(np.arange(model.nv))
+    qdd = model.aba(q, np.zeros(model.nv), tau)
+    tb.step(tau)
+    assert np.max(np.abs(tb.qd / 1e-5 - qdd)) < 1e-8 * np.max(np.abs(qdd))
+    with pytest.raises(ValueError, match="'q'"):
+        tb.set_state(np.zeros(model.nv), np.zeros(model.nv))
