@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use opspace::control::{MacroMini, Split, Task};
+use opspace::control::{MacroMini, Split, StackedMacroMini, Task};
 use opspace::nalgebra::{DMatrix, SymmetricEigen, Vector3};
 use opspace::*;
 use rand::rngs::SmallRng;
@@ -489,4 +489,143 @@ fn redundant_minis_satisfy_eq5_and_theorem_1() {
         // The whole is strictly lighter somewhere: the macro matters.
         assert!(tight > 0, "{split}");
     }
+}
+
+/// `model`'s description with every moving joint locked at 0 except those `keep` names
+/// (a prefix match) and the floating base.
+fn keep_only(path: &str, base: Base, keep: &[&str]) -> Model {
+    let all = ModelBuilder::from_urdf_file(common::root().join(path))
+        .unwrap()
+        .base(base)
+        .build()
+        .unwrap();
+    let mut b = all.to_builder().unwrap();
+    for j in all.joints() {
+        if j.kind.nv() == 1 && !keep.iter().any(|k| j.name.starts_with(k)) {
+            b = b.lock_joint(&j.name, 0.0);
+        }
+    }
+    b.build().unwrap()
+}
+
+#[test]
+fn stacked_tasks_satisfy_eq5_and_theorem_1() {
+    // One task: the stacked analysis is the single one.
+    let nine = build(&bundled("spatial_9dof"), &[]);
+    let tool = nine.op_point("tool", [0.0; 3]).unwrap();
+    let split = || Split::Joint("mini_joint1".into());
+    let mut one = MacroMini::new(&nine, Task::pose(tool), split()).unwrap();
+    let mut st = StackedMacroMini::new(&nine, &[Task::pose(tool)], split()).unwrap();
+    let mut data = Data::new(&nine);
+    let mut r = rng(5);
+    for _ in 0..10 {
+        let q = nine.random_configuration(&mut r);
+        let a = one.analyze(&nine, &mut data, &q).unwrap().clone();
+        let b = st.analyze(&nine, &mut data, &q).unwrap();
+        for k in 0..6 {
+            assert!((a.ratios[k] - b.ratios[k]).abs() < 1e-9 * a.ratios[k]);
+            assert!((a.lower_bounds[k] - b.lower_bounds[k]).abs() < 1e-9);
+        }
+        assert!(
+            (&a.lambda_bar_c - &b.lambda_bar_c).amax() < 1e-9 * a.lambda_bar_c.amax().max(1e-12)
+        );
+    }
+    // A humanoid's two hands on a floating trunk (macro: the free-flyer; mini: the torso
+    // and both arms; m = 12) and a dual-arm mobile manipulator (macro: TIAGo's planar
+    // base; mini: the torso lift and both arms; m = 12).
+    let talos = keep_only("robots/talos.urdf", Base::Floating, &["torso_", "arm_"]);
+    assert_eq!((talos.nq(), talos.dof()), (7 + 16, 6 + 16));
+    let dual = {
+        let text = std::fs::read_to_string(common::root().join("robots/tiago_dual.urdf")).unwrap();
+        let i = text.find("<link").unwrap();
+        let text = format!(
+            "{}<link name=\"world\"/><joint name=\"base_joint\" type=\"planar\"><parent link=\"world\"/><child link=\"base_footprint\"/><axis xyz=\"0 0 1\"/></joint>{}",
+            &text[..i],
+            &text[i..]
+        );
+        let path =
+            std::env::temp_dir().join(format!("opspace-tiago-dual-{}.urdf", std::process::id()));
+        std::fs::write(&path, text).unwrap();
+        let m = keep_only(path.to_str().unwrap(), Base::Fixed, &["torso_lift", "arm_"]);
+        std::fs::remove_file(&path).ok();
+        m
+    };
+    assert_eq!(dual.dof(), 3 + 1 + 14);
+    let cases = [
+        (
+            &talos,
+            ["gripper_left_base_link", "gripper_right_base_link"],
+            "torso_1_joint",
+        ),
+        (
+            &dual,
+            ["arm_left_tool_link", "arm_right_tool_link"],
+            "torso_lift_joint",
+        ),
+    ];
+    for (model, frames, split) in cases {
+        let tasks: Vec<Task> = frames
+            .iter()
+            .map(|f| Task::pose(model.op_point(f, [0.0; 3]).unwrap()))
+            .collect();
+        let mut mm = StackedMacroMini::new(model, &tasks, Split::Joint(split.into())).unwrap();
+        assert_eq!(mm.dim(), 12);
+        let mut data = Data::new(model);
+        let mut r = rng(8);
+        let (mut worst5, mut analyzed, mut tight) = (0.0f64, 0, 0);
+        for _ in 0..30 {
+            let q = model.random_configuration(&mut r);
+            let a = match mm.analyze(model, &mut data, &q) {
+                Ok(a) => a,
+                Err(Error::Singular { .. }) => continue,
+                Err(e) => panic!("{e}"),
+            };
+            analyzed += 1;
+            worst5 = worst5.max(a.eq5_residual);
+            assert!(a.a22_residual < 1e-12, "{split}: {}", a.a22_residual);
+            for k in 0..12 {
+                assert!(a.ratios[k] <= 1.0 + 1e-9, "{split}: ratio {}", a.ratios[k]);
+                assert!(
+                    a.ratios[k] >= a.lower_bounds[k] * (1.0 - 1e-9),
+                    "{split}: {k}"
+                );
+                tight += usize::from(a.ratios[k] < 0.999);
+            }
+        }
+        println!("{split}: two hands (m = 12), {analyzed} configurations, worst Eq. 5 residual {worst5:.1e}");
+        assert!(
+            analyzed >= 20 && worst5 < 1e-8,
+            "{split}: {analyzed}, {worst5}"
+        );
+        assert!(tight > 0, "{split}: the macro never mattered");
+    }
+    // The assumptions, over the union of the chains.
+    let e = StackedMacroMini::new(&nine, &[Task::pose(tool), Task::pose(tool)], split())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("n_m = 6") && e.contains("m = 12"), "{e}");
+    let full = keep_only(
+        "robots/talos.urdf",
+        Base::Floating,
+        &["torso_", "arm_", "leg_"],
+    );
+    let hands: Vec<Task> = ["gripper_left_base_link", "gripper_right_base_link"]
+        .iter()
+        .map(|f| Task::pose(full.op_point(f, [0.0; 3]).unwrap()))
+        .collect();
+    let e = StackedMacroMini::new(&full, &hands, Split::Joint("arm_left_1_joint".into()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("gripper_right_base_link") && e.contains("not carried"),
+        "{e}"
+    );
+    let e = StackedMacroMini::new(&full, &hands, Split::Joint("torso_1_joint".into()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("neither a macro joint"), "{e}");
+    let e = StackedMacroMini::new(&nine, &[], split())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least one task"), "{e}");
 }

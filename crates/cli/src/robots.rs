@@ -19,6 +19,12 @@ pub struct ModelOptions {
     /// `--payload panda_hand=1.5`.
     #[arg(long, value_name = "FRAME=KG,…", value_parser = parse_assignments)]
     pub payload: Option<Assignments>,
+    /// Joints locked at a value (rad, m), made fixed: `--lock head_1_joint=0,wheel_left_joint=0`.
+    #[arg(long, value_name = "JOINT=VALUE,…", value_parser = parse_assignments)]
+    pub lock: Option<Assignments>,
+    /// Carry the root link on a free-flyer `root_joint` (q = [x y z qx qy qz qw, …]).
+    #[arg(long)]
+    pub floating_base: bool,
 }
 
 /// `NAME=VALUE` pairs, comma-separated.
@@ -45,6 +51,14 @@ fn parse_assignments(text: &str) -> Result<Assignments, String> {
 impl ModelOptions {
     /// `b` with these options applied.
     fn apply(&self, mut b: ModelBuilder) -> ModelBuilder {
+        if self.floating_base {
+            b = b.base(opspace::Base::Floating);
+        }
+        if let Some(Assignments(list)) = &self.lock {
+            for (name, value) in list {
+                b = b.lock_joint(name, *value);
+            }
+        }
         if let Some(Assignments(list)) = &self.armature {
             for (name, value) in list {
                 b = b.armature(name, *value);

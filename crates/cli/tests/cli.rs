@@ -335,3 +335,93 @@ fn armature_option_reaches_the_analysis_and_inspect() {
     assert_eq!(code, 2);
     assert!(err.contains("JOINT=VALUE"), "{err}");
 }
+
+#[test]
+fn inertia_of_several_frames_is_the_stacked_analysis() {
+    // Talos's two hands on a floating trunk: the free-flyer is the macro, the torso and
+    // both arms the mini (everything else locked), m = 12.
+    let urdf = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/talos.urdf"
+    ))
+    .unwrap();
+    let lock: Vec<String> = urdf
+        .split("<joint name=\"")
+        .skip(1)
+        .filter_map(|s| {
+            let (name, rest) = s.split_once('"')?;
+            let moving = ["revolute", "continuous", "prismatic"]
+                .iter()
+                .any(|t| rest.trim_start().starts_with(&format!("type=\"{t}\"")));
+            (moving && !name.starts_with("arm_") && !name.starts_with("torso_"))
+                .then(|| format!("{name}=0"))
+        })
+        .collect();
+    assert!(lock.len() > 20);
+    let lock = lock.join(",");
+    let (code, out, err) = opspace(&[
+        "inertia",
+        "robots/talos.urdf",
+        "--floating-base",
+        "--lock",
+        &lock,
+        "--frame",
+        "gripper_left_base_link,gripper_right_base_link",
+        "--split",
+        "torso_1_joint",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        (v["m"].as_u64(), v["n_macro"].as_u64(), v["n_mini"].as_u64()),
+        (Some(12), Some(6), Some(16))
+    );
+    let ratios = v["ratios"].as_array().unwrap();
+    let bounds = v["lower_bounds"].as_array().unwrap();
+    assert_eq!(ratios.len(), 12);
+    for (r, b) in ratios.iter().zip(bounds) {
+        let (r, b) = (r.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!(r <= 1.0 + 1e-9 && r >= b - 1e-9, "{r} vs {b}");
+    }
+    assert!(v["eq5_residual"].as_f64().unwrap() < 1e-9);
+    // Samples, and the assumptions' errors name the joint at fault.
+    let (code, out, _) = opspace(&[
+        "inertia",
+        "robots/talos.urdf",
+        "--floating-base",
+        "--lock",
+        &lock,
+        "--frame",
+        "gripper_left_base_link,gripper_right_base_link",
+        "--split",
+        "torso_1_joint",
+        "--samples",
+        "50",
+    ]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("m = 12") && out.contains("Eq. 5 residual"),
+        "{out}"
+    );
+    let (code, _, err) = opspace(&[
+        "inertia",
+        "robots/talos.urdf",
+        "--floating-base",
+        "--frame",
+        "gripper_left_base_link,gripper_right_base_link",
+        "--split",
+        "torso_1_joint",
+    ]);
+    assert_ne!(code, 0);
+    assert!(err.contains("neither a macro joint"), "{err}");
+    let (code, _, err) = opspace(&[
+        "inertia",
+        "robots/talos.urdf",
+        "--frame",
+        "a,,b",
+        "--split",
+        "torso_1_joint",
+    ]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use opspace::control::{MacroMini, MacroMiniAnalysis, Split, Task};
+use opspace::control::{MacroMini, MacroMiniAnalysis, Split, StackedMacroMini, Task};
 use opspace::nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
 use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::{Data, Model};
@@ -22,7 +22,8 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 pub struct Args {
     /// The URDF file.
     pub urdf: PathBuf,
-    /// The operational point's frame (a link name).
+    /// The operational point's frame (a link name); several, comma-separated, for the
+    /// stacked analysis of all of them at once (e.g. both hands: m = 12).
     #[arg(long)]
     pub frame: String,
     /// The first joint of the mini-manipulator.
@@ -108,6 +109,9 @@ fn effective_masses(mm: &MacroMini, a: &MacroMiniAnalysis) -> CliResult<Vec<(Str
 /// Runs `inertia`.
 pub fn run(args: Args) -> CliResult {
     let model = robots::load_with(&args.urdf, &args.model)?;
+    if args.frame.contains(',') {
+        return stacked(&args, &model);
+    }
     let point = model.op_point(&args.frame, [0.0; 3])?;
     let task = if args.position_only {
         Task::position(point)
@@ -231,4 +235,116 @@ fn single(
         ))?;
     }
     Ok(())
+}
+
+/// The stacked analysis of several frames (`--frame a,b,…`): Eq. 5 and Theorem 1 for the
+/// stacked task, at one configuration or over `--samples`.
+fn stacked(args: &Args, model: &Model) -> CliResult {
+    let frames: Vec<&str> = args.frame.split(',').map(str::trim).collect();
+    if frames.iter().any(|f| f.is_empty()) {
+        return Err(CliError::Usage(format!(
+            "--frame '{}': an empty frame name",
+            args.frame
+        )));
+    }
+    let tasks = frames
+        .iter()
+        .map(|f| {
+            let p = model.op_point(f, [0.0; 3])?;
+            Ok(if args.position_only {
+                Task::position(p)
+            } else {
+                Task::pose(p)
+            })
+        })
+        .collect::<CliResult<Vec<Task>>>()?;
+    let mut mm = StackedMacroMini::new(model, &tasks, Split::Joint(args.split.clone()))?;
+    let mut data = Data::new(model);
+    let mut out = Out::stdout();
+    let (n_macro, n_mini, m) = (mm.n_macro(), mm.n_mini(), mm.dim());
+    let head = format!(
+        "stacked macro/mini '{}' at {} frames {:?}, split at '{}': n_M = {n_macro}, n_m = {n_mini}, m = {m}",
+        model.name(),
+        frames.len(),
+        frames,
+        args.split
+    );
+    if let Some(count) = args.samples {
+        if count == 0 || count > MAX_SAMPLES {
+            return Err(CliError::Usage(format!(
+                "--samples must be between 1 and {MAX_SAMPLES}, got {count}"
+            )));
+        }
+        let mut rng = SmallRng::seed_from_u64(args.seed);
+        let (mut lo, mut hi) = (vec![f64::INFINITY; m], vec![f64::NEG_INFINITY; m]);
+        let (mut margin, mut eq5, mut singular) = (f64::INFINITY, 0.0f64, 0usize);
+        for _ in 0..count {
+            let q = model.random_configuration(&mut rng);
+            match mm.analyze(model, &mut data, &q) {
+                Ok(a) => {
+                    for k in 0..m {
+                        lo[k] = lo[k].min(a.ratios[k]);
+                        hi[k] = hi[k].max(a.ratios[k]);
+                        margin = margin.min(a.ratios[k] - a.lower_bounds[k]);
+                    }
+                    eq5 = eq5.max(a.eq5_residual);
+                }
+                Err(opspace::Error::Singular { .. }) => singular += 1,
+                Err(e) => return Err(e.into()),
+            }
+        }
+        if args.json {
+            return out.json(&json!({
+                "robot": model.name(), "frames": frames, "split": args.split,
+                "n_macro": n_macro, "n_mini": n_mini, "m": m, "samples": count,
+                "singular_samples": singular, "seed": args.seed,
+                "min_ratio": lo, "max_ratio": hi, "min_margin": margin, "max_eq5_residual": eq5,
+            }));
+        }
+        out.line(format!(
+            "{head}; {count} samples (seed {}), {singular} singular",
+            args.seed
+        ))?;
+        out.line("  k    min ratio   max ratio")?;
+        for k in 0..m {
+            out.line(format!("  {:<4} {:.5}     {:.5}", k + 1, lo[k], hi[k]))?;
+        }
+        out.line(format!(
+            "smallest margin above Theorem 1's bound {margin:.3e}; Eq. 5 residual ≤ {eq5:.1e}"
+        ))?;
+        return out.finish();
+    }
+    let q = match &args.q {
+        Some(text) => parse_q(text, model.nq())?,
+        None => model.mid_range(),
+    };
+    let a = mm.analyze(model, &mut data, &q)?;
+    if args.json {
+        return out.json(&json!({
+            "robot": model.name(), "frames": frames, "split": args.split,
+            "n_macro": n_macro, "n_mini": n_mini, "m": m, "q": q,
+            "lambda_o": rows(&a.lambda_o), "lambda_m": rows(&a.lambda_m),
+            "eig_o": a.eig_o, "eig_m": a.eig_m, "ratios": a.ratios,
+            "lower_bounds": a.lower_bounds, "lambda_bar_c_norm": a.lambda_bar_c_norm,
+            "eq5_residual": a.eq5_residual, "a22_residual": a.a22_residual,
+        }));
+    }
+    out.line(head)?;
+    out.line(format!("q = {q:.4?}"))?;
+    out.line("  k    λ_k(Λ_O)     λ_k(Λ_m)      ratio    Theorem 1 lower bound")?;
+    for k in 0..m {
+        out.line(format!(
+            "  {:<4} {:<12.6} {:<13.6} {:<8.5} {:.5}",
+            k + 1,
+            a.eig_o[k],
+            a.eig_m[k],
+            a.ratios[k],
+            a.lower_bounds[k]
+        ))?;
+    }
+    out.line(format!(
+        "‖Λ̄_C‖ = {:.4e}; Eq. 5 residual {:.1e}; A₂₂ − A_m {:.1e}",
+        a.lambda_bar_c_norm, a.eq5_residual, a.a22_residual
+    ))?;
+    out.finish()
 }

@@ -11,6 +11,7 @@ pub mod priority;
 pub mod quantities;
 pub mod sampling;
 pub mod stacked;
+pub mod stacked_macro_mini;
 pub mod task;
 
 pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
@@ -20,4 +21,5 @@ pub use priority::PriorityController;
 pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
 pub use sampling::{RatioStatistics, Theorem1Statistics};
 pub use stacked::StackedOpSpace;
+pub use stacked_macro_mini::{StackedMacroMini, StackedMacroMiniAnalysis};
 pub use task::{Regularization, Task};
