@@ -33,6 +33,7 @@ from ._native import (
     scenario_prismatic_sweep,
     scenario_priority,
     scenario_mobile,
+    stacked_macro_mini,
 )
 
 __all__ = [
@@ -54,6 +55,7 @@ __all__ = [
     "scenario_prismatic_sweep",
     "scenario_priority",
     "scenario_mobile",
+    "stacked_macro_mini",
     "types",
 ]
 __version__ = "0.1.0"

@@ -33,6 +33,7 @@ __all__ = [
     "scenario_prismatic_sweep",
     "scenario_priority",
     "scenario_mobile",
+    "stacked_macro_mini",
     "AssumptionError",
     "DimensionError",
     "Error",
@@ -593,6 +594,16 @@ def scenario_mobile(
     against the arm alone and the base pushed with the arm locked, without and with
     `macro_armature` (kg, kg·m²) on every macro axis; Theorem 1's ratios of the pose task.
     `q` of length `nq` (default: the mid-range configuration).
+    """
+def stacked_macro_mini(
+    model: Model, q: _ArrayLike, frames: Sequence[str], split: str, position_only: bool = False
+) -> dict[str, Any]:
+    """The macro/mini analysis of several operational points at once (the tasks stacked:
+    `m = Σ mᵢ`, each a pose, or a position with `position_only`) under one split whose
+    mini carries every frame: a dict with `lambda_o`, `lambda_m` (mini base axes),
+    `lambda_m_world`, `omega`, `lambda_bar_c`, `eig_o`, `eig_m`, `ratios`,
+    `lower_bounds` (Theorem 1, largest eigenvalue first), `lambda_bar_c_norm`,
+    `eq5_residual`, `a22_residual`. `q` has length `nq`.
     """
 def scenario_priority(
     model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3

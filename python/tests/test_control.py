@@ -118,3 +118,25 @@ def test_testbed_simulates_a_free_flyer() -> None:
     assert np.max(np.abs(tb.qd / 1e-5 - qdd)) < 1e-8 * np.max(np.abs(qdd))
     with pytest.raises(ValueError, match="'q'"):
         tb.set_state(np.zeros(model.nv), np.zeros(model.nv))
+
+
+def test_stacked_macro_mini_from_python() -> None:
+    """Both hands of Talos on a floating trunk (legs, head and grippers locked): Eq. 5 and
+    Theorem 1 for the stacked task (m = 12); one frame equals MacroMini."""
+    full = opspace.Model.from_urdf(ROBOTS / "talos.urdf")
+    lock = [j for j in full.joint_names if not j.startswith(("arm_", "torso_"))]
+    model = opspace.Model.from_urdf(ROBOTS / "talos.urdf", floating_base=True, locked_joints=lock)
+    hands = ["gripper_left_base_link", "gripper_right_base_link"]
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = model.integrate(model.mid_range(), rng.normal(size=model.nv))
+        r = opspace.stacked_macro_mini(model, q, hands, "torso_1_joint")
+        assert r["lambda_o"].shape == (12, 12) and r["eq5_residual"] < 1e-9
+        assert np.all(r["ratios"] <= 1 + 1e-9) and np.all(r["ratios"] >= r["lower_bounds"] - 1e-9)
+    nine = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    q = nine.mid_range()
+    one = opspace.MacroMini(nine, "tool", "mini_joint1").analyze(q)
+    st = opspace.stacked_macro_mini(nine, q, ["tool"], "mini_joint1")
+    np.testing.assert_allclose(st["ratios"], one.ratios, rtol=1e-9)
+    with pytest.raises(opspace.AssumptionError, match="m = 12"):
+        opspace.stacked_macro_mini(nine, q, ["tool", "tool"], "mini_joint1")

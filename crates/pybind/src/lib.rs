@@ -43,6 +43,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<macro_mini::PyMacroMini>()?;
     m.add_class::<macro_mini::PyMacroMiniResult>()?;
     m.add_function(wrap_pyfunction!(macro_mini::_macro_mini_result, m)?)?;
+    m.add_function(wrap_pyfunction!(macro_mini::stacked_macro_mini, m)?)?;
     m.add_class::<controller::PyController>()?;
     m.add_function(wrap_pyfunction!(controller::_controller, m)?)?;
     m.add_class::<priority::PyPriorityController>()?;

@@ -1,7 +1,7 @@
 //! `opspace.MacroMini` and its result `opspace.MacroMiniResult` (paper §3).
 
 use numpy::{PyArray1, PyArray2};
-use opspace::control::{MacroMini, MacroMiniAnalysis, Split};
+use opspace::control::{MacroMini, MacroMiniAnalysis, Split, StackedMacroMini};
 use opspace::nalgebra::Vector3;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::Data;
@@ -274,4 +274,48 @@ impl PyMacroMini {
             Ok(d)
         })
     }
+}
+
+/// The macro/mini analysis of several operational points at once (the tasks stacked:
+/// `m = Σ mᵢ`, each a pose, or a position with `position_only`) under one split whose
+/// mini carries every frame: a dict with `lambda_o`, `lambda_m` (mini base axes),
+/// `lambda_m_world`, `omega`, `lambda_bar_c`, `eig_o`, `eig_m`, `ratios`,
+/// `lower_bounds` (Theorem 1, largest eigenvalue first), `lambda_bar_c_norm`,
+/// `eq5_residual`, `a22_residual`. `q` has length `nq`.
+#[pyfunction]
+#[pyo3(signature = (model, q, frames, split, position_only=false))]
+pub fn stacked_macro_mini<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    q: &Bound<'py, PyAny>,
+    frames: Vec<String>,
+    split: &str,
+    position_only: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    crate::errors::guard(|| {
+        let m = &*model.model;
+        let q = vec1(q, "q", m.nq())?;
+        let tasks = frames
+            .iter()
+            .map(|f| Ok(task(point(m, f, None)?, position_only)))
+            .collect::<PyResult<Vec<_>>>()?;
+        let mut mm =
+            StackedMacroMini::new(m, &tasks, Split::Joint(split.to_string())).map_err(map_err)?;
+        let mut data = Data::new(m);
+        let a = mm.analyze(m, &mut data, &q).map_err(map_err)?;
+        let d = PyDict::new(py);
+        d.set_item("lambda_o", to_np2(py, &a.lambda_o))?;
+        d.set_item("lambda_m", to_np2(py, &a.lambda_m))?;
+        d.set_item("lambda_m_world", to_np2(py, &a.lambda_m_world))?;
+        d.set_item("omega", to_np2(py, &a.omega))?;
+        d.set_item("lambda_bar_c", to_np2(py, &a.lambda_bar_c))?;
+        d.set_item("eig_o", to_np1(py, &a.eig_o))?;
+        d.set_item("eig_m", to_np1(py, &a.eig_m))?;
+        d.set_item("ratios", to_np1(py, &a.ratios))?;
+        d.set_item("lower_bounds", to_np1(py, &a.lower_bounds))?;
+        d.set_item("lambda_bar_c_norm", a.lambda_bar_c_norm)?;
+        d.set_item("eq5_residual", a.eq5_residual)?;
+        d.set_item("a22_residual", a.a22_residual)?;
+        Ok(d)
+    })
 }
