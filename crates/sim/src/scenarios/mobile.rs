@@ -1,7 +1,7 @@
 //! Scenario 6 — a mobile manipulator (paper §3 on the systems people build): the
 //! bundled Panda on a planar base and a lifting torso (`robots/mobile_panda.urdf`). A
 //! known force pushes the tool from rest for one rapier step, as in
-//! [`effective_mass`](super::effective_mass); the measured effective mass is set against
+//! [`effective_mass`]; the measured effective mass is set against
 //! the arm alone (the mini, its base held) and against the base and torso pushed with
 //! the arm locked rigid (the macro carrying the mini) — and all of it again with a heavy
 //! armature on the macro's axes (geared wheels and a geared lift): the macro carrying
