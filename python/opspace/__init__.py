@@ -22,6 +22,7 @@ from ._native import (
     MacroMini,
     MacroMiniResult,
     Model,
+    OperationalSpaceResult,
     PriorityController,
     SingularError,
     Testbed,
@@ -44,6 +45,7 @@ __all__ = [
     "MacroMini",
     "MacroMiniResult",
     "Model",
+    "OperationalSpaceResult",
     "PriorityController",
     "SingularError",
     "Testbed",
@@ -59,3 +61,8 @@ __all__ = [
     "types",
 ]
 __version__ = "0.1.0"
+
+import collections.abc as _abc
+
+# `Model.operational_space` returns a read-only mapping whose arrays are made on access.
+_abc.Mapping.register(OperationalSpaceResult)

@@ -1,7 +1,7 @@
 """Type stubs of the native module (kept by hand, checked by mypy.stubtest)."""
 
 from os import PathLike
-from typing import Any, Mapping, Sequence, Union
+from typing import Any, Iterator, Mapping, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -40,6 +40,7 @@ __all__ = [
     "MacroMini",
     "MacroMiniResult",
     "Model",
+    "OperationalSpaceResult",
     "SingularError",
     "UnknownNameError",
     "UrdfError",
@@ -47,6 +48,7 @@ __all__ = [
     "_internal_panic_for_tests",
     "_macro_mini_result",
     "_model_from_recipe",
+    "_operational_space_result",
     "_priority_controller",
 ]
 
@@ -271,7 +273,7 @@ class Model:
         position_only: bool = False,
         offset: _ArrayLike | None = None,
         regularization: Regularization | None = None,
-    ) -> OperationalSpace:
+    ) -> OperationalSpaceResult:
         """Every operational-space quantity at `frame` in one call: a dict of arrays
         `A, J, Lambda, Jbar, NT, b, g, jdot_qdot, mu, p` (paper Eq. 6–12: `Λ`, the
         dynamically consistent inverse `J̄ = A⁻¹JᵀΛ`, `Nᵀ = I − JᵀJ̄ᵀ`, `μ = J̄ᵀb − ΛJ̇q̇`,
@@ -339,6 +341,62 @@ class Model:
         """The `operational_space` dict for each row of `qs`, `vs` (N, dof): the same keys,
         each array with a leading N axis.
         """
+
+@final
+class OperationalSpaceResult:
+    """The operational-space quantities at one state (paper Eq. 6–12): `A, J, Lambda, Jbar,
+    NT, b, g, jdot_qdot, mu, p`, as `r["Lambda"]` or `r.Lambda`. A read-only mapping
+    (`dict(r)`, `r.keys()`, `**r` work); each access returns a new array (copy it once
+    if you read a quantity in a loop). Pickles.
+    """
+    def __getitem__(self, key: str, /) -> _F64: ...
+    def __len__(self) -> int: ...
+    def __contains__(self, key: object, /) -> bool: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def keys(self) -> list[str]:
+        """The keys, in order."""
+    def values(self) -> list[_F64]:
+        """The arrays, in key order."""
+    def items(self) -> list[tuple[str, _F64]]:
+        """`(key, array)` pairs, in key order."""
+    def get(self, key: str, default: Any = None) -> Any:
+        """The array of `key`, or `default` when there is no such key."""
+    def to_dict(self) -> dict[str, _F64]:
+        """A plain dict of new arrays."""
+    @property
+    def A(self) -> _F64:
+        """Joint-space kinetic energy matrix (n, n)."""
+    @property
+    def J(self) -> _F64:
+        """Task Jacobian (m, n)."""
+    @property
+    def Lambda(self) -> _F64:
+        """Λ = (J A⁻¹ Jᵀ)⁻¹ (m, m)."""
+    @property
+    def Jbar(self) -> _F64:
+        """J̄ = A⁻¹ Jᵀ Λ (n, m)."""
+    @property
+    def NT(self) -> _F64:
+        """Nᵀ = I − Jᵀ J̄ᵀ (n, n)."""
+    @property
+    def b(self) -> _F64:
+        """Coriolis and centrifugal torques (n,)."""
+    @property
+    def g(self) -> _F64:
+        """Gravity torques (n,)."""
+    @property
+    def jdot_qdot(self) -> _F64:
+        """J̇q̇ (m,)."""
+    @property
+    def mu(self) -> _F64:
+        """μ = J̄ᵀ b − Λ J̇q̇ (m,)."""
+    @property
+    def p(self) -> _F64:
+        """p = J̄ᵀ g (m,)."""
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+def _operational_space_result(n: int, m: int, buf: Sequence[float]) -> OperationalSpaceResult:
+    """Rebuilds an `OperationalSpaceResult` from its pickle."""
 
 @final
 class MacroMiniResult:

@@ -69,6 +69,42 @@ def test_operational_space_set(rng) -> None:
     assert 0 < pushed <= moving
 
 
+def test_operational_space_result_is_a_mapping_with_attributes(rng) -> None:
+    """The set is a read-only mapping (arrays made on access, a new array each time),
+    with the same arrays as attributes, as a dict and after pickling."""
+    import collections.abc
+    import pickle
+
+    m = nine()
+    q, v = m.mid_range(), rng.normal(size=9) * 0.3
+    r = m.operational_space(q, v, "tool")
+    keys = ["A", "J", "Lambda", "Jbar", "NT", "b", "g", "jdot_qdot", "mu", "p"]
+    assert isinstance(r, collections.abc.Mapping) and list(r) == keys == r.keys() and len(r) == 10
+    assert "Lambda" in r and "nope" not in r and 3 not in r
+    shapes = {"A": (9, 9), "J": (6, 9), "Lambda": (6, 6), "Jbar": (9, 6), "NT": (9, 9), "b": (9,), "g": (9,)}
+    d = dict(r)
+    back = pickle.loads(pickle.dumps(r))
+    for k in keys:
+        assert np.array_equal(getattr(r, k), r[k]) and np.array_equal(d[k], r[k])
+        assert np.array_equal(back[k], r[k]) and np.array_equal(r.to_dict()[k], r[k])
+        assert r[k] is not r[k]  # a new array each access
+        if k in shapes:
+            assert r[k].shape == shapes[k], k
+    assert [k for k, _ in r.items()] == keys and len(r.values()) == 10
+    assert r.get("nope") is None and r.get("nope", 5) == 5
+    with pytest.raises(KeyError, match="nope"):
+        r["nope"]
+    # Writing into an array does not change the result.
+    a = r["A"]
+    a[:] = 0
+    assert np.array_equal(r["A"], d["A"])
+    with pytest.raises(ValueError, match="numbers"):
+        opspace._native._operational_space_result(9, 6, [0.0] * 3)
+    # The stacked set is the same kind of object.
+    s = m.operational_space(q, v, ["tool", "mini_link3"], position_only=True)
+    assert s["Lambda"].shape == (6, 6) and s.J.shape == (6, 9)
+
+
 def test_macro_mini_theorem_1(rng) -> None:
     m = nine()
     mm = opspace.MacroMini(m, frame="tool", split="mini_joint1")

@@ -28,6 +28,7 @@ mod dynamics;
 mod errors;
 mod macro_mini;
 mod model;
+mod opset;
 mod opspace;
 mod pool;
 mod priority;
@@ -44,6 +45,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<macro_mini::PyMacroMiniResult>()?;
     m.add_function(wrap_pyfunction!(macro_mini::_macro_mini_result, m)?)?;
     m.add_function(wrap_pyfunction!(macro_mini::stacked_macro_mini, m)?)?;
+    m.add_class::<opset::PyOpSet>()?;
+    m.add_function(wrap_pyfunction!(opset::_operational_space_result, m)?)?;
     m.add_class::<controller::PyController>()?;
     m.add_function(wrap_pyfunction!(controller::_controller, m)?)?;
     m.add_class::<priority::PyPriorityController>()?;

@@ -9,11 +9,11 @@ use numpy::{PyArray1, PyArray2};
 use opspace::control::{InertiaBlock, OpSpace, Regularization, StackedOpSpace, Task};
 use opspace::{Data, Model, OpPoint};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
 use crate::convert::{point, regularization, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
+use crate::opset::PyOpSet;
 
 /// The key of a cached task: frame, position-only, the offset's bits.
 type TaskKey = (usize, bool, [u64; 3]);
@@ -140,23 +140,21 @@ pub fn stacked_points(
 }
 
 /// The `operational_space` dict of a computed stacked task.
-pub fn stacked_dict<'py>(
-    py: Python<'py>,
-    data: &Data,
-    os: &StackedOpSpace,
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("A", to_np2(py, data.mass_matrix()))?;
-    d.set_item("J", to_np2(py, os.jacobian()))?;
-    d.set_item("Lambda", to_np2(py, os.lambda()))?;
-    d.set_item("Jbar", to_np2(py, os.jbar()))?;
-    d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
-    d.set_item("b", to_np1(py, os.bias().as_slice()))?;
-    d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
-    d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot().as_slice()))?;
-    d.set_item("mu", to_np1(py, os.mu().as_slice()))?;
-    d.set_item("p", to_np1(py, os.p().as_slice()))?;
-    Ok(d)
+pub fn stacked_dict(data: &Data, os: &StackedOpSpace) -> PyOpSet {
+    PyOpSet::pack(
+        data.mass_matrix(),
+        os.jacobian(),
+        os.lambda(),
+        os.jbar(),
+        os.null_space_transpose(),
+        [
+            os.bias().as_slice(),
+            os.gravity().as_slice(),
+            os.jdot_qdot().as_slice(),
+            os.mu().as_slice(),
+            os.p().as_slice(),
+        ],
+    )
 }
 
 /// `Task::position` or `Task::pose` at `p`.
@@ -172,19 +170,21 @@ pub fn task(p: OpPoint, position_only: bool) -> Task {
 type Ellipsoid<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// The `operational_space` dict of a computed task.
-pub fn set_dict<'py>(py: Python<'py>, data: &Data, os: &OpSpace) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("A", to_np2(py, data.mass_matrix()))?;
-    d.set_item("J", to_np2(py, os.jacobian()))?;
-    d.set_item("Lambda", to_np2(py, &os.lambda()))?;
-    d.set_item("Jbar", to_np2(py, os.jbar()))?;
-    d.set_item("NT", to_np2(py, os.null_space_transpose()))?;
-    d.set_item("b", to_np1(py, os.bias().as_slice()))?;
-    d.set_item("g", to_np1(py, os.gravity().as_slice()))?;
-    d.set_item("jdot_qdot", to_np1(py, os.jdot_qdot()))?;
-    d.set_item("mu", to_np1(py, os.mu()))?;
-    d.set_item("p", to_np1(py, os.p()))?;
-    Ok(d)
+pub fn set_dict(data: &Data, os: &OpSpace) -> PyOpSet {
+    PyOpSet::pack(
+        data.mass_matrix(),
+        os.jacobian(),
+        &os.lambda(),
+        os.jbar(),
+        os.null_space_transpose(),
+        [
+            os.bias().as_slice(),
+            os.gravity().as_slice(),
+            os.jdot_qdot(),
+            os.mu(),
+            os.p(),
+        ],
+    )
 }
 
 #[pymethods]
@@ -239,14 +239,13 @@ impl PyModel {
     #[pyo3(signature = (q, v, frame, position_only=false, offset=None, regularization=None))]
     fn operational_space<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
         frame: &Bound<'py, PyAny>,
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<PyOpSet> {
         crate::errors::guard(|| {
             let n = self.model.dof();
             let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
@@ -261,7 +260,7 @@ impl PyModel {
                         .get_stacked(&self.model, &points, position_only, reg)?;
                     os.compute(&self.model, &mut ws.data, &q, &v)
                         .map_err(map_err)?;
-                    return stacked_dict(py, &ws.data, os);
+                    return Ok(stacked_dict(&ws.data, os));
                 }
             };
             let p = point(&self.model, &frame, offset)?;
@@ -269,7 +268,7 @@ impl PyModel {
             let os = ws.tasks.get(&self.model, p, position_only, reg)?;
             os.compute(&self.model, &mut ws.data, &q, &v)
                 .map_err(map_err)?;
-            set_dict(py, &ws.data, os)
+            Ok(set_dict(&ws.data, os))
         })
     }
 
