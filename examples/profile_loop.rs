@@ -30,7 +30,10 @@ fn main() {
     let mut j = DMatrix::zeros(6, n);
     let mut os =
         opspace::control::OpSpace::new(&model, opspace::control::Task::pose(point)).unwrap();
-    let iters = 2_000_000;
+    let iters: usize = std::env::var("ITERS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2_000_000);
     let t = std::time::Instant::now();
     for i in 0..iters {
         q[i % n] += if i % 2 == 0 { 1e-7 } else { -1e-7 };

@@ -122,25 +122,34 @@ pub(crate) fn joint_transform(
 /// `Σⱼ (v_k − vⱼ) × Sⱼq̇ⱼ`, makes the chain the joint (Featherstone 2008, §4.4: `cJ = 0`
 /// for a joint whose motion subspace is constant in its child frame, as Pinocchio's
 /// free-flyer and planar joints).
-#[inline]
+///
+/// The test is inlined at every call site and the sum kept out of line: one-axis
+/// bodies, the common case, pay a load and a branch, not a call.
+#[inline(always)]
 pub(crate) fn multi_axis_correction(
     model: &Model,
     data: &Data,
     k: usize,
     v: &[f64],
 ) -> Option<Motion> {
-    let (kind, pos) = model.bodies[k].multi?;
-    if pos as usize + 1 != kind.nv() {
-        return None;
+    match model.bodies[k].multi {
+        Some((kind, pos)) if pos as usize + 1 == kind.nv() => {
+            Some(multi_axis_sum(data, k - pos as usize, k, v))
+        }
+        _ => None,
     }
-    let start = k - pos as usize;
+}
+
+#[cold]
+#[inline(never)]
+fn multi_axis_sum(data: &Data, start: usize, k: usize, v: &[f64]) -> Motion {
     let vk = data.v[k];
     let mut c = Motion::zero();
     for j in start..k {
         let dv = vk.add(&data.v[j].scale(-1.0));
         c = c.add(&dv.cross_motion(&data.s[j].scale(v[j])));
     }
-    Some(c)
+    c
 }
 
 /// Forward kinematics of the support chain of body `body` only (root first): what a
