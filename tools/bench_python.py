@@ -58,6 +58,9 @@ def main() -> None:
         ("mass_matrix", lambda q: m.mass_matrix(q), lambda q: pin.crba(pm, pd, q)),
         ("jacobian", lambda q: m.jacobian(q, FRAME), lambda q: pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)),
         ("operational-space set (A, J, Λ, J̄, Nᵀ, b, …)", lambda p: m.operational_space(p[0], p[1], FRAME), lambda p: pin_set(p[0], p[1])),
+        # The same with every array read (the result makes its arrays on access).
+        ("operational-space set, all ten arrays read", lambda p: m.operational_space(p[0], p[1], FRAME).values(),
+         lambda p: pin_set(p[0], p[1])),
     ]:
         data = pairs if "set" in label else list(qs)
         t_ours, t_pin = per_call(ours, data), per_call(theirs, data)

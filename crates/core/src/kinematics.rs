@@ -21,8 +21,11 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
 
 /// Pose and motion subspace of body `k` from its parent's, which must be current; `q`
 /// is the whole configuration.
+///
+/// `ONE_AXIS`: the model has one-axis joints only (`nq = nv`, `q_index(k) = k`), so the
+/// multi-axis branch and the coordinate index are compiled out of the common case.
 #[inline(always)]
-fn body_pose(
+fn body_pose<const ONE_AXIS: bool>(
     model: &Model,
     k: usize,
     q: &[f64],
@@ -40,7 +43,7 @@ fn body_pose(
             (m, pp + rp * b.tree_pos)
         }
     };
-    if let Some((kind, pos)) = b.multi {
+    if let (false, Some((kind, pos))) = (ONE_AXIS, b.multi) {
         // A multi-axis joint: its first axis body takes the whole joint transform, the
         // others sit at the same pose; each moves along (or about) one of its axes.
         let (rot, p) = if pos == 0 {
@@ -62,7 +65,7 @@ fn body_pose(
         };
         return (rot, p, s);
     }
-    let q = q[b.q_index];
+    let q = if ONE_AXIS { q[k] } else { q[b.q_index] };
     let axis: Vector3<f64> = m.column(2).into();
     if b.prismatic {
         let p = p0 + axis * q;
@@ -158,7 +161,7 @@ fn multi_axis_sum(data: &Data, start: usize, k: usize, v: &[f64]) -> Motion {
 pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     let mut prev: Option<(Matrix3<f64>, Vector3<f64>)> = None;
     for &k in &model.supports()[body] {
-        let (rot, pos, s) = body_pose(model, k, q, prev.as_ref().map(|(r, p)| (r, p)));
+        let (rot, pos, s) = body_pose::<false>(model, k, q, prev.as_ref().map(|(r, p)| (r, p)));
         data.rot[k] = rot;
         data.pos[k] = pos;
         data.s[k] = s;
@@ -168,6 +171,15 @@ pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], bo
 
 #[inline]
 pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    if model.nq == model.bodies.len() {
+        fk_impl::<true>(model, data, q)
+    } else {
+        fk_impl::<false>(model, data, q)
+    }
+}
+
+#[inline(always)]
+fn fk_impl<const ONE_AXIS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
     // The previous body's pose is kept in registers: in a chain it is the parent, and
     // reading it back from memory right after writing it stalls store forwarding.
     let mut prev_rot = Matrix3::identity();
@@ -175,12 +187,12 @@ pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     for k in 0..model.bodies.len() {
         let p = model.bodies[k].parent;
         let (rot, pos, s) = if p == NO_PARENT {
-            body_pose(model, k, q, None)
+            body_pose::<ONE_AXIS>(model, k, q, None)
         } else if p + 1 == k {
-            body_pose(model, k, q, Some((&prev_rot, &prev_pos)))
+            body_pose::<ONE_AXIS>(model, k, q, Some((&prev_rot, &prev_pos)))
         } else {
             let (rp, pp) = (data.rot[p], data.pos[p]);
-            body_pose(model, k, q, Some((&rp, &pp)))
+            body_pose::<ONE_AXIS>(model, k, q, Some((&rp, &pp)))
         };
         data.rot[k] = rot;
         data.pos[k] = pos;

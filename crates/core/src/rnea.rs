@@ -18,6 +18,23 @@ pub(crate) fn rnea_sweep(
     a: Option<&[f64]>,
     with_gravity: bool,
 ) {
+    // One-axis joints only (the common case) compile without the multi-axis
+    // velocity-product correction.
+    if model.nq == model.bodies.len() {
+        rnea_sweep_impl::<true>(model, data, v, a, with_gravity)
+    } else {
+        rnea_sweep_impl::<false>(model, data, v, a, with_gravity)
+    }
+}
+
+#[inline(always)]
+fn rnea_sweep_impl<const ONE_AXIS: bool>(
+    model: &Model,
+    data: &mut Data,
+    v: Option<&[f64]>,
+    a: Option<&[f64]>,
+    with_gravity: bool,
+) {
     let base_acc = Motion {
         w: nalgebra::Vector3::zeros(),
         v: if with_gravity {
@@ -42,7 +59,7 @@ pub(crate) fn rnea_sweep(
             None => (vp, ap),
         };
         data.v[k] = vel;
-        if let Some(v) = v {
+        if let (false, Some(v)) = (ONE_AXIS, v) {
             if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
                 acc = acc.add(&c);
             }
