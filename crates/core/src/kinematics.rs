@@ -159,9 +159,18 @@ fn multi_axis_sum(data: &Data, start: usize, k: usize, v: &[f64]) -> Motion {
 /// single operational point needs. Other bodies keep their previous poses.
 #[inline]
 pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], body: usize) {
+    if model.nq == model.bodies.len() {
+        fk_support_impl::<true>(model, data, q, body)
+    } else {
+        fk_support_impl::<false>(model, data, q, body)
+    }
+}
+
+#[inline(always)]
+fn fk_support_impl<const ONE_AXIS: bool>(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     let mut prev: Option<(Matrix3<f64>, Vector3<f64>)> = None;
     for &k in &model.supports()[body] {
-        let (rot, pos, s) = body_pose::<false>(model, k, q, prev.as_ref().map(|(r, p)| (r, p)));
+        let (rot, pos, s) = body_pose::<ONE_AXIS>(model, k, q, prev.as_ref().map(|(r, p)| (r, p)));
         data.rot[k] = rot;
         data.pos[k] = pos;
         data.s[k] = s;

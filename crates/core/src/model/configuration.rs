@@ -306,6 +306,10 @@ impl Model {
     /// likely a wrong layout than rounding.
     pub fn check_q(&self, q: &[f64]) -> crate::Result<()> {
         crate::error::check_vector("q", q, self.nq)?;
+        if self.nq == self.bodies.len() {
+            // One-axis joints only: no unit-norm blocks to check.
+            return Ok(());
+        }
         for (k, b) in self.bodies.iter().enumerate() {
             if let Some((kind, 0)) = b.multi {
                 let (at, len) = match kind {
