@@ -4,7 +4,7 @@
 //! column-major, NumPy row-major).
 
 use numpy::ndarray::Array2;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use opspace::control::Regularization;
 use opspace::nalgebra::{Dim, Matrix, Matrix3, RawStorage};
 use opspace::{Model, OpPoint, ReferenceFrame};
@@ -17,10 +17,15 @@ use crate::errors::{dim_err, map_err};
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
 pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
-        let r = a.readonly();
-        match r.as_slice() {
-            Ok(s) => s.to_vec(),
-            Err(_) => r.as_array().to_vec(),
+        if a.is_contiguous() {
+            // SAFETY: the slice is copied at once, with the GIL held and no Rust borrow
+            // of any array alive here, so nothing can write to it meanwhile. (This skips
+            // rust-numpy's borrow registry, a shared table lookup per argument.)
+            unsafe { a.as_slice() }
+                .map_err(|e| dim_err(format!("argument '{name}': {e}")))?
+                .to_vec()
+        } else {
+            a.readonly().as_array().to_vec()
         }
     } else {
         let np = x.py().import("numpy")?;
