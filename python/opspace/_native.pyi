@@ -467,6 +467,17 @@ class MacroMini:
         """n_m."""
     def analyze(self, q: _ArrayLike) -> MacroMiniResult:
         """Every quantity of §3 at `q`."""
+    def analyze_batch(
+        self, qs: _ArrayLike, directions: _ArrayLike | None = None, on_singular: str = "raise"
+    ) -> dict[str, Any]:
+        """The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
+        released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
+        `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
+        `singular` (N,) and, with `directions` (D, 3) world unit vectors,
+        `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
+        (kg). `on_singular="raise"` names the first singular row in a SingularError;
+        `"nan"` fills its row with NaN and marks it in `singular`.
+        """
     def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]:
         """After `analyze`: `(whole_moving, whole_pushed, mini_moving, mini_pushed)` effective
         masses along the world direction.

@@ -321,3 +321,44 @@ def test_a_panic_never_reaches_python_as_panic_exception() -> None:
 
     with pytest.raises(opspace.Error, match="internal error in opspace.*deliberate"):
         _native._internal_panic_for_tests()
+
+
+def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None:
+    """analyze_batch gives, row by row, what analyze and effective_masses give (bit for
+    bit), names a singular row or marks it, and refuses bad directions."""
+    m = nine()
+    mm = opspace.MacroMini(m, frame="tool", split="mini_joint1")
+    qs = np.array([random_q(m, rng) for _ in range(40)])
+    dirs = np.array([[1.0, 0, 0], [0, 2.0, 0], [0.3, -0.2, 0.9]])
+    r = mm.analyze_batch(qs, directions=dirs)
+    assert r["ratios"].shape == (40, 6) and r["effective_masses"].shape == (40, 3, 4)
+    assert not r["singular"].any()
+    for i in range(0, 40, 7):
+        one = mm.analyze(qs[i])
+        np.testing.assert_array_equal(r["ratios"][i], one.ratios)
+        np.testing.assert_array_equal(r["lower_bounds"][i], one.lower_bounds)
+        np.testing.assert_array_equal(r["eig_o"][i], one.eig_o)
+        assert r["eq5_residual"][i] == one.eq5_residual
+        for k, u in enumerate(dirs):
+            np.testing.assert_array_equal(r["effective_masses"][i, k], mm.effective_masses(u / np.linalg.norm(u)))
+    assert np.all(r["ratios"] <= 1 + 1e-9) and np.all(r["ratios"] >= r["lower_bounds"] - 1e-9)
+    with pytest.raises(ValueError, match="row 1 is the zero vector"):
+        mm.analyze_batch(qs[:2], directions=[[1, 0, 0], [0, 0, 0]])
+    with pytest.raises(ValueError, match="on_singular"):
+        mm.analyze_batch(qs[:2], on_singular="ignore")
+    bad = qs[:3].copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="row 1"):
+        mm.analyze_batch(bad)
+    # A singular row (the mini's wrist pitch at 0: its two roll axes aligned): raised
+    # with its row, or NaN and marked.
+    wrist = m.joint_names.index("mini_joint5")
+    qz = qs[:3].copy()
+    qz[1, wrist] = 0.0
+    with pytest.raises(opspace.SingularError):
+        mm.analyze(qz[1])
+    with pytest.raises(opspace.SingularError, match="row 1"):
+        mm.analyze_batch(qz)
+    r = mm.analyze_batch(qz, on_singular="nan")
+    assert list(r["singular"]) == [False, True, False] and np.isnan(r["ratios"][1]).all()
+    np.testing.assert_array_equal(r["ratios"][2], mm.analyze(qz[2]).ratios)

@@ -1,6 +1,6 @@
 //! `opspace.MacroMini` and its result `opspace.MacroMiniResult` (paper §3).
 
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use opspace::control::{MacroMini, MacroMiniAnalysis, Split, StackedMacroMini};
 use opspace::nalgebra::Vector3;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
@@ -8,7 +8,7 @@ use opspace::Data;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{point, to_np1, to_np2, vec1};
+use crate::convert::{mat2, point, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
 use crate::opspace::task;
@@ -216,6 +216,128 @@ impl PyMacroMini {
                 .analyze(&self.model.model, &mut self.data, &q)
                 .map_err(map_err)?;
             Ok(result(py, a))
+        })
+    }
+
+    /// The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
+    /// released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
+    /// `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
+    /// `singular` (N,) and, with `directions` (D, 3) world unit vectors,
+    /// `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
+    /// (kg). `on_singular="raise"` names the first singular row in a SingularError;
+    /// `"nan"` fills its row with NaN and marks it in `singular`.
+    #[pyo3(signature = (qs, directions=None, on_singular="raise"))]
+    fn analyze_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        directions: Option<&Bound<'py, PyAny>>,
+        on_singular: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        crate::errors::guard(|| {
+            let nan_rows = match on_singular {
+                "raise" => false,
+                "nan" => true,
+                other => {
+                    return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                        "on_singular must be 'raise' or 'nan', got '{other}'"
+                    )))
+                }
+            };
+            let model = &*self.model.model;
+            let qs = mat2(qs, "qs", model.nq())?;
+            let dirs: Vec<Vector3<f64>> = match directions {
+                None => Vec::new(),
+                Some(d) => {
+                    let d = mat2(d, "directions", 3)?;
+                    (0..d.nrows())
+                        .map(|i| {
+                            let u = Vector3::new(d[(i, 0)], d[(i, 1)], d[(i, 2)]);
+                            let norm = u.norm();
+                            if norm > 0.0 {
+                                Ok(u / norm)
+                            } else {
+                                Err(crate::errors::dim_err(format!(
+                                    "directions: row {i} is the zero vector"
+                                )))
+                            }
+                        })
+                        .collect::<PyResult<_>>()?
+                }
+            };
+            let (rows, m, nd) = (qs.nrows(), self.inner.dim(), dirs.len());
+            let width = 4 * m + 3 + 4 * nd;
+            let mut buf = vec![0.0; rows * width];
+            let inner = &self.inner;
+            let res: Result<(), (usize, opspace::Error)> = py.detach(|| {
+                crate::pool::install(|| {
+                    use rayon::prelude::*;
+                    buf.par_chunks_mut(width.max(1))
+                        .enumerate()
+                        .with_min_len(16)
+                        .try_for_each_init(
+                            || (inner.clone(), Data::new(model)),
+                            |(mm, data), (r, dst)| {
+                                let q = &qs.as_slice().expect("contiguous")
+                                    [r * model.nq()..(r + 1) * model.nq()];
+                                match mm.analyze(model, data, q) {
+                                    Ok(a) => {
+                                        dst[..m].copy_from_slice(&a.ratios);
+                                        dst[m..2 * m].copy_from_slice(&a.lower_bounds);
+                                        dst[2 * m..3 * m].copy_from_slice(&a.eig_o);
+                                        dst[3 * m..4 * m].copy_from_slice(&a.eig_m);
+                                        dst[4 * m] = a.eq5_residual;
+                                        dst[4 * m + 1] = a.lambda_bar_c_norm;
+                                        dst[4 * m + 2] = 0.0;
+                                        for (i, u) in dirs.iter().enumerate() {
+                                            let e = mm.effective_masses(u).map_err(|e| (r, e))?;
+                                            dst[4 * m + 3 + 4 * i..4 * m + 7 + 4 * i]
+                                                .copy_from_slice(&e);
+                                        }
+                                        Ok(())
+                                    }
+                                    Err(opspace::Error::Singular { .. }) if nan_rows => {
+                                        dst.fill(f64::NAN);
+                                        dst[4 * m + 2] = 1.0;
+                                        Ok(())
+                                    }
+                                    Err(e) => Err((r, e)),
+                                }
+                            },
+                        )
+                })
+            });
+            res.map_err(crate::errors::map_row_err)?;
+            let col = |start: usize, len: usize| -> Vec<f64> {
+                let mut v = Vec::with_capacity(rows * len);
+                for r in 0..rows {
+                    v.extend_from_slice(&buf[r * width + start..r * width + start + len]);
+                }
+                v
+            };
+            let arr2 = |start: usize, cols: usize| -> PyResult<Bound<'py, PyAny>> {
+                Ok(numpy::PyArray1::from_vec(py, col(start, cols))
+                    .reshape([rows, cols])?
+                    .into_any())
+            };
+            let d = PyDict::new(py);
+            d.set_item("ratios", arr2(0, m)?)?;
+            d.set_item("lower_bounds", arr2(m, m)?)?;
+            d.set_item("eig_o", arr2(2 * m, m)?)?;
+            d.set_item("eig_m", arr2(3 * m, m)?)?;
+            d.set_item("eq5_residual", numpy::PyArray1::from_vec(py, col(4 * m, 1)))?;
+            d.set_item(
+                "lambda_bar_c_norm",
+                numpy::PyArray1::from_vec(py, col(4 * m + 1, 1)),
+            )?;
+            let singular: Vec<bool> = col(4 * m + 2, 1).iter().map(|x| *x == 1.0).collect();
+            d.set_item("singular", numpy::PyArray1::from_vec(py, singular))?;
+            if nd > 0 {
+                let e =
+                    numpy::PyArray1::from_vec(py, col(4 * m + 3, 4 * nd)).reshape([rows, nd, 4])?;
+                d.set_item("effective_masses", e)?;
+            }
+            Ok(d)
         })
     }
 
