@@ -205,11 +205,14 @@ class Model:
         """`q ⊕ v·dt` (Pinocchio's `integrate(model, q, v·dt)`)."""
     def difference(self, q0: _ArrayLike, q1: _ArrayLike) -> _F64:
         """`q1 ⊖ q0`: the `v` with `q0 ⊕ v = q1` (shortest rotation for continuous joints)."""
-    def random_configuration(self, seed: int) -> _F64:
+    def random_configuration(self, seed: int, count: int | None = None) -> _F64:
         """A configuration drawn uniformly within the position limits (joints without limits,
         or with a range of 1000 or more, in [-π, π)), from a generator seeded by `seed`:
         the same seed gives the same configuration, here and in Rust
         (`Model::random_configuration` with `SmallRng::seed_from_u64(seed)`).
+
+        With `count`, `count` configurations drawn in turn from that one generator, as an
+        array (count, nq) (row 0 is the configuration without `count`).
         """
     def __copy__(self) -> Model: ...
     def __deepcopy__(self, memo: Any) -> Model: ...

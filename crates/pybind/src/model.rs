@@ -334,9 +334,33 @@ impl PyModel {
     /// or with a range of 1000 or more, in [-π, π)), from a generator seeded by `seed`:
     /// the same seed gives the same configuration, here and in Rust
     /// (`Model::random_configuration` with `SmallRng::seed_from_u64(seed)`).
-    fn random_configuration<'py>(&self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray1<f64>> {
+    ///
+    /// With `count`, `count` configurations drawn in turn from that one generator, as an
+    /// array (count, nq) (row 0 is the configuration without `count`).
+    #[pyo3(signature = (seed, count=None))]
+    fn random_configuration<'py>(
+        &self,
+        py: Python<'py>,
+        seed: u64,
+        count: Option<usize>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let mut rng = SmallRng::seed_from_u64(seed);
-        to_np1(py, &self.model.random_configuration(&mut rng))
+        let Some(count) = count else {
+            return Ok(to_np1(py, &self.model.random_configuration(&mut rng)).into_any());
+        };
+        const MAX: usize = 100_000_000;
+        if count > MAX || count.saturating_mul(self.model.nq()) > 1 << 31 {
+            return Err(crate::errors::dim_err(format!(
+                "count {count} is more than a batch may hold"
+            )));
+        }
+        let nq = self.model.nq();
+        let mut buf = Vec::with_capacity(count * nq);
+        for _ in 0..count {
+            buf.extend_from_slice(&self.model.random_configuration(&mut rng));
+        }
+        use numpy::PyArrayMethods;
+        Ok(PyArray1::from_vec(py, buf).reshape([count, nq])?.into_any())
     }
 
     /// Index of a joint in the coordinate vector.
