@@ -22,7 +22,8 @@ or any parameters a function ``build(params) -> Model`` of the user's turns into
 ``itertools.product`` order) and ``designs`` an explicit list of parameter dicts.
 
 Each design is analyzed at ``samples`` configurations drawn within the limits from a
-generator seeded by ``(seed, design index)`` — or at the given ``configurations`` — by
+generator seeded by ``seed`` — the same configurations for every design, so that what
+differs between designs' rows is the design — or at the given ``configurations`` — by
 :meth:`opspace.MacroMini.analyze_batch` (Rust, all cores). The executors —
 ``"inprocess"`` (the default), ``"process"`` (a ``concurrent.futures`` process pool;
 models travel by pickling) and ``"ray"`` (tasks on a Ray cluster: ``ray_address`` or a
@@ -51,9 +52,9 @@ from typing import Any
 
 import numpy as np
 
-from ._native import MacroMini, Model
+from ._native import Error, MacroMini, Model
 
-__all__ = ["run", "designs_from_grid", "apply_design"]
+__all__ = ["run", "run_spec", "summarize", "designs_from_grid", "apply_design", "main"]
 
 Params = dict[str, Any]
 
@@ -130,9 +131,10 @@ def _run_designs(task: dict[str, Any]) -> dict[str, np.ndarray]:
         if task["configurations"] is not None:
             qs = np.asarray(task["configurations"], dtype=float)
         else:
-            # One generator per design: (seed, design index) → the same rows on any
-            # executor and in any order.
-            qs = m.random_configuration(int(np.random.SeedSequence([task["seed"], i]).generate_state(1)[0]), task["samples"])
+            # The same configurations for every design (common random numbers: what
+            # differs between two designs' rows is the design), from `seed` alone — the
+            # same rows on any executor and in any order.
+            qs = m.random_configuration(int(task["seed"]), task["samples"])
         r = mm.analyze_batch(qs, directions=dirs, on_singular="nan")
         n, dim = r["ratios"].shape
         put("design", np.full(n, i, dtype=np.int64))
@@ -272,3 +274,152 @@ def run(
 
         return pl.from_arrow(table)
     return table
+
+
+def summarize(table: Any, grid_names: Sequence[str]) -> dict[str, Any]:
+    """Per-design statistics of a study table: rows, singular rows, the smallest
+    Theorem-1 ratio's min/median/mean, the smallest margin above the bound, the largest
+    Eq. 5 residual, and the mean of every effective-mass column."""
+    df = table.to_pandas()
+    out = []
+    mass_cols = [c for c in df.columns if c.startswith(("mass_whole_", "mass_mini_"))]
+    for d, g in df.groupby("design", sort=True):
+        ok = g[~g["singular"]]
+        row: dict[str, Any] = {"design": int(d)}
+        row.update({n: g[n].iloc[0] for n in grid_names if n in g})
+        row.update(
+            rows=int(len(g)),
+            singular=int(g["singular"].sum()),
+            min_ratio_min=float(ok["min_ratio"].min()) if len(ok) else None,
+            min_ratio_median=float(ok["min_ratio"].median()) if len(ok) else None,
+            min_ratio_mean=float(ok["min_ratio"].mean()) if len(ok) else None,
+            min_margin=float(ok["min_margin"].min()) if len(ok) else None,
+            max_eq5_residual=float(ok["eq5_residual"].max()) if len(ok) else None,
+        )
+        for c in mass_cols:
+            row[f"{c}_mean"] = float(ok[c].mean()) if len(ok) else None
+        out.append(row)
+    return {"designs": out}
+
+
+def _plots(table: Any, grid_names: Sequence[str], out: Any) -> list[str]:
+    """`ratios.png` (the smallest ratio's distribution per design) and, with a swept
+    parameter and a direction, `effective_mass.png` (mean pushed mass at the tool
+    against the first parameter). Skipped without matplotlib."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    df = table.to_pandas()
+    ok = df[~df["singular"]]
+    written = []
+    fig, ax = plt.subplots(figsize=(max(4.0, 0.6 * ok["design"].nunique() + 2), 3.5))
+    groups = [g["min_ratio"].to_numpy() for _, g in ok.groupby("design", sort=True)]
+    ax.boxplot(groups, showfliers=False)
+    ax.set_xlabel("design")
+    ax.set_ylabel("smallest λ_k(Λ_O)/λ_k(Λ_m)")
+    ax.set_title("Theorem 1 ratios per design")
+    fig.tight_layout()
+    fig.savefig(out / "ratios.png", dpi=120)
+    plt.close(fig)
+    written.append("ratios.png")
+    pushed = [c for c in df.columns if c.startswith("mass_whole_pushed_")]
+    if grid_names and pushed:
+        x = grid_names[0]
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        others = [n for n in grid_names[1:]]
+        for key, g in ok.groupby(others, sort=True) if others else [((), ok)]:
+            means = g.groupby(x)[pushed[0]].mean()
+            ax.plot(means.index, means.to_numpy(), marker="o", label=", ".join(f"{n}={v}" for n, v in zip(others, key if isinstance(key, tuple) else (key,))) or None)
+        xs = ok[x].to_numpy(dtype=float)
+        if xs.min() > 0 and xs.max() / xs.min() >= 10:
+            ax.set_xscale("log")
+        ax.set_xlabel(x)
+        ax.set_ylabel(f"mean {pushed[0]} (kg)")
+        if others:
+            ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "effective_mass.png", dpi=120)
+        plt.close(fig)
+        written.append("effective_mass.png")
+    return written
+
+
+def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], progress: bool = False) -> dict[str, Any]:
+    """Runs the study a TOML spec file describes and writes ``study.parquet``,
+    ``summary.json`` and the plots into ``out_dir``; returns the summary.
+
+    The spec: ``robot`` (a URDF path, relative to the spec file), ``frame``, ``split``,
+    optional ``position_only``, ``samples`` (default 100), ``seed`` (0), ``executor``,
+    ``workers``, ``ray_address``, a table ``[grid]`` of parameter value lists and a table
+    ``[directions]`` of named 3-vectors.
+    """
+    import json
+    import pathlib
+
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib  # type: ignore[no-redef]
+    import pyarrow.parquet as pq
+
+    spec_file = pathlib.Path(spec_path)
+    spec = tomllib.loads(spec_file.read_text())
+    known = {"robot", "frame", "split", "position_only", "samples", "seed", "executor", "workers", "ray_address",
+             "grid", "directions", "floating_base", "locked_joints"}
+    unknown = sorted(set(spec) - known)
+    if unknown:
+        raise ValueError(f"{spec_file}: unknown key(s) {unknown} (known: {sorted(known)})")
+    for key in ("robot", "frame", "split"):
+        if key not in spec:
+            raise ValueError(f"{spec_file}: '{key}' is missing")
+    robot = (spec_file.parent / spec["robot"]).resolve()
+    model = Model.from_urdf(str(robot), floating_base=bool(spec.get("floating_base", False)),
+                            locked_joints=spec.get("locked_joints"))
+    grid = dict(spec.get("grid", {}))
+    table = run(
+        model, spec["frame"], spec["split"], grid or None,
+        samples=int(spec.get("samples", 100)), seed=int(spec.get("seed", 0)),
+        position_only=bool(spec.get("position_only", False)), directions=spec.get("directions"),
+        executor=spec.get("executor", "inprocess"), workers=spec.get("workers"),
+        ray_address=spec.get("ray_address"), progress=progress,
+    )
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    pq.write_table(table, out / "study.parquet")
+    summary = summarize(table, list(grid))
+    summary.update(robot=str(robot), frame=spec["frame"], split=spec["split"], rows=table.num_rows,
+                   samples=int(spec.get("samples", 100)), seed=int(spec.get("seed", 0)), grid=grid)
+    summary["plots"] = _plots(table, list(grid), out)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    return summary
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m opspace.study SPEC.toml --out DIR`` (what ``opspace study`` runs)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="opspace study", description="Run a design study from a TOML spec.")
+    ap.add_argument("spec")
+    ap.add_argument("--out", default="study-output")
+    ap.add_argument("--progress", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        s = run_spec(args.spec, args.out, progress=args.progress)
+    except (Error, ValueError, OSError) as e:
+        print(f"opspace: error: {e}", file=sys.stderr)
+        return 1
+    print(f"{s['rows']} rows ({len(s['designs'])} designs) → {args.out}/study.parquet, summary.json"
+          + (f", {', '.join(s['plots'])}" if s["plots"] else ""))
+    for d in s["designs"]:
+        params = ", ".join(f"{k}={d[k]}" for k in s["grid"])
+        print(f"  design {d['design']} ({params}): smallest ratio min {d['min_ratio_min']:.4f}, "
+              f"mean {d['min_ratio_mean']:.4f}; {d['singular']} singular")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -99,3 +99,49 @@ def test_bad_studies_are_clear_errors() -> None:
             study.run(m, "tool", "mini_joint1", **kwargs)
     with pytest.raises(opspace.UnknownNameError):
         study.run(m, "tool", "mini_joint1", designs=[{"split": "nope"}], samples=2)
+
+
+def test_spec_files_write_parquet_summary_and_plots(tmp_path) -> None:
+    """`python -m opspace.study SPEC --out DIR` and `opspace study SPEC --out DIR`: the
+    Parquet table is the study's, the summary its per-design statistics."""
+    import json
+    import subprocess
+    import sys
+
+    import pyarrow.parquet as pq
+
+    from conftest import ROOT
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        f'robot = "{ROBOTS / "spatial_9dof.urdf"}"\nframe = "tool"\nsplit = "mini_joint1"\nsamples = 40\nseed = 2\n'
+        '[grid]\n"mass_scale:macro_" = [0.5, 2.0]\n[directions]\nx = [1, 0, 0]\n'
+    )
+    out = tmp_path / "out"
+    assert study.main([str(spec), "--out", str(out)]) == 0
+    table = pq.read_table(out / "study.parquet")
+    ref = study.run(nine(), "tool", "mini_joint1", {"mass_scale:macro_": [0.5, 2.0]}, samples=40, seed=2,
+                    directions={"x": [1, 0, 0]})
+    assert table.equals(ref)
+    summary = json.loads((out / "summary.json").read_text())
+    assert [d["mass_scale:macro_"] for d in summary["designs"]] == [0.5, 2.0]
+    assert summary["designs"][0]["min_ratio_mean"] < summary["designs"][1]["min_ratio_mean"]
+    assert summary["rows"] == 80 and set(summary["plots"]) == {"ratios.png", "effective_mass.png"}
+    assert (out / "ratios.png").stat().st_size > 1000
+    # A bad spec: one line, exit 1.
+    bad = tmp_path / "bad.toml"
+    bad.write_text('robot = "x.urdf"\nframe = "tool"\nsplit = "mini_joint1"\nbogus = 1\n')
+    r = subprocess.run([sys.executable, "-m", "opspace.study", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 1 and "unknown key(s) ['bogus']" in r.stderr and "Traceback" not in r.stderr
+    bad.write_text('robot = "missing.urdf"\nframe = "tool"\nsplit = "mini_joint1"\n')
+    r = subprocess.run([sys.executable, "-m", "opspace.study", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 1 and "missing.urdf" in r.stderr and "Traceback" not in r.stderr
+    # The command line runs the same study (the binary the test command builds).
+    exe = ROOT / "target" / "release" / "opspace"
+    if not exe.exists():
+        pytest.skip("target/release/opspace is not built (the test command builds it)")
+    out2 = tmp_path / "cli"
+    r = subprocess.run([str(exe), "study", str(spec), "--out", str(out2)], capture_output=True, text=True,
+                       env={**os.environ, "OPSPACE_PYTHON": sys.executable})
+    assert r.returncode == 0, r.stderr
+    assert pq.read_table(out2 / "study.parquet").equals(ref)

@@ -21,6 +21,9 @@ pub enum CliError {
         /// The operating system's error.
         source: std::io::Error,
     },
+    /// The Python study run failed with this exit status, its error already printed
+    /// (exit 1).
+    Study(i32),
 }
 
 /// The result of a sub-command.
@@ -57,6 +60,7 @@ impl fmt::Display for CliError {
             CliError::Sim(e) => write!(f, "{e}"),
             CliError::Usage(m) => write!(f, "{m}"),
             CliError::Io { what, source } => write!(f, "{what}: {source}"),
+            CliError::Study(code) => write!(f, "the study stopped (exit status {code})"),
         }
     }
 }

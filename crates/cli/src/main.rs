@@ -1,7 +1,7 @@
 //! `opspace`: the command line of the opspace library.
 //!
 //! One module per sub-command under `commands/` (`inspect`, `inertia`, `simulate`,
-//! `demo`), each with its clap `Args` and a `run(args) -> CliResult`; `error` holds the
+//! `demo`, `study`), each with its clap `Args` and a `run(args) -> CliResult`; `error` holds the
 //! one error type and its exit codes, `output` the checked writes to stdout and files,
 //! `progress` the terminal progress bar, `plots` the PNG rendering, `robots` the loading
 //! and the bundled URDFs.
@@ -42,6 +42,8 @@ enum Command {
     Simulate(commands::simulate::Args),
     /// The paper's claims on the bundled robots, each with the number that shows it.
     Demo(commands::demo::Args),
+    /// A design study from a TOML spec: Parquet table, summary JSON and plots.
+    Study(commands::study::Args),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Inertia(a) => commands::inertia::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
         Command::Demo(a) => commands::demo::run(a),
+        Command::Study(a) => commands::study::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

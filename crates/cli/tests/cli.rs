@@ -425,3 +425,10 @@ fn inertia_of_several_frames_is_the_stacked_analysis() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn study_needs_a_spec_file() {
+    let (code, _, err) = opspace(&["study", "no/such/spec.toml"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is not a file"), "{err}");
+}

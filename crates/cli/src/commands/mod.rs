@@ -4,3 +4,4 @@ pub mod demo;
 pub mod inertia;
 pub mod inspect;
 pub mod simulate;
+pub mod study;

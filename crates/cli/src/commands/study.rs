@@ -1,0 +1,69 @@
+//! `opspace study SPEC.toml --out DIR`: a design study from a spec file — run by the
+//! Python package's `opspace.study` (its tables are Arrow and its files Parquet), with
+//! the first Python found that has it: `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use crate::error::{CliError, CliResult};
+
+/// Arguments of `study`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The study's TOML spec (robot, frame, split, samples, seed, [grid], [directions];
+    /// see `examples/studies/nine_dof.toml`).
+    pub spec: PathBuf,
+    /// Directory for `study.parquet`, `summary.json` and the plots.
+    #[arg(long, default_value = "study-output")]
+    pub out: PathBuf,
+}
+
+/// The first Python that can import `opspace.study` with pyarrow.
+fn python() -> Option<String> {
+    std::env::var("OPSPACE_PYTHON")
+        .into_iter()
+        .chain([".venv/bin/python".to_string(), "python3".to_string()])
+        .find(|py| {
+            Command::new(py)
+                .args(["-c", "import opspace.study, pyarrow"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .map(|s| s.success())
+                .unwrap_or(false)
+        })
+}
+
+/// Runs `study`.
+pub fn run(args: Args) -> CliResult {
+    if !args.spec.is_file() {
+        return Err(CliError::Usage(format!(
+            "the spec '{}' is not a file",
+            args.spec.display()
+        )));
+    }
+    let Some(py) = python() else {
+        return Err(CliError::Usage(
+            "opspace study needs the Python package with its study extra (pip install 'opspace[study]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
+        ));
+    };
+    let mut cmd = Command::new(&py);
+    cmd.args(["-m", "opspace.study"])
+        .arg(&args.spec)
+        .arg("--out")
+        .arg(&args.out)
+        .env("RAY_USAGE_STATS_ENABLED", "0")
+        .env("MPLBACKEND", "Agg");
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        cmd.arg("--progress");
+    }
+    let status = cmd
+        .status()
+        .map_err(CliError::io(format!("cannot run {py}")))?;
+    if status.success() {
+        Ok(())
+    } else {
+        // The study printed its own one-line error.
+        Err(CliError::Study(status.code().unwrap_or(1)))
+    }
+}
