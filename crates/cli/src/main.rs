@@ -19,6 +19,7 @@ mod error;
 mod output;
 mod plots;
 mod progress;
+mod rerun;
 mod robots;
 
 #[derive(Parser)]

@@ -21,6 +21,9 @@ pub struct Args {
     /// Directory for the CSV files and the report.
     #[arg(long, default_value = "demo-output")]
     pub out: PathBuf,
+    /// Also write a Rerun recording (the nine-DoF system, its ellipsoids, the runs).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
 }
 
 /// The printed lines, kept for `report.txt`.
@@ -164,5 +167,16 @@ pub fn run(args: Args) -> CliResult {
     ))?;
     write_file(&out_dir.join("report.txt"), &r.text)?;
     r.out.line(plots::render(out_dir))?;
+    if let Some(file) = &args.rerun {
+        let urdf = out_dir.join("spatial_9dof.urdf");
+        write_file(&urdf, robots::SPATIAL_9DOF)?;
+        r.out.line(crate::rerun::record(
+            &urdf,
+            "tool",
+            "mini_joint1",
+            out_dir,
+            file,
+        )?)?;
+    }
     r.out.finish()
 }

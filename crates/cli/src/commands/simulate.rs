@@ -81,6 +81,9 @@ pub struct Args {
     /// Directory for the CSV files and summary.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write a Rerun recording of the robot, its ellipsoids and the runs.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
     #[command(flatten)]
     pub model: robots::ModelOptions,
 }
@@ -247,6 +250,27 @@ pub fn run(args: Args) -> CliResult {
             Some(v) => out.line(format!("{k} = {v:.6e}"))?,
             None => out.line(format!("{k} = none"))?,
         }
+    }
+    if let Some(file) = &args.rerun {
+        // The recording reads the runs from their CSV files and the robot from a URDF.
+        let dir = args.out.clone().unwrap_or_else(|| {
+            std::env::temp_dir().join(format!("opspace-rerun-{}", std::process::id()))
+        });
+        report.write(&dir)?;
+        let urdf = match &args.robot {
+            Some(p) => p.clone(),
+            None => {
+                let p = dir.join("robot.urdf");
+                let text = match which {
+                    Scenario::Prismatic => robots::CARTESIAN,
+                    Scenario::Mobile => robots::MOBILE_PANDA,
+                    _ => robots::SPATIAL_9DOF,
+                };
+                crate::output::write_file(&p, text)?;
+                p
+            }
+        };
+        out.line(crate::rerun::record(&urdf, &args.frame, split, &dir, file)?)?;
     }
     if let Some(dir) = &args.out {
         report.write(dir)?;

@@ -1,0 +1,57 @@
+//! `--rerun FILE.rrd` of `demo` and `simulate`: a Rerun recording of the robot, its
+//! inertia ellipsoids at the tool and the runs just written as CSV — made by the Python
+//! package's `opspace.viz` (the Rerun SDK), with the first Python found that has it:
+//! `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use crate::error::{CliError, CliResult};
+
+fn python() -> Option<String> {
+    std::env::var("OPSPACE_PYTHON")
+        .into_iter()
+        .chain([".venv/bin/python".to_string(), "python3".to_string()])
+        .find(|py| {
+            Command::new(py)
+                .args(["-c", "import opspace.viz, rerun"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .map(|s| s.success())
+                .unwrap_or(false)
+        })
+}
+
+/// Writes `file`: the robot of `urdf` at mid-range, the ellipsoids at `frame` for the
+/// split `split`, and every run of `runs/*.csv`; returns the line to print.
+pub fn record(
+    urdf: &Path,
+    frame: &str,
+    split: &str,
+    runs: &Path,
+    file: &Path,
+) -> CliResult<String> {
+    let Some(py) = python() else {
+        return Err(CliError::Usage(
+            "--rerun needs the Python package with its viz extra (pip install 'opspace[viz]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
+        ));
+    };
+    let out = Command::new(&py)
+        .args(["-m", "opspace.viz"])
+        .arg(urdf)
+        .arg("--out")
+        .arg(file)
+        .args(["--frame", frame, "--split", split, "--runs"])
+        .arg(runs)
+        .output()
+        .map_err(CliError::io(format!("cannot run {py}")))?;
+    if out.status.success() {
+        Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
+    } else {
+        Err(CliError::Usage(format!(
+            "the recording failed: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        )))
+    }
+}

@@ -1,0 +1,283 @@
+"""A 3-D view on the Rerun SDK: the robot at a configuration, the inertia ellipsoids of
+the whole and of the mini at the tool, Theorem 1's ratios, and scenario runs over time,
+saved as ``.rrd`` recordings (open them with ``rerun FILE.rrd``).
+
+>>> import opspace, opspace.viz
+>>> model = opspace.Model.from_urdf("robots/spatial_9dof.urdf")
+>>> rec = opspace.viz.recording("/tmp/nine.rrd")
+>>> opspace.viz.log_robot(rec, model, model.mid_range(), urdf="robots/spatial_9dof.urdf")
+>>> opspace.viz.log_macro_mini(rec, model, model.mid_range(), "tool", "mini_joint1")
+>>> rec.flush()
+
+Entities (``prefix`` = ``"robot"`` by default):
+
+* ``robot/frames/FRAME`` — every frame's world pose (``Transform3D``);
+* ``robot/frames/LINK/visual_I`` — the URDF's primitive visual geometry (boxes,
+  cylinders, spheres) in the link frame; mesh files are logged as ``Asset3D`` when the
+  path resolves (``package://`` paths do not, and are skipped);
+* ``robot/inertia/whole`` and ``robot/inertia/mini`` — the ellipsoids of the
+  translational block of ``Λ_O`` and of ``Ω Λ_m(O) Ωᵀ`` at the tool: centred on the
+  tool, axes along the eigenvectors, each semi-axis ``scale · λᵢ`` (its effective mass
+  in kg times ``scale`` in m/kg; by default the mini's largest becomes 0.1 m, so that the
+  two share a scale and the whole's never pokes out of the mini's along an axis);
+* ``theorem1/ratio_K`` and ``theorem1/lower_bound_K`` — scalars;
+* ``robot/tool_path`` — the tool's path of a scenario run (``log_run``), over the
+  ``time`` timeline (seconds).
+
+Needs ``rerun-sdk`` (``pip install 'opspace[viz]'``).
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ._native import MacroMini, Model
+
+__all__ = ["recording", "log_robot", "log_macro_mini", "log_run", "ellipsoid"]
+
+
+def recording(path: str | os.PathLike[str], application_id: str = "opspace") -> Any:
+    """A Rerun recording stream saving to ``path`` (an ``.rrd`` file)."""
+    import rerun as rr
+
+    rec = rr.RecordingStream(application_id)
+    rec.save(str(path))
+    return rec
+
+
+def _quat_xyzw(r: np.ndarray) -> list[float]:
+    """The unit quaternion (x, y, z, w) of a rotation matrix."""
+    r = np.asarray(r, dtype=float)
+    t = np.trace(r)
+    if t > 0:
+        s = 2.0 * np.sqrt(t + 1.0)
+        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        q = np.zeros(4)
+        q[i] = 0.25 * s
+        q[j] = (r[j, i] + r[i, j]) / s
+        q[k] = (r[k, i] + r[i, k]) / s
+        q[3] = (r[k, j] - r[j, k]) / s
+        x, y, z, w = q
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    return [x / n, y / n, z / n, w / n]
+
+
+def _rpy(rpy: Sequence[float]) -> np.ndarray:
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _visuals(urdf: str | os.PathLike[str]) -> dict[str, list[dict[str, Any]]]:
+    """The visual geometry of each link of a URDF: ``{link: [{kind, size…, xyz, rpy}]}``."""
+    root = ET.parse(str(urdf)).getroot()
+    out: dict[str, list[dict[str, Any]]] = {}
+    base = pathlib.Path(urdf).parent
+    for link in root.iter("link"):
+        for vis in link.findall("visual"):
+            o = vis.find("origin")
+            xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
+            rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+            g = vis.find("geometry")
+            if g is None or len(g) == 0:
+                continue
+            shape = g[0]
+            item: dict[str, Any] = {"kind": shape.tag, "xyz": xyz, "rpy": rpy}
+            if shape.tag == "box":
+                item["size"] = [float(v) for v in shape.get("size", "0 0 0").split()]
+            elif shape.tag == "cylinder":
+                item["radius"], item["length"] = float(shape.get("radius", 0)), float(shape.get("length", 0))
+            elif shape.tag == "sphere":
+                item["radius"] = float(shape.get("radius", 0))
+            elif shape.tag == "mesh":
+                fn = shape.get("filename", "")
+                path = (base / fn) if not fn.startswith(("package://", "file://")) else pathlib.Path(fn[7:]) if fn.startswith("file://") else None
+                if path is None or not path.is_file():
+                    continue
+                item["path"] = str(path)
+            else:
+                continue
+            out.setdefault(link.get("name", ""), []).append(item)
+    return out
+
+
+def log_robot(
+    rec: Any, model: Model, q: Any, *, urdf: str | os.PathLike[str] | None = None, prefix: str = "robot"
+) -> None:
+    """Logs every frame's pose at ``q`` and, with ``urdf``, its primitive visual shapes."""
+    import rerun as rr
+
+    for frame in model.frame_names:
+        pose = model.frame_pose(q, frame)
+        rec.log(f"{prefix}/frames/{frame}", rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
+    if urdf is None:
+        return
+    for link, items in _visuals(urdf).items():
+        if link not in model.frame_names:
+            continue
+        for i, it in enumerate(items):
+            path = f"{prefix}/frames/{link}/visual_{i}"
+            rec.log(path, rr.Transform3D(translation=it["xyz"], mat3x3=_rpy(it["rpy"])), static=True)
+            if it["kind"] == "box":
+                rec.log(f"{path}/shape", rr.Boxes3D(half_sizes=[np.asarray(it["size"]) / 2]), static=True)
+            elif it["kind"] == "cylinder":
+                rec.log(f"{path}/shape", rr.Cylinders3D(lengths=[it["length"]], radii=[it["radius"]]), static=True)
+            elif it["kind"] == "sphere":
+                rec.log(f"{path}/shape", rr.Ellipsoids3D(half_sizes=[[it["radius"]] * 3]), static=True)
+            elif it["kind"] == "mesh":
+                rec.log(f"{path}/shape", rr.Asset3D(path=it["path"]), static=True)
+
+
+def ellipsoid(block: Any, scale: float) -> tuple[np.ndarray, list[float]]:
+    """Semi-axes (``scale · λᵢ``, largest first) and the (x, y, z, w) rotation of the
+    eigenvectors of a symmetric 3×3 inertia block."""
+    w, v = np.linalg.eigh(np.asarray(block, dtype=float))
+    order = np.argsort(w)[::-1]
+    w, v = w[order], v[:, order]
+    if np.linalg.det(v) < 0:
+        v[:, 2] = -v[:, 2]
+    return scale * w, _quat_xyzw(v)
+
+
+def log_macro_mini(
+    rec: Any,
+    model: Model,
+    q: Any,
+    frame: str,
+    split: str,
+    *,
+    scale: float | None = None,
+    prefix: str = "robot",
+) -> dict[str, Any]:
+    """Logs the inertia ellipsoids of the whole and of the mini at ``frame`` (pose task)
+    and Theorem 1's ratios and bounds; returns ``{"scale", "whole", "mini", "ratios",
+    "lower_bounds"}`` as logged."""
+    import rerun as rr
+
+    r = MacroMini(model, frame=frame, split=split).analyze(q)
+    lo, lm = np.asarray(r.lambda_o)[:3, :3], np.asarray(r.lambda_m_world)[:3, :3]
+    if scale is None:
+        scale = 0.1 / float(np.linalg.eigvalsh(lm).max())
+    centre = model.frame_pose(q, frame)[:3, 3]
+    logged: dict[str, Any] = {"scale": scale}
+    for name, block, colour in (("whole", lo, [230, 120, 30, 160]), ("mini", lm, [40, 120, 230, 90])):
+        half, quat = ellipsoid(block, scale)
+        rec.log(
+            f"{prefix}/inertia/{name}",
+            rr.Ellipsoids3D(half_sizes=[half], centers=[centre], quaternions=[quat], colors=[colour]),
+        )
+        logged[name] = {"half_sizes": half, "quaternion": quat, "center": centre}
+    for k, (ratio, bound) in enumerate(zip(r.ratios, r.lower_bounds)):
+        rec.log(f"theorem1/ratio_{k + 1}", rr.Scalars(float(ratio)))
+        rec.log(f"theorem1/lower_bound_{k + 1}", rr.Scalars(float(bound)))
+    logged["ratios"], logged["lower_bounds"] = np.asarray(r.ratios), np.asarray(r.lower_bounds)
+    return logged
+
+
+def log_run(
+    rec: Any,
+    model: Model,
+    run: Any,
+    *,
+    frame: str | None = None,
+    split: str | None = None,
+    every: int = 10,
+    prefix: str = "robot",
+) -> int:
+    """Logs a scenario run (``opspace.scenario_*(...)["runs"][label]``: arrays ``t``, ``q``,
+    ``ee_position``) over the ``time`` timeline: the frames every ``every`` steps, the
+    tool's path so far, and — with ``frame`` and ``split`` — the ellipsoids and ratios at
+    those steps. Returns the number of steps logged."""
+    import rerun as rr
+
+    t, qs, ee = np.asarray(run["t"]), np.asarray(run["q"]), np.asarray(run["ee_position"])
+    if not (len(t) == len(qs) == len(ee)) or every < 1:
+        raise ValueError("a run needs t, q and ee_position of the same length, and every ≥ 1")
+    steps = 0
+    for i in range(0, len(t), every):
+        rec.set_time("time", duration=float(t[i]))
+        log_robot(rec, model, qs[i], prefix=prefix)
+        rec.log(f"{prefix}/tool_path", rr.LineStrips3D([ee[: i + 1]]))
+        if frame is not None and split is not None:
+            log_macro_mini(rec, model, qs[i], frame, split, prefix=prefix)
+        steps += 1
+    return steps
+
+
+def read_run(csv: str | os.PathLike[str], nq: int) -> dict[str, np.ndarray]:
+    """A scenario run from the CSV the command line writes (``t``, ``q0…``, ``qd0…``,
+    ``tau0…``, ``x, y, z``, …): ``{"t", "q", "ee_position"}`` as ``log_run`` takes."""
+    with open(csv) as f:
+        head = f.readline().strip().split(",")
+    data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    col = {n: i for i, n in enumerate(head)}
+    missing = [n for n in ["t", "x", "y", "z"] + [f"q{k}" for k in range(nq)] if n not in col]
+    if missing:
+        raise ValueError(f"{csv}: not a run of this robot (no column {missing[0]})")
+    return {
+        "t": data[:, col["t"]],
+        "q": data[:, [col[f"q{k}"] for k in range(nq)]],
+        "ee_position": data[:, [col["x"], col["y"], col["z"]]],
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m opspace.viz ROBOT.urdf --out FILE.rrd [--frame F --split J] [--runs DIR]``:
+    the robot at mid-range with its ellipsoids, and every run of ``DIR/*.csv`` (what
+    ``opspace simulate``/``demo`` write) under ``runs/LABEL`` — what ``--rerun FILE.rrd``
+    of those commands runs."""
+    import argparse
+    import sys
+
+    from ._native import Error
+
+    ap = argparse.ArgumentParser(prog="python -m opspace.viz")
+    ap.add_argument("urdf")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--frame")
+    ap.add_argument("--split")
+    ap.add_argument("--runs")
+    ap.add_argument("--every", type=int, default=20)
+    args = ap.parse_args(argv)
+    try:
+        model = Model.from_urdf(args.urdf)
+        rec = recording(args.out)
+        q = model.mid_range()
+        log_robot(rec, model, q, urdf=args.urdf)
+        if args.frame and args.split:
+            log_macro_mini(rec, model, q, args.frame, args.split)
+        runs = sorted(pathlib.Path(args.runs).glob("*.csv")) if args.runs else []
+        for csv in runs:
+            run = read_run(csv, model.nq)
+            if len(run["t"]) == 0:
+                continue
+            log_run(rec, model, run, frame=args.frame, split=args.split, every=args.every, prefix=f"runs/{csv.stem}")
+        rec.flush()
+        rec.disconnect()
+    except (Error, ValueError, OSError) as e:
+        print(f"opspace: error: {e}", file=sys.stderr)
+        return 1
+    print(f"recording with {len(runs)} run(s) written to {args.out} (open it with: rerun {args.out})")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

@@ -1,0 +1,122 @@
+"""The 3-D view (opspace.viz): recordings written with the Rerun SDK and read back —
+entity paths, poses, ellipsoids and Theorem-1 scalars as computed."""
+
+from __future__ import annotations
+
+import pathlib
+from typing import Any
+
+import numpy as np
+import pytest
+
+import opspace
+import opspace.viz as viz
+from conftest import ROBOTS
+
+
+def read(path: pathlib.Path) -> dict[str, list[dict[str, Any]]]:
+    """Every logged row of a recording: ``{entity: [{column: value}]}``."""
+    from rerun.chunk import RrdReader
+
+    rows: dict[str, list[dict[str, Any]]] = {}
+    for ch in RrdReader(path).store().stream():
+        rb = ch.to_record_batch()
+        for i in range(rb.num_rows):
+            rows.setdefault(ch.entity_path, []).append({n: rb.column(n)[i].as_py() for n in rb.schema.names})
+    return rows
+
+
+def test_robot_ellipsoids_and_ratios_read_back(tmp_path) -> None:
+    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    q = m.mid_range()
+    path = tmp_path / "nine.rrd"
+    rec = viz.recording(path)
+    viz.log_robot(rec, m, q, urdf=ROBOTS / "spatial_9dof.urdf")
+    logged = viz.log_macro_mini(rec, m, q, "tool", "mini_joint1")
+    rec.flush()
+    rec.disconnect()
+    rows = read(path)
+    assert {f"/robot/frames/{f}" for f in m.frame_names} <= set(rows)
+    tool = rows["/robot/frames/tool"][-1]
+    np.testing.assert_allclose(tool["Transform3D:translation"][0], m.frame_pose(q, "tool")[:3, 3], rtol=1e-6, atol=1e-7)
+    # The ellipsoids: semi-axes = scale × the eigenvalues of the translational blocks.
+    r = opspace.MacroMini(m, frame="tool", split="mini_joint1").analyze(q)
+    for name, block in (("whole", r.lambda_o[:3, :3]), ("mini", r.lambda_m_world[:3, :3])):
+        e = rows[f"/robot/inertia/{name}"][-1]
+        half = np.array(e["Ellipsoids3D:half_sizes"][0])
+        np.testing.assert_allclose(half, logged["scale"] * np.sort(np.linalg.eigvalsh(block))[::-1], rtol=1e-6)
+        np.testing.assert_allclose(e["Ellipsoids3D:centers"][0], m.frame_pose(q, "tool")[:3, 3], rtol=1e-6, atol=1e-7)
+        # The rotation maps the first axis onto the largest eigenvector.
+        x, y, z, w = e["Ellipsoids3D:quaternions"][0]
+        R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        np.testing.assert_allclose(R.T @ block @ R, np.diag(half / logged["scale"]), atol=1e-5 * half.max() / logged["scale"])
+    # The whole never exceeds the mini along an axis (Theorem 1 on the blocks).
+    assert np.all(logged["whole"]["half_sizes"] <= logged["mini"]["half_sizes"] * (1 + 1e-9))
+    assert max(logged["mini"]["half_sizes"]) == pytest.approx(0.1)
+    for k in range(6):
+        assert rows[f"/theorem1/ratio_{k + 1}"][-1]["Scalars:scalars"] == [pytest.approx(r.ratios[k])]
+        assert rows[f"/theorem1/lower_bound_{k + 1}"][-1]["Scalars:scalars"] == [pytest.approx(r.lower_bounds[k])]
+
+
+def test_primitive_shapes_and_a_run_over_time(tmp_path) -> None:
+    urdf = tmp_path / "shapes.urdf"
+    urdf.write_text(
+        '<robot name="s"><link name="base"/>'
+        '<link name="l1"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
+        '<visual><origin xyz="0 0 0.1"/><geometry><box size="0.1 0.2 0.3"/></geometry></visual>'
+        '<visual><geometry><cylinder radius="0.05" length="0.4"/></geometry></visual>'
+        '<visual><geometry><sphere radius="0.07"/></geometry></visual>'
+        '<visual><geometry><mesh filename="package://nowhere/x.stl"/></geometry></visual></link>'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    m = opspace.Model.from_urdf(urdf)
+    path = tmp_path / "shapes.rrd"
+    rec = viz.recording(path)
+    viz.log_robot(rec, m, [0.3], urdf=urdf)
+    # A run: the frames and the tool path over time.
+    nine = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    run = opspace.scenario_dynamic_consistency(nine, "tool", 0.1)["runs"]["undisturbed"]
+    steps = viz.log_run(rec, nine, run, frame="tool", split="mini_joint1", every=25, prefix="nine")
+    rec.flush()
+    rec.disconnect()
+    rows = read(path)
+    assert rows["/robot/frames/l1/visual_0/shape"][0]["Boxes3D:half_sizes"] == [pytest.approx([0.05, 0.1, 0.15])]
+    assert rows["/robot/frames/l1/visual_1/shape"][0]["Cylinders3D:radii"] == [pytest.approx(0.05)]
+    assert rows["/robot/frames/l1/visual_2/shape"][0]["Ellipsoids3D:half_sizes"] == [pytest.approx([0.07] * 3)]
+    assert "/robot/frames/l1/visual_3/shape" not in rows  # an unresolvable mesh is skipped
+    assert steps == len(range(0, len(run["t"]), 25)) and len(rows["/nine/tool_path"]) == steps
+    last = rows["/nine/tool_path"][-1]["LineStrips3D:strips"][0]
+    np.testing.assert_allclose(last[-1], run["ee_position"][(steps - 1) * 25], rtol=1e-6)
+    assert len(rows["/nine/inertia/whole"]) == steps
+    with pytest.raises(ValueError, match="every"):
+        viz.log_run(viz.recording(tmp_path / "x.rrd"), nine, run, every=0)
+
+
+def test_command_line_recordings(tmp_path) -> None:
+    """`opspace simulate … --rerun FILE` and `opspace demo --rerun FILE` write recordings
+    holding the robot, its ellipsoids and every run (via `python -m opspace.viz`)."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    exe = ROOT / "target" / "release" / "opspace"
+    if not exe.exists():
+        pytest.skip("target/release/opspace is not built (the test command builds it)")
+    env = {**os.environ, "OPSPACE_PYTHON": sys.executable}
+    f = tmp_path / "sim.rrd"
+    r = subprocess.run([str(exe), "simulate", "dextrous", "--duration", "0.2", "--rerun", str(f), "--out", str(tmp_path / "sim")],
+                       capture_output=True, text=True, env=env, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    rows = read(f)
+    assert "/robot/inertia/whole" in rows and "/theorem1/ratio_1" in rows
+    paths = [p for p in rows if p.startswith("/runs/") and p.endswith("/tool_path")]
+    assert len(paths) == 2, paths  # with and without the dextrous potential
+    # A bad module call is one line, no traceback.
+    r = subprocess.run([sys.executable, "-m", "opspace.viz", str(tmp_path / "missing.urdf"), "--out", str(tmp_path / "x.rrd")],
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and "missing.urdf" in r.stderr and "Traceback" not in r.stderr
