@@ -384,6 +384,14 @@ fn violated_assumptions_are_explained() {
     )
     .unwrap();
     assert_eq!(by_link.split(), model.joint_index("mini_joint1").unwrap());
+    // The three axes of a planar joint are one joint starting at its parent link: the
+    // split resolves to it (and here finds no macro below it).
+    let planar = planar_panda();
+    let hand = planar.op_point("panda_hand", [0.0; 3]).unwrap();
+    let e = MacroMini::new(&planar, Task::pose(hand), Split::BaseLink("world".into()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no macro joint"), "{e}");
     let talos = robot("talos");
     let p = talos.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
     let e = MacroMini::new(

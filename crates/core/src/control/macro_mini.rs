@@ -81,6 +81,87 @@ pub struct MacroMiniAnalysis {
     pub eq1_residual: f64,
 }
 
+/// The first mini joint `split` names and `n_M`, its number of ancestors: checks that
+/// the split exists, starts exactly one joint (the axes of one multi-axis joint count
+/// once) and has a macro (`n_M ≥ 1`).
+pub(crate) fn resolve_split(model: &Model, split: &Split) -> Result<(usize, usize)> {
+    let s =
+        match split {
+            Split::Joint(name) => model.joint_index(name)?,
+            Split::BaseLink(link) => {
+                model.frame_id(link)?;
+                // The axes of one multi-axis joint share a parent link and a `q` index.
+                let mut starts: Vec<usize> = (0..model.dof())
+                    .filter(|&k| model.joints()[k].parent_link == *link)
+                    .collect();
+                starts.dedup_by_key(|k| model.q_index(*k));
+                match starts.as_slice() {
+                    [k] => *k,
+                    [] => return Err(Error::InvalidElement {
+                        kind: "link",
+                        name: link.clone(),
+                        reason:
+                            "no moving joint has this link as its parent, so no mini starts here"
+                                .into(),
+                    }),
+                    _ => return Err(Error::InvalidElement {
+                        kind: "link",
+                        name: link.clone(),
+                        reason:
+                            "several moving joints start here; name the first mini joint instead"
+                                .into(),
+                    }),
+                }
+            }
+        };
+    let n_macro = model.support(s).len() - 1;
+    if n_macro == 0 {
+        return Err(Error::Assumption {
+            name: model.joints()[s].name.clone(),
+            reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
+        });
+    }
+    Ok((s, n_macro))
+}
+
+/// The rows of a pose task (6) or a position task (3), the tasks the analysis takes;
+/// `argument` names the argument in the error.
+pub(crate) fn task_rows(task: &Task, argument: &'static str) -> Result<usize> {
+    if task.has_position() && task.dim() == 3 {
+        Ok(3)
+    } else if task.dim() == 6 {
+        Ok(6)
+    } else {
+        Err(Error::Dimension {
+            argument,
+            expected: "a pose task (m = 6) or a position task (m = 3)".into(),
+            actual: format!("rows {:?}", task.selected_rows()),
+        })
+    }
+}
+
+/// Body carrying the operational point `point`, which must lie on the mini starting
+/// at joint `s`.
+pub(crate) fn mini_body(model: &Model, point: &OpPoint, s: usize) -> Result<usize> {
+    let frame = model
+        .frames()
+        .get(point.frame)
+        .ok_or_else(|| Error::UnknownName {
+            kind: "frame",
+            name: format!("#{}", point.frame),
+        })?;
+    match frame.body {
+        Some(b) if (s..=model.subtree_end(s)).contains(&b) => Ok(b),
+        _ => Err(Error::Assumption {
+            name: frame.name.clone(),
+            reason: format!(
+                "the operational point is not carried by the mini-manipulator starting at joint '{}'",
+                model.joints()[s].name
+            ),
+        }),
+    }
+}
+
 /// A macro/mini system: the workspaces of the whole system's task and of the mini
 /// alone. Made once per model, task and split ([`MacroMini::new`]); each
 /// [`MacroMini::analyze`] takes the whole model and its [`Data`] (the mini, a sub-model
@@ -163,67 +244,11 @@ impl MacroMini {
     pub fn new(model: &Model, task: Task, split: Split) -> Result<Self> {
         let point = *task.point();
         task.validate(model)?;
-        let m = if task.has_position() && task.dim() == 3 {
-            3
-        } else if task.dim() == 6 {
-            6
-        } else {
-            return Err(Error::Dimension {
-                argument: "task",
-                expected: "a pose task (m = 6) or a position task (m = 3)".into(),
-                actual: format!("rows {:?}", task.selected_rows()),
-            });
-        };
-        let s = match &split {
-            Split::Joint(name) => model.joint_index(name)?,
-            Split::BaseLink(link) => {
-                model.frame_id(link)?;
-                let starts: Vec<usize> = (0..model.dof())
-                    .filter(|&k| model.joints()[k].parent_link == *link)
-                    .collect();
-                match starts.as_slice() {
-                    [k] => *k,
-                    [] => return Err(Error::InvalidElement {
-                        kind: "link",
-                        name: link.clone(),
-                        reason:
-                            "no moving joint has this link as its parent, so no mini starts here"
-                                .into(),
-                    }),
-                    _ => return Err(Error::InvalidElement {
-                        kind: "link",
-                        name: link.clone(),
-                        reason:
-                            "several moving joints start here; name the first mini joint instead"
-                                .into(),
-                    }),
-                }
-            }
-        };
+        let m = task_rows(&task, "task")?;
+        let (s, n_macro) = resolve_split(model, &split)?;
         let split_name = model.joints()[s].name.clone();
-        let frame = model
-            .frames()
-            .get(point.frame)
-            .ok_or_else(|| Error::UnknownName {
-                kind: "frame",
-                name: format!("#{}", point.frame),
-            })?;
-        let body = match frame.body {
-            Some(b) if (s..=model.subtree_end(s)).contains(&b) => b,
-            _ => {
-                return Err(Error::Assumption {
-                    name: frame.name.clone(),
-                    reason: format!("the operational point is not carried by the mini-manipulator starting at joint '{split_name}'"),
-                })
-            }
-        };
-        let n_macro = model.support(s).len() - 1;
-        if n_macro == 0 {
-            return Err(Error::Assumption {
-                name: split_name,
-                reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
-            });
-        }
+        let body = mini_body(model, &point, s)?;
+        let frame = &model.frames()[point.frame];
         let chain = model.support(body);
         let n_mini = chain.len() - n_macro;
         if n_mini < m {
@@ -347,8 +372,11 @@ impl MacroMini {
         // The whole system: Λ_O (and A, its factor, J_O).
         self.whole.compute_lambda(model, data, q)?;
         // The mini alone at q_m.
-        self.mini_os
-            .compute_lambda(&self.mini, &mut self.mini_data, &q[model.q_index(s)..])?;
+        self.mini_os.compute_lambda(
+            &self.mini,
+            &mut self.mini_data,
+            &q[model.subtree_q_range(s)],
+        )?;
         let lam_o = self.whole.lambda6();
         let lam_m = self.mini_os.lambda6();
         for i in 0..m {

@@ -17,7 +17,7 @@
 use nalgebra::DMatrix;
 
 use super::dense::{cholesky_dyn, cholesky_inverse_dyn, sym_eigen_dyn};
-use super::macro_mini::Split;
+use super::macro_mini::{mini_body, resolve_split, task_rows, Split};
 use super::stacked::StackedOpSpace;
 use super::task::Task;
 use crate::cholesky::solve_matrix_in_place;
@@ -92,66 +92,18 @@ impl StackedMacroMini {
                 actual: "0".into(),
             });
         }
-        let s = match &split {
-            Split::Joint(name) => model.joint_index(name)?,
-            Split::BaseLink(link) => {
-                model.frame_id(link)?;
-                // The axes of one multi-axis joint share a parent link and a `q` index.
-                let mut starts: Vec<usize> = (0..model.dof())
-                    .filter(|&k| model.joints()[k].parent_link == *link)
-                    .collect();
-                starts.dedup_by_key(|k| model.q_index(*k));
-                match starts.as_slice() {
-                    [k] => *k,
-                    _ => {
-                        return Err(Error::InvalidElement {
-                            kind: "link",
-                            name: link.clone(),
-                            reason: format!(
-                                "{} moving joints start here; the mini must start at exactly one (name it)",
-                                starts.len()
-                            ),
-                        })
-                    }
-                }
-            }
-        };
+        let (s, n_macro) = resolve_split(model, &split)?;
         let split_name = model.joints()[s].name.clone();
-        let n_macro = model.support(s).len() - 1;
-        if n_macro == 0 {
-            return Err(Error::Assumption {
-                name: split_name,
-                reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
-            });
-        }
         let mut dims = Vec::with_capacity(tasks.len());
         let mut on_chain = vec![false; model.dof()];
         let mut mini_tasks = Vec::with_capacity(tasks.len());
         for t in tasks {
             t.validate(model)?;
             let point = *t.point();
-            let dim = if t.has_position() && t.dim() == 3 {
-                3
-            } else if t.dim() == 6 {
-                6
-            } else {
-                return Err(Error::Dimension {
-                    argument: "tasks",
-                    expected: "pose tasks (m = 6) or position tasks (m = 3)".into(),
-                    actual: format!("rows {:?}", t.selected_rows()),
-                });
-            };
+            let dim = task_rows(t, "tasks")?;
             dims.push(dim);
+            let body = mini_body(model, &point, s)?;
             let frame = &model.frames()[point.frame];
-            let body = match frame.body {
-                Some(b) if (s..=model.subtree_end(s)).contains(&b) => b,
-                _ => {
-                    return Err(Error::Assumption {
-                        name: frame.name.clone(),
-                        reason: format!("the operational point is not carried by the mini-manipulator starting at joint '{split_name}'"),
-                    })
-                }
-            };
             for &k in model.support(body) {
                 on_chain[k] = true;
             }
@@ -191,14 +143,6 @@ impl StackedMacroMini {
         let whole = StackedOpSpace::new(model, tasks)?;
         let mini_os = StackedOpSpace::new(&mini, &mini_tasks)?;
         let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
-        let e = model.subtree_end(s);
-        let last = &model.joints()[e];
-        let q_end = model.q_index(e)
-            + if last.kind.nv() > 1 {
-                last.kind.nq()
-            } else {
-                1
-            };
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
             mini_data: Data::new(&mini),
@@ -209,7 +153,7 @@ impl StackedMacroMini {
             split: s,
             n_macro,
             base_frame,
-            q_range: model.q_index(s)..q_end,
+            q_range: model.subtree_q_range(s),
             result: StackedMacroMiniAnalysis {
                 lambda_o: z(m, m),
                 lambda_m: z(m, m),

@@ -8,6 +8,21 @@ use super::{Frame, Model};
 use crate::error::{Error, Result};
 
 impl Model {
+    /// The configuration coordinates of joint `k`'s subtree, contiguous in `q` (the
+    /// subtree is `k..=subtree_end(k)` in pre-order): `q[model.subtree_q_range(k)]` is
+    /// the configuration of [`Model::subtree_model`]`(k)`.
+    pub fn subtree_q_range(&self, k: usize) -> std::ops::Range<usize> {
+        let e = self.subtree_end[k];
+        let last = &self.joints[e];
+        // A multi-axis joint's coordinates start at its first axis' index.
+        let nq = if last.kind.nv() > 1 {
+            last.kind.nq()
+        } else {
+            1
+        };
+        self.bodies[k].q_index..self.bodies[e].q_index + nq
+    }
+
     /// The subtree rooted at joint `k` as a robot of its own, its base held fixed: the
     /// parent link of joint `k` becomes the fixed base and its frame the world frame
     /// (for the macro/mini analysis, the mini-manipulator alone, paper §3). Joints

@@ -99,21 +99,6 @@ pub(crate) fn predicted_pushed(
     os.effective_mass_pushed_along(u.as_slice()).map_err(err)
 }
 
-/// The configuration coordinates of the subtree starting at body `s` (contiguous in
-/// `q`, pre-order), as `q[range]`.
-pub(crate) fn subtree_q_range(model: &Model, s: usize) -> std::ops::Range<usize> {
-    let e = model.subtree_end(s);
-    let last = &model.joints()[e];
-    // A multi-axis joint's coordinates start at its first axis' index.
-    let end = model.q_index(e)
-        + if last.kind.nv() > 1 {
-            last.kind.nq()
-        } else {
-            1
-        };
-    model.q_index(s)..end
-}
-
 /// Runs the scenario on `model` (any joints: `q` has length `nq`; the mini's must be
 /// one-axis, as they are locked one by one for the rigid-mini comparison).
 pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimError> {
@@ -130,7 +115,7 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
     model.check_q(&q).map_err(err)?;
     let mini = model.subtree_model(s).map_err(err)?;
     let mini_point = mini.op_point(&options.frame, [0.0; 3]).map_err(err)?;
-    let range = subtree_q_range(model, s);
+    let range = model.subtree_q_range(s);
     // The macro with the mini locked at q_m: lock every mini joint in a copy.
     let mut rigid = model.to_builder().map_err(err)?;
     for k in s..=model.subtree_end(s) {
