@@ -22,8 +22,9 @@
 use nalgebra::{DMatrix, DVector, Vector6};
 
 use super::controller::{Gains, Target};
-use super::dense::{gemm_nn, regularized_inverse, InverseFailure, InverseScratch};
+use super::dense::{gemm_nn, InverseScratch};
 use super::potentials::NullSpaceObjective;
+use super::stacked::invert_stack;
 use super::task::{Regularization, Task};
 use crate::cholesky::{factorize, solve_matrix_in_place};
 use crate::crba::crba_from_inertias;
@@ -416,31 +417,19 @@ impl PriorityController {
 
 /// `Λ = (Λ⁻¹)⁻¹` of a level under `reg`.
 fn invert(level: &mut Level, reg: Regularization, model: &Model) -> Result<()> {
-    match regularized_inverse(
+    invert_stack(
         &level.lambda_inv,
         reg,
         &mut level.lambda,
         &mut level.scratch,
-    ) {
-        Ok(rcond) => {
-            level.rcond = rcond;
-            Ok(())
-        }
-        Err(InverseFailure::Singular(rcond)) => {
-            level.rcond = rcond;
-            let names: Vec<&str> = level
-                .tasks
-                .iter()
-                .map(|t| model.frames()[t.point().frame].name.as_str())
-                .collect();
-            Err(Error::Singular {
-                what: format!(
-                    "the level with frames {names:?} is singular (reciprocal condition ≈ {rcond:.1e}); use a Damped or Truncated regularization"
-                ),
-            })
-        }
-        Err(InverseFailure::DampedNotPositive) => Err(Error::Singular {
-            what: "a damped level Λ⁻¹ is not positive definite".into(),
-        }),
-    }
+        &mut level.rcond,
+        model,
+        &level.tasks,
+        |names, rcond| {
+            format!(
+            "the level with frames {names:?} is singular (reciprocal condition ≈ {rcond:.1e}); use a Damped or Truncated regularization"
+        )
+        },
+        "a damped level Λ⁻¹ is not positive definite",
+    )
 }

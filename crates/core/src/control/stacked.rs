@@ -159,33 +159,21 @@ impl StackedOpSpace {
     }
 
     fn invert(&mut self, model: &Model) -> Result<()> {
-        match regularized_inverse(
+        invert_stack(
             &self.lambda_inv,
             self.regularization,
             &mut self.lambda,
             &mut self.scratch,
-        ) {
-            Ok(rcond) => {
-                self.rcond = rcond;
-                Ok(())
-            }
-            Err(InverseFailure::Singular(rcond)) => {
-                self.rcond = rcond;
-                let names: Vec<&str> = self
-                    .tasks
-                    .iter()
-                    .map(|t| model.frames()[t.point().frame].name.as_str())
-                    .collect();
-                Err(Error::Singular {
-                    what: format!(
-                        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped or Truncated"
-                    ),
-                })
-            }
-            Err(InverseFailure::DampedNotPositive) => Err(Error::Singular {
-                what: "damped Λ⁻¹ is not positive definite".into(),
-            }),
-        }
+            &mut self.rcond,
+            model,
+            &self.tasks,
+            |names, rcond| {
+                format!(
+                "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped or Truncated"
+            )
+            },
+            "damped Λ⁻¹ is not positive definite",
+        )
     }
 
     /// Everything at `(q, q̇)`: `A`, `J`, `Λ`, `J̄`, `Nᵀ`, `b`, `g`, `J̇q̇`, `μ`, `p`, the
@@ -321,5 +309,43 @@ impl StackedOpSpace {
     /// Reciprocal-condition estimate of `Λ⁻¹` (1 perfect, 0 singular).
     pub fn rcond_estimate(&self) -> f64 {
         self.rcond
+    }
+}
+
+/// `lambda = Λ` of a stack of `tasks` from its `lambda_inv` under `reg`
+/// ([`regularized_inverse`]), with `rcond` its estimate; a singular stack is an error
+/// naming its frames (`singular(names, rcond)`), a damped one that is not positive
+/// definite the error `damped` (`rcond` kept). Shared by [`StackedOpSpace`] and the
+/// levels of the priority hierarchy.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn invert_stack(
+    lambda_inv: &DMatrix<f64>,
+    reg: Regularization,
+    lambda: &mut DMatrix<f64>,
+    scratch: &mut InverseScratch,
+    rcond: &mut f64,
+    model: &Model,
+    tasks: &[Task],
+    singular: impl FnOnce(&[&str], f64) -> String,
+    damped: &str,
+) -> Result<()> {
+    match regularized_inverse(lambda_inv, reg, lambda, scratch) {
+        Ok(r) => {
+            *rcond = r;
+            Ok(())
+        }
+        Err(InverseFailure::Singular(r)) => {
+            *rcond = r;
+            let names: Vec<&str> = tasks
+                .iter()
+                .map(|t| model.frames()[t.point().frame].name.as_str())
+                .collect();
+            Err(Error::Singular {
+                what: singular(&names, r),
+            })
+        }
+        Err(InverseFailure::DampedNotPositive) => Err(Error::Singular {
+            what: damped.into(),
+        }),
     }
 }
