@@ -4,24 +4,9 @@
 //! `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use crate::error::{CliError, CliResult};
-
-fn python() -> Option<String> {
-    std::env::var("OPSPACE_PYTHON")
-        .into_iter()
-        .chain([".venv/bin/python".to_string(), "python3".to_string()])
-        .find(|py| {
-            Command::new(py)
-                .args(["-c", "import opspace.viz, rerun"])
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .status()
-                .map(|s| s.success())
-                .unwrap_or(false)
-        })
-}
 
 /// Writes `file`: the robot of `urdf` at mid-range, the ellipsoids at `frame` for the
 /// split `split`, and every run of `runs/*.csv`; returns the line to print.
@@ -32,7 +17,7 @@ pub fn record(
     runs: &Path,
     file: &Path,
 ) -> CliResult<String> {
-    let Some(py) = python() else {
+    let Some(py) = crate::plots::python_with("opspace.viz, rerun") else {
         return Err(CliError::Usage(
             "--rerun needs the Python package with its viz extra (pip install 'opspace[viz]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
         ));

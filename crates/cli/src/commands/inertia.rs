@@ -66,6 +66,16 @@ fn parse_q(text: &str, n: usize) -> CliResult<Vec<f64>> {
     Ok(q)
 }
 
+/// `--samples` within `1..=MAX_SAMPLES`.
+fn check_samples(count: usize) -> CliResult {
+    if count == 0 || count > MAX_SAMPLES {
+        return Err(CliError::Usage(format!(
+            "--samples must be between 1 and {MAX_SAMPLES}, got {count}"
+        )));
+    }
+    Ok(())
+}
+
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     m.row_iter().map(|r| r.iter().copied().collect()).collect()
 }
@@ -136,11 +146,7 @@ fn sampled(
     count: usize,
     out: &mut Out,
 ) -> CliResult {
-    if count == 0 || count > MAX_SAMPLES {
-        return Err(CliError::Usage(format!(
-            "--samples must be between 1 and {MAX_SAMPLES}, got {count}"
-        )));
-    }
+    check_samples(count)?;
     let mut rng = SmallRng::seed_from_u64(args.seed);
     let stats = mm.sample_theorem1(model, data, count, &mut rng)?;
     let (n_macro, n_mini, m) = (mm.n_macro(), mm.n_mini(), mm.dim());
@@ -270,11 +276,7 @@ fn stacked(args: &Args, model: &Model) -> CliResult {
         args.split
     );
     if let Some(count) = args.samples {
-        if count == 0 || count > MAX_SAMPLES {
-            return Err(CliError::Usage(format!(
-                "--samples must be between 1 and {MAX_SAMPLES}, got {count}"
-            )));
-        }
+        check_samples(count)?;
         let mut rng = SmallRng::seed_from_u64(args.seed);
         let (mut lo, mut hi) = (vec![f64::INFINITY; m], vec![f64::NEG_INFINITY; m]);
         let (mut margin, mut eq5, mut singular) = (f64::INFINITY, 0.0f64, 0usize);

@@ -3,7 +3,7 @@
 //! the first Python found that has it: `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
 
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use crate::error::{CliError, CliResult};
 
@@ -18,22 +18,6 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// The first Python that can import `opspace.study` with pyarrow.
-fn python() -> Option<String> {
-    std::env::var("OPSPACE_PYTHON")
-        .into_iter()
-        .chain([".venv/bin/python".to_string(), "python3".to_string()])
-        .find(|py| {
-            Command::new(py)
-                .args(["-c", "import opspace.study, pyarrow"])
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .status()
-                .map(|s| s.success())
-                .unwrap_or(false)
-        })
-}
-
 /// Runs `study`.
 pub fn run(args: Args) -> CliResult {
     if !args.spec.is_file() {
@@ -42,7 +26,7 @@ pub fn run(args: Args) -> CliResult {
             args.spec.display()
         )));
     }
-    let Some(py) = python() else {
+    let Some(py) = crate::plots::python_with("opspace.study, pyarrow") else {
         return Err(CliError::Usage(
             "opspace study needs the Python package with its study extra (pip install 'opspace[study]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
         ));
