@@ -499,14 +499,17 @@ fn redundant_minis_satisfy_eq5_and_theorem_1() {
     }
 }
 
-/// `model`'s description with every moving joint locked at 0 except those `keep` names
-/// (a prefix match) and the floating base.
-fn keep_only(path: &str, base: Base, keep: &[&str]) -> Model {
-    let all = ModelBuilder::from_urdf_file(common::root().join(path))
+/// Talos's description with `Base::Floating`.
+fn talos_floating_base() -> ModelBuilder {
+    ModelBuilder::from_urdf_file(common::root().join("robots/talos.urdf"))
         .unwrap()
-        .base(base)
-        .build()
-        .unwrap();
+        .base(Base::Floating)
+}
+
+/// The model of description `b` with every moving joint locked at 0 except those `keep`
+/// names (a prefix match) and the multi-axis joints.
+fn keep_only(b: ModelBuilder, keep: &[&str]) -> Model {
+    let all = b.build().unwrap();
     let mut b = all.to_builder().unwrap();
     for j in all.joints() {
         if j.kind.nv() == 1 && !keep.iter().any(|k| j.name.starts_with(k)) {
@@ -541,23 +544,12 @@ fn stacked_tasks_satisfy_eq5_and_theorem_1() {
     // A humanoid's two hands on a floating trunk (macro: the free-flyer; mini: the torso
     // and both arms; m = 12) and a dual-arm mobile manipulator (macro: TIAGo's planar
     // base; mini: the torso lift and both arms; m = 12).
-    let talos = keep_only("robots/talos.urdf", Base::Floating, &["torso_", "arm_"]);
+    let talos = keep_only(talos_floating_base(), &["torso_", "arm_"]);
     assert_eq!((talos.nq(), talos.dof()), (7 + 16, 6 + 16));
-    let dual = {
-        let text = std::fs::read_to_string(common::root().join("robots/tiago_dual.urdf")).unwrap();
-        let i = text.find("<link").unwrap();
-        let text = format!(
-            "{}<link name=\"world\"/><joint name=\"base_joint\" type=\"planar\"><parent link=\"world\"/><child link=\"base_footprint\"/><axis xyz=\"0 0 1\"/></joint>{}",
-            &text[..i],
-            &text[i..]
-        );
-        let path =
-            std::env::temp_dir().join(format!("opspace-tiago-dual-{}.urdf", std::process::id()));
-        std::fs::write(&path, text).unwrap();
-        let m = keep_only(path.to_str().unwrap(), Base::Fixed, &["torso_lift", "arm_"]);
-        std::fs::remove_file(&path).ok();
-        m
-    };
+    let dual = keep_only(
+        with_root_joint("tiago_dual.urdf", "base_joint", "planar", "base_footprint"),
+        &["torso_lift", "arm_"],
+    );
     assert_eq!(dual.dof(), 3 + 1 + 14);
     let cases = [
         (
@@ -612,11 +604,7 @@ fn stacked_tasks_satisfy_eq5_and_theorem_1() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("n_m = 6") && e.contains("m = 12"), "{e}");
-    let full = keep_only(
-        "robots/talos.urdf",
-        Base::Floating,
-        &["torso_", "arm_", "leg_"],
-    );
+    let full = keep_only(talos_floating_base(), &["torso_", "arm_", "leg_"]);
     let hands: Vec<Task> = ["gripper_left_base_link", "gripper_right_base_link"]
         .iter()
         .map(|f| Task::pose(full.op_point(f, [0.0; 3]).unwrap()))

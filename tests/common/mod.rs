@@ -182,29 +182,35 @@ pub fn panda_on_rail() -> Model {
         .unwrap()
 }
 
-/// Talos with a `floating` joint `root_joint` from a `world` link to its root.
-pub fn floating_talos() -> Model {
-    let text = std::fs::read_to_string(root().join("robots/talos.urdf")).unwrap();
+/// The description of bundled `robot` (a file of `robots/`) with a `kind` joint
+/// (`floating`, or `planar` in the floor plane) named `joint` from a new `world` link to
+/// its link `child`.
+pub fn with_root_joint(robot: &str, joint: &str, kind: &str, child: &str) -> ModelBuilder {
+    let text = std::fs::read_to_string(root().join("robots").join(robot)).unwrap();
     let i = text.find("<link").unwrap();
+    let axis = if kind == "planar" {
+        "<axis xyz=\"0 0 1\"/>"
+    } else {
+        ""
+    };
     let text = format!(
-        "{}<link name=\"world\"/><joint name=\"root_joint\" type=\"floating\"><parent link=\"world\"/><child link=\"base_link\"/></joint>{}",
+        "{}<link name=\"world\"/><joint name=\"{joint}\" type=\"{kind}\"><parent link=\"world\"/><child link=\"{child}\"/>{axis}</joint>{}",
         &text[..i],
         &text[i..]
     );
-    Model::from_urdf_str(&text).unwrap()
+    ModelBuilder::from_urdf_str(&text).unwrap()
+}
+
+/// Talos with a `floating` joint `root_joint` from a `world` link to its root.
+pub fn floating_talos() -> Model {
+    with_root_joint("talos.urdf", "root_joint", "floating", "base_link")
+        .build()
+        .unwrap()
 }
 
 /// The Panda (fingers locked) on a `planar` base joint from a `world` link.
 pub fn planar_panda() -> Model {
-    let text = std::fs::read_to_string(root().join("robots/panda.urdf")).unwrap();
-    let i = text.find("<link").unwrap();
-    let text = format!(
-        "{}<link name=\"world\"/><joint name=\"base\" type=\"planar\"><parent link=\"world\"/><child link=\"panda_link0\"/><axis xyz=\"0 0 1\"/></joint>{}",
-        &text[..i],
-        &text[i..]
-    );
-    ModelBuilder::from_urdf_str(&text)
-        .unwrap()
+    with_root_joint("panda.urdf", "base", "planar", "panda_link0")
         .lock_joint("panda_finger_joint1", 0.0)
         .lock_joint("panda_finger_joint2", 0.0)
         .build()
@@ -238,14 +244,12 @@ pub fn tilted_planar_panda() -> Model {
 /// constraint on that joint) and the head locked. Macro: the base and the torso lift;
 /// mini: the 7-DoF arm.
 pub fn planar_tiago() -> Model {
-    let text = std::fs::read_to_string(root().join("robots/tiago_no_hand.urdf")).unwrap();
-    let i = text.find("<link").unwrap();
-    let text = format!(
-        "{}<link name=\"world\"/><joint name=\"base_joint\" type=\"planar\"><parent link=\"world\"/><child link=\"base_footprint\"/><axis xyz=\"0 0 1\"/></joint>{}",
-        &text[..i],
-        &text[i..]
+    let mut b = with_root_joint(
+        "tiago_no_hand.urdf",
+        "base_joint",
+        "planar",
+        "base_footprint",
     );
-    let mut b = ModelBuilder::from_urdf_str(&text).unwrap();
     for j in [
         "wheel_right_joint",
         "wheel_left_joint",
