@@ -330,10 +330,14 @@ def _plots(table: Any, grid_names: Sequence[str], out: Any) -> list[str]:
     if grid_names and pushed:
         x = grid_names[0]
         fig, ax = plt.subplots(figsize=(5, 3.5))
-        others = [n for n in grid_names[1:]]
-        for key, g in ok.groupby(others, sort=True) if others else [((), ok)]:
+        others = list(grid_names[1:])
+        # One line per combination of the other parameters (one line without any).
+        groups = ok.groupby(others, sort=True) if others else [((), ok)]
+        for key, g in groups:
+            values = key if isinstance(key, tuple) else (key,)
             means = g.groupby(x)[pushed[0]].mean()
-            ax.plot(means.index, means.to_numpy(), marker="o", label=", ".join(f"{n}={v}" for n, v in zip(others, key if isinstance(key, tuple) else (key,))) or None)
+            label = ", ".join(f"{n}={v}" for n, v in zip(others, values)) or None
+            ax.plot(means.index, means.to_numpy(), marker="o", label=label)
         xs = ok[x].to_numpy(dtype=float)
         if xs.min() > 0 and xs.max() / xs.min() >= 10:
             ax.set_xscale("log")

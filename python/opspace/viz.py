@@ -107,8 +107,10 @@ def _visuals(urdf: str | os.PathLike[str]) -> dict[str, list[dict[str, Any]]]:
                 item["radius"] = float(shape.get("radius", 0))
             elif shape.tag == "mesh":
                 fn = shape.get("filename", "")
-                path = (base / fn) if not fn.startswith(("package://", "file://")) else pathlib.Path(fn[7:]) if fn.startswith("file://") else None
-                if path is None or not path.is_file():
+                if fn.startswith("package://"):
+                    continue  # a ROS package path: no package map here
+                path = pathlib.Path(fn[len("file://"):]) if fn.startswith("file://") else base / fn
+                if not path.is_file():
                     continue
                 item["path"] = str(path)
             else:

@@ -207,6 +207,8 @@ enum UnitKind {
 #[derive(Debug, Clone)]
 struct Unit {
     kind: UnitKind,
+    /// The model joint's kind (its `nq` and `nv`).
+    joint: JointKind,
     /// The model's first velocity index and first configuration index of the joint.
     v0: usize,
     q0: usize,
@@ -219,16 +221,6 @@ struct Unit {
     dof: usize,
     /// Centre of mass of the body in its frame.
     com: DVec3,
-}
-
-impl UnitKind {
-    fn nv(self) -> usize {
-        match self {
-            UnitKind::Revolute | UnitKind::Prismatic => 1,
-            UnitKind::Floating => 6,
-            UnitKind::Planar => 3,
-        }
-    }
 }
 
 /// The rapier world of one model.
@@ -293,7 +285,7 @@ impl Testbed {
                 JointKind::Prismatic => UnitKind::Prismatic,
                 _ => UnitKind::Revolute,
             };
-            let nv = kind.nv();
+            let nv = j.kind.nv();
             let last = k + nv - 1;
             if nv > 1 {
                 // Rapier's armature acts on its own velocity axes (the parent frame's):
@@ -369,6 +361,7 @@ impl Testbed {
             }
             units.push(Unit {
                 kind,
+                joint: j.kind,
                 v0: k,
                 q0: model.q_index(k),
                 body: h,
@@ -412,7 +405,7 @@ impl Testbed {
                 u.dof = Self::dof_index(mb, u.link);
                 // The model's armature is rapier's (MuJoCo's) multibody armature:
                 // inertia added to the joint's diagonal of the mass matrix, as in `A`.
-                for i in 0..u.kind.nv() {
+                for i in 0..u.joint.nv() {
                     mb.armature_mut()[u.dof + i] = armature[u.v0 + i];
                 }
             }
@@ -672,7 +665,7 @@ impl Testbed {
             }
         }
         for u in &self.units {
-            let t = &self.tau[u.v0..u.v0 + u.kind.nv()];
+            let t = &self.tau[u.v0..u.v0 + u.joint.nv()];
             let (f, m) = match u.kind {
                 UnitKind::Revolute => (DVec3::ZERO, DVec3::new(0.0, 0.0, t[0])),
                 UnitKind::Prismatic => (DVec3::new(0.0, 0.0, t[0]), DVec3::ZERO),
@@ -704,13 +697,10 @@ impl Testbed {
         self.read_back();
         let out_of_range = |x: f64| x.is_nan() || x.abs() > DIVERGED;
         let bad = self.units.iter().find(|u| {
-            let nq = match u.kind {
-                UnitKind::Floating => 7,
-                UnitKind::Planar => 4,
-                _ => 1,
-            };
-            self.q[u.q0..u.q0 + nq].iter().any(|&x| out_of_range(x))
-                || self.qd[u.v0..u.v0 + u.kind.nv()]
+            self.q[u.q0..u.q0 + u.joint.nq()]
+                .iter()
+                .any(|&x| out_of_range(x))
+                || self.qd[u.v0..u.v0 + u.joint.nv()]
                     .iter()
                     .any(|&x| out_of_range(x))
         });
