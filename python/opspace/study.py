@@ -209,6 +209,9 @@ def run(
         raise ValueError(f"samples must be a positive integer, got {samples}")
     if output not in ("arrow", "pandas", "polars"):
         raise ValueError(f"output must be 'arrow', 'pandas' or 'polars', got '{output}'")
+    for name, value in (("workers", workers), ("chunk", chunk)):
+        if value is not None and not (isinstance(value, int) and value >= 1):
+            raise ValueError(f"{name} must be a positive integer, got {value}")
     names, dirs = _directions(directions)
     n_designs = len(design_list)
     workers = workers or os.cpu_count() or 1
@@ -416,12 +419,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (Error, ValueError, OSError) as e:
         print(f"opspace: error: {e}", file=sys.stderr)
         return 1
-    print(f"{s['rows']} rows ({len(s['designs'])} designs) → {args.out}/study.parquet, summary.json"
-          + (f", {', '.join(s['plots'])}" if s["plots"] else ""))
-    for d in s["designs"]:
-        params = ", ".join(f"{k}={d[k]}" for k in s["grid"])
-        print(f"  design {d['design']} ({params}): smallest ratio min {d['min_ratio_min']:.4f}, "
-              f"mean {d['min_ratio_mean']:.4f}; {d['singular']} singular")
+    try:
+        print(f"{s['rows']} rows ({len(s['designs'])} designs) → {args.out}/study.parquet, summary.json"
+              + (f", {', '.join(s['plots'])}" if s["plots"] else ""))
+        for d in s["designs"]:
+            params = ", ".join(f"{k}={d[k]}" for k in s["grid"])
+            print(f"  design {d['design']} ({params}): smallest ratio min {d['min_ratio_min']:.4f}, "
+                  f"mean {d['min_ratio_mean']:.4f}; {d['singular']} singular")
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader went away (`… | head`): quiet, as the command line is.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     return 0
 
 

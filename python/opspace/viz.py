@@ -172,6 +172,8 @@ def log_macro_mini(
     "lower_bounds"}`` as logged."""
     import rerun as rr
 
+    if scale is not None and not (np.isfinite(scale) and scale > 0):
+        raise ValueError(f"scale must be finite and positive, got {scale}")
     r = MacroMini(model, frame=frame, split=split).analyze(q)
     lo, lm = np.asarray(r.lambda_o)[:3, :3], np.asarray(r.lambda_m_world)[:3, :3]
     if scale is None:
@@ -275,7 +277,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (Error, ValueError, OSError) as e:
         print(f"opspace: error: {e}", file=sys.stderr)
         return 1
-    print(f"recording with {len(runs)} run(s) written to {args.out} (open it with: rerun {args.out})")
+    try:
+        print(f"recording with {len(runs)} run(s) written to {args.out} (open it with: rerun {args.out})")
+        sys.stdout.flush()
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     return 0
 
 

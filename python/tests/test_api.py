@@ -100,6 +100,9 @@ def test_operational_space_result_is_a_mapping_with_attributes(rng) -> None:
     assert np.array_equal(r["A"], d["A"])
     with pytest.raises(ValueError, match="numbers"):
         opspace._native._operational_space_result(9, 6, [0.0] * 3)
+    # Sizes whose product wraps around are refused too, not read past the buffer.
+    with pytest.raises(ValueError, match="numbers"):
+        opspace._native._operational_space_result(2**32, 0, [])
     # The stacked set is the same kind of object.
     s = m.operational_space(q, v, ["tool", "mini_link3"], position_only=True)
     assert s["Lambda"].shape == (6, 6) and s.J.shape == (6, 9)

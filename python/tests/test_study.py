@@ -93,6 +93,9 @@ def test_bad_studies_are_clear_errors() -> None:
         (dict(grid={}, executor="threads"), "executor"),
         (dict(grid={}, output="csv"), "output"),
         (dict(grid={}, directions={"x": [1, 0]}), "3-vector"),
+        (dict(grid={}, chunk=-1), "chunk must be a positive integer"),
+        (dict(grid={}, workers=0), "workers must be a positive integer"),
+        (dict(grid={}, samples=10**12), "more than a batch may hold"),
     ]
     for kwargs, needle in cases:
         with pytest.raises(ValueError, match=needle):
@@ -145,3 +148,10 @@ def test_spec_files_write_parquet_summary_and_plots(tmp_path) -> None:
                        env={**os.environ, "OPSPACE_PYTHON": sys.executable})
     assert r.returncode == 0, r.stderr
     assert pq.read_table(out2 / "study.parquet").equals(ref)
+    # A reader that goes away at once (`opspace study … | head -0`): exit 141, quietly.
+    p = subprocess.Popen([str(exe), "study", str(spec), "--out", str(out2)], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, env={**os.environ, "OPSPACE_PYTHON": sys.executable})
+    assert p.stdout is not None and p.stderr is not None
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait() == 141 and "Traceback" not in err and "error" not in err, err

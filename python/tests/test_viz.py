@@ -91,6 +91,9 @@ def test_primitive_shapes_and_a_run_over_time(tmp_path) -> None:
     last = rows["/nine/tool_path"][-1]["LineStrips3D:strips"][0]
     np.testing.assert_allclose(last[-1], run["ee_position"][(steps - 1) * 25], rtol=1e-6)
     assert len(rows["/nine/inertia/whole"]) == steps
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="scale"):
+            viz.log_macro_mini(viz.recording(tmp_path / "y.rrd"), nine, nine.mid_range(), "tool", "mini_joint1", scale=bad)
     with pytest.raises(ValueError, match="every"):
         viz.log_run(viz.recording(tmp_path / "x.rrd"), nine, run, every=0)
 

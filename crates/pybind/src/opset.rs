@@ -34,6 +34,14 @@ fn shape(key: usize, n: usize, m: usize) -> (usize, Option<usize>) {
     }
 }
 
+/// The numbers of all the quantities, `None` if that overflows.
+fn checked_total(n: usize, m: usize) -> Option<usize> {
+    (0..KEYS.len()).try_fold(0usize, |acc, k| {
+        let (r, c) = shape(k, n, m);
+        acc.checked_add(r.checked_mul(c.unwrap_or(1))?)
+    })
+}
+
 fn len(key: usize, n: usize, m: usize) -> usize {
     let (r, c) = shape(key, n, m);
     r * c.unwrap_or(1)
@@ -263,10 +271,12 @@ impl PyOpSet {
 /// Rebuilds an `OperationalSpaceResult` from its pickle.
 #[pyfunction]
 pub fn _operational_space_result(n: usize, m: usize, buf: Vec<f64>) -> PyResult<PyOpSet> {
-    let total: usize = (0..KEYS.len()).map(|k| len(k, n, m)).sum();
-    if buf.len() != total {
+    // Sizes from a pickle are untrusted: a wrapped product must not let a short buffer
+    // through.
+    let total = checked_total(n, m);
+    if total != Some(buf.len()) {
         return Err(PyValueError::new_err(format!(
-            "an OperationalSpaceResult of n = {n}, m = {m} has {total} numbers, got {}",
+            "an OperationalSpaceResult of n = {n}, m = {m} does not have {} numbers",
             buf.len()
         )));
     }

@@ -46,6 +46,12 @@ pub fn run(args: Args) -> CliResult {
         .map_err(CliError::io(format!("cannot run {py}")))?;
     if status.success() {
         Ok(())
+    } else if status.code() == Some(141) {
+        // The study's output pipe closed early: end as quietly as the other commands.
+        Err(CliError::Io {
+            what: "the output".into(),
+            source: std::io::ErrorKind::BrokenPipe.into(),
+        })
     } else {
         // The study printed its own one-line error.
         Err(CliError::Study(status.code().unwrap_or(1)))
