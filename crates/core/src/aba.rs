@@ -6,7 +6,7 @@ use nalgebra::{DVector, Vector6};
 
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
-use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::kinematics::fk_inertias_unchecked;
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::Motion;
 
@@ -25,8 +25,7 @@ pub fn aba<'a>(
     model.check_q(q)?;
     check_vector("v", v, n)?;
     check_vector("tau", tau, n)?;
-    fk_unchecked(model, data, q);
-    update_inertias(model, data);
+    fk_inertias_unchecked(model, data, q);
     // Pass 1: velocities, velocity-product accelerations, rigid-body bias forces.
     for (k, b) in model.bodies.iter().enumerate() {
         let sv = data.s[k].scale(v[k]);

@@ -5,7 +5,7 @@ use nalgebra::DMatrix;
 
 use crate::data::Data;
 use crate::error::Result;
-use crate::kinematics::fk_unchecked;
+use crate::kinematics::{fk_inertias_unchecked, fk_unchecked};
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::SpatialInertia;
 
@@ -15,8 +15,13 @@ use crate::spatial::SpatialInertia;
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>> {
     data.check(model)?;
     model.check_q(q)?;
-    fk_unchecked(model, data, q);
-    crba_from_kinematics(model, data);
+    if crate::simd::enabled(model) {
+        fk_inertias_unchecked(model, data, q);
+        crate::simd::crba_sweep(model, data);
+    } else {
+        fk_unchecked(model, data, q);
+        crba_from_kinematics(model, data);
+    }
     Ok(&data.mass_matrix)
 }
 
@@ -31,6 +36,16 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
 
 /// `A(q)` reusing the world inertias `data.y` (already updated by the caller).
 pub(crate) fn crba_from_inertias(model: &Model, data: &mut Data) {
+    if crate::simd::enabled(model) {
+        crate::simd::crba_sweep(model, data);
+    } else {
+        crba_impl(model, data, true);
+    }
+}
+
+/// The scalar sweep whatever the CPU (the vector kernel's reference).
+#[cfg(test)]
+pub(crate) fn crba_scalar_from_inertias(model: &Model, data: &mut Data) {
     crba_impl(model, data, true);
 }
 

@@ -24,6 +24,8 @@ pub struct Data {
     pub(crate) s: Vec<Motion>,
     /// Body inertias in the world frame.
     pub(crate) y: Vec<SpatialInertia>,
+    /// An aligned copy of the body rotations for the vector kernels ([`crate::simd`]).
+    pub(crate) rot4: Vec<crate::simd::Columns>,
     /// Composite (subtree) inertias.
     pub(crate) yc: Vec<SpatialInertia>,
     /// Body twists.
@@ -77,6 +79,7 @@ impl Data {
             pos: vec![Vector3::zeros(); n],
             s: vec![Motion::zero(); n],
             y: vec![SpatialInertia::zero(); n],
+            rot4: vec![crate::simd::Columns::default(); n],
             yc: vec![SpatialInertia::zero(); n],
             v: vec![Motion::zero(); n],
             a: vec![Motion::zero(); n],

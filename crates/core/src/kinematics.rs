@@ -180,11 +180,19 @@ fn fk_support_impl<const ONE_AXIS: bool>(model: &Model, data: &mut Data, q: &[f6
 
 #[inline]
 pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    if model.nq == model.bodies.len() {
+    if crate::simd::enabled(model) {
+        crate::simd::forward::<false>(model, data, q)
+    } else if model.nq == model.bodies.len() {
         fk_impl::<true>(model, data, q)
     } else {
         fk_impl::<false>(model, data, q)
     }
+}
+
+/// The scalar forward kinematics whatever the CPU (the vector kernels' reference).
+#[cfg(test)]
+pub(crate) fn fk_scalar(model: &Model, data: &mut Data, q: &[f64]) {
+    fk_impl::<true>(model, data, q)
 }
 
 #[inline(always)]
@@ -208,6 +216,19 @@ fn fk_impl<const ONE_AXIS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
         data.s[k] = s;
         prev_rot = rot;
         prev_pos = pos;
+    }
+}
+
+/// Forward kinematics and the world inertias `data.y` (what CRBA, RNEA and ABA start
+/// from): one sweep with the vector kernels, else [`fk_unchecked`] then
+/// [`update_inertias`].
+#[inline]
+pub(crate) fn fk_inertias_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    if crate::simd::enabled(model) {
+        crate::simd::forward::<true>(model, data, q)
+    } else {
+        fk_unchecked(model, data, q);
+        update_inertias(model, data);
     }
 }
 

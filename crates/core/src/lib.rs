@@ -42,6 +42,7 @@ pub mod jacobian;
 pub mod kinematics;
 pub mod model;
 pub mod rnea;
+mod simd;
 mod sincos;
 pub mod spatial;
 

@@ -6,7 +6,7 @@ use nalgebra::DVector;
 
 use crate::data::Data;
 use crate::error::{check_vector, Result};
-use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::kinematics::{fk_inertias_unchecked, fk_unchecked};
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::Motion;
 
@@ -148,8 +148,7 @@ pub fn rnea<'a>(
     model.check_q(q)?;
     check_vector("v", v, n)?;
     check_vector("a", a, n)?;
-    fk_unchecked(model, data, q);
-    update_inertias(model, data);
+    fk_inertias_unchecked(model, data, q);
     rnea_sweep(model, data, Some(v), Some(a), true);
     Ok(&data.tau)
 }
@@ -165,8 +164,7 @@ pub fn nonlinear_effects<'a>(
     let n = model.dof();
     model.check_q(q)?;
     check_vector("v", v, n)?;
-    fk_unchecked(model, data, q);
-    update_inertias(model, data);
+    fk_inertias_unchecked(model, data, q);
     rnea_sweep(model, data, Some(v), None, true);
     Ok(&data.tau)
 }
@@ -182,8 +180,7 @@ pub fn bias_forces<'a>(
     let n = model.dof();
     model.check_q(q)?;
     check_vector("v", v, n)?;
-    fk_unchecked(model, data, q);
-    update_inertias(model, data);
+    fk_inertias_unchecked(model, data, q);
     rnea_sweep(model, data, Some(v), None, false);
     Ok(&data.tau)
 }
@@ -197,8 +194,7 @@ pub fn gravity_forces<'a>(
 ) -> Result<&'a DVector<f64>> {
     data.check(model)?;
     model.check_q(q)?;
-    fk_unchecked(model, data, q);
-    update_inertias(model, data);
+    fk_inertias_unchecked(model, data, q);
     rnea_sweep(model, data, None, None, true);
     Ok(&data.tau)
 }

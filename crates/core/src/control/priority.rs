@@ -33,7 +33,7 @@ use crate::error::{check_vector, Error, Result};
 use crate::jacobian::{
     bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
 };
-use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
 use crate::rnea::bias_gravity_sweep;
 use crate::spatial::rotation_log;
@@ -276,8 +276,7 @@ impl PriorityController {
         }
         self.first_regularization.check()?;
         self.lower_regularization.check()?;
-        fk_unchecked(model, data, q);
-        update_inertias(model, data);
+        fk_inertias_unchecked(model, data, q);
         crba_from_inertias(model, data);
         factorize(model, data)?;
         self.a_inv.fill_with_identity();

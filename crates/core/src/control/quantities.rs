@@ -19,7 +19,7 @@ use crate::error::{check_vector, Error, Result};
 use crate::jacobian::{
     bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
 };
-use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
 use crate::rnea::bias_gravity_sweep;
 
@@ -164,8 +164,7 @@ impl OpSpace {
     pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
         self.check(model, data)?;
         model.check_q(q)?;
-        fk_unchecked(model, data, q);
-        update_inertias(model, data);
+        fk_inertias_unchecked(model, data, q);
         self.lambda_from_kinematics(model, data)
     }
 
@@ -196,8 +195,7 @@ impl OpSpace {
         self.check(model, data)?;
         model.check_q(q)?;
         check_vector("v", v, self.n)?;
-        fk_unchecked(model, data, q);
-        update_inertias(model, data);
+        fk_inertias_unchecked(model, data, q);
         self.lambda_from_kinematics(model, data)?;
         self.jbar_from_lambda(model, data);
         // Also leaves the body twists in data.v for J̇q̇.

@@ -19,7 +19,7 @@ use crate::error::{check_vector, Error, Result};
 use crate::jacobian::{
     bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
 };
-use crate::kinematics::{fk_unchecked, update_inertias};
+use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
 use crate::rnea::bias_gravity_sweep;
 
@@ -128,8 +128,7 @@ impl StackedOpSpace {
     pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
         self.check(model, data)?;
         model.check_q(q)?;
-        fk_unchecked(model, data, q);
-        update_inertias(model, data);
+        fk_inertias_unchecked(model, data, q);
         crba_from_inertias(model, data);
         factorize(model, data)?;
         for (t, task) in self.tasks.iter().enumerate() {
