@@ -26,6 +26,10 @@ pub struct Data {
     pub(crate) y: Vec<SpatialInertia>,
     /// An aligned copy of the body rotations for the vector kernels ([`crate::simd`]).
     pub(crate) rot4: Vec<crate::simd::Columns>,
+    /// `sin qₖ`, `cos qₖ` for the vector kernels (length rounded up to a multiple of 4).
+    pub(crate) sin: Vec<f64>,
+    /// See `sin`.
+    pub(crate) cos: Vec<f64>,
     /// Composite (subtree) inertias.
     pub(crate) yc: Vec<SpatialInertia>,
     /// Body twists.
@@ -80,6 +84,8 @@ impl Data {
             s: vec![Motion::zero(); n],
             y: vec![SpatialInertia::zero(); n],
             rot4: vec![crate::simd::Columns::default(); n],
+            sin: vec![0.0; n.div_ceil(4) * 4],
+            cos: vec![0.0; n.div_ceil(4) * 4],
             yc: vec![SpatialInertia::zero(); n],
             v: vec![Motion::zero(); n],
             a: vec![Motion::zero(); n],

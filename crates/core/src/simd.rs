@@ -91,6 +91,13 @@ pub(crate) fn crba_sweep(model: &Model, data: &mut Data) {
     }
 }
 
+/// The vector `(sin, cos)` of every angle of `q` (tests only).
+#[cfg(all(test, target_arch = "x86_64"))]
+fn avx_test_sin_cos(q: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    // SAFETY: the caller checked AVX2 and FMA.
+    unsafe { avx::sin_cos_all(q, sin, cos) }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx {
     use std::arch::x86_64::*;
@@ -190,14 +197,6 @@ mod avx {
         yzx(_mm256_fmsub_pd(a, yzx(b), _mm256_mul_pd(yzx(a), b)))
     }
 
-    /// The sum of the four lanes.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn hsum(x: V) -> f64 {
-        let s = _mm_add_pd(_mm256_castpd256_pd128(x), _mm256_extractf128_pd(x, 1));
-        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
-    }
-
     /// `Σᵢ cᵢ tᵢ` for the columns `c` and three scalars `t`.
     #[inline]
     #[target_feature(enable = "avx2,fma")]
@@ -220,12 +219,142 @@ mod avx {
         ]
     }
 
+    /// `k_sin` of [`crate::sincos`], lane by lane, the same operations in the same order
+    /// (no fused multiply-adds), so the same bits.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn k_sin4(x: V, y: V) -> V {
+        use crate::sincos::{S1, S2, S3, S4, S5, S6};
+        let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+        let z = mul(x, x);
+        let w = mul(z, z);
+        let r = add(
+            add(splat(S2), mul(z, add(splat(S3), mul(z, splat(S4))))),
+            mul(mul(z, w), add(splat(S5), mul(z, splat(S6)))),
+        );
+        let v = mul(z, x);
+        let inner = sub(mul(z, sub(mul(splat(0.5), y), mul(v, r))), y);
+        sub(x, sub(inner, mul(v, splat(S1))))
+    }
+
+    /// `k_cos` of [`crate::sincos`], lane by lane (see [`k_sin4`]).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn k_cos4(x: V, y: V) -> V {
+        use crate::sincos::{C1, C2, C3, C4, C5, C6};
+        let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+        let z = mul(x, x);
+        let w = mul(z, z);
+        let r = add(
+            mul(z, add(splat(C1), mul(z, add(splat(C2), mul(z, splat(C3)))))),
+            mul(
+                mul(w, w),
+                add(splat(C4), mul(z, add(splat(C5), mul(z, splat(C6))))),
+            ),
+        );
+        let hz = mul(splat(0.5), z);
+        let w = sub(splat(1.0), hz);
+        add(
+            w,
+            add(sub(sub(splat(1.0), w), hz), sub(mul(z, r), mul(x, y))),
+        )
+    }
+
+    /// The biased exponent of each lane.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn exponent4(x: V) -> __m256i {
+        _mm256_and_si256(
+            _mm256_srli_epi64(_mm256_castpd_si256(x), 52),
+            _mm256_set1_epi64x(0x7ff),
+        )
+    }
+
+    /// `(sin, cos)` of four angles, the same bits as [`crate::sincos::sin_cos`] of each:
+    /// its first Cody–Waite step and polynomials. `None` when a lane needs more (an angle
+    /// within 2⁻¹⁶ relative of a nonzero multiple of π/2, ≥ 1,647,099 or NaN); the caller
+    /// then takes the scalar code for the four.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn sin_cos4(x: V) -> Option<(V, V)> {
+        use crate::sincos::{INVPIO2, PIO2_1, PIO2_1T, TOINT};
+        let (add, sub, mul) = (_mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd);
+        let sign = splat(-0.0);
+        let ax = _mm256_andnot_pd(sign, x);
+        if _mm256_movemask_pd(_mm256_cmp_pd(ax, splat(1_647_099.0), _CMP_NLT_UQ)) != 0 {
+            return None;
+        }
+        // |x| ≤ π/4 takes the polynomials directly: n = 0, y0 = x, y1 = 0.
+        let small = _mm256_cmp_pd(ax, splat(std::f64::consts::FRAC_PI_4), _CMP_LE_OQ);
+        let t = add(mul(x, splat(INVPIO2)), splat(TOINT));
+        let f = _mm256_andnot_pd(small, sub(t, splat(TOINT)));
+        // t = 1.5·2⁵² + n holds n mod 4 in its two lowest bits.
+        let quadrant = _mm256_andnot_si256(
+            _mm256_castpd_si256(small),
+            _mm256_and_si256(_mm256_castpd_si256(t), _mm256_set1_epi64x(3)),
+        );
+        let r = sub(x, mul(f, splat(PIO2_1)));
+        let w = mul(f, splat(PIO2_1T));
+        let y0 = sub(r, w);
+        let lost = _mm256_sub_epi64(exponent4(x), exponent4(y0));
+        if _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpgt_epi64(
+            lost,
+            _mm256_set1_epi64x(16),
+        ))) != 0
+        {
+            return None;
+        }
+        let y1 = sub(sub(r, y0), w);
+        let tiny = _mm256_cmp_pd(ax, splat(1e-8), _CMP_LT_OQ);
+        let s = _mm256_blendv_pd(k_sin4(y0, y1), x, tiny);
+        let c = _mm256_blendv_pd(k_cos4(y0, y1), splat(1.0), tiny);
+        // Quadrants 0..3: (s, c), (c, −s), (−s, −c), (−c, s).
+        let one = _mm256_set1_epi64x(1);
+        let two = _mm256_set1_epi64x(2);
+        let odd = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(quadrant, one), one));
+        let neg_s = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(quadrant, two), two));
+        let q1 = _mm256_add_epi64(quadrant, one);
+        let neg_c = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(q1, two), two));
+        let (s, c) = (_mm256_blendv_pd(s, c, odd), _mm256_blendv_pd(c, s, odd));
+        Some((
+            _mm256_xor_pd(s, _mm256_and_pd(neg_s, sign)),
+            _mm256_xor_pd(c, _mm256_and_pd(neg_c, sign)),
+        ))
+    }
+
+    /// `sin[k]`, `cos[k]` for every joint coordinate, four at a time (`sin` and `cos` of
+    /// length `q.len()` rounded up to a multiple of 4).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn sin_cos_all(q: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+        for (i, chunk) in q.chunks(4).enumerate() {
+            let mut x = [0.0; 4];
+            x[..chunk.len()].copy_from_slice(chunk);
+            // SAFETY: four numbers.
+            let v = unsafe { _mm256_loadu_pd(x.as_ptr()) };
+            let (s, c) = (&mut sin[4 * i..4 * i + 4], &mut cos[4 * i..4 * i + 4]);
+            match sin_cos4(v) {
+                // SAFETY: four numbers each.
+                Some((vs, vc)) => unsafe {
+                    _mm256_storeu_pd(s.as_mut_ptr(), vs);
+                    _mm256_storeu_pd(c.as_mut_ptr(), vc);
+                },
+                None => {
+                    for j in 0..4 {
+                        (s[j], c[j]) = crate::sincos::sin_cos(x[j]);
+                    }
+                }
+            }
+        }
+    }
+
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn forward<const WITH_INERTIAS: bool>(
         model: &Model,
         data: &mut Data,
         q: &[f64],
     ) {
+        sin_cos_all(q, &mut data.sin, &mut data.cos);
         let zero = _mm256_setzero_pd();
         // The previous body's pose stays in registers: in a chain it is the parent.
         let mut prev_rot = [zero; 3];
@@ -252,8 +381,7 @@ mod avx {
                 (m, _mm256_fmadd_pd(axis, splat(q[k]), p0), zero, axis)
             } else {
                 // Rz(q) turns the first two columns; the axis column stays.
-                let (s, c) = crate::sincos::sin_cos(q[k]);
-                let (s, c) = (splat(s), splat(c));
+                let (s, c) = (splat(data.sin[k]), splat(data.cos[k]));
                 let c0 = _mm256_fmadd_pd(m[0], c, _mm256_mul_pd(m[1], s));
                 let c1 = _mm256_fmsub_pd(m[1], c, _mm256_mul_pd(m[0], s));
                 ([c0, c1, axis], p0, axis, cross(p0, axis))
@@ -305,18 +433,24 @@ mod avx {
         let rot = |j: usize| combine(&t, e[0][j], e[1][j], e[2][j]);
         let m = splat(mass);
         let h = _mm256_mul_pd(m, c);
-        let mc2 = splat(hsum(_mm256_mul_pd(h, c)));
-        // Column j of m(|c|² 1 − c cᵀ) is m|c|² eⱼ − (m cⱼ) c.
+        // m(|c|² 1 − c cᵀ): off the diagonal −(m cⱼ) cᵢ; on it m Σᵢ≠ⱼ cᵢ² (the sum of the
+        // two other squares, as the scalar code: |c|² − cⱼ² would cancel when cⱼ
+        // dominates).
+        let d = _mm256_mul_pd(h, c);
+        let diag = _mm256_add_pd(yzx(d), _mm256_permute4x64_pd(d, 0b11_01_00_10));
         let mut hc = [0.0; 4];
         // SAFETY: four numbers.
         unsafe { _mm256_storeu_pd(hc.as_mut_ptr(), h) };
-        let unit = [
-            _mm256_setr_pd(1.0, 0.0, 0.0, 0.0),
-            _mm256_setr_pd(0.0, 1.0, 0.0, 0.0),
-            _mm256_setr_pd(0.0, 0.0, 1.0, 0.0),
-        ];
-        let col =
-            |j: usize| _mm256_fnmadd_pd(splat(hc[j]), c, _mm256_fmadd_pd(unit[j], mc2, rot(j)));
+        let col = |j: usize| {
+            let r = rot(j);
+            let off = _mm256_fnmadd_pd(splat(hc[j]), c, r);
+            let on = _mm256_add_pd(r, diag);
+            match j {
+                0 => _mm256_blend_pd(off, on, 0b001),
+                1 => _mm256_blend_pd(off, on, 0b010),
+                _ => _mm256_blend_pd(off, on, 0b100),
+            }
+        };
         Inertia {
             i: [col(0), col(1), col(2)],
             h,
@@ -390,18 +524,48 @@ mod avx {
             let (w, v) = (vec3(&s.w), vec3(&s.v));
             let fn_ = _mm256_add_pd(combine(&yc.i, s.w.x, s.w.y, s.w.z), cross(yc.h, v));
             let ff = _mm256_fmsub_pd(yc.m, v, cross(yc.h, w));
-            a[k * n + k] = hsum(_mm256_fmadd_pd(w, fn_, _mm256_mul_pd(v, ff))) + b.armature;
+            // Sⱼ · F for the six numbers [ω; v₀] of Sⱼ as two overlapping loads,
+            // [ω₀ ω₁ ω₂ v₀] and [ω₂ v₀ v₁ v₂], against [n₀ n₁ n₂ f₀] and [0 0 f₁ f₂].
+            let zero4 = _mm256_setzero_pd();
+            let f_lo = _mm256_blend_pd(fn_, _mm256_permute4x64_pd(ff, 0), 0b1000);
+            let f_hi = _mm256_blend_pd(zero4, _mm256_permute4x64_pd(ff, 0b10_01_00_00), 0b1100);
+            let product = |j: usize| {
+                debug_assert!(j < n);
+                // SAFETY: j < n (a support chain's index) and a Motion is six numbers.
+                unsafe {
+                    let p = (data.s.as_ptr().add(j)) as *const f64;
+                    _mm256_fmadd_pd(
+                        _mm256_loadu_pd(p),
+                        f_lo,
+                        _mm256_mul_pd(_mm256_loadu_pd(p.add(2)), f_hi),
+                    )
+                }
+            };
+            // A[j, k] = Sⱼ · F for the whole support chain (k itself last), four dots
+            // reduced together: two horizontal adds and a cross-lane add give
+            // [d₀ d₁ d₂ d₃].
             let support = &supports[k];
-            for &j in &support[..support.len() - 1] {
-                let sj = &data.s[j];
-                let x = hsum(_mm256_fmadd_pd(
-                    vec3(&sj.w),
-                    fn_,
-                    _mm256_mul_pd(vec3(&sj.v), ff),
-                ));
-                a[j * n + k] = x;
-                a[k * n + j] = x;
+            for chunk in support.chunks(4) {
+                let p = |i: usize| chunk.get(i).map_or(zero4, |&j| product(j));
+                let t0 = _mm256_hadd_pd(p(0), p(1));
+                let t1 = _mm256_hadd_pd(p(2), p(3));
+                let d = _mm256_add_pd(
+                    _mm256_permute2f128_pd(t0, t1, 0x20),
+                    _mm256_permute2f128_pd(t0, t1, 0x31),
+                );
+                let mut out = [0.0; 4];
+                // SAFETY: four numbers.
+                unsafe { _mm256_storeu_pd(out.as_mut_ptr(), d) };
+                for (&j, &x) in chunk.iter().zip(&out) {
+                    debug_assert!(j < n && k < n);
+                    // SAFETY: j, k < n and A is n × n.
+                    unsafe {
+                        *a.get_unchecked_mut(j * n + k) = x;
+                        *a.get_unchecked_mut(k * n + j) = x;
+                    }
+                }
             }
+            a[k * n + k] += b.armature;
             let p = b.parent;
             if p != NO_PARENT && p + 1 == k {
                 carry = yc;
@@ -501,5 +665,60 @@ mod tests {
             }
         }
         assert_eq!(robots, 13);
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod sincos_tests {
+    /// Four lanes at a time give the scalar function's bits, on random angles, near
+    /// multiples of π/2 (the scalar fallback) and on the special values.
+    #[test]
+    fn vector_sin_cos_is_the_scalar_one() {
+        if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+            return;
+        }
+        let mut k: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-9,
+            1e-8,
+            std::f64::consts::FRAC_PI_4,
+            -std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            -3.0 * std::f64::consts::FRAC_PI_2,
+            1e6,
+            -1_647_098.9,
+            2e6,
+            f64::NAN,
+            f64::INFINITY,
+            0.7853981633974484,
+        ];
+        for _ in 0..40_000 {
+            k ^= k << 13;
+            k ^= k >> 7;
+            k ^= k << 17;
+            let u = (k >> 11) as f64 / (1u64 << 53) as f64;
+            xs.push((u - 0.5) * [8.0, 40.0, 2000.0][(k % 3) as usize]);
+        }
+        let model_like = xs.len();
+        let mut data_sin = vec![0.0; model_like.div_ceil(4) * 4];
+        let mut data_cos = data_sin.clone();
+        super::avx_test_sin_cos(&xs, &mut data_sin, &mut data_cos);
+        for (i, &x) in xs.iter().enumerate() {
+            let (s, c) = crate::sincos::sin_cos(x);
+            assert!(
+                s.to_bits() == data_sin[i].to_bits() || (s.is_nan() && data_sin[i].is_nan()),
+                "sin {x}: {s} vs {}",
+                data_sin[i]
+            );
+            assert!(
+                c.to_bits() == data_cos[i].to_bits() || (c.is_nan() && data_cos[i].is_nan()),
+                "cos {x}: {c} vs {}",
+                data_cos[i]
+            );
+        }
     }
 }

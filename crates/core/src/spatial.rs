@@ -12,8 +12,10 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
-/// A spatial motion vector (twist or spatial acceleration), `(ω, v₀)`.
+/// A spatial motion vector (twist or spatial acceleration), `(ω, v₀)`; laid out as the
+/// six numbers `[ω; v₀]` (the vector kernels load them so).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
 pub struct Motion {
     /// Angular part `ω`.
     pub w: Vector3<f64>,
