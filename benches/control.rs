@@ -84,10 +84,65 @@ fn bench_robot(c: &mut Criterion, name: &str) {
     g.finish();
 }
 
+/// The frames of Talos's stacked tasks: both hands (m = 12), hands and feet (m = 24).
+pub const STACKS: [(&str, &[&str]); 2] = [
+    (
+        "hands",
+        &["gripper_left_base_link", "gripper_right_base_link"],
+    ),
+    (
+        "limbs",
+        &[
+            "gripper_left_base_link",
+            "gripper_right_base_link",
+            "leg_left_6_link",
+            "leg_right_6_link",
+        ],
+    ),
+];
+
+/// `Λ` of a stack of pose tasks on Talos by each route (`lambda_<stack>_<route>`) and by
+/// the one `Auto` takes (`lambda_<stack>`).
+fn bench_stacks(c: &mut Criterion) {
+    use control::{LambdaRoute, StackedOpSpace};
+    let model = load("talos");
+    let mut data = Data::new(&model);
+    let (qs, _) = states(&model, 5);
+    let mut g = c.benchmark_group("talos");
+    g.warm_up_time(Duration::from_millis(700))
+        .measurement_time(Duration::from_secs(2));
+    for (stack, frames) in STACKS {
+        let tasks: Vec<Task> = frames
+            .iter()
+            .map(|f| Task::pose(model.op_point(f, [0.0; 3]).unwrap()))
+            .collect();
+        for (label, route) in [
+            ("", LambdaRoute::Auto),
+            ("_sparse", LambdaRoute::SparseFactor),
+            ("_propagators", LambdaRoute::Propagators),
+        ] {
+            let mut s = StackedOpSpace::new(&model, &tasks)
+                .unwrap()
+                .with_route(route);
+            let mut i = 0usize;
+            g.bench_function(format!("lambda_{stack}{label}"), |b| {
+                b.iter(|| {
+                    i = (i + 1) % STATES;
+                    s.compute_lambda(&model, &mut data, black_box(&qs[i]))
+                        .unwrap();
+                    black_box(s.lambda()[(0, 0)]);
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
 fn benches(c: &mut Criterion) {
     for name in ["panda", "spatial_9dof", "talos"] {
         bench_robot(c, name);
     }
+    bench_stacks(c);
 }
 
 criterion_group!(control, benches);

@@ -30,6 +30,28 @@ fn main() {
     let mut j = DMatrix::zeros(6, n);
     let mut os =
         opspace::control::OpSpace::new(&model, opspace::control::Task::pose(point)).unwrap();
+    // Λ of Talos's hands and feet (m = 24) by the route in PROFILE_ROUTE (sparse or
+    // propagators; Auto otherwise).
+    let mut stack = (robot == "talos").then(|| {
+        let frames = [
+            "gripper_left_base_link",
+            "gripper_right_base_link",
+            "leg_left_6_link",
+            "leg_right_6_link",
+        ];
+        let tasks: Vec<_> = frames
+            .iter()
+            .map(|f| opspace::control::Task::pose(model.op_point(f, [0.0; 3]).unwrap()))
+            .collect();
+        let route = match std::env::var("PROFILE_ROUTE").as_deref() {
+            Ok("sparse") => opspace::control::LambdaRoute::SparseFactor,
+            Ok("propagators") => opspace::control::LambdaRoute::Propagators,
+            _ => opspace::control::LambdaRoute::Auto,
+        };
+        opspace::control::StackedOpSpace::new(&model, &tasks)
+            .unwrap()
+            .with_route(route)
+    });
     let iters: usize = std::env::var("ITERS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -59,6 +81,11 @@ fn main() {
                 crba(&model, &mut data, &q).unwrap();
                 factorize(&model, &mut data).unwrap();
             }
+            "stack" => stack
+                .as_mut()
+                .expect("the stack is Talos's")
+                .compute_lambda(&model, &mut data, &q)
+                .unwrap(),
             "nle" => drop(nonlinear_effects(&model, &mut data, &q, &q).unwrap()),
             "rnea" => drop(rnea(&model, &mut data, &q, &q, &q).unwrap()),
             _ => drop(aba(&model, &mut data, &q, &q, &q).unwrap()),

@@ -401,3 +401,173 @@ fn stacked_tasks_match_the_dense_formulas() {
     assert!(twice.lambda().iter().all(|x| x.is_finite()));
     assert!(StackedOpSpace::new(&talos, &[]).is_err());
 }
+
+/// The two routes to a stack's `Λ⁻¹` agree: extended force propagators against the
+/// sparse factor (and the dense `J A⁻¹ Jᵀ`) on Talos's hands (m = 12), hands and feet
+/// (m = 24), on a floating trunk, with armature, with position-only and mixed-row tasks,
+/// two tasks on one body, a task on the world and a single arm; `Auto` takes one of them.
+#[test]
+fn stacked_lambda_routes_agree() {
+    use opspace::control::{LambdaRoute, StackedOpSpace, Task};
+    let mut r = rng(57);
+    let talos = robot("talos");
+    let floating = common::floating_talos();
+    let geared = talos
+        .clone()
+        .with_armature(&vec![0.3; talos.dof()])
+        .unwrap();
+    let panda = robot("panda");
+    let p = |m: &Model, f: &str| m.op_point(f, [0.02, -0.01, 0.03]).unwrap();
+    let hands = |m: &Model| {
+        vec![
+            Task::pose(p(m, "gripper_left_base_link")),
+            Task::pose(p(m, "gripper_right_base_link")),
+        ]
+    };
+    let limbs = |m: &Model| {
+        let mut t = hands(m);
+        t.push(Task::pose(p(m, "leg_left_6_link")));
+        t.push(Task::pose(p(m, "leg_right_6_link")));
+        t
+    };
+    let mixed = |m: &Model| {
+        vec![
+            Task::position(p(m, "gripper_right_base_link")),
+            Task::pose(p(m, "torso_2_link")),
+            Task::rows(p(m, "arm_left_4_link"), &[1, 2, 5]).unwrap(),
+            Task::position(m.op_point("arm_left_4_link", [0.1, 0.0, 0.0]).unwrap()),
+            Task::position(m.op_point("base_link", [0.0; 3]).unwrap()),
+            Task::pose(p(m, "gripper_left_base_link")),
+        ]
+    };
+    let cases: Vec<(&str, &Model, Vec<Task>)> = vec![
+        ("talos hands", &talos, hands(&talos)),
+        ("talos hands and feet", &talos, limbs(&talos)),
+        ("floating talos hands and feet", &floating, limbs(&floating)),
+        ("talos with armature", &geared, limbs(&geared)),
+        ("talos mixed rows", &talos, mixed(&talos)),
+        ("panda", &panda, vec![Task::pose(p(&panda, "panda_hand"))]),
+    ];
+    for (name, model, tasks) in cases {
+        let mut data = Data::new(model);
+        let reg = opspace::control::Regularization::Truncated { rel_tol: 1e-12 };
+        let mut sparse = StackedOpSpace::new(model, &tasks)
+            .unwrap()
+            .with_route(LambdaRoute::SparseFactor)
+            .with_regularization(reg);
+        let mut prop = StackedOpSpace::new(model, &tasks)
+            .unwrap()
+            .with_route(LambdaRoute::Propagators)
+            .with_regularization(reg);
+        assert_eq!(sparse.route(), LambdaRoute::SparseFactor);
+        assert_eq!(prop.route(), LambdaRoute::Propagators);
+        let auto = StackedOpSpace::new(model, &tasks).unwrap();
+        let (cs, cp) = auto.route_costs();
+        assert!(cs > 0.0 && cp > 0.0, "{name}: {cs} {cp}");
+        let expect = if cp < cs {
+            LambdaRoute::Propagators
+        } else {
+            LambdaRoute::SparseFactor
+        };
+        assert_eq!(auto.route(), expect, "{name}");
+        for _ in 0..8 {
+            let q = model.random_configuration(&mut r);
+            sparse.compute_lambda(model, &mut data, &q).unwrap();
+            prop.compute_lambda(model, &mut data, &q).unwrap();
+            let (a, b) = (prop.lambda_inv(), sparse.lambda_inv());
+            let err = (a - b).amax() / b.amax();
+            assert!(err < 1e-12, "{name}: Λ⁻¹ routes differ by {err:e}");
+            assert_eq!(a, &a.transpose(), "{name}: symmetric");
+            assert_eq!(prop.jacobian(), sparse.jacobian(), "{name}: J");
+            // And the dense J A⁻¹ Jᵀ.
+            let a_inv = crba(model, &mut data, &q)
+                .unwrap()
+                .clone()
+                .try_inverse()
+                .unwrap();
+            let j = sparse.jacobian();
+            let dense = j * a_inv * j.transpose();
+            let err = (a - &dense).amax() / dense.amax();
+            assert!(err < 1e-10, "{name}: Λ⁻¹ vs dense {err:e}");
+            let (la, lb) = (prop.lambda(), sparse.lambda());
+            assert!((la - lb).amax() <= 1e-8 * lb.amax(), "{name}: Λ");
+        }
+    }
+}
+
+/// A stack spanning branches of the fixed base (Talos's hands and feet, stacked
+/// interleaved) is inverted block by block: `Λ` equals the whole inverse, damped and
+/// undamped, and the reciprocal-condition estimate is that of the whole factor; a
+/// singular block is still refused with the frames named.
+#[test]
+fn stacked_blocks_invert_as_the_whole() {
+    use opspace::control::{LambdaRoute, Regularization, StackedOpSpace, Task};
+    let talos = robot("talos");
+    let p = |f: &str| Task::pose(talos.op_point(f, [0.0; 3]).unwrap());
+    let tasks = [
+        p("leg_left_6_link"),
+        p("gripper_right_base_link"),
+        p("leg_right_6_link"),
+        p("gripper_left_base_link"),
+    ];
+    let mut r = rng(91);
+    let mut data = Data::new(&talos);
+    for route in [LambdaRoute::SparseFactor, LambdaRoute::Propagators] {
+        let mut s = StackedOpSpace::new(&talos, &tasks)
+            .unwrap()
+            .with_route(route);
+        for _ in 0..5 {
+            let q = talos.random_configuration(&mut r);
+            s.set_regularization(Regularization::default()).unwrap();
+            s.compute_lambda(&talos, &mut data, &q).unwrap();
+            let li = s.lambda_inv().clone();
+            // Block diagonal: a foot and a hand do not couple.
+            assert_eq!(li.view((0, 6), (6, 6)).amax(), 0.0, "{route:?}");
+            let whole = li.clone().try_inverse().unwrap();
+            let err = (s.lambda() - &whole).amax() / whole.amax();
+            assert!(err < 1e-10, "{route:?}: Λ off by {err:e}");
+            let l = li.clone().cholesky().unwrap().l();
+            let d: Vec<f64> = (0..24).map(|i| l[(i, i)] * l[(i, i)]).collect();
+            let rc = d.iter().cloned().fold(f64::INFINITY, f64::min)
+                / d.iter().cloned().fold(0.0, f64::max);
+            assert!(
+                (s.rcond_estimate() - rc).abs() <= 1e-12 * rc,
+                "{route:?}: rcond"
+            );
+            let delta = 0.05;
+            s.set_regularization(Regularization::Damped { delta })
+                .unwrap();
+            s.compute_lambda(&talos, &mut data, &q).unwrap();
+            let damped = (li + DMatrix::identity(24, 24) * (delta * delta))
+                .try_inverse()
+                .unwrap();
+            let err = (s.lambda() - &damped).amax() / damped.amax();
+            assert!(err < 1e-10, "{route:?}: damped Λ off by {err:e}");
+        }
+        // A foot twice: its block is singular, and the stack is refused by name.
+        let mut twice = StackedOpSpace::new(
+            &talos,
+            &[
+                p("gripper_left_base_link"),
+                p("leg_left_6_link"),
+                p("leg_left_6_link"),
+            ],
+        )
+        .unwrap()
+        .with_route(route);
+        let q = talos.random_configuration(&mut r);
+        let e = twice
+            .compute_lambda(&talos, &mut data, &q)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("leg_left_6_link") && e.contains("singular"),
+            "{e}"
+        );
+        twice
+            .set_regularization(Regularization::Damped { delta: 1e-3 })
+            .unwrap();
+        twice.compute_lambda(&talos, &mut data, &q).unwrap();
+        assert!(twice.lambda().iter().all(|x| x.is_finite()));
+    }
+}

@@ -5,12 +5,15 @@
 // algorithm called directly in the timed loop (a template over the lambda: no
 // std::function or other indirection that the Rust side does not pay).
 //
-// usage: bench MODEL.bin END_FRAME   (MODEL.bin: pinocchio.Model.saveToBinary, written by
-// tools/bench_compare.py from the same URDF and locked joints as the Rust benchmark)
+// usage: bench MODEL.bin END_FRAME [STACK=FRAME,FRAME,...]...   (MODEL.bin:
+// pinocchio.Model.saveToBinary, written by tools/bench_compare.py from the same URDF and
+// locked joints as the Rust benchmark; each STACK names the frames of a stacked pose task
+// whose Λ = (J A⁻¹ Jᵀ)⁻¹ is timed by Pinocchio's routes)
 #include <pinocchio/algorithm/aba.hpp>
 #include <Eigen/Cholesky>
 #include <pinocchio/algorithm/cholesky.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/delassus.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
@@ -45,8 +48,8 @@ static double median_ns(F&& f, int states) {
 }
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: %s MODEL.bin END_FRAME\n", argv[0]);
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s MODEL.bin END_FRAME [STACK=FRAME,...]...\n", argv[0]);
     return 2;
   }
   Model model;
@@ -102,6 +105,70 @@ int main(int argc, char** argv) {
              Nt.noalias() -= J.transpose() * Jbar.transpose();
              nonLinearEffects(model, data, q[i], v[i]);
            }, S));
+  }
+  // Λ of stacked pose tasks (LOCAL_WORLD_ALIGNED 6-D constraints at each frame, the
+  // rows [v; ω] of opspace's tasks), by each of Pinocchio's routes; the fastest is what
+  // opspace is compared with: the damped Delassus inverse (Λ⁻¹ + μ)⁻¹ by PV-OSIMr and by
+  // EFPA with a tiny μ, EFPA's Λ⁻¹ (computeDelassusMatrix) and an LLT inverse, and the
+  // dense route (CRBA, the stacked Jacobian, computeMinverse, J A⁻¹ Jᵀ, LLT inverse).
+  for (int arg = 3; arg < argc; ++arg) {
+    std::string spec(argv[arg]);
+    const auto eq = spec.find('=');
+    const std::string stack = spec.substr(0, eq);
+    std::vector<FrameIndex> frames;
+    for (size_t at = eq + 1; at <= spec.size();) {
+      size_t comma = spec.find(',', at);
+      if (comma == std::string::npos) comma = spec.size();
+      frames.push_back(model.getFrameId(spec.substr(at, comma - at)));
+      at = comma + 1;
+    }
+    typedef RigidConstraintModelTpl<double, 0> RCM;
+    typedef RigidConstraintDataTpl<double, 0> RCD;
+    std::vector<RCM, Eigen::aligned_allocator<RCM>> cms;
+    for (FrameIndex f : frames)
+      cms.push_back(RCM(CONTACT_6D, model, model.frames[f].parentJoint, model.frames[f].placement,
+                        LOCAL_WORLD_ALIGNED));
+    std::vector<RCD, Eigen::aligned_allocator<RCD>> cds;
+    for (const RCM& cm : cms) cds.push_back(RCD(cm));
+    const int m = 6 * (int)frames.size(), n = model.nv;
+    Data d2(model);
+    initPvDelassus(model, d2, cms);
+    Eigen::MatrixXd out(m, m), Jm(m, n), MinvJt(n, m), Linv(m, m);
+    Eigen::LLT<Eigen::MatrixXd> llt(m);
+    const double mu = 1e-10;
+    double pv = median_ns([&](int i) {
+      computeDampedDelassusMatrixInverse(model, d2, q[i], cms, cds, out, mu, false, true);
+    }, S);
+    double efpa = median_ns([&](int i) {
+      computeDampedDelassusMatrixInverse(model, d2, q[i], cms, cds, out, mu, false, false);
+    }, S);
+    double efpa_llt = median_ns([&](int i) {
+      computeDelassusMatrix(model, d2, q[i], cms, cds, Linv, 0.0);
+      llt.compute(Linv);
+      out.setIdentity();
+      llt.solveInPlace(out);
+    }, S);
+    double dense = median_ns([&](int i) {
+      crba(model, data, q[i], Convention::WORLD);
+      for (size_t t = 0; t < frames.size(); ++t) {
+        J.setZero();
+        computeFrameJacobian(model, data, q[i], frames[t], LOCAL_WORLD_ALIGNED, J);
+        Jm.middleRows(6 * t, 6) = J;
+      }
+      computeMinverse(model, data, q[i]);
+      data.Minv.triangularView<Eigen::StrictlyLower>() = data.Minv.transpose().triangularView<Eigen::StrictlyLower>();
+      MinvJt.noalias() = data.Minv * Jm.transpose();
+      Linv.noalias() = Jm * MinvJt;
+      llt.compute(Linv);
+      out.setIdentity();
+      llt.solveInPlace(out);
+    }, S);
+    const std::string base = "lambda_" + stack;
+    report((base + "_pv").c_str(), pv);
+    report((base + "_efpa").c_str(), efpa);
+    report((base + "_efpa_llt").c_str(), efpa_llt);
+    report((base + "_dense").c_str(), dense);
+    report(base.c_str(), std::min(std::min(pv, efpa), std::min(efpa_llt, dense)));
   }
   return 0;
 }

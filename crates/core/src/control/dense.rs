@@ -119,53 +119,102 @@ pub(crate) fn sym_eigen(a: &Matrix6<f64>, m: usize, vals: &mut [f64; 6], vecs: &
     }
 }
 
-/// Cholesky `a = L Lᵀ` of a square matrix of any size into the lower triangle of `l`
-/// (same size, upper triangle zeroed): `false` when a pivot is not positive. No
-/// allocation.
+/// The lower Cholesky factor `L` of a symmetric positive definite `a` (`a = L Lᵀ`, upper
+/// triangle of `l` zero); `false` when `a` is not positive definite. No allocation.
+///
+/// Column by column (left-looking), each update an `axpy` on a contiguous column of the
+/// column-major storage: n³/6 multiply-adds that vectorize.
 pub(crate) fn cholesky_dyn(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
-    l.fill(0.0);
+    l.copy_from(a);
+    let ls = l.as_mut_slice();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let (done, rest) = ls.split_at_mut(j * n);
+        let col = &mut rest[..n];
+        col[..j].fill(0.0);
         for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
+            let lk = &done[k * n..k * n + n];
+            let f = lk[j];
+            if f != 0.0 {
+                for (x, &y) in col[j..].iter_mut().zip(&lk[j..]) {
+                    *x -= f * y;
+                }
+            }
         }
+        let d = col[j];
         if d.is_nan() || d <= 0.0 {
             return false;
         }
         let ljj = d.sqrt();
-        l[(j, j)] = ljj;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / ljj;
+        col[j] = ljj;
+        for x in &mut col[j + 1..] {
+            *x /= ljj;
         }
     }
     true
 }
 
-/// `out = (L Lᵀ)⁻¹` for the factor of [`cholesky_dyn`], column by column in place. No
-/// allocation.
+/// `out = (L Lᵀ)⁻¹` for the factor of [`cholesky_dyn`]. No allocation.
+///
+/// In place in `out`: `X = L⁻¹` column by column from the last (LAPACK's `dtrti2`: a
+/// column is the inverse's trailing block times the column, one `axpy` per entry), then
+/// `Xᵀ X` by dot products of contiguous column segments, the strict upper triangle
+/// first (it reads only `X`'s lower triangle and diagonal), then the diagonal in order,
+/// then the mirror: n³/3 multiply-adds in all.
 pub(crate) fn cholesky_inverse_dyn(l: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let n = l.nrows();
-    out.fill_with_identity();
-    for c in 0..n {
-        let mut x = out.column_mut(c);
-        for i in 0..n {
-            let mut s = x[i];
-            for k in 0..i {
-                s -= l[(i, k)] * x[k];
+    out.copy_from(l);
+    let x = out.as_mut_slice();
+    for j in (0..n).rev() {
+        let d = 1.0 / x[j * n + j];
+        x[j * n + j] = d;
+        // Column j below the diagonal: −d · X[j+1.., j+1..] · L[j+1.., j].
+        let (head, tail) = x.split_at_mut((j + 1) * n);
+        let col = &mut head[j * n..];
+        for k in (j + 1..n).rev() {
+            let t = col[k];
+            if t != 0.0 {
+                let xk = &tail[(k - j - 1) * n..(k - j) * n];
+                for (y, &v) in col[k + 1..].iter_mut().zip(&xk[k + 1..]) {
+                    *y += t * v;
+                }
+                col[k] = t * xk[k];
             }
-            x[i] = s / l[(i, i)];
         }
-        for i in (0..n).rev() {
-            let mut s = x[i];
-            for k in i + 1..n {
-                s -= l[(k, i)] * x[k];
+        for y in &mut col[j + 1..] {
+            *y *= -d;
+        }
+    }
+    let dot = |x: &[f64], i: usize, j: usize| -> f64 {
+        // Σ_{k ≥ max(i, j)} X[k, i] X[k, j], four partial sums (so that it vectorizes).
+        let s = i.max(j);
+        let (a, b) = (&x[i * n + s..i * n + n], &x[j * n + s..j * n + n]);
+        let mut acc = [0.0; 4];
+        let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+        let tail: f64 = ca
+            .remainder()
+            .iter()
+            .zip(cb.remainder())
+            .map(|(p, q)| p * q)
+            .sum();
+        for (p, q) in ca.zip(cb) {
+            for t in 0..4 {
+                acc[t] += p[t] * q[t];
             }
-            x[i] = s / l[(i, i)];
+        }
+        (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+    };
+    for j in 0..n {
+        for i in 0..j {
+            x[j * n + i] = dot(x, i, j);
+        }
+    }
+    for i in 0..n {
+        x[i * n + i] = dot(x, i, i);
+    }
+    for j in 0..n {
+        for i in j + 1..n {
+            x[j * n + i] = x[i * n + j];
         }
     }
 }
@@ -417,6 +466,48 @@ pub(crate) fn regularized_inverse(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The any-size Cholesky factor and inverse against nalgebra's, from 1×1 to 40×40,
+    /// on well- and ill-conditioned matrices; a matrix that is not positive definite is
+    /// refused.
+    #[test]
+    fn dynamic_cholesky_and_inverse_agree_with_nalgebra() {
+        let mut k: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            k ^= k << 13;
+            k ^= k >> 7;
+            k ^= k << 17;
+            (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in 1..=40 {
+            for spread in [1.0f64, 1e6] {
+                let b = DMatrix::from_fn(n, n, |_, _| next());
+                let d = DMatrix::from_fn(n, n, |i, j| {
+                    if i == j {
+                        spread.powf(i as f64 / n as f64)
+                    } else {
+                        0.0
+                    }
+                });
+                let a = &b * &d * b.transpose() + DMatrix::identity(n, n) * 1e-3;
+                let mut l = DMatrix::zeros(n, n);
+                assert!(cholesky_dyn(&a, &mut l));
+                let reference = nalgebra::Cholesky::new(a.clone()).unwrap();
+                let lr = reference.l();
+                assert!((&l - &lr).amax() <= 1e-12 * lr.amax(), "n={n}: L");
+                let mut inv = DMatrix::zeros(n, n);
+                cholesky_inverse_dyn(&l, &mut inv);
+                let ir = reference.inverse();
+                let err = (&inv - &ir).amax() / ir.amax();
+                assert!(err < 1e-9, "n={n} spread={spread}: inverse off by {err:e}");
+                assert_eq!(inv, inv.transpose(), "n={n}: symmetric");
+            }
+            let mut bad = DMatrix::identity(n, n);
+            bad[(n - 1, n - 1)] = -1.0;
+            let mut l = DMatrix::zeros(n, n);
+            assert!(!cholesky_dyn(&bad, &mut l));
+        }
+    }
 
     #[test]
     fn kernels_agree_with_nalgebra() {

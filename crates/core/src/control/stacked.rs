@@ -4,24 +4,92 @@
 //! 1987): `Λ = (J A⁻¹ Jᵀ)⁻¹` — which couples the points: pushing one hand moves the
 //! other — `J̄ = A⁻¹JᵀΛ`, `Nᵀ = I − JᵀJ̄ᵀ`, `μ = J̄ᵀb − ΛJ̇q̇`, `p = J̄ᵀg`.
 //!
-//! Formed through the tree-sparse factor `A = LᵀL` as for one point (`Y = L⁻ᵀJᵀ`,
-//! `Λ⁻¹ = YᵀY`), with m×m matrices of any size; everything is preallocated and no call
-//! after [`StackedOpSpace::new`] allocates.
+//! `Λ⁻¹` is formed by one of two routes ([`LambdaRoute`]): through the tree-sparse factor
+//! `A = LᵀL` as for one point (`Y = L⁻ᵀJᵀ`, `Λ⁻¹ = YᵀY`), or by extended force
+//! propagators without forming `A` (see the `propagators` module: O(n + m·d + m²·d) for
+//! depth d). m×m matrices of any size; everything is preallocated and no call after
+//! [`StackedOpSpace::new`] allocates.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::dense::{gemm_nn, gemm_tn, regularized_inverse, InverseFailure, InverseScratch};
+use super::dense::{
+    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, gemm_tn, regularized_inverse, InverseFailure,
+    InverseScratch,
+};
+use super::propagators::Propagators;
 use super::task::{Regularization, Task};
 use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
 use crate::crba::crba_from_inertias;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
-use crate::jacobian::{
-    bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
-};
+use crate::jacobian::{bias_acceleration_unchecked, op_point_position};
 use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
 use crate::rnea::bias_gravity_sweep;
+
+/// How [`StackedOpSpace::compute_lambda`] forms `Λ⁻¹ = J A⁻¹ Jᵀ`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LambdaRoute {
+    /// The cheaper of the two for this model and stack by the operation counts of
+    /// [`StackedOpSpace::route_costs`] (fixed when the workspace is made).
+    #[default]
+    Auto,
+    /// Through the tree-sparse factor of `A` (CRBA, `A = LᵀL`, `Y = L⁻ᵀJᵀ`, `Λ⁻¹ = YᵀY`):
+    /// O(n·d² + m·n·d + m²·n). Also leaves `A` and its factor in `Data`.
+    SparseFactor,
+    /// By extended force propagators (EFPA, Wensing, Featherstone & Orin 2012): one inward
+    /// sweep of articulated inertias, O(n + m·d + m²·d); `A` is not formed.
+    Propagators,
+}
+
+/// The rows of a stack whose points hang from one branch of the fixed base (tasks on
+/// different branches are dynamically decoupled: `Λ⁻¹` is zero between them), with the
+/// workspace to invert that diagonal block of `Λ⁻¹` alone.
+#[derive(Debug, Clone)]
+struct Block {
+    /// Stacked rows, increasing.
+    rows: Vec<usize>,
+    lam_inv: DMatrix<f64>,
+    chol: DMatrix<f64>,
+    work: DMatrix<f64>,
+    lam: DMatrix<f64>,
+}
+
+/// The independent blocks of a stack: tasks grouped by the first body of their point's
+/// support chain (the branch of the fixed base it hangs from; a point on the world is a
+/// block of its own).
+fn blocks(model: &Model, tasks: &[Task], offsets: &[usize]) -> Vec<Block> {
+    let mut roots: Vec<Option<usize>> = Vec::new();
+    let mut rows: Vec<Vec<usize>> = Vec::new();
+    for (t, task) in tasks.iter().enumerate() {
+        let root = model.frames()[task.point().frame]
+            .body
+            .map(|b| model.supports()[b][0]);
+        let g = match roots.iter().position(|&r| r.is_some() && r == root) {
+            Some(g) => g,
+            None => {
+                roots.push(root);
+                rows.push(Vec::new());
+                rows.len() - 1
+            }
+        };
+        rows[g].extend(offsets[t]..offsets[t + 1]);
+    }
+    rows.into_iter()
+        .map(|mut rows| {
+            rows.sort_unstable();
+            let k = rows.len();
+            let z = || DMatrix::zeros(k, k);
+            Block {
+                rows,
+                lam_inv: z(),
+                chol: z(),
+                work: z(),
+                lam: z(),
+            }
+        })
+        .collect()
+}
 
 /// The workspace and results of a stack of [`Task`]s.
 #[derive(Debug, Clone)]
@@ -33,7 +101,6 @@ pub struct StackedOpSpace {
     m: usize,
     n: usize,
     regularization: Regularization,
-    j6: DMatrix<f64>,
     j: DMatrix<f64>,
     /// `Y = L⁻ᵀJᵀ`, then `Z = A⁻¹Jᵀ` (n×m).
     y: DMatrix<f64>,
@@ -50,6 +117,13 @@ pub struct StackedOpSpace {
     p: DVector<f64>,
     /// Pose of each point.
     poses: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    route: LambdaRoute,
+    /// The route `Auto` takes (by `route_costs`).
+    auto_route: LambdaRoute,
+    costs: (f64, f64),
+    propagators: Propagators,
+    /// The independent diagonal blocks of `Λ⁻¹` (one when all points share a branch).
+    blocks: Vec<Block>,
 }
 
 impl StackedOpSpace {
@@ -73,6 +147,14 @@ impl StackedOpSpace {
         offsets.push(m);
         let n = model.dof();
         let z = DMatrix::zeros;
+        let propagators = Propagators::new(model, tasks, &offsets);
+        let blocks = blocks(model, tasks, &offsets);
+        let costs = (sparse_cost(model, m), propagators.cost(model));
+        let auto_route = if costs.1 < costs.0 {
+            LambdaRoute::Propagators
+        } else {
+            LambdaRoute::SparseFactor
+        };
         Ok(Self {
             model_id: model.id,
             tasks: tasks.to_vec(),
@@ -80,7 +162,6 @@ impl StackedOpSpace {
             m,
             n,
             regularization: Regularization::default(),
-            j6: z(6, n),
             j: z(m, n),
             y: z(n, m),
             lambda_inv: z(m, m),
@@ -95,7 +176,45 @@ impl StackedOpSpace {
             mu: DVector::zeros(m),
             p: DVector::zeros(m),
             poses: vec![(Matrix3::identity(), Vector3::zeros()); tasks.len()],
+            route: LambdaRoute::Auto,
+            auto_route,
+            costs,
+            propagators,
+            blocks,
         })
+    }
+
+    /// Chooses how [`StackedOpSpace::compute_lambda`] forms `Λ⁻¹`.
+    pub fn with_route(mut self, route: LambdaRoute) -> Self {
+        self.route = route;
+        self
+    }
+
+    /// Changes the route in place (no allocation).
+    pub fn set_route(&mut self, route: LambdaRoute) {
+        self.route = route;
+    }
+
+    /// The route [`StackedOpSpace::compute_lambda`] takes: the one set, or for
+    /// [`LambdaRoute::Auto`] the cheaper by [`StackedOpSpace::route_costs`].
+    pub fn route(&self) -> LambdaRoute {
+        match self.route {
+            LambdaRoute::Auto => self.auto_route,
+            r => r,
+        }
+    }
+
+    /// The operation counts `Auto` compares, `(sparse factor, propagators)`, in units of
+    /// multiply-adds weighted by what each kind costs here (measured on the bundled
+    /// robots: a 6×6 articulated-inertia update is worth ~90 scalar multiply-adds, a
+    /// CRBA body ~60):
+    ///
+    /// - sparse factor: `60·n + Σₖ dₖ·(12 + dₖ) + 2·m·Σₖ dₖ + m²·n` (CRBA, the factor,
+    ///   the m solves, the dense `YᵀY`), dₖ the depth of body k;
+    /// - propagators: `90·a + Σₖ wₖ·(12 + wₖ/2)` (a: bodies whose subtree holds a point,
+    ///   and their descendants; wₖ: task columns below body k).
+    pub fn route_costs(&self) -> (f64, f64) {
+        self.costs
     }
 
     /// Sets how `Λ` is formed near singularities (checked by the next computation).
@@ -124,30 +243,34 @@ impl StackedOpSpace {
         data.check(model)
     }
 
-    /// Kinematics, `A`, its factor, the stacked `J` and `Λ` at `q`. No allocation.
+    /// Kinematics, the stacked `J`, the points' poses and `Λ` at `q`, by the
+    /// [`StackedOpSpace::route`] (the sparse-factor route also leaves `A` and its factor
+    /// in `data`). No allocation.
     pub fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        match self.route() {
+            LambdaRoute::Propagators => self.lambda_by_propagators(model, data, q),
+            _ => self.lambda_by_sparse_factor(model, data, q),
+        }
+    }
+
+    fn lambda_by_propagators(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        self.check(model, data)?;
+        model.check_q(q)?;
+        fk_inertias_unchecked(model, data, q);
+        self.stack_jacobians(model, data);
+        self.propagators
+            .lambda_inv(model, data, &self.tasks, &mut self.lambda_inv)?;
+        self.invert(model)
+    }
+
+    /// Kinematics, `A`, its factor, the stacked `J` and `Λ` by the sparse factor.
+    fn lambda_by_sparse_factor(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
         self.check(model, data)?;
         model.check_q(q)?;
         fk_inertias_unchecked(model, data, q);
         crba_from_inertias(model, data);
         factorize(model, data)?;
-        for (t, task) in self.tasks.iter().enumerate() {
-            let point = task.point();
-            jacobian_unchecked(
-                model,
-                data,
-                point,
-                ReferenceFrame::LocalWorldAligned,
-                &mut self.j6,
-            );
-            self.poses[t] = op_point_position(model, data, point);
-            for (i, &r) in task.selected_rows().iter().enumerate() {
-                let row = self.offsets[t] + i;
-                for k in 0..self.n {
-                    self.j[(row, k)] = self.j6[(r, k)];
-                }
-            }
-        }
+        self.stack_jacobians(model, data);
         // Y = L⁻ᵀ Jᵀ column by column; Λ⁻¹ = Yᵀ Y.
         self.j.transpose_to(&mut self.y);
         for c in 0..self.m {
@@ -157,29 +280,142 @@ impl StackedOpSpace {
         self.invert(model)
     }
 
+    /// The stacked `J` and the points' poses from the kinematics in `data`: each task's
+    /// rows written in place (`[v; ω]` at the point, world axes), zero off its chain.
+    fn stack_jacobians(&mut self, model: &Model, data: &mut Data) {
+        let (m, n) = (self.m, self.n);
+        let j = self.j.as_mut_slice();
+        for (t, task) in self.tasks.iter().enumerate() {
+            let point = task.point();
+            let (r, p) = op_point_position(model, data, point);
+            self.poses[t] = (r, p);
+            let (off, rows) = (self.offsets[t], task.selected_rows());
+            for k in 0..n {
+                j[k * m + off..k * m + off + rows.len()].fill(0.0);
+            }
+            let Some(body) = model.frames()[point.frame].body else {
+                continue;
+            };
+            for &k in &model.supports()[body] {
+                let s = &data.s[k];
+                let lin = s.linear_at(&p);
+                let col = [lin.x, lin.y, lin.z, s.w.x, s.w.y, s.w.z];
+                for (i, &row) in rows.iter().enumerate() {
+                    j[k * m + off + i] = col[row];
+                }
+            }
+        }
+    }
+
+    /// `Λ` from `Λ⁻¹` under the regularization. A stack spanning several branches of the
+    /// fixed base is inverted block by block (Σ m_b³ instead of m³): its `Λ⁻¹` is block
+    /// diagonal, so the factor of each block, taken in stacking order, has exactly the
+    /// pivots of the whole one and the same reciprocal-condition estimate. Truncation
+    /// compares eigenvalues across blocks and takes the whole matrix.
     fn invert(&mut self, model: &Model) -> Result<()> {
+        let reg = self.regularization;
+        if self.blocks.len() > 1 && !matches!(reg, Regularization::Truncated { .. }) {
+            return self.invert_blocks(model, reg);
+        }
         invert_stack(
             &self.lambda_inv,
-            self.regularization,
+            reg,
             &mut self.lambda,
             &mut self.scratch,
             &mut self.rcond,
             model,
             &self.tasks,
-            |names, rcond| {
-                format!(
-                "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped or Truncated"
-            )
-            },
-            "damped Λ⁻¹ is not positive definite",
+            singular_message,
+            DAMPED_NOT_POSITIVE,
         )
+    }
+
+    fn invert_blocks(&mut self, model: &Model, reg: Regularization) -> Result<()> {
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        let mut definite = true;
+        let m = self.m;
+        for b in &mut self.blocks {
+            let (src, k) = (self.lambda_inv.as_slice(), b.rows.len());
+            let dst = b.lam_inv.as_mut_slice();
+            for (j, &rj) in b.rows.iter().enumerate() {
+                let (d, s) = (&mut dst[j * k..j * k + k], &src[rj * m..rj * m + m]);
+                for (x, &ri) in d.iter_mut().zip(&b.rows) {
+                    *x = s[ri];
+                }
+            }
+            if definite && cholesky_dyn(&b.lam_inv, &mut b.chol) {
+                for i in 0..b.rows.len() {
+                    let d = b.chol[(i, i)] * b.chol[(i, i)];
+                    lo = lo.min(d);
+                    hi = hi.max(d);
+                }
+            } else {
+                definite = false;
+            }
+        }
+        let rcond = if !definite {
+            0.0
+        } else if self.m == 0 {
+            1.0
+        } else {
+            lo / hi
+        };
+        self.rcond = rcond;
+        match reg {
+            Regularization::Damped { delta } => {
+                for b in &mut self.blocks {
+                    b.work.copy_from(&b.lam_inv);
+                    for i in 0..b.rows.len() {
+                        b.work[(i, i)] += delta * delta;
+                    }
+                    if !cholesky_dyn(&b.work, &mut b.chol) {
+                        return Err(Error::Singular {
+                            what: DAMPED_NOT_POSITIVE.into(),
+                        });
+                    }
+                    cholesky_inverse_dyn(&b.chol, &mut b.lam);
+                }
+            }
+            _ => {
+                let rcond_min = match reg {
+                    Regularization::None { rcond_min } => rcond_min,
+                    _ => 0.0,
+                };
+                if !definite || rcond < rcond_min {
+                    let names: Vec<&str> = self
+                        .tasks
+                        .iter()
+                        .map(|t| model.frames()[t.point().frame].name.as_str())
+                        .collect();
+                    return Err(Error::Singular {
+                        what: singular_message(&names, rcond),
+                    });
+                }
+                for b in &mut self.blocks {
+                    cholesky_inverse_dyn(&b.chol, &mut b.lam);
+                }
+            }
+        }
+        let dst = self.lambda.as_mut_slice();
+        dst.fill(0.0);
+        for b in &self.blocks {
+            let (src, k) = (b.lam.as_slice(), b.rows.len());
+            for (j, &rj) in b.rows.iter().enumerate() {
+                let (d, s) = (&mut dst[rj * m..rj * m + m], &src[j * k..j * k + k]);
+                for (&x, &ri) in s.iter().zip(&b.rows) {
+                    d[ri] = x;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Everything at `(q, q̇)`: `A`, `J`, `Λ`, `J̄`, `Nᵀ`, `b`, `g`, `J̇q̇`, `μ`, `p`, the
     /// points' poses. No allocation.
     pub fn compute(&mut self, model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<()> {
         check_vector("v", v, self.n)?;
-        self.compute_lambda(model, data, q)?;
+        // J̄ needs the factor of A: the sparse route whatever the choice for Λ alone.
+        self.lambda_by_sparse_factor(model, data, q)?;
         // Z = A⁻¹Jᵀ = L⁻¹Y, then J̄ = ZΛ.
         for c in 0..self.m {
             solve_l_unchecked(model, &data.chol, self.y.column_mut(c).as_mut_slice());
@@ -309,6 +545,27 @@ impl StackedOpSpace {
     pub fn rcond_estimate(&self) -> f64 {
         self.rcond
     }
+}
+
+const DAMPED_NOT_POSITIVE: &str = "damped Λ⁻¹ is not positive definite";
+
+fn singular_message(names: &[&str], rcond: f64) -> String {
+    format!(
+        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped or Truncated"
+    )
+}
+
+/// The operation count of the sparse-factor route ([`StackedOpSpace::route_costs`]).
+fn sparse_cost(model: &Model, m: usize) -> f64 {
+    let n = model.dof() as f64;
+    let m = m as f64;
+    let (mut sd, mut sd2) = (0.0, 0.0);
+    for k in 0..model.dof() {
+        let d = (model.depth[k] + 1) as f64;
+        sd += d;
+        sd2 += d * (12.0 + d);
+    }
+    60.0 * n + sd2 + 2.0 * m * sd + m * m * n
 }
 
 /// `lambda = Λ` of a stack of `tasks` from its `lambda_inv` under `reg`

@@ -1,0 +1,230 @@
+//! `Λ⁻¹ = J A⁻¹ Jᵀ` of a stack of operational points without forming `A`: the extended
+//! force propagator algorithm (EFPA; P. M. Wensing, R. Featherstone, D. E. Orin, *A
+//! reduced-order recursive algorithm for the computation of the operational-space inertia
+//! matrix*, ICRA 2012), in the world frame of [`crate::spatial`].
+//!
+//! With zero velocity, gravity and joint torque, the articulated-body algorithm maps
+//! forces `fₑ` applied at the operational points to body accelerations. Its inward pass
+//! hands the parent of body `k` the bias `Pₖ pₖ`, with the force propagator
+//! `Pₖ = 1 − Uₖ Dₖ⁻¹ Sₖᵀ` (`Uₖ = Iᴬₖ Sₖ`, `Dₖ = Sₖᵀ Uₖ` + armature); so the bias at `k`
+//! is `−Σₑ Φₖₑ fₑ` over the points in `k`'s subtree, `Φₖₑ` the product of the propagators
+//! from `e` up to `k`. Its outward pass gives `aₖ = Pₖᵀ a_parent + Sₖ Dₖ⁻¹ Sₖᵀ Σₑ Φₖₑ fₑ`.
+//! Unrolled, the acceleration at point `l` is
+//!
+//! `Λ⁻¹ₗₑ = Σₖ (Sₖᵀ Φₖₗ)ᵀ Dₖ⁻¹ (Sₖᵀ Φₖₑ)` over the common ancestors `k` of `l` and `e`,
+//!
+//! a sum of rank-one terms `rₖᵀ rₖ / Dₖ` with the row `rₖ = Sₖᵀ [Φₖₑ …]` over the task
+//! columns below `k`. One inward sweep builds everything: the articulated inertias of the
+//! bodies whose subtree holds a point (and their descendants), then, per body, `rₖ`, the
+//! update of `Λ⁻¹`'s block of the points below `k`, and the propagation `Φ ← Pₖ Φ`.
+//!
+//! The task columns are ordered by the body of their point, so that the points below any
+//! body are one contiguous range of columns (subtrees are contiguous in body order): one
+//! 6×m workspace holds every `Φ` in place. Each task row enters as the spatial force dual
+//! to it — a unit force at the point (`(p × eᵢ, eᵢ)`) for a linear row, a unit moment for
+//! an angular one — so `Λ⁻¹` comes out in the task's coordinates (`[v; ω]` at the point,
+//! world axes). Cost: O(n) 6×6 updates for the articulated inertias, 12 flops per task
+//! column per body on the points' support chains, and `w²/2` per body with `w` columns
+//! below it — O(n + m·d + m²·d) against the sparse factor's O(n·d² + m·n·d + m²·n).
+
+use nalgebra::{DMatrix, Vector3, Vector6};
+
+use super::task::Task;
+use crate::data::Data;
+use crate::error::{Error, Result};
+use crate::jacobian::op_point_position;
+use crate::model::{Model, NO_PARENT};
+
+/// The precomputed layout and the workspace of the propagator sweep for one stack.
+#[derive(Debug, Clone)]
+pub(crate) struct Propagators {
+    /// Stacked row of each column in body order.
+    row_of: Vec<usize>,
+    /// For each task in body order: (task index, first column).
+    order: Vec<(usize, usize)>,
+    /// Tasks (positions in `order`) whose point is on body `k`: `starts[k]..starts[k+1]`
+    /// of `order` (body order makes them consecutive).
+    starts: Vec<usize>,
+    /// Columns of the points in body `k`'s subtree.
+    ranges: Vec<(usize, usize)>,
+    /// Bodies whose articulated inertia the sweep needs, in decreasing order.
+    active: Vec<usize>,
+    /// `Φ` for every column (6×m, spatial force `(n₀, f)` per column).
+    phi: DMatrix<f64>,
+    /// `rₖ` (length m; the range of body `k` is used).
+    r: Vec<f64>,
+    /// `Λ⁻¹` in body order.
+    lam_inv: DMatrix<f64>,
+}
+
+impl Propagators {
+    pub(crate) fn new(model: &Model, tasks: &[Task], offsets: &[usize]) -> Self {
+        let n = model.dof();
+        let m = *offsets.last().unwrap_or(&0);
+        let body_of = |t: &Task| model.frames()[t.point().frame].body;
+        // Points on the world (no body) have zero Jacobian rows: they get columns (so
+        // that Λ⁻¹ keeps its size) but no body, and are placed last.
+        let mut idx: Vec<usize> = (0..tasks.len()).collect();
+        idx.sort_by_key(|&t| body_of(&tasks[t]).unwrap_or(usize::MAX));
+        let mut order = Vec::with_capacity(tasks.len());
+        let mut row_of = Vec::with_capacity(m);
+        for &t in &idx {
+            order.push((t, row_of.len()));
+            row_of.extend(offsets[t]..offsets[t + 1]);
+        }
+        // First position (in `order`) of the tasks on body k or later, for every k and n.
+        let on_bodies = tasks.iter().filter(|t| body_of(t).is_some()).count();
+        let mut starts = vec![on_bodies; n + 1];
+        for (pos, &(t, _)) in order.iter().enumerate().rev() {
+            if let Some(b) = body_of(&tasks[t]) {
+                for s in starts.iter_mut().take(b + 1) {
+                    *s = pos;
+                }
+            }
+        }
+        let col_at = |pos: usize| order.get(pos).map_or(m, |&(_, c)| c);
+        let mut ranges = Vec::with_capacity(n);
+        for k in 0..n {
+            let end = model.subtree_end(k);
+            ranges.push((col_at(starts[k]), col_at(starts[end + 1])));
+        }
+        // The articulated inertia of k is needed when k's subtree holds a point, and
+        // then that of every body below it.
+        let mut need = vec![false; n];
+        for k in 0..n {
+            let p = model.bodies[k].parent;
+            need[k] = ranges[k].0 < ranges[k].1 || (p != NO_PARENT && need[p]);
+        }
+        let active = (0..n).rev().filter(|&k| need[k]).collect();
+        Self {
+            row_of,
+            order,
+            starts,
+            ranges,
+            active,
+            phi: DMatrix::zeros(6, m),
+            r: vec![0.0; m],
+            lam_inv: DMatrix::zeros(m, m),
+        }
+    }
+
+    /// The operation count of this route ([`super::StackedOpSpace::route_costs`]).
+    pub(crate) fn cost(&self, model: &Model) -> f64 {
+        let mut c = 90.0 * self.active.len() as f64;
+        for k in 0..model.dof() {
+            let w = (self.ranges[k].1 - self.ranges[k].0) as f64;
+            c += w * (12.0 + 0.5 * w);
+        }
+        c
+    }
+
+    /// `Λ⁻¹` of the stack into `out` (m×m, stacking order), from the kinematics and world
+    /// inertias in `data` (`kinematics::fk_inertias_unchecked`). Uses `data.ia`,
+    /// `data.uu`, `data.dd` as scratch. No allocation.
+    pub(crate) fn lambda_inv(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        tasks: &[Task],
+        out: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        for &k in &self.active {
+            data.ia[k] = data.y[k].to_matrix6();
+        }
+        self.lam_inv.fill(0.0);
+        for &k in &self.active {
+            let s = data.s[k].to_vector6();
+            // Uₖ = Iᴬₖ Sₖ (columns times entries), Dₖ = Sₖᵀ Uₖ + armature.
+            let ia = data.ia[k];
+            let mut u = Vector6::zeros();
+            for (j, &sj) in s.iter().enumerate() {
+                if sj != 0.0 {
+                    u += ia.column(j) * sj;
+                }
+            }
+            let d = s.dot(&u) + model.bodies[k].armature;
+            if d.is_nan() || d <= 0.0 {
+                return Err(Error::Singular {
+                    what: format!(
+                        "articulated inertia about joint '{}' is {d:e} (a massless subtree?)",
+                        model.joints[k].name
+                    ),
+                });
+            }
+            let inv_d = 1.0 / d;
+            let p = model.bodies[k].parent;
+            if p != NO_PARENT {
+                // Iᴬ_parent += Iᴬₖ − Uₖ Uₖᵀ / Dₖ, over the 36 numbers at once.
+                let parent = data.ia[p].as_mut_slice();
+                for (j, (pc, kc)) in parent
+                    .chunks_exact_mut(6)
+                    .zip(ia.as_slice().chunks_exact(6))
+                    .enumerate()
+                {
+                    let f = inv_d * u[j];
+                    for i in 0..6 {
+                        pc[i] += kc[i] - f * u[i];
+                    }
+                }
+            }
+            let (c0, c1) = self.ranges[k];
+            if c0 == c1 {
+                continue;
+            }
+            // The columns of the points on body k itself enter here.
+            for pos in self.starts[k]..self.starts[k + 1] {
+                let (t, first) = self.order[pos];
+                let task = &tasks[t];
+                let (_, at) = op_point_position(model, data, task.point());
+                for (i, &row) in task.selected_rows().iter().enumerate() {
+                    let f = unit_force(row, &at);
+                    self.phi.column_mut(first + i).copy_from(&f);
+                }
+            }
+            // rₖ = Sₖᵀ Φ, Λ⁻¹ += rₖᵀ rₖ / Dₖ (one triangle), Φ ← Φ − Uₖ rₖ / Dₖ.
+            for c in c0..c1 {
+                let col = self.phi.fixed_view::<6, 1>(0, c);
+                let rc = s.dot(&col);
+                self.r[c] = rc;
+            }
+            let m = self.r.len();
+            let lam = self.lam_inv.as_mut_slice();
+            for b in c0..c1 {
+                let rb = self.r[b] * inv_d;
+                if rb == 0.0 {
+                    continue;
+                }
+                let col = &mut lam[b * m + b..b * m + c1];
+                for (x, &ra) in col.iter_mut().zip(&self.r[b..c1]) {
+                    *x += ra * rb;
+                }
+                let mut col = self.phi.fixed_view_mut::<6, 1>(0, b);
+                col.axpy(-rb, &u, 1.0);
+            }
+        }
+        // Mirror, and back to stacking order.
+        let m = self.row_of.len();
+        for b in 0..m {
+            for a in b..m {
+                let x = self.lam_inv[(a, b)];
+                let (ra, rb) = (self.row_of[a], self.row_of[b]);
+                out[(ra, rb)] = x;
+                out[(rb, ra)] = x;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The spatial force `(n₀, f)` dual to task row `row` of `[v; ω]` at the world point `p`:
+/// a unit force along axis `row` at `p` (`(p × eᵢ, eᵢ)`), or a unit moment (`(eᵢ, 0)`).
+fn unit_force(row: usize, p: &Vector3<f64>) -> Vector6<f64> {
+    let mut e = Vector3::zeros();
+    e[row % 3] = 1.0;
+    if row < 3 {
+        let n0 = p.cross(&e);
+        Vector6::new(n0.x, n0.y, n0.z, e.x, e.y, e.z)
+    } else {
+        Vector6::new(e.x, e.y, e.z, 0.0, 0.0, 0.0)
+    }
+}
