@@ -225,6 +225,41 @@ fn stacked_tasks_allocate_nothing() {
         s.compute_lambda(&model, &mut data, &q).unwrap();
     });
     assert_eq!(count, 0, "{count} allocations in the stacked task");
+    // Hands and feet (three independent blocks of Λ⁻¹) by each route, with each
+    // regularization.
+    use opspace::control::LambdaRoute;
+    let feet = [
+        model.op_point("leg_left_6_link", [0.0; 3]).unwrap(),
+        model.op_point("leg_right_6_link", [0.0; 3]).unwrap(),
+    ];
+    let tasks = [
+        Task::pose(l),
+        Task::pose(feet[0]),
+        Task::pose(r),
+        Task::pose(feet[1]),
+    ];
+    for route in [
+        LambdaRoute::Propagators,
+        LambdaRoute::SparseFactor,
+        LambdaRoute::Auto,
+    ] {
+        let mut s = StackedOpSpace::new(&model, &tasks)
+            .unwrap()
+            .with_route(route);
+        let count = allocations(|| {
+            for reg in [
+                Regularization::default(),
+                Regularization::Damped { delta: 1e-3 },
+                Regularization::Truncated { rel_tol: 1e-9 },
+            ] {
+                s.set_regularization(reg).unwrap();
+                s.compute_lambda(&model, &mut data, &q).unwrap();
+            }
+            s.set_route(LambdaRoute::Propagators);
+            s.compute_lambda(&model, &mut data, &q).unwrap();
+        });
+        assert_eq!(count, 0, "{count} allocations in the stacked Λ ({route:?})");
+    }
 }
 
 #[test]

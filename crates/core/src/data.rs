@@ -44,6 +44,8 @@ pub struct Data {
     pub(crate) fg: Vec<Force>,
     /// Articulated-body inertias (ABA).
     pub(crate) ia: Vec<Matrix6<f64>>,
+    /// Articulated inertias in lanes for the vector kernels ([`crate::simd`]).
+    pub(crate) ia4: Vec<crate::simd::Articulated>,
     /// Articulated bias forces (ABA).
     pub(crate) pa: Vec<Vector6<f64>>,
     /// `U = Iᴬ S` (ABA).
@@ -93,6 +95,7 @@ impl Data {
             f: vec![Force::zero(); n],
             fg: vec![Force::zero(); n],
             ia: vec![Matrix6::zeros(); n],
+            ia4: vec![crate::simd::Articulated::default(); n],
             pa: vec![Vector6::zeros(); n],
             uu: vec![Vector6::zeros(); n],
             dd: vec![0.0; n],

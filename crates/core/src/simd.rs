@@ -56,6 +56,35 @@ pub(crate) fn enabled(model: &Model) -> bool {
     model.nq == model.bodies.len() && *ON.get_or_init(detected)
 }
 
+/// An articulated-body inertia (6×6, world frame, acting on `[ω; v₀]`) in lanes: its six
+/// columns, each as rows 0–2 and rows 3–5 (`[x, y, z, 0]` each).
+#[repr(C, align(32))]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct Articulated(pub [[f64; 4]; 12]);
+
+/// The articulated-inertia sweep of the propagator route over `active` (decreasing body
+/// order, closed under taking children): `data.uu[k] = Iᴬₖ Sₖ`, `data.dd[k] = Sₖᵀ Iᴬₖ Sₖ`
+/// plus armature, each body's `Iᴬ − U Uᵀ/D` added to its parent's. `Err(k)` for the first
+/// body whose `D` is not positive. Call only when [`enabled`] is `true`.
+#[inline]
+pub(crate) fn articulated_sweep(
+    model: &Model,
+    data: &mut Data,
+    active: &[usize],
+) -> Result<(), usize> {
+    debug_assert!(enabled(model));
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `enabled` checked AVX2 and FMA.
+    unsafe {
+        avx::articulated_sweep(model, data, active)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (model, data, active);
+        unreachable!("the vector kernels are x86-64 only")
+    }
+}
+
 /// Forward kinematics (and with `WITH_INERTIAS` the world inertias `data.y`): the vector
 /// twin of `kinematics::fk_unchecked` (+ `update_inertias`). Call only when
 /// [`enabled`] is `true`.
@@ -488,6 +517,95 @@ mod avx {
             h: _mm256_add_pd(a.h, b.h),
             m: _mm256_add_pd(a.m, b.m),
         }
+    }
+
+    /// The sum of the four lanes.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn hsum(x: V) -> f64 {
+        let s = _mm_add_pd(_mm256_castpd256_pd128(x), _mm256_extractf128_pd(x, 1));
+        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn articulated_sweep(
+        model: &Model,
+        data: &mut Data,
+        active: &[usize],
+    ) -> Result<(), usize> {
+        let zero = _mm256_setzero_pd();
+        let ld = |x: &[f64; 4]| unsafe { _mm256_load_pd(x.as_ptr()) };
+        // Iᴬ starts as the body's own [[I₀, [h]×], [−[h]×, m 1]]: column j of [h]× is
+        // h × eⱼ.
+        for &k in active {
+            let y = &data.y[k];
+            let i0 = mat3(&y.i);
+            let hx = [
+                _mm256_setr_pd(0.0, y.h.z, -y.h.y, 0.0),
+                _mm256_setr_pd(-y.h.z, 0.0, y.h.x, 0.0),
+                _mm256_setr_pd(y.h.y, -y.h.x, 0.0, 0.0),
+            ];
+            let m = y.m;
+            let mcol = [
+                _mm256_setr_pd(m, 0.0, 0.0, 0.0),
+                _mm256_setr_pd(0.0, m, 0.0, 0.0),
+                _mm256_setr_pd(0.0, 0.0, m, 0.0),
+            ];
+            let a = &mut data.ia4[k].0;
+            for j in 0..3 {
+                // SAFETY: `Articulated` is 32-byte aligned.
+                unsafe {
+                    _mm256_store_pd(a[2 * j].as_mut_ptr(), i0[j]);
+                    _mm256_store_pd(a[2 * j + 1].as_mut_ptr(), _mm256_sub_pd(zero, hx[j]));
+                    _mm256_store_pd(a[2 * (j + 3)].as_mut_ptr(), hx[j]);
+                    _mm256_store_pd(a[2 * (j + 3) + 1].as_mut_ptr(), mcol[j]);
+                }
+            }
+        }
+        for &k in active {
+            let a = data.ia4[k].0;
+            let s = &data.s[k];
+            let (w, v) = (vec3(&s.w), vec3(&s.v));
+            let sc = [s.w.x, s.w.y, s.w.z, s.v.x, s.v.y, s.v.z];
+            // U = Iᴬ S, column by column.
+            let (mut ut, mut ub) = (zero, zero);
+            for c in 0..6 {
+                let f = splat(sc[c]);
+                ut = _mm256_fmadd_pd(ld(&a[2 * c]), f, ut);
+                ub = _mm256_fmadd_pd(ld(&a[2 * c + 1]), f, ub);
+            }
+            let d = hsum(_mm256_fmadd_pd(ut, w, _mm256_mul_pd(ub, v))) + model.bodies[k].armature;
+            data.dd[k] = d;
+            if d.is_nan() || d <= 0.0 {
+                return Err(k);
+            }
+            let mut u = [0.0; 8];
+            // SAFETY: eight numbers.
+            unsafe {
+                _mm256_storeu_pd(u.as_mut_ptr(), ut);
+                _mm256_storeu_pd(u.as_mut_ptr().add(3), ub);
+            }
+            data.uu[k] = nalgebra::Vector6::new(u[0], u[1], u[2], u[3], u[4], u[5]);
+            let p = model.bodies[k].parent;
+            if p != NO_PARENT {
+                let inv_d = 1.0 / d;
+                let pa = &mut data.ia4[p].0;
+                for c in 0..6 {
+                    let f = splat(inv_d * u[c]);
+                    let top = _mm256_add_pd(ld(&pa[2 * c]), _mm256_fnmadd_pd(f, ut, ld(&a[2 * c])));
+                    let bot = _mm256_add_pd(
+                        ld(&pa[2 * c + 1]),
+                        _mm256_fnmadd_pd(f, ub, ld(&a[2 * c + 1])),
+                    );
+                    // SAFETY: `Articulated` is 32-byte aligned.
+                    unsafe {
+                        _mm256_store_pd(pa[2 * c].as_mut_ptr(), top);
+                        _mm256_store_pd(pa[2 * c + 1].as_mut_ptr(), bot);
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     #[target_feature(enable = "avx2,fma")]

@@ -353,13 +353,13 @@ impl Controller {
         }
         let jcols = self.os.jacobian_columns();
         let chain = self.os.support_chain();
-        self.tau_task.fill(0.0);
+        self.tau_task.as_mut_slice().fill(0.0);
         for &k in chain {
             self.tau_task[k] = jcols[k].dot(&self.force);
         }
         // Γ₀ = Σ plain objectives + A Σ mass-weighted ones, then its projection.
-        self.gamma0.fill(0.0);
-        self.weighted.fill(0.0);
+        self.gamma0.as_mut_slice().fill(0.0);
+        self.weighted.as_mut_slice().fill(0.0);
         let mut any_weighted = false;
         for o in &self.objectives {
             if o.mass_weighted {

@@ -128,6 +128,18 @@ pub(crate) fn cholesky_dyn(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     l.copy_from(a);
     let ls = l.as_mut_slice();
+    // The common sizes (a position or pose task, two poses) compiled with their size
+    // known, so the short loops are unrolled instead of paying a loop set-up each.
+    match n {
+        3 => cholesky_in_place(ls, 3),
+        6 => cholesky_in_place(ls, 6),
+        12 => cholesky_in_place(ls, 12),
+        _ => cholesky_in_place(ls, n),
+    }
+}
+
+#[inline(always)]
+fn cholesky_in_place(ls: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let (done, rest) = ls.split_at_mut(j * n);
         let col = &mut rest[..n];
@@ -147,8 +159,9 @@ pub(crate) fn cholesky_dyn(a: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
         }
         let ljj = d.sqrt();
         col[j] = ljj;
+        let inv = 1.0 / ljj;
         for x in &mut col[j + 1..] {
-            *x /= ljj;
+            *x *= inv;
         }
     }
     true
@@ -165,6 +178,16 @@ pub(crate) fn cholesky_inverse_dyn(l: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let n = l.nrows();
     out.copy_from(l);
     let x = out.as_mut_slice();
+    match n {
+        3 => inverse_in_place(x, 3),
+        6 => inverse_in_place(x, 6),
+        12 => inverse_in_place(x, 12),
+        _ => inverse_in_place(x, n),
+    }
+}
+
+#[inline(always)]
+fn inverse_in_place(x: &mut [f64], n: usize) {
     for j in (0..n).rev() {
         let d = 1.0 / x[j * n + j];
         x[j * n + j] = d;
@@ -447,7 +470,7 @@ pub(crate) fn regularized_inverse(
             } else {
                 0.0
             };
-            out.fill(0.0);
+            out.as_mut_slice().fill(0.0);
             for k in 0..m {
                 let v = s.vals[k];
                 if v > rel_tol * smax && v > 0.0 {
@@ -494,12 +517,19 @@ mod tests {
                 assert!(cholesky_dyn(&a, &mut l));
                 let reference = nalgebra::Cholesky::new(a.clone()).unwrap();
                 let lr = reference.l();
-                assert!((&l - &lr).amax() <= 1e-12 * lr.amax(), "n={n}: L");
+                // Both factors carry rounding of about cond(a)·ε.
+                let ev = a.clone().symmetric_eigenvalues();
+                let cond = ev.max() / ev.min();
+                let err = (&l - &lr).amax() / lr.amax();
+                assert!(err < 10.0 * f64::EPSILON * cond, "n={n}: L off by {err:e}");
                 let mut inv = DMatrix::zeros(n, n);
                 cholesky_inverse_dyn(&l, &mut inv);
                 let ir = reference.inverse();
                 let err = (&inv - &ir).amax() / ir.amax();
-                assert!(err < 1e-9, "n={n} spread={spread}: inverse off by {err:e}");
+                assert!(
+                    err < 10.0 * f64::EPSILON * cond,
+                    "n={n} spread={spread}: inverse off by {err:e} (cond {cond:.1e})"
+                );
                 assert_eq!(inv, inv.transpose(), "n={n}: symmetric");
             }
             let mut bad = DMatrix::identity(n, n);
@@ -537,6 +567,33 @@ mod tests {
                 let v = vecs.view((0, k), (m, 1)).clone_owned();
                 assert!((&am * &v - &v * vals[k]).amax() < 1e-11);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    /// `cargo test --release --lib dense::timing -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn time_dynamic_cholesky() {
+        for n in [6usize, 12, 24] {
+            let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1);
+            let a = &b * b.transpose() + DMatrix::identity(n, n);
+            let (mut l, mut inv) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+            let iters = 200_000;
+            let t = std::time::Instant::now();
+            for _ in 0..iters {
+                assert!(cholesky_dyn(std::hint::black_box(&a), &mut l));
+            }
+            let tc = t.elapsed() / iters;
+            let t = std::time::Instant::now();
+            for _ in 0..iters {
+                cholesky_inverse_dyn(std::hint::black_box(&l), &mut inv);
+            }
+            let ti = t.elapsed() / iters;
+            eprintln!("n={n}: cholesky {tc:?}, inverse {ti:?}");
         }
     }
 }

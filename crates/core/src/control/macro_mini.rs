@@ -450,7 +450,7 @@ impl MacroMini {
             });
         }
         cholesky_inverse_dyn(&sc.schur_l, &mut sc.schur_inv);
-        sc.w.fill(0.0);
+        sc.w.as_mut_slice().fill(0.0);
         sc.w.view_mut((0, 0), (nmac, nmac)).fill_with_identity();
         let mut lower = sc.w.view_mut((s, 0), (nm, nmac));
         lower.copy_from(&sc.x);

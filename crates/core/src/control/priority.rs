@@ -283,7 +283,7 @@ impl PriorityController {
         solve_matrix_in_place(model, data, &mut self.a_inv)?;
         bias_gravity_sweep(model, data, v, self.b.as_mut_slice(), self.g.as_mut_slice());
         self.n_prec.fill_with_identity();
-        self.tau_levels.fill(0.0);
+        self.tau_levels.as_mut_slice().fill(0.0);
         let mut next_target = 0;
         for (k, level) in self.levels.iter_mut().enumerate() {
             // J_k, J̇_k q̇ and the command ẍ*_k, point by point.
@@ -378,8 +378,8 @@ impl PriorityController {
             self.n_prec += &self.tmp;
         }
         // Γ₀ through N_{<K}ᵀ.
-        self.gamma0.fill(0.0);
-        self.weighted.fill(0.0);
+        self.gamma0.as_mut_slice().fill(0.0);
+        self.weighted.as_mut_slice().fill(0.0);
         for o in &self.objectives {
             if o.mass_weighted {
                 o.add_torque(q, v, self.weighted.as_mut_slice());

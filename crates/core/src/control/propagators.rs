@@ -128,45 +128,24 @@ impl Propagators {
         tasks: &[Task],
         out: &mut DMatrix<f64>,
     ) -> Result<()> {
-        for &k in &self.active {
-            data.ia[k] = data.y[k].to_matrix6();
+        // The articulated inertias, leaves first: Uₖ and Dₖ into data.uu, data.dd.
+        let bad = if crate::simd::enabled(model) {
+            crate::simd::articulated_sweep(model, data, &self.active).err()
+        } else {
+            articulated_sweep(model, data, &self.active)
+        };
+        if let Some(k) = bad {
+            return Err(Error::Singular {
+                what: format!(
+                    "articulated inertia about joint '{}' is {:e} (a massless subtree?)",
+                    model.joints[k].name, data.dd[k]
+                ),
+            });
         }
-        self.lam_inv.fill(0.0);
+        self.lam_inv.as_mut_slice().fill(0.0);
         for &k in &self.active {
             let s = data.s[k].to_vector6();
-            // Uₖ = Iᴬₖ Sₖ (columns times entries), Dₖ = Sₖᵀ Uₖ + armature.
-            let ia = data.ia[k];
-            let mut u = Vector6::zeros();
-            for (j, &sj) in s.iter().enumerate() {
-                if sj != 0.0 {
-                    u += ia.column(j) * sj;
-                }
-            }
-            let d = s.dot(&u) + model.bodies[k].armature;
-            if d.is_nan() || d <= 0.0 {
-                return Err(Error::Singular {
-                    what: format!(
-                        "articulated inertia about joint '{}' is {d:e} (a massless subtree?)",
-                        model.joints[k].name
-                    ),
-                });
-            }
-            let inv_d = 1.0 / d;
-            let p = model.bodies[k].parent;
-            if p != NO_PARENT {
-                // Iᴬ_parent += Iᴬₖ − Uₖ Uₖᵀ / Dₖ, over the 36 numbers at once.
-                let parent = data.ia[p].as_mut_slice();
-                for (j, (pc, kc)) in parent
-                    .chunks_exact_mut(6)
-                    .zip(ia.as_slice().chunks_exact(6))
-                    .enumerate()
-                {
-                    let f = inv_d * u[j];
-                    for i in 0..6 {
-                        pc[i] += kc[i] - f * u[i];
-                    }
-                }
-            }
+            let (u, inv_d) = (data.uu[k], 1.0 / data.dd[k]);
             let (c0, c1) = self.ranges[k];
             if c0 == c1 {
                 continue;
@@ -204,16 +183,60 @@ impl Propagators {
         }
         // Mirror, and back to stacking order.
         let m = self.row_of.len();
+        let (src, dst) = (self.lam_inv.as_slice(), out.as_mut_slice());
         for b in 0..m {
-            for a in b..m {
-                let x = self.lam_inv[(a, b)];
-                let (ra, rb) = (self.row_of[a], self.row_of[b]);
-                out[(ra, rb)] = x;
-                out[(rb, ra)] = x;
+            let rb = self.row_of[b];
+            for (a, &x) in src[b * m..(b + 1) * m].iter().enumerate().skip(b) {
+                let ra = self.row_of[a];
+                dst[rb * m + ra] = x;
+                dst[ra * m + rb] = x;
             }
         }
         Ok(())
     }
+}
+
+/// The scalar articulated-inertia sweep (the twin of `simd::articulated_sweep`): `Uₖ`,
+/// `Dₖ` into `data.uu`, `data.dd` for the `active` bodies; the first body whose `Dₖ` is
+/// not positive (kept in `data.dd`).
+fn articulated_sweep(model: &Model, data: &mut Data, active: &[usize]) -> Option<usize> {
+    for &k in active {
+        data.ia[k] = data.y[k].to_matrix6();
+    }
+    for &k in active {
+        let s = data.s[k].to_vector6();
+        // Uₖ = Iᴬₖ Sₖ (columns times entries), Dₖ = Sₖᵀ Uₖ + armature.
+        let ia = data.ia[k];
+        let mut u = Vector6::zeros();
+        for (j, &sj) in s.iter().enumerate() {
+            if sj != 0.0 {
+                u += ia.column(j) * sj;
+            }
+        }
+        let d = s.dot(&u) + model.bodies[k].armature;
+        data.uu[k] = u;
+        data.dd[k] = d;
+        if d.is_nan() || d <= 0.0 {
+            return Some(k);
+        }
+        let inv_d = 1.0 / d;
+        let p = model.bodies[k].parent;
+        if p != NO_PARENT {
+            // Iᴬ_parent += Iᴬₖ − Uₖ Uₖᵀ / Dₖ, over the 36 numbers at once.
+            let parent = data.ia[p].as_mut_slice();
+            for (j, (pc, kc)) in parent
+                .chunks_exact_mut(6)
+                .zip(ia.as_slice().chunks_exact(6))
+                .enumerate()
+            {
+                let f = inv_d * u[j];
+                for i in 0..6 {
+                    pc[i] += kc[i] - f * u[i];
+                }
+            }
+        }
+    }
+    None
 }
 
 /// The spatial force `(n₀, f)` dual to task row `row` of `[v; ω]` at the world point `p`:

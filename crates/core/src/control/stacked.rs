@@ -283,16 +283,14 @@ impl StackedOpSpace {
     /// The stacked `J` and the points' poses from the kinematics in `data`: each task's
     /// rows written in place (`[v; ω]` at the point, world axes), zero off its chain.
     fn stack_jacobians(&mut self, model: &Model, data: &mut Data) {
-        let (m, n) = (self.m, self.n);
+        let m = self.m;
         let j = self.j.as_mut_slice();
+        j.fill(0.0);
         for (t, task) in self.tasks.iter().enumerate() {
             let point = task.point();
             let (r, p) = op_point_position(model, data, point);
             self.poses[t] = (r, p);
             let (off, rows) = (self.offsets[t], task.selected_rows());
-            for k in 0..n {
-                j[k * m + off..k * m + off + rows.len()].fill(0.0);
-            }
             let Some(body) = model.frames()[point.frame].body else {
                 continue;
             };

@@ -18,7 +18,7 @@ use nalgebra::DMatrix;
 
 use super::dense::{cholesky_dyn, cholesky_inverse_dyn, sym_eigen_dyn};
 use super::macro_mini::{mini_body, resolve_split, task_rows, Split};
-use super::stacked::StackedOpSpace;
+use super::stacked::{LambdaRoute, StackedOpSpace};
 use super::task::Task;
 use crate::cholesky::solve_matrix_in_place;
 use crate::data::Data;
@@ -140,8 +140,10 @@ impl StackedMacroMini {
                 })
             })
             .collect::<Result<_>>()?;
-        let whole = StackedOpSpace::new(model, tasks)?;
-        let mini_os = StackedOpSpace::new(&mini, &mini_tasks)?;
+        // The analysis solves with A's factor: the sparse route, whatever `Auto` would take.
+        let whole = StackedOpSpace::new(model, tasks)?.with_route(LambdaRoute::SparseFactor);
+        let mini_os =
+            StackedOpSpace::new(&mini, &mini_tasks)?.with_route(LambdaRoute::SparseFactor);
         let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
@@ -222,7 +224,7 @@ impl StackedMacroMini {
         r.lambda_m.copy_from(self.mini_os.lambda());
         // Ω = blockdiag(Ωᵢ), Ωᵢ = diag(S_M, S_M) or S_M.
         let (sm, _) = frame_rotation_position(model, data, self.base_frame);
-        r.omega.fill(0.0);
+        r.omega.as_mut_slice().fill(0.0);
         let mut row = 0;
         for &d in &self.dims {
             for b in 0..d / 3 {
