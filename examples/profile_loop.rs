@@ -18,10 +18,10 @@ fn main() {
             ))
         })
         .unwrap();
-    let frame = if robot == "panda" {
-        "panda_hand"
-    } else {
-        "gripper_left_base_link"
+    let frame = match robot.as_str() {
+        "panda" => "panda_hand",
+        "ur5" => "tool0",
+        _ => "gripper_left_base_link",
     };
     let point = model.op_point(frame, [0.0; 3]).unwrap();
     let mut data = Data::new(&model);

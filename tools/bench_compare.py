@@ -35,6 +35,13 @@ ROBOTS = {
     "spatial_9dof": ("tool", []),
     "talos": ("gripper_left_base_link", []),
 }
+# Stacked pose tasks on Talos (the frames of `benches/control.rs`'s STACKS): Λ by
+# opspace's automatic route against the fastest of Pinocchio's.
+STACKS = {
+    "hands": ["gripper_left_base_link", "gripper_right_base_link"],
+    "limbs": ["gripper_left_base_link", "gripper_right_base_link", "leg_left_6_link", "leg_right_6_link"],
+}
+STACK_LABEL = {"hands": "Λ of both hands (m = 12)", "limbs": "Λ of hands and feet (m = 24)"}
 DYNAMICS = ["panda", "ur5", "talos"]
 CONTROL = ["panda", "spatial_9dof", "talos"]
 ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
@@ -98,7 +105,8 @@ def pinocchio_model(name: str) -> pathlib.Path:
 
 def run_pinocchio(exe: pathlib.Path, name: str, core: int | None) -> dict[str, float]:
     frame, _ = ROBOTS[name]
-    res = subprocess.run([*pinned(core), str(exe), str(pinocchio_model(name)), frame],
+    stacks = [f"{k}={','.join(v)}" for k, v in STACKS.items()] if name == "talos" else []
+    res = subprocess.run([*pinned(core), str(exe), str(pinocchio_model(name)), frame, *stacks],
                          check=True, capture_output=True, text=True)
     return {d["algorithm"]: d["median_ns"] for d in map(json.loads, res.stdout.split("\n")[:-1])}
 
@@ -129,6 +137,7 @@ def main() -> None:
     ours: dict[tuple[str, str], list[float]] = {}
     theirs: dict[str, dict[tuple[str, str], list[float]]] = {k: {} for k in FLAGS}
     keys = [(n, a) for n in DYNAMICS for a in ALGOS] + [(n, "opspace_set") for n in CONTROL]
+    keys += [("talos", f"lambda_{k}") for k in STACKS]
     for r in range(args.rounds):
         print(f"round {r + 1}/{args.rounds}", file=sys.stderr)
         for bench in ["dynamics", "control"]:
@@ -140,6 +149,10 @@ def main() -> None:
             res = {name: run_pinocchio(exe, name, args.core) for name in ROBOTS}
             for name, algo in keys:
                 theirs[label].setdefault((name, algo), []).append(res[name][algo])
+            for k in STACKS:
+                for route in ["pv", "efpa", "efpa_llt", "dense"]:
+                    key = ("talos", f"lambda_{k}_{route}")
+                    theirs[label].setdefault(key, []).append(res["talos"][key[1]])
     med = statistics.median
 
     def ratio(key: tuple[str, str], label: str) -> float:
@@ -159,11 +172,21 @@ def main() -> None:
     for key in keys:
         name, algo = key
         label = "A, J, Λ, J̄, Nᵀ, b (+ g, J̇q̇, μ, p)" if algo == "opspace_set" else algo
+        if algo.startswith("lambda_"):
+            label = STACK_LABEL[algo.removeprefix("lambda_")]
         lines.append(
             f"| {name} ({DOF[name]}) | {label} | {fmt(med(ours[key]))} | "
             f"{fmt(med(theirs['native'][key]))} | {ratio(key, 'native'):.2f} | "
             f"{fmt(med(theirs['default'][key]))} | {ratio(key, 'default'):.2f} |"
         )
+    routes = ["pv", "efpa", "efpa_llt", "dense"]
+    for label in FLAGS:
+        for k in STACKS:
+            per = ", ".join(
+                f"{r} {fmt(med(theirs[label][('talos', f'lambda_{k}_{r}')]))}" for r in routes
+            )
+            lines.append("")
+            lines.append(f"Pinocchio ({label}) Λ routes for {k}: {per}.")
     table = "\n".join(lines)
     print(table)
     if args.out:
