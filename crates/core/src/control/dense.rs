@@ -570,30 +570,3 @@ mod tests {
         }
     }
 }
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    /// `cargo test --release --lib dense::timing -- --ignored --nocapture`
-    #[test]
-    #[ignore]
-    fn time_dynamic_cholesky() {
-        for n in [6usize, 12, 24] {
-            let b = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 5) as f64 * 0.1);
-            let a = &b * b.transpose() + DMatrix::identity(n, n);
-            let (mut l, mut inv) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-            let iters = 200_000;
-            let t = std::time::Instant::now();
-            for _ in 0..iters {
-                assert!(cholesky_dyn(std::hint::black_box(&a), &mut l));
-            }
-            let tc = t.elapsed() / iters;
-            let t = std::time::Instant::now();
-            for _ in 0..iters {
-                cholesky_inverse_dyn(std::hint::black_box(&l), &mut inv);
-            }
-            let ti = t.elapsed() / iters;
-            eprintln!("n={n}: cholesky {tc:?}, inverse {ti:?}");
-        }
-    }
-}
