@@ -571,3 +571,57 @@ fn stacked_blocks_invert_as_the_whole() {
         assert!(twice.lambda().iter().all(|x| x.is_finite()));
     }
 }
+
+/// Hostile stacks for the propagator route: a massless leaf below a point (Romeo's
+/// grippers) is a `Singular` error naming the joint on the propagator route and a
+/// `Singular` error on the sparse route, never NaN; a stack whose only point is on the
+/// world is refused as singular, or damped to a finite Λ.
+#[test]
+fn stacked_routes_refuse_what_they_cannot_invert() {
+    use opspace::control::{LambdaRoute, Regularization, StackedOpSpace, Task};
+    let romeo = robot("romeo_laas_small");
+    let mut data = Data::new(&romeo);
+    let q = romeo.mid_range();
+    let hands = [
+        Task::pose(romeo.op_point("l_wrist", [0.0; 3]).unwrap()),
+        Task::pose(romeo.op_point("r_wrist", [0.0; 3]).unwrap()),
+    ];
+    for route in [LambdaRoute::Propagators, LambdaRoute::SparseFactor] {
+        let mut s = StackedOpSpace::new(&romeo, &hands)
+            .unwrap()
+            .with_route(route);
+        let e = s.compute_lambda(&romeo, &mut data, &q).unwrap_err();
+        assert!(matches!(e, Error::Singular { .. }), "{route:?}: {e}");
+        if route == LambdaRoute::Propagators {
+            assert!(e.to_string().contains("gripper_joint"), "{e}");
+        }
+        assert!(s.lambda().iter().all(|x| x.is_finite()), "{route:?}");
+    }
+    let panda = robot("panda");
+    let mut data = Data::new(&panda);
+    let base = panda.frames()[0].name.clone();
+    let world = [Task::pose(panda.op_point(&base, [0.0; 3]).unwrap())];
+    for route in [LambdaRoute::Propagators, LambdaRoute::SparseFactor] {
+        let mut s = StackedOpSpace::new(&panda, &world)
+            .unwrap()
+            .with_route(route);
+        let q = panda.mid_range();
+        let e = s
+            .compute_lambda(&panda, &mut data, &q)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("singular") && e.contains(&base),
+            "{route:?}: {e}"
+        );
+        s.set_regularization(Regularization::Damped { delta: 1e-3 })
+            .unwrap();
+        s.compute_lambda(&panda, &mut data, &q).unwrap();
+        assert!(s.lambda().iter().all(|x| x.is_finite()));
+        // Truncation gives zero inertia along directions the point cannot move in.
+        s.set_regularization(Regularization::Truncated { rel_tol: 1e-9 })
+            .unwrap();
+        s.compute_lambda(&panda, &mut data, &q).unwrap();
+        assert_eq!(s.lambda().amax(), 0.0, "{route:?}");
+    }
+}
