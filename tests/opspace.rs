@@ -317,6 +317,18 @@ fn a_point_payload_at_the_point_adds_its_mass_to_lambda() {
     assert!(e.contains("'lead'"), "{e}");
 }
 
+/// `compute_lambda` refuses the stack as singular, naming `frame`.
+fn refused_by_name(
+    s: &mut opspace::control::StackedOpSpace,
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    frame: &str,
+) {
+    let e = s.compute_lambda(model, data, q).unwrap_err().to_string();
+    assert!(e.contains(frame) && e.contains("singular"), "{e}");
+}
+
 /// Stacked tasks: one task alone gives `OpSpace`'s numbers; Talos's two hands (m = 12)
 /// give the dense `(J A⁻¹ Jᵀ)⁻¹`, with the hands coupled; `J A⁻¹ Nᵀ = 0`; a stack whose
 /// rows repeat is refused unless regularized.
@@ -377,14 +389,7 @@ fn stacked_tasks_match_the_dense_formulas() {
     // The same point twice: rank 6 of 12.
     let mut twice = StackedOpSpace::new(&talos, &[Task::pose(left), Task::pose(left)]).unwrap();
     let q = talos.random_configuration(&mut r);
-    let e = twice
-        .compute_lambda(&talos, &mut data, &q)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("gripper_left_base_link") && e.contains("singular"),
-        "{e}"
-    );
+    refused_by_name(&mut twice, &talos, &mut data, &q, "gripper_left_base_link");
     twice
         .set_regularization(Regularization::Truncated { rel_tol: 1e-9 })
         .unwrap();
@@ -556,14 +561,7 @@ fn stacked_blocks_invert_as_the_whole() {
         .unwrap()
         .with_route(route);
         let q = talos.random_configuration(&mut r);
-        let e = twice
-            .compute_lambda(&talos, &mut data, &q)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("leg_left_6_link") && e.contains("singular"),
-            "{e}"
-        );
+        refused_by_name(&mut twice, &talos, &mut data, &q, "leg_left_6_link");
         twice
             .set_regularization(Regularization::Damped { delta: 1e-3 })
             .unwrap();
