@@ -567,13 +567,20 @@ mod avx {
             let s = &data.s[k];
             let (w, v) = (vec3(&s.w), vec3(&s.v));
             let sc = [s.w.x, s.w.y, s.w.z, s.v.x, s.v.y, s.v.z];
-            // U = Iᴬ S, column by column.
-            let (mut ut, mut ub) = (zero, zero);
-            for c in 0..6 {
-                let f = splat(sc[c]);
-                ut = _mm256_fmadd_pd(ld(&a[2 * c]), f, ut);
-                ub = _mm256_fmadd_pd(ld(&a[2 * c + 1]), f, ub);
-            }
+            // U = Iᴬ S, column by column, summed as a tree (three FMAs deep, not six: the
+            // sweep is a chain of dependent bodies, so latency is what it costs).
+            let term = |c: usize, half: usize| _mm256_mul_pd(ld(&a[2 * c + half]), splat(sc[c]));
+            let fma = |c: usize, half: usize, acc: V| {
+                _mm256_fmadd_pd(ld(&a[2 * c + half]), splat(sc[c]), acc)
+            };
+            let ut = _mm256_add_pd(
+                fma(1, 0, term(0, 0)),
+                _mm256_add_pd(fma(3, 0, term(2, 0)), fma(5, 0, term(4, 0))),
+            );
+            let ub = _mm256_add_pd(
+                fma(1, 1, term(0, 1)),
+                _mm256_add_pd(fma(3, 1, term(2, 1)), fma(5, 1, term(4, 1))),
+            );
             let d = hsum(_mm256_fmadd_pd(ut, w, _mm256_mul_pd(ub, v))) + model.bodies[k].armature;
             data.dd[k] = d;
             if d.is_nan() || d <= 0.0 {
