@@ -204,10 +204,9 @@ impl StackedOpSpace {
         }
     }
 
-    /// The operation counts `Auto` compares, `(sparse factor, propagators)`, in units of
-    /// multiply-adds weighted by what each kind costs here (measured on the bundled
-    /// robots: a 6×6 articulated-inertia update is worth ~90 scalar multiply-adds, a
-    /// CRBA body ~60):
+    /// The operation counts `Auto` compares, `(sparse factor, propagators)`, in
+    /// multiply-adds (a body's 6×6 articulated-inertia update counted as 90, a CRBA
+    /// body as 60 — their flop counts, rounded):
     ///
     /// - sparse factor: `60·n + Σₖ dₖ·(12 + dₖ) + 2·m·Σₖ dₖ + m²·n` (CRBA, the factor,
     ///   the m solves, the dense `YᵀY`), dₖ the depth of body k;
