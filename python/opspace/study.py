@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from ._cli import report
 from ._native import Error, MacroMini, Model
 
 __all__ = ["run", "run_spec", "summarize", "designs_from_grid", "apply_design", "main"]
@@ -419,20 +420,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (Error, ValueError, OSError) as e:
         print(f"opspace: error: {e}", file=sys.stderr)
         return 1
-    try:
-        print(f"{s['rows']} rows ({len(s['designs'])} designs) → {args.out}/study.parquet, summary.json"
-              + (f", {', '.join(s['plots'])}" if s["plots"] else ""))
-        for d in s["designs"]:
-            params = ", ".join(f"{k}={d[k]}" for k in s["grid"])
-            print(f"  design {d['design']} ({params}): smallest ratio min {d['min_ratio_min']:.4f}, "
-                  f"mean {d['min_ratio_mean']:.4f}; {d['singular']} singular")
-        sys.stdout.flush()
-    except BrokenPipeError:
-        # The reader went away (`… | head`): quiet, as the command line is.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
-    return 0
-
+    lines = [f"{s['rows']} rows ({len(s['designs'])} designs) → {args.out}/study.parquet, summary.json"
+             + (f", {', '.join(s['plots'])}" if s["plots"] else "")]
+    for d in s["designs"]:
+        params = ", ".join(f"{k}={d[k]}" for k in s["grid"])
+        lines.append(f"  design {d['design']} ({params}): smallest ratio min {d['min_ratio_min']:.4f}, "
+                     f"mean {d['min_ratio_mean']:.4f}; {d['singular']} singular")
+    return report(lines)
 
 if __name__ == "__main__":
     sys.exit(main())

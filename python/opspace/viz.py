@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from ._cli import report
 from ._native import MacroMini, Model
 
 __all__ = ["recording", "log_robot", "log_macro_mini", "log_run", "ellipsoid"]
@@ -277,13 +278,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (Error, ValueError, OSError) as e:
         print(f"opspace: error: {e}", file=sys.stderr)
         return 1
-    try:
-        print(f"recording with {len(runs)} run(s) written to {args.out} (open it with: rerun {args.out})")
-        sys.stdout.flush()
-    except BrokenPipeError:
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 141
-    return 0
+    return report([f"recording with {len(runs)} run(s) written to {args.out} (open it with: rerun {args.out})"])
 
 
 if __name__ == "__main__":

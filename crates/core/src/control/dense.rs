@@ -411,6 +411,33 @@ pub(crate) enum InverseFailure {
     DampedNotPositive,
 }
 
+/// The smallest and largest squared pivot `Lᵢᵢ²` of a factor of [`cholesky_dyn`]
+/// (`(inf, 0)` for an empty one): the reciprocal-condition estimate is their ratio.
+pub(crate) fn pivot_range(l: &DMatrix<f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for i in 0..l.nrows() {
+        let d = l[(i, i)] * l[(i, i)];
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    (lo, hi)
+}
+
+/// The factor `chol` of `a + δ² I` (formed in `work`); `false` when it is not positive
+/// definite. No allocation.
+pub(crate) fn damped_cholesky(
+    a: &DMatrix<f64>,
+    delta: f64,
+    work: &mut DMatrix<f64>,
+    chol: &mut DMatrix<f64>,
+) -> bool {
+    work.copy_from(a);
+    for i in 0..a.nrows() {
+        work[(i, i)] += delta * delta;
+    }
+    cholesky_dyn(work, chol)
+}
+
 /// `out = Λ` from `Λ⁻¹` (`lambda_inv`, m×m of any size) under `reg`, returning the
 /// reciprocal-condition estimate of `Λ⁻¹` (`min(Lᵢᵢ)²/max(Lᵢᵢ)²` of its Cholesky factor,
 /// or `λ_min/λ_max` when truncating; 0 when not positive definite). No allocation.
@@ -423,12 +450,7 @@ pub(crate) fn regularized_inverse(
     use super::task::Regularization;
     let m = lambda_inv.nrows();
     let pivots = |l: &DMatrix<f64>| {
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-        for i in 0..m {
-            let d = l[(i, i)] * l[(i, i)];
-            lo = lo.min(d);
-            hi = hi.max(d);
-        }
+        let (lo, hi) = pivot_range(l);
         if m == 0 {
             1.0
         } else {
@@ -451,11 +473,7 @@ pub(crate) fn regularized_inverse(
             } else {
                 0.0
             };
-            s.work.copy_from(lambda_inv);
-            for i in 0..m {
-                s.work[(i, i)] += delta * delta;
-            }
-            if !cholesky_dyn(&s.work, &mut s.chol) {
+            if !damped_cholesky(lambda_inv, delta, &mut s.work, &mut s.chol) {
                 return Err(InverseFailure::DampedNotPositive);
             }
             cholesky_inverse_dyn(&s.chol, out);

@@ -13,8 +13,8 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::dense::{
-    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, gemm_tn, regularized_inverse, InverseFailure,
-    InverseScratch,
+    cholesky_dyn, cholesky_inverse_dyn, damped_cholesky, gemm_nn, gemm_tn, pivot_range,
+    regularized_inverse, InverseFailure, InverseScratch,
 };
 use super::propagators::Propagators;
 use super::task::{Regularization, Task};
@@ -341,11 +341,9 @@ impl StackedOpSpace {
                 }
             }
             if definite && cholesky_dyn(&b.lam_inv, &mut b.chol) {
-                for i in 0..b.rows.len() {
-                    let d = b.chol[(i, i)] * b.chol[(i, i)];
-                    lo = lo.min(d);
-                    hi = hi.max(d);
-                }
+                let (l, h) = pivot_range(&b.chol);
+                lo = lo.min(l);
+                hi = hi.max(h);
             } else {
                 definite = false;
             }
@@ -361,11 +359,7 @@ impl StackedOpSpace {
         match reg {
             Regularization::Damped { delta } => {
                 for b in &mut self.blocks {
-                    b.work.copy_from(&b.lam_inv);
-                    for i in 0..b.rows.len() {
-                        b.work[(i, i)] += delta * delta;
-                    }
-                    if !cholesky_dyn(&b.work, &mut b.chol) {
+                    if !damped_cholesky(&b.lam_inv, delta, &mut b.work, &mut b.chol) {
                         return Err(Error::Singular {
                             what: DAMPED_NOT_POSITIVE.into(),
                         });
