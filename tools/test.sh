@@ -33,7 +33,7 @@ cargo test --workspace --all-targets --all-features --exclude opspace-pybind
 cargo test --workspace --doc --all-features --exclude opspace-pybind
 # The scalar kernels too (the vector ones run wherever the CPU has AVX2 and FMA): the
 # Pinocchio references, the identities and the paper's claims again without them.
-OPSPACE_SIMD=0 cargo test --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived
+OPSPACE_SIMD=0 cargo test --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
 
 echo "== the README's commands: the demo and the examples"
 cargo run --release --quiet -p opspace-cli -- demo --out target/demo-output

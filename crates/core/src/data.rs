@@ -77,6 +77,9 @@ impl Data {
     pub fn new(model: &Model) -> Self {
         // The support chains, built here once so that no algorithm call allocates them.
         let _ = model.supports();
+        // The CPU check and the read of `OPSPACE_SIMD` (which allocates when it is set),
+        // made here so that no algorithm call does them.
+        let _ = crate::simd::enabled(model);
         let n = model.dof();
         let nf = model.frames().len();
         Self {

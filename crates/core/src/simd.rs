@@ -48,12 +48,62 @@ fn detected() -> bool {
     }
 }
 
-/// `true` when the vector kernels run for this model: an x86-64 CPU with AVX2 and FMA,
-/// one-axis joints only, and `OPSPACE_SIMD` not `0`.
+/// `true` on an x86-64 CPU with AVX2 and FMA, unless `OPSPACE_SIMD` is `0` (read once).
+#[inline]
+fn available() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(detected)
+}
+
+/// `true` when the vector kernels run for this model: [`available`], and one-axis joints
+/// only.
 #[inline]
 pub(crate) fn enabled(model: &Model) -> bool {
-    static ON: OnceLock<bool> = OnceLock::new();
-    model.nq == model.bodies.len() && *ON.get_or_init(detected)
+    model.nq == model.bodies.len() && available()
+}
+
+/// Runs `f` compiled for AVX2 and FMA when [`available`], else as it is: for loops that
+/// are elementwise over slices of a length known at compile time, which the compiler then
+/// vectorizes four numbers wide instead of the baseline's two. Elementwise vectorization
+/// changes no rounding and Rust never fuses a multiply and an add on its own, so both
+/// builds give the same bits. `f` must be a closure marked `#[inline(always)]`, so that
+/// its loops are compiled inside the AVX2 function.
+#[inline(always)]
+pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if available() {
+        // SAFETY: `available` checked AVX2 and FMA.
+        return unsafe { avx::wide(f) };
+    }
+    f()
+}
+
+/// One body's step of the propagator route over the task columns `c0..c1`
+/// ([`crate::control::propagators`]): `rₖ = Sₖᵀ Φ` into `r`, `Λ⁻¹ += rₖᵀ rₖ / Dₖ` (the
+/// block's lower triangle, by columns of `lam`, m×m), `Φ ← Φ − Uₖ rₖ / Dₖ` (`phi`
+/// row-major, 6×m). Vectorized along the columns when [`available`] (any model: the
+/// work is per column, not per joint type), the scalar loops otherwise.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn propagate_body(
+    phi: &mut [f64],
+    r: &mut [f64],
+    lam: &mut [f64],
+    m: usize,
+    cols: (usize, usize),
+    s: &[f64; 6],
+    u: &[f64; 6],
+    inv_d: f64,
+) {
+    assert!(cols.0 <= cols.1 && cols.1 <= m && phi.len() >= 6 * m && r.len() >= m);
+    assert!(lam.len() >= m * m);
+    #[cfg(target_arch = "x86_64")]
+    if available() {
+        // SAFETY: `available` checked AVX2 and FMA; the bounds were checked above.
+        unsafe { avx::propagate_body(phi, r, lam, m, cols, s, u, inv_d) };
+        return;
+    }
+    crate::control::propagators::body_update(phi, r, lam, m, cols, s, u, inv_d);
 }
 
 /// An articulated-body inertia (6×6, world frame, acting on `[ω; v₀]`) in lanes: its six
@@ -139,6 +189,71 @@ mod avx {
     use crate::spatial::{Motion, SpatialInertia};
 
     type V = __m256d;
+
+    /// `f` compiled with AVX2 and FMA ([`super::wide`]).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn wide<R>(f: impl FnOnce() -> R) -> R {
+        f()
+    }
+
+    /// Lanes `0..k` on (`k` ≤ 4).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn first_lanes(k: usize) -> __m256i {
+        _mm256_cmpgt_epi64(_mm256_set1_epi64x(k as i64), _mm256_setr_epi64x(0, 1, 2, 3))
+    }
+
+    /// [`super::propagate_body`], four columns at a time: per group, `r` is six FMAs of
+    /// the rows of `Φ` (kept in registers for the update that follows), and `Λ⁻¹`'s
+    /// columns are FMAs along `r`. The last group of a range is masked (loads and stores
+    /// of masked lanes touch no memory). The caller checked that `c1 ≤ m`,
+    /// `phi.len() ≥ 6m`, `r.len() ≥ m`, `lam.len() ≥ m²`.
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) unsafe fn propagate_body(
+        phi: &mut [f64],
+        r: &mut [f64],
+        lam: &mut [f64],
+        m: usize,
+        (c0, c1): (usize, usize),
+        s: &[f64; 6],
+        u: &[f64; 6],
+        inv_d: f64,
+    ) {
+        let sv = s.map(|x| _mm256_set1_pd(x));
+        let fv = u.map(|x| _mm256_set1_pd(-x * inv_d));
+        let (pp, rp, lp) = (phi.as_mut_ptr(), r.as_mut_ptr(), lam.as_mut_ptr());
+        unsafe {
+            let mut c = c0;
+            while c < c1 {
+                let mask = first_lanes(c1 - c);
+                let rows: [V; 6] =
+                    std::array::from_fn(|i| _mm256_maskload_pd(pp.add(i * m + c), mask));
+                let mut acc = _mm256_mul_pd(sv[0], rows[0]);
+                for i in 1..6 {
+                    acc = _mm256_fmadd_pd(sv[i], rows[i], acc);
+                }
+                _mm256_maskstore_pd(rp.add(c), mask, acc);
+                for i in 0..6 {
+                    let x = _mm256_fmadd_pd(fv[i], acc, rows[i]);
+                    _mm256_maskstore_pd(pp.add(i * m + c), mask, x);
+                }
+                c += 4;
+            }
+            for b in c0..c1 {
+                let rb = _mm256_set1_pd(*rp.add(b) * inv_d);
+                let col = lp.add(b * m);
+                let mut a = b;
+                while a < c1 {
+                    let mask = first_lanes(c1 - a);
+                    let x = _mm256_maskload_pd(col.add(a), mask);
+                    let ra = _mm256_maskload_pd(rp.add(a), mask);
+                    _mm256_maskstore_pd(col.add(a), mask, _mm256_fmadd_pd(ra, rb, x));
+                    a += 4;
+                }
+            }
+        }
+    }
 
     /// Lanes 0–2 on, lane 3 off.
     #[inline]
@@ -790,6 +905,61 @@ mod tests {
             }
         }
         assert_eq!(robots, 13);
+    }
+
+    /// The propagator step against its scalar twin, on every range length from 0 to 13
+    /// (full groups of four and each masked tail) at every offset that fits, with the
+    /// numbers outside the range checked untouched.
+    #[test]
+    fn propagator_step_matches_the_scalar_one() {
+        if !available() {
+            eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
+            return;
+        }
+        let mut k: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut next = || {
+            k ^= k << 13;
+            k ^= k >> 7;
+            k ^= k << 17;
+            (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let m = 17;
+        for w in 0..=13 {
+            for c0 in 0..=m - w {
+                let cols = (c0, c0 + w);
+                let s: [f64; 6] = std::array::from_fn(|_| next());
+                let u: [f64; 6] = std::array::from_fn(|_| next());
+                let inv_d = 0.5 + next().abs();
+                let phi: Vec<f64> = (0..6 * m).map(|_| next()).collect();
+                let lam: Vec<f64> = (0..m * m).map(|_| next()).collect();
+                let r: Vec<f64> = (0..m).map(|_| next()).collect();
+                let (mut p1, mut l1, mut r1) = (phi.clone(), lam.clone(), r.clone());
+                let (mut p2, mut l2, mut r2) = (phi.clone(), lam.clone(), r.clone());
+                // SAFETY: `available` checked AVX2 and FMA; the sizes are the contract's.
+                unsafe { avx::propagate_body(&mut p1, &mut r1, &mut l1, m, cols, &s, &u, inv_d) };
+                crate::control::propagators::body_update(
+                    &mut p2, &mut r2, &mut l2, m, cols, &s, &u, inv_d,
+                );
+                for (name, a, b) in [("phi", &p1, &p2), ("lam", &l1, &l2), ("r", &r1, &r2)] {
+                    for (i, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+                        assert!(
+                            (x - y).abs() <= 1e-14 * y.abs().max(1.0),
+                            "{name}[{i}] w={w} c0={c0}: {x} vs {y}"
+                        );
+                    }
+                }
+                // Outside the range nothing moved (bit for bit).
+                for i in (0..m).filter(|&c| c < cols.0 || c >= cols.1) {
+                    assert_eq!(r1[i], r[i], "r[{i}] outside");
+                    for row in 0..6 {
+                        assert_eq!(p1[row * m + i], phi[row * m + i], "phi outside");
+                    }
+                    for j in 0..m {
+                        assert_eq!(l1[i * m + j], lam[i * m + j], "lam column outside");
+                    }
+                }
+            }
+        }
     }
 }
 

@@ -242,6 +242,115 @@ fn inverse_in_place(x: &mut [f64], n: usize) {
     }
 }
 
+/// `out = a⁻¹` of a symmetric positive definite `a` by the symmetric sweep operator
+/// (Gauss–Jordan elimination without pivoting, kept symmetric; J. H. Goodnight, *A
+/// tutorial on the SWEEP operator*, The American Statistician 33(3), 1979), returning the
+/// smallest and largest pivot; `None` when a pivot is not positive (`a` is not positive
+/// definite). No allocation.
+///
+/// Pivot `k` is the `k`-th Schur complement, i.e. `Lₖₖ²` of the Cholesky factor, so the
+/// range is [`pivot_range`]'s. One pass of n rank-one updates of the whole matrix (n³
+/// multiply-adds, each column an axpy of the pivot column), against the factor, the
+/// triangular inverse and the product of [`cholesky_dyn`] + [`cholesky_inverse_dyn`]:
+/// the same work, but its only chain is one division per pivot, where those are
+/// latency-bound on a square root, a division and a dot product per column.
+pub(crate) fn sweep_inverse(a: &DMatrix<f64>, out: &mut DMatrix<f64>) -> Option<(f64, f64)> {
+    let n = a.nrows();
+    out.copy_from(a);
+    let x = out.as_mut_slice();
+    crate::simd::wide(
+        #[inline(always)]
+        || match n {
+            3 => sweep_fixed::<3>(x),
+            6 => sweep_fixed::<6>(x),
+            12 => sweep_fixed::<12>(x),
+            _ => sweep_in_place(x, n),
+        },
+    )
+}
+
+/// [`sweep_in_place`] for a size known at compile time: the pivot column copied out (so
+/// that the column loop is a plain indexed loop), every column update unrolled.
+#[inline(always)]
+fn sweep_fixed<const N: usize>(x: &mut [f64]) -> Option<(f64, f64)> {
+    let x = &mut x[..N * N];
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for k in 0..N {
+        let d = x[k * N + k];
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        lo = lo.min(d);
+        hi = hi.max(d);
+        let inv = 1.0 / d;
+        let mut c = [0.0; N];
+        c.copy_from_slice(&x[k * N..k * N + N]);
+        for j in 0..N {
+            if j != k {
+                let col = &mut x[j * N..j * N + N];
+                let f = c[j] * inv;
+                for i in 0..N {
+                    col[i] -= f * c[i];
+                }
+                col[k] = f;
+            }
+        }
+        let col = &mut x[k * N..k * N + N];
+        for i in 0..N {
+            col[i] = c[i] * inv;
+        }
+        col[k] = -inv;
+    }
+    mirror_negated(x, N);
+    Some((lo, hi))
+}
+
+#[inline(always)]
+fn sweep_in_place(x: &mut [f64], n: usize) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for k in 0..n {
+        let d = x[k * n + k];
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        lo = lo.min(d);
+        hi = hi.max(d);
+        let inv = 1.0 / d;
+        // Every column j ≠ k: a_ij −= a_ik a_kj / d, then a_kj ← a_kj / d; column k is
+        // read, not written, until all of them are done.
+        let (before, rest) = x.split_at_mut(k * n);
+        let (c, after) = rest.split_at_mut(n);
+        for col in before.chunks_exact_mut(n).chain(after.chunks_exact_mut(n)) {
+            let f = col[k] * inv;
+            for (y, &ci) in col.iter_mut().zip(c.iter()) {
+                *y -= f * ci;
+            }
+            col[k] = f;
+        }
+        // Column k: a_ik ← a_ik / d, a_kk ← −1/d.
+        for y in c.iter_mut() {
+            *y *= inv;
+        }
+        c[k] = -inv;
+    }
+    mirror_negated(x, n);
+    Some((lo, hi))
+}
+
+/// The sweep of every pivot leaves `−a⁻¹`: its lower triangle, negated and mirrored, is
+/// the result (the two triangles' roundings differ: `(a_kj/d)·a_ik` against
+/// `(a_ki/d)·a_jk`).
+#[inline(always)]
+fn mirror_negated(x: &mut [f64], n: usize) {
+    for j in 0..n {
+        for i in j..n {
+            let v = -x[j * n + i];
+            x[j * n + i] = v;
+            x[i * n + j] = v;
+        }
+    }
+}
+
 /// `out = a b + beta·out` by the plain triple loop, for the small (m ≤ 6) products where
 /// the blocked kernel behind nalgebra's `gemm` would allocate its packing buffer.
 pub(crate) fn small_gemm<SA, SB>(
@@ -549,11 +658,29 @@ mod tests {
                     "n={n} spread={spread}: inverse off by {err:e} (cond {cond:.1e})"
                 );
                 assert_eq!(inv, inv.transpose(), "n={n}: symmetric");
+                // The sweep: the same inverse, and the squared pivots of the factor.
+                let mut sw = DMatrix::zeros(n, n);
+                let (lo, hi) = sweep_inverse(&a, &mut sw).expect("positive definite");
+                let err = (&sw - &ir).amax() / ir.amax();
+                assert!(
+                    err < 10.0 * f64::EPSILON * cond,
+                    "n={n} spread={spread}: sweep off by {err:e} (cond {cond:.1e})"
+                );
+                assert_eq!(sw, sw.transpose(), "n={n}: sweep symmetric");
+                let (plo, phi) = pivot_range(&l);
+                assert!(
+                    (lo - plo).abs() <= 1e-12 * cond * plo,
+                    "n={n}: smallest pivot"
+                );
+                assert!((hi - phi).abs() <= 1e-12 * phi, "n={n}: largest pivot");
             }
             let mut bad = DMatrix::identity(n, n);
             bad[(n - 1, n - 1)] = -1.0;
             let mut l = DMatrix::zeros(n, n);
             assert!(!cholesky_dyn(&bad, &mut l));
+            assert!(sweep_inverse(&bad, &mut l).is_none());
+            bad[(n - 1, n - 1)] = f64::NAN;
+            assert!(sweep_inverse(&bad, &mut l).is_none());
         }
     }
 

@@ -8,7 +8,7 @@ mod dense;
 pub mod macro_mini;
 pub mod potentials;
 pub mod priority;
-mod propagators;
+pub(crate) mod propagators;
 pub mod quantities;
 pub mod sampling;
 pub mod stacked;

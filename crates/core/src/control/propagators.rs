@@ -49,8 +49,12 @@ pub(crate) struct Propagators {
     ranges: Vec<(usize, usize)>,
     /// Bodies whose articulated inertia the sweep needs, in decreasing order.
     active: Vec<usize>,
-    /// `Φ` for every column (6×m, spatial force `(n₀, f)` per column).
-    phi: DMatrix<f64>,
+    /// The column ranges of the roots' subtrees (non-empty): `Λ⁻¹` is zero outside their
+    /// diagonal blocks, which are all the sweep writes.
+    roots: Vec<(usize, usize)>,
+    /// `Φ` for every column (6×m, spatial force `(n₀, f)` per column), row-major (row
+    /// `i` is `phi[i·m..(i+1)·m]`): a body's work is then axpys along its column range.
+    phi: Vec<f64>,
     /// `rₖ` (length m; the range of body `k` is used).
     r: Vec<f64>,
     /// `Λ⁻¹` in body order.
@@ -96,13 +100,18 @@ impl Propagators {
             need[k] = ranges[k].0 < ranges[k].1 || (p != NO_PARENT && need[p]);
         }
         let active = (0..n).rev().filter(|&k| need[k]).collect();
+        let roots = (0..n)
+            .filter(|&k| model.bodies[k].parent == NO_PARENT && ranges[k].0 < ranges[k].1)
+            .map(|k| ranges[k])
+            .collect();
         Self {
             row_of,
             order,
             starts,
             ranges,
             active,
-            phi: DMatrix::zeros(6, m),
+            roots,
+            phi: vec![0.0; 6 * m],
             r: vec![0.0; m],
             lam_inv: DMatrix::zeros(m, m),
         }
@@ -142,10 +151,14 @@ impl Propagators {
                 ),
             });
         }
-        self.lam_inv.as_mut_slice().fill(0.0);
+        let m = self.r.len();
+        let lam = self.lam_inv.as_mut_slice();
+        for &(c0, c1) in &self.roots {
+            for b in c0..c1 {
+                lam[b * m + b..b * m + c1].fill(0.0);
+            }
+        }
         for &k in &self.active {
-            let s = data.s[k].to_vector6();
-            let (u, inv_d) = (data.uu[k], 1.0 / data.dd[k]);
             let (c0, c1) = self.ranges[k];
             if c0 == c1 {
                 continue;
@@ -157,42 +170,79 @@ impl Propagators {
                 let (_, at) = op_point_position(model, data, task.point());
                 for (i, &row) in task.selected_rows().iter().enumerate() {
                     let f = unit_force(row, &at);
-                    self.phi.column_mut(first + i).copy_from(&f);
+                    for (d, &x) in f.iter().enumerate() {
+                        self.phi[d * m + first + i] = x;
+                    }
                 }
             }
-            // rₖ = Sₖᵀ Φ, Λ⁻¹ += rₖᵀ rₖ / Dₖ (one triangle), Φ ← Φ − Uₖ rₖ / Dₖ.
-            for c in c0..c1 {
-                let col = self.phi.fixed_view::<6, 1>(0, c);
-                let rc = s.dot(&col);
-                self.r[c] = rc;
-            }
-            let m = self.r.len();
+            let s: [f64; 6] = data.s[k].to_vector6().into();
+            let (u, inv_d): ([f64; 6], _) = (data.uu[k].into(), 1.0 / data.dd[k]);
             let lam = self.lam_inv.as_mut_slice();
-            for b in c0..c1 {
-                let rb = self.r[b] * inv_d;
-                if rb == 0.0 {
-                    continue;
-                }
-                let col = &mut lam[b * m + b..b * m + c1];
-                for (x, &ra) in col.iter_mut().zip(&self.r[b..c1]) {
-                    *x += ra * rb;
-                }
-                let mut col = self.phi.fixed_view_mut::<6, 1>(0, b);
-                col.axpy(-rb, &u, 1.0);
-            }
+            crate::simd::propagate_body(
+                &mut self.phi,
+                &mut self.r,
+                lam,
+                m,
+                (c0, c1),
+                &s,
+                &u,
+                inv_d,
+            );
         }
-        // Mirror, and back to stacking order.
-        let m = self.row_of.len();
+        // Mirror, and back to stacking order: the roots' blocks (the rest stays zero).
         let (src, dst) = (self.lam_inv.as_slice(), out.as_mut_slice());
-        for b in 0..m {
-            let rb = self.row_of[b];
-            for (a, &x) in src[b * m..(b + 1) * m].iter().enumerate().skip(b) {
-                let ra = self.row_of[a];
-                dst[rb * m + ra] = x;
-                dst[ra * m + rb] = x;
+        for &(c0, c1) in &self.roots {
+            for b in c0..c1 {
+                let rb = self.row_of[b];
+                for (&x, &ra) in src[b * m + b..b * m + c1].iter().zip(&self.row_of[b..c1]) {
+                    dst[rb * m + ra] = x;
+                    dst[ra * m + rb] = x;
+                }
             }
         }
         Ok(())
+    }
+}
+
+/// One body's step over its columns `c0..c1` (the scalar twin of the vector kernel behind
+/// [`crate::simd::propagate_body`]): `rₖ = Sₖᵀ Φ`, `Λ⁻¹ += rₖᵀ rₖ / Dₖ` (the block's
+/// lower triangle, by columns), `Φ ← Φ − Uₖ rₖ / Dₖ`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn body_update(
+    phi: &mut [f64],
+    r: &mut [f64],
+    lam: &mut [f64],
+    m: usize,
+    (c0, c1): (usize, usize),
+    s: &[f64; 6],
+    u: &[f64; 6],
+    inv_d: f64,
+) {
+    let r = &mut r[c0..c1];
+    r.fill(0.0);
+    for (i, &si) in s.iter().enumerate() {
+        if si != 0.0 {
+            for (x, &p) in r.iter_mut().zip(&phi[i * m + c0..i * m + c1]) {
+                *x += si * p;
+            }
+        }
+    }
+    for (b, &rb) in (c0..c1).zip(r.iter()) {
+        let rb = rb * inv_d;
+        if rb != 0.0 {
+            let col = &mut lam[b * m + b..b * m + c1];
+            for (x, &ra) in col.iter_mut().zip(&r[b - c0..]) {
+                *x += ra * rb;
+            }
+        }
+    }
+    for (i, &ui) in u.iter().enumerate() {
+        let f = -ui * inv_d;
+        if f != 0.0 {
+            for (p, &x) in phi[i * m + c0..i * m + c1].iter_mut().zip(r.iter()) {
+                *p += f * x;
+            }
+        }
     }
 }
 

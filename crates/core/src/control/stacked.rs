@@ -13,8 +13,8 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::dense::{
-    cholesky_dyn, cholesky_inverse_dyn, damped_cholesky, gemm_nn, gemm_tn, pivot_range,
-    regularized_inverse, InverseFailure, InverseScratch,
+    cholesky_dyn, gemm_nn, gemm_tn, pivot_range, regularized_inverse, sweep_inverse,
+    InverseFailure, InverseScratch,
 };
 use super::propagators::Propagators;
 use super::task::{Regularization, Task};
@@ -283,8 +283,9 @@ impl StackedOpSpace {
     /// rows written in place (`[v; ω]` at the point, world axes), zero off its chain.
     fn stack_jacobians(&mut self, model: &Model, data: &mut Data) {
         let m = self.m;
+        // Only the entries of the support chains are written, the same ones every call:
+        // the rest of `J` keeps the zeros it was made with.
         let j = self.j.as_mut_slice();
-        j.fill(0.0);
         for (t, task) in self.tasks.iter().enumerate() {
             let point = task.point();
             let (r, p) = op_point_position(model, data, point);
@@ -331,6 +332,7 @@ impl StackedOpSpace {
         let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
         let mut definite = true;
         let m = self.m;
+        let damped = matches!(reg, Regularization::Damped { .. });
         for b in &mut self.blocks {
             let (src, k) = (self.lambda_inv.as_slice(), b.rows.len());
             let dst = b.lam_inv.as_mut_slice();
@@ -340,12 +342,23 @@ impl StackedOpSpace {
                     *x = s[ri];
                 }
             }
-            if definite && cholesky_dyn(&b.lam_inv, &mut b.chol) {
-                let (l, h) = pivot_range(&b.chol);
-                lo = lo.min(l);
-                hi = hi.max(h);
+            if !definite {
+                continue;
+            }
+            // Undamped, the sweep's pivots are the factor's and its result is Λ's block;
+            // damped, the pivots come from the factor and the sweep inverts the damped
+            // block below.
+            let range = if damped {
+                cholesky_dyn(&b.lam_inv, &mut b.chol).then(|| pivot_range(&b.chol))
             } else {
-                definite = false;
+                sweep_inverse(&b.lam_inv, &mut b.lam)
+            };
+            match range {
+                Some((l, h)) => {
+                    lo = lo.min(l);
+                    hi = hi.max(h);
+                }
+                None => definite = false,
             }
         }
         let rcond = if !definite {
@@ -359,12 +372,15 @@ impl StackedOpSpace {
         match reg {
             Regularization::Damped { delta } => {
                 for b in &mut self.blocks {
-                    if !damped_cholesky(&b.lam_inv, delta, &mut b.work, &mut b.chol) {
+                    b.work.copy_from(&b.lam_inv);
+                    for i in 0..b.rows.len() {
+                        b.work[(i, i)] += delta * delta;
+                    }
+                    if sweep_inverse(&b.work, &mut b.lam).is_none() {
                         return Err(Error::Singular {
                             what: DAMPED_NOT_POSITIVE.into(),
                         });
                     }
-                    cholesky_inverse_dyn(&b.chol, &mut b.lam);
                 }
             }
             _ => {
@@ -381,9 +397,6 @@ impl StackedOpSpace {
                     return Err(Error::Singular {
                         what: singular_message(&names, rcond),
                     });
-                }
-                for b in &mut self.blocks {
-                    cholesky_inverse_dyn(&b.chol, &mut b.lam);
                 }
             }
         }
