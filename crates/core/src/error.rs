@@ -134,11 +134,11 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
             actual: x.len().to_string(),
         });
     }
-    for (index, v) in x.iter().enumerate() {
-        // NaN, ±inf and out-of-range values alike.
-        if v.is_nan() || v.abs() > MAX_INPUT {
-            return Err(Error::NonFinite { argument, index });
-        }
+    // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`: one branch-free
+    // pass (it vectorizes), and the index searched for only when it fails.
+    if x.iter().fold(true, |ok, v| ok & (v.abs() <= MAX_INPUT)) {
+        return Ok(());
     }
-    Ok(())
+    let index = x.iter().position(|v| !(v.abs() <= MAX_INPUT)).unwrap_or(0);
+    Err(Error::NonFinite { argument, index })
 }

@@ -5,6 +5,8 @@
 //! array, which may be the caller's (`out=`, reused across calls). A failing row is
 //! named in the error.
 
+use std::mem::MaybeUninit;
+
 use numpy::ndarray::Array2;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use opspace::control::OpSpace;
@@ -20,15 +22,24 @@ use crate::model::PyModel;
 use crate::opspace::task;
 use crate::pool;
 
-/// The result array: a new one of `shape`, or the caller's `out`, which must be a
-/// writeable, C-contiguous float64 array of exactly that shape.
+/// The result array: a new one of `shape` (`true`: made here, not yet written), or the
+/// caller's `out` (`false`), which must be a writeable, C-contiguous float64 array of
+/// exactly that shape.
+///
+/// A new array is made uninitialized, like `numpy.empty`: its memory is then usually a
+/// block the allocator had already mapped, where zeroed memory (`numpy.zeros`) is fresh
+/// pages, each faulted in by the first worker that writes it, which costs a batch of
+/// small matrices a tenth of its time. [`for_rows`] writes every number before the
+/// array is returned.
 fn output<'py>(
     py: Python<'py>,
     out: Option<&Bound<'py, PyAny>>,
     shape: &[usize],
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, bool)> {
     let Some(o) = out.filter(|o| !o.is_none()) else {
-        return Ok(PyArrayDyn::<f64>::zeros(py, shape, false));
+        // SAFETY: the elements are uninitialized; nothing reads them or makes a reference
+        // to them before they are written (`for_rows`, `uninit`).
+        return Ok((unsafe { PyArrayDyn::<f64>::new(py, shape, false) }, true));
     };
     let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
         dim_err(format!(
@@ -44,15 +55,39 @@ fn output<'py>(
     if !a.is_c_contiguous() {
         return Err(dim_err("argument 'out' must be C-contiguous".into()));
     }
-    Ok(a.clone())
+    Ok((a.clone(), false))
+}
+
+/// The numbers of a new array of [`output`] (`arr.data()`, `arr.len()`), as
+/// possibly-uninitialized memory.
+///
+/// # Safety
+/// `data` must point to `len` allocated numbers to which nothing else refers while the
+/// slice lives (one call per array, before the array is handed to Python).
+unsafe fn uninit<'a>(data: *mut f64, len: usize) -> &'a mut [MaybeUninit<f64>] {
+    if len == 0 {
+        return &mut [];
+    }
+    // SAFETY: the caller's promise; `MaybeUninit` needs no initialization.
+    unsafe { std::slice::from_raw_parts_mut(data.cast::<MaybeUninit<f64>>(), len) }
+}
+
+/// `dst` written with zeros, as initialized numbers.
+fn zeroed(dst: &mut [MaybeUninit<f64>]) -> &mut [f64] {
+    for x in dst.iter_mut() {
+        x.write(0.0);
+    }
+    // SAFETY: every element was just written; `MaybeUninit<f64>` has `f64`'s layout.
+    unsafe { &mut *(dst as *mut [MaybeUninit<f64>] as *mut [f64]) }
 }
 
 /// Runs `f(workspace, row, dst)` for each of the `count` rows, `dst` being row `row`'s
 /// `width` numbers of `out`: GIL released, rows spread over this process's pool in
-/// chunks of at least `min_len`, one workspace per worker made by `init`.
+/// chunks of at least `min_len`, one workspace per worker made by `init`. A new `out`
+/// (`fresh`) has each row zeroed by its worker (in cache, just before `f` writes it).
 fn for_rows<W, I, F>(
     py: Python<'_>,
-    out: &Bound<'_, PyArrayDyn<f64>>,
+    (out, fresh): &(Bound<'_, PyArrayDyn<f64>>, bool),
     count: usize,
     min_len: usize,
     init: I,
@@ -63,29 +98,50 @@ where
     I: Fn() -> W + Send + Sync,
     F: Fn(&mut W, usize, &mut [f64]) -> Result<(), Error> + Send + Sync,
 {
-    let mut rw = out.try_readwrite().map_err(|e| {
-        dim_err(format!(
-            "argument 'out' cannot be written (read-only or in use): {e}"
-        ))
-    })?;
-    let buf = rw
-        .as_slice_mut()
-        .map_err(|e| dim_err(format!("argument 'out': {e}")))?;
+    let mut rw;
+    let buf: &mut [MaybeUninit<f64>] = if *fresh {
+        // SAFETY: made by `output` for this call, not yet shared; the one view of it.
+        unsafe { uninit(out.data(), out.len()) }
+    } else {
+        rw = out.try_readwrite().map_err(|e| {
+            dim_err(format!(
+                "argument 'out' cannot be written (read-only or in use): {e}"
+            ))
+        })?;
+        let s = rw
+            .as_slice_mut()
+            .map_err(|e| dim_err(format!("argument 'out': {e}")))?;
+        // SAFETY: the same layout; nothing below writes an uninitialized value.
+        unsafe { &mut *(s as *mut [f64] as *mut [MaybeUninit<f64>]) }
+    };
     if count == 0 {
         return Ok(());
     }
     let width = buf.len() / count;
+    let fresh = *fresh;
+    let row_of = move |w: &mut W, row: usize, dst: &mut [MaybeUninit<f64>]| {
+        let dst = if fresh {
+            zeroed(dst)
+        } else {
+            // SAFETY: the caller's array, initialized; the same layout.
+            unsafe { &mut *(dst as *mut [MaybeUninit<f64>] as *mut [f64]) }
+        };
+        f(w, row, dst)
+    };
     let res: Result<(), (usize, Error)> = py.detach(|| {
         if width == 0 {
             // A model without joints: nothing to write, but every row still checked.
             let mut w = init();
-            return (0..count).try_for_each(|row| f(&mut w, row, &mut []).map_err(|e| (row, e)));
+            return (0..count)
+                .try_for_each(|row| row_of(&mut w, row, &mut []).map_err(|e| (row, e)));
         }
         pool::install(|| {
             buf.par_chunks_mut(width)
                 .enumerate()
                 .with_min_len(min_len)
-                .try_for_each_init(&init, |w, (row, dst)| f(w, row, dst).map_err(|e| (row, e)))
+                .try_for_each_init(&init, |w, (row, dst)| {
+                    row_of(w, row, dst).map_err(|e| (row, e))
+                })
         })
     });
     res.map_err(map_row_err)
@@ -166,7 +222,7 @@ impl PyModel {
                     Ok(())
                 },
             )?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -195,7 +251,7 @@ impl PyModel {
                     Ok(())
                 },
             )?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -227,7 +283,7 @@ impl PyModel {
                     Ok(())
                 },
             )?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -259,7 +315,7 @@ impl PyModel {
                     Ok(())
                 },
             )?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -297,7 +353,7 @@ impl PyModel {
                     Ok(())
                 },
             )?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -325,7 +381,7 @@ impl PyModel {
                 put(dst, 0, j);
                 Ok(())
             })?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -357,7 +413,7 @@ impl PyModel {
                 put(dst, 0, &os.lambda());
                 Ok(())
             })?;
-            Ok(res)
+            Ok(res.0)
         })
     }
 
@@ -424,7 +480,7 @@ impl PyModel {
                 }
                 Ok(())
             })?;
-            let all = all.readonly();
+            let all = all.0.readonly();
             let all = all.as_slice().map_err(|e| dim_err(e.to_string()))?;
             let d = PyDict::new(py);
             let mut start = 0;
@@ -432,13 +488,14 @@ impl PyModel {
                 let size: usize = shape.iter().product();
                 let mut full = vec![count];
                 full.extend_from_slice(shape);
-                let arr = PyArrayDyn::<f64>::zeros(py, full, false);
-                {
-                    let mut w = arr.readwrite();
-                    let dst = w.as_slice_mut().map_err(|e| dim_err(e.to_string()))?;
-                    if size > 0 {
-                        for (d, src) in dst.chunks_mut(size).zip(all.chunks(row_len)) {
-                            d.copy_from_slice(&src[start..start + size]);
+                let (arr, _) = output(py, None, &full)?;
+                if size > 0 {
+                    // SAFETY: just made, not yet shared; the one view of it, which writes
+                    // every number (N rows of `size`).
+                    let dst = unsafe { uninit(arr.data(), arr.len()) };
+                    for (d, src) in dst.chunks_mut(size).zip(all.chunks(row_len)) {
+                        for (x, &v) in d.iter_mut().zip(&src[start..start + size]) {
+                            x.write(v);
                         }
                     }
                 }
