@@ -783,25 +783,69 @@ mod avx {
             };
             // A[j, k] = Sⱼ · F for the whole support chain (k itself last), four dots
             // reduced together: two horizontal adds and a cross-lane add give
-            // [d₀ d₁ d₂ d₃].
+            // [d₀ d₁ d₂ d₃]. A run of consecutive joints (a chain: all of a serial
+            // arm's) is one vector store into column k (masked for a short run) and
+            // four lane stores along row k, with no index to look up.
             let support = &supports[k];
-            for chunk in support.chunks(4) {
-                let p = |i: usize| chunk.get(i).map_or(zero4, |&j| product(j));
-                let t0 = _mm256_hadd_pd(p(0), p(1));
-                let t1 = _mm256_hadd_pd(p(2), p(3));
-                let d = _mm256_add_pd(
+            let reduce = |p0: V, p1: V, p2: V, p3: V| {
+                let t0 = _mm256_hadd_pd(p0, p1);
+                let t1 = _mm256_hadd_pd(p2, p3);
+                _mm256_add_pd(
                     _mm256_permute2f128_pd(t0, t1, 0x20),
                     _mm256_permute2f128_pd(t0, t1, 0x31),
-                );
-                let mut out = [0.0; 4];
-                // SAFETY: four numbers.
-                unsafe { _mm256_storeu_pd(out.as_mut_ptr(), d) };
-                for (&j, &x) in chunk.iter().zip(&out) {
-                    debug_assert!(j < n && k < n);
-                    // SAFETY: j, k < n and A is n × n.
+                )
+            };
+            for chunk in support.chunks(4) {
+                let (j0, len) = (chunk[0], chunk.len());
+                if chunk[len - 1] == j0 + len - 1 {
+                    let d = match len {
+                        4 => reduce(
+                            product(j0),
+                            product(j0 + 1),
+                            product(j0 + 2),
+                            product(j0 + 3),
+                        ),
+                        3 => reduce(product(j0), product(j0 + 1), product(j0 + 2), zero4),
+                        2 => reduce(product(j0), product(j0 + 1), zero4, zero4),
+                        _ => reduce(product(j0), zero4, zero4, zero4),
+                    };
+                    debug_assert!(j0 + len <= n && k < n);
+                    // SAFETY: rows j0..j0 + len of column k, and columns j0..j0 + len of
+                    // row k, lie inside the n × n matrix (support indices are < n);
+                    // masked lanes are not written.
                     unsafe {
-                        *a.get_unchecked_mut(j * n + k) = x;
-                        *a.get_unchecked_mut(k * n + j) = x;
+                        let col = a.as_mut_ptr().add(k * n + j0);
+                        let row = a.as_mut_ptr().add(j0 * n + k);
+                        let (lo, hi) = (_mm256_castpd256_pd128(d), _mm256_extractf128_pd(d, 1));
+                        if len == 4 {
+                            _mm256_storeu_pd(col, d);
+                        } else {
+                            _mm256_maskstore_pd(col, first_lanes(len), d);
+                        }
+                        _mm_storel_pd(row, lo);
+                        if len > 1 {
+                            _mm_storeh_pd(row.add(n), lo);
+                        }
+                        if len > 2 {
+                            _mm_storel_pd(row.add(2 * n), hi);
+                        }
+                        if len > 3 {
+                            _mm_storeh_pd(row.add(3 * n), hi);
+                        }
+                    }
+                } else {
+                    let p = |i: usize| chunk.get(i).map_or(zero4, |&j| product(j));
+                    let d = reduce(p(0), p(1), p(2), p(3));
+                    let mut out = [0.0; 4];
+                    // SAFETY: four numbers.
+                    unsafe { _mm256_storeu_pd(out.as_mut_ptr(), d) };
+                    for (&j, &x) in chunk.iter().zip(&out) {
+                        debug_assert!(j < n && k < n);
+                        // SAFETY: j, k < n and A is n × n.
+                        unsafe {
+                            *a.get_unchecked_mut(j * n + k) = x;
+                            *a.get_unchecked_mut(k * n + j) = x;
+                        }
                     }
                 }
             }
