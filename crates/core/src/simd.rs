@@ -472,10 +472,18 @@ mod avx {
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn sin_cos_all(q: &[f64], sin: &mut [f64], cos: &mut [f64]) {
         for (i, chunk) in q.chunks(4).enumerate() {
-            let mut x = [0.0; 4];
-            x[..chunk.len()].copy_from_slice(chunk);
-            // SAFETY: four numbers.
-            let v = unsafe { _mm256_loadu_pd(x.as_ptr()) };
+            // A short last chunk is a masked load (the other lanes read as zero), not a
+            // copy, which the compiler makes a call to `memcpy`.
+            // SAFETY: the first `chunk.len()` lanes are the chunk's numbers; the others
+            // are masked off and touch no memory.
+            let v = unsafe {
+                if chunk.len() == 4 {
+                    _mm256_loadu_pd(chunk.as_ptr())
+                } else {
+                    _mm256_maskload_pd(chunk.as_ptr(), first_lanes(chunk.len()))
+                }
+            };
+            let x = |j: usize| chunk.get(j).copied().unwrap_or(0.0);
             let (s, c) = (&mut sin[4 * i..4 * i + 4], &mut cos[4 * i..4 * i + 4]);
             match sin_cos4(v) {
                 // SAFETY: four numbers each.
@@ -485,7 +493,7 @@ mod avx {
                 },
                 None => {
                     for j in 0..4 {
-                        (s[j], c[j]) = crate::sincos::sin_cos(x[j]);
+                        (s[j], c[j]) = crate::sincos::sin_cos(x(j));
                     }
                 }
             }
