@@ -1,7 +1,7 @@
 """Type stubs of the native module (kept by hand, checked by mypy.stubtest)."""
 
 from os import PathLike
-from typing import Any, Iterator, Mapping, Sequence, Union
+from typing import Any, Iterator, Literal, Mapping, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -259,6 +259,7 @@ class Model:
         position_only: bool = False,
         offset: _ArrayLike | None = None,
         regularization: Regularization | None = None,
+        route: Literal["auto", "sparse", "propagators"] = "auto",
     ) -> _F64:
         """Λ = (J A⁻¹ Jᵀ)⁻¹ at `frame` (kg on linear rows, kg·m² on angular rows): (6, 6),
         or (3, 3) with position_only=True. `offset`: the point in `frame`'s axes (m).
@@ -267,6 +268,10 @@ class Model:
         `regularization`: None (a singular task raises SingularError), ("damped", δ):
         Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
         below rel_tol·max get zero inertia.
+        `route` (a stack): "auto" (the default: the cheaper of the two by operation count),
+        "sparse" (the tree-sparse factor of A) or "propagators" (extended force
+        propagators, no A formed); a single frame given with a route other than "auto" is
+        taken as a stack of one.
         """
     def operational_space(
         self,

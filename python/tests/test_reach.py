@@ -385,6 +385,17 @@ def test_stacked_tasks_from_python(rng) -> None:
     with pytest.raises(opspace.SingularError, match="stacked"):
         talos.task_inertia(q, [hands[0], hands[0]])
     assert np.isfinite(talos.task_inertia(q, [hands[0], hands[0]], regularization=("truncated", 1e-9))).all()
+    # The two routes to Λ of a stack give the same matrix; a single frame with a route is
+    # a stack of one; an unknown route is refused.
+    limbs = [*hands, "leg_left_6_link", "leg_right_6_link"]
+    by = {r: talos.task_inertia(q, limbs, route=r) for r in ("auto", "sparse", "propagators")}
+    for r in ("sparse", "propagators"):
+        np.testing.assert_allclose(by[r], by["auto"], rtol=1e-9, atol=1e-9 * np.abs(by["auto"]).max())
+    one = talos.task_inertia(q, hands[0], offset=[0, 0, 0.1])
+    for r in ("sparse", "propagators"):
+        np.testing.assert_allclose(talos.task_inertia(q, hands[0], offset=[0, 0, 0.1], route=r), one, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ValueError, match="route must be"):
+        talos.task_inertia(q, limbs, route="dense")  # type: ignore[arg-type]
 
 
 def test_priority_controller_from_python() -> None:

@@ -139,6 +139,9 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
     if x.iter().fold(true, |ok, v| ok & (v.abs() <= MAX_INPUT)) {
         return Ok(());
     }
-    let index = x.iter().position(|v| !(v.abs() <= MAX_INPUT)).unwrap_or(0);
+    let index = x
+        .iter()
+        .position(|v| v.is_nan() || v.abs() > MAX_INPUT)
+        .unwrap_or(0);
     Err(Error::NonFinite { argument, index })
 }

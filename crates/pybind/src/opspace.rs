@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use numpy::{PyArray1, PyArray2};
-use opspace::control::{InertiaBlock, OpSpace, Regularization, StackedOpSpace, Task};
+use opspace::control::{InertiaBlock, LambdaRoute, OpSpace, Regularization, StackedOpSpace, Task};
 use opspace::{Data, Model, OpPoint};
 use pyo3::prelude::*;
 
@@ -85,6 +85,18 @@ impl TaskCache {
         };
         os.set_regularization(reg).map_err(map_err)?;
         Ok(os)
+    }
+}
+
+/// The `route` argument of a stacked Λ.
+fn lambda_route(route: &str) -> PyResult<LambdaRoute> {
+    match route {
+        "auto" => Ok(LambdaRoute::Auto),
+        "sparse" => Ok(LambdaRoute::SparseFactor),
+        "propagators" => Ok(LambdaRoute::Propagators),
+        _ => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "route must be 'auto', 'sparse' or 'propagators', got '{route}'"
+        ))),
     }
 }
 
@@ -196,7 +208,12 @@ impl PyModel {
     /// `regularization`: None (a singular task raises SingularError), ("damped", δ):
     /// Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
     /// below rel_tol·max get zero inertia.
-    #[pyo3(signature = (q, frame, position_only=false, offset=None, regularization=None))]
+    /// `route` (a stack): "auto" (the default: the cheaper of the two by operation count),
+    /// "sparse" (the tree-sparse factor of A) or "propagators" (extended force
+    /// propagators, no A formed); a single frame given with a route other than "auto" is
+    /// taken as a stack of one.
+    #[pyo3(signature = (q, frame, position_only=false, offset=None, regularization=None, route="auto"))]
+    #[allow(clippy::too_many_arguments)]
     fn task_inertia<'py>(
         &self,
         py: Python<'py>,
@@ -205,29 +222,34 @@ impl PyModel {
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
+        route: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;
             let reg = self::regularization(regularization)?;
-            let frame = match Frames::from_py(frame)? {
-                Frames::One(f) => f,
-                Frames::Many(frames) => {
-                    let points = stacked_points(&self.model, &frames, offset)?;
-                    let ws = &mut *self.workspace();
-                    let os = ws
-                        .tasks
-                        .get_stacked(&self.model, &points, position_only, reg)?;
-                    os.compute_lambda(&self.model, &mut ws.data, &q)
-                        .map_err(map_err)?;
-                    return Ok(to_np2(py, os.lambda()));
+            let route = lambda_route(route)?;
+            let points = match Frames::from_py(frame)? {
+                Frames::One(f) => {
+                    let p = point(&self.model, &f, offset)?;
+                    if route == LambdaRoute::Auto {
+                        let ws = &mut *self.workspace();
+                        let os = ws.tasks.get(&self.model, p, position_only, reg)?;
+                        os.compute_lambda(&self.model, &mut ws.data, &q)
+                            .map_err(map_err)?;
+                        return Ok(to_np2(py, &os.lambda()));
+                    }
+                    vec![p]
                 }
+                Frames::Many(frames) => stacked_points(&self.model, &frames, offset)?,
             };
-            let p = point(&self.model, &frame, offset)?;
             let ws = &mut *self.workspace();
-            let os = ws.tasks.get(&self.model, p, position_only, reg)?;
+            let os = ws
+                .tasks
+                .get_stacked(&self.model, &points, position_only, reg)?;
+            os.set_route(route);
             os.compute_lambda(&self.model, &mut ws.data, &q)
                 .map_err(map_err)?;
-            Ok(to_np2(py, &os.lambda()))
+            Ok(to_np2(py, os.lambda()))
         })
     }
 
