@@ -134,9 +134,9 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
             actual: x.len().to_string(),
         });
     }
-    // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`: one branch-free
-    // pass (it vectorizes), and the index searched for only when it fails.
-    if x.iter().fold(true, |ok, v| ok & (v.abs() <= MAX_INPUT)) {
+    // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`; the index is
+    // searched for only when one does.
+    if x.iter().all(|v| v.abs() <= MAX_INPUT) {
         return Ok(());
     }
     let index = x
