@@ -749,29 +749,32 @@ mod avx {
         }
         // As the scalar sweep: body k's composite is its own inertia plus what its
         // children left in yc[k]; the child k + 1 hands its composite over in registers.
+        // A composite is four registers: I₀'s columns and [h, m] (the mass in h's spare
+        // lane, one register fewer than `Inertia` for the sum carried between bodies).
+        // The cross products below stay zero in lane 3: the other factor's lane 3 is.
+        let packed = |y: &Inertia| [y.i[0], y.i[1], y.i[2], _mm256_blend_pd(y.h, y.m, 0b1000)];
+        let sum =
+            |a: [V; 4], b: [V; 4]| std::array::from_fn::<V, 4, _>(|c| _mm256_add_pd(a[c], b[c]));
         let zero = _mm256_setzero_pd();
-        let mut carry = Inertia {
-            i: [zero; 3],
-            h: zero,
-            m: zero,
-        };
+        let mut carry = [zero; 4];
         let mut carry_to = NO_PARENT;
         let a = data.mass_matrix.as_mut_slice();
         let supports = model.supports();
         for k in (0..n).rev() {
             let b = &model.bodies[k];
-            let mut yc = load_inertia(&data.y[k]);
+            let mut yc = packed(&load_inertia(&data.y[k]));
             if model.branches[k] {
-                yc = add(&yc, &load_inertia(&data.yc[k]));
+                yc = sum(yc, packed(&load_inertia(&data.yc[k])));
             }
             if carry_to == k {
-                yc = add(&yc, &carry);
+                yc = sum(yc, carry);
             }
             // F = Iᶜₖ Sₖ: n = I₀ ω + h × v₀, f = m v₀ − h × ω.
             let s = &data.s[k];
             let (w, v) = (vec3(&s.w), vec3(&s.v));
-            let fn_ = _mm256_add_pd(combine(&yc.i, s.w.x, s.w.y, s.w.z), cross(yc.h, v));
-            let ff = _mm256_fmsub_pd(yc.m, v, cross(yc.h, w));
+            let (i0, hm) = ([yc[0], yc[1], yc[2]], yc[3]);
+            let fn_ = _mm256_add_pd(combine(&i0, s.w.x, s.w.y, s.w.z), cross(hm, v));
+            let ff = _mm256_fmsub_pd(_mm256_permute4x64_pd(hm, 0xFF), v, cross(hm, w));
             // Sⱼ · F for the six numbers [ω; v₀] of Sⱼ as two overlapping loads,
             // [ω₀ ω₁ ω₂ v₀] and [ω₂ v₀ v₁ v₂], against [n₀ n₁ n₂ f₀] and [0 0 f₁ f₂].
             let zero4 = _mm256_setzero_pd();
@@ -865,8 +868,13 @@ mod avx {
             } else {
                 carry_to = NO_PARENT;
                 if p != NO_PARENT {
-                    let sum = add(&load_inertia(&data.yc[p]), &yc);
-                    store_inertia(&mut data.yc[p], &sum);
+                    let own = Inertia {
+                        i: [yc[0], yc[1], yc[2]],
+                        h: _mm256_blend_pd(yc[3], zero, 0b1000),
+                        m: _mm256_permute4x64_pd(yc[3], 0xFF),
+                    };
+                    let total = add(&load_inertia(&data.yc[p]), &own);
+                    store_inertia(&mut data.yc[p], &total);
                 }
             }
         }
