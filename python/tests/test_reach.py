@@ -10,7 +10,7 @@ import pydoc
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pytest
@@ -388,11 +388,12 @@ def test_stacked_tasks_from_python(rng) -> None:
     # The two routes to Λ of a stack give the same matrix; a single frame with a route is
     # a stack of one; an unknown route is refused.
     limbs = [*hands, "leg_left_6_link", "leg_right_6_link"]
-    by = {r: talos.task_inertia(q, limbs, route=r) for r in ("auto", "sparse", "propagators")}
-    for r in ("sparse", "propagators"):
-        np.testing.assert_allclose(by[r], by["auto"], rtol=1e-9, atol=1e-9 * np.abs(by["auto"]).max())
+    forced: list[Literal["sparse", "propagators"]] = ["sparse", "propagators"]
+    auto = talos.task_inertia(q, limbs, route="auto")
+    for r in forced:
+        np.testing.assert_allclose(talos.task_inertia(q, limbs, route=r), auto, rtol=1e-9, atol=1e-9 * np.abs(auto).max())
     one = talos.task_inertia(q, hands[0], offset=[0, 0, 0.1])
-    for r in ("sparse", "propagators"):
+    for r in forced:
         np.testing.assert_allclose(talos.task_inertia(q, hands[0], offset=[0, 0, 0.1], route=r), one, rtol=1e-9, atol=1e-9)
     with pytest.raises(ValueError, match="route must be"):
         talos.task_inertia(q, limbs, route="dense")  # type: ignore[arg-type]
