@@ -976,13 +976,9 @@ mod tests {
             eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
             return;
         }
-        let mut k: u64 = 0x2545_F491_4F6C_DD1D;
-        let mut next = || {
-            k ^= k << 13;
-            k ^= k >> 7;
-            k ^= k << 17;
-            (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        use rand::Rng;
+        let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(11);
+        let mut next = || rng.random_range(-0.5..0.5);
         let m = 17;
         for w in 0..=13 {
             for c0 in 0..=m - w {
