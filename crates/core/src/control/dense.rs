@@ -532,6 +532,14 @@ pub(crate) fn pivot_range(l: &DMatrix<f64>) -> (f64, f64) {
     (lo, hi)
 }
 
+/// `work = a + δ² I`. No allocation.
+pub(crate) fn damp(a: &DMatrix<f64>, delta: f64, work: &mut DMatrix<f64>) {
+    work.copy_from(a);
+    for i in 0..a.nrows() {
+        work[(i, i)] += delta * delta;
+    }
+}
+
 /// The factor `chol` of `a + δ² I` (formed in `work`); `false` when it is not positive
 /// definite. No allocation.
 pub(crate) fn damped_cholesky(
@@ -540,10 +548,7 @@ pub(crate) fn damped_cholesky(
     work: &mut DMatrix<f64>,
     chol: &mut DMatrix<f64>,
 ) -> bool {
-    work.copy_from(a);
-    for i in 0..a.nrows() {
-        work[(i, i)] += delta * delta;
-    }
+    damp(a, delta, work);
     cholesky_dyn(work, chol)
 }
 

@@ -13,7 +13,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::dense::{
-    cholesky_dyn, gemm_nn, gemm_tn, pivot_range, regularized_inverse, sweep_inverse,
+    cholesky_dyn, damp, gemm_nn, gemm_tn, pivot_range, regularized_inverse, sweep_inverse,
     InverseFailure, InverseScratch,
 };
 use super::propagators::Propagators;
@@ -372,10 +372,7 @@ impl StackedOpSpace {
         match reg {
             Regularization::Damped { delta } => {
                 for b in &mut self.blocks {
-                    b.work.copy_from(&b.lam_inv);
-                    for i in 0..b.rows.len() {
-                        b.work[(i, i)] += delta * delta;
-                    }
+                    damp(&b.lam_inv, delta, &mut b.work);
                     if sweep_inverse(&b.work, &mut b.lam).is_none() {
                         return Err(Error::Singular {
                             what: DAMPED_NOT_POSITIVE.into(),
