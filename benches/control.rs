@@ -34,7 +34,7 @@ fn bench_robot(c: &mut Criterion, name: &str) {
         .unwrap()
         .with_regularization(control::Regularization::Damped { delta: 1e-6 });
     let joints: Vec<usize> = (0..n)
-        .filter(|&k| model.joints()[k].limits.is_bounded())
+        .filter(|&k| model.velocity_joint(k).limits.is_bounded())
         .collect();
     let mut ctl = Controller::new(&model, Task::pose(point))
         .unwrap()

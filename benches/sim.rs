@@ -27,7 +27,7 @@ fn bench(c: &mut Criterion) {
     let mut data = Data::new(&model);
     let q0 = model.mid_range();
     forward_kinematics(&model, &mut data, &q0).unwrap();
-    let (r0, p0) = op_point_position(&model, &data, &tool);
+    let (r0, p0) = op_point_position(&model, &data, &tool).unwrap();
     let target = Target::at_rest(p0, r0);
     let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3)).unwrap();
     tb.set_state(&q0, &vec![0.0; n]).unwrap();

@@ -14,7 +14,7 @@ fn main() -> Result<()> {
         "/robots/spatial_9dof.urdf"
     ))?;
     let tool = model.op_point("tool", [0.0; 3])?;
-    let mini: Vec<usize> = (model.joint_index("mini_joint1")?..model.dof()).collect();
+    let mini: Vec<usize> = (model.idx_v("mini_joint1")?..model.dof()).collect();
     let mut ctl = Controller::new(&model, Task::pose(tool))?
         .with_gains(Gains::critically_damped(15.0, 15.0))
         .with_objective(NullSpaceObjective::dextrous(&model, &mini, 100.0)?)
@@ -23,7 +23,7 @@ fn main() -> Result<()> {
     let mut data = Data::new(&model);
     let (mut q, mut v) = (model.mid_range(), vec![0.0; model.dof()]);
     forward_kinematics(&model, &mut data, &q)?;
-    let (rot0, pos0) = op_point_position(&model, &data, &tool);
+    let (rot0, pos0) = op_point_position(&model, &data, &tool)?;
     let dir = Vector3::new(0.5, 0.3, -0.2);
     let dt = 1e-3;
     for i in 0..4000 {

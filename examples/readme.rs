@@ -63,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stats = mm.sample_theorem1(&model, &mut data, 1000, &mut SmallRng::seed_from_u64(1))?;
     let (lo, hi, margin) = (stats.min_ratio, stats.max_ratio, stats.min_margin); // over samples
                                                                                  // ---- README block 4
-    let mini: Vec<usize> = (model.joint_index("mini_joint1")?..model.dof()).collect();
+    let mini: Vec<usize> = (model.idx_v("mini_joint1")?..model.dof()).collect();
     let mut ctl = Controller::new(&model, Task::pose(tool))?
         .with_gains(Gains::critically_damped(15.0, 15.0))
         .with_objective(NullSpaceObjective::dextrous(&model, &mini, 100.0)?) // Eq. 14–16
@@ -71,7 +71,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .with_objective(NullSpaceObjective::damping(10.0).mass_weighted()) // −k A q̇
         .monitor_joints(&model, &mini)?;
     forward_kinematics(&model, &mut data, &q)?;
-    let (r_d, p_d) = op_point_position(&model, &data, &tool); // hold the current pose
+    let (r_d, p_d) = op_point_position(&model, &data, &tool)?; // hold the current pose
     let tau = ctl.step(&model, &mut data, &q, &v, &Target::at_rest(p_d, r_d))?; // allocates nothing
     let tau = tau.clone(); // a copy that outlives the next call on `ctl`
     let d = *ctl.diagnostics(); // position/orientation error, Λ rcond, mini distance to mid-range
@@ -92,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut hier = PriorityController::new(&model, &levels)?
         .with_objective(NullSpaceObjective::damping(5.0).mass_weighted());
     forward_kinematics(&model, &mut data, &q)?;
-    let (_, p_link) = op_point_position(&model, &data, &link);
+    let (_, p_link) = op_point_position(&model, &data, &link)?;
     let targets = [Target::at_rest(p_d, r_d), Target::at_rest(p_link, r_d)]; // one per point
     let tau_h = hier.step(&model, &mut data, &q, &v, &targets)?; // allocates nothing
                                                                  // ---- README block 6

@@ -60,8 +60,8 @@ fn algorithms_allocate_nothing_after_setup() {
         let mut j = DMatrix::zeros(6, n);
         let count = allocations(|| {
             forward_kinematics(&model, &mut data, &q).unwrap();
-            update_frame_placements(&model, &mut data);
-            let _ = frame_pose(&model, &data, point.frame);
+            update_frame_placements(&model, &mut data).unwrap();
+            let _ = frame_pose(&model, &data, point.frame).unwrap();
             frame_jacobian(
                 &model,
                 &mut data,
@@ -102,7 +102,7 @@ fn control_step_allocates_nothing_after_setup() {
         let point = model.op_point(frame, [0.0, 0.0, 0.05]).unwrap();
         let mut os = OpSpace::new(&model, Task::pose(point)).unwrap();
         let joints: Vec<usize> = (0..n)
-            .filter(|&k| model.joints()[k].limits.is_bounded())
+            .filter(|&k| model.velocity_joint(k).limits.is_bounded())
             .collect();
         let mut ctl = Controller::new(&model, Task::pose(point))
             .unwrap()

@@ -14,7 +14,7 @@ fn nine_dof() -> Model {
 }
 
 fn mini_joints(model: &Model) -> Vec<usize> {
-    let s = model.joint_index("mini_joint1").unwrap();
+    let s = model.idx_v("mini_joint1").unwrap();
     (s..model.dof()).collect()
 }
 
@@ -61,7 +61,7 @@ fn potential_gradients_match_finite_differences() {
     assert_eq!(lim.potential(&mid), 0.0);
     let mut near = mid.clone();
     let k = mini[0];
-    near[k] = model.joints()[k].limits.upper - 0.05;
+    near[k] = model.velocity_joint(k).limits.upper - 0.05;
     let mut t = vec![0.0; n];
     lim.add_torque(&near, &vec![0.0; n], &mut t);
     assert!(
@@ -93,7 +93,7 @@ fn null_space_torques_do_not_disturb_the_task_only_when_dynamically_consistent()
             .collect::<Vec<_>>();
         let v = random_vec(n, 0.5, &mut r);
         forward_kinematics(&model, &mut data, &q).unwrap();
-        let (rot, pos) = op_point_position(&model, &data, &point);
+        let (rot, pos) = op_point_position(&model, &data, &point).unwrap();
         let target = Target {
             position: pos + Vector3::new(0.05, -0.02, 0.03),
             rotation: opspace::spatial::axis_angle(&Vector3::new(0.0, 0.6, 0.8), 0.2) * rot,
@@ -171,7 +171,7 @@ fn run(model: &Model, dextrous: Option<f64>) -> Run {
     let mut q = model.mid_range();
     let mut v = vec![0.0; n];
     forward_kinematics(model, &mut data, &q).unwrap();
-    let (rot0, pos0) = op_point_position(model, &data, &point);
+    let (rot0, pos0) = op_point_position(model, &data, &point).unwrap();
     let dir = Vector3::new(0.5, 0.3, -0.2);
     let (dt, t_move, t_end) = (1e-3, 3.0, 4.0);
     let mut out = Run {
@@ -343,7 +343,7 @@ fn hold_with_dextrous(
 ) -> (f64, f64, f64, f64, f64) {
     let point = model.op_point(frame, [0.0, 0.0, 0.1]).unwrap();
     let n = model.dof();
-    let s = model.joint_index(first_mini).unwrap();
+    let s = model.idx_v(first_mini).unwrap();
     let mini: Vec<usize> = (s..n).collect();
     let mut data = Data::new(model);
     let mut ctl = Controller::new(model, Task::pose(point))
@@ -358,12 +358,12 @@ fn hold_with_dextrous(
     let dex = NullSpaceObjective::dextrous(model, &mini, 1.0).unwrap();
     let mut q = model.mid_range();
     for (i, &k) in mini.iter().enumerate() {
-        let j = &model.joints()[k];
+        let j = model.velocity_joint(k);
         q[k] += 0.3 * (j.limits.upper - j.limits.lower) * if i % 2 == 0 { 0.5 } else { -0.4 };
     }
     let mut v = vec![0.0; n];
     forward_kinematics(model, &mut data, &q).unwrap();
-    let (rot0, pos0) = op_point_position(model, &data, &point);
+    let (rot0, pos0) = op_point_position(model, &data, &point).unwrap();
     let target = Target::at_rest(pos0, rot0);
     let (mut first, mut last, mut worst) = (None, 0.0, 0.0f64);
     let (mut g_first, mut g_last) = (None, 0.0);
@@ -450,8 +450,8 @@ fn lower_levels_do_not_accelerate_higher_ones() {
             .collect();
         let v = random_vec(n, 0.5, &mut r);
         forward_kinematics(&model, &mut data, &q).unwrap();
-        let (rt, pt) = op_point_position(&model, &data, &tool);
-        let (_, pl) = op_point_position(&model, &data, &link);
+        let (rt, pt) = op_point_position(&model, &data, &tool).unwrap();
+        let (_, pl) = op_point_position(&model, &data, &link).unwrap();
         let targets = [
             Target::at_rest(pt + Vector3::new(0.02, -0.01, 0.03), rt),
             Target::at_rest(
@@ -493,7 +493,7 @@ fn lower_levels_do_not_accelerate_higher_ones() {
     let q = model.mid_range();
     let v = random_vec(n, 0.5, &mut r);
     forward_kinematics(&model, &mut data, &q).unwrap();
-    let (rt, pt) = op_point_position(&model, &data, &tool);
+    let (rt, pt) = op_point_position(&model, &data, &tool).unwrap();
     let tilt = opspace::spatial::axis_angle(&Vector3::new(1.0, 0.0, 0.0), 0.1) * rt;
     let targets = [Target::at_rest(pt, rt), Target::at_rest(pt, tilt)];
     let tau = both
@@ -523,7 +523,7 @@ fn lower_levels_do_not_accelerate_higher_ones() {
     let mut bad = PriorityController::new(&model, &twice).unwrap();
     let q = model.mid_range();
     forward_kinematics(&model, &mut data, &q).unwrap();
-    let (rt, pt) = op_point_position(&model, &data, &tool);
+    let (rt, pt) = op_point_position(&model, &data, &tool).unwrap();
     let tg = [Target::at_rest(pt, rt), Target::at_rest(pt, rt)];
     let e = bad
         .step(&model, &mut data, &q, &vec![0.0; n], &tg)

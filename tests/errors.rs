@@ -129,7 +129,7 @@ fn zero_axis_and_unsupported_joint_types_are_named() {
         ))
         .unwrap();
         assert_eq!((m.nq(), m.nv()), (nq, nv), "{kind}");
-        assert_eq!(m.joint_index("free").unwrap(), 0);
+        assert_eq!(m.idx_v("free").unwrap(), 0);
     }
     let e = err(&two_links(
         r#"<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><limit lower="1" upper="-1" effort="1" velocity="1"/></joint>"#,
@@ -379,7 +379,7 @@ fn controller_refuses_bad_gains_and_non_rotations() {
     let q = model.mid_range();
     let v = vec![0.0; model.dof()];
     forward_kinematics(&model, &mut data, &q).unwrap();
-    let (r, p) = op_point_position(&model, &data, &hand);
+    let (r, p) = op_point_position(&model, &data, &hand).unwrap();
     let mut ctl = Controller::new(&model, Task::pose(hand))
         .unwrap()
         .with_gains(Gains::critically_damped(f64::NAN, 10.0));

@@ -37,7 +37,7 @@ fn the_root_link_becomes_a_moving_body_with_its_own_inertia() {
     assert_eq!(m.dof(), fixed.dof() + 6);
     assert_eq!(m.nq(), fixed.nq() + 7);
     assert_eq!(
-        m.joint_names().take(6).collect::<Vec<_>>(),
+        m.velocity_names().take(6).collect::<Vec<_>>(),
         [
             "root_joint.vx",
             "root_joint.vy",
@@ -167,9 +167,9 @@ fn identities_hold_on_floating_robots() {
                 let qp = m.integrate(&q, &e, h).unwrap();
                 let qm = m.integrate(&q, &e, -h).unwrap();
                 forward_kinematics(&m, &mut data, &qp).unwrap();
-                let pp = op_point_position(&m, &data, &point).1;
+                let pp = op_point_position(&m, &data, &point).unwrap().1;
                 forward_kinematics(&m, &mut data, &qm).unwrap();
-                let pm = op_point_position(&m, &data, &point).1;
+                let pm = op_point_position(&m, &data, &point).unwrap().1;
                 let fd = (pp - pm) / (2.0 * h);
                 for c in 0..3 {
                     assert!((j[(c, k)] - fd[c]).abs() < 1e-6, "{name}: J[{c},{k}]");

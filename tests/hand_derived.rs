@@ -202,7 +202,7 @@ fn inertial_rpy_rotates_the_tensor_and_fixed_links_merge_exactly() {
     assert!((a - (0.25 + 2.0)).abs() < 1e-12, "{a}");
     assert_eq!(split.frame_names().collect::<Vec<_>>(), ["base", "a", "b"]);
     forward_kinematics(&split, &mut d, &[std::f64::consts::FRAC_PI_2]).unwrap();
-    let pb = frame_pose(&split, &d, split.frame_id("b").unwrap());
+    let pb = frame_pose(&split, &d, split.frame_id("b").unwrap()).unwrap();
     assert!((pb.translation.vector - Vector3::new(-1.0, 0.0, 0.0)).amax() < 1e-12);
 }
 
@@ -254,8 +254,15 @@ fn coordinates_follow_joint_names_unless_declared_order_is_asked_for() {
     );
     // The same robot either way: A is the same matrix up to the permutation.
     let (mut d1, mut d2) = (Data::new(&by_name), Data::new(&declared));
-    let a1 = crba(&by_name, &mut d1, &[0.1, 0.2, 0.3]).unwrap().clone();
-    let a2 = crba(&declared, &mut d2, &[0.2, 0.3, 0.1]).unwrap().clone();
+    let q1 = by_name
+        .configuration_from_positions(&[0.1, 0.2, 0.3])
+        .unwrap();
+    let q2 = declared
+        .configuration_from_positions(&[0.2, 0.3, 0.1])
+        .unwrap();
+    assert_eq!(q1.len(), 6, "continuous joints are (cos, sin) pairs");
+    let a1 = crba(&by_name, &mut d1, &q1).unwrap().clone();
+    let a2 = crba(&declared, &mut d2, &q2).unwrap().clone();
     let perm = [2, 0, 1]; // by-name index → declared index
     for i in 0..3 {
         for j in 0..3 {
@@ -267,25 +274,62 @@ fn coordinates_follow_joint_names_unless_declared_order_is_asked_for() {
 #[test]
 fn neutral_is_zero_and_difference_inverts_integrate() {
     let model = robot("kinova"); // revolute and continuous joints
-    assert!(model.neutral().iter().all(|&x| x == 0.0));
+    assert_eq!((model.nq(), model.nv()), (9, 6));
+    let zero = model.configuration_from_positions(&[0.0; 6]).unwrap();
+    assert_eq!(model.neutral(), zero);
+    for j in model.joints() {
+        let expect = if j.kind == JointKind::Continuous {
+            vec![1.0, 0.0]
+        } else {
+            vec![0.0]
+        };
+        assert_eq!(
+            model.neutral()[j.idx_q..j.idx_q + j.nq],
+            expect[..],
+            "{}",
+            j.name
+        );
+    }
     let mid = model.mid_range();
-    assert!(mid.iter().any(|&x| x != 0.0));
+    assert!(mid.iter().zip(&zero).any(|(a, b)| a != b));
     let mut r = rng(9);
     for _ in 0..20 {
         let q0 = model.random_configuration(&mut r);
         let q1 = model.random_configuration(&mut r);
+        model.check_q(&q0).unwrap();
         let v = model.difference(&q0, &q1).unwrap();
         let back = model.integrate(&q0, &v, 1.0).unwrap();
-        for (k, j) in model.joints().iter().enumerate() {
-            let d = back[k] - q1[k];
+        for k in 0..model.nv() {
+            let j = model.velocity_joint(k);
+            let (b, t) = (
+                model.joint_position(&back, k).unwrap(),
+                model.joint_position(&q1, k).unwrap(),
+            );
+            let d = b - t;
             if j.kind == JointKind::Continuous {
                 assert!(v[k].abs() <= std::f64::consts::PI, "shortest rotation");
                 assert!((d.sin()).abs() < 1e-12 && d.cos() > 0.0, "{k}: {d}");
+                // A difference of a whole turn is the same (cos, sin) pair.
+                let turned = model.integrate(&q0, &v, 1.0).unwrap();
+                let i = j.idx_q;
+                assert!(
+                    (turned[i] - q1[i]).abs() < 1e-12 && (turned[i + 1] - q1[i + 1]).abs() < 1e-12
+                );
             } else {
                 assert!(d.abs() < 1e-12, "{k}: {d}");
             }
         }
     }
+    // An angle where a (cos, sin) pair belongs is refused by name.
+    let mut bad = model.neutral();
+    let j = model
+        .joints()
+        .iter()
+        .find(|j| j.kind == JointKind::Continuous)
+        .unwrap();
+    bad[j.idx_q] = 0.3;
+    let e = model.check_q(&bad).unwrap_err().to_string();
+    assert!(e.contains(&j.name) && e.contains("cos"), "{e}");
     assert!(model.integrate(&[0.0], &[0.0], 1.0).is_err());
 }
 
@@ -415,7 +459,7 @@ fn armature_adds_to_the_joint_alone() {
         .unwrap()
         .to_builder()
         .unwrap()
-        .lock_joint(&model.joints()[0].name, 0.1)
+        .lock_joint(&model.velocity_name(0), 0.1)
         .build()
         .unwrap();
     assert_eq!(locked.dof(), model.dof() - 1);
@@ -445,11 +489,14 @@ fn a_free_body_has_its_spatial_inertia_and_falls_at_g() {
     );
     let model = Model::from_urdf_str(&urdf).unwrap();
     assert_eq!((model.nq(), model.nv()), (7, 6));
-    let names: Vec<&str> = model.joint_names().collect();
+    let names: Vec<&str> = model.velocity_names().collect();
     assert_eq!(
         names,
         ["free.vx", "free.vy", "free.vz", "free.wx", "free.wy", "free.wz"]
     );
+    assert_eq!(model.joint_names().collect::<Vec<_>>(), ["free"]);
+    let j = &model.joints()[0];
+    assert_eq!((j.idx_q, j.nq, j.idx_v, j.nv), (0, 7, 0, 6));
     let cx = opspace::spatial::skew(&c);
     let mut expect = DMatrix::zeros(6, 6);
     expect

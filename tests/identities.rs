@@ -76,7 +76,7 @@ fn point_pose(
     p: &OpPoint,
 ) -> (opspace::nalgebra::Matrix3<f64>, Vector3<f64>) {
     forward_kinematics(model, data, q).unwrap();
-    op_point_position(model, data, p)
+    op_point_position(model, data, p).unwrap()
 }
 
 #[test]
@@ -299,11 +299,11 @@ fn frames_of_fixed_links_move_with_their_body() {
     let hand = model.frame_id("panda_hand").unwrap();
     assert_eq!(
         model.frames()[hand].body,
-        Some(model.joint_index("panda_joint7").unwrap())
+        Some(model.idx_v("panda_joint7").unwrap())
     );
     let q = model.mid_range();
     forward_kinematics(&model, &mut data, &q).unwrap();
-    update_frame_placements(&model, &mut data);
-    let p = frame_pose(&model, &data, hand);
+    update_frame_placements(&model, &mut data).unwrap();
+    let p = frame_pose(&model, &data, hand).unwrap();
     assert!((data.frame_pos[hand] - p.translation.vector).amax() < 1e-15);
 }

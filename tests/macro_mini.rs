@@ -383,7 +383,7 @@ fn violated_assumptions_are_explained() {
         Split::BaseLink("macro_forearm".into()),
     )
     .unwrap();
-    assert_eq!(by_link.split(), model.joint_index("mini_joint1").unwrap());
+    assert_eq!(by_link.split(), model.idx_v("mini_joint1").unwrap());
     // The three axes of a planar joint are one joint starting at its parent link: the
     // split resolves to it (and here finds no macro below it).
     let planar = planar_panda();

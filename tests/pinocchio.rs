@@ -54,10 +54,7 @@ fn check_robot(name: &str) {
         .collect();
     // Map the fixture's joint order to ours by name.
     assert_eq!(names.len(), model.dof(), "{name}: DoF");
-    let perm: Vec<usize> = names
-        .iter()
-        .map(|n| model.joint_index(n).unwrap())
-        .collect();
+    let perm: Vec<usize> = names.iter().map(|n| model.idx_v(n).unwrap()).collect();
     let to_ours = |x: &[f64]| {
         let mut y = vec![0.0; x.len()];
         for (i, &p) in perm.iter().enumerate() {
@@ -73,7 +70,10 @@ fn check_robot(name: &str) {
     let mut jac = DMatrix::zeros(6, n);
     let mut worst = [0.0f64; 10];
     for s in fx["samples"].as_array().unwrap() {
-        let q = to_ours(&vecf(&s["q"]));
+        // The fixtures give one angle per joint; continuous joints take (cos, sin).
+        let q = model
+            .configuration_from_positions(&to_ours(&vecf(&s["q"])))
+            .unwrap();
         let v = to_ours(&vecf(&s["v"]));
         let a = to_ours(&vecf(&s["a"]));
         let tau = to_ours(&vecf(&s["tau"]));
@@ -121,7 +121,7 @@ fn check_robot(name: &str) {
         worst[2] = worst[2].max(rel(jac.as_slice(), j_ref.as_slice()));
 
         forward_kinematics(&model, &mut data, &q).unwrap();
-        let pose = frame_pose(&model, &data, point.frame);
+        let pose = frame_pose(&model, &data, point.frame).unwrap();
         let r_ref = matf(&s["frame_rotation"]);
         let t_ref = vecf(&s["frame_translation"]);
         let r = pose.rotation.to_rotation_matrix();

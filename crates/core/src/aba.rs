@@ -53,7 +53,7 @@ pub fn aba<'a>(
             return Err(Error::Singular {
                 what: format!(
                     "articulated inertia about joint '{}' is {d:e} (a massless subtree?)",
-                    model.joints[k].name
+                    model.velocity_name(k)
                 ),
             });
         }

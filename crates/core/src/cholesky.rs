@@ -32,7 +32,7 @@ pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
             return Err(Error::Singular {
                 what: format!(
                     "the mass matrix is not positive definite at joint '{}' (pivot {d:e})",
-                    model.joints[k].name
+                    model.velocity_name(k)
                 ),
             });
         }

@@ -20,7 +20,7 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
         crate::simd::crba_sweep(model, data);
     } else {
         fk_unchecked(model, data, q);
-        crba_from_kinematics(model, data);
+        crba_impl(model, data, false);
     }
     Ok(&data.mass_matrix)
 }
@@ -29,9 +29,11 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
 ///
 /// Entries between joints on different branches are structural zeros: set once by
 /// [`Data::new`] and never written, which is why the matrix is read-only
-/// ([`Data::mass_matrix`]).
-pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
+/// ([`Data::mass_matrix`]). Errors on a `Data` of another model.
+pub fn crba_from_kinematics<'a>(model: &Model, data: &'a mut Data) -> Result<&'a DMatrix<f64>> {
+    data.check(model)?;
     crba_impl(model, data, false);
+    Ok(&data.mass_matrix)
 }
 
 /// `A(q)` reusing the world inertias `data.y` (already updated by the caller).

@@ -26,6 +26,9 @@ pub struct Data {
     pub(crate) y: Vec<SpatialInertia>,
     /// An aligned copy of the body rotations for the vector kernels ([`crate::simd`]).
     pub(crate) rot4: Vec<crate::simd::Columns>,
+    /// Each body's joint position gathered from `q` for the vector kernels when some
+    /// joint is continuous (`nq > nv`; its pair is read directly).
+    pub(crate) angles: Vec<f64>,
     /// `sin qₖ`, `cos qₖ` for the vector kernels (length rounded up to a multiple of 4).
     pub(crate) sin: Vec<f64>,
     /// See `sin`.
@@ -42,7 +45,7 @@ pub struct Data {
     pub(crate) f: Vec<Force>,
     /// Body gravity forces (fused bias/gravity sweep).
     pub(crate) fg: Vec<Force>,
-    /// Articulated-body inertias (ABA).
+    /// Articulated-body inertias (ABA, and the propagators of the stacked tasks).
     pub(crate) ia: Vec<Matrix6<f64>>,
     /// Articulated inertias in lanes for the vector kernels ([`crate::simd`]).
     pub(crate) ia4: Vec<crate::simd::Articulated>,
@@ -89,6 +92,7 @@ impl Data {
             s: vec![Motion::zero(); n],
             y: vec![SpatialInertia::zero(); n],
             rot4: vec![crate::simd::Columns::default(); n],
+            angles: vec![0.0; n],
             sin: vec![0.0; n.div_ceil(4) * 4],
             cos: vec![0.0; n.div_ceil(4) * 4],
             yc: vec![SpatialInertia::zero(); n],
@@ -137,21 +141,33 @@ impl Data {
     }
 
     /// World rotation of body `k` after forward kinematics.
+    ///
+    /// # Panics
+    /// If `k ≥ nv` (bodies are numbered as the velocity coordinates).
     pub fn body_rotation(&self, k: usize) -> &Matrix3<f64> {
         &self.rot[k]
     }
 
     /// World position of body `k`'s origin after forward kinematics.
+    ///
+    /// # Panics
+    /// If `k ≥ nv` (bodies are numbered as the velocity coordinates).
     pub fn body_position(&self, k: usize) -> &Vector3<f64> {
         &self.pos[k]
     }
 
     /// Twist `(ω, v₀)` of body `k` after an algorithm that takes `q̇`.
+    ///
+    /// # Panics
+    /// If `k ≥ nv` (bodies are numbered as the velocity coordinates).
     pub fn body_velocity(&self, k: usize) -> &Motion {
         &self.v[k]
     }
 
-    /// Joint motion subspace of joint `k` in the world frame, `(ω, v₀)` per unit rate.
+    /// Motion subspace of velocity coordinate `k` in the world frame, `(ω, v₀)` per unit rate.
+    ///
+    /// # Panics
+    /// If `k ≥ nv` (bodies are numbered as the velocity coordinates).
     pub fn joint_subspace(&self, k: usize) -> &Motion {
         &self.s[k]
     }

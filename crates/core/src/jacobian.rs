@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, Vector3, Vector6};
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
 use crate::kinematics::{
-    fk_support_unchecked, fk_unchecked, frame_rotation_position, velocities_unchecked,
+    fk_support_unchecked, fk_unchecked, frame_unchecked, velocities_unchecked,
 };
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::Motion;
@@ -55,14 +55,27 @@ pub enum ReferenceFrame {
     World,
 }
 
-/// World position of the operational point and the frame's world rotation.
-#[inline]
+/// The frame's world rotation and the operational point's world position, from the
+/// body poses in `data` (after [`crate::forward_kinematics`] or an algorithm that runs
+/// it). Errors on a `Data` of another model, an unknown frame or a non-finite offset.
 pub fn op_point_position(
     model: &Model,
     data: &Data,
     point: &OpPoint,
+) -> Result<(nalgebra::Matrix3<f64>, Vector3<f64>)> {
+    data.check(model)?;
+    check_point(model, point)?;
+    Ok(op_point_unchecked(model, data, point))
+}
+
+/// [`op_point_position`] for a point already checked.
+#[inline]
+pub(crate) fn op_point_unchecked(
+    model: &Model,
+    data: &Data,
+    point: &OpPoint,
 ) -> (nalgebra::Matrix3<f64>, Vector3<f64>) {
-    let (r, p) = frame_rotation_position(model, data, point.frame);
+    let (r, p) = frame_unchecked(model, data, point.frame);
     (r, p + r * point.offset)
 }
 
@@ -77,7 +90,7 @@ fn check_out(model: &Model, out: &DMatrix<f64>) -> Result<()> {
     Ok(())
 }
 
-fn check_point(model: &Model, point: &OpPoint) -> Result<()> {
+pub(crate) fn check_point(model: &Model, point: &OpPoint) -> Result<()> {
     if point.frame >= model.frames.len() {
         return Err(Error::UnknownName {
             kind: "frame",
@@ -145,7 +158,7 @@ pub(crate) fn jacobian_unchecked(
     out: &mut DMatrix<f64>,
 ) {
     out.as_mut_slice().fill(0.0);
-    let (r, p) = op_point_position(model, data, point);
+    let (r, p) = op_point_unchecked(model, data, point);
     let Some(body) = model.frames[point.frame].body else {
         return;
     };
@@ -187,7 +200,7 @@ pub(crate) fn bias_acceleration_unchecked(
     v: &[f64],
     point: &OpPoint,
 ) -> Vector6<f64> {
-    let (_, p) = op_point_position(model, data, point);
+    let (_, p) = op_point_unchecked(model, data, point);
     let Some(body) = model.frames[point.frame].body else {
         return Vector6::zeros();
     };

@@ -1,7 +1,9 @@
 //! Forward kinematics: the pose of every body and frame, and body velocities.
 //!
-//! Each joint moves its body by `Rz(qₖ)` (revolute, continuous) or a translation
-//! `qₖ ẑ` (prismatic) in the body's own frame, whose `z` is the joint axis.
+//! Each one-axis joint moves its body by `Rz(qₖ)` (revolute; a continuous joint's
+//! `(cos qₖ, sin qₖ)` pair is read directly) or a translation `qₖ ẑ` (prismatic) in
+//! the body's own frame, whose `z` is the joint axis; a floating or planar joint moves
+//! its first axis body by its whole transform ([`joint_transform`]).
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
@@ -22,8 +24,9 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
 /// Pose and motion subspace of body `k` from its parent's, which must be current; `q`
 /// is the whole configuration.
 ///
-/// `ONE_AXIS`: the model has one-axis joints only (`nq = nv`, `q_index(k) = k`), so the
-/// multi-axis branch and the coordinate index are compiled out of the common case.
+/// `ONE_AXIS`: the model has revolute and prismatic joints only (`nq = nv`,
+/// `q_index(k) = k`), so the multi-axis and continuous branches and the coordinate index
+/// are compiled out of the common case.
 #[inline(always)]
 fn body_pose<const ONE_AXIS: bool>(
     model: &Model,
@@ -65,8 +68,24 @@ fn body_pose<const ONE_AXIS: bool>(
         };
         return (rot, p, s);
     }
-    let q = if ONE_AXIS { q[k] } else { q[b.q_index] };
     let axis: Vector3<f64> = m.column(2).into();
+    if !ONE_AXIS && b.continuous {
+        // (cos θ, sin θ), normalized (`Model::check_q` keeps it near unit length).
+        let (c, s) = (q[b.q_index], q[b.q_index + 1]);
+        let r = (c * c + s * s).sqrt();
+        let (c, s) = (c / r, s / r);
+        let m0: Vector3<f64> = m.column(0).into();
+        let m1: Vector3<f64> = m.column(1).into();
+        return (
+            Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]),
+            p0,
+            Motion {
+                w: axis,
+                v: p0.cross(&axis),
+            },
+        );
+    }
+    let q = if ONE_AXIS { q[k] } else { q[b.q_index] };
     if b.prismatic {
         let p = p0 + axis * q;
         (
@@ -192,7 +211,11 @@ pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
 /// The scalar forward kinematics whatever the CPU (the vector kernels' reference).
 #[cfg(test)]
 pub(crate) fn fk_scalar(model: &Model, data: &mut Data, q: &[f64]) {
-    fk_impl::<true>(model, data, q)
+    if model.nq == model.bodies.len() {
+        fk_impl::<true>(model, data, q)
+    } else {
+        fk_impl::<false>(model, data, q)
+    }
 }
 
 #[inline(always)]
@@ -269,9 +292,31 @@ pub fn forward_kinematics_velocity(
     Ok(())
 }
 
-/// World rotation and position of frame `frame` from the current body poses.
-#[inline]
+/// World rotation and position of frame `frame` from the body poses in `data` (after
+/// [`forward_kinematics`]). Errors on a `Data` of another model or an unknown frame.
 pub fn frame_rotation_position(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+) -> Result<(Matrix3<f64>, Vector3<f64>)> {
+    data.check(model)?;
+    check_frame(model, frame)?;
+    Ok(frame_unchecked(model, data, frame))
+}
+
+fn check_frame(model: &Model, frame: usize) -> Result<()> {
+    if frame >= model.frames.len() {
+        return Err(crate::Error::UnknownName {
+            kind: "frame",
+            name: format!("#{frame}"),
+        });
+    }
+    Ok(())
+}
+
+/// [`frame_rotation_position`] for a frame index already checked.
+#[inline]
+pub(crate) fn frame_unchecked(
     model: &Model,
     data: &Data,
     frame: usize,
@@ -286,18 +331,22 @@ pub fn frame_rotation_position(
     }
 }
 
-/// World pose of frame `frame` after [`forward_kinematics`].
-pub fn frame_pose(model: &Model, data: &Data, frame: usize) -> Isometry3<f64> {
-    let (r, p) = frame_rotation_position(model, data, frame);
-    iso(&r, &p)
+/// World pose of frame `frame` after [`forward_kinematics`]. Errors on a `Data` of
+/// another model or an unknown frame.
+pub fn frame_pose(model: &Model, data: &Data, frame: usize) -> Result<Isometry3<f64>> {
+    let (r, p) = frame_rotation_position(model, data, frame)?;
+    Ok(iso(&r, &p))
 }
 
 /// Fills `data.frame_rot` / `data.frame_pos` for every frame (after
-/// [`forward_kinematics`]). No dynamic memory allocation.
-pub fn update_frame_placements(model: &Model, data: &mut Data) {
+/// [`forward_kinematics`]). Errors on a `Data` of another model. No dynamic memory
+/// allocation.
+pub fn update_frame_placements(model: &Model, data: &mut Data) -> Result<()> {
+    data.check(model)?;
     for i in 0..model.frames.len() {
-        let (r, p) = frame_rotation_position(model, data, i);
+        let (r, p) = frame_unchecked(model, data, i);
         data.frame_rot[i] = r;
         data.frame_pos[i] = p;
     }
+    Ok(())
 }

@@ -56,10 +56,10 @@ fn available() -> bool {
 }
 
 /// `true` when the vector kernels run for this model: [`available`], and one-axis joints
-/// only.
+/// only (revolute, prismatic and continuous; no floating or planar joint).
 #[inline]
 pub(crate) fn enabled(model: &Model) -> bool {
-    model.nq == model.bodies.len() && available()
+    model.one_axis && available()
 }
 
 /// Runs `f` compiled for AVX2 and FMA when [`available`], else as it is: for loops that
@@ -140,7 +140,7 @@ pub(crate) fn articulated_sweep(
 /// [`enabled`] is `true`.
 #[inline]
 pub(crate) fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
-    debug_assert!(enabled(model) && q.len() == model.bodies.len());
+    debug_assert!(enabled(model) && q.len() == model.nq);
     #[cfg(target_arch = "x86_64")]
     // SAFETY: `enabled` checked AVX2 and FMA.
     unsafe {
@@ -506,7 +506,26 @@ mod avx {
         data: &mut Data,
         q: &[f64],
     ) {
-        sin_cos_all(q, &mut data.sin, &mut data.cos);
+        // One position per body: `q` itself when every joint has one coordinate, else
+        // gathered (continuous joints' (cos, sin) pairs are read as they are, below).
+        let x: &[f64] = if model.nq == model.bodies.len() {
+            q
+        } else {
+            for (k, b) in model.bodies.iter().enumerate() {
+                data.angles[k] = if b.continuous { 0.0 } else { q[b.q_index] };
+            }
+            &data.angles
+        };
+        sin_cos_all(x, &mut data.sin, &mut data.cos);
+        if model.nq != model.bodies.len() {
+            for (k, b) in model.bodies.iter().enumerate() {
+                if b.continuous {
+                    let (c, s) = (q[b.q_index], q[b.q_index + 1]);
+                    let r = (c * c + s * s).sqrt();
+                    (data.cos[k], data.sin[k]) = (c / r, s / r);
+                }
+            }
+        }
         let zero = _mm256_setzero_pd();
         // The previous body's pose stays in registers: in a chain it is the parent.
         let mut prev_rot = [zero; 3];
@@ -530,7 +549,7 @@ mod avx {
             };
             let axis = m[2];
             let (rot, pos, w, v) = if b.prismatic {
-                (m, _mm256_fmadd_pd(axis, splat(q[k]), p0), zero, axis)
+                (m, _mm256_fmadd_pd(axis, splat(x[k]), p0), zero, axis)
             } else {
                 // Rz(q) turns the first two columns; the axis column stays.
                 let (s, c) = (splat(data.sin[k]), splat(data.cos[k]));
@@ -927,7 +946,7 @@ mod tests {
             for seed in 0..20 {
                 let mut q = model.random_configuration(&mut rng);
                 if seed == 0 {
-                    q.fill(0.0);
+                    q = model.neutral();
                 }
                 forward::<true>(&model, &mut d1, &q);
                 crba_sweep(&model, &mut d1);

@@ -341,7 +341,7 @@ impl PyModel {
                 || Data::new(model),
                 |data, r, dst| {
                     ops::forward_kinematics(model, data, row(&qs, r))?;
-                    let (rot, p) = ops::frame_rotation_position(model, data, id);
+                    let (rot, p) = ops::frame_rotation_position(model, data, id)?;
                     let at = put(dst, 0, &rot.fixed_view::<3, 3>(0, 0));
                     debug_assert_eq!(at, 9);
                     // Rows of [R p; 0 0 0 1].

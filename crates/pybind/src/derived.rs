@@ -47,7 +47,7 @@ impl Edit {
             Edit::LinkInertia { link, inertia } => {
                 model.to_builder()?.set_link_inertia(link, *inertia).build()
             }
-            Edit::Subtree(joint) => model.subtree_model(model.joint_index(joint)?),
+            Edit::Subtree(joint) => model.subtree_model(model.idx_v(joint)?),
             Edit::Armature(values) => model.clone().with_armature(values),
             Edit::Payload {
                 name,

@@ -26,7 +26,8 @@ impl PyModel {
             let id = self.model.frame_id(frame).map_err(map_err)?;
             let ws = &mut *self.workspace();
             ops::forward_kinematics(&self.model, &mut ws.data, &q).map_err(map_err)?;
-            let (r, p) = ops::frame_rotation_position(&self.model, &ws.data, id);
+            let (r, p) =
+                ops::frame_rotation_position(&self.model, &ws.data, id).map_err(map_err)?;
             let mut t = Array2::<f64>::eye(4);
             for i in 0..3 {
                 for j in 0..3 {

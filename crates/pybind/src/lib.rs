@@ -40,6 +40,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_function(wrap_pyfunction!(errors::_internal_panic_for_tests, m)?)?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<model::PyJoint>()?;
     m.add_function(wrap_pyfunction!(model::_model_from_recipe, m)?)?;
     m.add_class::<macro_mini::PyMacroMini>()?;
     m.add_class::<macro_mini::PyMacroMiniResult>()?;

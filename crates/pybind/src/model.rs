@@ -226,7 +226,7 @@ impl PyModel {
     }
 
     /// Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
-    /// per planar joint, 1 per other joint).
+    /// per planar joint, 2 per continuous joint, 1 per revolute or prismatic joint).
     #[getter]
     fn nq(&self) -> usize {
         self.model.nq()
@@ -244,10 +244,35 @@ impl PyModel {
         self.model.name().to_string()
     }
 
-    /// Joint names in coordinate order.
+    /// The moving joints in tree order (Pinocchio's `model.joints[1:]`, `names[1:]`):
+    /// each with its name, kind, place in `q` and `v` (`idx_q`, `nq`, `idx_v`, `nv`) and
+    /// limits.
+    #[getter]
+    fn joints(&self) -> Vec<PyJoint> {
+        self.model.joints().iter().map(PyJoint::from).collect()
+    }
+
+    /// Joint names in tree order (one per joint; a floating joint is one name).
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.model.joint_names().map(String::from).collect()
+    }
+
+    /// The names of the `nv` velocity coordinates, the order of `v`, `a`, `tau` and of
+    /// the columns of `A` and `J`: a one-axis joint's name, `{joint}.vx` … `{joint}.wz`
+    /// for a floating joint's axes (`.vx`, `.vy`, `.wz` for a planar one's).
+    #[getter]
+    fn velocity_names(&self) -> Vec<String> {
+        self.model.velocity_names().map(String::from).collect()
+    }
+
+    /// The names of the `nq` configuration coordinates, the order of `q`: a revolute or
+    /// prismatic joint's name, `{joint}.cos` and `{joint}.sin` for a continuous joint,
+    /// `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and
+    /// `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one.
+    #[getter]
+    fn configuration_names(&self) -> Vec<String> {
+        self.model.configuration_names()
     }
 
     /// Frame (link) names.
@@ -256,28 +281,40 @@ impl PyModel {
         self.model.frame_names().map(String::from).collect()
     }
 
-    /// Lower position limits (-inf for continuous joints).
+    /// Lower position limits, one per velocity coordinate (nv; -inf for continuous
+    /// joints and the axes of floating and planar joints).
     #[getter]
     fn lower_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, self.model.lower_limits())
     }
 
-    /// Upper position limits (+inf for continuous joints).
+    /// Upper position limits, one per velocity coordinate (nv; +inf where unbounded).
     #[getter]
     fn upper_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, self.model.upper_limits())
     }
 
-    /// Velocity limits (rad/s or m/s; +inf where the URDF gives none).
+    /// Velocity limits, one per velocity coordinate (nv; rad/s or m/s; +inf where the
+    /// URDF gives none).
     #[getter]
     fn velocity_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        to_np1(py, &self.model.velocity_limits().collect::<Vec<_>>())
+        to_np1(py, self.model.velocity_limits())
     }
 
-    /// Effort limits (N·m or N; +inf where the URDF gives none).
+    /// Effort limits, one per velocity coordinate (nv; N·m or N; +inf where the URDF
+    /// gives none: `missing_effort_limits` names those joints).
     #[getter]
     fn effort_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        to_np1(py, &self.model.effort_limits().collect::<Vec<_>>())
+        to_np1(py, self.model.effort_limits())
+    }
+
+    /// The one-axis joints without an effort limit.
+    #[getter]
+    fn missing_effort_limits(&self) -> Vec<String> {
+        self.model
+            .missing_effort_limits()
+            .map(String::from)
+            .collect()
     }
 
     /// Problems found while loading that did not prevent it.
@@ -363,9 +400,70 @@ impl PyModel {
         Ok(PyArray1::from_vec(py, buf).reshape([count, nq])?.into_any())
     }
 
-    /// Index of a joint in the coordinate vector.
-    fn joint_index(&self, name: &str) -> PyResult<usize> {
-        crate::errors::guard(|| self.model.joint_index(name).map_err(map_err))
+    /// The index in `v` (`idx_v`) of joint `name`'s first velocity coordinate, or of
+    /// the velocity coordinate `name` (`"root_joint.wz"`).
+    fn idx_v(&self, name: &str) -> PyResult<usize> {
+        crate::errors::guard(|| self.model.idx_v(name).map_err(map_err))
+    }
+
+    /// The index in `q` (`idx_q`) of joint `name`'s first configuration coordinate.
+    fn idx_q(&self, name: &str) -> PyResult<usize> {
+        crate::errors::guard(|| self.model.idx_q(name).map_err(map_err))
+    }
+
+    /// The index of joint `name` in `joints` (Pinocchio's `getJointId` minus one).
+    fn joint_id(&self, name: &str) -> PyResult<usize> {
+        crate::errors::guard(|| self.model.joint_id(name).map_err(map_err))
+    }
+
+    /// Deprecated: the velocity index of a joint, `idx_v(name)`.
+    fn joint_index(&self, py: Python<'_>, name: &str) -> PyResult<usize> {
+        let cat = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+        PyErr::warn(
+            py,
+            &cat,
+            c"Model.joint_index returns a velocity index: use idx_v (or idx_q, joint_id)",
+            1,
+        )?;
+        self.idx_v(name)
+    }
+
+    /// The configuration whose one-axis joints are at `positions` (nv entries: one angle
+    /// or displacement per velocity coordinate; 0 on the axes of floating and planar
+    /// joints, which are left at their neutral), continuous joints written as
+    /// `(cos θ, sin θ)` — what a one-angle-per-joint vector (a joint-state message)
+    /// becomes.
+    fn configuration_from_positions<'py>(
+        &self,
+        py: Python<'py>,
+        positions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::guard(|| {
+            let x = vec1(positions, "positions", self.model.dof())?;
+            let q = self
+                .model
+                .configuration_from_positions(&x)
+                .map_err(map_err)?;
+            Ok(to_np1(py, &q))
+        })
+    }
+
+    /// The angle or displacement of each one-axis velocity coordinate at `q` (nv; a
+    /// continuous joint's `atan2(sin, cos)`; NaN on the axes of floating and planar
+    /// joints, which have none): the inverse of `configuration_from_positions`.
+    fn joint_positions<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::guard(|| {
+            let q = vec1(q, "q", self.model.nq())?;
+            self.model.check_q(&q).map_err(map_err)?;
+            let out: Vec<f64> = (0..self.model.dof())
+                .map(|k| self.model.joint_position(&q, k).unwrap_or(f64::NAN))
+                .collect();
+            Ok(to_np1(py, &out))
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -412,6 +510,67 @@ impl PyModel {
     /// As `__copy__`: nothing of a model can change.
     fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
         self.share()
+    }
+}
+
+/// A moving joint of a model: its name, kind, its coordinates' place in `q` and `v`,
+/// and its limits.
+#[pyclass(name = "Joint", module = "opspace", frozen, get_all)]
+#[derive(Clone)]
+pub struct PyJoint {
+    /// Joint name.
+    name: String,
+    /// "revolute", "continuous", "prismatic", "floating" or "planar".
+    kind: String,
+    /// Index of the joint's first configuration coordinate in `q`.
+    idx_q: usize,
+    /// Number of configuration coordinates (1; 2 continuous; 4 planar; 7 floating).
+    nq: usize,
+    /// Index of the joint's first velocity coordinate in `v`.
+    idx_v: usize,
+    /// Number of velocity coordinates (1; 3 planar; 6 floating).
+    nv: usize,
+    /// Lower position limit (-inf where unbounded).
+    lower: f64,
+    /// Upper position limit (+inf where unbounded).
+    upper: f64,
+    /// Velocity limit, or None where the URDF gives none.
+    velocity_limit: Option<f64>,
+    /// Effort limit, or None where the URDF gives none.
+    effort_limit: Option<f64>,
+    /// Parent link.
+    parent_link: String,
+    /// Child link.
+    child_link: String,
+}
+
+impl From<&opspace::Joint> for PyJoint {
+    fn from(j: &opspace::Joint) -> Self {
+        let l = &j.limits;
+        Self {
+            name: j.name.clone(),
+            kind: j.kind.as_str().to_string(),
+            idx_q: j.idx_q,
+            nq: j.nq,
+            idx_v: j.idx_v,
+            nv: j.nv,
+            lower: l.lower,
+            upper: l.upper,
+            velocity_limit: l.has_velocity().then_some(l.velocity),
+            effort_limit: l.has_effort().then_some(l.effort),
+            parent_link: j.parent_link.clone(),
+            child_link: j.child_link.clone(),
+        }
+    }
+}
+
+#[pymethods]
+impl PyJoint {
+    fn __repr__(&self) -> String {
+        format!(
+            "Joint('{}', kind='{}', idx_q={}, nq={}, idx_v={}, nv={})",
+            self.name, self.kind, self.idx_q, self.nq, self.idx_v, self.nv
+        )
     }
 }
 

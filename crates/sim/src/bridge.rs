@@ -278,7 +278,7 @@ impl Testbed {
         let mut joints = Vec::new();
         let mut k = 0;
         while k < n {
-            let j = &model.joints()[k];
+            let j = model.velocity_joint(k);
             let kind = match j.kind {
                 JointKind::Floating => UnitKind::Floating,
                 JointKind::Planar => UnitKind::Planar,
@@ -301,7 +301,7 @@ impl Testbed {
                     if grp.iter().any(|&i| armature[k + i] != a0) {
                         return Err(SimError::Build(format!(
                             "joint '{}' has different armatures on axes that rotate into each other; the testbed needs them equal",
-                            model.joints()[k + grp[0]].name
+                            model.velocity_joint(k + grp[0]).name
                         )));
                     }
                 }
@@ -491,6 +491,12 @@ impl Testbed {
             let c = joint.coords();
             let (q, v, d) = (u.q0, u.v0, u.dof);
             match u.kind {
+                UnitKind::Revolute if u.joint == JointKind::Continuous => {
+                    let (sn, co) = c[3].sin_cos();
+                    self.q[q] = co;
+                    self.q[q + 1] = sn;
+                    self.qd[v] = gv[d];
+                }
                 UnitKind::Revolute => {
                     self.q[q] = c[3];
                     self.qd[v] = gv[d];
@@ -551,6 +557,12 @@ impl Testbed {
             let c = joint.coords();
             let (i, d) = (u.q0, u.dof);
             match u.kind {
+                UnitKind::Revolute if u.joint == JointKind::Continuous => {
+                    // The angle of (cos θ, sin θ), without letting rapier's coordinate
+                    // wind up.
+                    let dt = q[i + 1].atan2(q[i]) - c[3];
+                    self.disp[d] = dt.sin().atan2(dt.cos());
+                }
                 UnitKind::Revolute => self.disp[d] = q[i] - c[3],
                 UnitKind::Prismatic => self.disp[d] = q[i] - c[0],
                 UnitKind::Floating => {
@@ -706,7 +718,7 @@ impl Testbed {
         });
         if let Some(u) = bad {
             return Err(SimError::Diverged {
-                joint: self.model.joints()[u.v0].name.clone(),
+                joint: self.model.velocity_name(u.v0).to_string(),
                 time: self.time,
             });
         }

@@ -70,7 +70,7 @@ pub fn run(args: Args) -> CliResult {
     };
     let nine = robots::from_text(robots::SPATIAL_9DOF)?;
     let cart = robots::from_text(robots::CARTESIAN)?;
-    let split9 = nine.joint_index("mini_joint1")?;
+    let split9 = nine.idx_v("mini_joint1")?;
     let mini_mass = nine.subtree_model(split9)?.moving_mass();
     r.line(
         "opspace demo — Khatib, Reduced Effective Inertia in Macro-/Mini-Manipulator Systems"

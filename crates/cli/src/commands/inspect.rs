@@ -44,7 +44,7 @@ fn as_json(model: &Model) -> Value {
             json!({
                 "index": k, "name": j.name, "type": j.kind.as_str(),
                 "parent_link": j.parent_link, "child_link": j.child_link,
-                "parent_joint": model.parent(k).map(|p| model.joints()[p].name.clone()),
+                "parent_joint": model.parent(k).map(|p| model.velocity_name(p).to_string()),
                 "axis": [j.axis.x, j.axis.y, j.axis.z],
                 "lower": finite(j.limits.lower), "upper": finite(j.limits.upper),
                 "velocity": finite(j.limits.velocity), "effort": finite(j.limits.effort),
@@ -56,7 +56,7 @@ fn as_json(model: &Model) -> Value {
     let frames: Vec<Value> = model
         .frames()
         .iter()
-        .map(|f| json!({"name": f.name, "joint": f.body.map(|b| model.joints()[b].name.clone())}))
+        .map(|f| json!({"name": f.name, "joint": f.body.map(|b| model.velocity_name(b).to_string())}))
         .collect();
     json!({
         "name": model.name(), "root": model.root_link(), "dof": model.dof(),
@@ -110,7 +110,7 @@ pub fn run(args: Args) -> CliResult {
     for f in model.frames() {
         let on = f
             .body
-            .map(|b| format!("moves with '{}'", model.joints()[b].name))
+            .map(|b| format!("moves with '{}'", model.velocity_name(b)))
             .unwrap_or_else(|| "on the base".into());
         out.line(format!("  {} ({on})", f.name))?;
     }

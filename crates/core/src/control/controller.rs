@@ -178,10 +178,13 @@ impl Controller {
     pub fn monitor_joints(mut self, model: &Model, joints: &[usize]) -> Result<Self> {
         self.monitored.clear();
         for &k in joints {
-            let j = model.joints().get(k).ok_or_else(|| Error::UnknownName {
-                kind: "joint",
-                name: format!("#{k}"),
-            })?;
+            if k >= model.dof() {
+                return Err(Error::UnknownName {
+                    kind: "joint",
+                    name: format!("#{k}"),
+                });
+            }
+            let j = model.velocity_joint(k);
             if !j.limits.is_bounded() {
                 return Err(Error::InvalidElement {
                     kind: "joint",
@@ -411,7 +414,7 @@ impl Controller {
             return Err(Error::InvalidState {
                 what: format!(
                     "the joint torque of '{}' is not finite: the state or the target is out of the range the model can represent",
-                    model.joints()[k].name
+                    model.velocity_name(k)
                 ),
             });
         }

@@ -24,7 +24,7 @@ use crate::cholesky::solve_matrix_in_place;
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
-use crate::kinematics::frame_rotation_position;
+use crate::kinematics::frame_unchecked;
 use crate::model::Model;
 use crate::spatial::skew;
 
@@ -87,12 +87,12 @@ pub struct MacroMiniAnalysis {
 pub(crate) fn resolve_split(model: &Model, split: &Split) -> Result<(usize, usize)> {
     let s =
         match split {
-            Split::Joint(name) => model.joint_index(name)?,
+            Split::Joint(name) => model.idx_v(name)?,
             Split::BaseLink(link) => {
                 model.frame_id(link)?;
                 // The axes of one multi-axis joint share a parent link and a `q` index.
                 let mut starts: Vec<usize> = (0..model.dof())
-                    .filter(|&k| model.joints()[k].parent_link == *link)
+                    .filter(|&k| model.velocity_joint(k).parent_link == *link)
                     .collect();
                 starts.dedup_by_key(|k| model.q_index(*k));
                 match starts.as_slice() {
@@ -117,7 +117,7 @@ pub(crate) fn resolve_split(model: &Model, split: &Split) -> Result<(usize, usiz
     let n_macro = model.support(s).len() - 1;
     if n_macro == 0 {
         return Err(Error::Assumption {
-            name: model.joints()[s].name.clone(),
+            name: model.velocity_name(s).to_string(),
             reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
         });
     }
@@ -156,7 +156,7 @@ pub(crate) fn mini_body(model: &Model, point: &OpPoint, s: usize) -> Result<usiz
             name: frame.name.clone(),
             reason: format!(
                 "the operational point is not carried by the mini-manipulator starting at joint '{}'",
-                model.joints()[s].name
+                model.velocity_name(s)
             ),
         }),
     }
@@ -246,7 +246,7 @@ impl MacroMini {
         task.validate(model)?;
         let m = task_rows(&task, "task")?;
         let (s, n_macro) = resolve_split(model, &split)?;
-        let split_name = model.joints()[s].name.clone();
+        let split_name = model.velocity_name(s).to_string();
         let body = mini_body(model, &point, s)?;
         let frame = &model.frames()[point.frame];
         let chain = model.support(body);
@@ -262,7 +262,7 @@ impl MacroMini {
         }
         if let Some(k) = (0..model.dof()).find(|k| !chain.contains(k)) {
             return Err(Error::Assumption {
-                name: model.joints()[k].name.clone(),
+                name: model.velocity_name(k).to_string(),
                 reason: format!(
                     "neither a macro joint (an ancestor of '{split_name}') nor a mini joint on the chain to '{}': the analysis needs a serial macro/mini chain",
                     frame.name
@@ -283,7 +283,7 @@ impl MacroMini {
         };
         let whole = OpSpace::new(model, task(point))?;
         let mini_os = OpSpace::new(&mini, task(mini_point))?;
-        let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
+        let base_frame = model.frame_id(&model.velocity_joint(s).parent_link)?;
         let n = model.dof();
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
@@ -388,7 +388,7 @@ impl MacroMini {
         r.mass_matrix.copy_from(data.mass_matrix());
         r.mass_matrix_mini.copy_from(self.mini_data.mass_matrix());
         // Ω and V.
-        let (sm, e) = frame_rotation_position(model, data, self.base_frame);
+        let (sm, e) = frame_unchecked(model, data, self.base_frame);
         let o = *self.whole.point_pose().1;
         let mut omega6 = Matrix6::zeros();
         omega6.fixed_view_mut::<3, 3>(0, 0).copy_from(&sm);

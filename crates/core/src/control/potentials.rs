@@ -66,13 +66,14 @@ pub enum ObjectiveKind {
         gain: f64,
         /// Reference configuration (length `nq`; only one-axis joints are attracted).
         reference: Vec<f64>,
-        /// `(joint, coordinate)` indices of the one-axis joints.
-        coords: Vec<(usize, usize)>,
+        /// `(velocity, configuration)` indices of the one-axis joints, and whether the
+        /// joint is continuous (its error the angle between two `(cos, sin)` pairs).
+        coords: Vec<(usize, usize, bool)>,
     },
 }
 
 fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
-    let j = &model.joints()[k];
+    let j = model.velocity_joint(k);
     if !j.limits.is_bounded() {
         return Err(Error::InvalidElement {
             kind: "joint",
@@ -143,15 +144,15 @@ impl NullSpaceObjective {
             });
         }
         let joints: Vec<usize> = (0..model.dof())
-            .filter(|&k| model.joints()[k].limits.is_bounded())
+            .filter(|&k| model.velocity_joint(k).limits.is_bounded())
             .collect();
         let lower = joints
             .iter()
-            .map(|&k| model.joints()[k].limits.lower)
+            .map(|&k| model.velocity_joint(k).limits.lower)
             .collect();
         let upper = joints
             .iter()
-            .map(|&k| model.joints()[k].limits.upper)
+            .map(|&k| model.velocity_joint(k).limits.upper)
             .collect();
         Ok(Self::plain(ObjectiveKind::JointLimits {
             gain,
@@ -169,14 +170,24 @@ impl NullSpaceObjective {
     }
 
     /// Posture attraction to `reference` (a configuration, length `nq`), on the one-axis
-    /// joints (a floating or planar joint is left free).
+    /// joints (a floating or planar joint is left free); a continuous joint's error is
+    /// the shortest angle from the reference.
     pub fn posture(model: &Model, reference: &[f64], gain: f64) -> Result<Self> {
         check_vector("reference", reference, model.nq())?;
+        model.check_q(reference).map_err(|e| match e {
+            Error::InvalidState { what } => Error::InvalidState {
+                what: format!("reference: {what}"),
+            },
+            other => other,
+        })?;
         Ok(Self::plain(ObjectiveKind::Posture {
             gain,
             coords: (0..model.dof())
-                .filter(|&k| model.joints()[k].kind.nv() == 1)
-                .map(|k| (k, model.q_index(k)))
+                .filter(|&k| model.velocity_joint(k).kind.nv() == 1)
+                .map(|k| {
+                    let continuous = model.velocity_joint(k).kind == crate::JointKind::Continuous;
+                    (k, model.q_index(k), continuous)
+                })
                 .collect(),
             reference: reference.to_vec(),
         }))
@@ -223,7 +234,7 @@ impl NullSpaceObjective {
                 0.5 * gain
                     * coords
                         .iter()
-                        .map(|&(_, i)| (q[i] - reference[i]) * (q[i] - reference[i]))
+                        .map(|&(_, i, c)| posture_error(q, reference, i, c).powi(2))
                         .sum::<f64>()
             }
         }
@@ -277,11 +288,23 @@ impl NullSpaceObjective {
                 reference,
                 coords,
             } => {
-                for &(k, i) in coords {
-                    out[k] -= gain * (q[i] - reference[i]);
+                for &(k, i, c) in coords {
+                    out[k] -= gain * posture_error(q, reference, i, c);
                 }
             }
         }
+    }
+}
+
+/// `q ⊖ reference` of one one-axis joint at configuration index `i`: the difference, or
+/// for a continuous joint the angle from `(cos θ_r, sin θ_r)` to `(cos θ, sin θ)`.
+#[inline]
+fn posture_error(q: &[f64], reference: &[f64], i: usize, continuous: bool) -> f64 {
+    if continuous {
+        let (c, s, cr, sr) = (q[i], q[i + 1], reference[i], reference[i + 1]);
+        (cr * s - sr * c).atan2(cr * c + sr * s)
+    } else {
+        q[i] - reference[i]
     }
 }
 

@@ -31,7 +31,7 @@ use crate::crba::crba_from_inertias;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
 use crate::jacobian::{
-    bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
+    bias_acceleration_unchecked, jacobian_unchecked, op_point_unchecked, ReferenceFrame,
 };
 use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
@@ -300,7 +300,7 @@ impl PriorityController {
                     &mut level.j6,
                 );
                 let jd = bias_acceleration_unchecked(model, data, v, point);
-                let (rot, pos) = op_point_position(model, data, point);
+                let (rot, pos) = op_point_unchecked(model, data, point);
                 let ep = target.position - pos;
                 let eo = rotation_log(&(target.rotation * rot.transpose()));
                 let e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
@@ -406,7 +406,7 @@ impl PriorityController {
             return Err(Error::Singular {
                 what: format!(
                     "the hierarchy's torque is not finite at joint '{}'",
-                    model.joints()[index].name
+                    model.velocity_name(index)
                 ),
             });
         }

@@ -32,7 +32,7 @@ use nalgebra::{DMatrix, Vector3, Vector6};
 use super::task::Task;
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::jacobian::op_point_position;
+use crate::jacobian::op_point_unchecked;
 use crate::model::{Model, NO_PARENT};
 
 /// The precomputed layout and the workspace of the propagator sweep for one stack.
@@ -147,7 +147,8 @@ impl Propagators {
             return Err(Error::Singular {
                 what: format!(
                     "articulated inertia about joint '{}' is {:e} (a massless subtree?)",
-                    model.joints[k].name, data.dd[k]
+                    model.velocity_name(k),
+                    data.dd[k]
                 ),
             });
         }
@@ -167,7 +168,7 @@ impl Propagators {
             for pos in self.starts[k]..self.starts[k + 1] {
                 let (t, first) = self.order[pos];
                 let task = &tasks[t];
-                let (_, at) = op_point_position(model, data, task.point());
+                let (_, at) = op_point_unchecked(model, data, task.point());
                 for (i, &row) in task.selected_rows().iter().enumerate() {
                     let f = unit_force(row, &at);
                     for (d, &x) in f.iter().enumerate() {

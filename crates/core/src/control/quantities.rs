@@ -17,7 +17,7 @@ use crate::crba::crba_from_inertias;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
 use crate::jacobian::{
-    bias_acceleration_unchecked, jacobian_unchecked, op_point_position, ReferenceFrame,
+    bias_acceleration_unchecked, jacobian_unchecked, op_point_unchecked, ReferenceFrame,
 };
 use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
@@ -232,7 +232,7 @@ impl OpSpace {
             ReferenceFrame::LocalWorldAligned,
             &mut self.j6,
         );
-        let (rot, pos) = op_point_position(model, data, self.task.point());
+        let (rot, pos) = op_point_unchecked(model, data, self.task.point());
         self.rot = rot;
         self.pos = pos;
         let j6 = self.j6.as_slice();

@@ -22,7 +22,7 @@ use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
 use crate::crba::crba_from_inertias;
 use crate::data::Data;
 use crate::error::{check_vector, Error, Result};
-use crate::jacobian::{bias_acceleration_unchecked, op_point_position};
+use crate::jacobian::{bias_acceleration_unchecked, op_point_unchecked};
 use crate::kinematics::fk_inertias_unchecked;
 use crate::model::Model;
 use crate::rnea::bias_gravity_sweep;
@@ -288,7 +288,7 @@ impl StackedOpSpace {
         let j = self.j.as_mut_slice();
         for (t, task) in self.tasks.iter().enumerate() {
             let point = task.point();
-            let (r, p) = op_point_position(model, data, point);
+            let (r, p) = op_point_unchecked(model, data, point);
             self.poses[t] = (r, p);
             let (off, rows) = (self.offsets[t], task.selected_rows());
             let Some(body) = model.frames()[point.frame].body else {

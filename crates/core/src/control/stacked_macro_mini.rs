@@ -24,7 +24,7 @@ use crate::cholesky::solve_matrix_in_place;
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::jacobian::OpPoint;
-use crate::kinematics::frame_rotation_position;
+use crate::kinematics::frame_unchecked;
 use crate::model::Model;
 
 /// The results of [`StackedMacroMini::analyze`] at one configuration (world axes unless
@@ -93,7 +93,7 @@ impl StackedMacroMini {
             });
         }
         let (s, n_macro) = resolve_split(model, &split)?;
-        let split_name = model.joints()[s].name.clone();
+        let split_name = model.velocity_name(s).to_string();
         let mut dims = Vec::with_capacity(tasks.len());
         let mut on_chain = vec![false; model.dof()];
         let mut mini_tasks = Vec::with_capacity(tasks.len());
@@ -111,7 +111,7 @@ impl StackedMacroMini {
         }
         if let Some(k) = (0..model.dof()).find(|&k| !on_chain[k]) {
             return Err(Error::Assumption {
-                name: model.joints()[k].name.clone(),
+                name: model.velocity_name(k).to_string(),
                 reason: "neither a macro joint (an ancestor of the split) nor a mini joint on the chain to one of the points: the analysis needs a macro carrying a mini tree that reaches every point".into(),
             });
         }
@@ -144,7 +144,7 @@ impl StackedMacroMini {
         let whole = StackedOpSpace::new(model, tasks)?.with_route(LambdaRoute::SparseFactor);
         let mini_os =
             StackedOpSpace::new(&mini, &mini_tasks)?.with_route(LambdaRoute::SparseFactor);
-        let base_frame = model.frame_id(&model.joints()[s].parent_link)?;
+        let base_frame = model.frame_id(&model.velocity_joint(s).parent_link)?;
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
             mini_data: Data::new(&mini),
@@ -223,7 +223,7 @@ impl StackedMacroMini {
         r.lambda_o.copy_from(self.whole.lambda());
         r.lambda_m.copy_from(self.mini_os.lambda());
         // Ω = blockdiag(Ωᵢ), Ωᵢ = diag(S_M, S_M) or S_M.
-        let (sm, _) = frame_rotation_position(model, data, self.base_frame);
+        let (sm, _) = frame_unchecked(model, data, self.base_frame);
         r.omega.as_mut_slice().fill(0.0);
         let mut row = 0;
         for &d in &self.dims {

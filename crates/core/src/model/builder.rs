@@ -17,7 +17,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::floating::with_floating_root;
 use super::inertia::{check_inertia, BodyInertiaSum, MAX_INERTIA, MAX_LENGTH};
-use super::topology::{align_z_to, Body, ModelParts, NO_PARENT};
+use super::topology::{align_z_to, Axis, Body, ModelParts, NO_PARENT};
 use super::{
     invalid, iso, Frame, InertiaPolicy, Joint, JointKind, JointSpec, JointSpecKind, Limits,
     LinkInertia, MimicPolicy, Model,
@@ -256,10 +256,26 @@ fn build_tree(mut b: ModelBuilder) -> Result<Model> {
     let conn = connect_joints(&b, &link_index)?;
     let root = find_root(&b, &conn.parent_joint)?;
     let mut walk = TreeWalk::run(&b, &link_index, &conn.children, root, &mut warnings)?;
-    apply_armature(&b, &walk.joints, &mut walk.bodies)?;
+    apply_armature(&b, &walk.joints, &walk.axes, &mut walk.bodies)?;
+    check_velocity_names(&walk.joints, &walk.axes)?;
+    let unlimited: Vec<&str> = walk
+        .joints
+        .iter()
+        .filter(|j| j.kind.nv() == 1 && !j.limits.has_effort())
+        .map(|j| j.name.as_str())
+        .collect();
+    if !unlimited.is_empty() {
+        warnings.push(format!(
+            "no effort limit (treated as unlimited) on {} joint{}: {}",
+            unlimited.len(),
+            if unlimited.len() == 1 { "" } else { "s" },
+            unlimited.join(", ")
+        ));
+    }
     Ok(Model::assemble(ModelParts {
         name: b.name,
         joints: walk.joints,
+        axes: walk.axes,
         bodies: walk.bodies,
         frames: walk.frames,
         gravity: b.gravity.unwrap_or(Vector3::new(0.0, 0.0, -9.81)),
@@ -269,11 +285,25 @@ fn build_tree(mut b: ModelBuilder) -> Result<Model> {
     }))
 }
 
-/// Sets each body's armature from [`ModelBuilder::armature`].
-fn apply_armature(b: &ModelBuilder, joints: &[Joint], bodies: &mut [Body]) -> Result<()> {
+/// Sets each body's armature from [`ModelBuilder::armature`]: by velocity name
+/// (`root_joint.wz`), or by joint name for every axis of the joint.
+fn apply_armature(
+    b: &ModelBuilder,
+    joints: &[Joint],
+    axes: &[Axis],
+    bodies: &mut [Body],
+) -> Result<()> {
     for (name, value) in &b.armature {
         check_armature(name, *value)?;
-        let Some(k) = joints.iter().position(|j| j.name == *name) else {
+        if let Some(ji) = joints.iter().position(|j| j.name == *name) {
+            for (k, a) in axes.iter().enumerate() {
+                if a.joint == ji {
+                    bodies[k].armature = *value;
+                }
+            }
+            continue;
+        }
+        let Some(k) = axes.iter().position(|a| a.name == *name) else {
             if b.joints.iter().any(|j| j.name == *name) {
                 return Err(invalid(
                     "joint",
@@ -287,6 +317,42 @@ fn apply_armature(b: &ModelBuilder, joints: &[Joint], bodies: &mut [Body]) -> Re
             });
         };
         bodies[k].armature = *value;
+    }
+    Ok(())
+}
+
+/// `Ok` when every velocity name is unique and names no other joint: a joint named
+/// `f.vx` beside a floating joint `f` would make `f.vx` mean two coordinates.
+fn check_velocity_names(joints: &[Joint], axes: &[Axis]) -> Result<()> {
+    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(axes.len());
+    for a in axes {
+        if let Some(&other) = seen.get(a.name.as_str()) {
+            if other != a.joint {
+                return Err(invalid(
+                    "joint",
+                    &joints[a.joint].name,
+                    format!(
+                        "its velocity coordinate '{}' has the name of a coordinate of joint '{}'; rename one of them",
+                        a.name, joints[other].name
+                    ),
+                ));
+            }
+        }
+        seen.insert(&a.name, a.joint);
+    }
+    for (ji, j) in joints.iter().enumerate() {
+        if let Some(&other) = seen.get(j.name.as_str()) {
+            if other != ji {
+                return Err(invalid(
+                    "joint",
+                    &j.name,
+                    format!(
+                        "its name is that of a velocity coordinate of joint '{}'; rename one of them",
+                        joints[other].name
+                    ),
+                ));
+            }
+        }
     }
     Ok(())
 }
@@ -594,6 +660,7 @@ struct Pending {
 /// Step 4: the depth-first pre-order walk.
 struct TreeWalk {
     joints: Vec<Joint>,
+    axes: Vec<Axis>,
     bodies: Vec<Body>,
     frames: Vec<Frame>,
     base_mass: f64,
@@ -609,6 +676,7 @@ impl TreeWalk {
     ) -> Result<Self> {
         let mut walk = TreeWalk {
             joints: Vec::new(),
+            axes: Vec::new(),
             bodies: Vec::new(),
             frames: Vec::new(),
             base_mass: 0.0,
@@ -710,21 +778,30 @@ impl TreeWalk {
         };
         let tree_rot = p.rot * c;
         let multi = kind.nv() > 1;
+        self.joints.push(Joint {
+            name: j.name.clone(),
+            kind,
+            axis,
+            limits,
+            parent_link: j.parent.clone(),
+            child_link: j.child.clone(),
+            origin: iso(&j.origin_rot, &j.origin_pos),
+            mimic: j.mimic.clone(),
+            // Set by `Model::assemble`.
+            idx_q: 0,
+            nq: kind.nq(),
+            idx_v: 0,
+            nv: kind.nv(),
+        });
         for (i, &(prismatic, local)) in kind.axes().iter().enumerate() {
             let name = if multi {
                 format!("{}.{}", j.name, kind.axis_names()[i])
             } else {
                 j.name.clone()
             };
-            self.joints.push(Joint {
+            self.axes.push(Axis {
                 name,
-                kind,
-                axis,
-                limits,
-                parent_link: j.parent.clone(),
-                child_link: j.child.clone(),
-                origin: iso(&j.origin_rot, &j.origin_pos),
-                mimic: j.mimic.clone(),
+                joint: self.joints.len() - 1,
             });
             // Later axes sit on the previous axis body, at its origin and in its axes.
             let (parent, rot, pos) = if i == 0 {
@@ -738,6 +815,7 @@ impl TreeWalk {
                 tree_rot_identity: false,
                 tree_pos: pos,
                 prismatic,
+                continuous: kind == JointKind::Continuous,
                 mass: 0.0,
                 com: Vector3::zeros(),
                 inertia: Matrix3::zeros(),

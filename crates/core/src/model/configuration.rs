@@ -15,17 +15,71 @@ const SAMPLED_RANGE_MAX: f64 = 1e3;
 impl Model {
     /// The zero configuration, whatever the limits — what Pinocchio's `neutral` is (every
     /// joint at its URDF zero; the Panda's joint 4, limited to [−3.07, −0.07], is 0 too;
-    /// a floating joint at the identity, `qw = 1`; a planar one at `cos θ = 1`).
+    /// a floating joint at the identity, `qw = 1`; a planar or continuous one at
+    /// `cos θ = 1`).
     pub fn neutral(&self) -> Vec<f64> {
         let mut q = vec![0.0; self.nq];
-        for b in &self.bodies {
-            match b.multi {
-                Some((JointKind::Floating, 0)) => q[b.q_index + 6] = 1.0,
-                Some((JointKind::Planar, 0)) => q[b.q_index + 2] = 1.0,
+        for j in &self.joints {
+            match j.kind {
+                JointKind::Floating => q[j.idx_q + 6] = 1.0,
+                JointKind::Planar => q[j.idx_q + 2] = 1.0,
+                JointKind::Continuous => q[j.idx_q] = 1.0,
                 _ => {}
             }
         }
         q
+    }
+
+    /// The position of one-axis velocity coordinate `k` in configuration `q`: a revolute
+    /// joint's angle or a prismatic joint's displacement (`q[q_index(k)]`), a continuous
+    /// joint's angle `atan2(sin θ, cos θ)` in `(−π, π]`; `None` for the axes of floating
+    /// and planar joints, which have no such coordinate. `q` is not checked (see
+    /// [`Model::check_q`]).
+    ///
+    /// # Panics
+    /// If `k ≥ nv` or `q` is shorter than `nq`.
+    #[inline]
+    pub fn joint_position(&self, q: &[f64], k: usize) -> Option<f64> {
+        let b = &self.bodies[k];
+        if b.multi.is_some() {
+            None
+        } else if b.continuous {
+            Some(q[b.q_index + 1].atan2(q[b.q_index]))
+        } else {
+            Some(q[b.q_index])
+        }
+    }
+
+    /// The configuration whose one-axis joints are at `positions` (one per velocity
+    /// coordinate, `nv` entries: an angle, or a displacement), continuous joints written
+    /// as their `(cos θ, sin θ)`; the entries of floating and planar joints' axes must be
+    /// 0, and those joints are at their neutral. The inverse of [`Model::joint_position`]
+    /// over every coordinate (what a configuration written with one angle per joint,
+    /// e.g. from a joint-state message, becomes).
+    pub fn configuration_from_positions(&self, positions: &[f64]) -> crate::Result<Vec<f64>> {
+        crate::error::check_vector("positions", positions, self.dof())?;
+        let mut q = self.neutral();
+        for (k, b) in self.bodies.iter().enumerate() {
+            let x = positions[k];
+            if b.multi.is_some() {
+                if x != 0.0 {
+                    return Err(crate::Error::InvalidState {
+                        what: format!(
+                            "positions[{k}] is {x} on '{}', an axis of a {} joint, which has no position of its own; give 0 there",
+                            self.axes[k].name,
+                            self.velocity_joint(k).kind.as_str()
+                        ),
+                    });
+                }
+            } else if b.continuous {
+                let (s, c) = x.sin_cos();
+                q[b.q_index] = c;
+                q[b.q_index + 1] = s;
+            } else {
+                q[b.q_index] = x;
+            }
+        }
+        Ok(q)
     }
 
     /// `q ⊕ v·dt`: the configuration reached from `q` moving at `v` for `dt` — `q + v·dt`
@@ -53,6 +107,15 @@ impl Model {
                     );
                     k += nv;
                 }
+                None if b.continuous => {
+                    // Rotate (cos θ, sin θ) by v·dt (normalized, as Pinocchio).
+                    let r = (q[qi] * q[qi] + q[qi + 1] * q[qi + 1]).sqrt();
+                    let (c0, s0) = (q[qi] / r, q[qi + 1] / r);
+                    let (s, c) = (v[k] * dt).sin_cos();
+                    out[qi] = c0 * c - s0 * s;
+                    out[qi + 1] = s0 * c + c0 * s;
+                    k += 1;
+                }
                 None => {
                     out[qi] = q[qi] + v[k] * dt;
                     k += 1;
@@ -63,8 +126,9 @@ impl Model {
     }
 
     /// `q₁ ⊖ q₀`: the velocity `v` with `q₀ ⊕ v = q₁`; for continuous joints the shortest
-    /// rotation, in `[−π, π)` (as Pinocchio's `difference` on their cos/sin
-    /// coordinates); for floating and planar joints the logarithm of `M₀⁻¹M₁`.
+    /// rotation from `(cos θ₀, sin θ₀)` to `(cos θ₁, sin θ₁)`, in `(−π, π]` (as
+    /// Pinocchio's `difference`); for floating and planar joints the logarithm of
+    /// `M₀⁻¹M₁`.
     pub fn difference(&self, q0: &[f64], q1: &[f64]) -> crate::Result<Vec<f64>> {
         self.check_q(q0).map_err(|e| rename(e, "q0"))?;
         self.check_q(q1).map_err(|e| rename(e, "q1"))?;
@@ -85,14 +149,14 @@ impl Model {
                     );
                     k += nv;
                 }
+                None if b.continuous => {
+                    // atan2 of the relative rotation R(θ₀)ᵀ R(θ₁).
+                    let (c0, s0, c1, s1) = (q0[qi], q0[qi + 1], q1[qi], q1[qi + 1]);
+                    out[k] = (c0 * s1 - s0 * c1).atan2(c0 * c1 + s0 * s1);
+                    k += 1;
+                }
                 None => {
-                    let d = q1[qi] - q0[qi];
-                    out[k] = if self.joints[k].kind == JointKind::Continuous {
-                        let tau = 2.0 * std::f64::consts::PI;
-                        d - tau * ((d + std::f64::consts::PI) / tau).floor()
-                    } else {
-                        d
-                    };
+                    out[k] = q1[qi] - q0[qi];
                     k += 1;
                 }
             }
@@ -101,21 +165,22 @@ impl Model {
     }
 
     /// A configuration in the middle of the joint limits (0 for unbounded joints; the
-    /// neutral pose for floating and planar joints).
+    /// neutral pose for continuous, floating and planar joints).
     pub fn mid_range(&self) -> Vec<f64> {
         let mut q = self.neutral();
-        for (b, j) in self.bodies.iter().zip(&self.joints) {
-            if b.multi.is_none() && j.limits.is_bounded() {
-                q[b.q_index] = 0.5 * (j.limits.lower + j.limits.upper);
+        for j in &self.joints {
+            if j.nq == 1 && j.limits.is_bounded() {
+                q[j.idx_q] = 0.5 * (j.limits.lower + j.limits.upper);
             }
         }
         q
     }
 
     /// A configuration drawn uniformly within the position limits, joint by joint in
-    /// coordinate order; joints without limits (or with a range of 1000 or more) are
-    /// drawn in `[−π, π)`; a floating joint's position in `[−1, 1]³` with a uniformly
-    /// random orientation, a planar joint's in `[−1, 1]²` with a uniform angle. The same
+    /// tree order; joints without limits (or with a range of 1000 or more) are drawn in
+    /// `[−π, π)` (a continuous joint's angle, then written as `(cos θ, sin θ)`); a
+    /// floating joint's position in `[−1, 1]³` with a uniformly random orientation, a
+    /// planar joint's in `[−1, 1]²` with a uniform angle. The same
     /// `rng` state gives the same configuration:
     ///
     /// ```
@@ -135,10 +200,10 @@ impl Model {
     pub fn random_configuration<R: Rng + ?Sized>(&self, rng: &mut R) -> Vec<f64> {
         let pi = std::f64::consts::PI;
         let mut q = vec![0.0; self.nq];
-        for (b, j) in self.bodies.iter().zip(&self.joints) {
-            let qi = b.q_index;
-            match b.multi {
-                Some((JointKind::Floating, 0)) => {
+        for j in &self.joints {
+            let qi = j.idx_q;
+            match j.kind {
+                JointKind::Floating => {
                     for x in &mut q[qi..qi + 3] {
                         *x = rng.random_range(-1.0..=1.0);
                     }
@@ -153,15 +218,19 @@ impl Model {
                     };
                     q[qi + 3..qi + 7].copy_from_slice(&quat);
                 }
-                Some((JointKind::Planar, 0)) => {
+                JointKind::Planar => {
                     q[qi] = rng.random_range(-1.0..=1.0);
                     q[qi + 1] = rng.random_range(-1.0..=1.0);
                     let t: f64 = rng.random_range(-pi..pi);
                     q[qi + 2] = t.cos();
                     q[qi + 3] = t.sin();
                 }
-                Some(_) => {}
-                None => {
+                JointKind::Continuous => {
+                    let t: f64 = rng.random_range(-pi..pi);
+                    q[qi] = t.cos();
+                    q[qi + 1] = t.sin();
+                }
+                JointKind::Revolute | JointKind::Prismatic => {
                     let l = &j.limits;
                     q[qi] = if l.is_bounded() && l.upper - l.lower < SAMPLED_RANGE_MAX {
                         rng.random_range(l.lower..=l.upper)
@@ -301,33 +370,34 @@ mod lie {
 
 impl Model {
     /// `Ok` when `q` has `nq` finite entries within ±[`MAX_INPUT`](crate::MAX_INPUT)
-    /// and each floating joint's quaternion (each planar joint's `(cos θ, sin θ)`) has a
-    /// norm within 1e-3 of 1 — the algorithms normalize it; farther off, it is more
-    /// likely a wrong layout than rounding.
+    /// and each floating joint's quaternion (each planar or continuous joint's
+    /// `(cos θ, sin θ)`) has a norm within 1e-3 of 1 — the algorithms normalize it;
+    /// farther off, it is more likely a wrong layout than rounding (an angle where a
+    /// `(cos θ, sin θ)` pair belongs).
     pub fn check_q(&self, q: &[f64]) -> crate::Result<()> {
         crate::error::check_vector("q", q, self.nq)?;
         if self.nq == self.bodies.len() {
-            // One-axis joints only: no unit-norm blocks to check.
+            // Revolute and prismatic joints only: no unit-norm blocks to check.
             return Ok(());
         }
-        for (k, b) in self.bodies.iter().enumerate() {
-            if let Some((kind, 0)) = b.multi {
-                let (at, len) = match kind {
-                    super::JointKind::Floating => (b.q_index + 3, 4),
-                    _ => (b.q_index + 2, 2),
-                };
-                let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
-                if (norm - 1.0).abs() > 1e-3 {
-                    return Err(crate::Error::InvalidState {
-                        what: format!(
-                            "q[{at}..{}] of joint '{}' has norm {norm}; a {} joint's {} must have unit norm",
-                            at + len,
-                            self.joints[k].name,
-                            kind.as_str(),
-                            if len == 4 { "quaternion (qx, qy, qz, qw)" } else { "(cos θ, sin θ)" }
-                        ),
-                    });
-                }
+        for j in &self.joints {
+            let (at, len) = match j.kind {
+                JointKind::Floating => (j.idx_q + 3, 4),
+                JointKind::Planar => (j.idx_q + 2, 2),
+                JointKind::Continuous => (j.idx_q, 2),
+                _ => continue,
+            };
+            let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
+            if (norm - 1.0).abs() > 1e-3 {
+                return Err(crate::Error::InvalidState {
+                    what: format!(
+                        "q[{at}..{}] of joint '{}' has norm {norm}; a {} joint's {} must have unit norm",
+                        at + len,
+                        j.name,
+                        j.kind.as_str(),
+                        if len == 4 { "quaternion (qx, qy, qz, qw)" } else { "(cos θ, sin θ)" }
+                    ),
+                });
             }
         }
         Ok(())

@@ -9,7 +9,9 @@ use nalgebra::{Isometry3, Matrix3, Vector3};
 pub enum JointKind {
     /// Rotation about the axis, with position limits.
     Revolute,
-    /// Rotation about the axis without position limits (one angle coordinate).
+    /// Rotation about the axis without position limits: two coordinates
+    /// `q = [cos θ, sin θ]` and one velocity (Pinocchio's `JointModelRUBZ`, the unbounded
+    /// revolute joint), so that configurations pass unchanged between the two.
     Continuous,
     /// Translation along the axis.
     Prismatic,
@@ -41,11 +43,13 @@ impl JointKind {
         }
     }
 
-    /// Number of configuration coordinates (7 floating, 4 planar, 1 otherwise).
+    /// Number of configuration coordinates (7 floating, 4 planar, 2 continuous, 1
+    /// revolute or prismatic).
     pub fn nq(self) -> usize {
         match self {
             JointKind::Floating => 7,
             JointKind::Planar => 4,
+            JointKind::Continuous => 2,
             _ => 1,
         }
     }
@@ -93,9 +97,10 @@ pub struct Limits {
     pub lower: f64,
     /// Upper position limit (`+inf` when unbounded).
     pub upper: f64,
-    /// Velocity limit (`+inf` when not given).
+    /// Velocity limit (`+inf` when not given: [`Limits::has_velocity`]).
     pub velocity: f64,
-    /// Effort limit (`+inf` when not given).
+    /// Effort limit (`+inf` when not given: [`Limits::has_effort`]; a model lists the
+    /// joints without one in [`Model::warnings`](super::Model::warnings)).
     pub effort: f64,
 }
 
@@ -129,6 +134,16 @@ impl Limits {
     pub fn is_bounded(&self) -> bool {
         self.lower.is_finite() && self.upper.is_finite()
     }
+
+    /// `true` when an effort limit was given (`effort` is finite).
+    pub fn has_effort(&self) -> bool {
+        self.effort.is_finite()
+    }
+
+    /// `true` when a velocity limit was given (`velocity` is finite).
+    pub fn has_velocity(&self) -> bool {
+        self.velocity.is_finite()
+    }
 }
 
 /// A URDF `<mimic>` relation: `q = multiplier · q_master + offset`.
@@ -155,7 +170,18 @@ pub enum MimicPolicy {
     Refuse,
 }
 
-/// A moving joint of the model, as declared in the URDF.
+/// A moving joint of the model, as declared in the URDF, and where its coordinates sit
+/// in `q` and `v` (Pinocchio's `idx_q`, `nq`, `idx_v`, `nv`).
+///
+/// ```
+/// # use opspace_core as opspace;
+/// let model = opspace::Model::from_urdf_file(
+///     concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/kinova.urdf"))?;
+/// let j = &model.joints()[0]; // a continuous joint: q = (cos θ, sin θ)
+/// assert_eq!((j.kind, j.nq, j.nv), (opspace::JointKind::Continuous, 2, 1));
+/// assert_eq!(model.nq(), 9);
+/// # Ok::<(), opspace::Error>(())
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
     /// Joint name.
@@ -174,6 +200,15 @@ pub struct Joint {
     pub origin: Isometry3<f64>,
     /// The `<mimic>` relation, when the URDF gives one (see [`MimicPolicy`]).
     pub mimic: Option<Mimic>,
+    /// Index of the joint's first configuration coordinate in `q`.
+    pub idx_q: usize,
+    /// Number of configuration coordinates ([`JointKind::nq`]).
+    pub nq: usize,
+    /// Index of the joint's first velocity coordinate in `v` (and `τ`, and the rows and
+    /// columns of `A`).
+    pub idx_v: usize,
+    /// Number of velocity coordinates ([`JointKind::nv`]).
+    pub nv: usize,
 }
 
 /// The kind of a joint given to the builder.

@@ -1,12 +1,19 @@
-//! The immutable robot description: a kinematic tree of one-degree-of-freedom joints
-//! (revolute, continuous, prismatic) with fixed links merged into their moving parent.
+//! The immutable robot description: a kinematic tree of moving joints (revolute,
+//! continuous, prismatic, and the multi-axis floating and planar joints) with fixed links
+//! merged into their moving parent.
 //!
-//! * **Coordinates.** One coordinate per moving joint. The order is a depth-first
-//!   pre-order walk of the tree from the root link, each link's children sorted by joint
-//!   name — Pinocchio's order, so configurations pass between the two unchanged
+//! * **Coordinates.** Each joint has `nq` configuration and `nv` velocity coordinates
+//!   ([`Joint`]'s `idx_q`, `nq`, `idx_v`, `nv`): revolute and prismatic 1 and 1,
+//!   continuous 2 (`cos θ, sin θ`) and 1, planar 4 and 3, floating 7 and 6 — Pinocchio's
+//!   layouts. The joints are ordered by a depth-first pre-order walk of the tree from the
+//!   root link, each link's children sorted by joint name — Pinocchio's order, so
+//!   configurations, velocities and torques pass between the two unchanged
 //!   ([`JointOrder::Declared`] keeps the declaration order instead). A parent joint
 //!   therefore always comes before its children, and each subtree is a contiguous index
-//!   range.
+//!   range of `q` and of `v`.
+//! * **Velocity axes.** Velocity coordinate `k` has a name ([`Model::velocity_names`]):
+//!   the joint's own for a one-axis joint, `{joint}.vx` … `{joint}.wz` for the axes of a
+//!   floating or planar joint. [`Model::velocity_joint`] gives its joint.
 //! * **Bodies.** Body `k` is the rigid body moved by joint `k`: its child link plus every
 //!   link attached to it through fixed joints, with their inertias merged exactly
 //!   (parallel-axis theorem, rotated tensors).
@@ -45,7 +52,7 @@ pub use builder::{Base, JointOrder, ModelBuilder};
 pub use frame::Frame;
 pub use inertia::{InertiaPolicy, LinkInertia};
 pub use joint::{Joint, JointKind, JointSpec, JointSpecKind, Limits, Mimic, MimicPolicy};
-pub(crate) use topology::{Body, NO_PARENT};
+pub(crate) use topology::{Axis, Body, NO_PARENT};
 
 /// The immutable model. Build it with [`Model::from_urdf_file`],
 /// [`Model::from_urdf_str`] or [`ModelBuilder`], then make a
@@ -59,13 +66,22 @@ pub struct Model {
     /// A process-unique identity, given at assembly and kept by clones (what
     /// [`Data::check`](crate::Data::check) compares).
     pub(crate) id: u64,
+    /// The moving joints, in tree order.
     pub(crate) joints: Vec<Joint>,
+    /// The velocity coordinates: name and joint of each (`nv` entries).
+    pub(crate) axes: Vec<Axis>,
     pub(crate) bodies: Vec<Body>,
-    /// Number of configuration coordinates (`≥ dof`: 7 per floating joint, 4 per planar).
+    /// Number of configuration coordinates (`≥ nv`: 7 per floating joint, 4 per planar,
+    /// 2 per continuous).
     pub(crate) nq: usize,
+    /// `true` when every joint has one velocity coordinate (no floating or planar joint).
+    pub(crate) one_axis: bool,
     pub(crate) frames: Vec<Frame>,
     pub(crate) frame_index: HashMap<String, usize>,
+    /// Joint name → index in `joints`.
     pub(crate) joint_index: HashMap<String, usize>,
+    /// Velocity name (and joint name, for its first axis) → velocity index.
+    pub(crate) velocity_index: HashMap<String, usize>,
     /// Last body of each body's subtree (pre-order makes subtrees contiguous).
     pub(crate) subtree_end: Vec<usize>,
     /// Support chain of each body, root first, inclusive.
@@ -74,9 +90,12 @@ pub struct Model {
     pub(crate) depth: Vec<usize>,
     /// `true` for bodies with a child other than the next body (branch points).
     pub(crate) branches: Vec<bool>,
-    /// Position limits in coordinate order (`∓inf` where unbounded).
+    /// Position, velocity and effort limits per velocity coordinate (`∓inf` or `+inf`
+    /// where there is none).
     pub(crate) lower: Vec<f64>,
     pub(crate) upper: Vec<f64>,
+    pub(crate) velocity_limits: Vec<f64>,
+    pub(crate) effort_limits: Vec<f64>,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) warnings: Vec<String>,
     pub(crate) base_mass: f64,
@@ -101,36 +120,111 @@ impl Model {
         self.bodies.len()
     }
 
-    /// Index in `q` of joint `k`'s (first) configuration coordinate (`k` a velocity
-    /// index; the axes of a multi-axis joint share their joint's).
+    /// Index in `q` of the first configuration coordinate of the joint of velocity
+    /// coordinate `k` (the axes of a multi-axis joint share their joint's).
+    ///
+    /// # Panics
+    /// If `k ≥ nv`.
     pub fn q_index(&self, k: usize) -> usize {
         self.bodies[k].q_index
     }
 
     /// Number of degrees of freedom (= [`Model::nv`]).
     pub fn dof(&self) -> usize {
-        self.joints.len()
+        self.bodies.len()
     }
 
-    /// The moving joints in coordinate order.
+    /// The moving joints in tree order, each with its coordinates' place in `q` and `v`
+    /// (Pinocchio's `model.joints` without the universe).
     pub fn joints(&self) -> &[Joint] {
         &self.joints
     }
 
-    /// Joint names in coordinate order.
+    /// Joint names in tree order (Pinocchio's `model.names[1:]`).
     pub fn joint_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
         self.joints.iter().map(|j| j.name.as_str())
     }
 
-    /// The coordinate index of a moving joint.
-    pub fn joint_index(&self, name: &str) -> Result<usize> {
+    /// The names of the `nv` velocity coordinates: a one-axis joint's name, or
+    /// `{joint}.vx`, `.vy`, `.vz`, `.wx`, `.wy`, `.wz` for a floating joint's axes
+    /// (`.vx`, `.vy`, `.wz` for a planar one's).
+    pub fn velocity_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.axes.iter().map(|a| a.name.as_str())
+    }
+
+    /// The names of the `nq` configuration coordinates: a revolute or prismatic joint's
+    /// name, `{joint}.cos`, `{joint}.sin` for a continuous joint, `{joint}.x`, `.y`,
+    /// `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and `{joint}.x`, `.y`, `.cos`,
+    /// `.sin` for a planar one (allocates).
+    pub fn configuration_names(&self) -> Vec<String> {
+        let mut out = Vec::with_capacity(self.nq);
+        for j in &self.joints {
+            let parts: &[&str] = match j.kind {
+                JointKind::Floating => &["x", "y", "z", "qx", "qy", "qz", "qw"],
+                JointKind::Planar => &["x", "y", "cos", "sin"],
+                JointKind::Continuous => &["cos", "sin"],
+                JointKind::Revolute | JointKind::Prismatic => &[],
+            };
+            if parts.is_empty() {
+                out.push(j.name.clone());
+            } else {
+                out.extend(parts.iter().map(|p| format!("{}.{p}", j.name)));
+            }
+        }
+        out
+    }
+
+    /// The name of velocity coordinate `k`.
+    ///
+    /// # Panics
+    /// If `k ≥ nv`.
+    pub fn velocity_name(&self, k: usize) -> &str {
+        &self.axes[k].name
+    }
+
+    /// The joint of velocity coordinate `k`.
+    ///
+    /// # Panics
+    /// If `k ≥ nv`.
+    pub fn velocity_joint(&self, k: usize) -> &Joint {
+        &self.joints[self.axes[k].joint]
+    }
+
+    /// The index in [`Model::joints`] of the joint `name` (Pinocchio's `getJointId`,
+    /// minus the universe).
+    pub fn joint_id(&self, name: &str) -> Result<usize> {
         self.joint_index
             .get(name)
             .copied()
-            .ok_or_else(|| Error::UnknownName {
-                kind: "joint",
-                name: name.to_string(),
-            })
+            .ok_or_else(|| self.unknown_joint(name))
+    }
+
+    /// The velocity index (`idx_v`) of joint `name` (its first axis), or of the velocity
+    /// coordinate `name` (`root_joint.wz`).
+    pub fn idx_v(&self, name: &str) -> Result<usize> {
+        self.velocity_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| self.unknown_joint(name))
+    }
+
+    /// The configuration index (`idx_q`) of joint `name` (or of the joint of velocity
+    /// coordinate `name`).
+    pub fn idx_q(&self, name: &str) -> Result<usize> {
+        Ok(self.bodies[self.idx_v(name)?].q_index)
+    }
+
+    /// The velocity index of a joint or velocity coordinate: [`Model::idx_v`].
+    #[deprecated(note = "joint_index returns a velocity index: use idx_v (or idx_q, joint_id)")]
+    pub fn joint_index(&self, name: &str) -> Result<usize> {
+        self.idx_v(name)
+    }
+
+    fn unknown_joint(&self, name: &str) -> Error {
+        Error::UnknownName {
+            kind: "joint",
+            name: name.to_string(),
+        }
     }
 
     /// All frames (one per URDF link), in declaration order of the tree walk.
@@ -156,12 +250,18 @@ impl Model {
 
     /// Placement of frame `id` in its body's frame (identity-free: includes the
     /// internal axis alignment).
+    ///
+    /// # Panics
+    /// If `id` is out of range (`id ≥ frames().len()`).
     pub fn frame_placement(&self, id: usize) -> Isometry3<f64> {
         let f = &self.frames[id];
         iso(&f.rot, &f.pos)
     }
 
     /// Parent body of body `k` (`None` for the base). Body `k` is moved by joint `k`.
+    ///
+    /// # Panics
+    /// If `k` is out of range (`k ≥ nv`).
     pub fn parent(&self, k: usize) -> Option<usize> {
         let p = self.bodies[k].parent;
         (p != NO_PARENT).then_some(p)
@@ -170,6 +270,9 @@ impl Model {
     /// Fixed placement of body `k`'s frame in its parent body's frame (or in the world
     /// for a root body) at `q = 0`: rotation and position. Body frames have their joint
     /// axis along local `z`.
+    ///
+    /// # Panics
+    /// If `k` is out of range (`k ≥ nv`).
     pub fn body_tree_placement(&self, k: usize) -> (Matrix3<f64>, Vector3<f64>) {
         let b = &self.bodies[k];
         (b.tree_rot, b.tree_pos)
@@ -191,6 +294,9 @@ impl Model {
     }
 
     /// The chain of joints from the base to joint `k`, inclusive, root first.
+    ///
+    /// # Panics
+    /// If `k` is out of range (`k ≥ nv`).
     pub fn support(&self, k: usize) -> &[usize] {
         &self.supports()[k]
     }
@@ -216,16 +322,25 @@ impl Model {
     }
 
     /// The number of ancestors of joint `k` (0 for a joint on the base).
+    ///
+    /// # Panics
+    /// If `k` is out of range (`k ≥ nv`).
     pub fn depth(&self, k: usize) -> usize {
         self.depth[k]
     }
 
     /// `true` when joint `a` is joint `b` or one of its ancestors.
+    ///
+    /// # Panics
+    /// If `a` is out of range (`a` or `b` `≥ nv`).
     pub fn is_ancestor(&self, a: usize, b: usize) -> bool {
         a <= b && b <= self.subtree_end[a]
     }
 
     /// Last joint index of the subtree rooted at joint `k` (subtrees are contiguous).
+    ///
+    /// # Panics
+    /// If `k` is out of range (`k ≥ nv`).
     pub fn subtree_end(&self, k: usize) -> usize {
         self.subtree_end[k]
     }
@@ -244,13 +359,13 @@ impl Model {
         self
     }
 
-    /// The armature of each joint in coordinate order (reflected rotor inertia, kg·m² or
+    /// The armature of each velocity coordinate (reflected rotor inertia, kg·m² or
     /// kg; 0 unless set by [`ModelBuilder::armature`] or [`Model::with_armature`]).
     pub fn armature(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
         self.bodies.iter().map(|b| b.armature)
     }
 
-    /// A copy of the model with armature `values` (one per joint, coordinate order; kept
+    /// A copy of the model with armature `values` (one per velocity coordinate; kept
     /// by [`Model::to_builder`]). Each must be finite, in `[0, 1e6]`.
     pub fn with_armature(mut self, values: &[f64]) -> Result<Self> {
         if values.len() != self.dof() {
@@ -261,17 +376,17 @@ impl Model {
             });
         }
         for (k, &x) in values.iter().enumerate() {
-            builder::check_armature(&self.joints[k].name, x)?;
+            builder::check_armature(&self.axes[k].name, x)?;
         }
         for (b, &x) in self.bodies.iter_mut().zip(values) {
             b.armature = x;
         }
         if let Some(src) = self.source.as_deref_mut() {
             src.armature = self
-                .joints
+                .axes
                 .iter()
                 .zip(values)
-                .map(|(j, &x)| (j.name.clone(), x))
+                .map(|(a, &x)| (a.name.clone(), x))
                 .collect();
         }
         Ok(self)
@@ -299,28 +414,44 @@ impl Model {
             .unwrap_or_default()
     }
 
-    /// Velocity limits in coordinate order (`+inf` where the URDF gives none).
-    pub fn velocity_limits(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
-        self.joints.iter().map(|j| j.limits.velocity)
+    /// Velocity limits, one per velocity coordinate (`nv`; `+inf` where the URDF gives
+    /// none, and on the axes of floating and planar joints).
+    pub fn velocity_limits(&self) -> &[f64] {
+        &self.velocity_limits
     }
 
-    /// Effort (force or torque) limits in coordinate order (`+inf` where none is given).
-    pub fn effort_limits(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
-        self.joints.iter().map(|j| j.limits.effort)
+    /// Effort (force or torque) limits, one per velocity coordinate (`nv`; `+inf` where
+    /// none is given — [`Model::missing_effort_limits`] lists those joints, and a
+    /// warning of [`Model::warnings`] names them).
+    pub fn effort_limits(&self) -> &[f64] {
+        &self.effort_limits
     }
 
-    /// Lower position limits in coordinate order (`-inf` for continuous joints).
+    /// The one-axis joints (revolute, continuous, prismatic) that have no effort limit.
+    pub fn missing_effort_limits(&self) -> impl Iterator<Item = &str> + '_ {
+        self.joints
+            .iter()
+            .filter(|j| j.nv == 1 && !j.limits.has_effort())
+            .map(|j| j.name.as_str())
+    }
+
+    /// Lower position limits, one per velocity coordinate (`nv`): the joint angle's or
+    /// displacement's (`-inf` for continuous joints and the axes of floating and planar
+    /// joints, which have no bound).
     pub fn lower_limits(&self) -> &[f64] {
         &self.lower
     }
 
-    /// Upper position limits in coordinate order (`+inf` for continuous joints).
+    /// Upper position limits, one per velocity coordinate (`nv`; `+inf` where unbounded).
     pub fn upper_limits(&self) -> &[f64] {
         &self.upper
     }
 
     /// Mass and centre-of-mass position (body frame) of body `k`, and its rotational
     /// inertia about the centre of mass in the body frame.
+    ///
+    /// # Panics
+    /// If `k` is out of range (`k ≥ nv`).
     pub fn body_inertia(&self, k: usize) -> LinkInertia {
         let b = &self.bodies[k];
         LinkInertia::new(b.mass, b.com, b.inertia)

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::topology::{ModelParts, NO_PARENT};
+use super::topology::{Axis, ModelParts, NO_PARENT};
 use super::{Frame, Model};
 use crate::error::{Error, Result};
 
@@ -11,16 +11,37 @@ impl Model {
     /// The configuration coordinates of joint `k`'s subtree, contiguous in `q` (the
     /// subtree is `k..=subtree_end(k)` in pre-order): `q[model.subtree_q_range(k)]` is
     /// the configuration of [`Model::subtree_model`]`(k)`.
+    ///
+    /// # Panics
+    /// If `k ≥ nv`.
     pub fn subtree_q_range(&self, k: usize) -> std::ops::Range<usize> {
         let e = self.subtree_end[k];
-        let last = &self.joints[e];
-        // A multi-axis joint's coordinates start at its first axis' index.
-        let nq = if last.kind.nv() > 1 {
-            last.kind.nq()
-        } else {
-            1
-        };
-        self.bodies[k].q_index..self.bodies[e].q_index + nq
+        let last = self.velocity_joint(e);
+        self.bodies[k].q_index..last.idx_q + last.nq
+    }
+
+    /// `Ok` when velocity coordinate `k` is the first of its joint's: where a subtree
+    /// (and a macro/mini split) may start.
+    pub(crate) fn check_split(&self, k: usize) -> Result<()> {
+        if k >= self.dof() {
+            return Err(Error::UnknownName {
+                kind: "joint",
+                name: format!("#{k}"),
+            });
+        }
+        let j = self.velocity_joint(k);
+        if j.idx_v != k {
+            return Err(Error::Assumption {
+                name: self.axes[k].name.clone(),
+                reason: format!(
+                    "is an axis of the {} joint '{}', not the start of a subtree: split at '{}' itself (its first axis) or at a joint below it",
+                    j.kind.as_str(),
+                    j.name,
+                    j.name
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// The subtree rooted at joint `k` as a robot of its own, its base held fixed: the
@@ -30,14 +51,9 @@ impl Model {
     /// those bodies keep their names, and the base link is frame 0. Gravity keeps its
     /// world vector.
     pub fn subtree_model(&self, k: usize) -> Result<Model> {
-        if k >= self.dof() {
-            return Err(Error::UnknownName {
-                kind: "joint",
-                name: format!("#{k}"),
-            });
-        }
+        self.check_split(k)?;
         let end = self.subtree_end[k];
-        let base_link = self.joints[k].parent_link.clone();
+        let base_link = self.velocity_joint(k).parent_link.clone();
         let base_frame = &self.frames[self.frame_index[&base_link]];
         // Placement of the old parent body frame in the base link frame: the inverse of
         // the base link's placement in its body.
@@ -71,9 +87,17 @@ impl Model {
                 }
             }
         }
+        let (j0, j1) = (self.axes[k].joint, self.axes[end].joint);
         Ok(Model::assemble(ModelParts {
-            name: format!("{}[{}..]", self.name, self.joints[k].name),
-            joints: self.joints[k..=end].to_vec(),
+            name: format!("{}[{}..]", self.name, self.velocity_joint(k).name),
+            joints: self.joints[j0..=j1].to_vec(),
+            axes: self.axes[k..=end]
+                .iter()
+                .map(|a| Axis {
+                    name: a.name.clone(),
+                    joint: a.joint - j0,
+                })
+                .collect(),
             bodies,
             frames,
             gravity: self.gravity,

@@ -8,12 +8,18 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::JointKind;
 use super::{Frame, Joint, Model};
 use crate::spatial::axis_angle;
 
 /// Marker for "no parent body": the fixed base.
 pub(crate) const NO_PARENT: usize = usize::MAX;
+
+/// A velocity coordinate: its name and its joint (an index in `Model::joints`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Axis {
+    pub name: String,
+    pub joint: usize,
+}
 
 /// Per-body constant data used by the algorithms.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +34,8 @@ pub(crate) struct Body {
     pub tree_pos: Vector3<f64>,
     /// Prismatic (`true`) or revolute.
     pub prismatic: bool,
+    /// A continuous joint: its configuration is `(cos θ, sin θ)` at `q_index`.
+    pub continuous: bool,
     /// Mass.
     pub mass: f64,
     /// Centre of mass in the body frame.
@@ -41,7 +49,7 @@ pub(crate) struct Body {
     pub axis: u8,
     /// For the axes of a multi-axis joint: the joint's kind and this axis' position in
     /// it (the axis bodies are consecutive; only the last carries mass and frames).
-    pub multi: Option<(JointKind, u8)>,
+    pub multi: Option<(super::JointKind, u8)>,
     /// The index of this body's (first) configuration coordinate in `q` (set by
     /// `Model::assemble`).
     pub q_index: usize,
@@ -74,7 +82,10 @@ pub(crate) fn align_z_to(a: &Vector3<f64>) -> Matrix3<f64> {
 /// Everything a model is made of, before the derived tables.
 pub(crate) struct ModelParts {
     pub name: String,
+    /// One per joint (`idx_q`, `idx_v` set by `Model::assemble`).
     pub joints: Vec<Joint>,
+    /// One per velocity coordinate.
+    pub axes: Vec<Axis>,
     pub bodies: Vec<Body>,
     pub frames: Vec<Frame>,
     pub gravity: Vector3<f64>,
@@ -88,7 +99,8 @@ impl Model {
     pub(crate) fn assemble(parts: ModelParts) -> Model {
         let ModelParts {
             name,
-            joints,
+            mut joints,
+            axes,
             bodies,
             frames,
             gravity,
@@ -124,49 +136,57 @@ impl Model {
             .enumerate()
             .map(|(i, f)| (f.name.clone(), i))
             .collect::<HashMap<_, _>>();
-        let mut joint_index = joints
+        let joint_index = joints
             .iter()
             .enumerate()
             .map(|(i, j)| (j.name.clone(), i))
             .collect::<HashMap<_, _>>();
-        // The configuration index of every body: one per joint's first axis.
+        let mut velocity_index = HashMap::with_capacity(n + joints.len());
+        for (k, a) in axes.iter().enumerate() {
+            velocity_index.entry(a.name.clone()).or_insert(k);
+        }
+        // The configuration index of every body (the axes of a multi-axis joint share
+        // their joint's), and each joint's place in q and v.
         let mut bodies = bodies;
         let mut nq = 0;
         for k in 0..n {
-            match bodies[k].multi {
-                Some((kind, 0)) => {
-                    bodies[k].q_index = nq;
-                    nq += kind.nq();
-                    // The joint's own name refers to its first axis.
-                    if let Some(base) = joints[k].name.rsplit_once('.').map(|(b, _)| b) {
-                        joint_index.entry(base.to_string()).or_insert(k);
-                    }
-                }
-                Some(_) => bodies[k].q_index = bodies[k - 1].q_index,
-                None => {
-                    bodies[k].q_index = nq;
-                    nq += 1;
-                }
+            let ji = axes[k].joint;
+            if k == 0 || axes[k - 1].joint != ji {
+                let j = &mut joints[ji];
+                (j.idx_q, j.nq, j.idx_v, j.nv) = (nq, j.kind.nq(), k, j.kind.nv());
+                velocity_index.entry(j.name.clone()).or_insert(k);
+                nq += j.kind.nq();
             }
+            bodies[k].q_index = joints[ji].idx_q;
         }
-        let lower = joints.iter().map(|j| j.limits.lower).collect();
-        let upper = joints.iter().map(|j| j.limits.upper).collect();
+        let lower = axes.iter().map(|a| joints[a.joint].limits.lower).collect();
+        let upper = axes.iter().map(|a| joints[a.joint].limits.upper).collect();
+        let velocity_limits = axes
+            .iter()
+            .map(|a| joints[a.joint].limits.velocity)
+            .collect();
+        let effort_limits = axes.iter().map(|a| joints[a.joint].limits.effort).collect();
         static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
         Model {
             nq,
+            one_axis: bodies.iter().all(|b| b.multi.is_none()),
             name,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             joints,
+            axes,
             bodies,
             frames,
             frame_index,
             joint_index,
+            velocity_index,
             subtree_end,
             supports: std::sync::OnceLock::new(),
             depth,
             branches,
             lower,
             upper,
+            velocity_limits,
+            effort_limits,
             gravity,
             warnings,
             base_mass,

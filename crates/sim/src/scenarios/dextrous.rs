@@ -95,7 +95,7 @@ pub fn run_with_progress(
         });
     }
     let point = model.op_point(frame, [0.0; 3]).map_err(err)?;
-    let s0 = model.joint_index(first_mini_joint).map_err(err)?;
+    let s0 = model.idx_v(first_mini_joint).map_err(err)?;
     let mini: Vec<usize> = (s0..model.dof()).collect();
     let q0 = model.mid_range();
     let (r0, p0) = pose_at(model, &point, &q0)?;
@@ -131,10 +131,12 @@ pub fn run_with_progress(
         })?;
         let final_mean = {
             let q = s.q.last().cloned().unwrap_or_default();
+            // The monitored joints are bounded one-axis joints (`monitor_joints` checks).
             mini.iter()
                 .map(|&k| {
-                    let l = model.joints()[k].limits;
-                    (q[k] - 0.5 * (l.lower + l.upper)).abs() / (0.5 * (l.upper - l.lower))
+                    let l = model.velocity_joint(k).limits;
+                    let x = model.joint_position(&q, k).unwrap_or(f64::NAN);
+                    (x - 0.5 * (l.lower + l.upper)).abs() / (0.5 * (l.upper - l.lower))
                 })
                 .sum::<f64>()
                 / mini.len() as f64

@@ -103,7 +103,7 @@ pub(crate) fn predicted_pushed(
 /// one-axis, as they are locked one by one for the rigid-mini comparison).
 pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimError> {
     let point = model.op_point(&options.frame, [0.0; 3]).map_err(err)?;
-    let s = model.joint_index(&options.first_mini_joint).map_err(err)?;
+    let s = model.idx_v(&options.first_mini_joint).map_err(err)?;
     let q = options.q.clone().unwrap_or_else(|| model.mid_range());
     if q.len() != model.nq() {
         return Err(SimError::Dimension {
@@ -119,14 +119,15 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
     // The macro with the mini locked at q_m: lock every mini joint in a copy.
     let mut rigid = model.to_builder().map_err(err)?;
     for k in s..=model.subtree_end(s) {
-        let j = &model.joints()[k];
+        let j = model.velocity_joint(k);
         if j.kind.nv() > 1 {
             return Err(SimError::Model(opspace::Error::Assumption {
                 name: j.name.clone(),
                 reason: "a mini joint with several axes cannot be locked at one value".into(),
             }));
         }
-        rigid = rigid.lock_joint(&j.name, q[model.q_index(k)]);
+        let x = model.joint_position(&q, k).expect("a one-axis joint");
+        rigid = rigid.lock_joint(&j.name, x);
     }
     let rigid = rigid.build().map_err(err)?;
     let rigid_point = rigid.op_point(&options.frame, [0.0; 3]).map_err(err)?;
@@ -138,9 +139,11 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, &q).map_err(err)?;
     let base_frame = model
-        .frame_id(&model.joints()[s].parent_link)
+        .frame_id(&model.velocity_joint(s).parent_link)
         .map_err(err)?;
-    let base_rot = frame_rotation_position(model, &data, base_frame).0;
+    let base_rot = frame_rotation_position(model, &data, base_frame)
+        .map_err(err)?
+        .0;
     let along = |u: Vector3<f64>| -> Result<AxisMasses, SimError> {
         Ok(AxisMasses {
             measured_kg: measured_effective_mass(model, &point, &q, &u, 1.0, 1e-5)?,

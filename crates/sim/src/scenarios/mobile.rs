@@ -103,7 +103,7 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
             ),
         });
     }
-    let s = model.joint_index(&options.first_mini_joint).map_err(err)?;
+    let s = model.idx_v(&options.first_mini_joint).map_err(err)?;
     let q = options.q.clone().unwrap_or_else(|| model.mid_range());
     let mini_mass = model.subtree_model(s).map_err(err)?.moving_mass();
     let mut arm: Vec<f64> = model.armature().collect();

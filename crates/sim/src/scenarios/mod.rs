@@ -60,54 +60,93 @@ pub struct Series {
     pub diverged_at: Option<f64>,
 }
 
+/// The names of a group of CSV columns: a prefix numbered from 0, or one per column.
+enum Names {
+    Indexed(&'static str),
+    Given(&'static [&'static str]),
+}
+
 impl Series {
-    /// Writes the series as CSV (one column per scalar).
-    pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-        let n = self.q.first().map(|x| x.len()).unwrap_or(0);
-        let mut head = vec!["t".to_string()];
-        for p in ["q", "qd", "tau"] {
-            head.extend((0..n).map(|k| format!("{p}{k}")));
+    /// The CSV's columns at row `i`, in order: one list that both the header and the rows
+    /// are made from. `q` has `nq` columns, `qd` and `tau` have `nv` (their widths are
+    /// those of row 0; a row of other widths is an error, not a shifted line).
+    fn columns(&self, i: usize) -> [(Names, &[f64]); 9] {
+        [
+            (Names::Given(&["t"]), std::slice::from_ref(&self.t[i])),
+            (Names::Indexed("q"), &self.q[i]),
+            (Names::Indexed("qd"), &self.qd[i]),
+            (Names::Indexed("tau"), &self.tau[i]),
+            (Names::Given(&["x", "y", "z"]), &self.ee_position[i]),
+            (
+                Names::Given(&["qw", "qx", "qy", "qz"]),
+                &self.ee_orientation[i],
+            ),
+            (
+                Names::Given(&["vx", "vy", "vz", "wx", "wy", "wz"]),
+                &self.ee_velocity[i],
+            ),
+            (
+                Names::Given(&["task_error"]),
+                std::slice::from_ref(&self.task_error[i]),
+            ),
+            (
+                Names::Given(&["mid_range"]),
+                std::slice::from_ref(&self.mid_range[i]),
+            ),
+        ]
+    }
+
+    /// The CSV header: `t`, `q0…q{nq−1}`, `qd0…qd{nv−1}`, `tau0…tau{nv−1}`, the tool's
+    /// `x, y, z`, `qw, qx, qy, qz`, `vx … wz`, `task_error`, `mid_range` (empty for an
+    /// empty series).
+    pub fn csv_header(&self) -> Vec<String> {
+        if self.t.is_empty() {
+            return Vec::new();
         }
-        head.extend(
-            [
-                "x",
-                "y",
-                "z",
-                "qw",
-                "qx",
-                "qy",
-                "qz",
-                "vx",
-                "vy",
-                "vz",
-                "wx",
-                "wy",
-                "wz",
-                "task_error",
-                "mid_range",
-            ]
-            .map(String::from),
-        );
+        let mut head = Vec::new();
+        for (names, values) in self.columns(0) {
+            match names {
+                Names::Indexed(p) => head.extend((0..values.len()).map(|k| format!("{p}{k}"))),
+                Names::Given(n) => head.extend(n.iter().map(|s| s.to_string())),
+            }
+        }
+        head
+    }
+
+    /// Writes the series as CSV (one column per scalar, [`Series::csv_header`]); errors
+    /// (`InvalidData`) if a row's width differs from the header's.
+    pub fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
+        let head = self.csv_header();
+        let widths: Vec<usize> = if self.t.is_empty() {
+            Vec::new()
+        } else {
+            self.columns(0).iter().map(|(_, v)| v.len()).collect()
+        };
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
         writeln!(f, "{}", head.join(","))?;
+        let mut line = String::new();
         for i in 0..self.t.len() {
-            let mut row = vec![self.t[i]];
-            row.extend(&self.q[i]);
-            row.extend(&self.qd[i]);
-            row.extend(&self.tau[i]);
-            row.extend(self.ee_position[i]);
-            row.extend(self.ee_orientation[i]);
-            row.extend(self.ee_velocity[i]);
-            row.push(self.task_error[i]);
-            row.push(self.mid_range[i]);
-            writeln!(
-                f,
-                "{}",
-                row.iter()
-                    .map(|x| format!("{x:.9e}"))
-                    .collect::<Vec<_>>()
-                    .join(",")
-            )?;
+            line.clear();
+            for (g, (_, values)) in self.columns(i).iter().enumerate() {
+                if values.len() != widths[g] {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidData,
+                        format!(
+                            "row {i} has {} values in a group of {} columns",
+                            values.len(),
+                            widths[g]
+                        ),
+                    ));
+                }
+                for x in values.iter() {
+                    if !line.is_empty() {
+                        line.push(',');
+                    }
+                    use std::fmt::Write as _;
+                    let _ = write!(line, "{x:.9e}");
+                }
+            }
+            writeln!(f, "{line}")?;
         }
         Ok(())
     }
@@ -283,5 +322,5 @@ pub(crate) fn pose_at(
 ) -> Result<(Matrix3<f64>, Vector3<f64>), SimError> {
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, q).map_err(err)?;
-    Ok(op_point_position(model, &data, point))
+    op_point_position(model, &data, point).map_err(err)
 }

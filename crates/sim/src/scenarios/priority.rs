@@ -88,8 +88,8 @@ pub fn run_with_progress(
     let q0: Vec<f64> = model.mid_range().iter().map(|x| x + 0.1).collect();
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, &q0).map_err(err)?;
-    let (rt, pt) = op_point_position(model, &data, &tool);
-    let (rl, pl) = op_point_position(model, &data, &link);
+    let (rt, pt) = op_point_position(model, &data, &tool).map_err(err)?;
+    let (rl, pl) = op_point_position(model, &data, &link).map_err(err)?;
     let targets = [
         Target::at_rest(pt, rt),
         Target::at_rest(
@@ -129,7 +129,7 @@ pub fn run_with_progress(
             secondary_error_end_m: 0.0,
             diverged_at_s: None,
         };
-        let mini_start = model.joint_index("mini_joint1").unwrap_or(0);
+        let mini_start = model.idx_v("mini_joint1").unwrap_or(0);
         for i in 0..steps {
             if i % 100 == 0 {
                 progress((index as f64 + i as f64 / steps as f64) / 2.0);
@@ -140,8 +140,8 @@ pub fn run_with_progress(
                 .map_err(err)?
                 .clone();
             forward_kinematics(model, &mut data, &q).map_err(err)?;
-            let (r, p) = op_point_position(model, &data, &tool);
-            let (_, p2) = op_point_position(model, &data, &link);
+            let (r, p) = op_point_position(model, &data, &tool).map_err(err)?;
+            let (_, p2) = op_point_position(model, &data, &link).map_err(err)?;
             let e_pos = (targets[0].position - p).norm();
             let e_rot = rotation_log(&(targets[0].rotation * r.transpose())).norm();
             sum.max_tool_position_error_m = sum.max_tool_position_error_m.max(e_pos);
@@ -159,9 +159,9 @@ pub fn run_with_progress(
             }
             let mid = (mini_start..n)
                 .map(|k| {
-                    let l = &model.joints()[k].limits;
-                    if l.is_bounded() {
-                        (q[k] - 0.5 * (l.lower + l.upper)).abs() / (0.5 * (l.upper - l.lower))
+                    let l = &model.velocity_joint(k).limits;
+                    if let (true, Some(x)) = (l.is_bounded(), model.joint_position(&q, k)) {
+                        (x - 0.5 * (l.lower + l.upper)).abs() / (0.5 * (l.upper - l.lower))
                     } else {
                         0.0
                     }

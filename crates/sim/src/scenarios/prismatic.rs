@@ -93,13 +93,18 @@ pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimErro
         let model = b.build().map_err(err)?;
         let point = model.op_point(&options.frame, [0.0; 3]).map_err(err)?;
         let q = model.mid_range();
-        let s = model.joint_index(&options.first_mini_joint).map_err(err)?;
+        let s = model.idx_v(&options.first_mini_joint).map_err(err)?;
         let mini = model.subtree_model(s).map_err(err)?;
         let mini_point = mini.op_point(&options.frame, [0.0; 3]).map_err(err)?;
         let along = |u: Vector3<f64>| -> Result<AxisMasses, SimError> {
             Ok(AxisMasses {
                 measured_kg: measured_effective_mass(&model, &point, &q, &u, 1.0, 1e-4)?,
-                mini_alone_kg: predicted_pushed(&mini, &mini_point, &q[s..], &u)?,
+                mini_alone_kg: predicted_pushed(
+                    &mini,
+                    &mini_point,
+                    &q[model.subtree_q_range(s)],
+                    &u,
+                )?,
             })
         };
         factors.push(FactorSummary {
