@@ -7,23 +7,31 @@ analysis of O. Khatib's *Reduced Effective Inertia in Macro-/Mini-Manipulator Sy
 (9, 9)
 
 Arrays in are any float array-likes (converted once to contiguous float64); arrays out
-are new float64 NumPy arrays (copies). ``q``, ``v``, ``a``, ``tau`` follow
-``model.joint_names`` (one coordinate per one-axis joint, a continuous joint's angle
-included); with floating or planar joints ``q`` has ``model.nq`` entries and ``v``,
-``a``, ``tau`` have ``model.nv`` (Pinocchio's layouts).
+are new float64 NumPy arrays (copies). ``q`` has ``model.nq`` entries
+(``model.configuration_names``) and ``v``, ``a``, ``tau`` have ``model.nv``
+(``model.velocity_names``), in Pinocchio's layouts: a continuous joint is
+``(cos θ, sin θ)`` in ``q`` and one velocity, a floating joint 7 and 6, a planar one 4
+and 3. ``model.joints`` tells where each joint's coordinates are (``idx_q``, ``nq``,
+``idx_v``, ``nv``), as Pinocchio's ``model.joints`` does; configurations, velocities and
+torques pass between the two unchanged.
 """
 
 from . import types
 from ._native import (
+    ArgumentTypeError,
     AssumptionError,
     Controller,
     DimensionError,
     Error,
+    Joint,
     MacroMini,
     MacroMiniResult,
     Model,
+    ModelWarning,
     OperationalSpaceResult,
+    OptionError,
     PriorityController,
+    ResultKeyError,
     SingularError,
     Testbed,
     UnknownNameError,
@@ -38,15 +46,20 @@ from ._native import (
 )
 
 __all__ = [
+    "ArgumentTypeError",
     "AssumptionError",
     "Controller",
     "DimensionError",
     "Error",
+    "Joint",
     "MacroMini",
     "MacroMiniResult",
     "Model",
+    "ModelWarning",
     "OperationalSpaceResult",
+    "OptionError",
     "PriorityController",
+    "ResultKeyError",
     "SingularError",
     "Testbed",
     "UnknownNameError",

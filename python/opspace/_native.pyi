@@ -11,12 +11,15 @@ from opspace.types import (
     Diagnostics,
     InertiaPolicy,
     LinkInertia,
+    MacroMiniBatch,
     Mimic,
+    OnSingular,
     OperationalSpace,
     Projector,
     Reference,
     Regularization,
     Scenario,
+    StackedMacroMini,
     Theorem1Statistics,
 )
 
@@ -34,13 +37,18 @@ __all__ = [
     "scenario_priority",
     "scenario_mobile",
     "stacked_macro_mini",
+    "ArgumentTypeError",
     "AssumptionError",
     "DimensionError",
     "Error",
+    "Joint",
     "MacroMini",
     "MacroMiniResult",
     "Model",
+    "ModelWarning",
     "OperationalSpaceResult",
+    "OptionError",
+    "ResultKeyError",
     "SingularError",
     "UnknownNameError",
     "UrdfError",
@@ -58,12 +66,50 @@ class UrdfError(Error):
     """A URDF or model description problem; the message names the element."""
 class SingularError(Error):
     """A singular mass matrix or operational-space task."""
+class ModelWarning(UserWarning):
+    """A problem found while loading a model that did not prevent it (Model.warnings lists them)."""
 class DimensionError(Error, ValueError):
     """A wrong shape or length, or a NaN/inf input."""
 class UnknownNameError(Error, LookupError):
     """A frame, joint or link name that the model does not have."""
+class OptionError(Error, ValueError):
+    """An option or argument value outside its allowed set or range (a bad gain, regularization, policy name or recipe)."""
+class ResultKeyError(Error, KeyError):
+    """A key that a result mapping does not have."""
+class ArgumentTypeError(Error, TypeError):
+    """An argument of the wrong type (a number where a name is expected, ...)."""
 class AssumptionError(Error, ValueError):
     """The model or task does not meet an analysis's assumptions (the macro/mini analysis: n_M >= 1, n_m = m, a serial macro/mini chain carrying the point)."""
+
+@final
+class Joint:
+    """A moving joint of a model: its name, kind, its coordinates' place in `q` and `v`,
+    and its limits.
+    """
+    @property
+    def name(self) -> str: ...
+    @property
+    def kind(self) -> Literal["revolute", "continuous", "prismatic", "floating", "planar"]: ...
+    @property
+    def idx_q(self) -> int: ...
+    @property
+    def nq(self) -> int: ...
+    @property
+    def idx_v(self) -> int: ...
+    @property
+    def nv(self) -> int: ...
+    @property
+    def lower(self) -> float: ...
+    @property
+    def upper(self) -> float: ...
+    @property
+    def velocity_limit(self) -> float | None: ...
+    @property
+    def effort_limit(self) -> float | None: ...
+    @property
+    def parent_link(self) -> str: ...
+    @property
+    def child_link(self) -> str: ...
 
 @final
 class Model:
@@ -113,8 +159,20 @@ class Model:
     def name(self) -> str:
         """Robot name."""
     @property
+    def joints(self) -> list[Joint]:
+        """"""
+    @property
     def joint_names(self) -> list[str]:
-        """Joint names in coordinate order."""
+        """"""
+    @property
+    def velocity_names(self) -> list[str]:
+        """"""
+    @property
+    def configuration_names(self) -> list[str]:
+        """"""
+    @property
+    def missing_effort_limits(self) -> list[str]:
+        """"""
     @property
     def frame_names(self) -> list[str]:
         """Frame (link) names."""
@@ -217,7 +275,17 @@ class Model:
     def __copy__(self) -> Model: ...
     def __deepcopy__(self, memo: Any) -> Model: ...
     def joint_index(self, name: str) -> int:
-        """Index of a joint in the coordinate vector."""
+        """"""
+    def idx_v(self, name: str) -> int:
+        """"""
+    def idx_q(self, name: str) -> int:
+        """"""
+    def joint_id(self, name: str) -> int:
+        """"""
+    def configuration_from_positions(self, positions: _ArrayLike) -> _F64:
+        """"""
+    def joint_positions(self, q: _ArrayLike) -> _F64:
+        """"""
     def frame_pose(self, q: _ArrayLike, frame: str) -> _F64:
         """(4, 4) homogeneous pose of `frame` in the base frame at `q`."""
     def jacobian(
@@ -335,8 +403,9 @@ class Model:
         offset: _ArrayLike | None = None,
         regularization: Regularization | None = None,
         out: _F64 | None = None,
+        on_singular: OnSingular = "raise",
     ) -> _F64:
-        """Λ of `Model.task_inertia` for each row of `qs` → (N, m, m)."""
+        """"""
     def operational_space_batch(
         self,
         qs: _ArrayLike,
@@ -465,7 +534,13 @@ class MacroMini:
     True
     """
     def __new__(
-        cls, model: Model, frame: str, split: str, position_only: bool = False, offset: _ArrayLike | None = None
+        cls,
+        model: Model,
+        frame: str,
+        split: str,
+        position_only: bool = False,
+        offset: _ArrayLike | None = None,
+        regularization: Regularization | None = None,
     ) -> MacroMini: ...
     @property
     def n_macro(self) -> int:
@@ -476,8 +551,8 @@ class MacroMini:
     def analyze(self, q: _ArrayLike) -> MacroMiniResult:
         """Every quantity of §3 at `q`."""
     def analyze_batch(
-        self, qs: _ArrayLike, directions: _ArrayLike | None = None, on_singular: str = "raise"
-    ) -> dict[str, Any]:
+        self, qs: _ArrayLike, directions: _ArrayLike | None = None, on_singular: OnSingular = "raise"
+    ) -> MacroMiniBatch:
         """The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
         released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
         `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
@@ -674,7 +749,7 @@ def scenario_mobile(
     """
 def stacked_macro_mini(
     model: Model, q: _ArrayLike, frames: Sequence[str], split: str, position_only: bool = False
-) -> dict[str, Any]:
+) -> StackedMacroMini:
     """The macro/mini analysis of several operational points at once (the tasks stacked:
     `m = Σ mᵢ`, each a pose, or a position with `position_only`) under one split whose
     mini carries every frame: a dict with `lambda_o`, `lambda_m` (mini base axes),

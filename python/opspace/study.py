@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from ._cli import report
-from ._native import Error, MacroMini, Model
+from ._native import OptionError, Error, MacroMini, Model
 
 __all__ = ["run", "run_spec", "summarize", "designs_from_grid", "apply_design", "main"]
 
@@ -65,7 +65,7 @@ def designs_from_grid(grid: Mapping[str, Sequence[Any]]) -> list[Params]:
     names = list(grid)
     for n in names:
         if len(grid[n]) == 0:
-            raise ValueError(f"grid: parameter '{n}' has no values")
+            raise OptionError(f"grid: parameter '{n}' has no values")
     return [dict(zip(names, values)) for values in itertools.product(*(grid[n] for n in names))]
 
 
@@ -79,24 +79,24 @@ def apply_design(model: Model, params: Mapping[str, Any]) -> Model:
         if kind == "mass_scale":
             f = float(value)
             if not (np.isfinite(f) and f > 0):
-                raise ValueError(f"design parameter '{name}': a mass scale must be finite and positive, got {value}")
+                raise OptionError(f"design parameter '{name}': a mass scale must be finite and positive, got {value}")
             links = [l for l in model.link_inertias if l.startswith(target)]
             if not links:
-                raise ValueError(f"design parameter '{name}': no link with mass starts with '{target}'")
+                raise OptionError(f"design parameter '{name}': no link with mass starts with '{target}'")
             for link in links:
                 li = model.link_inertias[link]
                 model = model.with_link_inertia(link, li["mass"] * f, li["com"], li["inertia"] * f)
         elif kind == "armature":
-            idx = [i for i, j in enumerate(model.joint_names) if j.startswith(target)]
+            idx = [i for i, j in enumerate(model.velocity_names) if j.startswith(target)]
             if not idx:
-                raise ValueError(f"design parameter '{name}': no joint starts with '{target}'")
+                raise OptionError(f"design parameter '{name}': no joint starts with '{target}'")
             arm = np.array(model.armature)
             arm[idx] = float(value)
             model = model.with_armature(arm)
         elif kind == "payload":
             model = model.with_payload(target, float(value), name=f"payload_{len(model.payloads)}")
         else:
-            raise ValueError(
+            raise OptionError(
                 f"unknown design parameter '{name}' (mass_scale:PREFIX, armature:PREFIX, payload:FRAME, split; "
                 "or pass build=)"
             )
@@ -109,7 +109,7 @@ def _directions(directions: Mapping[str, Sequence[float]] | None) -> tuple[list[
     names = list(directions)
     u = np.array([np.asarray(directions[n], dtype=float) for n in names])
     if u.shape != (len(names), 3):
-        raise ValueError("directions: each must be a 3-vector")
+        raise OptionError("directions: each must be a 3-vector")
     return names, u
 
 
@@ -200,19 +200,19 @@ def run(
     import pyarrow as pa
 
     if designs is not None and grid is not None:
-        raise ValueError("give grid or designs, not both")
+        raise OptionError("give grid or designs, not both")
     design_list: list[Params] = (
         [dict(d) for d in designs] if designs is not None else designs_from_grid(grid) if grid else [{}]
     )
     if not design_list:
-        raise ValueError("no designs")
+        raise OptionError("no designs")
     if configurations is None and not (isinstance(samples, int) and samples > 0):
-        raise ValueError(f"samples must be a positive integer, got {samples}")
+        raise OptionError(f"samples must be a positive integer, got {samples}")
     if output not in ("arrow", "pandas", "polars"):
-        raise ValueError(f"output must be 'arrow', 'pandas' or 'polars', got '{output}'")
+        raise OptionError(f"output must be 'arrow', 'pandas' or 'polars', got '{output}'")
     for name, value in (("workers", workers), ("chunk", chunk)):
         if value is not None and not (isinstance(value, int) and value >= 1):
-            raise ValueError(f"{name} must be a positive integer, got {value}")
+            raise OptionError(f"{name} must be a positive integer, got {value}")
     names, dirs = _directions(directions)
     n_designs = len(design_list)
     workers = workers or os.cpu_count() or 1
@@ -262,7 +262,7 @@ def run(
             if started:
                 ray.shutdown()
     else:
-        raise ValueError(f"executor must be 'inprocess', 'process' or 'ray', got '{executor}'")
+        raise OptionError(f"executor must be 'inprocess', 'process' or 'ray', got '{executor}'")
     columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     design_idx = columns["design"]
     table_cols: dict[str, Any] = {"design": design_idx}
@@ -380,10 +380,10 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
              "grid", "directions", "floating_base", "locked_joints"}
     unknown = sorted(set(spec) - known)
     if unknown:
-        raise ValueError(f"{spec_file}: unknown key(s) {unknown} (known: {sorted(known)})")
+        raise OptionError(f"{spec_file}: unknown key(s) {unknown} (known: {sorted(known)})")
     for key in ("robot", "frame", "split"):
         if key not in spec:
-            raise ValueError(f"{spec_file}: '{key}' is missing")
+            raise OptionError(f"{spec_file}: '{key}' is missing")
     robot = (spec_file.parent / spec["robot"]).resolve()
     model = Model.from_urdf(str(robot), floating_base=bool(spec.get("floating_base", False)),
                             locked_joints=spec.get("locked_joints"))

@@ -29,6 +29,9 @@ InertiaPolicy = Literal["warn", "refuse"]
 #: inertia to the directions whose Λ⁻¹ eigenvalue is below rel_tol·max. ``None`` (the
 #: default where it is accepted) raises SingularError instead.
 Regularization = tuple[Literal["damped", "truncated"], float]
+#: What a batch does with a singular row: raise a SingularError naming it, or fill the
+#: row with NaN (and mark it, where the result has a ``singular`` column).
+OnSingular = Literal["raise", "nan"]
 
 
 class LinkInertia(TypedDict):
@@ -85,6 +88,38 @@ class Theorem1Statistics(TypedDict):
     min_margin: Optional[float]  # smallest ratio − lower bound (≥ 0)
     max_eq5_residual: Optional[float]
     ratio_stats: list[RatioStatistics]
+
+
+class MacroMiniBatch(TypedDict, total=False):
+    """``MacroMini.analyze_batch``: one row per configuration (``effective_masses`` only
+    with ``directions``)."""
+
+    ratios: F64  # (N, m) λᵢ(Λ_O) / λᵢ(Λ_m), Theorem 1
+    lower_bounds: F64  # (N, m) Theorem 1's lower bounds of the ratios
+    eig_o: F64  # (N, m) eigenvalues of Λ_O, largest first
+    eig_m: F64  # (N, m) eigenvalues of Λ_m (world axes), largest first
+    eq5_residual: F64  # (N,) relative residual of Eq. 5
+    lambda_bar_c_norm: F64  # (N,) ‖Λ̄_C‖
+    singular: npt.NDArray[np.bool_]  # (N,) True where the row was singular (on_singular="nan")
+    effective_masses: F64  # (N, D, 4) whole moving, whole pushed, mini moving, mini pushed (kg)
+
+
+class StackedMacroMini(TypedDict):
+    """``stacked_macro_mini``: the macro/mini analysis of several stacked tasks
+    (m = Σ mᵢ)."""
+
+    lambda_o: F64  # (m, m) Λ_O of the whole system
+    lambda_m: F64  # (m, m) Λ_m of the mini alone, in its base's axes
+    lambda_m_world: F64  # (m, m) Λ_m in world axes
+    omega: F64  # (m, m) the rotation Ω of the mini's base, block-diagonal
+    lambda_bar_c: F64  # (m, m) Λ̄_C = Λ_O − Λ_m (world), Eq. 6–7
+    eig_o: F64  # (m,) eigenvalues of Λ_O, largest first
+    eig_m: F64  # (m,)
+    ratios: F64  # (m,) Theorem 1
+    lower_bounds: F64  # (m,)
+    lambda_bar_c_norm: float
+    eq5_residual: float
+    a22_residual: float
 
 
 class Scenario(TypedDict):

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ._cli import report
-from ._native import MacroMini, Model
+from ._native import OptionError, MacroMini, Model
 
 __all__ = ["recording", "log_robot", "log_macro_mini", "log_run", "ellipsoid"]
 
@@ -174,7 +174,7 @@ def log_macro_mini(
     import rerun as rr
 
     if scale is not None and not (np.isfinite(scale) and scale > 0):
-        raise ValueError(f"scale must be finite and positive, got {scale}")
+        raise OptionError(f"scale must be finite and positive, got {scale}")
     r = MacroMini(model, frame=frame, split=split).analyze(q)
     lo, lm = np.asarray(r.lambda_o)[:3, :3], np.asarray(r.lambda_m_world)[:3, :3]
     if scale is None:
@@ -213,7 +213,7 @@ def log_run(
 
     t, qs, ee = np.asarray(run["t"]), np.asarray(run["q"]), np.asarray(run["ee_position"])
     if not (len(t) == len(qs) == len(ee)) or every < 1:
-        raise ValueError("a run needs t, q and ee_position of the same length, and every ≥ 1")
+        raise OptionError("a run needs t, q and ee_position of the same length, and every ≥ 1")
     steps = 0
     for i in range(0, len(t), every):
         rec.set_time("time", duration=float(t[i]))
@@ -234,7 +234,7 @@ def read_run(csv: str | os.PathLike[str], nq: int) -> dict[str, np.ndarray]:
     col = {n: i for i, n in enumerate(head)}
     missing = [n for n in ["t", "x", "y", "z"] + [f"q{k}" for k in range(nq)] if n not in col]
     if missing:
-        raise ValueError(f"{csv}: not a run of this robot (no column {missing[0]})")
+        raise OptionError(f"{csv}: not a run of this robot (no column {missing[0]})")
     return {
         "t": data[:, col["t"]],
         "q": data[:, [col[f"q{k}"] for k in range(nq)]],

@@ -35,7 +35,7 @@ def test_same_numbers_as_the_rust_side() -> None:
     """The fixture the Rust tests compare with (tests/fixtures/pinocchio) is met here too."""
     fx = json.loads((ROOT / "tests/fixtures/pinocchio/ur5.json").read_text())
     m = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
-    perm = [m.joint_index(n) for n in fx["joint_names"]]
+    perm = [m.idx_v(n) for n in fx["joint_names"]]
     for s in fx["samples"][:5]:
         q = np.zeros(m.dof)
         q[perm] = s["q"]
@@ -173,7 +173,7 @@ def test_bad_inputs_raise_the_documented_exceptions() -> None:
 def test_floating_base_keeps_the_root_inertia() -> None:
     fixed = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")
     m = opspace.Model.from_urdf(ROBOTS / "ur5.urdf", floating_base=True)
-    assert m.dof == fixed.dof + 6 and m.nq == fixed.nq + 7 and m.joint_names[0] == "root_joint.vx"
+    assert m.dof == fixed.dof + 6 and m.nq == fixed.nq + 7 and m.velocity_names[0] == "root_joint.vx" and m.joint_names[0] == "root_joint"
     A = m.mass_matrix(m.neutral())
     assert np.allclose(np.diag(A)[:3], A[0, 0]) and A[0, 0] > 0
 

@@ -16,7 +16,7 @@ def nine() -> opspace.Model:
 def test_controller_tracks_in_the_testbed() -> None:
     m = nine()
     ctl = opspace.Controller(m, "tool", gains=(15.0, 15.0), damping=1e-3)
-    mini = list(range(m.joint_index("mini_joint1"), m.dof))
+    mini = list(range(m.idx_v("mini_joint1"), m.dof))
     ctl.add_dextrous(mini, 100.0)
     ctl.add_damping(10.0)
     ctl.monitor_joints(mini)

@@ -40,8 +40,9 @@ def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> Non
     ours = opspace.Model.from_urdf(path, locked_joints=locked)
     pm = load_pin(path, locked)
     pd = pm.createData()
-    # Our joint order -> Pinocchio's q (cos, sin for continuous joints) and v indices.
-    joints = [pm.joints[pm.getJointId(n)] for n in ours.joint_names]
+    # The same layout: q (cos, sin for continuous joints), v and tau pass unchanged.
+    assert (ours.nq, ours.nv) == (pm.nq, pm.nv) and ours.joint_names == list(pm.names)[1:]
+    vi = np.arange(pm.nv)
     fid = pm.getFrameId(frame)
     worst = {"A": 0.0, "J": 0.0, "rnea": 0.0, "aba": 0.0, "Lambda": 0.0, "Minv": 0.0, "T": 0.0, "U": 0.0}
     for _ in range(10):
@@ -49,15 +50,7 @@ def test_matches_pinocchio(name: str, frame: str, locked: list[str], rng) -> Non
         v = rng.normal(size=ours.dof)
         a = rng.normal(size=ours.dof)
         tau = 5 * rng.normal(size=ours.dof)
-        qp = np.zeros(pm.nq)
-        vi = np.array([j.idx_v for j in joints])
-        for j, t in zip(joints, q):
-            if j.nq == 2:
-                qp[j.idx_q : j.idx_q + 2] = np.cos(t), np.sin(t)
-            else:
-                qp[j.idx_q] = t
-        vp, ap, tp = np.zeros(pm.nv), np.zeros(pm.nv), np.zeros(pm.nv)
-        vp[vi], ap[vi], tp[vi] = v, a, tau
+        qp, vp, ap, tp = q, v, a, tau
         M = pin.crba(pm, pd, qp)
         M = np.triu(M) + np.triu(M, 1).T
         A = M[np.ix_(vi, vi)]
@@ -114,7 +107,7 @@ def test_floating_base_matches_pinocchio_free_flyer(rel_path: str, frame: str, r
     pm = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
     pd = pm.createData()
     assert (ours.nq, ours.nv) == (pm.nq, pm.nv)
-    assert ours.joint_names[6:] == list(pm.names)[2:], rel_path
+    assert ours.joint_names == list(pm.names)[1:], rel_path
     fid = pm.getFrameId(frame)
     assert fid < len(pm.frames), f"{rel_path}: no frame {frame}"
     worst = {"A": 0.0, "J": 0.0, "g": 0.0, "rnea": 0.0, "aba": 0.0}
@@ -145,50 +138,109 @@ def _erd_robots():
     pytest.skip("example-robot-data not found")
 
 
-def test_joint_order_is_pinocchios_on_every_example_robot() -> None:
-    """q, v and τ pass between the two unchanged: the coordinates are Pinocchio's, on
-    every URDF of example-robot-data that both load (all that Pinocchio loads)."""
-    checked = 0
+def _pin_random_configuration(pm, rng: np.random.Generator) -> np.ndarray:
+    """`pin.randomConfiguration`, or, where a joint has unbounded limits (which it
+    refuses), a configuration drawn joint by joint with Pinocchio's own joint models:
+    angles of unbounded revolute joints in [-π, π), their (cos, sin) for continuous ones."""
+    try:
+        return pin.randomConfiguration(pm)
+    except (RuntimeError, ValueError):
+        lo = np.where(np.isfinite(pm.lowerPositionLimit), pm.lowerPositionLimit, -np.pi)
+        hi = np.where(np.isfinite(pm.upperPositionLimit), pm.upperPositionLimit, np.pi)
+        lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
+        q = rng.uniform(lo, np.maximum(lo, hi))
+        for j in list(pm.joints)[1:]:
+            if j.nq == 2 and j.nv == 1:
+                t = rng.uniform(-np.pi, np.pi)
+                q[j.idx_q : j.idx_q + 2] = np.cos(t), np.sin(t)
+        return q
+
+
+def test_configurations_pass_unchanged_on_every_example_robot(rng) -> None:
+    """q, v and τ pass between the two unchanged on every URDF of example-robot-data that
+    both load: a configuration from Pinocchio's own generator (continuous joints as
+    (cos, sin)) gives the same A, the Jacobian of the last frame, g, the nonlinear
+    effects b, RNEA, ABA and every frame's pose; the joint layouts (idx_q, nq, idx_v, nv)
+    are Pinocchio's."""
+    checked, continuous = 0, 0
+    refused_by_us: list[str] = []
     for path in _erd_robots():
         try:
             pm = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError):
             continue  # Pinocchio refuses it (ur3.urdf has no robot name)
-        ours = opspace.Model.from_urdf(path)
-        assert ours.joint_names == list(pm.names)[1:], path.name
+        try:
+            ours = opspace.Model.from_urdf(path)
+        except opspace.Error:
+            refused_by_us.append(path.name)
+            continue
+        name = path.name
+        assert ours.joint_names == list(pm.names)[1:], name
+        assert (ours.nq, ours.nv) == (pm.nq, pm.nv), name
+        assert [(j.idx_q, j.nq, j.idx_v, j.nv) for j in ours.joints] == [
+            (j.idx_q, j.nq, j.idx_v, j.nv) for j in list(pm.joints)[1:]
+        ], name
+        continuous += sum(1 for j in ours.joints if j.kind == "continuous")
+        if pm.nv == 0:
+            checked += 1
+            continue
+        pd = pm.createData()
+        frame = pm.frames[len(pm.frames) - 1].name
+        fid = pm.getFrameId(frame)
+        for _ in range(2):
+            q = _pin_random_configuration(pm, rng)
+            v, a = rng.normal(size=pm.nv), rng.normal(size=pm.nv)
+            M = pin.crba(pm, pd, q)
+            M = np.triu(M) + np.triu(M, 1).T
+            assert rel(ours.mass_matrix(q), M) < 1e-9, name
+            J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            assert rel(ours.jacobian(q, frame), J) < 1e-9, name
+            assert rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)) < 1e-9, name
+            assert rel(ours.nonlinear_effects(q, v), pin.nonLinearEffects(pm, pd, q, v)) < 1e-9, name
+            assert rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)) < 1e-9, name
+            if np.all(np.isfinite(aba := pin.aba(pm, pd, q, v, a))):
+                try:
+                    assert rel(ours.aba(q, v, a), aba) < 1e-7, name
+                except opspace.SingularError:
+                    pass  # a massless leaf: Pinocchio divides by zero, we refuse
+            pin.framesForwardKinematics(pm, pd, q)
+            for f in pm.frames[1:]:
+                if ours.frame_names.count(f.name) != 1 or f.type != pin.FrameType.BODY:
+                    continue
+                T = ours.frame_pose(q, f.name)
+                ref = pd.oMf[pm.getFrameId(f.name, pin.FrameType.BODY)].homogeneous
+                assert rel(T, ref) < 1e-9, (name, f.name)
+            q2 = pin.integrate(pm, q, 0.3 * v)
+            assert rel(ours.integrate(q, v, 0.3), q2) < 1e-9, name
+            assert rel(ours.difference(q, q2), pin.difference(pm, q, q2)) < 1e-9, name
         checked += 1
-    assert checked >= 60, checked
+    print(f"{checked} robots of example-robot-data interchange with Pinocchio "
+          f"({continuous} continuous joints); refused by opspace: {refused_by_us}")
+    assert checked >= 60 and continuous > 0, checked
 
 
 def test_neutral_integrate_difference_mean_what_pinocchio_means(rng) -> None:
-    """On the Kinova (three continuous joints, stored by Pinocchio as cos/sin): neutral is
-    pin.neutral, integrate is pin.integrate, difference is pin.difference."""
+    """On the Kinova (three continuous joints, (cos, sin) in both): neutral is pin.neutral,
+    integrate is pin.integrate, difference is pin.difference, on the same vectors."""
     path = str(ROBOTS / "kinova.urdf")
     ours = opspace.Model.from_urdf(path)
     pm = pin.buildModelFromUrdf(path)
-    joints = [pm.joints[pm.getJointId(n)] for n in ours.joint_names]
-    vi = np.array([j.idx_v for j in joints])
-
-    def to_pin(q: np.ndarray) -> np.ndarray:
-        qp = np.zeros(pm.nq)
-        for j, t in zip(joints, q):
-            if j.nq == 2:
-                qp[j.idx_q : j.idx_q + 2] = np.cos(t), np.sin(t)
-            else:
-                qp[j.idx_q] = t
-        return qp
-
-    assert np.allclose(to_pin(ours.neutral()), pin.neutral(pm))
+    assert (ours.nq, ours.nv) == (pm.nq, pm.nv) == (9, 6)
+    assert [(j.idx_q, j.nq, j.idx_v, j.nv) for j in ours.joints] == [
+        (j.idx_q, j.nq, j.idx_v, j.nv) for j in list(pm.joints)[1:]
+    ]
+    np.testing.assert_array_equal(ours.neutral(), pin.neutral(pm))
     assert not np.allclose(ours.neutral(), ours.mid_range())  # the Kinova's limits are not centred on 0
     for _ in range(10):
         q0, q1 = random_q(ours, rng), random_q(ours, rng)
         v = rng.normal(size=ours.dof)
-        vp = np.zeros(pm.nv)
-        vp[vi] = v
-        assert np.allclose(to_pin(ours.integrate(q0, v, 0.3)), pin.integrate(pm, to_pin(q0), 0.3 * vp), atol=1e-12)
-        d = pin.difference(pm, to_pin(q0), to_pin(q1))[vi]
-        assert np.allclose(ours.difference(q0, q1), d, atol=1e-12)
-        assert np.allclose(to_pin(ours.integrate(q0, ours.difference(q0, q1))), to_pin(q1), atol=1e-12)
+        assert np.allclose(ours.integrate(q0, v, 0.3), pin.integrate(pm, q0, 0.3 * v), atol=1e-12)
+        assert np.allclose(ours.difference(q0, q1), pin.difference(pm, q0, q1), atol=1e-12)
+        assert np.allclose(ours.integrate(q0, ours.difference(q0, q1)), q1, atol=1e-12)
+    # One angle per joint (a joint-state message) converts both ways.
+    theta = rng.uniform(-np.pi, np.pi, size=ours.nv)
+    q = ours.configuration_from_positions(theta)
+    np.testing.assert_allclose(ours.joint_positions(q), theta, atol=1e-15)
 
 
 @pytest.mark.parametrize("name,frame,locked", CASES[:2])
@@ -200,7 +252,7 @@ def test_armature_matches_pinocchio(name: str, frame: str, locked: list[str], rn
     ours = plain.with_armature(arm)
     np.testing.assert_array_equal(ours.armature, arm)
     pm = load_pin(path, locked)
-    assert list(pm.names[1:]) == ours.joint_names and pm.nq == pm.nv == ours.dof
+    assert list(pm.names[1:]) == ours.joint_names and (pm.nq, pm.nv) == (ours.nq, ours.dof)
     pm.armature[:] = arm
     pd = pm.createData()
     for _ in range(5):

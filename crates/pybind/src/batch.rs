@@ -385,8 +385,10 @@ impl PyModel {
         })
     }
 
-    /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m).
-    #[pyo3(signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None))]
+    /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
+    /// "raise" (default) names the first singular row in a SingularError; "nan" fills a
+    /// singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
+    #[pyo3(signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None, on_singular="raise"))]
     #[allow(clippy::too_many_arguments)]
     fn task_inertia_batch<'py>(
         &self,
@@ -397,8 +399,18 @@ impl PyModel {
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
+        on_singular: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
+            let nan_rows = match on_singular {
+                "raise" => false,
+                "nan" => true,
+                other => {
+                    return Err(crate::errors::option_err(format!(
+                        "on_singular must be 'raise' or 'nan', got '{other}'"
+                    )))
+                }
+            };
             let model = &*self.model;
             let qs = mat2(qs, "qs", model.nq())?;
             let p = point(model, frame, offset)?;
@@ -409,8 +421,13 @@ impl PyModel {
             let res = output(py, out, &[qs.nrows(), m, m])?;
             let init = || (Data::new(model), proto.clone());
             for_rows(py, &res, qs.nrows(), 64, init, |(data, os), r, dst| {
-                os.compute_lambda(model, data, row(&qs, r))?;
-                put(dst, 0, &os.lambda());
+                match os.compute_lambda(model, data, row(&qs, r)) {
+                    Ok(()) => {
+                        put(dst, 0, &os.lambda());
+                    }
+                    Err(opspace::Error::Singular { .. }) if nan_rows => dst.fill(f64::NAN),
+                    Err(e) => return Err(e),
+                }
                 Ok(())
             })?;
             Ok(res.0)

@@ -7,7 +7,6 @@ use numpy::PyArray1;
 use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Regularization, Target};
 use opspace::nalgebra::{Vector3, Vector6};
 use opspace::Data;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -88,7 +87,7 @@ impl PyController {
                 let ctl = self
                     .ctl
                     .as_mut()
-                    .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+                    .ok_or_else(|| crate::errors::option_err("controller in an invalid state"))?;
                 let r = match kind.as_str() {
                     "set_gains" => ctl.set_gains(Gains::critically_damped(x[0], x[1])),
                     "set_objective_gain" => ctl.set_objective_gain(joints[0], x[0]),
@@ -113,7 +112,7 @@ impl PyController {
                 }
             }
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(crate::errors::option_err(format!(
                     "unknown controller step '{other}'"
                 )))
             }
@@ -175,7 +174,7 @@ impl PyController {
         let c = self
             .ctl
             .take()
-            .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+            .ok_or_else(|| crate::errors::option_err("controller in an invalid state"))?;
         match f(c) {
             Ok(c) => {
                 self.ctl = Some(c);
@@ -205,13 +204,13 @@ impl PyController {
         crate::errors::guard(|| {
             let p = point(&model.model, frame, offset)?;
             if !(gains.0.is_finite() && gains.1.is_finite() && gains.0 >= 0.0 && gains.1 >= 0.0) {
-                return Err(PyValueError::new_err(format!(
+                return Err(crate::errors::option_err(format!(
                 "gains must be finite and non-negative natural frequencies (rad/s), got {gains:?}"
             )));
             }
             if let Some(d) = damping {
                 if !(d.is_finite() && d > 0.0) {
-                    return Err(PyValueError::new_err(format!(
+                    return Err(crate::errors::option_err(format!(
                         "damping must be finite and positive, got {d}"
                     )));
                 }
@@ -220,7 +219,7 @@ impl PyController {
                 "consistent" => Projector::DynamicallyConsistent,
                 "pseudoinverse" => Projector::Pseudoinverse,
                 other => {
-                    return Err(PyValueError::new_err(format!(
+                    return Err(crate::errors::option_err(format!(
                         "projector must be 'consistent' or 'pseudoinverse', got '{other}'"
                     )))
                 }
@@ -370,7 +369,7 @@ impl PyController {
             let ctl = self
                 .ctl
                 .as_mut()
-                .ok_or_else(|| PyValueError::new_err("controller in an invalid state"))?;
+                .ok_or_else(|| crate::errors::option_err("controller in an invalid state"))?;
             let tau = ctl
                 .step_with(
                     &self.handle.model,

@@ -8,7 +8,6 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArray
 use opspace::control::Regularization;
 use opspace::nalgebra::{Dim, Matrix, Matrix3, RawStorage};
 use opspace::{Model, OpPoint, ReferenceFrame};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -126,7 +125,7 @@ pub fn reference(name: &str) -> PyResult<ReferenceFrame> {
         "world_aligned" | "local_world_aligned" => Ok(ReferenceFrame::LocalWorldAligned),
         "local" => Ok(ReferenceFrame::Local),
         "world" => Ok(ReferenceFrame::World),
-        other => Err(PyValueError::new_err(format!(
+        other => Err(crate::errors::option_err(format!(
             "reference must be 'world_aligned', 'local' or 'world', got '{other}'"
         ))),
     }
@@ -170,6 +169,15 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
     })
 }
 
+/// A `Λ` regularization as Python writes it (`regularization`'s inverse, for pickles).
+pub fn regularization_to_py<'py>(py: Python<'py>, r: &Regularization) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match *r {
+        Regularization::Damped { delta } => ("damped", delta).into_pyobject(py)?.into_any(),
+        Regularization::Truncated { rel_tol } => ("truncated", rel_tol).into_pyobject(py)?.into_any(),
+        Regularization::None { .. } => py.None().into_bound(py),
+    })
+}
+
 /// A `Λ` regularization from Python: `None`, `("damped", delta)` or
 /// `("truncated", rel_tol)`.
 pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> {
@@ -177,7 +185,7 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
         return Ok(Regularization::default());
     };
     let bad = || {
-        PyValueError::new_err(format!(
+        crate::errors::option_err(format!(
             "regularization must be None, ('damped', delta) or ('truncated', rel_tol), got {x}"
         ))
     };
@@ -188,6 +196,6 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
         _ => return Err(bad()),
     };
     r.check()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        .map_err(|e| crate::errors::option_err(e.to_string()))?;
     Ok(r)
 }

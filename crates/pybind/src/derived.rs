@@ -7,7 +7,6 @@ use std::sync::Arc;
 
 use opspace::nalgebra::{Matrix3, Vector3};
 use opspace::{LinkInertia, Model};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -91,7 +90,7 @@ impl Edit {
                 let g: Vec<f64> = t.get_item(1)?.extract()?;
                 let g: [f64; 3] = g
                     .try_into()
-                    .map_err(|_| PyValueError::new_err("gravity edit needs 3 numbers"))?;
+                    .map_err(|_| crate::errors::option_err("gravity edit needs 3 numbers"))?;
                 Ok(Edit::Gravity(g))
             }
             "link_inertia" => {
@@ -108,7 +107,7 @@ impl Edit {
             "detach" => Ok(Edit::Detach(t.get_item(1)?.extract()?)),
             "subtree" => Ok(Edit::Subtree(t.get_item(1)?.extract()?)),
             "armature" => Ok(Edit::Armature(t.get_item(1)?.extract()?)),
-            other => Err(PyValueError::new_err(format!(
+            other => Err(crate::errors::option_err(format!(
                 "unknown model edit '{other}' in a pickle"
             ))),
         }
@@ -128,7 +127,7 @@ fn inertia_tuple(li: &LinkInertia) -> InertiaTuple {
 
 fn inertia_from_tuple((mass, com, i): InertiaTuple) -> PyResult<LinkInertia> {
     if com.len() != 3 || i.len() != 9 {
-        return Err(PyValueError::new_err(
+        return Err(crate::errors::option_err(
             "an inertia in a pickle needs (mass, com[3], inertia[9])",
         ));
     }

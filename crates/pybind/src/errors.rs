@@ -21,6 +21,12 @@ pyo3::create_exception!(
 );
 pyo3::create_exception!(
     opspace,
+    ModelWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A problem found while loading a model that did not prevent it (Model.warnings lists them)."
+);
+pyo3::create_exception!(
+    opspace,
     SingularError,
     Error,
     "A singular mass matrix or operational-space task."
@@ -31,6 +37,9 @@ pyo3::create_exception!(
 static DIMENSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static UNKNOWN_NAME_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 static ASSUMPTION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static OPTION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static KEY_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+static TYPE_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
 
 fn derived(
     py: Python<'_>,
@@ -53,6 +62,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", py.get_type::<Error>())?;
     m.add("UrdfError", py.get_type::<UrdfError>())?;
     m.add("SingularError", py.get_type::<SingularError>())?;
+    m.add("ModelWarning", py.get_type::<ModelWarning>())?;
     let dim = derived(
         py,
         "DimensionError",
@@ -72,19 +82,44 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
          analysis: n_M >= 1, n_m = m, a serial macro/mini chain carrying the point).",
         py.get_type::<PyValueError>(),
     )?;
+    let option = derived(
+        py,
+        "OptionError",
+        "An option or argument value outside its allowed set or range (a bad gain, \
+         regularization, policy name or recipe).",
+        py.get_type::<PyValueError>(),
+    )?;
+    let key = derived(
+        py,
+        "ResultKeyError",
+        "A key that a result mapping does not have.",
+        py.get_type::<pyo3::exceptions::PyKeyError>(),
+    )?;
+    let typ = derived(
+        py,
+        "ArgumentTypeError",
+        "An argument of the wrong type (a number where a name is expected, ...).",
+        py.get_type::<pyo3::exceptions::PyTypeError>(),
+    )?;
     m.add("DimensionError", dim.bind(py))?;
     m.add("UnknownNameError", unk.bind(py))?;
     m.add("AssumptionError", assumption.bind(py))?;
+    m.add("OptionError", option.bind(py))?;
+    m.add("ResultKeyError", key.bind(py))?;
+    m.add("ArgumentTypeError", typ.bind(py))?;
     let _ = DIMENSION_ERROR.set(py, dim);
     let _ = UNKNOWN_NAME_ERROR.set(py, unk);
     let _ = ASSUMPTION_ERROR.set(py, assumption);
+    let _ = OPTION_ERROR.set(py, option);
+    let _ = KEY_ERROR.set(py, key);
+    let _ = TYPE_ERROR.set(py, typ);
     Ok(())
 }
 
 fn raise(py: Python<'_>, cell: &PyOnceLock<Py<PyType>>, msg: String) -> PyErr {
     match cell.get(py) {
         Some(t) => PyErr::from_type(t.bind(py).clone(), msg),
-        None => PyValueError::new_err(msg),
+        None => Error::new_err(msg),
     }
 }
 
@@ -126,9 +161,24 @@ pub fn sim_err(e: SimError) -> PyErr {
     match e {
         SimError::Model(e) => map_err(e),
         SimError::Dimension { .. } => dim_err(e.to_string()),
-        SimError::Option { .. } => PyValueError::new_err(e.to_string()),
+        SimError::Option { .. } => option_err(e.to_string()),
         _ => Error::new_err(e.to_string()),
     }
+}
+
+/// `OptionError(msg)` (an `opspace.Error` and a `ValueError`).
+pub fn option_err(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| raise(py, &OPTION_ERROR, msg.into()))
+}
+
+/// `ResultKeyError(key)` (an `opspace.Error` and a `KeyError`).
+pub fn key_err(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| raise(py, &KEY_ERROR, msg.into()))
+}
+
+/// `ArgumentTypeError(msg)` (an `opspace.Error` and a `TypeError`).
+pub fn type_err(msg: impl Into<String>) -> PyErr {
+    Python::attach(|py| raise(py, &TYPE_ERROR, msg.into()))
 }
 
 /// `DimensionError(msg)`.
@@ -160,4 +210,14 @@ pub fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 #[pyfunction]
 pub fn _internal_panic_for_tests() -> PyResult<()> {
     guard(|| panic!("a deliberate panic"))
+}
+
+/// Issues each of `model`'s load warnings as a Python `opspace.ModelWarning`.
+pub fn warn_model(py: Python<'_>, model: &opspace::Model) -> PyResult<()> {
+    let cat = py.get_type::<ModelWarning>();
+    for w in model.warnings() {
+        let msg = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &cat, &msg, 2)?;
+    }
+    Ok(())
 }

@@ -5,6 +5,7 @@ use opspace::control::{MacroMini, MacroMiniAnalysis, Split, StackedMacroMini};
 use opspace::nalgebra::Vector3;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::Data;
+use opspace::control::Regularization;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -26,7 +27,7 @@ pub struct PyMacroMini {
     data: Data,
     inner: MacroMini,
     /// The constructor's arguments (the pickle).
-    args: (String, String, bool, Option<Vec<f64>>),
+    args: (String, String, bool, Option<Vec<f64>>, Regularization),
 }
 
 /// The result of `MacroMini.analyze` (eigenvalues sorted largest first).
@@ -107,7 +108,7 @@ pub fn _macro_mini_result(state: &Bound<'_, PyDict>) -> PyResult<PyMacroMiniResu
     let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
         state
             .get_item(k)?
-            .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(k.to_string()))
+            .ok_or_else(|| crate::errors::key_err(k.to_string()))
     };
     Ok(PyMacroMiniResult {
         lambda_o: get("lambda_o")?.extract()?,
@@ -150,30 +151,36 @@ fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
 
 #[pymethods]
 impl PyMacroMini {
-    /// `split`: the name of the first mini joint; `frame`: the operational point's link.
+    /// `split`: the name of the first mini joint; `frame`: the operational point's link;
+    /// `regularization`: of both Λ_O and Λ_m, as `Model.task_inertia`'s (None,
+    /// `("damped", δ)` or `("truncated", rel_tol)`; default None: a singular Λ is a
+    /// `SingularError` that says which of the two it is).
     #[new]
-    #[pyo3(signature = (model, frame, split, position_only=false, offset=None))]
+    #[pyo3(signature = (model, frame, split, position_only=false, offset=None, regularization=None))]
     fn new(
         model: &PyModel,
         frame: &str,
         split: &str,
         position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
+        regularization: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let p = point(&model.model, frame, offset)?;
+            let reg = crate::convert::regularization(regularization)?;
             let inner = MacroMini::new(
                 &model.model,
                 task(p, position_only),
                 Split::Joint(split.to_string()),
             )
-            .map_err(map_err)?;
+            .map_err(map_err)?
+            .with_regularization(reg);
             let offset = offset.map(|o| vec1(o, "offset", 3)).transpose()?;
             Ok(Self {
                 model: model.share(),
                 data: Data::new(&model.model),
                 inner,
-                args: (frame.to_string(), split.to_string(), position_only, offset),
+                args: (frame.to_string(), split.to_string(), position_only, offset, reg),
             })
         })
     }
@@ -183,13 +190,14 @@ impl PyMacroMini {
         &self,
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
-        let (frame, split, position_only, offset) = &self.args;
+        let (frame, split, position_only, offset, reg) = &self.args;
         let args = (
             Py::new(py, self.model.share())?,
             frame.as_str(),
             split.as_str(),
             *position_only,
             offset.clone(),
+            crate::convert::regularization_to_py(py, reg)?,
         )
             .into_pyobject(py)?;
         Ok((py.get_type::<PyMacroMini>().into_any(), args))
@@ -239,7 +247,7 @@ impl PyMacroMini {
                 "raise" => false,
                 "nan" => true,
                 other => {
-                    return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    return Err(crate::errors::option_err(format!(
                         "on_singular must be 'raise' or 'nan', got '{other}'"
                     )))
                 }

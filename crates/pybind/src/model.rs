@@ -10,7 +10,6 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use numpy::PyArray1;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::{Base, Data, InertiaPolicy, MimicPolicy, Model, ModelBuilder};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -90,7 +89,7 @@ impl PyModel {
             "lock" => MimicPolicy::Lock,
             "refuse" => MimicPolicy::Refuse,
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(crate::errors::option_err(format!(
                     "mimic must be 'independent', 'lock' or 'refuse', got '{other}'"
                 )))
             }
@@ -99,7 +98,7 @@ impl PyModel {
             "warn" => InertiaPolicy::Warn,
             "refuse" => InertiaPolicy::Refuse,
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(crate::errors::option_err(format!(
                     "inertia must be 'warn' or 'refuse', got '{other}'"
                 )))
             }
@@ -192,7 +191,9 @@ impl PyModel {
                     message: e.to_string(),
                 })
             })?;
-            Self::from_text(py, text, locked_joints, mimic, floating_base, inertia)
+            let m = Self::from_text(py, text, locked_joints, mimic, floating_base, inertia)?;
+            crate::errors::warn_model(py, &m.model)?;
+            Ok(m)
         })
     }
 
@@ -208,14 +209,16 @@ impl PyModel {
         inertia: &str,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            Self::from_text(
+            let m = Self::from_text(
                 py,
                 text.to_string(),
                 locked_joints,
                 mimic,
                 floating_base,
                 inertia,
-            )
+            )?;
+            crate::errors::warn_model(py, &m.model)?;
+            Ok(m)
         })
     }
 
@@ -317,7 +320,8 @@ impl PyModel {
             .collect()
     }
 
-    /// Problems found while loading that did not prevent it.
+    /// Problems found while loading that did not prevent it (each also issued as an
+    /// `opspace.ModelWarning` by `from_urdf` and `from_urdf_string`).
     #[getter]
     fn warnings(&self) -> Vec<String> {
         self.model.warnings().to_vec()

@@ -5,7 +5,6 @@
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use opspace::nalgebra::{DMatrix, Dim, Matrix, RawStorage};
-use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -108,7 +107,7 @@ impl PyOpSet {
     fn index(key: &str) -> PyResult<usize> {
         KEYS.iter()
             .position(|k| *k == key)
-            .ok_or_else(|| PyKeyError::new_err(key.to_string()))
+            .ok_or_else(|| crate::errors::key_err(key.to_string()))
     }
 
     fn array<'py>(&self, py: Python<'py>, key: usize) -> Bound<'py, PyAny> {
@@ -275,7 +274,7 @@ pub fn _operational_space_result(n: usize, m: usize, buf: Vec<f64>) -> PyResult<
     // through.
     let total = checked_total(n, m);
     if total != Some(buf.len()) {
-        return Err(PyValueError::new_err(format!(
+        return Err(crate::errors::option_err(format!(
             "an OperationalSpaceResult of n = {n}, m = {m} does not have {} numbers",
             buf.len()
         )));

@@ -94,7 +94,7 @@ fn lambda_route(route: &str) -> PyResult<LambdaRoute> {
         "auto" => Ok(LambdaRoute::Auto),
         "sparse" => Ok(LambdaRoute::SparseFactor),
         "propagators" => Ok(LambdaRoute::Propagators),
-        _ => Err(pyo3::exceptions::PyValueError::new_err(format!(
+        _ => Err(crate::errors::option_err(format!(
             "route must be 'auto', 'sparse' or 'propagators', got '{route}'"
         ))),
     }
@@ -112,7 +112,7 @@ impl Frames {
             return Ok(Frames::One(s));
         }
         let v: Vec<String> = x.extract().map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err("frame must be a name or a sequence of names")
+            crate::errors::type_err("frame must be a name or a sequence of names")
         })?;
         if v.is_empty() {
             return Err(crate::errors::dim_err(

@@ -5,7 +5,6 @@ use numpy::PyArray1;
 use opspace::control::{Gains, NullSpaceObjective, PriorityController, Regularization, Target};
 use opspace::nalgebra::{Vector3, Vector6};
 use opspace::Data;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -53,7 +52,7 @@ fn per_level<T: Clone + for<'a, 'py> FromPyObject<'a, 'py>>(
     }
     let v: Vec<T> = x
         .extract()
-        .map_err(|_| PyValueError::new_err(format!("{name} must be one value or one per level")))?;
+        .map_err(|_| crate::errors::option_err(format!("{name} must be one value or one per level")))?;
     if v.len() != count {
         return Err(dim_err(format!(
             "argument '{name}' has {} entries for {count} levels",
@@ -108,7 +107,7 @@ impl PyPriorityController {
                 NullSpaceObjective::posture(model, reference, *gain).map_err(map_err)?
             }
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(crate::errors::option_err(format!(
                     "unknown objective '{other}'"
                 )))
             }
@@ -166,7 +165,7 @@ impl PyPriorityController {
             let (kind, value) = match r {
                 Regularization::Damped { delta } => ("damped", delta),
                 Regularization::Truncated { rel_tol } => ("truncated", rel_tol),
-                Regularization::None { .. } => return Err(PyValueError::new_err(
+                Regularization::None { .. } => return Err(crate::errors::option_err(
                     "lower levels need a regularization: ('damped', δ) or ('truncated', rel_tol)",
                 )),
             };

@@ -10,7 +10,6 @@ use opspace::sim::scenarios::{
     dextrous, dynamic_consistency, effective_mass, mobile, priority, prismatic,
 };
 use opspace::sim::Outcome;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde::Serialize;
@@ -30,7 +29,7 @@ fn rows_dyn<'py>(py: Python<'py>, x: &[Vec<f64>]) -> PyResult<Bound<'py, PyArray
     let cols = x.first().map(|r| r.len()).unwrap_or(0);
     let flat: Vec<f64> = x.iter().flatten().copied().collect();
     Ok(Array2::from_shape_vec((x.len(), cols), flat)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?
+        .map_err(|e| crate::errors::option_err(e.to_string()))?
         .into_pyarray(py))
 }
 

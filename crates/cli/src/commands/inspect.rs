@@ -40,23 +40,27 @@ fn as_json(model: &Model) -> Value {
         .joints()
         .iter()
         .enumerate()
-        .map(|(k, j)| {
+        .map(|(i, j)| {
+            let k = j.idx_v;
+            let arm = &armature[k..k + j.nv];
             json!({
-                "index": k, "name": j.name, "type": j.kind.as_str(),
+                "index": i, "name": j.name, "type": j.kind.as_str(),
+                "idx_q": j.idx_q, "nq": j.nq, "idx_v": j.idx_v, "nv": j.nv,
+                "velocity_names": model.velocity_names().skip(k).take(j.nv).collect::<Vec<_>>(),
                 "parent_link": j.parent_link, "child_link": j.child_link,
-                "parent_joint": model.parent(k).map(|p| model.velocity_name(p).to_string()),
+                "parent_joint": model.parent(k).map(|p| model.velocity_joint(p).name.clone()),
                 "axis": [j.axis.x, j.axis.y, j.axis.z],
                 "lower": finite(j.limits.lower), "upper": finite(j.limits.upper),
                 "velocity": finite(j.limits.velocity), "effort": finite(j.limits.effort),
                 "mimic": j.mimic.as_ref().map(|m| m.joint.clone()),
-                "armature": armature[k],
+                "armature": if j.nv == 1 { json!(arm[0]) } else { json!(arm) },
             })
         })
         .collect();
     let frames: Vec<Value> = model
         .frames()
         .iter()
-        .map(|f| json!({"name": f.name, "joint": f.body.map(|b| model.velocity_name(b).to_string())}))
+        .map(|f| json!({"name": f.name, "joint": f.body.map(|b| model.velocity_joint(b).name.clone())}))
         .collect();
     json!({
         "name": model.name(), "root": model.root_link(), "dof": model.dof(),
@@ -88,17 +92,27 @@ pub fn run(args: Args) -> CliResult {
         model.moving_mass(),
         model.base_mass()
     ))?;
-    out.line("joints (coordinate order):")?;
+    out.line("joints (tree order; q and v are the indices in q and v):")?;
     let armature: Vec<f64> = model.armature().collect();
-    for (k, j) in model.joints().iter().enumerate() {
+    for j in model.joints() {
+        let k = j.idx_v;
         // Indented by depth, up to 32 levels (a 50,000-link chain stays readable and small).
         let depth = model.depth(k).min(32);
+        let coords = |i: usize, n: usize| {
+            if n == 1 {
+                format!("{i}")
+            } else {
+                format!("{i}..{}", i + n)
+            }
+        };
+        let arm = &armature[k..k + j.nv];
         out.line(format!(
-            "  {k:3} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}{}",
+            "  q {:>7} v {:>7} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}{}",
+            coords(j.idx_q, j.nq), coords(j.idx_v, j.nv),
             "  ".repeat(depth), j.name, j.kind.as_str(), j.parent_link, j.child_link,
             j.axis.x, j.axis.y, j.axis.z, fmt_limit(j.limits.lower), fmt_limit(j.limits.upper),
             fmt_limit(j.limits.velocity), fmt_limit(j.limits.effort),
-            if armature[k] > 0.0 { format!("  armature {}", armature[k]) } else { String::new() },
+            if arm.iter().any(|&a| a > 0.0) { format!("  armature {arm:?}") } else { String::new() },
             j.mimic.as_ref().map(|m| format!("  (mimics {})", m.joint)).unwrap_or_default()
         ))?;
     }
@@ -110,7 +124,7 @@ pub fn run(args: Args) -> CliResult {
     for f in model.frames() {
         let on = f
             .body
-            .map(|b| format!("moves with '{}'", model.velocity_name(b)))
+            .map(|b| format!("moves with '{}'", model.velocity_joint(b).name))
             .unwrap_or_else(|| "on the base".into());
         out.line(format!("  {} ({on})", f.name))?;
     }

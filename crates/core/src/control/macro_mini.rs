@@ -18,8 +18,9 @@
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
 use super::dense::{cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen};
+
 use super::quantities::OpSpace;
-use super::task::Task;
+use super::task::{Regularization, Task};
 use crate::cholesky::solve_matrix_in_place;
 use crate::data::Data;
 use crate::error::{Error, Result};
@@ -232,6 +233,17 @@ impl Scratch {
     }
 }
 
+/// A singular-task error said of `what` (the whole system's `Λ_O` or the mini's
+/// `Λ_m`); other errors unchanged.
+fn which(what: &str, e: Error) -> Error {
+    match e {
+        Error::Singular { what: w } => Error::Singular {
+            what: format!("{what}: {w}"),
+        },
+        other => other,
+    }
+}
+
 impl MacroMini {
     /// Sets up the analysis of `model` for `task` — [`Task::pose`] (`m = 6`) or
     /// [`Task::position`] (`m = 3`) at a point carried by the mini — split at `split`.
@@ -324,6 +336,21 @@ impl MacroMini {
         })
     }
 
+    /// The regularization of both `Λ_O` (the whole system's) and `Λ_m` (the mini's
+    /// alone), as [`OpSpace::with_regularization`] (default: none, a singular task is an
+    /// error naming which of the two is singular).
+    pub fn with_regularization(mut self, r: Regularization) -> Self {
+        self.whole = self.whole.with_regularization(r);
+        self.mini_os = self.mini_os.with_regularization(r);
+        self
+    }
+
+    /// Changes the regularization of both `Λ_O` and `Λ_m` in place (no allocation).
+    pub fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        self.whole.set_regularization(r)?;
+        self.mini_os.set_regularization(r)
+    }
+
     /// `n_M`.
     pub fn n_macro(&self) -> usize {
         self.n_macro
@@ -370,13 +397,13 @@ impl MacroMini {
         let (m, s, nm) = (self.dim(), self.split, self.n_mini());
         let r = &mut self.result;
         // The whole system: Λ_O (and A, its factor, J_O).
-        self.whole.compute_lambda(model, data, q)?;
+        self.whole
+            .compute_lambda(model, data, q)
+            .map_err(|e| which("the whole system's Λ_O", e))?;
         // The mini alone at q_m.
-        self.mini_os.compute_lambda(
-            &self.mini,
-            &mut self.mini_data,
-            &q[model.subtree_q_range(s)],
-        )?;
+        self.mini_os
+            .compute_lambda(&self.mini, &mut self.mini_data, &q[model.subtree_q_range(s)])
+            .map_err(|e| which("the mini's Λ_m (the mini alone, its base fixed)", e))?;
         let lam_o = self.whole.lambda6();
         let lam_m = self.mini_os.lambda6();
         for i in 0..m {
@@ -446,7 +473,7 @@ impl MacroMini {
         sc.schur.gemm(-1.0, &a.view((0, s), (nmac, nm)), &sc.x, 1.0);
         if !cholesky_dyn(&sc.schur, &mut sc.schur_l) {
             return Err(Error::Singular {
-                what: "the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ is not positive definite".into(),
+                what: "Ā_C (for Λ̄_C, Eq. 7): the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ of the macro is not positive definite".into(),
             });
         }
         cholesky_inverse_dyn(&sc.schur_l, &mut sc.schur_inv);
