@@ -58,6 +58,7 @@ __all__ = [
     "_model_from_recipe",
     "_operational_space_result",
     "_priority_controller",
+    "_testbed_from_state",
 ]
 
 class Error(Exception):
@@ -87,29 +88,41 @@ class Joint:
     and its limits.
     """
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """Joint name."""
     @property
-    def kind(self) -> Literal["revolute", "continuous", "prismatic", "floating", "planar"]: ...
+    def kind(self) -> Literal["revolute", "continuous", "prismatic", "floating", "planar"]:
+        """"revolute", "continuous", "prismatic", "floating" or "planar"."""
     @property
-    def idx_q(self) -> int: ...
+    def idx_q(self) -> int:
+        """Index of the joint's first configuration coordinate in `q`."""
     @property
-    def nq(self) -> int: ...
+    def nq(self) -> int:
+        """Number of configuration coordinates (1; 2 continuous; 4 planar; 7 floating)."""
     @property
-    def idx_v(self) -> int: ...
+    def idx_v(self) -> int:
+        """Index of the joint's first velocity coordinate in `v`."""
     @property
-    def nv(self) -> int: ...
+    def nv(self) -> int:
+        """Number of velocity coordinates (1; 3 planar; 6 floating)."""
     @property
-    def lower(self) -> float: ...
+    def lower(self) -> float:
+        """Lower position limit (-inf where unbounded)."""
     @property
-    def upper(self) -> float: ...
+    def upper(self) -> float:
+        """Upper position limit (+inf where unbounded)."""
     @property
-    def velocity_limit(self) -> float | None: ...
+    def velocity_limit(self) -> float | None:
+        """Velocity limit, or None where the URDF gives none."""
     @property
-    def effort_limit(self) -> float | None: ...
+    def effort_limit(self) -> float | None:
+        """Effort limit, or None where the URDF gives none."""
     @property
-    def parent_link(self) -> str: ...
+    def parent_link(self) -> str:
+        """Parent link."""
     @property
-    def child_link(self) -> str: ...
+    def child_link(self) -> str:
+        """Child link."""
 
 @final
 class Model:
@@ -147,7 +160,7 @@ class Model:
     @property
     def nq(self) -> int:
         """Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
-        per planar joint, 1 per other joint).
+        per planar joint, 2 per continuous joint, 1 per revolute or prismatic joint).
         """
     @property
     def nv(self) -> int:
@@ -160,34 +173,50 @@ class Model:
         """Robot name."""
     @property
     def joints(self) -> list[Joint]:
-        """"""
+        """The moving joints in tree order (Pinocchio's `model.joints[1:]`, `names[1:]`):
+        each with its name, kind, place in `q` and `v` (`idx_q`, `nq`, `idx_v`, `nv`) and
+        limits.
+        """
     @property
     def joint_names(self) -> list[str]:
-        """"""
+        """Joint names in tree order (one per joint; a floating joint is one name)."""
     @property
     def velocity_names(self) -> list[str]:
-        """"""
+        """The names of the `nv` velocity coordinates, the order of `v`, `a`, `tau` and of
+        the columns of `A` and `J`: a one-axis joint's name, `{joint}.vx` … `{joint}.wz`
+        for a floating joint's axes (`.vx`, `.vy`, `.wz` for a planar one's).
+        """
     @property
     def configuration_names(self) -> list[str]:
-        """"""
+        """The names of the `nq` configuration coordinates, the order of `q`: a revolute or
+        prismatic joint's name, `{joint}.cos` and `{joint}.sin` for a continuous joint,
+        `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and
+        `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one.
+        """
     @property
     def missing_effort_limits(self) -> list[str]:
-        """"""
+        """The one-axis joints without an effort limit."""
     @property
     def frame_names(self) -> list[str]:
         """Frame (link) names."""
     @property
     def lower_limits(self) -> _F64:
-        """Lower position limits (-inf for continuous joints)."""
+        """Lower position limits, one per velocity coordinate (nv; -inf for continuous
+        joints and the axes of floating and planar joints).
+        """
     @property
     def upper_limits(self) -> _F64:
-        """Upper position limits (+inf for continuous joints)."""
+        """Upper position limits, one per velocity coordinate (nv; +inf where unbounded)."""
     @property
     def velocity_limits(self) -> _F64:
-        """Velocity limits (rad/s or m/s; +inf where the URDF gives none)."""
+        """Velocity limits, one per velocity coordinate (nv; rad/s or m/s; +inf where the
+        URDF gives none).
+        """
     @property
     def effort_limits(self) -> _F64:
-        """Effort limits (N·m or N; +inf where the URDF gives none)."""
+        """Effort limits, one per velocity coordinate (nv; N·m or N; +inf where the URDF
+        gives none: `missing_effort_limits` names those joints).
+        """
     @property
     def gravity_vector(self) -> _F64:
         """Gravity acceleration in the world frame (m/s²)."""
@@ -254,7 +283,9 @@ class Model:
         """
     @property
     def warnings(self) -> list[str]:
-        """Problems found while loading that did not prevent it."""
+        """Problems found while loading that did not prevent it (each also issued as an
+        `opspace.ModelWarning` by `from_urdf` and `from_urdf_string`).
+        """
     def neutral(self) -> _F64:
         """The zero configuration whatever the limits (Pinocchio's `neutral`)."""
     def mid_range(self) -> _F64:
@@ -275,17 +306,27 @@ class Model:
     def __copy__(self) -> Model: ...
     def __deepcopy__(self, memo: Any) -> Model: ...
     def joint_index(self, name: str) -> int:
-        """"""
+        """Deprecated: the velocity index of a joint, `idx_v(name)`."""
     def idx_v(self, name: str) -> int:
-        """"""
+        """The index in `v` (`idx_v`) of joint `name`'s first velocity coordinate, or of
+        the velocity coordinate `name` (`"root_joint.wz"`).
+        """
     def idx_q(self, name: str) -> int:
-        """"""
+        """The index in `q` (`idx_q`) of joint `name`'s first configuration coordinate."""
     def joint_id(self, name: str) -> int:
-        """"""
+        """The index of joint `name` in `joints` (Pinocchio's `getJointId` minus one)."""
     def configuration_from_positions(self, positions: _ArrayLike) -> _F64:
-        """"""
+        """The configuration whose one-axis joints are at `positions` (nv entries: one angle
+        or displacement per velocity coordinate; 0 on the axes of floating and planar
+        joints, which are left at their neutral), continuous joints written as
+        `(cos θ, sin θ)` — what a one-angle-per-joint vector (a joint-state message)
+        becomes.
+        """
     def joint_positions(self, q: _ArrayLike) -> _F64:
-        """"""
+        """The angle or displacement of each one-axis velocity coordinate at `q` (nv; a
+        continuous joint's `atan2(sin, cos)`; NaN on the axes of floating and planar
+        joints, which have none): the inverse of `configuration_from_positions`.
+        """
     def frame_pose(self, q: _ArrayLike, frame: str) -> _F64:
         """(4, 4) homogeneous pose of `frame` in the base frame at `q`."""
     def jacobian(
@@ -405,7 +446,10 @@ class Model:
         out: _F64 | None = None,
         on_singular: OnSingular = "raise",
     ) -> _F64:
-        """"""
+        """Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
+        "raise" (default) names the first singular row in a SingularError; "nan" fills a
+        singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
+        """
     def operational_space_batch(
         self,
         qs: _ArrayLike,
@@ -610,7 +654,9 @@ class Controller:
     def add_damping(self, gain: float, mass_weighted: bool = True) -> None:
         """Adds joint damping −k q̇ (−k A q̇ when mass_weighted)."""
     def add_posture(self, reference: _ArrayLike, gain: float) -> None:
-        """Adds attraction to a posture."""
+        """Adds attraction to a posture: `reference` is a configuration (length `nq`);
+        only one-axis joints are attracted (a continuous joint along the shortest angle).
+        """
     def monitor_joints(self, joints: Sequence[int]) -> None:
         """Joints whose distance to mid-range the diagnostics report."""
     def set_gains(self, position: float, orientation: float) -> None:
@@ -621,7 +667,7 @@ class Controller:
     def set_objective_gain(self, index: int, gain: float) -> None:
         """Changes the gain of null-space objective `index` (in the order they were added)."""
     def set_posture_reference(self, index: int, reference: _ArrayLike) -> None:
-        """Changes the reference configuration of posture objective `index`."""
+        """Changes the reference configuration (length `nq`) of posture objective `index`."""
     def set_regularization(self, regularization: Regularization | None = None) -> None:
         """Changes how Λ is formed near singularities: None, ("damped", δ) or
         ("truncated", rel_tol), as `Model.task_inertia`'s `regularization`.
@@ -704,16 +750,28 @@ class Testbed:
         twists for free-flyer and planar joints, as everywhere).
         """
     def step(self, tau: _ArrayLike) -> None:
-        """One step under joint torques."""
+        """One step under joint torques (length `nv`)."""
     @property
     def q(self) -> _F64:
         """Joint positions (length `nq`)."""
     @property
+    def v(self) -> _F64:
+        """Joint velocities (length `nv`; the same as `qd`)."""
+    @property
     def qd(self) -> _F64:
-        """Joint velocities."""
+        """Joint velocities (length `nv`; the same as `v`)."""
     @property
     def time(self) -> float:
         """Simulated time."""
+    @property
+    def dt(self) -> float:
+        """The time step."""
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+def _testbed_from_state(
+    model: Model, dt: float, limits: bool, q: _ArrayLike, v: _ArrayLike, time: float
+) -> Testbed:
+    """A testbed from its pickle: the model, the options and the state."""
 
 def scenario_dynamic_consistency(
     model: Model, frame: str, duration: float = 2.0, amplitude: float = 20.0, dt: float = 1e-3

@@ -235,6 +235,11 @@ def read_run(csv: str | os.PathLike[str], nq: int) -> dict[str, np.ndarray]:
     missing = [n for n in ["t", "x", "y", "z"] + [f"q{k}" for k in range(nq)] if n not in col]
     if missing:
         raise OptionError(f"{csv}: not a run of this robot (no column {missing[0]})")
+    if f"q{nq}" in col:
+        width = sum(1 for n in head if n[:1] == "q" and n[1:].isdigit())
+        raise OptionError(f"{csv}: not a run of this robot (q has {width} columns, the robot's nq is {nq})")
+    if data.shape[1] != len(head):
+        raise OptionError(f"{csv}: {data.shape[1]} values per row under a header of {len(head)} columns")
     return {
         "t": data[:, col["t"]],
         "q": data[:, [col[f"q{k}"] for k in range(nq)]],

@@ -300,7 +300,7 @@ def test_singular_error_suggests_the_python_remedy() -> None:
         "<joint name='j1' type='continuous'><parent link='base'/><child link='l1'/><axis xyz='0 0 1'/></joint></robot>"
     )
     with pytest.raises(opspace.SingularError) as e:
-        m.task_inertia([0.3], "l1")
+        m.task_inertia([np.cos(0.3), np.sin(0.3)], "l1")
     assert "damping=" in str(e.value) and "Regularization" not in str(e.value), str(e.value)
 
 

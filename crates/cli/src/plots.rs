@@ -10,11 +10,41 @@ use std::process::{Command, Stdio};
 
 const PLOT_MODULE: &str = include_str!("../assets/plot.py");
 
-/// The Pythons tried, in order: `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
+/// The Pythons tried, in order — never a path relative to the working directory, so a
+/// directory a user `cd`s into cannot run code:
+///
+/// 1. `OPSPACE_PYTHON`, when set;
+/// 2. the Python beside the executable (`bin/python3` or `bin/python` of the environment
+///    the command is installed in);
+/// 3. the activated virtual environment's (`$VIRTUAL_ENV/bin/python`);
+/// 4. `.venv/bin/python` in a directory above the executable (a checkout's environment,
+///    for `cargo run` from it);
+/// 5. `python3` on `PATH`.
 fn candidates() -> impl Iterator<Item = String> {
-    std::env::var("OPSPACE_PYTHON")
-        .into_iter()
-        .chain([".venv/bin/python".to_string(), "python3".to_string()])
+    let mut out: Vec<String> = std::env::var("OPSPACE_PYTHON").into_iter().collect();
+    let exe = std::env::current_exe().ok();
+    if let Some(dir) = exe.as_deref().and_then(Path::parent) {
+        for name in ["python3", "python"] {
+            out.push(dir.join(name).display().to_string());
+        }
+    }
+    if let Some(venv) = std::env::var_os("VIRTUAL_ENV") {
+        let p = Path::new(&venv).join("bin/python");
+        if p.is_absolute() {
+            out.push(p.display().to_string());
+        }
+    }
+    if let Some(dir) = exe.as_deref().and_then(Path::parent) {
+        for up in dir.ancestors().skip(1).take(4) {
+            let p = up.join(".venv/bin/python");
+            if p.exists() {
+                out.push(p.display().to_string());
+                break;
+            }
+        }
+    }
+    out.push("python3".to_string());
+    out.into_iter()
 }
 
 /// The first Python of [`candidates`] that runs `python -c CODE ARGS…` successfully.
@@ -40,8 +70,7 @@ pub fn python_with(modules: &str) -> Option<String> {
 }
 
 /// Renders a PNG next to every CSV in `dir` with the first Python found of
-/// `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`; returns a sentence saying which one,
-/// or why the plots were skipped.
+/// [`candidates`]; returns a sentence saying which one, or why the plots were skipped.
 pub fn render(dir: &Path) -> String {
     match first_python(PLOT_MODULE, &[dir.as_os_str()], &[("MPLBACKEND", "Agg")]) {
         Some(py) => format!("PNG plots written next to the CSV files (with {py})"),

@@ -1,7 +1,9 @@
 //! `--rerun FILE.rrd` of `demo` and `simulate`: a Rerun recording of the robot, its
 //! inertia ellipsoids at the tool and the runs just written as CSV — made by the Python
 //! package's `opspace.viz` (the Rerun SDK), with the first Python found that has it:
-//! `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
+//! `OPSPACE_PYTHON`, the Python beside the executable, the active virtual environment's,
+//! a `.venv` above the executable, `python3` (never one relative to the working
+//! directory).
 
 use std::path::Path;
 use std::process::Command;

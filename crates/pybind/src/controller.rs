@@ -59,9 +59,12 @@ type CtlArgs = (
 type Step = (String, Vec<usize>, Vec<f64>, bool);
 
 impl PyController {
-    /// Applies one configuring call and records it.
+    /// Applies one configuring call and records it; a call refused leaves the controller
+    /// as it was. Every step, from a method or from a pickle's recipe, is checked here:
+    /// the count of joints and numbers it carries and the values of its gains.
     fn apply(&mut self, step: Step) -> PyResult<()> {
         let (kind, joints, x, flag) = &step;
+        check_step(kind, joints, x, self.handle.model.nq())?;
         let model = Arc::clone(&self.handle.model);
         let objective = |o: NullSpaceObjective| if *flag { o.mass_weighted() } else { o };
         match kind.as_str() {
@@ -78,7 +81,7 @@ impl PyController {
                 self.with(|c| Ok(c.with_objective(objective(o))))?;
             }
             "posture" => {
-                let (gain, reference) = x.split_last().expect("a posture has a gain");
+                let (gain, reference) = x.split_last().unwrap_or((&0.0, &[]));
                 let o = NullSpaceObjective::posture(&model, reference, *gain).map_err(map_err)?;
                 self.with(|c| Ok(c.with_objective(o)))?;
             }
@@ -87,7 +90,7 @@ impl PyController {
                 let ctl = self
                     .ctl
                     .as_mut()
-                    .ok_or_else(|| crate::errors::option_err("controller in an invalid state"))?;
+                    .ok_or_else(|| crate::errors::Error::new_err("the controller was not made"))?;
                 let r = match kind.as_str() {
                     "set_gains" => ctl.set_gains(Gains::critically_damped(x[0], x[1])),
                     "set_objective_gain" => ctl.set_objective_gain(joints[0], x[0]),
@@ -170,19 +173,77 @@ fn target(
 }
 
 impl PyController {
+    /// Replaces the controller by `f` of a copy of it: when `f` fails, the controller is
+    /// left as it was (configuring calls are set-up, not the control loop).
     fn with(&mut self, f: impl FnOnce(Controller) -> PyResult<Controller>) -> PyResult<()> {
         let c = self
             .ctl
-            .take()
-            .ok_or_else(|| crate::errors::option_err("controller in an invalid state"))?;
-        match f(c) {
-            Ok(c) => {
-                self.ctl = Some(c);
-                Ok(())
-            }
-            Err(e) => Err(e),
-        }
+            .clone()
+            .ok_or_else(|| crate::errors::Error::new_err("the controller was not made"))?;
+        self.ctl = Some(f(c)?);
+        Ok(())
     }
+}
+
+/// `Ok` when a configuring step has the numbers and joints its kind needs and finite,
+/// non-negative gains (positive for an influence distance): checked before anything is
+/// changed, whether the step comes from a method or a pickle's recipe.
+fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()> {
+    let (n_joints, n_numbers): (Option<usize>, Option<usize>) = match kind {
+        "dextrous" => (None, Some(1)),
+        "joint_limits" => (Some(0), Some(2)),
+        "damping" => (Some(0), Some(1)),
+        "posture" => (Some(0), Some(nq + 1)),
+        "monitor" => (None, Some(0)),
+        "set_gains" => (Some(0), Some(2)),
+        "set_objective_gain" => (Some(1), Some(1)),
+        "set_posture_reference" => (Some(1), Some(nq)),
+        "set_regularization" => (Some(1), Some(1)),
+        other => {
+            return Err(crate::errors::option_err(format!(
+                "unknown controller step '{other}'"
+            )))
+        }
+    };
+    if n_joints.is_some_and(|n| n != joints.len()) || n_numbers.is_some_and(|n| n != x.len()) {
+        return Err(crate::errors::option_err(format!(
+            "controller step '{kind}' takes {} joint indices and {} numbers, got {} and {}",
+            n_joints.map_or("any number of".to_string(), |n| n.to_string()),
+            n_numbers.map_or("any number of".to_string(), |n| n.to_string()),
+            joints.len(),
+            x.len()
+        )));
+    }
+    let gain = |name: &str, g: f64| {
+        if g.is_finite() && g >= 0.0 {
+            Ok(())
+        } else {
+            Err(crate::errors::option_err(format!(
+                "{name} must be finite and non-negative, got {g}"
+            )))
+        }
+    };
+    match kind {
+        "dextrous" | "damping" | "set_objective_gain" => gain("gain", x[0])?,
+        "posture" => gain("gain", x[nq])?,
+        "joint_limits" => {
+            gain("gain", x[0])?;
+            if !(x[1].is_finite() && x[1] > 0.0) {
+                return Err(crate::errors::option_err(format!(
+                    "influence must be a finite positive distance, got {}",
+                    x[1]
+                )));
+            }
+        }
+        "set_regularization" if !(0..=2).contains(&joints[0]) => {
+            return Err(crate::errors::option_err(format!(
+                "regularization code {} is not 0 (none), 1 (damped) or 2 (truncated)",
+                joints[0]
+            )))
+        }
+        _ => {}
+    }
+    Ok(())
 }
 
 #[pymethods]
@@ -268,10 +329,11 @@ impl PyController {
         crate::errors::guard(|| self.apply(("damping".into(), vec![], vec![gain], mass_weighted)))
     }
 
-    /// Adds attraction to a posture.
+    /// Adds attraction to a posture: `reference` is a configuration (length `nq`);
+    /// only one-axis joints are attracted (a continuous joint along the shortest angle).
     fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
         crate::errors::guard(|| {
-            let mut x = vec1(reference, "reference", self.handle.model.dof())?;
+            let mut x = vec1(reference, "reference", self.handle.model.nq())?;
             x.push(gain);
             self.apply(("posture".into(), vec![], x, false))
         })
@@ -303,14 +365,14 @@ impl PyController {
         })
     }
 
-    /// Changes the reference configuration of posture objective `index`.
+    /// Changes the reference configuration (length `nq`) of posture objective `index`.
     fn set_posture_reference(
         &mut self,
         index: usize,
         reference: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
-            let x = vec1(reference, "reference", self.handle.model.dof())?;
+            let x = vec1(reference, "reference", self.handle.model.nq())?;
             self.apply(("set_posture_reference".into(), vec![index], x, false))
         })
     }
@@ -369,7 +431,7 @@ impl PyController {
             let ctl = self
                 .ctl
                 .as_mut()
-                .ok_or_else(|| crate::errors::option_err("controller in an invalid state"))?;
+                .ok_or_else(|| crate::errors::Error::new_err("the controller was not made"))?;
             let tau = ctl
                 .step_with(
                     &self.handle.model,

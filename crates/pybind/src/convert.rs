@@ -126,7 +126,7 @@ pub fn reference(name: &str) -> PyResult<ReferenceFrame> {
         "local" => Ok(ReferenceFrame::Local),
         "world" => Ok(ReferenceFrame::World),
         other => Err(crate::errors::option_err(format!(
-            "reference must be 'world_aligned', 'local' or 'world', got '{other}'"
+            "reference must be 'world_aligned', 'local_world_aligned' (the same), 'local' or 'world', got '{other}'"
         ))),
     }
 }
@@ -170,10 +170,15 @@ pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound
 }
 
 /// A `Λ` regularization as Python writes it (`regularization`'s inverse, for pickles).
-pub fn regularization_to_py<'py>(py: Python<'py>, r: &Regularization) -> PyResult<Bound<'py, PyAny>> {
+pub fn regularization_to_py<'py>(
+    py: Python<'py>,
+    r: &Regularization,
+) -> PyResult<Bound<'py, PyAny>> {
     Ok(match *r {
         Regularization::Damped { delta } => ("damped", delta).into_pyobject(py)?.into_any(),
-        Regularization::Truncated { rel_tol } => ("truncated", rel_tol).into_pyobject(py)?.into_any(),
+        Regularization::Truncated { rel_tol } => {
+            ("truncated", rel_tol).into_pyobject(py)?.into_any()
+        }
         Regularization::None { .. } => py.None().into_bound(py),
     })
 }

@@ -134,22 +134,45 @@ pub fn map_row_err((row, e): (usize, opspace::Error)) -> PyErr {
     map_err_at(e, Some(row))
 }
 
+/// The Rust spellings that library messages may hold, and what a Python caller writes
+/// instead.
+const PYTHON_NAMES: &[(&str, &str)] = &[
+    (
+        "use Regularization::Damped or Truncated",
+        "pass regularization=('damped', δ) or ('truncated', rel_tol) (damping=δ to Controller), or choose another frame or position_only=True",
+    ),
+    ("call MacroMini::analyze first", "call MacroMini.analyze first"),
+    (
+        "(choose MimicPolicy::Independent or Lock)",
+        "(pass mimic='independent' or mimic='lock')",
+    ),
+    ("Regularization::Damped", "regularization=('damped', δ)"),
+    ("Regularization::Truncated", "regularization=('truncated', rel_tol)"),
+];
+
+/// `msg` with the Rust spellings of [`PYTHON_NAMES`] in their Python form.
+fn pythonize(mut msg: String) -> String {
+    for (rust, python) in PYTHON_NAMES {
+        if msg.contains(rust) {
+            msg = msg.replace(rust, python);
+        }
+    }
+    msg
+}
+
 fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
     Python::attach(|py| {
-        let msg = match row {
+        let msg = pythonize(match row {
             Some(r) => format!("row {r}: {e}"),
             None => e.to_string(),
-        };
+        });
         match e {
             opspace::Error::Dimension { .. } | opspace::Error::NonFinite { .. } => {
                 raise(py, &DIMENSION_ERROR, msg)
             }
             opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
             opspace::Error::Assumption { .. } => raise(py, &ASSUMPTION_ERROR, msg),
-            opspace::Error::Singular { .. } => SingularError::new_err(msg.replace(
-                "use Regularization::Damped or Truncated",
-                "pass regularization=('damped', δ) or ('truncated', rel_tol) (damping=δ to Controller), or choose another frame or position_only=True",
-            )),
+            opspace::Error::Singular { .. } => SingularError::new_err(msg),
             opspace::Error::InvalidState { .. } => Error::new_err(msg),
             _ => UrdfError::new_err(msg),
         }

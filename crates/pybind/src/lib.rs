@@ -53,6 +53,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<priority::PyPriorityController>()?;
     m.add_function(wrap_pyfunction!(priority::_priority_controller, m)?)?;
     m.add_class::<testbed::PyTestbed>()?;
+    m.add_function(wrap_pyfunction!(testbed::_testbed_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(
         scenarios::scenario_dynamic_consistency,
         m

@@ -1,11 +1,11 @@
 //! `opspace.MacroMini` and its result `opspace.MacroMiniResult` (paper §3).
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use opspace::control::Regularization;
 use opspace::control::{MacroMini, MacroMiniAnalysis, Split, StackedMacroMini};
 use opspace::nalgebra::Vector3;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::Data;
-use opspace::control::Regularization;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -180,7 +180,13 @@ impl PyMacroMini {
                 model: model.share(),
                 data: Data::new(&model.model),
                 inner,
-                args: (frame.to_string(), split.to_string(), position_only, offset, reg),
+                args: (
+                    frame.to_string(),
+                    split.to_string(),
+                    position_only,
+                    offset,
+                    reg,
+                ),
             })
         })
     }

@@ -111,9 +111,9 @@ impl Frames {
         if let Ok(s) = x.extract::<String>() {
             return Ok(Frames::One(s));
         }
-        let v: Vec<String> = x.extract().map_err(|_| {
-            crate::errors::type_err("frame must be a name or a sequence of names")
-        })?;
+        let v: Vec<String> = x
+            .extract()
+            .map_err(|_| crate::errors::type_err("frame must be a name or a sequence of names"))?;
         if v.is_empty() {
             return Err(crate::errors::dim_err(
                 "frame: a stacked task needs at least one frame".into(),

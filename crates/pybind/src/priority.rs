@@ -50,9 +50,9 @@ fn per_level<T: Clone + for<'a, 'py> FromPyObject<'a, 'py>>(
     if let Ok(one) = x.extract::<T>() {
         return Ok(vec![one; count]);
     }
-    let v: Vec<T> = x
-        .extract()
-        .map_err(|_| crate::errors::option_err(format!("{name} must be one value or one per level")))?;
+    let v: Vec<T> = x.extract().map_err(|_| {
+        crate::errors::option_err(format!("{name} must be one value or one per level"))
+    })?;
     if v.len() != count {
         return Err(dim_err(format!(
             "argument '{name}' has {} entries for {count} levels",

@@ -445,6 +445,18 @@ impl Testbed {
         self.time
     }
 
+    /// Sets the simulated time (a restored testbed continues its clock; finite, ≥ 0).
+    pub fn set_time(&mut self, time: f64) -> Result<(), SimError> {
+        if !(time.is_finite() && time >= 0.0) {
+            return Err(SimError::Option {
+                name: "time",
+                reason: format!("must be finite and non-negative, got {time}"),
+            });
+        }
+        self.time = time;
+        Ok(())
+    }
+
     /// The time step.
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt

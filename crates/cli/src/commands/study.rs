@@ -1,6 +1,8 @@
 //! `opspace study SPEC.toml --out DIR`: a design study from a spec file — run by the
 //! Python package's `opspace.study` (its tables are Arrow and its files Parquet), with
-//! the first Python found that has it: `OPSPACE_PYTHON`, `.venv/bin/python`, `python3`.
+//! the first Python found that has it: `OPSPACE_PYTHON`, the Python beside the
+//! executable, the active virtual environment's, a `.venv` above the executable,
+//! `python3` (never one relative to the working directory).
 
 use std::path::PathBuf;
 use std::process::Command;

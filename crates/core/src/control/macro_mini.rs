@@ -402,7 +402,11 @@ impl MacroMini {
             .map_err(|e| which("the whole system's Λ_O", e))?;
         // The mini alone at q_m.
         self.mini_os
-            .compute_lambda(&self.mini, &mut self.mini_data, &q[model.subtree_q_range(s)])
+            .compute_lambda(
+                &self.mini,
+                &mut self.mini_data,
+                &q[model.subtree_q_range(s)],
+            )
             .map_err(|e| which("the mini's Λ_m (the mini alone, its base fixed)", e))?;
         let lam_o = self.whole.lambda6();
         let lam_m = self.mini_os.lambda6();

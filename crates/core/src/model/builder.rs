@@ -120,8 +120,10 @@ impl ModelBuilder {
             .and_then(|(_, li)| li.as_ref())
     }
 
-    /// Locks a moving joint at `value`: it becomes a fixed joint at that position (the
-    /// way to drop gripper fingers, say). Unknown names are an error at build time. An
+    /// Locks a moving joint at `value` (an angle, for a continuous joint too, or a
+    /// displacement): it becomes a fixed joint at that position (the way to drop gripper
+    /// fingers, say). Unknown names, a value outside the joint's position limits and a
+    /// joint locked twice are errors at build time. An
     /// armature set on the joint before is dropped (a locked rotor does not move); one
     /// set after is an error.
     pub fn lock_joint(mut self, name: &str, value: f64) -> Self {
@@ -512,7 +514,36 @@ fn connect_joints(b: &ModelBuilder, link_index: &HashMap<String, usize>) -> Resu
             Some(&ji) if b.joints[ji].kind == JointSpecKind::Fixed => {
                 return Err(invalid("joint", name, "cannot lock a fixed joint"))
             }
-            _ => {}
+            Some(&ji) => {
+                // A locked joint must sit where it can be: within its position limits
+                // (a continuous joint has none).
+                let j = &b.joints[ji];
+                let l = &j.limits;
+                let bounded = matches!(
+                    j.kind,
+                    JointSpecKind::Moving(JointKind::Revolute | JointKind::Prismatic)
+                ) && l.lower.is_finite()
+                    && l.upper.is_finite()
+                    && l.lower < l.upper;
+                let tol = 1e-9 * (1.0 + l.upper.abs().max(l.lower.abs()));
+                if bounded && (*value < l.lower - tol || *value > l.upper + tol) {
+                    return Err(invalid(
+                        "joint",
+                        name,
+                        format!(
+                            "locked at {value}, outside its limits [{}, {}]",
+                            l.lower, l.upper
+                        ),
+                    ));
+                }
+            }
+        }
+        if b.locked.iter().filter(|(n, _)| n == name).count() > 1 {
+            return Err(invalid(
+                "joint",
+                name,
+                "is locked more than once; give each joint one value",
+            ));
         }
     }
     if b.order == JointOrder::ByName {
