@@ -31,7 +31,12 @@ fn joints_tile_q_and_v_in_pinocchio_layouts() {
         let (mut iq, mut iv) = (0, 0);
         for j in m.joints() {
             assert_eq!((j.idx_q, j.idx_v), (iq, iv), "{name}: {}", j.name);
-            assert_eq!((j.nq, j.nv), (j.kind.nq(), j.kind.nv()), "{name}: {}", j.name);
+            assert_eq!(
+                (j.nq, j.nv),
+                (j.kind.nq(), j.kind.nv()),
+                "{name}: {}",
+                j.name
+            );
             assert_eq!(m.idx_q(&j.name).unwrap(), j.idx_q);
             assert_eq!(m.idx_v(&j.name).unwrap(), j.idx_v);
             assert_eq!(&m.joints()[m.joint_id(&j.name).unwrap()].name, &j.name);
@@ -179,7 +184,12 @@ fn velocity_names_are_unique_and_locks_are_checked() {
     );
     // Locked outside the limits, or twice: refused by name.
     let b = ModelBuilder::from_urdf_str(&ok).unwrap();
-    let e = b.clone().lock_joint("j", 1.5).build().unwrap_err().to_string();
+    let e = b
+        .clone()
+        .lock_joint("j", 1.5)
+        .build()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("'j'") && e.contains("outside its limits"), "{e}");
     let e = b
         .clone()
@@ -202,7 +212,9 @@ fn velocity_names_are_unique_and_locks_are_checked() {
     .unwrap();
     assert_eq!(m.missing_effort_limits().collect::<Vec<_>>(), ["c"]);
     assert!(
-        m.warnings().iter().any(|w| w.contains("no effort limit") && w.contains('c')),
+        m.warnings()
+            .iter()
+            .any(|w| w.contains("no effort limit") && w.contains('c')),
         "{:?}",
         m.warnings()
     );
@@ -216,12 +228,8 @@ fn macro_mini_names_the_singular_lambda_and_takes_a_regularization() {
     let m = robot("panda");
     let tcp = m.op_point("panda_hand_tcp", [0.0; 3]).unwrap();
     let q = m.neutral();
-    let mut mm = MacroMini::new(
-        &m,
-        Task::position(tcp),
-        Split::Joint("panda_joint5".into()),
-    )
-    .unwrap();
+    let mut mm =
+        MacroMini::new(&m, Task::position(tcp), Split::Joint("panda_joint5".into())).unwrap();
     let mut data = Data::new(&m);
     match mm.analyze(&m, &mut data, &q) {
         Err(e @ Error::Singular { .. }) => {
