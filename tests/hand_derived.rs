@@ -459,7 +459,7 @@ fn armature_adds_to_the_joint_alone() {
         .unwrap()
         .to_builder()
         .unwrap()
-        .lock_joint(&model.velocity_name(0), 0.1)
+        .lock_joint(model.velocity_name(0), 0.1)
         .build()
         .unwrap();
     assert_eq!(locked.dof(), model.dof() - 1);

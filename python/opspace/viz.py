@@ -13,8 +13,10 @@ Entities (``prefix`` = ``"robot"`` by default):
 
 * ``robot/frames/FRAME`` — every frame's world pose (``Transform3D``);
 * ``robot/frames/LINK/visual_I`` — the URDF's primitive visual geometry (boxes,
-  cylinders, spheres) in the link frame; mesh files are logged as ``Asset3D`` when the
-  path resolves (``package://`` paths do not, and are skipped);
+  cylinders, spheres) in the link frame; mesh files (STL, OBJ, DAE, glTF, PLY) are
+  logged as ``Asset3D`` when the path resolves inside the URDF's folder tree or a
+  ``mesh_paths`` folder (``package://NAME/...`` against those folders); any other file
+  is skipped with a warning, so a URDF cannot make a recording embed another file;
 * ``robot/inertia/whole`` and ``robot/inertia/mini`` — the ellipsoids of the
   translational block of ``Λ_O`` and of ``Ω Λ_m(O) Ωᵀ`` at the tool: centred on the
   tool, axes along the eigenvectors, each semi-axis ``scale · λᵢ`` (its effective mass
@@ -85,11 +87,54 @@ def _rpy(rpy: Sequence[float]) -> np.ndarray:
     )
 
 
-def _visuals(urdf: str | os.PathLike[str]) -> dict[str, list[dict[str, Any]]]:
-    """The visual geometry of each link of a URDF: ``{link: [{kind, size…, xyz, rpy}]}``."""
+#: The mesh formats a recording embeds; any other file a URDF names is skipped.
+MESH_EXTENSIONS = (".stl", ".obj", ".dae", ".glb", ".gltf", ".ply")
+
+
+def _mesh_path(fn: str, base: pathlib.Path, search: Sequence[pathlib.Path]) -> pathlib.Path | None:
+    """The file a URDF mesh ``filename`` names, if it resolves — after symlinks — inside the
+    URDF's folder tree or one of the ``search`` folders, and has a mesh extension; ``None``
+    otherwise (with a warning naming it), so that a URDF cannot make a recording embed
+    another file of the machine."""
+    import warnings
+
+    if fn.startswith("package://"):
+        rel = fn[len("package://"):]
+        cands = [d / rel for d in search] + [d / rel.split("/", 1)[-1] for d in search]
+    elif fn.startswith("file://"):
+        cands = [pathlib.Path(fn[len("file://"):])]
+    elif "://" in fn:
+        cands = []
+    else:
+        cands = [base / fn]
+    roots = [base.resolve()] + [d.resolve() for d in search]
+    for c in cands:
+        try:
+            real = c.resolve()
+        except (OSError, RuntimeError):
+            continue
+        inside = any(real == r or r in real.parents for r in roots)
+        if inside and real.suffix.lower() in MESH_EXTENSIONS and real.is_file():
+            return real
+    if not fn.startswith("package://") or search:
+        warnings.warn(
+            f"mesh '{fn}' skipped: not a {'/'.join(MESH_EXTENSIONS)} file inside the URDF's folder "
+            "or a mesh search path",
+            stacklevel=3,
+        )
+    return None
+
+
+def _visuals(
+    urdf: str | os.PathLike[str], mesh_paths: Sequence[str | os.PathLike[str]] = ()
+) -> dict[str, list[dict[str, Any]]]:
+    """The visual geometry of each link of a URDF: ``{link: [{kind, size…, xyz, rpy}]}``.
+    Meshes resolve only inside the URDF's folder tree or ``mesh_paths`` (``package://``
+    URIs against ``mesh_paths``), to files with a mesh extension."""
     root = ET.parse(str(urdf)).getroot()
     out: dict[str, list[dict[str, Any]]] = {}
     base = pathlib.Path(urdf).parent
+    search = [pathlib.Path(p) for p in mesh_paths]
     for link in root.iter("link"):
         for vis in link.findall("visual"):
             o = vis.find("origin")
@@ -107,11 +152,8 @@ def _visuals(urdf: str | os.PathLike[str]) -> dict[str, list[dict[str, Any]]]:
             elif shape.tag == "sphere":
                 item["radius"] = float(shape.get("radius", 0))
             elif shape.tag == "mesh":
-                fn = shape.get("filename", "")
-                if fn.startswith("package://"):
-                    continue  # a ROS package path: no package map here
-                path = pathlib.Path(fn[len("file://"):]) if fn.startswith("file://") else base / fn
-                if not path.is_file():
+                path = _mesh_path(shape.get("filename", ""), base, search)
+                if path is None:
                     continue
                 item["path"] = str(path)
             else:
@@ -121,9 +163,16 @@ def _visuals(urdf: str | os.PathLike[str]) -> dict[str, list[dict[str, Any]]]:
 
 
 def log_robot(
-    rec: Any, model: Model, q: Any, *, urdf: str | os.PathLike[str] | None = None, prefix: str = "robot"
+    rec: Any,
+    model: Model,
+    q: Any,
+    *,
+    urdf: str | os.PathLike[str] | None = None,
+    prefix: str = "robot",
+    mesh_paths: Sequence[str | os.PathLike[str]] = (),
 ) -> None:
-    """Logs every frame's pose at ``q`` and, with ``urdf``, its primitive visual shapes."""
+    """Logs every frame's pose at ``q`` and, with ``urdf``, its visual shapes (meshes from
+    the URDF's folder tree or ``mesh_paths`` only)."""
     import rerun as rr
 
     for frame in model.frame_names:
@@ -131,7 +180,7 @@ def log_robot(
         rec.log(f"{prefix}/frames/{frame}", rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
     if urdf is None:
         return
-    for link, items in _visuals(urdf).items():
+    for link, items in _visuals(urdf, mesh_paths).items():
         if link not in model.frame_names:
             continue
         for i, it in enumerate(items):

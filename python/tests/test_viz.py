@@ -123,3 +123,38 @@ def test_command_line_recordings(tmp_path) -> None:
     r = subprocess.run([sys.executable, "-m", "opspace.viz", str(tmp_path / "missing.urdf"), "--out", str(tmp_path / "x.rrd")],
                        capture_output=True, text=True)
     assert r.returncode == 1 and "missing.urdf" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_urdf_cannot_make_a_recording_embed_another_file(tmp_path) -> None:
+    """Meshes resolve only inside the URDF's folder tree (or `mesh_paths`), to mesh files:
+    `file:///etc/passwd`, a `..` path and a symlink out of the folder are skipped with a
+    warning and never reach the recording; a mesh inside the folder is embedded."""
+    secret = tmp_path / "outside" / "secret.stl"
+    secret.parent.mkdir()
+    secret.write_text("solid SECRET-CONTENT\nendsolid\n")
+    folder = tmp_path / "robot"
+    (folder / "meshes").mkdir(parents=True)
+    (folder / "meshes" / "link.stl").write_text(
+        "solid ok\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid ok\n"
+    )
+    (folder / "meshes" / "escape.stl").symlink_to(secret)
+    meshes = ["file:///etc/passwd", "../outside/secret.stl", "meshes/escape.stl", "file:///etc/hostname.stl", "meshes/link.stl"]
+    visuals = "".join(f'<visual><geometry><mesh filename="{f}"/></geometry></visual>' for f in meshes)
+    urdf = folder / "evil.urdf"
+    urdf.write_text(
+        '<robot name="e"><link name="base"/>'
+        f'<link name="l1"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>{visuals}</link>'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    m = opspace.Model.from_urdf(urdf)
+    path = tmp_path / "evil.rrd"
+    rec = viz.recording(path)
+    with pytest.warns(UserWarning, match="skipped") as w:
+        viz.log_robot(rec, m, [0.3], urdf=urdf)
+    assert len(w) == 4
+    rec.flush()
+    rec.disconnect()
+    data = path.read_bytes()
+    assert b"root:x:0:0" not in data and b"SECRET-CONTENT" not in data
+    assert b"endsolid ok" in data  # the mesh inside the folder is there
