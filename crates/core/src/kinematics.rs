@@ -3,7 +3,7 @@
 //! Each one-axis joint moves its body by `Rz(qₖ)` (revolute; a continuous joint's
 //! `(cos qₖ, sin qₖ)` pair is read directly) or a translation `qₖ ẑ` (prismatic) in
 //! the body's own frame, whose `z` is the joint axis; a floating or planar joint moves
-//! its first axis body by its whole transform ([`joint_transform`]).
+//! its first axis body by its whole transform (`joint_transform`).
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
