@@ -395,8 +395,8 @@ fn dextrous_potential_works_on_a_redundant_mini() {
     // Without gravity: the controller compensates gravity in the task (p = J̄ᵀg) but not
     // along the self-motions, where it would compete with V.
     let zero = opspace::nalgebra::Vector3::zeros();
-    let alone = robot("panda").with_gravity(zero);
-    let rail = panda_on_rail().with_gravity(zero);
+    let alone = robot("panda").with_gravity(zero).unwrap();
+    let rail = panda_on_rail().with_gravity(zero).unwrap();
     for (name, model) in [("panda alone", &alone), ("panda on a rail", &rail)] {
         let (start, end, worst, g0, g1) =
             hold_with_dextrous(model, "panda_hand", "panda_joint1", 5.0);

@@ -385,7 +385,7 @@ fn edited_link_inertias_match_the_model_built_with_them() {
     assert!(e.to_string().contains("link1"), "{e}");
     // Gravity is kept through to_builder.
     let g = Vector3::new(0.0, 0.0, -3.7);
-    let moon = a.clone().with_gravity(g);
+    let moon = a.clone().with_gravity(g).unwrap();
     let rebuilt = moon.to_builder().unwrap().build().unwrap();
     assert_eq!(rebuilt.gravity(), g);
     assert_eq!(moon.velocity_limits().len(), 2);

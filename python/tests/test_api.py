@@ -348,7 +348,7 @@ def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None
     with pytest.raises(ValueError, match="row 1 is the zero vector"):
         mm.analyze_batch(qs[:2], directions=[[1, 0, 0], [0, 0, 0]])
     with pytest.raises(ValueError, match="on_singular"):
-        mm.analyze_batch(qs[:2], on_singular="ignore")
+        mm.analyze_batch(qs[:2], on_singular="ignore")  # type: ignore[arg-type]
     bad = qs[:3].copy()
     bad[1, 0] = np.nan
     with pytest.raises(ValueError, match="row 1"):

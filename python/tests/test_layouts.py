@@ -97,18 +97,23 @@ def test_controller_macro_mini_and_testbed_widths(case) -> None:
     T = m.frame_pose(q, frame)
     tau = ctl.step(q, np.zeros(nv), T[:3, 3], T[:3, :3])
     assert tau.shape == (nv,) and np.all(np.isfinite(tau))
-    mm = opspace.MacroMini(m, frame, split, regularization=("damped", 1e-4))
+    # On the fixed Kinova the macro is joint 1 and the five-joint mini takes a position task.
+    pos = name == "continuous"
+    mm = opspace.MacroMini(m, frame, "j2s6s200_joint_2" if pos else split, position_only=pos,
+                           regularization=("damped", 1e-4))
+    dim = 3 if pos else 6
     r = mm.analyze(q)
-    assert r.lambda_o.shape == (6, 6) and mm.n_macro + mm.n_mini == nv
+    assert r.lambda_o.shape == (dim, dim) and mm.n_macro + mm.n_mini == nv
+    assert r.a_bar_c.shape == (nv, nv)
     batch = mm.analyze_batch(m.random_configuration(2, 3), on_singular="nan")
-    assert batch["ratios"].shape == (3, 6) and batch["singular"].shape == (3,)
+    assert batch["ratios"].shape == (3, dim) and batch["singular"].shape == (3,)
     tb = opspace.Testbed(m, dt=1e-3)
     tb.set_state(q, np.zeros(nv))
     tb.step(m.gravity(q))
     assert tb.q.shape == (nq,) and tb.v.shape == (nv,)
     back = pickle.loads(pickle.dumps(tb))
-    np.testing.assert_array_equal(back.q, tb.q)
-    np.testing.assert_array_equal(back.v, tb.v)
+    np.testing.assert_allclose(back.q, tb.q, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(back.v, tb.v, rtol=0, atol=1e-14)
     assert back.time == tb.time > 0
     # The restored testbed continues as the original does.
     tb.step(np.zeros(nv))

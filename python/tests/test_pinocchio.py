@@ -139,11 +139,14 @@ def _erd_robots():
 
 
 def _pin_random_configuration(pm, rng: np.random.Generator) -> np.ndarray:
-    """`pin.randomConfiguration`, or, where a joint has unbounded limits (which it
-    refuses), a configuration drawn joint by joint with Pinocchio's own joint models:
+    """`pin.randomConfiguration`, or, where a joint has unbounded limits (which it refuses
+    or draws as inf), a configuration drawn joint by joint with Pinocchio's own joint models:
     angles of unbounded revolute joints in [-π, π), their (cos, sin) for continuous ones."""
     try:
-        return pin.randomConfiguration(pm)
+        q = pin.randomConfiguration(pm)
+        if np.all(np.isfinite(q)):
+            return q
+        raise ValueError("unbounded")
     except (RuntimeError, ValueError):
         lo = np.where(np.isfinite(pm.lowerPositionLimit), pm.lowerPositionLimit, -np.pi)
         hi = np.where(np.isfinite(pm.upperPositionLimit), pm.upperPositionLimit, np.pi)

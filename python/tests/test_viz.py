@@ -152,9 +152,12 @@ def test_a_urdf_cannot_make_a_recording_embed_another_file(tmp_path) -> None:
     rec = viz.recording(path)
     with pytest.warns(UserWarning, match="skipped") as w:
         viz.log_robot(rec, m, [0.3], urdf=urdf)
-    assert len(w) == 4
+    assert len([x for x in w if "skipped" in str(x.message)]) == 4
     rec.flush()
     rec.disconnect()
+    assert [it["path"] for it in viz._visuals(urdf)["l1"]] == [str((folder / "meshes" / "link.stl").resolve())]
+    rows = read(path)
+    assert "/robot/frames/l1/visual_0/shape" in rows  # the mesh inside the folder
+    assert not any(k.startswith("/robot/frames/l1/visual_1") for k in rows)
     data = path.read_bytes()
     assert b"root:x:0:0" not in data and b"SECRET-CONTENT" not in data
-    assert b"endsolid ok" in data  # the mesh inside the folder is there

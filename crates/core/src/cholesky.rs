@@ -13,9 +13,15 @@ use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
 
+/// A pivot below this fraction of its own diagonal entry `Aₖₖ` is refused: the joint's
+/// motion is then, to rounding, a combination of the motions below it (a structural
+/// singularity, as a massless free-flyer's rotation about the axis of the joint it
+/// carries), and `A⁻¹` would be noise.
+pub const PIVOT_RTOL: f64 = 1e-12;
+
 /// Factors `data.mass_matrix` (computed by [`crate::crba()`]) as `Lᵀ L`. Returns
-/// [`Error::Singular`] naming the joint where a pivot is not positive.
-/// No dynamic memory allocation.
+/// [`Error::Singular`] naming the joint where a pivot is not positive, or below
+/// [`PIVOT_RTOL`] of its diagonal entry. No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
     data.check(model)?;
     let n = model.dof();
@@ -27,13 +33,22 @@ pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
     // Column-major: entry (r, c) at r + c n.
     for k in (0..n).rev() {
         let d = h[k + k * n];
-        if d.is_nan() || d <= 0.0 || d.is_infinite() {
+        let akk = data.mass_matrix[(k, k)];
+        if d.is_nan() || d <= PIVOT_RTOL * akk || d.is_infinite() {
             data.chol_valid = false;
             return Err(Error::Singular {
-                what: format!(
-                    "the mass matrix is not positive definite at joint '{}' (pivot {d:e})",
-                    model.velocity_name(k)
-                ),
+                what: if d > 0.0 && d.is_finite() {
+                    format!(
+                        "the mass matrix is singular at joint '{}' (pivot {d:e}, {:.1e} of its diagonal {akk:e}): its motion is a combination of the joints it carries (a massless body?)",
+                        model.velocity_name(k),
+                        d / akk
+                    )
+                } else {
+                    format!(
+                        "the mass matrix is not positive definite at joint '{}' (pivot {d:e})",
+                        model.velocity_name(k)
+                    )
+                },
             });
         }
         let lkk = d.sqrt();
@@ -161,4 +176,32 @@ pub fn solve(model: &Model, data: &Data, b: &DVector<f64>) -> Result<DVector<f64
     let mut x = b.clone();
     solve_in_place(model, data, x.as_mut_slice())?;
     Ok(x)
+}
+
+/// A structural singularity of `A`: `Some(message)` when the mass matrix is singular
+/// ([`PIVOT_RTOL`]) at each of three seeded random configurations — a joint whose motion
+/// the others reproduce whatever the configuration (a massless free-flyer turning about
+/// the axis of the joint it carries) — naming the joint; `None` for a model whose `A` is
+/// regular at some configuration. Allocates a workspace (O(n²)); models of more than
+/// 2,000 degrees of freedom are not checked (`None`). What `opspace inspect` lists among
+/// the problems and the Python loader warns about.
+pub fn structural_singularity(model: &Model) -> Option<String> {
+    use rand::SeedableRng;
+    if model.dof() == 0 || model.dof() > 2000 {
+        return None;
+    }
+    let mut data = Data::new(model);
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(0x5eed);
+    let mut last = None;
+    for _ in 0..3 {
+        let q = model.random_configuration(&mut rng);
+        if crate::crba(model, &mut data, &q).is_err() {
+            return None;
+        }
+        match factorize(model, &mut data) {
+            Ok(()) => return None,
+            Err(e) => last = Some(e.to_string()),
+        }
+    }
+    last.map(|e| format!("the mass matrix is singular at every configuration tried: {e}"))
 }

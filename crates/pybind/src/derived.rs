@@ -42,7 +42,7 @@ impl Edit {
     /// The model `model` becomes under this edit.
     pub fn apply(&self, model: &Model) -> opspace::Result<Model> {
         match self {
-            Edit::Gravity(g) => Ok(model.clone().with_gravity(Vector3::from(*g))),
+            Edit::Gravity(g) => model.clone().with_gravity(Vector3::from(*g)),
             Edit::LinkInertia { link, inertia } => {
                 model.to_builder()?.set_link_inertia(link, *inertia).build()
             }

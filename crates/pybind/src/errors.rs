@@ -235,10 +235,12 @@ pub fn _internal_panic_for_tests() -> PyResult<()> {
     guard(|| panic!("a deliberate panic"))
 }
 
-/// Issues each of `model`'s load warnings as a Python `opspace.ModelWarning`.
+/// Issues each of `model`'s load warnings, and a structural singularity of its mass
+/// matrix (`opspace::cholesky::structural_singularity`), as an `opspace.ModelWarning`.
 pub fn warn_model(py: Python<'_>, model: &opspace::Model) -> PyResult<()> {
     let cat = py.get_type::<ModelWarning>();
-    for w in model.warnings() {
+    let singular = opspace::cholesky::structural_singularity(model);
+    for w in model.warnings().iter().chain(singular.as_ref()) {
         let msg = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
         PyErr::warn(py, &cat, &msg, 2)?;
     }

@@ -6,6 +6,8 @@ use opspace::control::{MacroMini, MacroMiniAnalysis, Split, StackedMacroMini};
 use opspace::nalgebra::Vector3;
 use opspace::rand::{rngs::SmallRng, SeedableRng};
 use opspace::Data;
+use std::sync::Mutex;
+
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -24,8 +26,12 @@ use crate::opspace::task;
 pub struct PyMacroMini {
     /// The model, shared with the `Model` it was made from.
     model: PyModel,
-    data: Data,
-    inner: MacroMini,
+    /// The analysis and its workspace. Locked only while the GIL is held (a batch copies
+    /// the analysis before it releases the GIL), so threads sharing one `MacroMini`
+    /// take turns and never see a borrow error.
+    state: Mutex<(MacroMini, Data)>,
+    /// `m`, `n_M`, `n_m`, fixed at construction.
+    dims: (usize, usize, usize),
     /// The constructor's arguments (the pickle).
     args: (String, String, bool, Option<Vec<f64>>, Regularization),
 }
@@ -149,6 +155,14 @@ fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
     }
 }
 
+impl PyMacroMini {
+    /// The analysis and its workspace (a poisoned lock only means an earlier call
+    /// failed; every call overwrites what it reads).
+    fn lock(&self) -> std::sync::MutexGuard<'_, (MacroMini, Data)> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
 #[pymethods]
 impl PyMacroMini {
     /// `split`: the name of the first mini joint; `frame`: the operational point's link;
@@ -178,8 +192,8 @@ impl PyMacroMini {
             let offset = offset.map(|o| vec1(o, "offset", 3)).transpose()?;
             Ok(Self {
                 model: model.share(),
-                data: Data::new(&model.model),
-                inner,
+                dims: (inner.dim(), inner.n_macro(), inner.n_mini()),
+                state: Mutex::new((inner, Data::new(&model.model))),
                 args: (
                     frame.to_string(),
                     split.to_string(),
@@ -212,22 +226,23 @@ impl PyMacroMini {
     /// n_M.
     #[getter]
     fn n_macro(&self) -> usize {
-        self.inner.n_macro()
+        self.dims.1
     }
 
     /// n_m.
     #[getter]
     fn n_mini(&self) -> usize {
-        self.inner.n_mini()
+        self.dims.2
     }
 
     /// Every quantity of §3 at `q`.
-    fn analyze(&mut self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
+    fn analyze(&self, py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<PyMacroMiniResult> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.model.nq())?;
-            let a = self
-                .inner
-                .analyze(&self.model.model, &mut self.data, &q)
+            let mut st = self.lock();
+            let (inner, data) = &mut *st;
+            let a = inner
+                .analyze(&self.model.model, data, &q)
                 .map_err(map_err)?;
             Ok(result(py, a))
         })
@@ -279,10 +294,11 @@ impl PyMacroMini {
                         .collect::<PyResult<_>>()?
                 }
             };
-            let (rows, m, nd) = (qs.nrows(), self.inner.dim(), dirs.len());
+            let (rows, m, nd) = (qs.nrows(), self.dims.0, dirs.len());
             let width = 4 * m + 3 + 4 * nd;
             let mut buf = vec![0.0; rows * width];
-            let inner = &self.inner;
+            let proto = self.lock().0.clone();
+            let inner = &proto;
             let res: Result<(), (usize, opspace::Error)> = py.detach(|| {
                 crate::pool::install(|| {
                     use rayon::prelude::*;
@@ -361,7 +377,8 @@ impl PyMacroMini {
         crate::errors::guard(|| {
             let u = vec1(direction, "direction", 3)?;
             let m = self
-                .inner
+                .lock()
+                .0
                 .effective_masses(&Vector3::new(u[0], u[1], u[2]))
                 .map_err(map_err)?;
             Ok((m[0], m[1], m[2], m[3]))
@@ -374,17 +391,19 @@ impl PyMacroMini {
     /// share_bound_tight`). The same numbers as `opspace inertia --samples`.
     #[pyo3(signature = (samples, seed=1))]
     fn sample_theorem1<'py>(
-        &mut self,
+        &self,
         py: Python<'py>,
         samples: usize,
         seed: u64,
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
             let mut rng = SmallRng::seed_from_u64(seed);
-            let s = self
-                .inner
-                .sample_theorem1(&self.model.model, &mut self.data, samples, &mut rng)
+            let mut st = self.lock();
+            let (inner, data) = &mut *st;
+            let s = inner
+                .sample_theorem1(&self.model.model, data, samples, &mut rng)
                 .map_err(map_err)?;
+            drop(st);
             let d = PyDict::new(py);
             d.set_item("samples", s.samples)?;
             d.set_item("analyzed", s.analyzed)?;

@@ -91,8 +91,31 @@ impl PyPriorityController {
         })
     }
 
+    /// Adds objective `kind` with numbers `x`: checked here (count, finite non-negative
+    /// gain), whether from a method or from a pickle's recipe.
     fn add(&mut self, kind: &str, x: Vec<f64>, flag: bool) -> PyResult<()> {
         let model = &self.handle.model;
+        let expected = match kind {
+            "damping" => 1,
+            "posture" => model.nq() + 1,
+            other => {
+                return Err(crate::errors::option_err(format!(
+                    "unknown objective '{other}' (damping or posture)"
+                )))
+            }
+        };
+        if x.len() != expected {
+            return Err(crate::errors::option_err(format!(
+                "objective '{kind}' takes {expected} numbers, got {}",
+                x.len()
+            )));
+        }
+        let gain = x[x.len() - 1];
+        if !(gain.is_finite() && gain >= 0.0) {
+            return Err(crate::errors::option_err(format!(
+                "gain must be finite and non-negative, got {gain}"
+            )));
+        }
         let o = match kind {
             "damping" => {
                 let o = NullSpaceObjective::damping(x[0]);
@@ -103,7 +126,7 @@ impl PyPriorityController {
                 }
             }
             "posture" => {
-                let (gain, reference) = x.split_last().expect("a posture has a gain");
+                let (gain, reference) = x.split_last().unwrap_or((&0.0, &[]));
                 NullSpaceObjective::posture(model, reference, *gain).map_err(map_err)?
             }
             other => {
@@ -148,10 +171,11 @@ impl PyPriorityController {
         crate::errors::guard(|| self.add("damping", vec![gain], mass_weighted))
     }
 
-    /// Adds attraction to a posture (k_p in N·m/rad²) below every level.
+    /// Adds attraction to a posture (`reference` a configuration of length `nq`; k_p in
+    /// N·m/rad²) below every level.
     fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
         crate::errors::guard(|| {
-            let mut x = vec1(reference, "reference", self.handle.model.dof())?;
+            let mut x = vec1(reference, "reference", self.handle.model.nq())?;
             x.push(gain);
             self.add("posture", x, false)
         })
@@ -291,20 +315,30 @@ pub fn _priority_controller(
     objectives: Vec<(String, Vec<f64>, bool)>,
 ) -> PyResult<PyPriorityController> {
     Python::attach(|py| {
-        let mut c = PyPriorityController::build(model, levels, position_only, gains)?;
-        if let Some((kind, value)) = lower {
-            let t = PyTuple::new(
-                py,
-                [
-                    kind.into_pyobject(py)?.into_any(),
-                    value.into_pyobject(py)?.into_any(),
-                ],
-            )?;
-            c.set_lower_regularization(t.as_any())?;
-        }
-        for (kind, x, flag) in objectives {
-            c.add(&kind, x, flag)?;
-        }
-        Ok(c)
+        crate::errors::guard(|| {
+            if position_only.len() != levels.len() || gains.len() != levels.len() {
+                return Err(crate::errors::option_err(format!(
+                "a priority controller recipe needs one position_only flag and one gain pair per level ({}), got {} and {}",
+                levels.len(),
+                position_only.len(),
+                gains.len()
+            )));
+            }
+            let mut c = PyPriorityController::build(model, levels, position_only, gains)?;
+            if let Some((kind, value)) = lower {
+                let t = PyTuple::new(
+                    py,
+                    [
+                        kind.into_pyobject(py)?.into_any(),
+                        value.into_pyobject(py)?.into_any(),
+                    ],
+                )?;
+                c.set_lower_regularization(t.as_any())?;
+            }
+            for (kind, x, flag) in objectives {
+                c.add(&kind, x, flag)?;
+            }
+            Ok(c)
+        })
     })
 }

@@ -67,6 +67,7 @@ fn as_json(model: &Model) -> Value {
         "nq": model.nq(), "nv": model.nv(),
         "moving_mass": model.moving_mass(), "base_mass": model.base_mass(),
         "joints": joints, "frames": frames, "warnings": model.warnings(),
+        "structural_singularity": opspace::cholesky::structural_singularity(model),
         "payloads": model.payload_names(),
     })
 }
@@ -128,10 +129,15 @@ pub fn run(args: Args) -> CliResult {
             .unwrap_or_else(|| "on the base".into());
         out.line(format!("  {} ({on})", f.name))?;
     }
-    if model.warnings().is_empty() {
+    let singular = opspace::cholesky::structural_singularity(&model);
+    let count = model.warnings().len() + usize::from(singular.is_some());
+    if count == 0 {
         out.line("problems: none")?;
     } else {
-        out.line(format!("problems ({}):", model.warnings().len()))?;
+        out.line(format!("problems ({count}):"))?;
+        if let Some(s) = &singular {
+            out.line(format!("  error: {s}"))?;
+        }
         for w in model.warnings() {
             out.line(format!("  warning: {w}"))?;
         }

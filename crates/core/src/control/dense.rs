@@ -555,11 +555,17 @@ pub(crate) fn damped_cholesky(
 /// `out = Λ` from `Λ⁻¹` (`lambda_inv`, m×m of any size) under `reg`, returning the
 /// reciprocal-condition estimate of `Λ⁻¹` (`min(Lᵢᵢ)²/max(Lᵢᵢ)²` of its Cholesky factor,
 /// or `λ_min/λ_max` when truncating; 0 when not positive definite). No allocation.
+///
+/// `scale`: the size the truncation is relative to, when larger than `Λ⁻¹`'s own largest
+/// eigenvalue (a priority level passes its unprojected `J A⁻¹ Jᵀ`'s, so that a level the
+/// levels above block entirely — whose `Λ⁻¹` is rounding noise — gets no force instead of
+/// the inverse of noise); 0 for none.
 pub(crate) fn regularized_inverse(
     lambda_inv: &DMatrix<f64>,
     reg: super::task::Regularization,
     out: &mut DMatrix<f64>,
     s: &mut InverseScratch,
+    scale: f64,
 ) -> Result<f64, InverseFailure> {
     use super::task::Regularization;
     let m = lambda_inv.nrows();
@@ -603,9 +609,10 @@ pub(crate) fn regularized_inverse(
                 0.0
             };
             out.as_mut_slice().fill(0.0);
+            let floor = rel_tol * smax.max(scale);
             for k in 0..m {
                 let v = s.vals[k];
-                if v > rel_tol * smax && v > 0.0 {
+                if v > floor && v > 0.0 {
                     for c in 0..m {
                         for r in 0..m {
                             out[(r, c)] += s.chol[(r, k)] * s.chol[(c, k)] / v;

@@ -338,7 +338,21 @@ impl PriorityController {
             } else {
                 self.lower_regularization
             };
-            invert(level, reg, model)?;
+            // The level's own scale, max diag(J_k A⁻¹ J_kᵀ) before projection: what a
+            // truncation of the projected Λ⁻¹ is relative to.
+            let mut scale = 0.0f64;
+            for r in 0..level.m {
+                let mut sr = 0.0;
+                for i in 0..n {
+                    let mut t = 0.0;
+                    for c in 0..n {
+                        t += self.a_inv[(i, c)] * level.j[(r, c)];
+                    }
+                    sr += level.j[(r, i)] * t;
+                }
+                scale = scale.max(sr);
+            }
+            invert(level, reg, model, scale)?;
             gemm_nn(1.0, &level.z, &level.lambda, 0.0, &mut level.jbar);
             // rhs = ẍ* − J̇q̇ − J A⁻¹ (Γ_{<k} − b − g); F = Λ rhs.
             for i in 0..n {
@@ -414,8 +428,9 @@ impl PriorityController {
     }
 }
 
-/// `Λ = (Λ⁻¹)⁻¹` of a level under `reg`.
-fn invert(level: &mut Level, reg: Regularization, model: &Model) -> Result<()> {
+/// `Λ = (Λ⁻¹)⁻¹` of a level under `reg`, a truncation relative to `scale` (the level's
+/// unprojected `J A⁻¹ Jᵀ`) when larger than the projected `Λ⁻¹`'s own.
+fn invert(level: &mut Level, reg: Regularization, model: &Model, scale: f64) -> Result<()> {
     invert_stack(
         &level.lambda_inv,
         reg,
@@ -430,5 +445,6 @@ fn invert(level: &mut Level, reg: Regularization, model: &Model) -> Result<()> {
         )
         },
         "a damped level Λ⁻¹ is not positive definite",
+        scale,
     )
 }

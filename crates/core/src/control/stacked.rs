@@ -325,6 +325,7 @@ impl StackedOpSpace {
             &self.tasks,
             singular_message,
             DAMPED_NOT_POSITIVE,
+            0.0,
         )
     }
 
@@ -585,8 +586,9 @@ pub(crate) fn invert_stack(
     tasks: &[Task],
     singular: impl FnOnce(&[&str], f64) -> String,
     damped: &str,
+    scale: f64,
 ) -> Result<()> {
-    match regularized_inverse(lambda_inv, reg, lambda, scratch) {
+    match regularized_inverse(lambda_inv, reg, lambda, scratch, scale) {
         Ok(r) => {
             *rcond = r;
             Ok(())

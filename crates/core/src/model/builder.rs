@@ -252,6 +252,9 @@ impl ModelBuilder {
 
 /// Steps 1–5 on a description whose base is fixed.
 fn build_tree(mut b: ModelBuilder) -> Result<Model> {
+    if let Some(g) = &b.gravity {
+        super::check_gravity(g)?;
+    }
     let mut warnings = std::mem::take(&mut b.warnings);
     apply_link_edits(&mut b)?;
     let link_index = index_links(&b, &mut warnings)?;

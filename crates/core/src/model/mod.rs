@@ -351,12 +351,14 @@ impl Model {
     }
 
     /// A copy of the model with another gravity vector (kept by [`Model::to_builder`]).
-    pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
+    /// Each component must be finite and within ±[`MAX_GRAVITY`] m/s².
+    pub fn with_gravity(mut self, g: Vector3<f64>) -> Result<Self> {
+        check_gravity(&g)?;
         self.gravity = g;
         if let Some(src) = self.source.as_deref_mut() {
             src.gravity = Some(g);
         }
-        self
+        Ok(self)
     }
 
     /// The armature of each velocity coordinate (reflected rotor inertia, kg·m² or
@@ -476,6 +478,26 @@ impl Model {
     pub fn warnings(&self) -> &[String] {
         &self.warnings
     }
+}
+
+/// The largest gravity component accepted (m/s²): a thousand times the Sun's surface
+/// gravity; beyond it `g(q)`, ABA and the potential energy overflow on heavy robots.
+pub const MAX_GRAVITY: f64 = 1e6;
+
+/// `Ok` for a finite gravity vector within ±[`MAX_GRAVITY`].
+pub(crate) fn check_gravity(g: &Vector3<f64>) -> Result<()> {
+    if let Some(i) = g
+        .iter()
+        .position(|x| !(x.is_finite() && x.abs() <= MAX_GRAVITY))
+    {
+        return Err(Error::InvalidState {
+            what: format!(
+                "gravity component {i} is {}, not a finite value within ±{MAX_GRAVITY:e} m/s²",
+                g[i]
+            ),
+        });
+    }
+    Ok(())
 }
 
 pub(crate) fn iso(r: &Matrix3<f64>, p: &Vector3<f64>) -> Isometry3<f64> {
