@@ -716,7 +716,9 @@ class PriorityController:
     def add_damping(self, gain: float, mass_weighted: bool = True) -> None:
         """Adds joint damping −k q̇ (−k A q̇ when mass_weighted) below every level."""
     def add_posture(self, reference: _ArrayLike, gain: float) -> None:
-        """Adds attraction to a posture (k_p in N·m/rad²) below every level."""
+        """Adds attraction to a posture (`reference` a configuration of length `nq`; k_p in
+        N·m/rad²) below every level.
+        """
     def set_lower_regularization(self, regularization: Regularization) -> None:
         """How the lower levels' Λ is formed: ("truncated", rel_tol) (the default, 1e-9:
         blocked directions get no force) or ("damped", δ).

@@ -140,11 +140,11 @@ def _erd_robots():
 
 def _pin_random_configuration(pm, rng: np.random.Generator) -> np.ndarray:
     """`pin.randomConfiguration`, or, where a joint has unbounded limits (which it refuses
-    or draws as inf), a configuration drawn joint by joint with Pinocchio's own joint models:
+    or draws as huge numbers), a configuration drawn joint by joint with Pinocchio's own joint models:
     angles of unbounded revolute joints in [-π, π), their (cos, sin) for continuous ones."""
     try:
         q = pin.randomConfiguration(pm)
-        if np.all(np.isfinite(q)):
+        if np.all(np.abs(q) <= 1e3):
             return q
         raise ValueError("unbounded")
     except (RuntimeError, ValueError):

@@ -24,6 +24,7 @@ pub const PIVOT_RTOL: f64 = 1e-12;
 /// [`PIVOT_RTOL`] of its diagonal entry. No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
     data.check(model)?;
+    Data::check_dense(model)?;
     let n = model.dof();
     data.chol
         .as_mut_slice()

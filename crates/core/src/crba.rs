@@ -14,6 +14,7 @@ use crate::spatial::SpatialInertia;
 /// forward kinematics of `q` in `data`. No dynamic memory allocation.
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>> {
     data.check(model)?;
+    Data::check_dense(model)?;
     model.check_q(q)?;
     if crate::simd::enabled(model) {
         fk_inertias_unchecked(model, data, q);
@@ -32,6 +33,7 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
 /// ([`Data::mass_matrix`]). Errors on a `Data` of another model.
 pub fn crba_from_kinematics<'a>(model: &Model, data: &'a mut Data) -> Result<&'a DMatrix<f64>> {
     data.check(model)?;
+    Data::check_dense(model)?;
     crba_impl(model, data, false);
     Ok(&data.mass_matrix)
 }

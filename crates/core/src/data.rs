@@ -75,6 +75,13 @@ pub struct Data {
     pub jacobian: DMatrix<f64>,
 }
 
+/// The most degrees of freedom whose dense buffers (`A`, its factor: two n×n matrices)
+/// a [`Data`] allocates: 4,096 (256 MiB). A larger model (a 20,000-link chain) gets a
+/// workspace of O(n) memory, in which the recursive algorithms (kinematics, Jacobians,
+/// RNEA, `g`, ABA) run and those that need `A` ([`crate::crba()`], the factorization and
+/// the operational-space layer) return an error naming the bound.
+pub const MAX_DENSE_DOF: usize = 4096;
+
 impl Data {
     /// Allocates the workspace of `model`.
     pub fn new(model: &Model) -> Self {
@@ -109,8 +116,16 @@ impl Data {
             u: vec![0.0; n],
             frame_rot: vec![Matrix3::identity(); nf],
             frame_pos: vec![Vector3::zeros(); nf],
-            mass_matrix: DMatrix::zeros(n, n),
-            chol: DMatrix::zeros(n, n),
+            mass_matrix: if n <= MAX_DENSE_DOF {
+                DMatrix::zeros(n, n)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
+            chol: if n <= MAX_DENSE_DOF {
+                DMatrix::zeros(n, n)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
             chol_valid: false,
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
@@ -133,6 +148,22 @@ impl Data {
                 ),
             })
         }
+    }
+
+    /// `Ok` when `model` (already [`Data::check`]ed) is small enough for the dense
+    /// buffers ([`MAX_DENSE_DOF`]).
+    #[inline]
+    pub(crate) fn check_dense(model: &Model) -> Result<()> {
+        if model.dof() > MAX_DENSE_DOF {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "'{}' has {} degrees of freedom, more than the {MAX_DENSE_DOF} whose n×n mass matrix a workspace holds; the recursive algorithms (kinematics, Jacobians, RNEA, gravity, ABA) run on it",
+                    model.name(),
+                    model.dof()
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::crba()`] call.

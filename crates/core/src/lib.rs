@@ -49,7 +49,7 @@ pub mod spatial;
 pub use aba::aba;
 pub use cholesky::{factorize, solve_in_place};
 pub use crba::{crba, crba_from_kinematics};
-pub use data::Data;
+pub use data::{Data, MAX_DENSE_DOF};
 pub use error::{Error, Result, MAX_INPUT};
 pub use jacobian::{
     frame_bias_acceleration, frame_jacobian, get_frame_jacobian, op_point_position, OpPoint,

@@ -36,6 +36,7 @@ fn output<'py>(
     out: Option<&Bound<'py, PyAny>>,
     shape: &[usize],
 ) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, bool)> {
+    check_batch_size(shape)?;
     let Some(o) = out.filter(|o| !o.is_none()) else {
         // SAFETY: the elements are uninitialized; nothing reads them or makes a reference
         // to them before they are written (`for_rows`, `uninit`).
@@ -56,6 +57,25 @@ fn output<'py>(
         return Err(dim_err("argument 'out' must be C-contiguous".into()));
     }
     Ok((a.clone(), false))
+}
+
+/// The most numbers a batch's output may hold: 2²⁸ (2 GiB of float64) — ten million
+/// rows of a nine-DoF Jacobian's 54, say. A larger batch is refused before anything is
+/// allocated; split it into calls of fewer rows.
+pub const MAX_BATCH_ELEMENTS: usize = 1 << 28;
+
+/// `Ok` when an output of `shape` holds at most [`MAX_BATCH_ELEMENTS`] numbers.
+pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
+    let total = shape
+        .iter()
+        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+        .unwrap_or(usize::MAX);
+    if total > MAX_BATCH_ELEMENTS {
+        return Err(dim_err(format!(
+            "a batch output of shape {shape:?} holds {total} numbers, more than the {MAX_BATCH_ELEMENTS} (2 GiB) a call may return; split the rows into several calls"
+        )));
+    }
+    Ok(())
 }
 
 /// The numbers of a new array of [`output`] (`arr.data()`, `arr.len()`), as

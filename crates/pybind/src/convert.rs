@@ -57,6 +57,16 @@ pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
 /// An (N, n) float64 array from any array-like, shape-checked.
 pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
     let np = x.py().import("numpy")?;
+    // The size is checked before anything is copied (a broadcast view of ten million
+    // rows would otherwise be made contiguous first).
+    if let Ok(shape) = np.call_method1("shape", (x,))?.extract::<Vec<usize>>() {
+        crate::batch::check_batch_size(&shape).map_err(|_| {
+            dim_err(format!(
+                "argument '{name}' of shape {shape:?} holds more than the {} numbers a batch may take; split it into several calls",
+                crate::batch::MAX_BATCH_ELEMENTS
+            ))
+        })?;
+    }
     let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     if shape.len() != 2 || shape[1] != n {

@@ -185,12 +185,7 @@ impl PyModel {
         inertia: &str,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                map_err(opspace::Error::Io {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })
-            })?;
+            let text = opspace::model::xml::read_bounded(&path).map_err(map_err)?;
             let m = Self::from_text(py, text, locked_joints, mimic, floating_base, inertia)?;
             crate::errors::warn_model(py, &m.model)?;
             Ok(m)
@@ -389,12 +384,7 @@ impl PyModel {
         let Some(count) = count else {
             return Ok(to_np1(py, &self.model.random_configuration(&mut rng)).into_any());
         };
-        const MAX: usize = 100_000_000;
-        if count > MAX || count.saturating_mul(self.model.nq()) > 1 << 31 {
-            return Err(crate::errors::dim_err(format!(
-                "count {count} is more than a batch may hold"
-            )));
-        }
+        crate::batch::check_batch_size(&[count, self.model.nq()])?;
         let nq = self.model.nq();
         let mut buf = Vec::with_capacity(count * nq);
         for _ in 0..count {

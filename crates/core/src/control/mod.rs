@@ -21,6 +21,6 @@ pub use potentials::{NullSpaceObjective, ObjectiveKind};
 pub use priority::PriorityController;
 pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
 pub use sampling::{RatioStatistics, Theorem1Statistics};
-pub use stacked::{LambdaRoute, StackedOpSpace};
+pub use stacked::{LambdaRoute, StackedOpSpace, MAX_TASKS};
 pub use stacked_macro_mini::{StackedMacroMini, StackedMacroMiniAnalysis};
 pub use task::{Regularization, Task};

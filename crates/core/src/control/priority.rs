@@ -91,6 +91,15 @@ impl PriorityController {
     /// A hierarchy with one level per entry of `levels`, highest priority first; each
     /// level is its tasks (stacked, equal priority) and their gains.
     pub fn new(model: &Model, levels: &[(Vec<Task>, Gains)]) -> Result<Self> {
+        Data::check_dense(model)?;
+        let total: usize = levels.iter().map(|(t, _)| t.len()).sum();
+        if total > super::stacked::MAX_TASKS {
+            return Err(Error::Dimension {
+                argument: "levels",
+                expected: format!("at most {} tasks in all", super::stacked::MAX_TASKS),
+                actual: total.to_string(),
+            });
+        }
         if levels.is_empty() || levels.iter().any(|(t, _)| t.is_empty()) {
             return Err(Error::Dimension {
                 argument: "levels",

@@ -85,6 +85,7 @@ impl OpSpace {
     /// A workspace for `task` on `model`, with [`Regularization::default`] (exact inverse,
     /// singular tasks refused).
     pub fn new(model: &Model, task: Task) -> Result<Self> {
+        Data::check_dense(model)?;
         task.validate(model)?;
         let (m, n) = (task.dim(), model.dof());
         let chain = match model.frames()[task.point().frame].body {

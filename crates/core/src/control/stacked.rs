@@ -130,11 +130,12 @@ impl StackedOpSpace {
     /// A workspace for the stack of `tasks` (at least one) on `model`, with
     /// [`Regularization::default`].
     pub fn new(model: &Model, tasks: &[Task]) -> Result<Self> {
-        if tasks.is_empty() {
+        Data::check_dense(model)?;
+        if tasks.is_empty() || tasks.len() > MAX_TASKS {
             return Err(Error::Dimension {
                 argument: "tasks",
-                expected: "at least one task".into(),
-                actual: "0".into(),
+                expected: format!("between 1 and {MAX_TASKS} tasks"),
+                actual: tasks.len().to_string(),
             });
         }
         let mut offsets = Vec::with_capacity(tasks.len() + 1);
@@ -576,6 +577,10 @@ fn sparse_cost(model: &Model, m: usize) -> f64 {
 /// definite the error `damped` (`rcond` kept). Shared by [`StackedOpSpace`] and the
 /// levels of the priority hierarchy.
 #[allow(clippy::too_many_arguments)]
+/// The most tasks a stack (or all the levels of a priority controller) may hold: 128,
+/// a Λ of at most 768 × 768 — some thirty times a humanoid's hands-and-feet stack.
+pub const MAX_TASKS: usize = 128;
+
 pub(crate) fn invert_stack(
     lambda_inv: &DMatrix<f64>,
     reg: Regularization,

@@ -369,8 +369,9 @@ mod lie {
 }
 
 impl Model {
-    /// `Ok` when `q` has `nq` finite entries within ±[`MAX_INPUT`](crate::MAX_INPUT)
-    /// and each floating joint's quaternion (each planar or continuous joint's
+    /// `Ok` when `q` has `nq` finite entries within ±[`MAX_INPUT`](crate::MAX_INPUT),
+    /// the positions of floating and planar joints within
+    /// ±[`MAX_BASE_POSITION`](super::MAX_BASE_POSITION), and each floating joint's quaternion (each planar or continuous joint's
     /// `(cos θ, sin θ)`) has a norm within 1e-3 of 1 — the algorithms normalize it;
     /// farther off, it is more likely a wrong layout than rounding (an angle where a
     /// `(cos θ, sin θ)` pair belongs).
@@ -381,6 +382,23 @@ impl Model {
             return Ok(());
         }
         for j in &self.joints {
+            let positions = match j.kind {
+                JointKind::Floating => 3,
+                JointKind::Planar => 2,
+                _ => 0,
+            };
+            if let Some(i) =
+                (j.idx_q..j.idx_q + positions).find(|&i| q[i].abs() > super::MAX_BASE_POSITION)
+            {
+                return Err(crate::Error::InvalidState {
+                    what: format!(
+                        "q[{i}] = {} is joint '{}''s position beyond ±{:e} m, where the dynamics lose their accuracy; move the world origin nearer the robot",
+                        q[i],
+                        j.name,
+                        super::MAX_BASE_POSITION
+                    ),
+                });
+            }
             let (at, len) = match j.kind {
                 JointKind::Floating => (j.idx_q + 3, 4),
                 JointKind::Planar => (j.idx_q + 2, 2),

@@ -480,6 +480,12 @@ impl Model {
     }
 }
 
+/// The largest position of a floating or planar joint accepted in `q` (m): the algorithms
+/// work about the world origin, so they lose accuracy as the square of the distance
+/// from it; within this bound `A`, `J` and `g` keep 1e-9 relative accuracy
+/// (`tests/hostile.rs` measures it at the bound).
+pub const MAX_BASE_POSITION: f64 = 1e3;
+
 /// The largest gravity component accepted (m/s²): a thousand times the Sun's surface
 /// gravity; beyond it `g(q)`, ABA and the potential energy overflow on heavy robots.
 pub const MAX_GRAVITY: f64 = 1e6;

@@ -28,11 +28,7 @@ impl ModelBuilder {
 
     /// A builder holding the robot of the URDF file at `path`.
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<ModelBuilder> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = super::xml::read_bounded(path.as_ref())?;
         Self::from_urdf_str(&text)
     }
 }

@@ -19,6 +19,42 @@ use crate::error::{Error, Result};
 /// geometry > mesh`); extension tags add a few.
 pub const MAX_DEPTH: usize = 64;
 
+/// The most elements a description may hold (links, joints and everything inside them,
+/// ignored elements included): 2,000,000, some 100,000 links — ten times the largest
+/// robot description in use — so that a file cannot exhaust memory in the parser.
+pub const MAX_ELEMENTS: usize = 2_000_000;
+
+/// The largest description read from a file (bytes): 256 MiB. A longer file (or a
+/// device such as `/dev/zero`) is refused after that many bytes, not read to the end.
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+
+/// Reads a model description file, at most [`MAX_FILE_BYTES`], as UTF-8.
+pub fn read_bounded(path: &std::path::Path) -> Result<String> {
+    use std::io::Read;
+    let io = |e: std::io::Error| Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let f = std::fs::File::open(path).map_err(io)?;
+    let mut buf = Vec::new();
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut buf)
+        .map_err(io)?;
+    if buf.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::Io {
+            path: path.display().to_string(),
+            message: format!(
+                "longer than {} MiB, the largest description read",
+                MAX_FILE_BYTES >> 20
+            ),
+        });
+    }
+    String::from_utf8(buf).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: format!("not UTF-8 text: {e}"),
+    })
+}
+
 /// Elements whose content the dynamics does not need.
 const IGNORED: [&str; 5] = ["visual", "collision", "material", "transmission", "gazebo"];
 
@@ -28,6 +64,7 @@ pub(crate) fn prepare(text: &str) -> Result<String> {
     let mut out: Vec<u8> = Vec::with_capacity(b.len());
     // Open elements: (name span, byte offset of '<').
     let mut stack: Vec<(usize, usize, usize)> = Vec::new();
+    let mut elements = 0usize;
     // Depth at which an ignored element opened, while inside one.
     let mut ignoring: Option<usize> = None;
     let mut i = 0;
@@ -125,6 +162,14 @@ pub(crate) fn prepare(text: &str) -> Result<String> {
                 copied = i;
             }
             continue;
+        }
+        elements += 1;
+        if elements > MAX_ELEMENTS {
+            return Err(at(
+                text,
+                start,
+                &format!("more than {MAX_ELEMENTS} elements; no robot description is this large"),
+            ));
         }
         stack.push((name_start, j, start));
         if stack.len() > MAX_DEPTH {
