@@ -144,3 +144,49 @@ fn far_from_the_origin_the_dynamics_keep_their_accuracy_within_the_bound() {
     let e = m.check_q(&q).unwrap_err().to_string();
     assert!(e.contains("root_joint") && e.contains("position"), "{e}");
 }
+
+#[test]
+fn description_files_are_read_within_their_bounds() {
+    let e = Model::from_urdf_file("/dev/zero").unwrap_err().to_string();
+    assert!(e.contains("NUL"), "{e}");
+    let dir = std::env::temp_dir().join(format!("opspace-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // More elements than the bound: refused by the pre-pass, quickly.
+    let p = dir.join("many.urdf");
+    let mut t = String::from("<robot name=\"r\"><link name=\"base\"/>");
+    for _ in 0..(model::xml::MAX_ELEMENTS / 2 + 1) {
+        t.push_str("<a/><b/>");
+    }
+    t.push_str("</robot>");
+    std::fs::write(&p, &t).unwrap();
+    let t0 = std::time::Instant::now();
+    let e = Model::from_urdf_file(&p).unwrap_err().to_string();
+    assert!(e.contains("elements"), "{e}");
+    assert!(t0.elapsed().as_secs_f64() < 5.0);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_model_beyond_the_dense_bound_runs_the_recursive_algorithms_only() {
+    let n = MAX_DENSE_DOF + 1;
+    let mut b = ModelBuilder::new("long").link("l0", None);
+    let li = LinkInertia::new(
+        0.1,
+        Vector3::new(0.05, 0.0, 0.0),
+        opspace::nalgebra::Matrix3::identity() * 1e-4,
+    );
+    for i in 1..=n {
+        b = b.link(&format!("l{i}"), Some(li)).joint(
+            JointSpec::revolute(&format!("j{i}"), &format!("l{}", i - 1), &format!("l{i}"))
+                .origin([0.1, 0.0, 0.0], [0.0; 3]),
+        );
+    }
+    let m = b.build().unwrap();
+    let mut data = Data::new(&m);
+    let q = m.neutral();
+    let g = gravity_forces(&m, &mut data, &q).unwrap();
+    assert_eq!(g.len(), n);
+    assert!(g.iter().all(|x| x.is_finite()));
+    let e = crba(&m, &mut data, &q).unwrap_err().to_string();
+    assert!(e.contains("4096"), "{e}");
+}

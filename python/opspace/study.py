@@ -59,13 +59,44 @@ __all__ = ["run", "run_spec", "summarize", "designs_from_grid", "apply_design", 
 
 Params = dict[str, Any]
 
+#: The most designs a study may hold (a grid's product included), checked before any
+#: work: 100,000.
+MAX_DESIGNS = 100_000
+#: The most configurations per design: 1,000,000.
+MAX_SAMPLES = 1_000_000
+#: The most rows (designs × configurations) a study may return: 50,000,000.
+MAX_ROWS = 50_000_000
+#: The most worker processes: the work's chunks, the machine's cores and this, whichever
+#: is least.
+MAX_WORKERS = 256
+#: Seconds to wait for a Ray cluster's address to answer before giving up.
+RAY_CONNECT_TIMEOUT = 10.0
+
+
+def _is_scalar(v: Any) -> bool:
+    return isinstance(v, (bool, int, float, str)) and not (isinstance(v, float) and not np.isfinite(v))
+
 
 def designs_from_grid(grid: Mapping[str, Sequence[Any]]) -> list[Params]:
-    """The Cartesian product of the parameter values, in ``itertools.product`` order."""
+    """The Cartesian product of the parameter values, in ``itertools.product`` order
+    (each parameter a non-empty list of numbers, strings or booleans; at most
+    ``MAX_DESIGNS`` designs in all, checked before they are made)."""
+    if not isinstance(grid, Mapping):
+        raise OptionError(f"grid must be a table of parameter → list of values, got {type(grid).__name__}")
     names = list(grid)
+    total = 1
     for n in names:
-        if len(grid[n]) == 0:
+        values = grid[n]
+        if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
+            raise OptionError(f"grid: parameter '{n}' must be a list of values, got {values!r:.60}")
+        if len(values) == 0:
             raise OptionError(f"grid: parameter '{n}' has no values")
+        bad = next((v for v in values if not _is_scalar(v)), None)
+        if bad is not None:
+            raise OptionError(f"grid: parameter '{n}' has a value that is not a finite number, a string or a boolean: {bad!r:.60}")
+        total *= len(values)
+        if total > MAX_DESIGNS:
+            raise OptionError(f"grid: more than {MAX_DESIGNS} designs (the product of the value counts)")
     return [dict(zip(names, values)) for values in itertools.product(*(grid[n] for n in names))]
 
 
@@ -206,8 +237,17 @@ def run(
     )
     if not design_list:
         raise OptionError("no designs")
-    if configurations is None and not (isinstance(samples, int) and samples > 0):
-        raise OptionError(f"samples must be a positive integer, got {samples}")
+    if len(design_list) > MAX_DESIGNS:
+        raise OptionError(f"{len(design_list)} designs, more than {MAX_DESIGNS}")
+    if configurations is None and not (
+        isinstance(samples, int) and not isinstance(samples, bool) and 0 < samples <= MAX_SAMPLES
+    ):
+        raise OptionError(f"samples must be an integer in 1..{MAX_SAMPLES}, got {samples!r:.40}")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**64):
+        raise OptionError(f"seed must be an integer in 0..2**64-1, got {seed!r:.40}")
+    rows = len(design_list) * (samples if configurations is None else len(np.asarray(configurations)))
+    if rows > MAX_ROWS:
+        raise OptionError(f"the study would have {rows} rows, more than {MAX_ROWS}; fewer designs or samples")
     if output not in ("arrow", "pandas", "polars"):
         raise OptionError(f"output must be 'arrow', 'pandas' or 'polars', got '{output}'")
     for name, value in (("workers", workers), ("chunk", chunk)):
@@ -215,9 +255,12 @@ def run(
             raise OptionError(f"{name} must be a positive integer, got {value}")
     names, dirs = _directions(directions)
     n_designs = len(design_list)
-    workers = workers or os.cpu_count() or 1
+    cores = os.cpu_count() or 1
+    workers = min(workers or cores, MAX_WORKERS)
     chunk = chunk or max(1, n_designs // (4 * workers))
     chunks = [list(range(s, min(s + chunk, n_designs))) for s in range(0, n_designs, chunk)]
+    # No more processes than chunks of work or cores.
+    workers = max(1, min(workers, len(chunks), cores))
     base: dict[str, Any] = {
         "model": model, "build": build, "designs": design_list, "frame": frame, "split": split,
         "position_only": position_only, "samples": samples, "seed": seed,
@@ -246,6 +289,8 @@ def run(
 
         started = False
         if not ray.is_initialized():
+            if ray_address:
+                _check_reachable(ray_address)
             ray.init(address=ray_address, include_dashboard=False, log_to_driver=False)
             started = True
         try:
@@ -278,6 +323,23 @@ def run(
 
         return pl.from_arrow(table)
     return table
+
+
+def _check_reachable(address: str) -> None:
+    """An ``OptionError`` unless ``host:port`` (or ``ray://host:port``) accepts a TCP
+    connection within ``RAY_CONNECT_TIMEOUT`` seconds (``auto`` and other forms are left
+    to Ray)."""
+    import socket
+
+    rest = address.split("://", 1)[-1]
+    host, sep, port = rest.rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        with socket.create_connection((host or "127.0.0.1", int(port)), timeout=RAY_CONNECT_TIMEOUT):
+            pass
+    except OSError as e:
+        raise OptionError(f"ray_address '{address}': cannot connect ({e})") from None
 
 
 def summarize(table: Any, grid_names: Sequence[str]) -> dict[str, Any]:
@@ -375,7 +437,10 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
     import pyarrow.parquet as pq
 
     spec_file = pathlib.Path(spec_path)
-    spec = tomllib.loads(spec_file.read_text())
+    try:
+        spec = tomllib.loads(spec_file.read_text())
+    except (tomllib.TOMLDecodeError, RecursionError, UnicodeDecodeError) as e:
+        raise OptionError(f"{spec_file}: not a TOML spec ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     known = {"robot", "frame", "split", "position_only", "samples", "seed", "executor", "workers", "ray_address",
              "grid", "directions", "floating_base", "locked_joints"}
     unknown = sorted(set(spec) - known)
@@ -384,23 +449,56 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
     for key in ("robot", "frame", "split"):
         if key not in spec:
             raise OptionError(f"{spec_file}: '{key}' is missing")
+
+    def typed(key: str, kinds: tuple[type, ...], what: str, default: Any = None) -> Any:
+        v = spec.get(key, default)
+        if v is None and default is None:
+            return None
+        if not isinstance(v, kinds) or (isinstance(v, bool) and bool not in kinds):
+            raise OptionError(f"{spec_file}: '{key}' must be {what}, got {v!r:.60}")
+        return v
+
+    for key in ("robot", "frame", "split"):
+        typed(key, (str,), "a string")
+    floating = typed("floating_base", (bool,), "true or false", False)
+    position_only = typed("position_only", (bool,), "true or false", False)
+    samples = typed("samples", (int,), f"an integer in 1..{MAX_SAMPLES}", 100)
+    seed = typed("seed", (int,), "an integer in 0..2**64-1", 0)
+    executor = typed("executor", (str,), "'inprocess', 'process' or 'ray'", "inprocess")
+    workers = typed("workers", (int,), f"an integer in 1..{MAX_WORKERS}")
+    ray_address = typed("ray_address", (str,), "a string")
+    grid = typed("grid", (dict,), "a table of parameter = [values]", {})
+    directions = typed("directions", (dict,), "a table of name = [x, y, z]")
+    locked = spec.get("locked_joints")
+    if locked is not None and not (
+        (isinstance(locked, list) and all(isinstance(n, str) for n in locked))
+        or (isinstance(locked, dict) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in locked.values()))
+    ):
+        raise OptionError(f"{spec_file}: 'locked_joints' must be a list of joint names or a table of name = value")
+    if not 0 < samples <= MAX_SAMPLES:
+        raise OptionError(f"{spec_file}: 'samples' must be an integer in 1..{MAX_SAMPLES}, got {samples}")
+    if not 0 <= seed < 2**64:
+        raise OptionError(f"{spec_file}: 'seed' must be an integer in 0..2**64-1, got {seed}")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise OptionError(f"{spec_file}: 'workers' must be an integer in 1..{MAX_WORKERS}, got {workers}")
+    if directions is not None:
+        for name, u in directions.items():
+            if not (isinstance(u, list) and len(u) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in u)):
+                raise OptionError(f"{spec_file}: direction '{name}' must be three numbers, got {u!r:.60}")
     robot = (spec_file.parent / spec["robot"]).resolve()
-    model = Model.from_urdf(str(robot), floating_base=bool(spec.get("floating_base", False)),
-                            locked_joints=spec.get("locked_joints"))
-    grid = dict(spec.get("grid", {}))
+    model = Model.from_urdf(str(robot), floating_base=floating, locked_joints=locked)
+    grid = dict(grid)
     table = run(
         model, spec["frame"], spec["split"], grid or None,
-        samples=int(spec.get("samples", 100)), seed=int(spec.get("seed", 0)),
-        position_only=bool(spec.get("position_only", False)), directions=spec.get("directions"),
-        executor=spec.get("executor", "inprocess"), workers=spec.get("workers"),
-        ray_address=spec.get("ray_address"), progress=progress,
+        samples=samples, seed=seed, position_only=position_only, directions=directions,
+        executor=executor, workers=workers, ray_address=ray_address, progress=progress,
     )
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     pq.write_table(table, out / "study.parquet")
     summary = summarize(table, list(grid))
     summary.update(robot=str(robot), frame=spec["frame"], split=spec["split"], rows=table.num_rows,
-                   samples=int(spec.get("samples", 100)), seed=int(spec.get("seed", 0)), grid=grid)
+                   samples=samples, seed=seed, grid=grid)
     summary["plots"] = _plots(table, list(grid), out)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
     return summary
@@ -415,17 +513,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", default="study-output")
     ap.add_argument("--progress", action="store_true")
     args = ap.parse_args(argv)
+    import warnings
+
     try:
-        s = run_spec(args.spec, args.out, progress=args.progress)
-    except (Error, ValueError, OSError) as e:
-        print(f"opspace: error: {e}", file=sys.stderr)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            s = run_spec(args.spec, args.out, progress=args.progress)
+    except (Error, ValueError, TypeError, OSError, RecursionError, MemoryError) as e:
+        msg = " ".join(str(e).split()) or type(e).__name__
+        print(f"opspace: error: {msg}", file=sys.stderr)
         return 1
+    for w in caught:
+        print(f"opspace: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
+
+    def num(x: Any) -> str:
+        return "n/a" if x is None else f"{x:.4f}"
+
     lines = [f"{s['rows']} rows ({len(s['designs'])} designs) → {args.out}/study.parquet, summary.json"
              + (f", {', '.join(s['plots'])}" if s["plots"] else "")]
     for d in s["designs"]:
         params = ", ".join(f"{k}={d[k]}" for k in s["grid"])
-        lines.append(f"  design {d['design']} ({params}): smallest ratio min {d['min_ratio_min']:.4f}, "
-                     f"mean {d['min_ratio_mean']:.4f}; {d['singular']} singular")
+        lines.append(f"  design {d['design']} ({params}): smallest ratio min {num(d['min_ratio_min'])}, "
+                     f"mean {num(d['min_ratio_mean'])}; {d['singular']} singular")
     return report(lines)
 
 if __name__ == "__main__":

@@ -82,8 +82,18 @@ impl Edit {
         }
     }
 
-    /// The edit from its pickle.
+    /// The edit from its pickle (any malformed tuple an `OptionError` naming it).
     pub fn from_py(t: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Self::from_py_inner(t).map_err(|e| {
+            if Python::attach(|py| e.is_instance_of::<crate::errors::Error>(py)) {
+                e
+            } else {
+                crate::errors::option_err(format!("a malformed model edit in a pickle: {e}"))
+            }
+        })
+    }
+
+    fn from_py_inner(t: &Bound<'_, PyAny>) -> PyResult<Self> {
         let kind: String = t.get_item(0)?.extract()?;
         match kind.as_str() {
             "gravity" => {

@@ -571,16 +571,17 @@ fn sparse_cost(model: &Model, m: usize) -> f64 {
     60.0 * n + sd2 + 2.0 * m * sd + m * m * n
 }
 
-/// `lambda = Λ` of a stack of `tasks` from its `lambda_inv` under `reg`
-/// ([`regularized_inverse`]), with `rcond` its estimate; a singular stack is an error
-/// naming its frames (`singular(names, rcond)`), a damped one that is not positive
-/// definite the error `damped` (`rcond` kept). Shared by [`StackedOpSpace`] and the
-/// levels of the priority hierarchy.
-#[allow(clippy::too_many_arguments)]
 /// The most tasks a stack (or all the levels of a priority controller) may hold: 128,
 /// a Λ of at most 768 × 768 — some thirty times a humanoid's hands-and-feet stack.
 pub const MAX_TASKS: usize = 128;
 
+/// `lambda = Λ` of a stack of `tasks` from its `lambda_inv` under `reg`
+/// ([`regularized_inverse`]), with `rcond` its estimate; a singular stack is an error
+/// naming its frames (`singular(names, rcond)`), a damped one that is not positive
+/// definite the error `damped` (`rcond` kept), a truncation relative to `scale` when
+/// larger than `lambda_inv`'s own. Shared by [`StackedOpSpace`] and the levels of the
+/// priority hierarchy.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn invert_stack(
     lambda_inv: &DMatrix<f64>,
     reg: Regularization,

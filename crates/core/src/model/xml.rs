@@ -37,9 +37,22 @@ pub fn read_bounded(path: &std::path::Path) -> Result<String> {
     };
     let f = std::fs::File::open(path).map_err(io)?;
     let mut buf = Vec::new();
-    f.take(MAX_FILE_BYTES + 1)
-        .read_to_end(&mut buf)
-        .map_err(io)?;
+    let mut reader = f.take(MAX_FILE_BYTES + 1);
+    // Read in pieces, so that a device of NUL bytes (`/dev/zero`) is refused at once.
+    let mut chunk = vec![0u8; 1 << 16];
+    loop {
+        let k = reader.read(&mut chunk).map_err(io)?;
+        if k == 0 {
+            break;
+        }
+        if let Some(i) = chunk[..k].iter().position(|&c| c == 0) {
+            return Err(Error::Io {
+                path: path.display().to_string(),
+                message: format!("not a text file (a NUL byte at offset {})", buf.len() + i),
+            });
+        }
+        buf.extend_from_slice(&chunk[..k]);
+    }
     if buf.len() as u64 > MAX_FILE_BYTES {
         return Err(Error::Io {
             path: path.display().to_string(),
@@ -154,6 +167,14 @@ pub(crate) fn prepare(text: &str) -> Result<String> {
             }
             continue;
         }
+        elements += 1;
+        if elements > MAX_ELEMENTS {
+            return Err(at(
+                text,
+                start,
+                &format!("more than {MAX_ELEMENTS} elements; no robot description is this large"),
+            ));
+        }
         let ignored_here = ignoring.is_none() && !stack.is_empty() && IGNORED.contains(&name);
         if self_closing {
             if ignored_here {
@@ -162,14 +183,6 @@ pub(crate) fn prepare(text: &str) -> Result<String> {
                 copied = i;
             }
             continue;
-        }
-        elements += 1;
-        if elements > MAX_ELEMENTS {
-            return Err(at(
-                text,
-                start,
-                &format!("more than {MAX_ELEMENTS} elements; no robot description is this large"),
-            ));
         }
         stack.push((name_start, j, start));
         if stack.len() > MAX_DEPTH {

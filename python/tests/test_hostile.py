@@ -1,0 +1,245 @@
+"""Hostile input on the newer surfaces: every reproducer is an `opspace.Error` subclass
+with a clear message — no panic, no borrow error, no abort, no multi-GB allocation."""
+
+from __future__ import annotations
+
+import pathlib
+import pickle
+import subprocess
+import sys
+import threading
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+import opspace
+from opspace import _native
+from conftest import ROBOTS
+
+
+def nine() -> opspace.Model:
+    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+
+
+def test_a_split_at_a_later_axis_is_an_assumption_error() -> None:
+    m = opspace.Model.from_urdf(ROBOTS / "mobile_panda.urdf")
+    for axis in ["base_joint.vy", "base_joint.wz"]:
+        with pytest.raises(opspace.AssumptionError, match="base_joint"):
+            opspace.MacroMini(m, "tool", axis)
+        with pytest.raises(opspace.AssumptionError, match="base_joint"):
+            m.subtree(axis)
+        with pytest.raises(opspace.AssumptionError):
+            opspace.stacked_macro_mini(m, m.neutral(), ["tool"], axis)
+
+
+@pytest.mark.parametrize(
+    "step",
+    [
+        ("dextrous", [3], [], False),
+        ("dextrous", [99], [1.0], False),
+        ("joint_limits", [], [1.0], False),
+        ("joint_limits", [], [1.0, -1.0], False),
+        ("damping", [], [], True),
+        ("damping", [], [float("nan")], True),
+        ("posture", [], [1.0], False),
+        ("monitor", [99], [], False),
+        ("set_objective_gain", [], [1.0], False),
+        ("set_objective_gain", [7], [1.0], False),
+        ("set_posture_reference", [0], [0.0], False),
+        ("set_regularization", [5], [1.0], False),
+        ("unknown", [], [], False),
+    ],
+)
+def test_crafted_controller_recipes_are_refused_cleanly(step) -> None:
+    m = nine()
+    args = ("tool", False, None, (20.0, 20.0), "consistent", None)
+    with pytest.raises(opspace.Error):
+        _native._controller(m, args, [step])
+
+
+def test_crafted_priority_recipes_are_refused_cleanly() -> None:
+    m = nine()
+    for levels, pos, gains, objectives in [
+        ([["tool"]], [], [(20.0, 20.0)], []),
+        ([["tool"]], [False], [], []),
+        ([["tool"]], [False], [(20.0, 20.0)], [("posture", [1.0], False)]),
+        ([["tool"]], [False], [(20.0, 20.0)], [("damping", [-1.0], False)]),
+        ([["tool"]], [False], [(20.0, 20.0)], [("nothing", [], False)]),
+    ]:
+        with pytest.raises(opspace.Error):
+            _native._priority_controller(m, levels, pos, gains, None, objectives)
+
+
+def test_a_refused_call_leaves_the_controller_usable() -> None:
+    m = nine()
+    ctl = opspace.Controller(m, "tool")
+    q = m.mid_range()
+    T = m.frame_pose(q, "tool")
+    before = ctl.step(q, np.zeros(m.nv), T[:3, 3], T[:3, :3])
+    for bad in (lambda: ctl.monitor_joints([99]), lambda: ctl.add_damping(-1.0),
+                lambda: ctl.add_dextrous([3], float("nan")), lambda: ctl.add_posture(q, float("nan"))):
+        with pytest.raises(opspace.Error) as e:
+            bad()
+        assert "gamma" not in str(e.value)
+    after = ctl.step(q, np.zeros(m.nv), T[:3, 3], T[:3, :3])
+    np.testing.assert_array_equal(before, after)
+    with pytest.raises(opspace.Error, match="gain"):
+        ctl.add_damping(-1.0)
+
+
+def test_posture_takes_a_configuration_when_nq_differs_from_nv() -> None:
+    m = opspace.Model.from_urdf(ROBOTS / "mobile_panda.urdf")
+    ctl = opspace.Controller(m, "tool")
+    ctl.add_posture(m.mid_range(), 2.0)  # nq entries
+    with pytest.raises(opspace.DimensionError, match="expected 12"):
+        ctl.add_posture(np.zeros(m.nv), 2.0)
+    pc = opspace.PriorityController(m, [["tool"]])
+    pc.add_posture(m.mid_range(), 2.0)
+
+
+def test_one_macro_mini_and_one_testbed_are_shared_between_threads() -> None:
+    m = nine()
+    mm = opspace.MacroMini(m, "tool", "mini_joint1")
+    qs = m.random_configuration(1, 4000)
+    errors: list[BaseException] = []
+
+    def batch() -> None:
+        try:
+            for _ in range(3):
+                mm.analyze_batch(qs)
+        except BaseException as e:  # noqa: BLE001
+            errors.append(e)
+
+    t = threading.Thread(target=batch)
+    t.start()
+    for i in range(200):
+        mm.analyze(qs[i])
+    mm.sample_theorem1(20)
+    t.join()
+    assert not errors, errors
+    tb = opspace.Testbed(m)
+    done: list[float] = []
+    th = threading.Thread(target=lambda: (tb.step(np.zeros(m.nv)), done.append(tb.time)))
+    th.start()
+    th.join()
+    assert done and done[0] > 0
+
+
+def test_sizes_a_caller_controls_are_bounded_before_allocation() -> None:
+    m = nine()
+    q = m.mid_range()
+    t0 = time.perf_counter()
+    with pytest.raises(opspace.DimensionError, match="128"):
+        m.task_inertia(q, ["tool"] * 6000, regularization=("damped", 1e-3))
+    with pytest.raises(opspace.DimensionError, match="128"):
+        m.operational_space(q, np.zeros(m.nv), ["tool"] * 6000)
+    with pytest.raises(opspace.DimensionError, match="128"):
+        opspace.PriorityController(m, [["tool"] * 200])
+    with pytest.raises(opspace.DimensionError, match="numbers"):
+        m.mass_matrix_batch(np.broadcast_to(q, (10**7, m.nq)))
+    with pytest.raises(opspace.DimensionError, match="numbers"):
+        m.random_configuration(1, 10**8)
+    assert time.perf_counter() - t0 < 5.0
+
+
+def test_magnitudes_and_singular_structures_are_errors() -> None:
+    m = nine()
+    with pytest.raises(opspace.Error, match="gravity"):
+        m.with_gravity([0.0, 0.0, -1e308])
+    # A pickle recipe with a NaN gravity edit.
+    recipe = m.with_gravity([0.0, 0.0, -9.81]).__reduce__()
+    args = list(recipe[1])
+    args[5] = [("gravity", [0.0, float("nan"), 0.0])]
+    with pytest.raises(opspace.Error):
+        recipe[0](*args)
+    # A massless floating base turning about the waist's axis: reported at load, and
+    # every factorization refused.
+    with pytest.warns(opspace.ModelWarning, match="singular at every configuration"):
+        f = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf", floating_base=True)
+    for s in range(10):
+        with pytest.raises(opspace.SingularError):
+            f.task_inertia(f.random_configuration(s), "tool")
+    # Far from the origin: refused beyond 1 km.
+    talos = opspace.Model.from_urdf(ROBOTS / "talos.urdf", floating_base=True)
+    q = talos.neutral()
+    q[0] = 1e8
+    with pytest.raises(opspace.Error, match="root_joint"):
+        talos.mass_matrix(q)
+
+
+def test_duplicate_velocity_names_and_description_files() -> None:
+    urdf = (
+        '<robot name="r"><link name="w"/><link name="a"><inertial><mass value="1"/>'
+        '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>'
+        '<link name="b"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>'
+        '<joint name="f" type="floating"><parent link="w"/><child link="a"/></joint>'
+        '<joint name="f.vx" type="revolute"><parent link="a"/><child link="b"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    with pytest.raises(opspace.UrdfError, match="f.vx"):
+        opspace.Model.from_urdf_string(urdf)
+    with pytest.raises(opspace.Error, match="NUL"):
+        opspace.Model.from_urdf("/dev/zero")
+
+
+def test_malformed_study_specs_give_one_line_naming_the_key(tmp_path: pathlib.Path) -> None:
+    pytest.importorskip("pyarrow")
+    robot = ROBOTS / "spatial_9dof.urdf"
+    base = f'robot = "{robot}"\nframe = "tool"\nsplit = "mini_joint1"\nsamples = 4\n'
+    cases = {
+        "grid_scalar": ("[grid]\n'mass_scale:macro_' = 2.0\n", "grid"),
+        "grid_nested": ("[grid]\n'mass_scale:macro_' = [[1.0, 2.0]]\n", "grid"),
+        "robot_number": ('robot = 3\nframe = "tool"\nsplit = "mini_joint1"\n', "robot"),
+        "frame_list": (f'robot = "{robot}"\nframe = ["tool"]\nsplit = "mini_joint1"\n', "frame"),
+        "locked_bad": ("locked_joints = 3\n", "locked_joints"),
+        "seed_negative": ("seed = -1\n", "seed"),
+        "seed_huge": ("seed = 1e300\n", "seed"),
+        "floating_no": ('floating_base = "no"\n', "floating_base"),
+        "samples_huge": ("", "samples"),
+        "workers_huge": ("workers = 100000\n", "workers"),
+        "grid_huge": ("[grid]\na = " + str(list(range(1000))) + "\nb = " + str(list(range(1000))) + "\nc = [1, 2]\n", "designs"),
+        "deep": ("x = " + "[" * 100000 + "]" * 100000 + "\n", "TOML"),
+    }
+    for name, (extra, key) in cases.items():
+        text = extra if name in ("robot_number", "frame_list") else base + extra
+        if name == "samples_huge":
+            text = base.replace("samples = 4", "samples = 100000000")
+        spec = tmp_path / f"{name}.toml"
+        spec.write_text(text)
+        t0 = time.perf_counter()
+        r = subprocess.run(
+            [sys.executable, "-m", "opspace.study", str(spec), "--out", str(tmp_path / name)],
+            capture_output=True, text=True, timeout=60,
+        )
+        assert r.returncode == 1, (name, r.stdout, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("opspace: error:"), (name, r.stderr)
+        assert key in lines[0], (name, lines[0])
+        assert time.perf_counter() - t0 < 30, name
+
+
+def test_a_study_forks_no_more_processes_than_its_work_and_an_unreachable_ray_fails_fast() -> None:
+    pytest.importorskip("pyarrow")
+    from opspace import study
+
+    m = nine()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t = study.run(m, "tool", "mini_joint1", grid={"mass_scale:macro_": [1.0, 2.0]}, samples=3,
+                      executor="process", workers=200)
+    assert t.num_rows == 6
+    pytest.importorskip("ray")
+    t0 = time.perf_counter()
+    with pytest.raises(opspace.OptionError, match="ray_address"):
+        study.run(m, "tool", "mini_joint1", samples=3, executor="ray", ray_address="127.0.0.1:1")
+    assert time.perf_counter() - t0 < 30
+
+
+def test_pickled_objects_carry_their_checks() -> None:
+    m = nine()
+    mm = opspace.MacroMini(m, "tool", "mini_joint1", regularization=("damped", 1e-3))
+    back = pickle.loads(pickle.dumps(mm))
+    q = m.mid_range()
+    np.testing.assert_array_equal(back.analyze(q).lambda_o, mm.analyze(q).lambda_o)
