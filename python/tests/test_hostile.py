@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 import warnings
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -61,13 +62,14 @@ def test_crafted_controller_recipes_are_refused_cleanly(step) -> None:
 
 def test_crafted_priority_recipes_are_refused_cleanly() -> None:
     m = nine()
-    for levels, pos, gains, objectives in [
+    cases: list[tuple[Any, Any, Any, Any]] = [
         ([["tool"]], [], [(20.0, 20.0)], []),
         ([["tool"]], [False], [], []),
         ([["tool"]], [False], [(20.0, 20.0)], [("posture", [1.0], False)]),
         ([["tool"]], [False], [(20.0, 20.0)], [("damping", [-1.0], False)]),
         ([["tool"]], [False], [(20.0, 20.0)], [("nothing", [], False)]),
-    ]:
+    ]
+    for levels, pos, gains, objectives in cases:
         with pytest.raises(opspace.Error):
             _native._priority_controller(m, levels, pos, gains, None, objectives)
 
@@ -121,7 +123,11 @@ def test_one_macro_mini_and_one_testbed_are_shared_between_threads() -> None:
     assert not errors, errors
     tb = opspace.Testbed(m)
     done: list[float] = []
-    th = threading.Thread(target=lambda: (tb.step(np.zeros(m.nv)), done.append(tb.time)))
+    def step() -> None:
+        tb.step(np.zeros(m.nv))
+        done.append(tb.time)
+
+    th = threading.Thread(target=step)
     th.start()
     th.join()
     assert done and done[0] > 0
@@ -149,11 +155,11 @@ def test_magnitudes_and_singular_structures_are_errors() -> None:
     with pytest.raises(opspace.Error, match="gravity"):
         m.with_gravity([0.0, 0.0, -1e308])
     # A pickle recipe with a NaN gravity edit.
-    recipe = m.with_gravity([0.0, 0.0, -9.81]).__reduce__()
-    args = list(recipe[1])
+    ctor, recipe = cast(Any, m.with_gravity([0.0, 0.0, -9.81])).__reduce__()
+    args = list(recipe)
     args[5] = [("gravity", [0.0, float("nan"), 0.0])]
     with pytest.raises(opspace.Error):
-        recipe[0](*args)
+        ctor(*args)
     # A massless floating base turning about the waist's axis: reported at load, and
     # every factorization refused.
     with pytest.warns(opspace.ModelWarning, match="singular at every configuration"):

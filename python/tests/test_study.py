@@ -95,7 +95,7 @@ def test_bad_studies_are_clear_errors() -> None:
         (dict(grid={}, directions={"x": [1, 0]}), "3-vector"),
         (dict(grid={}, chunk=-1), "chunk must be a positive integer"),
         (dict(grid={}, workers=0), "workers must be a positive integer"),
-        (dict(grid={}, samples=10**12), "more than a batch may hold"),
+        (dict(grid={}, samples=10**12), "samples must be an integer in 1..1000000"),
     ]
     for kwargs, needle in cases:
         with pytest.raises(ValueError, match=needle):
