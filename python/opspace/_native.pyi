@@ -647,7 +647,7 @@ class Controller:
         projector: Projector = "consistent",
         damping: float | None = None,
     ) -> Controller: ...
-    def add_dextrous(self, joints: Sequence[int], gain: float, mass_weighted: bool = False) -> None:
+    def add_dextrous(self, joints: Sequence[int | str], gain: float, mass_weighted: bool = False) -> None:
         """Adds the dextrous potential of Eq. 14 over `joints` (indices)."""
     def add_joint_limits(self, gain: float, influence: float) -> None:
         """Adds joint-limit avoidance (acting within `influence` of a limit)."""
@@ -657,7 +657,7 @@ class Controller:
         """Adds attraction to a posture: `reference` is a configuration (length `nq`);
         only one-axis joints are attracted (a continuous joint along the shortest angle).
         """
-    def monitor_joints(self, joints: Sequence[int]) -> None:
+    def monitor_joints(self, joints: Sequence[int | str]) -> None:
         """Joints whose distance to mid-range the diagnostics report."""
     def set_gains(self, position: float, orientation: float) -> None:
         """Changes the task gains between steps: natural frequencies (rad/s) of the position

@@ -19,6 +19,9 @@ pub fn record(
     runs: &Path,
     file: &Path,
 ) -> CliResult<String> {
+    // The file must be writable before the recording is made (one line, exit 1).
+    std::fs::File::create(file)
+        .map_err(CliError::io(format!("cannot write '{}'", file.display())))?;
     let Some(py) = crate::plots::python_with("opspace.viz, rerun") else {
         return Err(CliError::Usage(
             "--rerun needs the Python package with its viz extra (pip install 'opspace[viz]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
@@ -36,9 +39,18 @@ pub fn record(
     if out.status.success() {
         Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
     } else {
-        Err(CliError::Usage(format!(
-            "the recording failed: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        )))
+        // Python's last line is the error itself (a traceback's lines above it are not
+        // for the user of a command).
+        let err = String::from_utf8_lossy(&out.stderr);
+        let last = err
+            .trim()
+            .lines()
+            .last()
+            .unwrap_or("no message")
+            .to_string();
+        Err(CliError::Io {
+            what: "the recording failed".into(),
+            source: std::io::Error::other(last),
+        })
     }
 }

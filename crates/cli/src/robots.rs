@@ -45,7 +45,14 @@ fn parse_assignments(text: &str) -> Result<Assignments, String> {
             Ok((name.trim().to_string(), value))
         })
         .collect::<Result<Vec<_>, String>>()
-        .map(Assignments)
+        .and_then(|list| {
+            for (i, (name, _)) in list.iter().enumerate() {
+                if list[..i].iter().any(|(n, _)| n == name) {
+                    return Err(format!("joint '{name}' is given more than once"));
+                }
+            }
+            Ok(Assignments(list))
+        })
 }
 
 impl ModelOptions {

@@ -148,24 +148,40 @@ where
         };
         f(w, row, dst)
     };
-    let res: Result<(), (usize, Error)> = py.detach(|| {
-        if width == 0 {
-            // A model without joints: nothing to write, but every row still checked.
+    if width == 0 {
+        // A model without joints: nothing to write, but every row still checked.
+        let res: Result<(), (usize, Error)> = py.detach(|| {
             let mut w = init();
-            return (0..count)
-                .try_for_each(|row| row_of(&mut w, row, &mut []).map_err(|e| (row, e)));
-        }
-        pool::install(|| {
-            buf.par_chunks_mut(width)
-                .enumerate()
-                .with_min_len(min_len)
-                .try_for_each_init(&init, |w, (row, dst)| {
-                    row_of(w, row, dst).map_err(|e| (row, e))
-                })
-        })
-    });
-    res.map_err(map_row_err)
+            (0..count).try_for_each(|row| row_of(&mut w, row, &mut []).map_err(|e| (row, e)))
+        });
+        return res.map_err(map_row_err);
+    }
+    // Blocks of rows, the GIL released for each, and Ctrl-C (any pending signal) seen
+    // between them: a long batch stops within a block's time.
+    let block = SIGNAL_BLOCK_ROWS.max(min_len);
+    let mut start = 0;
+    for chunk in buf.chunks_mut(block * width) {
+        let res: Result<(), (usize, Error)> = py.detach(|| {
+            pool::install(|| {
+                chunk
+                    .par_chunks_mut(width)
+                    .enumerate()
+                    .with_min_len(min_len)
+                    .try_for_each_init(&init, |w, (i, dst)| {
+                        row_of(w, start + i, dst).map_err(|e| (start + i, e))
+                    })
+            })
+        });
+        res.map_err(map_row_err)?;
+        start += chunk.len() / width;
+        py.check_signals()?;
+    }
+    Ok(())
 }
+
+/// Rows computed between two checks for a pending signal (Ctrl-C): some milliseconds of
+/// work on a large robot.
+const SIGNAL_BLOCK_ROWS: usize = 16_384;
 
 /// Row `row` of an (N, n) input.
 fn row(a: &Array2<f64>, row: usize) -> &[f64] {
@@ -216,7 +232,7 @@ fn put<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
 
 #[pymethods]
 impl PyModel {
-    /// A(q) for each row of `qs` (N, dof) → (N, dof, dof).
+    /// A(q) for each row of `qs` (N, nq) → (N, nv, nv).
     #[pyo3(signature = (qs, out=None))]
     fn mass_matrix_batch<'py>(
         &self,
@@ -246,7 +262,7 @@ impl PyModel {
         })
     }
 
-    /// g(q) for each row of `qs` (N, dof) → (N, dof).
+    /// g(q) for each row of `qs` (N, nq) → (N, nv).
     #[pyo3(signature = (qs, out=None))]
     fn gravity_batch<'py>(
         &self,
@@ -275,8 +291,8 @@ impl PyModel {
         })
     }
 
-    /// Inverse dynamics τ = A q̈ + b + g for each row of `qs`, `vs`, `accs` (N, dof)
-    /// → (N, dof).
+    /// Inverse dynamics τ = A q̈ + b + g for each row of `qs` (N, nq), `vs`, `accs`
+    /// (N, nv) → (N, nv).
     #[pyo3(signature = (qs, vs, accs, out=None))]
     fn rnea_batch<'py>(
         &self,
@@ -308,7 +324,7 @@ impl PyModel {
     }
 
     /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA) for each row of `qs`, `vs`, `taus`
-    /// (N, dof) → (N, dof).
+    /// (N, nq; N, nv; N, nv) → (N, nv).
     #[pyo3(signature = (qs, vs, taus, out=None))]
     fn aba_batch<'py>(
         &self,
@@ -339,7 +355,7 @@ impl PyModel {
         })
     }
 
-    /// The (4, 4) pose of `frame` for each row of `qs` (N, dof) → (N, 4, 4).
+    /// The (4, 4) pose of `frame` for each row of `qs` (N, nq) → (N, 4, 4).
     #[pyo3(signature = (qs, frame, out=None))]
     fn frame_pose_batch<'py>(
         &self,
@@ -454,7 +470,7 @@ impl PyModel {
         })
     }
 
-    /// The `operational_space` dict for each row of `qs`, `vs` (N, dof): the same keys,
+    /// The `operational_space` dict for each row of `qs` (N, nq), `vs` (N, nv): the same keys,
     /// each array with a leading N axis.
     #[pyo3(signature = (qs, vs, frame, position_only=false, offset=None, regularization=None))]
     #[allow(clippy::too_many_arguments)]

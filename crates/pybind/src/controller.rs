@@ -310,10 +310,19 @@ impl PyController {
         })
     }
 
-    /// Adds the dextrous potential of Eq. 14 over `joints` (indices).
+    /// Adds the dextrous potential of Eq. 14 over `joints`: joint names, or velocity
+    /// indices (`idx_v`); each a bounded one-axis joint.
     #[pyo3(signature = (joints, gain, mass_weighted=false))]
-    fn add_dextrous(&mut self, joints: Vec<usize>, gain: f64, mass_weighted: bool) -> PyResult<()> {
-        crate::errors::guard(|| self.apply(("dextrous".into(), joints, vec![gain], mass_weighted)))
+    fn add_dextrous(
+        &mut self,
+        joints: &Bound<'_, PyAny>,
+        gain: f64,
+        mass_weighted: bool,
+    ) -> PyResult<()> {
+        crate::errors::guard(|| {
+            let joints = crate::convert::joint_indices(&self.handle.model, joints)?;
+            self.apply(("dextrous".into(), joints, vec![gain], mass_weighted))
+        })
     }
 
     /// Adds joint-limit avoidance (acting within `influence` of a limit).
@@ -339,9 +348,13 @@ impl PyController {
         })
     }
 
-    /// Joints whose distance to mid-range the diagnostics report.
-    fn monitor_joints(&mut self, joints: Vec<usize>) -> PyResult<()> {
-        crate::errors::guard(|| self.apply(("monitor".into(), joints, vec![], false)))
+    /// Joints whose distance to mid-range the diagnostics report: joint names, or
+    /// velocity indices (`idx_v`); each a bounded one-axis joint.
+    fn monitor_joints(&mut self, joints: &Bound<'_, PyAny>) -> PyResult<()> {
+        crate::errors::guard(|| {
+            let joints = crate::convert::joint_indices(&self.handle.model, joints)?;
+            self.apply(("monitor".into(), joints, vec![], false))
+        })
     }
 
     /// Changes the task gains between steps: natural frequencies (rad/s) of the position

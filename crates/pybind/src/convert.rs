@@ -13,6 +13,15 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::errors::{dim_err, map_err};
 
+/// An `ArgumentTypeError` for an argument that NumPy cannot read as numbers (a dict, a
+/// list of strings, ragged lists), with NumPy's reason.
+fn not_numbers(py: Python<'_>, name: &str, e: PyErr) -> PyErr {
+    crate::errors::type_err(format!(
+        "argument '{name}' must be an array of numbers ({})",
+        e.value(py)
+    ))
+}
+
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
 pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
@@ -28,7 +37,9 @@ pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
         }
     } else {
         let np = x.py().import("numpy")?;
-        let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+        let arr = np
+            .call_method1("ascontiguousarray", (x, "float64"))
+            .map_err(|e| not_numbers(x.py(), name, e))?;
         let arr = arr.cast_into::<PyArray1<f64>>().map_err(|_| {
             let shape: String = np
                 .call_method1("shape", (x,))
@@ -59,7 +70,11 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
     let np = x.py().import("numpy")?;
     // The size is checked before anything is copied (a broadcast view of ten million
     // rows would otherwise be made contiguous first).
-    if let Ok(shape) = np.call_method1("shape", (x,))?.extract::<Vec<usize>>() {
+    if let Some(shape) = np
+        .call_method1("shape", (x,))
+        .ok()
+        .and_then(|s| s.extract::<Vec<usize>>().ok())
+    {
         crate::batch::check_batch_size(&shape).map_err(|_| {
             dim_err(format!(
                 "argument '{name}' of shape {shape:?} holds more than the {} numbers a batch may take; split it into several calls",
@@ -67,7 +82,9 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
             ))
         })?;
     }
-    let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+    let arr = np
+        .call_method1("ascontiguousarray", (x, "float64"))
+        .map_err(|e| not_numbers(x.py(), name, e))?;
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     if shape.len() != 2 || shape[1] != n {
         return Err(dim_err(format!(
@@ -89,7 +106,9 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
 /// A (3, 3) float64 matrix from any array-like.
 pub fn mat3(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
     let np = x.py().import("numpy")?;
-    let r = np.call_method1("ascontiguousarray", (x, "float64"))?;
+    let r = np
+        .call_method1("ascontiguousarray", (x, "float64"))
+        .map_err(|e| not_numbers(x.py(), name, e))?;
     let shape: Vec<usize> = r.getattr("shape")?.extract()?;
     if shape != [3, 3] {
         return Err(dim_err(format!(
@@ -213,4 +232,34 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
     r.check()
         .map_err(|e| crate::errors::option_err(e.to_string()))?;
     Ok(r)
+}
+
+/// Velocity indices from a sequence of joint names (a one-axis joint's name, or a
+/// velocity coordinate's, `"root_joint.wz"`) or indices (`idx_v`), in any mix.
+pub fn joint_indices(model: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    if x.extract::<String>().is_ok() {
+        return Err(crate::errors::type_err(
+            "joints must be a sequence of joint names or velocity indices, not one string",
+        ));
+    }
+    let items: Vec<Bound<'_, PyAny>> = x
+        .try_iter()
+        .map_err(|_| {
+            crate::errors::type_err("joints must be a sequence of joint names or velocity indices")
+        })?
+        .collect::<PyResult<_>>()?;
+    items
+        .iter()
+        .map(|it| {
+            if let Ok(name) = it.extract::<String>() {
+                model.idx_v(&name).map_err(map_err)
+            } else if let Ok(k) = it.extract::<usize>() {
+                Ok(k)
+            } else {
+                Err(crate::errors::type_err(format!(
+                    "joints: {it} is neither a joint name nor a velocity index"
+                )))
+            }
+        })
+        .collect()
 }

@@ -173,7 +173,9 @@ fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
             opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
             opspace::Error::Assumption { .. } => raise(py, &ASSUMPTION_ERROR, msg),
             opspace::Error::Singular { .. } => SingularError::new_err(msg),
-            opspace::Error::InvalidState { .. } => Error::new_err(msg),
+            // A value outside its allowed set or range (a gain, an index, a
+            // (cos θ, sin θ) pair off unit norm, ...), or a call made too early.
+            opspace::Error::InvalidState { .. } => raise(py, &OPTION_ERROR, msg),
             _ => UrdfError::new_err(msg),
         }
     })

@@ -25,9 +25,22 @@ pub struct Args {
 fn fmt_limit(x: f64) -> String {
     if x.is_finite() {
         format!("{x:.4}")
+    } else if x < 0.0 {
+        "−∞".into()
     } else {
         "∞".into()
     }
+}
+
+/// For each velocity coordinate, the number of joints (not axis bodies) from the base
+/// to its joint, inclusive: one pass, parents first.
+fn joint_counts(model: &Model) -> Vec<usize> {
+    let mut c = vec![0usize; model.nv()];
+    for k in 0..model.nv() {
+        let first = usize::from(model.velocity_joint(k).idx_v == k);
+        c[k] = model.parent(k).map_or(0, |p| c[p]) + first;
+    }
+    c
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -36,6 +49,7 @@ fn finite(x: f64) -> Option<f64> {
 
 fn as_json(model: &Model) -> Value {
     let armature: Vec<f64> = model.armature().collect();
+    let vnames: Vec<&str> = model.velocity_names().collect();
     let joints: Vec<Value> = model
         .joints()
         .iter()
@@ -46,7 +60,7 @@ fn as_json(model: &Model) -> Value {
             json!({
                 "index": i, "name": j.name, "type": j.kind.as_str(),
                 "idx_q": j.idx_q, "nq": j.nq, "idx_v": j.idx_v, "nv": j.nv,
-                "velocity_names": model.velocity_names().skip(k).take(j.nv).collect::<Vec<_>>(),
+                "velocity_names": &vnames[k..k + j.nv],
                 "parent_link": j.parent_link, "child_link": j.child_link,
                 "parent_joint": model.parent(k).map(|p| model.velocity_joint(p).name.clone()),
                 "axis": [j.axis.x, j.axis.y, j.axis.z],
@@ -93,12 +107,17 @@ pub fn run(args: Args) -> CliResult {
         model.moving_mass(),
         model.base_mass()
     ))?;
-    out.line("joints (tree order; q and v are the indices in q and v):")?;
+    out.line(
+        "joints (tree order; q a..b and v a..b: the joint's coordinates are q[a], …, q[b−1] and v[a], …, v[b−1]):",
+    )?;
     let armature: Vec<f64> = model.armature().collect();
+    let counts = joint_counts(&model);
+    let vnames: Vec<&str> = model.velocity_names().collect();
+    let cnames = model.configuration_names();
     for j in model.joints() {
         let k = j.idx_v;
         // Indented by depth, up to 32 levels (a 50,000-link chain stays readable and small).
-        let depth = model.depth(k).min(32);
+        let depth = (counts[k] - 1).min(32);
         let coords = |i: usize, n: usize| {
             if n == 1 {
                 format!("{i}")
@@ -107,11 +126,37 @@ pub fn run(args: Args) -> CliResult {
             }
         };
         let arm = &armature[k..k + j.nv];
+        let axis = match j.kind {
+            opspace::JointKind::Floating => String::new(),
+            opspace::JointKind::Planar => format!(
+                "  plane normal ({:.3}, {:.3}, {:.3})",
+                j.axis.x, j.axis.y, j.axis.z
+            ),
+            _ => format!("  axis ({:.3}, {:.3}, {:.3})", j.axis.x, j.axis.y, j.axis.z),
+        };
+        let names = &vnames[k..k + j.nv];
+        let coords_named = if j.nv > 1 || j.nq > 1 {
+            let q_names: Vec<&str> = cnames[j.idx_q..j.idx_q + j.nq]
+                .iter()
+                .map(|n| n.rsplit('.').next().unwrap_or_default())
+                .collect();
+            format!(
+                "  q = ({}), v = ({})",
+                q_names.join(", "),
+                names
+                    .iter()
+                    .map(|n| n.rsplit('.').next().unwrap_or_default())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        } else {
+            String::new()
+        };
         out.line(format!(
-            "  q {:>7} v {:>7} {}{} [{}] {} → {}  axis ({:.3}, {:.3}, {:.3})  limits [{}, {}]  v ≤ {}  effort ≤ {}{}{}",
+            "  q {:>7} v {:>7} {}{} [{}] {} → {}{axis}{coords_named}  limits [{}, {}]  v ≤ {}  effort ≤ {}{}{}",
             coords(j.idx_q, j.nq), coords(j.idx_v, j.nv),
             "  ".repeat(depth), j.name, j.kind.as_str(), j.parent_link, j.child_link,
-            j.axis.x, j.axis.y, j.axis.z, fmt_limit(j.limits.lower), fmt_limit(j.limits.upper),
+            fmt_limit(j.limits.lower), fmt_limit(j.limits.upper),
             fmt_limit(j.limits.velocity), fmt_limit(j.limits.effort),
             if arm.iter().any(|&a| a > 0.0) { format!("  armature {arm:?}") } else { String::new() },
             j.mimic.as_ref().map(|m| format!("  (mimics {})", m.joint)).unwrap_or_default()

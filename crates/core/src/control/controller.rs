@@ -186,10 +186,12 @@ impl Controller {
             }
             let j = model.velocity_joint(k);
             if !j.limits.is_bounded() {
-                return Err(Error::InvalidElement {
-                    kind: "joint",
-                    name: j.name.clone(),
-                    reason: "has no finite limits to measure a mid-range distance".into(),
+                return Err(Error::InvalidState {
+                    what: format!(
+                        "joint #{k} ('{}', a {} joint's) has no finite limits to measure a mid-range distance",
+                        model.velocity_name(k),
+                        j.kind.as_str()
+                    ),
                 });
             }
             self.monitored.push((

@@ -75,10 +75,12 @@ pub enum ObjectiveKind {
 fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
     let j = model.velocity_joint(k);
     if !j.limits.is_bounded() {
-        return Err(Error::InvalidElement {
-            kind: "joint",
-            name: j.name.clone(),
-            reason: "has no finite position limits, so no mid-range".into(),
+        return Err(Error::InvalidState {
+            what: format!(
+                "joint #{k} ('{}', a {} joint's) has no finite position limits, so no mid-range",
+                model.velocity_name(k),
+                j.kind.as_str()
+            ),
         });
     }
     Ok((j.limits.lower, j.limits.upper))

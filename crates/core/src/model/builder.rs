@@ -418,6 +418,20 @@ fn index_links(b: &ModelBuilder, warnings: &mut Vec<String>) -> Result<HashMap<S
         });
     }
     let mut link_index: HashMap<String, usize> = HashMap::new();
+    let names = b
+        .links
+        .iter()
+        .map(|(n, _)| ("link", n))
+        .chain(b.joints.iter().map(|j| ("joint", &j.name)));
+    for (kind, name) in names {
+        if name.is_empty() || name.chars().any(|c| c.is_control()) {
+            return Err(invalid(
+                kind,
+                &name.escape_debug().to_string(),
+                "a name must be non-empty, without control characters (NUL, newline, …)",
+            ));
+        }
+    }
     for (i, (name, _)) in b.links.iter().enumerate() {
         if link_index.insert(name.clone(), i).is_some() {
             return Err(invalid("link", name, "declared more than once"));

@@ -194,19 +194,38 @@ pub(crate) fn step_count(duration: f64, dt: f64) -> Result<usize, SimError> {
     if !(duration.is_finite() && duration > 0.0) {
         return Err(SimError::Option {
             name: "duration",
-            reason: format!("must be finite and positive, got {duration} s"),
+            reason: format!("must be finite and positive, got {} s", short(duration)),
         });
     }
-    let steps = (duration / dt).ceil();
+    // A whole number of steps up to rounding (600 s / 1 ms is 600000.0000000001).
+    let exact = duration / dt;
+    let steps = if (exact - exact.round()).abs() <= 1e-9 * exact.max(1.0) {
+        exact.round()
+    } else {
+        exact.floor()
+    };
     if steps > MAX_STEPS as f64 {
         return Err(SimError::Option {
             name: "duration",
             reason: format!(
-                "{duration} s at dt = {dt} s is {steps:.0} steps, more than the {MAX_STEPS} a run may take"
+                "{} s at dt = {} s is {} steps, more than the {MAX_STEPS} a run may take",
+                short(duration),
+                short(dt),
+                short(steps)
             ),
         });
     }
-    Ok((duration / dt) as usize)
+    Ok(steps as usize)
+}
+
+/// A number as a person reads it: plain between 1e-3 and 1e6, in exponent form outside
+/// (1e308 is not printed with 300 digits).
+pub(crate) fn short(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// The longest run a scenario accepts, in control steps (10 minutes of simulated
