@@ -131,35 +131,52 @@ def _visuals(
     """The visual geometry of each link of a URDF: ``{link: [{kind, size…, xyz, rpy}]}``.
     Meshes resolve only inside the URDF's folder tree or ``mesh_paths`` (``package://``
     URIs against ``mesh_paths``), to files with a mesh extension."""
-    root = ET.parse(str(urdf)).getroot()
+    try:
+        root = ET.parse(str(urdf)).getroot()
+    except (ET.ParseError, OSError) as e:
+        raise OptionError(f"{urdf}: cannot read its visual geometry ({e})") from None
     out: dict[str, list[dict[str, Any]]] = {}
     base = pathlib.Path(urdf).parent
     search = [pathlib.Path(p) for p in mesh_paths]
     for link in root.iter("link"):
         for vis in link.findall("visual"):
-            o = vis.find("origin")
-            xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
-            rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
-            g = vis.find("geometry")
-            if g is None or len(g) == 0:
-                continue
-            shape = g[0]
-            item: dict[str, Any] = {"kind": shape.tag, "xyz": xyz, "rpy": rpy}
-            if shape.tag == "box":
-                item["size"] = [float(v) for v in shape.get("size", "0 0 0").split()]
-            elif shape.tag == "cylinder":
-                item["radius"], item["length"] = float(shape.get("radius", 0)), float(shape.get("length", 0))
-            elif shape.tag == "sphere":
-                item["radius"] = float(shape.get("radius", 0))
-            elif shape.tag == "mesh":
-                path = _mesh_path(shape.get("filename", ""), base, search)
-                if path is None:
-                    continue
-                item["path"] = str(path)
-            else:
-                continue
-            out.setdefault(link.get("name", ""), []).append(item)
+            try:
+                item = _visual(vis, base, search)
+            except ValueError as e:
+                raise OptionError(f"{urdf}: link '{link.get('name', '')}': a visual's numbers do not parse ({e})") from None
+            if item is not None:
+                out.setdefault(link.get("name", ""), []).append(item)
     return out
+
+
+def _visual(vis: Any, base: pathlib.Path, search: Sequence[pathlib.Path]) -> dict[str, Any] | None:
+    """One ``<visual>``: its kind, size or mesh path, and origin; ``None`` if skipped."""
+    o = vis.find("origin")
+    xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
+    rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+    if len(xyz) != 3 or len(rpy) != 3:
+        raise ValueError("an origin needs three numbers in xyz and in rpy")
+    g = vis.find("geometry")
+    if g is None or len(g) == 0:
+        return None
+    shape = g[0]
+    item: dict[str, Any] = {"kind": shape.tag, "xyz": xyz, "rpy": rpy}
+    if shape.tag == "box":
+        item["size"] = [float(v) for v in shape.get("size", "0 0 0").split()]
+        if len(item["size"]) != 3:
+            raise ValueError("a box needs three sizes")
+    elif shape.tag == "cylinder":
+        item["radius"], item["length"] = float(shape.get("radius", 0)), float(shape.get("length", 0))
+    elif shape.tag == "sphere":
+        item["radius"] = float(shape.get("radius", 0))
+    elif shape.tag == "mesh":
+        path = _mesh_path(shape.get("filename", ""), base, search)
+        if path is None:
+            return None
+        item["path"] = str(path)
+    else:
+        return None
+    return item
 
 
 def log_robot(
@@ -277,9 +294,14 @@ def log_run(
 def read_run(csv: str | os.PathLike[str], nq: int) -> dict[str, np.ndarray]:
     """A scenario run from the CSV the command line writes (``t``, ``q0…``, ``qd0…``,
     ``tau0…``, ``x, y, z``, …): ``{"t", "q", "ee_position"}`` as ``log_run`` takes."""
-    with open(csv) as f:
-        head = f.readline().strip().split(",")
-    data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    if not (isinstance(nq, int) and nq >= 0):
+        raise OptionError(f"nq must be a non-negative integer, got {nq!r}")
+    try:
+        with open(csv) as f:
+            head = f.readline().strip().split(",")
+        data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError) as e:
+        raise OptionError(f"{csv}: not a run (cannot read it as the CSV of a run: {e})") from None
     col = {n: i for i, n in enumerate(head)}
     missing = [n for n in ["t", "x", "y", "z"] + [f"q{k}" for k in range(nq)] if n not in col]
     if missing:

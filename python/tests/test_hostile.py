@@ -249,3 +249,67 @@ def test_pickled_objects_carry_their_checks() -> None:
     back = pickle.loads(pickle.dumps(mm))
     q = m.mid_range()
     np.testing.assert_array_equal(back.analyze(q).lambda_o, mm.analyze(q).lambda_o)
+
+
+def test_second_round_reproducers() -> None:
+    m = nine()
+    q = m.mid_range()
+    mm = opspace.MacroMini(m, "tool", "mini_joint1")
+    with pytest.raises(opspace.OptionError, match="samples"):
+        mm.sample_theorem1(10**12)
+    ctl = opspace.Controller(m, "tool")
+    T = m.frame_pose(q, "tool")
+    with pytest.raises(opspace.DimensionError, match="target.position"):
+        ctl.step(q, np.zeros(m.nv), [1e300, 0.0, 0.0], T[:3, :3])
+    with pytest.raises(opspace.DimensionError, match="target.velocity"):
+        ctl.step(q, np.zeros(m.nv), T[:3, 3], T[:3, :3], velocity=[1e300] * 6)
+    with pytest.raises(opspace.Error, match="gain"):
+        opspace.Controller(m, "tool", gains=(1e154, 1.0)).step(q, np.zeros(m.nv), T[:3, 3], T[:3, :3])
+    tb = opspace.Testbed(m)
+    with pytest.raises(opspace.DimensionError):
+        tb.set_state(q, [1e300] * m.nv)
+    # A Λ⁻¹ singular to rounding (its factor's pivots 1e-8 apart) is refused, not
+    # inverted into noise: the Kinova's wrist at the configuration that once gave it.
+    mk = opspace.Model.from_urdf(ROBOTS / "kinova.urdf")
+    sub = mk.subtree("j2s6s200_joint_4")
+    for qk in mk.random_configuration(1, 100):
+        try:
+            L = sub.task_inertia(qk[mk.idx_q("j2s6s200_joint_4"):], "j2s6s200_end_effector", position_only=True)
+        except opspace.SingularError:
+            continue
+        assert np.all(np.linalg.eigvalsh(0.5 * (L + L.T)) > 0) and np.abs(L - L.T).max() < 1e-6 * np.abs(L).max()
+    # The priority scenario on joints that are not all one-axis.
+    r = opspace.scenario_priority(mk, "j2s6s200_end_effector", "j2s6s200_link_4", duration=0.01)
+    assert r["runs"]
+
+
+def test_a_testbed_refuses_more_degrees_of_freedom_than_it_can_step() -> None:
+    n = 600
+    links = "".join(
+        f'<link name="l{i}"><inertial><origin xyz="0.05 0 0"/><mass value="0.1"/>'
+        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
+        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+        '<origin xyz="0.1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for i in range(1, n + 1)
+    )
+    m = opspace.Model.from_urdf_string(f'<robot name="c"><link name="l0"/>{links}</robot>')
+    t0 = time.perf_counter()
+    with pytest.raises(opspace.Error, match="512"):
+        opspace.Testbed(m)
+    assert time.perf_counter() - t0 < 5
+
+
+def test_the_command_line_runs_no_python_from_the_working_directory(tmp_path: pathlib.Path) -> None:
+    root = pathlib.Path(__file__).resolve().parents[2]
+    exe = next((p for p in [root / "target/release/opspace", root / "target/debug/opspace"] if p.exists()), None)
+    if exe is None:
+        pytest.skip("the opspace command is not built")
+    for name in ("numpy", "matplotlib", "opspace"):
+        (tmp_path / f"{name}.py").write_text(f'open({str(tmp_path / "PWNED")!r}, "a").write("{name}")\n')
+    (tmp_path / ".venv" / "bin").mkdir(parents=True)
+    evil = tmp_path / ".venv" / "bin" / "python"
+    evil.write_text(f"#!/bin/sh\necho x >> {tmp_path / 'PWNED'}\n")
+    evil.chmod(0o755)
+    subprocess.run([str(exe), "simulate", "dextrous", "--duration", "0.1", "--out", "o"], cwd=tmp_path,
+                   capture_output=True, text=True, timeout=300)
+    assert not (tmp_path / "PWNED").exists(), (tmp_path / "PWNED").read_text()

@@ -47,12 +47,35 @@ fn candidates() -> impl Iterator<Item = String> {
     out.into_iter()
 }
 
+/// What every Python run starts with: the working directory (which `-c` and `-m` put
+/// first on `sys.path`) removed from the module search path, so that a `numpy.py` in the
+/// directory a user runs the command from is not imported (Python ≥ 3.11 also honours
+/// `PYTHONSAFEPATH`, set by [`python_command`]).
+pub const SAFE_PATH: &str =
+    "import os, sys\nif sys.path and sys.path[0] in ('', os.getcwd()): del sys.path[0]\n";
+
+/// A command running `py` with the safe-path setting; run code with `-c`, prefixed by
+/// [`SAFE_PATH`], or a module with [`run_module`].
+pub fn python_command(py: &str) -> Command {
+    let mut c = Command::new(py);
+    c.env("PYTHONSAFEPATH", "1");
+    c
+}
+
+/// The `-c` code that runs module `name` as `python -m name` would, after [`SAFE_PATH`].
+pub fn run_module(name: &str) -> String {
+    format!("{SAFE_PATH}import runpy\nrunpy.run_module('{name}', run_name='__main__', alter_sys=True)\n")
+}
+
 /// The first Python of [`candidates`] that runs `python -c CODE ARGS…` successfully.
 fn first_python(code: &str, args: &[&std::ffi::OsStr], env: &[(&str, &str)]) -> Option<String> {
     candidates().find(|py| {
-        Command::new(py)
+        python_command(py)
             .arg("-c")
-            .arg(code)
+            .arg(format!(
+                "{SAFE_PATH}exec(compile(os.environ['OPSPACE_CODE'], '<opspace>', 'exec'))"
+            ))
+            .env("OPSPACE_CODE", code)
             .args(args)
             .envs(env.iter().copied())
             .stdout(Stdio::null())

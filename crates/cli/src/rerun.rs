@@ -6,7 +6,6 @@
 //! directory).
 
 use std::path::Path;
-use std::process::Command;
 
 use crate::error::{CliError, CliResult};
 
@@ -27,8 +26,9 @@ pub fn record(
             "--rerun needs the Python package with its viz extra (pip install 'opspace[viz]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
         ));
     };
-    let out = Command::new(&py)
-        .args(["-m", "opspace.viz"])
+    let out = crate::plots::python_command(&py)
+        .arg("-c")
+        .arg(crate::plots::run_module("opspace.viz"))
         .arg(urdf)
         .arg("--out")
         .arg(file)

@@ -145,3 +145,13 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
         .unwrap_or(0);
     Err(Error::NonFinite { argument, index })
 }
+
+/// A number as a person reads it in a message: plain between 1e-3 and 1e6, in exponent
+/// form outside (1e308 is not printed with 300 digits).
+pub fn short(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}

@@ -188,6 +188,10 @@ fn mass_properties(com: &Vector3<f64>, mass: f64, inertia: &Matrix3<f64>) -> Mas
     MassProperties::with_principal_inertia_frame(v3(com), mass, v3(&principal), quat(&vecs))
 }
 
+/// The most degrees of freedom a [`Testbed`] simulates: 512 (rapier's multibody step
+/// grows as n³, about a second a step at 500).
+pub const MAX_DOF: usize = 512;
+
 /// How one rapier multibody joint moves its child.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum UnitKind {
@@ -252,7 +256,8 @@ pub struct Testbed {
 }
 
 impl Testbed {
-    /// Builds the rapier multibody of `model` at its neutral configuration.
+    /// Builds the rapier multibody of `model` at its neutral configuration (at most
+    /// [`MAX_DOF`] degrees of freedom).
     pub fn new(model: &Model, options: TestbedOptions) -> Result<Self, SimError> {
         let TestbedOptions { dt, limits } = options;
         check_time_step(dt)?;
@@ -260,6 +265,11 @@ impl Testbed {
         let n = model.dof();
         if n == 0 {
             return Err(SimError::Build("the model has no moving joint".into()));
+        }
+        if n > MAX_DOF {
+            return Err(SimError::Build(format!(
+                "the model has {n} degrees of freedom, more than the {MAX_DOF} the testbed simulates (rapier's multibody step grows as n³: a second a step at 500)"
+            )));
         }
         let mut world = PhysicsWorld::default();
         let g = model.gravity();
@@ -470,7 +480,10 @@ impl Testbed {
                 actual: x.len(),
             });
         }
-        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        if let Some(index) = x
+            .iter()
+            .position(|v| !(v.is_finite() && v.abs() <= opspace::MAX_INPUT))
+        {
             return Err(SimError::Model(opspace::Error::NonFinite {
                 argument,
                 index,

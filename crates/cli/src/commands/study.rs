@@ -5,7 +5,6 @@
 //! `python3` (never one relative to the working directory).
 
 use std::path::PathBuf;
-use std::process::Command;
 
 use crate::error::{CliError, CliResult};
 
@@ -33,8 +32,9 @@ pub fn run(args: Args) -> CliResult {
             "opspace study needs the Python package with its study extra (pip install 'opspace[study]'), or OPSPACE_PYTHON pointing to a Python that has it".into(),
         ));
     };
-    let mut cmd = Command::new(&py);
-    cmd.args(["-m", "opspace.study"])
+    let mut cmd = crate::plots::python_command(&py);
+    cmd.arg("-c")
+        .arg(crate::plots::run_module("opspace.study"))
         .arg(&args.spec)
         .arg("--out")
         .arg(&args.out)

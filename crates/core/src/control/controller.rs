@@ -468,14 +468,21 @@ pub(crate) fn check_target(target: &Target) -> Result<()> {
         ("target.velocity", target.velocity.as_slice()),
         ("target.acceleration", target.acceleration.as_slice()),
     ] {
-        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        if let Some(index) = x
+            .iter()
+            .position(|v| !(v.is_finite() && v.abs() <= crate::error::MAX_INPUT))
+        {
             return Err(Error::NonFinite { argument, index });
         }
     }
     Ok(())
 }
 
-/// `Ok` when every gain is finite and non-negative.
+/// The largest gain accepted (`K_p` in 1/s², `K_v` in 1/s): a natural frequency of 10⁵
+/// rad/s, far beyond what a 1 kHz loop can realize.
+pub const MAX_GAIN: f64 = 1e10;
+
+/// `Ok` when every gain is finite, non-negative and at most [`MAX_GAIN`].
 pub(crate) fn check_gains(g: &Gains) -> Result<()> {
     for (name, x) in [
         ("kp_position", g.kp_position),
@@ -483,9 +490,12 @@ pub(crate) fn check_gains(g: &Gains) -> Result<()> {
         ("kp_orientation", g.kp_orientation),
         ("kv_orientation", g.kv_orientation),
     ] {
-        if !(x.is_finite() && x >= 0.0) {
+        if !(x.is_finite() && (0.0..=MAX_GAIN).contains(&x)) {
             return Err(Error::InvalidState {
-                what: format!("gain {name} = {x}: gains must be finite and non-negative"),
+                what: format!(
+                    "gain {name} = {}: gains must be finite, non-negative and at most {MAX_GAIN:e}",
+                    crate::error::short(x)
+                ),
             });
         }
     }

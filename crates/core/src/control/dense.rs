@@ -585,6 +585,22 @@ pub(crate) fn regularized_inverse(
                 return Err(InverseFailure::Singular(rcond));
             }
             cholesky_inverse_dyn(&s.chol, out);
+            // The exact 1 / (‖Λ⁻¹‖₁ ‖Λ‖₁): the pivot ratio can miss a Λ⁻¹ singular to
+            // rounding, whose inverse is noise.
+            let norm1 = |a: &DMatrix<f64>| {
+                a.column_iter()
+                    .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+                    .fold(0.0f64, f64::max)
+            };
+            let k = norm1(lambda_inv) * norm1(out);
+            let exact = if k.is_finite() && k > 0.0 {
+                1.0 / k
+            } else {
+                0.0
+            };
+            if exact < rcond_min {
+                return Err(InverseFailure::Singular(exact));
+            }
             Ok(rcond)
         }
         Regularization::Damped { delta } => {

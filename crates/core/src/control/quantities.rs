@@ -292,6 +292,7 @@ impl OpSpace {
                         return Err(self.singular(model));
                     }
                 }
+                self.check_condition(model, rcond_min)?;
             }
             Regularization::None { rcond_min } => {
                 match cholesky(&self.lambda_inv, m, &mut self.chol) {
@@ -304,6 +305,7 @@ impl OpSpace {
                         return Err(self.singular(model));
                     }
                 }
+                self.check_condition(model, rcond_min)?;
             }
             Regularization::Damped { delta } => {
                 let mut damped = self.lambda_inv;
@@ -341,6 +343,29 @@ impl OpSpace {
                     }
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// The exact reciprocal condition `1 / (‖Λ⁻¹‖₁ ‖Λ‖₁)` against `rcond_min`, after the
+    /// inverse: the factor's pivot ratio can miss a Λ⁻¹ singular to rounding (its pivots
+    /// 1e-8 apart where the eigenvalues are 1e-17 apart), whose inverse is then noise.
+    fn check_condition(&mut self, model: &Model, rcond_min: f64) -> Result<()> {
+        let m = self.m;
+        let norm1 = |a: &Matrix6<f64>| {
+            (0..m)
+                .map(|c| (0..m).map(|r| a[(r, c)].abs()).sum::<f64>())
+                .fold(0.0f64, f64::max)
+        };
+        let k = norm1(&self.lambda_inv) * norm1(&self.lambda);
+        let rc = if k.is_finite() && k > 0.0 {
+            1.0 / k
+        } else {
+            0.0
+        };
+        if rc < rcond_min {
+            self.rcond = rc;
+            return Err(self.singular(model));
         }
         Ok(())
     }

@@ -50,6 +50,10 @@ pub struct Theorem1Statistics {
     pub max_eq5_residual: Option<f64>,
 }
 
+/// The most configurations [`MacroMini::sample_theorem1`] draws (its ratios are kept to
+/// take their medians: m·8 bytes a sample).
+pub const MAX_SAMPLES: usize = 10_000_000;
+
 impl MacroMini {
     /// Analyzes `samples` configurations of `model` drawn by
     /// [`Model::random_configuration`] from `rng` and summarizes Theorem 1 over them.
@@ -62,9 +66,9 @@ impl MacroMini {
         samples: usize,
         rng: &mut R,
     ) -> Result<Theorem1Statistics> {
-        if samples == 0 {
+        if samples == 0 || samples > MAX_SAMPLES {
             return Err(Error::InvalidState {
-                what: "the number of samples must be at least 1".into(),
+                what: format!("the number of samples must be in 1..={MAX_SAMPLES}, got {samples}"),
             });
         }
         let m = self.dim();

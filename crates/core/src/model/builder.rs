@@ -368,7 +368,10 @@ pub(super) fn check_armature(name: &str, value: f64) -> Result<()> {
         return Err(invalid(
             "joint",
             name,
-            format!("armature {value} is not a finite value in [0, {MAX_INERTIA:e}]"),
+            format!(
+                "armature {} is not a finite value in [0, {MAX_INERTIA:e}]",
+                crate::error::short(value)
+            ),
         ));
     }
     Ok(())
@@ -518,7 +521,10 @@ fn connect_joints(b: &ModelBuilder, link_index: &HashMap<String, usize>) -> Resu
             return Err(invalid(
                 "joint",
                 name,
-                format!("locked at {value}, which is not a finite position within ±{MAX_LENGTH:e}"),
+                format!(
+                    "locked at {}, which is not a finite position within ±{MAX_LENGTH:e}",
+                    crate::error::short(*value)
+                ),
             ));
         }
         match seen_joint.get(name.as_str()) {

@@ -499,7 +499,7 @@ pub(crate) fn check_gravity(g: &Vector3<f64>) -> Result<()> {
         return Err(Error::InvalidState {
             what: format!(
                 "gravity component {i} is {}, not a finite value within ±{MAX_GRAVITY:e} m/s²",
-                g[i]
+                crate::error::short(g[i])
             ),
         });
     }

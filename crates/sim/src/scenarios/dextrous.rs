@@ -64,6 +64,10 @@ pub struct Summary {
     pub with_dextrous: RunSummary,
 }
 
+/// The longest straight-line path the scenario takes (m): ten metres, beyond the reach
+/// of any arm it is meant for.
+pub const MAX_DISPLACEMENT: f64 = 10.0;
+
 /// Runs the scenario on `model`.
 pub fn run(model: &Model, options: &Options) -> Result<Outcome<Summary>, SimError> {
     run_with_progress(model, options, &mut |_| {})
@@ -85,12 +89,17 @@ pub fn run_with_progress(
     } = *options;
     step_count(duration, dt)?;
     let steps = step_count(duration + 1.0, dt)?;
-    if !(displacement.iter().all(|x| x.is_finite()) && k_d.is_finite() && k_d >= 0.0) {
+    if !(displacement.iter().all(|x| x.is_finite())
+        && displacement.norm() <= MAX_DISPLACEMENT
+        && k_d.is_finite()
+        && (0.0..=1e6).contains(&k_d))
+    {
         return Err(SimError::Option {
             name: "displacement, k_d",
             reason: format!(
-                "must be finite (k_d ≥ 0), got displacement {:?} and k_d {k_d}",
-                displacement.as_slice()
+                "must be finite, the displacement at most {MAX_DISPLACEMENT} m long and 0 ≤ k_d ≤ 1e6, got displacement {:?} and k_d {}",
+                displacement.as_slice(),
+                super::short(k_d)
             ),
         });
     }

@@ -218,15 +218,8 @@ pub(crate) fn step_count(duration: f64, dt: f64) -> Result<usize, SimError> {
     Ok(steps as usize)
 }
 
-/// A number as a person reads it: plain between 1e-3 and 1e6, in exponent form outside
-/// (1e308 is not printed with 300 digits).
-pub(crate) fn short(x: f64) -> String {
-    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
+pub(crate) use opspace::error::short;
+
 
 /// The longest run a scenario accepts, in control steps (10 minutes of simulated
 /// time at 1 kHz; the time series of such a run take about 1 GB for a 9-DoF robot).

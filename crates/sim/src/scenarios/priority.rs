@@ -85,7 +85,11 @@ pub fn run_with_progress(
     let tool = model.op_point(&options.frame, [0.0; 3]).map_err(err)?;
     let link = model.op_point(&options.secondary, [0.0; 3]).map_err(err)?;
     let n = model.dof();
-    let q0: Vec<f64> = model.mid_range().iter().map(|x| x + 0.1).collect();
+    // Mid-range moved by 0.1 along every velocity coordinate (q + 0.1 on one-axis
+    // joints; (cos, sin) pairs and quaternions turned, not offset).
+    let q0 = model
+        .integrate(&model.mid_range(), &vec![0.1; n], 1.0)
+        .map_err(err)?;
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, &q0).map_err(err)?;
     let (rt, pt) = op_point_position(model, &data, &tool).map_err(err)?;
