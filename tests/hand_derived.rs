@@ -447,7 +447,7 @@ fn armature_adds_to_the_joint_alone() {
         (("weld", 1.0), "fixed or locked"),
         (("hinge", -1.0), "armature -1"),
         (("hinge", f64::NAN), "armature NaN"),
-        (("hinge", 1e7), "armature 10000000"),
+        (("hinge", 1e7), "armature 1e7"),
     ] {
         let e = build(Some(arm)).unwrap_err().to_string();
         assert!(e.contains(needle), "{e}");

@@ -107,6 +107,10 @@ def apply_design(model: Model, params: Mapping[str, Any]) -> Model:
         if name == "split":
             continue
         kind, _, target = name.partition(":")
+        if kind in ("mass_scale", "armature", "payload") and (
+            isinstance(value, bool) or not isinstance(value, (int, float))
+        ):
+            raise OptionError(f"design parameter '{name}': the value must be a number, got {value!r:.40}")
         if kind == "mass_scale":
             f = float(value)
             if not (np.isfinite(f) and f > 0):

@@ -432,3 +432,55 @@ fn study_needs_a_spec_file() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("is not a file"), "{err}");
 }
+
+#[test]
+fn hostile_options_of_the_newer_surfaces_are_one_line_errors() {
+    let dir = std::env::temp_dir().join(format!("opspace-cli-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("o");
+    // A recording to a file that cannot be written: one line, exit 1, before any work.
+    let (code, _, err) = opspace(&[
+        "simulate",
+        "dynamic-consistency",
+        "--duration",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+        "--rerun",
+        "/nonexistent-dir/x.rrd",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("x.rrd"), "{err}");
+    // A joint given twice: refused, not the last one kept.
+    for opt in ["--armature", "--lock"] {
+        let (code, _, err) = opspace(&[
+            "inspect",
+            "robots/spatial_9dof.urdf",
+            opt,
+            "mini_joint1=0.1,mini_joint1=0.2",
+        ]);
+        assert_ne!(code, 0, "{opt}: {err}");
+        assert!(err.contains("more than once"), "{opt}: {err}");
+    }
+    // A split at a later axis of a multi-axis joint: an error naming the joint.
+    let (code, _, err) = opspace(&[
+        "inertia",
+        "robots/mobile_panda.urdf",
+        "--frame",
+        "tool",
+        "--split",
+        "base_joint.wz",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("base_joint") && !err.contains("panicked"),
+        "{err}"
+    );
+    // A structural singularity is among the problems `inspect` reports.
+    let (code, text, _) = opspace(&["inspect", "robots/spatial_9dof.urdf", "--floating-base"]);
+    if code == 0 {
+        assert!(text.contains("singular at every configuration"), "{text}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -438,15 +438,7 @@ impl PyModel {
         on_singular: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
-            let nan_rows = match on_singular {
-                "raise" => false,
-                "nan" => true,
-                other => {
-                    return Err(crate::errors::option_err(format!(
-                        "on_singular must be 'raise' or 'nan', got '{other}'"
-                    )))
-                }
-            };
+            let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model;
             let qs = mat2(qs, "qs", model.nq())?;
             let p = point(model, frame, offset)?;

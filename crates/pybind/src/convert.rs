@@ -263,3 +263,14 @@ pub fn joint_indices(model: &Model, x: &Bound<'_, PyAny>) -> PyResult<Vec<usize>
         })
         .collect()
 }
+
+/// `on_singular` of the batches: `"raise"` (false) or `"nan"` (true).
+pub fn on_singular(x: &str) -> PyResult<bool> {
+    match x {
+        "raise" => Ok(false),
+        "nan" => Ok(true),
+        other => Err(crate::errors::option_err(format!(
+            "on_singular must be 'raise' or 'nan', got '{other}'"
+        ))),
+    }
+}

@@ -264,15 +264,7 @@ impl PyMacroMini {
         on_singular: &str,
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
-            let nan_rows = match on_singular {
-                "raise" => false,
-                "nan" => true,
-                other => {
-                    return Err(crate::errors::option_err(format!(
-                        "on_singular must be 'raise' or 'nan', got '{other}'"
-                    )))
-                }
-            };
+            let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model.model;
             let qs = mat2(qs, "qs", model.nq())?;
             let dirs: Vec<Vector3<f64>> = match directions {
@@ -400,10 +392,23 @@ impl PyMacroMini {
             let mut rng = SmallRng::seed_from_u64(seed);
             let mut st = self.lock();
             let (inner, data) = &mut *st;
-            let s = inner
-                .sample_theorem1(&self.model.model, data, samples, &mut rng)
-                .map_err(map_err)?;
+            // Ctrl-C is seen every 4,096 samples (the GIL is held: a signal handler's
+            // exception is raised here).
+            let mut signal: Option<PyErr> = None;
+            let mut stop = || match py.check_signals() {
+                Ok(()) => false,
+                Err(e) => {
+                    signal = Some(e);
+                    true
+                }
+            };
+            let s =
+                inner.sample_theorem1_until(&self.model.model, data, samples, &mut rng, &mut stop);
             drop(st);
+            if let Some(e) = signal {
+                return Err(e);
+            }
+            let s = s.map_err(map_err)?;
             let d = PyDict::new(py);
             d.set_item("samples", s.samples)?;
             d.set_item("analyzed", s.analyzed)?;

@@ -472,7 +472,15 @@ impl Testbed {
         self.world.integration_parameters.dt
     }
 
+    /// `Ok` when `x` has `n` entries, finite and — for a state — within
+    /// ±[`MAX_INPUT`](opspace::MAX_INPUT) (torques may be larger: a run whose torques
+    /// blow up ends as diverged, with its time).
     fn check(argument: &'static str, x: &[f64], n: usize) -> Result<(), SimError> {
+        let bound = if argument == "tau" {
+            f64::MAX
+        } else {
+            opspace::MAX_INPUT
+        };
         if x.len() != n {
             return Err(SimError::Dimension {
                 argument,
@@ -480,10 +488,7 @@ impl Testbed {
                 actual: x.len(),
             });
         }
-        if let Some(index) = x
-            .iter()
-            .position(|v| !(v.is_finite() && v.abs() <= opspace::MAX_INPUT))
-        {
+        if let Some(index) = x.iter().position(|v| !(v.is_finite() && v.abs() <= bound)) {
             return Err(SimError::Model(opspace::Error::NonFinite {
                 argument,
                 index,

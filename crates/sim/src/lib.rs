@@ -15,5 +15,5 @@
 mod bridge;
 pub mod scenarios;
 
-pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions, DIVERGED};
+pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions, DIVERGED, MAX_DOF};
 pub use scenarios::{Outcome, Series, MAX_STEPS};

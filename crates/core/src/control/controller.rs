@@ -184,21 +184,8 @@ impl Controller {
                     name: format!("#{k}"),
                 });
             }
-            let j = model.velocity_joint(k);
-            if !j.limits.is_bounded() {
-                return Err(Error::InvalidState {
-                    what: format!(
-                        "joint #{k} ('{}', a {} joint's) has no finite limits to measure a mid-range distance",
-                        model.velocity_name(k),
-                        j.kind.as_str()
-                    ),
-                });
-            }
-            self.monitored.push((
-                k,
-                0.5 * (j.limits.lower + j.limits.upper),
-                0.5 * (j.limits.upper - j.limits.lower),
-            ));
+            let (lo, hi) = super::potentials::bounded(model, k)?;
+            self.monitored.push((k, 0.5 * (lo + hi), 0.5 * (hi - lo)));
         }
         Ok(self)
     }

@@ -72,7 +72,9 @@ pub enum ObjectiveKind {
     },
 }
 
-fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
+/// The position limits of bounded one-axis velocity coordinate `k`, or an error saying
+/// it has none (a continuous joint, a floating or planar axis).
+pub(crate) fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
     let j = model.velocity_joint(k);
     if !j.limits.is_bounded() {
         return Err(Error::InvalidState {

@@ -66,6 +66,19 @@ impl MacroMini {
         samples: usize,
         rng: &mut R,
     ) -> Result<Theorem1Statistics> {
+        self.sample_theorem1_until(model, data, samples, rng, &mut || false)
+    }
+
+    /// [`MacroMini::sample_theorem1`], asking `stop` every 4,096 samples whether to end
+    /// early (a caller's Ctrl-C): `Err(InvalidState)` "interrupted" when it says so.
+    pub fn sample_theorem1_until<R: Rng + ?Sized>(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        samples: usize,
+        rng: &mut R,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Result<Theorem1Statistics> {
         if samples == 0 || samples > MAX_SAMPLES {
             return Err(Error::InvalidState {
                 what: format!("the number of samples must be in 1..={MAX_SAMPLES}, got {samples}"),
@@ -75,7 +88,12 @@ impl MacroMini {
         let mut ratios: Vec<Vec<f64>> = vec![Vec::with_capacity(samples); m];
         let mut tight = vec![0usize; m];
         let (mut singular, mut min_margin, mut eq5) = (0, f64::INFINITY, 0.0f64);
-        for _ in 0..samples {
+        for i in 0..samples {
+            if i % 4096 == 4095 && stop() {
+                return Err(Error::InvalidState {
+                    what: format!("interrupted after {i} of {samples} samples"),
+                });
+            }
             let q = model.random_configuration(rng);
             match self.analyze(model, data, &q) {
                 Ok(a) => {

@@ -220,7 +220,6 @@ pub(crate) fn step_count(duration: f64, dt: f64) -> Result<usize, SimError> {
 
 pub(crate) use opspace::error::short;
 
-
 /// The longest run a scenario accepts, in control steps (10 minutes of simulated
 /// time at 1 kHz; the time series of such a run take about 1 GB for a 9-DoF robot).
 pub const MAX_STEPS: usize = 600_000;
@@ -335,4 +334,21 @@ pub(crate) fn pose_at(
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, q).map_err(err)?;
     op_point_position(model, &data, point).map_err(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The documented longest run is accepted (600 s / 1 ms is 600000.0000000001 in
+    /// floating point), one step more is not, and long numbers print short.
+    #[test]
+    fn the_longest_documented_run_is_accepted() {
+        assert_eq!(step_count(600.0, 1e-3).unwrap(), MAX_STEPS);
+        assert_eq!(step_count(0.3, 1e-3).unwrap(), 300);
+        let e = step_count(600.01, 1e-3).unwrap_err().to_string();
+        assert!(e.contains("600010 steps"), "{e}");
+        let e = step_count(1e308, 1e-3).unwrap_err().to_string();
+        assert!(e.contains("1e308") && e.len() < 200, "{e}");
+    }
 }
