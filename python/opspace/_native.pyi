@@ -414,19 +414,19 @@ class Model:
         rotational block of Λ at `frame` (pose task): `(values (3,), axes (3, 3))`.
         """
     def mass_matrix_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
-        """A(q) for each row of `qs` (N, dof) → (N, dof, dof)."""
+        """A(q) for each row of `qs` (N, nq) → (N, nv, nv)."""
     def gravity_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
-        """g(q) for each row of `qs` (N, dof) → (N, dof)."""
+        """g(q) for each row of `qs` (N, nq) → (N, nv)."""
     def rnea_batch(self, qs: _ArrayLike, vs: _ArrayLike, accs: _ArrayLike, out: _F64 | None = None) -> _F64:
-        """Inverse dynamics τ = A q̈ + b + g for each row of `qs`, `vs`, `accs` (N, dof)
-        → (N, dof).
+        """Inverse dynamics τ = A q̈ + b + g for each row of `qs` (N, nq), `vs`, `accs`
+        (N, nv) → (N, nv).
         """
     def aba_batch(self, qs: _ArrayLike, vs: _ArrayLike, taus: _ArrayLike, out: _F64 | None = None) -> _F64:
         """Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA) for each row of `qs`, `vs`, `taus`
-        (N, dof) → (N, dof).
+        (N, nq; N, nv; N, nv) → (N, nv).
         """
     def frame_pose_batch(self, qs: _ArrayLike, frame: str, out: _F64 | None = None) -> _F64:
-        """The (4, 4) pose of `frame` for each row of `qs` (N, dof) → (N, 4, 4)."""
+        """The (4, 4) pose of `frame` for each row of `qs` (N, nq) → (N, 4, 4)."""
     def jacobian_batch(
         self,
         qs: _ArrayLike,
@@ -459,7 +459,7 @@ class Model:
         offset: _ArrayLike | None = None,
         regularization: Regularization | None = None,
     ) -> OperationalSpace:
-        """The `operational_space` dict for each row of `qs`, `vs` (N, dof): the same keys,
+        """The `operational_space` dict for each row of `qs` (N, nq), `vs` (N, nv): the same keys,
         each array with a leading N axis.
         """
 
@@ -648,7 +648,9 @@ class Controller:
         damping: float | None = None,
     ) -> Controller: ...
     def add_dextrous(self, joints: Sequence[int | str], gain: float, mass_weighted: bool = False) -> None:
-        """Adds the dextrous potential of Eq. 14 over `joints` (indices)."""
+        """Adds the dextrous potential of Eq. 14 over `joints`: joint names, or velocity
+        indices (`idx_v`); each a bounded one-axis joint.
+        """
     def add_joint_limits(self, gain: float, influence: float) -> None:
         """Adds joint-limit avoidance (acting within `influence` of a limit)."""
     def add_damping(self, gain: float, mass_weighted: bool = True) -> None:
@@ -658,7 +660,9 @@ class Controller:
         only one-axis joints are attracted (a continuous joint along the shortest angle).
         """
     def monitor_joints(self, joints: Sequence[int | str]) -> None:
-        """Joints whose distance to mid-range the diagnostics report."""
+        """Joints whose distance to mid-range the diagnostics report: joint names, or
+        velocity indices (`idx_v`); each a bounded one-axis joint.
+        """
     def set_gains(self, position: float, orientation: float) -> None:
         """Changes the task gains between steps: natural frequencies (rad/s) of the position
         and orientation errors, critically damped (K_p = ω², K_v = 2ω). No allocation on

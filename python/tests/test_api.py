@@ -189,7 +189,7 @@ def test_macro_mini_state_and_sampled_statistics() -> None:
     assert s["max_ratio"] is not None and s["min_margin"] is not None
     assert s["max_ratio"] <= 1 + 1e-9 and s["min_margin"] >= -1e-9
     assert s == mm.sample_theorem1(40, seed=2)  # seeded
-    with pytest.raises(opspace.Error, match="at least 1"):
+    with pytest.raises(opspace.Error, match="must be in 1..="):
         mm.sample_theorem1(0)
 
 
