@@ -48,6 +48,8 @@ def test_ctrl_c_stops_a_long_batch_and_a_long_sampling() -> None:
     nine = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
     mm = opspace.MacroMini(nine, "tool", "mini_joint1")
     assert interrupted_within(lambda: mm.sample_theorem1(3_000_000)) < 5.0
+    qs9 = nine.random_configuration(2, 2_000_000)
+    assert interrupted_within(lambda: mm.analyze_batch(qs9)) < 5.0
 
 
 def test_payload_names_are_checked_like_link_names() -> None:

@@ -64,6 +64,22 @@ fn output<'py>(
 /// allocated; split it into calls of fewer rows.
 pub const MAX_BATCH_ELEMENTS: usize = 1 << 28;
 
+/// `Ok` when `model` is small enough for the dense algorithms
+/// ([`opspace::MAX_DENSE_DOF`]): checked before a batch of them allocates its output.
+fn dense(model: &ops::Model) -> PyResult<()> {
+    if model.dof() > ops::MAX_DENSE_DOF {
+        return Err(map_err(opspace::Error::InvalidState {
+            what: format!(
+                "'{}' has {} degrees of freedom, more than the {} whose n×n mass matrix a workspace holds",
+                model.name(),
+                model.dof(),
+                ops::MAX_DENSE_DOF
+            ),
+        }));
+    }
+    Ok(())
+}
+
 /// `Ok` when an output of `shape` holds at most [`MAX_BATCH_ELEMENTS`] numbers.
 pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
     let total = shape
@@ -242,6 +258,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
+            dense(model)?;
             let n = model.dof();
             let qs = mat2(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n, n])?;
@@ -440,6 +457,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model;
+            dense(model)?;
             let qs = mat2(qs, "qs", model.nq())?;
             let p = point(model, frame, offset)?;
             let proto = OpSpace::new(model, task(p, position_only))
@@ -478,6 +496,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
             let model = &*self.model;
+            dense(model)?;
             let n = model.dof();
             let x = same_rows(model, &[("qs", qs), ("vs", vs)])?;
             let count = x[0].nrows();
