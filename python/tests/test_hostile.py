@@ -20,6 +20,18 @@ from opspace import _native
 from conftest import ROBOTS
 
 
+def chain(n: int) -> opspace.Model:
+    """A serial chain of `n` revolute joints."""
+    links = "".join(
+        f'<link name="l{i}"><inertial><origin xyz="0.05 0 0"/><mass value="0.1"/>'
+        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
+        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+        '<origin xyz="0.1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for i in range(1, n + 1)
+    )
+    return opspace.Model.from_urdf_string(f'<robot name="c"><link name="l0"/>{links}</robot>')
+
+
 def nine() -> opspace.Model:
     return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
 
@@ -284,15 +296,7 @@ def test_second_round_reproducers() -> None:
 
 
 def test_a_testbed_refuses_more_degrees_of_freedom_than_it_can_step() -> None:
-    n = 600
-    links = "".join(
-        f'<link name="l{i}"><inertial><origin xyz="0.05 0 0"/><mass value="0.1"/>'
-        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
-        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
-        '<origin xyz="0.1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-        for i in range(1, n + 1)
-    )
-    m = opspace.Model.from_urdf_string(f'<robot name="c"><link name="l0"/>{links}</robot>')
+    m = chain(600)
     t0 = time.perf_counter()
     with pytest.raises(opspace.Error, match="512"):
         opspace.Testbed(m)
@@ -317,14 +321,7 @@ def test_the_command_line_runs_no_python_from_the_working_directory(tmp_path: pa
 
 def test_a_dense_batch_beyond_the_dense_bound_is_refused_before_it_allocates() -> None:
     n = 4097
-    links = "".join(
-        f'<link name="l{i}"><inertial><origin xyz="0.05 0 0"/><mass value="0.1"/>'
-        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
-        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
-        '<origin xyz="0.1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
-        for i in range(1, n + 1)
-    )
-    m = opspace.Model.from_urdf_string(f'<robot name="c"><link name="l0"/>{links}</robot>')
+    m = chain(n)
     q = m.neutral()
     assert m.gravity(q).shape == (n,)  # the recursive algorithms run
     for call in (lambda: m.mass_matrix_batch(q[None]), lambda: m.task_inertia_batch(q[None], f"l{n}"),
