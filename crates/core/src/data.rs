@@ -92,6 +92,8 @@ impl Data {
         let _ = crate::simd::enabled(model);
         let n = model.dof();
         let nf = model.frames().len();
+        // The n×n buffers, only for models within the dense bound.
+        let dense = if n <= MAX_DENSE_DOF { n } else { 0 };
         Self {
             model_id: model.id,
             rot: vec![Matrix3::identity(); n],
@@ -116,16 +118,8 @@ impl Data {
             u: vec![0.0; n],
             frame_rot: vec![Matrix3::identity(); nf],
             frame_pos: vec![Vector3::zeros(); nf],
-            mass_matrix: if n <= MAX_DENSE_DOF {
-                DMatrix::zeros(n, n)
-            } else {
-                DMatrix::zeros(0, 0)
-            },
-            chol: if n <= MAX_DENSE_DOF {
-                DMatrix::zeros(n, n)
-            } else {
-                DMatrix::zeros(0, 0)
-            },
+            mass_matrix: DMatrix::zeros(dense, dense),
+            chol: DMatrix::zeros(dense, dense),
             chol_valid: false,
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
@@ -150,10 +144,11 @@ impl Data {
         }
     }
 
-    /// `Ok` when `model` (already [`Data::check`]ed) is small enough for the dense
-    /// buffers ([`MAX_DENSE_DOF`]).
+    /// `Ok` when `model` is small enough for the dense buffers ([`MAX_DENSE_DOF`]): what
+    /// the algorithms that need `A` check first, and a caller can check before it
+    /// allocates for them.
     #[inline]
-    pub(crate) fn check_dense(model: &Model) -> Result<()> {
+    pub fn check_dense(model: &Model) -> Result<()> {
         if model.dof() > MAX_DENSE_DOF {
             return Err(Error::InvalidState {
                 what: format!(

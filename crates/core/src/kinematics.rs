@@ -69,46 +69,34 @@ fn body_pose<const ONE_AXIS: bool>(
         return (rot, p, s);
     }
     let axis: Vector3<f64> = m.column(2).into();
-    if !ONE_AXIS && b.continuous {
-        // (cos θ, sin θ), normalized (`Model::check_q` keeps it near unit length).
-        let (c, s) = (q[b.q_index], q[b.q_index + 1]);
-        let r = (c * c + s * s).sqrt();
-        let (c, s) = (c / r, s / r);
-        let m0: Vector3<f64> = m.column(0).into();
-        let m1: Vector3<f64> = m.column(1).into();
-        return (
-            Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]),
-            p0,
-            Motion {
-                w: axis,
-                v: p0.cross(&axis),
-            },
-        );
-    }
-    let q = if ONE_AXIS { q[k] } else { q[b.q_index] };
     if b.prismatic {
-        let p = p0 + axis * q;
-        (
+        let q = if ONE_AXIS { q[k] } else { q[b.q_index] };
+        return (
             m,
-            p,
+            p0 + axis * q,
             Motion {
                 w: Vector3::zeros(),
                 v: axis,
             },
-        )
-    } else {
-        let (s, c) = crate::sincos::sin_cos(q);
-        let m0: Vector3<f64> = m.column(0).into();
-        let m1: Vector3<f64> = m.column(1).into();
-        (
-            Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]),
-            p0,
-            Motion {
-                w: axis,
-                v: p0.cross(&axis),
-            },
-        )
+        );
     }
+    let (s, c) = if !ONE_AXIS && b.continuous {
+        // (cos θ, sin θ) read directly (`Model::check_q` keeps it near unit length).
+        let (c, s) = crate::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
+        (s, c)
+    } else {
+        crate::sincos::sin_cos(if ONE_AXIS { q[k] } else { q[b.q_index] })
+    };
+    let m0: Vector3<f64> = m.column(0).into();
+    let m1: Vector3<f64> = m.column(1).into();
+    (
+        Matrix3::from_columns(&[m0 * c + m1 * s, m1 * c - m0 * s, axis]),
+        p0,
+        Motion {
+            w: axis,
+            v: p0.cross(&axis),
+        },
+    )
 }
 
 /// The child frame of a floating (`[x, y, z, qx, qy, qz, qw]`) or planar
@@ -128,8 +116,7 @@ pub(crate) fn joint_transform(
         let r = quat.to_rotation_matrix().into_inner();
         (m * r, p0 + m * Vector3::new(q[0], q[1], q[2]))
     } else {
-        let n = (q[2] * q[2] + q[3] * q[3]).sqrt();
-        let (c, s) = (q[2] / n, q[3] / n);
+        let (c, s) = crate::spatial::unit_pair(q[2], q[3]);
         let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         (m * r, p0 + m * Vector3::new(q[0], q[1], 0.0))
     }

@@ -520,9 +520,8 @@ mod avx {
         if model.nq != model.bodies.len() {
             for (k, b) in model.bodies.iter().enumerate() {
                 if b.continuous {
-                    let (c, s) = (q[b.q_index], q[b.q_index + 1]);
-                    let r = (c * c + s * s).sqrt();
-                    (data.cos[k], data.sin[k]) = (c / r, s / r);
+                    (data.cos[k], data.sin[k]) =
+                        crate::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
                 }
             }
         }

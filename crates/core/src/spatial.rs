@@ -316,3 +316,11 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
     }
     a * theta
 }
+
+/// A `(cos θ, sin θ)` pair scaled to unit norm (the algorithms accept pairs within 1e-3
+/// of it, `Model::check_q`).
+#[inline(always)]
+pub(crate) fn unit_pair(c: f64, s: f64) -> (f64, f64) {
+    let r = (c * c + s * s).sqrt();
+    (c / r, s / r)
+}

@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::convert::{mat2, point, reference, regularization};
+use crate::convert::{check_batch_size, mat2, point, reference, regularization};
 use crate::errors::{dim_err, map_err, map_row_err};
 use crate::model::PyModel;
 use crate::opspace::task;
@@ -31,7 +31,7 @@ use crate::pool;
 /// pages, each faulted in by the first worker that writes it, which costs a batch of
 /// small matrices a tenth of its time. [`for_rows`] writes every number before the
 /// array is returned.
-fn output<'py>(
+pub(crate) fn output<'py>(
     py: Python<'py>,
     out: Option<&Bound<'py, PyAny>>,
     shape: &[usize],
@@ -57,41 +57,6 @@ fn output<'py>(
         return Err(dim_err("argument 'out' must be C-contiguous".into()));
     }
     Ok((a.clone(), false))
-}
-
-/// The most numbers a batch's output may hold: 2²⁸ (2 GiB of float64) — ten million
-/// rows of a nine-DoF Jacobian's 54, say. A larger batch is refused before anything is
-/// allocated; split it into calls of fewer rows.
-pub const MAX_BATCH_ELEMENTS: usize = 1 << 28;
-
-/// `Ok` when `model` is small enough for the dense algorithms
-/// ([`opspace::MAX_DENSE_DOF`]): checked before a batch of them allocates its output.
-fn dense(model: &ops::Model) -> PyResult<()> {
-    if model.dof() > ops::MAX_DENSE_DOF {
-        return Err(map_err(opspace::Error::InvalidState {
-            what: format!(
-                "'{}' has {} degrees of freedom, more than the {} whose n×n mass matrix a workspace holds",
-                model.name(),
-                model.dof(),
-                ops::MAX_DENSE_DOF
-            ),
-        }));
-    }
-    Ok(())
-}
-
-/// `Ok` when an output of `shape` holds at most [`MAX_BATCH_ELEMENTS`] numbers.
-pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
-    let total = shape
-        .iter()
-        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
-        .unwrap_or(usize::MAX);
-    if total > MAX_BATCH_ELEMENTS {
-        return Err(dim_err(format!(
-            "a batch output of shape {shape:?} holds {total} numbers, more than the {MAX_BATCH_ELEMENTS} (2 GiB) a call may return; split the rows into several calls"
-        )));
-    }
-    Ok(())
 }
 
 /// The numbers of a new array of [`output`] (`arr.data()`, `arr.len()`), as
@@ -121,7 +86,7 @@ fn zeroed(dst: &mut [MaybeUninit<f64>]) -> &mut [f64] {
 /// `width` numbers of `out`: GIL released, rows spread over this process's pool in
 /// chunks of at least `min_len`, one workspace per worker made by `init`. A new `out`
 /// (`fresh`) has each row zeroed by its worker (in cache, just before `f` writes it).
-fn for_rows<W, I, F>(
+pub(crate) fn for_rows<W, I, F>(
     py: Python<'_>,
     (out, fresh): &(Bound<'_, PyArrayDyn<f64>>, bool),
     count: usize,
@@ -258,7 +223,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            dense(model)?;
+            ops::Data::check_dense(model).map_err(map_err)?;
             let n = model.dof();
             let qs = mat2(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n, n])?;
@@ -457,7 +422,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model;
-            dense(model)?;
+            ops::Data::check_dense(model).map_err(map_err)?;
             let qs = mat2(qs, "qs", model.nq())?;
             let p = point(model, frame, offset)?;
             let proto = OpSpace::new(model, task(p, position_only))
@@ -496,7 +461,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyDict>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            dense(model)?;
+            ops::Data::check_dense(model).map_err(map_err)?;
             let n = model.dof();
             let x = same_rows(model, &[("qs", qs), ("vs", vs)])?;
             let count = x[0].nrows();

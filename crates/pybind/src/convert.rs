@@ -65,6 +65,25 @@ pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     Ok(v)
 }
 
+/// The most numbers a batch's output may hold: 2²⁸ (2 GiB of float64) — ten million
+/// rows of a nine-DoF Jacobian's 54, say. A larger batch is refused before anything is
+/// allocated; split it into calls of fewer rows.
+pub const MAX_BATCH_ELEMENTS: usize = 1 << 28;
+
+/// `Ok` when an output of `shape` holds at most [`MAX_BATCH_ELEMENTS`] numbers.
+pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
+    let total = shape
+        .iter()
+        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+        .unwrap_or(usize::MAX);
+    if total > MAX_BATCH_ELEMENTS {
+        return Err(dim_err(format!(
+            "a batch output of shape {shape:?} holds {total} numbers, more than the {MAX_BATCH_ELEMENTS} (2 GiB) a call may return; split the rows into several calls"
+        )));
+    }
+    Ok(())
+}
+
 /// An (N, n) float64 array from any array-like, shape-checked.
 pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
     let np = x.py().import("numpy")?;
@@ -75,10 +94,10 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
         .ok()
         .and_then(|s| s.extract::<Vec<usize>>().ok())
     {
-        crate::batch::check_batch_size(&shape).map_err(|_| {
+        check_batch_size(&shape).map_err(|_| {
             dim_err(format!(
                 "argument '{name}' of shape {shape:?} holds more than the {} numbers a batch may take; split it into several calls",
-                crate::batch::MAX_BATCH_ELEMENTS
+                MAX_BATCH_ELEMENTS
             ))
         })?;
     }

@@ -288,58 +288,49 @@ impl PyMacroMini {
             };
             let (rows, m, nd) = (qs.nrows(), self.dims.0, dirs.len());
             let width = 4 * m + 3 + 4 * nd;
-            crate::batch::check_batch_size(&[rows, width])?;
-            let mut buf = vec![0.0; rows * width];
+            // Rows in parallel, in blocks with a check for Ctrl-C between them (the batches'
+            // one row loop).
+            let out = crate::batch::output(py, None, &[rows, width])?;
             let proto = self.lock().0.clone();
             let inner = &proto;
-            // Blocks of rows with a check for Ctrl-C between them, as the other batches.
-            let mut start = 0usize;
-            for block in buf.chunks_mut((4096 * width).max(1)) {
-                let res: Result<(), (usize, opspace::Error)> = py.detach(|| {
-                    crate::pool::install(|| {
-                        use rayon::prelude::*;
-                        block
-                            .par_chunks_mut(width.max(1))
-                            .enumerate()
-                            .with_min_len(16)
-                            .try_for_each_init(
-                                || (inner.clone(), Data::new(model)),
-                                |(mm, data), (i, dst)| {
-                                    let r = start + i;
-                                    let q = &qs.as_slice().expect("contiguous")
-                                        [r * model.nq()..(r + 1) * model.nq()];
-                                    match mm.analyze(model, data, q) {
-                                        Ok(a) => {
-                                            dst[..m].copy_from_slice(&a.ratios);
-                                            dst[m..2 * m].copy_from_slice(&a.lower_bounds);
-                                            dst[2 * m..3 * m].copy_from_slice(&a.eig_o);
-                                            dst[3 * m..4 * m].copy_from_slice(&a.eig_m);
-                                            dst[4 * m] = a.eq5_residual;
-                                            dst[4 * m + 1] = a.lambda_bar_c_norm;
-                                            dst[4 * m + 2] = 0.0;
-                                            for (i, u) in dirs.iter().enumerate() {
-                                                let e =
-                                                    mm.effective_masses(u).map_err(|e| (r, e))?;
-                                                dst[4 * m + 3 + 4 * i..4 * m + 7 + 4 * i]
-                                                    .copy_from_slice(&e);
-                                            }
-                                            Ok(())
-                                        }
-                                        Err(opspace::Error::Singular { .. }) if nan_rows => {
-                                            dst.fill(f64::NAN);
-                                            dst[4 * m + 2] = 1.0;
-                                            Ok(())
-                                        }
-                                        Err(e) => Err((r, e)),
-                                    }
-                                },
-                            )
-                    })
-                });
-                res.map_err(crate::errors::map_row_err)?;
-                start += block.len() / width.max(1);
-                py.check_signals()?;
-            }
+            let (qsl, nq) = (qs.as_slice().expect("contiguous"), model.nq());
+            crate::batch::for_rows(
+                py,
+                &out,
+                rows,
+                16,
+                || (inner.clone(), Data::new(model)),
+                |(mm, data): &mut (MacroMini, Data), r, dst| match mm.analyze(
+                    model,
+                    data,
+                    &qsl[r * nq..(r + 1) * nq],
+                ) {
+                    Ok(a) => {
+                        dst[..m].copy_from_slice(&a.ratios);
+                        dst[m..2 * m].copy_from_slice(&a.lower_bounds);
+                        dst[2 * m..3 * m].copy_from_slice(&a.eig_o);
+                        dst[3 * m..4 * m].copy_from_slice(&a.eig_m);
+                        dst[4 * m] = a.eq5_residual;
+                        dst[4 * m + 1] = a.lambda_bar_c_norm;
+                        dst[4 * m + 2] = 0.0;
+                        for (i, u) in dirs.iter().enumerate() {
+                            let e = mm.effective_masses(u)?;
+                            dst[4 * m + 3 + 4 * i..4 * m + 7 + 4 * i].copy_from_slice(&e);
+                        }
+                        Ok(())
+                    }
+                    Err(opspace::Error::Singular { .. }) if nan_rows => {
+                        dst.fill(f64::NAN);
+                        dst[4 * m + 2] = 1.0;
+                        Ok(())
+                    }
+                    Err(e) => Err(e),
+                },
+            )?;
+            let view = out.0.readonly();
+            let buf = view
+                .as_slice()
+                .map_err(|e| crate::errors::dim_err(format!("the batch's output: {e}")))?;
             let col = |start: usize, len: usize| -> Vec<f64> {
                 let mut v = Vec::with_capacity(rows * len);
                 for r in 0..rows {

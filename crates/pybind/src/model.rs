@@ -384,7 +384,7 @@ impl PyModel {
         let Some(count) = count else {
             return Ok(to_np1(py, &self.model.random_configuration(&mut rng)).into_any());
         };
-        crate::batch::check_batch_size(&[count, self.model.nq()])?;
+        crate::convert::check_batch_size(&[count, self.model.nq()])?;
         let nq = self.model.nq();
         let mut buf = Vec::with_capacity(count * nq);
         for _ in 0..count {

@@ -472,15 +472,10 @@ impl Testbed {
         self.world.integration_parameters.dt
     }
 
-    /// `Ok` when `x` has `n` entries, finite and — for a state — within
-    /// ±[`MAX_INPUT`](opspace::MAX_INPUT) (torques may be larger: a run whose torques
-    /// blow up ends as diverged, with its time).
-    fn check(argument: &'static str, x: &[f64], n: usize) -> Result<(), SimError> {
-        let bound = if argument == "tau" {
-            f64::MAX
-        } else {
-            opspace::MAX_INPUT
-        };
+    /// `Ok` when `x` has `n` finite entries within ±`bound`: a state's within
+    /// ±[`MAX_INPUT`](opspace::MAX_INPUT); torques only finite (`f64::MAX`), so that a run
+    /// whose torques blow up ends as diverged, with its time.
+    fn check(argument: &'static str, x: &[f64], n: usize, bound: f64) -> Result<(), SimError> {
         if x.len() != n {
             return Err(SimError::Dimension {
                 argument,
@@ -572,8 +567,8 @@ impl Testbed {
     /// Sets the joint positions (`nq`, checked as [`Model::check_q`] does) and
     /// velocities (`nv`).
     pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<(), SimError> {
-        Self::check("q", q, self.nq)?;
-        Self::check("qd", qd, self.n)?;
+        Self::check("q", q, self.nq, opspace::MAX_INPUT)?;
+        Self::check("qd", qd, self.n, opspace::MAX_INPUT)?;
         self.model.check_q(q)?;
         let (mb, _) = self
             .world
@@ -654,7 +649,7 @@ impl Testbed {
     /// Advances one step under joint torques `tau` (model order); an error names the
     /// first joint whose state has diverged after it ([`DIVERGED`]).
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
-        Self::check("tau", tau, self.n)?;
+        Self::check("tau", tau, self.n, f64::MAX)?;
         self.tau.copy_from_slice(tau);
         self.advance()
     }
@@ -672,7 +667,7 @@ impl Testbed {
         f: Vector3<f64>,
         p: Vector3<f64>,
     ) -> Result<(), SimError> {
-        Self::check("tau", tau, self.n)?;
+        Self::check("tau", tau, self.n, f64::MAX)?;
         if body >= self.n {
             return Err(SimError::Dimension {
                 argument: "body",

@@ -109,8 +109,7 @@ impl Model {
                 }
                 None if b.continuous => {
                     // Rotate (cos θ, sin θ) by v·dt (normalized, as Pinocchio).
-                    let r = (q[qi] * q[qi] + q[qi + 1] * q[qi + 1]).sqrt();
-                    let (c0, s0) = (q[qi] / r, q[qi + 1] / r);
+                    let (c0, s0) = crate::spatial::unit_pair(q[qi], q[qi + 1]);
                     let (s, c) = (v[k] * dt).sin_cos();
                     out[qi] = c0 * c - s0 * s;
                     out[qi + 1] = s0 * c + c0 * s;
