@@ -155,3 +155,12 @@ pub fn short(x: f64) -> String {
         format!("{x:e}")
     }
 }
+
+/// The error of a link, joint or frame described inconsistently.
+pub(crate) fn invalid(kind: &'static str, name: &str, reason: impl Into<String>) -> Error {
+    Error::InvalidElement {
+        kind,
+        name: name.to_string(),
+        reason: reason.into(),
+    }
+}

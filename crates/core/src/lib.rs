@@ -32,19 +32,20 @@
 
 #![deny(missing_docs)]
 
-pub mod aba;
-pub mod cholesky;
+// The layers, bottom up: the general mathematics (no model), the model, the rigid-body
+// algorithms on a model and its `Data`, the control layer. A module imports only from
+// its own layer and the ones below (`tests/house.rs` checks that no file imports take
+// part in a cycle).
+pub mod algorithms;
 pub mod control;
-pub mod crba;
-pub mod data;
 pub mod error;
-pub mod jacobian;
-pub mod kinematics;
+pub mod math;
 pub mod model;
-pub mod rnea;
-mod simd;
-mod sincos;
-pub mod spatial;
+#[cfg(test)]
+mod testing;
+
+pub use algorithms::{aba, cholesky, crba, data, jacobian, kinematics, rnea};
+pub use math::spatial;
 
 pub use aba::aba;
 pub use cholesky::{factorize, solve_in_place};

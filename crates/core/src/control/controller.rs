@@ -9,14 +9,15 @@
 
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-use super::dense::{cholesky, cholesky_inverse};
 use super::potentials::NullSpaceObjective;
 use super::quantities::OpSpace;
-use super::task::{Regularization, Task};
-use crate::data::Data;
+use super::regularization::Regularization;
+use super::task::Task;
+use crate::algorithms::data::Data;
 use crate::error::{Error, Result};
+use crate::math::dense::{cholesky, cholesky_inverse};
+use crate::math::spatial::rotation_log;
 use crate::model::Model;
-use crate::spatial::rotation_log;
 
 /// PD gains of the task (scalar per block).
 #[derive(Debug, Clone, Copy, PartialEq)]

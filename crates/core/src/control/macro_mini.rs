@@ -17,17 +17,18 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
-use super::dense::{cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen};
+use crate::math::dense::{cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen};
 
 use super::quantities::OpSpace;
-use super::task::{Regularization, Task};
-use crate::cholesky::solve_matrix_in_place;
-use crate::data::Data;
+use super::regularization::Regularization;
+use super::task::Task;
+use crate::algorithms::cholesky::solve_matrix_in_place;
+use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
+use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
-use crate::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
-use crate::kinematics::frame_unchecked;
+use crate::math::spatial::skew;
 use crate::model::Model;
-use crate::spatial::skew;
 
 /// Where the mini-manipulator starts.
 #[derive(Debug, Clone, PartialEq)]

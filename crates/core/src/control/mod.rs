@@ -4,12 +4,12 @@
 //! priority hierarchy ([`PriorityController`]).
 
 pub mod controller;
-mod dense;
 pub mod macro_mini;
 pub mod potentials;
 pub mod priority;
 pub(crate) mod propagators;
 pub mod quantities;
+pub mod regularization;
 pub mod sampling;
 pub mod stacked;
 pub mod stacked_macro_mini;
@@ -20,7 +20,8 @@ pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
 pub use potentials::{NullSpaceObjective, ObjectiveKind};
 pub use priority::PriorityController;
 pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
+pub use regularization::Regularization;
 pub use sampling::{RatioStatistics, Theorem1Statistics};
 pub use stacked::{LambdaRoute, StackedOpSpace, MAX_TASKS};
 pub use stacked_macro_mini::{StackedMacroMini, StackedMacroMiniAnalysis};
-pub use task::{Regularization, Task};
+pub use task::Task;

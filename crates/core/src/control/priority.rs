@@ -22,21 +22,23 @@
 use nalgebra::{DMatrix, DVector, Vector6};
 
 use super::controller::{Gains, Target};
-use super::dense::{gemm_nn, InverseScratch};
 use super::potentials::NullSpaceObjective;
+use super::regularization::InverseScratch;
+use super::regularization::Regularization;
 use super::stacked::invert_stack;
-use super::task::{Regularization, Task};
-use crate::cholesky::{factorize, solve_matrix_in_place};
-use crate::crba::crba_from_inertias;
-use crate::data::Data;
-use crate::error::{check_vector, Error, Result};
-use crate::jacobian::{
+use super::task::Task;
+use crate::algorithms::cholesky::{factorize, solve_matrix_in_place};
+use crate::algorithms::crba::crba_from_inertias;
+use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::{
     bias_acceleration_unchecked, jacobian_unchecked, op_point_unchecked, ReferenceFrame,
 };
-use crate::kinematics::fk_inertias_unchecked;
+use crate::algorithms::kinematics::fk_inertias_unchecked;
+use crate::algorithms::rnea::bias_gravity_sweep;
+use crate::error::{check_vector, Error, Result};
+use crate::math::dense::gemm_nn;
+use crate::math::spatial::rotation_log;
 use crate::model::Model;
-use crate::rnea::bias_gravity_sweep;
-use crate::spatial::rotation_log;
 
 /// One level of the hierarchy: its tasks (stacked at equal priority) and their gains.
 #[derive(Debug, Clone)]

@@ -10,18 +10,19 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-use super::dense::{cholesky, cholesky_inverse, sym_eigen};
-use super::task::{Regularization, Task};
-use crate::cholesky::factorize;
-use crate::crba::crba_from_inertias;
-use crate::data::Data;
-use crate::error::{check_vector, Error, Result};
-use crate::jacobian::{
+use super::regularization::Regularization;
+use super::task::Task;
+use crate::algorithms::cholesky::factorize;
+use crate::algorithms::crba::crba_from_inertias;
+use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::{
     bias_acceleration_unchecked, jacobian_unchecked, op_point_unchecked, ReferenceFrame,
 };
-use crate::kinematics::fk_inertias_unchecked;
+use crate::algorithms::kinematics::fk_inertias_unchecked;
+use crate::algorithms::rnea::bias_gravity_sweep;
+use crate::error::{check_vector, Error, Result};
+use crate::math::dense::{cholesky, cholesky_inverse, sym_eigen};
 use crate::model::Model;
-use crate::rnea::bias_gravity_sweep;
 
 /// Eigenvalues (largest first) and unit axes (matching columns) of a 3×3 inertia block.
 #[derive(Debug, Clone, Copy, PartialEq)]

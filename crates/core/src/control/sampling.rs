@@ -7,7 +7,7 @@
 use rand::Rng;
 
 use super::macro_mini::MacroMini;
-use crate::data::Data;
+use crate::algorithms::data::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
 

@@ -12,20 +12,18 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::dense::{
-    cholesky_dyn, damp, gemm_nn, gemm_tn, pivot_range, regularized_inverse, sweep_inverse,
-    InverseFailure, InverseScratch,
-};
 use super::propagators::Propagators;
-use super::task::{Regularization, Task};
-use crate::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
-use crate::crba::crba_from_inertias;
-use crate::data::Data;
+use super::regularization::{regularized_inverse, InverseFailure, InverseScratch, Regularization};
+use super::task::Task;
+use crate::algorithms::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
+use crate::algorithms::crba::crba_from_inertias;
+use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::{bias_acceleration_unchecked, op_point_unchecked};
+use crate::algorithms::kinematics::fk_inertias_unchecked;
+use crate::algorithms::rnea::bias_gravity_sweep;
 use crate::error::{check_vector, Error, Result};
-use crate::jacobian::{bias_acceleration_unchecked, op_point_unchecked};
-use crate::kinematics::fk_inertias_unchecked;
+use crate::math::dense::{cholesky_dyn, damp, gemm_nn, gemm_tn, pivot_range, sweep_inverse};
 use crate::model::Model;
-use crate::rnea::bias_gravity_sweep;
 
 /// How [`StackedOpSpace::compute_lambda`] forms `Λ⁻¹ = J A⁻¹ Jᵀ`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

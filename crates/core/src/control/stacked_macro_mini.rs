@@ -16,15 +16,15 @@
 
 use nalgebra::DMatrix;
 
-use super::dense::{cholesky_dyn, cholesky_inverse_dyn, sym_eigen_dyn};
 use super::macro_mini::{mini_body, resolve_split, task_rows, Split};
 use super::stacked::{LambdaRoute, StackedOpSpace};
 use super::task::Task;
-use crate::cholesky::solve_matrix_in_place;
-use crate::data::Data;
+use crate::algorithms::cholesky::solve_matrix_in_place;
+use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::OpPoint;
+use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
-use crate::jacobian::OpPoint;
-use crate::kinematics::frame_unchecked;
+use crate::math::dense::{cholesky_dyn, cholesky_inverse_dyn, sym_eigen_dyn};
 use crate::model::Model;
 
 /// The results of [`StackedMacroMini::analyze`] at one configuration (world axes unless

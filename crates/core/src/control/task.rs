@@ -1,7 +1,7 @@
 //! The operational task: which rows of the basic Jacobian `J_O` are controlled.
 
+use crate::algorithms::jacobian::OpPoint;
 use crate::error::{Error, Result};
-use crate::jacobian::OpPoint;
 use crate::model::Model;
 
 /// A task of dimension `m ≤ 6` at an operational point: a selection of the rows of
@@ -87,60 +87,5 @@ impl Task {
             });
         }
         Ok(())
-    }
-}
-
-/// How `Λ = (J A⁻¹ Jᵀ)⁻¹` is formed when `Λ⁻¹` is ill-conditioned (near a kinematic
-/// singularity).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Regularization {
-    /// The exact inverse; a task whose `Λ⁻¹` has a reciprocal condition estimate below
-    /// `rcond_min` is refused with [`Error::Singular`] instead of returning inf or NaN.
-    None {
-        /// Smallest accepted `λ_min/λ_max` estimate of `Λ⁻¹` (from its Cholesky pivots).
-        rcond_min: f64,
-    },
-    /// Damped least squares: `Λ = (Λ⁻¹ + δ² I)⁻¹`. Always defined; biased by `δ²`
-    /// everywhere (units of `Λ⁻¹`: 1/kg on linear rows, 1/(kg·m²) on angular rows).
-    Damped {
-        /// The damping `δ`.
-        delta: f64,
-    },
-    /// Eigenvalue truncation: `Λ = Σ vᵢvᵢᵀ/σᵢ` over the eigenpairs of `Λ⁻¹` with
-    /// `σᵢ > rel_tol · σ_max`; directions beyond are given zero inertia (not controlled).
-    Truncated {
-        /// Relative eigenvalue threshold.
-        rel_tol: f64,
-    },
-}
-
-impl Default for Regularization {
-    fn default() -> Self {
-        Regularization::None { rcond_min: 1e-12 }
-    }
-}
-
-impl Regularization {
-    /// `Ok` when the parameter is in range: `rcond_min` in `[0, 1)`, `delta` finite and
-    /// positive, `rel_tol` in `(0, 1)`.
-    pub fn check(&self) -> Result<()> {
-        let (name, x, ok) = match *self {
-            Regularization::None { rcond_min } => {
-                ("rcond_min", rcond_min, (0.0..1.0).contains(&rcond_min))
-            }
-            Regularization::Damped { delta } => ("delta", delta, delta.is_finite() && delta > 0.0),
-            Regularization::Truncated { rel_tol } => {
-                ("rel_tol", rel_tol, rel_tol > 0.0 && rel_tol < 1.0)
-            }
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(Error::InvalidState {
-                what: format!(
-                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta finite and > 0, rel_tol in (0, 1))"
-                ),
-            })
-        }
     }
 }

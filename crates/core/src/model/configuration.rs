@@ -56,14 +56,17 @@ impl Model {
     /// 0, and those joints are at their neutral. The inverse of [`Model::joint_position`]
     /// over every coordinate (what a configuration written with one angle per joint,
     /// e.g. from a joint-state message, becomes).
-    pub fn configuration_from_positions(&self, positions: &[f64]) -> crate::Result<Vec<f64>> {
+    pub fn configuration_from_positions(
+        &self,
+        positions: &[f64],
+    ) -> crate::error::Result<Vec<f64>> {
         crate::error::check_vector("positions", positions, self.dof())?;
         let mut q = self.neutral();
         for (k, b) in self.bodies.iter().enumerate() {
             let x = positions[k];
             if b.multi.is_some() {
                 if x != 0.0 {
-                    return Err(crate::Error::InvalidState {
+                    return Err(crate::error::Error::InvalidState {
                         what: format!(
                             "positions[{k}] is {x} on '{}', an axis of a {} joint, which has no position of its own; give 0 there",
                             self.axes[k].name,
@@ -86,7 +89,7 @@ impl Model {
     /// for one-axis joints, the exponential of the child-frame twist for floating
     /// (SE(3)) and planar (SE(2)) joints, as Pinocchio's `integrate`. Errors on wrong
     /// lengths or non-finite entries.
-    pub fn integrate(&self, q: &[f64], v: &[f64], dt: f64) -> crate::Result<Vec<f64>> {
+    pub fn integrate(&self, q: &[f64], v: &[f64], dt: f64) -> crate::error::Result<Vec<f64>> {
         self.check_q(q)?;
         crate::error::check_vector("v", v, self.dof())?;
         crate::error::check_vector("dt", &[dt], 1)?;
@@ -109,7 +112,7 @@ impl Model {
                 }
                 None if b.continuous => {
                     // Rotate (cos θ, sin θ) by v·dt (normalized, as Pinocchio).
-                    let (c0, s0) = crate::spatial::unit_pair(q[qi], q[qi + 1]);
+                    let (c0, s0) = crate::math::spatial::unit_pair(q[qi], q[qi + 1]);
                     let (s, c) = (v[k] * dt).sin_cos();
                     out[qi] = c0 * c - s0 * s;
                     out[qi + 1] = s0 * c + c0 * s;
@@ -128,7 +131,7 @@ impl Model {
     /// rotation from `(cos θ₀, sin θ₀)` to `(cos θ₁, sin θ₁)`, in `(−π, π]` (as
     /// Pinocchio's `difference`); for floating and planar joints the logarithm of
     /// `M₀⁻¹M₁`.
-    pub fn difference(&self, q0: &[f64], q1: &[f64]) -> crate::Result<Vec<f64>> {
+    pub fn difference(&self, q0: &[f64], q1: &[f64]) -> crate::error::Result<Vec<f64>> {
         self.check_q(q0).map_err(|e| rename(e, "q0"))?;
         self.check_q(q1).map_err(|e| rename(e, "q1"))?;
         let mut out = vec![0.0; self.dof()];
@@ -244,16 +247,16 @@ impl Model {
 }
 
 /// An error about `q` as one about `name`.
-fn rename(e: crate::Error, name: &'static str) -> crate::Error {
+fn rename(e: crate::error::Error, name: &'static str) -> crate::error::Error {
     match e {
-        crate::Error::Dimension {
+        crate::error::Error::Dimension {
             expected, actual, ..
-        } => crate::Error::Dimension {
+        } => crate::error::Error::Dimension {
             argument: name,
             expected,
             actual,
         },
-        crate::Error::NonFinite { index, .. } => crate::Error::NonFinite {
+        crate::error::Error::NonFinite { index, .. } => crate::error::Error::NonFinite {
             argument: name,
             index,
         },
@@ -267,7 +270,7 @@ mod lie {
     use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
     use super::JointKind;
-    use crate::spatial::{rotation_log, skew};
+    use crate::math::spatial::{rotation_log, skew};
 
     fn se3_exp(rho: &Vector3<f64>, w: &Vector3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
         let th = w.norm();
@@ -374,7 +377,7 @@ impl Model {
     /// `(cos θ, sin θ)`) has a norm within 1e-3 of 1 — the algorithms normalize it;
     /// farther off, it is more likely a wrong layout than rounding (an angle where a
     /// `(cos θ, sin θ)` pair belongs).
-    pub fn check_q(&self, q: &[f64]) -> crate::Result<()> {
+    pub fn check_q(&self, q: &[f64]) -> crate::error::Result<()> {
         crate::error::check_vector("q", q, self.nq)?;
         if self.nq == self.bodies.len() {
             // Revolute and prismatic joints only: no unit-norm blocks to check.
@@ -389,7 +392,7 @@ impl Model {
             if let Some(i) =
                 (j.idx_q..j.idx_q + positions).find(|&i| q[i].abs() > super::MAX_BASE_POSITION)
             {
-                return Err(crate::Error::InvalidState {
+                return Err(crate::error::Error::InvalidState {
                     what: format!(
                         "q[{i}] = {} is joint '{}''s position beyond ±{:e} m, where the dynamics lose their accuracy; move the world origin nearer the robot",
                         q[i],
@@ -406,7 +409,7 @@ impl Model {
             };
             let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
             if (norm - 1.0).abs() > 1e-3 {
-                return Err(crate::Error::InvalidState {
+                return Err(crate::error::Error::InvalidState {
                     what: format!(
                         "q[{at}..{}] of joint '{}' has norm {norm}; a {} joint's {} must have unit norm",
                         at + len,

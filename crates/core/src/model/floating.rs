@@ -4,7 +4,7 @@
 //! root's own inertia enters the dynamics — with no singular orientation.
 
 use super::builder::{Base, ModelBuilder};
-use super::JointSpec;
+use super::joint::JointSpec;
 use crate::error::{Error, Result};
 
 /// The reserved names of the floating base.

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::Result;
 
-use super::invalid;
+use crate::error::invalid;
 
 /// The largest mass of a link (kg): a thousand tonnes, far beyond any robot link, and
 /// small enough that `A(q)` keeps its precision when light links ride on heavy ones.
@@ -68,7 +68,7 @@ impl LinkInertia {
         iyz: f64,
         izz: f64,
     ) -> Self {
-        let r = crate::spatial::rpy_to_matrix(rpy.x, rpy.y, rpy.z);
+        let r = crate::math::spatial::rpy_to_matrix(rpy.x, rpy.y, rpy.z);
         let i = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
         Self {
             mass,
@@ -197,7 +197,7 @@ impl BodyInertiaSum {
     pub(crate) fn add(&mut self, li: &LinkInertia, rot: &Matrix3<f64>, pos: &Vector3<f64>) {
         let c = pos + rot * li.com;
         let ic = rot * li.inertia * rot.transpose();
-        let si = crate::spatial::SpatialInertia::from_com(li.mass, &c, &ic);
+        let si = crate::math::spatial::SpatialInertia::from_com(li.mass, &c, &ic);
         self.m += si.m;
         self.h += si.h;
         self.i += si.i;

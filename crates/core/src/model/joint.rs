@@ -317,7 +317,7 @@ impl JointSpec {
     /// Sets the origin from a translation and URDF roll–pitch–yaw angles.
     pub fn origin(mut self, xyz: [f64; 3], rpy: [f64; 3]) -> Self {
         self.origin_pos = Vector3::from(xyz);
-        self.origin_rot = crate::spatial::rpy_to_matrix(rpy[0], rpy[1], rpy[2]);
+        self.origin_rot = crate::math::spatial::rpy_to_matrix(rpy[0], rpy[1], rpy[2]);
         self
     }
 

@@ -33,11 +33,13 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 
 use crate::error::{Error, Result};
+use crate::math::spatial::iso;
 
 pub mod builder;
+mod compile;
 mod configuration;
 mod floating;
 pub mod frame;
@@ -127,6 +129,15 @@ impl Model {
     /// If `k ≥ nv`.
     pub fn q_index(&self, k: usize) -> usize {
         self.bodies[k].q_index
+    }
+
+    /// `true` when the vector kernels of the sweeps over bodies (forward kinematics, CRBA,
+    /// the articulated inertias) run for this model: the CPU has them
+    /// (`math::simd::available`) and every joint is one-axis (revolute, continuous or
+    /// prismatic; no floating or planar joint).
+    #[inline]
+    pub(crate) fn vector_kernels(&self) -> bool {
+        self.one_axis && crate::math::simd::available()
     }
 
     /// Number of degrees of freedom (= [`Model::nv`]).
@@ -504,18 +515,4 @@ pub(crate) fn check_gravity(g: &Vector3<f64>) -> Result<()> {
         });
     }
     Ok(())
-}
-
-pub(crate) fn iso(r: &Matrix3<f64>, p: &Vector3<f64>) -> Isometry3<f64> {
-    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
-    Isometry3::from_parts(Translation3::from(*p), rot)
-}
-
-/// The error of a link, joint or frame described inconsistently.
-pub(crate) fn invalid(kind: &'static str, name: &str, reason: impl Into<String>) -> Error {
-    Error::InvalidElement {
-        kind,
-        name: name.to_string(),
-        reason: reason.into(),
-    }
 }

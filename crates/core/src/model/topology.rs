@@ -4,12 +4,11 @@
 //! look-ups), all O(n); the support chains are derived on first use
 //! (`Model::supports`).
 
-use std::collections::HashMap;
-
 use nalgebra::{Matrix3, Vector3};
 
-use super::{Frame, Joint, Model};
-use crate::spatial::axis_angle;
+use super::frame::Frame;
+use super::joint::Joint;
+use crate::math::spatial::axis_angle;
 
 /// Marker for "no parent body": the fixed base.
 pub(crate) const NO_PARENT: usize = usize::MAX;
@@ -49,7 +48,7 @@ pub(crate) struct Body {
     pub axis: u8,
     /// For the axes of a multi-axis joint: the joint's kind and this axis' position in
     /// it (the axis bodies are consecutive; only the last carries mass and frames).
-    pub multi: Option<(super::JointKind, u8)>,
+    pub multi: Option<(super::joint::JointKind, u8)>,
     /// The index of this body's (first) configuration coordinate in `q` (set by
     /// `Model::assemble`).
     pub q_index: usize,
@@ -92,106 +91,4 @@ pub(crate) struct ModelParts {
     pub warnings: Vec<String>,
     pub base_mass: f64,
     pub root_link: String,
-}
-
-impl Model {
-    /// Derives the look-up tables of a model from its bodies, joints and frames.
-    pub(crate) fn assemble(parts: ModelParts) -> Model {
-        let ModelParts {
-            name,
-            mut joints,
-            axes,
-            bodies,
-            frames,
-            gravity,
-            warnings,
-            base_mass,
-            root_link,
-        } = parts;
-        let n = bodies.len();
-        // Pre-order numbering makes every subtree the index range k..=subtree_end[k].
-        let mut subtree_end: Vec<usize> = (0..n).collect();
-        for k in (0..n).rev() {
-            let p = bodies[k].parent;
-            if p != NO_PARENT && subtree_end[k] > subtree_end[p] {
-                subtree_end[p] = subtree_end[k];
-            }
-        }
-        // Parents come before children, so one forward pass gives every depth.
-        let mut depth = vec![0usize; n];
-        for k in 0..n {
-            let p = bodies[k].parent;
-            if p != NO_PARENT {
-                depth[k] = depth[p] + 1;
-            }
-        }
-        let mut branches = vec![false; n];
-        for (k, b) in bodies.iter().enumerate() {
-            if b.parent != NO_PARENT && b.parent + 1 != k {
-                branches[b.parent] = true;
-            }
-        }
-        let frame_index = frames
-            .iter()
-            .enumerate()
-            .map(|(i, f)| (f.name.clone(), i))
-            .collect::<HashMap<_, _>>();
-        let joint_index = joints
-            .iter()
-            .enumerate()
-            .map(|(i, j)| (j.name.clone(), i))
-            .collect::<HashMap<_, _>>();
-        let mut velocity_index = HashMap::with_capacity(n + joints.len());
-        for (k, a) in axes.iter().enumerate() {
-            velocity_index.entry(a.name.clone()).or_insert(k);
-        }
-        // The configuration index of every body (the axes of a multi-axis joint share
-        // their joint's), and each joint's place in q and v.
-        let mut bodies = bodies;
-        let mut nq = 0;
-        for k in 0..n {
-            let ji = axes[k].joint;
-            if k == 0 || axes[k - 1].joint != ji {
-                let j = &mut joints[ji];
-                (j.idx_q, j.nq, j.idx_v, j.nv) = (nq, j.kind.nq(), k, j.kind.nv());
-                velocity_index.entry(j.name.clone()).or_insert(k);
-                nq += j.kind.nq();
-            }
-            bodies[k].q_index = joints[ji].idx_q;
-        }
-        let lower = axes.iter().map(|a| joints[a.joint].limits.lower).collect();
-        let upper = axes.iter().map(|a| joints[a.joint].limits.upper).collect();
-        let velocity_limits = axes
-            .iter()
-            .map(|a| joints[a.joint].limits.velocity)
-            .collect();
-        let effort_limits = axes.iter().map(|a| joints[a.joint].limits.effort).collect();
-        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
-        Model {
-            nq,
-            one_axis: bodies.iter().all(|b| b.multi.is_none()),
-            name,
-            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
-            joints,
-            axes,
-            bodies,
-            frames,
-            frame_index,
-            joint_index,
-            velocity_index,
-            subtree_end,
-            supports: std::sync::OnceLock::new(),
-            depth,
-            branches,
-            lower,
-            upper,
-            velocity_limits,
-            effort_limits,
-            gravity,
-            warnings,
-            base_mass,
-            root_link,
-            source: None,
-        }
-    }
 }

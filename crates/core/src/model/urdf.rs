@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 
 use super::{JointKind, JointSpec, JointSpecKind, Limits, LinkInertia, Mimic, Model, ModelBuilder};
 use crate::error::{Error, Result};
-use crate::spatial::rpy_to_matrix;
+use crate::math::spatial::rpy_to_matrix;
 
 impl ModelBuilder {
     /// A builder holding the robot described by URDF `text`; set options (locked joints,

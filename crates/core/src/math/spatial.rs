@@ -10,7 +10,9 @@
 //! This internal ordering (angular first) is Featherstone's; public Jacobians are
 //! returned as `[v; ω]` (linear first), the convention of the paper.
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 /// A spatial motion vector (twist or spatial acceleration), `(ω, v₀)`; laid out as the
 /// six numbers `[ω; v₀]` (the vector kernels load them so).
@@ -323,4 +325,10 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
 pub(crate) fn unit_pair(c: f64, s: f64) -> (f64, f64) {
     let r = (c * c + s * s).sqrt();
     (c / r, s / r)
+}
+
+/// The isometry of a rotation matrix and a translation.
+pub(crate) fn iso(r: &Matrix3<f64>, p: &Vector3<f64>) -> Isometry3<f64> {
+    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    Isometry3::from_parts(Translation3::from(*p), rot)
 }

@@ -1,13 +1,16 @@
 //! Composite-Rigid-Body Algorithm: the joint-space kinetic energy matrix `A(q)`
 //! (Featherstone 2008, §6.2), with composite inertias summed in world coordinates.
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 use nalgebra::DMatrix;
 
-use crate::data::Data;
+use crate::algorithms::data::Data;
+use crate::algorithms::kinematics::{fk_inertias_unchecked, fk_unchecked};
 use crate::error::Result;
-use crate::kinematics::{fk_inertias_unchecked, fk_unchecked};
+use crate::math::spatial::SpatialInertia;
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::SpatialInertia;
 
 /// Computes `A(q)`, the n×n joint-space kinetic energy matrix (`T = ½ q̇ᵀ A q̇`), into
 /// `data.mass_matrix` with **both** triangles filled, and returns it. Also leaves the
@@ -16,9 +19,9 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
     data.check(model)?;
     Data::check_dense(model)?;
     model.check_q(q)?;
-    if crate::simd::enabled(model) {
+    if model.vector_kernels() {
         fk_inertias_unchecked(model, data, q);
-        crate::simd::crba_sweep(model, data);
+        composite_sweep(model, data);
     } else {
         fk_unchecked(model, data, q);
         crba_impl(model, data, false);
@@ -40,11 +43,21 @@ pub fn crba_from_kinematics<'a>(model: &Model, data: &'a mut Data) -> Result<&'a
 
 /// `A(q)` reusing the world inertias `data.y` (already updated by the caller).
 pub(crate) fn crba_from_inertias(model: &Model, data: &mut Data) {
-    if crate::simd::enabled(model) {
-        crate::simd::crba_sweep(model, data);
-    } else {
-        crba_impl(model, data, true);
+    composite_sweep(model, data);
+}
+
+/// The composite-inertia sweep from the world inertias `data.y` (the one dispatch point
+/// between the vector kernel and the scalar code).
+#[inline]
+#[allow(unsafe_code)] // the call into the vector kernel (see its SAFETY)
+fn composite_sweep(model: &Model, data: &mut Data) {
+    #[cfg(target_arch = "x86_64")]
+    if model.vector_kernels() {
+        // SAFETY: `vector_kernels` checked AVX2, FMA and one-axis joints.
+        unsafe { avx2::crba_sweep(model, data) };
+        return;
     }
+    crba_impl(model, data, true);
 }
 
 /// The scalar sweep whatever the CPU (the vector kernel's reference).
@@ -100,6 +113,38 @@ fn crba_impl(model: &Model, data: &mut Data, cached_inertias: bool) {
             carry_to = NO_PARENT;
             if p != NO_PARENT {
                 data.yc[p].add_assign(&yc);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The vector sweep against the scalar one, on every bundled robot it runs on, from
+    /// the same world inertias: `A` to 1e-14 relative, and exactly symmetric.
+    #[test]
+    fn vector_kernel_is_the_scalar_code() {
+        for (name, model) in crate::testing::vector_kernel_robots() {
+            let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
+            let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(7);
+            for seed in 0..20 {
+                let mut q = model.random_configuration(&mut rng);
+                if seed == 0 {
+                    q = model.neutral();
+                }
+                fk_inertias_unchecked(&model, &mut d1, &q);
+                fk_inertias_unchecked(&model, &mut d2, &q);
+                composite_sweep(&model, &mut d1);
+                crba_scalar_from_inertias(&model, &mut d2);
+                let (a1, a2) = (&d1.mass_matrix, &d2.mass_matrix);
+                let scale = a2.abs().max();
+                assert!(
+                    (a1 - a2).abs().max() <= 1e-14 * scale,
+                    "{name} A, seed {seed}"
+                );
+                assert_eq!(a1, &a1.transpose(), "{name}: A symmetric");
             }
         }
     }

@@ -4,11 +4,11 @@
 
 use nalgebra::{DVector, Vector6};
 
-use crate::data::Data;
+use crate::algorithms::data::Data;
+use crate::algorithms::kinematics::fk_inertias_unchecked;
 use crate::error::{check_vector, Error, Result};
-use crate::kinematics::fk_inertias_unchecked;
+use crate::math::spatial::Motion;
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::Motion;
 
 /// Forward dynamics: the joint accelerations under torques `tau` at `(q, q̇)`, into
 /// `data.qdd`. Returns [`Error::Singular`] naming the joint when an articulated inertia
@@ -36,7 +36,7 @@ pub fn aba<'a>(
         };
         data.v[k] = vel;
         data.c[k] = vel.cross_motion(&sv);
-        if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+        if let Some(c) = crate::algorithms::kinematics::multi_axis_correction(model, data, k, v) {
             data.c[k] = data.c[k].add(&c);
         }
         let y = &data.y[k];

@@ -5,12 +5,16 @@
 //! the body's own frame, whose `z` is the joint axis; a floating or planar joint moves
 //! its first axis body by its whole transform (`joint_transform`).
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
-use crate::data::Data;
+use crate::algorithms::data::Data;
 use crate::error::{check_vector, Result};
-use crate::model::{iso, Model, NO_PARENT};
-use crate::spatial::{Motion, SpatialInertia};
+use crate::math::spatial::iso;
+use crate::math::spatial::{Motion, SpatialInertia};
+use crate::model::{Model, NO_PARENT};
 
 /// Computes the world pose of every body and the world motion subspace of every joint
 /// at configuration `q` (length n). No dynamic memory allocation.
@@ -82,10 +86,10 @@ fn body_pose<const ONE_AXIS: bool>(
     }
     let (s, c) = if !ONE_AXIS && b.continuous {
         // (cos θ, sin θ) read directly (`Model::check_q` keeps it near unit length).
-        let (c, s) = crate::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
+        let (c, s) = crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
         (s, c)
     } else {
-        crate::sincos::sin_cos(if ONE_AXIS { q[k] } else { q[b.q_index] })
+        crate::math::sincos::sin_cos(if ONE_AXIS { q[k] } else { q[b.q_index] })
     };
     let m0: Vector3<f64> = m.column(0).into();
     let m1: Vector3<f64> = m.column(1).into();
@@ -116,7 +120,7 @@ pub(crate) fn joint_transform(
         let r = quat.to_rotation_matrix().into_inner();
         (m * r, p0 + m * Vector3::new(q[0], q[1], q[2]))
     } else {
-        let (c, s) = crate::spatial::unit_pair(q[2], q[3]);
+        let (c, s) = crate::math::spatial::unit_pair(q[2], q[3]);
         let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         (m * r, p0 + m * Vector3::new(q[0], q[1], 0.0))
     }
@@ -186,17 +190,13 @@ fn fk_support_impl<const ONE_AXIS: bool>(model: &Model, data: &mut Data, q: &[f6
 
 #[inline]
 pub(crate) fn fk_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    if crate::simd::enabled(model) {
-        crate::simd::forward::<false>(model, data, q)
-    } else if model.nq == model.bodies.len() {
-        fk_impl::<true>(model, data, q)
-    } else {
-        fk_impl::<false>(model, data, q)
+    if !vector_forward::<false>(model, data, q) {
+        fk_scalar(model, data, q)
     }
 }
 
-/// The scalar forward kinematics whatever the CPU (the vector kernels' reference).
-#[cfg(test)]
+/// The scalar forward kinematics whatever the CPU (the vector kernel's reference).
+#[inline]
 pub(crate) fn fk_scalar(model: &Model, data: &mut Data, q: &[f64]) {
     if model.nq == model.bodies.len() {
         fk_impl::<true>(model, data, q)
@@ -234,12 +234,28 @@ fn fk_impl<const ONE_AXIS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
 /// [`update_inertias`].
 #[inline]
 pub(crate) fn fk_inertias_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    if crate::simd::enabled(model) {
-        crate::simd::forward::<true>(model, data, q)
-    } else {
+    if !vector_forward::<true>(model, data, q) {
         fk_unchecked(model, data, q);
         update_inertias(model, data);
     }
+}
+
+/// The one dispatch point of the vector kernel: runs it (with `WITH_INERTIAS` the world
+/// inertias too) and returns `true` when [`Model::vector_kernels`], else does nothing and
+/// returns `false`.
+#[inline(always)]
+#[allow(unsafe_code)] // the call into the vector kernel (see its SAFETY)
+fn vector_forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: &[f64]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if model.vector_kernels() {
+        debug_assert_eq!(q.len(), model.nq);
+        // SAFETY: `vector_kernels` checked AVX2, FMA and one-axis joints; every caller
+        // checked `q`'s length.
+        unsafe { avx2::forward::<WITH_INERTIAS>(model, data, q) };
+        return true;
+    }
+    let _ = (model, data, q);
+    false
 }
 
 /// World inertias of all bodies from the current body poses.
@@ -293,7 +309,7 @@ pub fn frame_rotation_position(
 
 fn check_frame(model: &Model, frame: usize) -> Result<()> {
     if frame >= model.frames.len() {
-        return Err(crate::Error::UnknownName {
+        return Err(crate::error::Error::UnknownName {
             kind: "frame",
             name: format!("#{frame}"),
         });
@@ -336,4 +352,41 @@ pub fn update_frame_placements(model: &Model, data: &mut Data) -> Result<()> {
         data.frame_pos[i] = p;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The vector kernel against the scalar code, on every bundled robot it runs on:
+    /// poses, motion subspaces and world inertias, at the neutral and 19 random
+    /// configurations each.
+    #[test]
+    fn vector_kernel_is_the_scalar_code() {
+        for (name, model) in crate::testing::vector_kernel_robots() {
+            let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
+            let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(7);
+            for seed in 0..20 {
+                let mut q = model.random_configuration(&mut rng);
+                if seed == 0 {
+                    q = model.neutral();
+                }
+                fk_inertias_unchecked(&model, &mut d1, &q);
+                fk_scalar(&model, &mut d2, &q);
+                update_inertias(&model, &mut d2);
+                for k in 0..model.dof() {
+                    let tol = 1e-14;
+                    assert!((d1.rot[k] - d2.rot[k]).abs().max() < tol, "{name} rot {k}");
+                    assert!((d1.pos[k] - d2.pos[k]).abs().max() < tol, "{name} pos {k}");
+                    let (s1, s2) = (d1.s[k].to_vector6(), d2.s[k].to_vector6());
+                    assert!((s1 - s2).abs().max() < tol, "{name} S {k}");
+                    let (y1, y2) = (&d1.y[k], &d2.y[k]);
+                    let scale = (y2.i.abs().max() + y2.m).max(1.0);
+                    assert!((y1.m - y2.m).abs() <= tol * scale, "{name} m {k}");
+                    assert!((y1.h - y2.h).abs().max() <= tol * scale, "{name} h {k}");
+                    assert!((y1.i - y2.i).abs().max() <= tol * scale, "{name} I {k}");
+                }
+            }
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! `Λ⁻¹ = J A⁻¹ Jᵀ` of a stack of operational points without forming `A`: the extended
 //! force propagator algorithm (EFPA; P. M. Wensing, R. Featherstone, D. E. Orin, *A
 //! reduced-order recursive algorithm for the computation of the operational-space inertia
-//! matrix*, ICRA 2012), in the world frame of [`crate::spatial`].
+//! matrix*, ICRA 2012), in the world frame of [`crate::math::spatial`].
 //!
 //! With zero velocity, gravity and joint torque, the articulated-body algorithm maps
 //! forces `fₑ` applied at the operational points to body accelerations. Its inward pass
@@ -27,12 +27,15 @@
 //! column per body on the points' support chains, and `w²/2` per body with `w` columns
 //! below it — O(n + m·d + m²·d) against the sparse factor's O(n·d² + m·n·d + m²·n).
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 use nalgebra::{DMatrix, Vector3, Vector6};
 
 use super::task::Task;
-use crate::data::Data;
+use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::op_point_unchecked;
 use crate::error::{Error, Result};
-use crate::jacobian::op_point_unchecked;
 use crate::model::{Model, NO_PARENT};
 
 /// The precomputed layout and the workspace of the propagator sweep for one stack.
@@ -138,11 +141,7 @@ impl Propagators {
         out: &mut DMatrix<f64>,
     ) -> Result<()> {
         // The articulated inertias, leaves first: Uₖ and Dₖ into data.uu, data.dd.
-        let bad = if crate::simd::enabled(model) {
-            crate::simd::articulated_sweep(model, data, &self.active).err()
-        } else {
-            articulated_sweep(model, data, &self.active)
-        };
+        let bad = articulated_sweep(model, data, &self.active);
         if let Some(k) = bad {
             return Err(Error::Singular {
                 what: format!(
@@ -179,16 +178,7 @@ impl Propagators {
             let s: [f64; 6] = data.s[k].to_vector6().into();
             let (u, inv_d): ([f64; 6], _) = (data.uu[k].into(), 1.0 / data.dd[k]);
             let lam = self.lam_inv.as_mut_slice();
-            crate::simd::propagate_body(
-                &mut self.phi,
-                &mut self.r,
-                lam,
-                m,
-                (c0, c1),
-                &s,
-                &u,
-                inv_d,
-            );
+            propagate_body(&mut self.phi, &mut self.r, lam, m, (c0, c1), &s, &u, inv_d);
         }
         // Mirror, and back to stacking order: the roots' blocks (the rest stays zero).
         let (src, dst) = (self.lam_inv.as_slice(), out.as_mut_slice());
@@ -205,11 +195,38 @@ impl Propagators {
     }
 }
 
-/// One body's step over its columns `c0..c1` (the scalar twin of the vector kernel behind
-/// [`crate::simd::propagate_body`]): `rₖ = Sₖᵀ Φ`, `Λ⁻¹ += rₖᵀ rₖ / Dₖ` (the block's
-/// lower triangle, by columns), `Φ ← Φ − Uₖ rₖ / Dₖ`.
+/// One body's step over the task columns `c0..c1`: `rₖ = Sₖᵀ Φ` into `r`,
+/// `Λ⁻¹ += rₖᵀ rₖ / Dₖ` (the block's lower triangle, by columns of `lam`, m×m),
+/// `Φ ← Φ − Uₖ rₖ / Dₖ` (`phi` row-major, 6×m). The one dispatch point of this step:
+/// vectorized along the columns when the CPU has AVX2 and FMA (any model: the work is
+/// per column, not per joint type), the scalar loops otherwise.
+#[inline]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn body_update(
+#[allow(unsafe_code)] // the call into the vector kernel (see its SAFETY)
+fn propagate_body(
+    phi: &mut [f64],
+    r: &mut [f64],
+    lam: &mut [f64],
+    m: usize,
+    cols: (usize, usize),
+    s: &[f64; 6],
+    u: &[f64; 6],
+    inv_d: f64,
+) {
+    assert!(cols.0 <= cols.1 && cols.1 <= m && phi.len() >= 6 * m && r.len() >= m);
+    assert!(lam.len() >= m * m);
+    #[cfg(target_arch = "x86_64")]
+    if crate::math::simd::available() {
+        // SAFETY: `available` checked AVX2 and FMA; the bounds were checked above.
+        unsafe { avx2::propagate_body(phi, r, lam, m, cols, s, u, inv_d) };
+        return;
+    }
+    propagate_body_scalar(phi, r, lam, m, cols, s, u, inv_d);
+}
+
+/// The scalar twin of [`propagate_body`]'s vector kernel.
+#[allow(clippy::too_many_arguments)]
+fn propagate_body_scalar(
     phi: &mut [f64],
     r: &mut [f64],
     lam: &mut [f64],
@@ -247,10 +264,24 @@ pub(crate) fn body_update(
     }
 }
 
-/// The scalar articulated-inertia sweep (the twin of `simd::articulated_sweep`): `Uₖ`,
-/// `Dₖ` into `data.uu`, `data.dd` for the `active` bodies; the first body whose `Dₖ` is
-/// not positive (kept in `data.dd`).
+/// The articulated-inertia sweep over `active` (decreasing body order, closed under
+/// taking children): `data.uu[k] = Iᴬₖ Sₖ`, `data.dd[k] = Sₖᵀ Iᴬₖ Sₖ` plus armature,
+/// each body's `Iᴬ − U Uᵀ/D` added to its parent's. Returns the first body whose `D` is
+/// not positive (kept in `data.dd`). The one dispatch point between the vector kernel
+/// (when [`Model::vector_kernels`]) and the scalar code.
+#[allow(unsafe_code)] // the call into the vector kernel (see its SAFETY)
 fn articulated_sweep(model: &Model, data: &mut Data, active: &[usize]) -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    if model.vector_kernels() {
+        // SAFETY: `vector_kernels` checked AVX2, FMA and one-axis joints.
+        return unsafe { avx2::articulated_sweep(model, data, active) }.err();
+    }
+    articulated_sweep_scalar(model, data, active)
+}
+
+/// The scalar twin of [`articulated_sweep`]'s vector kernel (`Uₖ`, `Dₖ` into `data.uu`,
+/// `data.dd`).
+fn articulated_sweep_scalar(model: &Model, data: &mut Data, active: &[usize]) -> Option<usize> {
     for &k in active {
         data.ia[k] = data.y[k].to_matrix6();
     }
@@ -300,5 +331,97 @@ fn unit_force(row: usize, p: &Vector3<f64>) -> Vector6<f64> {
         Vector6::new(n0.x, n0.y, n0.z, e.x, e.y, e.z)
     } else {
         Vector6::new(e.x, e.y, e.z, 0.0, 0.0, 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The propagator step's vector kernel against its scalar twin, on every range
+    /// length from 0 to 13 (full groups of four and each masked tail) at every offset
+    /// that fits, with the numbers outside the range checked untouched (bit for bit).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    #[allow(unsafe_code)]
+    fn propagator_step_vector_kernel_is_the_scalar_code() {
+        if !crate::math::simd::available() {
+            eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
+            return;
+        }
+        use rand::Rng;
+        let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(11);
+        let mut next = || rng.random_range(-0.5..0.5);
+        let m = 17;
+        for w in 0..=13 {
+            for c0 in 0..=m - w {
+                let cols = (c0, c0 + w);
+                let s: [f64; 6] = std::array::from_fn(|_| next());
+                let u: [f64; 6] = std::array::from_fn(|_| next());
+                let inv_d = 0.5 + next().abs();
+                let phi: Vec<f64> = (0..6 * m).map(|_| next()).collect();
+                let lam: Vec<f64> = (0..m * m).map(|_| next()).collect();
+                let r: Vec<f64> = (0..m).map(|_| next()).collect();
+                let (mut p1, mut l1, mut r1) = (phi.clone(), lam.clone(), r.clone());
+                let (mut p2, mut l2, mut r2) = (phi.clone(), lam.clone(), r.clone());
+                // SAFETY: `available` checked AVX2 and FMA; the sizes are the contract's.
+                unsafe { avx2::propagate_body(&mut p1, &mut r1, &mut l1, m, cols, &s, &u, inv_d) };
+                propagate_body_scalar(&mut p2, &mut r2, &mut l2, m, cols, &s, &u, inv_d);
+                for (name, a, b) in [("phi", &p1, &p2), ("lam", &l1, &l2), ("r", &r1, &r2)] {
+                    for (i, (x, y)) in a.iter().zip(b.iter()).enumerate() {
+                        assert!(
+                            (x - y).abs() <= 1e-14 * y.abs().max(1.0),
+                            "{name}[{i}] w={w} c0={c0}: {x} vs {y}"
+                        );
+                    }
+                }
+                for i in (0..m).filter(|&c| c < cols.0 || c >= cols.1) {
+                    assert_eq!(r1[i], r[i], "r[{i}] outside");
+                    for row in 0..6 {
+                        assert_eq!(p1[row * m + i], phi[row * m + i], "phi outside");
+                    }
+                    for j in 0..m {
+                        assert_eq!(l1[i * m + j], lam[i * m + j], "lam column outside");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The articulated-inertia sweep's vector kernel against its scalar twin, on every
+    /// bundled robot it runs on, over all bodies. The recursion `Iᴬ − U Uᵀ/D` cancels,
+    /// so fused multiply-adds move the last digits: agreement to 1e-11 relative (6e-13
+    /// measured on the ten-joint chain).
+    #[test]
+    fn articulated_sweep_vector_kernel_is_the_scalar_code() {
+        for (name, model) in crate::testing::vector_kernel_robots() {
+            let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
+            let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(5);
+            let active: Vec<usize> = (0..model.dof()).rev().collect();
+            for _ in 0..10 {
+                let q = model.random_configuration(&mut rng);
+                crate::algorithms::kinematics::fk_inertias_unchecked(&model, &mut d1, &q);
+                crate::algorithms::kinematics::fk_inertias_unchecked(&model, &mut d2, &q);
+                // A massless leaf (a sensor link) is refused by both, at the same body.
+                let bad = articulated_sweep(&model, &mut d1, &active);
+                assert_eq!(
+                    bad,
+                    articulated_sweep_scalar(&model, &mut d2, &active),
+                    "{name}"
+                );
+                let checked = bad.map_or(0, |k| k + 1);
+                for k in checked..model.dof() {
+                    let scale = d2.dd[k].abs().max(1.0);
+                    assert!((d1.dd[k] - d2.dd[k]).abs() <= 1e-11 * scale, "{name} D {k}");
+                    let us = d2.uu[k].abs().max().max(1.0);
+                    assert!(
+                        (d1.uu[k] - d2.uu[k]).abs().max() <= 1e-11 * us,
+                        "{name} U {k}: {} vs {}",
+                        d1.uu[k].transpose(),
+                        d2.uu[k].transpose()
+                    );
+                }
+            }
+        }
     }
 }

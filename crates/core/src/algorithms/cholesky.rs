@@ -9,7 +9,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::data::Data;
+use crate::algorithms::data::Data;
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -19,7 +19,7 @@ use crate::model::Model;
 /// carries), and `A⁻¹` would be noise.
 pub const PIVOT_RTOL: f64 = 1e-12;
 
-/// Factors `data.mass_matrix` (computed by [`crate::crba()`]) as `Lᵀ L`. Returns
+/// Factors `data.mass_matrix` (computed by [`crate::algorithms::crba()`]) as `Lᵀ L`. Returns
 /// [`Error::Singular`] naming the joint where a pivot is not positive, or below
 /// [`PIVOT_RTOL`] of its diagonal entry. No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {
@@ -196,7 +196,7 @@ pub fn structural_singularity(model: &Model) -> Option<String> {
     let mut last = None;
     for _ in 0..3 {
         let q = model.random_configuration(&mut rng);
-        if crate::crba(model, &mut data, &q).is_err() {
+        if crate::algorithms::crba::crba(model, &mut data, &q).is_err() {
             return None;
         }
         match factorize(model, &mut data) {

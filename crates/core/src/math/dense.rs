@@ -1,5 +1,9 @@
-//! Small dense kernels for the m×m operational-space matrices (m ≤ 6), stored in the
-//! top-left corner of a stack `Matrix6`: no allocation, no dynamic dispatch.
+//! Dense linear algebra without allocation: Cholesky factors, inverses and symmetric
+//! eigendecompositions of small symmetric positive-definite matrices — fixed at most
+//! 6×6 in the top-left corner of a stack `Matrix6` (one task), or of any size in a
+//! preallocated `DMatrix` (`*_dyn`, stacked tasks) — the sweep inverse, and the small
+//! products the control layer needs. The control layer's policy for an ill-conditioned
+//! `Λ⁻¹` is in `control::regularization`.
 
 use nalgebra::{DMatrix, Matrix6, Vector6};
 
@@ -258,7 +262,7 @@ pub(crate) fn sweep_inverse(a: &DMatrix<f64>, out: &mut DMatrix<f64>) -> Option<
     let n = a.nrows();
     out.copy_from(a);
     let x = out.as_mut_slice();
-    crate::simd::wide(
+    crate::math::simd::wide(
         #[inline(always)]
         || match n {
             3 => sweep_fixed::<3>(x),
@@ -491,35 +495,6 @@ pub(crate) fn gemm_nn(
     }
 }
 
-/// The workspace of [`regularized_inverse`] for m×m matrices.
-#[derive(Debug, Clone)]
-pub(crate) struct InverseScratch {
-    chol: DMatrix<f64>,
-    work: DMatrix<f64>,
-    vals: Vec<f64>,
-    order: Vec<usize>,
-}
-
-impl InverseScratch {
-    pub(crate) fn new(m: usize) -> Self {
-        Self {
-            chol: DMatrix::zeros(m, m),
-            work: DMatrix::zeros(m, m),
-            vals: vec![0.0; m],
-            order: vec![0; m],
-        }
-    }
-}
-
-/// Why [`regularized_inverse`] gave no inverse.
-pub(crate) enum InverseFailure {
-    /// `Regularization::None`: the reciprocal-condition estimate (0 when not positive
-    /// definite) fell below `rcond_min`.
-    Singular(f64),
-    /// `Regularization::Damped`: `Λ⁻¹ + δ²I` is not positive definite.
-    DampedNotPositive,
-}
-
 /// The smallest and largest squared pivot `Lᵢᵢ²` of a factor of [`cholesky_dyn`]
 /// (`(inf, 0)` for an empty one): the reciprocal-condition estimate is their ratio.
 pub(crate) fn pivot_range(l: &DMatrix<f64>) -> (f64, f64) {
@@ -537,107 +512,6 @@ pub(crate) fn damp(a: &DMatrix<f64>, delta: f64, work: &mut DMatrix<f64>) {
     work.copy_from(a);
     for i in 0..a.nrows() {
         work[(i, i)] += delta * delta;
-    }
-}
-
-/// The factor `chol` of `a + δ² I` (formed in `work`); `false` when it is not positive
-/// definite. No allocation.
-pub(crate) fn damped_cholesky(
-    a: &DMatrix<f64>,
-    delta: f64,
-    work: &mut DMatrix<f64>,
-    chol: &mut DMatrix<f64>,
-) -> bool {
-    damp(a, delta, work);
-    cholesky_dyn(work, chol)
-}
-
-/// `out = Λ` from `Λ⁻¹` (`lambda_inv`, m×m of any size) under `reg`, returning the
-/// reciprocal-condition estimate of `Λ⁻¹` (`min(Lᵢᵢ)²/max(Lᵢᵢ)²` of its Cholesky factor,
-/// or `λ_min/λ_max` when truncating; 0 when not positive definite). No allocation.
-///
-/// `scale`: the size the truncation is relative to, when larger than `Λ⁻¹`'s own largest
-/// eigenvalue (a priority level passes its unprojected `J A⁻¹ Jᵀ`'s, so that a level the
-/// levels above block entirely — whose `Λ⁻¹` is rounding noise — gets no force instead of
-/// the inverse of noise); 0 for none.
-pub(crate) fn regularized_inverse(
-    lambda_inv: &DMatrix<f64>,
-    reg: super::task::Regularization,
-    out: &mut DMatrix<f64>,
-    s: &mut InverseScratch,
-    scale: f64,
-) -> Result<f64, InverseFailure> {
-    use super::task::Regularization;
-    let m = lambda_inv.nrows();
-    let pivots = |l: &DMatrix<f64>| {
-        let (lo, hi) = pivot_range(l);
-        if m == 0 {
-            1.0
-        } else {
-            lo / hi
-        }
-    };
-    match reg {
-        Regularization::None { rcond_min } => {
-            let ok = cholesky_dyn(lambda_inv, &mut s.chol);
-            let rcond = if ok { pivots(&s.chol) } else { 0.0 };
-            if !ok || rcond < rcond_min {
-                return Err(InverseFailure::Singular(rcond));
-            }
-            cholesky_inverse_dyn(&s.chol, out);
-            // The exact 1 / (‖Λ⁻¹‖₁ ‖Λ‖₁): the pivot ratio can miss a Λ⁻¹ singular to
-            // rounding, whose inverse is noise.
-            let norm1 = |a: &DMatrix<f64>| {
-                a.column_iter()
-                    .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
-                    .fold(0.0f64, f64::max)
-            };
-            let k = norm1(lambda_inv) * norm1(out);
-            let exact = if k.is_finite() && k > 0.0 {
-                1.0 / k
-            } else {
-                0.0
-            };
-            if exact < rcond_min {
-                return Err(InverseFailure::Singular(exact));
-            }
-            Ok(rcond)
-        }
-        Regularization::Damped { delta } => {
-            let rcond = if cholesky_dyn(lambda_inv, &mut s.chol) {
-                pivots(&s.chol)
-            } else {
-                0.0
-            };
-            if !damped_cholesky(lambda_inv, delta, &mut s.work, &mut s.chol) {
-                return Err(InverseFailure::DampedNotPositive);
-            }
-            cholesky_inverse_dyn(&s.chol, out);
-            Ok(rcond)
-        }
-        Regularization::Truncated { rel_tol } => {
-            s.work.copy_from(lambda_inv);
-            sym_eigen_dyn(&mut s.work, &mut s.vals, &mut s.chol, &mut s.order);
-            let smax = s.vals.first().copied().unwrap_or(0.0).max(0.0);
-            let rcond = if smax > 0.0 {
-                s.vals[m - 1].max(0.0) / smax
-            } else {
-                0.0
-            };
-            out.as_mut_slice().fill(0.0);
-            let floor = rel_tol * smax.max(scale);
-            for k in 0..m {
-                let v = s.vals[k];
-                if v > floor && v > 0.0 {
-                    for c in 0..m {
-                        for r in 0..m {
-                            out[(r, c)] += s.chol[(r, k)] * s.chol[(c, k)] / v;
-                        }
-                    }
-                }
-            }
-            Ok(rcond)
-        }
     }
 }
 

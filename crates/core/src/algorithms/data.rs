@@ -3,14 +3,14 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{Error, Result};
+use crate::math::spatial::{Force, Motion, SpatialInertia};
 use crate::model::Model;
-use crate::spatial::{Force, Motion, SpatialInertia};
 
 /// Every output and scratch buffer of the algorithms, allocated once by
 /// [`Data::new`]. No algorithm allocates afterwards.
 ///
 /// Per-body quantities are expressed in the world frame at the world origin (see
-/// [`crate::spatial`]). Fields named `out`-style (`mass_matrix`, `tau`, `qdd`, ...) are
+/// [`crate::math::spatial`]). Fields named `out`-style (`mass_matrix`, `tau`, `qdd`, ...) are
 /// what the algorithms return references to.
 #[derive(Debug, Clone)]
 pub struct Data {
@@ -24,8 +24,8 @@ pub struct Data {
     pub(crate) s: Vec<Motion>,
     /// Body inertias in the world frame.
     pub(crate) y: Vec<SpatialInertia>,
-    /// An aligned copy of the body rotations for the vector kernels ([`crate::simd`]).
-    pub(crate) rot4: Vec<crate::simd::Columns>,
+    /// An aligned copy of the body rotations for the vector kernels ([`crate::math::simd`]).
+    pub(crate) rot4: Vec<crate::math::simd::Columns>,
     /// Each body's joint position gathered from `q` for the vector kernels when some
     /// joint is continuous (`nq > nv`; its pair is read directly).
     pub(crate) angles: Vec<f64>,
@@ -47,8 +47,8 @@ pub struct Data {
     pub(crate) fg: Vec<Force>,
     /// Articulated-body inertias (ABA, and the propagators of the stacked tasks).
     pub(crate) ia: Vec<Matrix6<f64>>,
-    /// Articulated inertias in lanes for the vector kernels ([`crate::simd`]).
-    pub(crate) ia4: Vec<crate::simd::Articulated>,
+    /// Articulated inertias in lanes for the vector kernels ([`crate::math::simd`]).
+    pub(crate) ia4: Vec<crate::math::simd::Articulated>,
     /// Articulated bias forces (ABA).
     pub(crate) pa: Vec<Vector6<f64>>,
     /// `U = Iᴬ S` (ABA).
@@ -63,7 +63,7 @@ pub struct Data {
     pub frame_pos: Vec<Vector3<f64>>,
     /// The joint-space kinetic energy matrix `A(q)` (n×n, both triangles filled).
     pub(crate) mass_matrix: DMatrix<f64>,
-    /// The sparse factor `L` of `A = Lᵀ L` in the lower triangle (see [`crate::cholesky`]).
+    /// The sparse factor `L` of `A = Lᵀ L` in the lower triangle (see [`crate::algorithms::cholesky`]).
     pub(crate) chol: DMatrix<f64>,
     /// `true` once `chol` holds the factor of the current `mass_matrix`.
     pub(crate) chol_valid: bool,
@@ -78,7 +78,7 @@ pub struct Data {
 /// The most degrees of freedom whose dense buffers (`A`, its factor: two n×n matrices)
 /// a [`Data`] allocates: 4,096 (256 MiB). A larger model (a 20,000-link chain) gets a
 /// workspace of O(n) memory, in which the recursive algorithms (kinematics, Jacobians,
-/// RNEA, `g`, ABA) run and those that need `A` ([`crate::crba()`], the factorization and
+/// RNEA, `g`, ABA) run and those that need `A` ([`crate::algorithms::crba()`], the factorization and
 /// the operational-space layer) return an error naming the bound.
 pub const MAX_DENSE_DOF: usize = 4096;
 
@@ -89,7 +89,7 @@ impl Data {
         let _ = model.supports();
         // The CPU check and the read of `OPSPACE_SIMD` (which allocates when it is set),
         // made here so that no algorithm call does them.
-        let _ = crate::simd::enabled(model);
+        let _ = crate::math::simd::available();
         let n = model.dof();
         let nf = model.frames().len();
         // The n×n buffers, only for models within the dense bound.
@@ -100,7 +100,7 @@ impl Data {
             pos: vec![Vector3::zeros(); n],
             s: vec![Motion::zero(); n],
             y: vec![SpatialInertia::zero(); n],
-            rot4: vec![crate::simd::Columns::default(); n],
+            rot4: vec![crate::math::simd::Columns::default(); n],
             angles: vec![0.0; n],
             sin: vec![0.0; n.div_ceil(4) * 4],
             cos: vec![0.0; n.div_ceil(4) * 4],
@@ -111,7 +111,7 @@ impl Data {
             f: vec![Force::zero(); n],
             fg: vec![Force::zero(); n],
             ia: vec![Matrix6::zeros(); n],
-            ia4: vec![crate::simd::Articulated::default(); n],
+            ia4: vec![crate::math::simd::Articulated::default(); n],
             pa: vec![Vector6::zeros(); n],
             uu: vec![Vector6::zeros(); n],
             dd: vec![0.0; n],
@@ -161,7 +161,7 @@ impl Data {
         Ok(())
     }
 
-    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::crba()`] call.
+    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::algorithms::crba()`] call.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }

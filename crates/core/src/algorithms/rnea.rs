@@ -4,11 +4,11 @@
 
 use nalgebra::DVector;
 
-use crate::data::Data;
+use crate::algorithms::data::Data;
+use crate::algorithms::kinematics::{fk_inertias_unchecked, fk_unchecked};
 use crate::error::{check_vector, Result};
-use crate::kinematics::{fk_inertias_unchecked, fk_unchecked};
+use crate::math::spatial::Motion;
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::Motion;
 
 /// The inner RNEA sweep on kinematics already in `data`; `v`/`a` of `None` are zero.
 pub(crate) fn rnea_sweep(
@@ -60,7 +60,8 @@ fn rnea_sweep_impl<const ONE_AXIS: bool>(
         };
         data.v[k] = vel;
         if let (false, Some(v)) = (ONE_AXIS, v) {
-            if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+            if let Some(c) = crate::algorithms::kinematics::multi_axis_correction(model, data, k, v)
+            {
                 acc = acc.add(&c);
             }
         }
@@ -112,7 +113,7 @@ pub(crate) fn bias_gravity_sweep(
             (vel, data.a[b.parent].add(&vel.cross_motion(&sv)))
         };
         data.v[k] = vel;
-        if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+        if let Some(c) = crate::algorithms::kinematics::multi_axis_correction(model, data, k, v) {
             acc = acc.add(&c);
         }
         data.a[k] = acc;
@@ -203,7 +204,7 @@ pub fn gravity_forces<'a>(
 /// body from the centre-of-mass velocities (an independent check of `½ q̇ᵀ A q̇`).
 pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
     data.check(model)?;
-    crate::kinematics::forward_kinematics_velocity(model, data, q, v)?;
+    crate::algorithms::kinematics::forward_kinematics_velocity(model, data, q, v)?;
     let mut t = 0.0;
     for (k, b) in model.bodies.iter().enumerate() {
         let r = &data.rot[k];

@@ -5,13 +5,13 @@
 
 use nalgebra::{DMatrix, Vector3, Vector6};
 
-use crate::data::Data;
-use crate::error::{check_vector, Error, Result};
-use crate::kinematics::{
+use crate::algorithms::data::Data;
+use crate::algorithms::kinematics::{
     fk_support_unchecked, fk_unchecked, frame_unchecked, velocities_unchecked,
 };
+use crate::error::{check_vector, Error, Result};
+use crate::math::spatial::Motion;
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::Motion;
 
 /// An operational point: a frame plus an offset expressed in that frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -209,7 +209,7 @@ pub(crate) fn bias_acceleration_unchecked(
     let mut k = body;
     while k != NO_PARENT {
         acc = acc.add(&data.v[k].cross_motion(&data.s[k].scale(v[k])));
-        if let Some(c) = crate::kinematics::multi_axis_correction(model, data, k, v) {
+        if let Some(c) = crate::algorithms::kinematics::multi_axis_correction(model, data, k, v) {
             acc = acc.add(&c);
         }
         k = model.bodies[k].parent;

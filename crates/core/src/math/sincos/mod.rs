@@ -6,6 +6,9 @@
 
 #![allow(clippy::excessive_precision)] // fdlibm's constants, kept digit for digit
 
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2;
+
 pub(crate) const TOINT: f64 = 1.5 / f64::EPSILON;
 pub(crate) const INVPIO2: f64 = std::f64::consts::FRAC_2_PI;
 pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
@@ -102,6 +105,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 mod tests {
     use super::sin_cos;
 
+    /// A uniform number in [0, 1) from a xorshift64 state (no dependency, a fixed stream).
+    fn uniform(k: &mut u64) -> f64 {
+        *k ^= *k << 13;
+        *k ^= *k >> 7;
+        *k ^= *k << 17;
+        (*k >> 11) as f64 / (1u64 << 53) as f64
+    }
+
     fn ulps(a: f64, b: f64) -> f64 {
         (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE))
     }
@@ -120,10 +131,7 @@ mod tests {
                 let ec = ulps(c, c0).min((c - c0).abs() / f64::EPSILON);
                 worst = worst.max(es).max(ec);
             }
-            k ^= k << 13;
-            k ^= k >> 7;
-            k ^= k << 17;
-            x += 1e-3 * ((k >> 11) as f64 / (1u64 << 53) as f64);
+            x += 1e-3 * uniform(&mut k);
         }
         assert!(worst <= 2.0, "worst error {worst} ulp");
         for &y in &[
@@ -142,5 +150,58 @@ mod tests {
             );
         }
         assert!(sin_cos(f64::NAN).0.is_nan());
+    }
+
+    /// The vector kernel, four lanes at a time, gives the scalar function's bits, on
+    /// random angles, near multiples of π/2 (its scalar fallback) and on the special
+    /// values.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    #[allow(unsafe_code)]
+    fn vector_sin_cos_is_the_scalar_one() {
+        if !crate::math::simd::available() {
+            eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
+            return;
+        }
+        let mut k: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-9,
+            1e-8,
+            std::f64::consts::FRAC_PI_4,
+            -std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI,
+            -3.0 * std::f64::consts::FRAC_PI_2,
+            1e6,
+            -1_647_098.9,
+            2e6,
+            f64::NAN,
+            f64::INFINITY,
+            0.7853981633974484,
+        ];
+        for i in 0..40_000 {
+            let u = uniform(&mut k);
+            xs.push((u - 0.5) * [8.0, 40.0, 2000.0][i % 3]);
+        }
+        let mut sin = vec![0.0; xs.len().div_ceil(4) * 4];
+        let mut cos = sin.clone();
+        // SAFETY: `available` checked AVX2 and FMA.
+        unsafe { super::avx2::sin_cos_all(&xs, &mut sin, &mut cos) };
+        for (i, &x) in xs.iter().enumerate() {
+            let (s, c) = sin_cos(x);
+            assert!(
+                s.to_bits() == sin[i].to_bits() || (s.is_nan() && sin[i].is_nan()),
+                "sin {x}: {s} vs {}",
+                sin[i]
+            );
+            assert!(
+                c.to_bits() == cos[i].to_bits() || (c.is_nan() && cos[i].is_nan()),
+                "cos {x}: {c} vs {}",
+                cos[i]
+            );
+        }
     }
 }

@@ -1,0 +1,146 @@
+//! The vector twin of forward kinematics (AVX2 and FMA, x86-64): the bodies' poses and
+//! motion subspaces and, with `WITH_INERTIAS`, their world inertias `data.y`, in one
+//! sweep. The same quantities in the same order of operations as the scalar code of
+//! [`super`] up to the rounding of fused multiply-adds (≲ 1e-15 relative; the equality
+//! test is in [`super`]). Models with one-axis joints only.
+//!
+//! The rotated inertia `R I_c Rᵀ` broadcasts the entries of `R` from memory (a load, not
+//! a shuffle) out of an aligned copy of the rotation just stored (`data.rot4`).
+
+// `core::arch` intrinsics are `unsafe`: their only requirement is the CPU feature, which
+// the dispatch point checks before calling in, plus in-bounds pointers, which every load
+// and store takes from a reference to the data it reads or writes.
+#![allow(unsafe_code)]
+
+use std::arch::x86_64::*;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::algorithms::data::Data;
+use crate::math::simd::lanes::*;
+use crate::math::simd::Columns;
+use crate::math::sincos::avx2::sin_cos_all;
+use crate::math::spatial::Motion;
+use crate::model::{Model, NO_PARENT};
+
+/// Forward kinematics of `q` into `data` (poses, motion subspaces; with `WITH_INERTIAS`
+/// also `data.rot4` and the world inertias `data.y`).
+///
+/// # Safety
+/// The CPU has AVX2 and FMA; `q.len() == model.nq`; every joint of `model` is one-axis.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
+    // One position per body: `q` itself when every joint has one coordinate, else
+    // gathered (continuous joints' (cos, sin) pairs are read as they are, below).
+    let x: &[f64] = if model.nq == model.bodies.len() {
+        q
+    } else {
+        for (k, b) in model.bodies.iter().enumerate() {
+            data.angles[k] = if b.continuous { 0.0 } else { q[b.q_index] };
+        }
+        &data.angles
+    };
+    sin_cos_all(x, &mut data.sin, &mut data.cos);
+    if model.nq != model.bodies.len() {
+        for (k, b) in model.bodies.iter().enumerate() {
+            if b.continuous {
+                (data.cos[k], data.sin[k]) =
+                    crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
+            }
+        }
+    }
+    let zero = _mm256_setzero_pd();
+    // The previous body's pose stays in registers: in a chain it is the parent.
+    let mut prev_rot = [zero; 3];
+    let mut prev_pos = zero;
+    for (k, b) in model.bodies.iter().enumerate() {
+        let (m, p0) = if b.parent == NO_PARENT {
+            (mat3(&b.tree_rot), vec3(&b.tree_pos))
+        } else {
+            let (rp, pp) = if b.parent + 1 == k {
+                (prev_rot, prev_pos)
+            } else {
+                (mat3(&data.rot[b.parent]), vec3(&data.pos[b.parent]))
+            };
+            let m = if b.tree_rot_identity {
+                rp
+            } else {
+                mat_mul(&rp, &b.tree_rot)
+            };
+            let t = &b.tree_pos;
+            (m, _mm256_add_pd(pp, combine(&rp, t.x, t.y, t.z)))
+        };
+        let axis = m[2];
+        let (rot, pos, w, v) = if b.prismatic {
+            (m, _mm256_fmadd_pd(axis, splat(x[k]), p0), zero, axis)
+        } else {
+            // Rz(q) turns the first two columns; the axis column stays.
+            let (s, c) = (splat(data.sin[k]), splat(data.cos[k]));
+            let c0 = _mm256_fmadd_pd(m[0], c, _mm256_mul_pd(m[1], s));
+            let c1 = _mm256_fmsub_pd(m[1], c, _mm256_mul_pd(m[0], s));
+            ([c0, c1, axis], p0, axis, cross(p0, axis))
+        };
+        store_mat3(&mut data.rot[k], &rot);
+        store_vec3(&mut data.pos[k], pos);
+        let sk: &mut Motion = &mut data.s[k];
+        store_vec3(&mut sk.w, w);
+        store_vec3(&mut sk.v, v);
+        if WITH_INERTIAS {
+            let cols = &mut data.rot4[k];
+            // SAFETY: `Columns` is 32-byte aligned, three times four numbers.
+            unsafe {
+                _mm256_store_pd(cols.0[0].as_mut_ptr(), rot[0]);
+                _mm256_store_pd(cols.0[1].as_mut_ptr(), rot[1]);
+                _mm256_store_pd(cols.0[2].as_mut_ptr(), rot[2]);
+            }
+            let y = world_inertia(b.mass, &b.com, &b.inertia, &rot, &data.rot4[k], pos);
+            store_inertia(&mut data.y[k], &y);
+        }
+        prev_rot = rot;
+        prev_pos = pos;
+    }
+}
+
+/// `SpatialInertia::from_body`: `c = p + R c_b`, `I₀ = R I_b Rᵀ + m(|c|² 1 − c cᵀ)`,
+/// `h = m c`. `rc` is the aligned copy of `r`, whose entries are broadcast from memory.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn world_inertia(
+    mass: f64,
+    com: &Vector3<f64>,
+    ic: &Matrix3<f64>,
+    r: &[V; 3],
+    rc: &Columns,
+    p: V,
+) -> Inertia {
+    let c = _mm256_add_pd(p, combine(r, com.x, com.y, com.z));
+    // T = R I_b, then column j of T Rᵀ is Σᵢ Tᵢ R[j, i].
+    let t = mat_mul(r, ic);
+    let e = &rc.0;
+    let rot = |j: usize| combine(&t, e[0][j], e[1][j], e[2][j]);
+    let m = splat(mass);
+    let h = _mm256_mul_pd(m, c);
+    // m(|c|² 1 − c cᵀ): off the diagonal −(m cⱼ) cᵢ; on it m Σᵢ≠ⱼ cᵢ² (the sum of the
+    // two other squares, as the scalar code: |c|² − cⱼ² would cancel when cⱼ
+    // dominates).
+    let d = _mm256_mul_pd(h, c);
+    let diag = _mm256_add_pd(yzx(d), _mm256_permute4x64_pd(d, 0b11_01_00_10));
+    let mut hc = [0.0; 4];
+    // SAFETY: four numbers.
+    unsafe { _mm256_storeu_pd(hc.as_mut_ptr(), h) };
+    let col = |j: usize| {
+        let r = rot(j);
+        let off = _mm256_fnmadd_pd(splat(hc[j]), c, r);
+        let on = _mm256_add_pd(r, diag);
+        match j {
+            0 => _mm256_blend_pd(off, on, 0b001),
+            1 => _mm256_blend_pd(off, on, 0b010),
+            _ => _mm256_blend_pd(off, on, 0b100),
+        }
+    };
+    Inertia {
+        i: [col(0), col(1), col(2)],
+        h,
+        m,
+    }
+}
