@@ -1,11 +1,13 @@
-//! Every Rust block of the README, verbatim and in order, as one program: the blocks
-//! between the `README block` markers below are compared with the README's by
-//! `tests/readme.rs`, and the test command runs this example, so what the README shows
-//! compiles and runs. `cargo run --release --features sim --example readme`.
+//! Every Rust block of the documentation — README.md, then the pages of docs/ — verbatim
+//! and in order, as one program: each block below starts at a `// ---- from PAGE` marker
+//! naming the page it is copied to; `tests/readme.rs` compares the blocks with the pages'
+//! Rust code blocks, and the test command runs this example, so what the pages show
+//! compiles and runs. After an edit here, `python3 tools/readme_rust_blocks.py` copies
+//! the blocks into the pages. `cargo run --release --features sim --example readme`.
 #![allow(unused_variables, clippy::no_effect)]
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    // ---- README block 1
+    // ---- from README.md
     use opspace::nalgebra::DMatrix;
     use opspace::*;
 
@@ -36,7 +38,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     factorize(&model, &mut data)?; // A = LᵀL, tree-sparse, reused for A⁻¹x
     let mut x = vec![1.0; model.dof()];
     solve_in_place(&model, &data, &mut x)?; // x ← A⁻¹ x
-                                            // ---- README block 2
+
+    // ---- from docs/operational-space.md
     use opspace::control::*;
 
     let model = Model::from_urdf_file("robots/spatial_9dof.urdf")?; // the 9-DoF macro/mini system
@@ -50,7 +53,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pushed = os.effective_mass_pushed_along(&[1.0, 0., 0., 0., 0., 0.])?; // 1/(uᵀΛ⁻¹u)
     let ellipsoid = os.inertia_ellipsoid(InertiaBlock::Translational)?; // values, axes
     let cond = os.condition_number();
-    // ---- README block 3
+
+    // ---- from docs/macro-mini.md
     use opspace::nalgebra::Vector3;
     use opspace::rand::{rngs::SmallRng, SeedableRng};
 
@@ -62,7 +66,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mm.effective_masses(&Vector3::x())?;
     let stats = mm.sample_theorem1(&model, &mut data, 1000, &mut SmallRng::seed_from_u64(1))?;
     let (lo, hi, margin) = (stats.min_ratio, stats.max_ratio, stats.min_margin); // over samples
-                                                                                 // ---- README block 4
+
+    // ---- from docs/control.md
     let mini: Vec<usize> = (model.idx_v("mini_joint1")?..model.dof()).collect();
     let mut ctl = Controller::new(&model, Task::pose(tool))?
         .with_gains(Gains::critically_damped(15.0, 15.0))
@@ -77,7 +82,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let d = *ctl.diagnostics(); // position/orientation error, Λ rcond, mini distance to mid-range
     ctl.set_gains(Gains::critically_damped(20.0, 20.0))?; // retune between steps, no allocation
     ctl.set_objective_gain(0, 50.0)?; // the dextrous k_d (objectives in the order added)
-                                      // ---- README block 5
+
+    // ---- from docs/control.md
     let link = model.op_point("mini_link3", [0.0; 3])?;
     let mut both = StackedOpSpace::new(&model, &[Task::position(tool), Task::position(link)])?;
     both.compute(&model, &mut data, &q, &v)?; // one task of m = 6 rows, the points coupled
@@ -95,8 +101,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (_, p_link) = op_point_position(&model, &data, &link)?;
     let targets = [Target::at_rest(p_d, r_d), Target::at_rest(p_link, r_d)]; // one per point
     let tau_h = hier.step(&model, &mut data, &q, &v, &targets)?; // allocates nothing
-                                                                 // ---- README block 6
-                                                                 // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
+
+    // ---- from docs/testbed.md
+    // Cargo.toml: opspace = { version = "0.1", features = ["sim"] }
     use opspace::sim::{scenarios::dextrous, Testbed, TestbedOptions};
 
     let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3))?; // or ::free(dt)
@@ -106,7 +113,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let r = dextrous::run(&model, &dextrous::Options::default())?; // 0.62 m path, k_d = 100
     let share = r.summary.with_dextrous.time_share_at_a_limit; // a typed summary (Serialize)
     r.write_files(std::path::Path::new("target/readme-output"))?; // NAME_LABEL.csv, NAME_summary.json
-                                                                  // ---- end of the README blocks
-    println!("the README's Rust blocks ran");
+
+    // ---- end of the documentation blocks
+    println!("the Rust blocks of the README and docs/ ran");
     Ok(())
 }
