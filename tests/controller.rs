@@ -9,10 +9,6 @@ use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Target,
 use opspace::nalgebra::{DMatrix, DVector, Vector3, Vector6};
 use opspace::*;
 
-fn nine_dof() -> Model {
-    Model::from_urdf_file(root().join("robots/spatial_9dof.urdf")).unwrap()
-}
-
 fn mini_joints(model: &Model) -> Vec<usize> {
     let s = model.idx_v("mini_joint1").unwrap();
     (s..model.dof()).collect()
@@ -20,7 +16,7 @@ fn mini_joints(model: &Model) -> Vec<usize> {
 
 #[test]
 fn potential_gradients_match_finite_differences() {
-    let model = nine_dof();
+    let model = robot("spatial_9dof");
     let mini = mini_joints(&model);
     let objectives = [
         NullSpaceObjective::dextrous(&model, &mini, 3.0).unwrap(),
@@ -78,7 +74,7 @@ fn potential_gradients_match_finite_differences() {
 #[test]
 fn null_space_torques_do_not_disturb_the_task_only_when_dynamically_consistent() {
     for (name, model, frame) in [
-        ("spatial_9dof", nine_dof(), "tool"),
+        ("spatial_9dof", robot("spatial_9dof"), "tool"),
         ("panda", robot("panda"), "panda_hand"),
         ("talos", robot("talos"), "gripper_left_base_link"),
     ] {
@@ -224,7 +220,7 @@ fn run(model: &Model, dextrous: Option<f64>) -> Run {
 
 #[test]
 fn dextrous_coordination_keeps_the_mini_near_mid_range() {
-    let model = nine_dof();
+    let model = robot("spatial_9dof");
     let without = run(&model, None);
     let with = run(&model, Some(100.0));
     println!(
@@ -420,7 +416,7 @@ fn dextrous_potential_works_on_a_redundant_mini() {
 #[test]
 fn lower_levels_do_not_accelerate_higher_ones() {
     use opspace::control::{PriorityController, Regularization};
-    let model = nine_dof();
+    let model = robot("spatial_9dof");
     let n = model.dof();
     let tool = model.op_point("tool", [0.0, 0.0, 0.05]).unwrap();
     let link = model.op_point("mini_link3", [0.0; 3]).unwrap();

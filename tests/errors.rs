@@ -140,15 +140,13 @@ fn zero_axis_and_unsupported_joint_types_are_named() {
 
 #[test]
 fn mimic_joints_follow_the_chosen_policy() {
-    let path = root().join("robots/panda.urdf");
-    let m = Model::from_urdf_file(&path).unwrap();
+    let m = robot_builder("panda").build().unwrap();
     assert_eq!(m.dof(), 9);
     assert!(m
         .warnings()
         .iter()
         .any(|w| w.contains("panda_finger_joint2") && w.contains("mimics")));
-    let e = ModelBuilder::from_urdf_file(&path)
-        .unwrap()
+    let e = robot_builder("panda")
         .mimic_policy(MimicPolicy::Refuse)
         .build()
         .unwrap_err()
@@ -157,14 +155,12 @@ fn mimic_joints_follow_the_chosen_policy() {
         e.contains("panda_finger_joint2") && e.contains("panda_finger_joint1"),
         "{e}"
     );
-    let m = ModelBuilder::from_urdf_file(&path)
-        .unwrap()
+    let m = robot_builder("panda")
         .mimic_policy(MimicPolicy::Lock)
         .build()
         .unwrap();
     assert_eq!(m.dof(), 8);
-    let e = ModelBuilder::from_urdf_file(&path)
-        .unwrap()
+    let e = robot_builder("panda")
         .lock_joint("no_such_joint", 0.0)
         .build()
         .unwrap_err();

@@ -15,10 +15,8 @@ use std::time::{Duration, Instant};
 use common::*;
 use opspace::nalgebra::DMatrix;
 use opspace::*;
-use rand::rngs::SmallRng;
-use rand::Rng;
 
-const SEEDS: [&str; 7] = [
+const SEEDS: &[&str] = &[
     "spatial_9dof",
     "cartesian_macro_mini",
     "panda",
@@ -202,10 +200,7 @@ fn mutated_urdfs_never_panic_and_what_loads_is_finite() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(20.0);
-    let texts: Vec<String> = SEEDS
-        .iter()
-        .map(|n| std::fs::read_to_string(root().join(format!("robots/{n}.urdf"))).unwrap())
-        .collect();
+    let texts: Vec<String> = SEEDS.iter().map(|n| robot_text(n)).collect();
     let mut r = rng(2026);
     let t0 = Instant::now();
     let (mut tried, mut loaded) = (0usize, 0usize);

@@ -355,7 +355,7 @@ fn edited_link_inertias_match_the_model_built_with_them() {
     let (mut da, mut db) = (Data::new(&edited), Data::new(&b));
     let ma = crba(&edited, &mut da, &q).unwrap().clone();
     let mb = crba(&b, &mut db, &q).unwrap().clone();
-    assert!(max_abs(&(ma - mb)) < 1e-14);
+    assert!(max_abs_diff(ma.as_slice(), mb.as_slice()) < 1e-14);
     // Massless, then unknown.
     let massless = a
         .to_builder()
@@ -513,9 +513,9 @@ fn a_free_body_has_its_spatial_inertia_and_falls_at_g() {
         let q = model.random_configuration(&mut r);
         let a = crba(&model, &mut data, &q).unwrap().clone();
         assert!(
-            max_abs(&(&a - &expect)) < 1e-12,
+            max_abs_diff(a.as_slice(), expect.as_slice()) < 1e-12,
             "{}",
-            max_abs(&(&a - &expect))
+            max_abs_diff(a.as_slice(), expect.as_slice())
         );
         let acc = aba(&model, &mut data, &q, &[0.0; 6], &[0.0; 6])
             .unwrap()

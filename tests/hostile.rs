@@ -21,8 +21,7 @@ fn gravity_beyond_the_bound_is_refused() {
         let e = m.clone().with_gravity(g).unwrap_err().to_string();
         assert!(e.contains("gravity"), "{e}");
     }
-    let e = ModelBuilder::from_urdf_file(root().join("robots/panda.urdf"))
-        .unwrap()
+    let e = robot_builder("panda")
         .gravity(Vector3::new(0.0, 0.0, f64::INFINITY))
         .build()
         .unwrap_err()
@@ -44,11 +43,7 @@ fn gravity_beyond_the_bound_is_refused() {
 fn a_structurally_singular_mass_matrix_is_refused_and_reported() {
     // The nine-DoF system on a free-flyer: its base is massless and the free-flyer's
     // rotation about z is the waist's, so A is singular at every configuration.
-    let m = ModelBuilder::from_urdf_file(root().join("robots/spatial_9dof.urdf"))
-        .unwrap()
-        .base(Base::Floating)
-        .build()
-        .unwrap();
+    let m = floating_base("spatial_9dof");
     let report = cholesky::structural_singularity(&m).expect("a structural singularity");
     assert!(report.contains("singular"), "{report}");
     let mut data = Data::new(&m);
@@ -116,11 +111,7 @@ fn far_from_the_origin_the_dynamics_keep_their_accuracy_within_the_bound() {
     // A free-flyer's A, J and g do not depend on where the robot stands (velocities in
     // the root's frame): at the largest accepted position the numbers are those at the
     // origin to the documented accuracy.
-    let m = ModelBuilder::from_urdf_file(root().join("robots/talos.urdf"))
-        .unwrap()
-        .base(Base::Floating)
-        .build()
-        .unwrap();
+    let m = floating_base("talos");
     let mut r = rng(2);
     let (mut d0, mut d1) = (Data::new(&m), Data::new(&m));
     let mut worst = 0.0f64;

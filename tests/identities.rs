@@ -1,5 +1,6 @@
 //! Internal identities that any correct rigid-body dynamics must satisfy, on random
-//! states of real arms, trees and random trees with prismatic joints and skew axes.
+//! states of real arms, trees, random trees with prismatic joints and skew axes, and
+//! floating and planar bases (`common::identity_models`).
 
 mod common;
 
@@ -27,6 +28,35 @@ fn for_each_state(mut f: impl FnMut(&str, &Model, &mut Data, &[f64], &[f64])) {
             f(&name, &model, &mut data, &q, &v);
         }
     }
+}
+
+/// The models cover what the identities must hold on: one-axis joints only, free-flyers
+/// (a URDF `floating` joint and `Base::Floating`), planar joints, armature.
+#[test]
+fn the_models_cover_every_base_and_joint_kind() {
+    let models = identity_models();
+    assert!(!models.is_empty());
+    let has = |f: &dyn Fn(&Model) -> bool| models.iter().any(|(_, m)| f(m));
+    assert!(
+        has(&|m| m.nq() == m.nv()),
+        "a model with one-axis joints only"
+    );
+    assert!(
+        has(&|m| m.root_link() == "floating_base_origin"),
+        "a model on Base::Floating"
+    );
+    assert!(
+        has(&|m| m.joints().iter().any(|j| j.kind == JointKind::Planar)),
+        "a model with a planar joint"
+    );
+    assert!(
+        has(&|m| m.joints().iter().any(|j| j.kind == JointKind::Floating)),
+        "a model with a free-flyer"
+    );
+    assert!(
+        has(&|m| m.armature().any(|a| a > 0.0)),
+        "a model with armature"
+    );
 }
 
 #[test]

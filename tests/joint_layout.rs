@@ -16,12 +16,7 @@ fn models() -> Vec<(String, Model)> {
         ("tiago".to_string(), robot("tiago")),
         ("mobile_panda".to_string(), robot("mobile_panda")),
     ];
-    let floating = ModelBuilder::from_urdf_file(root().join("robots/kinova.urdf"))
-        .unwrap()
-        .base(Base::Floating)
-        .build()
-        .unwrap();
-    out.push(("kinova on a free-flyer".into(), floating));
+    out.push(("kinova on a free-flyer".into(), floating_base("kinova")));
     out
 }
 

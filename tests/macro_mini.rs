@@ -7,8 +7,6 @@ use common::*;
 use opspace::control::{MacroMini, Split, StackedMacroMini, Task};
 use opspace::nalgebra::{DMatrix, SymmetricEigen, Vector3};
 use opspace::*;
-use rand::rngs::SmallRng;
-use rand::Rng;
 
 /// The model with each link's mass and inertia tensor scaled by a random factor in
 /// `[lo, hi]` (log-uniform), through the builder — every tensor stays physical.
@@ -24,78 +22,60 @@ fn randomize_masses(model: &Model, lo: f64, hi: f64, rng: &mut SmallRng) -> Mode
     b.build().unwrap()
 }
 
-fn bundled(name: &str) -> String {
-    std::fs::read_to_string(root().join(format!("robots/{name}.urdf"))).unwrap()
-}
-
 struct Case {
     name: &'static str,
-    urdf: String,
+    /// The bundled robot (`common::robot`: the Panda with its fingers locked).
+    robot: &'static str,
     frame: &'static str,
     split: &'static str,
     position_only: bool,
-    lock: &'static [&'static str],
 }
 
 fn cases() -> Vec<Case> {
     vec![
         Case {
             name: "spatial_9dof",
-            urdf: bundled("spatial_9dof"),
+            robot: "spatial_9dof",
             frame: "tool",
             split: "mini_joint1",
             position_only: false,
-            lock: &[],
         },
         Case {
             name: "artisan_10dof",
-            urdf: bundled("artisan_10dof"),
+            robot: "artisan_10dof",
             frame: "tool",
             split: "mini_joint1",
             position_only: false,
-            lock: &[],
         },
         Case {
             name: "cartesian",
-            urdf: bundled("cartesian_macro_mini"),
+            robot: "cartesian_macro_mini",
             frame: "tool",
             split: "mini_x_joint",
             position_only: true,
-            lock: &[],
         },
         Case {
             name: "panda",
-            urdf: bundled("panda"),
+            robot: "panda",
             frame: "panda_hand",
             split: "panda_joint2",
             position_only: false,
-            lock: &["panda_finger_joint1", "panda_finger_joint2"],
         },
         Case {
             name: "xarm7",
-            urdf: bundled("xarm7"),
+            robot: "xarm7",
             frame: "link7",
             split: "joint2",
             position_only: false,
-            lock: &[],
         },
         Case {
             name: "ur5_position",
-            urdf: bundled("ur5"),
+            robot: "ur5",
             frame: "tool0",
             split: "wrist_1_joint",
             position_only: true,
-            lock: &[],
         },
     ]
-}
-
-fn build(urdf: &str, lock: &[&str]) -> Model {
-    let mut b = ModelBuilder::from_urdf_str(urdf).unwrap();
-    for j in lock {
-        b = b.lock_joint(j, 0.0);
-    }
-    b.build().unwrap()
 }
 
 fn eigen_desc(m: &DMatrix<f64>) -> Vec<f64> {
@@ -116,7 +96,7 @@ fn paper_section_3_claims_hold_on_random_states_and_masses() {
         let mut tightest = f64::INFINITY;
         let mut analyzed = 0;
         for trial in 0..4 {
-            let base = build(&case.urdf, case.lock);
+            let base = robot(case.robot);
             let model = if trial == 0 {
                 base
             } else {
@@ -212,10 +192,9 @@ fn paper_section_3_claims_hold_on_random_states_and_masses() {
 #[test]
 fn prismatic_structure_has_exactly_the_mini_inertia_for_any_masses() {
     let mut r = rng(77);
-    let text = bundled("cartesian_macro_mini");
     for trial in 0..10 {
         // Macro masses over four orders of magnitude.
-        let base = build(&text, &[]);
+        let base = robot("cartesian_macro_mini");
         let model = if trial == 0 {
             base
         } else {
@@ -324,7 +303,7 @@ fn prismatic_macro_with_revolute_mini_is_not_equal_but_bounded() {
 
 #[test]
 fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
-    let model = build(&bundled("spatial_9dof"), &[]);
+    let model = robot("spatial_9dof");
     let point = model.op_point("tool", [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
     let mut mm = MacroMini::new(
@@ -349,7 +328,7 @@ fn the_mini_alone_feels_lighter_than_the_macro_and_the_whole_follows_it() {
 
 #[test]
 fn violated_assumptions_are_explained() {
-    let model = build(&bundled("spatial_9dof"), &[]);
+    let model = robot("spatial_9dof");
     let tool = model.op_point("tool", [0.0; 3]).unwrap();
     let e = MacroMini::new(&model, Task::pose(tool), Split::Joint("macro_waist".into()))
         .unwrap_err()
@@ -410,7 +389,7 @@ fn violated_assumptions_are_explained() {
 /// joints enters `A_m` itself: Eq. 3 and Eq. 5 hold with it.
 #[test]
 fn macro_armature_is_bounded_by_the_mini_and_the_equations_hold_with_it() {
-    let base = build(&bundled("spatial_9dof"), &[]);
+    let base = robot("spatial_9dof");
     let point = base.op_point("tool", [0.0; 3]).unwrap();
     let mut r = rng(9);
     let q = base.random_configuration(&mut r);
@@ -450,7 +429,7 @@ fn macro_armature_is_bounded_by_the_mini_and_the_equations_hold_with_it() {
 /// (`n_m = 7`, `m = 6`).
 #[test]
 fn redundant_minis_satisfy_eq5_and_theorem_1() {
-    let nine = build(&bundled("spatial_9dof"), &[]);
+    let nine = robot("spatial_9dof");
     let rail = panda_on_rail();
     assert_eq!(rail.joint_names().next(), Some("rail_joint"));
     // Mobile manipulators: a planar base (nq ≠ nv) and a lifting torso as the macro.
@@ -501,9 +480,7 @@ fn redundant_minis_satisfy_eq5_and_theorem_1() {
 
 /// Talos's description with `Base::Floating`.
 fn talos_floating_base() -> ModelBuilder {
-    ModelBuilder::from_urdf_file(common::root().join("robots/talos.urdf"))
-        .unwrap()
-        .base(Base::Floating)
+    robot_builder("talos").base(Base::Floating)
 }
 
 /// The model of description `b` with every moving joint locked at 0 except those `keep`
@@ -522,7 +499,7 @@ fn keep_only(b: ModelBuilder, keep: &[&str]) -> Model {
 #[test]
 fn stacked_tasks_satisfy_eq5_and_theorem_1() {
     // One task: the stacked analysis is the single one.
-    let nine = build(&bundled("spatial_9dof"), &[]);
+    let nine = robot("spatial_9dof");
     let tool = nine.op_point("tool", [0.0; 3]).unwrap();
     let split = || Split::Joint("mini_joint1".into());
     let mut one = MacroMini::new(&nine, Task::pose(tool), split()).unwrap();
@@ -547,7 +524,7 @@ fn stacked_tasks_satisfy_eq5_and_theorem_1() {
     let talos = keep_only(talos_floating_base(), &["torso_", "arm_"]);
     assert_eq!((talos.nq(), talos.dof()), (7 + 16, 6 + 16));
     let dual = keep_only(
-        with_root_joint("tiago_dual.urdf", "base_joint", "planar", "base_footprint"),
+        with_root_joint("tiago_dual", "base_joint", "planar", "base_footprint"),
         &["torso_lift", "arm_"],
     );
     assert_eq!(dual.dof(), 3 + 1 + 14);

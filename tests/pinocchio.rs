@@ -30,17 +30,24 @@ fn matf(v: &Value) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
 }
 
-/// max |a − b| / max(1, max |b|): relative to the size of the reference quantity.
-fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-        / scale
-}
+/// The robots whose fixture a test below checks.
+const CHECKED: &[&str] = &[
+    "panda",
+    "ur5",
+    "kinova",
+    "xarm7",
+    "baxter",
+    "talos",
+    "icub",
+    "icub_reduced",
+    "romeo_laas_small",
+    "tiago",
+    "tiago_no_hand",
+    "tiago_dual",
+];
 
 fn check_robot(name: &str) {
+    assert!(CHECKED.contains(&name), "{name}: not listed in CHECKED");
     let text =
         std::fs::read_to_string(root().join(format!("tests/fixtures/pinocchio/{name}.json")))
             .unwrap();
@@ -95,7 +102,7 @@ fn check_robot(name: &str) {
         };
         let a_ref = reorder_sq(&matf(&s["mass_matrix"]));
         let a_ours = crba(&model, &mut data, &q).unwrap().clone();
-        worst[0] = worst[0].max(rel(a_ours.as_slice(), a_ref.as_slice()));
+        worst[0] = worst[0].max(rel_to_size(a_ours.as_slice(), a_ref.as_slice()));
 
         frame_jacobian(
             &model,
@@ -107,7 +114,7 @@ fn check_robot(name: &str) {
         )
         .unwrap();
         let j_ref = reorder(&matf(&s["jacobian_lwa"]));
-        worst[1] = worst[1].max(rel(jac.as_slice(), j_ref.as_slice()));
+        worst[1] = worst[1].max(rel_to_size(jac.as_slice(), j_ref.as_slice()));
         frame_jacobian(
             &model,
             &mut data,
@@ -118,22 +125,22 @@ fn check_robot(name: &str) {
         )
         .unwrap();
         let j_ref = reorder(&matf(&s["jacobian_local"]));
-        worst[2] = worst[2].max(rel(jac.as_slice(), j_ref.as_slice()));
+        worst[2] = worst[2].max(rel_to_size(jac.as_slice(), j_ref.as_slice()));
 
         forward_kinematics(&model, &mut data, &q).unwrap();
         let pose = frame_pose(&model, &data, point.frame).unwrap();
         let r_ref = matf(&s["frame_rotation"]);
         let t_ref = vecf(&s["frame_translation"]);
         let r = pose.rotation.to_rotation_matrix();
-        worst[3] = worst[3].max(rel(r.matrix().as_slice(), r_ref.as_slice()));
-        worst[3] = worst[3].max(rel(pose.translation.vector.as_slice(), &t_ref));
+        worst[3] = worst[3].max(rel_to_size(r.matrix().as_slice(), r_ref.as_slice()));
+        worst[3] = worst[3].max(rel_to_size(pose.translation.vector.as_slice(), &t_ref));
 
         let t = rnea(&model, &mut data, &q, &v, &a).unwrap();
-        worst[4] = worst[4].max(rel(t.as_slice(), &to_ours(&vecf(&s["rnea"]))));
+        worst[4] = worst[4].max(rel_to_size(t.as_slice(), &to_ours(&vecf(&s["rnea"]))));
         let g = gravity_forces(&model, &mut data, &q).unwrap();
-        worst[5] = worst[5].max(rel(g.as_slice(), &to_ours(&vecf(&s["gravity"]))));
+        worst[5] = worst[5].max(rel_to_size(g.as_slice(), &to_ours(&vecf(&s["gravity"]))));
         let nle = nonlinear_effects(&model, &mut data, &q, &v).unwrap();
-        worst[6] = worst[6].max(rel(nle.as_slice(), &to_ours(&vecf(&s["nle"]))));
+        worst[6] = worst[6].max(rel_to_size(nle.as_slice(), &to_ours(&vecf(&s["nle"]))));
         if s["aba"].is_null() {
             // Pinocchio's ABA is NaN here (a massless leaf): ours must say so.
             let e = aba(&model, &mut data, &q, &v, &tau).unwrap_err();
@@ -144,7 +151,7 @@ fn check_robot(name: &str) {
             // ‖A q̈ + b + g − τ‖ / ‖τ‖: ours is never worse than Pinocchio's (by 1e-9).
             let qdd = aba(&model, &mut data, &q, &v, &tau).unwrap().clone();
             let qdd_ref = to_ours(&vecf(&s["aba"]));
-            let scale = tau.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let scale = max_abs(&tau).max(1.0);
             let nle_q = nonlinear_effects(&model, &mut data, &q, &v)
                 .unwrap()
                 .clone();
@@ -154,10 +161,10 @@ fn check_robot(name: &str) {
                 r.amax() / scale
             };
             worst[7] = worst[7].max(resid(qdd.as_slice()) - resid(&qdd_ref));
-            worst[9] = worst[9].max(rel(qdd.as_slice(), &qdd_ref));
+            worst[9] = worst[9].max(rel_to_size(qdd.as_slice(), &qdd_ref));
         }
         let jd = frame_bias_acceleration(&model, &mut data, &q, &v, &point).unwrap();
-        worst[8] = worst[8].max(rel(jd.as_slice(), &vecf(&s["jdot_qdot"])));
+        worst[8] = worst[8].max(rel_to_size(jd.as_slice(), &vecf(&s["jdot_qdot"])));
     }
     let labels = [
         "mass matrix",
@@ -176,6 +183,27 @@ fn check_robot(name: &str) {
         if l != &"aba (forward)" {
             assert!(w < TOL, "{name}: {l} differs from Pinocchio by {w:e}");
         }
+    }
+}
+
+/// Every fixture is of a bundled robot and is checked by a test here.
+#[test]
+fn every_fixture_is_a_bundled_robot_checked_here() {
+    let fixtures = fixture_robots();
+    assert!(
+        !fixtures.is_empty(),
+        "no fixture in tests/fixtures/pinocchio"
+    );
+    let bundled = bundled_robots();
+    for name in &fixtures {
+        assert!(
+            bundled.contains(name),
+            "{name}: a fixture without robots/{name}.urdf"
+        );
+        assert!(
+            CHECKED.contains(&name.as_str()),
+            "{name}: a fixture no test checks"
+        );
     }
 }
 

@@ -45,10 +45,8 @@ fn step_error(model: &Model, q: &[f64], v: &[f64], tau_extra: &[f64], dt: f64) -
     let qdd = aba(model, &mut data, q, v, &tau).unwrap().clone();
     tb.step(&tau).unwrap();
     let qd = tb.qd();
-    (0..n)
-        .map(|k| ((qd[k] - v[k]) / dt - qdd[k]).abs())
-        .fold(0.0, f64::max)
-        / qdd.amax().max(1e-12)
+    let dv_dt: Vec<f64> = (0..n).map(|k| (qd[k] - v[k]) / dt).collect();
+    common::max_abs_diff(&dv_dt, qdd.as_slice()) / qdd.amax().max(1e-12)
 }
 
 #[test]
@@ -85,13 +83,7 @@ fn free_flyer_and_planar_joints_step_as_aba_says() {
         ("talos_floating", common::floating_talos()),
         ("panda_planar", common::planar_panda()),
         ("panda_tilted_planar", common::tilted_planar_panda()),
-        ("panda_free_base", {
-            ModelBuilder::from_urdf_file(common::root().join("robots/panda.urdf"))
-                .unwrap()
-                .base(Base::Floating)
-                .build()
-                .unwrap()
-        }),
+        ("panda_free_base", common::floating_base("panda")),
     ];
     for (name, model) in models {
         assert!(model.nq() > model.dof(), "{name}");

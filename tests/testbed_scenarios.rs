@@ -2,7 +2,6 @@
 
 use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, mobile, prismatic};
 use opspace::sim::Outcome;
-use opspace::Model;
 
 mod common;
 use common::robot;
@@ -183,7 +182,7 @@ fn priority_scenario_shows_the_hierarchy() {
 
 #[test]
 fn mobile_manipulator_tool_feels_the_arm_not_the_base_or_its_gears() {
-    let model = Model::from_urdf_file(common::root().join("robots/mobile_panda.urdf")).unwrap();
+    let model = common::mobile_panda();
     assert_eq!((model.nq(), model.dof()), (12, 11));
     let r = mobile::run(&model, &mobile::Options::default()).unwrap();
     print(&r);

@@ -1,50 +1,118 @@
 //! Shared helpers of the integration tests (every `tests/*.rs` has `mod common;`): the
-//! bundled robots, seeded random numbers, random trees and error measures. Random
-//! configurations come from the library itself (`Model::random_configuration`).
+//! robot loader (the bundled robots by name), the seeded generator, random trees and the
+//! error measures. Random configurations come from the library itself
+//! (`Model::random_configuration`).
 #![allow(dead_code)]
 
 use std::path::PathBuf;
 
-use opspace::nalgebra::{DMatrix, Vector3};
-use opspace::{JointSpec, Limits, LinkInertia, Model, ModelBuilder};
-use rand::rngs::SmallRng;
-use rand::{Rng, SeedableRng};
+use opspace::nalgebra::Vector3;
+use opspace::{Base, JointSpec, Limits, LinkInertia, Model, ModelBuilder};
+pub use rand::rngs::SmallRng;
+pub use rand::Rng;
+use rand::SeedableRng;
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+// ---- The robot loader -----------------------------------------------------------------
+
+/// The file of bundled robot `name` (`robots/{name}.urdf`).
+pub fn robot_path(name: &str) -> PathBuf {
+    root().join("robots").join(format!("{name}.urdf"))
+}
+
+/// The URDF text of bundled robot `name`.
+pub fn robot_text(name: &str) -> String {
+    std::fs::read_to_string(robot_path(name)).unwrap()
+}
+
+/// The description of bundled robot `name`, as its file has it (no joint locked).
+pub fn robot_builder(name: &str) -> ModelBuilder {
+    ModelBuilder::from_urdf_file(robot_path(name)).unwrap()
 }
 
 /// A robot of `robots/` (the Pinocchio fixtures' copies of example-robot-data's URDFs
 /// and the macro/mini structures); the Panda with its fingers locked (7 DoF), as the
 /// fixtures and the benchmarks have it.
 pub fn robot(name: &str) -> Model {
-    let path = root().join("robots").join(format!("{name}.urdf"));
-    let mut b = ModelBuilder::from_urdf_file(&path).unwrap();
+    let mut b = robot_builder(name);
     if name == "panda" {
-        b = b
-            .lock_joint("panda_finger_joint1", 0.0)
-            .lock_joint("panda_finger_joint2", 0.0);
+        b = lock_panda_fingers(b);
     }
     b.build().unwrap()
 }
 
-pub const FIXTURE_ROBOTS: [&str; 6] = ["panda", "ur5", "kinova", "xarm7", "baxter", "talos"];
+/// The Panda's two finger joints locked at 0.
+pub fn lock_panda_fingers(b: ModelBuilder) -> ModelBuilder {
+    b.lock_joint("panda_finger_joint1", 0.0)
+        .lock_joint("panda_finger_joint2", 0.0)
+}
 
+/// Bundled robot `name` as its file has it (fingers free) on `Base::Floating`: a
+/// free-flyer `root_joint` carries its root link.
+pub fn floating_base(name: &str) -> Model {
+    robot_builder(name).base(Base::Floating).build().unwrap()
+}
+
+/// The names of the bundled robots (the files of `robots/`), sorted.
+pub fn bundled_robots() -> Vec<String> {
+    stems("robots", ".urdf")
+}
+
+/// The robots of the Pinocchio fixtures (the files of `tests/fixtures/pinocchio/`),
+/// sorted.
+pub fn fixture_robots() -> Vec<String> {
+    stems("tests/fixtures/pinocchio", ".json")
+}
+
+/// The names of the files of `dir` (from the root) that end with `ext`, without it, sorted.
+fn stems(dir: &str, ext: &str) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(root().join(dir))
+        .unwrap()
+        .filter_map(|e| {
+            let name = e.unwrap().file_name().into_string().unwrap();
+            name.strip_suffix(ext).map(String::from)
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+// ---- The seeded generator -------------------------------------------------------------
+
+/// The seeded generator of every test (`rand`'s `SmallRng`).
 pub fn rng(seed: u64) -> SmallRng {
     SmallRng::seed_from_u64(seed)
 }
 
+/// `n` numbers uniform in `[-scale, scale)`.
 pub fn random_vec(n: usize, scale: f64, rng: &mut SmallRng) -> Vec<f64> {
     (0..n)
         .map(|_| scale * rng.random_range(-1.0..1.0))
         .collect()
 }
 
-pub fn max_abs(m: &DMatrix<f64>) -> f64 {
-    m.iter().fold(0.0f64, |a, x| a.max(x.abs()))
+// ---- The error measures ---------------------------------------------------------------
+// On entries: vectors and matrices through `as_slice()` (nalgebra stores matrices by
+// column, so two matrices of one shape compare entry by entry).
+
+/// max |aᵢ| over entries.
+pub fn max_abs(a: &[f64]) -> f64 {
+    a.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
-/// max |a − b| / (1 + |b|) over entries.
+/// max |aᵢ − bᵢ| over entries.
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// max |aᵢ − bᵢ| / (1 + |bᵢ|) over entries: relative to each entry of the reference `b`.
 pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
@@ -53,12 +121,18 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// max |aᵢ − bᵢ| / max(1, max |bᵢ|): relative to the size of the reference quantity `b`.
+pub fn rel_to_size(a: &[f64], b: &[f64]) -> f64 {
+    max_abs_diff(a, b) / max_abs(b).max(1.0)
+}
+
+// ---- Models built for the tests -------------------------------------------------------
+
 /// A random tree of `n` moving joints (revolute, continuous, prismatic; random axes,
 /// origins and physically valid inertias) with fixed links sprinkled in: exercises what
 /// the URDF robots do not (prismatic joints, off-axis axes, deep merges).
 pub fn random_tree(n: usize, seed: u64) -> Model {
-    use opspace::nalgebra::{Matrix3, Vector3};
-    use opspace::{JointSpec, Limits, LinkInertia};
+    use opspace::nalgebra::Matrix3;
     let mut rng = rng(seed);
     let mut b = ModelBuilder::new("random_tree").link("base", None);
     let mut links = vec!["base".to_string()];
@@ -146,6 +220,11 @@ pub fn identity_models() -> Vec<(String, Model)> {
     // Floating and planar joints (nq ≠ nv): Talos on a free-flyer, the Panda on a
     // planar base.
     v.push(("talos_floating".into(), floating_talos()));
+    // `Base::Floating`: the root link itself carried by the free-flyer, its inertia in
+    // the dynamics (the Panda with its fingers free).
+    for name in ["panda", "talos"] {
+        v.push((format!("{name}_floating_base"), floating_base(name)));
+    }
     v.push(("panda_planar".into(), planar_panda()));
     v.push(("panda_tilted_planar".into(), tilted_planar_panda()));
     // Geared actuators: every identity holds with armature on the diagonal too.
@@ -160,11 +239,7 @@ pub fn identity_models() -> Vec<(String, Model)> {
 
 /// The Panda on a linear rail: a one-joint macro carrying a 7-DoF mini.
 pub fn panda_on_rail() -> Model {
-    let path = root().join("robots").join("panda.urdf");
-    ModelBuilder::from_urdf_file(&path)
-        .unwrap()
-        .lock_joint("panda_finger_joint1", 0.0)
-        .lock_joint("panda_finger_joint2", 0.0)
+    lock_panda_fingers(robot_builder("panda"))
         .link(
             "rail",
             Some(LinkInertia::solid_box(
@@ -182,11 +257,10 @@ pub fn panda_on_rail() -> Model {
         .unwrap()
 }
 
-/// The description of bundled `robot` (a file of `robots/`) with a `kind` joint
-/// (`floating`, or `planar` in the floor plane) named `joint` from a new `world` link to
-/// its link `child`.
+/// The description of bundled robot `robot` (by name) with a `kind` joint (`floating`, or
+/// `planar` in the floor plane) named `joint` from a new `world` link to its link `child`.
 pub fn with_root_joint(robot: &str, joint: &str, kind: &str, child: &str) -> ModelBuilder {
-    let text = std::fs::read_to_string(root().join("robots").join(robot)).unwrap();
+    let text = robot_text(robot);
     let i = text.find("<link").unwrap();
     let axis = if kind == "planar" {
         "<axis xyz=\"0 0 1\"/>"
@@ -203,16 +277,14 @@ pub fn with_root_joint(robot: &str, joint: &str, kind: &str, child: &str) -> Mod
 
 /// Talos with a `floating` joint `root_joint` from a `world` link to its root.
 pub fn floating_talos() -> Model {
-    with_root_joint("talos.urdf", "root_joint", "floating", "base_link")
+    with_root_joint("talos", "root_joint", "floating", "base_link")
         .build()
         .unwrap()
 }
 
 /// The Panda (fingers locked) on a `planar` base joint from a `world` link.
 pub fn planar_panda() -> Model {
-    with_root_joint("panda.urdf", "base", "planar", "panda_link0")
-        .lock_joint("panda_finger_joint1", 0.0)
-        .lock_joint("panda_finger_joint2", 0.0)
+    lock_panda_fingers(with_root_joint("panda", "base", "planar", "panda_link0"))
         .build()
         .unwrap()
 }
@@ -220,7 +292,7 @@ pub fn planar_panda() -> Model {
 /// The Panda (fingers locked) with its fourth joint made `planar`, the plane normal to a
 /// tilted axis: a planar joint in the middle of a chain, in a rotated frame.
 pub fn tilted_planar_panda() -> Model {
-    let text = std::fs::read_to_string(root().join("robots/panda.urdf")).unwrap();
+    let text = robot_text("panda");
     let from = "name=\"panda_joint4\" type=\"revolute\"";
     let i = text.find(from).unwrap();
     let a = i + text[i..].find("<axis xyz=\"").unwrap() + "<axis xyz=\"".len();
@@ -231,10 +303,7 @@ pub fn tilted_planar_panda() -> Model {
         &text[i + from.len()..a],
         &text[b..]
     );
-    ModelBuilder::from_urdf_str(&text)
-        .unwrap()
-        .lock_joint("panda_finger_joint1", 0.0)
-        .lock_joint("panda_finger_joint2", 0.0)
+    lock_panda_fingers(ModelBuilder::from_urdf_str(&text).unwrap())
         .build()
         .unwrap()
 }
@@ -244,12 +313,7 @@ pub fn tilted_planar_panda() -> Model {
 /// constraint on that joint) and the head locked. Macro: the base and the torso lift;
 /// mini: the 7-DoF arm.
 pub fn planar_tiago() -> Model {
-    let mut b = with_root_joint(
-        "tiago_no_hand.urdf",
-        "base_joint",
-        "planar",
-        "base_footprint",
-    );
+    let mut b = with_root_joint("tiago_no_hand", "base_joint", "planar", "base_footprint");
     for j in [
         "wheel_right_joint",
         "wheel_left_joint",
@@ -263,5 +327,5 @@ pub fn planar_tiago() -> Model {
 
 /// The bundled mobile manipulator (`robots/mobile_panda.urdf`).
 pub fn mobile_panda() -> Model {
-    Model::from_urdf_file(root().join("robots/mobile_panda.urdf")).unwrap()
+    robot("mobile_panda")
 }

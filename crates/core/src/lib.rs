@@ -45,6 +45,8 @@ pub mod rnea;
 mod simd;
 mod sincos;
 pub mod spatial;
+#[cfg(test)]
+mod test_rng;
 
 pub use aba::aba;
 pub use cholesky::{factorize, solve_in_place};

@@ -1046,7 +1046,7 @@ mod sincos_tests {
         if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
             return;
         }
-        let mut k: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut k = crate::test_rng::XorShift(0x2545_F491_4F6C_DD1D);
         let mut xs = vec![
             0.0,
             -0.0,
@@ -1066,11 +1066,8 @@ mod sincos_tests {
             0.7853981633974484,
         ];
         for _ in 0..40_000 {
-            k ^= k << 13;
-            k ^= k >> 7;
-            k ^= k << 17;
-            let u = (k >> 11) as f64 / (1u64 << 53) as f64;
-            xs.push((u - 0.5) * [8.0, 40.0, 2000.0][(k % 3) as usize]);
+            let u = k.next_unit();
+            xs.push((u - 0.5) * [8.0, 40.0, 2000.0][(k.0 % 3) as usize]);
         }
         let model_like = xs.len();
         let mut data_sin = vec![0.0; model_like.div_ceil(4) * 4];

@@ -110,7 +110,7 @@ mod tests {
     fn agrees_with_the_standard_library_to_an_ulp() {
         let mut worst: f64 = 0.0;
         let mut x = -1000.0f64;
-        let mut k: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut k = crate::test_rng::XorShift(0x9E37_79B9_7F4A_7C15);
         while x < 1000.0 {
             for &y in &[x, x * 1e-3, x * 1e-6] {
                 let (s, c) = sin_cos(y);
@@ -120,10 +120,7 @@ mod tests {
                 let ec = ulps(c, c0).min((c - c0).abs() / f64::EPSILON);
                 worst = worst.max(es).max(ec);
             }
-            k ^= k << 13;
-            k ^= k >> 7;
-            k ^= k << 17;
-            x += 1e-3 * ((k >> 11) as f64 / (1u64 << 53) as f64);
+            x += 1e-3 * k.next_unit();
         }
         assert!(worst <= 2.0, "worst error {worst} ulp");
         for &y in &[

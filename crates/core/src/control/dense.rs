@@ -650,13 +650,8 @@ mod tests {
     /// refused.
     #[test]
     fn dynamic_cholesky_and_inverse_agree_with_nalgebra() {
-        let mut k: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut next = || {
-            k ^= k << 13;
-            k ^= k >> 7;
-            k ^= k << 17;
-            (k >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut k = crate::test_rng::XorShift(0x9E37_79B9_7F4A_7C15);
+        let mut next = || k.next_unit() - 0.5;
         for n in 1..=40 {
             for spread in [1.0f64, 1e6] {
                 let b = DMatrix::from_fn(n, n, |_, _| next());
