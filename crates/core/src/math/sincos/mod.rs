@@ -105,14 +105,6 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 mod tests {
     use super::sin_cos;
 
-    /// A uniform number in [0, 1) from a xorshift64 state (no dependency, a fixed stream).
-    fn uniform(k: &mut u64) -> f64 {
-        *k ^= *k << 13;
-        *k ^= *k >> 7;
-        *k ^= *k << 17;
-        (*k >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     fn ulps(a: f64, b: f64) -> f64 {
         (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE))
     }
@@ -121,7 +113,7 @@ mod tests {
     fn agrees_with_the_standard_library_to_an_ulp() {
         let mut worst: f64 = 0.0;
         let mut x = -1000.0f64;
-        let mut k: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut k = crate::testing::XorShift(0x9E37_79B9_7F4A_7C15);
         while x < 1000.0 {
             for &y in &[x, x * 1e-3, x * 1e-6] {
                 let (s, c) = sin_cos(y);
@@ -131,7 +123,7 @@ mod tests {
                 let ec = ulps(c, c0).min((c - c0).abs() / f64::EPSILON);
                 worst = worst.max(es).max(ec);
             }
-            x += 1e-3 * uniform(&mut k);
+            x += 1e-3 * k.next_unit();
         }
         assert!(worst <= 2.0, "worst error {worst} ulp");
         for &y in &[
@@ -163,7 +155,7 @@ mod tests {
             eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
             return;
         }
-        let mut k: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut k = crate::testing::XorShift(0x2545_F491_4F6C_DD1D);
         let mut xs = vec![
             0.0,
             -0.0,
@@ -183,7 +175,7 @@ mod tests {
             0.7853981633974484,
         ];
         for i in 0..40_000 {
-            let u = uniform(&mut k);
+            let u = k.next_unit();
             xs.push((u - 0.5) * [8.0, 40.0, 2000.0][i % 3]);
         }
         let mut sin = vec![0.0; xs.len().div_ceil(4) * 4];
