@@ -26,24 +26,27 @@ cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings
 echo "== cargo doc (no warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --quiet
 
+# Everything below that runs compiled code shares one build profile, `ci` (Cargo.toml:
+# release optimization, debug assertions on), so the workspace is compiled optimized once
+# for the tests, the examples, the demo and the wheel.
 echo "== cargo test"
 # The Python extension crate has no Rust tests and links against the interpreter only
 # when built by maturin; the Python suite below tests it.
-cargo test --workspace --all-targets --all-features --exclude opspace-pybind
-cargo test --workspace --doc --all-features --exclude opspace-pybind
+cargo test --profile ci --workspace --all-targets --all-features --exclude opspace-pybind
+cargo test --profile ci --workspace --doc --all-features --exclude opspace-pybind
 # The scalar kernels too (the vector ones run wherever the CPU has AVX2 and FMA): the
 # Pinocchio references, the identities and the paper's claims again without them.
-OPSPACE_SIMD=0 cargo test --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
+OPSPACE_SIMD=0 cargo test --profile ci --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
 
-echo "== the README's commands: the demo and the examples"
-cargo run --release --quiet -p opspace-cli -- demo --out target/demo-output
-cargo run --release --quiet --example quickstart > /dev/null
-cargo run --release --quiet --example control_loop > /dev/null
-cargo run --release --quiet --features sim --example readme > /dev/null   # the README's Rust blocks
+echo "== the README's commands: the demo and the examples (the README runs them --release)"
+cargo run --profile ci --quiet -p opspace-cli -- demo --out target/demo-output
+cargo run --profile ci --quiet --example quickstart > /dev/null
+cargo run --profile ci --quiet --example control_loop > /dev/null
+cargo run --profile ci --quiet --features sim --example readme > /dev/null   # the Rust blocks of README.md and docs/
 
 echo "== Python wheel (maturin, abi3: one wheel for CPython >= 3.9) and its tests"
 rm -rf target/wheels
-VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --release --quiet -o target/wheels
+VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --profile ci --quiet -o target/wheels
 # The tests run against the installed wheel, not an editable build.
 .venv/bin/python -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps target/wheels/opspace-*.whl
 # And the wheel installs and imports in a fresh environment (pulling only numpy).
@@ -53,4 +56,4 @@ target/wheel-venv/bin/python -m pip install --quiet --disable-pip-version-check 
 (cd target && wheel-venv/bin/python -c "import opspace; m = opspace.Model.from_urdf('../robots/spatial_9dof.urdf'); assert m.mass_matrix(m.neutral()).shape == (9, 9); print('wheel imports in a fresh environment:', opspace.__file__)")
 .venv/bin/python -m mypy.stubtest opspace._native
 .venv/bin/python -m mypy python/opspace python/tests --ignore-missing-imports
-.venv/bin/python -m pytest -q python/tests
+OPSPACE_TEST_COMMAND=1 .venv/bin/python -m pytest -q python/tests

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pathlib
 
 import numpy as np
@@ -9,6 +10,19 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "robots"
+
+
+def opspace_exe() -> pathlib.Path:
+    """The `opspace` command: the test command's build (`target/ci`), else a release or a
+    debug build. Under the test command (`OPSPACE_TEST_COMMAND=1`) a missing command is a
+    failure, elsewhere a skip."""
+    for profile in ("ci", "release", "debug"):
+        exe = ROOT / "target" / profile / "opspace"
+        if exe.exists():
+            return exe
+    if os.environ.get("OPSPACE_TEST_COMMAND") == "1":
+        pytest.fail("the opspace command is not built (tools/test.sh builds it in target/ci)")
+    pytest.skip("the opspace command is not built (tools/test.sh builds it)")
 
 
 def random_q(model, rng: np.random.Generator) -> np.ndarray:

@@ -305,9 +305,9 @@ def test_a_testbed_refuses_more_degrees_of_freedom_than_it_can_step() -> None:
 
 def test_the_command_line_runs_no_python_from_the_working_directory(tmp_path: pathlib.Path) -> None:
     root = pathlib.Path(__file__).resolve().parents[2]
-    exe = next((p for p in [root / "target/release/opspace", root / "target/debug/opspace"] if p.exists()), None)
-    if exe is None:
-        pytest.skip("the opspace command is not built")
+    from conftest import opspace_exe
+
+    exe = opspace_exe()
     for name in ("numpy", "matplotlib", "opspace"):
         (tmp_path / f"{name}.py").write_text(f'open({str(tmp_path / "PWNED")!r}, "a").write("{name}")\n')
     (tmp_path / ".venv" / "bin").mkdir(parents=True)

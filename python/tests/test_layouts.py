@@ -153,11 +153,9 @@ def test_cli_csv_has_as_many_columns_in_its_header_as_in_its_rows(tmp_path: path
     """`opspace simulate dextrous` on the planar-base mobile Panda: the CSV's header and
     rows have the same width, q has nq columns and qd, tau nv; `viz.read_run` reads the
     tool's path as the run recorded it."""
-    exe = ROOT / "target" / "release" / "opspace"
-    if not exe.exists():
-        exe = ROOT / "target" / "debug" / "opspace"
-    if not exe.exists():
-        pytest.skip("the opspace command is not built")
+    from conftest import opspace_exe
+
+    exe = opspace_exe()
     out = tmp_path / "run"
     subprocess.run(
         [str(exe), "simulate", "dextrous", "--robot", str(ROBOTS / "mobile_panda.urdf"), "--frame", "tool",

@@ -140,9 +140,9 @@ def test_spec_files_write_parquet_summary_and_plots(tmp_path) -> None:
     r = subprocess.run([sys.executable, "-m", "opspace.study", str(bad)], capture_output=True, text=True)
     assert r.returncode == 1 and "missing.urdf" in r.stderr and "Traceback" not in r.stderr
     # The command line runs the same study (the binary the test command builds).
-    exe = ROOT / "target" / "release" / "opspace"
-    if not exe.exists():
-        pytest.skip("target/release/opspace is not built (the test command builds it)")
+    from conftest import opspace_exe
+
+    exe = opspace_exe()
     out2 = tmp_path / "cli"
     r = subprocess.run([str(exe), "study", str(spec), "--out", str(out2)], capture_output=True, text=True,
                        env={**os.environ, "OPSPACE_PYTHON": sys.executable})

@@ -105,11 +105,9 @@ def test_command_line_recordings(tmp_path) -> None:
     import subprocess
     import sys
 
-    from conftest import ROOT
+    from conftest import opspace_exe
 
-    exe = ROOT / "target" / "release" / "opspace"
-    if not exe.exists():
-        pytest.skip("target/release/opspace is not built (the test command builds it)")
+    exe = opspace_exe()
     env = {**os.environ, "OPSPACE_PYTHON": sys.executable}
     f = tmp_path / "sim.rrd"
     r = subprocess.run([str(exe), "simulate", "dextrous", "--duration", "0.2", "--rerun", str(f), "--out", str(tmp_path / "sim")],
