@@ -37,7 +37,6 @@ pub(crate) fn vector_kernel_robots() -> Vec<(String, Model)> {
 
 /// The seeded generator of the unit tests that need no `rand`: Marsaglia's xorshift64
 /// (shifts 13, 7, 17), reproducible across platforms; the seed must be non-zero.
-
 pub(crate) struct XorShift(pub(crate) u64);
 
 impl XorShift {
