@@ -93,7 +93,7 @@ fn a_free_robot_falls_with_gravity_whatever_its_posture() {
         let a = crba(&m, &mut data, &q).unwrap().clone();
         let f = (&a * &qdd).rows(0, 3).into_owned() / m.moving_mass();
         let world = root_rotation(&q) * Vector3::new(f[0], f[1], f[2]);
-        let err = (world - m.gravity()).amax();
+        let err = (world - m.gravity_vector()).amax();
         assert!(err < 1e-9, "{name}: {world}");
         // And the joints themselves do not accelerate relative to each other when the
         // robot falls freely from rest (no internal forces).

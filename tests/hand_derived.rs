@@ -387,7 +387,7 @@ fn edited_link_inertias_match_the_model_built_with_them() {
     let g = Vector3::new(0.0, 0.0, -3.7);
     let moon = a.clone().with_gravity(g).unwrap();
     let rebuilt = moon.to_builder().unwrap().build().unwrap();
-    assert_eq!(rebuilt.gravity(), g);
+    assert_eq!(rebuilt.gravity_vector(), g);
     assert_eq!(moon.velocity_limits().len(), 2);
 }
 
@@ -524,7 +524,10 @@ fn a_free_body_has_its_spatial_inertia_and_falls_at_g() {
         let w_dot = Vector3::new(acc[3], acc[4], acc[5]);
         let com_acc = rot * (Vector3::new(acc[0], acc[1], acc[2]) + w_dot.cross(&c));
         assert!(w_dot.norm() < 1e-12, "{w_dot}");
-        assert!((com_acc - model.gravity()).norm() < 1e-12, "{com_acc}");
+        assert!(
+            (com_acc - model.gravity_vector()).norm() < 1e-12,
+            "{com_acc}"
+        );
     }
     // A quaternion far from unit norm is refused, naming the joint.
     let mut q = model.neutral();

@@ -87,7 +87,7 @@ def main() -> None:
          lambda: [pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED) for q in rows3]),
         ("frame_pose", lambda: m.frame_pose_batch(big_q, FRAME), lambda: [m.frame_pose(q, FRAME) for q in rows3],
          lambda: [pin_pose(q) for q in rows3]),
-        ("gravity", lambda: m.gravity_batch(big_q), lambda: [m.gravity(q) for q in rows3],
+        ("gravity", lambda: m.gravity_forces_batch(big_q), lambda: [m.gravity_forces(q) for q in rows3],
          lambda: [pin.computeGeneralizedGravity(pm, pd, q) for q in rows3]),
         ("rnea", lambda: m.rnea_batch(big_q, big_v, big_a), lambda: [m.rnea(q, v, a) for q, v, a in zip(big_q, big_v, big_a)],
          lambda: [pin.rnea(pm, pd, q, v, a) for q, v, a in zip(big_q, big_v, big_a)]),

@@ -77,5 +77,7 @@ __version__ = "0.1.0"
 
 import collections.abc as _abc
 
-# `Model.operational_space` returns a read-only mapping whose arrays are made on access.
+# `Model.operational_space` and `MacroMini.analyze` return read-only mappings (the other
+# results are `types.Result`s, dicts): every result is a `Mapping`.
 _abc.Mapping.register(OperationalSpaceResult)
+_abc.Mapping.register(MacroMiniResult)

@@ -219,7 +219,10 @@ class Model:
         """
     @property
     def gravity_vector(self) -> _F64:
-        """Gravity acceleration in the world frame (m/s²)."""
+        """The gravity vector: gravity's acceleration in the world frame (m/s²), as Rust's
+        `Model::gravity_vector` (`with_gravity` makes a model with another one; the joint
+        torques it causes are `gravity_forces(q)`).
+        """
     @property
     def link_inertias(self) -> dict[str, LinkInertia]:
         """The URDF links' mass properties as described (before fixed links are merged):
@@ -249,8 +252,13 @@ class Model:
     def without_payload(self, name: str = "payload") -> Model:
         """A new model with payload `name` detached (the model it was attached to)."""
     @property
+    def payload_names(self) -> list[str]:
+        """The names of the attached payloads, in the order they were attached (Rust
+        `Model::payload_names`).
+        """
+    @property
     def payloads(self) -> list[str]:
-        """The names of the attached payloads."""
+        """Deprecated: the names of the attached payloads, `payload_names`."""
     @property
     def armature(self) -> _F64:
         """The armature of each joint (reflected rotor inertia: kg·m², kg for prismatic
@@ -341,8 +349,13 @@ class Model:
         """(dof, dof) joint-space kinetic energy matrix A(q) (CRBA)."""
     def rnea(self, q: _ArrayLike, v: _ArrayLike, a: _ArrayLike) -> _F64:
         """Inverse dynamics τ = A q̈ + b + g (RNEA)."""
+    def gravity_forces(self, q: _ArrayLike) -> _F64:
+        """Gravity forces g(q): the joint torques (N·m, N on prismatic joints) that hold the
+        robot against gravity at `q` (Rust `gravity_forces`; the gravity vector itself is
+        `gravity_vector`).
+        """
     def gravity(self, q: _ArrayLike) -> _F64:
-        """Gravity forces g(q)."""
+        """Deprecated: the gravity forces g(q), `gravity_forces(q)`."""
     def nonlinear_effects(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
         """b(q, q̇) + g(q)."""
     def bias_forces(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
@@ -359,7 +372,7 @@ class Model:
         """Kinetic energy (J) at `(q, v)`, summed body by body (equal to `½ vᵀ A(q) v`)."""
     def potential_energy(self, q: _ArrayLike) -> float:
         """Potential energy (J) in the model's gravity field, `−Σ mₖ gᵀ p_cₖ` (zero at the
-        world origin), whose gradient is `gravity(q)`.
+        world origin), whose gradient is `gravity_forces(q)`.
         """
     def task_inertia(
         self,
@@ -416,7 +429,9 @@ class Model:
     def mass_matrix_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
         """A(q) for each row of `qs` (N, nq) → (N, nv, nv)."""
     def gravity_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
-        """g(q) for each row of `qs` (N, nq) → (N, nv)."""
+        """Deprecated: `gravity_forces_batch(qs, out)`."""
+    def gravity_forces_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """The gravity forces g(q) of `gravity_forces` for each row of `qs` (N, nq) → (N, nv)."""
     def rnea_batch(self, qs: _ArrayLike, vs: _ArrayLike, accs: _ArrayLike, out: _F64 | None = None) -> _F64:
         """Inverse dynamics τ = A q̈ + b + g for each row of `qs` (N, nq), `vs`, `accs`
         (N, nv) → (N, nv).
@@ -521,7 +536,24 @@ def _operational_space_result(n: int, m: int, buf: Sequence[float]) -> Operation
 
 @final
 class MacroMiniResult:
-    """The result of `MacroMini.analyze` (eigenvalues sorted largest first)."""
+    """The result of `MacroMini.analyze` (eigenvalues sorted largest first): each quantity as
+    an attribute or a key (`r.ratios` or `r["ratios"]`); a read-only mapping (`dict(r)`,
+    `r.keys()`, `**r` work). Pickles.
+    """
+    def __getitem__(self, key: str, /) -> Any: ...
+    def __len__(self) -> int: ...
+    def __contains__(self, key: object, /) -> bool: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def keys(self) -> list[str]:
+        """The keys, in order."""
+    def values(self) -> list[Any]:
+        """The values, in key order."""
+    def items(self) -> list[tuple[str, Any]]:
+        """`(key, value)` pairs, in key order."""
+    def get(self, key: str, default: Any = None) -> Any:
+        """The value of `key`, or `default` when there is no such key."""
+    def to_dict(self) -> dict[str, Any]:
+        """A plain dict of the values."""
     @property
     def lambda_o(self) -> _F64:
         """Λ_O of the whole (m×m)."""
@@ -645,6 +677,8 @@ class Controller:
         offset: _ArrayLike | None = None,
         gains: tuple[float, float] = ...,
         projector: Projector = "consistent",
+        regularization: Regularization | None = None,
+        *,
         damping: float | None = None,
     ) -> Controller: ...
     def add_dextrous(self, joints: Sequence[int | str], gain: float, mass_weighted: bool = False) -> None:
@@ -691,7 +725,9 @@ class Controller:
         """
     @property
     def diagnostics(self) -> Diagnostics:
-        """Diagnostics of the last step."""
+        """Diagnostics of the last step (a `types.Diagnostics`: `d.position_error` or
+        `d["position_error"]`).
+        """
 
 @final
 class PriorityController:
@@ -762,10 +798,10 @@ class Testbed:
         """Joint positions (length `nq`)."""
     @property
     def v(self) -> _F64:
-        """Joint velocities (length `nv`; the same as `qd`)."""
+        """Joint velocities (length `nv`)."""
     @property
     def qd(self) -> _F64:
-        """Joint velocities (length `nv`; the same as `v`)."""
+        """Deprecated: the joint velocities `v` (the old spelling)."""
     @property
     def time(self) -> float:
         """Simulated time."""

@@ -33,20 +33,35 @@ def _plt() -> Any:
     return plt
 
 
-def ellipsoid_points(block: np.ndarray, n: int = 24) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Surface of the inertia ellipsoid ``{x : xᵀ Λ⁻¹ x = 1}`` of a 3×3 block: its semi-axes
-    are the eigenvectors of Λ scaled by the square roots of the eigenvalues (the radius
-    along ``u`` is the square root of the mass felt moving along ``u``)."""
-    vals, vecs = np.linalg.eigh(np.asarray(block, dtype=float))
+def ellipsoid_axes(block: Any, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The inertia ellipsoid of a symmetric 3×3 block of Λ, opspace's one convention
+    (here and in :mod:`opspace.viz`): its principal axes are the eigenvectors of Λ and
+    each semi-axis is ``scale · λᵢ``, the effective mass along that axis (kg; moving and
+    pushed masses agree along a principal axis) — the values of Rust's ``Ellipsoid`` and
+    of ``Model.inertia_ellipsoid``. Returns ``(semi_axes (3,), axes (3, 3))``: semi-axes
+    largest first, the matching unit axes as the columns of a rotation matrix."""
+    w, v = np.linalg.eigh(np.asarray(block, dtype=float))
+    order = np.argsort(w)[::-1]
+    w, v = w[order], v[:, order]
+    if np.linalg.det(v) < 0:
+        v[:, 2] = -v[:, 2]
+    return scale * np.maximum(w, 0.0), v
+
+
+def ellipsoid_points(block: np.ndarray, n: int = 24, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Surface points of the inertia ellipsoid of a 3×3 block (:func:`ellipsoid_axes`:
+    semi-axes ``scale · λᵢ`` along the eigenvectors of Λ, in kg at ``scale = 1``)."""
+    half, axes = ellipsoid_axes(block, scale)
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n))
     sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
-    pts = np.einsum("ij,j,jkl->ikl", vecs, np.sqrt(np.maximum(vals, 0.0)), sphere)
+    pts = np.einsum("ij,j,jkl->ikl", axes, half, sphere)
     return pts[0], pts[1], pts[2]
 
 
 def inertia_ellipsoids(result: Any, ax: Any = None) -> Any:
     """The translational inertia ellipsoid of the whole system (Λ_O) against the mini's
-    alone (ΩΛ_m(O)Ωᵀ), from a ``MacroMiniResult``. Returns the figure."""
+    alone (ΩΛ_m(O)Ωᵀ), from a ``MacroMiniResult``: semi-axes the effective masses along
+    the principal axes, in kg (:func:`ellipsoid_axes`). Returns the figure."""
     plt = _plt()
     if ax is None:
         fig = plt.figure()
@@ -59,9 +74,9 @@ def inertia_ellipsoids(result: Any, ax: Any = None) -> Any:
     ]:
         x, y, z = ellipsoid_points(block)
         ax.plot_wireframe(x, y, z, color=color, linewidth=0.5, label=label)
-    ax.set_xlabel("x (√kg)")
-    ax.set_ylabel("y (√kg)")
-    ax.set_zlabel("z (√kg)")
+    ax.set_xlabel("x (kg)")
+    ax.set_ylabel("y (kg)")
+    ax.set_zlabel("z (kg)")
     ax.legend()
     return fig
 

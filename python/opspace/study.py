@@ -35,8 +35,10 @@ direction ``k = 1..m`` of the task ``ratio_k`` (``λ_k(Λ_O)/λ_k(Λ_m(O))``),
 ``lower_bound_k`` (Theorem 1), ``eig_o_k``, ``eig_m_k``; ``min_ratio``, ``min_margin``
 (the smallest ``ratio_k − lower_bound_k``), ``cond_lambda_o`` (``λ₁/λ_m`` of ``Λ_O``),
 ``lambda_bar_c_norm``, ``eq5_residual``; and with ``directions`` (named unit vectors,
-world frame) the effective masses at the tool ``mass_whole_pushed_NAME``,
-``mass_whole_moving_NAME``, ``mass_mini_pushed_NAME``, ``mass_mini_moving_NAME`` (kg).
+world frame) the effective masses at the tool ``mass_whole_moving_NAME``,
+``mass_whole_pushed_NAME``, ``mass_mini_moving_NAME``, ``mass_mini_pushed_NAME`` (kg) —
+moving before pushed, whole before mini, as everywhere (``Model.effective_mass``,
+``MacroMini.effective_masses``, ``analyze_batch``'s ``effective_masses``).
 Singular configurations are kept as rows with ``singular = True`` and NaN values.
 
 Needs ``pyarrow`` (``pip install 'opspace[study]'``; Ray for ``executor="ray"``).
@@ -129,7 +131,7 @@ def apply_design(model: Model, params: Mapping[str, Any]) -> Model:
             arm[idx] = float(value)
             model = model.with_armature(arm)
         elif kind == "payload":
-            model = model.with_payload(target, float(value), name=f"payload_{len(model.payloads)}")
+            model = model.with_payload(target, float(value), name=f"payload_{len(model.payload_names)}")
         else:
             raise OptionError(
                 f"unknown design parameter '{name}' (mass_scale:PREFIX, armature:PREFIX, payload:FRAME, split; "
@@ -172,23 +174,24 @@ def _run_designs(task: dict[str, Any]) -> dict[str, np.ndarray]:
             # same rows on any executor and in any order.
             qs = m.random_configuration(int(task["seed"]), task["samples"])
         r = mm.analyze_batch(qs, directions=dirs, on_singular="nan")
-        n, dim = r["ratios"].shape
+        n, dim = r.ratios.shape
         put("design", np.full(n, i, dtype=np.int64))
         put("sample", np.arange(n, dtype=np.int64))
-        put("singular", r["singular"])
+        put("singular", r.singular)
         for k in range(dim):
-            put(f"ratio_{k + 1}", r["ratios"][:, k])
-            put(f"lower_bound_{k + 1}", r["lower_bounds"][:, k])
-            put(f"eig_o_{k + 1}", r["eig_o"][:, k])
-            put(f"eig_m_{k + 1}", r["eig_m"][:, k])
+            put(f"ratio_{k + 1}", r.ratios[:, k])
+            put(f"lower_bound_{k + 1}", r.lower_bounds[:, k])
+            put(f"eig_o_{k + 1}", r.eig_o[:, k])
+            put(f"eig_m_{k + 1}", r.eig_m[:, k])
         with np.errstate(invalid="ignore"):
-            put("min_ratio", r["ratios"].min(axis=1))
-            put("min_margin", (r["ratios"] - r["lower_bounds"]).min(axis=1))
-            put("cond_lambda_o", r["eig_o"][:, 0] / r["eig_o"][:, -1])
-        put("lambda_bar_c_norm", r["lambda_bar_c_norm"])
-        put("eq5_residual", r["eq5_residual"])
+            put("min_ratio", r.ratios.min(axis=1))
+            put("min_margin", (r.ratios - r.lower_bounds).min(axis=1))
+            put("cond_lambda_o", r.eig_o[:, 0] / r.eig_o[:, -1])
+        put("lambda_bar_c_norm", r.lambda_bar_c_norm)
+        put("eq5_residual", r.eq5_residual)
         for d, name in enumerate(names):
-            e = r["effective_masses"][:, d, :]
+            # (moving, pushed) of the whole, then of the mini: the core API's order.
+            e = r.effective_masses[:, d, :]
             put(f"mass_whole_moving_{name}", e[:, 0])
             put(f"mass_whole_pushed_{name}", e[:, 1])
             put(f"mass_mini_moving_{name}", e[:, 2])

@@ -1,13 +1,23 @@
 """Types of the values the API takes and returns: the mode strings as ``Literal``s and the
-result dictionaries as ``TypedDict``s (all arrays float64; shapes in the comments, ``n``
-the model's DoF, ``m`` the task dimension, ``N`` the rows of a batch)."""
+results (all arrays float64; shapes in the comments, ``n`` the model's DoF, ``m`` the
+task dimension, ``N`` the rows of a batch).
+
+Every result reads both ways, by attribute and by key: ``r.ratios`` is ``r["ratios"]``.
+The results here are ``Result`` classes — ``dict`` subclasses, so ``dict(r)``, ``**r``,
+``r.keys()``, ``json.dumps`` and pickling work as on a plain dict; the native
+``OperationalSpaceResult`` and ``MacroMiniResult`` are read-only mappings with the same
+two kinds of access. A missing key raises :class:`opspace.ResultKeyError` (an
+``opspace.Error`` and a ``KeyError``)."""
 
 from __future__ import annotations
 
-from typing import Any, Literal, Optional, TypedDict
+import warnings
+from typing import Any, ClassVar, Dict, Literal, Mapping, Optional
 
 import numpy as np
 import numpy.typing as npt
+
+from ._native import ResultKeyError
 
 F64 = npt.NDArray[np.float64]
 
@@ -34,32 +44,85 @@ Regularization = tuple[Literal["damped", "truncated"], float]
 OnSingular = Literal["raise", "nan"]
 
 
-class LinkInertia(TypedDict):
+class Result(Dict[str, Any]):
+    """A result: a ``dict`` whose keys are also attributes (``r.key`` is ``r["key"]``).
+
+    A key renamed since an earlier release still reads, under its old spelling, with a
+    ``DeprecationWarning`` naming the new one (``_renamed``)."""
+
+    __slots__ = ()
+    #: Deprecated keys, each to the key that replaced it.
+    _renamed: ClassVar[Mapping[str, str]] = {}
+
+    def _old(self, key: object, stacklevel: int) -> Any:
+        new = self._renamed.get(key) if isinstance(key, str) else None
+        if new is None or not dict.__contains__(self, new):
+            raise ResultKeyError(f"{type(self).__name__} has no key {key!r} (keys: {', '.join(map(str, self))})")
+        warnings.warn(
+            f"{type(self).__name__} key {key!r} is deprecated: use {new!r} (r[{new!r}] or r.{new})",
+            DeprecationWarning,
+            stacklevel=stacklevel + 1,
+        )
+        return dict.__getitem__(self, new)
+
+    def __missing__(self, key: object) -> Any:
+        return self._old(key, 2)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if dict.__contains__(self, name):
+            return dict.__getitem__(self, name)
+        if name in self._renamed:
+            return self._old(name, 2)
+        raise AttributeError(f"{type(self).__name__!r} has no attribute or key {name!r} (keys: {', '.join(map(str, self))})")
+
+    def get(self, key: str, default: Any = None) -> Any:  # type: ignore[override]
+        """The value of ``key`` (or of a deprecated spelling of it), or ``default``."""
+        if dict.__contains__(self, key):
+            return dict.__getitem__(self, key)
+        if key in self._renamed and dict.__contains__(self, self._renamed[key]):
+            return self._old(key, 2)
+        return default
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain ``dict`` of the same values (as ``OperationalSpaceResult.to_dict``)."""
+        return dict(self)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({dict.__repr__(self)})"
+
+
+class LinkInertia(Result):
     """Mass properties of a link or body (``Model.link_inertias``, ``body_inertias``)."""
 
+    __slots__ = ()
     mass: float  # kg
     com: F64  # (3,) centre of mass, m, in the link (or body) frame
     inertia: F64  # (3, 3) kg·m², about the centre of mass, link (or body) axes
 
 
-class OperationalSpace(TypedDict):
-    """``Model.operational_space`` (and, with a leading N axis, the batch)."""
+class OperationalSpace(Result):
+    """``Model.operational_space_batch``: the keys of ``OperationalSpaceResult``, each
+    array with a leading N axis."""
 
-    A: F64  # (n, n) joint-space kinetic energy matrix
-    J: F64  # (m, n) task Jacobian rows of J_O
-    Lambda: F64  # (m, m) Λ = (J A⁻¹ Jᵀ)⁻¹
-    Jbar: F64  # (n, m) J̄ = A⁻¹ Jᵀ Λ
-    NT: F64  # (n, n) Nᵀ = I − Jᵀ J̄ᵀ
-    b: F64  # (n,) Coriolis and centrifugal torques
-    g: F64  # (n,) gravity torques
-    jdot_qdot: F64  # (m,) J̇ q̇
-    mu: F64  # (m,) μ = J̄ᵀ b − Λ J̇ q̇
-    p: F64  # (m,) p = J̄ᵀ g
+    __slots__ = ()
+    A: F64  # (N, n, n) joint-space kinetic energy matrix
+    J: F64  # (N, m, n) task Jacobian rows of J_O
+    Lambda: F64  # (N, m, m) Λ = (J A⁻¹ Jᵀ)⁻¹
+    Jbar: F64  # (N, n, m) J̄ = A⁻¹ Jᵀ Λ
+    NT: F64  # (N, n, n) Nᵀ = I − Jᵀ J̄ᵀ
+    b: F64  # (N, n) Coriolis and centrifugal torques
+    g: F64  # (N, n) gravity forces (gravity_forces)
+    jdot_qdot: F64  # (N, m) J̇ v
+    mu: F64  # (N, m) μ = J̄ᵀ b − Λ J̇ v
+    p: F64  # (N, m) p = J̄ᵀ g
 
 
-class Diagnostics(TypedDict):
-    """``Controller.diagnostics`` after a step."""
+class Diagnostics(Result):
+    """``Controller.diagnostics`` after a step (empty before the first)."""
 
+    __slots__ = ()
     position_error: float  # m
     orientation_error: float  # rad
     lambda_rcond: float  # reciprocal condition estimate of Λ⁻¹
@@ -67,9 +130,10 @@ class Diagnostics(TypedDict):
     mean_mid_range_distance: float
 
 
-class RatioStatistics(TypedDict):
+class RatioStatistics(Result):
     """One direction k of ``MacroMini.sample_theorem1``."""
 
+    __slots__ = ()
     k: int
     min: Optional[float]
     median: Optional[float]
@@ -77,9 +141,10 @@ class RatioStatistics(TypedDict):
     share_bound_tight: float  # share of samples within 1 % of Theorem 1's lower bound
 
 
-class Theorem1Statistics(TypedDict):
+class Theorem1Statistics(Result):
     """``MacroMini.sample_theorem1``: Theorem 1 over random configurations."""
 
+    __slots__ = ()
     samples: int
     analyzed: int
     singular: int
@@ -90,10 +155,11 @@ class Theorem1Statistics(TypedDict):
     ratio_stats: list[RatioStatistics]
 
 
-class MacroMiniBatch(TypedDict, total=False):
+class MacroMiniBatch(Result):
     """``MacroMini.analyze_batch``: one row per configuration (``effective_masses`` only
     with ``directions``)."""
 
+    __slots__ = ()
     ratios: F64  # (N, m) λᵢ(Λ_O) / λᵢ(Λ_m), Theorem 1
     lower_bounds: F64  # (N, m) Theorem 1's lower bounds of the ratios
     eig_o: F64  # (N, m) eigenvalues of Λ_O, largest first
@@ -104,10 +170,11 @@ class MacroMiniBatch(TypedDict, total=False):
     effective_masses: F64  # (N, D, 4) whole moving, whole pushed, mini moving, mini pushed (kg)
 
 
-class StackedMacroMini(TypedDict):
+class StackedMacroMini(Result):
     """``stacked_macro_mini``: the macro/mini analysis of several stacked tasks
     (m = Σ mᵢ)."""
 
+    __slots__ = ()
     lambda_o: F64  # (m, m) Λ_O of the whole system
     lambda_m: F64  # (m, m) Λ_m of the mini alone, in its base's axes
     lambda_m_world: F64  # (m, m) Λ_m in world axes
@@ -122,12 +189,28 @@ class StackedMacroMini(TypedDict):
     a22_residual: float
 
 
-class Scenario(TypedDict):
-    """A testbed scenario's result: its typed summary as nested dicts (the fields of the
-    CLI's ``*_summary.json``) and each run's time series (``t``, ``q``, ``qd``, ``tau``,
-    ``ee_position``, ``ee_orientation`` as unit quaternions [w, x, y, z], ``ee_velocity``
-    [v; ω], ``task_error``, ``mid_range``)."""
+class Run(Result):
+    """One run of a testbed scenario: its time series, one row per step. ``"qd"`` is the
+    deprecated spelling of ``"v"``."""
 
+    __slots__ = ()
+    _renamed: ClassVar[Mapping[str, str]] = {"qd": "v"}
+    t: F64  # (T,) s
+    q: F64  # (T, nq)
+    v: F64  # (T, nv) joint velocities
+    tau: F64  # (T, nv) joint torques
+    ee_position: F64  # (T, 3) m, world
+    ee_orientation: F64  # (T, 4) unit quaternions [w, x, y, z]
+    ee_velocity: F64  # (T, 6) [v; ω], world axes
+    task_error: F64  # (T,) m
+    mid_range: F64  # (T,) the monitored joints' distance to mid-range (1 = at a limit)
+
+
+class Scenario(Result):
+    """A testbed scenario's result: its typed summary as nested dicts (the fields of the
+    CLI's ``*_summary.json``) and each run's time series (a :class:`Run`)."""
+
+    __slots__ = ()
     name: str
     summary: dict[str, Any]
-    runs: dict[str, dict[str, F64]]
+    runs: dict[str, Run]

@@ -41,6 +41,7 @@ import numpy as np
 
 from ._cli import report
 from ._native import OptionError, MacroMini, Model
+from .plot import ellipsoid_axes
 
 __all__ = ["recording", "log_robot", "log_macro_mini", "log_run", "ellipsoid"]
 
@@ -215,13 +216,10 @@ def log_robot(
 
 def ellipsoid(block: Any, scale: float) -> tuple[np.ndarray, list[float]]:
     """Semi-axes (``scale · λᵢ``, largest first) and the (x, y, z, w) rotation of the
-    eigenvectors of a symmetric 3×3 inertia block."""
-    w, v = np.linalg.eigh(np.asarray(block, dtype=float))
-    order = np.argsort(w)[::-1]
-    w, v = w[order], v[:, order]
-    if np.linalg.det(v) < 0:
-        v[:, 2] = -v[:, 2]
-    return scale * w, _quat_xyzw(v)
+    eigenvectors of a symmetric 3×3 inertia block: the convention of
+    :func:`opspace.plot.ellipsoid_axes`, whose numbers these are."""
+    half, axes = ellipsoid_axes(block, scale)
+    return half, _quat_xyzw(axes)
 
 
 def log_macro_mini(

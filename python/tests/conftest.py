@@ -7,8 +7,22 @@ import pathlib
 import numpy as np
 import pytest
 
+import opspace
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "robots"
+
+
+def nine() -> opspace.Model:
+    """The bundled 9-DoF macro/mini robot (`robots/spatial_9dof.urdf`): a new model on
+    every call, so that no test sees another's."""
+    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+
+
+@pytest.fixture
+def nine_model() -> opspace.Model:
+    """`nine()` as a fixture."""
+    return nine()
 
 
 def random_q(model, rng: np.random.Generator) -> np.ndarray:

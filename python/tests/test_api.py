@@ -9,11 +9,7 @@ import numpy as np
 import pytest
 
 import opspace
-from conftest import ROBOTS, ROOT, random_q
-
-
-def nine() -> opspace.Model:
-    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+from conftest import ROBOTS, ROOT, nine, random_q
 
 
 def test_basic_names_and_shapes() -> None:
@@ -51,7 +47,7 @@ def test_dynamics_identities(rng) -> None:
         A = m.mass_matrix(q)
         qdd = m.aba(q, v, tau)
         assert np.allclose(A @ qdd + m.nonlinear_effects(q, v), tau, atol=1e-9)
-        assert np.allclose(m.bias_forces(q, v) + m.gravity(q), m.nonlinear_effects(q, v))
+        assert np.allclose(m.bias_forces(q, v) + m.gravity_forces(q), m.nonlinear_effects(q, v))
         assert np.allclose(m.rnea(q, v, qdd), tau, atol=1e-9)
 
 
@@ -150,7 +146,7 @@ def test_bad_inputs_raise_the_documented_exceptions() -> None:
     bad = q.copy()
     bad[4] = np.nan
     with pytest.raises(opspace.DimensionError, match="non-finite entry .* index 4"):
-        m.gravity(bad)
+        m.gravity_forces(bad)
     with pytest.raises(opspace.UnknownNameError, match="unknown frame 'nope'"):
         m.jacobian(q, "nope")
     with pytest.raises(opspace.DimensionError, match=r"shape \(N, 9\)"):
@@ -301,7 +297,8 @@ def test_singular_error_suggests_the_python_remedy() -> None:
     )
     with pytest.raises(opspace.SingularError) as e:
         m.task_inertia([np.cos(0.3), np.sin(0.3)], "l1")
-    assert "damping=" in str(e.value) and "Regularization" not in str(e.value), str(e.value)
+    msg = str(e.value)
+    assert "regularization=('damped'" in msg and "damping=" not in msg and "Regularization" not in msg, msg
 
 
 def test_batch_errors_name_the_row() -> None:

@@ -6,16 +6,12 @@ import numpy as np
 import pytest
 
 import opspace
-from conftest import ROBOTS
-
-
-def nine() -> opspace.Model:
-    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+from conftest import ROBOTS, nine
 
 
 def test_controller_tracks_in_the_testbed() -> None:
     m = nine()
-    ctl = opspace.Controller(m, "tool", gains=(15.0, 15.0), damping=1e-3)
+    ctl = opspace.Controller(m, "tool", gains=(15.0, 15.0), regularization=("damped", 1e-3))
     mini = list(range(m.idx_v("mini_joint1"), m.dof))
     ctl.add_dextrous(mini, 100.0)
     ctl.add_damping(10.0)
@@ -26,7 +22,7 @@ def test_controller_tracks_in_the_testbed() -> None:
     tb.set_state(q0, np.zeros(m.dof))
     goal = pose[:3, 3] + np.array([0.05, 0.02, -0.03])
     for _ in range(1500):
-        tau = ctl.step(tb.q, tb.qd, goal, pose[:3, :3])
+        tau = ctl.step(tb.q, tb.v, goal, pose[:3, :3])
         tb.step(tau)
     d = ctl.diagnostics
     assert d["position_error"] < 1e-3, d
@@ -77,7 +73,7 @@ def test_prismatic_sweep_and_ellipsoid() -> None:
 
 
 def test_priority_scenario_from_python() -> None:
-    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    m = nine()
     r = opspace.scenario_priority(m, duration=0.5)
     h, f = r["summary"]["hierarchy"], r["summary"]["flat"]
     assert h["max_tool_position_error_m"] < 1e-3 < f["max_tool_position_error_m"]
@@ -111,11 +107,11 @@ def test_testbed_simulates_a_free_flyer() -> None:
     q = model.integrate(model.neutral(), 0.3 * np.sin(np.arange(model.nv)))
     tb = opspace.Testbed(model, dt=1e-5)
     tb.set_state(q, np.zeros(model.nv))
-    assert tb.q.shape == (model.nq,) and tb.qd.shape == (model.nv,)
+    assert tb.q.shape == (model.nq,) and tb.v.shape == (model.nv,)
     tau = 0.1 * np.cos(np.arange(model.nv))
     qdd = model.aba(q, np.zeros(model.nv), tau)
     tb.step(tau)
-    assert np.max(np.abs(tb.qd / 1e-5 - qdd)) < 1e-8 * np.max(np.abs(qdd))
+    assert np.max(np.abs(tb.v / 1e-5 - qdd)) < 1e-8 * np.max(np.abs(qdd))
     with pytest.raises(ValueError, match="'q'"):
         tb.set_state(np.zeros(model.nv), np.zeros(model.nv))
 
@@ -133,10 +129,10 @@ def test_stacked_macro_mini_from_python() -> None:
         r = opspace.stacked_macro_mini(model, q, hands, "torso_1_joint")
         assert r["lambda_o"].shape == (12, 12) and r["eq5_residual"] < 1e-9
         assert np.all(r["ratios"] <= 1 + 1e-9) and np.all(r["ratios"] >= r["lower_bounds"] - 1e-9)
-    nine = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
-    q = nine.mid_range()
-    one = opspace.MacroMini(nine, "tool", "mini_joint1").analyze(q)
-    st = opspace.stacked_macro_mini(nine, q, ["tool"], "mini_joint1")
+    m9 = nine()
+    q = m9.mid_range()
+    one = opspace.MacroMini(m9, "tool", "mini_joint1").analyze(q)
+    st = opspace.stacked_macro_mini(m9, q, ["tool"], "mini_joint1")
     np.testing.assert_allclose(st["ratios"], one.ratios, rtol=1e-9)
     with pytest.raises(opspace.AssumptionError, match="m = 12"):
-        opspace.stacked_macro_mini(nine, q, ["tool", "tool"], "mini_joint1")
+        opspace.stacked_macro_mini(m9, q, ["tool", "tool"], "mini_joint1")

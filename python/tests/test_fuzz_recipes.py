@@ -16,7 +16,7 @@ import pytest
 
 import opspace
 from opspace import _native
-from conftest import ROBOTS
+from conftest import ROBOTS, nine
 
 SECONDS = float(os.environ.get("OPSPACE_FUZZ_SECONDS", "4"))
 EXTREME: list[Any] = [0, -1, 1, 2**31, 2**64, -(2**70), 1e308, -1e308, float("nan"), float("inf"), 1e-308,
@@ -58,7 +58,7 @@ def run_fuzz(make: Any, base: list[Any], seed: int) -> dict[str, int]:
 
 
 def test_mutated_model_controller_and_priority_recipes() -> None:
-    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    m = nine()
     ctor, model_args = cast(Any, m.with_gravity([0.0, 0.0, -9.0])).__reduce__()
     ctl = opspace.Controller(m, "tool")
     ctl.add_dextrous([3, 4, 5], 10.0)

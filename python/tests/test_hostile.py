@@ -17,7 +17,7 @@ import pytest
 
 import opspace
 from opspace import _native
-from conftest import ROBOTS
+from conftest import ROBOTS, nine
 
 
 def chain(n: int) -> opspace.Model:
@@ -30,10 +30,6 @@ def chain(n: int) -> opspace.Model:
         for i in range(1, n + 1)
     )
     return opspace.Model.from_urdf_string(f'<robot name="c"><link name="l0"/>{links}</robot>')
-
-
-def nine() -> opspace.Model:
-    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
 
 
 def test_a_split_at_a_later_axis_is_an_assumption_error() -> None:
@@ -323,7 +319,7 @@ def test_a_dense_batch_beyond_the_dense_bound_is_refused_before_it_allocates() -
     n = 4097
     m = chain(n)
     q = m.neutral()
-    assert m.gravity(q).shape == (n,)  # the recursive algorithms run
+    assert m.gravity_forces(q).shape == (n,)  # the recursive algorithms run
     for call in (lambda: m.mass_matrix_batch(q[None]), lambda: m.task_inertia_batch(q[None], f"l{n}"),
                  lambda: m.mass_matrix(q)):
         with pytest.raises(opspace.OptionError, match="4096"):

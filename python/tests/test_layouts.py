@@ -63,7 +63,7 @@ def test_single_calls_and_batches_have_the_documented_widths(case) -> None:
     assert q.shape == (nq,) and m.neutral().shape == (nq,) and m.mid_range().shape == (nq,)
     assert m.integrate(q, v, 0.1).shape == (nq,) and m.difference(q, m.neutral()).shape == (nv,)
     assert m.mass_matrix(q).shape == (nv, nv)
-    for f in (m.gravity(q), m.rnea(q, v, v), m.aba(q, v, v), m.nonlinear_effects(q, v)):
+    for f in (m.gravity_forces(q), m.rnea(q, v, v), m.aba(q, v, v), m.nonlinear_effects(q, v)):
         assert f.shape == (nv,)
     assert m.jacobian(q, frame).shape == (6, nv)
     os_ = m.operational_space(q, v, frame)
@@ -109,7 +109,7 @@ def test_controller_macro_mini_and_testbed_widths(case) -> None:
     assert batch["ratios"].shape == (3, dim) and batch["singular"].shape == (3,)
     tb = opspace.Testbed(m, dt=1e-3)
     tb.set_state(q, np.zeros(nv))
-    tb.step(m.gravity(q))
+    tb.step(m.gravity_forces(q))
     assert tb.q.shape == (nq,) and tb.v.shape == (nv,)
     back = pickle.loads(pickle.dumps(tb))
     np.testing.assert_allclose(back.q, tb.q, rtol=0, atol=1e-14)
@@ -132,7 +132,7 @@ def test_scenario_runs_have_nq_and_nv_columns_and_their_summaries_recompute(case
     for label, run in res["runs"].items():
         steps = run["t"].shape[0]
         assert run["q"].shape == (steps, nq), label
-        assert run["qd"].shape == (steps, nv) and run["tau"].shape == (steps, nv), label
+        assert run["v"].shape == (steps, nv) and run["tau"].shape == (steps, nv), label
         assert run["ee_position"].shape == (steps, 3)
     if name != "planar":
         return  # the Kinova's continuous joints have no mid-range to coordinate
@@ -141,7 +141,7 @@ def test_scenario_runs_have_nq_and_nv_columns_and_their_summaries_recompute(case
     mini = range(start, nv)
     lo, hi = m.lower_limits[start:], m.upper_limits[start:]
     for label, run in res["runs"].items():
-        assert run["q"].shape[1] == nq and run["qd"].shape[1] == nv
+        assert run["q"].shape[1] == nq and run["v"].shape[1] == nv
         x = m.joint_positions(run["q"][-1])[list(mini)]
         mean = float(np.mean(np.abs(x - 0.5 * (lo + hi)) / (0.5 * (hi - lo))))
         summary = res["summary"][label]

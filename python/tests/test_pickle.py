@@ -13,11 +13,7 @@ import numpy as np
 import pytest
 
 import opspace
-from conftest import ROBOTS
-
-
-def nine() -> opspace.Model:
-    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+from conftest import ROBOTS, nine
 
 
 def test_model_round_trips_with_its_options() -> None:
@@ -45,7 +41,7 @@ def test_macro_mini_controller_and_results_round_trip() -> None:
     assert np.array_equal(r.lambda_o, r2.lambda_o) and r.eq5_residual == r2.eq5_residual
     r3 = pickle.loads(pickle.dumps(r))
     assert np.array_equal(r3.ratios, r.ratios) and r3.a22_residual == r.a22_residual
-    ctl = opspace.Controller(m, "tool", gains=(12.0, 9.0), damping=1e-3)
+    ctl = opspace.Controller(m, "tool", gains=(12.0, 9.0), regularization=("damped", 1e-3))
     ctl.add_dextrous(list(range(3, 9)), 50.0, mass_weighted=True)
     ctl.add_joint_limits(0.1, 0.2)
     ctl.add_damping(10.0)

@@ -117,7 +117,7 @@ def test_floating_base_matches_pinocchio_free_flyer(rel_path: str, frame: str, r
         M = pin.crba(pm, pd, q)
         M = np.triu(M) + np.triu(M, 1).T
         worst["A"] = max(worst["A"], rel(ours.mass_matrix(q), M))
-        worst["g"] = max(worst["g"], rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)))
+        worst["g"] = max(worst["g"], rel(ours.gravity_forces(q), pin.computeGeneralizedGravity(pm, pd, q)))
         worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)))
         worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, a), pin.aba(pm, pd, q, v, a)))
         J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)
@@ -198,7 +198,7 @@ def test_configurations_pass_unchanged_on_every_example_robot(rng) -> None:
             assert rel(ours.mass_matrix(q), M) < 1e-9, name
             J = pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)
             assert rel(ours.jacobian(q, frame), J) < 1e-9, name
-            assert rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)) < 1e-9, name
+            assert rel(ours.gravity_forces(q), pin.computeGeneralizedGravity(pm, pd, q)) < 1e-9, name
             assert rel(ours.nonlinear_effects(q, v), pin.nonLinearEffects(pm, pd, q, v)) < 1e-9, name
             assert rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)) < 1e-9, name
             if np.all(np.isfinite(aba := pin.aba(pm, pd, q, v, a))):
@@ -317,7 +317,7 @@ def test_floating_and_planar_joints_match_pinocchio(name, kind, child, axis, loc
         worst["J"] = max(worst["J"], rel(ours.jacobian(q, frame), J))
         worst["rnea"] = max(worst["rnea"], rel(ours.rnea(q, v, a), pin.rnea(pm, pd, q, v, a)))
         worst["aba"] = max(worst["aba"], rel(ours.aba(q, v, a), pin.aba(pm, pd, q, v, a)))
-        worst["g"] = max(worst["g"], rel(ours.gravity(q), pin.computeGeneralizedGravity(pm, pd, q)))
+        worst["g"] = max(worst["g"], rel(ours.gravity_forces(q), pin.computeGeneralizedGravity(pm, pd, q)))
         q2 = pin.integrate(pm, q, 0.3 * v)
         worst["integrate"] = max(worst["integrate"], rel(ours.integrate(q, v, 0.3), q2))
         worst["difference"] = max(worst["difference"], rel(ours.difference(q, q2), pin.difference(pm, q, q2)))

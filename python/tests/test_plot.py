@@ -10,14 +10,16 @@ matplotlib.use("Agg")
 
 import opspace  # noqa: E402
 import opspace.plot  # noqa: E402
-from conftest import ROBOTS  # noqa: E402
+from conftest import ROBOTS, nine  # noqa: E402
 
 
-def test_ellipsoid_radius_along_an_axis_is_the_root_of_the_mass(tmp_path) -> None:
+def test_ellipsoid_semi_axis_along_a_principal_axis_is_the_mass(tmp_path) -> None:
     lam = np.diag([4.0, 1.0, 0.25])
     x, y, z = opspace.plot.ellipsoid_points(lam, n=9)
-    assert np.isclose(np.max(x), 2.0) and np.isclose(np.max(y), 1.0) and np.isclose(np.max(z), 0.5)
-    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    assert np.isclose(np.max(x), 4.0) and np.isclose(np.max(y), 1.0) and np.isclose(np.max(z), 0.25)
+    x, _, _ = opspace.plot.ellipsoid_points(lam, n=9, scale=0.1)
+    assert np.isclose(np.max(x), 0.4)
+    m = nine()
     r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.mid_range())
     fig = opspace.plot.inertia_ellipsoids(r)
     fig.savefig(tmp_path / "ellipsoids.png")

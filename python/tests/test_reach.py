@@ -16,11 +16,7 @@ import numpy as np
 import pytest
 
 import opspace
-from conftest import ROBOTS, ROOT, random_q
-
-
-def nine() -> opspace.Model:
-    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+from conftest import ROBOTS, ROOT, nine, random_q
 
 
 def test_subtree_is_the_mini_alone(rng) -> None:
@@ -42,11 +38,11 @@ def test_with_gravity_and_energies(rng) -> None:
     m = nine()
     q, v = random_q(m, rng), rng.normal(size=m.dof)
     zero_g = m.with_gravity([0.0, 0.0, 0.0])
-    assert np.all(zero_g.gravity(q) == 0.0) and np.any(m.gravity(q) != 0.0)
+    assert np.all(zero_g.gravity_forces(q) == 0.0) and np.any(m.gravity_forces(q) != 0.0)
     np.testing.assert_array_equal(zero_g.mass_matrix(q), m.mass_matrix(q))
     np.testing.assert_array_equal(m.gravity_vector, [0.0, 0.0, -9.81])
     moon = pickle.loads(pickle.dumps(m.with_gravity([0, 0, -1.62])))
-    np.testing.assert_allclose(moon.gravity(q), m.gravity(q) * 1.62 / 9.81, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(moon.gravity_forces(q), m.gravity_forces(q) * 1.62 / 9.81, rtol=1e-12, atol=1e-14)
     # ½ vᵀ A v, body by body.
     t = m.kinetic_energy(q, v)
     assert t == pytest.approx(0.5 * v @ m.mass_matrix(q) @ v, rel=1e-12)
@@ -55,7 +51,7 @@ def test_with_gravity_and_energies(rng) -> None:
     grad = np.array(
         [(m.potential_energy(q + h * e) - m.potential_energy(q - h * e)) / (2 * h) for e in np.eye(m.dof)]
     )
-    np.testing.assert_allclose(grad, m.gravity(q), rtol=0, atol=1e-6 * max(1.0, np.abs(m.gravity(q)).max()))
+    np.testing.assert_allclose(grad, m.gravity_forces(q), rtol=0, atol=1e-6 * max(1.0, np.abs(m.gravity_forces(q)).max()))
 
 
 def test_solve_and_inverse(rng) -> None:
@@ -123,7 +119,7 @@ def test_link_inertias_and_editing_them(rng) -> None:
     chained = edited.with_gravity([0.0, 0.0, -3.0])
     back = pickle.loads(pickle.dumps(chained))
     np.testing.assert_array_equal(back.mass_matrix(q), edited.mass_matrix(q))
-    np.testing.assert_array_equal(back.gravity(q), chained.gravity(q))
+    np.testing.assert_array_equal(back.gravity_forces(q), chained.gravity_forces(q))
     # Massless, and bad values named.
     assert link not in m.with_link_inertia(link, 0.0).link_inertias
     with pytest.raises(opspace.UrdfError, match=link):
@@ -190,7 +186,7 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
     frame, off = "panda_hand", [0.0, 0.0, 0.1]
     checks = {
         "mass_matrix": (m.mass_matrix_batch(qs), [m.mass_matrix(q) for q in qs]),
-        "gravity": (m.gravity_batch(qs), [m.gravity(q) for q in qs]),
+        "gravity": (m.gravity_forces_batch(qs), [m.gravity_forces(q) for q in qs]),
         "rnea": (m.rnea_batch(qs, vs, accs), [m.rnea(q, v, a) for q, v, a in zip(qs, vs, accs)]),
         "aba": (m.aba_batch(qs, vs, accs), [m.aba(q, v, t) for q, v, t in zip(qs, vs, accs)]),
         "frame_pose": (m.frame_pose_batch(qs, frame), [m.frame_pose(q, frame) for q in qs]),
@@ -215,15 +211,15 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
     assert m.mass_matrix_batch(qs, out=out) is out
     np.testing.assert_array_equal(out, checks["mass_matrix"][0])
     with pytest.raises(opspace.DimensionError, match="'out' must have shape"):
-        m.gravity_batch(qs, out=np.empty((rows, n + 1)))
+        m.gravity_forces_batch(qs, out=np.empty((rows, n + 1)))
     with pytest.raises(opspace.DimensionError, match="'out'"):
-        m.gravity_batch(qs, out=np.empty((rows, n), dtype=np.float32))
+        m.gravity_forces_batch(qs, out=np.empty((rows, n), dtype=np.float32))
     with pytest.raises(opspace.DimensionError, match="'out'"):
-        m.gravity_batch(qs, out=np.empty((n, rows)).T)
+        m.gravity_forces_batch(qs, out=np.empty((n, rows)).T)
     ro = np.empty((rows, n))
     ro.flags.writeable = False
     with pytest.raises(opspace.DimensionError, match="'out'"):
-        m.gravity_batch(qs, out=ro)
+        m.gravity_forces_batch(qs, out=ro)
     with pytest.raises(opspace.DimensionError, match="qs has 70 rows but vs has 3"):
         m.rnea_batch(qs, vs[:3], accs)
     # Empty batches.
@@ -240,7 +236,7 @@ def test_batch_errors_name_the_row() -> None:
     assert np.isfinite(ur5.task_inertia_batch(qs, "tool0", regularization=("damped", 1e-3))).all()
     qs[11, 2] = np.nan
     with pytest.raises(opspace.DimensionError, match="row 11"):
-        ur5.gravity_batch(qs)
+        ur5.gravity_forces_batch(qs)
 
 
 def test_macro_mini_assumptions_raise_assumption_error() -> None:
@@ -332,10 +328,10 @@ def test_armature_from_python() -> None:
     # The testbed carries it: one step from rest matches ABA.
     tb = opspace.Testbed(geared, dt=1e-3)
     tb.set_state(q, np.zeros(9))
-    tau = geared.gravity(q) + np.linspace(-1, 1, 9)
+    tau = geared.gravity_forces(q) + np.linspace(-1, 1, 9)
     qdd = geared.aba(q, np.zeros(9), tau)
     tb.step(tau)
-    np.testing.assert_allclose(tb.qd / 1e-3, qdd, rtol=0, atol=1e-9 * np.abs(qdd).max())
+    np.testing.assert_allclose(tb.v / 1e-3, qdd, rtol=0, atol=1e-9 * np.abs(qdd).max())
     with pytest.raises(opspace.UrdfError, match="armature -1"):
         m.with_armature(-np.ones(9))
     with pytest.raises(opspace.DimensionError, match="'values'"):
@@ -346,7 +342,7 @@ def test_payload_attach_and_detach(rng) -> None:
     m = opspace.Model.from_urdf(ROBOTS / "panda.urdf", locked_joints=["panda_finger_joint1", "panda_finger_joint2"])
     off = [0.0, 0.0, 0.1]
     held = m.with_payload("panda_hand", 2.0, off, name="box")
-    assert held.payloads == ["box"] and "box" in held.frame_names
+    assert held.payload_names == ["box"] and "box" in held.frame_names
     for _ in range(5):
         q = random_q(m, rng)
         # A point mass at the operational point adds its mass to the position task's Λ.
@@ -357,7 +353,7 @@ def test_payload_attach_and_detach(rng) -> None:
     q = random_q(m, rng)
     back = pickle.loads(pickle.dumps(held)).without_payload("box")
     np.testing.assert_allclose(back.mass_matrix(q), m.mass_matrix(q), rtol=0, atol=1e-15)
-    assert back.payloads == []
+    assert back.payload_names == []
     # A full rigid body, and the errors.
     tool = m.with_payload("panda_hand", 0.8, [0.0, 0.0, 0.05], np.diag([1e-3, 1e-3, 5e-4]), name="tool")
     assert tool.link_inertias["tool"]["mass"] == 0.8
@@ -457,6 +453,6 @@ def test_new_entry_points_refuse_hostile_input() -> None:
         ctl.step(q, np.zeros(9), [pose[:3, 3]], [2 * np.eye(3)])
     # An `out=` that is also the input: the input is read first, so the answer is right.
     qs = np.tile(q, (5, 1))
-    expect = m.gravity_batch(qs)
-    assert m.gravity_batch(qs, out=qs) is qs
+    expect = m.gravity_forces_batch(qs)
+    assert m.gravity_forces_batch(qs, out=qs) is qs
     np.testing.assert_array_equal(qs, expect)

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import pytest
 
 import opspace
-from conftest import ROBOTS
+from conftest import ROBOTS, nine
 
 
 class Interrupted(Exception):
@@ -45,15 +45,15 @@ def test_ctrl_c_stops_a_long_batch_and_a_long_sampling() -> None:
     talos = opspace.Model.from_urdf(ROBOTS / "talos.urdf")
     qs = talos.random_configuration(1, 1_000_000)
     assert interrupted_within(lambda: talos.task_inertia_batch(qs, "gripper_left_base_link")) < 5.0
-    nine = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
-    mm = opspace.MacroMini(nine, "tool", "mini_joint1")
+    m9 = nine()
+    mm = opspace.MacroMini(m9, "tool", "mini_joint1")
     assert interrupted_within(lambda: mm.sample_theorem1(3_000_000)) < 5.0
-    qs9 = nine.random_configuration(2, 2_000_000)
+    qs9 = m9.random_configuration(2, 2_000_000)
     assert interrupted_within(lambda: mm.analyze_batch(qs9)) < 5.0
 
 
 def test_payload_names_are_checked_like_link_names() -> None:
-    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    m = nine()
     for bad in ["", "a\x00b", "line\nbreak"]:
         with pytest.raises(opspace.Error, match="name"):
             m.with_payload("tool", 0.5, name=bad)

@@ -11,13 +11,9 @@ import pytest
 
 import opspace
 import opspace.study as study
-from conftest import ROBOTS
+from conftest import ROBOTS, nine
 
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-
-
-def nine() -> opspace.Model:
-    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
 
 
 GRID = {"mass_scale:macro_": [0.1, 1.0, 10.0], "armature:macro_": [0.0, 5.0]}

@@ -11,7 +11,7 @@ import pytest
 
 import opspace
 import opspace.viz as viz
-from conftest import ROBOTS
+from conftest import ROBOTS, nine
 
 
 def read(path: pathlib.Path) -> dict[str, list[dict[str, Any]]]:
@@ -27,7 +27,7 @@ def read(path: pathlib.Path) -> dict[str, list[dict[str, Any]]]:
 
 
 def test_robot_ellipsoids_and_ratios_read_back(tmp_path) -> None:
-    m = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
+    m = nine()
     q = m.mid_range()
     path = tmp_path / "nine.rrd"
     rec = viz.recording(path)
@@ -77,9 +77,9 @@ def test_primitive_shapes_and_a_run_over_time(tmp_path) -> None:
     rec = viz.recording(path)
     viz.log_robot(rec, m, [0.3], urdf=urdf)
     # A run: the frames and the tool path over time.
-    nine = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
-    run = opspace.scenario_dynamic_consistency(nine, "tool", 0.1)["runs"]["undisturbed"]
-    steps = viz.log_run(rec, nine, run, frame="tool", split="mini_joint1", every=25, prefix="nine")
+    m9 = nine()
+    run = opspace.scenario_dynamic_consistency(m9, "tool", 0.1)["runs"]["undisturbed"]
+    steps = viz.log_run(rec, m9, run, frame="tool", split="mini_joint1", every=25, prefix="nine")
     rec.flush()
     rec.disconnect()
     rows = read(path)
@@ -93,9 +93,9 @@ def test_primitive_shapes_and_a_run_over_time(tmp_path) -> None:
     assert len(rows["/nine/inertia/whole"]) == steps
     for bad in (0.0, -1.0, float("nan")):
         with pytest.raises(ValueError, match="scale"):
-            viz.log_macro_mini(viz.recording(tmp_path / "y.rrd"), nine, nine.mid_range(), "tool", "mini_joint1", scale=bad)
+            viz.log_macro_mini(viz.recording(tmp_path / "y.rrd"), m9, m9.mid_range(), "tool", "mini_joint1", scale=bad)
     with pytest.raises(ValueError, match="every"):
-        viz.log_run(viz.recording(tmp_path / "x.rrd"), nine, run, every=0)
+        viz.log_run(viz.recording(tmp_path / "x.rrd"), m9, run, every=0)
 
 
 def test_command_line_recordings(tmp_path) -> None:

@@ -244,9 +244,24 @@ impl PyModel {
         })
     }
 
-    /// g(q) for each row of `qs` (N, nq) → (N, nv).
+    /// Deprecated: `gravity_forces_batch(qs, out)`.
     #[pyo3(signature = (qs, out=None))]
     fn gravity_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::deprecated(
+            py,
+            c"Model.gravity_batch is deprecated: use Model.gravity_forces_batch",
+        )?;
+        self.gravity_forces_batch(py, qs, out)
+    }
+
+    /// The gravity forces g(q) of `gravity_forces` for each row of `qs` (N, nq) → (N, nv).
+    #[pyo3(signature = (qs, out=None))]
+    fn gravity_forces_batch<'py>(
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
@@ -458,7 +473,7 @@ impl PyModel {
         position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
             let model = &*self.model;
             ops::Data::check_dense(model).map_err(map_err)?;
@@ -499,7 +514,7 @@ impl PyModel {
                 at = put(dst, at, os.null_space_transpose());
                 for s in [
                     os.bias().as_slice(),
-                    os.gravity().as_slice(),
+                    os.gravity_forces().as_slice(),
                     os.jdot_qdot(),
                     os.mu(),
                     os.p(),
@@ -531,7 +546,7 @@ impl PyModel {
                 start += size;
                 d.set_item(name, arr)?;
             }
-            Ok(d)
+            crate::convert::typed(d, "OperationalSpace")
         })
     }
 }

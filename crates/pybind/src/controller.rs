@@ -45,14 +45,26 @@ pub struct PyController {
     steps: Vec<Step>,
 }
 
-/// `Controller(model, frame, position_only, offset, gains, projector, damping)`.
+/// `Controller(model, frame, position_only, offset, gains, projector, regularization)`,
+/// the regularization as `("damped", δ)`, `("truncated", rel_tol)` or `None`.
 type CtlArgs = (
     String,
     bool,
     Option<Vec<f64>>,
     (f64, f64),
     String,
-    Option<f64>,
+    Option<(String, f64)>,
+);
+
+/// What a pickle holds of the constructor's arguments: [`CtlArgs`], or, from pickles of
+/// the release before `regularization=`, the damping δ alone (a number) in its place.
+type PickledArgs<'py> = (
+    String,
+    bool,
+    Option<Vec<f64>>,
+    (f64, f64),
+    String,
+    Option<Bound<'py, PyAny>>,
 );
 
 /// One call that configured a controller: `(method, joints, numbers, flag)`.
@@ -128,18 +140,29 @@ impl PyController {
 /// A `Controller` from what its pickle holds: the constructor's arguments and the
 /// configuring calls, replayed in order.
 #[pyfunction]
-pub fn _controller(model: &PyModel, args: CtlArgs, steps: Vec<Step>) -> PyResult<PyController> {
+pub fn _controller(
+    model: &PyModel,
+    args: PickledArgs<'_>,
+    steps: Vec<Step>,
+) -> PyResult<PyController> {
     Python::attach(|py| {
-        let (frame, position_only, offset, gains, projector, damping) = args;
+        let (frame, position_only, offset, gains, projector, reg) = args;
         let offset = offset.map(|o| numpy::PyArray1::from_vec(py, o).into_any());
+        // An older pickle's damping δ is the damped regularization.
+        let reg = match reg.as_ref().map(|r| r.extract::<f64>()) {
+            Some(Ok(delta)) => Some(("damped", delta).into_pyobject(py)?.into_any()),
+            _ => reg,
+        };
         let mut c = PyController::new(
+            py,
             model,
             &frame,
             position_only,
             offset.as_ref(),
             gains,
             &projector,
-            damping,
+            reg.as_ref(),
+            None,
         )?;
         for s in steps {
             c.apply(s)?;
@@ -250,16 +273,22 @@ fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()
 impl PyController {
     /// `gains`: natural frequencies (position, orientation) in rad/s, critically damped;
     /// `projector`: "consistent" (Nᵀ, default) or "pseudoinverse" (I − JᵀJ⁺ᵀ);
-    /// `damping`: δ of a damped Λ near singularities (None: singular tasks raise).
+    /// `regularization`: how Λ is formed near singularities, as `Model.task_inertia`'s
+    /// and `MacroMini`'s: None (singular tasks raise SingularError), ("damped", δ) or
+    /// ("truncated", rel_tol). `damping=δ` is the deprecated spelling of
+    /// `regularization=("damped", δ)` (`add_damping` adds joint damping).
     #[new]
-    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", damping=None))]
+    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         model: &PyModel,
         frame: &str,
         position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
         gains: (f64, f64),
         projector: &str,
+        regularization: Option<&Bound<'_, PyAny>>,
         damping: Option<f64>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
@@ -269,13 +298,27 @@ impl PyController {
                 "gains must be finite and non-negative natural frequencies (rad/s), got {gains:?}"
             )));
             }
-            if let Some(d) = damping {
-                if !(d.is_finite() && d > 0.0) {
-                    return Err(crate::errors::option_err(format!(
-                        "damping must be finite and positive, got {d}"
-                    )));
+            let regularization = regularization.filter(|r| !r.is_none());
+            let reg = match (damping, regularization) {
+                (Some(_), Some(_)) => {
+                    return Err(crate::errors::option_err(
+                        "give regularization= or the deprecated damping=, not both",
+                    ))
                 }
-            }
+                (Some(d), None) => {
+                    crate::errors::deprecated(
+                        py,
+                        c"Controller(damping=δ) is deprecated: use regularization=('damped', δ) (add_damping adds joint damping)",
+                    )?;
+                    if !(d.is_finite() && d > 0.0) {
+                        return Err(crate::errors::option_err(format!(
+                            "damping must be finite and positive, got {d}"
+                        )));
+                    }
+                    Regularization::Damped { delta: d }
+                }
+                (None, r) => crate::convert::regularization(r)?,
+            };
             let proj = match projector {
                 "consistent" => Projector::DynamicallyConsistent,
                 "pseudoinverse" => Projector::Pseudoinverse,
@@ -285,13 +328,11 @@ impl PyController {
                     )))
                 }
             };
-            let mut ctl = Controller::new(&model.model, task(p, position_only))
+            let ctl = Controller::new(&model.model, task(p, position_only))
                 .map_err(map_err)?
                 .with_gains(Gains::critically_damped(gains.0, gains.1))
-                .with_projector(proj);
-            if let Some(delta) = damping {
-                ctl = ctl.with_regularization(Regularization::Damped { delta });
-            }
+                .with_projector(proj)
+                .with_regularization(reg);
             let offset = offset.map(|o| vec1(o, "offset", 3)).transpose()?;
             Ok(Self {
                 handle: model.share(),
@@ -303,7 +344,13 @@ impl PyController {
                     offset,
                     gains,
                     projector.to_string(),
-                    damping,
+                    match reg {
+                        Regularization::Damped { delta } => Some(("damped".into(), delta)),
+                        Regularization::Truncated { rel_tol } => {
+                            Some(("truncated".into(), rel_tol))
+                        }
+                        Regularization::None { .. } => None,
+                    },
                 ),
                 steps: Vec::new(),
             })
@@ -459,9 +506,10 @@ impl PyController {
         })
     }
 
-    /// Diagnostics of the last step.
+    /// Diagnostics of the last step (a `types.Diagnostics`: `d.position_error` or
+    /// `d["position_error"]`).
     #[getter]
-    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
             let d = PyDict::new(py);
             if let Some(c) = &self.ctl {
@@ -472,7 +520,7 @@ impl PyController {
                 d.set_item("max_mid_range_distance", g.max_mid_range_distance)?;
                 d.set_item("mean_mid_range_distance", g.mean_mid_range_distance)?;
             }
-            Ok(d)
+            crate::convert::typed(d, "Diagnostics")
         })
     }
 }

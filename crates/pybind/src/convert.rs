@@ -293,3 +293,11 @@ pub fn on_singular(x: &str) -> PyResult<bool> {
         ))),
     }
 }
+
+/// `d` as the typed result `opspace.types.<name>` (a `dict` subclass whose keys are also
+/// attributes): mapping access (`r["ratios"]`, `dict(r)`, `**r`) as before, attribute
+/// access (`r.ratios`) besides.
+pub fn typed<'py>(d: Bound<'py, PyDict>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    let py = d.py();
+    py.import("opspace.types")?.getattr(name)?.call1((d,))
+}

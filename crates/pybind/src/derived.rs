@@ -175,21 +175,23 @@ impl PyModel {
     }
 }
 
-/// A `{"mass", "com", "inertia"}` dict of NumPy values.
-fn inertia_dict<'py>(py: Python<'py>, li: &LinkInertia) -> PyResult<Bound<'py, PyDict>> {
+/// A `types.LinkInertia` (`{"mass", "com", "inertia"}`) of NumPy values.
+fn inertia_dict<'py>(py: Python<'py>, li: &LinkInertia) -> PyResult<Bound<'py, PyAny>> {
     let d = PyDict::new(py);
     d.set_item("mass", li.mass)?;
     d.set_item("com", to_np1(py, li.com.as_slice()))?;
     d.set_item("inertia", to_np2(py, &li.inertia))?;
-    Ok(d)
+    crate::convert::typed(d, "LinkInertia")
 }
 
 #[pymethods]
 impl PyModel {
-    /// Gravity acceleration in the world frame (m/s²).
+    /// The gravity vector: gravity's acceleration in the world frame (m/s²), as Rust's
+    /// `Model::gravity_vector` (`with_gravity` makes a model with another one; the joint
+    /// torques it causes are `gravity_forces(q)`).
     #[getter]
     fn gravity_vector<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
-        to_np1(py, self.model.gravity().as_slice())
+        to_np1(py, self.model.gravity_vector().as_slice())
     }
 
     /// A new model with gravity `g` (m/s², world frame): e.g. `[0, 0, 0]` to study the
@@ -288,10 +290,18 @@ impl PyModel {
         crate::errors::guard(|| self.derive(py, Edit::Detach(name.to_string())))
     }
 
-    /// The names of the attached payloads.
+    /// The names of the attached payloads, in the order they were attached (Rust
+    /// `Model::payload_names`).
     #[getter]
-    fn payloads(&self) -> Vec<String> {
+    fn payload_names(&self) -> Vec<String> {
         self.model.payload_names()
+    }
+
+    /// Deprecated: the names of the attached payloads, `payload_names`.
+    #[getter]
+    fn payloads(&self, py: Python<'_>) -> PyResult<Vec<String>> {
+        crate::errors::deprecated(py, c"Model.payloads is deprecated: use Model.payload_names")?;
+        Ok(self.payload_names())
     }
 
     /// The URDF links' mass properties as described (before fixed links are merged):
@@ -314,7 +324,7 @@ impl PyModel {
     /// The moving bodies' mass properties, one per joint in coordinate order (each the
     /// links welded to that joint's child, merged): a list of `{"mass", "com",
     /// "inertia"}` in the body frame (its z axis along the joint axis).
-    fn body_inertias<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    fn body_inertias<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
         (0..self.model.dof())
             .map(|k| inertia_dict(py, &self.model.body_inertia(k)))
             .collect()

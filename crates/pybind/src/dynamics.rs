@@ -117,8 +117,10 @@ impl PyModel {
         })
     }
 
-    /// Gravity forces g(q).
-    fn gravity<'py>(
+    /// Gravity forces g(q): the joint torques (N·m, N on prismatic joints) that hold the
+    /// robot against gravity at `q` (Rust `gravity_forces`; the gravity vector itself is
+    /// `gravity_vector`).
+    fn gravity_forces<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
@@ -129,6 +131,19 @@ impl PyModel {
             let t = ops::gravity_forces(&self.model, &mut ws.data, &q).map_err(map_err)?;
             Ok(to_np1(py, t.as_slice()))
         })
+    }
+
+    /// Deprecated: the gravity forces g(q), `gravity_forces(q)`.
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::deprecated(
+            py,
+            c"Model.gravity(q) is deprecated: use Model.gravity_forces(q) (Model.gravity_vector is the gravity vector)",
+        )?;
+        self.gravity_forces(py, q)
     }
 
     /// b(q, q̇) + g(q).
@@ -242,7 +257,7 @@ impl PyModel {
     }
 
     /// Potential energy (J) in the model's gravity field, `−Σ mₖ gᵀ p_cₖ` (zero at the
-    /// world origin), whose gradient is `gravity(q)`.
+    /// world origin), whose gradient is `gravity_forces(q)`.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;

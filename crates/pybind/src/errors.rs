@@ -139,7 +139,7 @@ pub fn map_row_err((row, e): (usize, opspace::Error)) -> PyErr {
 const PYTHON_NAMES: &[(&str, &str)] = &[
     (
         "use Regularization::Damped or Truncated",
-        "pass regularization=('damped', δ) or ('truncated', rel_tol) (damping=δ to Controller), or choose another frame or position_only=True",
+        "pass regularization=('damped', δ) or ('truncated', rel_tol), or choose another frame or position_only=True",
     ),
     ("call MacroMini::analyze first", "call MacroMini.analyze first"),
     (
@@ -235,6 +235,13 @@ pub fn guard<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 #[pyfunction]
 pub fn _internal_panic_for_tests() -> PyResult<()> {
     guard(|| panic!("a deliberate panic"))
+}
+
+/// Issues a `DeprecationWarning` with `msg` (naming the new spelling) at the caller's
+/// line.
+pub fn deprecated(py: Python<'_>, msg: &std::ffi::CStr) -> PyResult<()> {
+    let cat = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+    PyErr::warn(py, &cat, msg, 1)
 }
 
 /// Issues each of `model`'s load warnings, and a structural singularity of its mass

@@ -36,7 +36,9 @@ pub struct PyMacroMini {
     args: (String, String, bool, Option<Vec<f64>>, Regularization),
 }
 
-/// The result of `MacroMini.analyze` (eigenvalues sorted largest first).
+/// The result of `MacroMini.analyze` (eigenvalues sorted largest first): each quantity as
+/// an attribute or a key (`r.ratios` or `r["ratios"]`); a read-only mapping (`dict(r)`,
+/// `r.keys()`, `**r` work). Pickles.
 #[pyclass(name = "MacroMiniResult", module = "opspace", get_all)]
 pub struct PyMacroMiniResult {
     /// Λ_O of the whole (m×m).
@@ -71,8 +73,81 @@ pub struct PyMacroMiniResult {
     eq1_residual: f64,
 }
 
+impl PyMacroMiniResult {
+    /// The field `key`, or a `ResultKeyError` naming the keys.
+    fn field<'py>(slf: &Bound<'py, Self>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        if RESULT_FIELDS.contains(&key) {
+            slf.getattr(key)
+        } else {
+            Err(crate::errors::key_err(format!(
+                "MacroMiniResult has no key '{key}' (keys: {})",
+                RESULT_FIELDS.join(", ")
+            )))
+        }
+    }
+}
+
 #[pymethods]
 impl PyMacroMiniResult {
+    fn __getitem__<'py>(slf: &Bound<'py, Self>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        Self::field(slf, key)
+    }
+
+    fn __len__(&self) -> usize {
+        RESULT_FIELDS.len()
+    }
+
+    fn __contains__(&self, key: &Bound<'_, PyAny>) -> bool {
+        key.extract::<String>()
+            .is_ok_and(|k| RESULT_FIELDS.contains(&k.as_str()))
+    }
+
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(pyo3::types::PyList::new(py, RESULT_FIELDS)?
+            .try_iter()?
+            .into_any())
+    }
+
+    /// The keys, in order.
+    fn keys(&self) -> Vec<&'static str> {
+        RESULT_FIELDS.to_vec()
+    }
+
+    /// The values, in key order.
+    fn values<'py>(slf: &Bound<'py, Self>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        RESULT_FIELDS.iter().map(|k| slf.getattr(*k)).collect()
+    }
+
+    /// `(key, value)` pairs, in key order.
+    fn items<'py>(slf: &Bound<'py, Self>) -> PyResult<Vec<(&'static str, Bound<'py, PyAny>)>> {
+        RESULT_FIELDS
+            .iter()
+            .map(|k| Ok((*k, slf.getattr(*k)?)))
+            .collect()
+    }
+
+    /// The value of `key`, or `default` when there is no such key.
+    #[pyo3(signature = (key, default=None))]
+    fn get<'py>(
+        slf: &Bound<'py, Self>,
+        key: &str,
+        default: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        match Self::field(slf, key) {
+            Ok(v) => Ok(v),
+            Err(_) => Ok(default.unwrap_or_else(|| slf.py().None().into_bound(slf.py()))),
+        }
+    }
+
+    /// A plain dict of the values.
+    fn to_dict<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(slf.py());
+        for k in RESULT_FIELDS {
+            d.set_item(k, slf.getattr(k)?)?;
+        }
+        Ok(d)
+    }
+
     /// Pickling: every field, rebuilt by `opspace._native._macro_mini_result`.
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
@@ -262,7 +337,7 @@ impl PyMacroMini {
         qs: &Bound<'py, PyAny>,
         directions: Option<&Bound<'py, PyAny>>,
         on_singular: &str,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
             let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model.model;
@@ -360,7 +435,7 @@ impl PyMacroMini {
                     numpy::PyArray1::from_vec(py, col(4 * m + 3, 4 * nd)).reshape([rows, nd, 4])?;
                 d.set_item("effective_masses", e)?;
             }
-            Ok(d)
+            crate::convert::typed(d, "MacroMiniBatch")
         })
     }
 
@@ -388,7 +463,7 @@ impl PyMacroMini {
         py: Python<'py>,
         samples: usize,
         seed: u64,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
             let mut rng = SmallRng::seed_from_u64(seed);
             let mut st = self.lock();
@@ -428,11 +503,11 @@ impl PyMacroMini {
                     e.set_item("median", r.median)?;
                     e.set_item("max", r.max)?;
                     e.set_item("share_bound_tight", r.share_bound_tight)?;
-                    Ok(e)
+                    crate::convert::typed(e, "RatioStatistics")
                 })
                 .collect::<PyResult<Vec<_>>>()?;
             d.set_item("ratio_stats", per)?;
-            Ok(d)
+            crate::convert::typed(d, "Theorem1Statistics")
         })
     }
 }
@@ -452,7 +527,7 @@ pub fn stacked_macro_mini<'py>(
     frames: Vec<String>,
     split: &str,
     position_only: bool,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let m = &*model.model;
         let q = vec1(q, "q", m.nq())?;
@@ -477,6 +552,6 @@ pub fn stacked_macro_mini<'py>(
         d.set_item("lambda_bar_c_norm", a.lambda_bar_c_norm)?;
         d.set_item("eq5_residual", a.eq5_residual)?;
         d.set_item("a22_residual", a.a22_residual)?;
-        Ok(d)
+        crate::convert::typed(d, "StackedMacroMini")
     })
 }

@@ -412,12 +412,9 @@ impl PyModel {
 
     /// Deprecated: the velocity index of a joint, `idx_v(name)`.
     fn joint_index(&self, py: Python<'_>, name: &str) -> PyResult<usize> {
-        let cat = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
-        PyErr::warn(
+        crate::errors::deprecated(
             py,
-            &cat,
             c"Model.joint_index returns a velocity index: use idx_v (or idx_q, joint_id)",
-            1,
         )?;
         self.idx_v(name)
     }

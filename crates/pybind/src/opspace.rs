@@ -161,7 +161,7 @@ pub fn stacked_dict(data: &Data, os: &StackedOpSpace) -> PyOpSet {
         os.null_space_transpose(),
         [
             os.bias().as_slice(),
-            os.gravity().as_slice(),
+            os.gravity_forces().as_slice(),
             os.jdot_qdot().as_slice(),
             os.mu().as_slice(),
             os.p().as_slice(),
@@ -191,7 +191,7 @@ pub fn set_dict(data: &Data, os: &OpSpace) -> PyOpSet {
         os.null_space_transpose(),
         [
             os.bias().as_slice(),
-            os.gravity().as_slice(),
+            os.gravity_forces().as_slice(),
             os.jdot_qdot(),
             os.mu(),
             os.p(),

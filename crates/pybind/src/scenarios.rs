@@ -33,10 +33,7 @@ fn rows_dyn<'py>(py: Python<'py>, x: &[Vec<f64>]) -> PyResult<Bound<'py, PyArray
         .into_pyarray(py))
 }
 
-fn outcome_dict<'py, S: Serialize>(
-    py: Python<'py>,
-    r: &Outcome<S>,
-) -> PyResult<Bound<'py, PyDict>> {
+fn outcome_dict<'py, S: Serialize>(py: Python<'py>, r: &Outcome<S>) -> PyResult<Bound<'py, PyAny>> {
     let d = PyDict::new(py);
     d.set_item("name", r.name)?;
     d.set_item("summary", json_to_py(py, &r.summary_json())?)?;
@@ -45,17 +42,17 @@ fn outcome_dict<'py, S: Serialize>(
         let run = PyDict::new(py);
         run.set_item("t", to_np1(py, &s.t))?;
         run.set_item("q", rows_dyn(py, &s.q)?)?;
-        run.set_item("qd", rows_dyn(py, &s.qd)?)?;
+        run.set_item("v", rows_dyn(py, &s.qd)?)?;
         run.set_item("tau", rows_dyn(py, &s.tau)?)?;
         run.set_item("ee_position", rows(py, &s.ee_position))?;
         run.set_item("ee_orientation", rows(py, &s.ee_orientation))?;
         run.set_item("ee_velocity", rows(py, &s.ee_velocity))?;
         run.set_item("task_error", to_np1(py, &s.task_error))?;
         run.set_item("mid_range", to_np1(py, &s.mid_range))?;
-        runs.set_item(label, run)?;
+        runs.set_item(label, crate::convert::typed(run, "Run")?)?;
     }
     d.set_item("runs", runs)?;
-    Ok(d)
+    crate::convert::typed(d, "Scenario")
 }
 
 /// Testbed scenario 1: null-space torques through Nᵀ against I − JᵀJ⁺ᵀ while the end
@@ -69,7 +66,7 @@ pub fn scenario_dynamic_consistency<'py>(
     duration: f64,
     amplitude: f64,
     dt: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = dynamic_consistency::Options {
             frame: frame.into(),
@@ -96,7 +93,7 @@ pub fn scenario_dextrous_coordination<'py>(
     displacement: &Bound<'py, PyAny>,
     duration: f64,
     k_d: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let d = vec1(displacement, "displacement", 3)?;
         let options = dextrous::Options {
@@ -120,7 +117,7 @@ pub fn scenario_effective_mass<'py>(
     frame: &str,
     first_mini_joint: &str,
     q: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = effective_mass::Options {
             frame: frame.into(),
@@ -147,7 +144,7 @@ pub fn scenario_prismatic_sweep<'py>(
     first_mini_joint: &str,
     factors: Vec<f64>,
     macro_prefix: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = prismatic::Options {
             frame: frame.into(),
@@ -172,7 +169,7 @@ pub fn scenario_priority<'py>(
     secondary: &str,
     duration: f64,
     dt: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = priority::Options {
             frame: frame.into(),
@@ -200,7 +197,7 @@ pub fn scenario_mobile<'py>(
     first_mini_joint: &str,
     q: Option<&Bound<'py, PyAny>>,
     macro_armature: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = mobile::Options {
             frame: frame.into(),

@@ -81,15 +81,16 @@ impl PyTestbed {
         Ok(to_np1(py, self.lock()?.q()))
     }
 
-    /// Joint velocities (length `nv`; the same as `qd`).
+    /// Joint velocities (length `nv`).
     #[getter]
     fn v<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        Ok(to_np1(py, self.lock()?.qd()))
+        Ok(to_np1(py, self.lock()?.v()))
     }
 
-    /// Joint velocities (length `nv`; the same as `v`).
+    /// Deprecated: the joint velocities `v` (the old spelling).
     #[getter]
     fn qd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::deprecated(py, c"Testbed.qd is deprecated: use Testbed.v")?;
         self.v(py)
     }
 
@@ -121,7 +122,7 @@ impl PyTestbed {
             tb.dt(),
             self.limits,
             tb.q().to_vec(),
-            tb.qd().to_vec(),
+            tb.v().to_vec(),
             tb.time(),
         )
             .into_pyobject(py)?;

@@ -272,7 +272,7 @@ impl Testbed {
             )));
         }
         let mut world = PhysicsWorld::default();
-        let g = model.gravity();
+        let g = model.gravity_vector();
         world.gravity = v3(&g);
         world.integration_parameters.dt = dt;
         world.integration_parameters.num_solver_iterations = 1;
@@ -558,8 +558,13 @@ impl Testbed {
         &self.q
     }
 
-    /// Joint velocities (`nv`; child-frame twists for free-flyer and planar joints), as
-    /// of the last step.
+    /// Joint velocities `v` (`nv`; child-frame twists for free-flyer and planar joints),
+    /// as of the last step: Python's `Testbed.v`.
+    pub fn v(&self) -> &[f64] {
+        &self.qd
+    }
+
+    /// Joint velocities: the same as [`Testbed::v`] (the older spelling).
     pub fn qd(&self) -> &[f64] {
         &self.qd
     }

@@ -498,9 +498,19 @@ impl OpSpace {
         &self.b
     }
 
-    /// `g(q)` (n).
-    pub fn gravity(&self) -> &DVector<f64> {
+    /// `g(q)` (n): the joint torques of gravity (N·m, N on prismatic joints), as
+    /// [`gravity_forces`](crate::rnea::gravity_forces) gives them.
+    pub fn gravity_forces(&self) -> &DVector<f64> {
         &self.g
+    }
+
+    /// `g(q)`: the old name of [`Self::gravity_forces`].
+    #[deprecated(
+        since = "0.1.0",
+        note = "use `gravity_forces` (`gravity` names the gravity vector)"
+    )]
+    pub fn gravity(&self) -> &DVector<f64> {
+        self.gravity_forces()
     }
 
     /// `μ = J̄ᵀ b − Λ J̇ q̇` (first m entries).

@@ -345,9 +345,20 @@ impl Model {
         self.subtree_end[k]
     }
 
-    /// Gravity acceleration in the world frame (default `(0, 0, −9.81)`).
-    pub fn gravity(&self) -> Vector3<f64> {
+    /// Gravity acceleration in the world frame (m/s², default `(0, 0, −9.81)`): the
+    /// gravity vector, as Python's `Model.gravity_vector` (the joint torques it causes
+    /// are [`gravity_forces`](crate::rnea::gravity_forces)).
+    pub fn gravity_vector(&self) -> Vector3<f64> {
         self.gravity
+    }
+
+    /// The gravity vector: the old name of [`Model::gravity_vector`].
+    #[deprecated(
+        since = "0.1.0",
+        note = "use `Model::gravity_vector` (the torques g(q) are `gravity_forces`)"
+    )]
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity_vector()
     }
 
     /// A copy of the model with another gravity vector (kept by [`Model::to_builder`]).
