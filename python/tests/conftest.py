@@ -19,12 +19,6 @@ def nine() -> opspace.Model:
     return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
 
 
-@pytest.fixture
-def nine_model() -> opspace.Model:
-    """`nine()` as a fixture."""
-    return nine()
-
-
 def random_q(model, rng: np.random.Generator) -> np.ndarray:
     """A configuration within the limits: the library's own generator, seeded from `rng`."""
     q: np.ndarray = model.random_configuration(int(rng.integers(0, 2**63)))
