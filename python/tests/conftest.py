@@ -8,6 +8,8 @@ import pathlib
 import numpy as np
 import pytest
 
+import opspace
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 ROBOTS = ROOT / "robots"
 
@@ -23,6 +25,12 @@ def opspace_exe() -> pathlib.Path:
     if os.environ.get("OPSPACE_TEST_COMMAND") == "1":
         pytest.fail("the opspace command is not built (tools/test.sh builds it in target/ci)")
     pytest.skip("the opspace command is not built (tools/test.sh builds it)")
+
+
+def nine() -> opspace.Model:
+    """The bundled 9-DoF macro/mini robot (`robots/spatial_9dof.urdf`): a new model on
+    every call, so that no test sees another's."""
+    return opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf")
 
 
 def random_q(model, rng: np.random.Generator) -> np.ndarray:
