@@ -36,7 +36,7 @@ fn bench(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(2));
     g.bench_function("rapier_step_plus_control_step", |b| {
         b.iter(|| {
-            let (q, v) = (tb.q().to_vec(), tb.qd().to_vec());
+            let (q, v) = (tb.q().to_vec(), tb.v().to_vec());
             let tau = ctl.step(&model, &mut data, &q, &v, &target).unwrap();
             tb.step(black_box(tau.as_slice())).unwrap();
         })

@@ -109,7 +109,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut tb = Testbed::new(&model, TestbedOptions::with_limits(1e-3))?; // or ::free(dt)
     tb.set_state(&q, &v)?;
     tb.step(tau.as_slice())?; // joint torques, model order
-    let (q, v) = (tb.q(), tb.qd()); // borrowed, as of the last step
+    let (q, v) = (tb.q(), tb.v()); // borrowed, as of the last step
     let r = dextrous::run(&model, &dextrous::Options::default())?; // 0.62 m path, k_d = 100
     let share = r.summary.with_dextrous.time_share_at_a_limit; // a typed summary (Serialize)
     r.write_files(std::path::Path::new("target/readme-output"))?; // NAME_LABEL.csv, NAME_summary.json

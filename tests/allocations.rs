@@ -197,7 +197,7 @@ fn testbed_state_allocates_nothing() {
     tb.step(&tau).unwrap();
     let mut sink = 0.0;
     let count = allocations(|| {
-        sink += tb.q()[0] + tb.qd()[1] + tb.time();
+        sink += tb.q()[0] + tb.v()[1] + tb.time();
     });
     assert!(sink.is_finite());
     assert_eq!(count, 0, "{count} allocations reading the testbed state");

@@ -39,12 +39,12 @@ fn step_error(model: &Model, q: &[f64], v: &[f64], tau_extra: &[f64], dt: f64) -
     let back = model.difference(q, tb.q()).unwrap();
     assert!(back.iter().all(|d| d.abs() < 1e-12), "q read-back {back:?}");
     assert!(
-        (0..n).all(|k| (tb.qd()[k] - v[k]).abs() < 1e-12),
+        (0..n).all(|k| (tb.v()[k] - v[k]).abs() < 1e-12),
         "v read-back"
     );
     let qdd = aba(model, &mut data, q, v, &tau).unwrap().clone();
     tb.step(&tau).unwrap();
-    let qd = tb.qd();
+    let qd = tb.v();
     let dv_dt: Vec<f64> = (0..n).map(|k| (qd[k] - v[k]) / dt).collect();
     common::max_abs_diff(&dv_dt, qdd.as_slice()) / qdd.amax().max(1e-12)
 }
@@ -146,7 +146,7 @@ fn energy_drift_of_a_free_swing_shrinks_with_dt() {
         let mut worst: f64 = 0.0;
         for _ in 0..steps {
             tb.step(&vec![0.0; n]).unwrap();
-            let e = energy(&mut data, tb.q(), tb.qd());
+            let e = energy(&mut data, tb.q(), tb.v());
             worst = worst.max((e - e0).abs());
         }
         println!("free swing of the Panda over 1 s: dt = {dt:e} s, max |ΔE| = {worst:.3e} J (E₀ = {e0:.3} J)");

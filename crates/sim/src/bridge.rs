@@ -564,7 +564,9 @@ impl Testbed {
         &self.qd
     }
 
-    /// Joint velocities: the same as [`Testbed::v`] (the older spelling).
+    /// Joint velocities: the same as [`Testbed::v`] (the older spelling, kept for one
+    /// release).
+    #[deprecated(note = "use `Testbed::v`: velocities are `v` throughout")]
     pub fn qd(&self) -> &[f64] {
         &self.qd
     }

@@ -51,9 +51,9 @@ pub struct Data {
     pub(crate) ia4: Vec<crate::math::simd::Articulated>,
     /// Articulated bias forces (ABA).
     pub(crate) pa: Vec<Vector6<f64>>,
-    /// `U = Iᴬ S` (ABA).
+    /// `U = Iᴬ S` (ABA, and the propagators).
     pub(crate) uu: Vec<Vector6<f64>>,
-    /// `D = Sᵀ Iᴬ S` (ABA).
+    /// `D = Sᵀ Iᴬ S` (ABA, and the propagators).
     pub(crate) dd: Vec<f64>,
     /// `u = τ − Sᵀ pᴬ` (ABA).
     pub(crate) u: Vec<f64>,

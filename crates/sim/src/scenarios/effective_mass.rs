@@ -81,7 +81,7 @@ pub fn measured_effective_mass(
         .ok_or_else(|| SimError::Build("the operational point is on the fixed base".into()))?;
     let u = u.normalize();
     tb.step_with_force(model, g.as_slice(), body, u * f, *p)?;
-    let qdd = nalgebra::DVector::from_column_slice(tb.qd()) / dt;
+    let qdd = nalgebra::DVector::from_column_slice(tb.v()) / dt;
     let acc = os.jacobian() * qdd;
     Ok(f / u.dot(&Vector3::new(acc[0], acc[1], acc[2])))
 }

@@ -282,7 +282,7 @@ impl<'a> Loop<'a> {
             }
             let t = self.tb.time();
             // A diverged state never gets here: `Testbed::step` reports it (below).
-            let (q, qd) = (self.tb.q().to_vec(), self.tb.qd().to_vec());
+            let (q, qd) = (self.tb.q().to_vec(), self.tb.v().to_vec());
             let x = extra(t);
             let tau = self
                 .ctl

@@ -138,7 +138,7 @@ pub fn run_with_progress(
             if i % 100 == 0 {
                 progress((index as f64 + i as f64 / steps as f64) / 2.0);
             }
-            let (q, qd) = (tb.q().to_vec(), tb.qd().to_vec());
+            let (q, qd) = (tb.q().to_vec(), tb.v().to_vec());
             let tau = ctl
                 .step(model, &mut data, &q, &qd, &targets)
                 .map_err(err)?
