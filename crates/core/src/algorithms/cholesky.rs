@@ -19,7 +19,7 @@ use crate::model::Model;
 /// carries), and `A⁻¹` would be noise.
 pub const PIVOT_RTOL: f64 = 1e-12;
 
-/// Factors `data.mass_matrix` (computed by [`crate::algorithms::crba()`]) as `Lᵀ L`. Returns
+/// Factors `data.mass_matrix` (computed by [`crate::algorithms::crba::crba()`]) as `Lᵀ L`. Returns
 /// [`Error::Singular`] naming the joint where a pivot is not positive, or below
 /// [`PIVOT_RTOL`] of its diagonal entry. No dynamic memory allocation.
 pub fn factorize(model: &Model, data: &mut Data) -> Result<()> {

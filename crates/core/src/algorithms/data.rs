@@ -78,7 +78,7 @@ pub struct Data {
 /// The most degrees of freedom whose dense buffers (`A`, its factor: two n×n matrices)
 /// a [`Data`] allocates: 4,096 (256 MiB). A larger model (a 20,000-link chain) gets a
 /// workspace of O(n) memory, in which the recursive algorithms (kinematics, Jacobians,
-/// RNEA, `g`, ABA) run and those that need `A` ([`crate::algorithms::crba()`], the factorization and
+/// RNEA, `g`, ABA) run and those that need `A` ([`crate::algorithms::crba::crba()`], the factorization and
 /// the operational-space layer) return an error naming the bound.
 pub const MAX_DENSE_DOF: usize = 4096;
 
@@ -161,7 +161,7 @@ impl Data {
         Ok(())
     }
 
-    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::algorithms::crba()`] call.
+    /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::algorithms::crba::crba()`] call.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
     }

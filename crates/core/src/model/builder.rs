@@ -1,7 +1,7 @@
 //! [`ModelBuilder`]: the description of a robot, link by link and joint by joint (by
 //! hand or by the URDF loader), with the edits made to it before it is compiled (locked
 //! joints, armature, payloads, inertia edits, policies, the base, gravity). Compiling
-//! it into a [`Model`] (`ModelBuilder::build`) is `compile`'s.
+//! it into a [`Model`](super::Model) (`ModelBuilder::build`) is `compile`'s.
 
 use nalgebra::Vector3;
 
@@ -13,7 +13,7 @@ use crate::error::{invalid, Error, Result};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Base {
     /// The root link is fixed and defines the world frame (its inertia is reported by
-    /// [`Model::base_mass`] but does not enter the dynamics).
+    /// [`Model::base_mass`](super::Model::base_mass) but does not enter the dynamics).
     #[default]
     Fixed,
     /// The root link is carried by a free-flyer joint `root_joint` (Pinocchio's
@@ -36,7 +36,7 @@ pub enum JointOrder {
     Declared,
 }
 
-/// Programmatic construction of a [`Model`], also used by the URDF loader.
+/// Programmatic construction of a [`Model`](super::Model), also used by the URDF loader.
 ///
 /// ```
 /// # use opspace_core as opspace;
@@ -95,7 +95,7 @@ impl ModelBuilder {
     }
 
     /// The inertia of link `name` as given, before this builder's pending scalings and
-    /// replacements (a model's [`Model::to_builder`] has them applied); `None` for a
+    /// replacements (a model's [`Model::to_builder`](super::Model::to_builder) has them applied); `None` for a
     /// massless or unknown link.
     pub fn link_inertia(&self, name: &str) -> Option<&LinkInertia> {
         self.links
