@@ -178,6 +178,49 @@ fn analysis_and_controller_settings_allocate_nothing() {
     assert!(sink.is_finite());
 }
 
+/// The stacked macro/mini analysis allocates nothing after construction, with m ≤ 6 and
+/// with m = 12 (both hands of Talos on its floating trunk: the eigenvalues beyond six
+/// rows take the preallocated buffers).
+#[test]
+fn stacked_macro_mini_allocates_nothing() {
+    use opspace::control::{Split, StackedMacroMini, Task};
+    use opspace::Base;
+    let nine = robot("spatial_9dof");
+    let tool = nine.op_point("tool", [0.0; 3]).unwrap();
+    let elbow = nine.op_point("mini_link3", [0.0; 3]).unwrap();
+    let tasks = [Task::position(tool), Task::position(elbow)];
+    let mut small =
+        StackedMacroMini::new(&nine, &tasks, Split::Joint("mini_joint1".into())).unwrap();
+    let all = robot_builder("talos").base(Base::Floating).build().unwrap();
+    let mut b = all.to_builder().unwrap();
+    for j in all.joints() {
+        if j.kind.nv() == 1 && !["torso_", "arm_"].iter().any(|k| j.name.starts_with(k)) {
+            b = b.lock_joint(&j.name, 0.0);
+        }
+    }
+    let talos = b.build().unwrap();
+    let hands: Vec<Task> = ["gripper_left_base_link", "gripper_right_base_link"]
+        .iter()
+        .map(|f| Task::pose(talos.op_point(f, [0.0; 3]).unwrap()))
+        .collect();
+    let mut big =
+        StackedMacroMini::new(&talos, &hands, Split::Joint("torso_1_joint".into())).unwrap();
+    let (mut d9, mut dt) = (Data::new(&nine), Data::new(&talos));
+    let (q9, qt) = (nine.mid_range(), talos.mid_range());
+    small.analyze(&nine, &mut d9, &q9).unwrap();
+    big.analyze(&talos, &mut dt, &qt).unwrap();
+    let mut sink = 0.0;
+    let count = allocations(|| {
+        sink += small.analyze(&nine, &mut d9, &q9).unwrap().ratios[0];
+        sink += big.analyze(&talos, &mut dt, &qt).unwrap().ratios[11];
+    });
+    assert_eq!(
+        count, 0,
+        "{count} allocations in the stacked macro/mini analysis"
+    );
+    assert!(sink.is_finite());
+}
+
 /// The testbed's state accessors allocate nothing; its step and `set_state` do (rapier's
 /// pipeline allocates its island and contact buffers each step, and its change tracking
 /// a small list when bodies are moved — the testbed is a simulator for checking, not a

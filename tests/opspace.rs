@@ -346,7 +346,7 @@ fn stacked_tasks_match_the_dense_formulas() {
     one.compute(&panda, &mut data, &q, &v).unwrap();
     stack.compute(&panda, &mut data, &q, &v).unwrap();
     let close = |a: &DMatrix<f64>, b: &DMatrix<f64>| (a - b).amax() / b.amax().max(1.0);
-    assert!(close(stack.lambda(), &one.lambda().clone_owned()) < 1e-12);
+    assert!(close(&stack.lambda().clone_owned(), &one.lambda().clone_owned()) < 1e-12);
     assert!(close(stack.jbar(), one.jbar()) < 1e-12);
     let dn = close(stack.null_space_transpose(), one.null_space_transpose());
     assert!(dn < 1e-9, "{dn}"); // Nᵀ = I − JᵀJ̄ᵀ cancels: rounding of J̄ᵀ times ‖J‖
@@ -373,9 +373,9 @@ fn stacked_tasks_match_the_dense_formulas() {
         let j = hands.jacobian().clone();
         let lam = (&j * &a_inv * j.transpose()).try_inverse().unwrap();
         assert!(
-            close(hands.lambda(), &lam) < 1e-8,
+            close(&hands.lambda().clone_owned(), &lam) < 1e-8,
             "{}",
-            close(hands.lambda(), &lam)
+            close(&hands.lambda().clone_owned(), &lam)
         );
         // Dynamic consistency of the stacked null space.
         let leak = &j * &a_inv * hands.null_space_transpose();
@@ -394,7 +394,7 @@ fn stacked_tasks_match_the_dense_formulas() {
         .set_regularization(Regularization::Truncated { rel_tol: 1e-9 })
         .unwrap();
     twice.compute_lambda(&talos, &mut data, &q).unwrap();
-    let l = twice.lambda().clone();
+    let l = twice.lambda().clone_owned();
     assert!(l.iter().all(|x| x.is_finite()) && (&l - l.transpose()).amax() < 1e-9 * l.amax());
     // Its pseudo-inverse: Λ Λ⁻¹ Λ = Λ.
     let back = &l * twice.lambda_inv() * &l;
@@ -482,7 +482,7 @@ fn stacked_lambda_routes_agree() {
             let (a, b) = (prop.lambda_inv(), sparse.lambda_inv());
             let err = (a - b).amax() / b.amax();
             assert!(err < 1e-12, "{name}: Λ⁻¹ routes differ by {err:e}");
-            assert_eq!(a, &a.transpose(), "{name}: symmetric");
+            assert_eq!(a.clone_owned(), a.transpose(), "{name}: symmetric");
             assert_eq!(prop.jacobian(), sparse.jacobian(), "{name}: J");
             // And the dense J A⁻¹ Jᵀ.
             let a_inv = crba(model, &mut data, &q)
@@ -525,7 +525,7 @@ fn stacked_blocks_invert_as_the_whole() {
             let q = talos.random_configuration(&mut r);
             s.set_regularization(Regularization::default()).unwrap();
             s.compute_lambda(&talos, &mut data, &q).unwrap();
-            let li = s.lambda_inv().clone();
+            let li = s.lambda_inv().clone_owned();
             // Block diagonal: a foot and a hand do not couple.
             assert_eq!(li.view((0, 6), (6, 6)).amax(), 0.0, "{route:?}");
             let whole = li.clone().try_inverse().unwrap();

@@ -156,15 +156,15 @@ pub fn stacked_dict(data: &Data, os: &StackedOpSpace) -> PyOpSet {
     PyOpSet::pack(
         data.mass_matrix(),
         os.jacobian(),
-        os.lambda(),
+        &os.lambda(),
         os.jbar(),
         os.null_space_transpose(),
         [
             os.bias().as_slice(),
             os.gravity_forces().as_slice(),
-            os.jdot_qdot().as_slice(),
-            os.mu().as_slice(),
-            os.p().as_slice(),
+            os.jdot_qdot(),
+            os.mu(),
+            os.p(),
         ],
     )
 }
@@ -249,7 +249,7 @@ impl PyModel {
             os.set_route(route);
             os.compute_lambda(&self.model, &mut ws.data, &q)
                 .map_err(map_err)?;
-            Ok(to_np2(py, os.lambda()))
+            Ok(to_np2(py, &os.lambda()))
         })
     }
 

@@ -316,7 +316,7 @@ impl Controller {
         self.os.compute_without_null_space(model, data, q, v)?;
         let m = self.os.dim();
         // Task error e = [x_d − x; log(R_d Rᵀ)].
-        let (rot, pos) = self.os.point_pose();
+        let (rot, pos) = self.os.pose(0);
         let ep = target.position - pos;
         let eo = rotation_log(&(target.rotation * rot.transpose()));
         self.error6 = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);

@@ -17,8 +17,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
-use crate::math::dense::{cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen};
-
+use super::decomposition::{Decomposition, Outputs};
 use super::quantities::OpSpace;
 use super::regularization::Regularization;
 use super::task::Task;
@@ -167,82 +166,21 @@ pub(crate) fn mini_body(model: &Model, point: &OpPoint, s: usize) -> Result<usiz
 /// A macro/mini system: the workspaces of the whole system's task and of the mini
 /// alone. Made once per model, task and split ([`MacroMini::new`]); each
 /// [`MacroMini::analyze`] takes the whole model and its [`Data`] (the mini, a sub-model
-/// derived from it, is held here with its own workspace).
+/// derived from it, is held here with its own workspace). The one-point case of the
+/// decomposition [`StackedMacroMini`](super::StackedMacroMini) makes for several points
+/// (the same code), with the quantities only one point has: `V`, Eq. 1, `A`, `A_m`, `Ā_C`.
 #[derive(Debug, Clone)]
 pub struct MacroMini {
-    mini: Model,
-    mini_data: Data,
-    whole: OpSpace,
-    mini_os: OpSpace,
-    dof: usize,
-    split: usize,
-    n_macro: usize,
-    base_frame: usize,
-    m: usize,
+    core: Decomposition<OpSpace>,
     /// `S_M` at the last analyzed configuration (`None` before the first).
     base_rotation: Option<Matrix3<f64>>,
     result: MacroMiniAnalysis,
     a_inv: DMatrix<f64>,
     am_inv: DMatrix<f64>,
     jm_base: DMatrix<f64>,
-    scratch: Scratch,
-}
-
-/// The intermediate products of [`MacroMini::analyze`], sized once: the analysis
-/// allocates nothing.
-#[derive(Debug, Clone)]
-struct Scratch {
-    /// `A_m⁻¹ A₂₁` (n_m×n_M).
-    x: DMatrix<f64>,
-    /// `S = A₁₁ − A₁₂ A_m⁻¹ A₂₁`, its factor and inverse (n_M×n_M).
-    schur: DMatrix<f64>,
-    schur_l: DMatrix<f64>,
-    schur_inv: DMatrix<f64>,
-    /// `W = [1; −A_m⁻¹A₂₁]` (n×n_M), its transpose, and `W S⁻¹`.
-    w: DMatrix<f64>,
+    /// `Wᵀ` (n_M×n) and `W S⁻¹` (n×n_M), for `Ā_C`.
     wt: DMatrix<f64>,
     ws: DMatrix<f64>,
-    /// `J W` (m×n_M), its transpose, and `J W S⁻¹`.
-    jw: DMatrix<f64>,
-    jwt: DMatrix<f64>,
-    jws: DMatrix<f64>,
-    /// `Ωᵀ`, an m×m product, and the right-hand side of Eq. 5 (m×m).
-    omega_t: DMatrix<f64>,
-    mm: DMatrix<f64>,
-    rhs: DMatrix<f64>,
-}
-
-impl Scratch {
-    fn new(n: usize, n_macro: usize, m: usize) -> Self {
-        let z = DMatrix::zeros;
-        let nm = n - n_macro;
-        Self {
-            x: z(nm, n_macro),
-            schur: z(n_macro, n_macro),
-            schur_l: z(n_macro, n_macro),
-            schur_inv: z(n_macro, n_macro),
-            w: z(n, n_macro),
-            wt: z(n_macro, n),
-            ws: z(n, n_macro),
-            jw: z(m, n_macro),
-            jwt: z(n_macro, m),
-            jws: z(m, n_macro),
-            omega_t: z(m, m),
-            mm: z(m, m),
-            rhs: z(m, m),
-        }
-    }
-}
-
-/// A singular-task error said of `what` (the whole system's `Λ_O` or the mini's
-/// `Λ_m`); other errors unchanged.
-fn which(what: &str, e: Error) -> Error {
-    match e {
-        Error::Singular { what: w } => Error::Singular {
-            what: format!("{what}: {w}"),
-        },
-        other => other,
-    }
 }
 
 impl MacroMini {
@@ -296,18 +234,10 @@ impl MacroMini {
         };
         let whole = OpSpace::new(model, task(point))?;
         let mini_os = OpSpace::new(&mini, task(mini_point))?;
-        let base_frame = model.frame_id(&model.velocity_joint(s).parent_link)?;
         let n = model.dof();
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
-            mini_data: Data::new(&mini),
-            whole,
-            mini_os,
-            dof: n,
-            split: s,
-            n_macro,
-            base_frame,
-            m,
+            core: Decomposition::new(model, s, n_macro, mini, whole, mini_os, vec![m])?,
             base_rotation: None,
             result: MacroMiniAnalysis {
                 lambda_o: z(m, m),
@@ -332,8 +262,8 @@ impl MacroMini {
             a_inv: z(n, n),
             am_inv: z(n_mini, n_mini),
             jm_base: z(6, n),
-            scratch: Scratch::new(n, n_macro, m),
-            mini,
+            wt: z(n_macro, n),
+            ws: z(n, n_macro),
         })
     }
 
@@ -341,40 +271,39 @@ impl MacroMini {
     /// alone), as [`OpSpace::with_regularization`] (default: none, a singular task is an
     /// error naming which of the two is singular).
     pub fn with_regularization(mut self, r: Regularization) -> Self {
-        self.whole = self.whole.with_regularization(r);
-        self.mini_os = self.mini_os.with_regularization(r);
+        self.core.whole = self.core.whole.with_regularization(r);
+        self.core.mini_os = self.core.mini_os.with_regularization(r);
         self
     }
 
     /// Changes the regularization of both `Λ_O` and `Λ_m` in place (no allocation).
     pub fn set_regularization(&mut self, r: Regularization) -> Result<()> {
-        self.whole.set_regularization(r)?;
-        self.mini_os.set_regularization(r)
+        self.core.set_regularization(r)
     }
 
     /// `n_M`.
     pub fn n_macro(&self) -> usize {
-        self.n_macro
+        self.core.n_macro
     }
 
     /// `n_m` (≥ m; > m for a redundant mini).
     pub fn n_mini(&self) -> usize {
-        self.dof - self.n_macro
+        self.core.n_mini()
     }
 
     /// The task dimension m.
     pub fn dim(&self) -> usize {
-        self.m
+        self.core.dim()
     }
 
     /// Index of the first mini joint.
     pub fn split(&self) -> usize {
-        self.split
+        self.core.split
     }
 
     /// The mini-manipulator alone, base fixed.
     pub fn mini_model(&self) -> &Model {
-        &self.mini
+        &self.core.mini
     }
 
     /// The last analysis (`None` before the first [`MacroMini::analyze`]).
@@ -390,66 +319,48 @@ impl MacroMini {
         data: &mut Data,
         q: &[f64],
     ) -> Result<&MacroMiniAnalysis> {
-        // Another model than this analysis was made for is refused by the whole task's
-        // `OpSpace` (its model stamp), with `data` checked there too.
-        let n = self.dof;
-        model.check_q(q)?;
         self.base_rotation = None;
-        let (m, s, nm) = (self.dim(), self.split, self.n_mini());
         let r = &mut self.result;
-        // The whole system: Λ_O (and A, its factor, J_O).
-        self.whole
-            .compute_lambda(model, data, q)
-            .map_err(|e| which("the whole system's Λ_O", e))?;
-        // The mini alone at q_m.
-        self.mini_os
-            .compute_lambda(
-                &self.mini,
-                &mut self.mini_data,
-                &q[model.subtree_q_range(s)],
-            )
-            .map_err(|e| which("the mini's Λ_m (the mini alone, its base fixed)", e))?;
-        let lam_o = self.whole.lambda6();
-        let lam_m = self.mini_os.lambda6();
-        for i in 0..m {
-            for j in 0..m {
-                r.lambda_o[(i, j)] = lam_o[(i, j)];
-                r.lambda_m[(i, j)] = lam_m[(i, j)];
-            }
-        }
+        let sm = self.core.analyze(
+            model,
+            data,
+            q,
+            Outputs {
+                lambda_o: &mut r.lambda_o,
+                lambda_m: &mut r.lambda_m,
+                lambda_m_world: &mut r.lambda_m_world,
+                omega: &mut r.omega,
+                lambda_bar_c: &mut r.lambda_bar_c,
+                lambda_bar_c_norm: &mut r.lambda_bar_c_norm,
+                eig_o: &mut r.eig_o,
+                eig_m: &mut r.eig_m,
+                ratios: &mut r.ratios,
+                lower_bounds: &mut r.lower_bounds,
+                eq5_residual: &mut r.eq5_residual,
+                a22_residual: &mut r.a22_residual,
+            },
+        )?;
+        let core = &self.core;
+        let (n, s) = (model.dof(), core.split);
         r.mass_matrix.copy_from(data.mass_matrix());
-        r.mass_matrix_mini.copy_from(self.mini_data.mass_matrix());
-        // Ω and V.
-        let (sm, e) = frame_unchecked(model, data, self.base_frame);
-        let o = *self.whole.point_pose().1;
-        let mut omega6 = Matrix6::zeros();
-        omega6.fixed_view_mut::<3, 3>(0, 0).copy_from(&sm);
-        omega6.fixed_view_mut::<3, 3>(3, 3).copy_from(&sm);
-        r.omega.copy_from(&omega6.view((0, 0), (m, m)));
+        r.mass_matrix_mini.copy_from(core.mini_data.mass_matrix());
+        // V = [[1, −[O − E]×], [0, 1]], E the origin of the mini's base link.
+        let (_, e) = frame_unchecked(model, data, core.base_frame);
+        let o = *core.whole.pose(0).1;
         let mut v6 = Matrix6::identity();
         v6.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&(-skew(&(o - e))));
         r.v_shift.copy_from(&v6);
-        let sc = &mut self.scratch;
-        r.omega.transpose_to(&mut sc.omega_t);
-        small_gemm(&r.omega, &r.lambda_m, 0.0, &mut sc.mm);
-        small_gemm(&sc.mm, &sc.omega_t, 0.0, &mut r.lambda_m_world);
-        // Eq. 3: A₂₂ = A_m.
-        let mut a22_err: f64 = 0.0;
-        for i in 0..nm {
-            for j in 0..nm {
-                let d = r.mass_matrix[(s + i, s + j)] - r.mass_matrix_mini[(i, j)];
-                a22_err = a22_err.max(d.abs());
-            }
-        }
-        r.a22_residual = a22_err / r.mass_matrix_mini.amax();
+        let mut omega6 = Matrix6::zeros();
+        omega6.fixed_view_mut::<3, 3>(0, 0).copy_from(&sm);
+        omega6.fixed_view_mut::<3, 3>(3, 3).copy_from(&sm);
         // Eq. 1 on the six rows.
-        let j_o = self.whole.full_jacobian();
-        let j_m = self.mini_os.full_jacobian();
+        let j_o = core.whole.full_jacobian();
+        let j_m = core.mini_os.full_jacobian();
         get_frame_jacobian(
             model,
             data,
-            &OpPoint::frame_origin(self.base_frame),
+            &OpPoint::frame_origin(core.base_frame),
             ReferenceFrame::LocalWorldAligned,
             &mut self.jm_base,
         )?;
@@ -465,73 +376,19 @@ impl MacroMini {
             }
         }
         r.eq1_residual = err / j_o.amax();
-        // Ā_C = A⁻¹ − diag(0, A_m⁻¹), formed as the Schur-complement product
-        // W S⁻¹ Wᵀ with W = [1; −A_m⁻¹A₂₁] and S = A₁₁ − A₁₂ A_m⁻¹ A₂₁: positive
-        // semidefinite of rank n_M by construction, without the cancellation of the
-        // difference (A is ill-conditioned when the mini is light). `a_bar_c_difference`
-        // keeps the plain difference for comparison.
-        let nmac = self.n_macro;
-        let a = &r.mass_matrix;
-        sc.x.copy_from(&a.view((s, 0), (nm, nmac)));
-        solve_matrix_in_place(&self.mini, &self.mini_data, &mut sc.x)?;
-        sc.schur.copy_from(&a.view((0, 0), (nmac, nmac)));
-        sc.schur.gemm(-1.0, &a.view((0, s), (nmac, nm)), &sc.x, 1.0);
-        if !cholesky_dyn(&sc.schur, &mut sc.schur_l) {
-            return Err(Error::Singular {
-                what: "Ā_C (for Λ̄_C, Eq. 7): the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ of the macro is not positive definite".into(),
-            });
-        }
-        cholesky_inverse_dyn(&sc.schur_l, &mut sc.schur_inv);
-        sc.w.as_mut_slice().fill(0.0);
-        sc.w.view_mut((0, 0), (nmac, nmac)).fill_with_identity();
-        let mut lower = sc.w.view_mut((s, 0), (nm, nmac));
-        lower.copy_from(&sc.x);
-        lower.neg_mut();
-        sc.w.transpose_to(&mut sc.wt);
-        sc.w.mul_to(&sc.schur_inv, &mut sc.ws);
-        sc.ws.mul_to(&sc.wt, &mut r.a_bar_c);
-        self.whole.jacobian().mul_to(&sc.w, &mut sc.jw);
-        sc.jw.transpose_to(&mut sc.jwt);
-        sc.jw.mul_to(&sc.schur_inv, &mut sc.jws);
-        sc.jws.mul_to(&sc.jwt, &mut r.lambda_bar_c);
+        // Ā_C = W S⁻¹ Wᵀ (the decomposition's W and S⁻¹); `a_bar_c_difference` keeps the
+        // plain difference A⁻¹ − diag(0, A_m⁻¹) for comparison.
+        let nm = core.n_mini();
+        core.sc.w.transpose_to(&mut self.wt);
+        core.sc.w.mul_to(&core.sc.schur_inv, &mut self.ws);
+        self.ws.mul_to(&self.wt, &mut r.a_bar_c);
         self.a_inv.fill_with_identity();
         solve_matrix_in_place(model, data, &mut self.a_inv)?;
         self.am_inv.fill_with_identity();
-        solve_matrix_in_place(&self.mini, &self.mini_data, &mut self.am_inv)?;
+        solve_matrix_in_place(&core.mini, &core.mini_data, &mut self.am_inv)?;
         r.a_bar_c_difference.copy_from(&self.a_inv);
         let mut blk = r.a_bar_c_difference.view_mut((s, s), (nm, nm));
         blk -= &self.am_inv;
-        // Eq. 5 residual.
-        let lam_inv_o = self.whole.lambda_inv();
-        let lam_inv_m = self.mini_os.lambda_inv();
-        let sc = &mut self.scratch;
-        small_gemm(&r.omega, &lam_inv_m, 0.0, &mut sc.mm);
-        sc.rhs.copy_from(&r.lambda_bar_c);
-        small_gemm(&sc.mm, &sc.omega_t, 1.0, &mut sc.rhs);
-        let mut eq5_err: f64 = 0.0;
-        for i in 0..m {
-            for j in 0..m {
-                eq5_err = eq5_err.max((lam_inv_o[(i, j)] - sc.rhs[(i, j)]).abs());
-            }
-        }
-        r.eq5_residual = eq5_err / lam_inv_o.amax();
-        // Eigenvalues and Theorem 1.
-        let eig = |x: &DMatrix<f64>| {
-            let mut a = Matrix6::zeros();
-            a.view_mut((0, 0), (m, m)).copy_from(x);
-            let mut vals = [0.0; 6];
-            let mut vecs = Matrix6::zeros();
-            sym_eigen(&a, m, &mut vals, &mut vecs);
-            vals
-        };
-        let (eo, em, ec) = (eig(&r.lambda_o), eig(&r.lambda_m), eig(&r.lambda_bar_c));
-        r.lambda_bar_c_norm = ec[0].max(0.0);
-        for k in 0..m {
-            r.eig_o[k] = eo[k];
-            r.eig_m[k] = em[k];
-            r.ratios[k] = eo[k] / em[k];
-            r.lower_bounds[k] = 1.0 / (1.0 + r.lambda_bar_c_norm * em[k]);
-        }
         self.base_rotation = Some(sm);
         Ok(&self.result)
     }
@@ -552,10 +409,10 @@ impl MacroMini {
         let m = self.dim();
         let (dw, dl) = (pad(u), pad(&ul));
         Ok([
-            self.whole.effective_mass_moving_along(&dw[..m])?,
-            self.whole.effective_mass_pushed_along(&dw[..m])?,
-            self.mini_os.effective_mass_moving_along(&dl[..m])?,
-            self.mini_os.effective_mass_pushed_along(&dl[..m])?,
+            self.core.whole.effective_mass_moving_along(&dw[..m])?,
+            self.core.whole.effective_mass_pushed_along(&dw[..m])?,
+            self.core.mini_os.effective_mass_moving_along(&dl[..m])?,
+            self.core.mini_os.effective_mass_pushed_along(&dl[..m])?,
         ])
     }
 

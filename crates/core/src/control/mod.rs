@@ -4,6 +4,7 @@
 //! priority hierarchy ([`PriorityController`]).
 
 pub mod controller;
+mod decomposition;
 pub mod macro_mini;
 pub mod potentials;
 pub mod priority;

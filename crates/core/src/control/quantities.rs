@@ -43,9 +43,16 @@ pub enum InertiaBlock {
     Rotational,
 }
 
-/// A borrowed m×m block of a 6×6 matrix (see [`OpSpace::lambda`]).
-pub type BlockView<'a> =
-    nalgebra::MatrixView<'a, f64, nalgebra::Dyn, nalgebra::Dyn, nalgebra::U1, nalgebra::U6>;
+/// A borrowed m×m matrix: what `lambda()` and `lambda_inv()` of both [`OpSpace`] (a
+/// block of a stack 6×6 matrix) and [`crate::control::StackedOpSpace`] return, so that
+/// code written for one task reads the stack the same way. No allocation.
+pub type BlockView<'a> = nalgebra::DMatrixView<'a, f64, nalgebra::U1, nalgebra::Dyn>;
+
+/// The leading m×m block of a 6×6 matrix as a [`BlockView`].
+fn block(a: &Matrix6<f64>, m: usize) -> BlockView<'_> {
+    use nalgebra::{Dyn, U1};
+    BlockView::from_slice_with_strides_generic(a.as_slice(), Dyn(m), Dyn(m), U1, Dyn(6))
+}
 
 /// The workspace and results of the operational-space quantities of one [`Task`].
 /// Made once; every `compute*` call allocates nothing.
@@ -466,7 +473,7 @@ impl OpSpace {
     /// `Λ` (m×m), a view of the leading block of [`OpSpace::lambda6`] (no allocation;
     /// `.clone_owned()` makes a matrix of it).
     pub fn lambda(&self) -> BlockView<'_> {
-        self.lambda.view((0, 0), (self.m, self.m))
+        block(&self.lambda, self.m)
     }
 
     /// `Λ` as the leading m×m block of a stack 6×6 matrix (no allocation).
@@ -476,7 +483,7 @@ impl OpSpace {
 
     /// `Λ⁻¹ = J A⁻¹ Jᵀ` (m×m), a view like [`OpSpace::lambda`].
     pub fn lambda_inv(&self) -> BlockView<'_> {
-        self.lambda_inv.view((0, 0), (self.m, self.m))
+        block(&self.lambda_inv, self.m)
     }
 
     /// `Λ⁻¹` as the leading m×m block of a stack 6×6 matrix.
@@ -534,9 +541,37 @@ impl OpSpace {
         &self.xdot.as_slice()[..self.m]
     }
 
-    /// World rotation of the operational point's frame and the point's position.
+    /// World rotation of the operational point's frame and the point's position: the
+    /// old name of [`OpSpace::pose`]`(0)`.
+    #[deprecated(since = "0.1.0", note = "use `pose(0)`, as on `StackedOpSpace`")]
     pub fn point_pose(&self) -> (&Matrix3<f64>, &Vector3<f64>) {
+        self.pose(0)
+    }
+
+    /// World rotation of the frame of point `i` and the point's position, as
+    /// [`StackedOpSpace::pose`](crate::control::StackedOpSpace::pose); one task has one
+    /// point, `i = 0`.
+    ///
+    /// # Panics
+    /// When `i ≠ 0`.
+    pub fn pose(&self, i: usize) -> (&Matrix3<f64>, &Vector3<f64>) {
+        assert_eq!(i, 0, "an OpSpace has one point (index 0)");
         (&self.rot, &self.pos)
+    }
+
+    /// The task, as a stack of one ([`StackedOpSpace::tasks`](crate::control::StackedOpSpace::tasks)).
+    pub fn tasks(&self) -> &[Task] {
+        std::slice::from_ref(&self.task)
+    }
+
+    /// The rows of task `i` (`0..m`; `i = 0`), as
+    /// [`StackedOpSpace::rows_of`](crate::control::StackedOpSpace::rows_of).
+    ///
+    /// # Panics
+    /// When `i ≠ 0`.
+    pub fn rows_of(&self, i: usize) -> std::ops::Range<usize> {
+        assert_eq!(i, 0, "an OpSpace has one task (index 0)");
+        0..self.m
     }
 
     /// The cheap reciprocal-condition estimate of `Λ⁻¹` from its Cholesky pivots.

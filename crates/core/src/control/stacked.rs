@@ -13,6 +13,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::propagators::Propagators;
+use super::quantities::BlockView;
 use super::regularization::{regularized_inverse, InverseFailure, InverseScratch, Regularization};
 use super::task::Task;
 use crate::algorithms::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
@@ -492,14 +493,14 @@ impl StackedOpSpace {
         &self.j
     }
 
-    /// `Λ` (m×m).
-    pub fn lambda(&self) -> &DMatrix<f64> {
-        &self.lambda
+    /// `Λ` (m×m), a view as [`OpSpace::lambda`](crate::control::OpSpace::lambda).
+    pub fn lambda(&self) -> BlockView<'_> {
+        self.lambda.view((0, 0), (self.m, self.m))
     }
 
-    /// `Λ⁻¹ = J A⁻¹ Jᵀ` (m×m).
-    pub fn lambda_inv(&self) -> &DMatrix<f64> {
-        &self.lambda_inv
+    /// `Λ⁻¹ = J A⁻¹ Jᵀ` (m×m), a view as [`Self::lambda`].
+    pub fn lambda_inv(&self) -> BlockView<'_> {
+        self.lambda_inv.view((0, 0), (self.m, self.m))
     }
 
     /// `J̄` (n×m).
@@ -533,18 +534,18 @@ impl StackedOpSpace {
     }
 
     /// `J̇q̇` (m).
-    pub fn jdot_qdot(&self) -> &DVector<f64> {
-        &self.jdot_qdot
+    pub fn jdot_qdot(&self) -> &[f64] {
+        self.jdot_qdot.as_slice()
     }
 
-    /// `μ` (m).
-    pub fn mu(&self) -> &DVector<f64> {
-        &self.mu
+    /// `μ = J̄ᵀ b − Λ J̇ q̇` (m).
+    pub fn mu(&self) -> &[f64] {
+        self.mu.as_slice()
     }
 
-    /// `p` (m).
-    pub fn p(&self) -> &DVector<f64> {
-        &self.p
+    /// `p = J̄ᵀ g` (m).
+    pub fn p(&self) -> &[f64] {
+        self.p.as_slice()
     }
 
     /// Rotation and position of point `i` (world).

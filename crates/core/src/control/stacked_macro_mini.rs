@@ -16,15 +16,14 @@
 
 use nalgebra::DMatrix;
 
+use super::decomposition::{Decomposition, Outputs};
 use super::macro_mini::{mini_body, resolve_split, task_rows, Split};
+use super::regularization::Regularization;
 use super::stacked::{LambdaRoute, StackedOpSpace};
 use super::task::Task;
-use crate::algorithms::cholesky::solve_matrix_in_place;
 use crate::algorithms::data::Data;
 use crate::algorithms::jacobian::OpPoint;
-use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
-use crate::math::dense::{cholesky_dyn, cholesky_inverse_dyn, sym_eigen_dyn};
 use crate::model::Model;
 
 /// The results of [`StackedMacroMini::analyze`] at one configuration (world axes unless
@@ -59,20 +58,11 @@ pub struct StackedMacroMiniAnalysis {
 
 /// The macro/mini analysis of a stacked task: the workspaces of the whole system and of
 /// the mini alone ([`StackedMacroMini::new`] once, [`StackedMacroMini::analyze`] per
-/// configuration).
+/// configuration, which allocates nothing). The same decomposition as
+/// [`MacroMini`](super::MacroMini), whose one point is the case `m ≤ 6`.
 #[derive(Debug, Clone)]
 pub struct StackedMacroMini {
-    mini: Model,
-    mini_data: Data,
-    whole: StackedOpSpace,
-    mini_os: StackedOpSpace,
-    /// Rows of each task (3 or 6).
-    dims: Vec<usize>,
-    split: usize,
-    n_macro: usize,
-    base_frame: usize,
-    /// The mini's coordinates in `q`.
-    q_range: std::ops::Range<usize>,
+    core: Decomposition<StackedOpSpace>,
     result: StackedMacroMiniAnalysis,
     analyzed: bool,
 }
@@ -144,18 +134,9 @@ impl StackedMacroMini {
         let whole = StackedOpSpace::new(model, tasks)?.with_route(LambdaRoute::SparseFactor);
         let mini_os =
             StackedOpSpace::new(&mini, &mini_tasks)?.with_route(LambdaRoute::SparseFactor);
-        let base_frame = model.frame_id(&model.velocity_joint(s).parent_link)?;
         let z = |r, c| DMatrix::zeros(r, c);
         Ok(Self {
-            mini_data: Data::new(&mini),
-            mini,
-            whole,
-            mini_os,
-            dims,
-            split: s,
-            n_macro,
-            base_frame,
-            q_range: model.subtree_q_range(s),
+            core: Decomposition::new(model, s, n_macro, mini, whole, mini_os, dims)?,
             result: StackedMacroMiniAnalysis {
                 lambda_o: z(m, m),
                 lambda_m: z(m, m),
@@ -174,29 +155,41 @@ impl StackedMacroMini {
         })
     }
 
+    /// The regularization of both `Λ_O` and `Λ_m`, as [`MacroMini::with_regularization`](super::MacroMini::with_regularization).
+    pub fn with_regularization(mut self, r: Regularization) -> Self {
+        self.core.whole = self.core.whole.with_regularization(r);
+        self.core.mini_os = self.core.mini_os.with_regularization(r);
+        self
+    }
+
+    /// Changes the regularization of both `Λ_O` and `Λ_m` in place (no allocation).
+    pub fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        self.core.set_regularization(r)
+    }
+
     /// `n_M`.
     pub fn n_macro(&self) -> usize {
-        self.n_macro
+        self.core.n_macro
     }
 
     /// `n_m`.
     pub fn n_mini(&self) -> usize {
-        self.mini.dof()
+        self.core.n_mini()
     }
 
     /// The stacked task dimension `m`.
     pub fn dim(&self) -> usize {
-        self.dims.iter().sum()
+        self.core.dim()
     }
 
     /// Index of the first mini joint.
     pub fn split(&self) -> usize {
-        self.split
+        self.core.split
     }
 
     /// The mini-manipulator alone, base fixed.
     pub fn mini_model(&self) -> &Model {
-        &self.mini
+        &self.core.mini
     }
 
     /// The last analysis (`None` before the first [`StackedMacroMini::analyze`]).
@@ -213,75 +206,26 @@ impl StackedMacroMini {
         q: &[f64],
     ) -> Result<&StackedMacroMiniAnalysis> {
         self.analyzed = false;
-        model.check_q(q)?;
-        let (m, s, nmac) = (self.dim(), self.split, self.n_macro);
-        let nm = self.mini.dof();
-        self.whole.compute_lambda(model, data, q)?;
-        self.mini_os
-            .compute_lambda(&self.mini, &mut self.mini_data, &q[self.q_range.clone()])?;
         let r = &mut self.result;
-        r.lambda_o.copy_from(self.whole.lambda());
-        r.lambda_m.copy_from(self.mini_os.lambda());
-        // Ω = blockdiag(Ωᵢ), Ωᵢ = diag(S_M, S_M) or S_M.
-        let (sm, _) = frame_unchecked(model, data, self.base_frame);
-        r.omega.as_mut_slice().fill(0.0);
-        let mut row = 0;
-        for &d in &self.dims {
-            for b in 0..d / 3 {
-                r.omega
-                    .fixed_view_mut::<3, 3>(row + 3 * b, row + 3 * b)
-                    .copy_from(&sm);
-            }
-            row += d;
-        }
-        r.lambda_m_world = &r.omega * &r.lambda_m * r.omega.transpose();
-        // Eq. 3.
-        let a = data.mass_matrix();
-        let am = self.mini_data.mass_matrix();
-        let mut a22: f64 = 0.0;
-        for i in 0..nm {
-            for j in 0..nm {
-                a22 = a22.max((a[(s + i, s + j)] - am[(i, j)]).abs());
-            }
-        }
-        r.a22_residual = a22 / am.amax();
-        // Ā_C = W S⁻¹ Wᵀ, W = [1; −A_m⁻¹A₂₁], S = A₁₁ − A₁₂A_m⁻¹A₂₁ (as in MacroMini), so
-        // Λ̄_C = (J W) S⁻¹ (J W)ᵀ.
-        let mut x = a.view((s, 0), (nm, nmac)).into_owned();
-        solve_matrix_in_place(&self.mini, &self.mini_data, &mut x)?;
-        let schur = a.view((0, 0), (nmac, nmac)) - a.view((0, s), (nmac, nm)) * &x;
-        let mut l = DMatrix::zeros(nmac, nmac);
-        if !cholesky_dyn(&schur, &mut l) {
-            return Err(Error::Singular {
-                what: "the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ is not positive definite".into(),
-            });
-        }
-        let mut schur_inv = DMatrix::zeros(nmac, nmac);
-        cholesky_inverse_dyn(&l, &mut schur_inv);
-        let j = self.whole.jacobian();
-        let jw = j.columns(0, nmac) - j.columns(s, nm) * &x;
-        r.lambda_bar_c = &jw * &schur_inv * jw.transpose();
-        // Eq. 5.
-        let rhs = &r.omega * self.mini_os.lambda_inv() * r.omega.transpose() + &r.lambda_bar_c;
-        let lam_inv = self.whole.lambda_inv();
-        r.eq5_residual = (lam_inv - rhs).amax() / lam_inv.amax();
-        // Eigenvalues and Theorem 1.
-        let eig = |x: &DMatrix<f64>| {
-            let mut w = x.clone();
-            let mut vals = vec![0.0; m];
-            let mut vecs = DMatrix::zeros(m, m);
-            let mut order = vec![0; m];
-            sym_eigen_dyn(&mut w, &mut vals, &mut vecs, &mut order);
-            vals
-        };
-        let (eo, em, ec) = (eig(&r.lambda_o), eig(&r.lambda_m), eig(&r.lambda_bar_c));
-        r.lambda_bar_c_norm = ec[0].max(0.0);
-        for k in 0..m {
-            r.eig_o[k] = eo[k];
-            r.eig_m[k] = em[k];
-            r.ratios[k] = eo[k] / em[k];
-            r.lower_bounds[k] = 1.0 / (1.0 + r.lambda_bar_c_norm * em[k]);
-        }
+        self.core.analyze(
+            model,
+            data,
+            q,
+            Outputs {
+                lambda_o: &mut r.lambda_o,
+                lambda_m: &mut r.lambda_m,
+                lambda_m_world: &mut r.lambda_m_world,
+                omega: &mut r.omega,
+                lambda_bar_c: &mut r.lambda_bar_c,
+                lambda_bar_c_norm: &mut r.lambda_bar_c_norm,
+                eig_o: &mut r.eig_o,
+                eig_m: &mut r.eig_m,
+                ratios: &mut r.ratios,
+                lower_bounds: &mut r.lower_bounds,
+                eq5_residual: &mut r.eq5_residual,
+                a22_residual: &mut r.a22_residual,
+            },
+        )?;
         self.analyzed = true;
         Ok(&self.result)
     }

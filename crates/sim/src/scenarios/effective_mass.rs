@@ -75,7 +75,7 @@ pub fn measured_effective_mass(
     tb.set_state(q, &vec![0.0; n])?;
     let mut os = OpSpace::new(model, Task::position(*point)).map_err(err)?;
     os.compute_lambda(model, &mut data, q).map_err(err)?;
-    let (_, p) = os.point_pose();
+    let (_, p) = os.pose(0);
     let body = model.frames()[point.frame]
         .body
         .ok_or_else(|| SimError::Build("the operational point is on the fixed base".into()))?;

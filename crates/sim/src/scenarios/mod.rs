@@ -297,7 +297,7 @@ impl<'a> Loop<'a> {
                 .map_err(err)?
                 .clone();
             let os = self.ctl.opspace();
-            let (r, p) = os.point_pose();
+            let (r, p) = os.pose(0);
             let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
                 &nalgebra::Rotation3::from_matrix_unchecked(*r),
             );

@@ -1,0 +1,335 @@
+//! The macro/mini decomposition of paper §3, once for any task dimension: the one core
+//! behind [`MacroMini`](super::MacroMini) (one point, `m ≤ 6`) and
+//! [`StackedMacroMini`](super::StackedMacroMini) (several points stacked, `m = Σ mᵢ`).
+//!
+//! With `q = [q_M; q_m]` split at the first mini joint, `Λ_m` the mini's task inertia with
+//! its base held fixed and `Ω = blockdiag(S_M, …)` (the mini base's rotation once per
+//! three task rows):
+//!
+//! * Eq. 3: `A₂₂ = A_m`;
+//! * Eq. 5–7: `Λ_O⁻¹ = Ω Λ_m⁻¹ Ωᵀ + Λ̄_C`, `Λ̄_C = J Ā_C Jᵀ`, formed as
+//!   `(J W) S⁻¹ (J W)ᵀ` with `W = [1; −A_m⁻¹A₂₁]` and the macro's Schur complement
+//!   `S = A₁₁ − A₁₂A_m⁻¹A₂₁` (positive semidefinite by construction, without the
+//!   cancellation of `A⁻¹ − diag(0, A_m⁻¹)` when the mini is light);
+//! * Theorem 1: `1/(1 + ‖Λ̄_C‖ λ_k(Λ_m)) ≤ λ_k(Λ_O)/λ_k(Λ_m) ≤ 1`.
+//!
+//! Every buffer is sized at construction: [`Decomposition::analyze`] allocates nothing.
+
+use nalgebra::{DMatrix, Matrix3, Matrix6};
+
+use super::quantities::{BlockView, OpSpace};
+use super::regularization::Regularization;
+use super::stacked::StackedOpSpace;
+use crate::algorithms::cholesky::solve_matrix_in_place;
+use crate::algorithms::data::Data;
+use crate::algorithms::kinematics::frame_unchecked;
+use crate::error::{Error, Result};
+use crate::math::dense::{
+    cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen, sym_eigen_dyn,
+};
+use crate::model::Model;
+
+/// What the decomposition reads of a task's operational-space workspace: the one task of
+/// [`OpSpace`] or the stack of [`StackedOpSpace`] (the same accessors on both).
+pub(crate) trait TaskSpace {
+    /// `A`, its factor, `J` and `Λ` at `q`.
+    fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()>;
+    /// `Λ` (m×m).
+    fn lambda(&self) -> BlockView<'_>;
+    /// `Λ⁻¹` (m×m).
+    fn lambda_inv(&self) -> BlockView<'_>;
+    /// `J` on the task rows (m×n).
+    fn jacobian(&self) -> &DMatrix<f64>;
+    /// Changes how `Λ` is formed from `Λ⁻¹`.
+    fn set_regularization(&mut self, r: Regularization) -> Result<()>;
+}
+
+impl TaskSpace for OpSpace {
+    fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        OpSpace::compute_lambda(self, model, data, q)
+    }
+    fn lambda(&self) -> BlockView<'_> {
+        OpSpace::lambda(self)
+    }
+    fn lambda_inv(&self) -> BlockView<'_> {
+        OpSpace::lambda_inv(self)
+    }
+    fn jacobian(&self) -> &DMatrix<f64> {
+        OpSpace::jacobian(self)
+    }
+    fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        OpSpace::set_regularization(self, r)
+    }
+}
+
+impl TaskSpace for StackedOpSpace {
+    fn compute_lambda(&mut self, model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+        StackedOpSpace::compute_lambda(self, model, data, q)
+    }
+    fn lambda(&self) -> BlockView<'_> {
+        StackedOpSpace::lambda(self)
+    }
+    fn lambda_inv(&self) -> BlockView<'_> {
+        StackedOpSpace::lambda_inv(self)
+    }
+    fn jacobian(&self) -> &DMatrix<f64> {
+        StackedOpSpace::jacobian(self)
+    }
+    fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        StackedOpSpace::set_regularization(self, r)
+    }
+}
+
+/// The quantities every macro/mini analysis computes, borrowed from its result struct
+/// (the fields of the same names).
+pub(crate) struct Outputs<'a> {
+    pub(crate) lambda_o: &'a mut DMatrix<f64>,
+    pub(crate) lambda_m: &'a mut DMatrix<f64>,
+    pub(crate) lambda_m_world: &'a mut DMatrix<f64>,
+    pub(crate) omega: &'a mut DMatrix<f64>,
+    pub(crate) lambda_bar_c: &'a mut DMatrix<f64>,
+    pub(crate) lambda_bar_c_norm: &'a mut f64,
+    pub(crate) eig_o: &'a mut [f64],
+    pub(crate) eig_m: &'a mut [f64],
+    pub(crate) ratios: &'a mut [f64],
+    pub(crate) lower_bounds: &'a mut [f64],
+    pub(crate) eq5_residual: &'a mut f64,
+    pub(crate) a22_residual: &'a mut f64,
+}
+
+/// The intermediate products of [`Decomposition::analyze`], sized once.
+#[derive(Debug, Clone)]
+pub(crate) struct Scratch {
+    /// `A_m⁻¹ A₂₁` (n_m×n_M).
+    pub(crate) x: DMatrix<f64>,
+    /// `S = A₁₁ − A₁₂ A_m⁻¹ A₂₁`, its factor and inverse (n_M×n_M).
+    pub(crate) schur: DMatrix<f64>,
+    pub(crate) schur_l: DMatrix<f64>,
+    pub(crate) schur_inv: DMatrix<f64>,
+    /// `W = [1; −A_m⁻¹A₂₁]` (n×n_M).
+    pub(crate) w: DMatrix<f64>,
+    /// `J W` (m×n_M), its transpose, and `J W S⁻¹`.
+    jw: DMatrix<f64>,
+    jwt: DMatrix<f64>,
+    jws: DMatrix<f64>,
+    /// `Ωᵀ`, an m×m product, and the right-hand side of Eq. 5 (m×m).
+    omega_t: DMatrix<f64>,
+    mm: DMatrix<f64>,
+    rhs: DMatrix<f64>,
+    /// The symmetric eigendecomposition's workspace beyond six rows (m×m, m, m×m, m).
+    eig_w: DMatrix<f64>,
+    eig_vals: Vec<f64>,
+    eig_vecs: DMatrix<f64>,
+    eig_order: Vec<usize>,
+}
+
+/// The workspaces of the whole system's task and of the mini alone, and the products
+/// between them.
+#[derive(Debug, Clone)]
+pub(crate) struct Decomposition<T> {
+    /// The mini-manipulator alone, base fixed, and its workspace.
+    pub(crate) mini: Model,
+    pub(crate) mini_data: Data,
+    /// The task on the whole system, and on the mini alone.
+    pub(crate) whole: T,
+    pub(crate) mini_os: T,
+    /// Rows of each point's task (3 or 6), in stacking order.
+    dims: Vec<usize>,
+    /// Index of the first mini joint, and `n_M`.
+    pub(crate) split: usize,
+    pub(crate) n_macro: usize,
+    /// The frame of the mini's base link.
+    pub(crate) base_frame: usize,
+    /// The mini's coordinates in `q`.
+    q_range: std::ops::Range<usize>,
+    pub(crate) sc: Scratch,
+}
+
+/// A singular-task error said of `what` (the whole system's `Λ_O` or the mini's
+/// `Λ_m`); other errors unchanged.
+fn which(what: &str, e: Error) -> Error {
+    match e {
+        Error::Singular { what: w } => Error::Singular {
+            what: format!("{what}: {w}"),
+        },
+        other => other,
+    }
+}
+
+impl<T: TaskSpace> Decomposition<T> {
+    /// The decomposition of `model` split at velocity index `split` (`n_macro` macro
+    /// joints), with `mini` the subtree model from there, `whole` and `mini_os` the same
+    /// tasks on both and `dims` their row counts.
+    pub(crate) fn new(
+        model: &Model,
+        split: usize,
+        n_macro: usize,
+        mini: Model,
+        whole: T,
+        mini_os: T,
+        dims: Vec<usize>,
+    ) -> Result<Self> {
+        let base_frame = model.frame_id(&model.velocity_joint(split).parent_link)?;
+        let (n, m) = (model.dof(), dims.iter().sum::<usize>());
+        let nm = n - n_macro;
+        let z = DMatrix::zeros;
+        let big = if m > 6 { m } else { 0 };
+        Ok(Self {
+            mini_data: Data::new(&mini),
+            mini,
+            whole,
+            mini_os,
+            dims,
+            split,
+            n_macro,
+            base_frame,
+            q_range: model.subtree_q_range(split),
+            sc: Scratch {
+                x: z(nm, n_macro),
+                schur: z(n_macro, n_macro),
+                schur_l: z(n_macro, n_macro),
+                schur_inv: z(n_macro, n_macro),
+                w: z(n, n_macro),
+                jw: z(m, n_macro),
+                jwt: z(n_macro, m),
+                jws: z(m, n_macro),
+                omega_t: z(m, m),
+                mm: z(m, m),
+                rhs: z(m, m),
+                eig_w: z(big, big),
+                eig_vals: vec![0.0; big],
+                eig_vecs: z(big, big),
+                eig_order: vec![0; big],
+            },
+        })
+    }
+
+    /// The task dimension `m`.
+    pub(crate) fn dim(&self) -> usize {
+        self.sc.omega_t.nrows()
+    }
+
+    /// `n_m`.
+    pub(crate) fn n_mini(&self) -> usize {
+        self.mini.dof()
+    }
+
+    /// The same regularization of `Λ_O` and `Λ_m`.
+    pub(crate) fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        self.whole.set_regularization(r)?;
+        self.mini_os.set_regularization(r)
+    }
+
+    /// Every quantity of §3 at `q` (length nq) into `out`; returns `S_M`. Allocates
+    /// nothing.
+    pub(crate) fn analyze(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        out: Outputs<'_>,
+    ) -> Result<Matrix3<f64>> {
+        // Another model than this analysis was made for is refused by the whole task's
+        // workspace (its model stamp), with `data` checked there too.
+        model.check_q(q)?;
+        let (m, s, nmac, nm) = (self.dim(), self.split, self.n_macro, self.n_mini());
+        self.whole
+            .compute_lambda(model, data, q)
+            .map_err(|e| which("the whole system's Λ_O", e))?;
+        self.mini_os
+            .compute_lambda(&self.mini, &mut self.mini_data, &q[self.q_range.clone()])
+            .map_err(|e| which("the mini's Λ_m (the mini alone, its base fixed)", e))?;
+        out.lambda_o.copy_from(&self.whole.lambda());
+        out.lambda_m.copy_from(&self.mini_os.lambda());
+        // Ω = blockdiag(S_M, …), one block per three task rows.
+        let (sm, _) = frame_unchecked(model, data, self.base_frame);
+        out.omega.as_mut_slice().fill(0.0);
+        let mut row = 0;
+        for &d in &self.dims {
+            for b in 0..d / 3 {
+                out.omega
+                    .fixed_view_mut::<3, 3>(row + 3 * b, row + 3 * b)
+                    .copy_from(&sm);
+            }
+            row += d;
+        }
+        let sc = &mut self.sc;
+        out.omega.transpose_to(&mut sc.omega_t);
+        small_gemm(out.omega, out.lambda_m, 0.0, &mut sc.mm);
+        small_gemm(&sc.mm, &sc.omega_t, 0.0, out.lambda_m_world);
+        // Eq. 3: A₂₂ = A_m.
+        let (a, am) = (data.mass_matrix(), self.mini_data.mass_matrix());
+        let mut a22_err: f64 = 0.0;
+        for i in 0..nm {
+            for j in 0..nm {
+                a22_err = a22_err.max((a[(s + i, s + j)] - am[(i, j)]).abs());
+            }
+        }
+        *out.a22_residual = a22_err / am.amax();
+        // Λ̄_C = (J W) S⁻¹ (J W)ᵀ.
+        sc.x.copy_from(&a.view((s, 0), (nm, nmac)));
+        solve_matrix_in_place(&self.mini, &self.mini_data, &mut sc.x)?;
+        sc.schur.copy_from(&a.view((0, 0), (nmac, nmac)));
+        sc.schur.gemm(-1.0, &a.view((0, s), (nmac, nm)), &sc.x, 1.0);
+        if !cholesky_dyn(&sc.schur, &mut sc.schur_l) {
+            return Err(Error::Singular {
+                what: "Ā_C (for Λ̄_C, Eq. 7): the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ of the macro is not positive definite".into(),
+            });
+        }
+        cholesky_inverse_dyn(&sc.schur_l, &mut sc.schur_inv);
+        sc.w.as_mut_slice().fill(0.0);
+        sc.w.view_mut((0, 0), (nmac, nmac)).fill_with_identity();
+        let mut lower = sc.w.view_mut((s, 0), (nm, nmac));
+        lower.copy_from(&sc.x);
+        lower.neg_mut();
+        self.whole.jacobian().mul_to(&sc.w, &mut sc.jw);
+        sc.jw.transpose_to(&mut sc.jwt);
+        sc.jw.mul_to(&sc.schur_inv, &mut sc.jws);
+        sc.jws.mul_to(&sc.jwt, out.lambda_bar_c);
+        // Eq. 5: ‖Λ_O⁻¹ − (Ω Λ_m⁻¹ Ωᵀ + Λ̄_C)‖ / ‖Λ_O⁻¹‖.
+        let (lam_inv_o, lam_inv_m) = (self.whole.lambda_inv(), self.mini_os.lambda_inv());
+        small_gemm(out.omega, &lam_inv_m, 0.0, &mut sc.mm);
+        sc.rhs.copy_from(out.lambda_bar_c);
+        small_gemm(&sc.mm, &sc.omega_t, 1.0, &mut sc.rhs);
+        let mut eq5_err: f64 = 0.0;
+        for i in 0..m {
+            for j in 0..m {
+                eq5_err = eq5_err.max((lam_inv_o[(i, j)] - sc.rhs[(i, j)]).abs());
+            }
+        }
+        *out.eq5_residual = eq5_err / lam_inv_o.amax();
+        // Eigenvalues (largest first) and Theorem 1.
+        eigenvalues(out.lambda_o, sc, out.eig_o);
+        eigenvalues(out.lambda_m, sc, out.eig_m);
+        let mut norm = 0.0;
+        eigenvalues(out.lambda_bar_c, sc, std::slice::from_mut(&mut norm));
+        *out.lambda_bar_c_norm = norm.max(0.0);
+        for k in 0..m {
+            out.ratios[k] = out.eig_o[k] / out.eig_m[k];
+            out.lower_bounds[k] = 1.0 / (1.0 + *out.lambda_bar_c_norm * out.eig_m[k]);
+        }
+        Ok(sm)
+    }
+}
+
+/// The largest `vals.len()` eigenvalues of the symmetric `x` (m×m), largest first: on a
+/// stack 6×6 matrix up to six rows, in the scratch's buffers beyond.
+fn eigenvalues(x: &DMatrix<f64>, sc: &mut Scratch, vals: &mut [f64]) {
+    let m = x.nrows();
+    if m <= 6 {
+        let mut a = Matrix6::zeros();
+        a.view_mut((0, 0), (m, m)).copy_from(x);
+        let (mut v, mut vecs) = ([0.0; 6], Matrix6::zeros());
+        sym_eigen(&a, m, &mut v, &mut vecs);
+        vals.copy_from_slice(&v[..vals.len()]);
+    } else {
+        sc.eig_w.copy_from(x);
+        sym_eigen_dyn(
+            &mut sc.eig_w,
+            &mut sc.eig_vals,
+            &mut sc.eig_vecs,
+            &mut sc.eig_order,
+        );
+        vals.copy_from_slice(&sc.eig_vals[..vals.len()]);
+    }
+}
