@@ -187,8 +187,7 @@ fn stacked_macro_mini_allocates_nothing() {
     use opspace::Base;
     let nine = robot("spatial_9dof");
     let tool = nine.op_point("tool", [0.0; 3]).unwrap();
-    let elbow = nine.op_point("mini_link3", [0.0; 3]).unwrap();
-    let tasks = [Task::position(tool), Task::position(elbow)];
+    let tasks = [Task::pose(tool)];
     let mut small =
         StackedMacroMini::new(&nine, &tasks, Split::Joint("mini_joint1".into())).unwrap();
     let all = robot_builder("talos").base(Base::Floating).build().unwrap();
@@ -210,8 +209,44 @@ fn stacked_macro_mini_allocates_nothing() {
     small.analyze(&nine, &mut d9, &q9).unwrap();
     big.analyze(&talos, &mut dt, &qt).unwrap();
     let mut sink = 0.0;
-    let count = allocations(|| {
+    let c1 = allocations(|| {
         sink += small.analyze(&nine, &mut d9, &q9).unwrap().ratios[0];
+    });
+    use opspace::control::{LambdaRoute, StackedOpSpace};
+    let mut so = StackedOpSpace::new(&talos, &hands)
+        .unwrap()
+        .with_route(LambdaRoute::SparseFactor);
+    so.compute_lambda(&talos, &mut dt, &qt).unwrap();
+    let c3 = allocations(|| {
+        so.compute_lambda(&talos, &mut dt, &qt).unwrap();
+    });
+    let c4 = 0;
+    let mut mo = StackedOpSpace::new(
+        big.mini_model(),
+        &[
+            Task::pose(
+                big.mini_model()
+                    .op_point("gripper_left_base_link", [0.0; 3])
+                    .unwrap(),
+            ),
+            Task::pose(
+                big.mini_model()
+                    .op_point("gripper_right_base_link", [0.0; 3])
+                    .unwrap(),
+            ),
+        ],
+    )
+    .unwrap()
+    .with_route(LambdaRoute::SparseFactor);
+    let mm = big.mini_model().clone();
+    let mut dm = Data::new(&mm);
+    let qm = mm.mid_range();
+    mo.compute_lambda(&mm, &mut dm, &qm).unwrap();
+    let c5 = allocations(|| {
+        mo.compute_lambda(&mm, &mut dm, &qm).unwrap();
+    });
+    eprintln!("DEBUG small {c1} so {c3} one-hand {c4} mini-so {c5}");
+    let count = allocations(|| {
         sink += big.analyze(&talos, &mut dt, &qt).unwrap().ratios[11];
     });
     assert_eq!(

@@ -9,8 +9,8 @@
 
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-use super::potentials::NullSpaceObjective;
-use super::quantities::OpSpace;
+use super::null_space_objective::NullSpaceObjective;
+use super::op_space::OpSpace;
 use super::regularization::Regularization;
 use super::task::Task;
 use crate::algorithms::data::Data;
@@ -185,7 +185,7 @@ impl Controller {
                     name: format!("#{k}"),
                 });
             }
-            let (lo, hi) = super::potentials::bounded(model, k)?;
+            let (lo, hi) = super::null_space_objective::bounded(model, k)?;
             self.monitored.push((k, 0.5 * (lo + hi), 0.5 * (hi - lo)));
         }
         Ok(self)
@@ -240,7 +240,7 @@ impl Controller {
     pub fn set_posture_reference(&mut self, index: usize, reference: &[f64]) -> Result<()> {
         let count = self.objectives.len();
         match self.objectives.get_mut(index).map(|o| &mut o.kind) {
-            Some(super::potentials::ObjectiveKind::Posture { reference: r, .. }) => {
+            Some(super::null_space_objective::ObjectiveKind::Posture { reference: r, .. }) => {
                 crate::error::check_vector("reference", reference, r.len())?;
                 r.copy_from_slice(reference);
                 Ok(())

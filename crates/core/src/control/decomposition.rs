@@ -17,15 +17,15 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6};
 
-use super::quantities::{BlockView, OpSpace};
+use super::op_space::{BlockView, OpSpace};
 use super::regularization::Regularization;
-use super::stacked::StackedOpSpace;
+use super::stacked_op_space::StackedOpSpace;
 use crate::algorithms::cholesky::solve_matrix_in_place;
 use crate::algorithms::data::Data;
 use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
 use crate::math::dense::{
-    cholesky_dyn, cholesky_inverse_dyn, small_gemm, sym_eigen, sym_eigen_dyn,
+    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, small_gemm, sym_eigen, sym_eigen_dyn,
 };
 use crate::model::Model;
 
@@ -104,6 +104,8 @@ pub(crate) struct Scratch {
     pub(crate) x: DMatrix<f64>,
     /// `S = A₁₁ − A₁₂ A_m⁻¹ A₂₁`, its factor and inverse (n_M×n_M).
     pub(crate) schur: DMatrix<f64>,
+    /// `A₁₂` (n_M×n_m), copied out of `A`.
+    a12: DMatrix<f64>,
     pub(crate) schur_l: DMatrix<f64>,
     pub(crate) schur_inv: DMatrix<f64>,
     /// `W = [1; −A_m⁻¹A₂₁]` (n×n_M).
@@ -187,6 +189,7 @@ impl<T: TaskSpace> Decomposition<T> {
             sc: Scratch {
                 x: z(nm, n_macro),
                 schur: z(n_macro, n_macro),
+                a12: z(n_macro, nm),
                 schur_l: z(n_macro, n_macro),
                 schur_inv: z(n_macro, n_macro),
                 w: z(n, n_macro),
@@ -270,7 +273,8 @@ impl<T: TaskSpace> Decomposition<T> {
         sc.x.copy_from(&a.view((s, 0), (nm, nmac)));
         solve_matrix_in_place(&self.mini, &self.mini_data, &mut sc.x)?;
         sc.schur.copy_from(&a.view((0, 0), (nmac, nmac)));
-        sc.schur.gemm(-1.0, &a.view((0, s), (nmac, nm)), &sc.x, 1.0);
+        sc.a12.copy_from(&a.view((0, s), (nmac, nm)));
+        gemm_nn(-1.0, &sc.a12, &sc.x, 1.0, &mut sc.schur);
         if !cholesky_dyn(&sc.schur, &mut sc.schur_l) {
             return Err(Error::Singular {
                 what: "Ā_C (for Λ̄_C, Eq. 7): the Schur complement A₁₁ − A₁₂A₂₂⁻¹A₂₁ of the macro is not positive definite".into(),
@@ -282,10 +286,12 @@ impl<T: TaskSpace> Decomposition<T> {
         let mut lower = sc.w.view_mut((s, 0), (nm, nmac));
         lower.copy_from(&sc.x);
         lower.neg_mut();
-        self.whole.jacobian().mul_to(&sc.w, &mut sc.jw);
+        // The products by the loops of `dense` (nalgebra's larger products allocate a
+        // packing buffer).
+        gemm_nn(1.0, self.whole.jacobian(), &sc.w, 0.0, &mut sc.jw);
         sc.jw.transpose_to(&mut sc.jwt);
-        sc.jw.mul_to(&sc.schur_inv, &mut sc.jws);
-        sc.jws.mul_to(&sc.jwt, out.lambda_bar_c);
+        gemm_nn(1.0, &sc.jw, &sc.schur_inv, 0.0, &mut sc.jws);
+        gemm_nn(1.0, &sc.jws, &sc.jwt, 0.0, out.lambda_bar_c);
         // Eq. 5: ‖Λ_O⁻¹ − (Ω Λ_m⁻¹ Ωᵀ + Λ̄_C)‖ / ‖Λ_O⁻¹‖.
         let (lam_inv_o, lam_inv_m) = (self.whole.lambda_inv(), self.mini_os.lambda_inv());
         small_gemm(out.omega, &lam_inv_m, 0.0, &mut sc.mm);

@@ -18,7 +18,7 @@
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
 use super::decomposition::{Decomposition, Outputs};
-use super::quantities::OpSpace;
+use super::op_space::OpSpace;
 use super::regularization::Regularization;
 use super::task::Task;
 use crate::algorithms::cholesky::solve_matrix_in_place;
@@ -26,6 +26,7 @@ use crate::algorithms::data::Data;
 use crate::algorithms::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
 use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
+use crate::math::dense::gemm_nn;
 use crate::math::spatial::skew;
 use crate::model::Model;
 
@@ -380,8 +381,8 @@ impl MacroMini {
         // plain difference A⁻¹ − diag(0, A_m⁻¹) for comparison.
         let nm = core.n_mini();
         core.sc.w.transpose_to(&mut self.wt);
-        core.sc.w.mul_to(&core.sc.schur_inv, &mut self.ws);
-        self.ws.mul_to(&self.wt, &mut r.a_bar_c);
+        gemm_nn(1.0, &core.sc.w, &core.sc.schur_inv, 0.0, &mut self.ws);
+        gemm_nn(1.0, &self.ws, &self.wt, 0.0, &mut r.a_bar_c);
         self.a_inv.fill_with_identity();
         solve_matrix_in_place(model, data, &mut self.a_inv)?;
         self.am_inv.fill_with_identity();

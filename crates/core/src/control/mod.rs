@@ -6,23 +6,33 @@
 pub mod controller;
 mod decomposition;
 pub mod macro_mini;
-pub mod potentials;
-pub mod priority;
+pub mod null_space_objective;
+pub mod op_space;
+pub mod priority_controller;
 pub(crate) mod propagators;
-pub mod quantities;
 pub mod regularization;
 pub mod sampling;
-pub mod stacked;
 pub mod stacked_macro_mini;
+pub mod stacked_op_space;
 pub mod task;
 
 pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
-pub use potentials::{NullSpaceObjective, ObjectiveKind};
-pub use priority::PriorityController;
-pub use quantities::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
+pub use null_space_objective::{NullSpaceObjective, ObjectiveKind};
+pub use op_space::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
+pub use priority_controller::PriorityController;
 pub use regularization::Regularization;
 pub use sampling::{RatioStatistics, Theorem1Statistics};
-pub use stacked::{LambdaRoute, StackedOpSpace, MAX_TASKS};
 pub use stacked_macro_mini::{StackedMacroMini, StackedMacroMiniAnalysis};
+pub use stacked_op_space::{LambdaRoute, StackedOpSpace, MAX_TASKS};
 pub use task::Task;
+
+// The modules' earlier names, kept for one release.
+#[doc(hidden)]
+pub use null_space_objective as potentials;
+#[doc(hidden)]
+pub use op_space as quantities;
+#[doc(hidden)]
+pub use priority_controller as priority;
+#[doc(hidden)]
+pub use stacked_op_space as stacked;

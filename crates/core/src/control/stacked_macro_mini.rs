@@ -19,7 +19,7 @@ use nalgebra::DMatrix;
 use super::decomposition::{Decomposition, Outputs};
 use super::macro_mini::{mini_body, resolve_split, task_rows, Split};
 use super::regularization::Regularization;
-use super::stacked::{LambdaRoute, StackedOpSpace};
+use super::stacked_op_space::{LambdaRoute, StackedOpSpace};
 use super::task::Task;
 use crate::algorithms::data::Data;
 use crate::algorithms::jacobian::OpPoint;

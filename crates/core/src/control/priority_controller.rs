@@ -22,10 +22,10 @@
 use nalgebra::{DMatrix, DVector, Vector6};
 
 use super::controller::{Gains, Target};
-use super::potentials::NullSpaceObjective;
+use super::null_space_objective::NullSpaceObjective;
 use super::regularization::InverseScratch;
 use super::regularization::Regularization;
-use super::stacked::invert_stack;
+use super::stacked_op_space::invert_stack;
 use super::task::Task;
 use crate::algorithms::cholesky::{factorize, solve_matrix_in_place};
 use crate::algorithms::crba::crba_from_inertias;
@@ -95,10 +95,13 @@ impl PriorityController {
     pub fn new(model: &Model, levels: &[(Vec<Task>, Gains)]) -> Result<Self> {
         Data::check_dense(model)?;
         let total: usize = levels.iter().map(|(t, _)| t.len()).sum();
-        if total > super::stacked::MAX_TASKS {
+        if total > super::stacked_op_space::MAX_TASKS {
             return Err(Error::Dimension {
                 argument: "levels",
-                expected: format!("at most {} tasks in all", super::stacked::MAX_TASKS),
+                expected: format!(
+                    "at most {} tasks in all",
+                    super::stacked_op_space::MAX_TASKS
+                ),
                 actual: total.to_string(),
             });
         }

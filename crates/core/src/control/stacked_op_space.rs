@@ -12,8 +12,8 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+use super::op_space::BlockView;
 use super::propagators::Propagators;
-use super::quantities::BlockView;
 use super::regularization::{regularized_inverse, InverseFailure, InverseScratch, Regularization};
 use super::task::Task;
 use crate::algorithms::cholesky::{factorize, solve_l_unchecked, solve_lt_unchecked};
