@@ -105,7 +105,7 @@ def test_command_line_recordings(tmp_path) -> None:
     import subprocess
     import sys
 
-    from conftest import opspace_exe
+    from conftest import ROOT, opspace_exe
 
     exe = opspace_exe()
     env = {**os.environ, "OPSPACE_PYTHON": sys.executable}
