@@ -35,6 +35,20 @@ pub(crate) fn vector_kernel_robots() -> Vec<(String, Model)> {
     robots
 }
 
+/// The states the vector-kernel equality tests run on: every robot of
+/// [`vector_kernel_robots`] at its neutral configuration and 19 random ones (seed 7).
+pub(crate) fn vector_kernel_states() -> Vec<(String, Model, Vec<Vec<f64>>)> {
+    vector_kernel_robots()
+        .into_iter()
+        .map(|(name, model)| {
+            let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(7);
+            let mut qs = vec![model.neutral()];
+            qs.extend((1..20).map(|_| model.random_configuration(&mut rng)));
+            (name, model, qs)
+        })
+        .collect()
+}
+
 /// The seeded generator of the unit tests that need no `rand`: Marsaglia's xorshift64
 /// (shifts 13, 7, 17), reproducible across platforms; the seed must be non-zero.
 pub(crate) struct XorShift(pub(crate) u64);

@@ -42,6 +42,8 @@ pub(crate) trait TaskSpace {
     fn jacobian(&self) -> &DMatrix<f64>;
     /// Changes how `Λ` is formed from `Λ⁻¹`.
     fn set_regularization(&mut self, r: Regularization) -> Result<()>;
+    /// The same, by value.
+    fn with_regularization(self, r: Regularization) -> Self;
 }
 
 impl TaskSpace for OpSpace {
@@ -59,6 +61,9 @@ impl TaskSpace for OpSpace {
     }
     fn set_regularization(&mut self, r: Regularization) -> Result<()> {
         OpSpace::set_regularization(self, r)
+    }
+    fn with_regularization(self, r: Regularization) -> Self {
+        OpSpace::with_regularization(self, r)
     }
 }
 
@@ -78,6 +83,9 @@ impl TaskSpace for StackedOpSpace {
     fn set_regularization(&mut self, r: Regularization) -> Result<()> {
         StackedOpSpace::set_regularization(self, r)
     }
+    fn with_regularization(self, r: Regularization) -> Self {
+        StackedOpSpace::with_regularization(self, r)
+    }
 }
 
 /// The quantities every macro/mini analysis computes, borrowed from its result struct
@@ -96,6 +104,28 @@ pub(crate) struct Outputs<'a> {
     pub(crate) eq5_residual: &'a mut f64,
     pub(crate) a22_residual: &'a mut f64,
 }
+
+/// The [`Outputs`] of a result struct that has fields of those names (the analyses of
+/// `MacroMini` and `StackedMacroMini`).
+macro_rules! outputs_of {
+    ($r:expr) => {
+        $crate::control::decomposition::Outputs {
+            lambda_o: &mut $r.lambda_o,
+            lambda_m: &mut $r.lambda_m,
+            lambda_m_world: &mut $r.lambda_m_world,
+            omega: &mut $r.omega,
+            lambda_bar_c: &mut $r.lambda_bar_c,
+            lambda_bar_c_norm: &mut $r.lambda_bar_c_norm,
+            eig_o: &mut $r.eig_o,
+            eig_m: &mut $r.eig_m,
+            ratios: &mut $r.ratios,
+            lower_bounds: &mut $r.lower_bounds,
+            eq5_residual: &mut $r.eq5_residual,
+            a22_residual: &mut $r.a22_residual,
+        }
+    };
+}
+pub(crate) use outputs_of;
 
 /// The intermediate products of [`Decomposition::analyze`], sized once.
 #[derive(Debug, Clone)]
@@ -215,6 +245,13 @@ impl<T: TaskSpace> Decomposition<T> {
     /// `n_m`.
     pub(crate) fn n_mini(&self) -> usize {
         self.mini.dof()
+    }
+
+    /// The same regularization of `Λ_O` and `Λ_m`, by value.
+    pub(crate) fn with_regularization(mut self, r: Regularization) -> Self {
+        self.whole = self.whole.with_regularization(r);
+        self.mini_os = self.mini_os.with_regularization(r);
+        self
     }
 
     /// The same regularization of `Λ_O` and `Λ_m`.

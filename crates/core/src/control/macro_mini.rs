@@ -17,7 +17,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
-use super::decomposition::{Decomposition, Outputs};
+use super::decomposition::{outputs_of, Decomposition};
 use super::op_space::OpSpace;
 use super::regularization::Regularization;
 use super::task::Task;
@@ -272,8 +272,7 @@ impl MacroMini {
     /// alone), as [`OpSpace::with_regularization`] (default: none, a singular task is an
     /// error naming which of the two is singular).
     pub fn with_regularization(mut self, r: Regularization) -> Self {
-        self.core.whole = self.core.whole.with_regularization(r);
-        self.core.mini_os = self.core.mini_os.with_regularization(r);
+        self.core = self.core.with_regularization(r);
         self
     }
 
@@ -322,25 +321,7 @@ impl MacroMini {
     ) -> Result<&MacroMiniAnalysis> {
         self.base_rotation = None;
         let r = &mut self.result;
-        let sm = self.core.analyze(
-            model,
-            data,
-            q,
-            Outputs {
-                lambda_o: &mut r.lambda_o,
-                lambda_m: &mut r.lambda_m,
-                lambda_m_world: &mut r.lambda_m_world,
-                omega: &mut r.omega,
-                lambda_bar_c: &mut r.lambda_bar_c,
-                lambda_bar_c_norm: &mut r.lambda_bar_c_norm,
-                eig_o: &mut r.eig_o,
-                eig_m: &mut r.eig_m,
-                ratios: &mut r.ratios,
-                lower_bounds: &mut r.lower_bounds,
-                eq5_residual: &mut r.eq5_residual,
-                a22_residual: &mut r.a22_residual,
-            },
-        )?;
+        let sm = self.core.analyze(model, data, q, outputs_of!(r))?;
         let core = &self.core;
         let (n, s) = (model.dof(), core.split);
         r.mass_matrix.copy_from(data.mass_matrix());

@@ -16,7 +16,7 @@
 
 use nalgebra::DMatrix;
 
-use super::decomposition::{Decomposition, Outputs};
+use super::decomposition::{outputs_of, Decomposition};
 use super::macro_mini::{mini_body, resolve_split, task_rows, Split};
 use super::regularization::Regularization;
 use super::stacked_op_space::{LambdaRoute, StackedOpSpace};
@@ -157,8 +157,7 @@ impl StackedMacroMini {
 
     /// The regularization of both `Λ_O` and `Λ_m`, as [`MacroMini::with_regularization`](super::MacroMini::with_regularization).
     pub fn with_regularization(mut self, r: Regularization) -> Self {
-        self.core.whole = self.core.whole.with_regularization(r);
-        self.core.mini_os = self.core.mini_os.with_regularization(r);
+        self.core = self.core.with_regularization(r);
         self
     }
 
@@ -207,25 +206,7 @@ impl StackedMacroMini {
     ) -> Result<&StackedMacroMiniAnalysis> {
         self.analyzed = false;
         let r = &mut self.result;
-        self.core.analyze(
-            model,
-            data,
-            q,
-            Outputs {
-                lambda_o: &mut r.lambda_o,
-                lambda_m: &mut r.lambda_m,
-                lambda_m_world: &mut r.lambda_m_world,
-                omega: &mut r.omega,
-                lambda_bar_c: &mut r.lambda_bar_c,
-                lambda_bar_c_norm: &mut r.lambda_bar_c_norm,
-                eig_o: &mut r.eig_o,
-                eig_m: &mut r.eig_m,
-                ratios: &mut r.ratios,
-                lower_bounds: &mut r.lower_bounds,
-                eq5_residual: &mut r.eq5_residual,
-                a22_residual: &mut r.a22_residual,
-            },
-        )?;
+        self.core.analyze(model, data, q, outputs_of!(r))?;
         self.analyzed = true;
         Ok(&self.result)
     }

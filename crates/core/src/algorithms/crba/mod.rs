@@ -126,16 +126,11 @@ mod tests {
     /// the same world inertias: `A` to 1e-14 relative, and exactly symmetric.
     #[test]
     fn vector_kernel_is_the_scalar_code() {
-        for (name, model) in crate::testing::vector_kernel_robots() {
+        for (name, model, qs) in crate::testing::vector_kernel_states() {
             let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
-            let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(7);
-            for seed in 0..20 {
-                let mut q = model.random_configuration(&mut rng);
-                if seed == 0 {
-                    q = model.neutral();
-                }
-                fk_inertias_unchecked(&model, &mut d1, &q);
-                fk_inertias_unchecked(&model, &mut d2, &q);
+            for (seed, q) in qs.iter().enumerate() {
+                fk_inertias_unchecked(&model, &mut d1, q);
+                fk_inertias_unchecked(&model, &mut d2, q);
                 composite_sweep(&model, &mut d1);
                 crba_scalar_from_inertias(&model, &mut d2);
                 let (a1, a2) = (&d1.mass_matrix, &d2.mass_matrix);

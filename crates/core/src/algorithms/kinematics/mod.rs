@@ -363,14 +363,9 @@ mod tests {
     /// configurations each.
     #[test]
     fn vector_kernel_is_the_scalar_code() {
-        for (name, model) in crate::testing::vector_kernel_robots() {
+        for (name, model, qs) in crate::testing::vector_kernel_states() {
             let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
-            let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(7);
-            for seed in 0..20 {
-                let mut q = model.random_configuration(&mut rng);
-                if seed == 0 {
-                    q = model.neutral();
-                }
+            for q in qs {
                 fk_inertias_unchecked(&model, &mut d1, &q);
                 fk_scalar(&model, &mut d2, &q);
                 update_inertias(&model, &mut d2);
