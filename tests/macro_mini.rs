@@ -602,3 +602,36 @@ fn stacked_tasks_satisfy_eq5_and_theorem_1() {
         .to_string();
     assert!(e.contains("at least one task"), "{e}");
 }
+
+/// Truncation sets eigenvalues of `Λ` to zero, whose ratios Theorem 1 would divide: both
+/// analyses refuse it (set in place, or given by value and met at `analyze`).
+#[test]
+fn the_analyses_refuse_a_truncated_regularization() {
+    use opspace::control::Regularization;
+    let nine = robot("spatial_9dof");
+    let tool = nine.op_point("tool", [0.0; 3]).unwrap();
+    let split = || Split::Joint("mini_joint1".into());
+    let trunc = Regularization::Truncated { rel_tol: 1e-4 };
+    let mut data = Data::new(&nine);
+    let q = nine.mid_range();
+    let mut mm = MacroMini::new(&nine, Task::pose(tool), split()).unwrap();
+    let e = mm.set_regularization(trunc).unwrap_err().to_string();
+    assert!(e.contains("truncated"), "{e}");
+    let mut by_value = MacroMini::new(&nine, Task::pose(tool), split())
+        .unwrap()
+        .with_regularization(trunc);
+    assert!(by_value.analyze(&nine, &mut data, &q).is_err());
+    let mut st = StackedMacroMini::new(&nine, &[Task::pose(tool)], split())
+        .unwrap()
+        .with_regularization(trunc);
+    assert!(st.analyze(&nine, &mut data, &q).is_err());
+    // Damped is taken by both.
+    let damped = Regularization::Damped { delta: 1e-3 };
+    mm.set_regularization(damped).unwrap();
+    st.set_regularization(damped).unwrap();
+    let (a, b) = (
+        mm.analyze(&nine, &mut data, &q).unwrap().ratios.clone(),
+        st.analyze(&nine, &mut data, &q).unwrap().ratios.clone(),
+    );
+    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9));
+}

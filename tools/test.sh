@@ -12,24 +12,24 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tools/requirements-test.txt
 
-echo "== Pinocchio reference fixtures"
+echo "== Pinocchio reference fixtures (at ${SECONDS} s)"
 .venv/bin/python tools/pinocchio_reference.py --check
 
-echo "== packaging: rust-version and every crate's package"
+echo "== packaging: rust-version and every crate's package (at ${SECONDS} s)"
 python3 tools/check_rust_version.py
 cargo package --workspace --no-verify --allow-dirty --quiet   # `cargo publish --workspace --dry-run` also verifies the builds
 
-echo "== cargo fmt / clippy"
+echo "== cargo fmt / clippy (at ${SECONDS} s)"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets --all-features --quiet -- -D warnings
 
-echo "== cargo doc (no warnings)"
+echo "== cargo doc (no warnings) (at ${SECONDS} s)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --quiet
 
 # Everything below that runs compiled code shares one build profile, `ci` (Cargo.toml:
 # release optimization, debug assertions on), so the workspace is compiled optimized once
 # for the tests, the examples, the demo and the wheel.
-echo "== cargo test"
+echo "== cargo test (at ${SECONDS} s)"
 # The Python extension crate has no Rust tests and links against the interpreter only
 # when built by maturin; the Python suite below tests it.
 cargo test --profile ci --workspace --all-targets --all-features --exclude opspace-pybind
@@ -38,13 +38,16 @@ cargo test --profile ci --workspace --doc --all-features --exclude opspace-pybin
 # Pinocchio references, the identities and the paper's claims again without them.
 OPSPACE_SIMD=0 cargo test --profile ci --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
 
-echo "== the README's commands: the demo and the examples (the README runs them --release)"
-cargo run --profile ci --quiet -p opspace-cli -- demo --out target/demo-output
-cargo run --profile ci --quiet --example quickstart > /dev/null
-cargo run --profile ci --quiet --example control_loop > /dev/null
-cargo run --profile ci --quiet --features sim --example readme > /dev/null   # the Rust blocks of README.md and docs/
+echo "== the README's commands: the demo and the examples (the README runs them --release) (at ${SECONDS} s)"
+# The binaries the test build above made (`--all-targets`): run as they are, because a
+# `cargo run -p …` of one package would resolve other features and rebuild the
+# dependencies (rapier among them) for it.
+target/ci/opspace demo --out target/demo-output
+target/ci/examples/quickstart > /dev/null
+target/ci/examples/control_loop > /dev/null
+target/ci/examples/readme > /dev/null   # the Rust blocks of README.md and docs/
 
-echo "== Python wheel (maturin, abi3: one wheel for CPython >= 3.9) and its tests"
+echo "== Python wheel (maturin, abi3: one wheel for CPython >= 3.9) and its tests (at ${SECONDS} s)"
 rm -rf target/wheels
 VIRTUAL_ENV="$PWD/.venv" PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --profile ci --quiet -o target/wheels
 # The tests run against the installed wheel, not an editable build.
@@ -57,3 +60,4 @@ target/wheel-venv/bin/python -m pip install --quiet --disable-pip-version-check 
 .venv/bin/python -m mypy.stubtest opspace._native
 .venv/bin/python -m mypy python/opspace python/tests --ignore-missing-imports
 OPSPACE_TEST_COMMAND=1 .venv/bin/python -m pytest -q python/tests
+echo "== all tests passed in ${SECONDS} s"

@@ -816,7 +816,7 @@ def _testbed_from_state(
     """A testbed from its pickle: the model, the options and the state."""
 
 def scenario_dynamic_consistency(
-    model: Model, frame: str, duration: float = 2.0, amplitude: float = 20.0, dt: float = 1e-3
+    model: Model, frame: str, duration: float = 2.0, amplitude: float = 2.0, dt: float = 1e-3
 ) -> Scenario:
     """Testbed scenario 1: null-space torques through Nᵀ against I − JᵀJ⁺ᵀ while the end
     effector follows a circle (see `opspace::sim::scenarios::dynamic_consistency`).
@@ -848,14 +848,20 @@ def scenario_mobile(
     `q` of length `nq` (default: the mid-range configuration).
     """
 def stacked_macro_mini(
-    model: Model, q: _ArrayLike, frames: Sequence[str], split: str, position_only: bool = False
+    model: Model,
+    q: _ArrayLike,
+    frames: Sequence[str],
+    split: str,
+    position_only: bool = False,
+    regularization: Regularization | None = None,
 ) -> StackedMacroMini:
     """The macro/mini analysis of several operational points at once (the tasks stacked:
     `m = Σ mᵢ`, each a pose, or a position with `position_only`) under one split whose
     mini carries every frame: a dict with `lambda_o`, `lambda_m` (mini base axes),
     `lambda_m_world`, `omega`, `lambda_bar_c`, `eig_o`, `eig_m`, `ratios`,
     `lower_bounds` (Theorem 1, largest eigenvalue first), `lambda_bar_c_norm`,
-    `eq5_residual`, `a22_residual`. `q` has length `nq`.
+    `eq5_residual`, `a22_residual`. `q` has length `nq`. `regularization`: of both
+    Λ_O and Λ_m, None or `("damped", δ)`, as `MacroMini`'s.
     """
 def scenario_priority(
     model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3

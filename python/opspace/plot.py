@@ -36,11 +36,26 @@ def _plt() -> Any:
 def ellipsoid_axes(block: Any, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The inertia ellipsoid of a symmetric 3×3 block of Λ, opspace's one convention
     (here and in :mod:`opspace.viz`): its principal axes are the eigenvectors of Λ and
-    each semi-axis is ``scale · λᵢ``, the effective mass along that axis (kg; moving and
-    pushed masses agree along a principal axis) — the values of Rust's ``Ellipsoid`` and
-    of ``Model.inertia_ellipsoid``. Returns ``(semi_axes (3,), axes (3, 3))``: semi-axes
+    each semi-axis is ``scale · λᵢ`` — the values of Rust's ``Ellipsoid`` and of
+    ``Model.inertia_ellipsoid``: ``λᵢ = uᵀΛu`` is the mass felt moving the point along the
+    axis with the other task coordinates held (kg); the mass a push meets,
+    ``1/(uᵀΛ⁻¹u)``, equals it only when the block is the whole Λ (a position task). Returns ``(semi_axes (3,), axes (3, 3))``: semi-axes
     largest first, the matching unit axes as the columns of a rotation matrix."""
-    w, v = np.linalg.eigh(np.asarray(block, dtype=float))
+    try:  # the package's errors; plain ValueErrors where this file runs on its own
+        from opspace import DimensionError, OptionError
+    except ImportError:  # pragma: no cover
+        DimensionError = OptionError = ValueError  # type: ignore[misc,assignment]
+
+    b = np.asarray(block, dtype=float)
+    if b.shape != (3, 3):
+        raise DimensionError(f"the ellipsoid's block must be 3×3, got shape {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise OptionError("the ellipsoid's block has a non-finite entry")
+    if np.abs(b - b.T).max() > 1e-9 * max(np.abs(b).max(), 1e-300):
+        raise OptionError("the ellipsoid's block is not symmetric (a block of Λ is)")
+    if not (np.isfinite(scale) and scale > 0):
+        raise OptionError(f"the ellipsoid's scale must be finite and positive, got {scale}")
+    w, v = np.linalg.eigh(b)
     order = np.argsort(w)[::-1]
     w, v = w[order], v[:, order]
     if np.linalg.det(v) < 0:

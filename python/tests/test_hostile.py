@@ -324,3 +324,72 @@ def test_a_dense_batch_beyond_the_dense_bound_is_refused_before_it_allocates() -
                  lambda: m.mass_matrix(q)):
         with pytest.raises(opspace.OptionError, match="4096"):
             call()
+
+
+def test_macro_mini_refuses_truncation_and_takes_damping_in_both_forms() -> None:
+    """Theorem 1 compares eigenvalues that truncation sets to zero (ratios 0/0): refused,
+    by `MacroMini` and by `stacked_macro_mini`, which both take the damped form."""
+    m = nine()
+    with pytest.raises(opspace.OptionError, match="truncated"):
+        opspace.MacroMini(m, "tool", "mini_joint1", regularization=("truncated", 1e-4))
+    q = m.mid_range()
+    r = opspace.stacked_macro_mini(m, q, ["tool"], "mini_joint1", regularization=("damped", 1e-3))
+    assert np.all(np.isfinite(r["ratios"])) and np.all((r["ratios"] > 0) & (r["ratios"] < 1.01))
+    with pytest.raises(opspace.OptionError, match="truncated"):
+        opspace.stacked_macro_mini(m, q, ["tool"], "mini_joint1", regularization=("truncated", 1e-4))
+    for bad in [("damped", True), ("damped", 1e7), ("damped", 0.0)]:
+        with pytest.raises(opspace.OptionError):
+            opspace.MacroMini(m, "tool", "mini_joint1", regularization=cast(Any, bad))
+
+
+def test_macro_mini_results_are_values() -> None:
+    """A result's arrays are read-only, also after a pickle round trip: sorting one in
+    place cannot change the result."""
+    m = nine()
+    r = opspace.MacroMini(m, "tool", "mini_joint1").analyze(m.mid_range())
+    for x in (r, pickle.loads(pickle.dumps(r))):
+        for k in ("lambda_o", "ratios", "eig_o", "a_bar_c"):
+            assert not x[k].flags.writeable, k
+        with pytest.raises(ValueError):
+            x.ratios.sort()
+
+
+def test_objective_gains_and_joint_lists_are_checked_where_given() -> None:
+    """An objective's gain beyond the gain bound, an empty or repeated joint list: refused
+    by the call that gives it, naming it, not by a later step."""
+    m = nine()
+    c = opspace.Controller(m, "tool")
+    for gain in (1e11, float("inf"), -1.0):
+        with pytest.raises(opspace.OptionError, match="gain"):
+            c.add_dextrous(["mini_joint1", "mini_joint2"], gain)
+        with pytest.raises(opspace.OptionError, match="gain"):
+            c.add_damping(gain)
+        with pytest.raises(opspace.OptionError, match="gain"):
+            c.add_joint_limits(gain, 0.1)
+    with pytest.raises(opspace.OptionError, match="at least one joint"):
+        c.add_dextrous([], 1.0)
+    with pytest.raises(opspace.OptionError, match="twice"):
+        c.add_dextrous(["mini_joint1", m.idx_v("mini_joint1")], 1.0)
+    with pytest.raises(opspace.OptionError, match="twice"):
+        c.monitor_joints(["mini_joint2", "mini_joint2"])
+    c.add_damping(1.0)
+    with pytest.raises(opspace.OptionError, match="gain"):
+        c.set_objective_gain(0, 1e11)
+
+
+def test_ellipsoids_are_rotations_and_bad_blocks_are_refused() -> None:
+    """The native axes are a rotation (det +1) on every state; the plotting helper refuses
+    a block that is not a finite symmetric 3×3 and a scale that is not positive."""
+    import opspace.plot as P
+
+    m = nine()
+    for seed in range(20):
+        q = m.random_configuration(seed)
+        _, axes = m.inertia_ellipsoid(q, "tool")
+        assert abs(np.linalg.det(axes) - 1.0) < 1e-12
+    for bad in (np.eye(2), np.full((3, 3), np.nan), np.array([[1.0, 5, 0], [0, 1, 0], [0, 0, 1]])):
+        with pytest.raises(opspace.Error):
+            P.ellipsoid_axes(bad)
+    for scale in (0.0, -1.0, float("nan")):
+        with pytest.raises(opspace.OptionError):
+            P.ellipsoid_axes(np.eye(3), scale)

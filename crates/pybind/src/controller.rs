@@ -382,6 +382,12 @@ impl PyController {
     /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
     #[pyo3(signature = (gain, mass_weighted=true))]
     fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
+        let max = opspace::control::controller::MAX_GAIN;
+        if !(gain.is_finite() && (0.0..=max).contains(&gain)) {
+            return Err(crate::errors::option_err(format!(
+                "add_damping: gain {gain} is not a finite value in [0, {max:e}]"
+            )));
+        }
         crate::errors::guard(|| self.apply(("damping".into(), vec![], vec![gain], mass_weighted)))
     }
 

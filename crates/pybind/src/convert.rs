@@ -242,7 +242,11 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
             "regularization must be None, ('damped', delta) or ('truncated', rel_tol), got {x}"
         ))
     };
-    let (kind, value): (String, f64) = x.extract().map_err(|_| bad())?;
+    let (kind, value): (String, Bound<'_, PyAny>) = x.extract().map_err(|_| bad())?;
+    if value.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad());
+    }
+    let value: f64 = value.extract().map_err(|_| bad())?;
     let r = match kind.as_str() {
         "damped" => Regularization::Damped { delta: value },
         "truncated" => Regularization::Truncated { rel_tol: value },

@@ -191,7 +191,7 @@ pub fn _macro_mini_result(state: &Bound<'_, PyDict>) -> PyResult<PyMacroMiniResu
             .get_item(k)?
             .ok_or_else(|| crate::errors::key_err(k.to_string()))
     };
-    Ok(PyMacroMiniResult {
+    let r = PyMacroMiniResult {
         lambda_o: get("lambda_o")?.extract()?,
         lambda_m: get("lambda_m")?.extract()?,
         lambda_m_world: get("lambda_m_world")?.extract()?,
@@ -207,11 +207,38 @@ pub fn _macro_mini_result(state: &Bound<'_, PyDict>) -> PyResult<PyMacroMiniResu
         eq5_residual: get("eq5_residual")?.extract()?,
         a22_residual: get("a22_residual")?.extract()?,
         eq1_residual: get("eq1_residual")?.extract()?,
-    })
+    };
+    r.freeze(state.py())?;
+    Ok(r)
 }
 
-fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
-    PyMacroMiniResult {
+impl PyMacroMiniResult {
+    /// Makes every array read-only: the result is a value, and an in-place edit of one
+    /// of its arrays (`r.ratios.sort()`) would change it and its pickle.
+    fn freeze(&self, py: Python<'_>) -> PyResult<()> {
+        let kw = PyDict::new(py);
+        kw.set_item("write", false)?;
+        let m2 = [
+            &self.lambda_o,
+            &self.lambda_m,
+            &self.lambda_m_world,
+            &self.omega,
+            &self.v_shift,
+            &self.a_bar_c,
+            &self.lambda_bar_c,
+        ];
+        for a in m2 {
+            a.bind(py).call_method("setflags", (), Some(&kw))?;
+        }
+        for a in [&self.eig_o, &self.eig_m, &self.ratios, &self.lower_bounds] {
+            a.bind(py).call_method("setflags", (), Some(&kw))?;
+        }
+        Ok(())
+    }
+}
+
+fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyResult<PyMacroMiniResult> {
+    let r = PyMacroMiniResult {
         lambda_o: to_np2(py, &a.lambda_o).unbind(),
         lambda_m: to_np2(py, &a.lambda_m).unbind(),
         lambda_m_world: to_np2(py, &a.lambda_m_world).unbind(),
@@ -227,7 +254,9 @@ fn result(py: Python<'_>, a: &MacroMiniAnalysis) -> PyMacroMiniResult {
         eq5_residual: a.eq5_residual,
         a22_residual: a.a22_residual,
         eq1_residual: a.eq1_residual,
-    }
+    };
+    r.freeze(py)?;
+    Ok(r)
 }
 
 impl PyMacroMini {
@@ -241,9 +270,9 @@ impl PyMacroMini {
 #[pymethods]
 impl PyMacroMini {
     /// `split`: the name of the first mini joint; `frame`: the operational point's link;
-    /// `regularization`: of both Λ_O and Λ_m, as `Model.task_inertia`'s (None,
-    /// `("damped", δ)` or `("truncated", rel_tol)`; default None: a singular Λ is a
-    /// `SingularError` that says which of the two it is).
+    /// `regularization`: of both Λ_O and Λ_m: None (default: a singular Λ is a
+    /// `SingularError` that says which of the two it is) or `("damped", δ)`; truncation
+    /// is refused (it zeroes eigenvalues whose ratios Theorem 1 compares).
     #[new]
     #[pyo3(signature = (model, frame, split, position_only=false, offset=None, regularization=None))]
     fn new(
@@ -257,6 +286,8 @@ impl PyMacroMini {
         crate::errors::guard(|| {
             let p = point(&model.model, frame, offset)?;
             let reg = crate::convert::regularization(regularization)?;
+            opspace::control::check_macro_mini_regularization(reg)
+                .map_err(|e| crate::errors::option_err(e.to_string()))?;
             let inner = MacroMini::new(
                 &model.model,
                 task(p, position_only),
@@ -319,7 +350,7 @@ impl PyMacroMini {
             let a = inner
                 .analyze(&self.model.model, data, &q)
                 .map_err(map_err)?;
-            Ok(result(py, a))
+            result(py, a)
         })
     }
 
@@ -517,9 +548,10 @@ impl PyMacroMini {
 /// mini carries every frame: a dict with `lambda_o`, `lambda_m` (mini base axes),
 /// `lambda_m_world`, `omega`, `lambda_bar_c`, `eig_o`, `eig_m`, `ratios`,
 /// `lower_bounds` (Theorem 1, largest eigenvalue first), `lambda_bar_c_norm`,
-/// `eq5_residual`, `a22_residual`. `q` has length `nq`.
+/// `eq5_residual`, `a22_residual`. `q` has length `nq`. `regularization`: of both
+/// Λ_O and Λ_m, None or `("damped", δ)`, as `MacroMini`'s.
 #[pyfunction]
-#[pyo3(signature = (model, q, frames, split, position_only=false))]
+#[pyo3(signature = (model, q, frames, split, position_only=false, regularization=None))]
 pub fn stacked_macro_mini<'py>(
     py: Python<'py>,
     model: &PyModel,
@@ -527,16 +559,21 @@ pub fn stacked_macro_mini<'py>(
     frames: Vec<String>,
     split: &str,
     position_only: bool,
+    regularization: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let m = &*model.model;
         let q = vec1(q, "q", m.nq())?;
+        let reg = crate::convert::regularization(regularization)?;
+        opspace::control::check_macro_mini_regularization(reg)
+            .map_err(|e| crate::errors::option_err(e.to_string()))?;
         let tasks = frames
             .iter()
             .map(|f| Ok(task(point(m, f, None)?, position_only)))
             .collect::<PyResult<Vec<_>>>()?;
-        let mut mm =
-            StackedMacroMini::new(m, &tasks, Split::Joint(split.to_string())).map_err(map_err)?;
+        let mut mm = StackedMacroMini::new(m, &tasks, Split::Joint(split.to_string()))
+            .map_err(map_err)?
+            .with_regularization(reg);
         let mut data = Data::new(m);
         let a = mm.analyze(m, &mut data, &q).map_err(map_err)?;
         let d = PyDict::new(py);

@@ -58,7 +58,7 @@ fn outcome_dict<'py, S: Serialize>(py: Python<'py>, r: &Outcome<S>) -> PyResult<
 /// Testbed scenario 1: null-space torques through Nᵀ against I − JᵀJ⁺ᵀ while the end
 /// effector follows a circle (see `opspace::sim::scenarios::dynamic_consistency`).
 #[pyfunction]
-#[pyo3(signature = (model, frame, duration=2.0, amplitude=20.0, dt=1e-3))]
+#[pyo3(signature = (model, frame, duration=2.0, amplitude=2.0, dt=1e-3))]
 pub fn scenario_dynamic_consistency<'py>(
     py: Python<'py>,
     model: &PyModel,

@@ -227,17 +227,17 @@ fn single(
         a.lambda_bar_c_norm, a.eq5_residual, a.a22_residual, a.eq1_residual
     ))?;
     out.line(format!(
-        "effective mass at '{}' (kg): whole pushed/moving, mini alone pushed/moving",
+        "effective mass at '{}' (kg): whole moving/pushed, mini alone moving/pushed",
         args.frame
     ))?;
     for (name, e) in masses {
         let g = |k: &str| e[k].as_f64().unwrap_or(f64::NAN);
         out.line(format!(
             "  {name:12} {:9.5} / {:9.5}    {:9.5} / {:9.5}",
-            g("whole_pushed"),
             g("whole_moving"),
-            g("mini_pushed"),
-            g("mini_moving")
+            g("whole_pushed"),
+            g("mini_moving"),
+            g("mini_pushed")
         ))?;
     }
     Ok(())

@@ -162,8 +162,7 @@ pub fn run_scenario(
             let options = dynamic_consistency::Options {
                 frame: frame.into(),
                 duration: duration.unwrap_or(2.0),
-                amplitude: 2.0,
-                dt: 1e-3,
+                ..Default::default()
             };
             Report::from(dynamic_consistency::run_with_progress(
                 model,

@@ -9,7 +9,7 @@
 
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-use super::null_space_objective::NullSpaceObjective;
+use super::null_space_objective::{check_distinct, check_gain, gain_ok, NullSpaceObjective};
 use super::op_space::OpSpace;
 use super::regularization::Regularization;
 use super::task::Task;
@@ -177,6 +177,7 @@ impl Controller {
 
     /// Joints whose distance to mid-range the diagnostics report (e.g. the mini's).
     pub fn monitor_joints(mut self, model: &Model, joints: &[usize]) -> Result<Self> {
+        check_distinct(model, "monitor_joints", joints)?;
         self.monitored.clear();
         for &k in joints {
             if k >= model.dof() {
@@ -224,12 +225,9 @@ impl Controller {
             .ok_or_else(|| Error::InvalidState {
                 what: format!("no objective #{index}: the controller has {count}"),
             })?;
-        if !(gain.is_finite() && gain >= 0.0) {
-            return Err(Error::InvalidState {
-                what: format!(
-                    "objective #{index} gain = {gain}: gains must be finite and non-negative"
-                ),
-            });
+        // The message is formatted only on error: no allocation between steps.
+        if !gain_ok(gain) {
+            check_gain(&format!("objective #{index}"), gain)?;
         }
         o.set_gain(gain);
         Ok(())
@@ -466,9 +464,7 @@ pub(crate) fn check_target(target: &Target) -> Result<()> {
     Ok(())
 }
 
-/// The largest gain accepted (`K_p` in 1/s², `K_v` in 1/s): a natural frequency of 10⁵
-/// rad/s, far beyond what a 1 kHz loop can realize.
-pub const MAX_GAIN: f64 = 1e10;
+pub use super::null_space_objective::MAX_GAIN;
 
 /// `Ok` when every gain is finite, non-negative and at most [`MAX_GAIN`].
 pub(crate) fn check_gains(g: &Gains) -> Result<()> {

@@ -44,6 +44,8 @@ pub(crate) trait TaskSpace {
     fn set_regularization(&mut self, r: Regularization) -> Result<()>;
     /// The same, by value.
     fn with_regularization(self, r: Regularization) -> Self;
+    /// The current regularization.
+    fn regularization(&self) -> Regularization;
 }
 
 impl TaskSpace for OpSpace {
@@ -65,6 +67,9 @@ impl TaskSpace for OpSpace {
     fn with_regularization(self, r: Regularization) -> Self {
         OpSpace::with_regularization(self, r)
     }
+    fn regularization(&self) -> Regularization {
+        OpSpace::regularization(self)
+    }
 }
 
 impl TaskSpace for StackedOpSpace {
@@ -85,6 +90,9 @@ impl TaskSpace for StackedOpSpace {
     }
     fn with_regularization(self, r: Regularization) -> Self {
         StackedOpSpace::with_regularization(self, r)
+    }
+    fn regularization(&self) -> Regularization {
+        StackedOpSpace::regularization(self)
     }
 }
 
@@ -177,6 +185,17 @@ pub(crate) struct Decomposition<T> {
     pub(crate) sc: Scratch,
 }
 
+/// `Ok` unless `r` truncates: Theorem 1 compares the eigenvalues of `Λ_O` and `Λ_m`, and a
+/// truncated `Λ` has zeros where the directions are dropped, whose ratios are 0/0.
+pub fn check_regularization(r: Regularization) -> Result<()> {
+    if let Regularization::Truncated { .. } = r {
+        return Err(Error::InvalidState {
+            what: "the macro/mini analysis takes no truncated regularization: Theorem 1 compares the eigenvalues of Λ_O and Λ_m, and truncation sets some to zero (their ratios would be 0/0); use none or damped".into(),
+        });
+    }
+    Ok(())
+}
+
 /// A singular-task error said of `what` (the whole system's `Λ_O` or the mini's
 /// `Λ_m`); other errors unchanged.
 fn which(what: &str, e: Error) -> Error {
@@ -254,8 +273,10 @@ impl<T: TaskSpace> Decomposition<T> {
         self
     }
 
-    /// The same regularization of `Λ_O` and `Λ_m`.
+    /// The same regularization of `Λ_O` and `Λ_m`; truncation is refused
+    /// ([`check_regularization`]).
     pub(crate) fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        check_regularization(r)?;
         self.whole.set_regularization(r)?;
         self.mini_os.set_regularization(r)
     }
@@ -271,6 +292,7 @@ impl<T: TaskSpace> Decomposition<T> {
     ) -> Result<Matrix3<f64>> {
         // Another model than this analysis was made for is refused by the whole task's
         // workspace (its model stamp), with `data` checked there too.
+        check_regularization(self.whole.regularization())?;
         model.check_q(q)?;
         let (m, s, nmac, nm) = (self.dim(), self.split, self.n_macro, self.n_mini());
         self.whole

@@ -5,6 +5,7 @@
 
 pub mod controller;
 mod decomposition;
+pub use decomposition::check_regularization as check_macro_mini_regularization;
 pub mod macro_mini;
 pub mod null_space_objective;
 pub mod op_space;

@@ -88,6 +88,47 @@ pub(crate) fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
     Ok((j.limits.lower, j.limits.upper))
 }
 
+/// The largest gain accepted, of a task (`K_p` in 1/s², `K_v` in 1/s: a natural
+/// frequency of 10⁵ rad/s, far beyond what a 1 kHz loop can realize) or of a null-space
+/// objective.
+pub const MAX_GAIN: f64 = 1e10;
+
+/// `true` for a finite gain in `[0, MAX_GAIN]`.
+pub(crate) fn gain_ok(gain: f64) -> bool {
+    gain.is_finite() && (0.0..=MAX_GAIN).contains(&gain)
+}
+
+/// `Ok` for a finite gain in `[0, MAX_GAIN]`; the error names `what`.
+pub(crate) fn check_gain(what: &str, gain: f64) -> Result<()> {
+    if gain_ok(gain) {
+        Ok(())
+    } else {
+        Err(Error::InvalidState {
+            what: format!(
+                "{what} gain {} is not a finite value in [0, {MAX_GAIN:e}]",
+                crate::error::short(gain)
+            ),
+        })
+    }
+}
+
+/// `Ok` when no velocity index of `joints` appears twice; the error names the joint.
+pub(crate) fn check_distinct(model: &Model, what: &str, joints: &[usize]) -> Result<()> {
+    for (i, &k) in joints.iter().enumerate() {
+        if joints[..i].contains(&k) {
+            let name = if k < model.dof() {
+                model.velocity_name(k).to_string()
+            } else {
+                format!("#{k}")
+            };
+            return Err(Error::InvalidState {
+                what: format!("{what}: joint '{name}' is given twice"),
+            });
+        }
+    }
+    Ok(())
+}
+
 impl NullSpaceObjective {
     fn plain(kind: ObjectiveKind) -> Self {
         Self {
@@ -122,8 +163,16 @@ impl NullSpaceObjective {
         }
     }
 
-    /// Eq. 14 over `joints` (indices), mid-ranges from the model's limits.
+    /// Eq. 14 over `joints` (indices, at least one, each once), mid-ranges from the
+    /// model's limits; `gain` finite, non-negative and at most [`MAX_GAIN`].
     pub fn dextrous(model: &Model, joints: &[usize], gain: f64) -> Result<Self> {
+        check_gain("the dextrous potential", gain)?;
+        if joints.is_empty() {
+            return Err(Error::InvalidState {
+                what: "the dextrous potential needs at least one joint".into(),
+            });
+        }
+        check_distinct(model, "the dextrous potential", joints)?;
         let mut mid = Vec::with_capacity(joints.len());
         for &k in joints {
             check_index(model, k)?;
@@ -140,7 +189,8 @@ impl NullSpaceObjective {
 
     /// Joint-limit avoidance on every bounded joint of the model.
     pub fn joint_limits(model: &Model, gain: f64, influence: f64) -> Result<Self> {
-        if influence.is_nan() || influence <= 0.0 {
+        check_gain("the joint-limit potential", gain)?;
+        if !(influence.is_finite() && influence > 0.0) {
             return Err(Error::Dimension {
                 argument: "influence",
                 expected: "a positive distance".into(),
@@ -177,6 +227,7 @@ impl NullSpaceObjective {
     /// joints (a floating or planar joint is left free); a continuous joint's error is
     /// the shortest angle from the reference.
     pub fn posture(model: &Model, reference: &[f64], gain: f64) -> Result<Self> {
+        check_gain("the posture objective", gain)?;
         check_vector("reference", reference, model.nq())?;
         model.check_q(reference).map_err(|e| match e {
             Error::InvalidState { what } => Error::InvalidState {

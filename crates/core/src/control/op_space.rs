@@ -25,12 +25,17 @@ use crate::math::dense::{cholesky, cholesky_inverse, sym_eigen};
 use crate::model::Model;
 
 /// Eigenvalues (largest first) and unit axes (matching columns) of a 3×3 inertia block.
+/// Along axis `i` of the translational block of a pose task's `Λ`, `values[i]` is the mass
+/// felt when the point is moved along it with the orientation held (`uᵀΛu`); the mass a
+/// push meets there (`1/(uᵀΛ⁻¹u)`, orientation free) is the same only for a position
+/// task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ellipsoid {
     /// Principal values, largest first (kg for the translational block, kg·m² for the
     /// rotational one).
     pub values: Vector3<f64>,
-    /// Principal axes in world coordinates, one per column.
+    /// Principal axes in world coordinates, one per column: a rotation (right-handed,
+    /// determinant +1).
     pub axes: Matrix3<f64>,
 }
 
@@ -651,9 +656,14 @@ impl OpSpace {
         let mut vals = [0.0; 6];
         let mut vecs = Matrix6::zeros();
         sym_eigen(&block, 3, &mut vals, &mut vecs);
+        let mut axes: Matrix3<f64> = vecs.fixed_view::<3, 3>(0, 0).into_owned();
+        // A rotation (det +1), so that the axes convert to an orientation.
+        if axes.determinant() < 0.0 {
+            axes.column_mut(2).neg_mut();
+        }
         Ok(Ellipsoid {
             values: Vector3::new(vals[0], vals[1], vals[2]),
-            axes: vecs.fixed_view::<3, 3>(0, 0).into_owned(),
+            axes,
         })
     }
 }

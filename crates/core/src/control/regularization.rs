@@ -7,6 +7,11 @@ use nalgebra::DMatrix;
 use crate::error::{Error, Result};
 use crate::math::dense::{cholesky_dyn, cholesky_inverse_dyn, damp, pivot_range, sym_eigen_dyn};
 
+/// The largest damping `δ` accepted: `δ² = 10¹²` in the units of `Λ⁻¹` (1/kg on linear
+/// rows) already makes `Λ` a millionth of a milligram; beyond it `δ²` only moves `Λ`
+/// towards zero (and overflows past 1e154).
+pub const MAX_DELTA: f64 = 1e6;
+
 /// How `Λ = (J A⁻¹ Jᵀ)⁻¹` is formed when `Λ⁻¹` is ill-conditioned (near a kinematic
 /// singularity).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,7 +50,11 @@ impl Regularization {
             Regularization::None { rcond_min } => {
                 ("rcond_min", rcond_min, (0.0..1.0).contains(&rcond_min))
             }
-            Regularization::Damped { delta } => ("delta", delta, delta.is_finite() && delta > 0.0),
+            Regularization::Damped { delta } => (
+                "delta",
+                delta,
+                delta.is_finite() && delta > 0.0 && delta <= MAX_DELTA,
+            ),
             Regularization::Truncated { rel_tol } => {
                 ("rel_tol", rel_tol, rel_tol > 0.0 && rel_tol < 1.0)
             }
@@ -55,7 +64,7 @@ impl Regularization {
         } else {
             Err(Error::InvalidState {
                 what: format!(
-                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta finite and > 0, rel_tol in (0, 1))"
+                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol in (0, 1))"
                 ),
             })
         }

@@ -229,6 +229,11 @@ impl StackedOpSpace {
         Ok(())
     }
 
+    /// The current regularization.
+    pub fn regularization(&self) -> Regularization {
+        self.regularization
+    }
+
     fn check(&self, model: &Model, data: &Data) -> Result<()> {
         if model.id != self.model_id {
             return Err(Error::InvalidState {

@@ -34,7 +34,7 @@ impl Default for Options {
         Self {
             frame: "tool".into(),
             duration: 2.0,
-            amplitude: 20.0,
+            amplitude: 2.0,
             dt: 1e-3,
         }
     }
