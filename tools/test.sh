@@ -39,9 +39,10 @@ cargo test --profile ci --workspace --doc --all-features --exclude opspace-pybin
 OPSPACE_SIMD=0 cargo test --profile ci --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
 
 echo "== the README's commands: the demo and the examples (the README runs them --release) (at ${SECONDS} s)"
-# The binaries the test build above made (`--all-targets`): run as they are, because a
-# `cargo run -p …` of one package would resolve other features and rebuild the
-# dependencies (rapier among them) for it.
+# The binaries of the test build above, under their own names (the same packages and
+# features, so nothing is rebuilt: a `cargo run -p …` of one package would resolve other
+# features and rebuild the dependencies, rapier among them, for it).
+cargo build --profile ci --quiet --workspace --all-features --exclude opspace-pybind --bins --examples
 target/ci/opspace demo --out target/demo-output
 target/ci/examples/quickstart > /dev/null
 target/ci/examples/control_loop > /dev/null
