@@ -393,3 +393,12 @@ def test_ellipsoids_are_rotations_and_bad_blocks_are_refused() -> None:
     for scale in (0.0, -1.0, float("nan")):
         with pytest.raises(opspace.OptionError):
             P.ellipsoid_axes(np.eye(3), scale)
+
+
+def test_analyze_batch_with_no_directions_has_an_empty_mass_array() -> None:
+    """`directions` given with no row: the key is there, of shape (N, 0, 4)."""
+    m = nine()
+    qs = np.stack([m.mid_range(), m.random_configuration(1)])
+    b = opspace.MacroMini(m, "tool", "mini_joint1").analyze_batch(qs, directions=np.zeros((0, 3)))
+    assert b["effective_masses"].shape == (2, 0, 4)
+    assert "effective_masses" not in opspace.MacroMini(m, "tool", "mini_joint1").analyze_batch(qs)

@@ -461,7 +461,8 @@ impl PyMacroMini {
             )?;
             let singular: Vec<bool> = col(4 * m + 2, 1).iter().map(|x| *x == 1.0).collect();
             d.set_item("singular", numpy::PyArray1::from_vec(py, singular))?;
-            if nd > 0 {
+            // With `directions` given (even none of them), the key is there: (N, D, 4).
+            if directions.is_some() {
                 let e =
                     numpy::PyArray1::from_vec(py, col(4 * m + 3, 4 * nd)).reshape([rows, nd, 4])?;
                 d.set_item("effective_masses", e)?;
