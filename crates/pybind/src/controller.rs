@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use numpy::PyArray1;
+use opspace::control::null_space_objective::check_gain;
 use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Regularization, Target};
 use opspace::nalgebra::{Vector3, Vector6};
 use opspace::Data;
@@ -89,6 +90,7 @@ impl PyController {
                 self.with(|c| Ok(c.with_objective(o)))?;
             }
             "damping" => {
+                check_gain(x[0], || "the damping objective's gain".into()).map_err(map_err)?;
                 let o = NullSpaceObjective::damping(x[0]);
                 self.with(|c| Ok(c.with_objective(objective(o))))?;
             }
@@ -382,12 +384,6 @@ impl PyController {
     /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
     #[pyo3(signature = (gain, mass_weighted=true))]
     fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
-        let max = opspace::control::controller::MAX_GAIN;
-        if !(gain.is_finite() && (0.0..=max).contains(&gain)) {
-            return Err(crate::errors::option_err(format!(
-                "add_damping: gain {gain} is not a finite value in [0, {max:e}]"
-            )));
-        }
         crate::errors::guard(|| self.apply(("damping".into(), vec![], vec![gain], mass_weighted)))
     }
 

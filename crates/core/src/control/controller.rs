@@ -9,7 +9,7 @@
 
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-use super::null_space_objective::{check_distinct, check_gain, gain_ok, NullSpaceObjective};
+use super::null_space_objective::{check_distinct, check_gain, NullSpaceObjective};
 use super::op_space::OpSpace;
 use super::regularization::Regularization;
 use super::task::Task;
@@ -225,10 +225,7 @@ impl Controller {
             .ok_or_else(|| Error::InvalidState {
                 what: format!("no objective #{index}: the controller has {count}"),
             })?;
-        // The message is formatted only on error: no allocation between steps.
-        if !gain_ok(gain) {
-            check_gain(&format!("objective #{index}"), gain)?;
-        }
+        check_gain(gain, || format!("objective #{index} gain"))?;
         o.set_gain(gain);
         Ok(())
     }
@@ -474,14 +471,7 @@ pub(crate) fn check_gains(g: &Gains) -> Result<()> {
         ("kp_orientation", g.kp_orientation),
         ("kv_orientation", g.kv_orientation),
     ] {
-        if !(x.is_finite() && (0.0..=MAX_GAIN).contains(&x)) {
-            return Err(Error::InvalidState {
-                what: format!(
-                    "gain {name} = {}: gains must be finite, non-negative and at most {MAX_GAIN:e}",
-                    crate::error::short(x)
-                ),
-            });
-        }
+        check_gain(x, || format!("gain {name}"))?;
     }
     Ok(())
 }

@@ -15,7 +15,7 @@
 //!
 //! Every buffer is sized at construction: [`Decomposition::analyze`] allocates nothing.
 
-use nalgebra::{DMatrix, Matrix3, Matrix6};
+use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
 use super::op_space::{BlockView, OpSpace};
 use super::regularization::Regularization;
@@ -281,15 +281,15 @@ impl<T: TaskSpace> Decomposition<T> {
         self.mini_os.set_regularization(r)
     }
 
-    /// Every quantity of §3 at `q` (length nq) into `out`; returns `S_M`. Allocates
-    /// nothing.
+    /// Every quantity of §3 at `q` (length nq) into `out`; returns the pose of the mini's
+    /// base link, `(S_M, E)` (its rotation and origin, world). Allocates nothing.
     pub(crate) fn analyze(
         &mut self,
         model: &Model,
         data: &mut Data,
         q: &[f64],
         out: Outputs<'_>,
-    ) -> Result<Matrix3<f64>> {
+    ) -> Result<(Matrix3<f64>, Vector3<f64>)> {
         // Another model than this analysis was made for is refused by the whole task's
         // workspace (its model stamp), with `data` checked there too.
         check_regularization(self.whole.regularization())?;
@@ -304,7 +304,7 @@ impl<T: TaskSpace> Decomposition<T> {
         out.lambda_o.copy_from(&self.whole.lambda());
         out.lambda_m.copy_from(&self.mini_os.lambda());
         // Ω = blockdiag(S_M, …), one block per three task rows.
-        let (sm, _) = frame_unchecked(model, data, self.base_frame);
+        let (sm, e) = frame_unchecked(model, data, self.base_frame);
         out.omega.as_mut_slice().fill(0.0);
         let mut row = 0;
         for &d in &self.dims {
@@ -373,7 +373,7 @@ impl<T: TaskSpace> Decomposition<T> {
             out.ratios[k] = out.eig_o[k] / out.eig_m[k];
             out.lower_bounds[k] = 1.0 / (1.0 + *out.lambda_bar_c_norm * out.eig_m[k]);
         }
-        Ok(sm)
+        Ok((sm, e))
     }
 }
 

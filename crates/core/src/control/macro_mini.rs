@@ -24,7 +24,6 @@ use super::task::Task;
 use crate::algorithms::cholesky::solve_matrix_in_place;
 use crate::algorithms::data::Data;
 use crate::algorithms::jacobian::{get_frame_jacobian, OpPoint, ReferenceFrame};
-use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
 use crate::math::dense::gemm_nn;
 use crate::math::spatial::skew;
@@ -321,13 +320,12 @@ impl MacroMini {
     ) -> Result<&MacroMiniAnalysis> {
         self.base_rotation = None;
         let r = &mut self.result;
-        let sm = self.core.analyze(model, data, q, outputs_of!(r))?;
+        let (sm, e) = self.core.analyze(model, data, q, outputs_of!(r))?;
         let core = &self.core;
         let (n, s) = (model.dof(), core.split);
         r.mass_matrix.copy_from(data.mass_matrix());
         r.mass_matrix_mini.copy_from(core.mini_data.mass_matrix());
         // V = [[1, −[O − E]×], [0, 1]], E the origin of the mini's base link.
-        let (_, e) = frame_unchecked(model, data, core.base_frame);
         let o = *core.whole.pose(0).1;
         let mut v6 = Matrix6::identity();
         v6.fixed_view_mut::<3, 3>(0, 3)

@@ -93,19 +93,17 @@ pub(crate) fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
 /// objective.
 pub const MAX_GAIN: f64 = 1e10;
 
-/// `true` for a finite gain in `[0, MAX_GAIN]`.
-pub(crate) fn gain_ok(gain: f64) -> bool {
-    gain.is_finite() && (0.0..=MAX_GAIN).contains(&gain)
-}
-
-/// `Ok` for a finite gain in `[0, MAX_GAIN]`; the error names `what`.
-pub(crate) fn check_gain(what: &str, gain: f64) -> Result<()> {
-    if gain_ok(gain) {
+/// `Ok` for a finite gain in `[0, MAX_GAIN]` — of a task or of a null-space objective;
+/// the error names the gain by `what()`, called only then (a good gain costs no
+/// allocation, so a control step may check).
+pub fn check_gain(gain: f64, what: impl FnOnce() -> String) -> Result<()> {
+    if gain.is_finite() && (0.0..=MAX_GAIN).contains(&gain) {
         Ok(())
     } else {
         Err(Error::InvalidState {
             what: format!(
-                "{what} gain {} is not a finite value in [0, {MAX_GAIN:e}]",
+                "{} = {}: gains must be finite, non-negative and at most {MAX_GAIN:e}",
+                what(),
                 crate::error::short(gain)
             ),
         })
@@ -166,7 +164,7 @@ impl NullSpaceObjective {
     /// Eq. 14 over `joints` (indices, at least one, each once), mid-ranges from the
     /// model's limits; `gain` finite, non-negative and at most [`MAX_GAIN`].
     pub fn dextrous(model: &Model, joints: &[usize], gain: f64) -> Result<Self> {
-        check_gain("the dextrous potential", gain)?;
+        check_gain(gain, || "the dextrous potential's gain".into())?;
         if joints.is_empty() {
             return Err(Error::InvalidState {
                 what: "the dextrous potential needs at least one joint".into(),
@@ -189,7 +187,7 @@ impl NullSpaceObjective {
 
     /// Joint-limit avoidance on every bounded joint of the model.
     pub fn joint_limits(model: &Model, gain: f64, influence: f64) -> Result<Self> {
-        check_gain("the joint-limit potential", gain)?;
+        check_gain(gain, || "the joint-limit potential's gain".into())?;
         if !(influence.is_finite() && influence > 0.0) {
             return Err(Error::Dimension {
                 argument: "influence",
@@ -227,7 +225,7 @@ impl NullSpaceObjective {
     /// joints (a floating or planar joint is left free); a continuous joint's error is
     /// the shortest angle from the reference.
     pub fn posture(model: &Model, reference: &[f64], gain: f64) -> Result<Self> {
-        check_gain("the posture objective", gain)?;
+        check_gain(gain, || "the posture objective's gain".into())?;
         check_vector("reference", reference, model.nq())?;
         model.check_q(reference).map_err(|e| match e {
             Error::InvalidState { what } => Error::InvalidState {
