@@ -90,7 +90,6 @@ impl PyController {
                 self.with(|c| Ok(c.with_objective(o)))?;
             }
             "damping" => {
-                check_gain(x[0], || "the damping objective's gain".into()).map_err(map_err)?;
                 let o = NullSpaceObjective::damping(x[0]);
                 self.with(|c| Ok(c.with_objective(objective(o))))?;
             }
@@ -239,20 +238,14 @@ fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()
             x.len()
         )));
     }
-    let gain = |name: &str, g: f64| {
-        if g.is_finite() && g >= 0.0 {
-            Ok(())
-        } else {
-            Err(crate::errors::option_err(format!(
-                "{name} must be finite and non-negative, got {g}"
-            )))
-        }
-    };
+    // The core's one gain check (bounded by `MAX_GAIN`), for every objective's gain.
+    let gain =
+        |g: f64| check_gain(g, || format!("controller step '{kind}': gain")).map_err(map_err);
     match kind {
-        "dextrous" | "damping" | "set_objective_gain" => gain("gain", x[0])?,
-        "posture" => gain("gain", x[nq])?,
+        "dextrous" | "damping" | "set_objective_gain" => gain(x[0])?,
+        "posture" => gain(x[nq])?,
         "joint_limits" => {
-            gain("gain", x[0])?;
+            gain(x[0])?;
             if !(x[1].is_finite() && x[1] > 0.0) {
                 return Err(crate::errors::option_err(format!(
                     "influence must be a finite positive distance, got {}",

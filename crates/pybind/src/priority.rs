@@ -2,6 +2,7 @@
 //! dynamically consistent null space of the levels above it.
 
 use numpy::PyArray1;
+use opspace::control::null_space_objective::check_gain;
 use opspace::control::{Gains, NullSpaceObjective, PriorityController, Regularization, Target};
 use opspace::nalgebra::{Vector3, Vector6};
 use opspace::Data;
@@ -111,11 +112,7 @@ impl PyPriorityController {
             )));
         }
         let gain = x[x.len() - 1];
-        if !(gain.is_finite() && gain >= 0.0) {
-            return Err(crate::errors::option_err(format!(
-                "gain must be finite and non-negative, got {gain}"
-            )));
-        }
+        check_gain(gain, || format!("objective '{kind}': gain")).map_err(map_err)?;
         let o = match kind {
             "damping" => {
                 let o = NullSpaceObjective::damping(x[0]);
