@@ -30,19 +30,21 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --quie
 # release optimization, debug assertions on), so the workspace is compiled optimized once
 # for the tests, the examples, the demo and the wheel.
 echo "== cargo test (at ${SECONDS} s)"
-# The Python extension crate has no Rust tests and links against the interpreter only
-# when built by maturin; the Python suite below tests it.
-cargo test --profile ci --workspace --all-targets --all-features --exclude opspace-pybind
-cargo test --profile ci --workspace --doc --all-features --exclude opspace-pybind
+# The Python extension crate is in the build (it has no Rust tests: `test = false`) so
+# that the shared dependencies' features are resolved as for the wheel; maturin then
+# reuses these compiled dependencies (checked by tools/check_features.py).
+python3 tools/check_features.py
+cargo test --profile ci --workspace --all-targets --all-features
+cargo test --profile ci --workspace --doc --all-features
 # The scalar kernels too (the vector ones run wherever the CPU has AVX2 and FMA): the
 # Pinocchio references, the identities and the paper's claims again without them.
-OPSPACE_SIMD=0 cargo test --profile ci --workspace --all-features --exclude opspace-pybind --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
+OPSPACE_SIMD=0 cargo test --profile ci --workspace --all-features --test pinocchio --test identities --test macro_mini --test hand_derived --test allocations
 
 echo "== the README's commands: the demo and the examples (the README runs them --release) (at ${SECONDS} s)"
 # The binaries of the test build above, under their own names (the same packages and
 # features, so nothing is rebuilt: a `cargo run -p …` of one package would resolve other
 # features and rebuild the dependencies, rapier among them, for it).
-cargo build --profile ci --quiet --workspace --all-features --exclude opspace-pybind --bins --examples
+cargo build --profile ci --quiet --workspace --all-features --bins --examples
 target/ci/opspace demo --out target/demo-output
 target/ci/examples/quickstart > /dev/null
 target/ci/examples/control_loop > /dev/null
