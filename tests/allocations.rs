@@ -115,6 +115,18 @@ fn control_step_allocates_nothing_after_setup() {
         let mut pinv = Controller::new(&model, Task::pose(point))
             .unwrap()
             .with_projector(Projector::Pseudoinverse);
+        // The step within the limits (the QP's two levels), with tight effort limits so
+        // that constraints are added and dropped.
+        let mut limits = opspace::control::ControlLimits::from_model(&model);
+        for e in &mut limits.effort {
+            *e = e.min(5.0);
+        }
+        let mut limited = Controller::new(&model, Task::pose(point))
+            .unwrap()
+            .with_objective(NullSpaceObjective::posture(&model, &model.mid_range(), 1.0).unwrap())
+            .with_objective(NullSpaceObjective::damping(2.0).mass_weighted())
+            .with_limits(&model, limits)
+            .unwrap();
         let mut r = rng(2);
         let q: Vec<f64> = model.mid_range().iter().map(|x| x + 0.05).collect();
         let v = random_vec(n, 0.5, &mut r);
@@ -125,8 +137,15 @@ fn control_step_allocates_nothing_after_setup() {
             os.project_null_space(&v, &mut out).unwrap();
             ctl.step(&model, &mut data, &q, &v, &target).unwrap();
             pinv.step(&model, &mut data, &q, &v, &target).unwrap();
+            limited.step(&model, &mut data, &q, &v, &target).unwrap();
+            limited.fallback(&model, &mut data, &q, &v, 1.0).unwrap();
         });
         assert_eq!(count, 0, "{name}: {count} allocations in the control step");
+        limited.step(&model, &mut data, &q, &v, &target).unwrap();
+        assert!(
+            !limited.active_constraints().is_empty(),
+            "{name}: the limited step adds constraints"
+        );
     }
 }
 

@@ -77,6 +77,12 @@ pub enum Error {
         /// What is wrong and what to call first.
         what: String,
     },
+    /// The limits a controller keeps cannot all be met at this state (its QP is
+    /// infeasible): names the limit that could not be added and the level.
+    Infeasible {
+        /// Which constraint, of which joint.
+        what: String,
+    },
     /// The model or task does not meet the assumptions of an analysis (the macro/mini
     /// analysis: `n_M ≥ 1`, `n_m = m`, a serial macro/mini chain carrying the point).
     Assumption {
@@ -110,6 +116,7 @@ impl fmt::Display for Error {
             ),
             Error::Singular { what } => write!(f, "singular: {what}"),
             Error::InvalidState { what } => write!(f, "{what}"),
+            Error::Infeasible { what } => write!(f, "infeasible: {what}"),
             Error::Assumption { name, reason } => write!(f, "'{name}': {reason}"),
         }
     }

@@ -45,7 +45,7 @@ pub mod model;
 mod testing;
 
 pub use algorithms::{aba, cholesky, crba, data, jacobian, kinematics, rnea};
-pub use math::spatial;
+pub use math::{qp, spatial};
 
 pub use aba::aba;
 pub use cholesky::{factorize, solve_in_place};

@@ -6,9 +6,27 @@
 //! orientation error is the rotation vector of `R_d Rᵀ`, world axes — no Euler angles),
 //! and `Γ₀` the sum of the [`NullSpaceObjective`]s, projected through the dynamically
 //! consistent `Nᵀ = I − Jᵀ J̄ᵀ` (Eq. 16) — or, for contrast, through `I − Jᵀ J⁺ᵀ`.
+//!
+//! With [`Controller::with_limits`] the same task and objectives go through the
+//! hierarchical QP of [`super::limits`] instead, which keeps the effort, velocity and
+//! position limits and equals the law above when none of them binds.
+//!
+//! **Gravity.** The law compensates gravity in the task space only (`p`); along the
+//! self-motions `Nᵀ g` is left to the null-space objectives (the paper's choice: a
+//! redundant arm holding a pose drifts in its null space under gravity).
+//! [`GravityCompensation::Full`] adds `Nᵀ g`, so that `Γ` holds the whole of `g(q)`.
+//!
+//! **Near a singularity** `Λ` grows as `1/σ` with the smallest singular value of `J`:
+//! with the default [`Regularization::None`] the step is refused
+//! ([`Error::Singular`]) below `rcond_min`; [`Regularization::Damped`] or
+//! [`Regularization::Truncated`] keep `Λ`, and so `Γ`, bounded through it; with limits
+//! the QP needs no `Λ` (its level 1 is a damped least-squares problem) and `Γ` stays
+//! within the effort limits. When a step cannot be computed at all,
+//! [`Controller::fallback`] gives gravity compensation plus joint damping.
 
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
+use super::limits::{ActiveConstraint, ControlLimits, LimitsQp, Step};
 use super::null_space_objective::{check_distinct, check_gain, NullSpaceObjective};
 use super::op_space::OpSpace;
 use super::regularization::Regularization;
@@ -60,6 +78,16 @@ pub enum Projector {
     /// `I − Jᵀ J⁺ᵀ` with the Moore–Penrose `J⁺ = Jᵀ(JJᵀ)⁻¹`: static null space only; its
     /// torques do disturb the task (for comparison).
     Pseudoinverse,
+}
+
+/// How much of the gravity forces `g(q)` the controller compensates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GravityCompensation {
+    /// The paper's: `p = J̄ᵀ g` in the task space only; `Nᵀ g` is not compensated.
+    #[default]
+    TaskSpace,
+    /// All of `g(q)`: `Nᵀ g` is added to the null-space torque.
+    Full,
 }
 
 /// A task-space reference: pose, twist `[v; ω]` and acceleration `[v̇; ω̇]`, world axes.
@@ -123,6 +151,11 @@ pub struct Controller {
     jjt_l: Matrix6<f64>,
     jjt_inv: Matrix6<f64>,
     diag: Diagnostics,
+    gravity: GravityCompensation,
+    qp: Option<Box<LimitsQp>>,
+    h: DVector<f64>,
+    a0: DVector<f64>,
+    r: Vector6<f64>,
 }
 
 impl Controller {
@@ -148,7 +181,106 @@ impl Controller {
             jjt_l: Matrix6::zeros(),
             jjt_inv: Matrix6::zeros(),
             diag: Diagnostics::default(),
+            gravity: GravityCompensation::default(),
+            qp: None,
+            h: DVector::zeros(n),
+            a0: DVector::zeros(n),
+            r: Vector6::zeros(),
         })
+    }
+
+    /// Keeps `limits` (effort, velocity, position) through the hierarchical QP of
+    /// [`super::limits`]; refused unless [`ControlLimits::check`] accepts them. The
+    /// pseudoinverse projector has no QP form and is refused.
+    pub fn with_limits(mut self, model: &Model, limits: ControlLimits) -> Result<Self> {
+        self.set_limits(model, Some(limits))?;
+        Ok(self)
+    }
+
+    /// Switches the limits on (`Some`) or off (`None`: the paper's law) between steps.
+    pub fn set_limits(&mut self, model: &Model, limits: Option<ControlLimits>) -> Result<()> {
+        match limits {
+            None => self.qp = None,
+            Some(l) => {
+                if self.projector == Projector::Pseudoinverse {
+                    return Err(Error::InvalidState {
+                        what: "limits need the dynamically consistent projector: the QP's level 2 is the null space in the metric of A".into(),
+                    });
+                }
+                if model.dof() != self.tau.len() {
+                    return Err(Error::Dimension {
+                        argument: "model",
+                        expected: format!("the controller's model ({} DoF)", self.tau.len()),
+                        actual: format!("{} DoF", model.dof()),
+                    });
+                }
+                self.qp = Some(Box::new(LimitsQp::new(model, self.os.dim(), l)?));
+            }
+        }
+        Ok(())
+    }
+
+    /// The limits kept, if any.
+    pub fn limits(&self) -> Option<&ControlLimits> {
+        self.qp.as_deref().map(|q| &q.limits)
+    }
+
+    /// The limits the last step's torque touches (empty without limits).
+    pub fn active_constraints(&self) -> &[ActiveConstraint] {
+        self.qp.as_deref().map(|q| q.active()).unwrap_or(&[])
+    }
+
+    /// The last step's residual of each QP level: `‖J q̈ + J̇q̇ − F*‖` (level 1, 0 when the
+    /// task is met) and `‖q̈ − q̈₀‖_A` (level 2, how far the limits and the task move the
+    /// joints from the null-space objectives' accelerations); `None` without limits.
+    pub fn level_residuals(&self) -> Option<[f64; 2]> {
+        self.qp.as_deref().map(|q| q.residuals())
+    }
+
+    /// `false` when the last step kept level 1's solution because level 2's problem was
+    /// degenerate (near a singularity of `J`; see [`super::limits`]); `true` otherwise.
+    pub fn level2_solved(&self) -> bool {
+        self.qp.as_deref().is_none_or(|q| q.level2_solved())
+    }
+
+    /// The active-set changes of the last step's two QP solves (0 without limits).
+    pub fn qp_iterations(&self) -> usize {
+        self.qp.as_deref().map(|q| q.iterations()).unwrap_or(0)
+    }
+
+    /// Sets how much of `g(q)` is compensated.
+    pub fn with_gravity_compensation(mut self, g: GravityCompensation) -> Self {
+        self.gravity = g;
+        self
+    }
+
+    /// How much of `g(q)` is compensated.
+    pub fn gravity_compensation(&self) -> GravityCompensation {
+        self.gravity
+    }
+
+    /// The documented fallback when a step cannot be computed: gravity compensation plus
+    /// joint damping, `Γ = g(q) − k_v q̇`, each entry clamped to the effort limits (the
+    /// controller's limits if set, else the model's). No allocation.
+    pub fn fallback(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        kv: f64,
+    ) -> Result<&DVector<f64>> {
+        check_gain(kv, || "the fallback's damping kv".into())?;
+        crate::error::check_vector("v", v, model.dof())?;
+        let g = crate::algorithms::rnea::gravity_forces(model, data, q)?;
+        let effort = match self.qp.as_deref() {
+            Some(qp) => &qp.limits.effort[..],
+            None => model.effort_limits(),
+        };
+        for k in 0..self.tau.len() {
+            self.tau[k] = (g[k] - kv * v[k]).clamp(-effort[k], effort[k]);
+        }
+        Ok(&self.tau)
     }
 
     /// Sets the gains.
@@ -157,7 +289,8 @@ impl Controller {
         self
     }
 
-    /// Sets the null-space projector.
+    /// Sets the null-space projector (the pseudoinverse one only without limits: with
+    /// them it is ignored, and [`Controller::with_limits`] refuses it).
     pub fn with_projector(mut self, projector: Projector) -> Self {
         self.projector = projector;
         self
@@ -308,7 +441,11 @@ impl Controller {
         }
         self.check_gains()?;
         check_target(target)?;
-        self.os.compute_without_null_space(model, data, q, v)?;
+        if self.qp.is_some() {
+            self.os.compute_task_kinematics(model, data, q, v)?;
+        } else {
+            self.os.compute_without_null_space(model, data, q, v)?;
+        }
         let m = self.os.dim();
         // Task error e = [x_d − x; log(R_d Rᵀ)].
         let (rot, pos) = self.os.pose(0);
@@ -329,6 +466,9 @@ impl Controller {
             self.fstar[i] =
                 target.acceleration[r] + kv * (target.velocity[r] - xdot[i]) + kp * self.error6[r];
         }
+        if self.qp.is_some() {
+            return self.step_limited(model, data, q, v, gamma_extra, pe, oe);
+        }
         // F = Λ F* + μ + p, Γ_task = Jᵀ F.
         let lam = self.os.lambda6();
         let (mu, p) = (self.os.mu(), self.os.p());
@@ -339,32 +479,12 @@ impl Controller {
             }
             self.force[i] = f;
         }
+        self.null_space_torque_input(data, q, v, gamma_extra);
         let jcols = self.os.jacobian_columns();
         let chain = self.os.support_chain();
         self.tau_task.as_mut_slice().fill(0.0);
         for &k in chain {
             self.tau_task[k] = jcols[k].dot(&self.force);
-        }
-        // Γ₀ = Σ plain objectives + A Σ mass-weighted ones, then its projection.
-        self.gamma0.as_mut_slice().fill(0.0);
-        self.weighted.as_mut_slice().fill(0.0);
-        let mut any_weighted = false;
-        for o in &self.objectives {
-            if o.mass_weighted {
-                any_weighted = true;
-                o.add_torque(q, v, self.weighted.as_mut_slice());
-            } else {
-                o.add_torque(q, v, self.gamma0.as_mut_slice());
-            }
-        }
-        if any_weighted {
-            self.gamma0
-                .gemv(1.0, data.mass_matrix(), &self.weighted, 1.0);
-        }
-        if let Some(g) = gamma_extra {
-            for (a, b) in self.gamma0.iter_mut().zip(g) {
-                *a += b;
-            }
         }
         match self.projector {
             Projector::DynamicallyConsistent => {
@@ -403,7 +523,99 @@ impl Controller {
                 ),
             });
         }
-        // Diagnostics.
+        self.record_diagnostics(model, q, pe, oe);
+        Ok(&self.tau)
+    }
+
+    /// `Γ₀ = Σ plain objectives + A Σ mass-weighted ones (+ γ_extra, + g with full
+    /// gravity compensation)`, into `gamma0`.
+    fn null_space_torque_input(
+        &mut self,
+        data: &Data,
+        q: &[f64],
+        v: &[f64],
+        gamma_extra: Option<&[f64]>,
+    ) {
+        self.gamma0.as_mut_slice().fill(0.0);
+        self.weighted.as_mut_slice().fill(0.0);
+        let mut any_weighted = false;
+        for o in &self.objectives {
+            if o.mass_weighted {
+                any_weighted = true;
+                o.add_torque(q, v, self.weighted.as_mut_slice());
+            } else {
+                o.add_torque(q, v, self.gamma0.as_mut_slice());
+            }
+        }
+        if any_weighted {
+            self.gamma0
+                .gemv(1.0, data.mass_matrix(), &self.weighted, 1.0);
+        }
+        if let Some(g) = gamma_extra {
+            for (a, b) in self.gamma0.iter_mut().zip(g) {
+                *a += b;
+            }
+        }
+        if self.gravity == GravityCompensation::Full {
+            self.gamma0 += self.os.gravity_forces();
+        }
+    }
+
+    /// The step through the QP (after the task error and `F*`).
+    fn step_limited(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+        gamma_extra: Option<&[f64]>,
+        pe: f64,
+        oe: f64,
+    ) -> Result<&DVector<f64>> {
+        let m = self.os.dim();
+        self.null_space_torque_input(data, q, v, gamma_extra);
+        // h = b + g; q̈₀ = A⁻¹(Γ₀ − h); r = F* − J̇q̇.
+        self.h.copy_from(self.os.bias());
+        self.h += self.os.gravity_forces();
+        self.a0.copy_from(&self.gamma0);
+        self.a0 -= &self.h;
+        crate::algorithms::cholesky::solve_in_place(model, data, self.a0.as_mut_slice())?;
+        let jd = self.os.jdot_qdot();
+        for i in 0..m {
+            self.r[i] = self.fstar[i] - jd[i];
+        }
+        let qp = self
+            .qp
+            .as_deref_mut()
+            .expect("step_limited runs with limits");
+        let step = Step {
+            model,
+            q,
+            v,
+            mass: data.mass_matrix(),
+            h: self.h.as_slice(),
+            a0: self.a0.as_slice(),
+            jcols: self.os.jacobian_columns(),
+            r: &self.r.as_slice()[..m],
+        };
+        qp.solve(&step, self.tau.as_mut_slice())?;
+        // The task part Jᵀ F is not formed: tau_task holds Γ − (the paper's Nᵀ Γ₀ is
+        // not separated either); report the QP's torque whole as the task torque.
+        self.tau_task.copy_from(&self.tau);
+        self.gamma_ns.as_mut_slice().fill(0.0);
+        if let Some(k) = self.tau.iter().position(|t| !t.is_finite()) {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "the joint torque of '{}' is not finite: the state or the target is out of the range the model can represent",
+                    model.velocity_name(k)
+                ),
+            });
+        }
+        self.record_diagnostics(model, q, pe, oe);
+        Ok(&self.tau)
+    }
+
+    fn record_diagnostics(&mut self, model: &Model, q: &[f64], pe: f64, oe: f64) {
         let (mut dmax, mut dsum) = (0.0f64, 0.0);
         for &(k, mid, half) in &self.monitored {
             let d = (q[model.q_index(k)] - mid).abs() / half;
@@ -421,7 +633,6 @@ impl Controller {
                 dsum / self.monitored.len() as f64
             },
         };
-        Ok(&self.tau)
     }
 }
 

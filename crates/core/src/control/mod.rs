@@ -1,11 +1,13 @@
 //! Operational-space control (paper §2–4): task quantities, the macro/mini analysis,
-//! null-space objectives and the dextrous dynamic coordination controller; several
+//! null-space objectives and the dextrous dynamic coordination controller (within the
+//! robot's limits through a hierarchical QP, [`ControlLimits`]); several
 //! operational points stacked into one task ([`StackedOpSpace`]) and tasks in a strict
 //! priority hierarchy ([`PriorityController`]).
 
 pub mod controller;
 mod decomposition;
 pub use decomposition::check_regularization as check_macro_mini_regularization;
+pub mod limits;
 pub mod macro_mini;
 pub mod null_space_objective;
 pub mod op_space;
@@ -17,7 +19,8 @@ pub mod stacked_macro_mini;
 pub mod stacked_op_space;
 pub mod task;
 
-pub use controller::{Controller, Diagnostics, Gains, Projector, Target};
+pub use controller::{Controller, Diagnostics, Gains, GravityCompensation, Projector, Target};
+pub use limits::{ActiveConstraint, ConstraintKind, ControlLimits};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
 pub use null_space_objective::{NullSpaceObjective, ObjectiveKind};
 pub use op_space::{BlockView, Ellipsoid, InertiaBlock, OpSpace};

@@ -235,7 +235,36 @@ impl OpSpace {
         Ok(())
     }
 
-    fn lambda_from_kinematics(&mut self, model: &Model, data: &mut Data) -> Result<()> {
+    /// The task's kinematics without its inertia: `A(q)` and its factor, the pose, `J`,
+    /// `ẋ = J q̇`, `J̇q̇`, `b` and `g` — what the controller's QP needs (`Λ`, `J̄`, `μ`,
+    /// `p` and `Nᵀ` are left as they were). No allocation.
+    pub fn compute_task_kinematics(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+        v: &[f64],
+    ) -> Result<()> {
+        self.check(model, data)?;
+        model.check_q(q)?;
+        check_vector("v", v, self.n)?;
+        fk_inertias_unchecked(model, data, q);
+        self.jacobian_from_kinematics(model, data)?;
+        bias_gravity_sweep(model, data, v, self.b.as_mut_slice(), self.g.as_mut_slice());
+        let jd = bias_acceleration_unchecked(model, data, v, self.task.point());
+        for (i, &r) in self.task.selected_rows().iter().enumerate() {
+            self.jdot_qdot[i] = jd[r];
+        }
+        let mut xd = Vector6::zeros();
+        for &k in &self.chain {
+            xd += self.jcols[k] * v[k];
+        }
+        self.xdot = xd;
+        Ok(())
+    }
+
+    /// `A(q)`, its factor, `J` (by columns and dense) and the pose.
+    fn jacobian_from_kinematics(&mut self, model: &Model, data: &mut Data) -> Result<()> {
         crba_from_inertias(model, data);
         factorize(model, data)?;
         let (m, n) = (self.m, self.n);
@@ -257,8 +286,19 @@ impl OpSpace {
                 c[i] = j6[r + 6 * k];
             }
             self.jcols[k] = c;
-            self.rows[k] = c;
         }
+        for i in 0..m {
+            for k in 0..n {
+                self.j[(i, k)] = self.jcols[k][i];
+            }
+        }
+        Ok(())
+    }
+
+    fn lambda_from_kinematics(&mut self, model: &Model, data: &mut Data) -> Result<()> {
+        self.jacobian_from_kinematics(model, data)?;
+        let n = self.n;
+        self.rows.copy_from_slice(&self.jcols);
         // Y = L⁻ᵀ Jᵀ, all task columns at once (row k of Y is a 6-vector), on the
         // point's support chain only — Jᵀ and Y vanish elsewhere; Λ⁻¹ = Yᵀ Y.
         let l = data.chol.as_slice();
@@ -276,11 +316,6 @@ impl OpSpace {
             li.ger(1.0, y, y, 1.0);
         }
         self.lambda_inv = li;
-        for i in 0..m {
-            for k in 0..n {
-                self.j[(i, k)] = self.jcols[k][i];
-            }
-        }
         self.invert_lambda(model)
     }
 

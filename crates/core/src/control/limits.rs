@@ -1,0 +1,522 @@
+//! The controller within the robot's limits: a two-level hierarchical QP in the joint
+//! accelerations `q̈`, in the structure of the paper's controller (docs/control.md,
+//! "Limits").
+//!
+//! * **Level 1, the task**: minimize `‖J q̈ + J̇q̇ − F*‖²` (plus `ε ‖q̈ − q̈₀‖²_A`, a
+//!   damping that keeps the level defined where `J` loses rank).
+//! * **Level 2, the null space**: minimize `‖q̈ − q̈₀‖²_A`, with `A q̈₀ + b + g = Γ₀`,
+//!   keeping level 1's task acceleration (within a band of `slack`).
+//!
+//! Both subject to `A q̈ + b + g = Γ` (which eliminates `Γ`), the effort limits
+//! `|Γᵢ| ≤ Γᵢ,max`, the velocity limits `|q̇ᵢ + q̈ᵢ Δt| ≤ q̇ᵢ,max` and the position limits
+//! as acceleration bounds that can still stop before the limit (Del Prete, *Joint
+//! position and velocity bounds in discrete-time acceleration/torque control of robot
+//! manipulators*, RA-L 2018; see [`acceleration_bounds`]).
+//!
+//! With no inequality active, level 2's minimizer is `q̈₀ + J̄ (F* − J̇q̇ − J q̈₀)`, whose
+//! torque is exactly `Jᵀ(Λ F* + μ + p) + Nᵀ Γ₀`: the paper's law (Eq. 11–12), to the
+//! damping `ε` of level 1.
+
+use nalgebra::DMatrix;
+
+use crate::error::{Error, Result};
+use crate::math::qp::{Constraints, QpFailure, QpSolver};
+use crate::model::Model;
+
+/// The limits the controller keeps, per velocity coordinate (`+inf`, or `∓inf` for
+/// positions, where there is none), and the parameters of their bounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlLimits {
+    /// `|Γᵢ| ≤ effort[i]` (N·m or N); default the model's (URDF `effort`).
+    pub effort: Vec<f64>,
+    /// `|q̇ᵢ| ≤ velocity[i]` at the end of the step; default the model's (URDF `velocity`).
+    pub velocity: Vec<f64>,
+    /// Lower position limits; default the model's.
+    pub lower: Vec<f64>,
+    /// Upper position limits; default the model's.
+    pub upper: Vec<f64>,
+    /// The step `Δt` over which the velocity and position bounds look ahead (s): the
+    /// control period. Default 1 ms.
+    pub dt: f64,
+    /// The fraction `κ` of a joint's effort limit its braking may count on: the position
+    /// bound keeps each joint able to stop before its limit decelerating at
+    /// `āᵢ = κ Γᵢ,max / Aᵢᵢ(q)` (in `(0, 1]`, default 0.5; `āᵢ = ∞` without an effort
+    /// limit, where the bound is the plain one of stopping within one step).
+    pub braking: f64,
+    /// Level 1's damping `ε`, relative to `tr(JᵀJ)/tr(A)`: the task's least squares are
+    /// damped by `ε ‖q̈ − q̈₀‖²_A`, which bounds `q̈` where `J` loses rank (default 1e-12).
+    pub task_damping: f64,
+    /// The band (relative to `1 + |F*ᵢ − J̇q̇ᵢ|`, in m/s² or rad/s²) within which level 2
+    /// keeps level 1's task acceleration (default 1e-9).
+    pub slack: f64,
+}
+
+impl ControlLimits {
+    /// The model's limits with the default parameters.
+    pub fn from_model(model: &Model) -> Self {
+        Self {
+            effort: model.effort_limits().to_vec(),
+            velocity: model.velocity_limits().to_vec(),
+            lower: model.lower_limits().to_vec(),
+            upper: model.upper_limits().to_vec(),
+            dt: 1e-3,
+            braking: 0.5,
+            task_damping: 1e-12,
+            slack: 1e-9,
+        }
+    }
+
+    /// The same with the effort limit of joint `name` (a one-axis joint, or a velocity
+    /// coordinate's name) set to `effort`.
+    pub fn with_effort(mut self, model: &Model, name: &str, effort: f64) -> Result<Self> {
+        let k = model.idx_v(name)?;
+        self.effort[k] = effort;
+        Ok(self)
+    }
+
+    /// `Ok` when every length is the model's `nv` and every value is in range: limits
+    /// positive (or `+inf`), `lower ≤ upper`, `dt` in `(0, 1]`, `braking` in `(0, 1]`,
+    /// `task_damping` in `[1e-16, 1]`, `slack` in `(0, 1e-3]`.
+    pub fn check(&self, model: &Model) -> Result<()> {
+        let n = model.dof();
+        for (argument, x) in [
+            ("limits.effort", &self.effort),
+            ("limits.velocity", &self.velocity),
+            ("limits.lower", &self.lower),
+            ("limits.upper", &self.upper),
+        ] {
+            if x.len() != n {
+                return Err(Error::Dimension {
+                    argument,
+                    expected: n.to_string(),
+                    actual: x.len().to_string(),
+                });
+            }
+        }
+        for k in 0..n {
+            let name = model.velocity_name(k);
+            for (what, x) in [("effort", self.effort[k]), ("velocity", self.velocity[k])] {
+                if x.is_nan() || x <= 0.0 {
+                    return Err(Error::InvalidState {
+                        what: format!(
+                            "the {what} limit of '{name}' is {}: limits must be positive (+inf for none)",
+                            crate::error::short(x)
+                        ),
+                    });
+                }
+            }
+            let (lo, hi) = (self.lower[k], self.upper[k]);
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return Err(Error::InvalidState {
+                    what: format!(
+                        "the position limits of '{name}' are [{}, {}]: they must satisfy lower ≤ upper",
+                        crate::error::short(lo),
+                        crate::error::short(hi)
+                    ),
+                });
+            }
+        }
+        for (name, x, ok) in [
+            ("dt", self.dt, self.dt > 0.0 && self.dt <= 1.0),
+            (
+                "braking",
+                self.braking,
+                self.braking > 0.0 && self.braking <= 1.0,
+            ),
+            (
+                "task_damping",
+                self.task_damping,
+                (1e-16..=1.0).contains(&self.task_damping),
+            ),
+            ("slack", self.slack, self.slack > 0.0 && self.slack <= 1e-3),
+        ] {
+            if !ok {
+                return Err(Error::InvalidState {
+                    what: format!(
+                        "limits.{name} = {} is out of range (dt and braking in (0, 1], task_damping in [1e-16, 1], slack in (0, 1e-3])",
+                        crate::error::short(x)
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The bounds `lo ≤ q̈ ≤ hi` that keep one joint within its velocity and position limits
+/// over the next step `dt`, able to stop before a position limit at deceleration
+/// `brake` (`+inf`: stop within the step). The step is the one of semi-implicit Euler,
+/// as rapier and MuJoCo integrate: `q̇⁺ = q̇ + Δt q̈`, `q⁺ = q + Δt q̇⁺`.
+///
+/// * velocity: `(−q̇_max − q̇)/Δt ≤ q̈ ≤ (q̇_max − q̇)/Δt`;
+/// * position: `q⁺ ≤ q_max`, i.e. `q̈ ≤ (q_max − q − Δt q̇)/Δt²`;
+/// * viability (after Del Prete 2018): the velocity after the step must still allow
+///   stopping before the limit at deceleration `ā`, `q̇⁺² ≤ 2ā (q_max − q − Δt q̇⁺)`,
+///   that is `q̇⁺ ≤ −āΔt + √(ā²Δt² + 2ā (q_max − q))` and
+///   `q̈ ≤ (−āΔt + √(ā²Δt² + 2ā (q_max − q)) − q̇)/Δt` (when the root is not real the
+///   joint is past its limit and the bound is `−ā`). Braking at `ā` from there covers at
+///   most `q̇⁺²/(2ā)` in discrete time too, so the joint stops short of the limit;
+///
+/// and their mirror images at the lower limit. Returns `(lo, hi, position_binds)`, with
+/// `position_binds` telling for each side whether the position (or viability) bound is
+/// the tighter. When the velocity and position bounds contradict (a joint already past
+/// a limit, or too fast to stop), the position bounds alone are kept: reaching the
+/// limit is worse than exceeding a velocity for a step.
+pub fn acceleration_bounds(
+    q: f64,
+    v: f64,
+    lower: f64,
+    upper: f64,
+    vmax: f64,
+    dt: f64,
+    brake: f64,
+) -> (f64, f64, [bool; 2]) {
+    let vel_hi = (vmax - v) / dt;
+    let vel_lo = (-vmax - v) / dt;
+    let pos_hi = upper_position_bound(upper - q, v, dt, brake);
+    let pos_lo = -upper_position_bound(q - lower, -v, dt, brake);
+    let (mut lo, mut hi) = (vel_lo.max(pos_lo), vel_hi.min(pos_hi));
+    if lo > hi {
+        lo = pos_lo.min(pos_hi);
+        hi = pos_hi;
+    }
+    (lo, hi, [pos_lo >= vel_lo, pos_hi <= vel_hi])
+}
+
+/// The upper bound on `q̈` from the position limit `d` ahead (`d = q_max − q`, negative
+/// past the limit), velocity `v`, step `dt` and braking `brake`.
+fn upper_position_bound(d: f64, v: f64, dt: f64, brake: f64) -> f64 {
+    if d == f64::INFINITY {
+        return f64::INFINITY;
+    }
+    let plain = (d - dt * v) / (dt * dt);
+    if !brake.is_finite() {
+        return plain;
+    }
+    let disc = brake * brake * dt * dt + 2.0 * brake * d;
+    let viable = if disc >= 0.0 {
+        (-brake * dt + disc.sqrt() - v) / dt
+    } else {
+        -brake
+    };
+    plain.min(viable)
+}
+
+/// What a row of the QP is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// `|Γᵢ| ≤ Γᵢ,max`.
+    Effort,
+    /// The velocity bound on `q̈ᵢ`.
+    Velocity,
+    /// The position (viability) bound on `q̈ᵢ`.
+    Position,
+}
+
+impl ConstraintKind {
+    /// `"effort"`, `"velocity"` or `"position"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ConstraintKind::Effort => "effort",
+            ConstraintKind::Velocity => "velocity",
+            ConstraintKind::Position => "position",
+        }
+    }
+}
+
+/// A limit the QP's solution touches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ActiveConstraint {
+    /// Which limit.
+    pub kind: ConstraintKind,
+    /// The velocity coordinate.
+    pub joint: usize,
+    /// `true` at the upper limit, `false` at the lower.
+    pub upper: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Row {
+    Limit(ActiveConstraint),
+    Task,
+}
+
+/// The QP's workspace, preallocated for a model and a task of `m` rows.
+#[derive(Debug, Clone)]
+pub(crate) struct LimitsQp {
+    pub(crate) limits: ControlLimits,
+    solver: QpSolver,
+    h: DMatrix<f64>,
+    c: Vec<f64>,
+    a0: Vec<f64>,
+    rhs: Vec<f64>,
+    w: Vec<f64>,
+    qdd: Vec<f64>,
+    ineq: Constraints,
+    eq: Constraints,
+    tags: Vec<Row>,
+    active: Vec<ActiveConstraint>,
+    residuals: [f64; 2],
+    iterations: usize,
+    level2: bool,
+    level1_active: Vec<ActiveConstraint>,
+}
+
+/// The inputs of one solve, borrowed from the controller.
+pub(crate) struct Step<'a> {
+    pub(crate) model: &'a Model,
+    pub(crate) q: &'a [f64],
+    pub(crate) v: &'a [f64],
+    /// `A(q)`, both triangles.
+    pub(crate) mass: &'a DMatrix<f64>,
+    /// `b + g`.
+    pub(crate) h: &'a [f64],
+    /// `A⁻¹(Γ₀ − b − g)`.
+    pub(crate) a0: &'a [f64],
+    /// The task rows of `J`, by column (`jcols[k][i]`).
+    pub(crate) jcols: &'a [nalgebra::Vector6<f64>],
+    /// `F* − J̇q̇`, the task acceleration level 1 asks of `J q̈`.
+    pub(crate) r: &'a [f64],
+}
+
+impl LimitsQp {
+    pub(crate) fn new(model: &Model, m: usize, limits: ControlLimits) -> Result<Self> {
+        limits.check(model)?;
+        let n = model.dof();
+        let rows = 4 * n + 2 * m;
+        Ok(Self {
+            limits,
+            solver: QpSolver::new(n, rows),
+            h: DMatrix::zeros(n, n),
+            c: vec![0.0; n],
+            a0: vec![0.0; n],
+            rhs: vec![0.0; m],
+            w: vec![0.0; m],
+            qdd: vec![0.0; n],
+            ineq: Constraints::with_capacity(rows, n),
+            eq: Constraints::with_capacity(0, n),
+            tags: Vec::with_capacity(rows),
+            active: Vec::with_capacity(2 * n),
+            residuals: [0.0; 2],
+            iterations: 0,
+            level2: true,
+            level1_active: Vec::with_capacity(2 * n),
+        })
+    }
+
+    pub(crate) fn active(&self) -> &[ActiveConstraint] {
+        &self.active
+    }
+
+    pub(crate) fn residuals(&self) -> [f64; 2] {
+        self.residuals
+    }
+
+    pub(crate) fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    pub(crate) fn level2_solved(&self) -> bool {
+        self.level2
+    }
+
+    /// Solves both levels; writes `Γ = A q̈ + b + g` into `tau`.
+    pub(crate) fn solve(&mut self, s: &Step<'_>, tau: &mut [f64]) -> Result<()> {
+        let n = s.model.dof();
+        let m = s.r.len();
+        let lim = &self.limits;
+        self.ineq.clear();
+        self.tags.clear();
+        // Effort: −Γmax − h ≤ A q̈ ≤ Γmax − h.
+        for k in 0..n {
+            let e = lim.effort[k];
+            if e.is_finite() {
+                let row = |out: &mut [f64], sign: f64| {
+                    for (c, o) in out.iter_mut().enumerate() {
+                        *o = sign * s.mass[(k, c)];
+                    }
+                };
+                self.ineq.push_with(-e - s.h[k], |o| row(o, 1.0));
+                self.tags.push(Row::Limit(ActiveConstraint {
+                    kind: ConstraintKind::Effort,
+                    joint: k,
+                    upper: false,
+                }));
+                self.ineq.push_with(-e + s.h[k], |o| row(o, -1.0));
+                self.tags.push(Row::Limit(ActiveConstraint {
+                    kind: ConstraintKind::Effort,
+                    joint: k,
+                    upper: true,
+                }));
+            }
+        }
+        // Velocity and position: lo ≤ q̈ᵢ ≤ hi on the one-axis joints with limits.
+        for k in 0..n {
+            let (lower, upper, vmax) = (lim.lower[k], lim.upper[k], lim.velocity[k]);
+            if !(lower.is_finite() || upper.is_finite() || vmax.is_finite()) {
+                continue;
+            }
+            let (qk, vk) = (s.q[s.model.q_index(k)], s.v[k]);
+            let brake = if lim.effort[k].is_finite() {
+                lim.braking * lim.effort[k] / s.mass[(k, k)]
+            } else {
+                f64::INFINITY
+            };
+            let (lo, hi, position) = acceleration_bounds(qk, vk, lower, upper, vmax, lim.dt, brake);
+            let kind = |p: bool| {
+                if p {
+                    ConstraintKind::Position
+                } else {
+                    ConstraintKind::Velocity
+                }
+            };
+            if lo.is_finite() {
+                self.ineq.push_with(lo, |o| o[k] = 1.0);
+                self.tags.push(Row::Limit(ActiveConstraint {
+                    kind: kind(position[0]),
+                    joint: k,
+                    upper: false,
+                }));
+            }
+            if hi.is_finite() {
+                self.ineq.push_with(-hi, |o| o[k] = -1.0);
+                self.tags.push(Row::Limit(ActiveConstraint {
+                    kind: kind(position[1]),
+                    joint: k,
+                    upper: true,
+                }));
+            }
+        }
+        let hard = self.ineq.len();
+        // Level 1: H = JᵀJ + εA, c = −Jᵀr − εA q̈₀.
+        let (mut trj, mut tra) = (0.0, 0.0);
+        for k in 0..n {
+            trj += s.jcols[k].rows(0, m).norm_squared();
+            tra += s.mass[(k, k)];
+        }
+        let eps = lim.task_damping * if trj > 0.0 { trj / tra } else { 1.0 };
+        for c in 0..n {
+            for r in c..n {
+                let jj = s.jcols[r].rows(0, m).dot(&s.jcols[c].rows(0, m));
+                self.h[(r, c)] = jj + eps * s.mass[(r, c)];
+            }
+        }
+        self.a0.copy_from_slice(s.a0);
+        for k in 0..n {
+            let ma0: f64 = (0..n).map(|c| s.mass[(k, c)] * s.a0[c]).sum();
+            self.c[k] = -s.jcols[k]
+                .rows(0, m)
+                .dot(&nalgebra::DVectorView::from_slice(s.r, m))
+                - eps * ma0;
+        }
+        self.iterations = 0;
+        if let Err(f) = self.solver.solve(&self.h, &self.c, &self.eq, &self.ineq) {
+            return Err(self.failure(s.model, f, 1));
+        }
+        self.qdd.copy_from_slice(self.solver.solution());
+        self.iterations += self.solver.iterations();
+        self.level1_active.clear();
+        for (i, _) in self.solver.active_inequalities() {
+            if let Row::Limit(a) = self.tags[i] {
+                self.level1_active.push(a);
+            }
+        }
+        let mut res1 = 0.0;
+        for i in 0..m {
+            let jq: f64 = (0..n).map(|k| s.jcols[k][i] * self.qdd[k]).sum();
+            self.w[i] = jq - s.r[i];
+            res1 += self.w[i] * self.w[i];
+        }
+        // Level 2: H = A, c = −A q̈₀, with level 1's task acceleration kept.
+        for i in 0..m {
+            let target = s.r[i] + self.w[i];
+            let band = lim.slack * (1.0 + target.abs());
+            self.rhs[i] = target;
+            self.ineq.push_with(target - band, |o| {
+                for k in 0..n {
+                    o[k] = s.jcols[k][i];
+                }
+            });
+            self.tags.push(Row::Task);
+            self.ineq.push_with(-target - band, |o| {
+                for k in 0..n {
+                    o[k] = -s.jcols[k][i];
+                }
+            });
+            self.tags.push(Row::Task);
+        }
+        for c in 0..n {
+            for r in c..n {
+                self.h[(r, c)] = s.mass[(r, c)];
+            }
+            self.c[c] = -(0..n).map(|k| s.mass[(c, k)] * s.a0[k]).sum::<f64>();
+        }
+        // Level 1's solution meets every row of level 2, so level 2 fails only where its
+        // rows are degenerate (near a singularity of J the band's rows are nearly
+        // dependent); the step then keeps level 1's solution, which already minimizes
+        // ε‖q̈ − q̈₀‖²_A among the task-optimal accelerations.
+        self.level2 = self
+            .solver
+            .solve(&self.h, &self.c, &self.eq, &self.ineq)
+            .is_ok();
+        self.iterations += self.solver.iterations();
+        if self.level2 {
+            self.qdd.copy_from_slice(self.solver.solution());
+        }
+        // ‖q̈ − q̈₀‖_A.
+        let mut res2 = 0.0;
+        for r in 0..n {
+            let mut row = 0.0;
+            for c in 0..n {
+                row += s.mass[(r, c)] * (self.qdd[c] - s.a0[c]);
+            }
+            res2 += (self.qdd[r] - s.a0[r]) * row;
+        }
+        self.residuals = [res1.sqrt(), res2.max(0.0).sqrt()];
+        self.active.clear();
+        if self.level2 {
+            for (i, _) in self.solver.active_inequalities() {
+                if i < hard {
+                    if let Row::Limit(a) = self.tags[i] {
+                        self.active.push(a);
+                    }
+                }
+            }
+        } else {
+            self.active.extend_from_slice(&self.level1_active);
+        }
+        // Γ = A q̈ + b + g, within the effort limits (the QP meets them to its tolerance,
+        // 1e-11 relative; the clamp removes that rounding).
+        for k in 0..n {
+            let t: f64 = (0..n).map(|c| s.mass[(k, c)] * self.qdd[c]).sum::<f64>() + s.h[k];
+            let e = self.limits.effort[k];
+            tau[k] = t.clamp(-e, e);
+        }
+        Ok(())
+    }
+
+    /// The error of a failed level, naming the constraint.
+    fn failure(&self, model: &Model, f: QpFailure, level: usize) -> Error {
+        let what = match f {
+            QpFailure::Infeasible(i) => match self.tags.get(i) {
+                Some(Row::Limit(a)) => format!(
+                    "the {} limit of '{}' ({} side) cannot be met together with the limits active with it",
+                    a.kind.as_str(),
+                    model.velocity_name(a.joint),
+                    if a.upper { "upper" } else { "lower" }
+                ),
+                _ => "level 1's task acceleration cannot be kept".to_string(),
+            },
+            QpFailure::NotConvex => {
+                "the QP's Hessian is not positive definite (a singular mass matrix?)".into()
+            }
+            QpFailure::DependentEquality(_) | QpFailure::Size => {
+                "the QP does not match its workspace".into()
+            }
+            QpFailure::IterationLimit => "the QP solver reached its iteration bound".into(),
+        };
+        Error::Infeasible {
+            what: format!("limits, level {level}: {what}"),
+        }
+    }
+}
