@@ -66,6 +66,45 @@ fn bench_robot(c: &mut Criterion, name: &str) {
             );
         })
     });
+    if name != "talos" {
+        // Pose task + posture within the model's effort, velocity and position limits;
+        // the name gives the mean count of limits active over these states.
+        for (label, cap) in [("", f64::INFINITY)] {
+            let mut limits = control::ControlLimits::from_model(&model);
+            for e in &mut limits.effort {
+                *e = e.min(cap);
+            }
+            let mut qp = Controller::new(&model, Task::pose(point))
+                .unwrap()
+                .with_objective(
+                    NullSpaceObjective::posture(&model, &model.mid_range(), 5.0).unwrap(),
+                )
+                .with_objective(NullSpaceObjective::damping(2.0).mass_weighted())
+                .with_limits(&model, limits)
+                .unwrap();
+            let (rot, pos) = {
+                qp.step(&model, &mut data, &qs[0], &vs[0], &target).unwrap();
+                let (r, p) = qp.opspace().pose(0);
+                (*r, *p)
+            };
+            let near = Target::at_rest(pos + Vector3::new(0.05, 0.0, 0.0), rot);
+            let mut active = 0;
+            for k in 0..STATES {
+                qp.step(&model, &mut data, &qs[k], &vs[k], &near).unwrap();
+                active += qp.active_constraints().len();
+            }
+            let mean = (active as f64 / STATES as f64).round() as usize;
+            g.bench_function(format!("control_step_limits{label}_{mean}active"), |b| {
+                b.iter(|| {
+                    let k = next();
+                    black_box(
+                        qp.step(&model, &mut data, black_box(&qs[k]), &vs[k], &near)
+                            .unwrap(),
+                    );
+                })
+            });
+        }
+    }
     if name == "spatial_9dof" {
         let mut data = Data::new(&model);
         let mut mm = MacroMini::new(

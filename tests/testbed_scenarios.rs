@@ -1,6 +1,8 @@
 //! The paper's claims in motion, in rapier.
 
-use opspace::sim::scenarios::{dextrous, dynamic_consistency, effective_mass, mobile, prismatic};
+use opspace::sim::scenarios::{
+    dextrous, dynamic_consistency, effective_mass, limits, mobile, prismatic,
+};
 use opspace::sim::Outcome;
 
 mod common;
@@ -242,4 +244,47 @@ fn mobile_manipulator_tool_feels_the_arm_not_the_base_or_its_gears() {
         .unwrap_err()
         .to_string()
         .contains("macro_armature"));
+}
+
+/// The limits scenario in rapier (joint limits not enforced by the engine): the QP never
+/// exceeds an effort, velocity or position limit and tracks at least as well as the
+/// paper's law with its torques clipped, which does exceed them — on the Panda and on the
+/// nine-DoF macro/mini system, whose light mini saturates first.
+#[test]
+fn the_qp_keeps_every_limit_where_clipping_does_not() {
+    for (name, options) in [
+        (
+            "panda",
+            limits::Options {
+                frame: "panda_hand".into(),
+                first_mini_joint: None,
+                ..Default::default()
+            },
+        ),
+        ("spatial_9dof", limits::Options::default()),
+    ] {
+        let model = robot(name);
+        let r = limits::run(&model, &options).unwrap();
+        print(&r);
+        let (c, q) = (&r.summary.clipped, &r.summary.qp);
+        assert_eq!(q.diverged_at_s, None, "{name}");
+        assert_eq!(q.position_violations, 0, "{name}: position");
+        assert_eq!(q.velocity_violations, 0, "{name}: velocity");
+        assert_eq!(q.effort_violations, 0, "{name}: effort");
+        assert!(q.peak_requested_effort_ratio <= 1.0 + 1e-9, "{name}");
+        assert!(
+            c.peak_requested_effort_ratio > 2.0,
+            "{name}: the law asks beyond the limits"
+        );
+        assert!(
+            c.position_violations + c.velocity_violations > 0,
+            "{name}: clipping alone exceeds a limit"
+        );
+        assert!(
+            q.max_tool_error_after_1s_m <= c.max_tool_error_after_1s_m + 1e-3,
+            "{name}: the QP tracks at least as well ({} vs {})",
+            q.max_tool_error_after_1s_m,
+            c.max_tool_error_after_1s_m
+        );
+    }
 }

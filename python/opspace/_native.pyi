@@ -34,6 +34,7 @@ __all__ = [
     "scenario_dynamic_consistency",
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
+    "scenario_limits",
     "scenario_priority",
     "scenario_mobile",
     "stacked_macro_mini",
@@ -49,6 +50,7 @@ __all__ = [
     "OperationalSpaceResult",
     "OptionError",
     "ResultKeyError",
+    "InfeasibleError",
     "SingularError",
     "UnknownNameError",
     "UrdfError",
@@ -65,6 +67,9 @@ class Error(Exception):
     """Base class of every opspace error."""
 class UrdfError(Error):
     """A URDF or model description problem; the message names the element."""
+class InfeasibleError(Error):
+    """The limits a controller keeps cannot all be met at this state; the message names the limit (Controller.fallback gives a torque to send instead)."""
+
 class SingularError(Error):
     """A singular mass matrix or operational-space task."""
 class ModelWarning(UserWarning):
@@ -680,7 +685,31 @@ class Controller:
         regularization: Regularization | None = None,
         *,
         damping: float | None = None,
+        limits: bool = False,
+        limits_dt: float = 0.001,
+        braking: float = 0.5,
+        effort_limits: Mapping[str, float] | None = None,
+        gravity: Literal["task", "full"] = "task",
     ) -> Controller: ...
+    @property
+    def active_constraints(self) -> list[tuple[str, str, str]]:
+        """The limits the last step's torque touches, as `(kind, joint, side)`: kind
+        "effort", "velocity" or "position", the joint's name, side "upper" or "lower"
+        (empty without limits).
+        """
+    @property
+    def level_residuals(self) -> tuple[float, float] | None:
+        """The last step's residual of each QP level, `(‖J q̈ + J̇q̇ − F*‖, ‖q̈ − q̈₀‖_A)`:
+        0 for level 1 when the task is met; None without limits.
+        """
+    @property
+    def limits(self) -> bool:
+        """`True` when the controller keeps the limits (`limits=True`)."""
+    def fallback(self, q: _ArrayLike, v: _ArrayLike, kv: float = 1.0) -> _F64:
+        """The fallback torque when a step cannot be computed (an InfeasibleError, a
+        SingularError): gravity compensation plus joint damping, g(q) − kv q̇, clamped to
+        the effort limits.
+        """
     def add_dextrous(self, joints: Sequence[int | str], gain: float, mass_weighted: bool = False) -> None:
         """Adds the dextrous potential of Eq. 14 over `joints`: joint names, or velocity
         indices (`idx_v`); each a bounded one-axis joint.
@@ -862,6 +891,22 @@ def stacked_macro_mini(
     `lower_bounds` (Theorem 1, largest eigenvalue first), `lambda_bar_c_norm`,
     `eq5_residual`, `a22_residual`. `q` has length `nq`. `regularization`: of both
     Λ_O and Λ_m, None or `("damped", δ)`, as `MacroMini`'s.
+    """
+def scenario_limits(
+    model: Model,
+    frame: str = "tool",
+    first_mini_joint: str | None = "mini_joint1",
+    step: tuple[float, float, float] = (0.0, 0.4, 0.0),
+    omega: float = 40.0,
+    duration: float = 2.0,
+    dt: float = 1e-3,
+) -> Scenario:
+    """Testbed scenario 7: an aggressive step of `frame` by `step` (m, world axes) at
+    natural frequency `omega` (rad/s), in rapier with the joint limits not enforced: the
+    paper's law with its torques clipped to the effort limits ("clipped") against the
+    controller's QP within the effort, velocity and position limits ("qp"); the summary
+    counts the steps beyond each limit and, with `first_mini_joint`, the macro's and the
+    mini's mean |τ|/τ_max.
     """
 def scenario_priority(
     model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3

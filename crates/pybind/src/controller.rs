@@ -5,7 +5,10 @@ use std::sync::Arc;
 
 use numpy::PyArray1;
 use opspace::control::null_space_objective::check_gain;
-use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Regularization, Target};
+use opspace::control::{
+    ControlLimits, Controller, Gains, GravityCompensation, NullSpaceObjective, Projector,
+    Regularization, Target,
+};
 use opspace::nalgebra::{Vector3, Vector6};
 use opspace::Data;
 use pyo3::prelude::*;
@@ -127,6 +130,30 @@ impl PyController {
                     return Ok(());
                 }
             }
+            "limits" => {
+                let mut l = ControlLimits::from_model(&model);
+                if let [dt, braking, effort @ ..] = &x[..] {
+                    l.dt = *dt;
+                    l.braking = *braking;
+                    for (&k, &e) in joints.iter().zip(effort) {
+                        if k >= model.dof() {
+                            return Err(crate::errors::option_err(format!(
+                                "limits: no velocity coordinate #{k}"
+                            )));
+                        }
+                        l.effort[k] = e;
+                    }
+                }
+                self.with(|c| c.with_limits(&model, l).map_err(map_err))?;
+            }
+            "gravity" => {
+                let g = if joints[0] == 1 {
+                    GravityCompensation::Full
+                } else {
+                    GravityCompensation::TaskSpace
+                };
+                self.with(|c| Ok(c.with_gravity_compensation(g)))?;
+            }
             other => {
                 return Err(crate::errors::option_err(format!(
                     "unknown controller step '{other}'"
@@ -164,6 +191,11 @@ pub fn _controller(
             &projector,
             reg.as_ref(),
             None,
+            false,
+            0.001,
+            0.5,
+            None,
+            "task",
         )?;
         for s in steps {
             c.apply(s)?;
@@ -223,6 +255,8 @@ fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()
         "set_objective_gain" => (Some(1), Some(1)),
         "set_posture_reference" => (Some(1), Some(nq)),
         "set_regularization" => (Some(1), Some(1)),
+        "limits" => (None, Some(2 + joints.len())),
+        "gravity" => (Some(1), Some(0)),
         other => {
             return Err(crate::errors::option_err(format!(
                 "unknown controller step '{other}'"
@@ -259,6 +293,12 @@ fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()
                 joints[0]
             )))
         }
+        "gravity" if joints[0] > 1 => {
+            return Err(crate::errors::option_err(format!(
+                "gravity code {} is not 0 (task) or 1 (full)",
+                joints[0]
+            )))
+        }
         _ => {}
     }
     Ok(())
@@ -272,8 +312,16 @@ impl PyController {
     /// and `MacroMini`'s: None (singular tasks raise SingularError), ("damped", δ) or
     /// ("truncated", rel_tol). `damping=δ` is the deprecated spelling of
     /// `regularization=("damped", δ)` (`add_damping` adds joint damping).
+    ///
+    /// `limits=True` keeps the model's effort, velocity and position limits through a
+    /// hierarchical QP (level 1 the task, level 2 the null-space objectives in the
+    /// metric of A), equal to the law above when no limit binds; `limits_dt` is the
+    /// control period the velocity and position bounds look ahead (s), `braking` the
+    /// fraction of a joint's effort its stopping may count on, `effort_limits` a
+    /// `{joint name: N·m}` override. `gravity="full"` also compensates gravity along
+    /// the self-motions (Nᵀg), which the paper's law ("task") leaves to the objectives.
     #[new]
-    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None))]
+    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None, limits=false, limits_dt=0.001, braking=0.5, effort_limits=None, gravity="task"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -285,8 +333,27 @@ impl PyController {
         projector: &str,
         regularization: Option<&Bound<'_, PyAny>>,
         damping: Option<f64>,
+        limits: bool,
+        limits_dt: f64,
+        braking: f64,
+        effort_limits: Option<std::collections::HashMap<String, f64>>,
+        gravity: &str,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
+            let gravity_code = match gravity {
+                "task" => 0,
+                "full" => 1,
+                other => {
+                    return Err(crate::errors::option_err(format!(
+                        "gravity must be 'task' or 'full', got '{other}'"
+                    )))
+                }
+            };
+            if effort_limits.is_some() && !limits {
+                return Err(crate::errors::option_err(
+                    "effort_limits= is used with limits=True",
+                ));
+            }
             let p = point(&model.model, frame, offset)?;
             if !(gains.0.is_finite() && gains.1.is_finite() && gains.0 >= 0.0 && gains.1 >= 0.0) {
                 return Err(crate::errors::option_err(format!(
@@ -349,6 +416,85 @@ impl PyController {
                 ),
                 steps: Vec::new(),
             })
+            .and_then(|mut c: Self| {
+                if gravity_code == 1 {
+                    c.apply(("gravity".into(), vec![1], vec![], false))?;
+                }
+                if limits {
+                    let (mut joints, mut x) = (Vec::new(), vec![limits_dt, braking]);
+                    let mut names: Vec<(&String, &f64)> = effort_limits.iter().flatten().collect();
+                    names.sort_by(|a, b| a.0.cmp(b.0));
+                    for (name, &e) in names {
+                        joints.push(c.handle.model.idx_v(name).map_err(map_err)?);
+                        x.push(e);
+                    }
+                    c.apply(("limits".into(), joints, x, false))?;
+                }
+                Ok(c)
+            })
+        })
+    }
+
+    /// The limits the last step's torque touches, as `(kind, joint, side)`: kind
+    /// "effort", "velocity" or "position", the joint's name, side "upper" or "lower"
+    /// (empty without limits).
+    #[getter]
+    fn active_constraints(&self) -> Vec<(&'static str, String, &'static str)> {
+        self.ctl
+            .as_ref()
+            .map(|c| {
+                c.active_constraints()
+                    .iter()
+                    .map(|a| {
+                        (
+                            a.kind.as_str(),
+                            self.handle.model.velocity_name(a.joint).to_string(),
+                            if a.upper { "upper" } else { "lower" },
+                        )
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// The last step's residual of each QP level, `(‖J q̈ + J̇q̇ − F*‖, ‖q̈ − q̈₀‖_A)`:
+    /// 0 for level 1 when the task is met; None without limits.
+    #[getter]
+    fn level_residuals(&self) -> Option<(f64, f64)> {
+        self.ctl
+            .as_ref()
+            .and_then(|c| c.level_residuals())
+            .map(|[a, b]| (a, b))
+    }
+
+    /// `True` when the controller keeps the limits (`limits=True`).
+    #[getter]
+    fn limits(&self) -> bool {
+        self.ctl.as_ref().is_some_and(|c| c.limits().is_some())
+    }
+
+    /// The fallback torque when a step cannot be computed (an InfeasibleError, a
+    /// SingularError): gravity compensation plus joint damping, g(q) − kv q̇, clamped to
+    /// the effort limits.
+    #[pyo3(signature = (q, v, kv=1.0))]
+    fn fallback<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        v: &Bound<'py, PyAny>,
+        kv: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        crate::errors::guard(|| {
+            let n = self.handle.model.dof();
+            let (q, v) = (vec1(q, "q", self.handle.model.nq())?, vec1(v, "v", n)?);
+            let ctl = self
+                .ctl
+                .as_mut()
+                .ok_or_else(|| crate::errors::Error::new_err("the controller was not made"))?;
+            let tau = ctl
+                .fallback(&self.handle.model, &mut self.data, &q, &v, kv)
+                .map_err(map_err)?;
+            Ok(to_np1(py, tau.as_slice()))
         })
     }
 

@@ -32,6 +32,13 @@ pyo3::create_exception!(
     "A singular mass matrix or operational-space task."
 );
 
+pyo3::create_exception!(
+    opspace,
+    InfeasibleError,
+    Error,
+    "The limits a controller keeps cannot all be met at this state; the message names the limit (Controller.fallback gives a torque to send instead)."
+);
+
 /// `DimensionError(Error, ValueError)` and `UnknownNameError(Error, LookupError)`, made
 /// at import (two bases, which `create_exception!` cannot express).
 static DIMENSION_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
@@ -62,6 +69,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", py.get_type::<Error>())?;
     m.add("UrdfError", py.get_type::<UrdfError>())?;
     m.add("SingularError", py.get_type::<SingularError>())?;
+    m.add("InfeasibleError", py.get_type::<InfeasibleError>())?;
     m.add("ModelWarning", py.get_type::<ModelWarning>())?;
     let dim = derived(
         py,
@@ -173,6 +181,7 @@ fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
             opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
             opspace::Error::Assumption { .. } => raise(py, &ASSUMPTION_ERROR, msg),
             opspace::Error::Singular { .. } => SingularError::new_err(msg),
+            opspace::Error::Infeasible { .. } => InfeasibleError::new_err(msg),
             // A value outside its allowed set or range (a gain, an index, a
             // (cos θ, sin θ) pair off unit norm, ...), or a call made too early.
             opspace::Error::InvalidState { .. } => raise(py, &OPTION_ERROR, msg),

@@ -65,6 +65,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenarios::scenario_effective_mass, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_prismatic_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_priority, m)?)?;
+    m.add_function(wrap_pyfunction!(scenarios::scenario_limits, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_mobile, m)?)?;
     Ok(())
 }

@@ -7,7 +7,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use opspace::nalgebra::Vector3;
 use opspace::sim::scenarios::{
-    dextrous, dynamic_consistency, effective_mass, mobile, priority, prismatic,
+    dextrous, dynamic_consistency, effective_mass, limits, mobile, priority, prismatic,
 };
 use opspace::sim::Outcome;
 use pyo3::prelude::*;
@@ -179,6 +179,41 @@ pub fn scenario_priority<'py>(
         };
         let m = &*model.model;
         let r = py.detach(|| priority::run(m, &options)).map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
+}
+
+/// Testbed scenario 7: an aggressive step of `frame` by `step` (m, world axes) at
+/// natural frequency `omega` (rad/s), in rapier with the joint limits not enforced: the
+/// paper's law with its torques clipped to the effort limits ("clipped") against the
+/// controller's QP within the effort, velocity and position limits ("qp"); the summary
+/// counts the steps beyond each limit and, with `first_mini_joint`, the macro's and the
+/// mini's mean |τ|/τ_max.
+#[pyfunction]
+#[pyo3(signature = (model, frame="tool", first_mini_joint=Some("mini_joint1"), step=(0.0, 0.4, 0.0), omega=40.0, duration=2.0, dt=1e-3))]
+#[allow(clippy::too_many_arguments)]
+pub fn scenario_limits<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    frame: &str,
+    first_mini_joint: Option<&str>,
+    step: (f64, f64, f64),
+    omega: f64,
+    duration: f64,
+    dt: f64,
+) -> PyResult<Bound<'py, PyAny>> {
+    crate::errors::guard(|| {
+        let options = limits::Options {
+            frame: frame.into(),
+            first_mini_joint: first_mini_joint.map(str::to_string),
+            step: [step.0, step.1, step.2],
+            omega,
+            duration,
+            dt,
+            ..Default::default()
+        };
+        let m = &*model.model;
+        let r = py.detach(|| limits::run(m, &options)).map_err(sim_err)?;
         outcome_dict(py, &r)
     })
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use clap::ValueEnum;
 use opspace::sim::scenarios::{
-    dextrous, dynamic_consistency, effective_mass, mobile, priority, prismatic,
+    dextrous, dynamic_consistency, effective_mass, limits, mobile, priority, prismatic,
 };
 use opspace::sim::Outcome;
 use opspace::Model;
@@ -34,6 +34,8 @@ pub enum Scenario {
     Priority,
     /// A mobile manipulator's effective mass, without and with a geared macro.
     Mobile,
+    /// An aggressive step: the law with clipped torques against the QP within the limits.
+    Limits,
 }
 
 impl Scenario {
@@ -46,6 +48,7 @@ impl Scenario {
             Scenario::Prismatic => "prismatic",
             Scenario::Priority => "priority",
             Scenario::Mobile => "mobile",
+            Scenario::Limits => "limits",
         }
     }
 
@@ -210,6 +213,15 @@ pub fn run_scenario(
                 ..Default::default()
             };
             Report::from(priority::run_with_progress(model, &options, &mut progress)?)
+        }
+        Scenario::Limits => {
+            let options = limits::Options {
+                frame: frame.into(),
+                first_mini_joint: model.idx_v(split).is_ok().then(|| split.to_string()),
+                duration: duration.unwrap_or(2.0),
+                ..Default::default()
+            };
+            Report::from(limits::run_with_progress(model, &options, &mut progress)?)
         }
     };
     bar.finish();

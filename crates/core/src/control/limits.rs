@@ -46,6 +46,11 @@ pub struct ControlLimits {
     /// Level 1's damping `ε`, relative to `tr(JᵀJ)/tr(A)`: the task's least squares are
     /// damped by `ε ‖q̈ − q̈₀‖²_A`, which bounds `q̈` where `J` loses rank (default 1e-12).
     pub task_damping: f64,
+    /// The fraction by which the velocity limits and the position ranges are tightened
+    /// (`q̇_max (1 − margin)`; each position limit moved inwards by `margin` × half the
+    /// range), to absorb a plant that integrates differently from the model (default 0;
+    /// in `[0, 0.5)`).
+    pub margin: f64,
     /// The band (relative to `1 + |F*ᵢ − J̇q̇ᵢ|`, in m/s² or rad/s²) within which level 2
     /// keeps level 1's task acceleration (default 1e-9).
     pub slack: f64,
@@ -62,6 +67,7 @@ impl ControlLimits {
             dt: 1e-3,
             braking: 0.5,
             task_damping: 1e-12,
+            margin: 0.0,
             slack: 1e-9,
         }
     }
@@ -129,11 +135,12 @@ impl ControlLimits {
                 (1e-16..=1.0).contains(&self.task_damping),
             ),
             ("slack", self.slack, self.slack > 0.0 && self.slack <= 1e-3),
+            ("margin", self.margin, (0.0..0.5).contains(&self.margin)),
         ] {
             if !ok {
                 return Err(Error::InvalidState {
                     what: format!(
-                        "limits.{name} = {} is out of range (dt and braking in (0, 1], task_damping in [1e-16, 1], slack in (0, 1e-3])",
+                        "limits.{name} = {} is out of range (dt and braking in (0, 1], task_damping in [1e-16, 1], slack in (0, 1e-3], margin in [0, 0.5))",
                         crate::error::short(x)
                     ),
                 });
@@ -259,7 +266,6 @@ pub(crate) struct LimitsQp {
     residuals: [f64; 2],
     iterations: usize,
     level2: bool,
-    level1_active: Vec<ActiveConstraint>,
 }
 
 /// The inputs of one solve, borrowed from the controller.
@@ -296,11 +302,10 @@ impl LimitsQp {
             ineq: Constraints::with_capacity(rows, n),
             eq: Constraints::with_capacity(0, n),
             tags: Vec::with_capacity(rows),
-            active: Vec::with_capacity(2 * n),
+            active: Vec::with_capacity(rows),
             residuals: [0.0; 2],
             iterations: 0,
             level2: true,
-            level1_active: Vec::with_capacity(2 * n),
         })
     }
 
@@ -352,7 +357,12 @@ impl LimitsQp {
         }
         // Velocity and position: lo ≤ q̈ᵢ ≤ hi on the one-axis joints with limits.
         for k in 0..n {
-            let (lower, upper, vmax) = (lim.lower[k], lim.upper[k], lim.velocity[k]);
+            let (mut lower, mut upper) = (lim.lower[k], lim.upper[k]);
+            if lower.is_finite() && upper.is_finite() {
+                let inward = lim.margin * 0.5 * (upper - lower);
+                (lower, upper) = (lower + inward, upper - inward);
+            }
+            let vmax = lim.velocity[k] * (1.0 - lim.margin);
             if !(lower.is_finite() || upper.is_finite() || vmax.is_finite()) {
                 continue;
             }
@@ -415,12 +425,6 @@ impl LimitsQp {
         }
         self.qdd.copy_from_slice(self.solver.solution());
         self.iterations += self.solver.iterations();
-        self.level1_active.clear();
-        for (i, _) in self.solver.active_inequalities() {
-            if let Row::Limit(a) = self.tags[i] {
-                self.level1_active.push(a);
-            }
-        }
         let mut res1 = 0.0;
         for i in 0..m {
             let jq: f64 = (0..n).map(|k| s.jcols[k][i] * self.qdd[k]).sum();
@@ -473,17 +477,23 @@ impl LimitsQp {
             res2 += (self.qdd[r] - s.a0[r]) * row;
         }
         self.residuals = [res1.sqrt(), res2.max(0.0).sqrt()];
+        // The limits the solution touches: every hard row met with equality (to 1e-9 of
+        // its scale), whether the solver holds it in its active set or another row
+        // carries its multiplier (level 2's task band often does).
         self.active.clear();
-        if self.level2 {
-            for (i, _) in self.solver.active_inequalities() {
-                if i < hard {
-                    if let Row::Limit(a) = self.tags[i] {
-                        self.active.push(a);
-                    }
+        let xmax = self.qdd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..hard {
+            let row = self.ineq.row(i);
+            let scale = self
+                .ineq
+                .bound(i)
+                .abs()
+                .max(row.iter().map(|a| a.abs()).sum::<f64>() * xmax);
+            if self.ineq.slack(i, &self.qdd) <= 1e-9 * scale {
+                if let Row::Limit(a) = self.tags[i] {
+                    self.active.push(a);
                 }
             }
-        } else {
-            self.active.extend_from_slice(&self.level1_active);
         }
         // Γ = A q̈ + b + g, within the effort limits (the QP meets them to its tolerance,
         // 1e-11 relative; the clamp removes that rounding).

@@ -102,8 +102,8 @@ impl Constraints {
         self.bounds[i]
     }
 
-    /// `a_i·x − b_i`.
-    fn residual(&self, i: usize, x: &[f64]) -> f64 {
+    /// `a_i·x − b_i`: row `i`'s slack at `x` (negative: violated).
+    pub fn slack(&self, i: usize, x: &[f64]) -> f64 {
         dot(self.row(i), x) - self.bounds[i]
     }
 }
@@ -270,7 +270,7 @@ impl QpSolver {
             if d2 <= DEPENDENT * dn {
                 return Err(QpFailure::DependentEquality(i));
             }
-            let t = -equalities.residual(i, &self.x) / dot(&self.z, a);
+            let t = -equalities.slack(i, &self.x) / dot(&self.z, a);
             for k in 0..n {
                 self.x[k] += t * self.z[k];
             }
@@ -293,7 +293,7 @@ impl QpSolver {
                     continue;
                 }
                 let a = inequalities.row(i);
-                let s = inequalities.residual(i, &self.x);
+                let s = inequalities.slack(i, &self.x);
                 let scale = inequalities.bound(i).abs().max(l1(a) * xmax);
                 if s < -FEASIBLE * scale && worst.is_none_or(|(_, w)| s < w) {
                     worst = Some((i, s));
@@ -365,7 +365,7 @@ impl QpSolver {
                 }
                 let k = drop.expect("a finite partial step drops a constraint");
                 self.delete_constraint(k);
-                s = inequalities.residual(p, &self.x);
+                s = inequalities.slack(p, &self.x);
             }
         }
         let mut hx = 0.0;
@@ -620,17 +620,17 @@ mod tests {
             let x = s.solve(&h, &c, &eq, &ineq).unwrap().to_vec();
             // Primal feasibility.
             for i in 0..meq {
-                assert!(eq.residual(i, &x).abs() < 1e-10, "trial {trial} eq {i}");
+                assert!(eq.slack(i, &x).abs() < 1e-10, "trial {trial} eq {i}");
             }
             for i in 0..m {
-                assert!(ineq.residual(i, &x) > -1e-10, "trial {trial} row {i}");
+                assert!(ineq.slack(i, &x) > -1e-10, "trial {trial} row {i}");
             }
             // Stationarity with the active multipliers: Hx + c = Σ uᵢ aᵢ (+ equalities).
             let mut g = &h * nalgebra::DVector::from_column_slice(&x)
                 + nalgebra::DVector::from_column_slice(&c);
             for (i, u) in s.active_inequalities() {
                 assert!(u >= -1e-12, "trial {trial}: negative multiplier {u}");
-                assert!(ineq.residual(i, &x).abs() < 1e-9, "active row not tight");
+                assert!(ineq.slack(i, &x).abs() < 1e-9, "active row not tight");
                 for k in 0..n {
                     g[k] -= u * ineq.row(i)[k];
                 }

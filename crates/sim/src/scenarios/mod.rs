@@ -18,10 +18,14 @@
 //! 6. [`mobile`]: a mobile manipulator (planar base, lifting torso, the Panda): the
 //!    tool's measured effective mass against the arm alone and the base pushed with the
 //!    arm locked, without and with a heavy macro armature.
+//! 7. [`limits`]: an aggressive step of the tool, the paper's law with its torques
+//!    clipped against the controller's QP within the effort, velocity and position
+//!    limits.
 
 pub mod dextrous;
 pub mod dynamic_consistency;
 pub mod effective_mass;
+pub mod limits;
 pub mod mobile;
 pub mod priority;
 pub mod prismatic;
