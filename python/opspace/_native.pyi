@@ -895,8 +895,8 @@ def stacked_macro_mini(
 def scenario_limits(
     model: Model,
     frame: str = "tool",
-    first_mini_joint: str | None = "mini_joint1",
-    step: tuple[float, float, float] = (0.0, 0.4, 0.0),
+    first_mini_joint: str | None = ...,
+    step: tuple[float, float, float] = ...,
     omega: float = 40.0,
     duration: float = 2.0,
     dt: float = 1e-3,

@@ -36,7 +36,9 @@ def test_equals_the_law_when_nothing_binds() -> None:
     t_qp = qp.step(q, v, pos + [0.002, 0.0, 0.0], rot)
     assert qp.active_constraints == []
     assert np.abs(t_qp - t_law).max() <= 1e-8 * np.abs(t_law).max()
-    r1, r2 = qp.level_residuals
+    residuals = qp.level_residuals
+    assert residuals is not None
+    r1, r2 = residuals
     assert r1 < 1e-6 and r2 >= 0.0
     assert law.level_residuals is None and not law.limits and qp.limits
 
@@ -75,7 +77,7 @@ def test_effort_overrides_and_bad_options() -> None:
     with pytest.raises(opspace.OptionError, match="dt"):
         opspace.Controller(m, "panda_hand", limits=True, limits_dt=0.0)
     with pytest.raises(opspace.OptionError, match="gravity"):
-        opspace.Controller(m, "panda_hand", gravity="half")
+        opspace.Controller(m, "panda_hand", gravity="half")  # type: ignore[arg-type]
     with pytest.raises(opspace.OptionError, match="limits"):
         opspace.Controller(m, "panda_hand", effort_limits={"panda_joint1": 1.0})
 
