@@ -334,3 +334,56 @@ fn the_position_bound_stops_before_the_limit() {
     assert!(p[1]);
     let _ = ConstraintKind::Position;
 }
+
+/// The joint-limit potential's torque is bounded (continued linearly below ρ₀/20, up to
+/// and past the limit), and a Γ₀ beyond ±1e9 is refused naming the joint and the
+/// objective rather than an argument the caller never passed.
+#[test]
+fn the_joint_limit_potential_is_bounded_and_named() {
+    let model = robot("panda");
+    let n = model.dof();
+    let (gain, influence) = (1.0, 0.2);
+    let o = NullSpaceObjective::joint_limits(&model, gain, influence).unwrap();
+    let k = model.idx_v("panda_joint4").unwrap();
+    let hi = model.upper_limits()[k];
+    let bound = 7600.0 * gain / influence.powi(3);
+    let torque_at = |d: f64| {
+        let mut q = model.mid_range();
+        q[model.q_index(k)] = hi - d;
+        let mut out = vec![0.0; n];
+        o.add_torque(&q, &vec![0.0; n], &mut out);
+        out[k]
+    };
+    for d in [1e-2, 1e-4, 0.0, -0.1] {
+        let t = torque_at(d);
+        assert!(
+            t.is_finite() && t.abs() <= bound * (1.0 + 1e-12),
+            "at {d} from the limit: {t}"
+        );
+    }
+    assert_eq!(torque_at(1e-4), torque_at(0.0));
+    assert!((torque_at(0.0).abs() - bound).abs() < 1e-9 * bound);
+    // Far too strong a barrier: named.
+    let point = model.op_point("panda_hand", [0.0; 3]).unwrap();
+    let mut ctl = Controller::new(&model, Task::pose(point))
+        .unwrap()
+        .with_objective(NullSpaceObjective::joint_limits(&model, 1e10, 1e-3).unwrap());
+    let mut q = model.mid_range();
+    q[model.q_index(k)] = hi;
+    let mut data = Data::new(&model);
+    let e = ctl
+        .step(
+            &model,
+            &mut data,
+            &q,
+            &vec![0.0; n],
+            &Target::at_rest(Vector3::new(0.3, 0.0, 0.5), Matrix3::identity()),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("panda_joint4") && e.contains("joint limits"),
+        "{e}"
+    );
+    assert!(!e.contains("gamma"), "{e}");
+}

@@ -480,6 +480,7 @@ impl Controller {
             self.force[i] = f;
         }
         self.null_space_torque_input(data, q, v, gamma_extra);
+        self.check_null_space_torque(model, q, v, gamma_extra.is_some())?;
         let jcols = self.os.jacobian_columns();
         let chain = self.os.support_chain();
         self.tau_task.as_mut_slice().fill(0.0);
@@ -561,6 +562,46 @@ impl Controller {
         }
     }
 
+    /// `Ok` when `Γ₀` is within ±[`MAX_INPUT`](crate::MAX_INPUT); the error names the
+    /// joint and the objective (or the extra torque) that contributes most to it.
+    fn check_null_space_torque(
+        &self,
+        model: &Model,
+        q: &[f64],
+        v: &[f64],
+        extra: bool,
+    ) -> Result<()> {
+        let bound = crate::error::MAX_INPUT;
+        let Some(k) = self
+            .gamma0
+            .iter()
+            .position(|x| !(x.is_finite() && x.abs() <= bound))
+        else {
+            return Ok(());
+        };
+        // The error path only: each objective's share at joint k.
+        let mut largest = (f64::NEG_INFINITY, String::from("the extra torque"));
+        for (i, o) in self.objectives.iter().enumerate() {
+            let mut one = vec![0.0; model.dof()];
+            o.add_torque(q, v, &mut one);
+            let x = one[k].abs();
+            if x > largest.0 || x.is_nan() {
+                largest = (x, format!("objective #{i} ({})", o.name()));
+            }
+        }
+        if extra && largest.0 <= bound {
+            largest.1 = "the extra torque (gamma_extra)".into();
+        }
+        Err(Error::InvalidState {
+            what: format!(
+                "the null-space torque Γ₀ of '{}' is {}, beyond ±{bound:e}: from {} — lower its gain",
+                model.velocity_name(k),
+                crate::error::short(self.gamma0[k]),
+                largest.1
+            ),
+        })
+    }
+
     /// The step through the QP (after the task error and `F*`).
     fn step_limited(
         &mut self,
@@ -574,6 +615,7 @@ impl Controller {
     ) -> Result<&DVector<f64>> {
         let m = self.os.dim();
         self.null_space_torque_input(data, q, v, gamma_extra);
+        self.check_null_space_torque(model, q, v, gamma_extra.is_some())?;
         // h = b + g; q̈₀ = A⁻¹(Γ₀ − h); r = F* − J̇q̇.
         self.h.copy_from(self.os.bias());
         self.h += self.os.gravity_forces();

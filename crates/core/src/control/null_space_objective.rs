@@ -3,7 +3,10 @@
 //!
 //! * **Dextrous** (Eq. 14–15): `V = k_d Σ_{i mini} (qᵢ − (q̄ᵢ + q̲ᵢ)/2)²`, `Γ = −∇V`;
 //! * **Joint limits**: an artificial potential acting only within `ρ₀` of a limit,
-//!   `V = ½ η (1/ρ − 1/ρ₀)²` with `ρ` the distance to the limit (Khatib 1986);
+//!   `V = ½ η (1/ρ − 1/ρ₀)²` with `ρ` the distance to the limit (Khatib 1986), continued
+//!   linearly below `ρ₀/20` (and past the limit) so that its torque is bounded by
+//!   `7600 η/ρ₀³` ([`BARRIER_FLOOR`]); the controller's limits
+//!   ([`super::limits`]) keep the joints inside their limits as constraints instead;
 //! * **Damping**: the dissipative `Γ = −k_v q̇`, for asymptotic stability of the
 //!   internal motions;
 //! * **Posture**: `V = ½ k_p |q − q_ref|²` over chosen joints.
@@ -88,6 +91,11 @@ pub(crate) fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
     Ok((j.limits.lower, j.limits.upper))
 }
 
+/// The fraction of the influence distance `ρ₀` below which the joint-limit potential
+/// continues linearly: its torque is largest there, `η (1/ρ_f − 1/ρ₀)/ρ_f²` with
+/// `ρ_f = ρ₀/20`, i.e. `7600 η/ρ₀³`, and stays so up to the limit and past it.
+pub const BARRIER_FLOOR: f64 = 0.05;
+
 /// The largest gain accepted, of a task (`K_p` in 1/s², `K_v` in 1/s: a natural
 /// frequency of 10⁵ rad/s, far beyond what a 1 kHz loop can realize) or of a null-space
 /// objective.
@@ -139,6 +147,22 @@ impl NullSpaceObjective {
     pub fn mass_weighted(mut self) -> Self {
         self.mass_weighted = true;
         self
+    }
+
+    /// `"dextrous"`, `"joint limits"`, `"damping"` or `"posture"`, with
+    /// `", mass-weighted"` when it is.
+    pub fn name(&self) -> String {
+        let kind = match self.kind {
+            ObjectiveKind::Dextrous { .. } => "dextrous",
+            ObjectiveKind::JointLimits { .. } => "joint limits",
+            ObjectiveKind::Damping { .. } => "damping",
+            ObjectiveKind::Posture { .. } => "posture",
+        };
+        if self.mass_weighted {
+            format!("{kind}, mass-weighted")
+        } else {
+            kind.to_string()
+        }
     }
 
     /// The objective's gain (`k_d`, `η`, `k_v` or `k_p`).
@@ -270,9 +294,14 @@ impl NullSpaceObjective {
                 for ((&k, lo), hi) in coords.iter().zip(lower).zip(upper) {
                     for rho in [q[k] - lo, hi - q[k]] {
                         if rho < *influence {
-                            let rho = rho.max(1e-9 * influence);
-                            let d = 1.0 / rho - 1.0 / influence;
+                            let floor = BARRIER_FLOOR * influence;
+                            let r = rho.max(floor);
+                            let d = 1.0 / r - 1.0 / influence;
                             v += 0.5 * gain * d * d;
+                            if rho < floor {
+                                // The tangent continued: V(ρ_f) + V'(ρ_f)(ρ − ρ_f).
+                                v += gain * d / (r * r) * (floor - rho);
+                            }
                         }
                     }
                 }
@@ -321,12 +350,12 @@ impl NullSpaceObjective {
                     // ρ_hi = hi − q (dρ/dq = −1).
                     let rho_lo = q[i] - lo;
                     if rho_lo < *influence {
-                        let r = rho_lo.max(1e-9 * influence);
+                        let r = rho_lo.max(BARRIER_FLOOR * influence);
                         out[k] += gain * (1.0 / r - 1.0 / influence) / (r * r);
                     }
                     let rho_hi = hi - q[i];
                     if rho_hi < *influence {
-                        let r = rho_hi.max(1e-9 * influence);
+                        let r = rho_hi.max(BARRIER_FLOOR * influence);
                         out[k] -= gain * (1.0 / r - 1.0 / influence) / (r * r);
                     }
                 }
