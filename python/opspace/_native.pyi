@@ -35,6 +35,7 @@ __all__ = [
     "scenario_effective_mass",
     "scenario_prismatic_sweep",
     "scenario_limits",
+    "solve_qp",
     "scenario_priority",
     "scenario_mobile",
     "stacked_macro_mini",
@@ -891,6 +892,20 @@ def stacked_macro_mini(
     `lower_bounds` (Theorem 1, largest eigenvalue first), `lambda_bar_c_norm`,
     `eq5_residual`, `a22_residual`. `q` has length `nq`. `regularization`: of both
     Λ_O and Λ_m, None or `("damped", δ)`, as `MacroMini`'s.
+    """
+def solve_qp(
+    hessian: _ArrayLike,
+    linear: _ArrayLike,
+    inequalities: tuple[_ArrayLike, _ArrayLike] | None = None,
+    equalities: tuple[_ArrayLike, _ArrayLike] | None = None,
+) -> tuple[_F64, list[int]]:
+    """Minimizes ½ xᵀHx + cᵀx subject to E x = e and C x ≥ d, with H symmetric positive
+    definite (its lower triangle is read): the dual active-set method of Goldfarb and
+    Idnani, as the controller's limits solve it. `equalities` and `inequalities` are
+    pairs `(E, e)`, `(C, d)` (or None). Returns `(x, active)`: the minimizer and the
+    indices of the inequality rows active at it. An infeasible problem raises
+    InfeasibleError naming the inequality row that cannot be met; an H that is not
+    positive definite, SingularError.
     """
 def scenario_limits(
     model: Model,

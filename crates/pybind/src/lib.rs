@@ -32,6 +32,7 @@ mod opset;
 mod opspace;
 mod pool;
 mod priority;
+mod qp;
 mod scenarios;
 mod testbed;
 
@@ -66,6 +67,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenarios::scenario_prismatic_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_priority, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_limits, m)?)?;
+    m.add_function(wrap_pyfunction!(qp::solve_qp, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_mobile, m)?)?;
     Ok(())
 }
