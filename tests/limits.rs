@@ -262,7 +262,8 @@ fn an_infeasible_step_is_reported_by_name() {
         .unwrap_err();
     let msg = err.to_string();
     assert!(matches!(err, Error::Infeasible { .. }), "{msg}");
-    assert!(msg.contains("panda_joint"), "{msg}");
+    assert!(msg.contains("panda_joint4"), "{msg}");
+    println!("{msg}");
     // The fallback is there to send instead.
     let tau = ctl.fallback(&model, &mut data, &q, &v, 1.0).unwrap();
     assert!(tau.iter().all(|t| t.abs() <= 1e-3));
@@ -386,4 +387,145 @@ fn the_joint_limit_potential_is_bounded_and_named() {
         "{e}"
     );
     assert!(!e.contains("gamma"), "{e}");
+}
+
+/// Through a wrist singularity of the UR5 (wrist 2 at 0 aligns wrists 1 and 3): the exact
+/// law refuses the singular states and grows as 1/σ before them; damping the singular
+/// directions only (`Regularization::Selective`) keeps Γ bounded and continuous through
+/// it and equals the exact law where the task is well conditioned.
+#[test]
+fn selective_damping_keeps_the_torque_bounded_through_a_singularity() {
+    use opspace::control::Regularization;
+    let model = robot("ur5");
+    let n = model.dof();
+    let point = model.op_point("tool0", [0.0; 3]).unwrap();
+    let mut data = Data::new(&model);
+    let make = |r: Regularization| {
+        Controller::new(&model, Task::pose(point))
+            .unwrap()
+            .with_gains(Gains::critically_damped(10.0, 10.0))
+            .with_regularization(r)
+    };
+    let mut exact = make(Regularization::default());
+    let mut selective = make(Regularization::Selective { threshold: 1e-3 });
+    let k = model.idx_v("wrist_2_joint").unwrap();
+    let mut q = model.neutral();
+    for (j, x) in [(1, -1.2), (2, 1.4), (3, -0.6)] {
+        q[model.q_index(j)] = x;
+    }
+    let v = vec![0.05; n];
+    // The target: the pose at wrist 2 = 0.3, then moved 5 cm.
+    q[model.q_index(k)] = 0.3;
+    selective
+        .step(
+            &model,
+            &mut data,
+            &q,
+            &v,
+            &Target::at_rest(Vector3::zeros(), Matrix3::identity()),
+        )
+        .unwrap();
+    let (rot, pos) = selective.opspace().pose(0);
+    let target = Target::at_rest(pos + Vector3::new(0.05, 0.0, 0.0), *rot);
+    let (mut peak, mut refused, mut prev): (f64, usize, Option<Vec<f64>>) = (0.0, 0, None);
+    let mut jump = 0.0f64;
+    let mut compared = 0;
+    for i in 0..=400 {
+        let w = -0.2 + 0.001 * i as f64;
+        q[model.q_index(k)] = w;
+        let t = selective
+            .step(&model, &mut data, &q, &v, &target)
+            .unwrap()
+            .clone();
+        peak = peak.max(max_abs(t.as_slice()));
+        if let Some(p) = &prev {
+            jump = jump.max(max_abs_diff(p, t.as_slice()));
+        }
+        prev = Some(t.as_slice().to_vec());
+        match exact.step(&model, &mut data, &q, &v, &target) {
+            Ok(te) => {
+                let te = te.clone();
+                // Equal wherever no eigenvalue of Λ⁻¹ is below the threshold.
+                let ev = exact
+                    .opspace()
+                    .lambda_inv()
+                    .clone_owned()
+                    .symmetric_eigenvalues();
+                if ev.min() > 1.01e-3 * ev.max() {
+                    compared += 1;
+                    let e = rel_to_size(t.as_slice(), te.as_slice());
+                    assert!(
+                        e < 1e-9,
+                        "wrist 2 at {w}: selective differs from exact by {e:e}"
+                    );
+                }
+            }
+            Err(Error::Singular { .. }) => refused += 1,
+            Err(e) => panic!("{e}"),
+        }
+    }
+    assert!(refused > 0, "the exact law refuses the singular states");
+    assert!(compared > 0, "some states are compared with the exact law");
+    let effort = model.effort_limits()[0].max(150.0);
+    assert!(peak < 100.0 * effort, "bounded: peak {peak}");
+    assert!(
+        jump < 0.1 * peak,
+        "continuous: largest step-to-step change {jump} of {peak}"
+    );
+    println!("UR5 through the wrist singularity: peak |Γ| {peak:.1} N·m, largest change between 1 mrad steps {jump:.2}, exact law refused {refused} states, {compared} compared");
+}
+
+/// States a real arm meets: at rest anywhere in TIAGo's range (continuous joints, a
+/// Jacobian of rank 6 over more joints), and a joint slightly past its limit, which the
+/// plant's integration can leave it at: every step is computed, and the joint past its
+/// limit is braked back.
+#[test]
+fn ordinary_states_never_fail() {
+    let model = robot("tiago");
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let mut ctl = controller(&model, "arm_tool_link")
+        .with_limits(&model, ControlLimits::from_model(&model))
+        .unwrap();
+    let mut r = rng(31);
+    for i in 0..200 {
+        let q = model.random_configuration(&mut r);
+        ctl.step(
+            &model,
+            &mut data,
+            &q,
+            &vec![0.0; n],
+            &Target::at_rest(Vector3::zeros(), Matrix3::identity()),
+        )
+        .unwrap();
+        let (rot, pos) = ctl.opspace().pose(0);
+        let target = Target::at_rest(*pos, *rot);
+        if let Err(e) = ctl.step(&model, &mut data, &q, &vec![0.0; n], &target) {
+            panic!("state {i}: {e}");
+        }
+    }
+    let model = robot("panda");
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let mut ctl = controller(&model, "panda_hand")
+        .with_limits(&model, ControlLimits::from_model(&model))
+        .unwrap();
+    let k = model.idx_v("panda_joint4").unwrap();
+    let mut q = model.mid_range();
+    q[model.q_index(k)] = model.upper_limits()[k] + 0.01;
+    let v = vec![0.0; n];
+    let target = Target::at_rest(Vector3::new(0.4, 0.0, 0.5), Matrix3::identity());
+    let tau = ctl
+        .step(&model, &mut data, &q, &v, &target)
+        .unwrap()
+        .clone();
+    let a = aba(&model, &mut data, &q, &v, tau.as_slice()).unwrap();
+    assert!(a[k] < 0.0, "braked back towards the range: q̈ = {}", a[k]);
+    // A joint of several coordinates is named by coordinate.
+    let talos = floating_base("talos");
+    let e = ControlLimits::from_model(&talos)
+        .with_effort(&talos, "root_joint", 1.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("root_joint") && e.contains("coordinates"), "{e}");
 }

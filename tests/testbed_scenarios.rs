@@ -271,6 +271,7 @@ fn the_qp_keeps_every_limit_where_clipping_does_not() {
         assert_eq!(q.position_violations, 0, "{name}: position");
         assert_eq!(q.velocity_violations, 0, "{name}: velocity");
         assert_eq!(q.effort_violations, 0, "{name}: effort");
+        assert_eq!(q.fallback_steps, 0, "{name}: every step computed");
         assert!(q.peak_requested_effort_ratio <= 1.0 + 1e-9, "{name}");
         assert!(
             c.peak_requested_effort_ratio > 2.0,
@@ -281,10 +282,10 @@ fn the_qp_keeps_every_limit_where_clipping_does_not() {
             "{name}: clipping alone exceeds a limit"
         );
         assert!(
-            q.max_tool_error_after_1s_m <= c.max_tool_error_after_1s_m + 1e-3,
+            q.max_tool_error_second_half_m <= c.max_tool_error_second_half_m + 1e-3,
             "{name}: the QP tracks at least as well ({} vs {})",
-            q.max_tool_error_after_1s_m,
-            c.max_tool_error_after_1s_m
+            q.max_tool_error_second_half_m,
+            c.max_tool_error_second_half_m
         );
     }
 }

@@ -394,7 +394,9 @@ class Model:
         A list of frames stacks their tasks into one (m = Σ mᵢ: both hands of a humanoid
         give (12, 12), coupled), with `offset` None or one per frame.
         `regularization`: None (a singular task raises SingularError), ("damped", δ):
-        Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
+        Λ = (Λ⁻¹ + δ²I)⁻¹, ("selective", threshold): only the directions whose Λ⁻¹
+        eigenvalue is below threshold·max are damped (bounded, the others exact), or
+        ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
         below rel_tol·max get zero inertia.
         `route` (a stack): "auto" (the default: the cheaper of the two by operation count),
         "sparse" (the tree-sparse factor of A) or "propagators" (extended force
@@ -671,6 +673,11 @@ class Controller:
     with `influence` ρ₀ in rad. Every setting can be changed between steps (`set_gains`,
     `set_objective_gain`, `set_posture_reference`, `set_regularization`).
 
+    `limits=True` keeps the effort, velocity and position limits through a hierarchical
+    QP (`active_constraints`, `level_residuals`, `fallback`; see `__init__`), and
+    `gravity="full"` compensates gravity along the self-motions too. `gains` default
+    (20, 20) rad/s.
+
     >>> ctl = opspace.Controller(model, "tool", gains=(15.0, 15.0))
     >>> ctl.add_dextrous(list(range(3, 9)), 100.0)
     >>> tau = ctl.step(q, v, position, rotation)
@@ -689,6 +696,7 @@ class Controller:
         limits: bool = False,
         limits_dt: float = 0.001,
         braking: float = 0.5,
+        limits_margin: float = 0.0,
         effort_limits: Mapping[str, float] | None = None,
         gravity: Literal["task", "full"] = "task",
     ) -> Controller: ...
@@ -910,18 +918,21 @@ def solve_qp(
 def scenario_limits(
     model: Model,
     frame: str = "tool",
-    first_mini_joint: str | None = ...,
+    first_mini_joint: str | None = None,
     step: tuple[float, float, float] = ...,
     omega: float = 40.0,
     duration: float = 2.0,
     dt: float = 1e-3,
+    margin: float = 0.005,
 ) -> Scenario:
     """Testbed scenario 7: an aggressive step of `frame` by `step` (m, world axes) at
     natural frequency `omega` (rad/s), in rapier with the joint limits not enforced: the
     paper's law with its torques clipped to the effort limits ("clipped") against the
-    controller's QP within the effort, velocity and position limits ("qp"); the summary
-    counts the steps beyond each limit and, with `first_mini_joint`, the macro's and the
-    mini's mean |τ|/τ_max.
+    controller's QP within the effort, velocity and position limits ("qp", with the
+    limits tightened by `margin` for rapier); both with a mass-weighted posture (10) and
+    damping (5) objective and Λ damped (δ = 1e-3). The summary counts the steps beyond
+    each limit and, with `first_mini_joint` (default: "mini_joint1" when the model has
+    it, else none), the macro's and the mini's mean |τ|/τ_max.
     """
 def scenario_priority(
     model: Model, frame: str = "tool", secondary: str = "mini_link3", duration: float = 2.0, dt: float = 1e-3

@@ -36,9 +36,11 @@ Projector = Literal["consistent", "pseudoinverse"]
 InertiaPolicy = Literal["warn", "refuse"]
 #: How Λ is formed near a singularity: ``("damped", δ)`` gives Λ = (Λ⁻¹ + δ²I)⁻¹
 #: (δ² in units of Λ⁻¹: 1/kg on linear rows), ``("truncated", rel_tol)`` gives zero
-#: inertia to the directions whose Λ⁻¹ eigenvalue is below rel_tol·max. ``None`` (the
-#: default where it is accepted) raises SingularError instead.
-Regularization = tuple[Literal["damped", "truncated"], float]
+#: inertia to the directions whose Λ⁻¹ eigenvalue is below rel_tol·max,
+#: ``("selective", threshold)`` damps only those below threshold·max (their Λ
+#: eigenvalue (2τ − σ)/τ², bounded by 2/τ; the others exact). ``None`` (the default where
+#: it is accepted) raises SingularError instead.
+Regularization = tuple[Literal["damped", "truncated", "selective"], float]
 #: What a batch does with a singular row: raise a SingularError naming it, or fill the
 #: row with NaN (and mark it, where the result has a ``singular`` column).
 OnSingular = Literal["raise", "nan"]

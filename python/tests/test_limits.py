@@ -116,3 +116,40 @@ def test_the_rapier_scenario_keeps_every_limit() -> None:
     assert qp["effort_violations"] == 0
     assert clipped["position_violations"] > 0
     assert clipped["peak_requested_effort_ratio"] > 1.0
+
+
+def test_hostile_corners() -> None:
+    m = panda()
+    # The Λ regularization has no meaning for the QP: refused, not ignored.
+    with pytest.raises(opspace.OptionError, match="no effect"):
+        opspace.Controller(m, "panda_hand", limits=True, regularization=("damped", 0.1))
+    # A joint of several coordinates is named by coordinate.
+    talos = opspace.Model.from_urdf(ROBOTS / "talos.urdf", floating_base=True)
+    with pytest.raises(opspace.OptionError, match="coordinates"):
+        opspace.Controller(talos, "gripper_left_base_link", limits=True, effort_limits={"root_joint": 1e-3})
+    # Nothing of an earlier step survives a failed one.
+    c = opspace.Controller(m, "panda_hand", limits=True, effort_limits={n: 1e-3 for n in m.joint_names})
+    assert c.level_residuals is None or all(np.isnan(c.level_residuals))
+    q, v = m.mid_range(), np.zeros(m.nv)
+    rot, pos = pose(m, q, "panda_hand")
+    c.step(q, v, pos, rot)
+    k = m.idx_v("panda_joint4")
+    q[m.idx_q("panda_joint4")] = m.upper_limits[k] - 1e-4
+    v[k] = 2.0
+    with pytest.raises(opspace.InfeasibleError, match="panda_joint4"):
+        c.step(q, v, pos, rot)
+    assert c.active_constraints == []
+    assert c.level_residuals is not None and all(np.isnan(c.level_residuals))
+    with pytest.raises(opspace.OptionError, match="dt"):
+        opspace.Controller(m, "panda_hand", limits=True, limits_dt=5e-324)
+
+
+def test_solve_qp_at_any_scale_and_with_repeated_equalities() -> None:
+    for s in (1e-20, 1.0, 1e200):
+        x, active = opspace.solve_qp(np.eye(2), np.zeros(2), inequalities=([[s, 0.0]], [s]))
+        np.testing.assert_allclose(x, [1.0, 0.0], atol=1e-12)
+        assert active == [0]
+    x, _ = opspace.solve_qp(np.eye(2), np.zeros(2), equalities=([[1.0, 0.0], [1.0, 0.0], [2.0, 0.0]], [1.0, 1.0, 2.0]))
+    np.testing.assert_allclose(x, [1.0, 0.0], atol=1e-12)
+    with pytest.raises(opspace.InfeasibleError, match="contradicts"):
+        opspace.solve_qp(np.eye(2), np.zeros(2), equalities=([[1.0, 0.0], [1.0, 0.0]], [1.0, 2.0]))

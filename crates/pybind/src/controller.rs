@@ -34,6 +34,11 @@ use crate::opspace::task;
 /// with `influence` ρ₀ in rad. Every setting can be changed between steps (`set_gains`,
 /// `set_objective_gain`, `set_posture_reference`, `set_regularization`).
 ///
+/// `limits=True` keeps the effort, velocity and position limits through a hierarchical
+/// QP (`active_constraints`, `level_residuals`, `fallback`; see `__init__`), and
+/// `gravity="full"` compensates gravity along the self-motions too. `gains` default
+/// (20, 20) rad/s.
+///
 /// >>> ctl = opspace.Controller(model, "tool", gains=(15.0, 15.0))
 /// >>> ctl.add_dextrous(list(range(3, 9)), 100.0)
 /// >>> tau = ctl.step(q, v, position, rotation)
@@ -114,6 +119,7 @@ impl PyController {
                     _ => ctl.set_regularization(match joints[0] {
                         1 => Regularization::Damped { delta: x[0] },
                         2 => Regularization::Truncated { rel_tol: x[0] },
+                        3 => Regularization::Selective { threshold: x[0] },
                         _ => Regularization::default(),
                     }),
                 };
@@ -132,9 +138,10 @@ impl PyController {
             }
             "limits" => {
                 let mut l = ControlLimits::from_model(&model);
-                if let [dt, braking, effort @ ..] = &x[..] {
+                if let [dt, braking, margin, effort @ ..] = &x[..] {
                     l.dt = *dt;
                     l.braking = *braking;
+                    l.margin = *margin;
                     for (&k, &e) in joints.iter().zip(effort) {
                         if k >= model.dof() {
                             return Err(crate::errors::option_err(format!(
@@ -194,6 +201,7 @@ pub fn _controller(
             false,
             0.001,
             0.5,
+            0.0,
             None,
             "task",
         )?;
@@ -255,7 +263,7 @@ fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()
         "set_objective_gain" => (Some(1), Some(1)),
         "set_posture_reference" => (Some(1), Some(nq)),
         "set_regularization" => (Some(1), Some(1)),
-        "limits" => (None, Some(2 + joints.len())),
+        "limits" => (None, Some(3 + joints.len())),
         "gravity" => (Some(1), Some(0)),
         other => {
             return Err(crate::errors::option_err(format!(
@@ -287,9 +295,9 @@ fn check_step(kind: &str, joints: &[usize], x: &[f64], nq: usize) -> PyResult<()
                 )));
             }
         }
-        "set_regularization" if !(0..=2).contains(&joints[0]) => {
+        "set_regularization" if !(0..=3).contains(&joints[0]) => {
             return Err(crate::errors::option_err(format!(
-                "regularization code {} is not 0 (none), 1 (damped) or 2 (truncated)",
+                "regularization code {} is not 0 (none), 1 (damped), 2 (truncated) or 3 (selective)",
                 joints[0]
             )))
         }
@@ -310,18 +318,22 @@ impl PyController {
     /// `projector`: "consistent" (Nᵀ, default) or "pseudoinverse" (I − JᵀJ⁺ᵀ);
     /// `regularization`: how Λ is formed near singularities, as `Model.task_inertia`'s
     /// and `MacroMini`'s: None (singular tasks raise SingularError), ("damped", δ) or
-    /// ("truncated", rel_tol). `damping=δ` is the deprecated spelling of
+    /// ("truncated", rel_tol) or ("selective", threshold) — the last damps only the
+    /// singular directions, keeping Γ bounded through a singularity and the other
+    /// directions exact. `damping=δ` is the deprecated spelling of
     /// `regularization=("damped", δ)` (`add_damping` adds joint damping).
     ///
     /// `limits=True` keeps the model's effort, velocity and position limits through a
     /// hierarchical QP (level 1 the task, level 2 the null-space objectives in the
     /// metric of A), equal to the law above when no limit binds; `limits_dt` is the
     /// control period the velocity and position bounds look ahead (s), `braking` the
-    /// fraction of a joint's effort its stopping may count on, `effort_limits` a
-    /// `{joint name: N·m}` override. `gravity="full"` also compensates gravity along
+    /// fraction of a joint's effort its stopping may count on, `limits_margin` the
+    /// fraction by which the velocity limits and position ranges are tightened (for a
+    /// plant that integrates differently from the model: rapier needs about 0.005),
+    /// `effort_limits` a `{joint name: N·m}` override. `gravity="full"` also compensates gravity along
     /// the self-motions (Nᵀg), which the paper's law ("task") leaves to the objectives.
     #[new]
-    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None, limits=false, limits_dt=0.001, braking=0.5, effort_limits=None, gravity="task"))]
+    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None, limits=false, limits_dt=0.001, braking=0.5, limits_margin=0.0, effort_limits=None, gravity="task"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -336,6 +348,7 @@ impl PyController {
         limits: bool,
         limits_dt: f64,
         braking: f64,
+        limits_margin: f64,
         effort_limits: Option<std::collections::HashMap<String, f64>>,
         gravity: &str,
     ) -> PyResult<Self> {
@@ -349,6 +362,11 @@ impl PyController {
                     )))
                 }
             };
+            if limits && regularization.is_some_and(|r| !r.is_none()) {
+                return Err(crate::errors::option_err(
+                    "regularization= has no effect with limits=True: the QP forms no Λ (its task level is damped least squares)",
+                ));
+            }
             if effort_limits.is_some() && !limits {
                 return Err(crate::errors::option_err(
                     "effort_limits= is used with limits=True",
@@ -411,6 +429,9 @@ impl PyController {
                         Regularization::Truncated { rel_tol } => {
                             Some(("truncated".into(), rel_tol))
                         }
+                        Regularization::Selective { threshold } => {
+                            Some(("selective".into(), threshold))
+                        }
                         Regularization::None { .. } => None,
                     },
                 ),
@@ -421,11 +442,17 @@ impl PyController {
                     c.apply(("gravity".into(), vec![1], vec![], false))?;
                 }
                 if limits {
-                    let (mut joints, mut x) = (Vec::new(), vec![limits_dt, braking]);
+                    let (mut joints, mut x) = (Vec::new(), vec![limits_dt, braking, limits_margin]);
                     let mut names: Vec<(&String, &f64)> = effort_limits.iter().flatten().collect();
                     names.sort_by(|a, b| a.0.cmp(b.0));
                     for (name, &e) in names {
-                        joints.push(c.handle.model.idx_v(name).map_err(map_err)?);
+                        // The core's check: a joint of several coordinates is refused
+                        // (each coordinate is named instead).
+                        let model = &c.handle.model;
+                        opspace::control::ControlLimits::from_model(model)
+                            .with_effort(model, name, 1.0)
+                            .map_err(map_err)?;
+                        joints.push(model.idx_v(name).map_err(map_err)?);
                         x.push(e);
                     }
                     c.apply(("limits".into(), joints, x, false))?;
@@ -586,6 +613,7 @@ impl PyController {
             let (code, value) = match crate::convert::regularization(regularization)? {
                 Regularization::Damped { delta } => (1, delta),
                 Regularization::Truncated { rel_tol } => (2, rel_tol),
+                Regularization::Selective { threshold } => (3, threshold),
                 Regularization::None { rcond_min } => (0, rcond_min),
             };
             self.apply(("set_regularization".into(), vec![code], vec![value], false))

@@ -227,19 +227,22 @@ pub fn regularization_to_py<'py>(
         Regularization::Truncated { rel_tol } => {
             ("truncated", rel_tol).into_pyobject(py)?.into_any()
         }
+        Regularization::Selective { threshold } => {
+            ("selective", threshold).into_pyobject(py)?.into_any()
+        }
         Regularization::None { .. } => py.None().into_bound(py),
     })
 }
 
-/// A `Λ` regularization from Python: `None`, `("damped", delta)` or
-/// `("truncated", rel_tol)`.
+/// A `Λ` regularization from Python: `None`, `("damped", delta)`,
+/// `("selective", threshold)` or `("truncated", rel_tol)`.
 pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> {
     let Some(x) = x.filter(|x| !x.is_none()) else {
         return Ok(Regularization::default());
     };
     let bad = || {
         crate::errors::option_err(format!(
-            "regularization must be None, ('damped', delta) or ('truncated', rel_tol), got {x}"
+            "regularization must be None, ('damped', delta), ('selective', threshold) or ('truncated', rel_tol), got {x}"
         ))
     };
     let (kind, value): (String, Bound<'_, PyAny>) = x.extract().map_err(|_| bad())?;
@@ -250,6 +253,7 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
     let r = match kind.as_str() {
         "damped" => Regularization::Damped { delta: value },
         "truncated" => Regularization::Truncated { rel_tol: value },
+        "selective" => Regularization::Selective { threshold: value },
         _ => return Err(bad()),
     };
     r.check()

@@ -146,8 +146,8 @@ pub fn map_row_err((row, e): (usize, opspace::Error)) -> PyErr {
 /// instead.
 const PYTHON_NAMES: &[(&str, &str)] = &[
     (
-        "use Regularization::Damped or Truncated",
-        "pass regularization=('damped', δ) or ('truncated', rel_tol), or choose another frame or position_only=True",
+        "use Regularization::Damped, Selective or Truncated",
+        "pass regularization=('damped', δ), ('selective', threshold) or ('truncated', rel_tol), or choose another frame or position_only=True",
     ),
     ("call MacroMini::analyze first", "call MacroMini.analyze first"),
     (
@@ -156,6 +156,7 @@ const PYTHON_NAMES: &[(&str, &str)] = &[
     ),
     ("Regularization::Damped", "regularization=('damped', δ)"),
     ("Regularization::Truncated", "regularization=('truncated', rel_tol)"),
+    ("Regularization::Selective", "regularization=('selective', threshold)"),
 ];
 
 /// `msg` with the Rust spellings of [`PYTHON_NAMES`] in their Python form.

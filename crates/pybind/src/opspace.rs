@@ -206,7 +206,9 @@ impl PyModel {
     /// A list of frames stacks their tasks into one (m = Σ mᵢ: both hands of a humanoid
     /// give (12, 12), coupled), with `offset` None or one per frame.
     /// `regularization`: None (a singular task raises SingularError), ("damped", δ):
-    /// Λ = (Λ⁻¹ + δ²I)⁻¹, or ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
+    /// Λ = (Λ⁻¹ + δ²I)⁻¹, ("selective", threshold): only the directions whose Λ⁻¹
+    /// eigenvalue is below threshold·max are damped (bounded, the others exact), or
+    /// ("truncated", rel_tol): directions whose Λ⁻¹ eigenvalue is
     /// below rel_tol·max get zero inertia.
     /// `route` (a stack): "auto" (the default: the cheaper of the two by operation count),
     /// "sparse" (the tree-sparse factor of A) or "propagators" (extended force

@@ -186,6 +186,7 @@ impl PyPriorityController {
             let (kind, value) = match r {
                 Regularization::Damped { delta } => ("damped", delta),
                 Regularization::Truncated { rel_tol } => ("truncated", rel_tol),
+                Regularization::Selective { threshold } => ("selective", threshold),
                 Regularization::None { .. } => return Err(crate::errors::option_err(
                     "lower levels need a regularization: ('damped', δ) or ('truncated', rel_tol)",
                 )),

@@ -31,11 +31,20 @@ fn rows(x: Option<&Bound<'_, PyAny>>, name: &str, n: usize) -> PyResult<Constrai
             i / n.max(1)
         )));
     }
+    // Each row scaled by its largest coefficient (the same constraint), so that rows of
+    // any magnitude, 1e-300 or 1e300, meet the solver's relative tolerances.
     let mut c = Constraints::with_capacity(a.nrows(), n);
     for (r, &bound) in a.rows().into_iter().zip(&b) {
-        c.push_with(bound, |o| {
+        let size = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let k = if size > 0.0 { 1.0 / size } else { 1.0 };
+        if !(bound * k).is_finite() {
+            return Err(dim_err(format!(
+                "argument '{name}': a row's bound {bound:e} is out of scale with its coefficients"
+            )));
+        }
+        c.push_with(bound * k, |o| {
             for (o, v) in o.iter_mut().zip(r.iter()) {
-                *o = *v;
+                *o = *v * k;
             }
         });
     }
@@ -76,7 +85,7 @@ pub fn solve_qp<'py>(
         let h = mat2(hessian, "hessian", n)?;
         if h.nrows() != n {
             return Err(dim_err(format!(
-                "argument 'hessian' must have shape ({n}, {n}), got ({}, {n})",
+                "argument 'hessian' must have shape ({n}, {n}), matching 'linear' of length {n}; got ({}, {n})",
                 h.nrows()
             )));
         }
@@ -86,12 +95,6 @@ pub fn solve_qp<'py>(
         let h = DMatrix::from_fn(n, n, |r, col| h[(r, col)]);
         let ineq = rows(inequalities, "inequalities", n)?;
         let eq = rows(equalities, "equalities", n)?;
-        if eq.len() > n {
-            return Err(dim_err(format!(
-                "{} equality rows over {n} variables are dependent",
-                eq.len()
-            )));
-        }
         let mut s = QpSolver::new(n, ineq.len());
         match s.solve(&h, &c, &eq, &ineq) {
             Ok(x) => {
@@ -108,7 +111,7 @@ pub fn solve_qp<'py>(
                     "singular: the hessian is not positive definite",
                 ),
                 QpFailure::DependentEquality(i) => crate::errors::InfeasibleError::new_err(
-                    format!("infeasible: equality row {i} is dependent on or contradicts the ones before it"),
+                    format!("infeasible: equality row {i} contradicts the ones before it"),
                 ),
                 QpFailure::Size | QpFailure::IterationLimit => {
                     crate::errors::Error::new_err(format!("the QP solver failed: {f:?}"))

@@ -186,11 +186,13 @@ pub fn scenario_priority<'py>(
 /// Testbed scenario 7: an aggressive step of `frame` by `step` (m, world axes) at
 /// natural frequency `omega` (rad/s), in rapier with the joint limits not enforced: the
 /// paper's law with its torques clipped to the effort limits ("clipped") against the
-/// controller's QP within the effort, velocity and position limits ("qp"); the summary
-/// counts the steps beyond each limit and, with `first_mini_joint`, the macro's and the
-/// mini's mean |τ|/τ_max.
+/// controller's QP within the effort, velocity and position limits ("qp", with the
+/// limits tightened by `margin` for rapier); both with a mass-weighted posture (10) and
+/// damping (5) objective and Λ damped (δ = 1e-3). The summary counts the steps beyond
+/// each limit and, with `first_mini_joint` (default: "mini_joint1" when the model has
+/// it, else none), the macro's and the mini's mean |τ|/τ_max.
 #[pyfunction]
-#[pyo3(signature = (model, frame="tool", first_mini_joint=Some("mini_joint1"), step=(0.0, 0.4, 0.0), omega=40.0, duration=2.0, dt=1e-3))]
+#[pyo3(signature = (model, frame="tool", first_mini_joint=None, step=(0.0, 0.4, 0.0), omega=40.0, duration=2.0, dt=1e-3, margin=0.005))]
 #[allow(clippy::too_many_arguments)]
 pub fn scenario_limits<'py>(
     py: Python<'py>,
@@ -201,16 +203,25 @@ pub fn scenario_limits<'py>(
     omega: f64,
     duration: f64,
     dt: f64,
+    margin: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
+        let first_mini_joint = match first_mini_joint {
+            Some(j) => Some(j.to_string()),
+            None => model
+                .model
+                .idx_v("mini_joint1")
+                .is_ok()
+                .then(|| "mini_joint1".to_string()),
+        };
         let options = limits::Options {
             frame: frame.into(),
-            first_mini_joint: first_mini_joint.map(str::to_string),
+            first_mini_joint,
             step: [step.0, step.1, step.2],
             omega,
             duration,
             dt,
-            ..Default::default()
+            margin,
         };
         let m = &*model.model;
         let r = py.detach(|| limits::run(m, &options)).map_err(sim_err)?;

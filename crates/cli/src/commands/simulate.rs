@@ -78,7 +78,8 @@ pub struct Args {
     /// First mini joint.
     #[arg(long)]
     pub split: Option<String>,
-    /// Duration in seconds (dynamic-consistency, dextrous; at most 600 s).
+    /// Duration in seconds (dynamic-consistency, dextrous, priority, limits; at most
+    /// 600 s).
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Directory for the CSV files and summary.json.
@@ -123,8 +124,9 @@ impl Report {
     /// The summary flattened to `key = value` pairs (`x.measured_kg`,
     /// `factors.0.macro_mass_kg`, ...); `None` for an absent value (a run that did not
     /// diverge has no divergence time).
-    pub fn flat(&self) -> Vec<(String, Option<f64>)> {
-        fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, Option<f64>)>) {
+    /// The JSON numbers are kept as they are, so that counts stay integers.
+    pub fn flat(&self) -> Vec<(String, Option<serde_json::Number>)> {
+        fn walk(prefix: &str, v: &Value, out: &mut Vec<(String, Option<serde_json::Number>)>) {
             let key = |k: &str| {
                 if prefix.is_empty() {
                     k.to_string()
@@ -138,7 +140,7 @@ impl Report {
                     .iter()
                     .enumerate()
                     .for_each(|(i, v)| walk(&key(&i.to_string()), v, out)),
-                Value::Number(x) => out.push((prefix.to_string(), x.as_f64())),
+                Value::Number(x) => out.push((prefix.to_string(), Some(x.clone()))),
                 Value::Null => out.push((prefix.to_string(), None)),
                 _ => {}
             }
@@ -215,6 +217,11 @@ pub fn run_scenario(
             Report::from(priority::run_with_progress(model, &options, &mut progress)?)
         }
         Scenario::Limits => {
+            // The macro/mini split is reported where the model has the joint; a split
+            // other than the default that the model lacks is an error.
+            if split != "mini_joint1" {
+                model.idx_v(split)?;
+            }
             let options = limits::Options {
                 frame: frame.into(),
                 first_mini_joint: model.idx_v(split).is_ok().then(|| split.to_string()),
@@ -258,7 +265,9 @@ pub fn run(args: Args) -> CliResult {
     let mut out = Out::stdout();
     for (k, v) in report.flat() {
         match v {
-            Some(v) => out.line(format!("{k} = {v:.6e}"))?,
+            // Counts as integers, measurements in scientific notation.
+            Some(v) if v.is_u64() || v.is_i64() => out.line(format!("{k} = {v}"))?,
+            Some(v) => out.line(format!("{k} = {:.6e}", v.as_f64().unwrap_or(f64::NAN)))?,
             None => out.line(format!("{k} = none"))?,
         }
     }

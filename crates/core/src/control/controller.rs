@@ -122,7 +122,8 @@ pub struct Diagnostics {
     pub position_error: f64,
     /// `|log(R_d Rᵀ)|` (rad), over the task's angular rows.
     pub orientation_error: f64,
-    /// Reciprocal-condition estimate of `Λ⁻¹` (1 is perfect, 0 singular).
+    /// Reciprocal-condition estimate of `Λ⁻¹` (1 is perfect, 0 singular); NaN with
+    /// limits, whose QP forms no `Λ`.
     pub lambda_rcond: f64,
     /// Largest normalized distance of the monitored joints from mid-range:
     /// `max |qᵢ − midᵢ| / (half range)` (0 at mid-range, 1 at a limit).
@@ -654,6 +655,8 @@ impl Controller {
             });
         }
         self.record_diagnostics(model, q, pe, oe);
+        // The QP forms no Λ: its condition is not known.
+        self.diag.lambda_rcond = f64::NAN;
         Ok(&self.tau)
     }
 

@@ -76,12 +76,21 @@ impl ControlLimits {
     /// coordinate's name) set to `effort`.
     pub fn with_effort(mut self, model: &Model, name: &str, effort: f64) -> Result<Self> {
         let k = model.idx_v(name)?;
+        let nv = model.velocity_joint(k).kind.nv();
+        if nv > 1 && model.velocity_name(k) != name {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "joint '{name}' has {nv} velocity coordinates: give the effort limit of each by its coordinate's name ('{}', …)",
+                    model.velocity_name(k)
+                ),
+            });
+        }
         self.effort[k] = effort;
         Ok(self)
     }
 
     /// `Ok` when every length is the model's `nv` and every value is in range: limits
-    /// positive (or `+inf`), `lower ≤ upper`, `dt` in `(0, 1]`, `braking` in `(0, 1]`,
+    /// positive (or `+inf`), `lower ≤ upper`, `dt` in `[1e-6, 1]` s, `braking` in `(0, 1]`,
     /// `task_damping` in `[1e-16, 1]`, `slack` in `(0, 1e-3]`.
     pub fn check(&self, model: &Model) -> Result<()> {
         let n = model.dof();
@@ -122,25 +131,42 @@ impl ControlLimits {
                 });
             }
         }
-        for (name, x, ok) in [
-            ("dt", self.dt, self.dt > 0.0 && self.dt <= 1.0),
+        for (name, x, ok, range) in [
+            (
+                "dt",
+                self.dt,
+                self.dt >= 1e-6 && self.dt <= 1.0,
+                "[1e-6, 1] s",
+            ),
             (
                 "braking",
                 self.braking,
                 self.braking > 0.0 && self.braking <= 1.0,
+                "(0, 1]",
             ),
             (
                 "task_damping",
                 self.task_damping,
                 (1e-16..=1.0).contains(&self.task_damping),
+                "[1e-16, 1]",
             ),
-            ("slack", self.slack, self.slack > 0.0 && self.slack <= 1e-3),
-            ("margin", self.margin, (0.0..0.5).contains(&self.margin)),
+            (
+                "slack",
+                self.slack,
+                self.slack > 0.0 && self.slack <= 1e-3,
+                "(0, 1e-3]",
+            ),
+            (
+                "margin",
+                self.margin,
+                (0.0..0.5).contains(&self.margin),
+                "[0, 0.5)",
+            ),
         ] {
             if !ok {
                 return Err(Error::InvalidState {
                     what: format!(
-                        "limits.{name} = {} is out of range (dt and braking in (0, 1], task_damping in [1e-16, 1], slack in (0, 1e-3], margin in [0, 0.5))",
+                        "limits.{name} = {} is out of range: it must be in {range}",
                         crate::error::short(x)
                     ),
                 });
@@ -164,7 +190,10 @@ impl ControlLimits {
 ///   joint is past its limit and the bound is `−ā`). Braking at `ā` from there covers at
 ///   most `q̇⁺²/(2ā)` in discrete time too, so the joint stops short of the limit;
 ///
-/// and their mirror images at the lower limit. Returns `(lo, hi, position_binds)`, with
+/// and their mirror images at the lower limit. No bound asks for a deceleration beyond
+/// `ā`: where the velocity or the position already exceeds its limit (or the joint is
+/// too fast to stop in time), the bound is `−ā` — braking as hard as counted on — so that
+/// the step stays feasible. Returns `(lo, hi, position_binds)`, with
 /// `position_binds` telling for each side whether the position (or viability) bound is
 /// the tighter. When the velocity and position bounds contradict (a joint already past
 /// a limit, or too fast to stop), the position bounds alone are kept: reaching the
@@ -178,10 +207,14 @@ pub fn acceleration_bounds(
     dt: f64,
     brake: f64,
 ) -> (f64, f64, [bool; 2]) {
-    let vel_hi = (vmax - v) / dt;
-    let vel_lo = (-vmax - v) / dt;
-    let pos_hi = upper_position_bound(upper - q, v, dt, brake);
-    let pos_lo = -upper_position_bound(q - lower, -v, dt, brake);
+    // Never more deceleration than counted on: a joint already too fast, or past a
+    // limit, is braked at `ā` (it may exceed the limit by a little; the step stays
+    // feasible), instead of asked for an acceleration no torque gives.
+    let floor = -brake;
+    let vel_hi = ((vmax - v) / dt).max(floor);
+    let vel_lo = ((-vmax - v) / dt).min(-floor);
+    let pos_hi = upper_position_bound(upper - q, v, dt, brake).max(floor);
+    let pos_lo = (-upper_position_bound(q - lower, -v, dt, brake)).min(-floor);
     let (mut lo, mut hi) = (vel_lo.max(pos_lo), vel_hi.min(pos_hi));
     if lo > hi {
         lo = pos_lo.min(pos_hi);
@@ -303,7 +336,7 @@ impl LimitsQp {
             eq: Constraints::with_capacity(0, n),
             tags: Vec::with_capacity(rows),
             active: Vec::with_capacity(rows),
-            residuals: [0.0; 2],
+            residuals: [f64::NAN; 2],
             iterations: 0,
             level2: true,
         })
@@ -328,6 +361,10 @@ impl LimitsQp {
     /// Solves both levels; writes `Γ = A q̈ + b + g` into `tau`.
     pub(crate) fn solve(&mut self, s: &Step<'_>, tau: &mut [f64]) -> Result<()> {
         let n = s.model.dof();
+        // Nothing of a previous step survives a failed one.
+        self.active.clear();
+        self.residuals = [f64::NAN; 2];
+        self.level2 = false;
         let m = s.r.len();
         let lim = &self.limits;
         self.ineq.clear();
@@ -420,8 +457,27 @@ impl LimitsQp {
                 - eps * ma0;
         }
         self.iterations = 0;
-        if let Err(f) = self.solver.solve(&self.h, &self.c, &self.eq, &self.ineq) {
-            return Err(self.failure(s.model, f, 1));
+        // Where J has rank m < n the Hessian's smallest eigenvalues are ε times A's; when
+        // rounding makes that indefinite, ε grows a hundredfold (at most five times).
+        let mut eps = eps;
+        let mut tries = 0;
+        loop {
+            match self.solver.solve(&self.h, &self.c, &self.eq, &self.ineq) {
+                Err(QpFailure::NotConvex) if tries < 5 => {
+                    tries += 1;
+                    let more = 99.0 * eps;
+                    eps *= 100.0;
+                    for col in 0..n {
+                        for r in col..n {
+                            self.h[(r, col)] += more * s.mass[(r, col)];
+                        }
+                        let ma0: f64 = (0..n).map(|k| s.mass[(col, k)] * s.a0[k]).sum();
+                        self.c[col] -= more * ma0;
+                    }
+                }
+                Err(f) => return Err(self.failure(s.model, f, 1)),
+                Ok(_) => break,
+            }
         }
         self.qdd.copy_from_slice(self.solver.solution());
         self.iterations += self.solver.iterations();
@@ -507,18 +563,43 @@ impl LimitsQp {
 
     /// The error of a failed level, naming the constraint.
     fn failure(&self, model: &Model, f: QpFailure, level: usize) -> Error {
+        let describe = |i: usize| match self.tags.get(i) {
+            Some(Row::Limit(a)) => format!(
+                "the {} limit of '{}' ({} side)",
+                a.kind.as_str(),
+                model.velocity_name(a.joint),
+                if a.upper { "upper" } else { "lower" }
+            ),
+            _ => "level 1's task acceleration".to_string(),
+        };
         let what = match f {
-            QpFailure::Infeasible(i) => match self.tags.get(i) {
-                Some(Row::Limit(a)) => format!(
-                    "the {} limit of '{}' ({} side) cannot be met together with the limits active with it",
-                    a.kind.as_str(),
-                    model.velocity_name(a.joint),
-                    if a.upper { "upper" } else { "lower" }
-                ),
-                _ => "level 1's task acceleration cannot be kept".to_string(),
-            },
+            QpFailure::Infeasible(i) => {
+                let others: Vec<String> = self
+                    .solver
+                    .conflicting_inequalities()
+                    .map(describe)
+                    .collect();
+                let shown = others.len().min(6);
+                let more = match others.len() - shown {
+                    0 => String::new(),
+                    k => format!(" and {k} more"),
+                };
+                if others.is_empty() {
+                    format!("{} cannot be met", describe(i))
+                } else {
+                    format!(
+                        "these limits cannot all be met at this state: {}, {}{more}",
+                        others[..shown].join(", "),
+                        describe(i)
+                    )
+                }
+            }
             QpFailure::NotConvex => {
-                "the QP's Hessian is not positive definite (a singular mass matrix?)".into()
+                return Error::Singular {
+                    what: format!(
+                        "limits, level {level}: the QP's Hessian is not positive definite (the mass matrix is nearly singular)"
+                    ),
+                }
             }
             QpFailure::DependentEquality(_) | QpFailure::Size => {
                 "the QP does not match its workspace".into()

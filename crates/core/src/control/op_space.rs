@@ -370,7 +370,7 @@ impl OpSpace {
                     }
                 }
             }
-            Regularization::Truncated { rel_tol } => {
+            reg @ (Regularization::Truncated { .. } | Regularization::Selective { .. }) => {
                 let mut vals = [0.0; 6];
                 let mut vecs = Matrix6::zeros();
                 sym_eigen(&self.lambda_inv, m, &mut vals, &mut vecs);
@@ -382,10 +382,11 @@ impl OpSpace {
                 };
                 self.lambda = Matrix6::zeros();
                 for k in 0..m {
-                    if vals[k] > rel_tol * smax && vals[k] > 0.0 {
+                    let w = reg.eigen_inverse(vals[k], smax);
+                    if w != 0.0 {
                         for r in 0..m {
                             for c in 0..m {
-                                self.lambda[(r, c)] += vecs[(r, k)] * vecs[(c, k)] / vals[k];
+                                self.lambda[(r, c)] += vecs[(r, k)] * vecs[(c, k)] * w;
                             }
                         }
                     }
@@ -421,7 +422,7 @@ impl OpSpace {
     fn singular(&self, model: &Model) -> Error {
         Error::Singular {
             what: format!(
-                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped or Truncated",
+                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped, Selective or Truncated",
                 model.frames()[self.task.point().frame].name,
                 self.rcond
             ),

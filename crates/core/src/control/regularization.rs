@@ -28,6 +28,17 @@ pub enum Regularization {
         /// The damping `δ`.
         delta: f64,
     },
+    /// Damping in the singular directions only: `Λ = Σ vᵢvᵢᵀ φ(σᵢ)` over the eigenpairs
+    /// of `Λ⁻¹`, with `φ(σ) = 1/σ` (exact) for `σ ≥ τ = threshold · σ_max` and
+    /// `φ(σ) = (2τ − σ)/τ²` below — continuous with its slope at `τ`, at most `2/τ`, so
+    /// that `Λ`, the force and the torque stay bounded through a singularity while the
+    /// well-conditioned directions keep their exact inertia (the strategy of damped
+    /// least squares applied per direction, as sai2-primitives' singularity handler damps
+    /// the singular directions).
+    Selective {
+        /// `τ / σ_max`, in `(0, 1)`.
+        threshold: f64,
+    },
     /// Eigenvalue truncation: `Λ = Σ vᵢvᵢᵀ/σᵢ` over the eigenpairs of `Λ⁻¹` with
     /// `σᵢ > rel_tol · σ_max`; directions beyond are given zero inertia (not controlled).
     Truncated {
@@ -44,7 +55,7 @@ impl Default for Regularization {
 
 impl Regularization {
     /// `Ok` when the parameter is in range: `rcond_min` in `[0, 1)`, `delta` finite and
-    /// positive, `rel_tol` in `(0, 1)`.
+    /// positive, `rel_tol` and `threshold` in `(0, 1)`.
     pub fn check(&self) -> Result<()> {
         let (name, x, ok) = match *self {
             Regularization::None { rcond_min } => {
@@ -58,15 +69,46 @@ impl Regularization {
             Regularization::Truncated { rel_tol } => {
                 ("rel_tol", rel_tol, rel_tol > 0.0 && rel_tol < 1.0)
             }
+            Regularization::Selective { threshold } => {
+                ("threshold", threshold, threshold > 0.0 && threshold < 1.0)
+            }
         };
         if ok {
             Ok(())
         } else {
             Err(Error::InvalidState {
                 what: format!(
-                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol in (0, 1))"
+                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol and threshold in (0, 1))"
                 ),
             })
+        }
+    }
+}
+
+impl Regularization {
+    /// The eigenvalue of `Λ` an eigenvalue `sigma` of `Λ⁻¹` gets under an eigenvalue
+    /// regularization (truncated or selective), `size` being `σ_max` (or the larger scale
+    /// a priority level passes); `1/σ` for the others.
+    pub(crate) fn eigen_inverse(&self, sigma: f64, size: f64) -> f64 {
+        match *self {
+            Regularization::Truncated { rel_tol } => {
+                if sigma > rel_tol * size && sigma > 0.0 {
+                    1.0 / sigma
+                } else {
+                    0.0
+                }
+            }
+            Regularization::Selective { threshold } => {
+                let tau = threshold * size;
+                if tau.is_nan() || tau <= 0.0 {
+                    0.0
+                } else if sigma >= tau {
+                    1.0 / sigma
+                } else {
+                    (2.0 * tau - sigma.max(0.0)) / (tau * tau)
+                }
+            }
+            _ => 1.0 / sigma,
         }
     }
 }
@@ -174,7 +216,7 @@ pub(crate) fn regularized_inverse(
             cholesky_inverse_dyn(&s.chol, out);
             Ok(rcond)
         }
-        Regularization::Truncated { rel_tol } => {
+        Regularization::Truncated { .. } | Regularization::Selective { .. } => {
             s.work.copy_from(lambda_inv);
             sym_eigen_dyn(&mut s.work, &mut s.vals, &mut s.chol, &mut s.order);
             let smax = s.vals.first().copied().unwrap_or(0.0).max(0.0);
@@ -184,13 +226,13 @@ pub(crate) fn regularized_inverse(
                 0.0
             };
             out.as_mut_slice().fill(0.0);
-            let floor = rel_tol * smax.max(scale);
+            let size = smax.max(scale);
             for k in 0..m {
-                let v = s.vals[k];
-                if v > floor && v > 0.0 {
+                let w = reg.eigen_inverse(s.vals[k], size);
+                if w != 0.0 {
                     for c in 0..m {
                         for r in 0..m {
-                            out[(r, c)] += s.chol[(r, k)] * s.chol[(c, k)] / v;
+                            out[(r, c)] += s.chol[(r, k)] * s.chol[(c, k)] * w;
                         }
                     }
                 }

@@ -317,7 +317,12 @@ impl StackedOpSpace {
     /// compares eigenvalues across blocks and takes the whole matrix.
     fn invert(&mut self, model: &Model) -> Result<()> {
         let reg = self.regularization;
-        if self.blocks.len() > 1 && !matches!(reg, Regularization::Truncated { .. }) {
+        if self.blocks.len() > 1
+            && !matches!(
+                reg,
+                Regularization::Truncated { .. } | Regularization::Selective { .. }
+            )
+        {
             return self.invert_blocks(model, reg);
         }
         invert_stack(
@@ -568,7 +573,7 @@ const DAMPED_NOT_POSITIVE: &str = "damped Λ⁻¹ is not positive definite";
 
 fn singular_message(names: &[&str], rcond: f64) -> String {
     format!(
-        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped or Truncated"
+        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped, Selective or Truncated"
     )
 }
 

@@ -113,7 +113,8 @@ impl Constraints {
 pub enum QpFailure {
     /// `H` is not positive definite (its Cholesky factorization failed).
     NotConvex,
-    /// The equality rows are linearly dependent or contradictory: row `0`.
+    /// Equality row `0` contradicts the ones before it (it depends on them, and its
+    /// bound is not theirs).
     DependentEquality(usize),
     /// No point satisfies every constraint: inequality row `0` cannot be satisfied
     /// together with the equalities and the inequalities active at that point.
@@ -143,6 +144,7 @@ pub struct QpSolver {
     r_norm: f64,
     iterations: usize,
     objective: f64,
+    failed: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -179,6 +181,7 @@ impl QpSolver {
             r_norm: 1.0,
             iterations: 0,
             objective: 0.0,
+            failed: false,
         }
     }
 
@@ -200,6 +203,21 @@ impl QpSolver {
     /// The number of constraints added or dropped by the last solve.
     pub fn iterations(&self) -> usize {
         self.iterations
+    }
+
+    /// After [`QpFailure::Infeasible`]`(p)`: the active inequality rows that row `p`'s
+    /// normal depends on — `a_p = Σ r_k a_k` with `r_k ≤ 0` on these rows proves that no
+    /// point meets `p` and them together (with the active equalities). Empty after a
+    /// success.
+    pub fn conflicting_inequalities(&self) -> impl Iterator<Item = usize> + '_ {
+        let failed = self.failed;
+        self.active[..self.q]
+            .iter()
+            .zip(&self.rv)
+            .filter_map(move |(a, &r)| match *a {
+                Active::Inequality(i) if failed && r.abs() > 1e-12 => Some(i),
+                _ => None,
+            })
     }
 
     /// The inequality rows active at the last solution, with their multipliers (≥ 0),
@@ -231,13 +249,13 @@ impl QpSolver {
             || (equalities.n != n && !equalities.is_empty())
             || (inequalities.n != n && !inequalities.is_empty())
             || inequalities.len() > self.in_active.len()
-            || equalities.len() > n
         {
             return Err(QpFailure::Size);
         }
         self.iterations = 0;
+        self.failed = false;
         self.q = 0;
-        self.r_norm = 1.0;
+        self.r_norm = 0.0;
         self.in_active.fill(false);
         // H = L Lᵀ, J = L⁻ᵀ, x = −H⁻¹c.
         if !cholesky(h, &mut self.l) {
@@ -262,12 +280,19 @@ impl QpSolver {
         for i in 0..n {
             self.x[i] = -(0..n).map(|k| self.j[(i, k)] * self.d[k]).sum::<f64>();
         }
-        // The equalities, each made active by a full step.
+        // The equalities, each made active by a full step; one that depends on those
+        // before it is skipped when it is consistent with them (a repeated row) and
+        // refused when it contradicts them.
         for i in 0..equalities.len() {
             let a = equalities.row(i);
             self.directions(a);
             let (dn, d2) = self.split_norms();
             if d2 <= DEPENDENT * dn {
+                let xmax = self.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let scale = equalities.bound(i).abs().max(l1(a) * xmax);
+                if equalities.slack(i, &self.x).abs() <= IMPLIED * scale {
+                    continue;
+                }
                 return Err(QpFailure::DependentEquality(i));
             }
             let t = -equalities.slack(i, &self.x) / dot(&self.z, a);
@@ -343,6 +368,7 @@ impl QpSolver {
                         self.in_active[p] = true;
                         break;
                     }
+                    self.failed = true;
                     return Err(QpFailure::Infeasible(p));
                 }
                 if t2.is_finite() {
@@ -442,7 +468,8 @@ impl QpSolver {
         }
         self.q += 1;
         let diag = self.d[q].abs();
-        if diag <= f64::EPSILON * self.r_norm {
+        let size = self.d[..=q].iter().fold(self.r_norm, |m, v| m.max(v.abs()));
+        if diag <= f64::EPSILON * size {
             self.q -= 1;
             return false;
         }

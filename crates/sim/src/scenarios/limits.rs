@@ -5,7 +5,12 @@
 //! effort, velocity and position limits. Rapier does not enforce the joint limits here,
 //! so a violation shows.
 //!
-//! Reported per run: the tool's error (largest after the first second, and at the end),
+//! Both runs use the same objectives: a mass-weighted posture (gain 10, towards the
+//! start) and mass-weighted damping (5), with `Λ` damped (`δ = 1e-3`); the QP's limits
+//! are tightened by `margin` (0.5 %) because rapier integrates its own multibody model,
+//! whose velocity after a step differs from ours by about 2e-4 of the limit.
+//!
+//! Reported per run: the tool's error (largest over the second half, and at the end),
 //! the peak `|τ|/τ_max` the controller asked for and the peak it applied, the smallest
 //! distance of a joint to its position limits (negative: beyond), the counts of steps
 //! with a position, velocity or effort limit exceeded, and on a macro/mini system the
@@ -56,8 +61,8 @@ impl Default for Options {
 /// One run's numbers.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunSummary {
-    /// Largest tool position error after the first second (m).
-    pub max_tool_error_after_1s_m: f64,
+    /// Largest tool position error over the second half of the run (m).
+    pub max_tool_error_second_half_m: f64,
     /// Tool position error at the end (m).
     pub final_tool_error_m: f64,
     /// Largest `|τᵢ|/τᵢ,max` the controller asked for.
@@ -79,6 +84,9 @@ pub struct RunSummary {
     pub macro_mean_effort_ratio: Option<f64>,
     /// The same over the mini's joints.
     pub mini_mean_effort_ratio: Option<f64>,
+    /// Steps where the controller returned an error and the documented fallback
+    /// (gravity compensation plus joint damping) was sent instead.
+    pub fallback_steps: usize,
     /// When the run diverged (s; `None`: it did not).
     pub diverged_at_s: Option<f64>,
 }
@@ -153,7 +161,7 @@ pub fn run_with_progress(
         tb.set_state(&q0, &vec![0.0; n])?;
         let mut series = Series::default();
         let mut sum = RunSummary {
-            max_tool_error_after_1s_m: 0.0,
+            max_tool_error_second_half_m: 0.0,
             final_tool_error_m: 0.0,
             peak_requested_effort_ratio: 0.0,
             peak_applied_effort_ratio: 0.0,
@@ -164,6 +172,7 @@ pub fn run_with_progress(
             effort_violations: 0,
             macro_mean_effort_ratio: split.map(|_| 0.0),
             mini_mean_effort_ratio: split.map(|_| 0.0),
+            fallback_steps: 0,
             diverged_at_s: None,
         };
         let mut tau = vec![0.0; n];
@@ -176,11 +185,13 @@ pub fn run_with_progress(
             let asked = match ctl.step(model, &mut data, &q, &v, &target) {
                 Ok(t) => t.as_slice().to_vec(),
                 // A step that cannot be computed sends the documented fallback.
-                Err(_) => ctl
-                    .fallback(model, &mut data, &q, &v, 1.0)
-                    .map_err(err)?
-                    .as_slice()
-                    .to_vec(),
+                Err(_) => {
+                    sum.fallback_steps += 1;
+                    ctl.fallback(model, &mut data, &q, &v, 1.0)
+                        .map_err(err)?
+                        .as_slice()
+                        .to_vec()
+                }
             };
             let (mut pos_bad, mut vel_bad, mut eff_bad) = (false, false, false);
             let (mut macro_sum, mut mini_sum) = (0.0, 0.0);
@@ -224,8 +235,8 @@ pub fn run_with_progress(
                 &nalgebra::Rotation3::from_matrix_unchecked(r),
             );
             let xd = ctl.opspace().task_velocity();
-            if tb.time() >= 1.0 {
-                sum.max_tool_error_after_1s_m = sum.max_tool_error_after_1s_m.max(e);
+            if 2 * i >= steps {
+                sum.max_tool_error_second_half_m = sum.max_tool_error_second_half_m.max(e);
             }
             sum.final_tool_error_m = e;
             series.t.push(tb.time());
