@@ -1,5 +1,6 @@
 //! Runs one algorithm in a tight loop, for profilers (`perf record`):
-//! `cargo run --release --example profile_loop -- crba [panda|talos]`.
+//! `cargo run --release --example profile_loop -- crba [panda|talos]` (`limits`: the
+//! controller's step within the limits, on `panda` or `spatial_9dof`).
 use opspace::nalgebra::DMatrix;
 use opspace::*;
 fn main() {
@@ -21,6 +22,7 @@ fn main() {
     let frame = match robot.as_str() {
         "panda" => "panda_hand",
         "ur5" => "tool0",
+        "spatial_9dof" => "tool",
         _ => "gripper_left_base_link",
     };
     let point = model.op_point(frame, [0.0; 3]).unwrap();
@@ -52,6 +54,22 @@ fn main() {
             .unwrap()
             .with_route(route)
     });
+    // The controller's step within the model's limits (pose task, posture, damping).
+    let mut limited =
+        opspace::control::Controller::new(&model, opspace::control::Task::pose(point))
+            .unwrap()
+            .with_objective(
+                opspace::control::NullSpaceObjective::posture(&model, &model.mid_range(), 5.0)
+                    .unwrap(),
+            )
+            .with_objective(opspace::control::NullSpaceObjective::damping(2.0).mass_weighted())
+            .with_limits(&model, opspace::control::ControlLimits::from_model(&model))
+            .unwrap();
+    forward_kinematics(&model, &mut data, &q).unwrap();
+    let (r0, p0) = op_point_position(&model, &data, &point).unwrap();
+    let target =
+        opspace::control::Target::at_rest(p0 + opspace::nalgebra::Vector3::new(0.2, 0.1, 0.0), r0);
+    let v0 = vec![0.1; n];
     let iters: usize = std::env::var("ITERS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -88,6 +106,7 @@ fn main() {
                 .unwrap(),
             "nle" => drop(nonlinear_effects(&model, &mut data, &q, &q).unwrap()),
             "rnea" => drop(rnea(&model, &mut data, &q, &q, &q).unwrap()),
+            "limits" => drop(limited.step(&model, &mut data, &q, &v0, &target).unwrap()),
             _ => drop(aba(&model, &mut data, &q, &q, &q).unwrap()),
         }
     }

@@ -16,6 +16,11 @@
 //! `J = L⁻ᵀQ`, `R` pair of the paper, updated by Givens rotations when a constraint is
 //! added or dropped.
 //!
+//! Givens rotations take `√(c² + s²)` rather than `hypot`: the rows a controller builds
+//! (and `opspace.solve_qp`, which scales each row by its largest coefficient) stay far
+//! from the 1e154 where squaring overflows. Rows with one nonzero coefficient (bounds on
+//! one variable) are kept as such and cost O(1) in the search for a violated row.
+//!
 //! Everything is preallocated by [`QpSolver::new`]; [`QpSolver::solve`] allocates
 //! nothing and is deterministic (the same problem gives the same answer, bit for bit).
 //! There is no warm start: the small problems of a control step (tens of variables and
@@ -30,6 +35,11 @@ pub struct Constraints {
     n: usize,
     rows: Vec<f64>,
     bounds: Vec<f64>,
+    /// `Σ|aᵢⱼ|` of each row (the scale of its tolerance).
+    l1: Vec<f64>,
+    /// The one nonzero coefficient's index of a row that has one (a bound on one
+    /// variable), `usize::MAX` otherwise: such rows cost O(1) instead of O(n).
+    unit: Vec<usize>,
     len: usize,
 }
 
@@ -40,6 +50,8 @@ impl Constraints {
             n,
             rows: vec![0.0; capacity * n],
             bounds: vec![0.0; capacity],
+            l1: vec![0.0; capacity],
+            unit: vec![usize::MAX; capacity],
             len: 0,
         }
     }
@@ -74,6 +86,12 @@ impl Constraints {
         let row = &mut self.rows[i * self.n..(i + 1) * self.n];
         row.fill(0.0);
         fill(row);
+        self.l1[i] = l1(row);
+        let mut nonzero = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
+        self.unit[i] = match (nonzero.next(), nonzero.next()) {
+            (Some((k, _)), None) => k,
+            _ => usize::MAX,
+        };
         self.bounds[i] = bound;
         self.len += 1;
         Some(i)
@@ -103,8 +121,18 @@ impl Constraints {
     }
 
     /// `a_i·x − b_i`: row `i`'s slack at `x` (negative: violated).
+    #[inline]
     pub fn slack(&self, i: usize, x: &[f64]) -> f64 {
-        dot(self.row(i), x) - self.bounds[i]
+        self.dot(i, x) - self.bounds[i]
+    }
+
+    /// `a_i·y`.
+    #[inline]
+    fn dot(&self, i: usize, y: &[f64]) -> f64 {
+        match self.unit[i] {
+            usize::MAX => dot(self.row(i), y),
+            k => self.rows[i * self.n + k] * y[k],
+        }
     }
 }
 
@@ -284,18 +312,17 @@ impl QpSolver {
         // before it is skipped when it is consistent with them (a repeated row) and
         // refused when it contradicts them.
         for i in 0..equalities.len() {
-            let a = equalities.row(i);
-            self.directions(a);
+            self.directions(equalities, i);
             let (dn, d2) = self.split_norms();
             if d2 <= DEPENDENT * dn {
                 let xmax = self.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                let scale = equalities.bound(i).abs().max(l1(a) * xmax);
+                let scale = equalities.bound(i).abs().max(equalities.l1[i] * xmax);
                 if equalities.slack(i, &self.x).abs() <= IMPLIED * scale {
                     continue;
                 }
                 return Err(QpFailure::DependentEquality(i));
             }
-            let t = -equalities.slack(i, &self.x) / dot(&self.z, a);
+            let t = -equalities.slack(i, &self.x) / equalities.dot(i, &self.z);
             for k in 0..n {
                 self.x[k] += t * self.z[k];
             }
@@ -317,9 +344,8 @@ impl QpSolver {
                 if self.in_active[i] {
                     continue;
                 }
-                let a = inequalities.row(i);
                 let s = inequalities.slack(i, &self.x);
-                let scale = inequalities.bound(i).abs().max(l1(a) * xmax);
+                let scale = inequalities.bound(i).abs().max(inequalities.l1[i] * xmax);
                 if s < -FEASIBLE * scale && worst.is_none_or(|(_, w)| s < w) {
                     worst = Some((i, s));
                 }
@@ -327,14 +353,14 @@ impl QpSolver {
             let Some((p, mut s)) = worst else {
                 break;
             };
-            let a = inequalities.row(p);
+            let a_l1 = inequalities.l1[p];
             let mut u_plus = 0.0;
             loop {
                 self.iterations += 1;
                 if self.iterations > limit {
                     return Err(QpFailure::IterationLimit);
                 }
-                self.directions(a);
+                self.directions(inequalities, p);
                 // Partial (dual) step: the largest before an active inequality's
                 // multiplier reaches zero.
                 let mut t1 = f64::INFINITY;
@@ -353,7 +379,7 @@ impl QpSolver {
                 // Full (primal) step: the one that satisfies row p.
                 let (dn, d2) = self.split_norms();
                 let t2 = if d2 > DEPENDENT * dn {
-                    -s / dot(&self.z, a)
+                    -s / inequalities.dot(p, &self.z)
                 } else {
                     f64::INFINITY
                 };
@@ -363,7 +389,7 @@ impl QpSolver {
                     // infeasible, unless p is violated only by the rounding of the rows
                     // it depends on (a row implied by others, met to their tolerance),
                     // which is then left out.
-                    let scale = inequalities.bound(p).abs().max(l1(a) * xmax);
+                    let scale = inequalities.bound(p).abs().max(a_l1 * xmax);
                     if s >= -IMPLIED * scale {
                         self.in_active[p] = true;
                         break;
@@ -411,13 +437,29 @@ impl QpSolver {
 
     /// `d = Jᵀa`, the primal direction `z = J₂d₂` (the columns of `J` past the active
     /// set) and the dual one `r = R⁻¹d₁`.
-    fn directions(&mut self, a: &[f64]) {
+    fn directions(&mut self, c: &Constraints, row: usize) {
         let (n, q) = (self.n, self.q);
-        for i in 0..n {
-            self.d[i] = (0..n).map(|k| self.j[(k, i)] * a[k]).sum();
+        let j = self.j.as_slice();
+        match c.unit[row] {
+            usize::MAX => {
+                let a = c.row(row);
+                for i in 0..n {
+                    self.d[i] = dot(&j[i * n..(i + 1) * n], a);
+                }
+            }
+            k => {
+                let coef = c.rows[row * n + k];
+                for i in 0..n {
+                    self.d[i] = j[k + i * n] * coef;
+                }
+            }
         }
-        for i in 0..n {
-            self.z[i] = (q..n).map(|k| self.j[(i, k)] * self.d[k]).sum();
+        self.z.fill(0.0);
+        for k in q..n {
+            let dk = self.d[k];
+            for (z, jk) in self.z.iter_mut().zip(&j[k * n..(k + 1) * n]) {
+                *z += jk * dk;
+            }
         }
         for i in (0..q).rev() {
             let mut s = self.d[i];
@@ -441,7 +483,7 @@ impl QpSolver {
         let (n, q) = (self.n, self.q);
         for jj in (q + 1..n).rev() {
             let (mut cc, mut ss) = (self.d[jj - 1], self.d[jj]);
-            let h = cc.hypot(ss);
+            let h = (cc * cc + ss * ss).sqrt();
             if h == 0.0 {
                 continue;
             }
@@ -499,7 +541,7 @@ impl QpSolver {
         let q = self.q;
         for jj in l..q {
             let (mut cc, mut ss) = (self.r[(jj, jj)], self.r[(jj + 1, jj)]);
-            let h = cc.hypot(ss);
+            let h = (cc * cc + ss * ss).sqrt();
             if h == 0.0 {
                 continue;
             }
