@@ -109,7 +109,7 @@ pub fn run(args: Args) -> CliResult {
         "[Corollary 2] six-prismatic structure: |Λ_O − Λ_m(O)| / |Λ_m(O)| = {diff:.1e} (identical)"
     ))?;
     create_dir(out_dir)?;
-    // The four scenarios.
+    // The scenarios.
     let s = scenario(Scenario::EffectiveMass, &nine, "mini_joint1", out_dir)?;
     r.line(format!(
         "[Reduced effective inertia, rapier] pushing the tool along x: measured {:.4} kg = 1/(uᵀΛ_O⁻¹u) {:.4} kg; mini alone {:.4} kg; the macro carrying the mini locked rigid {:.2} kg",
@@ -159,6 +159,19 @@ pub fn run(args: Args) -> CliResult {
         1e3 * at(&s, &["without_dextrous", "max_tracking_error_m"]),
         100.0 * at(&s, &["with_dextrous", "time_share_at_a_limit"]),
         1e3 * at(&s, &["with_dextrous", "max_tracking_error_m"])
+    ))?;
+    let s = scenario(Scenario::Limits, &nine, "mini_joint1", out_dir)?;
+    r.line(format!(
+        "[Within the limits, rapier] a 40 cm step at ω = 40 rad/s: the paper's law clipped to the effort limits asks {:.1}× them and goes {:.2} rad past a position limit ({:.0} steps beyond one, {:.0} beyond a velocity limit); the QP {:.0} and {:.0} steps beyond them (smallest margin {:.1} mm), the macro taking the load (mean |τ|/τ_max {:.2} macro, {:.3} mini)",
+        at(&s, &["clipped", "peak_requested_effort_ratio"]),
+        -at(&s, &["clipped", "min_position_margin"]),
+        at(&s, &["clipped", "position_violations"]),
+        at(&s, &["clipped", "velocity_violations"]),
+        at(&s, &["qp", "position_violations"]),
+        at(&s, &["qp", "velocity_violations"]),
+        1e3 * at(&s, &["qp", "min_position_margin"]),
+        at(&s, &["qp", "macro_mean_effort_ratio"]),
+        at(&s, &["qp", "mini_mean_effort_ratio"])
     ))?;
     r.line(format!(
         "CSV time series and summaries in '{}' ({:.1} s)",
