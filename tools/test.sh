@@ -1,19 +1,32 @@
 #!/usr/bin/env bash
 # Runs every test of the project on a fresh machine: sets up the Python virtual
-# environment with the test-only references (Pinocchio, example-robot-data), checks that
-# the committed Pinocchio fixtures are reproduced by the installed Pinocchio, checks
-# formatting and lints, runs the whole Cargo workspace's tests, then builds the Python
-# package into the environment and runs its type-stub check and pytest suite.
+# environment with the test-only references (Pinocchio, example-robot-data, the QP
+# solvers; in the background while formatting, lints and docs are checked), checks that
+# the committed Pinocchio fixtures are reproduced by the installed Pinocchio, runs the
+# whole Cargo workspace's tests, then builds the Python package into the environment and
+# runs its type-stub check and pytest suite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if [ ! -x .venv/bin/python ]; then
-    python3 -m venv .venv
-fi
-.venv/bin/python -m pip install --quiet --disable-pip-version-check -r tools/requirements-test.txt
-
-echo "== Pinocchio reference fixtures (at ${SECONDS} s)"
-.venv/bin/python tools/pinocchio_reference.py --check
+# The Python environment is set up in the background while the Rust checks below run
+# (the download and unpacking of the references wait on the network and the disk, the
+# checks on the CPU); it is waited for before the first step that needs it.
+PIP_LOG=$(mktemp)
+(
+    if [ ! -x .venv/bin/python ]; then
+        python3 -m venv .venv
+    fi
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check -r tools/requirements-test.txt
+) > "$PIP_LOG" 2>&1 &
+PIP_PID=$!
+wait_for_python() {
+    if ! wait "$PIP_PID"; then
+        cat "$PIP_LOG"
+        echo "the Python environment could not be set up" >&2
+        exit 1
+    fi
+    rm -f "$PIP_LOG"
+}
 
 echo "== packaging: rust-version and every crate's package (at ${SECONDS} s)"
 python3 tools/check_rust_version.py
@@ -29,6 +42,10 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --all-features --quie
 # Everything below that runs compiled code shares one build profile, `ci` (Cargo.toml:
 # release optimization, debug assertions on), so the workspace is compiled optimized once
 # for the tests, the examples, the demo and the wheel.
+echo "== Python environment ready, Pinocchio reference fixtures (at ${SECONDS} s)"
+wait_for_python
+.venv/bin/python tools/pinocchio_reference.py --check
+
 echo "== cargo test (at ${SECONDS} s)"
 # The Python extension crate is in the build (it has no Rust tests: `test = false`) so
 # that the shared dependencies' features are resolved as for the wheel; maturin then
