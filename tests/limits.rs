@@ -312,7 +312,7 @@ fn the_position_bound_stops_before_the_limit() {
         let (mut q, mut v) = (0.0, v0);
         let mut min_acc = 0.0f64;
         for _ in 0..5000 {
-            let (lo, hi, _) = acceleration_bounds(q, v, lower, upper, vmax, dt, brake);
+            let (lo, hi, _) = acceleration_bounds(q, v, lower, upper, vmax, dt, brake, brake);
             assert!(lo <= hi);
             let a = hi; // as fast as allowed, towards the limit
             min_acc = min_acc.min(a);
@@ -329,9 +329,9 @@ fn the_position_bound_stops_before_the_limit() {
     }
     // Kinds: the velocity bound binds at rest far from the limits, the position one
     // near them.
-    let (_, _, p) = acceleration_bounds(0.0, 0.0, -1.0, 1.0, 1.0, 1e-3, 5.0);
+    let (_, _, p) = acceleration_bounds(0.0, 0.0, -1.0, 1.0, 1.0, 1e-3, 5.0, 10.0);
     assert_eq!(p, [false, false]);
-    let (_, _, p) = acceleration_bounds(0.9999, 0.5, -1.0, 1.0, 1.0, 1e-3, 5.0);
+    let (_, _, p) = acceleration_bounds(0.9999, 0.5, -1.0, 1.0, 1.0, 1e-3, 5.0, 10.0);
     assert!(p[1]);
     let _ = ConstraintKind::Position;
 }
@@ -528,4 +528,63 @@ fn ordinary_states_never_fail() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("root_joint") && e.contains("coordinates"), "{e}");
+}
+
+/// Edges a plant leaves a joint at, integrated with our ABA (semi-implicit Euler): a
+/// joint too fast to stop with the braking planned for (half its effort) is braked with
+/// all of it, passing its limit by no more than that allows; a joint past its limit comes
+/// back within its velocity limit.
+#[test]
+fn non_viable_and_past_the_limit_states_are_recovered() {
+    let model = robot("panda");
+    let n = model.dof();
+    let mut data = Data::new(&model);
+    let k = model.idx_v("panda_joint4").unwrap();
+    let (hi, vmax) = (model.upper_limits()[k], model.velocity_limits()[k]);
+    let dt = 1e-3;
+    let run = |q0: f64, v0: f64, steps: usize, data: &mut Data| {
+        let mut ctl = controller(&model, "panda_hand")
+            .with_limits(&model, ControlLimits::from_model(&model))
+            .unwrap();
+        let mut q = model.mid_range();
+        q[model.q_index(k)] = q0;
+        let mut v = vec![0.0; n];
+        v[k] = v0;
+        ctl.step(
+            &model,
+            data,
+            &q,
+            &v,
+            &Target::at_rest(Vector3::zeros(), Matrix3::identity()),
+        )
+        .unwrap();
+        let (rot, pos) = ctl.opspace().pose(0);
+        let target = Target::at_rest(*pos, *rot);
+        let (mut worst_past, mut worst_speed) = (f64::NEG_INFINITY, 0.0f64);
+        for _ in 0..steps {
+            let tau = ctl.step(&model, data, &q, &v, &target).unwrap().clone();
+            let a = aba(&model, data, &q, &v, tau.as_slice()).unwrap().clone();
+            for j in 0..n {
+                v[j] += dt * a[j];
+            }
+            q = model.integrate(&q, &v, dt).unwrap();
+            worst_past = worst_past.max(q[model.q_index(k)] - hi);
+            worst_speed = worst_speed.max(v[k].abs());
+        }
+        (worst_past, worst_speed, q[model.q_index(k)])
+    };
+    // 0.1 mm below the limit at 0.5 rad/s, not viable for the planned braking: braked
+    // at its effort over A₄₄ (a lower bound on what the effort gives, with the other
+    // joints and gravity), it passes the limit by about 1 mm; at the planned half it
+    // went 2.5 mm past.
+    let (past, _, _) = run(hi - 1e-4, 0.5, 300, &mut data);
+    assert!(past < 1.5e-3, "passed the limit by {past}");
+    // 0.3 rad past at rest: back inside within the velocity limit.
+    let (_, speed, end) = run(hi + 0.3, 0.0, 1500, &mut data);
+    assert!(
+        speed <= vmax * (1.0 + 1e-6),
+        "came back at {speed} (limit {vmax})"
+    );
+    assert!(end <= hi + 1e-6, "back inside: {end} vs {hi}");
+    println!("panda_joint4: overshoot {past:.2e} rad from 0.5 rad/s; back from 0.3 rad past at {speed:.3} rad/s ≤ {vmax}");
 }

@@ -694,9 +694,9 @@ class Controller:
         *,
         damping: float | None = None,
         limits: bool = False,
-        limits_dt: float = 0.001,
-        braking: float = 0.5,
-        limits_margin: float = 0.0,
+        limits_dt: float | None = None,
+        braking: float | None = None,
+        limits_margin: float | None = None,
         effort_limits: Mapping[str, float] | None = None,
         gravity: Literal["task", "full"] = "task",
     ) -> Controller: ...

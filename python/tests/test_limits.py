@@ -153,3 +153,30 @@ def test_solve_qp_at_any_scale_and_with_repeated_equalities() -> None:
     np.testing.assert_allclose(x, [1.0, 0.0], atol=1e-12)
     with pytest.raises(opspace.InfeasibleError, match="contradicts"):
         opspace.solve_qp(np.eye(2), np.zeros(2), equalities=([[1.0, 0.0], [1.0, 0.0]], [1.0, 2.0]))
+
+
+def test_options_that_would_do_nothing_are_refused() -> None:
+    m = panda()
+    for kw in ({"limits_dt": 0.002}, {"braking": 0.4}, {"limits_margin": 0.01}):
+        with pytest.raises(opspace.OptionError, match="limits=True"):
+            opspace.Controller(m, "panda_hand", **kw)  # type: ignore[arg-type]
+    with pytest.raises(opspace.OptionError, match="no effect"):
+        opspace.Controller(m, "panda_hand", limits=True, damping=1e-3)
+    c = opspace.Controller(m, "panda_hand", limits=True)
+    with pytest.raises(opspace.OptionError, match="no effect"):
+        c.set_regularization(("damped", 1e-3))
+    for bad in (0.0, 1.0, float("nan"), -0.1, 1e-300):
+        with pytest.raises(opspace.OptionError, match="threshold"):
+            opspace.Controller(m, "panda_hand", regularization=("selective", bad))
+    # Diagnostics of a failed step are NaN, not the previous step's.
+    small = {name: 1e-3 for name in m.joint_names}
+    c = opspace.Controller(m, "panda_hand", limits=True, effort_limits=small)
+    q, v = m.mid_range(), np.zeros(m.nv)
+    rot, pos = pose(m, q, "panda_hand")
+    c.step(q, v, pos + [0.1, 0, 0], rot)
+    k = m.idx_v("panda_joint4")
+    q[m.idx_q("panda_joint4")] = m.upper_limits[k] - 1e-4
+    v[k] = 2.0
+    with pytest.raises(opspace.InfeasibleError):
+        c.step(q, v, pos, rot)
+    assert np.isnan(c.diagnostics.position_error)

@@ -199,9 +199,9 @@ pub fn _controller(
             reg.as_ref(),
             None,
             false,
-            0.001,
-            0.5,
-            0.0,
+            None,
+            None,
+            None,
             None,
             "task",
         )?;
@@ -326,14 +326,15 @@ impl PyController {
     /// `limits=True` keeps the model's effort, velocity and position limits through a
     /// hierarchical QP (level 1 the task, level 2 the null-space objectives in the
     /// metric of A), equal to the law above when no limit binds; `limits_dt` is the
-    /// control period the velocity and position bounds look ahead (s), `braking` the
-    /// fraction of a joint's effort its stopping may count on, `limits_margin` the
+    /// control period the velocity and position bounds look ahead (s, default 0.001),
+    /// `braking` (default 0.5) the
+    /// fraction of a joint's effort its stopping plans with, `limits_margin` (default 0) the
     /// fraction by which the velocity limits and position ranges are tightened (for a
     /// plant that integrates differently from the model: rapier needs about 0.005),
     /// `effort_limits` a `{joint name: N·m}` override. `gravity="full"` also compensates gravity along
     /// the self-motions (Nᵀg), which the paper's law ("task") leaves to the objectives.
     #[new]
-    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None, limits=false, limits_dt=0.001, braking=0.5, limits_margin=0.0, effort_limits=None, gravity="task"))]
+    #[pyo3(signature = (model, frame, position_only=false, offset=None, gains=(20.0, 20.0), projector="consistent", regularization=None, *, damping=None, limits=false, limits_dt=None, braking=None, limits_margin=None, effort_limits=None, gravity="task"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -346,9 +347,9 @@ impl PyController {
         regularization: Option<&Bound<'_, PyAny>>,
         damping: Option<f64>,
         limits: bool,
-        limits_dt: f64,
-        braking: f64,
-        limits_margin: f64,
+        limits_dt: Option<f64>,
+        braking: Option<f64>,
+        limits_margin: Option<f64>,
         effort_limits: Option<std::collections::HashMap<String, f64>>,
         gravity: &str,
     ) -> PyResult<Self> {
@@ -362,14 +363,28 @@ impl PyController {
                     )))
                 }
             };
+            if !limits {
+                for (name, given) in [
+                    ("limits_dt", limits_dt.is_some()),
+                    ("braking", braking.is_some()),
+                    ("limits_margin", limits_margin.is_some()),
+                    ("effort_limits", effort_limits.is_some()),
+                ] {
+                    if given {
+                        return Err(crate::errors::option_err(format!(
+                            "{name}= is used with limits=True"
+                        )));
+                    }
+                }
+            }
+            if limits && damping.is_some() {
+                return Err(crate::errors::option_err(
+                    "damping= (the deprecated regularization=('damped', δ)) has no effect with limits=True: the QP forms no Λ",
+                ));
+            }
             if limits && regularization.is_some_and(|r| !r.is_none()) {
                 return Err(crate::errors::option_err(
                     "regularization= has no effect with limits=True: the QP forms no Λ (its task level is damped least squares)",
-                ));
-            }
-            if effort_limits.is_some() && !limits {
-                return Err(crate::errors::option_err(
-                    "effort_limits= is used with limits=True",
                 ));
             }
             let p = point(&model.model, frame, offset)?;
@@ -442,7 +457,14 @@ impl PyController {
                     c.apply(("gravity".into(), vec![1], vec![], false))?;
                 }
                 if limits {
-                    let (mut joints, mut x) = (Vec::new(), vec![limits_dt, braking, limits_margin]);
+                    let (mut joints, mut x) = (
+                        Vec::new(),
+                        vec![
+                            limits_dt.unwrap_or(0.001),
+                            braking.unwrap_or(0.5),
+                            limits_margin.unwrap_or(0.0),
+                        ],
+                    );
                     let mut names: Vec<(&String, &f64)> = effort_limits.iter().flatten().collect();
                     names.sort_by(|a, b| a.0.cmp(b.0));
                     for (name, &e) in names {

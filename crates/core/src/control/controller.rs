@@ -63,6 +63,20 @@ impl Gains {
     }
 }
 
+impl Diagnostics {
+    /// Every field NaN: what a step that failed leaves (no number of an earlier step
+    /// survives it).
+    pub fn unknown() -> Self {
+        Self {
+            position_error: f64::NAN,
+            orientation_error: f64::NAN,
+            lambda_rcond: f64::NAN,
+            max_mid_range_distance: f64::NAN,
+            mean_mid_range_distance: f64::NAN,
+        }
+    }
+}
+
 impl Default for Gains {
     fn default() -> Self {
         Self::critically_damped(20.0, 20.0)
@@ -192,7 +206,8 @@ impl Controller {
 
     /// Keeps `limits` (effort, velocity, position) through the hierarchical QP of
     /// [`super::limits`]; refused unless [`ControlLimits::check`] accepts them. The
-    /// pseudoinverse projector has no QP form and is refused.
+    /// pseudoinverse projector has no QP form and is refused, as is a regularization of
+    /// `Λ` other than the default (the QP forms no `Λ`).
     pub fn with_limits(mut self, model: &Model, limits: ControlLimits) -> Result<Self> {
         self.set_limits(model, Some(limits))?;
         Ok(self)
@@ -203,6 +218,9 @@ impl Controller {
         match limits {
             None => self.qp = None,
             Some(l) => {
+                if self.os.regularization() != Regularization::default() {
+                    return Err(no_regularization_with_limits());
+                }
                 if self.projector == Projector::Pseudoinverse {
                     return Err(Error::InvalidState {
                         what: "limits need the dynamically consistent projector: the QP's level 2 is the null space in the metric of A".into(),
@@ -339,8 +357,12 @@ impl Controller {
         self.gains
     }
 
-    /// Changes the regularization of `Λ` between steps (no allocation).
+    /// Changes the regularization of `Λ` between steps (no allocation); refused with
+    /// limits, whose QP forms no `Λ`.
     pub fn set_regularization(&mut self, r: Regularization) -> Result<()> {
+        if self.qp.is_some() {
+            return Err(no_regularization_with_limits());
+        }
         self.os.set_regularization(r)
     }
 
@@ -388,7 +410,7 @@ impl Controller {
         &self.os
     }
 
-    /// Diagnostics of the last step.
+    /// Diagnostics of the last step ([`Diagnostics::unknown`] after a step that failed).
     pub fn diagnostics(&self) -> &Diagnostics {
         &self.diag
     }
@@ -437,6 +459,7 @@ impl Controller {
         target: &Target,
         gamma_extra: Option<&[f64]>,
     ) -> Result<&DVector<f64>> {
+        self.diag = Diagnostics::unknown();
         if let Some(g) = gamma_extra {
             crate::error::check_vector("gamma_extra", g, model.dof())?;
         }
@@ -678,6 +701,12 @@ impl Controller {
                 dsum / self.monitored.len() as f64
             },
         };
+    }
+}
+
+fn no_regularization_with_limits() -> Error {
+    Error::InvalidState {
+        what: "a regularization of Λ has no effect with limits: the QP forms no Λ (its task level is damped least squares); leave the regularization at its default".into(),
     }
 }
 

@@ -177,27 +177,31 @@ impl ControlLimits {
 }
 
 /// The bounds `lo ≤ q̈ ≤ hi` that keep one joint within its velocity and position limits
-/// over the next step `dt`, able to stop before a position limit at deceleration
-/// `brake` (`+inf`: stop within the step). The step is the one of semi-implicit Euler,
-/// as rapier and MuJoCo integrate: `q̇⁺ = q̇ + Δt q̈`, `q⁺ = q + Δt q̇⁺`.
+/// over the next step `dt`, able to stop before a position limit at the deceleration
+/// `brake` it plans with (`+inf`: stop within the step), and never asked for more than
+/// `brake_max` (the deceleration of its whole effort). The step is the one of
+/// semi-implicit Euler, as rapier and MuJoCo integrate: `q̇⁺ = q̇ + Δt q̈`,
+/// `q⁺ = q + Δt q̇⁺`.
 ///
 /// * velocity: `(−q̇_max − q̇)/Δt ≤ q̈ ≤ (q̇_max − q̇)/Δt`;
 /// * position: `q⁺ ≤ q_max`, i.e. `q̈ ≤ (q_max − q − Δt q̇)/Δt²`;
 /// * viability (after Del Prete 2018): the velocity after the step must still allow
 ///   stopping before the limit at deceleration `ā`, `q̇⁺² ≤ 2ā (q_max − q − Δt q̇⁺)`,
 ///   that is `q̇⁺ ≤ −āΔt + √(ā²Δt² + 2ā (q_max − q))` and
-///   `q̈ ≤ (−āΔt + √(ā²Δt² + 2ā (q_max − q)) − q̇)/Δt` (when the root is not real the
-///   joint is past its limit and the bound is `−ā`). Braking at `ā` from there covers at
-///   most `q̇⁺²/(2ā)` in discrete time too, so the joint stops short of the limit;
+///   `q̈ ≤ (−āΔt + √(ā²Δt² + 2ā (q_max − q)) − q̇)/Δt`. Braking at `ā` from there covers
+///   at most `q̇⁺²/(2ā)` in discrete time too, so the joint stops short of the limit;
+/// * past the limit (`q > q_max`, which a plant's integration can leave a joint at): a
+///   return at `q̇⁺ ≤ −min(q̇_max, √(2ā (q − q_max)))`, the viability profile run
+///   backwards, so that the way back keeps the velocity limit;
 ///
 /// and their mirror images at the lower limit. No bound asks for a deceleration beyond
-/// `ā`: where the velocity or the position already exceeds its limit (or the joint is
-/// too fast to stop in time), the bound is `−ā` — braking as hard as counted on — so that
-/// the step stays feasible. Returns `(lo, hi, position_binds)`, with
-/// `position_binds` telling for each side whether the position (or viability) bound is
-/// the tighter. When the velocity and position bounds contradict (a joint already past
-/// a limit, or too fast to stop), the position bounds alone are kept: reaching the
-/// limit is worse than exceeding a velocity for a step.
+/// `brake_max`: a state from which even that cannot stop the joint in time (not viable
+/// for `ā`, since `ā` is a fraction of it) is braked at `brake_max`, the limit then passed
+/// by the least the effort allows, and the step stays feasible. When the velocity and
+/// position bounds contradict, the position bounds alone are kept. Returns `(lo, hi,
+/// position_binds)`, with `position_binds` telling for each side whether the position
+/// (or viability) bound is the tighter.
+#[allow(clippy::too_many_arguments)]
 pub fn acceleration_bounds(
     q: f64,
     v: f64,
@@ -206,15 +210,13 @@ pub fn acceleration_bounds(
     vmax: f64,
     dt: f64,
     brake: f64,
+    brake_max: f64,
 ) -> (f64, f64, [bool; 2]) {
-    // Never more deceleration than counted on: a joint already too fast, or past a
-    // limit, is braked at `ā` (it may exceed the limit by a little; the step stays
-    // feasible), instead of asked for an acceleration no torque gives.
-    let floor = -brake;
+    let floor = -brake_max.max(brake);
     let vel_hi = ((vmax - v) / dt).max(floor);
     let vel_lo = ((-vmax - v) / dt).min(-floor);
-    let pos_hi = upper_position_bound(upper - q, v, dt, brake).max(floor);
-    let pos_lo = (-upper_position_bound(q - lower, -v, dt, brake)).min(-floor);
+    let pos_hi = upper_position_bound(upper - q, v, dt, brake, vmax).max(floor);
+    let pos_lo = (-upper_position_bound(q - lower, -v, dt, brake, vmax)).min(-floor);
     let (mut lo, mut hi) = (vel_lo.max(pos_lo), vel_hi.min(pos_hi));
     if lo > hi {
         lo = pos_lo.min(pos_hi);
@@ -224,21 +226,24 @@ pub fn acceleration_bounds(
 }
 
 /// The upper bound on `q̈` from the position limit `d` ahead (`d = q_max − q`, negative
-/// past the limit), velocity `v`, step `dt` and braking `brake`.
-fn upper_position_bound(d: f64, v: f64, dt: f64, brake: f64) -> f64 {
+/// past the limit), velocity `v`, step `dt`, planned braking `brake` and velocity limit
+/// `vmax`.
+fn upper_position_bound(d: f64, v: f64, dt: f64, brake: f64, vmax: f64) -> f64 {
     if d == f64::INFINITY {
         return f64::INFINITY;
+    }
+    if d < 0.0 {
+        // Past the limit: back at the viability profile's speed, within the velocity
+        // limit (within one step when neither bounds it).
+        let back = (2.0 * brake * -d).sqrt().min(vmax).min(-d / dt);
+        return (-back - v) / dt;
     }
     let plain = (d - dt * v) / (dt * dt);
     if !brake.is_finite() {
         return plain;
     }
     let disc = brake * brake * dt * dt + 2.0 * brake * d;
-    let viable = if disc >= 0.0 {
-        (-brake * dt + disc.sqrt() - v) / dt
-    } else {
-        -brake
-    };
+    let viable = (-brake * dt + disc.sqrt() - v) / dt;
     plain.min(viable)
 }
 
@@ -404,12 +409,14 @@ impl LimitsQp {
                 continue;
             }
             let (qk, vk) = (s.q[s.model.q_index(k)], s.v[k]);
-            let brake = if lim.effort[k].is_finite() {
-                lim.braking * lim.effort[k] / s.mass[(k, k)]
+            let brake_max = if lim.effort[k].is_finite() {
+                lim.effort[k] / s.mass[(k, k)]
             } else {
                 f64::INFINITY
             };
-            let (lo, hi, position) = acceleration_bounds(qk, vk, lower, upper, vmax, lim.dt, brake);
+            let brake = lim.braking * brake_max;
+            let (lo, hi, position) =
+                acceleration_bounds(qk, vk, lower, upper, vmax, lim.dt, brake, brake_max);
             let kind = |p: bool| {
                 if p {
                     ConstraintKind::Position

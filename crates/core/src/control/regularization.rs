@@ -36,7 +36,7 @@ pub enum Regularization {
     /// least squares applied per direction, as sai2-primitives' singularity handler damps
     /// the singular directions).
     Selective {
-        /// `τ / σ_max`, in `(0, 1)`.
+        /// `τ / σ_max`, in `[1e-12, 1)`.
         threshold: f64,
     },
     /// Eigenvalue truncation: `Λ = Σ vᵢvᵢᵀ/σᵢ` over the eigenpairs of `Λ⁻¹` with
@@ -55,7 +55,8 @@ impl Default for Regularization {
 
 impl Regularization {
     /// `Ok` when the parameter is in range: `rcond_min` in `[0, 1)`, `delta` finite and
-    /// positive, `rel_tol` and `threshold` in `(0, 1)`.
+    /// positive, `rel_tol` in `(0, 1)`, `threshold` in `[1e-12, 1)` (below, `2/τ` would
+    /// leave the range of the numbers).
     pub fn check(&self) -> Result<()> {
         let (name, x, ok) = match *self {
             Regularization::None { rcond_min } => {
@@ -70,7 +71,7 @@ impl Regularization {
                 ("rel_tol", rel_tol, rel_tol > 0.0 && rel_tol < 1.0)
             }
             Regularization::Selective { threshold } => {
-                ("threshold", threshold, threshold > 0.0 && threshold < 1.0)
+                ("threshold", threshold, (1e-12..1.0).contains(&threshold))
             }
         };
         if ok {
@@ -78,7 +79,7 @@ impl Regularization {
         } else {
             Err(Error::InvalidState {
                 what: format!(
-                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol and threshold in (0, 1))"
+                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol in (0, 1), threshold in [1e-12, 1))"
                 ),
             })
         }

@@ -6,7 +6,7 @@
 //! so a violation shows.
 //!
 //! Both runs use the same objectives: a mass-weighted posture (gain 10, towards the
-//! start) and mass-weighted damping (5), with `Λ` damped (`δ = 1e-3`); the QP's limits
+//! start) and mass-weighted damping (5), the law's `Λ` damped (`δ = 1e-3`); the QP's limits
 //! are tightened by `margin` (0.5 %) because rapier integrates its own multibody model,
 //! whose velocity after a step differs from ours by about 2e-4 of the limit.
 //!
@@ -146,8 +146,12 @@ pub fn run_with_progress(
     for (index, label) in ["clipped", "qp"].into_iter().enumerate() {
         let mut ctl = Controller::new(model, Task::pose(tool))
             .map_err(err)?
-            .with_gains(Gains::critically_damped(options.omega, options.omega))
-            .with_regularization(opspace::control::Regularization::Damped { delta: 1e-3 })
+            .with_gains(Gains::critically_damped(options.omega, options.omega));
+        if label == "clipped" {
+            // Through a singularity the law needs a regularized Λ; the QP forms none.
+            ctl = ctl.with_regularization(opspace::control::Regularization::Damped { delta: 1e-3 });
+        }
+        ctl = ctl
             .with_objective(
                 NullSpaceObjective::posture(model, &q0, 10.0)
                     .map_err(err)?
@@ -170,7 +174,8 @@ pub fn run_with_progress(
             velocity_violations: 0,
             peak_velocity_ratio: 0.0,
             effort_violations: 0,
-            macro_mean_effort_ratio: split.map(|_| 0.0),
+            // None without a split, or with an empty macro.
+            macro_mean_effort_ratio: split.filter(|&s| s > 0).map(|_| 0.0),
             mini_mean_effort_ratio: split.map(|_| 0.0),
             fallback_steps: 0,
             diverged_at_s: None,
@@ -221,11 +226,10 @@ pub fn run_with_progress(
             sum.position_violations += pos_bad as usize;
             sum.velocity_violations += vel_bad as usize;
             sum.effort_violations += eff_bad as usize;
-            if let (Some(a), Some(b)) = (
-                sum.macro_mean_effort_ratio.as_mut(),
-                sum.mini_mean_effort_ratio.as_mut(),
-            ) {
+            if let Some(a) = sum.macro_mean_effort_ratio.as_mut() {
                 *a += macro_sum;
+            }
+            if let Some(b) = sum.mini_mean_effort_ratio.as_mut() {
                 *b += mini_sum;
             }
             forward_kinematics(model, &mut data, &q).map_err(err)?;
