@@ -162,6 +162,7 @@ pub enum QpFailure {
 pub struct QpSolver {
     n: usize,
     l: DMatrix<f64>,
+    lt: DMatrix<f64>,
     j: DMatrix<f64>,
     r: DMatrix<f64>,
     x: Vec<f64>,
@@ -199,6 +200,7 @@ impl QpSolver {
         Self {
             n,
             l: DMatrix::zeros(n, n),
+            lt: DMatrix::zeros(n, n),
             j: DMatrix::zeros(n, n),
             r: DMatrix::zeros(n, n),
             x: vec![0.0; n],
@@ -292,24 +294,46 @@ impl QpSolver {
         if !cholesky(h, &mut self.l) {
             return Err(QpFailure::NotConvex);
         }
-        self.j.fill(0.0);
-        for col in 0..n {
-            // Column `col` of L⁻¹, then J = (L⁻¹)ᵀ: J[col, i] = L⁻¹[i, col].
-            for i in col..n {
-                let mut s = if i == col { 1.0 } else { 0.0 };
-                for k in col..i {
-                    s -= self.l[(i, k)] * self.j[(col, k)];
+        // J = L⁻ᵀ, upper triangular: row `col` of J is column `col` of L⁻¹, found by
+        // forward substitution on L's rows (L stored transposed in `lt`: column i of
+        // `lt` is row i of L, contiguous).
+        {
+            let lt = self.lt.as_mut_slice();
+            let l = self.l.as_slice();
+            for i in 0..n {
+                for k in 0..=i {
+                    lt[k + i * n] = l[i + k * n];
                 }
-                self.j[(col, i)] = s / self.l[(i, i)];
+            }
+            let j = self.j.as_mut_slice();
+            j.fill(0.0);
+            for col in 0..n {
+                // y = L⁻¹ e_col, y[i] for i ≥ col; J[col, i] = y[i] (J column-major:
+                // J[col, i] at col + i n).
+                for i in col..n {
+                    let row = &lt[i * n..i * n + i];
+                    let mut s = if i == col { 1.0 } else { 0.0 };
+                    for k in col..i {
+                        s -= row[k] * j[col + k * n];
+                    }
+                    j[col + i * n] = s / lt[i + i * n];
+                }
             }
         }
         self.r.fill(0.0);
         // x = −J Jᵀ c.
-        for i in 0..n {
-            self.d[i] = (0..n).map(|k| self.j[(k, i)] * c[k]).sum();
-        }
-        for i in 0..n {
-            self.x[i] = -(0..n).map(|k| self.j[(i, k)] * self.d[k]).sum::<f64>();
+        {
+            let j = self.j.as_slice();
+            for i in 0..n {
+                self.d[i] = dot(&j[i * n..(i + 1) * n], c);
+            }
+            self.x.fill(0.0);
+            for k in 0..n {
+                let dk = self.d[k];
+                for (x, jk) in self.x.iter_mut().zip(&j[k * n..(k + 1) * n]) {
+                    *x -= jk * dk;
+                }
+            }
         }
         // The equalities, each made active by a full step; one that depends on those
         // before it is skipped when it is consistent with them (a repeated row) and
