@@ -540,15 +540,7 @@ impl Controller {
         }
         self.tau.copy_from(&self.tau_task);
         self.tau += &self.gamma_ns;
-        if let Some(k) = self.tau.iter().position(|t| !t.is_finite()) {
-            return Err(Error::InvalidState {
-                what: format!(
-                    "the joint torque of '{}' is not finite: the state or the target is out of the range the model can represent",
-                    model.velocity_name(k)
-                ),
-            });
-        }
-        self.record_diagnostics(model, q, pe, oe);
+        self.finish_step(model, q, pe, oe)?;
         Ok(&self.tau)
     }
 
@@ -665,10 +657,18 @@ impl Controller {
             r: &self.r.as_slice()[..m],
         };
         qp.solve(&step, self.tau.as_mut_slice())?;
-        // The task part Jᵀ F is not formed: tau_task holds Γ − (the paper's Nᵀ Γ₀ is
-        // not separated either); report the QP's torque whole as the task torque.
+        // The QP does not split Γ into Jᵀ F and Nᵀ Γ₀: the task torque is the whole Γ.
         self.tau_task.copy_from(&self.tau);
         self.gamma_ns.as_mut_slice().fill(0.0);
+        self.finish_step(model, q, pe, oe)?;
+        // The QP forms no Λ: its condition is not known.
+        self.diag.lambda_rcond = f64::NAN;
+        Ok(&self.tau)
+    }
+
+    /// `Ok` when every entry of `Γ` is finite (the error names the joint), then the
+    /// diagnostics of the step.
+    fn finish_step(&mut self, model: &Model, q: &[f64], pe: f64, oe: f64) -> Result<()> {
         if let Some(k) = self.tau.iter().position(|t| !t.is_finite()) {
             return Err(Error::InvalidState {
                 what: format!(
@@ -678,9 +678,7 @@ impl Controller {
             });
         }
         self.record_diagnostics(model, q, pe, oe);
-        // The QP forms no Λ: its condition is not known.
-        self.diag.lambda_rcond = f64::NAN;
-        Ok(&self.tau)
+        Ok(())
     }
 
     fn record_diagnostics(&mut self, model: &Model, q: &[f64], pe: f64, oe: f64) {

@@ -293,8 +293,8 @@ pub(crate) struct LimitsQp {
     solver: QpSolver,
     h: DMatrix<f64>,
     c: Vec<f64>,
-    a0: Vec<f64>,
-    rhs: Vec<f64>,
+    /// `A q̈₀`, formed once a step for both levels' linear terms.
+    ma0: Vec<f64>,
     w: Vec<f64>,
     qdd: Vec<f64>,
     ineq: Constraints,
@@ -333,8 +333,7 @@ impl LimitsQp {
             solver: QpSolver::new(n, rows),
             h: DMatrix::zeros(n, n),
             c: vec![0.0; n],
-            a0: vec![0.0; n],
-            rhs: vec![0.0; m],
+            ma0: vec![0.0; n],
             w: vec![0.0; m],
             qdd: vec![0.0; n],
             ineq: Constraints::with_capacity(rows, n),
@@ -455,13 +454,12 @@ impl LimitsQp {
                 self.h[(r, c)] = jj + eps * s.mass[(r, c)];
             }
         }
-        self.a0.copy_from_slice(s.a0);
         for k in 0..n {
-            let ma0: f64 = (0..n).map(|c| s.mass[(k, c)] * s.a0[c]).sum();
+            self.ma0[k] = (0..n).map(|c| s.mass[(k, c)] * s.a0[c]).sum();
             self.c[k] = -s.jcols[k]
                 .rows(0, m)
                 .dot(&nalgebra::DVectorView::from_slice(s.r, m))
-                - eps * ma0;
+                - eps * self.ma0[k];
         }
         self.iterations = 0;
         // Where J has rank m < n the Hessian's smallest eigenvalues are ε times A's; when
@@ -478,8 +476,7 @@ impl LimitsQp {
                         for r in col..n {
                             self.h[(r, col)] += more * s.mass[(r, col)];
                         }
-                        let ma0: f64 = (0..n).map(|k| s.mass[(col, k)] * s.a0[k]).sum();
-                        self.c[col] -= more * ma0;
+                        self.c[col] -= more * self.ma0[col];
                     }
                 }
                 Err(f) => return Err(self.failure(s.model, f, 1)),
@@ -498,7 +495,6 @@ impl LimitsQp {
         for i in 0..m {
             let target = s.r[i] + self.w[i];
             let band = lim.slack * (1.0 + target.abs());
-            self.rhs[i] = target;
             self.ineq.push_with(target - band, |o| {
                 for k in 0..n {
                     o[k] = s.jcols[k][i];
@@ -516,7 +512,7 @@ impl LimitsQp {
             for r in c..n {
                 self.h[(r, c)] = s.mass[(r, c)];
             }
-            self.c[c] = -(0..n).map(|k| s.mass[(c, k)] * s.a0[k]).sum::<f64>();
+            self.c[c] = -self.ma0[c];
         }
         // Level 1's solution meets every row of level 2, so level 2 fails only where its
         // rows are degenerate (near a singularity of J the band's rows are nearly

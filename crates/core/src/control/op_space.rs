@@ -206,30 +206,15 @@ impl OpSpace {
         q: &[f64],
         v: &[f64],
     ) -> Result<()> {
-        self.check(model, data)?;
-        model.check_q(q)?;
-        check_vector("v", v, self.n)?;
-        fk_inertias_unchecked(model, data, q);
-        self.lambda_from_kinematics(model, data)?;
+        self.compute_task_kinematics(model, data, q, v)?;
+        self.lambda_from_jacobian(model, data)?;
         self.jbar_from_lambda(model, data);
-        // Also leaves the body twists in data.v for J̇q̇.
-        bias_gravity_sweep(model, data, v, self.b.as_mut_slice(), self.g.as_mut_slice());
-        let jd = bias_acceleration_unchecked(model, data, v, self.task.point());
-        let n = self.n;
-        for (i, &r) in self.task.selected_rows().iter().enumerate() {
-            self.jdot_qdot[i] = jd[r];
-        }
-        // ẋ = J q̇, μ = J̄ᵀ b − Λ J̇q̇, p = J̄ᵀ g, six task rows at a time.
-        let mut xd = Vector6::zeros();
-        for &k in &self.chain {
-            xd += self.jcols[k] * v[k];
-        }
+        // μ = J̄ᵀ b − Λ J̇q̇, p = J̄ᵀ g, six task rows at a time.
         let (mut mu, mut p) = (Vector6::zeros(), Vector6::zeros());
-        for k in 0..n {
+        for k in 0..self.n {
             mu += self.jbar_rows[k] * self.b[k];
             p += self.jbar_rows[k] * self.g[k];
         }
-        self.xdot = xd;
         self.mu = mu - self.lambda * self.jdot_qdot;
         self.p = p;
         Ok(())
@@ -297,6 +282,12 @@ impl OpSpace {
 
     fn lambda_from_kinematics(&mut self, model: &Model, data: &mut Data) -> Result<()> {
         self.jacobian_from_kinematics(model, data)?;
+        self.lambda_from_jacobian(model, data)
+    }
+
+    /// `Λ⁻¹` and `Λ` from the `J` and the factor of `A` that
+    /// [`Self::jacobian_from_kinematics`] left.
+    fn lambda_from_jacobian(&mut self, model: &Model, data: &Data) -> Result<()> {
         let n = self.n;
         self.rows.copy_from_slice(&self.jcols);
         // Y = L⁻ᵀ Jᵀ, all task columns at once (row k of Y is a 6-vector), on the

@@ -32,6 +32,8 @@
 
 use nalgebra::DMatrix;
 
+use super::dense::cholesky_dyn;
+
 /// Linear constraints `aᵢ·x ≥ bᵢ` (or `= bᵢ`), stored row-major in preallocated space.
 #[derive(Debug, Clone)]
 pub struct Constraints {
@@ -291,7 +293,8 @@ impl QpSolver {
         self.r_norm = 0.0;
         self.in_active.fill(false);
         // H = L Lᵀ, J = L⁻ᵀ, x = −H⁻¹c.
-        if !cholesky(h, &mut self.l) {
+        // (`cholesky_dyn` reads the lower triangle; an overflow to inf is not definite.)
+        if !cholesky_dyn(h, &mut self.l) || (0..n).any(|i| !self.l[(i, i)].is_finite()) {
             return Err(QpFailure::NotConvex);
         }
         // J = L⁻ᵀ, upper triangular: row `col` of J is column `col` of L⁻¹, found by
@@ -605,31 +608,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 fn l1(a: &[f64]) -> f64 {
     a.iter().map(|x| x.abs()).sum()
-}
-
-/// Lower Cholesky factor of the lower triangle of `h`; `false` unless positive definite.
-fn cholesky(h: &DMatrix<f64>, l: &mut DMatrix<f64>) -> bool {
-    let n = h.nrows();
-    l.fill(0.0);
-    for j in 0..n {
-        let mut s = h[(j, j)];
-        for k in 0..j {
-            s -= l[(j, k)] * l[(j, k)];
-        }
-        if !(s > 0.0 && s.is_finite()) {
-            return false;
-        }
-        let d = s.sqrt();
-        l[(j, j)] = d;
-        for i in j + 1..n {
-            let mut s = h[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / d;
-        }
-    }
-    true
 }
 
 #[cfg(test)]

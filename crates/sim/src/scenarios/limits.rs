@@ -19,7 +19,7 @@
 
 use nalgebra::Vector3;
 use opspace::control::{ControlLimits, Controller, Gains, NullSpaceObjective, Target, Task};
-use opspace::{forward_kinematics, op_point_position, Data, Model};
+use opspace::{forward_kinematics, frame_jacobian, op_point_position, Data, Model, ReferenceFrame};
 use serde::Serialize;
 
 use super::{err, step_count, Outcome, Series};
@@ -181,16 +181,19 @@ pub fn run_with_progress(
             diverged_at_s: None,
         };
         let mut tau = vec![0.0; n];
+        let mut j6 = nalgebra::DMatrix::zeros(6, n);
         let mut recorded = 0usize;
         for i in 0..steps {
             if i % 100 == 0 {
                 progress((index as f64 + i as f64 / steps as f64) / 2.0);
             }
             let (q, v) = (tb.q().to_vec(), tb.v().to_vec());
+            let mut computed = true;
             let asked = match ctl.step(model, &mut data, &q, &v, &target) {
                 Ok(t) => t.as_slice().to_vec(),
                 // A step that cannot be computed sends the documented fallback.
                 Err(_) => {
+                    computed = false;
                     sum.fallback_steps += 1;
                     ctl.fallback(model, &mut data, &q, &v, 1.0)
                         .map_err(err)?
@@ -232,30 +235,35 @@ pub fn run_with_progress(
             if let Some(b) = sum.mini_mean_effort_ratio.as_mut() {
                 *b += mini_sum;
             }
-            forward_kinematics(model, &mut data, &q).map_err(err)?;
-            let (r, p) = op_point_position(model, &data, &tool).map_err(err)?;
+            // The tool's pose and twist: the controller's, from the step it computed at
+            // this state; after a fallback, computed here.
+            let (r, p, xd) = if computed {
+                let os = ctl.opspace();
+                let (r, p) = os.pose(0);
+                let x = os.task_velocity();
+                (*r, *p, [x[0], x[1], x[2], x[3], x[4], x[5]])
+            } else {
+                forward_kinematics(model, &mut data, &q).map_err(err)?;
+                let (r, p) = op_point_position(model, &data, &tool).map_err(err)?;
+                frame_jacobian(
+                    model,
+                    &mut data,
+                    &q,
+                    &tool,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut j6,
+                )
+                .map_err(err)?;
+                let x = &j6 * nalgebra::DVector::from_column_slice(&v);
+                (r, p, [x[0], x[1], x[2], x[3], x[4], x[5]])
+            };
             let e = (target.position - p).norm();
-            let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
-                &nalgebra::Rotation3::from_matrix_unchecked(r),
-            );
-            let xd = ctl.opspace().task_velocity();
             if 2 * i >= steps {
                 sum.max_tool_error_second_half_m = sum.max_tool_error_second_half_m.max(e);
             }
             sum.final_tool_error_m = e;
-            series.t.push(tb.time());
-            series.ee_position.push([p.x, p.y, p.z]);
-            series.ee_orientation.push([quat.w, quat.i, quat.j, quat.k]);
-            series
-                .ee_velocity
-                .push([xd[0], xd[1], xd[2], xd[3], xd[4], xd[5]]);
-            series.task_error.push(e);
-            series
-                .mid_range
-                .push(ctl.diagnostics().max_mid_range_distance);
-            series.q.push(q);
-            series.qd.push(v);
-            series.tau.push(tau.clone());
+            let mid = ctl.diagnostics().max_mid_range_distance;
+            series.record(tb.time(), &r, &p, xd, e, mid, q, v, tau.clone());
             recorded += 1;
             match tb.step(&tau) {
                 Err(SimError::Diverged { time, .. }) => {

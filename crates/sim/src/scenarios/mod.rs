@@ -64,6 +64,38 @@ pub struct Series {
     pub diverged_at: Option<f64>,
 }
 
+impl Series {
+    /// Appends one control step: time `t`, the tool's pose `(r, p)` and twist `xd`
+    /// (world axes), its position error, the mid-range distance, the state and the
+    /// applied torque.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record(
+        &mut self,
+        t: f64,
+        r: &Matrix3<f64>,
+        p: &Vector3<f64>,
+        xd: [f64; 6],
+        task_error: f64,
+        mid_range: f64,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        tau: Vec<f64>,
+    ) {
+        let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
+            &nalgebra::Rotation3::from_matrix_unchecked(*r),
+        );
+        self.t.push(t);
+        self.ee_position.push([p.x, p.y, p.z]);
+        self.ee_orientation.push([quat.w, quat.i, quat.j, quat.k]);
+        self.ee_velocity.push(xd);
+        self.task_error.push(task_error);
+        self.mid_range.push(mid_range);
+        self.q.push(q);
+        self.qd.push(qd);
+        self.tau.push(tau);
+    }
+}
+
 /// The names of a group of CSV columns: a prefix numbered from 0, or one per column.
 enum Names {
     Indexed(&'static str),
@@ -302,21 +334,19 @@ impl<'a> Loop<'a> {
                 .clone();
             let os = self.ctl.opspace();
             let (r, p) = os.pose(0);
-            let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
-                &nalgebra::Rotation3::from_matrix_unchecked(*r),
-            );
             let jq = os.full_jacobian() * nalgebra::DVector::from_column_slice(&qd);
-            s.t.push(t);
-            s.ee_position.push([p.x, p.y, p.z]);
-            s.ee_orientation.push([quat.w, quat.i, quat.j, quat.k]);
-            s.ee_velocity
-                .push([jq[0], jq[1], jq[2], jq[3], jq[4], jq[5]]);
-            s.task_error.push(self.ctl.diagnostics().position_error);
-            s.mid_range
-                .push(self.ctl.diagnostics().max_mid_range_distance);
-            s.q.push(q);
-            s.qd.push(qd);
-            s.tau.push(tau.as_slice().to_vec());
+            let d = self.ctl.diagnostics();
+            s.record(
+                t,
+                r,
+                p,
+                [jq[0], jq[1], jq[2], jq[3], jq[4], jq[5]],
+                d.position_error,
+                d.max_mid_range_distance,
+                q,
+                qd,
+                tau.as_slice().to_vec(),
+            );
             match self.tb.step(tau.as_slice()) {
                 Err(SimError::Diverged { time, .. }) => {
                     s.diverged_at = Some(time);

@@ -151,9 +151,6 @@ pub fn run_with_progress(
             sum.max_tool_position_error_m = sum.max_tool_position_error_m.max(e_pos);
             sum.max_tool_orientation_error_rad = sum.max_tool_orientation_error_rad.max(e_rot);
             sum.secondary_error_end_m = (targets[1].position - p2).norm();
-            let quat = nalgebra::UnitQuaternion::from_rotation_matrix(
-                &nalgebra::Rotation3::from_matrix_unchecked(r),
-            );
             let j = ctl.jacobian(0);
             let mut xd = Vector6::<f64>::zeros();
             for r6 in 0..6 {
@@ -171,16 +168,17 @@ pub fn run_with_progress(
                     }
                 })
                 .fold(0.0, f64::max);
-            s.t.push(tb.time());
-            s.ee_position.push([p.x, p.y, p.z]);
-            s.ee_orientation.push([quat.w, quat.i, quat.j, quat.k]);
-            s.ee_velocity
-                .push([xd[0], xd[1], xd[2], xd[3], xd[4], xd[5]]);
-            s.task_error.push(e_pos);
-            s.mid_range.push(mid);
-            s.q.push(q);
-            s.qd.push(qd);
-            s.tau.push(tau.as_slice().to_vec());
+            s.record(
+                tb.time(),
+                &r,
+                &p,
+                [xd[0], xd[1], xd[2], xd[3], xd[4], xd[5]],
+                e_pos,
+                mid,
+                q,
+                qd,
+                tau.as_slice().to_vec(),
+            );
             match tb.step(tau.as_slice()) {
                 Err(SimError::Diverged { time, .. }) => {
                     s.diverged_at = Some(time);
