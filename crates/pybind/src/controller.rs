@@ -468,13 +468,11 @@ impl PyController {
                     let mut names: Vec<(&String, &f64)> = effort_limits.iter().flatten().collect();
                     names.sort_by(|a, b| a.0.cmp(b.0));
                     for (name, &e) in names {
-                        // The core's check: a joint of several coordinates is refused
-                        // (each coordinate is named instead).
-                        let model = &c.handle.model;
-                        opspace::control::ControlLimits::from_model(model)
-                            .with_effort(model, name, 1.0)
-                            .map_err(map_err)?;
-                        joints.push(model.idx_v(name).map_err(map_err)?);
+                        // A joint of several coordinates is refused (each coordinate
+                        // is named instead).
+                        joints.push(
+                            ControlLimits::coordinate(&c.handle.model, name).map_err(map_err)?,
+                        );
                         x.push(e);
                     }
                     c.apply(("limits".into(), joints, x, false))?;

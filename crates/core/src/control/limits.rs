@@ -75,6 +75,14 @@ impl ControlLimits {
     /// The same with the effort limit of joint `name` (a one-axis joint, or a velocity
     /// coordinate's name) set to `effort`.
     pub fn with_effort(mut self, model: &Model, name: &str, effort: f64) -> Result<Self> {
+        self.effort[Self::coordinate(model, name)?] = effort;
+        Ok(self)
+    }
+
+    /// The velocity coordinate whose limits `name` sets: a one-axis joint's, or a
+    /// coordinate named as such (`root_joint.vx`); a joint of several coordinates is
+    /// refused, since one value would limit only its first.
+    pub fn coordinate(model: &Model, name: &str) -> Result<usize> {
         let k = model.idx_v(name)?;
         let nv = model.velocity_joint(k).kind.nv();
         if nv > 1 && model.velocity_name(k) != name {
@@ -85,8 +93,7 @@ impl ControlLimits {
                 ),
             });
         }
-        self.effort[k] = effort;
-        Ok(self)
+        Ok(k)
     }
 
     /// `Ok` when every length is the model's `nv` and every value is in range: limits
