@@ -4,6 +4,8 @@
 //! operational points stacked into one task ([`StackedOpSpace`]) and tasks in a strict
 //! priority hierarchy ([`PriorityController`]).
 
+pub mod actuation;
+pub mod contact;
 pub mod controller;
 mod decomposition;
 pub use decomposition::check_regularization as check_macro_mini_regularization;
@@ -18,7 +20,10 @@ pub mod sampling;
 pub mod stacked_macro_mini;
 pub mod stacked_op_space;
 pub mod task;
+pub mod whole_body;
 
+pub use actuation::Actuation;
+pub use contact::{Contact, ContactShape, FRICTION_FACES};
 pub use controller::{Controller, Diagnostics, Gains, GravityCompensation, Projector, Target};
 pub use limits::{ActiveConstraint, ConstraintKind, ControlLimits};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
@@ -30,6 +35,7 @@ pub use sampling::{RatioStatistics, Theorem1Statistics};
 pub use stacked_macro_mini::{StackedMacroMini, StackedMacroMiniAnalysis};
 pub use stacked_op_space::{LambdaRoute, StackedOpSpace, MAX_TASKS};
 pub use task::Task;
+pub use whole_body::{TaskKind, WholeBodyController};
 
 // The modules' earlier names, kept for one release.
 #[doc(hidden)]
