@@ -26,6 +26,7 @@
 
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
+use super::actuation::Actuation;
 use super::limits::{ActiveConstraint, ControlLimits, LimitsQp, Step};
 use super::null_space_objective::{check_distinct, check_gain, NullSpaceObjective};
 use super::op_space::OpSpace;
@@ -168,6 +169,9 @@ pub struct Controller {
     diag: Diagnostics,
     gravity: GravityCompensation,
     qp: Option<Box<LimitsQp>>,
+    /// `false` when `qp` only keeps the actuation (no limits were asked for).
+    limits_asked: bool,
+    actuation: Actuation,
     h: DVector<f64>,
     a0: DVector<f64>,
     r: Vector6<f64>,
@@ -176,9 +180,16 @@ pub struct Controller {
 impl Controller {
     /// A controller of `task` with default gains, no null-space objective and the
     /// dynamically consistent projector.
+    ///
+    /// On a model with unactuated coordinates (a free-flyer: [`Actuation::from_model`])
+    /// the paper's law has no torque to give them, and the controller runs through the
+    /// QP of [`super::limits`] with no limit but `Γᵢ = 0` there (the robot is then
+    /// floating: without contacts it falls while its joints serve the task; standing
+    /// robots take [`super::WholeBodyController`]).
     pub fn new(model: &Model, task: Task) -> Result<Self> {
         let n = model.dof();
-        Ok(Self {
+        let actuation = Actuation::from_model(model);
+        let mut c = Self {
             os: OpSpace::new(model, task)?,
             gains: Gains::default(),
             projector: Projector::default(),
@@ -198,10 +209,29 @@ impl Controller {
             diag: Diagnostics::default(),
             gravity: GravityCompensation::default(),
             qp: None,
+            limits_asked: false,
+            actuation,
             h: DVector::zeros(n),
             a0: DVector::zeros(n),
             r: Vector6::zeros(),
-        })
+        };
+        c.set_limits(model, None)?;
+        Ok(c)
+    }
+
+    /// Sets which coordinates have motors (default [`Actuation::from_model`]): the torque
+    /// is zero on the others. Anything but full actuation runs through the QP.
+    pub fn with_actuation(mut self, model: &Model, actuation: Actuation) -> Result<Self> {
+        actuation.check(model)?;
+        let limits = self.limits().cloned();
+        self.actuation = actuation;
+        self.set_limits(model, limits)?;
+        Ok(self)
+    }
+
+    /// The actuated coordinates.
+    pub fn actuation(&self) -> &Actuation {
+        &self.actuation
     }
 
     /// Keeps `limits` (effort, velocity, position) through the hierarchical QP of
@@ -215,6 +245,12 @@ impl Controller {
 
     /// Switches the limits on (`Some`) or off (`None`: the paper's law) between steps.
     pub fn set_limits(&mut self, model: &Model, limits: Option<ControlLimits>) -> Result<()> {
+        self.limits_asked = limits.is_some();
+        let limits = match limits {
+            None if self.actuation.is_full() => None,
+            None => Some(ControlLimits::unbounded(model)),
+            Some(l) => Some(l),
+        };
         match limits {
             None => self.qp = None,
             Some(l) => {
@@ -222,9 +258,7 @@ impl Controller {
                     return Err(no_regularization_with_limits());
                 }
                 if self.projector == Projector::Pseudoinverse {
-                    return Err(Error::InvalidState {
-                        what: "limits need the dynamically consistent projector: the QP's level 2 is the null space in the metric of A".into(),
-                    });
+                    return Err(qp_needs_consistent_projector());
                 }
                 if model.dof() != self.tau.len() {
                     return Err(Error::Dimension {
@@ -233,7 +267,12 @@ impl Controller {
                         actual: format!("{} DoF", model.dof()),
                     });
                 }
-                self.qp = Some(Box::new(LimitsQp::new(model, self.os.dim(), l)?));
+                self.qp = Some(Box::new(LimitsQp::new(
+                    model,
+                    self.os.dim(),
+                    l,
+                    &self.actuation,
+                )?));
             }
         }
         Ok(())
@@ -241,7 +280,10 @@ impl Controller {
 
     /// The limits kept, if any.
     pub fn limits(&self) -> Option<&ControlLimits> {
-        self.qp.as_deref().map(|q| &q.limits)
+        self.qp
+            .as_deref()
+            .filter(|_| self.limits_asked)
+            .map(|q| &q.limits)
     }
 
     /// The limits the last step's torque touches (empty without limits).
@@ -466,6 +508,12 @@ impl Controller {
         self.check_gains()?;
         check_target(target)?;
         if self.qp.is_some() {
+            if self.os.regularization() != Regularization::default() {
+                return Err(no_regularization_with_limits());
+            }
+            if self.projector == Projector::Pseudoinverse {
+                return Err(qp_needs_consistent_projector());
+            }
             self.os.compute_task_kinematics(model, data, q, v)?;
         } else {
             self.os.compute_without_null_space(model, data, q, v)?;
@@ -702,9 +750,15 @@ impl Controller {
     }
 }
 
+fn qp_needs_consistent_projector() -> Error {
+    Error::InvalidState {
+        what: "limits (and unactuated coordinates, which run through the same QP) need the dynamically consistent projector: the QP's level 2 is the null space in the metric of A".into(),
+    }
+}
+
 fn no_regularization_with_limits() -> Error {
     Error::InvalidState {
-        what: "a regularization of Λ has no effect with limits: the QP forms no Λ (its task level is damped least squares); leave the regularization at its default".into(),
+        what: "a regularization of Λ has no effect with limits (or unactuated coordinates, which run through the same QP): the QP forms no Λ (its task level is damped least squares); leave the regularization at its default".into(),
     }
 }
 

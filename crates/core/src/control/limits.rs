@@ -19,6 +19,7 @@
 
 use nalgebra::DMatrix;
 
+use super::actuation::Actuation;
 use crate::error::{Error, Result};
 use crate::math::qp::{Constraints, QpFailure, QpSolver};
 use crate::model::Model;
@@ -69,6 +70,19 @@ impl ControlLimits {
             task_damping: 1e-12,
             margin: 0.0,
             slack: 1e-9,
+        }
+    }
+
+    /// No limit at all (the QP then only keeps the actuation: zero torque on the
+    /// unactuated coordinates), with the default parameters.
+    pub fn unbounded(model: &Model) -> Self {
+        let n = model.dof();
+        Self {
+            effort: vec![f64::INFINITY; n],
+            velocity: vec![f64::INFINITY; n],
+            lower: vec![f64::NEG_INFINITY; n],
+            upper: vec![f64::INFINITY; n],
+            ..Self::from_model(model)
         }
     }
 
@@ -297,6 +311,8 @@ enum Row {
 #[derive(Debug, Clone)]
 pub(crate) struct LimitsQp {
     pub(crate) limits: ControlLimits,
+    /// The coordinates without a motor: `Γᵢ = (A q̈ + b + g)ᵢ = 0` there.
+    unactuated: Vec<usize>,
     solver: QpSolver,
     h: DMatrix<f64>,
     c: Vec<f64>,
@@ -331,12 +347,21 @@ pub(crate) struct Step<'a> {
 }
 
 impl LimitsQp {
-    pub(crate) fn new(model: &Model, m: usize, limits: ControlLimits) -> Result<Self> {
+    pub(crate) fn new(
+        model: &Model,
+        m: usize,
+        limits: ControlLimits,
+        actuation: &Actuation,
+    ) -> Result<Self> {
         limits.check(model)?;
+        actuation.check(model)?;
+        let unactuated: Vec<usize> = actuation.unactuated_indices().collect();
         let n = model.dof();
         let rows = 4 * n + 2 * m;
         Ok(Self {
             limits,
+            eq: Constraints::with_capacity(unactuated.len(), n),
+            unactuated,
             solver: QpSolver::new(n, rows),
             h: DMatrix::zeros(n, n),
             c: vec![0.0; n],
@@ -344,7 +369,6 @@ impl LimitsQp {
             w: vec![0.0; m],
             qdd: vec![0.0; n],
             ineq: Constraints::with_capacity(rows, n),
-            eq: Constraints::with_capacity(0, n),
             tags: Vec::with_capacity(rows),
             active: Vec::with_capacity(rows),
             residuals: [f64::NAN; 2],
@@ -380,10 +404,19 @@ impl LimitsQp {
         let lim = &self.limits;
         self.ineq.clear();
         self.tags.clear();
+        // No motor: (A q̈)ᵢ = −hᵢ.
+        self.eq.clear();
+        for &k in &self.unactuated {
+            self.eq.push_with(-s.h[k], |o| {
+                for (c, x) in o.iter_mut().enumerate() {
+                    *x = s.mass[(k, c)];
+                }
+            });
+        }
         // Effort: −Γmax − h ≤ A q̈ ≤ Γmax − h.
         for k in 0..n {
             let e = lim.effort[k];
-            if e.is_finite() {
+            if e.is_finite() && !self.unactuated.contains(&k) {
                 let row = |out: &mut [f64], sign: f64| {
                     for (c, o) in out.iter_mut().enumerate() {
                         *o = sign * s.mass[(k, c)];
@@ -568,6 +601,10 @@ impl LimitsQp {
             let e = self.limits.effort[k];
             tau[k] = t.clamp(-e, e);
         }
+        // Exactly zero where there is no motor (the QP meets it to its tolerance).
+        for &k in &self.unactuated {
+            tau[k] = 0.0;
+        }
         Ok(())
     }
 
@@ -611,7 +648,10 @@ impl LimitsQp {
                     ),
                 }
             }
-            QpFailure::DependentEquality(_) | QpFailure::Size => {
+            QpFailure::DependentEquality(_) => {
+                "the unactuated coordinates' dynamics contradict each other".into()
+            }
+            QpFailure::Size => {
                 "the QP does not match its workspace".into()
             }
             QpFailure::IterationLimit => "the QP solver reached its iteration bound".into(),
