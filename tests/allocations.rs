@@ -84,6 +84,20 @@ fn algorithms_allocate_nothing_after_setup() {
             aba(&model, &mut data, &q, &v, &a).unwrap();
             kinetic_energy(&model, &mut data, &q, &v).unwrap();
             potential_energy(&model, &mut data, &q).unwrap();
+            center_of_mass(&model, &mut data, &q).unwrap();
+            com_jacobian(&model, &mut data, &q).unwrap();
+            centroidal_momentum_matrix(&model, &mut data, &q).unwrap();
+            centroidal_momentum(&model, &mut data, &q, &v).unwrap();
+            centroidal_momentum_bias(&model, &mut data, &q, &v).unwrap();
+            com_bias_acceleration(&model, &mut data, &q, &v).unwrap();
+            forward_kinematics(&model, &mut data, &q).unwrap();
+            centroidal_from_kinematics(&model, &mut data, None).unwrap();
+            centroidal_from_kinematics(&model, &mut data, Some(&v)).unwrap();
+            let _ = (
+                data.com(),
+                data.com_jacobian(),
+                data.centroidal_momentum_matrix(),
+            );
         });
         assert_eq!(count, 0, "{name}: {count} allocations in the hot path");
         // The counter itself works.

@@ -11,8 +11,10 @@
 //! * Algorithms, each in its own module, all `algo(model, data, q, ...)`:
 //!   [`forward_kinematics`], [`frame_jacobian`] (the basic Jacobian `J_O`, `[v; ω]` in
 //!   world axes), [`frame_bias_acceleration`] (`J̇ q̇`), [`crba()`] (`A(q)`), [`rnea()`] /
-//!   [`bias_forces`] / [`gravity_forces`] / [`nonlinear_effects`], [`aba()`], and the
-//!   tree-sparse factorization of `A` in [`cholesky`].
+//!   [`bias_forces`] / [`gravity_forces`] / [`nonlinear_effects`], [`aba()`], the
+//!   tree-sparse factorization of `A` in [`cholesky`], and the centre of mass and
+//!   centroidal momentum in [`centroidal`] ([`center_of_mass`], [`com_jacobian`],
+//!   [`centroidal_momentum_matrix`], [`centroidal_from_kinematics`], ...).
 //!
 //! ```
 //! # use opspace_core as opspace;
@@ -44,10 +46,14 @@ pub mod model;
 #[cfg(test)]
 mod testing;
 
-pub use algorithms::{aba, cholesky, crba, data, jacobian, kinematics, rnea};
+pub use algorithms::{aba, centroidal, cholesky, crba, data, jacobian, kinematics, rnea};
 pub use math::{qp, spatial};
 
 pub use aba::aba;
+pub use centroidal::{
+    center_of_mass, centroidal_from_kinematics, centroidal_momentum, centroidal_momentum_bias,
+    centroidal_momentum_matrix, com_bias_acceleration, com_jacobian,
+};
 pub use cholesky::{factorize, solve_in_place};
 pub use crba::{crba, crba_from_kinematics};
 pub use data::{Data, MAX_DENSE_DOF};

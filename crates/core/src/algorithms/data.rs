@@ -73,6 +73,20 @@ pub struct Data {
     pub qdd: DVector<f64>,
     /// A 6×n Jacobian buffer for callers who do not keep their own.
     pub jacobian: DMatrix<f64>,
+    /// Composite inertias of the centroidal sweep (kept apart from CRBA's `yc`).
+    pub(crate) centroidal_yc: Vec<SpatialInertia>,
+    /// Centre of mass of the moving bodies, world frame ([`crate::algorithms::centroidal`]).
+    pub(crate) com: Vector3<f64>,
+    /// The 3×n Jacobian of the centre of mass.
+    pub(crate) com_jacobian: DMatrix<f64>,
+    /// The 6×n centroidal momentum matrix `A_g` (linear rows first).
+    pub(crate) centroidal_matrix: DMatrix<f64>,
+    /// The centroidal momentum `h_g = A_g q̇`.
+    pub(crate) centroidal_momentum: Vector6<f64>,
+    /// `Ȧ_g q̇`.
+    pub(crate) centroidal_bias: Vector6<f64>,
+    /// `J̇_c q̇`.
+    pub(crate) com_bias: Vector3<f64>,
 }
 
 /// The most degrees of freedom whose dense buffers (`A`, its factor: two n×n matrices)
@@ -124,6 +138,13 @@ impl Data {
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
             jacobian: DMatrix::zeros(6, n),
+            centroidal_yc: vec![SpatialInertia::zero(); n],
+            com: Vector3::zeros(),
+            com_jacobian: DMatrix::zeros(3, n),
+            centroidal_matrix: DMatrix::zeros(6, n),
+            centroidal_momentum: Vector6::zeros(),
+            centroidal_bias: Vector6::zeros(),
+            com_bias: Vector3::zeros(),
         }
     }
 
@@ -164,6 +185,42 @@ impl Data {
     /// The joint-space kinetic energy matrix `A(q)` of the last [`crate::algorithms::crba::crba()`] call.
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
         &self.mass_matrix
+    }
+
+    /// The centre of mass of the last centroidal call
+    /// ([`crate::algorithms::centroidal`]), world frame.
+    pub fn com(&self) -> &Vector3<f64> {
+        &self.com
+    }
+
+    /// The 3×nv Jacobian of the centre of mass of the last
+    /// [`crate::algorithms::centroidal::centroidal_from_kinematics`] (or
+    /// [`crate::algorithms::centroidal::com_jacobian`]) call.
+    pub fn com_jacobian(&self) -> &DMatrix<f64> {
+        &self.com_jacobian
+    }
+
+    /// The 6×nv centroidal momentum matrix `A_g` of the last
+    /// [`crate::algorithms::centroidal::centroidal_from_kinematics`] (or
+    /// [`crate::algorithms::centroidal::centroidal_momentum_matrix`]) call: linear
+    /// momentum rows first, then angular momentum about the centre of mass.
+    pub fn centroidal_momentum_matrix(&self) -> &DMatrix<f64> {
+        &self.centroidal_matrix
+    }
+
+    /// The centroidal momentum `h_g = [p; L_c]` of the last centroidal call given `q̇`.
+    pub fn centroidal_momentum(&self) -> &Vector6<f64> {
+        &self.centroidal_momentum
+    }
+
+    /// `Ȧ_g q̇` of the last centroidal call given `q̇`.
+    pub fn centroidal_momentum_bias(&self) -> &Vector6<f64> {
+        &self.centroidal_bias
+    }
+
+    /// `J̇_c q̇` of the last centroidal call given `q̇`.
+    pub fn com_bias_acceleration(&self) -> &Vector3<f64> {
+        &self.com_bias
     }
 
     /// World rotation of body `k` after forward kinematics.
