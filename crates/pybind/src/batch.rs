@@ -418,6 +418,94 @@ impl PyModel {
         })
     }
 
+    /// The (3,) centre of mass of `Model.center_of_mass` for each row of `qs` (N, nq) →
+    /// (N, 3).
+    #[pyo3(signature = (qs, out=None))]
+    fn center_of_mass_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let qs = mat2(qs, "qs", model.nq())?;
+            let res = output(py, out, &[qs.nrows(), 3])?;
+            for_rows(
+                py,
+                &res,
+                qs.nrows(),
+                128,
+                || Data::new(model),
+                |data, r, dst| {
+                    let c = ops::center_of_mass(model, data, row(&qs, r))?;
+                    dst.copy_from_slice(c.as_slice());
+                    Ok(())
+                },
+            )?;
+            Ok(res.0)
+        })
+    }
+
+    /// The (3, dof) Jacobian of `Model.com_jacobian` for each row of `qs` → (N, 3, dof).
+    #[pyo3(signature = (qs, out=None))]
+    fn com_jacobian_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let qs = mat2(qs, "qs", model.nq())?;
+            let res = output(py, out, &[qs.nrows(), 3, model.dof()])?;
+            for_rows(
+                py,
+                &res,
+                qs.nrows(),
+                64,
+                || Data::new(model),
+                |data, r, dst| {
+                    put(dst, 0, ops::com_jacobian(model, data, row(&qs, r))?);
+                    Ok(())
+                },
+            )?;
+            Ok(res.0)
+        })
+    }
+
+    /// The (6, dof) A_g of `Model.centroidal_momentum_matrix` for each row of `qs` →
+    /// (N, 6, dof).
+    #[pyo3(signature = (qs, out=None))]
+    fn centroidal_momentum_matrix_batch<'py>(
+        &self,
+        py: Python<'py>,
+        qs: &Bound<'py, PyAny>,
+        out: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        crate::errors::guard(|| {
+            let model = &*self.model;
+            let qs = mat2(qs, "qs", model.nq())?;
+            let res = output(py, out, &[qs.nrows(), 6, model.dof()])?;
+            for_rows(
+                py,
+                &res,
+                qs.nrows(),
+                64,
+                || Data::new(model),
+                |data, r, dst| {
+                    put(
+                        dst,
+                        0,
+                        ops::centroidal_momentum_matrix(model, data, row(&qs, r))?,
+                    );
+                    Ok(())
+                },
+            )?;
+            Ok(res.0)
+        })
+    }
+
     /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
     /// "raise" (default) names the first singular row in a SingularError; "nan" fills a
     /// singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).

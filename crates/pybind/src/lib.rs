@@ -7,6 +7,7 @@
 //! * `model`: `Model` (loading, names, limits, the rigid-body algorithms), holding the
 //!   immutable model in an `Arc` shared with every object made from it;
 //! * `dynamics`: `Model`'s kinematics and dynamics at one configuration;
+//! * `centroidal`: `Model`'s centre of mass and centroidal momentum at one state;
 //! * `derived`: variants of a model (`with_gravity`, `subtree`, `with_link_inertia`)
 //!   recorded for its pickle, and the link and body inertias;
 //! * `opspace`: `Model`'s operational-space methods and their task cache;
@@ -21,6 +22,7 @@
 use pyo3::prelude::*;
 
 mod batch;
+mod centroidal;
 mod controller;
 mod convert;
 mod derived;
