@@ -380,6 +380,30 @@ class Model:
         """Potential energy (J) in the model's gravity field, `−Σ mₖ gᵀ p_cₖ` (zero at the
         world origin), whose gradient is `gravity_forces(q)`.
         """
+    def center_of_mass(self, q: _ArrayLike) -> _F64:
+        """(3,) centre of mass of the moving bodies at `q`, world frame (links fixed to a
+        fixed base left out, as Pinocchio's `centerOfMass`).
+        """
+    def com_jacobian(self, q: _ArrayLike) -> _F64:
+        """(3, dof) Jacobian of the centre of mass, `ċ = J_c v`, world axes."""
+    def centroidal_momentum_matrix(self, q: _ArrayLike) -> _F64:
+        """(6, dof) centroidal momentum matrix A_g(q), `h_g = A_g v`: linear momentum rows
+        first, then the angular momentum about the centre of mass, world axes
+        (Pinocchio's `ccrba`).
+        """
+    def centroidal_momentum(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
+        """(6,) centroidal momentum `h_g = A_g(q) v = [p; L_c]`: linear momentum, angular
+        momentum about the centre of mass, world axes.
+        """
+    def centroidal_momentum_bias(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
+        """(6,) `Ȧ_g v`: the rate of the centroidal momentum at q̈ = 0 without gravity, so
+        that `ḣ_g = A_g q̈ + Ȧ_g v` (Pinocchio's `computeCentroidalMomentumTimeVariation`
+        at zero acceleration).
+        """
+    def com_jdot_qdot(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
+        """(3,) `J̇_c v` of the centre of mass, world axes: its acceleration at q̈ = 0
+        without gravity (Rust `com_bias_acceleration`).
+        """
     def task_inertia(
         self,
         q: _ArrayLike,
@@ -459,6 +483,16 @@ class Model:
         out: _F64 | None = None,
     ) -> _F64:
         """The (6, dof) Jacobian of `Model.jacobian` for each row of `qs` → (N, 6, dof)."""
+    def center_of_mass_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """The (3,) centre of mass of `Model.center_of_mass` for each row of `qs` (N, nq) →
+        (N, 3).
+        """
+    def com_jacobian_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """The (3, dof) Jacobian of `Model.com_jacobian` for each row of `qs` → (N, 3, dof)."""
+    def centroidal_momentum_matrix_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
+        """The (6, dof) A_g of `Model.centroidal_momentum_matrix` for each row of `qs` →
+        (N, 6, dof).
+        """
     def task_inertia_batch(
         self,
         qs: _ArrayLike,
