@@ -19,7 +19,8 @@ from test_pinocchio import FLOATING, _erd_dir
 
 TOL = 1e-12
 
-# The bundled fixed-base robots (continuous joints as (cos, sin) in both libraries).
+# The bundled fixed-base robots: continuous joints ((cos, sin) in both libraries) on the
+# Kinova and the TIAGos' wheels, a planar base on mobile_panda.
 FIXED = [
     "panda",
     "talos",
@@ -96,6 +97,13 @@ def test_bundled_fixed_robots_match_pinocchio(name: str, rng) -> None:
     pm = pin.buildModelFromUrdf(path)
     assert (ours.nq, ours.nv) == (pm.nq, pm.nv) and ours.joint_names == list(pm.names)[1:], name
     report(name, compare(ours, pm, rng, 5))
+
+
+def test_the_fixed_robots_cover_continuous_and_planar_joints() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", opspace.ModelWarning)
+        kinds = {j.kind for name in FIXED for j in opspace.Model.from_urdf(ROBOTS / f"{name}.urdf").joints}
+    assert {"revolute", "continuous", "prismatic", "planar"} <= kinds, kinds
 
 
 def test_batches_are_the_single_calls_row_by_row(rng) -> None:
