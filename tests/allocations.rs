@@ -105,6 +105,35 @@ fn algorithms_allocate_nothing_after_setup() {
     }
 }
 
+/// The centroidal calls on multi-axis joints (a free-flyer, a planar base), whose
+/// velocity-product correction the fixed arms above do not take.
+#[test]
+fn centroidal_calls_allocate_nothing_on_multi_axis_joints() {
+    for (name, model) in [
+        ("talos_floating_base", floating_base("talos")),
+        ("mobile_panda", mobile_panda()),
+    ] {
+        let mut data = Data::new(&model);
+        let mut r = rng(3);
+        let q = model.random_configuration(&mut r);
+        let v = random_vec(model.dof(), 1.0, &mut r);
+        let count = allocations(|| {
+            center_of_mass(&model, &mut data, &q).unwrap();
+            com_jacobian(&model, &mut data, &q).unwrap();
+            centroidal_momentum_matrix(&model, &mut data, &q).unwrap();
+            centroidal_momentum(&model, &mut data, &q, &v).unwrap();
+            centroidal_momentum_bias(&model, &mut data, &q, &v).unwrap();
+            com_bias_acceleration(&model, &mut data, &q, &v).unwrap();
+            forward_kinematics(&model, &mut data, &q).unwrap();
+            centroidal_from_kinematics(&model, &mut data, Some(&v)).unwrap();
+        });
+        assert_eq!(
+            count, 0,
+            "{name}: {count} allocations in the centroidal calls"
+        );
+    }
+}
+
 #[test]
 fn control_step_allocates_nothing_after_setup() {
     use opspace::control::{Controller, NullSpaceObjective, OpSpace, Projector, Target, Task};
