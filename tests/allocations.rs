@@ -84,10 +84,53 @@ fn algorithms_allocate_nothing_after_setup() {
             aba(&model, &mut data, &q, &v, &a).unwrap();
             kinetic_energy(&model, &mut data, &q, &v).unwrap();
             potential_energy(&model, &mut data, &q).unwrap();
+            center_of_mass(&model, &mut data, &q).unwrap();
+            com_jacobian(&model, &mut data, &q).unwrap();
+            centroidal_momentum_matrix(&model, &mut data, &q).unwrap();
+            centroidal_momentum(&model, &mut data, &q, &v).unwrap();
+            centroidal_momentum_bias(&model, &mut data, &q, &v).unwrap();
+            com_bias_acceleration(&model, &mut data, &q, &v).unwrap();
+            forward_kinematics(&model, &mut data, &q).unwrap();
+            centroidal_from_kinematics(&model, &mut data, None).unwrap();
+            centroidal_from_kinematics(&model, &mut data, Some(&v)).unwrap();
+            let _ = (
+                data.com(),
+                data.com_jacobian(),
+                data.centroidal_momentum_matrix(),
+            );
         });
         assert_eq!(count, 0, "{name}: {count} allocations in the hot path");
         // The counter itself works.
         assert!(allocations(|| drop(vec![1u8; 16])) > 0);
+    }
+}
+
+/// The centroidal calls on multi-axis joints (a free-flyer, a planar base), whose
+/// velocity-product correction the fixed arms above do not take.
+#[test]
+fn centroidal_calls_allocate_nothing_on_multi_axis_joints() {
+    for (name, model) in [
+        ("talos_floating_base", floating_base("talos")),
+        ("mobile_panda", mobile_panda()),
+    ] {
+        let mut data = Data::new(&model);
+        let mut r = rng(3);
+        let q = model.random_configuration(&mut r);
+        let v = random_vec(model.dof(), 1.0, &mut r);
+        let count = allocations(|| {
+            center_of_mass(&model, &mut data, &q).unwrap();
+            com_jacobian(&model, &mut data, &q).unwrap();
+            centroidal_momentum_matrix(&model, &mut data, &q).unwrap();
+            centroidal_momentum(&model, &mut data, &q, &v).unwrap();
+            centroidal_momentum_bias(&model, &mut data, &q, &v).unwrap();
+            com_bias_acceleration(&model, &mut data, &q, &v).unwrap();
+            forward_kinematics(&model, &mut data, &q).unwrap();
+            centroidal_from_kinematics(&model, &mut data, Some(&v)).unwrap();
+        });
+        assert_eq!(
+            count, 0,
+            "{name}: {count} allocations in the centroidal calls"
+        );
     }
 }
 
