@@ -15,9 +15,16 @@
 //!   exactly the joint's.
 //! * One solver iteration per step: the step is then semi-implicit Euler on rapier's
 //!   own forward dynamics.
+//! * With [`TestbedOptions::contacts`] (see [`crate::contacts`]): the URDF's collision
+//!   shapes as colliders of density 0 on the bodies (the mass properties stay the
+//!   model's), a static ground, and more solver iterations (substeps) and
+//!   stabilization iterations per step; without it the world has no collider and the
+//!   step is exactly the one above.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Vector3};
 use opspace::{forward_kinematics, Data, JointKind, Model};
+
+use crate::contacts::{ContactOptions, ContactReading, Geometry};
 use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::*;
 
@@ -103,12 +110,14 @@ pub enum JointLimits {
 }
 
 /// How a [`Testbed`] is set up.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TestbedOptions {
     /// The time step (s), finite and positive; default 1 ms.
     pub dt: f64,
     /// Joint limits (default [`JointLimits::Free`]).
     pub limits: JointLimits,
+    /// Contacts with a ground (default `None`: no collider at all).
+    pub contacts: Option<ContactOptions>,
 }
 
 impl Default for TestbedOptions {
@@ -116,6 +125,7 @@ impl Default for TestbedOptions {
         Self {
             dt: 1e-3,
             limits: JointLimits::Free,
+            contacts: None,
         }
     }
 }
@@ -126,6 +136,7 @@ impl TestbedOptions {
         Self {
             dt,
             limits: JointLimits::Free,
+            contacts: None,
         }
     }
 
@@ -134,7 +145,14 @@ impl TestbedOptions {
         Self {
             dt,
             limits: JointLimits::Enforced,
+            contacts: None,
         }
+    }
+
+    /// The same options with contacts.
+    pub fn with_contacts(mut self, contacts: ContactOptions) -> Self {
+        self.contacts = Some(contacts);
+        self
     }
 }
 
@@ -164,6 +182,18 @@ fn m3(m: &Matrix3<f64>) -> DMat3 {
 
 fn quat(m: &Matrix3<f64>) -> DQuat {
     DQuat::from_mat3(&m3(m)).normalize()
+}
+
+fn pose(i: &Isometry3<f64>) -> Pose {
+    let q = i.rotation.quaternion();
+    Pose::from_parts(
+        v3(&i.translation.vector),
+        DQuat::from_xyzw(q.i, q.j, q.k, q.w).normalize(),
+    )
+}
+
+fn nv3(v: DVec3) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
 }
 
 /// Rapier mass properties from a centre of mass and an inertia tensor about it (body
@@ -253,14 +283,26 @@ pub struct Testbed {
     qd: Vec<f64>,
     /// The workspace of the model this testbed was built from (for `Jᵀ f`).
     data: Data,
+    /// One reading per colliding link (collider `user_data` = index + 1); empty without
+    /// contacts.
+    readings: Vec<ContactReading>,
+    /// The contact points of the last step (`read_contacts`' buffer).
+    contact_points: Vec<(usize, DVec3, f64, DVec3, DVec3)>,
 }
 
 impl Testbed {
     /// Builds the rapier multibody of `model` at its neutral configuration (at most
     /// [`MAX_DOF`] degrees of freedom).
     pub fn new(model: &Model, options: TestbedOptions) -> Result<Self, SimError> {
-        let TestbedOptions { dt, limits } = options;
+        let TestbedOptions {
+            dt,
+            limits,
+            contacts,
+        } = options;
         check_time_step(dt)?;
+        if let Some(c) = &contacts {
+            c.check()?;
+        }
         let with_limits = limits == JointLimits::Enforced;
         let n = model.dof();
         if n == 0 {
@@ -352,6 +394,10 @@ impl Testbed {
             let mut builder = GenericJointBuilder::new(mask)
                 .local_frame1(frame1)
                 .local_frame2(frame2);
+            if contacts.is_some() {
+                // A joint's two bodies never collide (their shapes touch at the joint).
+                builder = builder.contacts_enabled(false);
+            }
             let lim = j.limits;
             if with_limits && nv == 1 && lim.is_bounded() {
                 let axis = if kind == UnitKind::Prismatic {
@@ -420,6 +466,10 @@ impl Testbed {
                 }
             }
         }
+        let readings = match &contacts {
+            Some(c) => Self::add_contacts(&mut world, model, c, base, &units)?,
+            None => Vec::new(),
+        };
         let nq = model.nq();
         let mut tb = Self {
             disp: vec![0.0; n],
@@ -435,6 +485,8 @@ impl Testbed {
             q: vec![0.0; nq],
             qd: vec![0.0; n],
             data,
+            readings,
+            contact_points: Vec::new(),
         };
         tb.read_back();
         Ok(tb)
@@ -470,6 +522,223 @@ impl Testbed {
     /// The time step.
     pub fn dt(&self) -> f64 {
         self.world.integration_parameters.dt
+    }
+
+    /// The contact force on each colliding link as of the last step, in the order of
+    /// the links' first shapes (every colliding link, with zeros when it touches
+    /// nothing); empty without contacts.
+    pub fn contact_forces(&self) -> &[ContactReading] {
+        &self.readings
+    }
+
+    /// World pose of frame (link) `name` at the current state.
+    pub fn frame_pose(&mut self, name: &str) -> Result<Isometry3<f64>, SimError> {
+        let id = self.model.frame_id(name)?;
+        forward_kinematics(&self.model, &mut self.data, &self.q)?;
+        Ok(opspace::frame_pose(&self.model, &self.data, id)?)
+    }
+
+    /// The colliders of `c` and the ground; the solver settings for contacts.
+    fn add_contacts(
+        world: &mut PhysicsWorld,
+        model: &Model,
+        c: &ContactOptions,
+        base: RigidBodyHandle,
+        units: &[Unit],
+    ) -> Result<Vec<ContactReading>, SimError> {
+        let p = &mut world.integration_parameters;
+        p.num_solver_iterations = c.solver_iterations;
+        p.num_internal_stabilization_iterations = c.stabilization_iterations;
+        // The readout reads the manifolds the solver saw: no clustering, and every pair
+        // recomputed every step.
+        p.contact_clustering = false;
+        p.contact_recycling = false;
+        p.friction_model = FrictionModel::Coulomb;
+        // The rapier body of each model body that carries one (a multi-axis joint's
+        // last axis body).
+        let mut handle_of: Vec<Option<RigidBodyHandle>> = vec![None; model.dof()];
+        for u in units {
+            handle_of[u.v0 + u.joint.nv() - 1] = Some(u.body);
+        }
+        if let Some(links) = &c.links {
+            for l in links {
+                model.frame_id(l).map_err(|_| SimError::Option {
+                    name: "links",
+                    reason: format!("'{l}' is not a link (frame) of the model"),
+                })?;
+                if !c.shapes.iter().any(|s| &s.link == l) {
+                    return Err(SimError::Option {
+                        name: "links",
+                        reason: format!("link '{l}' has no collision shape"),
+                    });
+                }
+            }
+        }
+        let robot = InteractionGroups::new(
+            Group::GROUP_1,
+            if c.self_collisions {
+                Group::GROUP_1 | Group::GROUP_2
+            } else {
+                Group::GROUP_2
+            },
+            InteractionTestMode::And,
+        );
+        let mut readings: Vec<ContactReading> = Vec::new();
+        for s in &c.shapes {
+            if c.links.as_ref().is_some_and(|l| !l.contains(&s.link)) {
+                continue;
+            }
+            let id = model.frame_id(&s.link).map_err(|_| SimError::Option {
+                name: "shapes",
+                reason: format!("link '{}' is not a link (frame) of the model", s.link),
+            })?;
+            let parent = match model.frames()[id].body {
+                None => base,
+                Some(b) => handle_of[b].ok_or_else(|| {
+                    SimError::Build(format!(
+                        "link '{}' is on an inner axis of a multi-axis joint",
+                        s.link
+                    ))
+                })?,
+            };
+            let index = match readings.iter().position(|r| r.link == s.link) {
+                Some(i) => i,
+                None => {
+                    readings.push(ContactReading::new(&s.link, id));
+                    readings.len() - 1
+                }
+            };
+            let (builder, turn) = match s.geometry {
+                Geometry::Box { size } => (
+                    ColliderBuilder::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+                    false,
+                ),
+                Geometry::Sphere { radius } => (ColliderBuilder::ball(radius), false),
+                // Rapier's cylinder is along its y axis, URDF's along z.
+                Geometry::Cylinder { radius, length } => {
+                    (ColliderBuilder::cylinder(length / 2.0, radius), true)
+                }
+                Geometry::Capsule { radius, length } => {
+                    (ColliderBuilder::capsule_z(length / 2.0, radius), false)
+                }
+            };
+            let mut at = model.frame_placement(id) * s.origin;
+            if turn {
+                at *= nalgebra::UnitQuaternion::from_axis_angle(
+                    &Vector3::x_axis(),
+                    std::f64::consts::FRAC_PI_2,
+                );
+            }
+            let collider = builder
+                .position(pose(&at))
+                .density(0.0)
+                .friction(c.friction)
+                .restitution(c.restitution)
+                .collision_groups(robot)
+                .user_data(index as u128 + 1)
+                .build();
+            world
+                .colliders
+                .insert_with_parent(collider, parent, &mut world.bodies);
+        }
+        // The ground: a 200 m × 200 m slab, 2 m thick, its top face at the height.
+        let ground = ColliderBuilder::cuboid(100.0, 100.0, 1.0)
+            .position(Pose::from_parts(
+                DVec3::new(0.0, 0.0, c.ground_height - 1.0),
+                DQuat::IDENTITY,
+            ))
+            .friction(c.friction)
+            .restitution(c.restitution)
+            .collision_groups(InteractionGroups::new(
+                Group::GROUP_2,
+                Group::GROUP_1,
+                InteractionTestMode::And,
+            ))
+            .build();
+        world.colliders.insert(ground);
+        Ok(readings)
+    }
+
+    /// Sums the contact impulses of the last step per link (see [`ContactReading`]).
+    fn read_contacts(&mut self) {
+        if self.readings.is_empty() {
+            return;
+        }
+        let inv_dt = 1.0 / self.dt();
+        for r in self.readings.iter_mut() {
+            r.force = Vector3::zeros();
+            r.normal_force = 0.0;
+            r.tangential_force = Vector3::zeros();
+            r.center_of_pressure = Vector3::zeros();
+            r.torque = Vector3::zeros();
+            r.points = 0;
+        }
+        // (link index, world point, normal force, total force) of each point, and the
+        // normal-force-weighted sum of the points per link.
+        let points = &mut self.contact_points;
+        points.clear();
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let (Some(c1), Some(c2)) = (
+                self.world.colliders.get(pair.collider1),
+                self.world.colliders.get(pair.collider2),
+            ) else {
+                continue;
+            };
+            let (l1, l2) = (c1.user_data as usize, c2.user_data as usize);
+            if l1 == 0 && l2 == 0 {
+                continue;
+            }
+            for m in pair.solver_manifolds() {
+                // The force on collider 1 is along −normal (rapier's `dir1`); its
+                // friction is in the solver's basis (t1, dir1 × t1), recovered from the
+                // last substep's friction impulse, which rapier keeps in world axes too.
+                let dir1 = -m.data.normal;
+                for pt in &m.points {
+                    let d = &pt.data;
+                    if d.impulse == 0.0 && d.tangent_impulse.norm_squared() == 0.0 {
+                        continue;
+                    }
+                    let w = d.warmstart_tangent_world;
+                    let (wx, wy) = (d.warmstart_tangent_impulse.x, d.warmstart_tangent_impulse.y);
+                    let r2 = wx * wx + wy * wy;
+                    let tangent = if r2 > 0.0 && w.length_squared() > 0.0 {
+                        // w = wx t1 + wy t2 with t2 = dir1 × t1.
+                        let t1 = ((w * wx - dir1.cross(w) * wy) / r2).normalize_or_zero();
+                        let t2 = dir1.cross(t1);
+                        t1 * d.tangent_impulse.x + t2 * d.tangent_impulse.y
+                    } else {
+                        DVec3::ZERO
+                    };
+                    let fn1 = d.impulse * inv_dt;
+                    let ft1 = tangent * inv_dt;
+                    let p = (*c1.position() * pt.local_p1 + *c2.position() * pt.local_p2) * 0.5;
+                    if l1 > 0 {
+                        points.push((l1 - 1, p, fn1, dir1 * fn1 + ft1, ft1));
+                    }
+                    if l2 > 0 {
+                        points.push((l2 - 1, p, fn1, -(dir1 * fn1 + ft1), -ft1));
+                    }
+                }
+            }
+        }
+        for &(i, p, fnorm, f, ft) in points.iter() {
+            let r = &mut self.readings[i];
+            r.force += nv3(f);
+            r.normal_force += fnorm;
+            r.tangential_force += nv3(ft);
+            r.points += 1;
+            // The weighted sum, divided below.
+            r.center_of_pressure += nv3(p) * fnorm;
+        }
+        for r in self.readings.iter_mut() {
+            if r.normal_force > 0.0 {
+                r.center_of_pressure /= r.normal_force;
+            }
+        }
+        for &(i, p, _, f, _) in points.iter() {
+            let r = &mut self.readings[i];
+            r.torque += (nv3(p) - r.center_of_pressure).cross(&nv3(f));
+        }
     }
 
     /// `Ok` when `x` has `n` finite entries within ±`bound`: a state's within
@@ -739,6 +1008,7 @@ impl Testbed {
         self.world.step();
         self.time += self.dt();
         self.read_back();
+        self.read_contacts();
         let out_of_range = |x: f64| x.is_nan() || x.abs() > DIVERGED;
         let bad = self.units.iter().find(|u| {
             self.q[u.q0..u.q0 + u.joint.nq()]

@@ -13,7 +13,9 @@
 #![deny(missing_docs)]
 
 mod bridge;
+pub mod contacts;
 pub mod scenarios;
 
 pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions, DIVERGED, MAX_DOF};
+pub use contacts::{CollisionShape, ContactOptions, ContactReading, Geometry};
 pub use scenarios::{Outcome, Series, MAX_STEPS};
