@@ -824,7 +824,38 @@ class PriorityController:
 @final
 class Testbed:
     """The rapier testbed: the same model simulated under joint torques."""
-    def __new__(cls, model: Model, dt: float = 1e-3, limits: bool = False) -> Testbed: ...
+    def __new__(
+        cls,
+        model: Model,
+        dt: float = 1e-3,
+        limits: bool = False,
+        ground: bool = False,
+        ground_height: float = 0.0,
+        friction: float = 0.8,
+        restitution: float = 0.0,
+        contact_links: list[str] | None = None,
+        self_collisions: bool = False,
+        mesh_dirs: list[str | PathLike[str]] | None = None,
+    ) -> Testbed:
+        """`limits`: enforce the model's joint limits in rapier. `ground`: contacts with a
+        ground at `ground_height` (m), Coulomb friction `friction`, `restitution`; the
+        collision shapes are the model's URDF's (meshes as bounding boxes, looked up in
+        `mesh_dirs`), of every link or of `contact_links`; `self_collisions` between
+        links too.
+        """
+    def contact_forces(self) -> list[dict[str, Any]]:
+        """The contact force on each colliding link as of the last step: a list of dicts
+        `link`, `frame` (index), `force` (world, N), `normal_force` (N),
+        `tangential_force` (world, N), `center_of_pressure` (world, m), `torque` (about
+        the centre of pressure, N·m), `points`; empty without a ground.
+        """
+    def frame_pose(self, frame: str) -> _F64:
+        """(4, 4) homogeneous world pose of frame (link) `frame` at the current state."""
+    @property
+    def contact_warnings(self) -> list[str]:
+        """What the collision shapes could not be made of (a mesh not found or not read),
+        one sentence each naming the link (also issued as `ModelWarning`s).
+        """
     def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None:
         """Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
         twists for free-flyer and planar joints, as everywhere).
@@ -849,7 +880,13 @@ class Testbed:
     def __reduce__(self) -> tuple[Any, ...]: ...
 
 def _testbed_from_state(
-    model: Model, dt: float, limits: bool, q: _ArrayLike, v: _ArrayLike, time: float
+    model: Model,
+    dt: float,
+    limits: bool,
+    q: _ArrayLike,
+    v: _ArrayLike,
+    time: float,
+    contacts: tuple[bool, float, float, float, list[str] | None, bool, list[str | PathLike[str]]] | None = None,
 ) -> Testbed:
     """A testbed from its pickle: the model, the options and the state."""
 

@@ -53,6 +53,11 @@ pub struct PyModel {
 }
 
 impl PyModel {
+    /// The URDF text the model was loaded from (the testbed reads its collision shapes).
+    pub fn urdf_text(&self) -> &str {
+        &self.origin.text
+    }
+
     /// A Python model around `model`, loaded from `origin`.
     pub fn wrap(model: Arc<Model>, origin: Arc<Origin>) -> Self {
         Self {

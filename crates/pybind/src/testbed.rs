@@ -3,14 +3,15 @@
 //! with an `opspace.Error` if the testbed is in use); pickled as its model, options and
 //! state.
 
+use std::path::PathBuf;
 use std::sync::Mutex;
 
-use numpy::PyArray1;
-use opspace::sim::{Testbed, TestbedOptions};
+use numpy::{PyArray1, PyArray2};
+use opspace::sim::{ContactOptions, Testbed, TestbedOptions};
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::types::{PyDict, PyList, PyTuple};
 
-use crate::convert::{to_np1, vec1};
+use crate::convert::{to_np1, to_np2, vec1};
 use crate::errors::sim_err;
 use crate::model::PyModel;
 
@@ -20,6 +21,21 @@ pub struct PyTestbed {
     tb: Mutex<Testbed>,
     model: PyModel,
     limits: bool,
+    /// The contact options as given (the pickle), `None` without a ground.
+    contacts: Option<ContactArgs>,
+    /// What the collision shapes could not be made of (`contact_warnings`).
+    contact_warnings: Vec<String>,
+}
+
+/// The Python contact options of a testbed.
+#[derive(Clone)]
+pub struct ContactArgs {
+    ground_height: f64,
+    friction: f64,
+    restitution: f64,
+    contact_links: Option<Vec<String>>,
+    self_collisions: bool,
+    mesh_dirs: Vec<PathBuf>,
 }
 
 impl PyTestbed {
@@ -37,22 +53,85 @@ impl PyTestbed {
 
 #[pymethods]
 impl PyTestbed {
-    /// `limits`: enforce the model's joint limits in rapier.
+    /// `limits`: enforce the model's joint limits in rapier. `ground`: contacts with a
+    /// ground at `ground_height` (m), Coulomb friction `friction`, `restitution`; the
+    /// collision shapes are the model's URDF's (meshes as bounding boxes, looked up in
+    /// `mesh_dirs`), of every link or of `contact_links`; `self_collisions` between
+    /// links too.
     #[new]
-    #[pyo3(signature = (model, dt=1e-3, limits=false))]
-    fn new(model: &PyModel, dt: f64, limits: bool) -> PyResult<Self> {
+    #[pyo3(signature = (model, dt=1e-3, limits=false, ground=false, ground_height=0.0, friction=0.8, restitution=0.0, contact_links=None, self_collisions=false, mesh_dirs=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        model: &PyModel,
+        dt: f64,
+        limits: bool,
+        ground: bool,
+        ground_height: f64,
+        friction: f64,
+        restitution: f64,
+        contact_links: Option<Vec<String>>,
+        self_collisions: bool,
+        mesh_dirs: Option<Vec<PathBuf>>,
+    ) -> PyResult<Self> {
+        let args = ground.then(|| ContactArgs {
+            ground_height,
+            friction,
+            restitution,
+            contact_links,
+            self_collisions,
+            mesh_dirs: mesh_dirs.unwrap_or_default(),
+        });
+        let tb = Self::build(model, dt, limits, args)?;
+        let cat = py.get_type::<crate::errors::ModelWarning>();
+        for w in &tb.contact_warnings {
+            let msg = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
+            PyErr::warn(py, &cat, &msg, 1)?;
+        }
+        Ok(tb)
+    }
+
+    /// The contact force on each colliding link as of the last step: a list of dicts
+    /// `link`, `frame` (index), `force` (world, N), `normal_force` (N),
+    /// `tangential_force` (world, N), `center_of_pressure` (world, m), `torque` (about
+    /// the centre of pressure, N·m), `points`; empty without a ground.
+    fn contact_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let tb = self.lock()?;
+        let out = PyList::empty(py);
+        for r in tb.contact_forces() {
+            let d = PyDict::new(py);
+            d.set_item("link", &r.link)?;
+            d.set_item("frame", r.frame)?;
+            d.set_item("force", to_np1(py, r.force.as_slice()))?;
+            d.set_item("normal_force", r.normal_force)?;
+            d.set_item(
+                "tangential_force",
+                to_np1(py, r.tangential_force.as_slice()),
+            )?;
+            d.set_item(
+                "center_of_pressure",
+                to_np1(py, r.center_of_pressure.as_slice()),
+            )?;
+            d.set_item("torque", to_np1(py, r.torque.as_slice()))?;
+            d.set_item("points", r.points)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
+    /// (4, 4) homogeneous world pose of frame (link) `frame` at the current state.
+    fn frame_pose<'py>(&self, py: Python<'py>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
-            let options = if limits {
-                TestbedOptions::with_limits(dt)
-            } else {
-                TestbedOptions::free(dt)
-            };
-            Ok(Self {
-                tb: Mutex::new(Testbed::new(&model.model, options).map_err(sim_err)?),
-                model: model.share(),
-                limits,
-            })
+            let pose = self.lock()?.frame_pose(frame).map_err(sim_err)?;
+            Ok(to_np2(py, &pose.to_homogeneous()))
         })
+    }
+
+    /// What the collision shapes could not be made of (a mesh not found or not read),
+    /// one sentence each naming the link (also issued as `ModelWarning`s).
+    #[getter]
+    fn contact_warnings(&self) -> Vec<String> {
+        self.contact_warnings.clone()
     }
 
     /// Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
@@ -108,7 +187,8 @@ impl PyTestbed {
 
     /// Pickling: the model, the options and the state `(q, v, time)`; the unpickled
     /// testbed continues from that state (rapier keeps no other state for a multibody
-    /// without contacts).
+    /// without contacts; with contacts the solver's warm-start impulses restart from
+    /// zero).
     fn __reduce__<'py>(
         &self,
         py: Python<'py>,
@@ -117,6 +197,7 @@ impl PyTestbed {
         let ctor = py
             .import("opspace._native")?
             .getattr("_testbed_from_state")?;
+        let c = self.contacts.as_ref();
         let args = (
             Py::new(py, self.model.share())?,
             tb.dt(),
@@ -124,14 +205,65 @@ impl PyTestbed {
             tb.q().to_vec(),
             tb.v().to_vec(),
             tb.time(),
+            (
+                c.is_some(),
+                c.map_or(0.0, |c| c.ground_height),
+                c.map_or(0.8, |c| c.friction),
+                c.map_or(0.0, |c| c.restitution),
+                c.and_then(|c| c.contact_links.clone()),
+                c.is_some_and(|c| c.self_collisions),
+                c.map(|c| c.mesh_dirs.clone()).unwrap_or_default(),
+            ),
         )
             .into_pyobject(py)?;
         Ok((ctor, args))
     }
 }
 
+/// The contact options of a pickle: `(ground, ground_height, friction, restitution,
+/// contact_links, self_collisions, mesh_dirs)`.
+type ContactPickle = (bool, f64, f64, f64, Option<Vec<String>>, bool, Vec<PathBuf>);
+
+impl PyTestbed {
+    /// The testbed of `model` with the options.
+    fn build(
+        model: &PyModel,
+        dt: f64,
+        limits: bool,
+        contacts: Option<ContactArgs>,
+    ) -> PyResult<Self> {
+        crate::errors::guard(|| {
+            let mut options = if limits {
+                TestbedOptions::with_limits(dt)
+            } else {
+                TestbedOptions::free(dt)
+            };
+            let mut contact_warnings = Vec::new();
+            if let Some(c) = &contacts {
+                let mut o = ContactOptions::from_urdf_str(model.urdf_text(), None, &c.mesh_dirs)
+                    .map_err(sim_err)?;
+                o.ground_height = c.ground_height;
+                o.friction = c.friction;
+                o.restitution = c.restitution;
+                o.links = c.contact_links.clone();
+                o.self_collisions = c.self_collisions;
+                contact_warnings = o.warnings.clone();
+                options = options.with_contacts(o);
+            }
+            Ok(Self {
+                tb: Mutex::new(Testbed::new(&model.model, options).map_err(sim_err)?),
+                model: model.share(),
+                limits,
+                contacts,
+                contact_warnings,
+            })
+        })
+    }
+}
+
 /// A testbed from its pickle: the model, the options and the state.
 #[pyfunction]
+#[pyo3(signature = (model, dt, limits, q, v, time, contacts=None))]
 pub fn _testbed_from_state(
     model: &PyModel,
     dt: f64,
@@ -139,8 +271,29 @@ pub fn _testbed_from_state(
     q: &Bound<'_, PyAny>,
     v: &Bound<'_, PyAny>,
     time: f64,
+    contacts: Option<ContactPickle>,
 ) -> PyResult<PyTestbed> {
-    let tb = PyTestbed::new(model, dt, limits)?;
+    let args = contacts.and_then(
+        |(
+            ground,
+            ground_height,
+            friction,
+            restitution,
+            contact_links,
+            self_collisions,
+            mesh_dirs,
+        )| {
+            ground.then_some(ContactArgs {
+                ground_height,
+                friction,
+                restitution,
+                contact_links,
+                self_collisions,
+                mesh_dirs,
+            })
+        },
+    );
+    let tb = PyTestbed::build(model, dt, limits, args)?;
     tb.set_state(q, v)?;
     crate::errors::guard(|| tb.lock()?.set_time(time).map_err(sim_err))?;
     Ok(tb)
