@@ -114,6 +114,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let share = r.summary.with_dextrous.time_share_at_a_limit; // a typed summary (Serialize)
     r.write_files(std::path::Path::new("target/readme-output"))?; // NAME_LABEL.csv, NAME_summary.json
 
+    // ---- from docs/testbed.md
+    use opspace::sim::ContactOptions;
+
+    let solo = ModelBuilder::from_urdf_file("robots/solo12.urdf")?
+        .base(Base::Floating)
+        .build()?;
+    let mut contacts =
+        ContactOptions::from_urdf_file("robots/solo12.urdf", &["robots/meshes".into()])?;
+    contacts.links = Some(
+        ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+            .map(String::from)
+            .to_vec(),
+    );
+    contacts.friction = 0.8; // μ; ground at z = 0, restitution 0 by default
+    let mut tb = Testbed::new(&solo, TestbedOptions::free(1e-3).with_contacts(contacts))?;
+    tb.step(&vec![0.0; solo.dof()])?;
+    let feet = tb.contact_forces(); // one ContactReading per foot: force, normal_force, center_of_pressure, ...
+    let foot = tb.frame_pose("FL_FOOT")?.translation.vector; // a link's world position (slip)
+
     // ---- end of the documentation blocks
     println!("the Rust blocks of the README and docs/ ran");
     Ok(())

@@ -2,7 +2,7 @@
 //! carries its weight, a box on a tilted-gravity "slope" sticks or slides as Coulomb's
 //! law says, and Solo-12 stands on its four feet under a stiff joint PD.
 
-use opspace::nalgebra::{Vector3, Vector6};
+use opspace::nalgebra::Vector3;
 use opspace::sim::{ContactOptions, SimError, Testbed, TestbedOptions};
 use opspace::*;
 
@@ -198,6 +198,7 @@ fn solo12_stands_on_its_feet() {
     let mut fz_count = 0;
     let steps = 2000;
     let t0 = std::time::Instant::now();
+    let mut step_time = 0.0;
     for step in 0..steps {
         let (q, v) = (tb.q().to_vec(), tb.v().to_vec());
         let g = gravity_forces(&model, &mut data, &q).unwrap().clone();
@@ -205,7 +206,9 @@ fn solo12_stands_on_its_feet() {
         for k in 6..n {
             tau[k] = g[k] + kp * e[k] - kd * v[k];
         }
+        let ts = std::time::Instant::now();
         tb.step(&tau).unwrap();
+        step_time += ts.elapsed().as_secs_f64();
         // The feet settle onto the ground in the first 0.2 s; slip after.
         if step == 199 {
             for (i, f) in FEET.iter().enumerate() {
@@ -227,10 +230,11 @@ fn solo12_stands_on_its_feet() {
     let fz = fz_sum / fz_count as f64;
     let readings = tb.contact_forces();
     println!(
-        "Solo-12 standing 2 s: slip {slip:.3e} m, normal forces {fz:.4} N (weight {weight:.4} N, {:.3e} relative), base height {:.4} m, {:.1} µs a step (control + rapier + readout)",
+        "Solo-12 standing 2 s: slip {slip:.3e} m, normal forces {fz:.4} N (weight {weight:.4} N, {:.3e} relative), base height {:.4} m, {:.1} µs a period ({:.1} µs in Testbed::step: rapier and the readout)",
         (fz - weight) / weight,
         tb.q()[2],
-        per_step * 1e6
+        per_step * 1e6,
+        step_time / steps as f64 * 1e6
     );
     for r in readings {
         println!(
@@ -251,7 +255,6 @@ fn solo12_stands_on_its_feet() {
         "base height {}",
         tb.q()[2]
     );
-    let _ = Vector6::<f64>::zeros();
 }
 
 #[test]
