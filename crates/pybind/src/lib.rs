@@ -12,8 +12,8 @@
 //!   recorded for its pickle, and the link and body inertias;
 //! * `opspace`: `Model`'s operational-space methods and their task cache;
 //! * `batch`: `Model`'s batch methods (GIL released, all cores);
-//! * `macro_mini`, `controller`, `priority`, `testbed`, `scenarios`: the other classes and
-//!   functions.
+//! * `macro_mini`, `controller`, `whole_body`, `priority`, `testbed`, `scenarios`: the
+//!   other classes and functions.
 //!
 //! Arrays: inputs are 1-D/2-D float arrays or sequences (converted to contiguous
 //! float64 once); outputs are new NumPy float64 arrays in C order.
@@ -37,6 +37,7 @@ mod priority;
 mod qp;
 mod scenarios;
 mod testbed;
+mod whole_body;
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -52,6 +53,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<opset::PyOpSet>()?;
     m.add_function(wrap_pyfunction!(opset::_operational_space_result, m)?)?;
     m.add_class::<controller::PyController>()?;
+    m.add_class::<whole_body::PyWholeBody>()?;
     m.add_function(wrap_pyfunction!(controller::_controller, m)?)?;
     m.add_class::<priority::PyPriorityController>()?;
     m.add_function(wrap_pyfunction!(priority::_priority_controller, m)?)?;
