@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use opspace::control::{Contact, WholeBodyController};
+use opspace::control::{Contact, Controller, WholeBodyController};
 use opspace::nalgebra::{DVector, Vector3};
 use opspace::*;
 
@@ -130,5 +130,128 @@ fn the_free_flyer_gets_no_torque_and_the_qp_equations_hold() {
         for k in 6..m.dof() {
             assert!(tau[k].abs() <= m.effort_limits()[k] + 1e-9);
         }
+    }
+}
+
+#[test]
+fn the_controller_gives_no_torque_to_a_free_flyer() {
+    let (m, q) = standing_talos();
+    let point = m.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+    let mut ctl = Controller::new(&m, control::Task::pose(point)).unwrap();
+    assert_eq!(ctl.actuation().n_actuated(), m.dof() - 6);
+    assert!(ctl.limits().is_none(), "no limits were asked for");
+    let mut data = Data::new(&m);
+    forward_kinematics(&m, &mut data, &q).unwrap();
+    let pose = frame_pose(&m, &data, point.frame).unwrap();
+    let target = control::Target::at_rest(
+        pose.translation.vector + Vector3::new(0.1, 0.0, 0.0),
+        pose.rotation.to_rotation_matrix().into_inner(),
+    );
+    let v = vec![0.0; m.dof()];
+    let tau = ctl.step(&m, &mut data, &q, &v, &target).unwrap().clone();
+    assert!(tau.iter().take(6).all(|t| *t == 0.0));
+    assert!(tau.iter().skip(6).any(|t| t.abs() > 1e-3));
+    // What the robot does under it (floating, no contact): the free-flyer rows of
+    // A q̈ + b + g = Γ hold with Γ = 0 there, and the hand accelerates toward the target.
+    let qdd = aba(&m, &mut data, &q, &v, tau.as_slice()).unwrap().clone();
+    let mut j = opspace::nalgebra::DMatrix::zeros(6, m.dof());
+    frame_jacobian(
+        &m,
+        &mut data,
+        &q,
+        &point,
+        ReferenceFrame::LocalWorldAligned,
+        &mut j,
+    )
+    .unwrap();
+    let xdd = &j * &qdd;
+    assert!(xdd[0] > 0.0, "the hand accelerates toward +x: {xdd}");
+    // A planar root is actuated by default (a holonomic base).
+    let planar = planar_panda();
+    assert!(control::Actuation::from_model(&planar).is_full());
+    // And the actuation can be overridden by name.
+    let a = control::Actuation::from_model(&planar)
+        .with_unactuated(&planar, &["base_joint"])
+        .unwrap_or_else(|_| {
+            control::Actuation::from_model(&planar)
+                .with_unactuated(&planar, &[planar.velocity_name(0)])
+                .unwrap()
+        });
+    assert!(!a.is_full());
+    assert!(control::Actuation::from_model(&planar)
+        .with_unactuated(&planar, &["no_such_joint"])
+        .is_err());
+}
+
+#[test]
+fn a_lifted_foot_carries_no_force_and_the_other_carries_the_robot() {
+    let (m, q) = standing_talos();
+    let mut w = standing_controller(&m, &q);
+    let mut data = Data::new(&m);
+    let v = vec![0.0; m.dof()];
+    w.set_contact_active("right", false).unwrap();
+    // The CoM task asks a CoM over both feet: with one foot, the robot tips.
+    w.step(&m, &mut data, &q, &v).unwrap();
+    assert_eq!(
+        w.contact_wrench("right").unwrap(),
+        opspace::nalgebra::Vector6::zeros()
+    );
+    assert!(w
+        .contact_force_variables("right")
+        .unwrap()
+        .iter()
+        .all(|x| x.abs() < 1e-9));
+    let left = w.contact_wrench("left").unwrap();
+    assert!(left[2] > 0.0);
+    w.set_contact_active("right", true).unwrap();
+    w.step(&m, &mut data, &q, &v).unwrap();
+    assert!(w.contact_wrench("right").unwrap()[2] > 0.0);
+    assert!(w.set_contact_active("nose", true).is_err());
+}
+
+#[test]
+fn solo_stands_on_four_point_contacts() {
+    let m = floating_base("solo12");
+    let mut q = m.neutral();
+    for leg in ["FL", "FR", "HL", "HR"] {
+        let front = leg.starts_with('F');
+        q[m.idx_q(&format!("{leg}_HFE")).unwrap()] = if front { 0.8 } else { -0.8 };
+        q[m.idx_q(&format!("{leg}_KFE")).unwrap()] = if front { -1.6 } else { 1.6 };
+    }
+    let mut data = Data::new(&m);
+    forward_kinematics(&m, &mut data, &q).unwrap();
+    let foot = m.frame_id("FL_FOOT").unwrap();
+    q[2] -= frame_pose(&m, &data, foot).unwrap().translation.z;
+    let mut w = WholeBodyController::new(&m).unwrap();
+    for leg in ["FL", "FR", "HL", "HR"] {
+        w.add_contact(
+            &m,
+            Contact::point(&m, leg, &format!("{leg}_FOOT"), [0.0; 3], 0.7).unwrap(),
+        )
+        .unwrap();
+    }
+    let c = center_of_mass(&m, &mut data, &q).unwrap();
+    w.add_com_task("com", 100.0, 20.0, 1.0, 0).unwrap();
+    w.set_com_target(
+        "com",
+        c + Vector3::new(0.0, 0.0, 0.0),
+        Vector3::zeros(),
+        Vector3::zeros(),
+    )
+    .unwrap();
+    w.add_posture_task(&m, "posture", &q, 10.0, 6.0, 1e-3, 1)
+        .unwrap();
+    let v = vec![0.0; m.dof()];
+    let tau = w.step(&m, &mut data, &q, &v).unwrap().clone();
+    assert!(tau.iter().take(6).all(|t| *t == 0.0));
+    let fz: f64 = ["FL", "FR", "HL", "HR"]
+        .iter()
+        .map(|l| w.contact_wrench(l).unwrap()[2])
+        .sum();
+    let weight = m.moving_mass() * 9.81;
+    assert!((fz - weight).abs() < 1e-3 * weight, "{fz} vs {weight}");
+    for l in ["FL", "FR", "HL", "HR"] {
+        let f = w.contact_wrench(l).unwrap();
+        assert!(f[2] > 0.0 && f[0].hypot(f[1]) <= 0.7 / 2f64.sqrt() * f[2] * 2f64.sqrt() + 1e-9);
     }
 }

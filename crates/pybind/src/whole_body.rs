@@ -5,7 +5,9 @@
 use std::collections::HashMap;
 
 use numpy::PyArray1;
-use opspace::control::{Actuation, Contact, ControlLimits, Gains, Target, Task, WholeBodyController};
+use opspace::control::{
+    Actuation, Contact, ControlLimits, Gains, Target, Task, WholeBodyController,
+};
 use opspace::nalgebra::{Matrix3, Vector3, Vector6};
 use opspace::Data;
 use pyo3::prelude::*;
@@ -81,7 +83,8 @@ impl PyWholeBody {
             }
             wbc.set_actuation(m, a).map_err(map_err)?;
             let mut l = ControlLimits::from_model(m);
-            let mut names: Vec<(String, f64)> = effort_limits.unwrap_or_default().into_iter().collect();
+            let mut names: Vec<(String, f64)> =
+                effort_limits.unwrap_or_default().into_iter().collect();
             names.sort_by(|a, b| a.0.cmp(&b.0));
             for (name, e) in names {
                 l = l.with_effort(m, &name, e).map_err(map_err)?;
@@ -133,7 +136,8 @@ impl PyWholeBody {
         crate::errors::guard(|| {
             let m = &self.handle.model;
             let p = point(m, frame, offset)?;
-            let mut c = Contact::point(m, name, frame, p.offset.into(), friction).map_err(map_err)?;
+            let mut c =
+                Contact::point(m, name, frame, p.offset.into(), friction).map_err(map_err)?;
             if let Some(n) = normal {
                 let n = vec1(n, "normal", 3)?;
                 c = c.with_normal([n[0], n[1], n[2]]).map_err(map_err)?;
@@ -349,9 +353,7 @@ impl PyWholeBody {
         crate::errors::guard(|| {
             let m = &self.handle.model;
             let r = vec1(reference, "reference", m.nq())?;
-            self.wbc
-                .set_posture_reference(m, name, &r)
-                .map_err(map_err)
+            self.wbc.set_posture_reference(m, name, &r).map_err(map_err)
         })
     }
 
@@ -362,7 +364,9 @@ impl PyWholeBody {
 
     /// Sets a task's PD gains K_p, K_v (a frame task's position and orientation alike).
     fn set_task_gains(&mut self, name: &str, kp: f64, kv: f64) -> PyResult<()> {
-        self.wbc.set_task_gains(name, gains(kp, kv)).map_err(map_err)
+        self.wbc
+            .set_task_gains(name, gains(kp, kv))
+            .map_err(map_err)
     }
 
     /// Removes a task.
@@ -394,10 +398,7 @@ impl PyWholeBody {
         crate::errors::guard(|| {
             let m = &self.handle.model;
             let (q, v) = (vec1(q, "q", m.nq())?, vec1(v, "v", m.dof())?);
-            let tau = self
-                .wbc
-                .step(m, &mut self.data, &q, &v)
-                .map_err(map_err)?;
+            let tau = self.wbc.step(m, &mut self.data, &q, &v).map_err(map_err)?;
             Ok(to_np1(py, tau.as_slice()))
         })
     }
