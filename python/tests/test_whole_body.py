@@ -1,0 +1,146 @@
+"""The whole-body controller of standing robots against Pinocchio's constrained dynamics:
+the torque it returns, applied with the same contacts held, gives the accelerations and
+contact forces it planned (`pin.forwardDynamics` with the contact Jacobians), on Talos
+(two soles, surface contacts) and Solo-12 (four point contacts) on free-flyers."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import pytest
+
+import opspace
+
+pin = pytest.importorskip("pinocchio")
+
+ROBOTS = pathlib.Path(__file__).resolve().parents[2] / "robots"
+
+
+def standing_talos():
+    m = opspace.Model.from_urdf(str(ROBOTS / "talos.urdf"), floating_base=True)
+    q = m.neutral()
+    for side in ("left", "right"):
+        for j, x in ((3, -0.411354), (4, 0.859395), (5, -0.448041)):
+            q[m.idx_q(f"leg_{side}_{j}_joint")] = x
+    q[2] -= m.frame_pose(q, "left_sole_link")[2, 3]
+    return m, q
+
+
+def standing_solo():
+    m = opspace.Model.from_urdf(str(ROBOTS / "solo12.urdf"), floating_base=True)
+    q = m.neutral()
+    for leg in ("FL", "FR", "HL", "HR"):
+        s = 1.0 if leg.startswith("F") else -1.0
+        q[m.idx_q(f"{leg}_HFE")] = 0.8 * s
+        q[m.idx_q(f"{leg}_KFE")] = -1.6 * s
+    q[2] -= m.frame_pose(q, "FL_FOOT")[2, 3]
+    return m, q
+
+
+def talos_controller(m, q):
+    w = opspace.WholeBodyController(m)
+    for side in ("left", "right"):
+        w.add_surface_contact(side, f"{side}_sole_link", 0.1, 0.06, friction=0.8)
+    w.add_com_task("com", kp=100.0, kv=20.0)
+    w.set_com_target("com", m.center_of_mass(q) + [0.01, 0.005, -0.005])
+    w.add_frame_task("hand", "gripper_left_base_link", position_only=True, gains=(10.0, 10.0), weight=0.1)
+    w.set_frame_target("hand", m.frame_pose(q, "gripper_left_base_link")[:3, 3] + [0.1, 0.0, 0.0])
+    w.add_posture_task("posture", q)
+    return w, [(f"{s}_sole_link", 6) for s in ("left", "right")], ["left", "right"]
+
+
+def solo_controller(m, q):
+    w = opspace.WholeBodyController(m)
+    legs = ["FL", "FR", "HL", "HR"]
+    for leg in legs:
+        w.add_point_contact(leg, f"{leg}_FOOT", friction=0.7)
+    w.add_com_task("com", kp=100.0, kv=20.0)
+    w.set_com_target("com", m.center_of_mass(q) + [0.02, 0.0, 0.01])
+    w.add_angular_momentum_task("momentum", kv=10.0, weight=0.1)
+    w.add_posture_task("posture", q)
+    return w, [(f"{leg}_FOOT", 3) for leg in legs], legs
+
+
+@pytest.mark.parametrize("which", ["talos", "solo"])
+def test_the_planned_motion_is_pinocchios_constrained_dynamics(which, rng) -> None:
+    m, q0 = standing_talos() if which == "talos" else standing_solo()
+    w, frames, names = (talos_controller if which == "talos" else solo_controller)(m, q0)
+    path = str(ROBOTS / ("talos.urdf" if which == "talos" else "solo12.urdf"))
+    pm = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    pd = pm.createData()
+    assert list(pm.names)[1:] == m.joint_names
+    worst_a = worst_f = 0.0
+    for trial in range(6):
+        v = np.zeros(m.nv) if trial == 0 else rng.normal(scale=0.05, size=m.nv)
+        q = q0.copy()
+        tau = w.step(q, v)
+        assert np.all(tau[:6] == 0.0), "the free-flyer gets no torque"
+        qdd = w.acceleration
+        # Pinocchio: A q̈ + h = τ + Jᵀλ, J q̈ + γ = 0, with J the contacts' Jacobians in
+        # world axes at the contact points and γ their classical acceleration at q̈ = 0.
+        pin.forwardKinematics(pm, pd, q, v, np.zeros(pm.nv))
+        pin.computeJointJacobians(pm, pd, q)
+        pin.updateFramePlacements(pm, pd)
+        Js, gammas = [], []
+        for frame, rows in frames:
+            fid = pm.getFrameId(frame)
+            J = pin.getFrameJacobian(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED)[:rows]
+            g = pin.getFrameClassicalAcceleration(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED).vector[:rows]
+            Js.append(J)
+            gammas.append(g)
+        J, gamma = np.vstack(Js), np.concatenate(gammas)
+        ddq = pin.forwardDynamics(pm, pd, q, v, tau, J, gamma, 0.0)
+        lam = pd.lambda_c.copy()
+        worst_a = max(worst_a, np.abs(ddq - qdd).max() / max(1.0, np.abs(ddq).max()))
+        forces = w.contact_forces()
+        ours = np.concatenate([forces[n][: rows] for n, (_, rows) in zip(names, frames)])
+        worst_f = max(worst_f, np.abs(lam - ours).max() / np.abs(lam).max())
+        # Within the torque limits and the friction pyramids.
+        assert np.all(np.abs(tau) <= m.effort_limits + 1e-9)
+        for n in names:
+            f = forces[n]
+            assert f[2] > 0 and np.hypot(f[0], f[1]) <= 0.8 * f[2] + 1e-9
+    print(which, f"q̈ {worst_a:.1e}, contact forces {worst_f:.1e}")
+    assert worst_a < 1e-8 and worst_f < 1e-8
+
+
+def test_the_controller_returns_zero_on_the_free_flyer() -> None:
+    m, q = standing_talos()
+    ctl = opspace.Controller(m, "gripper_left_base_link")
+    pose = m.frame_pose(q, "gripper_left_base_link")
+    tau = ctl.step(q, np.zeros(m.nv), pose[:3, 3] + [0.1, 0, 0], pose[:3, :3])
+    assert np.all(tau[:6] == 0.0) and np.abs(tau[6:]).max() > 1e-3
+
+
+def test_contacts_switch_and_hostile_arguments_are_refused() -> None:
+    m, q = standing_talos()
+    w, _, _ = talos_controller(m, q)
+    assert w.contacts == {"left": True, "right": True}
+    assert len(w.actuated) == m.nv - 6
+    assert w.selection_matrix().shape == (m.nv - 6, m.nv)
+    w.set_contact_active("right", False)
+    w.step(q, np.zeros(m.nv))
+    assert np.all(w.contact_forces()["right"] == 0.0)
+    cop = w.center_of_pressure("left")
+    assert cop is not None and abs(cop[0]) <= 0.1 + 1e-9 and abs(cop[1]) <= 0.06 + 1e-9
+    with pytest.raises(opspace.UnknownNameError):
+        w.set_contact_active("nose", True)
+    with pytest.raises(opspace.UnknownNameError):
+        w.add_point_contact("hand", "no_such_frame")
+    with pytest.raises(opspace.Error, match="friction"):
+        w.add_point_contact("hand", "gripper_left_base_link", friction=-1.0)
+    with pytest.raises(opspace.Error, match="already"):
+        w.add_surface_contact("left", "left_sole_link", 0.1, 0.06)
+    with pytest.raises(opspace.Error, match="half_length"):
+        w.add_surface_contact("pad", "left_sole_link", float("nan"), 0.06)
+    with pytest.raises(opspace.Error, match="weight"):
+        w.add_com_task("com2", weight=0.0)
+    with pytest.raises(opspace.Error, match="priority"):
+        w.add_com_task("com3", priority=2)
+    with pytest.raises(opspace.DimensionError):
+        w.step(q[:-1], np.zeros(m.nv))
+    with pytest.raises(opspace.Error):
+        w.step(q, np.full(m.nv, np.nan))
+    with pytest.raises(opspace.UnknownNameError):
+        opspace.WholeBodyController(m, unactuated=["no_such_joint"])
