@@ -1,5 +1,9 @@
-//! Criterion benchmark of one testbed period on the nine-DoF macro/mini system: one
-//! control step (opspace) plus one rapier step under its torques.
+//! Criterion benchmarks of the testbed and of the whole-body controller: one testbed
+//! period on the nine-DoF macro/mini system (one control step plus one rapier step
+//! under its torques), and one whole-body control step of the standing scenarios'
+//! controllers (Talos on two surface contacts with the CoM, both hands, the angular
+//! momentum and the posture within the limits; Solo-12 on four point contacts) at
+//! standing states with random joint velocities.
 //!
 //! `cargo bench --bench sim`
 
@@ -48,5 +52,46 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(sim, bench);
+fn bench_standing(c: &mut Criterion) {
+    use opspace::rand::{Rng, SeedableRng};
+    use opspace::sim::scenarios::standing;
+    for (name, options) in [
+        ("talos", standing::Options::talos()),
+        ("solo12", standing::Options::solo()),
+    ] {
+        let builder = ModelBuilder::from_urdf_file(
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("robots/{name}.urdf")),
+        )
+        .unwrap();
+        let model = if name == "talos" {
+            standing::talos_model(builder).unwrap()
+        } else {
+            builder.base(Base::Floating).build().unwrap()
+        };
+        let (mut wbc, q0) = standing::controller(&model, &options).unwrap();
+        let mut data = Data::new(&model);
+        let mut rng = opspace::rand::rngs::SmallRng::seed_from_u64(7);
+        let vs: Vec<Vec<f64>> = (0..common::STATES)
+            .map(|_| {
+                (0..model.dof())
+                    .map(|_| rng.random_range(-0.1..0.1))
+                    .collect()
+            })
+            .collect();
+        let mut g = c.benchmark_group(format!("standing_{name}"));
+        g.warm_up_time(Duration::from_millis(700))
+            .measurement_time(Duration::from_secs(2));
+        let mut i = 0;
+        g.bench_function("whole_body_step", |b| {
+            b.iter(|| {
+                i = (i + 1) % common::STATES;
+                wbc.step(&model, &mut data, black_box(&q0), &vs[i]).unwrap();
+            })
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(sim, bench, bench_standing);
 criterion_main!(sim);

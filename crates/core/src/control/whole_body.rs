@@ -142,6 +142,12 @@ pub struct WholeBodyController {
     level2: bool,
 }
 
+/// `a·b`.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// The largest task weight.
 pub const MAX_WEIGHT: f64 = 1e8;
 
@@ -713,6 +719,20 @@ impl WholeBodyController {
         self.ineq.clear();
         self.tags.clear();
         let nf = self.nvar - n;
+        // Active contacts: J_c q̈ = −J̇_c q̇ − k_c J_c q̇ (first: their rows involve q̈
+        // alone, which the solver adds at less cost before the dynamics rows).
+        let kc = self.contact_damping;
+        for s in self.contacts.iter().filter(|s| s.active) {
+            let j = s.j.as_slice();
+            for a in 0..s.contact.rows() {
+                let jv: f64 = (0..n).map(|k| j[6 * k + a] * v[k]).sum();
+                self.eq.push_with(-s.jd[a] - kc * jv, |o| {
+                    for k in 0..n {
+                        o[k] = j[6 * k + a];
+                    }
+                });
+            }
+        }
         // Unactuated coordinates: (A q̈ − J_fᵀ f)_i = −(b + g)_i.
         for i in self.actuation.unactuated_indices() {
             let h = self.b[i] + self.g[i];
@@ -725,19 +745,6 @@ impl WholeBodyController {
                     o[n + c] = -jf[(i, c)];
                 }
             });
-        }
-        // Active contacts: J_c q̈ = −J̇_c q̇ − k_c J_c q̇.
-        let kc = self.contact_damping;
-        for s in self.contacts.iter().filter(|s| s.active) {
-            let j = s.j.as_slice();
-            for a in 0..s.contact.rows() {
-                let jv: f64 = (0..n).map(|k| j[6 * k + a] * v[k]).sum();
-                self.eq.push_with(-s.jd[a] - kc * jv, |o| {
-                    for k in 0..n {
-                        o[k] = j[6 * k + a];
-                    }
-                });
-            }
         }
         // Friction pyramids and normal-force bounds.
         for (ci, s) in self.contacts.iter().enumerate() {
@@ -933,18 +940,28 @@ impl WholeBodyController {
             }
             let w = t.weight;
             let m = t.dim();
-            for c in 0..n {
-                let mut lc = 0.0;
-                for i in 0..m {
-                    lc += t.j[(i, c)] * t.r[i];
+            if let TaskKind::Posture(coords) = &t.kind {
+                // J selects coordinates: JᵀJ is diagonal.
+                for (i, &k) in coords.iter().enumerate() {
+                    self.hess[(k, k)] += w;
+                    self.lin[k] -= w * t.r[i];
                 }
-                self.lin[c] -= w * lc;
+                continue;
+            }
+            // H += w JᵀJ, c −= w Jᵀr over the nonzero columns of J (a frame's Jacobian
+            // vanishes off its support chain), each a contiguous column of the m × n J.
+            let j = t.j.as_slice();
+            let nvar = self.nvar;
+            let hess = self.hess.as_mut_slice();
+            for c in 0..n {
+                let jc = &j[c * m..(c + 1) * m];
+                if jc.iter().all(|x| *x == 0.0) {
+                    continue;
+                }
+                self.lin[c] -= w * dot(jc, &t.r);
                 for r in c..n {
-                    let mut s = 0.0;
-                    for i in 0..m {
-                        s += t.j[(i, r)] * t.j[(i, c)];
-                    }
-                    self.hess[(r, c)] += w * s;
+                    let jr = &j[r * m..(r + 1) * m];
+                    hess[r + c * nvar] += w * dot(jr, jc);
                 }
             }
         }

@@ -45,6 +45,9 @@ pub struct Constraints {
     /// The one nonzero coefficient's index of a row that has one (a bound on one
     /// variable), `usize::MAX` otherwise: such rows cost O(1) instead of O(n).
     unit: Vec<usize>,
+    /// The range of a row's nonzero coefficients (its dot products run over it only: a
+    /// friction row of a contact force has three).
+    span: Vec<(usize, usize)>,
     len: usize,
 }
 
@@ -57,6 +60,7 @@ impl Constraints {
             bounds: vec![0.0; capacity],
             l1: vec![0.0; capacity],
             unit: vec![usize::MAX; capacity],
+            span: vec![(0, 0); capacity],
             len: 0,
         }
     }
@@ -92,11 +96,10 @@ impl Constraints {
         row.fill(0.0);
         fill(row);
         self.l1[i] = l1(row);
-        let mut nonzero = row.iter().enumerate().filter(|(_, v)| **v != 0.0);
-        self.unit[i] = match (nonzero.next(), nonzero.next()) {
-            (Some((k, _)), None) => k,
-            _ => usize::MAX,
-        };
+        let lo = row.iter().position(|v| *v != 0.0).unwrap_or(0);
+        let hi = row.iter().rposition(|v| *v != 0.0).map_or(lo, |k| k + 1);
+        self.span[i] = (lo, hi);
+        self.unit[i] = if hi == lo + 1 { lo } else { usize::MAX };
         self.bounds[i] = bound;
         self.len += 1;
         Some(i)
@@ -135,7 +138,10 @@ impl Constraints {
     #[inline]
     fn dot(&self, i: usize, y: &[f64]) -> f64 {
         match self.unit[i] {
-            usize::MAX => dot(self.row(i), y),
+            usize::MAX => {
+                let (lo, hi) = self.span[i];
+                dot(&self.row(i)[lo..hi], &y[lo..hi])
+            }
             k => self.rows[i * self.n + k] * y[k],
         }
     }
@@ -164,7 +170,6 @@ pub enum QpFailure {
 pub struct QpSolver {
     n: usize,
     l: DMatrix<f64>,
-    lt: DMatrix<f64>,
     j: DMatrix<f64>,
     r: DMatrix<f64>,
     x: Vec<f64>,
@@ -202,7 +207,6 @@ impl QpSolver {
         Self {
             n,
             l: DMatrix::zeros(n, n),
-            lt: DMatrix::zeros(n, n),
             j: DMatrix::zeros(n, n),
             r: DMatrix::zeros(n, n),
             x: vec![0.0; n],
@@ -297,29 +301,29 @@ impl QpSolver {
         if !cholesky_dyn(h, &mut self.l) || (0..n).any(|i| !self.l[(i, i)].is_finite()) {
             return Err(QpFailure::NotConvex);
         }
-        // J = L⁻ᵀ, upper triangular: row `col` of J is column `col` of L⁻¹, found by
-        // forward substitution on L's rows (L stored transposed in `lt`: column i of
-        // `lt` is row i of L, contiguous).
+        // J = L⁻ᵀ, upper triangular, column by column: `Lᵀ J = I` by back substitution,
+        // J[r, i] = (δᵣᵢ − Σₖ₌ᵣ₊₁..ᵢ L[k, r] J[k, i]) / L[r, r] — each sum the dot product
+        // of a column of L and a column of J, both contiguous.
         {
-            let lt = self.lt.as_mut_slice();
             let l = self.l.as_slice();
-            for i in 0..n {
-                for k in 0..=i {
-                    lt[k + i * n] = l[i + k * n];
-                }
-            }
             let j = self.j.as_mut_slice();
             j.fill(0.0);
-            for col in 0..n {
-                // y = L⁻¹ e_col, y[i] for i ≥ col; J[col, i] = y[i] (J column-major:
-                // J[col, i] at col + i n).
-                for i in col..n {
-                    let row = &lt[i * n..i * n + i];
-                    let mut s = if i == col { 1.0 } else { 0.0 };
-                    for k in col..i {
-                        s -= row[k] * j[col + k * n];
-                    }
-                    j[col + i * n] = s / lt[i + i * n];
+            let inv = &mut self.d;
+            for (r, x) in inv.iter_mut().enumerate() {
+                *x = 1.0 / l[r + r * n];
+            }
+            for i in 0..n {
+                let col = &mut j[i * n..(i + 1) * n];
+                col[i] = inv[i];
+                // A row of L with only its diagonal (a variable H couples to none before
+                // it, as a contact force under a diagonal regularization) gives a column
+                // of J with only its diagonal.
+                if (0..i).all(|k| l[i + k * n] == 0.0) {
+                    continue;
+                }
+                for r in (0..i).rev() {
+                    let s = dot(&l[r * n + r + 1..r * n + i + 1], &col[r + 1..i + 1]);
+                    col[r] = -s * inv[r];
                 }
             }
         }
@@ -472,9 +476,10 @@ impl QpSolver {
         let j = self.j.as_slice();
         match c.unit[row] {
             usize::MAX => {
-                let a = c.row(row);
+                let (lo, hi) = c.span[row];
+                let a = &c.row(row)[lo..hi];
                 for i in 0..n {
-                    self.d[i] = dot(&j[i * n..(i + 1) * n], a);
+                    self.d[i] = dot(&j[i * n + lo..i * n + hi], a);
                 }
             }
             k => {
@@ -513,10 +518,11 @@ impl QpSolver {
         let (n, q) = (self.n, self.q);
         for jj in (q + 1..n).rev() {
             let (mut cc, mut ss) = (self.d[jj - 1], self.d[jj]);
-            let h = (cc * cc + ss * ss).sqrt();
-            if h == 0.0 {
+            // Nothing to rotate onto entry jj − 1 (a normal orthogonal to column jj).
+            if ss == 0.0 {
                 continue;
             }
+            let h = (cc * cc + ss * ss).sqrt();
             self.d[jj] = 0.0;
             ss /= h;
             cc /= h;
@@ -528,12 +534,8 @@ impl QpSolver {
                 self.d[jj - 1] = h;
             }
             let xny = ss / (1.0 + cc);
-            for k in 0..n {
-                let t1 = self.j[(k, jj - 1)];
-                let t2 = self.j[(k, jj)];
-                self.j[(k, jj - 1)] = t1 * cc + t2 * ss;
-                self.j[(k, jj)] = xny * (t1 + self.j[(k, jj - 1)]) - t2;
-            }
+            let (left, right) = self.j.as_mut_slice().split_at_mut(jj * n);
+            rotate(&mut left[(jj - 1) * n..], &mut right[..n], cc, ss, xny);
         }
         for i in 0..=q {
             self.r[(i, q)] = self.d[i];
@@ -592,18 +594,43 @@ impl QpSolver {
                 self.r[(jj, k)] = t1 * cc + t2 * ss;
                 self.r[(jj + 1, k)] = xny * (t1 + self.r[(jj, k)]) - t2;
             }
-            for k in 0..n {
-                let t1 = self.j[(k, jj)];
-                let t2 = self.j[(k, jj + 1)];
-                self.j[(k, jj)] = t1 * cc + t2 * ss;
-                self.j[(k, jj + 1)] = xny * (self.j[(k, jj)] + t1) - t2;
-            }
+            let (left, right) = self.j.as_mut_slice().split_at_mut((jj + 1) * n);
+            rotate(&mut left[jj * n..], &mut right[..n], cc, ss, xny);
         }
     }
 }
 
+/// `a·b`, in four interleaved partial sums (which the compiler keeps in vector
+/// registers).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// The Givens rotation of two columns of `J` (`a`, `b`: the first `a.len()` entries):
+/// `a ← c a + s b`, `b ← ν (a_old + a_new) − b` with `ν = s / (1 + c)`.
+#[inline]
+fn rotate(a: &mut [f64], b: &mut [f64], c: f64, s: f64, nu: f64) {
+    let n = b.len();
+    for (x, y) in a[..n].iter_mut().zip(b.iter_mut()) {
+        let (t1, t2) = (*x, *y);
+        let new = t1 * c + t2 * s;
+        *x = new;
+        *y = nu * (t1 + new) - t2;
+    }
 }
 
 fn l1(a: &[f64]) -> f64 {

@@ -21,6 +21,9 @@
 //! 7. [`limits`]: an aggressive step of the tool, the paper's law with its torques
 //!    clipped against the controller's QP within the effort, velocity and position
 //!    limits.
+//! 8. [`standing`]: floating robots standing on the ground under the whole-body
+//!    controller (Talos reaching on both feet, Solo-12 shifting its trunk, the mobile
+//!    Panda reaching on its actuated base).
 
 pub mod dextrous;
 pub mod dynamic_consistency;
@@ -29,6 +32,7 @@ pub mod limits;
 pub mod mobile;
 pub mod priority;
 pub mod prismatic;
+pub mod standing;
 
 use std::io::Write;
 
