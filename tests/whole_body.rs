@@ -255,3 +255,109 @@ fn solo_stands_on_four_point_contacts() {
         assert!(f[2] > 0.0 && f[0].hypot(f[1]) <= 0.7 / 2f64.sqrt() * f[2] * 2f64.sqrt() + 1e-9);
     }
 }
+
+#[test]
+fn the_hand_of_a_standing_humanoid_obeys_theorem_1_with_its_feet_held() {
+    use opspace::control::{ContactMacroMini, Split};
+    use opspace::nalgebra::DMatrix;
+    let (m, q0) = standing_talos();
+    let point = m.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+    let feet: Vec<Contact> = ["left", "right"]
+        .iter()
+        .map(|s| {
+            Contact::surface(&m, s, &format!("{s}_sole_link"), [0.0; 3], 0.1, 0.06, 0.8).unwrap()
+        })
+        .collect();
+    let mm = ContactMacroMini::new(
+        &m,
+        control::Task::pose(point),
+        Split::Joint("arm_left_1_joint".into()),
+        feet.clone(),
+    )
+    .unwrap();
+    let mut data = Data::new(&m);
+    let mut r = rng(9);
+    for trial in 0..6 {
+        let mut q = q0.clone();
+        if trial > 0 {
+            // The arm and torso elsewhere, the legs as they stand.
+            for name in [
+                "torso_1_joint",
+                "torso_2_joint",
+                "arm_left_1_joint",
+                "arm_left_2_joint",
+                "arm_left_4_joint",
+                "arm_left_5_joint",
+            ] {
+                q[m.idx_q(name).unwrap()] += random_vec(1, 0.5, &mut r)[0];
+            }
+        }
+        let a = mm.analyze(&m, &mut data, &q).unwrap();
+        // The dense formula: A_c⁻¹ is the top-left block of the KKT matrix's inverse.
+        let n = m.dof();
+        let am = crba(&m, &mut data, &q).unwrap().clone();
+        let mut jc = DMatrix::zeros(12, n);
+        let mut j6 = DMatrix::zeros(6, n);
+        for (i, c) in feet.iter().enumerate() {
+            frame_jacobian(
+                &m,
+                &mut data,
+                &q,
+                &c.point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut j6,
+            )
+            .unwrap();
+            jc.rows_mut(6 * i, 6).copy_from(&j6);
+        }
+        let mut kkt = DMatrix::zeros(n + 12, n + 12);
+        kkt.view_mut((0, 0), (n, n)).copy_from(&am);
+        kkt.view_mut((0, n), (n, 12)).copy_from(&jc.transpose());
+        kkt.view_mut((n, 0), (12, n)).copy_from(&jc);
+        let kinv = kkt.try_inverse().unwrap();
+        let ac = kinv.view((0, 0), (n, n)).into_owned();
+        let scale = ac.amax();
+        assert!(
+            (&ac - &a.a_c_inv).amax() < 1e-9 * scale,
+            "A_c⁻¹ vs the KKT inverse: {:e}",
+            (&ac - &a.a_c_inv).amax()
+        );
+        frame_jacobian(
+            &m,
+            &mut data,
+            &q,
+            &point,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j6,
+        )
+        .unwrap();
+        let lc = (&j6 * &ac * j6.transpose()).try_inverse().unwrap();
+        assert!((&lc - &a.lambda_c).amax() < 1e-8 * lc.amax());
+        // Eq. 5 and Theorem 1.
+        assert!(a.eq5_residual < 1e-10, "{:e}", a.eq5_residual);
+        for k in 0..6 {
+            assert!(a.ratios[k] <= 1.0 + 1e-9, "{k}: {}", a.ratios[k]);
+            assert!(
+                a.ratios[k] >= a.lower_bounds[k] - 1e-9,
+                "{k}: {} < {}",
+                a.ratios[k],
+                a.lower_bounds[k]
+            );
+        }
+        // Holding the feet makes the hand heavier, never lighter: Λ_c − Λ_O ⪰ 0.
+        let diff = &a.lambda_c - &a.lambda_o;
+        let e = opspace::nalgebra::SymmetricEigen::new(diff)
+            .eigenvalues
+            .min();
+        assert!(e > -1e-9 * a.lambda_c.amax(), "{e}");
+    }
+    // Refused: a contact on the mini.
+    let on_arm = Contact::point(&m, "hand", "arm_left_7_link", [0.0; 3], 0.5).unwrap();
+    assert!(ContactMacroMini::new(
+        &m,
+        control::Task::pose(point),
+        Split::Joint("arm_left_1_joint".into()),
+        vec![on_arm]
+    )
+    .is_err());
+}

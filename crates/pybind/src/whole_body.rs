@@ -151,7 +151,7 @@ impl PyWholeBody {
 
     /// Declares a surface contact: the rectangle 2·half_length × 2·half_width in
     /// `frame`'s x–y plane centred at `offset`, normal the frame's z axis (a sole), its
-    /// force four corner forces in their friction pyramids (centre of pressure inside).
+    /// force a wrench in the rectangle's contact wrench cone (centre of pressure inside).
     #[pyo3(signature = (name, frame, half_length, half_width, friction=0.8, offset=None, min_normal_force=0.0, max_normal_force=f64::INFINITY))]
     #[allow(clippy::too_many_arguments)]
     fn add_surface_contact(

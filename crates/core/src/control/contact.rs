@@ -7,17 +7,18 @@
 //! * A **surface contact** ([`Contact::surface`]) holds a frame still (six rows, the
 //!   frame's linear and angular acceleration): a rectangle `|x| ≤ a`, `|y| ≤ b` in the
 //!   frame's `x–y` plane, centred on the contact point, its normal the frame's `z` axis
-//!   (a foot's sole). Its force is four forces `f₁ … f₄ ∈ R³` at the rectangle's corners
-//!   (as TSID's `Contact6d`): the wrench at the centre is `W = [Σ fᵢ; Σ rᵢ × fᵢ]`, and
-//!   forces inside their friction pyramids at the corners give exactly the wrenches whose
-//!   centre of pressure lies in the rectangle, with a yaw torque bounded by friction (an
-//!   inner approximation of the rectangle's wrench cone).
+//!   (a foot's sole). Its force is a wrench `W = [f; τ] ∈ R⁶` at the centre (world
+//!   axes), generalized force `J_cᵀ W`, kept in the rectangle's contact wrench cone: the
+//!   wrenches four forces in their friction pyramids at the corners can make (sixteen
+//!   rows, [`wrench_cone`]) — the centre of pressure inside the rectangle, the yaw
+//!   torque bounded by friction — and `f_n ≥ f_min`.
 //!
 //! **Friction**: Coulomb's cone `‖f_t‖ ≤ μ f_n` replaced by the pyramid of
 //! [`FRICTION_FACES`] = 4 faces inscribed in it, `|f_{t1}|, |f_{t2}| ≤ (μ/√2) f_n`
 //! (tangents `t₁`, `t₂` orthogonal to the normal): every force the controller asks is
-//! inside the true cone. The normal force is unilateral, `f_n ≥ f_min` (default 0;
-//! per corner `f_min / 4` on a surface), and at most `f_max` (default unbounded).
+//! inside the true cone (a surface's wrench cone is built on the same pyramids at its
+//! corners). The normal force is unilateral, `f_n ≥ f_min` (default 0), and at most
+//! `f_max` (default unbounded).
 
 use nalgebra::Vector3;
 
@@ -189,11 +190,11 @@ impl Contact {
         }
     }
 
-    /// The number of force variables: 3 (point) or 12 (surface: 4 corners).
+    /// The number of force variables: 3 (point: a force) or 6 (surface: a wrench).
     pub fn force_variables(&self) -> usize {
         match self.shape {
             ContactShape::Point { .. } => 3,
-            ContactShape::Surface { .. } => 12,
+            ContactShape::Surface { .. } => 6,
         }
     }
 
@@ -208,6 +209,40 @@ impl Contact {
             } => corners(a, b).to_vec(),
         }
     }
+}
+
+/// The contact wrench cone of a rectangle `|x| ≤ a`, `|y| ≤ b` with friction pyramids
+/// of coefficient `μ` (`|f_t1|, |f_t2| ≤ μ f_n`) at its corners: the wrenches
+/// `w = [f; τ]` at its centre, in its frame, that four such corner forces can make —
+/// exactly `Cᵢ·w ≥ 0` for the sixteen rows returned (Caron, Pham and Nakamura, *Stability
+/// of surface contacts for humanoid robots: closed-form formulae of the contact wrench
+/// cone for rectangular support areas*, ICRA 2015):
+///
+/// * `|f_x| ≤ μ f_z`, `|f_y| ≤ μ f_z` (sliding);
+/// * `|τ_x| ≤ b f_z`, `|τ_y| ≤ a f_z` (the centre of pressure in the rectangle);
+/// * `τ_min ≤ τ_z ≤ τ_max` (yaw friction), with
+///   `τ_min = −μ(a + b) f_z + |b f_x − μ τ_x| + |a f_y − μ τ_y|` and
+///   `τ_max = μ(a + b) f_z − |b f_x + μ τ_x| − |a f_y + μ τ_y|`, four rows each.
+pub(crate) fn wrench_cone(a: f64, b: f64, mu: f64) -> [[f64; 6]; 16] {
+    let mut rows = [[0.0; 6]; 16];
+    rows[0] = [-1.0, 0.0, mu, 0.0, 0.0, 0.0];
+    rows[1] = [1.0, 0.0, mu, 0.0, 0.0, 0.0];
+    rows[2] = [0.0, -1.0, mu, 0.0, 0.0, 0.0];
+    rows[3] = [0.0, 1.0, mu, 0.0, 0.0, 0.0];
+    rows[4] = [0.0, 0.0, b, -1.0, 0.0, 0.0];
+    rows[5] = [0.0, 0.0, b, 1.0, 0.0, 0.0];
+    rows[6] = [0.0, 0.0, a, 0.0, -1.0, 0.0];
+    rows[7] = [0.0, 0.0, a, 0.0, 1.0, 0.0];
+    let mut i = 8;
+    for s1 in [1.0, -1.0] {
+        for s2 in [1.0, -1.0] {
+            // τ_z − τ_min ≥ 0 and τ_max − τ_z ≥ 0 for one choice of the absolute values' signs.
+            rows[i] = [-s1 * b, -s2 * a, mu * (a + b), s1 * mu, s2 * mu, 1.0];
+            rows[i + 1] = [-s1 * b, -s2 * a, mu * (a + b), -s1 * mu, -s2 * mu, -1.0];
+            i += 2;
+        }
+    }
+    rows
 }
 
 /// The rectangle's corners `(±a, ±b, 0)`, counter-clockwise from `(a, b)`.
@@ -229,4 +264,129 @@ pub(crate) fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     };
     let t1 = (helper - n * n.dot(&helper)).normalize();
     (t1, n.cross(&t1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::qp::{Constraints, QpSolver};
+    use crate::testing::XorShift;
+    use nalgebra::DMatrix;
+
+    fn uniform(r: &mut XorShift, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * r.next_unit()
+    }
+
+    /// The wrench of four corner forces (frame axes, at the centre).
+    fn wrench(a: f64, b: f64, f: &[Vector3<f64>; 4]) -> [f64; 6] {
+        let mut w = [0.0; 6];
+        for (c, fc) in corners(a, b).iter().zip(f) {
+            let t = c.cross(fc);
+            for k in 0..3 {
+                w[k] += fc[k];
+                w[3 + k] += t[k];
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn corner_forces_in_their_pyramids_make_wrenches_in_the_cone_and_touch_its_faces() {
+        let mut r = XorShift(5);
+        let (a, b, mu) = (0.1, 0.06, 0.6);
+        let cone = wrench_cone(a, b, mu);
+        let dot = |c: &[f64; 6], w: &[f64; 6]| c.iter().zip(w).map(|(x, y)| x * y).sum::<f64>();
+        let mut touched = [false; 16];
+        for trial in 0..4000 {
+            let mut f = [Vector3::zeros(); 4];
+            for fc in &mut f {
+                let n = uniform(&mut r, 0.0, 10.0);
+                *fc = Vector3::new(
+                    uniform(&mut r, -mu, mu) * n,
+                    uniform(&mut r, -mu, mu) * n,
+                    n,
+                );
+                // Some draws on the pyramids' edges, some corners unloaded.
+                if trial % 3 == 0 {
+                    fc.x = mu * n * fc.x.signum();
+                    fc.y = mu * n * fc.y.signum();
+                }
+                if trial % 5 == 0 && uniform(&mut r, 0.0, 1.0) < 0.5 {
+                    *fc = Vector3::zeros();
+                }
+            }
+            let w = wrench(a, b, &f);
+            let scale = 1.0 + w.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            for (i, c) in cone.iter().enumerate() {
+                let s = dot(c, &w);
+                assert!(s >= -1e-12 * scale, "trial {trial}: row {i} = {s}");
+                touched[i] |= s <= 1e-9 * scale;
+            }
+        }
+        // Every face is reached: the cone is no larger than the corner forces make.
+        assert!(touched.iter().all(|t| *t), "{touched:?}");
+    }
+
+    #[test]
+    fn every_wrench_in_the_cone_is_made_by_corner_forces_in_their_pyramids() {
+        let mut r = XorShift(8);
+        let (a, b, mu) = (0.1, 0.06, 0.6);
+        let cone = wrench_cone(a, b, mu);
+        let dot = |c: &[f64; 6], w: &[f64; 6]| c.iter().zip(w).map(|(x, y)| x * y).sum::<f64>();
+        let mut solver = QpSolver::new(12, 20);
+        let h = DMatrix::identity(12, 12);
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..3000 {
+            let fz = uniform(&mut r, 0.1, 10.0);
+            let w = [
+                uniform(&mut r, -mu, mu) * fz,
+                uniform(&mut r, -mu, mu) * fz,
+                fz,
+                uniform(&mut r, -b, b) * fz,
+                uniform(&mut r, -a, a) * fz,
+                uniform(&mut r, -mu * (a + b), mu * (a + b)) * fz,
+            ];
+            let in_cone = cone.iter().all(|c| dot(c, &w) >= 0.0);
+            // Corner forces making w: Σ f = f, Σ c × f = τ, each in its pyramid.
+            let mut eq = Constraints::with_capacity(6, 12);
+            let cs = corners(a, b);
+            for k in 0..6 {
+                eq.push_with(w[k], |o| {
+                    for (ci, c) in cs.iter().enumerate() {
+                        for comp in 0..3 {
+                            let mut e = Vector3::zeros();
+                            e[comp] = 1.0;
+                            o[3 * ci + comp] = if k < 3 { e[k] } else { c.cross(&e)[k - 3] };
+                        }
+                    }
+                });
+            }
+            let mut ineq = Constraints::with_capacity(20, 12);
+            for ci in 0..4 {
+                let v = 3 * ci;
+                ineq.push_with(0.0, |o| o[v + 2] = 1.0);
+                for t in 0..2 {
+                    ineq.push_with(0.0, |o| {
+                        o[v + 2] = mu;
+                        o[v + t] = -1.0;
+                    });
+                    ineq.push_with(0.0, |o| {
+                        o[v + 2] = mu;
+                        o[v + t] = 1.0;
+                    });
+                }
+            }
+            let made = solver.solve(&h, &[0.0; 12], &eq, &ineq).is_ok();
+            assert_eq!(in_cone, made, "w = {w:?}");
+            if in_cone {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+        assert!(
+            inside > 300 && outside > 300,
+            "{inside} inside, {outside} outside"
+        );
+    }
 }

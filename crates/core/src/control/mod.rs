@@ -6,6 +6,7 @@
 
 pub mod actuation;
 pub mod contact;
+pub mod contact_macro_mini;
 pub mod controller;
 mod decomposition;
 pub use decomposition::check_regularization as check_macro_mini_regularization;
@@ -24,6 +25,7 @@ pub mod whole_body;
 
 pub use actuation::Actuation;
 pub use contact::{Contact, ContactShape, FRICTION_FACES};
+pub use contact_macro_mini::{ContactMacroMini, ContactMacroMiniAnalysis};
 pub use controller::{Controller, Diagnostics, Gains, GravityCompensation, Projector, Target};
 pub use limits::{ActiveConstraint, ConstraintKind, ControlLimits};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};

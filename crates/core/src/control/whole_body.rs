@@ -26,7 +26,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
 use super::actuation::Actuation;
-use super::contact::{corners, tangents, Contact, ContactShape};
+use super::contact::{tangents, wrench_cone, Contact, ContactShape};
 use super::controller::{check_gains, check_target, Gains, Target};
 use super::limits::{acceleration_bounds, ControlLimits};
 use super::null_space_objective::check_gain;
@@ -198,7 +198,10 @@ impl WholeBodyController {
         let friction_rows: usize = self
             .contacts
             .iter()
-            .map(|s| s.contact.force_variables() / 3 * (2 + 4))
+            .map(|s| match s.contact.shape {
+                ContactShape::Point { .. } => 6,
+                ContactShape::Surface { .. } => 18,
+            })
             .sum();
         let band_rows: usize = 2 * self
             .tasks
@@ -360,8 +363,8 @@ impl WholeBodyController {
         Ok(self.contacts[self.contact_index(name)?].wrench)
     }
 
-    /// The last step's force variables of contact `name` (world axes): one force of a
-    /// point contact, the four corner forces of a surface (3 or 12 entries).
+    /// The last step's force variables of contact `name` (world axes): the force of a
+    /// point contact (3 entries), the wrench `[f; τ]` of a surface at its centre (6).
     pub fn contact_force_variables(&self, name: &str) -> Result<&[f64]> {
         let s = &self.contacts[self.contact_index(name)?];
         Ok(&self.x[s.var..s.var + s.contact.force_variables()])
@@ -692,23 +695,11 @@ impl WholeBodyController {
                         }
                     }
                 }
-                ContactShape::Surface {
-                    half_length,
-                    half_width,
-                } => {
-                    for (c, corner) in corners(half_length, half_width).iter().enumerate() {
-                        let r = rot * corner;
-                        for a in 0..3 {
-                            // The generalized force of a unit force e_a at the corner:
-                            // J_linᵀ e_a + J_angᵀ (r × e_a).
-                            let mut e = Vector3::zeros();
-                            e[a] = 1.0;
-                            let m = r.cross(&e);
-                            let col = s.var - n + 3 * c + a;
-                            for k in 0..n {
-                                let jk = &j[6 * k..6 * k + 6];
-                                self.jf[(k, col)] = jk[a] + jk[3] * m.x + jk[4] * m.y + jk[5] * m.z;
-                            }
+                ContactShape::Surface { .. } => {
+                    // The wrench's generalized force: J_cᵀ W.
+                    for k in 0..n {
+                        for a in 0..6 {
+                            self.jf[(k, s.var - n + a)] = j[6 * k + a];
                         }
                     }
                 }
@@ -746,34 +737,68 @@ impl WholeBodyController {
                 }
             });
         }
-        // Friction pyramids and normal-force bounds.
+        // Friction pyramids, wrench cones and normal-force bounds.
         for (ci, s) in self.contacts.iter().enumerate() {
             if !s.active {
                 continue;
             }
-            let (normal, points) = match s.contact.shape {
-                ContactShape::Point { normal } => (normal, 1),
-                ContactShape::Surface { .. } => (s.rot.column(2).into_owned(), 4),
-            };
-            let (t1, t2) = tangents(&normal);
             let mu = s.contact.friction / std::f64::consts::SQRT_2;
-            let fmin = s.contact.min_normal_force / points as f64;
-            let fmax = s.contact.max_normal_force / points as f64;
-            for p in 0..points {
-                let v0 = s.var + 3 * p;
-                let mut push = |ineq: &mut Constraints, d: Vector3<f64>, bound: f64, tag| {
-                    ineq.push_with(bound, |o| {
-                        o[v0..v0 + 3].copy_from_slice(d.as_slice());
-                    });
-                    self.tags.push(tag);
-                };
-                push(&mut self.ineq, normal, fmin, Row::Friction(ci));
-                for t in [t1, t2] {
-                    push(&mut self.ineq, normal * mu - t, 0.0, Row::Friction(ci));
-                    push(&mut self.ineq, normal * mu + t, 0.0, Row::Friction(ci));
+            let (fmin, fmax) = (s.contact.min_normal_force, s.contact.max_normal_force);
+            let v0 = s.var;
+            let mut push = |ineq: &mut Constraints, d: &[f64], bound: f64, tag| {
+                ineq.push_with(bound, |o| {
+                    o[v0..v0 + d.len()].copy_from_slice(d);
+                });
+                self.tags.push(tag);
+            };
+            match s.contact.shape {
+                ContactShape::Point { normal } => {
+                    let (t1, t2) = tangents(&normal);
+                    push(&mut self.ineq, normal.as_slice(), fmin, Row::Friction(ci));
+                    for t in [t1, t2] {
+                        push(
+                            &mut self.ineq,
+                            (normal * mu - t).as_slice(),
+                            0.0,
+                            Row::Friction(ci),
+                        );
+                        push(
+                            &mut self.ineq,
+                            (normal * mu + t).as_slice(),
+                            0.0,
+                            Row::Friction(ci),
+                        );
+                    }
+                    if fmax.is_finite() {
+                        push(
+                            &mut self.ineq,
+                            (-normal).as_slice(),
+                            -fmax,
+                            Row::NormalMax(ci),
+                        );
+                    }
                 }
-                if fmax.is_finite() {
-                    push(&mut self.ineq, -normal, -fmax, Row::NormalMax(ci));
+                ContactShape::Surface {
+                    half_length,
+                    half_width,
+                } => {
+                    // The cone's rows in the contact frame, turned into world axes:
+                    // c·[Rᵀf; Rᵀτ] = (R c_f)·f + (R c_τ)·τ.
+                    let r = &s.rot;
+                    let world = |c: &[f64; 6]| {
+                        let f = r * Vector3::new(c[0], c[1], c[2]);
+                        let t = r * Vector3::new(c[3], c[4], c[5]);
+                        [f.x, f.y, f.z, t.x, t.y, t.z]
+                    };
+                    for c in wrench_cone(half_length, half_width, mu).iter() {
+                        push(&mut self.ineq, &world(c), 0.0, Row::Friction(ci));
+                    }
+                    let nz = world(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+                    push(&mut self.ineq, &nz, fmin, Row::Friction(ci));
+                    if fmax.is_finite() {
+                        let neg = nz.map(|x| -x);
+                        push(&mut self.ineq, &neg, -fmax, Row::NormalMax(ci));
+                    }
                 }
             }
         }
@@ -911,18 +936,7 @@ impl WholeBodyController {
             let x = &self.x[s.var..s.var + s.contact.force_variables()];
             s.wrench = match s.contact.shape {
                 ContactShape::Point { .. } => Vector6::new(x[0], x[1], x[2], 0.0, 0.0, 0.0),
-                ContactShape::Surface {
-                    half_length,
-                    half_width,
-                } => {
-                    let mut w = Vector6::zeros();
-                    for (c, corner) in corners(half_length, half_width).iter().enumerate() {
-                        let f = Vector3::new(x[3 * c], x[3 * c + 1], x[3 * c + 2]);
-                        let m = (s.rot * corner).cross(&f);
-                        w += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
-                    }
-                    w
-                }
+                ContactShape::Surface { .. } => Vector6::from_column_slice(x),
             };
         }
         Ok(&self.tau)

@@ -13,7 +13,7 @@
 //! The controller's tasks, weighted in one QP (one priority level): the centre of mass
 //! held over the support (the moving target on Solo; weight 1), the moving frame
 //! (weight 1), the other hand held (humanoid; 0.1), the centroidal angular momentum
-//! damped (0.1), and a posture (0.01). The
+//! damped (0.01), and a posture (0.001). The
 //! testbed's contact shapes are a thin box under each sole (the rectangle the controller
 //! assumes is its bottom face) and a 5 mm sphere on each point-contact frame.
 //!
@@ -319,7 +319,7 @@ pub fn controller(
         wbc.add_com_task("com", 100.0, 20.0, 1.0, 0).map_err(err)?;
         wbc.set_com_target("com", c0, Vector3::zeros(), Vector3::zeros())
             .map_err(err)?;
-        wbc.add_angular_momentum_task("momentum", 10.0, 0.1, 0)
+        wbc.add_angular_momentum_task("momentum", 10.0, 0.01, 0)
             .map_err(err)?;
     }
     if let Motion::Frame(f) = &options.motion {
@@ -353,7 +353,7 @@ pub fn controller(
         wbc.set_frame_target(&name, &Target::at_rest(p, nalgebra::Matrix3::identity()))
             .map_err(err)?;
     }
-    wbc.add_posture_task(model, "posture", &q0, 10.0, 2.0 * 10f64.sqrt(), 1e-2, 0)
+    wbc.add_posture_task(model, "posture", &q0, 10.0, 2.0 * 10f64.sqrt(), 1e-3, 0)
         .map_err(err)?;
 
     Ok((wbc, q0))
