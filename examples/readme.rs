@@ -84,6 +84,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ctl.set_objective_gain(0, 50.0)?; // the dextrous k_d (objectives in the order added)
 
     // ---- from docs/control.md
+    use opspace::control::{Contact, WholeBodyController};
+
+    let talos = ModelBuilder::from_urdf_file("robots/talos.urdf")?
+        .base(Base::Floating) // a free-flyer: its six coordinates have no motor
+        .build()?;
+    let mut tdata = Data::new(&talos);
+    let mut wbc = WholeBodyController::new(&talos)?; // Actuation::from_model, the URDF's limits
+    for side in ["left", "right"] {
+        let sole = format!("{side}_sole_link");
+        wbc.add_contact(
+            &talos,
+            Contact::surface(&talos, side, &sole, [0.0; 3], 0.1, 0.06, 0.8)?,
+        )?;
+    }
+    let q_stand = talos.neutral(); // (a real stance puts the soles on the ground)
+    let com0 = center_of_mass(&talos, &mut tdata, &q_stand)?;
+    wbc.add_com_task("com", 100.0, 20.0, 1.0, 0)?; // K_p, K_v, weight, priority
+    wbc.set_com_target("com", com0, Vector3::zeros(), Vector3::zeros())?;
+    wbc.add_posture_task(&talos, "posture", &q_stand, 10.0, 6.3, 1e-3, 0)?;
+    let v_stand = vec![0.0; talos.dof()];
+    let tau_wb = wbc.step(&talos, &mut tdata, &q_stand, &v_stand)?; // Sᵀτ: 0 on the free-flyer
+    let left = wbc.contact_wrench("left")?; // [f; τ] at the sole, world axes
+    wbc.set_contact_active("right", false)?; // a foot lifted, between steps, no allocation
+
+    // ---- from docs/control.md
     let link = model.op_point("mini_link3", [0.0; 3])?;
     let mut both = StackedOpSpace::new(&model, &[Task::position(tool), Task::position(link)])?;
     both.compute(&model, &mut data, &q, &v)?; // one task of m = 6 rows, the points coupled

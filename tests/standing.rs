@@ -25,6 +25,10 @@ fn talos_reaches_on_both_feet_for_ten_seconds() {
     assert!(s.min_com_support_margin_m.unwrap() > 0.0);
     assert!(s.max_friction_ratio.unwrap() <= 1.0);
     assert!(s.max_tracking_error_m < 0.02);
+    let (mut w, q0) = standing::controller(&m, &standing::Options::talos()).unwrap();
+    let mut data = opspace::Data::new(&m);
+    w.step(&m, &mut data, &q0, &vec![0.0; m.dof()]).unwrap();
+    println!("Talos QP size {:?}", w.qp_size());
 }
 
 #[test]
@@ -43,6 +47,10 @@ fn solo_shifts_its_trunk_on_four_feet() {
     );
     assert!(s.min_com_support_margin_m.unwrap() > 0.0);
     assert!(s.max_tracking_error_m < 0.01);
+    let (mut w, q0) = standing::controller(&m, &standing::Options::solo()).unwrap();
+    let mut data = opspace::Data::new(&m);
+    w.step(&m, &mut data, &q0, &vec![0.0; m.dof()]).unwrap();
+    println!("Solo QP size {:?}", w.qp_size());
 }
 
 #[test]

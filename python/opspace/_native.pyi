@@ -28,6 +28,9 @@ _F64 = npt.NDArray[np.float64]
 
 __all__ = [
     "Controller",
+    "WholeBodyController",
+    "contact_macro_mini",
+    "scenario_standing",
     "PriorityController",
     "Testbed",
     "scenario_dextrous_coordination",
@@ -802,6 +805,163 @@ class Controller:
         """
 
 @final
+class WholeBodyController:
+    """The whole-body controller of a standing robot: one QP per step over the joint
+    accelerations q̈ and the contact forces f,
+
+      minimize Σ w_k ‖J_k q̈ + J̇_k q̇ − a*_k‖² + ε_q‖q̈‖² + ε_f‖f‖²
+      subject to A q̈ + b + g = Sᵀτ + Σ J_cᵀ f (rows of the unactuated coordinates),
+      J_c q̈ + J̇_c q̇ = 0 for every active contact, f in its friction pyramid (4 faces,
+      inscribed in Coulomb's cone), the effort limits on τ and the velocity and position
+      limits as acceleration bounds.
+
+    `step(q, v)` returns the torque Sᵀτ (nv entries; exactly 0 on the unactuated
+    coordinates: by default a free-flyer's six). Tasks of priority 0 are solved first,
+    priority 1 after, keeping them. Contacts are declared with `add_point_contact` /
+    `add_surface_contact` and switched off and on between steps with
+    `set_contact_active` (a foot lifted) without reallocating. Units SI; forces and
+    wrenches `[f; τ]` in world axes at the contact point.
+
+    >>> w = opspace.WholeBodyController(model)
+    >>> w.add_surface_contact("left", "left_sole_link", 0.1, 0.06, friction=0.8)
+    >>> w.add_com_task("com", kp=100.0, kv=20.0)
+    >>> tau = w.step(q, v)
+    """
+    def __new__(
+        cls,
+        model: Model,
+        *,
+        unactuated: Sequence[str] | None = None,
+        actuated: Sequence[str] | None = None,
+        effort_limits: Mapping[str, float] | None = None,
+        limits_dt: float | None = None,
+    ) -> WholeBodyController: ...
+    @property
+    def actuated(self) -> list[str]:
+        """The velocity coordinates with a motor, by name."""
+    def selection_matrix(self) -> _F64:
+        """The selection matrix S (n_a × nv): τ = S Γ."""
+    def add_point_contact(
+        self,
+        name: str,
+        frame: str,
+        friction: float = 0.8,
+        offset: _ArrayLike | None = None,
+        normal: _ArrayLike | None = None,
+        min_normal_force: float = 0.0,
+        max_normal_force: float = ...,
+    ) -> None:
+        """Declares a point contact on `frame` (at `offset` in it) against a surface of world
+        normal `normal` (default +z), friction μ, normal force within
+        [min_normal_force, max_normal_force] N.
+        """
+    def add_surface_contact(
+        self,
+        name: str,
+        frame: str,
+        half_length: float,
+        half_width: float,
+        friction: float = 0.8,
+        offset: _ArrayLike | None = None,
+        min_normal_force: float = 0.0,
+        max_normal_force: float = ...,
+    ) -> None:
+        """Declares a surface contact: the rectangle 2·half_length × 2·half_width in
+        `frame`'s x–y plane centred at `offset`, normal the frame's z axis (a sole), its
+        force a wrench in the rectangle's contact wrench cone (centre of pressure inside).
+        """
+    def remove_contact(self, name: str) -> None:
+        """Removes a declared contact."""
+    def set_contact_active(self, name: str, active: bool) -> None:
+        """Switches a declared contact off (a foot lifted: its forces are 0) or on again."""
+    @property
+    def contacts(self) -> dict[str, bool]:
+        """The declared contacts: name → whether active."""
+    def add_frame_task(
+        self,
+        name: str,
+        frame: str,
+        position_only: bool = False,
+        offset: _ArrayLike | None = None,
+        gains: tuple[float, float] = ...,
+        weight: float = 1.0,
+        priority: int = 0,
+    ) -> None:
+        """Adds a task on `frame`'s pose (or position only), PD `gains` (natural
+        frequencies ω of position and orientation, critically damped: K_p = ω²,
+        K_v = 2ω), `weight` in (0, 1e8], `priority` 0 or 1.
+        """
+    def set_frame_target(
+        self,
+        name: str,
+        position: _ArrayLike,
+        rotation: _ArrayLike | None = None,
+        velocity: _ArrayLike | None = None,
+        acceleration: _ArrayLike | None = None,
+    ) -> None:
+        """Sets a frame task's target pose (rotation default identity), twist and
+        acceleration ([v; ω], world axes).
+        """
+    def add_com_task(
+        self, name: str, kp: float = 100.0, kv: float = 20.0, weight: float = 1.0, priority: int = 0
+    ) -> None:
+        """Adds a centre-of-mass task with PD gains K_p (1/s²), K_v (1/s)."""
+    def set_com_target(
+        self,
+        name: str,
+        position: _ArrayLike,
+        velocity: _ArrayLike | None = None,
+        acceleration: _ArrayLike | None = None,
+    ) -> None:
+        """Sets a centre-of-mass task's target position (and velocity, acceleration)."""
+    def add_angular_momentum_task(
+        self, name: str, kv: float = 10.0, weight: float = 1.0, priority: int = 0
+    ) -> None:
+        """Adds a centroidal angular-momentum task: its rate is asked to be K_v (k_d − k)."""
+    def add_posture_task(
+        self,
+        name: str,
+        reference: _ArrayLike,
+        kp: float = 10.0,
+        kv: float = 6.0,
+        weight: float = 1e-3,
+        priority: int = 1,
+    ) -> None:
+        """Adds a posture task on every actuated one-axis joint toward the configuration
+        `reference` (nq entries), PD gains K_p, K_v.
+        """
+    def set_posture_reference(self, name: str, reference: _ArrayLike) -> None:
+        """Sets a posture task's reference configuration (nq entries)."""
+    def set_task_weight(self, name: str, weight: float) -> None:
+        """Sets a task's weight."""
+    def set_task_gains(self, name: str, kp: float, kv: float) -> None:
+        """Sets a task's PD gains K_p, K_v (a frame task's position and orientation alike)."""
+    def remove_task(self, name: str) -> None:
+        """Removes a task."""
+    @property
+    def tasks(self) -> list[str]:
+        """The tasks' names, in the order they were added."""
+    def set_regularization(self, acceleration: float, force: float) -> None:
+        """Sets the regularization ε_q (on ‖q̈‖²) and ε_f (on ‖f‖², N⁻²), each in [1e-12, 1]."""
+    def step(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
+        """One control step at (q, v): the torque Sᵀτ (nv entries, 0 on unactuated
+        coordinates).
+        """
+    @property
+    def acceleration(self) -> _F64:
+        """The last step's joint accelerations q̈ (nv)."""
+    def contact_forces(self) -> dict[str, _F64]:
+        """The last step's contact wrenches: name → [f; τ] (6,) at the contact point, world
+        axes (zeros when inactive).
+        """
+    def center_of_pressure(self, name: str) -> tuple[float, float] | None:
+        """The last step's centre of pressure of a surface contact, (x, y) in its frame
+        relative to its centre; None for a point contact or without normal force.
+        """
+    def task_error(self, name: str) -> float:
+        """The last step's error norm of a task (m, rad, kg·m²/s; NaN before a step)."""
+
+@final
 class PriorityController:
     """Tasks in a strict priority hierarchy (Khatib; Sentis & Khatib): `levels` lists, from
     the highest priority down, the frames of each level (stacked at equal priority).
@@ -870,13 +1030,7 @@ class Testbed:
         contact_links: list[str] | None = None,
         self_collisions: bool = False,
         mesh_dirs: list[str | PathLike[str]] | None = None,
-    ) -> Testbed:
-        """`limits`: enforce the model's joint limits in rapier. `ground`: contacts with a
-        ground at `ground_height` (m), Coulomb friction `friction`, `restitution`; the
-        collision shapes are the model's URDF's (meshes as bounding boxes, looked up in
-        `mesh_dirs`), of every link or of `contact_links`; `self_collisions` between
-        links too.
-        """
+    ) -> Testbed: ...
     def contact_forces(self) -> list[dict[str, Any]]:
         """The contact force on each colliding link as of the last step: a list of dicts
         `link`, `frame` (index), `force` (world, N), `normal_force` (N),
@@ -986,6 +1140,39 @@ def solve_qp(
     InfeasibleError naming the inequality row that cannot be met; an H that is not
     positive definite, SingularError.
     """
+def contact_macro_mini(
+    model: Model,
+    q: _ArrayLike,
+    frame: str,
+    first_mini_joint: str,
+    contacts: Sequence[tuple[str, str]],
+    position_only: bool = False,
+    offset: _ArrayLike | None = None,
+) -> dict[str, Any]:
+    """The macro/mini analysis with contacts held (a standing robot's hand, its feet on the
+    ground): `Λ_c = (J A_c⁻¹ Jᵀ)⁻¹` with `A_c⁻¹ = A⁻¹ − A⁻¹J_cᵀ(J_c A⁻¹ J_cᵀ)⁻¹J_c A⁻¹`,
+    the mini's `Λ_m` (the subtree of `first_mini_joint`), `Λ̄_C = J(A_c⁻¹ −
+    diag(0, A₂₂⁻¹))Jᵀ` and Theorem 1's ratios and lower bounds. `contacts`: (frame,
+    "point" | "surface") pairs, held by 3 or 6 rows. Returns a dict: `lambda_c`,
+    `lambda_o` (without contacts), `lambda_m`, `lambda_bar_c`, `a_c_inv`, `eig_c`,
+    `eig_m`, `ratios`, `lower_bounds`, `lambda_bar_c_norm`, `eq5_residual`.
+    """
+
+def scenario_standing(
+    model: Model, stance: str = "talos", duration: float | None = None
+) -> Scenario:
+    """Testbed scenario 8: a floating robot standing on the rapier ground under the
+    whole-body controller (`WholeBodyController`) for `duration` s (default the preset's).
+    `stance` names the preset: "talos" (both feet, the left hand reaching 20 cm forward
+    and back over 10 s; load Talos with `floating_base=True` and its grippers locked,
+    `locked_joints` of every `gripper_*` joint), "solo" (Solo-12 on four point feet
+    shifting its trunk 5 cm sideways over 4 s, `floating_base=True`) or "mobile" (the
+    mobile Panda reaching on its actuated planar base). The summary gives the tracking
+    error, the foot slip and sinking, the centre of mass's margin in the support polygon,
+    the friction the testbed measured relative to μ, the peak |τ|/τ_max and the largest
+    torque on an unactuated coordinate.
+    """
+
 def scenario_limits(
     model: Model,
     frame: str = "tool",

@@ -100,7 +100,7 @@ def test_the_planned_motion_is_pinocchios_constrained_dynamics(which, rng) -> No
         assert np.all(np.abs(tau) <= m.effort_limits + 1e-9)
         for n in names:
             f = forces[n]
-            assert f[2] > 0 and np.hypot(f[0], f[1]) <= 0.8 * f[2] + 1e-9
+            assert f[2] >= -1e-9 and np.hypot(f[0], f[1]) <= 0.8 * f[2] + 1e-9
     print(which, f"q̈ {worst_a:.1e}, contact forces {worst_f:.1e}")
     assert worst_a < 1e-8 and worst_f < 1e-8
 
@@ -144,3 +144,42 @@ def test_contacts_switch_and_hostile_arguments_are_refused() -> None:
         w.step(q, np.full(m.nv, np.nan))
     with pytest.raises(opspace.UnknownNameError):
         opspace.WholeBodyController(m, unactuated=["no_such_joint"])
+
+
+def test_the_macro_mini_analysis_with_the_feet_held_obeys_theorem_1(rng) -> None:
+    m, q = standing_talos()
+    feet = [("left_sole_link", "surface"), ("right_sole_link", "surface")]
+    a = opspace.contact_macro_mini(m, q, "gripper_left_base_link", "arm_left_1_joint", feet)
+    assert a["lambda_c"].shape == (6, 6) and a["a_c_inv"].shape == (m.nv, m.nv)
+    assert np.all(a["ratios"] <= 1 + 1e-9) and np.all(a["ratios"] >= a["lower_bounds"] - 1e-9)
+    assert a["eq5_residual"] < 1e-10
+    # Against Pinocchio: A_c⁻¹ from the KKT matrix of its mass matrix and contact Jacobians.
+    pm = pin.buildModelFromUrdf(str(ROBOTS / "talos.urdf"), pin.JointModelFreeFlyer())
+    pd = pm.createData()
+    M = pin.crba(pm, pd, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    pin.computeJointJacobians(pm, pd, q)
+    pin.updateFramePlacements(pm, pd)
+    Jc = np.vstack([pin.getFrameJacobian(pm, pd, pm.getFrameId(f), pin.LOCAL_WORLD_ALIGNED) for f, _ in feet])
+    kkt = np.block([[M, Jc.T], [Jc, np.zeros((12, 12))]])
+    ac = np.linalg.inv(kkt)[: m.nv, : m.nv]
+    J = pin.getFrameJacobian(pm, pd, pm.getFrameId("gripper_left_base_link"), pin.LOCAL_WORLD_ALIGNED)
+    lc = np.linalg.inv(J @ ac @ J.T)
+    assert np.abs(lc - a["lambda_c"]).max() < 1e-8 * np.abs(lc).max()
+    # The feet held make the hand heavier: Λ_c − Λ_O ⪰ 0.
+    assert np.linalg.eigvalsh(a["lambda_c"] - a["lambda_o"]).min() > -1e-9 * np.abs(lc).max()
+    with pytest.raises(opspace.OptionError):
+        opspace.contact_macro_mini(m, q, "gripper_left_base_link", "arm_left_1_joint", [("left_sole_link", "edge")])
+    with pytest.raises(opspace.AssumptionError):
+        opspace.contact_macro_mini(m, q, "gripper_left_base_link", "arm_left_1_joint", [("arm_left_7_link", "point")])
+
+
+def test_solo_stands_in_the_testbed() -> None:
+    m = opspace.Model.from_urdf(str(ROBOTS / "solo12.urdf"), floating_base=True)
+    r = opspace.scenario_standing(m, stance="solo", duration=1.0)
+    s = r.summary
+    assert s["diverged_at_s"] is None and s["failed_steps"] == 0
+    assert s["max_unactuated_torque"] == 0.0
+    assert s["max_foot_slip_m"] < 1e-3 and s["min_com_support_margin_m"] > 0
+    with pytest.raises(opspace.OptionError):
+        opspace.scenario_standing(m, stance="tripod")

@@ -101,6 +101,21 @@ pub const CARTESIAN: &str = include_str!("../assets/cartesian_macro_mini.urdf");
 /// split `panda_joint1`.
 pub const MOBILE_PANDA: &str = include_str!("../assets/mobile_panda.urdf");
 
+/// Talos (example-robot-data's `talos_full_v2`): the humanoid of the standing scenario,
+/// on a free-flyer with its grippers locked.
+pub const TALOS: &str = include_str!("../assets/talos.urdf");
+
+/// Solo-12 (example-robot-data): the quadruped of the standing scenario, on a
+/// free-flyer.
+pub const SOLO12: &str = include_str!("../assets/solo12.urdf");
+
+/// The bundled Talos as the standing scenario runs it (free-flyer, grippers locked),
+/// with `options`.
+pub fn talos(options: &ModelOptions) -> CliResult<Model> {
+    let builder = options.apply(ModelBuilder::from_urdf_str(TALOS)?);
+    Ok(opspace::sim::scenarios::standing::talos_model(builder)?)
+}
+
 /// Loads a URDF text (a bundled robot, or a file already read).
 pub fn from_text(text: &str) -> CliResult<Model> {
     Ok(Model::from_urdf_str(text)?)

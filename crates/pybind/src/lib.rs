@@ -54,6 +54,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(opset::_operational_space_result, m)?)?;
     m.add_class::<controller::PyController>()?;
     m.add_class::<whole_body::PyWholeBody>()?;
+    m.add_function(wrap_pyfunction!(whole_body::contact_macro_mini, m)?)?;
     m.add_function(wrap_pyfunction!(controller::_controller, m)?)?;
     m.add_class::<priority::PyPriorityController>()?;
     m.add_function(wrap_pyfunction!(priority::_priority_controller, m)?)?;
@@ -71,6 +72,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenarios::scenario_prismatic_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_priority, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_limits, m)?)?;
+    m.add_function(wrap_pyfunction!(scenarios::scenario_standing, m)?)?;
     m.add_function(wrap_pyfunction!(qp::solve_qp, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_mobile, m)?)?;
     Ok(())

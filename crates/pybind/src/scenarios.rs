@@ -7,7 +7,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2};
 use opspace::nalgebra::Vector3;
 use opspace::sim::scenarios::{
-    dextrous, dynamic_consistency, effective_mass, limits, mobile, priority, prismatic,
+    dextrous, dynamic_consistency, effective_mass, limits, mobile, priority, prismatic, standing,
 };
 use opspace::sim::Outcome;
 use pyo3::prelude::*;
@@ -225,6 +225,44 @@ pub fn scenario_limits<'py>(
         };
         let m = &*model.model;
         let r = py.detach(|| limits::run(m, &options)).map_err(sim_err)?;
+        outcome_dict(py, &r)
+    })
+}
+
+/// Testbed scenario 8: a floating robot standing on the rapier ground under the
+/// whole-body controller (`WholeBodyController`) for `duration` s (default the preset's).
+/// `stance` names the preset: "talos" (both feet, the left hand reaching 20 cm forward
+/// and back over 10 s; load Talos with `floating_base=True` and its grippers locked,
+/// `locked_joints` of every `gripper_*` joint), "solo" (Solo-12 on four point feet
+/// shifting its trunk 5 cm sideways over 4 s, `floating_base=True`) or "mobile" (the
+/// mobile Panda reaching on its actuated planar base). The summary gives the tracking
+/// error, the foot slip and sinking, the centre of mass's margin in the support polygon,
+/// the friction the testbed measured relative to μ, the peak |τ|/τ_max and the largest
+/// torque on an unactuated coordinate.
+#[pyfunction]
+#[pyo3(signature = (model, stance="talos", duration=None))]
+pub fn scenario_standing<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    stance: &str,
+    duration: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    crate::errors::guard(|| {
+        let mut options = match stance {
+            "talos" => standing::Options::talos(),
+            "solo" => standing::Options::solo(),
+            "mobile" => standing::Options::mobile_panda(),
+            other => {
+                return Err(crate::errors::option_err(format!(
+                    "stance '{other}': expected 'talos', 'solo' or 'mobile'"
+                )))
+            }
+        };
+        if let Some(d) = duration {
+            options.duration = d;
+        }
+        let m = &*model.model;
+        let r = py.detach(|| standing::run(m, &options)).map_err(sim_err)?;
         outcome_dict(py, &r)
     })
 }

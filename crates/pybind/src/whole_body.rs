@@ -435,3 +435,70 @@ impl PyWholeBody {
         self.wbc.task_error(name).map_err(map_err)
     }
 }
+
+/// The macro/mini analysis with contacts held (a standing robot's hand, its feet on the
+/// ground): `Λ_c = (J A_c⁻¹ Jᵀ)⁻¹` with `A_c⁻¹ = A⁻¹ − A⁻¹J_cᵀ(J_c A⁻¹ J_cᵀ)⁻¹J_c A⁻¹`,
+/// the mini's `Λ_m` (the subtree of `first_mini_joint`), `Λ̄_C = J(A_c⁻¹ −
+/// diag(0, A₂₂⁻¹))Jᵀ` and Theorem 1's ratios and lower bounds. `contacts`: (frame,
+/// "point" | "surface") pairs, held by 3 or 6 rows. Returns a dict: `lambda_c`,
+/// `lambda_o` (without contacts), `lambda_m`, `lambda_bar_c`, `a_c_inv`, `eig_c`,
+/// `eig_m`, `ratios`, `lower_bounds`, `lambda_bar_c_norm`, `eq5_residual`.
+#[pyfunction]
+#[pyo3(signature = (model, q, frame, first_mini_joint, contacts, position_only=false, offset=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn contact_macro_mini<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    q: &Bound<'py, PyAny>,
+    frame: &str,
+    first_mini_joint: &str,
+    contacts: Vec<(String, String)>,
+    position_only: bool,
+    offset: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    crate::errors::guard(|| {
+        use opspace::control::{ContactMacroMini, Split};
+        let m = &model.model;
+        let q = vec1(q, "q", m.nq())?;
+        let p = point(m, frame, offset)?;
+        let task = if position_only {
+            Task::position(p)
+        } else {
+            Task::pose(p)
+        };
+        let mut held = Vec::new();
+        for (i, (f, kind)) in contacts.iter().enumerate() {
+            let name = format!("contact{i}");
+            let c = match kind.as_str() {
+                "point" => Contact::point(m, &name, f, [0.0; 3], 1.0),
+                // The rectangle's size does not enter the inertia (only the six rows do).
+                "surface" => Contact::surface(m, &name, f, [0.0; 3], 0.1, 0.1, 1.0),
+                other => {
+                    return Err(crate::errors::option_err(format!(
+                        "contact {i} ('{f}'): kind '{other}', expected 'point' or 'surface'"
+                    )))
+                }
+            }
+            .map_err(map_err)?;
+            held.push(c);
+        }
+        let mm = ContactMacroMini::new(m, task, Split::Joint(first_mini_joint.into()), held)
+            .map_err(map_err)?;
+        let mut data = Data::new(m);
+        let a = mm.analyze(m, &mut data, &q).map_err(map_err)?;
+        let d = PyDict::new(py);
+        let np2 = |x: &opspace::nalgebra::DMatrix<f64>| crate::convert::to_np2(py, x);
+        d.set_item("lambda_c", np2(&a.lambda_c))?;
+        d.set_item("lambda_o", np2(&a.lambda_o))?;
+        d.set_item("lambda_m", np2(&a.lambda_m))?;
+        d.set_item("lambda_bar_c", np2(&a.lambda_bar_c))?;
+        d.set_item("a_c_inv", np2(&a.a_c_inv))?;
+        d.set_item("eig_c", to_np1(py, &a.eig_c))?;
+        d.set_item("eig_m", to_np1(py, &a.eig_m))?;
+        d.set_item("ratios", to_np1(py, &a.ratios))?;
+        d.set_item("lower_bounds", to_np1(py, &a.lower_bounds))?;
+        d.set_item("lambda_bar_c_norm", a.lambda_bar_c_norm)?;
+        d.set_item("eq5_residual", a.eq5_residual)?;
+        Ok(d)
+    })
+}

@@ -173,6 +173,36 @@ pub fn run(args: Args) -> CliResult {
         at(&s, &["qp", "macro_mean_effort_ratio"]),
         at(&s, &["qp", "mini_mean_effort_ratio"])
     ))?;
+    // Standing robots: whole-body control with contacts in rapier.
+    let talos = robots::talos(&Default::default())?;
+    let s = scenario(Scenario::StandingTalos, &talos, "", out_dir)?;
+    r.line(format!(
+        "[Standing humanoid, rapier] Talos on both feet for {:.0} s, its left hand reaching 20 cm forward and back: hand error ≤ {:.1} mm, feet slip ≤ {:.2} mm, the centre of mass ≥ {:.0} mm inside the support polygon, friction used ≤ {:.1} % of the cone, |τ|/τ_max ≤ {:.2}, free-flyer torque {:.0}",
+        at(&s, &["simulated_s"]),
+        1e3 * at(&s, &["max_tracking_error_m"]),
+        1e3 * at(&s, &["max_foot_slip_m"]),
+        1e3 * at(&s, &["min_com_support_margin_m"]),
+        100.0 * at(&s, &["max_friction_ratio"]),
+        at(&s, &["peak_effort_ratio"]),
+        at(&s, &["max_unactuated_torque"])
+    ))?;
+    let mut solo_options = robots::ModelOptions::default();
+    solo_options.floating_base = true;
+    let solo = robots::from_text_with(robots::SOLO12, &solo_options)?;
+    let s = scenario(Scenario::StandingSolo, &solo, "", out_dir)?;
+    r.line(format!(
+        "[Standing quadruped, rapier] Solo-12 on four feet shifting its trunk 5 cm sideways and back in {:.0} s: centre-of-mass error ≤ {:.1} mm, feet slip ≤ {:.2} mm, the centre of mass ≥ {:.0} mm inside the support polygon",
+        at(&s, &["simulated_s"]),
+        1e3 * at(&s, &["max_tracking_error_m"]),
+        1e3 * at(&s, &["max_foot_slip_m"]),
+        1e3 * at(&s, &["min_com_support_margin_m"])
+    ))?;
+    let s = scenario(Scenario::StandingMobile, &mobile, "", out_dir)?;
+    r.line(format!(
+        "[Mobile manipulator under whole-body control, rapier] the Panda's hand reaching 20 cm forward on the actuated planar base: error ≤ {:.2} mm, |τ|/τ_max ≤ {:.2}",
+        1e3 * at(&s, &["max_tracking_error_m"]),
+        at(&s, &["peak_effort_ratio"])
+    ))?;
     r.line(format!(
         "CSV time series and summaries in '{}' ({:.1} s)",
         out_dir.display(),

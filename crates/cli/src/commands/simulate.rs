@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use clap::ValueEnum;
 use opspace::sim::scenarios::{
-    dextrous, dynamic_consistency, effective_mass, limits, mobile, priority, prismatic,
+    dextrous, dynamic_consistency, effective_mass, limits, mobile, priority, prismatic, standing,
 };
 use opspace::sim::Outcome;
 use opspace::Model;
@@ -36,6 +36,12 @@ pub enum Scenario {
     Mobile,
     /// An aggressive step: the law with clipped torques against the QP within the limits.
     Limits,
+    /// Talos standing on both feet reaching 20 cm forward with a hand (whole-body control).
+    StandingTalos,
+    /// Solo-12 standing on four feet shifting its trunk 5 cm (whole-body control).
+    StandingSolo,
+    /// The mobile Panda reaching 20 cm forward on its actuated planar base.
+    StandingMobile,
 }
 
 impl Scenario {
@@ -49,7 +55,18 @@ impl Scenario {
             Scenario::Priority => "priority",
             Scenario::Mobile => "mobile",
             Scenario::Limits => "limits",
+            Scenario::StandingTalos => "standing-talos",
+            Scenario::StandingSolo => "standing-solo",
+            Scenario::StandingMobile => "standing-mobile",
         }
+    }
+
+    /// `true` for the standing scenarios (floating robots under whole-body control).
+    pub fn standing(self) -> bool {
+        matches!(
+            self,
+            Scenario::StandingTalos | Scenario::StandingSolo | Scenario::StandingMobile
+        )
     }
 
     /// The default first mini joint of the bundled robot the scenario runs on.
@@ -230,6 +247,17 @@ pub fn run_scenario(
             };
             Report::from(limits::run_with_progress(model, &options, &mut progress)?)
         }
+        Scenario::StandingTalos | Scenario::StandingSolo | Scenario::StandingMobile => {
+            let mut options = match which {
+                Scenario::StandingTalos => standing::Options::talos(),
+                Scenario::StandingSolo => standing::Options::solo(),
+                _ => standing::Options::mobile_panda(),
+            };
+            if let Some(d) = duration {
+                options.duration = d;
+            }
+            Report::from(standing::run_with_progress(model, &options, &mut progress)?)
+        }
     };
     bar.finish();
     Ok(report)
@@ -243,8 +271,14 @@ pub fn run(args: Args) -> CliResult {
         None if matches!(which, Scenario::Prismatic) => {
             robots::from_text_with(robots::CARTESIAN, &args.model)?
         }
-        None if matches!(which, Scenario::Mobile) => {
+        None if matches!(which, Scenario::Mobile | Scenario::StandingMobile) => {
             robots::from_text_with(robots::MOBILE_PANDA, &args.model)?
+        }
+        None if matches!(which, Scenario::StandingTalos) => robots::talos(&args.model)?,
+        None if matches!(which, Scenario::StandingSolo) => {
+            let mut options = args.model.clone();
+            options.floating_base = true;
+            robots::from_text_with(robots::SOLO12, &options)?
         }
         None => robots::from_text_with(robots::SPATIAL_9DOF, &args.model)?,
     };
@@ -270,6 +304,11 @@ pub fn run(args: Args) -> CliResult {
             Some(v) => out.line(format!("{k} = {:.6e}", v.as_f64().unwrap_or(f64::NAN)))?,
             None => out.line(format!("{k} = none"))?,
         }
+    }
+    if args.rerun.is_some() && which.standing() {
+        return Err(crate::error::CliError::Usage(
+            "--rerun records the fixed-base scenarios' robot and tool; the standing scenarios write their runs as CSV (--out)".into(),
+        ));
     }
     if let Some(file) = &args.rerun {
         // The recording reads the runs from their CSV files and the robot from a URDF.

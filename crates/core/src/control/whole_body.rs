@@ -630,6 +630,11 @@ impl WholeBodyController {
         &self.tau
     }
 
+    /// The last step's QP size: `(variables, equality rows, inequality rows)`.
+    pub fn qp_size(&self) -> (usize, usize, usize) {
+        (self.nvar, self.eq.len(), self.ineq.len())
+    }
+
     /// The active-set changes of the last step's QP solves.
     pub fn qp_iterations(&self) -> usize {
         self.iterations

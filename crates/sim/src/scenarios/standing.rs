@@ -78,6 +78,8 @@ pub struct Options {
     pub duration: f64,
     /// Control and simulation period (s; default 1 ms).
     pub dt: f64,
+    /// Rapier's solver iterations (substeps) per step ([`ContactOptions::solver_iterations`]).
+    pub solver_iterations: usize,
 }
 
 impl Options {
@@ -106,6 +108,7 @@ impl Options {
             friction: 0.8,
             duration: 10.0,
             dt: 1e-3,
+            solver_iterations: SUBSTEPS,
         }
     }
 
@@ -130,6 +133,7 @@ impl Options {
             friction: 0.8,
             duration: 4.0,
             dt: 1e-3,
+            solver_iterations: SUBSTEPS,
         }
     }
 
@@ -144,6 +148,7 @@ impl Options {
             friction: 0.8,
             duration: 4.0,
             dt: 1e-3,
+            solver_iterations: SUBSTEPS,
         }
     }
 }
@@ -229,6 +234,9 @@ fn on_ground(
     q[2] -= z - foot_clearance;
     Ok(())
 }
+
+/// Rapier's substeps per step in the presets (see [`ContactOptions::solver_iterations`]).
+pub const SUBSTEPS: usize = 1;
 
 /// The thickness of the box under a sole in the testbed (m): its top face is the sole,
 /// and the controller's contact rectangle its bottom face.
@@ -401,6 +409,7 @@ pub fn run_with_progress(
     if has_contacts {
         let mut c = ContactOptions {
             friction: mu,
+            solver_iterations: options.solver_iterations,
             ..ContactOptions::default()
         };
         match &options.feet {
