@@ -432,3 +432,76 @@ fn priority_controller_allocates_nothing() {
     });
     assert_eq!(count, 0, "{count} allocations in the hierarchy's step");
 }
+
+/// The whole-body controller's step allocates nothing: Talos on both soles (CoM, a hand,
+/// the angular momentum, posture; the model's limits; two priority levels) and Solo-12
+/// on four point feet, with a foot lifted and put down between steps, targets and
+/// weights changed.
+#[test]
+fn whole_body_step_allocates_nothing() {
+    use opspace::control::{Contact, Gains, Task, WholeBodyController};
+    use opspace::nalgebra::Vector3;
+    for (name, feet, points) in [
+        ("talos", vec!["left_sole_link", "right_sole_link"], false),
+        (
+            "solo12",
+            vec!["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"],
+            true,
+        ),
+    ] {
+        let model = floating_base(name);
+        let n = model.dof();
+        let mut data = Data::new(&model);
+        let q = model.neutral();
+        let mut w = WholeBodyController::new(&model).unwrap();
+        for f in &feet {
+            let c = if points {
+                Contact::point(&model, f, f, [0.0; 3], 0.7).unwrap()
+            } else {
+                Contact::surface(&model, f, f, [0.0; 3], 0.1, 0.06, 0.7).unwrap()
+            };
+            w.add_contact(&model, c).unwrap();
+        }
+        let c0 = center_of_mass(&model, &mut data, &q).unwrap();
+        w.add_com_task("com", 100.0, 20.0, 1.0, 0).unwrap();
+        w.set_com_target("com", c0, Vector3::zeros(), Vector3::zeros())
+            .unwrap();
+        w.add_angular_momentum_task("momentum", 10.0, 0.1, 0)
+            .unwrap();
+        if !points {
+            let hand = model.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
+            w.add_frame_task(
+                &model,
+                "hand",
+                Task::position(hand),
+                Gains::default(),
+                0.1,
+                0,
+            )
+            .unwrap();
+        }
+        w.add_posture_task(&model, "posture", &q, 10.0, 6.0, 1e-3, 1)
+            .unwrap();
+        let v = vec![0.01; n];
+        w.step(&model, &mut data, &q, &v).unwrap();
+        let count = allocations(|| {
+            w.step(&model, &mut data, &q, &v).unwrap();
+            w.set_contact_active(feet[0], false).unwrap();
+            w.step(&model, &mut data, &q, &v).unwrap();
+            w.set_contact_active(feet[0], true).unwrap();
+            w.set_com_target(
+                "com",
+                c0 + Vector3::new(0.01, 0.0, 0.0),
+                Vector3::zeros(),
+                Vector3::zeros(),
+            )
+            .unwrap();
+            w.set_task_weight("posture", 1e-2).unwrap();
+            w.step(&model, &mut data, &q, &v).unwrap();
+        });
+        assert_eq!(
+            count, 0,
+            "{name}: {count} allocations in the whole-body step"
+        );
+    }
+}
