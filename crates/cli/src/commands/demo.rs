@@ -186,8 +186,10 @@ pub fn run(args: Args) -> CliResult {
         at(&s, &["peak_effort_ratio"]),
         at(&s, &["max_unactuated_torque"])
     ))?;
-    let mut solo_options = robots::ModelOptions::default();
-    solo_options.floating_base = true;
+    let solo_options = robots::ModelOptions {
+        floating_base: true,
+        ..Default::default()
+    };
     let solo = robots::from_text_with(robots::SOLO12, &solo_options)?;
     let s = scenario(Scenario::StandingSolo, &solo, "", out_dir)?;
     r.line(format!(

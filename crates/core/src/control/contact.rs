@@ -157,12 +157,7 @@ impl Contact {
             return Err(self.invalid("friction", &format!("is {mu}: it must be in (0, 1000]")));
         }
         let (lo, hi) = (self.min_normal_force, self.max_normal_force);
-        if !(lo.is_finite()
-            && lo >= 0.0
-            && lo <= crate::error::MAX_INPUT
-            && hi >= lo
-            && !hi.is_nan())
-        {
+        if !((0.0..=crate::error::MAX_INPUT).contains(&lo) && hi >= lo && !hi.is_nan()) {
             return Err(self.invalid(
                 "normal force bounds",
                 &format!("are [{lo}, {hi}]: they must satisfy 0 ≤ min ≤ max, min finite"),
@@ -223,7 +218,7 @@ impl Contact {
 /// * `τ_min ≤ τ_z ≤ τ_max` (yaw friction), with
 ///   `τ_min = −μ(a + b) f_z + |b f_x − μ τ_x| + |a f_y − μ τ_y|` and
 ///   `τ_max = μ(a + b) f_z − |b f_x + μ τ_x| − |a f_y + μ τ_y|`, four rows each.
-pub(crate) fn wrench_cone(a: f64, b: f64, mu: f64) -> [[f64; 6]; 16] {
+pub fn wrench_cone(a: f64, b: f64, mu: f64) -> [[f64; 6]; 16] {
     let mut rows = [[0.0; 6]; 16];
     rows[0] = [-1.0, 0.0, mu, 0.0, 0.0, 0.0];
     rows[1] = [1.0, 0.0, mu, 0.0, 0.0, 0.0];

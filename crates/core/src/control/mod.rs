@@ -24,7 +24,7 @@ pub mod task;
 pub mod whole_body;
 
 pub use actuation::Actuation;
-pub use contact::{Contact, ContactShape, FRICTION_FACES};
+pub use contact::{wrench_cone, Contact, ContactShape, FRICTION_FACES};
 pub use contact_macro_mini::{ContactMacroMini, ContactMacroMiniAnalysis};
 pub use controller::{Controller, Diagnostics, Gains, GravityCompensation, Projector, Target};
 pub use limits::{ActiveConstraint, ConstraintKind, ControlLimits};

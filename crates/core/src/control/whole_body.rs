@@ -555,7 +555,7 @@ impl WholeBodyController {
         if !matches!(self.tasks[i].kind, TaskKind::Frame(_)) {
             return Err(wrong_kind(name, "a frame task"));
         }
-        self.tasks[i].target = target.clone();
+        self.tasks[i].target = *target;
         Ok(())
     }
 
