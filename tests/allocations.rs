@@ -479,6 +479,13 @@ fn whole_body_step_allocates_nothing() {
                 0,
             )
             .unwrap();
+            forward_kinematics(&model, &mut data, &q).unwrap();
+            let p = frame_pose(&model, &data, hand.frame)
+                .unwrap()
+                .translation
+                .vector;
+            let t = opspace::control::Target::at_rest(p, opspace::nalgebra::Matrix3::identity());
+            w.set_frame_target("hand", &t).unwrap();
         }
         w.add_posture_task(&model, "posture", &q, 10.0, 6.0, 1e-3, 1)
             .unwrap();

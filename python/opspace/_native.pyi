@@ -299,10 +299,14 @@ class Model:
         the whole model first, then take the subtree.
         """
     @property
-    def warnings(self) -> list[str]:
+    def moving_mass(self) -> float:
         """Problems found while loading that did not prevent it (each also issued as an
         `opspace.ModelWarning` by `from_urdf` and `from_urdf_string`).
+        The mass of the moving bodies (kg): what the centre of mass is of (links fixed to
+        a fixed base left out).
         """
+    @property
+    def warnings(self) -> list[str]: ...
     def neutral(self) -> _F64:
         """The zero configuration whatever the limits (Pinocchio's `neutral`)."""
     def mid_range(self) -> _F64:
@@ -811,16 +815,26 @@ class WholeBodyController:
 
       minimize Σ w_k ‖J_k q̈ + J̇_k q̇ − a*_k‖² + ε_q‖q̈‖² + ε_f‖f‖²
       subject to A q̈ + b + g = Sᵀτ + Σ J_cᵀ f (rows of the unactuated coordinates),
-      J_c q̈ + J̇_c q̇ = 0 for every active contact, f in its friction pyramid (4 faces,
-      inscribed in Coulomb's cone), the effort limits on τ and the velocity and position
-      limits as acceleration bounds.
+      J_c q̈ + J̇_c q̇ = −k_c J_c q̇ for every active contact (k_c = 0 unless
+      `set_contact_damping`), a point's force in its friction pyramid (4 faces inscribed
+      in Coulomb's cone), a surface's wrench in the rectangle's contact wrench cone, the
+      effort limits on τ and the velocity and position limits as acceleration bounds.
+
+    `WholeBodyController(model, *, unactuated=None, actuated=None, effort_limits=None,
+    limits_dt=None)`: `unactuated` / `actuated` change the default actuation (every
+    coordinate but a free-flyer's) by joint or velocity-coordinate name (a name in
+    both is refused); `effort_limits` overrides the model's by coordinate name;
+    `limits_dt` (s, default 1e-3) is the control period the velocity and position
+    bounds look ahead.
 
     `step(q, v)` returns the torque Sᵀτ (nv entries; exactly 0 on the unactuated
-    coordinates: by default a free-flyer's six). Tasks of priority 0 are solved first,
-    priority 1 after, keeping them. Contacts are declared with `add_point_contact` /
-    `add_surface_contact` and switched off and on between steps with
-    `set_contact_active` (a foot lifted) without reallocating. Units SI; forces and
-    wrenches `[f; τ]` in world axes at the contact point.
+    coordinates). Tasks of priority 0 are solved first, priority 1 after, keeping them;
+    frame and centre-of-mass tasks need a target before the first step. Contacts are
+    declared with `add_point_contact` / `add_surface_contact` and switched off and on
+    between steps with `set_contact_active` (a foot lifted) without reallocating. After
+    a failed step the accelerations, wrenches and task errors are NaN. Units SI; forces
+    and wrenches `[f; τ]` in world axes at the contact point. Not picklable (rebuild it
+    from its model and settings).
 
     >>> w = opspace.WholeBodyController(model)
     >>> w.add_surface_contact("left", "left_sole_link", 0.1, 0.06, friction=0.8)
@@ -925,7 +939,7 @@ class WholeBodyController:
         kp: float = 10.0,
         kv: float = 6.0,
         weight: float = 1e-3,
-        priority: int = 1,
+        priority: int = 0,
     ) -> None:
         """Adds a posture task on every actuated one-axis joint toward the configuration
         `reference` (nq entries), PD gains K_p, K_v.
@@ -935,14 +949,28 @@ class WholeBodyController:
     def set_task_weight(self, name: str, weight: float) -> None:
         """Sets a task's weight."""
     def set_task_gains(self, name: str, kp: float, kv: float) -> None:
-        """Sets a task's PD gains K_p, K_v (a frame task's position and orientation alike)."""
+        """Sets a task's PD gains as K_p (1/s²) and K_v (1/s) themselves (a frame task's
+        position and orientation alike; `add_frame_task`'s `gains` are natural
+        frequencies ω, K_p = ω², K_v = 2ω).
+        """
+    def set_contact_damping(self, kc: float) -> None:
+        """Sets K_c ≥ 0 (1/s): active contacts are asked J_c q̈ + J̇_c q̇ = −K_c J_c q̇
+        (default 0).
+        """
+    def set_angular_momentum_target(self, name: str, k: _ArrayLike) -> None:
+        """Sets an angular-momentum task's desired centroidal angular momentum (kg·m²/s,
+        world axes; default 0).
+        """
     def remove_task(self, name: str) -> None:
         """Removes a task."""
     @property
     def tasks(self) -> list[str]:
         """The tasks' names, in the order they were added."""
     def set_regularization(self, acceleration: float, force: float) -> None:
-        """Sets the regularization ε_q (on ‖q̈‖²) and ε_f (on ‖f‖², N⁻²), each in [1e-12, 1]."""
+        """Sets the regularization ε_q (on ‖q̈‖², default 1e-6) and ε_f (on ‖f‖², N⁻²,
+        default 1e-8), each in [1e-12, 1]. ε_f biases the centre of mass's acceleration
+        by about −ε_f M² g / w_com.
+        """
     def step(self, q: _ArrayLike, v: _ArrayLike) -> _F64:
         """One control step at (q, v): the torque Sᵀτ (nv entries, 0 on unactuated
         coordinates).
@@ -1030,6 +1058,7 @@ class Testbed:
         contact_links: list[str] | None = None,
         self_collisions: bool = False,
         mesh_dirs: list[str | PathLike[str]] | None = None,
+        shapes: Sequence[tuple[str, str, Sequence[float], Sequence[float] | None]] | None = None,
     ) -> Testbed: ...
     def contact_forces(self) -> list[dict[str, Any]]:
         """The contact force on each colliding link as of the last step: a list of dicts
@@ -1075,6 +1104,7 @@ def _testbed_from_state(
     v: _ArrayLike,
     time: float,
     contacts: tuple[bool, float, float, float, list[str] | None, bool, list[str | PathLike[str]]] | None = None,
+    shapes: Sequence[tuple[str, str, Sequence[float], Sequence[float] | None]] | None = None,
 ) -> Testbed:
     """A testbed from its pickle: the model, the options and the state."""
 
@@ -1162,7 +1192,8 @@ def scenario_standing(
     model: Model, stance: str = "talos", duration: float | None = None
 ) -> Scenario:
     """Testbed scenario 8: a floating robot standing on the rapier ground under the
-    whole-body controller (`WholeBodyController`) for `duration` s (default the preset's).
+    whole-body controller (`WholeBodyController`) for `duration` s (default the preset's;
+    the motion goes out and back once over the run, so a shorter run is a faster one).
     `stance` names the preset: "talos" (both feet, the left hand reaching 20 cm forward
     and back over 10 s; load Talos with `floating_base=True` and its grippers locked,
     `locked_joints` of every `gripper_*` joint), "solo" (Solo-12 on four point feet

@@ -183,3 +183,69 @@ def test_solo_stands_in_the_testbed() -> None:
     assert s["max_foot_slip_m"] < 1e-3 and s["min_com_support_margin_m"] > 0
     with pytest.raises(opspace.OptionError):
         opspace.scenario_standing(m, stance="tripod")
+
+
+def test_what_a_hostile_user_tries_is_refused_clearly() -> None:
+    import pickle
+
+    m, q = standing_talos()
+    v = np.zeros(m.nv)
+    w = opspace.WholeBodyController(m)
+    w.add_surface_contact("left", "left_sole_link", 0.1, 0.06)
+    w.add_surface_contact("right", "right_sole_link", 0.1, 0.06)
+    w.add_com_task("com")
+    # A centre-of-mass (or frame) task needs a target before the first step.
+    with pytest.raises(opspace.Error, match="'com' has no target"):
+        w.step(q, v)
+    assert np.all(np.isnan(w.acceleration)) and np.isnan(w.task_error("com"))
+    w.set_com_target("com", m.center_of_mass(q))
+    w.step(q, v)
+    assert np.all(np.isfinite(w.acceleration)) and w.contact_forces()["left"][2] > 0
+    # After a failed step nothing of the previous one is left.
+    with pytest.raises(opspace.Error):
+        w.step(q, np.full(m.nv, np.nan))
+    assert np.all(np.isnan(w.acceleration)) and np.all(np.isnan(w.contact_forces()["left"]))
+    with pytest.raises(opspace.OptionError, match="both"):
+        opspace.WholeBodyController(m, unactuated=["torso_1_joint"], actuated=["torso_1_joint"])
+    with pytest.raises(opspace.OptionError, match="no motor"):
+        opspace.WholeBodyController(m, effort_limits={"root_joint.vx": 1.0})
+    with pytest.raises(opspace.OptionError, match="ω"):
+        w.add_frame_task("hand", "gripper_left_base_link", gains=(-1.0, 1.0))
+    with pytest.raises(opspace.Error, match="name"):
+        w.add_com_task("")
+    with pytest.raises(opspace.Error, match="does not pickle"):
+        pickle.dumps(w)
+    # The fallback torque of the single-task controller leaves the free-flyer alone too.
+    c = opspace.Controller(m, "gripper_left_base_link", limits=True)
+    assert np.all(c.fallback(q, v)[:6] == 0.0)
+
+
+def test_the_testbed_takes_sole_boxes_where_the_meshes_are_missing() -> None:
+    m, q = standing_talos()
+    soles = ["left_sole_link", "right_sole_link"]
+    tb = opspace.Testbed(
+        m,
+        ground=True,
+        contact_links=soles,
+        shapes=[(s, "box", (0.2, 0.12, 0.01), (0, 0, -0.005)) for s in soles],
+    )
+    assert tb.contact_warnings == []  # only the colliding links' skipped meshes warn
+    q = q.copy()
+    q[2] += 0.01  # the boxes' bottom on the ground
+    tb.set_state(q, np.zeros(m.nv))
+    w = opspace.WholeBodyController(m)
+    for s in soles:
+        w.add_surface_contact(s, s, 0.1, 0.06, offset=[0, 0, -0.01])
+    w.add_com_task("com")
+    w.set_com_target("com", m.center_of_mass(q))
+    w.add_posture_task("posture", q)
+    for _ in range(200):
+        tb.step(w.step(tb.q, tb.v))
+    forces = tb.contact_forces()
+    total = sum(f["normal_force"] for f in forces)
+    assert {f["link"] for f in forces} == set(soles)
+    assert abs(total - m.moving_mass * 9.81) < 0.02 * m.moving_mass * 9.81
+    with pytest.raises(opspace.OptionError, match="kind"):
+        opspace.Testbed(m, ground=True, shapes=[("left_sole_link", "cone", (1.0,), None)])
+    with pytest.raises(opspace.DimensionError):
+        opspace.Testbed(m, ground=True, shapes=[("left_sole_link", "box", (1.0,), None)])

@@ -322,6 +322,13 @@ impl PyModel {
 
     /// Problems found while loading that did not prevent it (each also issued as an
     /// `opspace.ModelWarning` by `from_urdf` and `from_urdf_string`).
+    /// The mass of the moving bodies (kg): what the centre of mass is of (links fixed to
+    /// a fixed base left out).
+    #[getter]
+    fn moving_mass(&self) -> f64 {
+        self.model.moving_mass()
+    }
+
     #[getter]
     fn warnings(&self) -> Vec<String> {
         self.model.warnings().to_vec()

@@ -230,7 +230,8 @@ pub fn scenario_limits<'py>(
 }
 
 /// Testbed scenario 8: a floating robot standing on the rapier ground under the
-/// whole-body controller (`WholeBodyController`) for `duration` s (default the preset's).
+/// whole-body controller (`WholeBodyController`) for `duration` s (default the preset's;
+/// the motion goes out and back once over the run, so a shorter run is a faster one).
 /// `stance` names the preset: "talos" (both feet, the left hand reaching 20 cm forward
 /// and back over 10 s; load Talos with `floating_base=True` and its grippers locked,
 /// `locked_joints` of every `gripper_*` joint), "solo" (Solo-12 on four point feet

@@ -36,6 +36,74 @@ pub struct ContactArgs {
     contact_links: Option<Vec<String>>,
     self_collisions: bool,
     mesh_dirs: Vec<PathBuf>,
+    /// Shapes added to the URDF's: `(link, kind, sizes, origin)`.
+    shapes: Vec<ShapeArg>,
+}
+
+/// A collision shape given in Python: `(link, "box" | "sphere" | "cylinder" |
+/// "capsule", sizes, origin xyz or None)`; sizes: the box's three side lengths, the
+/// sphere's radius, the cylinder's or capsule's radius and length.
+pub type ShapeArg = (String, String, Vec<f64>, Option<Vec<f64>>);
+
+/// The rapier shape of a Python shape argument.
+fn shape(arg: &ShapeArg) -> PyResult<opspace::sim::CollisionShape> {
+    use opspace::nalgebra::{Isometry3, Vector3};
+    use opspace::sim::{CollisionShape, Geometry};
+    let (link, kind, sizes, origin) = arg;
+    let want = |n: usize| -> PyResult<()> {
+        if sizes.len() == n {
+            Ok(())
+        } else {
+            Err(crate::errors::dim_err(format!(
+                "shape of '{link}': a {kind} takes {n} size(s), got {}",
+                sizes.len()
+            )))
+        }
+    };
+    let geometry = match kind.as_str() {
+        "box" => {
+            want(3)?;
+            Geometry::Box {
+                size: Vector3::new(sizes[0], sizes[1], sizes[2]),
+            }
+        }
+        "sphere" => {
+            want(1)?;
+            Geometry::Sphere { radius: sizes[0] }
+        }
+        "cylinder" => {
+            want(2)?;
+            Geometry::Cylinder {
+                radius: sizes[0],
+                length: sizes[1],
+            }
+        }
+        "capsule" => {
+            want(2)?;
+            Geometry::Capsule {
+                radius: sizes[0],
+                length: sizes[1],
+            }
+        }
+        other => {
+            return Err(crate::errors::option_err(format!(
+            "shape of '{link}': kind '{other}', expected 'box', 'sphere', 'cylinder' or 'capsule'"
+        )))
+        }
+    };
+    let o = origin.clone().unwrap_or_else(|| vec![0.0; 3]);
+    if o.len() != 3 {
+        return Err(crate::errors::dim_err(format!(
+            "shape of '{link}': origin has {} entries, expected 3",
+            o.len()
+        )));
+    }
+    Ok(CollisionShape {
+        link: link.clone(),
+        geometry,
+        origin: Isometry3::translation(o[0], o[1], o[2]),
+        mesh: None,
+    })
 }
 
 impl PyTestbed {
@@ -57,9 +125,11 @@ impl PyTestbed {
     /// ground at `ground_height` (m), Coulomb friction `friction`, `restitution`; the
     /// collision shapes are the model's URDF's (meshes as bounding boxes, looked up in
     /// `mesh_dirs`), of every link or of `contact_links`; `self_collisions` between
-    /// links too.
+    /// links too; `shapes` adds collision shapes to links (`(link, "box" | "sphere" |
+    /// "cylinder" | "capsule", sizes, origin xyz or None)`: a sole's box where the URDF's
+    /// mesh is missing).
     #[new]
-    #[pyo3(signature = (model, dt=1e-3, limits=false, ground=false, ground_height=0.0, friction=0.8, restitution=0.0, contact_links=None, self_collisions=false, mesh_dirs=None))]
+    #[pyo3(signature = (model, dt=1e-3, limits=false, ground=false, ground_height=0.0, friction=0.8, restitution=0.0, contact_links=None, self_collisions=false, mesh_dirs=None, shapes=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -73,6 +143,7 @@ impl PyTestbed {
         contact_links: Option<Vec<String>>,
         self_collisions: bool,
         mesh_dirs: Option<Vec<PathBuf>>,
+        shapes: Option<Vec<ShapeArg>>,
     ) -> PyResult<Self> {
         let args = ground.then(|| ContactArgs {
             ground_height,
@@ -81,6 +152,7 @@ impl PyTestbed {
             contact_links,
             self_collisions,
             mesh_dirs: mesh_dirs.unwrap_or_default(),
+            shapes: shapes.unwrap_or_default(),
         });
         let tb = Self::build(model, dt, limits, args)?;
         let cat = py.get_type::<crate::errors::ModelWarning>();
@@ -214,6 +286,7 @@ impl PyTestbed {
                 c.is_some_and(|c| c.self_collisions),
                 c.map(|c| c.mesh_dirs.clone()).unwrap_or_default(),
             ),
+            c.map(|c| c.shapes.clone()).unwrap_or_default(),
         )
             .into_pyobject(py)?;
         Ok((ctor, args))
@@ -247,6 +320,14 @@ impl PyTestbed {
                 o.restitution = c.restitution;
                 o.links = c.contact_links.clone();
                 o.self_collisions = c.self_collisions;
+                for s in &c.shapes {
+                    o.shapes.push(shape(s)?);
+                }
+                // Only the colliding links' skipped meshes are worth a warning.
+                if let Some(links) = &c.contact_links {
+                    o.warnings
+                        .retain(|w| links.iter().any(|l| w.contains(&format!("'{l}'"))));
+                }
                 contact_warnings = o.warnings.clone();
                 options = options.with_contacts(o);
             }
@@ -263,7 +344,8 @@ impl PyTestbed {
 
 /// A testbed from its pickle: the model, the options and the state.
 #[pyfunction]
-#[pyo3(signature = (model, dt, limits, q, v, time, contacts=None))]
+#[pyo3(signature = (model, dt, limits, q, v, time, contacts=None, shapes=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn _testbed_from_state(
     model: &PyModel,
     dt: f64,
@@ -272,6 +354,7 @@ pub fn _testbed_from_state(
     v: &Bound<'_, PyAny>,
     time: f64,
     contacts: Option<ContactPickle>,
+    shapes: Option<Vec<ShapeArg>>,
 ) -> PyResult<PyTestbed> {
     let args = contacts.and_then(
         |(
@@ -290,6 +373,7 @@ pub fn _testbed_from_state(
                 contact_links,
                 self_collisions,
                 mesh_dirs,
+                shapes: shapes.unwrap_or_default(),
             })
         },
     );

@@ -22,16 +22,26 @@ use crate::model::PyModel;
 ///
 ///   minimize Σ w_k ‖J_k q̈ + J̇_k q̇ − a*_k‖² + ε_q‖q̈‖² + ε_f‖f‖²
 ///   subject to A q̈ + b + g = Sᵀτ + Σ J_cᵀ f (rows of the unactuated coordinates),
-///   J_c q̈ + J̇_c q̇ = 0 for every active contact, f in its friction pyramid (4 faces,
-///   inscribed in Coulomb's cone), the effort limits on τ and the velocity and position
-///   limits as acceleration bounds.
+///   J_c q̈ + J̇_c q̇ = −k_c J_c q̇ for every active contact (k_c = 0 unless
+///   `set_contact_damping`), a point's force in its friction pyramid (4 faces inscribed
+///   in Coulomb's cone), a surface's wrench in the rectangle's contact wrench cone, the
+///   effort limits on τ and the velocity and position limits as acceleration bounds.
+///
+/// `WholeBodyController(model, *, unactuated=None, actuated=None, effort_limits=None,
+/// limits_dt=None)`: `unactuated` / `actuated` change the default actuation (every
+/// coordinate but a free-flyer's) by joint or velocity-coordinate name (a name in
+/// both is refused); `effort_limits` overrides the model's by coordinate name;
+/// `limits_dt` (s, default 1e-3) is the control period the velocity and position
+/// bounds look ahead.
 ///
 /// `step(q, v)` returns the torque Sᵀτ (nv entries; exactly 0 on the unactuated
-/// coordinates: by default a free-flyer's six). Tasks of priority 0 are solved first,
-/// priority 1 after, keeping them. Contacts are declared with `add_point_contact` /
-/// `add_surface_contact` and switched off and on between steps with
-/// `set_contact_active` (a foot lifted) without reallocating. Units SI; forces and
-/// wrenches `[f; τ]` in world axes at the contact point.
+/// coordinates). Tasks of priority 0 are solved first, priority 1 after, keeping them;
+/// frame and centre-of-mass tasks need a target before the first step. Contacts are
+/// declared with `add_point_contact` / `add_surface_contact` and switched off and on
+/// between steps with `set_contact_active` (a foot lifted) without reallocating. After
+/// a failed step the accelerations, wrenches and task errors are NaN. Units SI; forces
+/// and wrenches `[f; τ]` in world axes at the contact point. Not picklable (rebuild it
+/// from its model and settings).
 ///
 /// >>> w = opspace.WholeBodyController(model)
 /// >>> w.add_surface_contact("left", "left_sole_link", 0.1, 0.06, friction=0.8)
@@ -71,6 +81,13 @@ impl PyWholeBody {
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let m = &model.model;
+            if let (Some(u), Some(a)) = (&unactuated, &actuated) {
+                if let Some(both) = u.iter().find(|n| a.contains(n)) {
+                    return Err(crate::errors::option_err(format!(
+                        "'{both}' is both in unactuated and in actuated"
+                    )));
+                }
+            }
             let mut wbc = WholeBodyController::new(m).map_err(map_err)?;
             let mut a = Actuation::from_model(m);
             if let Some(names) = &unactuated {
@@ -87,6 +104,12 @@ impl PyWholeBody {
                 effort_limits.unwrap_or_default().into_iter().collect();
             names.sort_by(|a, b| a.0.cmp(&b.0));
             for (name, e) in names {
+                let k = ControlLimits::coordinate(m, &name).map_err(map_err)?;
+                if !wbc.actuation().is_actuated(k) {
+                    return Err(crate::errors::option_err(format!(
+                        "effort_limits: '{name}' has no motor (unactuated): it takes no torque to limit"
+                    )));
+                }
                 l = l.with_effort(m, &name, e).map_err(map_err)?;
             }
             if let Some(dt) = limits_dt {
@@ -218,6 +241,14 @@ impl PyWholeBody {
         priority: usize,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
+            for (what, w) in [("position", gains.0), ("orientation", gains.1)] {
+                if !(w.is_finite() && (0.0..=1e5).contains(&w)) {
+                    return Err(crate::errors::option_err(format!(
+                        "task '{name}': the {what} gain ω = {} rad/s must be in [0, 1e5]",
+                        opspace::error::short(w)
+                    )));
+                }
+            }
             let m = &self.handle.model;
             let p = point(m, frame, offset)?;
             let task = if position_only {
@@ -329,7 +360,7 @@ impl PyWholeBody {
 
     /// Adds a posture task on every actuated one-axis joint toward the configuration
     /// `reference` (nq entries), PD gains K_p, K_v.
-    #[pyo3(signature = (name, reference, kp=10.0, kv=6.0, weight=1e-3, priority=1))]
+    #[pyo3(signature = (name, reference, kp=10.0, kv=6.0, weight=1e-3, priority=0))]
     fn add_posture_task(
         &mut self,
         name: &str,
@@ -362,11 +393,37 @@ impl PyWholeBody {
         self.wbc.set_task_weight(name, weight).map_err(map_err)
     }
 
-    /// Sets a task's PD gains K_p, K_v (a frame task's position and orientation alike).
+    /// Sets a task's PD gains as K_p (1/s²) and K_v (1/s) themselves (a frame task's
+    /// position and orientation alike; `add_frame_task`'s `gains` are natural
+    /// frequencies ω, K_p = ω², K_v = 2ω).
     fn set_task_gains(&mut self, name: &str, kp: f64, kv: f64) -> PyResult<()> {
         self.wbc
             .set_task_gains(name, gains(kp, kv))
             .map_err(map_err)
+    }
+
+    /// Sets K_c ≥ 0 (1/s): active contacts are asked J_c q̈ + J̇_c q̇ = −K_c J_c q̇
+    /// (default 0).
+    fn set_contact_damping(&mut self, kc: f64) -> PyResult<()> {
+        self.wbc.set_contact_damping(kc).map_err(map_err)
+    }
+
+    /// Sets an angular-momentum task's desired centroidal angular momentum (kg·m²/s,
+    /// world axes; default 0).
+    fn set_angular_momentum_target(&mut self, name: &str, k: &Bound<'_, PyAny>) -> PyResult<()> {
+        crate::errors::guard(|| {
+            let k = vec1(k, "k", 3)?;
+            self.wbc
+                .set_angular_momentum_target(name, Vector3::new(k[0], k[1], k[2]))
+                .map_err(map_err)
+        })
+    }
+
+    /// A whole-body controller holds compiled per-step workspaces and does not pickle.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(crate::errors::type_err(
+            "a WholeBodyController does not pickle: rebuild it from its model (which pickles) and its contacts and tasks",
+        ))
     }
 
     /// Removes a task.
@@ -380,7 +437,9 @@ impl PyWholeBody {
         self.wbc.task_names().map(str::to_string).collect()
     }
 
-    /// Sets the regularization ε_q (on ‖q̈‖²) and ε_f (on ‖f‖², N⁻²), each in [1e-12, 1].
+    /// Sets the regularization ε_q (on ‖q̈‖², default 1e-6) and ε_f (on ‖f‖², N⁻²,
+    /// default 1e-8), each in [1e-12, 1]. ε_f biases the centre of mass's acceleration
+    /// by about −ε_f M² g / w_com.
     fn set_regularization(&mut self, acceleration: f64, force: f64) -> PyResult<()> {
         self.wbc
             .set_regularization(acceleration, force)
@@ -397,7 +456,8 @@ impl PyWholeBody {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let m = &self.handle.model;
-            let (q, v) = (vec1(q, "q", m.nq())?, vec1(v, "v", m.dof())?);
+            let inputs = vec1(q, "q", m.nq()).and_then(|q| Ok((q, vec1(v, "v", m.dof())?)));
+            let (q, v) = inputs.inspect_err(|_| self.wbc.clear_outputs())?;
             let tau = self.wbc.step(m, &mut self.data, &q, &v).map_err(map_err)?;
             Ok(to_np1(py, tau.as_slice()))
         })
@@ -468,7 +528,7 @@ pub fn contact_macro_mini<'py>(
         };
         let mut held = Vec::new();
         for (i, (f, kind)) in contacts.iter().enumerate() {
-            let name = format!("contact{i}");
+            let name = f.clone();
             let c = match kind.as_str() {
                 "point" => Contact::point(m, &name, f, [0.0; 3], 1.0),
                 // The rectangle's size does not enter the inertia (only the six rows do).

@@ -154,13 +154,20 @@ impl Contact {
         }
         let mu = self.friction;
         if !(mu.is_finite() && mu > 0.0 && mu <= 1e3) {
-            return Err(self.invalid("friction", &format!("is {mu}: it must be in (0, 1000]")));
+            return Err(self.invalid(
+                "friction",
+                &format!("is {}: it must be in (0, 1000]", crate::error::short(mu)),
+            ));
         }
         let (lo, hi) = (self.min_normal_force, self.max_normal_force);
         if !((0.0..=crate::error::MAX_INPUT).contains(&lo) && hi >= lo && !hi.is_nan()) {
             return Err(self.invalid(
                 "normal force bounds",
-                &format!("are [{lo}, {hi}]: they must satisfy 0 ≤ min ≤ max, min finite"),
+                &format!(
+                    "are [{}, {}]: they must satisfy 0 ≤ min ≤ max, min finite",
+                    crate::error::short(lo),
+                    crate::error::short(hi)
+                ),
             ));
         }
         if let ContactShape::Surface {
@@ -170,7 +177,10 @@ impl Contact {
         {
             for (n, x) in [("half_length", half_length), ("half_width", half_width)] {
                 if !(x.is_finite() && x > 0.0 && x <= 1e3) {
-                    return Err(self.invalid(n, &format!("is {x}: it must be in (0, 1000] m")));
+                    return Err(self.invalid(
+                        n,
+                        &format!("is {}: it must be in (0, 1000] m", crate::error::short(x)),
+                    ));
                 }
             }
         }

@@ -322,7 +322,8 @@ impl Controller {
 
     /// The documented fallback when a step cannot be computed: gravity compensation plus
     /// joint damping, `Γ = g(q) − k_v q̇`, each entry clamped to the effort limits (the
-    /// controller's limits if set, else the model's). No allocation.
+    /// controller's limits if set, else the model's), and 0 on the unactuated
+    /// coordinates. No allocation.
     pub fn fallback(
         &mut self,
         model: &Model,
@@ -339,7 +340,11 @@ impl Controller {
             None => model.effort_limits(),
         };
         for k in 0..self.tau.len() {
-            self.tau[k] = (g[k] - kv * v[k]).clamp(-effort[k], effort[k]);
+            self.tau[k] = if self.actuation.is_actuated(k) {
+                (g[k] - kv * v[k]).clamp(-effort[k], effort[k])
+            } else {
+                0.0 // no motor there (a free-flyer)
+            };
         }
         Ok(&self.tau)
     }

@@ -78,6 +78,8 @@ struct WbTask {
     r: Vec<f64>,
     /// The position error's norm at the last step.
     error: f64,
+    /// `false` for a frame or centre-of-mass task until its target is set.
+    has_target: bool,
 }
 
 impl WbTask {
@@ -100,6 +102,13 @@ struct Slot {
     pos: Vector3<f64>,
     /// The wrench `[f; τ]` at the contact point in world axes, after a step.
     wrench: Vector6<f64>,
+}
+
+/// What an equality row of the QP is (for the error of dependent rows).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EqRow {
+    Contact(usize),
+    Unactuated(usize),
 }
 
 /// What a constraint row of the QP is (for the error of an infeasible step).
@@ -132,6 +141,8 @@ pub struct WholeBodyController {
     eq: Constraints,
     ineq: Constraints,
     tags: Vec<Row>,
+    /// What each equality row holds: a contact's (index) or an unactuated coordinate's.
+    eq_tags: Vec<EqRow>,
     /// `J_fᵀ` (n × force variables): the generalized force of each force variable.
     jf: DMatrix<f64>,
     b: Vec<f64>,
@@ -164,7 +175,7 @@ impl WholeBodyController {
             limits,
             contacts: Vec::new(),
             tasks: Vec::new(),
-            regularization: [1e-6, 1e-5],
+            regularization: [1e-6, 1e-8],
             contact_damping: 0.0,
             nvar: n,
             solver: QpSolver::new(n, 0),
@@ -173,6 +184,7 @@ impl WholeBodyController {
             eq: Constraints::with_capacity(0, n),
             ineq: Constraints::with_capacity(0, n),
             tags: Vec::new(),
+            eq_tags: Vec::new(),
             jf: DMatrix::zeros(n, 0),
             b: vec![0.0; n],
             g: vec![0.0; n],
@@ -218,6 +230,7 @@ impl WholeBodyController {
         self.eq = Constraints::with_capacity(eq_rows, nvar);
         self.ineq = Constraints::with_capacity(ineq_rows, nvar);
         self.tags = Vec::with_capacity(ineq_rows);
+        self.eq_tags = Vec::with_capacity(eq_rows);
         self.jf = DMatrix::zeros(n, nf);
         self.x = vec![0.0; nvar];
     }
@@ -248,7 +261,11 @@ impl WholeBodyController {
         Ok(())
     }
 
-    /// Sets `ε_q` (on `‖q̈‖²`) and `ε_f` (on `‖f‖²`, N⁻²): each in `[1e-12, 1]`.
+    /// Sets `ε_q` (on `‖q̈‖²`, default 1e-6) and `ε_f` (on `‖f‖²`, N⁻², default 1e-8):
+    /// each in `[1e-12, 1]`. Both keep the QP strictly convex; `ε_f` also spreads the
+    /// load between contacts, and biases the centre of mass's acceleration by about
+    /// `−ε_f M² g / w` (`M` the robot's mass, `w` the CoM task's weight: 0.01 m/s² on
+    /// Talos at the default, 0.4 m/s² at 1e-5).
     pub fn set_regularization(&mut self, acceleration: f64, force: f64) -> Result<()> {
         for (name, x) in [("acceleration", acceleration), ("force", force)] {
             if !(x.is_finite() && (1e-12..=1.0).contains(&x)) {
@@ -394,6 +411,11 @@ impl WholeBodyController {
         weight: f64,
         priority: usize,
     ) -> Result<()> {
+        if name.is_empty() {
+            return Err(Error::InvalidState {
+                what: "a task needs a name".into(),
+            });
+        }
         if self.task_index(name).is_ok() {
             return Err(Error::InvalidState {
                 what: format!("a task named '{name}' is already declared"),
@@ -407,6 +429,7 @@ impl WholeBodyController {
         }
         check_gains(&gains)?;
         let kind_frame = matches!(kind, TaskKind::Frame(_));
+        let needs_target = matches!(kind, TaskKind::Frame(_) | TaskKind::CenterOfMass);
         self.tasks.push(WbTask {
             name: name.to_string(),
             kind,
@@ -422,14 +445,16 @@ impl WholeBodyController {
             },
             r: vec![0.0; m],
             error: f64::NAN,
+            has_target: !needs_target,
         });
         self.allocate();
         Ok(())
     }
 
     /// Adds a frame task (set-up): `task`'s rows of the pose of its point, PD `gains`,
-    /// `weight` in `(0, 1e8]`, `priority` 0 or 1. Its target starts at the world origin:
-    /// set it with [`Self::set_frame_target`].
+    /// `weight` in `(0, 1e8]`, `priority` 0 or 1. Its target must be set
+    /// ([`Self::set_frame_target`]) before the next step, which otherwise fails naming
+    /// the task; the rows the task does not control of a target are ignored.
     pub fn add_frame_task(
         &mut self,
         model: &Model,
@@ -450,7 +475,8 @@ impl WholeBodyController {
         self.add_task(name, TaskKind::Frame(task), m, gains, weight, priority)
     }
 
-    /// Adds a centre-of-mass task (set-up) with PD gains `kp`, `kv`.
+    /// Adds a centre-of-mass task (set-up) with PD gains `kp`, `kv`; its target must be
+    /// set ([`Self::set_com_target`]) before the next step.
     pub fn add_com_task(
         &mut self,
         name: &str,
@@ -556,6 +582,7 @@ impl WholeBodyController {
             return Err(wrong_kind(name, "a frame task"));
         }
         self.tasks[i].target = *target;
+        self.tasks[i].has_target = true;
         Ok(())
     }
 
@@ -578,6 +605,7 @@ impl WholeBodyController {
             .copy_from(&acceleration);
         check_target(&t)?;
         self.tasks[i].target = t;
+        self.tasks[i].has_target = true;
         Ok(())
     }
 
@@ -646,8 +674,22 @@ impl WholeBodyController {
         self.level2
     }
 
+    /// Sets the outputs (torque, accelerations, wrenches, task errors) to NaN, as a failed
+    /// step leaves them (a caller whose inputs fail its own checks calls it too).
+    pub fn clear_outputs(&mut self) {
+        self.tau.fill(f64::NAN);
+        self.x.fill(f64::NAN);
+        for s in &mut self.contacts {
+            s.wrench = Vector6::repeat(f64::NAN);
+        }
+        for t in &mut self.tasks {
+            t.error = f64::NAN;
+        }
+    }
+
     /// One control step at `(q, q̇)`: returns `Sᵀ τ` (length `nv`, zero on the
-    /// unactuated coordinates). No allocation.
+    /// unactuated coordinates). After a step that fails, the accelerations, the
+    /// wrenches, the centres of pressure and the task errors are NaN. No allocation.
     pub fn step(
         &mut self,
         model: &Model,
@@ -655,12 +697,21 @@ impl WholeBodyController {
         q: &[f64],
         v: &[f64],
     ) -> Result<&DVector<f64>> {
+        // Nothing of a previous step survives a failed one.
+        self.clear_outputs();
         self.check_model(model)?;
         data.check(model)?;
         model.check_q(q)?;
         check_vector("v", v, self.n)?;
-        self.tau.fill(f64::NAN);
-        for s in &mut self.contacts {
+        if let Some(t) = self.tasks.iter().find(|t| !t.has_target) {
+            return Err(Error::InvalidState {
+                what: format!(
+                    "task '{}' has no target yet: set it (set_frame_target, set_com_target) before the first step",
+                    t.name
+                ),
+            });
+        }
+        for s in self.contacts.iter_mut().filter(|s| !s.active) {
             s.wrench = Vector6::zeros();
         }
         let n = self.n;
@@ -712,13 +763,14 @@ impl WholeBodyController {
         }
         let mass = data.mass_matrix();
         self.eq.clear();
+        self.eq_tags.clear();
         self.ineq.clear();
         self.tags.clear();
         let nf = self.nvar - n;
         // Active contacts: J_c q̈ = −J̇_c q̇ − k_c J_c q̇ (first: their rows involve q̈
         // alone, which the solver adds at less cost before the dynamics rows).
         let kc = self.contact_damping;
-        for s in self.contacts.iter().filter(|s| s.active) {
+        for (ci, s) in self.contacts.iter().enumerate().filter(|(_, s)| s.active) {
             let j = s.j.as_slice();
             for a in 0..s.contact.rows() {
                 let jv: f64 = (0..n).map(|k| j[6 * k + a] * v[k]).sum();
@@ -727,6 +779,7 @@ impl WholeBodyController {
                         o[k] = j[6 * k + a];
                     }
                 });
+                self.eq_tags.push(EqRow::Contact(ci));
             }
         }
         // Unactuated coordinates: (A q̈ − J_fᵀ f)_i = −(b + g)_i.
@@ -741,6 +794,7 @@ impl WholeBodyController {
                     o[n + c] = -jf[(i, c)];
                 }
             });
+            self.eq_tags.push(EqRow::Unactuated(i));
         }
         // Friction pyramids, wrench cones and normal-force bounds.
         for (ci, s) in self.contacts.iter().enumerate() {
@@ -868,13 +922,13 @@ impl WholeBodyController {
         }
         // The tasks' rows.
         for t in &mut self.tasks {
-            task_rows(model, data, q, v, t);
+            fill_task_rows(model, data, q, v, t);
         }
         // Priority 0, then priority 1 keeping priority 0's task accelerations.
         let two_levels = self.tasks.iter().any(|t| t.priority == 1);
         self.iterations = 0;
         self.level2 = true;
-        self.objective(mass, 0, !two_levels);
+        self.objective(0, !two_levels);
         match self
             .solver
             .solve(&self.hess, &self.lin, &self.eq, &self.ineq)
@@ -899,7 +953,7 @@ impl WholeBodyController {
                     self.tags.push(Row::Band);
                 }
             }
-            self.objective(mass, 1, true);
+            self.objective(1, true);
             self.level2 = match self
                 .solver
                 .solve(&self.hess, &self.lin, &self.eq, &self.ineq)
@@ -949,7 +1003,7 @@ impl WholeBodyController {
 
     /// The QP's objective for the tasks of `priority` (with the other level's tasks out),
     /// plus the regularization; `all` adds every task (one level).
-    fn objective(&mut self, _mass: &DMatrix<f64>, priority: usize, all: bool) {
+    fn objective(&mut self, priority: usize, all: bool) {
         let n = self.n;
         self.hess.fill(0.0);
         self.lin.fill(0.0);
@@ -1041,8 +1095,19 @@ impl WholeBodyController {
                     describe(i)
                 )
             }
-            QpFailure::DependentEquality(_) => {
-                "the contact constraints contradict each other (two contacts hold the same motion with different accelerations, or the unactuated coordinates cannot be driven by the contacts)".into()
+            QpFailure::DependentEquality(i) => {
+                let what = match self.eq_tags.get(i) {
+                    Some(EqRow::Contact(c)) => {
+                        format!("contact '{}'", self.contacts[*c].contact.name)
+                    }
+                    Some(EqRow::Unactuated(k)) => {
+                        format!("the dynamics of unactuated '{}'", model.velocity_name(*k))
+                    }
+                    None => "a constraint".into(),
+                };
+                format!(
+                    "{what} contradicts the constraints before it: contacts that hold the same motion (two on one frame), contacts the robot cannot keep at this state (a singular leg: straight knees), or unactuated coordinates no contact can push"
+                )
             }
             QpFailure::NotConvex => "the QP's Hessian is not positive definite".into(),
             QpFailure::Size => "the QP does not match its workspace".into(),
@@ -1070,7 +1135,7 @@ fn check_weight(name: &str, w: f64) -> Result<()> {
 }
 
 /// A task's rows `J` and `a* − J̇q̇` at the state in `data`.
-fn task_rows(model: &Model, data: &Data, q: &[f64], v: &[f64], t: &mut WbTask) {
+fn fill_task_rows(model: &Model, data: &Data, q: &[f64], v: &[f64], t: &mut WbTask) {
     let n = model.dof();
     let g = &t.gains;
     let tg = &t.target;

@@ -15,7 +15,7 @@
 //! (weight 1), the other hand held (humanoid; 0.1), the centroidal angular momentum
 //! damped (0.01), and a posture (0.001). The
 //! testbed's contact shapes are a thin box under each sole (the rectangle the controller
-//! assumes is its bottom face) and a 5 mm sphere on each point-contact frame.
+//! assumes is its bottom face) and a 2 mm sphere on each point-contact frame.
 //!
 //! Reported: the moving frame's tracking error (largest and at the end), the centre of
 //! mass's smallest margin inside the support polygon (negative: outside), the largest
@@ -61,11 +61,15 @@ pub enum Motion {
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
+    /// The prefix of the run's files (`NAME_wbc.csv`, `NAME_summary.json`).
+    pub name: &'static str,
     /// The contacts.
     pub feet: Feet,
     /// What moves, by [`Options::displacement`] and back over the run.
     pub motion: Motion,
-    /// The displacement at mid-run (m, world axes).
+    /// The displacement at mid-run (m, world axes): the motion goes out and back once
+    /// over the run, `½d(1 − cos 2πt/T)` with `T` the duration (a shorter run is a
+    /// faster motion).
     pub displacement: [f64; 3],
     /// Frames whose position is held where it starts (the other hand).
     pub held: Vec<String>,
@@ -74,7 +78,7 @@ pub struct Options {
     pub posture: Vec<(String, f64)>,
     /// Friction coefficient of the ground, and the controller's `μ` (default 0.8).
     pub friction: f64,
-    /// Duration of the run (s).
+    /// Duration of the run (s), the period of the motion.
     pub duration: f64,
     /// Control and simulation period (s; default 1 ms).
     pub dt: f64,
@@ -97,6 +101,7 @@ impl Options {
             posture.push((format!("arm_{side}_4_joint"), -0.525366));
         }
         Self {
+            name: "standing_talos",
             feet: Feet::Soles {
                 frames: vec!["left_sole_link".into(), "right_sole_link".into()],
                 half_extents: [0.1, 0.06],
@@ -121,6 +126,7 @@ impl Options {
             posture.push((format!("{leg}_KFE"), -1.6 * s));
         }
         Self {
+            name: "standing_solo",
             feet: Feet::Points(
                 ["FL", "FR", "HL", "HR"]
                     .map(|l| format!("{l}_FOOT"))
@@ -140,6 +146,7 @@ impl Options {
     /// The mobile Panda (planar base actuated) reaching 20 cm forward, over 4 s.
     pub fn mobile_panda() -> Self {
         Self {
+            name: "standing_mobile",
             feet: Feet::None,
             motion: Motion::Frame("panda_hand".into()),
             displacement: [0.2, 0.0, 0.0],
@@ -593,7 +600,7 @@ pub fn run_with_progress(
         }
     }
     Ok(Outcome {
-        name: "standing",
+        name: options.name,
         runs: vec![("wbc".to_string(), series)],
         summary: sum,
     })
