@@ -5,7 +5,9 @@
 //! mid-range through `Nᵀ`, so that the macro carries the motion.
 
 use nalgebra::{Vector3, Vector6};
-use opspace::control::{Controller, Gains, NullSpaceObjective, Regularization, Target, Task};
+use opspace::control::{
+    Actuation, Controller, Gains, NullSpaceObjective, Regularization, Target, Task,
+};
 use opspace::Model;
 use serde::Serialize;
 
@@ -125,6 +127,10 @@ pub fn run_with_progress(
         .enumerate()
     {
         let mut ctl = Controller::new(model, Task::pose(point))
+            .map_err(err)?
+            // Every coordinate driven, a free-flyer too (a simulated actuated base): the
+            // paper's setting (see the scenarios' module docs).
+            .with_actuation(model, Actuation::full(model))
             .map_err(err)?
             .with_gains(Gains::critically_damped(15.0, 15.0))
             .with_regularization(Regularization::Damped { delta: 1e-3 })

@@ -8,7 +8,7 @@
 //! deviation through `Nᵀ` is the O(dt) coupling of a discrete step.
 
 use nalgebra::{Vector3, Vector6};
-use opspace::control::{Controller, Gains, NullSpaceObjective, Projector, Target, Task};
+use opspace::control::{Actuation, Controller, Gains, NullSpaceObjective, Projector, Target, Task};
 use opspace::{crba, Data, Model};
 use serde::Serialize;
 
@@ -126,6 +126,10 @@ pub fn run_with_progress(
     .enumerate()
     {
         let ctl = Controller::new(model, Task::pose(point))
+            .map_err(err)?
+            // Every coordinate driven, a free-flyer too (a simulated actuated base): the
+            // paper's setting (see the scenarios' module docs).
+            .with_actuation(model, Actuation::full(model))
             .map_err(err)?
             .with_gains(Gains::critically_damped(20.0, 20.0))
             .with_projector(projector)

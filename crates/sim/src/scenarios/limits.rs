@@ -18,7 +18,9 @@
 //! when the mini saturates).
 
 use nalgebra::Vector3;
-use opspace::control::{ControlLimits, Controller, Gains, NullSpaceObjective, Target, Task};
+use opspace::control::{
+    Actuation, ControlLimits, Controller, Gains, NullSpaceObjective, Target, Task,
+};
 use opspace::{forward_kinematics, frame_jacobian, op_point_position, Data, Model, ReferenceFrame};
 use serde::Serialize;
 
@@ -145,6 +147,10 @@ pub fn run_with_progress(
     let mut sums = Vec::new();
     for (index, label) in ["clipped", "qp"].into_iter().enumerate() {
         let mut ctl = Controller::new(model, Task::pose(tool))
+            .map_err(err)?
+            // Every coordinate driven, a free-flyer too (a simulated actuated base): the
+            // paper's setting (see the scenarios' module docs).
+            .with_actuation(model, Actuation::full(model))
             .map_err(err)?
             .with_gains(Gains::critically_damped(options.omega, options.omega));
         if label == "clipped" {

@@ -1,4 +1,7 @@
-//! The testbed scenarios: the paper's claims in motion. One module per scenario, each
+//! The testbed scenarios: the paper's claims in motion. Scenarios 1–7 drive every
+//! coordinate of the model they are given, a free-flyer's too (a simulated actuated
+//! base: the paper's macro is driven); scenario 8, [`standing`], is where a free-flyer is
+//! unactuated and the robot stands on its contacts. One module per scenario, each
 //! with an `Options` struct (`Default` gives the documented set-up), a typed `Summary`
 //! (serialized by serde for the CLI's `*_summary.json` and for Python) and
 //! `run(&model, &options)` returning an [`Outcome`] (labelled time series and the
