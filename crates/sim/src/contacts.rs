@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use quick_xml::events::{BytesStart, Event};
 
-use crate::bridge::SimError;
+use crate::error::SimError;
 
 /// The largest mesh file read (bytes): 64 MiB.
 pub const MAX_MESH_BYTES: u64 = 64 << 20;

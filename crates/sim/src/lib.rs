@@ -14,8 +14,10 @@
 
 mod bridge;
 pub mod contacts;
+mod error;
 pub mod scenarios;
 
-pub use bridge::{JointLimits, SimError, Testbed, TestbedOptions, DIVERGED, MAX_DOF};
+pub use bridge::{JointLimits, Testbed, TestbedOptions, MAX_DOF};
 pub use contacts::{CollisionShape, ContactOptions, ContactReading, Geometry};
+pub use error::{SimError, DIVERGED};
 pub use scenarios::{Outcome, Series, MAX_STEPS};

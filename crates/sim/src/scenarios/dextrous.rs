@@ -12,7 +12,8 @@ use opspace::Model;
 use serde::Serialize;
 
 use super::{err, min_jerk, pose_at, step_count, Loop, Outcome};
-use crate::bridge::{SimError, TestbedOptions};
+use crate::bridge::TestbedOptions;
+use crate::error::SimError;
 
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]

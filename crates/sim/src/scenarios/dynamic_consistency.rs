@@ -13,7 +13,8 @@ use opspace::{crba, Data, Model};
 use serde::Serialize;
 
 use super::{err, pose_at, step_count, Loop, Outcome, Series};
-use crate::bridge::{SimError, TestbedOptions};
+use crate::bridge::TestbedOptions;
+use crate::error::SimError;
 
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]

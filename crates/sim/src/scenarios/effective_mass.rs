@@ -10,7 +10,8 @@ use opspace::{forward_kinematics, frame_rotation_position, gravity_forces, Data,
 use serde::Serialize;
 
 use super::{err, Outcome};
-use crate::bridge::{SimError, Testbed, TestbedOptions};
+use crate::bridge::{Testbed, TestbedOptions};
+use crate::error::SimError;
 
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]

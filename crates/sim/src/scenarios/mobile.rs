@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::effective_mass;
 use super::{err, Outcome};
-use crate::bridge::SimError;
+use crate::error::SimError;
 
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]

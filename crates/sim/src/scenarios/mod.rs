@@ -43,7 +43,8 @@ use nalgebra::{Matrix3, Vector3};
 use opspace::control::{Controller, Target};
 use opspace::{forward_kinematics, op_point_position, Data, Model, OpPoint};
 
-use crate::bridge::{SimError, Testbed, TestbedOptions};
+use crate::bridge::{Testbed, TestbedOptions};
+use crate::error::SimError;
 
 /// A recorded run: one row per control step.
 #[derive(Debug, Clone, Default)]

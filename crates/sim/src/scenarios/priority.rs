@@ -20,7 +20,8 @@ use opspace::{forward_kinematics, op_point_position, Data, Model};
 use serde::Serialize;
 
 use super::{err, step_count, Outcome, Series};
-use crate::bridge::{SimError, Testbed, TestbedOptions};
+use crate::bridge::{Testbed, TestbedOptions};
+use crate::error::SimError;
 
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use super::effective_mass::{measured_effective_mass, predicted_pushed};
 use super::{err, Outcome};
-use crate::bridge::SimError;
+use crate::error::SimError;
 
 /// The set-up of the scenario.
 #[derive(Debug, Clone, PartialEq)]

@@ -30,8 +30,9 @@ use opspace::{center_of_mass, forward_kinematics, frame_pose, Data, Model};
 use serde::Serialize;
 
 use super::{err, step_count, Outcome, Series};
-use crate::bridge::{SimError, Testbed, TestbedOptions};
+use crate::bridge::{Testbed, TestbedOptions};
 use crate::contacts::{CollisionShape, ContactOptions, Geometry};
+use crate::error::SimError;
 
 /// The contacts of the stance.
 #[derive(Debug, Clone, PartialEq)]
