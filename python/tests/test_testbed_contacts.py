@@ -63,10 +63,18 @@ def test_bad_contact_options_are_option_errors() -> None:
 def test_solo12_feet_and_warnings_for_missing_meshes() -> None:
     model = opspace.Model.from_urdf(ROBOTS / "solo12.urdf", floating_base=True)
     feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+    # Every link collides: the links whose meshes are missing are named.
     with pytest.warns(opspace.ModelWarning, match="link 'base_link'"):
+        every = opspace.Testbed(model, ground=True, mesh_dirs=[ROBOTS / "meshes"])
+    assert any("not found" in w for w in every.contact_warnings)
+    # Only the feet collide: only their shapes matter, and theirs are all there.
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", opspace.ModelWarning)
         tb = opspace.Testbed(model, ground=True, contact_links=feet, mesh_dirs=[ROBOTS / "meshes"])
     assert [r["link"] for r in tb.contact_forces()] == feet
-    assert any("not found" in w for w in tb.contact_warnings)
+    assert tb.contact_warnings == []
 
 
 def test_a_pickled_testbed_keeps_its_ground() -> None:
