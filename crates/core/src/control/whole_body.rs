@@ -5,7 +5,8 @@
 //! minimize    Σₖ wₖ ‖Jₖ q̈ + J̇ₖq̇ − aₖ*‖² + ε_q ‖q̈‖² + ε_f ‖f‖²
 //! subject to  (A q̈ + b + g − J_fᵀ f)ᵢ = 0               unactuated coordinates i
 //!             J_c q̈ + J̇_c q̇ = −k_c J_c q̇                active contacts
-//!             f in the friction pyramids, f_n ≥ f_min    (see super::contact)
+//!             points' forces in their friction pyramids, surfaces' wrenches in
+//!             their wrench cones, f_n ≥ f_min              (see super::contact)
 //!             |τᵢ| ≤ τᵢ,max,  τ = S (A q̈ + b + g − J_fᵀ f)  actuated coordinates
 //!             velocity and position bounds on q̈ᵢ        (super::limits::acceleration_bounds)
 //! ```
