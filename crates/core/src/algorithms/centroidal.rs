@@ -19,9 +19,11 @@
 use nalgebra::{DMatrix, Vector3, Vector6};
 
 use crate::algorithms::data::Data;
-use crate::algorithms::kinematics::{fk_inertias_unchecked, fk_unchecked, update_inertias};
+use crate::algorithms::kinematics::{
+    fk_inertias_unchecked, fk_unchecked, twist_and_bias_step, update_inertias,
+};
 use crate::error::{check_vector, Error, Result};
-use crate::math::spatial::{Force, Motion};
+use crate::math::spatial::Force;
 use crate::model::{Model, NO_PARENT};
 
 /// The centre of mass of the moving bodies in the world frame at `q` (Pinocchio's
@@ -175,29 +177,42 @@ fn centroidal_unchecked(model: &Model, data: &mut Data, v: Option<&[f64]>, mass:
         jc[3 * k..3 * k + 3].copy_from_slice(&[fj.x, fj.y, fj.z]);
     }
     if let Some(v) = v {
-        momentum_sweep(model, data, v, mass);
+        momentum_sweep(model, data, Twists::From(v), mass);
     }
 }
 
-/// Body twists and accelerations at `q̈ = 0` (no gravity), and the sums of the body
-/// momenta `Iₖ vₖ` and of their rates `Iₖ aₖ + vₖ ×* Iₖ vₖ` at the world origin, shifted
-/// to the centre of mass `data.com`.
-fn momentum_sweep(model: &Model, data: &mut Data, v: &[f64], mass: f64) {
+/// Where the momentum sweep takes the body twists and their accelerations at `q̈ = 0`.
+#[derive(Clone, Copy)]
+enum Twists<'a> {
+    /// Computed from `q̇` ([`twist_and_bias_step`]).
+    From(&'a [f64]),
+    /// Those in `data`, left there by a sweep of the same step (RNEA's bias sweep).
+    InData,
+}
+
+/// Every centroidal quantity, the momentum and its bias included, from the world
+/// inertias, twists and bias accelerations in `data` that the bias sweep of
+/// [`crate::algorithms::rnea`] (`bias_gravity_sweep`) left there — a controller that has
+/// run it pays neither the inertias nor the twists again. Errors on a model without
+/// moving mass.
+pub(crate) fn centroidal_after_bias_sweep(model: &Model, data: &mut Data) -> Result<()> {
+    let mass = check_mass(model)?;
+    centroidal_unchecked(model, data, None, mass);
+    momentum_sweep(model, data, Twists::InData, mass);
+    Ok(())
+}
+
+/// The sums of the body momenta `Iₖ vₖ` and of their rates `Iₖ aₖ + vₖ ×* Iₖ vₖ` at the
+/// world origin, with the body twists and accelerations at `q̈ = 0` (no gravity) of
+/// `twists`, shifted to the centre of mass `data.com`.
+fn momentum_sweep(model: &Model, data: &mut Data, twists: Twists<'_>, mass: f64) {
     let mut h = Force::zero();
     let mut dh = Force::zero();
-    for (k, b) in model.bodies.iter().enumerate() {
-        let sv = data.s[k].scale(v[k]);
-        let (vel, mut acc) = if b.parent == NO_PARENT {
-            (sv, Motion::zero())
-        } else {
-            let vel = data.v[b.parent].add(&sv);
-            (vel, data.a[b.parent].add(&vel.cross_motion(&sv)))
+    for k in 0..model.bodies.len() {
+        let (vel, acc) = match twists {
+            Twists::From(v) => twist_and_bias_step(model, data, k, v),
+            Twists::InData => (data.v[k], data.a[k]),
         };
-        data.v[k] = vel;
-        if let Some(c) = crate::algorithms::kinematics::multi_axis_correction(model, data, k, v) {
-            acc = acc.add(&c);
-        }
-        data.a[k] = acc;
         let y = &data.y[k];
         let hk = y.mul_motion(&vel);
         h = h.add(&hk);
@@ -210,4 +225,72 @@ fn momentum_sweep(model: &Model, data: &mut Data, v: &[f64], mass: f64) {
     data.centroidal_momentum = Vector6::new(h.f.x, h.f.y, h.f.z, l.x, l.y, l.z);
     data.centroidal_bias = Vector6::new(dh.f.x, dh.f.y, dh.f.z, dl.x, dl.y, dl.z);
     data.com_bias = dh.f / mass;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::rnea::bias_gravity_sweep;
+    use crate::testing::XorShift;
+
+    /// The controller's entry, after the bias sweep, gives the numbers of the public one
+    /// (to rounding), on every bundled robot and on a free-flyer.
+    #[test]
+    fn after_the_bias_sweep_equals_from_kinematics() {
+        let mut rng = XorShift(4);
+        let mut models: Vec<(String, Model)> = crate::testing::bundled_robots();
+        let talos = format!("{}/../../robots/talos.urdf", env!("CARGO_MANIFEST_DIR"));
+        let floating = crate::model::ModelBuilder::from_urdf_file(&talos)
+            .unwrap()
+            .base(crate::model::Base::Floating)
+            .build()
+            .unwrap();
+        models.push(("floating talos".into(), floating));
+        for (name, m) in models {
+            let n = m.dof();
+            let q = m.random_configuration(
+                &mut <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(3),
+            );
+            let v: Vec<f64> = (0..n).map(|_| 2.0 * rng.next_unit() - 1.0).collect();
+            let mut d1 = Data::new(&m);
+            fk_inertias_unchecked(&m, &mut d1, &q);
+            centroidal_from_kinematics(&m, &mut d1, Some(&v)).unwrap();
+            let mut d2 = Data::new(&m);
+            fk_inertias_unchecked(&m, &mut d2, &q);
+            let (mut b, mut g) = (vec![0.0; n], vec![0.0; n]);
+            bias_gravity_sweep(&m, &mut d2, &v, &mut b, &mut g);
+            centroidal_after_bias_sweep(&m, &mut d2).unwrap();
+            // The public entry remakes the world inertias with the scalar code; the
+            // bias sweep's come from the vector kernel where it runs: equal to rounding.
+            let close = |a: &[f64], b: &[f64], what: &str| {
+                let scale = a.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+                let diff = a
+                    .iter()
+                    .zip(b)
+                    .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                assert!(diff <= 1e-13 * scale, "{name}: {what} differs by {diff:e}");
+            };
+            close(
+                d1.centroidal_matrix.as_slice(),
+                d2.centroidal_matrix.as_slice(),
+                "A_g",
+            );
+            close(
+                d1.com_jacobian.as_slice(),
+                d2.com_jacobian.as_slice(),
+                "J_com",
+            );
+            close(
+                d1.centroidal_bias.as_slice(),
+                d2.centroidal_bias.as_slice(),
+                "Ȧ_g q̇",
+            );
+            close(d1.com_bias.as_slice(), d2.com_bias.as_slice(), "J̇_com q̇");
+            close(
+                d1.centroidal_momentum.as_slice(),
+                d2.centroidal_momentum.as_slice(),
+                "h_g",
+            );
+        }
+    }
 }

@@ -104,19 +104,8 @@ pub(crate) fn bias_gravity_sweep(
         w: nalgebra::Vector3::zeros(),
         v: -model.gravity,
     };
-    for (k, b) in model.bodies.iter().enumerate() {
-        let sv = data.s[k].scale(v[k]);
-        let (vel, mut acc) = if b.parent == NO_PARENT {
-            (sv, Motion::zero())
-        } else {
-            let vel = data.v[b.parent].add(&sv);
-            (vel, data.a[b.parent].add(&vel.cross_motion(&sv)))
-        };
-        data.v[k] = vel;
-        if let Some(c) = crate::algorithms::kinematics::multi_axis_correction(model, data, k, v) {
-            acc = acc.add(&c);
-        }
-        data.a[k] = acc;
+    for k in 0..model.bodies.len() {
+        let (vel, acc) = crate::algorithms::kinematics::twist_and_bias_step(model, data, k, v);
         let y = &data.y[k];
         data.f[k] = y
             .mul_motion(&acc)

@@ -32,7 +32,7 @@ use super::controller::{check_gains, check_target, Gains, Target};
 use super::limits::{acceleration_bounds, ControlLimits};
 use super::null_space_objective::check_gain;
 use super::task::Task;
-use crate::algorithms::centroidal::centroidal_from_kinematics;
+use crate::algorithms::centroidal::centroidal_after_bias_sweep;
 use crate::algorithms::crba::crba_from_inertias;
 use crate::algorithms::data::Data;
 use crate::algorithms::jacobian::{
@@ -725,7 +725,7 @@ impl WholeBodyController {
             .iter()
             .any(|t| matches!(t.kind, TaskKind::CenterOfMass | TaskKind::AngularMomentum))
         {
-            centroidal_from_kinematics(model, data, Some(v))?;
+            centroidal_after_bias_sweep(model, data)?;
         }
         // Contacts: J, J̇q̇, pose; J_fᵀ.
         self.jf.fill(0.0);

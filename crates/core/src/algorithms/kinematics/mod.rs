@@ -153,6 +153,33 @@ pub(crate) fn multi_axis_correction(
     }
 }
 
+/// Body `k`'s twist and its acceleration at `q̈ = 0` without gravity — its parent's plus
+/// the velocity product `vₖ ×ₘ Sₖq̇ₖ` (and the multi-axis correction) — from its parent's
+/// in `data`: stored in `data.v[k]` and `data.a[k]`, and returned. The step of the sweeps
+/// that need the bias accelerations (`b(q, q̇)` in RNEA, the centroidal bias).
+#[inline(always)]
+pub(crate) fn twist_and_bias_step(
+    model: &Model,
+    data: &mut Data,
+    k: usize,
+    v: &[f64],
+) -> (Motion, Motion) {
+    let parent = model.bodies[k].parent;
+    let sv = data.s[k].scale(v[k]);
+    let (vel, mut acc) = if parent == NO_PARENT {
+        (sv, Motion::zero())
+    } else {
+        let vel = data.v[parent].add(&sv);
+        (vel, data.a[parent].add(&vel.cross_motion(&sv)))
+    };
+    data.v[k] = vel;
+    if let Some(c) = multi_axis_correction(model, data, k, v) {
+        acc = acc.add(&c);
+    }
+    data.a[k] = acc;
+    (vel, acc)
+}
+
 #[cold]
 #[inline(never)]
 fn multi_axis_sum(data: &Data, start: usize, k: usize, v: &[f64]) -> Motion {
