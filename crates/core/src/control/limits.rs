@@ -110,6 +110,45 @@ impl ControlLimits {
         Ok(k)
     }
 
+    /// The bounds on `q̈ₖ` of coordinate `k` at position `qk` (the joint's angle or
+    /// displacement) and velocity `vk`, with `A_kk = akk`: the position range and the
+    /// velocity limit tightened by [`Self::margin`], braking within a fraction
+    /// [`Self::braking`] of the effort (see [`acceleration_bounds`]). `(lo, hi,
+    /// position_binds)`, either bound possibly infinite; `None` when the coordinate has no
+    /// position or velocity limit.
+    pub(crate) fn coordinate_bounds(
+        &self,
+        k: usize,
+        qk: f64,
+        vk: f64,
+        akk: f64,
+    ) -> Option<(f64, f64, [bool; 2])> {
+        let (mut lower, mut upper) = (self.lower[k], self.upper[k]);
+        if lower.is_finite() && upper.is_finite() {
+            let inward = self.margin * 0.5 * (upper - lower);
+            (lower, upper) = (lower + inward, upper - inward);
+        }
+        let vmax = self.velocity[k] * (1.0 - self.margin);
+        if !(lower.is_finite() || upper.is_finite() || vmax.is_finite()) {
+            return None;
+        }
+        let brake_max = if self.effort[k].is_finite() {
+            self.effort[k] / akk
+        } else {
+            f64::INFINITY
+        };
+        Some(acceleration_bounds(
+            qk,
+            vk,
+            lower,
+            upper,
+            vmax,
+            self.dt,
+            self.braking * brake_max,
+            brake_max,
+        ))
+    }
+
     /// `Ok` when every length is the model's `nv` and every value is in range: limits
     /// positive (or `+inf`), `lower ≤ upper`, `dt` in `[1e-6, 1]` s, `braking` in `(0, 1]`,
     /// `task_damping` in `[1e-16, 1]`, `slack` in `(0, 1e-3]`.
@@ -438,24 +477,11 @@ impl LimitsQp {
         }
         // Velocity and position: lo ≤ q̈ᵢ ≤ hi on the one-axis joints with limits.
         for k in 0..n {
-            let (mut lower, mut upper) = (lim.lower[k], lim.upper[k]);
-            if lower.is_finite() && upper.is_finite() {
-                let inward = lim.margin * 0.5 * (upper - lower);
-                (lower, upper) = (lower + inward, upper - inward);
-            }
-            let vmax = lim.velocity[k] * (1.0 - lim.margin);
-            if !(lower.is_finite() || upper.is_finite() || vmax.is_finite()) {
+            let qk = s.q[s.model.q_index(k)];
+            let Some((lo, hi, position)) = lim.coordinate_bounds(k, qk, s.v[k], s.mass[(k, k)])
+            else {
                 continue;
-            }
-            let (qk, vk) = (s.q[s.model.q_index(k)], s.v[k]);
-            let brake_max = if lim.effort[k].is_finite() {
-                lim.effort[k] / s.mass[(k, k)]
-            } else {
-                f64::INFINITY
             };
-            let brake = lim.braking * brake_max;
-            let (lo, hi, position) =
-                acceleration_bounds(qk, vk, lower, upper, vmax, lim.dt, brake, brake_max);
             let kind = |p: bool| {
                 if p {
                     ConstraintKind::Position

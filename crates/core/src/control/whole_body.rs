@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use super::actuation::Actuation;
 use super::contact::{tangents, wrench_cone, Contact, ContactShape};
 use super::controller::{check_gains, check_target, Gains, Target};
-use super::limits::{acceleration_bounds, ControlLimits};
+use super::limits::ControlLimits;
 use super::null_space_objective::check_gain;
 use super::task::Task;
 use crate::algorithms::centroidal::centroidal_after_bias_sweep;
@@ -41,6 +41,7 @@ use crate::algorithms::jacobian::{
 use crate::algorithms::kinematics::fk_inertias_unchecked;
 use crate::algorithms::rnea::bias_gravity_sweep;
 use crate::error::{check_vector, Error, Result};
+use crate::math::dense::dot;
 use crate::math::qp::{Constraints, QpFailure, QpSolver};
 use crate::math::spatial::rotation_log;
 use crate::model::Model;
@@ -152,12 +153,6 @@ pub struct WholeBodyController {
     tau: DVector<f64>,
     iterations: usize,
     level2: bool,
-}
-
-/// `a·b`.
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The largest task weight.
@@ -883,35 +878,13 @@ impl WholeBodyController {
             }
         }
         // Velocity and position bounds of the one-axis joints.
-        let lim = &self.limits;
         for k in 0..n {
-            let (mut lower, mut upper) = (lim.lower[k], lim.upper[k]);
-            if lower.is_finite() && upper.is_finite() {
-                let inward = lim.margin * 0.5 * (upper - lower);
-                (lower, upper) = (lower + inward, upper - inward);
-            }
-            let vmax = lim.velocity[k] * (1.0 - lim.margin);
-            if !(lower.is_finite() || upper.is_finite() || vmax.is_finite()) {
-                continue;
-            }
             let Some(qk) = model.joint_position(q, k) else {
                 continue;
             };
-            let brake_max = if lim.effort[k].is_finite() {
-                lim.effort[k] / mass[(k, k)]
-            } else {
-                f64::INFINITY
+            let Some((lo, hi, _)) = self.limits.coordinate_bounds(k, qk, v[k], mass[(k, k)]) else {
+                continue;
             };
-            let (lo, hi, _) = acceleration_bounds(
-                qk,
-                v[k],
-                lower,
-                upper,
-                vmax,
-                lim.dt,
-                lim.braking * brake_max,
-                brake_max,
-            );
             if lo.is_finite() {
                 self.ineq.push_with(lo, |o| o[k] = 1.0);
                 self.tags.push(Row::Bound(k, false));

@@ -32,7 +32,7 @@
 
 use nalgebra::DMatrix;
 
-use super::dense::cholesky_dyn;
+use super::dense::{cholesky_dyn, dot};
 
 /// Linear constraints `aᵢ·x ≥ bᵢ` (or `= bᵢ`), stored row-major in preallocated space.
 #[derive(Debug, Clone)]
@@ -598,26 +598,6 @@ impl QpSolver {
             rotate(&mut left[jj * n..], &mut right[..n], cc, ss, xny);
         }
     }
-}
-
-/// `a·b`, in four interleaved partial sums (which the compiler keeps in vector
-/// registers).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
 }
 
 /// The Givens rotation of two columns of `J` (`a`, `b`: the first `a.len()` entries):
