@@ -50,6 +50,21 @@ pub enum Feet {
     None,
 }
 
+impl Feet {
+    /// The contact frames (none without contacts).
+    pub fn frames(&self) -> &[String] {
+        match self {
+            Feet::Soles { frames, .. } | Feet::Points(frames) => frames,
+            Feet::None => &[],
+        }
+    }
+}
+
+/// The world pose of frame `f` from the kinematics in `data`.
+fn pose_of(model: &Model, data: &Data, f: &str) -> Result<Isometry3<f64>, SimError> {
+    frame_pose(model, data, model.frame_id(f).map_err(err)?).map_err(err)
+}
+
 /// What moves.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Motion {
@@ -228,16 +243,15 @@ fn on_ground(
     feet: &Feet,
     foot_clearance: f64,
 ) -> Result<(), SimError> {
-    let frames = match feet {
-        Feet::Soles { frames, .. } | Feet::Points(frames) => frames,
-        Feet::None => return Ok(()),
-    };
+    let frames = feet.frames();
+    if frames.is_empty() {
+        return Ok(());
+    }
     let mut data = Data::new(model);
     forward_kinematics(model, &mut data, q).map_err(err)?;
     let mut z = f64::INFINITY;
     for f in frames {
-        let id = model.frame_id(f).map_err(err)?;
-        z = z.min(frame_pose(model, &data, id).map_err(err)?.translation.z);
+        z = z.min(pose_of(model, &data, f)?.translation.z);
     }
     q[2] -= z - foot_clearance;
     Ok(())
@@ -293,7 +307,7 @@ pub fn controller(
 
     // The controller.
     let mut wbc = WholeBodyController::new(model).map_err(err)?;
-    let contact_frames: Vec<String> = match &options.feet {
+    match &options.feet {
         Feet::Soles {
             frames,
             half_extents,
@@ -311,7 +325,6 @@ pub fn controller(
                 .map_err(err)?;
                 wbc.add_contact(model, c).map_err(err)?;
             }
-            frames.clone()
         }
         Feet::Points(frames) => {
             for f in frames {
@@ -321,16 +334,12 @@ pub fn controller(
                 )
                 .map_err(err)?;
             }
-            frames.clone()
         }
-        Feet::None => Vec::new(),
-    };
+        Feet::None => {}
+    }
     wbc.set_contact_damping(10.0).map_err(err)?;
     forward_kinematics(model, &mut data, &q0).map_err(err)?;
-    let pose_of = |data: &Data, f: &str| -> Result<Isometry3<f64>, SimError> {
-        frame_pose(model, data, model.frame_id(f).map_err(err)?).map_err(err)
-    };
-    let has_contacts = !contact_frames.is_empty();
+    let has_contacts = !options.feet.frames().is_empty();
     if has_contacts {
         wbc.add_com_task("com", 100.0, 20.0, 1.0, 0).map_err(err)?;
         wbc.set_com_target("com", c0, Vector3::zeros(), Vector3::zeros())
@@ -349,7 +358,7 @@ pub fn controller(
             0,
         )
         .map_err(err)?;
-        let p = pose_of(&data, f)?.translation.vector;
+        let p = pose_of(model, &data, f)?.translation.vector;
         wbc.set_frame_target("reach", &Target::at_rest(p, nalgebra::Matrix3::identity()))
             .map_err(err)?;
     }
@@ -365,7 +374,7 @@ pub fn controller(
             0,
         )
         .map_err(err)?;
-        let p = pose_of(&data, f)?.translation.vector;
+        let p = pose_of(model, &data, f)?.translation.vector;
         wbc.set_frame_target(&name, &Target::at_rest(p, nalgebra::Matrix3::identity()))
             .map_err(err)?;
     }
@@ -399,17 +408,11 @@ pub fn run_with_progress(
     let mut data = Data::new(model);
     let c0 = center_of_mass(model, &mut data, &q0).map_err(err)?;
     let weight = model.moving_mass() * model.gravity_vector().norm();
-    let contact_frames: Vec<String> = match &options.feet {
-        Feet::Soles { frames, .. } | Feet::Points(frames) => frames.clone(),
-        Feet::None => Vec::new(),
-    };
+    let contact_frames = options.feet.frames();
     let has_contacts = !contact_frames.is_empty();
     forward_kinematics(model, &mut data, &q0).map_err(err)?;
-    let pose_of = |data: &Data, f: &str| -> Result<Isometry3<f64>, SimError> {
-        frame_pose(model, data, model.frame_id(f).map_err(err)?).map_err(err)
-    };
     let moving_start = match &options.motion {
-        Motion::Frame(f) => pose_of(&data, f)?.translation.vector,
+        Motion::Frame(f) => pose_of(model, &data, f)?.translation.vector,
         Motion::CenterOfMass => c0,
     };
     // The testbed.
@@ -461,13 +464,13 @@ pub fn run_with_progress(
     let mut tb = Testbed::new(model, topts)?;
     tb.set_state(&q0, &vec![0.0; n])?;
     let mut starts = Vec::new();
-    for f in &contact_frames {
+    for f in contact_frames {
         starts.push(tb.frame_pose(f)?.translation.vector);
     }
     let mut settled = starts.clone();
     let support_points = |tb: &mut Testbed| -> Result<Vec<[f64; 2]>, SimError> {
         let mut pts = Vec::new();
-        for f in &contact_frames {
+        for f in contact_frames {
             let pose = tb.frame_pose(f)?;
             match &options.feet {
                 Feet::Soles {
@@ -541,7 +544,7 @@ pub fn run_with_progress(
         // Where the moving point is.
         forward_kinematics(model, &mut data, &q).map_err(err)?;
         let now = match &options.motion {
-            Motion::Frame(f) => pose_of(&data, f)?.translation.vector,
+            Motion::Frame(f) => pose_of(model, &data, f)?.translation.vector,
             Motion::CenterOfMass => center_of_mass(model, &mut data, &q).map_err(err)?,
         };
         let e = (target - now).norm();
