@@ -202,18 +202,6 @@ impl Contact {
             ContactShape::Surface { .. } => 6,
         }
     }
-
-    /// The corners of a surface contact in its frame, relative to its centre (empty for a
-    /// point).
-    pub fn corners(&self) -> Vec<Vector3<f64>> {
-        match self.shape {
-            ContactShape::Point { .. } => Vec::new(),
-            ContactShape::Surface {
-                half_length: a,
-                half_width: b,
-            } => corners(a, b).to_vec(),
-        }
-    }
 }
 
 /// The contact wrench cone of a rectangle `|x| ≤ a`, `|y| ≤ b` with friction pyramids
@@ -250,16 +238,6 @@ pub fn wrench_cone(a: f64, b: f64, mu: f64) -> [[f64; 6]; 16] {
     rows
 }
 
-/// The rectangle's corners `(±a, ±b, 0)`, counter-clockwise from `(a, b)`.
-pub(crate) fn corners(a: f64, b: f64) -> [Vector3<f64>; 4] {
-    [
-        Vector3::new(a, b, 0.0),
-        Vector3::new(-a, b, 0.0),
-        Vector3::new(-a, -b, 0.0),
-        Vector3::new(a, -b, 0.0),
-    ]
-}
-
 /// Two unit tangents completing the unit normal `n` to a right-handed basis.
 pub(crate) fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let helper = if n.x.abs() < 0.9 {
@@ -280,6 +258,16 @@ mod tests {
 
     fn uniform(r: &mut XorShift, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * r.next_unit()
+    }
+
+    /// The rectangle's corners `(±a, ±b, 0)`, counter-clockwise from `(a, b)`.
+    fn corners(a: f64, b: f64) -> [Vector3<f64>; 4] {
+        [
+            Vector3::new(a, b, 0.0),
+            Vector3::new(-a, b, 0.0),
+            Vector3::new(-a, -b, 0.0),
+            Vector3::new(a, -b, 0.0),
+        ]
     }
 
     /// The wrench of four corner forces (frame axes, at the centre).
