@@ -652,18 +652,12 @@ impl LimitsQp {
                     .conflicting_inequalities()
                     .map(describe)
                     .collect();
-                let shown = others.len().min(6);
-                let more = match others.len() - shown {
-                    0 => String::new(),
-                    k => format!(" and {k} more"),
-                };
                 if others.is_empty() {
                     format!("{} cannot be met", describe(i))
                 } else {
                     format!(
-                        "these limits cannot all be met at this state: {}, {}{more}",
-                        others[..shown].join(", "),
-                        describe(i)
+                        "these limits cannot all be met at this state: {}",
+                        conflict_list(&others, &describe(i))
                     )
                 }
             }
@@ -686,4 +680,17 @@ impl LimitsQp {
             what: format!("limits, level {level}: {what}"),
         }
     }
+}
+
+/// `"a, b, …, last"` for the rows of an infeasibility certificate: at most six of
+/// `others`, then `last` (the row that could not be added), then how many were left out
+/// (`" and k more"`).
+pub(crate) fn conflict_list(others: &[String], last: &str) -> String {
+    let shown = others.len().min(6);
+    let more = match others.len() - shown {
+        0 => String::new(),
+        k => format!(" and {k} more"),
+    };
+    let head: String = others[..shown].iter().map(|o| format!("{o}, ")).collect();
+    format!("{head}{last}{more}")
 }

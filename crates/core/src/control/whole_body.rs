@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 use super::actuation::Actuation;
 use super::contact::{tangents, wrench_cone, Contact, ContactShape};
 use super::controller::{check_gains, check_target, Gains, Target};
-use super::limits::ControlLimits;
+use super::limits::{conflict_list, ControlLimits};
 use super::null_space_objective::check_gain;
 use super::task::Task;
 use crate::algorithms::centroidal::centroidal_after_bias_sweep;
@@ -1054,19 +1054,9 @@ impl WholeBodyController {
                     .map(describe)
                     .collect();
                 others.dedup();
-                let shown = others.len().min(6);
-                let more = match others.len() - shown {
-                    0 => String::new(),
-                    k => format!(" and {k} more"),
-                };
                 format!(
-                    "the contacts and limits cannot all be met at this state: {}{}{more}",
-                    if others.is_empty() {
-                        String::new()
-                    } else {
-                        format!("{}, ", others[..shown].join(", "))
-                    },
-                    describe(i)
+                    "the contacts and limits cannot all be met at this state: {}",
+                    conflict_list(&others, &describe(i))
                 )
             }
             QpFailure::DependentEquality(i) => {
