@@ -212,15 +212,20 @@ pub fn _controller(
     })
 }
 
-fn target(
+/// A target from Python's arguments: `position` (3), `rotation` (3 × 3; `None`: the
+/// identity), `velocity` and `acceleration` (`[v; ω]`, 6; `None`: zero).
+pub fn target(
     position: &Bound<'_, PyAny>,
-    rotation: &Bound<'_, PyAny>,
+    rotation: Option<&Bound<'_, PyAny>>,
     velocity: Option<&Bound<'_, PyAny>>,
     acceleration: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Target> {
     crate::errors::guard(|| {
         let p = vec1(position, "position", 3)?;
-        let rot = mat3(rotation, "rotation")?;
+        let rot = match rotation {
+            Some(r) => mat3(r, "rotation")?,
+            None => opspace::nalgebra::Matrix3::identity(),
+        };
         let six = |x: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Vector6<f64>> {
             match x {
                 Some(x) => Ok(Vector6::from_column_slice(&vec1(x, name, 6)?)),
@@ -672,7 +677,7 @@ impl PyController {
         crate::errors::guard(|| {
             let n = self.handle.model.dof();
             let (q, v) = (vec1(q, "q", self.handle.model.nq())?, vec1(v, "v", n)?);
-            let t = target(position, rotation, velocity, acceleration)?;
+            let t = target(position, Some(rotation), velocity, acceleration)?;
             let extra = match extra {
                 Some(e) => Some(vec1(e, "extra", n)?),
                 None => None,

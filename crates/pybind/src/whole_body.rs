@@ -5,15 +5,13 @@
 use std::collections::HashMap;
 
 use numpy::PyArray1;
-use opspace::control::{
-    Actuation, Contact, ControlLimits, Gains, Target, Task, WholeBodyController,
-};
-use opspace::nalgebra::{Matrix3, Vector3, Vector6};
+use opspace::control::{Actuation, Contact, ControlLimits, Gains, Task, WholeBodyController};
+use opspace::nalgebra::Vector3;
 use opspace::Data;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{mat3, point, to_np1, vec1};
+use crate::convert::{point, to_np1, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
 
@@ -281,23 +279,7 @@ impl PyWholeBody {
         acceleration: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
-            let p = vec1(position, "position", 3)?;
-            let rot = match rotation {
-                Some(r) => mat3(r, "rotation")?,
-                None => Matrix3::identity(),
-            };
-            let six = |x: Option<&Bound<'_, PyAny>>, n: &str| -> PyResult<Vector6<f64>> {
-                Ok(match x {
-                    Some(x) => Vector6::from_column_slice(&vec1(x, n, 6)?),
-                    None => Vector6::zeros(),
-                })
-            };
-            let t = Target {
-                position: Vector3::new(p[0], p[1], p[2]),
-                rotation: rot,
-                velocity: six(velocity, "velocity")?,
-                acceleration: six(acceleration, "acceleration")?,
-            };
+            let t = crate::controller::target(position, rotation, velocity, acceleration)?;
             self.wbc.set_frame_target(name, &t).map_err(map_err)
         })
     }
