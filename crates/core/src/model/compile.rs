@@ -595,7 +595,7 @@ impl TreeWalk {
         let j = &b.joints[ji];
         // A free-flyer's axes are its child frame's; a planar joint's plane is normal to
         // its axis, which the body's z follows (as a revolute joint's).
-        let c = if kind == JointKind::Floating {
+        let c = if matches!(kind, JointKind::Floating | JointKind::Spherical) {
             Matrix3::identity()
         } else {
             align_z_to(&axis)
@@ -611,6 +611,7 @@ impl TreeWalk {
             child_link: j.child.clone(),
             origin: iso(&j.origin_rot, &j.origin_pos),
             mimic: j.mimic.clone(),
+            dynamics: j.dynamics,
             // Set by `Model::assemble`.
             idx_q: 0,
             nq: kind.nq(),

@@ -22,6 +22,7 @@ impl Model {
         for j in &self.joints {
             match j.kind {
                 JointKind::Floating => q[j.idx_q + 6] = 1.0,
+                JointKind::Spherical => q[j.idx_q + 3] = 1.0,
                 JointKind::Planar => q[j.idx_q + 2] = 1.0,
                 JointKind::Continuous => q[j.idx_q] = 1.0,
                 _ => {}
@@ -209,16 +210,10 @@ impl Model {
                     for x in &mut q[qi..qi + 3] {
                         *x = rng.random_range(-1.0..=1.0);
                     }
-                    // A uniform rotation: a normalized 4-vector drawn in the unit ball.
-                    let quat = loop {
-                        let c: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
-                        let n2: f64 = c.iter().map(|x| x * x).sum();
-                        if n2 > 1e-6 && n2 <= 1.0 {
-                            let n = n2.sqrt();
-                            break c.map(|x| x / n);
-                        }
-                    };
-                    q[qi + 3..qi + 7].copy_from_slice(&quat);
+                    q[qi + 3..qi + 7].copy_from_slice(&uniform_quaternion(rng));
+                }
+                JointKind::Spherical => {
+                    q[qi..qi + 4].copy_from_slice(&uniform_quaternion(rng));
                 }
                 JointKind::Planar => {
                     q[qi] = rng.random_range(-1.0..=1.0);
@@ -421,5 +416,18 @@ impl Model {
             }
         }
         Ok(())
+    }
+}
+
+/// A uniformly distributed unit quaternion `[qx, qy, qz, qw]`: a 4-vector drawn in the
+/// unit ball, normalized.
+fn uniform_quaternion<R: Rng + ?Sized>(rng: &mut R) -> [f64; 4] {
+    loop {
+        let c: [f64; 4] = std::array::from_fn(|_| rng.random_range(-1.0..=1.0));
+        let n2: f64 = c.iter().map(|x| x * x).sum();
+        if n2 > 1e-6 && n2 <= 1.0 {
+            let n = n2.sqrt();
+            return c.map(|x| x / n);
+        }
     }
 }

@@ -24,6 +24,11 @@ pub enum JointKind {
     /// `JointModelPlanar`): `q = [x, y, cos θ, sin θ]`, `v = [vx, vy, ω]` in the child
     /// frame; three velocity indices `{name}.vx`, `.vy`, `.wz`.
     Planar,
+    /// A ball joint (URDF `spherical` as pybullet writes it, MJCF `ball`; Pinocchio's
+    /// `JointModelSpherical`): four coordinates `q = [qx, qy, qz, qw]` (the child frame's
+    /// unit quaternion in the joint's placement frame) and three velocities `ω` in the
+    /// child frame, named `{name}.wx`, `.wy`, `.wz`.
+    Spherical,
 }
 
 impl JointKind {
@@ -40,25 +45,26 @@ impl JointKind {
             JointKind::Prismatic => "prismatic",
             JointKind::Floating => "floating",
             JointKind::Planar => "planar",
+            JointKind::Spherical => "spherical",
         }
     }
 
-    /// Number of configuration coordinates (7 floating, 4 planar, 2 continuous, 1
-    /// revolute or prismatic).
+    /// Number of configuration coordinates (7 floating, 4 planar or spherical, 2
+    /// continuous, 1 revolute or prismatic).
     pub fn nq(self) -> usize {
         match self {
             JointKind::Floating => 7,
-            JointKind::Planar => 4,
+            JointKind::Planar | JointKind::Spherical => 4,
             JointKind::Continuous => 2,
             _ => 1,
         }
     }
 
-    /// Number of velocity coordinates (6 floating, 3 planar, 1 otherwise).
+    /// Number of velocity coordinates (6 floating, 3 planar or spherical, 1 otherwise).
     pub fn nv(self) -> usize {
         match self {
             JointKind::Floating => 6,
-            JointKind::Planar => 3,
+            JointKind::Planar | JointKind::Spherical => 3,
             _ => 1,
         }
     }
@@ -75,6 +81,7 @@ impl JointKind {
                 (false, 2),
             ],
             JointKind::Planar => &[(true, 0), (true, 1), (false, 2)],
+            JointKind::Spherical => &[(false, 0), (false, 1), (false, 2)],
             JointKind::Prismatic => &[(true, 2)],
             _ => &[(false, 2)],
         }
@@ -85,6 +92,7 @@ impl JointKind {
         match self {
             JointKind::Floating => &["vx", "vy", "vz", "wx", "wy", "wz"],
             JointKind::Planar => &["vx", "vy", "wz"],
+            JointKind::Spherical => &["wx", "wy", "wz"],
             _ => &[],
         }
     }
@@ -146,6 +154,23 @@ impl Limits {
     }
 }
 
+/// A joint's passive dynamics as the model file gives them (URDF `<dynamics damping
+/// friction>`, MJCF `damping`, `frictionloss`, `stiffness`, `springref`), in SI units
+/// per velocity coordinate. They are description, not rigid-body dynamics: `A`, `b`,
+/// `g`, RNEA and ABA do not include them; the testbed applies the damping and the dry
+/// friction, and a controller may compensate them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointDynamics {
+    /// Viscous damping coefficient (N·m·s/rad or N·s/m): a torque `−damping · q̇`.
+    pub damping: f64,
+    /// Dry (Coulomb) friction (N·m or N): a torque opposing motion, of at most this.
+    pub friction: f64,
+    /// Joint spring stiffness (N·m/rad or N/m; MJCF `stiffness`, 0 in URDF).
+    pub stiffness: f64,
+    /// The spring's rest position (MJCF `springref`, in the joint's coordinate).
+    pub spring_reference: f64,
+}
+
 /// A URDF `<mimic>` relation: `q = multiplier · q_master + offset`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mimic {
@@ -200,6 +225,8 @@ pub struct Joint {
     pub origin: Isometry3<f64>,
     /// The `<mimic>` relation, when the URDF gives one (see [`MimicPolicy`]).
     pub mimic: Option<Mimic>,
+    /// Passive dynamics (damping, friction, spring) from the model file.
+    pub dynamics: JointDynamics,
     /// Index of the joint's first configuration coordinate in `q`.
     pub idx_q: usize,
     /// Number of configuration coordinates ([`JointKind::nq`]).
@@ -241,6 +268,8 @@ pub struct JointSpec {
     pub limits: Limits,
     /// Mimic relation.
     pub mimic: Option<Mimic>,
+    /// Passive dynamics (damping, friction, spring).
+    pub dynamics: JointDynamics,
 }
 
 impl JointSpec {
@@ -255,6 +284,7 @@ impl JointSpec {
             axis: Vector3::z(),
             limits: Limits::unbounded(),
             mimic: None,
+            dynamics: JointDynamics::default(),
         }
     }
 
@@ -330,6 +360,22 @@ impl JointSpec {
     /// Sets the limits.
     pub fn limits(mut self, limits: Limits) -> Self {
         self.limits = limits;
+        self
+    }
+
+    /// A spherical (ball) joint (see [`JointKind::Spherical`]).
+    pub fn spherical(name: &str, parent: &str, child: &str) -> Self {
+        Self::new(
+            name,
+            JointSpecKind::Moving(JointKind::Spherical),
+            parent,
+            child,
+        )
+    }
+
+    /// Sets the passive dynamics.
+    pub fn dynamics(mut self, dynamics: JointDynamics) -> Self {
+        self.dynamics = dynamics;
         self
     }
 

@@ -53,7 +53,9 @@ pub mod xml;
 pub use builder::{Base, JointOrder, ModelBuilder};
 pub use frame::Frame;
 pub use inertia::{InertiaPolicy, LinkInertia};
-pub use joint::{Joint, JointKind, JointSpec, JointSpecKind, Limits, Mimic, MimicPolicy};
+pub use joint::{
+    Joint, JointDynamics, JointKind, JointSpec, JointSpecKind, Limits, Mimic, MimicPolicy,
+};
 pub(crate) use topology::{Axis, Body, NO_PARENT};
 
 /// The immutable model. Build it with [`Model::from_urdf_file`],
@@ -173,6 +175,7 @@ impl Model {
             let parts: &[&str] = match j.kind {
                 JointKind::Floating => &["x", "y", "z", "qx", "qy", "qz", "qw"],
                 JointKind::Planar => &["x", "y", "cos", "sin"],
+                JointKind::Spherical => &["qx", "qy", "qz", "qw"],
                 JointKind::Continuous => &["cos", "sin"],
                 JointKind::Revolute | JointKind::Prismatic => &[],
             };

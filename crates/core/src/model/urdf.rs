@@ -122,6 +122,7 @@ fn from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder> {
             origin_pos: v3(&j.origin.xyz),
             axis: v3(&j.axis.xyz),
             limits,
+            dynamics: Default::default(),
             mimic: j.mimic.as_ref().map(|m| Mimic {
                 joint: m.joint.clone(),
                 multiplier: m.multiplier.unwrap_or(1.0),
