@@ -14,7 +14,16 @@ pub enum Error {
         /// The message of the XML/URDF parser.
         message: String,
     },
-    /// A URDF file could not be read.
+    /// The MJCF text is not well-formed XML, or an element of it cannot be read.
+    MjcfParse {
+        /// The file (or `<string>`).
+        file: String,
+        /// The line of the element.
+        line: u32,
+        /// What is wrong, naming the element.
+        message: String,
+    },
+    /// A model file could not be read.
     Io {
         /// The path that was asked for.
         path: String,
@@ -97,6 +106,11 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::UrdfParse { message } => write!(f, "malformed URDF: {message}"),
+            Error::MjcfParse {
+                file,
+                line,
+                message,
+            } => write!(f, "malformed MJCF at {file}:{line}: {message}"),
             Error::Io { path, message } => write!(f, "cannot read '{path}': {message}"),
             Error::InvalidElement { kind, name, reason } => write!(f, "{kind} '{name}': {reason}"),
             Error::InvalidTree { reason } => write!(f, "invalid kinematic tree: {reason}"),

@@ -18,12 +18,22 @@ use crate::derived::Edit;
 use crate::errors::map_err;
 use crate::opspace::TaskCache;
 
-/// The URDF text and options a model was loaded with, and the edits that derived it
+/// The format of a model's text.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Format {
+    /// URDF.
+    Urdf,
+    /// MJCF, its includes expanded; relative mesh files resolve against `folder`.
+    Mjcf { folder: Option<String> },
+}
+
+/// The model text and options a model was loaded with, and the edits that derived it
 /// since: what a pickle carries, so that a model unpickled on another machine (a process
-/// pool, a Ray worker) needs no file.
+/// pool, a Ray worker) needs no file (an MJCF model's includes are expanded in it).
 #[derive(Clone)]
 pub struct Origin {
     pub text: String,
+    pub format: Format,
     pub locked: Vec<(String, f64)>,
     pub mimic: String,
     pub floating: bool,
@@ -53,9 +63,10 @@ pub struct PyModel {
 }
 
 impl PyModel {
-    /// The URDF text the model was loaded from (the testbed reads its collision shapes).
-    pub fn urdf_text(&self) -> &str {
-        &self.origin.text
+    /// The URDF text the model was loaded from (the testbed reads its collision
+    /// shapes); `None` for a model loaded from MJCF.
+    pub fn urdf_text(&self) -> Option<&str> {
+        (self.origin.format == Format::Urdf).then_some(self.origin.text.as_str())
     }
 
     /// A Python model around `model`, loaded from `origin`.
@@ -110,9 +121,14 @@ impl PyModel {
         };
         let model = py
             .detach(|| {
-                let mut b = ModelBuilder::from_urdf_str(&origin.text)?
-                    .mimic_policy(mimic)
-                    .inertia_policy(inertia);
+                let b = match &origin.format {
+                    Format::Urdf => ModelBuilder::from_urdf_str(&origin.text)?,
+                    Format::Mjcf { folder: Some(f) } => {
+                        ModelBuilder::from_mjcf_str_in(&origin.text, f)?
+                    }
+                    Format::Mjcf { folder: None } => ModelBuilder::from_mjcf_str(&origin.text)?,
+                };
+                let mut b = b.mimic_policy(mimic).inertia_policy(inertia);
                 if origin.floating {
                     b = b.base(Base::Floating);
                 }
@@ -161,6 +177,7 @@ impl PyModel {
     ) -> PyResult<Self> {
         let origin = Origin {
             text,
+            format: Format::Urdf,
             locked: Self::locked(locked)?,
             mimic: mimic.to_string(),
             floating: floating_base,
@@ -220,6 +237,110 @@ impl PyModel {
             crate::errors::warn_model(py, &m.model)?;
             Ok(m)
         })
+    }
+
+    /// Loads an MJCF (MuJoCo XML) file: bodies, joints (hinge, slide, ball, free),
+    /// inertias, default classes, includes, actuator effort limits, sites as frames and
+    /// keyframes as named configurations (docs/models.md lists what is read and how
+    /// MuJoCo's `qpos`/`qvel` map onto `q`/`v`). `includes`: "model_folder" (default:
+    /// included files must lie inside the file's folder, after symlinks), "anywhere" or
+    /// "refuse". `locked_joints`, `floating_base` and `inertia` as for `from_urdf`.
+    #[staticmethod]
+    #[pyo3(signature = (path, locked_joints=None, floating_base=false, inertia="warn", includes="model_folder"))]
+    fn from_mjcf(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        locked_joints: Option<&Bound<'_, PyAny>>,
+        floating_base: bool,
+        inertia: &str,
+        includes: &str,
+    ) -> PyResult<Self> {
+        crate::errors::guard(|| {
+            let policy = match includes {
+                "model_folder" => opspace::model::mjcf::IncludePolicy::ModelFolder,
+                "anywhere" => opspace::model::mjcf::IncludePolicy::Anywhere,
+                "refuse" => opspace::model::mjcf::IncludePolicy::Refuse,
+                other => {
+                    return Err(crate::errors::option_err(format!(
+                        "includes must be 'model_folder', 'anywhere' or 'refuse', got '{other}'"
+                    )))
+                }
+            };
+            let text = py
+                .detach(|| opspace::model::mjcf::expand_file(&path, policy))
+                .map_err(map_err)?;
+            let folder = path
+                .parent()
+                .map(|p| {
+                    if p.as_os_str().is_empty() {
+                        std::path::Path::new(".")
+                    } else {
+                        p
+                    }
+                })
+                .map(|p| p.display().to_string());
+            let origin = Origin {
+                text,
+                format: Format::Mjcf { folder },
+                locked: Self::locked(locked_joints)?,
+                mimic: "independent".into(),
+                floating: floating_base,
+                inertia: inertia.to_string(),
+                edits: Vec::new(),
+            };
+            let m = Self::load(py, origin)?;
+            crate::errors::warn_model(py, &m.model)?;
+            Ok(m)
+        })
+    }
+
+    /// Loads MJCF from its text; `folder`: where its includes and relative mesh files
+    /// resolve (without one, includes are refused). Other options as `from_mjcf`.
+    #[staticmethod]
+    #[pyo3(signature = (text, folder=None, locked_joints=None, floating_base=false, inertia="warn"))]
+    fn from_mjcf_string(
+        py: Python<'_>,
+        text: &str,
+        folder: Option<std::path::PathBuf>,
+        locked_joints: Option<&Bound<'_, PyAny>>,
+        floating_base: bool,
+        inertia: &str,
+    ) -> PyResult<Self> {
+        crate::errors::guard(|| {
+            let origin = Origin {
+                text: text.to_string(),
+                format: Format::Mjcf {
+                    folder: folder.map(|f| f.display().to_string()),
+                },
+                locked: Self::locked(locked_joints)?,
+                mimic: "independent".into(),
+                floating: floating_base,
+                inertia: inertia.to_string(),
+                edits: Vec::new(),
+            };
+            let m = Self::load(py, origin)?;
+            crate::errors::warn_model(py, &m.model)?;
+            Ok(m)
+        })
+    }
+
+    /// The named configuration `name` (nq): an MJCF keyframe, or MJCF's "qpos0".
+    fn named_configuration<'py>(
+        &self,
+        py: Python<'py>,
+        name: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = self.model.named_configuration(name).map_err(map_err)?;
+        Ok(to_np1(py, q))
+    }
+
+    /// The names of the named configurations.
+    #[getter]
+    fn named_configuration_names(&self) -> Vec<String> {
+        self.model
+            .named_configuration_names()
+            .map(str::to_string)
+            .collect()
     }
 
     /// Number of degrees of freedom (velocity coordinates).
@@ -500,6 +621,14 @@ impl PyModel {
             o.floating,
             o.inertia.as_str(),
             edits,
+            match &o.format {
+                Format::Urdf => "urdf",
+                Format::Mjcf { .. } => "mjcf",
+            },
+            match &o.format {
+                Format::Mjcf { folder } => folder.clone(),
+                Format::Urdf => None,
+            },
         )
             .into_pyobject(py)?;
         Ok((ctor, args))
@@ -577,8 +706,9 @@ impl PyJoint {
     }
 }
 
-/// A model from its pickle: the URDF text, the options and the edits.
+/// A model from its pickle: the model text, the options, the edits and the format.
 #[pyfunction]
+#[pyo3(signature = (text, locked, mimic, floating, inertia, edits, format="urdf", folder=None))]
 pub fn _model_from_recipe(
     py: Python<'_>,
     text: String,
@@ -587,10 +717,22 @@ pub fn _model_from_recipe(
     floating: bool,
     inertia: String,
     edits: Vec<Bound<'_, PyAny>>,
+    format: &str,
+    folder: Option<String>,
 ) -> PyResult<PyModel> {
     crate::errors::guard(|| {
+        let format = match format {
+            "urdf" => Format::Urdf,
+            "mjcf" => Format::Mjcf { folder },
+            other => {
+                return Err(crate::errors::option_err(format!(
+                    "a model's format is 'urdf' or 'mjcf', not '{other}'"
+                )))
+            }
+        };
         let origin = Origin {
             text,
+            format,
             locked: PyModel::locked(Some(locked))?,
             mimic,
             floating,

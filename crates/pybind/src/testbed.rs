@@ -313,8 +313,13 @@ impl PyTestbed {
             };
             let mut contact_warnings = Vec::new();
             if let Some(c) = &contacts {
-                let mut o = ContactOptions::from_urdf_str(model.urdf_text(), None, &c.mesh_dirs)
-                    .map_err(sim_err)?;
+                let Some(urdf) = model.urdf_text() else {
+                    return Err(crate::errors::option_err(
+                        "contacts read the collision shapes of a URDF; this model was loaded from MJCF (give the shapes with shapes=)".to_string(),
+                    ));
+                };
+                let mut o =
+                    ContactOptions::from_urdf_str(urdf, None, &c.mesh_dirs).map_err(sim_err)?;
                 o.ground_height = c.ground_height;
                 o.friction = c.friction;
                 o.restitution = c.restitution;

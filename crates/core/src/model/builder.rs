@@ -36,6 +36,9 @@ pub enum JointOrder {
     Declared,
 }
 
+/// A configuration given joint by joint: each joint's name and its `q` entries.
+pub type JointValues = Vec<(String, Vec<f64>)>;
+
 /// Programmatic construction of a [`Model`](super::Model), also used by the URDF loader.
 ///
 /// ```
@@ -66,6 +69,8 @@ pub struct ModelBuilder {
     pub(super) base: Base,
     pub(super) order: JointOrder,
     pub(super) warnings: Vec<String>,
+    /// Named configurations: per joint, its `q` entries.
+    pub(super) named: Vec<(String, JointValues)>,
 }
 
 impl ModelBuilder {
@@ -210,6 +215,18 @@ impl ModelBuilder {
     /// Sets gravity (default `(0, 0, −9.81)`).
     pub fn gravity(mut self, g: Vector3<f64>) -> Self {
         self.gravity = Some(g);
+        self
+    }
+
+    /// Names a configuration ([`Model::named_configuration`](super::Model::named_configuration)):
+    /// for each joint listed, its `q` entries in the model's layout (an angle, a
+    /// displacement, a continuous joint's `(cos θ, sin θ)`, a quaternion `[x, y, z, w]`);
+    /// joints not listed, and listed joints that are locked, stay at their neutral.
+    /// Checked at build time (lengths, finite values); a second call with the same
+    /// name replaces the first.
+    pub fn named_configuration(mut self, name: &str, joints: JointValues) -> Self {
+        self.named.retain(|(n, _)| n != name);
+        self.named.push((name.to_string(), joints));
         self
     }
 

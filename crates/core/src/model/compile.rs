@@ -34,14 +34,75 @@ impl ModelBuilder {
         let mut source = Box::new(self.clone());
         apply_link_edits(&mut source)?;
         source.link_edits.clear();
-        let b = match self.base {
+        let mut b = match self.base {
             Base::Floating => with_floating_root(self)?,
             Base::Fixed => self,
         };
+        let named = std::mem::take(&mut b.named);
         let mut model = build_tree(b)?;
+        model.named_configurations = named
+            .iter()
+            .map(|(name, values)| Ok((name.clone(), named_configuration(&model, name, values)?)))
+            .collect::<Result<_>>()?;
         model.source = Some(source);
         Ok(model)
     }
+}
+
+/// The configuration `values` (joint name → its `q` entries) name, in the model's
+/// layout: joints not given (or locked, or not in the model) at their neutral.
+fn named_configuration(
+    model: &Model,
+    name: &str,
+    values: &[(String, Vec<f64>)],
+) -> Result<Vec<f64>> {
+    let mut q = model.neutral();
+    for (joint, v) in values {
+        let Ok(ji) = model.joint_id(joint) else {
+            continue;
+        };
+        let j = &model.joints[ji];
+        if v.len() != j.nq {
+            return Err(invalid(
+                "named configuration",
+                name,
+                format!(
+                    "joint '{joint}' has {} values, expected nq = {}",
+                    v.len(),
+                    j.nq
+                ),
+            ));
+        }
+        if let Some(x) = v
+            .iter()
+            .find(|x| !(x.is_finite() && x.abs() <= crate::error::MAX_INPUT))
+        {
+            return Err(invalid(
+                "named configuration",
+                name,
+                format!("joint '{joint}' has the value {}", crate::error::short(*x)),
+            ));
+        }
+        q[j.idx_q..j.idx_q + j.nq].copy_from_slice(v);
+        // A quaternion given to a few digits, normalized.
+        let quat = match j.kind {
+            JointKind::Floating => Some(j.idx_q + 3..j.idx_q + 7),
+            JointKind::Spherical => Some(j.idx_q..j.idx_q + 4),
+            _ => None,
+        };
+        if let Some(r) = quat {
+            let n = q[r.clone()].iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n < 1e-6 {
+                return Err(invalid(
+                    "named configuration",
+                    name,
+                    format!("joint '{joint}' has a zero quaternion"),
+                ));
+            }
+            q[r].iter_mut().for_each(|x| *x /= n);
+        }
+    }
+    Ok(q)
 }
 
 /// Steps 1–5 on a description whose base is fixed.
@@ -802,6 +863,7 @@ impl Model {
             warnings,
             base_mass,
             root_link,
+            named_configurations: Vec::new(),
             source: None,
         }
     }

@@ -43,14 +43,16 @@ mod compile;
 mod configuration;
 mod floating;
 pub mod frame;
+mod geom_inertia;
 pub mod inertia;
 pub mod joint;
+pub mod mjcf;
 mod submodel;
 pub(crate) mod topology;
 mod urdf;
 pub mod xml;
 
-pub use builder::{Base, JointOrder, ModelBuilder};
+pub use builder::{Base, JointOrder, JointValues, ModelBuilder};
 pub use frame::Frame;
 pub use inertia::{InertiaPolicy, LinkInertia};
 pub use joint::{
@@ -104,6 +106,8 @@ pub struct Model {
     pub(crate) warnings: Vec<String>,
     pub(crate) base_mass: f64,
     pub(crate) root_link: String,
+    /// Named configurations (`q`, `nq` entries each), in the order given.
+    pub(crate) named_configurations: Vec<(String, Vec<f64>)>,
     /// The description the model was built from (`None` for derived sub-models).
     pub(crate) source: Option<Box<ModelBuilder>>,
 }
@@ -497,6 +501,24 @@ impl Model {
     /// Name of the root link (the fixed base, which defines the world frame).
     pub fn root_link(&self) -> &str {
         &self.root_link
+    }
+
+    /// The named configuration `name` (`nq` entries): an MJCF keyframe, MJCF's `qpos0`,
+    /// or one given to [`ModelBuilder::named_configuration`].
+    pub fn named_configuration(&self, name: &str) -> Result<&[f64]> {
+        self.named_configurations
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, q)| q.as_slice())
+            .ok_or_else(|| Error::UnknownName {
+                kind: "named configuration",
+                name: name.to_string(),
+            })
+    }
+
+    /// The names of the named configurations, in the order given.
+    pub fn named_configuration_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.named_configurations.iter().map(|(n, _)| n.as_str())
     }
 
     /// Problems found while loading that did not prevent it (each names the element).

@@ -1,0 +1,350 @@
+//! MJCF (MuJoCo's XML) loading into a [`ModelBuilder`], read with `roxmltree`.
+//!
+//! What is read, and how it maps onto the model:
+//! * **Bodies** (`<worldbody>`'s tree, `<frame>`s within it) become links named after
+//!   them (an unnamed body `body{id}`, `id` MuJoCo's body id, the world being 0); the root
+//!   link is `world`. Each `<site>` becomes a frame of its own name (an unnamed one
+//!   `site{id}`; a name a body already has gets a `#1` suffix and a warning).
+//! * **Joints** `hinge` (revolute), `slide` (prismatic), `ball` (spherical) and `free`
+//!   (floating; on bodies of the world only), in MuJoCo's order (the document's), with
+//!   `pos`, `axis`, `range` (`limited`, or `<compiler autolimits>`), `ref` (folded into
+//!   the joint's placement so that `q` is MuJoCo's `qpos`), `armature`, and `damping`,
+//!   `frictionloss`, `stiffness`, `springref` as [`JointDynamics`](super::JointDynamics).
+//!   Several joints in one body form a chain as MuJoCo composes them (the walk's doc, in
+//!   `bodies`). An unnamed joint is `joint{id}`.
+//! * **Coordinates.** Hinge and slide: `q = qpos`. Ball: `q = [x, y, z, w]` where
+//!   MuJoCo's `qpos` is `[w, x, y, z]`; same angular velocity (child frame). Free:
+//!   `q = [x, y, z, qx, qy, qz, qw]` (MuJoCo `[x, y, z, w, x, y, z]`), and
+//!   `v = [Rᵀ ṗ; ω]` — the linear velocity in the body frame, where MuJoCo's `qvel` has
+//!   it in the world frame (`ṗ`).
+//! * **Inertia**: `<inertial>` (`pos`, `quat`/`axisangle`/`euler`/`xyaxes`/`zaxis`,
+//!   `mass`, `diaginertia`/`fullinertia`), or the geoms' as `inertiafromgeom` says
+//!   (`auto`: for bodies without `<inertial>`), with `boundmass`, `boundinertia`,
+//!   `balanceinertia` and `settotalmass`.
+//! * **`<compiler>`**: `angle` (degrees by default), `eulerseq`, `autolimits`,
+//!   `inertiafromgeom`, `inertiagrouprange`, `meshdir`/`assetdir`; `coordinate="global"`
+//!   is refused. **`<option gravity>`** is the model's gravity.
+//! * **Defaults**: `<default>` classes, nested, with `class` and `childclass`.
+//! * **`<include file>`**: resolved relative to the including file, bounded in depth,
+//!   cycles refused, kept in the model's folder unless [`IncludePolicy::Anywhere`].
+//! * **Actuators** give effort limits (`actuators`' doc).
+//! * **Keyframes** (`<keyframe><key name qpos>`) become named configurations
+//!   ([`Model::named_configuration`](super::Model::named_configuration)), converted to
+//!   `q`; `qpos0`, MuJoCo's reference configuration (each `ref`, each free body where the
+//!   file places it), is one too.
+//!
+//! Not dynamics, or not modelled, and named in a warning when present: tendons,
+//! equality constraints, height fields, plugins, flexes and composites, `gravcomp`, a
+//! ball joint's range. Visual and collision-only data (materials, textures, cameras,
+//! lights, contact pairs, sensors) are not read.
+
+mod actuators;
+mod attrs;
+mod bodies;
+mod defaults;
+mod inertia;
+mod tree;
+
+use std::path::Path;
+
+pub use tree::IncludePolicy;
+
+use self::attrs::{bad, Units};
+use self::defaults::{Defaults, Kind, View, MAIN};
+use self::inertia::{Compiler, FromGeom, MeshAsset};
+use self::tree::{parse_error, Element};
+use super::{JointKind, JointOrder, Model, ModelBuilder};
+use crate::error::Result;
+
+/// A moving joint in MuJoCo's order and what its `qpos` entries become.
+#[derive(Debug, Clone)]
+pub(crate) struct Coordinate {
+    pub joint: String,
+    pub kind: JointKind,
+    /// MuJoCo's reference configuration of the joint, in this library's layout.
+    pub qpos0: Vec<f64>,
+}
+
+impl Coordinate {
+    fn nq_mujoco(&self) -> usize {
+        self.kind.nq()
+    }
+
+    /// MuJoCo's `qpos` entries of the joint in this library's layout.
+    fn convert(&self, qpos: &[f64]) -> Vec<f64> {
+        match self.kind {
+            JointKind::Spherical => vec![qpos[1], qpos[2], qpos[3], qpos[0]],
+            JointKind::Floating => vec![
+                qpos[0], qpos[1], qpos[2], qpos[4], qpos[5], qpos[6], qpos[3],
+            ],
+            _ => qpos.to_vec(),
+        }
+    }
+}
+
+impl ModelBuilder {
+    /// A builder holding the robot of MJCF `text` (includes refused: there is no folder
+    /// to resolve them in; mesh files resolve against the working directory).
+    pub fn from_mjcf_str(text: &str) -> Result<ModelBuilder> {
+        let root = tree::read(text, "<string>", None, IncludePolicy::Refuse)?;
+        load(&root, None)
+    }
+
+    /// A builder holding the robot of the MJCF file at `path` (includes kept inside its
+    /// folder: [`ModelBuilder::from_mjcf_file_with`] chooses).
+    pub fn from_mjcf_file(path: impl AsRef<Path>) -> Result<ModelBuilder> {
+        Self::from_mjcf_file_with(path, IncludePolicy::ModelFolder)
+    }
+
+    /// A builder holding the robot of MJCF `text` whose includes and relative mesh files
+    /// resolve against `folder` (includes kept inside it, as for a file there).
+    pub fn from_mjcf_str_in(text: &str, folder: impl AsRef<Path>) -> Result<ModelBuilder> {
+        let folder = folder.as_ref();
+        let root = tree::read_in(text, "<string>", folder, IncludePolicy::ModelFolder)?;
+        load(&root, Some(folder))
+    }
+
+    /// [`ModelBuilder::from_mjcf_file`] with the given include policy.
+    pub fn from_mjcf_file_with(
+        path: impl AsRef<Path>,
+        includes: IncludePolicy,
+    ) -> Result<ModelBuilder> {
+        let path = path.as_ref();
+        let text = super::xml::read_bounded(path)?;
+        let root = tree::read(&text, &path.display().to_string(), Some(path), includes)?;
+        load(&root, path.parent())
+    }
+}
+
+/// The MJCF file at `path` as one document: each `<include>` replaced by what it
+/// includes (under `includes`), comments dropped — text that loads without the
+/// included files (mesh files still resolve against the file's folder).
+pub fn expand_file(path: impl AsRef<Path>, includes: IncludePolicy) -> Result<String> {
+    let path = path.as_ref();
+    let text = super::xml::read_bounded(path)?;
+    let root = tree::read(&text, &path.display().to_string(), Some(path), includes)?;
+    Ok(tree::to_xml(&root))
+}
+
+impl Model {
+    /// Loads MJCF text with the default options (see [`ModelBuilder::from_mjcf_str`]).
+    ///
+    /// ```
+    /// # use opspace_core as opspace;
+    /// let xml = r#"<mujoco><worldbody><body name="arm" pos="0 0 1">
+    ///   <joint name="hinge" axis="0 1 0" range="-90 90"/>
+    ///   <geom type="capsule" fromto="0 0 0 0 0 -0.5" size="0.05"/>
+    /// </body></worldbody></mujoco>"#;
+    /// let model = opspace::Model::from_mjcf_str(xml)?;
+    /// assert_eq!(model.joint_names().collect::<Vec<_>>(), ["hinge"]);
+    /// assert!((model.upper_limits()[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+    /// # Ok::<(), opspace::Error>(())
+    /// ```
+    pub fn from_mjcf_str(text: &str) -> Result<Model> {
+        ModelBuilder::from_mjcf_str(text)?.build()
+    }
+
+    /// Loads an MJCF file with the default options.
+    pub fn from_mjcf_file(path: impl AsRef<Path>) -> Result<Model> {
+        ModelBuilder::from_mjcf_file(path)?.build()
+    }
+}
+
+/// The elements that change the dynamics in MuJoCo but are not modelled here.
+const NOT_MODELLED: &[(&str, &str)] = &[
+    ("tendon", "tendons"),
+    ("equality", "equality constraints"),
+    ("extension", "plugins"),
+    ("deformable", "flexes and skins"),
+];
+
+fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
+    let mut units = Units::default();
+    let mut compiler = Compiler::default();
+    let mut meshdir: Option<String> = None;
+    for c in root.children_named("compiler") {
+        read_compiler(c, &mut units, &mut compiler, &mut meshdir)?;
+    }
+    let defaults = Defaults::read(root)?;
+    let base = folder.map(Path::to_path_buf).unwrap_or_default();
+    let mesh_base = match &meshdir {
+        Some(d) => base.join(d),
+        None => base.clone(),
+    };
+    for section in root.children_named("asset") {
+        for m in section.children_named("mesh") {
+            read_mesh(m, &defaults, &mesh_base, &mut compiler)?;
+        }
+        if section.children_named("hfield").next().is_some() {
+            // Height fields are terrain (static geoms): no dynamics of the robot.
+        }
+    }
+    let name = root.attr("model").unwrap_or("MuJoCo Model");
+    let mut b = ModelBuilder::new(name).joint_order(JointOrder::Declared);
+    for o in root.children_named("option") {
+        if let Some(g) = o.attr("gravity") {
+            b = b.gravity(attrs::vec3(o, "gravity", g)?);
+        }
+    }
+    for (tag, what) in NOT_MODELLED {
+        let n: usize = root
+            .children_named(tag)
+            .map(|s| s.children.len().max(1))
+            .sum();
+        if n > 0 {
+            b.warn(format!(
+                "<{tag}>: {n} element{} ({what}) not modelled; the dynamics are the tree's alone",
+                if n == 1 { "" } else { "s" }
+            ));
+        }
+    }
+    let mut walk = bodies::Walk::new(&units, &defaults, &compiler, b);
+    let mut worlds = root.children_named("worldbody").peekable();
+    if worlds.peek().is_none() {
+        return Err(parse_error(&root.file, root.line, "no <worldbody>"));
+    }
+    for w in worlds {
+        walk.world(w)?;
+    }
+    let coordinates = std::mem::take(&mut walk.coordinates);
+    let mut b = std::mem::take(&mut walk.b);
+    actuators::apply(root, &defaults, compiler.autolimits, &mut b)?;
+    if compiler.settotalmass > 0.0 {
+        let total: f64 = b
+            .links
+            .iter()
+            .filter_map(|(_, li)| li.map(|l| l.mass))
+            .sum();
+        if total > 0.0 {
+            let k = compiler.settotalmass / total;
+            for (_, li) in b.links.iter_mut() {
+                if let Some(l) = li {
+                    *l = l.scaled(k);
+                }
+            }
+        }
+    }
+    // MuJoCo's reference configuration, then the keyframes.
+    let qpos0: Vec<(String, Vec<f64>)> = coordinates
+        .iter()
+        .map(|c| (c.joint.clone(), c.qpos0.clone()))
+        .collect();
+    let mut keys: Vec<(String, super::JointValues)> = vec![("qpos0".into(), qpos0.clone())];
+    let nq_mj: usize = coordinates.iter().map(Coordinate::nq_mujoco).sum();
+    for section in root.children_named("keyframe") {
+        for (i, k) in section.children_named("key").enumerate() {
+            let name = k
+                .attr("name")
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("key{i}"));
+            let values = match k.attr("qpos") {
+                None => qpos0.clone(),
+                Some(t) => {
+                    let q = attrs::numbers_any(k, "qpos", t)?;
+                    if q.len() != nq_mj {
+                        return Err(bad(
+                            k,
+                            "qpos",
+                            format!("holds {} numbers, the model has nq = {nq_mj}", q.len()),
+                        ));
+                    }
+                    let mut at = 0;
+                    coordinates
+                        .iter()
+                        .map(|c| {
+                            let n = c.nq_mujoco();
+                            let v = c.convert(&q[at..at + n]);
+                            at += n;
+                            (c.joint.clone(), v)
+                        })
+                        .collect()
+                }
+            };
+            keys.retain(|(n, _)| *n != name);
+            keys.push((name, values));
+        }
+    }
+    for (name, values) in keys {
+        b = b.named_configuration(&name, values);
+    }
+    Ok(b)
+}
+
+fn read_compiler(
+    c: &Element,
+    units: &mut Units,
+    compiler: &mut Compiler,
+    meshdir: &mut Option<String>,
+) -> Result<()> {
+    for (k, v) in &c.attrs {
+        match k.as_str() {
+            "angle" => {
+                units.degrees = match v.trim() {
+                    "degree" => true,
+                    "radian" => false,
+                    other => return Err(bad(c, k, format!("is '{other}', not degree or radian"))),
+                }
+            }
+            "eulerseq" => units.eulerseq = attrs::eulerseq(c, v)?,
+            "autolimits" => {
+                compiler.autolimits = attrs::tristate(c, k, v)?
+                    .ok_or_else(|| bad(c, k, "is 'auto', not true or false"))?
+            }
+            "inertiafromgeom" => {
+                compiler.from_geom = match attrs::tristate(c, k, v)? {
+                    Some(true) => FromGeom::Always,
+                    Some(false) => FromGeom::Never,
+                    None => FromGeom::Auto,
+                }
+            }
+            "inertiagrouprange" => {
+                let [lo, hi] = attrs::fixed::<2>(c, k, v)?;
+                compiler.group_range = (lo as i64, hi as i64);
+            }
+            "boundmass" => compiler.boundmass = attrs::number(c, k, v)?,
+            "boundinertia" => compiler.boundinertia = attrs::number(c, k, v)?,
+            "balanceinertia" => {
+                compiler.balanceinertia = attrs::tristate(c, k, v)?.unwrap_or(false)
+            }
+            "settotalmass" => compiler.settotalmass = attrs::number(c, k, v)?,
+            "meshdir" => *meshdir = Some(v.clone()),
+            "assetdir" if meshdir.is_none() => *meshdir = Some(v.clone()),
+            "coordinate" if v.trim() == "global" => {
+                return Err(bad(
+                    c,
+                    k,
+                    "is 'global', which MuJoCo no longer reads; only local coordinates are",
+                ))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn read_mesh(m: &Element, defaults: &Defaults, base: &Path, compiler: &mut Compiler) -> Result<()> {
+    let v = View::new(m, Kind::Mesh, MAIN, defaults)?;
+    let Some(file) = v.get("file") else {
+        // A mesh given by its vertices in the file: no file to read.
+        return Ok(());
+    };
+    let name = match m.attr("name") {
+        Some(n) => n.to_string(),
+        None => Path::new(file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+    };
+    let scale = match v.get("scale") {
+        Some(t) => attrs::vec3(m, "scale", t)?,
+        None => nalgebra::Vector3::repeat(1.0),
+    };
+    compiler.meshes.insert(
+        name,
+        MeshAsset {
+            file: base.join(file),
+            scale,
+        },
+    );
+    Ok(())
+}
