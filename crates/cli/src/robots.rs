@@ -1,4 +1,4 @@
-//! The robots the command line loads: URDF files given by the user, and the two
+//! The robots the command line loads: URDF and MJCF files given by the user, and the two
 //! bundled macro/mini systems of the demo (compiled into the binary).
 
 use std::path::Path;
@@ -81,9 +81,9 @@ impl ModelOptions {
     }
 }
 
-/// Loads a URDF file with `options`.
+/// Loads a URDF or MJCF file (told apart by its root element) with `options`.
 pub fn load_with(path: &Path, options: &ModelOptions) -> CliResult<Model> {
-    Ok(options.apply(ModelBuilder::from_urdf_file(path)?).build()?)
+    Ok(options.apply(ModelBuilder::from_file(path)?).build()?)
 }
 
 /// Loads a URDF text with `options`.

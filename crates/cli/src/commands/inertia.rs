@@ -1,4 +1,4 @@
-//! `opspace inertia ROBOT.urdf --frame F --split J`: the macro/mini analysis of paper §3
+//! `opspace inertia ROBOT --frame F --split J` (a URDF or MJCF file): the macro/mini analysis of paper §3
 //! at one configuration (Λ_O, Λ_m(O), Theorem 1's ratios and bounds, effective masses),
 //! or its Theorem-1 statistics over `--samples` random configurations.
 
@@ -20,7 +20,8 @@ pub const MAX_SAMPLES: usize = 10_000_000;
 /// Arguments of `inertia`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The URDF file.
+    /// The robot's URDF or MJCF (MuJoCo XML) file.
+    #[arg(value_name = "ROBOT")]
     pub urdf: PathBuf,
     /// The operational point's frame (a link name); several, comma-separated, for the
     /// stacked analysis of all of them at once (e.g. both hands: m = 12).

@@ -1,4 +1,4 @@
-//! `opspace inspect ROBOT.urdf [--json]`: the kinematic tree, the joints with their
+//! `opspace inspect ROBOT [--json]` (a URDF or MJCF file): the kinematic tree, the joints with their
 //! limits, the frames, the masses and every problem found while loading.
 
 use std::path::PathBuf;
@@ -13,7 +13,8 @@ use crate::robots;
 /// Arguments of `inspect`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The URDF file.
+    /// The robot's URDF or MJCF (MuJoCo XML) file.
+    #[arg(value_name = "ROBOT")]
     pub urdf: PathBuf,
     /// Machine-readable output.
     #[arg(long)]

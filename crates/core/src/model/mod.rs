@@ -42,6 +42,7 @@ pub mod builder;
 mod compile;
 mod configuration;
 mod floating;
+mod format;
 pub mod frame;
 mod geom_inertia;
 pub mod inertia;
@@ -53,6 +54,7 @@ mod urdf;
 pub mod xml;
 
 pub use builder::{Base, JointOrder, JointValues, ModelBuilder};
+pub use format::Format;
 pub use frame::Frame;
 pub use inertia::{InertiaPolicy, LinkInertia};
 pub use joint::{

@@ -9,7 +9,7 @@
 //! chain here is the same product: joint `i`'s origin is what is left of the body's
 //! placement times `T(pᵢ)`, with `R(axis, −ref)` (or `T(−ref·axis)`) folded in, so that
 //! `q` is MuJoCo's `qpos` unchanged; a joint anchored off the body's origin ends on a
-//! massless link `{body}:{joint}` and the body follows on a fixed joint `T(−pᵢ)`. A free
+//! massless link `{body}/{joint}` and the body follows on a fixed joint `T(−pᵢ)`. A free
 //! joint carries its body from the world frame directly (MuJoCo's `qpos` of a free
 //! joint is the body's world pose; its quaternion is reordered, see the module doc).
 
@@ -424,7 +424,7 @@ impl<'a> Walk<'a> {
             let child = if last && !off_anchor {
                 name.clone()
             } else {
-                let n = format!("{name}:{jname}");
+                let n = format!("{name}/{jname}");
                 self.unique_link(n, jel)
             };
             if child != name {
