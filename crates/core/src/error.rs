@@ -91,6 +91,14 @@ pub enum Error {
         /// Which assumption fails, and why.
         reason: String,
     },
+    /// A glob pattern of joint names (a locked or a kept joint's) that matches no moving
+    /// joint.
+    NoMatch {
+        /// Where the pattern was given: `"locked joints"` or `"kept joints"`.
+        option: &'static str,
+        /// The pattern.
+        pattern: String,
+    },
 }
 
 impl fmt::Display for Error {
@@ -118,6 +126,9 @@ impl fmt::Display for Error {
             Error::InvalidState { what } => write!(f, "{what}"),
             Error::Infeasible { what } => write!(f, "infeasible: {what}"),
             Error::Assumption { name, reason } => write!(f, "'{name}': {reason}"),
+            Error::NoMatch { option, pattern } => {
+                write!(f, "{option}: pattern '{pattern}' matches no moving joint")
+            }
         }
     }
 }

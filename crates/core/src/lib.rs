@@ -67,8 +67,8 @@ pub use kinematics::{
     update_frame_placements,
 };
 pub use model::{
-    Base, Frame, InertiaPolicy, Joint, JointKind, JointOrder, JointSpec, JointSpecKind, Limits,
-    LinkInertia, Mimic, MimicPolicy, Model, ModelBuilder,
+    Base, Frame, InertiaPolicy, Joint, JointDynamics, JointKind, JointOrder, JointSpec,
+    JointSpecKind, Limits, LinkInertia, Mimic, MimicPolicy, Model, ModelBuilder,
 };
 pub use rnea::{
     bias_forces, gravity_forces, kinetic_energy, nonlinear_effects, potential_energy, rnea,

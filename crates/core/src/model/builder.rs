@@ -5,8 +5,8 @@
 
 use nalgebra::Vector3;
 
-use super::inertia::{InertiaPolicy, LinkInertia, MAX_INERTIA};
-use super::joint::{JointSpec, MimicPolicy};
+use super::inertia::{InertiaPolicy, LinkInertia, MAX_INERTIA, MAX_LENGTH};
+use super::joint::{JointDynamics, JointSpec, MimicPolicy};
 use crate::error::{invalid, Error, Result};
 
 /// How the root link is held.
@@ -21,6 +21,12 @@ pub enum Base {
     /// link's frame) from a new fixed link `floating_base_origin` (the world frame); the
     /// root link's own inertia then enters the dynamics. No orientation is singular.
     Floating,
+    /// The root link is carried by a planar joint `root_joint` (Pinocchio's
+    /// `JointModelPlanar`, the plane normal to the world `z`: `q = [x, y, cos θ, sin θ]`,
+    /// `v = [vx, vy, ω]` in the root link's frame) from a new fixed link
+    /// `floating_base_origin` (the world frame): a mobile base on the floor; the root
+    /// link's own inertia then enters the dynamics.
+    Planar,
 }
 
 /// The order of the coordinates: a depth-first pre-order walk of the tree from the root,
@@ -57,6 +63,10 @@ pub struct ModelBuilder {
     pub(super) links: Vec<(String, Option<LinkInertia>)>,
     pub(super) joints: Vec<JointSpec>,
     pub(super) locked: Vec<(String, f64)>,
+    /// [`ModelBuilder::lock_joints_matching`]'s patterns, expanded at build time.
+    pub(super) lock_patterns: Vec<(String, f64)>,
+    /// [`ModelBuilder::keep_only`]'s patterns (`None`: every joint not locked moves).
+    pub(super) keep: Option<Vec<String>>,
     pub(super) armature: Vec<(String, f64)>,
     pub(super) payloads: Vec<String>,
     pub(super) link_edits: Vec<(String, LinkEdit)>,
@@ -113,6 +123,43 @@ impl ModelBuilder {
     pub fn lock_joint(mut self, name: &str, value: f64) -> Self {
         self.armature.retain(|(n, _)| n != name);
         self.locked.push((name.to_string(), value));
+        self
+    }
+
+    /// Locks every moving joint whose name matches glob `pattern` at `value` (`*` any
+    /// run of characters, `?` one, `[abc]`, `[a-z]`, `[!abc]` one of a set; see
+    /// [`ModelBuilder::lock_joint`] for what locking does): `lock_joints_matching(
+    /// "gripper_*", 0.0)`. A pattern without `*`, `?` or `[` is an exact name, as
+    /// [`ModelBuilder::lock_joint`]. At build time a pattern that matches no moving joint
+    /// is an error naming it ([`Error::NoMatch`]); a matched floating or planar joint is
+    /// refused as an exact lock is; a joint matched by several patterns at one value is
+    /// locked once, at different values it is an error. An armature on a matched joint is
+    /// dropped.
+    pub fn lock_joints_matching(self, pattern: &str, value: f64) -> Self {
+        if !super::glob::is_pattern(pattern) {
+            return self.lock_joint(pattern, value);
+        }
+        let mut b = self;
+        b.lock_patterns.push((pattern.to_string(), value));
+        b
+    }
+
+    /// Keeps only the moving joints whose names match one of the glob `patterns` (as
+    /// [`ModelBuilder::lock_joints_matching`]'s): at build time every other revolute,
+    /// continuous and prismatic joint is locked — at the value a lock gives it
+    /// ([`ModelBuilder::lock_joint`], [`ModelBuilder::lock_joints_matching`]), else at
+    /// its neutral value 0 (the limit nearest to 0 when 0 is outside its limits).
+    /// Floating, planar and spherical joints are skipped (they cannot be held at one
+    /// scalar and keep moving). A pattern that matches no moving joint, and a joint both
+    /// kept and locked, are errors naming them. Later calls add patterns.
+    pub fn keep_only<I, S>(mut self, patterns: I) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<str>,
+    {
+        self.keep
+            .get_or_insert_with(Vec::new)
+            .extend(patterns.into_iter().map(|p| p.as_ref().to_string()));
         self
     }
 
@@ -227,6 +274,43 @@ pub(super) fn check_armature(name: &str, value: f64) -> Result<()> {
             format!(
                 "armature {} is not a finite value in [0, {MAX_INERTIA:e}]",
                 crate::error::short(value)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The largest joint damping, friction or stiffness accepted (SI units): far beyond any
+/// real joint's (TIAGo's wheel brake, the largest in example-robot-data, is 1000).
+pub const MAX_JOINT_DYNAMICS: f64 = 1e6;
+
+/// `Ok` when joint `name`'s passive dynamics are finite, non-negative and within
+/// [`MAX_JOINT_DYNAMICS`] (the spring's reference within ±[`MAX_LENGTH`]).
+pub(super) fn check_dynamics(name: &str, d: &JointDynamics) -> Result<()> {
+    for (what, x) in [
+        ("damping", d.damping),
+        ("friction", d.friction),
+        ("stiffness", d.stiffness),
+    ] {
+        if !(x.is_finite() && (0.0..=MAX_JOINT_DYNAMICS).contains(&x)) {
+            return Err(invalid(
+                "joint",
+                name,
+                format!(
+                    "{what} {} is not a finite value in [0, {MAX_JOINT_DYNAMICS:e}]",
+                    crate::error::short(x)
+                ),
+            ));
+        }
+    }
+    let r = d.spring_reference;
+    if !(r.is_finite() && r.abs() <= MAX_LENGTH) {
+        return Err(invalid(
+            "joint",
+            name,
+            format!(
+                "spring reference {} is not a finite value within ±{MAX_LENGTH:e}",
+                crate::error::short(r)
             ),
         ));
     }

@@ -1,8 +1,9 @@
 //! Compiling a [`ModelBuilder`] into a [`Model`] ([`ModelBuilder::build`]), in named
 //! steps:
 //!
-//! 0. `apply_link_edits`: the scaled and replaced link inertias; a floating base is put
-//!    in front of the root link (`floating::with_floating_root`);
+//! 0. `apply_link_edits`: the scaled and replaced link inertias; the lock patterns and
+//!    kept joints expanded into locks (`locking::resolve_locks`); a floating or planar
+//!    base is put in front of the root link (`floating::with_moving_root`);
 //! 1. `index_links`: unique link names, each inertia checked (`check_inertia`);
 //! 2. `connect_joints`: unique joint names, existing parent and child links, one
 //!    parent per link, finite origins; locked joints exist and move;
@@ -16,11 +17,12 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::builder::{check_armature, Base, JointOrder, LinkEdit, ModelBuilder};
-use super::floating::with_floating_root;
+use super::builder::{check_armature, check_dynamics, JointOrder, LinkEdit, ModelBuilder};
+use super::floating::with_moving_root;
 use super::frame::Frame;
 use super::inertia::{check_inertia, BodyInertiaSum, MAX_LENGTH};
 use super::joint::{Joint, JointKind, JointSpec, JointSpecKind, Limits, MimicPolicy};
+use super::locking::resolve_locks;
 use super::topology::{align_z_to, Axis, Body, ModelParts, NO_PARENT};
 use super::Model;
 use crate::error::{invalid, Error, Result};
@@ -34,10 +36,7 @@ impl ModelBuilder {
         let mut source = Box::new(self.clone());
         apply_link_edits(&mut source)?;
         source.link_edits.clear();
-        let b = match self.base {
-            Base::Floating => with_floating_root(self)?,
-            Base::Fixed => self,
-        };
+        let b = with_moving_root(resolve_locks(self)?)?;
         let mut model = build_tree(b)?;
         model.source = Some(source);
         Ok(model)
@@ -276,6 +275,7 @@ fn connect_joints(b: &ModelBuilder, link_index: &HashMap<String, usize>) -> Resu
                 format!("origin farther than {MAX_LENGTH:e} m from the parent link's frame"),
             ));
         }
+        check_dynamics(&j.name, &j.dynamics)?;
         if let Some(m) = &j.mimic {
             if !(m.multiplier.is_finite() && m.offset.is_finite()) {
                 return Err(invalid(

@@ -43,8 +43,10 @@ mod compile;
 mod configuration;
 mod floating;
 pub mod frame;
+mod glob;
 pub mod inertia;
 pub mod joint;
+mod locking;
 mod submodel;
 pub(crate) mod topology;
 mod urdf;
@@ -390,6 +392,26 @@ impl Model {
     /// kg; 0 unless set by [`ModelBuilder::armature`] or [`Model::with_armature`]).
     pub fn armature(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
         self.bodies.iter().map(|b| b.armature)
+    }
+
+    /// The viscous damping coefficient of each velocity coordinate (`nv`; N·m·s/rad or
+    /// N·s/m, URDF `<dynamics damping>`, 0 where none is given; a multi-axis joint's
+    /// value on each of its axes): [`JointDynamics::damping`]. Description only: `A`,
+    /// `b`, `g`, RNEA and ABA are rigid-body and ignore it; the testbed applies it with
+    /// `TestbedOptions::joint_dynamics`.
+    pub fn damping(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.axes
+            .iter()
+            .map(|a| self.joints[a.joint].dynamics.damping)
+    }
+
+    /// The dry (Coulomb) friction of each velocity coordinate (`nv`; N·m or N, URDF
+    /// `<dynamics friction>`, 0 where none is given): [`JointDynamics::friction`],
+    /// ignored by the rigid-body algorithms as [`Model::damping`] is.
+    pub fn friction(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.axes
+            .iter()
+            .map(|a| self.joints[a.joint].dynamics.friction)
     }
 
     /// A copy of the model with armature `values` (one per velocity coordinate; kept

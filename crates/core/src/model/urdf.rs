@@ -5,6 +5,8 @@
 //!   tensor into the link frame (`R I Rᵀ`); a link without `<inertial>` is massless.
 //! * `<axis>` is normalized (default `1 0 0`); a zero axis is an error.
 //! * `<limit>` gives position, velocity and effort limits; continuous joints are unbounded.
+//! * `<dynamics damping friction>` gives the joint's [`JointDynamics`](super::JointDynamics)
+//!   (viscous damping, Coulomb friction; 0 when absent), checked at build time.
 //! * `<mimic>` follows [`MimicPolicy`](super::MimicPolicy); `floating`, `planar` and
 //!   `spherical` joints are refused with an error naming the joint (a floating root is
 //!   asked for with [`Base::Floating`](super::Base::Floating) instead).
@@ -122,7 +124,15 @@ fn from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder> {
             origin_pos: v3(&j.origin.xyz),
             axis: v3(&j.axis.xyz),
             limits,
-            dynamics: Default::default(),
+            dynamics: j
+                .dynamics
+                .as_ref()
+                .map(|d| super::JointDynamics {
+                    damping: d.damping,
+                    friction: d.friction,
+                    ..Default::default()
+                })
+                .unwrap_or_default(),
             mimic: j.mimic.as_ref().map(|m| Mimic {
                 joint: m.joint.clone(),
                 multiplier: m.multiplier.unwrap_or(1.0),
