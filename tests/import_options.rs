@@ -178,7 +178,11 @@ fn keep_only_locks_every_other_one_axis_joint_at_its_neutral() {
     let mut d = Data::new(&m);
     forward_kinematics(&m, &mut d, &[0.0]).unwrap();
     let c = frame_pose(&m, &d, m.frame_id("c").unwrap()).unwrap();
-    assert!((c.translation.x - 0.2).abs() < 1e-15, "{}", c.translation.vector);
+    assert!(
+        (c.translation.x - 0.2).abs() < 1e-15,
+        "{}",
+        c.translation.vector
+    );
 }
 
 #[test]

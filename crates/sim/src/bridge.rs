@@ -9,7 +9,9 @@
 //!   parent body. One-axis joints: both frames rotated so that rapier's free `x` axis is
 //!   the body `z` axis. Free-flyer and planar joints: a generic joint with Pinocchio's
 //!   free axes, their coordinates converted to the model's (see [`Testbed`]). Rapier's
-//!   default angular joint damping (0.1) is switched off.
+//!   default angular joint damping (0.1) is switched off; with
+//!   [`TestbedOptions::joint_dynamics`] the model's joint damping and dry friction
+//!   ([`Model::damping`], [`Model::friction`]) take its place.
 //! * Joint torques are applied as a wrench on the child and the opposite wrench on the
 //!   parent, at the child frame's origin: the generalized force of such a pair is
 //!   exactly the joint's.
@@ -48,6 +50,16 @@ pub struct TestbedOptions {
     pub limits: JointLimits,
     /// Contacts with a ground (default `None`: no collider at all).
     pub contacts: Option<ContactOptions>,
+    /// Apply the model's passive joint dynamics (default `false`: the rigid-body
+    /// dynamics of `A`, `b`, `g`, what the agreement tests compare with ABA): each
+    /// velocity coordinate's viscous damping `−d q̇` ([`Model::damping`]) as rapier's
+    /// multibody damping, implicit in the step (stable for any `d`), and its dry friction
+    /// ([`Model::friction`]) as rapier's multibody dry friction (MuJoCo's
+    /// `frictionloss`): a velocity constraint whose impulse is bounded by `friction · dt`,
+    /// which holds the joint still under a smaller torque and opposes its motion with the
+    /// whole friction otherwise. On a multi-axis joint both act on each of rapier's axes
+    /// (the parent frame's).
+    pub joint_dynamics: bool,
 }
 
 impl Default for TestbedOptions {
@@ -56,6 +68,7 @@ impl Default for TestbedOptions {
             dt: 1e-3,
             limits: JointLimits::Free,
             contacts: None,
+            joint_dynamics: false,
         }
     }
 }
@@ -66,7 +79,7 @@ impl TestbedOptions {
         Self {
             dt,
             limits: JointLimits::Free,
-            contacts: None,
+            ..Self::default()
         }
     }
 
@@ -75,8 +88,15 @@ impl TestbedOptions {
         Self {
             dt,
             limits: JointLimits::Enforced,
-            contacts: None,
+            ..Self::default()
         }
+    }
+
+    /// The same options with the model's joint damping and friction applied
+    /// ([`TestbedOptions::joint_dynamics`]).
+    pub fn with_joint_dynamics(mut self) -> Self {
+        self.joint_dynamics = true;
+        self
     }
 
     /// The same options with contacts.
@@ -228,6 +248,7 @@ impl Testbed {
             dt,
             limits,
             contacts,
+            joint_dynamics,
         } = options;
         check_time_step(dt)?;
         if let Some(c) = &contacts {
@@ -393,6 +414,13 @@ impl Testbed {
                 // inertia added to the joint's diagonal of the mass matrix, as in `A`.
                 for i in 0..u.joint.nv() {
                     mb.armature_mut()[u.dof + i] = armature[u.v0 + i];
+                }
+                if joint_dynamics {
+                    let d = model.velocity_joint(u.v0).dynamics;
+                    for i in 0..u.joint.nv() {
+                        mb.damping_mut()[u.dof + i] = d.damping;
+                        mb.frictions_mut()[u.dof + i] = d.friction;
+                    }
                 }
             }
         }
