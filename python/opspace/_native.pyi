@@ -132,6 +132,12 @@ class Joint:
     @property
     def child_link(self) -> str:
         """Child link."""
+    @property
+    def damping(self) -> float:
+        """Viscous damping coefficient (the URDF's `<dynamics damping>`, 0 when absent)."""
+    @property
+    def friction(self) -> float:
+        """Dry friction (the URDF's `<dynamics friction>`, 0 when absent)."""
 
 @final
 class Model:
@@ -149,13 +155,23 @@ class Model:
         mimic: Mimic = "independent",
         floating_base: bool = False,
         inertia: InertiaPolicy = "warn",
+        planar_base: bool = False,
+        keep_joints: Sequence[str] | None = None,
     ) -> Model:
-        """Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
+        """Loads a URDF file. `locked_joints`: joint names or glob patterns (`*`, `?`,
+        `[abc]`; held at 0), or a mapping name or pattern → value, of the joints held
+        fixed (a pattern matching no moving joint is an error naming it); `keep_joints`:
+        names or patterns of the only joints that move, every other revolute, continuous
+        and prismatic joint held at its `locked_joints` value, else at 0 (the limit nearest
+        to 0 when 0 is outside its limits; floating and planar joints keep moving);
         `mimic`: "independent" (default), "lock" or "refuse"; `floating_base`: carry the
         root link on a free-flyer `root_joint` (q = [x, y, z, qx, qy, qz, qw, …],
         v = [v; ω, …] in the root's frame, as Pinocchio's) instead of fixing it;
-        `inertia`: "warn" (default: accept inertias that break the triangle inequality
-        or have a negative principal moment, with a warning) or "refuse".
+        `planar_base`: carry it on a planar `root_joint` in the world's xy plane
+        (q = [x, y, cos θ, sin θ, …], v = [vx, vy, ω, …] in the root's frame, as
+        Pinocchio's `JointModelPlanar`), not with `floating_base`; `inertia`: "warn"
+        (default: accept inertias that break the triangle inequality or have a negative
+        principal moment, with a warning) or "refuse".
         """
     @staticmethod
     def from_urdf_string(
@@ -164,6 +180,8 @@ class Model:
         mimic: Mimic = "independent",
         floating_base: bool = False,
         inertia: InertiaPolicy = "warn",
+        planar_base: bool = False,
+        keep_joints: Sequence[str] | None = None,
     ) -> Model:
         """Loads a URDF from its text (same options as `from_urdf`)."""
     @property
@@ -201,6 +219,19 @@ class Model:
         prismatic joint's name, `{joint}.cos` and `{joint}.sin` for a continuous joint,
         `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and
         `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one.
+        """
+    @property
+    def damping(self) -> _F64:
+        """The viscous damping coefficient of each velocity coordinate (nv; N·m·s/rad or
+        N·s/m, the URDF's `<dynamics damping>`, 0 where none is given). Description only:
+        the mass matrix, RNEA, ABA and `g` are rigid-body and ignore it; a `Testbed` with
+        `joint_dynamics=True` applies it.
+        """
+    @property
+    def friction(self) -> _F64:
+        """The dry (Coulomb) friction of each velocity coordinate (nv; N·m or N, the URDF's
+        `<dynamics friction>`, 0 where none is given), ignored by the rigid-body
+        algorithms as `damping` is.
         """
     @property
     def missing_effort_limits(self) -> list[str]:
@@ -1059,6 +1090,7 @@ class Testbed:
         self_collisions: bool = False,
         mesh_dirs: list[str | PathLike[str]] | None = None,
         shapes: Sequence[tuple[str, str, Sequence[float], Sequence[float] | None]] | None = None,
+        joint_dynamics: bool = False,
     ) -> Testbed: ...
     def contact_forces(self) -> list[dict[str, Any]]:
         """The contact force on each colliding link as of the last step: a list of dicts
@@ -1105,6 +1137,7 @@ def _testbed_from_state(
     time: float,
     contacts: tuple[bool, float, float, float, list[str] | None, bool, list[str | PathLike[str]]] | None = None,
     shapes: Sequence[tuple[str, str, Sequence[float], Sequence[float] | None]] | None = None,
+    joint_dynamics: bool = False,
 ) -> Testbed:
     """A testbed from its pickle: the model, the options and the state."""
 
@@ -1243,11 +1276,15 @@ def _model_from_recipe(
     text: str,
     locked: Mapping[str, float],
     mimic: str,
-    floating: bool,
+    base: str | bool,
     inertia: str,
     edits: Sequence[tuple[Any, ...]],
+    keep: Sequence[str] | None = None,
 ) -> Model:
-    """A model from its pickle: the URDF text, the options and the edits."""
+    """A model from its pickle: the URDF text, the options and the edits. `base` is
+    `"fixed"`, `"floating"` or `"planar"` (a pickle made before the planar base has
+    `floating_base`'s bool there, and no `keep`).
+    """
 def _priority_controller(
     model: Model,
     levels: Sequence[Sequence[str]],

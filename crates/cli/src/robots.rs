@@ -19,12 +19,22 @@ pub struct ModelOptions {
     /// `--payload panda_hand=1.5`.
     #[arg(long, value_name = "FRAME=KG,…", value_parser = parse_assignments)]
     pub payload: Option<Assignments>,
-    /// Joints locked at a value (rad, m), made fixed: `--lock head_1_joint=0,wheel_left_joint=0`.
+    /// Joints locked at a value (rad, m), made fixed, by name or glob pattern (`*`, `?`,
+    /// `[abc]`): `--lock head_1_joint=0,'gripper_*'=0`.
     #[arg(long, value_name = "JOINT=VALUE,…", value_parser = parse_assignments)]
     pub lock: Option<Assignments>,
+    /// The only joints that move, by name or glob pattern: every other revolute,
+    /// continuous and prismatic joint is locked at its `--lock` value, else at 0 (the
+    /// limit nearest to 0 when 0 is outside its limits): `--keep 'arm_*'`.
+    #[arg(long, value_name = "JOINT,…", value_delimiter = ',')]
+    pub keep: Option<Vec<String>>,
     /// Carry the root link on a free-flyer `root_joint` (q = [x y z qx qy qz qw, …]).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "planar_base")]
     pub floating_base: bool,
+    /// Carry the root link on a planar `root_joint` in the world's xy plane
+    /// (q = [x y cos θ sin θ, …]): a mobile base on the floor.
+    #[arg(long)]
+    pub planar_base: bool,
 }
 
 /// `NAME=VALUE` pairs, comma-separated.
@@ -61,10 +71,16 @@ impl ModelOptions {
         if self.floating_base {
             b = b.base(opspace::Base::Floating);
         }
+        if self.planar_base {
+            b = b.base(opspace::Base::Planar);
+        }
         if let Some(Assignments(list)) = &self.lock {
-            for (name, value) in list {
-                b = b.lock_joint(name, *value);
+            for (pattern, value) in list {
+                b = b.lock_joints_matching(pattern, *value);
             }
+        }
+        if let Some(keep) = &self.keep {
+            b = b.keep_only(keep);
         }
         if let Some(Assignments(list)) = &self.armature {
             for (name, value) in list {

@@ -154,6 +154,8 @@ const PYTHON_NAMES: &[(&str, &str)] = &[
         "(choose MimicPolicy::Independent or Lock)",
         "(pass mimic='independent' or mimic='lock')",
     ),
+    ("locked joints: pattern", "locked_joints: pattern"),
+    ("kept joints: pattern", "keep_joints: pattern"),
     ("Regularization::Damped", "regularization=('damped', δ)"),
     ("Regularization::Truncated", "regularization=('truncated', rel_tol)"),
     ("Regularization::Selective", "regularization=('selective', threshold)"),
@@ -179,7 +181,9 @@ fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
             opspace::Error::Dimension { .. } | opspace::Error::NonFinite { .. } => {
                 raise(py, &DIMENSION_ERROR, msg)
             }
-            opspace::Error::UnknownName { .. } => raise(py, &UNKNOWN_NAME_ERROR, msg),
+            opspace::Error::UnknownName { .. } | opspace::Error::NoMatch { .. } => {
+                raise(py, &UNKNOWN_NAME_ERROR, msg)
+            }
             opspace::Error::Assumption { .. } => raise(py, &ASSUMPTION_ERROR, msg),
             opspace::Error::Singular { .. } => SingularError::new_err(msg),
             opspace::Error::Infeasible { .. } => InfeasibleError::new_err(msg),

@@ -24,9 +24,13 @@ use crate::opspace::TaskCache;
 #[derive(Clone)]
 pub struct Origin {
     pub text: String,
+    /// `locked_joints`: exact names or glob patterns, with their values.
     pub locked: Vec<(String, f64)>,
+    /// `keep_joints`: the patterns of the joints that move (`None`: all not locked).
+    pub keep: Option<Vec<String>>,
     pub mimic: String,
-    pub floating: bool,
+    /// `"fixed"`, `"floating"` (`floating_base=True`) or `"planar"` (`planar_base=True`).
+    pub base: String,
     pub inertia: String,
     pub edits: Vec<Edit>,
 }
@@ -108,16 +112,27 @@ impl PyModel {
                 )))
             }
         };
+        let base = match origin.base.as_str() {
+            "fixed" => Base::Fixed,
+            "floating" => Base::Floating,
+            "planar" => Base::Planar,
+            other => {
+                return Err(crate::errors::option_err(format!(
+                    "base must be 'fixed', 'floating' or 'planar', got '{other}'"
+                )))
+            }
+        };
         let model = py
             .detach(|| {
                 let mut b = ModelBuilder::from_urdf_str(&origin.text)?
                     .mimic_policy(mimic)
-                    .inertia_policy(inertia);
-                if origin.floating {
-                    b = b.base(Base::Floating);
+                    .inertia_policy(inertia)
+                    .base(base);
+                for (pattern, value) in &origin.locked {
+                    b = b.lock_joints_matching(pattern, *value);
                 }
-                for (name, value) in &origin.locked {
-                    b = b.lock_joint(name, *value);
+                if let Some(keep) = &origin.keep {
+                    b = b.keep_only(keep);
                 }
                 let mut model = b.build()?;
                 for e in &origin.edits {
@@ -134,7 +149,7 @@ impl PyModel {
         &self.origin
     }
 
-    /// Reads `locked_joints` (names, or name → value).
+    /// Reads `locked_joints` (names or patterns, or name or pattern → value).
     fn locked(locked: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<(String, f64)>> {
         let mut list: Vec<(String, f64)> = Vec::new();
         if let Some(l) = locked {
@@ -151,6 +166,7 @@ impl PyModel {
         Ok(list)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn from_text(
         py: Python<'_>,
         text: String,
@@ -158,12 +174,25 @@ impl PyModel {
         mimic: &str,
         floating_base: bool,
         inertia: &str,
+        planar_base: bool,
+        keep: Option<Vec<String>>,
     ) -> PyResult<Self> {
+        let base = match (floating_base, planar_base) {
+            (true, true) => {
+                return Err(crate::errors::option_err(
+                    "floating_base and planar_base exclude each other: give one of them",
+                ))
+            }
+            (true, false) => "floating",
+            (false, true) => "planar",
+            (false, false) => "fixed",
+        };
         let origin = Origin {
             text,
             locked: Self::locked(locked)?,
+            keep,
             mimic: mimic.to_string(),
-            floating: floating_base,
+            base: base.to_string(),
             inertia: inertia.to_string(),
             edits: Vec::new(),
         };
@@ -173,14 +202,23 @@ impl PyModel {
 
 #[pymethods]
 impl PyModel {
-    /// Loads a URDF file. `locked_joints`: joint names (or name → value) held fixed;
+    /// Loads a URDF file. `locked_joints`: joint names or glob patterns (`*`, `?`,
+    /// `[abc]`; held at 0), or a mapping name or pattern → value, of the joints held
+    /// fixed (a pattern matching no moving joint is an error naming it); `keep_joints`:
+    /// names or patterns of the only joints that move, every other revolute, continuous
+    /// and prismatic joint held at its `locked_joints` value, else at 0 (the limit nearest
+    /// to 0 when 0 is outside its limits; floating and planar joints keep moving);
     /// `mimic`: "independent" (default), "lock" or "refuse"; `floating_base`: carry the
     /// root link on a free-flyer `root_joint` (q = [x, y, z, qx, qy, qz, qw, …],
     /// v = [v; ω, …] in the root's frame, as Pinocchio's) instead of fixing it;
-    /// `inertia`: "warn" (default: accept inertias that break the triangle inequality
-    /// or have a negative principal moment, with a warning) or "refuse".
+    /// `planar_base`: carry it on a planar `root_joint` in the world's xy plane
+    /// (q = [x, y, cos θ, sin θ, …], v = [vx, vy, ω, …] in the root's frame, as
+    /// Pinocchio's `JointModelPlanar`), not with `floating_base`; `inertia`: "warn"
+    /// (default: accept inertias that break the triangle inequality or have a negative
+    /// principal moment, with a warning) or "refuse".
     #[staticmethod]
-    #[pyo3(signature = (path, locked_joints=None, mimic="independent", floating_base=false, inertia="warn"))]
+    #[pyo3(signature = (path, locked_joints=None, mimic="independent", floating_base=false, inertia="warn", planar_base=false, keep_joints=None))]
+    #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
         path: std::path::PathBuf,
@@ -188,10 +226,21 @@ impl PyModel {
         mimic: &str,
         floating_base: bool,
         inertia: &str,
+        planar_base: bool,
+        keep_joints: Option<Vec<String>>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let text = opspace::model::xml::read_bounded(&path).map_err(map_err)?;
-            let m = Self::from_text(py, text, locked_joints, mimic, floating_base, inertia)?;
+            let m = Self::from_text(
+                py,
+                text,
+                locked_joints,
+                mimic,
+                floating_base,
+                inertia,
+                planar_base,
+                keep_joints,
+            )?;
             crate::errors::warn_model(py, &m.model)?;
             Ok(m)
         })
@@ -199,7 +248,8 @@ impl PyModel {
 
     /// Loads a URDF from its text (same options as `from_urdf`).
     #[staticmethod]
-    #[pyo3(signature = (text, locked_joints=None, mimic="independent", floating_base=false, inertia="warn"))]
+    #[pyo3(signature = (text, locked_joints=None, mimic="independent", floating_base=false, inertia="warn", planar_base=false, keep_joints=None))]
+    #[allow(clippy::too_many_arguments)]
     fn from_urdf_string(
         py: Python<'_>,
         text: &str,
@@ -207,6 +257,8 @@ impl PyModel {
         mimic: &str,
         floating_base: bool,
         inertia: &str,
+        planar_base: bool,
+        keep_joints: Option<Vec<String>>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let m = Self::from_text(
@@ -216,6 +268,8 @@ impl PyModel {
                 mimic,
                 floating_base,
                 inertia,
+                planar_base,
+                keep_joints,
             )?;
             crate::errors::warn_model(py, &m.model)?;
             Ok(m)
@@ -309,6 +363,23 @@ impl PyModel {
     #[getter]
     fn effort_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, self.model.effort_limits())
+    }
+
+    /// The viscous damping coefficient of each velocity coordinate (nv; N·m·s/rad or
+    /// N·s/m, the URDF's `<dynamics damping>`, 0 where none is given). Description only:
+    /// the mass matrix, RNEA, ABA and `g` are rigid-body and ignore it; a `Testbed` with
+    /// `joint_dynamics=True` applies it.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.damping().collect::<Vec<_>>())
+    }
+
+    /// The dry (Coulomb) friction of each velocity coordinate (nv; N·m or N, the URDF's
+    /// `<dynamics friction>`, 0 where none is given), ignored by the rigid-body
+    /// algorithms as `damping` is.
+    #[getter]
+    fn friction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_np1(py, &self.model.friction().collect::<Vec<_>>())
     }
 
     /// The one-axis joints without an effort limit.
@@ -497,9 +568,10 @@ impl PyModel {
             o.text.as_str(),
             locked,
             o.mimic.as_str(),
-            o.floating,
+            o.base.as_str(),
             o.inertia.as_str(),
             edits,
+            o.keep.clone(),
         )
             .into_pyobject(py)?;
         Ok((ctor, args))
@@ -545,6 +617,10 @@ pub struct PyJoint {
     parent_link: String,
     /// Child link.
     child_link: String,
+    /// Viscous damping coefficient (the URDF's `<dynamics damping>`, 0 when absent).
+    damping: f64,
+    /// Dry friction (the URDF's `<dynamics friction>`, 0 when absent).
+    friction: f64,
 }
 
 impl From<&opspace::Joint> for PyJoint {
@@ -563,6 +639,8 @@ impl From<&opspace::Joint> for PyJoint {
             effort_limit: l.has_effort().then_some(l.effort),
             parent_link: j.parent_link.clone(),
             child_link: j.child_link.clone(),
+            damping: j.dynamics.damping,
+            friction: j.dynamics.friction,
         }
     }
 }
@@ -577,23 +655,34 @@ impl PyJoint {
     }
 }
 
-/// A model from its pickle: the URDF text, the options and the edits.
+/// A model from its pickle: the URDF text, the options and the edits. `base` is
+/// `"fixed"`, `"floating"` or `"planar"` (a pickle made before the planar base has
+/// `floating_base`'s bool there, and no `keep`).
 #[pyfunction]
+#[pyo3(signature = (text, locked, mimic, base, inertia, edits, keep=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn _model_from_recipe(
     py: Python<'_>,
     text: String,
     locked: &Bound<'_, PyAny>,
     mimic: String,
-    floating: bool,
+    base: &Bound<'_, PyAny>,
     inertia: String,
     edits: Vec<Bound<'_, PyAny>>,
+    keep: Option<Vec<String>>,
 ) -> PyResult<PyModel> {
     crate::errors::guard(|| {
+        let base = match base.extract::<bool>() {
+            Ok(true) => "floating".to_string(),
+            Ok(false) => "fixed".to_string(),
+            Err(_) => base.extract::<String>()?,
+        };
         let origin = Origin {
             text,
             locked: PyModel::locked(Some(locked))?,
+            keep,
             mimic,
-            floating,
+            base,
             inertia,
             edits: edits
                 .iter()

@@ -21,6 +21,8 @@ pub struct PyTestbed {
     tb: Mutex<Testbed>,
     model: PyModel,
     limits: bool,
+    /// The model's joint damping and friction applied (`joint_dynamics`).
+    joint_dynamics: bool,
     /// The contact options as given (the pickle), `None` without a ground.
     contacts: Option<ContactArgs>,
     /// What the collision shapes could not be made of (`contact_warnings`).
@@ -127,9 +129,11 @@ impl PyTestbed {
     /// `mesh_dirs`), of every link or of `contact_links`; `self_collisions` between
     /// links too; `shapes` adds collision shapes to links (`(link, "box" | "sphere" |
     /// "cylinder" | "capsule", sizes, origin xyz or None)`: a sole's box where the URDF's
-    /// mesh is missing).
+    /// mesh is missing). `joint_dynamics`: apply the model's joint damping `−d q̇` and dry
+    /// friction (`Model.damping`, `Model.friction`, from the URDF's `<dynamics>`); off by
+    /// default, the rigid-body dynamics alone.
     #[new]
-    #[pyo3(signature = (model, dt=1e-3, limits=false, ground=false, ground_height=0.0, friction=0.8, restitution=0.0, contact_links=None, self_collisions=false, mesh_dirs=None, shapes=None))]
+    #[pyo3(signature = (model, dt=1e-3, limits=false, ground=false, ground_height=0.0, friction=0.8, restitution=0.0, contact_links=None, self_collisions=false, mesh_dirs=None, shapes=None, joint_dynamics=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -144,6 +148,7 @@ impl PyTestbed {
         self_collisions: bool,
         mesh_dirs: Option<Vec<PathBuf>>,
         shapes: Option<Vec<ShapeArg>>,
+        joint_dynamics: bool,
     ) -> PyResult<Self> {
         let args = ground.then(|| ContactArgs {
             ground_height,
@@ -154,7 +159,7 @@ impl PyTestbed {
             mesh_dirs: mesh_dirs.unwrap_or_default(),
             shapes: shapes.unwrap_or_default(),
         });
-        let tb = Self::build(model, dt, limits, args)?;
+        let tb = Self::build(model, dt, limits, joint_dynamics, args)?;
         let cat = py.get_type::<crate::errors::ModelWarning>();
         for w in &tb.contact_warnings {
             let msg = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
@@ -287,6 +292,7 @@ impl PyTestbed {
                 c.map(|c| c.mesh_dirs.clone()).unwrap_or_default(),
             ),
             c.map(|c| c.shapes.clone()).unwrap_or_default(),
+            self.joint_dynamics,
         )
             .into_pyobject(py)?;
         Ok((ctor, args))
@@ -303,6 +309,7 @@ impl PyTestbed {
         model: &PyModel,
         dt: f64,
         limits: bool,
+        joint_dynamics: bool,
         contacts: Option<ContactArgs>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
@@ -311,6 +318,7 @@ impl PyTestbed {
             } else {
                 TestbedOptions::free(dt)
             };
+            options.joint_dynamics = joint_dynamics;
             let mut contact_warnings = Vec::new();
             if let Some(c) = &contacts {
                 let mut o = ContactOptions::from_urdf_str(model.urdf_text(), None, &c.mesh_dirs)
@@ -335,6 +343,7 @@ impl PyTestbed {
                 tb: Mutex::new(Testbed::new(&model.model, options).map_err(sim_err)?),
                 model: model.share(),
                 limits,
+                joint_dynamics,
                 contacts,
                 contact_warnings,
             })
@@ -344,7 +353,7 @@ impl PyTestbed {
 
 /// A testbed from its pickle: the model, the options and the state.
 #[pyfunction]
-#[pyo3(signature = (model, dt, limits, q, v, time, contacts=None, shapes=None))]
+#[pyo3(signature = (model, dt, limits, q, v, time, contacts=None, shapes=None, joint_dynamics=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn _testbed_from_state(
     model: &PyModel,
@@ -355,6 +364,7 @@ pub fn _testbed_from_state(
     time: f64,
     contacts: Option<ContactPickle>,
     shapes: Option<Vec<ShapeArg>>,
+    joint_dynamics: bool,
 ) -> PyResult<PyTestbed> {
     let args = contacts.and_then(
         |(
@@ -377,7 +387,7 @@ pub fn _testbed_from_state(
             })
         },
     );
-    let tb = PyTestbed::build(model, dt, limits, args)?;
+    let tb = PyTestbed::build(model, dt, limits, joint_dynamics, args)?;
     tb.set_state(q, v)?;
     crate::errors::guard(|| tb.lock()?.set_time(time).map_err(sim_err))?;
     Ok(tb)
