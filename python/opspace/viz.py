@@ -14,9 +14,12 @@ Entities (``prefix`` = ``"robot"`` by default):
 * ``robot/frames/FRAME`` — every frame's world pose (``Transform3D``);
 * ``robot/frames/LINK/visual_I`` — the URDF's primitive visual geometry (boxes,
   cylinders, spheres) in the link frame; mesh files (STL, OBJ, DAE, glTF, PLY) are
-  logged as ``Asset3D`` when the path resolves inside the URDF's folder tree or a
-  ``mesh_paths`` folder (``package://NAME/...`` against those folders); any other file
-  is skipped with a warning, so a URDF cannot make a recording embed another file;
+  logged as ``Asset3D`` when the path resolves (:mod:`opspace._meshes`): relative paths
+  inside the URDF's folder, ``package://NAME/rest`` against ``mesh_paths``, the
+  ``ROS_PACKAGE_PATH`` folders and the packages found walking up from the URDF's folder
+  (a folder ``NAME``, or one whose ``package.xml`` names ``NAME``), each only inside the
+  folder it was found through, after symlinks; any other file is skipped with a
+  warning, so a URDF cannot make a recording embed another file;
 * ``robot/inertia/whole`` and ``robot/inertia/mini`` — the ellipsoids of the
   translational block of ``Λ_O`` and of ``Ω Λ_m(O) Ωᵀ`` at the tool: centred on the
   tool, axes along the eigenvectors, each semi-axis ``scale · λᵢ`` (its effective mass
@@ -40,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from ._cli import report
+from ._meshes import MESH_EXTENSIONS, MeshResolver
 from ._native import OptionError, MacroMini, Model
 from .plot import ellipsoid_axes
 
@@ -88,61 +92,18 @@ def _rpy(rpy: Sequence[float]) -> np.ndarray:
     )
 
 
-#: The mesh formats a recording embeds; any other file a URDF names is skipped.
-MESH_EXTENSIONS = (".stl", ".obj", ".dae", ".glb", ".gltf", ".ply")
-
-
-def _mesh_path(fn: str, base: pathlib.Path, search: Sequence[pathlib.Path]) -> pathlib.Path | None:
-    """The file a URDF mesh ``filename`` names, if it resolves — after symlinks — inside the
-    URDF's folder tree or one of the ``search`` folders, and has a mesh extension; ``None``
-    otherwise (with a warning naming it), so that a URDF cannot make a recording embed
-    another file of the machine."""
-    import warnings
-
-    if fn.startswith("package://"):
-        rel = fn[len("package://"):]
-        cands = [d / rel for d in search] + [d / rel.split("/", 1)[-1] for d in search]
-    elif fn.startswith("file://"):
-        cands = [pathlib.Path(fn[len("file://"):])]
-    elif "://" in fn:
-        cands = []
-    else:
-        cands = [base / fn]
-    roots = [base.resolve()] + [d.resolve() for d in search]
-    for c in cands:
-        try:
-            real = c.resolve()
-        except (OSError, RuntimeError):
-            continue
-        inside = any(real == r or r in real.parents for r in roots)
-        if inside and real.suffix.lower() in MESH_EXTENSIONS and real.is_file():
-            return real
-    if not fn.startswith("package://") or search:
-        warnings.warn(
-            f"mesh '{fn}' skipped: not a {'/'.join(MESH_EXTENSIONS)} file inside the URDF's folder "
-            "or a mesh search path",
-            stacklevel=3,
-        )
-    return None
-
-
-def _visuals(
-    urdf: str | os.PathLike[str], mesh_paths: Sequence[str | os.PathLike[str]] = ()
-) -> dict[str, list[dict[str, Any]]]:
-    """The visual geometry of each link of a URDF: ``{link: [{kind, size…, xyz, rpy}]}``.
-    Meshes resolve only inside the URDF's folder tree or ``mesh_paths`` (``package://``
-    URIs against ``mesh_paths``), to files with a mesh extension."""
+def _urdf_visuals(urdf: str | os.PathLike[str], meshes: MeshResolver) -> dict[str, list[dict[str, Any]]]:
+    """The ``<visual>`` geometry of each link of a URDF: ``{link: [{kind, size…, xyz,
+    rpy}]}``, its meshes resolved by ``meshes``."""
     try:
         root = ET.parse(str(urdf)).getroot()
     except (ET.ParseError, OSError) as e:
         raise OptionError(f"{urdf}: cannot read its visual geometry ({e})") from None
     out: dict[str, list[dict[str, Any]]] = {}
-    base = pathlib.Path(urdf).parent
-    search = [pathlib.Path(p) for p in mesh_paths]
     for link in root.iter("link"):
         for vis in link.findall("visual"):
             try:
-                item = _visual(vis, base, search)
+                item = _visual(vis, meshes)
             except ValueError as e:
                 raise OptionError(f"{urdf}: link '{link.get('name', '')}': a visual's numbers do not parse ({e})") from None
             if item is not None:
@@ -150,7 +111,25 @@ def _visuals(
     return out
 
 
-def _visual(vis: Any, base: pathlib.Path, search: Sequence[pathlib.Path]) -> dict[str, Any] | None:
+#: The readers of visual shapes, by the description's file suffix (any other suffix is
+#: read as a URDF): each takes the file and a :class:`MeshResolver` and returns
+#: ``{frame: [{kind, size…, xyz, rpy}]}`` in the frames' axes.
+VISUAL_SOURCES = {".urdf": _urdf_visuals}
+
+
+def _visuals(
+    urdf: str | os.PathLike[str], mesh_paths: Sequence[str | os.PathLike[str]] = ()
+) -> dict[str, list[dict[str, Any]]]:
+    """The visual geometry of each link of a robot description (a URDF): ``{link:
+    [{kind, size…, xyz, rpy}]}``. Meshes resolve as :mod:`opspace._meshes` says: against
+    ``mesh_paths``, ``ROS_PACKAGE_PATH`` and the description's folder tree, only to mesh
+    files inside the folder each was found through."""
+    meshes = MeshResolver(pathlib.Path(urdf).parent, mesh_paths)
+    reader = VISUAL_SOURCES.get(pathlib.Path(urdf).suffix.lower(), _urdf_visuals)
+    return reader(urdf, meshes)
+
+
+def _visual(vis: Any, meshes: MeshResolver) -> dict[str, Any] | None:
     """One ``<visual>``: its kind, size or mesh path, and origin; ``None`` if skipped."""
     o = vis.find("origin")
     xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
@@ -171,7 +150,7 @@ def _visual(vis: Any, base: pathlib.Path, search: Sequence[pathlib.Path]) -> dic
     elif shape.tag == "sphere":
         item["radius"] = float(shape.get("radius", 0))
     elif shape.tag == "mesh":
-        path = _mesh_path(shape.get("filename", ""), base, search)
+        path = meshes.resolve(shape.get("filename", ""))
         if path is None:
             return None
         item["path"] = str(path)
@@ -189,8 +168,8 @@ def log_robot(
     prefix: str = "robot",
     mesh_paths: Sequence[str | os.PathLike[str]] = (),
 ) -> None:
-    """Logs every frame's pose at ``q`` and, with ``urdf``, its visual shapes (meshes from
-    the URDF's folder tree or ``mesh_paths`` only)."""
+    """Logs every frame's pose at ``q`` and, with ``urdf``, its visual shapes (meshes
+    resolved against ``mesh_paths``, ``ROS_PACKAGE_PATH`` and the URDF's folder tree)."""
     import rerun as rr
 
     for frame in model.frame_names:

@@ -159,3 +159,97 @@ def test_a_urdf_cannot_make_a_recording_embed_another_file(tmp_path) -> None:
     assert not any(k.startswith("/robot/frames/l1/visual_1") for k in rows)
     data = path.read_bytes()
     assert b"root:x:0:0" not in data and b"SECRET-CONTENT" not in data
+
+
+def _erd(rel_path: str) -> pathlib.Path:
+    import sys
+
+    for p in map(pathlib.Path, sys.path):
+        cand = p / "cmeel.prefix" / "share" / "example-robot-data" / "robots" / rel_path
+        if cand.is_file():
+            return cand
+    pytest.skip("example-robot-data not found")
+
+
+@pytest.mark.parametrize(
+    "rel_path,meshes",
+    [("talos_data/robots/talos_full_v2.urdf", 48), ("tiago_description/robots/tiago.urdf", 44)],
+)
+def test_example_robot_data_meshes_resolve_through_their_package(rel_path: str, meshes: int, tmp_path, monkeypatch) -> None:
+    """Every `<visual>` mesh of Talos and TIAGo (`package://example-robot-data/…`, Talos's
+    mostly `package:///…`) resolves by walking up from the URDF's folder to the
+    `example-robot-data` package, with no `mesh_paths` and no `ROS_PACKAGE_PATH`, and
+    each is recorded as an `Asset3D`."""
+    import warnings
+    import xml.etree.ElementTree as ET
+
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    urdf = _erd(rel_path)
+    names = [m.get("filename", "") for link in ET.parse(urdf).getroot().iter("link") for v in link.findall("visual") for m in v.iter("mesh")]
+    assert len(names) == meshes and all(n.startswith("package://") for n in names)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        visuals = viz._visuals(urdf)
+    paths = [it["path"] for items in visuals.values() for it in items if it["kind"] == "mesh"]
+    assert len(paths) == meshes
+    package = urdf.parents[2].resolve()  # …/share/example-robot-data
+    assert all(pathlib.Path(p).is_file() and package in pathlib.Path(p).parents for p in paths)
+    m = opspace.Model.from_urdf(urdf)
+    out = tmp_path / "robot.rrd"
+    rec = viz.recording(out)
+    viz.log_robot(rec, m, m.neutral(), urdf=urdf)
+    rec.flush()
+    rec.disconnect()
+    rows = read(out)
+    assets = [k for k, r in rows.items() if k.endswith("/shape") and any(c.startswith("Asset3D:") for c in r[0])]
+    print(urdf.stem, f"{len(paths)} of {len(names)} meshes resolved, {len(assets)} Asset3D entities")
+    assert len(assets) == meshes
+
+
+def test_package_uris_resolve_on_ros_package_path_and_mesh_paths_only_inside_them(tmp_path, monkeypatch) -> None:
+    """`package://NAME/rest` against `ROS_PACKAGE_PATH` (`D/NAME/rest`, or `D/rest` when
+    `D/package.xml` names NAME) and `mesh_paths`; a `..` or a symlink out of the package
+    folder, and a file without a mesh extension, are skipped with a warning."""
+    stl = "solid ok\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid ok\n"
+    ws = tmp_path / "ws"
+    (ws / "my_robot" / "meshes").mkdir(parents=True)
+    (ws / "my_robot" / "package.xml").write_text("<package><name>my_robot</name></package>")
+    (ws / "my_robot" / "meshes" / "a.stl").write_text(stl)
+    (ws / "my_robot" / "meshes" / "notes.txt").write_text("not a mesh")
+    secret = tmp_path / "secret.stl"
+    secret.write_text("solid SECRET\nendsolid\n")
+    (ws / "my_robot" / "meshes" / "escape.stl").symlink_to(secret)
+    # A package folder whose name is not its package's (D/rest through package.xml).
+    (tmp_path / "other" / "renamed_dir").mkdir(parents=True)
+    (tmp_path / "other" / "renamed_dir" / "package.xml").write_text("<package>\n  <name> renamed </name>\n</package>")
+    (tmp_path / "other" / "renamed_dir" / "b.stl").write_text(stl)
+    elsewhere = tmp_path / "robots"
+    elsewhere.mkdir()
+    urdf = elsewhere / "r.urdf"
+    uris = [
+        "package://my_robot/meshes/a.stl",
+        "package://renamed/b.stl",
+        "package://my_robot/meshes/escape.stl",
+        "package://my_robot/../secret.stl",
+        "package://my_robot/meshes/notes.txt",
+    ]
+    visuals = "".join(f'<visual><geometry><mesh filename="{u}"/></geometry></visual>' for u in uris)
+    urdf.write_text(f'<robot name="r"><link name="base">{visuals}</link></robot>')
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    with pytest.warns(UserWarning, match="skipped") as w:
+        assert viz._visuals(urdf) == {}
+    assert len(w) == 5
+    monkeypatch.setenv("ROS_PACKAGE_PATH", f"/nonexistent:{ws}:{tmp_path / 'other' / 'renamed_dir'}")
+    with pytest.warns(UserWarning, match="skipped") as w:
+        got = [it["path"] for it in viz._visuals(urdf)["base"]]
+    assert got == [str((ws / "my_robot" / "meshes" / "a.stl").resolve()), str((tmp_path / "other" / "renamed_dir" / "b.stl").resolve())]
+    assert sorted(str(x.message).split("'")[1] for x in w) == sorted(uris[2:])
+    # mesh_paths: D/NAME/rest; the walk up finds a package beside the URDF's folder.
+    monkeypatch.delenv("ROS_PACKAGE_PATH")
+    with pytest.warns(UserWarning):
+        assert [it["path"] for it in viz._visuals(urdf, mesh_paths=[ws])["base"]] == got[:1]
+    inside = ws / "my_robot" / "urdf"
+    inside.mkdir()
+    (inside / "r.urdf").write_text(urdf.read_text())
+    with pytest.warns(UserWarning):
+        assert [it["path"] for it in viz._visuals(inside / "r.urdf")["base"]] == got[:1]
