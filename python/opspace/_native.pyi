@@ -9,6 +9,7 @@ from typing import final
 
 from opspace.types import (
     Diagnostics,
+    Includes,
     InertiaPolicy,
     LinkInertia,
     MacroMiniBatch,
@@ -184,6 +185,42 @@ class Model:
         keep_joints: Sequence[str] | None = None,
     ) -> Model:
         """Loads a URDF from its text (same options as `from_urdf`)."""
+    @staticmethod
+    def from_mjcf(
+        path: Union[str, PathLike[str]],
+        locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
+        floating_base: bool = False,
+        inertia: InertiaPolicy = "warn",
+        planar_base: bool = False,
+        keep_joints: Sequence[str] | None = None,
+        includes: Includes = "model_folder",
+    ) -> Model:
+        """Loads an MJCF (MuJoCo XML) file: bodies, joints (hinge, slide, ball, free),
+        inertias, default classes, includes, actuator effort limits, sites as frames and
+        keyframes as named configurations (docs/models.md lists what is read and how
+        MuJoCo's `qpos`/`qvel` map onto `q`/`v`). `includes`: "model_folder" (default:
+        included files must lie inside the file's folder, after symlinks), "anywhere" or
+        "refuse". `locked_joints`, `keep_joints`, `floating_base`, `planar_base` and
+        `inertia` as for `from_urdf`.
+        """
+    @staticmethod
+    def from_mjcf_string(
+        text: str,
+        folder: Union[str, PathLike[str], None] = None,
+        locked_joints: Union[Sequence[str], Mapping[str, float], None] = None,
+        floating_base: bool = False,
+        inertia: InertiaPolicy = "warn",
+        planar_base: bool = False,
+        keep_joints: Sequence[str] | None = None,
+    ) -> Model:
+        """Loads MJCF from its text; `folder`: where its includes and relative mesh files
+        resolve (without one, includes are refused). Other options as `from_mjcf`.
+        """
+    def named_configuration(self, name: str) -> _F64:
+        """The named configuration `name` (nq): an MJCF keyframe, or MJCF's "qpos0"."""
+    @property
+    def named_configuration_names(self) -> list[str]:
+        """The names of the named configurations."""
     @property
     def nq(self) -> int:
         """Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
@@ -1280,10 +1317,12 @@ def _model_from_recipe(
     inertia: str,
     edits: Sequence[tuple[Any, ...]],
     keep: Sequence[str] | None = None,
+    format: str = "urdf",
+    folder: str | None = None,
 ) -> Model:
-    """A model from its pickle: the URDF text, the options and the edits. `base` is
-    `"fixed"`, `"floating"` or `"planar"` (a pickle made before the planar base has
-    `floating_base`'s bool there, and no `keep`).
+    """A model from its pickle: the model text, the options, the edits and the format.
+    `base` is `"fixed"`, `"floating"` or `"planar"` (a pickle made before the planar
+    base has `floating_base`'s bool there, and no `keep`).
     """
 def _priority_controller(
     model: Model,

@@ -34,6 +34,9 @@ Projector = Literal["consistent", "pseudoinverse"]
 #: What the loader does with an inertia that breaks the triangle inequality or has a
 #: negative principal moment: accept it with a warning, or refuse the model.
 InertiaPolicy = Literal["warn", "refuse"]
+#: Where an MJCF file's ``<include>``s may be: inside its folder (after symlinks),
+#: anywhere, or nowhere.
+Includes = Literal["model_folder", "anywhere", "refuse"]
 #: How Λ is formed near a singularity: ``("damped", δ)`` gives Λ = (Λ⁻¹ + δ²I)⁻¹
 #: (δ² in units of Λ⁻¹: 1/kg on linear rows), ``("truncated", rel_tol)`` gives zero
 #: inertia to the directions whose Λ⁻¹ eigenvalue is below rel_tol·max,
