@@ -297,9 +297,10 @@ pub(super) fn check_armature(name: &str, value: f64) -> Result<()> {
     Ok(())
 }
 
-/// The largest joint damping, friction or stiffness accepted (SI units): far beyond any
-/// real joint's (TIAGo's wheel brake, the largest in example-robot-data, is 1000).
-pub const MAX_JOINT_DYNAMICS: f64 = 1e6;
+/// The largest joint damping, friction or stiffness accepted (SI units): MJCF files hold
+/// a joint still with a damping of 1e11 (gymnasium-robotics' Fetch base); a real joint's
+/// is far below (TIAGo's wheel brake, the largest in example-robot-data, is 1000).
+pub const MAX_JOINT_DYNAMICS: f64 = 1e12;
 
 /// `Ok` when joint `name`'s passive dynamics are finite, non-negative and within
 /// [`MAX_JOINT_DYNAMICS`] (the spring's reference within ±[`MAX_LENGTH`]).

@@ -354,7 +354,7 @@ impl<'a> Walk<'a> {
                     ));
                 }
                 let mut j = JointSpec::floating(&jname, parent, &name);
-                j.dynamics = self.dynamics(&v)?;
+                j.dynamics = self.dynamics(&v, false)?;
                 self.coordinates.push(Coordinate {
                     joint: jname.clone(),
                     kind: JointKind::Floating,
@@ -440,7 +440,7 @@ impl<'a> Walk<'a> {
                 axis,
                 limits,
                 mimic: None,
-                dynamics: self.dynamics(&v)?,
+                dynamics: self.dynamics(&v, jkind == JointKind::Revolute)?,
             };
             if jkind == JointKind::Spherical {
                 j.axis = Vector3::z();
@@ -497,7 +497,9 @@ impl<'a> Walk<'a> {
         Ok(())
     }
 
-    fn dynamics(&self, v: &View<'_>) -> Result<JointDynamics> {
+    /// The joint's damping, friction and spring (`springref` in radians for a hinge, as
+    /// `ref`).
+    fn dynamics(&self, v: &View<'_>, hinge: bool) -> Result<JointDynamics> {
         let get = |a: &str| -> Result<f64> {
             match v.get(a) {
                 Some(t) => attrs::number(v.el, a, t),
@@ -508,7 +510,11 @@ impl<'a> Walk<'a> {
             damping: get("damping")?,
             friction: get("frictionloss")?,
             stiffness: get("stiffness")?,
-            spring_reference: get("springref")?,
+            spring_reference: if hinge {
+                self.units.angle(get("springref")?)
+            } else {
+                get("springref")?
+            },
         };
         for (name, x) in [
             ("damping", d.damping),
