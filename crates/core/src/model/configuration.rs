@@ -15,8 +15,8 @@ const SAMPLED_RANGE_MAX: f64 = 1e3;
 impl Model {
     /// The zero configuration, whatever the limits — what Pinocchio's `neutral` is (every
     /// joint at its URDF zero; the Panda's joint 4, limited to [−3.07, −0.07], is 0 too;
-    /// a floating joint at the identity, `qw = 1`; a planar or continuous one at
-    /// `cos θ = 1`).
+    /// a floating or spherical joint at the identity, `qw = 1`; a planar or continuous
+    /// one at `cos θ = 1`).
     pub fn neutral(&self) -> Vec<f64> {
         let mut q = vec![0.0; self.nq];
         for j in &self.joints {
@@ -33,8 +33,8 @@ impl Model {
 
     /// The position of one-axis velocity coordinate `k` in configuration `q`: a revolute
     /// joint's angle or a prismatic joint's displacement (`q[q_index(k)]`), a continuous
-    /// joint's angle `atan2(sin θ, cos θ)` in `(−π, π]`; `None` for the axes of floating
-    /// and planar joints, which have no such coordinate. `q` is not checked (see
+    /// joint's angle `atan2(sin θ, cos θ)` in `(−π, π]`; `None` for the axes of floating,
+    /// planar and spherical joints, which have no such coordinate. `q` is not checked (see
     /// [`Model::check_q`]).
     ///
     /// # Panics
@@ -53,8 +53,8 @@ impl Model {
 
     /// The configuration whose one-axis joints are at `positions` (one per velocity
     /// coordinate, `nv` entries: an angle, or a displacement), continuous joints written
-    /// as their `(cos θ, sin θ)`; the entries of floating and planar joints' axes must be
-    /// 0, and those joints are at their neutral. The inverse of [`Model::joint_position`]
+    /// as their `(cos θ, sin θ)`; the entries of floating, planar and spherical joints'
+    /// axes must be 0, and those joints are at their neutral. The inverse of [`Model::joint_position`]
     /// over every coordinate (what a configuration written with one angle per joint,
     /// e.g. from a joint-state message, becomes).
     pub fn configuration_from_positions(
@@ -88,7 +88,8 @@ impl Model {
 
     /// `q ⊕ v·dt`: the configuration reached from `q` moving at `v` for `dt` — `q + v·dt`
     /// for one-axis joints, the exponential of the child-frame twist for floating
-    /// (SE(3)) and planar (SE(2)) joints, as Pinocchio's `integrate`. Errors on wrong
+    /// (SE(3)) and planar (SE(2)) joints and of the child-frame angular velocity for
+    /// spherical (SO(3)) ones (`q · exp(v·dt)`), as Pinocchio's `integrate`. Errors on wrong
     /// lengths or non-finite entries.
     pub fn integrate(&self, q: &[f64], v: &[f64], dt: f64) -> crate::error::Result<Vec<f64>> {
         self.check_q(q)?;
@@ -131,7 +132,7 @@ impl Model {
     /// `q₁ ⊖ q₀`: the velocity `v` with `q₀ ⊕ v = q₁`; for continuous joints the shortest
     /// rotation from `(cos θ₀, sin θ₀)` to `(cos θ₁, sin θ₁)`, in `(−π, π]` (as
     /// Pinocchio's `difference`); for floating and planar joints the logarithm of
-    /// `M₀⁻¹M₁`.
+    /// `M₀⁻¹M₁`, for spherical joints that of `R₀ᵀR₁` (the rotation of angle in `[0, π]`).
     pub fn difference(&self, q0: &[f64], q1: &[f64]) -> crate::error::Result<Vec<f64>> {
         self.check_q(q0).map_err(|e| rename(e, "q0"))?;
         self.check_q(q1).map_err(|e| rename(e, "q1"))?;
@@ -168,7 +169,7 @@ impl Model {
     }
 
     /// A configuration in the middle of the joint limits (0 for unbounded joints; the
-    /// neutral pose for continuous, floating and planar joints).
+    /// neutral pose for continuous, floating, planar and spherical joints).
     pub fn mid_range(&self) -> Vec<f64> {
         let mut q = self.neutral();
         for j in &self.joints {
@@ -183,7 +184,8 @@ impl Model {
     /// tree order; joints without limits (or with a range of 1000 or more) are drawn in
     /// `[−π, π)` (a continuous joint's angle, then written as `(cos θ, sin θ)`); a
     /// floating joint's position in `[−1, 1]³` with a uniformly random orientation, a
-    /// planar joint's in `[−1, 1]²` with a uniform angle. The same
+    /// spherical joint's orientation uniformly random, a planar joint's position in
+    /// `[−1, 1]²` with a uniform angle. The same
     /// `rng` state gives the same configuration:
     ///
     /// ```
@@ -259,8 +261,8 @@ fn rename(e: crate::error::Error, name: &'static str) -> crate::error::Error {
     }
 }
 
-/// The exponential and logarithm of the floating (SE(3)) and planar (SE(2)) joints, in
-/// their child frames (Pinocchio's conventions).
+/// The exponential and logarithm of the floating (SE(3)), planar (SE(2)) and spherical
+/// (SO(3)) joints, in their child frames (Pinocchio's conventions).
 mod lie {
     use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -297,13 +299,50 @@ mod lie {
         (vinv * t, w)
     }
 
+    /// `exp(ω)` as a unit quaternion: the rotation by `|ω|` about `ω` (Pinocchio's
+    /// `quaternion::exp3`), `w = cos(θ/2)`, `xyz = sin(θ/2)/θ · ω`, the ratio from its
+    /// Taylor series near 0.
+    fn so3_exp(w: &Vector3<f64>) -> UnitQuaternion<f64> {
+        let t2 = w.norm_squared();
+        let (c, k) = if t2 < 1e-12 {
+            (1.0 - t2 / 8.0, 0.5 - t2 / 48.0)
+        } else {
+            let t = t2.sqrt();
+            let (s, c) = (0.5 * t).sin_cos();
+            (c, s / t)
+        };
+        UnitQuaternion::new_normalize(Quaternion::new(c, k * w[0], k * w[1], k * w[2]))
+    }
+
+    /// `log(r)`: the rotation vector of angle in `[0, π]` (Pinocchio's `quaternion::log3`,
+    /// the quaternion taken with `w ≥ 0`), `θ = 2 atan2(|xyz|, w)`, `ω = θ/|xyz| · xyz`,
+    /// the ratio from its Taylor series near 0.
+    fn so3_log(r: &UnitQuaternion<f64>) -> Vector3<f64> {
+        let c = r.quaternion().coords; // (i, j, k, w)
+        let sign = if c[3] < 0.0 { -1.0 } else { 1.0 };
+        let (v, w) = (Vector3::new(c[0], c[1], c[2]) * sign, c[3] * sign);
+        let n2 = v.norm_squared();
+        let k = if n2 < 1e-12 {
+            // 2 atan(n/w)/n = (2/w)(1 − n²/(3w²) + …).
+            (2.0 / w) * (1.0 - n2 / (3.0 * w * w))
+        } else {
+            let n = n2.sqrt();
+            2.0 * n.atan2(w) / n
+        };
+        v * k
+    }
+
     fn quat(q: &[f64]) -> UnitQuaternion<f64> {
         UnitQuaternion::from_quaternion(Quaternion::new(q[3], q[0], q[1], q[2]))
     }
 
     /// `out = q ⊕ w` for one joint (`w` already scaled by `dt`).
     pub(super) fn integrate(kind: JointKind, q: &[f64], w: &[f64], out: &mut [f64]) {
-        if kind == JointKind::Floating {
+        if kind == JointKind::Spherical {
+            let r = quat(q) * so3_exp(&Vector3::new(w[0], w[1], w[2]));
+            let c = r.quaternion().coords; // (i, j, k, w)
+            out.copy_from_slice(&[c[0], c[1], c[2], c[3]]);
+        } else if kind == JointKind::Floating {
             let r0 = quat(&q[3..7]);
             let (dr, dt) = se3_exp(
                 &Vector3::new(w[0], w[1], w[2]),
@@ -334,7 +373,10 @@ mod lie {
 
     /// `out = q₁ ⊖ q₀` for one joint.
     pub(super) fn difference(kind: JointKind, q0: &[f64], q1: &[f64], out: &mut [f64]) {
-        if kind == JointKind::Floating {
+        if kind == JointKind::Spherical {
+            let w = so3_log(&(quat(q0).inverse() * quat(q1)));
+            out.copy_from_slice(w.as_slice());
+        } else if kind == JointKind::Floating {
             let (r0, r1) = (quat(&q0[3..7]), quat(&q1[3..7]));
             let rel = r0.inverse() * r1;
             let t = r0.inverse()
@@ -368,8 +410,9 @@ mod lie {
 impl Model {
     /// `Ok` when `q` has `nq` finite entries within ±[`MAX_INPUT`](crate::MAX_INPUT),
     /// the positions of floating and planar joints within
-    /// ±[`MAX_BASE_POSITION`](super::MAX_BASE_POSITION), and each floating joint's quaternion (each planar or continuous joint's
-    /// `(cos θ, sin θ)`) has a norm within 1e-3 of 1 — the algorithms normalize it;
+    /// ±[`MAX_BASE_POSITION`](super::MAX_BASE_POSITION), and each floating or spherical
+    /// joint's quaternion (each planar or continuous joint's `(cos θ, sin θ)`) has a norm
+    /// within 1e-3 of 1 — the algorithms normalize it;
     /// farther off, it is more likely a wrong layout than rounding (an angle where a
     /// `(cos θ, sin θ)` pair belongs).
     pub fn check_q(&self, q: &[f64]) -> crate::error::Result<()> {
@@ -398,6 +441,7 @@ impl Model {
             }
             let (at, len) = match j.kind {
                 JointKind::Floating => (j.idx_q + 3, 4),
+                JointKind::Spherical => (j.idx_q, 4),
                 JointKind::Planar => (j.idx_q + 2, 2),
                 JointKind::Continuous => (j.idx_q, 2),
                 _ => continue,

@@ -2,8 +2,8 @@
 //!
 //! Each one-axis joint moves its body by `Rz(qₖ)` (revolute; a continuous joint's
 //! `(cos qₖ, sin qₖ)` pair is read directly) or a translation `qₖ ẑ` (prismatic) in
-//! the body's own frame, whose `z` is the joint axis; a floating or planar joint moves
-//! its first axis body by its whole transform (`joint_transform`).
+//! the body's own frame, whose `z` is the joint axis; a floating, planar or spherical
+//! joint moves its first axis body by its whole transform (`joint_transform`).
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -103,9 +103,10 @@ fn body_pose<const ONE_AXIS: bool>(
     )
 }
 
-/// The child frame of a floating (`[x, y, z, qx, qy, qz, qw]`) or planar
-/// (`[x, y, cos θ, sin θ]`) joint whose placement frame is `(m, p0)`; the quaternion and
-/// the (cos, sin) pair are normalized (`Model::check_q` keeps them near unit length).
+/// The child frame of a floating (`[x, y, z, qx, qy, qz, qw]`), planar
+/// (`[x, y, cos θ, sin θ]`) or spherical (`[qx, qy, qz, qw]`) joint whose placement frame
+/// is `(m, p0)`; the quaternion and the (cos, sin) pair are normalized (`Model::check_q`
+/// keeps them near unit length).
 #[inline]
 pub(crate) fn joint_transform(
     kind: crate::model::JointKind,
@@ -113,17 +114,28 @@ pub(crate) fn joint_transform(
     m: &Matrix3<f64>,
     p0: &Vector3<f64>,
 ) -> (Matrix3<f64>, Vector3<f64>) {
-    if kind == crate::model::JointKind::Floating {
-        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            q[6], q[3], q[4], q[5],
-        ));
-        let r = quat.to_rotation_matrix().into_inner();
-        (m * r, p0 + m * Vector3::new(q[0], q[1], q[2]))
-    } else {
-        let (c, s) = crate::math::spatial::unit_pair(q[2], q[3]);
-        let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-        (m * r, p0 + m * Vector3::new(q[0], q[1], 0.0))
+    use crate::model::JointKind;
+    match kind {
+        JointKind::Floating => (
+            m * quaternion_rotation(&q[3..7]),
+            p0 + m * Vector3::new(q[0], q[1], q[2]),
+        ),
+        JointKind::Spherical => (m * quaternion_rotation(q), *p0),
+        _ => {
+            let (c, s) = crate::math::spatial::unit_pair(q[2], q[3]);
+            let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+            (m * r, p0 + m * Vector3::new(q[0], q[1], 0.0))
+        }
     }
+}
+
+/// The rotation matrix of the quaternion `[qx, qy, qz, qw]`, normalized.
+#[inline]
+fn quaternion_rotation(q: &[f64]) -> Matrix3<f64> {
+    let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        q[3], q[0], q[1], q[2],
+    ));
+    quat.to_rotation_matrix().into_inner()
 }
 
 /// The velocity-product term that the chain of a multi-axis joint's axis bodies misses,
@@ -134,7 +146,7 @@ pub(crate) fn joint_transform(
 /// twist is `v_k`, so the true term is `v_k × Sⱼq̇ⱼ`. The difference,
 /// `Σⱼ (v_k − vⱼ) × Sⱼq̇ⱼ`, makes the chain the joint (Featherstone 2008, §4.4: `cJ = 0`
 /// for a joint whose motion subspace is constant in its child frame, as Pinocchio's
-/// free-flyer and planar joints).
+/// free-flyer, planar and spherical joints).
 ///
 /// The test is inlined at every call site and the sum kept out of line: one-axis
 /// bodies, the common case, pay a load and a branch, not a call.
