@@ -105,22 +105,14 @@ fn negative_mass_is_refused_and_bad_inertia_follows_the_policy() {
 }
 
 #[test]
-fn zero_axis_and_unsupported_joint_types_are_named() {
+fn a_zero_axis_is_named_and_multi_axis_joints_load() {
     let e = err(&two_links(
         r#"<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#,
         "",
     ));
     assert!(e.contains("'j1'") && e.contains("axis"), "{e}");
-    let e = err(&two_links(
-        r#"<joint name="ball" type="spherical"><parent link="base"/><child link="l1"/></joint>"#,
-        "",
-    ));
-    assert!(
-        e.contains("'ball'") && e.contains("spherical") && e.contains("not supported"),
-        "{e}"
-    );
-    // Floating and planar joints load, with their own coordinates.
-    for (kind, nq, nv) in [("floating", 7, 6), ("planar", 4, 3)] {
+    // Floating, planar and spherical joints load, with their own coordinates.
+    for (kind, nq, nv) in [("floating", 7, 6), ("planar", 4, 3), ("spherical", 4, 3)] {
         let m = Model::from_urdf_str(&two_links(
             &format!(
                 r#"<joint name="free" type="{kind}"><parent link="base"/><child link="l1"/></joint>"#

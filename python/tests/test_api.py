@@ -153,11 +153,6 @@ def test_bad_inputs_raise_the_documented_exceptions() -> None:
         m.mass_matrix_batch(np.zeros((4, 8)))
     with pytest.raises(opspace.UrdfError, match="malformed URDF"):
         opspace.Model.from_urdf_string("<robot name='r'><link name='a'></robot>")
-    with pytest.raises(opspace.UrdfError, match="'ball'.*not supported"):
-        opspace.Model.from_urdf_string(
-            "<robot name='r'><link name='a'/><link name='b'/>"
-            "<joint name='ball' type='spherical'><parent link='a'/><child link='b'/></joint></robot>"
-        )
     with pytest.raises(opspace.AssumptionError, match="n_M"):
         opspace.MacroMini(m, "tool", "macro_waist")
     ur5 = opspace.Model.from_urdf(ROBOTS / "ur5.urdf")

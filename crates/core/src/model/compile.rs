@@ -411,7 +411,7 @@ fn resolve_joint(b: &ModelBuilder, j: &JointSpec, warnings: &mut Vec<String>) ->
         let n = j.axis.norm();
         let axis = if n.is_finite() && n > 1e-12 {
             j.axis / n
-        } else if kind == JointKind::Floating {
+        } else if matches!(kind, JointKind::Floating | JointKind::Spherical) {
             Vector3::x()
         } else {
             return Err(invalid("joint", &j.name, "axis is zero or not finite"));

@@ -5,9 +5,11 @@
 //!   tensor into the link frame (`R I Rᵀ`); a link without `<inertial>` is massless.
 //! * `<axis>` is normalized (default `1 0 0`); a zero axis is an error.
 //! * `<limit>` gives position, velocity and effort limits; continuous joints are unbounded.
-//! * `<mimic>` follows [`MimicPolicy`](super::MimicPolicy); `floating`, `planar` and
-//!   `spherical` joints are refused with an error naming the joint (a floating root is
-//!   asked for with [`Base::Floating`](super::Base::Floating) instead).
+//! * `<mimic>` follows [`MimicPolicy`](super::MimicPolicy); a `floating`, `planar` or
+//!   `spherical` joint (the ball joint pybullet's files use) is a
+//!   [`JointKind::Floating`], [`JointKind::Planar`] or [`JointKind::Spherical`], and
+//!   cannot be a mimic (a floating root can also be asked for with
+//!   [`Base::Floating`](super::Base::Floating)).
 
 use nalgebra::Vector3;
 
@@ -87,15 +89,7 @@ fn from_robot(robot: &urdf_rs::Robot) -> Result<ModelBuilder> {
             urdf_rs::JointType::Fixed => JointSpecKind::Fixed,
             urdf_rs::JointType::Floating => JointSpecKind::Moving(JointKind::Floating),
             urdf_rs::JointType::Planar => JointSpecKind::Moving(JointKind::Planar),
-            ref other => {
-                return Err(Error::Unsupported {
-                    name: j.name.clone(),
-                    reason: format!(
-                        "joint type '{}' is not supported (only revolute, continuous, prismatic, fixed, floating and planar)",
-                        format!("{other:?}").to_lowercase()
-                    ),
-                })
-            }
+            urdf_rs::JointType::Spherical => JointSpecKind::Moving(JointKind::Spherical),
         };
         let lim = &j.limit;
         // urdf-rs reports a missing bound as 0 (URDF < 1.2) or as ±inf (URDF ≥ 1.2).
