@@ -35,7 +35,8 @@ pub enum Error {
         /// What is wrong with the structure.
         reason: String,
     },
-    /// A URDF feature this library does not model (floating or planar joints, ...).
+    /// A URDF feature this library does not model (a mimic joint refused by
+    /// `MimicPolicy::Refuse`, ...).
     Unsupported {
         /// The joint (or link) that uses it.
         name: String,

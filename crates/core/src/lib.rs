@@ -5,7 +5,7 @@
 //! Macro-/Mini-Manipulator Systems*. Users depend on the `opspace` crate, which
 //! re-exports this crate's whole API; the examples here are written with its paths.
 //!
-//! * [`Model`]: the immutable tree (revolute, continuous, prismatic, floating and planar joints; fixed links
+//! * [`Model`]: the immutable tree (revolute, continuous, prismatic, floating, planar and spherical joints; fixed links
 //!   merged; every link a named [`Frame`]), from URDF or [`ModelBuilder`].
 //! * [`Data`]: every buffer, allocated once; no algorithm allocates afterwards.
 //! * Algorithms, each in its own module, all `algo(model, data, q, ...)`:

@@ -3,7 +3,8 @@
 //!
 //! By default every coordinate is actuated except those of a free-flyer (URDF
 //! `floating`, or `floating_base=True`): no motor pushes a humanoid's pelvis through the
-//! air. A planar root counts as a holonomic mobile base and is actuated. Both defaults
+//! air. A planar root counts as a holonomic mobile base and is actuated, a spherical
+//! joint as a joint driven on its three axes (a shoulder, a hip). Both defaults
 //! can be changed by joint name ([`Actuation::with_unactuated`],
 //! [`Actuation::with_actuated`]): a joint's name stands for all its coordinates, a
 //! coordinate's name (`root_joint.vx`) for one.

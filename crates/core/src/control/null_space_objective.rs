@@ -76,7 +76,7 @@ pub enum ObjectiveKind {
 }
 
 /// The position limits of bounded one-axis velocity coordinate `k`, or an error saying
-/// it has none (a continuous joint, a floating or planar axis).
+/// it has none (a continuous joint, a floating, planar or spherical axis).
 pub(crate) fn bounded(model: &Model, k: usize) -> Result<(f64, f64)> {
     let j = model.velocity_joint(k);
     if !j.limits.is_bounded() {
@@ -246,8 +246,8 @@ impl NullSpaceObjective {
     }
 
     /// Posture attraction to `reference` (a configuration, length `nq`), on the one-axis
-    /// joints (a floating or planar joint is left free); a continuous joint's error is
-    /// the shortest angle from the reference.
+    /// joints (a floating, planar or spherical joint is left free); a continuous joint's
+    /// error is the shortest angle from the reference.
     pub fn posture(model: &Model, reference: &[f64], gain: f64) -> Result<Self> {
         check_gain(gain, || "the posture objective's gain".into())?;
         check_vector("reference", reference, model.nq())?;

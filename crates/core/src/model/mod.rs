@@ -1,11 +1,11 @@
 //! The immutable robot description: a kinematic tree of moving joints (revolute,
-//! continuous, prismatic, and the multi-axis floating and planar joints) with fixed links
-//! merged into their moving parent.
+//! continuous, prismatic, and the multi-axis floating, planar and spherical joints) with
+//! fixed links merged into their moving parent.
 //!
 //! * **Coordinates.** Each joint has `nq` configuration and `nv` velocity coordinates
 //!   ([`Joint`]'s `idx_q`, `nq`, `idx_v`, `nv`): revolute and prismatic 1 and 1,
-//!   continuous 2 (`cos θ, sin θ`) and 1, planar 4 and 3, floating 7 and 6 — Pinocchio's
-//!   layouts. The joints are ordered by a depth-first pre-order walk of the tree from the
+//!   continuous 2 (`cos θ, sin θ`) and 1, planar 4 and 3, spherical 4 (a quaternion) and
+//!   3, floating 7 and 6 — Pinocchio's layouts. The joints are ordered by a depth-first pre-order walk of the tree from the
 //!   root link, each link's children sorted by joint name — Pinocchio's order, so
 //!   configurations, velocities and torques pass between the two unchanged
 //!   ([`JointOrder::Declared`] keeps the declaration order instead). A parent joint
@@ -13,7 +13,8 @@
 //!   range of `q` and of `v`.
 //! * **Velocity axes.** Velocity coordinate `k` has a name ([`Model::velocity_names`]):
 //!   the joint's own for a one-axis joint, `{joint}.vx` … `{joint}.wz` for the axes of a
-//!   floating or planar joint. [`Model::velocity_joint`] gives its joint.
+//!   floating or planar joint, `{joint}.wx`, `.wy`, `.wz` for a spherical one.
+//!   [`Model::velocity_joint`] gives its joint.
 //! * **Bodies.** Body `k` is the rigid body moved by joint `k`: its child link plus every
 //!   link attached to it through fixed joints, with their inertias merged exactly
 //!   (parallel-axis theorem, rotated tensors).
@@ -75,10 +76,11 @@ pub struct Model {
     /// The velocity coordinates: name and joint of each (`nv` entries).
     pub(crate) axes: Vec<Axis>,
     pub(crate) bodies: Vec<Body>,
-    /// Number of configuration coordinates (`≥ nv`: 7 per floating joint, 4 per planar,
-    /// 2 per continuous).
+    /// Number of configuration coordinates (`≥ nv`: 7 per floating joint, 4 per planar
+    /// or spherical, 2 per continuous).
     pub(crate) nq: usize,
-    /// `true` when every joint has one velocity coordinate (no floating or planar joint).
+    /// `true` when every joint has one velocity coordinate (no floating, planar or
+    /// spherical joint).
     pub(crate) one_axis: bool,
     pub(crate) frames: Vec<Frame>,
     pub(crate) frame_index: HashMap<String, usize>,
@@ -136,7 +138,7 @@ impl Model {
     /// `true` when the vector kernels of the sweeps over bodies (forward kinematics, CRBA,
     /// the articulated inertias) run for this model: the CPU has them
     /// (`math::simd::available`) and every joint is one-axis (revolute, continuous or
-    /// prismatic; no floating or planar joint).
+    /// prismatic; no floating, planar or spherical joint).
     #[inline]
     pub(crate) fn vector_kernels(&self) -> bool {
         self.one_axis && crate::math::simd::available()
@@ -160,15 +162,17 @@ impl Model {
 
     /// The names of the `nv` velocity coordinates: a one-axis joint's name, or
     /// `{joint}.vx`, `.vy`, `.vz`, `.wx`, `.wy`, `.wz` for a floating joint's axes
-    /// (`.vx`, `.vy`, `.wz` for a planar one's).
+    /// (`.vx`, `.vy`, `.wz` for a planar one's, `.wx`, `.wy`, `.wz` for a spherical
+    /// one's).
     pub fn velocity_names(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
         self.axes.iter().map(|a| a.name.as_str())
     }
 
     /// The names of the `nq` configuration coordinates: a revolute or prismatic joint's
     /// name, `{joint}.cos`, `{joint}.sin` for a continuous joint, `{joint}.x`, `.y`,
-    /// `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and `{joint}.x`, `.y`, `.cos`,
-    /// `.sin` for a planar one (allocates).
+    /// `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one, `{joint}.x`, `.y`, `.cos`,
+    /// `.sin` for a planar one and `{joint}.qx`, `.qy`, `.qz`, `.qw` for a spherical one
+    /// (allocates).
     pub fn configuration_names(&self) -> Vec<String> {
         let mut out = Vec::with_capacity(self.nq);
         for j in &self.joints {
@@ -442,7 +446,7 @@ impl Model {
     }
 
     /// Velocity limits, one per velocity coordinate (`nv`; `+inf` where the URDF gives
-    /// none, and on the axes of floating and planar joints).
+    /// none, and on the axes of floating, planar and spherical joints).
     pub fn velocity_limits(&self) -> &[f64] {
         &self.velocity_limits
     }
@@ -463,8 +467,8 @@ impl Model {
     }
 
     /// Lower position limits, one per velocity coordinate (`nv`): the joint angle's or
-    /// displacement's (`-inf` for continuous joints and the axes of floating and planar
-    /// joints, which have no bound).
+    /// displacement's (`-inf` for continuous joints and the axes of floating, planar and
+    /// spherical joints, which have no bound).
     pub fn lower_limits(&self) -> &[f64] {
         &self.lower
     }
