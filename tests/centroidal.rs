@@ -1,7 +1,8 @@
 //! The centre of mass, its Jacobian and bias, and the centroidal momentum matrix and
 //! bias (`opspace::centroidal`): identities on random states of every identity model
-//! (arms, trees, random trees with continuous and prismatic joints, free-flyers, planar
-//! bases), a two-link robot derived by hand, and the input checks.
+//! (arms, trees, random trees with continuous, prismatic and spherical joints,
+//! free-flyers, planar bases, pybullet's humanoid), a two-link robot derived by hand, and
+//! the input checks.
 
 mod common;
 
@@ -429,10 +430,10 @@ fn inputs_are_checked() {
     }
 }
 
-/// The identities above run on continuous (`(cos θ, sin θ)` in `q`), planar and
-/// floating joints.
+/// The identities above run on continuous (`(cos θ, sin θ)` in `q`), planar, floating
+/// and spherical joints.
 #[test]
-fn the_models_include_continuous_and_planar_joints() {
+fn the_models_include_continuous_planar_and_spherical_joints() {
     let models = identity_models();
     let has = |k: JointKind| {
         models
@@ -440,4 +441,5 @@ fn the_models_include_continuous_and_planar_joints() {
             .any(|(_, m)| m.joints().iter().any(|j| j.kind == k))
     };
     assert!(has(JointKind::Continuous) && has(JointKind::Planar) && has(JointKind::Floating));
+    assert!(has(JointKind::Spherical));
 }

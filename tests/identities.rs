@@ -1,6 +1,6 @@
 //! Internal identities that any correct rigid-body dynamics must satisfy, on random
 //! states of real arms, trees, random trees with prismatic joints and skew axes, and
-//! floating and planar bases (`common::identity_models`).
+//! floating and planar bases, ball joints (`common::identity_models`).
 
 mod common;
 
@@ -31,7 +31,8 @@ fn for_each_state(mut f: impl FnMut(&str, &Model, &mut Data, &[f64], &[f64])) {
 }
 
 /// The models cover what the identities must hold on: one-axis joints only, free-flyers
-/// (a URDF `floating` joint and `Base::Floating`), planar joints, armature.
+/// (a URDF `floating` joint and `Base::Floating`), planar joints, spherical joints,
+/// armature.
 #[test]
 fn the_models_cover_every_base_and_joint_kind() {
     let models = identity_models();
@@ -52,6 +53,10 @@ fn the_models_cover_every_base_and_joint_kind() {
     assert!(
         has(&|m| m.joints().iter().any(|j| j.kind == JointKind::Floating)),
         "a model with a free-flyer"
+    );
+    assert!(
+        has(&|m| m.joints().iter().any(|j| j.kind == JointKind::Spherical)),
+        "a model with a spherical joint"
     );
     assert!(
         has(&|m| m.armature().any(|a| a > 0.0)),
@@ -278,7 +283,8 @@ fn gravity_equals_gradient_of_potential_energy() {
 fn bias_forces_follow_from_the_lagrangian() {
     for_each_state(|name, model, data, q, v| {
         // The Lagrangian form needs v = q̇: it does not hold for the child-frame
-        // (quasi-)velocities of floating and planar joints (Boltzmann–Hamel adds terms).
+        // (quasi-)velocities of floating, planar and spherical joints (Boltzmann–Hamel
+        // adds terms).
         if model.nq() != model.nv() {
             return;
         }

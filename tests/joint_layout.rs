@@ -9,7 +9,8 @@ use common::*;
 use opspace::control::{MacroMini, Split, Task};
 use opspace::*;
 
-/// The bundled robots with continuous, floating and planar joints.
+/// The bundled robots with continuous, floating and planar joints, and pybullet's
+/// humanoid with spherical ones.
 fn models() -> Vec<(String, Model)> {
     let mut out = vec![
         ("kinova".to_string(), robot("kinova")),
@@ -17,6 +18,7 @@ fn models() -> Vec<(String, Model)> {
         ("mobile_panda".to_string(), robot("mobile_panda")),
     ];
     out.push(("kinova on a free-flyer".into(), floating_base("kinova")));
+    out.push(("humanoid".into(), humanoid()));
     out
 }
 

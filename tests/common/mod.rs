@@ -132,9 +132,26 @@ pub fn rel_to_size(a: &[f64], b: &[f64]) -> f64 {
 /// origins and physically valid inertias) with fixed links sprinkled in: exercises what
 /// the URDF robots do not (prismatic joints, off-axis axes, deep merges).
 pub fn random_tree(n: usize, seed: u64) -> Model {
+    random_tree_of(n, seed, false)
+}
+
+/// [`random_tree`] with spherical (ball) joints among the moving ones, about a quarter
+/// of them, in randomly rotated placement frames.
+pub fn random_ball_tree(n: usize, seed: u64) -> Model {
+    random_tree_of(n, seed, true)
+}
+
+/// A random tree of `n` moving joints, spherical ones among them when `balls` (the
+/// generator's draws are those of [`random_tree`] when not).
+fn random_tree_of(n: usize, seed: u64, balls: bool) -> Model {
     use opspace::nalgebra::Matrix3;
     let mut rng = rng(seed);
-    let mut b = ModelBuilder::new("random_tree").link("base", None);
+    let name = if balls {
+        "random_ball_tree"
+    } else {
+        "random_tree"
+    };
+    let mut b = ModelBuilder::new(name).link("base", None);
     let mut links = vec!["base".to_string()];
     let mut count = 0;
     let mut fixed = 0;
@@ -194,12 +211,13 @@ pub fn random_tree(n: usize, seed: u64) -> Model {
             if is_fixed {
                 JointSpec::fixed(&jname, &parent, &name)
             } else {
-                match rng.random_range(0..3) {
+                match rng.random_range(0..if balls { 4 } else { 3 }) {
                     0 => JointSpec::revolute(&jname, &parent, &name)
                         .limits(Limits::position(-2.5, 2.5)),
                     1 => JointSpec::continuous(&jname, &parent, &name),
-                    _ => JointSpec::prismatic(&jname, &parent, &name)
+                    2 => JointSpec::prismatic(&jname, &parent, &name)
                         .limits(Limits::position(-0.5, 0.5)),
+                    _ => JointSpec::spherical(&jname, &parent, &name),
                 }
             };
         b = b.joint(spec.origin(xyz, rpy).axis(axis));
@@ -227,6 +245,15 @@ pub fn identity_models() -> Vec<(String, Model)> {
     }
     v.push(("panda_planar".into(), planar_panda()));
     v.push(("panda_tilted_planar".into(), tilted_planar_panda()));
+    // Spherical joints (nq 4, nv 3 each): pybullet's humanoid (eight of them, a fixed
+    // root), the same on a free-flyer, and a random tree with ball joints in rotated
+    // frames among one-axis ones.
+    v.push(("humanoid".into(), humanoid()));
+    v.push((
+        "humanoid_floating_base".into(),
+        humanoid_builder().base(Base::Floating).build().unwrap(),
+    ));
+    v.push(("random_ball_tree_12".into(), random_ball_tree(12, 4)));
     // Geared actuators: every identity holds with armature on the diagonal too.
     let panda = robot("panda");
     let armature: Vec<f64> = (0..panda.dof()).map(|k| 0.05 * (k + 1) as f64).collect();
@@ -323,6 +350,23 @@ pub fn planar_tiago() -> Model {
         b = b.lock_joint(j, 0.0);
     }
     b.build().unwrap()
+}
+
+/// The file of pybullet's humanoid (`tests/fixtures/pybullet_humanoid/humanoid.urdf`,
+/// from pybullet_data: eight `spherical` joints, four revolute ones).
+pub fn humanoid_path() -> PathBuf {
+    root().join("tests/fixtures/pybullet_humanoid/humanoid.urdf")
+}
+
+/// The description of pybullet's humanoid.
+pub fn humanoid_builder() -> ModelBuilder {
+    ModelBuilder::from_urdf_file(humanoid_path()).unwrap()
+}
+
+/// Pybullet's humanoid, its root link fixed: 8 spherical and 4 revolute joints (nq 36,
+/// nv 28).
+pub fn humanoid() -> Model {
+    humanoid_builder().build().unwrap()
 }
 
 /// The bundled mobile manipulator (`robots/mobile_panda.urdf`).
