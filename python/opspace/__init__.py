@@ -11,7 +11,7 @@ are new float64 NumPy arrays (copies). ``q`` has ``model.nq`` entries
 (``model.configuration_names``) and ``v``, ``a``, ``tau`` have ``model.nv``
 (``model.velocity_names``), in Pinocchio's layouts: a continuous joint is
 ``(cos θ, sin θ)`` in ``q`` and one velocity, a floating joint 7 and 6, a planar one 4
-and 3. ``model.joints`` tells where each joint's coordinates are (``idx_q``, ``nq``,
+and 3, a spherical one 4 (a quaternion ``qx, qy, qz, qw``) and 3. ``model.joints`` tells where each joint's coordinates are (``idx_q``, ``nq``,
 ``idx_v``, ``nv``), as Pinocchio's ``model.joints`` does; configurations, velocities and
 torques pass between the two unchanged.
 """

@@ -100,20 +100,22 @@ class Joint:
     def name(self) -> str:
         """Joint name."""
     @property
-    def kind(self) -> Literal["revolute", "continuous", "prismatic", "floating", "planar"]:
-        """"revolute", "continuous", "prismatic", "floating" or "planar"."""
+    def kind(self) -> Literal["revolute", "continuous", "prismatic", "floating", "planar", "spherical"]:
+        """"revolute", "continuous", "prismatic", "floating", "planar" or "spherical"."""
     @property
     def idx_q(self) -> int:
         """Index of the joint's first configuration coordinate in `q`."""
     @property
     def nq(self) -> int:
-        """Number of configuration coordinates (1; 2 continuous; 4 planar; 7 floating)."""
+        """Number of configuration coordinates (1; 2 continuous; 4 planar or spherical; 7
+        floating).
+        """
     @property
     def idx_v(self) -> int:
         """Index of the joint's first velocity coordinate in `v`."""
     @property
     def nv(self) -> int:
-        """Number of velocity coordinates (1; 3 planar; 6 floating)."""
+        """Number of velocity coordinates (1; 3 planar or spherical; 6 floating)."""
     @property
     def lower(self) -> float:
         """Lower position limit (-inf where unbounded)."""
@@ -169,7 +171,8 @@ class Model:
     @property
     def nq(self) -> int:
         """Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
-        per planar joint, 2 per continuous joint, 1 per revolute or prismatic joint).
+        per planar or spherical joint, 2 per continuous joint, 1 per revolute or prismatic
+        joint).
         """
     @property
     def nv(self) -> int:
@@ -193,14 +196,16 @@ class Model:
     def velocity_names(self) -> list[str]:
         """The names of the `nv` velocity coordinates, the order of `v`, `a`, `tau` and of
         the columns of `A` and `J`: a one-axis joint's name, `{joint}.vx` … `{joint}.wz`
-        for a floating joint's axes (`.vx`, `.vy`, `.wz` for a planar one's).
+        for a floating joint's axes (`.vx`, `.vy`, `.wz` for a planar one's, `.wx`, `.wy`,
+        `.wz` for a spherical one's).
         """
     @property
     def configuration_names(self) -> list[str]:
         """The names of the `nq` configuration coordinates, the order of `q`: a revolute or
         prismatic joint's name, `{joint}.cos` and `{joint}.sin` for a continuous joint,
-        `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and
-        `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one.
+        `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one,
+        `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one and `{joint}.qx`, `.qy`, `.qz`,
+        `.qw` for a spherical one.
         """
     @property
     def missing_effort_limits(self) -> list[str]:
@@ -211,7 +216,7 @@ class Model:
     @property
     def lower_limits(self) -> _F64:
         """Lower position limits, one per velocity coordinate (nv; -inf for continuous
-        joints and the axes of floating and planar joints).
+        joints and the axes of floating, planar and spherical joints).
         """
     @property
     def upper_limits(self) -> _F64:
@@ -338,15 +343,15 @@ class Model:
         """The index of joint `name` in `joints` (Pinocchio's `getJointId` minus one)."""
     def configuration_from_positions(self, positions: _ArrayLike) -> _F64:
         """The configuration whose one-axis joints are at `positions` (nv entries: one angle
-        or displacement per velocity coordinate; 0 on the axes of floating and planar
-        joints, which are left at their neutral), continuous joints written as
+        or displacement per velocity coordinate; 0 on the axes of floating, planar and
+        spherical joints, which are left at their neutral), continuous joints written as
         `(cos θ, sin θ)` — what a one-angle-per-joint vector (a joint-state message)
         becomes.
         """
     def joint_positions(self, q: _ArrayLike) -> _F64:
         """The angle or displacement of each one-axis velocity coordinate at `q` (nv; a
-        continuous joint's `atan2(sin, cos)`; NaN on the axes of floating and planar
-        joints, which have none): the inverse of `configuration_from_positions`.
+        continuous joint's `atan2(sin, cos)`; NaN on the axes of floating, planar and
+        spherical joints, which have none): the inverse of `configuration_from_positions`.
         """
     def frame_pose(self, q: _ArrayLike, frame: str) -> _F64:
         """(4, 4) homogeneous pose of `frame` in the base frame at `q`."""

@@ -229,7 +229,8 @@ impl PyModel {
     }
 
     /// Number of configuration coordinates (the length of `q`: 7 per floating joint, 4
-    /// per planar joint, 2 per continuous joint, 1 per revolute or prismatic joint).
+    /// per planar or spherical joint, 2 per continuous joint, 1 per revolute or prismatic
+    /// joint).
     #[getter]
     fn nq(&self) -> usize {
         self.model.nq()
@@ -263,7 +264,8 @@ impl PyModel {
 
     /// The names of the `nv` velocity coordinates, the order of `v`, `a`, `tau` and of
     /// the columns of `A` and `J`: a one-axis joint's name, `{joint}.vx` … `{joint}.wz`
-    /// for a floating joint's axes (`.vx`, `.vy`, `.wz` for a planar one's).
+    /// for a floating joint's axes (`.vx`, `.vy`, `.wz` for a planar one's, `.wx`, `.wy`,
+    /// `.wz` for a spherical one's).
     #[getter]
     fn velocity_names(&self) -> Vec<String> {
         self.model.velocity_names().map(String::from).collect()
@@ -271,8 +273,9 @@ impl PyModel {
 
     /// The names of the `nq` configuration coordinates, the order of `q`: a revolute or
     /// prismatic joint's name, `{joint}.cos` and `{joint}.sin` for a continuous joint,
-    /// `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one and
-    /// `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one.
+    /// `{joint}.x`, `.y`, `.z`, `.qx`, `.qy`, `.qz`, `.qw` for a floating one,
+    /// `{joint}.x`, `.y`, `.cos`, `.sin` for a planar one and `{joint}.qx`, `.qy`, `.qz`,
+    /// `.qw` for a spherical one.
     #[getter]
     fn configuration_names(&self) -> Vec<String> {
         self.model.configuration_names()
@@ -285,7 +288,7 @@ impl PyModel {
     }
 
     /// Lower position limits, one per velocity coordinate (nv; -inf for continuous
-    /// joints and the axes of floating and planar joints).
+    /// joints and the axes of floating, planar and spherical joints).
     #[getter]
     fn lower_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         to_np1(py, self.model.lower_limits())
@@ -432,8 +435,8 @@ impl PyModel {
     }
 
     /// The configuration whose one-axis joints are at `positions` (nv entries: one angle
-    /// or displacement per velocity coordinate; 0 on the axes of floating and planar
-    /// joints, which are left at their neutral), continuous joints written as
+    /// or displacement per velocity coordinate; 0 on the axes of floating, planar and
+    /// spherical joints, which are left at their neutral), continuous joints written as
     /// `(cos θ, sin θ)` — what a one-angle-per-joint vector (a joint-state message)
     /// becomes.
     fn configuration_from_positions<'py>(
@@ -452,8 +455,8 @@ impl PyModel {
     }
 
     /// The angle or displacement of each one-axis velocity coordinate at `q` (nv; a
-    /// continuous joint's `atan2(sin, cos)`; NaN on the axes of floating and planar
-    /// joints, which have none): the inverse of `configuration_from_positions`.
+    /// continuous joint's `atan2(sin, cos)`; NaN on the axes of floating, planar and
+    /// spherical joints, which have none): the inverse of `configuration_from_positions`.
     fn joint_positions<'py>(
         &self,
         py: Python<'py>,
@@ -523,15 +526,16 @@ impl PyModel {
 pub struct PyJoint {
     /// Joint name.
     name: String,
-    /// "revolute", "continuous", "prismatic", "floating" or "planar".
+    /// "revolute", "continuous", "prismatic", "floating", "planar" or "spherical".
     kind: String,
     /// Index of the joint's first configuration coordinate in `q`.
     idx_q: usize,
-    /// Number of configuration coordinates (1; 2 continuous; 4 planar; 7 floating).
+    /// Number of configuration coordinates (1; 2 continuous; 4 planar or spherical; 7
+    /// floating).
     nq: usize,
     /// Index of the joint's first velocity coordinate in `v`.
     idx_v: usize,
-    /// Number of velocity coordinates (1; 3 planar; 6 floating).
+    /// Number of velocity coordinates (1; 3 planar or spherical; 6 floating).
     nv: usize,
     /// Lower position limit (-inf where unbounded).
     lower: f64,
