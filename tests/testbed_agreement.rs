@@ -11,8 +11,8 @@ use common::robot;
 
 fn state(model: &Model, seed: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = model.dof();
-    // Mid-range, moved along every velocity axis (a free-flyer or planar joint by its
-    // exponential map).
+    // Mid-range, moved along every velocity axis (a free-flyer, planar or spherical joint
+    // by its exponential map).
     let dq: Vec<f64> = (0..n)
         .map(|i| 0.2 * ((i as f64) * 0.7 + seed).sin())
         .collect();
@@ -73,17 +73,19 @@ fn one_step_from_rest_matches_aba_to_rounding() {
     }
 }
 
-/// Free-flyer and planar joints: rapier's generic multibody joints with the free axes of
-/// Pinocchio's conventions, one step from rest against ABA. The child-frame velocity
+/// Free-flyer, planar and spherical joints: rapier's generic multibody joints with the
+/// free axes of Pinocchio's conventions, one step from rest against ABA. The child-frame velocity
 /// `v = Rᵀṗ` is read with the rotation after the step, which has turned by `O(a dt²)`:
 /// the difference is `O(a² dt²)`, hence the smaller step here.
 #[test]
-fn free_flyer_and_planar_joints_step_as_aba_says() {
+fn free_flyer_planar_and_spherical_joints_step_as_aba_says() {
     let models = [
         ("talos_floating", common::floating_talos()),
         ("panda_planar", common::planar_panda()),
         ("panda_tilted_planar", common::tilted_planar_panda()),
         ("panda_free_base", common::floating_base("panda")),
+        ("humanoid", common::humanoid()),
+        ("random_ball_tree_12", common::random_ball_tree(12, 4)),
     ];
     for (name, model) in models {
         assert!(model.nq() > model.dof(), "{name}");
@@ -233,4 +235,54 @@ fn free_flyer_states_are_checked() {
     arm[2] = 1.0;
     let even = model.with_armature(&arm).unwrap();
     Testbed::new(&even, TestbedOptions::free(1e-3)).unwrap();
+}
+
+/// Spherical joints in the testbed: the state is read back as set (the quaternion up to
+/// its sign), a quaternion far from unit norm is refused by the joint's name, and the
+/// armature must be equal on the three axes (rapier's act in the parent's axes).
+#[test]
+fn spherical_states_are_checked_and_read_back() {
+    let model = common::humanoid();
+    let nv = model.dof();
+    let mut tb = Testbed::new(&model, TestbedOptions::free(1e-3)).unwrap();
+    assert_eq!((tb.nq(), tb.dof()), (model.nq(), nv));
+    let chest = model.joints()[model.joint_id("chest").unwrap()].clone();
+    let q = model.random_configuration(&mut common::rng(8));
+    let v: Vec<f64> = (0..nv).map(|k| 0.3 * (k as f64).cos()).collect();
+    tb.set_state(&q, &v).unwrap();
+    let back = model.difference(&q, tb.q()).unwrap();
+    assert!(back.iter().all(|d| d.abs() < 1e-12), "{back:?}");
+    assert!((0..nv).all(|k| (tb.v()[k] - v[k]).abs() < 1e-12));
+    // The negated quaternion is the same orientation.
+    let mut neg = q.clone();
+    for x in &mut neg[chest.idx_q..chest.idx_q + 4] {
+        *x = -*x;
+    }
+    tb.set_state(&neg, &v).unwrap();
+    assert!(model
+        .difference(&q, tb.q())
+        .unwrap()
+        .iter()
+        .all(|d| d.abs() < 1e-12));
+    let mut bad = q.clone();
+    bad[chest.idx_q + 3] += 0.5;
+    let e = tb.set_state(&bad, &v).unwrap_err().to_string();
+    assert!(e.contains("'chest'") && e.contains("quaternion"), "{e}");
+    let mut arm = vec![0.0; nv];
+    arm[chest.idx_v] = 1.0;
+    let e = Testbed::new(
+        &model.clone().with_armature(&arm).unwrap(),
+        TestbedOptions::free(1e-3),
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(e.contains("chest") && e.contains("armature"), "{e}");
+    arm[chest.idx_v + 1] = 1.0;
+    arm[chest.idx_v + 2] = 1.0;
+    Testbed::new(
+        &model.with_armature(&arm).unwrap(),
+        TestbedOptions::free(1e-3),
+    )
+    .unwrap();
 }

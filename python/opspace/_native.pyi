@@ -1080,7 +1080,8 @@ class Testbed:
         """
     def set_state(self, q: _ArrayLike, v: _ArrayLike) -> None:
         """Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
-        twists for free-flyer and planar joints, as everywhere).
+        twists for free-flyer and planar joints, angular velocities for spherical ones, as
+        everywhere).
         """
     def step(self, tau: _ArrayLike) -> None:
         """One step under joint torques (length `nv`)."""

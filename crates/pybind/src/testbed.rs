@@ -207,7 +207,8 @@ impl PyTestbed {
     }
 
     /// Sets joint positions (length `nq`) and velocities (length `nv`; child-frame
-    /// twists for free-flyer and planar joints, as everywhere).
+    /// twists for free-flyer and planar joints, angular velocities for spherical ones, as
+    /// everywhere).
     fn set_state(&self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<()> {
         crate::errors::guard(|| {
             let mut tb = self.lock()?;

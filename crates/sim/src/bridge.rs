@@ -7,8 +7,9 @@
 //! * One multibody joint per moving joint, in rapier's reduced coordinates
 //!   (`MultibodyJointSet`): frame 1 is the model's fixed placement of the joint in the
 //!   parent body. One-axis joints: both frames rotated so that rapier's free `x` axis is
-//!   the body `z` axis. Free-flyer and planar joints: a generic joint with Pinocchio's
-//!   free axes, their coordinates converted to the model's (see [`Testbed`]). Rapier's
+//!   the body `z` axis. Free-flyer, planar and spherical joints: a generic joint with
+//!   Pinocchio's free axes, their coordinates converted to the model's (see
+//!   [`Testbed`]). Rapier's
 //!   default angular joint damping (0.1) is switched off.
 //! * Joint torques are applied as a wrench on the child and the opposite wrench on the
 //!   parent, at the child frame's origin: the generalized force of such a pair is
@@ -164,10 +165,13 @@ enum UnitKind {
     /// A planar joint: `LinX`, `LinY` and `AngZ` free in the body frame (whose `z` is the
     /// plane normal).
     Planar,
+    /// A spherical joint: the three angular axes of a generic joint free, frames not
+    /// rotated.
+    Spherical,
 }
 
-/// One moving joint of the model as one rapier multibody joint. A free-flyer or planar
-/// joint is several model axes (velocity indices `v0..v0 + nv`) and one rapier joint.
+/// One moving joint of the model as one rapier multibody joint. A free-flyer, planar or
+/// spherical joint is several model axes (velocity indices `v0..v0 + nv`) and one rapier joint.
 #[derive(Debug, Clone)]
 struct Unit {
     kind: UnitKind,
@@ -189,11 +193,12 @@ struct Unit {
 
 /// The rapier world of one model.
 ///
-/// Free-flyer and planar joints are rapier generic multibody joints with the free axes
-/// of Pinocchio's conventions; rapier's coordinates are the child frame's translation
-/// and rotation in the parent joint frame with velocities in the *parent* joint frame's
-/// axes, converted here to the model's `q` (`[x y z qx qy qz qw]`, `[x y cos sin]`) and
-/// child-frame velocities `v = [Rᵀṗ; Rᵀω]` on every read and write.
+/// Free-flyer, planar and spherical joints are rapier generic multibody joints with the
+/// free axes of Pinocchio's conventions; rapier's coordinates are the child frame's
+/// translation and rotation in the parent joint frame with velocities in the *parent*
+/// joint frame's axes, converted here to the model's `q` (`[x y z qx qy qz qw]`,
+/// `[x y cos sin]`, `[qx qy qz qw]`) and child-frame velocities `v = [Rᵀṗ; Rᵀω]` (`Rᵀω`
+/// for a spherical joint) on every read and write.
 pub struct Testbed {
     world: PhysicsWorld,
     /// The model this testbed was built from (for `check_q` and the errors).
@@ -264,6 +269,7 @@ impl Testbed {
             let kind = match j.kind {
                 JointKind::Floating => UnitKind::Floating,
                 JointKind::Planar => UnitKind::Planar,
+                JointKind::Spherical => UnitKind::Spherical,
                 JointKind::Prismatic => UnitKind::Prismatic,
                 _ => UnitKind::Revolute,
             };
@@ -273,10 +279,10 @@ impl Testbed {
                 // Rapier's armature acts on its own velocity axes (the parent frame's):
                 // the same as the model's child-frame one only when equal on the axes
                 // that rotate into each other.
-                let groups: &[&[usize]] = if kind == UnitKind::Floating {
-                    &[&[0, 1, 2], &[3, 4, 5]]
-                } else {
-                    &[&[0, 1]]
+                let groups: &[&[usize]] = match kind {
+                    UnitKind::Floating => &[&[0, 1, 2], &[3, 4, 5]],
+                    UnitKind::Spherical => &[&[0, 1, 2]],
+                    _ => &[&[0, 1]],
                 };
                 for grp in groups {
                     let a0 = armature[k + grp[0]];
@@ -317,6 +323,11 @@ impl Testbed {
                 ),
                 UnitKind::Planar => (
                     JointAxesMask::LIN_Z | JointAxesMask::ANG_X | JointAxesMask::ANG_Y,
+                    Pose::from_parts(v3(&tree_pos), quat(&tree_rot)),
+                    Pose::IDENTITY,
+                ),
+                UnitKind::Spherical => (
+                    JointAxesMask::LOCKED_SPHERICAL_AXES,
                     Pose::from_parts(v3(&tree_pos), quat(&tree_rot)),
                     Pose::IDENTITY,
                 ),
@@ -737,6 +748,12 @@ impl Testbed {
                     let ang = r.inverse() * DVec3::new(gv[d + 3], gv[d + 4], gv[d + 5]);
                     self.qd[v..v + 6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
                 }
+                UnitKind::Spherical => {
+                    let r = joint.joint_rot().normalize();
+                    self.q[q..q + 4].copy_from_slice(&[r.x, r.y, r.z, r.w]);
+                    let ang = r.inverse() * DVec3::new(gv[d], gv[d + 1], gv[d + 2]);
+                    self.qd[v..v + 3].copy_from_slice(&[ang.x, ang.y, ang.z]);
+                }
                 UnitKind::Planar => {
                     let (s, co) = c[5].sin_cos();
                     self.q[q..q + 4].copy_from_slice(&[c[0], c[1], co, s]);
@@ -757,8 +774,9 @@ impl Testbed {
         &self.q
     }
 
-    /// Joint velocities `v` (`nv`; child-frame twists for free-flyer and planar joints),
-    /// as of the last step: Python's `Testbed.v`.
+    /// Joint velocities `v` (`nv`; child-frame twists for free-flyer and planar joints,
+    /// child-frame angular velocities for spherical ones), as of the last step: Python's
+    /// `Testbed.v`.
     pub fn v(&self) -> &[f64] {
         &self.qd
     }
@@ -806,6 +824,12 @@ impl Testbed {
                     let rot = (r_new * joint.joint_rot().inverse()).to_scaled_axis();
                     self.disp[d + 3..d + 6].copy_from_slice(&[rot.x, rot.y, rot.z]);
                 }
+                UnitKind::Spherical => {
+                    // As the free-flyer's rotation: disp = log(R_new Rᵀ).
+                    let r_new = DQuat::from_xyzw(q[i], q[i + 1], q[i + 2], q[i + 3]).normalize();
+                    let rot = (r_new * joint.joint_rot().inverse()).to_scaled_axis();
+                    self.disp[d..d + 3].copy_from_slice(&[rot.x, rot.y, rot.z]);
+                }
                 UnitKind::Planar => {
                     self.disp[d] = q[i] - c[0];
                     self.disp[d + 1] = q[i + 1] - c[1];
@@ -833,6 +857,14 @@ impl Testbed {
                             .into_iter()
                             .enumerate()
                         {
+                            gv[d + a] = x;
+                        }
+                    }
+                    UnitKind::Spherical => {
+                        let r = DQuat::from_xyzw(q[u.q0], q[u.q0 + 1], q[u.q0 + 2], q[u.q0 + 3])
+                            .normalize();
+                        let ang = r * DVec3::new(qd[v], qd[v + 1], qd[v + 2]);
+                        for (a, x) in [ang.x, ang.y, ang.z].into_iter().enumerate() {
                             gv[d + a] = x;
                         }
                     }
@@ -893,7 +925,7 @@ impl Testbed {
     /// One rapier step under `self.tau`. Each joint's generalized force is applied as a
     /// wrench on its child — force `R f` at the child frame's origin `o`, moment `R t`
     /// (`f`, `t` in the child frame: the joint axis' component for one-axis joints, the
-    /// free-flyer's or planar joint's `τ` itself) — and the opposite wrench on its
+    /// free-flyer's or planar joint's `τ` itself, a spherical joint's `τ` as `t`) — and the opposite wrench on its
     /// parent: the pair's generalized force is `τ` on the joint and zero on every other.
     fn advance(&mut self) -> Result<(), SimError> {
         for h in self
@@ -914,6 +946,7 @@ impl Testbed {
                 UnitKind::Prismatic => (DVec3::new(0.0, 0.0, t[0]), DVec3::ZERO),
                 UnitKind::Floating => (DVec3::new(t[0], t[1], t[2]), DVec3::new(t[3], t[4], t[5])),
                 UnitKind::Planar => (DVec3::new(t[0], t[1], 0.0), DVec3::new(0.0, 0.0, t[2])),
+                UnitKind::Spherical => (DVec3::ZERO, DVec3::new(t[0], t[1], t[2])),
             };
             let rb = &self.world.bodies[u.body];
             let pose = *rb.position();
