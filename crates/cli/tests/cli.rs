@@ -32,6 +32,29 @@ fn inspect_lists_the_tree_and_the_problems() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["dof"], 44);
     assert_eq!(v["joints"].as_array().unwrap().len(), 44);
+    // Spherical joints (pybullet's humanoid): their quaternion and three angular
+    // velocities, no axis.
+    let humanoid = "tests/fixtures/pybullet_humanoid/humanoid.urdf";
+    let (code, out, _) = opspace(&["inspect", humanoid]);
+    assert_eq!(code, 0);
+    let chest = out.lines().find(|l| l.contains(" chest [")).unwrap();
+    assert!(
+        chest.contains("[spherical]")
+            && chest.contains("q = (qx, qy, qz, qw), v = (wx, wy, wz)")
+            && !chest.contains("axis"),
+        "{chest}"
+    );
+    let (code, out, _) = opspace(&["inspect", humanoid, "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let chest = &v["joints"][0];
+    assert_eq!(chest["name"], "chest");
+    assert_eq!(chest["type"], "spherical");
+    assert_eq!(
+        (chest["nq"].as_u64(), chest["nv"].as_u64()),
+        (Some(4), Some(3))
+    );
+    assert_eq!(chest["velocity_names"][2], "chest.wz");
 }
 
 #[test]

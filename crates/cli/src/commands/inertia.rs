@@ -53,7 +53,7 @@ fn parse_q(text: &str, n: usize) -> CliResult<Vec<f64>> {
     let q = q.map_err(|e| CliError::Usage(format!("--q: {e}")))?;
     if q.len() != n {
         return Err(CliError::Usage(format!(
-            "--q has {} values, the robot's configuration has {n} (nq: a (cos, sin) pair per continuous joint, 7 per floating, 4 per planar; see `opspace inspect`)",
+            "--q has {} values, the robot's configuration has {n} (nq: a (cos, sin) pair per continuous joint, 7 per floating, 4 per planar or spherical; see `opspace inspect`)",
             q.len()
         )));
     }

@@ -127,7 +127,7 @@ pub fn run(args: Args) -> CliResult {
         };
         let arm = &armature[k..k + j.nv];
         let axis = match j.kind {
-            opspace::JointKind::Floating => String::new(),
+            opspace::JointKind::Floating | opspace::JointKind::Spherical => String::new(),
             opspace::JointKind::Planar => format!(
                 "  plane normal ({:.3}, {:.3}, {:.3})",
                 j.axis.x, j.axis.y, j.axis.z
