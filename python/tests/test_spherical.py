@@ -281,6 +281,28 @@ def test_task_inertia_of_a_humanoid_hand_is_the_dense_formula(rng) -> None:
         assert w < TOL, f"{k} differs from the dense formula by {w:.2e}"
 
 
+def test_batch_entry_points_are_the_single_calls_on_ball_joints(rng) -> None:
+    """The batch calls (spread over threads) give the one-at-a-time numbers on the
+    humanoid, and a row with a bad quaternion is an error naming the row and the joint."""
+    m = CASES[0][1]
+    qs = m.random_configuration(int(rng.integers(0, 2**63)), count=16)
+    vs, taus = rng.normal(size=(16, m.nv)), rng.normal(size=(16, m.nv))
+    A, tau = m.mass_matrix_batch(qs), m.rnea_batch(qs, vs, taus)
+    qdd, Ag = m.aba_batch(qs, vs, taus), m.centroidal_momentum_matrix_batch(qs)
+    poses = m.frame_pose_batch(qs, "left_wrist")
+    for i in (0, 7, 15):
+        assert np.array_equal(A[i], m.mass_matrix(qs[i]))
+        assert np.array_equal(tau[i], m.rnea(qs[i], vs[i], taus[i]))
+        assert np.array_equal(qdd[i], m.aba(qs[i], vs[i], taus[i]))
+        assert np.array_equal(Ag[i], m.centroidal_momentum_matrix(qs[i]))
+        assert np.array_equal(poses[i], m.frame_pose(qs[i], "left_wrist"))
+    bad = qs.copy()
+    chest = m.joints[m.joint_id("chest")]
+    bad[5, chest.idx_q : chest.idx_q + 4] = 0.0
+    with pytest.raises(opspace.Error, match=r"row 5: .*'chest'.*spherical joint's quaternion"):
+        m.mass_matrix_batch(bad)
+
+
 def test_hostile_ball_joint_inputs_raise_naming_the_joint() -> None:
     m = opspace.Model.from_urdf(HUMANOID)
     chest = m.joints[m.joint_id("chest")]
