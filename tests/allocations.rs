@@ -105,13 +105,15 @@ fn algorithms_allocate_nothing_after_setup() {
     }
 }
 
-/// The centroidal calls on multi-axis joints (a free-flyer, a planar base), whose
-/// velocity-product correction the fixed arms above do not take.
+/// The centroidal calls on multi-axis joints (a free-flyer, a planar base, pybullet's
+/// humanoid with its ball joints), whose velocity-product correction the fixed arms above
+/// do not take.
 #[test]
 fn centroidal_calls_allocate_nothing_on_multi_axis_joints() {
     for (name, model) in [
         ("talos_floating_base", floating_base("talos")),
         ("mobile_panda", mobile_panda()),
+        ("humanoid", humanoid()),
     ] {
         let mut data = Data::new(&model);
         let mut r = rng(3);
