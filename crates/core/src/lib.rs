@@ -67,8 +67,9 @@ pub use kinematics::{
     update_frame_placements,
 };
 pub use model::{
-    Base, Format, Frame, InertiaPolicy, Joint, JointDynamics, JointKind, JointOrder, JointSpec,
-    JointSpecKind, JointValues, Limits, LinkInertia, Mimic, MimicPolicy, Model, ModelBuilder,
+    format::Format, Base, Frame, InertiaPolicy, Joint, JointDynamics, JointKind, JointOrder,
+    JointSpec, JointSpecKind, JointValues, Limits, LinkInertia, Mimic, MimicPolicy, Model,
+    ModelBuilder,
 };
 pub use rnea::{
     bias_forces, gravity_forces, kinetic_energy, nonlinear_effects, potential_energy, rnea,

@@ -43,7 +43,7 @@ pub mod builder;
 mod compile;
 mod configuration;
 mod floating;
-mod format;
+pub mod format;
 pub mod frame;
 mod geom_inertia;
 mod glob;
@@ -57,7 +57,6 @@ mod urdf;
 pub mod xml;
 
 pub use builder::{Base, JointOrder, JointValues, ModelBuilder};
-pub use format::Format;
 pub use frame::Frame;
 pub use inertia::{InertiaPolicy, LinkInertia};
 pub use joint::{

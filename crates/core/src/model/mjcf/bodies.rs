@@ -18,8 +18,8 @@ use nalgebra::{Matrix3, Vector3};
 use super::attrs::{self, bad, Units};
 use super::defaults::{Defaults, Kind, View, MAIN};
 use super::inertia::{body_inertia, Compiler};
-use super::tree::{parse_error, Element};
-use super::Coordinate;
+use super::keyframes::Coordinate;
+use super::tree::{parse_error, Element, MAX_BODY_DEPTH};
 use crate::error::Result;
 use crate::model::{JointDynamics, JointKind, JointSpec, JointSpecKind, Limits, ModelBuilder};
 
@@ -46,9 +46,6 @@ pub(super) struct Walk<'a> {
     /// The tags ignored already warned about.
     warned: std::collections::HashSet<String>,
 }
-
-/// The deepest body nesting accepted.
-pub(super) const MAX_BODY_DEPTH: usize = 512;
 
 /// A rigid placement (rotation, position).
 #[derive(Debug, Clone, Copy)]

@@ -187,7 +187,7 @@ fn collect_geoms(
     let (defaults, units, compiler) = (ctx.defaults, ctx.units, ctx.compiler);
     for g in &el.children {
         if g.tag == "frame" {
-            if depth > super::bodies::MAX_BODY_DEPTH {
+            if depth > super::tree::MAX_BODY_DEPTH {
                 return Err(bad(g, "pos", "is in frames nested too deep"));
             }
             let cc = g.attr("childclass").unwrap_or(childclass);

@@ -43,6 +43,7 @@ mod attrs;
 mod bodies;
 mod defaults;
 mod inertia;
+mod keyframes;
 mod tree;
 
 use std::path::Path;
@@ -53,34 +54,8 @@ use self::attrs::{bad, Units};
 use self::defaults::{Defaults, Kind, View, MAIN};
 use self::inertia::{Compiler, FromGeom, MeshAsset};
 use self::tree::{parse_error, Element};
-use super::{JointKind, JointOrder, Model, ModelBuilder};
+use super::{JointOrder, Model, ModelBuilder};
 use crate::error::Result;
-
-/// A moving joint in MuJoCo's order and what its `qpos` entries become.
-#[derive(Debug, Clone)]
-pub(crate) struct Coordinate {
-    pub joint: String,
-    pub kind: JointKind,
-    /// MuJoCo's reference configuration of the joint, in this library's layout.
-    pub qpos0: Vec<f64>,
-}
-
-impl Coordinate {
-    fn nq_mujoco(&self) -> usize {
-        self.kind.nq()
-    }
-
-    /// MuJoCo's `qpos` entries of the joint in this library's layout.
-    fn convert(&self, qpos: &[f64]) -> Vec<f64> {
-        match self.kind {
-            JointKind::Spherical => vec![qpos[1], qpos[2], qpos[3], qpos[0]],
-            JointKind::Floating => vec![
-                qpos[0], qpos[1], qpos[2], qpos[4], qpos[5], qpos[6], qpos[3],
-            ],
-            _ => qpos.to_vec(),
-        }
-    }
-}
 
 impl ModelBuilder {
     /// A builder holding the robot of MJCF `text` (includes refused: there is no folder
@@ -224,46 +199,7 @@ fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
             }
         }
     }
-    // MuJoCo's reference configuration, then the keyframes.
-    let qpos0: Vec<(String, Vec<f64>)> = coordinates
-        .iter()
-        .map(|c| (c.joint.clone(), c.qpos0.clone()))
-        .collect();
-    let mut keys: Vec<(String, super::JointValues)> = vec![("qpos0".into(), qpos0.clone())];
-    let nq_mj: usize = coordinates.iter().map(Coordinate::nq_mujoco).sum();
-    for section in root.children_named("keyframe") {
-        for (i, k) in section.children_named("key").enumerate() {
-            let name = k
-                .attr("name")
-                .map(str::to_string)
-                .unwrap_or_else(|| format!("key{i}"));
-            let values = match k.attr("qpos") {
-                None => qpos0.clone(),
-                Some(t) => {
-                    let q = attrs::numbers_any(k, "qpos", t)?;
-                    if q.len() != nq_mj {
-                        return Err(bad(
-                            k,
-                            "qpos",
-                            format!("holds {} numbers, the model has nq = {nq_mj}", q.len()),
-                        ));
-                    }
-                    let mut at = 0;
-                    coordinates
-                        .iter()
-                        .map(|c| {
-                            let n = c.nq_mujoco();
-                            let v = c.convert(&q[at..at + n]);
-                            at += n;
-                            (c.joint.clone(), v)
-                        })
-                        .collect()
-                }
-            };
-            keys.retain(|(n, _)| *n != name);
-            keys.push((name, values));
-        }
-    }
+    let keys = keyframes::named_configurations(root, &coordinates)?;
     for (name, values) in keys {
         b = b.named_configuration(&name, values);
     }

@@ -16,6 +16,8 @@ use crate::error::{Error, Result};
 
 /// The deepest element nesting accepted (a body chain of some 500 links).
 pub const MAX_DEPTH: usize = 1024;
+/// The deepest body nesting accepted.
+pub const MAX_BODY_DEPTH: usize = 512;
 /// The most elements a document may hold, includes expanded.
 pub const MAX_ELEMENTS: usize = crate::model::xml::MAX_ELEMENTS;
 /// The deepest chain of included files.
