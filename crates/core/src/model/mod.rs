@@ -43,6 +43,9 @@ mod compile;
 mod configuration;
 mod floating;
 pub mod frame;
+// The MJCF loader's mass-property helpers (unit-tested in their files).
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) mod geom_inertia;
 pub mod inertia;
 pub mod joint;
 mod submodel;
