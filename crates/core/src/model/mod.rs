@@ -49,6 +49,8 @@ pub(crate) mod geom_inertia;
 pub mod inertia;
 pub mod joint;
 #[cfg_attr(not(test), allow(dead_code))]
+pub(crate) mod mesh;
+#[cfg_attr(not(test), allow(dead_code))]
 pub(crate) mod mujoco_eig;
 mod submodel;
 pub(crate) mod topology;
