@@ -222,7 +222,8 @@ def compare_pinocchio(ours: Any, pm: Any, states: int = 3, seed: int = 0) -> dic
         pin.framesForwardKinematics(pm, pd, qp)
         for name in frames:
             worst["placement"] = max(
-                worst["placement"], rel(np.asarray(ours.frame_pose(q, name)), pd.oMf[pm.getFrameId(name)].homogeneous)
+                worst["placement"],
+                rel(np.asarray(ours.frame_pose(q, name)), pd.oMf[pm.getFrameId(name, pin.FrameType.BODY)].homogeneous),
             )
     return worst
 
@@ -254,6 +255,15 @@ class PinocchioModel:
     def joint_id(self, name: str) -> int:
         return int(self.pm.getJointId(name)) - 1
 
+    def frame_id(self, name: str) -> int:
+        """The frame of a site (an operational frame), else of a body, else any."""
+        import pinocchio as pin
+
+        for kind in (pin.FrameType.OP_FRAME, pin.FrameType.BODY):
+            if self.pm.existFrame(name, kind):
+                return int(self.pm.getFrameId(name, kind))
+        return int(self.pm.getFrameId(name))
+
     def neutral(self) -> np.ndarray:
         import pinocchio as pin
 
@@ -273,11 +283,11 @@ class PinocchioModel:
     def jacobian(self, q: np.ndarray, frame: str) -> np.ndarray:
         import pinocchio as pin
 
-        fid = self.pm.getFrameId(frame)
+        fid = self.frame_id(frame)
         return np.asarray(pin.computeFrameJacobian(self.pm, self.pd, q, fid, pin.LOCAL_WORLD_ALIGNED))
 
     def frame_pose(self, q: np.ndarray, frame: str) -> np.ndarray:
         import pinocchio as pin
 
         pin.framesForwardKinematics(self.pm, self.pd, q)
-        return np.asarray(self.pd.oMf[self.pm.getFrameId(frame)].homogeneous)
+        return np.asarray(self.pd.oMf[self.frame_id(frame)].homogeneous)
