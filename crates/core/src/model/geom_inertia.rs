@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 
 /// The primitive geom types that carry mass.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum PrimitiveKind {
+pub(crate) enum Primitive {
     /// `type="sphere"`, size `[r]`.
     Sphere,
     /// `type="capsule"`, size `[r, half-length]`: a cylinder with hemispherical caps.
@@ -25,6 +25,20 @@ pub(crate) enum PrimitiveKind {
     Ellipsoid,
     /// `type="box"`, size: the half edges.
     Box,
+}
+
+impl Primitive {
+    /// The solid of MJCF geom type `name` (`None` for a mesh, plane, height field, …).
+    pub fn from_mjcf(name: &str) -> Option<Primitive> {
+        match name {
+            "sphere" => Some(Primitive::Sphere),
+            "capsule" => Some(Primitive::Capsule),
+            "cylinder" => Some(Primitive::Cylinder),
+            "ellipsoid" => Some(Primitive::Ellipsoid),
+            "box" => Some(Primitive::Box),
+            _ => None,
+        }
+    }
 }
 
 /// Whether the mass fills the volume or is spread over the surface (`shellinertia`).
@@ -39,29 +53,26 @@ pub(crate) enum GeomInertia {
 
 /// The volume and the principal moments about the centre, for unit density, of a solid
 /// primitive (MuJoCo's default, `shellinertia="false"`).
-pub(crate) fn primitive_mass_properties(
-    kind: PrimitiveKind,
-    size: &[f64; 3],
-) -> (f64, Vector3<f64>) {
+pub(crate) fn primitive_mass_properties(kind: Primitive, size: [f64; 3]) -> (f64, Vector3<f64>) {
     primitive_mass_properties_of(kind, size, GeomInertia::Volume)
 }
 
 /// The volume (the area for a shell) and the principal moments about the centre, for
 /// unit density, of a solid or shell primitive; MuJoCo's formulas, term for term.
 pub(crate) fn primitive_mass_properties_of(
-    kind: PrimitiveKind,
-    size: &[f64; 3],
+    kind: Primitive,
+    size: [f64; 3],
     inertia: GeomInertia,
 ) -> (f64, Vector3<f64>) {
     use std::f64::consts::PI;
     let v = volume(kind, size, inertia);
     // `mass_` of MuJoCo at unit density.
     let mass = v;
-    let [s0, s1, s2] = *size;
+    let [s0, s1, s2] = size;
     let i = match (kind, inertia) {
-        (PrimitiveKind::Sphere, GeomInertia::Volume) => Vector3::repeat(2.0 * mass * s0 * s0 / 5.0),
-        (PrimitiveKind::Sphere, GeomInertia::Shell) => Vector3::repeat(2.0 * mass * s0 * s0 / 3.0),
-        (PrimitiveKind::Capsule, GeomInertia::Volume) => {
+        (Primitive::Sphere, GeomInertia::Volume) => Vector3::repeat(2.0 * mass * s0 * s0 / 5.0),
+        (Primitive::Sphere, GeomInertia::Shell) => Vector3::repeat(2.0 * mass * s0 * s0 / 3.0),
+        (Primitive::Capsule, GeomInertia::Volume) => {
             let (r, height) = (s0, 2.0 * s1);
             let sphere_mass = mass * 4.0 * r / (4.0 * r + 3.0 * height);
             let cylinder_mass = mass - sphere_mass;
@@ -72,7 +83,7 @@ pub(crate) fn primitive_mass_properties_of(
             z += sphere_inertia;
             Vector3::new(x, x, z)
         }
-        (PrimitiveKind::Capsule, GeomInertia::Shell) => {
+        (Primitive::Capsule, GeomInertia::Shell) => {
             let (r, half, height) = (s0, s1, 2.0 * s1);
             let a_sphere = 4.0 * PI * r * r;
             let a_cylinder = 2.0 * PI * r * height;
@@ -87,12 +98,12 @@ pub(crate) fn primitive_mass_properties_of(
             z += sphere_inertia;
             Vector3::new(x, x, z)
         }
-        (PrimitiveKind::Cylinder, GeomInertia::Volume) => {
+        (Primitive::Cylinder, GeomInertia::Volume) => {
             let (r, height) = (s0, 2.0 * s1);
             let x = mass * (3.0 * r * r + height * height) / 12.0;
             Vector3::new(x, x, mass * r * r / 2.0)
         }
-        (PrimitiveKind::Cylinder, GeomInertia::Shell) => {
+        (Primitive::Cylinder, GeomInertia::Shell) => {
             let (r, half, height) = (s0, s1, 2.0 * s1);
             let a_disk = PI * r * r;
             let a_cylinder = 2.0 * PI * r * height;
@@ -104,7 +115,7 @@ pub(crate) fn primitive_mass_properties_of(
             let z = mass_cylinder * r * r + 2.0 * disk_z;
             Vector3::new(x, x, z)
         }
-        (PrimitiveKind::Ellipsoid, GeomInertia::Volume) => {
+        (Primitive::Ellipsoid, GeomInertia::Volume) => {
             let (q0, q1, q2) = (s0 * s0, s1 * s1, s2 * s2);
             Vector3::new(
                 mass * (q1 + q2) / 5.0,
@@ -112,7 +123,7 @@ pub(crate) fn primitive_mass_properties_of(
                 mass * (q0 + q1) / 5.0,
             )
         }
-        (PrimitiveKind::Ellipsoid, GeomInertia::Shell) => {
+        (Primitive::Ellipsoid, GeomInertia::Shell) => {
             // MuJoCo's: a solid ellipsoid grown by 1e-6 minus the solid one, at the
             // density that gives the shell its mass.
             let (q0, q1, q2) = (s0 * s0, s1 * s1, s2 * s2);
@@ -128,7 +139,7 @@ pub(crate) fn primitive_mass_properties_of(
                 mb * (ae * ae + be * be) / 5.0 - ma * (q0 + q1) / 5.0,
             )
         }
-        (PrimitiveKind::Box, GeomInertia::Volume) => {
+        (Primitive::Box, GeomInertia::Volume) => {
             let (q0, q1, q2) = (s0 * s0, s1 * s1, s2 * s2);
             Vector3::new(
                 mass * (q1 + q2) / 3.0,
@@ -136,7 +147,7 @@ pub(crate) fn primitive_mass_properties_of(
                 mass * (q0 + q1) / 3.0,
             )
         }
-        (PrimitiveKind::Box, GeomInertia::Shell) => {
+        (Primitive::Box, GeomInertia::Shell) => {
             let (q0, q1, q2) = (s0 * s0, s1 * s1, s2 * s2);
             let (lx, ly, lz) = (2.0 * s0, 2.0 * s1, 2.0 * s2);
             let (a0, a1, a2) = (lx * ly, ly * lz, lz * lx);
@@ -171,30 +182,26 @@ pub(crate) fn primitive_mass_properties_of(
 
 /// MuJoCo's `GetVolume`: the volume, or the surface area of a shell (the ellipsoid's by
 /// Thomsen's approximation).
-fn volume(kind: PrimitiveKind, size: &[f64; 3], inertia: GeomInertia) -> f64 {
+fn volume(kind: Primitive, size: [f64; 3], inertia: GeomInertia) -> f64 {
     use std::f64::consts::PI;
-    let [s0, s1, s2] = *size;
+    let [s0, s1, s2] = size;
     match (kind, inertia) {
-        (PrimitiveKind::Sphere, GeomInertia::Volume) => 4.0 * PI * s0 * s0 * s0 / 3.0,
-        (PrimitiveKind::Sphere, GeomInertia::Shell) => 4.0 * PI * s0 * s0,
-        (PrimitiveKind::Capsule, GeomInertia::Volume) => {
+        (Primitive::Sphere, GeomInertia::Volume) => 4.0 * PI * s0 * s0 * s0 / 3.0,
+        (Primitive::Sphere, GeomInertia::Shell) => 4.0 * PI * s0 * s0,
+        (Primitive::Capsule, GeomInertia::Volume) => {
             PI * (s0 * s0 * 2.0 * s1 + 4.0 * s0 * s0 * s0 / 3.0)
         }
-        (PrimitiveKind::Capsule, GeomInertia::Shell) => {
-            4.0 * PI * s0 * s0 + 2.0 * PI * s0 * 2.0 * s1
-        }
-        (PrimitiveKind::Cylinder, GeomInertia::Volume) => PI * s0 * s0 * 2.0 * s1,
-        (PrimitiveKind::Cylinder, GeomInertia::Shell) => {
-            2.0 * PI * s0 * s0 + 2.0 * PI * s0 * 2.0 * s1
-        }
-        (PrimitiveKind::Ellipsoid, GeomInertia::Volume) => 4.0 * PI * s0 * s1 * s2 / 3.0,
-        (PrimitiveKind::Ellipsoid, GeomInertia::Shell) => {
+        (Primitive::Capsule, GeomInertia::Shell) => 4.0 * PI * s0 * s0 + 2.0 * PI * s0 * 2.0 * s1,
+        (Primitive::Cylinder, GeomInertia::Volume) => PI * s0 * s0 * 2.0 * s1,
+        (Primitive::Cylinder, GeomInertia::Shell) => 2.0 * PI * s0 * s0 + 2.0 * PI * s0 * 2.0 * s1,
+        (Primitive::Ellipsoid, GeomInertia::Volume) => 4.0 * PI * s0 * s1 * s2 / 3.0,
+        (Primitive::Ellipsoid, GeomInertia::Shell) => {
             let p = 1.6075;
             let t = (s0 * s1).powf(p) + (s1 * s2).powf(p) + (s2 * s0).powf(p);
             4.0 * PI * (t / 3.0).powf(1.0 / p)
         }
-        (PrimitiveKind::Box, GeomInertia::Volume) => s0 * s1 * s2 * 8.0,
-        (PrimitiveKind::Box, GeomInertia::Shell) => 8.0 * (s0 * s1 + s1 * s2 + s2 * s0),
+        (Primitive::Box, GeomInertia::Volume) => s0 * s1 * s2 * 8.0,
+        (Primitive::Box, GeomInertia::Shell) => 8.0 * (s0 * s1 + s1 * s2 + s2 * s0),
     }
 }
 
@@ -209,11 +216,11 @@ mod tests {
 
     #[test]
     fn solids_match_their_closed_forms() {
-        let (v, i) = primitive_mass_properties(PrimitiveKind::Sphere, &[0.2, 0.0, 0.0]);
+        let (v, i) = primitive_mass_properties(Primitive::Sphere, [0.2, 0.0, 0.0]);
         assert!((v - 4.0 / 3.0 * PI * 0.008).abs() < 1e-16);
         assert!(close(i, Vector3::repeat(0.4 * v * 0.04)));
 
-        let (v, i) = primitive_mass_properties(PrimitiveKind::Box, &[0.1, 0.2, 0.3]);
+        let (v, i) = primitive_mass_properties(Primitive::Box, [0.1, 0.2, 0.3]);
         assert!((v - 0.048).abs() < 1e-16);
         let (a, b, c) = (0.2f64, 0.4f64, 0.6f64);
         assert!(close(
@@ -222,7 +229,7 @@ mod tests {
         ));
 
         let (r, h) = (0.05, 0.3);
-        let (v, i) = primitive_mass_properties(PrimitiveKind::Cylinder, &[r, h / 2.0, 0.0]);
+        let (v, i) = primitive_mass_properties(Primitive::Cylinder, [r, h / 2.0, 0.0]);
         assert!((v - PI * r * r * h).abs() < 1e-16);
         assert!(close(
             i,
@@ -233,7 +240,7 @@ mod tests {
             )
         ));
 
-        let (v, i) = primitive_mass_properties(PrimitiveKind::Ellipsoid, &[0.1, 0.2, 0.3]);
+        let (v, i) = primitive_mass_properties(Primitive::Ellipsoid, [0.1, 0.2, 0.3]);
         assert!((v - 4.0 / 3.0 * PI * 0.006).abs() < 1e-16);
         assert!(close(
             i,
@@ -246,7 +253,7 @@ mod tests {
         // The exact capsule: cylinder plus two hemispheres whose centres of mass sit 3r/8
         // beyond the cylinder's ends (parallel axes from each hemisphere's own centre).
         let (r, half) = (0.04, 0.1);
-        let (v, i) = primitive_mass_properties(PrimitiveKind::Capsule, &[r, half, 0.0]);
+        let (v, i) = primitive_mass_properties(Primitive::Capsule, [r, half, 0.0]);
         let h = 2.0 * half;
         let (mc, ms) = (PI * r * r * h, 4.0 / 3.0 * PI * r.powi(3));
         assert!((v - (mc + ms)).abs() < 1e-16);
@@ -260,16 +267,13 @@ mod tests {
     #[test]
     fn shells_match_their_closed_forms() {
         // A spherical shell: area 4πr², 2/3 m r².
-        let (a, i) = primitive_mass_properties_of(
-            PrimitiveKind::Sphere,
-            &[0.3, 0.0, 0.0],
-            GeomInertia::Shell,
-        );
+        let (a, i) =
+            primitive_mass_properties_of(Primitive::Sphere, [0.3, 0.0, 0.0], GeomInertia::Shell);
         assert!((a - 4.0 * PI * 0.09).abs() < 1e-15);
         assert!(close(i, Vector3::repeat(2.0 / 3.0 * a * 0.09)));
         // A cube's shell: each face a plate, by hand.
         let (a, i) =
-            primitive_mass_properties_of(PrimitiveKind::Box, &[0.5, 0.5, 0.5], GeomInertia::Shell);
+            primitive_mass_properties_of(Primitive::Box, [0.5, 0.5, 0.5], GeomInertia::Shell);
         assert!((a - 6.0).abs() < 1e-15);
         let want = 2.0 * (1.0 / 6.0) + 4.0 * (1.0 / 12.0 + 0.25);
         assert!(close(i, Vector3::repeat(want)));
@@ -277,8 +281,8 @@ mod tests {
         // disks (πr², m r²/4 + m (h/2)² across, m r²/2 along).
         let (r, h) = (0.1, 0.4);
         let (a, i) = primitive_mass_properties_of(
-            PrimitiveKind::Cylinder,
-            &[r, h / 2.0, 0.0],
+            Primitive::Cylinder,
+            [r, h / 2.0, 0.0],
             GeomInertia::Shell,
         );
         let (side, disk) = (2.0 * PI * r * h, PI * r * r);
@@ -287,20 +291,14 @@ mod tests {
         let iz = side * r * r + 2.0 * disk * r * r / 2.0;
         assert!(close(i, Vector3::new(ix, ix, iz)));
         // A spherical ellipsoid's shell is the sphere's to O(1e-6 / r), MuJoCo's growth step.
-        let (a, i) = primitive_mass_properties_of(
-            PrimitiveKind::Ellipsoid,
-            &[0.3, 0.3, 0.3],
-            GeomInertia::Shell,
-        );
+        let (a, i) =
+            primitive_mass_properties_of(Primitive::Ellipsoid, [0.3, 0.3, 0.3], GeomInertia::Shell);
         assert!((a - 4.0 * PI * 0.09).abs() < 1e-12);
         assert!((i - Vector3::repeat(2.0 / 3.0 * a * 0.09)).norm() < 1e-5 * i.norm());
         // A capsule shell: the cylinder side and a sphere split at the ends, by hand.
         let (r, half) = (0.05, 0.2);
-        let (a, i) = primitive_mass_properties_of(
-            PrimitiveKind::Capsule,
-            &[r, half, 0.0],
-            GeomInertia::Shell,
-        );
+        let (a, i) =
+            primitive_mass_properties_of(Primitive::Capsule, [r, half, 0.0], GeomInertia::Shell);
         let (side, sphere) = (2.0 * PI * r * 2.0 * half, 4.0 * PI * r * r);
         assert!((a - (side + sphere)).abs() < 1e-15);
         let iz = side * r * r + sphere * 2.0 * r * r / 3.0;
@@ -310,5 +308,20 @@ mod tests {
         let ix = side * (r * r / 2.0 + (2.0 * half).powi(2) / 12.0)
             + sphere * ((2.0 / 3.0 - 0.25) * r * r + d * d);
         assert!((i[0] - ix).abs() < 1e-14 * ix && i[0] == i[1]);
+    }
+
+    #[test]
+    fn a_capsule_of_no_length_is_a_sphere_and_a_box_matches_its_formula() {
+        let (vs, is) = primitive_mass_properties(Primitive::Sphere, [0.3, 0.0, 0.0]);
+        let (vc, ic) = primitive_mass_properties(Primitive::Capsule, [0.3, 0.0, 0.0]);
+        assert!((vs - vc).abs() < 1e-15 && (is - ic).norm() < 1e-15);
+        let (ve, ie) = primitive_mass_properties(Primitive::Ellipsoid, [0.3, 0.3, 0.3]);
+        assert!((vs - ve).abs() < 1e-15 && (is - ie).norm() < 1e-15);
+        assert_eq!(Primitive::from_mjcf("capsule"), Some(Primitive::Capsule));
+        assert_eq!(Primitive::from_mjcf("mesh"), None);
+        // A long capsule tends to its cylinder, per unit length.
+        let (v1, i1) = primitive_mass_properties(Primitive::Capsule, [0.1, 1e3, 0.0]);
+        let (v2, i2) = primitive_mass_properties(Primitive::Cylinder, [0.1, 1e3, 0.0]);
+        assert!((v1 / v2 - 1.0).abs() < 1e-4 && (i1.x / i2.x - 1.0).abs() < 1e-3);
     }
 }
