@@ -147,23 +147,30 @@ def random_state(mj: Any, m: Mapping, rng: np.random.Generator, first: bool) -> 
     return q, v
 
 
-def site_names(mj: Any) -> list[str]:
+def site_frames(mj: Any, frames: set[str]) -> list[tuple[int, str]]:
+    """Each MuJoCo site with its opspace frame: the site's name (`site{id}` unnamed), with
+    `#1` appended where a body has the name (the loader's rule), where opspace has it."""
     import mujoco
 
-    return [n for n in (mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_SITE, s) for s in range(mj.nsite)) if n]
+    out = []
+    for sid in range(mj.nsite):
+        name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_SITE, sid) or f"site{sid}"
+        frame = name + "#1" if name + "#1" in frames else name
+        if frame in frames:
+            out.append((sid, frame))
+    return out
 
 
 def compare_mujoco(ours: Any, mj: Any, states: int = 3, seed: int = 0) -> dict[str, float]:
     """The worst relative errors of opspace against MuJoCo over `states` states (the first
     at `qpos0`): `M`, `bias` (at the state's velocity and, for free joints, also at zero
-    velocity), and over every named site that is an opspace frame, `J` and `pose`."""
+    velocity), and over every site that is an opspace frame, `J` and `pose`."""
     import mujoco
 
     m = mapping(ours, mj)
     data = mujoco.MjData(mj)
     rng = np.random.default_rng(seed)
-    frames = set(ours.frame_names)
-    sites = [s for s in site_names(mj) if s in frames]
+    sites = site_frames(mj, set(ours.frame_names))
     worst = {"M": 0.0, "bias": 0.0, "J": 0.0, "pose": 0.0}
     for k in range(states):
         q, v = random_state(mj, m, rng, first=(k == 0))
@@ -177,8 +184,7 @@ def compare_mujoco(ours: Any, mj: Any, states: int = 3, seed: int = 0) -> dict[s
             worst["M"] = max(worst["M"], rel(np.asarray(ours.mass_matrix(q)), T.T @ M @ T))
             b = T.T @ (data.qfrc_bias + M @ tdot_v)
             worst["bias"] = max(worst["bias"], rel(np.asarray(ours.nonlinear_effects(q, vel)), b))
-        for s in sites:
-            sid = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, s)
+        for sid, s in sites:
             jp = np.zeros((3, mj.nv))
             jr = np.zeros((3, mj.nv))
             mujoco.mj_jacSite(mj, data, jp, jr, sid)
