@@ -164,14 +164,22 @@ def site_frames(mj: Any, frames: set[str]) -> list[tuple[int, str]]:
 def compare_mujoco(ours: Any, mj: Any, states: int = 3, seed: int = 0) -> dict[str, float]:
     """The worst relative errors of opspace against MuJoCo over `states` states (the first
     at `qpos0`): `M`, `bias` (at the state's velocity and, for free joints, also at zero
-    velocity), and over every site that is an opspace frame, `J` and `pose`."""
+    velocity), over every site that is an opspace frame `J` and `pose`, and over every
+    body that is one its pose (`bodies`)."""
     import mujoco
 
     m = mapping(ours, mj)
     data = mujoco.MjData(mj)
     rng = np.random.default_rng(seed)
-    sites = site_frames(mj, set(ours.frame_names))
-    worst = {"M": 0.0, "bias": 0.0, "J": 0.0, "pose": 0.0}
+    frames = set(ours.frame_names)
+    sites = site_frames(mj, frames)
+    # The bodies under their opspace frames (`body{id}` unnamed).
+    bodies = [
+        (b, n)
+        for b in range(1, mj.nbody)
+        if (n := mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}") in frames
+    ]
+    worst = {"M": 0.0, "bias": 0.0, "J": 0.0, "pose": 0.0, "bodies": 0.0}
     for k in range(states):
         q, v = random_state(mj, m, rng, first=(k == 0))
         for vel in (v, np.zeros_like(v)) if k == 0 else (v,):
@@ -194,6 +202,11 @@ def compare_mujoco(ours: Any, mj: Any, states: int = 3, seed: int = 0) -> dict[s
             pose[:3, :3] = data.site_xmat[sid].reshape(3, 3)
             pose[:3, 3] = data.site_xpos[sid]
             worst["pose"] = max(worst["pose"], rel(np.asarray(ours.frame_pose(q, s)), pose))
+        for b, n in bodies:
+            pose = np.eye(4)
+            pose[:3, :3] = data.xmat[b].reshape(3, 3)
+            pose[:3, 3] = data.xpos[b]
+            worst["bodies"] = max(worst["bodies"], rel(np.asarray(ours.frame_pose(q, n)), pose))
     return worst
 
 

@@ -2,10 +2,10 @@
 (tools/mjcf_models.py enumerates them; tools/requirements-mjcf.txt installs them): for each
 file MuJoCo compiles, opspace's model at MuJoCo's `qpos0` and at random states within the
 joint ranges — the mass matrix (`mj_fullM`), the bias forces at zero acceleration
-(`qfrc_bias`, with the free joints' change of velocity coordinates, tools/mjcf_compare.py)
-and every named site's world-aligned Jacobian (`mj_jacSite`) and pose — to 1e-9 relative;
-and, where Pinocchio's MJCF parser loads the file with the same joints and agrees with
-MuJoCo itself, the same against Pinocchio (crba, rnea, body placements)."""
+(`qfrc_bias`, with the free joints' change of velocity coordinates, tools/mjcf_compare.py),
+every site's world-aligned Jacobian (`mj_jacSite`) and pose, and every body's pose — to
+1e-9 relative; and, where Pinocchio's MJCF parser loads the file with the same joints and
+agrees with MuJoCo itself, the mass matrix and bias forces against Pinocchio too."""
 
 from __future__ import annotations
 
@@ -115,5 +115,8 @@ def test_matches_pinocchio(f: mjcf_models.ModelFile) -> None:
     if not all(v <= TOL for v in theirs.values()):
         pytest.skip(f"Pinocchio disagrees with MuJoCo here: {theirs}")
     worst = mjcf_compare.compare_pinocchio(ours, pm, states=4, seed=20261213)
+    # The body placements are MuJoCo's test (`bodies`): Pinocchio's body frames of an MJCF
+    # file are not always MuJoCo's (robosuite's rethink_mount), and are not checked here.
+    worst.pop("placement")
     bad = {k: v for k, v in worst.items() if not v <= TOL}
     assert not bad, f"{f.label}: relative errors above {TOL:g} against Pinocchio: {bad}"
