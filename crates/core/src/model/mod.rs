@@ -45,12 +45,15 @@ mod configuration;
 mod floating;
 pub mod format;
 pub mod frame;
-mod geom_inertia;
+// MuJoCo's mass properties of primitive geoms and meshes, for the MJCF loader.
+pub(crate) mod geom_inertia;
 mod glob;
 pub mod inertia;
 pub mod joint;
 mod locking;
+pub(crate) mod mesh;
 pub mod mjcf;
+pub(crate) mod mujoco_eig;
 mod submodel;
 pub(crate) mod topology;
 mod urdf;

@@ -68,14 +68,18 @@ impl Body {
 pub(crate) fn align_z_to(a: &Vector3<f64>) -> Matrix3<f64> {
     let z = Vector3::z();
     let d = a.dot(&z);
-    if d > 1.0 - 1e-15 {
-        return Matrix3::identity();
+    let c = z.cross(a);
+    let s = c.norm();
+    // Only an axis exactly along ±z takes the shortcut: one 1e-8 off it (MJCF files
+    // have such axes) is turned to exactly, as MuJoCo turns about it.
+    if s == 0.0 {
+        return if d > 0.0 {
+            Matrix3::identity()
+        } else {
+            Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0))
+        };
     }
-    if d < -1.0 + 1e-15 {
-        return Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
-    }
-    let axis = z.cross(a).normalize();
-    axis_angle(&axis, d.clamp(-1.0, 1.0).acos())
+    axis_angle(&(c / s), s.atan2(d))
 }
 
 /// Everything a model is made of, before the derived tables.

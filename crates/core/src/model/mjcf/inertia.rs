@@ -26,12 +26,11 @@ pub(crate) enum FromGeom {
     Auto,
 }
 
-/// A mesh asset: its file and scale.
+/// A mesh asset: its file and the attributes that change its mass properties.
 #[derive(Debug, Clone)]
-#[allow(dead_code)] // `scale` is read once mesh inertias are computed.
 pub(crate) struct MeshAsset {
     pub file: PathBuf,
-    pub scale: Vector3<f64>,
+    pub options: crate::model::mesh::MeshOptions,
 }
 
 /// The `<compiler>` settings the model's structure and inertias depend on, and the
@@ -245,13 +244,10 @@ fn geom(v: &View<'_>, units: &Units, compiler: &Compiler) -> Result<Geom> {
     if matches!(kind, "plane" | "hfield" | "sdf") {
         return Ok(Geom::Massless);
     }
-    if v.get("shellinertia").is_some_and(|s| s.trim() == "true") {
-        return Err(bad(
-            g,
-            "shellinertia",
-            "is true: a geom's inertia as a thin shell is not computed; give the body an <inertial>",
-        ));
-    }
+    let shell = match v.get("shellinertia") {
+        Some(t) => attrs::tristate(g, "shellinertia", t)?.unwrap_or(false),
+        None => false,
+    };
     let mut size = [0.0; 3];
     if let Some(t) = v.get("size") {
         let s = attrs::numbers(g, "size", t)?;
@@ -297,14 +293,10 @@ fn geom(v: &View<'_>, units: &Units, compiler: &Compiler) -> Result<Geom> {
             let Some(asset) = compiler.meshes.get(name) else {
                 return Err(bad(g, "mesh", format!("names '{name}', not a mesh asset")));
             };
-            return Ok(Geom::MeshUnavailable(bad(
-                g,
-                "mesh",
-                format!(
-                    "names mesh '{name}' ({}), whose inertia is not computed; give the body an <inertial>",
-                    asset.file.display()
-                ),
-            )));
+            match crate::model::mesh::mesh_mass_properties(&asset.file, &asset.options) {
+                Ok(p) => (p.volume, p.com, p.mujoco_inertia()),
+                Err(e) => return Ok(Geom::MeshUnavailable(e)),
+            }
         }
         other => {
             let Some(kind) = crate::model::geom_inertia::Primitive::from_mjcf(other) else {
@@ -314,7 +306,13 @@ fn geom(v: &View<'_>, units: &Units, compiler: &Compiler) -> Result<Geom> {
                     format!("is '{other}', not a geom type with a volume"),
                 ));
             };
-            let (vol, diag) = crate::model::geom_inertia::primitive_mass_properties(kind, size);
+            use crate::model::geom_inertia::{primitive_mass_properties_of, GeomInertia};
+            let mode = if shell {
+                GeomInertia::Shell
+            } else {
+                GeomInertia::Volume
+            };
+            let (vol, diag) = primitive_mass_properties_of(kind, size, mode);
             (vol, Vector3::zeros(), Matrix3::from_diagonal(&diag))
         }
     };

@@ -23,7 +23,8 @@
 //!   `balanceinertia` and `settotalmass`.
 //! * **`<compiler>`**: `angle` (degrees by default), `eulerseq`, `autolimits`,
 //!   `inertiafromgeom`, `inertiagrouprange`, `meshdir`/`assetdir`; `coordinate="global"`
-//!   is refused. **`<option gravity>`** is the model's gravity.
+//!   is refused. **`<option gravity>`** is the model's gravity (0 under `<flag
+//!   gravity="disable"/>`).
 //! * **Defaults**: `<default>` classes, nested, with `class` and `childclass`.
 //! * **`<include file>`**: resolved relative to the including file, bounded in depth,
 //!   cycles refused, kept in the model's folder unless [`IncludePolicy::Anywhere`].
@@ -156,10 +157,32 @@ fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
     }
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut b = ModelBuilder::new(name).joint_order(JointOrder::Declared);
+    let mut gravity = None;
+    let mut gravity_off = false;
     for o in root.children_named("option") {
         if let Some(g) = o.attr("gravity") {
-            b = b.gravity(attrs::vec3(o, "gravity", g)?);
+            gravity = Some(attrs::vec3(o, "gravity", g)?);
         }
+        for f in o.children_named("flag") {
+            if let Some(t) = f.attr("gravity") {
+                gravity_off = match t.trim() {
+                    "disable" => true,
+                    "enable" => false,
+                    other => {
+                        return Err(bad(
+                            f,
+                            "gravity",
+                            format!("is '{other}', not enable or disable"),
+                        ))
+                    }
+                };
+            }
+        }
+    }
+    if gravity_off {
+        b = b.gravity(nalgebra::Vector3::zeros());
+    } else if let Some(g) = gravity {
+        b = b.gravity(g);
     }
     for (tag, what) in NOT_MODELLED {
         let n: usize = root
@@ -271,15 +294,36 @@ fn read_mesh(m: &Element, defaults: &Defaults, base: &Path, compiler: &mut Compi
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
     };
-    let scale = match v.get("scale") {
-        Some(t) => attrs::vec3(m, "scale", t)?,
-        None => nalgebra::Vector3::repeat(1.0),
+    let three = |attr: &str| -> Result<Option<[f64; 3]>> {
+        v.get(attr)
+            .map(|t| attrs::fixed::<3>(m, attr, t))
+            .transpose()
     };
+    let mut options = crate::model::mesh::MeshOptions::default();
+    if let Some(x) = three("scale")? {
+        options.scale = x;
+    }
+    if let Some(x) = three("refpos")? {
+        options.refpos = x;
+    }
+    if let Some(t) = v.get("refquat") {
+        options.refquat = attrs::fixed::<4>(m, "refquat", t)?;
+    }
+    if let Some(t) = v.get("inertia") {
+        options.inertia =
+            crate::model::mesh::MeshInertia::from_keyword(t.trim()).ok_or_else(|| {
+                bad(
+                    m,
+                    "inertia",
+                    format!("is '{t}', not convex, exact, legacy or shell"),
+                )
+            })?;
+    }
     compiler.meshes.insert(
         name,
         MeshAsset {
             file: base.join(file),
-            scale,
+            options,
         },
     );
     Ok(())
