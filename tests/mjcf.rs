@@ -196,7 +196,6 @@ fn hostile_documents_are_refused_with_an_error_naming_the_element() {
         ("<mujoco><worldbody><body><geom type=\"box\" fromto=\"0 0 0 0 0 0\"/></body></worldbody></mujoco>", "coincident"),
         ("<mujoco><actuator><motor joint=\"ghost\"/></actuator><worldbody/></mujoco>", "ghost"),
         ("<mujoco><worldbody><body></worldbody></mujoco>", "MJCF"),
-        ("<mujoco/>", "no <worldbody>"),
         ("<mujoco><keyframe><key qpos=\"1 2\"/></keyframe><worldbody/></mujoco>", "nq = 0"),
         ("<mujoco><compiler coordinate=\"global\"/><worldbody/></mujoco>", "global"),
     ];

@@ -22,6 +22,7 @@ Errors are relative, ‖Δ‖ / max(‖ref‖, 1) per quantity (Frobenius norms)
 from __future__ import annotations
 
 import dataclasses
+import re
 from typing import Any
 
 import numpy as np
@@ -219,6 +220,12 @@ def compare_pinocchio(ours: Any, pm: Any, states: int = 3, seed: int = 0) -> dic
     pd = pm.createData()
     names = list(pm.names)[1:]
     joints = {j.name: j for j in ours.joints}
+    # An unnamed MJCF joint is opspace's `joint{id}`; Pinocchio names it after its body.
+    # Both keep the document's order, so such joints pair up by position.
+    if len(names) == len(ours.joints):
+        for pn, j in zip(names, ours.joints):
+            if pn != j.name and re.fullmatch(r"joint\d+", j.name) and pn not in joints:
+                joints[pn] = joints.pop(j.name)
     if sorted(names) != sorted(joints) or (pm.nq, pm.nv) != (ours.nq, ours.nv):
         raise ValueError(f"Pinocchio's joints {names} are not opspace's {sorted(joints)}")
     # Pinocchio's coordinates of opspace's: a permutation, joint by joint.

@@ -42,25 +42,7 @@ FILES = mjcf_models.model_files()
 # Files opspace refuses, with a phrase of its message: fragments MuJoCo compiles to an empty
 # world (no <worldbody>), and bodies whose mass is their mesh geoms' (the loader does not
 # compute mesh inertias yet: crates/core/src/model/mesh.rs does, MuJoCo's, for it to call).
-REFUSED: dict[str, str] = {
-    "dm_control/locomotion/walkers/assets/build_fruitfly/assets/drosophila_fused.xml": "names mesh",
-    "dm_control/locomotion/walkers/assets/dog_v2/dog.xml": "names mesh",
-    "dm_control/locomotion/walkers/assets/fruitfly_v2/floor.xml": "names mesh",
-    "dm_control/locomotion/walkers/assets/fruitfly_v2/fruitfly.xml": "names mesh",
-    "dm_control/suite/dog.xml": "names mesh",
-    "dm_control/third_party/kinova/common.xml": "no <worldbody>",
-    "dm_control/third_party/kinova/jaco_arm.xml": "names mesh",
-    "dm_control/third_party/kinova/jaco_hand.xml": "names mesh",
-    "gymnasium_robotics/envs/assets/fetch/robot.xml": "no <worldbody>",
-    "gymnasium_robotics/envs/assets/hand/robot.xml": "no <worldbody>",
-    "gymnasium_robotics/envs/assets/hand/robot_touch_sensors_92.xml": "no <worldbody>",
-    "robosuite/models/assets/bases/omron_mobile_base.xml": "names mesh",
-    "robosuite/models/assets/grippers/fourier_left_hand.xml": "names mesh",
-    "robosuite/models/assets/grippers/fourier_right_hand.xml": "names mesh",
-    "robosuite/models/assets/grippers/inspire_left_hand.xml": "names mesh",
-    "robosuite/models/assets/grippers/inspire_right_hand.xml": "names mesh",
-    "robosuite/models/assets/robots/gr1/robot.xml": "names mesh",
-}
+REFUSED: dict[str, str] = {}
 
 
 @pytest.fixture(scope="module", autouse=True)

@@ -156,9 +156,11 @@ impl<'a> Walk<'a> {
 
     /// Walks `<worldbody>`: its sites become frames on the world link, its bodies the tree.
     pub fn world(&mut self, world: &'a Element) -> Result<()> {
-        self.links.insert("world".to_string());
+        // A document may have several `<worldbody>` sections (through includes): one world.
+        if self.links.insert("world".to_string()) {
+            self.b = std::mem::take(&mut self.b).link("world", None);
+        }
         reserve_body_names(world, &mut self.body_names, 0);
-        self.b = std::mem::take(&mut self.b).link("world", None);
         self.contents(world, "world", Pose::identity(), MAIN, 0)
     }
 

@@ -54,7 +54,7 @@ pub use tree::IncludePolicy;
 use self::attrs::{bad, Units};
 use self::defaults::{Defaults, Kind, View, MAIN};
 use self::inertia::{Compiler, FromGeom, MeshAsset};
-use self::tree::{parse_error, Element};
+use self::tree::Element;
 use super::{JointOrder, Model, ModelBuilder};
 use crate::error::Result;
 
@@ -196,10 +196,15 @@ fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
             ));
         }
     }
+    let empty_world = Element::empty("worldbody", root);
     let mut walk = bodies::Walk::new(&units, &defaults, &compiler, b);
     let mut worlds = root.children_named("worldbody").peekable();
     if worlds.peek().is_none() {
-        return Err(parse_error(&root.file, root.line, "no <worldbody>"));
+        // MuJoCo compiles a file without one (a fragment meant for inclusion) to an
+        // empty world.
+        walk.b
+            .warn("no <worldbody>: the model is the world alone".to_string());
+        walk.world(&empty_world)?;
     }
     for w in worlds {
         walk.world(w)?;

@@ -48,6 +48,17 @@ pub(crate) struct Element {
 }
 
 impl Element {
+    /// An element `tag` with nothing in it, placed where `at` is (for messages).
+    pub fn empty(tag: &str, at: &Element) -> Element {
+        Element {
+            tag: tag.to_string(),
+            attrs: Vec::new(),
+            children: Vec::new(),
+            file: at.file.clone(),
+            line: at.line,
+        }
+    }
+
     /// The value of attribute `name`, if given.
     pub fn attr(&self, name: &str) -> Option<&str> {
         self.attrs
