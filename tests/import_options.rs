@@ -259,7 +259,7 @@ fn the_urdf_dynamics_are_read_per_joint_and_per_velocity_coordinate() {
     for (bad, what) in [
         ("damping=\"-1.0\" friction=\"1.0\"", "damping -1"),
         ("damping=\"1.0\" friction=\"nan\"", "friction NaN"),
-        ("damping=\"1e9\" friction=\"1.0\"", "damping 1e9"),
+        ("damping=\"1e13\" friction=\"1.0\"", "damping 1e13"),
     ] {
         let t = text.replacen("damping=\"1.0\" friction=\"1.0\"", bad, 1);
         let e = Model::from_urdf_str(&t).unwrap_err();

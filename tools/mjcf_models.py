@@ -281,6 +281,10 @@ class Row:
     nv: int | None = None
     status: str = ""
     pinocchio: str = ""
+    #: The worst relative errors against MuJoCo (None: not compared).
+    worst: dict[str, float] | None = None
+    #: Against Pinocchio: its worst errors, or None with the reason in `pinocchio`.
+    pin_worst: dict[str, float] | None = None
 
 
 def row(f: ModelFile) -> Row:
@@ -299,6 +303,7 @@ def row(f: ModelFile) -> Row:
     else:
         try:
             worst = mjcf_compare.compare_mujoco(ours, mj)
+            r.worst = worst
             r.status = "matches to " + ", ".join(f"{k} {v:.0e}" for k, v in worst.items())
         except ValueError as e:
             r.status = f"different coordinates: {first_line(e)}"
@@ -308,6 +313,7 @@ def row(f: ModelFile) -> Row:
     elif ours is not None:
         try:
             worst = mjcf_compare.compare_pinocchio(ours, pm)
+            r.pin_worst = worst
             r.pinocchio = ", ".join(f"{k} {v:.0e}" for k, v in worst.items())
         except ValueError as e:
             r.pinocchio = f"other joints: {first_line(e)}"
@@ -325,11 +331,34 @@ def print_table(rows: list[Row], markdown: bool) -> None:
         return "" if x is None else str(x).replace("|", "\\|")
 
     if markdown:
-        print("| file | bodies | nq | nv | opspace vs MuJoCo | Pinocchio |")
+        def short(text: str, n: int = 70) -> str:
+            return text if len(text) <= n else text[: n - 1] + "…"
+
+        compared = [r for r in rows if r.worst is not None]
+        ok = [r for r in compared if max(r.worst.values(), default=0.0) <= 1e-9]  # type: ignore[union-attr]
+        print(
+            f"{len(rows)} files; MuJoCo compiles {sum(r.bodies is not None for r in rows)}; "
+            f"opspace loads {len(compared)} of those and matches MuJoCo to 1e-9 on {len(ok)} "
+            "(the worst relative error over A, the bias forces, every site's Jacobian and pose "
+            "and every body's pose, 4 random states)."
+        )
+        print()
+        print("| file | bodies | nq | nv | opspace against MuJoCo | Pinocchio 4.1 against opspace |")
         print("| --- | ---: | ---: | ---: | --- | --- |")
         for r in rows:
             sizes = f"{cell(r.bodies)} | {cell(r.nq)} | {cell(r.nv)}"
-            print(f"| `{r.label}` | {sizes} | {cell(r.status)} | {cell(r.pinocchio)} |")
+            if r.worst is not None:
+                status = f"matches, ≤ {max(r.worst.values(), default=0.0):.0e}"
+            else:
+                status = short(r.status)
+            if r.pin_worst is not None:
+                w = max(r.pin_worst.values(), default=0.0)
+                pin = f"agrees, ≤ {w:.0e}" if w <= 1e-9 else f"differs ({max(r.pin_worst, key=r.pin_worst.get)} {w:.0e})"  # type: ignore[arg-type]
+            elif r.pinocchio.startswith("other joints"):
+                pin = "other joints (merges a body's joints)"
+            else:
+                pin = short(r.pinocchio, 50)
+            print(f"| `{r.label}` | {sizes} | {cell(status)} | {cell(pin)} |")
     else:
         for r in rows:
             print(f"{r.label}\t{cell(r.bodies)}\t{cell(r.nq)}\t{cell(r.nv)}\t{r.status}\t{r.pinocchio}")
