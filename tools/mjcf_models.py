@@ -17,6 +17,7 @@ import argparse
 import dataclasses
 import importlib.util
 import pathlib
+import re
 import sys
 import xml.etree.ElementTree as ET
 from typing import Any, Iterator
@@ -332,6 +333,8 @@ def print_table(rows: list[Row], markdown: bool) -> None:
 
     if markdown:
         def short(text: str, n: int = 70) -> str:
+            # Paths into the installed packages, shown from the package.
+            text = re.sub(r"/\S*/site-packages/", "", text)
             return text if len(text) <= n else text[: n - 1] + "…"
 
         compared = [r for r in rows if r.worst is not None]
