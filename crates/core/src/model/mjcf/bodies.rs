@@ -31,6 +31,8 @@ pub(super) struct Walk<'a> {
     pub b: ModelBuilder,
     /// The moving joints in MuJoCo's order, with what `qpos` holds for each.
     pub coordinates: Vec<Coordinate>,
+    /// Every geom, in the document's order, with the link it is on.
+    pub geoms: Vec<PlacedGeom<'a>>,
     /// Bodies seen (MuJoCo's body ids: the world is 0).
     bodies: usize,
     joints: usize,
@@ -47,11 +49,21 @@ pub(super) struct Walk<'a> {
     warned: std::collections::HashSet<String>,
 }
 
+/// A geom as the walk meets it: the element, the link (body frame) it is on, the pose of
+/// the frame its own pose is given in relative to the link (the `<frame>`s around it),
+/// and the class its enclosing bodies and frames give.
+pub(super) struct PlacedGeom<'a> {
+    pub el: &'a Element,
+    pub link: String,
+    pub at: Pose,
+    pub childclass: &'a str,
+}
+
 /// A rigid placement (rotation, position).
 #[derive(Debug, Clone, Copy)]
-struct Pose {
-    rot: Matrix3<f64>,
-    pos: Vector3<f64>,
+pub(super) struct Pose {
+    pub rot: Matrix3<f64>,
+    pub pos: Vector3<f64>,
 }
 
 impl Pose {
@@ -61,7 +73,7 @@ impl Pose {
             pos: Vector3::zeros(),
         }
     }
-    fn then(&self, o: &Pose) -> Pose {
+    pub fn then(&self, o: &Pose) -> Pose {
         Pose {
             rot: self.rot * o.rot,
             pos: self.pos + self.rot * o.pos,
@@ -88,6 +100,7 @@ impl<'a> Walk<'a> {
             compiler,
             b,
             coordinates: Vec::new(),
+            geoms: Vec::new(),
             bodies: 1,
             joints: 0,
             sites: 0,
@@ -129,7 +142,11 @@ impl<'a> Walk<'a> {
 
     /// The pose an element's `pos` and orientation give (`fromto` too, for geoms and
     /// sites: the midpoint, `z` along the segment).
-    fn pose_of(&self, view: &dyn Fn(&str) -> Option<&'a str>, el: &Element) -> Result<Pose> {
+    pub(super) fn pose_of(
+        &self,
+        view: &dyn Fn(&str) -> Option<&'a str>,
+        el: &Element,
+    ) -> Result<Pose> {
         if let Some(ft) = view("fromto") {
             let v = attrs::fixed::<6>(el, "fromto", ft)?;
             let a = Vector3::new(v[0], v[1], v[2]);
@@ -186,8 +203,14 @@ impl<'a> Walk<'a> {
                     let p = self.pose_of(&|a| child.attr(a), child)?;
                     self.contents(child, link, at.then(&p), cc, depth + 1)?;
                 }
+                "geom" => self.geoms.push(PlacedGeom {
+                    el: child,
+                    link: link.to_string(),
+                    at,
+                    childclass,
+                }),
                 // Read by the body, or not dynamics.
-                "joint" | "freejoint" | "inertial" | "geom" | "camera" | "light" => {}
+                "joint" | "freejoint" | "inertial" | "camera" | "light" => {}
                 "composite" | "flexcomp" | "replicate" | "attach" | "plugin" | "skin" => {
                     let key = child.tag.clone();
                     self.warn_once(

@@ -16,6 +16,7 @@ pub(crate) enum Kind {
     Geom,
     Site,
     Mesh,
+    Material,
     Actuator,
 }
 
@@ -40,6 +41,7 @@ impl Kind {
             "geom" => Some(Kind::Geom),
             "site" => Some(Kind::Site),
             "mesh" => Some(Kind::Mesh),
+            "material" => Some(Kind::Material),
             t if ACTUATORS.contains(&t) => Some(Kind::Actuator),
             _ => None,
         }

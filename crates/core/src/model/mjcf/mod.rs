@@ -45,10 +45,12 @@ mod defaults;
 mod inertia;
 mod keyframes;
 mod tree;
+mod visuals;
 
 use std::path::Path;
 
 pub use tree::IncludePolicy;
+pub use visuals::{visual_geoms, GeomKind, VisualGeom, VisualMesh};
 
 use self::attrs::{bad, Units};
 use self::defaults::{Defaults, Kind, View, MAIN};
@@ -133,7 +135,9 @@ const NOT_MODELLED: &[(&str, &str)] = &[
     ("deformable", "flexes and skins"),
 ];
 
-fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
+/// The document's `<compiler>` settings (its mesh assets' files resolved against
+/// `folder` and `meshdir`) and its default classes.
+fn settings(root: &Element, folder: Option<&Path>) -> Result<(Units, Compiler, Defaults)> {
     let mut units = Units::default();
     let mut compiler = Compiler::default();
     let mut meshdir: Option<String> = None;
@@ -154,6 +158,11 @@ fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
             // Height fields are terrain (static geoms): no dynamics of the robot.
         }
     }
+    Ok((units, compiler, defaults))
+}
+
+fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
+    let (units, compiler, defaults) = settings(root, folder)?;
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut b = ModelBuilder::new(name).joint_order(JointOrder::Declared);
     for o in root.children_named("option") {
