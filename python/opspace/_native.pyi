@@ -22,6 +22,7 @@ from opspace.types import (
     Scenario,
     StackedMacroMini,
     Theorem1Statistics,
+    VisualGeom,
 )
 
 _ArrayLike = npt.ArrayLike
@@ -43,6 +44,7 @@ __all__ = [
     "scenario_priority",
     "scenario_mobile",
     "stacked_macro_mini",
+    "mjcf_visual_geoms",
     "ArgumentTypeError",
     "AssumptionError",
     "DimensionError",
@@ -1246,6 +1248,9 @@ def solve_qp(
     InfeasibleError naming the inequality row that cannot be met; an H that is not
     positive definite, SingularError.
     """
+def mjcf_visual_geoms(
+    path: Union[str, PathLike[str]], includes: Literal["model_folder", "anywhere", "refuse"] = "model_folder"
+) -> list[VisualGeom]: ...
 def contact_macro_mini(
     model: Model,
     q: _ArrayLike,

@@ -219,3 +219,22 @@ class Scenario(Result):
     name: str
     summary: dict[str, Any]
     runs: dict[str, Run]
+
+
+class VisualGeom(Result):
+    """One geom of an MJCF file as the viewer draws it (``opspace.mjcf_visual_geoms``)."""
+
+    __slots__ = ()
+    name: Optional[str]
+    frame: str  # the body's frame in the model ("world" for the world's geoms)
+    kind: str  # plane, sphere, capsule, ellipsoid, cylinder, box, mesh, hfield or sdf
+    size: F64  # (3,) MJCF's size of the kind, a fromto's half-length folded in
+    rot: F64  # (3, 3) orientation in the frame
+    pos: F64  # (3,) m, position in the frame
+    mesh: Optional[str]  # the mesh asset's name (mesh geoms)
+    file: Optional[str]  # its file (meshdir under the model's folder), None if unavailable
+    unavailable: Optional[str]  # why file is None
+    scale: Optional[F64]  # (3,) the mesh asset's scale, applied to the file's coordinates
+    rgba: F64  # (4,) the geom's colour, or its material's
+    group: int  # MuJoCo's viewer shows groups 0, 1 and 2
+    collides: bool  # contype or conaffinity is not 0

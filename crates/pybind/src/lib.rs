@@ -12,6 +12,7 @@
 //!   recorded for its pickle, and the link and body inertias;
 //! * `opspace`: `Model`'s operational-space methods and their task cache;
 //! * `batch`: `Model`'s batch methods (GIL released, all cores);
+//! * `visuals`: the geoms of an MJCF file, for the viewer;
 //! * `macro_mini`, `controller`, `whole_body`, `priority`, `testbed`, `scenarios`: the
 //!   other classes and functions.
 //!
@@ -37,6 +38,7 @@ mod priority;
 mod qp;
 mod scenarios;
 mod testbed;
+mod visuals;
 mod whole_body;
 
 #[pymodule]
@@ -74,6 +76,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenarios::scenario_limits, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_standing, m)?)?;
     m.add_function(wrap_pyfunction!(qp::solve_qp, m)?)?;
+    m.add_function(wrap_pyfunction!(visuals::mjcf_visual_geoms, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_mobile, m)?)?;
     Ok(())
 }

@@ -315,16 +315,7 @@ impl PyModel {
         includes: &str,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            let policy = match includes {
-                "model_folder" => opspace::model::mjcf::IncludePolicy::ModelFolder,
-                "anywhere" => opspace::model::mjcf::IncludePolicy::Anywhere,
-                "refuse" => opspace::model::mjcf::IncludePolicy::Refuse,
-                other => {
-                    return Err(crate::errors::option_err(format!(
-                        "includes must be 'model_folder', 'anywhere' or 'refuse', got '{other}'"
-                    )))
-                }
-            };
+            let policy = include_policy(includes)?;
             let text = py
                 .detach(|| opspace::model::mjcf::expand_file(&path, policy))
                 .map_err(map_err)?;
@@ -845,4 +836,17 @@ pub fn _model_from_recipe(
         };
         PyModel::load(py, origin)
     })
+}
+
+/// The `includes` keyword of the MJCF readers.
+pub(crate) fn include_policy(includes: &str) -> PyResult<opspace::model::mjcf::IncludePolicy> {
+    use opspace::model::mjcf::IncludePolicy;
+    match includes {
+        "model_folder" => Ok(IncludePolicy::ModelFolder),
+        "anywhere" => Ok(IncludePolicy::Anywhere),
+        "refuse" => Ok(IncludePolicy::Refuse),
+        other => Err(crate::errors::option_err(format!(
+            "includes must be 'model_folder', 'anywhere' or 'refuse', got '{other}'"
+        ))),
+    }
 }
