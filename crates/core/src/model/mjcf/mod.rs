@@ -36,7 +36,8 @@
 //! Not dynamics, or not modelled, and named in a warning when present: tendons,
 //! equality constraints, height fields, plugins, flexes and composites, `gravcomp`, a
 //! ball joint's range. Visual and collision-only data (materials, textures, cameras,
-//! lights, contact pairs, sensors) are not read.
+//! lights, contact pairs, sensors) are not read by the loader; [`visual_geoms`] lists
+//! the geoms as a viewer draws them (shapes, poses, mesh files, colours, groups).
 
 mod actuators;
 mod attrs;
