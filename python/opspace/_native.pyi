@@ -1250,7 +1250,18 @@ def solve_qp(
     """
 def mjcf_visual_geoms(
     path: Union[str, PathLike[str]], includes: Literal["model_folder", "anywhere", "refuse"] = "model_folder"
-) -> list[VisualGeom]: ...
+) -> list[VisualGeom]:
+    """Every geom of every body of the MJCF file at `path`, in the document's order, each a
+    `VisualGeom`: `name` (or None), `frame` (the body's frame name in the model loaded
+    from the file, "world" for the world's geoms), `kind` ("plane", "sphere", "capsule",
+    "ellipsoid", "cylinder", "box", "mesh", "hfield", "sdf"), `size` (MJCF's, a
+    `fromto`'s half-length folded in), `rot` and `pos` (the pose in the frame, the
+    `<frame>`s around the geom composed), for a mesh `mesh` (the asset's name), `file`
+    (the compiler's `meshdir` under the file's folder and the asset's file, or None with
+    the reason in `unavailable`) and `scale`, `rgba` (the geom's, or its material's as
+    MuJoCo chooses), `group` and `collides` (contype or conaffinity not 0). `includes`
+    as for `Model.from_mjcf`.
+    """
 def contact_macro_mini(
     model: Model,
     q: _ArrayLike,
