@@ -22,7 +22,8 @@ naming it. ``file://`` URIs resolve only inside the description's folder or a
 ``mesh_paths`` folder.
 
 The resolver knows nothing of the description's format: a URDF's ``<visual>`` meshes
-use it today (``opspace.viz``), another format's visual shapes can use it the same way.
+use it (``opspace.viz``), and an MJCF file's mesh files, located by MuJoCo's own rules
+(``meshdir``), pass its folder check through ``resolve_file``.
 """
 
 from __future__ import annotations
@@ -117,7 +118,17 @@ class MeshResolver:
     def resolve(self, uri: str) -> pathlib.Path | None:
         """The real path of the mesh file ``uri`` names, or ``None`` with a warning naming
         it when no candidate is a mesh file inside the folder it was found through."""
-        for cand, root in self.candidates(uri):
+        return self._first(uri, self.candidates(uri))
+
+    def resolve_file(self, path: str | os.PathLike[str]) -> pathlib.Path | None:
+        """The real path of a mesh file the description's own rules located (an MJCF
+        mesh under the compiler's ``meshdir``), as for ``file://`` URIs: only inside the
+        description's folder or a ``mesh_paths`` folder; else ``None`` with a warning."""
+        p = pathlib.Path(path)
+        return self._first(str(path), ((p, root) for root in (self.base, *self.mesh_paths)))
+
+    def _first(self, uri: str, candidates: Iterator[tuple[pathlib.Path, pathlib.Path]]) -> pathlib.Path | None:
+        for cand, root in candidates:
             try:
                 real, top = cand.resolve(), root.resolve()
             except (OSError, RuntimeError):
@@ -128,6 +139,6 @@ class MeshResolver:
         warnings.warn(
             f"mesh '{uri}' skipped: not a {'/'.join(MESH_EXTENSIONS)} file inside the description's folder, "
             "a mesh_paths or ROS_PACKAGE_PATH folder or the package's folder",
-            stacklevel=4,
+            stacklevel=5,
         )
         return None

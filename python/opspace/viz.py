@@ -11,7 +11,8 @@ saved as ``.rrd`` recordings (open them with ``rerun FILE.rrd``).
 
 Entities (``prefix`` = ``"robot"`` by default):
 
-* ``robot/frames/FRAME`` — every frame's world pose (``Transform3D``);
+* ``robot/frames/FRAME`` — every frame's world pose (``Transform3D``; the name one
+  part of the path, its ``/`` and ``:`` escaped as Rerun's paths escape them);
 * ``robot/frames/LINK/visual_I`` — the URDF's primitive visual geometry (boxes,
   cylinders, spheres) in the link frame; mesh files (STL, OBJ, DAE, glTF, PLY) are
   logged as ``Asset3D`` when the path resolves (:mod:`opspace._meshes`): relative paths
@@ -20,6 +21,20 @@ Entities (``prefix`` = ``"robot"`` by default):
   (a folder ``NAME``, or one whose ``package.xml`` names ``NAME``), each only inside the
   folder it was found through, after symlinks; any other file is skipped with a
   warning, so a URDF cannot make a recording embed another file;
+* ``robot/frames/BODY/visual_I`` — an MJCF model's geoms (``mjcf=``, or a file whose
+  root element is ``<mujoco>``), read by :func:`opspace.mjcf_visual_geoms`: boxes,
+  spheres, ellipsoids, cylinders, capsules and planes (an outline; an infinite one
+  ``PLANE_EXTENT`` m across each way) in their colours, and mesh files (the compiler's
+  ``meshdir`` under the model's folder) as ``Asset3D``s with the asset's ``scale``,
+  when the file is a mesh file (STL, OBJ, …) inside the model's folder or a
+  ``mesh_paths`` folder; MuJoCo's ``.msh`` files, missing files and meshes given by
+  their vertices are skipped with a warning. Which geoms: those of ``groups`` (MuJoCo's
+  viewer shows 0, 1 and 2), and of them the colliding ones (``contype`` or
+  ``conaffinity`` not 0) only on bodies without visual-only geoms there — a body with
+  visual geoms apart (robosuite's, MuJoCo Menagerie's) shows those, one whose geoms
+  all collide (dm_control's, gymnasium-robotics') shows its colliding ones — unless
+  ``collision`` says (``True``: every colliding geom, whatever its group; ``False``:
+  none);
 * ``robot/inertia/whole`` and ``robot/inertia/mini`` — the ellipsoids of the
   translational block of ``Λ_O`` and of ``Ω Λ_m(O) Ωᵀ`` at the tool: centred on the
   tool, axes along the eigenvectors, each semi-axis ``scale · λᵢ`` (its effective mass
@@ -36,18 +51,19 @@ from __future__ import annotations
 
 import os
 import pathlib
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from ._cli import report
 from ._meshes import MESH_EXTENSIONS, MeshResolver
-from ._native import OptionError, MacroMini, Model
+from ._native import OptionError, MacroMini, Model, mjcf_visual_geoms
 from .plot import ellipsoid_axes
 
-__all__ = ["recording", "log_robot", "log_macro_mini", "log_run", "ellipsoid"]
+__all__ = ["recording", "log_robot", "log_macro_mini", "log_run", "ellipsoid", "is_mjcf"]
 
 
 def recording(path: str | os.PathLike[str], application_id: str = "opspace") -> Any:
@@ -112,21 +128,104 @@ def _urdf_visuals(urdf: str | os.PathLike[str], meshes: MeshResolver) -> dict[st
 
 
 #: The readers of visual shapes, by the description's file suffix (any other suffix is
-#: read as a URDF): each takes the file and a :class:`MeshResolver` and returns
+#: read as a URDF; a file whose root element is ``<mujoco>`` is read as MJCF, whatever
+#: its suffix): each takes the file and a :class:`MeshResolver` and returns
 #: ``{frame: [{kind, size…, xyz, rpy}]}`` in the frames' axes.
 VISUAL_SOURCES = {".urdf": _urdf_visuals}
 
 
-def _visuals(
-    urdf: str | os.PathLike[str], mesh_paths: Sequence[str | os.PathLike[str]] = ()
+#: MuJoCo's viewer's visible geom groups, the geoms drawn by default.
+VISIBLE_GROUPS = (0, 1, 2)
+#: The extent (m, each way from the centre) an infinite MJCF plane is drawn with.
+PLANE_EXTENT = 5.0
+
+
+def is_mjcf(path: str | os.PathLike[str]) -> bool:
+    """Whether the file at ``path`` is MJCF: its root element is ``<mujoco>``."""
+    try:
+        for _, el in ET.iterparse(str(path), events=("start",)):
+            return bool(el.tag == "mujoco")
+    except (ET.ParseError, OSError):
+        return False
+    return False
+
+
+def _mjcf_visuals(
+    mjcf: str | os.PathLike[str],
+    meshes: MeshResolver,
+    groups: Sequence[int] = VISIBLE_GROUPS,
+    collision: bool | None = None,
 ) -> dict[str, list[dict[str, Any]]]:
-    """The visual geometry of each link of a robot description (a URDF): ``{link:
-    [{kind, size…, xyz, rpy}]}``. Meshes resolve as :mod:`opspace._meshes` says: against
-    ``mesh_paths``, ``ROS_PACKAGE_PATH`` and the description's folder tree, only to mesh
-    files inside the folder each was found through."""
-    meshes = MeshResolver(pathlib.Path(urdf).parent, mesh_paths)
-    reader = VISUAL_SOURCES.get(pathlib.Path(urdf).suffix.lower(), _urdf_visuals)
-    return reader(urdf, meshes)
+    """The geoms of an MJCF file drawn on each body's frame (the module's text says
+    which): ``{frame: [{kind, size…, xyz, rot, rgba}]}``, mesh files resolved by
+    ``meshes`` (only files inside the model's folder or a ``mesh_paths`` folder)."""
+    geoms = mjcf_visual_geoms(mjcf)
+    # The frames with visual-only geoms: their colliding geoms are collision shapes.
+    looks = {g.frame for g in geoms if g.group in groups and not g.collides}
+
+    def drawn(g: Any) -> bool:
+        if not g.collides:
+            return g.group in groups
+        if collision is None:
+            return g.group in groups and g.frame not in looks
+        return collision
+
+    out: dict[str, list[dict[str, Any]]] = {}
+    for g in filter(drawn, geoms):
+        item = _mjcf_item(g, meshes)
+        if item is not None:
+            out.setdefault(g.frame, []).append(item)
+    return out
+
+
+def _mjcf_item(g: Any, meshes: MeshResolver) -> dict[str, Any] | None:
+    """One geom as :func:`log_robot` draws it; ``None`` (with a warning) if skipped."""
+    name = f"geom '{g.name}'" if g.name else f"a {g.kind} geom of '{g.frame}'"
+    size = [float(x) for x in g.size]
+    item: dict[str, Any] = {"kind": g.kind, "xyz": list(g.pos), "rot": np.asarray(g.rot), "rgba": list(g.rgba)}
+    if g.kind == "box":
+        item["size"] = [2 * x for x in size]
+    elif g.kind == "sphere":
+        item["radius"] = size[0]
+    elif g.kind in ("cylinder", "capsule"):
+        item["radius"], item["length"] = size[0], 2 * size[1]
+    elif g.kind == "ellipsoid":
+        item["half_sizes"] = size
+    elif g.kind == "plane":
+        item["half_sizes"] = [x if x > 0 else PLANE_EXTENT for x in size[:2]] + [0.0]
+    elif g.kind == "mesh":
+        if g.file is None:
+            warnings.warn(f"{name}: mesh '{g.mesh}' skipped: {g.unavailable}", stacklevel=4)
+            return None
+        if g.file.lower().endswith(".msh"):
+            warnings.warn(f"{name}: mesh '{g.mesh}' skipped: {g.file} is in MuJoCo's .msh format, not embedded", stacklevel=4)
+            return None
+        path = meshes.resolve_file(g.file)
+        if path is None:
+            return None
+        item["path"], item["scale"] = str(path), list(g.scale)
+    else:
+        warnings.warn(f"{name}: a {g.kind} geom is not drawn", stacklevel=4)
+        return None
+    return item
+
+
+def _visuals(
+    description: str | os.PathLike[str],
+    mesh_paths: Sequence[str | os.PathLike[str]] = (),
+    groups: Sequence[int] = VISIBLE_GROUPS,
+    collision: bool | None = None,
+) -> dict[str, list[dict[str, Any]]]:
+    """The visual geometry of each link of a robot description (a URDF, or an MJCF file
+    by its root element, ``groups`` and ``collision`` choosing its geoms): ``{link:
+    [{kind, size…, xyz, rpy or rot}]}``. Meshes resolve as :mod:`opspace._meshes` says:
+    against ``mesh_paths``, ``ROS_PACKAGE_PATH`` and the description's folder tree, only
+    to mesh files inside the folder each was found through."""
+    meshes = MeshResolver(pathlib.Path(description).parent, mesh_paths)
+    if is_mjcf(description):
+        return _mjcf_visuals(description, meshes, groups, collision)
+    reader = VISUAL_SOURCES.get(pathlib.Path(description).suffix.lower(), _urdf_visuals)
+    return reader(description, meshes)
 
 
 def _visual(vis: Any, meshes: MeshResolver) -> dict[str, Any] | None:
@@ -165,32 +264,70 @@ def log_robot(
     q: Any,
     *,
     urdf: str | os.PathLike[str] | None = None,
+    mjcf: str | os.PathLike[str] | None = None,
     prefix: str = "robot",
     mesh_paths: Sequence[str | os.PathLike[str]] = (),
-) -> None:
-    """Logs every frame's pose at ``q`` and, with ``urdf``, its visual shapes (meshes
-    resolved against ``mesh_paths``, ``ROS_PACKAGE_PATH`` and the URDF's folder tree)."""
+    groups: Sequence[int] = VISIBLE_GROUPS,
+    collision: bool | None = None,
+) -> int:
+    """Logs every frame's pose at ``q`` and, with ``urdf`` (or ``mjcf``: the file the
+    model was loaded from), its visual shapes (meshes resolved against ``mesh_paths``,
+    ``ROS_PACKAGE_PATH`` and the description's folder tree; an MJCF file's geoms of
+    ``groups``, colliding ones as ``collision`` says: the module's text). Either file is
+    read as what its root element says. Returns the number of shapes logged."""
     import rerun as rr
 
+    if urdf is not None and mjcf is not None:
+        raise OptionError("log_robot takes urdf or mjcf, not both")
     for frame in model.frame_names:
         pose = model.frame_pose(q, frame)
-        rec.log(f"{prefix}/frames/{frame}", rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
-    if urdf is None:
-        return
-    for link, items in _visuals(urdf, mesh_paths).items():
+        path = f"{prefix}/frames/{rr.escape_entity_path_part(frame)}"
+        rec.log(path, rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
+    description = urdf if urdf is not None else mjcf
+    if description is None:
+        return 0
+    logged = 0
+    for link, items in _visuals(description, mesh_paths, groups, collision).items():
         if link not in model.frame_names:
             continue
         for i, it in enumerate(items):
-            path = f"{prefix}/frames/{link}/visual_{i}"
-            rec.log(path, rr.Transform3D(translation=it["xyz"], mat3x3=_rpy(it["rpy"])), static=True)
-            if it["kind"] == "box":
-                rec.log(f"{path}/shape", rr.Boxes3D(half_sizes=[np.asarray(it["size"]) / 2]), static=True)
-            elif it["kind"] == "cylinder":
-                rec.log(f"{path}/shape", rr.Cylinders3D(lengths=[it["length"]], radii=[it["radius"]]), static=True)
-            elif it["kind"] == "sphere":
-                rec.log(f"{path}/shape", rr.Ellipsoids3D(half_sizes=[[it["radius"]] * 3]), static=True)
-            elif it["kind"] == "mesh":
-                rec.log(f"{path}/shape", rr.Asset3D(path=it["path"]), static=True)
+            path = f"{prefix}/frames/{rr.escape_entity_path_part(link)}/visual_{i}"
+            rot = np.asarray(it["rot"]) if "rot" in it else _rpy(it["rpy"])
+            rec.log(path, rr.Transform3D(translation=it["xyz"], mat3x3=rot), static=True)
+            logged += _log_shape(rec, f"{path}/shape", it)
+    return logged
+
+
+def _log_shape(rec: Any, path: str, it: dict[str, Any]) -> int:
+    """Logs one visual shape at ``path`` (in its own frame); 1 if logged, else 0. A shape
+    with a colour (MJCF's) is drawn in it, solid; one without (URDF's) as Rerun draws it."""
+    import rerun as rr
+
+    colors = [[round(255 * min(max(c, 0.0), 1.0)) for c in it["rgba"]]] if "rgba" in it else None
+    fill: Literal["solid"] | None = "solid" if colors else None
+    kind = it["kind"]
+    if kind == "box":
+        rec.log(path, rr.Boxes3D(half_sizes=[np.asarray(it["size"]) / 2], colors=colors, fill_mode=fill), static=True)
+    elif kind == "cylinder":
+        rec.log(path, rr.Cylinders3D(lengths=[it["length"]], radii=[it["radius"]], colors=colors, fill_mode=fill), static=True)
+    elif kind == "capsule":
+        # Rerun's capsule runs from its origin along +z; MuJoCo's is centred.
+        half = it["length"] / 2
+        caps = rr.Capsules3D(lengths=[it["length"]], radii=[it["radius"]], translations=[[0, 0, -half]], colors=colors, fill_mode=fill)
+        rec.log(path, caps, static=True)
+    elif kind == "sphere":
+        rec.log(path, rr.Ellipsoids3D(half_sizes=[[it["radius"]] * 3], colors=colors, fill_mode=fill), static=True)
+    elif kind == "ellipsoid":
+        rec.log(path, rr.Ellipsoids3D(half_sizes=[it["half_sizes"]], colors=colors, fill_mode=fill), static=True)
+    elif kind == "plane":
+        rec.log(path, rr.Boxes3D(half_sizes=[it["half_sizes"]], colors=colors), static=True)
+    elif kind == "mesh":
+        if "scale" in it:
+            rec.log(path, rr.Transform3D(mat3x3=np.diag(it["scale"])), static=True)
+        rec.log(path, rr.Asset3D(path=it["path"], albedo_factor=colors[0] if colors else None), static=True)
+    else:
+        return 0
+    return 1
 
 
 def ellipsoid(block: Any, scale: float) -> tuple[np.ndarray, list[float]]:
@@ -296,7 +433,8 @@ def read_run(csv: str | os.PathLike[str], nq: int) -> dict[str, np.ndarray]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m opspace.viz ROBOT.urdf --out FILE.rrd [--frame F --split J] [--runs DIR]``:
+    """``python -m opspace.viz ROBOT --out FILE.rrd [--frame F --split J] [--runs DIR]``
+    (``ROBOT`` a URDF or an MJCF file, by its root element):
     the robot at mid-range with its ellipsoids, and every run of ``DIR/*.csv`` (what
     ``opspace simulate``/``demo`` write) under ``runs/LABEL`` — what ``--rerun FILE.rrd``
     of those commands runs."""
@@ -306,7 +444,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from ._native import Error
 
     ap = argparse.ArgumentParser(prog="python -m opspace.viz")
-    ap.add_argument("urdf")
+    ap.add_argument("robot", help="the robot's URDF or MJCF file")
     ap.add_argument("--out", required=True)
     ap.add_argument("--frame")
     ap.add_argument("--split")
@@ -314,10 +452,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=20)
     args = ap.parse_args(argv)
     try:
-        model = Model.from_urdf(args.urdf)
+        mjcf = is_mjcf(args.robot)
+        model = Model.from_mjcf(args.robot) if mjcf else Model.from_urdf(args.robot)
         rec = recording(args.out)
         q = model.mid_range()
-        log_robot(rec, model, q, urdf=args.urdf)
+        log_robot(rec, model, q, **{"mjcf" if mjcf else "urdf": args.robot})
         if args.frame and args.split:
             log_macro_mini(rec, model, q, args.frame, args.split)
         runs = sorted(pathlib.Path(args.runs).glob("*.csv")) if args.runs else []
