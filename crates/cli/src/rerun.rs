@@ -9,10 +9,11 @@ use std::path::Path;
 
 use crate::error::{CliError, CliResult};
 
-/// Writes `file`: the robot of `urdf` at mid-range, the ellipsoids at `frame` for the
-/// split `split`, and every run of `runs/*.csv`; returns the line to print.
+/// Writes `file`: the robot of `robot` (a URDF or an MJCF file: `opspace.viz` reads it
+/// by its root element, with its visual shapes) at mid-range, the ellipsoids at `frame`
+/// for the split `split`, and every run of `runs/*.csv`; returns the line to print.
 pub fn record(
-    urdf: &Path,
+    robot: &Path,
     frame: &str,
     split: &str,
     runs: &Path,
@@ -29,7 +30,7 @@ pub fn record(
     let out = crate::plots::python_command(&py)
         .arg("-c")
         .arg(crate::plots::run_module("opspace.viz"))
-        .arg(urdf)
+        .arg(robot)
         .arg("--out")
         .arg(file)
         .args(["--frame", frame, "--split", split, "--runs"])

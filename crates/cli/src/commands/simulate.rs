@@ -311,12 +311,13 @@ pub fn run(args: Args) -> CliResult {
         ));
     }
     if let Some(file) = &args.rerun {
-        // The recording reads the runs from their CSV files and the robot from a URDF.
+        // The recording reads the runs from their CSV files and the robot from its file
+        // (the bundled robots as URDF).
         let dir = args.out.clone().unwrap_or_else(|| {
             std::env::temp_dir().join(format!("opspace-rerun-{}", std::process::id()))
         });
         report.write(&dir)?;
-        let urdf = match &args.robot {
+        let robot = match &args.robot {
             Some(p) => p.clone(),
             None => {
                 let p = dir.join("robot.urdf");
@@ -329,7 +330,13 @@ pub fn run(args: Args) -> CliResult {
                 p
             }
         };
-        out.line(crate::rerun::record(&urdf, &args.frame, split, &dir, file)?)?;
+        out.line(crate::rerun::record(
+            &robot,
+            &args.frame,
+            split,
+            &dir,
+            file,
+        )?)?;
     }
     if let Some(dir) = &args.out {
         report.write(dir)?;
