@@ -22,6 +22,7 @@ from opspace.types import (
     Scenario,
     StackedMacroMini,
     Theorem1Statistics,
+    VisualGeom,
 )
 
 _ArrayLike = npt.ArrayLike
@@ -43,6 +44,7 @@ __all__ = [
     "scenario_priority",
     "scenario_mobile",
     "stacked_macro_mini",
+    "mjcf_visual_geoms",
     "ArgumentTypeError",
     "AssumptionError",
     "DimensionError",
@@ -1245,6 +1247,20 @@ def solve_qp(
     indices of the inequality rows active at it. An infeasible problem raises
     InfeasibleError naming the inequality row that cannot be met; an H that is not
     positive definite, SingularError.
+    """
+def mjcf_visual_geoms(
+    path: Union[str, PathLike[str]], includes: Literal["model_folder", "anywhere", "refuse"] = "model_folder"
+) -> list[VisualGeom]:
+    """Every geom of every body of the MJCF file at `path`, in the document's order, each a
+    `VisualGeom`: `name` (or None), `frame` (the body's frame name in the model loaded
+    from the file, "world" for the world's geoms), `kind` ("plane", "sphere", "capsule",
+    "ellipsoid", "cylinder", "box", "mesh", "hfield", "sdf"), `size` (MJCF's, a
+    `fromto`'s half-length folded in), `rot` and `pos` (the pose in the frame, the
+    `<frame>`s around the geom composed), for a mesh `mesh` (the asset's name), `file`
+    (the compiler's `meshdir` under the file's folder and the asset's file, or None with
+    the reason in `unavailable`) and `scale`, `rgba` (the geom's, or its material's as
+    MuJoCo chooses), `group` and `collides` (contype or conaffinity not 0). `includes`
+    as for `Model.from_mjcf`.
     """
 def contact_macro_mini(
     model: Model,

@@ -37,7 +37,8 @@
 //! Not dynamics, or not modelled, and named in a warning when present: tendons,
 //! equality constraints, height fields, plugins, flexes and composites, `gravcomp`, a
 //! ball joint's range. Visual and collision-only data (materials, textures, cameras,
-//! lights, contact pairs, sensors) are not read.
+//! lights, contact pairs, sensors) are not read by the loader; [`visual_geoms`] lists
+//! the geoms as a viewer draws them (shapes, poses, mesh files, colours, groups).
 
 mod actuators;
 mod attrs;
@@ -46,10 +47,12 @@ mod defaults;
 mod inertia;
 mod keyframes;
 mod tree;
+mod visuals;
 
 use std::path::Path;
 
 pub use tree::IncludePolicy;
+pub use visuals::{visual_geoms, GeomKind, VisualGeom, VisualMesh};
 
 use self::attrs::{bad, Units};
 use self::defaults::{Defaults, Kind, View, MAIN};
@@ -134,7 +137,9 @@ const NOT_MODELLED: &[(&str, &str)] = &[
     ("deformable", "flexes and skins"),
 ];
 
-fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
+/// The document's `<compiler>` settings (its mesh assets' files resolved against
+/// `folder` and `meshdir`) and its default classes.
+fn settings(root: &Element, folder: Option<&Path>) -> Result<(Units, Compiler, Defaults)> {
     let mut units = Units::default();
     let mut compiler = Compiler::default();
     let mut meshdir: Option<String> = None;
@@ -155,6 +160,11 @@ fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
             // Height fields are terrain (static geoms): no dynamics of the robot.
         }
     }
+    Ok((units, compiler, defaults))
+}
+
+fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
+    let (units, compiler, defaults) = settings(root, folder)?;
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut b = ModelBuilder::new(name).joint_order(JointOrder::Declared);
     let mut gravity = None;
