@@ -319,7 +319,7 @@ fn mesh(v: &View<'_>, ctx: &Ctx<'_>) -> Result<VisualMesh> {
             name: name.to_string(),
             file: found.then(|| asset.file.clone()),
             unavailable: (!found).then(|| format!("file '{}' not found", asset.file.display())),
-            scale: asset.scale,
+            scale: Vector3::from(asset.options.scale),
         });
     }
     if ctx.inline.iter().any(|n| n == name) {
