@@ -110,3 +110,34 @@ def test_bad_mjcf_raises_opspace_errors(tmp_path) -> None:
         opspace.Model.from_mjcf(tmp_path / "a.xml")
     with pytest.raises(opspace.OptionError):
         opspace.Model.from_mjcf(FETCH, includes="everywhere")  # type: ignore[arg-type]
+
+
+FEATURES = ROBOTS.parent / "tests" / "fixtures" / "mjcf" / "features.xml"
+
+
+def test_the_features_the_packages_lack_match_mujoco() -> None:
+    """Ball joints off their body's origin, a hinge and a ball in one body, `ref`,
+    `<frame>`, `eulerseq`, `xyaxes`/`zaxis`/`axisangle`, `fullinertia`, a shell geom, a
+    free root and a keyframe (tests/fixtures/mjcf/features.xml) against MuJoCo: A, the
+    bias forces, every site's Jacobian and pose, every body's pose; the keyframe's pose."""
+    mujoco = pytest.importorskip("mujoco")
+    import sys
+
+    sys.path.insert(0, str(ROBOTS.parent / "tools"))
+    import mjcf_compare
+
+    mj = mujoco.MjModel.from_xml_path(str(FEATURES))
+    ours = opspace.Model.from_mjcf(FEATURES)
+    assert [j.kind for j in ours.joints] == ["floating", "revolute", "spherical", "prismatic", "revolute", "spherical"]
+    worst = mjcf_compare.compare_mujoco(ours, mj, states=8, seed=3)
+    assert max(worst.values()) <= 1e-12, worst
+    # The keyframe, MuJoCo's qpos, is the named configuration "home".
+    data = mujoco.MjData(mj)
+    data.qpos[:] = mj.key_qpos[0]
+    mujoco.mj_forward(mj, data)
+    q = ours.named_configuration("home")
+    for b in range(1, mj.nbody):
+        name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b)
+        pose = ours.frame_pose(q, name)
+        assert np.allclose(pose[:3, 3], data.xpos[b], atol=1e-6), name
+        assert np.allclose(pose[:3, :3], data.xmat[b].reshape(3, 3), atol=1e-6), name
