@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import pathlib
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -429,13 +430,13 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
     """Runs the study a TOML spec file describes and writes ``study.parquet``,
     ``summary.json`` and the plots into ``out_dir``; returns the summary.
 
-    The spec: ``robot`` (a URDF path, relative to the spec file), ``frame``, ``split``,
-    optional ``position_only``, ``samples`` (default 100), ``seed`` (0), ``executor``,
-    ``workers``, ``ray_address``, a table ``[grid]`` of parameter value lists and a table
-    ``[directions]`` of named 3-vectors.
+    The spec: ``robot`` (a URDF or MJCF path, relative to the spec file), ``frame``,
+    ``split``, optional ``position_only``, ``samples`` (default 100), ``seed`` (0),
+    ``executor``, ``workers``, ``ray_address``, ``floating_base``, ``planar_base``,
+    ``locked_joints``, ``keep_joints``, a table ``[grid]`` of parameter value lists and a
+    table ``[directions]`` of named 3-vectors.
     """
     import json
-    import pathlib
 
     try:
         import tomllib
@@ -449,7 +450,7 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
     except (tomllib.TOMLDecodeError, RecursionError, UnicodeDecodeError) as e:
         raise OptionError(f"{spec_file}: not a TOML spec ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
     known = {"robot", "frame", "split", "position_only", "samples", "seed", "executor", "workers", "ray_address",
-             "grid", "directions", "floating_base", "locked_joints"}
+             "grid", "directions", "floating_base", "planar_base", "locked_joints", "keep_joints"}
     unknown = sorted(set(spec) - known)
     if unknown:
         raise OptionError(f"{spec_file}: unknown key(s) {unknown} (known: {sorted(known)})")
@@ -468,6 +469,10 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
     for key in ("robot", "frame", "split"):
         typed(key, (str,), "a string")
     floating = typed("floating_base", (bool,), "true or false", False)
+    planar = typed("planar_base", (bool,), "true or false", False)
+    keep = spec.get("keep_joints")
+    if keep is not None and not (isinstance(keep, list) and all(isinstance(n, str) for n in keep)):
+        raise OptionError(f"{spec_file}: 'keep_joints' must be a list of joint names or patterns")
     position_only = typed("position_only", (bool,), "true or false", False)
     samples = typed("samples", (int,), f"an integer in 1..{MAX_SAMPLES}", 100)
     seed = typed("seed", (int,), "an integer in 0..2**64-1", 0)
@@ -493,7 +498,7 @@ def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str],
             if not (isinstance(u, list) and len(u) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in u)):
                 raise OptionError(f"{spec_file}: direction '{name}' must be three numbers, got {u!r:.60}")
     robot = (spec_file.parent / spec["robot"]).resolve()
-    model = Model.from_urdf(str(robot), floating_base=floating, locked_joints=locked)
+    model = _load_robot(robot, floating_base=floating, planar_base=planar, locked_joints=locked, keep_joints=keep)
     grid = dict(grid)
     table = run(
         model, spec["frame"], spec["split"], grid or None,
@@ -546,3 +551,20 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _load_robot(path: pathlib.Path, **options: Any) -> Model:
+    """The robot of a URDF or MJCF file (told apart by its root element: `<robot>` or
+    `<mujoco>`), loaded with `options`."""
+    import xml.etree.ElementTree as ET
+
+    root = ""
+    try:
+        for _, el in ET.iterparse(path, events=("start",)):
+            root = el.tag
+            break
+    except (ET.ParseError, OSError):
+        pass  # the loader's own error names the problem
+    if root == "mujoco":
+        return Model.from_mjcf(str(path), **options)
+    return Model.from_urdf(str(path), **options)

@@ -141,3 +141,17 @@ def test_the_features_the_packages_lack_match_mujoco() -> None:
         pose = ours.frame_pose(q, name)
         assert np.allclose(pose[:3, 3], data.xpos[b], atol=1e-6), name
         assert np.allclose(pose[:3, :3], data.xmat[b].reshape(3, 3), atol=1e-6), name
+
+
+def test_a_study_runs_on_an_mjcf_robot(tmp_path) -> None:
+    pytest.importorskip("pyarrow")
+    from opspace.study import run_spec
+
+    spec = tmp_path / "fetch.toml"
+    spec.write_text(
+        f'robot = "{FETCH}"\nframe = "robot0:grip"\nsplit = "robot0:shoulder_lift_joint"\n'
+        f"samples = 50\nlocked_joints = {LOCKED!r}\n".replace("'", '"')
+    )
+    summary = run_spec(spec, tmp_path / "out")
+    assert (tmp_path / "out" / "study.parquet").exists()
+    assert summary
