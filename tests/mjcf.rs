@@ -286,3 +286,21 @@ fn includes_resolve_in_the_models_folder_and_cycles_and_escapes_are_refused() {
     assert!(e.contains("nope.xml"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_file_of_either_format_loads_by_its_root_element() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/robots");
+    let fetch = Model::from_file(format!("{root}/fetch/fetch.xml")).unwrap();
+    assert_eq!(fetch.dof(), 15);
+    assert_eq!(fetch.joints()[0].name, "robot0:slide0");
+    let panda = Model::from_file(format!("{root}/panda.urdf")).unwrap();
+    assert_eq!(panda.dof(), 9);
+    // The wrong loader says which one to use.
+    let text = std::fs::read_to_string(format!("{root}/fetch/fetch.xml")).unwrap();
+    let e = Model::from_urdf_str(&text).unwrap_err().to_string();
+    assert!(e.contains("MJCF") && e.contains("from_mjcf"), "{e}");
+    let e = Model::from_mjcf_str("<robot name='r'/>")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not <mujoco>"), "{e}");
+}

@@ -73,7 +73,7 @@ __all__ = [
 class Error(Exception):
     """Base class of every opspace error."""
 class UrdfError(Error):
-    """A URDF or model description problem; the message names the element."""
+    """A model description problem (URDF or MJCF); the message names the element."""
 class InfeasibleError(Error):
     """The limits a controller keeps cannot all be met at this state; the message names the limit (Controller.fallback gives a torque to send instead)."""
 

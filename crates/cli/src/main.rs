@@ -4,7 +4,7 @@
 //! `demo`, `study`), each with its clap `Args` and a `run(args) -> CliResult`; `error` holds the
 //! one error type and its exit codes, `output` the checked writes to stdout and files,
 //! `progress` the terminal progress bar, `plots` the PNG rendering, `robots` the loading
-//! and the bundled URDFs.
+//! and the bundled URDFs (any URDF or MJCF file given).
 //!
 //! Exit codes: 0 success; 1 a model, URDF, analysis or file error (one line on stderr
 //! naming the element); 2 a usage error; 141 when the output pipe is closed early.
@@ -35,7 +35,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The kinematic tree of a URDF: joints, limits, frames, masses and every problem found.
+    /// The kinematic tree of a URDF or MJCF file: joints, limits, frames, masses and every
+    /// problem found.
     Inspect(commands::inspect::Args),
     /// The macro/mini analysis (paper §3) at one or many configurations.
     Inertia(commands::inertia::Args),

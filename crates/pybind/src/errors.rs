@@ -17,7 +17,7 @@ pyo3::create_exception!(
     opspace,
     UrdfError,
     Error,
-    "A URDF or model description problem; the message names the element."
+    "A model description problem (URDF or MJCF); the message names the element."
 );
 pyo3::create_exception!(
     opspace,

@@ -104,6 +104,13 @@ impl PyModel {
     /// The model `origin` describes: its URDF loaded with its options (the GIL
     /// released: parsing a large model takes a while), then its edits applied in order.
     pub fn load(py: Python<'_>, origin: Origin) -> PyResult<Self> {
+        Self::load_from(py, origin, None)
+    }
+
+    /// [`PyModel::load`], from `builder` when given (the description already read from
+    /// its file, whose errors and warnings then name the file and its lines) instead of
+    /// `origin`'s text.
+    fn load_from(py: Python<'_>, origin: Origin, builder: Option<ModelBuilder>) -> PyResult<Self> {
         let mimic = match origin.mimic.as_str() {
             "independent" => MimicPolicy::Independent,
             "lock" => MimicPolicy::Lock,
@@ -135,12 +142,15 @@ impl PyModel {
         };
         let model = py
             .detach(|| {
-                let b = match &origin.format {
-                    Format::Urdf => ModelBuilder::from_urdf_str(&origin.text)?,
-                    Format::Mjcf { folder: Some(f) } => {
+                let b = match (builder, &origin.format) {
+                    (Some(b), _) => b,
+                    (None, Format::Urdf) => ModelBuilder::from_urdf_str(&origin.text)?,
+                    (None, Format::Mjcf { folder: Some(f) }) => {
                         ModelBuilder::from_mjcf_str_in(&origin.text, f)?
                     }
-                    Format::Mjcf { folder: None } => ModelBuilder::from_mjcf_str(&origin.text)?,
+                    (None, Format::Mjcf { folder: None }) => {
+                        ModelBuilder::from_mjcf_str(&origin.text)?
+                    }
                 };
                 let mut b = b.mimic_policy(mimic).inertia_policy(inertia).base(base);
                 for (pattern, value) in &origin.locked {
@@ -186,6 +196,7 @@ impl PyModel {
         py: Python<'_>,
         text: String,
         format: Format,
+        builder: Option<ModelBuilder>,
         locked: Option<&Bound<'_, PyAny>>,
         mimic: &str,
         floating_base: bool,
@@ -213,7 +224,7 @@ impl PyModel {
             inertia: inertia.to_string(),
             edits: Vec::new(),
         };
-        Self::load(py, origin)
+        Self::load_from(py, origin, builder)
     }
 }
 
@@ -252,6 +263,7 @@ impl PyModel {
                 py,
                 text,
                 Format::Urdf,
+                None,
                 locked_joints,
                 mimic,
                 floating_base,
@@ -283,6 +295,7 @@ impl PyModel {
                 py,
                 text.to_string(),
                 Format::Urdf,
+                None,
                 locked_joints,
                 mimic,
                 floating_base,
@@ -316,8 +329,13 @@ impl PyModel {
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let policy = include_policy(includes)?;
-            let text = py
-                .detach(|| opspace::model::mjcf::expand_file(&path, policy))
+            // The model from the file itself (its messages name the file's lines); the
+            // document with its includes in place for the pickle.
+            let (builder, text) = py
+                .detach(|| {
+                    let b = ModelBuilder::from_mjcf_file_with(&path, policy)?;
+                    Ok::<_, opspace::Error>((b, opspace::model::mjcf::expand_file(&path, policy)?))
+                })
                 .map_err(map_err)?;
             let folder = path
                 .parent()
@@ -333,6 +351,7 @@ impl PyModel {
                 py,
                 text,
                 Format::Mjcf { folder },
+                Some(builder),
                 locked_joints,
                 "independent",
                 floating_base,
@@ -366,6 +385,7 @@ impl PyModel {
                 Format::Mjcf {
                     folder: folder.map(|f| f.display().to_string()),
                 },
+                None,
                 locked_joints,
                 "independent",
                 floating_base,

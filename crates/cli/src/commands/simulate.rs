@@ -84,7 +84,7 @@ impl Scenario {
 pub struct Args {
     /// Which scenario.
     pub scenario: Scenario,
-    /// The robot's URDF (default: the bundled nine-DoF system; the six-prismatic one
+    /// The robot's URDF or MJCF file (default: the bundled nine-DoF system; the six-prismatic one
     /// for `prismatic`, the mobile manipulator for `mobile`). Needs a frame `tool` and a
     /// joint `mini_joint1` (or pass --frame / --split).
     #[arg(long)]

@@ -23,6 +23,11 @@ impl ModelBuilder {
     /// A builder holding the robot described by URDF `text`; set options (locked joints,
     /// policies, gravity) on it, then [`ModelBuilder::build`].
     pub fn from_urdf_str(text: &str) -> Result<ModelBuilder> {
+        if let Ok(super::format::Format::Mjcf) = super::format::Format::of_text(text) {
+            return Err(Error::UrdfParse {
+                message: "the root element is <mujoco>: an MJCF document (load it with from_mjcf, or from_file)".into(),
+            });
+        }
         let text = super::xml::prepare(text)?;
         let robot = urdf_rs::read_from_string(&text).map_err(|e| Error::UrdfParse {
             message: e.to_string(),
