@@ -1,5 +1,7 @@
 //! Criterion benchmarks of the core algorithms on pre-generated random states, for the
-//! Panda (7 DoF, fingers locked), the UR5 (6) and the Talos humanoid tree (44).
+//! Panda (7 DoF, fingers locked), the UR5 (6) and the Talos humanoid tree (44), and the
+//! floating and planar bases: Talos (50) and Solo-12 (18) on a free-flyer, the mobile
+//! Panda (12) on its planar base.
 //!
 //! `cargo bench --bench dynamics`; `tools/bench_compare.py` runs the same set with
 //! Pinocchio and prints both medians side by side.
@@ -90,7 +92,14 @@ fn bench_robot(c: &mut Criterion, name: &str) {
 }
 
 fn benches(c: &mut Criterion) {
-    for name in ["panda", "ur5", "talos"] {
+    for name in [
+        "panda",
+        "ur5",
+        "talos",
+        "talos_ff",
+        "solo12_ff",
+        "mobile_panda",
+    ] {
         bench_robot(c, name);
     }
 }

@@ -34,6 +34,11 @@ ROBOTS = {
     "ur5": ("tool0", []),
     "spatial_9dof": ("tool", []),
     "talos": ("gripper_left_base_link", []),
+    # Floating and planar bases: a free-flyer root (Pinocchio's JointModelFreeFlyer), and
+    # the mobile Panda's own planar joint.
+    "talos_ff": ("gripper_left_base_link", []),
+    "solo12_ff": ("FL_FOOT", []),
+    "mobile_panda": ("tool", []),
 }
 # Stacked pose tasks on Talos (the frames of `benches/control.rs`'s STACKS): Λ by
 # opspace's automatic route against the fastest of Pinocchio's.
@@ -42,10 +47,10 @@ STACKS = {
     "limbs": ["gripper_left_base_link", "gripper_right_base_link", "leg_left_6_link", "leg_right_6_link"],
 }
 STACK_LABEL = {"hands": "Λ of both hands (m = 12)", "limbs": "Λ of hands and feet (m = 24)"}
-DYNAMICS = ["panda", "ur5", "talos"]
+DYNAMICS = ["panda", "ur5", "talos", "talos_ff", "solo12_ff", "mobile_panda"]
 CONTROL = ["panda", "spatial_9dof", "talos"]
 ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
-DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44}
+DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18, "mobile_panda": 12}
 
 
 def prefix() -> pathlib.Path:
@@ -95,7 +100,11 @@ def cpu_name() -> str:
 
 def pinocchio_model(name: str) -> pathlib.Path:
     frame, locked = ROBOTS[name]
-    model = pin.buildModelFromUrdf(str(ROOT / "robots" / f"{name}.urdf"))
+    file = ROOT / "robots" / f"{name.removesuffix('_ff')}.urdf"
+    if name.endswith("_ff"):
+        model = pin.buildModelFromUrdf(str(file), pin.JointModelFreeFlyer())
+    else:
+        model = pin.buildModelFromUrdf(str(file))
     if locked:
         model = pin.buildReducedModel(model, [model.getJointId(j) for j in locked], pin.neutral(model))
     out = BUILD / f"{name}.bin"

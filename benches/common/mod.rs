@@ -10,16 +10,22 @@ use opspace::{Model, ModelBuilder};
 /// Pre-generated random states per benchmark.
 pub const STATES: usize = 256;
 
-/// A bundled robot of `robots/`; the Panda with its fingers locked (7 DoF).
+/// A bundled robot of `robots/`; the Panda with its fingers locked (7 DoF); `talos_ff`
+/// and `solo12_ff` are Talos and Solo-12 on a free-flyer (`Base::Floating`), and
+/// `mobile_panda` is the Panda on a planar base and a lifting torso (its URDF's).
 pub fn load(name: &str) -> Model {
+    let file = name.strip_suffix("_ff").unwrap_or(name);
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("robots")
-        .join(format!("{name}.urdf"));
+        .join(format!("{file}.urdf"));
     let mut b = ModelBuilder::from_urdf_file(path).unwrap();
     if name == "panda" {
         b = b
             .lock_joint("panda_finger_joint1", 0.0)
             .lock_joint("panda_finger_joint2", 0.0);
+    }
+    if name.ends_with("_ff") {
+        b = b.base(opspace::Base::Floating);
     }
     b.build().unwrap()
 }
@@ -29,7 +35,8 @@ pub fn end_frame(name: &str) -> &'static str {
     match name {
         "panda" => "panda_hand",
         "ur5" => "tool0",
-        "spatial_9dof" => "tool",
+        "spatial_9dof" | "mobile_panda" => "tool",
+        "solo12_ff" => "FL_FOOT",
         _ => "gripper_left_base_link",
     }
 }
@@ -44,9 +51,12 @@ pub fn states(model: &Model, seed: u64, margin: f64) -> Vec<(Vec<f64>, Vec<f64>,
     (0..STATES)
         .map(|_| {
             let mut q = model.random_configuration(&mut rng);
-            for (k, j) in model.joints().iter().enumerate() {
-                if j.limits.is_bounded() {
-                    q[k] = mid[k] + (1.0 - margin) * (q[k] - mid[k]);
+            // One-coordinate joints only: `mid` is per velocity coordinate, `q` per
+            // configuration coordinate.
+            for j in model.joints() {
+                if j.nq == 1 && j.limits.is_bounded() {
+                    let (iq, iv) = (j.idx_q, j.idx_v);
+                    q[iq] = mid[iv] + (1.0 - margin) * (q[iq] - mid[iv]);
                 }
             }
             let v = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
