@@ -51,7 +51,7 @@ mod visuals;
 
 use std::path::Path;
 
-pub use tree::IncludePolicy;
+pub use tree::{IncludePolicy, MAX_BODY_DEPTH, MAX_DEPTH, MAX_INCLUDE_DEPTH};
 pub use visuals::{visual_geoms, GeomKind, VisualGeom, VisualMesh};
 
 use self::attrs::{bad, Units};
