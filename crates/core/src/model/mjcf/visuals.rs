@@ -157,7 +157,7 @@ pub fn visual_geoms(path: impl AsRef<Path>, includes: IncludePolicy) -> Result<V
 }
 
 fn geoms_of(root: &Element, folder: Option<&Path>) -> Result<Vec<VisualGeom>> {
-    let (units, compiler, defaults) = super::settings(root, folder)?;
+    let (units, compiler, defaults) = super::settings::settings(root, folder)?;
     let materials = materials(root, &defaults)?;
     let inline = inline_meshes(root);
     // The walk names the frames; the bodies' masses are not needed (a mesh geom's is
