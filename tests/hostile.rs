@@ -138,8 +138,9 @@ fn far_from_the_origin_the_dynamics_keep_their_accuracy_within_the_bound() {
 
 #[test]
 fn description_files_are_read_within_their_bounds() {
+    // A device or a FIFO is never opened (a FIFO would block the read forever).
     let e = Model::from_urdf_file("/dev/zero").unwrap_err().to_string();
-    assert!(e.contains("NUL"), "{e}");
+    assert!(e.contains("not a regular file"), "{e}");
     let dir = std::env::temp_dir().join(format!("opspace-hostile-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // More elements than the bound: refused by the pre-pass, quickly.

@@ -304,3 +304,132 @@ fn a_file_of_either_format_loads_by_its_root_element() {
         .to_string();
     assert!(e.contains("not <mujoco>"), "{e}");
 }
+
+#[test]
+fn a_large_document_loads_in_linear_time_and_repeated_includes_are_bounded() {
+    // 150,000 sites: line numbers by binary search, not a scan per element.
+    let big = format!(
+        "<mujoco><worldbody>{}</worldbody></mujoco>",
+        "<site/>\n".repeat(150_000)
+    );
+    let t = std::time::Instant::now();
+    let m = Model::from_mjcf_str(&big).unwrap();
+    assert_eq!(m.frames().len(), 150_001);
+    assert!(t.elapsed().as_secs_f64() < 20.0, "{:?}", t.elapsed());
+    // One 2 MB file included 200 times: the bytes read in all are bounded.
+    let dir = std::env::temp_dir().join(format!("opspace-mjcf-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let pad = "A".repeat(2 << 20);
+    std::fs::write(
+        dir.join("big.xml"),
+        format!("<mujoco><x a=\"{pad}\"/></mujoco>"),
+    )
+    .unwrap();
+    let main = format!(
+        "<mujoco>{}<worldbody/></mujoco>",
+        "<include file=\"big.xml\"/>".repeat(200)
+    );
+    std::fs::write(dir.join("main.xml"), main).unwrap();
+    let e = Model::from_mjcf_file(dir.join("main.xml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("in all"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_is_never_opened_and_mesh_files_stay_in_the_models_folder() {
+    let dir = std::env::temp_dir().join(format!("opspace-mjcf-fifo-{}", std::process::id()));
+    let sub = dir.join("model");
+    std::fs::create_dir_all(&sub).unwrap();
+    let fifo = sub.join("pipe.xml");
+    let _ = std::fs::remove_file(&fifo);
+    let ok = std::process::Command::new("mkfifo").arg(&fifo).status();
+    if ok.is_ok_and(|s| s.success()) {
+        std::fs::write(
+            sub.join("m.xml"),
+            r#"<mujoco><include file="pipe.xml"/></mujoco>"#,
+        )
+        .unwrap();
+        let e = Model::from_mjcf_file(sub.join("m.xml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+        let e = Model::from_mjcf_file(&fifo).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+    // A mesh outside the folder is not read for a moving body's inertia; its text is
+    // never quoted.
+    std::fs::write(dir.join("secret.obj"), "v SECRET 0 0\n").unwrap();
+    std::fs::write(
+        sub.join("mesh.xml"),
+        r#"<mujoco><asset><mesh name="m" file="../secret.obj"/></asset><worldbody>
+           <body><joint/><geom type="mesh" mesh="m"/></body></worldbody></mujoco>"#,
+    )
+    .unwrap();
+    let e = Model::from_mjcf_file(sub.join("mesh.xml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("outside the model's folder") && !e.contains("SECRET"),
+        "{e}"
+    );
+    let e = ModelBuilder::from_mjcf_file_with(
+        sub.join("mesh.xml"),
+        model::mjcf::IncludePolicy::Anywhere,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(!e.contains("SECRET"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_files_names_win_over_generated_ones_and_duplicates_are_refused() {
+    let m = Model::from_mjcf_str(
+        r#"<mujoco><worldbody>
+        <body pos="5 0 0"><joint/><geom size=".1"/></body>
+        <body name="body1" pos="0 7 0"><joint name="joint0"/><geom size=".1"/></body>
+        </worldbody></mujoco>"#,
+    )
+    .unwrap();
+    let q = m.neutral();
+    let (_, p) = pose(&m, &q, "body1");
+    assert_eq!(p, Vector3::new(0.0, 7.0, 0.0));
+    assert_eq!(m.joint_names().collect::<Vec<_>>(), ["joint0#1", "joint0"]);
+    for (xml, needle) in [
+        (
+            "<mujoco><worldbody><body name='a'/><body name='a'/></worldbody></mujoco>",
+            "second body",
+        ),
+        (
+            "<mujoco><worldbody><site name='s'/><site name='s'/></worldbody></mujoco>",
+            "second site",
+        ),
+        (
+            "<mujoco><worldbody/><keyframe><key name='k'/><key name='k'/></keyframe></mujoco>",
+            "second key",
+        ),
+    ] {
+        let e = Model::from_mjcf_str(xml).unwrap_err().to_string();
+        assert!(e.contains(needle), "{xml}: {e}");
+    }
+}
+
+#[test]
+fn given_link_inertias_replace_the_files_and_load_without_meshes() {
+    let xml = r#"<mujoco><compiler settotalmass="3"/><asset><mesh name="m" file="gone.stl"/></asset>
+      <worldbody><body name="b"><joint/><geom type="mesh" mesh="m"/></body></worldbody></mujoco>"#;
+    // The mesh file is not there: the inertia cannot be computed …
+    assert!(Model::from_mjcf_str(xml).is_err());
+    // … but given, the model loads, and settotalmass is not applied again.
+    let li = LinkInertia::new(2.0, Vector3::new(0.1, 0.0, 0.0), Matrix3::identity() * 0.01);
+    let m = ModelBuilder::from_mjcf_str_with_links(xml, &[("b".into(), Some(li))])
+        .unwrap()
+        .build()
+        .unwrap();
+    assert_eq!(m.body_inertia(0).mass, 2.0);
+    let e = ModelBuilder::from_mjcf_str_with_links(xml, &[("nope".into(), None)]).unwrap_err();
+    assert!(e.to_string().contains("nope"));
+}

@@ -258,6 +258,13 @@ def opspace_load(path: pathlib.Path) -> tuple[Any | None, str]:
 
     try:
         return opspace.Model.from_mjcf(path), ""
+    except opspace.Error as e:
+        # A package's file that reads files beside its folder (dm_control's dog takes
+        # its meshes from ../../../../suite/dog_assets): trusted here, so read anyway.
+        if "outside the model's folder" not in str(e):
+            return None, first_line(e)
+    try:
+        return opspace.Model.from_mjcf(path, includes="anywhere"), ""
     except Exception as e:  # opspace raises ValueError (and OSError for files)
         return None, first_line(e)
 

@@ -1341,6 +1341,7 @@ def _model_from_recipe(
     keep: Sequence[str] | None = None,
     format: str = "urdf",
     folder: str | None = None,
+    links: Sequence[tuple[str, tuple[float, Sequence[float], Sequence[float]] | None]] | None = None,
 ) -> Model:
     """A model from its pickle: the model text, the options, the edits and the format.
     `base` is `"fixed"`, `"floating"` or `"planar"` (a pickle made before the planar

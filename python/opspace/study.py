@@ -426,6 +426,23 @@ def _plots(table: Any, grid_names: Sequence[str], out: Any) -> list[str]:
     return written
 
 
+def _load_robot(path: pathlib.Path, **options: Any) -> Model:
+    """The robot of a URDF or MJCF file (told apart by its root element: `<robot>` or
+    `<mujoco>`), loaded with `options`."""
+    import xml.etree.ElementTree as ET
+
+    root = ""
+    try:
+        for _, el in ET.iterparse(path, events=("start",)):
+            root = el.tag
+            break
+    except (ET.ParseError, OSError):
+        pass  # the loader's own error names the problem
+    if root == "mujoco":
+        return Model.from_mjcf(str(path), **options)
+    return Model.from_urdf(str(path), **options)
+
+
 def run_spec(spec_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], progress: bool = False) -> dict[str, Any]:
     """Runs the study a TOML spec file describes and writes ``study.parquet``,
     ``summary.json`` and the plots into ``out_dir``; returns the summary.
@@ -549,22 +566,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                      f"mean {num(d['min_ratio_mean'])}; {d['singular']} singular")
     return report(lines)
 
+
 if __name__ == "__main__":
     sys.exit(main())
 
-
-def _load_robot(path: pathlib.Path, **options: Any) -> Model:
-    """The robot of a URDF or MJCF file (told apart by its root element: `<robot>` or
-    `<mujoco>`), loaded with `options`."""
-    import xml.etree.ElementTree as ET
-
-    root = ""
-    try:
-        for _, el in ET.iterparse(path, events=("start",)):
-            root = el.tag
-            break
-    except (ET.ParseError, OSError):
-        pass  # the loader's own error names the problem
-    if root == "mujoco":
-        return Model.from_mjcf(str(path), **options)
-    return Model.from_urdf(str(path), **options)

@@ -194,7 +194,7 @@ def test_duplicate_velocity_names_and_description_files() -> None:
     )
     with pytest.raises(opspace.UrdfError, match="f.vx"):
         opspace.Model.from_urdf_string(urdf)
-    with pytest.raises(opspace.Error, match="NUL"):
+    with pytest.raises(opspace.Error, match="not a regular file"):
         opspace.Model.from_urdf("/dev/zero")
 
 

@@ -155,3 +155,33 @@ def test_a_study_runs_on_an_mjcf_robot(tmp_path) -> None:
     summary = run_spec(spec, tmp_path / "out")
     assert (tmp_path / "out" / "study.parquet").exists()
     assert summary
+
+
+def test_a_pickle_of_an_mjcf_model_needs_none_of_its_files(tmp_path) -> None:
+    """The pickle carries the document with its includes in place and the links' mass
+    properties: it loads to the same model after the folder is moved and the mesh file
+    changed."""
+    import shutil
+
+    folder = tmp_path / "model"
+    folder.mkdir()
+    # A tetrahedron (OBJ) as a moving body's only geom: its inertia comes from the file.
+    (folder / "tet.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    (folder / "part.xml").write_text(
+        "<mujoco><worldbody><body name='b'><joint name='j' axis='0 1 0'/>"
+        "<geom type='mesh' mesh='tet' pos='0.2 0 0'/></body></worldbody></mujoco>"
+    )
+    (folder / "main.xml").write_text("<mujoco><asset><mesh file='tet.obj'/></asset><include file='part.xml'/></mujoco>")
+    m = opspace.Model.from_mjcf(folder / "main.xml")
+    q = m.neutral()
+    A = m.mass_matrix(q)
+    assert A[0, 0] > 0
+    blob = pickle.dumps(m)
+    (folder / "tet.obj").write_text("v 0 0 0\nv 9 0 0\nv 0 9 0\nv 0 0 9\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    shutil.move(str(folder), str(tmp_path / "moved"))
+    m2 = pickle.loads(blob)
+    assert np.array_equal(m2.mass_matrix(q), A)
+    # An error names the file and line it is on, an included one too.
+    (tmp_path / "moved" / "part.xml").write_text("<mujoco>\n<worldbody>\n<body><joint axis='0 0 0'/></body></worldbody></mujoco>")
+    with pytest.raises(opspace.UrdfError, match=r"part\.xml:3"):
+        opspace.Model.from_mjcf(tmp_path / "moved" / "main.xml")

@@ -125,9 +125,9 @@ impl Edit {
 }
 
 /// Mass properties as plain numbers: `(mass, com[3], inertia[9] row-major)`.
-type InertiaTuple = (f64, Vec<f64>, Vec<f64>);
+pub(crate) type InertiaTuple = (f64, Vec<f64>, Vec<f64>);
 
-fn inertia_tuple(li: &LinkInertia) -> InertiaTuple {
+pub(crate) fn inertia_tuple(li: &LinkInertia) -> InertiaTuple {
     (
         li.mass,
         li.com.as_slice().to_vec(),
@@ -135,7 +135,7 @@ fn inertia_tuple(li: &LinkInertia) -> InertiaTuple {
     )
 }
 
-fn inertia_from_tuple((mass, com, i): InertiaTuple) -> PyResult<LinkInertia> {
+pub(crate) fn inertia_from_tuple((mass, com, i): InertiaTuple) -> PyResult<LinkInertia> {
     if com.len() != 3 || i.len() != 9 {
         return Err(crate::errors::option_err(
             "an inertia in a pickle needs (mass, com[3], inertia[9])",

@@ -23,8 +23,13 @@ use crate::opspace::TaskCache;
 pub enum Format {
     /// URDF.
     Urdf,
-    /// MJCF, its includes expanded; relative mesh files resolve against `folder`.
-    Mjcf { folder: Option<String> },
+    /// MJCF, its includes expanded; relative mesh files resolve against `folder`; with
+    /// `links`, the links' mass properties as the model was first loaded with (a pickle
+    /// loads without the mesh files).
+    Mjcf {
+        folder: Option<String>,
+        links: Option<Vec<(String, Option<opspace::LinkInertia>)>>,
+    },
 }
 
 /// The model text and options a model was loaded with, and the edits that derived it
@@ -145,10 +150,19 @@ impl PyModel {
                 let b = match (builder, &origin.format) {
                     (Some(b), _) => b,
                     (None, Format::Urdf) => ModelBuilder::from_urdf_str(&origin.text)?,
-                    (None, Format::Mjcf { folder: Some(f) }) => {
-                        ModelBuilder::from_mjcf_str_in(&origin.text, f)?
-                    }
-                    (None, Format::Mjcf { folder: None }) => {
+                    (
+                        None,
+                        Format::Mjcf {
+                            links: Some(links), ..
+                        },
+                    ) => ModelBuilder::from_mjcf_str_with_links(&origin.text, links)?,
+                    (
+                        None,
+                        Format::Mjcf {
+                            folder: Some(f), ..
+                        },
+                    ) => ModelBuilder::from_mjcf_str_in(&origin.text, f)?,
+                    (None, Format::Mjcf { folder: None, .. }) => {
                         ModelBuilder::from_mjcf_str(&origin.text)?
                     }
                 };
@@ -350,7 +364,15 @@ impl PyModel {
             let m = Self::from_text(
                 py,
                 text,
-                Format::Mjcf { folder },
+                Format::Mjcf {
+                    folder,
+                    links: Some(
+                        builder
+                            .link_names()
+                            .map(|n| (n.to_string(), builder.link_inertia(n).copied()))
+                            .collect(),
+                    ),
+                },
                 Some(builder),
                 locked_joints,
                 "independent",
@@ -384,6 +406,7 @@ impl PyModel {
                 text.to_string(),
                 Format::Mjcf {
                     folder: folder.map(|f| f.display().to_string()),
+                    links: None,
                 },
                 None,
                 locked_joints,
@@ -721,8 +744,19 @@ impl PyModel {
                 Format::Mjcf { .. } => "mjcf",
             },
             match &o.format {
-                Format::Mjcf { folder } => folder.clone(),
+                Format::Mjcf { folder, .. } => folder.clone(),
                 Format::Urdf => None,
+            },
+            match &o.format {
+                Format::Mjcf {
+                    links: Some(links), ..
+                } => Some(
+                    links
+                        .iter()
+                        .map(|(n, li)| (n.clone(), li.as_ref().map(crate::derived::inertia_tuple)))
+                        .collect::<Vec<_>>(),
+                ),
+                _ => None,
             },
         )
             .into_pyobject(py)?;
@@ -812,7 +846,7 @@ impl PyJoint {
 /// `base` is `"fixed"`, `"floating"` or `"planar"` (a pickle made before the planar
 /// base has `floating_base`'s bool there, and no `keep`).
 #[pyfunction]
-#[pyo3(signature = (text, locked, mimic, base, inertia, edits, keep=None, format="urdf", folder=None))]
+#[pyo3(signature = (text, locked, mimic, base, inertia, edits, keep=None, format="urdf", folder=None, links=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _model_from_recipe(
     py: Python<'_>,
@@ -825,11 +859,19 @@ pub fn _model_from_recipe(
     keep: Option<Vec<String>>,
     format: &str,
     folder: Option<String>,
+    links: Option<Vec<(String, Option<crate::derived::InertiaTuple>)>>,
 ) -> PyResult<PyModel> {
     crate::errors::guard(|| {
+        let links = links
+            .map(|l| {
+                l.into_iter()
+                    .map(|(n, li)| Ok((n, li.map(crate::derived::inertia_from_tuple).transpose()?)))
+                    .collect::<PyResult<Vec<_>>>()
+            })
+            .transpose()?;
         let format = match format {
             "urdf" => Format::Urdf,
-            "mjcf" => Format::Mjcf { folder },
+            "mjcf" => Format::Mjcf { folder, links },
             other => {
                 return Err(crate::errors::option_err(format!(
                     "a model's format is 'urdf' or 'mjcf', not '{other}'"

@@ -203,6 +203,7 @@ fn read_bytes(path: &Path) -> Result<Vec<u8>> {
         path: path.display().to_string(),
         message: e.to_string(),
     };
+    crate::model::xml::check_regular_file(path)?;
     let f = std::fs::File::open(path).map_err(io)?;
     let mut buf = Vec::new();
     f.take(MAX_MESH_BYTES + 1)
@@ -299,10 +300,9 @@ pub(crate) fn parse_stl(bytes: &[u8], name: &str) -> Result<TriangleMesh> {
                 *x = parse_coordinate(t).ok_or_else(|| {
                     invalid(
                         name,
-                        format!(
-                            "an ASCII STL vertex coordinate `{}` is not a number",
-                            clip(t)
-                        ),
+                        // The file's text is not quoted: a message must not show a
+                        // file's contents.
+                        "an ASCII STL vertex coordinate is not a number".to_string(),
                     )
                 })?;
             }
@@ -355,11 +355,6 @@ fn parse_coordinate(token: &str) -> Option<f32> {
     token.parse::<f64>().ok().map(|x| x as f32)
 }
 
-/// At most 40 characters of a token, for a message.
-fn clip(token: &str) -> String {
-    token.chars().take(40).collect()
-}
-
 /// Parses a Wavefront OBJ file: its `v` lines (the first three numbers) and the `f` lines
 /// of its first group or object that has faces (`o` and `g` start a new one); quads split
 /// on the shorter diagonal (ties on 1–3), larger polygons fanned from their first vertex.
@@ -391,11 +386,7 @@ pub(crate) fn parse_obj(bytes: &[u8], name: &str) -> Result<TriangleMesh> {
                     *x = parse_coordinate(t).ok_or_else(|| {
                         invalid(
                             name,
-                            format!(
-                                "line {}: the coordinate `{}` is not a number",
-                                line_no + 1,
-                                clip(t)
-                            ),
+                            format!("line {}: a vertex coordinate is not a number", line_no + 1),
                         )
                     })?;
                 }
@@ -415,11 +406,7 @@ pub(crate) fn parse_obj(bytes: &[u8], name: &str) -> Result<TriangleMesh> {
                     let i: i64 = first.parse().map_err(|_| {
                         invalid(
                             name,
-                            format!(
-                                "line {}: the face index `{}` is not an integer",
-                                line_no + 1,
-                                clip(t)
-                            ),
+                            format!("line {}: a face index is not an integer", line_no + 1),
                         )
                     })?;
                     // 1-based, or negative: counted back from the vertices read so far.

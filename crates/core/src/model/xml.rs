@@ -28,13 +28,35 @@ pub const MAX_ELEMENTS: usize = 2_000_000;
 /// device such as `/dev/zero`) is refused after that many bytes, not read to the end.
 pub const MAX_FILE_BYTES: u64 = 256 << 20;
 
-/// Reads a model description file, at most [`MAX_FILE_BYTES`], as UTF-8.
+/// `Ok` when `path` is a regular file (after symlinks): a FIFO would block the read
+/// forever, and a device (`/dev/zero`, a terminal) is no description.
+pub(crate) fn check_regular_file(path: &std::path::Path) -> Result<()> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    if meta.is_file() {
+        return Ok(());
+    }
+    Err(Error::Io {
+        path: path.display().to_string(),
+        message: if meta.is_dir() {
+            "a directory, not a file".into()
+        } else {
+            "not a regular file (a FIFO, socket or device)".into()
+        },
+    })
+}
+
+/// Reads a model description file, at most [`MAX_FILE_BYTES`], as UTF-8. Only regular
+/// files are read.
 pub fn read_bounded(path: &std::path::Path) -> Result<String> {
     use std::io::Read;
     let io = |e: std::io::Error| Error::Io {
         path: path.display().to_string(),
         message: e.to_string(),
     };
+    check_regular_file(path)?;
     let f = std::fs::File::open(path).map_err(io)?;
     let mut buf = Vec::new();
     let mut reader = f.take(MAX_FILE_BYTES + 1);

@@ -39,8 +39,8 @@ pub(super) struct Walk<'a> {
     sites: usize,
     /// Every link name given out, for unique frame names.
     links: std::collections::HashSet<String>,
-    /// The names of the file's bodies.
-    body_names: std::collections::HashSet<String>,
+    /// The names the file gives (generated names avoid them; bodies keep theirs).
+    names: Names,
     /// Every joint name given out.
     joint_names: std::collections::HashSet<String>,
     /// The links welded to the world (the world, and bodies without joints on them).
@@ -105,7 +105,7 @@ impl<'a> Walk<'a> {
             joints: 0,
             sites: 0,
             links: std::collections::HashSet::new(),
-            body_names: std::collections::HashSet::new(),
+            names: Names::default(),
             joint_names: std::collections::HashSet::new(),
             warned: std::collections::HashSet::new(),
             static_links: ["world".to_string()].into_iter().collect(),
@@ -118,11 +118,30 @@ impl<'a> Walk<'a> {
         }
     }
 
+    /// A generated name (`body{id}`, `site{id}`, `joint{id}`): `base`, or `base#k` when
+    /// the file gives that name to something (the file's names are kept as given).
+    fn generated(&self, base: String) -> String {
+        let taken = |n: &str| {
+            self.names.bodies.contains(n)
+                || self.names.sites.contains(n)
+                || self.names.joints.contains(n)
+                || self.links.contains(n)
+                || self.joint_names.contains(n)
+        };
+        if !taken(&base) {
+            return base;
+        }
+        (1..)
+            .map(|k| format!("{base}#{k}"))
+            .find(|n| !taken(n))
+            .unwrap_or(base)
+    }
+
     /// A link name not given out yet: `name`, else `name` with a suffix (and a warning).
     /// Bodies have the first claim on their names: a site or joint link named as a body
     /// takes the suffix, wherever it comes in the file.
     fn unique_link(&mut self, name: String, el: &Element) -> String {
-        let reserved = el.tag != "body" && self.body_names.contains(&name);
+        let reserved = el.tag != "body" && self.names.bodies.contains(&name);
         if !reserved && self.links.insert(name.clone()) {
             return name;
         }
@@ -177,7 +196,7 @@ impl<'a> Walk<'a> {
         if self.links.insert("world".to_string()) {
             self.b = std::mem::take(&mut self.b).link("world", None);
         }
-        reserve_body_names(world, &mut self.body_names, 0);
+        reserve_names(world, &mut self.names, 0)?;
         self.contents(world, "world", Pose::identity(), MAIN, 0)
     }
 
@@ -251,10 +270,10 @@ impl<'a> Walk<'a> {
         let p = self.pose_of(&|a| v.get(a), el)?;
         let id = self.sites;
         self.sites += 1;
-        let name = el
-            .attr("name")
-            .map(str::to_string)
-            .unwrap_or_else(|| format!("site{id}"));
+        let name = match el.attr("name") {
+            Some(n) => n.to_string(),
+            None => self.generated(format!("site{id}")),
+        };
         let name = self.unique_link(name, el);
         let pose = at.then(&p);
         let mut j = JointSpec::fixed(&format!("{name}_site"), link, &name);
@@ -284,10 +303,10 @@ impl<'a> Walk<'a> {
         self.bodies += 1;
         let cc = el.attr("childclass").unwrap_or(childclass);
         self.check_class(el, cc)?;
-        let name = el
-            .attr("name")
-            .map(str::to_string)
-            .unwrap_or_else(|| format!("body{id}"));
+        let name = match el.attr("name") {
+            Some(n) => n.to_string(),
+            None => self.generated(format!("body{id}")),
+        };
         if name == "world" {
             return Err(parse_error(
                 &el.file,
@@ -352,10 +371,10 @@ impl<'a> Walk<'a> {
             };
             let jid = self.joints;
             self.joints += 1;
-            let jname = jel
-                .attr("name")
-                .map(str::to_string)
-                .unwrap_or_else(|| format!("joint{jid}"));
+            let jname = match jel.attr("name") {
+                Some(n) => n.to_string(),
+                None => self.generated(format!("joint{jid}")),
+            };
             if !self.joint_names.insert(jname.clone()) {
                 return Err(parse_error(
                     &jel.file,
@@ -602,19 +621,46 @@ impl<'a> Walk<'a> {
     }
 }
 
-/// The names of the bodies in `el` (bounded like the walk).
-fn reserve_body_names(el: &Element, names: &mut std::collections::HashSet<String>, depth: usize) {
+/// The names the file gives bodies, sites and joints (bounded like the walk): a name
+/// given twice to bodies, or twice to sites, is an error naming the second (MuJoCo
+/// refuses them too).
+fn reserve_names(el: &Element, names: &mut Names, depth: usize) -> Result<()> {
     if depth > 2 * MAX_BODY_DEPTH {
-        return;
+        return Ok(());
     }
     for c in &el.children {
-        if c.tag == "body" {
-            if let Some(n) = c.attr("name") {
-                names.insert(n.to_string());
+        let Some(n) = c.attr("name") else {
+            if c.tag == "body" || c.tag == "frame" {
+                reserve_names(c, names, depth + 1)?;
+            }
+            continue;
+        };
+        let set = match c.tag.as_str() {
+            "body" => Some(&mut names.bodies),
+            "site" => Some(&mut names.sites),
+            "joint" | "freejoint" => Some(&mut names.joints),
+            _ => None,
+        };
+        if let Some(set) = set {
+            if !set.insert(n.to_string()) && c.tag != "joint" && c.tag != "freejoint" {
+                return Err(parse_error(
+                    &c.file,
+                    c.line,
+                    format!("{}: a second {} named '{n}'", c.describe(), c.tag),
+                ));
             }
         }
         if c.tag == "body" || c.tag == "frame" {
-            reserve_body_names(c, names, depth + 1);
+            reserve_names(c, names, depth + 1)?;
         }
     }
+    Ok(())
+}
+
+/// The names a file gives.
+#[derive(Default)]
+pub(super) struct Names {
+    bodies: std::collections::HashSet<String>,
+    sites: std::collections::HashSet<String>,
+    joints: std::collections::HashSet<String>,
 }

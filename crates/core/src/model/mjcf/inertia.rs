@@ -46,6 +46,62 @@ pub(crate) struct Compiler {
     pub balanceinertia: bool,
     pub settotalmass: f64,
     pub meshes: HashMap<String, MeshAsset>,
+    /// Which mesh files may be read for their inertia.
+    pub mesh_files: MeshFiles,
+    /// The links' mass properties are given by the caller
+    /// ([`ModelBuilder::from_mjcf_str_with_links`](crate::ModelBuilder::from_mjcf_str_with_links)):
+    /// mesh geoms are not read.
+    pub links_given: bool,
+}
+
+/// Where the mesh files read for a geom's inertia may be, as the includes may.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum MeshFiles {
+    /// Inside this folder (canonical), after symlinks.
+    Inside(PathBuf),
+    /// Anywhere the process may read.
+    Anywhere,
+    /// None: a document read from a string has no folder to find them in.
+    NotRead,
+}
+
+impl MeshFiles {
+    /// The rule of a document in `folder` under `policy`.
+    pub fn of(folder: Option<&std::path::Path>, policy: super::IncludePolicy) -> MeshFiles {
+        use super::IncludePolicy;
+        match (folder, policy) {
+            (_, IncludePolicy::Anywhere) => MeshFiles::Anywhere,
+            (Some(f), IncludePolicy::ModelFolder) => {
+                let f = if f.as_os_str().is_empty() {
+                    std::path::Path::new(".")
+                } else {
+                    f
+                };
+                f.canonicalize()
+                    .map_or(MeshFiles::NotRead, MeshFiles::Inside)
+            }
+            _ => MeshFiles::NotRead,
+        }
+    }
+
+    /// `Err` with the reason when `file` may not be read.
+    fn check(&self, file: &std::path::Path) -> std::result::Result<(), String> {
+        match self {
+            MeshFiles::Anywhere => Ok(()),
+            MeshFiles::NotRead => {
+                Err("a document read from a string without a folder has no mesh files".into())
+            }
+            MeshFiles::Inside(root) => match file.canonicalize() {
+                Ok(real) if real.starts_with(root) => Ok(()),
+                Ok(_) => Err(format!(
+                    "'{}' is outside the model's folder '{}' (IncludePolicy::Anywhere allows it)",
+                    file.display(),
+                    root.display()
+                )),
+                Err(e) => Err(format!("cannot read '{}': {e}", file.display())),
+            },
+        }
+    }
 }
 
 impl Default for Compiler {
@@ -59,6 +115,8 @@ impl Default for Compiler {
             balanceinertia: false,
             settotalmass: -1.0,
             meshes: HashMap::new(),
+            mesh_files: MeshFiles::NotRead,
+            links_given: false,
         }
     }
 }
@@ -218,6 +276,7 @@ fn collect_geoms(
                 parts.push((m, at.pos + at.rot * c, at.rot * i * at.rot.transpose()))
             }
             Geom::Massless => {}
+            Geom::MeshUnavailable(_) if compiler.links_given => {}
             Geom::MeshUnavailable(e) => match skipped.as_deref_mut() {
                 Some(list) => list.push(e.to_string()),
                 None => return Err(e),
@@ -291,8 +350,21 @@ fn geom(v: &View<'_>, units: &Units, compiler: &Compiler) -> Result<Geom> {
                 return Err(bad(g, "mesh", "is missing on a mesh geom"));
             };
             let Some(asset) = compiler.meshes.get(name) else {
-                return Err(bad(g, "mesh", format!("names '{name}', not a mesh asset")));
+                return Ok(Geom::MeshUnavailable(bad(
+                    g,
+                    "mesh",
+                    format!(
+                        "names '{name}', not a mesh asset with a file (a mesh given by its vertices in the document is not read); give the body an <inertial>"
+                    ),
+                )));
             };
+            if let Err(why) = compiler.mesh_files.check(&asset.file) {
+                return Ok(Geom::MeshUnavailable(bad(
+                    g,
+                    "mesh",
+                    format!("names mesh '{name}', whose file is not read: {why}"),
+                )));
+            }
             match crate::model::mesh::mesh_mass_properties(&asset.file, &asset.options) {
                 Ok(p) => (p.volume, p.com, p.mujoco_inertia()),
                 Err(e) => return Ok(Geom::MeshUnavailable(e)),

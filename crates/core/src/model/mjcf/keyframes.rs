@@ -73,7 +73,12 @@ pub(crate) fn named_configurations(
                         .collect()
                 }
             };
-            keys.retain(|(n, _)| *n != name);
+            if name == "qpos0" {
+                // The file's own `qpos0` takes the place of MuJoCo's reference one.
+                keys.retain(|(n, _)| *n != name);
+            } else if keys.iter().any(|(n, _)| *n == name) {
+                return Err(bad(k, "name", format!("'{name}' is given to a second key")));
+            }
             keys.push((name, values));
         }
     }

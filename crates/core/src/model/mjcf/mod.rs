@@ -61,11 +61,12 @@ use super::{JointOrder, Model, ModelBuilder};
 use crate::error::Result;
 
 impl ModelBuilder {
-    /// A builder holding the robot of MJCF `text` (includes refused: there is no folder
-    /// to resolve them in; mesh files resolve against the working directory).
+    /// A builder holding the robot of MJCF `text` (includes refused and mesh files not
+    /// read: there is no folder to find them in; [`ModelBuilder::from_mjcf_str_in`] gives
+    /// one).
     pub fn from_mjcf_str(text: &str) -> Result<ModelBuilder> {
         let root = tree::read(text, "<string>", None, IncludePolicy::Refuse)?;
-        load(&root, None)
+        load(&root, None, IncludePolicy::Refuse, false)
     }
 
     /// A builder holding the robot of the MJCF file at `path` (includes kept inside its
@@ -75,14 +76,39 @@ impl ModelBuilder {
     }
 
     /// A builder holding the robot of MJCF `text` whose includes and relative mesh files
-    /// resolve against `folder` (includes kept inside it, as for a file there).
+    /// resolve against `folder` (both kept inside it, as for a file there).
     pub fn from_mjcf_str_in(text: &str, folder: impl AsRef<Path>) -> Result<ModelBuilder> {
         let folder = folder.as_ref();
         let root = tree::read_in(text, "<string>", folder, IncludePolicy::ModelFolder)?;
-        load(&root, Some(folder))
+        load(&root, Some(folder), IncludePolicy::ModelFolder, false)
     }
 
-    /// [`ModelBuilder::from_mjcf_file`] with the given include policy.
+    /// A builder holding the robot of MJCF `text` whose links' mass properties are
+    /// `links` (link name, and `None` for a massless link) instead of what its inertials
+    /// and geoms give: text written by [`expand_file`] with the links of the model it
+    /// described ([`ModelBuilder::link_names`], [`ModelBuilder::link_inertia`]) loads
+    /// without its included or mesh files, to the same model (what a Python pickle
+    /// carries). Every link named must exist.
+    pub fn from_mjcf_str_with_links(
+        text: &str,
+        links: &[(String, Option<crate::model::LinkInertia>)],
+    ) -> Result<ModelBuilder> {
+        let root = tree::read(text, "<string>", None, IncludePolicy::Refuse)?;
+        let mut b = load(&root, None, IncludePolicy::Refuse, true)?;
+        for (name, li) in links {
+            let Some(slot) = b.links.iter_mut().find(|(n, _)| n == name) else {
+                return Err(crate::error::Error::UnknownName {
+                    kind: "link",
+                    name: name.clone(),
+                });
+            };
+            slot.1 = *li;
+        }
+        Ok(b)
+    }
+
+    /// [`ModelBuilder::from_mjcf_file`] with the given policy for its includes and the
+    /// mesh files read for inertia.
     pub fn from_mjcf_file_with(
         path: impl AsRef<Path>,
         includes: IncludePolicy,
@@ -90,7 +116,7 @@ impl ModelBuilder {
         let path = path.as_ref();
         let text = super::xml::read_bounded(path)?;
         let root = tree::read(&text, &path.display().to_string(), Some(path), includes)?;
-        load(&root, path.parent())
+        load(&root, path.parent(), includes, false)
     }
 }
 
@@ -136,8 +162,18 @@ const NOT_MODELLED: &[(&str, &str)] = &[
     ("deformable", "flexes and skins"),
 ];
 
-fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
-    let (units, compiler, defaults) = settings::settings(root, folder)?;
+/// The description of document `root` in `folder`, its includes and mesh files under
+/// `policy`; with `links_given`, mesh geoms are not read and `settotalmass` is not
+/// applied (the caller sets every link's mass properties).
+fn load(
+    root: &Element,
+    folder: Option<&Path>,
+    policy: IncludePolicy,
+    links_given: bool,
+) -> Result<ModelBuilder> {
+    let (units, mut compiler, defaults) = settings::settings(root, folder)?;
+    compiler.mesh_files = inertia::MeshFiles::of(folder, policy);
+    compiler.links_given = links_given;
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut b = ModelBuilder::new(name).joint_order(JointOrder::Declared);
     let mut gravity = None;
@@ -195,7 +231,7 @@ fn load(root: &Element, folder: Option<&Path>) -> Result<ModelBuilder> {
     let coordinates = std::mem::take(&mut walk.coordinates);
     let mut b = std::mem::take(&mut walk.b);
     actuators::apply(root, &defaults, compiler.autolimits, &mut b)?;
-    if compiler.settotalmass > 0.0 {
+    if compiler.settotalmass > 0.0 && !links_given {
         let total: f64 = b
             .links
             .iter()

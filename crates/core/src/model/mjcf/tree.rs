@@ -109,6 +109,8 @@ pub(crate) fn read(
     };
     let mut state = State {
         count: 0,
+        bytes: 0,
+        newlines: Vec::new(),
         stack: real.iter().cloned().collect(),
         policy: if folder.is_none() {
             IncludePolicy::Refuse
@@ -138,6 +140,8 @@ pub(crate) fn read_in(
     let real = canonical(folder)?;
     let mut state = State {
         count: 0,
+        bytes: 0,
+        newlines: Vec::new(),
         stack: Vec::new(),
         policy,
         root_dir: (policy == IncludePolicy::ModelFolder).then(|| real.clone()),
@@ -155,6 +159,11 @@ pub(crate) fn read_in(
 
 struct State {
     count: usize,
+    /// The bytes of every file read so far (includes repeated count each time).
+    bytes: usize,
+    /// The byte offsets of the newlines of the documents being read, innermost last (a
+    /// line number is a binary search, not a scan from the start).
+    newlines: Vec<Vec<usize>>,
     /// The files being read, outermost first (include cycles).
     stack: Vec<PathBuf>,
     policy: IncludePolicy,
@@ -183,17 +192,46 @@ impl State {
             nodes_limit: u32::try_from(MAX_ELEMENTS * 2).unwrap_or(u32::MAX),
             ..Default::default()
         };
+        self.bytes += text.len();
+        if self.bytes as u64 > crate::model::xml::MAX_FILE_BYTES {
+            return Err(parse_error(
+                file,
+                1,
+                format!(
+                    "the document and its includes hold more than {} MiB in all",
+                    crate::model::xml::MAX_FILE_BYTES >> 20
+                ),
+            ));
+        }
         let doc = roxmltree::Document::parse_with_options(text, options)
             .map_err(|e| parse_error(file, e.pos().row, e.to_string()))?;
         let file_rc: std::rc::Rc<str> = file.into();
-        self.convert(
+        self.newlines.push(
+            text.bytes()
+                .enumerate()
+                .filter(|(_, c)| *c == b'\n')
+                .map(|(i, _)| i)
+                .collect(),
+        );
+        let root = self.convert(
             &doc,
             doc.root_element(),
             &file_rc,
             folder,
             depth,
             include_depth,
-        )
+        );
+        self.newlines.pop();
+        root
+    }
+
+    /// The line of byte offset `at` in the document being read.
+    fn line_at(&self, at: usize) -> u32 {
+        let n = self
+            .newlines
+            .last()
+            .map_or(0, |nl| nl.partition_point(|&p| p < at));
+        u32::try_from(n + 1).unwrap_or(u32::MAX)
     }
 
     fn convert(
@@ -205,7 +243,7 @@ impl State {
         depth: usize,
         include_depth: usize,
     ) -> Result<Element> {
-        let line = doc.text_pos_at(node.range().start).row;
+        let line = self.line_at(node.range().start);
         if depth > MAX_DEPTH {
             return Err(parse_error(
                 file,
@@ -233,7 +271,7 @@ impl State {
         };
         for child in node.children().filter(|c| c.is_element()) {
             if child.tag_name().name() == "include" {
-                let included = self.include(doc, child, file, folder, depth, include_depth)?;
+                let included = self.include(child, file, folder, depth, include_depth)?;
                 el.children.extend(included);
             } else {
                 el.children.push(self.convert(
@@ -252,14 +290,13 @@ impl State {
     /// The children of the `<mujoco>` root of the file an `<include>` names.
     fn include(
         &mut self,
-        doc: &roxmltree::Document<'_>,
         node: roxmltree::Node<'_, '_>,
         file: &std::rc::Rc<str>,
         folder: Option<&Path>,
         depth: usize,
         include_depth: usize,
     ) -> Result<Vec<Element>> {
-        let line = doc.text_pos_at(node.range().start).row;
+        let line = self.line_at(node.range().start);
         let err = |m: String| parse_error(file, line, m);
         let Some(name) = node.attribute("file") else {
             return Err(err("<include> without a file attribute".into()));
