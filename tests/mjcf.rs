@@ -433,3 +433,23 @@ fn given_link_inertias_replace_the_files_and_load_without_meshes() {
     let e = ModelBuilder::from_mjcf_str_with_links(xml, &[("nope".into(), None)]).unwrap_err();
     assert!(e.to_string().contains("nope"));
 }
+
+#[test]
+fn a_floating_base_over_a_free_joint_is_refused() {
+    let xml = r#"<mujoco><worldbody><body name="b"><freejoint name="root"/><geom size="0.1"/></body></worldbody></mujoco>"#;
+    let e = ModelBuilder::from_mjcf_str(xml)
+        .unwrap()
+        .base(Base::Floating)
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("'root'") && e.contains("singular"), "{e}");
+    // Without one, the world and what is welded to it float.
+    let xml = r#"<mujoco><worldbody><body name="b"><geom size="0.1"/></body></worldbody></mujoco>"#;
+    let m = ModelBuilder::from_mjcf_str(xml)
+        .unwrap()
+        .base(Base::Floating)
+        .build()
+        .unwrap();
+    assert_eq!(m.dof(), 6);
+}

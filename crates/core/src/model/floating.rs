@@ -38,6 +38,21 @@ pub(super) fn with_moving_root(mut b: ModelBuilder) -> Result<ModelBuilder> {
             ),
         });
     };
+    // A free-flyer (an MJCF free joint, a URDF floating joint) on the root's child already
+    // moves it freely: a second one would leave six directions of no inertia.
+    if let Some(j) = b.joints.iter().find(|j| {
+        j.parent == *root
+            && j.kind == super::joint::JointSpecKind::Moving(super::joint::JointKind::Floating)
+            && !b.links.iter().any(|(n, li)| n == root && li.is_some())
+    }) {
+        return Err(Error::InvalidElement {
+            kind: "joint",
+            name: j.name.clone(),
+            reason: format!(
+                "already a free-flyer on the massless root '{root}': a {kind} base there would make A singular"
+            ),
+        });
+    }
     if b.links.iter().any(|(l, _)| l == ORIGIN) {
         return Err(Error::InvalidElement {
             kind: "link",
