@@ -213,14 +213,7 @@ impl State {
                 .map(|(i, _)| i)
                 .collect(),
         );
-        let root = self.convert(
-            &doc,
-            doc.root_element(),
-            &file_rc,
-            folder,
-            depth,
-            include_depth,
-        );
+        let root = self.convert(doc.root_element(), &file_rc, folder, depth, include_depth);
         self.newlines.pop();
         root
     }
@@ -236,7 +229,6 @@ impl State {
 
     fn convert(
         &mut self,
-        doc: &roxmltree::Document<'_>,
         node: roxmltree::Node<'_, '_>,
         file: &std::rc::Rc<str>,
         folder: Option<&Path>,
@@ -274,14 +266,8 @@ impl State {
                 let included = self.include(child, file, folder, depth, include_depth)?;
                 el.children.extend(included);
             } else {
-                el.children.push(self.convert(
-                    doc,
-                    child,
-                    file,
-                    folder,
-                    depth + 1,
-                    include_depth,
-                )?);
+                el.children
+                    .push(self.convert(child, file, folder, depth + 1, include_depth)?);
             }
         }
         Ok(el)
