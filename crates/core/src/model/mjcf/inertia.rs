@@ -67,8 +67,8 @@ pub(crate) enum MeshFiles {
 
 impl MeshFiles {
     /// The rule of a document in `folder` under `policy`.
-    pub fn of(folder: Option<&std::path::Path>, policy: super::IncludePolicy) -> MeshFiles {
-        use super::IncludePolicy;
+    pub fn of(folder: Option<&std::path::Path>, policy: super::tree::IncludePolicy) -> MeshFiles {
+        use super::tree::IncludePolicy;
         match (folder, policy) {
             (_, IncludePolicy::Anywhere) => MeshFiles::Anywhere,
             (Some(f), IncludePolicy::ModelFolder) => {
