@@ -223,3 +223,31 @@ pub(crate) fn eulerseq(el: &Element, text: &str) -> Result<[(usize, bool); 3]> {
         )),
     }
 }
+
+/// A rigid placement (rotation, position).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Pose {
+    pub rot: Matrix3<f64>,
+    pub pos: Vector3<f64>,
+}
+
+impl Pose {
+    pub fn identity() -> Pose {
+        Pose {
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+        }
+    }
+    pub fn then(&self, o: &Pose) -> Pose {
+        Pose {
+            rot: self.rot * o.rot,
+            pos: self.pos + self.rot * o.pos,
+        }
+    }
+    pub fn translation(p: Vector3<f64>) -> Pose {
+        Pose {
+            rot: Matrix3::identity(),
+            pos: p,
+        }
+    }
+}

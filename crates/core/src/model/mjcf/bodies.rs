@@ -15,7 +15,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::attrs::{self, bad, Units};
+use super::attrs::{self, bad, Pose, Units};
 use super::defaults::{Defaults, Kind, View, MAIN};
 use super::inertia::{body_inertia, Compiler};
 use super::keyframes::Coordinate;
@@ -57,34 +57,6 @@ pub(super) struct PlacedGeom<'a> {
     pub link: String,
     pub at: Pose,
     pub childclass: &'a str,
-}
-
-/// A rigid placement (rotation, position).
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Pose {
-    pub rot: Matrix3<f64>,
-    pub pos: Vector3<f64>,
-}
-
-impl Pose {
-    fn identity() -> Pose {
-        Pose {
-            rot: Matrix3::identity(),
-            pos: Vector3::zeros(),
-        }
-    }
-    pub fn then(&self, o: &Pose) -> Pose {
-        Pose {
-            rot: self.rot * o.rot,
-            pos: self.pos + self.rot * o.pos,
-        }
-    }
-    fn translation(p: Vector3<f64>) -> Pose {
-        Pose {
-            rot: Matrix3::identity(),
-            pos: p,
-        }
-    }
 }
 
 impl<'a> Walk<'a> {

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::attrs::{self, bad, Units};
+use super::attrs::{self, bad, Pose, Units};
 use super::defaults::{Defaults, Kind, View};
 use super::tree::Element;
 use crate::error::Result;
@@ -209,21 +209,6 @@ fn geoms_inertia(
     Ok(Some(LinkInertia::new(mass, com, inertia)))
 }
 
-#[derive(Clone, Copy)]
-struct Pose {
-    rot: Matrix3<f64>,
-    pos: Vector3<f64>,
-}
-
-impl Pose {
-    fn identity() -> Self {
-        Pose {
-            rot: Matrix3::identity(),
-            pos: Vector3::zeros(),
-        }
-    }
-}
-
 /// What the geoms are read with.
 struct Ctx<'a> {
     defaults: &'a Defaults,
@@ -253,10 +238,7 @@ fn collect_geoms(
                 None => Vector3::zeros(),
             };
             let rot = attrs::orientation(g, units, |a| g.attr(a))?;
-            let inner = Pose {
-                rot: at.rot * rot,
-                pos: at.pos + at.rot * pos,
-            };
+            let inner = at.then(&Pose { rot, pos });
             collect_geoms(g, cc, ctx, &inner, parts, skipped, depth + 1)?;
             continue;
         }

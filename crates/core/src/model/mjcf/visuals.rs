@@ -20,8 +20,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::attrs::Pose;
 use super::attrs::{self, bad};
-use super::bodies::{PlacedGeom, Pose, Walk};
+use super::bodies::{PlacedGeom, Walk};
 use super::defaults::{Defaults, Kind, View, MAIN};
 use super::inertia::{Compiler, FromGeom};
 use super::tree::{self, parse_error, Element, IncludePolicy};
