@@ -102,32 +102,11 @@ pub(crate) fn read(
     policy: IncludePolicy,
 ) -> Result<Element> {
     let real = path.map(canonical).transpose()?;
-    let folder = real.as_deref().and_then(Path::parent);
-    let root_dir = match (folder, policy) {
-        (Some(d), IncludePolicy::ModelFolder) => Some(d.to_path_buf()),
-        _ => None,
-    };
-    let mut state = State {
-        count: 0,
-        bytes: 0,
-        newlines: Vec::new(),
-        stack: real.iter().cloned().collect(),
-        policy: if folder.is_none() {
-            IncludePolicy::Refuse
-        } else {
-            policy
-        },
-        root_dir,
-    };
-    let root = state.document(text, file, folder, 0, 0)?;
-    if root.tag != "mujoco" {
-        return Err(parse_error(
-            file,
-            root.line,
-            format!("the root element is <{}>, not <mujoco>", root.tag),
-        ));
-    }
-    Ok(root)
+    let folder = real
+        .as_deref()
+        .and_then(Path::parent)
+        .map(Path::to_path_buf);
+    read_document(text, file, folder, real.into_iter().collect(), policy)
 }
 
 /// Reads `text` as a document in `folder` (includes resolve there).
@@ -137,16 +116,34 @@ pub(crate) fn read_in(
     folder: &Path,
     policy: IncludePolicy,
 ) -> Result<Element> {
-    let real = canonical(folder)?;
+    read_document(text, file, Some(canonical(folder)?), Vec::new(), policy)
+}
+
+/// [`read`] and [`read_in`]: `text` as file `file` in the canonical `folder` (none:
+/// includes refused), `stack` the files already being read.
+fn read_document(
+    text: &str,
+    file: &str,
+    folder: Option<PathBuf>,
+    stack: Vec<PathBuf>,
+    policy: IncludePolicy,
+) -> Result<Element> {
+    let policy = if folder.is_none() {
+        IncludePolicy::Refuse
+    } else {
+        policy
+    };
     let mut state = State {
         count: 0,
         bytes: 0,
         newlines: Vec::new(),
-        stack: Vec::new(),
+        stack,
         policy,
-        root_dir: (policy == IncludePolicy::ModelFolder).then(|| real.clone()),
+        root_dir: folder
+            .clone()
+            .filter(|_| policy == IncludePolicy::ModelFolder),
     };
-    let root = state.document(text, file, Some(&real), 0, 0)?;
+    let root = state.document(text, file, folder.as_deref(), 0, 0)?;
     if root.tag != "mujoco" {
         return Err(parse_error(
             file,
