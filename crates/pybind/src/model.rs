@@ -346,10 +346,7 @@ impl PyModel {
             // The model from the file itself (its messages name the file's lines); the
             // document with its includes in place for the pickle.
             let (builder, text) = py
-                .detach(|| {
-                    let b = ModelBuilder::from_mjcf_file_with(&path, policy)?;
-                    Ok::<_, opspace::Error>((b, opspace::model::mjcf::expand_file(&path, policy)?))
-                })
+                .detach(|| opspace::model::mjcf::load_and_expand_file(&path, policy))
                 .map_err(map_err)?;
             let folder = path
                 .parent()

@@ -114,20 +114,35 @@ impl ModelBuilder {
         includes: IncludePolicy,
     ) -> Result<ModelBuilder> {
         let path = path.as_ref();
-        let text = super::xml::read_bounded(path)?;
-        let root = tree::read(&text, &path.display().to_string(), Some(path), includes)?;
-        load(&root, path.parent(), includes, false)
+        load(&read_file(path, includes)?, path.parent(), includes, false)
     }
+}
+
+/// The document of the MJCF file at `path`, its includes in place under `includes`.
+fn read_file(path: &Path, includes: IncludePolicy) -> Result<Element> {
+    let text = super::xml::read_bounded(path)?;
+    tree::read(&text, &path.display().to_string(), Some(path), includes)
 }
 
 /// The MJCF file at `path` as one document: each `<include>` replaced by what it
 /// includes (under `includes`), comments dropped — text that loads without the
 /// included files (mesh files still resolve against the file's folder).
 pub fn expand_file(path: impl AsRef<Path>, includes: IncludePolicy) -> Result<String> {
+    Ok(tree::to_xml(&read_file(path.as_ref(), includes)?))
+}
+
+/// [`ModelBuilder::from_mjcf_file_with`] and [`expand_file`] from one read of the
+/// files: the description, and the document with its includes in place.
+pub fn load_and_expand_file(
+    path: impl AsRef<Path>,
+    includes: IncludePolicy,
+) -> Result<(ModelBuilder, String)> {
     let path = path.as_ref();
-    let text = super::xml::read_bounded(path)?;
-    let root = tree::read(&text, &path.display().to_string(), Some(path), includes)?;
-    Ok(tree::to_xml(&root))
+    let root = read_file(path, includes)?;
+    Ok((
+        load(&root, path.parent(), includes, false)?,
+        tree::to_xml(&root),
+    ))
 }
 
 impl Model {
