@@ -1,6 +1,6 @@
 //! Helpers of the crate's own unit tests.
 
-use crate::model::Model;
+use crate::model::{Base, Model};
 
 /// Every bundled robot (`robots/*.urdf`, in name order) with its name.
 pub(crate) fn bundled_robots() -> Vec<(String, Model)> {
@@ -22,16 +22,34 @@ pub(crate) fn bundled_robots() -> Vec<(String, Model)> {
         .collect()
 }
 
-/// The bundled robots the vector kernels of the sweeps over bodies run on (one-axis
-/// joints only), with their names; empty when the CPU lacks AVX2/FMA or `OPSPACE_SIMD=0`.
+/// The robots the vector-kernel equality tests run on, with their names: every bundled
+/// robot, Talos, Solo-12 and the Panda on a free-flyer, the TIAGo on a planar base,
+/// pybullet's humanoid (spherical joints) on a free-flyer and the bundled MJCF Fetch;
+/// empty when the CPU lacks AVX2/FMA or `OPSPACE_SIMD=0`.
 pub(crate) fn vector_kernel_robots() -> Vec<(String, Model)> {
-    let robots: Vec<_> = bundled_robots()
-        .into_iter()
-        .filter(|(_, m)| m.vector_kernels())
-        .collect();
-    if robots.is_empty() {
+    if !crate::math::simd::available() {
         eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
+        return Vec::new();
     }
+    let root = format!("{}/../..", env!("CARGO_MANIFEST_DIR"));
+    let mut robots = bundled_robots();
+    let based = |file: &str, base: Base| {
+        let model = crate::model::ModelBuilder::from_urdf_file(format!("{root}/{file}"))
+            .and_then(|b| b.base(base).build())
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        (format!("{file} ({base:?})"), model)
+    };
+    robots.push(based("robots/talos.urdf", Base::Floating));
+    robots.push(based("robots/solo12.urdf", Base::Floating));
+    robots.push(based("robots/panda.urdf", Base::Floating));
+    robots.push(based("robots/tiago.urdf", Base::Planar));
+    robots.push(based(
+        "tests/fixtures/pybullet_humanoid/humanoid.urdf",
+        Base::Floating,
+    ));
+    let fetch = Model::from_mjcf_file(format!("{root}/robots/fetch/fetch.xml"))
+        .unwrap_or_else(|e| panic!("fetch.xml: {e}"));
+    robots.push(("fetch.xml".into(), fetch));
     robots
 }
 

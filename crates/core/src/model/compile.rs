@@ -839,9 +839,12 @@ impl Model {
             .collect();
         let effort_limits = axes.iter().map(|a| joints[a.joint].limits.effort).collect();
         static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        let checked_joints = (0..joints.len())
+            .filter(|&j| !matches!(joints[j].kind, JointKind::Revolute | JointKind::Prismatic))
+            .collect();
         Model {
             nq,
-            one_axis: bodies.iter().all(|b| b.multi.is_none()),
+            checked_joints,
             name,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             joints,

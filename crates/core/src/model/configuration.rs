@@ -421,7 +421,7 @@ impl Model {
             // Revolute and prismatic joints only: no unit-norm blocks to check.
             return Ok(());
         }
-        for j in &self.joints {
+        for j in self.checked_joints.iter().map(|&j| &self.joints[j]) {
             let positions = match j.kind {
                 JointKind::Floating => 3,
                 JointKind::Planar => 2,

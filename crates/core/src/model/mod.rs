@@ -87,9 +87,9 @@ pub struct Model {
     /// Number of configuration coordinates (`≥ nv`: 7 per floating joint, 4 per planar
     /// or spherical, 2 per continuous).
     pub(crate) nq: usize,
-    /// `true` when every joint has one velocity coordinate (no floating, planar or
-    /// spherical joint).
-    pub(crate) one_axis: bool,
+    /// The joints whose coordinates [`Model::check_q`] checks beyond their finiteness
+    /// (floating, planar, spherical, continuous), in tree order.
+    pub(crate) checked_joints: Vec<usize>,
     pub(crate) frames: Vec<Frame>,
     pub(crate) frame_index: HashMap<String, usize>,
     /// Joint name → index in `joints`.
@@ -146,12 +146,11 @@ impl Model {
     }
 
     /// `true` when the vector kernels of the sweeps over bodies (forward kinematics, CRBA,
-    /// the articulated inertias) run for this model: the CPU has them
-    /// (`math::simd::available`) and every joint is one-axis (revolute, continuous or
-    /// prismatic; no floating, planar or spherical joint).
+    /// the articulated inertias) run: the CPU has them (`math::simd::available`). They
+    /// take every joint kind.
     #[inline]
     pub(crate) fn vector_kernels(&self) -> bool {
-        self.one_axis && crate::math::simd::available()
+        crate::math::simd::available()
     }
 
     /// Number of degrees of freedom (= [`Model::nv`]).

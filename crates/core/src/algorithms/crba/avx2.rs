@@ -1,7 +1,8 @@
 //! The vector twin of CRBA's composite-inertia sweep (AVX2 and FMA, x86-64), from the
 //! world inertias `data.y` and motion subspaces `data.s`: the same quantities in the same
 //! order of operations as the scalar sweep of [`super`] up to the rounding of fused
-//! multiply-adds (the equality test is in [`super`]). Models with one-axis joints only.
+//! multiply-adds (the equality test is in [`super`]). Every joint kind: the sweep reads
+//! only the motion subspaces.
 
 // `core::arch` intrinsics are `unsafe`: their only requirement is the CPU feature, which
 // the dispatch point checks before calling in, plus in-bounds pointers, which every load
@@ -18,7 +19,7 @@ use crate::model::{Model, NO_PARENT};
 /// The composite-inertia sweep: `data.mass_matrix` from `data.y` and `data.s`.
 ///
 /// # Safety
-/// The CPU has AVX2 and FMA; every joint of `model` is one-axis.
+/// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn crba_sweep(model: &Model, data: &mut Data) {
     let n = model.dof();

@@ -53,7 +53,7 @@ pub(crate) fn crba_from_inertias(model: &Model, data: &mut Data) {
 fn composite_sweep(model: &Model, data: &mut Data) {
     #[cfg(target_arch = "x86_64")]
     if model.vector_kernels() {
-        // SAFETY: `vector_kernels` checked AVX2, FMA and one-axis joints.
+        // SAFETY: `vector_kernels` checked AVX2 and FMA.
         unsafe { avx2::crba_sweep(model, data) };
         return;
     }

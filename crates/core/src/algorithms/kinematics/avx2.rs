@@ -2,7 +2,9 @@
 //! motion subspaces and, with `WITH_INERTIAS`, their world inertias `data.y`, in one
 //! sweep. The same quantities in the same order of operations as the scalar code of
 //! [`super`] up to the rounding of fused multiply-adds (≲ 1e-15 relative; the equality
-//! test is in [`super`]). Models with one-axis joints only.
+//! test is in [`super`]). Every joint kind: the axis bodies of a multi-axis joint
+//! (floating, planar, spherical; a few per model, at the root for a floating base) take
+//! their joint's transform from `super::joint_transform`, the rest the vector code.
 //!
 //! The rotated inertia `R I_c Rᵀ` broadcasts the entries of `R` from memory (a load, not
 //! a shuffle) out of an aligned copy of the rotation just stored (`data.rot4`).
@@ -16,6 +18,7 @@ use std::arch::x86_64::*;
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::joint_transform::joint_local;
 use crate::algorithms::data::Data;
 use crate::math::simd::lanes::*;
 use crate::math::simd::Columns;
@@ -27,16 +30,21 @@ use crate::model::{Model, NO_PARENT};
 /// also `data.rot4` and the world inertias `data.y`).
 ///
 /// # Safety
-/// The CPU has AVX2 and FMA; `q.len() == model.nq`; every joint of `model` is one-axis.
+/// The CPU has AVX2 and FMA; `q.len() == model.nq`.
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
     // One position per body: `q` itself when every joint has one coordinate, else
-    // gathered (continuous joints' (cos, sin) pairs are read as they are, below).
+    // gathered (continuous joints' (cos, sin) pairs are read as they are, below, and
+    // multi-axis joints' coordinates by their scalar pose).
     let x: &[f64] = if model.nq == model.bodies.len() {
         q
     } else {
         for (k, b) in model.bodies.iter().enumerate() {
-            data.angles[k] = if b.continuous { 0.0 } else { q[b.q_index] };
+            data.angles[k] = if b.continuous || b.multi.is_some() {
+                0.0
+            } else {
+                q[b.q_index]
+            };
         }
         &data.angles
     };
@@ -71,7 +79,26 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
             (m, _mm256_add_pd(pp, combine(&rp, t.x, t.y, t.z)))
         };
         let axis = m[2];
-        let (rot, pos, w, v) = if b.prismatic {
+        let (rot, pos, w, v) = if let Some((kind, at)) = b.multi {
+            // An axis body of a multi-axis joint (`super::joint_transform::multi_axis_pose`):
+            // the first takes the joint's transform, applied here in registers (a round
+            // trip of the placement through memory would stall on store forwarding).
+            let (rot, pos) = if at == 0 {
+                let (r, t) = joint_local(kind, &q[b.q_index..b.q_index + kind.nq()]);
+                (
+                    mat_mul(&m, &r),
+                    _mm256_add_pd(p0, combine(&m, t.x, t.y, t.z)),
+                )
+            } else {
+                (m, p0)
+            };
+            let a = rot[b.axis as usize];
+            if b.prismatic {
+                (rot, pos, zero, a)
+            } else {
+                (rot, pos, a, cross(pos, a))
+            }
+        } else if b.prismatic {
             (m, _mm256_fmadd_pd(axis, splat(x[k]), p0), zero, axis)
         } else {
             // Rz(q) turns the first two columns; the axis column stays.

@@ -7,6 +7,9 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+mod joint_transform;
+
+use joint_transform::multi_axis_pose;
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
@@ -51,26 +54,7 @@ fn body_pose<const ONE_AXIS: bool>(
         }
     };
     if let (false, Some((kind, pos))) = (ONE_AXIS, b.multi) {
-        // A multi-axis joint: its first axis body takes the whole joint transform, the
-        // others sit at the same pose; each moves along (or about) one of its axes.
-        let (rot, p) = if pos == 0 {
-            joint_transform(kind, &q[b.q_index..b.q_index + kind.nq()], &m, &p0)
-        } else {
-            (m, p0)
-        };
-        let a: Vector3<f64> = rot.column(b.axis as usize).into();
-        let s = if b.prismatic {
-            Motion {
-                w: Vector3::zeros(),
-                v: a,
-            }
-        } else {
-            Motion {
-                w: a,
-                v: p.cross(&a),
-            }
-        };
-        return (rot, p, s);
+        return multi_axis_pose(b, kind, pos, q, &m, &p0);
     }
     let axis: Vector3<f64> = m.column(2).into();
     if b.prismatic {
@@ -101,41 +85,6 @@ fn body_pose<const ONE_AXIS: bool>(
             v: p0.cross(&axis),
         },
     )
-}
-
-/// The child frame of a floating (`[x, y, z, qx, qy, qz, qw]`), planar
-/// (`[x, y, cos θ, sin θ]`) or spherical (`[qx, qy, qz, qw]`) joint whose placement frame
-/// is `(m, p0)`; the quaternion and the (cos, sin) pair are normalized (`Model::check_q`
-/// keeps them near unit length).
-#[inline]
-pub(crate) fn joint_transform(
-    kind: crate::model::JointKind,
-    q: &[f64],
-    m: &Matrix3<f64>,
-    p0: &Vector3<f64>,
-) -> (Matrix3<f64>, Vector3<f64>) {
-    use crate::model::JointKind;
-    match kind {
-        JointKind::Floating => (
-            m * quaternion_rotation(&q[3..7]),
-            p0 + m * Vector3::new(q[0], q[1], q[2]),
-        ),
-        JointKind::Spherical => (m * quaternion_rotation(q), *p0),
-        _ => {
-            let (c, s) = crate::math::spatial::unit_pair(q[2], q[3]);
-            let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-            (m * r, p0 + m * Vector3::new(q[0], q[1], 0.0))
-        }
-    }
-}
-
-/// The rotation matrix of the quaternion `[qx, qy, qz, qw]`, normalized.
-#[inline]
-fn quaternion_rotation(q: &[f64]) -> Matrix3<f64> {
-    let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        q[3], q[0], q[1], q[2],
-    ));
-    quat.to_rotation_matrix().into_inner()
 }
 
 /// The velocity-product term that the chain of a multi-axis joint's axis bodies misses,
@@ -288,7 +237,7 @@ fn vector_forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: 
     #[cfg(target_arch = "x86_64")]
     if model.vector_kernels() {
         debug_assert_eq!(q.len(), model.nq);
-        // SAFETY: `vector_kernels` checked AVX2, FMA and one-axis joints; every caller
+        // SAFETY: `vector_kernels` checked AVX2 and FMA; every caller
         // checked `q`'s length.
         unsafe { avx2::forward::<WITH_INERTIAS>(model, data, q) };
         return true;

@@ -68,7 +68,7 @@ pub(crate) unsafe fn propagate_body(
 /// The articulated-inertia sweep over `active` (see [`super::articulated_sweep`]).
 ///
 /// # Safety
-/// The CPU has AVX2 and FMA; every joint of `model` is one-axis.
+/// The CPU has AVX2 and FMA.
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn articulated_sweep(
     model: &Model,

@@ -273,7 +273,7 @@ fn propagate_body_scalar(
 fn articulated_sweep(model: &Model, data: &mut Data, active: &[usize]) -> Option<usize> {
     #[cfg(target_arch = "x86_64")]
     if model.vector_kernels() {
-        // SAFETY: `vector_kernels` checked AVX2, FMA and one-axis joints.
+        // SAFETY: `vector_kernels` checked AVX2 and FMA.
         return unsafe { avx2::articulated_sweep(model, data, active) }.err();
     }
     articulated_sweep_scalar(model, data, active)

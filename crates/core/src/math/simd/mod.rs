@@ -8,8 +8,7 @@
 //! composite-inertia sweep of CRBA ([`crate::algorithms::crba`]), the propagator route
 //! of `Λ` (`control::propagators`) and the vector sin/cos ([`crate::math::sincos`]).
 //! Each algorithm has one dispatch point, which runs its kernel when
-//! [`available`] (and, for the sweeps over bodies, when the model's joints are all
-//! one-axis) and its scalar code otherwise. `OPSPACE_SIMD=0` in the environment (read
+//! [`available`] and its scalar code otherwise. `OPSPACE_SIMD=0` in the environment (read
 //! once) forces the scalar code everywhere.
 //!
 //! This module imports nothing of the crate but [`crate::math::spatial`].
