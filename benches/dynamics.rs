@@ -88,6 +88,19 @@ fn bench_robot(c: &mut Criterion, name: &str) {
             black_box(aba(&model, &mut data, &s.q[k], &s.v[k], &s.a[k]).unwrap());
         })
     });
+    // The batch of all the states at once, timed per row: against `crba` above, what
+    // four configurations side by side save.
+    let flat: Vec<f64> = s.q.iter().flatten().copied().collect();
+    let n = model.dof();
+    let mut batch = BatchData::new(&model);
+    let mut out = vec![0.0; STATES * n * n];
+    g.throughput(criterion::Throughput::Elements(STATES as u64));
+    g.bench_function("crba_batch", |b| {
+        b.iter(|| {
+            crba_batch(&model, &mut batch, black_box(&flat), &mut out).unwrap();
+            black_box(&out);
+        })
+    });
     g.finish();
 }
 

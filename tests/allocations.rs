@@ -136,6 +136,31 @@ fn centroidal_calls_allocate_nothing_on_multi_axis_joints() {
     }
 }
 
+/// The batch kernels (four configurations side by side, and the single calls of the
+/// rows left over) on fixed, floating, planar and spherical models, 4·k + 3 rows.
+#[test]
+fn batch_calls_allocate_nothing_after_setup() {
+    for (name, model) in [
+        ("panda", robot("panda")),
+        ("talos_floating_base", floating_base("talos")),
+        ("mobile_panda", mobile_panda()),
+        ("humanoid", humanoid()),
+    ] {
+        let mut batch = BatchData::new(&model);
+        let mut r = rng(4);
+        let rows = 11;
+        let qs: Vec<f64> = (0..rows)
+            .flat_map(|_| model.random_configuration(&mut r))
+            .collect();
+        let n = model.dof();
+        let mut out = vec![0.0; rows * n * n];
+        let count = allocations(|| {
+            crba_batch(&model, &mut batch, &qs, &mut out).unwrap();
+        });
+        assert_eq!(count, 0, "{name}: {count} allocations in crba_batch");
+    }
+}
+
 #[test]
 fn control_step_allocates_nothing_after_setup() {
     use opspace::control::{Controller, NullSpaceObjective, OpSpace, Projector, Target, Task};

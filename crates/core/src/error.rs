@@ -9,6 +9,13 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Error {
+    /// Row `row` of a batch is refused, for `source`.
+    InRow {
+        /// The row (from 0).
+        row: usize,
+        /// What is wrong with it.
+        source: Box<Error>,
+    },
     /// The URDF text is not well-formed XML or does not follow the URDF schema.
     UrdfParse {
         /// The message of the XML/URDF parser.
@@ -114,6 +121,7 @@ pub enum Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            Error::InRow { row, source } => write!(f, "row {row}: {source}"),
             Error::UrdfParse { message } => write!(f, "malformed URDF: {message}"),
             Error::MjcfParse {
                 file,
@@ -148,7 +156,14 @@ impl fmt::Display for Error {
     }
 }
 
-impl std::error::Error for Error {}
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::InRow { source, .. } => Some(source.as_ref()),
+            _ => None,
+        }
+    }
+}
 
 /// The result type of the core.
 pub type Result<T> = std::result::Result<T, Error>;

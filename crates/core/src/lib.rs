@@ -46,10 +46,11 @@ pub mod model;
 #[cfg(test)]
 mod testing;
 
-pub use algorithms::{aba, centroidal, cholesky, crba, data, jacobian, kinematics, rnea};
+pub use algorithms::{aba, batch, centroidal, cholesky, crba, data, jacobian, kinematics, rnea};
 pub use math::{qp, spatial};
 
 pub use aba::aba;
+pub use batch::{crba_batch, BatchData};
 pub use centroidal::{
     center_of_mass, centroidal_from_kinematics, centroidal_momentum, centroidal_momentum_bias,
     centroidal_momentum_matrix, com_bias_acceleration, com_jacobian,

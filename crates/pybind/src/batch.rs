@@ -88,7 +88,7 @@ fn zeroed(dst: &mut [MaybeUninit<f64>]) -> &mut [f64] {
 /// (`fresh`) has each row zeroed by its worker (in cache, just before `f` writes it).
 pub(crate) fn for_rows<W, I, F>(
     py: Python<'_>,
-    (out, fresh): &(Bound<'_, PyArrayDyn<f64>>, bool),
+    res: &(Bound<'_, PyArrayDyn<f64>>, bool),
     count: usize,
     min_len: usize,
     init: I,
@@ -98,6 +98,28 @@ where
     W: Send,
     I: Fn() -> W + Send + Sync,
     F: Fn(&mut W, usize, &mut [f64]) -> Result<(), Error> + Send + Sync,
+{
+    for_row_groups(py, res, count, 1, min_len, init, |w, row, _, dst| {
+        f(w, row, dst)
+    })
+}
+
+/// [`for_rows`] by groups of `group` consecutive rows: `f(workspace, first_row, rows,
+/// dst)` with `dst` the `rows` rows from `first_row` (`rows` = `group` but for the last
+/// group), for the batch kernels that take several rows at once.
+pub(crate) fn for_row_groups<W, I, F>(
+    py: Python<'_>,
+    (out, fresh): &(Bound<'_, PyArrayDyn<f64>>, bool),
+    count: usize,
+    group: usize,
+    min_len: usize,
+    init: I,
+    f: F,
+) -> PyResult<()>
+where
+    W: Send,
+    I: Fn() -> W + Send + Sync,
+    F: Fn(&mut W, usize, usize, &mut [f64]) -> Result<(), Error> + Send + Sync,
 {
     let mut rw;
     let buf: &mut [MaybeUninit<f64>] = if *fresh {
@@ -120,36 +142,39 @@ where
     }
     let width = buf.len() / count;
     let fresh = *fresh;
-    let row_of = move |w: &mut W, row: usize, dst: &mut [MaybeUninit<f64>]| {
+    let group_of = move |w: &mut W, row: usize, rows: usize, dst: &mut [MaybeUninit<f64>]| {
         let dst = if fresh {
             zeroed(dst)
         } else {
             // SAFETY: the caller's array, initialized; the same layout.
             unsafe { &mut *(dst as *mut [MaybeUninit<f64>] as *mut [f64]) }
         };
-        f(w, row, dst)
+        f(w, row, rows, dst).map_err(|e| match e {
+            Error::InRow { row, source } => (row, *source),
+            e => (row, e),
+        })
     };
     if width == 0 {
         // A model without joints: nothing to write, but every row still checked.
         let res: Result<(), (usize, Error)> = py.detach(|| {
             let mut w = init();
-            (0..count).try_for_each(|row| row_of(&mut w, row, &mut []).map_err(|e| (row, e)))
+            (0..count).try_for_each(|row| group_of(&mut w, row, 1, &mut []))
         });
         return res.map_err(map_row_err);
     }
     // Blocks of rows, the GIL released for each, and Ctrl-C (any pending signal) seen
     // between them: a long batch stops within a block's time.
-    let block = SIGNAL_BLOCK_ROWS.max(min_len);
+    let block = SIGNAL_BLOCK_ROWS.max(min_len).next_multiple_of(group);
     let mut start = 0;
     for chunk in buf.chunks_mut(block * width) {
         let res: Result<(), (usize, Error)> = py.detach(|| {
             pool::install(|| {
                 chunk
-                    .par_chunks_mut(width)
+                    .par_chunks_mut(group * width)
                     .enumerate()
-                    .with_min_len(min_len)
+                    .with_min_len(min_len.div_ceil(group))
                     .try_for_each_init(&init, |w, (i, dst)| {
-                        row_of(w, start + i, dst).map_err(|e| (start + i, e))
+                        group_of(w, start + i * group, dst.len() / width, dst)
                     })
             })
         });
@@ -227,17 +252,28 @@ impl PyModel {
             let n = model.dof();
             let qs = mat2(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n, n])?;
-            for_rows(
+            let flat = qs.as_slice().expect("inputs are made contiguous");
+            let nq = model.nq();
+            // Groups of 4 rows: `crba_batch` computes four configurations side by side.
+            for_row_groups(
                 py,
                 &res,
                 qs.nrows(),
+                4,
                 64,
-                || Data::new(model),
-                |data, r, dst| {
-                    let a = ops::crba(model, data, row(&qs, r))?;
-                    // A is symmetric: its column-major storage is its row-major one.
-                    dst.copy_from_slice(a.as_slice());
-                    Ok(())
+                || ops::BatchData::new(model),
+                |batch, r, rows, dst| {
+                    if nq == 0 {
+                        return Ok(()); // no joint: an empty A per row
+                    }
+                    let q = &flat[r * nq..(r + rows) * nq];
+                    ops::crba_batch(model, batch, q, dst).map_err(|e| match e {
+                        Error::InRow { row, source } => Error::InRow {
+                            row: r + row,
+                            source,
+                        },
+                        e => e,
+                    })
                 },
             )?;
             Ok(res.0)

@@ -172,6 +172,9 @@ fn pythonize(mut msg: String) -> String {
 }
 
 fn map_err_at(e: opspace::Error, row: Option<usize>) -> PyErr {
+    if let opspace::Error::InRow { row, source } = e {
+        return map_err_at(*source, Some(row));
+    }
     Python::attach(|py| {
         let msg = pythonize(match row {
             Some(r) => format!("row {r}: {e}"),

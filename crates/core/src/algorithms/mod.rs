@@ -7,6 +7,7 @@
 //! chosen at the algorithm's one dispatch point.
 
 pub mod aba;
+pub mod batch;
 pub mod centroidal;
 pub mod cholesky;
 pub mod crba;

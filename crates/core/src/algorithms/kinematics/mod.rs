@@ -8,6 +8,7 @@
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 mod joint_transform;
+pub(crate) mod x4;
 
 use joint_transform::multi_axis_pose;
 

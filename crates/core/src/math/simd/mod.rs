@@ -12,6 +12,9 @@
 //! once) forces the scalar code everywhere.
 //!
 //! This module imports nothing of the crate but [`crate::math::spatial`].
+//!
+//! [`x4`] is the other layout: four configurations side by side, one lane each, for
+//! the batch kernels (`crate::algorithms::batch`).
 
 // The vector code calls `core::arch` intrinsics, which are `unsafe`: their only
 // requirement is the CPU feature, checked by [`available`] before any kernel runs, plus
@@ -23,6 +26,7 @@ use std::sync::OnceLock;
 
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod lanes;
+pub(crate) mod x4;
 
 /// An aligned copy of a rotation's three columns, each `[x, y, z, 0]`.
 #[repr(C, align(32))]

@@ -1,0 +1,176 @@
+//! Batches: one algorithm over many configurations, four at a time side by side
+//! (structure of arrays: lane `l` of every number is configuration `l`'s,
+//! [`crate::math::simd::x4`]), the rows left over by single calls.
+//!
+//! A single call is a chain of bodies, each waiting on its parent's pose: its cost is
+//! latency. Four configurations are four independent chains in the lanes of one
+//! register, so the batch runs at the CPU's throughput instead. The lanes compute the
+//! scalar code's expressions (no fused multiply-add), so a batch row agrees with the
+//! single call to rounding (≲ 1e-15 relative; tested on every bundled robot and on
+//! floating, planar, spherical and continuous-joint models), though not bit for bit:
+//! the single call's vector kernels fuse.
+//!
+//! Inputs and outputs are row-major: row `r` of `qs` is `qs[r·nq..(r+1)·nq]`, row `r` of
+//! the result the single call's result (`A` as nv × nv). Every row is checked as the
+//! single call checks it, and a bad row is named: [`Error::InRow`].
+
+use crate::algorithms::crba::x4::{crba4, Composite4};
+use crate::algorithms::data::Data;
+use crate::algorithms::kinematics::x4::{forward4, Poses4};
+use crate::error::{Error, Result};
+use crate::model::Model;
+
+/// The workspace of the batch calls for one model: the single call's [`Data`] and the
+/// lanes of four configurations. Made once; no batch call allocates.
+#[derive(Debug, Clone)]
+pub struct BatchData {
+    data: Data,
+    poses: Poses4,
+    composite: Composite4,
+}
+
+impl BatchData {
+    /// The workspace for `model` (dense `A`: at most [`crate::MAX_DENSE_DOF`] velocity
+    /// coordinates, as [`Data`]).
+    pub fn new(model: &Model) -> Self {
+        Self {
+            data: Data::new(model),
+            poses: Poses4::new(model),
+            composite: Composite4::new(model),
+        }
+    }
+}
+
+/// The number of rows of `values`, each `width` long.
+fn rows(name: &str, values: &[f64], width: usize, what: &str) -> Result<usize> {
+    if width == 0 {
+        return Err(Error::InvalidState {
+            what: format!("{name}: a batch needs a model with {what} ≥ 1"),
+        });
+    }
+    if !values.len().is_multiple_of(width) {
+        return Err(Error::InvalidState {
+            what: format!(
+                "{name} has {} numbers, not a whole number of rows of {width} ({what})",
+                values.len()
+            ),
+        });
+    }
+    Ok(values.len() / width)
+}
+
+/// `A(q)` of every row of `qs` (N rows of nq) into `out` (N rows of nv × nv, every
+/// number written): the batch of [`crate::crba`]. No dynamic memory allocation.
+///
+/// Errors: a `batch` of another model, `qs` not a whole number of rows, `out` of
+/// another length, or a row the single call refuses ([`Error::InRow`], the first such
+/// row; rows before it are written).
+pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f64]) -> Result<()> {
+    batch.data.check(model)?;
+    Data::check_dense(model)?;
+    let (nq, n) = (model.nq(), model.nv());
+    let count = rows("qs", qs, nq, "nq")?;
+    if out.len() != count * n * n {
+        return Err(Error::Dimension {
+            argument: "out",
+            expected: format!("{count}×{n}×{n} = {}", count * n * n),
+            actual: out.len().to_string(),
+        });
+    }
+    let row = |r: usize| &qs[r * nq..(r + 1) * nq];
+    let groups = count / 4;
+    for g in 0..groups {
+        for r in 4 * g..4 * g + 4 {
+            model.check_q(row(r)).map_err(|e| Error::InRow {
+                row: r,
+                source: Box::new(e),
+            })?;
+        }
+        let qs4 = [row(4 * g), row(4 * g + 1), row(4 * g + 2), row(4 * g + 3)];
+        let (o, _) = out[4 * g * n * n..].split_at_mut(4 * n * n);
+        let (o0, rest) = o.split_at_mut(n * n);
+        let (o1, rest) = rest.split_at_mut(n * n);
+        let (o2, o3) = rest.split_at_mut(n * n);
+        let BatchData {
+            poses, composite, ..
+        } = batch;
+        crate::math::simd::wide(
+            #[inline(always)]
+            || {
+                forward4(model, poses, qs4);
+                crba4(model, poses, composite, [o0, o1, o2, o3]);
+            },
+        );
+    }
+    for r in 4 * groups..count {
+        let a = crate::crba(model, &mut batch.data, row(r)).map_err(|e| Error::InRow {
+            row: r,
+            source: Box::new(e),
+        })?;
+        out[r * n * n..(r + 1) * n * n].copy_from_slice(a.as_slice());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every robot the vector kernels are tested on (fixed, floating, planar, spherical,
+    /// continuous joints): the batch of 4·k + 3 rows against the single calls, to 1e-13
+    /// relative to the largest entry of `A`.
+    #[test]
+    fn crba_batch_is_the_single_call() {
+        for (name, model, mut qs) in crate::testing::vector_kernel_states() {
+            qs.truncate(19);
+            let n = model.nv();
+            let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+            let mut out = vec![f64::NAN; qs.len() * n * n];
+            let mut batch = BatchData::new(&model);
+            crba_batch(&model, &mut batch, &flat, &mut out).unwrap();
+            let mut data = Data::new(&model);
+            for (r, q) in qs.iter().enumerate() {
+                let a = crate::crba(&model, &mut data, q).unwrap();
+                let scale = a.abs().max();
+                let got = &out[r * n * n..(r + 1) * n * n];
+                let err = got
+                    .iter()
+                    .zip(a.as_slice())
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(err <= 1e-13 * scale, "{name} row {r}: {err:e} of {scale:e}");
+            }
+        }
+    }
+
+    /// Bad input: the row that fails is named, in a group of four and among the rows
+    /// left over; wrong lengths and another model's workspace are refused.
+    #[test]
+    fn crba_batch_names_the_bad_row() {
+        let (_, model) = crate::testing::bundled_robots()
+            .into_iter()
+            .find(|(name, _)| name == "panda")
+            .unwrap();
+        let (nq, n) = (model.nq(), model.nv());
+        let mut batch = BatchData::new(&model);
+        let mut qs = vec![0.1; 6 * nq];
+        let mut out = vec![0.0; 6 * n * n];
+        for bad in [2, 5] {
+            let mut q = qs.clone();
+            q[bad * nq + 3] = f64::NAN;
+            let e = crba_batch(&model, &mut batch, &q, &mut out).unwrap_err();
+            assert!(matches!(e, Error::InRow { row, .. } if row == bad), "{e}");
+            assert!(e.to_string().starts_with(&format!("row {bad}: ")), "{e}");
+        }
+        let e = crba_batch(&model, &mut batch, &qs[1..], &mut out).unwrap_err();
+        assert!(e.to_string().contains("whole number of rows"), "{e}");
+        let e = crba_batch(&model, &mut batch, &qs, &mut out[1..]).unwrap_err();
+        assert!(matches!(e, Error::Dimension { argument: "out", .. }), "{e}");
+        let other = crate::model::Model::from_urdf_str(
+            r#"<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        )
+        .unwrap();
+        qs.truncate(4);
+        assert!(crba_batch(&other, &mut batch, &qs, &mut out[..4]).is_err());
+    }
+}

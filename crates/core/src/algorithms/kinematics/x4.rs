@@ -1,0 +1,233 @@
+//! Forward kinematics of four configurations at once (structure of arrays, one lane per
+//! configuration, [`crate::math::simd::x4`]): the bodies' poses, motion subspaces and
+//! world inertias, what the batch kernels of CRBA and RNEA start from. The same
+//! expressions as the scalar code of [`super`] (`body_pose`, `multi_axis_pose`,
+//! `SpatialInertia::from_body`) lane by lane; the batch equality tests are in
+//! [`crate::algorithms::batch`].
+//!
+//! Four independent chains of bodies run side by side, so the sweep is bound by
+//! throughput, not by the latency of one body's pose waiting on its parent's, which is
+//! what bounds the single call.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::joint_transform::joint_local;
+use crate::math::simd::x4::*;
+use crate::math::spatial::unit_pair;
+use crate::model::{Model, NO_PARENT};
+
+/// A world spatial inertia of four computations: the symmetric `I₀` (entries `00, 01,
+/// 02, 11, 12, 22`), `h = m c` and the mass.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Inertia4 {
+    pub(crate) i: [X4; 6],
+    pub(crate) h: V3,
+    pub(crate) m: X4,
+}
+
+impl Inertia4 {
+    /// `self + o`.
+    #[inline(always)]
+    pub(crate) fn add(&self, o: &Inertia4) -> Inertia4 {
+        Inertia4 {
+            i: [
+                self.i[0] + o.i[0],
+                self.i[1] + o.i[1],
+                self.i[2] + o.i[2],
+                self.i[3] + o.i[3],
+                self.i[4] + o.i[4],
+                self.i[5] + o.i[5],
+            ],
+            h: add3(&self.h, &o.h),
+            m: self.m + o.m,
+        }
+    }
+
+    /// `I₀ ω + h × v₀` and `m v₀ − h × ω` (`SpatialInertia::mul_motion`).
+    #[inline(always)]
+    pub(crate) fn mul_motion(&self, w: &V3, v: &V3) -> (V3, V3) {
+        let i = &self.i;
+        let iw = [
+            i[0] * w[0] + i[1] * w[1] + i[2] * w[2],
+            i[1] * w[0] + i[3] * w[1] + i[4] * w[2],
+            i[2] * w[0] + i[4] * w[1] + i[5] * w[2],
+        ];
+        let hv = cross3(&self.h, v);
+        let hw = cross3(&self.h, w);
+        (
+            add3(&iw, &hv),
+            [
+                v[0] * self.m - hw[0],
+                v[1] * self.m - hw[1],
+                v[2] * self.m - hw[2],
+            ],
+        )
+    }
+}
+
+/// The per-body lanes of four configurations' forward kinematics (set-up sized, reused).
+#[derive(Debug, Clone)]
+pub(crate) struct Poses4 {
+    /// World rotation of each body.
+    pub(crate) rot: Vec<M3>,
+    /// World position of each body's origin.
+    pub(crate) pos: Vec<V3>,
+    /// World motion subspace `(ω, v₀)` of each body's joint axis.
+    pub(crate) s: Vec<[V3; 2]>,
+    /// World inertia of each body.
+    pub(crate) y: Vec<Inertia4>,
+    /// Each body's angle (or prismatic position) in four lanes, then its sine and cosine.
+    angles: Vec<f64>,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+}
+
+impl Poses4 {
+    /// The lanes for `model`.
+    pub(crate) fn new(model: &Model) -> Self {
+        let n = model.nv();
+        Self {
+            rot: vec![[[X4::zero(); 3]; 3]; n],
+            pos: vec![[X4::zero(); 3]; n],
+            s: vec![[[X4::zero(); 3]; 2]; n],
+            y: vec![Inertia4::default(); n],
+            angles: vec![0.0; 4 * n],
+            sin: vec![0.0; 4 * n],
+            cos: vec![0.0; 4 * n],
+        }
+    }
+}
+
+/// Forward kinematics and world inertias of the four configurations `qs` (each of length
+/// `model.nq`, checked by the caller) into `p`. No dynamic memory allocation.
+#[inline(always)]
+#[allow(unsafe_code)] // the call into the vector sin/cos (see its SAFETY)
+pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
+    for (k, b) in model.bodies.iter().enumerate() {
+        for (l, q) in qs.iter().enumerate() {
+            p.angles[4 * k + l] = if b.continuous || b.multi.is_some() {
+                0.0
+            } else {
+                q[b.q_index]
+            };
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    if crate::math::simd::available() {
+        // SAFETY: `available` checked AVX2 and FMA; `sin` and `cos` have the length of
+        // `angles`, a multiple of 4.
+        unsafe { crate::math::sincos::avx2::sin_cos_all(&p.angles, &mut p.sin, &mut p.cos) };
+    } else {
+        sin_cos_scalar(p);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    sin_cos_scalar(p);
+    for k in 0..model.bodies.len() {
+        let b = &model.bodies[k];
+        let (m, p0) = if b.parent == NO_PARENT {
+            (splat_m3(&b.tree_rot), splat3(&b.tree_pos))
+        } else {
+            let (rp, pp) = (&p.rot[b.parent], &p.pos[b.parent]);
+            let m = if b.tree_rot_identity {
+                *rp
+            } else {
+                mat_mat_const(rp, &b.tree_rot)
+            };
+            (m, add3(pp, &mat_vec_const(rp, &b.tree_pos)))
+        };
+        let (rot, pos, w, v) = if let Some((kind, at)) = b.multi {
+            // An axis body of a multi-axis joint (`super::joint_transform`): the first
+            // takes the joint's transform, each lane's own.
+            let (rot, pos) = if at == 0 {
+                let mut r: M3 = [[X4::zero(); 3]; 3];
+                let mut t: V3 = [X4::zero(); 3];
+                for (l, q) in qs.iter().enumerate() {
+                    let (rl, tl) = joint_local(kind, &q[b.q_index..b.q_index + kind.nq()]);
+                    for j in 0..3 {
+                        t[j].0[l] = tl[j];
+                        for i in 0..3 {
+                            r[j][i].0[l] = rl[(i, j)];
+                        }
+                    }
+                }
+                (mat_mat(&m, &r), add3(&p0, &mat_vec(&m, &t)))
+            } else {
+                (m, p0)
+            };
+            let a = rot[b.axis as usize];
+            if b.prismatic {
+                (rot, pos, [X4::zero(); 3], a)
+            } else {
+                (rot, pos, a, cross3(&pos, &a))
+            }
+        } else {
+            let axis = m[2];
+            if b.prismatic {
+                let x = X4::load(&p.angles, 4 * k);
+                let pos = arr3(
+                    #[inline(always)]
+                    |i| p0[i] + axis[i] * x,
+                );
+                (m, pos, [X4::zero(); 3], axis)
+            } else {
+                let (s, c) = if b.continuous {
+                    let mut s = X4::zero();
+                    let mut c = X4::zero();
+                    for (l, q) in qs.iter().enumerate() {
+                        (c.0[l], s.0[l]) = unit_pair(q[b.q_index], q[b.q_index + 1]);
+                    }
+                    (s, c)
+                } else {
+                    (X4::load(&p.sin, 4 * k), X4::load(&p.cos, 4 * k))
+                };
+                let c0 = arr3(
+                    #[inline(always)]
+                    |i| m[0][i] * c + m[1][i] * s,
+                );
+                let c1 = arr3(
+                    #[inline(always)]
+                    |i| m[1][i] * c - m[0][i] * s,
+                );
+                ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
+            }
+        };
+        p.y[k] = world_inertia(b.mass, &b.com, &b.inertia, &rot, &pos);
+        p.rot[k] = rot;
+        p.pos[k] = pos;
+        p.s[k] = [w, v];
+    }
+}
+
+fn sin_cos_scalar(p: &mut Poses4) {
+    for (i, &x) in p.angles.iter().enumerate() {
+        (p.sin[i], p.cos[i]) = crate::math::sincos::sin_cos(x);
+    }
+}
+
+/// `SpatialInertia::from_body` lane by lane: `c = p + R c_b`, `I₀ = R I_b Rᵀ + m(|c|² 1 −
+/// c cᵀ)`, `h = m c`.
+#[inline(always)]
+fn world_inertia(mass: f64, com: &Vector3<f64>, ic: &Matrix3<f64>, r: &M3, p: &V3) -> Inertia4 {
+    let rc = mat_vec_const(r, com);
+    let c = add3(p, &rc);
+    let t = mat_mat_const(r, ic);
+    // (T Rᵀ)ᵢⱼ = Σₖ Tᵢₖ Rⱼₖ.
+    #[inline(always)]
+    fn e(t: &M3, r: &M3, i: usize, j: usize) -> X4 {
+        t[0][i] * r[0][j] + t[1][i] * r[1][j] + t[2][i] * r[2][j]
+    }
+    let (x, y, z) = (c[0], c[1], c[2]);
+    let (mx, my, mz) = (x * mass, y * mass, z * mass);
+    Inertia4 {
+        i: [
+            e(&t, r, 0, 0) + my * y + mz * z,
+            e(&t, r, 0, 1) - mx * y,
+            e(&t, r, 0, 2) - mx * z,
+            e(&t, r, 1, 1) + mx * x + mz * z,
+            e(&t, r, 1, 2) - my * z,
+            e(&t, r, 2, 2) + mx * x + my * y,
+        ],
+        h: [mx, my, mz],
+        m: X4::splat(mass),
+    }
+}
