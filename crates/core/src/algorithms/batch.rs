@@ -5,10 +5,11 @@
 //! A single call is a chain of bodies, each waiting on its parent's pose: its cost is
 //! latency. Four configurations are four independent chains in the lanes of one
 //! register, so the batch runs at the CPU's throughput instead. The lanes compute the
-//! scalar code's expressions (no fused multiply-add), so a batch row agrees with the
-//! single call to rounding (≲ 1e-15 relative; tested on every bundled robot and on
-//! floating, planar, spherical and continuous-joint models), though not bit for bit:
-//! the single call's vector kernels fuse.
+//! scalar code's expressions with fused multiply-adds, so a batch row agrees with the
+//! single call to rounding (≲ 1e-15 relative; tested to 1e-13 on every bundled robot
+//! and on floating, planar, spherical and continuous-joint models), not bit for bit.
+//! The lanes need AVX2 and FMA (`OPSPACE_SIMD=0` turns them off): without them every
+//! row is a single call.
 //!
 //! Inputs and outputs are row-major: row `r` of `qs` is `qs[r·nq..(r+1)·nq]`, row `r` of
 //! the result the single call's result (`A` as nv × nv). Every row is checked as the
@@ -78,7 +79,12 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
         });
     }
     let row = |r: usize| &qs[r * nq..(r + 1) * nq];
-    let groups = count / 4;
+    // The lanes' kernels need AVX2 and FMA; elsewhere every row is a single call.
+    let groups = if crate::math::simd::available() {
+        count / 4
+    } else {
+        0
+    };
     for g in 0..groups {
         for r in 4 * g..4 * g + 4 {
             model.check_q(row(r)).map_err(|e| Error::InRow {
@@ -165,7 +171,16 @@ mod tests {
         let e = crba_batch(&model, &mut batch, &qs[1..], &mut out).unwrap_err();
         assert!(e.to_string().contains("whole number of rows"), "{e}");
         let e = crba_batch(&model, &mut batch, &qs, &mut out[1..]).unwrap_err();
-        assert!(matches!(e, Error::Dimension { argument: "out", .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                Error::Dimension {
+                    argument: "out",
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let other = crate::model::Model::from_urdf_str(
             r#"<robot name="r"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
         )

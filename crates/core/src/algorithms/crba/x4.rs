@@ -1,8 +1,8 @@
 //! CRBA's composite-inertia sweep for four configurations at once (one lane each,
 //! [`crate::math::simd::x4`]), from the lanes of
-//! [`crate::algorithms::kinematics::x4::forward4`]: the same expressions as the scalar
-//! sweep of [`super`] lane by lane. The batch equality tests are in
-//! [`crate::algorithms::batch`].
+//! [`crate::algorithms::kinematics::x4::forward4`]: the scalar sweep's expressions of
+//! [`super`] lane by lane, with fused multiply-adds; run only with AVX2 and FMA. The
+//! batch equality tests are in [`crate::algorithms::batch`].
 
 use crate::algorithms::kinematics::x4::{Inertia4, Poses4};
 use crate::math::simd::x4::*;
@@ -57,7 +57,8 @@ pub(crate) fn crba4(model: &Model, p: &Poses4, c: &mut Composite4, out: [&mut [f
         let (fn_, ff) = yc.mul_motion(w, v);
         #[inline(always)]
         fn dot(s: &[V3; 2], n: &V3, f: &V3) -> X4 {
-            dot3(&s[0], n) + dot3(&s[1], f)
+            let [w, v] = s;
+            v[2].mul_add(f[2], v[1].mul_add(f[1], v[0].mul_add(f[0], dot3(w, n))))
         }
         c.a[k * n + k] = dot(&p.s[k], &fn_, &ff) + X4::splat(b.armature);
         let support = &supports[k];

@@ -57,15 +57,37 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
             }
         }
     }
+    let one_coordinate = model.nq == model.bodies.len();
+    sweep::<WITH_INERTIAS>(model, data, q, 0..model.bodies.len(), |d: &Data, _, k| {
+        let x = if one_coordinate { q[k] } else { d.angles[k] };
+        (d.sin[k], d.cos[k], x)
+    });
+}
+
+/// The poses (and with `WITH_INERTIAS` the world inertias) of `bodies`, in an order
+/// where each body's parent comes before it, from the joint of the `i`-th, body `k`:
+/// `trig(data, i, k) = (sin, cos, x)`, the sine and cosine of a revolute or continuous joint, a prismatic joint's
+/// position (unused for a multi-axis joint's axis bodies, which read `q`).
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn sweep<const WITH_INERTIAS: bool>(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    bodies: impl Iterator<Item = usize>,
+    trig: impl Fn(&Data, usize, usize) -> (f64, f64, f64),
+) {
     let zero = _mm256_setzero_pd();
     // The previous body's pose stays in registers: in a chain it is the parent.
+    let mut prev = NO_PARENT;
     let mut prev_rot = [zero; 3];
     let mut prev_pos = zero;
-    for (k, b) in model.bodies.iter().enumerate() {
+    for (i, k) in bodies.enumerate() {
+        let b = &model.bodies[k];
         let (m, p0) = if b.parent == NO_PARENT {
             (mat3(&b.tree_rot), vec3(&b.tree_pos))
         } else {
-            let (rp, pp) = if b.parent + 1 == k {
+            let (rp, pp) = if b.parent == prev {
                 (prev_rot, prev_pos)
             } else {
                 (mat3(&data.rot[b.parent]), vec3(&data.pos[b.parent]))
@@ -79,6 +101,7 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
             (m, _mm256_add_pd(pp, combine(&rp, t.x, t.y, t.z)))
         };
         let axis = m[2];
+        let (sin, cos, x) = trig(data, i, k);
         let (rot, pos, w, v) = if let Some((kind, at)) = b.multi {
             // An axis body of a multi-axis joint (`super::joint_transform::multi_axis_pose`):
             // the first takes the joint's transform, applied here in registers (a round
@@ -99,10 +122,10 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
                 (rot, pos, a, cross(pos, a))
             }
         } else if b.prismatic {
-            (m, _mm256_fmadd_pd(axis, splat(x[k]), p0), zero, axis)
+            (m, _mm256_fmadd_pd(axis, splat(x), p0), zero, axis)
         } else {
             // Rz(q) turns the first two columns; the axis column stays.
-            let (s, c) = (splat(data.sin[k]), splat(data.cos[k]));
+            let (s, c) = (splat(sin), splat(cos));
             let c0 = _mm256_fmadd_pd(m[0], c, _mm256_mul_pd(m[1], s));
             let c1 = _mm256_fmsub_pd(m[1], c, _mm256_mul_pd(m[0], s));
             ([c0, c1, axis], p0, axis, cross(p0, axis))
@@ -123,9 +146,39 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
             let y = world_inertia(b.mass, &b.com, &b.inertia, &rot, &data.rot4[k], pos);
             store_inertia(&mut data.y[k], &y);
         }
+        prev = k;
         prev_rot = rot;
         prev_pos = pos;
     }
+}
+
+/// Forward kinematics of the support chain of `body` only (root first; poses and motion
+/// subspaces): the vector twin of `super::fk_support_unchecked`.
+///
+/// # Safety
+/// The CPU has AVX2 and FMA; `q.len() == model.nq`; `body < model.nv()`.
+#[target_feature(enable = "avx2,fma")]
+pub(crate) unsafe fn forward_support(model: &Model, data: &mut Data, q: &[f64], body: usize) {
+    // The chain's angles, in chain order, through the vector sin/cos.
+    let chain = &model.supports()[body];
+    for (i, &k) in chain.iter().enumerate() {
+        let b = &model.bodies[k];
+        data.angles[i] = if b.continuous || b.multi.is_some() {
+            0.0
+        } else {
+            q[b.q_index]
+        };
+    }
+    sin_cos_all(&data.angles[..chain.len()], &mut data.sin, &mut data.cos);
+    sweep::<false>(model, data, q, chain.iter().copied(), |d: &Data, i, k| {
+        let b = &model.bodies[k];
+        if b.continuous {
+            let (c, s) = crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
+            (s, c, 0.0)
+        } else {
+            (d.sin[i], d.cos[i], d.angles[i])
+        }
+    });
 }
 
 /// `SpatialInertia::from_body`: `c = p + R c_b`, `I₀ = R I_b Rᵀ + m(|c|² 1 − c cᵀ)`,

@@ -157,7 +157,22 @@ fn multi_axis_sum(data: &Data, start: usize, k: usize, v: &[f64]) -> Motion {
 /// Forward kinematics of the support chain of body `body` only (root first): what a
 /// single operational point needs. Other bodies keep their previous poses.
 #[inline]
+#[allow(unsafe_code)] // the call into the vector kernel (see its SAFETY)
 pub(crate) fn fk_support_unchecked(model: &Model, data: &mut Data, q: &[f64], body: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if model.vector_kernels() {
+        debug_assert!(q.len() == model.nq && body < model.nv());
+        // SAFETY: `vector_kernels` checked AVX2 and FMA; every caller checked `q`'s
+        // length and the body (a frame's).
+        unsafe { avx2::forward_support(model, data, q, body) };
+        return;
+    }
+    fk_support_scalar(model, data, q, body)
+}
+
+/// The scalar [`fk_support_unchecked`] whatever the CPU (the vector kernel's reference).
+#[inline]
+pub(crate) fn fk_support_scalar(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     if model.nq == model.bodies.len() {
         fk_support_impl::<true>(model, data, q, body)
     } else {
@@ -369,6 +384,28 @@ mod tests {
                     assert!((y1.m - y2.m).abs() <= tol * scale, "{name} m {k}");
                     assert!((y1.h - y2.h).abs().max() <= tol * scale, "{name} h {k}");
                     assert!((y1.i - y2.i).abs().max() <= tol * scale, "{name} I {k}");
+                }
+            }
+        }
+    }
+
+    /// The support-chain vector kernel against the scalar one, on every robot of the
+    /// vector-kernel tests, for the chain of every body: poses and motion subspaces.
+    #[test]
+    fn support_vector_kernel_is_the_scalar_code() {
+        for (name, model, qs) in crate::testing::vector_kernel_states() {
+            let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
+            for q in qs.iter().take(5) {
+                for body in 0..model.nv() {
+                    fk_support_unchecked(&model, &mut d1, q, body);
+                    fk_support_scalar(&model, &mut d2, q, body);
+                    for &k in &model.supports()[body] {
+                        let tol = 1e-14;
+                        assert!((d1.rot[k] - d2.rot[k]).abs().max() < tol, "{name} rot {k}");
+                        assert!((d1.pos[k] - d2.pos[k]).abs().max() < tol, "{name} pos {k}");
+                        let (s1, s2) = (d1.s[k].to_vector6(), d2.s[k].to_vector6());
+                        assert!((s1 - s2).abs().max() < tol, "{name} S {k}");
+                    }
                 }
             }
         }

@@ -1,9 +1,9 @@
 //! Forward kinematics of four configurations at once (structure of arrays, one lane per
 //! configuration, [`crate::math::simd::x4`]): the bodies' poses, motion subspaces and
-//! world inertias, what the batch kernels of CRBA and RNEA start from. The same
-//! expressions as the scalar code of [`super`] (`body_pose`, `multi_axis_pose`,
-//! `SpatialInertia::from_body`) lane by lane; the batch equality tests are in
-//! [`crate::algorithms::batch`].
+//! world inertias, what the batch kernels start from. The scalar code's expressions
+//! (`body_pose`, `multi_axis_pose`, `SpatialInertia::from_body` of [`super`]) lane by
+//! lane, with fused multiply-adds; run only with AVX2 and FMA (`super::super::batch`
+//! checks). The batch equality tests are in [`crate::algorithms::batch`].
 //!
 //! Four independent chains of bodies run side by side, so the sweep is bound by
 //! throughput, not by the latency of one body's pose waiting on its parent's, which is
@@ -48,18 +48,18 @@ impl Inertia4 {
     pub(crate) fn mul_motion(&self, w: &V3, v: &V3) -> (V3, V3) {
         let i = &self.i;
         let iw = [
-            i[0] * w[0] + i[1] * w[1] + i[2] * w[2],
-            i[1] * w[0] + i[3] * w[1] + i[4] * w[2],
-            i[2] * w[0] + i[4] * w[1] + i[5] * w[2],
+            i[2].mul_add(w[2], i[1].mul_add(w[1], i[0] * w[0])),
+            i[4].mul_add(w[2], i[3].mul_add(w[1], i[1] * w[0])),
+            i[5].mul_add(w[2], i[4].mul_add(w[1], i[2] * w[0])),
         ];
         let hv = cross3(&self.h, v);
         let hw = cross3(&self.h, w);
         (
             add3(&iw, &hv),
             [
-                v[0] * self.m - hw[0],
-                v[1] * self.m - hw[1],
-                v[2] * self.m - hw[2],
+                v[0].mul_add(self.m, -hw[0]),
+                v[1].mul_add(self.m, -hw[1]),
+                v[2].mul_add(self.m, -hw[2]),
             ],
         )
     }
@@ -166,7 +166,7 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
                 let x = X4::load(&p.angles, 4 * k);
                 let pos = arr3(
                     #[inline(always)]
-                    |i| p0[i] + axis[i] * x,
+                    |i| axis[i].mul_add(x, p0[i]),
                 );
                 (m, pos, [X4::zero(); 3], axis)
             } else {
@@ -182,11 +182,11 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
                 };
                 let c0 = arr3(
                     #[inline(always)]
-                    |i| m[0][i] * c + m[1][i] * s,
+                    |i| m[0][i].mul_add(c, m[1][i] * s),
                 );
                 let c1 = arr3(
                     #[inline(always)]
-                    |i| m[1][i] * c - m[0][i] * s,
+                    |i| m[1][i].mul_add(c, -(m[0][i] * s)),
                 );
                 ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
             }
@@ -214,18 +214,18 @@ fn world_inertia(mass: f64, com: &Vector3<f64>, ic: &Matrix3<f64>, r: &M3, p: &V
     // (T Rᵀ)ᵢⱼ = Σₖ Tᵢₖ Rⱼₖ.
     #[inline(always)]
     fn e(t: &M3, r: &M3, i: usize, j: usize) -> X4 {
-        t[0][i] * r[0][j] + t[1][i] * r[1][j] + t[2][i] * r[2][j]
+        t[2][i].mul_add(r[2][j], t[1][i].mul_add(r[1][j], t[0][i] * r[0][j]))
     }
     let (x, y, z) = (c[0], c[1], c[2]);
     let (mx, my, mz) = (x * mass, y * mass, z * mass);
     Inertia4 {
         i: [
-            e(&t, r, 0, 0) + my * y + mz * z,
+            mz.mul_add(z, my.mul_add(y, e(&t, r, 0, 0))),
             e(&t, r, 0, 1) - mx * y,
             e(&t, r, 0, 2) - mx * z,
-            e(&t, r, 1, 1) + mx * x + mz * z,
+            mz.mul_add(z, mx.mul_add(x, e(&t, r, 1, 1))),
             e(&t, r, 1, 2) - my * z,
-            e(&t, r, 2, 2) + mx * x + my * y,
+            my.mul_add(y, mx.mul_add(x, e(&t, r, 2, 2))),
         ],
         h: [mx, my, mz],
         m: X4::splat(mass),

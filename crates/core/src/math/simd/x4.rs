@@ -2,11 +2,11 @@
 //! computations (structure of arrays), and the 3-vectors and 3×3 matrices of them the
 //! batch kernels are written in.
 //!
-//! Every operation is elementwise over the four lanes, written as plain loops over
-//! `[f64; 4]`: compiled inside an AVX2 function ([`super::wide`]) each is one 256-bit
-//! instruction, elsewhere two SSE2 ones. No multiply and add is fused (Rust never fuses
-//! them on its own), so a lane computes exactly what the same expression computes on
-//! `f64`. Safe code: the compiler does the vectorizing.
+//! Every operation is elementwise over the four lanes, written on `[f64; 4]`: compiled
+//! inside an AVX2 and FMA function ([`super::wide`]) each is one 256-bit instruction.
+//! The kernels written in it run only there (their callers fall back to the single
+//! calls elsewhere): [`X4::mul_add`] is a fused multiply-add, which without FMA would
+//! be a call to a software routine. Safe code: the compiler does the vectorizing.
 
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
@@ -26,6 +26,24 @@ impl X4 {
     #[inline(always)]
     pub(crate) fn load(x: &[f64], at: usize) -> Self {
         Self([x[at], x[at + 1], x[at + 2], x[at + 3]])
+    }
+
+    /// `self · b + c`, fused (one rounding).
+    #[inline(always)]
+    pub(crate) fn mul_add(self, b: X4, c: X4) -> Self {
+        let (a, b, c) = (self.0, b.0, c.0);
+        Self([
+            a[0].mul_add(b[0], c[0]),
+            a[1].mul_add(b[1], c[1]),
+            a[2].mul_add(b[2], c[2]),
+            a[3].mul_add(b[3], c[3]),
+        ])
+    }
+
+    /// `self · b + c` for a constant `b`, fused.
+    #[inline(always)]
+    pub(crate) fn mul_add_s(self, b: f64, c: X4) -> Self {
+        self.mul_add(X4::splat(b), c)
     }
 
     /// Zero in every lane.
@@ -90,19 +108,19 @@ pub(crate) fn add3(a: &V3, b: &V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
-/// `a · b`, summed as nalgebra sums it (`a₀b₀ + a₁b₁ + a₂b₂`, left to right).
+/// `a · b` (`a₀b₀ + a₁b₁ + a₂b₂`, left to right, fused).
 #[inline(always)]
 pub(crate) fn dot3(a: &V3, b: &V3) -> X4 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    a[2].mul_add(b[2], a[1].mul_add(b[1], a[0] * b[0]))
 }
 
 /// `a × b`.
 #[inline(always)]
 pub(crate) fn cross3(a: &V3, b: &V3) -> V3 {
     [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
+        a[1].mul_add(b[2], -(a[2] * b[1])),
+        a[2].mul_add(b[0], -(a[0] * b[2])),
+        a[0].mul_add(b[1], -(a[1] * b[0])),
     ]
 }
 
@@ -118,7 +136,7 @@ pub(crate) fn arr3<T>(f: impl Fn(usize) -> T) -> [T; 3] {
 pub(crate) fn mat_vec_const(m: &M3, t: &nalgebra::Vector3<f64>) -> V3 {
     arr3(
         #[inline(always)]
-        |i| m[0][i] * t.x + m[1][i] * t.y + m[2][i] * t.z,
+        |i| m[2][i].mul_add_s(t.z, m[1][i].mul_add_s(t.y, m[0][i] * t.x)),
     )
 }
 
@@ -136,7 +154,7 @@ pub(crate) fn mat_mat_const(m: &M3, t: &nalgebra::Matrix3<f64>) -> M3 {
 pub(crate) fn mat_vec(m: &M3, t: &V3) -> V3 {
     arr3(
         #[inline(always)]
-        |i| m[0][i] * t[0] + m[1][i] * t[1] + m[2][i] * t[2],
+        |i| m[2][i].mul_add(t[2], m[1][i].mul_add(t[1], m[0][i] * t[0])),
     )
 }
 
