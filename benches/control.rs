@@ -33,14 +33,6 @@ fn bench_robot(c: &mut Criterion, name: &str) {
     let mut os = OpSpace::new(&model, Task::pose(point))
         .unwrap()
         .with_regularization(control::Regularization::Damped { delta: 1e-6 });
-    let joints: Vec<usize> = (0..n)
-        .filter(|&k| model.velocity_joint(k).limits.is_bounded())
-        .collect();
-    let mut ctl = Controller::new(&model, Task::pose(point))
-        .unwrap()
-        .with_regularization(control::Regularization::Damped { delta: 1e-6 })
-        .with_objective(NullSpaceObjective::dextrous(&model, &joints, 1.0).unwrap())
-        .with_objective(NullSpaceObjective::damping(2.0).mass_weighted());
     let target = Target::at_rest(Vector3::new(0.4, 0.1, 0.6), Matrix3::identity());
     let mut g = c.benchmark_group(name);
     g.warm_up_time(Duration::from_millis(700))
@@ -57,6 +49,20 @@ fn bench_robot(c: &mut Criterion, name: &str) {
                 .unwrap();
         })
     });
+    if model.nq() != model.nv() {
+        // Floating and planar bases: the operational-space set only (their controller
+        // runs with contacts, `control::WholeBody`, in `benches/sim.rs`).
+        g.finish();
+        return;
+    }
+    let joints: Vec<usize> = (0..n)
+        .filter(|&k| model.velocity_joint(k).limits.is_bounded())
+        .collect();
+    let mut ctl = Controller::new(&model, Task::pose(point))
+        .unwrap()
+        .with_regularization(control::Regularization::Damped { delta: 1e-6 })
+        .with_objective(NullSpaceObjective::dextrous(&model, &joints, 1.0).unwrap())
+        .with_objective(NullSpaceObjective::damping(2.0).mass_weighted());
     g.bench_function("control_step", |b| {
         b.iter(|| {
             let k = next();
@@ -178,7 +184,14 @@ fn bench_stacks(c: &mut Criterion) {
 }
 
 fn benches(c: &mut Criterion) {
-    for name in ["panda", "spatial_9dof", "talos"] {
+    for name in [
+        "panda",
+        "spatial_9dof",
+        "talos",
+        "talos_ff",
+        "solo12_ff",
+        "mobile_panda",
+    ] {
         bench_robot(c, name);
     }
     bench_stacks(c);

@@ -48,7 +48,7 @@ STACKS = {
 }
 STACK_LABEL = {"hands": "Λ of both hands (m = 12)", "limbs": "Λ of hands and feet (m = 24)"}
 DYNAMICS = ["panda", "ur5", "talos", "talos_ff", "solo12_ff", "mobile_panda"]
-CONTROL = ["panda", "spatial_9dof", "talos"]
+CONTROL = ["panda", "spatial_9dof", "talos", "talos_ff", "solo12_ff", "mobile_panda"]
 ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
 DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18, "mobile_panda": 12}
 
