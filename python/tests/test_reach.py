@@ -200,7 +200,13 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
         ),
     }
     for name, (batch, singles) in checks.items():
-        np.testing.assert_array_equal(batch, np.stack(singles), err_msg=name)
+        if name == "mass_matrix":
+            # Four rows side by side (fused multiply-adds in other places): to rounding.
+            want = np.stack(singles)
+            scale = np.abs(want).max(axis=(1, 2), keepdims=True)
+            assert np.all(np.abs(batch - want) <= 1e-13 * scale), name
+        else:
+            np.testing.assert_array_equal(batch, np.stack(singles), err_msg=name)
     osb: dict[str, Any] = dict(m.operational_space_batch(qs, vs, frame, offset=off))
     single: list[dict[str, Any]] = [dict(m.operational_space(q, v, frame, offset=off)) for q, v in zip(qs, vs)]
     assert set(osb) == set(single[0])

@@ -291,7 +291,8 @@ def test_batch_entry_points_are_the_single_calls_on_ball_joints(rng) -> None:
     qdd, Ag = m.aba_batch(qs, vs, taus), m.centroidal_momentum_matrix_batch(qs)
     poses = m.frame_pose_batch(qs, "left_wrist")
     for i in (0, 7, 15):
-        assert np.array_equal(A[i], m.mass_matrix(qs[i]))
+        one = m.mass_matrix(qs[i])  # four rows side by side: to rounding
+        assert np.abs(A[i] - one).max() <= 1e-13 * np.abs(one).max()
         assert np.array_equal(tau[i], m.rnea(qs[i], vs[i], taus[i]))
         assert np.array_equal(qdd[i], m.aba(qs[i], vs[i], taus[i]))
         assert np.array_equal(Ag[i], m.centroidal_momentum_matrix(qs[i]))

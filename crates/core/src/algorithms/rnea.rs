@@ -7,7 +7,7 @@ use nalgebra::DVector;
 use crate::algorithms::data::Data;
 use crate::algorithms::kinematics::{fk_inertias_unchecked, fk_unchecked};
 use crate::error::{check_vector, Result};
-use crate::math::spatial::Motion;
+use crate::math::spatial::{Force, Motion};
 use crate::model::{Model, NO_PARENT};
 
 /// The inner RNEA sweep on kinematics already in `data`; `v`/`a` of `None` are zero.
@@ -69,6 +69,11 @@ fn rnea_sweep_impl<const ONE_AXIS: bool>(
             acc = acc.add(&s.scale(a[k]));
         }
         data.a[k] = acc;
+        if b.massless {
+            // No inertia, no force (the axis bodies of a multi-axis joint but its last).
+            data.f[k] = Force::zero();
+            continue;
+        }
         let y = &data.y[k];
         let mut f = y.mul_motion(&acc);
         if v.is_some() {

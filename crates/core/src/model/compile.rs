@@ -705,6 +705,7 @@ impl TreeWalk {
                 mass: 0.0,
                 com: Vector3::zeros(),
                 inertia: Matrix3::zeros(),
+                massless: true,
                 armature: 0.0,
                 axis: local,
                 multi: multi.then_some((kind, i as u8)),
@@ -830,6 +831,9 @@ impl Model {
                 nq += j.kind.nq();
             }
             bodies[k].q_index = joints[ji].idx_q;
+        }
+        for b in &mut bodies {
+            b.massless = b.mass == 0.0 && b.inertia == Matrix3::zeros();
         }
         let lower = axes.iter().map(|a| joints[a.joint].limits.lower).collect();
         let upper = axes.iter().map(|a| joints[a.joint].limits.upper).collect();

@@ -41,6 +41,9 @@ pub(crate) struct Body {
     pub com: Vector3<f64>,
     /// Rotational inertia about the centre of mass, body frame.
     pub inertia: Matrix3<f64>,
+    /// `true` when `mass` and `inertia` are zero (all but the last axis body of a
+    /// multi-axis joint, a massless link): its world inertia is zero, not computed.
+    pub massless: bool,
     /// Reflected rotor inertia of the joint (kg·m² or kg), added to `A`'s diagonal.
     pub armature: f64,
     /// The body frame's axis this body's velocity coordinate moves along (`z` = 2 for a

@@ -23,7 +23,7 @@ use crate::algorithms::data::Data;
 use crate::math::simd::lanes::*;
 use crate::math::simd::Columns;
 use crate::math::sincos::avx2::sin_cos_all;
-use crate::math::spatial::Motion;
+use crate::math::spatial::{Motion, SpatialInertia};
 use crate::model::{Model, NO_PARENT};
 
 /// Forward kinematics of `q` into `data` (poses, motion subspaces; with `WITH_INERTIAS`
@@ -143,8 +143,12 @@ fn sweep<const WITH_INERTIAS: bool>(
                 _mm256_store_pd(cols.0[1].as_mut_ptr(), rot[1]);
                 _mm256_store_pd(cols.0[2].as_mut_ptr(), rot[2]);
             }
-            let y = world_inertia(b.mass, &b.com, &b.inertia, &rot, &data.rot4[k], pos);
-            store_inertia(&mut data.y[k], &y);
+            if b.massless {
+                data.y[k] = SpatialInertia::zero();
+            } else {
+                let y = world_inertia(b.mass, &b.com, &b.inertia, &rot, &data.rot4[k], pos);
+                store_inertia(&mut data.y[k], &y);
+            }
         }
         prev = k;
         prev_rot = rot;

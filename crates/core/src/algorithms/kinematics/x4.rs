@@ -191,7 +191,11 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
                 ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
             }
         };
-        p.y[k] = world_inertia(b.mass, &b.com, &b.inertia, &rot, &pos);
+        p.y[k] = if b.massless {
+            Inertia4::default()
+        } else {
+            world_inertia(b.mass, &b.com, &b.inertia, &rot, &pos)
+        };
         p.rot[k] = rot;
         p.pos[k] = pos;
         p.s[k] = [w, v];
