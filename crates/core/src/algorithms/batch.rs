@@ -1,6 +1,6 @@
 //! Batches: one algorithm over many configurations, four at a time side by side
 //! (structure of arrays: lane `l` of every number is configuration `l`'s,
-//! [`crate::math::simd::x4`]), the rows left over by single calls.
+//! `math/simd/x4.rs`), the rows left over by single calls.
 //!
 //! A single call is a chain of bodies, each waiting on its parent's pose: its cost is
 //! latency. Four configurations are four independent chains in the lanes of one
@@ -9,7 +9,8 @@
 //! single call to rounding (≲ 1e-15 relative; tested to 1e-13 on every bundled robot
 //! and on floating, planar, spherical and continuous-joint models), not bit for bit.
 //! The lanes need AVX2 and FMA (`OPSPACE_SIMD=0` turns them off): without them every
-//! row is a single call.
+//! row is a single call. Rows `4g..4g + 4` are one group and the last N mod 4 rows are
+//! single calls, so a row's last bits may depend on its place in the batch.
 //!
 //! Inputs and outputs are row-major: row `r` of `qs` is `qs[r·nq..(r+1)·nq]`, row `r` of
 //! the result the single call's result (`A` as nv × nv). Every row is checked as the
@@ -61,7 +62,7 @@ fn rows(name: &str, values: &[f64], width: usize, what: &str) -> Result<usize> {
 }
 
 /// `A(q)` of every row of `qs` (N rows of nq) into `out` (N rows of nv × nv, every
-/// number written): the batch of [`crate::crba`]. No dynamic memory allocation.
+/// number written): the batch of [`crate::crba()`]. No dynamic memory allocation.
 ///
 /// Errors: a `batch` of another model, `qs` not a whole number of rows, `out` of
 /// another length, or a row the single call refuses ([`Error::InRow`], the first such
