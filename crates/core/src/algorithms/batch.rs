@@ -16,6 +16,7 @@
 //! the result the single call's result (`A` as nv × nv). Every row is checked as the
 //! single call checks it, and a bad row is named: [`Error::InRow`].
 
+use crate::algorithms::crba::crba;
 use crate::algorithms::crba::x4::{crba4, Composite4};
 use crate::algorithms::data::Data;
 use crate::algorithms::kinematics::x4::{forward4, Poses4};
@@ -110,7 +111,7 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
         );
     }
     for r in 4 * groups..count {
-        let a = crate::crba(model, &mut batch.data, row(r)).map_err(|e| Error::InRow {
+        let a = crba(model, &mut batch.data, row(r)).map_err(|e| Error::InRow {
             row: r,
             source: Box::new(e),
         })?;
@@ -137,7 +138,7 @@ mod tests {
             crba_batch(&model, &mut batch, &flat, &mut out).unwrap();
             let mut data = Data::new(&model);
             for (r, q) in qs.iter().enumerate() {
-                let a = crate::crba(&model, &mut data, q).unwrap();
+                let a = crba(&model, &mut data, q).unwrap();
                 let scale = a.abs().max();
                 let got = &out[r * n * n..(r + 1) * n * n];
                 let err = got
