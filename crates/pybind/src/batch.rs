@@ -19,8 +19,8 @@ use rayon::prelude::*;
 use crate::convert::{check_batch_size, mat2, point, reference, regularization};
 use crate::errors::{dim_err, map_err, map_row_err};
 use crate::model::PyModel;
-use crate::opspace::task;
 use crate::pool;
+use crate::task_cache::task;
 
 /// The result array: a new one of `shape` (`true`: made here, not yet written), or the
 /// caller's `out` (`false`), which must be a writeable, C-contiguous float64 array of

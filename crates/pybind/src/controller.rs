@@ -17,7 +17,7 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::convert::{mat3, point, to_np1, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
-use crate::opspace::task;
+use crate::task_cache::task;
 
 /// The operational-space controller with dextrous dynamic coordination (paper §4):
 /// Γ = Jᵀ(Λ F* + μ + p) + Nᵀ Γ₀, with F* = ẍ_d + K_v (ẋ_d − ẋ) + K_p e.

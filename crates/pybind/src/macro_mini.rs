@@ -14,7 +14,7 @@ use pyo3::types::{PyDict, PyTuple};
 use crate::convert::{mat2, point, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
-use crate::opspace::task;
+use crate::task_cache::task;
 
 /// The macro/mini analysis of the paper's §3.
 ///

@@ -14,9 +14,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{to_np1, vec1};
-use crate::derived::Edit;
+use crate::edits::Edit;
 use crate::errors::map_err;
-use crate::opspace::TaskCache;
+use crate::task_cache::TaskCache;
 
 /// The format of a model's text.
 #[derive(Clone, Debug, PartialEq)]
@@ -750,7 +750,7 @@ impl PyModel {
                 } => Some(
                     links
                         .iter()
-                        .map(|(n, li)| (n.clone(), li.as_ref().map(crate::derived::inertia_tuple)))
+                        .map(|(n, li)| (n.clone(), li.as_ref().map(crate::edits::inertia_tuple)))
                         .collect::<Vec<_>>(),
                 ),
                 _ => None,
@@ -856,13 +856,13 @@ pub fn _model_from_recipe(
     keep: Option<Vec<String>>,
     format: &str,
     folder: Option<String>,
-    links: Option<Vec<(String, Option<crate::derived::InertiaTuple>)>>,
+    links: Option<Vec<(String, Option<crate::edits::InertiaTuple>)>>,
 ) -> PyResult<PyModel> {
     crate::errors::guard(|| {
         let links = links
             .map(|l| {
                 l.into_iter()
-                    .map(|(n, li)| Ok((n, li.map(crate::derived::inertia_from_tuple).transpose()?)))
+                    .map(|(n, li)| Ok((n, li.map(crate::edits::inertia_from_tuple).transpose()?)))
                     .collect::<PyResult<Vec<_>>>()
             })
             .transpose()?;

@@ -1,12 +1,9 @@
 //! The operational-space methods of `opspace.Model` (`task_inertia`,
-//! `operational_space`, `effective_mass`, `inertia_ellipsoid`) and the cache of task
-//! workspaces they share: a task's `OpSpace` is made on first use and kept, so repeated
-//! calls at the same frame allocate nothing on the Rust side.
-
-use std::collections::HashMap;
+//! `operational_space`, `effective_mass`, `inertia_ellipsoid`), on the task workspaces
+//! of `crate::task_cache`.
 
 use numpy::{PyArray1, PyArray2};
-use opspace::control::{InertiaBlock, LambdaRoute, OpSpace, Regularization, StackedOpSpace, Task};
+use opspace::control::{InertiaBlock, LambdaRoute, OpSpace, Regularization, StackedOpSpace};
 use opspace::{Data, Model, OpPoint};
 use pyo3::prelude::*;
 
@@ -14,79 +11,6 @@ use crate::convert::{point, regularization, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
 use crate::opset::PyOpSet;
-
-/// The key of a cached task: frame, position-only, the offset's bits.
-type TaskKey = (usize, bool, [u64; 3]);
-
-/// Task workspaces by [`TaskKey`], at most [`TaskCache::CAPACITY`] of them.
-#[derive(Default)]
-pub struct TaskCache {
-    tasks: HashMap<TaskKey, OpSpace>,
-    stacked: HashMap<Vec<TaskKey>, StackedOpSpace>,
-}
-
-fn key(p: &OpPoint, position_only: bool) -> TaskKey {
-    (
-        p.frame,
-        position_only,
-        [
-            p.offset.x.to_bits(),
-            p.offset.y.to_bits(),
-            p.offset.z.to_bits(),
-        ],
-    )
-}
-
-impl TaskCache {
-    /// Beyond this many tasks, new ones are made per call and not kept.
-    const CAPACITY: usize = 64;
-
-    /// The workspace of the task at `p` (position or pose), made on first use, set to
-    /// form `Λ` with `reg`.
-    pub fn get(
-        &mut self,
-        model: &Model,
-        p: OpPoint,
-        position_only: bool,
-        reg: Regularization,
-    ) -> PyResult<&mut OpSpace> {
-        let key = key(&p, position_only);
-        if !self.tasks.contains_key(&key) && self.tasks.len() >= Self::CAPACITY {
-            self.tasks.clear();
-        }
-        let os = match self.tasks.entry(key) {
-            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::hash_map::Entry::Vacant(e) => {
-                e.insert(OpSpace::new(model, task(p, position_only)).map_err(map_err)?)
-            }
-        };
-        os.set_regularization(reg).map_err(map_err)?;
-        Ok(os)
-    }
-
-    /// The workspace of the stack of tasks at `points`, made on first use.
-    pub fn get_stacked(
-        &mut self,
-        model: &Model,
-        points: &[OpPoint],
-        position_only: bool,
-        reg: Regularization,
-    ) -> PyResult<&mut StackedOpSpace> {
-        let k: Vec<TaskKey> = points.iter().map(|p| key(p, position_only)).collect();
-        if !self.stacked.contains_key(&k) && self.stacked.len() >= Self::CAPACITY {
-            self.stacked.clear();
-        }
-        let os = match self.stacked.entry(k) {
-            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::hash_map::Entry::Vacant(e) => {
-                let tasks: Vec<Task> = points.iter().map(|p| task(*p, position_only)).collect();
-                e.insert(StackedOpSpace::new(model, &tasks).map_err(map_err)?)
-            }
-        };
-        os.set_regularization(reg).map_err(map_err)?;
-        Ok(os)
-    }
-}
 
 /// The `route` argument of a stacked Λ.
 fn lambda_route(route: &str) -> PyResult<LambdaRoute> {
@@ -167,15 +91,6 @@ pub fn stacked_dict(data: &Data, os: &StackedOpSpace) -> PyOpSet {
             os.p(),
         ],
     )
-}
-
-/// `Task::position` or `Task::pose` at `p`.
-pub fn task(p: OpPoint, position_only: bool) -> Task {
-    if position_only {
-        Task::position(p)
-    } else {
-        Task::pose(p)
-    }
 }
 
 /// Principal values and axes of an inertia block, as NumPy arrays.

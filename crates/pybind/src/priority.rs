@@ -12,7 +12,7 @@ use pyo3::types::PyTuple;
 use crate::convert::{mat3, point, regularization, to_np1, to_np2, vec1};
 use crate::errors::{dim_err, map_err};
 use crate::model::PyModel;
-use crate::opspace::task;
+use crate::task_cache::task;
 
 /// Tasks in a strict priority hierarchy (Khatib; Sentis & Khatib): `levels` lists, from
 /// the highest priority down, the frames of each level (stacked at equal priority).
