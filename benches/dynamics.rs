@@ -101,6 +101,25 @@ fn bench_robot(c: &mut Criterion, name: &str) {
             black_box(&out);
         })
     });
+    let (vflat, aflat): (Vec<f64>, Vec<f64>) = (
+        s.v.iter().flatten().copied().collect(),
+        s.a.iter().flatten().copied().collect(),
+    );
+    let mut tau = vec![0.0; STATES * n];
+    g.bench_function("rnea_batch", |b| {
+        b.iter(|| {
+            rnea_batch(
+                &model,
+                &mut batch,
+                black_box(&flat),
+                &vflat,
+                &aflat,
+                &mut tau,
+            )
+            .unwrap();
+            black_box(&tau);
+        })
+    });
     g.finish();
 }
 

@@ -154,10 +154,16 @@ fn batch_calls_allocate_nothing_after_setup() {
             .collect();
         let n = model.dof();
         let mut out = vec![0.0; rows * n * n];
+        let vs: Vec<f64> = (0..rows * n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut tau = vec![0.0; rows * n];
         let count = allocations(|| {
             crba_batch(&model, &mut batch, &qs, &mut out).unwrap();
+            rnea_batch(&model, &mut batch, &qs, &vs, &vs, &mut tau).unwrap();
         });
-        assert_eq!(count, 0, "{name}: {count} allocations in crba_batch");
+        assert_eq!(
+            count, 0,
+            "{name}: {count} allocations in crba_batch, rnea_batch"
+        );
     }
 }
 

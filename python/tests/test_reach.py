@@ -200,10 +200,11 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
         ),
     }
     for name, (batch, singles) in checks.items():
-        if name == "mass_matrix":
+        if name in ("mass_matrix", "rnea"):
             # Four rows side by side (fused multiply-adds in other places): to rounding.
             want = np.stack(singles)
-            scale = np.abs(want).max(axis=(1, 2), keepdims=True)
+            axes = tuple(range(1, want.ndim))
+            scale = np.maximum(np.abs(want).max(axis=axes, keepdims=True), 1.0)
             assert np.all(np.abs(batch - want) <= 1e-13 * scale), name
         else:
             np.testing.assert_array_equal(batch, np.stack(singles), err_msg=name)

@@ -293,7 +293,8 @@ def test_batch_entry_points_are_the_single_calls_on_ball_joints(rng) -> None:
     for i in (0, 7, 15):
         one = m.mass_matrix(qs[i])  # four rows side by side: to rounding
         assert np.abs(A[i] - one).max() <= 1e-13 * np.abs(one).max()
-        assert np.array_equal(tau[i], m.rnea(qs[i], vs[i], taus[i]))
+        t = m.rnea(qs[i], vs[i], taus[i])
+        assert np.abs(tau[i] - t).max() <= 1e-13 * max(np.abs(t).max(), 1.0)
         assert np.array_equal(qdd[i], m.aba(qs[i], vs[i], taus[i]))
         assert np.array_equal(Ag[i], m.centroidal_momentum_matrix(qs[i]))
         assert np.array_equal(poses[i], m.frame_pose(qs[i], "left_wrist"))

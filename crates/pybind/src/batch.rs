@@ -185,6 +185,17 @@ where
     Ok(())
 }
 
+/// A batch kernel's error on rows from `first`: its row counted in the whole batch.
+fn shift_row(e: Error, first: usize) -> Error {
+    match e {
+        Error::InRow { row, source } => Error::InRow {
+            row: first + row,
+            source,
+        },
+        e => e,
+    }
+}
+
 /// Rows computed between two checks for a pending signal (Ctrl-C): some milliseconds of
 /// work on a large robot.
 const SIGNAL_BLOCK_ROWS: usize = 16_384;
@@ -267,13 +278,7 @@ impl PyModel {
                         return Ok(()); // no joint: an empty A per row
                     }
                     let q = &flat[r * nq..(r + rows) * nq];
-                    ops::crba_batch(model, batch, q, dst).map_err(|e| match e {
-                        Error::InRow { row, source } => Error::InRow {
-                            row: r + row,
-                            source,
-                        },
-                        e => e,
-                    })
+                    ops::crba_batch(model, batch, q, dst).map_err(|e| shift_row(e, r))
                 },
             )?;
             Ok(res.0)
@@ -340,16 +345,24 @@ impl PyModel {
             let x = same_rows(model, &[("qs", qs), ("vs", vs), ("accs", accs)])?;
             let (count, n) = (x[0].nrows(), model.dof());
             let res = output(py, out, &[count, n])?;
-            for_rows(
+            let flat = |i: usize| x[i].as_slice().expect("inputs are made contiguous");
+            let (qs, vs, accs) = (flat(0), flat(1), flat(2));
+            let nq = model.nq();
+            // Groups of 4 rows: `rnea_batch` computes four configurations side by side.
+            for_row_groups(
                 py,
                 &res,
                 count,
+                4,
                 128,
-                || Data::new(model),
-                |data, r, dst| {
-                    let t = ops::rnea(model, data, row(&x[0], r), row(&x[1], r), row(&x[2], r))?;
-                    dst.copy_from_slice(t.as_slice());
-                    Ok(())
+                || ops::BatchData::new(model),
+                |batch, r, rows, dst| {
+                    if nq == 0 {
+                        return Ok(()); // no joint: an empty τ per row
+                    }
+                    let (q, v) = (&qs[r * nq..(r + rows) * nq], r * n..(r + rows) * n);
+                    ops::rnea_batch(model, batch, q, &vs[v.clone()], &accs[v], dst)
+                        .map_err(|e| shift_row(e, r))
                 },
             )?;
             Ok(res.0)

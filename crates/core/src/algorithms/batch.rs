@@ -20,6 +20,8 @@ use crate::algorithms::crba::crba;
 use crate::algorithms::crba::x4::{crba4, Composite4};
 use crate::algorithms::data::Data;
 use crate::algorithms::kinematics::x4::{forward4, Poses4};
+use crate::algorithms::rnea::rnea;
+use crate::algorithms::rnea::x4::{rnea4, Rnea4};
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -30,6 +32,7 @@ pub struct BatchData {
     data: Data,
     poses: Poses4,
     composite: Composite4,
+    rnea: Rnea4,
 }
 
 impl BatchData {
@@ -40,6 +43,7 @@ impl BatchData {
             data: Data::new(model),
             poses: Poses4::new(model),
             composite: Composite4::new(model),
+            rnea: Rnea4::new(model),
         }
     }
 }
@@ -120,6 +124,78 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
     Ok(())
 }
 
+/// `τ = A q̈ + b + g` of every row of `qs`, `vs`, `accs` (N rows of nq, nv, nv) into `out`
+/// (N rows of nv): the batch of [`crate::rnea()`]. No dynamic memory allocation.
+///
+/// Errors: as [`crba_batch`], and `vs` or `accs` not of N rows.
+pub fn rnea_batch(
+    model: &Model,
+    batch: &mut BatchData,
+    qs: &[f64],
+    vs: &[f64],
+    accs: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
+    batch.data.check(model)?;
+    let (nq, n) = (model.nq(), model.nv());
+    let count = rows("qs", qs, nq, "nq")?;
+    for (name, x) in [("vs", vs), ("accs", accs), ("out", out as &[f64])] {
+        if x.len() != count * n {
+            return Err(Error::Dimension {
+                argument: name,
+                expected: format!("{count}×{n} = {}", count * n),
+                actual: x.len().to_string(),
+            });
+        }
+    }
+    let q = |r: usize| &qs[r * nq..(r + 1) * nq];
+    let v = |r: usize| &vs[r * n..(r + 1) * n];
+    let a = |r: usize| &accs[r * n..(r + 1) * n];
+    let in_row = |r: usize| {
+        move |e: Error| Error::InRow {
+            row: r,
+            source: Box::new(e),
+        }
+    };
+    let groups = if crate::math::simd::available() {
+        count / 4
+    } else {
+        0
+    };
+    for g in 0..groups {
+        for r in 4 * g..4 * g + 4 {
+            model.check_q(q(r)).map_err(in_row(r))?;
+            crate::error::check_vector("v", v(r), n).map_err(in_row(r))?;
+            crate::error::check_vector("a", a(r), n).map_err(in_row(r))?;
+        }
+        let r0 = 4 * g;
+        let (o, _) = out[r0 * n..].split_at_mut(4 * n);
+        let (o0, rest) = o.split_at_mut(n);
+        let (o1, rest) = rest.split_at_mut(n);
+        let (o2, o3) = rest.split_at_mut(n);
+        let BatchData { poses, rnea, .. } = batch;
+        crate::math::simd::wide(
+            #[inline(always)]
+            || {
+                forward4(model, poses, [q(r0), q(r0 + 1), q(r0 + 2), q(r0 + 3)]);
+                rnea4(
+                    model,
+                    poses,
+                    rnea,
+                    [v(r0), v(r0 + 1), v(r0 + 2), v(r0 + 3)],
+                    [a(r0), a(r0 + 1), a(r0 + 2), a(r0 + 3)],
+                    [o0, o1, o2, o3],
+                );
+            },
+        );
+    }
+    for r in 4 * groups..count {
+        let t = rnea(model, &mut batch.data, q(r), v(r), a(r)).map_err(in_row(r))?;
+        out[r * n..(r + 1) * n].copy_from_slice(t.as_slice());
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,5 +265,68 @@ mod tests {
         .unwrap();
         qs.truncate(4);
         assert!(crba_batch(&other, &mut batch, &qs, &mut out[..4]).is_err());
+    }
+
+    /// `rnea_batch` against the single calls on every robot of the kernel tests, 4·k + 3
+    /// rows, random rates and accelerations: τ to 1e-13 relative to its largest entry
+    /// (and to the largest of its force terms' scale, for rows where τ is small).
+    #[test]
+    fn rnea_batch_is_the_single_call() {
+        let mut rng = crate::testing::XorShift(99);
+        for (name, model, mut qs) in crate::testing::vector_kernel_states() {
+            qs.truncate(19);
+            let n = model.nv();
+            let mut rand = || (rng.next_u64() as f64 / u64::MAX as f64) * 2.0 - 1.0;
+            let vs: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
+            let accs: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
+            let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+            let mut out = vec![f64::NAN; qs.len() * n];
+            let mut batch = BatchData::new(&model);
+            rnea_batch(&model, &mut batch, &flat, &vs, &accs, &mut out).unwrap();
+            let mut data = Data::new(&model);
+            for (r, q) in qs.iter().enumerate() {
+                let scale_a = crba(&model, &mut data, q).unwrap().abs().max();
+                let t = rnea(
+                    &model,
+                    &mut data,
+                    q,
+                    &vs[r * n..(r + 1) * n],
+                    &accs[r * n..(r + 1) * n],
+                )
+                .unwrap()
+                .clone();
+                let scale = t.abs().max().max(scale_a);
+                let got = &out[r * n..(r + 1) * n];
+                let err = got
+                    .iter()
+                    .zip(t.as_slice())
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+                assert!(err <= 1e-13 * scale, "{name} row {r}: {err:e} of {scale:e}");
+            }
+        }
+    }
+
+    /// `rnea_batch` names the bad row of `qs`, `vs` or `accs`, and refuses lengths.
+    #[test]
+    fn rnea_batch_names_the_bad_row() {
+        let (_, model) = crate::testing::bundled_robots()
+            .into_iter()
+            .find(|(name, _)| name == "panda")
+            .unwrap();
+        let (nq, n) = (model.nq(), model.nv());
+        let mut batch = BatchData::new(&model);
+        let qs = vec![0.1; 6 * nq];
+        let vs = vec![0.2; 6 * n];
+        let mut out = vec![0.0; 6 * n];
+        for bad in [1, 5] {
+            let mut a = vec![0.3; 6 * n];
+            a[bad * n + 2] = f64::INFINITY;
+            let e = rnea_batch(&model, &mut batch, &qs, &vs, &a, &mut out).unwrap_err();
+            assert!(e.to_string().starts_with(&format!("row {bad}: ")), "{e}");
+        }
+        let a = vec![0.3; 6 * n];
+        let e = rnea_batch(&model, &mut batch, &qs, &vs[1..], &a, &mut out).unwrap_err();
+        assert!(matches!(e, Error::Dimension { argument: "vs", .. }), "{e}");
     }
 }

@@ -2,6 +2,8 @@
 //! coordinates, and the split of the joint-space equation of motion
 //! `A(q) q̈ + b(q, q̇) + g(q) = Γ` (paper §2).
 
+pub(crate) mod x4;
+
 use nalgebra::DVector;
 
 use crate::algorithms::data::Data;
