@@ -120,6 +120,20 @@ fn bench_robot(c: &mut Criterion, name: &str) {
             black_box(&tau);
         })
     });
+    g.bench_function("aba_batch", |b| {
+        b.iter(|| {
+            aba_batch(
+                &model,
+                &mut batch,
+                black_box(&flat),
+                &vflat,
+                &aflat,
+                &mut tau,
+            )
+            .unwrap();
+            black_box(&tau);
+        })
+    });
     g.finish();
 }
 

@@ -200,7 +200,16 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
         ),
     }
     for name, (batch, singles) in checks.items():
-        if name in ("mass_matrix", "rnea"):
+        if name == "aba":
+            # Four rows side by side, to rounding in the equation of motion: the torque
+            # of the difference against |A| |q̈| (forward dynamics amplifies rounding by
+            # A's condition number).
+            want = np.stack(singles)
+            for q, got, w in zip(qs, batch, want):
+                a = m.mass_matrix(q)
+                bound = 1e-13 * np.abs(a).max() * max(np.abs(w).max(), 1.0)
+                assert np.abs(a @ (got - w)).max() <= bound, name
+        elif name in ("mass_matrix", "rnea"):
             # Four rows side by side (fused multiply-adds in other places): to rounding.
             want = np.stack(singles)
             axes = tuple(range(1, want.ndim))

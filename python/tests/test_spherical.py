@@ -295,7 +295,9 @@ def test_batch_entry_points_are_the_single_calls_on_ball_joints(rng) -> None:
         assert np.abs(A[i] - one).max() <= 1e-13 * np.abs(one).max()
         t = m.rnea(qs[i], vs[i], taus[i])
         assert np.abs(tau[i] - t).max() <= 1e-13 * max(np.abs(t).max(), 1.0)
-        assert np.array_equal(qdd[i], m.aba(qs[i], vs[i], taus[i]))
+        want, a = m.aba(qs[i], vs[i], taus[i]), m.mass_matrix(qs[i])
+        bound = 1e-13 * np.abs(a).max() * max(np.abs(want).max(), 1.0)
+        assert np.abs(a @ (qdd[i] - want)).max() <= bound
         assert np.array_equal(Ag[i], m.centroidal_momentum_matrix(qs[i]))
         assert np.array_equal(poses[i], m.frame_pose(qs[i], "left_wrist"))
     bad = qs.copy()

@@ -50,7 +50,7 @@ pub use algorithms::{aba, batch, centroidal, cholesky, crba, data, jacobian, kin
 pub use math::{qp, spatial};
 
 pub use aba::aba;
-pub use batch::{crba_batch, rnea_batch, BatchData};
+pub use batch::{aba_batch, crba_batch, rnea_batch, BatchData};
 pub use centroidal::{
     center_of_mass, centroidal_from_kinematics, centroidal_momentum, centroidal_momentum_bias,
     centroidal_momentum_matrix, com_bias_acceleration, com_jacobian,

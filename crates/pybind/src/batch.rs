@@ -249,7 +249,8 @@ fn put<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
 
 #[pymethods]
 impl PyModel {
-    /// A(q) for each row of `qs` (N, nq) → (N, nv, nv).
+    /// A(q) for each row of `qs` (N, nq) → (N, nv, nv). Four rows are computed side by
+    /// side: each is the single call's to rounding (≤ 1e-13 relative), not bit for bit.
     #[pyo3(signature = (qs, out=None))]
     fn mass_matrix_batch<'py>(
         &self,
@@ -274,9 +275,6 @@ impl PyModel {
                 64,
                 || ops::BatchData::new(model),
                 |batch, r, rows, dst| {
-                    if nq == 0 {
-                        return Ok(()); // no joint: an empty A per row
-                    }
                     let q = &flat[r * nq..(r + rows) * nq];
                     ops::crba_batch(model, batch, q, dst).map_err(|e| shift_row(e, r))
                 },
@@ -330,7 +328,8 @@ impl PyModel {
     }
 
     /// Inverse dynamics τ = A q̈ + b + g for each row of `qs` (N, nq), `vs`, `accs`
-    /// (N, nv) → (N, nv).
+    /// (N, nv) → (N, nv). Four rows are computed side by side: each is the single call's
+    /// to rounding, not bit for bit.
     #[pyo3(signature = (qs, vs, accs, out=None))]
     fn rnea_batch<'py>(
         &self,
@@ -357,9 +356,6 @@ impl PyModel {
                 128,
                 || ops::BatchData::new(model),
                 |batch, r, rows, dst| {
-                    if nq == 0 {
-                        return Ok(()); // no joint: an empty τ per row
-                    }
                     let (q, v) = (&qs[r * nq..(r + rows) * nq], r * n..(r + rows) * n);
                     ops::rnea_batch(model, batch, q, &vs[v.clone()], &accs[v], dst)
                         .map_err(|e| shift_row(e, r))
@@ -371,6 +367,8 @@ impl PyModel {
 
     /// Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA) for each row of `qs`, `vs`, `taus`
     /// (N, nq; N, nv; N, nv) → (N, nv).
+    /// Four rows are computed side by side: each is the single call's to rounding in the
+    /// equation of motion, not bit for bit.
     #[pyo3(signature = (qs, vs, taus, out=None))]
     fn aba_batch<'py>(
         &self,
@@ -385,16 +383,21 @@ impl PyModel {
             let x = same_rows(model, &[("qs", qs), ("vs", vs), ("taus", taus)])?;
             let (count, n) = (x[0].nrows(), model.dof());
             let res = output(py, out, &[count, n])?;
-            for_rows(
+            let flat = |i: usize| x[i].as_slice().expect("inputs are made contiguous");
+            let (qs, vs, taus) = (flat(0), flat(1), flat(2));
+            let nq = model.nq();
+            // Groups of 4 rows: `aba_batch` computes four configurations side by side.
+            for_row_groups(
                 py,
                 &res,
                 count,
+                4,
                 128,
-                || Data::new(model),
-                |data, r, dst| {
-                    let a = ops::aba(model, data, row(&x[0], r), row(&x[1], r), row(&x[2], r))?;
-                    dst.copy_from_slice(a.as_slice());
-                    Ok(())
+                || ops::BatchData::new(model),
+                |batch, r, rows, dst| {
+                    let (q, v) = (&qs[r * nq..(r + rows) * nq], r * n..(r + rows) * n);
+                    ops::aba_batch(model, batch, q, &vs[v.clone()], &taus[v], dst)
+                        .map_err(|e| shift_row(e, r))
                 },
             )?;
             Ok(res.0)

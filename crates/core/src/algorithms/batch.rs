@@ -16,6 +16,8 @@
 //! the result the single call's result (`A` as nv × nv). Every row is checked as the
 //! single call checks it, and a bad row is named: [`Error::InRow`].
 
+use crate::algorithms::aba::aba;
+use crate::algorithms::aba::x4::{aba4, Aba4};
 use crate::algorithms::crba::crba;
 use crate::algorithms::crba::x4::{crba4, Composite4};
 use crate::algorithms::data::Data;
@@ -33,6 +35,7 @@ pub struct BatchData {
     poses: Poses4,
     composite: Composite4,
     rnea: Rnea4,
+    aba: Aba4,
 }
 
 impl BatchData {
@@ -44,6 +47,7 @@ impl BatchData {
             poses: Poses4::new(model),
             composite: Composite4::new(model),
             rnea: Rnea4::new(model),
+            aba: Aba4::new(model),
         }
     }
 }
@@ -69,13 +73,17 @@ fn rows(name: &str, values: &[f64], width: usize, what: &str) -> Result<usize> {
 /// `A(q)` of every row of `qs` (N rows of nq) into `out` (N rows of nv × nv, every
 /// number written): the batch of [`crate::crba()`]. No dynamic memory allocation.
 ///
-/// Errors: a `batch` of another model, `qs` not a whole number of rows, `out` of
-/// another length, or a row the single call refuses ([`Error::InRow`], the first such
-/// row; rows before it are written).
+/// Errors: a `batch` of another model (`Error::InvalidState`), `qs` not a whole number
+/// of rows (`Error::InvalidState`), `out` of another length (`Error::Dimension`), or a
+/// row the single call refuses ([`Error::InRow`], the first such row; every row before
+/// it is written). A model without joints has nothing to compute: `Ok`, nothing written.
 pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f64]) -> Result<()> {
     batch.data.check(model)?;
     Data::check_dense(model)?;
     let (nq, n) = (model.nq(), model.nv());
+    if nq == 0 {
+        return Ok(()); // no joint: every row's A is empty
+    }
     let count = rows("qs", qs, nq, "nq")?;
     if out.len() != count * n * n {
         return Err(Error::Dimension {
@@ -91,12 +99,21 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
     } else {
         0
     };
+    // One row by a single call into `out` (the rows left over, and those before a bad
+    // row of a group, so that every row before a refused one is written).
+    let single = |data: &mut Data, r: usize, out: &mut [f64]| -> Result<()> {
+        let a = crba(model, data, row(r)).map_err(|e| Error::InRow {
+            row: r,
+            source: Box::new(e),
+        })?;
+        out[r * n * n..(r + 1) * n * n].copy_from_slice(a.as_slice());
+        Ok(())
+    };
     for g in 0..groups {
-        for r in 4 * g..4 * g + 4 {
-            model.check_q(row(r)).map_err(|e| Error::InRow {
-                row: r,
-                source: Box::new(e),
-            })?;
+        if let Some(bad) = (4 * g..4 * g + 4).find(|&r| model.check_q(row(r)).is_err()) {
+            for r in 4 * g..=bad {
+                single(&mut batch.data, r, out)?;
+            }
         }
         let qs4 = [row(4 * g), row(4 * g + 1), row(4 * g + 2), row(4 * g + 3)];
         let (o, _) = out[4 * g * n * n..].split_at_mut(4 * n * n);
@@ -115,11 +132,7 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
         );
     }
     for r in 4 * groups..count {
-        let a = crba(model, &mut batch.data, row(r)).map_err(|e| Error::InRow {
-            row: r,
-            source: Box::new(e),
-        })?;
-        out[r * n * n..(r + 1) * n * n].copy_from_slice(a.as_slice());
+        single(&mut batch.data, r, out)?;
     }
     Ok(())
 }
@@ -136,10 +149,67 @@ pub fn rnea_batch(
     accs: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
+    rows_qvx(
+        model,
+        batch,
+        (qs, vs, accs),
+        ("accs", "a"),
+        out,
+        Kernel::Rnea,
+    )
+}
+
+/// `q̈ = A⁻¹(τ − b − g)` of every row of `qs`, `vs`, `taus` (N rows of nq, nv, nv) into
+/// `out` (N rows of nv): the batch of [`crate::aba()`]. No dynamic memory allocation.
+///
+/// Errors: as [`crba_batch`], `vs` or `taus` not of N rows, and a row whose articulated
+/// inertia about a joint axis is not positive (`Error::Singular` naming the joint, in
+/// [`Error::InRow`]).
+pub fn aba_batch(
+    model: &Model,
+    batch: &mut BatchData,
+    qs: &[f64],
+    vs: &[f64],
+    taus: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
+    rows_qvx(
+        model,
+        batch,
+        (qs, vs, taus),
+        ("taus", "tau"),
+        out,
+        Kernel::Aba,
+    )
+}
+
+/// The batch kernels over `(q, v, x)` rows.
+#[derive(Clone, Copy)]
+enum Kernel {
+    /// `x` = `q̈`, out = `τ`.
+    Rnea,
+    /// `x` = `τ`, out = `q̈`.
+    Aba,
+}
+
+/// The rows of `(qs, vs, xs)` through `kernel` into `out`: four at a time side by side,
+/// the rest (and a group of four the lanes refuse, so that its error names the row) by
+/// single calls. `names` are `xs`' name in the batch and in the single call.
+fn rows_qvx(
+    model: &Model,
+    batch: &mut BatchData,
+    (qs, vs, xs): (&[f64], &[f64], &[f64]),
+    (name, single_name): (&'static str, &'static str),
+    out: &mut [f64],
+    kernel: Kernel,
+) -> Result<()> {
     batch.data.check(model)?;
     let (nq, n) = (model.nq(), model.nv());
+    if nq == 0 {
+        return Ok(()); // no joint: every row's result is empty
+    }
     let count = rows("qs", qs, nq, "nq")?;
-    for (name, x) in [("vs", vs), ("accs", accs), ("out", out as &[f64])] {
+    for (name, x) in [("vs", vs), (name, xs), ("out", out as &[f64])] {
         if x.len() != count * n {
             return Err(Error::Dimension {
                 argument: name,
@@ -150,12 +220,21 @@ pub fn rnea_batch(
     }
     let q = |r: usize| &qs[r * nq..(r + 1) * nq];
     let v = |r: usize| &vs[r * n..(r + 1) * n];
-    let a = |r: usize| &accs[r * n..(r + 1) * n];
+    let x = |r: usize| &xs[r * n..(r + 1) * n];
     let in_row = |r: usize| {
         move |e: Error| Error::InRow {
             row: r,
             source: Box::new(e),
         }
+    };
+    let single = |batch: &mut BatchData, r: usize, out: &mut [f64]| -> Result<()> {
+        let y = match kernel {
+            Kernel::Rnea => rnea(model, &mut batch.data, q(r), v(r), x(r)),
+            Kernel::Aba => aba(model, &mut batch.data, q(r), v(r), x(r)),
+        }
+        .map_err(in_row(r))?;
+        out[r * n..(r + 1) * n].copy_from_slice(y.as_slice());
+        Ok(())
     };
     let groups = if crate::math::simd::available() {
         count / 4
@@ -163,35 +242,48 @@ pub fn rnea_batch(
         0
     };
     for g in 0..groups {
-        for r in 4 * g..4 * g + 4 {
-            model.check_q(q(r)).map_err(in_row(r))?;
-            crate::error::check_vector("v", v(r), n).map_err(in_row(r))?;
-            crate::error::check_vector("a", a(r), n).map_err(in_row(r))?;
-        }
         let r0 = 4 * g;
+        let refused = |r: usize| {
+            model.check_q(q(r)).is_err()
+                || crate::error::check_vector("v", v(r), n).is_err()
+                || crate::error::check_vector(single_name, x(r), n).is_err()
+        };
+        if let Some(bad) = (r0..r0 + 4).find(|&r| refused(r)) {
+            // The rows before it by single calls, then its own error.
+            for r in r0..=bad {
+                single(batch, r, out)?;
+            }
+        }
         let (o, _) = out[r0 * n..].split_at_mut(4 * n);
         let (o0, rest) = o.split_at_mut(n);
         let (o1, rest) = rest.split_at_mut(n);
         let (o2, o3) = rest.split_at_mut(n);
-        let BatchData { poses, rnea, .. } = batch;
-        crate::math::simd::wide(
+        let BatchData {
+            poses, rnea, aba, ..
+        } = &mut *batch;
+        let vs4 = [v(r0), v(r0 + 1), v(r0 + 2), v(r0 + 3)];
+        let xs4 = [x(r0), x(r0 + 1), x(r0 + 2), x(r0 + 3)];
+        let done = crate::math::simd::wide(
             #[inline(always)]
             || {
                 forward4(model, poses, [q(r0), q(r0 + 1), q(r0 + 2), q(r0 + 3)]);
-                rnea4(
-                    model,
-                    poses,
-                    rnea,
-                    [v(r0), v(r0 + 1), v(r0 + 2), v(r0 + 3)],
-                    [a(r0), a(r0 + 1), a(r0 + 2), a(r0 + 3)],
-                    [o0, o1, o2, o3],
-                );
+                match kernel {
+                    Kernel::Rnea => {
+                        rnea4(model, poses, rnea, vs4, xs4, [o0, o1, o2, o3]);
+                        true
+                    }
+                    Kernel::Aba => aba4(model, poses, aba, vs4, xs4, [o0, o1, o2, o3]).is_ok(),
+                }
             },
         );
+        if !done {
+            for r in r0..r0 + 4 {
+                single(batch, r, out)?;
+            }
+        }
     }
     for r in 4 * groups..count {
-        let t = rnea(model, &mut batch.data, q(r), v(r), a(r)).map_err(in_row(r))?;
-        out[r * n..(r + 1) * n].copy_from_slice(t.as_slice());
+        single(batch, r, out)?;
     }
     Ok(())
 }
@@ -242,10 +334,22 @@ mod tests {
         for bad in [2, 5] {
             let mut q = qs.clone();
             q[bad * nq + 3] = f64::NAN;
+            out.fill(f64::NAN);
             let e = crba_batch(&model, &mut batch, &q, &mut out).unwrap_err();
             assert!(matches!(e, Error::InRow { row, .. } if row == bad), "{e}");
             assert!(e.to_string().starts_with(&format!("row {bad}: ")), "{e}");
+            // Every row before it is written, whether in its group or not.
+            assert!(
+                out[..bad * n * n].iter().all(|x| x.is_finite()),
+                "row {bad}"
+            );
+            assert!(out[bad * n * n..].iter().all(|x| x.is_nan()), "row {bad}");
         }
+        // A model without joints: nothing to compute.
+        let none =
+            crate::model::Model::from_urdf_str(r#"<robot name="z"><link name="a"/></robot>"#)
+                .unwrap();
+        assert!(crba_batch(&none, &mut BatchData::new(&none), &[], &mut []).is_ok());
         let e = crba_batch(&model, &mut batch, &qs[1..], &mut out).unwrap_err();
         assert!(e.to_string().contains("whole number of rows"), "{e}");
         let e = crba_batch(&model, &mut batch, &qs, &mut out[1..]).unwrap_err();
@@ -328,5 +432,74 @@ mod tests {
         let a = vec![0.3; 6 * n];
         let e = rnea_batch(&model, &mut batch, &qs, &vs[1..], &a, &mut out).unwrap_err();
         assert!(matches!(e, Error::Dimension { argument: "vs", .. }), "{e}");
+    }
+
+    /// `aba_batch` against the single calls on every robot of the kernel tests, 4·k + 3
+    /// rows, random rates and torques, in the equation of motion: the torque of the
+    /// difference, `A (q̈_batch − q̈)`, to 1e-13 relative to `max|A| · max|q̈|` (at least 1).
+    /// Forward dynamics amplifies rounding by `A`'s condition number, so the q̈ themselves
+    /// can differ by more (printed: the worst plain relative difference).
+    #[test]
+    fn aba_batch_is_the_single_call() {
+        let mut rng = crate::testing::XorShift(17);
+        let mut worst = 0.0f64;
+        for (name, model, mut qs) in crate::testing::vector_kernel_states() {
+            qs.truncate(19);
+            let n = model.nv();
+            let mut rand = || (rng.next_u64() as f64 / u64::MAX as f64) * 2.0 - 1.0;
+            let vs: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
+            let taus: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
+            let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+            let mut out = vec![f64::NAN; qs.len() * n];
+            let mut batch = BatchData::new(&model);
+            let mut data = Data::new(&model);
+            // A model with a massless subtree: the batch names the first row the single
+            // call refuses.
+            let refused = (0..qs.len()).find(|&r| {
+                let (v, t) = (&vs[r * n..(r + 1) * n], &taus[r * n..(r + 1) * n]);
+                aba(&model, &mut data, &qs[r], v, t).is_err()
+            });
+            let res = aba_batch(&model, &mut batch, &flat, &vs, &taus, &mut out);
+            if let Some(bad) = refused {
+                assert!(
+                    matches!(res, Err(Error::InRow { row, .. }) if row == bad),
+                    "{name}: {res:?}"
+                );
+                continue;
+            }
+            res.unwrap();
+            for (r, q) in qs.iter().enumerate() {
+                let (v, t) = (&vs[r * n..(r + 1) * n], &taus[r * n..(r + 1) * n]);
+                let qdd = aba(&model, &mut data, q, v, t).unwrap().clone();
+                let got = nalgebra::DVector::from_column_slice(&out[r * n..(r + 1) * n]);
+                let d = &got - &qdd;
+                let scale = qdd.abs().max().max(1.0);
+                worst = worst.max(d.abs().max() / scale);
+                let a = crba(&model, &mut data, q).unwrap();
+                let torque = (a * &d).abs().max();
+                let bound = 1e-13 * a.abs().max() * scale;
+                assert!(torque <= bound, "{name} row {r}: {torque:e} of {bound:e}");
+            }
+        }
+        eprintln!("aba_batch: worst relative difference {worst:e}");
+    }
+
+    /// A row of a massless subtree (a singular articulated inertia) in a group of four
+    /// is named, with the joint, as the single call names it.
+    #[test]
+    fn aba_batch_names_a_singular_row() {
+        let model = crate::model::Model::from_urdf_str(
+            r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+        )
+        .unwrap();
+        let mut batch = BatchData::new(&model);
+        let qs = vec![0.1; 5];
+        let mut out = vec![0.0; 5];
+        let e = aba_batch(&model, &mut batch, &qs, &qs, &qs, &mut out).unwrap_err();
+        assert!(
+            matches!(&e, Error::InRow { row: 0, source } if matches!(**source, Error::Singular { .. })),
+            "{e}"
+        );
+        assert!(e.to_string().contains("'j'"), "{e}");
     }
 }

@@ -8,7 +8,7 @@
 //! calls elsewhere): [`X4::mul_add`] is a fused multiply-add, which without FMA would
 //! be a call to a software routine. Safe code: the compiler does the vectorizing.
 
-use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 /// One number of four independent computations, lane `l` the `l`-th's.
 #[repr(C, align(32))]
@@ -46,6 +46,12 @@ impl X4 {
         self.mul_add(X4::splat(b), c)
     }
 
+    /// `true` when any lane is NaN or not above zero.
+    #[inline(always)]
+    pub(crate) fn any_not_positive(self) -> bool {
+        self.0.iter().any(|&x| x.is_nan() || x <= 0.0)
+    }
+
     /// Zero in every lane.
     #[inline(always)]
     pub(crate) fn zero() -> Self {
@@ -72,6 +78,7 @@ macro_rules! lanewise {
 lanewise!(Add, add, +);
 lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
 
 impl Mul<f64> for X4 {
     type Output = X4;

@@ -2,6 +2,8 @@
 //! (Featherstone 2008, §7.3), with articulated inertias accumulated in world
 //! coordinates so that no transform is applied between bodies.
 
+pub(crate) mod x4;
+
 use nalgebra::{DVector, Vector6};
 
 use crate::algorithms::data::Data;
