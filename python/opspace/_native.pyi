@@ -541,18 +541,23 @@ class Model:
         rotational block of Λ at `frame` (pose task): `(values (3,), axes (3, 3))`.
         """
     def mass_matrix_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
-        """A(q) for each row of `qs` (N, nq) → (N, nv, nv)."""
+        """A(q) for each row of `qs` (N, nq) → (N, nv, nv). Four rows are computed side by
+        side: each is the single call's to rounding (≤ 1e-13 relative), not bit for bit.
+        """
     def gravity_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
         """Deprecated: `gravity_forces_batch(qs, out)`."""
     def gravity_forces_batch(self, qs: _ArrayLike, out: _F64 | None = None) -> _F64:
         """The gravity forces g(q) of `gravity_forces` for each row of `qs` (N, nq) → (N, nv)."""
     def rnea_batch(self, qs: _ArrayLike, vs: _ArrayLike, accs: _ArrayLike, out: _F64 | None = None) -> _F64:
         """Inverse dynamics τ = A q̈ + b + g for each row of `qs` (N, nq), `vs`, `accs`
-        (N, nv) → (N, nv).
+        (N, nv) → (N, nv). Four rows are computed side by side: each is the single call's
+        to rounding, not bit for bit.
         """
     def aba_batch(self, qs: _ArrayLike, vs: _ArrayLike, taus: _ArrayLike, out: _F64 | None = None) -> _F64:
         """Forward dynamics q̈ = A⁻¹(τ − b − g) (ABA) for each row of `qs`, `vs`, `taus`
         (N, nq; N, nv; N, nv) → (N, nv).
+        Four rows are computed side by side: each is the single call's to rounding in the
+        equation of motion, not bit for bit.
         """
     def frame_pose_batch(self, qs: _ArrayLike, frame: str, out: _F64 | None = None) -> _F64:
         """The (4, 4) pose of `frame` for each row of `qs` (N, nq) → (N, 4, 4)."""
