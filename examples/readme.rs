@@ -158,6 +158,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let feet = tb.contact_forces(); // one ContactReading per foot: force, normal_force, center_of_pressure, ...
     let foot = tb.frame_pose("FL_FOOT")?.translation.vector; // a link's world position (slip)
 
+    // ---- from docs/dynamics.md
+    use opspace::{aba_batch, crba_batch, rnea_batch, BatchData};
+    let model = Model::from_urdf_file("robots/ur5.urdf")?;
+    let (nq, nv, rows) = (model.nq(), model.nv(), 10);
+    let qs: Vec<f64> = (0..rows * nq).map(|i| (i as f64 * 0.7).sin()).collect(); // row r: qs[r·nq..(r+1)·nq]
+    let vs = vec![0.1; rows * nv]; // vs, accs, taus: N·nv numbers each
+    let mut batch = BatchData::new(&model); // once per model (and per thread)
+    let mut a_out = vec![0.0; rows * nv * nv]; // row r: A of row r (symmetric: one layout)
+    crba_batch(&model, &mut batch, &qs, &mut a_out)?;
+    let (mut tau_out, mut qdd_out) = (vec![0.0; rows * nv], vec![0.0; rows * nv]);
+    rnea_batch(&model, &mut batch, &qs, &vs, &vs, &mut tau_out)?; // τ at q̈ = vs
+    aba_batch(&model, &mut batch, &qs, &vs, &tau_out, &mut qdd_out)?; // q̈ back from τ
+    assert!(qdd_out.iter().zip(&vs).all(|(a, b)| (a - b).abs() < 1e-9));
+
     // ---- end of the documentation blocks
     println!("the Rust blocks of the README and docs/ ran");
     Ok(())
