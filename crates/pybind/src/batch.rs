@@ -262,6 +262,11 @@ impl PyModel {
             let model = &*self.model;
             ops::Data::check_dense(model).map_err(map_err)?;
             let n = model.dof();
+            // The output's size is refused before the input is copied: a (N, nv, nv)
+            // result outgrows its input by nv²/nq.
+            if let Ok(rows) = qs.len() {
+                check_batch_size(&[rows, n, n])?;
+            }
             let qs = mat2(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n, n])?;
             let flat = qs.as_slice().expect("inputs are made contiguous");
