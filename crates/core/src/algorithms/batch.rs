@@ -502,4 +502,32 @@ mod tests {
         );
         assert!(e.to_string().contains("'j'"), "{e}");
     }
+
+    /// A floating base over a massless root whose first joint moves along a base axis
+    /// (the 9-DoF macro/mini system on a free-flyer) has no inertia in that direction:
+    /// the single call and the batch both refuse every row, whatever the sign the
+    /// rounding gives the pivot (before, about half the rows passed with meaningless q̈).
+    #[test]
+    fn aba_refuses_a_singular_floating_base_on_both_paths() {
+        let root = format!("{}/../..", env!("CARGO_MANIFEST_DIR"));
+        let model =
+            crate::model::ModelBuilder::from_urdf_file(format!("{root}/robots/spatial_9dof.urdf"))
+                .and_then(|b| b.base(crate::model::Base::Floating).build())
+                .unwrap();
+        let n = model.nv();
+        let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(1);
+        let mut data = Data::new(&model);
+        let mut batch = BatchData::new(&model);
+        let (v, t) = (vec![0.0; n], vec![1.0; n]);
+        for _ in 0..50 {
+            let q = model.random_configuration(&mut rng);
+            let e = aba(&model, &mut data, &q, &v, &t).unwrap_err();
+            assert!(matches!(e, Error::Singular { .. }), "{e}");
+            let qs: Vec<f64> = (0..4).flat_map(|_| q.iter().copied()).collect();
+            let (vs, ts) = (vec![0.0; 4 * n], vec![1.0; 4 * n]);
+            let mut out = vec![0.0; 4 * n];
+            let e = aba_batch(&model, &mut batch, &qs, &vs, &ts, &mut out).unwrap_err();
+            assert!(matches!(e, Error::InRow { row: 0, .. }), "{e}");
+        }
+    }
 }

@@ -12,6 +12,22 @@ use crate::error::{check_vector, Error, Result};
 use crate::math::spatial::Motion;
 use crate::model::{Model, NO_PARENT};
 
+/// The smallest articulated inertia about a joint axis accepted, relative to the largest
+/// diagonal entry of the articulated inertia it is taken from (which bounds every entry:
+/// the matrix is positive semi-definite). Below it the pivot is rounding, not inertia: a
+/// floating base over a massless root whose first joint moves along one of the base's
+/// axes has no inertia in that direction, and its pivot comes out as ±1e-14 by the
+/// rounding of the sum — a sign a test against zero alone would take for the answer.
+pub(crate) const SINGULAR_PIVOT: f64 = 1e-12;
+
+/// `true` when `d` (`Sᵀ Iᴬ S` plus armature) is NaN or not above [`SINGULAR_PIVOT`]
+/// times the largest diagonal entry of `ia`.
+#[inline]
+pub(crate) fn singular_pivot(d: f64, ia: &nalgebra::Matrix6<f64>) -> bool {
+    let scale = (0..6).map(|i| ia[(i, i)]).fold(0.0, f64::max);
+    d.is_nan() || d <= SINGULAR_PIVOT * scale
+}
+
 /// Forward dynamics: the joint accelerations under torques `tau` at `(q, q̇)`, into
 /// `data.qdd`. Returns [`Error::Singular`] naming the joint when an articulated inertia
 /// about a joint axis is not positive (a massless subtree). No dynamic memory allocation.
@@ -51,7 +67,7 @@ pub fn aba<'a>(
         let u = data.ia[k] * s;
         // The armature adds to the joint's own inertia, not to the body's.
         let d = s.dot(&u) + model.bodies[k].armature;
-        if d.is_nan() || d <= 0.0 {
+        if singular_pivot(d, &data.ia[k]) {
             return Err(Error::Singular {
                 what: format!(
                     "articulated inertia about joint '{}' is {d:e} (a massless subtree?)",

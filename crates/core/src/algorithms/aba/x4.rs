@@ -6,6 +6,7 @@
 //! Spatial vectors are six lanes `[ω; v₀]` (motions) or `[n₀; f]` (forces); an
 //! articulated inertia is 6 × 6 by columns, acting on `[ω; v₀]`.
 
+use super::SINGULAR_PIVOT;
 use crate::algorithms::kinematics::x4::{Inertia4, Poses4};
 use crate::math::simd::x4::*;
 use crate::model::{Model, NO_PARENT};
@@ -197,7 +198,12 @@ pub(crate) fn aba4(
         let ia = w.ia[k];
         let u = mat_vec6(&ia, &s);
         let d = dot6(&s, &u) + X4::splat(model.bodies[k].armature);
-        if d.any_not_positive() {
+        // `super::singular_pivot`, lane by lane.
+        let mut scale = X4::zero();
+        for i in 0..6 {
+            scale = scale.max(ia[i][i]);
+        }
+        if (d - scale * SINGULAR_PIVOT).any_not_positive() || d.any_not_positive() {
             return Err(());
         }
         let uk = lanes(taus, k) - dot6(&s, &w.pa[k]);

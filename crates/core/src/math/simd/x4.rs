@@ -46,6 +46,18 @@ impl X4 {
         self.mul_add(X4::splat(b), c)
     }
 
+    /// The larger of `self` and `o`, lane by lane (`f64::max`).
+    #[inline(always)]
+    pub(crate) fn max(self, o: X4) -> Self {
+        let (a, b) = (self.0, o.0);
+        Self([
+            a[0].max(b[0]),
+            a[1].max(b[1]),
+            a[2].max(b[2]),
+            a[3].max(b[3]),
+        ])
+    }
+
     /// `true` when any lane is NaN or not above zero.
     #[inline(always)]
     pub(crate) fn any_not_positive(self) -> bool {
