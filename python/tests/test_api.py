@@ -127,9 +127,9 @@ def test_batch_equals_one_at_a_time(rng) -> None:
     batch = m.mass_matrix_batch(qs)
     assert batch.shape == (64, 7, 7)
     for i in (0, 17, 63):
-        one = m.mass_matrix(qs[i])
+        single = m.mass_matrix(qs[i])
         # Four rows side by side: the single call's to rounding, not bit for bit.
-        assert np.abs(batch[i] - one).max() <= 1e-13 * np.abs(one).max()
+        assert np.abs(batch[i] - single).max() <= 1e-13 * np.abs(single).max()
     ob = m.operational_space_batch(qs, vs, "panda_hand")
     assert ob["Lambda"].shape == (64, 6, 6) and ob["NT"].shape == (64, 7, 7)
     for i in (0, 31):
