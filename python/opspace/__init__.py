@@ -50,6 +50,7 @@ from ._native import (
     scenario_priority,
     scenario_mobile,
     stacked_macro_mini,
+    vector_kernels,
 )
 
 __all__ = [
@@ -86,8 +87,27 @@ __all__ = [
     "scenario_mobile",
     "stacked_macro_mini",
     "types",
+    "build_id",
+    "vector_kernels",
 ]
 __version__ = "0.1.0"
+
+
+def build_id() -> str:
+    """The first 16 hex digits of the SHA-256 of the compiled extension this process
+    loaded: two installs with the same id run the same build. (Every build of a version
+    has the same ``__version__``, so ``pip install`` of a new build over an old one of
+    the same version keeps the old one unless told ``--force-reinstall``; this tells.)"""
+    import hashlib
+
+    from . import _native
+
+    path = getattr(_native, "__file__", None)
+    if path is None:  # pragma: no cover - an extension always has a file
+        return "unknown"
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:16]
+
 
 import collections.abc as _abc
 

@@ -45,6 +45,7 @@ __all__ = [
     "scenario_mobile",
     "stacked_macro_mini",
     "mjcf_visual_geoms",
+    "vector_kernels",
     "ArgumentTypeError",
     "AssumptionError",
     "DimensionError",
@@ -1266,6 +1267,12 @@ def mjcf_visual_geoms(
     the reason in `unavailable`) and `scale`, `rgba` (the geom's, or its material's as
     MuJoCo chooses), `group` and `collides` (contype or conaffinity not 0). `includes`
     as for `Model.from_mjcf`.
+    """
+def vector_kernels() -> bool:
+    """`True` when this process runs the vector kernels (the single calls' AVX2 sweeps and
+    the batches' four configurations side by side): an x86-64 CPU with AVX2 and FMA, and
+    `OPSPACE_SIMD` not `0` when opspace was imported. Results agree with the scalar code
+    to rounding either way.
     """
 def contact_macro_mini(
     model: Model,

@@ -359,3 +359,24 @@ def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None
     r = mm.analyze_batch(qz, on_singular="nan")
     assert list(r["singular"]) == [False, True, False] and np.isnan(r["ratios"][1]).all()
     np.testing.assert_array_equal(r["ratios"][2], mm.analyze(qz[2]).ratios)
+
+
+def test_build_id_and_vector_kernels() -> None:
+    """`build_id` names the loaded extension's bytes; `vector_kernels` says whether the
+    AVX2 kernels run, and `OPSPACE_SIMD=0` turns them off in a fresh interpreter."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    from opspace import _native
+
+    bid = opspace.build_id()
+    assert len(bid) == 16 and int(bid, 16) >= 0
+    with open(_native.__file__, "rb") as f:
+        assert hashlib.sha256(f.read()).hexdigest().startswith(bid)
+    assert isinstance(opspace.vector_kernels(), bool)
+    code = "import opspace; print(opspace.vector_kernels(), opspace.build_id())"
+    env = dict(os.environ, OPSPACE_SIMD="0")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", bid]

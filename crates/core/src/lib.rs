@@ -47,6 +47,7 @@ pub mod model;
 mod testing;
 
 pub use algorithms::{aba, batch, centroidal, cholesky, crba, data, jacobian, kinematics, rnea};
+pub use math::simd::vector_kernels;
 pub use math::{qp, spatial};
 
 pub use aba::aba;

@@ -43,6 +43,15 @@ mod testbed;
 mod visuals;
 mod whole_body;
 
+/// `True` when this process runs the vector kernels (the single calls' AVX2 sweeps and
+/// the batches' four configurations side by side): an x86-64 CPU with AVX2 and FMA, and
+/// `OPSPACE_SIMD` not `0` when opspace was imported. Results agree with the scalar code
+/// to rounding either way.
+#[pyfunction]
+fn vector_kernels() -> bool {
+    ::opspace::vector_kernels()
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
@@ -80,5 +89,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(qp::solve_qp, m)?)?;
     m.add_function(wrap_pyfunction!(visuals::mjcf_visual_geoms, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios::scenario_mobile, m)?)?;
+    m.add_function(wrap_pyfunction!(vector_kernels, m)?)?;
     Ok(())
 }

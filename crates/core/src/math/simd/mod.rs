@@ -61,6 +61,13 @@ pub(crate) fn available() -> bool {
     *ON.get_or_init(detected)
 }
 
+/// `true` when this process runs the vector kernels (the single calls' AVX2 sweeps and
+/// the batches' four configurations side by side): an x86-64 CPU with AVX2 and FMA, and
+/// `OPSPACE_SIMD` not `0`. Results agree with the scalar code to rounding either way.
+pub fn vector_kernels() -> bool {
+    available()
+}
+
 /// Runs `f` compiled for AVX2 and FMA when [`available`], else as it is: for loops that
 /// are elementwise over slices of a length known at compile time, which the compiler then
 /// vectorizes four numbers wide instead of the baseline's two. Elementwise vectorization
