@@ -93,48 +93,30 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
         });
     }
     let row = |r: usize| &qs[r * nq..(r + 1) * nq];
-    // The lanes' kernels need AVX2 and FMA; elsewhere every row is a single call.
-    let groups = if crate::math::simd::available() {
-        count / 4
-    } else {
-        0
-    };
-    // One row by a single call into `out` (the rows left over, and those before a bad
-    // row of a group, so that every row before a refused one is written).
-    let single = |data: &mut Data, r: usize, out: &mut [f64]| -> Result<()> {
-        let a = crba(model, data, row(r)).map_err(|e| Error::InRow {
-            row: r,
-            source: Box::new(e),
-        })?;
-        out[r * n * n..(r + 1) * n * n].copy_from_slice(a.as_slice());
-        Ok(())
-    };
-    for g in 0..groups {
-        if let Some(bad) = (4 * g..4 * g + 4).find(|&r| model.check_q(row(r)).is_err()) {
-            for r in 4 * g..=bad {
-                single(&mut batch.data, r, out)?;
-            }
-        }
-        let qs4 = [row(4 * g), row(4 * g + 1), row(4 * g + 2), row(4 * g + 3)];
-        let (o, _) = out[4 * g * n * n..].split_at_mut(4 * n * n);
-        let (o0, rest) = o.split_at_mut(n * n);
-        let (o1, rest) = rest.split_at_mut(n * n);
-        let (o2, o3) = rest.split_at_mut(n * n);
-        let BatchData {
-            poses, composite, ..
-        } = batch;
-        crate::math::simd::wide(
-            #[inline(always)]
-            || {
-                forward4(model, poses, qs4);
-                crba4(model, poses, composite, [o0, o1, o2, o3]);
-            },
-        );
-    }
-    for r in 4 * groups..count {
-        single(&mut batch.data, r, out)?;
-    }
-    Ok(())
+    by_fours(
+        batch,
+        out,
+        (count, n * n),
+        |r| model.check_q(row(r)).is_err(),
+        |data, r, dst| {
+            dst.copy_from_slice(crba(model, data, row(r))?.as_slice());
+            Ok(())
+        },
+        |batch, r0, outs| {
+            let BatchData {
+                poses, composite, ..
+            } = batch;
+            let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
+            crate::math::simd::wide(
+                #[inline(always)]
+                || {
+                    forward4(model, poses, qs4);
+                    crba4(model, poses, composite, outs);
+                },
+            );
+            true
+        },
+    )
 }
 
 /// `τ = A q̈ + b + g` of every row of `qs`, `vs`, `accs` (N rows of nq, nv, nv) into `out`
@@ -149,14 +131,7 @@ pub fn rnea_batch(
     accs: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
-    rows_qvx(
-        model,
-        batch,
-        (qs, vs, accs),
-        ("accs", "a"),
-        out,
-        Kernel::Rnea,
-    )
+    rows_qvx::<false>(model, batch, (qs, vs, accs), ("accs", "a"), out)
 }
 
 /// `q̈ = A⁻¹(τ − b − g)` of every row of `qs`, `vs`, `taus` (N rows of nq, nv, nv) into
@@ -173,35 +148,18 @@ pub fn aba_batch(
     taus: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
-    rows_qvx(
-        model,
-        batch,
-        (qs, vs, taus),
-        ("taus", "tau"),
-        out,
-        Kernel::Aba,
-    )
+    rows_qvx::<true>(model, batch, (qs, vs, taus), ("taus", "tau"), out)
 }
 
-/// The batch kernels over `(q, v, x)` rows.
-#[derive(Clone, Copy)]
-enum Kernel {
-    /// `x` = `q̈`, out = `τ`.
-    Rnea,
-    /// `x` = `τ`, out = `q̈`.
-    Aba,
-}
-
-/// The rows of `(qs, vs, xs)` through `kernel` into `out`: four at a time side by side,
-/// the rest (and a group of four the lanes refuse, so that its error names the row) by
-/// single calls. `names` are `xs`' name in the batch and in the single call.
-fn rows_qvx(
+/// The rows of `(qs, vs, xs)` into `out` ([`by_fours`]): with `ABA`, `xs` are torques
+/// and `out` accelerations (ABA), else `xs` accelerations and `out` torques (RNEA).
+/// `names` are `xs`' name in the batch and in the single call.
+fn rows_qvx<const ABA: bool>(
     model: &Model,
     batch: &mut BatchData,
     (qs, vs, xs): (&[f64], &[f64], &[f64]),
     (name, single_name): (&'static str, &'static str),
     out: &mut [f64],
-    kernel: Kernel,
 ) -> Result<()> {
     batch.data.check(model)?;
     let (nq, n) = (model.nq(), model.nv());
@@ -221,20 +179,68 @@ fn rows_qvx(
     let q = |r: usize| &qs[r * nq..(r + 1) * nq];
     let v = |r: usize| &vs[r * n..(r + 1) * n];
     let x = |r: usize| &xs[r * n..(r + 1) * n];
-    let in_row = |r: usize| {
-        move |e: Error| Error::InRow {
+    by_fours(
+        batch,
+        out,
+        (count, n),
+        |r| {
+            model.check_q(q(r)).is_err()
+                || crate::error::check_vector("v", v(r), n).is_err()
+                || crate::error::check_vector(single_name, x(r), n).is_err()
+        },
+        |data, r, dst| {
+            let y = if ABA {
+                aba(model, data, q(r), v(r), x(r))
+            } else {
+                rnea(model, data, q(r), v(r), x(r))
+            }?;
+            dst.copy_from_slice(y.as_slice());
+            Ok(())
+        },
+        |batch, r0, outs| {
+            let BatchData {
+                poses, rnea, aba, ..
+            } = batch;
+            let vs4 = [v(r0), v(r0 + 1), v(r0 + 2), v(r0 + 3)];
+            let xs4 = [x(r0), x(r0 + 1), x(r0 + 2), x(r0 + 3)];
+            crate::math::simd::wide(
+                #[inline(always)]
+                || {
+                    forward4(model, poses, [q(r0), q(r0 + 1), q(r0 + 2), q(r0 + 3)]);
+                    if ABA {
+                        aba4(model, poses, aba, vs4, xs4, outs).is_ok()
+                    } else {
+                        rnea4(model, poses, rnea, vs4, xs4, outs);
+                        true
+                    }
+                },
+            )
+        },
+    )
+}
+
+/// The rows `0..count` of a batch, `width` numbers each of `out`. With the lanes'
+/// instructions (AVX2 and FMA), four rows at a time by `lanes(batch, first_row, rows)`,
+/// which returns `false` when the lanes refuse the group (a singular pivot in one of
+/// them): the group is then redone row by row. A group holding a row that `refused`
+/// (the single call's checks) computes the rows before it and that row by `single`,
+/// whose error is then returned, so every row before a refused one is written. The rows
+/// left over, and every row without the lanes, by `single(data, row, row_out)`. The
+/// errors of `single` are named by row ([`Error::InRow`]).
+#[inline(always)]
+fn by_fours(
+    batch: &mut BatchData,
+    out: &mut [f64],
+    (count, width): (usize, usize),
+    refused: impl Fn(usize) -> bool,
+    single: impl Fn(&mut Data, usize, &mut [f64]) -> Result<()>,
+    mut lanes: impl FnMut(&mut BatchData, usize, [&mut [f64]; 4]) -> bool,
+) -> Result<()> {
+    let one = |batch: &mut BatchData, out: &mut [f64], r: usize| {
+        single(&mut batch.data, r, &mut out[r * width..(r + 1) * width]).map_err(|e| Error::InRow {
             row: r,
             source: Box::new(e),
-        }
-    };
-    let single = |batch: &mut BatchData, r: usize, out: &mut [f64]| -> Result<()> {
-        let y = match kernel {
-            Kernel::Rnea => rnea(model, &mut batch.data, q(r), v(r), x(r)),
-            Kernel::Aba => aba(model, &mut batch.data, q(r), v(r), x(r)),
-        }
-        .map_err(in_row(r))?;
-        out[r * n..(r + 1) * n].copy_from_slice(y.as_slice());
-        Ok(())
+        })
     };
     let groups = if crate::math::simd::available() {
         count / 4
@@ -243,47 +249,23 @@ fn rows_qvx(
     };
     for g in 0..groups {
         let r0 = 4 * g;
-        let refused = |r: usize| {
-            model.check_q(q(r)).is_err()
-                || crate::error::check_vector("v", v(r), n).is_err()
-                || crate::error::check_vector(single_name, x(r), n).is_err()
-        };
         if let Some(bad) = (r0..r0 + 4).find(|&r| refused(r)) {
-            // The rows before it by single calls, then its own error.
             for r in r0..=bad {
-                single(batch, r, out)?;
+                one(batch, out, r)?;
             }
         }
-        let (o, _) = out[r0 * n..].split_at_mut(4 * n);
-        let (o0, rest) = o.split_at_mut(n);
-        let (o1, rest) = rest.split_at_mut(n);
-        let (o2, o3) = rest.split_at_mut(n);
-        let BatchData {
-            poses, rnea, aba, ..
-        } = &mut *batch;
-        let vs4 = [v(r0), v(r0 + 1), v(r0 + 2), v(r0 + 3)];
-        let xs4 = [x(r0), x(r0 + 1), x(r0 + 2), x(r0 + 3)];
-        let done = crate::math::simd::wide(
-            #[inline(always)]
-            || {
-                forward4(model, poses, [q(r0), q(r0 + 1), q(r0 + 2), q(r0 + 3)]);
-                match kernel {
-                    Kernel::Rnea => {
-                        rnea4(model, poses, rnea, vs4, xs4, [o0, o1, o2, o3]);
-                        true
-                    }
-                    Kernel::Aba => aba4(model, poses, aba, vs4, xs4, [o0, o1, o2, o3]).is_ok(),
-                }
-            },
-        );
-        if !done {
+        let (o, _) = out[r0 * width..].split_at_mut(4 * width);
+        let (o0, rest) = o.split_at_mut(width);
+        let (o1, rest) = rest.split_at_mut(width);
+        let (o2, o3) = rest.split_at_mut(width);
+        if !lanes(batch, r0, [o0, o1, o2, o3]) {
             for r in r0..r0 + 4 {
-                single(batch, r, out)?;
+                one(batch, out, r)?;
             }
         }
     }
     for r in 4 * groups..count {
-        single(batch, r, out)?;
+        one(batch, out, r)?;
     }
     Ok(())
 }
