@@ -47,12 +47,6 @@ impl Aba4 {
     }
 }
 
-/// Entry `k` of each of four vectors.
-#[inline(always)]
-fn lanes(x: [&[f64]; 4], k: usize) -> X4 {
-    X4([x[0][k], x[1][k], x[2][k], x[3][k]])
-}
-
 #[inline(always)]
 fn add6(a: &S6, b: &S6) -> S6 {
     [
@@ -82,30 +76,13 @@ fn dot6(a: &S6, b: &S6) -> X4 {
 }
 
 #[inline(always)]
-fn halves(a: &S6) -> (V3, V3) {
-    ([a[0], a[1], a[2]], [a[3], a[4], a[5]])
+fn halves(a: &S6) -> Sv {
+    [[a[0], a[1], a[2]], [a[3], a[4], a[5]]]
 }
 
 #[inline(always)]
-fn join(a: V3, b: V3) -> S6 {
+fn join([a, b]: Sv) -> S6 {
     [a[0], a[1], a[2], b[0], b[1], b[2]]
-}
-
-/// `a ×ₘ b = (ω × ω', ω × v' + v × ω')`.
-#[inline(always)]
-fn cross_motion(a: &S6, b: &S6) -> S6 {
-    let ((aw, av), (bw, bv)) = (halves(a), halves(b));
-    join(cross3(&aw, &bw), add3(&cross3(&aw, &bv), &cross3(&av, &bw)))
-}
-
-/// `a ×* f = (ω × n + v × f, ω × f)`.
-#[inline(always)]
-fn cross_force(a: &S6, f: &S6) -> S6 {
-    let ((aw, av), (fn_, ff)) = (halves(a), halves(f));
-    join(
-        add3(&cross3(&aw, &fn_), &cross3(&av, &ff)),
-        cross3(&aw, &ff),
-    )
 }
 
 /// `m x`.
@@ -156,15 +133,15 @@ pub(crate) fn aba4(
     for k in 0..n {
         let b = &model.bodies[k];
         let [sw, sv] = &p.s[k];
-        let s = join(*sw, *sv);
-        let st = scale6(&s, lanes(vs, k));
+        let s = join([*sw, *sv]);
+        let st = scale6(&s, gather(vs, k));
         let vel = if b.parent == NO_PARENT {
             st
         } else {
             add6(&w.v[b.parent], &st)
         };
         w.v[k] = vel;
-        let mut c = cross_motion(&vel, &st);
+        let mut c = join(sv_cross_motion(&halves(&vel), &halves(&st)));
         if let Some((kind, at)) = b.multi {
             if at as usize + 1 == kind.nv() {
                 // `kinematics::multi_axis_correction`: Σⱼ (v_k − vⱼ) × Sⱼq̇ⱼ.
@@ -179,22 +156,22 @@ pub(crate) fn aba4(
                         vel[5] - vj[5],
                     ];
                     let [jw, jv] = &p.s[j];
-                    let sj = scale6(&join(*jw, *jv), lanes(vs, j));
-                    c = add6(&c, &cross_motion(&dv, &sj));
+                    let sj = scale6(&join([*jw, *jv]), gather(vs, j));
+                    c = add6(&c, &join(sv_cross_motion(&halves(&dv), &halves(&sj))));
                 }
             }
         }
         w.c[k] = c;
         let y = &p.y[k];
         w.ia[k] = matrix6(y);
-        let (vw, vv) = halves(&vel);
+        let [vw, vv] = halves(&vel);
         let (hn, hf) = y.mul_motion(&vw, &vv);
-        w.pa[k] = cross_force(&vel, &join(hn, hf));
+        w.pa[k] = join(sv_cross_force(&[vw, vv], &[hn, hf]));
     }
     // Pass 2: articulated inertias, leaves to root.
     for k in (0..n).rev() {
         let [sw, sv] = &p.s[k];
-        let s = join(*sw, *sv);
+        let s = join([*sw, *sv]);
         let ia = w.ia[k];
         let u = mat_vec6(&ia, &s);
         let d = dot6(&s, &u) + X4::splat(model.bodies[k].armature);
@@ -206,7 +183,7 @@ pub(crate) fn aba4(
         if (d - scale * SINGULAR_PIVOT).any_not_positive() || d.any_not_positive() {
             return Err(());
         }
-        let uk = lanes(taus, k) - dot6(&s, &w.pa[k]);
+        let uk = gather(taus, k) - dot6(&s, &w.pa[k]);
         w.uu[k] = u;
         w.dd[k] = d;
         w.u[k] = uk;
@@ -252,7 +229,7 @@ pub(crate) fn aba4(
         o2[k] = qdd.0[2];
         o3[k] = qdd.0[3];
         let [sw, sv] = &p.s[k];
-        w.a[k] = add6(&a1, &scale6(&join(*sw, *sv), qdd));
+        w.a[k] = add6(&a1, &scale6(&join([*sw, *sv]), qdd));
     }
     Ok(())
 }

@@ -7,15 +7,12 @@ use crate::algorithms::kinematics::x4::Poses4;
 use crate::math::simd::x4::*;
 use crate::model::{Model, NO_PARENT};
 
-/// A spatial vector of four computations: `(ω, v₀)` of a motion, `(n₀, f)` of a force.
-type S4 = [V3; 2];
-
 /// Twists, accelerations and forces of four configurations (set-up sized, reused).
 #[derive(Debug, Clone)]
 pub(crate) struct Rnea4 {
-    v: Vec<S4>,
-    a: Vec<S4>,
-    f: Vec<S4>,
+    v: Vec<Sv>,
+    a: Vec<Sv>,
+    f: Vec<Sv>,
 }
 
 impl Rnea4 {
@@ -29,43 +26,6 @@ impl Rnea4 {
             f: vec![zero; n],
         }
     }
-}
-
-/// Entry `k` of each of four vectors.
-#[inline(always)]
-fn lanes(x: [&[f64]; 4], k: usize) -> X4 {
-    X4([x[0][k], x[1][k], x[2][k], x[3][k]])
-}
-
-#[inline(always)]
-fn add6(a: &S4, b: &S4) -> S4 {
-    [add3(&a[0], &b[0]), add3(&a[1], &b[1])]
-}
-
-#[inline(always)]
-fn scale6(a: &S4, s: X4) -> S4 {
-    [
-        [a[0][0] * s, a[0][1] * s, a[0][2] * s],
-        [a[1][0] * s, a[1][1] * s, a[1][2] * s],
-    ]
-}
-
-/// `a ×ₘ b = (ω × ω', ω × v' + v × ω')`.
-#[inline(always)]
-fn cross_motion(a: &S4, b: &S4) -> S4 {
-    [
-        cross3(&a[0], &b[0]),
-        add3(&cross3(&a[0], &b[1]), &cross3(&a[1], &b[0])),
-    ]
-}
-
-/// `a ×* f = (ω × n + v × f, ω × f)`.
-#[inline(always)]
-fn cross_force(a: &S4, f: &S4) -> S4 {
-    [
-        add3(&cross3(&a[0], &f[0]), &cross3(&a[1], &f[1])),
-        cross3(&a[0], &f[1]),
-    ]
 }
 
 /// `τ = A q̈ + b + g` of the four configurations whose kinematics and world inertias are
@@ -83,7 +43,7 @@ pub(crate) fn rnea4(
     let n = model.nv();
     let g = model.gravity;
     let zero = [[X4::zero(); 3]; 2];
-    let base_acc: S4 = [
+    let base_acc: Sv = [
         [X4::zero(); 3],
         [X4::splat(-g.x), X4::splat(-g.y), X4::splat(-g.z)],
     ];
@@ -95,10 +55,10 @@ pub(crate) fn rnea4(
             (w.v[b.parent], w.a[b.parent])
         };
         let s = &p.s[k];
-        let qd = lanes(vs, k);
-        let sv = scale6(s, qd);
-        let vel = add6(&vp, &sv);
-        let mut acc = add6(&ap, &cross_motion(&vel, &sv));
+        let qd = gather(vs, k);
+        let sv = sv_scale(s, qd);
+        let vel = sv_add(&vp, &sv);
+        let mut acc = sv_add(&ap, &sv_cross_motion(&vel, &sv));
         w.v[k] = vel;
         if let Some((kind, at)) = b.multi {
             if at as usize + 1 == kind.nv() {
@@ -117,12 +77,12 @@ pub(crate) fn rnea4(
                             vel[1][2] - w.v[j][1][2],
                         ],
                     ];
-                    let sj = scale6(&p.s[j], lanes(vs, j));
-                    acc = add6(&acc, &cross_motion(&dv, &sj));
+                    let sj = sv_scale(&p.s[j], gather(vs, j));
+                    acc = sv_add(&acc, &sv_cross_motion(&dv, &sj));
                 }
             }
         }
-        acc = add6(&acc, &scale6(s, lanes(accs, k)));
+        acc = sv_add(&acc, &sv_scale(s, gather(accs, k)));
         w.a[k] = acc;
         w.f[k] = if b.massless {
             zero
@@ -130,7 +90,7 @@ pub(crate) fn rnea4(
             let y = &p.y[k];
             let (n0, f0) = y.mul_motion(&acc[0], &acc[1]);
             let (n1, f1) = y.mul_motion(&vel[0], &vel[1]);
-            add6(&[n0, f0], &cross_force(&vel, &[n1, f1]))
+            sv_add(&[n0, f0], &sv_cross_force(&vel, &[n1, f1]))
         };
     }
     let [o0, o1, o2, o3] = out;
@@ -142,14 +102,14 @@ pub(crate) fn rnea4(
             sv[1].mul_add(f[1][1], sv[0].mul_add(f[1][0], dot3(sw, &f[0]))),
         );
         // The rotor's reflected inertia (armature) acts on its joint alone.
-        tau = lanes(accs, k).mul_add(X4::splat(model.bodies[k].armature), tau);
+        tau = gather(accs, k).mul_add(X4::splat(model.bodies[k].armature), tau);
         o0[k] = tau.0[0];
         o1[k] = tau.0[1];
         o2[k] = tau.0[2];
         o3[k] = tau.0[3];
         let parent = model.bodies[k].parent;
         if parent != NO_PARENT {
-            w.f[parent] = add6(&w.f[parent], &f);
+            w.f[parent] = sv_add(&w.f[parent], &f);
         }
     }
 }

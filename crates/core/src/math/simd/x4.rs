@@ -197,3 +197,45 @@ pub(crate) fn splat_m3(m: &nalgebra::Matrix3<f64>) -> M3 {
         |j| splat3(&m.column(j).into_owned()),
     )
 }
+
+/// Entry `k` of each of four vectors, as the four lanes of one number.
+#[inline(always)]
+pub(crate) fn gather(x: [&[f64]; 4], k: usize) -> X4 {
+    X4([x[0][k], x[1][k], x[2][k], x[3][k]])
+}
+
+/// A spatial vector of four computations: `(ω, v₀)` of a motion, `(n₀, f)` of a force.
+pub(crate) type Sv = [V3; 2];
+
+/// `a + b`.
+#[inline(always)]
+pub(crate) fn sv_add(a: &Sv, b: &Sv) -> Sv {
+    [add3(&a[0], &b[0]), add3(&a[1], &b[1])]
+}
+
+/// `a s`.
+#[inline(always)]
+pub(crate) fn sv_scale(a: &Sv, s: X4) -> Sv {
+    [
+        [a[0][0] * s, a[0][1] * s, a[0][2] * s],
+        [a[1][0] * s, a[1][1] * s, a[1][2] * s],
+    ]
+}
+
+/// `a ×ₘ b = (ω × ω', ω × v' + v × ω')` (`Motion::cross_motion`).
+#[inline(always)]
+pub(crate) fn sv_cross_motion(a: &Sv, b: &Sv) -> Sv {
+    [
+        cross3(&a[0], &b[0]),
+        add3(&cross3(&a[0], &b[1]), &cross3(&a[1], &b[0])),
+    ]
+}
+
+/// `a ×* f = (ω × n + v × f, ω × f)` (`Motion::cross_force`).
+#[inline(always)]
+pub(crate) fn sv_cross_force(a: &Sv, f: &Sv) -> Sv {
+    [
+        add3(&cross3(&a[0], &f[0]), &cross3(&a[1], &f[1])),
+        cross3(&a[0], &f[1]),
+    ]
+}
