@@ -106,34 +106,27 @@ fn bench_robot(c: &mut Criterion, name: &str) {
         s.a.iter().flatten().copied().collect(),
     );
     let mut tau = vec![0.0; STATES * n];
-    g.bench_function("rnea_batch", |b| {
-        b.iter(|| {
-            rnea_batch(
-                &model,
-                &mut batch,
-                black_box(&flat),
-                &vflat,
-                &aflat,
-                &mut tau,
-            )
-            .unwrap();
-            black_box(&tau);
-        })
-    });
-    g.bench_function("aba_batch", |b| {
-        b.iter(|| {
-            aba_batch(
-                &model,
-                &mut batch,
-                black_box(&flat),
-                &vflat,
-                &aflat,
-                &mut tau,
-            )
-            .unwrap();
-            black_box(&tau);
-        })
-    });
+    // RNEA with the states' accelerations, ABA with them read as torques.
+    type Kernel = fn(&Model, &mut BatchData, &[f64], &[f64], &[f64], &mut [f64]) -> Result<()>;
+    for (label, kernel) in [
+        ("rnea_batch", rnea_batch as Kernel),
+        ("aba_batch", aba_batch as Kernel),
+    ] {
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                kernel(
+                    &model,
+                    &mut batch,
+                    black_box(&flat),
+                    &vflat,
+                    &aflat,
+                    &mut tau,
+                )
+                .unwrap();
+                black_box(&tau);
+            })
+        });
+    }
     g.finish();
 }
 
