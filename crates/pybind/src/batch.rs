@@ -185,6 +185,41 @@ where
     Ok(())
 }
 
+/// A core batch kernel of rows `(q, v, x)`: `rnea_batch` or `aba_batch`.
+type QvxKernel =
+    fn(&ops::Model, &mut ops::BatchData, &[f64], &[f64], &[f64], &mut [f64]) -> ops::Result<()>;
+
+/// The core batch kernel of rows `(q, v, x)` (`rnea_batch`, `aba_batch`: four
+/// configurations side by side) over the (N, nq), (N, nv), (N, nv) arrays `qs`, `vs`,
+/// `xs` (`x_name` in messages) → (N, nv), the rows spread over the pool by groups of 4.
+fn qvx_rows<'py>(
+    py: Python<'py>,
+    model: &ops::Model,
+    (qs, vs, xs): (&Bound<'py, PyAny>, &Bound<'py, PyAny>, &Bound<'py, PyAny>),
+    x_name: &str,
+    out: Option<&Bound<'py, PyAny>>,
+    kernel: QvxKernel,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let x = same_rows(model, &[("qs", qs), ("vs", vs), (x_name, xs)])?;
+    let (count, n, nq) = (x[0].nrows(), model.dof(), model.nq());
+    let res = output(py, out, &[count, n])?;
+    let flat = |i: usize| x[i].as_slice().expect("inputs are made contiguous");
+    let (qs, vs, xs) = (flat(0), flat(1), flat(2));
+    for_row_groups(
+        py,
+        &res,
+        count,
+        4,
+        128,
+        || ops::BatchData::new(model),
+        |batch, r, rows, dst| {
+            let (q, v) = (&qs[r * nq..(r + rows) * nq], r * n..(r + rows) * n);
+            kernel(model, batch, q, &vs[v.clone()], &xs[v], dst).map_err(|e| shift_row(e, r))
+        },
+    )?;
+    Ok(res.0)
+}
+
 /// A batch kernel's error on rows from `first`: its row counted in the whole batch.
 fn shift_row(e: Error, first: usize) -> Error {
     match e {
@@ -345,28 +380,14 @@ impl PyModel {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
-            let model = &*self.model;
-            let x = same_rows(model, &[("qs", qs), ("vs", vs), ("accs", accs)])?;
-            let (count, n) = (x[0].nrows(), model.dof());
-            let res = output(py, out, &[count, n])?;
-            let flat = |i: usize| x[i].as_slice().expect("inputs are made contiguous");
-            let (qs, vs, accs) = (flat(0), flat(1), flat(2));
-            let nq = model.nq();
-            // Groups of 4 rows: `rnea_batch` computes four configurations side by side.
-            for_row_groups(
+            qvx_rows(
                 py,
-                &res,
-                count,
-                4,
-                128,
-                || ops::BatchData::new(model),
-                |batch, r, rows, dst| {
-                    let (q, v) = (&qs[r * nq..(r + rows) * nq], r * n..(r + rows) * n);
-                    ops::rnea_batch(model, batch, q, &vs[v.clone()], &accs[v], dst)
-                        .map_err(|e| shift_row(e, r))
-                },
-            )?;
-            Ok(res.0)
+                &self.model,
+                (qs, vs, accs),
+                "accs",
+                out,
+                ops::rnea_batch,
+            )
         })
     }
 
@@ -384,28 +405,7 @@ impl PyModel {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
-            let model = &*self.model;
-            let x = same_rows(model, &[("qs", qs), ("vs", vs), ("taus", taus)])?;
-            let (count, n) = (x[0].nrows(), model.dof());
-            let res = output(py, out, &[count, n])?;
-            let flat = |i: usize| x[i].as_slice().expect("inputs are made contiguous");
-            let (qs, vs, taus) = (flat(0), flat(1), flat(2));
-            let nq = model.nq();
-            // Groups of 4 rows: `aba_batch` computes four configurations side by side.
-            for_row_groups(
-                py,
-                &res,
-                count,
-                4,
-                128,
-                || ops::BatchData::new(model),
-                |batch, r, rows, dst| {
-                    let (q, v) = (&qs[r * nq..(r + rows) * nq], r * n..(r + rows) * n);
-                    ops::aba_batch(model, batch, q, &vs[v.clone()], &taus[v], dst)
-                        .map_err(|e| shift_row(e, r))
-                },
-            )?;
-            Ok(res.0)
+            qvx_rows(py, &self.model, (qs, vs, taus), "taus", out, ops::aba_batch)
         })
     }
 
