@@ -125,6 +125,16 @@ fn bench_robot(c: &mut Criterion, name: &str) {
                 black_box(mm.analyze(&model, &mut data, black_box(&qs[k])).unwrap());
             })
         });
+        // What a batch row computes: Theorem 1 without the n×n matrices.
+        g.bench_function("macro_mini_bounds", |b| {
+            b.iter(|| {
+                let k = next();
+                black_box(
+                    mm.analyze_bounds(&model, &mut data, black_box(&qs[k]))
+                        .unwrap(),
+                );
+            })
+        });
     }
     g.finish();
 }

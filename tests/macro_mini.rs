@@ -635,3 +635,64 @@ fn the_analyses_refuse_a_truncated_regularization() {
     );
     assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9));
 }
+
+/// `analyze_bounds` is `analyze` without its n×n matrices: the same numbers bit for bit,
+/// the same effective masses after it, and no `last()` until the next `analyze`; its
+/// `‖Λ̄_C‖` (from the n_M×n_M `ZᵀZ` when n_M < m) is λ₁ of the full `Λ̄_C`.
+#[test]
+fn bounds_are_the_analysis_without_its_matrices() {
+    let mut r = rng(77);
+    for case in cases() {
+        let model = robot(case.robot);
+        let point = model.op_point(case.frame, [0.03, 0.0, 0.02]).unwrap();
+        let task = if case.position_only {
+            Task::position(point)
+        } else {
+            Task::pose(point)
+        };
+        let mut mm = MacroMini::new(&model, task, Split::Joint(case.split.into())).unwrap();
+        let mut data = Data::new(&model);
+        let name = case.name;
+        let u = Vector3::new(0.3, -0.4, 0.5);
+        let mut compared = 0;
+        for _ in 0..8 {
+            let q = model.random_configuration(&mut r);
+            let Ok(b) = mm.analyze_bounds(&model, &mut data, &q) else {
+                continue;
+            };
+            assert!(mm.last().is_none(), "{name}: last() after analyze_bounds");
+            let e1 = mm.effective_masses(&u).unwrap();
+            let a = mm.analyze(&model, &mut data, &q).unwrap().clone();
+            let m = b.m;
+            assert_eq!(m, a.ratios.len());
+            assert_eq!(&b.ratios[..m], &a.ratios[..], "{name}");
+            assert_eq!(&b.lower_bounds[..m], &a.lower_bounds[..], "{name}");
+            assert_eq!(&b.eig_o[..m], &a.eig_o[..], "{name}");
+            assert_eq!(&b.eig_m[..m], &a.eig_m[..], "{name}");
+            assert!(b.ratios[m..].iter().all(|&x| x == 0.0));
+            assert_eq!(b.lambda_bar_c_norm, a.lambda_bar_c_norm);
+            assert_eq!(b.eq5_residual, a.eq5_residual);
+            assert_eq!(b.a22_residual, a.a22_residual);
+            assert_eq!(e1, mm.effective_masses(&u).unwrap(), "{name}");
+            let top = eigen_desc(&a.lambda_bar_c)[0].max(0.0);
+            assert!(
+                (b.lambda_bar_c_norm - top).abs() <= 1e-12 * top.max(1e-300),
+                "{name}: ‖Λ̄_C‖ {} against λ₁ {top}",
+                b.lambda_bar_c_norm
+            );
+            for k in 0..m {
+                let (o, mi) = (eigen_desc(&a.lambda_o)[k], eigen_desc(&a.lambda_m)[k]);
+                assert!(
+                    (b.eig_o[k] - o).abs() <= 1e-12 * eigen_desc(&a.lambda_o)[0],
+                    "{name}"
+                );
+                assert!(
+                    (b.eig_m[k] - mi).abs() <= 1e-12 * eigen_desc(&a.lambda_m)[0],
+                    "{name}"
+                );
+            }
+            compared += 1;
+        }
+        assert!(compared > 0, "{name}: every draw singular");
+    }
+}

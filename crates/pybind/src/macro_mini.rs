@@ -406,16 +406,17 @@ impl PyMacroMini {
                 rows,
                 16,
                 || (inner.clone(), Data::new(model)),
-                |(mm, data): &mut (MacroMini, Data), r, dst| match mm.analyze(
+                // Theorem 1 without the n×n matrices the batch does not return.
+                |(mm, data): &mut (MacroMini, Data), r, dst| match mm.analyze_bounds(
                     model,
                     data,
                     &qsl[r * nq..(r + 1) * nq],
                 ) {
                     Ok(a) => {
-                        dst[..m].copy_from_slice(&a.ratios);
-                        dst[m..2 * m].copy_from_slice(&a.lower_bounds);
-                        dst[2 * m..3 * m].copy_from_slice(&a.eig_o);
-                        dst[3 * m..4 * m].copy_from_slice(&a.eig_m);
+                        dst[..m].copy_from_slice(&a.ratios[..m]);
+                        dst[m..2 * m].copy_from_slice(&a.lower_bounds[..m]);
+                        dst[2 * m..3 * m].copy_from_slice(&a.eig_o[..m]);
+                        dst[3 * m..4 * m].copy_from_slice(&a.eig_m[..m]);
                         dst[4 * m] = a.eq5_residual;
                         dst[4 * m + 1] = a.lambda_bar_c_norm;
                         dst[4 * m + 2] = 0.0;

@@ -25,7 +25,8 @@ use crate::algorithms::data::Data;
 use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
 use crate::math::dense::{
-    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, small_gemm, sym_eigen, sym_eigen_dyn,
+    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, small_gemm, sym_eigen_dyn, sym_eigenvalues,
+    sym_eigenvalues_lanes,
 };
 use crate::model::Model;
 
@@ -363,11 +364,53 @@ impl<T: TaskSpace> Decomposition<T> {
             }
         }
         *out.eq5_residual = eq5_err / lam_inv_o.amax();
-        // Eigenvalues (largest first) and Theorem 1.
-        eigenvalues(out.lambda_o, sc, out.eig_o);
-        eigenvalues(out.lambda_m, sc, out.eig_m);
-        let mut norm = 0.0;
-        eigenvalues(out.lambda_bar_c, sc, std::slice::from_mut(&mut norm));
+        // Eigenvalues (largest first) and Theorem 1. ‖Λ̄_C‖ = λ₁(Z Zᵀ) with
+        // Z = (J W) L⁻ᵀ (S = L Lᵀ): when the macro has fewer joints than the task has
+        // rows, the same nonzero eigenvalues come from the smaller ZᵀZ (n_M × n_M).
+        let small_norm = nmac < m && nmac <= 6;
+        let mut ztz = Matrix6::zeros();
+        if small_norm {
+            // Row by row: L z = (J W)ᵢᵀ, ZᵀZ = Σᵢ z zᵀ (lower triangle).
+            let l = &sc.schur_l;
+            for i in 0..m {
+                let mut z = [0.0; 6];
+                for r in 0..nmac {
+                    let mut x = sc.jw[(i, r)];
+                    for c in 0..r {
+                        x -= l[(r, c)] * z[c];
+                    }
+                    z[r] = x / l[(r, r)];
+                }
+                for r in 0..nmac {
+                    for c in 0..=r {
+                        ztz[(r, c)] += z[r] * z[c];
+                    }
+                }
+            }
+        }
+        let norm = if m <= 6 {
+            // The three problems in one call: their QL steps overlap.
+            let (lo, lm) = (stack6(out.lambda_o), stack6(out.lambda_m));
+            let (c, nc) = if small_norm {
+                (ztz, nmac)
+            } else {
+                (stack6(out.lambda_bar_c), m)
+            };
+            let [vo, vm, vc] = sym_eigenvalues_lanes([(&lo, m), (&lm, m), (&c, nc)]);
+            out.eig_o.copy_from_slice(&vo[..m]);
+            out.eig_m.copy_from_slice(&vm[..m]);
+            vc[0]
+        } else {
+            eigenvalues(out.lambda_o, sc, out.eig_o);
+            eigenvalues(out.lambda_m, sc, out.eig_m);
+            let mut v = [0.0; 6];
+            if small_norm {
+                sym_eigenvalues(&ztz, nmac, &mut v);
+            } else {
+                eigenvalues(out.lambda_bar_c, sc, &mut v[..1]);
+            }
+            v[0]
+        };
         *out.lambda_bar_c_norm = norm.max(0.0);
         for k in 0..m {
             out.ratios[k] = out.eig_o[k] / out.eig_m[k];
@@ -377,15 +420,20 @@ impl<T: TaskSpace> Decomposition<T> {
     }
 }
 
+/// The m×m `x` (m ≤ 6) in the corner of a stack 6×6 matrix.
+fn stack6(x: &DMatrix<f64>) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    a.view_mut((0, 0), x.shape()).copy_from(x);
+    a
+}
+
 /// The largest `vals.len()` eigenvalues of the symmetric `x` (m×m), largest first: on a
 /// stack 6×6 matrix up to six rows, in the scratch's buffers beyond.
 fn eigenvalues(x: &DMatrix<f64>, sc: &mut Scratch, vals: &mut [f64]) {
     let m = x.nrows();
     if m <= 6 {
-        let mut a = Matrix6::zeros();
-        a.view_mut((0, 0), (m, m)).copy_from(x);
-        let (mut v, mut vecs) = ([0.0; 6], Matrix6::zeros());
-        sym_eigen(&a, m, &mut v, &mut vecs);
+        let mut v = [0.0; 6];
+        sym_eigenvalues(&stack6(x), m, &mut v);
         vals.copy_from_slice(&v[..vals.len()]);
     } else {
         sc.eig_w.copy_from(x);

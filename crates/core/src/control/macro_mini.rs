@@ -82,6 +82,29 @@ pub struct MacroMiniAnalysis {
     pub eq1_residual: f64,
 }
 
+/// The results of [`MacroMini::analyze_bounds`] at one configuration: the numbers of
+/// Theorem 1 and the residuals, no matrix. Each array holds the task's `m` entries
+/// (largest eigenvalue first), zero beyond.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MacroMiniBounds {
+    /// The task dimension m (3 or 6).
+    pub m: usize,
+    /// `λ_k(Λ_O) / λ_k(Λ_m(O))`.
+    pub ratios: [f64; 6],
+    /// Theorem 1's lower bounds `1 / (1 + ‖Λ̄_C‖ λ_k(Λ_m(O)))`.
+    pub lower_bounds: [f64; 6],
+    /// `λ_k(Λ_O)`.
+    pub eig_o: [f64; 6],
+    /// `λ_k(Λ_m(O))`.
+    pub eig_m: [f64; 6],
+    /// `‖Λ̄_C‖ = λ₁(Λ̄_C)`.
+    pub lambda_bar_c_norm: f64,
+    /// Eq. 5's residual, as [`MacroMiniAnalysis::eq5_residual`].
+    pub eq5_residual: f64,
+    /// Eq. 3's residual, as [`MacroMiniAnalysis::a22_residual`].
+    pub a22_residual: f64,
+}
+
 /// The first mini joint `split` names and `n_M`, its number of ancestors: checks that
 /// the split exists, starts exactly one joint (the axes of one multi-axis joint count
 /// once) and has a macro (`n_M ≥ 1`).
@@ -174,6 +197,9 @@ pub struct MacroMini {
     core: Decomposition<OpSpace>,
     /// `S_M` at the last analyzed configuration (`None` before the first).
     base_rotation: Option<Matrix3<f64>>,
+    /// Whether `result` is whole: the last call was a successful [`MacroMini::analyze`]
+    /// (not [`MacroMini::analyze_bounds`], which leaves the n×n matrices as they were).
+    full: bool,
     result: MacroMiniAnalysis,
     a_inv: DMatrix<f64>,
     am_inv: DMatrix<f64>,
@@ -239,6 +265,7 @@ impl MacroMini {
         Ok(Self {
             core: Decomposition::new(model, s, n_macro, mini, whole, mini_os, vec![m])?,
             base_rotation: None,
+            full: false,
             result: MacroMiniAnalysis {
                 lambda_o: z(m, m),
                 lambda_m: z(m, m),
@@ -305,9 +332,46 @@ impl MacroMini {
         &self.core.mini
     }
 
-    /// The last analysis (`None` before the first [`MacroMini::analyze`]).
+    /// The last analysis (`None` before the first [`MacroMini::analyze`], after a failed
+    /// one, and after [`MacroMini::analyze_bounds`]).
     pub fn last(&self) -> Option<&MacroMiniAnalysis> {
-        self.base_rotation.map(|_| &self.result)
+        (self.full && self.base_rotation.is_some()).then_some(&self.result)
+    }
+
+    /// Theorem 1 and Eq. 5 at `q` (length nq) without the n×n matrices of
+    /// [`MacroMini::analyze`] (`A`, `A_m`, `A⁻¹`, `Ā_C`, `V`, Eq. 1): what a sweep over
+    /// many configurations keeps (`MacroMini.analyze_batch` in Python). The same code as
+    /// [`MacroMini::analyze`] up to those matrices, so every number it returns is bit for
+    /// bit the one `analyze` gives. [`MacroMini::effective_masses`] and
+    /// [`MacroMini::mini_base_rotation`] then refer to `q`; [`MacroMini::last`] is `None`
+    /// until the next `analyze`. Allocates nothing.
+    pub fn analyze_bounds(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &[f64],
+    ) -> Result<MacroMiniBounds> {
+        self.base_rotation = None;
+        self.full = false;
+        let r = &mut self.result;
+        let (sm, _) = self.core.analyze(model, data, q, outputs_of!(r))?;
+        self.base_rotation = Some(sm);
+        let m = r.ratios.len();
+        let mut b = MacroMiniBounds {
+            m,
+            ratios: [0.0; 6],
+            lower_bounds: [0.0; 6],
+            eig_o: [0.0; 6],
+            eig_m: [0.0; 6],
+            lambda_bar_c_norm: r.lambda_bar_c_norm,
+            eq5_residual: r.eq5_residual,
+            a22_residual: r.a22_residual,
+        };
+        b.ratios[..m].copy_from_slice(&r.ratios);
+        b.lower_bounds[..m].copy_from_slice(&r.lower_bounds);
+        b.eig_o[..m].copy_from_slice(&r.eig_o);
+        b.eig_m[..m].copy_from_slice(&r.eig_m);
+        Ok(b)
     }
 
     /// Computes every quantity of §3 at `q` (length n) of `model` — the model this
@@ -319,6 +383,7 @@ impl MacroMini {
         q: &[f64],
     ) -> Result<&MacroMiniAnalysis> {
         self.base_rotation = None;
+        self.full = false;
         let r = &mut self.result;
         let (sm, e) = self.core.analyze(model, data, q, outputs_of!(r))?;
         let core = &self.core;
@@ -370,6 +435,7 @@ impl MacroMini {
         let mut blk = r.a_bar_c_difference.view_mut((s, s), (nm, nm));
         blk -= &self.am_inv;
         self.base_rotation = Some(sm);
+        self.full = true;
         Ok(&self.result)
     }
 

@@ -28,7 +28,7 @@ pub use contact::{wrench_cone, Contact, ContactShape, FRICTION_FACES};
 pub use contact_macro_mini::{ContactMacroMini, ContactMacroMiniAnalysis};
 pub use controller::{Controller, Diagnostics, Gains, GravityCompensation, Projector, Target};
 pub use limits::{ActiveConstraint, ConstraintKind, ControlLimits};
-pub use macro_mini::{MacroMini, MacroMiniAnalysis, Split};
+pub use macro_mini::{MacroMini, MacroMiniAnalysis, MacroMiniBounds, Split};
 pub use null_space_objective::{NullSpaceObjective, ObjectiveKind};
 pub use op_space::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
 pub use priority_controller::PriorityController;

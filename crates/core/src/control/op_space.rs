@@ -21,7 +21,7 @@ use crate::algorithms::jacobian::{
 use crate::algorithms::kinematics::fk_inertias_unchecked;
 use crate::algorithms::rnea::bias_gravity_sweep;
 use crate::error::{check_vector, Error, Result};
-use crate::math::dense::{cholesky, cholesky_inverse, sym_eigen};
+use crate::math::dense::{cholesky, cholesky_inverse, sym_eigen, sym_eigenvalues};
 use crate::model::Model;
 
 /// Eigenvalues (largest first) and unit axes (matching columns) of a 3×3 inertia block.
@@ -313,26 +313,6 @@ impl OpSpace {
     fn invert_lambda(&mut self, model: &Model) -> Result<()> {
         let m = self.m;
         match self.regularization {
-            Regularization::None { rcond_min } if m == 6 => {
-                // Fixed-size fast path (unrolled by the compiler).
-                let ch = nalgebra::Cholesky::new(self.lambda_inv);
-                let rc = ch.as_ref().map(|c| {
-                    let d = c.l_dirty().diagonal();
-                    let (lo, hi) = (d.min(), d.max());
-                    (lo * lo) / (hi * hi)
-                });
-                match (ch, rc) {
-                    (Some(c), Some(rc)) if rc >= rcond_min => {
-                        self.rcond = rc;
-                        self.lambda = c.inverse();
-                    }
-                    (_, rc) => {
-                        self.rcond = rc.unwrap_or(0.0);
-                        return Err(self.singular(model));
-                    }
-                }
-                self.check_condition(model, rcond_min)?;
-            }
             Regularization::None { rcond_min } => {
                 match cholesky(&self.lambda_inv, m, &mut self.chol) {
                     Some(rc) if rc >= rcond_min => {
@@ -615,8 +595,7 @@ impl OpSpace {
     /// an eigen-decomposition; `inf` at a singularity.
     pub fn condition_number(&self) -> f64 {
         let mut vals = [0.0; 6];
-        let mut vecs = Matrix6::zeros();
-        sym_eigen(&self.lambda_inv, self.m, &mut vals, &mut vecs);
+        sym_eigenvalues(&self.lambda_inv, self.m, &mut vals);
         let smin = vals[self.m - 1];
         if smin <= 0.0 {
             f64::INFINITY

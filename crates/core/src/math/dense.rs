@@ -5,7 +5,7 @@
 //! products the control layer needs. The control layer's policy for an ill-conditioned
 //! `Λ⁻¹` is in `control::regularization`.
 
-use nalgebra::{DMatrix, Matrix6, Vector6};
+use nalgebra::{DMatrix, Matrix6};
 
 /// Cholesky `a = L Lᵀ` of the leading m×m block, `L` into the lower triangle of `l`.
 /// Returns the ratio `min(Lᵢᵢ)² / max(Lᵢᵢ)²` (a cheap reciprocal-condition estimate),
@@ -36,28 +36,43 @@ pub(crate) fn cholesky(a: &Matrix6<f64>, m: usize, l: &mut Matrix6<f64>) -> Opti
     Some(if m == 0 { 1.0 } else { dmin / dmax })
 }
 
-/// `out = (L Lᵀ)⁻¹` on the leading m×m block.
+/// `out = (L Lᵀ)⁻¹` on the leading m×m block (zero elsewhere): `L⁻¹` by forward
+/// substitution, one division per pivot, then `L⁻ᵀ L⁻¹`, each entry once for both
+/// triangles (so `out` is exactly symmetric).
 pub(crate) fn cholesky_inverse(l: &Matrix6<f64>, m: usize, out: &mut Matrix6<f64>) {
+    // The task sizes compiled with their size known (the loops unrolled).
+    match m {
+        6 => cholesky_inverse_in(l, 6, out),
+        3 => cholesky_inverse_in(l, 3, out),
+        _ => cholesky_inverse_in(l, m, out),
+    }
+}
+
+#[inline(always)]
+fn cholesky_inverse_in(l: &Matrix6<f64>, m: usize, out: &mut Matrix6<f64>) {
     *out = Matrix6::zeros();
+    // li[i][j] = (L⁻¹)ᵢⱼ for j ≤ i.
+    let mut li = [[0.0f64; 6]; 6];
+    for j in 0..m {
+        li[j][j] = 1.0 / l[(j, j)];
+    }
+    for j in 0..m {
+        for i in j + 1..m {
+            let mut s = 0.0;
+            for k in j..i {
+                s -= l[(i, k)] * li[k][j];
+            }
+            li[i][j] = s * li[i][i];
+        }
+    }
     for c in 0..m {
-        let mut x = Vector6::zeros();
-        x[c] = 1.0;
-        for i in 0..m {
-            let mut s = x[i];
-            for k in 0..i {
-                s -= l[(i, k)] * x[k];
+        for r in c..m {
+            let mut s = 0.0;
+            for row in &li[r..m] {
+                s += row[r] * row[c];
             }
-            x[i] = s / l[(i, i)];
-        }
-        for i in (0..m).rev() {
-            let mut s = x[i];
-            for k in i + 1..m {
-                s -= l[(k, i)] * x[k];
-            }
-            x[i] = s / l[(i, i)];
-        }
-        for r in 0..m {
-            out[(r, c)] = x[r];
+            out[(r, c)] = s;
+            out[(c, r)] = s;
         }
     }
 }
@@ -120,6 +135,232 @@ pub(crate) fn sym_eigen(a: &Matrix6<f64>, m: usize, vals: &mut [f64; 6], vecs: &
     }
     for v in vals.iter_mut().skip(m) {
         *v = 0.0;
+    }
+}
+
+/// The eigenvalues of the symmetric leading m×m block, largest first, into `vals[..m]`
+/// (zero beyond): [`sym_eigenvalues_lanes`] of one matrix.
+pub(crate) fn sym_eigenvalues(a: &Matrix6<f64>, m: usize, vals: &mut [f64; 6]) {
+    *vals = sym_eigenvalues_lanes([(a, m)])[0];
+}
+
+/// The eigenvalues of `K` symmetric matrices at once (each the leading m×m block of a
+/// `Matrix6`), largest first, zero beyond m: Householder reduction to a tridiagonal
+/// matrix, then implicit QL with Wilkinson-like shifts (the `tred2`/`tqli` pair of
+/// Press et al., *Numerical Recipes* §11.2–11.3, without the eigenvectors) — about a
+/// tenth of [`sym_eigen`]'s arithmetic on a 6×6 matrix, and backward stable: every
+/// eigenvalue to a few ε·‖a‖. Only the lower triangles are read.
+///
+/// A QL step is a chain of square roots and divisions, each waiting on the last; the
+/// `K` matrices' steps are interleaved so that their chains overlap (the analysis of
+/// §3 takes the eigenvalues of `Λ_O`, `Λ_m` and `Λ̄_C` in one call). Each matrix is
+/// scaled by its largest entry first, so no intermediate overflows; one whose QL steps
+/// do not converge in 30 iterations per eigenvalue (a non-finite entry) falls back to
+/// the Jacobi rotations of [`sym_eigen`].
+pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
+    problems: [(&Matrix6<f64>, usize); K],
+) -> [[f64; 6]; K] {
+    let mut vals = [[0.0; 6]; K];
+    let (mut d, mut e) = ([[0.0f64; 6]; K], [[0.0f64; 6]; K]);
+    let mut scales = [0.0; K];
+    let mut n = [0usize; K];
+    for (k, &(a, m)) in problems.iter().enumerate() {
+        let scale = (0..m)
+            .flat_map(|j| (j..m).map(move |i| (i, j)))
+            .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
+        scales[k] = scale;
+        if m == 0 || scale == 0.0 {
+            continue;
+        }
+        n[k] = m;
+        // Row i holds row i of the lower triangle, scaled.
+        let mut w = [[0.0f64; 6]; 6];
+        for (i, row) in w.iter_mut().enumerate().take(m) {
+            for (j, x) in row.iter_mut().enumerate().take(i + 1) {
+                *x = a[(i, j)] / scale;
+            }
+        }
+        tridiagonalize(&mut w, m, &mut d[k], &mut e[k]);
+    }
+    let converged = tridiagonal_ql_lanes(&mut d, &mut e, n);
+    for (k, &(a, m)) in problems.iter().enumerate() {
+        if n[k] == 0 {
+            continue;
+        }
+        if !converged[k] {
+            let mut vecs = Matrix6::zeros();
+            sym_eigen(a, m, &mut vals[k], &mut vecs);
+            continue;
+        }
+        let dk = &mut d[k][..m];
+        dk.sort_unstable_by(|x, y| y.total_cmp(x));
+        for (v, x) in vals[k].iter_mut().zip(dk.iter()) {
+            *v = x * scales[k];
+        }
+    }
+    vals
+}
+
+/// Householder reduction of the symmetric `w` (lower triangle, row-major) to the
+/// tridiagonal matrix with diagonal `d` and sub-diagonal `e[1..n]` (`e[i]` couples
+/// rows i − 1 and i).
+#[inline(always)]
+fn tridiagonalize(w: &mut [[f64; 6]; 6], n: usize, d: &mut [f64; 6], e: &mut [f64; 6]) {
+    for i in (1..n).rev() {
+        let l = i - 1;
+        let mut h = 0.0;
+        if l > 0 {
+            let scale: f64 = w[i][..=l].iter().map(|x| x.abs()).sum();
+            if scale == 0.0 {
+                e[i] = w[i][l];
+            } else {
+                for x in &mut w[i][..=l] {
+                    *x /= scale;
+                    h += *x * *x;
+                }
+                let f = w[i][l];
+                let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
+                e[i] = scale * g;
+                h -= f * g;
+                w[i][l] = f - g;
+                // p = A u / h into e[..=l], then K = uᵀp / 2h and A ← A − u qᵀ − q uᵀ
+                // with q = p − K u (the lower triangle only).
+                let mut f = 0.0;
+                for j in 0..=l {
+                    let mut g = 0.0;
+                    for k in 0..=j {
+                        g += w[j][k] * w[i][k];
+                    }
+                    for k in j + 1..=l {
+                        g += w[k][j] * w[i][k];
+                    }
+                    e[j] = g / h;
+                    f += e[j] * w[i][j];
+                }
+                let hh = f / (h + h);
+                for j in 0..=l {
+                    let f = w[i][j];
+                    let g = e[j] - hh * f;
+                    e[j] = g;
+                    for k in 0..=j {
+                        w[j][k] -= f * e[k] + g * w[i][k];
+                    }
+                }
+            }
+        } else {
+            e[i] = w[i][l];
+        }
+    }
+    e[0] = 0.0;
+    for i in 0..n {
+        d[i] = w[i][i];
+    }
+}
+
+/// The eigenvalues of `K` symmetric tridiagonal matrices of sizes `n` (`d`, `e` as
+/// [`tridiagonalize`] leaves them) into `d`, unsorted, by implicit QL, the matrices'
+/// steps interleaved; `false` for a matrix one of whose eigenvalues takes more than 30
+/// iterations.
+#[inline(always)]
+fn tridiagonal_ql_lanes<const K: usize>(
+    d: &mut [[f64; 6]; K],
+    e: &mut [[f64; 6]; K],
+    n: [usize; K],
+) -> [bool; K] {
+    for k in 0..K {
+        if n[k] > 0 {
+            for i in 1..n[k] {
+                e[k][i - 1] = e[k][i];
+            }
+            e[k][n[k] - 1] = 0.0;
+        }
+    }
+    let mut ok = [true; K];
+    let (mut l, mut iter) = ([0usize; K], [0u32; K]);
+    loop {
+        // Each matrix's next unconverged block [l, m]: its first negligible
+        // sub-diagonal entry at or after l splits it.
+        let mut m = [0usize; K];
+        let mut active = [false; K];
+        for k in 0..K {
+            while ok[k] && l[k] < n[k] {
+                let mut mk = l[k];
+                while mk + 1 < n[k] {
+                    let dd = d[k][mk].abs() + d[k][mk + 1].abs();
+                    if e[k][mk].abs() <= f64::EPSILON * dd {
+                        break;
+                    }
+                    mk += 1;
+                }
+                if mk != l[k] {
+                    m[k] = mk;
+                    active[k] = true;
+                    break;
+                }
+                l[k] += 1;
+                iter[k] = 0;
+            }
+            if active[k] {
+                iter[k] += 1;
+                if iter[k] > 30 {
+                    ok[k] = false;
+                    active[k] = false;
+                }
+            }
+        }
+        if !active.iter().any(|&a| a) {
+            return ok;
+        }
+        // One QL step on each active block, the K chains of rotations side by side.
+        let (mut g, mut s, mut c, mut p) = ([0.0f64; K], [1.0f64; K], [1.0f64; K], [0.0f64; K]);
+        let mut steps = 0;
+        for k in 0..K {
+            if active[k] {
+                let (dk, ek, lk, mk) = (&d[k], &e[k], l[k], m[k]);
+                let gg = (dk[lk + 1] - dk[lk]) / (2.0 * ek[lk]);
+                let r = (gg * gg + 1.0).sqrt();
+                g[k] = dk[mk] - dk[lk] + ek[lk] / (gg + r.copysign(gg));
+                steps = steps.max(mk - lk);
+            }
+        }
+        let mut rotating = active;
+        let mut deflated = [false; K];
+        for t in 0..steps {
+            for k in 0..K {
+                if !rotating[k] || t >= m[k] - l[k] {
+                    continue;
+                }
+                let i = m[k] - 1 - t;
+                let (dk, ek) = (&mut d[k], &mut e[k]);
+                let f = s[k] * ek[i];
+                let b = c[k] * ek[i];
+                // |g| ≤ ~1/ε and |f| ≤ ~1 on the scaled matrix: no overflow.
+                let r = (f * f + g[k] * g[k]).sqrt();
+                ek[i + 1] = r;
+                if r == 0.0 {
+                    // Underflow: the rotation deflates; this block restarts at l.
+                    dk[i + 1] -= p[k];
+                    ek[m[k]] = 0.0;
+                    rotating[k] = false;
+                    deflated[k] = true;
+                    continue;
+                }
+                s[k] = f / r;
+                c[k] = g[k] / r;
+                let gi = dk[i + 1] - p[k];
+                let r = (dk[i] - gi) * s[k] + 2.0 * c[k] * b;
+                p[k] = s[k] * r;
+                dk[i + 1] = gi + p[k];
+                g[k] = c[k] * r - b;
+            }
+        }
+        for k in 0..K {
+            if active[k] && !deflated[k] {
+                d[k][l[k]] -= p[k];
+                e[k][l[k]] = g[k];
+                e[k][m[k]] = 0.0;
+            }
+        }
     }
 }
 
@@ -538,6 +779,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector6;
 
     /// The any-size Cholesky factor and inverse against nalgebra's, from 1×1 to 40×40,
     /// on well- and ill-conditioned matrices; a matrix that is not positive definite is
@@ -599,6 +841,95 @@ mod tests {
             bad[(n - 1, n - 1)] = f64::NAN;
             assert!(sweep_inverse(&bad, &mut l).is_none());
         }
+    }
+
+    /// The QL eigenvalues against the Jacobi rotations, on random symmetric matrices of
+    /// every size 1..6 and conditioning up to 1e12, plus the degenerate cases: to
+    /// 1e-13 of the largest eigenvalue.
+    #[test]
+    fn ql_eigenvalues_are_the_jacobi_ones() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..400 {
+            let m = 1 + trial % 6;
+            // Q diag(λ) Qᵀ with λ spread over 10^{-k}, and some plain random ones.
+            let mut a = Matrix6::zeros();
+            for i in 0..m {
+                for j in 0..=i {
+                    a[(i, j)] = rnd();
+                    a[(j, i)] = a[(i, j)];
+                }
+            }
+            if trial % 3 != 0 {
+                let mut vals = [0.0; 6];
+                let mut q = Matrix6::zeros();
+                sym_eigen(&a, m, &mut vals, &mut q);
+                let spread = (trial % 13) as f64;
+                let mut lam = Matrix6::zeros();
+                for k in 0..m {
+                    lam[(k, k)] = 10f64.powf(-spread * k as f64 / 6.0) * (1.0 + rnd());
+                }
+                a = q * lam * q.transpose();
+                a = (a + a.transpose()) * 0.5;
+            }
+            let (mut v1, mut v2) = ([0.0; 6], [0.0; 6]);
+            let mut vecs = Matrix6::zeros();
+            sym_eigenvalues(&a, m, &mut v1);
+            sym_eigen(&a, m, &mut v2, &mut vecs);
+            let top = v2[..m].iter().fold(0.0f64, |s, x| s.max(x.abs()));
+            for k in 0..6 {
+                assert!(
+                    (v1[k] - v2[k]).abs() <= 1e-13 * top,
+                    "trial {trial}, m = {m}, k = {k}: {} against {}",
+                    v1[k],
+                    v2[k]
+                );
+            }
+        }
+        // Side by side, each matrix gives the bits it gives alone (its own operations in
+        // its own order), whatever the others' sizes and iteration counts.
+        let mut mats = vec![];
+        for trial in 0..30 {
+            let m = 1 + trial % 6;
+            let mut a = Matrix6::zeros();
+            for i in 0..m {
+                for j in 0..=i {
+                    a[(i, j)] = rnd() + if i == j { 2.0 * trial as f64 } else { 0.0 };
+                    a[(j, i)] = a[(i, j)];
+                }
+            }
+            mats.push((a, m));
+        }
+        for w in mats.windows(3) {
+            let together =
+                sym_eigenvalues_lanes([(&w[0].0, w[0].1), (&w[1].0, w[1].1), (&w[2].0, w[2].1)]);
+            for (k, (a, m)) in w.iter().enumerate() {
+                let mut alone = [0.0; 6];
+                sym_eigenvalues(a, *m, &mut alone);
+                assert_eq!(together[k], alone);
+            }
+        }
+        // Zero, diagonal (already tridiagonal), a repeated eigenvalue, huge and tiny
+        // magnitudes, and a non-finite entry (no hang: the Jacobi fallback).
+        let mut v = [0.0; 6];
+        sym_eigenvalues(&Matrix6::zeros(), 6, &mut v);
+        assert_eq!(v, [0.0; 6]);
+        let d = Matrix6::from_diagonal(&Vector6::new(3.0, -1.0, 2.0, 2.0, 0.0, 5.0));
+        sym_eigenvalues(&d, 6, &mut v);
+        assert_eq!(v, [5.0, 3.0, 2.0, 2.0, 0.0, -1.0]);
+        for s in [1e-300, 1e300] {
+            sym_eigenvalues(&(Matrix6::identity() * s), 6, &mut v);
+            assert!(v.iter().all(|x| (x / s - 1.0).abs() < 1e-15), "{s}: {v:?}");
+        }
+        let mut bad = Matrix6::identity();
+        bad[(3, 1)] = f64::NAN;
+        bad[(1, 3)] = f64::NAN;
+        sym_eigenvalues(&bad, 6, &mut v);
     }
 
     #[test]
