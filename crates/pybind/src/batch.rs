@@ -267,6 +267,43 @@ fn same_rows(
     Ok(arrays)
 }
 
+/// Rows of new arrays that a batch's workers write besides `for_rows`' output: row `r`
+/// of array `i` is the `size_i` numbers at `ptr_i + r·size_i`.
+struct SideRows {
+    parts: Vec<(*mut f64, usize)>,
+}
+
+// SAFETY: the pointers are only dereferenced by `row`, whose callers take each row of
+// each array from one worker at a time.
+unsafe impl Send for SideRows {}
+unsafe impl Sync for SideRows {}
+
+impl SideRows {
+    /// # Safety
+    /// Each `(ptr, size)` points to the `count · size` numbers of a new array (from
+    /// [`output`]) to which nothing else refers while this lives.
+    unsafe fn new(parts: impl Iterator<Item = (*mut f64, usize)>) -> Self {
+        Self {
+            parts: parts.collect(),
+        }
+    }
+
+    /// Row `r` of array `i`, zeroed (the memory is new: written before it is read).
+    ///
+    /// # Safety
+    /// `r < count`, and no other reference to this row of this array lives meanwhile
+    /// (one worker per row).
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn row(&self, i: usize, r: usize) -> &mut [f64] {
+        let (ptr, size) = self.parts[i];
+        if size == 0 {
+            return &mut [];
+        }
+        // SAFETY: the caller's promises and `new`'s.
+        zeroed(unsafe { uninit(ptr.add(r * size), size) })
+    }
+}
+
 /// Writes a matrix row-major into `dst` from `at`, returning the position after it.
 fn put<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
     dst: &mut [f64],
@@ -642,53 +679,48 @@ impl PyModel {
                 ("mu", &[m]),
                 ("p", &[m]),
             ];
-            // One (N, row) buffer of every output side by side, computed in parallel,
-            // then split into the ten arrays (a copy, small beside the computation).
-            let row_len: usize = shapes
-                .iter()
-                .map(|(_, s)| s.iter().product::<usize>())
-                .sum();
-            let all = output(py, None, &[count, row_len])?;
+            // The ten arrays made first; each worker writes its rows of all ten: `A`
+            // as `for_rows`' output, the other nine through `SideRows` (no buffer of
+            // every output side by side to split afterwards: that copy, as large as
+            // the output, took a quarter of the batch's time).
+            let mut arrays = Vec::with_capacity(shapes.len());
+            for (name, shape) in shapes {
+                let mut full = vec![count];
+                full.extend_from_slice(shape);
+                arrays.push((name, output(py, None, &full)?.0, shape.iter().product()));
+            }
+            // SAFETY: the nine arrays were just made, are not shared until returned
+            // below, and each holds `count` rows of its size.
+            let side =
+                unsafe { SideRows::new(arrays[1..].iter().map(|(_, a, size)| (a.data(), *size))) };
+            let res = (arrays[0].1.clone(), true);
             let init = || (Data::new(model), proto.clone());
-            for_rows(py, &all, count, 16, init, |(data, os), r, dst| {
+            for_rows(py, &res, count, 16, init, |(data, os), r, dst| {
                 os.compute(model, data, row(&x[0], r), row(&x[1], r))?;
-                let mut at = put(dst, 0, data.mass_matrix());
-                at = put(dst, at, os.jacobian());
-                at = put(dst, at, &os.lambda());
-                at = put(dst, at, os.jbar());
-                at = put(dst, at, os.null_space_transpose());
-                for s in [
+                put(dst, 0, data.mass_matrix());
+                // SAFETY: `for_rows` gives row r to this worker alone, r < count.
+                let out = |i: usize| unsafe { side.row(i, r) };
+                put(out(0), 0, os.jacobian());
+                put(out(1), 0, &os.lambda());
+                put(out(2), 0, os.jbar());
+                put(out(3), 0, os.null_space_transpose());
+                for (i, s) in [
                     os.bias().as_slice(),
                     os.gravity_forces().as_slice(),
                     os.jdot_qdot(),
                     os.mu(),
                     os.p(),
-                ] {
-                    dst[at..at + s.len()].copy_from_slice(s);
-                    at += s.len();
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    out(4 + i).copy_from_slice(s);
                 }
                 Ok(())
             })?;
-            let all = all.0.readonly();
-            let all = all.as_slice().map_err(|e| dim_err(e.to_string()))?;
+            drop(side);
             let d = PyDict::new(py);
-            let mut start = 0;
-            for (name, shape) in shapes {
-                let size: usize = shape.iter().product();
-                let mut full = vec![count];
-                full.extend_from_slice(shape);
-                let (arr, _) = output(py, None, &full)?;
-                if size > 0 {
-                    // SAFETY: just made, not yet shared; the one view of it, which writes
-                    // every number (N rows of `size`).
-                    let dst = unsafe { uninit(arr.data(), arr.len()) };
-                    for (d, src) in dst.chunks_mut(size).zip(all.chunks(row_len)) {
-                        for (x, &v) in d.iter_mut().zip(&src[start..start + size]) {
-                            x.write(v);
-                        }
-                    }
-                }
-                start += size;
+            for (name, arr, _) in arrays {
                 d.set_item(name, arr)?;
             }
             crate::convert::typed(d, "OperationalSpace")

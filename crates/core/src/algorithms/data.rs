@@ -26,9 +26,12 @@ pub struct Data {
     pub(crate) y: Vec<SpatialInertia>,
     /// An aligned copy of the body rotations for the vector kernels ([`crate::math::simd`]).
     pub(crate) rot4: Vec<crate::math::simd::Columns>,
-    /// Each body's joint position gathered from `q` for the vector kernels when some
-    /// joint is continuous (`nq > nv`; its pair is read directly).
+    /// The one-axis joints' positions gathered from `q` for the vector kernels when
+    /// `nq ≠ nv`, one per sine/cosine slot (`Model::trig_slot`).
     pub(crate) angles: Vec<f64>,
+    /// The sine/cosine slot of each body of a support chain, by its position in the
+    /// chain (the vector kernel of a chain's kinematics).
+    pub(crate) chain_slot: Vec<usize>,
     /// `sin qₖ`, `cos qₖ` for the vector kernels (length rounded up to a multiple of 4).
     pub(crate) sin: Vec<f64>,
     /// See `sin`.
@@ -116,6 +119,7 @@ impl Data {
             y: vec![SpatialInertia::zero(); n],
             rot4: vec![crate::math::simd::Columns::default(); n],
             angles: vec![0.0; n],
+            chain_slot: vec![0; n],
             sin: vec![0.0; n.div_ceil(4) * 4],
             cos: vec![0.0; n.div_ceil(4) * 4],
             yc: vec![SpatialInertia::zero(); n],

@@ -846,9 +846,24 @@ impl Model {
         let checked_joints = (0..joints.len())
             .filter(|&j| !matches!(joints[j].kind, JointKind::Revolute | JointKind::Prismatic))
             .collect();
+        let mut trig_slot = vec![super::NO_SLOT; bodies.len()];
+        let (mut trig_q, mut trig_continuous) = (Vec::new(), Vec::new());
+        for (k, b) in bodies.iter().enumerate() {
+            if b.multi.is_none() {
+                let slot = trig_q.len() as u32;
+                trig_slot[k] = slot;
+                trig_q.push(b.q_index as u32);
+                if b.continuous {
+                    trig_continuous.push((slot, b.q_index as u32));
+                }
+            }
+        }
         Model {
             nq,
             checked_joints,
+            trig_slot,
+            trig_q,
+            trig_continuous,
             name,
             id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             joints,

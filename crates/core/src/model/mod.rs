@@ -65,7 +65,7 @@ pub use inertia::{InertiaPolicy, LinkInertia};
 pub use joint::{
     Joint, JointDynamics, JointKind, JointSpec, JointSpecKind, Limits, Mimic, MimicPolicy,
 };
-pub(crate) use topology::{Axis, Body, NO_PARENT};
+pub(crate) use topology::{Axis, Body, NO_PARENT, NO_SLOT};
 
 /// The immutable model. Build it with [`Model::from_urdf_file`],
 /// [`Model::from_urdf_str`] or [`ModelBuilder`], then make a
@@ -90,6 +90,14 @@ pub struct Model {
     /// The joints whose coordinates [`Model::check_q`] checks beyond their finiteness
     /// (floating, planar, spherical, continuous), in tree order.
     pub(crate) checked_joints: Vec<usize>,
+    /// The vector kernels' sine/cosine slot of each body when `nq ≠ nv` (`NO_SLOT` for a
+    /// multi-axis joint's axis bodies, whose pose reads `q` itself): the one-axis bodies
+    /// in tree order, so that a free-flyer's six axes take no lanes of the sine sweep.
+    pub(crate) trig_slot: Vec<u32>,
+    /// Each slot's coordinate in `q` (a continuous joint's cosine, read as a pair).
+    pub(crate) trig_q: Vec<u32>,
+    /// The slots of continuous joints, with their `q` index.
+    pub(crate) trig_continuous: Vec<(u32, u32)>,
     pub(crate) frames: Vec<Frame>,
     pub(crate) frame_index: HashMap<String, usize>,
     /// Joint name → index in `joints`.

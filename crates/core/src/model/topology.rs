@@ -13,6 +13,9 @@ use crate::math::spatial::axis_angle;
 /// Marker for "no parent body": the fixed base.
 pub(crate) const NO_PARENT: usize = usize::MAX;
 
+/// A body without a sine/cosine slot (`Model::trig_slot`).
+pub(crate) const NO_SLOT: u32 = u32::MAX;
+
 /// A velocity coordinate: its name and its joint (an index in `Model::joints`).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Axis {

@@ -33,41 +33,38 @@ use crate::model::{Model, NO_PARENT};
 /// The CPU has AVX2 and FMA; `q.len() == model.nq`.
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
-    // One position per body: `q` itself when every joint has one coordinate, else
-    // gathered (continuous joints' (cos, sin) pairs are read as they are, below, and
-    // multi-axis joints' coordinates by their scalar pose).
-    let x: &[f64] = if model.nq == model.bodies.len() {
-        q
-    } else {
-        for (k, b) in model.bodies.iter().enumerate() {
-            data.angles[k] = if b.continuous || b.multi.is_some() {
-                0.0
-            } else {
-                q[b.q_index]
-            };
-        }
-        &data.angles
-    };
-    sin_cos_all(x, &mut data.sin, &mut data.cos);
-    if model.nq != model.bodies.len() {
-        for (k, b) in model.bodies.iter().enumerate() {
-            if b.continuous {
-                (data.cos[k], data.sin[k]) =
-                    crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
-            }
-        }
+    let bodies = 0..model.bodies.len();
+    if model.nq == model.bodies.len() {
+        // One coordinate per body: `q` itself.
+        sin_cos_all(q, &mut data.sin, &mut data.cos);
+        sweep::<WITH_INERTIAS>(model, data, q, bodies, |d: &Data, _, k| {
+            (d.sin[k], d.cos[k], q[k])
+        });
+        return;
     }
-    let one_coordinate = model.nq == model.bodies.len();
-    sweep::<WITH_INERTIAS>(model, data, q, 0..model.bodies.len(), |d: &Data, _, k| {
-        let x = if one_coordinate { q[k] } else { d.angles[k] };
-        (d.sin[k], d.cos[k], x)
+    // Else each one-axis body's position gathered into its slot (`Model::trig_slot`;
+    // a multi-axis joint's axis bodies have none, their pose reads `q`), continuous
+    // joints' (cos, sin) pairs read as they are.
+    let slots = &model.trig_q;
+    for (a, &i) in data.angles.iter_mut().zip(slots) {
+        *a = q[i as usize];
+    }
+    sin_cos_all(&data.angles[..slots.len()], &mut data.sin, &mut data.cos);
+    for &(s, i) in &model.trig_continuous {
+        let (s, i) = (s as usize, i as usize);
+        (data.cos[s], data.sin[s]) = crate::math::spatial::unit_pair(q[i], q[i + 1]);
+    }
+    sweep::<WITH_INERTIAS>(model, data, q, bodies, |d: &Data, _, k| {
+        let s = model.trig_slot[k] as usize;
+        (d.sin[s], d.cos[s], d.angles[s])
     });
 }
 
 /// The poses (and with `WITH_INERTIAS` the world inertias) of `bodies`, in an order
 /// where each body's parent comes before it, from the joint of the `i`-th, body `k`:
-/// `trig(data, i, k) = (sin, cos, x)`, the sine and cosine of a revolute or continuous joint, a prismatic joint's
-/// position (unused for a multi-axis joint's axis bodies, which read `q`).
+/// `trig(data, i, k) = (sin, cos, x)`, the sine and cosine of a revolute or continuous
+/// joint, a prismatic joint's position (not asked for a multi-axis joint's axis bodies,
+/// which read `q`).
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 fn sweep<const WITH_INERTIAS: bool>(
@@ -101,7 +98,6 @@ fn sweep<const WITH_INERTIAS: bool>(
             (m, _mm256_add_pd(pp, combine(&rp, t.x, t.y, t.z)))
         };
         let axis = m[2];
-        let (sin, cos, x) = trig(data, i, k);
         let (rot, pos, w, v) = if let Some((kind, at)) = b.multi {
             // An axis body of a multi-axis joint (`super::joint_transform::multi_axis_pose`):
             // the first takes the joint's transform, applied here in registers (a round
@@ -122,9 +118,11 @@ fn sweep<const WITH_INERTIAS: bool>(
                 (rot, pos, a, cross(pos, a))
             }
         } else if b.prismatic {
+            let (_, _, x) = trig(data, i, k);
             (m, _mm256_fmadd_pd(axis, splat(x), p0), zero, axis)
         } else {
             // Rz(q) turns the first two columns; the axis column stays.
+            let (sin, cos, _) = trig(data, i, k);
             let (s, c) = (splat(sin), splat(cos));
             let c0 = _mm256_fmadd_pd(m[0], c, _mm256_mul_pd(m[1], s));
             let c1 = _mm256_fmsub_pd(m[1], c, _mm256_mul_pd(m[0], s));
@@ -163,24 +161,28 @@ fn sweep<const WITH_INERTIAS: bool>(
 /// The CPU has AVX2 and FMA; `q.len() == model.nq`; `body < model.nv()`.
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn forward_support(model: &Model, data: &mut Data, q: &[f64], body: usize) {
-    // The chain's angles, in chain order, through the vector sin/cos.
+    // The chain's one-axis positions, in chain order, through the vector sin/cos (a
+    // free-flyer's six axis bodies take no lanes); `data.chain_slot[i]` is the slot of
+    // the chain's i-th body.
     let chain = &model.supports()[body];
+    let mut slots = 0;
     for (i, &k) in chain.iter().enumerate() {
         let b = &model.bodies[k];
-        data.angles[i] = if b.continuous || b.multi.is_some() {
-            0.0
-        } else {
-            q[b.q_index]
-        };
+        if b.multi.is_none() {
+            data.angles[slots] = if b.continuous { 0.0 } else { q[b.q_index] };
+            data.chain_slot[i] = slots;
+            slots += 1;
+        }
     }
-    sin_cos_all(&data.angles[..chain.len()], &mut data.sin, &mut data.cos);
+    sin_cos_all(&data.angles[..slots], &mut data.sin, &mut data.cos);
     sweep::<false>(model, data, q, chain.iter().copied(), |d: &Data, i, k| {
         let b = &model.bodies[k];
         if b.continuous {
             let (c, s) = crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
             (s, c, 0.0)
         } else {
-            (d.sin[i], d.cos[i], d.angles[i])
+            let s = d.chain_slot[i];
+            (d.sin[s], d.cos[s], d.angles[s])
         }
     });
 }
