@@ -104,16 +104,12 @@ pub(crate) unsafe fn crba_sweep(model: &Model, data: &mut Data) {
                 debug_assert!(j0 + len <= n && k < n);
                 // SAFETY: rows j0..j0 + len of column k, and columns j0..j0 + len of
                 // row k, lie inside the n × n matrix (support indices are < n);
-                // masked lanes are not written.
+                // lanes past the run are not written.
                 unsafe {
                     let col = a.as_mut_ptr().add(k * n + j0);
                     let row = a.as_mut_ptr().add(j0 * n + k);
                     let (lo, hi) = (_mm256_castpd256_pd128(d), _mm256_extractf128_pd(d, 1));
-                    if len == 4 {
-                        _mm256_storeu_pd(col, d);
-                    } else {
-                        _mm256_maskstore_pd(col, first_lanes(len), d);
-                    }
+                    store_first(col, d, len);
                     _mm_storel_pd(row, lo);
                     if len > 1 {
                         _mm_storeh_pd(row.add(n), lo);

@@ -16,8 +16,8 @@ use crate::model::{Model, NO_PARENT};
 
 /// [`super::propagate_body`], four columns at a time: per group, `r` is six FMAs of
 /// the rows of `Φ` (kept in registers for the update that follows), and `Λ⁻¹`'s
-/// columns are FMAs along `r`. The last group of a range is masked (loads and stores
-/// of masked lanes touch no memory). The caller checked that `c1 ≤ m`,
+/// columns are FMAs along `r`. The last group of a range is masked (masked loads and
+/// partial stores touch no memory past the range). The caller checked that `c1 ≤ m`,
 /// `phi.len() ≥ 6m`, `r.len() ≥ m`, `lam.len() ≥ m²`.
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
@@ -43,10 +43,10 @@ pub(crate) unsafe fn propagate_body(
             for i in 1..6 {
                 acc = _mm256_fmadd_pd(sv[i], rows[i], acc);
             }
-            _mm256_maskstore_pd(rp.add(c), mask, acc);
+            store_first(rp.add(c), acc, c1 - c);
             for i in 0..6 {
                 let x = _mm256_fmadd_pd(fv[i], acc, rows[i]);
-                _mm256_maskstore_pd(pp.add(i * m + c), mask, x);
+                store_first(pp.add(i * m + c), x, c1 - c);
             }
             c += 4;
         }
@@ -58,7 +58,7 @@ pub(crate) unsafe fn propagate_body(
                 let mask = first_lanes(c1 - a);
                 let x = _mm256_maskload_pd(col.add(a), mask);
                 let ra = _mm256_maskload_pd(rp.add(a), mask);
-                _mm256_maskstore_pd(col.add(a), mask, _mm256_fmadd_pd(ra, rb, x));
+                store_first(col.add(a), _mm256_fmadd_pd(ra, rb, x), c1 - a);
                 a += 4;
             }
         }

@@ -28,25 +28,47 @@ pub(crate) fn first_lanes(k: usize) -> __m256i {
     _mm256_cmpgt_epi64(_mm256_set1_epi64x(k as i64), _mm256_setr_epi64x(0, 1, 2, 3))
 }
 
-/// Lanes 0–2 on, lane 3 off.
+/// Writes lanes `0..len` (all four for `len ≥ 4`) to consecutive numbers from `p`,
+/// touching nothing past them: by a full store, a pair, a single or [`store3`] (a
+/// masked store is microcoded on AMD's cores, several times slower).
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-pub(crate) fn mask3() -> __m256i {
-    _mm256_setr_epi64x(-1, -1, -1, 0)
+pub(crate) unsafe fn store_first(p: *mut f64, x: V, len: usize) {
+    unsafe {
+        match len {
+            0 => {}
+            1 => _mm_store_sd(p, _mm256_castpd256_pd128(x)),
+            2 => _mm_storeu_pd(p, _mm256_castpd256_pd128(x)),
+            3 => store3(p, x),
+            _ => _mm256_storeu_pd(p, x),
+        }
+    }
 }
 
-/// `[p₀, p₁, p₂, 0]` from three consecutive numbers.
+/// `[p₀, p₁, p₂, 0]` from three consecutive numbers: a pair and a single (a masked load
+/// would do, but its masked-store twin is microcoded on AMD's cores, so both go by
+/// halves).
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn load3(p: *const f64) -> V {
-    unsafe { _mm256_maskload_pd(p, mask3()) }
+    unsafe {
+        _mm256_insertf128_pd(
+            _mm256_castpd128_pd256(_mm_loadu_pd(p)),
+            _mm_load_sd(p.add(2)),
+            1,
+        )
+    }
 }
 
-/// Writes lanes 0–2 to three consecutive numbers.
+/// Writes lanes 0–2 to three consecutive numbers: a pair and a single (a masked store
+/// is microcoded on AMD's cores, several times slower).
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn store3(p: *mut f64, x: V) {
-    unsafe { _mm256_maskstore_pd(p, mask3(), x) }
+    unsafe {
+        _mm_storeu_pd(p, _mm256_castpd256_pd128(x));
+        _mm_store_sd(p.add(2), _mm256_extractf128_pd(x, 1));
+    }
 }
 
 #[inline]
