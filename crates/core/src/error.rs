@@ -183,8 +183,9 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
         });
     }
     // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`; the index is
-    // searched for only when one does.
-    if x.iter().all(|v| v.abs() <= MAX_INPUT) {
+    // searched for only when one does. A fold without an early exit: the compares
+    // vectorize.
+    if x.iter().fold(true, |ok, v| ok & (v.abs() <= MAX_INPUT)) {
         return Ok(());
     }
     let index = x

@@ -446,8 +446,10 @@ impl Model {
                 JointKind::Continuous => (j.idx_q, 2),
                 _ => continue,
             };
-            let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
-            if (norm - 1.0).abs() > 1e-3 {
+            // |‖x‖ − 1| ≤ 1e-3 on the squared norm (the square root only for the message).
+            let norm2 = q[at..at + len].iter().map(|x| x * x).sum::<f64>();
+            if !(0.999 * 0.999..=1.001 * 1.001).contains(&norm2) {
+                let norm = norm2.sqrt();
                 return Err(crate::error::Error::InvalidState {
                     what: format!(
                         "q[{at}..{}] of joint '{}' has norm {norm}; a {} joint's {} must have unit norm",

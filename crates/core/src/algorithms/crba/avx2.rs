@@ -75,9 +75,9 @@ pub(crate) unsafe fn crba_sweep(model: &Model, data: &mut Data) {
         };
         // A[j, k] = Sⱼ · F for the whole support chain (k itself last), four dots
         // reduced together: two horizontal adds and a cross-lane add give
-        // [d₀ d₁ d₂ d₃]. A run of consecutive joints (a chain: all of a serial
-        // arm's) is one vector store into column k (masked for a short run) and
-        // four lane stores along row k, with no index to look up.
+        // [d₀ d₁ d₂ d₃]. A piece of consecutive joints is one vector store into
+        // column k (by halves for a short piece) and up to four lane stores along
+        // row k, with no index to look up.
         let support = &supports[k];
         let reduce = |p0: V, p1: V, p2: V, p3: V| {
             let t0 = _mm256_hadd_pd(p0, p1);
@@ -87,53 +87,45 @@ pub(crate) unsafe fn crba_sweep(model: &Model, data: &mut Data) {
                 _mm256_permute2f128_pd(t0, t1, 0x31),
             )
         };
-        for chunk in support.chunks(4) {
-            let (j0, len) = (chunk[0], chunk.len());
-            if chunk[len - 1] == j0 + len - 1 {
-                let d = match len {
-                    4 => reduce(
-                        product(j0),
-                        product(j0 + 1),
-                        product(j0 + 2),
-                        product(j0 + 3),
-                    ),
-                    3 => reduce(product(j0), product(j0 + 1), product(j0 + 2), zero4),
-                    2 => reduce(product(j0), product(j0 + 1), zero4, zero4),
-                    _ => reduce(product(j0), zero4, zero4, zero4),
-                };
-                debug_assert!(j0 + len <= n && k < n);
-                // SAFETY: rows j0..j0 + len of column k, and columns j0..j0 + len of
-                // row k, lie inside the n × n matrix (support indices are < n);
-                // lanes past the run are not written.
-                unsafe {
-                    let col = a.as_mut_ptr().add(k * n + j0);
-                    let row = a.as_mut_ptr().add(j0 * n + k);
-                    let (lo, hi) = (_mm256_castpd256_pd128(d), _mm256_extractf128_pd(d, 1));
-                    store_first(col, d, len);
-                    _mm_storel_pd(row, lo);
-                    if len > 1 {
-                        _mm_storeh_pd(row.add(n), lo);
-                    }
-                    if len > 2 {
-                        _mm_storel_pd(row.add(2 * n), hi);
-                    }
-                    if len > 3 {
-                        _mm_storeh_pd(row.add(3 * n), hi);
-                    }
+        // The chain in runs of consecutive joints (a free-flyer's six axes, then a
+        // leg's), each cut in pieces of at most four: every piece one vector store.
+        let mut at = 0;
+        while at < support.len() {
+            let j0 = support[at];
+            let mut len = 1;
+            while len < 4 && at + len < support.len() && support[at + len] == j0 + len {
+                len += 1;
+            }
+            at += len;
+            let d = match len {
+                4 => reduce(
+                    product(j0),
+                    product(j0 + 1),
+                    product(j0 + 2),
+                    product(j0 + 3),
+                ),
+                3 => reduce(product(j0), product(j0 + 1), product(j0 + 2), zero4),
+                2 => reduce(product(j0), product(j0 + 1), zero4, zero4),
+                _ => reduce(product(j0), zero4, zero4, zero4),
+            };
+            debug_assert!(j0 + len <= n && k < n);
+            // SAFETY: rows j0..j0 + len of column k, and columns j0..j0 + len of
+            // row k, lie inside the n × n matrix (support indices are < n);
+            // lanes past the run are not written.
+            unsafe {
+                let col = a.as_mut_ptr().add(k * n + j0);
+                let row = a.as_mut_ptr().add(j0 * n + k);
+                let (lo, hi) = (_mm256_castpd256_pd128(d), _mm256_extractf128_pd(d, 1));
+                store_first(col, d, len);
+                _mm_storel_pd(row, lo);
+                if len > 1 {
+                    _mm_storeh_pd(row.add(n), lo);
                 }
-            } else {
-                let p = |i: usize| chunk.get(i).map_or(zero4, |&j| product(j));
-                let d = reduce(p(0), p(1), p(2), p(3));
-                let mut out = [0.0; 4];
-                // SAFETY: four numbers.
-                unsafe { _mm256_storeu_pd(out.as_mut_ptr(), d) };
-                for (&j, &x) in chunk.iter().zip(&out) {
-                    debug_assert!(j < n && k < n);
-                    // SAFETY: j, k < n and A is n × n.
-                    unsafe {
-                        *a.get_unchecked_mut(j * n + k) = x;
-                        *a.get_unchecked_mut(k * n + j) = x;
-                    }
+                if len > 2 {
+                    _mm_storel_pd(row.add(2 * n), hi);
+                }
+                if len > 3 {
+                    _mm_storeh_pd(row.add(3 * n), hi);
                 }
             }
         }

@@ -62,11 +62,26 @@ pub(crate) fn joint_local(kind: JointKind, q: &[f64]) -> (Matrix3<f64>, Vector3<
     }
 }
 
-/// The rotation matrix of the quaternion `[qx, qy, qz, qw]`, normalized.
+/// The rotation matrix of the quaternion `[qx, qy, qz, qw]`, normalized: the usual
+/// products scaled by `2/|q|²` (one division, no square root; the same rotation as
+/// normalizing first).
 #[inline]
 fn quaternion_rotation(q: &[f64]) -> Matrix3<f64> {
-    let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        q[3], q[0], q[1], q[2],
-    ));
-    quat.to_rotation_matrix().into_inner()
+    let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+    let s = 2.0 / (x * x + y * y + z * z + w * w);
+    let (xs, ys, zs) = (x * s, y * s, z * s);
+    let (wx, wy, wz) = (w * xs, w * ys, w * zs);
+    let (xx, xy, xz) = (x * xs, x * ys, x * zs);
+    let (yy, yz, zz) = (y * ys, y * zs, z * zs);
+    Matrix3::new(
+        1.0 - (yy + zz),
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        1.0 - (xx + zz),
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        1.0 - (xx + yy),
+    )
 }
