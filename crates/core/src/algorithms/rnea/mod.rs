@@ -2,6 +2,8 @@
 //! coordinates, and the split of the joint-space equation of motion
 //! `A(q) q̈ + b(q, q̇) + g(q) = Γ` (paper §2).
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 pub(crate) mod x4;
 
 use nalgebra::DVector;
@@ -13,7 +15,30 @@ use crate::math::spatial::{Force, Motion};
 use crate::model::{Model, NO_PARENT};
 
 /// The inner RNEA sweep on kinematics already in `data`; `v`/`a` of `None` are zero.
+/// The one dispatch point between the vector kernel and the scalar code.
+#[inline]
+#[allow(unsafe_code)] // the call into the vector kernel (see its SAFETY)
 pub(crate) fn rnea_sweep(
+    model: &Model,
+    data: &mut Data,
+    v: Option<&[f64]>,
+    a: Option<&[f64]>,
+    with_gravity: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if model.vector_kernels() {
+        debug_assert!(v.is_none_or(|v| v.len() == model.dof()));
+        debug_assert!(a.is_none_or(|a| a.len() == model.dof()));
+        // SAFETY: `vector_kernels` checked AVX2 and FMA; every caller checked the
+        // lengths of `v` and `a`.
+        unsafe { avx2::rnea_sweep(model, data, v, a, with_gravity) };
+        return;
+    }
+    rnea_sweep_scalar(model, data, v, a, with_gravity)
+}
+
+/// The scalar sweep whatever the CPU (the vector kernel's reference).
+pub(crate) fn rnea_sweep_scalar(
     model: &Model,
     data: &mut Data,
     v: Option<&[f64]>,
@@ -225,4 +250,50 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64
         u -= b.mass * model.gravity.dot(&c);
     }
     Ok(u)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The vector sweep against the scalar one, on every bundled robot it runs on, from
+    /// the same kinematics, with and without velocities, accelerations and gravity: τ
+    /// and the body forces to 1e-13 relative.
+    #[test]
+    fn vector_kernel_is_the_scalar_code() {
+        for (name, model, qs) in crate::testing::vector_kernel_states() {
+            let n = model.dof();
+            let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
+            for (seed, q) in qs.iter().enumerate() {
+                let v: Vec<f64> = (0..n)
+                    .map(|i| ((i * 7 + seed) % 11) as f64 * 0.3 - 1.5)
+                    .collect();
+                let a: Vec<f64> = (0..n)
+                    .map(|i| ((i * 5 + seed) % 13) as f64 * 0.4 - 2.4)
+                    .collect();
+                for (vv, aa, g) in [
+                    (Some(&v[..]), Some(&a[..]), true),
+                    (None, None, true),
+                    (Some(&v[..]), None, false),
+                ] {
+                    fk_inertias_unchecked(&model, &mut d1, q);
+                    fk_inertias_unchecked(&model, &mut d2, q);
+                    rnea_sweep(&model, &mut d1, vv, aa, g);
+                    rnea_sweep_scalar(&model, &mut d2, vv, aa, g);
+                    let scale = d2.tau.amax().max(1.0);
+                    assert!(
+                        (&d1.tau - &d2.tau).amax() <= 1e-13 * scale,
+                        "{name} τ, seed {seed}: {}",
+                        (&d1.tau - &d2.tau).amax()
+                    );
+                    for k in 0..n {
+                        let (f1, f2) = (&d1.f[k], &d2.f[k]);
+                        let err = (f1.n - f2.n).amax().max((f1.f - f2.f).amax());
+                        let s = f2.n.amax().max(f2.f.amax()).max(1.0);
+                        assert!(err <= 1e-13 * s, "{name} f[{k}], seed {seed}");
+                    }
+                }
+            }
+        }
+    }
 }
