@@ -37,9 +37,14 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
     if model.nq == model.bodies.len() {
         // One coordinate per body: `q` itself.
         sin_cos_all(q, &mut data.sin, &mut data.cos);
-        sweep::<WITH_INERTIAS>(model, data, q, bodies, |d: &Data, _, k| {
-            (d.sin[k], d.cos[k], q[k])
-        });
+        sweep::<WITH_INERTIAS>(
+            model,
+            data,
+            q,
+            bodies,
+            #[inline(always)]
+            |d: &Data, _, k| (d.sin[k], d.cos[k], q[k]),
+        );
         return;
     }
     // Else each one-axis body's position gathered into its slot (`Model::trig_slot`;
@@ -54,10 +59,17 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
         let (s, i) = (s as usize, i as usize);
         (data.cos[s], data.sin[s]) = crate::math::spatial::unit_pair(q[i], q[i + 1]);
     }
-    sweep::<WITH_INERTIAS>(model, data, q, bodies, |d: &Data, _, k| {
-        let s = model.trig_slot[k] as usize;
-        (d.sin[s], d.cos[s], d.angles[s])
-    });
+    sweep::<WITH_INERTIAS>(
+        model,
+        data,
+        q,
+        bodies,
+        #[inline(always)]
+        |d: &Data, _, k| {
+            let s = model.trig_slot[k] as usize;
+            (d.sin[s], d.cos[s], d.angles[s])
+        },
+    );
 }
 
 /// The poses (and with `WITH_INERTIAS` the world inertias) of `bodies`, in an order
@@ -175,16 +187,23 @@ pub(crate) unsafe fn forward_support(model: &Model, data: &mut Data, q: &[f64], 
         }
     }
     sin_cos_all(&data.angles[..slots], &mut data.sin, &mut data.cos);
-    sweep::<false>(model, data, q, chain.iter().copied(), |d: &Data, i, k| {
-        let b = &model.bodies[k];
-        if b.continuous {
-            let (c, s) = crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
-            (s, c, 0.0)
-        } else {
-            let s = d.chain_slot[i];
-            (d.sin[s], d.cos[s], d.angles[s])
-        }
-    });
+    sweep::<false>(
+        model,
+        data,
+        q,
+        chain.iter().copied(),
+        #[inline(always)]
+        |d: &Data, i, k| {
+            let b = &model.bodies[k];
+            if b.continuous {
+                let (c, s) = crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
+                (s, c, 0.0)
+            } else {
+                let s = d.chain_slot[i];
+                (d.sin[s], d.cos[s], d.angles[s])
+            }
+        },
+    );
 }
 
 /// `SpatialInertia::from_body`: `c = p + R c_b`, `I₀ = R I_b Rᵀ + m(|c|² 1 − c cᵀ)`,
