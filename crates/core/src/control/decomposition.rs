@@ -25,7 +25,7 @@ use crate::algorithms::data::Data;
 use crate::algorithms::kinematics::frame_unchecked;
 use crate::error::{Error, Result};
 use crate::math::dense::{
-    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, small_gemm, sym_eigen_dyn, sym_eigenvalues,
+    cholesky_dyn, cholesky_inverse_dyn, gemm_nn, rotate_blocks, sym_eigen_dyn, sym_eigenvalues,
     sym_eigenvalues_lanes,
 };
 use crate::model::Model;
@@ -153,9 +153,7 @@ pub(crate) struct Scratch {
     jw: DMatrix<f64>,
     jwt: DMatrix<f64>,
     jws: DMatrix<f64>,
-    /// `Ωᵀ`, an m×m product, and the right-hand side of Eq. 5 (m×m).
-    omega_t: DMatrix<f64>,
-    mm: DMatrix<f64>,
+    /// The right-hand side of Eq. 5 (m×m).
     rhs: DMatrix<f64>,
     /// The symmetric eigendecomposition's workspace beyond six rows (m×m, m, m×m, m).
     eig_w: DMatrix<f64>,
@@ -246,8 +244,6 @@ impl<T: TaskSpace> Decomposition<T> {
                 jw: z(m, n_macro),
                 jwt: z(n_macro, m),
                 jws: z(m, n_macro),
-                omega_t: z(m, m),
-                mm: z(m, m),
                 rhs: z(m, m),
                 eig_w: z(big, big),
                 eig_vals: vec![0.0; big],
@@ -259,7 +255,7 @@ impl<T: TaskSpace> Decomposition<T> {
 
     /// The task dimension `m`.
     pub(crate) fn dim(&self) -> usize {
-        self.sc.omega_t.nrows()
+        self.sc.rhs.nrows()
     }
 
     /// `n_m`.
@@ -317,9 +313,7 @@ impl<T: TaskSpace> Decomposition<T> {
             row += d;
         }
         let sc = &mut self.sc;
-        out.omega.transpose_to(&mut sc.omega_t);
-        small_gemm(out.omega, out.lambda_m, 0.0, &mut sc.mm);
-        small_gemm(&sc.mm, &sc.omega_t, 0.0, out.lambda_m_world);
+        rotate_blocks(&sm, out.lambda_m, 0.0, out.lambda_m_world);
         // Eq. 3: A₂₂ = A_m.
         let (a, am) = (data.mass_matrix(), self.mini_data.mass_matrix());
         let mut a22_err: f64 = 0.0;
@@ -354,9 +348,8 @@ impl<T: TaskSpace> Decomposition<T> {
         gemm_nn(1.0, &sc.jws, &sc.jwt, 0.0, out.lambda_bar_c);
         // Eq. 5: ‖Λ_O⁻¹ − (Ω Λ_m⁻¹ Ωᵀ + Λ̄_C)‖ / ‖Λ_O⁻¹‖.
         let (lam_inv_o, lam_inv_m) = (self.whole.lambda_inv(), self.mini_os.lambda_inv());
-        small_gemm(out.omega, &lam_inv_m, 0.0, &mut sc.mm);
         sc.rhs.copy_from(out.lambda_bar_c);
-        small_gemm(&sc.mm, &sc.omega_t, 1.0, &mut sc.rhs);
+        rotate_blocks(&sm, &lam_inv_m, 1.0, &mut sc.rhs);
         let mut eq5_err: f64 = 0.0;
         for i in 0..m {
             for j in 0..m {

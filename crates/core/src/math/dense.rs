@@ -164,6 +164,7 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
     let (mut d, mut e) = ([[0.0f64; 6]; K], [[0.0f64; 6]; K]);
     let mut scales = [0.0; K];
     let mut n = [0usize; K];
+    let mut w = [[[0.0f64; 6]; 6]; K];
     for (k, &(a, m)) in problems.iter().enumerate() {
         let scale = (0..m)
             .flat_map(|j| (j..m).map(move |i| (i, j)))
@@ -174,14 +175,13 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
         }
         n[k] = m;
         // Row i holds row i of the lower triangle, scaled.
-        let mut w = [[0.0f64; 6]; 6];
-        for (i, row) in w.iter_mut().enumerate().take(m) {
+        for (i, row) in w[k].iter_mut().enumerate().take(m) {
             for (j, x) in row.iter_mut().enumerate().take(i + 1) {
                 *x = a[(i, j)] / scale;
             }
         }
-        tridiagonalize(&mut w, m, &mut d[k], &mut e[k]);
     }
+    tridiagonalize_lanes(&mut w, n, &mut d, &mut e);
     let converged = tridiagonal_ql_lanes(&mut d, &mut e, n);
     for (k, &(a, m)) in problems.iter().enumerate() {
         if n[k] == 0 {
@@ -201,64 +201,85 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
     vals
 }
 
-/// Householder reduction of the symmetric `w` (lower triangle, row-major) to the
-/// tridiagonal matrix with diagonal `d` and sub-diagonal `e[1..n]` (`e[i]` couples
-/// rows i − 1 and i).
+/// Householder reduction of `K` symmetric matrices `w` (lower triangles, row-major, of
+/// sizes `n`) to tridiagonal matrices with diagonals `d` and sub-diagonals `e[1..n]`
+/// (`e[i]` couples rows i − 1 and i): row by row from the last, the matrices' steps for
+/// one row side by side (independent chains that overlap).
 #[inline(always)]
-fn tridiagonalize(w: &mut [[f64; 6]; 6], n: usize, d: &mut [f64; 6], e: &mut [f64; 6]) {
-    for i in (1..n).rev() {
-        let l = i - 1;
-        let mut h = 0.0;
-        if l > 0 {
-            let scale: f64 = w[i][..=l].iter().map(|x| x.abs()).sum();
-            if scale == 0.0 {
-                e[i] = w[i][l];
-            } else {
-                for x in &mut w[i][..=l] {
-                    *x /= scale;
-                    h += *x * *x;
-                }
-                let f = w[i][l];
-                let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
-                e[i] = scale * g;
-                h -= f * g;
-                w[i][l] = f - g;
-                // p = A u / h into e[..=l], then K = uᵀp / 2h and A ← A − u qᵀ − q uᵀ
-                // with q = p − K u (the lower triangle only).
-                let mut f = 0.0;
-                for j in 0..=l {
-                    let mut g = 0.0;
-                    for k in 0..=j {
-                        g += w[j][k] * w[i][k];
-                    }
-                    for k in j + 1..=l {
-                        g += w[k][j] * w[i][k];
-                    }
-                    e[j] = g / h;
-                    f += e[j] * w[i][j];
-                }
-                let hh = f / (h + h);
-                for j in 0..=l {
-                    let f = w[i][j];
-                    let g = e[j] - hh * f;
-                    e[j] = g;
-                    for k in 0..=j {
-                        w[j][k] -= f * e[k] + g * w[i][k];
-                    }
-                }
+fn tridiagonalize_lanes<const K: usize>(
+    w: &mut [[[f64; 6]; 6]; K],
+    n: [usize; K],
+    d: &mut [[f64; 6]; K],
+    e: &mut [[f64; 6]; K],
+) {
+    let top = n.iter().copied().max().unwrap_or(0);
+    for i in (1..top).rev() {
+        for k in 0..K {
+            if i < n[k] {
+                householder_step(&mut w[k], i, &mut e[k]);
             }
-        } else {
-            e[i] = w[i][l];
         }
     }
-    e[0] = 0.0;
-    for i in 0..n {
-        d[i] = w[i][i];
+    for k in 0..K {
+        e[k][0] = 0.0;
+        for i in 0..n[k] {
+            d[k][i] = w[k][i][i];
+        }
+    }
+}
+
+/// The Householder step of row `i` ≥ 1: `e[i]`, and rows `..i` updated.
+#[inline(always)]
+fn householder_step(w: &mut [[f64; 6]; 6], i: usize, e: &mut [f64; 6]) {
+    let l = i - 1;
+    if l == 0 {
+        e[i] = w[i][l];
+        return;
+    }
+    let scale: f64 = w[i][..=l].iter().map(|x| x.abs()).sum();
+    if scale == 0.0 {
+        e[i] = w[i][l];
+        return;
+    }
+    let mut h = 0.0;
+    for x in &mut w[i][..=l] {
+        *x /= scale;
+        h += *x * *x;
+    }
+    let f = w[i][l];
+    let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
+    e[i] = scale * g;
+    h -= f * g;
+    w[i][l] = f - g;
+    // p = A u / h into e[..=l], then K = uᵀp / 2h and A ← A − u qᵀ − q uᵀ with
+    // q = p − K u (the lower triangle only). h ≥ 1/(l + 1) after the row's scaling,
+    // so its reciprocal is safe.
+    let inv_h = 1.0 / h;
+    let mut f = 0.0;
+    for j in 0..=l {
+        let mut g = 0.0;
+        for k in 0..=j {
+            g += w[j][k] * w[i][k];
+        }
+        for k in j + 1..=l {
+            g += w[k][j] * w[i][k];
+        }
+        e[j] = g * inv_h;
+        f += e[j] * w[i][j];
+    }
+    let hh = f * (0.5 * inv_h);
+    for j in 0..=l {
+        let f = w[i][j];
+        let g = e[j] - hh * f;
+        e[j] = g;
+        for k in 0..=j {
+            w[j][k] -= f * e[k] + g * w[i][k];
+        }
     }
 }
 
 /// The eigenvalues of `K` symmetric tridiagonal matrices of sizes `n` (`d`, `e` as
-/// [`tridiagonalize`] leaves them) into `d`, unsorted, by implicit QL, the matrices'
+/// [`tridiagonalize_lanes`] leaves them) into `d`, unsorted, by implicit QL, the matrices'
 /// steps interleaved; `false` for a matrix one of whose eigenvalues takes more than 30
 /// iterations.
 #[inline(always)]
@@ -596,25 +617,31 @@ fn mirror_negated(x: &mut [f64], n: usize) {
     }
 }
 
-/// `out = a b + beta·out` by the plain triple loop, for the small (m ≤ 6) products where
-/// the blocked kernel behind nalgebra's `gemm` would allocate its packing buffer.
-pub(crate) fn small_gemm<SA, SB>(
-    a: &nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, SA>,
-    b: &nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, SB>,
+/// `out = Ω X Ωᵀ + β out` for the block-diagonal `Ω = blockdiag(S, S, …)`, one `S` per
+/// three rows (`X` square, its size a multiple of 3): block by block, `S X_ab Sᵀ` (a
+/// sixth of the work of two dense products on a 6×6 `X`).
+pub(crate) fn rotate_blocks<SX>(
+    sm: &nalgebra::Matrix3<f64>,
+    x: &nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, SX>,
     beta: f64,
     out: &mut DMatrix<f64>,
 ) where
-    SA: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
-    SB: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    SX: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
 {
-    let (r, k, c) = (a.nrows(), a.ncols(), b.ncols());
-    for i in 0..r {
-        for j in 0..c {
-            let mut s = 0.0;
-            for t in 0..k {
-                s += a[(i, t)] * b[(t, j)];
+    let blocks = x.nrows() / 3;
+    debug_assert_eq!(3 * blocks, x.nrows());
+    let st = sm.transpose();
+    for a in 0..blocks {
+        for b in 0..blocks {
+            let xab: nalgebra::Matrix3<f64> = x.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
+            let r = sm * xab * st;
+            let mut o = out.fixed_view_mut::<3, 3>(3 * a, 3 * b);
+            if beta == 0.0 {
+                o.copy_from(&r);
+            } else {
+                o *= beta;
+                o += r;
             }
-            out[(i, j)] = s + beta * out[(i, j)];
         }
     }
 }
