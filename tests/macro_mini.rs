@@ -625,6 +625,15 @@ fn the_analyses_refuse_a_truncated_regularization() {
         .unwrap()
         .with_regularization(trunc);
     assert!(st.analyze(&nine, &mut data, &q).is_err());
+    // Nor the selective one, which replaces the smallest eigenvalues Theorem 1 compares.
+    let selective = Regularization::Selective { threshold: 1e-3 };
+    let e = mm.set_regularization(selective).unwrap_err().to_string();
+    assert!(e.contains("selective"), "{e}");
+    let mut by_value = MacroMini::new(&nine, Task::pose(tool), split())
+        .unwrap()
+        .with_regularization(selective);
+    assert!(by_value.analyze_bounds(&nine, &mut data, &q).is_err());
+    assert!(st.set_regularization(selective).is_err());
     // Damped is taken by both.
     let damped = Regularization::Damped { delta: 1e-3 };
     mm.set_regularization(damped).unwrap();

@@ -93,7 +93,7 @@ class ResultKeyError(Error, KeyError):
 class ArgumentTypeError(Error, TypeError):
     """An argument of the wrong type (a number where a name is expected, ...)."""
 class AssumptionError(Error, ValueError):
-    """The model or task does not meet an analysis's assumptions (the macro/mini analysis: n_M >= 1, n_m = m, a serial macro/mini chain carrying the point)."""
+    """The model or task does not meet an analysis's assumptions (the macro/mini analysis: n_M >= 1, n_m >= m, a serial macro/mini chain carrying the point)."""
 
 @final
 class Joint:

@@ -386,6 +386,7 @@ def _plots(table: Any, grid_names: Sequence[str], out: Any) -> list[str]:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
+        sys.stderr.write("opspace study: matplotlib is not installed, so ratios.png and effective_mass.png were skipped (pip install matplotlib)\n")
         return []
     df = table.to_pandas()
     ok = df[~df["singular"]]

@@ -87,7 +87,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         py,
         "AssumptionError",
         "The model or task does not meet an analysis's assumptions (the macro/mini \
-         analysis: n_M >= 1, n_m = m, a serial macro/mini chain carrying the point).",
+         analysis: n_M >= 1, n_m >= m, a serial macro/mini chain carrying the point).",
         py.get_type::<PyValueError>(),
     )?;
     let option = derived(

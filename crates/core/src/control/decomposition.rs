@@ -184,15 +184,19 @@ pub(crate) struct Decomposition<T> {
     pub(crate) sc: Scratch,
 }
 
-/// `Ok` unless `r` truncates: Theorem 1 compares the eigenvalues of `Λ_O` and `Λ_m`, and a
-/// truncated `Λ` has zeros where the directions are dropped, whose ratios are 0/0.
+/// `Ok` for no regularization or a damped one: Theorem 1 compares the eigenvalues of
+/// `Λ_O` and `Λ_m`, a truncated `Λ` has zeros where the directions are dropped (their
+/// ratios 0/0), and the selective one replaces the smallest eigenvalues.
 pub fn check_regularization(r: Regularization) -> Result<()> {
-    if let Regularization::Truncated { .. } = r {
-        return Err(Error::InvalidState {
+    match r {
+        Regularization::Truncated { .. } => Err(Error::InvalidState {
             what: "the macro/mini analysis takes no truncated regularization: Theorem 1 compares the eigenvalues of Λ_O and Λ_m, and truncation sets some to zero (their ratios would be 0/0); use none or damped".into(),
-        });
+        }),
+        Regularization::Selective { .. } => Err(Error::InvalidState {
+            what: "the macro/mini analysis takes no selective regularization: Theorem 1 compares the eigenvalues of Λ_O and Λ_m, and the selective one replaces the smallest of them (a bound of 0.454 becomes 0.962 on the nine-DoF system); use none or damped".into(),
+        }),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// A singular-task error said of `what` (the whole system's `Λ_O` or the mini's
@@ -270,7 +274,7 @@ impl<T: TaskSpace> Decomposition<T> {
         self
     }
 
-    /// The same regularization of `Λ_O` and `Λ_m`; truncation is refused
+    /// The same regularization of `Λ_O` and `Λ_m`; truncation and the selective one are refused
     /// ([`check_regularization`]).
     pub(crate) fn set_regularization(&mut self, r: Regularization) -> Result<()> {
         check_regularization(r)?;
