@@ -258,6 +258,8 @@ fn analysis_and_controller_settings_allocate_nothing() {
         let r = mm.analyze(&model, &mut data, &q2).unwrap();
         sink += r.ratios[0];
         sink += mm.effective_masses(&Vector3::x()).unwrap()[0];
+        sink += mm.analyze_bounds(&model, &mut data, &q).unwrap().ratios[0];
+        sink += mm.effective_masses(&Vector3::x()).unwrap()[1];
         os.compute_lambda(&model, &mut data, &q).unwrap();
         sink += os.lambda()[(0, 0)] + os.lambda_inv()[(1, 1)];
         os.set_regularization(Regularization::Damped { delta: 1e-3 })
