@@ -337,7 +337,8 @@ def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None
         np.testing.assert_array_equal(r["eig_o"][i], one.eig_o)
         assert r["eq5_residual"][i] == one.eq5_residual
         for k, u in enumerate(dirs):
-            np.testing.assert_array_equal(r["effective_masses"][i, k], mm.effective_masses(u / np.linalg.norm(u)))
+            # The direction as given, of any length: the single call's bits.
+            np.testing.assert_array_equal(r["effective_masses"][i, k], mm.effective_masses(u))
     assert np.all(r["ratios"] <= 1 + 1e-9) and np.all(r["ratios"] >= r["lower_bounds"] - 1e-9)
     with pytest.raises(ValueError, match="row 1 is the zero vector"):
         mm.analyze_batch(qs[:2], directions=[[1, 0, 0], [0, 0, 0]])

@@ -155,6 +155,12 @@ def test_sizes_a_caller_controls_are_bounded_before_allocation() -> None:
         m.mass_matrix_batch(np.broadcast_to(q, (10**7, m.nq)))
     with pytest.raises(opspace.DimensionError, match="numbers"):
         m.random_configuration(1, 10**8)
+    # The ten arrays of operational_space_batch count together: rows whose A alone fits
+    # (81 numbers of 255 a row) are refused before any array is made.
+    rows = (1 << 28) // (m.nv * m.nv)
+    big = np.broadcast_to(q, (rows, m.nq))
+    with pytest.raises(opspace.DimensionError, match="numbers"):
+        m.operational_space_batch(big, np.broadcast_to(np.zeros(m.nv), (rows, m.nv)), "tool")
     assert time.perf_counter() - t0 < 5.0
 
 
@@ -337,6 +343,9 @@ def test_macro_mini_refuses_truncation_and_takes_damping_in_both_forms() -> None
     assert np.all(np.isfinite(r["ratios"])) and np.all((r["ratios"] > 0) & (r["ratios"] < 1.01))
     with pytest.raises(opspace.OptionError, match="truncated"):
         opspace.stacked_macro_mini(m, q, ["tool"], "mini_joint1", regularization=("truncated", 1e-4))
+    # Nor the selective one, which replaces the smallest eigenvalues.
+    with pytest.raises(opspace.OptionError, match="selective"):
+        opspace.MacroMini(m, "tool", "mini_joint1", regularization=("selective", 1e-3))
     for bad in [("damped", True), ("damped", 1e7), ("damped", 0.0)]:
         with pytest.raises(opspace.OptionError):
             opspace.MacroMini(m, "tool", "mini_joint1", regularization=cast(Any, bad))

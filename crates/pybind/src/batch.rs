@@ -601,7 +601,8 @@ impl PyModel {
     }
 
     /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
-    /// "raise" (default) names the first singular row in a SingularError; "nan" fills a
+    /// "raise" (default) names a singular row in a SingularError (with several workers,
+    /// the one met first, not always the lowest); "nan" fills a
     /// singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
     #[pyo3(signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None, on_singular="raise"))]
     #[allow(clippy::too_many_arguments)]
@@ -683,6 +684,12 @@ impl PyModel {
             // as `for_rows`' output, the other nine through `SideRows` (no buffer of
             // every output side by side to split afterwards: that copy, as large as
             // the output, took a quarter of the batch's time).
+            // The ten outputs together within the limit of one call's output.
+            let row_len: usize = shapes
+                .iter()
+                .map(|(_, s)| s.iter().product::<usize>())
+                .sum();
+            check_batch_size(&[count, row_len])?;
             let mut arrays = Vec::with_capacity(shapes.len());
             for (name, shape) in shapes {
                 let mut full = vec![count];

@@ -357,9 +357,10 @@ impl PyMacroMini {
     /// The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
     /// released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
     /// `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
-    /// `singular` (N,) and, with `directions` (D, 3) world unit vectors,
+    /// `singular` (N,) and, with `directions` (D, 3) world directions (nonzero, any length),
     /// `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
-    /// (kg). `on_singular="raise"` names the first singular row in a SingularError;
+    /// (kg). `on_singular="raise"` names a singular row in a SingularError (with several
+    /// workers, the one met first, not always the lowest);
     /// `"nan"` fills its row with NaN and marks it in `singular`.
     #[pyo3(signature = (qs, directions=None, on_singular="raise"))]
     fn analyze_batch<'py>(
@@ -373,6 +374,8 @@ impl PyMacroMini {
             let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model.model;
             let qs = mat2(qs, "qs", model.nq())?;
+            // Each direction as given (the effective masses do not depend on its length):
+            // each row's numbers are then those of `effective_masses(u)`, bit for bit.
             let dirs: Vec<Vector3<f64>> = match directions {
                 None => Vec::new(),
                 Some(d) => {
@@ -380,13 +383,12 @@ impl PyMacroMini {
                     (0..d.nrows())
                         .map(|i| {
                             let u = Vector3::new(d[(i, 0)], d[(i, 1)], d[(i, 2)]);
-                            let norm = u.norm();
-                            if norm > 0.0 {
-                                Ok(u / norm)
-                            } else {
+                            if u.iter().all(|x| *x == 0.0) {
                                 Err(crate::errors::dim_err(format!(
                                     "directions: row {i} is the zero vector"
                                 )))
+                            } else {
+                                Ok(u)
                             }
                         })
                         .collect::<PyResult<_>>()?

@@ -154,9 +154,10 @@ pub(crate) fn sym_eigenvalues(a: &Matrix6<f64>, m: usize, vals: &mut [f64; 6]) {
 /// A QL step is a chain of square roots and divisions, each waiting on the last; the
 /// `K` matrices' steps are interleaved so that their chains overlap (the analysis of
 /// §3 takes the eigenvalues of `Λ_O`, `Λ_m` and `Λ̄_C` in one call). Each matrix is
-/// scaled by its largest entry first, so no intermediate overflows; one whose QL steps
-/// do not converge in 30 iterations per eigenvalue (a non-finite entry) falls back to
-/// the Jacobi rotations of [`sym_eigen`].
+/// scaled by its largest entry first, so no intermediate overflows; a NaN entry gives
+/// NaN eigenvalues; one whose QL steps do not converge in 30 iterations per eigenvalue
+/// (an infinite entry) falls back to the Jacobi rotations of [`sym_eigen`] on the lower
+/// triangle mirrored.
 pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
     problems: [(&Matrix6<f64>, usize); K],
 ) -> [[f64; 6]; K] {
@@ -170,6 +171,11 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
             .flat_map(|j| (j..m).map(move |i| (i, j)))
             .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
         scales[k] = scale;
+        if (0..m).any(|j| (j..m).any(|i| a[(i, j)].is_nan())) {
+            // `max` passes NaN over: a NaN entry gives NaN eigenvalues, not zeros.
+            vals[k][..m].fill(f64::NAN);
+            continue;
+        }
         if m == 0 || scale == 0.0 {
             continue;
         }
@@ -188,8 +194,15 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
             continue;
         }
         if !converged[k] {
+            // The Jacobi rotations read both triangles: the lower one mirrored.
+            let mut full = *a;
+            for j in 0..m {
+                for i in j + 1..m {
+                    full[(j, i)] = full[(i, j)];
+                }
+            }
             let mut vecs = Matrix6::zeros();
-            sym_eigen(a, m, &mut vals[k], &mut vecs);
+            sym_eigen(&full, m, &mut vals[k], &mut vecs);
             continue;
         }
         let dk = &mut d[k][..m];
@@ -957,6 +970,16 @@ mod tests {
         bad[(3, 1)] = f64::NAN;
         bad[(1, 3)] = f64::NAN;
         sym_eigenvalues(&bad, 6, &mut v);
+        assert!(v.iter().all(|x| x.is_nan()), "{v:?}");
+        // A NaN alone (which `max` would pass over) is NaN too, not zero.
+        let mut lone = Matrix6::zeros();
+        lone[(0, 0)] = f64::NAN;
+        sym_eigenvalues(&lone, 1, &mut v);
+        assert!(v[0].is_nan());
+        // An infinite entry: no hang, the Jacobi fallback.
+        let mut inf = Matrix6::identity();
+        inf[(2, 0)] = f64::INFINITY;
+        sym_eigenvalues(&inf, 3, &mut v);
     }
 
     #[test]
