@@ -592,7 +592,8 @@ class Model:
         on_singular: OnSingular = "raise",
     ) -> _F64:
         """Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
-        "raise" (default) names the first singular row in a SingularError; "nan" fills a
+        "raise" (default) names a singular row in a SingularError (with several workers,
+        the one met first, not always the lowest); "nan" fills a
         singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
         """
     def operational_space_batch(
@@ -762,9 +763,10 @@ class MacroMini:
         """The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
         released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
         `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
-        `singular` (N,) and, with `directions` (D, 3) world unit vectors,
+        `singular` (N,) and, with `directions` (D, 3) world directions (nonzero, any length),
         `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
-        (kg). `on_singular="raise"` names the first singular row in a SingularError;
+        (kg). `on_singular="raise"` names a singular row in a SingularError (with several
+        workers, the one met first, not always the lowest);
         `"nan"` fills its row with NaN and marks it in `singular`.
         """
     def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]:
