@@ -157,13 +157,22 @@ pub(crate) fn jacobian_unchecked(
     reference: ReferenceFrame,
     out: &mut DMatrix<f64>,
 ) {
-    out.as_mut_slice().fill(0.0);
     let (r, p) = op_point_unchecked(model, data, point);
     let Some(body) = model.frames[point.frame].body else {
+        out.as_mut_slice().fill(0.0);
         return;
     };
     let out = out.as_mut_slice();
-    for &k in &model.supports()[body] {
+    // Zero the columns off the support chain (ascending: root first), each chain
+    // column written once below.
+    let chain = &model.supports()[body];
+    let mut next = 0;
+    for &k in chain {
+        out[6 * next..6 * k].fill(0.0);
+        next = k + 1;
+    }
+    out[6 * next..].fill(0.0);
+    for &k in chain {
         let s = &data.s[k];
         let (lin, ang) = match reference {
             ReferenceFrame::World => (s.v, s.w),
@@ -218,4 +227,39 @@ pub(crate) fn bias_acceleration_unchecked(
     let vp = tw.linear_at(&p);
     let lin = acc.linear_at(&p) + tw.w.cross(&vp);
     Vector6::new(lin.x, lin.y, lin.z, acc.w.x, acc.w.y, acc.w.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every entry is written: an `out` full of NaN gives the Jacobian a zeroed one gives,
+    /// for every frame of every kernel-test robot (trees whose chains skip whole
+    /// branches, floating and planar bases), in every reference.
+    #[test]
+    fn every_entry_is_written() {
+        for (name, model) in crate::testing::vector_kernel_robots() {
+            let mut data = Data::new(&model);
+            let q = model.mid_range();
+            let n = model.dof();
+            let (mut a, mut b) = (DMatrix::zeros(6, n), DMatrix::zeros(6, n));
+            for f in 0..model.frames().len() {
+                let point = OpPoint {
+                    frame: f,
+                    offset: nalgebra::Vector3::new(0.01, 0.02, 0.03),
+                };
+                for reference in [
+                    ReferenceFrame::World,
+                    ReferenceFrame::LocalWorldAligned,
+                    ReferenceFrame::Local,
+                ] {
+                    a.fill(f64::NAN);
+                    b.fill(0.0);
+                    frame_jacobian(&model, &mut data, &q, &point, reference, &mut a).unwrap();
+                    frame_jacobian(&model, &mut data, &q, &point, reference, &mut b).unwrap();
+                    assert_eq!(a, b, "{name}: frame {f}, {reference:?}");
+                }
+            }
+        }
+    }
 }
