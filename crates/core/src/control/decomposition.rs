@@ -424,22 +424,16 @@ fn stack6(x: &DMatrix<f64>) -> Matrix6<f64> {
     a
 }
 
-/// The largest `vals.len()` eigenvalues of the symmetric `x` (m×m), largest first: on a
-/// stack 6×6 matrix up to six rows, in the scratch's buffers beyond.
+/// The largest `vals.len()` eigenvalues of the symmetric `x` (m×m, more than six rows:
+/// fewer take `sym_eigenvalues_lanes`), largest first, in the scratch's buffers.
 fn eigenvalues(x: &DMatrix<f64>, sc: &mut Scratch, vals: &mut [f64]) {
-    let m = x.nrows();
-    if m <= 6 {
-        let mut v = [0.0; 6];
-        sym_eigenvalues(&stack6(x), m, &mut v);
-        vals.copy_from_slice(&v[..vals.len()]);
-    } else {
-        sc.eig_w.copy_from(x);
-        sym_eigen_dyn(
-            &mut sc.eig_w,
-            &mut sc.eig_vals,
-            &mut sc.eig_vecs,
-            &mut sc.eig_order,
-        );
-        vals.copy_from_slice(&sc.eig_vals[..vals.len()]);
-    }
+    debug_assert!(x.nrows() > 6);
+    sc.eig_w.copy_from(x);
+    sym_eigen_dyn(
+        &mut sc.eig_w,
+        &mut sc.eig_vals,
+        &mut sc.eig_vecs,
+        &mut sc.eig_order,
+    );
+    vals.copy_from_slice(&sc.eig_vals[..vals.len()]);
 }

@@ -167,12 +167,21 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
     let mut n = [0usize; K];
     let mut w = [[[0.0f64; 6]; 6]; K];
     for (k, &(a, m)) in problems.iter().enumerate() {
+        // The largest |entry| of the lower triangle, NaN if one is NaN (`f64::max`
+        // alone would pass it over).
         let scale = (0..m)
             .flat_map(|j| (j..m).map(move |i| (i, j)))
-            .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
+            .fold(0.0f64, |s, (i, j)| {
+                let x = a[(i, j)].abs();
+                if x.is_nan() || s.is_nan() {
+                    f64::NAN
+                } else {
+                    s.max(x)
+                }
+            });
         scales[k] = scale;
-        if (0..m).any(|j| (j..m).any(|i| a[(i, j)].is_nan())) {
-            // `max` passes NaN over: a NaN entry gives NaN eigenvalues, not zeros.
+        if scale.is_nan() {
+            // A NaN entry gives NaN eigenvalues, not zeros.
             vals[k][..m].fill(f64::NAN);
             continue;
         }
@@ -888,13 +897,8 @@ mod tests {
     /// 1e-13 of the largest eigenvalue.
     #[test]
     fn ql_eigenvalues_are_the_jacobi_ones() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::testing::XorShift(0x2545_f491_4f6c_dd1d);
+        let mut rnd = || rng.next_unit() - 0.5;
         for trial in 0..400 {
             let m = 1 + trial % 6;
             // Q diag(λ) Qᵀ with λ spread over 10^{-k}, and some plain random ones.

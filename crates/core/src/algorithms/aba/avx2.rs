@@ -15,7 +15,6 @@ use nalgebra::Matrix6;
 
 use super::singular_pivot;
 use crate::algorithms::data::Data;
-use crate::math::spatial::Motion;
 use crate::model::{Model, NO_PARENT};
 
 /// A 6-vector in registers: numbers 0–3 and 4–5.
@@ -100,10 +99,6 @@ fn mul(m: &[V6; 6], x: &[f64; 6]) -> V6 {
     r
 }
 
-fn six(m: &Motion) -> [f64; 6] {
-    [m.w.x, m.w.y, m.w.z, m.v.x, m.v.y, m.v.z]
-}
-
 /// [`super`]'s pass 2: `data.uu`, `data.dd`, `data.u` of every joint, and each body's
 /// articulated inertia and bias force handed to its parent. `Err(k)` names the joint
 /// whose pivot is singular ([`singular_pivot`]), with `d` its value.
@@ -117,7 +112,7 @@ pub(crate) unsafe fn articulated_pass(
     tau: &[f64],
 ) -> Result<(), (usize, f64)> {
     for k in (0..model.dof()).rev() {
-        let s = six(&data.s[k]);
+        let s: [f64; 6] = data.s[k].to_vector6().into();
         let ia = columns(&data.ia[k]);
         let u = mul(&ia, &s);
         let sv = load6(&s);
@@ -138,7 +133,7 @@ pub(crate) unsafe fn articulated_pass(
             // parent's, and the bias force handed up: pᴬ + (Iᴬ − u uᵀ/d) c + u uₖ/d.
             let mut uj = [0.0; 6];
             store6(&mut uj, u);
-            let c = six(&data.c[k]);
+            let c: [f64; 6] = data.c[k].to_vector6().into();
             let mut pa_up = axpy(pa, uk * inv_d, u);
             let parent: &mut [f64] = data.ia[p].as_mut_slice();
             for j in 0..6 {

@@ -174,34 +174,39 @@ fn sweep<const WITH_INERTIAS: bool>(
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn forward_support(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     // The chain's one-axis positions, in chain order, through the vector sin/cos (a
-    // free-flyer's six axis bodies take no lanes); `data.chain_slot[i]` is the slot of
-    // the chain's i-th body.
+    // free-flyer's six axis bodies take no lanes), continuous joints' (cos, sin) pairs
+    // read as they are — as `forward` does; `data.chain_slot[i]` is the slot of the
+    // chain's i-th body.
     let chain = &model.supports()[body];
     let mut slots = 0;
     for (i, &k) in chain.iter().enumerate() {
         let b = &model.bodies[k];
         if b.multi.is_none() {
-            data.angles[slots] = if b.continuous { 0.0 } else { q[b.q_index] };
+            data.angles[slots] = q[b.q_index];
             data.chain_slot[i] = slots;
             slots += 1;
         }
     }
     sin_cos_all(&data.angles[..slots], &mut data.sin, &mut data.cos);
+    if !model.trig_continuous.is_empty() {
+        for (i, &k) in chain.iter().enumerate() {
+            let b = &model.bodies[k];
+            if b.continuous {
+                let s = data.chain_slot[i];
+                (data.cos[s], data.sin[s]) =
+                    crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
+            }
+        }
+    }
     sweep::<false>(
         model,
         data,
         q,
         chain.iter().copied(),
         #[inline(always)]
-        |d: &Data, i, k| {
-            let b = &model.bodies[k];
-            if b.continuous {
-                let (c, s) = crate::math::spatial::unit_pair(q[b.q_index], q[b.q_index + 1]);
-                (s, c, 0.0)
-            } else {
-                let s = d.chain_slot[i];
-                (d.sin[s], d.cos[s], d.angles[s])
-            }
+        |d: &Data, i, _| {
+            let s = d.chain_slot[i];
+            (d.sin[s], d.cos[s], d.angles[s])
         },
     );
 }
