@@ -603,37 +603,39 @@ fn stacked_tasks_satisfy_eq5_and_theorem_1() {
     assert!(e.contains("at least one task"), "{e}");
 }
 
-/// Truncation sets eigenvalues of `Λ` to zero, whose ratios Theorem 1 would divide: both
-/// analyses refuse it (set in place, or given by value and met at `analyze`).
+/// Truncation sets eigenvalues of `Λ` to zero, whose ratios Theorem 1 would divide, and
+/// the selective regularization replaces the smallest: both analyses refuse either (set
+/// in place, or given by value and met at `analyze` or `analyze_bounds`).
 #[test]
 fn the_analyses_refuse_a_truncated_regularization() {
     use opspace::control::Regularization;
     let nine = robot("spatial_9dof");
     let tool = nine.op_point("tool", [0.0; 3]).unwrap();
     let split = || Split::Joint("mini_joint1".into());
-    let trunc = Regularization::Truncated { rel_tol: 1e-4 };
     let mut data = Data::new(&nine);
     let q = nine.mid_range();
     let mut mm = MacroMini::new(&nine, Task::pose(tool), split()).unwrap();
-    let e = mm.set_regularization(trunc).unwrap_err().to_string();
-    assert!(e.contains("truncated"), "{e}");
-    let mut by_value = MacroMini::new(&nine, Task::pose(tool), split())
-        .unwrap()
-        .with_regularization(trunc);
-    assert!(by_value.analyze(&nine, &mut data, &q).is_err());
-    let mut st = StackedMacroMini::new(&nine, &[Task::pose(tool)], split())
-        .unwrap()
-        .with_regularization(trunc);
-    assert!(st.analyze(&nine, &mut data, &q).is_err());
-    // Nor the selective one, which replaces the smallest eigenvalues Theorem 1 compares.
-    let selective = Regularization::Selective { threshold: 1e-3 };
-    let e = mm.set_regularization(selective).unwrap_err().to_string();
-    assert!(e.contains("selective"), "{e}");
-    let mut by_value = MacroMini::new(&nine, Task::pose(tool), split())
-        .unwrap()
-        .with_regularization(selective);
-    assert!(by_value.analyze_bounds(&nine, &mut data, &q).is_err());
-    assert!(st.set_regularization(selective).is_err());
+    let mut st = StackedMacroMini::new(&nine, &[Task::pose(tool)], split()).unwrap();
+    for (bad, word) in [
+        (Regularization::Truncated { rel_tol: 1e-4 }, "truncated"),
+        (Regularization::Selective { threshold: 1e-3 }, "selective"),
+    ] {
+        let e = mm.set_regularization(bad).unwrap_err().to_string();
+        assert!(e.contains(word), "{e}");
+        assert!(st.set_regularization(bad).is_err(), "{word}");
+        let mut by_value = MacroMini::new(&nine, Task::pose(tool), split())
+            .unwrap()
+            .with_regularization(bad);
+        assert!(by_value.analyze(&nine, &mut data, &q).is_err(), "{word}");
+        assert!(
+            by_value.analyze_bounds(&nine, &mut data, &q).is_err(),
+            "{word}"
+        );
+        let mut st_value = StackedMacroMini::new(&nine, &[Task::pose(tool)], split())
+            .unwrap()
+            .with_regularization(bad);
+        assert!(st_value.analyze(&nine, &mut data, &q).is_err(), "{word}");
+    }
     // Damped is taken by both.
     let damped = Regularization::Damped { delta: 1e-3 };
     mm.set_regularization(damped).unwrap();

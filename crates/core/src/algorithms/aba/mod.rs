@@ -171,12 +171,9 @@ mod tests {
             let n = model.dof();
             let (mut d1, mut d2) = (Data::new(&model), Data::new(&model));
             for (seed, q) in qs.iter().enumerate() {
-                let v: Vec<f64> = (0..n)
-                    .map(|i| ((i * 7 + seed) % 11) as f64 * 0.3 - 1.5)
-                    .collect();
-                let tau: Vec<f64> = (0..n)
-                    .map(|i| ((i * 5 + seed) % 13) as f64 * 4.0 - 24.0)
-                    .collect();
+                let mut rng = crate::testing::XorShift(seed as u64 + 1);
+                let v: Vec<f64> = (0..n).map(|_| 3.0 * rng.next_unit() - 1.5).collect();
+                let tau: Vec<f64> = (0..n).map(|_| 48.0 * rng.next_unit() - 24.0).collect();
                 for d in [&mut d1, &mut d2] {
                     fk_inertias_unchecked(&model, d, q);
                     bias_pass(&model, d, &v);
