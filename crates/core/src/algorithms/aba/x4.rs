@@ -224,10 +224,10 @@ pub(crate) fn aba4(
         };
         let a1 = add6(&ap, &w.c[k]);
         let qdd = (w.u[k] - dot6(&w.uu[k], &a1)) / w.dd[k];
-        o0[k] = qdd.0[0];
-        o1[k] = qdd.0[1];
-        o2[k] = qdd.0[2];
-        o3[k] = qdd.0[3];
+        o0[k] = qdd.lane(0);
+        o1[k] = qdd.lane(1);
+        o2[k] = qdd.lane(2);
+        o3[k] = qdd.lane(3);
         let [sw, sv] = &p.s[k];
         w.a[k] = add6(&a1, &scale6(&join([*sw, *sv]), qdd));
     }

@@ -78,11 +78,5 @@ pub(crate) fn crba4(model: &Model, p: &Poses4, c: &mut Composite4, out: [&mut [f
             }
         }
     }
-    let [o0, o1, o2, o3] = out;
-    for (e, x) in c.a.iter().enumerate() {
-        o0[e] = x.0[0];
-        o1[e] = x.0[1];
-        o2[e] = x.0[2];
-        o3[e] = x.0[3];
-    }
+    scatter(&c.a, out);
 }

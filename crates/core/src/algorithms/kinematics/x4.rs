@@ -139,17 +139,19 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
             // An axis body of a multi-axis joint (`super::joint_transform`): the first
             // takes the joint's transform, each lane's own.
             let (rot, pos) = if at == 0 {
-                let mut r: M3 = [[X4::zero(); 3]; 3];
-                let mut t: V3 = [X4::zero(); 3];
+                let mut r = [[[0.0; 4]; 3]; 3];
+                let mut t = [[0.0; 4]; 3];
                 for (l, q) in qs.iter().enumerate() {
                     let (rl, tl) = joint_local(kind, &q[b.q_index..b.q_index + kind.nq()]);
                     for j in 0..3 {
-                        t[j].0[l] = tl[j];
+                        t[j][l] = tl[j];
                         for i in 0..3 {
-                            r[j][i].0[l] = rl[(i, j)];
+                            r[j][i][l] = rl[(i, j)];
                         }
                     }
                 }
+                let r: M3 = r.map(|c| c.map(X4::from_array));
+                let t: V3 = t.map(X4::from_array);
                 (mat_mat(&m, &r), add3(&p0, &mat_vec(&m, &t)))
             } else {
                 (m, p0)
@@ -171,12 +173,11 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
                 (m, pos, [X4::zero(); 3], axis)
             } else {
                 let (s, c) = if b.continuous {
-                    let mut s = X4::zero();
-                    let mut c = X4::zero();
+                    let (mut s, mut c) = ([0.0; 4], [0.0; 4]);
                     for (l, q) in qs.iter().enumerate() {
-                        (c.0[l], s.0[l]) = unit_pair(q[b.q_index], q[b.q_index + 1]);
+                        (c[l], s[l]) = unit_pair(q[b.q_index], q[b.q_index + 1]);
                     }
-                    (s, c)
+                    (X4::from_array(s), X4::from_array(c))
                 } else {
                     (X4::load(&p.sin, 4 * k), X4::load(&p.cos, 4 * k))
                 };

@@ -103,10 +103,10 @@ pub(crate) fn rnea4(
         );
         // The rotor's reflected inertia (armature) acts on its joint alone.
         tau = gather(accs, k).mul_add(X4::splat(model.bodies[k].armature), tau);
-        o0[k] = tau.0[0];
-        o1[k] = tau.0[1];
-        o2[k] = tau.0[2];
-        o3[k] = tau.0[3];
+        o0[k] = tau.lane(0);
+        o1[k] = tau.lane(1);
+        o2[k] = tau.lane(2);
+        o3[k] = tau.lane(3);
         let parent = model.bodies[k].parent;
         if parent != NO_PARENT {
             w.f[parent] = sv_add(&w.f[parent], &f);

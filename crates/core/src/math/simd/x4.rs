@@ -2,42 +2,122 @@
 //! computations (structure of arrays), and the 3-vectors and 3×3 matrices of them the
 //! batch kernels are written in.
 //!
-//! Every operation is elementwise over the four lanes, written on `[f64; 4]`: compiled
-//! inside an AVX2 and FMA function ([`super::wide`]) each is one 256-bit instruction.
-//! The kernels written in it run only there (their callers fall back to the single
-//! calls elsewhere): [`X4::mul_add`] is a fused multiply-add, which without FMA would
-//! be a call to a software routine. Safe code: the compiler does the vectorizing.
+//! On x86-64 an `X4` is one 256-bit register (`__m256d`) and each operation one AVX2 or
+//! FMA instruction, written as its intrinsic: left to the compiler, lane-by-lane
+//! arithmetic on `[f64; 4]` came out partly as pairs of 128-bit halves shuffled
+//! together, several times the instructions. The kernels written in `X4` run only
+//! inside [`super::wide`] once [`super::available`] has checked AVX2 and FMA (the batch
+//! driver checks it before any group, and debug builds assert it in every operation);
+//! making, copying and reading an `X4` ([`X4::zero`], [`X4::splat`], [`X4::from_array`],
+//! [`X4::lane`]) needs no instruction set, so the set-up sized lanes are made anywhere.
+//! Elsewhere an `X4` is `[f64; 4]` with the same operations lane by lane.
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
+
+#[cfg(target_arch = "x86_64")]
+type Raw = __m256d;
+#[cfg(not(target_arch = "x86_64"))]
+type Raw = [f64; 4];
+
 /// One number of four independent computations, lane `l` the `l`-th's.
-#[repr(C, align(32))]
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct X4(pub(crate) [f64; 4]);
+#[derive(Clone, Copy)]
+#[repr(transparent)]
+pub(crate) struct X4(Raw);
+
+impl std::fmt::Debug for X4 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "X4({:?})", self.to_array())
+    }
+}
+
+impl Default for X4 {
+    #[inline(always)]
+    fn default() -> Self {
+        Self::zero()
+    }
+}
+
+/// An operation on `X4`s: the AVX2/FMA `intrinsic` on x86-64, elsewhere `lane` (a
+/// function of the operands' lane values) lane by lane.
+macro_rules! op {
+    ($intrinsic:ident, $lane:expr, $($x:expr),*) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            debug_assert!(super::available(), "X4 arithmetic without AVX2 and FMA");
+            // SAFETY: `X4` arithmetic runs only where AVX2 and FMA were checked (module
+            // documentation); the intrinsic touches no memory.
+            X4(unsafe { $intrinsic($($x.0),*) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let lane = $lane;
+            let operands = [$($x.to_array()),*];
+            X4(std::array::from_fn(|l| lane(operands.map(|o| o[l]))))
+        }
+    }};
+}
 
 impl X4 {
+    /// The four lanes `a`.
+    #[inline(always)]
+    pub(crate) fn from_array(a: [f64; 4]) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `__m256d` is four `f64`s, any bits valid; a copy, no instruction set.
+            Self(unsafe { std::mem::transmute::<[f64; 4], __m256d>(a) })
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            Self(a)
+        }
+    }
+
+    /// The four lanes.
+    #[inline(always)]
+    pub(crate) fn to_array(self) -> [f64; 4] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: as `from_array`.
+            unsafe { std::mem::transmute::<__m256d, [f64; 4]>(self.0) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.0
+        }
+    }
+
+    /// Lane `l`.
+    #[inline(always)]
+    pub(crate) fn lane(self, l: usize) -> f64 {
+        self.to_array()[l]
+    }
+
     /// All four lanes `x`.
     #[inline(always)]
     pub(crate) fn splat(x: f64) -> Self {
-        Self([x; 4])
+        Self::from_array([x; 4])
     }
 
     /// The four numbers `x[at..at + 4]`.
     #[inline(always)]
     pub(crate) fn load(x: &[f64], at: usize) -> Self {
-        Self([x[at], x[at + 1], x[at + 2], x[at + 3]])
+        let x: &[f64; 4] = x[at..at + 4].try_into().expect("four numbers");
+        Self::from_array(*x)
     }
 
     /// `self · b + c`, fused (one rounding).
     #[inline(always)]
     pub(crate) fn mul_add(self, b: X4, c: X4) -> Self {
-        let (a, b, c) = (self.0, b.0, c.0);
-        Self([
-            a[0].mul_add(b[0], c[0]),
-            a[1].mul_add(b[1], c[1]),
-            a[2].mul_add(b[2], c[2]),
-            a[3].mul_add(b[3], c[3]),
-        ])
+        op!(
+            _mm256_fmadd_pd,
+            |[a, b, c]: [f64; 3]| a.mul_add(b, c),
+            self,
+            b,
+            c
+        )
     }
 
     /// `self · b + c` for a constant `b`, fused.
@@ -46,57 +126,52 @@ impl X4 {
         self.mul_add(X4::splat(b), c)
     }
 
-    /// The larger of `self` and `o`, lane by lane (`f64::max`).
+    /// The larger of `self` and `o` lane by lane, `o` where either is NaN (start `o`
+    /// from a number and NaN lanes of `self` are passed over, as by `f64::max`).
     #[inline(always)]
     pub(crate) fn max(self, o: X4) -> Self {
-        let (a, b) = (self.0, o.0);
-        Self([
-            a[0].max(b[0]),
-            a[1].max(b[1]),
-            a[2].max(b[2]),
-            a[3].max(b[3]),
-        ])
+        op!(
+            _mm256_max_pd,
+            |[a, b]: [f64; 2]| if a > b { a } else { b },
+            self,
+            o
+        )
     }
 
     /// `true` when any lane is NaN or not above zero.
     #[inline(always)]
     pub(crate) fn any_not_positive(self) -> bool {
-        self.0.iter().any(|&x| x.is_nan() || x <= 0.0)
+        self.to_array().iter().any(|&x| x.is_nan() || x <= 0.0)
     }
 
     /// Zero in every lane.
     #[inline(always)]
     pub(crate) fn zero() -> Self {
-        Self([0.0; 4])
+        Self::from_array([0.0; 4])
     }
 }
 
 macro_rules! lanewise {
-    ($trait:ident, $method:ident, $op:tt) => {
+    ($trait:ident, $method:ident, $intrinsic:ident, $op:tt) => {
         impl $trait for X4 {
             type Output = X4;
             #[inline(always)]
             fn $method(self, o: X4) -> X4 {
-                X4([
-                    self.0[0] $op o.0[0],
-                    self.0[1] $op o.0[1],
-                    self.0[2] $op o.0[2],
-                    self.0[3] $op o.0[3],
-                ])
+                op!($intrinsic, |[a, b]: [f64; 2]| a $op b, self, o)
             }
         }
     };
 }
-lanewise!(Add, add, +);
-lanewise!(Sub, sub, -);
-lanewise!(Mul, mul, *);
-lanewise!(Div, div, /);
+lanewise!(Add, add, _mm256_add_pd, +);
+lanewise!(Sub, sub, _mm256_sub_pd, -);
+lanewise!(Mul, mul, _mm256_mul_pd, *);
+lanewise!(Div, div, _mm256_div_pd, /);
 
 impl Mul<f64> for X4 {
     type Output = X4;
     #[inline(always)]
     fn mul(self, o: f64) -> X4 {
-        X4(self.0.map(|x| x * o))
+        self * X4::splat(o)
     }
 }
 
@@ -104,7 +179,21 @@ impl Neg for X4 {
     type Output = X4;
     #[inline(always)]
     fn neg(self) -> X4 {
-        X4(self.0.map(|x| -x))
+        X4::splat(-0.0) ^ self
+    }
+}
+
+/// The sign flip of [`Neg`]: `-0.0 ^ x` flips the sign bit only.
+impl std::ops::BitXor for X4 {
+    type Output = X4;
+    #[inline(always)]
+    fn bitxor(self, o: X4) -> X4 {
+        op!(
+            _mm256_xor_pd,
+            |[a, b]: [f64; 2]| f64::from_bits(a.to_bits() ^ b.to_bits()),
+            self,
+            o
+        )
     }
 }
 
@@ -201,7 +290,55 @@ pub(crate) fn splat_m3(m: &nalgebra::Matrix3<f64>) -> M3 {
 /// Entry `k` of each of four vectors, as the four lanes of one number.
 #[inline(always)]
 pub(crate) fn gather(x: [&[f64]; 4], k: usize) -> X4 {
-    X4([x[0][k], x[1][k], x[2][k], x[3][k]])
+    X4::from_array([x[0][k], x[1][k], x[2][k], x[3][k]])
+}
+
+/// The 4×4 transpose: lane `l` of result `i` is lane `i` of `x[l]`.
+#[inline(always)]
+pub(crate) fn transpose4(x: [X4; 4]) -> [X4; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        debug_assert!(super::available(), "X4 arithmetic without AVX2 and FMA");
+        let [a, b, c, d] = x.map(|x| x.0);
+        // SAFETY: as `op!`: AVX only, no memory.
+        unsafe {
+            let (ab0, ab1) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+            let (cd0, cd1) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+            [
+                X4(_mm256_permute2f128_pd(ab0, cd0, 0x20)),
+                X4(_mm256_permute2f128_pd(ab1, cd1, 0x20)),
+                X4(_mm256_permute2f128_pd(ab0, cd0, 0x31)),
+                X4(_mm256_permute2f128_pd(ab1, cd1, 0x31)),
+            ]
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let x = x.map(X4::to_array);
+        std::array::from_fn(|i| X4(std::array::from_fn(|l| x[l][i])))
+    }
+}
+
+/// Lane `l` of every `xs[i]` into `out[l][i]` (each `out[l]` as long as `xs`): the
+/// four lanes of a batch kernel's result back into the four rows, four numbers at a
+/// time by [`transpose4`].
+#[inline(always)]
+pub(crate) fn scatter(xs: &[X4], out: [&mut [f64]; 4]) {
+    let n = xs.len();
+    let [o0, o1, o2, o3] = out;
+    let (o0, o1, o2, o3) = (&mut o0[..n], &mut o1[..n], &mut o2[..n], &mut o3[..n]);
+    let whole = n - n % 4;
+    for i in (0..whole).step_by(4) {
+        let [t0, t1, t2, t3] = transpose4([xs[i], xs[i + 1], xs[i + 2], xs[i + 3]]);
+        o0[i..i + 4].copy_from_slice(&t0.to_array());
+        o1[i..i + 4].copy_from_slice(&t1.to_array());
+        o2[i..i + 4].copy_from_slice(&t2.to_array());
+        o3[i..i + 4].copy_from_slice(&t3.to_array());
+    }
+    for i in whole..n {
+        let x = xs[i].to_array();
+        (o0[i], o1[i], o2[i], o3[i]) = (x[0], x[1], x[2], x[3]);
+    }
 }
 
 /// A spatial vector of four computations: `(ω, v₀)` of a motion, `(n₀, f)` of a force.
