@@ -27,6 +27,10 @@ pub(crate) struct Aba4 {
     dd: Vec<X4>,
     u: Vec<X4>,
     a: Vec<S6>,
+    /// The rates, torques and accelerations, one joint's four lanes each.
+    qd: Vec<X4>,
+    tau: Vec<X4>,
+    qdd: Vec<X4>,
 }
 
 impl Aba4 {
@@ -43,6 +47,9 @@ impl Aba4 {
             dd: vec![X4::zero(); n],
             u: vec![X4::zero(); n],
             a: vec![z6; n],
+            qd: vec![X4::zero(); n],
+            tau: vec![X4::zero(); n],
+            qdd: vec![X4::zero(); n],
         }
     }
 }
@@ -129,12 +136,14 @@ pub(crate) fn aba4(
     out: [&mut [f64]; 4],
 ) -> Result<(), ()> {
     let n = model.nv();
+    gather_rows(vs, &mut w.qd);
+    gather_rows(taus, &mut w.tau);
     // Pass 1: velocities, velocity-product accelerations, rigid-body bias forces.
     for k in 0..n {
         let b = &model.bodies[k];
-        let [sw, sv] = &p.s[k];
+        let [sw, sv] = &p.body[k].s;
         let s = join([*sw, *sv]);
-        let st = scale6(&s, gather(vs, k));
+        let st = scale6(&s, w.qd[k]);
         let vel = if b.parent == NO_PARENT {
             st
         } else {
@@ -155,14 +164,14 @@ pub(crate) fn aba4(
                         vel[4] - vj[4],
                         vel[5] - vj[5],
                     ];
-                    let [jw, jv] = &p.s[j];
-                    let sj = scale6(&join([*jw, *jv]), gather(vs, j));
+                    let [jw, jv] = &p.body[j].s;
+                    let sj = scale6(&join([*jw, *jv]), w.qd[j]);
                     c = add6(&c, &join(sv_cross_motion(&halves(&dv), &halves(&sj))));
                 }
             }
         }
         w.c[k] = c;
-        let y = &p.y[k];
+        let y = &p.body[k].y;
         w.ia[k] = matrix6(y);
         let [vw, vv] = halves(&vel);
         let (hn, hf) = y.mul_motion(&vw, &vv);
@@ -170,7 +179,7 @@ pub(crate) fn aba4(
     }
     // Pass 2: articulated inertias, leaves to root.
     for k in (0..n).rev() {
-        let [sw, sv] = &p.s[k];
+        let [sw, sv] = &p.body[k].s;
         let s = join([*sw, *sv]);
         let ia = w.ia[k];
         let u = mat_vec6(&ia, &s);
@@ -183,7 +192,7 @@ pub(crate) fn aba4(
         if (d - scale * SINGULAR_PIVOT).any_not_positive() || d.any_not_positive() {
             return Err(());
         }
-        let uk = gather(taus, k) - dot6(&s, &w.pa[k]);
+        let uk = w.tau[k] - dot6(&s, &w.pa[k]);
         w.uu[k] = u;
         w.dd[k] = d;
         w.u[k] = uk;
@@ -214,7 +223,6 @@ pub(crate) fn aba4(
     let g = model.gravity;
     let z = X4::zero();
     let base: S6 = [z, z, z, X4::splat(-g.x), X4::splat(-g.y), X4::splat(-g.z)];
-    let [o0, o1, o2, o3] = out;
     for k in 0..n {
         let parent = model.bodies[k].parent;
         let ap = if parent == NO_PARENT {
@@ -224,12 +232,10 @@ pub(crate) fn aba4(
         };
         let a1 = add6(&ap, &w.c[k]);
         let qdd = (w.u[k] - dot6(&w.uu[k], &a1)) / w.dd[k];
-        o0[k] = qdd.lane(0);
-        o1[k] = qdd.lane(1);
-        o2[k] = qdd.lane(2);
-        o3[k] = qdd.lane(3);
-        let [sw, sv] = &p.s[k];
+        w.qdd[k] = qdd;
+        let [sw, sv] = &p.body[k].s;
         w.a[k] = add6(&a1, &scale6(&join([*sw, *sv]), qdd));
     }
+    scatter(&w.qdd, out);
     Ok(())
 }

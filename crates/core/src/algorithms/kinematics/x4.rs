@@ -65,18 +65,27 @@ impl Inertia4 {
     }
 }
 
+/// One body's lanes: its world pose, the motion subspace of its joint axis and its
+/// world inertia, side by side so that a sweep reads a body in one place.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Body4 {
+    /// World rotation.
+    pub(crate) rot: M3,
+    /// World position of the origin.
+    pub(crate) pos: V3,
+    /// World motion subspace `(ω, v₀)` of the joint axis.
+    pub(crate) s: Sv,
+    /// World inertia.
+    pub(crate) y: Inertia4,
+}
+
 /// The per-body lanes of four configurations' forward kinematics (set-up sized, reused).
 #[derive(Debug, Clone)]
 pub(crate) struct Poses4 {
-    /// World rotation of each body.
-    pub(crate) rot: Vec<M3>,
-    /// World position of each body's origin.
-    pub(crate) pos: Vec<V3>,
-    /// World motion subspace `(ω, v₀)` of each body's joint axis.
-    pub(crate) s: Vec<[V3; 2]>,
-    /// World inertia of each body.
-    pub(crate) y: Vec<Inertia4>,
-    /// Each body's angle (or prismatic position) in four lanes, then its sine and cosine.
+    /// Each body's lanes, in the model's order.
+    pub(crate) body: Vec<Body4>,
+    /// The one-axis joints' angles (or prismatic positions) by sine/cosine slot
+    /// (`Model::trig_slot`), four lanes each, then their sines and cosines.
     angles: Vec<f64>,
     sin: Vec<f64>,
     cos: Vec<f64>,
@@ -86,14 +95,12 @@ impl Poses4 {
     /// The lanes for `model`.
     pub(crate) fn new(model: &Model) -> Self {
         let n = model.nv();
+        let slots = 4 * model.trig_q.len();
         Self {
-            rot: vec![[[X4::zero(); 3]; 3]; n],
-            pos: vec![[X4::zero(); 3]; n],
-            s: vec![[[X4::zero(); 3]; 2]; n],
-            y: vec![Inertia4::default(); n],
-            angles: vec![0.0; 4 * n],
-            sin: vec![0.0; 4 * n],
-            cos: vec![0.0; 4 * n],
+            body: vec![Body4::default(); n],
+            angles: vec![0.0; slots],
+            sin: vec![0.0; slots],
+            cos: vec![0.0; slots],
         }
     }
 }
@@ -103,13 +110,26 @@ impl Poses4 {
 #[inline(always)]
 #[allow(unsafe_code)] // the call into the vector sin/cos (see its SAFETY)
 pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
-    for (k, b) in model.bodies.iter().enumerate() {
-        for (l, q) in qs.iter().enumerate() {
-            p.angles[4 * k + l] = if b.continuous || b.multi.is_some() {
-                0.0
-            } else {
-                q[b.q_index]
-            };
+    let slots = &model.trig_q;
+    let angles = &mut p.angles[..4 * slots.len()];
+    if model.nq == slots.len() && slots.len() == model.bodies.len() {
+        // One coordinate per body: slot `s` is `q[s]`, four rows turned into lanes.
+        for (s, lanes) in angles.chunks_exact_mut(16).enumerate() {
+            let t = transpose4(qs.map(|q| X4::load(q, 4 * s)));
+            for (dst, x) in lanes.chunks_exact_mut(4).zip(t) {
+                dst.copy_from_slice(&x.to_array());
+            }
+        }
+        for s in 4 * (slots.len() / 4)..slots.len() {
+            for l in 0..4 {
+                angles[4 * s + l] = qs[l][s];
+            }
+        }
+    } else {
+        for (lanes, &i) in angles.chunks_exact_mut(4).zip(slots) {
+            for l in 0..4 {
+                lanes[l] = qs[l][i as usize];
+            }
         }
     }
     #[cfg(target_arch = "x86_64")]
@@ -122,12 +142,20 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     sin_cos_scalar(p);
+    // Continuous joints: their (cos, sin) pairs as they are.
+    for &(s, i) in &model.trig_continuous {
+        let (s, i) = (4 * s as usize, i as usize);
+        for l in 0..4 {
+            (p.cos[s + l], p.sin[s + l]) = unit_pair(qs[l][i], qs[l][i + 1]);
+        }
+    }
     for k in 0..model.bodies.len() {
         let b = &model.bodies[k];
         let (m, p0) = if b.parent == NO_PARENT {
             (splat_m3(&b.tree_rot), splat3(&b.tree_pos))
         } else {
-            let (rp, pp) = (&p.rot[b.parent], &p.pos[b.parent]);
+            let parent = &p.body[b.parent];
+            let (rp, pp) = (&parent.rot, &parent.pos);
             let m = if b.tree_rot_identity {
                 *rp
             } else {
@@ -150,8 +178,14 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
                         }
                     }
                 }
-                let r: M3 = r.map(|c| c.map(X4::from_array));
-                let t: V3 = t.map(X4::from_array);
+                let r: M3 = arr3(
+                    #[inline(always)]
+                    |j| arr3(|i| X4::from_array(r[j][i])),
+                );
+                let t: V3 = arr3(
+                    #[inline(always)]
+                    |j| X4::from_array(t[j]),
+                );
                 (mat_mat(&m, &r), add3(&p0, &mat_vec(&m, &t)))
             } else {
                 (m, p0)
@@ -164,23 +198,16 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
             }
         } else {
             let axis = m[2];
+            let slot = 4 * model.trig_slot[k] as usize;
             if b.prismatic {
-                let x = X4::load(&p.angles, 4 * k);
+                let x = X4::load(&p.angles, slot);
                 let pos = arr3(
                     #[inline(always)]
                     |i| axis[i].mul_add(x, p0[i]),
                 );
                 (m, pos, [X4::zero(); 3], axis)
             } else {
-                let (s, c) = if b.continuous {
-                    let (mut s, mut c) = ([0.0; 4], [0.0; 4]);
-                    for (l, q) in qs.iter().enumerate() {
-                        (c[l], s[l]) = unit_pair(q[b.q_index], q[b.q_index + 1]);
-                    }
-                    (X4::from_array(s), X4::from_array(c))
-                } else {
-                    (X4::load(&p.sin, 4 * k), X4::load(&p.cos, 4 * k))
-                };
+                let (s, c) = (X4::load(&p.sin, slot), X4::load(&p.cos, slot));
                 let c0 = arr3(
                     #[inline(always)]
                     |i| m[0][i].mul_add(c, m[1][i] * s),
@@ -192,14 +219,17 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
                 ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
             }
         };
-        p.y[k] = if b.massless {
+        let y = if b.massless {
             Inertia4::default()
         } else {
             world_inertia(b.mass, &b.com, &b.inertia, &rot, &pos)
         };
-        p.rot[k] = rot;
-        p.pos[k] = pos;
-        p.s[k] = [w, v];
+        p.body[k] = Body4 {
+            rot,
+            pos,
+            s: [w, v],
+            y,
+        };
     }
 }
 

@@ -13,6 +13,10 @@ pub(crate) struct Rnea4 {
     v: Vec<Sv>,
     a: Vec<Sv>,
     f: Vec<Sv>,
+    /// The rates, accelerations and torques, one joint's four lanes each.
+    qd: Vec<X4>,
+    qdd: Vec<X4>,
+    tau: Vec<X4>,
 }
 
 impl Rnea4 {
@@ -24,6 +28,9 @@ impl Rnea4 {
             v: vec![zero; n],
             a: vec![zero; n],
             f: vec![zero; n],
+            qd: vec![X4::zero(); n],
+            qdd: vec![X4::zero(); n],
+            tau: vec![X4::zero(); n],
         }
     }
 }
@@ -41,6 +48,8 @@ pub(crate) fn rnea4(
     out: [&mut [f64]; 4],
 ) {
     let n = model.nv();
+    gather_rows(vs, &mut w.qd);
+    gather_rows(accs, &mut w.qdd);
     let g = model.gravity;
     let zero = [[X4::zero(); 3]; 2];
     let base_acc: Sv = [
@@ -54,8 +63,8 @@ pub(crate) fn rnea4(
         } else {
             (w.v[b.parent], w.a[b.parent])
         };
-        let s = &p.s[k];
-        let qd = gather(vs, k);
+        let s = &p.body[k].s;
+        let qd = w.qd[k];
         let sv = sv_scale(s, qd);
         let vel = sv_add(&vp, &sv);
         let mut acc = sv_add(&ap, &sv_cross_motion(&vel, &sv));
@@ -77,39 +86,35 @@ pub(crate) fn rnea4(
                             vel[1][2] - w.v[j][1][2],
                         ],
                     ];
-                    let sj = sv_scale(&p.s[j], gather(vs, j));
+                    let sj = sv_scale(&p.body[j].s, w.qd[j]);
                     acc = sv_add(&acc, &sv_cross_motion(&dv, &sj));
                 }
             }
         }
-        acc = sv_add(&acc, &sv_scale(s, gather(accs, k)));
+        acc = sv_add(&acc, &sv_scale(s, w.qdd[k]));
         w.a[k] = acc;
         w.f[k] = if b.massless {
             zero
         } else {
-            let y = &p.y[k];
+            let y = &p.body[k].y;
             let (n0, f0) = y.mul_motion(&acc[0], &acc[1]);
             let (n1, f1) = y.mul_motion(&vel[0], &vel[1]);
             sv_add(&[n0, f0], &sv_cross_force(&vel, &[n1, f1]))
         };
     }
-    let [o0, o1, o2, o3] = out;
     for k in (0..n).rev() {
         let f = w.f[k];
-        let [sw, sv] = &p.s[k];
-        let mut tau = sv[2].mul_add(
+        let [sw, sv] = &p.body[k].s;
+        let tau = sv[2].mul_add(
             f[1][2],
             sv[1].mul_add(f[1][1], sv[0].mul_add(f[1][0], dot3(sw, &f[0]))),
         );
         // The rotor's reflected inertia (armature) acts on its joint alone.
-        tau = gather(accs, k).mul_add(X4::splat(model.bodies[k].armature), tau);
-        o0[k] = tau.lane(0);
-        o1[k] = tau.lane(1);
-        o2[k] = tau.lane(2);
-        o3[k] = tau.lane(3);
+        w.tau[k] = w.qdd[k].mul_add(X4::splat(model.bodies[k].armature), tau);
         let parent = model.bodies[k].parent;
         if parent != NO_PARENT {
             w.f[parent] = sv_add(&w.f[parent], &f);
         }
     }
+    scatter(&w.tau, out);
 }

@@ -9,7 +9,7 @@
 //! inside [`super::wide`] once [`super::available`] has checked AVX2 and FMA (the batch
 //! driver checks it before any group, and debug builds assert it in every operation);
 //! making, copying and reading an `X4` ([`X4::zero`], [`X4::splat`], [`X4::from_array`],
-//! [`X4::lane`]) needs no instruction set, so the set-up sized lanes are made anywhere.
+//! [`X4::to_array`]) needs no instruction set, so the set-up sized lanes are made anywhere.
 //! Elsewhere an `X4` is `[f64; 4]` with the same operations lane by lane.
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
@@ -87,12 +87,6 @@ impl X4 {
         {
             self.0
         }
-    }
-
-    /// Lane `l`.
-    #[inline(always)]
-    pub(crate) fn lane(self, l: usize) -> f64 {
-        self.to_array()[l]
     }
 
     /// All four lanes `x`.
@@ -338,6 +332,22 @@ pub(crate) fn scatter(xs: &[X4], out: [&mut [f64]; 4]) {
     for i in whole..n {
         let x = xs[i].to_array();
         (o0[i], o1[i], o2[i], o3[i]) = (x[0], x[1], x[2], x[3]);
+    }
+}
+
+/// Entry `i` of the four rows `rows[l]` (each as long as `out`) into the lanes of
+/// `out[i]`: the inverse of [`scatter`], four numbers at a time by [`transpose4`].
+#[inline(always)]
+pub(crate) fn gather_rows(rows: [&[f64]; 4], out: &mut [X4]) {
+    let n = out.len();
+    let rows = rows.map(|r| &r[..n]);
+    let whole = n - n % 4;
+    for i in (0..whole).step_by(4) {
+        let t = transpose4(rows.map(|r| X4::load(r, i)));
+        out[i..i + 4].copy_from_slice(&t);
+    }
+    for i in whole..n {
+        out[i] = gather(rows, i);
     }
 }
 
