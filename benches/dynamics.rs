@@ -137,6 +137,8 @@ fn benches(c: &mut Criterion) {
         "talos",
         "talos_ff",
         "solo12_ff",
+        "anymal_ff",
+        "go2_ff",
         "mobile_panda",
     ] {
         bench_robot(c, name);

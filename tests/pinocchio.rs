@@ -44,6 +44,8 @@ const CHECKED: &[&str] = &[
     "tiago",
     "tiago_no_hand",
     "tiago_dual",
+    "anymal",
+    "go2",
 ];
 
 fn check_robot(name: &str) {
@@ -263,4 +265,17 @@ fn tiago_mobile_manipulators_with_negative_antenna_inertias_match_pinocchio() {
         );
         check_robot(name);
     }
+}
+
+// Quadrupeds (benchmarked on a free-flyer; their free-flyer is checked against
+// Pinocchio's by the Python tests).
+
+#[test]
+fn anymal_matches_pinocchio() {
+    check_robot("anymal");
+}
+
+#[test]
+fn go2_with_rotor_links_matches_pinocchio() {
+    check_robot("go2");
 }

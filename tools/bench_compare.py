@@ -38,6 +38,8 @@ ROBOTS = {
     # the mobile Panda's own planar joint.
     "talos_ff": ("gripper_left_base_link", []),
     "solo12_ff": ("FL_FOOT", []),
+    "anymal_ff": ("LF_FOOT", []),
+    "go2_ff": ("FL_foot", []),
     "mobile_panda": ("tool", []),
 }
 # Stacked pose tasks on Talos (the frames of `benches/control.rs`'s STACKS): Λ by
@@ -47,10 +49,14 @@ STACKS = {
     "limbs": ["gripper_left_base_link", "gripper_right_base_link", "leg_left_6_link", "leg_right_6_link"],
 }
 STACK_LABEL = {"hands": "Λ of both hands (m = 12)", "limbs": "Λ of hands and feet (m = 24)"}
-DYNAMICS = ["panda", "ur5", "talos", "talos_ff", "solo12_ff", "mobile_panda"]
-CONTROL = ["panda", "spatial_9dof", "talos", "talos_ff", "solo12_ff", "mobile_panda"]
+DYNAMICS = ["panda", "ur5", "talos", "talos_ff", "solo12_ff", "anymal_ff", "go2_ff", "mobile_panda"]
+CONTROL = ["panda", "spatial_9dof", "talos", "talos_ff", "solo12_ff", "anymal_ff", "go2_ff", "mobile_panda"]
 ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
-DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18, "mobile_panda": 12}
+# The batch kernels (`benches/dynamics.rs`' `*_batch`, one call over all its states),
+# per row against the single call of the same round.
+BATCHED = ["crba", "rnea", "aba"]
+DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18,
+       "anymal_ff": 18, "go2_ff": 18, "mobile_panda": 12}
 
 
 def prefix() -> pathlib.Path:
@@ -125,6 +131,13 @@ def criterion_median(group: str, bench: str) -> float:
     return json.loads(est.read_text())["median"]["point_estimate"]
 
 
+def criterion_per_row(group: str, bench: str) -> float:
+    """A batch benchmark's median per row: per call over its throughput's elements."""
+    meta = ROOT / "target" / "criterion" / group / bench / "new" / "benchmark.json"
+    rows = json.loads(meta.read_text())["throughput"]["Elements"]
+    return criterion_median(group, bench) / rows
+
+
 def fmt(ns: float) -> str:
     return f"{ns / 1000:.2f} µs" if ns >= 1000 else f"{ns:.0f} ns"
 
@@ -154,6 +167,10 @@ def main() -> None:
                            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         for key in keys:
             ours.setdefault(key, []).append(criterion_median(*key))
+        for name in DYNAMICS:
+            for algo in BATCHED:
+                key = (name, f"{algo}_batch")
+                ours.setdefault(key, []).append(criterion_per_row(name, key[1]))
         for label, exe in exes.items():
             res = {name: run_pinocchio(exe, name, args.core) for name in ROBOTS}
             for name, algo in keys:
@@ -188,6 +205,23 @@ def main() -> None:
             f"{fmt(med(theirs['native'][key]))} | {ratio(key, 'native'):.2f} | "
             f"{fmt(med(theirs['default'][key]))} | {ratio(key, 'default'):.2f} |"
         )
+    lines += [
+        "",
+        "Batches (`crba_batch`, `rnea_batch`, `aba_batch`: four configurations side by side), "
+        "per row: against the single call of the same round, and against Pinocchio's single call.",
+        "",
+        "| robot (DoF) | algorithm | opspace per row | / single call | / Pinocchio -O3 -march=native |",
+        "|---|---|---:|---:|---:|",
+    ]
+    for name in DYNAMICS:
+        for algo in BATCHED:
+            key, single = (name, f"{algo}_batch"), (name, algo)
+            per_single = med([b / s for b, s in zip(ours[key], ours[single])])
+            per_pin = med([b / t for b, t in zip(ours[key], theirs["native"][single])])
+            lines.append(
+                f"| {name} ({DOF[name]}) | {algo}_batch | {fmt(med(ours[key]))} | "
+                f"{per_single:.2f} | {per_pin:.2f} |"
+            )
     routes = ["pv", "efpa", "efpa_llt", "dense"]
     for label in FLAGS:
         for k in STACKS:

@@ -43,6 +43,10 @@ ROBOTS = {
     "tiago": ("tiago_description/robots/tiago.urdf", "arm_tool_link", [], 8),
     "tiago_dual": ("tiago_description/robots/tiago_dual.urdf", "arm_left_tool_link", [], 4),
     "tiago_no_hand": ("tiago_description/robots/tiago_no_hand.urdf", "arm_tool_link", [], 12),
+    # Quadrupeds, benchmarked on a free-flyer (`tools/bench_compare.py`); checked here on
+    # a fixed base, and on a free-flyer by `python/tests/test_pinocchio.py`.
+    "anymal": ("anymal_b_simple_description/robots/anymal.urdf", "LF_FOOT", [], 12),
+    "go2": ("go2_description/urdf/go2.urdf", "FL_foot", [], 12),
 }
 
 

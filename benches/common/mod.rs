@@ -10,8 +10,9 @@ use opspace::{Model, ModelBuilder};
 /// Pre-generated random states per benchmark.
 pub const STATES: usize = 256;
 
-/// A bundled robot of `robots/`; the Panda with its fingers locked (7 DoF); `talos_ff`
-/// and `solo12_ff` are Talos and Solo-12 on a free-flyer (`Base::Floating`), and
+/// A bundled robot of `robots/`; the Panda with its fingers locked (7 DoF); a name
+/// ending in `_ff` (`talos_ff`, `solo12_ff`, `anymal_ff`, `go2_ff`) is that robot on a
+/// free-flyer (`Base::Floating`), and
 /// `mobile_panda` is the Panda on a planar base and a lifting torso (its URDF's).
 pub fn load(name: &str) -> Model {
     let file = name.strip_suffix("_ff").unwrap_or(name);
@@ -37,6 +38,8 @@ pub fn end_frame(name: &str) -> &'static str {
         "ur5" => "tool0",
         "spatial_9dof" | "mobile_panda" => "tool",
         "solo12_ff" => "FL_FOOT",
+        "anymal_ff" => "LF_FOOT",
+        "go2_ff" => "FL_foot",
         _ => "gripper_left_base_link",
     }
 }
