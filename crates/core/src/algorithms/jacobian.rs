@@ -172,14 +172,31 @@ pub(crate) fn jacobian_unchecked(
         next = k + 1;
     }
     out[6 * next..].fill(0.0);
+    // One loop per frame, the column's expression inlined in each.
+    match reference {
+        ReferenceFrame::World => columns(out, chain, data, |s| (s.v, s.w)),
+        ReferenceFrame::LocalWorldAligned => {
+            columns(out, chain, data, |s| (s.linear_at(&p), s.w));
+        }
+        ReferenceFrame::Local => columns(out, chain, data, |s| {
+            (r.tr_mul(&s.linear_at(&p)), r.tr_mul(&s.w))
+        }),
+    }
+}
+
+/// Column `k` of `out` (6 × n, column-major) for every joint `k` of `chain`: the linear
+/// then the angular part of `column(Sₖ)`.
+#[inline(always)]
+fn columns(
+    out: &mut [f64],
+    chain: &[usize],
+    data: &Data,
+    column: impl Fn(&Motion) -> (Vector3<f64>, Vector3<f64>),
+) {
+    let (cols, _) = out.as_chunks_mut::<6>();
     for &k in chain {
-        let s = &data.s[k];
-        let (lin, ang) = match reference {
-            ReferenceFrame::World => (s.v, s.w),
-            ReferenceFrame::LocalWorldAligned => (s.linear_at(&p), s.w),
-            ReferenceFrame::Local => (r.tr_mul(&s.linear_at(&p)), r.tr_mul(&s.w)),
-        };
-        out[6 * k..6 * k + 6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
+        let (lin, ang) = column(&data.s[k]);
+        cols[k] = [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z];
     }
 }
 
