@@ -177,12 +177,14 @@ pub(crate) fn aba4(
         let (hn, hf) = y.mul_motion(&vw, &vv);
         w.pa[k] = join(sv_cross_force(&[vw, vv], &[hn, hf]));
     }
-    // Pass 2: articulated inertias, leaves to root.
+    // Pass 2: articulated inertias, leaves to root, read where they are (a 6 × 6 of
+    // lanes is 36 registers: copied by value it went through the stack twice).
     for k in (0..n).rev() {
         let [sw, sv] = &p.body[k].s;
         let s = join([*sw, *sv]);
-        let ia = w.ia[k];
-        let u = mat_vec6(&ia, &s);
+        let (before, from_k) = w.ia.split_at_mut(k);
+        let ia = &from_k[0];
+        let u = mat_vec6(ia, &s);
         let d = dot6(&s, &u) + X4::splat(model.bodies[k].armature);
         // `super::singular_pivot`, lane by lane.
         let mut scale = X4::zero();
@@ -199,23 +201,20 @@ pub(crate) fn aba4(
         let parent = model.bodies[k].parent;
         if parent != NO_PARENT {
             let inv_d = X4::splat(1.0) / d;
-            let mut ia2 = ia;
+            // Iᵃ' = Iᵃ − U Uᵀ / D column by column, each added into the parent's and
+            // into Iᵃ' c as it is made (Iᵃ' itself is not kept).
+            let pp = &mut before[parent];
+            let c = &w.c[k];
+            let mut iac = [X4::zero(); 6];
             for j in 0..6 {
                 let f = -(u[j] * inv_d);
                 for i in 0..6 {
-                    ia2[j][i] = f.mul_add(u[i], ia2[j][i]);
+                    let x = f.mul_add(u[i], ia[j][i]);
+                    iac[i] = x.mul_add(c[j], iac[i]);
+                    pp[j][i] += x;
                 }
             }
-            let pa2 = add6(
-                &add6(&w.pa[k], &mat_vec6(&ia2, &w.c[k])),
-                &scale6(&u, uk * inv_d),
-            );
-            let (pp, pk) = (&mut w.ia[parent], &ia2);
-            for j in 0..6 {
-                for i in 0..6 {
-                    pp[j][i] += pk[j][i];
-                }
-            }
+            let pa2 = add6(&add6(&w.pa[k], &iac), &scale6(&u, uk * inv_d));
             w.pa[parent] = add6(&w.pa[parent], &pa2);
         }
     }
