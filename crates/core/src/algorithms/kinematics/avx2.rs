@@ -33,17 +33,19 @@ use crate::model::{Model, NO_PARENT};
 /// The CPU has AVX2 and FMA; `q.len() == model.nq`.
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mut Data, q: &[f64]) {
-    let bodies = 0..model.bodies.len();
-    if model.nq == model.bodies.len() {
+    let n = model.bodies.len();
+    if model.nq == n {
         // One coordinate per body: `q` itself.
         sin_cos_all(q, &mut data.sin, &mut data.cos);
+        let (out, t) = Out::of(n, data);
+        let (sin, cos) = (&t.sin[..n], &t.cos[..n]);
         sweep::<WITH_INERTIAS>(
             model,
-            data,
+            out,
             q,
-            bodies,
+            0..n,
             #[inline(always)]
-            |d: &Data, _, k| (d.sin[k], d.cos[k], q[k]),
+            |_, k| (sin[k], cos[k], q[k]),
         );
         return;
     }
@@ -59,40 +61,98 @@ pub(crate) unsafe fn forward<const WITH_INERTIAS: bool>(model: &Model, data: &mu
         let (s, i) = (s as usize, i as usize);
         (data.cos[s], data.sin[s]) = crate::math::spatial::unit_pair(q[i], q[i + 1]);
     }
+    let trig_slot = &model.trig_slot[..n];
+    let (out, t) = Out::of(n, data);
+    let (sin, cos, angles) = (t.sin, t.cos, t.angles);
     sweep::<WITH_INERTIAS>(
         model,
-        data,
+        out,
         q,
-        bodies,
+        0..n,
         #[inline(always)]
-        |d: &Data, _, k| {
-            let s = model.trig_slot[k] as usize;
-            (d.sin[s], d.cos[s], d.angles[s])
+        |_, k| {
+            let s = trig_slot[k] as usize;
+            (sin[s], cos[s], angles[s])
         },
     );
 }
 
+/// What a sweep writes for each body (`Data`'s arrays of that name), each cut to the
+/// model's bodies: a body index below that length, which the full sweep's `0..n` is, is
+/// then seen to be in bounds without a check.
+struct Out<'a> {
+    rot: &'a mut [Matrix3<f64>],
+    pos: &'a mut [Vector3<f64>],
+    s: &'a mut [Motion],
+    rot4: &'a mut [Columns],
+    y: &'a mut [SpatialInertia],
+}
+
+impl<'a> Out<'a> {
+    /// `data`'s arrays, the first `n` entries of each, beside what the sweep's `trig`
+    /// reads.
+    #[inline(always)]
+    fn of(n: usize, data: &'a mut Data) -> (Self, Trig<'a>) {
+        let Data {
+            rot,
+            pos,
+            s,
+            rot4,
+            y,
+            sin,
+            cos,
+            angles,
+            chain_slot,
+            ..
+        } = data;
+        let out = Self {
+            rot: &mut rot[..n],
+            pos: &mut pos[..n],
+            s: &mut s[..n],
+            rot4: &mut rot4[..n],
+            y: &mut y[..n],
+        };
+        let trig = Trig {
+            sin,
+            cos,
+            angles,
+            chain_slot,
+        };
+        (out, trig)
+    }
+}
+
+/// The sines, cosines, positions and chain slots a sweep's `trig` reads.
+struct Trig<'a> {
+    sin: &'a [f64],
+    cos: &'a [f64],
+    angles: &'a [f64],
+    chain_slot: &'a [usize],
+}
+
 /// The poses (and with `WITH_INERTIAS` the world inertias) of `bodies`, in an order
 /// where each body's parent comes before it, from the joint of the `i`-th, body `k`:
-/// `trig(data, i, k) = (sin, cos, x)`, the sine and cosine of a revolute or continuous
+/// `trig(i, k) = (sin, cos, x)`, the sine and cosine of a revolute or continuous
 /// joint, a prismatic joint's position (not asked for a multi-axis joint's axis bodies,
 /// which read `q`).
 #[inline]
 #[target_feature(enable = "avx2,fma")]
 fn sweep<const WITH_INERTIAS: bool>(
     model: &Model,
-    data: &mut Data,
+    out: Out<'_>,
     q: &[f64],
     bodies: impl Iterator<Item = usize>,
-    trig: impl Fn(&Data, usize, usize) -> (f64, f64, f64),
+    trig: impl Fn(usize, usize) -> (f64, f64, f64),
 ) {
+    let data = out;
+    let model_bodies = &model.bodies[..data.rot.len()];
     let zero = _mm256_setzero_pd();
     // The previous body's pose stays in registers: in a chain it is the parent.
     let mut prev = NO_PARENT;
     let mut prev_rot = [zero; 3];
     let mut prev_pos = zero;
     for (i, k) in bodies.enumerate() {
-        let b = &model.bodies[k];
+        let b = &model_bodies[k];
         let (m, p0) = if b.parent == NO_PARENT {
             (mat3(&b.tree_rot), vec3(&b.tree_pos))
         } else {
@@ -130,11 +190,11 @@ fn sweep<const WITH_INERTIAS: bool>(
                 (rot, pos, a, cross(pos, a))
             }
         } else if b.prismatic {
-            let (_, _, x) = trig(data, i, k);
+            let (_, _, x) = trig(i, k);
             (m, _mm256_fmadd_pd(axis, splat(x), p0), zero, axis)
         } else {
             // Rz(q) turns the first two columns; the axis column stays.
-            let (sin, cos, _) = trig(data, i, k);
+            let (sin, cos, _) = trig(i, k);
             let (s, c) = (splat(sin), splat(cos));
             let c0 = _mm256_fmadd_pd(m[0], c, _mm256_mul_pd(m[1], s));
             let c1 = _mm256_fmsub_pd(m[1], c, _mm256_mul_pd(m[0], s));
@@ -198,15 +258,16 @@ pub(crate) unsafe fn forward_support(model: &Model, data: &mut Data, q: &[f64], 
             }
         }
     }
+    let (out, t) = Out::of(model.bodies.len(), data);
     sweep::<false>(
         model,
-        data,
+        out,
         q,
         chain.iter().copied(),
         #[inline(always)]
-        |d: &Data, i, _| {
-            let s = d.chain_slot[i];
-            (d.sin[s], d.cos[s], d.angles[s])
+        |i, _| {
+            let s = t.chain_slot[i];
+            (t.sin[s], t.cos[s], t.angles[s])
         },
     );
 }

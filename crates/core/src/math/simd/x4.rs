@@ -120,15 +120,17 @@ impl X4 {
         self.mul_add(X4::splat(b), c)
     }
 
-    /// The larger of `self` and `o` lane by lane, `o` where either is NaN (start `o`
-    /// from a number and NaN lanes of `self` are passed over, as by `f64::max`).
+    /// The larger of `self` and `o` lane by lane, `self` where either is NaN: with
+    /// `self` a running maximum started from a number, NaN lanes of `o` are passed over,
+    /// as by `f64::max`.
     #[inline(always)]
     pub(crate) fn max(self, o: X4) -> Self {
+        // `maxpd a, b` gives `b` where either is NaN.
         op!(
             _mm256_max_pd,
             |[a, b]: [f64; 2]| if a > b { a } else { b },
-            self,
-            o
+            o,
+            self
         )
     }
 
