@@ -56,7 +56,7 @@ ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
 # per row against the single call of the same round.
 BATCHED = ["crba", "rnea", "aba"]
 DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18,
-       "anymal_ff": 18, "go2_ff": 18, "mobile_panda": 12}
+       "anymal_ff": 18, "go2_ff": 18, "mobile_panda": 11}
 
 
 def prefix() -> pathlib.Path:
@@ -186,7 +186,7 @@ def main() -> None:
 
     head = (
         f"Measured {datetime.date.today().isoformat()} on {cpu_name()}, one core (taskset -c {args.core}), "
-        f"{args.rounds} interleaved rounds; Pinocchio {pin.__version__} header-only. "
+        f"{args.rounds} interleaved round{'s' if args.rounds != 1 else ''}; Pinocchio {pin.__version__} header-only. "
         "Ratio = opspace / Pinocchio (lower is faster), the median of the per-round ratios."
     )
     lines = [

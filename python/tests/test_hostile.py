@@ -411,3 +411,20 @@ def test_analyze_batch_with_no_directions_has_an_empty_mass_array() -> None:
     b = opspace.MacroMini(m, "tool", "mini_joint1").analyze_batch(qs, directions=np.zeros((0, 3)))
     assert b["effective_masses"].shape == (2, 0, 4)
     assert "effective_masses" not in opspace.MacroMini(m, "tool", "mini_joint1").analyze_batch(qs)
+
+
+def test_none_and_scalars_where_arrays_belong_are_named_as_such() -> None:
+    """`None` is a type error naming the argument, not an array of one NaN of the wrong
+    length; a scalar or a vector where rows belong is named by its own shape."""
+    m = nine()
+    q = m.neutral()
+    for call in (lambda: m.mass_matrix_batch(None), lambda: m.mass_matrix(None),
+                 lambda: m.rnea_batch(np.tile(q, (2, 1)), None, np.zeros((2, m.nv)))):
+        with pytest.raises(opspace.ArgumentTypeError, match="not None"):
+            call()
+    with pytest.raises(TypeError):  # ArgumentTypeError is a TypeError too
+        m.mass_matrix_batch(None)
+    with pytest.raises(opspace.DimensionError, match=r"got \[\]"):
+        m.mass_matrix_batch(np.nan)
+    with pytest.raises(opspace.DimensionError, match=rf"got \[{m.nq}\]"):
+        m.mass_matrix_batch(q)

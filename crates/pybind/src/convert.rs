@@ -22,8 +22,20 @@ fn not_numbers(py: Python<'_>, name: &str, e: PyErr) -> PyErr {
     ))
 }
 
+/// An `ArgumentTypeError` for `None` where an array is expected (NumPy would read it as
+/// one NaN, and the error would name a length of 1).
+fn not_none(x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<()> {
+    if x.is_none() {
+        return Err(crate::errors::type_err(format!(
+            "argument '{name}' must be {what}, not None"
+        )));
+    }
+    Ok(())
+}
+
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
 pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
+    not_none(x, name, &format!("an array of {n} numbers"))?;
     let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
         if a.is_contiguous() {
             // SAFETY: the slice is copied at once, with the GIL held and no Rust borrow
@@ -86,6 +98,7 @@ pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
 
 /// An (N, n) float64 array from any array-like, shape-checked.
 pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
+    not_none(x, name, &format!("an array of shape (N, {n})"))?;
     let np = x.py().import("numpy")?;
     // The size is checked before anything is copied (a broadcast view of ten million
     // rows would otherwise be made contiguous first).
@@ -94,6 +107,13 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
         .ok()
         .and_then(|s| s.extract::<Vec<usize>>().ok())
     {
+        // A scalar or a vector named by its own shape (`ascontiguousarray` makes a
+        // scalar 1-D, whose shape would then be reported as [1]).
+        if shape.len() != 2 {
+            return Err(dim_err(format!(
+                "argument '{name}' must have shape (N, {n}), got {shape:?}"
+            )));
+        }
         check_batch_size(&shape).map_err(|_| {
             dim_err(format!(
                 "argument '{name}' of shape {shape:?} holds more than the {} numbers a batch may take; split it into several calls",

@@ -485,6 +485,49 @@ mod tests {
         assert!(e.to_string().contains("'j'"), "{e}");
     }
 
+    /// A pivot within rounding of the singular bound: the lanes round it differently from
+    /// the single call, so a group with such a pivot is left to the single calls, and
+    /// the batch refuses exactly the rows they refuse (before, it returned 1e12 for a
+    /// row the single call refuses).
+    #[test]
+    fn aba_batch_decides_a_borderline_pivot_as_the_single_call() {
+        let model = crate::model::Model::from_urdf_str(
+            r#"<robot name="t"><link name="a"/><link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="9.999715621688876e-13" ixy="0" ixz="0" iyz="0"/></inertial></link><joint name="j" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0.1 0.2 0.3" rpy="0.5 0.4 0.3"/><axis xyz="0 0 1"/></joint></robot>"#,
+        )
+        .unwrap();
+        let angles = [
+            -1.615214117128776,
+            -2.8614663955799067,
+            -2.7495631650801493,
+            -0.22540923158757886,
+        ];
+        let qs: Vec<f64> = angles
+            .iter()
+            .flat_map(|t: &f64| [t.cos(), t.sin()])
+            .collect();
+        let (vs, taus) = (vec![0.0; 4], vec![1.0; 4]);
+        let mut data = Data::new(&model);
+        let single: Vec<bool> = (0..4)
+            .map(|r| aba(&model, &mut data, &qs[2 * r..2 * r + 2], &[0.0], &[1.0]).is_ok())
+            .collect();
+        let mut out = vec![f64::NAN; 4];
+        let res = aba_batch(
+            &model,
+            &mut BatchData::new(&model),
+            &qs,
+            &vs,
+            &taus,
+            &mut out,
+        );
+        match single.iter().position(|&ok| !ok) {
+            Some(bad) => assert!(
+                matches!(res, Err(Error::InRow { row, .. }) if row == bad),
+                "single calls {single:?}, batch {res:?}"
+            ),
+            None => assert!(res.is_ok(), "{res:?}"),
+        }
+    }
+
     /// A floating base over a massless root whose first joint moves along a base axis
     /// (the 9-DoF macro/mini system on a free-flyer) has no inertia in that direction:
     /// the single call and the batch both refuse every row, whatever the sign the

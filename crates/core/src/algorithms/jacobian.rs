@@ -97,17 +97,8 @@ pub(crate) fn check_point(model: &Model, point: &OpPoint) -> Result<()> {
             name: format!("#{}", point.frame),
         });
     }
-    if point.offset.iter().any(|x| !x.is_finite()) {
-        return Err(Error::NonFinite {
-            argument: "offset",
-            index: point
-                .offset
-                .iter()
-                .position(|x| !x.is_finite())
-                .unwrap_or(0),
-        });
-    }
-    Ok(())
+    // NaN, ±inf and offsets beyond ±MAX_INPUT (1e9 m) alike.
+    check_vector("offset", point.offset.as_slice(), 3)
 }
 
 /// Computes the kinematics of the point's support chain at `q` and writes the 6×n
@@ -249,6 +240,56 @@ pub(crate) fn bias_acceleration_unchecked(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An offset that is NaN, infinite or beyond ±1e9 m is refused, naming it, by every
+    /// call that takes a point (before, 1e300 was accepted and gave entries of 1e299).
+    #[test]
+    fn extreme_offsets_are_refused() {
+        let (_, model) = crate::testing::bundled_robots().swap_remove(0);
+        let mut data = Data::new(&model);
+        let q = model.mid_range();
+        let mut out = DMatrix::zeros(6, model.dof());
+        for bad in [f64::NAN, f64::INFINITY, 1e300, -2e9] {
+            let point = OpPoint {
+                frame: model.frames().len() - 1,
+                offset: nalgebra::Vector3::new(0.0, bad, 0.0),
+            };
+            let e = frame_jacobian(
+                &model,
+                &mut data,
+                &q,
+                &point,
+                ReferenceFrame::Local,
+                &mut out,
+            )
+            .unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    Error::NonFinite {
+                        argument: "offset",
+                        index: 1
+                    }
+                ),
+                "{bad}: {e}"
+            );
+            let v = vec![0.0; model.dof()];
+            assert!(frame_bias_acceleration(&model, &mut data, &q, &v, &point).is_err());
+        }
+        let fine = OpPoint {
+            frame: 0,
+            offset: nalgebra::Vector3::new(1e9, 0.0, 0.0),
+        };
+        frame_jacobian(
+            &model,
+            &mut data,
+            &q,
+            &fine,
+            ReferenceFrame::Local,
+            &mut out,
+        )
+        .unwrap();
+    }
 
     /// Every entry is written: an `out` full of NaN gives the Jacobian a zeroed one gives,
     /// for every frame of every kernel-test robot (trees whose chains skip whole

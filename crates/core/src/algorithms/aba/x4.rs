@@ -186,12 +186,15 @@ pub(crate) fn aba4(
         let ia = &from_k[0];
         let u = mat_vec6(ia, &s);
         let d = dot6(&s, &u) + X4::splat(model.bodies[k].armature);
-        // `super::singular_pivot`, lane by lane.
+        // `super::singular_pivot`, lane by lane, with a margin: the lanes round `d`
+        // differently from the single call, and near the bound the two could decide
+        // differently; a group with a pivot within twice the bound is left to the
+        // single calls, which decide it.
         let mut scale = X4::zero();
         for i in 0..6 {
             scale = scale.max(ia[i][i]);
         }
-        if (d - scale * SINGULAR_PIVOT).any_not_positive() || d.any_not_positive() {
+        if (d - scale * (2.0 * SINGULAR_PIVOT)).any_not_positive() || d.any_not_positive() {
             return Err(());
         }
         let uk = w.tau[k] - dot6(&s, &w.pa[k]);
