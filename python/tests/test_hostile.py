@@ -418,12 +418,13 @@ def test_none_and_scalars_where_arrays_belong_are_named_as_such() -> None:
     length; a scalar or a vector where rows belong is named by its own shape."""
     m = nine()
     q = m.neutral()
-    for call in (lambda: m.mass_matrix_batch(None), lambda: m.mass_matrix(None),
-                 lambda: m.rnea_batch(np.tile(q, (2, 1)), None, np.zeros((2, m.nv)))):
+    none: Any = None  # what the stubs refuse, passed anyway
+    for call in (lambda: m.mass_matrix_batch(none), lambda: m.mass_matrix(none),
+                 lambda: m.rnea_batch(np.tile(q, (2, 1)), none, np.zeros((2, m.nv)))):
         with pytest.raises(opspace.ArgumentTypeError, match="not None"):
             call()
     with pytest.raises(TypeError):  # ArgumentTypeError is a TypeError too
-        m.mass_matrix_batch(None)
+        m.mass_matrix_batch(none)
     with pytest.raises(opspace.DimensionError, match=r"got \[\]"):
         m.mass_matrix_batch(np.nan)
     with pytest.raises(opspace.DimensionError, match=rf"got \[{m.nq}\]"):

@@ -130,8 +130,8 @@ struct Trig<'a> {
     chain_slot: &'a [usize],
 }
 
-/// The poses (and with `WITH_INERTIAS` the world inertias) of `bodies`, in an order
-/// where each body's parent comes before it, from the joint of the `i`-th, body `k`:
+/// The poses (and with `WITH_INERTIAS` the world inertias) of `bodies` into `data`, in an
+/// order where each body's parent comes before it, from the joint of the `i`-th, body `k`:
 /// `trig(i, k) = (sin, cos, x)`, the sine and cosine of a revolute or continuous
 /// joint, a prismatic joint's position (not asked for a multi-axis joint's axis bodies,
 /// which read `q`).
@@ -139,12 +139,11 @@ struct Trig<'a> {
 #[target_feature(enable = "avx2,fma")]
 fn sweep<const WITH_INERTIAS: bool>(
     model: &Model,
-    out: Out<'_>,
+    data: Out<'_>,
     q: &[f64],
     bodies: impl Iterator<Item = usize>,
     trig: impl Fn(usize, usize) -> (f64, f64, f64),
 ) {
-    let data = out;
     let model_bodies = &model.bodies[..data.rot.len()];
     let zero = _mm256_setzero_pd();
     // The previous body's pose stays in registers: in a chain it is the parent.
