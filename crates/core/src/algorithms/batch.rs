@@ -362,7 +362,7 @@ mod tests {
         for (name, model, mut qs) in crate::testing::vector_kernel_states() {
             qs.truncate(19);
             let n = model.nv();
-            let mut rand = || (rng.next_u64() as f64 / u64::MAX as f64) * 2.0 - 1.0;
+            let mut rand = || 2.0 * rng.next_unit() - 1.0;
             let vs: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
             let accs: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
             let flat: Vec<f64> = qs.iter().flatten().copied().collect();
@@ -428,7 +428,7 @@ mod tests {
         for (name, model, mut qs) in crate::testing::vector_kernel_states() {
             qs.truncate(19);
             let n = model.nv();
-            let mut rand = || (rng.next_u64() as f64 / u64::MAX as f64) * 2.0 - 1.0;
+            let mut rand = || 2.0 * rng.next_unit() - 1.0;
             let vs: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
             let taus: Vec<f64> = (0..qs.len() * n).map(|_| rand()).collect();
             let flat: Vec<f64> = qs.iter().flatten().copied().collect();

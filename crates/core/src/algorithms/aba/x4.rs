@@ -136,8 +136,19 @@ pub(crate) fn aba4(
     out: [&mut [f64]; 4],
 ) -> Result<(), ()> {
     let n = model.nv();
-    gather_rows(vs, &mut w.qd);
-    gather_rows(taus, &mut w.tau);
+    let (qd, tau) = (&mut w.qd[..n], &mut w.tau[..n]);
+    gather_rows(
+        vs,
+        n,
+        #[inline(always)]
+        |i, x| qd[i] = x,
+    );
+    gather_rows(
+        taus,
+        n,
+        #[inline(always)]
+        |i, x| tau[i] = x,
+    );
     // Pass 1: velocities, velocity-product accelerations, rigid-body bias forces.
     for k in 0..n {
         let b = &model.bodies[k];

@@ -114,17 +114,12 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
     let angles = &mut p.angles[..4 * slots.len()];
     if model.nq == slots.len() && slots.len() == model.bodies.len() {
         // One coordinate per body: slot `s` is `q[s]`, four rows turned into lanes.
-        for (s, lanes) in angles.chunks_exact_mut(16).enumerate() {
-            let t = transpose4(qs.map(|q| X4::load(q, 4 * s)));
-            for (dst, x) in lanes.chunks_exact_mut(4).zip(t) {
-                dst.copy_from_slice(&x.to_array());
-            }
-        }
-        for s in 4 * (slots.len() / 4)..slots.len() {
-            for l in 0..4 {
-                angles[4 * s + l] = qs[l][s];
-            }
-        }
+        gather_rows(
+            qs,
+            slots.len(),
+            #[inline(always)]
+            |s, x| angles[4 * s..4 * s + 4].copy_from_slice(&x.to_array()),
+        );
     } else {
         for (lanes, &i) in angles.chunks_exact_mut(4).zip(slots) {
             for l in 0..4 {

@@ -48,8 +48,19 @@ pub(crate) fn rnea4(
     out: [&mut [f64]; 4],
 ) {
     let n = model.nv();
-    gather_rows(vs, &mut w.qd);
-    gather_rows(accs, &mut w.qdd);
+    let (qd, qdd) = (&mut w.qd[..n], &mut w.qdd[..n]);
+    gather_rows(
+        vs,
+        n,
+        #[inline(always)]
+        |i, x| qd[i] = x,
+    );
+    gather_rows(
+        accs,
+        n,
+        #[inline(always)]
+        |i, x| qdd[i] = x,
+    );
     let g = model.gravity;
     let zero = [[X4::zero(); 3]; 2];
     let base_acc: Sv = [

@@ -173,22 +173,14 @@ impl Mul<f64> for X4 {
 
 impl Neg for X4 {
     type Output = X4;
+    /// The sign bit flipped (`-0.0 ^ x`), as `-x` lane by lane.
     #[inline(always)]
     fn neg(self) -> X4 {
-        X4::splat(-0.0) ^ self
-    }
-}
-
-/// The sign flip of [`Neg`]: `-0.0 ^ x` flips the sign bit only.
-impl std::ops::BitXor for X4 {
-    type Output = X4;
-    #[inline(always)]
-    fn bitxor(self, o: X4) -> X4 {
         op!(
             _mm256_xor_pd,
-            |[a, b]: [f64; 2]| f64::from_bits(a.to_bits() ^ b.to_bits()),
-            self,
-            o
+            |[m, x]: [f64; 2]| f64::from_bits(m.to_bits() ^ x.to_bits()),
+            X4::splat(-0.0),
+            self
         )
     }
 }
@@ -337,19 +329,24 @@ pub(crate) fn scatter(xs: &[X4], out: [&mut [f64]; 4]) {
     }
 }
 
-/// Entry `i` of the four rows `rows[l]` (each as long as `out`) into the lanes of
-/// `out[i]`: the inverse of [`scatter`], four numbers at a time by [`transpose4`].
+/// Entry `i` of the four rows `rows[l]` as the lanes of one number, handed to
+/// `put(i, x)` for every `i < n` (each row at least `n` long): the inverse of
+/// [`scatter`], four numbers at a time by [`transpose4`]. `put` must be marked
+/// `#[inline(always)]` (its body is compiled inside the caller's AVX2 function), and is
+/// best given a slice of its own to write: a closure that borrows the kernel's whole
+/// workspace cost `aba_batch` 15–20 %.
 #[inline(always)]
-pub(crate) fn gather_rows(rows: [&[f64]; 4], out: &mut [X4]) {
-    let n = out.len();
+pub(crate) fn gather_rows(rows: [&[f64]; 4], n: usize, mut put: impl FnMut(usize, X4)) {
     let rows = rows.map(|r| &r[..n]);
     let whole = n - n % 4;
     for i in (0..whole).step_by(4) {
         let t = transpose4(rows.map(|r| X4::load(r, i)));
-        out[i..i + 4].copy_from_slice(&t);
+        for (j, x) in t.into_iter().enumerate() {
+            put(i + j, x);
+        }
     }
     for i in whole..n {
-        out[i] = gather(rows, i);
+        put(i, gather(rows, i));
     }
 }
 
