@@ -99,6 +99,11 @@ pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
 /// An (N, n) float64 array from any array-like, shape-checked.
 pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
     not_none(x, name, &format!("an array of shape (N, {n})"))?;
+    let wrong_shape = |shape: &[usize]| {
+        dim_err(format!(
+            "argument '{name}' must have shape (N, {n}), got {shape:?}"
+        ))
+    };
     let np = x.py().import("numpy")?;
     // The size is checked before anything is copied (a broadcast view of ten million
     // rows would otherwise be made contiguous first).
@@ -110,9 +115,7 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
         // A scalar or a vector named by its own shape (`ascontiguousarray` makes a
         // scalar 1-D, whose shape would then be reported as [1]).
         if shape.len() != 2 {
-            return Err(dim_err(format!(
-                "argument '{name}' must have shape (N, {n}), got {shape:?}"
-            )));
+            return Err(wrong_shape(&shape));
         }
         check_batch_size(&shape).map_err(|_| {
             dim_err(format!(
@@ -126,9 +129,7 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
         .map_err(|e| not_numbers(x.py(), name, e))?;
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     if shape.len() != 2 || shape[1] != n {
-        return Err(dim_err(format!(
-            "argument '{name}' must have shape (N, {n}), got {shape:?}"
-        )));
+        return Err(wrong_shape(&shape));
     }
     let arr: PyReadonlyArray2<f64> = arr.extract()?;
     let a = arr.as_array().to_owned();
