@@ -490,3 +490,52 @@ fn stacked_priority_payload_and_armature_refuse_bad_input() {
         "{e}"
     );
 }
+
+/// A point whose offset is NaN or beyond ±1e9 m is refused, naming the offset, by every
+/// workspace that takes a task (the operational-space set, the stacked tasks, the
+/// macro/mini analysis, the controllers), as by the Jacobian calls.
+#[test]
+fn far_offsets_are_refused_by_every_task_workspace() {
+    use opspace::control::{Controller, MacroMini, OpSpace, Split, StackedOpSpace, Task};
+    let nine = robot("spatial_9dof");
+    for bad in [1e10, f64::NAN] {
+        let far = nine.op_point("tool", [0.0, bad, 0.0]).unwrap();
+        let named = |e: Error| {
+            matches!(
+                e,
+                Error::NonFinite {
+                    argument: "offset",
+                    index: 1
+                }
+            )
+        };
+        assert!(named(OpSpace::new(&nine, Task::pose(far)).unwrap_err()));
+        assert!(named(
+            StackedOpSpace::new(&nine, &[Task::position(far)]).unwrap_err()
+        ));
+        assert!(named(Controller::new(&nine, Task::pose(far)).unwrap_err()));
+        let split = Split::Joint("mini_joint1".into());
+        assert!(named(
+            MacroMini::new(&nine, Task::pose(far), split).unwrap_err()
+        ));
+    }
+}
+
+/// A moving base asked for over a planar joint on a massless root (the mobile Panda's own
+/// `base_joint`) is refused at build, naming that joint, for a planar and a floating base
+/// alike: the plane's three directions would have no inertia.
+#[test]
+fn a_moving_base_over_a_root_planar_joint_is_refused() {
+    use opspace::model::Base;
+    for base in [Base::Planar, Base::Floating] {
+        let e = robot_builder("mobile_panda")
+            .base(base)
+            .build()
+            .unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidElement { name, .. } if name == "base_joint")
+                && e.to_string().contains("already a planar joint"),
+            "{base:?}: {e}"
+        );
+    }
+}

@@ -190,6 +190,18 @@ fn pushed_mass_never_exceeds_moving_mass() {
                 pushed <= moving * (1.0 + 1e-12) && pushed > 0.0,
                 "{name}: {pushed} > {moving}"
             );
+            // Only the direction counts, at any length (1e-160's squares underflow).
+            for s in [1e-160, 1e-290, 1e8] {
+                let us: Vec<f64> = u.iter().map(|x| x * s).collect();
+                let (mv, pu) = (
+                    os.effective_mass_moving_along(&us).unwrap(),
+                    os.effective_mass_pushed_along(&us).unwrap(),
+                );
+                assert!(
+                    (mv - moving).abs() <= 1e-13 * moving && (pu - pushed).abs() <= 1e-13 * pushed,
+                    "{name}: scaled by {s}"
+                );
+            }
         }
         if os.task().has_position() {
             let e = os.inertia_ellipsoid(InertiaBlock::Translational).unwrap();

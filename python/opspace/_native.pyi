@@ -393,7 +393,8 @@ class Model:
         """`q1 ⊖ q0`: the `v` with `q0 ⊕ v = q1` (shortest rotation for continuous joints)."""
     def random_configuration(self, seed: int, count: int | None = None) -> _F64:
         """A configuration drawn uniformly within the position limits (joints without limits,
-        or with a range of 1000 or more, in [-π, π)), from a generator seeded by `seed`:
+        or with a range of 1000 or more, in [-π, π); a floating or planar joint's position
+        coordinates in [-1, 1], orientations uniform), from a generator seeded by `seed`:
         the same seed gives the same configuration, here and in Rust
         (`Model::random_configuration` with `SmallRng::seed_from_u64(seed)`).
 
@@ -425,7 +426,10 @@ class Model:
         spherical joints, which have none): the inverse of `configuration_from_positions`.
         """
     def frame_pose(self, q: _ArrayLike, frame: str) -> _F64:
-        """(4, 4) homogeneous pose of `frame` in the base frame at `q`."""
+        """(4, 4) homogeneous pose of `frame` in the world frame at `q` (a fixed base's root
+        link frame; for a floating or planar base, the fixed `floating_base_origin` it
+        moves from).
+        """
     def jacobian(
         self, q: _ArrayLike, frame: str, offset: _ArrayLike | None = None, reference: Reference = "world_aligned"
     ) -> _F64:
@@ -528,12 +532,14 @@ class Model:
     def effective_mass(
         self, q: _ArrayLike, frame: str, direction: _ArrayLike, offset: _ArrayLike | None = None
     ) -> tuple[float, float]:
-        """Effective masses (kg) at the point along `direction` (world, translational):
-        `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task (m = 3): the mass
-        felt moving the point along `u` with its orientation free, and the mass a push
-        along `u` meets. `MacroMini.effective_masses` uses the pose task (m = 6), whose
-        moving mass holds the orientation too and so is at least this one; the pushed
-        masses are equal (Λ⁻¹'s translational block is the same for both tasks).
+        """Effective masses (kg) at the point along `direction` (world axes, translational;
+        any nonzero length: it is normalized, only its direction counts; a zero direction
+        is a DimensionError naming `direction`): `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))`,
+        `u` the unit direction, of the position task (m = 3): the mass felt moving the
+        point along `u` with its orientation free, and the mass a push along `u` meets.
+        `MacroMini.effective_masses` uses the pose task (m = 6), whose moving mass holds
+        the orientation too and so is at least this one; the pushed masses are equal
+        (Λ⁻¹'s translational block is the same for both tasks).
         """
     def inertia_ellipsoid(
         self, q: _ArrayLike, frame: str, rotational: bool = False, offset: _ArrayLike | None = None

@@ -302,9 +302,10 @@ def test_batch_errors_name_the_row() -> None:
     m = nine()
     qs = np.tile(m.mid_range(), (500, 1))
     qs[317, 2] = 1e12  # finite, but beyond the accepted range
-    with pytest.raises(opspace.DimensionError, match=r"row 317: .*'q'.*index 2"):
+    # Named by the batch's argument, row and column (not the single call's 'q').
+    with pytest.raises(opspace.DimensionError, match=r"'qs' has an entry beyond .* row 317, column 2"):
         m.mass_matrix_batch(qs)
-    with pytest.raises(opspace.DimensionError, match=r"row 317: "):
+    with pytest.raises(opspace.DimensionError, match=r"'qs' .* row 317, column 2"):
         m.operational_space_batch(qs, np.zeros_like(qs), "tool")
     qs[317, 2] = np.nan
     with pytest.raises(opspace.DimensionError, match=r"row 317, column 2"):

@@ -429,3 +429,61 @@ def test_none_and_scalars_where_arrays_belong_are_named_as_such() -> None:
         m.mass_matrix_batch(np.nan)
     with pytest.raises(opspace.DimensionError, match=rf"got \[{m.nq}\]"):
         m.mass_matrix_batch(q)
+
+
+def test_third_round_reproducers() -> None:
+    """A direction of any nonzero length gives the masses of its unit direction (its
+    squares underflowed at 1e-160); an offset beyond ±1e9 m is refused by the
+    operational-space calls as by the Jacobian's; a name, flag or count of the wrong type
+    is an `ArgumentTypeError` naming the argument; a batch entry beyond ±1e9 is named by
+    the batch's argument, row and column."""
+    mp = opspace.Model.from_urdf(str(ROBOTS / "mobile_panda.urdf"))
+    q = mp.random_configuration(2)
+    mm = opspace.MacroMini(mp, "tool", "panda_joint4", position_only=True)
+    mm.analyze(q)
+    unit = np.array(mm.effective_masses([1, 0.3, 0]))
+    for s in (1e-160, 1e-290, 1e8):
+        np.testing.assert_allclose(mm.effective_masses([s, 0.3 * s, 0]), unit, rtol=1e-13)
+        np.testing.assert_allclose(mp.effective_mass(q, "tool", [s, 0.3 * s, 0]), unit[:2], rtol=1e-13)
+    r = mm.analyze_batch(np.stack([q, q]), directions=[[1, 0.3, 0], [1e-160, 3e-161, 0]])
+    np.testing.assert_allclose(r["effective_masses"][:, 0], r["effective_masses"][:, 1], rtol=1e-13)
+    with pytest.raises(opspace.DimensionError, match="direction"):
+        mm.effective_masses([0, 0, 0])
+
+    solo = opspace.Model.from_urdf(str(ROBOTS / "solo12.urdf"), floating_base=True)
+    qs = np.tile(solo.neutral(), (5, 1))
+    vs = np.zeros((5, solo.nv))
+    far = [1e10, 0, 0]
+    for call in (
+        lambda: solo.task_inertia(solo.neutral(), "HR_FOOT", offset=far),
+        lambda: solo.task_inertia_batch(qs, "HR_FOOT", offset=far),
+        lambda: solo.operational_space_batch(qs, vs, "HR_FOOT", offset=[1e300, 0, 0],
+                                             regularization=("truncated", 1e-9)),
+        lambda: solo.effective_mass(solo.neutral(), "HR_FOOT", [1, 0, 0], offset=far),
+        lambda: opspace.MacroMini(mp, "tool", "panda_joint4", position_only=True, offset=far),
+    ):
+        with pytest.raises(opspace.DimensionError, match="offset"):
+            call()
+
+    bad: Any = None
+    for call, name in (
+        (lambda: solo.jacobian_batch(qs, bad), "frame"),
+        (lambda: solo.frame_pose_batch(qs, cast(Any, 3)), "frame"),
+        (lambda: solo.jacobian(solo.neutral(), bad), "frame"),
+        (lambda: solo.task_inertia_batch(qs, cast(Any, ["HR_FOOT", "FL_FOOT"])), "frame"),
+        (lambda: solo.task_inertia_batch(qs, "HR_FOOT", position_only=cast(Any, "no")), "position_only"),
+        (lambda: opspace.MacroMini(solo, bad, "FL_HFE"), "frame"),
+        (lambda: opspace.MacroMini(solo, "FL_FOOT", bad), "split"),
+        (lambda: solo.random_configuration(1, count=-1), "count"),
+        (lambda: solo.random_configuration(-1), "seed"),
+        (lambda: solo.random_configuration(2**70), "seed"),
+    ):
+        with pytest.raises(opspace.ArgumentTypeError, match=f"argument '{name}'"):
+            call()
+
+    v = np.zeros((5, solo.nv))
+    v[2, 0] = 2e9
+    with pytest.raises(opspace.DimensionError, match=r"argument 'vs' .* row 2, column 0"):
+        solo.rnea_batch(qs, v, np.zeros_like(v))
+    with pytest.raises(opspace.DimensionError, match=r"argument 'directions' .* row 1, column 2"):
+        mm.analyze_batch(np.stack([q, q]), directions=np.array([[1, 0, 0], [1, 0, 2e9]]))

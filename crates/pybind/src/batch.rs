@@ -13,10 +13,11 @@ use opspace::control::OpSpace;
 use opspace::nalgebra::{DMatrix, Dim, Matrix, RawStorage};
 use opspace::{self as ops, Data, Error};
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::convert::{check_batch_size, mat2, point, reference, regularization};
+use crate::convert::{batch_rows, check_batch_size, point, reference, regularization};
 use crate::errors::{dim_err, map_err, map_row_err};
 use crate::model::PyModel;
 use crate::pool;
@@ -250,7 +251,7 @@ fn same_rows(
     let arrays = inputs
         .iter()
         .enumerate()
-        .map(|(i, (name, x))| mat2(x, name, if i == 0 { model.nq() } else { model.dof() }))
+        .map(|(i, (name, x))| batch_rows(x, name, if i == 0 { model.nq() } else { model.dof() }))
         .collect::<PyResult<Vec<_>>>()?;
     if let Some((first, rest)) = arrays.split_first() {
         for (a, (name, _)) in rest.iter().zip(&inputs[1..]) {
@@ -339,7 +340,7 @@ impl PyModel {
             if let Ok(rows) = qs.len() {
                 check_batch_size(&[rows, n, n])?;
             }
-            let qs = mat2(qs, "qs", model.nq())?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n, n])?;
             let flat = qs.as_slice().expect("inputs are made contiguous");
             let nq = model.nq();
@@ -386,7 +387,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let model = &*self.model;
             let n = model.dof();
-            let qs = mat2(qs, "qs", model.nq())?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), n])?;
             for_rows(
                 py,
@@ -452,13 +453,13 @@ impl PyModel {
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            let qs = mat2(qs, "qs", model.nq())?;
-            let id = model.frame_id(frame).map_err(map_err)?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
+            let id = model.frame_id(&frame).map_err(map_err)?;
             let res = output(py, out, &[qs.nrows(), 4, 4])?;
             for_rows(
                 py,
@@ -490,7 +491,7 @@ impl PyModel {
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         offset: Option<&Bound<'py, PyAny>>,
         reference: &str,
         out: Option<&Bound<'py, PyAny>>,
@@ -498,8 +499,8 @@ impl PyModel {
         crate::errors::guard(|| {
             let model = &*self.model;
             let n = model.dof();
-            let qs = mat2(qs, "qs", model.nq())?;
-            let p = point(model, frame, offset)?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
+            let p = point(model, &frame, offset)?;
             let rf = self::reference(reference)?;
             let res = output(py, out, &[qs.nrows(), 6, n])?;
             let init = || (Data::new(model), DMatrix::zeros(6, n));
@@ -523,7 +524,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            let qs = mat2(qs, "qs", model.nq())?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), 3])?;
             for_rows(
                 py,
@@ -551,7 +552,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            let qs = mat2(qs, "qs", model.nq())?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), 3, model.dof()])?;
             for_rows(
                 py,
@@ -579,7 +580,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
             let model = &*self.model;
-            let qs = mat2(qs, "qs", model.nq())?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
             let res = output(py, out, &[qs.nrows(), 6, model.dof()])?;
             for_rows(
                 py,
@@ -610,8 +611,8 @@ impl PyModel {
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
-        frame: &str,
-        position_only: bool,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
+        #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
@@ -621,8 +622,8 @@ impl PyModel {
             let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model;
             ops::Data::check_dense(model).map_err(map_err)?;
-            let qs = mat2(qs, "qs", model.nq())?;
-            let p = point(model, frame, offset)?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
+            let p = point(model, &frame, offset)?;
             let proto = OpSpace::new(model, task(p, position_only))
                 .map_err(map_err)?
                 .with_regularization(self::regularization(regularization)?);
@@ -652,8 +653,8 @@ impl PyModel {
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
         vs: &Bound<'py, PyAny>,
-        frame: &str,
-        position_only: bool,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
+        #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
@@ -663,7 +664,7 @@ impl PyModel {
             let n = model.dof();
             let x = same_rows(model, &[("qs", qs), ("vs", vs)])?;
             let count = x[0].nrows();
-            let p = point(model, frame, offset)?;
+            let p = point(model, &frame, offset)?;
             let proto = OpSpace::new(model, task(p, position_only))
                 .map_err(map_err)?
                 .with_regularization(self::regularization(regularization)?);

@@ -12,6 +12,7 @@ use opspace::control::{
 use opspace::nalgebra::{Vector3, Vector6};
 use opspace::Data;
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{mat3, point, to_np1, vec1};
@@ -191,7 +192,7 @@ pub fn _controller(
         let mut c = PyController::new(
             py,
             model,
-            &frame,
+            pyo3::types::PyString::new(py, &frame).try_into()?,
             position_only,
             offset.as_ref(),
             gains,
@@ -344,8 +345,8 @@ impl PyController {
     fn new(
         py: Python<'_>,
         model: &PyModel,
-        frame: &str,
-        position_only: bool,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
+        #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
         gains: (f64, f64),
         projector: &str,
@@ -392,7 +393,7 @@ impl PyController {
                     "regularization= has no effect with limits=True: the QP forms no Λ (its task level is damped least squares)",
                 ));
             }
-            let p = point(&model.model, frame, offset)?;
+            let p = point(&model.model, &frame, offset)?;
             if !(gains.0.is_finite() && gains.1.is_finite() && gains.0 >= 0.0 && gains.1 >= 0.0) {
                 return Err(crate::errors::option_err(format!(
                 "gains must be finite and non-negative natural frequencies (rad/s), got {gains:?}"

@@ -143,6 +143,22 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
     Ok(a)
 }
 
+/// A batch's rows: [`mat2`] with every entry also within ±[`opspace::MAX_INPUT`], as
+/// each row's single call requires, the offending entry named by its batch argument,
+/// row and column (not by the single call's argument).
+pub fn batch_rows(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
+    let a = mat2(x, name, n)?;
+    if let Some(i) = a.iter().position(|x| x.abs() > opspace::MAX_INPUT) {
+        return Err(dim_err(format!(
+            "argument '{name}' has an entry beyond ±{:e} at row {}, column {}",
+            opspace::MAX_INPUT,
+            i / n.max(1),
+            i % n.max(1)
+        )));
+    }
+    Ok(a)
+}
+
 /// A (3, 3) float64 matrix from any array-like.
 pub fn mat3(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
     let np = x.py().import("numpy")?;

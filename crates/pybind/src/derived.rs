@@ -8,6 +8,7 @@ use std::sync::Arc;
 use opspace::nalgebra::{Matrix3, Vector3};
 use opspace::LinkInertia;
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 use pyo3::types::PyDict;
 
 use crate::convert::{mat3, to_np1, to_np2, vec1};
@@ -135,7 +136,7 @@ impl PyModel {
     fn with_payload(
         &self,
         py: Python<'_>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         mass: f64,
         com: Option<&Bound<'_, PyAny>>,
         inertia: Option<&Bound<'_, PyAny>>,

@@ -7,6 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use opspace::nalgebra::DMatrix;
 use opspace::{self as ops};
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 
 use crate::convert::{point, reference, to_np1, to_np2, vec1};
 use crate::errors::map_err;
@@ -14,16 +15,18 @@ use crate::model::PyModel;
 
 #[pymethods]
 impl PyModel {
-    /// (4, 4) homogeneous pose of `frame` in the base frame at `q`.
+    /// (4, 4) homogeneous pose of `frame` in the world frame at `q` (a fixed base's root
+    /// link frame; for a floating or planar base, the fixed `floating_base_origin` it
+    /// moves from).
     fn frame_pose<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;
-            let id = self.model.frame_id(frame).map_err(map_err)?;
+            let id = self.model.frame_id(&frame).map_err(map_err)?;
             let ws = &mut *self.workspace();
             ops::forward_kinematics(&self.model, &mut ws.data, &q).map_err(map_err)?;
             let (r, p) =
@@ -46,13 +49,13 @@ impl PyModel {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         offset: Option<&Bound<'py, PyAny>>,
         reference: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;
-            let p = point(&self.model, frame, offset)?;
+            let p = point(&self.model, &frame, offset)?;
             let rf = self::reference(reference)?;
             let mut j = DMatrix::zeros(6, self.model.dof());
             let ws = &mut *self.workspace();
@@ -68,13 +71,13 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();
             let (q, v) = (vec1(q, "q", self.model.nq())?, vec1(v, "v", n)?);
-            let p = point(&self.model, frame, offset)?;
+            let p = point(&self.model, &frame, offset)?;
             let ws = &mut *self.workspace();
             let a = ops::frame_bias_acceleration(&self.model, &mut ws.data, &q, &v, &p)
                 .map_err(map_err)?;

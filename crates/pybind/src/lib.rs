@@ -22,6 +22,7 @@
 
 use pyo3::prelude::*;
 
+mod args;
 mod batch;
 mod centroidal;
 mod controller;

@@ -9,9 +9,10 @@ use opspace::Data;
 use std::sync::Mutex;
 
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{mat2, point, to_np1, to_np2, vec1};
+use crate::convert::{batch_rows, point, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
 use crate::task_cache::task;
@@ -277,14 +278,14 @@ impl PyMacroMini {
     #[pyo3(signature = (model, frame, split, position_only=false, offset=None, regularization=None))]
     fn new(
         model: &PyModel,
-        frame: &str,
-        split: &str,
-        position_only: bool,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
+        #[pyo3(from_py_with = crate::args::split)] split: PyBackedStr,
+        #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
         regularization: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
-            let p = point(&model.model, frame, offset)?;
+            let p = point(&model.model, &frame, offset)?;
             let reg = crate::convert::regularization(regularization)?;
             opspace::control::check_macro_mini_regularization(reg)
                 .map_err(|e| crate::errors::option_err(e.to_string()))?;
@@ -373,13 +374,13 @@ impl PyMacroMini {
         crate::errors::guard(|| {
             let nan_rows = crate::convert::on_singular(on_singular)?;
             let model = &*self.model.model;
-            let qs = mat2(qs, "qs", model.nq())?;
+            let qs = batch_rows(qs, "qs", model.nq())?;
             // Each direction as given (the effective masses do not depend on its length):
             // each row's numbers are then those of `effective_masses(u)`, bit for bit.
             let dirs: Vec<Vector3<f64>> = match directions {
                 None => Vec::new(),
                 Some(d) => {
-                    let d = mat2(d, "directions", 3)?;
+                    let d = batch_rows(d, "directions", 3)?;
                     (0..d.nrows())
                         .map(|i| {
                             let u = Vector3::new(d[(i, 0)], d[(i, 1)], d[(i, 2)]);
@@ -497,7 +498,7 @@ impl PyMacroMini {
         &self,
         py: Python<'py>,
         samples: usize,
-        seed: u64,
+        #[pyo3(from_py_with = crate::args::seed)] seed: u64,
     ) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
             let mut rng = SmallRng::seed_from_u64(seed);
@@ -561,8 +562,8 @@ pub fn stacked_macro_mini<'py>(
     model: &PyModel,
     q: &Bound<'py, PyAny>,
     frames: Vec<String>,
-    split: &str,
-    position_only: bool,
+    #[pyo3(from_py_with = crate::args::split)] split: PyBackedStr,
+    #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
     regularization: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {

@@ -614,7 +614,8 @@ impl PyModel {
     }
 
     /// A configuration drawn uniformly within the position limits (joints without limits,
-    /// or with a range of 1000 or more, in [-π, π)), from a generator seeded by `seed`:
+    /// or with a range of 1000 or more, in [-π, π); a floating or planar joint's position
+    /// coordinates in [-1, 1], orientations uniform), from a generator seeded by `seed`:
     /// the same seed gives the same configuration, here and in Rust
     /// (`Model::random_configuration` with `SmallRng::seed_from_u64(seed)`).
     ///
@@ -624,8 +625,8 @@ impl PyModel {
     fn random_configuration<'py>(
         &self,
         py: Python<'py>,
-        seed: u64,
-        count: Option<usize>,
+        #[pyo3(from_py_with = crate::args::seed)] seed: u64,
+        #[pyo3(from_py_with = crate::args::count_opt)] count: Option<usize>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let mut rng = SmallRng::seed_from_u64(seed);
         let Some(count) = count else {

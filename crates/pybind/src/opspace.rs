@@ -6,6 +6,7 @@ use numpy::{PyArray1, PyArray2};
 use opspace::control::{InertiaBlock, LambdaRoute, OpSpace, Regularization, StackedOpSpace};
 use opspace::{Data, Model, OpPoint};
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 
 use crate::convert::{point, regularization, to_np1, to_np2, vec1};
 use crate::errors::map_err;
@@ -136,7 +137,7 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         frame: &Bound<'py, PyAny>,
-        position_only: bool,
+        #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
         route: &str,
@@ -181,7 +182,7 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
         frame: &Bound<'py, PyAny>,
-        position_only: bool,
+        #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<PyOpSet> {
@@ -211,24 +212,26 @@ impl PyModel {
         })
     }
 
-    /// Effective masses (kg) at the point along `direction` (world, translational):
-    /// `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))` of the position task (m = 3): the mass
-    /// felt moving the point along `u` with its orientation free, and the mass a push
-    /// along `u` meets. `MacroMini.effective_masses` uses the pose task (m = 6), whose
-    /// moving mass holds the orientation too and so is at least this one; the pushed
-    /// masses are equal (Λ⁻¹'s translational block is the same for both tasks).
+    /// Effective masses (kg) at the point along `direction` (world axes, translational;
+    /// any nonzero length: it is normalized, only its direction counts; a zero direction
+    /// is a DimensionError naming `direction`): `(moving, pushed)` = `(uᵀΛu, 1/(uᵀΛ⁻¹u))`,
+    /// `u` the unit direction, of the position task (m = 3): the mass felt moving the
+    /// point along `u` with its orientation free, and the mass a push along `u` meets.
+    /// `MacroMini.effective_masses` uses the pose task (m = 6), whose moving mass holds
+    /// the orientation too and so is at least this one; the pushed masses are equal
+    /// (Λ⁻¹'s translational block is the same for both tasks).
     #[pyo3(signature = (q, frame, direction, offset=None))]
     fn effective_mass(
         &self,
         q: &Bound<'_, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         direction: &Bound<'_, PyAny>,
         offset: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(f64, f64)> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;
             let u = vec1(direction, "direction", 3)?;
-            let p = point(&self.model, frame, offset)?;
+            let p = point(&self.model, &frame, offset)?;
             let ws = &mut *self.workspace();
             let os = ws
                 .tasks
@@ -249,13 +252,13 @@ impl PyModel {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        frame: &str,
+        #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         rotational: bool,
         offset: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Ellipsoid<'py>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;
-            let p = point(&self.model, frame, offset)?;
+            let p = point(&self.model, &frame, offset)?;
             let block = if rotational {
                 InertiaBlock::Rotational
             } else {

@@ -11,6 +11,7 @@ use opspace::sim::scenarios::{
 };
 use opspace::sim::Outcome;
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 use pyo3::types::PyDict;
 use serde::Serialize;
 
@@ -62,14 +63,14 @@ fn outcome_dict<'py, S: Serialize>(py: Python<'py>, r: &Outcome<S>) -> PyResult<
 pub fn scenario_dynamic_consistency<'py>(
     py: Python<'py>,
     model: &PyModel,
-    frame: &str,
+    #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
     duration: f64,
     amplitude: f64,
     dt: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = dynamic_consistency::Options {
-            frame: frame.into(),
+            frame: frame.to_string(),
             duration,
             amplitude,
             dt,
@@ -88,7 +89,7 @@ pub fn scenario_dynamic_consistency<'py>(
 pub fn scenario_dextrous_coordination<'py>(
     py: Python<'py>,
     model: &PyModel,
-    frame: &str,
+    #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
     first_mini_joint: &str,
     displacement: &Bound<'py, PyAny>,
     duration: f64,
@@ -97,7 +98,7 @@ pub fn scenario_dextrous_coordination<'py>(
     crate::errors::guard(|| {
         let d = vec1(displacement, "displacement", 3)?;
         let options = dextrous::Options {
-            frame: frame.into(),
+            frame: frame.to_string(),
             first_mini_joint: first_mini_joint.into(),
             displacement: Vector3::new(d[0], d[1], d[2]),
             duration,
@@ -114,13 +115,13 @@ pub fn scenario_dextrous_coordination<'py>(
 pub fn scenario_effective_mass<'py>(
     py: Python<'py>,
     model: &PyModel,
-    frame: &str,
+    #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
     first_mini_joint: &str,
     q: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = effective_mass::Options {
-            frame: frame.into(),
+            frame: frame.to_string(),
             first_mini_joint: first_mini_joint.into(),
             q: Some(vec1(q, "q", model.model.nq())?),
         };
@@ -140,14 +141,14 @@ pub fn scenario_effective_mass<'py>(
 pub fn scenario_prismatic_sweep<'py>(
     py: Python<'py>,
     model: &PyModel,
-    frame: &str,
+    #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
     first_mini_joint: &str,
     factors: Vec<f64>,
     macro_prefix: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = prismatic::Options {
-            frame: frame.into(),
+            frame: frame.to_string(),
             first_mini_joint: first_mini_joint.into(),
             macro_prefix: macro_prefix.into(),
             factors,

@@ -604,30 +604,38 @@ impl OpSpace {
         }
     }
 
-    fn check_direction(&self, u: &[f64]) -> Result<()> {
-        check_vector("u", u, self.m)?;
-        if u.iter().map(|x| x * x).sum::<f64>() == 0.0 {
+    /// `u` checked (m finite numbers, not all zero) and divided by its largest magnitude:
+    /// the effective masses do not depend on `u`'s length, and `uᵀu` of a direction of
+    /// 1e-160 would underflow (its squares are below the smallest normal number).
+    fn scaled_direction(&self, u: &[f64]) -> Result<[f64; 6]> {
+        check_vector("direction", u, self.m)?;
+        let big = u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+        if big == 0.0 {
             return Err(Error::Dimension {
-                argument: "u",
+                argument: "direction",
                 expected: "a nonzero direction".into(),
                 actual: "zero".into(),
             });
         }
-        Ok(())
+        let mut d = [0.0; 6];
+        for (d, x) in d.iter_mut().zip(u) {
+            *d = x / big;
+        }
+        Ok(d)
     }
 
     /// `uᵀ Λ u / uᵀu`: the effective mass of the paper's Figure 1 — the inertia felt
     /// when the point is **made to move along `u`** with the other task coordinates held
-    /// (u in task coordinates, normalized here).
+    /// (u in task coordinates, any nonzero length).
     pub fn effective_mass_moving_along(&self, u: &[f64]) -> Result<f64> {
-        self.check_direction(u)?;
+        let u = &self.scaled_direction(u)?[..self.m];
         Ok(quad(&self.lambda, u, self.m) / u.iter().map(|x| x * x).sum::<f64>())
     }
 
     /// `uᵀu / (uᵀ Λ⁻¹ u)`: the mass met by a **force applied along `u`**, the other task
     /// directions left free. Never larger than [`OpSpace::effective_mass_moving_along`].
     pub fn effective_mass_pushed_along(&self, u: &[f64]) -> Result<f64> {
-        self.check_direction(u)?;
+        let u = &self.scaled_direction(u)?[..self.m];
         Ok(u.iter().map(|x| x * x).sum::<f64>() / quad(&self.lambda_inv, u, self.m))
     }
 

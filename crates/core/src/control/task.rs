@@ -80,12 +80,7 @@ impl Task {
     }
 
     pub(crate) fn validate(&self, model: &Model) -> Result<()> {
-        if self.point.frame >= model.frames().len() {
-            return Err(Error::UnknownName {
-                kind: "frame",
-                name: format!("#{}", self.point.frame),
-            });
-        }
-        Ok(())
+        // A known frame and a finite offset within ±1e9 m, as every Jacobian call checks.
+        crate::algorithms::jacobian::check_point(model, &self.point)
     }
 }

@@ -38,18 +38,28 @@ pub(super) fn with_moving_root(mut b: ModelBuilder) -> Result<ModelBuilder> {
             ),
         });
     };
-    // A free-flyer (an MJCF free joint, a URDF floating joint) on the root's child already
-    // moves it freely: a second one would leave six directions of no inertia.
+    // A free-flyer (an MJCF free joint, a URDF floating joint) or a planar joint on the
+    // massless root's child already moves it in those directions: a second moving base
+    // would leave them (six, or the plane's three) with no inertia.
+    use super::joint::{JointKind, JointSpecKind};
     if let Some(j) = b.joints.iter().find(|j| {
         j.parent == *root
-            && j.kind == super::joint::JointSpecKind::Moving(super::joint::JointKind::Floating)
+            && matches!(
+                j.kind,
+                JointSpecKind::Moving(JointKind::Floating | JointKind::Planar)
+            )
             && !b.links.iter().any(|(n, li)| n == root && li.is_some())
     }) {
+        let there = if j.kind == JointSpecKind::Moving(JointKind::Planar) {
+            "a planar joint"
+        } else {
+            "a free-flyer"
+        };
         return Err(Error::InvalidElement {
             kind: "joint",
             name: j.name.clone(),
             reason: format!(
-                "already a free-flyer on the massless root '{root}': a {kind} base there would make A singular"
+                "already {there} on the massless root '{root}': a {kind} base there would make A singular"
             ),
         });
     }
