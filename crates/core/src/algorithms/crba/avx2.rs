@@ -108,6 +108,23 @@ pub(crate) unsafe fn crba_sweep(model: &Model, data: &mut Data) {
                 2 => reduce(product(j0), product(j0 + 1), zero4, zero4),
                 _ => reduce(product(j0), zero4, zero4, zero4),
             };
+            // The last piece ends on the diagonal A[k, k]: its armature is added in
+            // the register (adding it after the store read one number back out of a
+            // vector store just made, a store-forwarding stall: a tenth of the sweep).
+            let d = if at == support.len() {
+                let arm = _mm256_set1_pd(b.armature);
+                _mm256_add_pd(
+                    d,
+                    match len {
+                        1 => _mm256_blend_pd(zero4, arm, 0b0001),
+                        2 => _mm256_blend_pd(zero4, arm, 0b0010),
+                        3 => _mm256_blend_pd(zero4, arm, 0b0100),
+                        _ => _mm256_blend_pd(zero4, arm, 0b1000),
+                    },
+                )
+            } else {
+                d
+            };
             debug_assert!(j0 + len <= n && k < n);
             // SAFETY: rows j0..j0 + len of column k, and columns j0..j0 + len of
             // row k, lie inside the n × n matrix (support indices are < n);
@@ -129,7 +146,6 @@ pub(crate) unsafe fn crba_sweep(model: &Model, data: &mut Data) {
                 }
             }
         }
-        a[k * n + k] += b.armature;
         let p = b.parent;
         if p != NO_PARENT && p + 1 == k {
             carry = yc;
