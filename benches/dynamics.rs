@@ -105,6 +105,21 @@ fn bench_robot(c: &mut Criterion, name: &str) {
         s.v.iter().flatten().copied().collect(),
         s.a.iter().flatten().copied().collect(),
     );
+    let mut jacs = vec![0.0; STATES * 6 * n];
+    g.bench_function("jacobian_batch", |b| {
+        b.iter(|| {
+            jacobian_batch(
+                &model,
+                &mut batch,
+                black_box(&flat),
+                &point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut jacs,
+            )
+            .unwrap();
+            black_box(&jacs);
+        })
+    });
     let mut tau = vec![0.0; STATES * n];
     // RNEA with the states' accelerations, ABA with them read as torques.
     type Kernel = fn(&Model, &mut BatchData, &[f64], &[f64], &[f64], &mut [f64]) -> Result<()>;

@@ -156,13 +156,19 @@ fn batch_calls_allocate_nothing_after_setup() {
         let mut out = vec![0.0; rows * n * n];
         let vs: Vec<f64> = (0..rows * n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut tau = vec![0.0; rows * n];
+        let point = OpPoint::frame_origin(model.frames().len() - 1);
+        let mut jacs = vec![0.0; rows * 6 * n];
         let count = allocations(|| {
             crba_batch(&model, &mut batch, &qs, &mut out).unwrap();
             rnea_batch(&model, &mut batch, &qs, &vs, &vs, &mut tau).unwrap();
+            aba_batch(&model, &mut batch, &qs, &vs, &vs, &mut tau).unwrap();
+            for reference in [ReferenceFrame::LocalWorldAligned, ReferenceFrame::Local] {
+                jacobian_batch(&model, &mut batch, &qs, &point, reference, &mut jacs).unwrap();
+            }
         });
         assert_eq!(
             count, 0,
-            "{name}: {count} allocations in crba_batch, rnea_batch"
+            "{name}: {count} allocations in crba_batch, rnea_batch, aba_batch, jacobian_batch"
         );
     }
 }

@@ -54,7 +54,7 @@ CONTROL = ["panda", "spatial_9dof", "talos", "talos_ff", "solo12_ff", "anymal_ff
 ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
 # The batch kernels (`benches/dynamics.rs`' `*_batch`, one call over all its states),
 # per row against the single call of the same round.
-BATCHED = ["crba", "rnea", "aba"]
+BATCHED = ["crba", "rnea", "aba", "jacobian"]
 DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18,
        "anymal_ff": 18, "go2_ff": 18, "mobile_panda": 11}
 
@@ -207,7 +207,7 @@ def main() -> None:
         )
     lines += [
         "",
-        "Batches (`crba_batch`, `rnea_batch`, `aba_batch`: four configurations side by side), "
+        "Batches (`crba_batch`, `rnea_batch`, `aba_batch`, `jacobian_batch`: four configurations side by side), "
         "per row: against the single call of the same round, and against Pinocchio's single call.",
         "",
         "| robot (DoF) | algorithm | opspace per row | / single call | / Pinocchio -O3 -march=native |",

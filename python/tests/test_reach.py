@@ -209,7 +209,7 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
                 a = m.mass_matrix(q)
                 bound = 1e-13 * np.abs(a).max() * max(np.abs(w).max(), 1.0)
                 assert np.abs(a @ (got - w)).max() <= bound, name
-        elif name in ("mass_matrix", "rnea"):
+        elif name in ("mass_matrix", "rnea", "jacobian"):
             # Four rows side by side (fused multiply-adds in other places): to rounding.
             want = np.stack(singles)
             axes = tuple(range(1, want.ndim))

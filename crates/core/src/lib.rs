@@ -51,7 +51,7 @@ pub use math::simd::vector_kernels;
 pub use math::{qp, spatial};
 
 pub use aba::aba;
-pub use batch::{aba_batch, crba_batch, rnea_batch, BatchData};
+pub use batch::{aba_batch, crba_batch, jacobian_batch, rnea_batch, BatchData};
 pub use centroidal::{
     center_of_mass, centroidal_from_kinematics, centroidal_momentum, centroidal_momentum_bias,
     centroidal_momentum_matrix, com_bias_acceleration, com_jacobian,

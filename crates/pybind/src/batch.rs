@@ -10,7 +10,7 @@ use std::mem::MaybeUninit;
 use numpy::ndarray::Array2;
 use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use opspace::control::OpSpace;
-use opspace::nalgebra::{DMatrix, Dim, Matrix, RawStorage};
+use opspace::nalgebra::{Dim, Matrix, RawStorage};
 use opspace::{self as ops, Data, Error};
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedStr;
@@ -503,12 +503,37 @@ impl PyModel {
             let p = point(model, &frame, offset)?;
             let rf = self::reference(reference)?;
             let res = output(py, out, &[qs.nrows(), 6, n])?;
-            let init = || (Data::new(model), DMatrix::zeros(6, n));
-            for_rows(py, &res, qs.nrows(), 64, init, |(data, j), r, dst| {
-                ops::frame_jacobian(model, data, row(&qs, r), &p, rf, j)?;
-                put(dst, 0, j);
-                Ok(())
-            })?;
+            if n == 0 {
+                return Ok(res.0); // no joint: every row's J is empty
+            }
+            let flat = qs.as_slice().expect("inputs are made contiguous");
+            let nq = model.nq();
+            // Groups of 4 rows: `jacobian_batch` computes four configurations side by
+            // side, each J column-major into the scratch, then turned into the row's
+            // (6, dof).
+            let init = || (ops::BatchData::new(model), vec![0.0; 4 * 6 * n]);
+            for_row_groups(
+                py,
+                &res,
+                qs.nrows(),
+                4,
+                64,
+                init,
+                |(batch, js), r, rows, dst| {
+                    let q = &flat[r * nq..(r + rows) * nq];
+                    let js = &mut js[..rows * 6 * n];
+                    ops::jacobian_batch(model, batch, q, &p, rf, js)
+                        .map_err(|e| shift_row(e, r))?;
+                    for (j, d) in js.chunks_exact(6 * n).zip(dst.chunks_exact_mut(6 * n)) {
+                        for (c, col) in j.chunks_exact(6).enumerate() {
+                            for (i, &x) in col.iter().enumerate() {
+                                d[i * n + c] = x;
+                            }
+                        }
+                    }
+                    Ok(())
+                },
+            )?;
             Ok(res.0)
         })
     }

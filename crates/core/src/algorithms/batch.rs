@@ -21,6 +21,9 @@ use crate::algorithms::aba::x4::{aba4, Aba4};
 use crate::algorithms::crba::crba;
 use crate::algorithms::crba::x4::{crba4, Composite4};
 use crate::algorithms::data::Data;
+use crate::algorithms::jacobian::x4::jacobian4;
+use crate::algorithms::jacobian::{check_point, jacobian_into, OpPoint, ReferenceFrame};
+use crate::algorithms::kinematics::fk_support_unchecked;
 use crate::algorithms::kinematics::x4::{forward4, Poses4};
 use crate::algorithms::rnea::rnea;
 use crate::algorithms::rnea::x4::{rnea4, Rnea4};
@@ -112,6 +115,79 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
                 || {
                     forward4(model, poses, qs4);
                     crba4(model, poses, composite, outs);
+                },
+            );
+            true
+        },
+    )
+}
+
+/// The 6 × nv Jacobian of `point` in `reference` of every row of `qs` (N rows of nq) into
+/// `out` (N rows of 6 × nv, each column-major as [`crate::frame_jacobian`]'s `out`, every
+/// number written): the batch of [`crate::frame_jacobian`]. No dynamic memory
+/// allocation.
+///
+/// Errors: as [`crba_batch`], and an unknown frame or a bad offset (as the single call).
+pub fn jacobian_batch(
+    model: &Model,
+    batch: &mut BatchData,
+    qs: &[f64],
+    point: &OpPoint,
+    reference: ReferenceFrame,
+    out: &mut [f64],
+) -> Result<()> {
+    batch.data.check(model)?;
+    check_point(model, point)?;
+    let (nq, n) = (model.nq(), model.nv());
+    if nq == 0 {
+        return Ok(()); // no joint: every row's J is empty
+    }
+    let count = rows("qs", qs, nq, "nq")?;
+    if out.len() != count * 6 * n {
+        return Err(Error::Dimension {
+            argument: "out",
+            expected: format!("{count}×6×{n} = {}", count * 6 * n),
+            actual: out.len().to_string(),
+        });
+    }
+    let row = |r: usize| &qs[r * nq..(r + 1) * nq];
+    let frame = &model.frames[point.frame];
+    by_fours(
+        batch,
+        out,
+        (count, 6 * n),
+        |r| model.check_q(row(r)).is_err(),
+        |data, r, dst| {
+            model.check_q(row(r))?;
+            if let Some(b) = frame.body {
+                fk_support_unchecked(model, data, row(r), b);
+            }
+            jacobian_into(model, data, point, reference, dst);
+            Ok(())
+        },
+        |batch, r0, outs| {
+            let Some(body) = frame.body else {
+                // A frame on the fixed root: nothing moves it.
+                for o in outs {
+                    o.fill(0.0);
+                }
+                return true;
+            };
+            let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
+            let poses = &mut batch.poses;
+            crate::math::simd::wide(
+                #[inline(always)]
+                || {
+                    jacobian4(
+                        model,
+                        poses,
+                        qs4,
+                        body,
+                        (&frame.rot, &frame.pos),
+                        &point.offset,
+                        reference,
+                        outs,
+                    )
                 },
             );
             true
@@ -351,6 +427,88 @@ mod tests {
         .unwrap();
         qs.truncate(4);
         assert!(crba_batch(&other, &mut batch, &qs, &mut out[..4]).is_err());
+    }
+
+    /// `jacobian_batch` against `frame_jacobian` on every robot of the kernel tests, 4·k +
+    /// 3 rows, for a frame on the root, frames deep in the tree (with an offset) and one
+    /// on the fixed root, in every reference: to 1e-13 relative to the largest entry, and
+    /// the columns off the chain exactly zero.
+    #[test]
+    fn jacobian_batch_is_the_single_call() {
+        use crate::algorithms::jacobian::frame_jacobian;
+        for (name, model, mut qs) in crate::testing::vector_kernel_states() {
+            qs.truncate(11);
+            let n = model.nv();
+            let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+            let mut out = vec![f64::NAN; qs.len() * 6 * n];
+            let mut batch = BatchData::new(&model);
+            let mut data = Data::new(&model);
+            let mut j = nalgebra::DMatrix::zeros(6, n);
+            let frames = model.frames().len();
+            for f in [0, 1, frames / 2, frames - 1] {
+                let point = OpPoint {
+                    frame: f,
+                    offset: nalgebra::Vector3::new(0.03, -0.02, 0.05),
+                };
+                for reference in [
+                    ReferenceFrame::World,
+                    ReferenceFrame::LocalWorldAligned,
+                    ReferenceFrame::Local,
+                ] {
+                    out.fill(f64::NAN);
+                    jacobian_batch(&model, &mut batch, &flat, &point, reference, &mut out).unwrap();
+                    let chain: &[usize] = match model.frames[f].body {
+                        Some(b) => &model.supports()[b],
+                        None => &[],
+                    };
+                    for (r, q) in qs.iter().enumerate() {
+                        frame_jacobian(&model, &mut data, q, &point, reference, &mut j).unwrap();
+                        let got = &out[r * 6 * n..(r + 1) * 6 * n];
+                        let scale = j.amax().max(1e-300);
+                        for (i, (x, y)) in got.iter().zip(j.as_slice()).enumerate() {
+                            let on_chain = chain.contains(&(i / 6));
+                            assert!(
+                                (x - y).abs() <= 1e-13 * scale && (on_chain || *x == 0.0),
+                                "{name} frame {f} {reference:?} row {r}: {x} against {y}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A bad row of `jacobian_batch` is named, every row before it written; a bad point is
+    /// refused before any row.
+    #[test]
+    fn jacobian_batch_names_the_bad_row() {
+        let (_, model) = crate::testing::bundled_robots().swap_remove(0);
+        let (nq, n) = (model.nq(), model.nv());
+        let mut batch = BatchData::new(&model);
+        let point = OpPoint::frame_origin(model.frames().len() - 1);
+        let qs: Vec<f64> = (0..6).flat_map(|_| model.mid_range()).collect();
+        let mut out = vec![0.0; 6 * 6 * n];
+        for bad in [1, 4] {
+            let mut q = qs.clone();
+            q[bad * nq] = f64::INFINITY;
+            out.fill(f64::NAN);
+            let rf = ReferenceFrame::LocalWorldAligned;
+            let e = jacobian_batch(&model, &mut batch, &q, &point, rf, &mut out).unwrap_err();
+            assert!(matches!(e, Error::InRow { row, .. } if row == bad), "{e}");
+            assert!(
+                out[..bad * 6 * n].iter().all(|x| x.is_finite()),
+                "row {bad}"
+            );
+        }
+        let far = OpPoint {
+            frame: 0,
+            offset: nalgebra::Vector3::new(2e9, 0.0, 0.0),
+        };
+        let rf = ReferenceFrame::World;
+        assert!(jacobian_batch(&model, &mut batch, &qs, &far, rf, &mut out).is_err());
+        let unknown = OpPoint::frame_origin(model.frames().len());
+        assert!(jacobian_batch(&model, &mut batch, &qs, &unknown, rf, &mut out).is_err());
+        assert!(jacobian_batch(&model, &mut batch, &qs, &point, rf, &mut out[1..]).is_err());
     }
 
     /// `rnea_batch` against the single calls on every robot of the kernel tests, 4·k + 3

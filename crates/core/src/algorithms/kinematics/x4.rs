@@ -145,75 +145,8 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
         }
     }
     for k in 0..model.bodies.len() {
+        let (rot, pos, w, v) = pose4(model, p, qs, k, model.trig_slot[k] as usize);
         let b = &model.bodies[k];
-        let (m, p0) = if b.parent == NO_PARENT {
-            (splat_m3(&b.tree_rot), splat3(&b.tree_pos))
-        } else {
-            let parent = &p.body[b.parent];
-            let (rp, pp) = (&parent.rot, &parent.pos);
-            let m = if b.tree_rot_identity {
-                *rp
-            } else {
-                mat_mat_const(rp, &b.tree_rot)
-            };
-            (m, add3(pp, &mat_vec_const(rp, &b.tree_pos)))
-        };
-        let (rot, pos, w, v) = if let Some((kind, at)) = b.multi {
-            // An axis body of a multi-axis joint (`super::joint_transform`): the first
-            // takes the joint's transform, each lane's own.
-            let (rot, pos) = if at == 0 {
-                let mut r = [[[0.0; 4]; 3]; 3];
-                let mut t = [[0.0; 4]; 3];
-                for (l, q) in qs.iter().enumerate() {
-                    let (rl, tl) = joint_local(kind, &q[b.q_index..b.q_index + kind.nq()]);
-                    for j in 0..3 {
-                        t[j][l] = tl[j];
-                        for i in 0..3 {
-                            r[j][i][l] = rl[(i, j)];
-                        }
-                    }
-                }
-                let r: M3 = arr3(
-                    #[inline(always)]
-                    |j| arr3(|i| X4::from_array(r[j][i])),
-                );
-                let t: V3 = arr3(
-                    #[inline(always)]
-                    |j| X4::from_array(t[j]),
-                );
-                (mat_mat(&m, &r), add3(&p0, &mat_vec(&m, &t)))
-            } else {
-                (m, p0)
-            };
-            let a = rot[b.axis as usize];
-            if b.prismatic {
-                (rot, pos, [X4::zero(); 3], a)
-            } else {
-                (rot, pos, a, cross3(&pos, &a))
-            }
-        } else {
-            let axis = m[2];
-            let slot = 4 * model.trig_slot[k] as usize;
-            if b.prismatic {
-                let x = X4::load(&p.angles, slot);
-                let pos = arr3(
-                    #[inline(always)]
-                    |i| axis[i].mul_add(x, p0[i]),
-                );
-                (m, pos, [X4::zero(); 3], axis)
-            } else {
-                let (s, c) = (X4::load(&p.sin, slot), X4::load(&p.cos, slot));
-                let c0 = arr3(
-                    #[inline(always)]
-                    |i| m[0][i].mul_add(c, m[1][i] * s),
-                );
-                let c1 = arr3(
-                    #[inline(always)]
-                    |i| m[1][i].mul_add(c, -(m[0][i] * s)),
-                );
-                ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
-            }
-        };
         let y = if b.massless {
             Inertia4::default()
         } else {
@@ -225,6 +158,140 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
             s: [w, v],
             y,
         };
+    }
+}
+
+/// Forward kinematics of the four configurations `qs` along `chain` only (a support
+/// chain, root first: each body's parent before it), poses and motion subspaces, no
+/// inertias: the lanes of `super::fk_support_unchecked`. The chain's one-axis positions
+/// take the first slots of the sine/cosine lanes, in chain order, so a short chain of a
+/// large tree computes only its own. No dynamic memory allocation.
+#[inline(always)]
+#[allow(unsafe_code)] // the call into the vector sin/cos (see its SAFETY)
+pub(crate) fn forward4_chain(model: &Model, p: &mut Poses4, qs: [&[f64]; 4], chain: &[usize]) {
+    let mut slots = 0;
+    for &k in chain {
+        let b = &model.bodies[k];
+        if b.multi.is_none() {
+            for l in 0..4 {
+                p.angles[4 * slots + l] = qs[l][b.q_index];
+            }
+            slots += 1;
+        }
+    }
+    let used = 4 * slots;
+    #[cfg(target_arch = "x86_64")]
+    if crate::math::simd::available() {
+        // SAFETY: `available` checked AVX2 and FMA; the three ranges are `used` long,
+        // a multiple of 4.
+        unsafe {
+            crate::math::sincos::avx2::sin_cos_all(
+                &p.angles[..used],
+                &mut p.sin[..used],
+                &mut p.cos[..used],
+            )
+        };
+    } else {
+        sin_cos_scalar(p);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    sin_cos_scalar(p);
+    let mut slot = 0;
+    for &k in chain {
+        let b = &model.bodies[k];
+        if b.multi.is_some() {
+            let (rot, pos, w, v) = pose4(model, p, qs, k, 0);
+            let body = &mut p.body[k];
+            (body.rot, body.pos, body.s) = (rot, pos, [w, v]);
+            continue;
+        }
+        if b.continuous {
+            let s = 4 * slot;
+            for l in 0..4 {
+                (p.cos[s + l], p.sin[s + l]) = unit_pair(qs[l][b.q_index], qs[l][b.q_index + 1]);
+            }
+        }
+        let (rot, pos, w, v) = pose4(model, p, qs, k, slot);
+        let body = &mut p.body[k];
+        (body.rot, body.pos, body.s) = (rot, pos, [w, v]);
+        slot += 1;
+    }
+}
+
+/// Body `k`'s world rotation, position and motion subspace `(ω, v₀)` in lanes, from its
+/// parent's lanes in `p.body` and, for a one-axis joint, the sine, cosine and position
+/// lanes of sine/cosine slot `slot` (not read for a multi-axis joint's axis bodies,
+/// which read `qs`).
+#[inline(always)]
+fn pose4(model: &Model, p: &Poses4, qs: [&[f64]; 4], k: usize, slot: usize) -> (M3, V3, V3, V3) {
+    let b = &model.bodies[k];
+    let (m, p0) = if b.parent == NO_PARENT {
+        (splat_m3(&b.tree_rot), splat3(&b.tree_pos))
+    } else {
+        let parent = &p.body[b.parent];
+        let (rp, pp) = (&parent.rot, &parent.pos);
+        let m = if b.tree_rot_identity {
+            *rp
+        } else {
+            mat_mat_const(rp, &b.tree_rot)
+        };
+        (m, add3(pp, &mat_vec_const(rp, &b.tree_pos)))
+    };
+    if let Some((kind, at)) = b.multi {
+        // An axis body of a multi-axis joint (`super::joint_transform`): the first
+        // takes the joint's transform, each lane's own.
+        let (rot, pos) = if at == 0 {
+            let mut r = [[[0.0; 4]; 3]; 3];
+            let mut t = [[0.0; 4]; 3];
+            for (l, q) in qs.iter().enumerate() {
+                let (rl, tl) = joint_local(kind, &q[b.q_index..b.q_index + kind.nq()]);
+                for j in 0..3 {
+                    t[j][l] = tl[j];
+                    for i in 0..3 {
+                        r[j][i][l] = rl[(i, j)];
+                    }
+                }
+            }
+            let r: M3 = arr3(
+                #[inline(always)]
+                |j| arr3(|i| X4::from_array(r[j][i])),
+            );
+            let t: V3 = arr3(
+                #[inline(always)]
+                |j| X4::from_array(t[j]),
+            );
+            (mat_mat(&m, &r), add3(&p0, &mat_vec(&m, &t)))
+        } else {
+            (m, p0)
+        };
+        let a = rot[b.axis as usize];
+        if b.prismatic {
+            (rot, pos, [X4::zero(); 3], a)
+        } else {
+            (rot, pos, a, cross3(&pos, &a))
+        }
+    } else {
+        let axis = m[2];
+        let slot = 4 * slot;
+        if b.prismatic {
+            let x = X4::load(&p.angles, slot);
+            let pos = arr3(
+                #[inline(always)]
+                |i| axis[i].mul_add(x, p0[i]),
+            );
+            (m, pos, [X4::zero(); 3], axis)
+        } else {
+            let (s, c) = (X4::load(&p.sin, slot), X4::load(&p.cos, slot));
+            let c0 = arr3(
+                #[inline(always)]
+                |i| m[0][i].mul_add(c, m[1][i] * s),
+            );
+            let c1 = arr3(
+                #[inline(always)]
+                |i| m[1][i].mul_add(c, -(m[0][i] * s)),
+            );
+            ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
+        }
     }
 }
 

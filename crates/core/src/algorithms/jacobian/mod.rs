@@ -3,6 +3,8 @@
 //! `J_O` maps joint rates to `[v; ω]`: the linear velocity of the operational point
 //! and the angular velocity of its body (paper §2; Pinocchio's `LOCAL_WORLD_ALIGNED`).
 
+pub(crate) mod x4;
+
 use nalgebra::{DMatrix, Vector3, Vector6};
 
 use crate::algorithms::data::Data;
@@ -148,12 +150,23 @@ pub(crate) fn jacobian_unchecked(
     reference: ReferenceFrame,
     out: &mut DMatrix<f64>,
 ) {
+    jacobian_into(model, data, point, reference, out.as_mut_slice());
+}
+
+/// [`jacobian_unchecked`] into the 6 × n column-major numbers of `out`.
+#[inline]
+pub(crate) fn jacobian_into(
+    model: &Model,
+    data: &Data,
+    point: &OpPoint,
+    reference: ReferenceFrame,
+    out: &mut [f64],
+) {
     let (r, p) = op_point_unchecked(model, data, point);
     let Some(body) = model.frames[point.frame].body else {
-        out.as_mut_slice().fill(0.0);
+        out.fill(0.0);
         return;
     };
-    let out = out.as_mut_slice();
     // Zero the columns off the support chain (ascending: root first), each chain
     // column written once below.
     let chain = &model.supports()[body];
