@@ -49,6 +49,11 @@ fn joints_tile_q_and_v_in_pinocchio_layouts() {
         let names: std::collections::HashSet<&str> = m.velocity_names().collect();
         assert_eq!(names.len(), m.nv(), "{name}: velocity names unique");
         assert_eq!(m.configuration_names().len(), m.nq(), "{name}");
+        // Every configuration coordinate's name gives its own index in `q`.
+        for (i, c) in m.configuration_names().iter().enumerate() {
+            assert_eq!(m.idx_q(c).unwrap(), i, "{name}: {c}");
+        }
+        assert!(m.idx_q("no_such_joint.qw").is_err());
         for limits in [
             m.lower_limits(),
             m.upper_limits(),

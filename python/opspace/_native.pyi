@@ -410,7 +410,10 @@ class Model:
         the velocity coordinate `name` (`"root_joint.wz"`).
         """
     def idx_q(self, name: str) -> int:
-        """The index in `q` (`idx_q`) of joint `name`'s first configuration coordinate."""
+        """The index in `q` (`idx_q`) of joint `name`'s first configuration coordinate, or of
+        the configuration coordinate `name` (one of `configuration_names`:
+        `"root_joint.qw"`).
+        """
     def joint_id(self, name: str) -> int:
         """The index of joint `name` in `joints` (Pinocchio's `getJointId` minus one)."""
     def configuration_from_positions(self, positions: _ArrayLike) -> _F64:

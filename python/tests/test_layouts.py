@@ -76,6 +76,8 @@ def test_single_calls_and_batches_have_the_documented_widths(case) -> None:
     assert m.rnea_batch(qs, vs, vs).shape == (4, nv)
     assert m.aba_batch(qs, vs, vs).shape == (4, nv)
     assert m.jacobian_batch(qs, frame).shape == (4, 6, nv)
+    # Every configuration coordinate's name gives its own index in q.
+    assert [m.idx_q(c) for c in m.configuration_names] == list(range(nq))
     assert m.task_inertia_batch(qs, frame).shape == (4, 6, 6)
     assert m.operational_space_batch(qs, vs, frame)["NT"].shape == (4, nv, nv)
     # Each batch row is the single call.

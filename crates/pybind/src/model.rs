@@ -648,7 +648,9 @@ impl PyModel {
         crate::errors::guard(|| self.model.idx_v(name).map_err(map_err))
     }
 
-    /// The index in `q` (`idx_q`) of joint `name`'s first configuration coordinate.
+    /// The index in `q` (`idx_q`) of joint `name`'s first configuration coordinate, or of
+    /// the configuration coordinate `name` (one of `configuration_names`:
+    /// `"root_joint.qw"`).
     fn idx_q(&self, name: &str) -> PyResult<usize> {
         crate::errors::guard(|| self.model.idx_q(name).map_err(map_err))
     }

@@ -193,13 +193,7 @@ impl Model {
     pub fn configuration_names(&self) -> Vec<String> {
         let mut out = Vec::with_capacity(self.nq);
         for j in &self.joints {
-            let parts: &[&str] = match j.kind {
-                JointKind::Floating => &["x", "y", "z", "qx", "qy", "qz", "qw"],
-                JointKind::Planar => &["x", "y", "cos", "sin"],
-                JointKind::Spherical => &["qx", "qy", "qz", "qw"],
-                JointKind::Continuous => &["cos", "sin"],
-                JointKind::Revolute | JointKind::Prismatic => &[],
-            };
+            let parts = configuration_parts(j.kind);
             if parts.is_empty() {
                 out.push(j.name.clone());
             } else {
@@ -243,10 +237,24 @@ impl Model {
             .ok_or_else(|| self.unknown_joint(name))
     }
 
-    /// The configuration index (`idx_q`) of joint `name` (or of the joint of velocity
-    /// coordinate `name`).
+    /// The configuration index (`idx_q`) of joint `name`, of the configuration
+    /// coordinate `name` (one of [`Model::configuration_names`]: `"root_joint.qw"` is
+    /// the quaternion's last entry), or of the first coordinate of the joint of velocity
+    /// coordinate `name` (`"root_joint.wz"`: the joint's `idx_q`).
     pub fn idx_q(&self, name: &str) -> Result<usize> {
-        Ok(self.bodies[self.idx_v(name)?].q_index)
+        match self.idx_v(name) {
+            Ok(k) => Ok(self.bodies[k].q_index),
+            Err(e) => name
+                .rsplit_once('.')
+                .and_then(|(joint, part)| {
+                    let j = self.joints.iter().find(|j| j.name == joint)?;
+                    let at = configuration_parts(j.kind)
+                        .iter()
+                        .position(|p| *p == part)?;
+                    Some(j.idx_q + at)
+                })
+                .ok_or(e),
+        }
     }
 
     /// The velocity index of a joint or velocity coordinate: [`Model::idx_v`].
@@ -588,4 +596,16 @@ pub(crate) fn check_gravity(g: &Vector3<f64>) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// The suffixes of a joint's configuration coordinates' names (none for a one-number
+/// joint, named by the joint alone).
+fn configuration_parts(kind: JointKind) -> &'static [&'static str] {
+    match kind {
+        JointKind::Floating => &["x", "y", "z", "qx", "qy", "qz", "qw"],
+        JointKind::Planar => &["x", "y", "cos", "sin"],
+        JointKind::Spherical => &["qx", "qy", "qz", "qw"],
+        JointKind::Continuous => &["cos", "sin"],
+        JointKind::Revolute | JointKind::Prismatic => &[],
+    }
 }
