@@ -22,8 +22,7 @@ use crate::algorithms::crba::crba;
 use crate::algorithms::crba::x4::{crba4, Composite4};
 use crate::algorithms::data::Data;
 use crate::algorithms::jacobian::x4::jacobian4;
-use crate::algorithms::jacobian::{check_point, jacobian_into, OpPoint, ReferenceFrame};
-use crate::algorithms::kinematics::fk_support_unchecked;
+use crate::algorithms::jacobian::{check_point, frame_jacobian_into, OpPoint, ReferenceFrame};
 use crate::algorithms::kinematics::x4::{forward4, Poses4};
 use crate::algorithms::rnea::rnea;
 use crate::algorithms::rnea::x4::{rnea4, Rnea4};
@@ -159,10 +158,7 @@ pub fn jacobian_batch(
         |r| model.check_q(row(r)).is_err(),
         |data, r, dst| {
             model.check_q(row(r))?;
-            if let Some(b) = frame.body {
-                fk_support_unchecked(model, data, row(r), b);
-            }
-            jacobian_into(model, data, point, reference, dst);
+            frame_jacobian_into(model, data, row(r), point, reference, dst);
             Ok(())
         },
         |batch, r0, outs| {

@@ -119,11 +119,25 @@ pub fn frame_jacobian(
     model.check_q(q)?;
     check_point(model, point)?;
     check_out(model, out)?;
+    frame_jacobian_into(model, data, q, point, reference, out.as_mut_slice());
+    Ok(())
+}
+
+/// [`frame_jacobian`] without its checks, into the 6 × n column-major numbers of `out`
+/// (also a batch row's single call).
+#[inline]
+pub(crate) fn frame_jacobian_into(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    point: &OpPoint,
+    reference: ReferenceFrame,
+    out: &mut [f64],
+) {
     if let Some(b) = model.frames[point.frame].body {
         fk_support_unchecked(model, data, q, b);
     }
-    jacobian_unchecked(model, data, point, reference, out);
-    Ok(())
+    jacobian_into(model, data, point, reference, out);
 }
 
 /// The Jacobian from the kinematics already in `data` (call
@@ -167,15 +181,8 @@ pub(crate) fn jacobian_into(
         out.fill(0.0);
         return;
     };
-    // Zero the columns off the support chain (ascending: root first), each chain
-    // column written once below.
     let chain = &model.supports()[body];
-    let mut next = 0;
-    for &k in chain {
-        out[6 * next..6 * k].fill(0.0);
-        next = k + 1;
-    }
-    out[6 * next..].fill(0.0);
+    zero_off_chain(out, chain);
     // One loop per frame, the column's expression inlined in each.
     match reference {
         ReferenceFrame::World => columns(out, chain, data, |s| (s.v, s.w)),
@@ -186,6 +193,18 @@ pub(crate) fn jacobian_into(
             (r.tr_mul(&s.linear_at(&p)), r.tr_mul(&s.w))
         }),
     }
+}
+
+/// Zeroes the columns of `out` (6 × n, column-major) of the joints not in `chain`
+/// (ascending: root first), whose columns the caller writes, each once.
+#[inline]
+pub(crate) fn zero_off_chain(out: &mut [f64], chain: &[usize]) {
+    let mut next = 0;
+    for &k in chain {
+        out[6 * next..6 * k].fill(0.0);
+        next = k + 1;
+    }
+    out[6 * next..].fill(0.0);
 }
 
 /// Column `k` of `out` (6 × n, column-major) for every joint `k` of `chain`: the linear

@@ -6,7 +6,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::ReferenceFrame;
+use super::{zero_off_chain, ReferenceFrame};
 use crate::algorithms::kinematics::x4::{forward4_chain, Poses4};
 use crate::math::simd::x4::*;
 use crate::model::Model;
@@ -34,19 +34,9 @@ pub(crate) fn jacobian4(
     let b = &p.body[body];
     let r = mat_mat_const(&b.rot, f_rot);
     let point = add3(&b.pos, &mat_vec_const(&b.rot, &(f_pos + f_rot * offset)));
-    let [o0, o1, o2, o3] = outs;
-    let mut outs = [o0, o1, o2, o3];
-    // Zero the columns off the chain (ascending: root first), each chain column
-    // written once below.
-    let mut next = 0;
-    for &k in chain {
-        for o in outs.iter_mut() {
-            o[6 * next..6 * k].fill(0.0);
-        }
-        next = k + 1;
-    }
+    let mut outs = outs;
     for o in outs.iter_mut() {
-        o[6 * next..].fill(0.0);
+        zero_off_chain(o, chain);
     }
     // Rᵀ x: the dots with R's columns.
     let tr_mul = |x: &V3| arr3(|i| dot3(&r[i], x));

@@ -108,7 +108,6 @@ impl Poses4 {
 /// Forward kinematics and world inertias of the four configurations `qs` (each of length
 /// `model.nq`, checked by the caller) into `p`. No dynamic memory allocation.
 #[inline(always)]
-#[allow(unsafe_code)] // the call into the vector sin/cos (see its SAFETY)
 pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
     let slots = &model.trig_q;
     let angles = &mut p.angles[..4 * slots.len()];
@@ -127,16 +126,7 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
             }
         }
     }
-    #[cfg(target_arch = "x86_64")]
-    if crate::math::simd::available() {
-        // SAFETY: `available` checked AVX2 and FMA; `sin` and `cos` have the length of
-        // `angles`, a multiple of 4.
-        unsafe { crate::math::sincos::avx2::sin_cos_all(&p.angles, &mut p.sin, &mut p.cos) };
-    } else {
-        sin_cos_scalar(p);
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    sin_cos_scalar(p);
+    sin_cos_lanes(p, 4 * slots.len());
     // Continuous joints: their (cos, sin) pairs as they are.
     for &(s, i) in &model.trig_continuous {
         let (s, i) = (4 * s as usize, i as usize);
@@ -167,7 +157,6 @@ pub(crate) fn forward4(model: &Model, p: &mut Poses4, qs: [&[f64]; 4]) {
 /// take the first slots of the sine/cosine lanes, in chain order, so a short chain of a
 /// large tree computes only its own. No dynamic memory allocation.
 #[inline(always)]
-#[allow(unsafe_code)] // the call into the vector sin/cos (see its SAFETY)
 pub(crate) fn forward4_chain(model: &Model, p: &mut Poses4, qs: [&[f64]; 4], chain: &[usize]) {
     let mut slots = 0;
     for &k in chain {
@@ -179,23 +168,7 @@ pub(crate) fn forward4_chain(model: &Model, p: &mut Poses4, qs: [&[f64]; 4], cha
             slots += 1;
         }
     }
-    let used = 4 * slots;
-    #[cfg(target_arch = "x86_64")]
-    if crate::math::simd::available() {
-        // SAFETY: `available` checked AVX2 and FMA; the three ranges are `used` long,
-        // a multiple of 4.
-        unsafe {
-            crate::math::sincos::avx2::sin_cos_all(
-                &p.angles[..used],
-                &mut p.sin[..used],
-                &mut p.cos[..used],
-            )
-        };
-    } else {
-        sin_cos_scalar(p);
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    sin_cos_scalar(p);
+    sin_cos_lanes(p, 4 * slots);
     let mut slot = 0;
     for &k in chain {
         let b = &model.bodies[k];
@@ -295,9 +268,21 @@ fn pose4(model: &Model, p: &Poses4, qs: [&[f64]; 4], k: usize, slot: usize) -> (
     }
 }
 
-fn sin_cos_scalar(p: &mut Poses4) {
-    for (i, &x) in p.angles.iter().enumerate() {
-        (p.sin[i], p.cos[i]) = crate::math::sincos::sin_cos(x);
+/// The sines and cosines of the first `used` angle lanes (a multiple of 4): by the
+/// vector sin/cos with AVX2 and FMA, else one by one.
+#[inline(always)]
+#[allow(unsafe_code)] // the call into the vector sin/cos (see its SAFETY)
+fn sin_cos_lanes(p: &mut Poses4, used: usize) {
+    let (angles, sin, cos) = (&p.angles[..used], &mut p.sin[..used], &mut p.cos[..used]);
+    #[cfg(target_arch = "x86_64")]
+    if crate::math::simd::available() {
+        // SAFETY: `available` checked AVX2 and FMA; the three slices are `used` long,
+        // a multiple of 4.
+        unsafe { crate::math::sincos::avx2::sin_cos_all(angles, sin, cos) };
+        return;
+    }
+    for ((&x, s), c) in angles.iter().zip(sin).zip(cos) {
+        (*s, *c) = crate::math::sincos::sin_cos(x);
     }
 }
 
