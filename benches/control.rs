@@ -49,6 +49,34 @@ fn bench_robot(c: &mut Criterion, name: &str) {
                 .unwrap();
         })
     });
+    // Λ alone, one call and then the batch of all the states timed per row: what four
+    // configurations side by side save.
+    g.bench_function("task_inertia", |b| {
+        b.iter(|| {
+            let k = next();
+            os.compute_lambda(&model, &mut data, black_box(&qs[k]))
+                .unwrap();
+        })
+    });
+    let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+    let mut batch = BatchData::new(&model);
+    let mut lambdas = vec![0.0; STATES * 36];
+    g.throughput(criterion::Throughput::Elements(STATES as u64));
+    g.bench_function("task_inertia_batch", |b| {
+        b.iter(|| {
+            task_inertia_batch(
+                &model,
+                &mut batch,
+                &mut os,
+                black_box(&flat),
+                OnSingular::Raise,
+                &mut lambdas,
+            )
+            .unwrap();
+            black_box(&lambdas);
+        })
+    });
+    g.throughput(criterion::Throughput::Elements(1));
     if model.nq() != model.nv() {
         // Floating and planar bases: the operational-space set only (their controller
         // runs with contacts, `control::WholeBody`, in `benches/sim.rs`).

@@ -158,6 +158,8 @@ fn batch_calls_allocate_nothing_after_setup() {
         let mut tau = vec![0.0; rows * n];
         let point = OpPoint::frame_origin(model.frames().len() - 1);
         let mut jacs = vec![0.0; rows * 6 * n];
+        let mut os = control::OpSpace::new(&model, control::Task::position(point)).unwrap();
+        let mut lambdas = vec![0.0; rows * 9];
         let count = allocations(|| {
             crba_batch(&model, &mut batch, &qs, &mut out).unwrap();
             rnea_batch(&model, &mut batch, &qs, &vs, &vs, &mut tau).unwrap();
@@ -165,11 +167,10 @@ fn batch_calls_allocate_nothing_after_setup() {
             for reference in [ReferenceFrame::LocalWorldAligned, ReferenceFrame::Local] {
                 jacobian_batch(&model, &mut batch, &qs, &point, reference, &mut jacs).unwrap();
             }
+            let nan = OnSingular::Nan;
+            task_inertia_batch(&model, &mut batch, &mut os, &qs, nan, &mut lambdas).unwrap();
         });
-        assert_eq!(
-            count, 0,
-            "{name}: {count} allocations in crba_batch, rnea_batch, aba_batch, jacobian_batch"
-        );
+        assert_eq!(count, 0, "{name}: {count} allocations in the batch calls");
     }
 }
 

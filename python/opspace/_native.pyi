@@ -600,8 +600,9 @@ class Model:
         out: _F64 | None = None,
         on_singular: OnSingular = "raise",
     ) -> _F64:
-        """Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
-        "raise" (default) names a singular row in a SingularError (with several workers,
+        """Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). Four rows are
+        computed side by side: each is the single call's to rounding, magnified by Λ's
+        condition number, not bit for bit. `on_singular`: "raise" (default) names a singular row in a SingularError (with several workers,
         the one met first, not always the lowest); "nan" fills a
         singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
         """

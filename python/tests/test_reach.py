@@ -209,6 +209,11 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
                 a = m.mass_matrix(q)
                 bound = 1e-13 * np.abs(a).max() * max(np.abs(w).max(), 1.0)
                 assert np.abs(a @ (got - w)).max() <= bound, name
+        elif name == "task_inertia":
+            # Four rows side by side: to rounding, magnified by Λ's condition number.
+            for got, w in zip(batch, singles):
+                bound = 1e-13 * np.linalg.cond(w) * np.abs(w).max()
+                assert np.abs(got - w).max() <= bound, name
         elif name in ("mass_matrix", "rnea", "jacobian"):
             # Four rows side by side (fused multiply-adds in other places): to rounding.
             want = np.stack(singles)

@@ -57,6 +57,7 @@ pub use centroidal::{
     centroidal_momentum_matrix, com_bias_acceleration, com_jacobian,
 };
 pub use cholesky::{factorize, solve_in_place};
+pub use control::{task_inertia_batch, OnSingular};
 pub use crba::{crba, crba_from_kinematics};
 pub use data::{Data, MAX_DENSE_DOF};
 pub use error::{Error, Result, MAX_INPUT};

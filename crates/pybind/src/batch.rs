@@ -626,8 +626,9 @@ impl PyModel {
         })
     }
 
-    /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). `on_singular`:
-    /// "raise" (default) names a singular row in a SingularError (with several workers,
+    /// Λ of `Model.task_inertia` for each row of `qs` → (N, m, m). Four rows are
+    /// computed side by side: each is the single call's to rounding, magnified by Λ's
+    /// condition number, not bit for bit. `on_singular`: "raise" (default) names a singular row in a SingularError (with several workers,
     /// the one met first, not always the lowest); "nan" fills a
     /// singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
     #[pyo3(signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None, on_singular="raise"))]
@@ -654,17 +655,30 @@ impl PyModel {
                 .with_regularization(self::regularization(regularization)?);
             let m = proto.dim();
             let res = output(py, out, &[qs.nrows(), m, m])?;
-            let init = || (Data::new(model), proto.clone());
-            for_rows(py, &res, qs.nrows(), 64, init, |(data, os), r, dst| {
-                match os.compute_lambda(model, data, row(&qs, r)) {
-                    Ok(()) => {
-                        put(dst, 0, &os.lambda());
-                    }
-                    Err(opspace::Error::Singular { .. }) if nan_rows => dst.fill(f64::NAN),
-                    Err(e) => return Err(e),
-                }
-                Ok(())
-            })?;
+            let on_singular = if nan_rows {
+                ops::OnSingular::Nan
+            } else {
+                ops::OnSingular::Raise
+            };
+            let (flat, nq) = (
+                qs.as_slice().expect("inputs are made contiguous"),
+                model.nq(),
+            );
+            // Groups of 4 rows: `task_inertia_batch` computes four configurations side by
+            // side.
+            for_row_groups(
+                py,
+                &res,
+                qs.nrows(),
+                4,
+                64,
+                || (ops::BatchData::new(model), proto.clone()),
+                |(batch, os), r, rows, dst| {
+                    let q = &flat[r * nq..(r + rows) * nq];
+                    ops::task_inertia_batch(model, batch, os, q, on_singular, dst)
+                        .map_err(|e| shift_row(e, r))
+                },
+            )?;
             Ok(res.0)
         })
     }

@@ -18,6 +18,7 @@
 
 use crate::algorithms::aba::aba;
 use crate::algorithms::aba::x4::{aba4, Aba4};
+use crate::algorithms::cholesky::x4::Solve4;
 use crate::algorithms::crba::crba;
 use crate::algorithms::crba::x4::{crba4, Composite4};
 use crate::algorithms::data::Data;
@@ -33,11 +34,12 @@ use crate::model::Model;
 /// lanes of four configurations. Made once; no batch call allocates.
 #[derive(Debug, Clone)]
 pub struct BatchData {
-    data: Data,
-    poses: Poses4,
-    composite: Composite4,
+    pub(crate) data: Data,
+    pub(crate) poses: Poses4,
+    pub(crate) composite: Composite4,
     rnea: Rnea4,
     aba: Aba4,
+    pub(crate) solve: Solve4,
 }
 
 impl BatchData {
@@ -50,12 +52,13 @@ impl BatchData {
             composite: Composite4::new(model),
             rnea: Rnea4::new(model),
             aba: Aba4::new(model),
+            solve: Solve4::new(model),
         }
     }
 }
 
 /// The number of rows of `values`, each `width` long.
-fn rows(name: &str, values: &[f64], width: usize, what: &str) -> Result<usize> {
+pub(crate) fn rows(name: &str, values: &[f64], width: usize, what: &str) -> Result<usize> {
     if width == 0 {
         return Err(Error::InvalidState {
             what: format!("{name}: a batch needs a model with {what} ≥ 1"),
@@ -300,7 +303,7 @@ fn rows_qvx<const ABA: bool>(
 /// left over, and every row without the lanes, by `single(data, row, row_out)`. The
 /// errors of `single` are named by row ([`Error::InRow`]).
 #[inline(always)]
-fn by_fours(
+pub(crate) fn by_fours(
     batch: &mut BatchData,
     out: &mut [f64],
     (count, width): (usize, usize),

@@ -30,6 +30,7 @@ pub use controller::{Controller, Diagnostics, Gains, GravityCompensation, Projec
 pub use limits::{ActiveConstraint, ConstraintKind, ControlLimits};
 pub use macro_mini::{MacroMini, MacroMiniAnalysis, MacroMiniBounds, Split};
 pub use null_space_objective::{NullSpaceObjective, ObjectiveKind};
+pub use op_space::batch::{task_inertia_batch, OnSingular};
 pub use op_space::{BlockView, Ellipsoid, InertiaBlock, OpSpace};
 pub use priority_controller::PriorityController;
 pub use regularization::Regularization;

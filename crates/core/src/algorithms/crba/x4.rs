@@ -24,6 +24,13 @@ impl Composite4 {
             a: vec![X4::zero(); n * n],
         }
     }
+
+    /// `A`'s lanes, column-major (entry `(r, c)` at `r + c n`), as [`composite4`] left
+    /// them; a factorization in place ([`crate::algorithms::cholesky::x4::factorize4`])
+    /// writes only entries on support chains, which [`composite4`] rewrites.
+    pub(crate) fn lanes(&mut self) -> &mut [X4] {
+        &mut self.a
+    }
 }
 
 /// `A` of the four configurations whose kinematics and world inertias are in `p`, into
@@ -32,6 +39,15 @@ impl Composite4 {
 /// is added to its parent's, leaves first. No dynamic memory allocation.
 #[inline(always)]
 pub(crate) fn crba4(model: &Model, p: &mut Poses4, c: &mut Composite4, out: [&mut [f64]; 4]) {
+    composite4(model, p, c);
+    scatter(&c.a, out);
+}
+
+/// `A` of the four configurations whose kinematics and world inertias are in `p`, kept
+/// in the lanes of `c` ([`Composite4::lanes`]); the world inertias become the composite
+/// ones, as [`crba4`].
+#[inline(always)]
+pub(crate) fn composite4(model: &Model, p: &mut Poses4, c: &mut Composite4) {
     let n = model.nv();
     let supports = model.supports();
     for k in (0..n).rev() {
@@ -58,5 +74,4 @@ pub(crate) fn crba4(model: &Model, p: &mut Poses4, c: &mut Composite4, out: [&mu
             *parent = parent.add(&yc);
         }
     }
-    scatter(&c.a, out);
 }

@@ -134,6 +134,35 @@ impl X4 {
         )
     }
 
+    /// The smaller of `self` and `o` lane by lane, `self` where either is NaN (as
+    /// [`X4::max`]).
+    #[inline(always)]
+    pub(crate) fn min(self, o: X4) -> Self {
+        op!(
+            _mm256_min_pd,
+            |[a, b]: [f64; 2]| if a < b { a } else { b },
+            o,
+            self
+        )
+    }
+
+    /// `|self|` lane by lane (the sign bit cleared).
+    #[inline(always)]
+    pub(crate) fn abs(self) -> Self {
+        op!(
+            _mm256_andnot_pd,
+            |[m, x]: [f64; 2]| f64::from_bits(!m.to_bits() & x.to_bits()),
+            X4::splat(-0.0),
+            self
+        )
+    }
+
+    /// The square root, lane by lane (correctly rounded, as `f64::sqrt`).
+    #[inline(always)]
+    pub(crate) fn sqrt(self) -> Self {
+        op!(_mm256_sqrt_pd, |[a]: [f64; 1]| a.sqrt(), self)
+    }
+
     /// `true` when any lane is NaN or not above zero.
     #[inline(always)]
     pub(crate) fn any_not_positive(self) -> bool {

@@ -8,6 +8,9 @@
 //!
 //! Matrices are `m×m` (m ≤ 6 task rows) on the stack, `n×m` / `n×n` preallocated.
 
+pub mod batch;
+pub(crate) mod x4;
+
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use super::regularization::Regularization;
@@ -307,6 +310,14 @@ impl OpSpace {
             li.ger(1.0, y, y, 1.0);
         }
         self.lambda_inv = li;
+        self.invert_lambda(model)
+    }
+
+    /// `Λ` from a given `Λ⁻¹` (zero beyond the task's m rows and columns), as
+    /// [`Self::compute_lambda`] forms it from its own: the batch's lanes compute `Λ⁻¹`,
+    /// each row's inverse is this. The other results are left as they were.
+    pub(crate) fn lambda_from_inverse(&mut self, model: &Model, li: &Matrix6<f64>) -> Result<()> {
+        self.lambda_inv = *li;
         self.invert_lambda(model)
     }
 

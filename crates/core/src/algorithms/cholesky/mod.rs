@@ -7,6 +7,8 @@
 //! Everything that needs `A⁻¹` uses it through solves; `A⁻¹` itself is only formed by
 //! [`mass_matrix_inverse`], on request.
 
+pub(crate) mod x4;
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::algorithms::data::Data;

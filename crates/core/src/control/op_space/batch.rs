@@ -1,0 +1,388 @@
+//! `Λ` of one task over many configurations, four at a time side by side (the batch
+//! driver of [`crate::algorithms::batch`]): the kinematics, `A`, its factor and `Λ⁻¹`
+//! in lanes ([`super::x4`]), then each row's `Λ⁻¹` inverted as the single call inverts
+//! it (the same regularization, the same singularity tests, row by row).
+
+use nalgebra::Matrix6;
+
+use super::OpSpace;
+use crate::algorithms::batch::{by_fours, rows, BatchData};
+use crate::algorithms::cholesky::x4::factorize4;
+use crate::algorithms::crba::x4::composite4;
+use crate::algorithms::kinematics::x4::forward4;
+use crate::control::regularization::Regularization;
+use crate::error::{Error, Result};
+use crate::math::simd::x4::{scatter, X4};
+use crate::model::Model;
+
+/// What a batch does with a row whose task is singular (a `Λ⁻¹` the regularization
+/// refuses, or a singular `A`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OnSingular {
+    /// The batch stops with the row's [`Error::Singular`] in [`Error::InRow`] (every
+    /// row before it written).
+    #[default]
+    Raise,
+    /// The row is filled with NaN and the batch goes on.
+    Nan,
+}
+
+/// `Λ` of the task of `os`, with its regularization, for every row of `qs` (N rows of
+/// nq) into `out` (N rows of m × m, row-major, every number written): the batch of
+/// [`OpSpace::compute_lambda`], each row agreeing with the single call to rounding
+/// (tested to 1e-13 relative). `os` is the workspace of the rows computed singly;
+/// after the call its results are those of no particular row. No dynamic memory
+/// allocation.
+///
+/// Errors: a `batch` or `os` of another model, or a regularization out of range
+/// (`Error::InvalidState`), `qs` not a whole number of rows (`Error::InvalidState`),
+/// `out` of another length (`Error::Dimension`), a row the single call refuses
+/// ([`Error::InRow`]; every row before it written), a singular row's
+/// [`Error::Singular`] unless `on_singular` is [`OnSingular::Nan`]. A model without
+/// joints has nothing to compute: `Ok`, nothing written.
+pub fn task_inertia_batch(
+    model: &Model,
+    batch: &mut BatchData,
+    os: &mut OpSpace,
+    qs: &[f64],
+    on_singular: OnSingular,
+    out: &mut [f64],
+) -> Result<()> {
+    os.check(model, &batch.data)?;
+    let (nq, m) = (model.nq(), os.dim());
+    if nq == 0 {
+        return Ok(()); // no joint: nothing moves the point
+    }
+    let count = rows("qs", qs, nq, "nq")?;
+    if out.len() != count * m * m {
+        return Err(Error::Dimension {
+            argument: "out",
+            expected: format!("{count}×{m}×{m} = {}", count * m * m),
+            actual: out.len().to_string(),
+        });
+    }
+    let nan = on_singular == OnSingular::Nan;
+    let row = |r: usize| &qs[r * nq..(r + 1) * nq];
+    // `Λ` of `os` into `dst`, row-major; a refused one as `on_singular` says.
+    let put = |os: &OpSpace, result: Result<()>, dst: &mut [f64]| match result {
+        Ok(()) => {
+            let lambda = os.lambda();
+            for i in 0..m {
+                for j in 0..m {
+                    dst[i * m + j] = lambda[(i, j)];
+                }
+            }
+            Ok(())
+        }
+        Err(Error::Singular { .. }) if nan => {
+            dst.fill(f64::NAN);
+            Ok(())
+        }
+        Err(e) => Err(e),
+    };
+    // The two closures of `by_fours` each need `os`: one at a time, through a cell.
+    let os = std::cell::RefCell::new(os);
+    by_fours(
+        batch,
+        out,
+        (count, m * m),
+        |r| model.check_q(row(r)).is_err(),
+        |data, r, dst| {
+            let os = &mut **os.borrow_mut();
+            let result = os.compute_lambda(model, data, row(r));
+            put(os, result, dst)
+        },
+        |batch, r0, outs| {
+            let BatchData {
+                poses,
+                composite,
+                solve,
+                ..
+            } = batch;
+            let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
+            let os = &mut **os.borrow_mut();
+            let task = os.task();
+            let li = crate::math::simd::wide(
+                #[inline(always)]
+                || {
+                    forward4(model, poses, qs4);
+                    composite4(model, poses, composite);
+                    let l = composite.lanes();
+                    factorize4(model, l, solve)
+                        .then(|| super::x4::lambda_inv4(model, poses, l, solve, task))
+                },
+            );
+            let Some(li) = li else {
+                return false; // a refused pivot: the rows one by one name it
+            };
+            // The exact and the damped inverse in lanes; the others (an eigen-
+            // decomposition), and a group the lanes leave, row by row.
+            let (delta2, rcond_min) = match os.regularization {
+                Regularization::None { rcond_min } => (Some(0.0), Some(rcond_min)),
+                Regularization::Damped { delta } => (Some(delta * delta), None),
+                _ => (None, None),
+            };
+            let lambda = delta2.and_then(|d2| {
+                crate::math::simd::wide(
+                    #[inline(always)]
+                    || super::x4::invert4(&li, m, d2, rcond_min),
+                )
+            });
+            if let Some(lambda) = lambda {
+                // Row-major, then into the four rows by 4 × 4 transposes.
+                let mut entries = [X4::zero(); 36];
+                for i in 0..m {
+                    entries[i * m..(i + 1) * m].copy_from_slice(&lambda[i][..m]);
+                }
+                crate::math::simd::wide(
+                    #[inline(always)]
+                    || scatter(&entries[..m * m], outs),
+                );
+                return true;
+            }
+            for (lane, dst) in outs.into_iter().enumerate() {
+                let mut inv = Matrix6::zeros();
+                for r in 0..m {
+                    for c in 0..m {
+                        inv[(r, c)] = li[r][c].to_array()[lane];
+                    }
+                }
+                let result = os.lambda_from_inverse(model, &inv);
+                if put(os, result, dst).is_err() {
+                    return false; // the rows one by one stop at the singular one
+                }
+            }
+            true
+        },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithms::cholesky::structural_singularity;
+    use crate::algorithms::data::Data;
+    use crate::control::task::Task;
+    use crate::OpPoint;
+
+    /// The rows of `qs` through the batch and one by one through
+    /// [`OpSpace::compute_lambda`]: the same rows singular (NaN), the others within
+    /// `κ_Λ (1e-13 + ε κ_A)` of the largest entry of `Λ`, `κ_Λ` the condition of `Λ⁻¹`
+    /// and `κ_A` of `A` (the solves magnify the rounding that tells the lanes from the
+    /// single call by both; most rows have κ_A below 1e3, where the bound is about
+    /// 1e-13 κ_Λ). Returns the number of regular rows and the worst error in units of
+    /// `κ_Λ`.
+    fn check_rows(name: &str, model: &Model, os: &OpSpace, qs: &[Vec<f64>]) -> (usize, f64) {
+        let m = os.dim();
+        let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+        let mut out = vec![0.0; qs.len() * m * m];
+        let mut batch = BatchData::new(model);
+        let mut lanes = os.clone();
+        task_inertia_batch(
+            model,
+            &mut batch,
+            &mut lanes,
+            &flat,
+            OnSingular::Nan,
+            &mut out,
+        )
+        .unwrap();
+        let (mut single, mut data) = (os.clone(), Data::new(model));
+        let (mut regular, mut worst) = (0, 0.0f64);
+        for (r, q) in qs.iter().enumerate() {
+            let got = &out[r * m * m..(r + 1) * m * m];
+            match single.compute_lambda(model, &mut data, q) {
+                Err(e @ Error::Singular { .. }) => {
+                    assert!(got.iter().all(|x| x.is_nan()), "{name} row {r}: {got:?}");
+                    // A regularized Λ is refused only for a singular A.
+                    let exact = os.regularization() == Regularization::default();
+                    assert!(
+                        exact || e.to_string().contains("mass matrix"),
+                        "{name}: {e}"
+                    );
+                }
+                Err(e) => panic!("{name} row {r}: {e}"),
+                Ok(()) => {
+                    regular += 1;
+                    let want = single.lambda();
+                    let ev = data.mass_matrix().clone().symmetric_eigenvalues();
+                    let kappa_a = ev.max() / ev.min();
+                    let kappa = single.condition_number().max(1.0);
+                    let bound = kappa * (1e-13 + f64::EPSILON * kappa_a) * want.amax();
+                    for i in 0..m {
+                        for j in 0..m {
+                            let (x, y) = (got[i * m + j], want[(i, j)]);
+                            let e = (x - y).abs();
+                            assert!(
+                                x == y || e <= bound,
+                                "{name} row {r} ({i}, {j}): {x} against {y} (κ_Λ {kappa:.1e}, κ_A {kappa_a:.1e})"
+                            );
+                            if x != y {
+                                worst = worst.max(e / (kappa * want.amax()));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        (regular, worst)
+    }
+
+    /// Every robot the vector kernels are tested on (fixed, floating, planar, spherical,
+    /// continuous joints), a frame deep in the tree and the last one, pose and position
+    /// tasks with an offset, all three regularizations: the batch of 4·k + 3 rows is the
+    /// single call, and most rows are regular.
+    #[test]
+    fn task_inertia_batch_is_the_single_call() {
+        let mut worst = 0.0f64;
+        for (name, model, mut qs) in crate::testing::vector_kernel_states() {
+            qs.truncate(19);
+            let frames = model.frames().len();
+            for f in [frames / 2, frames - 1] {
+                let point = OpPoint {
+                    frame: f,
+                    offset: nalgebra::Vector3::new(0.03, -0.02, 0.05),
+                };
+                for task in [Task::position(point), Task::pose(point)] {
+                    for reg in [
+                        Regularization::default(),
+                        Regularization::Damped { delta: 0.05 },
+                        Regularization::Truncated { rel_tol: 1e-4 },
+                    ] {
+                        let os = OpSpace::new(&model, task.clone())
+                            .unwrap()
+                            .with_regularization(reg);
+                        let (regular, w) = check_rows(&name, &model, &os, &qs);
+                        if w > 1e-13 {
+                            eprintln!("{name} frame {f} m {} {reg:?}: {w:.1e}", task.dim());
+                        }
+                        worst = worst.max(w);
+                        // Damped, Λ exists wherever A is regular.
+                        let regular_a = structural_singularity(&model).is_none();
+                        if regular_a && matches!(reg, Regularization::Damped { .. }) {
+                            assert!(2 * regular >= qs.len(), "{name} frame {f}: {regular}");
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("task_inertia_batch: worst difference {worst:.1e} κ_Λ of the largest entry");
+    }
+
+    /// Bad input: a bad row is named with every row before it written, in a group of
+    /// four and among the rows left over; a singular row stops the batch (named) or is
+    /// NaN; wrong lengths and another model's workspaces are refused.
+    #[test]
+    fn task_inertia_batch_names_the_bad_row() {
+        let (_, model) = crate::testing::bundled_robots()
+            .into_iter()
+            .find(|(name, _)| name == "panda")
+            .unwrap();
+        let nq = model.nq();
+        let point = OpPoint::frame_origin(model.frames().len() - 1);
+        let mut os = OpSpace::new(&model, Task::position(point)).unwrap();
+        let mut batch = BatchData::new(&model);
+        let qs: Vec<f64> = (0..6).flat_map(|_| model.mid_range()).collect();
+        let mut out = vec![0.0; 6 * 9];
+        for bad in [2, 5] {
+            let mut q = qs.clone();
+            q[bad * nq + 1] = f64::NAN;
+            out.fill(f64::NAN);
+            let e = task_inertia_batch(&model, &mut batch, &mut os, &q, OnSingular::Nan, &mut out)
+                .unwrap_err();
+            assert!(matches!(e, Error::InRow { row, .. } if row == bad), "{e}");
+            assert!(out[..bad * 9].iter().all(|x| x.is_finite()), "row {bad}");
+            assert!(out[bad * 9..].iter().all(|x| x.is_nan()), "row {bad}");
+        }
+        // A pose task at the Panda's singular zero configuration (wrist axes aligned) in
+        // row 1: named, or NaN with the rows about it computed.
+        let mut pose = OpSpace::new(&model, Task::pose(point)).unwrap();
+        let mut q = qs.clone();
+        q[nq..2 * nq].fill(0.0);
+        let mut out = vec![f64::NAN; 6 * 36];
+        let e = task_inertia_batch(
+            &model,
+            &mut batch,
+            &mut pose,
+            &q,
+            OnSingular::Raise,
+            &mut out,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&e, Error::InRow { row: 1, source } if matches!(**source, Error::Singular { .. })),
+            "{e}"
+        );
+        assert!(out[..36].iter().all(|x| x.is_finite()));
+        task_inertia_batch(&model, &mut batch, &mut pose, &q, OnSingular::Nan, &mut out).unwrap();
+        assert!(out[36..72].iter().all(|x| x.is_nan()));
+        assert!(out[..36].iter().chain(&out[72..]).all(|x| x.is_finite()));
+        // A point on the fixed root: nothing moves it, every row singular.
+        let root = OpSpace::new(&model, Task::position(OpPoint::frame_origin(0))).unwrap();
+        assert!(model.frames()[0].body.is_none());
+        let mut root = root;
+        let mut out = vec![0.0; 6 * 9];
+        task_inertia_batch(
+            &model,
+            &mut batch,
+            &mut root,
+            &qs,
+            OnSingular::Nan,
+            &mut out,
+        )
+        .unwrap();
+        assert!(out.iter().all(|x| x.is_nan()));
+        // Lengths and workspaces.
+        let e = task_inertia_batch(
+            &model,
+            &mut batch,
+            &mut os,
+            &qs[1..],
+            OnSingular::Nan,
+            &mut out,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("whole number of rows"), "{e}");
+        let e = task_inertia_batch(
+            &model,
+            &mut batch,
+            &mut os,
+            &qs,
+            OnSingular::Nan,
+            &mut out[1..],
+        )
+        .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::Dimension {
+                    argument: "out",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let (_, other) = crate::testing::bundled_robots().swap_remove(0);
+        let e = task_inertia_batch(
+            &model,
+            &mut BatchData::new(&other),
+            &mut os,
+            &qs,
+            OnSingular::Nan,
+            &mut out,
+        )
+        .unwrap_err();
+        assert!(matches!(e, Error::InvalidState { .. }), "{e}");
+        let mut foreign = OpSpace::new(&other, Task::position(OpPoint::frame_origin(1))).unwrap();
+        let e = task_inertia_batch(
+            &model,
+            &mut batch,
+            &mut foreign,
+            &qs,
+            OnSingular::Nan,
+            &mut out,
+        )
+        .unwrap_err();
+        assert!(matches!(e, Error::InvalidState { .. }), "{e}");
+    }
+}

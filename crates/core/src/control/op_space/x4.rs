@@ -1,0 +1,169 @@
+//! `Λ⁻¹ = J A⁻¹ Jᵀ` of one task for four configurations at once (structure of arrays,
+//! one lane per configuration, [`crate::math::simd::x4`]): from the lanes of the
+//! kinematics and of the factor `A = Lᵀ L`, the Jacobian's task rows on the point's
+//! support chain, `Y = L⁻ᵀ Jᵀ` and `Λ⁻¹ = Yᵀ Y`, the expressions of
+//! [`super::OpSpace`]'s `lambda_from_jacobian` lane by lane, with fused multiply-adds.
+//! Run only with AVX2 and FMA (the batch driver checks); the equality tests are in
+//! [`super::batch`].
+
+use crate::algorithms::cholesky::x4::{half_solve4_chain, Solve4};
+use crate::algorithms::jacobian::x4::columns4;
+use crate::algorithms::jacobian::ReferenceFrame;
+use crate::algorithms::kinematics::x4::Poses4;
+use crate::control::task::Task;
+use crate::math::simd::x4::*;
+use crate::model::Model;
+
+/// `Λ⁻¹` (6 × 6, zero beyond the task's m rows and columns) of `task` for the four
+/// configurations whose kinematics are in `p` and whose factor `L` is in `l`
+/// ([`crate::algorithms::cholesky::x4::factorize4`]); `s.rows` is the workspace of `Y`.
+/// A point on the fixed root has `Λ⁻¹ = 0`. No dynamic memory allocation.
+#[inline(always)]
+pub(crate) fn lambda_inv4(
+    model: &Model,
+    p: &Poses4,
+    l: &[X4],
+    s: &mut Solve4,
+    task: &Task,
+) -> [[X4; 6]; 6] {
+    let mut li = [[X4::zero(); 6]; 6];
+    let point = task.point();
+    let frame = &model.frames[point.frame];
+    let Some(body) = frame.body else {
+        return li; // nothing moves the point
+    };
+    let chain = &model.supports()[body];
+    let rows = task.selected_rows();
+    let m = rows.len();
+    {
+        let y = &mut s.rows;
+        columns4(
+            p,
+            chain,
+            body,
+            (&frame.rot, &frame.pos),
+            &point.offset,
+            ReferenceFrame::LocalWorldAligned,
+            #[inline(always)]
+            |k, lin, ang| {
+                let col = [lin[0], lin[1], lin[2], ang[0], ang[1], ang[2]];
+                for (i, &r) in rows.iter().enumerate() {
+                    y[k][i] = col[r];
+                }
+            },
+        );
+    }
+    half_solve4_chain(model, l, chain, m, s);
+    for &k in chain {
+        let y = &s.rows[k];
+        for r in 0..m {
+            for c in r..m {
+                li[r][c] = y[r].mul_add(y[c], li[r][c]);
+            }
+        }
+    }
+    for r in 0..m {
+        for c in 0..r {
+            li[r][c] = li[c][r];
+        }
+    }
+    li
+}
+
+/// `Λ = (Λ⁻¹ + δ² I)⁻¹` of four configurations on the leading m × m block (zero
+/// elsewhere), `delta2` = δ² (0 for the exact inverse): the Cholesky factor and its
+/// inverse of `math::dense`'s `cholesky` and `cholesky_inverse` lane by lane, with fused
+/// multiply-adds. With `rcond_min` (the exact inverse), the two tests of the single call
+/// — the factor's pivot ratio and the exact reciprocal condition `1 / (‖Λ⁻¹‖₁ ‖Λ‖₁)` —
+/// with a margin: `None` when a lane's pivot is not positive or either ratio is below
+/// twice `rcond_min`, and the caller inverts the four one by one as the single call does
+/// (near the bound the two roundings could decide differently).
+#[inline(always)]
+pub(crate) fn invert4(
+    li: &[[X4; 6]; 6],
+    m: usize,
+    delta2: f64,
+    rcond_min: Option<f64>,
+) -> Option<[[X4; 6]; 6]> {
+    // The task sizes compiled with their size known (the loops unrolled).
+    match m {
+        6 => invert4_in(li, 6, delta2, rcond_min),
+        3 => invert4_in(li, 3, delta2, rcond_min),
+        _ => invert4_in(li, m, delta2, rcond_min),
+    }
+}
+
+#[inline(always)]
+fn invert4_in(
+    a: &[[X4; 6]; 6],
+    m: usize,
+    delta2: f64,
+    rcond_min: Option<f64>,
+) -> Option<[[X4; 6]; 6]> {
+    let mut l = [[X4::zero(); 6]; 6];
+    let (mut dmin, mut dmax) = (X4::splat(f64::INFINITY), X4::zero());
+    for j in 0..m {
+        let mut d = a[j][j] + X4::splat(delta2);
+        for k in 0..j {
+            d = (-l[j][k]).mul_add(l[j][k], d);
+        }
+        if d.any_not_positive() {
+            return None;
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        (dmin, dmax) = (dmin.min(d), dmax.max(d));
+        for i in j + 1..m {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s = (-l[i][k]).mul_add(l[j][k], s);
+            }
+            l[i][j] = s / ljj;
+        }
+    }
+    // inv[i][j] = (L⁻¹)ᵢⱼ for j ≤ i, then Λ = L⁻ᵀ L⁻¹, each entry once for both
+    // triangles.
+    let mut inv = [[X4::zero(); 6]; 6];
+    for j in 0..m {
+        inv[j][j] = X4::splat(1.0) / l[j][j];
+    }
+    for j in 0..m {
+        for i in j + 1..m {
+            let mut s = X4::zero();
+            for k in j..i {
+                s = (-l[i][k]).mul_add(inv[k][j], s);
+            }
+            inv[i][j] = s * inv[i][i];
+        }
+    }
+    let mut lambda = [[X4::zero(); 6]; 6];
+    for c in 0..m {
+        for r in c..m {
+            let mut s = X4::zero();
+            for row in &inv[r..m] {
+                s = row[r].mul_add(row[c], s);
+            }
+            lambda[r][c] = s;
+            lambda[c][r] = s;
+        }
+    }
+    if let Some(rcond_min) = rcond_min {
+        let bound = X4::splat(2.0 * rcond_min);
+        let norm1 = |x: &[[X4; 6]; 6]| {
+            let mut worst = X4::zero();
+            for c in 0..m {
+                let mut s = X4::zero();
+                for row in &x[..m] {
+                    s += row[c].abs();
+                }
+                worst = worst.max(s);
+            }
+            worst
+        };
+        let rc = X4::splat(1.0) / (norm1(a) * norm1(&lambda));
+        if (dmin / dmax - bound).any_not_positive() || (rc - bound).any_not_positive() {
+            return None;
+        }
+    }
+    Some(lambda)
+}
