@@ -487,3 +487,40 @@ def test_third_round_reproducers() -> None:
         solo.rnea_batch(qs, v, np.zeros_like(v))
     with pytest.raises(opspace.DimensionError, match=r"argument 'directions' .* row 1, column 2"):
         mm.analyze_batch(np.stack([q, q]), directions=np.array([[1, 0, 0], [1, 0, 2e9]]))
+
+
+def test_complex_and_string_arrays_are_refused() -> None:
+    """A complex array (whose imaginary part the float conversion dropped with only a
+    warning) and an array of strings (which NumPy parsed as numbers) are
+    `ArgumentTypeError`s naming the argument, in single calls, batches and matrices; a
+    complex array with zero imaginary parts is refused too (its type says complex)."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "panda.urdf"))
+    q = m.neutral()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no ComplexWarning slips out instead
+        for call, name in (
+            (lambda: m.mass_matrix(q + 0.5j), "q"),
+            (lambda: m.mass_matrix(q.astype(complex)), "q"),
+            (lambda: m.rnea(q, np.zeros(m.nv) + 1j, np.zeros(m.nv)), "v"),
+            (lambda: m.mass_matrix_batch(np.tile(q, (3, 1)) + 1j), "qs"),
+            (lambda: m.task_inertia_batch(np.tile(q, (3, 1)).astype(str), "panda_hand"), "qs"),
+            (lambda: m.mass_matrix(q.astype(str)), "q"),
+            (lambda: m.jacobian(q, "panda_hand", offset=[0.1j, 0, 0]), "offset"),
+            (lambda: m.solve(q, np.ones(m.nv) * 1j), "x"),
+        ):
+            with pytest.raises(opspace.ArgumentTypeError, match=f"'{name}'"):
+                call()
+    # Real input of other types still converts: ints, float32, lists.
+    np.testing.assert_array_equal(m.mass_matrix(q.astype(np.float32).astype(np.float64)),
+                                  m.mass_matrix(list(q.astype(np.float32))))
+    assert m.mass_matrix(np.zeros(m.nq, dtype=int)).shape == (m.nv, m.nv)
+
+
+def test_macro_mini_result_has_a_repr() -> None:
+    """`repr` of an analysis shows its headline numbers, not the default object text."""
+    mp = opspace.Model.from_urdf(str(ROBOTS / "mobile_panda.urdf"))
+    mm = opspace.MacroMini(mp, "tool", "panda_joint4", position_only=True)
+    r = mm.analyze(mp.random_configuration(2))
+    text = repr(r)
+    assert text.startswith("MacroMiniResult(ratios=[") and "eq5_residual=" in text, text
+    assert f"{float(r.ratios[0]):.4f}" in text

@@ -33,6 +33,29 @@ fn not_none(x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<()> {
     Ok(())
 }
 
+/// `x` as a contiguous float64 NumPy array. Complex numbers (whose imaginary part the
+/// conversion would drop, with no more than a warning) and strings (which NumPy would
+/// parse as numbers) are refused with an `ArgumentTypeError` naming the argument.
+pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    let py = x.py();
+    let np = py.import("numpy")?;
+    let a = np
+        .call_method1("asarray", (x,))
+        .map_err(|e| not_numbers(py, name, e))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    match kind.as_str() {
+        "c" => Err(crate::errors::type_err(format!(
+            "argument '{name}' is complex: pass its real part (numpy.real) if that is what is meant"
+        ))),
+        "U" | "S" => Err(crate::errors::type_err(format!(
+            "argument '{name}' must be an array of numbers, got strings"
+        ))),
+        _ => np
+            .call_method1("ascontiguousarray", (a, "float64"))
+            .map_err(|e| not_numbers(py, name, e)),
+    }
+}
+
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
 pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     not_none(x, name, &format!("an array of {n} numbers"))?;
@@ -49,9 +72,7 @@ pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
         }
     } else {
         let np = x.py().import("numpy")?;
-        let arr = np
-            .call_method1("ascontiguousarray", (x, "float64"))
-            .map_err(|e| not_numbers(x.py(), name, e))?;
+        let arr = float64(x, name)?;
         let arr = arr.cast_into::<PyArray1<f64>>().map_err(|_| {
             let shape: String = np
                 .call_method1("shape", (x,))
@@ -124,9 +145,7 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
             ))
         })?;
     }
-    let arr = np
-        .call_method1("ascontiguousarray", (x, "float64"))
-        .map_err(|e| not_numbers(x.py(), name, e))?;
+    let arr = float64(x, name)?;
     let shape: Vec<usize> = arr.getattr("shape")?.extract()?;
     if shape.len() != 2 || shape[1] != n {
         return Err(wrong_shape(&shape));
@@ -161,10 +180,7 @@ pub fn batch_rows(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2
 
 /// A (3, 3) float64 matrix from any array-like.
 pub fn mat3(x: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
-    let np = x.py().import("numpy")?;
-    let r = np
-        .call_method1("ascontiguousarray", (x, "float64"))
-        .map_err(|e| not_numbers(x.py(), name, e))?;
+    let r = float64(x, name)?;
     let shape: Vec<usize> = r.getattr("shape")?.extract()?;
     if shape != [3, 3] {
         return Err(dim_err(format!(

@@ -213,8 +213,7 @@ impl PyModel {
         crate::errors::guard(|| {
             let n = self.model.dof();
             let q = vec1(q, "q", self.model.nq())?;
-            let np = py.import("numpy")?;
-            let arr = np.call_method1("ascontiguousarray", (x, "float64"))?;
+            let arr = crate::convert::float64(x, "x")?;
             let ndim: usize = arr.getattr("ndim")?.extract()?;
             let ws = &mut *self.workspace();
             ops::crba(&self.model, &mut ws.data, &q).map_err(map_err)?;

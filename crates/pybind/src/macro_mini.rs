@@ -98,6 +98,27 @@ impl PyMacroMiniResult {
         RESULT_FIELDS.len()
     }
 
+    /// The headline numbers: Theorem 1's ratios and bounds, ‖Λ̄_C‖, the Eq. 5 residual.
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let list = |a: &Py<PyArray1<f64>>| {
+            let v: Vec<String> = a
+                .bind(py)
+                .to_vec()
+                .unwrap_or_default()
+                .iter()
+                .map(|x| format!("{x:.4}"))
+                .collect();
+            format!("[{}]", v.join(", "))
+        };
+        format!(
+            "MacroMiniResult(ratios={}, lower_bounds={}, lambda_bar_c_norm={:.4}, eq5_residual={:.1e})",
+            list(&self.ratios),
+            list(&self.lower_bounds),
+            self.lambda_bar_c_norm,
+            self.eq5_residual
+        )
+    }
+
     fn __contains__(&self, key: &Bound<'_, PyAny>) -> bool {
         key.extract::<String>()
             .is_ok_and(|k| RESULT_FIELDS.contains(&k.as_str()))
