@@ -197,7 +197,10 @@ def _run_designs(task: dict[str, Any]) -> dict[str, np.ndarray]:
             put(f"mass_whole_pushed_{name}", e[:, 1])
             put(f"mass_mini_moving_{name}", e[:, 2])
             put(f"mass_mini_pushed_{name}", e[:, 3])
-    return {k: np.concatenate(v) for k, v in cols.items()}
+    # One design's columns as they are (views of the batch's arrays): the table's
+    # concatenation of all the parts copies them once, and a second copy here was a
+    # twentieth of a two-million-row study.
+    return {k: v[0] if len(v) == 1 else np.concatenate(v) for k, v in cols.items()}
 
 
 class _Progress:
