@@ -371,6 +371,12 @@ fn violated_assumptions_are_explained() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("no macro joint"), "{e}");
+    // Named by the joint, not by its first coordinate.
+    let joint = planar.velocity_joint(0).name.clone();
+    assert!(
+        e.contains(&format!("'{joint}'")) && !e.contains(".vx"),
+        "{e}"
+    );
     let talos = robot("talos");
     let p = talos.op_point("gripper_left_base_link", [0.0; 3]).unwrap();
     let e = MacroMini::new(

@@ -176,8 +176,11 @@ def test_magnitudes_and_singular_structures_are_errors() -> None:
         ctor(*args)
     # A massless floating base turning about the waist's axis: reported at load, and
     # every factorization refused.
-    with pytest.warns(opspace.ModelWarning, match="singular at every configuration"):
+    with pytest.warns(opspace.ModelWarning, match="singular at every configuration") as caught:
         f = opspace.Model.from_urdf(ROBOTS / "spatial_9dof.urdf", floating_base=True)
+    # Pointing at the line that loaded the model (not at its caller's, `sys:1` at a
+    # script's top level).
+    assert all(w.filename == __file__ for w in caught), [w.filename for w in caught]
     for s in range(10):
         with pytest.raises(opspace.SingularError):
             f.task_inertia(f.random_configuration(s), "tool")

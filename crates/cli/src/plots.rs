@@ -18,7 +18,9 @@ const PLOT_MODULE: &str = include_str!("../assets/plot.py");
 ///    the command is installed in);
 /// 3. the activated virtual environment's (`$VIRTUAL_ENV/bin/python`);
 /// 4. `.venv/bin/python` in a directory above the executable (a checkout's environment,
-///    for `cargo run` from it);
+///    for `cargo run` from it), else in the checkout the binary was built from (an
+///    absolute path fixed at build time: `cargo run` with a `CARGO_TARGET_DIR` outside
+///    the checkout);
 /// 5. `python3` on `PATH`.
 fn candidates() -> impl Iterator<Item = String> {
     let mut out: Vec<String> = std::env::var("OPSPACE_PYTHON").into_iter().collect();
@@ -34,14 +36,16 @@ fn candidates() -> impl Iterator<Item = String> {
             out.push(p.display().to_string());
         }
     }
-    if let Some(dir) = exe.as_deref().and_then(Path::parent) {
-        for up in dir.ancestors().skip(1).take(4) {
-            let p = up.join(".venv/bin/python");
-            if p.exists() {
-                out.push(p.display().to_string());
-                break;
-            }
-        }
+    let built_from = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
+    let above = exe.as_deref().and_then(Path::parent).and_then(|dir| {
+        dir.ancestors()
+            .skip(1)
+            .take(4)
+            .map(|up| up.join(".venv/bin/python"))
+            .find(|p| p.exists())
+    });
+    if let Some(p) = above.or_else(|| built_from.exists().then_some(built_from)) {
+        out.push(p.display().to_string());
     }
     out.push("python3".to_string());
     out.into_iter()
@@ -98,5 +102,28 @@ pub fn render(dir: &Path) -> String {
     match first_python(PLOT_MODULE, &[dir.as_os_str()], &[("MPLBACKEND", "Agg")]) {
         Some(py) => format!("PNG plots written next to the CSV files (with {py})"),
         None => "PNG plots skipped: no Python with numpy and matplotlib found (pip install 'opspace[plot]', or set OPSPACE_PYTHON)".into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The checkout's environment is among the Pythons tried whatever the executable's
+    /// place (a test binary under any `CARGO_TARGET_DIR`), when the checkout has one.
+    #[test]
+    fn the_checkouts_environment_is_tried() {
+        let venv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.venv/bin/python");
+        let tried: Vec<String> = candidates().collect();
+        if venv.exists() {
+            let venv = venv.canonicalize().unwrap();
+            assert!(
+                tried
+                    .iter()
+                    .any(|p| Path::new(p).canonicalize().ok().as_ref() == Some(&venv)),
+                "{tried:?}"
+            );
+        }
+        assert_eq!(tried.last().map(String::as_str), Some("python3"));
     }
 }

@@ -268,7 +268,9 @@ pub fn warn_model(py: Python<'_>, model: &opspace::Model) -> PyResult<()> {
     let singular = opspace::cholesky::structural_singularity(model);
     for w in model.warnings().iter().chain(singular.as_ref()) {
         let msg = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
-        PyErr::warn(py, &cat, &msg, 2)?;
+        // Level 1: the line that called the loader (a native call has no frame of
+        // its own; 2 was its caller's caller, `sys:1` at a script's top level).
+        PyErr::warn(py, &cat, &msg, 1)?;
     }
     Ok(())
 }

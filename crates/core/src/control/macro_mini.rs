@@ -141,7 +141,8 @@ pub(crate) fn resolve_split(model: &Model, split: &Split) -> Result<(usize, usiz
     let n_macro = model.support(s).len() - 1;
     if n_macro == 0 {
         return Err(Error::Assumption {
-            name: model.velocity_name(s).to_string(),
+            // The joint, not its first coordinate (`base_joint`, not `base_joint.vx`).
+            name: model.velocity_joint(s).name.clone(),
             reason: "no macro joint: the mini would be attached to the fixed base (the paper assumes n_M ≥ 1)".into(),
         });
     }
