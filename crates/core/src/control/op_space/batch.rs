@@ -163,7 +163,7 @@ mod tests {
     use crate::algorithms::cholesky::structural_singularity;
     use crate::algorithms::data::Data;
     use crate::control::task::Task;
-    use crate::OpPoint;
+    use crate::algorithms::jacobian::OpPoint;
 
     /// The rows of `qs` through the batch and one by one through
     /// [`OpSpace::compute_lambda`]: the same rows singular (NaN), the others within
