@@ -510,6 +510,18 @@ def test_complex_and_string_arrays_are_refused() -> None:
             (lambda: m.mass_matrix(q.astype(str)), "q"),
             (lambda: m.jacobian(q, "panda_hand", offset=[0.1j, 0, 0]), "offset"),
             (lambda: m.solve(q, np.ones(m.nv) * 1j), "x"),
+            # The same hidden in object arrays (a pandas column of strings is one).
+            (lambda: m.mass_matrix(np.array(list(q + 1j), dtype=object)), "q"),
+            (lambda: m.mass_matrix(np.array([str(x) for x in q], dtype=object)), "q"),
+            (lambda: m.mass_matrix(np.array(list(q.astype(np.complex64)), dtype=object)), "q"),
+            (lambda: m.solve(q, np.array(["1"] * m.nv, dtype=object)), "x"),
+            # Booleans, dates, durations, records and masked entries are not numbers.
+            (lambda: m.mass_matrix(np.zeros(m.nq, dtype=bool)), "q"),
+            (lambda: m.mass_matrix([True] * m.nq), "q"),
+            (lambda: m.mass_matrix(np.zeros(m.nq, dtype="timedelta64[s]")), "q"),
+            (lambda: m.mass_matrix(np.zeros(m.nq, dtype="datetime64[s]")), "q"),
+            (lambda: m.mass_matrix(np.zeros(m.nq, dtype=[("a", float)])), "q"),
+            (lambda: m.mass_matrix(np.ma.masked_array(q, mask=[True] + [False] * (m.nq - 1))), "q"),
         ):
             with pytest.raises(opspace.ArgumentTypeError, match=f"'{name}'"):
                 call()
@@ -517,6 +529,57 @@ def test_complex_and_string_arrays_are_refused() -> None:
     np.testing.assert_array_equal(m.mass_matrix(q.astype(np.float32).astype(np.float64)),
                                   m.mass_matrix(list(q.astype(np.float32))))
     assert m.mass_matrix(np.zeros(m.nq, dtype=int)).shape == (m.nv, m.nv)
+    from fractions import Fraction
+    np.testing.assert_array_equal(m.mass_matrix(np.array([Fraction(0)] * m.nq, dtype=object)),
+                                  m.mass_matrix(np.zeros(m.nq)))
+    np.testing.assert_array_equal(m.mass_matrix(np.ma.masked_array(q)), m.mass_matrix(q))
+
+
+def test_batch_decides_the_singular_bound_as_the_single_call() -> None:
+    """Two configurations a few ulps apart on either side of the Panda's singular bound
+    (the pose task's Λ⁻¹ at reciprocal condition 1e-12): the batch decides each as the
+    single call does, in both modes (before, the first was returned regular by the
+    batch, and the second was NaN under "nan" and regular under "raise")."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "panda.urdf"))
+    hexes = [
+        ["0x1.171a3a08da795p-20", "0x1.af849d4b436a7p-24", "0x1.036359db268b0p-19",
+         "-0x1.5d6929d010d2fp-19", "-0x1.352baeb235489p-21", "-0x1.c97bb4065c618p-20",
+         "0x1.1c1f69e7cd151p-19", "0x1.2d89e14d36d84p-23", "-0x1.15832834f0615p-20"],
+        ["0x1.171a3a08da795p-20", "0x1.af849d4b436a8p-24", "0x1.036359db268b0p-19",
+         "-0x1.5d6929d010d30p-19", "-0x1.352baeb23548ap-21", "-0x1.c97bb4065c619p-20",
+         "0x1.1c1f69e7cd151p-19", "0x1.2d89e14d36d85p-23", "-0x1.15832834f0616p-20"],
+    ]
+    for h in hexes:
+        q = np.array([float.fromhex(x) for x in h])
+        try:
+            single: np.ndarray | None = m.task_inertia(q, "panda_hand_tcp")
+        except opspace.SingularError:
+            single = None
+        qs = np.tile(q, (4, 1))
+        nan = m.task_inertia_batch(qs, "panda_hand_tcp", on_singular="nan")
+        if single is None:
+            assert np.isnan(nan).all()
+            with pytest.raises(opspace.SingularError, match="row 0"):
+                m.task_inertia_batch(qs, "panda_hand_tcp")
+        else:
+            raised = m.task_inertia_batch(qs, "panda_hand_tcp")
+            for got in (nan, raised):
+                assert np.isfinite(got).all()
+                bound = 1e-13 * np.linalg.cond(single) * np.abs(single).max()
+                assert np.abs(got - single).max() <= bound
+
+
+def test_truncated_and_selective_batches_are_the_single_call() -> None:
+    """A point the joints cannot translate (its Λ⁻¹ rounding noise): the truncated and
+    selective batches give the single call's numbers whatever the batch's size (before,
+    a group of four inverted its own noise: 2e34 against 0)."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "icub.urdf"))
+    q = m.random_configuration(8)
+    for reg in (("selective", 1e-3), ("truncated", 1e-6)):
+        single = m.task_inertia(q, "r_upper_leg", position_only=True, regularization=reg)
+        batch = m.task_inertia_batch(np.tile(q, (4, 1)), "r_upper_leg", position_only=True,
+                                     regularization=reg)
+        np.testing.assert_array_equal(batch, np.stack([single] * 4))
 
 
 def test_macro_mini_result_has_a_repr() -> None:
@@ -527,3 +590,14 @@ def test_macro_mini_result_has_a_repr() -> None:
     text = repr(r)
     assert text.startswith("MacroMiniResult(ratios=[") and "eq5_residual=" in text, text
     assert f"{float(r.ratios[0]):.4f}" in text
+
+
+def test_macro_mini_singular_hint_and_repr() -> None:
+    """A singular analysis suggests only the regularization `MacroMini` takes (it refuses
+    the selective and truncated ones); `repr(MacroMini)` names its frame and split."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "spatial_9dof.urdf"))
+    mm = opspace.MacroMini(m, "tool", "mini_joint1")
+    with pytest.raises(opspace.SingularError) as e:
+        mm.analyze(np.zeros(m.nq))
+    assert "damped" in str(e.value) and "selective" not in str(e.value), e.value
+    assert repr(mm) == "MacroMini(frame='tool', split='mini_joint1', m=6, n_macro=3, n_mini=6)"

@@ -33,33 +33,83 @@ fn not_none(x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<()> {
     Ok(())
 }
 
-/// `x` as a contiguous float64 NumPy array. Complex numbers (whose imaginary part the
-/// conversion would drop, with no more than a warning) and strings (which NumPy would
-/// parse as numbers) are refused with an `ArgumentTypeError` naming the argument.
+/// `x` as a contiguous float64 NumPy array of real numbers. Refused with an
+/// `ArgumentTypeError` naming the argument, as numbers they are not: complex numbers
+/// (whose imaginary part the conversion would drop, with no more than a warning),
+/// strings (which NumPy would parse), booleans, dates and durations, raw bytes and
+/// records, the same inside an object array (a pandas column of strings), and a masked
+/// array with entries masked (the conversion would read the hidden values).
 pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     let py = x.py();
     let np = py.import("numpy")?;
+    let refuse = |what: &str| {
+        Err(crate::errors::type_err(format!(
+            "argument '{name}' must be an array of real numbers, got {what}"
+        )))
+    };
+    let masked = np.getattr("ma")?;
+    if x.is_instance(&masked.getattr("MaskedArray")?)?
+        && masked.call_method1("is_masked", (x,))?.is_truthy()?
+    {
+        return refuse("a masked array with masked entries (fill them first)");
+    }
     let a = np
         .call_method1("asarray", (x,))
         .map_err(|e| not_numbers(py, name, e))?;
     let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
     match kind.as_str() {
-        "c" => Err(crate::errors::type_err(format!(
-            "argument '{name}' is complex: pass its real part (numpy.real) if that is what is meant"
-        ))),
-        "U" | "S" => Err(crate::errors::type_err(format!(
-            "argument '{name}' must be an array of numbers, got strings"
-        ))),
-        _ => np
-            .call_method1("ascontiguousarray", (a, "float64"))
-            .map_err(|e| not_numbers(py, name, e)),
+        "c" => return refuse("complex numbers (pass numpy.real(x) if that is what is meant)"),
+        "U" | "S" => return refuse("strings"),
+        "b" => return refuse("booleans"),
+        "M" | "m" => return refuse("dates or durations"),
+        "V" => return refuse("raw bytes or records"),
+        "O" => {
+            // Each element of an object array: a number, not one of the above.
+            for item in a.call_method0("ravel")?.try_iter()? {
+                let item = item?;
+                let bad = if item.is_instance_of::<pyo3::types::PyComplex>()
+                    || item.is_instance(&np.getattr("complexfloating")?)?
+                {
+                    Some("complex numbers")
+                } else if item.is_instance_of::<pyo3::types::PyString>()
+                    || item.is_instance_of::<pyo3::types::PyBytes>()
+                {
+                    Some("strings")
+                } else if item.is_instance_of::<pyo3::types::PyBool>()
+                    || item.is_instance(&np.getattr("bool_")?)?
+                {
+                    Some("booleans")
+                } else if item.is_instance(&np.getattr("datetime64")?)?
+                    || item.is_instance(&np.getattr("timedelta64")?)?
+                {
+                    Some("dates or durations")
+                } else {
+                    None
+                };
+                if let Some(what) = bad {
+                    return refuse(what);
+                }
+            }
+        }
+        _ => {}
     }
+    np.call_method1("ascontiguousarray", (a, "float64"))
+        .map_err(|e| not_numbers(py, name, e))
 }
 
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
 pub fn vec1(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Vec<f64>> {
     not_none(x, name, &format!("an array of {n} numbers"))?;
-    let v: Vec<f64> = if let Ok(a) = x.cast::<PyArray1<f64>>() {
+    // SAFETY: a type check of a live object, with the GIL held.
+    let exact = unsafe { numpy::npyffi::array::PyArray_CheckExact(x.py(), x.as_ptr()) } != 0;
+    // A float64 array itself read directly; a subclass (a masked array) through
+    // `float64`, which looks at what it hides.
+    let direct = if exact {
+        x.cast::<PyArray1<f64>>().ok()
+    } else {
+        None
+    };
+    let v: Vec<f64> = if let Some(a) = direct {
         if a.is_contiguous() {
             // SAFETY: the slice is copied at once, with the GIL held and no Rust borrow
             // of any array alive here, so nothing can write to it meanwhile. (This skips

@@ -351,6 +351,13 @@ impl PyMacroMini {
         Ok((py.get_type::<PyMacroMini>().into_any(), args))
     }
 
+    /// The frame, the split, m, n_M and n_m.
+    fn __repr__(&self) -> String {
+        let (frame, split, ..) = &self.args;
+        let (m, nmac, nm) = self.dims;
+        format!("MacroMini(frame='{frame}', split='{split}', m={m}, n_macro={nmac}, n_mini={nm})")
+    }
+
     /// n_M.
     #[getter]
     fn n_macro(&self) -> usize {

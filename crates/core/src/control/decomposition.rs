@@ -203,8 +203,16 @@ pub fn check_regularization(r: Regularization) -> Result<()> {
 /// `Λ_m`); other errors unchanged.
 fn which(what: &str, e: Error) -> Error {
     match e {
+        // The one regularization an analysis takes (Theorem 1 compares exact
+        // eigenvalues: the selective and truncated ones are refused at construction).
         Error::Singular { what: w } => Error::Singular {
-            what: format!("{what}: {w}"),
+            what: format!(
+                "{what}: {}",
+                w.replace(
+                    "use Regularization::Damped, Selective or Truncated",
+                    "use Regularization::Damped"
+                )
+            ),
         },
         other => other,
     }

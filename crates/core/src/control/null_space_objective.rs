@@ -262,7 +262,8 @@ impl NullSpaceObjective {
             coords: (0..model.dof())
                 .filter(|&k| model.velocity_joint(k).kind.nv() == 1)
                 .map(|k| {
-                    let continuous = model.velocity_joint(k).kind == crate::model::JointKind::Continuous;
+                    let continuous =
+                        model.velocity_joint(k).kind == crate::model::JointKind::Continuous;
                     (k, model.q_index(k), continuous)
                 })
                 .collect(),

@@ -1,9 +1,9 @@
 //! `Λ` of one task over many configurations, four at a time side by side (the batch
-//! driver of [`crate::algorithms::batch`]): the kinematics, `A`, its factor and `Λ⁻¹`
-//! in lanes ([`super::x4`]), then each row's `Λ⁻¹` inverted as the single call inverts
-//! it (the same regularization, the same singularity tests, row by row).
-
-use nalgebra::Matrix6;
+//! driver of [`crate::algorithms::batch`]): the kinematics, `A`, its factor, `Λ⁻¹` and
+//! the exact or damped inverse in lanes ([`super::x4`]). A group near a singular bound
+//! (a pivot of `A`, the reciprocal condition of `Λ⁻¹`) and every row of the truncated
+//! and selective regularizations are single calls, so a row is decided singular exactly
+//! as [`OpSpace::compute_lambda`] decides it.
 
 use super::OpSpace;
 use crate::algorithms::batch::{by_fours, rows, BatchData};
@@ -30,7 +30,10 @@ pub enum OnSingular {
 /// `Λ` of the task of `os`, with its regularization, for every row of `qs` (N rows of
 /// nq) into `out` (N rows of m × m, row-major, every number written): the batch of
 /// [`OpSpace::compute_lambda`], each row agreeing with the single call to rounding
-/// (tested to 1e-13 relative). `os` is the workspace of the rows computed singly;
+/// magnified by the conditions of `Λ⁻¹` and `A` (tested to `κ_Λ (1e-13 + ε κ_A)` of
+/// the largest entry; the truncated and selective regularizations, and the rows near a
+/// singular bound, are the single call's bit for bit). `os` is the workspace of the rows
+/// computed singly;
 /// after the call its results are those of no particular row. No dynamic memory
 /// allocation.
 ///
@@ -40,6 +43,23 @@ pub enum OnSingular {
 /// ([`Error::InRow`]; every row before it written), a singular row's
 /// [`Error::Singular`] unless `on_singular` is [`OnSingular::Nan`]. A model without
 /// joints has nothing to compute: `Ok`, nothing written.
+///
+/// ```
+/// use opspace_core::control::{OpSpace, Regularization, Task};
+/// use opspace_core::{task_inertia_batch, BatchData, Model, OnSingular};
+/// let model = Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ur5.urdf"))?;
+/// let tool = model.op_point("tool0", [0.0; 3])?;
+/// let mut os = OpSpace::new(&model, Task::pose(tool))?
+///     .with_regularization(Regularization::Damped { delta: 1e-3 }); // checked by the call
+/// let mut batch = BatchData::new(&model); // once per model (and per thread)
+/// let rows = 8;
+/// let qs: Vec<f64> = (0..rows * model.nq()).map(|i| (i as f64 * 0.7).sin()).collect();
+/// let m = os.dim(); // 6
+/// let mut lambdas = vec![0.0; rows * m * m]; // row r: Λ of row r, row-major
+/// task_inertia_batch(&model, &mut batch, &mut os, &qs, OnSingular::Nan, &mut lambdas)?;
+/// assert!(lambdas.iter().all(|x| x.is_finite())); // damped: no singular row
+/// # Ok::<(), opspace_core::Error>(())
+/// ```
 pub fn task_inertia_batch(
     model: &Model,
     batch: &mut BatchData,
@@ -80,6 +100,15 @@ pub fn task_inertia_batch(
         }
         Err(e) => Err(e),
     };
+    // The exact and the damped inverse have lanes. The truncated and the selective ones
+    // take single calls, every row the single call's: their eigenvalue threshold,
+    // relative to the largest, inverts a Λ⁻¹ of rounding noise (a point the joints
+    // cannot move) one way or the other depending on that noise's last bits.
+    let (delta2, rcond_min) = match os.regularization {
+        Regularization::None { rcond_min } => (Some(0.0), Some(rcond_min)),
+        Regularization::Damped { delta } => (Some(delta * delta), None),
+        _ => (None, None),
+    };
     // The two closures of `by_fours` each need `os`: one at a time, through a cell.
     let os = std::cell::RefCell::new(os);
     by_fours(
@@ -93,6 +122,9 @@ pub fn task_inertia_batch(
             put(os, result, dst)
         },
         |batch, r0, outs| {
+            let Some(d2) = delta2 else {
+                return false;
+            };
             let BatchData {
                 poses,
                 composite,
@@ -100,7 +132,7 @@ pub fn task_inertia_batch(
                 ..
             } = batch;
             let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
-            let os = &mut **os.borrow_mut();
+            let os = os.borrow();
             let task = os.task();
             let li = crate::math::simd::wide(
                 #[inline(always)]
@@ -115,43 +147,23 @@ pub fn task_inertia_batch(
             let Some(li) = li else {
                 return false; // a refused pivot: the rows one by one name it
             };
-            // The exact and the damped inverse in lanes; the others (an eigen-
-            // decomposition), and a group the lanes leave, row by row.
-            let (delta2, rcond_min) = match os.regularization {
-                Regularization::None { rcond_min } => (Some(0.0), Some(rcond_min)),
-                Regularization::Damped { delta } => (Some(delta * delta), None),
-                _ => (None, None),
+            // The exact and the damped inverse in lanes, a group they leave by single
+            // calls (every decision near the singular bound the single call's).
+            let Some(lambda) = crate::math::simd::wide(
+                #[inline(always)]
+                || super::x4::invert4(&li, m, d2, rcond_min),
+            ) else {
+                return false;
             };
-            let lambda = delta2.and_then(|d2| {
-                crate::math::simd::wide(
-                    #[inline(always)]
-                    || super::x4::invert4(&li, m, d2, rcond_min),
-                )
-            });
-            if let Some(lambda) = lambda {
-                // Row-major, then into the four rows by 4 × 4 transposes.
-                let mut entries = [X4::zero(); 36];
-                for i in 0..m {
-                    entries[i * m..(i + 1) * m].copy_from_slice(&lambda[i][..m]);
-                }
-                crate::math::simd::wide(
-                    #[inline(always)]
-                    || scatter(&entries[..m * m], outs),
-                );
-                return true;
+            // Row-major, then into the four rows by 4 × 4 transposes.
+            let mut entries = [X4::zero(); 36];
+            for i in 0..m {
+                entries[i * m..(i + 1) * m].copy_from_slice(&lambda[i][..m]);
             }
-            for (lane, dst) in outs.into_iter().enumerate() {
-                let mut inv = Matrix6::zeros();
-                for r in 0..m {
-                    for c in 0..m {
-                        inv[(r, c)] = li[r][c].to_array()[lane];
-                    }
-                }
-                let result = os.lambda_from_inverse(model, &inv);
-                if put(os, result, dst).is_err() {
-                    return false; // the rows one by one stop at the singular one
-                }
-            }
+            crate::math::simd::wide(
+                #[inline(always)]
+                || scatter(&entries[..m * m], outs),
+            );
             true
         },
     )
@@ -162,8 +174,8 @@ mod tests {
     use super::*;
     use crate::algorithms::cholesky::structural_singularity;
     use crate::algorithms::data::Data;
-    use crate::control::task::Task;
     use crate::algorithms::jacobian::OpPoint;
+    use crate::control::task::Task;
 
     /// The rows of `qs` through the batch and one by one through
     /// [`OpSpace::compute_lambda`]: the same rows singular (NaN), the others within
@@ -213,8 +225,12 @@ mod tests {
                         for j in 0..m {
                             let (x, y) = (got[i * m + j], want[(i, j)]);
                             let e = (x - y).abs();
+                            let eigen = matches!(
+                                os.regularization(),
+                                Regularization::Truncated { .. } | Regularization::Selective { .. }
+                            );
                             assert!(
-                                x == y || e <= bound,
+                                x == y || (!eigen && e <= bound),
                                 "{name} row {r} ({i}, {j}): {x} against {y} (κ_Λ {kappa:.1e}, κ_A {kappa_a:.1e})"
                             );
                             if x != y {
@@ -384,5 +400,83 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(e, Error::InvalidState { .. }), "{e}");
+    }
+
+    /// Rows approaching the Panda's singular zero configuration along a line, across the
+    /// bound where `Λ⁻¹`'s reciprocal condition passes 1e-12: every row decided singular
+    /// or regular as the single call decides it, in both modes (before, rounding near
+    /// the bound decided about one row in a hundred the other way, and the two modes
+    /// disagreed). A damped δ so small that δ² is lost gives no infinite Λ.
+    #[test]
+    fn task_inertia_batch_decides_the_singular_bound_as_the_single_call() {
+        let (_, model) = crate::testing::bundled_robots()
+            .into_iter()
+            .find(|(name, _)| name == "panda")
+            .unwrap();
+        let point = OpPoint::frame_origin(model.frame_id("panda_hand_tcp").unwrap());
+        let q0: Vec<f64> = [0.7, 0.05, 1.3, -1.9, -0.4, -1.2, 1.5, 0.02, -0.6]
+            .iter()
+            .map(|x| x * 1e-6)
+            .collect();
+        let rows = 203;
+        let mut qs: Vec<Vec<f64>> = (0..rows - 1)
+            .map(|r| {
+                let t = 10f64.powf(-2.0 + 2.5 * r as f64 / rows as f64);
+                q0.iter().map(|x| x * t).collect()
+            })
+            .collect();
+        qs.push(vec![0.0; model.nq()]); // the singular configuration itself, last
+        qs.swap(0, rows - 1); // ... and first, in a group of four
+        let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+        let mut batch = BatchData::new(&model);
+        let mut data = Data::new(&model);
+        for reg in [
+            Regularization::default(),
+            Regularization::Damped { delta: 1e-160 },
+        ] {
+            let os = OpSpace::new(&model, Task::pose(point))
+                .unwrap()
+                .with_regularization(reg);
+            let mut single = os.clone();
+            let regular: Vec<bool> = qs
+                .iter()
+                .map(|q| single.compute_lambda(&model, &mut data, q).is_ok())
+                .collect();
+            // Both kinds of rows, and for the exact inverse, the bound crossed on the line.
+            assert!(regular.iter().any(|&r| r) && !regular[0], "{reg:?}");
+            if reg == Regularization::default() {
+                assert!(regular[1..].iter().any(|&r| !r), "{reg:?}");
+            }
+            let mut out = vec![0.0; rows * 36];
+            let mut lanes = os.clone();
+            task_inertia_batch(
+                &model,
+                &mut batch,
+                &mut lanes,
+                &flat,
+                OnSingular::Nan,
+                &mut out,
+            )
+            .unwrap();
+            for (r, &ok) in regular.iter().enumerate() {
+                let row = &out[36 * r..36 * (r + 1)];
+                assert_eq!(row.iter().all(|x| x.is_finite()), ok, "{reg:?} row {r}");
+                assert!(ok || row.iter().all(|x| x.is_nan()), "{reg:?} row {r}");
+            }
+            let first = regular.iter().position(|&ok| !ok).unwrap();
+            let e = task_inertia_batch(
+                &model,
+                &mut batch,
+                &mut lanes,
+                &flat,
+                OnSingular::Raise,
+                &mut out,
+            )
+            .unwrap_err();
+            assert!(
+                matches!(e, Error::InRow { row, .. } if row == first),
+                "{reg:?}: {e}"
+            );
+        }
     }
 }

@@ -313,14 +313,6 @@ impl OpSpace {
         self.invert_lambda(model)
     }
 
-    /// `Λ` from a given `Λ⁻¹` (zero beyond the task's m rows and columns), as
-    /// [`Self::compute_lambda`] forms it from its own: the batch's lanes compute `Λ⁻¹`,
-    /// each row's inverse is this. The other results are left as they were.
-    pub(crate) fn lambda_from_inverse(&mut self, model: &Model, li: &Matrix6<f64>) -> Result<()> {
-        self.lambda_inv = *li;
-        self.invert_lambda(model)
-    }
-
     fn invert_lambda(&mut self, model: &Model) -> Result<()> {
         let m = self.m;
         match self.regularization {
@@ -350,6 +342,16 @@ impl OpSpace {
                             what: "damped Λ⁻¹ is not positive definite (δ = 0?)".into(),
                         })
                     }
+                }
+                // A δ so small that δ² is lost below Λ⁻¹'s rounding leaves the inverse
+                // of a singular matrix: infinite entries, refused (never inf or NaN).
+                if self.lambda.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::Singular {
+                        what: format!(
+                            "damped Λ⁻¹ + δ²I is singular to rounding at the task's frame '{}' (δ = {delta:e} too small)",
+                            model.frames()[self.task.point().frame].name
+                        ),
+                    });
                 }
             }
             reg @ (Regularization::Truncated { .. } | Regularization::Selective { .. }) => {

@@ -75,9 +75,15 @@ pub(crate) fn lambda_inv4(
 /// inverse of `math::dense`'s `cholesky` and `cholesky_inverse` lane by lane, with fused
 /// multiply-adds. With `rcond_min` (the exact inverse), the two tests of the single call
 /// — the factor's pivot ratio and the exact reciprocal condition `1 / (‖Λ⁻¹‖₁ ‖Λ‖₁)` —
-/// with a margin: `None` when a lane's pivot is not positive or either ratio is below
-/// twice `rcond_min`, and the caller inverts the four one by one as the single call does
-/// (near the bound the two roundings could decide differently).
+/// with a margin: `None` when a lane's pivot is not positive, either ratio is below
+/// [`RCOND_MARGIN`] times `rcond_min`, or an entry of `Λ` is not finite, and the caller
+/// computes the four rows by single calls (near the bound the lanes' rounding of `Λ⁻¹`,
+/// magnified by the conditions of `A` and `Λ⁻¹`, could decide differently).
+/// How far above `rcond_min` a lane's reciprocal condition must be for the lanes to
+/// decide a row regular: rows nearer the bound (rare in sampling, 1e-9 against 1e-12 by
+/// default) are left to the single call, whose decision is the reference.
+pub(crate) const RCOND_MARGIN: f64 = 1e3;
+
 #[inline(always)]
 pub(crate) fn invert4(
     li: &[[X4; 6]; 6],
@@ -148,7 +154,7 @@ fn invert4_in(
         }
     }
     if let Some(rcond_min) = rcond_min {
-        let bound = X4::splat(2.0 * rcond_min);
+        let bound = X4::splat(RCOND_MARGIN * rcond_min);
         let norm1 = |x: &[[X4; 6]; 6]| {
             let mut worst = X4::zero();
             for c in 0..m {
@@ -163,6 +169,15 @@ fn invert4_in(
         let rc = X4::splat(1.0) / (norm1(a) * norm1(&lambda));
         if (dmin / dmax - bound).any_not_positive() || (rc - bound).any_not_positive() {
             return None;
+        }
+    }
+    // A damped inverse of a δ lost to rounding: infinite entries the single call refuses.
+    for row in &lambda[..m] {
+        for x in &row[..m] {
+            let x = x.to_array();
+            if x.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
         }
     }
     Some(lambda)
