@@ -54,6 +54,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ellipsoid = os.inertia_ellipsoid(InertiaBlock::Translational)?; // values, axes
     let cond = os.condition_number();
 
+    // ---- from docs/operational-space.md
+    // With `use opspace::*;` and `use opspace::control::*;` as above:
+    let arm = Model::from_urdf_file("robots/ur5.urdf")?;
+    let flange = arm.op_point("tool0", [0.0; 3])?;
+    let mut arm_task = OpSpace::new(&arm, Task::pose(flange))?
+        .with_regularization(Regularization::Damped { delta: 1e-3 }); // checked by the call
+    let mut arm_batch = BatchData::new(&arm); // once per model (and per thread)
+    let samples = 8;
+    let arm_qs: Vec<f64> = (0..samples * arm.nq())
+        .map(|i| (i as f64 * 0.7).sin())
+        .collect();
+    let dim = arm_task.dim(); // m = 6
+    let mut lambdas = vec![0.0; samples * dim * dim]; // row r: Λ of row r, row-major
+    task_inertia_batch(
+        &arm,
+        &mut arm_batch,
+        &mut arm_task,
+        &arm_qs,
+        OnSingular::Nan,
+        &mut lambdas,
+    )?;
+    assert!(lambdas.iter().all(|x| x.is_finite())); // damped: no singular row
+
     // ---- from docs/macro-mini.md
     use opspace::nalgebra::Vector3;
     use opspace::rand::{rngs::SmallRng, SeedableRng};
