@@ -515,6 +515,8 @@ def test_complex_and_string_arrays_are_refused() -> None:
             (lambda: m.mass_matrix(np.array([str(x) for x in q], dtype=object)), "q"),
             (lambda: m.mass_matrix(np.array(list(q.astype(np.complex64)), dtype=object)), "q"),
             (lambda: m.solve(q, np.array(["1"] * m.nv, dtype=object)), "x"),
+            (lambda: m.mass_matrix(np.array([np.array(0.3 + 2j), *q[1:]], dtype=object)), "q"),
+            (lambda: m.mass_matrix(np.array([np.array("0.3"), *q[1:]], dtype=object)), "q"),
             # Booleans, dates, durations, records and masked entries are not numbers.
             (lambda: m.mass_matrix(np.zeros(m.nq, dtype=bool)), "q"),
             (lambda: m.mass_matrix([True] * m.nq), "q"),
@@ -567,6 +569,34 @@ def test_batch_decides_the_singular_bound_as_the_single_call() -> None:
                 assert np.isfinite(got).all()
                 bound = 1e-13 * np.linalg.cond(single) * np.abs(single).max()
                 assert np.abs(got - single).max() <= bound
+
+
+def test_damped_batch_decides_a_lost_delta_as_the_single_call() -> None:
+    """A δ lost in Λ⁻¹'s rounding at a singular configuration: whether the damped
+    matrix is positive definite is that rounding's sign, and a group of four decides it
+    as the single call does (before, it returned Λ ≈ 5e16 where the single call refused
+    the row)."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "panda.urdf"))
+    q = np.array([-2.400997334184425, 1.304793539581406e-09, 1.7457650153832363,
+                  -3.6973137623935204e-09, -2.351862163147155, 3.768700797405745e-09,
+                  -0.12138934598575629, 0.006389556625917989, 0.02938308603763082])
+    qs = np.array([q] + [m.mid_range()] * 3 + [q])
+    for delta in (1e-170, 1e-150, 1e-20, 1e-12, 1e-9, 1e-8, 1e-3):
+        reg = ("damped", delta)
+        try:
+            single: np.ndarray | None = m.task_inertia(q, "panda_hand", regularization=reg)
+        except opspace.SingularError:
+            single = None
+        got = m.task_inertia_batch(qs, "panda_hand", regularization=reg, on_singular="nan")
+        for r in (0, 4):
+            if single is None:
+                assert np.isnan(got[r]).all(), (delta, r)
+            else:
+                bound = 1e-13 * np.linalg.cond(single) * np.abs(single).max()
+                assert np.abs(got[r] - single).max() <= bound, (delta, r)
+        if single is None:
+            with pytest.raises(opspace.SingularError, match="row 0"):
+                m.task_inertia_batch(qs, "panda_hand", regularization=reg)
 
 
 def test_truncated_and_selective_batches_are_the_single_call() -> None:

@@ -83,6 +83,17 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
                     || item.is_instance(&np.getattr("timedelta64")?)?
                 {
                     Some("dates or durations")
+                } else if item.is_instance(&np.getattr("ndarray")?)? {
+                    // An array inside (a 0-d one, say): what its own kind says.
+                    let inner: String = item.getattr("dtype")?.getattr("kind")?.extract()?;
+                    match inner.as_str() {
+                        "c" => Some("complex numbers"),
+                        "U" | "S" => Some("strings"),
+                        "b" => Some("booleans"),
+                        "M" | "m" => Some("dates or durations"),
+                        "V" | "O" => Some("nested objects"),
+                        _ => None,
+                    }
                 } else {
                     None
                 };

@@ -47,9 +47,14 @@ pub enum Regularization {
     },
 }
 
+/// The reciprocal condition below which [`Regularization::default`] refuses a `Λ⁻¹`.
+pub const DEFAULT_RCOND_MIN: f64 = 1e-12;
+
 impl Default for Regularization {
     fn default() -> Self {
-        Regularization::None { rcond_min: 1e-12 }
+        Regularization::None {
+            rcond_min: DEFAULT_RCOND_MIN,
+        }
     }
 }
 

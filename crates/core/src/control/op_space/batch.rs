@@ -1,6 +1,6 @@
 //! `Λ` of one task over many configurations, four at a time side by side (the batch
 //! driver of [`crate::algorithms::batch`]): the kinematics, `A`, its factor, `Λ⁻¹` and
-//! the exact or damped inverse in lanes ([`super::x4`]). A group near a singular bound
+//! the exact or damped inverse in lanes (`op_space/x4.rs`). A group near a singular bound
 //! (a pivot of `A`, the reciprocal condition of `Λ⁻¹`) and every row of the truncated
 //! and selective regularizations are single calls, so a row is decided singular exactly
 //! as [`OpSpace::compute_lambda`] decides it.
@@ -10,7 +10,7 @@ use crate::algorithms::batch::{by_fours, rows, BatchData};
 use crate::algorithms::cholesky::x4::factorize4;
 use crate::algorithms::crba::x4::composite4;
 use crate::algorithms::kinematics::x4::forward4;
-use crate::control::regularization::Regularization;
+use crate::control::regularization::{Regularization, DEFAULT_RCOND_MIN};
 use crate::error::{Error, Result};
 use crate::math::simd::x4::{scatter, X4};
 use crate::model::Model;
@@ -105,9 +105,9 @@ pub fn task_inertia_batch(
     // relative to the largest, inverts a Λ⁻¹ of rounding noise (a point the joints
     // cannot move) one way or the other depending on that noise's last bits.
     let (delta2, rcond_min) = match os.regularization {
-        Regularization::None { rcond_min } => (Some(0.0), Some(rcond_min)),
-        Regularization::Damped { delta } => (Some(delta * delta), None),
-        _ => (None, None),
+        Regularization::None { rcond_min } => (Some(0.0), rcond_min),
+        Regularization::Damped { delta } => (Some(delta * delta), DEFAULT_RCOND_MIN),
+        _ => (None, DEFAULT_RCOND_MIN),
     };
     // The two closures of `by_fours` each need `os`: one at a time, through a cell.
     let os = std::cell::RefCell::new(os);

@@ -339,7 +339,10 @@ impl OpSpace {
                     Some(_) => cholesky_inverse(&self.chol, m, &mut self.lambda),
                     None => {
                         return Err(Error::Singular {
-                            what: "damped Λ⁻¹ is not positive definite (δ = 0?)".into(),
+                            what: format!(
+                                "damped Λ⁻¹ + δ²I is not positive definite at the task's frame '{}' (δ = {delta:e} lost in Λ⁻¹'s rounding: a larger δ)",
+                                model.frames()[self.task.point().frame].name
+                            ),
                         })
                     }
                 }

@@ -73,12 +73,14 @@ pub(crate) fn lambda_inv4(
 /// `Λ = (Λ⁻¹ + δ² I)⁻¹` of four configurations on the leading m × m block (zero
 /// elsewhere), `delta2` = δ² (0 for the exact inverse): the Cholesky factor and its
 /// inverse of `math::dense`'s `cholesky` and `cholesky_inverse` lane by lane, with fused
-/// multiply-adds. With `rcond_min` (the exact inverse), the two tests of the single call
-/// — the factor's pivot ratio and the exact reciprocal condition `1 / (‖Λ⁻¹‖₁ ‖Λ‖₁)` —
-/// with a margin: `None` when a lane's pivot is not positive, either ratio is below
-/// [`RCOND_MARGIN`] times `rcond_min`, or an entry of `Λ` is not finite, and the caller
-/// computes the four rows by single calls (near the bound the lanes' rounding of `Λ⁻¹`,
-/// magnified by the conditions of `A` and `Λ⁻¹`, could decide differently).
+/// multiply-adds. The single call's tests with a margin: `None` when a lane's pivot is
+/// not positive, the factor's pivot ratio or the exact reciprocal condition
+/// `1 / (‖Λ⁻¹ + δ²I‖₁ ‖Λ‖₁)` is below [`RCOND_MARGIN`] times `rcond_min` (for the damped
+/// inverse, the default bound: a δ lost in `Λ⁻¹`'s rounding leaves a singular matrix
+/// whose pivots' signs are that rounding's), or an entry of `Λ` is not finite; the
+/// caller then computes the four rows by single calls (near the bound the lanes'
+/// rounding of `Λ⁻¹`, magnified by the conditions of `A` and `Λ⁻¹`, could decide
+/// differently).
 /// How far above `rcond_min` a lane's reciprocal condition must be for the lanes to
 /// decide a row regular: rows nearer the bound (rare in sampling, 1e-9 against 1e-12 by
 /// default) are left to the single call, whose decision is the reference.
@@ -89,7 +91,7 @@ pub(crate) fn invert4(
     li: &[[X4; 6]; 6],
     m: usize,
     delta2: f64,
-    rcond_min: Option<f64>,
+    rcond_min: f64,
 ) -> Option<[[X4; 6]; 6]> {
     // The task sizes compiled with their size known (the loops unrolled).
     match m {
@@ -100,16 +102,15 @@ pub(crate) fn invert4(
 }
 
 #[inline(always)]
-fn invert4_in(
-    a: &[[X4; 6]; 6],
-    m: usize,
-    delta2: f64,
-    rcond_min: Option<f64>,
-) -> Option<[[X4; 6]; 6]> {
+fn invert4_in(li: &[[X4; 6]; 6], m: usize, delta2: f64, rcond_min: f64) -> Option<[[X4; 6]; 6]> {
+    let mut a = *li;
+    for (j, row) in a.iter_mut().enumerate().take(m) {
+        row[j] += X4::splat(delta2);
+    }
     let mut l = [[X4::zero(); 6]; 6];
     let (mut dmin, mut dmax) = (X4::splat(f64::INFINITY), X4::zero());
     for j in 0..m {
-        let mut d = a[j][j] + X4::splat(delta2);
+        let mut d = a[j][j];
         for k in 0..j {
             d = (-l[j][k]).mul_add(l[j][k], d);
         }
@@ -153,23 +154,21 @@ fn invert4_in(
             lambda[c][r] = s;
         }
     }
-    if let Some(rcond_min) = rcond_min {
-        let bound = X4::splat(RCOND_MARGIN * rcond_min);
-        let norm1 = |x: &[[X4; 6]; 6]| {
-            let mut worst = X4::zero();
-            for c in 0..m {
-                let mut s = X4::zero();
-                for row in &x[..m] {
-                    s += row[c].abs();
-                }
-                worst = worst.max(s);
+    let bound = X4::splat(RCOND_MARGIN * rcond_min);
+    let norm1 = |x: &[[X4; 6]; 6]| {
+        let mut worst = X4::zero();
+        for c in 0..m {
+            let mut s = X4::zero();
+            for row in &x[..m] {
+                s += row[c].abs();
             }
-            worst
-        };
-        let rc = X4::splat(1.0) / (norm1(a) * norm1(&lambda));
-        if (dmin / dmax - bound).any_not_positive() || (rc - bound).any_not_positive() {
-            return None;
+            worst = worst.max(s);
         }
+        worst
+    };
+    let rc = X4::splat(1.0) / (norm1(&a) * norm1(&lambda));
+    if (dmin / dmax - bound).any_not_positive() || (rc - bound).any_not_positive() {
+        return None;
     }
     // A damped inverse of a δ lost to rounding: infinite entries the single call refuses.
     for row in &lambda[..m] {
