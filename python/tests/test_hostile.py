@@ -582,12 +582,11 @@ def test_damped_batch_decides_a_lost_delta_as_the_single_call() -> None:
                   -0.12138934598575629, 0.006389556625917989, 0.02938308603763082])
     qs = np.array([q] + [m.mid_range()] * 3 + [q])
     for delta in (1e-170, 1e-150, 1e-20, 1e-12, 1e-9, 1e-8, 1e-3):
-        reg = ("damped", delta)
         try:
-            single: np.ndarray | None = m.task_inertia(q, "panda_hand", regularization=reg)
+            single: np.ndarray | None = m.task_inertia(q, "panda_hand", regularization=("damped", delta))
         except opspace.SingularError:
             single = None
-        got = m.task_inertia_batch(qs, "panda_hand", regularization=reg, on_singular="nan")
+        got = m.task_inertia_batch(qs, "panda_hand", regularization=("damped", delta), on_singular="nan")
         for r in (0, 4):
             if single is None:
                 assert np.isnan(got[r]).all(), (delta, r)
@@ -596,7 +595,7 @@ def test_damped_batch_decides_a_lost_delta_as_the_single_call() -> None:
                 assert np.abs(got[r] - single).max() <= bound, (delta, r)
         if single is None:
             with pytest.raises(opspace.SingularError, match="row 0"):
-                m.task_inertia_batch(qs, "panda_hand", regularization=reg)
+                m.task_inertia_batch(qs, "panda_hand", regularization=("damped", delta))
 
 
 def test_truncated_and_selective_batches_are_the_single_call() -> None:

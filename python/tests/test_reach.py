@@ -466,9 +466,9 @@ def test_new_entry_points_refuse_hostile_input() -> None:
         opspace.PriorityController(m, [["nowhere"]])
     ctl = opspace.PriorityController(m, [["tool"]])
     pose = m.frame_pose(q, "tool")
-    with pytest.raises(opspace.DimensionError, match="rotation"):
+    with pytest.raises(opspace.DimensionError, match=r"'rotations\[0\]'"):
         ctl.step(q, np.zeros(9), [pose[:3, 3]], [np.eye(2)])
-    with pytest.raises(opspace.DimensionError, match="position"):
+    with pytest.raises(opspace.DimensionError, match=r"'positions\[0\]'"):
         ctl.step(q, np.zeros(9), [[np.nan, 0, 0]], [pose[:3, :3]])
     with pytest.raises(opspace.Error, match="rotation"):
         ctl.step(q, np.zeros(9), [pose[:3, 3]], [2 * np.eye(3)])

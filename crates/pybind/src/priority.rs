@@ -259,11 +259,13 @@ impl PyPriorityController {
             let targets = positions
                 .iter()
                 .zip(&rotations)
-                .map(|(p, r)| {
-                    let p = vec1(p, "position", 3)?;
+                .enumerate()
+                .map(|(i, (p, r))| {
+                    // Named with the level's index: `positions[1]`, `rotations[0]`.
+                    let p = vec1(p, &format!("positions[{i}]"), 3)?;
                     Ok(Target {
                         position: Vector3::new(p[0], p[1], p[2]),
-                        rotation: mat3(r, "rotation")?,
+                        rotation: mat3(r, &format!("rotations[{i}]"))?,
                         velocity: Vector6::zeros(),
                         acceleration: Vector6::zeros(),
                     })
