@@ -33,6 +33,19 @@ fn not_none(x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<()> {
     Ok(())
 }
 
+/// What an array of NumPy dtype kind `kind` holds when it is not numbers `float64`
+/// takes (`None` for numbers, and for objects, whose elements tell).
+fn not_numbers_kind(kind: &str) -> Option<&'static str> {
+    match kind {
+        "c" => Some("complex numbers (pass numpy.real(x) if that is what is meant)"),
+        "U" | "S" => Some("strings"),
+        "b" => Some("booleans"),
+        "M" | "m" => Some("dates or durations"),
+        "V" => Some("raw bytes or records"),
+        _ => None,
+    }
+}
+
 /// `x` as a contiguous float64 NumPy array of real numbers. Refused with an
 /// `ArgumentTypeError` naming the argument, as numbers they are not: complex numbers
 /// (whose imaginary part the conversion would drop, with no more than a warning),
@@ -57,52 +70,44 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
         .call_method1("asarray", (x,))
         .map_err(|e| not_numbers(py, name, e))?;
     let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
-    match kind.as_str() {
-        "c" => return refuse("complex numbers (pass numpy.real(x) if that is what is meant)"),
-        "U" | "S" => return refuse("strings"),
-        "b" => return refuse("booleans"),
-        "M" | "m" => return refuse("dates or durations"),
-        "V" => return refuse("raw bytes or records"),
-        "O" => {
-            // Each element of an object array: a number, not one of the above.
-            for item in a.call_method0("ravel")?.try_iter()? {
-                let item = item?;
-                let bad = if item.is_instance_of::<pyo3::types::PyComplex>()
-                    || item.is_instance(&np.getattr("complexfloating")?)?
-                {
-                    Some("complex numbers")
-                } else if item.is_instance_of::<pyo3::types::PyString>()
-                    || item.is_instance_of::<pyo3::types::PyBytes>()
-                {
-                    Some("strings")
-                } else if item.is_instance_of::<pyo3::types::PyBool>()
-                    || item.is_instance(&np.getattr("bool_")?)?
-                {
-                    Some("booleans")
-                } else if item.is_instance(&np.getattr("datetime64")?)?
-                    || item.is_instance(&np.getattr("timedelta64")?)?
-                {
-                    Some("dates or durations")
-                } else if item.is_instance(&np.getattr("ndarray")?)? {
-                    // An array inside (a 0-d one, say): what its own kind says.
-                    let inner: String = item.getattr("dtype")?.getattr("kind")?.extract()?;
-                    match inner.as_str() {
-                        "c" => Some("complex numbers"),
-                        "U" | "S" => Some("strings"),
-                        "b" => Some("booleans"),
-                        "M" | "m" => Some("dates or durations"),
-                        "V" | "O" => Some("nested objects"),
-                        _ => None,
-                    }
+    if let Some(what) = not_numbers_kind(&kind) {
+        return refuse(what);
+    }
+    if kind == "O" {
+        // Each element of an object array: a number, not one of the above (NumPy's
+        // scalar types looked up once, not per element).
+        let ty = |name: &str| np.getattr(name);
+        let (complex, boolean) = (ty("complexfloating")?, ty("bool_")?);
+        let (date, duration, array) = (ty("datetime64")?, ty("timedelta64")?, ty("ndarray")?);
+        for item in a.call_method0("ravel")?.try_iter()? {
+            let item = item?;
+            let bad = if item.is_instance_of::<pyo3::types::PyComplex>()
+                || item.is_instance(&complex)?
+            {
+                not_numbers_kind("c")
+            } else if item.is_instance_of::<pyo3::types::PyString>()
+                || item.is_instance_of::<pyo3::types::PyBytes>()
+            {
+                not_numbers_kind("U")
+            } else if item.is_instance_of::<pyo3::types::PyBool>() || item.is_instance(&boolean)? {
+                not_numbers_kind("b")
+            } else if item.is_instance(&date)? || item.is_instance(&duration)? {
+                not_numbers_kind("M")
+            } else if item.is_instance(&array)? {
+                // An array inside (a 0-d one, say): what its own kind says.
+                let inner: String = item.getattr("dtype")?.getattr("kind")?.extract()?;
+                if inner == "O" {
+                    Some("nested objects")
                 } else {
-                    None
-                };
-                if let Some(what) = bad {
-                    return refuse(what);
+                    not_numbers_kind(&inner)
                 }
+            } else {
+                None
+            };
+            if let Some(what) = bad {
+                return refuse(what);
             }
         }
-        _ => {}
     }
     np.call_method1("ascontiguousarray", (a, "float64"))
         .map_err(|e| not_numbers(py, name, e))

@@ -308,10 +308,10 @@ pub(crate) fn by_fours(
     out: &mut [f64],
     (count, width): (usize, usize),
     refused: impl Fn(usize) -> bool,
-    single: impl Fn(&mut Data, usize, &mut [f64]) -> Result<()>,
+    mut single: impl FnMut(&mut Data, usize, &mut [f64]) -> Result<()>,
     mut lanes: impl FnMut(&mut BatchData, usize, [&mut [f64]; 4]) -> bool,
 ) -> Result<()> {
-    let one = |batch: &mut BatchData, out: &mut [f64], r: usize| {
+    let mut one = |batch: &mut BatchData, out: &mut [f64], r: usize| {
         single(&mut batch.data, r, &mut out[r * width..(r + 1) * width]).map_err(|e| Error::InRow {
             row: r,
             source: Box::new(e),

@@ -17,7 +17,7 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
-use super::op_space::{BlockView, OpSpace};
+use super::op_space::{BlockView, OpSpace, SINGULAR_HINT};
 use super::regularization::Regularization;
 use super::stacked_op_space::StackedOpSpace;
 use crate::algorithms::cholesky::solve_matrix_in_place;
@@ -208,10 +208,7 @@ fn which(what: &str, e: Error) -> Error {
         Error::Singular { what: w } => Error::Singular {
             what: format!(
                 "{what}: {}",
-                w.replace(
-                    "use Regularization::Damped, Selective or Truncated",
-                    "use Regularization::Damped"
-                )
+                w.replace(SINGULAR_HINT, "use Regularization::Damped")
             ),
         },
         other => other,

@@ -12,7 +12,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::op_space::BlockView;
+use super::op_space::{BlockView, SINGULAR_HINT};
 use super::propagators::Propagators;
 use super::regularization::{regularized_inverse, InverseFailure, InverseScratch, Regularization};
 use super::task::Task;
@@ -573,7 +573,7 @@ const DAMPED_NOT_POSITIVE: &str = "damped Λ⁻¹ is not positive definite";
 
 fn singular_message(names: &[&str], rcond: f64) -> String {
     format!(
-        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); use Regularization::Damped, Selective or Truncated"
+        "the stacked task at frames {names:?} is singular (Λ⁻¹ reciprocal condition ≈ {rcond:.1e}); {SINGULAR_HINT}"
     )
 }
 

@@ -83,23 +83,6 @@ pub fn task_inertia_batch(
     }
     let nan = on_singular == OnSingular::Nan;
     let row = |r: usize| &qs[r * nq..(r + 1) * nq];
-    // `Λ` of `os` into `dst`, row-major; a refused one as `on_singular` says.
-    let put = |os: &OpSpace, result: Result<()>, dst: &mut [f64]| match result {
-        Ok(()) => {
-            let lambda = os.lambda();
-            for i in 0..m {
-                for j in 0..m {
-                    dst[i * m + j] = lambda[(i, j)];
-                }
-            }
-            Ok(())
-        }
-        Err(Error::Singular { .. }) if nan => {
-            dst.fill(f64::NAN);
-            Ok(())
-        }
-        Err(e) => Err(e),
-    };
     // The exact and the damped inverse have lanes. The truncated and the selective ones
     // take single calls, every row the single call's: their eigenvalue threshold,
     // relative to the largest, inverts a Λ⁻¹ of rounding noise (a point the joints
@@ -109,17 +92,29 @@ pub fn task_inertia_batch(
         Regularization::Damped { delta } => (Some(delta * delta), DEFAULT_RCOND_MIN),
         _ => (None, DEFAULT_RCOND_MIN),
     };
-    // The two closures of `by_fours` each need `os`: one at a time, through a cell.
-    let os = std::cell::RefCell::new(os);
+    // The lanes read the task alone; the single calls work in `os`.
+    let task = os.task().clone();
     by_fours(
         batch,
         out,
         (count, m * m),
         |r| model.check_q(row(r)).is_err(),
-        |data, r, dst| {
-            let os = &mut **os.borrow_mut();
-            let result = os.compute_lambda(model, data, row(r));
-            put(os, result, dst)
+        // `Λ` into `dst`, row-major; a refused one as `on_singular` says.
+        |data, r, dst| match os.compute_lambda(model, data, row(r)) {
+            Ok(()) => {
+                let lambda = os.lambda();
+                for i in 0..m {
+                    for j in 0..m {
+                        dst[i * m + j] = lambda[(i, j)];
+                    }
+                }
+                Ok(())
+            }
+            Err(Error::Singular { .. }) if nan => {
+                dst.fill(f64::NAN);
+                Ok(())
+            }
+            Err(e) => Err(e),
         },
         |batch, r0, outs| {
             let Some(d2) = delta2 else {
@@ -132,8 +127,7 @@ pub fn task_inertia_batch(
                 ..
             } = batch;
             let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
-            let os = os.borrow();
-            let task = os.task();
+            let task = &task;
             let li = crate::math::simd::wide(
                 #[inline(always)]
                 || {
@@ -177,6 +171,15 @@ mod tests {
     use crate::algorithms::jacobian::OpPoint;
     use crate::control::task::Task;
 
+    /// `Λ` of every row of `flat` through the batch, with a workspace of its own and a
+    /// copy of `os`.
+    fn lambdas(model: &Model, os: &OpSpace, flat: &[f64], on: OnSingular) -> Result<Vec<f64>> {
+        let m = os.dim();
+        let mut out = vec![0.0; flat.len() / model.nq() * m * m];
+        let (mut batch, mut os) = (BatchData::new(model), os.clone());
+        task_inertia_batch(model, &mut batch, &mut os, flat, on, &mut out).map(|()| out)
+    }
+
     /// The rows of `qs` through the batch and one by one through
     /// [`OpSpace::compute_lambda`]: the same rows singular (NaN), the others within
     /// `κ_Λ (1e-13 + ε κ_A)` of the largest entry of `Λ`, `κ_Λ` the condition of `Λ⁻¹`
@@ -187,18 +190,7 @@ mod tests {
     fn check_rows(name: &str, model: &Model, os: &OpSpace, qs: &[Vec<f64>]) -> (usize, f64) {
         let m = os.dim();
         let flat: Vec<f64> = qs.iter().flatten().copied().collect();
-        let mut out = vec![0.0; qs.len() * m * m];
-        let mut batch = BatchData::new(model);
-        let mut lanes = os.clone();
-        task_inertia_batch(
-            model,
-            &mut batch,
-            &mut lanes,
-            &flat,
-            OnSingular::Nan,
-            &mut out,
-        )
-        .unwrap();
+        let out = lambdas(model, os, &flat, OnSingular::Nan).unwrap();
         let (mut single, mut data) = (os.clone(), Data::new(model));
         let (mut regular, mut worst) = (0, 0.0f64);
         for (r, q) in qs.iter().enumerate() {
@@ -428,7 +420,6 @@ mod tests {
         qs.push(vec![0.0; model.nq()]); // the singular configuration itself, last
         qs.swap(0, rows - 1); // ... and first, in a group of four
         let flat: Vec<f64> = qs.iter().flatten().copied().collect();
-        let mut batch = BatchData::new(&model);
         let mut data = Data::new(&model);
         for reg in [
             Regularization::default(),
@@ -447,32 +438,14 @@ mod tests {
             if reg == Regularization::default() {
                 assert!(regular[1..].iter().any(|&r| !r), "{reg:?}");
             }
-            let mut out = vec![0.0; rows * 36];
-            let mut lanes = os.clone();
-            task_inertia_batch(
-                &model,
-                &mut batch,
-                &mut lanes,
-                &flat,
-                OnSingular::Nan,
-                &mut out,
-            )
-            .unwrap();
+            let out = lambdas(&model, &os, &flat, OnSingular::Nan).unwrap();
             for (r, &ok) in regular.iter().enumerate() {
                 let row = &out[36 * r..36 * (r + 1)];
                 assert_eq!(row.iter().all(|x| x.is_finite()), ok, "{reg:?} row {r}");
                 assert!(ok || row.iter().all(|x| x.is_nan()), "{reg:?} row {r}");
             }
             let first = regular.iter().position(|&ok| !ok).unwrap();
-            let e = task_inertia_batch(
-                &model,
-                &mut batch,
-                &mut lanes,
-                &flat,
-                OnSingular::Raise,
-                &mut out,
-            )
-            .unwrap_err();
+            let e = lambdas(&model, &os, &flat, OnSingular::Raise).unwrap_err();
             assert!(
                 matches!(e, Error::InRow { row, .. } if row == first),
                 "{reg:?}: {e}"

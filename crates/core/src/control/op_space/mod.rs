@@ -62,6 +62,10 @@ fn block(a: &Matrix6<f64>, m: usize) -> BlockView<'_> {
     BlockView::from_slice_with_strides_generic(a.as_slice(), Dyn(m), Dyn(m), U1, Dyn(6))
 }
 
+/// What a singular task's error suggests (an analysis that takes only the damped
+/// regularization replaces it: `decomposition`).
+pub(crate) const SINGULAR_HINT: &str = "use Regularization::Damped, Selective or Truncated";
+
 /// The workspace and results of the operational-space quantities of one [`Task`].
 /// Made once; every `compute*` call allocates nothing.
 #[derive(Debug, Clone)]
@@ -409,7 +413,7 @@ impl OpSpace {
     fn singular(&self, model: &Model) -> Error {
         Error::Singular {
             what: format!(
-                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); use Regularization::Damped, Selective or Truncated",
+                "the task at frame '{}' is singular (Λ⁻¹ reciprocal condition ≈ {:.1e}); {SINGULAR_HINT}",
                 model.frames()[self.task.point().frame].name,
                 self.rcond
             ),
