@@ -163,6 +163,39 @@ fn bench_robot(c: &mut Criterion, name: &str) {
                 );
             })
         });
+        // The same with the effective masses along one direction, every state of the
+        // set in one batch (four side by side), per row.
+        let x = [Vector3::x()];
+        let u = x[0];
+        g.bench_function("macro_mini_bounds_masses", |b| {
+            b.iter(|| {
+                let k = next();
+                black_box(
+                    mm.analyze_bounds(&model, &mut data, black_box(&qs[k]))
+                        .unwrap(),
+                );
+                black_box(mm.effective_masses(&u).unwrap());
+            })
+        });
+        let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+        let mut batch = BatchData::new(&model);
+        let mut rows = vec![0.0; STATES * mm.batch_width(1)];
+        g.throughput(criterion::Throughput::Elements(STATES as u64));
+        g.bench_function("macro_mini_bounds_masses_batch", |b| {
+            b.iter(|| {
+                mm.analyze_batch(
+                    &model,
+                    &mut batch,
+                    black_box(&flat),
+                    &x,
+                    OnSingular::Raise,
+                    &mut rows,
+                )
+                .unwrap();
+                black_box(&rows);
+            })
+        });
+        g.throughput(criterion::Throughput::Elements(1));
     }
     g.finish();
 }

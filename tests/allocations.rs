@@ -260,8 +260,17 @@ fn analysis_and_controller_settings_allocate_nothing() {
     let target = Target::at_rest(Vector3::new(0.3, 0.2, 0.5), Matrix3::identity());
     // Warm up (first calls size nothing, but keep the measurement about steady state).
     mm.analyze(&model, &mut data, &q).unwrap();
+    // The batch: four rows side by side and three left over, one direction.
+    let mut batch = BatchData::new(&model);
+    let rows: Vec<f64> = (0..7)
+        .flat_map(|r| q.iter().map(move |x| x + 0.01 * r as f64))
+        .collect();
+    let x = [Vector3::x()];
+    let mut out = vec![0.0; 7 * mm.batch_width(1)];
     let mut sink = 0.0;
     let count = allocations(|| {
+        mm.analyze_batch(&model, &mut batch, &rows, &x, OnSingular::Raise, &mut out)
+            .unwrap();
         let r = mm.analyze(&model, &mut data, &q2).unwrap();
         sink += r.ratios[0];
         sink += mm.effective_masses(&Vector3::x()).unwrap()[0];
@@ -279,7 +288,7 @@ fn analysis_and_controller_settings_allocate_nothing() {
         ctl.step(&model, &mut data, &q, &v, &target).unwrap();
     });
     assert_eq!(count, 0, "{count} allocations in analysis / settings");
-    assert!(sink.is_finite());
+    assert!(sink.is_finite() && out.iter().all(|x| x.is_finite()));
 }
 
 /// The stacked macro/mini analysis allocates nothing after construction, with m ≤ 6 and

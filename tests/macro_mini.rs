@@ -713,3 +713,283 @@ fn bounds_are_the_analysis_without_its_matrices() {
         assert!(compared > 0, "{name}: every draw singular");
     }
 }
+
+/// `MacroMini::analyze_batch` (four rows side by side) against `analyze_bounds` and
+/// `effective_masses` row by row, on every case above and on floating, planar and
+/// continuous roots (nq ≠ nv) and redundant minis: the same rows singular (NaN and
+/// flagged), and every other number within rounding magnified by the conditions of
+/// `A` and of the two `Λ`s — each eigenvalue within `κ (1e-13 + ε κ_A)` of its
+/// matrix's largest, `κ` that matrix's condition; the ratios, bounds and masses
+/// likewise; the residuals at rounding on both paths.
+#[test]
+fn analyze_batch_is_the_single_call_to_rounding() {
+    let continuous = lock_panda_fingers(with_root_joint(
+        "panda",
+        "base",
+        "continuous",
+        "panda_link0",
+    ))
+    .build()
+    .unwrap();
+    let mut systems: Vec<(String, Model, &str, &str, bool)> = cases()
+        .into_iter()
+        .map(|c| {
+            (
+                c.name.to_string(),
+                robot(c.robot),
+                c.frame,
+                c.split,
+                c.position_only,
+            )
+        })
+        .collect();
+    systems.extend([
+        (
+            "nine position".into(),
+            robot("spatial_9dof"),
+            "tool",
+            "mini_joint1",
+            true,
+        ),
+        (
+            "rail".into(),
+            panda_on_rail(),
+            "panda_hand",
+            "panda_joint1",
+            false,
+        ),
+        (
+            "tiago planar".into(),
+            planar_tiago(),
+            "arm_tool_link",
+            "arm_1_joint",
+            false,
+        ),
+        (
+            "mobile panda".into(),
+            mobile_panda(),
+            "tool",
+            "panda_joint1",
+            false,
+        ),
+        (
+            "mobile panda position".into(),
+            mobile_panda(),
+            "tool",
+            "panda_joint4",
+            true,
+        ),
+        (
+            "ur5 floating".into(),
+            floating_base("ur5"),
+            "tool0",
+            "shoulder_pan_joint",
+            false,
+        ),
+        (
+            "panda continuous root".into(),
+            continuous,
+            "panda_hand",
+            "panda_joint2",
+            false,
+        ),
+    ]);
+    let dirs = [Vector3::new(0.3, -0.4, 0.5), Vector3::new(0.0, 2.0, 0.0)];
+    let eps = f64::EPSILON;
+    for (name, model, frame, split, position_only) in &systems {
+        let point = model.op_point(frame, [0.03, 0.0, 0.02]).unwrap();
+        let task = if *position_only {
+            Task::position(point)
+        } else {
+            Task::pose(point)
+        };
+        let mut mm = MacroMini::new(model, task, Split::Joint(split.to_string())).unwrap();
+        let m = mm.dim();
+        let width = mm.batch_width(dirs.len());
+        let mut r = rng(5);
+        let rows = 23;
+        let qs: Vec<Vec<f64>> = (0..rows)
+            .map(|_| model.random_configuration(&mut r))
+            .collect();
+        let flat: Vec<f64> = qs.iter().flatten().copied().collect();
+        let mut out = vec![0.0; rows * width];
+        let mut batch = BatchData::new(model);
+        let mut lanes = mm.clone();
+        lanes
+            .analyze_batch(model, &mut batch, &flat, &dirs, OnSingular::Nan, &mut out)
+            .unwrap();
+        let mut data = Data::new(model);
+        let (mut regular, mut worst, mut lanes_rows, mut raw) = (0, 0.0f64, 0, 0.0f64);
+        for (i, q) in qs.iter().enumerate() {
+            let got = &out[i * width..(i + 1) * width];
+            let b = match mm.analyze_bounds(model, &mut data, q) {
+                Ok(b) => b,
+                Err(Error::Singular { .. }) => {
+                    assert_eq!(got[4 * m + 3], 1.0, "{name} row {i}: not flagged");
+                    assert!(
+                        got[..4 * m + 3].iter().all(|x| x.is_nan()),
+                        "{name} row {i}"
+                    );
+                    continue;
+                }
+                Err(e) => panic!("{name} row {i}: {e}"),
+            };
+            assert_eq!(got[4 * m + 3], 0.0, "{name} row {i}: flagged");
+            regular += 1;
+            if i < rows - rows % 4 && got[..m] != b.ratios[..m] {
+                lanes_rows += 1; // the lanes' rounding, not the single call's bits
+            }
+            let a = crba(model, &mut data, q).unwrap().clone();
+            let ea = eigen_desc(&a);
+            let kappa_a = ea[0] / ea[ea.len() - 1];
+            let unit = 1e-13 + eps * kappa_a;
+            let (ko, km) = (b.eig_o[0] / b.eig_o[m - 1], b.eig_m[0] / b.eig_m[m - 1]);
+            let mut check = |what: &str, got: f64, want: f64, scale: f64, kappa: f64| {
+                raw = raw.max((got - want).abs() / scale);
+                let e = (got - want).abs() / (scale * kappa * unit);
+                worst = worst.max(e);
+                assert!(
+                    e <= 1.0,
+                    "{name} row {i} {what}: {got:e} against {want:e} ({e:.2} of the bound, κ {kappa:.1e}, κ_A {kappa_a:.1e})"
+                );
+            };
+            for k in 0..m {
+                check("eig_o", got[2 * m + k], b.eig_o[k], b.eig_o[0], ko);
+                check("eig_m", got[3 * m + k], b.eig_m[k], b.eig_m[0], km);
+                // ratio_k = λ_k(Λ_O)/λ_k(Λ_m): each relative error up to κ times the bound.
+                check("ratio", got[k], b.ratios[k], b.ratios[k], ko + km);
+                check("bound", got[m + k], b.lower_bounds[k], 1.0, ko + km);
+            }
+            // ‖Λ̄_C‖ against the scale of the Λ⁻¹ whose share it is.
+            check(
+                "‖Λ̄_C‖",
+                got[4 * m + 1],
+                b.lambda_bar_c_norm,
+                1.0 / b.eig_o[m - 1],
+                1.0,
+            );
+            for (what, k, want) in [
+                ("Eq. 5", 4 * m, b.eq5_residual),
+                ("Eq. 3", 4 * m + 2, b.a22_residual),
+            ] {
+                assert!(
+                    got[k] <= 1e-11 * kappa_a.max(1.0) && want <= 1e-11 * kappa_a.max(1.0),
+                    "{name} row {i} {what}: {:e} and {want:e}",
+                    got[k]
+                );
+            }
+            for (d, u) in dirs.iter().enumerate() {
+                let e = mm.effective_masses(u).unwrap();
+                for (j, want) in e.iter().enumerate() {
+                    let kappa = if j < 2 { ko } else { km };
+                    check("mass", got[4 * m + 4 + 4 * d + j], *want, *want, kappa);
+                }
+            }
+        }
+        assert!(
+            regular > rows / 2,
+            "{name}: {regular} regular rows of {rows}"
+        );
+        if opspace::vector_kernels() {
+            assert!(lanes_rows > 0, "{name}: no row from the lanes");
+        }
+        eprintln!("{name}: {regular} rows ({lanes_rows} differ from the single call), worst {worst:.2e} of the bound, {raw:.1e} relative");
+    }
+}
+
+/// `MacroMini::analyze_batch` on bad input: a bad row named (in a group of four and
+/// among the rows left over, every row before it written), a singular row raised by its
+/// row or flagged, a zero or non-finite direction, an output of another length and
+/// another model's workspace refused.
+#[test]
+fn analyze_batch_names_bad_rows_and_refuses_bad_arguments() {
+    let model = robot("spatial_9dof");
+    let tool = model.op_point("tool", [0.0; 3]).unwrap();
+    let mut mm =
+        MacroMini::new(&model, Task::pose(tool), Split::Joint("mini_joint1".into())).unwrap();
+    let (nq, width) = (model.nq(), mm.batch_width(1));
+    let mut batch = BatchData::new(&model);
+    let q0: Vec<f64> = model.mid_range().iter().map(|x| x + 0.3).collect();
+    let mut qs: Vec<f64> = (0..6).flat_map(|_| q0.iter().copied()).collect();
+    let x = [Vector3::x()];
+    let mut out = vec![0.0; 6 * width];
+    for bad in [2, 5] {
+        let mut q = qs.clone();
+        q[bad * nq + 1] = f64::NAN;
+        out.fill(f64::NAN);
+        let e = mm
+            .analyze_batch(&model, &mut batch, &q, &x, OnSingular::Nan, &mut out)
+            .unwrap_err();
+        assert!(matches!(e, Error::InRow { row, .. } if row == bad), "{e}");
+        assert!(
+            out[..bad * width].iter().all(|x| x.is_finite()),
+            "row {bad}"
+        );
+    }
+    // The mini's wrist pitch at 0 (its two roll axes aligned): singular.
+    let wrist = model
+        .joint_names()
+        .position(|j| j == "mini_joint5")
+        .unwrap();
+    qs[nq + wrist] = 0.0;
+    let e = mm
+        .analyze_batch(&model, &mut batch, &qs, &x, OnSingular::Raise, &mut out)
+        .unwrap_err();
+    assert!(
+        matches!(e, Error::InRow { row: 1, ref source } if matches!(**source, Error::Singular { .. })),
+        "{e}"
+    );
+    mm.analyze_batch(&model, &mut batch, &qs, &x, OnSingular::Nan, &mut out)
+        .unwrap();
+    let flags: Vec<f64> = out.chunks(width).map(|r| r[4 * 6 + 3]).collect();
+    assert_eq!(flags, [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+    assert!(
+        out[width..2 * width - 4]
+            .iter()
+            .filter(|x| x.is_nan())
+            .count()
+            >= 4 * 6 + 3
+    );
+    for u in [Vector3::zeros(), Vector3::new(f64::NAN, 0.0, 1.0)] {
+        let e = mm
+            .analyze_batch(
+                &model,
+                &mut batch,
+                &qs,
+                &[x[0], u],
+                OnSingular::Nan,
+                &mut out,
+            )
+            .unwrap_err();
+        assert!(e.to_string().contains("direction 1"), "{e}");
+    }
+    let e = mm
+        .analyze_batch(&model, &mut batch, &qs, &x, OnSingular::Nan, &mut out[1..])
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            Error::Dimension {
+                argument: "out",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = mm
+        .analyze_batch(&model, &mut batch, &qs[1..], &x, OnSingular::Nan, &mut out)
+        .unwrap_err();
+    assert!(e.to_string().contains("whole number of rows"), "{e}");
+    let other = robot("panda");
+    let e = mm
+        .analyze_batch(
+            &other,
+            &mut BatchData::new(&other),
+            &qs,
+            &x,
+            OnSingular::Nan,
+            &mut out,
+        )
+        .unwrap_err();
+    assert!(matches!(e, Error::InvalidState { .. }), "{e}");
+}

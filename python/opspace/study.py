@@ -319,12 +319,15 @@ def run(
                 ray.shutdown()
     else:
         raise OptionError(f"executor must be 'inprocess', 'process' or 'ray', got '{executor}'")
-    columns = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    # Each column one chunk per part, each chunk its part's arrays as they are (one copy
+    # of the strided ones into Arrow), not the parts concatenated first: a second copy of
+    # the whole table was 0.7 s of a two-million-row study's 7.7 s.
+    columns = {k: pa.chunked_array([pa.array(p[k]) for p in parts]) for k in parts[0]}
     design_idx = columns["design"]
     table_cols: dict[str, Any] = {"design": design_idx}
     for pname in dict.fromkeys(k for d in design_list for k in d):
-        values = [d.get(pname) for d in design_list]
-        table_cols[pname] = pa.array(values).take(pa.array(design_idx))
+        values = pa.array([d.get(pname) for d in design_list])
+        table_cols[pname] = pa.chunked_array([values.take(c) for c in design_idx.chunks])
     table_cols.update({k: v for k, v in columns.items() if k != "design"})
     table = pa.table(table_cols)
     if output == "pandas":

@@ -171,6 +171,7 @@ class MacroMiniBatch(Result):
     eig_m: F64  # (N, m) eigenvalues of Λ_m (world axes), largest first
     eq5_residual: F64  # (N,) relative residual of Eq. 5
     lambda_bar_c_norm: F64  # (N,) ‖Λ̄_C‖
+    a22_residual: F64  # (N,) relative residual of Eq. 3 (A₂₂ against A_m)
     singular: npt.NDArray[np.bool_]  # (N,) True where the row was singular (on_singular="nan")
     effective_masses: F64  # (N, D, 4) whole moving, whole pushed, mini moving, mini pushed (kg)
 

@@ -322,8 +322,9 @@ def test_a_panic_never_reaches_python_as_panic_exception() -> None:
 
 
 def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None:
-    """analyze_batch gives, row by row, what analyze and effective_masses give (bit for
-    bit), names a singular row or marks it, and refuses bad directions."""
+    """analyze_batch gives, row by row, what analyze and effective_masses give (to
+    rounding magnified by the conditions of the two Λ: four rows are computed side by
+    side), names a singular row or marks it, and refuses bad directions."""
     m = nine()
     mm = opspace.MacroMini(m, frame="tool", split="mini_joint1")
     qs = np.array([random_q(m, rng) for _ in range(40)])
@@ -333,13 +334,17 @@ def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None
     assert not r["singular"].any()
     for i in range(0, 40, 7):
         one = mm.analyze(qs[i])
-        np.testing.assert_array_equal(r["ratios"][i], one.ratios)
-        np.testing.assert_array_equal(r["lower_bounds"][i], one.lower_bounds)
-        np.testing.assert_array_equal(r["eig_o"][i], one.eig_o)
-        assert r["eq5_residual"][i] == one.eq5_residual
+        ko, km = one.eig_o[0] / one.eig_o[-1], one.eig_m[0] / one.eig_m[-1]
+        tol = 1e-13 * (ko + km)
+        np.testing.assert_allclose(r["ratios"][i], one.ratios, rtol=tol, atol=0)
+        np.testing.assert_allclose(r["lower_bounds"][i], one.lower_bounds, rtol=tol, atol=0)
+        np.testing.assert_allclose(r["eig_o"][i], one.eig_o, rtol=0, atol=1e-13 * ko * one.eig_o[0])
+        np.testing.assert_allclose(r["eig_m"][i], one.eig_m, rtol=0, atol=1e-13 * km * one.eig_m[0])
+        assert r["eq5_residual"][i] < 1e-10 and one.eq5_residual < 1e-10  # rounding (≤ 3.8e-11 over 2·10⁶ rows)
+        assert r["a22_residual"][i] < 1e-13 and one.a22_residual < 1e-13
         for k, u in enumerate(dirs):
-            # The direction as given, of any length: the single call's bits.
-            np.testing.assert_array_equal(r["effective_masses"][i, k], mm.effective_masses(u))
+            # The direction as given, of any length.
+            np.testing.assert_allclose(r["effective_masses"][i, k], mm.effective_masses(u), rtol=tol, atol=0)
     assert np.all(r["ratios"] <= 1 + 1e-9) and np.all(r["ratios"] >= r["lower_bounds"] - 1e-9)
     with pytest.raises(ValueError, match="row 1 is the zero vector"):
         mm.analyze_batch(qs[:2], directions=[[1, 0, 0], [0, 0, 0]])
@@ -360,7 +365,7 @@ def test_macro_mini_analyze_batch_is_the_single_analysis_row_by_row(rng) -> None
         mm.analyze_batch(qz)
     r = mm.analyze_batch(qz, on_singular="nan")
     assert list(r["singular"]) == [False, True, False] and np.isnan(r["ratios"][1]).all()
-    np.testing.assert_array_equal(r["ratios"][2], mm.analyze(qz[2]).ratios)
+    np.testing.assert_allclose(r["ratios"][2], mm.analyze(qz[2]).ratios, rtol=1e-9)
 
 
 def test_build_id_and_vector_kernels() -> None:

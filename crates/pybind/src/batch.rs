@@ -222,7 +222,7 @@ fn qvx_rows<'py>(
 }
 
 /// A batch kernel's error on rows from `first`: its row counted in the whole batch.
-fn shift_row(e: Error, first: usize) -> Error {
+pub(crate) fn shift_row(e: Error, first: usize) -> Error {
     match e {
         Error::InRow { row, source } => Error::InRow {
             row: first + row,

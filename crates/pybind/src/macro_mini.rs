@@ -384,9 +384,11 @@ impl PyMacroMini {
     }
 
     /// The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
-    /// released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
-    /// `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
-    /// `singular` (N,) and, with `directions` (D, 3) world directions (nonzero, any length),
+    /// released, four rows side by side (each row what `analyze` gives to rounding
+    /// magnified by the conditions of A and of the two Λ, not bit for bit): a dict of
+    /// arrays `ratios`, `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`,
+    /// `lambda_bar_c_norm`, `a22_residual`, `singular` (N,) and, with `directions` (D, 3)
+    /// world directions (nonzero, any length),
     /// `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
     /// (kg). `on_singular="raise"` names a singular row in a SingularError (with several
     /// workers, the one met first, not always the lowest);
@@ -424,45 +426,34 @@ impl PyMacroMini {
                 }
             };
             let (rows, m, nd) = (qs.nrows(), self.dims.0, dirs.len());
-            let width = 4 * m + 3 + 4 * nd;
-            // Rows in parallel, in blocks with a check for Ctrl-C between them (the batches'
-            // one row loop).
-            let out = crate::batch::output(py, None, &[rows, width])?;
             let proto = self.lock().0.clone();
-            let inner = &proto;
+            let width = proto.batch_width(nd);
+            // Rows in parallel by groups of four (computed side by side), in blocks with a
+            // check for Ctrl-C between them (the batches' one row loop).
+            let out = crate::batch::output(py, None, &[rows, width])?;
             let (qsl, nq) = (qs.as_slice().expect("contiguous"), model.nq());
-            crate::batch::for_rows(
+            let on_singular = if nan_rows {
+                opspace::OnSingular::Nan
+            } else {
+                opspace::OnSingular::Raise
+            };
+            crate::batch::for_row_groups(
                 py,
                 &out,
                 rows,
+                4,
                 16,
-                || (inner.clone(), Data::new(model)),
-                // Theorem 1 without the n×n matrices the batch does not return.
-                |(mm, data): &mut (MacroMini, Data), r, dst| match mm.analyze_bounds(
-                    model,
-                    data,
-                    &qsl[r * nq..(r + 1) * nq],
-                ) {
-                    Ok(a) => {
-                        dst[..m].copy_from_slice(&a.ratios[..m]);
-                        dst[m..2 * m].copy_from_slice(&a.lower_bounds[..m]);
-                        dst[2 * m..3 * m].copy_from_slice(&a.eig_o[..m]);
-                        dst[3 * m..4 * m].copy_from_slice(&a.eig_m[..m]);
-                        dst[4 * m] = a.eq5_residual;
-                        dst[4 * m + 1] = a.lambda_bar_c_norm;
-                        dst[4 * m + 2] = 0.0;
-                        for (i, u) in dirs.iter().enumerate() {
-                            let e = mm.effective_masses(u)?;
-                            dst[4 * m + 3 + 4 * i..4 * m + 7 + 4 * i].copy_from_slice(&e);
-                        }
-                        Ok(())
-                    }
-                    Err(opspace::Error::Singular { .. }) if nan_rows => {
-                        dst.fill(f64::NAN);
-                        dst[4 * m + 2] = 1.0;
-                        Ok(())
-                    }
-                    Err(e) => Err(e),
+                || (proto.clone(), opspace::BatchData::new(model)),
+                |(mm, batch): &mut (MacroMini, opspace::BatchData), r, n, dst| {
+                    mm.analyze_batch(
+                        model,
+                        batch,
+                        &qsl[r * nq..(r + n) * nq],
+                        &dirs,
+                        on_singular,
+                        dst,
+                    )
+                    .map_err(|e| crate::batch::shift_row(e, r))
                 },
             )?;
             let view = out.0.readonly();
@@ -491,12 +482,16 @@ impl PyMacroMini {
                 "lambda_bar_c_norm",
                 numpy::PyArray1::from_vec(py, col(4 * m + 1, 1)),
             )?;
-            let singular: Vec<bool> = col(4 * m + 2, 1).iter().map(|x| *x == 1.0).collect();
+            d.set_item(
+                "a22_residual",
+                numpy::PyArray1::from_vec(py, col(4 * m + 2, 1)),
+            )?;
+            let singular: Vec<bool> = col(4 * m + 3, 1).iter().map(|x| *x == 1.0).collect();
             d.set_item("singular", numpy::PyArray1::from_vec(py, singular))?;
             // With `directions` given (even none of them), the key is there: (N, D, 4).
             if directions.is_some() {
                 let e =
-                    numpy::PyArray1::from_vec(py, col(4 * m + 3, 4 * nd)).reshape([rows, nd, 4])?;
+                    numpy::PyArray1::from_vec(py, col(4 * m + 4, 4 * nd)).reshape([rows, nd, 4])?;
                 d.set_item("effective_masses", e)?;
             }
             crate::convert::typed(d, "MacroMiniBatch")

@@ -306,13 +306,42 @@ fn rows_qvx<const ABA: bool>(
 pub(crate) fn by_fours(
     batch: &mut BatchData,
     out: &mut [f64],
-    (count, width): (usize, usize),
+    shape: (usize, usize),
     refused: impl Fn(usize) -> bool,
     mut single: impl FnMut(&mut Data, usize, &mut [f64]) -> Result<()>,
     mut lanes: impl FnMut(&mut BatchData, usize, [&mut [f64]; 4]) -> bool,
 ) -> Result<()> {
-    let mut one = |batch: &mut BatchData, out: &mut [f64], r: usize| {
-        single(&mut batch.data, r, &mut out[r * width..(r + 1) * width]).map_err(|e| Error::InRow {
+    by_fours_with(
+        &mut (),
+        batch,
+        out,
+        shape,
+        refused,
+        |(), data, r, dst| single(data, r, dst),
+        |(), batch, r0, outs| lanes(batch, r0, outs),
+    )
+}
+
+/// [`by_fours`] with a `state` both `single` and `lanes` work in (one of them at a
+/// time), for a batch whose single rows and lanes share a workspace.
+#[inline(always)]
+pub(crate) fn by_fours_with<S>(
+    state: &mut S,
+    batch: &mut BatchData,
+    out: &mut [f64],
+    (count, width): (usize, usize),
+    refused: impl Fn(usize) -> bool,
+    mut single: impl FnMut(&mut S, &mut Data, usize, &mut [f64]) -> Result<()>,
+    mut lanes: impl FnMut(&mut S, &mut BatchData, usize, [&mut [f64]; 4]) -> bool,
+) -> Result<()> {
+    let mut one = |state: &mut S, batch: &mut BatchData, out: &mut [f64], r: usize| {
+        single(
+            state,
+            &mut batch.data,
+            r,
+            &mut out[r * width..(r + 1) * width],
+        )
+        .map_err(|e| Error::InRow {
             row: r,
             source: Box::new(e),
         })
@@ -326,21 +355,21 @@ pub(crate) fn by_fours(
         let r0 = 4 * g;
         if let Some(bad) = (r0..r0 + 4).find(|&r| refused(r)) {
             for r in r0..=bad {
-                one(batch, out, r)?;
+                one(state, batch, out, r)?;
             }
         }
         let (o, _) = out[r0 * width..].split_at_mut(4 * width);
         let (o0, rest) = o.split_at_mut(width);
         let (o1, rest) = rest.split_at_mut(width);
         let (o2, o3) = rest.split_at_mut(width);
-        if !lanes(batch, r0, [o0, o1, o2, o3]) {
+        if !lanes(state, batch, r0, [o0, o1, o2, o3]) {
             for r in r0..r0 + 4 {
-                one(batch, out, r)?;
+                one(state, batch, out, r)?;
             }
         }
     }
     for r in 4 * groups..count {
-        one(batch, out, r)?;
+        one(state, batch, out, r)?;
     }
     Ok(())
 }

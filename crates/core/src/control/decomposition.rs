@@ -180,7 +180,7 @@ pub(crate) struct Decomposition<T> {
     /// The frame of the mini's base link.
     pub(crate) base_frame: usize,
     /// The mini's coordinates in `q`.
-    q_range: std::ops::Range<usize>,
+    pub(crate) q_range: std::ops::Range<usize>,
     pub(crate) sc: Scratch,
 }
 

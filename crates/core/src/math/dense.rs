@@ -214,8 +214,18 @@ pub(crate) fn sym_eigenvalues_lanes<const K: usize>(
             sym_eigen(&full, m, &mut vals[k], &mut vecs);
             continue;
         }
+        // Largest first by insertion (at most six numbers: the library sort's set-up
+        // was a twelfth of a batch row of the macro/mini analysis).
         let dk = &mut d[k][..m];
-        dk.sort_unstable_by(|x, y| y.total_cmp(x));
+        for i in 1..m {
+            let x = dk[i];
+            let mut j = i;
+            while j > 0 && dk[j - 1].total_cmp(&x).is_lt() {
+                dk[j] = dk[j - 1];
+                j -= 1;
+            }
+            dk[j] = x;
+        }
         for (v, x) in vals[k].iter_mut().zip(dk.iter()) {
             *v = x * scales[k];
         }

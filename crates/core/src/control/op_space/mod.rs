@@ -143,7 +143,7 @@ impl OpSpace {
 
     /// `Ok` when `model` is the model this workspace was made for and `data` its
     /// workspace.
-    fn check(&self, model: &Model, data: &Data) -> Result<()> {
+    pub(crate) fn check(&self, model: &Model, data: &Data) -> Result<()> {
         if model.id != self.model_id {
             return Err(Error::InvalidState {
                 what: format!(
@@ -624,39 +624,19 @@ impl OpSpace {
         }
     }
 
-    /// `u` checked (m finite numbers, not all zero) and divided by its largest magnitude:
-    /// the effective masses do not depend on `u`'s length, and `uᵀu` of a direction of
-    /// 1e-160 would underflow (its squares are below the smallest normal number).
-    fn scaled_direction(&self, u: &[f64]) -> Result<[f64; 6]> {
-        check_vector("direction", u, self.m)?;
-        let big = u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-        if big == 0.0 {
-            return Err(Error::Dimension {
-                argument: "direction",
-                expected: "a nonzero direction".into(),
-                actual: "zero".into(),
-            });
-        }
-        let mut d = [0.0; 6];
-        for (d, x) in d.iter_mut().zip(u) {
-            *d = x / big;
-        }
-        Ok(d)
-    }
-
     /// `uᵀ Λ u / uᵀu`: the effective mass of the paper's Figure 1 — the inertia felt
     /// when the point is **made to move along `u`** with the other task coordinates held
     /// (u in task coordinates, any nonzero length).
     pub fn effective_mass_moving_along(&self, u: &[f64]) -> Result<f64> {
-        let u = &self.scaled_direction(u)?[..self.m];
-        Ok(quad(&self.lambda, u, self.m) / u.iter().map(|x| x * x).sum::<f64>())
+        let u = scaled_direction(u, self.m)?;
+        Ok(moving_mass(&self.lambda, &u[..self.m]))
     }
 
     /// `uᵀu / (uᵀ Λ⁻¹ u)`: the mass met by a **force applied along `u`**, the other task
     /// directions left free. Never larger than [`OpSpace::effective_mass_moving_along`].
     pub fn effective_mass_pushed_along(&self, u: &[f64]) -> Result<f64> {
-        let u = &self.scaled_direction(u)?[..self.m];
-        Ok(u.iter().map(|x| x * x).sum::<f64>() / quad(&self.lambda_inv, u, self.m))
+        let u = scaled_direction(u, self.m)?;
+        Ok(pushed_mass(&self.lambda_inv, &u[..self.m]))
     }
 
     /// Principal values and axes of the translational or rotational block of `Λ`; the
@@ -700,6 +680,36 @@ impl OpSpace {
             axes,
         })
     }
+}
+
+/// `u` checked (m finite numbers, not all zero) and divided by its largest magnitude:
+/// the effective masses do not depend on `u`'s length, and `uᵀu` of a direction of
+/// 1e-160 would underflow (its squares are below the smallest normal number).
+pub(crate) fn scaled_direction(u: &[f64], m: usize) -> Result<[f64; 6]> {
+    check_vector("direction", u, m)?;
+    let big = u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+    if big == 0.0 {
+        return Err(Error::Dimension {
+            argument: "direction",
+            expected: "a nonzero direction".into(),
+            actual: "zero".into(),
+        });
+    }
+    let mut d = [0.0; 6];
+    for (d, x) in d.iter_mut().zip(u) {
+        *d = x / big;
+    }
+    Ok(d)
+}
+
+/// `uᵀ Λ u / uᵀu` of a scaled direction `u` (m entries, [`scaled_direction`]).
+pub(crate) fn moving_mass(lambda: &Matrix6<f64>, u: &[f64]) -> f64 {
+    quad(lambda, u, u.len()) / u.iter().map(|x| x * x).sum::<f64>()
+}
+
+/// `uᵀu / (uᵀ Λ⁻¹ u)` of a scaled direction `u` (m entries, [`scaled_direction`]).
+pub(crate) fn pushed_mass(lambda_inv: &Matrix6<f64>, u: &[f64]) -> f64 {
+    u.iter().map(|x| x * x).sum::<f64>() / quad(lambda_inv, u, u.len())
 }
 
 fn quad(a: &Matrix6<f64>, u: &[f64], m: usize) -> f64 {

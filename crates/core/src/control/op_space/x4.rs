@@ -27,11 +27,28 @@ pub(crate) fn lambda_inv4(
     task: &Task,
 ) -> [[X4; 6]; 6] {
     let mut li = [[X4::zero(); 6]; 6];
+    let m = task.selected_rows().len();
+    if let Some(chain) = task_rows4(model, p, l, s, task) {
+        add_outer4(&s.rows, chain, m, &mut li);
+    }
+    mirror4(&mut li, m);
+    li
+}
+
+/// `Y = L⁻ᵀ Jᵀ` of `task` (row `k` of `Y` in `s.rows[k]`, its first m lanes-columns) on
+/// the support chain of the task's point, which is returned (`None` for a point on the
+/// fixed root: nothing moves it). No dynamic memory allocation.
+#[inline(always)]
+pub(crate) fn task_rows4<'a>(
+    model: &'a Model,
+    p: &Poses4,
+    l: &[X4],
+    s: &mut Solve4,
+    task: &Task,
+) -> Option<&'a [usize]> {
     let point = task.point();
     let frame = &model.frames[point.frame];
-    let Some(body) = frame.body else {
-        return li; // nothing moves the point
-    };
+    let body = frame.body?;
     let chain = &model.supports()[body];
     let rows = task.selected_rows();
     let m = rows.len();
@@ -54,20 +71,31 @@ pub(crate) fn lambda_inv4(
         );
     }
     half_solve4_chain(model, l, chain, m, s);
-    for &k in chain {
-        let y = &s.rows[k];
+    Some(chain)
+}
+
+/// `li += Σₖ yₖ yₖᵀ` over the rows `ks` of `Y` (upper triangle of the leading m × m
+/// block only; [`mirror4`] fills the lower one).
+#[inline(always)]
+pub(crate) fn add_outer4(rows: &[[X4; 6]], ks: &[usize], m: usize, li: &mut [[X4; 6]; 6]) {
+    for &k in ks {
+        let y = &rows[k];
         for r in 0..m {
             for c in r..m {
                 li[r][c] = y[r].mul_add(y[c], li[r][c]);
             }
         }
     }
+}
+
+/// The lower triangle of the leading m × m block from the upper one.
+#[inline(always)]
+pub(crate) fn mirror4(li: &mut [[X4; 6]; 6], m: usize) {
     for r in 0..m {
         for c in 0..r {
             li[r][c] = li[c][r];
         }
     }
-    li
 }
 
 /// `Λ = (Λ⁻¹ + δ² I)⁻¹` of four configurations on the leading m × m block (zero
@@ -155,7 +183,10 @@ fn invert4_in(li: &[[X4; 6]; 6], m: usize, delta2: f64, rcond_min: f64) -> Optio
         }
     }
     let bound = X4::splat(RCOND_MARGIN * rcond_min);
-    let norm1 = |x: &[[X4; 6]; 6]| {
+    // A function, not a closure: a closure is compiled apart from the AVX2 function it
+    // is written in, its every lane operation then a call.
+    #[inline(always)]
+    fn norm1(x: &[[X4; 6]; 6], m: usize) -> X4 {
         let mut worst = X4::zero();
         for c in 0..m {
             let mut s = X4::zero();
@@ -165,8 +196,8 @@ fn invert4_in(li: &[[X4; 6]; 6], m: usize, delta2: f64, rcond_min: f64) -> Optio
             worst = worst.max(s);
         }
         worst
-    };
-    let rc = X4::splat(1.0) / (norm1(&a) * norm1(&lambda));
+    }
+    let rc = X4::splat(1.0) / (norm1(&a, m) * norm1(&lambda, m));
     if (dmin / dmax - bound).any_not_positive() || (rc - bound).any_not_positive() {
         return None;
     }

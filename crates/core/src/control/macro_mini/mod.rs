@@ -17,6 +17,9 @@
 
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
+pub mod batch;
+pub(crate) mod x4;
+
 use super::decomposition::{outputs_of, Decomposition};
 use super::op_space::OpSpace;
 use super::regularization::Regularization;
@@ -208,6 +211,8 @@ pub struct MacroMini {
     /// `Wᵀ` (n_M×n) and `W S⁻¹` (n×n_M), for `Ā_C`.
     wt: DMatrix<f64>,
     ws: DMatrix<f64>,
+    /// The mini's lanes for [`MacroMini::analyze_batch`].
+    mini_lanes: x4::Lanes,
 }
 
 impl MacroMini {
@@ -248,6 +253,7 @@ impl MacroMini {
             });
         }
         let mini = model.subtree_model(s)?;
+        let mini_lanes = x4::Lanes::new(&mini);
         let mini_point = OpPoint {
             frame: mini.frame_id(&frame.name)?,
             offset: point.offset,
@@ -292,6 +298,7 @@ impl MacroMini {
             jm_base: z(6, n),
             wt: z(n_macro, n),
             ws: z(n, n_macro),
+            mini_lanes,
         })
     }
 
