@@ -775,9 +775,11 @@ class MacroMini:
         self, qs: _ArrayLike, directions: _ArrayLike | None = None, on_singular: OnSingular = "raise"
     ) -> MacroMiniBatch:
         """The analysis of every row of `qs` (N, nq) at once, in parallel with the GIL
-        released (each row bit for bit what `analyze` gives): a dict of arrays `ratios`,
-        `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`, `lambda_bar_c_norm`,
-        `singular` (N,) and, with `directions` (D, 3) world directions (nonzero, any length),
+        released, four rows side by side (each row what `analyze` gives to rounding
+        magnified by the conditions of A and of the two Λ, not bit for bit): a dict of
+        arrays `ratios`, `lower_bounds`, `eig_o`, `eig_m` (N, m), `eq5_residual`,
+        `lambda_bar_c_norm`, `a22_residual`, `singular` (N,) and, with `directions` (D, 3)
+        world directions (nonzero, any length),
         `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
         (kg). `on_singular="raise"` names a singular row in a SingularError (with several
         workers, the one met first, not always the lowest);

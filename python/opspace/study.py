@@ -27,7 +27,9 @@ differs between designs' rows is the design — or at the given ``configurations
 :meth:`opspace.MacroMini.analyze_batch` (Rust, all cores). The executors —
 ``"inprocess"`` (the default), ``"process"`` (a ``concurrent.futures`` process pool;
 models travel by pickling) and ``"ray"`` (tasks on a Ray cluster: ``ray_address`` or a
-local one) — split the designs in chunks and give the same table, bit for bit.
+local one) — split the designs in chunks and give the same table, bit for bit, on
+machines with the same vector kernels (``opspace.vector_kernels()``; without them a row
+differs in its last digits, about 1e-11 relative).
 
 The table (pyarrow; ``output="pandas"`` or ``"polars"`` converts it) has one row per
 design and configuration: ``design``, the parameters, ``sample``, ``singular``, and per
@@ -39,7 +41,14 @@ world frame) the effective masses at the tool ``mass_whole_moving_NAME``,
 ``mass_whole_pushed_NAME``, ``mass_mini_moving_NAME``, ``mass_mini_pushed_NAME`` (kg) —
 moving before pushed, whole before mini, as everywhere (``Model.effective_mass``,
 ``MacroMini.effective_masses``, ``analyze_batch``'s ``effective_masses``).
-Singular configurations are kept as rows with ``singular = True`` and NaN values.
+``a22_residual`` is Eq. 3's. Singular configurations are kept as rows with
+``singular = True`` and NaN values.
+
+Each column of the Arrow table is a chunked array, one chunk per chunk of designs (the
+batch's arrays as they are, not copied once more into one array): ``chunk`` (by default
+from the number of workers, so from the machine's cores) sets how the table is chunked,
+never its values; ``table.combine_chunks()`` or ``ChunkedArray.to_numpy()`` give one
+array a column, and ``to_pandas()`` and Parquet files do not keep the chunks.
 
 Needs ``pyarrow`` (``pip install 'opspace[study]'``; Ray for ``executor="ray"``).
 """
@@ -190,6 +199,7 @@ def _run_designs(task: dict[str, Any]) -> dict[str, np.ndarray]:
             put("cond_lambda_o", r.eig_o[:, 0] / r.eig_o[:, -1])
         put("lambda_bar_c_norm", r.lambda_bar_c_norm)
         put("eq5_residual", r.eq5_residual)
+        put("a22_residual", r.a22_residual)
         for d, name in enumerate(names):
             # (moving, pushed) of the whole, then of the mini: the core API's order.
             e = r.effective_masses[:, d, :]
@@ -333,7 +343,10 @@ def run(
     if output == "pandas":
         return table.to_pandas()
     if output == "polars":
-        import polars as pl
+        try:
+            import polars as pl
+        except ImportError as e:
+            raise OptionError("output='polars' needs polars (pip install polars)") from e
 
         return pl.from_arrow(table)
     return table

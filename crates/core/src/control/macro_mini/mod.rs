@@ -348,7 +348,7 @@ impl MacroMini {
 
     /// Theorem 1 and Eq. 5 at `q` (length nq) without the n×n matrices of
     /// [`MacroMini::analyze`] (`A`, `A_m`, `A⁻¹`, `Ā_C`, `V`, Eq. 1): what a sweep over
-    /// many configurations keeps (`MacroMini.analyze_batch` in Python). The same code as
+    /// many configurations keeps (one row of [`MacroMini::analyze_batch`]). The same code as
     /// [`MacroMini::analyze`] up to those matrices, so every number it returns is bit for
     /// bit the one `analyze` gives. [`MacroMini::effective_masses`] and
     /// [`MacroMini::mini_base_rotation`] then refer to `q`; [`MacroMini::last`] is `None`
