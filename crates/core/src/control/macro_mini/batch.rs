@@ -5,17 +5,20 @@
 //! analyzed row by row, so a row is decided singular exactly as the single call decides
 //! it; the rows left over by four are single calls too.
 
-use nalgebra::{Matrix3, Matrix6, Vector3};
+use nalgebra::Vector3;
 
 use super::x4::{analyze4, Group4, Setup};
 use super::{MacroMini, MacroMiniBounds};
 use crate::algorithms::batch::{by_fours_with, rows, BatchData};
 use crate::control::decomposition::check_regularization;
 use crate::control::op_space::batch::OnSingular;
-use crate::control::op_space::{moving_mass, pushed_mass, scaled_direction};
+use crate::control::op_space::scaled_direction;
+#[cfg(doc)]
+use crate::control::op_space::{moving_mass, pushed_mass};
 use crate::control::regularization::{Regularization, DEFAULT_RCOND_MIN};
 use crate::error::{Error, Result};
-use crate::math::dense::sym_eigenvalues_lanes;
+use crate::math::dense::x4::sym_eigenvalues4;
+use crate::math::simd::x4::{arr3, dot3, mat_mat, scatter, splat3, M3, X4};
 use crate::model::Model;
 
 impl MacroMini {
@@ -42,8 +45,8 @@ impl MacroMini {
     ///
     /// Four rows are computed side by side: the kinematics, `A`, its factor, `Λ_O`
     /// and `Λ_m` in lanes, `Λ̄_C` as the macro rows' share of `Λ_O⁻¹` (`macro_mini/x4.rs`
-    /// says why that is Eq. 7's), the eigenvalues of the four rows' twelve matrices in
-    /// one call. A row agrees with the single call to rounding magnified by the
+    /// says why that is Eq. 7's), the eigenvalues by Jacobi rotations in lanes
+    /// (`math/dense/x4.rs`; the single call's are a tridiagonal QL). A row agrees with the single call to rounding magnified by the
     /// conditions of `A` and of the two `Λ`s (tested in this module), not bit for bit; a
     /// group near a singular bound and the last N mod 4 rows are single calls. After
     /// the call [`MacroMini::last`] is `None` and the state of no particular row
@@ -99,6 +102,9 @@ impl MacroMini {
             })?;
         }
         let width = self.batch_width(nd);
+        // Each direction as the single call scales it (whole system's; the mini's is
+        // scaled per row, after its rotation).
+        let scaled: Vec<[f64; 3]> = directions.iter().map(|u| [u.x, u.y, u.z]).collect();
         if out.len() != count * width {
             return Err(Error::Dimension {
                 argument: "out",
@@ -119,7 +125,7 @@ impl MacroMini {
             self.core.whole.task().clone(),
             self.core.mini_os.task().clone(),
         );
-        by_fours_with(
+        let done = by_fours_with(
             self,
             batch,
             out,
@@ -161,16 +167,37 @@ impl MacroMini {
                 } = batch;
                 let mini = &mut mm.mini_lanes;
                 let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
-                let Some(g) = crate::math::simd::wide(
-                    #[inline(always)]
-                    || analyze4(&setup, (poses, composite, solve), mini, qs4),
-                ) else {
-                    return false; // a refused or near-singular lane: the rows one by one
+                let n_macro = mm.core.n_macro;
+                // ‖Λ̄_C‖ from the n_M × n_M Gram matrix when it is the smaller, as the
+                // single call.
+                let (small_norm, nc) = if n_macro < m {
+                    (true, n_macro)
+                } else {
+                    (false, m)
                 };
-                finish(&g, m, mm.core.n_macro, directions, outs);
-                true
+                let [o0, o1, o2, o3] = outs;
+                crate::math::simd::wide(
+                    #[inline(always)]
+                    || {
+                        let Some(g) = analyze4(&setup, (poses, composite, solve), mini, qs4) else {
+                            return false;
+                        };
+                        let c = if small_norm { &g.gram } else { &g.lambda_bar_c };
+                        let Some(eig) = sym_eigenvalues4([&g.lambda_o, &g.lambda_m, c], [m, m, nc])
+                        else {
+                            return false;
+                        };
+                        rows4(&g, &eig, m, &scaled, [o0, o1, o2, o3]);
+                        true
+                    },
+                )
+                // `false`: a refused or near-singular lane, the rows one by one.
             },
-        )
+        );
+        // The single rows' `analyze_bounds` set the state of their configuration.
+        self.base_rotation = None;
+        self.full = false;
+        done
     }
 }
 
@@ -187,106 +214,139 @@ fn write_bounds(dst: &mut [f64], b: &MacroMiniBounds, singular: f64) {
     dst[4 * m + 3] = singular;
 }
 
-/// Lane `l` of a 6 × 6 array of lanes, as a matrix.
-fn lane6(x: &[[crate::math::simd::x4::X4; 6]; 6], l: usize) -> Matrix6<f64> {
-    Matrix6::from_fn(|i, j| x[i][j].to_array()[l])
-}
-
-/// The four rows of `g` into `outs`: the eigenvalues of the twelve matrices in one
-/// call, then what [`crate::control::decomposition`] computes from them, and the
-/// effective masses, with the single call's expressions.
-fn finish(
-    g: &Group4,
-    m: usize,
-    n_macro: usize,
-    directions: &[Vector3<f64>],
-    outs: [&mut [f64]; 4],
-) {
-    let lanes = |x: &[[crate::math::simd::x4::X4; 6]; 6]| [0, 1, 2, 3].map(|l| lane6(x, l));
-    let (lo, loi, lm, lmi) = (
-        lanes(&g.lambda_o),
-        lanes(&g.lambda_o_inv),
-        lanes(&g.lambda_m),
-        lanes(&g.lambda_m_inv),
-    );
-    let small_norm = n_macro < m;
-    let c = if small_norm {
-        lanes(&g.gram)
-    } else {
-        lanes(&g.lambda_bar_c)
-    };
-    let nc = if small_norm { n_macro } else { m };
-    let vals = sym_eigenvalues_lanes([
-        (&lo[0], m),
-        (&lm[0], m),
-        (&c[0], nc),
-        (&lo[1], m),
-        (&lm[1], m),
-        (&c[1], nc),
-        (&lo[2], m),
-        (&lm[2], m),
-        (&c[2], nc),
-        (&lo[3], m),
-        (&lm[3], m),
-        (&c[3], nc),
-    ]);
-    let a22 = g.a22_residual.to_array();
-    for (l, dst) in outs.into_iter().enumerate() {
-        let sm = Matrix3::from_fn(|i, j| g.sm[j][i].to_array()[l]);
-        let bar_c = lane6(&g.lambda_bar_c, l);
-        let (vo, vm, vc) = (&vals[3 * l], &vals[3 * l + 1], &vals[3 * l + 2]);
-        // Eq. 5: ‖Λ_O⁻¹ − (Ω Λ_m⁻¹ Ωᵀ + Λ̄_C)‖ / ‖Λ_O⁻¹‖, Ω one S_M per three rows.
-        let (mut err, mut big) = (0.0f64, 0.0f64);
-        for a in 0..m / 3 {
-            for b in 0..m / 3 {
-                let x: Matrix3<f64> = lmi[l].fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
-                let r = sm * x * sm.transpose();
-                for i in 0..3 {
-                    for j in 0..3 {
-                        let (ii, jj) = (3 * a + i, 3 * b + j);
-                        let rhs = bar_c[(ii, jj)] + r[(i, j)];
-                        err = err.max((loi[l][(ii, jj)] - rhs).abs());
-                        big = big.max(loi[l][(ii, jj)].abs());
-                    }
+/// The four rows of `g` into `outs`, with `eig` the eigenvalues of `Λ_O`, `Λ_m` and
+/// `Λ̄_C` (or its Gram matrix): what [`crate::control::decomposition`] computes from
+/// them, and the effective masses along `dirs`, with the single call's expressions
+/// lane by lane. Runs inside the lanes' AVX2 function (no closure does lane arithmetic).
+#[inline(always)]
+fn rows4(g: &Group4, eig: &[[X4; 6]; 3], m: usize, dirs: &[[f64; 3]], outs: [&mut [f64]; 4]) {
+    let [eo, em, ec] = eig;
+    let one = X4::splat(1.0);
+    let mut fixed = [X4::zero(); 4 * 6 + 4];
+    let norm = ec[0].max(X4::zero());
+    for k in 0..m {
+        fixed[k] = eo[k] / em[k];
+        fixed[m + k] = one / norm.mul_add(em[k], one);
+        fixed[2 * m + k] = eo[k];
+        fixed[3 * m + k] = em[k];
+    }
+    // Eq. 5: ‖Λ_O⁻¹ − (Ω Λ_m⁻¹ Ωᵀ + Λ̄_C)‖ / ‖Λ_O⁻¹‖, Ω one S_M per three rows.
+    let sm = &g.sm;
+    let smt = transpose3(sm);
+    let (mut err, mut big) = (X4::zero(), X4::zero());
+    for a in 0..m / 3 {
+        for b in 0..m / 3 {
+            let x: M3 = arr3(
+                #[inline(always)]
+                |j| {
+                    arr3(
+                        #[inline(always)]
+                        |i| g.lambda_m_inv[3 * a + i][3 * b + j],
+                    )
+                },
+            );
+            let r = mat_mat(&mat_mat(sm, &x), &smt);
+            for i in 0..3 {
+                for j in 0..3 {
+                    let (ii, jj) = (3 * a + i, 3 * b + j);
+                    let o = g.lambda_o_inv[ii][jj];
+                    err = err.max((o - (g.lambda_bar_c[ii][jj] + r[j][i])).abs());
+                    big = big.max(o.abs());
                 }
             }
         }
-        let norm = vc[0].max(0.0);
-        let mut b = MacroMiniBounds {
-            m,
-            ratios: [0.0; 6],
-            lower_bounds: [0.0; 6],
-            eig_o: *vo,
-            eig_m: *vm,
-            lambda_bar_c_norm: norm,
-            eq5_residual: err / big,
-            a22_residual: a22[l],
-        };
-        for k in 0..m {
-            b.ratios[k] = vo[k] / vm[k];
-            b.lower_bounds[k] = 1.0 / (1.0 + norm * vm[k]);
+    }
+    fixed[4 * m] = err / big;
+    fixed[4 * m + 1] = norm;
+    fixed[4 * m + 2] = g.a22_residual;
+    fixed[4 * m + 3] = X4::zero();
+    let [o0, o1, o2, o3] = outs;
+    scatter(
+        &fixed[..4 * m + 4],
+        [&mut *o0, &mut *o1, &mut *o2, &mut *o3],
+    );
+    for (d, u) in dirs.iter().enumerate() {
+        // As `MacroMini::effective_masses`: the whole's along u, the mini's along
+        // S_Mᵀ u, each scaled by its largest entry (u checked nonzero and finite by the
+        // caller; S_Mᵀ u of a nonzero u is nonzero).
+        let big = u[0].abs().max(u[1].abs()).max(u[2].abs());
+        let mut uw = [X4::zero(); 6];
+        for i in 0..3 {
+            uw[i] = X4::splat(u[i] / big);
         }
-        write_bounds(dst, &b, 0.0);
-        for (d, u) in directions.iter().enumerate() {
-            // As `MacroMini::effective_masses`: the whole's along u, the mini's along
-            // S_Mᵀ u, each direction scaled by its largest entry (checked nonzero and
-            // finite by the caller; S_Mᵀ u of a nonzero u is nonzero).
-            let ul: Vector3<f64> = sm.transpose() * u;
-            let pad = |x: &Vector3<f64>| {
-                let mut p = [0.0; 6];
-                p[..3].copy_from_slice(x.as_slice());
-                p
-            };
-            let (dw, dl) = (pad(u), pad(&ul));
-            let scaled = |x: &[f64; 6]| scaled_direction(&x[..m], m).unwrap_or([f64::NAN; 6]);
-            let (uw, um) = (scaled(&dw), scaled(&dl));
-            let e = [
-                moving_mass(&lo[l], &uw[..m]),
-                pushed_mass(&loi[l], &uw[..m]),
-                moving_mass(&lm[l], &um[..m]),
-                pushed_mass(&lmi[l], &um[..m]),
-            ];
-            dst[4 * m + 4 + 4 * d..4 * m + 8 + 4 * d].copy_from_slice(&e);
+        let uu = splat3(&nalgebra::Vector3::new(u[0], u[1], u[2]));
+        let ul = arr3(
+            #[inline(always)]
+            |i| dot3(&sm[i], &uu),
+        );
+        let lbig = ul[0].abs().max(ul[1].abs()).max(ul[2].abs());
+        let mut um = [X4::zero(); 6];
+        for i in 0..3 {
+            um[i] = ul[i] / lbig;
+        }
+        let masses = [
+            moving4(&g.lambda_o, &uw, m),
+            pushed4(&g.lambda_o_inv, &uw, m),
+            moving4(&g.lambda_m, &um, m),
+            pushed4(&g.lambda_m_inv, &um, m),
+        ];
+        let at = 4 * m + 4 + 4 * d;
+        scatter(
+            &masses,
+            [
+                &mut o0[at..at + 4],
+                &mut o1[at..at + 4],
+                &mut o2[at..at + 4],
+                &mut o3[at..at + 4],
+            ],
+        );
+    }
+}
+
+/// `mᵀ`.
+#[inline(always)]
+fn transpose3(m: &M3) -> M3 {
+    arr3(
+        #[inline(always)]
+        |j| {
+            arr3(
+                #[inline(always)]
+                |i| m[i][j],
+            )
+        },
+    )
+}
+
+/// `uᵀ a u` on the leading m × m block, as the single call's `quad`.
+#[inline(always)]
+fn quad4(a: &[[X4; 6]; 6], u: &[X4; 6], m: usize) -> X4 {
+    let mut s = X4::zero();
+    for i in 0..m {
+        for j in 0..m {
+            s += u[i] * a[i][j] * u[j];
         }
     }
+    s
+}
+
+/// `uᵀu` on the first m entries.
+#[inline(always)]
+fn norm2(u: &[X4; 6], m: usize) -> X4 {
+    let mut s = X4::zero();
+    for x in &u[..m] {
+        s += *x * *x;
+    }
+    s
+}
+
+/// `uᵀ Λ u / uᵀu` ([`moving_mass`]'s lanes).
+#[inline(always)]
+fn moving4(lambda: &[[X4; 6]; 6], u: &[X4; 6], m: usize) -> X4 {
+    quad4(lambda, u, m) / norm2(u, m)
+}
+
+/// `uᵀu / uᵀ Λ⁻¹ u` ([`pushed_mass`]'s lanes).
+#[inline(always)]
+fn pushed4(lambda_inv: &[[X4; 6]; 6], u: &[X4; 6], m: usize) -> X4 {
+    norm2(u, m) / quad4(lambda_inv, u, m)
 }

@@ -157,6 +157,23 @@ impl X4 {
         )
     }
 
+    /// `|self|` with the sign of `s`, lane by lane (as `f64::copysign`).
+    #[inline(always)]
+    pub(crate) fn copysign(self, s: X4) -> Self {
+        let sign = op!(
+            _mm256_and_pd,
+            |[m, x]: [f64; 2]| f64::from_bits(m.to_bits() & x.to_bits()),
+            X4::splat(-0.0),
+            s
+        );
+        op!(
+            _mm256_or_pd,
+            |[a, b]: [f64; 2]| f64::from_bits(a.to_bits() | b.to_bits()),
+            self.abs(),
+            sign
+        )
+    }
+
     /// The square root, lane by lane (correctly rounded, as `f64::sqrt`).
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {

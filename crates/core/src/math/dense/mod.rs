@@ -7,6 +7,8 @@
 
 use nalgebra::{DMatrix, Matrix6};
 
+pub(crate) mod x4;
+
 /// Cholesky `a = L Lᵀ` of the leading m×m block, `L` into the lower triangle of `l`.
 /// Returns the ratio `min(Lᵢᵢ)² / max(Lᵢᵢ)²` (a cheap reciprocal-condition estimate),
 /// or `None` when a pivot is not positive.
