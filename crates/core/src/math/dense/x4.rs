@@ -185,3 +185,122 @@ fn round_robin(m: usize) -> ([[(usize, usize); 3]; 5], usize) {
 fn idle_pairs() -> [(usize, usize); 3] {
     [(0, usize::MAX); 3]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::dense::sym_eigenvalues_lanes;
+    use nalgebra::Matrix6;
+
+    /// Four symmetric matrices of size m from `f(lane, i, j)` (i ≥ j), as lanes and as
+    /// matrices.
+    fn lanes_of(
+        m: usize,
+        f: impl Fn(usize, usize, usize) -> f64,
+    ) -> ([[X4; 6]; 6], [Matrix6<f64>; 4]) {
+        let mats: [Matrix6<f64>; 4] = std::array::from_fn(|l| {
+            Matrix6::from_fn(|i, j| {
+                if i < m && j < m {
+                    f(l, i.max(j), i.min(j))
+                } else {
+                    0.0
+                }
+            })
+        });
+        let x = std::array::from_fn(|i| {
+            std::array::from_fn(|j| X4::from_array(std::array::from_fn(|l| mats[l][(i, j)])))
+        });
+        (x, mats)
+    }
+
+    /// Against the scalar tridiagonal QL on every size, random, graded (eigenvalues
+    /// from 1 to 1e-12), repeated, diagonal, zero and huge or tiny matrices: every
+    /// eigenvalue within 1e-14 of the largest; NaN and infinite entries refused.
+    #[test]
+    fn jacobi_lanes_are_the_scalar_eigenvalues() {
+        if !crate::math::simd::available() {
+            return;
+        }
+        let mut seed = 7u64;
+        let mut rand = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut cases: Vec<(usize, Vec<f64>)> = Vec::new();
+        for m in 0..=6 {
+            for kind in 0..6 {
+                let mut entries = vec![0.0; 4 * 36];
+                for l in 0..4 {
+                    // A random orthogonal-ish mix of a chosen spectrum: B Bᵀ for random B,
+                    // scaled rows for the graded case.
+                    let b: Vec<f64> = (0..36).map(|_| rand()).collect();
+                    for i in 0..m {
+                        for j in 0..=i {
+                            let mut s = 0.0;
+                            for k in 0..m {
+                                let g = match kind {
+                                    1 => 10f64.powi(-2 * k as i32), // graded
+                                    _ => 1.0,
+                                };
+                                s += b[i * 6 + k] * b[j * 6 + k] * g;
+                            }
+                            entries[l * 36 + i * 6 + j] = match kind {
+                                2 => {
+                                    if i == j {
+                                        2.0
+                                    } else {
+                                        0.0
+                                    }
+                                } // repeated
+                                3 => {
+                                    if i == j {
+                                        rand()
+                                    } else {
+                                        0.0
+                                    }
+                                } // diagonal
+                                4 => 0.0,
+                                5 => s * if l % 2 == 0 { 1e290 } else { 1e-290 },
+                                _ => s,
+                            };
+                        }
+                    }
+                }
+                cases.push((m, entries));
+            }
+        }
+        for (m, e) in cases {
+            let (x, mats) = lanes_of(m, |l, i, j| e[l * 36 + i * 6 + j]);
+            let got = crate::math::simd::wide(
+                #[inline(always)]
+                || sym_eigenvalues4([&x], [m]),
+            )
+            .expect("converged")[0];
+            for (l, a) in mats.iter().enumerate() {
+                let want = sym_eigenvalues_lanes([(a, m)])[0];
+                let scale = want.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                for k in 0..6 {
+                    let g = got[k].to_array()[l];
+                    assert!(
+                        (g - want[k]).abs() <= 1e-14 * scale,
+                        "m {m} lane {l} eigenvalue {k}: {g:e} against {:e}",
+                        want[k]
+                    );
+                }
+            }
+        }
+        for bad in [f64::NAN, f64::INFINITY] {
+            let (x, _) = lanes_of(
+                3,
+                |l, i, j| if l == 2 && i == 1 && j == 0 { bad } else { 1.0 },
+            );
+            let got = crate::math::simd::wide(
+                #[inline(always)]
+                || sym_eigenvalues4([&x], [3]),
+            );
+            assert!(got.is_none(), "{bad}");
+        }
+    }
+}
