@@ -55,6 +55,12 @@ ALGOS = ["fk", "jacobian", "crba", "rnea", "aba"]
 # The batch kernels (`benches/dynamics.rs`' `*_batch`, one call over all its states),
 # per row against the single call of the same round.
 BATCHED = ["crba", "rnea", "aba", "jacobian"]
+# The control layer's batches (`benches/control.rs`), per row against their single call
+# of the same round (Pinocchio has no twin of them): Λ of the end frame's pose task
+# (damped), and the macro/mini analysis with the effective masses along one direction.
+CONTROL_BATCHED = [(n, "task_inertia_batch", "task_inertia") for n in CONTROL] + [
+    ("spatial_9dof", "macro_mini_bounds_masses_batch", "macro_mini_bounds_masses")
+]
 DOF = {"panda": 7, "ur5": 6, "spatial_9dof": 9, "talos": 44, "talos_ff": 50, "solo12_ff": 18,
        "anymal_ff": 18, "go2_ff": 18, "mobile_panda": 11}
 
@@ -171,6 +177,9 @@ def main() -> None:
             for algo in BATCHED:
                 key = (name, f"{algo}_batch")
                 ours.setdefault(key, []).append(criterion_per_row(name, key[1]))
+        for name, batch, single in CONTROL_BATCHED:
+            ours.setdefault((name, batch), []).append(criterion_per_row(name, batch))
+            ours.setdefault((name, single), []).append(criterion_median(name, single))
         for label, exe in exes.items():
             res = {name: run_pinocchio(exe, name, args.core) for name in ROBOTS}
             for name, algo in keys:
@@ -222,6 +231,21 @@ def main() -> None:
                 f"| {name} ({DOF[name]}) | {algo}_batch | {fmt(med(ours[key]))} | "
                 f"{per_single:.2f} | {per_pin:.2f} |"
             )
+    lines += [
+        "",
+        "The control layer's batches (four configurations side by side), per row against the single call of "
+        "the same round: `task_inertia_batch` (Λ of the end frame's pose task, damped δ = 1e-6) and "
+        "`MacroMini::analyze_batch` (Theorem 1, Eq. 3 and 5, the effective masses along one direction).",
+        "",
+        "| robot (DoF) | batch | opspace per row | single call | / single call |",
+        "|---|---|---:|---:|---:|",
+    ]
+    for name, batch, single in CONTROL_BATCHED:
+        per_single = med([b / s for b, s in zip(ours[(name, batch)], ours[(name, single)])])
+        lines.append(
+            f"| {name} ({DOF[name]}) | {batch} | {fmt(med(ours[(name, batch)]))} | "
+            f"{fmt(med(ours[(name, single)]))} | {per_single:.2f} |"
+        )
     routes = ["pv", "efpa", "efpa_llt", "dense"]
     for label in FLAGS:
         for k in STACKS:

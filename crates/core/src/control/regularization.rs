@@ -84,7 +84,8 @@ impl Regularization {
         } else {
             Err(Error::InvalidState {
                 what: format!(
-                    "regularization {name} = {x} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol in (0, 1), threshold in [1e-12, 1))"
+                    "regularization {name} = {} is out of range (rcond_min in [0, 1), delta in (0, {MAX_DELTA:e}], rel_tol in (0, 1), threshold in [1e-12, 1))",
+                    crate::error::short(x)
                 ),
             })
         }
