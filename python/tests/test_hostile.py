@@ -524,10 +524,23 @@ def test_complex_and_string_arrays_are_refused() -> None:
             (lambda: m.mass_matrix(np.zeros(m.nq, dtype="datetime64[s]")), "q"),
             (lambda: m.mass_matrix(np.zeros(m.nq, dtype=[("a", float)])), "q"),
             (lambda: m.mass_matrix(np.ma.masked_array(q, mask=[True] + [False] * (m.nq - 1))), "q"),
+            # What a list's conversion hides: booleans among numbers, masked rows, None.
+            (lambda: m.mass_matrix([True, *q[1:]]), "q"),
+            (lambda: m.mass_matrix((np.True_, *q[1:])), "q"),
+            (lambda: m.mass_matrix_batch([list(q), [False, *q[1:]]]), "qs"),
+            (lambda: m.mass_matrix_batch([q, np.ma.masked_array(q, mask=[True] + [False] * (m.nq - 1))]), "qs"),
+            (lambda: m.mass_matrix(np.array([None, *q[1:]], dtype=object)), "q"),
+            # A string where an array is due, and an out= of another type.
+            (lambda: m.mass_matrix_batch("abc"), "qs"),
+            (lambda: m.mass_matrix_batch(np.tile(q, (2, 1)), out=np.zeros((2, m.nv, m.nv), complex)), "out"),
+            (lambda: m.mass_matrix_batch(np.tile(q, (2, 1)), out=[[0.0]]), "out"),
         ):
             with pytest.raises(opspace.ArgumentTypeError, match=f"'{name}'"):
                 call()
-    # Real input of other types still converts: ints, float32, lists.
+    # Real input of other types still converts: ints, float32, lists, rows of arrays,
+    # unmasked masked rows.
+    assert m.mass_matrix_batch([q, np.ma.masked_array(q)]).shape == (2, m.nv, m.nv)
+    assert m.mass_matrix_batch((q, list(q))).shape == (2, m.nv, m.nv)
     np.testing.assert_array_equal(m.mass_matrix(q.astype(np.float32).astype(np.float64)),
                                   m.mass_matrix(list(q.astype(np.float32))))
     assert m.mass_matrix(np.zeros(m.nq, dtype=int)).shape == (m.nv, m.nv)

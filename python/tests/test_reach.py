@@ -233,7 +233,7 @@ def test_every_batch_equals_the_single_calls(rng) -> None:
     np.testing.assert_array_equal(out, checks["mass_matrix"][0])
     with pytest.raises(opspace.DimensionError, match="'out' must have shape"):
         m.gravity_forces_batch(qs, out=np.empty((rows, n + 1)))
-    with pytest.raises(opspace.DimensionError, match="'out'"):
+    with pytest.raises(opspace.ArgumentTypeError, match="'out' must be a float64 NumPy array .* got an array of float32"):
         m.gravity_forces_batch(qs, out=np.empty((rows, n), dtype=np.float32))
     with pytest.raises(opspace.DimensionError, match="'out'"):
         m.gravity_forces_batch(qs, out=np.empty((n, rows)).T)

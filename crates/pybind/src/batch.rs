@@ -43,9 +43,18 @@ pub(crate) fn output<'py>(
         // to them before they are written (`for_rows`, `uninit`).
         return Ok((unsafe { PyArrayDyn::<f64>::new(py, shape, false) }, true));
     };
+    // Not a float64 array at all (a list, a complex or integer array): the wrong type.
     let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
-        dim_err(format!(
-            "argument 'out' must be a float64 NumPy array of shape {shape:?}"
+        crate::errors::type_err(format!(
+            "argument 'out' must be a float64 NumPy array of shape {shape:?}, got {}",
+            match o.getattr("dtype") {
+                Ok(d) => format!("an array of {d}"),
+                Err(_) => o
+                    .get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_else(|_| "another type".into()),
+            }
         ))
     })?;
     if a.shape() != shape {

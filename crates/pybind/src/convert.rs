@@ -61,10 +61,20 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
         )))
     };
     let masked = np.getattr("ma")?;
-    if x.is_instance(&masked.getattr("MaskedArray")?)?
-        && masked.call_method1("is_masked", (x,))?.is_truthy()?
-    {
+    let masked_array = masked.getattr("MaskedArray")?;
+    if x.is_instance(&masked_array)? && masked.call_method1("is_masked", (x,))?.is_truthy()? {
         return refuse("a masked array with masked entries (fill them first)");
+    }
+    if x.is_instance_of::<pyo3::types::PyString>() || x.is_instance_of::<pyo3::types::PyBytes>() {
+        return refuse("a string");
+    }
+    if x.is_instance_of::<pyo3::types::PyList>() || x.is_instance_of::<pyo3::types::PyTuple>() {
+        // What NumPy's conversion of nested lists hides: booleans among numbers (read
+        // as 1 and 0) and masked rows (their masks dropped).
+        let boolean = np.getattr("bool_")?;
+        if let Some(what) = hidden_in_lists(x, &boolean, &masked, &masked_array, 0)? {
+            return refuse(what);
+        }
     }
     let a = np
         .call_method1("asarray", (x,))
@@ -91,6 +101,8 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
                 not_numbers_kind("U")
             } else if item.is_instance_of::<pyo3::types::PyBool>() || item.is_instance(&boolean)? {
                 not_numbers_kind("b")
+            } else if item.is_none() {
+                Some("None (a missing value: fill it first)")
             } else if item.is_instance(&date)? || item.is_instance(&duration)? {
                 not_numbers_kind("M")
             } else if item.is_instance(&array)? {
@@ -111,6 +123,56 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
     }
     np.call_method1("ascontiguousarray", (a, "float64"))
         .map_err(|e| not_numbers(py, name, e))
+}
+
+/// What the nested lists or tuples `x` hold that their conversion to float64 would hide:
+/// a boolean (read as 1 or 0) or a masked array with masked entries (its mask dropped);
+/// `None` when nothing. Lists nested deeper than 32 are left to NumPy.
+fn hidden_in_lists(
+    x: &Bound<'_, PyAny>,
+    boolean: &Bound<'_, PyAny>,
+    masked: &Bound<'_, PyAny>,
+    masked_array: &Bound<'_, PyAny>,
+    depth: usize,
+) -> PyResult<Option<&'static str>> {
+    if depth > 32 {
+        return Ok(None);
+    }
+    // The lists' and tuples' own iterators (the generic protocol costs twice as much).
+    let items: Box<dyn Iterator<Item = Bound<'_, PyAny>>> =
+        if let Ok(l) = x.cast::<pyo3::types::PyList>() {
+            Box::new(l.iter())
+        } else if let Ok(t) = x.cast::<pyo3::types::PyTuple>() {
+            Box::new(t.iter())
+        } else {
+            return Ok(None);
+        };
+    for item in items {
+        // Python floats and ints by their type alone (fast: most items are these).
+        if item.is_exact_instance_of::<pyo3::types::PyFloat>() {
+            continue;
+        }
+        if item.is_instance_of::<pyo3::types::PyBool>() {
+            return Ok(not_numbers_kind("b"));
+        }
+        if item.is_instance_of::<pyo3::types::PyInt>() {
+            continue;
+        }
+        if item.is_instance_of::<pyo3::types::PyList>()
+            || item.is_instance_of::<pyo3::types::PyTuple>()
+        {
+            if let Some(what) = hidden_in_lists(&item, boolean, masked, masked_array, depth + 1)? {
+                return Ok(Some(what));
+            }
+        } else if item.is_instance(boolean)? {
+            return Ok(not_numbers_kind("b"));
+        } else if item.is_instance(masked_array)?
+            && masked.call_method1("is_masked", (&item,))?.is_truthy()?
+        {
+            return Ok(Some("a masked array with masked entries (fill them first)"));
+        }
+    }
+    Ok(None)
 }
 
 /// A 1-D float64 vector from any array-like of numbers, length-checked.
@@ -186,6 +248,11 @@ pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
 /// An (N, n) float64 array from any array-like, shape-checked.
 pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
     not_none(x, name, &format!("an array of shape (N, {n})"))?;
+    if x.is_instance_of::<pyo3::types::PyString>() || x.is_instance_of::<pyo3::types::PyBytes>() {
+        return Err(crate::errors::type_err(format!(
+            "argument '{name}' must be an array of real numbers, got a string"
+        )));
+    }
     let wrong_shape = |shape: &[usize]| {
         dim_err(format!(
             "argument '{name}' must have shape (N, {n}), got {shape:?}"
