@@ -10,7 +10,7 @@ import sys
 import threading
 import time
 import warnings
-from typing import Any, cast
+from typing import Any, Callable, cast
 
 import numpy as np
 import pytest
@@ -469,7 +469,7 @@ def test_third_round_reproducers() -> None:
             call()
 
     bad: Any = None
-    for call, name in (
+    calls: list[tuple[Callable[[], object], str]] = [
         (lambda: solo.jacobian_batch(qs, bad), "frame"),
         (lambda: solo.frame_pose_batch(qs, cast(Any, 3)), "frame"),
         (lambda: solo.jacobian(solo.neutral(), bad), "frame"),
@@ -480,7 +480,12 @@ def test_third_round_reproducers() -> None:
         (lambda: solo.random_configuration(1, count=-1), "count"),
         (lambda: solo.random_configuration(-1), "seed"),
         (lambda: solo.random_configuration(2**70), "seed"),
-    ):
+        (lambda: solo.jacobian(solo.neutral(), "HR_FOOT", reference=cast(Any, 3)), "reference"),
+        (lambda: solo.jacobian_batch(qs, "HR_FOOT", reference=bad), "reference"),
+        (lambda: solo.task_inertia_batch(qs, "HR_FOOT", on_singular=cast(Any, b"nan")), "on_singular"),
+        (lambda: mm.analyze_batch(np.stack([q, q]), on_singular=bad), "on_singular"),
+    ]
+    for call, name in calls:
         with pytest.raises(opspace.ArgumentTypeError, match=f"argument '{name}'"):
             call()
 
@@ -533,7 +538,7 @@ def test_complex_and_string_arrays_are_refused() -> None:
             # A string where an array is due, and an out= of another type.
             (lambda: m.mass_matrix_batch("abc"), "qs"),
             (lambda: m.mass_matrix_batch(np.tile(q, (2, 1)), out=np.zeros((2, m.nv, m.nv), complex)), "out"),
-            (lambda: m.mass_matrix_batch(np.tile(q, (2, 1)), out=[[0.0]]), "out"),
+            (lambda: m.mass_matrix_batch(np.tile(q, (2, 1)), out=cast(Any, [[0.0]])), "out"),
         ):
             with pytest.raises(opspace.ArgumentTypeError, match=f"'{name}'"):
                 call()

@@ -36,3 +36,25 @@ extractors! {
     seed: u64 = "seed", "an integer in [0, 2⁶⁴)";
     count_opt: Option<usize> = "count", "a non-negative integer or None";
 }
+
+/// The argument `on_singular`: `'raise'` (`false`) or `'nan'` (`true`: a singular row is
+/// filled with NaN); another string is an `OptionError`.
+pub fn on_singular(x: &Bound<'_, PyAny>) -> PyResult<bool> {
+    let s: PyBackedStr = x
+        .extract()
+        .map_err(|_| refuse(x, "on_singular", "'raise' or 'nan' (str)"))?;
+    crate::convert::on_singular(&s)
+}
+
+/// The argument `reference`: the frame a Jacobian is expressed in
+/// ([`crate::convert::reference`]'s names); another string is an `OptionError`.
+pub fn reference(x: &Bound<'_, PyAny>) -> PyResult<opspace::ReferenceFrame> {
+    let s: PyBackedStr = x.extract().map_err(|_| {
+        refuse(
+            x,
+            "reference",
+            "'world_aligned', 'local_world_aligned', 'local' or 'world' (str)",
+        )
+    })?;
+    crate::convert::reference(&s)
+}

@@ -17,7 +17,7 @@ use pyo3::pybacked::PyBackedStr;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-use crate::convert::{batch_rows, check_batch_size, point, reference, regularization};
+use crate::convert::{batch_rows, check_batch_size, point, regularization};
 use crate::errors::{dim_err, map_err, map_row_err};
 use crate::model::PyModel;
 use crate::pool;
@@ -495,14 +495,17 @@ impl PyModel {
     }
 
     /// The (6, dof) Jacobian of `Model.jacobian` for each row of `qs` → (N, 6, dof).
-    #[pyo3(signature = (qs, frame, offset=None, reference="world_aligned", out=None))]
+    #[pyo3(
+        signature = (qs, frame, offset=None, reference=opspace::ReferenceFrame::LocalWorldAligned, out=None),
+        text_signature = "(self, qs, frame, offset=None, reference='world_aligned', out=None)"
+    )]
     fn jacobian_batch<'py>(
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
         #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         offset: Option<&Bound<'py, PyAny>>,
-        reference: &str,
+        #[pyo3(from_py_with = crate::args::reference)] reference: opspace::ReferenceFrame,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
@@ -510,7 +513,7 @@ impl PyModel {
             let n = model.dof();
             let qs = batch_rows(qs, "qs", model.nq())?;
             let p = point(model, &frame, offset)?;
-            let rf = self::reference(reference)?;
+            let rf = reference;
             let res = output(py, out, &[qs.nrows(), 6, n])?;
             if n == 0 {
                 return Ok(res.0); // no joint: every row's J is empty
@@ -642,7 +645,10 @@ impl PyModel {
     /// `on_singular`: "raise" (default) names a singular row in a SingularError (with several workers,
     /// the one met first, not always the lowest); "nan" fills a
     /// singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
-    #[pyo3(signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None, on_singular="raise"))]
+    #[pyo3(
+        signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None, on_singular=false),
+        text_signature = "(self, qs, frame, position_only=False, offset=None, regularization=None, out=None, on_singular='raise')"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn task_inertia_batch<'py>(
         &self,
@@ -653,10 +659,10 @@ impl PyModel {
         offset: Option<&Bound<'py, PyAny>>,
         regularization: Option<&Bound<'py, PyAny>>,
         out: Option<&Bound<'py, PyAny>>,
-        on_singular: &str,
+        #[pyo3(from_py_with = crate::args::on_singular)] on_singular: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         crate::errors::guard(|| {
-            let nan_rows = crate::convert::on_singular(on_singular)?;
+            let nan_rows = on_singular;
             let model = &*self.model;
             ops::Data::check_dense(model).map_err(map_err)?;
             let qs = batch_rows(qs, "qs", model.nq())?;

@@ -9,7 +9,7 @@ use opspace::{self as ops};
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedStr;
 
-use crate::convert::{point, reference, to_np1, to_np2, vec1};
+use crate::convert::{point, to_np1, to_np2, vec1};
 use crate::errors::map_err;
 use crate::model::PyModel;
 
@@ -44,19 +44,22 @@ impl PyModel {
 
     /// (6, dof) Jacobian `[v; ω]` of the point at `offset` (frame axes) from `frame`;
     /// `reference`: "world_aligned" (the basic Jacobian J_O, default), "local", "world".
-    #[pyo3(signature = (q, frame, offset=None, reference="world_aligned"))]
+    #[pyo3(
+        signature = (q, frame, offset=None, reference=opspace::ReferenceFrame::LocalWorldAligned),
+        text_signature = "(self, q, frame, offset=None, reference='world_aligned')"
+    )]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         offset: Option<&Bound<'py, PyAny>>,
-        reference: &str,
+        #[pyo3(from_py_with = crate::args::reference)] reference: opspace::ReferenceFrame,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         crate::errors::guard(|| {
             let q = vec1(q, "q", self.model.nq())?;
             let p = point(&self.model, &frame, offset)?;
-            let rf = self::reference(reference)?;
+            let rf = reference;
             let mut j = DMatrix::zeros(6, self.model.dof());
             let ws = &mut *self.workspace();
             ops::frame_jacobian(&self.model, &mut ws.data, &q, &p, rf, &mut j).map_err(map_err)?;

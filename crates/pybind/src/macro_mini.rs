@@ -393,16 +393,19 @@ impl PyMacroMini {
     /// (kg). `on_singular="raise"` names a singular row in a SingularError (with several
     /// workers, the one met first, not always the lowest);
     /// `"nan"` fills its row with NaN and marks it in `singular`.
-    #[pyo3(signature = (qs, directions=None, on_singular="raise"))]
+    #[pyo3(
+        signature = (qs, directions=None, on_singular=false),
+        text_signature = "(self, qs, directions=None, on_singular='raise')"
+    )]
     fn analyze_batch<'py>(
         &self,
         py: Python<'py>,
         qs: &Bound<'py, PyAny>,
         directions: Option<&Bound<'py, PyAny>>,
-        on_singular: &str,
+        #[pyo3(from_py_with = crate::args::on_singular)] on_singular: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         crate::errors::guard(|| {
-            let nan_rows = crate::convert::on_singular(on_singular)?;
+            let nan_rows = on_singular;
             let model = &*self.model.model;
             let qs = batch_rows(qs, "qs", model.nq())?;
             // Each direction as given (the effective masses do not depend on its length):
