@@ -485,9 +485,9 @@ def test_third_round_reproducers() -> None:
         (lambda: solo.task_inertia_batch(qs, "HR_FOOT", on_singular=cast(Any, b"nan")), "on_singular"),
         (lambda: mm.analyze_batch(np.stack([q, q]), on_singular=bad), "on_singular"),
     ]
-    for call, name in calls:
+    for wrong, name in calls:
         with pytest.raises(opspace.ArgumentTypeError, match=f"argument '{name}'"):
-            call()
+            wrong()
 
     v = np.zeros((5, solo.nv))
     v[2, 0] = 2e9
