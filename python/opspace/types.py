@@ -185,7 +185,7 @@ class StackedMacroMini(Result):
     lambda_m: F64  # (m, m) Λ_m of the mini alone, in its base's axes
     lambda_m_world: F64  # (m, m) Λ_m in world axes
     omega: F64  # (m, m) the rotation Ω of the mini's base, block-diagonal
-    lambda_bar_c: F64  # (m, m) Λ̄_C = Λ_O − Λ_m (world), Eq. 6–7
+    lambda_bar_c: F64  # (m, m) Λ̄_C = Λ_O⁻¹ − Ω Λ_m⁻¹ Ωᵀ (world), Eq. 5–7
     eig_o: F64  # (m,) eigenvalues of Λ_O, largest first
     eig_m: F64  # (m,)
     ratios: F64  # (m,) Theorem 1

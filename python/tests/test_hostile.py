@@ -497,6 +497,16 @@ def test_third_round_reproducers() -> None:
         mm.analyze_batch(np.stack([q, q]), directions=np.array([[1, 0, 0], [1, 0, 2e9]]))
 
 
+class _ArrayOf:
+    """An array-like whose ``__array__`` gives ``a`` as it is (a masked array, say)."""
+
+    def __init__(self, a: Any) -> None:
+        self.a = a
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> Any:
+        return self.a
+
+
 def test_complex_and_string_arrays_are_refused() -> None:
     """A complex array (whose imaginary part the float conversion dropped with only a
     warning) and an array of strings (which NumPy parsed as numbers) are
@@ -535,6 +545,13 @@ def test_complex_and_string_arrays_are_refused() -> None:
             (lambda: m.mass_matrix_batch([list(q), [False, *q[1:]]]), "qs"),
             (lambda: m.mass_matrix_batch([q, np.ma.masked_array(q, mask=[True] + [False] * (m.nq - 1))]), "qs"),
             (lambda: m.mass_matrix(np.array([None, *q[1:]], dtype=object)), "q"),
+            # ... and in arrays or array-likes among a list's rows or entries.
+            (lambda: m.mass_matrix([np.array(True), *q[1:]]), "q"),
+            (lambda: m.mass_matrix_batch([np.ones(m.nq, bool), q]), "qs"),
+            (lambda: m.mass_matrix_batch(cast(Any, [memoryview(cast(Any, np.ones(m.nq, bool))), q])), "qs"),
+            (lambda: m.mass_matrix_batch(_ArrayOf(np.ma.masked_array(np.tile(q, (2, 1)), mask=np.eye(2, m.nq, dtype=bool)))), "qs"),
+            (lambda: m.mass_matrix_batch(cast(Any, {1: 2})), "qs"),
+            (lambda: m.mass_matrix_batch(cast(Any, (x for x in [q, q]))), "qs"),
             # A string where an array is due, and an out= of another type.
             (lambda: m.mass_matrix_batch("abc"), "qs"),
             (lambda: m.mass_matrix_batch(np.tile(q, (2, 1)), out=np.zeros((2, m.nv, m.nv), complex)), "out"),

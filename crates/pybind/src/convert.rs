@@ -72,8 +72,18 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
         // What NumPy's conversion of nested lists hides: booleans among numbers (read
         // as 1 and 0) and masked rows (their masks dropped).
         let boolean = np.getattr("bool_")?;
-        if let Some(what) = hidden_in_lists(x, &boolean, &masked, &masked_array, 0)? {
+        if let Some(what) = hidden_in_lists(x, &np, &boolean, &masked, &masked_array, 0)? {
             return refuse(what);
+        }
+    }
+    // An object whose `__array__` gives a masked array: its mask, which `asarray` drops.
+    if !x.is_instance_of::<pyo3::types::PyList>() && !x.is_instance_of::<pyo3::types::PyTuple>() {
+        if let Ok(any) = np.call_method1("asanyarray", (x,)) {
+            if any.is_instance(&masked_array)?
+                && masked.call_method1("is_masked", (&any,))?.is_truthy()?
+            {
+                return refuse("a masked array with masked entries (fill them first)");
+            }
         }
     }
     let a = np
@@ -130,6 +140,7 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
 /// `None` when nothing. Lists nested deeper than 32 are left to NumPy.
 fn hidden_in_lists(
     x: &Bound<'_, PyAny>,
+    np: &Bound<'_, PyAny>,
     boolean: &Bound<'_, PyAny>,
     masked: &Bound<'_, PyAny>,
     masked_array: &Bound<'_, PyAny>,
@@ -161,15 +172,28 @@ fn hidden_in_lists(
         if item.is_instance_of::<pyo3::types::PyList>()
             || item.is_instance_of::<pyo3::types::PyTuple>()
         {
-            if let Some(what) = hidden_in_lists(&item, boolean, masked, masked_array, depth + 1)? {
+            if let Some(what) =
+                hidden_in_lists(&item, np, boolean, masked, masked_array, depth + 1)?
+            {
                 return Ok(Some(what));
             }
         } else if item.is_instance(boolean)? {
             return Ok(not_numbers_kind("b"));
-        } else if item.is_instance(masked_array)?
-            && masked.call_method1("is_masked", (&item,))?.is_truthy()?
-        {
-            return Ok(Some("a masked array with masked entries (fill them first)"));
+        } else {
+            // An array or array-like row (a 0-d array, a pandas Series, a memoryview, an
+            // object with `__array__`): its mask, and its dtype as NumPy reads it.
+            let Ok(a) = np.call_method1("asanyarray", (&item,)) else {
+                continue; // NumPy's own conversion names what it cannot read
+            };
+            if a.is_instance(masked_array)?
+                && masked.call_method1("is_masked", (&a,))?.is_truthy()?
+            {
+                return Ok(Some("a masked array with masked entries (fill them first)"));
+            }
+            let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+            if kind == "b" {
+                return Ok(not_numbers_kind("b"));
+            }
         }
     }
     Ok(None)
@@ -268,6 +292,16 @@ pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>>
     {
         // A scalar or a vector named by its own shape (`ascontiguousarray` makes a
         // scalar 1-D, whose shape would then be reported as [1]).
+        if shape.is_empty() && x.extract::<f64>().is_err() {
+            // Not an array and not a number either (a dict, a set, a generator).
+            return Err(crate::errors::type_err(format!(
+                "argument '{name}' must be an array of shape (N, {n}), got {}",
+                x.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_else(|_| "another type".into())
+            )));
+        }
         if shape.len() != 2 {
             return Err(wrong_shape(&shape));
         }
