@@ -90,6 +90,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stats = mm.sample_theorem1(&model, &mut data, 1000, &mut SmallRng::seed_from_u64(1))?;
     let (lo, hi, margin) = (stats.min_ratio, stats.max_ratio, stats.min_margin); // over samples
 
+    // ---- from docs/macro-mini.md
+    let mut batch = BatchData::new(&model); // once per model (and per thread)
+    let qs: Vec<f64> = (0..8 * model.nq())
+        .map(|i| 0.3 + (i as f64 * 0.7).sin())
+        .collect();
+    let dirs = [Vector3::x(), Vector3::z()]; // D = 2 world directions
+    let width = mm.batch_width(dirs.len()); // 4m + 4 + 4D numbers a row
+    let mut rows = vec![0.0; 8 * width];
+    mm.analyze_batch(&model, &mut batch, &qs, &dirs, OnSingular::Nan, &mut rows)?;
+    for row in rows.chunks(width) {
+        let m = mm.dim();
+        let (ratios, bounds) = (&row[..m], &row[m..2 * m]); // Theorem 1, largest first
+        let (eq5, norm_c, eq3, singular) =
+            (row[4 * m], row[4 * m + 1], row[4 * m + 2], row[4 * m + 3]);
+        let masses_x = &row[4 * m + 4..4 * m + 8]; // whole moving, whole pushed, mini moving, mini pushed
+    }
+
     // ---- from docs/control.md
     let mini: Vec<usize> = (model.idx_v("mini_joint1")?..model.dof()).collect();
     let mut ctl = Controller::new(&model, Task::pose(tool))?
