@@ -102,9 +102,6 @@ impl MacroMini {
             })?;
         }
         let width = self.batch_width(nd);
-        // Each direction as the single call scales it (whole system's; the mini's is
-        // scaled per row, after its rotation).
-        let scaled: Vec<[f64; 3]> = directions.iter().map(|u| [u.x, u.y, u.z]).collect();
         if out.len() != count * width {
             return Err(Error::Dimension {
                 argument: "out",
@@ -187,7 +184,7 @@ impl MacroMini {
                         else {
                             return false;
                         };
-                        rows4(&g, &eig, m, &scaled, [o0, o1, o2, o3]);
+                        rows4(&g, &eig, m, directions, [o0, o1, o2, o3]);
                         true
                     },
                 )
@@ -219,7 +216,7 @@ fn write_bounds(dst: &mut [f64], b: &MacroMiniBounds, singular: f64) {
 /// them, and the effective masses along `dirs`, with the single call's expressions
 /// lane by lane. Runs inside the lanes' AVX2 function (no closure does lane arithmetic).
 #[inline(always)]
-fn rows4(g: &Group4, eig: &[[X4; 6]; 3], m: usize, dirs: &[[f64; 3]], outs: [&mut [f64]; 4]) {
+fn rows4(g: &Group4, eig: &[[X4; 6]; 3], m: usize, dirs: &[Vector3<f64>], outs: [&mut [f64]; 4]) {
     let [eo, em, ec] = eig;
     let one = X4::splat(1.0);
     let mut fixed = [X4::zero(); 4 * 6 + 4];
@@ -274,7 +271,7 @@ fn rows4(g: &Group4, eig: &[[X4; 6]; 3], m: usize, dirs: &[[f64; 3]], outs: [&mu
         for i in 0..3 {
             uw[i] = X4::splat(u[i] / big);
         }
-        let uu = splat3(&nalgebra::Vector3::new(u[0], u[1], u[2]));
+        let uu = splat3(u);
         let ul = arr3(
             #[inline(always)]
             |i| dot3(&sm[i], &uu),
