@@ -13,9 +13,7 @@ use crate::algorithms::batch::{by_fours_with, rows, BatchData};
 use crate::control::decomposition::check_regularization;
 use crate::control::op_space::batch::OnSingular;
 use crate::control::op_space::scaled_direction;
-#[cfg(doc)]
-use crate::control::op_space::{moving_mass, pushed_mass};
-use crate::control::regularization::{Regularization, DEFAULT_RCOND_MIN};
+use crate::control::op_space::x4::invert4_settings;
 use crate::error::{Error, Result};
 use crate::math::dense::x4::sym_eigenvalues4;
 use crate::math::simd::x4::{arr3, dot3, mat_mat, scatter, splat3, M3, X4};
@@ -111,12 +109,9 @@ impl MacroMini {
         }
         let nan = on_singular == OnSingular::Nan;
         let row = |r: usize| &qs[r * nq..(r + 1) * nq];
-        let (delta2, rcond_min) = match self.core.whole.regularization() {
-            Regularization::Damped { delta } => (delta * delta, DEFAULT_RCOND_MIN),
-            Regularization::None { rcond_min } => (0.0, rcond_min),
-            // Refused above (Theorem 1 compares exact eigenvalues).
-            _ => unreachable!("a truncated or selective regularization was refused"),
-        };
+        // None or damped (the others refused above: Theorem 1 compares exact eigenvalues).
+        let (delta2, rcond_min) = invert4_settings(self.core.whole.regularization())
+            .expect("a truncated or selective regularization was refused");
         // The tasks for the lanes, read while the single rows work in `self`.
         let (whole_task, mini_task) = (
             self.core.whole.task().clone(),
@@ -130,7 +125,7 @@ impl MacroMini {
             |r| model.check_q(row(r)).is_err(),
             |mm, data, r, dst| match mm.analyze_bounds(model, data, row(r)) {
                 Ok(b) => {
-                    write_bounds(dst, &b, 0.0);
+                    write_bounds(dst, &b);
                     for (d, u) in directions.iter().enumerate() {
                         let e = mm.effective_masses(u)?;
                         dst[4 * m + 4 + 4 * d..4 * m + 8 + 4 * d].copy_from_slice(&e);
@@ -164,14 +159,6 @@ impl MacroMini {
                 } = batch;
                 let mini = &mut mm.mini_lanes;
                 let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
-                let n_macro = mm.core.n_macro;
-                // ‖Λ̄_C‖ from the n_M × n_M Gram matrix when it is the smaller, as the
-                // single call.
-                let (small_norm, nc) = if n_macro < m {
-                    (true, n_macro)
-                } else {
-                    (false, m)
-                };
                 let [o0, o1, o2, o3] = outs;
                 crate::math::simd::wide(
                     #[inline(always)]
@@ -179,7 +166,7 @@ impl MacroMini {
                         let Some(g) = analyze4(&setup, (poses, composite, solve), mini, qs4) else {
                             return false;
                         };
-                        let c = if small_norm { &g.gram } else { &g.lambda_bar_c };
+                        let (c, nc) = g.norm_problem(m);
                         let Some(eig) = sym_eigenvalues4([&g.lambda_o, &g.lambda_m, c], [m, m, nc])
                         else {
                             return false;
@@ -198,8 +185,8 @@ impl MacroMini {
     }
 }
 
-/// Row `dst`'s entries of `b` (all but the effective masses), `singular` its flag.
-fn write_bounds(dst: &mut [f64], b: &MacroMiniBounds, singular: f64) {
+/// Row `dst`'s entries of `b` (all but the effective masses), its singular flag 0.
+fn write_bounds(dst: &mut [f64], b: &MacroMiniBounds) {
     let m = b.m;
     dst[..m].copy_from_slice(&b.ratios[..m]);
     dst[m..2 * m].copy_from_slice(&b.lower_bounds[..m]);
@@ -208,7 +195,7 @@ fn write_bounds(dst: &mut [f64], b: &MacroMiniBounds, singular: f64) {
     dst[4 * m] = b.eq5_residual;
     dst[4 * m + 1] = b.lambda_bar_c_norm;
     dst[4 * m + 2] = b.a22_residual;
-    dst[4 * m + 3] = singular;
+    dst[4 * m + 3] = 0.0;
 }
 
 /// The four rows of `g` into `outs`, with `eig` the eigenvalues of `Λ_O`, `Λ_m` and
@@ -336,13 +323,13 @@ fn norm2(u: &[X4; 6], m: usize) -> X4 {
     s
 }
 
-/// `uᵀ Λ u / uᵀu` ([`moving_mass`]'s lanes).
+/// `uᵀ Λ u / uᵀu` (`op_space::moving_mass`'s lanes).
 #[inline(always)]
 fn moving4(lambda: &[[X4; 6]; 6], u: &[X4; 6], m: usize) -> X4 {
     quad4(lambda, u, m) / norm2(u, m)
 }
 
-/// `uᵀu / uᵀ Λ⁻¹ u` ([`pushed_mass`]'s lanes).
+/// `uᵀu / uᵀ Λ⁻¹ u` (`op_space::pushed_mass`'s lanes).
 #[inline(always)]
 fn pushed4(lambda_inv: &[[X4; 6]; 6], u: &[X4; 6], m: usize) -> X4 {
     norm2(u, m) / quad4(lambda_inv, u, m)

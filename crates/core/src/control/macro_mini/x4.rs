@@ -79,8 +79,9 @@ pub(crate) struct Group4 {
     /// `Λ̄_C` (m × m).
     pub(crate) lambda_bar_c: [[X4; 6]; 6],
     /// `ZᵀZ` (n_M × n_M) when `n_M < m` (the smaller matrix with `Λ̄_C`'s nonzero
-    /// eigenvalues), else zero.
+    /// eigenvalues), else zero; `gram_size` its size (0: not formed).
     pub(crate) gram: [[X4; 6]; 6],
+    pub(crate) gram_size: usize,
     /// The mini base's rotation `S_M`.
     pub(crate) sm: M3,
     /// Eq. 3's residual `‖A₂₂ − A_m‖ / ‖A_m‖`.
@@ -162,7 +163,21 @@ pub(crate) fn analyze4(
         lambda_m_inv,
         lambda_bar_c,
         gram,
+        gram_size: if nmac < m { nmac } else { 0 },
         sm,
         a22_residual,
     })
+}
+
+impl Group4 {
+    /// The matrix whose largest eigenvalue is `‖Λ̄_C‖` and its size: the n_M × n_M Gram
+    /// matrix when it was formed (the smaller), else `Λ̄_C` itself (m × m), as the single
+    /// call chooses.
+    pub(crate) fn norm_problem(&self, m: usize) -> (&[[X4; 6]; 6], usize) {
+        if self.gram_size > 0 {
+            (&self.gram, self.gram_size)
+        } else {
+            (&self.lambda_bar_c, m)
+        }
+    }
 }

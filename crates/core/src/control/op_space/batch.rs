@@ -10,7 +10,6 @@ use crate::algorithms::batch::{by_fours, rows, BatchData};
 use crate::algorithms::cholesky::x4::factorize4;
 use crate::algorithms::crba::x4::composite4;
 use crate::algorithms::kinematics::x4::forward4;
-use crate::control::regularization::{Regularization, DEFAULT_RCOND_MIN};
 use crate::error::{Error, Result};
 use crate::math::simd::x4::{scatter, X4};
 use crate::model::Model;
@@ -83,15 +82,9 @@ pub fn task_inertia_batch(
     }
     let nan = on_singular == OnSingular::Nan;
     let row = |r: usize| &qs[r * nq..(r + 1) * nq];
-    // The exact and the damped inverse have lanes. The truncated and the selective ones
-    // take single calls, every row the single call's: their eigenvalue threshold,
-    // relative to the largest, inverts a Λ⁻¹ of rounding noise (a point the joints
-    // cannot move) one way or the other depending on that noise's last bits.
-    let (delta2, rcond_min) = match os.regularization {
-        Regularization::None { rcond_min } => (Some(0.0), rcond_min),
-        Regularization::Damped { delta } => (Some(delta * delta), DEFAULT_RCOND_MIN),
-        _ => (None, DEFAULT_RCOND_MIN),
-    };
+    // The exact and the damped inverse have lanes; the truncated and the selective ones
+    // take single calls, every row the single call's.
+    let settings = super::x4::invert4_settings(os.regularization);
     // The lanes read the task alone; the single calls work in `os`.
     let task = os.task().clone();
     by_fours(
@@ -117,7 +110,7 @@ pub fn task_inertia_batch(
             Err(e) => Err(e),
         },
         |batch, r0, outs| {
-            let Some(d2) = delta2 else {
+            let Some((d2, rcond_min)) = settings else {
                 return false;
             };
             let BatchData {
@@ -169,6 +162,7 @@ mod tests {
     use crate::algorithms::cholesky::structural_singularity;
     use crate::algorithms::data::Data;
     use crate::algorithms::jacobian::OpPoint;
+    use crate::control::regularization::Regularization;
     use crate::control::task::Task;
 
     /// `Λ` of every row of `flat` through the batch, with a workspace of its own and a

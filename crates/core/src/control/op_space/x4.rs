@@ -10,6 +10,7 @@ use crate::algorithms::cholesky::x4::{half_solve4_chain, Solve4};
 use crate::algorithms::jacobian::x4::columns4;
 use crate::algorithms::jacobian::ReferenceFrame;
 use crate::algorithms::kinematics::x4::Poses4;
+use crate::control::regularization::{Regularization, DEFAULT_RCOND_MIN};
 use crate::control::task::Task;
 use crate::math::simd::x4::*;
 use crate::model::Model;
@@ -109,6 +110,19 @@ pub(crate) fn mirror4(li: &mut [[X4; 6]; 6], m: usize) {
 /// caller then computes the four rows by single calls (near the bound the lanes'
 /// rounding of `Λ⁻¹`, magnified by the conditions of `A` and `Λ⁻¹`, could decide
 /// differently).
+/// `(δ², rcond_min)` of [`invert4`] for `r`: the exact inverse (δ² = 0) with its own
+/// bound, the damped one with the default bound (the margin a δ lost in `Λ⁻¹`'s rounding
+/// needs); `None` for the truncated and selective regularizations, which take single
+/// calls (their eigenvalue threshold, relative to the largest, inverts a `Λ⁻¹` of
+/// rounding noise one way or the other depending on that noise's last bits).
+pub(crate) fn invert4_settings(r: Regularization) -> Option<(f64, f64)> {
+    match r {
+        Regularization::None { rcond_min } => Some((0.0, rcond_min)),
+        Regularization::Damped { delta } => Some((delta * delta, DEFAULT_RCOND_MIN)),
+        _ => None,
+    }
+}
+
 /// How far above `rcond_min` a lane's reciprocal condition must be for the lanes to
 /// decide a row regular: rows nearer the bound (rare in sampling, 1e-9 against 1e-12 by
 /// default) are left to the single call, whose decision is the reference.
