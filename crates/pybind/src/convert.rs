@@ -46,6 +46,14 @@ fn not_numbers_kind(kind: &str) -> Option<&'static str> {
     }
 }
 
+/// What a masked array with masked entries is called in a refusal.
+const MASKED: &str = "a masked array with masked entries (fill them first)";
+
+/// `true` for a string or bytes, which NumPy would parse as numbers or read as a scalar.
+fn is_text(x: &Bound<'_, PyAny>) -> bool {
+    x.is_instance_of::<pyo3::types::PyString>() || x.is_instance_of::<pyo3::types::PyBytes>()
+}
+
 /// `x` as a contiguous float64 NumPy array of real numbers. Refused with an
 /// `ArgumentTypeError` naming the argument, as numbers they are not: complex numbers
 /// (whose imaginary part the conversion would drop, with no more than a warning),
@@ -60,14 +68,11 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
             "argument '{name}' must be an array of real numbers, got {what}"
         )))
     };
-    let masked = np.getattr("ma")?;
-    let masked_array = masked.getattr("MaskedArray")?;
-    if x.is_instance(&masked_array)? && masked.call_method1("is_masked", (x,))?.is_truthy()? {
-        return refuse("a masked array with masked entries (fill them first)");
-    }
-    if x.is_instance_of::<pyo3::types::PyString>() || x.is_instance_of::<pyo3::types::PyBytes>() {
+    if is_text(x) {
         return refuse("a string");
     }
+    let masked = np.getattr("ma")?;
+    let masked_array = masked.getattr("MaskedArray")?;
     if x.is_instance_of::<pyo3::types::PyList>() || x.is_instance_of::<pyo3::types::PyTuple>() {
         // What NumPy's conversion of nested lists hides: booleans among numbers (read
         // as 1 and 0) and masked rows (their masks dropped).
@@ -75,14 +80,19 @@ pub fn float64<'py>(x: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, Py
         if let Some(what) = hidden_in_lists(x, &np, &boolean, &masked, &masked_array, 0)? {
             return refuse(what);
         }
-    }
-    // An object whose `__array__` gives a masked array: its mask, which `asarray` drops.
-    if !x.is_instance_of::<pyo3::types::PyList>() && !x.is_instance_of::<pyo3::types::PyTuple>() {
-        if let Ok(any) = np.call_method1("asanyarray", (x,)) {
+    } else {
+        // A masked array, or an object whose `__array__` gives one: its mask, which
+        // `asarray` drops.
+        let any = if x.is_instance_of::<numpy::PyUntypedArray>() {
+            Ok(x.clone())
+        } else {
+            np.call_method1("asanyarray", (x,))
+        };
+        if let Ok(any) = any {
             if any.is_instance(&masked_array)?
                 && masked.call_method1("is_masked", (&any,))?.is_truthy()?
             {
-                return refuse("a masked array with masked entries (fill them first)");
+                return refuse(MASKED);
             }
         }
     }
@@ -188,7 +198,7 @@ fn hidden_in_lists(
             if a.is_instance(masked_array)?
                 && masked.call_method1("is_masked", (&a,))?.is_truthy()?
             {
-                return Ok(Some("a masked array with masked entries (fill them first)"));
+                return Ok(Some(MASKED));
             }
             let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
             if kind == "b" {
@@ -272,7 +282,7 @@ pub fn check_batch_size(shape: &[usize]) -> PyResult<()> {
 /// An (N, n) float64 array from any array-like, shape-checked.
 pub fn mat2(x: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Array2<f64>> {
     not_none(x, name, &format!("an array of shape (N, {n})"))?;
-    if x.is_instance_of::<pyo3::types::PyString>() || x.is_instance_of::<pyo3::types::PyBytes>() {
+    if is_text(x) {
         return Err(crate::errors::type_err(format!(
             "argument '{name}' must be an array of real numbers, got a string"
         )));
