@@ -1,6 +1,8 @@
 //! Runs one algorithm in a tight loop, for profilers (`perf record`):
 //! `cargo run --release --example profile_loop -- crba [panda|talos]` (`limits`: the
-//! controller's step within the limits, on `panda` or `spatial_9dof`).
+//! controller's step within the limits, on `panda` or `spatial_9dof`; `crba_batch`,
+//! `rnea_batch`, `aba_batch`, `jacobian_batch`: a batch of 64 rows a call, the time
+//! printed per row).
 use opspace::nalgebra::DMatrix;
 use opspace::*;
 fn main() {
@@ -70,6 +72,16 @@ fn main() {
     let target =
         opspace::control::Target::at_rest(p0 + opspace::nalgebra::Vector3::new(0.2, 0.1, 0.0), r0);
     let v0 = vec![0.1; n];
+    // The batches' 64 rows: the configuration moved a little from row to row.
+    const ROWS: usize = 64;
+    let nq = model.nq();
+    let qs: Vec<f64> = (0..ROWS)
+        .flat_map(|r| q.iter().map(move |x| x + 1e-3 * r as f64))
+        .collect();
+    let (vs, mut rows_out) = (vec![0.1; ROWS * n], vec![0.0; ROWS * n * n.max(6)]);
+    let mut batch = BatchData::new(&model);
+    let per_row = if which.ends_with("_batch") { ROWS } else { 1 };
+    debug_assert_eq!(qs.len(), ROWS * nq);
     let iters: usize = std::env::var("ITERS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -107,11 +119,28 @@ fn main() {
             "nle" => drop(nonlinear_effects(&model, &mut data, &q, &q).unwrap()),
             "rnea" => drop(rnea(&model, &mut data, &q, &q, &q).unwrap()),
             "limits" => drop(limited.step(&model, &mut data, &q, &v0, &target).unwrap()),
+            "crba_batch" => crba_batch(&model, &mut batch, &qs, &mut rows_out).unwrap(),
+            "rnea_batch" => {
+                rnea_batch(&model, &mut batch, &qs, &vs, &vs, &mut rows_out[..ROWS * n]).unwrap()
+            }
+            "aba_batch" => {
+                aba_batch(&model, &mut batch, &qs, &vs, &vs, &mut rows_out[..ROWS * n]).unwrap()
+            }
+            "jacobian_batch" => jacobian_batch(
+                &model,
+                &mut batch,
+                &qs,
+                &point,
+                ReferenceFrame::LocalWorldAligned,
+                &mut rows_out[..ROWS * 6 * n],
+            )
+            .unwrap(),
             _ => drop(aba(&model, &mut data, &q, &q, &q).unwrap()),
         }
     }
     println!(
-        "{which} on {robot}: {:?} per call",
-        t.elapsed() / iters as u32
+        "{which} on {robot}: {:?} per {}",
+        t.elapsed() / (iters * per_row) as u32,
+        if per_row > 1 { "row" } else { "call" }
     );
 }

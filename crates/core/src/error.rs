@@ -172,6 +172,14 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// every algorithm on a model that loaded returns finite numbers.
 pub const MAX_INPUT: f64 = 1e9;
 
+/// `true` when every entry of `x` is finite and within ±[`MAX_INPUT`]: the test of
+/// [`check_vector`], for the batches' groups of rows at once. A fold without an early
+/// exit: the compares vectorize.
+#[inline]
+pub(crate) fn within(x: &[f64]) -> bool {
+    x.iter().fold(true, |ok, v| ok & (v.abs() <= MAX_INPUT))
+}
+
 /// Checks that a slice has length `n` and only finite entries within ±[`MAX_INPUT`].
 #[inline]
 pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Result<()> {
@@ -183,9 +191,8 @@ pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Resul
         });
     }
     // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`; the index is
-    // searched for only when one does. A fold without an early exit: the compares
-    // vectorize.
-    if x.iter().fold(true, |ok, v| ok & (v.abs() <= MAX_INPUT)) {
+    // searched for only when one does.
+    if within(x) {
         return Ok(());
     }
     let index = x

@@ -27,8 +27,9 @@ use crate::algorithms::jacobian::{check_point, frame_jacobian_into, OpPoint, Ref
 use crate::algorithms::kinematics::x4::{forward4, Poses4};
 use crate::algorithms::rnea::rnea;
 use crate::algorithms::rnea::x4::{rnea4, Rnea4};
-use crate::error::{Error, Result};
+use crate::error::{within, Error, Result};
 use crate::model::Model;
+use std::ops::Range;
 
 /// The workspace of the batch calls for one model: the single call's [`Data`] and the
 /// lanes of four configurations. Made once; no batch call allocates.
@@ -102,7 +103,7 @@ pub fn crba_batch(model: &Model, batch: &mut BatchData, qs: &[f64], out: &mut [f
         batch,
         out,
         (count, n * n),
-        |r| model.check_q(row(r)).is_err(),
+        |rows| !model.q_rows_valid(&qs[rows.start * nq..rows.end * nq]),
         |data, r, dst| {
             dst.copy_from_slice(crba(model, data, row(r))?.as_slice());
             Ok(())
@@ -158,7 +159,7 @@ pub fn jacobian_batch(
         batch,
         out,
         (count, 6 * n),
-        |r| model.check_q(row(r)).is_err(),
+        |rows| !model.q_rows_valid(&qs[rows.start * nq..rows.end * nq]),
         |data, r, dst| {
             model.check_q(row(r))?;
             frame_jacobian_into(model, data, row(r), point, reference, dst);
@@ -206,7 +207,7 @@ pub fn rnea_batch(
     accs: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
-    rows_qvx::<false>(model, batch, (qs, vs, accs), ("accs", "a"), out)
+    rows_qvx::<false>(model, batch, (qs, vs, accs), "accs", out)
 }
 
 /// `q̈ = A⁻¹(τ − b − g)` of every row of `qs`, `vs`, `taus` (N rows of nq, nv, nv) into
@@ -223,17 +224,17 @@ pub fn aba_batch(
     taus: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
-    rows_qvx::<true>(model, batch, (qs, vs, taus), ("taus", "tau"), out)
+    rows_qvx::<true>(model, batch, (qs, vs, taus), "taus", out)
 }
 
 /// The rows of `(qs, vs, xs)` into `out` ([`by_fours`]): with `ABA`, `xs` are torques
 /// and `out` accelerations (ABA), else `xs` accelerations and `out` torques (RNEA).
-/// `names` are `xs`' name in the batch and in the single call.
+/// `name` is `xs`' name in the batch.
 fn rows_qvx<const ABA: bool>(
     model: &Model,
     batch: &mut BatchData,
     (qs, vs, xs): (&[f64], &[f64], &[f64]),
-    (name, single_name): (&'static str, &'static str),
+    name: &'static str,
     out: &mut [f64],
 ) -> Result<()> {
     batch.data.check(model)?;
@@ -258,10 +259,10 @@ fn rows_qvx<const ABA: bool>(
         batch,
         out,
         (count, n),
-        |r| {
-            model.check_q(q(r)).is_err()
-                || crate::error::check_vector("v", v(r), n).is_err()
-                || crate::error::check_vector(single_name, x(r), n).is_err()
+        |rows: Range<usize>| {
+            !(model.q_rows_valid(&qs[rows.start * nq..rows.end * nq])
+                && within(&vs[rows.start * n..rows.end * n])
+                && within(&xs[rows.start * n..rows.end * n]))
         },
         |data, r, dst| {
             let y = if ABA {
@@ -297,17 +298,19 @@ fn rows_qvx<const ABA: bool>(
 /// The rows `0..count` of a batch, `width` numbers each of `out`. With the lanes'
 /// instructions (AVX2 and FMA), four rows at a time by `lanes(batch, first_row, rows)`,
 /// which returns `false` when the lanes refuse the group (a singular pivot in one of
-/// them): the group is then redone row by row. A group holding a row that `refused`
-/// (the single call's checks) computes the rows before it and that row by `single`,
-/// whose error is then returned, so every row before a refused one is written. The rows
-/// left over, and every row without the lanes, by `single(data, row, row_out)`. The
-/// errors of `single` are named by row ([`Error::InRow`]).
+/// them): the group is then redone row by row. `refused(rows)` is `true` when the
+/// single call's checks refuse a row among `rows` (asked of a group at once, then of
+/// each of its rows when it is `true`). A group holding a refused row computes the rows
+/// before it and that row by `single`, whose error is then returned, so every row
+/// before a refused one is written. The rows left over, and every row without the
+/// lanes, by `single(data, row, row_out)`. The errors of `single` are named by row
+/// ([`Error::InRow`]).
 #[inline(always)]
 pub(crate) fn by_fours(
     batch: &mut BatchData,
     out: &mut [f64],
     shape: (usize, usize),
-    refused: impl Fn(usize) -> bool,
+    refused: impl Fn(Range<usize>) -> bool,
     mut single: impl FnMut(&mut Data, usize, &mut [f64]) -> Result<()>,
     mut lanes: impl FnMut(&mut BatchData, usize, [&mut [f64]; 4]) -> bool,
 ) -> Result<()> {
@@ -330,7 +333,7 @@ pub(crate) fn by_fours_with<S>(
     batch: &mut BatchData,
     out: &mut [f64],
     (count, width): (usize, usize),
-    refused: impl Fn(usize) -> bool,
+    refused: impl Fn(Range<usize>) -> bool,
     mut single: impl FnMut(&mut S, &mut Data, usize, &mut [f64]) -> Result<()>,
     mut lanes: impl FnMut(&mut S, &mut BatchData, usize, [&mut [f64]; 4]) -> bool,
 ) -> Result<()> {
@@ -353,9 +356,11 @@ pub(crate) fn by_fours_with<S>(
     };
     for g in 0..groups {
         let r0 = 4 * g;
-        if let Some(bad) = (r0..r0 + 4).find(|&r| refused(r)) {
-            for r in r0..=bad {
-                one(state, batch, out, r)?;
+        if refused(r0..r0 + 4) {
+            if let Some(bad) = (r0..r0 + 4).find(|&r| refused(r..r + 1)) {
+                for r in r0..=bad {
+                    one(state, batch, out, r)?;
+                }
             }
         }
         let (o, _) = out[r0 * width..].split_at_mut(4 * width);

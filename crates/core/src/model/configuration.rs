@@ -417,6 +417,24 @@ impl Model {
     /// `(cos θ, sin θ)` pair belongs).
     pub fn check_q(&self, q: &[f64]) -> crate::error::Result<()> {
         crate::error::check_vector("q", q, self.nq)?;
+        self.check_q_blocks(q)
+    }
+
+    /// `true` when every row of `qs` (rows of `nq`) passes [`Model::check_q`]: the
+    /// finite test over all the rows at once, then each row's positions and norms (only
+    /// on models with multi-coordinate joints). The batches' test of a group of rows.
+    pub(crate) fn q_rows_valid(&self, qs: &[f64]) -> bool {
+        debug_assert!(self.nq > 0 && qs.len().is_multiple_of(self.nq));
+        crate::error::within(qs)
+            && (self.nq == self.bodies.len()
+                || qs
+                    .chunks_exact(self.nq)
+                    .all(|q| self.check_q_blocks(q).is_ok()))
+    }
+
+    /// The part of [`Model::check_q`] after the length and finite test: the positions
+    /// of floating and planar joints and the norms of their unit blocks.
+    fn check_q_blocks(&self, q: &[f64]) -> crate::error::Result<()> {
         if self.nq == self.bodies.len() {
             // Revolute and prismatic joints only: no unit-norm blocks to check.
             return Ok(());

@@ -122,7 +122,7 @@ impl MacroMini {
             batch,
             out,
             (count, width),
-            |r| model.check_q(row(r)).is_err(),
+            |rows| !model.q_rows_valid(&qs[rows.start * nq..rows.end * nq]),
             |mm, data, r, dst| match mm.analyze_bounds(model, data, row(r)) {
                 Ok(b) => {
                     write_bounds(dst, &b);

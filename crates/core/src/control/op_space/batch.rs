@@ -91,7 +91,7 @@ pub fn task_inertia_batch(
         batch,
         out,
         (count, m * m),
-        |r| model.check_q(row(r)).is_err(),
+        |rows| !model.q_rows_valid(&qs[rows.start * nq..rows.end * nq]),
         // `Λ` into `dst`, row-major; a refused one as `on_singular` says.
         |data, r, dst| match os.compute_lambda(model, data, row(r)) {
             Ok(()) => {
