@@ -8,21 +8,27 @@ use opspace::*;
 fn main() {
     let which = std::env::args().nth(1).unwrap_or("fk".into());
     let robot = std::env::args().nth(2).unwrap_or("panda".into());
-    let path = format!("{}/robots/{robot}.urdf", env!("CARGO_MANIFEST_DIR"));
-    let model = ModelBuilder::from_urdf_file(path)
-        .unwrap()
-        .lock_joint("panda_finger_joint1", 0.0)
-        .lock_joint("panda_finger_joint2", 0.0)
-        .build()
-        .or_else(|_| {
-            Model::from_urdf_file(format!(
-                "{}/robots/{robot}.urdf",
-                env!("CARGO_MANIFEST_DIR")
-            ))
-        })
-        .unwrap();
-    let frame = match robot.as_str() {
+    // `NAME_ff`: robot NAME on a free-flyer.
+    let (file, floating) = match robot.strip_suffix("_ff") {
+        Some(file) => (file.to_string(), true),
+        None => (robot.clone(), false),
+    };
+    let path = format!("{}/robots/{file}.urdf", env!("CARGO_MANIFEST_DIR"));
+    let mut builder = ModelBuilder::from_urdf_file(path).unwrap();
+    if file == "panda" {
+        builder = builder
+            .lock_joint("panda_finger_joint1", 0.0)
+            .lock_joint("panda_finger_joint2", 0.0);
+    }
+    if floating {
+        builder = builder.base(Base::Floating);
+    }
+    let model = builder.build().unwrap();
+    let frame = match file.as_str() {
         "panda" => "panda_hand",
+        "solo12" => "FL_FOOT",
+        "anymal" => "LF_FOOT",
+        "go2" => "FL_foot",
         "ur5" => "tool0",
         "spatial_9dof" => "tool",
         _ => "gripper_left_base_link",
@@ -30,7 +36,13 @@ fn main() {
     let point = model.op_point(frame, [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
     let n = model.dof();
-    let mut q: Vec<f64> = model.mid_range().iter().map(|x| x + 0.1).collect();
+    // Mid-range, moved by 0.1 rad on a fixed base (a free-flyer's quaternion stays
+    // unit); velocities and accelerations 0.1.
+    let mut q: Vec<f64> = model.mid_range();
+    if !floating {
+        q.iter_mut().for_each(|x| *x += 0.1);
+    }
+    let v0 = vec![0.1; n];
     let mut j = DMatrix::zeros(6, n);
     let mut os =
         opspace::control::OpSpace::new(&model, opspace::control::Task::pose(point)).unwrap();
@@ -71,17 +83,15 @@ fn main() {
     let (r0, p0) = op_point_position(&model, &data, &point).unwrap();
     let target =
         opspace::control::Target::at_rest(p0 + opspace::nalgebra::Vector3::new(0.2, 0.1, 0.0), r0);
-    let v0 = vec![0.1; n];
-    // The batches' 64 rows: the configuration moved a little from row to row.
+    // The batches' 64 rows: random configurations.
     const ROWS: usize = 64;
-    let nq = model.nq();
+    let mut rng = <opspace::rand::rngs::SmallRng as opspace::rand::SeedableRng>::seed_from_u64(7);
     let qs: Vec<f64> = (0..ROWS)
-        .flat_map(|r| q.iter().map(move |x| x + 1e-3 * r as f64))
+        .flat_map(|_| model.random_configuration(&mut rng))
         .collect();
     let (vs, mut rows_out) = (vec![0.1; ROWS * n], vec![0.0; ROWS * n * n.max(6)]);
     let mut batch = BatchData::new(&model);
     let per_row = if which.ends_with("_batch") { ROWS } else { 1 };
-    debug_assert_eq!(qs.len(), ROWS * nq);
     let iters: usize = std::env::var("ITERS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -101,11 +111,11 @@ fn main() {
             )
             .unwrap(),
             "crba" => drop(crba(&model, &mut data, &q).unwrap()),
-            "opspace" => os.compute(&model, &mut data, &q, &q).unwrap(),
+            "opspace" => os.compute(&model, &mut data, &q, &v0).unwrap(),
             "lambda" => os.compute_lambda(&model, &mut data, &q).unwrap(),
             "lambda_jbar" => os.compute_lambda_jbar(&model, &mut data, &q).unwrap(),
             "no_nt" => os
-                .compute_without_null_space(&model, &mut data, &q, &q)
+                .compute_without_null_space(&model, &mut data, &q, &v0)
                 .unwrap(),
             "crba_factor" => {
                 crba(&model, &mut data, &q).unwrap();
@@ -116,8 +126,8 @@ fn main() {
                 .expect("the stack is Talos's")
                 .compute_lambda(&model, &mut data, &q)
                 .unwrap(),
-            "nle" => drop(nonlinear_effects(&model, &mut data, &q, &q).unwrap()),
-            "rnea" => drop(rnea(&model, &mut data, &q, &q, &q).unwrap()),
+            "nle" => drop(nonlinear_effects(&model, &mut data, &q, &v0).unwrap()),
+            "rnea" => drop(rnea(&model, &mut data, &q, &v0, &v0).unwrap()),
             "limits" => drop(limited.step(&model, &mut data, &q, &v0, &target).unwrap()),
             "crba_batch" => crba_batch(&model, &mut batch, &qs, &mut rows_out).unwrap(),
             "rnea_batch" => {
@@ -135,7 +145,7 @@ fn main() {
                 &mut rows_out[..ROWS * 6 * n],
             )
             .unwrap(),
-            _ => drop(aba(&model, &mut data, &q, &q, &q).unwrap()),
+            _ => drop(aba(&model, &mut data, &q, &v0, &v0).unwrap()),
         }
     }
     println!(

@@ -410,6 +410,95 @@ mod tests {
         }
     }
 
+    /// A group of rows is tested at once (`Model::q_rows_valid`): on every model with
+    /// unit blocks or base positions, a row whose quaternion or `(cos θ, sin θ)` pair is
+    /// off unit norm, whose base is too far, or with a NaN, in a group of four or among
+    /// the rows left over, is refused by each batch as the single call refuses it, named
+    /// by its row; the group test agrees with `check_q` row by row.
+    #[test]
+    fn batches_refuse_a_bad_unit_block_or_base_position_by_row() {
+        let mut tried = 0;
+        for (name, model, qs) in crate::testing::vector_kernel_states() {
+            let (nq, n) = (model.nq(), model.nv());
+            let blocks: Vec<_> = model
+                .checked_joints
+                .iter()
+                .map(|&j| &model.joints[j])
+                .collect();
+            if blocks.is_empty() {
+                continue;
+            }
+            let rows: Vec<f64> = qs[..7].iter().flatten().copied().collect();
+            assert!(model.q_rows_valid(&rows), "{name}");
+            let mut batch = BatchData::new(&model);
+            let point = OpPoint {
+                frame: model.frames.len() - 1,
+                offset: nalgebra::Vector3::zeros(),
+            };
+            let (mut big, mut small) = (vec![0.0; 7 * n * n], vec![0.0; 7 * n]);
+            let v = vec![0.1; 7 * n];
+            for j in blocks {
+                let (positions, at, len) = match j.kind {
+                    crate::model::JointKind::Floating => (3, 3, 4),
+                    crate::model::JointKind::Planar => (2, 2, 2),
+                    _ => (0, 0, 2 + 2 * usize::from(j.nq == 4)),
+                };
+                let mut spoil: Vec<(&str, Box<dyn Fn(&mut [f64])>)> = vec![
+                    (
+                        "unit",
+                        Box::new(move |q: &mut [f64]| q[j.idx_q + at] += 0.5),
+                    ),
+                    (
+                        "nan",
+                        Box::new(move |q: &mut [f64]| q[j.idx_q + at] = f64::NAN),
+                    ),
+                ];
+                if positions > 0 {
+                    spoil.push(("far", Box::new(move |q: &mut [f64]| q[j.idx_q] = 2e3)));
+                }
+                assert!(len > 0);
+                for (what, f) in &spoil {
+                    for bad in [1, 6] {
+                        let mut q = rows.clone();
+                        f(&mut q[bad * nq..(bad + 1) * nq]);
+                        let expected = model.check_q(&q[bad * nq..(bad + 1) * nq]).unwrap_err();
+                        assert!(
+                            !model.q_rows_valid(&q[..4 * nq]) || bad >= 4,
+                            "{name} {what}"
+                        );
+                        for r in 0..7 {
+                            let row = &q[r * nq..(r + 1) * nq];
+                            assert_eq!(model.q_rows_valid(row), model.check_q(row).is_ok());
+                        }
+                        let results = [
+                            crba_batch(&model, &mut batch, &q, &mut big),
+                            jacobian_batch(
+                                &model,
+                                &mut batch,
+                                &q,
+                                &point,
+                                ReferenceFrame::World,
+                                &mut big[..7 * 6 * n],
+                            ),
+                            rnea_batch(&model, &mut batch, &q, &v, &v, &mut small),
+                            aba_batch(&model, &mut batch, &q, &v, &v, &mut small),
+                        ];
+                        for e in results {
+                            let e = e.unwrap_err();
+                            let Error::InRow { row, source } = &e else {
+                                panic!("{name} {what}: {e}");
+                            };
+                            assert_eq!(*row, bad, "{name} {what}: {e}");
+                            assert_eq!(source.to_string(), expected.to_string(), "{name}");
+                        }
+                        tried += 1;
+                    }
+                }
+            }
+        }
+        assert!(tried >= 10, "{tried} cases");
+    }
+
     /// Bad input: the row that fails is named, in a group of four and among the rows
     /// left over; wrong lengths and another model's workspace are refused.
     #[test]

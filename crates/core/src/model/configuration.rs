@@ -417,7 +417,10 @@ impl Model {
     /// `(cos θ, sin θ)` pair belongs).
     pub fn check_q(&self, q: &[f64]) -> crate::error::Result<()> {
         crate::error::check_vector("q", q, self.nq)?;
-        self.check_q_blocks(q)
+        if self.q_blocks_ok(q) {
+            return Ok(());
+        }
+        Err(self.q_blocks_error(q))
     }
 
     /// `true` when every row of `qs` (rows of `nq`) passes [`Model::check_q`]: the
@@ -427,48 +430,31 @@ impl Model {
         debug_assert!(self.nq > 0 && qs.len().is_multiple_of(self.nq));
         crate::error::within(qs)
             && (self.nq == self.bodies.len()
-                || qs
-                    .chunks_exact(self.nq)
-                    .all(|q| self.check_q_blocks(q).is_ok()))
+                || qs.chunks_exact(self.nq).all(|q| self.q_blocks_ok(q)))
     }
 
-    /// The part of [`Model::check_q`] after the length and finite test: the positions
-    /// of floating and planar joints and the norms of their unit blocks.
-    fn check_q_blocks(&self, q: &[f64]) -> crate::error::Result<()> {
-        if self.nq == self.bodies.len() {
-            // Revolute and prismatic joints only: no unit-norm blocks to check.
-            return Ok(());
-        }
+    /// The error of a `q` that [`Model::q_blocks_ok`] refuses: the first joint whose
+    /// position or unit block is out, with its numbers. Apart, so that the test is
+    /// inlined where it runs and the messages are made only here.
+    #[cold]
+    #[inline(never)]
+    fn q_blocks_error(&self, q: &[f64]) -> crate::error::Error {
         for j in self.checked_joints.iter().map(|&j| &self.joints[j]) {
-            let positions = match j.kind {
-                JointKind::Floating => 3,
-                JointKind::Planar => 2,
-                _ => 0,
-            };
-            if let Some(i) =
-                (j.idx_q..j.idx_q + positions).find(|&i| q[i].abs() > super::MAX_BASE_POSITION)
-            {
-                return Err(crate::error::Error::InvalidState {
+            let (positions, at, len) = q_blocks(j.kind);
+            let at = j.idx_q + at;
+            if let Some(i) = (j.idx_q..j.idx_q + positions).find(|&i| !base_position_ok(q[i])) {
+                return crate::error::Error::InvalidState {
                     what: format!(
                         "q[{i}] = {} is joint '{}''s position beyond ±{:e} m, where the dynamics lose their accuracy; move the world origin nearer the robot",
                         q[i],
                         j.name,
                         super::MAX_BASE_POSITION
                     ),
-                });
+                };
             }
-            let (at, len) = match j.kind {
-                JointKind::Floating => (j.idx_q + 3, 4),
-                JointKind::Spherical => (j.idx_q, 4),
-                JointKind::Planar => (j.idx_q + 2, 2),
-                JointKind::Continuous => (j.idx_q, 2),
-                _ => continue,
-            };
-            // |‖x‖ − 1| ≤ 1e-3 on the squared norm (the square root only for the message).
-            let norm2 = q[at..at + len].iter().map(|x| x * x).sum::<f64>();
-            if !(0.999 * 0.999..=1.001 * 1.001).contains(&norm2) {
-                let norm = norm2.sqrt();
-                return Err(crate::error::Error::InvalidState {
+            if len > 0 && !unit_norm_ok(&q[at..at + len]) {
+                let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
+                return crate::error::Error::InvalidState {
                     what: format!(
                         "q[{at}..{}] of joint '{}' has norm {norm}; a {} joint's {} must have unit norm",
                         at + len,
@@ -476,11 +462,62 @@ impl Model {
                         j.kind.as_str(),
                         if len == 4 { "quaternion (qx, qy, qz, qw)" } else { "(cos θ, sin θ)" }
                     ),
-                });
+                };
             }
         }
-        Ok(())
+        crate::error::Error::InvalidState {
+            what: "q: a joint's position or unit block is out of range".into(),
+        }
     }
+
+    /// `true` when the positions of `q`'s floating and planar joints are within
+    /// ±[`MAX_BASE_POSITION`](super::MAX_BASE_POSITION) and each unit block (a
+    /// quaternion, a `(cos θ, sin θ)` pair) has a norm within 1e-3 of 1 — the algorithms
+    /// normalize it; farther off, it is more likely a wrong layout than rounding. No
+    /// message is made: the batches ask this of every row.
+    #[inline]
+    pub(crate) fn q_blocks_ok(&self, q: &[f64]) -> bool {
+        if self.nq == self.bodies.len() {
+            // Revolute and prismatic joints only: no unit-norm blocks to check.
+            return true;
+        }
+        self.checked_joints.iter().all(|&j| {
+            let j = &self.joints[j];
+            let (positions, at, len) = q_blocks(j.kind);
+            let at = j.idx_q + at;
+            q[j.idx_q..j.idx_q + positions]
+                .iter()
+                .all(|&x| base_position_ok(x))
+                && (len == 0 || unit_norm_ok(&q[at..at + len]))
+        })
+    }
+}
+
+/// Where a joint's configuration holds positions and a unit block: `(positions, at,
+/// len)`, its first `positions` numbers positions, its numbers `at..at + len` of unit
+/// norm (`len` 0: none).
+#[inline]
+fn q_blocks(kind: JointKind) -> (usize, usize, usize) {
+    match kind {
+        JointKind::Floating => (3, 3, 4),
+        JointKind::Spherical => (0, 0, 4),
+        JointKind::Planar => (2, 2, 2),
+        JointKind::Continuous => (0, 0, 2),
+        _ => (0, 0, 0),
+    }
+}
+
+/// A floating or planar joint's position within
+/// ±[`MAX_BASE_POSITION`](super::MAX_BASE_POSITION).
+#[inline]
+fn base_position_ok(x: f64) -> bool {
+    x.abs() <= super::MAX_BASE_POSITION
+}
+
+/// `|‖x‖ − 1| ≤ 1e-3`, on the squared norm (the square root only for a message).
+#[inline]
+fn unit_norm_ok(x: &[f64]) -> bool {
+    (0.999 * 0.999..=1.001 * 1.001).contains(&x.iter().map(|x| x * x).sum::<f64>())
 }
 
 /// A uniformly distributed unit quaternion `[qx, qy, qz, qw]`: a 4-vector drawn in the
