@@ -443,24 +443,16 @@ mod tests {
                     crate::model::JointKind::Planar => (2, 2, 2),
                     _ => (0, 0, 2 + 2 * usize::from(j.nq == 4)),
                 };
-                let mut spoil: Vec<(&str, Box<dyn Fn(&mut [f64])>)> = vec![
-                    (
-                        "unit",
-                        Box::new(move |q: &mut [f64]| q[j.idx_q + at] += 0.5),
-                    ),
-                    (
-                        "nan",
-                        Box::new(move |q: &mut [f64]| q[j.idx_q + at] = f64::NAN),
-                    ),
-                ];
+                // (what, index in the row, value put there)
+                let mut spoil = vec![("unit", j.idx_q + at, 1.7), ("nan", j.idx_q + at, f64::NAN)];
                 if positions > 0 {
-                    spoil.push(("far", Box::new(move |q: &mut [f64]| q[j.idx_q] = 2e3)));
+                    spoil.push(("far", j.idx_q, 2e3));
                 }
                 assert!(len > 0);
-                for (what, f) in &spoil {
+                for &(what, i, x) in &spoil {
                     for bad in [1, 6] {
                         let mut q = rows.clone();
-                        f(&mut q[bad * nq..(bad + 1) * nq]);
+                        q[bad * nq + i] = x;
                         let expected = model.check_q(&q[bad * nq..(bad + 1) * nq]).unwrap_err();
                         assert!(
                             !model.q_rows_valid(&q[..4 * nq]) || bad >= 4,
