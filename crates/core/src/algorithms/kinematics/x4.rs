@@ -11,10 +11,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::joint_transform::joint_local;
 use crate::math::simd::x4::*;
 use crate::math::spatial::unit_pair;
-use crate::model::{Model, NO_PARENT};
+use crate::model::{JointKind, Model, NO_PARENT};
 
 /// A world spatial inertia of four computations: the symmetric `I₀` (entries `00, 01,
 /// 02, 11, 12, 22`), `h = m c` and the mass.
@@ -214,25 +213,7 @@ fn pose4(model: &Model, p: &Poses4, qs: [&[f64]; 4], k: usize, slot: usize) -> (
         // An axis body of a multi-axis joint (`super::joint_transform`): the first
         // takes the joint's transform, each lane's own.
         let (rot, pos) = if at == 0 {
-            let mut r = [[[0.0; 4]; 3]; 3];
-            let mut t = [[0.0; 4]; 3];
-            for (l, q) in qs.iter().enumerate() {
-                let (rl, tl) = joint_local(kind, &q[b.q_index..b.q_index + kind.nq()]);
-                for j in 0..3 {
-                    t[j][l] = tl[j];
-                    for i in 0..3 {
-                        r[j][i][l] = rl[(i, j)];
-                    }
-                }
-            }
-            let r: M3 = arr3(
-                #[inline(always)]
-                |j| arr3(|i| X4::from_array(r[j][i])),
-            );
-            let t: V3 = arr3(
-                #[inline(always)]
-                |j| X4::from_array(t[j]),
-            );
+            let (r, t) = joint_local4(kind, qs, b.q_index);
             (mat_mat(&m, &r), add3(&p0, &mat_vec(&m, &t)))
         } else {
             (m, p0)
@@ -264,6 +245,53 @@ fn pose4(model: &Model, p: &Poses4, qs: [&[f64]; 4], k: usize, slot: usize) -> (
                 |i| m[1][i].mul_add(c, -(m[0][i] * s)),
             );
             ([c0, c1, axis], p0, axis, cross3(&p0, &axis))
+        }
+    }
+}
+
+/// `super::joint_transform::joint_local` lane by lane: the child frame `(R, t)` of a
+/// floating, planar or spherical joint whose coordinates start at `q_index` of each
+/// row, the quaternion (or the `(cos θ, sin θ)` pair) normalized as there.
+#[inline(always)]
+fn joint_local4(kind: JointKind, qs: [&[f64]; 4], q_index: usize) -> (M3, V3) {
+    // Coordinate `i` of the four rows.
+    #[inline(always)]
+    fn lanes(qs: [&[f64]; 4], i: usize) -> X4 {
+        X4::from_array([qs[0][i], qs[1][i], qs[2][i], qs[3][i]])
+    }
+    let g = |i| lanes(qs, i);
+    let q = q_index;
+    match kind {
+        JointKind::Floating | JointKind::Spherical => {
+            let (t, u) = if kind == JointKind::Floating {
+                ([g(q), g(q + 1), g(q + 2)], q + 3)
+            } else {
+                ([X4::zero(); 3], q)
+            };
+            let (x, y, z, w) = (g(u), g(u + 1), g(u + 2), g(u + 3));
+            // The usual products scaled by 2/|q|².
+            let s = X4::splat(2.0) / w.mul_add(w, z.mul_add(z, y.mul_add(y, x * x)));
+            let (xs, ys, zs) = (x * s, y * s, z * s);
+            let (wx, wy, wz) = (w * xs, w * ys, w * zs);
+            let (xx, xy, xz) = (x * xs, x * ys, x * zs);
+            let (yy, yz, zz) = (y * ys, y * zs, z * zs);
+            let one = X4::splat(1.0);
+            let r = [
+                [one - (yy + zz), xy + wz, xz - wy],
+                [xy - wz, one - (xx + zz), yz + wx],
+                [xz + wy, yz - wx, one - (xx + yy)],
+            ];
+            (r, t)
+        }
+        _ => {
+            let (c, s) = (g(q + 2), g(q + 3));
+            let n = c.mul_add(c, s * s).sqrt();
+            let (c, s) = (c / n, s / n);
+            let (zero, one) = (X4::zero(), X4::splat(1.0));
+            (
+                [[c, s, zero], [-s, c, zero], [zero, zero, one]],
+                [g(q), g(q + 1), zero],
+            )
         }
     }
 }
