@@ -31,6 +31,12 @@ pub(crate) fn vector_kernel_robots() -> Vec<(String, Model)> {
         eprintln!("no AVX2/FMA here (or OPSPACE_SIMD=0): nothing to compare");
         return Vec::new();
     }
+    every_joint_kind_robots()
+}
+
+/// The robots of [`vector_kernel_robots`] on every CPU: fixed, floating, planar,
+/// spherical and continuous joints.
+pub(crate) fn every_joint_kind_robots() -> Vec<(String, Model)> {
     let root = format!("{}/../..", env!("CARGO_MANIFEST_DIR"));
     let mut robots = bundled_robots();
     let based = |file: &str, base: Base| {
@@ -56,7 +62,17 @@ pub(crate) fn vector_kernel_robots() -> Vec<(String, Model)> {
 /// The states the vector-kernel equality tests run on: every robot of
 /// [`vector_kernel_robots`] at its neutral configuration and 19 random ones (seed 7).
 pub(crate) fn vector_kernel_states() -> Vec<(String, Model, Vec<Vec<f64>>)> {
-    vector_kernel_robots()
+    states_of(vector_kernel_robots())
+}
+
+/// [`vector_kernel_states`] on every CPU (the robots of [`every_joint_kind_robots`]).
+pub(crate) fn every_joint_kind_states() -> Vec<(String, Model, Vec<Vec<f64>>)> {
+    states_of(every_joint_kind_robots())
+}
+
+/// Each robot at its neutral configuration and 19 random ones (seed 7).
+fn states_of(robots: Vec<(String, Model)>) -> Vec<(String, Model, Vec<Vec<f64>>)> {
+    robots
         .into_iter()
         .map(|(name, model)| {
             let mut rng = <rand::rngs::SmallRng as rand::SeedableRng>::seed_from_u64(7);

@@ -418,7 +418,7 @@ mod tests {
     #[test]
     fn batches_refuse_a_bad_unit_block_or_base_position_by_row() {
         let mut tried = 0;
-        for (name, model, qs) in crate::testing::vector_kernel_states() {
+        for (name, model, qs) in crate::testing::every_joint_kind_states() {
             let (nq, n) = (model.nq(), model.nv());
             let blocks: Vec<_> = model
                 .checked_joints
