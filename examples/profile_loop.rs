@@ -1,7 +1,8 @@
 //! Runs one algorithm in a tight loop, for profilers (`perf record`):
 //! `cargo run --release --example profile_loop -- crba [panda|talos]` (`limits`: the
 //! controller's step within the limits, on `panda` or `spatial_9dof`; `crba_batch`,
-//! `rnea_batch`, `aba_batch`, `jacobian_batch`: a batch of 64 rows a call, the time
+//! `rnea_batch`, `aba_batch`, `jacobian_batch`, `task_inertia_batch` (against
+//! `lambda_damped`): a batch of 64 rows a call, the time
 //! printed per row).
 use opspace::nalgebra::DMatrix;
 use opspace::*;
@@ -30,22 +31,26 @@ fn main() {
         "anymal" => "LF_FOOT",
         "go2" => "FL_foot",
         "ur5" => "tool0",
-        "spatial_9dof" => "tool",
+        "spatial_9dof" | "mobile_panda" => "tool",
         _ => "gripper_left_base_link",
     };
     let point = model.op_point(frame, [0.0; 3]).unwrap();
     let mut data = Data::new(&model);
     let n = model.dof();
-    // Mid-range, moved by 0.1 rad on a fixed base (a free-flyer's quaternion stays
-    // unit); velocities and accelerations 0.1.
+    // Mid-range, moved by 0.1 rad where every joint has one coordinate (a quaternion or
+    // a (cos θ, sin θ) pair stays unit); velocities and accelerations 0.1.
     let mut q: Vec<f64> = model.mid_range();
-    if !floating {
+    if model.nq() == n {
         q.iter_mut().for_each(|x| *x += 0.1);
     }
     let v0 = vec![0.1; n];
     let mut j = DMatrix::zeros(6, n);
     let mut os =
         opspace::control::OpSpace::new(&model, opspace::control::Task::pose(point)).unwrap();
+    // Λ damped by δ = 1e-6, as the control benchmarks' `task_inertia(_batch)`.
+    let mut damped = os
+        .clone()
+        .with_regularization(opspace::control::Regularization::Damped { delta: 1e-6 });
     // Λ of Talos's hands and feet (m = 24) by the route in PROFILE_ROUTE (sparse or
     // propagators; Auto otherwise).
     let mut stack = (robot == "talos").then(|| {
@@ -113,6 +118,16 @@ fn main() {
             "crba" => drop(crba(&model, &mut data, &q).unwrap()),
             "opspace" => os.compute(&model, &mut data, &q, &v0).unwrap(),
             "lambda" => os.compute_lambda(&model, &mut data, &q).unwrap(),
+            "lambda_damped" => damped.compute_lambda(&model, &mut data, &q).unwrap(),
+            "task_inertia_batch" => task_inertia_batch(
+                &model,
+                &mut batch,
+                &mut damped,
+                &qs,
+                OnSingular::Raise,
+                &mut rows_out[..ROWS * 36],
+            )
+            .unwrap(),
             "lambda_jbar" => os.compute_lambda_jbar(&model, &mut data, &q).unwrap(),
             "no_nt" => os
                 .compute_without_null_space(&model, &mut data, &q, &v0)

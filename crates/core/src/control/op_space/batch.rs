@@ -121,37 +121,33 @@ pub fn task_inertia_batch(
             } = batch;
             let qs4 = [row(r0), row(r0 + 1), row(r0 + 2), row(r0 + 3)];
             let task = &task;
-            let li = crate::math::simd::wide(
+            // One vector region: the lanes of `Λ⁻¹` and `Λ` stay in it, not returned by
+            // value from one region to the next.
+            crate::math::simd::wide(
                 #[inline(always)]
                 || {
                     forward4(model, poses, qs4);
                     composite4(model, poses, composite);
                     let l = composite.lanes();
-                    factorize4(model, l, solve)
-                        .then(|| super::x4::lambda_inv4(model, poses, l, solve, task))
+                    if !factorize4(model, l, solve) {
+                        return false; // a refused pivot: the rows one by one name it
+                    }
+                    let li = super::x4::lambda_inv4(model, poses, l, solve, task);
+                    // The exact and the damped inverse in lanes, a group they leave by
+                    // single calls (every decision near the singular bound the single
+                    // call's).
+                    let Some(lambda) = super::x4::invert4(&li, m, d2, rcond_min) else {
+                        return false;
+                    };
+                    // Row-major, then into the four rows by 4 × 4 transposes.
+                    let mut entries = [X4::zero(); 36];
+                    for i in 0..m {
+                        entries[i * m..(i + 1) * m].copy_from_slice(&lambda[i][..m]);
+                    }
+                    scatter(&entries[..m * m], outs);
+                    true
                 },
-            );
-            let Some(li) = li else {
-                return false; // a refused pivot: the rows one by one name it
-            };
-            // The exact and the damped inverse in lanes, a group they leave by single
-            // calls (every decision near the singular bound the single call's).
-            let Some(lambda) = crate::math::simd::wide(
-                #[inline(always)]
-                || super::x4::invert4(&li, m, d2, rcond_min),
-            ) else {
-                return false;
-            };
-            // Row-major, then into the four rows by 4 × 4 transposes.
-            let mut entries = [X4::zero(); 36];
-            for i in 0..m {
-                entries[i * m..(i + 1) * m].copy_from_slice(&lambda[i][..m]);
-            }
-            crate::math::simd::wide(
-                #[inline(always)]
-                || scatter(&entries[..m * m], outs),
-            );
-            true
+            )
         },
     )
 }
