@@ -181,25 +181,34 @@ pub(crate) fn within(x: &[f64]) -> bool {
 }
 
 /// Checks that a slice has length `n` and only finite entries within ±[`MAX_INPUT`].
+/// The test is inlined where it runs; the error is made apart ([`vector_error`]), so
+/// that a check that passes costs its compares alone.
 #[inline]
 pub(crate) fn check_vector(argument: &'static str, x: &[f64], n: usize) -> Result<()> {
+    // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`; the index is
+    // searched for only when one does.
+    if x.len() == n && within(x) {
+        return Ok(());
+    }
+    Err(vector_error(argument, x, n))
+}
+
+/// The error of a slice [`check_vector`] refuses: its length, or the first entry out.
+#[cold]
+#[inline(never)]
+fn vector_error(argument: &'static str, x: &[f64], n: usize) -> Error {
     if x.len() != n {
-        return Err(Error::Dimension {
+        return Error::Dimension {
             argument,
             expected: n.to_string(),
             actual: x.len().to_string(),
-        });
-    }
-    // NaN, ±inf and out-of-range values alike fail `|v| ≤ MAX_INPUT`; the index is
-    // searched for only when one does.
-    if within(x) {
-        return Ok(());
+        };
     }
     let index = x
         .iter()
         .position(|v| v.is_nan() || v.abs() > MAX_INPUT)
         .unwrap_or(0);
-    Err(Error::NonFinite { argument, index })
+    Error::NonFinite { argument, index }
 }
 
 /// A number as a person reads it in a message: plain between 1e-3 and 1e6, in exponent

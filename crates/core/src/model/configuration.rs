@@ -452,7 +452,12 @@ impl Model {
                     ),
                 };
             }
-            if len > 0 && !unit_norm_ok(&q[at..at + len]) {
+            let unit = match len {
+                4 => unit_norm_ok::<4>(&q[at..]),
+                2 => unit_norm_ok::<2>(&q[at..]),
+                _ => true,
+            };
+            if !unit {
                 let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
                 return crate::error::Error::InvalidState {
                     what: format!(
@@ -481,14 +486,18 @@ impl Model {
             // Revolute and prismatic joints only: no unit-norm blocks to check.
             return true;
         }
+        let (p, u2, u4) = (base_position_ok, unit_norm_ok::<2>, unit_norm_ok::<4>);
         self.checked_joints.iter().all(|&j| {
             let j = &self.joints[j];
-            let (positions, at, len) = q_blocks(j.kind);
-            let at = j.idx_q + at;
-            q[j.idx_q..j.idx_q + positions]
-                .iter()
-                .all(|&x| base_position_ok(x))
-                && (len == 0 || unit_norm_ok(&q[at..at + len]))
+            let q = &q[j.idx_q..];
+            // Each kind's layout written out: fixed indices, one bounds check each.
+            match j.kind {
+                JointKind::Floating => q.len() >= 7 && p(q[0]) & p(q[1]) & p(q[2]) & u4(&q[3..7]),
+                JointKind::Spherical => q.len() >= 4 && u4(&q[..4]),
+                JointKind::Planar => q.len() >= 4 && p(q[0]) & p(q[1]) & u2(&q[2..4]),
+                JointKind::Continuous => q.len() >= 2 && u2(&q[..2]),
+                JointKind::Revolute | JointKind::Prismatic => true,
+            }
         })
     }
 }
@@ -514,10 +523,12 @@ fn base_position_ok(x: f64) -> bool {
     x.abs() <= super::MAX_BASE_POSITION
 }
 
-/// `|‖x‖ − 1| ≤ 1e-3`, on the squared norm (the square root only for a message).
+/// `|‖x‖ − 1| ≤ 1e-3` for a block of `N` numbers, on the squared norm (the square
+/// root only for a message).
 #[inline]
-fn unit_norm_ok(x: &[f64]) -> bool {
-    (0.999 * 0.999..=1.001 * 1.001).contains(&x.iter().map(|x| x * x).sum::<f64>())
+fn unit_norm_ok<const N: usize>(x: &[f64]) -> bool {
+    let norm2 = x[..N].iter().map(|x| x * x).sum::<f64>();
+    (0.999 * 0.999..=1.001 * 1.001).contains(&norm2)
 }
 
 /// A uniformly distributed unit quaternion `[qx, qy, qz, qw]`: a 4-vector drawn in the
