@@ -20,6 +20,9 @@ use crate::model::Model;
 pub(crate) struct Solve4 {
     /// `Aₖₖ` before the factorization, against which each pivot is judged.
     diag: Vec<X4>,
+    /// `1 / Lₖₖ` of the factorization, for its divisions and the half-solve's: a
+    /// division's latency is what a column waits on, a product's a quarter of it.
+    inv: Vec<X4>,
     /// Row `k` of a right-hand side of six columns (`Y = L⁻ᵀ Jᵀ`), n rows.
     pub(crate) rows: Vec<[X4; 6]>,
 }
@@ -30,6 +33,7 @@ impl Solve4 {
         let n = model.nv();
         Self {
             diag: vec![X4::zero(); n],
+            inv: vec![X4::zero(); n],
             rows: vec![[X4::zero(); 6]; n],
         }
     }
@@ -58,10 +62,12 @@ pub(crate) fn factorize4(model: &Model, h: &mut [X4], s: &mut Solve4) -> bool {
         }
         let lkk = d.sqrt();
         h[k + k * n] = lkk;
+        let inv = X4::splat(1.0) / lkk;
+        s.inv[k] = inv;
         let support = &supports[k];
         let ancestors = &support[..support.len() - 1];
         for &i in ancestors {
-            h[k + i * n] = h[k + i * n] / lkk;
+            h[k + i * n] = h[k + i * n] * inv;
         }
         // H[i, j] −= L[k, i] L[k, j] for j ⪯ i ≺ k.
         for (ii, &i) in ancestors.iter().enumerate() {
@@ -75,8 +81,9 @@ pub(crate) fn factorize4(model: &Model, h: &mut [X4], s: &mut Solve4) -> bool {
 }
 
 /// `Y ← L⁻ᵀ Y` on `chain` (a support chain, root first) for the first `m` columns of
-/// `s.rows`, `L` the lanes [`factorize4`] left in `l`: the rows off the chain are
-/// neither read nor written (they vanish for a right-hand side zero off the chain).
+/// `s.rows`, `L` the lanes [`factorize4`] left in `l` (and its `1 / Lₖₖ` in `s`): the
+/// rows off the chain are neither read nor written (they vanish for a right-hand side
+/// zero off the chain).
 #[inline(always)]
 pub(crate) fn half_solve4_chain(
     model: &Model,
@@ -88,10 +95,10 @@ pub(crate) fn half_solve4_chain(
     let n = model.nv();
     let rows = &mut s.rows;
     for (pos, &k) in chain.iter().enumerate().rev() {
-        let lkk = l[k + k * n];
+        let inv = s.inv[k];
         let mut yk = rows[k];
         for y in &mut yk[..m] {
-            *y = *y / lkk;
+            *y = *y * inv;
         }
         rows[k] = yk;
         for &i in &chain[..pos] {

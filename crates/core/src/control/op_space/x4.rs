@@ -150,6 +150,10 @@ fn invert4_in(li: &[[X4; 6]; 6], m: usize, delta2: f64, rcond_min: f64) -> Optio
         row[j] += X4::splat(delta2);
     }
     let mut l = [[X4::zero(); 6]; 6];
+    // inv[i][j] = (L⁻¹)ᵢⱼ for j ≤ i; its diagonal, 1 / Lⱼⱼ, is made with the column,
+    // whose entries it then scales: one division a column, not one an entry (a column
+    // waits on each division's latency).
+    let mut inv = [[X4::zero(); 6]; 6];
     let (mut dmin, mut dmax) = (X4::splat(f64::INFINITY), X4::zero());
     for j in 0..m {
         let mut d = a[j][j];
@@ -161,21 +165,18 @@ fn invert4_in(li: &[[X4; 6]; 6], m: usize, delta2: f64, rcond_min: f64) -> Optio
         }
         let ljj = d.sqrt();
         l[j][j] = ljj;
+        let r = X4::splat(1.0) / ljj;
+        inv[j][j] = r;
         (dmin, dmax) = (dmin.min(d), dmax.max(d));
         for i in j + 1..m {
             let mut s = a[i][j];
             for k in 0..j {
                 s = (-l[i][k]).mul_add(l[j][k], s);
             }
-            l[i][j] = s / ljj;
+            l[i][j] = s * r;
         }
     }
-    // inv[i][j] = (L⁻¹)ᵢⱼ for j ≤ i, then Λ = L⁻ᵀ L⁻¹, each entry once for both
-    // triangles.
-    let mut inv = [[X4::zero(); 6]; 6];
-    for j in 0..m {
-        inv[j][j] = X4::splat(1.0) / l[j][j];
-    }
+    // The rest of L⁻¹, then Λ = L⁻ᵀ L⁻¹, each entry once for both triangles.
     for j in 0..m {
         for i in j + 1..m {
             let mut s = X4::zero();
