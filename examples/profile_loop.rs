@@ -1,9 +1,13 @@
-//! Runs one algorithm in a tight loop, for profilers (`perf record`):
-//! `cargo run --release --example profile_loop -- crba [panda|talos]` (`limits`: the
-//! controller's step within the limits, on `panda` or `spatial_9dof`; `crba_batch`,
-//! `rnea_batch`, `aba_batch`, `jacobian_batch`, `task_inertia_batch` (against
-//! `lambda_damped`): a batch of 64 rows a call, the time
-//! printed per row).
+//! Runs one algorithm in a tight loop, for profilers (`perf record`, callgrind):
+//! `cargo run --release --example profile_loop -- ALGORITHM [ROBOT]`, ROBOT a file of
+//! `robots/` without `.urdf` (`panda` by default; `NAME_ff` puts it on a free-flyer) and
+//! ALGORITHM one of `fk`, `jacobian`, `crba`, `crba_factor`, `rnea`, `aba`, `nle`,
+//! `opspace`, `lambda`, `lambda_damped`, `lambda_jbar`, `no_nt`, `stack` (Λ of Talos's
+//! hands and feet, by the route in `PROFILE_ROUTE`), `limits` (the controller's step
+//! within the limits, on `panda` or `spatial_9dof`), or a batch of 64 rows a call, the
+//! time printed per row: `crba_batch`, `rnea_batch`, `aba_batch`, `jacobian_batch`,
+//! `task_inertia_batch` (against `lambda_damped`). `ITERS` sets the number of calls
+//! (2,000,000 by default: about a second for a single call, a minute for a batch).
 use opspace::nalgebra::DMatrix;
 use opspace::*;
 fn main() {
@@ -102,8 +106,40 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2_000_000);
     let t = std::time::Instant::now();
+    const ALGORITHMS: [&str; 19] = [
+        "fk",
+        "jacobian",
+        "crba",
+        "crba_factor",
+        "rnea",
+        "aba",
+        "nle",
+        "opspace",
+        "lambda",
+        "lambda_damped",
+        "lambda_jbar",
+        "no_nt",
+        "stack",
+        "limits",
+        "crba_batch",
+        "rnea_batch",
+        "aba_batch",
+        "jacobian_batch",
+        "task_inertia_batch",
+    ];
+    if !ALGORITHMS.contains(&which.as_str()) {
+        eprintln!("unknown algorithm '{which}'; one of {ALGORITHMS:?}");
+        std::process::exit(2);
+    }
+    let nq = q.len();
     for i in 0..iters {
-        q[i % n] += if i % 2 == 0 { 1e-7 } else { -1e-7 };
+        // Each coordinate moved by +1e-7, then back on its next turn: no drift (a
+        // quaternion stays within its norm's tolerance).
+        q[i % nq] += if (i / nq).is_multiple_of(2) {
+            1e-7
+        } else {
+            -1e-7
+        };
         match which.as_str() {
             "fk" => forward_kinematics(&model, &mut data, &q).unwrap(),
             "jacobian" => frame_jacobian(
@@ -160,7 +196,7 @@ fn main() {
                 &mut rows_out[..ROWS * 6 * n],
             )
             .unwrap(),
-            _ => drop(aba(&model, &mut data, &q, &v0, &v0).unwrap()),
+            _ => drop(aba(&model, &mut data, &q, &v0, &v0).unwrap()), // "aba"
         }
     }
     println!(

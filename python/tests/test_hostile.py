@@ -665,3 +665,77 @@ def test_macro_mini_singular_hint_and_repr() -> None:
         mm.analyze(np.zeros(m.nq))
     assert "damped" in str(e.value) and "selective" not in str(e.value), e.value
     assert repr(mm) == "MacroMini(frame='tool', split='mini_joint1', m=6, n_macro=3, n_mini=6)"
+
+
+def test_a_scalar_argument_of_the_wrong_type_is_an_argument_type_error() -> None:
+    """A real-number argument (a step, a gain, a mass) takes a float, an int or a NumPy
+    real scalar; a string, None, a bool, a complex number (NumPy's would be read as its
+    real part with a mere warning) or an array of more than one number is an
+    `ArgumentTypeError` naming the argument."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "ur5.urdf"))
+    q, v = m.mid_range(), np.zeros(m.nv)
+    ctl = opspace.Controller(m, "tool0")
+    calls: dict[str, Callable[[Any], object]] = {
+        "dt": lambda x: m.integrate(q, v, x),
+        "gain": lambda x: ctl.add_damping(x),
+        "position": lambda x: ctl.set_gains(x, 1.0),
+        "orientation": lambda x: ctl.set_gains(1.0, x),
+        "kv": lambda x: ctl.fallback(q, v, kv=x),
+        "mass": lambda x: m.with_payload("tool0", x),
+    }
+    for name, call in calls.items():
+        for good in (2, 0.5, np.float32(0.5), np.int64(2), np.array(0.5)):
+            call(good)
+        for bad in ("x", None, True, np.bool_(False), np.complex128(0.5), 0.5 + 0j,
+                    np.array([0.5, 0.5]), [0.5], 10**400):
+            with pytest.raises(opspace.ArgumentTypeError, match=f"argument '{name}' must be a real number"):
+                call(bad)
+    damped = opspace.Controller(m, "tool0", damping=None)
+    assert damped is not None
+    with pytest.raises(opspace.ArgumentTypeError, match="argument 'damping'"):
+        opspace.Controller(m, "tool0", damping=cast(Any, np.complex128(1e-3)))
+
+
+def test_a_batch_names_its_lowest_refused_row_and_writes_every_row_before_it() -> None:
+    """With several workers a batch still names the lowest refused row and has written
+    every row before it; `jacobian_batch(out=)` writes the rows before a refused one of
+    its group of four."""
+    hum = opspace.Model.from_urdf(str(ROBOTS.parent / "tests/fixtures/pybullet_humanoid/humanoid.urdf"),
+                                  floating_base=True)
+    qs = hum.random_configuration(1, count=1024)
+    qs[500, 3:7] *= 1.5
+    qs[520, 3:7] *= 1.5
+    vs = np.zeros((1024, hum.nv))
+    frame = hum.frame_names[-1]
+    for _ in range(3):
+        out = np.full((1024, hum.nv, hum.nv), -7.0)
+        with pytest.raises(opspace.Error, match="^row 500: "):
+            hum.mass_matrix_batch(qs, out=out)
+        assert not (out[:500] == -7.0).all(axis=(1, 2)).any()
+        with pytest.raises(opspace.Error, match="^row 500: "):
+            hum.rnea_batch(qs, vs, vs)
+        jac = np.full((1024, 6, hum.nv), -7.0)
+        with pytest.raises(opspace.Error, match="^row 500: "):
+            hum.jacobian_batch(qs, frame, out=jac)
+        assert not (jac[:500] == -7.0).all(axis=(1, 2)).any()
+    kinova = opspace.Model.from_urdf(str(ROBOTS / "kinova.urdf"))
+    ks = kinova.random_configuration(8, count=4)
+    ks[2, 0] += 0.5  # a continuous joint's (cos θ, sin θ) off unit norm
+    out = np.full((4, 6, kinova.dof), -7.0)
+    with pytest.raises(opspace.Error, match="^row 2: "):
+        kinova.jacobian_batch(ks, kinova.frame_names[-1], out=out)
+    assert not (out[:2] == -7.0).all(axis=(1, 2)).any()
+
+
+def test_gains_and_a_regularization_delta_take_real_numbers_only() -> None:
+    """`gains=(kp, kd)` and the δ of `regularization=('damped', δ)` refuse a complex
+    number (NumPy's would be read as its real part), a string and a bool."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "ur5.urdf"))
+    q = m.mid_range()
+    opspace.Controller(m, "tool0", gains=cast(Any, [np.float32(10), 5]))
+    for bad in ((np.complex128(1.0), 2.0), ("a", 2.0), (True, 2.0), (1.0,), 3.0):
+        with pytest.raises(opspace.ArgumentTypeError, match="argument 'gains'"):
+            opspace.Controller(m, "tool0", gains=cast(Any, bad))
+    for delta in (np.complex128(1e-3), "x", True):
+        with pytest.raises(opspace.OptionError, match="regularization must be"):
+            m.task_inertia(q, "tool0", regularization=("damped", cast(Any, delta)))

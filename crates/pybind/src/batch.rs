@@ -188,6 +188,22 @@ where
                     })
             })
         });
+        if res.is_err() {
+            // The workers stop at the first refusal any of them meets, which need not
+            // be the block's lowest, and may leave rows before it unwritten: the block
+            // again in order on this thread, which names the lowest refused row and
+            // writes every row before it.
+            let again: Result<(), (usize, Error)> = py.detach(|| {
+                let mut w = init();
+                chunk
+                    .chunks_mut(group * width)
+                    .enumerate()
+                    .try_for_each(|(i, dst)| {
+                        group_of(&mut w, start + i * group, dst.len() / width, dst)
+                    })
+            });
+            again.map_err(map_row_err)?;
+        }
         res.map_err(map_row_err)?;
         start += chunk.len() / width;
         py.check_signals()?;
@@ -534,16 +550,25 @@ impl PyModel {
                 |(batch, js), r, rows, dst| {
                     let q = &flat[r * nq..(r + rows) * nq];
                     let js = &mut js[..rows * 6 * n];
-                    ops::jacobian_batch(model, batch, q, &p, rf, js)
-                        .map_err(|e| shift_row(e, r))?;
-                    for (j, d) in js.chunks_exact(6 * n).zip(dst.chunks_exact_mut(6 * n)) {
+                    let result = ops::jacobian_batch(model, batch, q, &p, rf, js);
+                    // The rows before a refused one are written (the core wrote them
+                    // into the scratch), as every batch's.
+                    let done = match &result {
+                        Ok(()) => rows,
+                        Err(opspace::Error::InRow { row, .. }) => *row,
+                        Err(_) => 0,
+                    };
+                    for (j, d) in js[..done * 6 * n]
+                        .chunks_exact(6 * n)
+                        .zip(dst.chunks_exact_mut(6 * n))
+                    {
                         for (c, col) in j.chunks_exact(6).enumerate() {
                             for (i, &x) in col.iter().enumerate() {
                                 d[i * n + c] = x;
                             }
                         }
                     }
-                    Ok(())
+                    result.map_err(|e| shift_row(e, r))
                 },
             )?;
             Ok(res.0)

@@ -348,14 +348,14 @@ impl PyController {
         #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
         #[pyo3(from_py_with = crate::args::position_only)] position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
-        gains: (f64, f64),
+        #[pyo3(from_py_with = crate::args::gains)] gains: (f64, f64),
         projector: &str,
         regularization: Option<&Bound<'_, PyAny>>,
-        damping: Option<f64>,
+        #[pyo3(from_py_with = crate::args::damping_opt)] damping: Option<f64>,
         limits: bool,
-        limits_dt: Option<f64>,
-        braking: Option<f64>,
-        limits_margin: Option<f64>,
+        #[pyo3(from_py_with = crate::args::limits_dt_opt)] limits_dt: Option<f64>,
+        #[pyo3(from_py_with = crate::args::braking_opt)] braking: Option<f64>,
+        #[pyo3(from_py_with = crate::args::limits_margin_opt)] limits_margin: Option<f64>,
         effort_limits: Option<std::collections::HashMap<String, f64>>,
         gravity: &str,
     ) -> PyResult<Self> {
@@ -535,7 +535,7 @@ impl PyController {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
-        kv: f64,
+        #[pyo3(from_py_with = crate::args::kv)] kv: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.handle.model.dof();
@@ -557,7 +557,7 @@ impl PyController {
     fn add_dextrous(
         &mut self,
         joints: &Bound<'_, PyAny>,
-        gain: f64,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
         mass_weighted: bool,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
@@ -567,7 +567,11 @@ impl PyController {
     }
 
     /// Adds joint-limit avoidance (acting within `influence` of a limit).
-    fn add_joint_limits(&mut self, gain: f64, influence: f64) -> PyResult<()> {
+    fn add_joint_limits(
+        &mut self,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
+        #[pyo3(from_py_with = crate::args::influence)] influence: f64,
+    ) -> PyResult<()> {
         crate::errors::guard(|| {
             self.apply(("joint_limits".into(), vec![], vec![gain, influence], false))
         })
@@ -575,13 +579,21 @@ impl PyController {
 
     /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted).
     #[pyo3(signature = (gain, mass_weighted=true))]
-    fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
+    fn add_damping(
+        &mut self,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
+        mass_weighted: bool,
+    ) -> PyResult<()> {
         crate::errors::guard(|| self.apply(("damping".into(), vec![], vec![gain], mass_weighted)))
     }
 
     /// Adds attraction to a posture: `reference` is a configuration (length `nq`);
     /// only one-axis joints are attracted (a continuous joint along the shortest angle).
-    fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
+    fn add_posture(
+        &mut self,
+        reference: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
+    ) -> PyResult<()> {
         crate::errors::guard(|| {
             let mut x = vec1(reference, "reference", self.handle.model.nq())?;
             x.push(gain);
@@ -601,7 +613,11 @@ impl PyController {
     /// Changes the task gains between steps: natural frequencies (rad/s) of the position
     /// and orientation errors, critically damped (K_p = ω², K_v = 2ω). No allocation on
     /// the Rust side.
-    fn set_gains(&mut self, position: f64, orientation: f64) -> PyResult<()> {
+    fn set_gains(
+        &mut self,
+        #[pyo3(from_py_with = crate::args::position)] position: f64,
+        #[pyo3(from_py_with = crate::args::orientation)] orientation: f64,
+    ) -> PyResult<()> {
         crate::errors::guard(|| {
             self.apply((
                 "set_gains".into(),
@@ -613,7 +629,11 @@ impl PyController {
     }
 
     /// Changes the gain of null-space objective `index` (in the order they were added).
-    fn set_objective_gain(&mut self, index: usize, gain: f64) -> PyResult<()> {
+    fn set_objective_gain(
+        &mut self,
+        index: usize,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
+    ) -> PyResult<()> {
         crate::errors::guard(|| {
             self.apply(("set_objective_gain".into(), vec![index], vec![gain], false))
         })

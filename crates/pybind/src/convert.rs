@@ -476,10 +476,8 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
         ))
     };
     let (kind, value): (String, Bound<'_, PyAny>) = x.extract().map_err(|_| bad())?;
-    if value.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(bad());
-    }
-    let value: f64 = value.extract().map_err(|_| bad())?;
+    // A real number: not a bool, nor a complex one read as its real part.
+    let value = crate::args::real(&value, "regularization").map_err(|_| bad())?;
     let r = match kind.as_str() {
         "damped" => Regularization::Damped { delta: value },
         "truncated" => Regularization::Truncated { rel_tol: value },

@@ -107,7 +107,7 @@ impl PyModel {
         &self,
         py: Python<'_>,
         link: &str,
-        mass: f64,
+        #[pyo3(from_py_with = crate::args::mass)] mass: f64,
         com: Option<&Bound<'_, PyAny>>,
         inertia: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyModel> {
@@ -137,7 +137,7 @@ impl PyModel {
         &self,
         py: Python<'_>,
         #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
-        mass: f64,
+        #[pyo3(from_py_with = crate::args::mass)] mass: f64,
         com: Option<&Bound<'_, PyAny>>,
         inertia: Option<&Bound<'_, PyAny>>,
         name: &str,

@@ -586,7 +586,7 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         v: &Bound<'py, PyAny>,
-        dt: f64,
+        #[pyo3(from_py_with = crate::args::dt)] dt: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         crate::errors::guard(|| {
             let n = self.model.dof();

@@ -164,13 +164,21 @@ impl PyPriorityController {
 
     /// Adds joint damping −k q̇ (−k A q̇ when mass_weighted) below every level.
     #[pyo3(signature = (gain, mass_weighted=true))]
-    fn add_damping(&mut self, gain: f64, mass_weighted: bool) -> PyResult<()> {
+    fn add_damping(
+        &mut self,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
+        mass_weighted: bool,
+    ) -> PyResult<()> {
         crate::errors::guard(|| self.add("damping", vec![gain], mass_weighted))
     }
 
     /// Adds attraction to a posture (`reference` a configuration of length `nq`; k_p in
     /// N·m/rad²) below every level.
-    fn add_posture(&mut self, reference: &Bound<'_, PyAny>, gain: f64) -> PyResult<()> {
+    fn add_posture(
+        &mut self,
+        reference: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = crate::args::gain)] gain: f64,
+    ) -> PyResult<()> {
         crate::errors::guard(|| {
             let mut x = vec1(reference, "reference", self.handle.model.nq())?;
             x.push(gain);
@@ -198,7 +206,12 @@ impl PyPriorityController {
     }
 
     /// Changes the gains of level `level` between steps (natural frequencies, rad/s).
-    fn set_gains(&mut self, level: usize, position: f64, orientation: f64) -> PyResult<()> {
+    fn set_gains(
+        &mut self,
+        level: usize,
+        #[pyo3(from_py_with = crate::args::position)] position: f64,
+        #[pyo3(from_py_with = crate::args::orientation)] orientation: f64,
+    ) -> PyResult<()> {
         crate::errors::guard(|| {
             self.ctl
                 .set_gains(level, Gains::critically_damped(position, orientation))

@@ -64,9 +64,9 @@ pub fn scenario_dynamic_consistency<'py>(
     py: Python<'py>,
     model: &PyModel,
     #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
-    duration: f64,
-    amplitude: f64,
-    dt: f64,
+    #[pyo3(from_py_with = crate::args::duration)] duration: f64,
+    #[pyo3(from_py_with = crate::args::amplitude)] amplitude: f64,
+    #[pyo3(from_py_with = crate::args::dt)] dt: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = dynamic_consistency::Options {
@@ -92,8 +92,8 @@ pub fn scenario_dextrous_coordination<'py>(
     #[pyo3(from_py_with = crate::args::frame)] frame: PyBackedStr,
     first_mini_joint: &str,
     displacement: &Bound<'py, PyAny>,
-    duration: f64,
-    k_d: f64,
+    #[pyo3(from_py_with = crate::args::duration)] duration: f64,
+    #[pyo3(from_py_with = crate::args::k_d)] k_d: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let d = vec1(displacement, "displacement", 3)?;
@@ -168,8 +168,8 @@ pub fn scenario_priority<'py>(
     model: &PyModel,
     frame: &str,
     secondary: &str,
-    duration: f64,
-    dt: f64,
+    #[pyo3(from_py_with = crate::args::duration)] duration: f64,
+    #[pyo3(from_py_with = crate::args::dt)] dt: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = priority::Options {
@@ -201,10 +201,10 @@ pub fn scenario_limits<'py>(
     frame: &str,
     first_mini_joint: Option<&str>,
     step: (f64, f64, f64),
-    omega: f64,
-    duration: f64,
-    dt: f64,
-    margin: f64,
+    #[pyo3(from_py_with = crate::args::omega)] omega: f64,
+    #[pyo3(from_py_with = crate::args::duration)] duration: f64,
+    #[pyo3(from_py_with = crate::args::dt)] dt: f64,
+    #[pyo3(from_py_with = crate::args::margin)] margin: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let first_mini_joint = match first_mini_joint {
@@ -247,7 +247,7 @@ pub fn scenario_standing<'py>(
     py: Python<'py>,
     model: &PyModel,
     stance: &str,
-    duration: Option<f64>,
+    #[pyo3(from_py_with = crate::args::duration_opt)] duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let mut options = match stance {
@@ -282,7 +282,7 @@ pub fn scenario_mobile<'py>(
     frame: &str,
     first_mini_joint: &str,
     q: Option<&Bound<'py, PyAny>>,
-    macro_armature: f64,
+    #[pyo3(from_py_with = crate::args::macro_armature)] macro_armature: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     crate::errors::guard(|| {
         let options = mobile::Options {

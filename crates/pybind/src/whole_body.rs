@@ -75,7 +75,7 @@ impl PyWholeBody {
         unactuated: Option<Vec<String>>,
         actuated: Option<Vec<String>>,
         effort_limits: Option<HashMap<String, f64>>,
-        limits_dt: Option<f64>,
+        #[pyo3(from_py_with = crate::args::limits_dt_opt)] limits_dt: Option<f64>,
     ) -> PyResult<Self> {
         crate::errors::guard(|| {
             let m = &model.model;
@@ -148,11 +148,11 @@ impl PyWholeBody {
         &mut self,
         name: &str,
         frame: &str,
-        friction: f64,
+        #[pyo3(from_py_with = crate::args::friction)] friction: f64,
         offset: Option<&Bound<'_, PyAny>>,
         normal: Option<&Bound<'_, PyAny>>,
-        min_normal_force: f64,
-        max_normal_force: f64,
+        #[pyo3(from_py_with = crate::args::min_normal_force)] min_normal_force: f64,
+        #[pyo3(from_py_with = crate::args::max_normal_force)] max_normal_force: f64,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
             let m = &self.handle.model;
@@ -179,12 +179,12 @@ impl PyWholeBody {
         &mut self,
         name: &str,
         frame: &str,
-        half_length: f64,
-        half_width: f64,
-        friction: f64,
+        #[pyo3(from_py_with = crate::args::half_length)] half_length: f64,
+        #[pyo3(from_py_with = crate::args::half_width)] half_width: f64,
+        #[pyo3(from_py_with = crate::args::friction)] friction: f64,
         offset: Option<&Bound<'_, PyAny>>,
-        min_normal_force: f64,
-        max_normal_force: f64,
+        #[pyo3(from_py_with = crate::args::min_normal_force)] min_normal_force: f64,
+        #[pyo3(from_py_with = crate::args::max_normal_force)] max_normal_force: f64,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
             let m = &self.handle.model;
@@ -235,7 +235,7 @@ impl PyWholeBody {
         position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
         gains: (f64, f64),
-        weight: f64,
+        #[pyo3(from_py_with = crate::args::weight)] weight: f64,
         priority: usize,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
@@ -289,9 +289,9 @@ impl PyWholeBody {
     fn add_com_task(
         &mut self,
         name: &str,
-        kp: f64,
-        kv: f64,
-        weight: f64,
+        #[pyo3(from_py_with = crate::args::kp)] kp: f64,
+        #[pyo3(from_py_with = crate::args::kv)] kv: f64,
+        #[pyo3(from_py_with = crate::args::weight)] weight: f64,
         priority: usize,
     ) -> PyResult<()> {
         self.wbc
@@ -331,8 +331,8 @@ impl PyWholeBody {
     fn add_angular_momentum_task(
         &mut self,
         name: &str,
-        kv: f64,
-        weight: f64,
+        #[pyo3(from_py_with = crate::args::kv)] kv: f64,
+        #[pyo3(from_py_with = crate::args::weight)] weight: f64,
         priority: usize,
     ) -> PyResult<()> {
         self.wbc
@@ -347,9 +347,9 @@ impl PyWholeBody {
         &mut self,
         name: &str,
         reference: &Bound<'_, PyAny>,
-        kp: f64,
-        kv: f64,
-        weight: f64,
+        #[pyo3(from_py_with = crate::args::kp)] kp: f64,
+        #[pyo3(from_py_with = crate::args::kv)] kv: f64,
+        #[pyo3(from_py_with = crate::args::weight)] weight: f64,
         priority: usize,
     ) -> PyResult<()> {
         crate::errors::guard(|| {
@@ -371,14 +371,23 @@ impl PyWholeBody {
     }
 
     /// Sets a task's weight.
-    fn set_task_weight(&mut self, name: &str, weight: f64) -> PyResult<()> {
+    fn set_task_weight(
+        &mut self,
+        name: &str,
+        #[pyo3(from_py_with = crate::args::weight)] weight: f64,
+    ) -> PyResult<()> {
         self.wbc.set_task_weight(name, weight).map_err(map_err)
     }
 
     /// Sets a task's PD gains as K_p (1/s²) and K_v (1/s) themselves (a frame task's
     /// position and orientation alike; `add_frame_task`'s `gains` are natural
     /// frequencies ω, K_p = ω², K_v = 2ω).
-    fn set_task_gains(&mut self, name: &str, kp: f64, kv: f64) -> PyResult<()> {
+    fn set_task_gains(
+        &mut self,
+        name: &str,
+        #[pyo3(from_py_with = crate::args::kp)] kp: f64,
+        #[pyo3(from_py_with = crate::args::kv)] kv: f64,
+    ) -> PyResult<()> {
         self.wbc
             .set_task_gains(name, gains(kp, kv))
             .map_err(map_err)
@@ -386,7 +395,10 @@ impl PyWholeBody {
 
     /// Sets K_c ≥ 0 (1/s): active contacts are asked J_c q̈ + J̇_c q̇ = −K_c J_c q̇
     /// (default 0).
-    fn set_contact_damping(&mut self, kc: f64) -> PyResult<()> {
+    fn set_contact_damping(
+        &mut self,
+        #[pyo3(from_py_with = crate::args::kc)] kc: f64,
+    ) -> PyResult<()> {
         self.wbc.set_contact_damping(kc).map_err(map_err)
     }
 
@@ -422,7 +434,11 @@ impl PyWholeBody {
     /// Sets the regularization ε_q (on ‖q̈‖², default 1e-6) and ε_f (on ‖f‖², N⁻²,
     /// default 1e-8), each in [1e-12, 1]. ε_f biases the centre of mass's acceleration
     /// by about −ε_f M² g / w_com.
-    fn set_regularization(&mut self, acceleration: f64, force: f64) -> PyResult<()> {
+    fn set_regularization(
+        &mut self,
+        #[pyo3(from_py_with = crate::args::acceleration)] acceleration: f64,
+        #[pyo3(from_py_with = crate::args::force)] force: f64,
+    ) -> PyResult<()> {
         self.wbc
             .set_regularization(acceleration, force)
             .map_err(map_err)
