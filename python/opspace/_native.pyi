@@ -604,8 +604,8 @@ class Model:
         are computed side by side: each is the single call's to rounding magnified by the
         condition numbers of Λ and of A, not bit for bit (the truncated and selective
         regularizations, and rows near the singular bound, are the single call's exactly).
-        `on_singular`: "raise" (default) names a singular row in a SingularError (with several workers,
-        the one met first, not always the lowest); "nan" fills a
+        `on_singular`: "raise" (default) names a singular row in a SingularError (the lowest, with
+        any number of workers); "nan" fills a
         singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
         """
     def operational_space_batch(
@@ -781,8 +781,8 @@ class MacroMini:
         `lambda_bar_c_norm`, `a22_residual`, `singular` (N,) and, with `directions` (D, 3)
         world directions (nonzero, any length),
         `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
-        (kg). `on_singular="raise"` names a singular row in a SingularError (with several
-        workers, the one met first, not always the lowest);
+        (kg). `on_singular="raise"` names a singular row in a SingularError (the lowest,
+        with any number of workers);
         `"nan"` fills its row with NaN and marks it in `singular`.
         """
     def effective_masses(self, direction: _ArrayLike) -> tuple[float, float, float, float]:

@@ -739,3 +739,30 @@ def test_gains_and_a_regularization_delta_take_real_numbers_only() -> None:
     for delta in (np.complex128(1e-3), "x", True):
         with pytest.raises(opspace.OptionError, match="regularization must be"):
             m.task_inertia(q, "tool0", regularization=("damped", cast(Any, delta)))
+
+
+def test_every_gains_pair_takes_real_numbers_and_interrupts_pass_through() -> None:
+    """The whole-body frame task's and the priority controller's `gains` refuse a bool,
+    a complex number or a string as `ArgumentTypeError`; an exception other than a
+    failed conversion raised by an argument's `__float__` (Ctrl-C) passes through as
+    it is."""
+    m = opspace.Model.from_urdf(str(ROBOTS / "ur5.urdf"))
+    opspace.PriorityController(m, [["tool0"]], gains=(10.0, 5.0))
+    opspace.PriorityController(m, [["tool0"], ["wrist_3_link"]], gains=[(10.0, 5.0), (3, 1)])
+    bad_levels: list[Any] = [(True, 1.0), (np.complex128(3 + 4j), 1.0), ("1", 1.0), [(np.bool_(True), 1.0)]]
+    for bad in bad_levels:
+        with pytest.raises(opspace.ArgumentTypeError, match="argument 'gains'"):
+            opspace.PriorityController(m, [["tool0"]], gains=bad)
+    wbc = opspace.WholeBodyController(m)
+    wbc.add_frame_task("t", "tool0", gains=(10.0, 5.0))
+    bad_pairs: list[Any] = [(True, 1.0), (np.complex128(3 + 4j), 1.0), (10**400, 1.0)]
+    for bad in bad_pairs:
+        with pytest.raises(opspace.ArgumentTypeError, match="argument 'gains'"):
+            wbc.add_frame_task("u", "tool0", gains=bad)
+
+    class Interrupting:
+        def __float__(self) -> float:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        m.integrate(m.mid_range(), np.zeros(m.nv), cast(Any, Interrupting()))

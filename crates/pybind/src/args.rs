@@ -84,12 +84,30 @@ pub(crate) fn real(x: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
         let imag: f64 = x
             .getattr("imag")
             .and_then(|i| i.extract())
-            .map_err(|_| refuse(x, name, WHAT))?;
+            .map_err(|e| conversion(e, x, name, WHAT))?;
         if imag != 0.0 {
             return Err(refuse(x, name, WHAT));
         }
     }
-    x.extract::<f64>().map_err(|_| refuse(x, name, WHAT))
+    x.extract::<f64>().map_err(|e| conversion(e, x, name, WHAT))
+}
+
+/// A failed conversion of `x` as the refusal naming `name`; any other exception raised
+/// on the way (a `KeyboardInterrupt`, a `MemoryError` in an object's `__float__`) as it
+/// is.
+fn conversion(e: PyErr, x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyErr {
+    let py = x.py();
+    let failed = [
+        py.get_type::<pyo3::exceptions::PyTypeError>(),
+        py.get_type::<pyo3::exceptions::PyValueError>(),
+        py.get_type::<pyo3::exceptions::PyOverflowError>(),
+        py.get_type::<pyo3::exceptions::PyAttributeError>(),
+    ];
+    if failed.iter().any(|t| e.is_instance(py, t)) {
+        refuse(x, name, what)
+    } else {
+        e
+    }
 }
 
 /// One extractor per real argument's name (`$f(x)`: [`real`]), and for an optional one

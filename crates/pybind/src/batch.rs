@@ -667,8 +667,8 @@ impl PyModel {
     /// are computed side by side: each is the single call's to rounding magnified by the
     /// condition numbers of Λ and of A, not bit for bit (the truncated and selective
     /// regularizations, and rows near the singular bound, are the single call's exactly).
-    /// `on_singular`: "raise" (default) names a singular row in a SingularError (with several workers,
-    /// the one met first, not always the lowest); "nan" fills a
+    /// `on_singular`: "raise" (default) names a singular row in a SingularError (the lowest, with
+    /// any number of workers); "nan" fills a
     /// singular row's Λ with NaN and goes on (as `MacroMini.analyze_batch`).
     #[pyo3(
         signature = (qs, frame, position_only=false, offset=None, regularization=None, out=None, on_singular=false),

@@ -390,8 +390,8 @@ impl PyMacroMini {
     /// `lambda_bar_c_norm`, `a22_residual`, `singular` (N,) and, with `directions` (D, 3)
     /// world directions (nonzero, any length),
     /// `effective_masses` (N, D, 4): whole moving, whole pushed, mini moving, mini pushed
-    /// (kg). `on_singular="raise"` names a singular row in a SingularError (with several
-    /// workers, the one met first, not always the lowest);
+    /// (kg). `on_singular="raise"` names a singular row in a SingularError (the lowest,
+    /// with any number of workers);
     /// `"nan"` fills its row with NaN and marks it in `singular`.
     #[pyo3(
         signature = (qs, directions=None, on_singular=false),

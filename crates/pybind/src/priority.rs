@@ -63,6 +63,32 @@ fn per_level<T: Clone + for<'a, 'py> FromPyObject<'a, 'py>>(
     Ok(v)
 }
 
+/// `gains`: one pair `(kp, kd)` for every level, or one pair per level, each of real
+/// numbers ([`crate::args::gains`]).
+fn level_gains(x: &Bound<'_, PyAny>, count: usize) -> PyResult<Vec<(f64, f64)>> {
+    let sequence = |x: &Bound<'_, PyAny>| {
+        x.is_instance_of::<pyo3::types::PyTuple>() || x.is_instance_of::<pyo3::types::PyList>()
+    };
+    if !sequence(x) {
+        return crate::args::gains(x).map(|g| vec![g; count]); // refused, naming `gains`
+    }
+    let items: Vec<Bound<'_, PyAny>> = x.try_iter()?.collect::<PyResult<_>>()?;
+    if !items.iter().all(sequence) {
+        return crate::args::gains(x).map(|g| vec![g; count]);
+    }
+    let v = items
+        .iter()
+        .map(crate::args::gains)
+        .collect::<PyResult<Vec<_>>>()?;
+    if v.len() != count {
+        return Err(dim_err(format!(
+            "argument 'gains' has {} entries for {count} levels",
+            v.len()
+        )));
+    }
+    Ok(v)
+}
+
 impl PyPriorityController {
     fn build(
         model: &PyModel,
@@ -155,7 +181,7 @@ impl PyPriorityController {
                 None => vec![false; count],
             };
             let g = match gains {
-                Some(g) => per_level::<(f64, f64)>(g, count, "gains")?,
+                Some(g) => level_gains(g, count)?,
                 None => vec![(20.0, 20.0); count],
             };
             Self::build(model, levels, pos, g)

@@ -234,7 +234,7 @@ impl PyWholeBody {
         frame: &str,
         position_only: bool,
         offset: Option<&Bound<'_, PyAny>>,
-        gains: (f64, f64),
+        #[pyo3(from_py_with = crate::args::gains)] gains: (f64, f64),
         #[pyo3(from_py_with = crate::args::weight)] weight: f64,
         priority: usize,
     ) -> PyResult<()> {
