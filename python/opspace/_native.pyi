@@ -382,7 +382,11 @@ class Model:
         a fixed base left out).
         """
     @property
-    def warnings(self) -> list[str]: ...
+    def warnings(self) -> list[str]:
+        """The load warnings, each issued as an `opspace.ModelWarning` when the model was
+        made: the model's own, then a mass matrix singular at every configuration tried
+        (a massless body on a floating base), if it is.
+        """
     def neutral(self) -> _F64:
         """The zero configuration whatever the limits (Pinocchio's `neutral`)."""
     def mid_range(self) -> _F64:

@@ -766,3 +766,13 @@ def test_every_gains_pair_takes_real_numbers_and_interrupts_pass_through() -> No
 
     with pytest.raises(KeyboardInterrupt):
         m.integrate(m.mid_range(), np.zeros(m.nv), cast(Any, Interrupting()))
+
+
+def test_a_structurally_singular_mass_matrix_is_warned_and_kept_in_the_warnings() -> None:
+    """The nine-DoF system on a free-flyer has a singular `A` at every configuration (its
+    base frame moves as the joints it carries): the warning issued at load is also in
+    `model.warnings`, as every load warning is."""
+    with pytest.warns(opspace.ModelWarning, match="singular at every configuration"):
+        m = opspace.Model.from_urdf(str(ROBOTS / "spatial_9dof.urdf"), floating_base=True)
+    assert any("singular at every configuration" in w for w in m.warnings)
+    assert not any("singular" in w for w in nine().warnings)

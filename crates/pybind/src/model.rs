@@ -564,9 +564,14 @@ impl PyModel {
         self.model.moving_mass()
     }
 
+    /// The load warnings, each issued as an `opspace.ModelWarning` when the model was
+    /// made: the model's own, then a mass matrix singular at every configuration tried
+    /// (a massless body on a floating base), if it is.
     #[getter]
     fn warnings(&self) -> Vec<String> {
-        self.model.warnings().to_vec()
+        let mut w = self.model.warnings().to_vec();
+        w.extend(opspace::cholesky::structural_singularity(&self.model));
+        w
     }
 
     /// The zero configuration whatever the limits (Pinocchio's `neutral`).
