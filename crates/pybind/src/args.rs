@@ -6,17 +6,7 @@
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedStr;
 
-use crate::errors::type_err;
-
-/// The refusal of `x` for the argument `name`, which must be `what`.
-fn refuse(x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyErr {
-    let got = x
-        .get_type()
-        .name()
-        .map(|n| n.to_string())
-        .unwrap_or_else(|_| "?".into());
-    type_err(format!("argument '{name}' must be {what}, got {got}"))
-}
+use crate::convert::{real, refuse};
 
 /// One extractor per argument name: `$f(x)` is `x` as `$ty`, or the refusal naming
 /// `$name`.
@@ -57,57 +47,6 @@ pub fn reference(x: &Bound<'_, PyAny>) -> PyResult<opspace::ReferenceFrame> {
         )
     })?;
     crate::convert::reference(&s)
-}
-
-/// A real number for the scalar argument `name`: a float, an int, or a NumPy real or
-/// integer scalar (or 0-d array), or any other object with `__float__` but a bool, a
-/// complex number (NumPy's converts to its real part with a mere warning) or a NumPy
-/// array of another kind. Anything else is an `ArgumentTypeError` naming `name`.
-pub(crate) fn real(x: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
-    const WHAT: &str = "a real number (float or int)";
-    if let Ok(f) = x.cast::<pyo3::types::PyFloat>() {
-        return Ok(f.value());
-    }
-    if x.is_instance_of::<pyo3::types::PyBool>() {
-        return Err(refuse(x, name, WHAT));
-    }
-    if let Ok(dtype) = x.getattr("dtype") {
-        // A NumPy scalar or array: only a real or integer one of no dimension.
-        let kind: Option<PyBackedStr> = dtype.getattr("kind").and_then(|k| k.extract()).ok();
-        let ndim: usize = x.getattr("ndim").and_then(|n| n.extract()).unwrap_or(1);
-        if !matches!(kind.as_deref(), Some("f" | "i" | "u")) || ndim != 0 {
-            return Err(refuse(x, name, WHAT));
-        }
-    }
-    if x.hasattr("imag").unwrap_or(false) && !x.is_instance_of::<pyo3::types::PyInt>() {
-        // A complex number of another library (or a real-valued object that has one).
-        let imag: f64 = x
-            .getattr("imag")
-            .and_then(|i| i.extract())
-            .map_err(|e| conversion(e, x, name, WHAT))?;
-        if imag != 0.0 {
-            return Err(refuse(x, name, WHAT));
-        }
-    }
-    x.extract::<f64>().map_err(|e| conversion(e, x, name, WHAT))
-}
-
-/// A failed conversion of `x` as the refusal naming `name`; any other exception raised
-/// on the way (a `KeyboardInterrupt`, a `MemoryError` in an object's `__float__`) as it
-/// is.
-fn conversion(e: PyErr, x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyErr {
-    let py = x.py();
-    let failed = [
-        py.get_type::<pyo3::exceptions::PyTypeError>(),
-        py.get_type::<pyo3::exceptions::PyValueError>(),
-        py.get_type::<pyo3::exceptions::PyOverflowError>(),
-        py.get_type::<pyo3::exceptions::PyAttributeError>(),
-    ];
-    if failed.iter().any(|t| e.is_instance(py, t)) {
-        refuse(x, name, what)
-    } else {
-        e
-    }
 }
 
 /// One extractor per real argument's name (`$f(x)`: [`real`]), and for an optional one

@@ -477,7 +477,7 @@ pub fn regularization(x: Option<&Bound<'_, PyAny>>) -> PyResult<Regularization> 
     };
     let (kind, value): (String, Bound<'_, PyAny>) = x.extract().map_err(|_| bad())?;
     // A real number: not a bool, nor a complex one read as its real part.
-    let value = crate::args::real(&value, "regularization").map_err(|_| bad())?;
+    let value = real(&value, "regularization").map_err(|_| bad())?;
     let r = match kind.as_str() {
         "damped" => Regularization::Damped { delta: value },
         "truncated" => Regularization::Truncated { rel_tol: value },
@@ -536,4 +536,66 @@ pub fn on_singular(x: &str) -> PyResult<bool> {
 pub fn typed<'py>(d: Bound<'py, PyDict>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     let py = d.py();
     py.import("opspace.types")?.getattr(name)?.call1((d,))
+}
+
+/// The refusal of `x` for the argument `name`, which must be `what`.
+pub(crate) fn refuse(x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyErr {
+    let got = x
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    crate::errors::type_err(format!("argument '{name}' must be {what}, got {got}"))
+}
+
+/// A real number for the scalar argument `name`: a float, an int, or a NumPy real or
+/// integer scalar (or 0-d array), or any other object with `__float__` but a bool, a
+/// complex number (NumPy's converts to its real part with a mere warning) or a NumPy
+/// array of another kind. Anything else is an `ArgumentTypeError` naming `name`.
+pub(crate) fn real(x: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    const WHAT: &str = "a real number (float or int)";
+    if let Ok(f) = x.cast::<pyo3::types::PyFloat>() {
+        return Ok(f.value());
+    }
+    if x.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(refuse(x, name, WHAT));
+    }
+    if let Ok(dtype) = x.getattr("dtype") {
+        // A NumPy scalar or array: only a real or integer one of no dimension.
+        let kind: Option<pyo3::pybacked::PyBackedStr> =
+            dtype.getattr("kind").and_then(|k| k.extract()).ok();
+        let ndim: usize = x.getattr("ndim").and_then(|n| n.extract()).unwrap_or(1);
+        if !matches!(kind.as_deref(), Some("f" | "i" | "u")) || ndim != 0 {
+            return Err(refuse(x, name, WHAT));
+        }
+    }
+    if x.hasattr("imag").unwrap_or(false) && !x.is_instance_of::<pyo3::types::PyInt>() {
+        // A complex number of another library (or a real-valued object that has one).
+        let imag: f64 = x
+            .getattr("imag")
+            .and_then(|i| i.extract())
+            .map_err(|e| conversion(e, x, name, WHAT))?;
+        if imag != 0.0 {
+            return Err(refuse(x, name, WHAT));
+        }
+    }
+    x.extract::<f64>().map_err(|e| conversion(e, x, name, WHAT))
+}
+
+/// A failed conversion of `x` as the refusal naming `name`; any other exception raised
+/// on the way (a `KeyboardInterrupt`, a `MemoryError` in an object's `__float__`) as it
+/// is.
+fn conversion(e: PyErr, x: &Bound<'_, PyAny>, name: &str, what: &str) -> PyErr {
+    let py = x.py();
+    let failed = [
+        py.get_type::<pyo3::exceptions::PyTypeError>(),
+        py.get_type::<pyo3::exceptions::PyValueError>(),
+        py.get_type::<pyo3::exceptions::PyOverflowError>(),
+        py.get_type::<pyo3::exceptions::PyAttributeError>(),
+    ];
+    if failed.iter().any(|t| e.is_instance(py, t)) {
+        refuse(x, name, what)
+    } else {
+        e
+    }
 }
