@@ -438,11 +438,7 @@ mod tests {
             let (mut big, mut small) = (vec![0.0; 7 * n * n], vec![0.0; 7 * n]);
             let v = vec![0.1; 7 * n];
             for j in blocks {
-                let (positions, at, len) = match j.kind {
-                    crate::model::JointKind::Floating => (3, 3, 4),
-                    crate::model::JointKind::Planar => (2, 2, 2),
-                    _ => (0, 0, 2 + 2 * usize::from(j.nq == 4)),
-                };
+                let (positions, at, len) = crate::model::q_blocks(j.kind);
                 // (what, index in the row, value put there)
                 let mut spoil = vec![("unit", j.idx_q + at, 1.7), ("nan", j.idx_q + at, f64::NAN)];
                 if positions > 0 {

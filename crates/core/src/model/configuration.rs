@@ -452,12 +452,7 @@ impl Model {
                     ),
                 };
             }
-            let unit = match len {
-                4 => unit_norm_ok::<4>(&q[at..]),
-                2 => unit_norm_ok::<2>(&q[at..]),
-                _ => true,
-            };
-            if !unit {
+            if !unit_block_ok(&q[at..], len) {
                 let norm = q[at..at + len].iter().map(|x| x * x).sum::<f64>().sqrt();
                 return crate::error::Error::InvalidState {
                     what: format!(
@@ -486,18 +481,11 @@ impl Model {
             // Revolute and prismatic joints only: no unit-norm blocks to check.
             return true;
         }
-        let (p, u2, u4) = (base_position_ok, unit_norm_ok::<2>, unit_norm_ok::<4>);
         self.checked_joints.iter().all(|&j| {
             let j = &self.joints[j];
+            let (positions, at, len) = q_blocks(j.kind);
             let q = &q[j.idx_q..];
-            // Each kind's layout written out: fixed indices, one bounds check each.
-            match j.kind {
-                JointKind::Floating => q.len() >= 7 && p(q[0]) & p(q[1]) & p(q[2]) & u4(&q[3..7]),
-                JointKind::Spherical => q.len() >= 4 && u4(&q[..4]),
-                JointKind::Planar => q.len() >= 4 && p(q[0]) & p(q[1]) & u2(&q[2..4]),
-                JointKind::Continuous => q.len() >= 2 && u2(&q[..2]),
-                JointKind::Revolute | JointKind::Prismatic => true,
-            }
+            q[..positions].iter().all(|&x| base_position_ok(x)) && unit_block_ok(&q[at..], len)
         })
     }
 }
@@ -506,7 +494,7 @@ impl Model {
 /// len)`, its first `positions` numbers positions, its numbers `at..at + len` of unit
 /// norm (`len` 0: none).
 #[inline]
-fn q_blocks(kind: JointKind) -> (usize, usize, usize) {
+pub(crate) fn q_blocks(kind: JointKind) -> (usize, usize, usize) {
     match kind {
         JointKind::Floating => (3, 3, 4),
         JointKind::Spherical => (0, 0, 4),
@@ -521,6 +509,17 @@ fn q_blocks(kind: JointKind) -> (usize, usize, usize) {
 #[inline]
 fn base_position_ok(x: f64) -> bool {
     x.abs() <= super::MAX_BASE_POSITION
+}
+
+/// The unit block of `len` numbers (4, 2, or 0 for none) at the start of `x` has a norm
+/// within 1e-3 of 1.
+#[inline]
+fn unit_block_ok(x: &[f64], len: usize) -> bool {
+    match len {
+        4 => unit_norm_ok::<4>(x),
+        2 => unit_norm_ok::<2>(x),
+        _ => true,
+    }
 }
 
 /// `|‖x‖ − 1| ≤ 1e-3` for a block of `N` numbers, on the squared norm (the square
