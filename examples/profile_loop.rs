@@ -106,31 +106,6 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2_000_000);
     let t = std::time::Instant::now();
-    const ALGORITHMS: [&str; 19] = [
-        "fk",
-        "jacobian",
-        "crba",
-        "crba_factor",
-        "rnea",
-        "aba",
-        "nle",
-        "opspace",
-        "lambda",
-        "lambda_damped",
-        "lambda_jbar",
-        "no_nt",
-        "stack",
-        "limits",
-        "crba_batch",
-        "rnea_batch",
-        "aba_batch",
-        "jacobian_batch",
-        "task_inertia_batch",
-    ];
-    if !ALGORITHMS.contains(&which.as_str()) {
-        eprintln!("unknown algorithm '{which}'; one of {ALGORITHMS:?}");
-        std::process::exit(2);
-    }
     let nq = q.len();
     for i in 0..iters {
         // Each coordinate moved by +1e-7, then back on its next turn: no drift (a
@@ -196,7 +171,11 @@ fn main() {
                 &mut rows_out[..ROWS * 6 * n],
             )
             .unwrap(),
-            _ => drop(aba(&model, &mut data, &q, &v0, &v0).unwrap()), // "aba"
+            "aba" => drop(aba(&model, &mut data, &q, &v0, &v0).unwrap()),
+            other => {
+                eprintln!("unknown algorithm '{other}'; the header of examples/profile_loop.rs lists them");
+                std::process::exit(2);
+            }
         }
     }
     println!(
