@@ -438,7 +438,7 @@ mod tests {
             let (mut big, mut small) = (vec![0.0; 7 * n * n], vec![0.0; 7 * n]);
             let v = vec![0.1; 7 * n];
             for j in blocks {
-                let (positions, at, len) = crate::model::q_blocks(j.kind);
+                let (positions, at, len) = j.kind.q_blocks();
                 // (what, index in the row, value put there)
                 let mut spoil = vec![("unit", j.idx_q + at, 1.7), ("nan", j.idx_q + at, f64::NAN)];
                 if positions > 0 {

@@ -440,7 +440,7 @@ impl Model {
     #[inline(never)]
     fn q_blocks_error(&self, q: &[f64]) -> crate::error::Error {
         for j in self.checked_joints.iter().map(|&j| &self.joints[j]) {
-            let (positions, at, len) = q_blocks(j.kind);
+            let (positions, at, len) = j.kind.q_blocks();
             let at = j.idx_q + at;
             if let Some(i) = (j.idx_q..j.idx_q + positions).find(|&i| !base_position_ok(q[i])) {
                 return crate::error::Error::InvalidState {
@@ -483,24 +483,10 @@ impl Model {
         }
         self.checked_joints.iter().all(|&j| {
             let j = &self.joints[j];
-            let (positions, at, len) = q_blocks(j.kind);
+            let (positions, at, len) = j.kind.q_blocks();
             let q = &q[j.idx_q..];
             q[..positions].iter().all(|&x| base_position_ok(x)) && unit_block_ok(&q[at..], len)
         })
-    }
-}
-
-/// Where a joint's configuration holds positions and a unit block: `(positions, at,
-/// len)`, its first `positions` numbers positions, its numbers `at..at + len` of unit
-/// norm (`len` 0: none).
-#[inline]
-pub(crate) fn q_blocks(kind: JointKind) -> (usize, usize, usize) {
-    match kind {
-        JointKind::Floating => (3, 3, 4),
-        JointKind::Spherical => (0, 0, 4),
-        JointKind::Planar => (2, 2, 2),
-        JointKind::Continuous => (0, 0, 2),
-        _ => (0, 0, 0),
     }
 }
 

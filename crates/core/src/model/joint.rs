@@ -32,6 +32,20 @@ pub enum JointKind {
 }
 
 impl JointKind {
+    /// Where a joint's configuration holds positions and a unit block: `(positions, at,
+    /// len)`, its first `positions` numbers positions, its numbers `at..at + len` of unit
+    /// norm (`len` 0: none).
+    #[inline]
+    pub(crate) fn q_blocks(self) -> (usize, usize, usize) {
+        match self {
+            JointKind::Floating => (3, 3, 4),
+            JointKind::Spherical => (0, 0, 4),
+            JointKind::Planar => (2, 2, 2),
+            JointKind::Continuous => (0, 0, 2),
+            _ => (0, 0, 0),
+        }
+    }
+
     /// `true` for prismatic joints.
     pub fn is_prismatic(self) -> bool {
         matches!(self, JointKind::Prismatic)

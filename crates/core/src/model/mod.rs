@@ -42,8 +42,6 @@ use crate::math::spatial::iso;
 pub mod builder;
 mod compile;
 mod configuration;
-#[cfg(test)] // the batch tests spoil each kind's blocks where check_q reads them
-pub(crate) use configuration::q_blocks;
 mod floating;
 pub mod format;
 pub mod frame;
